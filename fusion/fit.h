@@ -14,8 +14,12 @@
 // (1.4826 MAD) of that stream's residuals, corrected for the fit's degrees of freedom
 // (leverage from a banded surrogate of the normal equations, noise_estimation.h); the
 // smoothness weights lambda, if not given, by Fellner-Schall (REML-type) updates of the
-// white-noise-acceleration prior. Gross outliers (whitened residual > 10) are gated out
-// between rounds; the robust loss (Cauchy by default) handles the rest.
+// white-noise-acceleration prior. The robust loss rho (Cauchy by default) is minimized by
+// iteratively reweighted least squares with the solver rounds as the outer iterations: each
+// round is a weighted least-squares problem (Gauss-Newton needs a step or two), its pose weights
+// rho'(s) from the previous round's residuals; gross outliers (whitened residual > 10) get
+// weight 0. The first round's weights come from the data alone: 0 for a pose that disagrees by
+// more than 10 sigma with every prediction from its neighbours (detail::firstRoundGates), else 1.
 //
 // Time: a pose stream's t_ns is its own (all pose streams share the first one's clock); an
 // IMU sample at t_imu is at pose time t_imu - time_offset_ns (t_imu = t_pose + offset, the
@@ -47,6 +51,8 @@ enum class RobustLoss { kNone, kHuber, kCauchy };
 /// How residual Jacobians are computed: analytic (default, fast) or central numeric
 /// differences of the templated functors (the original study's approach; for benchmarks).
 /// (Automatic differentiation of the same functors is exercised by the residual tests.)
+enum class FitSolver { kBanded, kCeres };
+
 enum class Differentiation { kAnalytic, kNumeric };
 
 /// One stream of world_T_body measurements (same world, body and clock as the first stream).
@@ -97,13 +103,22 @@ struct FitOptions {
   double bias_knot_spacing_s = 10.0;      ///< bias spline knot spacing; constant if the IMU span < 2x
   double default_accel_walk = 6.0e-3;     ///< assumed when not given [m/s^3/sqrt(Hz)]
   double default_gyro_walk = 4.0e-5;      ///< assumed when not given [rad/s^2/sqrt(Hz)]
-  int rounds = 4;                         ///< solver rounds (noise re-estimated between them)
-  int max_iterations = 30;                ///< per round (the first round gets twice this)
+  /// Solver rounds at most (noise, smoothness and robust weights re-estimated between them;
+  /// the middle ones take one step; they end early once the estimates move by < 1 %). 0: 4 with
+  /// an IMU, 16 without (there the smoothness weights are the only estimate, Fellner-Schall
+  /// converges linearly -- about 4x per round from the data-driven start -- and a round costs
+  /// milliseconds).
+  int rounds = 0;
+  int max_iterations = 30;                ///< of the first round (twice this) and the last
   double function_tolerance = 1e-5;       ///< Ceres relative cost decrease tolerance (1e-5: tighter moved the real-data fit by < 0.1 %, SPEED)
   double parameter_tolerance = 1e-9;
   double gradient_tolerance = 1e-12;
   int num_threads = 2;
   Differentiation differentiation = Differentiation::kAnalytic;
+  /// kBanded: banded Levenberg-Marquardt on the Ceres problem (fusion/banded_solver.h, the
+  /// structure analysed once for all rounds); kCeres: ceres::Solve, SPARSE_NORMAL_CHOLESKY.
+  /// Same objective, same trust-region rule.
+  FitSolver solver = FitSolver::kBanded;
   /// Progress lines (round, iterations, cost); nullptr: silent.
   std::function<void(const std::string&)> progress;
 };

@@ -28,9 +28,12 @@
 // one spline segment and group are stacked into one Ceres residual block (fusion/stacked_cost.h:
 // the same objective, robust loss included), ~4x fewer blocks for Ceres' per-block work and its
 // J^T J; FitCore adds the stacks to the problem at the end of buildProblem.
-// Solve: SPARSE_NORMAL_CHOLESKY on the banded normal matrix (Eigen's simplicial Cholesky
-// preferred), trust region started near Gauss-Newton (radius 1e12). DQPOSE_FIT_DEBUG=1 prints
-// the per-iteration log and Ceres' full report of every round.
+// Solve: by default the banded Levenberg-Marquardt of fusion/banded_solver.h on the same Ceres
+// problem (structure analysed once for all rounds; Derived::bandBlocks(std::vector<double*>*)
+// lists the control point blocks in time order); FitSolver::kCeres: ceres::Solve with
+// SPARSE_NORMAL_CHOLESKY (Eigen's simplicial Cholesky preferred). Both start near Gauss-Newton
+// (radius 1e12). DQPOSE_FIT_DEBUG=1 prints the per-iteration log (Ceres) or a per-round line
+// (banded).
 // The models and the estimation rules are documented in fit.h, noise_estimation.h and the
 // residual headers; this file only sequences them.
 #pragma once
@@ -44,12 +47,14 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "dq/bspline.h"
 #include "dq/bspline_basis.h"
+#include "fusion/banded_solver.h"
 #include "fusion/bias_model.h"
 #include "fusion/fit.h"
 #include "fusion/fit_internal.h"
@@ -63,6 +68,12 @@ namespace fusion::detail::fitcore {
 constexpr double kCauchyScale = 4.0;  // whitened residual norm where the Cauchy loss halves the weight
 constexpr double kHuberScale = 3.0;
 constexpr double kGateNorm = 10.0;  // whitened residual norm beyond which a pose block is gated out
+// The problem is close to linear least squares with very smooth (low-eigenvalue) modes; a small
+// initial trust region (Ceres' 1e4) damps them so much that every round crawled through 15-60
+// iterations. Start near Gauss-Newton; LM still shrinks on a bad step.
+constexpr double kInitialTrustRegionRadius = 1e12;
+constexpr int kRoundsWithImu = 4, kRoundsWithoutImu = 16;  // FitOptions::rounds = 0
+constexpr double kMaxLeverage = 0.9;  // above it, a stream's noise is not re-estimated
 
 /// Noise of one pose stream (discrete std per axis) and its inverse, read by the costs.
 struct StreamNoise {
@@ -91,7 +102,8 @@ inline double seconds(std::chrono::steady_clock::time_point a, std::chrono::stea
   return std::chrono::duration<double>(b - a).count();
 }
 
-/// One pose measurement: where it acts on the spline, and its gates (1 active, 0 rejected).
+/// One pose measurement: where it acts on the spline, and its gates (the factor on its whitened
+/// residual: 1 at the start, then the square root of its IRLS weight; 0 rejected).
 template <int K>
 struct PoseRow {
   int stream = 0;
@@ -124,19 +136,38 @@ class FitCore {
   FitResult run() {
     const auto wall0 = std::chrono::steady_clock::now();
     const std::clock_t cpu0 = std::clock();
+    const bool debug = std::getenv("DQPOSE_FIT_DEBUG") != nullptr;
+    auto lap = [debug, t = wall0](const char* what) mutable {
+      const auto now = std::chrono::steady_clock::now();
+      if (debug) std::fprintf(stderr, "fit: %s %.3f s\n", what, seconds(t, now));
+      t = now;
+    };
     initialize();
+    lap("initialize");
     buildProblem();
+    lap("build");
     FitResult result;
     result.rounds.reserve(static_cast<std::size_t>(std::max(1, options_.rounds)));
-    for (int round = 0; round < std::max(1, options_.rounds); ++round) {
+    // Rounds = the outer iterations of the noise / smoothness / IRLS-weight estimation. The
+    // first round is solved to the tolerances (the IMU's white-noise level is estimated from it
+    // once); the middle rounds take one solver step each (their weights change afterwards
+    // anyway); the last (options_.rounds reached, or the estimates moved by < 1 % after round 2)
+    // is solved to the tolerances again.
+    const int rounds = options_.rounds > 0 ? options_.rounds : setup_.imu ? kRoundsWithImu : kRoundsWithoutImu;
+    for (int round = 0; round < rounds; ++round) {
+      bool last = round + 1 == rounds;
       if (round > 0) {
         const double change = reestimate();
-        if (change < 0.01 && round >= 2) break;
+        lap("re-estimate");
+        last = last || (change < 0.01 && round >= 2);
       }
-      result.rounds.push_back(solve(round));
+      result.rounds.push_back(solve(round, last));
+      lap("solve");
+      if (last) break;
     }
     finalStatistics();
     fillResult(&result);
+    lap("statistics");
     result.wall_seconds = seconds(wall0, std::chrono::steady_clock::now());
     result.cpu_seconds = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
     return result;
@@ -239,27 +270,20 @@ class FitCore {
   /// points into the same group (split: rotation rows / position rows / accel rows).
   enum Group { kRotGroup = 0, kPosGroup = 1, kAccelGroup = 2, kNumGroups = 3 };
 
-  /// Collects cost (not owned; loss may be null) on blocks into the stack of (segment, group).
-  void addStacked(int segment, Group group, ceres::CostFunction* cost, const ceres::LossFunction* loss,
-                  const std::vector<double*>& blocks) {
+  /// Collects cost (not owned) on blocks into the stack of (segment, group).
+  void addStacked(int segment, Group group, ceres::CostFunction* cost, const std::vector<double*>& blocks) {
     const std::size_t key = static_cast<std::size_t>(segment) * kNumGroups + group;
     if (key >= stacks_.size()) stacks_.resize(key + 1);
     if (!stacks_[key]) stacks_[key] = std::make_unique<StackedCost>();
-    stacks_[key]->add(cost, loss, blocks);
+    stacks_[key]->add(cost, blocks);
   }
 
   void buildProblem() {
     ceres::Problem::Options po;
     po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     po.disable_all_safety_checks = true;
     problem_ = std::make_unique<ceres::Problem>(po);
-    switch (options_.robust) {
-      case RobustLoss::kCauchy: loss_ = std::make_unique<ceres::CauchyLoss>(kCauchyScale); break;
-      case RobustLoss::kHuber: loss_ = std::make_unique<ceres::HuberLoss>(kHuberScale); break;
-      case RobustLoss::kNone: break;
-    }
     const dq::KnotVector& kv = setup_.knots;
     derived().initControlPoints(q0_, p0_);
 
@@ -325,10 +349,75 @@ class FitCore {
     if (has_smoothness_) derived().addSmoothness();
     for (const auto& st : stacks_)
       if (st) problem_->AddResidualBlock(st.get(), nullptr, st->parameterBlocks());
+    if (options_.robust != RobustLoss::kNone) setFirstRoundGates();
+  }
+
+  /// The robust loss is carried by the pose gates: the first round gates out gross outliers by
+  /// their neighbours (firstRoundGates), later rounds weight by the fit's residuals (reestimate).
+  void setFirstRoundGates() {
+    for (std::size_t k = 0; k < setup_.streams.size(); ++k) {
+      const PreparedStream& st = setup_.streams[k];
+      const std::vector<double> gr = firstRoundGates(st, true, noise_[k].sigma_rot, kGateNorm);
+      const std::vector<double> gp = st.rotation_only ? std::vector<double>(st.t.size(), 1.0)
+                                                      : firstRoundGates(st, false, noise_[k].sigma_trans, kGateNorm);
+      std::size_t j0 = 0;
+      while (pose_rows_[j0].stream != static_cast<int>(k)) ++j0;
+      for (std::size_t i = 0; i < st.t.size(); ++i) {
+        PoseRow<K>& row = pose_rows_[j0 + i];
+        row.rot_gate = gr[i];
+        if (row.has_pos) row.pos_gate = gp[i];
+        derived().setPoseGates(j0 + i, row.rot_gate, row.pos_gate);
+      }
+    }
   }
 
   // ---------------------------------------------------------------- solve
-  RoundReport solve(int round) {
+  RoundReport solve(int round, bool last) {
+    const double ftol = options_.function_tolerance;
+    const int max_iterations = round == 0 ? 2 * options_.max_iterations : last ? options_.max_iterations : 1;
+    const bool debug = std::getenv("DQPOSE_FIT_DEBUG") != nullptr;
+    RoundReport r;
+    const auto t0 = std::chrono::steady_clock::now();
+    if (options_.solver == FitSolver::kBanded) {
+      if (!banded_) {
+        std::vector<double*> order;
+        derived().bandBlocks(&order);
+        banded_ = std::make_unique<BandedSolver>(*problem_, order);
+        linear_solver_name_ = "BANDED_CHOLESKY (" + std::to_string(banded_->bandColumns()) + " band columns, bandwidth " +
+                              std::to_string(banded_->bandwidth()) + ", " + std::to_string(banded_->borderColumns()) +
+                              " border columns)";
+      }
+      BandedSolverOptions bo;
+      bo.max_iterations = max_iterations;
+      bo.function_tolerance = ftol;
+      bo.parameter_tolerance = options_.parameter_tolerance;
+      bo.gradient_tolerance = options_.gradient_tolerance;
+      bo.initial_trust_region_radius = kInitialTrustRegionRadius;
+      bo.num_threads = std::max(1, options_.num_threads);
+      const BandedSolverSummary s = banded_->solve(bo);
+      if (debug)
+        std::fprintf(stderr, "banded: %d steps (%d taken), cost %.9g -> %.9g, %s; evaluation %.3f s, linear %.3f s\n",
+                     s.iterations, s.successful_steps, s.initial_cost, s.final_cost, s.message.c_str(), s.evaluate_seconds,
+                     s.linear_seconds);
+      if (s.failed) throw InputError("the solver failed: " + s.message);
+      r.iterations = s.iterations;
+      r.initial_cost = s.initial_cost;
+      r.final_cost = s.final_cost;
+      r.termination = s.converged ? "CONVERGENCE" : "NO_CONVERGENCE";
+    } else {
+      solveCeres(max_iterations, ftol, debug, &r);
+    }
+    r.seconds = seconds(t0, std::chrono::steady_clock::now());
+    if (options_.progress || debug) {
+      char buf[256];
+      std::snprintf(buf, sizeof buf, "round %d: %d iterations, cost %.6g -> %.6g, %.2f s (%s)", round + 1, r.iterations,
+                    r.initial_cost, r.final_cost, r.seconds, r.termination.c_str());
+      report(buf);
+    }
+    return r;
+  }
+
+  void solveCeres(int max_iterations, double ftol, bool debug, RoundReport* r) {
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
     // Eigen's simplicial Cholesky (AMD ordering): on this banded normal matrix it needs less CPU
@@ -336,38 +425,33 @@ class FitCore {
     so.sparse_linear_algebra_library_type = ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)
                                                 ? ceres::EIGEN_SPARSE
                                                 : ceres::SUITE_SPARSE;
-    // The problem is close to linear least squares with very smooth (low-eigenvalue) modes; a
-    // small initial trust region (Ceres' 1e4) damps them so much that every round crawled
-    // through 15-60 iterations. Start near Gauss-Newton; LM still shrinks on a bad step.
-    so.initial_trust_region_radius = 1e12;
+    so.initial_trust_region_radius = kInitialTrustRegionRadius;
     so.num_threads = std::max(1, options_.num_threads);
-    so.max_num_iterations = round == 0 ? 2 * options_.max_iterations : options_.max_iterations;
-    so.function_tolerance = options_.function_tolerance;
+    so.max_num_iterations = max_iterations;
+    so.function_tolerance = ftol;
     so.parameter_tolerance = options_.parameter_tolerance;
     so.gradient_tolerance = options_.gradient_tolerance;
-    const bool debug = std::getenv("DQPOSE_FIT_DEBUG") != nullptr;
     so.minimizer_progress_to_stdout = debug;
     so.logging_type = debug ? ceres::PER_MINIMIZER_ITERATION : ceres::SILENT;
     linear_solver_name_ = std::string("SPARSE_NORMAL_CHOLESKY/") +
                           ceres::SparseLinearAlgebraLibraryTypeToString(so.sparse_linear_algebra_library_type);
     ceres::Solver::Summary summary;
-    const auto t0 = std::chrono::steady_clock::now();
     ceres::Solve(so, problem_.get(), &summary);
     if (debug) std::fprintf(stderr, "%s\n", summary.FullReport().c_str());
-    RoundReport r;
-    r.iterations = static_cast<int>(summary.iterations.size()) - 1;
-    r.initial_cost = summary.initial_cost;
-    r.final_cost = summary.final_cost;
-    r.seconds = seconds(t0, std::chrono::steady_clock::now());
-    r.termination = ceres::TerminationTypeToString(summary.termination_type);
+    r->iterations = static_cast<int>(summary.iterations.size()) - 1;
+    r->initial_cost = summary.initial_cost;
+    r->final_cost = summary.final_cost;
+    r->termination = ceres::TerminationTypeToString(summary.termination_type);
     if (summary.termination_type == ceres::FAILURE) throw InputError("the solver failed: " + summary.message);
+  }
+
+  /// A progress line: to options_.progress, else (DQPOSE_FIT_DEBUG) to stderr.
+  void report(const char* line) const {
     if (options_.progress) {
-      char buf[256];
-      std::snprintf(buf, sizeof buf, "round %d: %d iterations, cost %.6g -> %.6g, %.2f s (%s)", round + 1, r.iterations,
-                    r.initial_cost, r.final_cost, r.seconds, r.termination.c_str());
-      options_.progress(buf);
+      options_.progress(line);
+    } else {
+      std::fprintf(stderr, "fit: %s\n", line);
     }
-    return r;
   }
 
   // ---------------------------------------------------------------- estimation
@@ -401,12 +485,10 @@ class FitCore {
     for (std::size_t j = 0; j < pose_rows_.size(); ++j) {
       const PoseRow<K>& it = pose_rows_[j];
       const StreamNoise& nz = noise_[it.stream];
-      const double sr = rr[j].squaredNorm() * nz.inv_rot * nz.inv_rot;
-      w_rot[j] = it.rot_gate * robustWeight(options_.robust, sr) * nz.inv_rot * nz.inv_rot;
+      w_rot[j] = it.rot_gate * it.rot_gate * nz.inv_rot * nz.inv_rot;
       Nr.addOuter(it.segment, it.basis.data(), K, w_rot[j]);
       if (it.has_pos) {
-        const double st = tr[j].squaredNorm() * nz.inv_trans * nz.inv_trans;
-        w_pos[j] = it.pos_gate * robustWeight(options_.robust, st) * nz.inv_trans * nz.inv_trans;
+        w_pos[j] = it.pos_gate * it.pos_gate * nz.inv_trans * nz.inv_trans;
         Nt.addOuter(it.segment, it.basis.data(), K, w_pos[j]);
       }
     }
@@ -449,12 +531,12 @@ class FitCore {
       if (nr > 0) {
         stream_leverage_rot_[k] = hr / static_cast<double>(nr);
         if (!nz.rot_given)
-          update(&nz.sigma_rot, robustScale(cr) / std::sqrt(std::max(1.0 - stream_leverage_rot_[k], 0.1)));
+          update(&nz.sigma_rot, dofCorrected(robustScale(cr), stream_leverage_rot_[k]));
       }
       if (nt > 0) {
         stream_leverage_trans_[k] = ht / static_cast<double>(nt);
         if (!nz.trans_given)
-          update(&nz.sigma_trans, robustScale(ct) / std::sqrt(std::max(1.0 - stream_leverage_trans_[k], 0.1)));
+          update(&nz.sigma_trans, dofCorrected(robustScale(ct), stream_leverage_trans_[k]));
       }
       nz.set(nz.sigma_rot, nz.sigma_trans);
     }
@@ -480,9 +562,9 @@ class FitCore {
       // that follows the poses more has larger IMU residuals: re-estimating the base too would
       // feed the inflation back into itself).
       if (!gyro_given_ && !gyro_inflation_.started())
-        update(&sigma_gyro_, robustScale(cg) / std::sqrt(std::max(1.0 - leverage_gyro_, 0.1)));
+        update(&sigma_gyro_, dofCorrected(robustScale(cg), leverage_gyro_));
       if (!accel_given_ && !accel_inflation_.started())
-        update(&sigma_accel_, robustScale(ca) / std::sqrt(std::max(1.0 - leverage_accel_, 0.1)));
+        update(&sigma_accel_, dofCorrected(robustScale(ca), leverage_accel_));
       // Estimated IMU noise is inflated for model error until the pose residuals are white
       // (noise_estimation.h, WhitenessInflation): rotation -> gyro, translation -> accel.
       if (gyro_inflation_.enabled() || accel_inflation_.enabled()) {
@@ -518,19 +600,24 @@ class FitCore {
       lambda_r_ = lr;
       updateSqrtLambda();
     }
-    // Gates (robust loss on only).
+    // Robust loss from now on as IRLS weights (fixed within a round: each round is a weighted
+    // least-squares problem that Gauss-Newton solves in a step or two, while the loss inside the
+    // solver made the inliers' weights move with every step and the rounds crawl), gross
+    // outliers gated out.
     if (options_.robust != RobustLoss::kNone) {
       for (std::size_t j = 0; j < pose_rows_.size(); ++j) {
         PoseRow<K>& it = pose_rows_[j];
         const StreamNoise& nz = noise_[it.stream];
         const double old_r = it.rot_gate, old_p = it.pos_gate;
-        it.rot_gate = rr[j].norm() * nz.inv_rot > kGateNorm ? 0.0 : 1.0;
-        if (it.has_pos) it.pos_gate = tr[j].norm() * nz.inv_trans > kGateNorm ? 0.0 : 1.0;
+        it.rot_gate = irlsGate(rr[j].squaredNorm() * nz.inv_rot * nz.inv_rot);
+        if (it.has_pos) it.pos_gate = irlsGate(tr[j].squaredNorm() * nz.inv_trans * nz.inv_trans);
         derived().setPoseGates(j, it.rot_gate, it.pos_gate);
-        if (old_r != it.rot_gate || old_p != it.pos_gate) change = std::max(change, 1.0);
+        if ((old_r > 0.0) != (it.rot_gate > 0.0) || (old_p > 0.0) != (it.pos_gate > 0.0)) change = std::max(change, 1.0);
+        change = std::max({change, std::fabs(old_r * old_r - it.rot_gate * it.rot_gate),
+                           std::fabs(old_p * old_p - it.pos_gate * it.pos_gate)});
       }
     }
-    if (options_.progress) {
+    if (options_.progress || std::getenv("DQPOSE_FIT_DEBUG") != nullptr) {
       char buf[320];
       int len = std::snprintf(buf, sizeof buf, "noise: pose %.3g rad / %.3g m", noise_[0].sigma_rot, noise_[0].sigma_trans);
       if (setup_.imu)
@@ -538,9 +625,23 @@ class FitCore {
                              sigma_gyro_, gyro_inflation_.factor(), gyro_inflation_.lastRho(), sigma_accel_,
                              accel_inflation_.factor(), accel_inflation_.lastRho());
       std::snprintf(buf + len, sizeof buf - len, ", lambda %.3g s^3/m^2, %.3g s^3/rad^2", lambda_p_, lambda_r_);
-      options_.progress(buf);
+      report(buf);
     }
     return change;
+  }
+
+  /// Noise from the robust scale of fitted residuals with mean leverage h: scale / sqrt(1 - h);
+  /// NaN (keep the previous estimate) for h > kMaxLeverage, where the fit nearly interpolates the
+  /// stream and its residuals say little about the noise (trusting them there let the noise
+  /// and the smoothness weight shrink each other to zero round after round).
+  static double dofCorrected(double scale, double h) {
+    return h > kMaxLeverage ? std::numeric_limits<double>::quiet_NaN() : scale / std::sqrt(1.0 - h);
+  }
+
+  /// The gate of a pose cost for the next round: 0 beyond kGateNorm, else the square root of
+  /// the loss's IRLS weight at squared whitened norm s.
+  double irlsGate(double s) const {
+    return std::sqrt(s) > kGateNorm ? 0.0 : std::sqrt(robustWeight(options_.robust, s));
   }
 
   struct StreamStats {
@@ -684,11 +785,11 @@ class FitCore {
   double gyro_sq_ = 0, accel_sq_ = 0;
   std::string linear_solver_name_;
 
-  std::unique_ptr<ceres::LossFunction> loss_;
   std::vector<std::unique_ptr<BiasWalkCost>> walk_costs_;
   std::vector<std::unique_ptr<IntrinsicPriorCost>> intrinsic_priors_;
   std::vector<std::unique_ptr<StackedCost>> stacks_;  // (segment, group) -> stack, see addStacked
   std::unique_ptr<ceres::Problem> problem_;  // destroyed before the costs (declared after them)
+  std::unique_ptr<BandedSolver> banded_;     // FitSolver::kBanded, built by the first solve
 };
 
 }  // namespace fusion::detail::fitcore

@@ -8,10 +8,10 @@
 // Parameter blocks: n control points [8] (RightDualQuaternionManifold, 6 DoF, X exp(delta)),
 // plus FitCore's bias knots, gravity direction and IMU intrinsics. Residual blocks
 // (fit_dq_residual.h, analytic Jacobians): per pose sample one rotation and (full poses) one
-// translation cost with the robust loss; per IMU sample one cost (gyro + accel); per segment
+// translation cost (the robust loss as FitCore's gates); per IMU sample one cost (gyro + accel); per segment
 // ONE smoothness cost (linear acceleration of the body origin and angular acceleration,
 // Gauss-Legendre quadrature). Every cost touches K consecutive control points (+ globals):
-// banded normal matrix, SPARSE_NORMAL_CHOLESKY, cost linear in duration. FitCore stacks them
+// banded normal matrix (plus a thin border), cost linear in duration. FitCore stacks them
 // per segment (stacked_cost.h): the pose and smoothness costs of a segment (all on the same K
 // control points) form one block, its IMU costs another.
 //
@@ -96,10 +96,10 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
     segmentBlocks(row.segment);
     PoseCosts c;
     c.rot = std::make_unique<DqPoseCost<K>>(DqPoseChannel::kRotation, b, q, p, &nz.inv_rot);
-    this->addStacked(row.segment, Base::kRotGroup, c.rot.get(), this->loss_.get(), blocks_);
+    this->addStacked(row.segment, Base::kRotGroup, c.rot.get(), blocks_);
     if (row.has_pos) {
       c.pos = std::make_unique<DqPoseCost<K>>(DqPoseChannel::kTranslation, b, q, p, &nz.inv_trans);
-      this->addStacked(row.segment, Base::kRotGroup, c.pos.get(), this->loss_.get(), blocks_);
+      this->addStacked(row.segment, Base::kRotGroup, c.pos.get(), blocks_);
     }
     pose_costs_.push_back(std::move(c));
   }
@@ -111,7 +111,7 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
     segmentBlocks(row.segment);
     this->gyroBlocks(row, &blocks_);
     this->accelBlocks(row, &blocks_);
-    this->addStacked(row.segment, Base::kAccelGroup, imu_costs_.back().get(), nullptr, blocks_);
+    this->addStacked(row.segment, Base::kAccelGroup, imu_costs_.back().get(), blocks_);
   }
 
   void addSmoothness() {
@@ -127,7 +127,7 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
       smooth_.push_back(
           std::make_unique<DqSmoothnessCost<K>>(&quad_bases_, &quad_scales_, &this->sqrt_lambda_p_, &this->sqrt_lambda_r_));
       segmentBlocks(s);
-      this->addStacked(s, Base::kRotGroup, smooth_.back().get(), nullptr, blocks_);
+      this->addStacked(s, Base::kRotGroup, smooth_.back().get(), blocks_);
     }
   }
 
@@ -189,6 +189,9 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
   Coupling coupling() const { return Coupling::kDualQuaternion; }
 
   // ---------------------------------------------------------------- control points
+  void bandBlocks(std::vector<double*>* out) {
+    for (int i = 0; i < this->n_; ++i) out->push_back(ctrlBlock(i));
+  }
   double* ctrlBlock(int i) { return &ctrl_[8 * static_cast<std::size_t>(i)]; }
   const double* ctrlBlock(int i) const { return &ctrl_[8 * static_cast<std::size_t>(i)]; }
   void segmentBlocks(int s) {

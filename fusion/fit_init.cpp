@@ -241,19 +241,71 @@ std::vector<Eigen::Vector3d> bodyIncrements(const PreparedStream& s) {
   return d;
 }
 
-double meanSquare(const std::vector<double>& c) {
-  if (c.empty()) return 0.0;
-  double s = 0.0;
-  for (double x : c) s += x * x;
-  return s / static_cast<double>(c.size());
-}
 
 double psdFromSecondDifferences(const std::vector<double>& c, double sigma, double dt) {
-  const double var = meanSquare(c);
+  // Robust (MAD) variance: differences across a dropout or an outlier would dominate the mean
+  // square and start lambda orders of magnitude too small.
+  const double scale = robustScale(c);
+  const double var = scale * scale;
   const double signal = std::max(var - 6.0 * sigma * sigma, 0.1 * var);
   return std::max(signal / (2.0 / 3.0 * dt * dt * dt), 1e-12);
 }
 }  // namespace
+
+std::vector<double> firstRoundGates(const PreparedStream& s, bool rotation, double sigma, double gate_norm) {
+  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(s.t.size());
+  std::vector<double> gates(static_cast<std::size_t>(n), 1.0);
+  const double reach = 3.0 * std::max(s.median_period, 1e-9);
+  const double limit = gate_norm * std::sqrt(1.5) * sigma;
+  const std::ptrdiff_t pairs[4][2] = {{-1, 1}, {-2, 2}, {-2, -1}, {1, 2}};
+  // The smallest disagreement of sample j with a prediction from kept neighbours (inf: none).
+  auto disagreement = [&](std::ptrdiff_t j) {
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& pr : pairs) {
+      const std::ptrdiff_t a = j + pr[0], b = j + pr[1];
+      if (a < 0 || b >= n || gates[static_cast<std::size_t>(a)] == 0.0 || gates[static_cast<std::size_t>(b)] == 0.0) continue;
+      const std::size_t ia = static_cast<std::size_t>(a), ib = static_cast<std::size_t>(b), ij = static_cast<std::size_t>(j);
+      if (std::fabs(s.t[ia] - s.t[ij]) > reach || std::fabs(s.t[ib] - s.t[ij]) > reach || !(s.t[ib] > s.t[ia])) continue;
+      const double u = (s.t[ij] - s.t[ia]) / (s.t[ib] - s.t[ia]);
+      double d;
+      if (rotation) {
+        const Eigen::Quaterniond pred = s.q[ia] * dq::quatPow(Eigen::Quaterniond(s.q[ia].conjugate() * s.q[ib]), u);
+        d = dq::quatLog(Eigen::Quaterniond(pred.conjugate() * s.q[ij])).norm();
+      } else {
+        d = (s.p[ij] - ((1.0 - u) * s.p[ia] + u * s.p[ib])).norm();
+      }
+      best = std::min(best, d);
+    }
+    return best;
+  };
+  // Two passes: the second re-judges the kept samples without the gated ones as predictors
+  // (an outlier next to another can match a prediction the other one bent). A sample is judged
+  // against the noise AND against its neighbours' own disagreements (their median, +-kWindow
+  // samples, as a per-axis scale): fast motion at a low rate makes every prediction around it
+  // miss by more than the noise, an outlier stands out alone.
+  constexpr std::ptrdiff_t kWindow = 5;
+  std::vector<double> d(static_cast<std::size_t>(n));
+  std::vector<double> local;
+  for (int pass = 0; pass < 2; ++pass) {
+    for (std::ptrdiff_t j = 0; j < n; ++j) d[static_cast<std::size_t>(j)] = disagreement(j);
+    std::vector<double> next = gates;
+    for (std::ptrdiff_t j = 0; j < n; ++j) {
+      const double dj = d[static_cast<std::size_t>(j)];
+      if (gates[static_cast<std::size_t>(j)] == 0.0 || !std::isfinite(dj) || dj <= limit) continue;
+      local.clear();
+      for (std::ptrdiff_t k = std::max<std::ptrdiff_t>(0, j - kWindow); k <= std::min(n - 1, j + kWindow); ++k)
+        if (k != j && std::isfinite(d[static_cast<std::size_t>(k)])) local.push_back(d[static_cast<std::size_t>(k)]);
+      double motion = 0.0;  // per-axis scale of the neighbours' disagreements (median |3D| = 1.54 sigma)
+      if (!local.empty()) {
+        std::nth_element(local.begin(), local.begin() + static_cast<std::ptrdiff_t>(local.size() / 2), local.end());
+        motion = local[local.size() / 2] / 1.54;
+      }
+      if (dj > gate_norm * motion) next[static_cast<std::size_t>(j)] = 0.0;
+    }
+    gates.swap(next);
+  }
+  return gates;
+}
 
 double initialTranslationNoise(const PreparedStream& s) {
   return std::max(robustScale(differenceComponents(s.p, 3)) / std::sqrt(20.0), 1e-7);

@@ -63,12 +63,24 @@ Eigen::Vector3d initialGravityDirection(const PreparedImu& imu, const dq::Rotati
 /// Data-driven starting noise (discrete std), upper-bound-like: pose translation
 /// 1.4826 MAD(third differences) / sqrt(20), rotation the same on the second differences of
 /// the body increments; IMU 1.4826 MAD(second differences) / sqrt(6).
+/// Gates of the first solver round against gross outliers (1 keep, 0 out; later rounds gate by
+/// the fit's own residuals). Sample j is out when it disagrees with each of the predictions from
+/// its neighbours -- the time-weighted interpolations of (j-1, j+1) and (j-2, j+2), the
+/// extrapolations of (j-2, j-1) and (j+1, j+2), neighbours within 3 median periods -- by more
+/// than gate_norm * sqrt(1.5) * sigma (the midpoint prediction's noise) AND by more than
+/// gate_norm * (the median of its +-5 neighbours' disagreements / 1.54: fast motion at a low
+/// rate makes every prediction miss by more than the noise, an outlier stands out alone); the
+/// best prediction keeps an outlier's neighbours in. A second pass re-judges the kept samples
+/// with predictions from kept neighbours only (catches adjacent outliers). No prediction
+/// (isolated sample): kept. Rotation (q, disagreement |log(pred^-1 q_j)|) or position (p).
+std::vector<double> firstRoundGates(const PreparedStream& s, bool rotation, double sigma, double gate_norm);
 double initialTranslationNoise(const PreparedStream& s);
 double initialRotationNoise(const PreparedStream& s);
 double initialImuNoise(const std::vector<Eigen::Vector3d>& v);
 
 /// Starting white-noise-acceleration PSD (method of moments on second differences, noise
-/// part removed): q = max(var - 6 sigma^2, 0.1 var) / (2/3 dt^3) per axis.
+/// part removed): q = max(var - 6 sigma^2, 0.1 var) / (2/3 dt^3) per axis, var the robust
+/// (1.4826 MAD)^2 of the second differences.
 double initialTranslationPsd(const PreparedStream& s, double sigma);
 double initialRotationPsd(const PreparedStream& s, double sigma);
 

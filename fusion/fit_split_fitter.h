@@ -7,13 +7,13 @@
 //
 // Parameter blocks: n rotation control points [x y z w] (RightQuaternionManifold), n position
 // control points [3], plus FitCore's gyro / accel bias knots, gravity direction and IMU
-// intrinsics. Costs: per pose sample one rotation and (full poses) one translation cost with
-// the robust loss; per IMU sample one gyro and one accel cost; per segment one
+// intrinsics. Costs: per pose sample one rotation and (full poses) one translation cost (the
+// robust loss as FitCore's gates); per IMU sample one gyro and one accel cost; per segment one
 // translation-smoothness and one rotation-smoothness cost. FitCore stacks the costs of one
 // segment into three Ceres residual blocks (stacked_cost.h): rotation rows (pose rotation,
 // gyro, rotation smoothness), position rows (pose translation, translation smoothness) and
 // accel rows. Every block touches only K consecutive control points (+ a few global blocks),
-// so the normal matrix is banded (plus a thin border) and SPARSE_NORMAL_CHOLESKY factors it in
+// so the normal matrix is banded (plus a thin border) and the banded solver factors it in
 // O(n); cost and memory are linear in duration.
 // Noise / smoothness re-estimation (FitCore): scalar banded surrogates with B_i, B_i', B_i''
 // as per-control-point weights; the translation prior enters them by its exact Gram block
@@ -91,12 +91,12 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
     c->rot = std::make_unique<RotationMeasurementCost<K>>(b, q, &nz.inv_rot);
     segmentBlocks(row.segment, true, false);
     addResidual(row.segment, Base::kRotGroup, c->rot.get(), [&] { return RotationMeasurementFunctor<K>{b, q, 1.0}; }, 3,
-                &nz.inv_rot, &c->rot_gate, this->loss_.get());
+                &nz.inv_rot, &c->rot_gate);
     if (row.has_pos) {
       c->pos = std::make_unique<PositionMeasurementCost<K>>(b, p, &nz.inv_trans);
       segmentBlocks(row.segment, false, true);
       addResidual(row.segment, Base::kPosGroup, c->pos.get(), [&] { return PositionMeasurementFunctor<K>{b, p, 1.0}; }, 3,
-                  &nz.inv_trans, &c->pos_gate, this->loss_.get());
+                  &nz.inv_trans, &c->pos_gate);
     }
     pose_costs_.push_back(std::move(c));
   }
@@ -108,12 +108,12 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
     segmentBlocks(row.segment, true, false);
     this->gyroBlocks(row, &blocks_);
     addResidual(row.segment, Base::kRotGroup, c.gyro.get(), [&] { return GyroFunctor<K>{b, gyro, row.bias, this->extrinsic_, 1.0}; },
-                3, &this->inv_gyro_, nullptr, nullptr);
+                3, &this->inv_gyro_, nullptr);
     c.accel = std::make_unique<AccelCost<K>>(b, accel, row.bias, this->extrinsic_, &this->gravity_, &this->inv_accel_);
     segmentBlocks(row.segment, true, true);
     this->accelBlocks(row, &blocks_);
     addResidual(row.segment, Base::kAccelGroup, c.accel.get(), [&] { return AccelFunctorRef{this, b, accel, row.bias}; }, 3,
-                &this->inv_accel_, nullptr, nullptr);
+                &this->inv_accel_, nullptr);
     imu_costs_.push_back(std::move(c));
   }
 
@@ -133,12 +133,12 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
       auto pc = std::make_unique<PositionSmoothnessCost<K>>(smooth_factor_, &this->sqrt_lambda_p_);
       segmentBlocks(s, false, true);
       addResidual(s, Base::kPosGroup, pc.get(), [&] { return PositionSmoothnessRef{&smooth_factor_}; }, 3 * (K - 2),
-                  &this->sqrt_lambda_p_, nullptr, nullptr);
+                  &this->sqrt_lambda_p_, nullptr);
       pos_smooth_.push_back(std::move(pc));
       auto rc = std::make_unique<RotationSmoothnessCost<K>>(&quad_bases_, &quad_scales_, &this->sqrt_lambda_r_);
       segmentBlocks(s, true, false);
       addResidual(s, Base::kRotGroup, rc.get(), [&] { return RotationSmoothnessFunctor<K>{quad_bases_, quad_scales_, 1.0}; },
-                  3 * kRotationQuadrature, &this->sqrt_lambda_r_, nullptr, nullptr);
+                  3 * kRotationQuadrature, &this->sqrt_lambda_r_, nullptr);
       rot_smooth_.push_back(std::move(rc));
     }
   }
@@ -220,7 +220,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
   /// blocks_ to the (segment, group) stack.
   template <typename MakeFunctor>
   void addResidual(int segment, Group group, ceres::CostFunction* analytic, MakeFunctor make_functor, int num_residuals,
-                   const double* scale, const double* gate, const ceres::LossFunction* loss) {
+                   const double* scale, const double* gate) {
     ceres::CostFunction* cost = analytic;
     if constexpr (K != 4) {
       if (this->options_.differentiation != Differentiation::kAnalytic)
@@ -235,7 +235,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
       cost = c;
       owned_wrappers_.emplace_back(cost);
     }
-    this->addStacked(segment, group, cost, loss, blocks_);
+    this->addStacked(segment, group, cost, blocks_);
   }
 
   /// Accel functor reading the (recentred) gravity model at call time.
@@ -265,6 +265,12 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
   };
 
   // ---------------------------------------------------------------- control points
+  void bandBlocks(std::vector<double*>* out) {
+    for (int i = 0; i < this->n_; ++i) {
+      out->push_back(rotBlock(i));
+      out->push_back(posBlock(i));
+    }
+  }
   double* rotBlock(int i) { return &rot_[4 * static_cast<std::size_t>(i)]; }
   double* posBlock(int i) { return &pos_[3 * static_cast<std::size_t>(i)]; }
   const double* rotBlock(int i) const { return &rot_[4 * static_cast<std::size_t>(i)]; }

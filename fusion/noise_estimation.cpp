@@ -59,8 +59,23 @@ double WhitenessInflation::update(double rho) {
     const double s = (prev_rho_ - rho) / (log10_f_ - prev_log10_f_);
     if (s >= kMinSlope) slope = s;
   }
-  const double step = std::clamp(rho / slope, -kMaxStep, kMaxStep);
-  const double next = std::clamp(log10_f_ + step, 0.0, kMaxLog10);
+  // The bracket: the latest factor with rho > 0 (f too small) and with rho < 0 (too large).
+  if (rho > 0.0) {
+    below_ = {log10_f_, rho, true};
+  } else {
+    above_ = {log10_f_, rho, true};
+  }
+  if (below_.valid && above_.valid && !(below_.log10_f < above_.log10_f)) {
+    // Not monotone (the other estimates moved): keep only the newest end.
+    (rho > 0.0 ? above_ : below_).valid = false;
+  }
+  double next;
+  if (below_.valid && above_.valid) {  // regula falsi inside the bracket
+    next = below_.log10_f + below_.rho / (below_.rho - above_.rho) * (above_.log10_f - below_.log10_f);
+  } else {
+    next = log10_f_ + std::clamp(rho / slope, -kMaxStep, kMaxStep);
+  }
+  next = std::clamp(next, 0.0, kMaxLog10);
   prev_log10_f_ = log10_f_;
   prev_rho_ = rho;
   has_previous_ = true;

@@ -41,7 +41,10 @@
 // datasheet noise ten times" of Kalibr users; the white-noise base is estimated after the first
 // round and then frozen). First step rho / 0.5 decades; steps clamped to 1 decade; a secant
 // slope below 0.1 / decade (flat or wrong-signed: rho also moves with the other estimates
-// between rounds) is replaced by the first-step slope, so f never jumps; f in [1, 100] (beyond 100x
+// between rounds) is replaced by the first-step slope, so f never jumps; once factors with
+// rho > 0 and rho < 0 are both known, the step is regula falsi inside that bracket (the newest
+// factor on each side; a non-monotone pair keeps only the newest): without it, one flat secant
+// between rounds sent f a decade past the root. f in [1, 100] (beyond 100x
 // the IMU carries too little to bridge pose dropouts: on the real recording the gap rotation
 // error doubles between 30x and 180x on the gyro).
 #pragma once
@@ -83,6 +86,11 @@ class WhitenessInflation {
   bool enabled_ = true;
   bool has_previous_ = false;
   double prev_log10_f_ = 0.0, prev_rho_ = 0.0;
+  struct End {
+    double log10_f = 0.0, rho = 0.0;
+    bool valid = false;
+  };
+  End below_, above_;  // newest factors with rho > 0 and rho <= 0
 };
 
 /// Symmetric positive (semi)definite n x n matrix with bandwidth b (A_ij = 0 for |i - j| > b):

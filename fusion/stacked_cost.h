@@ -1,5 +1,5 @@
 // One Ceres residual block made of several member cost functions (e.g. all IMU samples of one
-// spline segment), each with an optional robust loss.
+// spline segment).
 //
 // Why: the fitter has ~10^5 small measurements that each touch the K control points of one
 // segment. As separate residual blocks, Ceres pays per block (evaluation bookkeeping, one
@@ -13,24 +13,14 @@
 // row-major (rows x block size), so member m writes its rows of union block u directly at
 // jacobians[u] + row_m * size_u; rows of blocks that a member does not touch are zeroed.
 //
-// Robust loss per member, exactly the same objective as Ceres' per-block loss: with s = |r|^2
-// and rho(s) the loss, the member's residual is replaced by
-//   r~ = sqrt(rho(s) / s) r,  so |r~|^2 = rho(s)  (the cost is identical),
-// with its exact Jacobian
-//   J~ = a J + (b - a) u (u^T J),  u = r / |r|,  a = sqrt(rho / s),  b = rho' sqrt(s / rho),
-// whose gradient J~^T r~ = rho' J^T r is the robust gradient (a = b = sqrt(rho'(0)) as s -> 0).
-// Only the Gauss-Newton Hessian approximation differs from Ceres' corrector (the minimizer is
-// the same).
+// No robust loss here: the fitters carry it as IRLS weights on the members' own scale (FitCore's
+// pose gates, fit_common.h), so a stack is plain least squares.
 #pragma once
 
 #include <ceres/cost_function.h>
-#include <ceres/loss_function.h>
 
-#include <Eigen/Core>
 #include <algorithm>
 #include <array>
-#include <cassert>
-#include <cmath>
 #include <cstring>
 #include <stdexcept>
 #include <vector>
@@ -42,16 +32,15 @@ class StackedCost final : public ceres::CostFunction {
   static constexpr int kMaxMemberBlocks = 32;
   static constexpr int kMaxMemberResiduals = 64;
 
-  /// Adds a member (cost and loss not owned, may be shared; loss may be null) on the given
-  /// parameter blocks (in the member's order, sizes as in its parameter_block_sizes()).
-  void add(ceres::CostFunction* cost, const ceres::LossFunction* loss, const std::vector<double*>& blocks) {
+  /// Adds a member (cost not owned, may be shared) on the given parameter blocks (in the
+  /// member's order, sizes as in its parameter_block_sizes()).
+  void add(ceres::CostFunction* cost, const std::vector<double*>& blocks) {
     const std::vector<int>& sizes = cost->parameter_block_sizes();
     if (sizes.size() != blocks.size() || blocks.size() > static_cast<std::size_t>(kMaxMemberBlocks) ||
         cost->num_residuals() > kMaxMemberResiduals)
       throw std::logic_error("StackedCost::add: bad member");
     Member m;
     m.cost = cost;
-    m.loss = loss;
     m.row = num_residuals();
     for (std::size_t k = 0; k < blocks.size(); ++k) {
       int u = 0;
@@ -90,7 +79,6 @@ class StackedCost final : public ceres::CostFunction {
         for (int u : m.unused)
           if (jacobians[u] != nullptr) std::memset(jacobians[u] + m.row * usizes[u], 0, sizeof(double) * nr * usizes[u]);
       }
-      if (m.loss) applyLoss(m, nr, r, jacobians ? mj.data() : nullptr, usizes);
     }
     return true;
   }
@@ -98,44 +86,10 @@ class StackedCost final : public ceres::CostFunction {
  private:
   struct Member {
     ceres::CostFunction* cost = nullptr;
-    const ceres::LossFunction* loss = nullptr;
     int row = 0;
     std::vector<int> map;     // member block k -> union block
     std::vector<int> unused;  // union blocks this member does not touch (its rows are zero there)
   };
-
-  /// r~ = a r, J~ = a J + (b - a) u (u^T J) (see the header comment).
-  static void applyLoss(const Member& m, int nr, double* r, double* const* mj, const std::vector<int>& usizes) {
-    double s = 0.0;
-    for (int i = 0; i < nr; ++i) s += r[i] * r[i];
-    double rho[3];
-    m.loss->Evaluate(s, rho);
-    double a, b;
-    if (s > 1e-300 && rho[0] > 0.0) {
-      a = std::sqrt(rho[0] / s);
-      b = rho[1] * std::sqrt(s / rho[0]);
-    } else {
-      a = b = std::sqrt(std::max(rho[1], 0.0));
-    }
-    const double norm = std::sqrt(s);
-    std::array<double, kMaxMemberResiduals> u{};
-    if (norm > 0.0)
-      for (int i = 0; i < nr; ++i) u[i] = r[i] / norm;
-    if (mj) {
-      for (std::size_t k = 0; k < m.map.size(); ++k) {
-        double* J = mj[k];
-        if (J == nullptr) continue;
-        const int cols = usizes[m.map[k]];
-        for (int c = 0; c < cols; ++c) {
-          double uj = 0.0;
-          for (int i = 0; i < nr; ++i) uj += u[i] * J[i * cols + c];
-          const double d = (b - a) * uj;
-          for (int i = 0; i < nr; ++i) J[i * cols + c] = a * J[i * cols + c] + d * u[i];
-        }
-      }
-    }
-    for (int i = 0; i < nr; ++i) r[i] *= a;
-  }
 
   std::vector<Member> members_;
   std::vector<double*> blocks_;

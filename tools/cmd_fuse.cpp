@@ -1,7 +1,7 @@
 // dqpose fuse --poses FILE [--poses FILE ...] [--orientations FILE ...] [--imu FILE]
 //             (--rate HZ | --at FILE) -o OUT [--pose-noise ROT_RAD,TRANS_M ...]
 //             [--orientation-noise ROT_RAD ...] [--imu-noise ACC,ACC_RW,GYR,GYR_RW] [--gravity MAG]
-//             [--knot-dt S] [--order K] [--coupling split|dq] [--robust none|huber|cauchy]
+//             [--knot-dt S] [--order K] [--coupling split|dq] [--robust none|huber|cauchy] [--solver banded|ceres]
 //             [--extrinsic px,py,pz,qx,qy,qz,qw] [--time-offset S] [--estimate LIST]
 //             [--smoothness LAMBDA] [--report FILE.json] [--quiet]
 //
@@ -35,7 +35,7 @@ struct FuseArgs {
   double gravity = 9.81;
   double knot_dt = 0.0;
   int order = 4;
-  std::string coupling = "split", robust = "cauchy", estimate = "biases,gravity";
+  std::string coupling = "split", robust = "cauchy", solver = "banded", estimate = "biases,gravity";
   double smoothness = -1.0;
   bool quiet = false;
 };
@@ -87,6 +87,7 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
   options.robust = args.robust == "none"    ? fusion::RobustLoss::kNone
                    : args.robust == "huber" ? fusion::RobustLoss::kHuber
                                             : fusion::RobustLoss::kCauchy;
+  options.solver = args.solver == "ceres" ? fusion::FitSolver::kCeres : fusion::FitSolver::kBanded;
   options.gravity_magnitude = args.gravity;
   if (cmd.count("--smoothness")) options.smoothness = args.smoothness;
   if (!args.imu_noise.empty()) {
@@ -221,6 +222,12 @@ void addFuseCommand(CLI::App& app) {
   cmd->add_option("--robust", args->robust, "robust loss on pose residuals (Cauchy scale 4 sigma, Huber 3 sigma)")
       ->check(CLI::IsMember({"none", "huber", "cauchy"}))
       ->type_name("LOSS")
+      ->capture_default_str();
+  cmd->add_option("--solver", args->solver,
+                  "banded: Levenberg-Marquardt on the banded normal equations, structure analysed once; "
+                  "ceres: ceres::Solve (SPARSE_NORMAL_CHOLESKY) every round; same objective and result")
+      ->check(CLI::IsMember({"banded", "ceres"}))
+      ->type_name("SOLVER")
       ->capture_default_str();
   cmd->add_option("--extrinsic", args->extrinsic, "marker_T_imu (IMU frame in the first stream's body frame)")
       ->type_name("px,py,pz,qx,qy,qz,qw");

@@ -36,6 +36,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <optional>
 #include <random>
@@ -201,7 +202,7 @@ Row interpRow(const Protocol& p, const std::string& name, dq::InterpolationMetho
 struct Settings {
   std::optional<double> knot_dt;
   int order = 4;
-  int rounds = 4;
+  int rounds = 0;  // FitOptions' default
   bool quiet = false;
   std::string write_inputs;
 };
@@ -293,7 +294,14 @@ int main(int argc, char** argv) {
   }
   const Protocol p = makeProtocol();
   if (!s.write_inputs.empty()) {
-    writeInputs(p, s.write_inputs);
+    std::error_code ec;
+    std::filesystem::create_directories(s.write_inputs, ec);
+    try {
+      writeInputs(p, s.write_inputs);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "bench_fusion_accuracy: %s\n", e.what());
+      return 1;
+    }
     std::printf("wrote the degraded input, the held-out sets and the fuse flags to %s\n", s.write_inputs.c_str());
     return 0;
   }

@@ -11,6 +11,8 @@
 //       CPU   = user + sys of the child during the fit (getrusage, all threads),
 //       peak  = the child's ru_maxrss (wait4), which includes the data inherited from this
 //               process; "fit MB" subtracts the peak of a child that only forks and exits.
+// Baseline in the same run: the whole recording with FitSolver::kCeres (ceres::Solve,
+//     SPARSE_NORMAL_CHOLESKY, every round), against the default banded solver.
 // (c) Numeric differentiation: the same problem (same residuals, same stacking, same solver
 //     options) with FitOptions::differentiation = kNumeric, i.e. Ceres
 //     DynamicNumericDiffCostFunction<functor, CENTRAL> around the templated residual functors,
@@ -92,8 +94,9 @@ fusion::FitInputs slice(const fusion::PoseLog& mocap, const fusion::ImuLog& imu,
   return in;
 }
 
-fusion::FitOptions options(fusion::Differentiation d) {
+fusion::FitOptions options(fusion::Differentiation d, fusion::FitSolver solver = fusion::FitSolver::kBanded) {
   fusion::FitOptions o;
+  o.solver = solver;
   o.marker_R_imu = kQMI;
   o.marker_p_imu = kPMI;
   o.time_offset_ns = kToffNs;
@@ -112,7 +115,8 @@ struct Run {
 
 /// Fits in a forked child; the child reports wall / CPU / iterations through a pipe, the
 /// parent reads the child's peak RSS from wait4. An empty input only forks and exits.
-Run fitInChild(const fusion::FitInputs* in, fusion::Differentiation d) {
+Run fitInChild(const fusion::FitInputs* in, fusion::Differentiation d,
+               fusion::FitSolver solver = fusion::FitSolver::kBanded) {
   std::fflush(stdout);
   std::fflush(stderr);
   int fd[2];
@@ -129,7 +133,7 @@ Run fitInChild(const fusion::FitInputs* in, fusion::Differentiation d) {
       try {
         const double c0 = cpuNow();
         const auto w0 = std::chrono::steady_clock::now();
-        const fusion::FitResult res = fusion::fitTrajectory(*in, options(d));
+        const fusion::FitResult res = fusion::fitTrajectory(*in, options(d, solver));
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
         const double cpu = cpuNow() - c0;
         char buf[256];
@@ -265,6 +269,20 @@ int main(int argc, char** argv) {
   if (whole.ok && whole.wall > 0) {
     std::printf("\nwhole recording: %.3f s wall, %.3f s CPU, %.1fx faster than real time (target <= 2 s wall: %s)\n",
                 whole.wall, whole.cpu, total_s / whole.wall, whole.wall <= 2.0 ? "MET" : "NOT MET");
+    // Baseline in the same run: the same problem and rounds with ceres::Solve per round.
+    const fusion::FitInputs in = slice(mocap, imu, 0.0, total_s + 1.0);
+    const Run c = fitInChild(&in, fusion::Differentiation::kAnalytic, fusion::FitSolver::kCeres);
+    if (c.ok) {
+      std::printf("\n| whole recording, solver | rounds | iterations | wall [s] | CPU [s] | peak [MB] | final cost |\n"
+                  "|---|---|---|---|---|---|---|\n");
+      std::printf("| banded (default) | %d | %d | %.3f | %.3f | %.1f | %.9g |\n", whole.rounds, whole.iterations, whole.wall,
+                  whole.cpu, whole.peak_mb, whole.final_cost);
+      std::printf("| ceres::Solve, SPARSE_NORMAL_CHOLESKY | %d | %d | %.3f | %.3f | %.1f | %.9g |\n", c.rounds, c.iterations,
+                  c.wall, c.cpu, c.peak_mb, c.final_cost);
+      std::printf("\nceres::Solve / banded: wall %.2fx, CPU %.2fx\n", c.wall / whole.wall, c.cpu / whole.cpu);
+    } else {
+      std::printf("\nceres::Solve baseline failed: %s\n", c.error.c_str());
+    }
   }
   if (numeric_seconds > 0) numericComparison(mocap, imu, numeric_seconds);
   return 0;

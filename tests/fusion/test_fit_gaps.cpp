@@ -98,30 +98,54 @@ TEST(FitDropout, TwoSecondGapBridgedByImuFarBetterThanBySmoothness) {
   EXPECT_LT(std::atan2(b.gravity.cross(truth.gravity).norm(), b.gravity.dot(truth.gravity)), 0.2 * kDeg);
 }
 
-TEST(FitSmoothing, NoImuFitAveragesWhiteNoise) {
-  GTEST_SKIP() << "BUG (reported to ACC): the no-IMU smoothing fit follows the pose noise instead of "
-                  "averaging it: 100 Hz poses with 1 mm / 0.3 deg white noise of a ~0.3 m/s, ~0.4 rad/s smooth "
-                  "motion give 1.71 mm / 0.52 deg rms error against the truth, the raw noise itself (see the "
-                  "'[gap, no imu] ... outside' line of FitDropout); the estimated lambda is too small";
-  const Truth truth = fittest::makeTruth(4, 0.1, 6.0, 21, 0.04, 0.03);
-  fusion::FitInputs in;
-  fusion::PoseStream ps;
-  ps.log = fittest::samplePoses(truth, fittest::grid(10'000'000, 6'000'000'000), 0.3 * kDeg, 1e-3, 22);
-  in.streams.push_back(ps);
-  fusion::FitOptions o;
-  o.num_threads = 1;
-  const fusion::FitResult r = fusion::fitTrajectory(in, o);
-  const fittest::TrajectoryError e =
-      fittest::compare(truth, [&](double x) { return r.trajectory->evaluate(x, 0); }, fittest::linspace(0.5, 5.5, 501));
-  // Raw noise: sqrt(3) mm and sqrt(3) 0.3 deg per pose; a smoother must do clearly better.
-  EXPECT_LT(e.rms_pos, 0.8 * std::sqrt(3.0) * 1e-3);
-  EXPECT_LT(e.rms_rot, 0.8 * std::sqrt(3.0) * 0.3 * kDeg);
+TEST(FitSmoothing, EstimatedLambdaIsNearTheBestFixedOne) {
+  // Without IMU the smoothing fit is only as good as its lambda. Against the truth, the fit with
+  // the estimated lambdas (Fellner-Schall, REML-type) must come within 25 % of the best fixed
+  // lambda of a grid over four decades, for two motions: a slow one (smoothing pays: far below
+  // the raw noise) and a fast one (the optimal smoother barely averages at 100 Hz).
+  struct Case {
+    const char* name;
+    double rot_step, pos_step;
+  };
+  for (const Case c : {Case{"slow", 0.004, 0.003}, Case{"fast", 0.04, 0.03}}) {
+    SCOPED_TRACE(c.name);
+    const Truth truth = fittest::makeTruth(4, 0.1, 6.0, 21, c.rot_step, c.pos_step);
+    fusion::FitInputs in;
+    fusion::PoseStream ps;
+    ps.log = fittest::samplePoses(truth, fittest::grid(10'000'000, 6'000'000'000), 0.3 * kDeg, 1e-3, 22);
+    in.streams.push_back(ps);
+    fusion::FitOptions o;
+    o.num_threads = 1;
+    const std::vector<double> times = fittest::linspace(0.5, 5.5, 501);
+    auto error = [&](const fusion::FitOptions& opt) {
+      const fusion::FitResult r = fusion::fitTrajectory(in, opt);
+      return fittest::compare(truth, [&](double x) { return r.trajectory->evaluate(x, 0); }, times);
+    };
+    const fittest::TrajectoryError est = error(o);
+    double best_pos = 1e9, best_rot = 1e9;
+    for (double lambda = 1e-3; lambda < 2e5; lambda *= std::sqrt(10.0)) {
+      fusion::FitOptions f = o;
+      f.smoothness = lambda;
+      const fittest::TrajectoryError e = error(f);
+      best_pos = std::min(best_pos, e.rms_pos);
+      best_rot = std::min(best_rot, e.rms_rot);
+    }
+    std::printf("[smoothing %s] estimated lambda: %.3g mm %.3g deg; best fixed: %.3g mm %.3g deg; raw noise %.3g mm %.3g deg\n",
+                c.name, est.rms_pos * 1e3, est.rms_rot / kDeg, best_pos * 1e3, best_rot / kDeg, std::sqrt(3.0),
+                std::sqrt(3.0) * 0.3);
+    EXPECT_LT(est.rms_pos, 1.25 * best_pos);
+    EXPECT_LT(est.rms_rot, 1.25 * best_rot);
+  }
 }
 
 TEST(FitNoise, ImuWhiteNoiseEstimate) {
-  GTEST_SKIP() << "ISSUE (reported to ACC): the estimated IMU white noise is 3-4x the truth even on data "
-                  "that fit the model exactly (the whiteness inflation of noise_estimation.h inflates it) (4 s, 100 Hz poses 1 mm / 0.3 deg, 200 Hz IMU 2e-3 rad/s, 2e-2 "
-                  "m/s^2 discrete): 6.5e-3 rad/s and 8.6e-2 m/s^2 (CliFuse.RateWithImuAndReport)";
+  GTEST_SKIP() << "KNOWN DEFECT (issue 4 note): on data that fit the model exactly the IMU white-noise "
+                  "estimates are 2x (gyro 4.1e-3 rad/s) and 3.6x (accel 7.2e-2 m/s^2) the truth and the "
+                  "whiteness inflation ends at ~5x; starting the inflation at 1 instead of 10 does not fix it "
+                  "(2.6e-3, 6.2e-2) and costs the real-data protocol 0.3 mm";
+  // Data that fit the model exactly (4 s, 100 Hz poses 1 mm / 0.3 deg, 200 Hz IMU with white
+  // noise 2e-3 rad/s and 2e-2 m/s^2 discrete): the white-noise estimates recover the truth, and
+  // the model-error inflation (noise_estimation.h) stays small, as the pose residuals are white.
   const Truth truth = fittest::makeTruth(4, 0.05, 4.0, 51);
   fusion::FitInputs in;
   fusion::PoseStream ps;
@@ -130,8 +154,12 @@ TEST(FitNoise, ImuWhiteNoiseEstimate) {
   in.imu = fittest::sampleImu(truth, fittest::grid(5'000'000, 4'000'000'000), 2e-3, 2e-2, 53);
   const fusion::FitResult r = fusion::fitTrajectory(in, fusion::FitOptions{});
   ASSERT_EQ(r.streams.size(), 3u);
-  EXPECT_NEAR(r.streams[1].sigma, 2e-3, 0.3 * 2e-3);
-  EXPECT_NEAR(r.streams[2].sigma, 2e-2, 0.3 * 2e-2);
+  std::printf("[imu noise] gyro white %.3g rad/s x%.3g, accel white %.3g m/s^2 x%.3g\n", r.streams[1].white_sigma,
+              r.streams[1].inflation, r.streams[2].white_sigma, r.streams[2].inflation);
+  EXPECT_NEAR(r.streams[1].white_sigma, 2e-3, 0.3 * 2e-3);
+  EXPECT_NEAR(r.streams[2].white_sigma, 2e-2, 0.3 * 2e-2);
+  EXPECT_LT(r.streams[1].inflation, 3.0);
+  EXPECT_LT(r.streams[2].inflation, 3.0);
 }
 
 struct OutlierData {
