@@ -346,7 +346,6 @@ struct BandedSolver::Impl {
   /// x <- x (+) delta (from the saved state); false if a manifold's Plus failed.
   bool applyStep() {
     std::size_t off = 0;
-    std::vector<double> tmp;
     for (int b : varying) {
       const Block& bl = blocks[b];
       const double* x0 = &x_saved[off];

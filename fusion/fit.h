@@ -2,8 +2,9 @@
 //
 // The trajectory is world_T_body(t) as a cumulative B-spline (order K = 3..6, uniform knots),
 // split R3 x SO3 (dq/bspline.h); body = the frame of the FIRST pose stream (e.g. the mocap
-// marker M), time = seconds since its first timestamp. Ceres minimizes (Kalibr / basalt /
-// MoCap2GT style, sparse nonlinear least squares)
+// marker M), time = seconds since its first timestamp. The fitter minimizes (Kalibr / basalt /
+// MoCap2GT style, sparse nonlinear least squares on a Ceres problem: Ceres cost functions and
+// manifolds, solved by the banded Levenberg-Marquardt of banded_solver.h or by ceres::Solve)
 //   sum_streams sum_i rho( |log(q_i^-1 R(t_i))|^2 / sigma_R^2 ) + rho( |p(t_i) - p_i|^2 / sigma_p^2 )
 // + sum_imu |R_MI^T w(t) + b_g(t) - w_meas|^2 / sigma_g^2 + |f_I(t) + b_a(t) - a_meas|^2 / sigma_a^2
 // + bias random walk + lambda_p integral |p''|^2 dt + lambda_R integral |alpha|^2 dt

@@ -373,7 +373,6 @@ class FitCore {
 
   // ---------------------------------------------------------------- solve
   RoundReport solve(int round, bool last) {
-    const double ftol = options_.function_tolerance;
     const int max_iterations = round == 0 ? 2 * options_.max_iterations : last ? options_.max_iterations : 1;
     const bool debug = std::getenv("DQPOSE_FIT_DEBUG") != nullptr;
     RoundReport r;
@@ -389,7 +388,7 @@ class FitCore {
       }
       BandedSolverOptions bo;
       bo.max_iterations = max_iterations;
-      bo.function_tolerance = ftol;
+      bo.function_tolerance = options_.function_tolerance;
       bo.parameter_tolerance = options_.parameter_tolerance;
       bo.gradient_tolerance = options_.gradient_tolerance;
       bo.initial_trust_region_radius = kInitialTrustRegionRadius;
@@ -405,7 +404,7 @@ class FitCore {
       r.final_cost = s.final_cost;
       r.termination = s.converged ? "CONVERGENCE" : "NO_CONVERGENCE";
     } else {
-      solveCeres(max_iterations, ftol, debug, &r);
+      solveCeres(max_iterations, debug, &r);
     }
     r.seconds = seconds(t0, std::chrono::steady_clock::now());
     if (options_.progress || debug) {
@@ -417,7 +416,7 @@ class FitCore {
     return r;
   }
 
-  void solveCeres(int max_iterations, double ftol, bool debug, RoundReport* r) {
+  void solveCeres(int max_iterations, bool debug, RoundReport* r) {
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
     // Eigen's simplicial Cholesky (AMD ordering): on this banded normal matrix it needs less CPU
@@ -428,7 +427,7 @@ class FitCore {
     so.initial_trust_region_radius = kInitialTrustRegionRadius;
     so.num_threads = std::max(1, options_.num_threads);
     so.max_num_iterations = max_iterations;
-    so.function_tolerance = ftol;
+    so.function_tolerance = options_.function_tolerance;
     so.parameter_tolerance = options_.parameter_tolerance;
     so.gradient_tolerance = options_.gradient_tolerance;
     so.minimizer_progress_to_stdout = debug;

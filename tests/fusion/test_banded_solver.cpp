@@ -198,6 +198,25 @@ class BandedSolverTest : public ::testing::Test {
     return d;
   }
 
+  /// The same problem twice on copies of the start: a for the banded solver, b for ceres::Solve.
+  struct Twin {
+    std::vector<double> qa, pa, qb, pb;
+    double ba[3] = {0, 0, 0}, ca[2] = {0, 0}, bb[3] = {0, 0, 0}, cb[2] = {0, 0};
+    std::unique_ptr<ceres::Problem> a, b;
+  };
+  std::unique_ptr<Twin> twin(bool loss) {
+    auto t = std::make_unique<Twin>();
+    t->qa = t->qb = q0_;
+    t->pa = t->pb = p0_;
+    ceres::Problem::Options po;
+    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    t->a = std::make_unique<ceres::Problem>(po);
+    t->b = std::make_unique<ceres::Problem>(po);
+    build(t->a.get(), t->qa, t->pa, t->ba, t->ca, loss);
+    build(t->b.get(), t->qb, t->pb, t->bb, t->cb, loss);
+    return t;
+  }
+
   fusion::RightQuaternionManifold manifold_;
   std::vector<Eigen::Quaterniond> q_true_;
   std::vector<Eigen::Vector3d> p_true_;
@@ -207,15 +226,8 @@ class BandedSolverTest : public ::testing::Test {
 TEST_F(BandedSolverTest, SameMinimumAsCeresWithManifoldBorderAndLoss) {
   for (bool loss : {false, true}) {
     SCOPED_TRACE(loss ? "Cauchy loss" : "no loss");
-    std::vector<double> qa = q0_, pa = p0_, qb = q0_, pb = p0_;
-    double ba[3] = {0, 0, 0}, ca[2] = {0, 0}, bb[3] = {0, 0, 0}, cb[2] = {0, 0};
-    ceres::Problem::Options po;
-    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    ceres::Problem pra(po), prb(po);
-    build(&pra, qa, pa, ba, ca, loss);
-    build(&prb, qb, pb, bb, cb, loss);
-
-    BandedSolver solver(pra, bandOrder(qa, pa));
+    const std::unique_ptr<Twin> t = twin(loss);
+    BandedSolver solver(*t->a, bandOrder(t->qa, t->pa));
     EXPECT_EQ(solver.bandColumns(), 6 * kN);
     EXPECT_EQ(solver.borderColumns(), 5);
     EXPECT_EQ(solver.bandwidth(), 11);  // (q_i, p_i, q_i+1, p_i+1): 12 columns
@@ -225,14 +237,14 @@ TEST_F(BandedSolverTest, SameMinimumAsCeresWithManifoldBorderAndLoss) {
     EXPECT_LT(s.final_cost, s.initial_cost);
 
     ceres::Solver::Summary cs;
-    ceres::Solve(ceresTight(), &prb, &cs);
+    ceres::Solve(ceresTight(), t->b.get(), &cs);
     ASSERT_TRUE(cs.IsSolutionUsable());
     EXPECT_NEAR(s.final_cost, cs.final_cost, 1e-10 * cs.final_cost);
-    EXPECT_LT(maxDifference(qa, pa, qb, pb), 1e-7);
-    for (int k = 0; k < 3; ++k) EXPECT_NEAR(ba[k], bb[k], 1e-7);
-    for (int k = 0; k < 2; ++k) EXPECT_NEAR(ca[k], cb[k], 1e-7);
+    EXPECT_LT(maxDifference(t->qa, t->pa, t->qb, t->pb), 1e-7);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(t->ba[k], t->bb[k], 1e-7);
+    for (int k = 0; k < 2; ++k) EXPECT_NEAR(t->ca[k], t->cb[k], 1e-7);
     // the quaternions stay unit
-    for (int i = 0; i < kN; ++i) EXPECT_NEAR(Eigen::Map<Eigen::Vector4d>(&qa[4 * i]).norm(), 1.0, 1e-14);
+    for (int i = 0; i < kN; ++i) EXPECT_NEAR(Eigen::Map<Eigen::Vector4d>(&t->qa[4 * i]).norm(), 1.0, 1e-14);
   }
 }
 
@@ -308,27 +320,21 @@ TEST_F(BandedSolverTest, ThreadCountAndBandOrderDoNotChangeTheSolution) {
 }
 
 TEST_F(BandedSolverTest, ConstantBlocksStayAndMatchCeres) {
-  std::vector<double> qa = q0_, pa = p0_, qb = q0_, pb = p0_;
-  double ba[3] = {0, 0, 0}, ca[2] = {0, 0}, bb[3] = {0, 0, 0}, cb[2] = {0, 0};
-  ceres::Problem::Options po;
-  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem pra(po), prb(po);
-  build(&pra, qa, pa, ba, ca, false);
-  build(&prb, qb, pb, bb, cb, false);
-  pra.SetParameterBlockConstant(&qa[4 * 5]);
-  pra.SetParameterBlockConstant(ca);
-  prb.SetParameterBlockConstant(&qb[4 * 5]);
-  prb.SetParameterBlockConstant(cb);
-  BandedSolver solver(pra, bandOrder(qa, pa));
+  const std::unique_ptr<Twin> t = twin(false);
+  t->a->SetParameterBlockConstant(&t->qa[4 * 5]);
+  t->a->SetParameterBlockConstant(t->ca);
+  t->b->SetParameterBlockConstant(&t->qb[4 * 5]);
+  t->b->SetParameterBlockConstant(t->cb);
+  BandedSolver solver(*t->a, bandOrder(t->qa, t->pa));
   EXPECT_EQ(solver.bandColumns(), 6 * kN - 3);
   EXPECT_EQ(solver.borderColumns(), 3);
   EXPECT_TRUE(solver.solve(tight()).converged);
   ceres::Solver::Summary cs;
-  ceres::Solve(ceresTight(), &prb, &cs);
-  EXPECT_LT(maxDifference(qa, pa, qb, pb), 1e-7);
-  for (int k = 0; k < 4; ++k) EXPECT_EQ(qa[4 * 5 + k], q0_[4 * 5 + k]);
-  EXPECT_EQ(ca[0], 0.0);
-  EXPECT_EQ(ca[1], 0.0);
+  ceres::Solve(ceresTight(), t->b.get(), &cs);
+  EXPECT_LT(maxDifference(t->qa, t->pa, t->qb, t->pb), 1e-7);
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(t->qa[4 * 5 + k], q0_[4 * 5 + k]);
+  EXPECT_EQ(t->ca[0], 0.0);
+  EXPECT_EQ(t->ca[1], 0.0);
 }
 
 struct Failing : ceres::SizedCostFunction<1, 3> {
