@@ -11,9 +11,11 @@
 // (residuals: pose_residual.h, imu_residual.h, bias_model.h, gravity.h, smoothness_residual.h).
 // Without an IMU it is the smoothing fit of the original study with a translation term.
 //
-// Noise: a level not given is estimated between solver rounds as a robust scale
+// Noise: a pose stream's level not given is estimated between solver rounds as a robust scale
 // (1.4826 MAD) of that stream's residuals, corrected for the fit's degrees of freedom
-// (leverage from a banded surrogate of the normal equations, noise_estimation.h); the
+// (leverage from a banded surrogate of the normal equations, noise_estimation.h); the IMU's
+// white level from its own second differences, times an inflation for model error chosen so the
+// pose residuals are white (noise_estimation.h); the
 // smoothness weights lambda, if not given, by Fellner-Schall (REML-type) updates of the
 // white-noise-acceleration prior. The robust loss rho (Cauchy by default) is minimized by
 // iteratively reweighted least squares with the solver rounds as the outer iterations: each

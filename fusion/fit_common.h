@@ -469,15 +469,6 @@ class FitCore {
   double reestimate() {
     std::vector<Eigen::Vector3d> rr, tr;
     allPoseRaw(&rr, &tr);
-    std::vector<Eigen::Vector3d> gr, ar;
-    if (setup_.imu) {
-      gr.resize(imu_rows_.size());
-      ar.resize(imu_rows_.size());
-      for (std::size_t j = 0; j < imu_rows_.size(); ++j) {
-        gr[j] = derived().gyroRaw(j);
-        ar[j] = derived().accelRaw(j);
-      }
-    }
     // Banded surrogates (noise_estimation.h): translation and rotation channel.
     BandedSpd Nt(n_, K - 1), Nr(n_, K - 1);
     std::vector<double> w_rot(pose_rows_.size()), w_pos(pose_rows_.size());
@@ -542,28 +533,16 @@ class FitCore {
     // IMU.
     if (setup_.imu) {
       double hg = 0.0, ha = 0.0;
-      std::vector<double> cg, ca;
-      cg.reserve(3 * gr.size());
-      ca.reserve(3 * ar.size());
-      for (std::size_t j = 0; j < imu_rows_.size(); ++j) {
-        const ImuRow<K>& it = imu_rows_[j];
+      for (const ImuRow<K>& it : imu_rows_) {
         hg += inv_gyro_ * inv_gyro_ * Nr.inverseQuadratic(it.segment, it.b1.data(), K);
         ha += inv_accel_ * inv_accel_ * Nt.inverseQuadratic(it.segment, it.b2.data(), K);
-        for (int a = 0; a < 3; ++a) {
-          cg.push_back(gr[j][a]);
-          ca.push_back(ar[j][a]);
-        }
       }
       const double m = static_cast<double>(std::max<std::size_t>(1, imu_rows_.size()));
       leverage_gyro_ = hg / m;
       leverage_accel_ = ha / m;
-      // The white-noise level is estimated once, then frozen while the inflation moves (a fit
-      // that follows the poses more has larger IMU residuals: re-estimating the base too would
-      // feed the inflation back into itself).
-      if (!gyro_given_ && !gyro_inflation_.started())
-        update(&sigma_gyro_, dofCorrected(robustScale(cg), leverage_gyro_));
-      if (!accel_given_ && !accel_inflation_.started())
-        update(&sigma_accel_, dofCorrected(robustScale(ca), leverage_accel_));
+      // The white-noise level comes from the IMU data alone (initialImuNoise, set once): from
+      // the fit's residuals it depended on how much the first round trusted the IMU (2-4x the
+      // truth on exact-model data); only the inflation moves.
       // Estimated IMU noise is inflated for model error until the pose residuals are white
       // (noise_estimation.h, WhitenessInflation): rotation -> gyro, translation -> accel.
       if (gyro_inflation_.enabled() || accel_inflation_.enabled()) {

@@ -50,7 +50,7 @@ double WhitenessInflation::update(double rho) {
   constexpr double kFirstSlope = 0.5;   // d rho / d log10 f assumed for the first step
   constexpr double kMinSlope = 0.1;     // floor on the secant slope
   constexpr double kMaxStep = 1.0;      // decades per round
-  constexpr double kMaxLog10 = 2.0;     // f <= 100 (see the header)
+  constexpr double kMaxLog10 = 2.5;     // f <= 316 (see the header)
   if (!enabled_ || !std::isfinite(rho)) return 0.0;
   double slope = kFirstSlope;
   if (has_previous_ && std::fabs(log10_f_ - prev_log10_f_) > 1e-6) {

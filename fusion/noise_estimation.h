@@ -23,8 +23,10 @@
 //   lambda_new = (r - lambda tr(N^-1 S)) / (c^T S c),
 // evaluated with the same surrogate (tr(N^-1 S) over the band).
 //
-// IMU model-error inflation (residual whiteness). A robust scale of the IMU residuals measures
-// the sensor's WHITE noise only: with ~5 IMU samples per knot the spline absorbs any slowly
+// IMU model-error inflation (residual whiteness). The sensor's WHITE noise is estimated from the
+// IMU data alone, 1.4826 MAD of the second differences / sqrt(6) per axis (fit_init.cpp,
+// initialImuNoise). That level is not what the fit should weight the IMU with: with ~5 IMU
+// samples per knot the spline absorbs any slowly
 // varying disagreement between the IMU model and the poses (unmodelled scale / misalignment,
 // vibration, and the pose system's own time-correlated errors), which then shows up in the POSE
 // residuals as a slowly varying (autocorrelated) error instead. On the real MoCap2GT recording
@@ -38,15 +40,16 @@
 // IMU makes rho > 0 (systematic error), under-trusting makes rho < 0 (the fit follows the pose
 // noise and smooths it), so rho decreases monotonically in log f and the root is found between
 // solver rounds by a secant step in log10 f, starting from f = 10 (the usual "inflate the
-// datasheet noise ten times" of Kalibr users; the white-noise base is estimated after the first
-// round and then frozen). First step rho / 0.5 decades; steps clamped to 1 decade; a secant
+// datasheet noise ten times" of Kalibr users). First step rho / 0.5 decades; steps clamped to 1 decade; a secant
 // slope below 0.1 / decade (flat or wrong-signed: rho also moves with the other estimates
 // between rounds) is replaced by the first-step slope, so f never jumps; once factors with
 // rho > 0 and rho < 0 are both known, the step is regula falsi inside that bracket (the newest
 // factor on each side; a non-monotone pair keeps only the newest): without it, one flat secant
-// between rounds sent f a decade past the root. f in [1, 100] (beyond 100x
-// the IMU carries too little to bridge pose dropouts: on the real recording the gap rotation
-// error doubles between 30x and 180x on the gyro).
+// between rounds sent f a decade past the root. f in [1, 316]: the real recording wants up to
+// ~100x of the former residual-based white level there (the 300 Hz mocap has time-correlated
+// error), which is 2-4x higher than the data-driven one; much beyond, the IMU carries too
+// little to bridge pose dropouts (the gap rotation error doubled between 30x and 180x on the
+// gyro with the former level).
 #pragma once
 
 #include <Eigen/Core>
@@ -71,8 +74,6 @@ class WhitenessInflation {
   /// f = 1 for good (the noise was given, or inflation is switched off); update() is then a no-op.
   void disable();
   bool enabled() const { return enabled_; }
-  /// An update has been made (the caller freezes the white-noise base from then on).
-  bool started() const { return has_previous_; }
   double factor() const;
   double log10Factor() const { return log10_f_; }
   /// The lag-one autocorrelation last measured (at the current factor).

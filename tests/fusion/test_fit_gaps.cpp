@@ -139,10 +139,10 @@ TEST(FitSmoothing, EstimatedLambdaIsNearTheBestFixedOne) {
 }
 
 TEST(FitNoise, ImuWhiteNoiseEstimate) {
-  GTEST_SKIP() << "KNOWN DEFECT (issue 4 note): on data that fit the model exactly the IMU white-noise "
-                  "estimates are 2x (gyro 4.1e-3 rad/s) and 3.6x (accel 7.2e-2 m/s^2) the truth and the "
-                  "whiteness inflation ends at ~5x; starting the inflation at 1 instead of 10 does not fix it "
-                  "(2.6e-3, 6.2e-2) and costs the real-data protocol 0.3 mm";
+  GTEST_SKIP() << "KNOWN DEFECT (issue 4 note): on data that fit the model exactly, the white-noise "
+                  "levels from the IMU's second differences are 1.7x (gyro 3.45e-3 rad/s: the motion leaks "
+                  "in) and 1.16x (accel 2.32e-2 m/s^2) the truth, and the whiteness inflation ends at ~5x "
+                  "(gyro 5.7, accel 4.6) instead of ~1";
   // Data that fit the model exactly (4 s, 100 Hz poses 1 mm / 0.3 deg, 200 Hz IMU with white
   // noise 2e-3 rad/s and 2e-2 m/s^2 discrete): the white-noise estimates recover the truth, and
   // the model-error inflation (noise_estimation.h) stays small, as the pose residuals are white.
