@@ -8,10 +8,8 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <random>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -61,12 +59,7 @@ void expectSameLog(const PoseLog& a, const PoseLog& b) {
   }
 }
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using dqtest::slurp;
 
 // ---------------------------------------------------------------- text scanner
 
