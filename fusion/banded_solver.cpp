@@ -496,13 +496,12 @@ BandedSolverSummary BandedSolver::solve(const BandedSolverOptions& options) {
         for (int c : m.residuals[i].columns)
           if (c < m.nb) a.row_lo = std::min(a.row_lo, c), a.row_hi = std::max(a.row_hi, c);
       if (t == 0) a.row_lo = 0, a.row_hi = m.nb - 1;  // acc[0] holds the sum
+      // Zero once; evaluate() clears the rows each run touches (the others stay zero).
+      a.band.assign(static_cast<std::size_t>(m.nb) * m.stride(), 0.0);
+      a.coupling.assign(static_cast<std::size_t>(m.nb) * m.nd, 0.0);
+      a.border.assign(static_cast<std::size_t>(m.nd) * m.nd, 0.0);
+      a.gradient.assign(static_cast<std::size_t>(m.nb + m.nd), 0.0);
     }
-  }
-  for (Accumulator& a : m.acc) {
-    a.band.assign(static_cast<std::size_t>(m.nb) * m.stride(), 0.0);
-    a.coupling.assign(static_cast<std::size_t>(m.nb) * m.nd, 0.0);
-    a.border.assign(static_cast<std::size_t>(m.nd) * m.nd, 0.0);
-    a.gradient.assign(static_cast<std::size_t>(m.nb + m.nd), 0.0);
   }
 
   auto t0 = Clock::now();
