@@ -59,6 +59,11 @@ endif()
 if(DQPOSE_SANITIZE)
   target_compile_options(dqpose_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(dqpose_options INTERFACE -fsanitize=address,undefined)
+  # Under __SANITIZE_ADDRESS__ Eigen stops trusting glibc's 16-byte malloc alignment and switches
+  # to handmade_aligned_malloc, while Debian's static libceres.a (built without ASan) frees the
+  # same inline-template allocations with plain free(): a false "bad-free" in Ceres' Eigen
+  # sparse Cholesky. Keep Eigen's allocation identical to libceres.a's.
+  target_compile_definitions(dqpose_options INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 add_subdirectory(dq)
