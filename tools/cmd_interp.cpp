@@ -41,9 +41,7 @@ void runInterp(const CLI::App& cmd, const InterpArgs& args) {
   if (cmd.count("--at") + cmd.count("--rate") != 1) {
     throw CLI::ValidationError("give exactly one of --at FILE or --rate HZ");
   }
-  const auto method = dq::parseInterpolationMethod(args.method).value();  // checked by IsMember
-  if (method != dq::InterpolationMethod::kBSpline && (cmd.count("--order") > 0 || cmd.count("--coupling") > 0))
-    throw CLI::ValidationError("--order and --coupling apply to --method bspline only");
+  const dq::PoseInterpolatorOptions curve = curveOptions(cmd, args.method, args.order, args.coupling);
 
   const auto start = std::chrono::steady_clock::now();
   fusion::PoseReadOptions read;
@@ -55,9 +53,7 @@ void runInterp(const CLI::App& cmd, const InterpArgs& args) {
       args.at.empty() ? fusion::spanGrid(log, args.rate_hz) : fusion::readTimestamps(args.at);
 
   fusion::InterpOptions options;
-  options.curve.method = method;
-  options.curve.order = args.order;
-  options.curve.coupling = dq::parsePoseCoupling(args.coupling).value_or(dq::PoseCoupling::kSplit);
+  options.curve = curve;
   options.clamp = args.clamp;
   const fusion::PoseLog result = fusion::interpolateLog(log, queries, options, args.at);
 
@@ -91,8 +87,7 @@ void addInterpCommand(CLI::App& app) {
                           ->check(CLI::PositiveNumber)
                           ->type_name("HZ");
   at->excludes(rate);
-  std::vector<std::string> methods;
-  for (dq::InterpolationMethod m : dq::kInterpolationMethods) methods.emplace_back(dq::interpolationMethodName(m));
+  const std::vector<std::string> methods = interpolationMethodNames();
   cmd->add_option("--method", args->method,
                   "nlerp, slerp, sclerp, dlb, squad, bezier or bspline (see dq/pose_interpolator.h)")
       ->required()
@@ -100,14 +95,7 @@ void addInterpCommand(CLI::App& app) {
       ->type_name("METHOD");
   cmd->add_option("-o,--output", args->out, "output TUM file (written atomically); default: standard output")
       ->type_name("OUT");
-  cmd->add_option("--order", args->order, "bspline: spline order K in [2, 8] (C^(K-2))")
-      ->check(CLI::Range(2, 8))
-      ->type_name("K")
-      ->capture_default_str();
-  cmd->add_option("--coupling", args->coupling, "bspline: split (R3 x SO3) or dq (dual-quaternion spline)")
-      ->check(CLI::IsMember({"split", "dq"}))
-      ->type_name("MODE")
-      ->capture_default_str();
+  addBsplineOptions(*cmd, &args->order, &args->coupling);
   cmd->add_flag("--clamp", args->clamp, "clamp query times outside the log's span to it (default: refuse them)");
   cmd->add_option("--format", args->format, "format of POSES: auto, tum, euroc, kitti")
       ->check(CLI::IsMember({"auto", "tum", "euroc", "kitti"}))

@@ -158,9 +158,7 @@ render::PoseSampler trajectorySampler(const fusion::PoseLog& log, const dq::Pose
 }
 
 void runRender(const CLI::App& cmd, const RenderArgs& args) {
-  const auto method = dq::parseInterpolationMethod(args.method).value();  // checked by IsMember
-  if (method != dq::InterpolationMethod::kBSpline && (cmd.count("--order") > 0 || cmd.count("--coupling") > 0))
-    throw CLI::ValidationError("--order and --coupling apply to --method bspline only");
+  const dq::PoseInterpolatorOptions curve = curveOptions(cmd, args.method, args.order, args.coupling);
   fusion::PoseReadOptions read_options;
   read_options.format = fusion::parsePoseFormat(args.format).value_or(fusion::PoseFormat::kAuto);
   const fusion::PoseLog log = fusion::readPoseLog(args.trajectory, read_options);
@@ -224,10 +222,6 @@ void runRender(const CLI::App& cmd, const RenderArgs& args) {
   if (args.background != "transparent") options.output.background_srgb = parseColor(args.background);
   options.progress = !args.quiet && ::isatty(STDERR_FILENO) == 1;
 
-  dq::PoseInterpolatorOptions curve;
-  curve.method = method;
-  curve.order = args.order;
-  curve.coupling = dq::parsePoseCoupling(args.coupling).value();     // checked by IsMember
   const render::PoseSampler sampler = trajectorySampler(log, curve);
   // Keep freed memory in this process: every PNG file allocates and frees ~0.3 MB of zlib and
   // libpng state, which glibc would otherwise return to the kernel (heap trimming) and fault in
@@ -336,22 +330,14 @@ void addRenderCommand(CLI::App& app) {
           [](std::string& v) -> std::string { return parseColor(v) ? std::string() : "expected R,G,B in 0..1"; }, "R,G,B"));
   cmd->add_option("--threads", args->threads, "render threads (0: all cores); never changes a pixel")
       ->check(CLI::Range(0, 1024));
-  std::vector<std::string> methods;
-  for (dq::InterpolationMethod m : dq::kInterpolationMethods) methods.emplace_back(dq::interpolationMethodName(m));
+  const std::vector<std::string> methods = interpolationMethodNames();
   cmd->add_option("--method", args->method,
                   "interpolation between poses: nlerp, slerp, sclerp, dlb, squad, bezier or bspline "
                   "(as `dqpose interp`, see dq/pose_interpolator.h)")
       ->check(CLI::IsMember(methods))
       ->type_name("METHOD")
       ->capture_default_str();
-  cmd->add_option("--order", args->order, "bspline: spline order K in [2, 8] (C^(K-2))")
-      ->check(CLI::Range(2, 8))
-      ->type_name("K")
-      ->capture_default_str();
-  cmd->add_option("--coupling", args->coupling, "bspline: split (R3 x SO3) or dq (dual-quaternion spline)")
-      ->check(CLI::IsMember({"split", "dq"}))
-      ->type_name("MODE")
-      ->capture_default_str();
+  addBsplineOptions(*cmd, &args->order, &args->coupling);
   cmd->add_option("-o,--output", args->output, "printf-style file pattern, e.g. out/frame_%05d.png (.png or .exr)")
       ->required()
       ->type_name("PATTERN")

@@ -15,6 +15,7 @@
 #include "fusion/eval.h"
 #include "fusion/pose_log.h"
 #include "support/quat_testing.h"
+#include "fusion/input_error_testing.h"
 
 namespace {
 
@@ -28,16 +29,7 @@ using ::testing::HasSubstr;
 constexpr double kDeg = 180.0 / M_PI;
 constexpr std::int64_t kEpoch = 1403636580000000000;  // epoch ns: no precision may be lost
 
-template <typename F>
-std::string inputErrorMessage(F&& f) {
-  try {
-    f();
-  } catch (const fusion::InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no fusion::InputError was thrown";
-  return {};
-}
+using fusiontest::inputErrorMessage;
 
 Eigen::Vector3d pathPosition(double t) { return {std::cos(t), std::sin(2 * t), 0.3 * t}; }
 Eigen::Quaterniond pathRotation(double t) {

@@ -11,24 +11,13 @@
 
 #include "fusion/fit.h"
 #include "fusion/fit_synthetic.h"
+#include "fusion/input_error_testing.h"
 
 namespace {
 
 using ::testing::HasSubstr;
 
-template <typename F>
-std::string inputErrorMessage(F&& f) {
-  try {
-    f();
-  } catch (const fusion::InputError& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "not an InputError: " << e.what();
-    return {};
-  }
-  ADD_FAILURE() << "no fusion::InputError was thrown";
-  return {};
-}
+using fusiontest::inputErrorMessage;
 
 struct Small {
   fittest::Truth truth = fittest::makeTruth(4, 0.1, 2.0, 41);

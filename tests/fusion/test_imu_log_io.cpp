@@ -6,6 +6,7 @@
 
 #include "fusion/pose_log.h"
 #include "support/run_binary.h"
+#include "fusion/input_error_testing.h"
 
 namespace {
 
@@ -14,16 +15,7 @@ using fusion::InputError;
 
 const std::string kData = DQPOSE_TEST_DATA_DIR;
 
-template <typename F>
-std::string inputErrorMessage(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no fusion::InputError was thrown";
-  return {};
-}
+using fusiontest::inputErrorMessage;
 
 TEST(ReadImu, RealMocap2gtFile) {
   // `t_ns, wx, wy, wz, ax, ay, az` with ", " separators and no header.

@@ -21,6 +21,7 @@
 #include "fusion/time_grid.h"
 #include "support/quat_testing.h"
 #include "support/run_binary.h"
+#include "fusion/input_error_testing.h"
 
 namespace {
 
@@ -32,16 +33,7 @@ using ::testing::HasSubstr;
 constexpr std::int64_t kEpoch = 1403636580838555648;  // epoch ns: no precision may be lost
 const std::string kMocap = std::string(DQPOSE_TEST_DATA_DIR) + "/mocap2gt/real/mocap_data.txt";
 
-template <typename F>
-std::string inputErrorMessage(F&& f) {
-  try {
-    f();
-  } catch (const fusion::InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no fusion::InputError was thrown";
-  return {};
-}
+using fusiontest::inputErrorMessage;
 
 /// n poses every ~33 ms (jittered by odd nanoseconds) from kEpoch, smooth motion, random signs.
 PoseLog epochLog(int n, unsigned seed) {

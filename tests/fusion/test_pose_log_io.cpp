@@ -19,6 +19,7 @@
 #include "fusion/text_scan.h"
 #include "support/quat_testing.h"
 #include "support/run_binary.h"
+#include "fusion/input_error_testing.h"
 
 namespace {
 
@@ -33,16 +34,7 @@ const std::string kMocap = kData + "/mocap2gt/real/mocap_data.txt";
 constexpr std::int64_t kMax = std::numeric_limits<std::int64_t>::max();
 constexpr std::int64_t kMin = std::numeric_limits<std::int64_t>::min();
 
-template <typename F>
-std::string inputErrorMessage(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no fusion::InputError was thrown";
-  return {};
-}
+using fusiontest::inputErrorMessage;
 
 ::testing::AssertionResult sameBits(double a, double b) {
   if (std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b)) return ::testing::AssertionSuccess();

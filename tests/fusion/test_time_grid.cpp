@@ -8,21 +8,13 @@
 
 #include "fusion/pose_log.h"
 #include "fusion/time_grid.h"
+#include "fusion/input_error_testing.h"
 
 namespace {
 
 constexpr std::int64_t kEpoch = 1403636580838555648;
 
-template <typename F>
-std::string inputErrorMessage(F&& f) {
-  try {
-    f();
-  } catch (const fusion::InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no fusion::InputError was thrown";
-  return {};
-}
+using fusiontest::inputErrorMessage;
 
 TEST(TimeGrid, WholeNanosecondSteps) {
   std::vector<std::int64_t> want;

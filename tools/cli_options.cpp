@@ -1,0 +1,38 @@
+// Options that more than one subcommand declares (tools/commands.h).
+#include <string>
+#include <vector>
+
+#include "dq/pose_interpolator.h"
+#include "tools/commands.h"
+
+namespace dqpose::tools {
+
+std::vector<std::string> interpolationMethodNames() {
+  std::vector<std::string> names;
+  for (dq::InterpolationMethod m : dq::kInterpolationMethods) names.emplace_back(dq::interpolationMethodName(m));
+  return names;
+}
+
+void addBsplineOptions(CLI::App& cmd, int* order, std::string* coupling) {
+  cmd.add_option("--order", *order, "bspline: spline order K in [2, 8] (C^(K-2))")
+      ->check(CLI::Range(2, 8))
+      ->type_name("K")
+      ->capture_default_str();
+  cmd.add_option("--coupling", *coupling, "bspline: split (R3 x SO3) or dq (dual-quaternion spline)")
+      ->check(CLI::IsMember({"split", "dq"}))
+      ->type_name("MODE")
+      ->capture_default_str();
+}
+
+dq::PoseInterpolatorOptions curveOptions(const CLI::App& cmd, const std::string& method, int order,
+                                         const std::string& coupling) {
+  dq::PoseInterpolatorOptions curve;
+  curve.method = dq::parseInterpolationMethod(method).value();  // checked by IsMember
+  if (curve.method != dq::InterpolationMethod::kBSpline && (cmd.count("--order") > 0 || cmd.count("--coupling") > 0))
+    throw CLI::ValidationError("--order and --coupling apply to --method bspline only");
+  curve.order = order;
+  curve.coupling = dq::parsePoseCoupling(coupling).value();  // checked by IsMember
+  return curve;
+}
+
+}  // namespace dqpose::tools
