@@ -46,10 +46,11 @@
 #include "dq/quaternion.h"
 #include "fusion/fit.h"
 #include "fusion/pose_log.h"
+#include "support/test_paths.h"
 
 namespace {
 
-const std::string kData = std::string(DQPOSE_SOURCE_DIR) + "/tests/data/mocap2gt/real/";
+const std::string kData = dqpose_test::sourceDir() + "/tests/data/mocap2gt/real/";
 // mocap2gt_calib.yaml (verbatim values)
 const Eigen::Vector3d kPMI(-0.007117477, 0.044528666, -0.048920956);
 const Eigen::Quaterniond kQMI = dq::quatFromXyzw(0.579779597, -0.415983546, 0.445214733, -0.540922499).normalized();

@@ -19,6 +19,7 @@
 #include "fusion/eval.h"
 #include "fusion/interp.h"
 #include "fusion/pose_log.h"
+#include "support/test_paths.h"
 
 namespace {
 
@@ -39,7 +40,7 @@ dq::PoseInterpolatorOptions options(dq::InterpolationMethod m, int order = 4,
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string path = std::string(DQPOSE_SOURCE_DIR) + "/tests/data/mocap2gt/real/mocap_data.txt";
+  std::string path = dqpose_test::sourceDir() + "/tests/data/mocap2gt/real/mocap_data.txt";
   int step = 10;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];

@@ -46,6 +46,7 @@
 #include "render/mesh_loader.h"
 #include "render/renderer.h"
 #include "render/sequence.h"
+#include "support/test_paths.h"
 
 extern char** environ;
 
@@ -56,7 +57,7 @@ constexpr int kHeight = 480;
 constexpr int kSequenceFrames = 60;
 constexpr double kFps = 30.0;
 
-const std::string kSpot = std::string(DQPOSE_SOURCE_DIR) + "/tests/data/meshes/spot.obj";
+const std::string kSpot = dqpose_test::sourceDir() + "/tests/data/meshes/spot.obj";
 const std::string kBunny = "/usr/share/glmark2/models/bunny.obj";
 
 std::string meshPath(int which) { return which == 0 ? kSpot : kBunny; }

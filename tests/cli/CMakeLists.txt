@@ -1,4 +1,4 @@
-# Command-line tests run the real dqpose binary (DQPOSE_BINARY) as a child process.
+# Command-line tests run the real dqpose binary (dqpose_test::dqposeBinary()) as a child process.
 set(_dir ${CMAKE_CURRENT_SOURCE_DIR})
 file(GLOB _src CONFIGURE_DEPENDS ${_dir}/*.cpp)
 if(_src)

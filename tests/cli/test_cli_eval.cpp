@@ -13,13 +13,14 @@
 #include "fusion/text_scan.h"
 #include "support/quat_testing.h"
 #include "support/run_binary.h"
+#include "support/test_paths.h"
 
 namespace {
 
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
-const std::string kData = DQPOSE_TEST_DATA_DIR;
+const std::string kData = dqpose_test::testDataDir();
 const std::string kMocap = kData + "/mocap2gt/real/mocap_data.txt";
 constexpr std::size_t kMocapRows = 22562;  // 300 Hz, 75.2 s
 

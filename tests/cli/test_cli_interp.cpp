@@ -15,13 +15,14 @@
 #include "fusion/interp.h"
 #include "fusion/pose_log.h"
 #include "support/run_binary.h"
+#include "support/test_paths.h"
 
 namespace {
 
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
-const std::string kMocap = std::string(DQPOSE_TEST_DATA_DIR) + "/mocap2gt/real/mocap_data.txt";
+const std::string kMocap = dqpose_test::testDataDir() + "/mocap2gt/real/mocap_data.txt";
 
 /// 3 s of the real mocap thinned to 30 Hz (keys), the same with every other sign flipped
 /// (written as TUM), and the 300 Hz rows in between as a EuRoC CSV (the query file).

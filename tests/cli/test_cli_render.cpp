@@ -12,13 +12,14 @@
 #include <vector>
 
 #include "support/run_binary.h"
+#include "support/test_paths.h"
 
 namespace {
 
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
-const std::string kMesh = std::string(DQPOSE_TEST_DATA_DIR) + "/meshes/spot.obj";
+const std::string kMesh = dqpose_test::testDataDir() + "/meshes/spot.obj";
 
 std::string readBytes(const std::string& path) {
   std::ifstream f(path, std::ios::binary);

@@ -25,6 +25,7 @@
 #include "support/numdiff.h"
 #include "support/quat_testing.h"
 #include "support/run_binary.h"
+#include "support/test_paths.h"
 
 namespace {
 
@@ -419,7 +420,7 @@ TEST(DqFit, RecoversSyntheticScrewMotionBiasesAndGravityFromExactPosesAndImu) {
 
 // ------------------------------------------------------------------------- real data
 
-const std::string kReal = std::string(DQPOSE_TEST_DATA_DIR) + "/mocap2gt/real/";
+const std::string kReal = dqpose_test::testDataDir() + "/mocap2gt/real/";
 
 /// Rows of the 300 Hz mocap in [t0, t1] s: every 10th (30 Hz) as input, the rest held out.
 struct RealSlice {

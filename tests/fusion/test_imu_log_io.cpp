@@ -7,13 +7,14 @@
 #include "fusion/pose_log.h"
 #include "support/run_binary.h"
 #include "fusion/input_error_testing.h"
+#include "support/test_paths.h"
 
 namespace {
 
 using fusion::ImuLog;
 using fusion::InputError;
 
-const std::string kData = DQPOSE_TEST_DATA_DIR;
+const std::string kData = dqpose_test::testDataDir();
 
 using fusiontest::inputErrorMessage;
 

@@ -22,6 +22,7 @@
 #include "support/quat_testing.h"
 #include "support/run_binary.h"
 #include "fusion/input_error_testing.h"
+#include "support/test_paths.h"
 
 namespace {
 
@@ -31,7 +32,7 @@ using fusion::PoseLog;
 using ::testing::HasSubstr;
 
 constexpr std::int64_t kEpoch = 1403636580838555648;  // epoch ns: no precision may be lost
-const std::string kMocap = std::string(DQPOSE_TEST_DATA_DIR) + "/mocap2gt/real/mocap_data.txt";
+const std::string kMocap = dqpose_test::testDataDir() + "/mocap2gt/real/mocap_data.txt";
 
 using fusiontest::inputErrorMessage;
 

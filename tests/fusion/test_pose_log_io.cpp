@@ -20,6 +20,7 @@
 #include "support/quat_testing.h"
 #include "support/run_binary.h"
 #include "fusion/input_error_testing.h"
+#include "support/test_paths.h"
 
 namespace {
 
@@ -29,7 +30,7 @@ using fusion::PoseLog;
 using fusion::text::NumberStatus;
 using ::testing::HasSubstr;
 
-const std::string kData = DQPOSE_TEST_DATA_DIR;
+const std::string kData = dqpose_test::testDataDir();
 const std::string kMocap = kData + "/mocap2gt/real/mocap_data.txt";
 constexpr std::int64_t kMax = std::numeric_limits<std::int64_t>::max();
 constexpr std::int64_t kMin = std::numeric_limits<std::int64_t>::min();

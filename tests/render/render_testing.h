@@ -17,10 +17,11 @@
 #include "render/scene.h"
 #include "render/timeline.h"
 #include "support/run_binary.h"
+#include "support/test_paths.h"
 
 namespace rtest {
 
-inline std::string dataDir() { return DQPOSE_TEST_DATA_DIR; }
+inline std::string dataDir() { return dqpose_test::testDataDir(); }
 inline std::string spotPath() { return dataDir() + "/meshes/spot.obj"; }
 
 /// Axis-aligned box [-h, h] (12 triangles, outward winding), body frame.

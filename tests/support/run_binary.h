@@ -1,4 +1,4 @@
-// Runs a program (by default the dqpose binary under test, DQPOSE_BINARY) as a child
+// Runs a program (by default the dqpose binary under test, dqpose_test::dqposeBinary()) as a child
 // process and captures its exit code, stdout and stderr. Used by every command-line test.
 //
 //   const dqtest::RunResult r = dqtest::runDqpose({"eval", "--ref", a, "--est", b, "--json"});
@@ -29,6 +29,7 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include "support/test_paths.h"
 
 extern char** environ;
 
@@ -128,10 +129,10 @@ inline RunResult runBinary(const std::string& program, const std::vector<std::st
   return result;
 }
 
-/// Runs the dqpose binary under test (the DQPOSE_BINARY compile definition).
+/// Runs the dqpose binary under test (dqpose_test::dqposeBinary()).
 inline RunResult runDqpose(const std::vector<std::string>& args,
                            std::chrono::milliseconds timeout = std::chrono::seconds(120)) {
-  return runBinary(DQPOSE_BINARY, args, timeout);
+  return runBinary(dqpose_test::dqposeBinary(), args, timeout);
 }
 
 /// A fresh temporary folder, removed recursively on destruction.
