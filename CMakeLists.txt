@@ -9,6 +9,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -70,6 +71,11 @@ add_subdirectory(dq)
 add_subdirectory(fusion)
 add_subdirectory(render)
 add_subdirectory(tools)
+
+# dqpose --version (version, git commit at configure time) and the install rules / package.
+include(cmake/DqposeBuildInfo.cmake)
+target_include_directories(dqpose PRIVATE ${DQPOSE_GENERATED_INCLUDE_DIR})
+include(cmake/DqposeInstall.cmake)
 
 if(DQPOSE_TESTS)
   enable_testing()

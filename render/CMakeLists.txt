@@ -3,8 +3,10 @@
 # OpenImageIO is reached only through the module libdqpose_oiio.so (render/oiio_plugin),
 # loaded with dlopen on first use: Debian's OpenImageIO drags in ~260 shared libraries that
 # cost any process linking it ~0.3 s at start-up (see render/image_writer_plugin.h).
+# The library is shared so that the plugin can be found next to it wherever it is installed
+# (image_output.cpp asks dladdr where the library is; cmake/DqposeInstall.cmake).
 file(GLOB DQPOSE_RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(dqpose_render STATIC ${DQPOSE_RENDER_SOURCES})
+add_library(dqpose_render SHARED ${DQPOSE_RENDER_SOURCES})
 add_library(dqpose::render ALIAS dqpose_render)
 target_link_libraries(dqpose_render PUBLIC dqpose::dq embree
                       PRIVATE assimp::assimp TBB::tbb ${CMAKE_DL_LIBS} dqpose::warnings dqpose::options)
@@ -16,4 +18,3 @@ set_target_properties(dqpose_render_oiio PROPERTIES OUTPUT_NAME dqpose_oiio
                       LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin
                       CXX_VISIBILITY_PRESET hidden)
 add_dependencies(dqpose_render dqpose_render_oiio)
-target_compile_definitions(dqpose_render PRIVATE DQPOSE_OIIO_PLUGIN_PATH="$<TARGET_FILE:dqpose_render_oiio>")

@@ -57,26 +57,60 @@ Eigen::Vector3f linearBackground(const OutputOptions& options) {
 /// The loaded writer plugin, or why it could not be loaded.
 struct WriterPlugin {
   DqposeWriteImageFn write = nullptr;
+  DqposeImageLibraryVersionFn library_version = nullptr;  ///< null for an older plugin
+  std::string path;
   std::string error;
 };
 
-std::string executableFolder() {
+// Where the plugin is, relative to a folder that holds dqpose code (CMake passes the install
+// layout's relative paths; the defaults are those of the default layout).
+#ifndef DQPOSE_PLUGIN_FROM_LIBDIR
+#define DQPOSE_PLUGIN_FROM_LIBDIR "dqpose"
+#endif
+#ifndef DQPOSE_PLUGIN_FROM_BINDIR
+#define DQPOSE_PLUGIN_FROM_BINDIR "../lib/dqpose"
+#endif
+constexpr const char* kPluginName = "libdqpose_oiio.so";
+
+/// The folders that hold this code: the object it is in (libdqpose_render.so, or the program it
+/// is linked into; dladdr) and the running executable (/proc/self/exe); no duplicates.
+std::vector<std::filesystem::path> codeFolders() {
+  std::vector<std::filesystem::path> folders;
+  auto add = [&](const std::filesystem::path& file) {
+    std::error_code ec;
+    const std::filesystem::path folder = std::filesystem::weakly_canonical(file, ec).parent_path();
+    if (ec || folder.empty()) return;
+    if (std::find(folders.begin(), folders.end(), folder) == folders.end()) folders.push_back(folder);
+  };
+  Dl_info info{};
+  if (::dladdr(reinterpret_cast<const void*>(&codeFolders), &info) != 0 && info.dli_fname && *info.dli_fname) {
+    add(info.dli_fname);
+  }
   std::error_code ec;
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string() : exe.parent_path().string();
+  if (!ec) add(exe);
+  return folders;
+}
+
+/// Candidate plugin files in search order: $DQPOSE_OIIO_PLUGIN, then in each code folder F:
+/// F/libdqpose_oiio.so (the build tree: next to the executables), F/<libdir-relative>/ (an
+/// installed libdqpose_render.so in <prefix>/lib), F/<bindir-relative>/ (an installed program
+/// in <prefix>/bin). Never a path of the build tree compiled in: an installed copy must not
+/// depend on the build folder still being there.
+std::vector<std::string> pluginCandidates() {
+  std::vector<std::string> candidates;
+  if (const char* env = std::getenv("DQPOSE_OIIO_PLUGIN"); env && *env) candidates.emplace_back(env);
+  for (const std::filesystem::path& folder : codeFolders()) {
+    for (const char* relative : {".", DQPOSE_PLUGIN_FROM_LIBDIR, DQPOSE_PLUGIN_FROM_BINDIR}) {
+      const std::string path = (folder / relative / kPluginName).lexically_normal().string();
+      if (std::find(candidates.begin(), candidates.end(), path) == candidates.end()) candidates.push_back(path);
+    }
+  }
+  return candidates;
 }
 
 WriterPlugin loadPlugin() {
-  std::vector<std::string> candidates;
-  if (const char* env = std::getenv("DQPOSE_OIIO_PLUGIN")) candidates.emplace_back(env);
-  const std::string folder = executableFolder();
-  if (!folder.empty()) {
-    candidates.push_back(folder + "/libdqpose_oiio.so");
-    candidates.push_back(folder + "/../lib/dqpose/libdqpose_oiio.so");
-  }
-#ifdef DQPOSE_OIIO_PLUGIN_PATH
-  candidates.emplace_back(DQPOSE_OIIO_PLUGIN_PATH);  // the build tree
-#endif
+  const std::vector<std::string> candidates = pluginCandidates();
   WriterPlugin plugin;
   for (const std::string& path : candidates) {
     std::error_code ec;
@@ -89,10 +123,20 @@ WriterPlugin loadPlugin() {
       continue;
     }
     plugin.write = reinterpret_cast<DqposeWriteImageFn>(::dlsym(handle, DQPOSE_WRITE_IMAGE_SYMBOL));
-    if (plugin.write) return plugin;
+    if (plugin.write) {
+      plugin.library_version =
+          reinterpret_cast<DqposeImageLibraryVersionFn>(::dlsym(handle, DQPOSE_IMAGE_LIBRARY_VERSION_SYMBOL));
+      plugin.path = path;
+      plugin.error.clear();
+      return plugin;
+    }
     plugin.error = path + ": no " DQPOSE_WRITE_IMAGE_SYMBOL;
   }
-  if (plugin.error.empty()) plugin.error = "libdqpose_oiio.so not found next to the executable (set DQPOSE_OIIO_PLUGIN)";
+  if (plugin.error.empty()) {
+    std::string looked;
+    for (const std::string& path : candidates) looked += (looked.empty() ? "" : ", ") + path;
+    plugin.error = std::string(kPluginName) + " not found (looked for " + looked + "; set DQPOSE_OIIO_PLUGIN to its path)";
+  }
   return plugin;
 }
 
@@ -174,6 +218,15 @@ void PixelBuffer::resize(std::size_t bytes) {
 void preloadImageWriter() { writerPlugin(); }
 
 bool imageWriterReady() { return g_writer_ready.load(std::memory_order_acquire); }
+
+ImageWriterInfo imageWriterInfo() {
+  const WriterPlugin& plugin = writerPlugin();
+  ImageWriterInfo info;
+  info.path = plugin.path;
+  info.error = plugin.error;
+  if (plugin.library_version) info.library_version = plugin.library_version();
+  return info;
+}
 
 ImageFileFormat imageFormatFromPath(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();

@@ -55,6 +55,16 @@ void preloadImageWriter();
 /// True once the writer plugin is loaded (or failed to load); never blocks.
 bool imageWriterReady();
 
+/// The writer plugin as loaded (loading it now if it is not yet, see preloadImageWriter): the
+/// file it came from and the OpenImageIO version it runs with, or why it could not be loaded
+/// (`error`; then path is empty).
+struct ImageWriterInfo {
+  std::string path;
+  int library_version = 0;  ///< 10000 major + 100 minor + patch (20407: 2.4.7); 0: not known
+  std::string error;
+};
+ImageWriterInfo imageWriterInfo();
+
 /// Writes `image` to `path` (format from the extension) through a temporary file in the same
 /// folder and a rename. Throws InputError on an unknown extension, RenderError on I/O failure
 /// (no file is left behind).

@@ -1,5 +1,7 @@
 // The C interface between the render library and its OpenImageIO writer plugin
-// (render/oiio_plugin, built as the module libdqpose_oiio.so next to the executables).
+// (render/oiio_plugin, built as the module libdqpose_oiio.so next to the executables in the
+// build tree and installed as <prefix>/lib/dqpose/libdqpose_oiio.so; render/image_output.cpp
+// says where it is looked for).
 //
 // Why a plugin: Debian's OpenImageIO pulls in ~260 shared libraries, whose loading costs every
 // process ~0.3 s of one core before main() even runs (measured: 0.25 s user + 0.1 s system for
@@ -36,6 +38,12 @@ typedef struct DqposeWriteJob {
 typedef int (*DqposeWriteImageFn)(const DqposeWriteJob* job, char* error, size_t error_size);
 
 #define DQPOSE_WRITE_IMAGE_SYMBOL "dqpose_write_image_v1"
+
+/// The OpenImageIO version the plugin runs with: 10000 * major + 100 * minor + patch
+/// (OIIO::openimageio_version()), for `dqpose --version`.
+typedef int (*DqposeImageLibraryVersionFn)(void);
+
+#define DQPOSE_IMAGE_LIBRARY_VERSION_SYMBOL "dqpose_image_library_version_v1"
 
 #ifdef __cplusplus
 }

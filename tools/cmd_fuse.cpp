@@ -121,8 +121,7 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
       else if (it == "gravity") options.estimate_gravity = true;
       else if (it == "imu-intrinsics") options.estimate_intrinsics = true;
       else if (it == "time-offset" || it == "extrinsic")
-        throw fusion::InputError("--estimate " + it + ": not supported yet (estimating the " + it +
-                                 " is the next issue); pass its value with --" + it);
+        throw fusion::InputError("--estimate " + it + ": not supported yet; pass its value with --" + it);
       else if (it != "none" && !it.empty())
         throw CLI::ValidationError("--estimate: unknown item '" + it +
                                    "' (biases, gravity, imu-intrinsics, time-offset, extrinsic)");
@@ -213,7 +212,7 @@ void addFuseCommand(CLI::App& app) {
                   "knot spacing [s]; default: with IMU 10 ms (>= 4 IMU periods), without IMU the pose period "
                   "clamped to [2.5, 50] ms")
       ->check(CLI::PositiveNumber)
-      ->type_name("S");
+      ->type_name("SECONDS");
   cmd->add_option("--order", args->order, "spline order K (C^(K-2))")->check(CLI::Range(3, 6))->type_name("K")->capture_default_str();
   cmd->add_option("--coupling", args->coupling, "split (R3 x SO3) or dq (coupled dual-quaternion spline)")
       ->check(CLI::IsMember({"split", "dq"}))
@@ -229,11 +228,12 @@ void addFuseCommand(CLI::App& app) {
       ->check(CLI::IsMember({"banded", "ceres"}))
       ->type_name("SOLVER")
       ->capture_default_str();
-  cmd->add_option("--extrinsic", args->extrinsic, "marker_T_imu (IMU frame in the first stream's body frame)")
+  cmd->add_option("--extrinsic", args->extrinsic,
+                  "marker_T_imu: position [m], quaternion x,y,z,w (the IMU frame in the first stream's body frame)")
       ->type_name("px,py,pz,qx,qy,qz,qw");
-  cmd->add_option("--time-offset", args->time_offset, "t_imu = t_pose + S [s] (exact decimal)")->type_name("S");
+  cmd->add_option("--time-offset", args->time_offset, "t_imu = t_pose + S [s] (exact decimal)")->type_name("SECONDS");
   cmd->add_option("--estimate", args->estimate, "what to estimate: any of biases,gravity,imu-intrinsics (scale-misalignment M_g, M_a) or none "
-                  "(time-offset, extrinsic: next issue)")
+                  "(the time offset and the extrinsic are not estimated yet: give --time-offset, --extrinsic)")
       ->type_name("LIST")
       ->capture_default_str();
   cmd->add_option("--smoothness", args->smoothness,

@@ -84,7 +84,7 @@ CLI::Validator numbersValidator(std::size_t count, const std::string& shape) {
         if (!numberList(value, count)) return "expected " + shape + " (" + std::to_string(count) + " numbers), got '" + value + "'";
         return {};
       },
-      shape);
+      "");  // no validator name: the option's type_name already says the shape
 }
 
 bool parseSize(const std::string& text, int& w, int& h) {
@@ -139,7 +139,7 @@ CLI::Validator secondsValidator() {
         }
         return {};
       },
-      "T");
+      "");
 }
 
 /// world_T_body(t_s) of the trajectory, interpolated by the project's dispatcher
@@ -246,6 +246,7 @@ void addRenderCommand(CLI::App& app) {
       ->type_name("FILE");
   cmd->add_option("--trajectory-format", args->format, "format of --trajectory: auto, tum, euroc")
       ->check(CLI::IsMember({"auto", "tum", "euroc"}))
+      ->type_name("FORMAT")
       ->capture_default_str();
   CLI::Option_group* body = cmd->add_option_group("body", "what moves (exactly one)");
   body->add_option("--mesh", args->mesh, "triangle mesh (OBJ, PLY, STL, glTF2, FBX, Collada ... via assimp)")
@@ -254,13 +255,14 @@ void addRenderCommand(CLI::App& app) {
       body->add_option("--points", args->points, "point cloud: PLY with vertices only, XYZ text, or any model's vertices")
           ->type_name("FILE");
   body->require_option(1);
-  cmd->add_option("--point-radius", args->point_radius, "sphere radius of each point (default: half the point spacing)")
+  cmd->add_option("--point-radius", args->point_radius, "sphere radius of each point [m, after --scale] (default: half the point spacing)")
       ->check(CLI::PositiveNumber)
       ->needs(points)
       ->type_name("R");
 
-  cmd->add_option("--scale", args->scale, "uniform scale of the model about the body origin (e.g. 0.001 for mm)")
+  cmd->add_option("--scale", args->scale, "uniform scale of the model about the body origin: metres per model unit (e.g. 0.001 for mm)")
       ->check(CLI::PositiveNumber)
+      ->type_name("S")
       ->capture_default_str();
   cmd->add_option("--size", args->size, "image size in pixels")
       ->required()
@@ -270,27 +272,36 @@ void addRenderCommand(CLI::App& app) {
             int w = 0, h = 0;
             return parseSize(v, w, h) ? std::string() : "expected WxH with 1..16384 per side, got '" + v + "'";
           },
-          "WxH"));
+          ""));
   CLI::Option_group* intr = cmd->add_option_group("intrinsics", "pinhole intrinsics (exactly one)");
-  intr->add_option("--intrinsics", args->intrinsics, "pinhole fx,fy,cx,cy in pixels (OpenCV)")
+  intr->add_option("--intrinsics", args->intrinsics, "pinhole fx,fy,cx,cy [px] (OpenCV)")
+      ->type_name("fx,fy,cx,cy")
       ->check(numbersValidator(4, "fx,fy,cx,cy"));
   intr->add_option("--fov", args->fov_deg, "vertical field of view [deg] (fx = fy, principal point at the centre)")
       ->check(CLI::Range(1e-6, 179.999))
       ->type_name("DEG");
   intr->require_option(1);
   CLI::Option_group* pose = cmd->add_option_group("camera", "camera pose (exactly one)");
-  pose->add_option("--camera", args->camera, "world_T_camera, OpenCV axes (x right, y down, z forward)")
+  pose->add_option("--camera", args->camera,
+                   "world_T_camera: position [m], quaternion x,y,z,w; OpenCV axes (x right, y down, z forward)")
+      ->type_name("px,py,pz,qx,qy,qz,qw")
       ->check(numbersValidator(7, "px,py,pz,qx,qy,qz,qw"));
-  pose->add_option("--look-at", args->look_at, "camera at EYE looking at TARGET, UP pointing up in the image")
+  pose->add_option("--look-at", args->look_at, "camera at EYE [m] looking at TARGET [m], UP pointing up in the image")
+      ->type_name("ex,ey,ez,tx,ty,tz,ux,uy,uz")
       ->check(numbersValidator(9, "ex,ey,ez,tx,ty,tz,ux,uy,uz"));
   pose->require_option(1);
 
-  cmd->add_option("--fps", args->fps, "frames per second: t_k = start + k / fps")
+  cmd->add_option("--fps", args->fps, "frames per second [Hz]: t_k = start + k / fps")
       ->check(CLI::Range(1e-6, 1e6))
+      ->type_name("HZ")
       ->capture_default_str();
-  cmd->add_option("--start", args->start, "time of frame 0, in the log's time unit (default: first pose)")
+  cmd->add_option("--start", args->start,
+                  "time of frame 0 [s] on the trajectory's clock (EuRoC ns timestamps count as t / 1e9 s; "
+                  "default: first pose)")
+      ->type_name("SECONDS")
       ->check(secondsValidator());
-  cmd->add_option("--end", args->end, "last time shown, in the log's time unit (default: last pose)")
+  cmd->add_option("--end", args->end, "last time shown [s] on the trajectory's clock (default: last pose)")
+      ->type_name("SECONDS")
       ->check(secondsValidator());
   cmd->add_option("--frames", args->frames, "render only frames FIRST..LAST (inclusive; same numbering)")
       ->type_name("FIRST:LAST")
@@ -299,37 +310,42 @@ void addRenderCommand(CLI::App& app) {
             std::int64_t a = 0, b = 0;
             return parseFrames(v, a, b) ? std::string() : "expected FIRST:LAST, FIRST: or K (frame numbers >= 0), got '" + v + "'";
           },
-          "FIRST:LAST"));
+          ""));
   cmd->add_option("--spp", args->spp, "samples per pixel (1: one ray through the pixel centre)")
       ->check(CLI::Range(1, render::kMaxSpp))
+      ->type_name("N")
       ->capture_default_str();
-  cmd->add_option("--motion-blur", args->shutter, "shutter open time as a fraction of the frame interval, centred on t_k")
+  cmd->add_option("--motion-blur", args->shutter, "shutter open time as a fraction of the frame interval 1/fps (no unit), centred on t_k")
       ->check(CLI::Range(0.0, 100.0))
       ->type_name("SHUTTER");
   cmd->add_option("--motion-keys", args->motion_keys, "poses sampled inside the shutter (0: automatic, 3..129)")
-      ->check(CLI::Range(0, render::kMaxMotionKeys));
+      ->check(CLI::Range(0, render::kMaxMotionKeys))
+      ->type_name("N");
   cmd->add_flag("--draw-trajectory", args->draw_trajectory, "draw the path of the body origin (travelled part highlighted)");
-  cmd->add_option("--path-radius", args->path_radius, "tube radius of the drawn path (default: 2 % of the body size)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--ghosts", args->ghosts, "earlier poses drawn faded")->check(CLI::Range(0, render::kMaxGhosts));
-  cmd->add_option("--ghost-spacing", args->ghost_spacing, "seconds between ghosts (default: 4 frame intervals)")
-      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--path-radius", args->path_radius, "tube radius of the drawn path [m] (default: 2 % of the body size)")
+      ->check(CLI::NonNegativeNumber)
+      ->type_name("M");
+  cmd->add_option("--ghosts", args->ghosts, "earlier poses drawn faded")->check(CLI::Range(0, render::kMaxGhosts))->type_name("N");
+  cmd->add_option("--ghost-spacing", args->ghost_spacing, "time between ghosts [s] (default: 4 frame intervals)")
+      ->check(CLI::NonNegativeNumber)
+      ->type_name("SECONDS");
   cmd->add_flag("--shadows", args->shadows, "hard shadows of the key light");
-  cmd->add_option("--ao", args->ao, "ambient-occlusion rays per sample")->check(CLI::Range(0, render::kMaxAoSamples));
+  cmd->add_option("--ao", args->ao, "ambient-occlusion rays per sample")->check(CLI::Range(0, render::kMaxAoSamples))->type_name("N");
   cmd->add_option("--background", args->background, "colour behind the body (sRGB 0..1) or 'transparent'; alpha stays coverage")
       ->type_name("R,G,B")
       ->check(CLI::Validator(
           [](std::string& v) -> std::string {
             return v == "transparent" || parseColor(v) ? std::string() : "expected R,G,B in 0..1 or 'transparent'";
           },
-          "R,G,B"))
+          ""))
       ->capture_default_str();
   cmd->add_option("--color", args->color, "body colour (sRGB 0..1) when the model has no vertex colours")
       ->type_name("R,G,B")
       ->check(CLI::Validator(
-          [](std::string& v) -> std::string { return parseColor(v) ? std::string() : "expected R,G,B in 0..1"; }, "R,G,B"));
+          [](std::string& v) -> std::string { return parseColor(v) ? std::string() : "expected R,G,B in 0..1"; }, ""));
   cmd->add_option("--threads", args->threads, "render threads (0: all cores); never changes a pixel")
-      ->check(CLI::Range(0, 1024));
+      ->check(CLI::Range(0, 1024))
+      ->type_name("N");
   const std::vector<std::string> methods = interpolationMethodNames();
   cmd->add_option("--method", args->method,
                   "interpolation between poses: nlerp, slerp, sclerp, dlb, squad, bezier or bspline "
@@ -351,7 +367,7 @@ void addRenderCommand(CLI::App& app) {
             }
             return {};
           },
-          "PATTERN"));
+          ""));
   cmd->add_flag("-q,--quiet", args->quiet, "no progress or warnings on stderr");
   cmd->callback([cmd, args] { runRender(*cmd, *args); });
 }

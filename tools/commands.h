@@ -15,6 +15,10 @@ void addInterpCommand(CLI::App& app);
 void addEvalCommand(CLI::App& app);
 void addFuseCommand(CLI::App& app);
 void addRenderCommand(CLI::App& app);
+void addPlotCommand(CLI::App& app);
+
+/// The text of `dqpose --version` (tools/version.cpp): several lines, ends with '\n'.
+std::string versionText();
 
 // Options shared by subcommands (tools/cli_options.cpp).
 /// The --method names, dq::kInterpolationMethods in order.

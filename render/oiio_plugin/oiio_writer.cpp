@@ -44,3 +44,7 @@ extern "C" __attribute__((visibility("default"))) int dqpose_write_image_v1(cons
     return fail(error, error_size, "unknown error in the image writer");
   }
 }
+
+extern "C" __attribute__((visibility("default"))) int dqpose_image_library_version_v1(void) {
+  return OIIO::openimageio_version();
+}
