@@ -70,7 +70,9 @@ endif()
 add_subdirectory(dq)
 add_subdirectory(fusion)
 add_subdirectory(render)
+add_subdirectory(render/plot)
 add_subdirectory(tools)
+target_link_libraries(dqpose PRIVATE dqpose::plot)
 
 # dqpose --version (version, git commit at configure time) and the install rules / package.
 include(cmake/DqposeBuildInfo.cmake)

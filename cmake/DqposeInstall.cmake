@@ -18,7 +18,7 @@ include(CMakePackageConfigHelpers)
 
 # The libraries of the package, each exported as dqpose::<name without "dqpose_">. Adding a
 # library (e.g. fusion/io's dqpose_io) is one entry here; its headers come with their folder.
-set(DQPOSE_EXPORTED_LIBRARIES dqpose_dq dqpose_fusion dqpose_render)
+set(DQPOSE_EXPORTED_LIBRARIES dqpose_dq dqpose_fusion dqpose_render dqpose_plot)
 # Folders whose headers are installed (every *.h below them, sub-folders included).
 set(DQPOSE_INSTALLED_HEADER_DIRS dq fusion render)
 

@@ -12,6 +12,7 @@
 
 #include "fusion/pose_log.h"
 #include "fusion/text_scan.h"
+#include "fusion/write_file.h"
 
 namespace fusion {
 namespace {
@@ -117,6 +118,12 @@ std::string formatTum(const PoseLog& log) {
   out.reserve(out.size() + log.size() * 128);
   for (std::size_t i = 0; i < log.size(); ++i) appendRow(out, log.t_ns[i], log.rotation[i], log.position[i]);
   return out;
+}
+
+void writeTextFile(const std::string& path, std::string_view text) {
+  TempFile file(path);
+  file.write(text);
+  file.commit();
 }
 
 void writeTum(const std::string& path, const PoseLog& log) {

@@ -3,6 +3,7 @@
 #include <vector>
 
 #include "dq/pose_interpolator.h"
+#include "fusion/text_scan.h"
 #include "tools/commands.h"
 
 namespace dqpose::tools {
@@ -33,6 +34,26 @@ dq::PoseInterpolatorOptions curveOptions(const CLI::App& cmd, const std::string&
   curve.order = order;
   curve.coupling = dq::parsePoseCoupling(coupling).value();  // checked by IsMember
   return curve;
+}
+
+CLI::Validator secondsValidator(SecondsRange range) {
+  return CLI::Validator(
+      [range](std::string& value) -> std::string {
+        std::int64_t t_ns = 0;
+        if (fusion::text::parseSecondsToNs(value, t_ns) != fusion::text::NumberStatus::kOk) {
+          return "'" + value + "' is not a number of seconds";
+        }
+        if (range == SecondsRange::kNonNegative && t_ns < 0) return "must be >= 0 seconds, got " + value;
+        if (range == SecondsRange::kPositive && t_ns <= 0) return "must be > 0 seconds, got " + value;
+        return {};
+      },
+      "");
+}
+
+std::int64_t secondsToNs(const std::string& seconds) {
+  std::int64_t t_ns = 0;
+  fusion::text::parseSecondsToNs(seconds, t_ns);  // checked by secondsValidator
+  return t_ns;
 }
 
 }  // namespace dqpose::tools

@@ -1,6 +1,6 @@
 // dqpose eval --ref FILE --est FILE [--align none|se3|sim3] [--max-dt S] [--delta S] [--json]
-//             [--ref-format F] [--est-format F] [--ref-times FILE] [--est-times FILE]
-//             [--ref-rate HZ] [--est-rate HZ]
+//             [--errors FILE.csv] [--ref-format F] [--est-format F] [--ref-times FILE]
+//             [--est-times FILE] [--ref-rate HZ] [--est-rate HZ]
 //
 // Absolute pose error (APE) and relative pose error (RPE, over --delta seconds) of an
 // estimate against a reference, on timestamps matched within --max-dt seconds; definitions
@@ -18,13 +18,16 @@
 //   ape                {translation_m: STATS, rotation_deg: STATS}
 //   rpe                {delta_s, all_pairs, pairs, translation_m: STATS, rotation_deg: STATS}
 //   STATS              {count, rmse, mean, median, std, min, max, sse}
+//
+// --errors FILE.csv writes the per-pose errors (one row per matched pose; columns in
+// fusion/pose_errors.h), atomically, before the statistics are printed.
 #include <cstdio>
 #include <memory>
 #include <string>
 
 #include "fusion/eval.h"
+#include "fusion/pose_errors.h"
 #include "fusion/pose_log.h"
-#include "fusion/text_scan.h"
 #include "tools/commands.h"
 
 namespace dqpose::tools {
@@ -36,32 +39,11 @@ struct EvalArgs {
   std::string max_dt = "0.001";
   std::string delta = "1";
   bool json = false;
+  std::string errors;
   std::string ref_format = "auto", est_format = "auto";
   std::string ref_times, est_times;
   double ref_rate = 0.0, est_rate = 0.0;
 };
-
-/// A duration in seconds, parsed exactly into ns; `positive` refuses 0.
-CLI::Validator secondsValidator(bool positive) {
-  return CLI::Validator(
-      [positive](std::string& value) -> std::string {
-        std::int64_t t_ns = 0;
-        if (fusion::text::parseSecondsToNs(value, t_ns) != fusion::text::NumberStatus::kOk) {
-          return "'" + value + "' is not a number of seconds";
-        }
-        if (t_ns < 0 || (positive && t_ns == 0)) {
-          return std::string("must be ") + (positive ? "> 0" : ">= 0") + " seconds, got " + value;
-        }
-        return {};
-      },
-      "");
-}
-
-std::int64_t toNs(const std::string& seconds) {
-  std::int64_t t_ns = 0;
-  fusion::text::parseSecondsToNs(seconds, t_ns);  // checked by secondsValidator
-  return t_ns;
-}
 
 fusion::PoseReadOptions readOptions(const std::string& format, const std::string& times, double rate) {
   fusion::PoseReadOptions options;
@@ -76,9 +58,10 @@ void runEval(const EvalArgs& args) {
   const fusion::PoseLog est = fusion::readPoseLog(args.est, readOptions(args.est_format, args.est_times, args.est_rate));
   fusion::EvalOptions options;
   options.alignment = fusion::parseAlignment(args.align).value_or(fusion::Alignment::kNone);
-  options.max_dt_ns = toNs(args.max_dt);
-  options.rpe_delta_ns = toNs(args.delta);
+  options.max_dt_ns = secondsToNs(args.max_dt);
+  options.rpe_delta_ns = secondsToNs(args.delta);
   const fusion::EvalResult result = fusion::evaluate(ref, est, options);
+  if (!args.errors.empty()) fusion::writePoseErrorsCsv(args.errors, fusion::poseErrors(result, ref));
   const std::string out = args.json ? fusion::formatEvalJson(result) : fusion::formatEvalTable(result);
   std::fwrite(out.data(), 1, out.size(), stdout);
   if (std::fflush(stdout) != 0) throw std::runtime_error("cannot write to standard output");
@@ -98,15 +81,19 @@ void addEvalCommand(CLI::App& app) {
       ->type_name("METHOD")
       ->capture_default_str();
   cmd->add_option("--max-dt", args->max_dt, "largest |t_est - t_ref| of a matched pair [s]")
-      ->check(secondsValidator(false))
+      ->check(secondsValidator(SecondsRange::kNonNegative))
       ->type_name("SECONDS")
       ->capture_default_str();
   cmd->add_option("--delta", args->delta,
                   "RPE interval [s] (evo counts frames: at a constant rate r, evo's --delta is this * r)")
-      ->check(secondsValidator(true))
+      ->check(secondsValidator(SecondsRange::kPositive))
       ->type_name("SECONDS")
       ->capture_default_str();
   cmd->add_flag("--json", args->json, "print one JSON object instead of the table");
+  cmd->add_option("--errors", args->errors,
+                  "also write the per-pose errors as CSV: t_s, APE translation [m] and rotation [deg], the RPE "
+                  "pair's end time [s] and its translation [m] and rotation [deg] (dqpose plot --errors draws it)")
+      ->type_name("FILE.csv");
   cmd->add_option("--ref-format", args->ref_format, "format of --ref: auto, tum, euroc, kitti")
       ->check(formats)
       ->type_name("FORMAT")

@@ -6,6 +6,7 @@
 
 #include "dq/pose_interpolator.h"
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -29,5 +30,13 @@ void addBsplineOptions(CLI::App& cmd, int* order, std::string* coupling);
 /// throws CLI::ValidationError if --order or --coupling is given without --method bspline.
 dq::PoseInterpolatorOptions curveOptions(const CLI::App& cmd, const std::string& method, int order,
                                          const std::string& coupling);
+
+/// Which values a seconds option takes.
+enum class SecondsRange { kAny, kNonNegative, kPositive };
+/// Checks that an option's text is a time or duration in seconds (parsed exactly into ns by
+/// fusion::text::parseSecondsToNs) inside `range`.
+CLI::Validator secondsValidator(SecondsRange range);
+/// The nanoseconds of a text secondsValidator accepted.
+std::int64_t secondsToNs(const std::string& seconds);
 
 }  // namespace dqpose::tools

@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
   dqpose::tools::addEvalCommand(app);
   dqpose::tools::addFuseCommand(app);
   dqpose::tools::addRenderCommand(app);
-  // PLOT dqpose::tools::addPlotCommand(app);
+  dqpose::tools::addPlotCommand(app);
   addHelpCommand(app);
   try {
     std::vector<std::string> args = rewriteHelp(app, argc, argv);
