@@ -4,7 +4,7 @@ file(GLOB _src CONFIGURE_DEPENDS ${_dir}/*.cpp)
 if(_src)
   add_executable(cli_tests ${_src})
   add_dependencies(cli_tests dqpose)
-  target_link_libraries(cli_tests PRIVATE dqpose::test_support GTest::gtest_main dqpose::fusion dqpose::warnings dqpose::options)
+  target_link_libraries(cli_tests PRIVATE dqpose::test_support GTest::gtest_main dqpose::fusion dqpose::plot dqpose::warnings dqpose::options)
   gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)
 endif()
 
