@@ -13,6 +13,7 @@ PACKAGES=(
   libeigen3-dev libceres-dev libembree-dev libopenimageio-dev openimageio-tools libassimp-dev libtbb-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
   assimp-testmodels glmark2-data
+  gnuplot-nox ffmpeg
 )
 
 log() { printf '[dev.sh] %s\n' "$*" >&2; }

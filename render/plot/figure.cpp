@@ -140,11 +140,13 @@ class ScriptWriter {
     }
     for (std::size_t i = 0; i < fig_.errors.size(); ++i) {
       const ErrorSeries& e = fig_.errors[i];
-      appendBlock(out, "$E" + std::to_string(i), e.t_s, 3, [&](std::size_t k, std::vector<double>& row) {
-        row = {1e3 * e.ape_translation_m[k], e.ape_rotation_deg[k]};
+      appendBlock(out, "$E" + std::to_string(i), e.t_s, 5, [&](std::size_t k, std::vector<double>& row) {
+        row = {1e3 * e.ape_translation_m[k], e.ape_rotation_deg[k], 1e3 * e.ape_translation_rms_m[k],
+               e.ape_rotation_rms_deg[k]};
       });
-      appendBlock(out, "$R" + std::to_string(i), e.rpe_t_s, 3, [&](std::size_t k, std::vector<double>& row) {
-        row = {1e3 * e.rpe_translation_m[k], e.rpe_rotation_deg[k]};
+      appendBlock(out, "$R" + std::to_string(i), e.rpe_t_s, 5, [&](std::size_t k, std::vector<double>& row) {
+        row = {1e3 * e.rpe_translation_m[k], e.rpe_rotation_deg[k], 1e3 * e.rpe_translation_rms_m[k],
+               e.rpe_rotation_rms_deg[k]};
       });
     }
   }
@@ -176,8 +178,8 @@ class ScriptWriter {
     topViewRanges(top);
     add({posePanel("rotation angle", "angle [deg]", 5, false), posePanel("|ω| (body)", "|ω| [rad/s]", 5, true), top});
     add({errorPanel("APE translation", "error [mm]", "$E", 2), errorPanel("APE rotation", "error [deg]", "$E", 3)});
-    add({errorPanel("RPE translation (at the pair's first pose)", "error [mm]", "$R", 2),
-         errorPanel("RPE rotation (at the pair's first pose)", "error [deg]", "$R", 3)});
+    add({errorPanel("RPE translation, at each pair's first pose", "error [mm]", "$R", 2),
+         errorPanel("RPE rotation, at each pair's first pose", "error [deg]", "$R", 3)});
     return rows;
   }
 
@@ -302,15 +304,24 @@ class ScriptWriter {
     p.ylabel = ylabel;
     p.xlabel = time_label();
     p.log_y = options_.log_errors;
+    char window[96];
+    std::snprintf(window, sizeof(window), " (thin: each pose; thick: RMS over %.3g s)", fig_.error_window_s);
+    p.title += window;
+    std::vector<std::string> rms;
     for (std::size_t i = 0; i < fig_.errors.size(); ++i) {
       const ErrorSeries& e = fig_.errors[i];
       const std::vector<double>& values = block == "$E" ? (column == 2 ? e.ape_translation_m : e.ape_rotation_deg)
                                                         : (column == 2 ? e.rpe_translation_m : e.rpe_rotation_deg);
       const bool any = std::any_of(values.begin(), values.end(), [&](double v) { return p.log_y ? v > 0.0 : std::isfinite(v); });
       if (!any) continue;
-      p.plots.push_back(block + std::to_string(i) + " using 1:" + std::to_string(column) + " with lines lw 1.5 lc rgb '" +
-                        error_styles_[i].color + "' notitle");
+      // Each error thin and faint (alpha 0xA0 of 0xFF transparent), its running RMS on top.
+      const std::string color = error_styles_[i].color.substr(1);
+      p.plots.push_back(block + std::to_string(i) + " using 1:" + std::to_string(column) + " with lines lw 0.8 lc rgb '#A0" +
+                        color + "' notitle");
+      rms.push_back(block + std::to_string(i) + " using 1:" + std::to_string(column + 2) + " with lines lw 2.2 lc rgb '#" +
+                    color + "' notitle");
     }
+    p.plots.insert(p.plots.end(), rms.begin(), rms.end());
     return p;
   }
 

@@ -175,6 +175,20 @@ std::vector<Interval> findGaps(const std::vector<std::int64_t>& t_ns, std::int64
   return out;
 }
 
+std::vector<double> runningRms(const std::vector<double>& t_s, const std::vector<double>& values, double window_s) {
+  std::vector<double> out(values.size());
+  const double half = 0.5 * window_s;
+  std::size_t lo = 0, hi = 0;  // the window is [lo, hi)
+  double sum = 0.0;            // of squares in the window, recomputed when it empties (no drift)
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    while (hi < values.size() && t_s[hi] <= t_s[k] + half) sum += values[hi] * values[hi], ++hi;
+    while (t_s[lo] < t_s[k] - half) sum -= values[lo] * values[lo], ++lo;
+    if (lo + 1 == hi) sum = values[lo] * values[lo];
+    out[k] = std::sqrt(std::max(sum, 0.0) / static_cast<double>(hi - lo));
+  }
+  return out;
+}
+
 std::int64_t chooseTimeOrigin(const FigureInputs& inputs) {
   std::int64_t lo = std::numeric_limits<std::int64_t>::max();
   std::int64_t hi = std::numeric_limits<std::int64_t>::min();
@@ -248,6 +262,24 @@ FigureData prepareFigure(const FigureInputs& inputs) {
     keepWindow(e.t_s, fig.start_s, fig.end_s, e.ape_translation_m, e.ape_rotation_deg);
     keepWindow(e.rpe_t_s, fig.start_s, fig.end_s, e.rpe_translation_m, e.rpe_rotation_deg);
     rows += e.t_s.size();
+  }
+  // The errors' running RMS, over a window from the densest series and the span shown.
+  double densest = INFINITY, lo = INFINITY, hi = -INFINITY;
+  for (const ErrorSeries& e : fig.errors) {
+    if (e.t_s.size() < 2) continue;
+    std::vector<double> steps(e.t_s.size() - 1);
+    for (std::size_t k = 0; k + 1 < e.t_s.size(); ++k) steps[k] = e.t_s[k + 1] - e.t_s[k];
+    std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
+    densest = std::min(densest, steps[steps.size() / 2]);
+    lo = std::min(lo, e.t_s.front());
+    hi = std::max(hi, e.t_s.back());
+  }
+  if (std::isfinite(densest)) fig.error_window_s = std::max(kErrorWindowPoints * densest, (hi - lo) / kErrorWindowsPerSpan);
+  for (ErrorSeries& e : fig.errors) {
+    e.ape_translation_rms_m = runningRms(e.t_s, e.ape_translation_m, fig.error_window_s);
+    e.ape_rotation_rms_deg = runningRms(e.t_s, e.ape_rotation_deg, fig.error_window_s);
+    e.rpe_translation_rms_m = runningRms(e.rpe_t_s, e.rpe_translation_m, fig.error_window_s);
+    e.rpe_rotation_rms_deg = runningRms(e.rpe_t_s, e.rpe_rotation_deg, fig.error_window_s);
   }
   if (rows == 0) {
     throw fusion::InputError("no pose or error lies inside the time window [" +

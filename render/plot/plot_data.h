@@ -100,14 +100,27 @@ struct PoseSeries {
   AngularVelocityTable angular_velocity;
 };
 
-/// One table of per-pose errors, ready to draw.
+/// One table of per-pose errors, ready to draw; the *_rms columns are the running RMS of the
+/// column beside them over FigureData::error_window_s (runningRms).
 struct ErrorSeries {
   std::string label;
   std::vector<double> t_s;
   std::vector<double> ape_translation_m, ape_rotation_deg;
+  std::vector<double> ape_translation_rms_m, ape_rotation_rms_deg;
   std::vector<double> rpe_t_s;  ///< start times of the RPE pairs
   std::vector<double> rpe_translation_m, rpe_rotation_deg;
+  std::vector<double> rpe_translation_rms_m, rpe_rotation_rms_deg;
 };
+
+/// The RMS of the values whose time lies in [t_k - window_s / 2, t_k + window_s / 2], for each
+/// k (t_s increasing; O(n)). window_s = 0 gives |values|.
+std::vector<double> runningRms(const std::vector<double>& t_s, const std::vector<double>& values, double window_s);
+
+/// The running-RMS window of the error panels: kErrorWindowPoints times the median step of
+/// the densest error series, and at least the span shown divided by kErrorWindowsPerSpan (so a
+/// long span still shows a readable trend); 0 without errors.
+inline constexpr double kErrorWindowPoints = 5.0;
+inline constexpr double kErrorWindowsPerSpan = 150.0;
 
 /// A log or error table and its legend label.
 struct LabelledLog {
@@ -133,6 +146,7 @@ struct FigureData {
   std::vector<PoseSeries> poses;    ///< curves, raw streams, then the reference
   std::vector<ErrorSeries> errors;  ///< per curve / raw stream against the reference, then the tables
   std::vector<Interval> gaps;       ///< of every series, merged, inside the window
+  double error_window_s = 0.0;      ///< of the errors' running RMS (see kErrorWindowPoints)
   std::optional<double> start_s, end_s;
   std::vector<std::string> warnings;  ///< e.g. a log that matches no reference time
 };
