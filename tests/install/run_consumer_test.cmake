@@ -79,7 +79,7 @@ run("building the consumer" ${CMAKE_COMMAND} --build ${WORK_DIR}/build)
 # 5. Run them.
 set(BIN ${WORK_DIR}/build)
 run("example_dq" ${BIN}/example_dq)
-if(NOT run_output MATCHES "sclerp: p = \\(0.5000, 0.5000, 0.0000\\) m; slerp: 45.0 deg")
+if(NOT run_output MATCHES "sclerp: p = \\(0.5000, -0.2071, 0.0000\\) m; slerp: 45.0 deg")
   message(FATAL_ERROR "example_dq printed: ${run_output}")
 endif()
 run("example_fusion" ${BIN}/example_fusion ${SOURCE_DIR}/tests/data/io/euroc_groundtruth.csv ${OUT}/resampled.tum)

@@ -222,3 +222,33 @@ TEST(PlotFigure, NothingToDrawIsAnError) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(PlotErrors, RunningRmsMatchesABruteForceWindow) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> step(0.001, 0.02), value(-2.0, 5.0);
+  std::vector<double> t, v;
+  double now = 3.0;
+  for (int k = 0; k < 500; ++k) {
+    t.push_back(now += step(rng));
+    v.push_back(value(rng));
+  }
+  for (double window : {0.0, 0.013, 0.1, 100.0}) {
+    SCOPED_TRACE(window);
+    const std::vector<double> rms = plot::runningRms(t, v, window);
+    ASSERT_EQ(rms.size(), v.size());
+    for (std::size_t k = 0; k < t.size(); ++k) {
+      double sse = 0;
+      int n = 0;
+      for (std::size_t j = 0; j < t.size(); ++j) {
+        if (t[j] >= t[k] - window / 2 && t[j] <= t[k] + window / 2) sse += v[j] * v[j], ++n;
+      }
+      EXPECT_NEAR(rms[k], std::sqrt(sse / n), 1e-12 * std::max(1.0, rms[k]));
+    }
+  }
+  EXPECT_EQ(plot::runningRms({1.0, 2.0}, {-3.0, 4.0}, 0.0), (std::vector<double>{3.0, 4.0}));
+  EXPECT_TRUE(plot::runningRms({}, {}, 1.0).empty());
+}
+
+}  // namespace
