@@ -190,8 +190,8 @@ class ScriptWriter {
     for (std::size_t i : order) {
       const PoseSeries& s = fig_.poses[i];
       std::string label = s.label;
-      if (s.role == SeriesRole::kRaw) label += " (raw)";
-      if (s.role == SeriesRole::kReference) label += " (reference)";
+      const char* role = s.role == SeriesRole::kRaw ? "raw" : s.role == SeriesRole::kReference ? "reference" : nullptr;
+      if (role && label != role) label += std::string(" (") + role + ")";
       label += "; ω: ";
       label += angularVelocitySourceName(s.angular_velocity.source);
       entries.push_back("2 " + withStyle(pose_styles_[i]) + " title " + quote(label));
