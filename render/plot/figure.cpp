@@ -10,7 +10,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
-#include <set>
 #include <system_error>
 #include <vector>
 

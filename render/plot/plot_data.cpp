@@ -181,8 +181,8 @@ std::vector<double> runningRms(const std::vector<double>& t_s, const std::vector
   std::size_t lo = 0, hi = 0;  // the window is [lo, hi)
   double sum = 0.0;            // of squares in the window, recomputed when it empties (no drift)
   for (std::size_t k = 0; k < values.size(); ++k) {
-    while (hi < values.size() && t_s[hi] <= t_s[k] + half) sum += values[hi] * values[hi], ++hi;
-    while (t_s[lo] < t_s[k] - half) sum -= values[lo] * values[lo], ++lo;
+    for (; hi < values.size() && t_s[hi] <= t_s[k] + half; ++hi) sum += values[hi] * values[hi];
+    for (; t_s[lo] < t_s[k] - half; ++lo) sum -= values[lo] * values[lo];
     if (lo + 1 == hi) sum = values[lo] * values[lo];
     out[k] = std::sqrt(std::max(sum, 0.0) / static_cast<double>(hi - lo));
   }
