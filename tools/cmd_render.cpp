@@ -3,7 +3,7 @@
 //               --look-at EYE,TARGET,UP) [--fps F] [--start T] [--end T] [--frames FIRST:LAST]
 //               [--spp N] [--motion-blur SHUTTER] [--draw-trajectory] [--ghosts N] [--shadows]
 //               [--ao N] [--background R,G,B|transparent] [--scale S] [--method M [--order K]
-//               [--coupling split|dq]] [--quiet] -o PATTERN
+//               [--coupling split|dq]] [--quiet] [--count-frames] -o PATTERN
 //
 // Frame k shows the body at t_k = start + k / fps for every t_k <= end (DESIGN.md), placed by
 // world_T_body(t_k) interpolated from the trajectory with --method (the dispatcher of
@@ -58,6 +58,7 @@ struct RenderArgs {
   int ao = 0;
   int threads = 0;
   bool quiet = false;
+  bool count_frames = false;
 };
 
 /// Splits "a,b,c" into exactly `count` finite numbers; nullopt if it is not that.
@@ -216,6 +217,11 @@ void runRender(const CLI::App& cmd, const RenderArgs& args) {
   options.timeline.end_s = fusion::secondsSince(end_ns, origin_ns);
   options.timeline.fps = args.fps;
   if (end_ns < start_ns) throw render::InputError("--end " + args.end + " is before --start " + args.start);
+  if (args.count_frames) {  // for scripts that split the sequence with --frames (docs/farm.md)
+    render::loadBody(options.body);  // a bad mesh is refused here, before N processes start
+    std::printf("%lld\n", static_cast<long long>(options.timeline.frameCount()));
+    return;
+  }
 
   if (!args.frames.empty()) parseFrames(args.frames, options.first_frame, options.last_frame);
   options.output_pattern = args.output;
@@ -369,6 +375,9 @@ void addRenderCommand(CLI::App& app) {
           },
           ""));
   cmd->add_flag("-q,--quiet", args->quiet, "no progress or warnings on stderr");
+  cmd->add_flag("--count-frames", args->count_frames,
+                "print the number of frames of the timeline (without --frames) and exit, after reading the trajectory and the model; "
+                "renders and writes nothing");
   cmd->callback([cmd, args] { runRender(*cmd, *args); });
 }
 
