@@ -14,6 +14,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
   assimp-testmodels glmark2-data
   gnuplot-nox ffmpeg
+  parallel munge slurmctld slurmd slurm-client
 )
 
 log() { printf '[dev.sh] %s\n' "$*" >&2; }
