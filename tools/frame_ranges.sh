@@ -4,7 +4,12 @@
 #
 # The frame count comes from `dqpose render ... --count-frames`: the program's own timeline
 # (trajectory span, --start, --end, --fps), so a script never disagrees with render about the
-# last frame; it also checks every option and reads the trajectory before anything is started.
+# last frame; it also checks every option and reads the trajectory and the mesh before anything
+# is started.
+#
+# The caller sets frame_ranges_program (its name in messages) and defines usage (prints its
+# usage) and frame_ranges_option NAME VALUE (takes one of its own options), then calls
+# frame_ranges_prepare "$@".
 
 # frame_ranges_usage_error MESSAGE: the message and the caller's usage on stderr, exit 2.
 frame_ranges_usage_error() {
@@ -19,6 +24,45 @@ frame_ranges_error() {
   exit 1
 }
 
+# frame_ranges_prepare [--dqpose PATH] [OPTION VALUE]... [--] N RENDER_OPTION...
+# OPTION is one of the words in $frame_ranges_options (each takes a value, also as
+# OPTION=VALUE) and goes to frame_ranges_option. Checks the arguments, finds dqpose, counts the
+# frames; sets dqpose (absolute path), count, tasks (N, at most count) and render_options.
+frame_ranges_prepare() {
+  local dqpose_arg="" name
+  while [ $# -gt 0 ]; do
+    case "$1" in
+      -h | --help) usage; exit 0 ;;
+      --) shift; break ;;
+      --*=*) name="${1%%=*}" ;;
+      -*) name="$1" ;;
+      *) break ;;
+    esac
+    [[ " --dqpose $frame_ranges_options " == *" $name "* ]] ||
+      frame_ranges_usage_error "unknown option '$1' before N (render options come after N)"
+    if [ "$name" = "$1" ]; then
+      [ $# -ge 2 ] || frame_ranges_usage_error "$name needs a value"
+      set -- "$name=$2" "${@:3}"
+    fi
+    if [ "$name" = --dqpose ]; then dqpose_arg="${1#*=}"; else frame_ranges_option "$name" "${1#*=}"; fi
+    shift
+  done
+  [ $# -gt 0 ] || frame_ranges_usage_error "missing N"
+  [[ "$1" =~ ^[0-9]+$ ]] && [ "$((10#$1))" -ge 1 ] ||
+    frame_ranges_usage_error "N (the number of frame ranges) must be a whole number >= 1, got '$1'"
+  tasks="$((10#$1))"
+  shift
+  frame_ranges_check_options "$@"
+  render_options=("$@")
+  dqpose="$(frame_ranges_find_dqpose "$dqpose_arg")" || exit $?
+  count="$(frame_ranges_count "$dqpose" "$@")" || exit $?
+  if [ "$tasks" -gt "$count" ]; then
+    printf '%s: the sequence has %d frames: %d ranges of one frame instead of %d\n' \
+      "$frame_ranges_program" "$count" "$count" "$tasks" >&2
+    tasks="$count"
+  fi
+}
+
 # frame_ranges_find_dqpose [PATH]: the absolute path of the dqpose program: PATH (from --dqpose),
 # else $DQPOSE, else `dqpose` on the PATH, else this checkout's build/bin/dqpose.
 frame_ranges_find_dqpose() {
@@ -30,12 +74,6 @@ frame_ranges_find_dqpose() {
   [ -x "$candidate" ] && [ -f "$candidate" ] ||
     frame_ranges_error "no dqpose program at '$candidate' (build it with tools/dev.sh build, or pass --dqpose PATH)"
   realpath "$candidate"
-}
-
-# frame_ranges_check_tasks N: N must be a whole number >= 1.
-frame_ranges_check_tasks() {
-  [[ "$1" =~ ^[0-9]+$ ]] && [ "$((10#$1))" -ge 1 ] ||
-    frame_ranges_usage_error "N (the number of frame ranges) must be a whole number >= 1, got '$1'"
 }
 
 # frame_ranges_check_options RENDER_OPTION...: the ranges are the script's to choose.
@@ -68,15 +106,4 @@ frame_ranges() {
   for ((i = 0; i < n; ++i)); do
     printf '%d:%d\n' "$((i * count / n))" "$(((i + 1) * count / n - 1))"
   done
-}
-
-# frame_ranges_clamp_tasks COUNT N: prints min(N, COUNT), saying so on stderr when it is less.
-frame_ranges_clamp_tasks() {
-  local count="$1" n="$((10#$2))"
-  if [ "$n" -gt "$count" ]; then
-    printf '%s: the sequence has %d frames: %d ranges of one frame instead of %d\n' \
-      "$frame_ranges_program" "$count" "$count" "$n" >&2
-    n="$count"
-  fi
-  printf '%d\n' "$n"
 }

@@ -20,36 +20,20 @@ Add `--threads T` to the render options to give each process T threads (default:
 EOF
 }
 
-dqpose_arg="" jobs=""
-while [ $# -gt 0 ]; do
-  case "$1" in
-    -h | --help) usage; exit 0 ;;
-    --dqpose) [ $# -ge 2 ] || frame_ranges_usage_error "--dqpose needs a PATH"; dqpose_arg="$2"; shift 2 ;;
-    --dqpose=*) dqpose_arg="${1#*=}"; shift ;;
-    --jobs) [ $# -ge 2 ] || frame_ranges_usage_error "--jobs needs a number"; jobs="$2"; shift 2 ;;
-    --jobs=*) jobs="${1#*=}"; shift ;;
-    --) shift; break ;;
-    -*) frame_ranges_usage_error "unknown option '$1' before N (render options come after N)" ;;
-    *) break ;;
-  esac
-done
-[ $# -gt 0 ] || frame_ranges_usage_error "missing N"
-tasks="$1"
-shift
-frame_ranges_check_tasks "$tasks"
-[ -z "$jobs" ] || [[ "$jobs" =~ ^[1-9][0-9]*$ ]] || frame_ranges_usage_error "--jobs must be a whole number >= 1, got '$jobs'"
-frame_ranges_check_options "$@"
+jobs=""
+frame_ranges_options="--jobs"
+frame_ranges_option() {
+  [[ "$2" =~ ^[1-9][0-9]*$ ]] || frame_ranges_usage_error "--jobs must be a whole number >= 1, got '$2'"
+  jobs="$2"
+}
+frame_ranges_prepare "$@"
 command -v parallel >/dev/null || frame_ranges_error "GNU parallel is not installed (Debian: apt-get install parallel)"
-dqpose="$(frame_ranges_find_dqpose "$dqpose_arg")"
-
-count="$(frame_ranges_count "$dqpose" "$@")"
-tasks="$(frame_ranges_clamp_tasks "$count" "$tasks")"
 mapfile -t ranges < <(frame_ranges "$count" "$tasks")
 
 # -q: the render options reach dqpose as they are (no shell in between). --halt soon,fail=1:
 # after a failure start no new range but let the running ones finish (a killed render could
 # leave a temporary file). Each range's messages are tagged with its frames.
 parallel -q --jobs "${jobs:-$tasks}" --halt soon,fail=1 --tagstring 'frames {}:' \
-  "$dqpose" render "$@" --quiet --frames '{}' ::: "${ranges[@]}" ||
+  "$dqpose" render "${render_options[@]}" --quiet --frames '{}' ::: "${ranges[@]}" ||
   frame_ranges_error "a frame range failed (its messages are above, tagged 'frames FIRST:LAST'); the frames of the ranges that finished are written"
 printf '%s: %d frames in %d ranges written\n' "$frame_ranges_program" "$count" "$tasks" >&2

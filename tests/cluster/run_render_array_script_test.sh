@@ -52,7 +52,7 @@ refuses 2 "unknown option '--tasks'" "${d[@]}" --tasks 3 "${render_options[@]}" 
 refuses 2 "no render options" "${d[@]}" 3
 refuses 2 "'--frames': this script chooses the N frame ranges itself" "${d[@]}" 3 "${render_options[@]}" --frames 0:3 "${o[@]}"
 refuses 2 "'--count-frames': this script chooses" "${d[@]}" 3 "${render_options[@]}" --count-frames "${o[@]}"
-refuses 2 "--sbatch needs an sbatch option" "${d[@]}" --sbatch
+refuses 2 "--sbatch needs a value" "${d[@]}" --sbatch
 refuses 1 "no dqpose program at '$tmp/none'" --dqpose "$tmp/none" 3 "${render_options[@]}" "${o[@]}"
 # dqpose's own messages, from `dqpose render --count-frames` on this machine.
 refuses 1 "$tmp/missing.tum" "${d[@]}" 3 "${render_options[@]/$data\/mocap2gt\/real\/mocap_data.txt/$tmp/missing.tum}" "${o[@]}"

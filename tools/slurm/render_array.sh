@@ -24,27 +24,10 @@ usage: tools/slurm/render_array.sh [--dqpose PATH] [--sbatch ARG]... N RENDER_OP
 EOF
 }
 
-dqpose_arg="" sbatch_args=(--job-name=dqpose-render)
-while [ $# -gt 0 ]; do
-  case "$1" in
-    -h | --help) usage; exit 0 ;;
-    --dqpose) [ $# -ge 2 ] || frame_ranges_usage_error "--dqpose needs a PATH"; dqpose_arg="$2"; shift 2 ;;
-    --dqpose=*) dqpose_arg="${1#*=}"; shift ;;
-    --sbatch) [ $# -ge 2 ] || frame_ranges_usage_error "--sbatch needs an sbatch option"; sbatch_args+=("$2"); shift 2 ;;
-    --sbatch=*) sbatch_args+=("${1#*=}"); shift ;;
-    --) shift; break ;;
-    -*) frame_ranges_usage_error "unknown option '$1' before N (render options come after N)" ;;
-    *) break ;;
-  esac
-done
-[ $# -gt 0 ] || frame_ranges_usage_error "missing N"
-tasks="$1"
-shift
-frame_ranges_check_tasks "$tasks"
-frame_ranges_check_options "$@"
-dqpose="$(frame_ranges_find_dqpose "$dqpose_arg")"
-count="$(frame_ranges_count "$dqpose" "$@")"
-tasks="$(frame_ranges_clamp_tasks "$count" "$tasks")"
+sbatch_args=(--job-name=dqpose-render)
+frame_ranges_options="--sbatch"
+frame_ranges_option() { sbatch_args+=("$2"); }
+frame_ranges_prepare "$@"
 command -v sbatch >/dev/null || frame_ranges_error "sbatch is not installed (Debian: slurm-client) or not on the PATH"
 
 # The batch script carries the ranges and the command, every word quoted: task i picks range i.
@@ -57,7 +40,7 @@ job_script="$(
   printf 'range="${ranges[$SLURM_ARRAY_TASK_ID]}"\n'
   printf 'echo "task $SLURM_ARRAY_TASK_ID on $(hostname): frames $range"\n'
   printf 'exec'
-  printf ' %q' "$dqpose" render "$@"
+  printf ' %q' "$dqpose" render "${render_options[@]}"
   printf ' --quiet --frames "$range"\n'
 )"
 
