@@ -198,13 +198,13 @@ wait_for 60 "job $job_id did not finish" job_done
 # Three array tasks, each completed with exit 0 after rendering its own third of the frames.
 mapfile -t tasks < <(slurm scontrol -o show job "$job_id")
 [ ${#tasks[@]} -eq 3 ] || fail "job $job_id has ${#tasks[@]} array tasks, not 3"
+per_task=$((sequence_frames / 3))
 for line in "${tasks[@]}"; do
   task="$(sed -n 's/.* ArrayTaskId=\([0-9]*\) .*/\1/p' <<<"$line")"
   state="$(sed -n 's/.* JobState=\([A-Z_]*\) .*/\1/p' <<<"$line")"
   code="$(sed -n 's/.* ExitCode=\([0-9:]*\) .*/\1/p' <<<"$line")"
   echo "array task $task: $state, exit code $code"
   [ "$state" = COMPLETED ] && [ "$code" = 0:0 ] || fail "array task '$task' ended $state with exit code $code"
-  per_task=$((sequence_frames / 3))
   expected="frames $((task * per_task)):$(((task + 1) * per_task - 1))"
   grep -q ": $expected\$" "slurm-${job_id}_$task.out" || fail "array task $task did not render $expected"
 done
