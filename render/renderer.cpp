@@ -38,6 +38,10 @@ constexpr unsigned ghostMask(int j) { return 1u << (2 + j); }
 constexpr int kRoleBody = 0;
 constexpr int kRolePath = 1;
 constexpr int kRoleGhost0 = 2;  // ghost j has role kRoleGhost0 + j
+constexpr int kRoleStrobe0 = kRoleGhost0 + kMaxGhosts;  // strobe copy j has role kRoleStrobe0 + j
+
+/// Roles drawn opaque: the body, the path and the strobe copies (ghosts are translucent).
+constexpr bool isOpaqueRole(int role) { return role < kRoleGhost0 || role >= kRoleStrobe0; }
 
 enum class HitKind : std::uint8_t { kMiss, kBody, kPath };
 
@@ -144,6 +148,9 @@ struct Renderer::Impl {
   EmbreeScene world;
   EmbreeGeometry body_instance;
   std::vector<EmbreeGeometry> ghost_instances;
+  std::vector<EmbreeGeometry> strobe_instances;
+  std::vector<Mat3f> strobe_normal;  // per strobe copy, body -> world, for normals
+  std::vector<Vec3f> strobe_color;   // per strobe copy, albedo without vertex colours
   std::vector<int> role_of;  // world geometry id -> role
   bool blur = false;
   // Nothing but the static body in the scene: trace camera rays in the body frame against the
@@ -187,6 +194,15 @@ void Renderer::Impl::validate() const {
   }
   if (s.ghosts < 0 || s.ghosts > kMaxGhosts) throw InputError("ghosts must be 0.." + std::to_string(kMaxGhosts));
   if (!std::isfinite(s.ghost_spacing_s) || s.ghost_spacing_s < 0) throw InputError("ghost spacing must be >= 0");
+  if (s.strobe_times_s.size() > static_cast<std::size_t>(kMaxStrobes)) {
+    throw InputError("strobe: at most " + std::to_string(kMaxStrobes) + " poses");
+  }
+  for (double t : s.strobe_times_s) {
+    if (!std::isfinite(t)) throw InputError("strobe: times must be finite");
+  }
+  if (!s.strobe_times_s.empty() && (s.shutter > 0 || s.ghosts > 0)) {
+    throw InputError("strobe: cannot be combined with motion blur or ghosts");
+  }
   if (!std::isfinite(s.path_radius) || s.path_radius < 0) throw InputError("path radius must be >= 0");
   if (s.shading.ao_samples < 0 || s.shading.ao_samples > kMaxAoSamples) {
     throw InputError("ao samples must be 0.." + std::to_string(kMaxAoSamples));
@@ -234,7 +250,20 @@ void Renderer::Impl::build(BodyModel model) {
         radius = static_cast<float>(std::max(0.02 * body->radius(), 0.002 * box.sizes().norm()));
         if (!(radius > 0)) radius = 1e-3f;
       }
-      path = std::make_unique<PathScene>(*device, samples, radius);
+      std::vector<Eigen::Vector3d> marks;
+      if (settings.mark_path_knots) {
+        for (double t : settings.path_knot_times_s) {
+          if (t >= samples.times_s.front() && t <= samples.times_s.back()) marks.push_back(checkedPose(sampler(t), t).position);
+        }
+        // Knots closer than two mark diameters (median) are a sampled curve, not keyframes: no marks.
+        if (marks.size() >= 3) {
+          std::vector<double> gaps;
+          for (std::size_t i = 1; i < marks.size(); ++i) gaps.push_back((marks[i] - marks[i - 1]).norm());
+          std::nth_element(gaps.begin(), gaps.begin() + static_cast<std::ptrdiff_t>(gaps.size() / 2), gaps.end());
+          if (gaps[gaps.size() / 2] < 4.0 * PathScene::kKnotMarkRadius * radius) marks.clear();
+        }
+      }
+      path = std::make_unique<PathScene>(*device, samples, radius, marks);
       makeInstance(path->scene(), kMaskPath, kRolePath);
     }
   }
@@ -242,6 +271,18 @@ void Renderer::Impl::build(BodyModel model) {
     ghost_instances.push_back(makeInstance(body->scene(), ghostMask(j), kRoleGhost0 + j));
     rtcDisableGeometry(ghost_instances.back().get());
   }
+  for (std::size_t j = 0; j < settings.strobe_times_s.size(); ++j) {
+    const double t = settings.strobe_times_s[j];
+    const Pose pose = checkedPose(sampler(t), t);
+    const std::array<float, 12> m = columnMajor3x4(pose);
+    strobe_instances.push_back(makeInstance(body->scene(), kMaskBody, kRoleStrobe0 + static_cast<int>(j)));
+    rtcSetGeometryTransform(strobe_instances.back().get(), 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, m.data());
+    rtcCommitGeometry(strobe_instances.back().get());
+    strobe_normal.push_back(normalMatrix(Eigen::Map<const Eigen::Matrix<float, 3, 4>>(m.data()).leftCols<3>()));
+    const float w = settings.strobe_times_s.size() > 1 ? static_cast<float>(j) / (settings.strobe_times_s.size() - 1) : 0.0f;
+    strobe_color.push_back((1.0f - w) * settings.shading.strobe_first_color + w * settings.shading.strobe_last_color);
+  }
+  if (!strobe_instances.empty()) rtcDisableGeometry(body_instance.get());
   ghost_normal.assign(static_cast<std::size_t>(settings.ghosts), Mat3f::Identity());
   ghost_alpha.assign(static_cast<std::size_t>(settings.ghosts), 0.0f);
   for (int j = 0; j < settings.ghosts; ++j) {
@@ -250,7 +291,7 @@ void Renderer::Impl::build(BodyModel model) {
   }
   rtcCommitScene(world.get());
   device->check("building the scene");
-  body_frame = !blur && !path && settings.ghosts == 0;
+  body_frame = !blur && !path && settings.ghosts == 0 && strobe_instances.empty();
   trace_scene = body_frame ? body->scene() : world.get();
 }
 
@@ -333,9 +374,14 @@ void Renderer::Impl::surface(const RTCRayHit& rh, int role, SampleHit& h) const 
     h.kind = HitKind::kPath;
     ng = ng_local.dot(h.dir) > 0 ? Vec3f(-ng_local) : ng_local;
     h.ns = safeNormalize(ng, -h.dir);
-    const double t_hit = path->timeAt(rh.hit.primID, rh.hit.u);
-    h.albedo = t_hit <= frame_time_s + Timeline::kEndSlack_s ? settings.shading.path_color
-                                                               : settings.shading.path_future_color;
+    if (path->isKnotMark(rh.hit.geomID)) {
+      h.albedo = settings.shading.path_knot_color;
+    } else {
+      const double t_hit = path->timeAt(rh.hit.primID, rh.hit.u);
+      // A strobe shows the whole path as travelled.
+      const bool travelled = t_hit <= frame_time_s + Timeline::kEndSlack_s || !strobe_instances.empty();
+      h.albedo = travelled ? settings.shading.path_color : settings.shading.path_future_color;
+    }
   } else {
     h.kind = HitKind::kBody;
     // Normals go to the trace frame with the inverse transpose of the instance's linear part
@@ -349,6 +395,8 @@ void Renderer::Impl::surface(const RTCRayHit& rh, int role, SampleHit& h) const 
       } else if (!body_frame) {
         nmat = &body_normal;
       }
+    } else if (role >= kRoleStrobe0) {
+      nmat = &strobe_normal[static_cast<std::size_t>(role - kRoleStrobe0)];
     } else {
       nmat = &ghost_normal[static_cast<std::size_t>(role - kRoleGhost0)];
     }
@@ -363,7 +411,9 @@ void Renderer::Impl::surface(const RTCRayHit& rh, int role, SampleHit& h) const 
     } else {
       h.ns = safeNormalize(ng, -h.dir);  // points, or a vertex normal that is unusable
     }
-    h.albedo = body->albedo(rh.hit.primID, rh.hit.u, rh.hit.v, settings.shading.body_color);
+    h.albedo = body->albedo(rh.hit.primID, rh.hit.u, rh.hit.v,
+                            role >= kRoleStrobe0 ? strobe_color[static_cast<std::size_t>(role - kRoleStrobe0)]
+                                                 : settings.shading.body_color);
   }
   const float nl = h.ns.dot(key_trace);
   h.key_cos = (nl > 0 && ng.dot(key_trace) > 0) ? nl : 0.0f;
@@ -392,7 +442,7 @@ int Renderer::Impl::resolveHit(const RTCRayHit& first, SampleHit& h, RTCIntersec
     if (current->hit.geomID == RTC_INVALID_GEOMETRY_ID) return extra;
     const unsigned id = current->hit.instID[0];
     const int role = id < role_of.size() && role_of[id] >= 0 ? role_of[id] : kRoleBody;
-    if (role < kRoleGhost0) {
+    if (isOpaqueRole(role)) {
       surface<true>(*current, role, h);
       return extra;
     }

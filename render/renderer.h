@@ -13,6 +13,9 @@
 //    small meshes);
 //  - ghosts j = 1..G are instances at t_k - j * spacing (only times >= timeline.start_s),
 //    drawn translucent (opacity ghost_opacity * (1 - (j - 1) / G));
+//  - a strobe (strobe_times_s not empty) replaces the body at t_k by opaque instances at each
+//    strobe time, placed once (every frame shows them; the overlay still colours the path
+//    travelled up to t_k);
 //  - primary rays go through the image in 16 x 16 tiles (TBB) as coherent streams
 //    (rtcIntersect1M), shadow and AO rays as streams too (rtcOccluded1M); every tile sets
 //    flush-to-zero / denormals-are-zero on its thread.
@@ -39,6 +42,7 @@ namespace render {
 inline constexpr int kMaxGhosts = 16;
 inline constexpr int kMaxSpp = 4096;
 inline constexpr int kMaxAoSamples = 256;
+inline constexpr int kMaxStrobes = 256;
 
 struct RenderSettings {
   PinholeCamera camera;
@@ -48,8 +52,15 @@ struct RenderSettings {
   bool draw_trajectory = false;
   float path_radius = 0.0f;    ///< tube radius of the overlay; 0: auto (2 % of the body radius, at least 0.2 % of the path size)
   std::vector<double> path_knot_times_s;  ///< times the overlay polyline must pass through (keyframes)
+  /// Draw the path_knot_times_s inside the drawn path as dots (not when they are denser than
+  /// two dot diameters apart, median: then they are a sampled curve, not keyframes).
+  bool mark_path_knots = false;
   int ghosts = 0;              ///< 0..kMaxGhosts
   double ghost_spacing_s = 0;  ///< time between ghosts; 0: 4 frame intervals
+  /// Strobe: the body drawn opaque at each of these times (at most kMaxStrobes, finite) instead of
+  /// at the frame time; not with motion blur or ghosts. Empty: off. Models without vertex colours
+  /// get colours from shading.strobe_first_color (first time) to strobe_last_color (last).
+  std::vector<double> strobe_times_s;
   ShadingOptions shading;
   int threads = 0;             ///< render threads; 0: all cores
   std::string device_config = kDefaultDeviceConfig;

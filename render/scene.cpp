@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "render/curve_geometry.h"
 #include "render/errors.h"
 
 namespace render {
@@ -79,17 +80,9 @@ BodyScene::BodyScene(EmbreeDevice& device, BodyModel body) : scene_(newScene(dev
     const std::size_t n = points.cloud.positions.size();
     if (!points.cloud.colors.empty() && points.cloud.colors.size() != n) points.cloud.colors.clear();
     points_ = true;
-    EmbreeGeometry geometry = newGeometry(device, RTC_GEOMETRY_TYPE_SPHERE_POINT);
-    auto* vertices = static_cast<float*>(
-        rtcSetNewGeometryBuffer(geometry.get(), RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 4 * sizeof(float), n));
-    if (!vertices) device.check("point buffer");
-    if (!vertices) throw RenderError("embree: cannot allocate the point buffer");
-    for (std::size_t i = 0; i < n; ++i) {
-      for (int k = 0; k < 3; ++k) vertices[4 * i + static_cast<std::size_t>(k)] = points.cloud.positions[i][k];
-      vertices[4 * i + 3] = points.radius;
-    }
-    rtcCommitGeometry(geometry.get());
-    rtcAttachGeometry(scene_.get(), geometry.get());
+    std::vector<Eigen::Vector4f> spheres(n);
+    for (std::size_t i = 0; i < n; ++i) spheres[i] << points.cloud.positions[i], points.radius;
+    attachSpheres(device, scene_.get(), spheres);
     primitives_ = n;
     colors_ = std::move(points.cloud.colors);
   }

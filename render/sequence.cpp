@@ -34,6 +34,20 @@ BodyModel loadBody(const BodySource& source) {
   return body;
 }
 
+void createOutputFolder(const std::string& path) {
+  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+  if (folder.empty()) return;
+  std::error_code ec;
+  std::filesystem::create_directories(folder, ec);
+  if (ec) throw RenderError(folder.string() + ": cannot create the output folder: " + ec.message());
+}
+
+void writeStill(const std::string& path, const Image& image, const OutputOptions& output) {
+  imageFormatFromPath(path);
+  createOutputFolder(path);
+  writeImage(path, image, output);
+}
+
 SequenceReport renderSequence(const SequenceOptions& options, const PoseSampler& sampler) {
   using Clock = std::chrono::steady_clock;
   const auto started = Clock::now();
@@ -67,12 +81,7 @@ SequenceReport renderSequence(const SequenceOptions& options, const PoseSampler&
   Renderer renderer(loadBody(options.body), sampler, timeline, options.settings);
 
   // Everything is checked: make the folder, then write.
-  const std::filesystem::path folder = std::filesystem::path(pattern.path(report.first_frame)).parent_path();
-  if (!folder.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(folder, ec);
-    if (ec) throw RenderError(folder.string() + ": cannot create the output folder: " + ec.message());
-  }
+  createOutputFolder(pattern.path(report.first_frame));
 
   // Encoded frames wait for the writer in memory (up to 256 MiB, 2..64 frames): at the start
   // the writer may still be loading OpenImageIO, and rendering should go on meanwhile.

@@ -49,6 +49,12 @@ struct SequenceReport {
   double total_seconds = 0;       ///< whole call, loading and writing included
 };
 
+/// Creates the folder that `path` lies in, if any (RenderError when it cannot).
+void createOutputFolder(const std::string& path);
+
+/// One still image (a sphere view, a strobe): createOutputFolder, then writeImage.
+void writeStill(const std::string& path, const Image& image, const OutputOptions& output);
+
 /// Renders frames first..last of the timeline to output_pattern. Throws InputError on bad
 /// input (files, settings, an empty or out-of-range frame range, a pattern without a frame
 /// number for several frames) before writing anything, RenderError on failures while writing.

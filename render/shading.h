@@ -12,6 +12,9 @@ struct ShadingOptions {
   Eigen::Vector3f body_color{0.69f, 0.60f, 0.45f};     ///< linear albedo when the model has no colours
   Eigen::Vector3f path_color{0.95f, 0.33f, 0.05f};     ///< travelled part of the trajectory (linear)
   Eigen::Vector3f path_future_color{0.18f, 0.24f, 0.35f};  ///< part still ahead (linear)
+  Eigen::Vector3f path_knot_color{0.03f, 0.03f, 0.03f};     ///< keyframe dots on the path (linear)
+  Eigen::Vector3f strobe_first_color{0.10f, 0.25f, 0.55f};  ///< strobe copies: the earliest (linear) ...
+  Eigen::Vector3f strobe_last_color{0.85f, 0.45f, 0.08f};   ///< ... to the latest, blended linearly
   /// Direction towards the key light, in the CAMERA frame (x right, y down, z forward):
   /// from above, to the left and behind the viewer.
   Eigen::Vector3f key_direction_camera{-0.45f, -0.8f, -0.4f};

@@ -4,18 +4,18 @@
 #include <cmath>
 #include <string>
 
+#include "render/curve_geometry.h"
 #include "render/errors.h"
 
 namespace render {
 
-TrajectoryPath sampleTrajectoryPath(const PoseSampler& sampler, double t0_s, double t1_s,
-                                    const std::vector<double>& extra_times_s, double rate_hz, int max_points) {
-  TrajectoryPath path;
-  if (!(t1_s > t0_s) || !std::isfinite(t0_s) || !std::isfinite(t1_s)) return path;
+std::vector<double> curveSampleTimes(double t0_s, double t1_s, const std::vector<double>& extra_times_s,
+                                     double rate_hz, int max_points) {
+  std::vector<double> times;
+  if (!(t1_s > t0_s) || !std::isfinite(t0_s) || !std::isfinite(t1_s)) return times;
   const double span = t1_s - t0_s;
   const double wanted = std::ceil(span * std::max(rate_hz, 1.0));
   const int segments = static_cast<int>(std::clamp(wanted, 1.0, static_cast<double>(std::max(max_points - 1, 1))));
-  std::vector<double> times;
   times.reserve(static_cast<std::size_t>(segments) + 1 + extra_times_s.size());
   for (int i = 0; i <= segments; ++i) times.push_back(i == segments ? t1_s : t0_s + span * i / segments);
   for (double t : extra_times_s) {
@@ -23,7 +23,13 @@ TrajectoryPath sampleTrajectoryPath(const PoseSampler& sampler, double t0_s, dou
   }
   std::sort(times.begin(), times.end());
   times.erase(std::unique(times.begin(), times.end()), times.end());
-  for (double t : times) {
+  return times;
+}
+
+TrajectoryPath sampleTrajectoryPath(const PoseSampler& sampler, double t0_s, double t1_s,
+                                    const std::vector<double>& extra_times_s, double rate_hz, int max_points) {
+  TrajectoryPath path;
+  for (double t : curveSampleTimes(t0_s, t1_s, extra_times_s, rate_hz, max_points)) {
     const Eigen::Vector3d p = sampler(t).position;
     if (!p.allFinite()) throw InputError("trajectory: position at t = " + std::to_string(t) + " s is not finite");
     path.points.push_back(p);
@@ -32,26 +38,21 @@ TrajectoryPath sampleTrajectoryPath(const PoseSampler& sampler, double t0_s, dou
   return path;
 }
 
-PathScene::PathScene(EmbreeDevice& device, const TrajectoryPath& path, float radius)
+PathScene::PathScene(EmbreeDevice& device, const TrajectoryPath& path, float radius,
+                     const std::vector<Eigen::Vector3d>& knot_marks)
     : scene_(newScene(device)), times_s_(path.times_s) {
   const std::size_t n = path.points.size();
   if (n < 2 || path.times_s.size() != n) throw RenderError("trajectory overlay needs at least two points");
-  EmbreeGeometry curve = newGeometry(device, RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE);
-  auto* vertices = static_cast<float*>(
-      rtcSetNewGeometryBuffer(curve.get(), RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 4 * sizeof(float), n));
-  auto* indices = static_cast<unsigned*>(
-      rtcSetNewGeometryBuffer(curve.get(), RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT, sizeof(unsigned), n - 1));
-  if (!vertices || !indices) device.check("path buffers");
-  if (!vertices || !indices) throw RenderError("embree: cannot allocate the path buffers");
-  for (std::size_t i = 0; i < n; ++i) {
-    vertices[4 * i + 0] = static_cast<float>(path.points[i].x());
-    vertices[4 * i + 1] = static_cast<float>(path.points[i].y());
-    vertices[4 * i + 2] = static_cast<float>(path.points[i].z());
-    vertices[4 * i + 3] = radius;
+  CurveBuffers curve;
+  curve.addPolyline(path.points, radius);
+  attachCurves(device, scene_.get(), RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE, curve);
+  if (!knot_marks.empty()) {
+    std::vector<Eigen::Vector4f> marks;
+    for (const Eigen::Vector3d& p : knot_marks) {
+      marks.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()), kKnotMarkRadius * radius);
+    }
+    marks_id_ = attachSpheres(device, scene_.get(), marks);
   }
-  for (std::size_t i = 0; i + 1 < n; ++i) indices[i] = static_cast<unsigned>(i);
-  rtcCommitGeometry(curve.get());
-  rtcAttachGeometry(scene_.get(), curve.get());
   rtcCommitScene(scene_.get());
   device.check("building the trajectory overlay");
 }

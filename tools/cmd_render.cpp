@@ -3,20 +3,31 @@
 //               --look-at EYE,TARGET,UP) [--fps F] [--start T] [--end T] [--frames FIRST:LAST]
 //               [--spp N] [--motion-blur SHUTTER] [--draw-trajectory] [--ghosts N] [--shadows]
 //               [--ao N] [--background R,G,B|transparent] [--scale S] [--method M [--order K]
-//               [--coupling split|dq]] [--quiet] -o PATTERN
+//               [--coupling split|dq]] [--strobe N] [--quiet] -o PATTERN
+// dqpose render --sphere --trajectory FILE [--trajectory FILE ...] [--method M[,M...]]
+//               [--axes x,y,z] [--tick-interval S] [--sphere-style translucent|wireframe]
+//               [--label TEXT ...] [--no-legend] [--size WxH] [--intrinsics ... | --fov DEG]
+//               [--camera ... | --look-at ...] [--start T] [--end T] [--spp N] [--background ...] -o OUT.png
 //
 // Frame k shows the body at t_k = start + k / fps for every t_k <= end (DESIGN.md), placed by
 // world_T_body(t_k) interpolated from the trajectory with --method (the dispatcher of
 // dq/pose_interpolator.h, as `dqpose interp`; --order / --coupling for bspline, as there).
-// Everything else lives in render/ (render::renderSequence); this file parses and delegates.
+// --strobe N: one image, the body at N in-between times start + (j + 1/2) (end - start) / N.
+// --sphere: one image of the rotation curves on the unit sphere (render/sphere_view.h), one curve
+// per trajectory and method (trajectory-major), all on the first trajectory's clock.
+// Everything else lives in render/ (render::renderSequence, render::renderSphereView); this file
+// parses and delegates.
 #include <malloc.h>
 #include <unistd.h>
 
 #include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "dq/pose_interpolator.h"
@@ -30,16 +41,18 @@
 #include "render/image_output.h"
 #include "render/motion_blur.h"
 #include "render/sequence.h"
+#include "render/sphere_view.h"
 #include "tools/commands.h"
 
 namespace dqpose::tools {
 namespace {
 
 struct RenderArgs {
-  std::string trajectory, mesh, points, size, intrinsics, camera, look_at, start, end, frames, output;
+  std::vector<std::string> trajectories;
+  std::string mesh, points, size, intrinsics, camera, look_at, start, end, frames, output;
   std::string background = "transparent";
   std::string color;
-  std::string method = "slerp";
+  std::vector<std::string> methods{"slerp"};
   int order = 4;
   std::string coupling = "split";
   std::string format = "auto";
@@ -57,8 +70,19 @@ struct RenderArgs {
   bool shadows = false;
   int ao = 0;
   int threads = 0;
+  int strobe = 0;
+  bool sphere = false;
+  std::vector<std::string> axes{"x", "y", "z"};
+  double tick_interval = -1.0;  // < 0: automatic
+  std::string sphere_style = "translucent";
+  std::vector<std::string> labels;
+  bool no_legend = false;
+  bool zoom = false;
   bool quiet = false;
 };
+
+// --sphere defaults: render::sphereViewCamera of this size.
+constexpr const char* kSphereSize = "560x440";
 
 /// Splits "a,b,c" into exactly `count` finite numbers; nullopt if it is not that.
 std::optional<std::vector<double>> numberList(const std::string& text, std::size_t count) {
@@ -157,11 +181,160 @@ render::PoseSampler trajectorySampler(const fusion::PoseLog& log, const dq::Pose
   };
 }
 
-void runRender(const CLI::App& cmd, const RenderArgs& args) {
-  const dq::PoseInterpolatorOptions curve = curveOptions(cmd, args.method, args.order, args.coupling);
+/// The camera of --size, --intrinsics / --fov and --camera / --look-at (values checked by the
+/// validators); for what is not given, render::sphereViewCamera's (--sphere's defaults).
+render::PinholeCamera cameraOf(const RenderArgs& args) {
+  int width = 0, height = 0;
+  parseSize(args.size.empty() ? kSphereSize : args.size, width, height);  // checked by the validator
+  render::PinholeCamera camera = render::sphereViewCamera(width, height);
+  if (!args.intrinsics.empty()) {
+    const std::vector<double> k = *numberList(args.intrinsics, 4);
+    camera.fx = k[0];
+    camera.fy = k[1];
+    camera.cx = k[2];
+    camera.cy = k[3];
+  } else if (args.fov_deg > 0) {
+    render::setVerticalFieldOfView(camera, args.fov_deg);
+  }
+  if (!args.camera.empty()) {
+    const std::vector<double> c = *numberList(args.camera, 7);
+    camera.world_p_camera = Eigen::Vector3d(c[0], c[1], c[2]);
+    camera.world_R_camera = dq::quatFromXyzw(c[3], c[4], c[5], c[6]);
+  } else if (!args.look_at.empty()) {
+    const std::vector<double> v = *numberList(args.look_at, 9);
+    const Eigen::Vector3d eye(v[0], v[1], v[2]);
+    camera.world_p_camera = eye;
+    camera.world_R_camera = render::lookAtRotation(eye, Eigen::Vector3d(v[3], v[4], v[5]), Eigen::Vector3d(v[6], v[7], v[8]));
+  }
+  return camera;
+}
+
+/// The curves of --method (a list), each checked as `dqpose interp` checks its one method.
+std::vector<dq::PoseInterpolatorOptions> methodCurves(const CLI::App& cmd, const RenderArgs& args) {
+  bool any_bspline = false;
+  for (const std::string& m : args.methods) any_bspline = any_bspline || m == "bspline";
+  std::vector<dq::PoseInterpolatorOptions> curves;
+  for (const std::string& m : args.methods) {
+    // --order / --coupling belong to the bspline entries of a list.
+    if (m == "bspline" || !any_bspline) {
+      curves.push_back(curveOptions(cmd, m, args.order, args.coupling));
+    } else {
+      dq::PoseInterpolatorOptions o;
+      o.method = dq::parseInterpolationMethod(m).value();  // checked by IsMember
+      curves.push_back(o);
+    }
+  }
+  return curves;
+}
+
+/// "slerp", or "bspline k=4 split" (order and coupling).
+std::string methodLabel(const dq::PoseInterpolatorOptions& curve) {
+  std::string label = dq::interpolationMethodName(curve.method);
+  if (curve.method == dq::InterpolationMethod::kBSpline) {
+    label += " k=" + std::to_string(curve.order) + " " + dq::poseCouplingName(curve.coupling);
+  }
+  return label;
+}
+
+/// The time window of --start / --end (absolute seconds in the logs' unit, parsed exactly) as
+/// seconds since origin_ns; defaults [first_ns, last_ns].
+std::pair<double, double> timeWindow(const RenderArgs& args, std::int64_t origin_ns, std::int64_t first_ns,
+                                     std::int64_t last_ns) {
+  std::int64_t start_ns = first_ns;
+  std::int64_t end_ns = last_ns;
+  if (!args.start.empty()) fusion::text::parseSecondsToNs(args.start, start_ns);
+  if (!args.end.empty()) fusion::text::parseSecondsToNs(args.end, end_ns);
+  if (end_ns < start_ns) throw render::InputError("--end " + args.end + " is before --start " + args.start);
+  return {fusion::secondsSince(start_ns, origin_ns), fusion::secondsSince(end_ns, origin_ns)};
+}
+
+std::optional<Eigen::Vector3f> backgroundOf(const RenderArgs& args, const char* fallback) {
+  const std::string& text = args.background == "transparent" && fallback ? std::string(fallback) : args.background;
+  if (text == "transparent") return std::nullopt;
+  return parseColor(text);
+}
+
+void runSphere(const CLI::App& cmd, const RenderArgs& args) {
+  const std::vector<dq::PoseInterpolatorOptions> methods = methodCurves(cmd, args);
   fusion::PoseReadOptions read_options;
   read_options.format = fusion::parsePoseFormat(args.format).value_or(fusion::PoseFormat::kAuto);
-  const fusion::PoseLog log = fusion::readPoseLog(args.trajectory, read_options);
+  std::vector<fusion::PoseLog> logs;
+  for (const std::string& path : args.trajectories) logs.push_back(fusion::readPoseLog(path, read_options));
+  const std::size_t count = logs.size() * methods.size();
+  if (!args.labels.empty() && args.labels.size() != count) {
+    throw CLI::ValidationError("--label given " + std::to_string(args.labels.size()) + " times for " +
+                               std::to_string(count) + " curves (one per trajectory and method, trajectory first)");
+  }
+  if (count > render::kMaxSphereCurves) {
+    throw CLI::ValidationError("--sphere draws at most " + std::to_string(render::kMaxSphereCurves) + " curves (" +
+                               std::to_string(logs.size()) + " trajectories x " + std::to_string(methods.size()) +
+                               " methods)");
+  }
+  // One clock: the first trajectory's first timestamp is time 0 for every curve.
+  const std::int64_t origin_ns = logs.front().t_ns.front();
+  std::int64_t first_ns = origin_ns, last_ns = logs.front().t_ns.back();
+  for (const fusion::PoseLog& log : logs) {
+    first_ns = std::min(first_ns, log.t_ns.front());
+    last_ns = std::max(last_ns, log.t_ns.back());
+  }
+  std::vector<render::SphereCurve> curves;
+  for (const fusion::PoseLog& log : logs) {
+    const double offset_s = fusion::secondsSince(log.t_ns.front(), origin_ns);
+    std::vector<double> keys;
+    for (std::int64_t t_ns : log.t_ns) keys.push_back(fusion::secondsSince(t_ns, origin_ns));
+    for (const dq::PoseInterpolatorOptions& method : methods) {
+      render::SphereCurve curve;
+      const render::PoseSampler own = trajectorySampler(log, method);
+      curve.sampler = [own, offset_s](double t_s) { return own(t_s - offset_s); };
+      curve.start_s = keys.front();
+      curve.end_s = keys.back();
+      curve.key_times_s = keys;
+      const std::string stem = std::filesystem::path(log.path).filename().string();
+      curve.label = logs.size() == 1 ? methodLabel(method)
+                    : methods.size() == 1 ? stem
+                                          : stem + ": " + methodLabel(method);
+      if (!args.labels.empty()) curve.label = args.labels[curves.size()];
+      curves.push_back(std::move(curve));
+    }
+  }
+
+  render::SphereViewSettings s;
+  s.camera = cameraOf(args);
+  s.spp = cmd.count("--spp") > 0 ? args.spp : 16;
+  std::tie(s.start_s, s.end_s) = timeWindow(args, origin_ns, first_ns, last_ns);
+  s.axes = {false, false, false};
+  for (const std::string& a : args.axes) s.axes[static_cast<std::size_t>(a[0] - 'x')] = true;
+  if (args.tick_interval >= 0) s.tick_interval_s = args.tick_interval;
+  s.style = args.sphere_style == "wireframe" ? render::SphereStyle::kWireframe : render::SphereStyle::kTranslucent;
+  s.legend = !args.no_legend;
+  s.zoom = args.zoom;
+  s.threads = args.threads;
+
+  const std::string path = render::FramePattern(args.output).path(0);
+  render::OutputOptions output;
+  output.background_srgb = backgroundOf(args, "1,1,1");
+  output.png_compression = 9;  // one picture: the smallest file, encoding time does not matter
+  render::SphereViewReport report;
+  const render::Image image = render::renderSphereView(curves, s, &report);
+  render::writeStill(path, image, output);
+  if (!args.quiet) {
+    for (const std::string& w : report.warnings) std::fprintf(stderr, "dqpose: warning: %s\n", w.c_str());
+  }
+}
+
+void runRender(const CLI::App& cmd, const RenderArgs& args) {
+  if (args.sphere) return runSphere(cmd, args);
+  // Without --sphere: one trajectory, one method, a body, a size, intrinsics and a camera.
+  if (args.trajectories.size() != 1) throw CLI::ValidationError("--trajectory: several trajectories need --sphere");
+  if (args.methods.size() != 1) throw CLI::ValidationError("--method: a list of methods needs --sphere");
+  if (args.mesh.empty() && args.points.empty()) throw CLI::RequiredError("--mesh or --points");
+  if (args.size.empty()) throw CLI::RequiredError("--size");
+  if (args.intrinsics.empty() && !(args.fov_deg > 0)) throw CLI::RequiredError("--intrinsics or --fov");
+  if (args.camera.empty() && args.look_at.empty()) throw CLI::RequiredError("--camera or --look-at");
+  const dq::PoseInterpolatorOptions curve = methodCurves(cmd, args).front();
+  fusion::PoseReadOptions read_options;
+  read_options.format = fusion::parsePoseFormat(args.format).value_or(fusion::PoseFormat::kAuto);
+  const fusion::PoseLog log = fusion::readPoseLog(args.trajectories.front(), read_options);
 
   render::SequenceOptions options;
   options.body.kind = args.points.empty() ? render::BodySource::Kind::kMesh : render::BodySource::Kind::kPoints;
@@ -170,26 +343,7 @@ void runRender(const CLI::App& cmd, const RenderArgs& args) {
   options.body.scale = args.scale;
 
   render::RenderSettings& s = options.settings;
-  parseSize(args.size, s.camera.width, s.camera.height);  // checked by the validator
-  if (!args.intrinsics.empty()) {
-    const std::vector<double> k = *numberList(args.intrinsics, 4);
-    s.camera.fx = k[0];
-    s.camera.fy = k[1];
-    s.camera.cx = k[2];
-    s.camera.cy = k[3];
-  } else {
-    render::setVerticalFieldOfView(s.camera, args.fov_deg);
-  }
-  if (!args.camera.empty()) {
-    const std::vector<double> c = *numberList(args.camera, 7);
-    s.camera.world_p_camera = Eigen::Vector3d(c[0], c[1], c[2]);
-    s.camera.world_R_camera = dq::quatFromXyzw(c[3], c[4], c[5], c[6]);
-  } else {
-    const std::vector<double> v = *numberList(args.look_at, 9);
-    const Eigen::Vector3d eye(v[0], v[1], v[2]);
-    s.camera.world_p_camera = eye;
-    s.camera.world_R_camera = render::lookAtRotation(eye, Eigen::Vector3d(v[3], v[4], v[5]), Eigen::Vector3d(v[6], v[7], v[8]));
-  }
+  s.camera = cameraOf(args);
   s.spp = args.spp;
   s.shutter = args.shutter;
   s.motion_keys = args.motion_keys;
@@ -208,19 +362,21 @@ void runRender(const CLI::App& cmd, const RenderArgs& args) {
 
   // --start / --end are in the log's own time unit (seconds in TUM), parsed exactly.
   const std::int64_t origin_ns = log.t_ns.front();
-  std::int64_t start_ns = origin_ns;
-  std::int64_t end_ns = log.t_ns.back();
-  if (!args.start.empty()) fusion::text::parseSecondsToNs(args.start, start_ns);
-  if (!args.end.empty()) fusion::text::parseSecondsToNs(args.end, end_ns);
-  options.timeline.start_s = fusion::secondsSince(start_ns, origin_ns);
-  options.timeline.end_s = fusion::secondsSince(end_ns, origin_ns);
+  std::tie(options.timeline.start_s, options.timeline.end_s) = timeWindow(args, origin_ns, origin_ns, log.t_ns.back());
   options.timeline.fps = args.fps;
-  if (end_ns < start_ns) throw render::InputError("--end " + args.end + " is before --start " + args.start);
+  if (args.strobe > 0) {
+    // One image: the body at the midpoints of N equal parts of the window.
+    const double t0 = options.timeline.start_s, span = options.timeline.end_s - t0;
+    for (int j = 0; j < args.strobe; ++j) s.strobe_times_s.push_back(t0 + (j + 0.5) * span / args.strobe);
+    s.mark_path_knots = true;
+    options.first_frame = options.last_frame = 0;
+    options.output.png_compression = 9;  // one picture: the smallest file
+  }
 
   if (!args.frames.empty()) parseFrames(args.frames, options.first_frame, options.last_frame);
   options.output_pattern = args.output;
-  if (args.background != "transparent") options.output.background_srgb = parseColor(args.background);
-  options.progress = !args.quiet && ::isatty(STDERR_FILENO) == 1;
+  options.output.background_srgb = backgroundOf(args, nullptr);
+  options.progress = !args.quiet && ::isatty(STDERR_FILENO) == 1 && args.strobe == 0;
 
   const render::PoseSampler sampler = trajectorySampler(log, curve);
   // Keep freed memory in this process: every PNG file allocates and frees ~0.3 MB of zlib and
@@ -238,32 +394,37 @@ void runRender(const CLI::App& cmd, const RenderArgs& args) {
 
 void addRenderCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
-      "render", "render a mesh or point cloud moving along a trajectory to an image sequence (Embree, PNG or EXR)");
+      "render",
+      "render a mesh or point cloud moving along a trajectory to an image sequence (Embree, PNG or EXR); "
+      "--strobe: one image of the body at N poses; --sphere: one image of the rotation curves on the unit sphere");
   auto args = std::make_shared<RenderArgs>();
 
-  cmd->add_option("--trajectory", args->trajectory, "pose log of world_T_body (TUM, EuRoC CSV)")
+  cmd->add_option("--trajectory", args->trajectories,
+                  "pose log of world_T_body (TUM, EuRoC CSV); with --sphere give it once per trajectory to compare")
       ->required()
       ->type_name("FILE");
   cmd->add_option("--trajectory-format", args->format, "format of --trajectory: auto, tum, euroc")
       ->check(CLI::IsMember({"auto", "tum", "euroc"}))
       ->capture_default_str();
-  CLI::Option_group* body = cmd->add_option_group("body", "what moves (exactly one)");
-  body->add_option("--mesh", args->mesh, "triangle mesh (OBJ, PLY, STL, glTF2, FBX, Collada ... via assimp)")
-      ->type_name("FILE");
+  CLI::Option_group* body = cmd->add_option_group("body", "what moves (exactly one; not with --sphere)");
+  CLI::Option* mesh =
+      body->add_option("--mesh", args->mesh, "triangle mesh (OBJ, PLY, STL, glTF2, FBX, Collada ... via assimp)")
+          ->type_name("FILE");
   CLI::Option* points =
       body->add_option("--points", args->points, "point cloud: PLY with vertices only, XYZ text, or any model's vertices")
           ->type_name("FILE");
-  body->require_option(1);
-  cmd->add_option("--point-radius", args->point_radius, "sphere radius of each point (default: half the point spacing)")
-      ->check(CLI::PositiveNumber)
-      ->needs(points)
-      ->type_name("R");
+  body->require_option(0, 1);
+  CLI::Option* point_radius =
+      cmd->add_option("--point-radius", args->point_radius, "sphere radius of each point (default: half the point spacing)")
+          ->check(CLI::PositiveNumber)
+          ->needs(points)
+          ->type_name("R");
 
-  cmd->add_option("--scale", args->scale, "uniform scale of the model about the body origin (e.g. 0.001 for mm)")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  cmd->add_option("--size", args->size, "image size in pixels")
-      ->required()
+  CLI::Option* scale =
+      cmd->add_option("--scale", args->scale, "uniform scale of the model about the body origin (e.g. 0.001 for mm)")
+          ->check(CLI::PositiveNumber)
+          ->capture_default_str();
+  cmd->add_option("--size", args->size, std::string("image size in pixels (required; --sphere: default ") + kSphereSize + ")")
       ->type_name("WxH")
       ->check(CLI::Validator(
           [](std::string& v) -> std::string {
@@ -271,52 +432,73 @@ void addRenderCommand(CLI::App& app) {
             return parseSize(v, w, h) ? std::string() : "expected WxH with 1..16384 per side, got '" + v + "'";
           },
           "WxH"));
-  CLI::Option_group* intr = cmd->add_option_group("intrinsics", "pinhole intrinsics (exactly one)");
+  CLI::Option_group* intr =
+      cmd->add_option_group("intrinsics", "pinhole intrinsics (exactly one; --sphere: default --fov 31, the sphere in the right-hand square)");
   intr->add_option("--intrinsics", args->intrinsics, "pinhole fx,fy,cx,cy in pixels (OpenCV)")
       ->check(numbersValidator(4, "fx,fy,cx,cy"));
   intr->add_option("--fov", args->fov_deg, "vertical field of view [deg] (fx = fy, principal point at the centre)")
       ->check(CLI::Range(1e-6, 179.999))
       ->type_name("DEG");
-  intr->require_option(1);
-  CLI::Option_group* pose = cmd->add_option_group("camera", "camera pose (exactly one)");
+  intr->require_option(0, 1);
+  CLI::Option_group* pose = cmd->add_option_group(
+      "camera", "camera pose (exactly one; --sphere: default --look-at 3.1,-2.55,1.95,0,0,0,0,0,1)");
   pose->add_option("--camera", args->camera, "world_T_camera, OpenCV axes (x right, y down, z forward)")
       ->check(numbersValidator(7, "px,py,pz,qx,qy,qz,qw"));
   pose->add_option("--look-at", args->look_at, "camera at EYE looking at TARGET, UP pointing up in the image")
       ->check(numbersValidator(9, "ex,ey,ez,tx,ty,tz,ux,uy,uz"));
-  pose->require_option(1);
+  pose->require_option(0, 1);
 
-  cmd->add_option("--fps", args->fps, "frames per second: t_k = start + k / fps")
-      ->check(CLI::Range(1e-6, 1e6))
-      ->capture_default_str();
+  CLI::Option* fps = cmd->add_option("--fps", args->fps, "frames per second: t_k = start + k / fps")
+                         ->check(CLI::Range(1e-6, 1e6))
+                         ->capture_default_str();
   cmd->add_option("--start", args->start, "time of frame 0, in the log's time unit (default: first pose)")
       ->check(secondsValidator());
   cmd->add_option("--end", args->end, "last time shown, in the log's time unit (default: last pose)")
       ->check(secondsValidator());
-  cmd->add_option("--frames", args->frames, "render only frames FIRST..LAST (inclusive; same numbering)")
-      ->type_name("FIRST:LAST")
-      ->check(CLI::Validator(
-          [](std::string& v) -> std::string {
-            std::int64_t a = 0, b = 0;
-            return parseFrames(v, a, b) ? std::string() : "expected FIRST:LAST, FIRST: or K (frame numbers >= 0), got '" + v + "'";
-          },
-          "FIRST:LAST"));
-  cmd->add_option("--spp", args->spp, "samples per pixel (1: one ray through the pixel centre)")
+  CLI::Option* frames =
+      cmd->add_option("--frames", args->frames, "render only frames FIRST..LAST (inclusive; same numbering)")
+          ->type_name("FIRST:LAST")
+          ->check(CLI::Validator(
+              [](std::string& v) -> std::string {
+                std::int64_t a = 0, b = 0;
+                return parseFrames(v, a, b) ? std::string()
+                                            : "expected FIRST:LAST, FIRST: or K (frame numbers >= 0), got '" + v + "'";
+              },
+              "FIRST:LAST"));
+  cmd->add_option("--spp", args->spp, "samples per pixel (1: one ray through the pixel centre; --sphere: default 16)")
       ->check(CLI::Range(1, render::kMaxSpp))
       ->capture_default_str();
-  cmd->add_option("--motion-blur", args->shutter, "shutter open time as a fraction of the frame interval, centred on t_k")
-      ->check(CLI::Range(0.0, 100.0))
-      ->type_name("SHUTTER");
-  cmd->add_option("--motion-keys", args->motion_keys, "poses sampled inside the shutter (0: automatic, 3..129)")
-      ->check(CLI::Range(0, render::kMaxMotionKeys));
-  cmd->add_flag("--draw-trajectory", args->draw_trajectory, "draw the path of the body origin (travelled part highlighted)");
-  cmd->add_option("--path-radius", args->path_radius, "tube radius of the drawn path (default: 2 % of the body size)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--ghosts", args->ghosts, "earlier poses drawn faded")->check(CLI::Range(0, render::kMaxGhosts));
-  cmd->add_option("--ghost-spacing", args->ghost_spacing, "seconds between ghosts (default: 4 frame intervals)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_flag("--shadows", args->shadows, "hard shadows of the key light");
-  cmd->add_option("--ao", args->ao, "ambient-occlusion rays per sample")->check(CLI::Range(0, render::kMaxAoSamples));
-  cmd->add_option("--background", args->background, "colour behind the body (sRGB 0..1) or 'transparent'; alpha stays coverage")
+  CLI::Option* blur =
+      cmd->add_option("--motion-blur", args->shutter, "shutter open time as a fraction of the frame interval, centred on t_k")
+          ->check(CLI::Range(0.0, 100.0))
+          ->type_name("SHUTTER");
+  CLI::Option* keys = cmd->add_option("--motion-keys", args->motion_keys, "poses sampled inside the shutter (0: automatic, 3..129)")
+                          ->check(CLI::Range(0, render::kMaxMotionKeys));
+  CLI::Option* draw = cmd->add_flag("--draw-trajectory", args->draw_trajectory,
+                                    "draw the path of the body origin (travelled part highlighted)");
+  CLI::Option* path_radius =
+      cmd->add_option("--path-radius", args->path_radius, "tube radius of the drawn path (default: 2 % of the body size)")
+          ->check(CLI::NonNegativeNumber);
+  CLI::Option* ghosts =
+      cmd->add_option("--ghosts", args->ghosts, "earlier poses drawn faded")->check(CLI::Range(0, render::kMaxGhosts));
+  CLI::Option* ghost_spacing =
+      cmd->add_option("--ghost-spacing", args->ghost_spacing, "seconds between ghosts (default: 4 frame intervals)")
+          ->check(CLI::NonNegativeNumber);
+  CLI::Option* strobe =
+      cmd->add_option("--strobe", args->strobe,
+                      "one image (-o FILE) of the body drawn at N poses, the midpoints of N equal parts of "
+                      "[start, end], coloured from blue (first) to amber (last); with --draw-trajectory the whole path, "
+                      "its keyframes marked")
+          ->check(CLI::Range(1, render::kMaxStrobes))
+          ->type_name("N")
+          ->excludes(blur)
+          ->excludes(ghosts)
+          ->excludes(frames);
+  CLI::Option* shadows = cmd->add_flag("--shadows", args->shadows, "hard shadows of the key light");
+  CLI::Option* ao =
+      cmd->add_option("--ao", args->ao, "ambient-occlusion rays per sample")->check(CLI::Range(0, render::kMaxAoSamples));
+  cmd->add_option("--background", args->background,
+                  "colour behind the body (sRGB 0..1) or 'transparent'; alpha stays coverage (--sphere: default 1,1,1)")
       ->type_name("R,G,B")
       ->check(CLI::Validator(
           [](std::string& v) -> std::string {
@@ -324,21 +506,62 @@ void addRenderCommand(CLI::App& app) {
           },
           "R,G,B"))
       ->capture_default_str();
-  cmd->add_option("--color", args->color, "body colour (sRGB 0..1) when the model has no vertex colours")
-      ->type_name("R,G,B")
-      ->check(CLI::Validator(
-          [](std::string& v) -> std::string { return parseColor(v) ? std::string() : "expected R,G,B in 0..1"; }, "R,G,B"));
+  CLI::Option* color =
+      cmd->add_option("--color", args->color, "body colour (sRGB 0..1) when the model has no vertex colours")
+          ->type_name("R,G,B")
+          ->check(CLI::Validator(
+              [](std::string& v) -> std::string { return parseColor(v) ? std::string() : "expected R,G,B in 0..1"; }, "R,G,B"));
   cmd->add_option("--threads", args->threads, "render threads (0: all cores); never changes a pixel")
       ->check(CLI::Range(0, 1024));
   const std::vector<std::string> methods = interpolationMethodNames();
-  cmd->add_option("--method", args->method,
+  cmd->add_option("--method", args->methods,
                   "interpolation between poses: nlerp, slerp, sclerp, dlb, squad, bezier or bspline "
-                  "(as `dqpose interp`, see dq/pose_interpolator.h)")
+                  "(as `dqpose interp`, see dq/pose_interpolator.h); --sphere: a comma-separated list to compare")
       ->check(CLI::IsMember(methods))
+      ->delimiter(',')
       ->type_name("METHOD")
       ->capture_default_str();
   addBsplineOptions(*cmd, &args->order, &args->coupling);
-  cmd->add_option("-o,--output", args->output, "printf-style file pattern, e.g. out/frame_%05d.png (.png or .exr)")
+
+  CLI::Option* sphere = cmd->add_flag(
+      "--sphere", args->sphere,
+      "one image (-o FILE) of the rotation curves on the unit sphere: the trace R(t) e of each chosen body axis e of "
+      "every trajectory and method, keyframes as dark points, white dots at equal time steps (speed shows as their "
+      "spacing), an arrowhead at the end, a colour legend");
+  for (CLI::Option* o : {mesh, points, point_radius, scale, fps, frames, blur, keys, draw, path_radius, ghosts,
+                         ghost_spacing, strobe, shadows, ao, color}) {
+    sphere->excludes(o);
+  }
+  cmd->add_option("--axes", args->axes, "--sphere: body axes traced, a comma-separated subset of x,y,z")
+      ->check(CLI::IsMember({"x", "y", "z"}))
+      ->delimiter(',')
+      ->type_name("LIST")
+      ->needs(sphere)
+      ->capture_default_str();
+  cmd->add_option("--tick-interval", args->tick_interval,
+                  "--sphere: seconds between the equal-time dots (0: none; default: a round step giving <= 40 dots)")
+      ->check(CLI::NonNegativeNumber)
+      ->type_name("S")
+      ->needs(sphere);
+  cmd->add_option("--sphere-style", args->sphere_style,
+                  "--sphere: translucent (far side seen through the sphere) or wireframe (far side dimmed)")
+      ->check(CLI::IsMember({"translucent", "wireframe"}))
+      ->type_name("STYLE")
+      ->needs(sphere)
+      ->capture_default_str();
+  cmd->add_option("--label", args->labels,
+                  "--sphere: legend text per curve, in order (trajectory first, then method); "
+                  "default: the method, the file name, or both")
+      ->type_name("TEXT")
+      ->needs(sphere);
+  cmd->add_flag("--no-legend", args->no_legend, "--sphere: no colour legend")->needs(sphere);
+  cmd->add_flag("--zoom", args->zoom,
+                "--sphere: aim the camera at the traces and come close enough for them to fill the image "
+                "(finer grid); replaces --camera / --look-at")
+      ->needs(sphere);
+
+  cmd->add_option("-o,--output", args->output,
+                  "printf-style file pattern, e.g. out/frame_%05d.png (.png or .exr); --sphere, --strobe: one file")
       ->required()
       ->type_name("PATTERN")
       ->check(CLI::Validator(

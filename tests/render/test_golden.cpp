@@ -1,10 +1,6 @@
 // Golden images: small references in tests/data/golden for a mesh (spot), a point cloud, motion
-// blur and the trajectory overlay. Compared with ImageBufAlgo::compare: a pixel fails when a
-// channel differs by more than 0.016; a test fails when more than 0.1 % of pixels fail. On a
-// failure the render and a diff image (|a - b| x 16) go to DQPOSE_RENDER_TEST_OUTPUT_DIR
-// (build-*/tests/render/golden_out). DQPOSE_UPDATE_GOLDEN=1 rewrites the references instead
-// (and skips the comparison); DQPOSE_GOLDEN_DIR=FOLDER reads / writes references there instead
-// of tests/data/golden (e.g. regenerate into a scratch folder and cmp with the committed ones).
+// blur and the trajectory overlay, and the harness itself (golden_compare.h: tolerances per
+// channel and per image, diff images, DQPOSE_UPDATE_GOLDEN=1 / DQPOSE_GOLDEN_DIR).
 // The renders are deterministic: on one machine the regenerated files are byte-identical.
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
@@ -20,90 +16,14 @@
 #include "render/image_output.h"
 #include "render/point_cloud.h"
 #include "render/renderer.h"
+#include "golden_compare.h"
 #include "render_testing.h"
 
 namespace {
 
-constexpr float kFailThreshold = 0.016f;
-constexpr double kFailFraction = 0.001;
-
-bool updating() {
-  const char* v = std::getenv("DQPOSE_UPDATE_GOLDEN");
-  return v && std::string(v) == "1";
-}
-
-/// The references: DQPOSE_GOLDEN_DIR when set (to regenerate or compare elsewhere, e.g. a scratch
-/// folder), else tests/data/golden.
-std::string goldenDir() {
-  const char* v = std::getenv("DQPOSE_GOLDEN_DIR");
-  return v && *v ? std::string(v) : rtest::dataDir() + "/golden";
-}
-
-std::string goldenPath(const std::string& name) { return goldenDir() + "/" + name + ".png"; }
-
-struct Comparison {
-  bool ok = false;
-  std::string error;  ///< a file could not be read or the shapes differ (ok is false)
-  std::size_t nfail = 0;
-  double pixels = 0;
-  double maxerror = 0;
-  int maxx = 0, maxy = 0;
-};
-
-/// Compares two image files: a pixel fails when a channel differs by more than kFailThreshold,
-/// the comparison fails when more than kFailFraction of the pixels fail. On a failure (not on a
-/// read error) writes diff_path: |actual - reference| x 16 in RGB, opaque.
-Comparison compareWithReference(const std::string& actual, const std::string& reference, const std::string& diff_path) {
-  Comparison c;
-  OIIO::ImageBuf a(actual), b(reference);
-  if (!a.read()) return c.error = actual + ": " + a.geterror(), c;
-  if (!b.read()) return c.error = reference + ": " + b.geterror(), c;
-  if (a.spec().width != b.spec().width || a.spec().height != b.spec().height ||
-      a.spec().nchannels != b.spec().nchannels) {
-    return c.error = "sizes or channel counts differ", c;
-  }
-  const OIIO::ImageBufAlgo::CompareResults cmp = OIIO::ImageBufAlgo::compare(a, b, kFailThreshold, 0.004f);
-  // OIIO 2.4 also raises `error` when some pixel fails; a real failure leaves nothing counted.
-  if (cmp.error && cmp.nfail == 0) return c.error = "compare: " + OIIO::geterror(), c;
-  c.nfail = static_cast<std::size_t>(cmp.nfail);
-  c.pixels = static_cast<double>(a.spec().width) * a.spec().height;
-  c.maxerror = cmp.maxerror;
-  c.maxx = cmp.maxx;
-  c.maxy = cmp.maxy;
-  c.ok = static_cast<double>(cmp.nfail) <= kFailFraction * c.pixels;
-  if (!c.ok) {
-    OIIO::ImageBuf diff = OIIO::ImageBufAlgo::absdiff(a, b);
-    diff = OIIO::ImageBufAlgo::mul(diff, 16.0f);
-    const int order[4] = {0, 1, 2, -1};
-    const float fill[4] = {0, 0, 0, 1};
-    diff = OIIO::ImageBufAlgo::channels(diff, 4, order, fill);
-    if (!diff.write(diff_path)) c.error = diff_path + ": " + diff.geterror();
-  }
-  return c;
-}
-
-/// Writes `image` like `dqpose render` would, then compares it with the reference (or, with
-/// DQPOSE_UPDATE_GOLDEN=1, makes it the reference).
-void expectMatchesGolden(const std::string& name, const render::Image& image, const render::OutputOptions& out) {
-  const std::filesystem::path out_dir = DQPOSE_RENDER_TEST_OUTPUT_DIR;
-  std::filesystem::create_directories(out_dir);
-  const std::string actual = (out_dir / (name + ".png")).string();
-  const std::string diff = (out_dir / (name + "_diff.png")).string();
-  std::error_code ec;
-  std::filesystem::remove(diff, ec);  // a diff image is only ever from this run
-  render::writeImage(actual, image, out);
-  const std::string golden = goldenPath(name);
-  if (updating()) {
-    std::filesystem::create_directories(std::filesystem::path(golden).parent_path());
-    std::filesystem::copy_file(actual, golden, std::filesystem::copy_options::overwrite_existing);
-    GTEST_SKIP() << "updated " << golden;
-  }
-  ASSERT_TRUE(std::filesystem::exists(golden)) << golden << " is missing: run with DQPOSE_UPDATE_GOLDEN=1";
-  const Comparison c = compareWithReference(actual, golden, diff);
-  EXPECT_TRUE(c.ok) << name << ": " << c.error << c.nfail << " of " << c.pixels << " pixels differ by more than "
-                    << kFailThreshold << " (max " << c.maxerror << " at " << c.maxx << "," << c.maxy << "); see "
-                    << actual << " and " << diff << " (DQPOSE_UPDATE_GOLDEN=1 regenerates the references)";
-}
+using rtest::compareWithReference;
+using rtest::Comparison;
+using rtest::expectMatchesGolden;
 
 /// A 64x48 8-bit RGBA test card: a gradient with a square, opaque but for the transparent
 /// columns x >= 48.
