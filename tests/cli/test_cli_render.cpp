@@ -1,5 +1,5 @@
 // dqpose render: the command-line contract of DESIGN.md (frame count and numbering, PNG RGBA,
-// --frames splits, exit codes and messages, no partial output).
+// --frames splits, exit codes and messages, no partial output), --strobe and --sphere.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -94,7 +94,8 @@ TEST(CliRender, HelpListsTheContractOptions) {
   for (const char* opt : {"--trajectory", "--mesh", "--points", "--point-radius", "--size", "--intrinsics", "--camera",
                           "--fps", "--start", "--end", "--frames", "--spp", "--motion-blur", "--draw-trajectory",
                           "--method", "--order", "--coupling", "--look-at", "--fov", "--shadows", "--ao", "--ghosts",
-                          "--quiet"}) {
+                          "--quiet", "--strobe", "--sphere", "--axes", "--tick-interval", "--sphere-style", "--label",
+                          "--no-legend", "--zoom"}) {
     EXPECT_THAT(r.out, HasSubstr(opt));
   }
 }
@@ -359,6 +360,154 @@ TEST(CliRender, CameraBehindEverythingWritesEmptyFramesAndWarns) {
   EXPECT_TRUE(std::filesystem::exists(dir.file("f_6.png")));
   // Not a terminal: no progress output beyond that warning.
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r;
+}
+
+/// `args` with the value after "-o" replaced by `out`.
+std::vector<std::string> withOutput(std::vector<std::string> args, const std::string& out) {
+  *(std::find(args.begin(), args.end(), "-o") + 1) = out;
+  return args;
+}
+
+/// Arguments of a small sphere view of `trajectories` to `out`.
+std::vector<std::string> sphereArgs(const std::vector<std::string>& trajectories, const std::string& out) {
+  std::vector<std::string> a = {"render", "--sphere"};
+  for (const std::string& t : trajectories) a.insert(a.end(), {"--trajectory", t});
+  a.insert(a.end(), {"--size", "120x90", "--spp", "2", "--quiet", "-o", out});
+  return a;
+}
+
+TEST(CliRenderSphere, DefaultsGiveOneRgbaPngOfTheDefaultSize) {
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", bentTrajectory());
+  const dqtest::RunResult r = dqtest::runDqpose({"render", "--sphere", "--trajectory", traj, "-o", dir.file("out/s.png")});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_EQ(r.err, "");
+  PngHeader h;
+  ASSERT_TRUE(pngHeader(dir.file("out/s.png"), h));
+  EXPECT_EQ(h.width, 560u);
+  EXPECT_EQ(h.height, 440u);
+  EXPECT_EQ(h.colour_type, 6);
+  EXPECT_EQ(dir.list(), (std::vector<std::string>{"out", "traj.tum"}));
+}
+
+TEST(CliRenderSphere, SignFlipsInTheInputDoNotChangeThePicture) {
+  dqtest::ScratchDir dir;
+  const std::string flipped = dir.write("flipped.tum", contractTrajectory(0.0, true));
+  const std::string plain = dir.write("plain.tum", contractTrajectory(0.0, false));
+  for (const char* method : {"nlerp", "squad", "bspline"}) {
+    std::vector<std::string> a = sphereArgs({flipped}, dir.file("a.png")), b = sphereArgs({plain}, dir.file("b.png"));
+    a.insert(a.end(), {"--method", method});
+    b.insert(b.end(), {"--method", method});
+    ASSERT_EQ(dqtest::runDqpose(a).exit_code, 0) << method;
+    ASSERT_EQ(dqtest::runDqpose(b).exit_code, 0) << method;
+    EXPECT_EQ(readBytes(dir.file("a.png")), readBytes(dir.file("b.png"))) << method;
+  }
+}
+
+TEST(CliRenderSphere, SeveralTrajectoriesAndMethodsInOnePicture) {
+  dqtest::ScratchDir dir;
+  const std::string a = dir.write("a.tum", bentTrajectory());
+  const std::string b = dir.write("b.tum", contractTrajectory(0.25));
+  std::vector<std::string> args = sphereArgs({a, b}, dir.file("two.png"));
+  args.insert(args.end(), {"--method", "slerp,bspline", "--order", "5", "--axes", "x,z", "--tick-interval", "0.25",
+                           "--label", "a slerp", "--label", "a bspline", "--label", "b slerp", "--label", "b bspline"});
+  dqtest::RunResult r = dqtest::runDqpose(args);
+  ASSERT_EQ(r.exit_code, 0) << r;
+  // Labels must match the curves: 2 trajectories x 2 methods.
+  args.resize(args.size() - 2);
+  r = dqtest::runDqpose(args);
+  EXPECT_EQ(r.exit_code, 2) << r;
+  EXPECT_THAT(r.err, HasSubstr("--label given 3 times for 4 curves"));
+  // Different pictures for different choices; the same for the same.
+  std::vector<std::string> one = sphereArgs({a}, dir.file("one.png"));
+  ASSERT_EQ(dqtest::runDqpose(one).exit_code, 0);
+  ASSERT_EQ(dqtest::runDqpose(sphereArgs({a}, dir.file("again.png"))).exit_code, 0);
+  EXPECT_EQ(readBytes(dir.file("one.png")), readBytes(dir.file("again.png")));
+  EXPECT_NE(readBytes(dir.file("one.png")), readBytes(dir.file("two.png")));
+  one = plus(withOutput(one, dir.file("zoom.png")), {"--zoom", "--sphere-style", "wireframe", "--no-legend"});
+  ASSERT_EQ(dqtest::runDqpose(one).exit_code, 0);
+  EXPECT_NE(readBytes(dir.file("one.png")), readBytes(dir.file("zoom.png")));
+}
+
+TEST(CliRenderSphere, ATrajectoryOutsideTheWindowIsSkippedWithAWarning) {
+  dqtest::ScratchDir dir;
+  const std::string a = dir.write("a.tum", contractTrajectory(0.0));
+  const std::string late = dir.write("late.tum", contractTrajectory(100.0));
+  std::vector<std::string> args = sphereArgs({a, late}, dir.file("s.png"));
+  args.erase(std::find(args.begin(), args.end(), "--quiet"));
+  args.insert(args.end(), {"--end", "1.5"});
+  const dqtest::RunResult r = dqtest::runDqpose(args);
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_THAT(r.err, HasSubstr("warning: curve 'late.tum' lies outside the time window")) << r;
+}
+
+TEST(CliRenderSphere, UsageErrorsExitTwoAndWriteNothing) {
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", contractTrajectory());
+  const std::string out = dir.file("out/s.png");
+  const std::vector<std::vector<std::string>> cases = {
+      plus(sphereArgs({traj}, out), {"--mesh", kMesh}),
+      plus(sphereArgs({traj}, out), {"--strobe", "4"}),
+      plus(sphereArgs({traj}, out), {"--ghosts", "2"}),
+      plus(sphereArgs({traj}, out), {"--frames", "0:1"}),
+      plus(sphereArgs({traj}, out), {"--axes", "w"}),
+      plus(sphereArgs({traj}, out), {"--sphere-style", "glass"}),
+      plus(sphereArgs({traj}, out), {"--tick-interval", "-1"}),
+      plus(sphereArgs({traj}, out), {"--method", "slerp,cubic"}),
+      plus(sphereArgs({traj}, out), {"--method", "slerp,squad", "--order", "5"}),
+      {"render", "--trajectory", traj, "--axes", "x", "-o", out},
+      {"render", "--trajectory", traj, "--zoom", "-o", out},
+      plus(baseArgs(traj, out), {"--method", "slerp,nlerp"}),
+      plus(baseArgs(traj, out), {"--trajectory", traj}),
+      plus(baseArgs(traj, out), {"--strobe", "3", "--motion-blur", "0.5"}),
+      plus(baseArgs(traj, out), {"--strobe", "0"}),
+  };
+  for (const auto& args : cases) {
+    const dqtest::RunResult r = dqtest::runDqpose(args);
+    EXPECT_EQ(r.exit_code, 2) << r;
+    EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
+    EXPECT_FALSE(std::filesystem::exists(dir.file("out"))) << r;
+  }
+}
+
+TEST(CliRenderSphere, InputErrorsExitOneWithFileAndLine) {
+  dqtest::ScratchDir dir;
+  const std::string good = dir.write("good.tum", contractTrajectory());
+  const std::string bad = dir.write("bad.tum", "0 0 0 0 0 0 0 1\n0.5 0 0 0 0 0 0 nan\n");
+  const std::string out = dir.file("out/s.png");
+  for (const auto& args : {sphereArgs({good, bad}, out), plus(sphereArgs({good}, out), {"--start", "2", "--end", "1"})}) {
+    const dqtest::RunResult r = dqtest::runDqpose(args);
+    EXPECT_EQ(r.exit_code, 1) << r;
+    EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
+    EXPECT_FALSE(std::filesystem::exists(dir.file("out"))) << r;
+  }
+  EXPECT_THAT(dqtest::runDqpose(sphereArgs({good, bad}, out)).err, HasSubstr(bad + ":2"));
+}
+
+TEST(CliRenderStrobe, OneImageOfTheBodyAtNPoses) {
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", bentTrajectory());
+  std::vector<std::string> args = baseArgs(traj, dir.file("out/strobe.png"));
+  for (std::size_t i = 0; i + 1 < args.size(); ++i) {
+    if (args[i] == "--camera") args[i + 1] = "0,0,-5,0,0,0,1";
+  }
+  args.insert(args.end(), {"--strobe", "6", "--draw-trajectory", "--scale", "0.4"});
+  dqtest::RunResult r = dqtest::runDqpose(args);
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_EQ(dir.list(), (std::vector<std::string>{"out", "traj.tum"}));
+  PngHeader h;
+  ASSERT_TRUE(pngHeader(dir.file("out/strobe.png"), h));
+  EXPECT_EQ(h.width, 96u);
+  // With a frame number in the pattern: frame 0 only, the same picture.
+  r = dqtest::runDqpose(withOutput(args, dir.file("numbered/f_%03d.png")));
+  ASSERT_EQ(r.exit_code, 0) << r;
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir.file("numbered"))) names.push_back(e.path().filename().string());
+  EXPECT_EQ(names, (std::vector<std::string>{"f_000.png"}));
+  EXPECT_EQ(readBytes(dir.file("numbered/f_000.png")), readBytes(dir.file("out/strobe.png")));
+  // Another method moves the in-between copies.
+  ASSERT_EQ(dqtest::runDqpose(plus(withOutput(args, dir.file("squad.png")), {"--method", "squad"})).exit_code, 0);
+  EXPECT_NE(readBytes(dir.file("squad.png")), readBytes(dir.file("out/strobe.png")));
 }
 
 }  // namespace
