@@ -35,7 +35,7 @@ constexpr float kDotRadius = 1.45f;    // equal-time dots (of each curve's own r
 constexpr float kArrowRadius = 2.7f;   // arrowhead base (of each curve's own radius)
 constexpr float kArrowLength = 10.0f;  // arrowhead length along the trace (of r)
 constexpr float kGridRadius = 0.22f;   // grid lines
-constexpr float kThinning = 0.62f;     // curve c has radius r kThinning^c
+constexpr float kThinning = 0.5f;      // curve c has radius r kThinning^c
 constexpr float kBackDim = 0.38f;      // wireframe: opacity of what lies on the far half
 
 Vec3f srgb(double r, double g, double b) {
@@ -54,9 +54,11 @@ const Vec3f kBorderColor = hex(0xa8a8a8);
 
 const char* const kAxisNames[3] = {"x", "y", "z"};
 
-/// Radius of the sphere curve c's centre line lies on, and its tube radius.
+/// Curve c's tube radius, and how far its centre line is moved towards the camera (along the
+/// ray to the eye, so it projects where it is): c > 0 lies inside curve c - 1's tube but for a
+/// ridge of 0.45 of its own radius facing the camera, a stripe along it.
 struct CurveShape {
-  float lift = 1.0f;
+  float toward = 0.0f;
   float radius = 0.0f;
 };
 
@@ -64,16 +66,15 @@ CurveShape curveShape(std::size_t c, float r) {
   CurveShape s;
   s.radius = r;
   for (std::size_t k = 0; k < c; ++k) {
-    // Inside the previous tube but for a ridge of 0.45 of its own radius: a stripe along it.
     const float next = s.radius * kThinning;
-    s.lift += (s.radius - next) + 0.45f * next;
+    s.toward += (s.radius - next) + 0.45f * next;
     s.radius = next;
   }
   return s;
 }
 
 /// One body axis of one curve, sampled: unit vectors R(t) e_a (the polyline, the equal-time dots
-/// and the keyframes), before the curve's lift off the sphere.
+/// and the keyframes), before the curve is moved towards the camera (CurveShape).
 struct Trace {
   std::size_t curve = 0;
   int axis = 0;
@@ -267,9 +268,13 @@ class SphereScene {
 void SphereScene::addTrace(const Trace& trace, std::size_t curve_count, float r) {
   const CurveShape shape = curveShape(trace.curve, r);
   const Vec3f color = sphereCurveColor(trace.curve, trace.axis, curve_count);
+  const Eigen::Vector3d eye = settings_.camera.world_p_camera;
+  auto moved = [&](const Eigen::Vector3d& p, double toward) -> Eigen::Vector3d {
+    return toward > 0 ? Eigen::Vector3d(p + toward * (eye - p).normalized()) : p;
+  };
   std::vector<Eigen::Vector3d> points;
   points.reserve(trace.points.size());
-  for (const Eigen::Vector3d& p : trace.points) points.push_back(shape.lift * p);
+  for (const Eigen::Vector3d& p : trace.points) points.push_back(moved(p, shape.toward));
   CurveBuffers tube;
   tube.addPolyline(points, shape.radius);
   material(attachCurves(device_, scene_.get(), RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE, tube), color);
@@ -281,19 +286,19 @@ void SphereScene::addTrace(const Trace& trace, std::size_t curve_count, float r)
     cone.addSegment(*base, kArrowRadius * shape.radius, *tip, 0.0f);
     material(attachCurves(device_, scene_.get(), RTC_GEOMETRY_TYPE_CONE_LINEAR_CURVE, cone), color);
   }
-  auto spheres = [](const std::vector<Eigen::Vector3d>& centres, double lift, float radius) {
+  auto spheres = [&](const std::vector<Eigen::Vector3d>& centres, double toward, float radius) {
     std::vector<Vec4f> out;
     for (const Eigen::Vector3d& p : centres) {
-      const Vec3f q = (lift * p).cast<float>();
+      const Vec3f q = moved(p, toward).cast<float>();
       out.emplace_back(q.x(), q.y(), q.z(), radius);
     }
     return out;
   };
   if (!trace.dots.empty()) {
-    material(attachSpheres(device_, scene_.get(), spheres(trace.dots, shape.lift, kDotRadius * shape.radius)), kDotColor);
+    material(attachSpheres(device_, scene_.get(), spheres(trace.dots, shape.toward, kDotRadius * shape.radius)), kDotColor);
   }
   if (const std::optional<float> key_radius = keyRadius(trace.keys, r); key_radius && !trace.keys.empty()) {
-    material(attachSpheres(device_, scene_.get(), spheres(trace.keys, 1.0, *key_radius)), kKeyColor);
+    material(attachSpheres(device_, scene_.get(), spheres(trace.keys, 0.0, *key_radius)), kKeyColor);
     keys_drawn_ += trace.keys.size();
   }
 }

@@ -18,8 +18,9 @@
 // Sizes are in pixels where the sphere is nearest the camera (line_radius_px), so a zoomed view
 // keeps thin lines. Colours: with one curve its axes x, y, z are red, green, blue; with several,
 // each curve has its own colour (Okabe-Ito palette, colour-blind safe) for all its axes. Curve
-// c > 0 is drawn thinner and lifted so that it just shows as a ridge along curve c - 1: curves
-// that share an arc show as a stripe on a tube instead of hiding each other.
+// c > 0 is drawn thinner and moved towards the camera (along the ray, so it projects where it
+// is) until it just shows as a ridge on curve c - 1: curves that share an arc show as a stripe
+// on a tube instead of hiding each other, on the near and the far side of the sphere alike.
 // The camera is render's PinholeCamera (OpenCV axes) in the frame of world_R_body; pixels are
 // linear RGB premultiplied by coverage, as Renderer's (write them with writeImage).
 #pragma once

@@ -218,4 +218,20 @@ TEST(Golden, TrajectoryOverlayAndGhosts) {
   expectMatchesGolden("trajectory_overlay", img, out);
 }
 
+TEST(GoldenDocs, ReadmePicturesAreCopiesOfTheReferences) {
+  // README.md shows docs/images/*.png: each must be the reference of the same name, byte for
+  // byte (after regenerating, copy them as the README's "Pictures" section says).
+  if (rtest::updatingGolden()) GTEST_SKIP() << "references are being rewritten";
+  const std::filesystem::path docs = dqpose_test::sourceDir() + "/docs/images";
+  int pictures = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(docs)) {
+    if (entry.path().extension() != ".png") continue;
+    ++pictures;
+    const std::string name = entry.path().stem().string();
+    EXPECT_EQ(rtest::readBytes(entry.path().string()), rtest::readBytes(rtest::goldenPath(name)))
+        << entry.path() << " differs from " << rtest::goldenPath(name) << ": copy the new reference";
+  }
+  EXPECT_GE(pictures, 6);
+}
+
 }  // namespace
