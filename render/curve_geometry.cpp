@@ -1,5 +1,6 @@
 #include "render/curve_geometry.h"
 
+#include <algorithm>
 #include <cstring>
 
 #include "render/errors.h"
@@ -20,6 +21,16 @@ void CurveBuffers::addSegment(const Eigen::Vector3d& a, float ra, const Eigen::V
   vertices.emplace_back(static_cast<float>(a.x()), static_cast<float>(a.y()), static_cast<float>(a.z()), ra);
   vertices.emplace_back(static_cast<float>(b.x()), static_cast<float>(b.y()), static_cast<float>(b.z()), rb);
   segments.push_back(first);
+}
+
+double medianStep(std::span<const Eigen::Vector3d> points) {
+  if (points.size() < 2) return 0.0;
+  std::vector<double> steps;
+  steps.reserve(points.size() - 1);
+  for (std::size_t i = 1; i < points.size(); ++i) steps.push_back((points[i] - points[i - 1]).norm());
+  const auto mid = steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2);
+  std::nth_element(steps.begin(), mid, steps.end());
+  return *mid;
 }
 
 unsigned attachCurves(EmbreeDevice& device, RTCScene scene, RTCGeometryType type, const CurveBuffers& curves) {

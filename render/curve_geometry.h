@@ -24,6 +24,10 @@ struct CurveBuffers {
   bool empty() const { return segments.empty(); }
 };
 
+/// Median distance between consecutive points (0 for fewer than two): how densely a polyline's
+/// points, e.g. keyframes, lie (to leave out marks that would merge into one another).
+double medianStep(std::span<const Eigen::Vector3d> points);
+
 /// Attaches `curves` to `scene` as one geometry of `type` (a linear curve type, e.g.
 /// RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE) and commits the geometry (not the scene). Returns its
 /// geometry id. Throws RenderError on Embree failures; precondition: !curves.empty().

@@ -18,6 +18,7 @@
 #include <string>
 #include <utility>
 
+#include "render/curve_geometry.h"
 #include "render/errors.h"
 #include "render/motion_blur.h"
 #include "render/sampler.h"
@@ -256,12 +257,7 @@ void Renderer::Impl::build(BodyModel model) {
           if (t >= samples.times_s.front() && t <= samples.times_s.back()) marks.push_back(checkedPose(sampler(t), t).position);
         }
         // Knots closer than two mark diameters (median) are a sampled curve, not keyframes: no marks.
-        if (marks.size() >= 3) {
-          std::vector<double> gaps;
-          for (std::size_t i = 1; i < marks.size(); ++i) gaps.push_back((marks[i] - marks[i - 1]).norm());
-          std::nth_element(gaps.begin(), gaps.begin() + static_cast<std::ptrdiff_t>(gaps.size() / 2), gaps.end());
-          if (gaps[gaps.size() / 2] < 4.0 * PathScene::kKnotMarkRadius * radius) marks.clear();
-        }
+        if (marks.size() >= 3 && medianStep(marks) < 4.0 * PathScene::kKnotMarkRadius * radius) marks.clear();
       }
       path = std::make_unique<PathScene>(*device, samples, radius, marks);
       makeInstance(path->scene(), kMaskPath, kRolePath);

@@ -206,10 +206,7 @@ std::optional<Eigen::Vector3d> pointBeforeEnd(const std::vector<Eigen::Vector3d>
 /// below 1.3 r: keys that dense are a sampled curve, not keyframes worth marking.
 std::optional<float> keyRadius(const std::vector<Eigen::Vector3d>& keys, float r) {
   if (keys.size() < 3) return kKeyRadius * r;
-  std::vector<double> gaps;
-  for (std::size_t i = 1; i < keys.size(); ++i) gaps.push_back((keys[i] - keys[i - 1]).norm());
-  std::nth_element(gaps.begin(), gaps.begin() + static_cast<std::ptrdiff_t>(gaps.size() / 2), gaps.end());
-  const float fit = static_cast<float>(0.3 * gaps[gaps.size() / 2]);
+  const float fit = static_cast<float>(0.3 * medianStep(keys));
   if (fit < 1.3f * r) return std::nullopt;
   return std::min(fit, kKeyRadius * r);
 }

@@ -248,13 +248,23 @@ std::pair<double, double> timeWindow(const RenderArgs& args, std::int64_t origin
   return {fusion::secondsSince(start_ns, origin_ns), fusion::secondsSince(end_ns, origin_ns)};
 }
 
-std::optional<Eigen::Vector3f> backgroundOf(const RenderArgs& args, const char* fallback) {
-  const std::string& text = args.background == "transparent" && fallback ? std::string(fallback) : args.background;
+/// --background (checked by its validator); `fallback` instead of the default 'transparent'
+/// when not null (--sphere draws on white).
+std::optional<Eigen::Vector3f> backgroundOf(const CLI::App& cmd, const RenderArgs& args, const char* fallback) {
+  const std::string text = cmd.count("--background") == 0 && fallback ? std::string(fallback) : args.background;
   if (text == "transparent") return std::nullopt;
   return parseColor(text);
 }
 
+/// The options of a moving body, which a sphere view has none of.
+constexpr const char* kBodyOnlyOptions[] = {
+    "--mesh", "--points", "--point-radius", "--scale", "--fps", "--frames", "--motion-blur", "--motion-keys", "--strobe",
+    "--draw-trajectory", "--path-radius", "--ghosts", "--ghost-spacing", "--shadows", "--ao", "--color"};
+
 void runSphere(const CLI::App& cmd, const RenderArgs& args) {
+  for (const char* option : kBodyOnlyOptions) {
+    if (cmd.count(option) > 0) throw CLI::ValidationError(std::string(option) + " does not apply to --sphere");
+  }
   const std::vector<dq::PoseInterpolatorOptions> methods = methodCurves(cmd, args);
   fusion::PoseReadOptions read_options;
   read_options.format = fusion::parsePoseFormat(args.format).value_or(fusion::PoseFormat::kAuto);
@@ -312,7 +322,7 @@ void runSphere(const CLI::App& cmd, const RenderArgs& args) {
 
   const std::string path = render::FramePattern(args.output).path(0);
   render::OutputOptions output;
-  output.background_srgb = backgroundOf(args, "1,1,1");
+  output.background_srgb = backgroundOf(cmd, args, "1,1,1");
   output.png_compression = 9;  // one picture: the smallest file, encoding time does not matter
   render::SphereViewReport report;
   const render::Image image = render::renderSphereView(curves, s, &report);
@@ -375,7 +385,7 @@ void runRender(const CLI::App& cmd, const RenderArgs& args) {
 
   if (!args.frames.empty()) parseFrames(args.frames, options.first_frame, options.last_frame);
   options.output_pattern = args.output;
-  options.output.background_srgb = backgroundOf(args, nullptr);
+  options.output.background_srgb = backgroundOf(cmd, args, nullptr);
   options.progress = !args.quiet && ::isatty(STDERR_FILENO) == 1 && args.strobe == 0;
 
   const render::PoseSampler sampler = trajectorySampler(log, curve);
@@ -407,23 +417,20 @@ void addRenderCommand(CLI::App& app) {
       ->check(CLI::IsMember({"auto", "tum", "euroc"}))
       ->capture_default_str();
   CLI::Option_group* body = cmd->add_option_group("body", "what moves (exactly one; not with --sphere)");
-  CLI::Option* mesh =
-      body->add_option("--mesh", args->mesh, "triangle mesh (OBJ, PLY, STL, glTF2, FBX, Collada ... via assimp)")
-          ->type_name("FILE");
+  body->add_option("--mesh", args->mesh, "triangle mesh (OBJ, PLY, STL, glTF2, FBX, Collada ... via assimp)")
+      ->type_name("FILE");
   CLI::Option* points =
       body->add_option("--points", args->points, "point cloud: PLY with vertices only, XYZ text, or any model's vertices")
           ->type_name("FILE");
   body->require_option(0, 1);
-  CLI::Option* point_radius =
-      cmd->add_option("--point-radius", args->point_radius, "sphere radius of each point (default: half the point spacing)")
-          ->check(CLI::PositiveNumber)
-          ->needs(points)
-          ->type_name("R");
+  cmd->add_option("--point-radius", args->point_radius, "sphere radius of each point (default: half the point spacing)")
+      ->check(CLI::PositiveNumber)
+      ->needs(points)
+      ->type_name("R");
 
-  CLI::Option* scale =
-      cmd->add_option("--scale", args->scale, "uniform scale of the model about the body origin (e.g. 0.001 for mm)")
-          ->check(CLI::PositiveNumber)
-          ->capture_default_str();
+  cmd->add_option("--scale", args->scale, "uniform scale of the model about the body origin (e.g. 0.001 for mm)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_option("--size", args->size, std::string("image size in pixels (required; --sphere: default ") + kSphereSize + ")")
       ->type_name("WxH")
       ->check(CLI::Validator(
@@ -448,9 +455,9 @@ void addRenderCommand(CLI::App& app) {
       ->check(numbersValidator(9, "ex,ey,ez,tx,ty,tz,ux,uy,uz"));
   pose->require_option(0, 1);
 
-  CLI::Option* fps = cmd->add_option("--fps", args->fps, "frames per second: t_k = start + k / fps")
-                         ->check(CLI::Range(1e-6, 1e6))
-                         ->capture_default_str();
+  cmd->add_option("--fps", args->fps, "frames per second: t_k = start + k / fps")
+      ->check(CLI::Range(1e-6, 1e6))
+      ->capture_default_str();
   cmd->add_option("--start", args->start, "time of frame 0, in the log's time unit (default: first pose)")
       ->check(secondsValidator());
   cmd->add_option("--end", args->end, "last time shown, in the log's time unit (default: last pose)")
@@ -472,31 +479,26 @@ void addRenderCommand(CLI::App& app) {
       cmd->add_option("--motion-blur", args->shutter, "shutter open time as a fraction of the frame interval, centred on t_k")
           ->check(CLI::Range(0.0, 100.0))
           ->type_name("SHUTTER");
-  CLI::Option* keys = cmd->add_option("--motion-keys", args->motion_keys, "poses sampled inside the shutter (0: automatic, 3..129)")
-                          ->check(CLI::Range(0, render::kMaxMotionKeys));
-  CLI::Option* draw = cmd->add_flag("--draw-trajectory", args->draw_trajectory,
-                                    "draw the path of the body origin (travelled part highlighted)");
-  CLI::Option* path_radius =
-      cmd->add_option("--path-radius", args->path_radius, "tube radius of the drawn path (default: 2 % of the body size)")
-          ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--motion-keys", args->motion_keys, "poses sampled inside the shutter (0: automatic, 3..129)")
+      ->check(CLI::Range(0, render::kMaxMotionKeys));
+  cmd->add_flag("--draw-trajectory", args->draw_trajectory, "draw the path of the body origin (travelled part highlighted)");
+  cmd->add_option("--path-radius", args->path_radius, "tube radius of the drawn path (default: 2 % of the body size)")
+      ->check(CLI::NonNegativeNumber);
   CLI::Option* ghosts =
       cmd->add_option("--ghosts", args->ghosts, "earlier poses drawn faded")->check(CLI::Range(0, render::kMaxGhosts));
-  CLI::Option* ghost_spacing =
-      cmd->add_option("--ghost-spacing", args->ghost_spacing, "seconds between ghosts (default: 4 frame intervals)")
-          ->check(CLI::NonNegativeNumber);
-  CLI::Option* strobe =
-      cmd->add_option("--strobe", args->strobe,
-                      "one image (-o FILE) of the body drawn at N poses, the midpoints of N equal parts of "
-                      "[start, end], coloured from blue (first) to amber (last); with --draw-trajectory the whole path, "
-                      "its keyframes marked")
-          ->check(CLI::Range(1, render::kMaxStrobes))
-          ->type_name("N")
-          ->excludes(blur)
-          ->excludes(ghosts)
-          ->excludes(frames);
-  CLI::Option* shadows = cmd->add_flag("--shadows", args->shadows, "hard shadows of the key light");
-  CLI::Option* ao =
-      cmd->add_option("--ao", args->ao, "ambient-occlusion rays per sample")->check(CLI::Range(0, render::kMaxAoSamples));
+  cmd->add_option("--ghost-spacing", args->ghost_spacing, "seconds between ghosts (default: 4 frame intervals)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--strobe", args->strobe,
+                  "one image (-o FILE) of the body drawn at N poses, the midpoints of N equal parts of "
+                  "[start, end], coloured from blue (first) to amber (last); with --draw-trajectory the whole path, "
+                  "its keyframes marked")
+      ->check(CLI::Range(1, render::kMaxStrobes))
+      ->type_name("N")
+      ->excludes(blur)
+      ->excludes(ghosts)
+      ->excludes(frames);
+  cmd->add_flag("--shadows", args->shadows, "hard shadows of the key light");
+  cmd->add_option("--ao", args->ao, "ambient-occlusion rays per sample")->check(CLI::Range(0, render::kMaxAoSamples));
   cmd->add_option("--background", args->background,
                   "colour behind the body (sRGB 0..1) or 'transparent'; alpha stays coverage (--sphere: default 1,1,1)")
       ->type_name("R,G,B")
@@ -506,11 +508,10 @@ void addRenderCommand(CLI::App& app) {
           },
           "R,G,B"))
       ->capture_default_str();
-  CLI::Option* color =
-      cmd->add_option("--color", args->color, "body colour (sRGB 0..1) when the model has no vertex colours")
-          ->type_name("R,G,B")
-          ->check(CLI::Validator(
-              [](std::string& v) -> std::string { return parseColor(v) ? std::string() : "expected R,G,B in 0..1"; }, "R,G,B"));
+  cmd->add_option("--color", args->color, "body colour (sRGB 0..1) when the model has no vertex colours")
+      ->type_name("R,G,B")
+      ->check(CLI::Validator(
+          [](std::string& v) -> std::string { return parseColor(v) ? std::string() : "expected R,G,B in 0..1"; }, "R,G,B"));
   cmd->add_option("--threads", args->threads, "render threads (0: all cores); never changes a pixel")
       ->check(CLI::Range(0, 1024));
   const std::vector<std::string> methods = interpolationMethodNames();
@@ -528,10 +529,6 @@ void addRenderCommand(CLI::App& app) {
       "one image (-o FILE) of the rotation curves on the unit sphere: the trace R(t) e of each chosen body axis e of "
       "every trajectory and method, keyframes as dark points, white dots at equal time steps (speed shows as their "
       "spacing), an arrowhead at the end, a colour legend");
-  for (CLI::Option* o : {mesh, points, point_radius, scale, fps, frames, blur, keys, draw, path_radius, ghosts,
-                         ghost_spacing, strobe, shadows, ao, color}) {
-    sphere->excludes(o);
-  }
   cmd->add_option("--axes", args->axes, "--sphere: body axes traced, a comma-separated subset of x,y,z")
       ->check(CLI::IsMember({"x", "y", "z"}))
       ->delimiter(',')
