@@ -34,7 +34,7 @@
 #include <string_view>
 #include <vector>
 
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 
 namespace fusion {
 

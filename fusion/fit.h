@@ -43,7 +43,7 @@
 #include <vector>
 
 #include "dq/bspline.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 
 namespace fusion {
 

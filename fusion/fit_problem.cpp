@@ -5,7 +5,7 @@
 #include "dq/quaternion.h"
 #include "fusion/fit.h"
 #include "fusion/fit_internal.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 
 namespace fusion {
 namespace detail {

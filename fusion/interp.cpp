@@ -7,7 +7,7 @@
 #include <string>
 #include <string_view>
 
-#include "fusion/text_scan.h"
+#include "fusion/io/text_scan.h"
 #include "fusion/time_grid.h"
 
 namespace fusion {

@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "dq/pose_interpolator.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 
 namespace fusion {
 

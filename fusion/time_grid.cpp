@@ -3,8 +3,8 @@
 #include <cmath>
 #include <string>
 
-#include "fusion/pose_log.h"
-#include "fusion/text_scan.h"
+#include "fusion/io/pose_log.h"
+#include "fusion/io/text_scan.h"
 
 namespace fusion {
 

@@ -6,7 +6,7 @@
 file(GLOB DQPOSE_RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(dqpose_render STATIC ${DQPOSE_RENDER_SOURCES})
 add_library(dqpose::render ALIAS dqpose_render)
-target_link_libraries(dqpose_render PUBLIC dqpose::dq embree
+target_link_libraries(dqpose_render PUBLIC dqpose::dq dqpose::io embree
                       PRIVATE assimp::assimp TBB::tbb ${CMAKE_DL_LIBS} dqpose::warnings dqpose::options)
 
 add_library(dqpose_render_oiio MODULE ${CMAKE_CURRENT_SOURCE_DIR}/oiio_plugin/oiio_writer.cpp)

@@ -18,6 +18,7 @@ target_link_libraries(dqpose_test_support INTERFACE dqpose_test_paths dqpose::dq
 
 
 add_subdirectory(dq)
+add_subdirectory(io)
 add_subdirectory(fusion)
 add_subdirectory(render)
 add_subdirectory(cli)

@@ -23,8 +23,8 @@
 #include <string>
 
 #include "fusion/eval.h"
-#include "fusion/pose_log.h"
-#include "fusion/text_scan.h"
+#include "fusion/io/pose_log.h"
+#include "fusion/io/text_scan.h"
 #include "tools/commands.h"
 
 namespace dqpose::tools {

@@ -20,8 +20,8 @@
 #include <vector>
 
 #include "fusion/fit.h"
-#include "fusion/pose_log.h"
-#include "fusion/text_scan.h"
+#include "fusion/io/pose_log.h"
+#include "fusion/io/text_scan.h"
 #include "fusion/time_grid.h"
 #include "tools/commands.h"
 

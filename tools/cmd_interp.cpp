@@ -16,7 +16,7 @@
 
 #include "dq/pose_interpolator.h"
 #include "fusion/interp.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 #include "tools/commands.h"
 
 namespace dqpose::tools {

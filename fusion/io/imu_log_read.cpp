@@ -2,9 +2,9 @@
 #include <string>
 #include <string_view>
 
-#include "fusion/log_checks.h"
-#include "fusion/pose_log.h"
-#include "fusion/text_scan.h"
+#include "fusion/io/log_checks.h"
+#include "fusion/io/pose_log.h"
+#include "fusion/io/text_scan.h"
 
 namespace fusion {
 namespace {

@@ -1,14 +1,14 @@
-#include "fusion/log_checks.h"
+#include "fusion/io/log_checks.h"
 
 #include <algorithm>
 
 namespace fusion::detail {
 
 void failAt(const std::string& path, int line, const std::string& message) {
-  throw InputError(path + ":" + std::to_string(line) + ": " + message);
+  throw InputError(path, line, message);
 }
 
-void failFile(const std::string& path, const std::string& message) { throw InputError(path + ": " + message); }
+void failFile(const std::string& path, const std::string& message) { throw InputError(path, message); }
 
 std::string numberText(double value) { return text::messageNumber(value); }
 

@@ -10,8 +10,8 @@
 #include <string_view>
 
 #include "dq/quaternion.h"
-#include "fusion/pose_log.h"
-#include "fusion/text_scan.h"
+#include "fusion/io/pose_log.h"
+#include "fusion/io/text_scan.h"
 
 namespace fusion::detail {
 

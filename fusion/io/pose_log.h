@@ -44,13 +44,9 @@
 #include <string_view>
 #include <vector>
 
-namespace fusion {
+#include "fusion/io/input_error.h"
 
-/// Bad user input (file content, flags). what() is "FILE:LINE: message" or "FILE: message".
-class InputError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+namespace fusion {
 
 enum class PoseFormat { kAuto, kTum, kEuroc, kKitti };
 

@@ -7,9 +7,9 @@
 #include <string_view>
 
 #include "dq/quaternion.h"
-#include "fusion/log_checks.h"
-#include "fusion/pose_log.h"
-#include "fusion/text_scan.h"
+#include "fusion/io/log_checks.h"
+#include "fusion/io/pose_log.h"
+#include "fusion/io/text_scan.h"
 
 namespace fusion {
 namespace {

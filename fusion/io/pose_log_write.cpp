@@ -10,8 +10,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "fusion/pose_log.h"
-#include "fusion/text_scan.h"
+#include "fusion/io/pose_log.h"
+#include "fusion/io/text_scan.h"
 
 namespace fusion {
 namespace {

@@ -1,4 +1,4 @@
-#include "fusion/text_scan.h"
+#include "fusion/io/text_scan.h"
 
 #include <fcntl.h>
 #include <sys/mman.h>
@@ -11,7 +11,7 @@
 #include <cstdint>
 #include <cstring>
 
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 
 namespace fusion::text {
 namespace {

@@ -48,7 +48,7 @@
 #include "fusion/eval.h"
 #include "fusion/fit.h"
 #include "fusion/interp.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 #include "support/test_paths.h"
 
 namespace {

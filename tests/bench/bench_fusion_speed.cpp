@@ -45,7 +45,7 @@
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
 #include "fusion/fit.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 #include "support/test_paths.h"
 
 namespace {

@@ -18,7 +18,7 @@
 #include "dq/pose_interpolator.h"
 #include "fusion/eval.h"
 #include "fusion/interp.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 #include "support/test_paths.h"
 
 namespace {

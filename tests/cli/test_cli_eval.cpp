@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "dq/exp_log.h"
-#include "fusion/pose_log.h"
-#include "fusion/text_scan.h"
+#include "fusion/io/pose_log.h"
+#include "fusion/io/text_scan.h"
 #include "support/quat_testing.h"
 #include "support/run_binary.h"
 #include "support/test_paths.h"

@@ -22,7 +22,7 @@
 
 #include "fusion/fit.h"
 #include "fusion/fit_synthetic.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 #include "fusion/time_grid.h"
 #include "support/run_binary.h"
 

@@ -13,7 +13,7 @@
 
 #include "dq/pose_interpolator.h"
 #include "fusion/interp.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 #include "support/run_binary.h"
 #include "support/test_paths.h"
 

@@ -19,7 +19,7 @@
 #include "dq/bspline.h"
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 
 namespace fittest {
 

@@ -7,7 +7,7 @@
 #include <exception>
 #include <string>
 
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 
 namespace fusiontest {
 

@@ -21,7 +21,7 @@
 #include "dq/exp_log.h"
 #include "fusion/fit.h"
 #include "fusion/fit_dq_residual.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 #include "support/numdiff.h"
 #include "support/quat_testing.h"
 #include "support/run_binary.h"

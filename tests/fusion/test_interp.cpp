@@ -17,7 +17,7 @@
 #include "dq/pose_interpolator.h"
 #include "fusion/eval.h"
 #include "fusion/interp.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 #include "fusion/time_grid.h"
 #include "support/quat_testing.h"
 #include "support/run_binary.h"

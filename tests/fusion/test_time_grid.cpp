@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 #include "fusion/time_grid.h"
 #include "fusion/input_error_testing.h"
 

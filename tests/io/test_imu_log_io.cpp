@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 #include "support/run_binary.h"
 #include "fusion/input_error_testing.h"
 #include "support/test_paths.h"

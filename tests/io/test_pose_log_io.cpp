@@ -15,8 +15,8 @@
 
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
-#include "fusion/pose_log.h"
-#include "fusion/text_scan.h"
+#include "fusion/io/pose_log.h"
+#include "fusion/io/text_scan.h"
 #include "support/quat_testing.h"
 #include "support/run_binary.h"
 #include "fusion/input_error_testing.h"

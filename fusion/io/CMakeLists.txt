@@ -1,0 +1,13 @@
+# dqpose_io: pose and IMU log readers, the TUM writer, text scanning and the one atomic output
+# writer (dq + Eigen only: no Ceres), so that render and tools can read and write files
+# without the fitter.
+set(DQPOSE_IO_SOURCES
+    imu_log_read.cpp
+    log_checks.cpp
+    pose_log_read.cpp
+    pose_log_write.cpp
+    text_scan.cpp)
+list(TRANSFORM DQPOSE_IO_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
+add_library(dqpose_io STATIC ${DQPOSE_IO_SOURCES})
+add_library(dqpose::io ALIAS dqpose_io)
+target_link_libraries(dqpose_io PUBLIC dqpose::dq PRIVATE dqpose::warnings dqpose::options)
