@@ -12,11 +12,14 @@
 #include <cstdlib>
 #include <filesystem>
 #include <cstdint>
+#include <exception>
 #include <mutex>
 #include <new>
+#include <string_view>
 #include <system_error>
 #include <utility>
 
+#include "fusion/io/output_file.h"
 #include "render/color.h"
 #include "render/errors.h"
 #include "render/image_writer_plugin.h"
@@ -30,19 +33,6 @@ namespace {
 const SrgbQuantizer& quantizer() {
   static const SrgbQuantizer q;
   return q;
-}
-
-std::string temporaryPath(const std::string& path) {
-  static std::atomic<unsigned> counter{0};
-  const std::filesystem::path p(path);
-  std::string name(1, '.');
-  name += p.filename().string();
-  name += '.';
-  name += std::to_string(::getpid());
-  name += '.';
-  name += std::to_string(counter.fetch_add(1));
-  name += ".tmp";
-  return (p.parent_path() / name).string();
 }
 
 Eigen::Vector3f linearBackground(const OutputOptions& options) {
@@ -270,38 +260,54 @@ void writeEncoded(const std::string& path, const EncodedImage& image, const Outp
   }
   const WriterPlugin& plugin = writerPlugin();
   if (!plugin.write) throw RenderError(path + ": cannot write: no image writer: " + plugin.error);
-  const std::string tmp = temporaryPath(path);
-  auto fail = [&](const std::string& why) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    throw RenderError(path + ": cannot write: " + why);
-  };
-  DqposeWriteJob job{};
-  job.abi = DQPOSE_WRITER_ABI;
-  job.path = tmp.c_str();
-  job.width = image.width;
-  job.height = image.height;
-  job.channels = 4;
-  if (png) {
-    job.format = "png";
-    job.pixels = image.rgba8.data();
-    job.unassociated_alpha = 1;  // we hand over unassociated values: OIIO must not divide
-    job.color_space = "sRGB";
-    job.png_compression = std::clamp(options.png_compression, 0, 9);
-    job.png_filter = 0x08;  // PNG_FILTER_NONE: libpng's adaptive filtering doubles the time
-  } else {
-    job.format = "openexr";
-    job.is_float = 1;
-    job.pixels = image.rgba_float.data();
-    job.color_space = "Linear";
-    job.compression = "zip";
-    job.date_time = kReproducibleDateTime;  // else OpenEXR files differ run to run
+  try {
+    fusion::OutputFile file(path);  // every write, the close and the rename checked
+    struct Sink {
+      fusion::OutputFile* file;
+      std::exception_ptr error;
+      static int write(void* context, const void* bytes, std::size_t size) {
+        auto* sink = static_cast<Sink*>(context);
+        try {
+          sink->file->write(std::string_view(static_cast<const char*>(bytes), size));
+          return 0;
+        } catch (...) {
+          sink->error = std::current_exception();
+          return 1;
+        }
+      }
+    } sink{&file, nullptr};
+    DqposeWriteJob job{};
+    job.abi = DQPOSE_WRITER_ABI;
+    job.path = path.c_str();
+    job.sink = &Sink::write;
+    job.sink_context = &sink;
+    job.width = image.width;
+    job.height = image.height;
+    job.channels = 4;
+    if (png) {
+      job.format = "png";
+      job.pixels = image.rgba8.data();
+      job.unassociated_alpha = 1;  // we hand over unassociated values: OIIO must not divide
+      job.color_space = "sRGB";
+      job.png_compression = std::clamp(options.png_compression, 0, 9);
+      job.png_filter = 0x08;  // PNG_FILTER_NONE: libpng's adaptive filtering doubles the time
+    } else {
+      job.format = "openexr";
+      job.is_float = 1;
+      job.pixels = image.rgba_float.data();
+      job.color_space = "Linear";
+      job.compression = "zip";
+      job.date_time = kReproducibleDateTime;  // else OpenEXR files differ run to run
+    }
+    char error[1024] = {0};
+    if (plugin.write(&job, error, sizeof(error)) != 0) {
+      if (sink.error) std::rethrow_exception(sink.error);
+      throw RenderError(path + ": cannot write: " + error);
+    }
+    file.commit();
+  } catch (const fusion::OutputError& e) {
+    throw RenderError(e.what());
   }
-  char error[1024] = {0};
-  if (plugin.write(&job, error, sizeof(error)) != 0) fail(error);
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) fail(ec.message());
 }
 
 void writeImage(const std::string& path, const Image& image, const OutputOptions& options) {

@@ -1,7 +1,8 @@
 // Writing frames through OpenImageIO: PNG 8-bit RGBA (sRGB, unassociated alpha) or OpenEXR
-// float RGBA (linear, premultiplied), each written to a temporary name in the target folder and
-// renamed when complete, so no partial file is ever visible. Files are byte-reproducible (the
-// EXR DateTime attribute is fixed).
+// float RGBA (linear, premultiplied), encoded in memory by the plugin and written through
+// fusion::OutputFile (fusion/io/output_file.h): temp + rename, every write, close and rename
+// checked, so no partial file is ever visible; a FIFO or a symlink's target is written as that
+// file describes. Files are byte-reproducible (the EXR DateTime attribute is fixed).
 #pragma once
 
 #include <Eigen/Core>
@@ -55,9 +56,9 @@ void preloadImageWriter();
 /// True once the writer plugin is loaded (or failed to load); never blocks.
 bool imageWriterReady();
 
-/// Writes `image` to `path` (format from the extension) through a temporary file in the same
-/// folder and a rename. Throws InputError on an unknown extension, RenderError on I/O failure
-/// (no file is left behind).
+/// Writes `image` to `path` (format from the extension) through fusion::OutputFile. Throws
+/// InputError on an unknown extension, RenderError "PATH: cannot write: REASON" on any I/O
+/// failure (no file is left under `path`, no temporary file either).
 void writeImage(const std::string& path, const Image& image, const OutputOptions& options);
 
 /// A printf-style frame pattern with at most one integer conversion: %d, %i, %5d, %05d ...;
@@ -126,7 +127,7 @@ struct EncodedImage {
 /// encodeRgba8 or encodeRgbaFloat into `out` (storage reused), by the format of `path`.
 void encodeImage(const std::string& path, const Image& image, const OutputOptions& options, EncodedImage& out);
 
-/// Writes encoded pixels to `path` through a temporary file and a rename (RenderError).
+/// Writes encoded pixels to `path` through fusion::OutputFile (RenderError, as writeImage).
 void writeEncoded(const std::string& path, const EncodedImage& image, const OutputOptions& options);
 
 /// Writes frames on background threads while the caller renders the next ones. submit()

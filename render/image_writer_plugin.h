@@ -14,13 +14,20 @@
 extern "C" {
 #endif
 
-#define DQPOSE_WRITER_ABI 1
+#define DQPOSE_WRITER_ABI 2
 
-/// One image file to write. Pixels are tightly packed rows, top row first.
+/// Receives the encoded file: returns 0, or non-zero to fail the job (the writer then returns 1).
+typedef int (*DqposeWriteSinkFn)(void* context, const void* bytes, size_t size);
+
+/// One image to encode. Pixels are tightly packed rows, top row first. The plugin opens no file:
+/// it encodes in memory (OpenImageIO's IOProxy) and hands the bytes to `sink`, so the file
+/// itself is written, checked and renamed by the caller (fusion::OutputFile).
 typedef struct DqposeWriteJob {
   int abi;                   /* DQPOSE_WRITER_ABI */
   const char* format;        /* OIIO format name: "png" or "openexr" */
-  const char* path;          /* file to create */
+  const char* path;          /* the file's name, for OpenImageIO's messages only */
+  DqposeWriteSinkFn sink;    /* called once with the whole encoded file */
+  void* sink_context;
   int width, height, channels;
   int is_float;              /* 0: uint8 samples, 1: float samples */
   const void* pixels;
@@ -32,7 +39,8 @@ typedef struct DqposeWriteJob {
   const char* date_time;     /* "DateTime" attribute, or NULL */
 } DqposeWriteJob;
 
-/// Writes one image; returns 0 on success, else copies a message to error[0..error_size).
+/// Encodes one image and passes it to job->sink; returns 0 on success, else copies a message to
+/// error[0..error_size) (an empty message when the sink refused the bytes).
 typedef int (*DqposeWriteImageFn)(const DqposeWriteJob* job, char* error, size_t error_size);
 
 #define DQPOSE_WRITE_IMAGE_SYMBOL "dqpose_write_image_v1"

@@ -8,6 +8,7 @@
 #include <string>
 #include <system_error>
 
+#include "fusion/io/output_file.h"
 #include "render/errors.h"
 
 namespace render {
@@ -63,6 +64,14 @@ SequenceReport renderSequence(const SequenceOptions& options, const PoseSampler&
                      std::to_string(report.last_frame - report.first_frame + 1) + " frames are rendered");
   }
   imageFormatFromPath(pattern.path(report.first_frame));
+
+  // An unwritable -o fails now, before any work (loading the body, rendering); the folder is
+  // made only once the inputs are known to be good.
+  try {
+    fusion::probeOutputMakingFolders(pattern.path(report.first_frame));
+  } catch (const fusion::OutputError& e) {
+    throw RenderError(e.what());
+  }
 
   Renderer renderer(loadBody(options.body), sampler, timeline, options.settings);
 

@@ -1,8 +1,10 @@
 // Options that more than one subcommand declares (tools/commands.h).
+#include <cstdio>
 #include <string>
 #include <vector>
 
 #include "dq/pose_interpolator.h"
+#include "fusion/io/text_scan.h"
 #include "tools/commands.h"
 
 namespace dqpose::tools {
@@ -33,6 +35,32 @@ dq::PoseInterpolatorOptions curveOptions(const CLI::App& cmd, const std::string&
   curve.order = order;
   curve.coupling = dq::parsePoseCoupling(coupling).value();  // checked by IsMember
   return curve;
+}
+
+CLI::Option* addNumberOption(CLI::App& cmd, const std::string& names, double* target, const std::string& description,
+                             NumberRule rule) {
+  CLI::Option* option = cmd.add_option_function<std::string>(
+      names,
+      [names, target, rule](const std::string& text) {
+        double v = 0.0;
+        const auto status = fusion::text::parseDouble(fusion::text::trim(text), v);
+        if (status != fusion::text::NumberStatus::kOk) {
+          throw CLI::ValidationError(names + ": " + fusion::text::quoted(text) + " is not a finite number (" +
+                                     fusion::text::describe(status) + ")");
+        }
+        if (rule == NumberRule::kPositive ? !(v > 0.0) : !(v >= 0.0)) {
+          throw CLI::ValidationError(names + ": must be " + (rule == NumberRule::kPositive ? "> 0" : ">= 0") +
+                                     ", got " + fusion::text::quoted(text));
+        }
+        *target = v;
+      },
+      description);
+  return option->type_name(rule == NumberRule::kPositive ? "X>0" : "X>=0");
+}
+
+void printWarnings(const std::vector<std::string>& warnings, bool quiet) {
+  if (quiet) return;
+  for (const std::string& w : warnings) std::fprintf(stderr, "dqpose: warning: %s\n", w.c_str());
 }
 
 }  // namespace dqpose::tools

@@ -18,11 +18,14 @@
 //   ape                {translation_m: STATS, rotation_deg: STATS}
 //   rpe                {delta_s, all_pairs, pairs, translation_m: STATS, rotation_deg: STATS}
 //   STATS              {count, rmse, mean, median, std, min, max, sse}
+#include <cmath>
 #include <cstdio>
+#include <stdexcept>
 #include <memory>
 #include <string>
 
 #include "fusion/eval.h"
+#include "fusion/io/output_file.h"
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
 #include "tools/commands.h"
@@ -71,17 +74,34 @@ fusion::PoseReadOptions readOptions(const std::string& format, const std::string
   return options;
 }
 
+/// Statistics that overflowed are an error, never printed as inf with exit 0.
+void checkFinite(const fusion::ErrorStats& stats, const char* what) {
+  if (stats.count == 0) return;
+  for (double v : {stats.rmse, stats.mean, stats.max, stats.sse}) {
+    if (!std::isfinite(v)) {
+      throw std::runtime_error(std::string("eval: the ") + what + " errors are not finite (RMSE " +
+                               fusion::text::messageNumber(stats.rmse) + "): the logs are too far apart to compare");
+    }
+  }
+}
+
 void runEval(const EvalArgs& args) {
+  fusion::OutputFile output("-", /*allow_stdout=*/true);  // a closed standard output fails before the work
   const fusion::PoseLog ref = fusion::readPoseLog(args.ref, readOptions(args.ref_format, args.ref_times, args.ref_rate));
+  printWarnings(ref.warnings, false);
   const fusion::PoseLog est = fusion::readPoseLog(args.est, readOptions(args.est_format, args.est_times, args.est_rate));
+  printWarnings(est.warnings, false);
   fusion::EvalOptions options;
   options.alignment = fusion::parseAlignment(args.align).value_or(fusion::Alignment::kNone);
   options.max_dt_ns = toNs(args.max_dt);
   options.rpe_delta_ns = toNs(args.delta);
   const fusion::EvalResult result = fusion::evaluate(ref, est, options);
-  const std::string out = args.json ? fusion::formatEvalJson(result) : fusion::formatEvalTable(result);
-  std::fwrite(out.data(), 1, out.size(), stdout);
-  if (std::fflush(stdout) != 0) throw std::runtime_error("cannot write to standard output");
+  checkFinite(result.ape_translation, "APE translation");
+  checkFinite(result.ape_rotation, "APE rotation");
+  checkFinite(result.rpe_translation, "RPE translation");
+  checkFinite(result.rpe_rotation, "RPE rotation");
+  output.write(args.json ? fusion::formatEvalJson(result) : fusion::formatEvalTable(result));
+  output.commit();
 }
 
 }  // namespace
@@ -117,11 +137,11 @@ void addEvalCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--ref-times", args->ref_times, "KITTI --ref: file of timestamps [s], one per pose")->type_name("FILE");
   cmd->add_option("--est-times", args->est_times, "KITTI --est: file of timestamps [s], one per pose")->type_name("FILE");
-  cmd->add_option("--ref-rate", args->ref_rate, "KITTI --ref: pose rate [Hz] (t_k = k / rate)")
-      ->check(CLI::PositiveNumber)
+  addNumberOption(*cmd, "--ref-rate", &args->ref_rate, "KITTI --ref: pose rate [Hz] (t_k = k / rate)",
+                  NumberRule::kPositive)
       ->type_name("HZ");
-  cmd->add_option("--est-rate", args->est_rate, "KITTI --est: pose rate [Hz] (t_k = k / rate)")
-      ->check(CLI::PositiveNumber)
+  addNumberOption(*cmd, "--est-rate", &args->est_rate, "KITTI --est: pose rate [Hz] (t_k = k / rate)",
+                  NumberRule::kPositive)
       ->type_name("HZ");
   cmd->callback([args] { runEval(*args); });
 }

@@ -11,7 +11,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -20,6 +19,7 @@
 #include <vector>
 
 #include "fusion/fit.h"
+#include "fusion/io/output_file.h"
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
 #include "fusion/time_grid.h"
@@ -129,11 +129,22 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
     }
   }
 
+  // Outputs are opened before any work: an unwritable -o or --report fails now, not after the
+  // fit. Both are written completely before either appears under its name (no --report after a
+  // failed fuse).
+  fusion::OutputFile output(args.out, /*allow_stdout=*/true);
+  std::optional<fusion::OutputFile> report;
+  if (!args.report.empty()) {
+    if (args.report == "-") throw CLI::ValidationError("--report: give a file name (standard output is for -o -)");
+    report.emplace(args.report);
+  }
+
   fusion::FitInputs inputs;
   const auto pose_noise = perStream(args.pose_noise, args.poses.size(), "--pose-noise");
   for (std::size_t k = 0; k < args.poses.size(); ++k) {
     fusion::PoseStream s;
     s.log = fusion::readPoseLog(args.poses[k]);
+    printWarnings(s.log.warnings, args.quiet);
     if (!pose_noise[k].empty()) {
       const auto v = parseList(pose_noise[k], 2, "--pose-noise");
       s.rotation_noise_rad = positive(v[0], "--pose-noise");
@@ -145,12 +156,16 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
   for (std::size_t k = 0; k < args.orientations.size(); ++k) {
     fusion::PoseStream s;
     s.log = fusion::readPoseLog(args.orientations[k]);
+    printWarnings(s.log.warnings, args.quiet);
     s.rotation_only = true;
     if (!orientation_noise[k].empty())
       s.rotation_noise_rad = positive(parseList(orientation_noise[k], 1, "--orientation-noise")[0], "--orientation-noise");
     inputs.streams.push_back(std::move(s));
   }
-  if (!args.imu.empty()) inputs.imu = fusion::readImuLog(args.imu);
+  if (!args.imu.empty()) {
+    inputs.imu = fusion::readImuLog(args.imu);
+    printWarnings(inputs.imu->warnings, args.quiet);
+  }
   const bool progress = !args.quiet && ::isatty(STDERR_FILENO) == 1;
   if (progress) options.progress = [](const std::string& line) { std::fprintf(stderr, "fuse: %s\n", line.c_str()); };
   // Query times are read before the fit so a bad --at file fails fast.
@@ -161,20 +176,13 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
   const std::vector<std::int64_t> times =
       args.at.empty() ? fusion::timeGrid(result.span_begin_ns, result.span_end_ns, args.rate_hz) : at;
   const fusion::PoseLog out = fusion::sampleTrajectory(result, times);
-  if (!args.report.empty()) {
-    const std::string json = fusion::formatFitReportJson(result);
-    const std::string tmp = args.report + ".tmp";
-    {
-      std::ofstream f(tmp, std::ios::binary);
-      f << json;
-      if (!f) throw fusion::InputError(args.report + ": cannot write");
-    }
-    if (std::rename(tmp.c_str(), args.report.c_str()) != 0) {
-      std::remove(tmp.c_str());
-      throw fusion::InputError(args.report + ": cannot write");
-    }
+  fusion::writeTum(output, out);
+  if (report) {
+    report->write(fusion::formatFitReportJson(result));
+    report->close();
   }
-  fusion::writeTum(args.out, out);
+  output.commit();
+  if (report) report->commit();
   if (!args.quiet) std::fputs(fusion::formatFitSummary(result).c_str(), stderr);
 }
 
@@ -196,7 +204,7 @@ void addFuseCommand(CLI::App& app) {
   CLI::Option* rate =
       cmd->add_option("--rate", args->rate_hz, "query times every 1/HZ s over the fitted span")->check(CLI::PositiveNumber)->type_name("HZ");
   at->excludes(rate);
-  cmd->add_option("-o,--output", args->out, "output TUM file (written atomically)")->required()->type_name("OUT");
+  cmd->add_option("-o,--output", args->out, "output TUM file (replaced atomically; a FIFO, device or symlink target is written through; '-': standard output)")->required()->type_name("OUT");
   cmd->add_option("--pose-noise", args->pose_noise,
                   "discrete noise std per axis of --poses [rad,m]; once for all streams or once per stream; "
                   "default: estimated from the data")

@@ -16,6 +16,7 @@
 
 #include "dq/pose_interpolator.h"
 #include "fusion/interp.h"
+#include "fusion/io/output_file.h"
 #include "fusion/io/pose_log.h"
 #include "tools/commands.h"
 
@@ -44,11 +45,14 @@ void runInterp(const CLI::App& cmd, const InterpArgs& args) {
   const dq::PoseInterpolatorOptions curve = curveOptions(cmd, args.method, args.order, args.coupling);
 
   const auto start = std::chrono::steady_clock::now();
+  // Opened first: an unwritable -o fails before any work ("-" and no -o: standard output).
+  fusion::OutputFile output(args.out.empty() ? std::string("-") : args.out, /*allow_stdout=*/true);
   fusion::PoseReadOptions read;
   read.format = fusion::parsePoseFormat(args.format).value_or(fusion::PoseFormat::kAuto);
   if (!args.times.empty()) read.kitti_times_path = args.times;
   if (args.poses_rate_hz > 0.0) read.kitti_rate_hz = args.poses_rate_hz;
   const fusion::PoseLog log = fusion::readPoseLog(args.poses, read);
+  printWarnings(log.warnings, args.quiet);
   const std::vector<std::int64_t> queries =
       args.at.empty() ? fusion::spanGrid(log, args.rate_hz) : fusion::readTimestamps(args.at);
 
@@ -57,13 +61,8 @@ void runInterp(const CLI::App& cmd, const InterpArgs& args) {
   options.clamp = args.clamp;
   const fusion::PoseLog result = fusion::interpolateLog(log, queries, options, args.at);
 
-  if (args.out.empty()) {
-    const std::string text = fusion::formatTum(result);
-    std::fwrite(text.data(), 1, text.size(), stdout);
-    if (std::fflush(stdout) != 0) throw std::runtime_error("cannot write to standard output");
-  } else {
-    fusion::writeTum(args.out, result);
-  }
+  fusion::writeTum(output, result);
+  output.commit();
   if (!args.quiet && ::isatty(STDERR_FILENO) == 1) {
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::fprintf(stderr, "interp: %zu poses from %zu keyframes (%s) in %.3f s\n", result.size(), log.size(),
@@ -83,8 +82,8 @@ void addInterpCommand(CLI::App& app) {
                                     "query times: the first column of FILE (a list of seconds, or any pose log "
                                     "in its own time unit), in the order given")
                         ->type_name("FILE");
-  CLI::Option* rate = cmd->add_option("--rate", args->rate_hz, "query times every 1/HZ s over the log's span")
-                          ->check(CLI::PositiveNumber)
+  CLI::Option* rate = addNumberOption(*cmd, "--rate", &args->rate_hz, "query times every 1/HZ s over the log's span",
+                                      NumberRule::kPositive)
                           ->type_name("HZ");
   at->excludes(rate);
   const std::vector<std::string> methods = interpolationMethodNames();
@@ -93,7 +92,9 @@ void addInterpCommand(CLI::App& app) {
       ->required()
       ->check(CLI::IsMember(methods))
       ->type_name("METHOD");
-  cmd->add_option("-o,--output", args->out, "output TUM file (written atomically); default: standard output")
+  cmd->add_option("-o,--output", args->out,
+                  "output TUM file (replaced atomically; a FIFO, device or symlink target is written through; "
+                  "'-': standard output, the default)")
       ->type_name("OUT");
   addBsplineOptions(*cmd, &args->order, &args->coupling);
   cmd->add_flag("--clamp", args->clamp, "clamp query times outside the log's span to it (default: refuse them)");
@@ -103,10 +104,9 @@ void addInterpCommand(CLI::App& app) {
       ->capture_default_str();
   CLI::Option* times =
       cmd->add_option("--times", args->times, "KITTI POSES: file of timestamps [s], one per pose")->type_name("FILE");
-  CLI::Option* poses_rate =
-      cmd->add_option("--poses-rate", args->poses_rate_hz, "KITTI POSES: pose rate [Hz] (t_k = k / rate)")
-          ->check(CLI::PositiveNumber)
-          ->type_name("HZ");
+  CLI::Option* poses_rate = addNumberOption(*cmd, "--poses-rate", &args->poses_rate_hz,
+                                            "KITTI POSES: pose rate [Hz] (t_k = k / rate)", NumberRule::kPositive)
+                                ->type_name("HZ");
   times->excludes(poses_rate);
   cmd->add_flag("-q,--quiet", args->quiet, "no summary on standard error");
   cmd->callback([cmd, args] { runInterp(*cmd, *args); });

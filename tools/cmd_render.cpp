@@ -162,6 +162,7 @@ void runRender(const CLI::App& cmd, const RenderArgs& args) {
   fusion::PoseReadOptions read_options;
   read_options.format = fusion::parsePoseFormat(args.format).value_or(fusion::PoseFormat::kAuto);
   const fusion::PoseLog log = fusion::readPoseLog(args.trajectory, read_options);
+  printWarnings(log.warnings, args.quiet);
 
   render::SequenceOptions options;
   options.body.kind = args.points.empty() ? render::BodySource::Kind::kMesh : render::BodySource::Kind::kPoints;

@@ -4,8 +4,10 @@
 set(DQPOSE_IO_SOURCES
     imu_log_read.cpp
     log_checks.cpp
+    output_file.cpp
     pose_log_read.cpp
     pose_log_write.cpp
+    temp_files.cpp
     text_scan.cpp)
 list(TRANSFORM DQPOSE_IO_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 add_library(dqpose_io STATIC ${DQPOSE_IO_SOURCES})

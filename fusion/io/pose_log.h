@@ -10,7 +10,9 @@
 //
 // Every reader validates strictly (DESIGN.md "File formats") and throws InputError with
 // "FILE:LINE: what is wrong" on the first bad line ("FILE: what is wrong" when no line is
-// to blame: missing or unreadable file, no data rows, KITTI timestamp count).
+// to blame: missing or unreadable file, no data rows, KITTI timestamp count). Number columns
+// must be finite with |value| <= 1e12 (detail::kMaxAbsValue). Each reader has a twin that
+// reads text in memory (readPoseLogText ...), for tests and fuzzers.
 //
 // File formats read (format detected from the first data row unless PoseReadOptions.format
 // says otherwise; blank lines and lines whose first non-blank character is `#` are skipped
@@ -48,6 +50,8 @@
 
 namespace fusion {
 
+class OutputFile;  // fusion/io/output_file.h
+
 enum class PoseFormat { kAuto, kTum, kEuroc, kKitti };
 
 /// "auto", "tum", "euroc", "kitti" -> PoseFormat; nullopt for anything else.
@@ -61,6 +65,7 @@ struct PoseLog {
   std::vector<Eigen::Quaterniond> rotation;  ///< world_R_body, unit norm, signs as in the file
   std::vector<Eigen::Vector3d> position;   ///< world_p_body [m]
   std::vector<int> line;                   ///< 1-based source line of each row (0 if made in memory)
+  std::vector<std::string> warnings;       ///< "FILE:LINE: ..." the reader noticed (not errors)
 
   std::size_t size() const { return t_ns.size(); }
   bool empty() const { return t_ns.empty(); }
@@ -72,6 +77,7 @@ struct ImuLog {
   std::vector<Eigen::Vector3d> gyro;   ///< [rad/s], IMU frame
   std::vector<Eigen::Vector3d> accel;  ///< specific force [m/s^2], IMU frame (+g up at rest)
   std::vector<int> line;
+  std::vector<std::string> warnings;   ///< "FILE:LINE: ..." the reader noticed (not errors)
 
   std::size_t size() const { return t_ns.size(); }
   bool empty() const { return t_ns.empty(); }
@@ -87,13 +93,22 @@ struct PoseReadOptions {
 };
 
 /// Reads a pose log (TUM, EuRoC ground-truth CSV or KITTI), format detected from content
-/// unless options.format says otherwise. Throws InputError.
+/// unless options.format says otherwise. Throws InputError (also for running out of memory:
+/// "PATH: out of memory ..."). Warnings go to PoseLog::warnings: a EuRoC CSV whose timestamps
+/// are less than 1 us apart on average (integer seconds taken as nanoseconds?).
 PoseLog readPoseLog(const std::string& path, const PoseReadOptions& options = {});
+
+/// readPoseLog on text already in memory; `name` stands for the file in messages (and in
+/// PoseLog::path). The entry point for fuzzing. A KITTI times file is still read from its path.
+PoseLog readPoseLogText(std::string_view text, const std::string& name, const PoseReadOptions& options = {});
 
 /// Reads an IMU log: `t[ns], wx, wy, wz, ax, ay, az` (exactly 7 comma-separated columns,
 /// blanks around commas allowed) with or without a `#` header line (EuRoC imu0/data.csv,
-/// MoCap2GT imu_data.txt). Throws InputError.
+/// MoCap2GT imu_data.txt). Throws InputError. Warnings as readPoseLog's (ImuLog::warnings).
 ImuLog readImuLog(const std::string& path);
+
+/// readImuLog on text in memory, `name` standing for the file.
+ImuLog readImuLogText(std::string_view text, const std::string& name);
 
 /// Reads query timestamps: the first column of a plain list (seconds) or of any pose log
 /// (its own time unit: seconds for whitespace-separated files such as TUM, integer ns for
@@ -101,6 +116,9 @@ ImuLog readImuLog(const std::string& path);
 /// a KITTI pose file (12 columns, no time) is refused. The order is kept as given (not
 /// required to increase; duplicates allowed). Throws InputError.
 std::vector<std::int64_t> readTimestamps(const std::string& path);
+
+/// readTimestamps on text in memory, `name` standing for the file.
+std::vector<std::int64_t> readTimestampsText(std::string_view text, const std::string& name);
 
 /// The TUM text of a log: `# timestamp tx ty tz qx qy qz qw`, then one row per pose with
 /// the timestamp printed exactly from t_ns with 9 decimals (formatTimestamp) and every other
@@ -110,11 +128,16 @@ std::vector<std::int64_t> readTimestamps(const std::string& path);
 /// the row if a value is NaN/Inf.
 std::string formatTum(const PoseLog& log);
 
-/// Writes formatTum(log) to a temporary name in the same folder, renamed to `path` when
-/// complete (replacing an existing file atomically). On any error no file is created or
-/// changed and no temporary file is left. Throws InputError "PATH: cannot write: REASON",
-/// or what formatTum throws.
+/// Writes formatTum(log) to `path` through OutputFile (fusion/io/output_file.h): a new name or
+/// a regular file is replaced atomically (temp + rename), a FIFO or device is written straight
+/// through, a symlink's target is written. On any error nothing is left under `path` and no
+/// temporary file remains. Throws OutputError "PATH: cannot write: REASON", or what formatTum
+/// throws (then no file is made at all).
 void writeTum(const std::string& path, const PoseLog& log);
+
+/// Writes formatTum(log) into an open OutputFile (in 1 MiB chunks, without commit()): for
+/// callers that open the output before their work, to fail early. Throws as above.
+void writeTum(OutputFile& file, const PoseLog& log);
 
 /// t_ns as seconds with exactly 9 decimals, no rounding: -1 -> "-0.000000001".
 std::string formatTimestamp(std::int64_t t_ns);

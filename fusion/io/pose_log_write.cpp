@@ -1,15 +1,10 @@
-// TUM writer: exact timestamps, round-trip doubles, atomic replace via a temporary file.
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
-#include <atomic>
-#include <cerrno>
+// TUM writer: exact timestamps, round-trip doubles, written through OutputFile (atomic
+// replace, or straight through to a FIFO, a device or standard output).
 #include <cmath>
-#include <cstring>
 #include <stdexcept>
 #include <string>
 
+#include "fusion/io/output_file.h"
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
 
@@ -47,62 +42,6 @@ void appendRow(std::string& out, std::int64_t t_ns, const Eigen::Quaterniond& q,
   out.push_back('\n');
 }
 
-/// A file created under a fresh temporary name; removed on destruction unless committed.
-class TempFile {
- public:
-  explicit TempFile(const std::string& target) : target_(target) {
-    const std::size_t slash = target.find_last_of('/');
-    const std::string dir = slash == std::string::npos ? std::string() : target.substr(0, slash + 1);
-    std::string base = slash == std::string::npos ? target : target.substr(slash + 1);
-    if (base.empty()) fail("cannot write", EISDIR);
-    if (base.size() > 200) base.resize(200);  // keep the temporary name below NAME_MAX
-    static std::atomic<unsigned> counter{0};
-    for (int attempt = 0; attempt < 100; ++attempt) {
-      path_ = dir + "." + base + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
-      fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-      if (fd_ >= 0) return;
-      if (errno != EEXIST) fail("cannot write", errno);
-    }
-    fail("cannot write", EEXIST);
-  }
-  TempFile(const TempFile&) = delete;
-  TempFile& operator=(const TempFile&) = delete;
-  ~TempFile() {
-    if (fd_ >= 0) ::close(fd_);
-    if (!committed_ && !path_.empty()) ::unlink(path_.c_str());
-  }
-
-  void write(std::string_view bytes) {
-    while (!bytes.empty()) {
-      const ssize_t n = ::write(fd_, bytes.data(), bytes.size());
-      if (n < 0) {
-        if (errno == EINTR) continue;
-        fail("cannot write", errno);
-      }
-      bytes.remove_prefix(static_cast<std::size_t>(n));
-    }
-  }
-
-  /// Closes the file and renames it onto the target.
-  void commit() {
-    const int fd = fd_;
-    fd_ = -1;
-    if (::close(fd) != 0) fail("cannot write", errno);
-    if (::rename(path_.c_str(), target_.c_str()) != 0) fail("cannot write", errno);
-    committed_ = true;
-  }
-
- private:
-  [[noreturn]] void fail(const char* what, int err) const {
-    throw InputError(target_ + ": " + what + ": " + std::strerror(err));
-  }
-
-  std::string target_;
-  std::string path_;
-  int fd_ = -1;
-  bool committed_ = false;
-};
-
 }  // namespace
 
 std::string formatTimestamp(std::int64_t t_ns) {
@@ -119,9 +58,8 @@ std::string formatTum(const PoseLog& log) {
   return out;
 }
 
-void writeTum(const std::string& path, const PoseLog& log) {
-  checkWritable(log);  // before any file is made
-  TempFile file(path);
+void writeTum(OutputFile& file, const PoseLog& log) {
+  checkWritable(log);  // before a byte is written
   std::string chunk = kTumHeader;
   chunk.reserve(kFlushBytes + 256);
   for (std::size_t i = 0; i < log.size(); ++i) {
@@ -132,6 +70,12 @@ void writeTum(const std::string& path, const PoseLog& log) {
     }
   }
   file.write(chunk);
+}
+
+void writeTum(const std::string& path, const PoseLog& log) {
+  checkWritable(log);  // before any file is made
+  OutputFile file(path);
+  writeTum(file, log);
   file.commit();
 }
 

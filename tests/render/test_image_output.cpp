@@ -1,19 +1,27 @@
 // Image output: frame patterns, the exact sRGB quantizer, PNG (8-bit RGBA, colour type 6,
 // unassociated alpha) and EXR (float RGBA, reproducible bytes), temporary files and renames,
-// the asynchronous writer's error handling.
+// write errors reported (file-size limit), FIFOs and symlinks written through, the asynchronous
+// writer's error handling.
 #include <OpenImageIO/imageio.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "render/color.h"
 #include "render/errors.h"
 #include "render/image_output.h"
 #include "render_testing.h"
+#include "support/fifo_reader.h"
 
 namespace {
 
@@ -182,6 +190,73 @@ TEST(FrameWriter, WritesEverythingAndReportsTheFirstError) {
         writer.finish();
       },
       ::testing::ThrowsMessage<render::RenderError>(HasSubstr("nowhere/x.png")));
+}
+
+/// A 64x64 image of pseudo-random colours: its PNG does not compress to almost nothing.
+render::Image noisyImage() {
+  render::Image img;
+  img.width = img.height = 64;
+  img.rgba.resize(4 * 64 * 64);
+  std::uint32_t state = 12345;
+  for (float& v : img.rgba) {
+    state = state * 1664525u + 1013904223u;
+    v = static_cast<float>(state >> 8) / 16777216.0f;
+  }
+  return img;
+}
+
+// The PNG path used to ignore write and close errors (OIIO's PNG writer): a full disk gave a
+// truncated PNG and success. A file-size limit in a child makes write() fail with EFBIG part way.
+// PNG only here: OpenEXR's thread pool does not survive fork(); the EXR path is tested the same
+// way in a fresh process (CliOutputs.RenderWriteFailuresExitOneAndLeaveNoFrame).
+TEST(WriteImage, WriteErrorsAreReportedAndLeaveNoFile) {
+  for (const char* ext : {".png"}) {
+    SCOPED_TRACE(ext);
+    dqtest::ScratchDir dir;
+    const render::Image img = noisyImage();
+    const std::string ok = dir.file(std::string("ok") + ext);
+    render::writeImage(ok, img, {});  // loads the plugin in this process before the fork
+    const auto bytes = std::filesystem::file_size(ok);
+    ASSERT_GT(bytes, 4000u);
+    const std::string bad = dir.file(std::string("bad") + ext);
+    const int code = dqtest::runInChild([&] {
+      const rlimit r{static_cast<rlim_t>(bytes / 2), static_cast<rlim_t>(bytes / 2)};
+      if (::setrlimit(RLIMIT_FSIZE, &r) != 0) return 3;
+      try {
+        render::writeImage(bad, img, {});
+      } catch (const render::RenderError& e) {
+        const std::string m = e.what();
+        return m.rfind(bad + ": cannot write: File too large", 0) == 0 ? 0 : 2;
+      }
+      return 1;
+    });
+    EXPECT_EQ(code, 0);
+    EXPECT_EQ(dir.list(), std::vector<std::string>{std::string("ok") + ext});  // no bad file, no temporary
+  }
+}
+
+TEST(WriteImage, FifosAndSymlinkTargetsAreWrittenThrough) {
+  dqtest::ScratchDir dir;
+  const render::Image img = noisyImage();
+  const std::string ok = dir.file("ok.png");
+  render::writeImage(ok, img, {});
+  const std::string expected = dqtest::slurp(ok);
+
+  std::filesystem::create_directories(dir.path() / "real");
+  std::filesystem::create_symlink("real/target.png", dir.path() / "link.png");
+  render::writeImage(dir.file("link.png"), img, {});
+  EXPECT_TRUE(std::filesystem::is_symlink(dir.path() / "link.png"));
+  EXPECT_EQ(dqtest::slurp(dir.file("real/target.png")), expected);
+
+  const std::string fifo = dir.file("pipe.png");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  dqtest::FifoReader reader(fifo);
+  render::writeImage(fifo, img, {});
+  EXPECT_EQ(reader.finish(), expected);
+  struct stat st {};
+  ASSERT_EQ(::stat(fifo.c_str(), &st), 0);
+  EXPECT_TRUE(S_ISFIFO(st.st_mode));
+  EXPECT_EQ(dir.list(), (std::vector<std::string>{"link.png", "ok.png", "pipe.png", "real"}));
 }
 
 }  // namespace
