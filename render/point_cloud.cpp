@@ -3,7 +3,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cctype>
-#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -13,15 +12,21 @@
 #include <string_view>
 #include <vector>
 
+#include "fusion/io/text_scan.h"
 #include "render/errors.h"
 #include "render/mesh_loader.h"
 
 namespace render {
 namespace {
 
-bool isTextCloud(const std::string& path) {
+std::string lowerExtension(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+bool isTextCloud(const std::string& path) {
+  const std::string ext = lowerExtension(path);
   return ext == ".xyz" || ext == ".txt" || ext == ".pts" || ext == ".asc" || ext == ".csv";
 }
 
@@ -43,12 +48,6 @@ std::vector<std::string_view> tokens(std::string_view line) {
     i = j;
   }
   return out;
-}
-
-bool parseDouble(std::string_view token, double& value) {
-  if (!token.empty() && token.front() == '+') token.remove_prefix(1);
-  const auto result = std::from_chars(token.data(), token.data() + token.size(), value);
-  return result.ec == std::errc() && result.ptr == token.data() + token.size();
 }
 
 bool isInteger(std::string_view token) {
@@ -79,15 +78,16 @@ PointCloud readTextCloud(const std::string& path) {
     if (t.size() < 3) throw InputError(where + "expected at least 3 numbers (x y z), got " + std::to_string(t.size()));
     double xyz[3];
     for (int k = 0; k < 3; ++k) {
-      if (!parseDouble(t[static_cast<std::size_t>(k)], xyz[k])) {
-        throw InputError(where + "not a number: '" + std::string(t[static_cast<std::size_t>(k)]) + "'");
+      const std::string_view token = t[static_cast<std::size_t>(k)];
+      switch (fusion::text::parseDouble(token, xyz[k])) {  // the readers' one number parser
+        case fusion::text::NumberStatus::kOk: break;
+        case fusion::text::NumberStatus::kNotFinite:
+          throw InputError(where + "coordinate is not finite: " + fusion::text::quoted(token));
+        case fusion::text::NumberStatus::kOutOfRange:
+          throw InputError(where + "coordinate too large: " + fusion::text::quoted(token));
+        default: throw InputError(where + "not a number: " + fusion::text::quoted(token));
       }
-      if (!std::isfinite(xyz[k])) {
-        throw InputError(where + "coordinate is not finite: '" + std::string(t[static_cast<std::size_t>(k)]) + "'");
-      }
-      if (std::abs(xyz[k]) > kMaxCoordinate) {
-        throw InputError(where + "coordinate too large: '" + std::string(t[static_cast<std::size_t>(k)]) + "'");
-      }
+      if (std::abs(xyz[k]) > kMaxCoordinate) throw InputError(where + "coordinate too large: " + fusion::text::quoted(token));
     }
     cloud.positions.emplace_back(static_cast<float>(xyz[0]), static_cast<float>(xyz[1]), static_cast<float>(xyz[2]));
   }
@@ -96,10 +96,109 @@ PointCloud readTextCloud(const std::string& path) {
   return cloud;
 }
 
+/// Bytes of one PLY scalar type; 0 for an unknown name.
+std::size_t plyTypeSize(std::string_view type) {
+  if (type == "char" || type == "uchar" || type == "int8" || type == "uint8") return 1;
+  if (type == "short" || type == "ushort" || type == "int16" || type == "uint16") return 2;
+  if (type == "int" || type == "uint" || type == "float" || type == "int32" || type == "uint32" || type == "float32") {
+    return 4;
+  }
+  if (type == "double" || type == "float64") return 8;
+  return 0;
+}
+
+/// Refuses a PLY file with fewer element rows than its header declares (assimp reads a
+/// truncated file silently, with the missing points left out). ASCII: one row per line, each
+/// with at least as many numbers as the element has scalar properties. Binary: the body must be
+/// as long as its rows (checked when every property of every element has a fixed size).
+void checkPlyComplete(const std::string& path) {
+  const fusion::text::FileBuffer buffer = fusion::text::readFile(path);
+  fusion::text::LineReader lines(buffer.view());
+  struct Element {
+    std::string name;
+    std::uint64_t count = 0;
+    std::size_t scalars = 0;  // scalar properties
+    std::size_t row_bytes = 0;
+    bool fixed = true;  // no list property
+    int line = 0;
+  };
+  std::vector<Element> elements;
+  std::string_view line;
+  std::string format;
+  bool ended = false;
+  std::string_view f[6];
+  while (lines.next(line)) {
+    const std::size_t n = fusion::text::splitBlanks(line, f, 6);
+    if (n == 0) continue;
+    if (f[0] == "end_header") {
+      ended = true;
+      break;
+    }
+    if (f[0] == "format" && n >= 2) format = std::string(f[1]);
+    if (f[0] == "element" && n >= 3) {
+      std::int64_t count = 0;
+      if (fusion::text::parseInt64(f[2], count) != fusion::text::NumberStatus::kOk || count < 0) return;  // assimp refuses
+      elements.push_back({std::string(f[1]), static_cast<std::uint64_t>(count), 0, 0, true, lines.number()});
+    }
+    if (f[0] == "property" && n >= 3 && !elements.empty()) {
+      if (f[1] == "list") {
+        elements.back().fixed = false;
+      } else {
+        ++elements.back().scalars;
+        const std::size_t bytes = plyTypeSize(f[1]);
+        elements.back().row_bytes += bytes;
+        if (bytes == 0) elements.back().fixed = false;
+      }
+    }
+  }
+  if (!ended) return;  // the mesh loader refuses a header without end_header
+  auto truncated = [&](const Element& e, std::uint64_t found, int at_line) {
+    throw InputError(path, at_line,
+                     "truncated PLY file: the header (line " + std::to_string(e.line) + ") declares " +
+                         std::to_string(e.count) + " " + e.name + " rows, the file holds " + std::to_string(found));
+  };
+  if (format == "ascii") {
+    for (const Element& e : elements) {
+      std::uint64_t found = 0;
+      while (found < e.count) {
+        if (!lines.next(line)) truncated(e, found, lines.number() + 1);  // where the next row was due
+        const std::size_t n = fusion::text::splitBlanks(line, f, 6);
+        if (n == 0) continue;  // blank lines carry no row
+        if (e.fixed && n < std::min<std::size_t>(e.scalars, 6)) {
+          throw InputError(path, lines.number(),
+                           e.name + " row " + std::to_string(found + 1) + " has " + std::to_string(n) + " numbers, the header declares " +
+                               std::to_string(e.scalars) + " properties (truncated row?)");
+        }
+        ++found;
+      }
+    }
+    return;
+  }
+  // Binary: the body starts after the header's line.
+  std::uint64_t needed = 0;
+  for (const Element& e : elements) {
+    if (!e.fixed) return;  // rows of variable size: only assimp can tell
+    needed += e.count * e.row_bytes;
+  }
+  const std::string_view rest = buffer.view();
+  const std::size_t header_end = rest.find("end_header");
+  const std::size_t body = rest.find('\n', header_end);
+  const std::uint64_t have = body == std::string_view::npos ? 0 : rest.size() - body - 1;
+  if (have < needed) {
+    throw InputError(path, "truncated PLY file: the header declares " + std::to_string(needed) + " bytes of rows, the file holds " +
+                               std::to_string(have));
+  }
+}
+
 }  // namespace
 
 PointCloud loadPointCloud(const std::string& path) {
-  return isTextCloud(path) ? readTextCloud(path) : loadModelVertices(path);
+  if (isTextCloud(path)) return readTextCloud(path);
+  if (lowerExtension(path) == ".ply") {
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(path, ec)) checkPlyComplete(path);
+  }
+  return loadModelVertices(path);
 }
 
 double estimatePointSpacing(const PointCloud& cloud, int max_samples) {

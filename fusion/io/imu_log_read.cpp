@@ -11,11 +11,7 @@ namespace {
 
 constexpr const char* kImuColumns[] = {"t[ns]", "wx", "wy", "wz", "ax", "ay", "az"};
 
-}  // namespace
-
-ImuLog readImuLog(const std::string& path) {
-  const text::FileBuffer buffer = text::readFile(path);
-  const std::string_view text = buffer.view();
+ImuLog readImu(std::string_view text, const std::string& path) {
   ImuLog log;
   log.path = path;
   const std::size_t rows = detail::estimateRows(text);
@@ -41,9 +37,7 @@ ImuLog readImuLog(const std::string& path) {
     std::int64_t t_ns;
     detail::checkNumber(text::parseInt64(f[0], t_ns), path, ln, 1, kImuColumns[0], f[0],
                         " (IMU timestamps are integer nanoseconds)");
-    for (int k = 0; k < 6; ++k) {
-      detail::checkNumber(text::parseDouble(f[k + 1], v[k]), path, ln, k + 2, kImuColumns[k + 1], f[k + 1]);
-    }
+    for (int k = 0; k < 6; ++k) v[k] = detail::readValue(f[k + 1], path, ln, k + 2, kImuColumns[k + 1]);
     order.check(t_ns, ln, f[0]);
     log.t_ns.push_back(t_ns);
     log.gyro.emplace_back(v[0], v[1], v[2]);
@@ -51,7 +45,19 @@ ImuLog readImuLog(const std::string& path) {
     log.line.push_back(ln);
   }
   if (log.empty()) detail::failFile(path, "no data rows (empty file, or only comments)");
+  if (auto warning = detail::nanosecondUnitWarning(path, log.line.front(), log.t_ns)) log.warnings.push_back(*warning);
   return log;
+}
+
+}  // namespace
+
+ImuLog readImuLogText(std::string_view text, const std::string& name) {
+  return detail::namingFileOnBadAlloc(name, text.size(), [&] { return readImu(text, name); });
+}
+
+ImuLog readImuLog(const std::string& path) {
+  const text::FileBuffer buffer = text::readFile(path);
+  return readImuLogText(buffer.view(), path);
 }
 
 }  // namespace fusion

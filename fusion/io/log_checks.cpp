@@ -1,6 +1,7 @@
 #include "fusion/io/log_checks.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace fusion::detail {
 
@@ -22,6 +23,27 @@ void failNumber(const std::string& path, int line, int column, const char* name,
   }
   message += hint;
   failAt(path, line, message);
+}
+
+void failMagnitude(const std::string& path, int line, int column, const char* name, std::string_view token) {
+  failAt(path, line,
+         "column " + std::to_string(column) + " (" + name + "): " + text::quoted(token) + " is too large (|value| above " +
+             numberText(kMaxAbsValue) + " is refused)");
+}
+
+void failOutOfMemory(const std::string& path, std::size_t bytes) {
+  failFile(path, "out of memory while reading it (" + std::to_string(bytes) + " bytes)");
+}
+
+std::optional<std::string> nanosecondUnitWarning(const std::string& path, int first_line,
+                                                 const std::vector<std::int64_t>& t_ns) {
+  if (t_ns.size() < 2) return std::nullopt;
+  const double mean_step_ns = (static_cast<double>(t_ns.back()) - static_cast<double>(t_ns.front())) /
+                              static_cast<double>(t_ns.size() - 1);
+  if (!(mean_step_ns < 1000.0)) return std::nullopt;
+  return path + ":" + std::to_string(first_line) + ": timestamps are " + numberText(mean_step_ns) +
+         " ns apart on average (" + numberText(1e3 / mean_step_ns) +
+         " MHz): this format's timestamps are integer nanoseconds; are they seconds? (read as nanoseconds)";
 }
 
 void failQuaternion(const std::string& path, int line, double x, double y, double z, double w, double n2) {

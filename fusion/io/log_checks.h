@@ -6,8 +6,11 @@
 
 #include <cmath>
 #include <cstdint>
+#include <new>
+#include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "dq/quaternion.h"
 #include "fusion/io/pose_log.h"
@@ -29,6 +32,43 @@ inline void checkNumber(text::NumberStatus status, const std::string& path, int 
                         std::string_view token, const char* hint = "") {
   if (status != text::NumberStatus::kOk) failNumber(path, line, column, name, token, status, hint);
 }
+
+/// Largest |value| accepted in a log's number columns (positions [m], rates, accelerations,
+/// quaternion components). Far beyond any real log, and low enough that squares and sums of
+/// squares of a billion rows stay finite: 1e155 .. 1e308 used to pass the reader and overflow
+/// to inf later, far from the line to blame.
+inline constexpr double kMaxAbsValue = 1e12;
+
+[[noreturn]] void failMagnitude(const std::string& path, int line, int column, const char* name,
+                                std::string_view token);
+
+/// The double in `token` (text::parseDouble), finite and within kMaxAbsValue; else throws
+/// "FILE:LINE: column K (NAME): ..." (failNumber / failMagnitude).
+inline double readValue(std::string_view token, const std::string& path, int line, int column, const char* name) {
+  double v = 0.0;
+  checkNumber(text::parseDouble(token, v), path, line, column, name, token);
+  if (!(std::abs(v) <= kMaxAbsValue)) failMagnitude(path, line, column, name, token);
+  return v;
+}
+
+[[noreturn]] void failOutOfMemory(const std::string& path, std::size_t bytes);
+
+/// Runs read() and turns an allocation failure into InputError "PATH: out of memory ..." (a
+/// bare std::bad_alloc names no file).
+template <typename Read>
+auto namingFileOnBadAlloc(const std::string& path, std::size_t bytes, Read&& read) -> decltype(read()) {
+  try {
+    return read();
+  } catch (const std::bad_alloc&) {
+    failOutOfMemory(path, bytes);
+  }
+}
+
+/// "FILE:LINE: timestamps are T ns apart on average ..." when the mean step of an integer-ns
+/// log is below 1 us (a rate above 1 MHz: no tracker or IMU logs that fast; integer seconds read
+/// as nanoseconds look exactly like this); nullopt otherwise.
+std::optional<std::string> nanosecondUnitWarning(const std::string& path, int first_line,
+                                                 const std::vector<std::int64_t>& t_ns);
 
 /// Largest accepted deviation of |q|^2 from 1 that is kept as is (rounding of a unit quaternion).
 inline constexpr double kUnitNormSquaredTolerance = 1e-14;

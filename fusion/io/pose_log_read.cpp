@@ -93,7 +93,7 @@ PoseLog readTum(const std::string& path, std::string_view text) {
     std::int64_t t_ns;
     const NumberStatus t_status = text::parseSecondsToNs(f[0], t_ns);
     checkNumber(t_status, path, ln, 1, kTumColumns[0], f[0], secondsHint(t_status));
-    for (int k = 0; k < 7; ++k) checkNumber(text::parseDouble(f[k + 1], v[k]), path, ln, k + 2, kTumColumns[k + 1], f[k + 1]);
+    for (int k = 0; k < 7; ++k) v[k] = detail::readValue(f[k + 1], path, ln, k + 2, kTumColumns[k + 1]);
     const Eigen::Quaterniond q = detail::checkedQuaternion(v[3], v[4], v[5], v[6], path, ln);
     order.check(t_ns, ln, f[0]);
     pushRow(log, t_ns, q, Eigen::Vector3d(v[0], v[1], v[2]), ln);
@@ -123,15 +123,14 @@ PoseLog readEuroc(const std::string& path, std::string_view text) {
     }
     std::int64_t t_ns;
     checkNumber(text::parseInt64(f[0], t_ns), path, ln, 1, kEurocColumns[0], f[0], kEurocTimeHint);
-    for (int k = 0; k < 7; ++k) {
-      checkNumber(text::parseDouble(f[k + 1], v[k]), path, ln, k + 2, kEurocColumns[k + 1], f[k + 1]);
-    }
+    for (int k = 0; k < 7; ++k) v[k] = detail::readValue(f[k + 1], path, ln, k + 2, kEurocColumns[k + 1]);
     // File order: px py pz qw qx qy qz (w first).
     const Eigen::Quaterniond q = detail::checkedQuaternion(v[4], v[5], v[6], v[3], path, ln);
     order.check(t_ns, ln, f[0]);
     pushRow(log, t_ns, q, Eigen::Vector3d(v[0], v[1], v[2]), ln);
   }
   if (log.empty()) noDataRows(path);
+  if (auto warning = detail::nanosecondUnitWarning(path, log.line.front(), log.t_ns)) log.warnings.push_back(*warning);
   return log;
 }
 
@@ -208,7 +207,7 @@ PoseLog readKitti(const std::string& path, std::string_view text, const PoseRead
       failAt(path, ln, "expected 12 columns (KITTI 3x4 [R|t], row-major), found " + std::to_string(n) +
                            columnsHint(data));
     }
-    for (int k = 0; k < 12; ++k) checkNumber(text::parseDouble(f[k], v[k]), path, ln, k + 1, kKittiColumns[k], f[k]);
+    for (int k = 0; k < 12; ++k) v[k] = detail::readValue(f[k], path, ln, k + 1, kKittiColumns[k]);
     Eigen::Matrix3d m;
     m << v[0], v[1], v[2], v[4], v[5], v[6], v[8], v[9], v[10];
     const Eigen::Quaterniond q = kittiRotation(m, path, ln);
@@ -225,6 +224,12 @@ PoseLog readKitti(const std::string& path, std::string_view text, const PoseRead
     log.t_ns = times;
   } else {
     const long double step_ns = 1e9L / static_cast<long double>(*options.kitti_rate_hz);
+    const long double last_ns = static_cast<long double>(log.size() - 1) * step_ns;
+    if (!(last_ns < 0x1p63L)) {
+      failFile(path, "KITTI rate " + detail::numberText(*options.kitti_rate_hz) + " Hz is too low: pose " +
+                         std::to_string(log.size()) + " would be at " +
+                         detail::numberText(static_cast<double>(log.size() - 1) / *options.kitti_rate_hz) + " s, beyond the int64 nanosecond range (~292 years)");
+    }
     for (std::size_t k = 0; k < log.size(); ++k) {
       log.t_ns[k] = static_cast<std::int64_t>(std::llround(static_cast<long double>(k) * step_ns));
       if (k > 0 && log.t_ns[k] <= log.t_ns[k - 1]) {
@@ -256,59 +261,69 @@ const char* poseFormatName(PoseFormat format) {
   return "auto";
 }
 
+PoseLog readPoseLogText(std::string_view text, const std::string& name, const PoseReadOptions& options) {
+  return detail::namingFileOnBadAlloc(name, text.size(), [&] {
+    const PoseFormat format = options.format == PoseFormat::kAuto ? detectFormat(name, text) : options.format;
+    switch (format) {
+      case PoseFormat::kTum: return readTum(name, text);
+      case PoseFormat::kEuroc: return readEuroc(name, text);
+      case PoseFormat::kKitti: return readKitti(name, text, options);
+      case PoseFormat::kAuto: break;
+    }
+    failFile(name, "unknown pose log format");
+  });
+}
+
 PoseLog readPoseLog(const std::string& path, const PoseReadOptions& options) {
   const text::FileBuffer buffer = text::readFile(path);
-  const std::string_view text = buffer.view();
-  const PoseFormat format = options.format == PoseFormat::kAuto ? detectFormat(path, text) : options.format;
-  switch (format) {
-    case PoseFormat::kTum: return readTum(path, text);
-    case PoseFormat::kEuroc: return readEuroc(path, text);
-    case PoseFormat::kKitti: return readKitti(path, text, options);
-    case PoseFormat::kAuto: break;
-  }
-  failFile(path, "unknown pose log format");
+  return readPoseLogText(buffer.view(), path, options);
+}
+
+std::vector<std::int64_t> readTimestampsText(std::string_view text, const std::string& path) {
+  return detail::namingFileOnBadAlloc(path, text.size(), [&] {
+    std::vector<std::int64_t> out;
+    text::reserveRows(out, detail::estimateRows(text));
+    text::LineReader lines(text);
+    std::string_view line;
+    std::string_view f[1];
+    bool csv = false;
+    std::size_t columns = 0;
+    int first_line = 0;
+    while (lines.next(line)) {
+      const std::string_view data = text::dataPart(line);
+      if (data.empty()) continue;
+      const int ln = lines.number();
+      if (columns == 0) {
+        csv = data.find(',') != std::string_view::npos;
+        first_line = ln;
+      }
+      const std::size_t n = csv ? text::splitCommas(data, f, 1) : text::splitBlanks(data, f, 1);
+      if (columns == 0) {
+        columns = n;
+        if (!csv && n == 12) failAt(path, ln, "a KITTI pose log (12 columns) has no timestamps");
+      } else if (n != columns) {
+        failAt(path, ln,
+               "expected " + std::to_string(columns) + " columns like line " + std::to_string(first_line) +
+                   ", found " + std::to_string(n));
+      }
+      std::int64_t t_ns;
+      if (csv) {
+        checkNumber(text::parseInt64(f[0], t_ns), path, ln, 1, "t[ns]", f[0],
+                    " (comma-separated files carry integer nanoseconds)");
+      } else {
+        const NumberStatus t_status = text::parseSecondsToNs(f[0], t_ns);
+        checkNumber(t_status, path, ln, 1, "t", f[0], secondsHint(t_status));
+      }
+      out.push_back(t_ns);
+    }
+    if (out.empty()) noDataRows(path);
+    return out;
+  });
 }
 
 std::vector<std::int64_t> readTimestamps(const std::string& path) {
   const text::FileBuffer buffer = text::readFile(path);
-  const std::string_view text = buffer.view();
-  std::vector<std::int64_t> out;
-  text::reserveRows(out, detail::estimateRows(text));
-  text::LineReader lines(text);
-  std::string_view line;
-  std::string_view f[1];
-  bool csv = false;
-  std::size_t columns = 0;
-  int first_line = 0;
-  while (lines.next(line)) {
-    const std::string_view data = text::dataPart(line);
-    if (data.empty()) continue;
-    const int ln = lines.number();
-    if (columns == 0) {
-      csv = data.find(',') != std::string_view::npos;
-      first_line = ln;
-    }
-    const std::size_t n = csv ? text::splitCommas(data, f, 1) : text::splitBlanks(data, f, 1);
-    if (columns == 0) {
-      columns = n;
-      if (!csv && n == 12) failAt(path, ln, "a KITTI pose log (12 columns) has no timestamps");
-    } else if (n != columns) {
-      failAt(path, ln,
-             "expected " + std::to_string(columns) + " columns like line " + std::to_string(first_line) +
-                 ", found " + std::to_string(n));
-    }
-    std::int64_t t_ns;
-    if (csv) {
-      checkNumber(text::parseInt64(f[0], t_ns), path, ln, 1, "t[ns]", f[0],
-                  " (comma-separated files carry integer nanoseconds)");
-    } else {
-      const NumberStatus t_status = text::parseSecondsToNs(f[0], t_ns);
-      checkNumber(t_status, path, ln, 1, "t", f[0], secondsHint(t_status));
-    }
-    out.push_back(t_ns);
-  }
-  if (out.empty()) noDataRows(path);
-  return out;
+  return readTimestampsText(buffer.view(), path);
 }
 
 }  // namespace fusion

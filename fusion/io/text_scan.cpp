@@ -10,8 +10,9 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <new>
 
-#include "fusion/io/pose_log.h"
+#include "fusion/io/input_error.h"
 
 namespace fusion::text {
 namespace {
@@ -65,7 +66,9 @@ void adviseHugePages(const void* data, std::size_t bytes) {
   if (last > first) ::madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
 }
 
-FileBuffer readFile(const std::string& path) {
+namespace {
+
+FileBuffer readWholeFile(const std::string& path) {
   const std::string shown = path.empty() ? std::string("(empty path)") : path;
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) fail(shown, "cannot open", errno);
@@ -95,6 +98,16 @@ FileBuffer readFile(const std::string& path) {
   return buffer;
 }
 
+}  // namespace
+
+FileBuffer readFile(const std::string& path) {
+  try {
+    return readWholeFile(path);
+  } catch (const std::bad_alloc&) {
+    throw InputError(path.empty() ? std::string("(empty path)") : path, "out of memory while reading it");
+  }
+}
+
 const char* describe(NumberStatus status) {
   switch (status) {
     case NumberStatus::kOk: return "ok";
@@ -117,13 +130,19 @@ std::string messageNumber(double value) {
 
 std::string quoted(std::string_view token) {
   constexpr std::size_t kMax = 40;
+  static constexpr char kHex[] = "0123456789abcdef";
   std::string out = "'";
-  if (token.size() <= kMax) {
-    out.append(token);
-  } else {
-    out.append(token.substr(0, kMax));
-    out.append("...");
+  for (std::size_t i = 0; i < token.size() && i < kMax; ++i) {
+    const auto c = static_cast<unsigned char>(token[i]);
+    if (c < 0x20 || c == 0x7f) {  // NUL would end the C string of the message; others garble a terminal
+      out += "\\x";
+      out.push_back(kHex[c >> 4]);
+      out.push_back(kHex[c & 15]);
+    } else {
+      out.push_back(static_cast<char>(c));
+    }
   }
+  if (token.size() > kMax) out.append("...");
   out.push_back('\'');
   return out;
 }

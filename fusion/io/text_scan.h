@@ -67,7 +67,8 @@ void reserveRows(Vector& v, std::size_t n) {
 }
 
 /// Reads a whole file (regular file, pipe or device). Throws InputError
-/// "PATH: cannot open: REASON" / "PATH: is a directory" / "PATH: cannot read: REASON".
+/// "PATH: cannot open: REASON" / "PATH: is a directory" / "PATH: cannot read: REASON" /
+/// "PATH: out of memory while reading it".
 FileBuffer readFile(const std::string& path);
 
 /// Lines of a text split at '\n'; a trailing '\r' is dropped; numbers are 1-based.
@@ -309,7 +310,8 @@ inline void appendShortest(std::string& out, double value) {
 /// ("1000000", "0.5", "nan", "1e-300").
 std::string messageNumber(double value);
 
-/// A token quoted for a message, cut at 40 characters: 'abc', 'aaaa...'.
+/// A token quoted for a message, cut at 40 bytes: 'abc', 'aaaa...'; control bytes (NUL, tab,
+/// ESC ...) are shown as \xNN, so a NUL in a file cannot cut the message short.
 std::string quoted(std::string_view token);
 
 }  // namespace fusion::text

@@ -86,6 +86,8 @@ TEST(ReadImu, RefusesBadInputWithFileLineAndReason) {
       {"duplicate", "7,0,0,0,0,0,0\n7,1,1,1,1,1,1\n", ":2: duplicate timestamp 7 ns (same as line 1)"},
       {"decreasing", "8,0,0,0,0,0,0\n\n7,0,0,0,0,0,0\n",
        ":3: timestamp 7 ns is before line 1's 8 ns (timestamps must increase)"},
+      {"huge gyro", "1,0,1e200,0,0,0,0\n", ":1: column 3 (wy): '1e200' is too large (|value| above 1000000000000 is refused)"},
+      {"huge accel", "1,0,0,0,0,0,-1e155\n", ":1: column 7 (az): '-1e155' is too large (|value| above 1000000000000 is refused)"},
       {"empty", "", ": no data rows (empty file, or only comments)"},
       {"header only", "#timestamp [ns],w_RS_S_x [rad s^-1]\n", ": no data rows (empty file, or only comments)"},
   };
@@ -98,6 +100,19 @@ TEST(ReadImu, RefusesBadInputWithFileLineAndReason) {
   const std::string missing = dir.file("none.csv");
   EXPECT_EQ(inputErrorMessage([&] { fusion::readImuLog(missing); }),
             missing + ": cannot open: No such file or directory");
+}
+
+TEST(ReadImu, InMemoryTextAndIntegerSecondsWarning) {
+  const std::string text = "#t,wx,wy,wz,ax,ay,az\n10,1,2,3,4,5,6\n11,1,2,3,4,5,6\n12,1,2,3,4,5,6\n";
+  const ImuLog log = fusion::readImuLogText(text, "imu-buffer");
+  EXPECT_EQ(log.path, "imu-buffer");
+  EXPECT_EQ(log.t_ns, (std::vector<std::int64_t>{10, 11, 12}));
+  ASSERT_EQ(log.warnings.size(), 1u);
+  EXPECT_EQ(log.warnings[0], "imu-buffer:2: timestamps are 1 ns apart on average (1000 MHz): this format's timestamps "
+                             "are integer nanoseconds; are they seconds? (read as nanoseconds)");
+  EXPECT_TRUE(fusion::readImuLog(kData + "/mocap2gt/real/imu_data.txt").warnings.empty());  // 500 Hz: no warning
+  EXPECT_EQ(inputErrorMessage([] { fusion::readImuLogText("1,2\n", "mem"); }),
+            "mem:1: expected 7 comma-separated columns (t[ns], wx, wy, wz, ax, ay, az), found 2");
 }
 
 }  // namespace

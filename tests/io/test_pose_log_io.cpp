@@ -4,7 +4,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <bit>
+#include <cstdio>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -15,6 +19,7 @@
 
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
+#include "fusion/io/output_file.h"
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
 #include "support/quat_testing.h"
@@ -29,6 +34,7 @@ using fusion::PoseFormat;
 using fusion::PoseLog;
 using fusion::text::NumberStatus;
 using ::testing::HasSubstr;
+using ::testing::StartsWith;
 
 const std::string kData = dqpose_test::testDataDir();
 const std::string kMocap = kData + "/mocap2gt/real/mocap_data.txt";
@@ -562,6 +568,15 @@ TEST(ReadPoseLog, RefusesBadInputWithFileLineAndReason) {
       {"inf", "0 1 2 3 0 0 0 -inf\n", ":1: column 8 (qw): not finite: '-inf'"},
       {"nan time", "nan 1 2 3 0 0 0 1\n", ":1: column 1 (t): not finite: 'nan'"},
       {"overflow", "0 1e999 2 3 0 0 0 1\n", ":1: column 2 (tx): out of range: '1e999'"},
+      // Finite but huge: squares overflow to inf far from this line (eval printed inf, exit 0).
+      {"1e155", "0 1e155 2 3 0 0 0 1\n", ":1: column 2 (tx): '1e155' is too large (|value| above 1000000000000 is refused)"},
+      {"1e308", "0 1 2 -1.7e308 0 0 0 1\n", ":1: column 4 (tz): '-1.7e308' is too large (|value| above 1000000000000 is refused)"},
+      {"just above the bound", "0 1.0000000001e12 2 3 0 0 0 1\n",
+       ":1: column 2 (tx): '1.0000000001e12' is too large (|value| above 1000000000000 is refused)"},
+      {"huge quaternion component", "0 1 2 3 0 0 1e200 1\n",
+       ":1: column 7 (qz): '1e200' is too large (|value| above 1000000000000 is refused)"},
+      {"euroc huge", "1,0,0,1e300,1,0,0,0\n", ":1: column 4 (pz): '1e300' is too large (|value| above 1000000000000 is refused)"},
+      {"control bytes shown", "0 1\x1b[2J 2 3 0 0 0 1\n", ":1: column 2 (tx): not a number: '1\\x1b[2J'"},
       {"nanoseconds in TUM", "1403636580838555648 1 2 3 0 0 0 1\n",
        ":1: column 1 (t): out of range: '1403636580838555648' (timestamps here are seconds: nanoseconds need a CSV "
        "file)"},
@@ -600,6 +615,101 @@ TEST(ReadPoseLog, RefusesBadInputWithFileLineAndReason) {
     const std::string path = dir.write("bad.txt", c.content);
     EXPECT_EQ(inputErrorMessage([&] { fusion::readPoseLog(path); }), path + c.message);
   }
+}
+
+TEST(ReadPoseLog, ValuesUpToTheBoundAreKept) {
+  const dqtest::ScratchDir dir;
+  const PoseLog log = fusion::readPoseLog(dir.write("edge.tum", "0 1e12 -1e12 0 0 0 0 1\n"));
+  EXPECT_EQ(log.position[0], Eigen::Vector3d(1e12, -1e12, 0));
+  fusion::PoseReadOptions kitti;
+  kitti.kitti_rate_hz = 10.0;
+  EXPECT_EQ(inputErrorMessage([&] { fusion::readPoseLogText("1 0 0 5e200 0 1 0 0 0 0 1 0\n", "k", kitti); }),
+            "k:1: column 4 (tx): '5e200' is too large (|value| above 1000000000000 is refused)");
+}
+
+TEST(ReadPoseLog, NulBytesDoNotCutTheMessage) {
+  const dqtest::ScratchDir dir;
+  const std::string path = dir.write("nul.tum", std::string("0 1\0x 2 3 0 0 0 1\n", 18));
+  const std::string message = inputErrorMessage([&] { fusion::readPoseLog(path); });
+  EXPECT_EQ(message, path + ":1: column 2 (tx): not a number: '1\\x00x'");
+  EXPECT_EQ(std::string(message.c_str()), message);  // no NUL inside: what() is all of it
+}
+
+TEST(ReadPoseLog, InMemoryTextReadsLikeTheFile) {
+  const dqtest::ScratchDir dir;
+  const std::string text = "# t\n0 1 2 3 0 0 0 1\n0.5 1 2 3 0 0 1 0\n";
+  const PoseLog from_file = fusion::readPoseLog(dir.write("a.tum", text));
+  const PoseLog from_text = fusion::readPoseLogText(text, "buffer");
+  EXPECT_EQ(from_text.path, "buffer");
+  EXPECT_EQ(from_text.t_ns, from_file.t_ns);
+  EXPECT_EQ(from_text.line, from_file.line);
+  for (std::size_t i = 0; i < from_file.size(); ++i) {
+    EXPECT_EQ(from_text.rotation[i].coeffs(), from_file.rotation[i].coeffs());
+    EXPECT_EQ(from_text.position[i], from_file.position[i]);
+  }
+  EXPECT_EQ(inputErrorMessage([] { fusion::readPoseLogText("0 1 2\n", "mem"); }),
+            "mem:1: cannot tell the pose log format from 3 columns (TUM has 8 blank-separated columns, KITTI 12; EuRoC "
+            "CSV uses commas)");
+  EXPECT_EQ(fusion::readTimestampsText("1.5\n2\n", "times"), (std::vector<std::int64_t>{1500000000, 2000000000}));
+  EXPECT_EQ(inputErrorMessage([] { fusion::readTimestampsText("", "times"); }), "times: no data rows (empty file, or only comments)");
+}
+
+TEST(ReadEuroc, IntegerSecondsAreWarnedAbout) {
+  const dqtest::ScratchDir dir;
+  const std::string seconds = dir.write("s.csv", "#t,px,py,pz,qw,qx,qy,qz\n1403636579,0,0,0,1,0,0,0\n1403636580,1,0,0,1,0,0,0\n");
+  const PoseLog log = fusion::readPoseLog(seconds);
+  ASSERT_EQ(log.warnings.size(), 1u);
+  EXPECT_EQ(log.warnings[0], seconds + ":2: timestamps are 1 ns apart on average (1000 MHz): this format's timestamps "
+                                       "are integer nanoseconds; are they seconds? (read as nanoseconds)");
+  // Real nanoseconds (a 200 Hz EuRoC ground truth) and TUM seconds: no warning.
+  EXPECT_TRUE(fusion::readPoseLog(kData + "/io/euroc_groundtruth.csv").warnings.empty());
+  EXPECT_TRUE(fusion::readPoseLog(dir.write("t.tum", "0 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n")).warnings.empty());
+}
+
+// Out of memory: the read runs in a fresh process (this test binary again, running only the
+// disabled test below) whose address space may grow by a few MB only. A fresh process, because
+// after threads have run in this one glibc retries a failed allocation in another arena's
+// already reserved space, and the limit would not bite.
+TEST(ReadPoseLog, OutOfMemoryNamesTheFile) {
+  const dqtest::ScratchDir dir;
+  std::string text;
+  for (int i = 0; i < 200000; ++i) text += std::to_string(i) + ".5 1.25 2.5 3.75 0 0 0 1\n";  // ~6 MB
+  const std::string path = dir.write("big.tum", text);
+  // 12 MB: the file buffer fits, the rows' vectors (~13 MB) do not; 2 MB: not even the buffer.
+  for (const char* headroom : {"12582912", "2097152"}) {
+    SCOPED_TRACE(headroom);
+    const dqtest::RunResult r = dqtest::runBinary(
+        "/proc/self/exe", {"--gtest_also_run_disabled_tests", "--gtest_filter=ReadPoseLog.DISABLED_ReadWithLittleMemory",
+                           std::string("--oom_path=") + path, std::string("--oom_headroom=") + headroom});
+    EXPECT_EQ(r.exit_code, 0) << r;
+    EXPECT_THAT(r.out, HasSubstr("[  PASSED  ] 1 test")) << r;
+  }
+}
+
+/// Run by OutOfMemoryNamesTheFile in a fresh process: --oom_path=FILE --oom_headroom=BYTES.
+TEST(ReadPoseLog, DISABLED_ReadWithLittleMemory) {
+  std::string path;
+  long headroom = 0;
+  for (const std::string& arg : ::testing::internal::GetArgvs()) {
+    if (arg.rfind("--oom_path=", 0) == 0) path = arg.substr(11);
+    if (arg.rfind("--oom_headroom=", 0) == 0) headroom = std::stol(arg.substr(15));
+  }
+  ASSERT_FALSE(path.empty());
+  long pages = 0;
+  FILE* f = std::fopen("/proc/self/statm", "r");
+  ASSERT_NE(f, nullptr);
+  ASSERT_EQ(std::fscanf(f, "%ld", &pages), 1);
+  std::fclose(f);
+  const rlim_t limit = static_cast<rlim_t>(pages * ::sysconf(_SC_PAGESIZE) + headroom);
+  const rlimit r{limit, limit};
+  ASSERT_EQ(::setrlimit(RLIMIT_AS, &r), 0);
+  std::string message;
+  try {
+    fusion::readPoseLog(path);
+  } catch (const InputError& e) {
+    message = e.what();
+  }
+  EXPECT_THAT(message, StartsWith(path + ": out of memory while reading it")) << "(a bare std::bad_alloc would end the test)";
 }
 
 TEST(ReadPoseLog, MissingFileAndDirectory) {
@@ -735,12 +845,12 @@ TEST(WriteTum, NoFileLeftBehindOnError) {
   const dqtest::ScratchDir dir;
   // Folder does not exist.
   const std::string missing = dir.file("no/such/dir/out.tum");
-  EXPECT_EQ(inputErrorMessage([&] { fusion::writeTum(missing, smallLog()); }),
-            missing + ": cannot write: No such file or directory");
-  // The target is a folder: the rename fails after the data were written; the temporary goes.
+  EXPECT_THAT([&] { fusion::writeTum(missing, smallLog()); },
+              ::testing::ThrowsMessage<fusion::OutputError>(missing + ": cannot write: No such file or directory"));
+  // The target is a folder: refused before anything is written.
   std::filesystem::create_directory(dir.file("sub"));
-  EXPECT_THAT(inputErrorMessage([&] { fusion::writeTum(dir.file("sub"), smallLog()); }),
-              HasSubstr(dir.file("sub") + ": cannot write: "));
+  EXPECT_THAT([&] { fusion::writeTum(dir.file("sub"), smallLog()); },
+              ::testing::ThrowsMessage<fusion::OutputError>(dir.file("sub") + ": cannot write: is a directory"));
   EXPECT_EQ(dir.list(), std::vector<std::string>{"sub"});
   EXPECT_TRUE(std::filesystem::is_empty(dir.file("sub")));
   // A NaN pose: refused before anything is created; an existing file keeps its content.

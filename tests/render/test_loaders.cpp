@@ -121,7 +121,8 @@ TEST(PointCloud, VertexOnlyPlyAndObjAreCloudsNotMeshes) {
 }
 
 TEST(PointCloud, PondPlyHasGarbageVerticesAndIsRefusedClearly) {
-  // assimp-testmodels' pond.0.ply (70051 points) holds coordinates like -1.4e19: bad input.
+  // assimp-testmodels' pond.0.ply (70051 points) holds coordinates like -1.4e19: bad input. It is
+  // truncated too, which the point-cloud loader checks first.
   const std::string pond = "/usr/share/assimp/models/PLY/pond.0.ply";
   if (!std::filesystem::exists(pond)) GTEST_SKIP() << "assimp-testmodels not installed";
   for (int as_mesh = 0; as_mesh < 2; ++as_mesh) {
@@ -133,8 +134,13 @@ TEST(PointCloud, PondPlyHasGarbageVerticesAndIsRefusedClearly) {
       }
       ADD_FAILURE() << "pond.0.ply was accepted";
     } catch (const render::InputError& e) {
-      EXPECT_THAT(e.what(), StartsWith(pond + ": mesh 0 vertex "));
-      EXPECT_THAT(e.what(), HasSubstr("too large"));
+      if (as_mesh) {
+        EXPECT_THAT(e.what(), StartsWith(pond + ": mesh 0 vertex "));
+        EXPECT_THAT(e.what(), HasSubstr("too large"));
+      } else {  // the file is also 69 bytes short of its 70051 rows of 31 bytes
+        EXPECT_EQ(std::string(e.what()),
+                  pond + ": truncated PLY file: the header declares 2171581 bytes of rows, the file holds 2171512");
+      }
     }
   }
 }
@@ -149,6 +155,30 @@ TEST(PointCloud, PlyVertexColoursAreReadAndLinearized) {
   EXPECT_NEAR(cloud.colors[1].x(), 1.0f, 1e-6f);
   EXPECT_NEAR(cloud.colors[1].y(), 0.0f, 1e-6f);
   EXPECT_NEAR(cloud.colors[1].z(), 1.0f, 1e-6f);
+}
+
+TEST(PointCloud, TruncatedPlyIsRefused) {
+  dqtest::ScratchDir dir;
+  const std::string header = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+                             "property float z\nend_header\n";
+  const std::string whole = dir.write("whole.ply", header + "0 0 0\n1 0 0\n0 1 0\n0 0 1\n");
+  EXPECT_EQ(render::loadPointCloud(whole).size(), 4u);
+  const std::string cut = dir.write("cut.ply", header + "0 0 0\n1 0 0\n");
+  EXPECT_THAT([&] { render::loadPointCloud(cut); },
+              ::testing::ThrowsMessage<render::InputError>(
+                  cut + ":10: truncated PLY file: the header (line 3) declares 4 vertex rows, the file holds 2"));
+  const std::string short_row = dir.write("row.ply", header + "0 0 0\n1 0 0\n0 1\n0 0 1\n");
+  EXPECT_THAT([&] { render::loadPointCloud(short_row); },
+              ::testing::ThrowsMessage<render::InputError>(
+                  short_row + ":10: vertex row 3 has 2 numbers, the header declares 3 properties (truncated row?)"));
+  // Binary: 4 rows of 3 floats need 48 bytes after the header.
+  const std::string bin_header = "ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\n"
+                                 "property float y\nproperty float z\nend_header\n";
+  const std::string cut_bin = dir.write("cut_bin.ply", bin_header + std::string(30, '\0'));
+  EXPECT_THAT([&] { render::loadPointCloud(cut_bin); },
+              ::testing::ThrowsMessage<render::InputError>(
+                  cut_bin + ": truncated PLY file: the header declares 48 bytes of rows, the file holds 30"));
+  EXPECT_EQ(render::loadPointCloud(dir.write("bin.ply", bin_header + std::string(48, '\0'))).size(), 4u);
 }
 
 TEST(PointCloud, XyzTextWithCommentsSeparatorsAndCount) {
