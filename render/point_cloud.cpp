@@ -152,6 +152,9 @@ void checkPlyComplete(const std::string& path) {
     }
   }
   if (!ended) return;  // the mesh loader refuses a header without end_header
+  for (const Element& e : elements) {
+    if (e.count > buffer.size()) return;  // the mesh loader says "more than a N-byte file can hold"
+  }
   auto truncated = [&](const Element& e, std::uint64_t found, int at_line) {
     throw InputError(path, at_line,
                      "truncated PLY file: the header (line " + std::to_string(e.line) + ") declares " +
