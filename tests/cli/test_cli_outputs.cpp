@@ -168,12 +168,8 @@ TEST(CliOutputs, RenderWriteFailuresExitOneAndLeaveNoFrame) {
   };
   for (const std::string ext : {".png", ".exr"}) {
     SCOPED_TRACE(ext);
-    const dqtest::RunResult full = dqtest::runDqpose(args(dir.file("full/f_%02d" + ext)));
-    ASSERT_EQ(full.exit_code, 0) << full;
-    const auto bytes = std::filesystem::file_size(dir.path() / "full" / ("f_00" + ext));
-
     dqtest::RunOptions limited;
-    limited.file_size_limit = static_cast<long>(bytes / 2);  // the file breaks off half way (EFBIG)
+    limited.file_size_limit = 200;  // below any PNG or EXR of the cow: write() stops short, then EFBIG
     const dqtest::RunResult r = dqtest::runBinaryWith(dqpose_test::dqposeBinary(), args(dir.file("out/f_%02d" + ext)), limited);
     EXPECT_EQ(r.exit_code, 1) << r;  // PNG was: exit 0 with truncated files
     EXPECT_THAT(r.err, HasSubstr(dir.file("out/f_00" + ext) + ": cannot write: File too large")) << r;
