@@ -204,7 +204,7 @@ void addFuseCommand(CLI::App& app) {
   CLI::Option* rate =
       cmd->add_option("--rate", args->rate_hz, "query times every 1/HZ s over the fitted span")->check(CLI::PositiveNumber)->type_name("HZ");
   at->excludes(rate);
-  cmd->add_option("-o,--output", args->out, "output TUM file (replaced atomically; a FIFO, device or symlink target is written through; '-': standard output)")->required()->type_name("OUT");
+  cmd->add_option("-o,--output", args->out, "output TUM file, replaced atomically (a symlink: its target); a FIFO or device is written straight through; '-': standard output")->required()->type_name("OUT");
   cmd->add_option("--pose-noise", args->pose_noise,
                   "discrete noise std per axis of --poses [rad,m]; once for all streams or once per stream; "
                   "default: estimated from the data")

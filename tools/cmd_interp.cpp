@@ -93,8 +93,8 @@ void addInterpCommand(CLI::App& app) {
       ->check(CLI::IsMember(methods))
       ->type_name("METHOD");
   cmd->add_option("-o,--output", args->out,
-                  "output TUM file (replaced atomically; a FIFO, device or symlink target is written through; "
-                  "'-': standard output, the default)")
+                  "output TUM file, replaced atomically (a symlink: its target); a FIFO or device is written "
+                  "straight through; '-': standard output (the default)")
       ->type_name("OUT");
   addBsplineOptions(*cmd, &args->order, &args->coupling);
   cmd->add_flag("--clamp", args->clamp, "clamp query times outside the log's span to it (default: refuse them)");
