@@ -87,7 +87,9 @@ PointCloud readTextCloud(const std::string& path) {
           throw InputError(where + "coordinate too large: " + fusion::text::quoted(token));
         default: throw InputError(where + "not a number: " + fusion::text::quoted(token));
       }
-      if (std::abs(xyz[k]) > kMaxCoordinate) throw InputError(where + "coordinate too large: " + fusion::text::quoted(token));
+      if (std::abs(xyz[k]) > kMaxCoordinate) {
+        throw InputError(where + "coordinate too large: " + fusion::text::quoted(token));
+      }
     }
     cloud.positions.emplace_back(static_cast<float>(xyz[0]), static_cast<float>(xyz[1]), static_cast<float>(xyz[2]));
   }
@@ -137,7 +139,8 @@ void checkPlyComplete(const std::string& path) {
     if (f[0] == "format" && n >= 2) format = std::string(f[1]);
     if (f[0] == "element" && n >= 3) {
       std::int64_t count = 0;
-      if (fusion::text::parseInt64(f[2], count) != fusion::text::NumberStatus::kOk || count < 0) return;  // assimp refuses
+      const bool counted = fusion::text::parseInt64(f[2], count) == fusion::text::NumberStatus::kOk && count >= 0;
+      if (!counted) return;  // assimp refuses the header itself
       elements.push_back({std::string(f[1]), static_cast<std::uint64_t>(count), 0, 0, true, lines.number()});
     }
     if (f[0] == "property" && n >= 3 && !elements.empty()) {
@@ -169,8 +172,9 @@ void checkPlyComplete(const std::string& path) {
         if (n == 0) continue;  // blank lines carry no row
         if (e.fixed && n < std::min<std::size_t>(e.scalars, 6)) {
           throw InputError(path, lines.number(),
-                           e.name + " row " + std::to_string(found + 1) + " has " + std::to_string(n) + " numbers, the header declares " +
-                               std::to_string(e.scalars) + " properties (truncated row?)");
+                           e.name + " row " + std::to_string(found + 1) + " has " + std::to_string(n) +
+                               " numbers, the header declares " + std::to_string(e.scalars) +
+                               " properties (truncated row?)");
         }
         ++found;
       }
@@ -188,8 +192,8 @@ void checkPlyComplete(const std::string& path) {
   const std::size_t body = rest.find('\n', header_end);
   const std::uint64_t have = body == std::string_view::npos ? 0 : rest.size() - body - 1;
   if (have < needed) {
-    throw InputError(path, "truncated PLY file: the header declares " + std::to_string(needed) + " bytes of rows, the file holds " +
-                               std::to_string(have));
+    throw InputError(path, "truncated PLY file: the header declares " + std::to_string(needed) +
+                               " bytes of rows, the file holds " + std::to_string(have));
   }
 }
 

@@ -27,8 +27,8 @@ void failNumber(const std::string& path, int line, int column, const char* name,
 
 void failMagnitude(const std::string& path, int line, int column, const char* name, std::string_view token) {
   failAt(path, line,
-         "column " + std::to_string(column) + " (" + name + "): " + text::quoted(token) + " is too large (|value| above " +
-             numberText(kMaxAbsValue) + " is refused)");
+         "column " + std::to_string(column) + " (" + name + "): " + text::quoted(token) +
+             " is too large (|value| above " + numberText(kMaxAbsValue) + " is refused)");
 }
 
 void failOutOfMemory(const std::string& path, std::size_t bytes) {

@@ -226,9 +226,10 @@ PoseLog readKitti(const std::string& path, std::string_view text, const PoseRead
     const long double step_ns = 1e9L / static_cast<long double>(*options.kitti_rate_hz);
     const long double last_ns = static_cast<long double>(log.size() - 1) * step_ns;
     if (!(last_ns < 0x1p63L)) {
+      const double last_s = static_cast<double>(log.size() - 1) / *options.kitti_rate_hz;
       failFile(path, "KITTI rate " + detail::numberText(*options.kitti_rate_hz) + " Hz is too low: pose " +
-                         std::to_string(log.size()) + " would be at " +
-                         detail::numberText(static_cast<double>(log.size() - 1) / *options.kitti_rate_hz) + " s, beyond the int64 nanosecond range (~292 years)");
+                         std::to_string(log.size()) + " would be at " + detail::numberText(last_s) +
+                         " s, beyond the int64 nanosecond range (~292 years)");
     }
     for (std::size_t k = 0; k < log.size(); ++k) {
       log.t_ns[k] = static_cast<std::int64_t>(std::llround(static_cast<long double>(k) * step_ns));
