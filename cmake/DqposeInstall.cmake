@@ -7,7 +7,7 @@
 # Layout under P (GNUInstallDirs):
 #   include/{dq,fusion,render}/...h          headers, included as <dq/sclerp.h> ...
 #   lib/libdqpose_render.so                  the renderer (shared: it finds its plugin next to itself)
-#   lib/libdqpose_fusion.a, libdqpose_plot.a the other libraries (static)
+#   lib/libdqpose_{io,fusion,plot}.a         the other libraries (static)
 #   lib/dqpose/libdqpose_oiio.so             the image writer plugin (render/image_writer_plugin.h)
 #   lib/cmake/dqpose/                        dqposeConfig.cmake, ...Version.cmake, ...Targets.cmake
 #   bin/dqpose                               the command line (RUNPATH $ORIGIN/../lib)
@@ -17,8 +17,8 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 # The libraries of the package, each exported as dqpose::<name without "dqpose_">. Adding a
-# library (e.g. fusion/io's dqpose_io) is one entry here; its headers come with their folder.
-set(DQPOSE_EXPORTED_LIBRARIES dqpose_dq dqpose_fusion dqpose_render dqpose_plot)
+# library (as fusion/io's dqpose_io was) is one entry here; its headers come with their folder.
+set(DQPOSE_EXPORTED_LIBRARIES dqpose_dq dqpose_io dqpose_fusion dqpose_render dqpose_plot)
 # Folders whose headers are installed (every *.h below them, sub-folders included).
 set(DQPOSE_INSTALLED_HEADER_DIRS dq fusion render)
 

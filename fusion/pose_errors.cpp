@@ -5,8 +5,8 @@
 #include <stdexcept>
 #include <string_view>
 
-#include "fusion/text_scan.h"
-#include "fusion/write_file.h"
+#include "fusion/io/text_scan.h"
+#include "fusion/io/output_file.h"
 
 namespace fusion {
 namespace {
@@ -99,14 +99,21 @@ std::string formatPoseErrorsCsv(const PoseErrorTable& table) {
   return out;
 }
 
-void writePoseErrorsCsv(const std::string& path, const PoseErrorTable& table) {
+void writePoseErrorsCsv(OutputFile& file, const PoseErrorTable& table) {
   for (const PoseErrorRow& r : table.rows) {
     if (!std::isfinite(r.ape_translation_m) || !std::isfinite(r.ape_rotation_deg) ||
         (r.rpe_end_ns && (!std::isfinite(r.rpe_translation_m) || !std::isfinite(r.rpe_rotation_deg)))) {
-      throw std::runtime_error(path + ": the error at t = " + formatTimestamp(r.t_ns) + " s is NaN or Inf; nothing written");
+      throw std::runtime_error(file.path() + ": the error at t = " + formatTimestamp(r.t_ns) +
+                               " s is NaN or Inf; nothing written");
     }
   }
-  writeTextFile(path, formatPoseErrorsCsv(table));
+  file.write(formatPoseErrorsCsv(table));
+}
+
+void writePoseErrorsCsv(const std::string& path, const PoseErrorTable& table) {
+  OutputFile file(path);
+  writePoseErrorsCsv(file, table);
+  file.commit();
 }
 
 PoseErrorTable readPoseErrorsCsv(const std::string& path) {

@@ -22,9 +22,11 @@
 #include <vector>
 
 #include "fusion/eval.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 
 namespace fusion {
+
+class OutputFile;
 
 struct PoseErrorRow {
   std::int64_t t_ns = 0;  ///< reference time of the matched pose
@@ -47,8 +49,13 @@ PoseErrorTable poseErrors(const EvalResult& result, const PoseLog& ref);
 /// The CSV text of the table (see the file comment); ends with '\n'.
 std::string formatPoseErrorsCsv(const PoseErrorTable& table);
 
-/// Writes formatPoseErrorsCsv(table) atomically (writeTextFile). Throws InputError.
+/// Writes formatPoseErrorsCsv(table) to `path` through fusion::OutputFile (atomically). Throws
+/// std::runtime_error naming the file (nothing written) if an error is NaN or Inf, OutputError
+/// on I/O failure.
 void writePoseErrorsCsv(const std::string& path, const PoseErrorTable& table);
+/// The same into an open output (not committed: the caller commits, so a file opened before the
+/// work fails early).
+void writePoseErrorsCsv(OutputFile& file, const PoseErrorTable& table);
 
 /// Reads a table written by writePoseErrorsCsv (header checked; blank lines and `#` comment
 /// lines skipped). Throws InputError "FILE:LINE: what is wrong" on a wrong header or column

@@ -17,7 +17,7 @@
 
 #include "fusion/eval.h"
 #include "fusion/pose_errors.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 #include "render/plot/figure.h"
 #include "render/plot/plot_data.h"
 #include "tools/commands.h"

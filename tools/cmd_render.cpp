@@ -33,8 +33,8 @@
 #include "dq/pose_interpolator.h"
 #include "dq/quaternion.h"
 #include "fusion/interp.h"
-#include "fusion/pose_log.h"
-#include "fusion/text_scan.h"
+#include "fusion/io/pose_log.h"
+#include "fusion/io/text_scan.h"
 #include "render/camera.h"
 #include "render/color.h"
 #include "render/errors.h"
@@ -270,7 +270,10 @@ void runSphere(const CLI::App& cmd, const RenderArgs& args) {
   fusion::PoseReadOptions read_options;
   read_options.format = fusion::parsePoseFormat(args.format).value_or(fusion::PoseFormat::kAuto);
   std::vector<fusion::PoseLog> logs;
-  for (const std::string& path : args.trajectories) logs.push_back(fusion::readPoseLog(path, read_options));
+  for (const std::string& path : args.trajectories) {
+    logs.push_back(fusion::readPoseLog(path, read_options));
+    printWarnings(logs.back().warnings, args.quiet);
+  }
   const std::size_t count = logs.size() * methods.size();
   if (!args.labels.empty() && args.labels.size() != count) {
     throw CLI::ValidationError("--label given " + std::to_string(args.labels.size()) + " times for " +
@@ -346,6 +349,7 @@ void runRender(const CLI::App& cmd, const RenderArgs& args) {
   fusion::PoseReadOptions read_options;
   read_options.format = fusion::parsePoseFormat(args.format).value_or(fusion::PoseFormat::kAuto);
   const fusion::PoseLog log = fusion::readPoseLog(args.trajectories.front(), read_options);
+  printWarnings(log.warnings, args.quiet);
 
   render::SequenceOptions options;
   options.body.kind = args.points.empty() ? render::BodySource::Kind::kMesh : render::BodySource::Kind::kPoints;

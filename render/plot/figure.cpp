@@ -4,16 +4,20 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cctype>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
-#include <system_error>
 #include <vector>
 
-#include "fusion/pose_log.h"
+#include "fusion/io/output_file.h"
+#include "fusion/io/pose_log.h"
+#include "fusion/io/temp_files.h"
+#include "fusion/io/text_scan.h"
 
 namespace plot {
 namespace {
@@ -352,14 +356,31 @@ std::string screen(double v) {
   return buf;
 }
 
-/// A temporary name next to `path` for gnuplot's output.
-std::string temporaryPath(const std::string& path) {
-  static std::atomic<unsigned> counter{0};
-  const std::filesystem::path p(path);
-  return (p.parent_path() / ("." + p.filename().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
-                             std::to_string(counter.fetch_add(1)) + p.extension().string()))
-      .string();
-}
+/// A private temporary file for gnuplot's output (in TMPDIR, registered for removal on SIGINT,
+/// fusion/io/temp_files.h); removed on destruction. The image then goes to its destination
+/// through fusion::OutputFile like every other output.
+class ScratchImage {
+ public:
+  explicit ScratchImage(const std::string& extension) {
+    std::string pattern = (std::filesystem::temp_directory_path() / "dqpose-plot-XXXXXX").string() + extension;
+    const int fd = ::mkstemps(pattern.data(), static_cast<int>(extension.size()));
+    if (fd < 0) throw PlotError(pattern + ": cannot make a temporary file: " + std::strerror(errno));
+    ::close(fd);
+    path_ = pattern;
+    slot_ = fusion::registerTempFile(path_);
+  }
+  ~ScratchImage() {
+    fusion::unregisterTempFile(slot_);
+    ::unlink(path_.c_str());
+  }
+  ScratchImage(const ScratchImage&) = delete;
+  ScratchImage& operator=(const ScratchImage&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  int slot_ = -1;
+};
 
 int legendHeight(std::size_t entries) {
   const int lines = static_cast<int>((entries + kLegendColumns - 1) / kLegendColumns);
@@ -445,27 +466,18 @@ void drawFigure(const FigureData& figure, const FigureOptions& options, const st
   const std::optional<ImageFormat> format = imageFormatFromPath(path);
   if (!format) throw fusion::InputError(path + ": unsupported plot format (use .png, .svg or .pdf)");
   const std::string program = requireGnuplot();
-  const std::string tmp = temporaryPath(path);
-  auto remove_tmp = [&] {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-  };
+  fusion::OutputFile output(path);  // an unwritable name fails before gnuplot runs
+  const ScratchImage scratch(std::filesystem::path(path).extension().string());
+  runGnuplot(program, gnuplotScript(figure, options, scratch.path(), *format));
+  std::string bytes;
   try {
-    runGnuplot(program, gnuplotScript(figure, options, tmp, *format));
-  } catch (...) {
-    remove_tmp();
-    throw;
+    bytes = fusion::text::readFile(scratch.path()).view();
+  } catch (const std::exception&) {
+    bytes.clear();
   }
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(tmp, ec) || std::filesystem::file_size(tmp, ec) == 0) {
-    remove_tmp();
-    throw PlotError(path + ": cannot write: gnuplot made no image (is the folder writable?)");
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    remove_tmp();
-    throw PlotError(path + ": cannot write: " + ec.message());
-  }
+  if (bytes.empty()) throw PlotError(path + ": cannot write: gnuplot made no image");
+  output.write(bytes);
+  output.commit();
 }
 
 }  // namespace plot

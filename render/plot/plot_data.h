@@ -32,7 +32,7 @@
 
 #include "fusion/eval.h"
 #include "fusion/pose_errors.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 
 namespace plot {
 

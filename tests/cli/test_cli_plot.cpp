@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "fusion/pose_errors.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 #include "render/plot/gnuplot.h"
 #include "support/run_binary.h"
 #include "support/test_paths.h"

@@ -14,7 +14,7 @@
 #include "fusion/eval.h"
 #include "fusion/input_error_testing.h"
 #include "fusion/pose_errors.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 #include "support/run_binary.h"
 
 namespace {

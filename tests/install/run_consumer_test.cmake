@@ -23,8 +23,8 @@ endfunction()
 
 # 1. Install.
 run("cmake --install" ${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${PREFIX})
-foreach(_file include/dq/sclerp.h include/fusion/pose_log.h include/render/renderer.h include/render/plot/figure.h
-              lib/libdqpose_render.so lib/libdqpose_fusion.a lib/libdqpose_plot.a lib/dqpose/libdqpose_oiio.so
+foreach(_file include/dq/sclerp.h include/fusion/io/pose_log.h include/render/renderer.h include/render/plot/figure.h
+              lib/libdqpose_render.so lib/libdqpose_io.a lib/libdqpose_fusion.a lib/libdqpose_plot.a lib/dqpose/libdqpose_oiio.so
               lib/cmake/dqpose/dqposeConfig.cmake lib/cmake/dqpose/dqposeConfigVersion.cmake bin/dqpose)
   if(NOT EXISTS ${PREFIX}/${_file})
     message(FATAL_ERROR "not installed: ${PREFIX}/${_file}")
