@@ -120,6 +120,11 @@ std::string formatTum(const PoseLog& log);
 /// or what formatTum throws.
 void writeTum(const std::string& path, const PoseLog& log);
 
+/// Writes `bytes` to a temporary name in the same folder, renamed to `path` when complete (the
+/// writer writeTum uses). On any error no file is created or changed and no temporary file is
+/// left. Throws InputError "PATH: cannot write: REASON".
+void writeFileAtomically(const std::string& path, std::string_view bytes);
+
 /// t_ns as seconds with exactly 9 decimals, no rounding: -1 -> "-0.000000001".
 std::string formatTimestamp(std::int64_t t_ns);
 

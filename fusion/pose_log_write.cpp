@@ -119,6 +119,12 @@ std::string formatTum(const PoseLog& log) {
   return out;
 }
 
+void writeFileAtomically(const std::string& path, std::string_view bytes) {
+  TempFile file(path);
+  file.write(bytes);
+  file.commit();
+}
+
 void writeTum(const std::string& path, const PoseLog& log) {
   checkWritable(log);  // before any file is made
   TempFile file(path);

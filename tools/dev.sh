@@ -11,7 +11,7 @@ JOBS="${DQPOSE_JOBS:-$(nproc)}"
 PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config python3
   libeigen3-dev libceres-dev libembree-dev libopenimageio-dev openimageio-tools libassimp-dev libtbb-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
   assimp-testmodels glmark2-data
 )
 

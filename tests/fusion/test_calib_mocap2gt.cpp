@@ -1,0 +1,98 @@
+// Acceptance of the calibration initializer alone on MoCap2GT data (tests/data/mocap2gt):
+//  - simulated, with known truth (simulator_config.yaml: p_MI, q_MI, q_WG, toff_MI = 3 ms),
+//    against issue 10's targets for the refined fit (offset 0.1 ms, extrinsic 1 mm / 0.05 deg,
+//    gravity 0.05 deg): the initializer alone already meets them;
+//  - real, with the IMU turned by an arbitrary rotation and its clock shifted by an arbitrary
+//    amount here (so the answer cannot be the authors' numbers by luck), against the authors'
+//    calibration (mocap2gt_calib.yaml) within the issue's 1 mm, 0.1 deg and 0.5 ms;
+//  - the initializer's CPU time on the 75 s recording.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "dq/exp_log.h"
+#include "fusion/calib/initializer.h"
+#include "fusion/calib_testing.h"
+#include "fusion/io/calibration_file.h"
+#include "support/test_paths.h"
+
+namespace {
+
+using calibtest::angleBetween;
+using calibtest::directionAngle;
+using fusion::calib::Calibration;
+using fusion::calib::initializeCalibration;
+using fusion::calib::InitializerOptions;
+using fusion::calib::InitializerResult;
+
+constexpr double kDeg = M_PI / 180.0;
+
+std::string dataDir(const char* which) { return dqpose_test::testDataDir() + "/mocap2gt/" + which + "/"; }
+
+void report(const char* what, const InitializerResult& r, double offset_err_s, double rot_err, double lever_err,
+            double gravity_err) {
+  std::printf("[%s] offset %+.4f ms, rotation %.4f deg, lever arm %.3f mm, gravity %.4f deg; cpu %.3f s, wall %.3f s\n",
+              what, offset_err_s * 1e3, rot_err / kDeg, lever_err * 1e3, gravity_err / kDeg, r.cpu_seconds,
+              r.wall_seconds);
+}
+
+TEST(CalibMocap2gt, SimulatedFromNothing) {
+  const std::string dir = dataDir("simulated");
+  const fusion::PoseLog poses = fusion::readPoseLog(dir + "mocap_data.txt");
+  const fusion::ImuLog imu = fusion::readImuLog(dir + "imu_data.txt");
+  fusion::CalibrationReadOptions ro;
+  ro.gravity_magnitude = 9.81;  // the simulator's (estimator_config.yaml)
+  const Calibration truth = fusion::readCalibrationFile(dir + "simulator_config.yaml", ro).calibration;
+  InitializerOptions o;
+  o.gravity_magnitude = 9.81;
+  const InitializerResult r = initializeCalibration(poses, imu, o);
+  const Calibration& c = r.calibration;
+  ASSERT_TRUE(c.observable.time_offset && c.observable.extrinsic_rotation && c.observable.lever_arm &&
+              c.observable.gravity);
+  const double off = static_cast<double>(c.time_offset_ns - truth.time_offset_ns) * 1e-9;
+  const double rot = angleBetween(c.marker_R_imu, truth.marker_R_imu);
+  const double lever = (c.marker_p_imu - truth.marker_p_imu).norm();
+  const double grav = directionAngle(c.gravity_world, truth.gravity_world);
+  report("simulated", r, off, rot, lever, grav);
+  EXPECT_LT(std::abs(off), 1e-4);
+  EXPECT_LT(rot, 0.05 * kDeg);
+  EXPECT_LT(lever, 1e-3);
+  EXPECT_LT(grav, 0.05 * kDeg);
+}
+
+TEST(CalibMocap2gt, RealWithARotatedImuOnAShiftedClock) {
+  const std::string dir = dataDir("real");
+  const fusion::PoseLog poses = fusion::readPoseLog(dir + "mocap_data.txt");
+  fusion::ImuLog imu = fusion::readImuLog(dir + "imu_data.txt");
+  fusion::CalibrationReadOptions ro;
+  ro.gravity_magnitude = 9.8;  // the authors' (estimator_config.yaml)
+  const Calibration authors = fusion::readCalibrationFile(dir + "mocap2gt_calib.yaml", ro).calibration;
+  // The IMU frame I' = I turned by Q (gyro_I = Q gyro_I'), its clock 123456.789012345 s later.
+  const Eigen::Quaterniond Q = dq::quatExp(Eigen::Vector3d(1.9, -0.7, 2.4));
+  const std::int64_t shift_ns = 123'456'789'012'345;
+  for (std::size_t k = 0; k < imu.size(); ++k) {
+    imu.t_ns[k] += shift_ns;
+    imu.gyro[k] = Q.conjugate() * imu.gyro[k];
+    imu.accel[k] = Q.conjugate() * imu.accel[k];
+  }
+  InitializerOptions o;
+  o.gravity_magnitude = 9.8;
+  const InitializerResult r = initializeCalibration(poses, imu, o);
+  const Calibration& c = r.calibration;
+  ASSERT_TRUE(c.observable.time_offset && c.observable.extrinsic_rotation && c.observable.lever_arm &&
+              c.observable.gravity);
+  const double off = static_cast<double>(c.time_offset_ns - (authors.time_offset_ns + shift_ns)) * 1e-9;
+  const double rot = angleBetween(c.marker_R_imu, Eigen::Quaterniond(authors.marker_R_imu * Q));
+  const double lever = (c.marker_p_imu - authors.marker_p_imu).norm();
+  const double grav = directionAngle(c.gravity_world, authors.gravity_world);
+  report("real vs authors", r, off, rot, lever, grav);
+  EXPECT_LT(std::abs(off), 5e-4);
+  EXPECT_LT(rot, 0.1 * kDeg);
+  EXPECT_LT(lever, 1e-3);
+  EXPECT_LT(grav, 0.1 * kDeg);
+  // The whole initialization is a small part of the 4 s budget for calibration + fit.
+  EXPECT_LT(r.cpu_seconds, 1.0);
+}
+
+}  // namespace
