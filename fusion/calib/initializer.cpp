@@ -8,6 +8,8 @@
 #include <ctime>
 #include <limits>
 
+#include "fusion/calib/kernel_smoother.h"
+#include "fusion/calib/pose_outliers.h"
 #include "fusion/calib/rate_samples.h"
 #include "fusion/calib/sensor_units.h"
 
@@ -56,13 +58,13 @@ double cpuSeconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC;
 
 }  // namespace
 
-InitializerResult initializeCalibration(const PoseLog& poses, const ImuLog& imu_in, const InitializerOptions& o) {
+InitializerResult initializeCalibration(const PoseLog& poses_in, const ImuLog& imu_in, const InitializerOptions& o) {
   const auto wall0 = std::chrono::steady_clock::now();
   const double cpu0 = cpuSeconds();
-  const std::string who = poses.path + " and " + imu_in.path + ": ";
-  if (poses.size() < kMinSamples || imu_in.size() < kMinSamples)
+  const std::string who = poses_in.path + " and " + imu_in.path + ": ";
+  if (poses_in.size() < kMinSamples || imu_in.size() < kMinSamples)
     throw InputError(who + "calibration needs at least " + std::to_string(kMinSamples) + " poses and IMU samples (got " +
-                     std::to_string(poses.size()) + " and " + std::to_string(imu_in.size()) + ")");
+                     std::to_string(poses_in.size()) + " and " + std::to_string(imu_in.size()) + ")");
   InitializerResult res;
   Calibration& cal = res.calibration;
   cal = o.prior;
@@ -91,14 +93,25 @@ InitializerResult initializeCalibration(const PoseLog& poses, const ImuLog& imu_
                                          res.accel_median_norm, o.gravity_magnitude));
   }
   ImuLog imu = res.accel_scale == 1.0 ? imu_in : scaledImu(imu_in, 1.0, res.accel_scale);
+  PoseOutlierRemoval cleaned = removeGrossPoseOutliers(poses_in);
+  res.pose_outliers_removed = cleaned.removed;
+  const PoseLog& poses = cleaned.kept;
+  if (cleaned.removed > 0)
+    cal.notes.push_back(std::to_string(cleaned.removed) + " gross pose outliers of " + std::to_string(poses_in.size()) +
+                        " left out (each more than 10x the noise from every prediction by its neighbours)");
 
   // 1. Coarse time offset. Local offsets are IMU-local minus pose-local seconds.
   const std::int64_t base_ns = imu.t_ns.front() - poses.t_ns.front();
   const RateSamples pose_rates = poseBodyRates(poses);
   RateSamples gyro_rates = gyroRates(imu);
   double offset_s = static_cast<double>(o.prior.time_offset_ns - base_ns) * 1e-9;
+  const double min_sigma = kMinSigmaSteps * std::max(medianStep(pose_rates.t_s), medianStep(gyro_rates.t_s));
+  OffsetSearchOptions so = o.search;
+  so.sigma_s = res.search_sigma_s = std::max(o.search.sigma_s, min_sigma);
+  res.rate_sigma_s = std::max(o.rate_sigma_s, min_sigma);
+  res.accel_sigma_s = std::max(o.accel_sigma_s, min_sigma);
   if (want.time_offset) {
-    res.search = searchTimeOffset(pose_rates, gyro_rates, o.search);
+    res.search = searchTimeOffset(pose_rates, gyro_rates, so);
     res.searched = true;
     if (res.search.status != OffsetSearchStatus::kOk) {
       std::string hint;
@@ -118,7 +131,7 @@ InitializerResult initializeCalibration(const PoseLog& poses, const ImuLog& imu_
 
   // 2. Rotation, gyro bias, fine offset; then the gyro unit.
   RotationAlignmentOptions ro;
-  ro.sigma_s = o.rate_sigma_s;
+  ro.sigma_s = res.rate_sigma_s;
   ro.gap_factor = o.search.gap_factor;
   ro.estimate_rotation = want.extrinsic_rotation;
   ro.estimate_bias = want.gyro_bias;
@@ -198,7 +211,7 @@ InitializerResult initializeCalibration(const PoseLog& poses, const ImuLog& imu_
                         (offset_known ? "extrinsic rotation" : "time offset") + ", which is not observable here");
   } else if (step3) {
     LeverArmOptions lo;
-    lo.sigma_s = o.accel_sigma_s;
+    lo.sigma_s = res.accel_sigma_s;
     lo.gap_factor = o.search.gap_factor;
     lo.gravity_magnitude = o.gravity_magnitude;
     const LeverArmProblem problem(poses, imu, offset_used_s, cal.marker_R_imu, cal.gyro_bias, lo);

@@ -2,7 +2,8 @@
 // from a pose stream (world_T_marker) and a raw IMU, with no initial guess.
 //
 // Steps (each in its own file):
-//  0. Units (sensor_units.h): an accelerometer in g is refused (or converted, convert_units).
+//  0. Units (sensor_units.h): an accelerometer in g is refused (or converted, convert_units);
+//     gross pose outliers are removed (pose_outliers.h).
 //  1. Coarse time offset (time_offset_search.h): correlation of the two angular-rate
 //     magnitudes over every lag, on each log's own clock (any offset, any epochs).
 //  2. Extrinsic rotation, gyro bias and the fine offset (rotation_alignment.h): Kabsch on the
@@ -41,8 +42,10 @@ struct InitializerOptions {
   /// Convert a gyro in deg/s or an accelerometer in g (with a note) instead of refusing it.
   bool convert_units = false;
   OffsetSearchOptions search;
-  double rate_sigma_s = 0.02;   ///< smoothing of the rates for step 2
-  double accel_sigma_s = 0.04;  ///< smoothing for step 3
+  /// Smoothing kernel sigmas of steps 1 (search.sigma_s), 2 and 3; each is raised to at least
+  /// kMinSigmaSteps x the larger median sample step of the two logs (a 30 Hz pose stream gets 50 ms).
+  double rate_sigma_s = 0.02;
+  double accel_sigma_s = 0.04;
   // Observability bounds: 1-sigma along the weakest direction.
   double max_time_offset_std_s = 1e-3;
   double max_rotation_std_rad = 0.0174532925199;  ///< 1 deg
@@ -51,6 +54,9 @@ struct InitializerOptions {
   double max_accel_bias_std_m_s2 = 0.2;
 };
 
+/// A Gaussian kernel needs this many sigmas per sample step for its discrete sums to hold.
+inline constexpr double kMinSigmaSteps = 1.5;
+
 struct InitializerResult {
   Calibration calibration;  ///< estimates, priors where not estimated / not observable
   bool searched = false;    ///< step 1 ran
@@ -58,6 +64,8 @@ struct InitializerResult {
   RotationAlignment rotation;
   bool lever_arm_solved = false;
   LeverArmSolution lever_arm;
+  double search_sigma_s = 0.0, rate_sigma_s = 0.0, accel_sigma_s = 0.0;  ///< the sigmas used
+  std::size_t pose_outliers_removed = 0;  ///< gross pose outliers taken out first (pose_outliers.h)
   double accel_median_norm = 0.0;  ///< in the log's unit
   double gyro_scale = 1.0;         ///< applied to the gyro (pi/180 when converted from deg/s)
   double accel_scale = 1.0;        ///< applied to the accelerometer (9.80665 when converted from g)

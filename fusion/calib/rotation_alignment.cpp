@@ -9,6 +9,7 @@
 #include "fusion/calib/grid_least_squares.h"
 #include "fusion/calib/kernel_smoother.h"
 #include "fusion/eval.h"
+#include "fusion/noise_estimation.h"
 
 namespace fusion::calib {
 namespace {
@@ -16,6 +17,7 @@ namespace {
 constexpr double kOffsetTolerance = 1e-8;    ///< [s]
 constexpr double kRotationTolerance = 1e-9;  ///< [rad]
 constexpr std::size_t kMinRows = 10;
+constexpr double kRepairOffset = 1e-5;       ///< [s] re-pair the gyro when the offset moved further
 /// Newey-West bandwidth in kernel sigmas: smoothed white noise decorrelates within ~4 sigma.
 constexpr double kBandwidthSigmas = 10.0;
 
@@ -108,14 +110,22 @@ RotationAlignment alignRotationRates(const RateSamples& pose, const RateSamples&
 
   const std::vector<bool> free = {o.estimate_rotation, o.estimate_rotation, o.estimate_rotation, o.estimate_bias,
                                   o.estimate_bias,     o.estimate_bias,     o.estimate_offset};
+  std::vector<char> inlier(n, 1);
+  // x_j at the current offset: paired at paired_offset, moved to first order in between (the
+  // neglected x'' d^2 / 2 is < 1e-8 rad/s for d below kRepairOffset).
+  double paired_offset = res.offset_s;
+  auto residual = [&](std::size_t j, const Eigen::Matrix3d& R, Eigen::Vector3d* v) {
+    *v = x[j] + xd[j] * (res.offset_s - paired_offset) - res.gyro_bias;
+    return Eigen::Vector3d(y[j] - R * *v);
+  };
   auto assemble = [&] {
     GridNormalEquations ne(n, 7);
     const Eigen::Matrix3d R = res.marker_R_imu.toRotationMatrix();
     Eigen::Matrix<double, 3, Eigen::Dynamic> J(3, 7);
+    Eigen::Vector3d v;
     for (std::size_t j = 0; j < n; ++j) {
-      if (!ok[j]) continue;
-      const Eigen::Vector3d v = x[j] - res.gyro_bias;
-      const Eigen::Vector3d r = y[j] - R * v;
+      if (!ok[j] || !inlier[j]) continue;
+      const Eigen::Vector3d r = residual(j, R, &v);
       J.leftCols<3>() = R * dq::hat(v);
       J.middleCols<3>(3) = R;
       J.col(6) = -R * xd[j];
@@ -123,19 +133,42 @@ RotationAlignment alignRotationRates(const RateSamples& pose, const RateSamples&
     }
     return ne;
   };
-  for (res.iterations = 0; res.iterations < o.max_iterations; ++res.iterations) {
-    const GridNormalEquations ne = assemble();
-    const Eigen::VectorXd dx = ne.step(free);
-    const Eigen::Vector3d theta = dx.head<3>();
-    res.marker_R_imu = (res.marker_R_imu * dq::quatExp(theta)).normalized();
-    res.gyro_bias += dx.segment<3>(3);
-    res.offset_s += dx[6];
-    if (dx[6] != 0.0) pairUp();
-    if (std::abs(dx[6]) < kOffsetTolerance && theta.norm() < kRotationTolerance) {
+  auto iterate = [&] {
+    for (int it = 0; it < o.max_iterations; ++it) {
       ++res.iterations;
-      break;
+      const Eigen::VectorXd dx = assemble().step(free);
+      const Eigen::Vector3d theta = dx.head<3>();
+      res.marker_R_imu = (res.marker_R_imu * dq::quatExp(theta)).normalized();
+      res.gyro_bias += dx.segment<3>(3);
+      res.offset_s += dx[6];
+      if (std::abs(res.offset_s - paired_offset) > kRepairOffset) {
+        pairUp();
+        paired_offset = res.offset_s;
+      }
+      if (std::abs(dx[6]) < kOffsetTolerance && theta.norm() < kRotationTolerance) break;
+    }
+  };
+  iterate();
+  // One robust pass: rows with a residual component beyond outlier_sigmas robust sigmas out.
+  {
+    const Eigen::Matrix3d R = res.marker_R_imu.toRotationMatrix();
+    Eigen::Vector3d v;
+    std::vector<double> comps;
+    for (std::size_t j = 0; j < n; ++j) {
+      if (!ok[j]) continue;
+      const Eigen::Vector3d r = residual(j, R, &v);
+      comps.insert(comps.end(), {r.x(), r.y(), r.z()});
+    }
+    const double limit = o.outlier_sigmas * robustScale(comps);
+    for (std::size_t j = 0; j < n; ++j) {
+      if (!ok[j]) continue;
+      if (residual(j, R, &v).cwiseAbs().maxCoeff() > limit) {
+        inlier[j] = 0;
+        ++res.rows_dropped;
+      }
     }
   }
+  if (res.rows_dropped > 0) iterate();
   const GridNormalEquations ne = assemble();
   res.rows = ne.rows();
   res.residual_rms = ne.rms();

@@ -9,7 +9,9 @@
 // y = R x + c, so R_MI = R and b_g = -R^T c), then Gauss-Newton on all three jointly,
 //   r_j = y_j - R_MI exp(theta) (x_j(offset + delta) - b_g)
 //   dr/dtheta = R_MI [x_j - b_g]x,  dr/db_g = R_MI,  dr/ddelta = -R_MI x'_j,
-// until the offset moves by < 10 ns. Covariance: Newey-West on the grid (grid_least_squares.h).
+// until the offset moves by < 10 ns; then one robust pass (rows with a residual component beyond
+// 5 robust sigmas, 1.4826 MAD, are dropped: pose outliers) and Gauss-Newton again. Covariance:
+// Newey-West on the grid (grid_least_squares.h).
 // Observability of the rotation (from its information): the rotation's information block is
 // sum_j [v_j]x^T [v_j]x = N (tr(C) I - C) for the centred rates v_j with covariance C
 // (eigenvalues l1 >= l2 >= l3), so the weakest axis has N (l2 + l3): a motion that turns about
@@ -27,6 +29,7 @@ struct RotationAlignmentOptions {
   double sigma_s = 0.02;  ///< smoothing kernel sigma [s]; the grid step is sigma / 2
   double gap_factor = 4.0;
   int max_iterations = 10;
+  double outlier_sigmas = 5.0;  ///< one robust pass: rows beyond this many robust sigmas are dropped
   bool estimate_rotation = true;  ///< false: R_MI stays at the start value
   bool estimate_bias = true;
   bool estimate_offset = true;
@@ -45,7 +48,7 @@ struct RotationAlignment {
   /// the gyro is in rad/s, ~57.3 in deg/s (sensor_units.h).
   double rate_ratio = 0.0;
   double residual_rms = 0.0;  ///< [rad/s] per axis
-  std::size_t rows = 0;
+  std::size_t rows = 0, rows_dropped = 0;
   int iterations = 0;
   bool closed_form_used = false;  ///< false: the rotation was fixed or its closed form was undetermined
 };

@@ -1,5 +1,6 @@
 #include "fusion/io/calibration_file.h"
 
+#include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -356,6 +357,32 @@ std::string quote(const std::string& s) {
   return q + "\"";
 }
 
+/// A YAML node of our own output as JSON: plain scalars that parse as numbers or booleans
+/// become those, quoted ones (tag "!") stay strings.
+nlohmann::json toJson(const Node& n) {
+  if (n.IsMap()) {
+    nlohmann::json j = nlohmann::json::object();
+    for (auto it = n.begin(); it != n.end(); ++it) j[it->first.Scalar()] = toJson(it->second);
+    return j;
+  }
+  if (n.IsSequence()) {
+    nlohmann::json j = nlohmann::json::array();
+    for (std::size_t i = 0; i < n.size(); ++i) j.push_back(toJson(n[i]));
+    return j;
+  }
+  const std::string& s = n.Scalar();
+  if (n.Tag() != "!") {
+    if (s == "true" || s == "false") return s == "true";
+    double v = 0.0;
+    if (text::parseDouble(s, v) == text::NumberStatus::kOk) {
+      std::int64_t i = 0;
+      if (text::parseInt64(s, i) == text::NumberStatus::kOk) return i;
+      return v;
+    }
+  }
+  return s;
+}
+
 }  // namespace
 
 const char* calibrationFileKindName(CalibrationFileKind kind) {
@@ -474,6 +501,12 @@ std::string formatCalibrationYaml(const calib::Calibration& c) {
     for (const std::string& note : c.notes) y += "  - " + quote(note) + "\n";
   }
   return y;
+}
+
+nlohmann::json calibrationJson(const calib::Calibration& calibration) {
+  nlohmann::json j = toJson(YAML::Load(formatCalibrationYaml(calibration)));
+  j["time_offset_ns"] = calibration.time_offset_ns;
+  return j;
 }
 
 void writeCalibrationFile(const std::string& path, const calib::Calibration& calibration) {

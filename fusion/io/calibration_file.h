@@ -39,6 +39,8 @@
 // line is to blame (missing, unreadable, empty, no calibration keys at all).
 #pragma once
 
+#include <nlohmann/json_fwd.hpp>
+
 #include <string>
 
 #include "fusion/calib/calibration.h"
@@ -74,6 +76,11 @@ void mergeCalibration(const CalibrationFile& file, calib::Calibration* into);
 
 /// The dqpose calibration YAML text of a calibration (see the header comment).
 std::string formatCalibrationYaml(const calib::Calibration& calibration);
+
+/// The same calibration as a JSON object (the `--report` JSON's "calibration"): the keys, nesting
+/// and values of formatCalibrationYaml (made from that text, so the two cannot drift apart),
+/// numbers as JSON numbers, plus "time_offset_ns" (integer, exact where a double is not).
+nlohmann::json calibrationJson(const calib::Calibration& calibration);
 
 /// Writes formatCalibrationYaml atomically (temporary name, renamed when complete). Throws
 /// InputError "PATH: cannot write: REASON"; no partial file is left behind.

@@ -1,6 +1,7 @@
 // Calibration files (fusion/io/calibration_file.h): our YAML round trip (bit-exact), Kalibr
 // imu.yaml and camchain, MoCap2GT, merging, and bad files refused with FILE:LINE.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <sys/stat.h>
 
@@ -104,6 +105,30 @@ TEST(CalibFile, WrittenTextHasTheContractKeys) {
   Calibration bad = fullCalibration();
   bad.marker_p_imu.x() = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(fusion::formatCalibrationYaml(bad), std::runtime_error);
+}
+
+TEST(CalibFile, JsonHasTheSameKeysAndValues) {
+  const Calibration c = fullCalibration();
+  const nlohmann::json j = fusion::calibrationJson(c);
+  EXPECT_EQ(j.at("format"), "dqpose-calibration");
+  EXPECT_EQ(j.at("time_offset_ns").get<std::int64_t>(), c.time_offset_ns);
+  EXPECT_DOUBLE_EQ(j.at("time_offset_s").get<double>(), 1034771.506637179);
+  EXPECT_EQ(j.at("marker_T_imu").at("translation_m").at(1).get<double>(), c.marker_p_imu.y());
+  EXPECT_EQ(j.at("marker_T_imu").at("rotation_xyzw").at(3).get<double>(), c.marker_R_imu.w());
+  EXPECT_EQ(j.at("gravity_world_m_s2").at(2).get<double>(), c.gravity_world.z());
+  EXPECT_EQ(j.at("accel_bias_m_s2").at(1).get<double>(), 1e-17);
+  EXPECT_EQ(j.at("observable").at("lever_arm"), false);
+  EXPECT_EQ(j.at("observable").at("gravity"), true);
+  EXPECT_EQ(j.at("estimated").at("gyro_bias"), false);
+  EXPECT_EQ(j.at("std_dev").at("marker_T_imu").at("rotation_rad").at(1).get<double>(), 1.1e-3);
+  EXPECT_EQ(j.at("std_dev").at("time_offset_s").get<double>(), 8.2e-5);
+  EXPECT_EQ(j.at("imu_noise").at("update_rate").get<double>(), 200.0);
+  EXPECT_EQ(j.at("notes").at(1).get<std::string>(), c.notes[1]);
+  Calibration t = c;
+  t.notes = {"true", "12"};  // strings that look like a boolean and a number stay strings
+  const nlohmann::json k = fusion::calibrationJson(t);
+  EXPECT_EQ(k.at("notes").at(0), "true");
+  EXPECT_EQ(k.at("notes").at(1), "12");
 }
 
 TEST(CalibFile, PartialFileGivesOnlyWhatItHas) {

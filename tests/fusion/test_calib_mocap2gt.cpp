@@ -5,11 +5,16 @@
 //  - real, with the IMU turned by an arbitrary rotation and its clock shifted by an arbitrary
 //    amount here (so the answer cannot be the authors' numbers by luck), against the authors'
 //    calibration (mocap2gt_calib.yaml) within the 1 mm, 0.1 deg and 0.5 ms;
-//  - the initializer's CPU time on the 75 s recording.
+//  - the initializer's CPU time on the 75 s recording;
+//  - real, thinned to 30 Hz with noise, outliers and dropouts (the fuse accuracy protocol's input):
+//    within its own standard deviations and the fit's basin (not the targets).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
+#include <random>
 
 #include "dq/exp_log.h"
 #include "fusion/calib/initializer.h"
@@ -35,6 +40,7 @@ void report(const char* what, const InitializerResult& r, double offset_err_s, d
   std::printf("[%s] offset %+.4f ms, rotation %.4f deg, lever arm %.3f mm, gravity %.4f deg; cpu %.3f s, wall %.3f s\n",
               what, offset_err_s * 1e3, rot_err / kDeg, lever_err * 1e3, gravity_err / kDeg, r.cpu_seconds,
               r.wall_seconds);
+  std::fputs(fusion::calib::formatInitializerSummary(r).c_str(), stdout);
 }
 
 TEST(CalibMocap2gt, SimulatedFromNothing) {
@@ -93,6 +99,69 @@ TEST(CalibMocap2gt, RealWithARotatedImuOnAShiftedClock) {
   EXPECT_LT(grav, 0.1 * kDeg);
   // The whole initialization is a small part of the 4 s budget for calibration + fit.
   EXPECT_LT(r.cpu_seconds, 1.0);
+}
+
+TEST(CalibMocap2gt, RealThinnedTo30HzWithNoiseOutliersAndDropouts) {
+  // The input of the fuse accuracy protocol (bench_fusion_accuracy): every 10th mocap row (30 Hz)
+  // with N(0, 1 mm) / N(0, 0.3 deg) noise, 1 % outliers of 5 cm and 5 deg, and dropouts of 0.5,
+  // 1 and 2 s; the real IMU as recorded.
+  const std::string dir = dataDir("real");
+  const fusion::PoseLog ref = fusion::readPoseLog(dir + "mocap_data.txt");
+  const fusion::ImuLog imu = fusion::readImuLog(dir + "imu_data.txt");
+  fusion::CalibrationReadOptions ro;
+  ro.gravity_magnitude = 9.8;
+  const Calibration authors = fusion::readCalibrationFile(dir + "mocap2gt_calib.yaml", ro).calibration;
+  std::mt19937_64 rng(4);
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> uniform;
+  auto unit = [&] { return Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized().eval(); };
+  const double gaps[3][2] = {{20.0, 20.5}, {35.0, 36.0}, {50.0, 52.0}};
+  fusion::PoseLog in;
+  in.path = "degraded-30Hz";
+  std::size_t outliers = 0;
+  for (std::size_t k = 0; k < ref.size(); k += 10) {
+    Eigen::Vector3d p = ref.position[k] + 1e-3 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+    Eigen::Quaterniond q =
+        ref.rotation[k] * dq::quatExp(Eigen::Vector3d(0.3 * kDeg * Eigen::Vector3d(normal(rng), normal(rng), normal(rng))));
+    const bool outlier = uniform(rng) < 0.01;
+    if (outlier) {
+      p += 0.05 * unit();
+      q = q * dq::quatExp(Eigen::Vector3d(5.0 * kDeg * unit()));
+    }
+    const double t = static_cast<double>(ref.t_ns[k]) * 1e-9;
+    if (std::any_of(std::begin(gaps), std::end(gaps), [&](const double* g) { return t > g[0] && t < g[1]; })) continue;
+    outliers += outlier ? 1 : 0;
+    in.t_ns.push_back(ref.t_ns[k]);
+    in.rotation.push_back(q.normalized());
+    in.position.push_back(p);
+    in.line.push_back(0);
+  }
+  ASSERT_GT(outliers, 10u);
+  InitializerOptions o;
+  o.gravity_magnitude = 9.8;
+  const InitializerResult r = initializeCalibration(in, imu, o);
+  const Calibration& c = r.calibration;
+  ASSERT_TRUE(c.observable.time_offset && c.observable.extrinsic_rotation && c.observable.lever_arm &&
+              c.observable.gravity);
+  const double off = static_cast<double>(c.time_offset_ns - authors.time_offset_ns) * 1e-9;
+  const double rot = angleBetween(c.marker_R_imu, authors.marker_R_imu);
+  const double lever = (c.marker_p_imu - authors.marker_p_imu).norm();
+  const double grav = directionAngle(c.gravity_world, authors.gravity_world);
+  report("real, 30 Hz degraded, vs authors", r, off, rot, lever, grav);
+  EXPECT_NEAR(r.rate_sigma_s, 0.05, 1e-6);  // 1.5 x the 33 ms pose step
+  EXPECT_GE(r.pose_outliers_removed, outliers * 8 / 10);  // the gross outliers go first ...
+  EXPECT_LE(r.pose_outliers_removed, outliers + 3);       // ... and hardly anything else
+  // Noisy 30 Hz input is not where the targets apply (they are for the refined fit on
+  // the recordings as they are): here the initializer must land inside the fit's basin and its
+  // errors must agree with its own standard deviations.
+  EXPECT_LT(std::abs(off), 4.0 * *c.std_dev.time_offset_s);
+  EXPECT_LT(rot, 4.0 * c.std_dev.rotation_rad->norm());
+  EXPECT_LT(lever, 4.0 * c.std_dev.translation_m->norm());
+  EXPECT_LT(grav, 4.0 * *c.std_dev.gravity_direction_rad);
+  EXPECT_LT(std::abs(off), 5e-4);
+  EXPECT_LT(rot, 0.5 * kDeg);
+  EXPECT_LT(lever, 5e-3);
+  EXPECT_LT(grav, 0.2 * kDeg);
 }
 
 }  // namespace

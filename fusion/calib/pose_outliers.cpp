@@ -1,0 +1,40 @@
+#include "fusion/calib/pose_outliers.h"
+
+#include "fusion/calib/kernel_smoother.h"
+#include "fusion/calib/rate_samples.h"
+#include "fusion/fit_internal.h"
+
+namespace fusion::calib {
+namespace {
+
+constexpr double kGateNorm = 10.0;  ///< as the fitter's first round (fit_common.h)
+
+}  // namespace
+
+PoseOutlierRemoval removeGrossPoseOutliers(const PoseLog& poses) {
+  detail::PreparedStream s;
+  s.path = poses.path;
+  s.t = secondsSinceFirst(poses.t_ns);
+  s.p = poses.position;
+  s.q = poses.rotation;
+  for (std::size_t k = 1; k < s.q.size(); ++k)
+    if (s.q[k].coeffs().dot(s.q[k - 1].coeffs()) < 0.0) s.q[k].coeffs() *= -1.0;
+  s.median_period = medianStep(s.t);
+  const std::vector<double> gr = detail::firstRoundGates(s, true, detail::initialRotationNoise(s), kGateNorm);
+  const std::vector<double> gp = detail::firstRoundGates(s, false, detail::initialTranslationNoise(s), kGateNorm);
+  PoseOutlierRemoval out;
+  out.kept.path = poses.path;
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    if (gr[k] == 0.0 || gp[k] == 0.0) {
+      ++out.removed;
+      continue;
+    }
+    out.kept.t_ns.push_back(poses.t_ns[k]);
+    out.kept.rotation.push_back(poses.rotation[k]);
+    out.kept.position.push_back(poses.position[k]);
+    out.kept.line.push_back(k < poses.line.size() ? poses.line[k] : 0);
+  }
+  return out;
+}
+
+}  // namespace fusion::calib

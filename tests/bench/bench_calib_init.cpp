@@ -1,0 +1,221 @@
+// Speed and memory of the calibration initializer (fusion/calib/initializer.h). Plain program
+// printing Markdown tables (Google Benchmark flags such as --benchmark_min_time are accepted and
+// ignored); `tools/dev.sh bench calib` runs it.
+//
+// (a) The real MoCap2GT recording (tests/data/mocap2gt/real: 22.5k poses at 300 Hz, 33k IMU
+//     samples, 75 s): the whole initializer from nothing, and its steps one by one, against a
+//     baseline in the same run: `fuse` of the same recording with the authors' calibration
+//     (fitTrajectory, default options), the fit the initializer is meant to start.
+// (b) Scaling: synthetic recordings (fit_synthetic.h motion, 100 Hz poses, 200 Hz IMU, an IMU clock
+//     1e6 s away) of 36 s, 6 min and 1 h, each in a forked child process: wall (steady clock),
+//     CPU (getrusage of the child), peak RSS (wait4) minus the peak of a child that only forks.
+// Timings on a shared machine are noisy: compare the ratios of one run; write `uptime` next to them.
+//
+// Options: --sizes a,b,c (seconds of synthetic data), --repeat N (runs of (a), best taken).
+#include <sys/resource.h>
+#include <sys/time.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "fusion/calib/initializer.h"
+#include "fusion/calib/lever_arm_gravity.h"
+#include "fusion/calib/rate_samples.h"
+#include "fusion/calib/rotation_alignment.h"
+#include "fusion/calib/time_offset_search.h"
+#include "fusion/calib_testing.h"
+#include "fusion/fit.h"
+#include "fusion/io/calibration_file.h"
+#include "support/test_paths.h"
+
+namespace {
+
+using fusion::calib::InitializerOptions;
+
+double cpuSeconds(const rusage& u) {
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+double cpuNow() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return cpuSeconds(u);
+}
+
+struct Timing {
+  double wall = 1e300, cpu = 1e300;
+};
+
+/// Best of `repeat` runs of f (wall and CPU of the same run).
+Timing best(int repeat, const std::function<void()>& f) {
+  Timing t;
+  for (int i = 0; i < repeat; ++i) {
+    const double c0 = cpuNow();
+    const auto w0 = std::chrono::steady_clock::now();
+    f();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+    const double cpu = cpuNow() - c0;
+    if (wall < t.wall) t = {wall, cpu};
+  }
+  return t;
+}
+
+struct ChildResult {
+  double wall = 0, cpu = 0, peak_mb = 0;
+  bool ok = false;
+};
+
+/// Runs f in a forked child; its wall time comes back through a pipe, CPU and peak RSS from wait4.
+ChildResult inChild(const std::function<double()>& f) {
+  int fd[2];
+  if (pipe(fd) != 0) return {};
+  const pid_t pid = fork();
+  if (pid == 0) {
+    close(fd[0]);
+    const double wall = f();
+    if (write(fd[1], &wall, sizeof wall) != sizeof wall) _exit(2);
+    _exit(0);
+  }
+  close(fd[1]);
+  ChildResult r;
+  double wall = 0;
+  r.ok = read(fd[0], &wall, sizeof wall) == sizeof wall;
+  close(fd[0]);
+  int status = 0;
+  rusage u{};
+  wait4(pid, &status, 0, &u);
+  r.ok = r.ok && WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  r.wall = wall;
+  r.cpu = cpuSeconds(u);
+  r.peak_mb = static_cast<double>(u.ru_maxrss) / 1024.0;
+  return r;
+}
+
+std::vector<double> parseList(const std::string& s) {
+  std::vector<double> v;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) v.push_back(std::atof(item.c_str()));
+  return v;
+}
+
+void realRecording(int repeat) {
+  const std::string dir = dqpose_test::sourceDir() + "/tests/data/mocap2gt/real/";
+  const fusion::PoseLog poses = fusion::readPoseLog(dir + "mocap_data.txt");
+  const fusion::ImuLog imu = fusion::readImuLog(dir + "imu_data.txt");
+  InitializerOptions o;
+  o.gravity_magnitude = 9.8;
+  fusion::calib::InitializerResult res;
+  const Timing whole = best(repeat, [&] { res = fusion::calib::initializeCalibration(poses, imu, o); });
+  // The steps, as the initializer runs them.
+  const fusion::calib::RateSamples pr = fusion::calib::poseBodyRates(poses);
+  const fusion::calib::RateSamples gr = fusion::calib::gyroRates(imu);
+  fusion::calib::OffsetSearchResult search;
+  const Timing t_rates = best(repeat, [&] {
+    (void)fusion::calib::poseBodyRates(poses);
+    (void)fusion::calib::gyroRates(imu);
+  });
+  const Timing t_search = best(repeat, [&] { search = fusion::calib::searchTimeOffset(pr, gr, o.search); });
+  fusion::calib::RotationAlignment ra;
+  const Timing t_rot = best(repeat, [&] {
+    ra = fusion::calib::alignRotationRates(pr, gr, search.offset_s, Eigen::Quaterniond::Identity(),
+                                           Eigen::Vector3d::Zero());
+  });
+  fusion::calib::LeverArmOptions lo;
+  lo.gravity_magnitude = 9.8;
+  const Timing t_lever = best(repeat, [&] {
+    const fusion::calib::LeverArmProblem p(poses, imu, ra.offset_s, ra.marker_R_imu, ra.gyro_bias, lo);
+    (void)p.solve({});
+  });
+  // Baseline: the fit of the same recording with the authors' calibration.
+  const fusion::calib::Calibration authors = fusion::readCalibrationFile(dir + "mocap2gt_calib.yaml").calibration;
+  fusion::FitInputs in;
+  fusion::PoseStream st;
+  st.log = poses;
+  in.streams.push_back(st);
+  in.imu = imu;
+  fusion::FitOptions fo;
+  fo.marker_R_imu = authors.marker_R_imu;
+  fo.marker_p_imu = authors.marker_p_imu;
+  fo.time_offset_ns = authors.time_offset_ns;
+  fo.gravity_magnitude = 9.8;
+  const Timing t_fit = best(1, [&] { (void)fusion::fitTrajectory(in, fo); });
+
+  std::printf("\n### (a) real MoCap2GT recording, 75 s (%zu poses, %zu IMU samples)\n\n", poses.size(), imu.size());
+  std::printf("| step | wall [ms] | CPU [ms] | CPU / fit CPU |\n|---|---|---|---|\n");
+  auto row = [&](const char* name, const Timing& t) {
+    std::printf("| %s | %.1f | %.1f | %.4f |\n", name, t.wall * 1e3, t.cpu * 1e3, t.cpu / t_fit.cpu);
+  };
+  row("rate samples (pose interval rates, gyro)", t_rates);
+  row("1. coarse offset search (FFT over every lag)", t_search);
+  row("2. rotation + gyro bias + fine offset", t_rot);
+  row("3. lever arm + accel bias + gravity", t_lever);
+  row("**whole initializer**", whole);
+  row("baseline: fitTrajectory with the authors' calibration", t_fit);
+  std::printf("\n(%d runs, best; search: %zu lags scored, correlation %.4f, peak ratio %.2f; rotation rows %zu, "
+              "lever-arm rows %zu)\n",
+              repeat, search.lags, search.correlation, search.peak_ratio, ra.rows, res.lever_arm.rows);
+}
+
+void scaling(const std::vector<double>& sizes) {
+  const ChildResult empty = inChild([] { return 0.0; });
+  std::printf("\n### (b) synthetic recordings: 100 Hz poses, 200 Hz IMU, forked children\n\n");
+  std::printf("| data [s] | poses | IMU samples | wall [s] | CPU [s] | CPU ms per s of data | peak [MB] | MB per min of data |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
+  for (double seconds : sizes) {
+    calibtest::RecordingSpec spec;
+    spec.duration_s = seconds;
+    spec.knot_dt_s = 0.1;
+    spec.rot_sigma = 1e-3;
+    spec.pos_sigma = 5e-4;
+    spec.gyro_sigma = 0.005;
+    spec.accel_sigma = 0.05;
+    spec.offset_ns = -fittest::kOrigin + 1'000'000'000'000'000;
+    const ChildResult r = inChild([&] {
+      const calibtest::Recording rec = calibtest::makeRecording(spec);
+      const auto w0 = std::chrono::steady_clock::now();
+      const fusion::calib::InitializerResult res = fusion::calib::initializeCalibration(rec.poses, rec.imu, {});
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+      if (!res.calibration.observable.lever_arm) _exit(3);
+      return wall;
+    });
+    // The child's CPU includes making the synthetic data: measure that alone too.
+    const ChildResult gen = inChild([&] {
+      const calibtest::Recording rec = calibtest::makeRecording(spec);
+      return static_cast<double>(rec.poses.size());
+    });
+    const double cpu = r.cpu - gen.cpu;
+    const double mb = r.peak_mb - gen.peak_mb;
+    const auto n_poses = static_cast<std::size_t>(seconds * 100) + 1;
+    const auto n_imu = static_cast<std::size_t>(seconds * 200) + 1;
+    std::printf("| %.0f | %zu | %zu | %.3f | %.3f | %.2f | %.0f (+%.0f data) | %.1f |%s\n", seconds, n_poses, n_imu,
+                r.wall, cpu, 1e3 * cpu / seconds, mb, gen.peak_mb - empty.peak_mb, 60.0 * mb / seconds,
+                r.ok ? "" : " FAILED");
+  }
+  std::printf("\n(CPU and peak exclude making the synthetic data: a second child makes it alone and is subtracted.)\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<double> sizes = {36.0, 360.0, 3600.0};
+  int repeat = 3;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--sizes") == 0 && i + 1 < argc) sizes = parseList(argv[++i]);
+    if (std::strcmp(argv[i], "--repeat") == 0 && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
+  }
+  std::printf("## calibration initializer speed\n");
+  realRecording(repeat);
+  scaling(sizes);
+  return 0;
+}
