@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <initializer_list>
 #include <set>
 #include <sstream>
 
@@ -24,6 +23,44 @@ constexpr const char* kFormatName = "dqpose-calibration";
 constexpr int kFormatVersion = 1;
 /// T_cam_imu's rotation block: ||R^T R - I||_F accepted up to this (Kalibr prints >= 8 digits).
 constexpr double kOrthonormalTolerance = 1e-6;
+
+/// A boolean key of a flag map (observable, estimated) and its field.
+template <typename T>
+struct FlagKey {
+  const char* name;
+  bool T::*field;
+};
+constexpr FlagKey<calib::Observability> kObservableKeys[] = {
+    {"time_offset", &calib::Observability::time_offset},
+    {"extrinsic_rotation", &calib::Observability::extrinsic_rotation},
+    {"lever_arm", &calib::Observability::lever_arm},
+    {"gravity", &calib::Observability::gravity},
+};
+constexpr FlagKey<calib::ParameterSet> kEstimatedKeys[] = {
+    {"time_offset", &calib::ParameterSet::time_offset}, {"extrinsic_rotation", &calib::ParameterSet::extrinsic_rotation},
+    {"lever_arm", &calib::ParameterSet::lever_arm},     {"gravity", &calib::ParameterSet::gravity},
+    {"gyro_bias", &calib::ParameterSet::gyro_bias},     {"accel_bias", &calib::ParameterSet::accel_bias},
+};
+
+/// Kalibr's IMU noise keys (imu.yaml; also our imu_noise block) and their fields.
+struct NoiseKey {
+  const char* name;
+  std::optional<double> calib::ImuNoiseDensities::*field;
+};
+constexpr NoiseKey kNoiseKeys[] = {
+    {"accelerometer_noise_density", &calib::ImuNoiseDensities::accelerometer_noise_density},
+    {"accelerometer_random_walk", &calib::ImuNoiseDensities::accelerometer_random_walk},
+    {"gyroscope_noise_density", &calib::ImuNoiseDensities::gyroscope_noise_density},
+    {"gyroscope_random_walk", &calib::ImuNoiseDensities::gyroscope_random_walk},
+    {"update_rate", &calib::ImuNoiseDensities::update_rate_hz},
+};
+
+template <typename Key, std::size_t N>
+std::vector<const char*> keyNames(const Key (&keys)[N]) {
+  std::vector<const char*> names;
+  for (const Key& k : keys) names.push_back(k.name);
+  return names;
+}
 
 /// Reads nodes of one file, every error with FILE:LINE of the node.
 class Reader {
@@ -103,7 +140,7 @@ class Reader {
   }
 
   /// A map whose keys are all in `allowed`, none twice.
-  void checkMap(const Node& n, const std::string& what, std::initializer_list<const char*> allowed) const {
+  void checkMap(const Node& n, const std::string& what, const std::vector<const char*>& allowed) const {
     if (!n.IsMap()) fail(n, what + ": expected a map of keys");
     std::set<std::string> seen;
     for (auto it = n.begin(); it != n.end(); ++it) {
@@ -122,6 +159,14 @@ class Reader {
  private:
   const std::string& path_;
 };
+
+/// A flag map: only known keys, each a boolean.
+template <typename T, std::size_t N>
+void readFlags(const Reader& r, const Node& n, const std::string& what, const FlagKey<T> (&keys)[N], T* out) {
+  r.checkMap(n, what, keyNames(keys));
+  for (const FlagKey<T>& k : keys)
+    if (const Node b = n[k.name]) out->*k.field = r.boolean(b, what + "." + k.name);
+}
 
 Node loadYaml(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -178,25 +223,8 @@ void readDqpose(const Reader& r, const Node& root, CalibrationFile* f) {
     c.accel_bias = r.vector3(n, "accel_bias_m_s2");
     given.accel_bias = true;
   }
-  if (const Node n = root["observable"]) {
-    r.checkMap(n, "observable", {"time_offset", "extrinsic_rotation", "lever_arm", "gravity"});
-    calib::Observability& o = c.observable;
-    if (const Node b = n["time_offset"]) o.time_offset = r.boolean(b, "observable.time_offset");
-    if (const Node b = n["extrinsic_rotation"]) o.extrinsic_rotation = r.boolean(b, "observable.extrinsic_rotation");
-    if (const Node b = n["lever_arm"]) o.lever_arm = r.boolean(b, "observable.lever_arm");
-    if (const Node b = n["gravity"]) o.gravity = r.boolean(b, "observable.gravity");
-  }
-  if (const Node n = root["estimated"]) {
-    r.checkMap(n, "estimated",
-               {"time_offset", "extrinsic_rotation", "lever_arm", "gravity", "gyro_bias", "accel_bias"});
-    calib::ParameterSet& e = c.estimated;
-    if (const Node b = n["time_offset"]) e.time_offset = r.boolean(b, "estimated.time_offset");
-    if (const Node b = n["extrinsic_rotation"]) e.extrinsic_rotation = r.boolean(b, "estimated.extrinsic_rotation");
-    if (const Node b = n["lever_arm"]) e.lever_arm = r.boolean(b, "estimated.lever_arm");
-    if (const Node b = n["gravity"]) e.gravity = r.boolean(b, "estimated.gravity");
-    if (const Node b = n["gyro_bias"]) e.gyro_bias = r.boolean(b, "estimated.gyro_bias");
-    if (const Node b = n["accel_bias"]) e.accel_bias = r.boolean(b, "estimated.accel_bias");
-  }
+  if (const Node n = root["observable"]) readFlags(r, n, "observable", kObservableKeys, &c.observable);
+  if (const Node n = root["estimated"]) readFlags(r, n, "estimated", kEstimatedKeys, &c.estimated);
   if (const Node n = root["std_dev"]) {
     r.checkMap(n, "std_dev",
                {"time_offset_s", "marker_T_imu", "gravity_world_m_s2", "gravity_direction_rad", "gyro_bias_rad_s",
@@ -214,11 +242,7 @@ void readDqpose(const Reader& r, const Node& root, CalibrationFile* f) {
     if (const Node v = n["gyro_bias_rad_s"]) s.gyro_bias_rad_s = r.stdDev3(v, "std_dev.gyro_bias_rad_s");
     if (const Node v = n["accel_bias_m_s2"]) s.accel_bias_m_s2 = r.stdDev3(v, "std_dev.accel_bias_m_s2");
   }
-  if (const Node n = root["imu_noise"]) {
-    r.checkMap(n, "imu_noise",
-               {"accelerometer_noise_density", "accelerometer_random_walk", "gyroscope_noise_density",
-                "gyroscope_random_walk", "update_rate"});
-  }
+  if (const Node n = root["imu_noise"]) r.checkMap(n, "imu_noise", keyNames(kNoiseKeys));
   if (const Node n = root["notes"]) {
     if (!n.IsSequence()) r.fail(n, "notes: expected a list of strings");
     for (std::size_t i = 0; i < n.size(); ++i) c.notes.push_back(r.string(n[i], "notes[" + std::to_string(i) + "]"));
@@ -227,19 +251,8 @@ void readDqpose(const Reader& r, const Node& root, CalibrationFile* f) {
 
 /// Kalibr's IMU noise keys in `n` (a map); true if any was there.
 bool readImuNoise(const Reader& r, const Node& n, calib::ImuNoiseDensities* noise) {
-  struct Key {
-    const char* name;
-    std::optional<double> calib::ImuNoiseDensities::*field;
-  };
-  static const Key keys[] = {
-      {"accelerometer_noise_density", &calib::ImuNoiseDensities::accelerometer_noise_density},
-      {"accelerometer_random_walk", &calib::ImuNoiseDensities::accelerometer_random_walk},
-      {"gyroscope_noise_density", &calib::ImuNoiseDensities::gyroscope_noise_density},
-      {"gyroscope_random_walk", &calib::ImuNoiseDensities::gyroscope_random_walk},
-      {"update_rate", &calib::ImuNoiseDensities::update_rate_hz},
-  };
   bool any = false;
-  for (const Key& k : keys) {
+  for (const NoiseKey& k : kNoiseKeys) {
     if (const Node v = n[k.name]) {
       noise->*k.field = r.positive(v, k.name);
       any = true;
@@ -336,7 +349,14 @@ std::string number(double v) {
   appendNumber(s, v);
   return s;
 }
-const char* boolText(bool b) { return b ? "true" : "false"; }
+/// {key: true, key: false, ...} in the table's order.
+template <typename T, std::size_t N>
+std::string flagsText(const FlagKey<T> (&keys)[N], const T& v) {
+  std::string s = "{";
+  for (std::size_t i = 0; i < N; ++i)
+    s += std::string(i > 0 ? ", " : "") + keys[i].name + ": " + (v.*keys[i].field ? "true" : "false");
+  return s + "}";
+}
 
 /// A YAML double-quoted scalar.
 std::string quote(const std::string& s) {
@@ -385,16 +405,6 @@ nlohmann::json toJson(const Node& n) {
 
 }  // namespace
 
-const char* calibrationFileKindName(CalibrationFileKind kind) {
-  switch (kind) {
-    case CalibrationFileKind::kDqpose: return "dqpose";
-    case CalibrationFileKind::kKalibrImu: return "kalibr-imu";
-    case CalibrationFileKind::kKalibrCamchain: return "kalibr-camchain";
-    case CalibrationFileKind::kMocap2gt: return "mocap2gt";
-  }
-  return "?";
-}
-
 CalibrationFile readCalibrationFile(const std::string& path, const CalibrationReadOptions& options) {
   const Node root = loadYaml(path);
   const Reader r(path);
@@ -437,13 +447,8 @@ void mergeCalibration(const CalibrationFile& file, calib::Calibration* into) {
   if (g.gravity) into->gravity_world = c.gravity_world;
   if (g.gyro_bias) into->gyro_bias = c.gyro_bias;
   if (g.accel_bias) into->accel_bias = c.accel_bias;
-  const calib::ImuNoiseDensities& n = c.imu_noise;
-  calib::ImuNoiseDensities& m = into->imu_noise;
-  if (n.accelerometer_noise_density) m.accelerometer_noise_density = n.accelerometer_noise_density;
-  if (n.accelerometer_random_walk) m.accelerometer_random_walk = n.accelerometer_random_walk;
-  if (n.gyroscope_noise_density) m.gyroscope_noise_density = n.gyroscope_noise_density;
-  if (n.gyroscope_random_walk) m.gyroscope_random_walk = n.gyroscope_random_walk;
-  if (n.update_rate_hz) m.update_rate_hz = n.update_rate_hz;
+  for (const NoiseKey& k : kNoiseKeys)
+    if (c.imu_noise.*k.field) into->imu_noise.*k.field = c.imu_noise.*k.field;
 }
 
 std::string formatCalibrationYaml(const calib::Calibration& c) {
@@ -465,15 +470,8 @@ std::string formatCalibrationYaml(const calib::Calibration& c) {
   y += "gravity_world_m_s2: " + list(c.gravity_world) + "\n";
   y += "gyro_bias_rad_s: " + list(c.gyro_bias) + "\n";
   y += "accel_bias_m_s2: " + list(c.accel_bias) + "\n";
-  const calib::Observability& o = c.observable;
-  y += std::string("observable: {time_offset: ") + boolText(o.time_offset) +
-       ", extrinsic_rotation: " + boolText(o.extrinsic_rotation) + ", lever_arm: " + boolText(o.lever_arm) +
-       ", gravity: " + boolText(o.gravity) + "}\n";
-  const calib::ParameterSet& e = c.estimated;
-  y += std::string("estimated: {time_offset: ") + boolText(e.time_offset) +
-       ", extrinsic_rotation: " + boolText(e.extrinsic_rotation) + ", lever_arm: " + boolText(e.lever_arm) +
-       ", gravity: " + boolText(e.gravity) + ", gyro_bias: " + boolText(e.gyro_bias) +
-       ", accel_bias: " + boolText(e.accel_bias) + "}\n";
+  y += "observable: " + flagsText(kObservableKeys, c.observable) + "\n";
+  y += "estimated: " + flagsText(kEstimatedKeys, c.estimated) + "\n";
   const calib::CalibrationStdDev& s = c.std_dev;
   std::string sd;
   if (s.time_offset_s) sd += "  time_offset_s: " + number(*s.time_offset_s) + "\n";
@@ -487,14 +485,10 @@ std::string formatCalibrationYaml(const calib::Calibration& c) {
   if (s.gyro_bias_rad_s) sd += "  gyro_bias_rad_s: " + list(*s.gyro_bias_rad_s) + "\n";
   if (s.accel_bias_m_s2) sd += "  accel_bias_m_s2: " + list(*s.accel_bias_m_s2) + "\n";
   if (!sd.empty()) y += "std_dev:  # 1-sigma of each estimate\n" + sd;
-  const calib::ImuNoiseDensities& n = c.imu_noise;
-  if (!n.empty()) {
+  if (!c.imu_noise.empty()) {
     y += "imu_noise:  # continuous densities, Kalibr imu.yaml names and units\n";
-    if (n.accelerometer_noise_density) y += "  accelerometer_noise_density: " + number(*n.accelerometer_noise_density) + "\n";
-    if (n.accelerometer_random_walk) y += "  accelerometer_random_walk: " + number(*n.accelerometer_random_walk) + "\n";
-    if (n.gyroscope_noise_density) y += "  gyroscope_noise_density: " + number(*n.gyroscope_noise_density) + "\n";
-    if (n.gyroscope_random_walk) y += "  gyroscope_random_walk: " + number(*n.gyroscope_random_walk) + "\n";
-    if (n.update_rate_hz) y += "  update_rate: " + number(*n.update_rate_hz) + "\n";
+    for (const NoiseKey& k : kNoiseKeys)
+      if (const std::optional<double>& v = c.imu_noise.*k.field) y += std::string("  ") + k.name + ": " + number(*v) + "\n";
   }
   if (!c.notes.empty()) {
     y += "notes:\n";

@@ -49,9 +49,6 @@ namespace fusion {
 
 enum class CalibrationFileKind { kDqpose, kKalibrImu, kKalibrCamchain, kMocap2gt };
 
-/// "dqpose", "kalibr-imu", "kalibr-camchain", "mocap2gt".
-const char* calibrationFileKindName(CalibrationFileKind kind);
-
 struct CalibrationReadOptions {
   std::string camera = "cam0";      ///< camchain: which camera's T_cam_imu
   double gravity_magnitude = 9.81;  ///< MoCap2GT q_WG -> g_W when the file has no gravity_magnitude

@@ -35,12 +35,33 @@ constexpr double kDeg = M_PI / 180.0;
 
 std::string dataDir(const char* which) { return dqpose_test::testDataDir() + "/mocap2gt/" + which + "/"; }
 
-void report(const char* what, const InitializerResult& r, double offset_err_s, double rot_err, double lever_err,
-            double gravity_err) {
+/// The initializer's errors against a reference calibration (the truth, or the authors').
+struct Errors {
+  double offset_s, rotation_rad, lever_arm_m, gravity_rad;
+};
+
+Errors errorsAgainst(const Calibration& ref, const InitializerResult& r, const char* what) {
+  const Calibration& c = r.calibration;
+  EXPECT_TRUE(c.observable.time_offset && c.observable.extrinsic_rotation && c.observable.lever_arm &&
+              c.observable.gravity)
+      << what;
+  const Errors e{static_cast<double>(c.time_offset_ns - ref.time_offset_ns) * 1e-9,
+                 angleBetween(c.marker_R_imu, ref.marker_R_imu), (c.marker_p_imu - ref.marker_p_imu).norm(),
+                 directionAngle(c.gravity_world, ref.gravity_world)};
   std::printf("[%s] offset %+.4f ms, rotation %.4f deg, lever arm %.3f mm, gravity %.4f deg; cpu %.3f s, wall %.3f s\n",
-              what, offset_err_s * 1e3, rot_err / kDeg, lever_err * 1e3, gravity_err / kDeg, r.cpu_seconds,
+              what, e.offset_s * 1e3, e.rotation_rad / kDeg, e.lever_arm_m * 1e3, e.gravity_rad / kDeg, r.cpu_seconds,
               r.wall_seconds);
   std::fputs(fusion::calib::formatInitializerSummary(r).c_str(), stdout);
+  return e;
+}
+
+/// Issue 10's targets: 1 mm, and per dataset the offset and angle bounds (the real gravity's
+/// 0.1 deg is ours: the issue bounds gravity on the simulated data only).
+void expectWithin(const Errors& e, double offset_s, double rotation_rad, double gravity_rad) {
+  EXPECT_LT(std::abs(e.offset_s), offset_s);
+  EXPECT_LT(e.rotation_rad, rotation_rad);
+  EXPECT_LT(e.lever_arm_m, 1e-3);
+  EXPECT_LT(e.gravity_rad, gravity_rad);
 }
 
 TEST(CalibMocap2gt, SimulatedFromNothing) {
@@ -53,18 +74,7 @@ TEST(CalibMocap2gt, SimulatedFromNothing) {
   InitializerOptions o;
   o.gravity_magnitude = 9.81;
   const InitializerResult r = initializeCalibration(poses, imu, o);
-  const Calibration& c = r.calibration;
-  ASSERT_TRUE(c.observable.time_offset && c.observable.extrinsic_rotation && c.observable.lever_arm &&
-              c.observable.gravity);
-  const double off = static_cast<double>(c.time_offset_ns - truth.time_offset_ns) * 1e-9;
-  const double rot = angleBetween(c.marker_R_imu, truth.marker_R_imu);
-  const double lever = (c.marker_p_imu - truth.marker_p_imu).norm();
-  const double grav = directionAngle(c.gravity_world, truth.gravity_world);
-  report("simulated", r, off, rot, lever, grav);
-  EXPECT_LT(std::abs(off), 1e-4);
-  EXPECT_LT(rot, 0.05 * kDeg);
-  EXPECT_LT(lever, 1e-3);
-  EXPECT_LT(grav, 0.05 * kDeg);
+  expectWithin(errorsAgainst(truth, r, "simulated"), 1e-4, 0.05 * kDeg, 0.05 * kDeg);
 }
 
 TEST(CalibMocap2gt, RealWithARotatedImuOnAShiftedClock) {
@@ -85,18 +95,10 @@ TEST(CalibMocap2gt, RealWithARotatedImuOnAShiftedClock) {
   InitializerOptions o;
   o.gravity_magnitude = 9.8;
   const InitializerResult r = initializeCalibration(poses, imu, o);
-  const Calibration& c = r.calibration;
-  ASSERT_TRUE(c.observable.time_offset && c.observable.extrinsic_rotation && c.observable.lever_arm &&
-              c.observable.gravity);
-  const double off = static_cast<double>(c.time_offset_ns - (authors.time_offset_ns + shift_ns)) * 1e-9;
-  const double rot = angleBetween(c.marker_R_imu, Eigen::Quaterniond(authors.marker_R_imu * Q));
-  const double lever = (c.marker_p_imu - authors.marker_p_imu).norm();
-  const double grav = directionAngle(c.gravity_world, authors.gravity_world);
-  report("real vs authors", r, off, rot, lever, grav);
-  EXPECT_LT(std::abs(off), 5e-4);
-  EXPECT_LT(rot, 0.1 * kDeg);
-  EXPECT_LT(lever, 1e-3);
-  EXPECT_LT(grav, 0.1 * kDeg);
+  Calibration expected = authors;  // the authors' calibration of the turned, shifted IMU
+  expected.time_offset_ns += shift_ns;
+  expected.marker_R_imu = authors.marker_R_imu * Q;
+  expectWithin(errorsAgainst(expected, r, "real vs authors"), 5e-4, 0.1 * kDeg, 0.1 * kDeg);
   // The whole initialization is a small part of the 4 s budget for calibration + fit.
   EXPECT_LT(r.cpu_seconds, 1.0);
 }
@@ -141,27 +143,23 @@ TEST(CalibMocap2gt, RealThinnedTo30HzWithNoiseOutliersAndDropouts) {
   o.gravity_magnitude = 9.8;
   const InitializerResult r = initializeCalibration(in, imu, o);
   const Calibration& c = r.calibration;
-  ASSERT_TRUE(c.observable.time_offset && c.observable.extrinsic_rotation && c.observable.lever_arm &&
-              c.observable.gravity);
-  const double off = static_cast<double>(c.time_offset_ns - authors.time_offset_ns) * 1e-9;
-  const double rot = angleBetween(c.marker_R_imu, authors.marker_R_imu);
-  const double lever = (c.marker_p_imu - authors.marker_p_imu).norm();
-  const double grav = directionAngle(c.gravity_world, authors.gravity_world);
-  report("real, 30 Hz degraded, vs authors", r, off, rot, lever, grav);
+  const Errors e = errorsAgainst(authors, r, "real, 30 Hz degraded, vs authors");
   EXPECT_NEAR(r.rate_sigma_s, 0.05, 1e-6);  // 1.5 x the 33 ms pose step
   EXPECT_GE(r.pose_outliers_removed, outliers * 8 / 10);  // the gross outliers go first ...
   EXPECT_LE(r.pose_outliers_removed, outliers + 3);       // ... and hardly anything else
   // Noisy 30 Hz input is not where the issue's targets apply (they are for the refined fit on
   // the recordings as they are): here the initializer must land inside the fit's basin and its
   // errors must agree with its own standard deviations.
-  EXPECT_LT(std::abs(off), 4.0 * *c.std_dev.time_offset_s);
-  EXPECT_LT(rot, 4.0 * c.std_dev.rotation_rad->norm());
-  EXPECT_LT(lever, 4.0 * c.std_dev.translation_m->norm());
-  EXPECT_LT(grav, 4.0 * *c.std_dev.gravity_direction_rad);
-  EXPECT_LT(std::abs(off), 5e-4);
-  EXPECT_LT(rot, 0.5 * kDeg);
-  EXPECT_LT(lever, 5e-3);
-  EXPECT_LT(grav, 0.2 * kDeg);
+  ASSERT_TRUE(c.std_dev.time_offset_s && c.std_dev.rotation_rad && c.std_dev.translation_m &&
+              c.std_dev.gravity_direction_rad);
+  EXPECT_LT(std::abs(e.offset_s), 4.0 * *c.std_dev.time_offset_s);
+  EXPECT_LT(e.rotation_rad, 4.0 * c.std_dev.rotation_rad->norm());
+  EXPECT_LT(e.lever_arm_m, 4.0 * c.std_dev.translation_m->norm());
+  EXPECT_LT(e.gravity_rad, 4.0 * *c.std_dev.gravity_direction_rad);
+  EXPECT_LT(std::abs(e.offset_s), 5e-4);
+  EXPECT_LT(e.rotation_rad, 0.5 * kDeg);
+  EXPECT_LT(e.lever_arm_m, 5e-3);
+  EXPECT_LT(e.gravity_rad, 0.2 * kDeg);
 }
 
 }  // namespace
