@@ -197,7 +197,7 @@ InitializerResult initializeCalibration(const PoseLog& poses_in, const ImuLog& i
   if (want.gyro_bias) {
     cal.estimated.gyro_bias = true;
     cal.gyro_bias = ra.gyro_bias;
-    cal.std_dev.gyro_bias_rad_s = diagStd(cov_bg);
+    if (const Eigen::Vector3d sd = diagStd(cov_bg); sd.allFinite()) cal.std_dev.gyro_bias_rad_s = sd;
   }
   // The rotation and offset that step 3 uses: estimated ones if observable, else the priors.
   const bool offset_known = !want.time_offset || cal.observable.time_offset;
@@ -218,7 +218,9 @@ InitializerResult initializeCalibration(const PoseLog& poses_in, const ImuLog& i
     LeverArmState state;
     state.lever_arm = o.prior.marker_p_imu;
     state.accel_bias = o.prior.accel_bias;
-    state.gravity = o.prior.gravity_world.normalized() * o.gravity_magnitude;
+    // A gravity to estimate starts along the prior with the assumed magnitude; a given one is used as given.
+    state.gravity = want.gravity ? Eigen::Vector3d(o.prior.gravity_world.normalized() * o.gravity_magnitude)
+                                 : o.prior.gravity_world;
     state.lever_arm_free = want.lever_arm;
     state.accel_bias_free = want.accel_bias;
     state.gravity_free = want.gravity;

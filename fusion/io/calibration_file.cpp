@@ -6,7 +6,9 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <set>
+#include <type_traits>
 #include <sstream>
 
 #include "fusion/log_checks.h"
@@ -452,9 +454,16 @@ void mergeCalibration(const CalibrationFile& file, calib::Calibration* into) {
 }
 
 std::string formatCalibrationYaml(const calib::Calibration& c) {
+  const calib::CalibrationStdDev& sd = c.std_dev;
   const auto finite = [](const Eigen::VectorXd& v) { return v.allFinite(); };
+  const auto finiteOpt = [](const auto& v) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::optional<double>>) return !v || std::isfinite(*v);
+    else return !v || v->allFinite();
+  };
   if (!finite(c.marker_p_imu) || !finite(c.marker_R_imu.coeffs()) || !finite(c.gravity_world) ||
-      !finite(c.gyro_bias) || !finite(c.accel_bias))
+      !finite(c.gyro_bias) || !finite(c.accel_bias) || !finiteOpt(sd.time_offset_s) || !finiteOpt(sd.rotation_rad) ||
+      !finiteOpt(sd.translation_m) || !finiteOpt(sd.gravity_m_s2) || !finiteOpt(sd.gravity_direction_rad) ||
+      !finiteOpt(sd.gyro_bias_rad_s) || !finiteOpt(sd.accel_bias_m_s2))
     throw std::runtime_error("the calibration has a NaN or Inf value; nothing written");
   std::string y;
   y += "# dqpose calibration: t_imu = t_pose + time_offset_s; p_marker = R p_imu + t (W_T_I = W_T_M marker_T_imu);\n";
@@ -472,19 +481,18 @@ std::string formatCalibrationYaml(const calib::Calibration& c) {
   y += "accel_bias_m_s2: " + list(c.accel_bias) + "\n";
   y += "observable: " + flagsText(kObservableKeys, c.observable) + "\n";
   y += "estimated: " + flagsText(kEstimatedKeys, c.estimated) + "\n";
-  const calib::CalibrationStdDev& s = c.std_dev;
-  std::string sd;
-  if (s.time_offset_s) sd += "  time_offset_s: " + number(*s.time_offset_s) + "\n";
-  if (s.translation_m || s.rotation_rad) {
-    sd += "  marker_T_imu:\n";
-    if (s.translation_m) sd += "    translation_m: " + list(*s.translation_m) + "\n";
-    if (s.rotation_rad) sd += "    rotation_rad: " + list(*s.rotation_rad) + "\n";
+  std::string block;
+  if (sd.time_offset_s) block += "  time_offset_s: " + number(*sd.time_offset_s) + "\n";
+  if (sd.translation_m || sd.rotation_rad) {
+    block += "  marker_T_imu:\n";
+    if (sd.translation_m) block += "    translation_m: " + list(*sd.translation_m) + "\n";
+    if (sd.rotation_rad) block += "    rotation_rad: " + list(*sd.rotation_rad) + "\n";
   }
-  if (s.gravity_m_s2) sd += "  gravity_world_m_s2: " + list(*s.gravity_m_s2) + "\n";
-  if (s.gravity_direction_rad) sd += "  gravity_direction_rad: " + number(*s.gravity_direction_rad) + "\n";
-  if (s.gyro_bias_rad_s) sd += "  gyro_bias_rad_s: " + list(*s.gyro_bias_rad_s) + "\n";
-  if (s.accel_bias_m_s2) sd += "  accel_bias_m_s2: " + list(*s.accel_bias_m_s2) + "\n";
-  if (!sd.empty()) y += "std_dev:  # 1-sigma of each estimate\n" + sd;
+  if (sd.gravity_m_s2) block += "  gravity_world_m_s2: " + list(*sd.gravity_m_s2) + "\n";
+  if (sd.gravity_direction_rad) block += "  gravity_direction_rad: " + number(*sd.gravity_direction_rad) + "\n";
+  if (sd.gyro_bias_rad_s) block += "  gyro_bias_rad_s: " + list(*sd.gyro_bias_rad_s) + "\n";
+  if (sd.accel_bias_m_s2) block += "  accel_bias_m_s2: " + list(*sd.accel_bias_m_s2) + "\n";
+  if (!block.empty()) y += "std_dev:  # 1-sigma of each estimate\n" + block;
   if (!c.imu_noise.empty()) {
     y += "imu_noise:  # continuous densities, Kalibr imu.yaml names and units\n";
     for (const NoiseKey& k : kNoiseKeys)

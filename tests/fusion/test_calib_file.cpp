@@ -105,6 +105,12 @@ TEST(CalibFile, WrittenTextHasTheContractKeys) {
   Calibration bad = fullCalibration();
   bad.marker_p_imu.x() = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(fusion::formatCalibrationYaml(bad), std::runtime_error);
+  bad = fullCalibration();
+  bad.std_dev.gyro_bias_rad_s->y() = std::numeric_limits<double>::infinity();  // an undetermined std
+  EXPECT_THROW(fusion::formatCalibrationYaml(bad), std::runtime_error);
+  bad = fullCalibration();
+  bad.std_dev.time_offset_s = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(fusion::formatCalibrationYaml(bad), std::runtime_error);
 }
 
 TEST(CalibFile, JsonHasTheSameKeysAndValues) {

@@ -11,6 +11,7 @@
 #include "fusion/calib/initializer.h"
 #include "fusion/calib_testing.h"
 #include "fusion/input_error_testing.h"
+#include "fusion/io/calibration_file.h"
 
 namespace {
 
@@ -163,6 +164,7 @@ TEST(CalibInitializer, NoRotationWithAGivenOffsetKeepsPriorsAndSaysWhy) {
   const std::string n = notes(c);
   EXPECT_TRUE(has(n, "extrinsic rotation not observable")) << n;
   EXPECT_TRUE(has(n, "need the extrinsic rotation")) << n;
+  EXPECT_NO_THROW(fusion::formatCalibrationYaml(c));
 }
 
 TEST(CalibInitializer, NoRotationWithAGivenExtrinsicStillFindsGravity) {
@@ -213,6 +215,7 @@ TEST(CalibInitializer, OneAxisRotationLeavesTheExtrinsicAtItsPrior) {
   EXPECT_FALSE(c.observable.lever_arm);
   EXPECT_FALSE(c.observable.gravity);
   EXPECT_TRUE(has(notes(c), "turn about at least two axes")) << notes(c);
+  EXPECT_NO_THROW(fusion::formatCalibrationYaml(c));  // no undetermined (infinite) std is kept
 }
 
 TEST(CalibInitializer, DifferentRecordingsAndTooShortLogsAreRefused) {
