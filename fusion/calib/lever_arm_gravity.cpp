@@ -45,9 +45,8 @@ LeverArmProblem::LeverArmProblem(const PoseLog& poses, const ImuLog& imu, double
   const std::size_t m = imu.size();
   std::vector<Eigen::Matrix3d> R(m), W(m);
   std::vector<Eigen::Vector3d> fW(m);
-  const double lo = tp.front(), hi = tp.back();
   for (std::size_t k = 0; k < m; ++k) {
-    if (u[k] < lo - is.halfWidth() || u[k] > hi + is.halfWidth()) {  // never inside a usable window
+    if (u[k] < tp.front() || u[k] > tp.back()) {  // outside the poses: in no usable window (they need both)
       R[k].setIdentity();
       W[k].setZero();
       fW[k].setZero();
