@@ -25,18 +25,21 @@
 
 namespace fusion::calib {
 
-/// Per parameter: does the recording excite it enough to be estimated (initializer.h)?
+/// Per parameter: was it estimated AND did the recording excite it enough (initializer.h)?
+/// false for a given (not estimated) parameter and for one kept at its prior.
 struct Observability {
   bool time_offset = false;
   bool extrinsic_rotation = false;
   bool lever_arm = false;
   bool gravity = false;
+  bool gyro_bias = false;
+  bool accel_bias = false;
   friend bool operator==(const Observability&, const Observability&) = default;
 };
 
 /// A set of the calibration's parameters: which to estimate (InitializerOptions) or which were
-/// estimated (Calibration::estimated; the others are given values, or priors kept because the
-/// motion did not excite them, and then `observable` says false).
+/// to be estimated (Calibration::estimated: for those, `observable` says whether the data
+/// determined them or the prior was kept; the others are given values).
 struct ParameterSet {
   bool time_offset = false;
   bool extrinsic_rotation = false;

@@ -197,7 +197,10 @@ InitializerResult initializeCalibration(const PoseLog& poses_in, const ImuLog& i
   if (want.gyro_bias) {
     cal.estimated.gyro_bias = true;
     cal.gyro_bias = ra.gyro_bias;
-    if (const Eigen::Vector3d sd = diagStd(cov_bg); sd.allFinite()) cal.std_dev.gyro_bias_rad_s = sd;
+    if (const Eigen::Vector3d sd = diagStd(cov_bg); sd.allFinite()) {
+      cal.observable.gyro_bias = true;
+      cal.std_dev.gyro_bias_rad_s = sd;
+    }
   }
   // The rotation and offset that step 3 uses: estimated ones if observable, else the priors.
   const bool offset_known = !want.time_offset || cal.observable.time_offset;
@@ -269,6 +272,7 @@ InitializerResult initializeCalibration(const PoseLog& poses_in, const ImuLog& i
       cal.std_dev.translation_m = diagStd(s.covariance.topLeftCorner<3, 3>());
     }
     if (bias_ok) {
+      cal.observable.accel_bias = true;
       cal.accel_bias = s.state.accel_bias;
       cal.std_dev.accel_bias_m_s2 = diagStd(s.covariance.block<3, 3>(3, 3));
     }

@@ -37,6 +37,8 @@ constexpr FlagKey<calib::Observability> kObservableKeys[] = {
     {"extrinsic_rotation", &calib::Observability::extrinsic_rotation},
     {"lever_arm", &calib::Observability::lever_arm},
     {"gravity", &calib::Observability::gravity},
+    {"gyro_bias", &calib::Observability::gyro_bias},
+    {"accel_bias", &calib::Observability::accel_bias},
 };
 constexpr FlagKey<calib::ParameterSet> kEstimatedKeys[] = {
     {"time_offset", &calib::ParameterSet::time_offset}, {"extrinsic_rotation", &calib::ParameterSet::extrinsic_rotation},

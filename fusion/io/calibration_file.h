@@ -10,7 +10,8 @@
 //     rotation_xyzw: [x, y, z, w]          # unit (norm in [0.9, 1.1] accepted, then normalized)
 //   gravity_world_m_s2: [gx, gy, gz]       # g_W in the pose stream's world frame
 //   gyro_bias_rad_s: [..]   accel_bias_m_s2: [..]
-//   observable: {time_offset: bool, extrinsic_rotation: bool, lever_arm: bool, gravity: bool}
+//   observable: {time_offset: bool, extrinsic_rotation: bool, lever_arm: bool, gravity: bool,
+//                gyro_bias: bool, accel_bias: bool}    # estimated and determined by the data
 //   estimated: {time_offset, extrinsic_rotation, lever_arm, gravity, gyro_bias, accel_bias}
 //   std_dev:                               # 1-sigma, only of what was estimated
 //     time_offset_s, marker_T_imu: {translation_m, rotation_rad}, gravity_world_m_s2,

@@ -34,7 +34,7 @@ Calibration fullCalibration() {
   c.gravity_world = Eigen::Vector3d(-0.0126, -0.0727, -9.7997);
   c.gyro_bias = Eigen::Vector3d(-0.00283, 0.00296, -0.00521);
   c.accel_bias = Eigen::Vector3d(0.1 / 3.0, 1e-17, -0.0706);
-  c.observable = {true, true, false, true};
+  c.observable = {true, true, false, true, true, false};
   c.estimated = {true, true, true, true, false, true};
   c.std_dev.time_offset_s = 8.2e-5;
   c.std_dev.rotation_rad = Eigen::Vector3d(4e-4, 1.1e-3, 1e-3);
@@ -99,7 +99,8 @@ TEST(CalibFile, WrittenTextHasTheContractKeys) {
   const std::string y = fusion::formatCalibrationYaml(fullCalibration());
   for (const char* key : {"time_offset_s: 1034771.506637179\n", "marker_T_imu:\n  translation_m: [",
                           "  rotation_xyzw: [", "gravity_world_m_s2: [", "gyro_bias_rad_s: [", "accel_bias_m_s2: [",
-                          "observable: {time_offset: true, extrinsic_rotation: true, lever_arm: false, gravity: true}",
+                          "observable: {time_offset: true, extrinsic_rotation: true, lever_arm: false, gravity: true, gyro_bias: true, "
+                          "accel_bias: false}",
                           "std_dev:", "  time_offset_s: 8.2e-05", "imu_noise:", "accelerometer_noise_density: 0.020688"})
     EXPECT_TRUE(has(y, key)) << key << "\n" << y;
   Calibration bad = fullCalibration();

@@ -54,7 +54,7 @@ TEST(CalibInitializer, FromNothingToTheTruth) {
   const InitializerResult res = initializeCalibration(r.poses, r.imu, InitializerOptions{});
   const Calibration& c = res.calibration;
   EXPECT_TRUE(c.observable.time_offset && c.observable.extrinsic_rotation && c.observable.lever_arm &&
-              c.observable.gravity)
+              c.observable.gravity && c.observable.gyro_bias && c.observable.accel_bias)
       << notes(c);
   EXPECT_EQ(c.estimated, fusion::calib::ParameterSet::all());
   EXPECT_NEAR(static_cast<double>(c.time_offset_ns - r.offset_ns) * 1e-9, 0.0, 5e-5);
@@ -185,6 +185,9 @@ TEST(CalibInitializer, NoRotationWithAGivenExtrinsicStillFindsGravity) {
   EXPECT_FALSE(c.observable.lever_arm);
   EXPECT_LT(directionAngle(c.gravity_world, truth.gravity), 1e-3);
   EXPECT_EQ(c.accel_bias, Eigen::Vector3d::Zero());
+  EXPECT_TRUE(c.estimated.accel_bias);
+  EXPECT_FALSE(c.observable.accel_bias);
+  EXPECT_FALSE(c.std_dev.accel_bias_m_s2.has_value());
   const std::string n = notes(c);
   EXPECT_TRUE(has(n, "accelerometer bias not observable")) << n;
   EXPECT_TRUE(has(n, "lever arm not observable")) << n;
