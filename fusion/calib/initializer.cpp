@@ -17,6 +17,11 @@ namespace fusion::calib {
 namespace {
 
 constexpr std::size_t kMinSamples = 10;
+/// The poses-vs-accelerometer consistency check (step 3) needs this much smoothed motion [m/s^2]
+/// and refuses a residual RMS beyond this fraction of it (MoCap2GT real: 0.054 of 1.40, simulated:
+/// 0.054 of 1.52; positions in mm: ~1 of it).
+constexpr double kMinMotionRms = 0.5;
+constexpr double kMaxResidualToMotion = 0.5;
 constexpr double kRadToDeg = 57.29577951308232;
 
 std::string fmt(const char* format, double a = 0.0, double b = 0.0, double c = 0.0, double d = 0.0) {
@@ -231,6 +236,13 @@ InitializerResult initializeCalibration(const PoseLog& poses_in, const ImuLog& i
     for (int round = 0; round < 4; ++round) {
       res.lever_arm = problem.solve(state);
       const LeverArmSolution& s = res.lever_arm;
+      // The accelerometer must explain the poses' acceleration: a residual as large as the
+      // motion itself means the two do not measure the same thing in the same units.
+      if (problem.motionRms() > kMinMotionRms && s.residual_rms > kMaxResidualToMotion * problem.motionRms())
+        throw InputError(who + fmt("the accelerometer does not match the poses' acceleration: %.3g m/s^2 RMS left "
+                                   "unexplained of %.3g m/s^2 of motion: are the positions in metres (not mm or "
+                                   "cm), and the accelerometer the specific force in the IMU frame?",
+                                   s.residual_rms, problem.motionRms()));
       const double s_bias = weakestStd(Eigen::Matrix3d(s.covariance.block<3, 3>(3, 3)));
       const double s_lever = weakestStd(Eigen::Matrix3d(s.covariance.topLeftCorner<3, 3>()));
       if (state.accel_bias_free && s_bias > o.max_accel_bias_std_m_s2) {

@@ -70,10 +70,13 @@ LeverArmProblem::LeverArmProblem(const PoseLog& poses, const ImuLog& imu, double
     if (!ps.weights(tau, 2, &w_p2) || !is.weights(tau, 0, &w_i0) || !is.weights(tau, 1, &w_i1)) continue;
     A_[j] = applyKernel(w_i1, W);
     B_[j] = applyKernel(w_i0, R) * R_MI;
-    c_[j] = applyKernel(w_i0, fW) - applyKernel(w_p2, poses.position);
+    const Eigen::Vector3d p2 = applyKernel(w_p2, poses.position);
+    c_[j] = applyKernel(w_i0, fW) - p2;
+    motion_rms_ += p2.squaredNorm();
     ok_[j] = 1;
     ++rows_;
   }
+  motion_rms_ = rows_ > 0 ? std::sqrt(motion_rms_ / (3.0 * static_cast<double>(rows_))) : 0.0;
   if (rows_ < kMinRows)
     throw InputError("the pose and IMU logs overlap by only " + std::to_string(rows_) +
                      " smoothed accelerometer samples at the time offset found: too little for the lever arm");

@@ -72,12 +72,16 @@ class LeverArmProblem {
   LeverArmSolution solve(const LeverArmState& start) const;
 
   std::size_t rows() const { return rows_; }
+  /// RMS per axis of S_2 p_WM over the rows: the marker's own smoothed acceleration [m/s^2],
+  /// the signal the residuals are to be compared with.
+  double motionRms() const { return motion_rms_; }
 
  private:
   std::vector<Eigen::Matrix3d> A_, B_;
   std::vector<Eigen::Vector3d> c_;
   std::vector<char> ok_;
   std::size_t rows_ = 0;
+  double motion_rms_ = 0.0;
   LeverArmOptions options_;
 };
 

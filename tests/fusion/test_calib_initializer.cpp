@@ -131,6 +131,14 @@ TEST(CalibInitializer, AccelerometerNeitherGNorMetresPerSecondSquared) {
   EXPECT_TRUE(has(m, "neither about 9.81 (m/s^2) nor about 1 (g)")) << m;
 }
 
+TEST(CalibInitializer, PositionsInMillimetres) {
+  Recording r = makeRecording(realisticSpec());
+  for (Eigen::Vector3d& p : r.poses.position) p *= 1000.0;
+  const std::string m = inputErrorMessage([&] { initializeCalibration(r.poses, r.imu, InitializerOptions{}); });
+  EXPECT_TRUE(has(m, "poses.tum and imu.csv: the accelerometer does not match the poses' acceleration")) << m;
+  EXPECT_TRUE(has(m, "are the positions in metres (not mm or cm)")) << m;
+}
+
 TEST(CalibInitializer, GyroOfTheWrongScale) {
   Recording r = makeRecording(realisticSpec());
   for (Eigen::Vector3d& w : r.imu.gyro) w *= 3.0;
