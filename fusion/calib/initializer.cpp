@@ -19,7 +19,7 @@ namespace {
 constexpr std::size_t kMinSamples = 10;
 /// The poses-vs-accelerometer consistency check (step 3) needs this much smoothed motion [m/s^2]
 /// and refuses a residual RMS beyond this fraction of it (MoCap2GT real: 0.054 of 1.40, simulated:
-/// 0.054 of 1.52; positions in mm: ~1 of it).
+/// 0.054 of 1.52; positions in mm are refused: test PositionsInMillimetres).
 constexpr double kMinMotionRms = 0.5;
 constexpr double kMaxResidualToMotion = 0.5;
 constexpr double kRadToDeg = 57.29577951308232;
