@@ -25,21 +25,10 @@
 
 namespace fusion::calib {
 
-/// Per parameter: was it estimated AND did the recording excite it enough (initializer.h)?
-/// false for a given (not estimated) parameter and for one kept at its prior.
-struct Observability {
-  bool time_offset = false;
-  bool extrinsic_rotation = false;
-  bool lever_arm = false;
-  bool gravity = false;
-  bool gyro_bias = false;
-  bool accel_bias = false;
-  friend bool operator==(const Observability&, const Observability&) = default;
-};
-
-/// A set of the calibration's parameters: which to estimate (InitializerOptions) or which were
-/// to be estimated (Calibration::estimated: for those, `observable` says whether the data
-/// determined them or the prior was kept; the others are given values).
+/// A set of the calibration's parameters: which to estimate (InitializerOptions::estimate), which
+/// were to be estimated (Calibration::estimated; the others are given values), and which of those
+/// the recording excited enough to be determined (Calibration::observable; false: the prior was
+/// kept, and for a given parameter).
 struct ParameterSet {
   bool time_offset = false;
   bool extrinsic_rotation = false;
@@ -82,7 +71,7 @@ struct Calibration {
   Eigen::Vector3d gravity_world = Eigen::Vector3d(0.0, 0.0, -9.81);  ///< g_W [m/s^2]
   Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();               ///< [rad/s]
   Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();              ///< [m/s^2]
-  Observability observable;
+  ParameterSet observable;
   ParameterSet estimated;
   CalibrationStdDev std_dev;
   ImuNoiseDensities imu_noise;

@@ -26,21 +26,12 @@ constexpr int kFormatVersion = 1;
 /// T_cam_imu's rotation block: ||R^T R - I||_F accepted up to this (Kalibr prints >= 8 digits).
 constexpr double kOrthonormalTolerance = 1e-6;
 
-/// A boolean key of a flag map (observable, estimated) and its field.
-template <typename T>
-struct FlagKey {
+/// A key of the parameter-set maps (observable, estimated) and its field.
+struct ParameterKey {
   const char* name;
-  bool T::*field;
+  bool calib::ParameterSet::*field;
 };
-constexpr FlagKey<calib::Observability> kObservableKeys[] = {
-    {"time_offset", &calib::Observability::time_offset},
-    {"extrinsic_rotation", &calib::Observability::extrinsic_rotation},
-    {"lever_arm", &calib::Observability::lever_arm},
-    {"gravity", &calib::Observability::gravity},
-    {"gyro_bias", &calib::Observability::gyro_bias},
-    {"accel_bias", &calib::Observability::accel_bias},
-};
-constexpr FlagKey<calib::ParameterSet> kEstimatedKeys[] = {
+constexpr ParameterKey kParameterKeys[] = {
     {"time_offset", &calib::ParameterSet::time_offset}, {"extrinsic_rotation", &calib::ParameterSet::extrinsic_rotation},
     {"lever_arm", &calib::ParameterSet::lever_arm},     {"gravity", &calib::ParameterSet::gravity},
     {"gyro_bias", &calib::ParameterSet::gyro_bias},     {"accel_bias", &calib::ParameterSet::accel_bias},
@@ -164,11 +155,10 @@ class Reader {
   const std::string& path_;
 };
 
-/// A flag map: only known keys, each a boolean.
-template <typename T, std::size_t N>
-void readFlags(const Reader& r, const Node& n, const std::string& what, const FlagKey<T> (&keys)[N], T* out) {
-  r.checkMap(n, what, keyNames(keys));
-  for (const FlagKey<T>& k : keys)
+/// A parameter-set map: only known keys, each a boolean.
+void readParameterSet(const Reader& r, const Node& n, const std::string& what, calib::ParameterSet* out) {
+  r.checkMap(n, what, keyNames(kParameterKeys));
+  for (const ParameterKey& k : kParameterKeys)
     if (const Node b = n[k.name]) out->*k.field = r.boolean(b, what + "." + k.name);
 }
 
@@ -227,8 +217,8 @@ void readDqpose(const Reader& r, const Node& root, CalibrationFile* f) {
     c.accel_bias = r.vector3(n, "accel_bias_m_s2");
     given.accel_bias = true;
   }
-  if (const Node n = root["observable"]) readFlags(r, n, "observable", kObservableKeys, &c.observable);
-  if (const Node n = root["estimated"]) readFlags(r, n, "estimated", kEstimatedKeys, &c.estimated);
+  if (const Node n = root["observable"]) readParameterSet(r, n, "observable", &c.observable);
+  if (const Node n = root["estimated"]) readParameterSet(r, n, "estimated", &c.estimated);
   if (const Node n = root["std_dev"]) {
     r.checkMap(n, "std_dev",
                {"time_offset_s", "marker_T_imu", "gravity_world_m_s2", "gravity_direction_rad", "gyro_bias_rad_s",
@@ -353,12 +343,11 @@ std::string number(double v) {
   appendNumber(s, v);
   return s;
 }
-/// {key: true, key: false, ...} in the table's order.
-template <typename T, std::size_t N>
-std::string flagsText(const FlagKey<T> (&keys)[N], const T& v) {
+/// {time_offset: true, extrinsic_rotation: false, ...} in the table's order.
+std::string parameterSetText(const calib::ParameterSet& v) {
   std::string s = "{";
-  for (std::size_t i = 0; i < N; ++i)
-    s += std::string(i > 0 ? ", " : "") + keys[i].name + ": " + (v.*keys[i].field ? "true" : "false");
+  for (const ParameterKey& k : kParameterKeys)
+    s += std::string(s.size() > 1 ? ", " : "") + k.name + ": " + (v.*k.field ? "true" : "false");
   return s + "}";
 }
 
@@ -481,8 +470,8 @@ std::string formatCalibrationYaml(const calib::Calibration& c) {
   y += "gravity_world_m_s2: " + list(c.gravity_world) + "\n";
   y += "gyro_bias_rad_s: " + list(c.gyro_bias) + "\n";
   y += "accel_bias_m_s2: " + list(c.accel_bias) + "\n";
-  y += "observable: " + flagsText(kObservableKeys, c.observable) + "\n";
-  y += "estimated: " + flagsText(kEstimatedKeys, c.estimated) + "\n";
+  y += "observable: " + parameterSetText(c.observable) + "\n";
+  y += "estimated: " + parameterSetText(c.estimated) + "\n";
   std::string block;
   if (sd.time_offset_s) block += "  time_offset_s: " + number(*sd.time_offset_s) + "\n";
   if (sd.translation_m || sd.rotation_rad) {
