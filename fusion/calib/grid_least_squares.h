@@ -19,7 +19,37 @@
 #include <cstddef>
 #include <vector>
 
+#include "fusion/noise_estimation.h"
+
 namespace fusion::calib {
+
+/// The kernel-smoothed sub-problems (rotation_alignment.h, lever_arm_gravity.h) put a row every
+/// kGridStepSigmas kernel sigmas and use a Newey-West bandwidth of kNeweyWestBandwidth rows =
+/// 10 sigmas (kernel-smoothed white noise decorrelates within ~4 sigma; the rest leaves room for
+/// slowly varying model error).
+inline constexpr double kGridStepSigmas = 0.5;
+inline constexpr int kNeweyWestBandwidth = 20;
+
+/// One robust pass over grid rows j < n with present(j): those with a residual component beyond
+/// sigmas x the robust scale (1.4826 MAD) of all present rows' components get (*keep)[j] = 0.
+/// Returns how many. residual(j) -> Eigen::Vector3d.
+template <typename Present, typename Residual>
+std::size_t dropOutlierRows(std::size_t n, double sigmas, Present present, Residual residual, std::vector<char>* keep) {
+  std::vector<double> components;
+  for (std::size_t j = 0; j < n; ++j) {
+    if (!present(j)) continue;
+    const Eigen::Vector3d r = residual(j);
+    components.insert(components.end(), {r.x(), r.y(), r.z()});
+  }
+  const double limit = sigmas * robustScale(components);
+  std::size_t dropped = 0;
+  for (std::size_t j = 0; j < n; ++j) {
+    if (!present(j) || residual(j).cwiseAbs().maxCoeff() <= limit) continue;
+    (*keep)[j] = 0;
+    ++dropped;
+  }
+  return dropped;
+}
 
 class GridNormalEquations {
  public:

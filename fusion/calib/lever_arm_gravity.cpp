@@ -12,13 +12,11 @@
 #include "fusion/calib/kernel_smoother.h"
 #include "fusion/calib/rate_samples.h"
 #include "fusion/gravity.h"
-#include "fusion/noise_estimation.h"
 
 namespace fusion::calib {
 namespace {
 
 constexpr std::size_t kMinRows = 10;
-constexpr double kBandwidthSigmas = 10.0;  ///< Newey-West bandwidth (see rotation_alignment.cpp)
 constexpr int kGravityIterations = 4;
 
 /// world_R_marker at pose-clock time u (SLERP between the neighbouring poses, clamped at the ends).
@@ -56,7 +54,7 @@ LeverArmProblem::LeverArmProblem(const PoseLog& poses, const ImuLog& imu, double
     W[k] = R[k] * dq::hat(Eigen::Vector3d(R_MI * (imu.gyro[k] - gyro_bias)));
     fW[k] = R[k] * (R_MI * imu.accel[k]);
   }
-  const double h = 0.5 * o.sigma_s;
+  const double h = kGridStepSigmas * o.sigma_s;
   const double start = std::max(ps.firstCovered(), is.firstCovered());
   const double end = std::min(ps.lastCovered(), is.lastCovered());
   const std::size_t n = end > start ? static_cast<std::size_t>(std::floor((end - start) / h)) + 1 : 0;
@@ -89,6 +87,9 @@ LeverArmSolution LeverArmProblem::solve(const LeverArmState& start) const {
   sol.state = start;
   LeverArmState& s = sol.state;
   std::vector<char> use = ok_;
+  auto residual = [&](std::size_t j, const Eigen::Vector3d& g) -> Eigen::Vector3d {
+    return A_[j] * s.lever_arm + B_[j] * s.accel_bias - g - c_[j];
+  };
 
   // 1. Linear solve with g_W free (9 unknowns); exact in one step.
   {
@@ -100,7 +101,7 @@ LeverArmSolution LeverArmProblem::solve(const LeverArmState& start) const {
     for (std::size_t j = 0; j < n; ++j) {
       if (!use[j]) continue;
       J << A_[j], B_[j], -Eigen::Matrix3d::Identity();
-      ne.add(j, A_[j] * s.lever_arm + B_[j] * s.accel_bias - s.gravity - c_[j], J);
+      ne.add(j, residual(j, s.gravity), J);
     }
     const Eigen::VectorXd dx = ne.step(free);
     s.lever_arm += dx.head<3>();
@@ -112,24 +113,9 @@ LeverArmSolution LeverArmProblem::solve(const LeverArmState& start) const {
     }
   }
   // 2. One robust pass: drop rows beyond outlier_sigmas robust sigmas.
-  {
-    std::vector<double> comps;
-    comps.reserve(3 * rows_);
-    for (std::size_t j = 0; j < n; ++j) {
-      if (!use[j]) continue;
-      const Eigen::Vector3d r = A_[j] * s.lever_arm + B_[j] * s.accel_bias - s.gravity - c_[j];
-      comps.insert(comps.end(), {r.x(), r.y(), r.z()});
-    }
-    const double limit = options_.outlier_sigmas * robustScale(comps);
-    for (std::size_t j = 0; j < n; ++j) {
-      if (!use[j]) continue;
-      const Eigen::Vector3d r = A_[j] * s.lever_arm + B_[j] * s.accel_bias - s.gravity - c_[j];
-      if (r.cwiseAbs().maxCoeff() > limit) {
-        use[j] = 0;
-        ++sol.rows_dropped;
-      }
-    }
-  }
+  sol.rows_dropped = dropOutlierRows(
+      n, options_.outlier_sigmas, [&](std::size_t j) { return use[j] != 0; },
+      [&](std::size_t j) { return residual(j, s.gravity); }, &use);
   // 3. Gauss-Newton with |g_W| = G (2-DoF direction d), on the kept rows.
   GravityModel gm = GravityModel::fromDirection(s.gravity, s.gravity_free ? G : s.gravity.norm());
   double d[2] = {0.0, 0.0};
@@ -143,7 +129,7 @@ LeverArmSolution LeverArmProblem::solve(const LeverArmState& start) const {
     for (std::size_t j = 0; j < n; ++j) {
       if (!use[j]) continue;
       J << A_[j], B_[j], -*Jg;
-      ne.add(j, A_[j] * s.lever_arm + B_[j] * s.accel_bias - g - c_[j], J);
+      ne.add(j, residual(j, g), J);
     }
     return ne;
   };
@@ -161,8 +147,7 @@ LeverArmSolution LeverArmProblem::solve(const LeverArmState& start) const {
   const GridNormalEquations ne = assemble(&Jg);
   sol.rows = ne.rows();
   sol.residual_rms = ne.rms();
-  const int bandwidth = static_cast<int>(std::ceil(kBandwidthSigmas * options_.sigma_s / (0.5 * options_.sigma_s)));
-  sol.covariance = ne.covariance(free, bandwidth);
+  sol.covariance = ne.covariance(free, kNeweyWestBandwidth);
   if (s.gravity_free) {
     const Eigen::Matrix2d cdd = sol.covariance.bottomRightCorner<2, 2>();
     if (!cdd.allFinite() || !std::isfinite(cdd.trace())) {

@@ -9,7 +9,6 @@
 #include "fusion/calib/grid_least_squares.h"
 #include "fusion/calib/kernel_smoother.h"
 #include "fusion/eval.h"
-#include "fusion/noise_estimation.h"
 
 namespace fusion::calib {
 namespace {
@@ -18,8 +17,6 @@ constexpr double kOffsetTolerance = 1e-8;    ///< [s]
 constexpr double kRotationTolerance = 1e-9;  ///< [rad]
 constexpr std::size_t kMinRows = 10;
 constexpr double kRepairOffset = 1e-5;       ///< [s] re-pair the gyro when the offset moved further
-/// Newey-West bandwidth in kernel sigmas: smoothed white noise decorrelates within ~4 sigma.
-constexpr double kBandwidthSigmas = 10.0;
 
 }  // namespace
 
@@ -28,7 +25,7 @@ RotationAlignment alignRotationRates(const RateSamples& pose, const RateSamples&
                                      const RotationAlignmentOptions& o) {
   const KernelSmoother ps(pose.t_s, o.sigma_s, o.gap_factor * medianStep(pose.t_s));
   const KernelSmoother gs(gyro.t_s, o.sigma_s, o.gap_factor * medianStep(gyro.t_s));
-  const double h = 0.5 * o.sigma_s;
+  const double h = kGridStepSigmas * o.sigma_s;
   const double start = ps.firstCovered();
   const std::size_t n =
       ps.lastCovered() > start ? static_cast<std::size_t>(std::floor((ps.lastCovered() - start) / h)) + 1 : 0;
@@ -153,27 +150,15 @@ RotationAlignment alignRotationRates(const RateSamples& pose, const RateSamples&
   {
     const Eigen::Matrix3d R = res.marker_R_imu.toRotationMatrix();
     Eigen::Vector3d v;
-    std::vector<double> comps;
-    for (std::size_t j = 0; j < n; ++j) {
-      if (!ok[j]) continue;
-      const Eigen::Vector3d r = residual(j, R, &v);
-      comps.insert(comps.end(), {r.x(), r.y(), r.z()});
-    }
-    const double limit = o.outlier_sigmas * robustScale(comps);
-    for (std::size_t j = 0; j < n; ++j) {
-      if (!ok[j]) continue;
-      if (residual(j, R, &v).cwiseAbs().maxCoeff() > limit) {
-        inlier[j] = 0;
-        ++res.rows_dropped;
-      }
-    }
+    res.rows_dropped = dropOutlierRows(
+        n, o.outlier_sigmas, [&](std::size_t j) { return ok[j] != 0; },
+        [&](std::size_t j) { return residual(j, R, &v); }, &inlier);
   }
   if (res.rows_dropped > 0) iterate();
   const GridNormalEquations ne = assemble();
   res.rows = ne.rows();
   res.residual_rms = ne.rms();
-  const int bandwidth = static_cast<int>(std::ceil(kBandwidthSigmas * o.sigma_s / h));
-  res.covariance = ne.covariance(free, bandwidth);
+  res.covariance = ne.covariance(free, kNeweyWestBandwidth);
   return res;
 }
 

@@ -5,6 +5,7 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -142,6 +143,24 @@ TEST(CalibGridLeastSquares, CorrelatedResidualsWidenTheCovarianceToTheTrueSpread
   const double true_var = sum_sq_err / trials, nw = sum_nw / trials, plain = sum_plain / trials;
   EXPECT_GT(true_var / plain, 5.0);          // the plain formula is badly optimistic
   EXPECT_NEAR(nw / true_var, 1.0, 0.3);      // Newey-West is not
+}
+
+TEST(CalibGridLeastSquares, OutlierRowsAreDroppedAndOnlyThey) {
+  std::mt19937 rng(6);
+  std::normal_distribution<double> n01;
+  std::vector<Eigen::Vector3d> r(500);
+  for (auto& v : r) v = 0.1 * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+  r[17].y() = 2.0;   // 20 sigma
+  r[300].z() = -1.0;
+  r[301].x() = 5.0;  // not present: must stay untouched
+  std::vector<char> keep(r.size(), 1);
+  const std::size_t dropped = fusion::calib::dropOutlierRows(
+      r.size(), 5.0, [](std::size_t j) { return j != 301; }, [&](std::size_t j) { return r[j]; }, &keep);
+  EXPECT_EQ(dropped, 2u);
+  EXPECT_EQ(keep[17], 0);
+  EXPECT_EQ(keep[300], 0);
+  EXPECT_EQ(keep[301], 1);
+  EXPECT_EQ(std::count(keep.begin(), keep.end(), 0), 2);
 }
 
 }  // namespace
