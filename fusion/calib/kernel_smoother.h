@@ -13,8 +13,7 @@
 // Discrete form, samples t_k (strictly increasing) with trapezoid weights
 // dt_k = (t_{k+1} - t_{k-1}) / 2 (half steps at the ends), the kernel truncated at |u| <= 8 s
 // (K(8 s) / K(0) = 1.3e-14: the cut is below rounding; at 6 s the jump of K'' at the cut left
-// relative errors of ~1e-6 in S_2 of a quadratic, at 5 s a velocity-proportional error of ~1e-3
-// of the velocity per second in S_2 p at s = 40 ms):
+// relative errors of ~1e-6 in S_2 of a quadratic, measured by the tests):
 //   d = 0:  S_0 f (tau) = sum_k w_k f_k / sum_k w_k,        w_k = K(tau - t_k) dt_k   (exact for constants)
 //   d >= 1: S_d f (tau) = sum_k w_k (f_k - f_ref),          w_k = K^(d)(tau - t_k) dt_k
 // with f_ref = the sample nearest tau: the truncated derivative kernels do not sum to exactly 0,
