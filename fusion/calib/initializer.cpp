@@ -2,11 +2,13 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <limits>
+#include <optional>
 
 #include "fusion/calib/kernel_smoother.h"
 #include "fusion/calib/pose_outliers.h"
@@ -97,18 +99,25 @@ InitializerResult initializeCalibration(const PoseLog& poses_in, const ImuLog& i
                                          "about 1 (g): is this column the accelerometer, in m/s^2?",
                                          res.accel_median_norm, o.gravity_magnitude));
   }
-  ImuLog imu = res.accel_scale == 1.0 ? imu_in : scaledImu(imu_in, 1.0, res.accel_scale);
-  PoseOutlierRemoval cleaned = removeGrossPoseOutliers(poses_in);
-  res.pose_outliers_removed = cleaned.removed;
-  const PoseLog& poses = cleaned.kept;
-  if (cleaned.removed > 0)
-    cal.notes.push_back(std::to_string(cleaned.removed) + " gross pose outliers of " + std::to_string(poses_in.size()) +
+  // The logs as used: the inputs themselves unless a unit is converted or outliers are left out.
+  std::optional<ImuLog> imu_converted;
+  if (res.accel_scale != 1.0) imu_converted = scaledImu(imu_in, 1.0, res.accel_scale);
+  const ImuLog* imu = imu_converted ? &*imu_converted : &imu_in;
+  const std::vector<char> outliers = grossPoseOutliers(poses_in);
+  res.pose_outliers_removed = static_cast<std::size_t>(std::count(outliers.begin(), outliers.end(), 1));
+  std::optional<PoseLog> poses_kept;
+  if (res.pose_outliers_removed > 0) {
+    poses_kept = withoutRows(poses_in, outliers);
+    cal.notes.push_back(std::to_string(res.pose_outliers_removed) + " gross pose outliers of " +
+                        std::to_string(poses_in.size()) +
                         " left out (each more than 10x the noise from every prediction by its neighbours)");
+  }
+  const PoseLog& poses = poses_kept ? *poses_kept : poses_in;
 
   // 1. Coarse time offset. Local offsets are IMU-local minus pose-local seconds.
-  const std::int64_t base_ns = imu.t_ns.front() - poses.t_ns.front();
+  const std::int64_t base_ns = imu->t_ns.front() - poses.t_ns.front();
   const RateSamples pose_rates = poseBodyRates(poses);
-  RateSamples gyro_rates = gyroRates(imu);
+  RateSamples gyro_rates = gyroRates(*imu);
   double offset_s = static_cast<double>(o.prior.time_offset_ns - base_ns) * 1e-9;
   const double min_sigma = kMinSigmaSteps * std::max(medianStep(pose_rates.t_s), medianStep(gyro_rates.t_s));
   OffsetSearchOptions so = o.search;
@@ -156,8 +165,9 @@ InitializerResult initializeCalibration(const PoseLog& poses_in, const ImuLog& i
       if (!o.convert_units) throw InputError(imu_in.path + ": " + what + "; multiply it by pi/180");
       res.gyro_scale = 1.0 / kDegPerRad;
       cal.notes.push_back(what + "; converted (x pi/180)");
-      imu = scaledImu(imu, res.gyro_scale, 1.0);
-      gyro_rates = gyroRates(imu);
+      imu_converted = scaledImu(*imu, res.gyro_scale, 1.0);
+      imu = &*imu_converted;
+      gyro_rates = gyroRates(*imu);
       res.rotation = alignRotationRates(pose_rates, gyro_rates, offset_s, o.prior.marker_R_imu,
                                         o.prior.gyro_bias * res.gyro_scale, ro);
       break;
@@ -222,7 +232,7 @@ InitializerResult initializeCalibration(const PoseLog& poses_in, const ImuLog& i
     lo.sigma_s = res.accel_sigma_s;
     lo.gap_factor = o.search.gap_factor;
     lo.gravity_magnitude = o.gravity_magnitude;
-    const LeverArmProblem problem(poses, imu, offset_used_s, cal.marker_R_imu, cal.gyro_bias, lo);
+    const LeverArmProblem problem(poses, *imu, offset_used_s, cal.marker_R_imu, cal.gyro_bias, lo);
     LeverArmState state;
     state.lever_arm = o.prior.marker_p_imu;
     state.accel_bias = o.prior.accel_bias;

@@ -11,7 +11,7 @@ constexpr double kGateNorm = 10.0;  ///< as the fitter's first round (fit_common
 
 }  // namespace
 
-PoseOutlierRemoval removeGrossPoseOutliers(const PoseLog& poses) {
+std::vector<char> grossPoseOutliers(const PoseLog& poses) {
   detail::PreparedStream s;
   s.path = poses.path;
   s.t = secondsSinceFirst(poses.t_ns);
@@ -22,19 +22,22 @@ PoseOutlierRemoval removeGrossPoseOutliers(const PoseLog& poses) {
   s.median_period = medianStep(s.t);
   const std::vector<double> gr = detail::firstRoundGates(s, true, detail::initialRotationNoise(s), kGateNorm);
   const std::vector<double> gp = detail::firstRoundGates(s, false, detail::initialTranslationNoise(s), kGateNorm);
-  PoseOutlierRemoval out;
-  out.kept.path = poses.path;
-  for (std::size_t k = 0; k < poses.size(); ++k) {
-    if (gr[k] == 0.0 || gp[k] == 0.0) {
-      ++out.removed;
-      continue;
-    }
-    out.kept.t_ns.push_back(poses.t_ns[k]);
-    out.kept.rotation.push_back(poses.rotation[k]);
-    out.kept.position.push_back(poses.position[k]);
-    out.kept.line.push_back(k < poses.line.size() ? poses.line[k] : 0);
-  }
+  std::vector<char> out(poses.size(), 0);
+  for (std::size_t k = 0; k < poses.size(); ++k) out[k] = gr[k] == 0.0 || gp[k] == 0.0 ? 1 : 0;
   return out;
+}
+
+PoseLog withoutRows(const PoseLog& poses, const std::vector<char>& out) {
+  PoseLog kept;
+  kept.path = poses.path;
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    if (out[k]) continue;
+    kept.t_ns.push_back(poses.t_ns[k]);
+    kept.rotation.push_back(poses.rotation[k]);
+    kept.position.push_back(poses.position[k]);
+    kept.line.push_back(k < poses.line.size() ? poses.line[k] : 0);
+  }
+  return kept;
 }
 
 }  // namespace fusion::calib

@@ -5,18 +5,16 @@
 // the stream's noise (estimated from its differences) AND 10x its neighbours' own misses.
 #pragma once
 
-#include <cstddef>
+#include <vector>
 
 #include "fusion/pose_log.h"
 
 namespace fusion::calib {
 
-struct PoseOutlierRemoval {
-  PoseLog kept;             ///< the log without the gross outliers (same path)
-  std::size_t removed = 0;
-};
+/// The rows of a pose log that are gross outliers (rotation or position): 1 out, 0 kept.
+std::vector<char> grossPoseOutliers(const PoseLog& poses);
 
-/// Removes the gross outliers (rotation or position) of a pose log.
-PoseOutlierRemoval removeGrossPoseOutliers(const PoseLog& poses);
+/// The log without the rows marked 1 (same path).
+PoseLog withoutRows(const PoseLog& poses, const std::vector<char>& out);
 
 }  // namespace fusion::calib

@@ -54,12 +54,14 @@ void centre(GridSignal* g, double* stddev) {
   *stddev = n > 1.0 ? std::sqrt(ss / n) : 0.0;
 }
 
-/// c(L) = sum_j a_j b_{j+L} for L in [-(na - 1), nb - 1], stored at index L + na - 1.
+/// c(L) = sum_j a_j b_{j+L} for L in [-(na - 1), nb - 1], stored at index L + na - 1. Real
+/// signals: half spectra (N / 2 + 1 bins).
 class CrossCorrelator {
  public:
   CrossCorrelator(std::size_t na, std::size_t nb) : na_(na), nb_(nb) {
-    n_ = 1;
+    n_ = 2;
     while (n_ < na + nb) n_ *= 2;
+    fft_.SetFlag(Eigen::FFT<double>::HalfSpectrum);
   }
   std::vector<std::complex<double>> spectrum(const std::vector<double>& x) {
     std::vector<double> padded(n_, 0.0);
@@ -69,10 +71,10 @@ class CrossCorrelator {
     return s;
   }
   std::vector<double> correlate(const std::vector<std::complex<double>>& A, const std::vector<std::complex<double>>& B) {
-    std::vector<std::complex<double>> p(n_);
-    for (std::size_t k = 0; k < n_; ++k) p[k] = std::conj(A[k]) * B[k];
+    std::vector<std::complex<double>> p(A.size());
+    for (std::size_t k = 0; k < A.size(); ++k) p[k] = std::conj(A[k]) * B[k];
     std::vector<double> c;
-    fft_.inv(c, p);
+    fft_.inv(c, p, static_cast<Eigen::Index>(n_));
     std::vector<double> out(na_ + nb_ - 1);
     for (std::size_t i = 0; i < out.size(); ++i) {
       const long lag = static_cast<long>(i) - static_cast<long>(na_ - 1);

@@ -7,11 +7,13 @@
 //     baseline in the same run: `fuse` of the same recording with the authors' calibration
 //     (fitTrajectory, default options), the fit the initializer is meant to start.
 // (b) Scaling: synthetic recordings (fit_synthetic.h motion, 100 Hz poses, 200 Hz IMU, an IMU clock
-//     1e6 s away) of 36 s, 6 min and 1 h, each in a forked child process: wall (steady clock),
-//     CPU (getrusage of the child), peak RSS (wait4) minus the peak of a child that only forks.
+//     1e6 s away) of 36 s, 6 min and 1 h, made in this process, the initializer in a forked child:
+//     wall (steady clock), CPU (wait4 of the child), peak memory above the inherited data (the
+//     child's VmHWM after a reset, minus its VmRSS at the start).
 // Timings on a shared machine are noisy: compare the ratios of one run; write `uptime` next to them.
 //
 // Options: --sizes a,b,c (seconds of synthetic data), --repeat N (runs of (a), best taken).
+#include <malloc.h>
 #include <sys/resource.h>
 #include <sys/time.h>
 #include <sys/wait.h>
@@ -75,29 +77,50 @@ struct ChildResult {
   bool ok = false;
 };
 
-/// Runs f in a forked child; its wall time comes back through a pipe, CPU and peak RSS from wait4.
+/// A line "Key:   N kB" of /proc/self/status, in MB (0 if absent).
+double statusMb(const char* key) {
+  std::FILE* f = std::fopen("/proc/self/status", "r");
+  if (f == nullptr) return 0.0;
+  char line[256];
+  double kb = 0.0;
+  const std::size_t n = std::strlen(key);
+  while (std::fgets(line, sizeof line, f) != nullptr)
+    if (std::strncmp(line, key, n) == 0) kb = std::atof(line + n);
+  std::fclose(f);
+  return kb / 1024.0;
+}
+
+/// Runs f in a forked child: its wall time and its own peak memory come back through a pipe, the
+/// CPU from wait4. Peak: the child returns the inherited heap's free pages (malloc_trim), resets
+/// its high-water mark (/proc/self/clear_refs 5) and reports VmHWM after f minus VmRSS before.
 ChildResult inChild(const std::function<double()>& f) {
   int fd[2];
   if (pipe(fd) != 0) return {};
   const pid_t pid = fork();
   if (pid == 0) {
     close(fd[0]);
-    const double wall = f();
-    if (write(fd[1], &wall, sizeof wall) != sizeof wall) _exit(2);
+    malloc_trim(0);
+    if (std::FILE* c = std::fopen("/proc/self/clear_refs", "w")) {
+      std::fputs("5", c);
+      std::fclose(c);
+    }
+    const double before = statusMb("VmRSS:");
+    const double out[2] = {f(), statusMb("VmHWM:") - before};
+    if (write(fd[1], out, sizeof out) != sizeof out) _exit(2);
     _exit(0);
   }
   close(fd[1]);
   ChildResult r;
-  double wall = 0;
-  r.ok = read(fd[0], &wall, sizeof wall) == sizeof wall;
+  double in[2] = {0.0, 0.0};
+  r.ok = read(fd[0], in, sizeof in) == sizeof in;
   close(fd[0]);
   int status = 0;
   rusage u{};
   wait4(pid, &status, 0, &u);
   r.ok = r.ok && WIFEXITED(status) && WEXITSTATUS(status) == 0;
-  r.wall = wall;
+  r.wall = in[0];
   r.cpu = cpuSeconds(u);
-  r.peak_mb = static_cast<double>(u.ru_maxrss) / 1024.0;
+  r.peak_mb = in[1];
   return r;
 }
 
@@ -168,7 +191,6 @@ void realRecording(int repeat) {
 }
 
 void scaling(const std::vector<double>& sizes) {
-  const ChildResult empty = inChild([] { return 0.0; });
   std::printf("\n### (b) synthetic recordings: 100 Hz poses, 200 Hz IMU, forked children\n\n");
   std::printf("| data [s] | poses | IMU samples | wall [s] | CPU [s] | CPU ms per s of data | peak [MB] | MB per min of data |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
@@ -181,28 +203,21 @@ void scaling(const std::vector<double>& sizes) {
     spec.gyro_sigma = 0.005;
     spec.accel_sigma = 0.05;
     spec.offset_ns = -fittest::kOrigin + 1'000'000'000'000'000;
+    // The recording is made here and inherited by the child, which measures its own peak above it.
+    const calibtest::Recording rec = calibtest::makeRecording(spec);
     const ChildResult r = inChild([&] {
-      const calibtest::Recording rec = calibtest::makeRecording(spec);
       const auto w0 = std::chrono::steady_clock::now();
       const fusion::calib::InitializerResult res = fusion::calib::initializeCalibration(rec.poses, rec.imu, {});
       const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
       if (!res.calibration.observable.lever_arm) _exit(3);
       return wall;
     });
-    // The child's CPU includes making the synthetic data: measure that alone too.
-    const ChildResult gen = inChild([&] {
-      const calibtest::Recording rec = calibtest::makeRecording(spec);
-      return static_cast<double>(rec.poses.size());
-    });
-    const double cpu = r.cpu - gen.cpu;
-    const double mb = r.peak_mb - gen.peak_mb;
-    const auto n_poses = static_cast<std::size_t>(seconds * 100) + 1;
-    const auto n_imu = static_cast<std::size_t>(seconds * 200) + 1;
-    std::printf("| %.0f | %zu | %zu | %.3f | %.3f | %.2f | %.0f (+%.0f data) | %.1f |%s\n", seconds, n_poses, n_imu,
-                r.wall, cpu, 1e3 * cpu / seconds, mb, gen.peak_mb - empty.peak_mb, 60.0 * mb / seconds,
-                r.ok ? "" : " FAILED");
+    const double mb = r.peak_mb;
+    std::printf("| %.0f | %zu | %zu | %.3f | %.3f | %.2f | %.0f | %.1f |%s\n", seconds, rec.poses.size(), rec.imu.size(),
+                r.wall, r.cpu, 1e3 * r.cpu / seconds, mb, 60.0 * mb / seconds, r.ok ? "" : " FAILED");
   }
-  std::printf("\n(CPU and peak exclude making the synthetic data: a second child makes it alone and is subtracted.)\n");
+  std::printf("\n(CPU of the child, which only runs the initializer; peak: its high-water mark above its resident "
+              "memory at the start, see inChild.)\n");
 }
 
 }  // namespace

@@ -97,9 +97,9 @@ TEST(CalibPoseOutliers, GrossOutliersGoAndNothingElse) {
   spec.pos_sigma = 1e-3;
   calibtest::Recording r = calibtest::makeRecording(spec);
   for (std::size_t k = 0; k < r.poses.size(); k += 2) r.poses.rotation[k].coeffs() *= -1.0;  // antipodal rows
-  const PoseOutlierRemoval clean = removeGrossPoseOutliers(r.poses);
-  EXPECT_EQ(clean.removed, 0u);
-  EXPECT_EQ(clean.kept.t_ns, r.poses.t_ns);
+  const std::vector<char> none = grossPoseOutliers(r.poses);
+  EXPECT_EQ(std::count(none.begin(), none.end(), 1), 0);
+  EXPECT_EQ(withoutRows(r.poses, none).t_ns, r.poses.t_ns);
   std::mt19937 rng(2);
   std::uniform_int_distribution<std::size_t> pick(3, r.poses.size() - 4);
   std::vector<std::int64_t> bad;
@@ -114,11 +114,12 @@ TEST(CalibPoseOutliers, GrossOutliersGoAndNothingElse) {
   }
   std::sort(bad.begin(), bad.end());
   bad.erase(std::unique(bad.begin(), bad.end()), bad.end());
-  const PoseOutlierRemoval out = removeGrossPoseOutliers(r.poses);
-  EXPECT_EQ(out.removed, bad.size());
-  for (std::int64_t t : bad) EXPECT_EQ(std::count(out.kept.t_ns.begin(), out.kept.t_ns.end(), t), 0) << t;
-  EXPECT_EQ(out.kept.size() + out.removed, r.poses.size());
-  EXPECT_EQ(out.kept.path, r.poses.path);
+  const std::vector<char> out = grossPoseOutliers(r.poses);
+  EXPECT_EQ(static_cast<std::size_t>(std::count(out.begin(), out.end(), 1)), bad.size());
+  const fusion::PoseLog kept = withoutRows(r.poses, out);
+  for (std::int64_t t : bad) EXPECT_EQ(std::count(kept.t_ns.begin(), kept.t_ns.end(), t), 0) << t;
+  EXPECT_EQ(kept.size() + bad.size(), r.poses.size());
+  EXPECT_EQ(kept.path, r.poses.path);
 }
 
 }  // namespace
