@@ -9,6 +9,7 @@ target_link_libraries(dqpose_fusion PUBLIC dqpose::dq dqpose::io Ceres::ceres nl
 # The self-calibration initializer (fusion/calib: time offset, extrinsic, gravity from nothing).
 set(DQPOSE_CALIB_SOURCES
     grid_least_squares.cpp
+    fuse_calibration.cpp
     initializer.cpp
     kernel_smoother.cpp
     lever_arm_gravity.cpp

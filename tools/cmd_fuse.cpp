@@ -3,6 +3,7 @@
 //             [--orientation-noise ROT_RAD ...] [--imu-noise ACC,ACC_RW,GYR,GYR_RW] [--gravity MAG]
 //             [--knot-dt S] [--order K] [--coupling split|dq] [--robust none|huber|cauchy] [--solver banded|ceres]
 //             [--extrinsic px,py,pz,qx,qy,qz,qw] [--time-offset S] [--estimate LIST]
+//             [--calibration FILE.yaml ...] [--calibration-out FILE.yaml]
 //             [--smoothness LAMBDA] [--report FILE.json] [--quiet]
 //
 // Fits one continuous trajectory to all inputs (fusion/fit.h) and writes it sampled at the
@@ -18,7 +19,9 @@
 #include <string>
 #include <vector>
 
+#include "fusion/calib/fuse_calibration.h"
 #include "fusion/fit.h"
+#include "fusion/io/calibration_file.h"
 #include "fusion/io/output_file.h"
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
@@ -31,6 +34,8 @@ namespace {
 struct FuseArgs {
   std::vector<std::string> poses, orientations, pose_noise, orientation_noise;
   std::string imu, at, out, imu_noise, extrinsic, time_offset, report;
+  std::vector<std::string> calibration;
+  std::string calibration_out;
   double rate_hz = 0.0;
   double gravity = 9.81;
   double knot_dt = 0.0;
@@ -111,21 +116,12 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
       throw CLI::ValidationError("--time-offset: '" + args.time_offset + "' is not a number of seconds");
     options.time_offset_ns = ns;
   }
-  options.estimate_biases = options.estimate_gravity = false;
-  {
-    std::stringstream ss(args.estimate);
-    std::string item;
-    while (std::getline(ss, item, ',')) {
-      const std::string it(fusion::text::trim(item));
-      if (it == "biases") options.estimate_biases = true;
-      else if (it == "gravity") options.estimate_gravity = true;
-      else if (it == "imu-intrinsics") options.estimate_intrinsics = true;
-      else if (it == "time-offset" || it == "extrinsic")
-        throw fusion::InputError("--estimate " + it + ": not supported yet; pass its value with --" + it);
-      else if (it != "none" && !it.empty())
-        throw CLI::ValidationError("--estimate: unknown item '" + it +
-                                   "' (biases, gravity, imu-intrinsics, time-offset, extrinsic)");
-    }
+  fusion::calib::FuseCalibrationRequest calibration_request{
+      {}, args.calibration, !args.time_offset.empty(), !args.extrinsic.empty(), !args.calibration_out.empty()};
+  try {
+    calibration_request.estimate = fusion::calib::parseEstimateList(args.estimate);
+  } catch (const fusion::calib::UnknownEstimateItem& e) {
+    throw CLI::ValidationError(e.what());
   }
 
   // Outputs are opened before any work: an unwritable -o or --report fails now, not after the
@@ -137,6 +133,8 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
     if (args.report == "-") throw CLI::ValidationError("--report: give a file name (standard output is for -o -)");
     report.emplace(args.report);
   }
+  std::optional<fusion::OutputFile> calibration_out;
+  if (!args.calibration_out.empty()) calibration_out.emplace(args.calibration_out);
 
   fusion::FitInputs inputs;
   const auto pose_noise = perStream(args.pose_noise, args.poses.size(), "--pose-noise");
@@ -171,17 +169,26 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
   std::vector<std::int64_t> at;
   if (!args.at.empty()) at = fusion::readTimestamps(args.at);
 
+  const fusion::calib::FuseCalibration calibration =
+      fusion::calib::prepareFuseCalibration(inputs, calibration_request, &options);
+  printWarnings(calibration.warnings, args.quiet);
+  if (!args.quiet) std::fputs(calibration.summary.c_str(), stderr);
   const fusion::FitResult result = fusion::fitTrajectory(inputs, options);
   const std::vector<std::int64_t> times =
       args.at.empty() ? fusion::timeGrid(result.span_begin_ns, result.span_end_ns, args.rate_hz) : at;
   const fusion::PoseLog out = fusion::sampleTrajectory(result, times);
   fusion::writeTum(output, out);
   if (report) {
-    report->write(fusion::formatFitReportJson(result));
+    report->write(fusion::calib::reportWithCalibration(fusion::formatFitReportJson(result), calibration));
     report->close();
+  }
+  if (calibration_out) {
+    calibration_out->write(fusion::formatCalibrationYaml(calibration.calibration));
+    calibration_out->close();
   }
   output.commit();
   if (report) report->commit();
+  if (calibration_out) calibration_out->commit();
   if (!args.quiet) std::fputs(fusion::formatFitSummary(result).c_str(), stderr);
 }
 
@@ -240,8 +247,9 @@ void addFuseCommand(CLI::App& app) {
                   "marker_T_imu: position [m], quaternion x,y,z,w (the IMU frame in the first stream's body frame)")
       ->type_name("px,py,pz,qx,qy,qz,qw");
   cmd->add_option("--time-offset", args->time_offset, "t_imu = t_pose + S [s] (exact decimal)")->type_name("SECONDS");
-  cmd->add_option("--estimate", args->estimate, "what to estimate: any of biases,gravity,imu-intrinsics (scale-misalignment M_g, M_a) or none "
-                  "(the time offset and the extrinsic are not estimated yet: give --time-offset, --extrinsic)")
+  cmd->add_option("--estimate", args->estimate, "what to estimate: any of biases,gravity,imu-intrinsics (scale-misalignment M_g, M_a),"
+                  "time-offset,extrinsic (from nothing by the calibration initializer, then fixed in the fit; "
+                  "unobservable ones keep their prior, with a warning) or none")
       ->type_name("LIST")
       ->capture_default_str();
   cmd->add_option("--smoothness", args->smoothness,
@@ -249,7 +257,15 @@ void addFuseCommand(CLI::App& app) {
                   "estimated (white-noise-acceleration prior, REML-type)")
       ->check(CLI::NonNegativeNumber)
       ->type_name("LAMBDA");
-  cmd->add_option("--report", args->report, "write a JSON report (iterations, costs, noise, biases, gravity, runtime)")
+  cmd->add_option("--calibration", args->calibration,
+                  "calibration YAML (dqpose's, Kalibr camchain T_cam_imu/timeshift_cam_imu or imu.yaml noise, MoCap2GT): "
+                  "the start, and the values of what --estimate does not list; repeatable (later files override); "
+                  "--time-offset, --extrinsic, --imu-noise override it")
+      ->type_name("FILE.yaml");
+  cmd->add_option("--calibration-out", args->calibration_out,
+                  "write the calibration (estimates, observability, standard deviations) as dqpose calibration YAML")
+      ->type_name("FILE.yaml");
+  cmd->add_option("--report", args->report, "write a JSON report (iterations, costs, noise, biases, gravity, calibration, runtime)")
       ->type_name("FILE.json");
   cmd->add_flag("-q,--quiet", args->quiet, "no progress or summary on standard error");
   cmd->callback([cmd, args] { runFuse(*cmd, *args); });

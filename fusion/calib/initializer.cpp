@@ -225,6 +225,10 @@ InitializerResult initializeCalibration(const PoseLog& poses_in, const ImuLog& i
   // 3. Lever arm, accelerometer bias, gravity.
   const bool step3 = want.lever_arm || want.gravity || want.accel_bias;
   if (step3 && !(offset_known && rotation_known)) {
+    // Wanted but not determined: estimated (to be), not observable, kept at the prior.
+    cal.estimated.lever_arm = want.lever_arm;
+    cal.estimated.accel_bias = want.accel_bias;
+    cal.estimated.gravity = want.gravity;
     cal.notes.push_back(std::string("lever arm, gravity and accelerometer bias not estimated: they need the ") +
                         (offset_known ? "extrinsic rotation" : "time offset") + ", which is not observable here");
   } else if (step3) {

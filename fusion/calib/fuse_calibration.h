@@ -1,0 +1,76 @@
+// What `dqpose fuse` does for the calibration around the fit (issue 10, part 2): given the logs,
+// `--estimate`, `--calibration` files and the given `--time-offset` / `--extrinsic`, the
+// calibration the fit uses, what was observable, and the warnings for stderr.
+//
+//  1. The starting point: the calibration files in order (later ones override, so a Kalibr
+//     camchain and an imu.yaml combine), then `--time-offset` / `--extrinsic` over them.
+//  2. The IMU's units, on every fuse with an IMU (sensor_units.h checkImuUnits: gyro and
+//     accelerometer columns swapped, an accelerometer in g, a gyro in deg/s): InputError.
+//  3. The initializer (initializer.h) from nothing for what `--estimate` lists, when the time
+//     offset or the extrinsic is to be estimated, or a calibration is to be written
+//     (`--calibration-out`; a `--report` alone reports the calibration the fit used).
+//     A parameter the motion does not excite keeps its prior and gets a warning.
+//  4. The fit's options: time offset and extrinsic fixed at the calibration (the fit does not
+//     refine them yet); its own gravity and bias estimates as `--estimate` says, gravity off
+//     when the initializer found it unobservable; the files' IMU noise densities where
+//     `--imu-noise` left a field empty.
+// The fit cannot take a given gravity direction or given biases yet (FitOptions has no field for
+// them): when a file gives them and the fit is not to estimate them, a warning says so.
+#pragma once
+
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "fusion/calib/initializer.h"
+#include "fusion/fit.h"
+#include "fusion/io/calibration.h"
+
+namespace fusion::calib {
+
+/// `--estimate LIST`: biases, gravity, imu-intrinsics, time-offset, extrinsic (rotation and lever
+/// arm), none.
+struct EstimateList {
+  bool biases = false, gravity = false, intrinsics = false, time_offset = false, extrinsic = false;
+  /// The initializer's parameter set for this list.
+  ParameterSet parameters() const;
+};
+
+/// An item that is not a known one (a usage error: the CLI exits 2).
+class UnknownEstimateItem : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+/// Parses the comma-separated list. Throws UnknownEstimateItem for an unknown item, InputError
+/// for `time-drift` (not supported yet: the initializer estimates one constant offset).
+EstimateList parseEstimateList(const std::string& list);
+
+struct FuseCalibrationRequest {
+  EstimateList estimate;
+  std::vector<std::string> calibration_files;  ///< `--calibration`, in order
+  bool time_offset_given = false;  ///< `--time-offset`: FitOptions::time_offset_ns holds it
+  bool extrinsic_given = false;    ///< `--extrinsic`: FitOptions::marker_R_imu, marker_p_imu hold it
+  bool calibration_out = false;    ///< `--calibration-out`: run the initializer for what --estimate lists
+};
+
+struct FuseCalibration {
+  bool has_imu = false;
+  Calibration calibration;  ///< what the fit uses, with the initializer's estimates and stds
+  std::optional<InitializerResult> initializer;  ///< when it ran
+  std::vector<std::string> warnings;             ///< for stderr (unobservable parameters, unused values)
+  std::string summary;                           ///< the initializer's summary (empty if it did not run)
+  double unit_check_seconds = 0.0;               ///< wall time of checkImuUnits
+};
+
+/// Steps 1-4 of the header comment; `options` holds the CLI's values and is updated for the fit.
+/// Throws InputError (a bad file, a unit mistake, the initializer's failures; `--estimate
+/// time-offset` or `extrinsic` or `--calibration-out` without an IMU).
+FuseCalibration prepareFuseCalibration(const FitInputs& inputs, const FuseCalibrationRequest& request,
+                                       FitOptions* options);
+
+/// The fit's --report JSON with "calibration" (calibrationJson) added when there is an IMU.
+std::string reportWithCalibration(const std::string& report_json, const FuseCalibration& calibration);
+
+}  // namespace fusion::calib

@@ -1,0 +1,299 @@
+// `dqpose fuse` with self-calibration (issue 10, part 2) and the IMU unit checks (issue 12,
+// defect 3, input side), through the real binary:
+//  - MoCap2GT simulated, from nothing (--estimate time-offset,extrinsic,gravity,biases): the
+//    written calibration within the issue's targets of the simulator's truth (0.1 ms, 1 mm,
+//    0.05 deg, gravity 0.05 deg); the --report "calibration" object says the same; read back with
+//    --calibration and written again it gives the same values (round trip);
+//  - MoCap2GT real, from nothing, against the authors' calibration (1 mm, 0.1 deg, 0.5 ms);
+//  - a yaw-only motion: rotation, lever arm and gravity unobservable, kept at their priors, a
+//    warning on stderr, `observable: false` in the file;
+//  - a Kalibr imu.yaml's noise densities become the fit's IMU noise;
+//  - faults, each exit 1 with one clear line and no output file: a gyro in deg/s, an
+//    accelerometer in g, gyro and accelerometer columns swapped (all without any calibration
+//    asked), a 1000 rad/s and a 1e100 gyro sample and a 3000 m/s^2 accelerometer sample (FILE:LINE),
+//    --estimate time-drift, --estimate time-offset without an IMU, an unwritable --calibration-out
+//    (before the work).
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "dq/exp_log.h"
+#include "fusion/calib_testing.h"
+#include "fusion/fit_synthetic.h"
+#include "fusion/io/calibration_file.h"
+#include "fusion/io/pose_log.h"
+#include "support/run_binary.h"
+#include "support/test_paths.h"
+
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
+using ::testing::StartsWith;
+using calibtest::angleBetween;
+using calibtest::directionAngle;
+using fusion::calib::Calibration;
+
+constexpr double kDeg = M_PI / 180.0;
+
+std::string mocapDir(const char* which) { return dqpose_test::testDataDir() + "/mocap2gt/" + which + "/"; }
+
+Calibration readCalibration(const std::string& path, double gravity = 9.81) {
+  fusion::CalibrationReadOptions o;
+  o.gravity_magnitude = gravity;
+  return fusion::readCalibrationFile(path, o).calibration;
+}
+
+struct Errors {
+  double offset_s, rotation_rad, lever_arm_m, gravity_rad;
+};
+
+Errors errorsAgainst(const Calibration& ref, const Calibration& c, const char* what) {
+  const Errors e{static_cast<double>(c.time_offset_ns - ref.time_offset_ns) * 1e-9,
+                 angleBetween(c.marker_R_imu, ref.marker_R_imu), (c.marker_p_imu - ref.marker_p_imu).norm(),
+                 directionAngle(c.gravity_world, ref.gravity_world)};
+  std::printf("[%s] offset %+.4f ms, rotation %.4f deg, lever arm %.3f mm, gravity %.4f deg\n", what, e.offset_s * 1e3,
+              e.rotation_rad / kDeg, e.lever_arm_m * 1e3, e.gravity_rad / kDeg);
+  return e;
+}
+
+void expectAllObservable(const Calibration& c) {
+  EXPECT_TRUE(c.estimated.time_offset && c.estimated.extrinsic_rotation && c.estimated.lever_arm &&
+              c.estimated.gravity && c.estimated.gyro_bias && c.estimated.accel_bias);
+  EXPECT_TRUE(c.observable.time_offset && c.observable.extrinsic_rotation && c.observable.lever_arm &&
+              c.observable.gravity);
+  EXPECT_TRUE(c.std_dev.time_offset_s && c.std_dev.rotation_rad && c.std_dev.translation_m &&
+              c.std_dev.gravity_direction_rad);
+}
+
+void expectSameValues(const Calibration& a, const Calibration& b) {
+  EXPECT_EQ(a.time_offset_ns, b.time_offset_ns);
+  EXPECT_EQ(a.marker_R_imu.coeffs(), b.marker_R_imu.coeffs());
+  EXPECT_EQ(a.marker_p_imu, b.marker_p_imu);
+  EXPECT_EQ(a.gravity_world, b.gravity_world);
+  EXPECT_EQ(a.gyro_bias, b.gyro_bias);
+  EXPECT_EQ(a.accel_bias, b.accel_bias);
+}
+
+const std::vector<std::string> kFromNothing = {"--estimate", "time-offset,extrinsic,gravity,biases"};
+
+TEST(CliFuseCalibration, SimulatedMocap2gtFromNothingAndRoundTrip) {
+  const dqtest::ScratchDir dir;
+  const std::string data = mocapDir("simulated");
+  const std::string cal = dir.file("cal.yaml"), report = dir.file("report.json");
+  std::vector<std::string> args = {"fuse", "--poses", data + "mocap_data.txt", "--imu", data + "imu_data.txt",
+                                   "--rate", "10", "-o", dir.file("fused.tum"), "--gravity", "9.81",
+                                   "--calibration-out", cal, "--report", report};
+  args.insert(args.end(), kFromNothing.begin(), kFromNothing.end());
+  const dqtest::RunResult r = dqtest::runDqpose(args);
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_THAT(r.err, HasSubstr("calibration initializer")) << r;
+  EXPECT_THAT(r.err, Not(HasSubstr("warning"))) << r;
+  const Calibration got = readCalibration(cal);
+  expectAllObservable(got);
+  const Errors e = errorsAgainst(readCalibration(data + "simulator_config.yaml"), got, "simulated, CLI");
+  EXPECT_LT(std::abs(e.offset_s), 1e-4);
+  EXPECT_LT(e.rotation_rad, 0.05 * kDeg);
+  EXPECT_LT(e.lever_arm_m, 1e-3);
+  EXPECT_LT(e.gravity_rad, 0.05 * kDeg);
+  // The report's "calibration" is the file's content (plus the exact ns).
+  const nlohmann::json j = nlohmann::json::parse(dqtest::slurp(report));
+  ASSERT_TRUE(j.contains("calibration")) << j.dump(2);
+  EXPECT_EQ(j["calibration"], fusion::calibrationJson(got));
+  EXPECT_EQ(j["calibration"]["time_offset_ns"].get<std::int64_t>(), got.time_offset_ns);
+  EXPECT_EQ(j["calibration"]["observable"]["lever_arm"], true);
+
+  // Round trip: read back as the fixed values (nothing estimated), written again: the same values.
+  const std::string cal2 = dir.file("cal2.yaml");
+  const dqtest::RunResult r2 =
+      dqtest::runDqpose({"fuse", "--poses", data + "mocap_data.txt", "--imu", data + "imu_data.txt", "--rate", "10",
+                         "-o", dir.file("fused2.tum"), "--gravity", "9.81", "--knot-dt", "0.05", "--calibration", cal,
+                         "--estimate", "none", "--calibration-out", cal2});
+  ASSERT_EQ(r2.exit_code, 0) << r2;
+  // The fit cannot hold the file's tilted gravity fixed yet: said, not hidden.
+  EXPECT_THAT(r2.err, HasSubstr("the fit cannot hold a gravity direction fixed yet")) << r2;
+  const Calibration back = readCalibration(cal2);
+  expectSameValues(back, got);
+  EXPECT_FALSE(back.estimated.time_offset || back.estimated.extrinsic_rotation || back.estimated.lever_arm ||
+               back.estimated.gravity);
+}
+
+TEST(CliFuseCalibration, RealMocap2gtFromNothingAgreesWithTheAuthors) {
+  const dqtest::ScratchDir dir;
+  const std::string data = mocapDir("real");
+  const std::string cal = dir.file("cal.yaml");
+  std::vector<std::string> args = {"fuse", "--poses", data + "mocap_data.txt", "--imu", data + "imu_data.txt",
+                                   "--rate", "10", "-o", dir.file("fused.tum"), "--calibration-out", cal, "--quiet"};
+  args.insert(args.end(), kFromNothing.begin(), kFromNothing.end());
+  const dqtest::RunResult r = dqtest::runDqpose(args);
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_EQ(r.err, "");
+  const Calibration got = readCalibration(cal);
+  expectAllObservable(got);
+  const Errors e = errorsAgainst(readCalibration(data + "mocap2gt_calib.yaml"), got, "real vs authors, CLI");
+  EXPECT_LT(std::abs(e.offset_s), 5e-4);
+  EXPECT_LT(e.rotation_rad, 0.1 * kDeg);
+  EXPECT_LT(e.lever_arm_m, 1e-3);
+}
+
+/// A 20 s recording (100 Hz poses, 200 Hz IMU) of a motion that turns about the vertical only.
+calibtest::Recording yawOnlyRecording() {
+  calibtest::RecordingSpec spec;
+  spec.duration_s = 20.0;
+  spec.rot_sigma = 1e-3;
+  spec.pos_sigma = 5e-4;
+  spec.gyro_sigma = 0.005;
+  spec.accel_sigma = 0.05;
+  spec.offset_ns = 12'345'678;
+  const int n = 403;
+  std::vector<Eigen::Quaterniond> q;
+  std::vector<Eigen::Vector3d> p;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n01;
+  double rate = 0.0, yaw = 0.0;
+  for (int i = 0; i < n; ++i) {
+    rate = 0.9 * rate + 0.44 * n01(rng);
+    yaw += 0.08 * rate;
+    q.push_back(dq::quatExp(Eigen::Vector3d(0.0, 0.0, yaw)));
+    p.push_back(Eigen::Vector3d(0.1 * std::sin(0.1 * i), 0.05 * std::cos(0.13 * i), 0.02 * std::sin(0.07 * i)));
+  }
+  fittest::Truth truth = calibtest::defaultTruth(spec);
+  truth.spline = dq::PoseSpline<double>(dq::KnotVector::uniform(4, 0.0, 0.05, n), q, p);
+  return calibtest::makeRecording(spec, truth);
+}
+
+TEST(CliFuseCalibration, UnexcitedParametersKeepTheirPriorWithAWarning) {
+  const dqtest::ScratchDir dir;
+  const calibtest::Recording rec = yawOnlyRecording();
+  const std::string poses = dir.file("poses.tum"), imu = dir.write("imu.csv", fittest::formatImuCsv(rec.imu));
+  fusion::writeTum(poses, rec.poses);
+  const std::string cal = dir.file("cal.yaml");
+  std::vector<std::string> args = {"fuse", "--poses", poses, "--imu", imu, "--rate", "10", "-o", dir.file("fused.tum"),
+                                   "--calibration-out", cal, "--knot-dt", "0.05"};
+  args.insert(args.end(), kFromNothing.begin(), kFromNothing.end());
+  const dqtest::RunResult r = dqtest::runDqpose(args);
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_THAT(r.err, HasSubstr("dqpose: warning: calibration: the extrinsic rotation, the lever arm, gravity")) << r;
+  EXPECT_THAT(r.err, HasSubstr("not observable from this motion: kept at the prior")) << r;
+  EXPECT_THAT(r.err, HasSubstr("turn about at least two axes")) << r;
+  const Calibration c = readCalibration(cal);
+  EXPECT_TRUE(c.observable.time_offset);
+  EXPECT_NEAR(static_cast<double>(c.time_offset_ns - rec.offset_ns) * 1e-9, 0.0, 2e-4);
+  EXPECT_TRUE(c.estimated.extrinsic_rotation && c.estimated.lever_arm && c.estimated.gravity);
+  EXPECT_FALSE(c.observable.extrinsic_rotation || c.observable.lever_arm || c.observable.gravity);
+  // The priors, exactly (the defaults: identity, zero, z up).
+  EXPECT_EQ(c.marker_R_imu.coeffs(), Eigen::Quaterniond::Identity().coeffs());
+  EXPECT_EQ(c.marker_p_imu, Eigen::Vector3d::Zero());
+  EXPECT_EQ(c.gravity_world, Eigen::Vector3d(0.0, 0.0, -9.81));
+}
+
+/// The fuse CLI test's 4 s synthetic rig (100 Hz poses, 200 Hz IMU), files in a scratch folder.
+struct Rig {
+  dqtest::ScratchDir dir;
+  fittest::Truth truth = fittest::makeTruth(4, 0.05, 4.0, 51);
+  fusion::ImuLog imu_log;
+  std::string poses;
+  Rig() {
+    poses = dir.file("poses.tum");
+    fusion::writeTum(poses, fittest::samplePoses(truth, fittest::grid(10'000'000, 4'000'000'000), 0.3 * kDeg, 1e-3, 52));
+    imu_log = fittest::sampleImu(truth, fittest::grid(5'000'000, 4'000'000'000), 2e-3, 2e-2, 53);
+  }
+  std::string writeImu(const std::string& name, const fusion::ImuLog& log) const {
+    return dir.write(name, fittest::formatImuCsv(log));
+  }
+};
+
+TEST(CliFuseCalibration, KalibrImuYamlNoiseBecomesTheFitsNoise) {
+  const Rig rig;
+  const std::string imu = rig.writeImu("imu.csv", rig.imu_log);
+  const std::string yaml = rig.dir.write("imu.yaml",
+                                         "rostopic: /imu0\nupdate_rate: 200.0\naccelerometer_noise_density: 0.0015\n"
+                                         "accelerometer_random_walk: 0.0002\ngyroscope_noise_density: 0.00014\n"
+                                         "gyroscope_random_walk: 0.000004\n");
+  const std::string report = rig.dir.file("report.json");
+  const dqtest::RunResult r = dqtest::runDqpose({"fuse", "--poses", rig.poses, "--imu", imu, "--rate", "10", "-o",
+                                                 rig.dir.file("fused.tum"), "--calibration", yaml, "--report", report,
+                                                 "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  const nlohmann::json j = nlohmann::json::parse(dqtest::slurp(report));
+  ASSERT_EQ(j["streams"][1]["kind"], "gyro");
+  EXPECT_EQ(j["streams"][1]["estimated"], false);
+  EXPECT_DOUBLE_EQ(j["streams"][1]["noise"]["density"].get<double>(), 0.00014);
+  EXPECT_DOUBLE_EQ(j["streams"][2]["noise"]["density"].get<double>(), 0.0015);
+  EXPECT_EQ(j["calibration"]["imu_noise"]["gyroscope_random_walk"], 0.000004);
+  EXPECT_EQ(j["calibration"]["estimated"]["time_offset"], false);
+}
+
+struct FaultCase {
+  std::string name;
+  std::vector<std::string> extra;  // options beyond --poses/--imu/--rate/-o
+  std::string message;
+};
+
+void expectRefused(const Rig& rig, const std::string& imu, const FaultCase& c) {
+  SCOPED_TRACE(c.name);
+  const std::string out = rig.dir.file("fused.tum"), report = rig.dir.file("report.json"),
+                    cal = rig.dir.file("cal.yaml");
+  std::vector<std::string> args = {"fuse", "--poses", rig.poses, "--rate", "10", "-o", out, "--report", report};
+  if (!imu.empty()) args.insert(args.end(), {"--imu", imu});
+  args.insert(args.end(), c.extra.begin(), c.extra.end());
+  const dqtest::RunResult r = dqtest::runDqpose(args);
+  EXPECT_EQ(r.exit_code, 1) << r;
+  EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
+  EXPECT_THAT(r.err, HasSubstr(c.message)) << r;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r;
+  for (const std::string& f : {out, report, cal}) EXPECT_FALSE(std::filesystem::exists(f)) << f;
+}
+
+TEST(CliFuseCalibration, ImuUnitMistakesAreRefusedOnEveryFuse) {
+  const Rig rig;
+  fusion::ImuLog deg = rig.imu_log, in_g = rig.imu_log, swapped = rig.imu_log;
+  for (std::size_t k = 0; k < deg.size(); ++k) {
+    deg.gyro[k] *= 180.0 / M_PI;
+    in_g.accel[k] /= 9.80665;
+    std::swap(swapped.gyro[k], swapped.accel[k]);
+  }
+  const std::string deg_path = rig.writeImu("deg.csv", deg), g_path = rig.writeImu("g.csv", in_g),
+                    swapped_path = rig.writeImu("swapped.csv", swapped);
+  expectRefused(rig, deg_path, {"deg/s", {}, deg_path + ": the gyro looks like it is in deg/s, not rad/s"});
+  expectRefused(rig, deg_path, {"deg/s, calibrating", kFromNothing, "the gyro looks like it is in deg/s"});
+  expectRefused(rig, g_path, {"g", {}, g_path + ": the accelerometer looks like it is in g, not m/s^2"});
+  expectRefused(rig, swapped_path,
+                {"swapped", {}, swapped_path + ": the gyro and accelerometer columns look swapped"});
+}
+
+TEST(CliFuseCalibration, ImpossibleImuSamplesAreRefusedAtTheirLine) {
+  const Rig rig;
+  fusion::ImuLog fast = rig.imu_log, huge = rig.imu_log, shock = rig.imu_log;
+  fast.gyro[100].y() = 1000.0;  // file line 102 (a header line first)
+  huge.gyro[200].x() = 1e100;
+  shock.accel[300].z() = -3000.0;
+  const std::string fast_path = rig.writeImu("fast.csv", fast), huge_path = rig.writeImu("huge.csv", huge),
+                    shock_path = rig.writeImu("shock.csv", shock);
+  expectRefused(rig, fast_path, {"1000 rad/s", {}, fast_path + ":102: column 3 (wy): 1000 rad/s is beyond"});
+  expectRefused(rig, huge_path, {"1e100", {}, huge_path + ":202: column 2 (wx)"});
+  expectRefused(rig, shock_path, {"3000 m/s^2", {}, shock_path + ":302: column 7 (az): -3000 m/s^2 is beyond"});
+}
+
+TEST(CliFuseCalibration, CalibrationOptionsFailClearlyAndEarly) {
+  const Rig rig;
+  const std::string imu = rig.writeImu("imu.csv", rig.imu_log);
+  expectRefused(rig, imu, {"time-drift", {"--estimate", "time-offset,time-drift"},
+                           "--estimate time-drift: not supported yet"});
+  expectRefused(rig, "", {"no IMU", {"--estimate", "time-offset"}, "--estimate time-offset needs an IMU"});
+  expectRefused(rig, "", {"no IMU, out", {"--calibration-out", rig.dir.file("cal.yaml")},
+                          "--calibration-out needs an IMU"});
+  expectRefused(rig, imu, {"missing file", {"--calibration", rig.dir.file("missing.yaml")}, "missing.yaml"});
+  // 4 s of data: too short to search a time offset (needs 5 s of overlap).
+  expectRefused(rig, imu, {"too short", kFromNothing, "needs at least 5.000 s of overlap"});
+  // An unwritable --calibration-out fails before the work (no fit summary, nothing written).
+  const std::string nowhere = rig.dir.file("no/such/folder/cal.yaml");
+  expectRefused(rig, imu, {"unwritable", {"--calibration-out", nowhere}, "no/such/folder/cal.yaml"});
+}
+
+}  // namespace
