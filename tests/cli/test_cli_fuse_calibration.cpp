@@ -16,9 +16,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <nlohmann/json.hpp>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -71,26 +73,23 @@ void expectAllObservable(const Calibration& c) {
               c.std_dev.gravity_direction_rad);
 }
 
-void expectSameValues(const Calibration& a, const Calibration& b) {
-  EXPECT_EQ(a.time_offset_ns, b.time_offset_ns);
-  EXPECT_EQ(a.marker_R_imu.coeffs(), b.marker_R_imu.coeffs());
-  EXPECT_EQ(a.marker_p_imu, b.marker_p_imu);
-  EXPECT_EQ(a.gravity_world, b.gravity_world);
-  EXPECT_EQ(a.gyro_bias, b.gyro_bias);
-  EXPECT_EQ(a.accel_bias, b.accel_bias);
-}
-
 const std::vector<std::string> kFromNothing = {"--estimate", "time-offset,extrinsic,gravity,biases"};
+
+/// `fuse` of a MoCap2GT recording from nothing, the calibration written to `cal`, then `extra`.
+std::vector<std::string> fuseFromNothing(const std::string& data, const dqtest::ScratchDir& dir, const std::string& cal,
+                                         const std::vector<std::string>& extra) {
+  std::vector<std::string> a = {"fuse", "--poses", data + "mocap_data.txt", "--imu", data + "imu_data.txt", "--rate",
+                                "10", "-o", dir.file("fused.tum"), "--calibration-out", cal};
+  a.insert(a.end(), kFromNothing.begin(), kFromNothing.end());
+  a.insert(a.end(), extra.begin(), extra.end());
+  return a;
+}
 
 TEST(CliFuseCalibration, SimulatedMocap2gtFromNothingAndRoundTrip) {
   const dqtest::ScratchDir dir;
   const std::string data = mocapDir("simulated");
   const std::string cal = dir.file("cal.yaml"), report = dir.file("report.json");
-  std::vector<std::string> args = {"fuse", "--poses", data + "mocap_data.txt", "--imu", data + "imu_data.txt",
-                                   "--rate", "10", "-o", dir.file("fused.tum"), "--gravity", "9.81",
-                                   "--calibration-out", cal, "--report", report};
-  args.insert(args.end(), kFromNothing.begin(), kFromNothing.end());
-  const dqtest::RunResult r = dqtest::runDqpose(args);
+  const dqtest::RunResult r = dqtest::runDqpose(fuseFromNothing(data, dir, cal, {"--gravity", "9.81", "--report", report}));
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_THAT(r.err, HasSubstr("calibration initializer")) << r;
   EXPECT_THAT(r.err, Not(HasSubstr("warning"))) << r;
@@ -118,7 +117,7 @@ TEST(CliFuseCalibration, SimulatedMocap2gtFromNothingAndRoundTrip) {
   // The fit cannot hold the file's tilted gravity fixed yet: said, not hidden.
   EXPECT_THAT(r2.err, HasSubstr("the fit cannot hold a gravity direction fixed yet")) << r2;
   const Calibration back = readCalibration(cal2);
-  expectSameValues(back, got);
+  calibtest::expectSameValues(back, got);
   EXPECT_FALSE(back.estimated.time_offset || back.estimated.extrinsic_rotation || back.estimated.lever_arm ||
                back.estimated.gravity);
 }
@@ -127,10 +126,7 @@ TEST(CliFuseCalibration, RealMocap2gtFromNothingAgreesWithTheAuthors) {
   const dqtest::ScratchDir dir;
   const std::string data = mocapDir("real");
   const std::string cal = dir.file("cal.yaml");
-  std::vector<std::string> args = {"fuse", "--poses", data + "mocap_data.txt", "--imu", data + "imu_data.txt",
-                                   "--rate", "10", "-o", dir.file("fused.tum"), "--calibration-out", cal, "--quiet"};
-  args.insert(args.end(), kFromNothing.begin(), kFromNothing.end());
-  const dqtest::RunResult r = dqtest::runDqpose(args);
+  const dqtest::RunResult r = dqtest::runDqpose(fuseFromNothing(data, dir, cal, {"--quiet"}));
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_EQ(r.err, "");
   const Calibration got = readCalibration(cal);
@@ -150,20 +146,7 @@ calibtest::Recording yawOnlyRecording() {
   spec.gyro_sigma = 0.005;
   spec.accel_sigma = 0.05;
   spec.offset_ns = 12'345'678;
-  const int n = 403;
-  std::vector<Eigen::Quaterniond> q;
-  std::vector<Eigen::Vector3d> p;
-  std::mt19937 rng(5);
-  std::normal_distribution<double> n01;
-  double rate = 0.0, yaw = 0.0;
-  for (int i = 0; i < n; ++i) {
-    rate = 0.9 * rate + 0.44 * n01(rng);
-    yaw += 0.08 * rate;
-    q.push_back(dq::quatExp(Eigen::Vector3d(0.0, 0.0, yaw)));
-    p.push_back(Eigen::Vector3d(0.1 * std::sin(0.1 * i), 0.05 * std::cos(0.13 * i), 0.02 * std::sin(0.07 * i)));
-  }
-  fittest::Truth truth = calibtest::defaultTruth(spec);
-  truth.spline = dq::PoseSpline<double>(dq::KnotVector::uniform(4, 0.0, 0.05, n), q, p);
+  const fittest::Truth truth = calibtest::yawOnlyTruth(spec, 403);
   return calibtest::makeRecording(spec, truth);
 }
 

@@ -4,10 +4,14 @@
 // with a known extrinsic, biases and gravity; helpers to compare estimates with the truth.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <cmath>
 #include <cstdint>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -71,6 +75,37 @@ inline fittest::Truth defaultTruth(const RecordingSpec& s) {
 }
 
 inline Recording makeRecording(const RecordingSpec& s) { return makeRecording(s, defaultTruth(s)); }
+
+/// The default truth of s, its motion replaced by a yaw-only one on `knots` knots 50 ms apart: a
+/// random AR(1) turn rate (a sum of sinusoids nearly repeats: ambiguous in time) and a small
+/// smooth translation. Rotation about one axis: the extrinsic rotation, the lever arm and
+/// gravity are not observable.
+inline fittest::Truth yawOnlyTruth(const RecordingSpec& s, int knots) {
+  std::vector<Eigen::Quaterniond> q;
+  std::vector<Eigen::Vector3d> p;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n01;
+  double rate = 0.0, yaw = 0.0;
+  for (int i = 0; i < knots; ++i) {
+    rate = 0.9 * rate + 0.44 * n01(rng);
+    yaw += 0.08 * rate;
+    q.push_back(dq::quatExp(Eigen::Vector3d(0.0, 0.0, yaw)));
+    p.push_back(Eigen::Vector3d(0.1 * std::sin(0.1 * i), 0.05 * std::cos(0.13 * i), 0.02 * std::sin(0.07 * i)));
+  }
+  fittest::Truth truth = defaultTruth(s);
+  truth.spline = dq::PoseSpline<double>(dq::KnotVector::uniform(4, 0.0, 0.05, knots), q, p);
+  return truth;
+}
+
+/// The values of two calibrations are the same, bit for bit (not their stds, flags or notes).
+inline void expectSameValues(const fusion::calib::Calibration& a, const fusion::calib::Calibration& b) {
+  EXPECT_EQ(a.time_offset_ns, b.time_offset_ns);
+  EXPECT_EQ(a.marker_R_imu.coeffs(), b.marker_R_imu.coeffs());
+  EXPECT_EQ(a.marker_p_imu, b.marker_p_imu);
+  EXPECT_EQ(a.gravity_world, b.gravity_world);
+  EXPECT_EQ(a.gyro_bias, b.gyro_bias);
+  EXPECT_EQ(a.accel_bias, b.accel_bias);
+}
 
 /// Rotation angle between two rotations [rad].
 inline double angleBetween(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "dq/exp_log.h"
+#include "fusion/calib_testing.h"
 #include "fusion/input_error_testing.h"
 #include "fusion/io/calibration_file.h"
 #include "fusion/io/output_file.h"
@@ -52,12 +53,7 @@ Calibration fullCalibration() {
 }
 
 void expectSame(const Calibration& a, const Calibration& b) {
-  EXPECT_EQ(a.time_offset_ns, b.time_offset_ns);
-  EXPECT_EQ(a.marker_R_imu.coeffs(), b.marker_R_imu.coeffs());
-  EXPECT_EQ(a.marker_p_imu, b.marker_p_imu);
-  EXPECT_EQ(a.gravity_world, b.gravity_world);
-  EXPECT_EQ(a.gyro_bias, b.gyro_bias);
-  EXPECT_EQ(a.accel_bias, b.accel_bias);
+  calibtest::expectSameValues(a, b);
   EXPECT_EQ(a.observable, b.observable);
   EXPECT_EQ(a.estimated, b.estimated);
   EXPECT_EQ(a.std_dev.time_offset_s, b.std_dev.time_offset_s);

@@ -202,22 +202,8 @@ TEST(CalibInitializer, NoRotationWithAGivenExtrinsicStillFindsGravity) {
 }
 
 TEST(CalibInitializer, OneAxisRotationLeavesTheExtrinsicAtItsPrior) {
-  RecordingSpec spec = realisticSpec();
-  const int n = 803;
-  std::vector<Eigen::Quaterniond> q;
-  std::vector<Eigen::Vector3d> p;
-  // Yaw only, a random AR(1) turn rate (a sum of sinusoids nearly repeats: ambiguous in time).
-  std::mt19937 rng(5);
-  std::normal_distribution<double> n01;
-  double rate = 0.0, yaw = 0.0;
-  for (int i = 0; i < n; ++i) {
-    rate = 0.9 * rate + 0.44 * n01(rng);
-    yaw += 0.08 * rate;
-    q.push_back(dq::quatExp(Eigen::Vector3d(0.0, 0.0, yaw)));
-    p.push_back(Eigen::Vector3d(0.1 * std::sin(0.1 * i), 0.05 * std::cos(0.13 * i), 0.02 * std::sin(0.07 * i)));
-  }
-  fittest::Truth truth = calibtest::defaultTruth(spec);
-  truth.spline = dq::PoseSpline<double>(dq::KnotVector::uniform(4, 0.0, 0.05, n), q, p);
+  const RecordingSpec spec = realisticSpec();
+  const fittest::Truth truth = calibtest::yawOnlyTruth(spec, 803);
   const Recording r = makeRecording(spec, truth);
   const Calibration c = initializeCalibration(r.poses, r.imu, InitializerOptions{}).calibration;
   EXPECT_TRUE(c.observable.time_offset) << notes(c);
