@@ -85,17 +85,28 @@ std::vector<std::string> fuseFromNothing(const std::string& data, const dqtest::
   return a;
 }
 
+/// fuseFromNothing of MoCap2GT `which`, the calibration in `dir`/cal.yaml: exit 0, all observable,
+/// its errors against the recording's `reference` file.
+Errors calibrateFromNothing(const char* which, const char* reference, const dqtest::ScratchDir& dir,
+                            const std::vector<std::string>& extra, Calibration* got, dqtest::RunResult* run) {
+  const std::string data = mocapDir(which);
+  *run = dqtest::runDqpose(fuseFromNothing(data, dir, dir.file("cal.yaml"), extra));
+  EXPECT_EQ(run->exit_code, 0) << *run;
+  *got = readCalibration(dir.file("cal.yaml"));
+  expectAllObservable(*got);
+  return errorsAgainst(readCalibration(data + reference), *got, which);
+}
+
 TEST(CliFuseCalibration, SimulatedMocap2gtFromNothingAndRoundTrip) {
   const dqtest::ScratchDir dir;
   const std::string data = mocapDir("simulated");
   const std::string cal = dir.file("cal.yaml"), report = dir.file("report.json");
-  const dqtest::RunResult r = dqtest::runDqpose(fuseFromNothing(data, dir, cal, {"--gravity", "9.81", "--report", report}));
-  ASSERT_EQ(r.exit_code, 0) << r;
+  Calibration got;
+  dqtest::RunResult r;
+  const Errors e =
+      calibrateFromNothing("simulated", "simulator_config.yaml", dir, {"--gravity", "9.81", "--report", report}, &got, &r);
   EXPECT_THAT(r.err, HasSubstr("calibration initializer")) << r;
   EXPECT_THAT(r.err, Not(HasSubstr("warning"))) << r;
-  const Calibration got = readCalibration(cal);
-  expectAllObservable(got);
-  const Errors e = errorsAgainst(readCalibration(data + "simulator_config.yaml"), got, "simulated, CLI");
   EXPECT_LT(std::abs(e.offset_s), 1e-4);
   EXPECT_LT(e.rotation_rad, 0.05 * kDeg);
   EXPECT_LT(e.lever_arm_m, 1e-3);
@@ -124,14 +135,10 @@ TEST(CliFuseCalibration, SimulatedMocap2gtFromNothingAndRoundTrip) {
 
 TEST(CliFuseCalibration, RealMocap2gtFromNothingAgreesWithTheAuthors) {
   const dqtest::ScratchDir dir;
-  const std::string data = mocapDir("real");
-  const std::string cal = dir.file("cal.yaml");
-  const dqtest::RunResult r = dqtest::runDqpose(fuseFromNothing(data, dir, cal, {"--quiet"}));
-  ASSERT_EQ(r.exit_code, 0) << r;
+  Calibration got;
+  dqtest::RunResult r;
+  const Errors e = calibrateFromNothing("real", "mocap2gt_calib.yaml", dir, {"--quiet"}, &got, &r);
   EXPECT_EQ(r.err, "");
-  const Calibration got = readCalibration(cal);
-  expectAllObservable(got);
-  const Errors e = errorsAgainst(readCalibration(data + "mocap2gt_calib.yaml"), got, "real vs authors, CLI");
   EXPECT_LT(std::abs(e.offset_s), 5e-4);
   EXPECT_LT(e.rotation_rad, 0.1 * kDeg);
   EXPECT_LT(e.lever_arm_m, 1e-3);

@@ -15,12 +15,14 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "dq/exp_log.h"
 #include "fusion/calib/fuse_calibration.h"
 #include "fusion/calib/sensor_units.h"
 #include "fusion/calib_testing.h"
 #include "fusion/io/calibration_file.h"
+#include "fusion/input_error_testing.h"
 #include "fusion/io/input_error.h"
 #include "support/run_binary.h"
 
@@ -29,8 +31,9 @@ namespace {
 using ::testing::HasSubstr;
 using namespace fusion::calib;
 
-/// A 12 s recording: 100 Hz poses, 200 Hz IMU with the default truth's extrinsic, offset 7 ms.
-calibtest::Recording recording(double duration_s = 12.0) {
+/// The initializer tests' noise (1 mrad / 0.5 mm poses at 100 Hz, 0.005 rad/s / 0.05 m/s^2 IMU
+/// at 200 Hz), offset 7 ms.
+calibtest::RecordingSpec noisySpec(double duration_s) {
   calibtest::RecordingSpec s;
   s.duration_s = duration_s;
   s.rot_sigma = 1e-3;
@@ -38,17 +41,15 @@ calibtest::Recording recording(double duration_s = 12.0) {
   s.gyro_sigma = 0.005;
   s.accel_sigma = 0.05;
   s.offset_ns = 7'000'000;
-  return calibtest::makeRecording(s);
+  return s;
 }
+
+/// A 12 s recording with the default truth's extrinsic.
+calibtest::Recording recording() { return calibtest::makeRecording(noisySpec(12.0)); }
 
 template <typename F>
 std::string messageOf(F&& f) {
-  try {
-    f();
-  } catch (const fusion::InputError& e) {
-    return e.what();
-  }
-  return "(no InputError)";
+  return fusiontest::inputErrorMessage(std::forward<F>(f));
 }
 
 TEST(CalibUnitCheck, WindowRateRmsOfAConstantRate) {
@@ -207,13 +208,7 @@ TEST(CalibFuseCalibration, InitializerResultGoesToTheFit) {
   EXPECT_TRUE(o.estimate_gravity && o.estimate_biases);
 
   // Yaw only: rotation, lever arm and gravity unobservable, the fit does not estimate gravity.
-  calibtest::RecordingSpec spec;
-  spec.duration_s = 20.0;
-  spec.offset_ns = 3'000'000;
-  spec.rot_sigma = 1e-3;
-  spec.pos_sigma = 5e-4;
-  spec.gyro_sigma = 0.005;
-  spec.accel_sigma = 0.05;
+  const calibtest::RecordingSpec spec = noisySpec(20.0);
   const calibtest::Recording yaw = calibtest::makeRecording(spec, calibtest::yawOnlyTruth(spec, 403));
   fusion::FitInputs yin;
   yin.streams.push_back({yaw.poses});
