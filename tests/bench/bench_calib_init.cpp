@@ -30,10 +30,12 @@
 #include <string>
 #include <vector>
 
+#include "fusion/calib/fuse_calibration.h"
 #include "fusion/calib/initializer.h"
 #include "fusion/calib/lever_arm_gravity.h"
 #include "fusion/calib/rate_samples.h"
 #include "fusion/calib/rotation_alignment.h"
+#include "fusion/calib/sensor_units.h"
 #include "fusion/calib/time_offset_search.h"
 #include "fusion/calib_testing.h"
 #include "fusion/fit.h"
@@ -173,6 +175,19 @@ void realRecording(int repeat) {
   fo.time_offset_ns = authors.time_offset_ns;
   fo.gravity_magnitude = 9.8;
   const Timing t_fit = best(1, [&] { (void)fusion::fitTrajectory(in, fo); });
+  // What `fuse` adds: the unit check on every fuse with an IMU (the authors' offset given), and
+  // `fuse --estimate time-offset,extrinsic,gravity,biases` from nothing: calibration + fit.
+  const Timing t_units = best(repeat, [&] {
+    (void)fusion::calib::checkImuUnits(poses, imu, authors.time_offset_ns, 9.8);
+  });
+  fusion::calib::FuseCalibrationRequest request;
+  request.estimate = fusion::calib::parseEstimateList("time-offset,extrinsic,gravity,biases");
+  const Timing t_fuse = best(1, [&] {
+    fusion::FitOptions options;
+    options.gravity_magnitude = 9.8;
+    (void)fusion::calib::prepareFuseCalibration(in, request, &options);
+    (void)fusion::fitTrajectory(in, options);
+  });
 
   std::printf("\n### (a) real MoCap2GT recording, 75 s (%zu poses, %zu IMU samples)\n\n", poses.size(), imu.size());
   std::printf("| step | wall [ms] | CPU [ms] | CPU / fit CPU |\n|---|---|---|---|\n");
@@ -185,6 +200,8 @@ void realRecording(int repeat) {
   row("3. lever arm + accel bias + gravity", t_lever);
   row("**whole initializer**", whole);
   row("baseline: fitTrajectory with the authors' calibration", t_fit);
+  row("unit check of every fuse (checkImuUnits)", t_units);
+  row("**fuse from nothing: prepareFuseCalibration + fitTrajectory**", t_fuse);
   std::printf("\n(%d runs, best; search: %zu lags scored, correlation %.4f, peak ratio %.2f; rotation rows %zu, "
               "lever-arm rows %zu)\n",
               repeat, search.lags, search.correlation, search.peak_ratio, ra.rows, res.lever_arm.rows);
