@@ -247,9 +247,9 @@ void addFuseCommand(CLI::App& app) {
                   "marker_T_imu: position [m], quaternion x,y,z,w (the IMU frame in the first stream's body frame)")
       ->type_name("px,py,pz,qx,qy,qz,qw");
   cmd->add_option("--time-offset", args->time_offset, "t_imu = t_pose + S [s] (exact decimal)")->type_name("SECONDS");
-  cmd->add_option("--estimate", args->estimate, "what to estimate: any of biases,gravity,imu-intrinsics (scale-misalignment M_g, M_a),"
-                  "time-offset,extrinsic (from nothing by the calibration initializer, then fixed in the fit; "
-                  "unobservable ones keep their prior, with a warning) or none")
+  cmd->add_option("--estimate", args->estimate, "what to estimate: any of biases, gravity, imu-intrinsics (scale-misalignment M_g, M_a), "
+                  "time-offset, extrinsic (these two from nothing by the calibration initializer, then fixed in "
+                  "the fit; what the motion does not excite keeps its prior, with a warning), or none")
       ->type_name("LIST")
       ->capture_default_str();
   cmd->add_option("--smoothness", args->smoothness,
