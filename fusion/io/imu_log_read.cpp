@@ -32,13 +32,13 @@ void checkPhysical(const double (&v)[6], const std::string& path, int line) {
     const std::string where = "column " + std::to_string(k + 2) + " (" + kImuColumns[k + 1] + "): ";
     if (gyro)
       detail::failAt(path, line,
-                     where + detail::numberText(v[k]) +
-                         " rad/s is beyond what any gyro measures (at most 500 rad/s per axis; the widest MEMS gyros "
-                         "measure +-20000 deg/s = 349 rad/s): a faulty sample, or a gyro in deg/s (multiply by pi/180)");
+                     where + detail::numberText(v[k]) + " rad/s is beyond what any gyro measures (at most " +
+                         detail::numberText(kMaxGyroRadS) +
+                         " rad/s per axis; the widest MEMS gyros measure +-20000 deg/s = 349 rad/s): a faulty sample, "
+                         "or a gyro in deg/s (multiply by pi/180)");
     detail::failAt(path, line,
-                   where + detail::numberText(v[k]) +
-                       " m/s^2 is beyond what any IMU accelerometer measures (at most 2000 m/s^2 = 204 g per axis): a "
-                       "faulty sample, or not in m/s^2");
+                   where + detail::numberText(v[k]) + " m/s^2 is beyond what any IMU accelerometer measures (at most " +
+                       detail::numberText(kMaxAccelMS2) + " m/s^2 = 204 g per axis): a faulty sample, or not in m/s^2");
   }
 }
 

@@ -12,7 +12,8 @@
 //    accelerometer in g, gyro and accelerometer columns swapped (all without any calibration
 //    asked), a 1000 rad/s and a 1e100 gyro sample and a 3000 m/s^2 accelerometer sample (FILE:LINE),
 //    --estimate time-drift, --estimate time-offset without an IMU, an unwritable --calibration-out
-//    (before the work).
+//    (before the work), and issue 10's failure modes from nothing: logs too short for the offset
+//    search, no rotation (degenerate), logs of two different recordings (no offset matches).
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -146,12 +147,7 @@ TEST(CliFuseCalibration, RealMocap2gtFromNothingAgreesWithTheAuthors) {
 
 /// A 20 s recording (100 Hz poses, 200 Hz IMU) of a motion that turns about the vertical only.
 calibtest::Recording yawOnlyRecording() {
-  calibtest::RecordingSpec spec;
-  spec.duration_s = 20.0;
-  spec.rot_sigma = 1e-3;
-  spec.pos_sigma = 5e-4;
-  spec.gyro_sigma = 0.005;
-  spec.accel_sigma = 0.05;
+  calibtest::RecordingSpec spec = calibtest::noisySpec(20.0);
   spec.offset_ns = 12'345'678;
   const fittest::Truth truth = calibtest::yawOnlyTruth(spec, 403);
   return calibtest::makeRecording(spec, truth);
@@ -284,6 +280,40 @@ TEST(CliFuseCalibration, CalibrationOptionsFailClearlyAndEarly) {
   // An unwritable --calibration-out fails before the work (no fit summary, nothing written).
   const std::string nowhere = rig.dir.file("no/such/folder/cal.yaml");
   expectRefused(rig, imu, {"unwritable", {"--calibration-out", nowhere}, "no/such/folder/cal.yaml"});
+}
+
+TEST(CliFuseCalibration, DegenerateOrUnrelatedLogsAreRefusedFromNothing) {
+  const dqtest::ScratchDir dir;
+  calibtest::RecordingSpec spec = calibtest::noisySpec(12.0);
+  const calibtest::Recording a = calibtest::makeRecording(spec);
+  spec.seed = 77;
+  const calibtest::Recording b = calibtest::makeRecording(spec);
+  spec.rot_step = 0.0;
+  const calibtest::Recording still = calibtest::makeRecording(spec);
+  const std::string poses_a = dir.file("a.tum"), poses_still = dir.file("still.tum");
+  fusion::writeTum(poses_a, a.poses);
+  fusion::writeTum(poses_still, still.poses);
+  const std::string imu_b = dir.write("b.csv", fittest::formatImuCsv(b.imu)),
+                    imu_still = dir.write("still.csv", fittest::formatImuCsv(still.imu));
+  struct Case {
+    std::string poses, imu, message;
+  };
+  const Case cases[] = {
+      {poses_still, imu_still, "no rotation (degenerate motion)"},
+      {poses_a, imu_b, "the logs do not overlap in time at any offset, or come from different recordings"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.message);
+    std::vector<std::string> args = {"fuse", "--poses", c.poses, "--imu", c.imu, "--rate", "10", "-o",
+                                     dir.file("fused.tum"), "--calibration-out", dir.file("cal.yaml")};
+    args.insert(args.end(), kFromNothing.begin(), kFromNothing.end());
+    const dqtest::RunResult r = dqtest::runDqpose(args);
+    EXPECT_EQ(r.exit_code, 1) << r;
+    EXPECT_THAT(r.err, StartsWith("dqpose: error: " + c.poses + " and " + c.imu + ": ")) << r;
+    EXPECT_THAT(r.err, HasSubstr(c.message)) << r;
+    EXPECT_FALSE(std::filesystem::exists(dir.file("fused.tum")));
+    EXPECT_FALSE(std::filesystem::exists(dir.file("cal.yaml")));
+  }
 }
 
 }  // namespace

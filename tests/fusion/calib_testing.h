@@ -76,6 +76,18 @@ inline fittest::Truth defaultTruth(const RecordingSpec& s) {
 
 inline Recording makeRecording(const RecordingSpec& s) { return makeRecording(s, defaultTruth(s)); }
 
+/// A spec with the initializer tests' noise: 1 mrad / 0.5 mm poses at 100 Hz, 0.005 rad/s /
+/// 0.05 m/s^2 IMU at 200 Hz, on the same clock.
+inline RecordingSpec noisySpec(double duration_s) {
+  RecordingSpec s;
+  s.duration_s = duration_s;
+  s.rot_sigma = 1e-3;
+  s.pos_sigma = 5e-4;
+  s.gyro_sigma = 0.005;
+  s.accel_sigma = 0.05;
+  return s;
+}
+
 /// The default truth of s, its motion replaced by a yaw-only one on `knots` knots 50 ms apart: a
 /// random AR(1) turn rate (a sum of sinusoids nearly repeats: ambiguous in time) and a small
 /// smooth translation. Rotation about one axis: the extrinsic rotation, the lever arm and

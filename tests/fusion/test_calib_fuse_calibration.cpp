@@ -31,15 +31,9 @@ namespace {
 using ::testing::HasSubstr;
 using namespace fusion::calib;
 
-/// The initializer tests' noise (1 mrad / 0.5 mm poses at 100 Hz, 0.005 rad/s / 0.05 m/s^2 IMU
-/// at 200 Hz), offset 7 ms.
+/// calibtest::noisySpec, offset 7 ms.
 calibtest::RecordingSpec noisySpec(double duration_s) {
-  calibtest::RecordingSpec s;
-  s.duration_s = duration_s;
-  s.rot_sigma = 1e-3;
-  s.pos_sigma = 5e-4;
-  s.gyro_sigma = 0.005;
-  s.accel_sigma = 0.05;
+  calibtest::RecordingSpec s = calibtest::noisySpec(duration_s);
   s.offset_ns = 7'000'000;
   return s;
 }
