@@ -20,6 +20,9 @@ struct CameraRayBasis {
   Eigen::Vector3f direction(float u, float v) const { return du * u + dv * v + d0; }
 };
 
+/// Largest |x / z| and |y / z| of a pixel's camera-frame direction (89.99 deg off the axis).
+inline constexpr double kMaxRaySlope = 1e4;
+
 struct PinholeCamera {
   int width = 0;   ///< pixels
   int height = 0;  ///< pixels
@@ -49,8 +52,10 @@ struct PinholeCamera {
   /// Image point of a world point, when it is in front of the camera (z_camera > 0).
   std::optional<Eigen::Vector2d> project(const Eigen::Vector3d& world_p) const;
 
-  /// Throws InputError unless the size is 1..16384 per side, fx, fy > 0 and everything is
-  /// finite; renormalizes world_R_camera (refusing norms outside [0.9, 1.1]).
+  /// Throws InputError unless the size is 1..16384 per side, fx, fy > 0, everything is
+  /// finite, the position within kMaxCoordinate of the origin and every pixel's direction
+  /// within kMaxRaySlope of the axis (what Embree's float rays can take); renormalizes
+  /// world_R_camera (refusing norms outside [0.9, 1.1]).
   void validate();
 };
 

@@ -242,8 +242,9 @@ void encodeRgba8(const Image& image, const OutputOptions& options, std::uint8_t*
   const SrgbQuantizer& q = quantizer();
   const bool has_background = options.background_srgb.has_value();
   const Eigen::Vector3f bg = linearBackground(options);
+  // Over a background colour every pixel is opaque; on the transparent default alpha is coverage.
   const std::uint8_t empty[4] = {has_background ? q(bg.x()) : std::uint8_t{0}, has_background ? q(bg.y()) : std::uint8_t{0},
-                                 has_background ? q(bg.z()) : std::uint8_t{0}, 0};
+                                 has_background ? q(bg.z()) : std::uint8_t{0}, has_background ? std::uint8_t{255} : std::uint8_t{0}};
   auto pixels = [&](std::size_t begin, std::size_t end) {
     const float* src = image.rgba.data() + 4 * begin;
     std::uint8_t* dst = out_pixels + 4 * begin;
@@ -259,6 +260,8 @@ void encodeRgba8(const Image& image, const OutputOptions& options, std::uint8_t*
         dst[0] = q(src[0] + k * bg[0]);
         dst[1] = q(src[1] + k * bg[1]);
         dst[2] = q(src[2] + k * bg[2]);
+        dst[3] = 255;
+        continue;
       } else {
         const float inv = 1.0f / a;
         dst[0] = q(src[0] * inv);
@@ -282,8 +285,9 @@ std::vector<float> encodeRgbaFloat(const Image& image, const OutputOptions& opti
   if (options.background_srgb) {
     const Eigen::Vector3f bg = linearBackground(options);
     for (std::size_t i = 0; i < out.size(); i += 4) {
-      const float k = 1.0f - out[i + 3];
+      const float k = 1.0f - std::min(out[i + 3], 1.0f);
       for (int c = 0; c < 3; ++c) out[i + static_cast<std::size_t>(c)] += k * bg[c];
+      out[i + 3] = 1.0f;
     }
   }
   return out;

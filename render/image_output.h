@@ -28,8 +28,9 @@ enum class ImageFileFormat { kPng, kExr };
 ImageFileFormat imageFormatFromPath(const std::string& path);
 
 struct OutputOptions {
-  /// Colour behind the geometry, sRGB-encoded in [0, 1]; nullopt: transparent. Alpha stays the
-  /// geometry coverage either way: with a colour, RGB is the image composited over it.
+  /// Colour behind the geometry, sRGB-encoded in [0, 1]; nullopt: transparent. With a colour the
+  /// image is composited over it and every pixel is opaque (alpha 1); transparent: alpha is the
+  /// geometry coverage.
   std::optional<Eigen::Vector3f> background_srgb;
   /// zlib level 0..9. With level 1 and no PNG row filter a 640x480 frame encodes ~3x faster
   /// than libpng's defaults (adaptive filters, level 6) for files ~50 % larger.
@@ -39,13 +40,14 @@ struct OutputOptions {
 /// The fixed EXR DateTime written to every file.
 inline constexpr const char* kReproducibleDateTime = "2000:01:01 00:00:00";
 
-/// 8-bit RGBA as written to PNG: sRGB-encoded, unassociated alpha (colour / coverage, or the
-/// composite over the background when there is one), alpha = round(255 coverage).
+/// 8-bit RGBA as written to PNG: sRGB-encoded, unassociated alpha (colour / coverage, alpha =
+/// round(255 coverage)), or the composite over the background when there is one (alpha 255).
 std::vector<std::uint8_t> encodeRgba8(const Image& image, const OutputOptions& options);
 /// The same into `out` (resized; its storage is reused).
 void encodeRgba8(const Image& image, const OutputOptions& options, std::vector<std::uint8_t>& out);
 
-/// Float RGBA as written to EXR: linear, premultiplied; composited over the background if any.
+/// Float RGBA as written to EXR: linear, premultiplied; composited over the background if any
+/// (then alpha 1).
 std::vector<float> encodeRgbaFloat(const Image& image, const OutputOptions& options);
 
 /// Loads the OpenImageIO writer plugin (libdqpose_oiio.so, see image_writer_plugin.h) now

@@ -18,8 +18,10 @@
 #include <string>
 #include <utility>
 
+#include "render/camera_framing.h"
 #include "render/curve_geometry.h"
 #include "render/errors.h"
+#include "render/ground_plane.h"
 #include "render/motion_blur.h"
 #include "render/sampler.h"
 #include "render/trajectory_overlay.h"
@@ -34,14 +36,16 @@ constexpr int kTileSize = 16;
 constexpr unsigned kMaskBody = 1u;
 constexpr unsigned kMaskPath = 2u;
 constexpr unsigned ghostMask(int j) { return 1u << (2 + j); }
+constexpr unsigned kMaskGround = 1u << 30;  // seen, receives shadows, casts none
 
 // Roles of the world scene's instances, indexed by their geometry id.
 constexpr int kRoleBody = 0;
 constexpr int kRolePath = 1;
 constexpr int kRoleGhost0 = 2;  // ghost j has role kRoleGhost0 + j
 constexpr int kRoleStrobe0 = kRoleGhost0 + kMaxGhosts;  // strobe copy j has role kRoleStrobe0 + j
+constexpr int kRoleGround = kRoleStrobe0 + kMaxStrobes;
 
-/// Roles drawn opaque: the body, the path and the strobe copies (ghosts are translucent).
+/// Roles drawn opaque: the body, the path, the strobe copies and the ground (ghosts are translucent).
 constexpr bool isOpaqueRole(int role) { return role < kRoleGhost0 || role >= kRoleStrobe0; }
 
 enum class HitKind : std::uint8_t { kMiss, kBody, kPath };
@@ -146,6 +150,7 @@ struct Renderer::Impl {
   bool reserve_core = false;
   std::unique_ptr<BodyScene> body;
   std::unique_ptr<PathScene> path;
+  std::unique_ptr<GroundScene> ground;
   EmbreeScene world;
   EmbreeGeometry body_instance;
   std::vector<EmbreeGeometry> ghost_instances;
@@ -177,6 +182,10 @@ struct Renderer::Impl {
 
   void validate() const;
   void build(BodyModel model);
+  /// The corners of the body's box at (at most ~500 of) the sampled poses.
+  std::vector<Eigen::Vector3d> placedBodyCorners(const TrajectoryPath& samples) const;
+  void frameCamera(const TrajectoryPath& samples);
+  void buildGround(const TrajectoryPath& samples);
   void prepareFrame(std::int64_t k);
   void renderTile(int tile, int tiles_x, Image& out, std::atomic<std::size_t>& covered,
                   std::atomic<std::size_t>& secondary) const;
@@ -205,6 +214,10 @@ void Renderer::Impl::validate() const {
     throw InputError("strobe: cannot be combined with motion blur or ghosts");
   }
   if (!std::isfinite(s.path_radius) || s.path_radius < 0) throw InputError("path radius must be >= 0");
+  if (!std::isfinite(s.path_width_px) || s.path_width_px < 0) throw InputError("path width must be >= 0");
+  if (!std::isfinite(s.follow_distance) || s.follow_distance < 0 || s.follow_distance > kMaxCoordinate) {
+    throw InputError("follow distance must be >= 0 and at most 1e12 m");
+  }
   if (s.shading.ao_samples < 0 || s.shading.ao_samples > kMaxAoSamples) {
     throw InputError("ao samples must be 0.." + std::to_string(kMaxAoSamples));
   }
@@ -220,6 +233,17 @@ void Renderer::Impl::build(BodyModel model) {
   scale = static_cast<float>(std::max(body->radius(), 1e-6));
   ao_radius = settings.shading.ao_radius > 0 ? settings.shading.ao_radius : 0.5f * scale;
   ghost_spacing_s = settings.ghost_spacing_s > 0 ? settings.ghost_spacing_s : 4.0 / timeline.fps;
+  // The body origin's path over the frames: for the overlay, the automatic camera, the ground.
+  TrajectoryPath samples;
+  if ((settings.draw_trajectory || settings.auto_camera || settings.ground) && timeline.frameCount() > 0) {
+    const double t1 = timeline.frameTime(timeline.frameCount() - 1);
+    samples = sampleTrajectoryPath(sampler, timeline.start_s, std::max(t1, timeline.end_s), settings.path_knot_times_s);
+  }
+  if (samples.points.empty()) {  // one frame (or none): the pose at the start
+    samples.points.push_back(checkedPose(sampler(timeline.start_s), timeline.start_s).position);
+    samples.times_s.push_back(timeline.start_s);
+  }
+  frameCamera(samples);
   key_world = safeNormalize((settings.camera.world_R_camera.cast<float>() * settings.shading.key_direction_camera),
                             Vec3f(0, 0, -1));
 
@@ -240,13 +264,17 @@ void Renderer::Impl::build(BodyModel model) {
   body_instance = makeInstance(body->scene(), kMaskBody, kRoleBody);
 
   if (settings.draw_trajectory && timeline.frameCount() > 0) {
-    const double t1 = timeline.frameTime(timeline.frameCount() - 1);
-    const TrajectoryPath samples =
-        sampleTrajectoryPath(sampler, timeline.start_s, std::max(t1, timeline.end_s), settings.path_knot_times_s);
     if (samples.points.size() >= 2) {
       Eigen::AlignedBox3d box;
       for (const auto& p : samples.points) box.extend(p);
       float radius = settings.path_radius;
+      if (settings.path_width_px > 0) {
+        const PinholeCamera& cam = settings.camera;
+        const double depth = settings.follow_distance > 0
+                                 ? settings.follow_distance
+                                 : (cam.world_R_camera.conjugate() * (box.center() - cam.world_p_camera)).z();
+        radius = static_cast<float>(0.5 * settings.path_width_px * std::abs(depth) / cam.fx);
+      }
       if (radius <= 0) {
         radius = static_cast<float>(std::max(0.02 * body->radius(), 0.002 * box.sizes().norm()));
         if (!(radius > 0)) radius = 1e-3f;
@@ -279,6 +307,10 @@ void Renderer::Impl::build(BodyModel model) {
     strobe_color.push_back((1.0f - w) * settings.shading.strobe_first_color + w * settings.shading.strobe_last_color);
   }
   if (!strobe_instances.empty()) rtcDisableGeometry(body_instance.get());
+  if (settings.ground) {
+    buildGround(samples);
+    makeInstance(ground->scene(), kMaskGround, kRoleGround);
+  }
   ghost_normal.assign(static_cast<std::size_t>(settings.ghosts), Mat3f::Identity());
   ghost_alpha.assign(static_cast<std::size_t>(settings.ghosts), 0.0f);
   for (int j = 0; j < settings.ghosts; ++j) {
@@ -287,13 +319,56 @@ void Renderer::Impl::build(BodyModel model) {
   }
   rtcCommitScene(world.get());
   device->check("building the scene");
-  body_frame = !blur && !path && settings.ghosts == 0 && strobe_instances.empty();
+  body_frame = !blur && !path && !ground && settings.ghosts == 0 && strobe_instances.empty();
   trace_scene = body_frame ? body->scene() : world.get();
+}
+
+std::vector<Eigen::Vector3d> Renderer::Impl::placedBodyCorners(const TrajectoryPath& samples) const {
+  const Eigen::AlignedBox3f& b = body->bounds();
+  std::vector<Eigen::Vector3d> corners;
+  const std::size_t stride = std::max<std::size_t>(1, samples.times_s.size() / 500);
+  for (std::size_t i = 0; i < samples.times_s.size(); i += stride) {
+    const Pose pose = checkedPose(sampler(samples.times_s[i]), samples.times_s[i]);
+    for (int c = 0; c < 8; ++c) {
+      corners.push_back(pose.rotation * b.corner(static_cast<Eigen::AlignedBox3f::CornerType>(c)).cast<double>() +
+                        pose.position);
+    }
+  }
+  return corners;
+}
+
+void Renderer::Impl::frameCamera(const TrajectoryPath& samples) {
+  PinholeCamera& cam = settings.camera;
+  if (settings.auto_camera) {
+    cam.world_R_camera = autoViewRotation(samples.points);
+    if (settings.follow_distance <= 0) placeToSeeAll(cam, placedBodyCorners(samples), 0.0);
+  }
+  if (settings.follow_distance > 0) {
+    cam.world_p_camera = followPosition(cam, samples.points.front(), settings.follow_distance);
+  }
+  if (settings.auto_camera || settings.follow_distance > 0) cam.validate();  // a placed camera
+}
+
+void Renderer::Impl::buildGround(const TrajectoryPath& samples) {
+  // Under the lowest corner of the body's box over the sampled poses.
+  Eigen::AlignedBox3d placed;
+  for (const Eigen::Vector3d& p : placedBodyCorners(samples)) placed.extend(p);
+  Eigen::AlignedBox2d xy(placed.min().head<2>(), placed.max().head<2>());
+  const double grow = 0.35 * xy.sizes().maxCoeff() + 2.0 * body->radius();
+  xy.extend(xy.min() - Eigen::Vector2d::Constant(grow));
+  xy.extend(xy.max() + Eigen::Vector2d::Constant(grow));
+  ground = std::make_unique<GroundScene>(*device, xy, placed.min().z());
+  settings.shading.shadows = true;
 }
 
 void Renderer::Impl::prepareFrame(std::int64_t k) {
   frame_seed = static_cast<std::uint32_t>(static_cast<std::uint64_t>(k) & 0xffffffffu);
   frame_time_s = timeline.frameTime(k);
+  PinholeCamera camera = settings.camera;
+  if (settings.follow_distance > 0) {
+    camera.world_p_camera =
+        followPosition(camera, checkedPose(sampler(frame_time_s), frame_time_s).position, settings.follow_distance);
+  }
   RTCGeometry inst = body_instance.get();
   if (blur) {
     const double half = 0.5 * settings.shutter / timeline.fps;
@@ -322,17 +397,17 @@ void Renderer::Impl::prepareFrame(std::int64_t k) {
     motion_keys = 1;
     if (body_frame) {
       // body_T_camera = (world_T_body)^-1 world_T_camera: the same pixels, seen from the body.
-      PinholeCamera in_body = settings.camera;
+      PinholeCamera in_body = camera;
       const Eigen::Quaterniond body_R_world = pose.rotation.conjugate();
-      in_body.world_R_camera = body_R_world * settings.camera.world_R_camera;
-      in_body.world_p_camera = body_R_world * (settings.camera.world_p_camera - pose.position);
+      in_body.world_R_camera = body_R_world * camera.world_R_camera;
+      in_body.world_p_camera = body_R_world * (camera.world_p_camera - pose.position);
       basis = in_body.rayBasis();
       key_trace = (body_R_world.cast<float>() * key_world).normalized();
       body_normal = Mat3f::Identity();
     }
   }
   if (!body_frame) {
-    basis = settings.camera.rayBasis();
+    basis = camera.rayBasis();
     key_trace = key_world;
   }
   rtcCommitGeometry(inst);
@@ -378,6 +453,11 @@ void Renderer::Impl::surface(const RTCRayHit& rh, int role, SampleHit& h) const 
       const bool travelled = t_hit <= frame_time_s + Timeline::kEndSlack_s || !strobe_instances.empty();
       h.albedo = travelled ? settings.shading.path_color : settings.shading.path_future_color;
     }
+  } else if (role == kRoleGround) {
+    h.kind = HitKind::kBody;
+    ng = h.dir.z() > 0 ? Vec3f(0, 0, -1) : Vec3f(0, 0, 1);
+    h.ns = ng;
+    h.albedo = ground->albedo(Vec3f(rh.ray.org_x, rh.ray.org_y, rh.ray.org_z) + rh.ray.tfar * h.dir);
   } else {
     h.kind = HitKind::kBody;
     // Normals go to the trace frame with the inverse transpose of the instance's linear part

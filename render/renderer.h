@@ -45,7 +45,20 @@ inline constexpr int kMaxAoSamples = 256;
 inline constexpr int kMaxStrobes = 256;
 
 struct RenderSettings {
+  /// The camera; with auto_camera its pose is replaced, with follow_distance its position.
   PinholeCamera camera;
+  /// View the whole trajectory and body (camera_framing.h: autoViewRotation, placeToSeeAll over
+  /// the body origin's path in [start, end], each point grown by the body radius).
+  bool auto_camera = false;
+  /// > 0: chase camera, this far [m] behind the body origin along the viewing axis in every frame
+  /// (the orientation stays: the camera's, or autoViewRotation's with auto_camera).
+  double follow_distance = 0.0;
+  /// > 0: the overlay tube's diameter in pixels at the distance of the trajectory's centre (the
+  /// follow distance when following); overrides path_radius.
+  float path_width_px = 0.0f;
+  /// A grid plane under the trajectory and body (ground_plane.h, world z up) that receives the
+  /// key light's shadows (shading.shadows is then on).
+  bool ground = false;
   int spp = 1;                 ///< camera samples per pixel, 1..kMaxSpp
   double shutter = 0.0;        ///< motion blur: open time as a fraction of 1 / fps (centred on t_k); 0: off
   int motion_keys = 0;         ///< keys per frame with motion blur; 0: adaptive (motionKeys)

@@ -38,6 +38,7 @@ BodyScene::BodyScene(EmbreeDevice& device, BodyModel body) : scene_(newScene(dev
     const std::string& src = mesh->source.empty() ? std::string("mesh") : mesh->source;
     if (mesh->triangles.empty() || mesh->positions.empty()) throw InputError(src + ": the mesh has no triangles");
     checkPositions(mesh->positions, src, "vertex");
+    for (const auto& p : mesh->positions) bounds_.extend(p);
     const std::size_t nv = mesh->positions.size();
     for (std::size_t f = 0; f < mesh->triangles.size(); ++f) {
       for (std::uint32_t i : mesh->triangles[f]) {
@@ -77,6 +78,10 @@ BodyScene::BodyScene(EmbreeDevice& device, BodyModel body) : scene_(newScene(dev
       throw InputError(src + ": point radius must be positive and finite");
     }
     checkPositions(points.cloud.positions, src, "point");
+    for (const auto& p : points.cloud.positions) {
+      bounds_.extend(p - Eigen::Vector3f::Constant(points.radius));
+      bounds_.extend(p + Eigen::Vector3f::Constant(points.radius));
+    }
     const std::size_t n = points.cloud.positions.size();
     if (!points.cloud.colors.empty() && points.cloud.colors.size() != n) points.cloud.colors.clear();
     points_ = true;

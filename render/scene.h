@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include <array>
 #include <cstdint>
@@ -37,6 +38,8 @@ class BodyScene {
   RTCScene scene() const { return scene_.get(); }
   bool isPoints() const { return points_; }
   double radius() const { return radius_; }
+  /// Axis-aligned box of the body in its own frame (points grown by their radius).
+  const Eigen::AlignedBox3f& bounds() const { return bounds_; }
   std::size_t primitiveCount() const { return primitives_; }
 
   /// Body-frame smooth normal at barycentric (u, v) of triangle `prim` (Embree's convention:
@@ -58,6 +61,7 @@ class BodyScene {
   EmbreeScene scene_;
   bool points_ = false;
   double radius_ = 0.0;
+  Eigen::AlignedBox3f bounds_;
   std::size_t primitives_ = 0;
   std::vector<std::array<std::uint32_t, 3>> triangles_;
   std::vector<Eigen::Vector3f> normals_;

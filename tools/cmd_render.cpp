@@ -22,6 +22,7 @@
 
 #include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -42,6 +43,7 @@
 #include "render/motion_blur.h"
 #include "render/sequence.h"
 #include "render/sphere_view.h"
+#include "render/video_output.h"
 #include "tools/commands.h"
 
 namespace dqpose::tools {
@@ -58,6 +60,8 @@ struct RenderArgs {
   std::string format = "auto";
   double point_radius = 0.0;
   double scale = 1.0;
+  std::string up = "z";
+  std::string mesh_transform;
   double fov_deg = 0.0;
   double fps = 30.0;
   int spp = 1;
@@ -65,6 +69,9 @@ struct RenderArgs {
   int motion_keys = 0;
   bool draw_trajectory = false;
   double path_radius = 0.0;
+  double path_width = 0.0;
+  double follow = 0.0;
+  bool ground = false;
   int ghosts = 0;
   double ghost_spacing = 0.0;
   bool shadows = false;
@@ -80,10 +87,13 @@ struct RenderArgs {
   bool zoom = false;
   bool quiet = false;
   bool count_frames = false;
+  std::int64_t max_frames = render::kDefaultMaxFrames;
 };
 
 // --sphere defaults: render::sphereViewCamera of this size.
 constexpr const char* kSphereSize = "560x440";
+// --camera auto and --follow without --intrinsics / --fov: this vertical field of view [deg].
+constexpr double kPlacedCameraFov = 45.0;
 
 /// Splits "a,b,c" into exactly `count` finite numbers; nullopt if it is not that.
 std::optional<std::vector<double>> numberList(const std::string& text, std::size_t count) {
@@ -197,7 +207,7 @@ render::PinholeCamera cameraOf(const RenderArgs& args) {
   } else if (args.fov_deg > 0) {
     render::setVerticalFieldOfView(camera, args.fov_deg);
   }
-  if (!args.camera.empty()) {
+  if (!args.camera.empty() && args.camera != "auto") {
     const std::vector<double> c = *numberList(args.camera, 7);
     camera.world_p_camera = Eigen::Vector3d(c[0], c[1], c[2]);
     camera.world_R_camera = dq::quatFromXyzw(c[3], c[4], c[5], c[6]);
@@ -237,14 +247,29 @@ std::string methodLabel(const dq::PoseInterpolatorOptions& curve) {
   return label;
 }
 
-/// The time window of --start / --end (absolute seconds in the logs' unit, parsed exactly) as
-/// seconds since origin_ns; defaults [first_ns, last_ns].
+/// A --start / --end value in ns on the logs' clock: absolute seconds in the logs' unit (parsed
+/// exactly), or "+S", S seconds after the first pose (origin_ns).
+std::int64_t timeOption(const std::string& text, std::int64_t origin_ns) {
+  std::int64_t t_ns = 0;
+  fusion::text::parseSecondsToNs(text, t_ns);  // checked by secondsValidator
+  if (text.front() != '+') return t_ns;
+  if (t_ns > std::numeric_limits<std::int64_t>::max() - origin_ns) throw render::InputError("time " + text + " is too late");
+  return origin_ns + t_ns;
+}
+
+/// The time window of --start / --end as seconds since origin_ns; defaults [first_ns, last_ns].
+/// A window that does not overlap [first_ns, last_ns] (it would show a clamped end pose only)
+/// is an InputError.
 std::pair<double, double> timeWindow(const RenderArgs& args, std::int64_t origin_ns, std::int64_t first_ns,
                                      std::int64_t last_ns) {
-  std::int64_t start_ns = first_ns;
-  std::int64_t end_ns = last_ns;
-  if (!args.start.empty()) fusion::text::parseSecondsToNs(args.start, start_ns);
-  if (!args.end.empty()) fusion::text::parseSecondsToNs(args.end, end_ns);
+  const std::int64_t start_ns = args.start.empty() ? first_ns : timeOption(args.start, origin_ns);
+  const std::int64_t end_ns = args.end.empty() ? last_ns : timeOption(args.end, origin_ns);
+  if (start_ns > last_ns || end_ns < first_ns) {
+    const auto seconds = fusion::formatTimestamp;
+    throw render::InputError("the time window [" + seconds(start_ns) + ", " + seconds(end_ns) +
+                             "] s misses the trajectory, which spans [" + seconds(first_ns) + ", " + seconds(last_ns) +
+                             "] s (--start / --end are on the log's clock; '+S' is S seconds after the first pose)");
+  }
   if (end_ns < start_ns) throw render::InputError("--end " + args.end + " is before --start " + args.start);
   return {fusion::secondsSince(start_ns, origin_ns), fusion::secondsSince(end_ns, origin_ns)};
 }
@@ -260,13 +285,17 @@ std::optional<Eigen::Vector3f> backgroundOf(const CLI::App& cmd, const RenderArg
 /// The options of a moving body, which a sphere view has none of.
 constexpr const char* kBodyOnlyOptions[] = {
     "--mesh", "--points", "--point-radius", "--scale", "--fps", "--frames", "--motion-blur", "--motion-keys", "--strobe",
-    "--draw-trajectory", "--path-radius", "--ghosts", "--ghost-spacing", "--shadows", "--ao", "--color"};
+    "--draw-trajectory", "--path-radius", "--ghosts", "--ghost-spacing", "--shadows", "--ao", "--color", "--max-frames", "--up", "--mesh-transform", "--path-width", "--follow", "--ground"};
 
 void runSphere(const CLI::App& cmd, const RenderArgs& args) {
   for (const char* option : kBodyOnlyOptions) {
     if (cmd.count(option) > 0) throw CLI::ValidationError(std::string(option) + " does not apply to --sphere");
   }
+  if (args.camera == "auto") throw CLI::ValidationError("--camera auto does not apply to --sphere (see --zoom)");
   const std::vector<dq::PoseInterpolatorOptions> methods = methodCurves(cmd, args);
+  const std::string output_path = render::FramePattern(args.output).path(0);
+  render::imageFormatFromPath(output_path);  // one picture: .png or .exr
+  render::probeOutputPath(output_path);  // an unwritable -o fails now, before reading and rendering
   fusion::PoseReadOptions read_options;
   read_options.format = fusion::parsePoseFormat(args.format).value_or(fusion::PoseFormat::kAuto);
   std::vector<fusion::PoseLog> logs;
@@ -324,13 +353,12 @@ void runSphere(const CLI::App& cmd, const RenderArgs& args) {
   s.zoom = args.zoom;
   s.threads = args.threads;
 
-  const std::string path = render::FramePattern(args.output).path(0);
   render::OutputOptions output;
   output.background_srgb = backgroundOf(cmd, args, "1,1,1");
   output.png_compression = 9;  // one picture: the smallest file, encoding time does not matter
   render::SphereViewReport report;
   const render::Image image = render::renderSphereView(curves, s, &report);
-  render::writeStill(path, image, output);
+  render::writeStill(output_path, image, output);
   if (!args.quiet) {
     for (const std::string& w : report.warnings) std::fprintf(stderr, "dqpose: warning: %s\n", w.c_str());
   }
@@ -343,8 +371,11 @@ void runRender(const CLI::App& cmd, const RenderArgs& args) {
   if (args.methods.size() != 1) throw CLI::ValidationError("--method: a list of methods needs --sphere");
   if (args.mesh.empty() && args.points.empty()) throw CLI::RequiredError("--mesh or --points");
   if (args.size.empty()) throw CLI::RequiredError("--size");
-  if (args.intrinsics.empty() && !(args.fov_deg > 0)) throw CLI::RequiredError("--intrinsics or --fov");
-  if (args.camera.empty() && args.look_at.empty()) throw CLI::RequiredError("--camera or --look-at");
+  const bool placed_camera = args.camera == "auto" || args.follow > 0;
+  if (args.intrinsics.empty() && !(args.fov_deg > 0) && !placed_camera) {
+    throw CLI::RequiredError("--intrinsics or --fov");
+  }
+  if (args.camera.empty() && args.look_at.empty() && !placed_camera) throw CLI::RequiredError("--camera or --look-at");
   const dq::PoseInterpolatorOptions curve = methodCurves(cmd, args).front();
   fusion::PoseReadOptions read_options;
   read_options.format = fusion::parsePoseFormat(args.format).value_or(fusion::PoseFormat::kAuto);
@@ -356,9 +387,22 @@ void runRender(const CLI::App& cmd, const RenderArgs& args) {
   options.body.path = args.points.empty() ? args.mesh : args.points;
   options.body.point_radius = static_cast<float>(args.point_radius);
   options.body.scale = args.scale;
+  options.body.up = args.up;
+  if (!args.mesh_transform.empty()) {
+    const std::vector<double> m = *numberList(args.mesh_transform, 8);  // checked by the validator
+    options.body.offset = Eigen::Vector3d(m[0], m[1], m[2]);
+    options.body.rotation = dq::quatFromXyzw(m[3], m[4], m[5], m[6]);
+    options.body.scale *= m[7];
+  }
 
   render::RenderSettings& s = options.settings;
   s.camera = cameraOf(args);
+  if (placed_camera && args.intrinsics.empty() && !(args.fov_deg > 0)) render::setVerticalFieldOfView(s.camera, kPlacedCameraFov);
+  // --camera auto, or --follow without a camera orientation: the automatic view.
+  s.auto_camera = args.camera == "auto" || (args.follow > 0 && args.camera.empty() && args.look_at.empty());
+  s.follow_distance = args.follow;
+  s.path_width_px = static_cast<float>(args.path_width);
+  s.ground = args.ground;
   s.spp = args.spp;
   s.shutter = args.shutter;
   s.motion_keys = args.motion_keys;
@@ -386,10 +430,13 @@ void runRender(const CLI::App& cmd, const RenderArgs& args) {
     s.mark_path_knots = true;
     options.first_frame = options.last_frame = 0;
     options.output.png_compression = 9;  // one picture: the smallest file
+    options.max_frames = render::kMaxFrames;  // one picture, whatever --fps says
   }
+  if (args.strobe == 0) options.max_frames = args.max_frames;
   if (args.count_frames) {  // for scripts that split the sequence with --frames (docs/farm.md)
+    const std::int64_t count = render::checkedFrameCount(options.timeline, options.max_frames);
     render::loadBody(options.body);  // a bad mesh is refused here, before N processes start
-    std::printf("%lld\n", static_cast<long long>(options.timeline.frameCount()));
+    std::printf("%lld\n", static_cast<long long>(count));
     return;
   }
 
@@ -443,6 +490,23 @@ void addRenderCommand(CLI::App& app) {
       ->check(CLI::PositiveNumber)
       ->type_name("S")
       ->capture_default_str();
+  cmd->add_option("--up", args->up,
+                  "the model's up axis, turned onto the body's +z (Y-up models such as glTF and most OBJ: y; "
+                  "upside down: -z): y turns 90 deg about x, x -90 deg about y, -z 180 deg about x")
+      ->check(CLI::IsMember({"x", "y", "z", "-x", "-y", "-z"}))
+      ->type_name("AXIS")
+      ->capture_default_str();
+  cmd->add_option("--mesh-transform", args->mesh_transform,
+                  "body_T_model after --up: p_body = p + scale * R(q) p_model; position [m], quaternion x,y,z,w, "
+                  "scale (times --scale)")
+      ->type_name("px,py,pz,qx,qy,qz,qw,scale")
+      ->check(numbersValidator(8, "px,py,pz,qx,qy,qz,qw,scale") &
+              CLI::Validator(
+                  [](std::string& v) -> std::string {
+                    const auto m = numberList(v, 8);
+                    return m && (*m)[7] > 0 ? std::string() : "the scale (8th number) must be positive";
+                  },
+                  ""));
   cmd->add_option("--size", args->size, std::string("image size in pixels (required; --sphere: default ") + kSphereSize + ")")
       ->type_name("WxH")
       ->check(CLI::Validator(
@@ -463,9 +527,15 @@ void addRenderCommand(CLI::App& app) {
   CLI::Option_group* pose = cmd->add_option_group(
       "camera", "camera pose (exactly one; --sphere: default --look-at 3.1,-2.55,1.95,0,0,0,0,0,1)");
   pose->add_option("--camera", args->camera,
-                   "world_T_camera: position [m], quaternion x,y,z,w; OpenCV axes (x right, y down, z forward)")
-      ->type_name("px,py,pz,qx,qy,qz,qw")
-      ->check(numbersValidator(7, "px,py,pz,qx,qy,qz,qw"));
+                   "world_T_camera: position [m], quaternion x,y,z,w; OpenCV axes (x right, y down, z forward); "
+                   "or 'auto': a view of the whole trajectory and body from 30 deg above (world z up; default --fov 45)")
+      ->type_name("px,py,pz,qx,qy,qz,qw|auto")
+      ->check(CLI::Validator(
+          [](std::string& v) -> std::string {
+            return v == "auto" || numberList(v, 7) ? std::string()
+                                                   : "expected px,py,pz,qx,qy,qz,qw (7 numbers) or 'auto', got '" + v + "'";
+          },
+          ""));
   pose->add_option("--look-at", args->look_at, "camera at EYE [m] looking at TARGET [m], UP pointing up in the image")
       ->type_name("ex,ey,ez,tx,ty,tz,ux,uy,uz")
       ->check(numbersValidator(9, "ex,ey,ez,tx,ty,tz,ux,uy,uz"));
@@ -476,11 +546,12 @@ void addRenderCommand(CLI::App& app) {
       ->type_name("HZ")
       ->capture_default_str();
   cmd->add_option("--start", args->start,
-                  "time of frame 0 [s] on the trajectory's clock (EuRoC ns timestamps count as t / 1e9 s; "
-                  "default: first pose)")
+                  "time of frame 0 [s] on the trajectory's clock (EuRoC ns timestamps count as t / 1e9 s), or +S: "
+                  "S seconds after the first pose (default: first pose)")
       ->type_name("SECONDS")
       ->check(secondsValidator());
-  cmd->add_option("--end", args->end, "last time shown [s] on the trajectory's clock (default: last pose)")
+  cmd->add_option("--end", args->end,
+                  "last time shown [s] on the trajectory's clock, or +S: S seconds after the first pose (default: last pose)")
       ->type_name("SECONDS")
       ->check(secondsValidator());
   CLI::Option* frames =
@@ -502,13 +573,36 @@ void addRenderCommand(CLI::App& app) {
                       "shutter open time as a fraction of the frame interval 1/fps (no unit), centred on t_k")
           ->check(CLI::Range(0.0, 100.0))
           ->type_name("SHUTTER");
-  cmd->add_option("--motion-keys", args->motion_keys, "poses sampled inside the shutter (0: automatic, 3..129)")
-      ->check(CLI::Range(0, render::kMaxMotionKeys))
+  cmd->add_option("--motion-keys", args->motion_keys,
+                  "poses sampled inside the shutter (0: automatic, else 2.." + std::to_string(render::kMaxMotionKeys) + ")")
+      ->check(CLI::Validator(
+          [](std::string& v) -> std::string {
+            std::int64_t n = 0;
+            const bool ok = fusion::text::parseInt64(v, n) == fusion::text::NumberStatus::kOk &&
+                            (n == 0 || (n >= 2 && n <= render::kMaxMotionKeys));
+            return ok ? std::string() : "expected 0 (automatic) or 2.." + std::to_string(render::kMaxMotionKeys) + ", got '" + v + "'";
+          },
+          ""))
       ->type_name("N");
   cmd->add_flag("--draw-trajectory", args->draw_trajectory, "draw the path of the body origin (travelled part highlighted)");
-  cmd->add_option("--path-radius", args->path_radius, "tube radius of the drawn path [m] (default: 2 % of the body size)")
-      ->check(CLI::NonNegativeNumber)
+  CLI::Option* path_radius =
+      cmd->add_option("--path-radius", args->path_radius, "tube radius of the drawn path [m] (default: 2 % of the body size)")
+          ->check(CLI::NonNegativeNumber)
+          ->type_name("M");
+  cmd->add_option("--path-width", args->path_width,
+                  "width of the drawn path [px] at the distance of the trajectory's centre (of the body with --follow); "
+                  "instead of --path-radius")
+      ->check(CLI::Range(0.0, 1000.0))
+      ->excludes(path_radius)
+      ->type_name("PX");
+  cmd->add_option("--follow", args->follow,
+                  "chase camera: every frame the camera is this far [m] behind the body origin along its viewing axis "
+                  "(orientation from --camera / --look-at, else the --camera auto view)")
+      ->check(CLI::Range(1e-9, 1e12))
       ->type_name("M");
+  cmd->add_flag("--ground", args->ground,
+                "a grid plane (world z up) under the trajectory and body, receiving the key light's shadows "
+                "(turns --shadows on)");
   CLI::Option* ghosts =
       cmd->add_option("--ghosts", args->ghosts, "earlier poses drawn faded")->check(CLI::Range(0, render::kMaxGhosts))->type_name("N");
   cmd->add_option("--ghost-spacing", args->ghost_spacing, "time between ghosts [s] (default: 4 frame intervals)")
@@ -585,20 +679,27 @@ void addRenderCommand(CLI::App& app) {
       ->needs(sphere);
 
   cmd->add_option("-o,--output", args->output,
-                  "printf-style file pattern, e.g. out/frame_%05d.png (.png or .exr); --sphere, --strobe: one file")
+                  "printf-style file pattern, e.g. out/frame_%05d.png (.png or .exr); NAME.mp4: one H.264 video through "
+                  "ffmpeg (opaque, over --background or black); --sphere, --strobe: one file")
       ->required()
       ->type_name("PATTERN")
       ->check(CLI::Validator(
           [](std::string& v) -> std::string {
             try {
               const render::FramePattern pattern(v);
-              render::imageFormatFromPath(pattern.path(0));
+              if (!render::isVideoPath(v)) render::imageFormatFromPath(pattern.path(0));
             } catch (const render::InputError& e) {
               return e.what();
             }
             return {};
           },
           ""));
+  cmd->add_option("--max-frames", args->max_frames,
+                  "refuse a timeline of more frames than this (a guard against a mistyped --fps or --end; also "
+                  "for --count-frames)")
+      ->check(CLI::Range(std::int64_t{1}, render::kMaxFrames))
+      ->type_name("N")
+      ->capture_default_str();
   cmd->add_flag("-q,--quiet", args->quiet, "no progress or warnings on stderr");
   cmd->add_flag("--count-frames", args->count_frames,
                 "print the number of frames of the timeline (without --frames) and exit, after reading the trajectory and the model; "

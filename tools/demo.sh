@@ -6,8 +6,9 @@
 #  3. fuse the 30 Hz keyframes with the real IMU (the authors' extrinsic and time offset) and
 #     evaluate the same way;
 #  4. plot raw vs interpolated vs fused (2 s window) and the errors over time (dqpose plot);
-#  5. render the "spot" mesh moving along 4 s of the fused trajectory, a contact sheet of the
-#     frames (OpenImageIO's oiiotool) and, when ffmpeg is installed, a video of them.
+#  5. render the "spot" mesh moving along 4 s of the fused trajectory (the whole window in view,
+#     on a grid floor with shadows), a contact sheet of the frames (OpenImageIO's oiiotool) and,
+#     when ffmpeg is installed, a chase-camera video (dqpose render -o demo.mp4).
 #   tools/demo.sh BUILD/bin/dqpose OUT_DIR
 set -euo pipefail
 DQPOSE="$1"
@@ -47,14 +48,16 @@ step "plot: errors over time of every method (eval --errors tables)"
   --errors "$OUT/errors_fused.csv" --log-errors --height 900 \
   --title "Errors against the held-out 300 Hz rows (seconds 10-40)" -o "$OUT/plot_errors.png"
 
-step "render: spot (scaled to 0.15 m) along seconds 12..16 of the fused trajectory"
+step "render: spot (scaled to 0.15 m) along seconds 12..16 of the fused trajectory (--camera auto, --ground)"
 W=320 H=240 FPS=15 START=12
 rm -rf "$OUT/frames"
 mkdir -p "$OUT/frames"
-"$DQPOSE" render --trajectory "$OUT/fused.tum" --mesh "$ROOT/tests/data/meshes/spot.obj" --scale 0.15 \
-  --size "${W}x${H}" --fov 40 --look-at=-1.2,-0.85,1.4,-1.43,0.65,0.76,0,0,1 \
-  --start "$START" --end 16 --fps "$FPS" --draw-trajectory --shadows --background 1,1,1 \
-  -o "$OUT/frames/frame_%04d.png"
+# The whole window in view (--camera auto), a grid floor under it that takes the body's shadow,
+# the path 3 px wide, opaque frames over a light grey-blue.
+look=(--mesh "$ROOT/tests/data/meshes/spot.obj" --scale 0.15 --ground --draw-trajectory --path-width 3
+      --background 0.86,0.89,0.93)
+"$DQPOSE" render --trajectory "$OUT/fused.tum" "${look[@]}" --size "${W}x${H}" --camera auto \
+  --start "$START" --end 16 --fps "$FPS" -o "$OUT/frames/frame_%04d.png"
 
 # Contact sheet: every 4th frame over white, labelled with its number and time, 4 per row on
 # grey (oiiotool: --over composites the image below the top of the stack over the top one).
@@ -80,9 +83,9 @@ if command -v oiiotool >/dev/null; then
 fi
 video="(ffmpeg not installed: no video; Debian: ffmpeg)"
 if command -v ffmpeg >/dev/null; then
-  step "video: the frames at 15 fps (ffmpeg, H.264)"
-  ffmpeg -y -loglevel error -framerate "$FPS" -i "$OUT/frames/frame_%04d.png" -c:v libx264 -pix_fmt yuv420p \
-    -movflags +faststart "$OUT/demo.mp4"
+  step "video: a chase camera 1.6 m behind the body, seconds 12..20 at 30 fps (-o .mp4 pipes the frames to ffmpeg)"
+  "$DQPOSE" render --trajectory "$OUT/fused.tum" "${look[@]}" --size 640x480 --fov 50 --follow 1.6 \
+    --start "$START" --end 20 --fps 30 -o "$OUT/demo.mp4"
   video="$OUT/demo.mp4"
 fi
 

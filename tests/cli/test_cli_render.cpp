@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -11,12 +12,15 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "support/run_binary.h"
 #include "support/test_paths.h"
 
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 using ::testing::StartsWith;
 
 const std::string kMesh = dqpose_test::testDataDir() + "/meshes/spot.obj";
@@ -66,6 +70,16 @@ std::vector<std::string> baseArgs(const std::string& traj, const std::string& pa
 std::vector<std::string> plus(std::vector<std::string> a, const std::vector<std::string>& b) {
   a.insert(a.end(), b.begin(), b.end());
   return a;
+}
+
+std::vector<std::string> sphereArgs(const std::vector<std::string>& trajectories, const std::string& out);
+
+/// `args` with the value after every `flag` replaced by `value`.
+std::vector<std::string> withValue(std::vector<std::string> args, const std::string& flag, const std::string& value) {
+  for (std::size_t i = 0; i + 1 < args.size(); ++i) {
+    if (args[i] == flag) args[i + 1] = value;
+  }
+  return args;
 }
 
 struct PngHeader {
@@ -237,11 +251,7 @@ TEST(CliRender, UsageErrorsExitTwo) {
     return a;
   };
   auto replaced = [&](const std::string& flag, const std::string& value) {
-    std::vector<std::string> a = baseArgs(traj, out);
-    for (std::size_t i = 0; i + 1 < a.size(); ++i) {
-      if (a[i] == flag) a[i + 1] = value;
-    }
-    return a;
+    return withValue(baseArgs(traj, out), flag, value);
   };
   const std::vector<std::vector<std::string>> cases = {
       without("--size"),
@@ -270,6 +280,179 @@ TEST(CliRender, UsageErrorsExitTwo) {
   EXPECT_EQ(r.exit_code, 1) << r;
   EXPECT_THAT(r.err, HasSubstr("no frame number"));
   EXPECT_FALSE(std::filesystem::exists(dir.file("out")));
+}
+
+TEST(CliRender, ExtremeCamerasAreInputErrorsNotEmbreeAborts) {
+  // Issue 12 defect 4: finite values that made Embree abort on `ray.valid()` (SIGABRT).
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", contractTrajectory());
+  const std::string out = dir.file("out/f_%03d.png");
+  auto replaced = [&](const std::string& flag, const std::string& value) {
+    return withValue(baseArgs(traj, out), flag, value);
+  };
+  std::vector<std::string> look_at = baseArgs(traj, out);
+  look_at.erase(std::find(look_at.begin(), look_at.end(), "--camera"), std::find(look_at.begin(), look_at.end(), "--camera") + 2);
+  look_at.insert(look_at.end(), {"--look-at", "1e100,0,0,0,0,0,0,0,1"});
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {replaced("--camera", "2e18,0,0,0,0,0,1"), "camera: position 2e+18 m"},
+      {replaced("--intrinsics", "1e-100,1e-100,16,12"), "intrinsics: fx,fy,cx,cy give rays more than 89.99 deg"},
+      {replaced("--intrinsics", "30,30,1e100,12"), "intrinsics: fx,fy,cx,cy give rays"},
+      {look_at, "camera: position 1e+100 m"},
+  };
+  for (const auto& [args, message] : cases) {
+    const dqtest::RunResult r = dqtest::runDqpose(args);
+    EXPECT_EQ(r.exit_code, 1) << r;
+    EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
+    EXPECT_THAT(r.err, HasSubstr(message)) << r;
+    EXPECT_FALSE(std::filesystem::exists(dir.file("out"))) << r;
+  }
+  // Just inside the limits still renders: a 179.9 deg wide view, a camera 1e11 m out.
+  EXPECT_EQ(dqtest::runDqpose(plus(replaced("--intrinsics", "0.05,0.05,48,32"), {"--frames", "0"})).exit_code, 0);
+  EXPECT_EQ(dqtest::runDqpose(plus(replaced("--camera", "1e11,0,0,0,0,0,1"), {"--frames", "0"})).exit_code, 0);
+}
+
+TEST(CliRender, MotionKeysHelpAndErrorAgree) {
+  const dqtest::RunResult help = dqtest::runDqpose({"render", "--help"});
+  EXPECT_THAT(help.out, HasSubstr("(0: automatic, else 2..129)"));
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", contractTrajectory());
+  const std::vector<std::string> blur = {"--motion-blur", "0.5", "--frames", "0", "--motion-keys"};
+  for (const char* bad : {"1", "130", "-1", "x"}) {
+    const dqtest::RunResult r = dqtest::runDqpose(plus(plus(baseArgs(traj, dir.file("f_%d.png")), blur), {bad}));
+    EXPECT_EQ(r.exit_code, 2) << r;
+    EXPECT_THAT(r.err, HasSubstr("expected 0 (automatic) or 2..129")) << r;
+  }
+  for (const char* good : {"0", "2", "129"}) {
+    EXPECT_EQ(dqtest::runDqpose(plus(plus(baseArgs(traj, dir.file("f_%d.png")), blur), {good})).exit_code, 0) << good;
+  }
+}
+
+TEST(CliRender, FrameCountLimitOverridableAndCountFramesRefusesToo) {
+  // Issue 12 defect 6: --fps 1e6 on a 1.5 s log is 1.5 million frames.
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", contractTrajectory());
+  const std::string out = dir.file("out/f_%07d.png");
+  // baseArgs with --fps replaced.
+  auto at = [&](const std::string& fps) { return withValue(baseArgs(traj, out), "--fps", fps); };
+  for (const auto& args : {at("1e6"), plus(at("1e6"), {"--count-frames"}), plus(at("10"), {"--end", "1e6"})}) {
+    const dqtest::RunResult r = dqtest::runDqpose(args);
+    EXPECT_EQ(r.exit_code, 1) << r;
+    EXPECT_THAT(r.err, HasSubstr("more than the limit of 100000 (check --fps, --start and --end, or raise --max-frames)")) << r;
+    EXPECT_EQ(r.out, "");
+    EXPECT_FALSE(std::filesystem::exists(dir.file("out"))) << r;
+  }
+  dqtest::RunResult r = dqtest::runDqpose(plus(at("1e6"), {"--count-frames", "--max-frames", "2000000"}));
+  EXPECT_EQ(r.exit_code, 0) << r;
+  EXPECT_EQ(r.out, "1500001\n");
+  r = dqtest::runDqpose(plus(baseArgs(traj, out), {"--max-frames", "6"}));  // the contract's 7 frames
+  EXPECT_EQ(r.exit_code, 1) << r;
+  EXPECT_THAT(r.err, HasSubstr("the timeline has 7 frames, more than the limit of 6"));
+  EXPECT_EQ(dqtest::runDqpose(plus(baseArgs(traj, out), {"--max-frames", "0"})).exit_code, 2);
+}
+
+TEST(CliRender, AWindowMissingTheTrajectoryIsAnErrorAndPlusSIsRelative) {
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", contractTrajectory(1403636580.5));  // spans 1.5 s
+  const std::string out = dir.file("out/f_%03d.png");
+  for (const auto& window : {std::vector<std::string>{"--start", "100", "--end", "200"}, std::vector<std::string>{"--start", "+1.6"},
+                             std::vector<std::string>{"--start", "1403636500", "--end", "1403636580.4"}}) {
+    const dqtest::RunResult r = dqtest::runDqpose(plus(baseArgs(traj, out), window));
+    EXPECT_EQ(r.exit_code, 1) << r;
+    EXPECT_THAT(r.err, HasSubstr("misses the trajectory, which spans [1403636580.500000000, 1403636582.000000000] s")) << r;
+    EXPECT_FALSE(std::filesystem::exists(dir.file("out"))) << r;
+  }
+  // --start 100 alone (meant: +100?) reaches the log from 1970 on: the frame limit refuses it.
+  const dqtest::RunResult early = dqtest::runDqpose(plus(baseArgs(traj, out), {"--start", "100"}));
+  EXPECT_EQ(early.exit_code, 1) << early;
+  EXPECT_THAT(early.err, HasSubstr("or raise --max-frames")) << early;
+  // +S counts from the first pose: the same frames as the absolute times.
+  ASSERT_EQ(dqtest::runDqpose(plus(baseArgs(traj, dir.file("rel/f_%d.png")), {"--start", "+0.25", "--end", "+1"})).exit_code, 0);
+  ASSERT_EQ(dqtest::runDqpose(plus(baseArgs(traj, dir.file("abs/f_%d.png")),
+                                   {"--start", "1403636580.75", "--end", "1403636581.5"}))
+                .exit_code,
+            0);
+  std::vector<std::string> listed;
+  for (const auto& e : std::filesystem::directory_iterator(dir.file("rel"))) listed.push_back(e.path().filename().string());
+  std::sort(listed.begin(), listed.end());
+  EXPECT_EQ(listed, (std::vector<std::string>{"f_0.png", "f_1.png", "f_2.png", "f_3.png"}));
+  for (const std::string& name : listed) EXPECT_EQ(readBytes(dir.file("rel/" + name)), readBytes(dir.file("abs/" + name))) << name;
+  // A window partly outside is fine (the end poses are held).
+  EXPECT_EQ(dqtest::runDqpose(plus(baseArgs(traj, out), {"--start", "+1.25", "--end", "+2", "--frames", "0"})).exit_code, 0);
+}
+
+TEST(CliRender, SphereAndStrobeRefuseAnUnwritableOutputBeforeTheWork) {
+  // The output is probed before the trajectory (sphere) or the model (strobe) is read: a bad
+  // input behind an unwritable -o reports the -o.
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", contractTrajectory());
+  const std::string file = dir.write("plain_file", "x");
+  const std::string out = file + "/s.png";  // a folder under a regular file
+  dqtest::RunResult r = dqtest::runDqpose(sphereArgs({dir.file("missing.tum")}, out));
+  EXPECT_EQ(r.exit_code, 1) << r;
+  EXPECT_THAT(r.err, HasSubstr(file)) << r;
+  EXPECT_THAT(r.err, Not(HasSubstr("missing.tum"))) << r;
+  std::vector<std::string> strobe = plus(baseArgs(traj, out), {"--strobe", "3"});
+  strobe[4] = dir.file("missing.obj");
+  r = dqtest::runDqpose(strobe);
+  EXPECT_EQ(r.exit_code, 1) << r;
+  EXPECT_THAT(r.err, HasSubstr(file)) << r;
+  EXPECT_THAT(r.err, Not(HasSubstr("missing.obj"))) << r;
+}
+
+TEST(CliRender, Mp4PipesTheFramesToFfmpegAndLeavesNothingElse) {
+  if (::access("/usr/bin/ffmpeg", X_OK) != 0) GTEST_SKIP() << "ffmpeg is not installed (Debian package ffmpeg)";
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", contractTrajectory());
+  dqtest::RunResult r = dqtest::runDqpose(plus(baseArgs(traj, dir.file("out/anim.mp4")), {"--background", "1,1,1"}));
+  ASSERT_EQ(r.exit_code, 0) << r;
+  std::vector<std::string> listed;
+  for (const auto& e : std::filesystem::directory_iterator(dir.file("out"))) listed.push_back(e.path().filename().string());
+  EXPECT_EQ(listed, (std::vector<std::string>{"anim.mp4"}));  // no temporary file
+  const std::string mp4 = readBytes(dir.file("out/anim.mp4"));
+  ASSERT_GT(mp4.size(), 1000u);
+  EXPECT_EQ(mp4.substr(4, 4), "ftyp");
+  // ffmpeg missing from PATH: a clear error before any work, no file.
+  r = dqtest::runBinary("/usr/bin/env", plus({"PATH=/nonexistent", dqpose_test::dqposeBinary()},
+                                             baseArgs(traj, dir.file("none/anim.mp4"))));
+  EXPECT_EQ(r.exit_code, 1) << r;
+  EXPECT_THAT(r.err, HasSubstr("-o NAME.mp4 needs ffmpeg (Debian package 'ffmpeg'), which is not on PATH")) << r;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("none")));
+  // One file: no frame number in a video's name.
+  r = dqtest::runDqpose(baseArgs(traj, dir.file("none/anim_%03d.mp4")));
+  EXPECT_EQ(r.exit_code, 1) << r;
+  EXPECT_THAT(r.err, HasSubstr("a video is one file")) << r;
+}
+
+TEST(CliRender, CameraAutoFollowGroundUpAndPathWidthRender) {
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", bentTrajectory());
+  const std::vector<std::string> common = {"render", "--trajectory", traj, "--mesh", kMesh, "--size", "64x48",
+                                           "--frames", "0:1", "--quiet"};
+  auto run = [&](const std::string& name, const std::vector<std::string>& extra) {
+    const dqtest::RunResult r = dqtest::runDqpose(plus(plus(common, extra), {"-o", dir.file(name + "_%d.png")}));
+    EXPECT_EQ(r.exit_code, 0) << name << r;
+    EXPECT_EQ(r.err, "") << name;  // something is visible: no "nothing is visible" warning
+    return readBytes(dir.file(name + "_1.png"));
+  };
+  const std::string autocam = run("auto", {"--camera", "auto"});
+  const std::string up = run("up", {"--camera", "auto", "--up", "y"});
+  const std::string turned = run("turned", {"--camera", "auto", "--mesh-transform", "0,0,0,0.7071067811865476,0,0,0.7071067811865476,1"});
+  const std::string ground = run("ground", {"--camera", "auto", "--ground"});
+  const std::string follow = run("follow", {"--follow", "3"});
+  const std::string wide = run("wide", {"--camera", "auto", "--draw-trajectory", "--path-width", "6"});
+  EXPECT_NE(autocam, up);
+  EXPECT_NE(autocam, ground);
+  EXPECT_NE(autocam, follow);
+  EXPECT_NE(autocam, wide);
+  EXPECT_NE(up, run("up_again", {"--camera", "auto", "--up", "-y"}));
+  EXPECT_NE(autocam, turned);
+  // --path-width and --path-radius exclude each other; --sphere takes none of these.
+  EXPECT_EQ(dqtest::runDqpose(plus(common, {"--camera", "auto", "--draw-trajectory", "--path-width", "3", "--path-radius",
+                                            "0.1", "-o", dir.file("x_%d.png")}))
+                .exit_code,
+            2);
+  EXPECT_EQ(dqtest::runDqpose(plus(sphereArgs({traj}, dir.file("s.png")), {"--ground"})).exit_code, 2);
+  EXPECT_EQ(dqtest::runDqpose(plus(sphereArgs({traj}, dir.file("s.png")), {"--camera", "auto"})).exit_code, 2);
 }
 
 /// The 17 frames (fps 8 over the 2 s of bentTrajectory) rendered with `method_args`, as bytes.

@@ -108,10 +108,11 @@ TEST(Encode, Png8IsSrgbWithUnassociatedAlpha) {
   EXPECT_EQ(b[0], 255);
   EXPECT_EQ(b[1], 128);
   EXPECT_EQ(b[2], 0);
-  EXPECT_EQ(b[3], 0);  // alpha stays the coverage
+  EXPECT_EQ(b[3], 255);  // over a background colour every pixel is opaque
   const float bg_g = static_cast<float>(render::srgbToLinear(0.5));
   EXPECT_EQ(b[9], q(0.1f + 0.5f * bg_g));  // composited over the background
-  EXPECT_EQ(b[11], 128);
+  EXPECT_EQ(b[11], 255);
+  EXPECT_EQ(b[15], 255);
 }
 
 TEST(Encode, FloatIsPremultipliedAndComposited) {
@@ -121,9 +122,9 @@ TEST(Encode, FloatIsPremultipliedAndComposited) {
   bg.background_srgb = Eigen::Vector3f(1.0f, 1.0f, 1.0f);
   const std::vector<float> f = render::encodeRgbaFloat(img, bg);
   EXPECT_FLOAT_EQ(f[0], 1.0f);
-  EXPECT_FLOAT_EQ(f[3], 0.0f);
+  EXPECT_FLOAT_EQ(f[3], 1.0f);  // opaque over a background colour
   EXPECT_FLOAT_EQ(f[8], 0.75f);
-  EXPECT_FLOAT_EQ(f[11], 0.5f);
+  EXPECT_FLOAT_EQ(f[11], 1.0f);
 }
 
 TEST(WriteImage, PngIsEightBitRgbaColourType6AndRoundTrips) {
