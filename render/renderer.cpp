@@ -239,7 +239,8 @@ void Renderer::Impl::build(BodyModel model) {
     const double t1 = timeline.frameTime(timeline.frameCount() - 1);
     samples = sampleTrajectoryPath(sampler, timeline.start_s, std::max(t1, timeline.end_s), settings.path_knot_times_s);
   }
-  if (samples.points.empty()) {  // one frame (or none): the pose at the start
+  const bool placed_camera = settings.auto_camera || settings.follow_distance > 0;
+  if (samples.points.empty() && (placed_camera || settings.ground)) {  // one frame: the pose at the start
     samples.points.push_back(checkedPose(sampler(timeline.start_s), timeline.start_s).position);
     samples.times_s.push_back(timeline.start_s);
   }
