@@ -109,7 +109,8 @@ TEST(CliRender, HelpListsTheContractOptions) {
                           "--fps", "--start", "--end", "--frames", "--spp", "--motion-blur", "--draw-trajectory",
                           "--method", "--order", "--coupling", "--look-at", "--fov", "--shadows", "--ao", "--ghosts",
                           "--quiet", "--strobe", "--sphere", "--axes", "--tick-interval", "--sphere-style", "--label",
-                          "--no-legend", "--zoom"}) {
+                          "--no-legend", "--zoom", "--ground", "--up", "--mesh-transform", "--follow", "--path-width",
+                          "--max-frames", "--motion-keys"}) {
     EXPECT_THAT(r.out, HasSubstr(opt));
   }
 }
