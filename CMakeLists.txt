@@ -19,6 +19,7 @@ endif()
 option(DQPOSE_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(DQPOSE_TESTS "Build tests and benchmarks" ON)
 option(DQPOSE_NATIVE "Tune for the build machine (-march=native)" OFF)
+option(DQPOSE_FUZZ "Build the fuzz targets (tests/fuzz; libFuzzer with Clang, corpus replay otherwise)" OFF)
 
 # --- dependencies (Debian 12 packages; tools/dev.sh installs them) ---
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -67,6 +68,10 @@ if(DQPOSE_SANITIZE)
   # sparse Cholesky. Keep Eigen's allocation identical to libceres.a's.
   target_compile_definitions(dqpose_options INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
+if(DQPOSE_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  # Coverage instrumentation for libFuzzer in every library; the fuzz targets link the engine.
+  target_compile_options(dqpose_options INTERFACE -fsanitize=fuzzer-no-link)
+endif()
 
 add_subdirectory(dq)
 add_subdirectory(fusion)
@@ -83,4 +88,8 @@ include(cmake/DqposeInstall.cmake)
 if(DQPOSE_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(DQPOSE_FUZZ)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
 endif()

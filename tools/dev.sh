@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # Developer entry point: set-up, build, tests, benchmarks, demo.
-#   tools/dev.sh build | test | bench [FILTER] | demo | asan
+#   tools/dev.sh build | test | bench [FILTER] | demo | asan | fuzz [SECONDS]
+#   asan: every suite (and the fuzz corpora, replayed) built with AddressSanitizer + UBSan (GCC)
+#         in build-asan; fuzz: the libFuzzer targets (tests/fuzz) built with clang-16 and
+#         -fsanitize=fuzzer,address,undefined in build-fuzz, each run SECONDS (default 60).
 # On a fresh Debian machine, run as root, it installs the Debian packages it needs first.
 set -euo pipefail
 
@@ -17,12 +20,15 @@ PACKAGES=(
   gnuplot-nox ffmpeg
   parallel munge slurmctld slurmd slurm-client
 )
+# Only `tools/dev.sh fuzz` needs these (~350 MB installed: LLVM 16, its Clang and compiler-rt with
+# the libFuzzer and sanitizer runtimes); CI does not fuzz, so they stay out of PACKAGES.
+FUZZ_PACKAGES=(clang-16 libclang-rt-16-dev libfuzzer-16-dev)
 
 log() { printf '[dev.sh] %s\n' "$*" >&2; }
 
 install_packages() {
   local missing=()
-  for p in "${PACKAGES[@]}"; do
+  for p in "${PACKAGES[@]}" "$@"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
   [ ${#missing[@]} -eq 0 ] && return 0
@@ -72,13 +78,48 @@ run_demo() {
   "$ROOT/tools/demo.sh" "$BUILD/bin/dqpose" "$BUILD/demo"
 }
 
+# Sanitizer options (each justified in tools/sanitizers/README.md): leak checking stays on,
+# with the suppressions in tools/sanitizers/lsan.supp; every UBSan report is fatal.
+sanitizer_env() {
+  export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1"
+  export LSAN_OPTIONS="suppressions=$ROOT/tools/sanitizers/lsan.supp:print_suppressions=0"
+  export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+}
+
 run_asan() {
   install_packages
   BUILD="$ROOT/build-asan"
-  configure -DDQPOSE_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
-  export CCACHE_DIR="${CCACHE_DIR:-$ROOT/.ccache}"
+  configure -DDQPOSE_SANITIZE=ON -DDQPOSE_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
   cmake --build "$BUILD" -j "$JOBS"
-  (cd "$BUILD" && ASAN_OPTIONS=detect_leaks=0 ctest --output-on-failure -j "$JOBS" --timeout 1800)
+  sanitizer_env
+  (cd "$BUILD" && ctest --output-on-failure -j "$JOBS" --timeout 1800)
+}
+
+run_fuzz() {
+  local seconds="${1:-60}"
+  install_packages "${FUZZ_PACKAGES[@]}"
+  BUILD="$ROOT/build-fuzz"
+  CC=clang-16 CXX=clang++-16 configure -DDQPOSE_TESTS=OFF -DDQPOSE_SANITIZE=ON -DDQPOSE_FUZZ=ON \
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo
+  cmake --build "$BUILD" -j "$JOBS" --target dqpose_fuzz
+  sanitizer_env
+  local failed=() t name corpus
+  for t in "$BUILD"/bin/fuzz_*; do
+    name="$(basename "$t")"
+    # New inputs go to the build folder; tests/data/fuzz/NAME (seeds and regressions) is read only.
+    corpus="$BUILD/fuzz-corpus/$name"
+    mkdir -p "$corpus" "$BUILD/fuzz-artifacts"
+    log "fuzzing $name for ${seconds}s"
+    if "$t" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=3072 -max_len=65536 -print_final_stats=1 \
+        -artifact_prefix="$BUILD/fuzz-artifacts/$name-" "$corpus" "$ROOT/tests/data/fuzz/$name" \
+        >"$BUILD/fuzz-artifacts/$name.log" 2>&1; then
+      log "$name: $(grep -h 'stat::number_of_executed_units' "$BUILD/fuzz-artifacts/$name.log" | awk '{print $2}') executions, no finding"
+    else
+      failed+=("$name")
+      log "$name: FINDING, see $BUILD/fuzz-artifacts/$name.log and $BUILD/fuzz-artifacts/$name-*"
+    fi
+  done
+  [ ${#failed[@]} -eq 0 ] || { log "findings in: ${failed[*]}"; return 1; }
 }
 
 case "${1:-}" in
@@ -87,5 +128,6 @@ case "${1:-}" in
   bench) shift; run_bench "${1:-}" ;;
   demo) run_demo ;;
   asan) run_asan ;;
-  *) echo "usage: tools/dev.sh build|test|bench [FILTER]|demo|asan" >&2; exit 2 ;;
+  fuzz) shift; run_fuzz "${1:-}" ;;
+  *) echo "usage: tools/dev.sh build|test|bench [FILTER]|demo|asan|fuzz [SECONDS]" >&2; exit 2 ;;
 esac

@@ -163,14 +163,18 @@ void readParameterSet(const Reader& r, const Node& n, const std::string& what, c
     if (const Node b = n[k.name]) out->*k.field = r.boolean(b, what + "." + k.name);
 }
 
-Node loadYaml(const std::string& path) {
+std::string loadText(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) detail::failFile(path, "cannot open the calibration file");
   std::stringstream text;
   text << in.rdbuf();
   if (in.bad()) detail::failFile(path, "cannot read the calibration file");
+  return std::move(text).str();
+}
+
+Node parseYaml(std::string_view text, const std::string& path) {
   try {
-    return YAML::Load(text.str());
+    return YAML::Load(std::string(text));
   } catch (const YAML::ParserException& e) {
     detail::failAt(path, e.mark.line + 1, "not valid YAML: " + e.msg);
   }
@@ -400,7 +404,11 @@ nlohmann::json toJson(const Node& n) {
 }  // namespace
 
 CalibrationFile readCalibrationFile(const std::string& path, const CalibrationReadOptions& options) {
-  const Node root = loadYaml(path);
+  return readCalibrationText(loadText(path), path, options);
+}
+
+CalibrationFile readCalibrationText(std::string_view text, const std::string& path, const CalibrationReadOptions& options) {
+  const Node root = parseYaml(text, path);
   const Reader r(path);
   if (!root || root.IsNull()) detail::failFile(path, "the calibration file is empty");
   if (!root.IsMap()) r.fail(root, "expected a map of calibration keys at the top level");

@@ -43,6 +43,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include <string>
+#include <string_view>
 
 #include "fusion/io/calibration.h"
 
@@ -67,6 +68,10 @@ struct CalibrationFile {
 
 /// Reads any of the formats above (detected from its keys). Throws InputError.
 CalibrationFile readCalibrationFile(const std::string& path, const CalibrationReadOptions& options = {});
+
+/// readCalibrationFile on text in memory, `name` standing for the file (for tests and fuzzers).
+CalibrationFile readCalibrationText(std::string_view text, const std::string& name,
+                                    const CalibrationReadOptions& options = {});
 
 /// Copies what `file` gives onto `into` (values it does not give are left as they are), so
 /// several files (a camchain and an imu.yaml) can be combined into one starting point.

@@ -1,0 +1,40 @@
+# Fuzz targets (option DQPOSE_FUZZ, off by default; tools/dev.sh fuzz builds them in build-fuzz
+# with clang-16). With Clang they are libFuzzer programs (-fsanitize=fuzzer; the libraries get
+# -fsanitize=fuzzer-no-link from the top-level CMakeLists.txt); with another compiler each is
+# linked with replay_main.cpp, which runs the inputs it is given once (the regression corpus,
+# under DQPOSE_SANITIZE in CI). ctest runs every target once over its corpus in
+# tests/data/fuzz/<target>/ (label fuzz).
+set(_dir ${CMAKE_CURRENT_SOURCE_DIR})
+add_library(dqpose_fuzz_support STATIC ${_dir}/fuzz_support.cpp)
+target_link_libraries(dqpose_fuzz_support PRIVATE dqpose::warnings dqpose::options)
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  set(_engine_link -fsanitize=fuzzer)
+  set(_engine_src)
+else()
+  set(_engine_link)
+  set(_engine_src ${_dir}/replay_main.cpp)
+endif()
+
+function(dqpose_fuzz_target name)
+  add_executable(${name} ${_dir}/${name}.cpp ${_engine_src})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR} ${_dir})
+  target_link_libraries(${name} PRIVATE dqpose_fuzz_support ${ARGN} dqpose::warnings dqpose::options)
+  target_link_options(${name} PRIVATE ${_engine_link})
+  add_test(NAME ${name}_corpus COMMAND ${name} -runs=0 ${PROJECT_SOURCE_DIR}/tests/data/fuzz/${name})
+  set_tests_properties(${name}_corpus PROPERTIES LABELS fuzz)
+endfunction()
+
+dqpose_fuzz_target(fuzz_pose_log dqpose::io)
+dqpose_fuzz_target(fuzz_imu_log dqpose::io)
+dqpose_fuzz_target(fuzz_timestamps dqpose::io)
+dqpose_fuzz_target(fuzz_calibration dqpose::io)
+dqpose_fuzz_target(fuzz_cli_numbers dqpose::io dqpose::dq CLI11::CLI11)
+target_sources(fuzz_cli_numbers PRIVATE ${PROJECT_SOURCE_DIR}/tools/cli_options.cpp)
+dqpose_fuzz_target(fuzz_mesh dqpose::render)
+dqpose_fuzz_target(fuzz_point_cloud dqpose::render)
+dqpose_fuzz_target(fuzz_image_output dqpose::render)
+add_dependencies(fuzz_image_output dqpose_render_oiio)
+
+# `cmake --build . --target dqpose_fuzz` builds every fuzz target (tools/dev.sh fuzz).
+add_custom_target(dqpose_fuzz DEPENDS fuzz_pose_log fuzz_imu_log fuzz_timestamps fuzz_calibration fuzz_cli_numbers
+                  fuzz_mesh fuzz_point_cloud fuzz_image_output)
