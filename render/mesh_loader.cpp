@@ -17,6 +17,7 @@
 #include <utility>
 #include <vector>
 
+#include "fusion/io/text_scan.h"
 #include "render/color.h"
 #include "render/errors.h"
 
@@ -58,12 +59,13 @@ void checkDeclaredCounts(const std::string& path) {
   };
   if (!(text >> word)) return;
   if (word == "ply") {
-    // assimp 5.2 loops forever on a PLY header that never ends: require end_header.
+    // assimp 5.2 loops forever on a PLY header that never ends: require end_header, as a whole
+    // word ("end_headerX" loops too: found by fuzz_mesh / fuzz_point_cloud).
     std::string line;
     std::getline(text, line);
     bool ended = false;
     while (std::getline(text, line)) {
-      if (line.rfind("end_header", 0) == 0) {
+      if (line.rfind("end_header", 0) == 0 && (line.size() == 10 || fusion::text::isBlank(line[10]))) {
         ended = true;
         break;
       }

@@ -86,6 +86,21 @@ TEST(BadInput, CorruptFilesAreRefused) {
   EXPECT_THAT([&] { render::loadMesh(open_header); },
               ::testing::ThrowsMessage<render::InputError>(HasSubstr("end_header")));
   EXPECT_THROW(render::loadPointCloud(open_header), render::InputError);
+  // end_header glued to the next byte: assimp 5.2 loops forever on it too (fuzz_point_cloud
+  // found `ply\nformat ascii\nend_header\xf6`).
+  for (const char* glued : {"end_header\xf6\n0 0 0\n", "end_headerx\n0 0 0\n"}) {
+    const std::string path = dir.write(
+        "glued.ply", std::string("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                                 "property float z\n") + glued);
+    EXPECT_THAT([&] { render::loadPointCloud(path); },
+                ::testing::ThrowsMessage<render::InputError>(HasSubstr("end_header")));
+    EXPECT_THROW(render::loadMesh(path), render::InputError);
+  }
+  // An ASCII STL with a bad vertex (assimp leaks the half-built mesh: tools/sanitizers/lsan.supp).
+  const std::string bad_vertex = dir.write(
+      "bad.stl", "solid t\nfacet normal 0 0 1\nouter loop\nvertex / 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\n"
+                 "endfacet\nendsolid t\n");
+  EXPECT_THROW(render::loadMesh(bad_vertex), render::InputError);
   // Random bytes with model extensions.
   std::string noise;
   for (int i = 0; i < 4096; ++i) noise.push_back(static_cast<char>((i * 7919 + 13) % 251));
