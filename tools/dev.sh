@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Developer entry point: set-up, build, tests, benchmarks, demo.
-#   tools/dev.sh build | test | bench [FILTER] | demo | asan | fuzz [SECONDS]
+#   tools/dev.sh build | test | bench [FILTER] | demo | asan [SUITE...] | fuzz [SECONDS]
 #   asan: every suite (and the fuzz corpora, replayed) built with AddressSanitizer + UBSan (GCC)
-#         in build-asan; fuzz: the libFuzzer targets (tests/fuzz) built with clang-16 and
+#         in build-asan, or only the suites named (dq io fusion render cli plot); fuzz: the libFuzzer targets (tests/fuzz) built with clang-16 and
 #         -fsanitize=fuzzer,address,undefined in build-fuzz, each run SECONDS (default 60).
 # On a fresh Debian machine, run as root, it installs the Debian packages it needs first.
 set -euo pipefail
@@ -45,7 +45,8 @@ install_packages() {
 configure() {
   local gen=()
   command -v ninja >/dev/null && gen=(-G Ninja)
-  if [ ! -f "$BUILD/CMakeCache.txt" ]; then
+  # Options given (asan, fuzz) are applied to an existing build folder too.
+  if [ ! -f "$BUILD/CMakeCache.txt" ] || [ $# -gt 0 ]; then
     cmake -S "$ROOT" -B "$BUILD" "${gen[@]}" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
   fi
 }
@@ -86,13 +87,37 @@ sanitizer_env() {
   export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 }
 
+# The targets behind each ctest label, for `tools/dev.sh asan SUITE...` (a sanitized subset).
+declare -A SUITE_TARGETS=(
+  [dq]="dq_tests"
+  [io]="io_tests fuzz_pose_log fuzz_imu_log fuzz_timestamps fuzz_calibration"
+  [fusion]="fusion_tests"
+  [render]="render_tests fuzz_mesh fuzz_point_cloud fuzz_image_output"
+  [cli]="cli_tests dqpose fuzz_cli_numbers"
+  [plot]="plot_tests"
+)
+
+# asan: every suite; asan SUITE...: only those suites' targets and tests (CI runs `asan io`).
 run_asan() {
   install_packages
-  BUILD="$ROOT/build-asan"
+  BUILD="${DQPOSE_ASAN_BUILD_DIR:-$ROOT/build-asan}"
   configure -DDQPOSE_SANITIZE=ON -DDQPOSE_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
-  cmake --build "$BUILD" -j "$JOBS"
+  local targets=() labels=() suite
+  for suite in "$@"; do
+    [ -n "${SUITE_TARGETS[$suite]:-}" ] || { log "unknown suite '$suite' (${!SUITE_TARGETS[*]})"; return 2; }
+    read -ra more <<<"${SUITE_TARGETS[$suite]}"
+    targets+=("${more[@]}")
+    labels+=("$suite")
+  done
+  if [ ${#targets[@]} -eq 0 ]; then
+    cmake --build "$BUILD" -j "$JOBS"
+  else
+    cmake --build "$BUILD" -j "$JOBS" --target "${targets[@]}"
+  fi
   sanitizer_env
-  (cd "$BUILD" && ctest --output-on-failure -j "$JOBS" --timeout 1800)
+  local filter=()
+  [ ${#labels[@]} -eq 0 ] || filter=(-L "^($(IFS='|'; echo "${labels[*]}"))\$")
+  (cd "$BUILD" && ctest --output-on-failure -j "$JOBS" --timeout 1800 "${filter[@]}")
 }
 
 run_fuzz() {
@@ -127,7 +152,7 @@ case "${1:-}" in
   test) run_tests ;;
   bench) shift; run_bench "${1:-}" ;;
   demo) run_demo ;;
-  asan) run_asan ;;
+  asan) shift; run_asan "$@" ;;
   fuzz) shift; run_fuzz "${1:-}" ;;
-  *) echo "usage: tools/dev.sh build|test|bench [FILTER]|demo|asan|fuzz [SECONDS]" >&2; exit 2 ;;
+  *) echo "usage: tools/dev.sh build|test|bench [FILTER]|demo|asan [SUITE...]|fuzz [SECONDS]" >&2; exit 2 ;;
 esac

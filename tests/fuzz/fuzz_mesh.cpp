@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "fuzz_support.h"
+#include "render/errors.h"
 #include "render/mesh_loader.h"
 
 using dqpose::fuzz::check;

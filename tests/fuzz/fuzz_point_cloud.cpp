@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "fuzz_support.h"
+#include "render/errors.h"
 #include "render/mesh_loader.h"
 #include "render/point_cloud.h"
 

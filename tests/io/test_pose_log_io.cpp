@@ -671,6 +671,12 @@ TEST(ReadEuroc, IntegerSecondsAreWarnedAbout) {
 // after threads have run in this one glibc retries a failed allocation in another arena's
 // already reserved space, and the limit would not bite.
 TEST(ReadPoseLog, OutOfMemoryNamesTheFile) {
+#if defined(__SANITIZE_ADDRESS__)
+  // An address-space limit a few MB above the current size leaves AddressSanitizer's allocator
+  // no room for its own mappings: it reports a fatal error (or deadlocks) instead of throwing
+  // std::bad_alloc, so the reader's handler cannot be reached (measured: the child hangs).
+  GTEST_SKIP() << "RLIMIT_AS out-of-memory test is meaningless under AddressSanitizer";
+#endif
   const dqtest::ScratchDir dir;
   std::string text;
   for (int i = 0; i < 200000; ++i) text += std::to_string(i) + ".5 1.25 2.5 3.75 0 0 0 1\n";  // ~6 MB
