@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <assimp/Importer.hpp>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -57,8 +58,12 @@ void checkDeclaredCounts(const std::string& path) {
     const auto r = std::from_chars(token.data(), token.data() + token.size(), n);
     if (r.ec == std::errc::result_out_of_range || (r.ec == std::errc() && n > size)) refuse(what, token);
   };
+  // assimp 5.2 takes any file starting with the three letters ply (any case) for a PLY file.
+  const bool ply = head.size() >= 3 && std::tolower(static_cast<unsigned char>(head[0])) == 'p' &&
+                   std::tolower(static_cast<unsigned char>(head[1])) == 'l' &&
+                   std::tolower(static_cast<unsigned char>(head[2])) == 'y';
   if (!(text >> word)) return;
-  if (word == "ply") {
+  if (ply) {
     // assimp 5.2 loops forever on a PLY header that never ends: require end_header, as a whole
     // word ("end_headerX" loops too: found by fuzz_mesh / fuzz_point_cloud).
     std::string line;

@@ -96,6 +96,12 @@ TEST(BadInput, CorruptFilesAreRefused) {
                 ::testing::ThrowsMessage<render::InputError>(HasSubstr("end_header")));
     EXPECT_THROW(render::loadMesh(path), render::InputError);
   }
+  // "ply" glued to the next byte, or in capitals, is still PLY to assimp (and loops without end_header).
+  for (const char* magic : {"ply\xff\tformat ascii 1.0\nelement vertex 3\n", "PLY\nformat ascii 1.0\nelement vertex 3\n"}) {
+    const std::string path = dir.write("magic.ply", magic);
+    EXPECT_THAT([&] { render::loadPointCloud(path); },
+                ::testing::ThrowsMessage<render::InputError>(HasSubstr("end_header")));
+  }
   // An ASCII STL with a bad vertex (assimp leaks the half-built mesh: tools/sanitizers/lsan.supp).
   const std::string bad_vertex = dir.write(
       "bad.stl", "solid t\nfacet normal 0 0 1\nouter loop\nvertex / 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\n"
