@@ -35,6 +35,79 @@ void requireRegularFile(const std::string& path) {
   if (std::filesystem::file_size(path, ec) == 0 && !ec) throw InputError(path + ": file is empty");
 }
 
+/// assimp 5.2's OFF reader crashes (SIGSEGV, found by fuzz_mesh) on a body that does not match
+/// its header, e.g. a face line ":" or a file that ends early. So an OFF file must be exactly
+/// what the format says before assimp sees it: the keyword, the counts "V F [E]", V vertex lines
+/// of at least three finite numbers, then F face lines "n i_1 .. i_n" with n >= 3 and every
+/// index in [0, V) (more fields after the indices, a colour, are allowed). Blank lines are
+/// skipped; '#' comments only before the counts (assimp takes a later one for a face line).
+/// Called after the counts were checked against the file size.
+void checkOffBody(const std::string& path) {
+  namespace text = fusion::text;
+  const text::FileBuffer file = text::readFile(path);
+  text::LineReader lines(file.view());
+  std::string_view line;
+  auto fail = [&](const std::string& what) {
+    throw InputError(path, lines.number(), what + " (corrupt OFF file?)");
+  };
+  bool in_body = false;  // comments are fine in the header only: assimp reads them as data later
+  auto nextData = [&](std::string_view& data) {
+    while (lines.next(line)) {
+      data = text::dataPart(line);
+      if (!data.empty()) return true;
+      if (in_body && !text::trim(line).empty()) fail("a '#' comment inside the vertex or face list");
+    }
+    return false;
+  };
+  constexpr std::size_t kMaxFields = 64;
+  std::string_view fields[kMaxFields];
+  std::string_view data;
+  // The keyword line; the counts may follow on it ("OFF 8 6 0") or come on the next data line.
+  if (!nextData(data)) fail("no OFF keyword");
+  std::size_t n = text::splitBlanks(data, fields, kMaxFields);
+  std::size_t first = 1;
+  if (n == 1) {
+    if (!nextData(data)) fail("no vertex and face counts after the OFF keyword");
+    n = text::splitBlanks(data, fields, kMaxFields);
+    first = 0;
+  }
+  std::int64_t counts[2] = {0, 0};
+  if (n < first + 2) fail("expected the counts \"vertices faces [edges]\"");
+  for (int k = 0; k < 2; ++k) {
+    if (text::parseInt64(fields[first + k], counts[k]) != text::NumberStatus::kOk || counts[k] < 0) {
+      fail("the " + std::string(k == 0 ? "vertex" : "face") + " count '" + std::string(fields[first + k]) +
+           "' is not a non-negative integer");
+    }
+  }
+  in_body = true;
+  for (std::int64_t v = 0; v < counts[0]; ++v) {
+    if (!nextData(data)) fail("the file ends after " + std::to_string(v) + " of " + std::to_string(counts[0]) + " vertices");
+    n = text::splitBlanks(data, fields, kMaxFields);
+    double x = 0.0;
+    if (n < 3) fail("a vertex line needs three coordinates");
+    for (int c = 0; c < 3; ++c) {
+      const text::NumberStatus status = text::parseDouble(fields[c], x);
+      if (status != text::NumberStatus::kOk) fail("vertex coordinate '" + std::string(fields[c]) + "' is " + text::describe(status));
+    }
+  }
+  for (std::int64_t f = 0; f < counts[1]; ++f) {
+    if (!nextData(data)) fail("the file ends after " + std::to_string(f) + " of " + std::to_string(counts[1]) + " faces");
+    n = text::splitBlanks(data, fields, kMaxFields);
+    std::int64_t corners = 0;
+    if (text::parseInt64(fields[0], corners) != text::NumberStatus::kOk || corners < 3) {
+      fail("a face line must start with its number of corners (3 or more), not '" + std::string(fields[0]) + "'");
+    }
+    if (static_cast<std::int64_t>(n) < corners + 1) fail("the face lists fewer corners than it declares");
+    if (corners + 1 > static_cast<std::int64_t>(kMaxFields)) fail("a face with more than 63 corners");
+    for (std::int64_t c = 1; c <= corners; ++c) {
+      std::int64_t index = -1;
+      if (text::parseInt64(fields[c], index) != text::NumberStatus::kOk || index < 0 || index >= counts[0]) {
+        fail("vertex index '" + std::string(fields[c]) + "' is not in [0, " + std::to_string(counts[0]) + ")");
+      }
+    }
+  }
+}
+
 /// Some assimp readers allocate (and zero) every element a header declares before reading any:
 /// an OFF or PLY header claiming a billion vertices makes them touch tens of gigabytes. Refuse
 /// declared counts above the file size (every element takes at least one byte) first, and PLY
@@ -91,6 +164,7 @@ void checkDeclaredCounts(const std::string& path) {
       checkCount(found == 0 ? "vertices" : "faces", token);
       ++found;
     }
+    checkOffBody(path);
   }
 }
 

@@ -126,6 +126,37 @@ TEST(BadInput, CorruptFilesAreRefused) {
   EXPECT_THROW(render::loadMesh(bad_index), render::InputError);
 }
 
+TEST(BadInput, OffBodiesThatDoNotMatchTheirHeaderAreRefused) {
+  // assimp 5.2's OFF reader crashes (SIGSEGV) on a body like this one (found by fuzz_mesh).
+  dqtest::ScratchDir dir;
+  const std::string prefix = "OFF\n4 4 6\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n";
+  const struct {
+    const char* body;
+    const char* message;
+  } cases[] = {
+      {":\n0\n0\n \n:", "7: a face line must start with its number of corners"},
+      {"3 0 1 2\n", "7: the file ends after 1 of 4 faces"},
+      {"3 0 1 2\n3 0 1 4\n3 0 2 3\n3 1 2 3\n", "8: vertex index '4' is not in [0, 4)"},
+      {"3 0 1 2\n2 0 1\n3 0 2 3\n3 1 2 3\n", "8: a face line must start with its number of corners (3 or more), not '2'"},
+      {"3 0 1 2\n3 0 1\n3 0 2 3\n3 1 2 3\n", "8: the face lists fewer corners than it declares"},
+      {"3 0 1 2\n# a comment\n3 0 2 3\n3 1 2 3\n", "8: a '#' comment inside the vertex or face list"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.body);
+    const std::string path = dir.write("bad.off", prefix + c.body);
+    EXPECT_THAT([&] { render::loadMesh(path); },
+                ::testing::ThrowsMessage<render::InputError>(HasSubstr(path + ":" + c.message)));
+  }
+  const std::string short_vertices = dir.write("short.off", "OFF 4 1 0\n0 0 0\n1 0\n");
+  EXPECT_THAT([&] { render::loadMesh(short_vertices); },
+              ::testing::ThrowsMessage<render::InputError>(HasSubstr(":3: a vertex line needs three coordinates")));
+  // The same file with a well-formed body loads (a comment before the counts, blank lines and a
+  // colour after the indices are allowed).
+  const std::string good = dir.write(
+      "good.off", "OFF\n# tetrahedron\n4 4 6\n0 0 0\n1 0 0\n\n0 1 0\n0 0 1\n3 0 2 1\n\n3 0 1 3\n3 0 3 2 255 0 0\n3 1 2 3\n");
+  EXPECT_EQ(render::loadMesh(good).triangleCount(), 4u);
+}
+
 TEST(BadInput, HeadersDeclaringHugeCountsAreRefusedBeforeAllocating) {
   // assimp would allocate and zero every declared element (OutOfMemory.off: 16 GB).
   dqtest::ScratchDir dir;
