@@ -24,71 +24,15 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cmath>
-#include <cstddef>
-#include <utility>
 
+#include "dq/detail/polynomial.h"
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
 #include "dq/scalar.h"
 
 namespace dq {
 
-template <typename Scalar>
-using Vector8 = Eigen::Matrix<Scalar, 8, 1>;
-template <typename Scalar>
-using Matrix4 = Eigen::Matrix<Scalar, 4, 4>;
-template <typename Scalar>
-using Matrix6 = Eigen::Matrix<Scalar, 6, 6>;
-
 namespace detail {
-
-/// One Estrin level: q[i] = p[2i] + p[2i+1] x (the odd last element carries over), unrolled.
-template <typename Scalar, std::size_t N, std::size_t... I>
-std::array<Scalar, (N + 1) / 2> estrinPairs(const std::array<Scalar, N>& p, const Scalar& x,
-                                            std::index_sequence<I...>) {
-  if constexpr (N % 2 == 1) {
-    return {(p[2 * I] + p[2 * I + 1] * x)..., p[N - 1]};
-  } else {
-    return {(p[2 * I] + p[2 * I + 1] * x)...};
-  }
-}
-
-template <typename Scalar, std::size_t N>
-Scalar estrinReduce(const std::array<Scalar, N>& p, const Scalar& x) {
-  if constexpr (N == 1) {
-    return p[0];
-  } else {
-    const std::array<Scalar, (N + 1) / 2> q = estrinPairs(p, x, std::make_index_sequence<N / 2>{});
-    if constexpr ((N + 1) / 2 == 1) {
-      return q[0];
-    } else {
-      return estrinReduce(q, Scalar(x * x));
-    }
-  }
-}
-
-template <typename Scalar, typename Real, std::size_t N, std::size_t... I>
-std::array<Scalar, N> estrinCoefficients(const std::array<Real, N>& c, std::index_sequence<I...>) {
-  return {Scalar(c[I])...};
-}
-
-/// Series coefficients rounded to Real at compile time (no run-time long double conversion).
-template <typename Real, std::size_t N>
-constexpr std::array<Real, N> roundedSeries(const std::array<long double, N>& c) {
-  std::array<Real, N> out{};
-  for (std::size_t i = 0; i < N; ++i) out[i] = static_cast<Real>(c[i]);
-  return out;
-}
-
-/// sum_k c[k] y^k by Estrin's scheme: adjacent pairs c[2i] + c[2i+1] y, then pairs of those with
-/// y^2, y^4, ... (a tree of depth log2(N) instead of Horner's chain of N - 1 dependent
-/// multiply-adds: ~3x lower latency for N = 12). As accurate as Horner for the decreasing
-/// series used here (every level adds a small correction to a dominant term). c holds the
-/// coefficients already rounded to the real type (see roundedSeries).
-template <typename Scalar, std::size_t N>
-Scalar estrin(const Scalar& y, const std::array<RealOf<Scalar>, N>& c) {
-  return estrinReduce(estrinCoefficients<Scalar>(c, std::make_index_sequence<N>{}), y);
-}
 
 /// The series of dq/scalar.h rounded to Real, for the Estrin evaluations below.
 template <typename Real>
@@ -105,13 +49,8 @@ inline constexpr std::array<Real, kAtanOverXSeries.size()> kAtanOverXSeriesAs = 
 
 /// (sin(x)/x - cos(x)) / x^2 = sum_j (-1)^j 2(j+1) y^j / (2j+3)!,  y = x^2.
 /// 12 terms: relative truncation error 4e-23 at the threshold y = 2.
-inline constexpr std::array<long double, 12> kSincMinusCosOverX2Series = [] {
-  std::array<long double, 12> c{};
-  for (int j = 0; j < 12; ++j) {
-    c[j] = (j % 2 ? -1.0L : 1.0L) * 2.0L * static_cast<long double>(j + 1) / detail::factorial(2 * j + 3);
-  }
-  return c;
-}();
+inline constexpr std::array<long double, 12> kSincMinusCosOverX2Series = detail::seriesTable<12>(
+    [](int j) { return detail::alternatingSign(j) * 2.0L * static_cast<long double>(j + 1) / detail::factorial(2 * j + 3); });
 
 /// kSincMinusCosOverX2Series rounded to Real.
 template <typename Real>

@@ -5,23 +5,10 @@
 // Quaternion(w, x, y, z) constructor takes w first but stores [x y z w]; call it only here.
 #pragma once
 
-#include <Eigen/Core>
-#include <Eigen/Geometry>
-
+#include "dq/matrix_types.h"
 #include "dq/scalar.h"
 
 namespace dq {
-
-template <typename Scalar>
-using Quaternion = Eigen::Quaternion<Scalar>;
-template <typename Scalar>
-using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
-template <typename Scalar>
-using Vector4 = Eigen::Matrix<Scalar, 4, 1>;
-template <typename Scalar>
-using Vector6 = Eigen::Matrix<Scalar, 6, 1>;
-template <typename Scalar>
-using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
 
 /// Quaternion from x, y, z, w (the file order).
 template <typename Scalar>

@@ -1,4 +1,5 @@
-// Scalar traits and numerically safe elementary functions for every dq template.
+// Numerically safe elementary functions for every dq template (the scalar type traits are in
+// dq/scalar_type.h, the polynomial kernels in dq/detail/polynomial.h).
 //
 // All functions here are templated on Scalar (float, double, long double, ceres::Jet<T, N>).
 // Functions with a removable singularity take the SQUARED argument where that lets them
@@ -9,99 +10,31 @@
 
 #include <array>
 #include <cmath>
-#include <cstddef>
-#include <limits>
-#include <type_traits>
 
-namespace ceres {
-template <typename T, int N>
-struct Jet;
-}  // namespace ceres
+#include "dq/detail/polynomial.h"
+#include "dq/scalar_type.h"
 
 namespace dq {
-
-/// The floating-point type under a Scalar: T for ceres::Jet<T, N>, else Scalar itself.
-template <typename Scalar>
-struct ScalarTraits {
-  using Real = Scalar;
-};
-template <typename T, int N>
-struct ScalarTraits<ceres::Jet<T, N>> {
-  using Real = T;
-};
-template <typename Scalar>
-using RealOf = typename ScalarTraits<Scalar>::Real;
-
-/// The value part of a scalar (x for floating point, x.a for a Jet).
-template <typename Scalar>
-RealOf<Scalar> realValue(const Scalar& x) {
-  if constexpr (std::is_floating_point_v<Scalar>) {
-    return x;
-  } else {
-    return x.a;
-  }
-}
-
-/// Machine epsilon of the real type under Scalar.
-template <typename Scalar>
-constexpr RealOf<Scalar> epsilon() {
-  return std::numeric_limits<RealOf<Scalar>>::epsilon();
-}
-
-/// pi in the real type under Scalar.
-template <typename Scalar>
-constexpr RealOf<Scalar> kPi = RealOf<Scalar>(3.141592653589793238462643383279502884L);
-
-namespace detail {
-
-constexpr long double factorial(int n) {
-  long double f = 1.0L;
-  for (int i = 2; i <= n; ++i) f *= static_cast<long double>(i);
-  return f;
-}
-
-/// Horner evaluation of sum_k c[k] y^k with coefficients stored in long double.
-template <typename Scalar, std::size_t N>
-Scalar horner(const Scalar& y, const std::array<long double, N>& c) {
-  using Real = RealOf<Scalar>;
-  Scalar acc = Scalar(static_cast<Real>(c[N - 1]));
-  for (std::size_t k = N - 1; k-- > 0;) acc = acc * y + Scalar(static_cast<Real>(c[k]));
-  return acc;
-}
-
-}  // namespace detail
 
 // ---------------------------------------------------------------------------------------
 // Series coefficients (in powers of y = x^2), exposed so tests can check each one against
 // a long double evaluation of the closed form.
 
 /// sin(x)/x = sum_k (-1)^k y^k / (2k+1)!
-inline constexpr std::array<long double, 9> kSincSeries = [] {
-  std::array<long double, 9> c{};
-  for (int k = 0; k < 9; ++k) c[k] = (k % 2 ? -1.0L : 1.0L) / detail::factorial(2 * k + 1);
-  return c;
-}();
+inline constexpr std::array<long double, 9> kSincSeries =
+    detail::seriesTable<9>([](int k) { return detail::alternatingSign(k) / detail::factorial(2 * k + 1); });
 
 /// cos(x) = sum_k (-1)^k y^k / (2k)!
-inline constexpr std::array<long double, 9> kCosSeries = [] {
-  std::array<long double, 9> c{};
-  for (int k = 0; k < 9; ++k) c[k] = (k % 2 ? -1.0L : 1.0L) / detail::factorial(2 * k);
-  return c;
-}();
+inline constexpr std::array<long double, 9> kCosSeries =
+    detail::seriesTable<9>([](int k) { return detail::alternatingSign(k) / detail::factorial(2 * k); });
 
 /// (x - sin x)/x^3 = sum_k (-1)^k y^k / (2k+3)!
-inline constexpr std::array<long double, 12> kXMinusSinOverX3Series = [] {
-  std::array<long double, 12> c{};
-  for (int k = 0; k < 12; ++k) c[k] = (k % 2 ? -1.0L : 1.0L) / detail::factorial(2 * k + 3);
-  return c;
-}();
+inline constexpr std::array<long double, 12> kXMinusSinOverX3Series =
+    detail::seriesTable<12>([](int k) { return detail::alternatingSign(k) / detail::factorial(2 * k + 3); });
 
 /// atan(s)/s = sum_k (-1)^k y^k / (2k+1),  y = s^2
-inline constexpr std::array<long double, 12> kAtanOverXSeries = [] {
-  std::array<long double, 12> c{};
-  for (int k = 0; k < 12; ++k) c[k] = (k % 2 ? -1.0L : 1.0L) / static_cast<long double>(2 * k + 1);
-  return c;
-}();
+inline constexpr std::array<long double, 12> kAtanOverXSeries =
+    detail::seriesTable<12>([](int k) { return detail::alternatingSign(k) / static_cast<long double>(2 * k + 1); });
 
 /// 1/x^2 - cot(x/2)/(2x) = 1/12 + x^2/720 + x^4/30240 + x^6/1209600 + ...
 /// The coefficient of x^(2n-2) is -(-1)^n B_2n/(2n)! = 2 zeta(2n)/(2 pi)^(2n) (radius of

@@ -1,0 +1,26 @@
+// The fixed-size Eigen types of dq, templated on the Scalar.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace dq {
+
+template <typename Scalar>
+using Quaternion = Eigen::Quaternion<Scalar>;
+template <typename Scalar>
+using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
+template <typename Scalar>
+using Vector4 = Eigen::Matrix<Scalar, 4, 1>;
+template <typename Scalar>
+using Vector6 = Eigen::Matrix<Scalar, 6, 1>;
+template <typename Scalar>
+using Vector8 = Eigen::Matrix<Scalar, 8, 1>;
+template <typename Scalar>
+using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
+template <typename Scalar>
+using Matrix4 = Eigen::Matrix<Scalar, 4, 4>;
+template <typename Scalar>
+using Matrix6 = Eigen::Matrix<Scalar, 6, 6>;
+
+}  // namespace dq
