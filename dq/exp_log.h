@@ -10,21 +10,35 @@
 // All functions are smooth for ceres::Jet at phi = 0 (they take |phi|^2, never |phi|).
 #pragma once
 
+#include "dq/detail/polynomial.h"
+#include "dq/detail/small_matrix.h"
 #include "dq/quaternion.h"
 #include "dq/scalar.h"
 
 namespace dq {
 
 /// Unit quaternion of the rotation vector phi: (cos(theta/2), sin(theta/2)/theta * phi).
-/// sin(theta/2)/theta = sinc(theta/2)/2 with a series near 0 (see sincFromSquared).
+/// sin(theta/2)/theta = sinc(theta/2)/2 and cos(theta/2) with the series of sincFromSquared /
+/// cosFromSquared below kSincSeriesMaxX2 (smooth for Jets at 0), else from one sqrt and the
+/// sin and cos of the same half angle (one sincos call): bit for bit the values of
+/// sincFromSquared and cosFromSquared, 1.6x faster than calling them (bench_dq_rotation).
 template <typename Derived>
 Quaternion<typename Derived::Scalar> quatExp(const Eigen::MatrixBase<Derived>& phi) {
   EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(Derived, 3);
   using Scalar = typename Derived::Scalar;
-  const Scalar theta2 = phi.squaredNorm();
-  const Scalar half2 = Scalar(0.25) * theta2;
-  const Scalar s = Scalar(0.5) * sincFromSquared(half2);
-  const Scalar c = cosFromSquared(half2);
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  const Scalar half2 = Scalar(0.25) * phi.squaredNorm();
+  Scalar s, c;  // sin(theta/2) / theta, cos(theta/2)
+  if (half2 < Scalar(kSincSeriesMaxX2<Scalar>)) {
+    s = Scalar(0.5) * detail::horner(half2, kSincSeries);
+    c = detail::horner(half2, kCosSeries);
+  } else {
+    const Scalar h = sqrt(half2);
+    s = Scalar(0.5) * sin(h) / h;
+    c = cos(h);
+  }
   return quatFromXyzw(Scalar(s * phi[0]), Scalar(s * phi[1]), Scalar(s * phi[2]), c);
 }
 
@@ -58,22 +72,23 @@ Scalar rotationAngle(const Quaternion<Scalar>& q) {
 
 /// Right Jacobian of SO3 exp:
 ///   Jr(phi) = I - (1 - cos theta)/theta^2 [phi]x + (theta - sin theta)/theta^3 [phi]x^2
-/// (Chirikjian; Forster et al. 2017 Eq. 8). Jl(phi) = Jr(-phi) = Jr(phi)^T.
+/// (Chirikjian; Forster et al. 2017 Eq. 8), entry-wise with [phi]x^2 = phi phi^T - theta^2 I.
+/// Jl(phi) = Jr(-phi) = Jr(phi)^T.
 template <typename Derived>
 Matrix3<typename Derived::Scalar> rightJacobian(const Eigen::MatrixBase<Derived>& phi) {
   using Scalar = typename Derived::Scalar;
-  const Scalar theta2 = phi.squaredNorm();
-  const Matrix3<Scalar> K = hat(phi);
-  return Matrix3<Scalar>::Identity() - oneMinusCosOverX2(theta2) * K + xMinusSinOverX3(theta2) * K * K;
+  const Vector3<Scalar> v = phi;
+  const Scalar theta2 = v.squaredNorm();
+  return detail::so3Matrix(Scalar(-oneMinusCosOverX2(theta2)), xMinusSinOverX3(theta2), v, theta2);
 }
 
-/// Left Jacobian of SO3 exp: Jl(phi) = Jr(-phi).
+/// Left Jacobian of SO3 exp: Jl(phi) = Jr(-phi) = I + (1 - cos)/theta^2 [phi]x + (theta - sin)/theta^3 [phi]x^2.
 template <typename Derived>
 Matrix3<typename Derived::Scalar> leftJacobian(const Eigen::MatrixBase<Derived>& phi) {
   using Scalar = typename Derived::Scalar;
-  const Scalar theta2 = phi.squaredNorm();
-  const Matrix3<Scalar> K = hat(phi);
-  return Matrix3<Scalar>::Identity() + oneMinusCosOverX2(theta2) * K + xMinusSinOverX3(theta2) * K * K;
+  const Vector3<Scalar> v = phi;
+  const Scalar theta2 = v.squaredNorm();
+  return detail::so3Matrix(oneMinusCosOverX2(theta2), xMinusSinOverX3(theta2), v, theta2);
 }
 
 /// Inverse right Jacobian: Jr^-1(phi) = I + 1/2 [phi]x + (1/theta^2 - cot(theta/2)/(2 theta)) [phi]x^2,
@@ -86,13 +101,10 @@ Matrix3<typename Derived::Scalar> rightJacobianInverse(const Eigen::MatrixBase<D
   return Matrix3<Scalar>::Identity() + Scalar(0.5) * K + jrInvCoefficient(theta2) * K * K;
 }
 
-/// Inverse left Jacobian: Jl^-1(phi) = Jr^-1(-phi).
+/// Inverse left Jacobian: Jl^-1(phi) = Jr^-1(-phi) = Jr^-1(phi)^T.
 template <typename Derived>
 Matrix3<typename Derived::Scalar> leftJacobianInverse(const Eigen::MatrixBase<Derived>& phi) {
-  using Scalar = typename Derived::Scalar;
-  const Scalar theta2 = phi.squaredNorm();
-  const Matrix3<Scalar> K = hat(phi);
-  return Matrix3<Scalar>::Identity() - Scalar(0.5) * K + jrInvCoefficient(theta2) * K * K;
+  return rightJacobianInverse(phi).transpose();
 }
 
 }  // namespace dq

@@ -58,8 +58,9 @@
 #include <vector>
 
 #include "dq/bezier.h"
-#include "dq/bspline.h"
-#include "dq/bspline_interpolate.h"
+#include "dq/spline/cumulative_spline.h"
+#include "dq/spline/pose_spline.h"
+#include "dq/spline/interpolate.h"
 #include "dq/cubic_r3.h"
 #include "dq/dlb.h"
 #include "dq/dual_quaternion.h"

@@ -63,6 +63,14 @@ inline constexpr std::array<long double, 22> kJrInvSeries = [] {
   return c;
 }();
 
+/// d/dy (1 - cos x)/x^2 = sum_k (-1)^(k+1) (k+1) y^k / (2k+4)!,  y = x^2   (-1/24 at 0).
+inline constexpr std::array<long double, 14> kOneMinusCosOverX2DerivativeSeries = detail::seriesTable<14>(
+    [](int k) { return -detail::alternatingSign(k) * static_cast<long double>(k + 1) / detail::factorial(2 * k + 4); });
+
+/// d/dy (x - sin x)/x^3 = sum_k (-1)^(k+1) (k+1) y^k / (2k+5)!,  y = x^2   (-1/120 at 0).
+inline constexpr std::array<long double, 14> kXMinusSinOverX3DerivativeSeries = detail::seriesTable<14>(
+    [](int k) { return -detail::alternatingSign(k) * static_cast<long double>(k + 1) / detail::factorial(2 * k + 5); });
+
 // ---------------------------------------------------------------------------------------
 // Branch thresholds, in terms of y = x^2 (see the function that uses each).
 
@@ -79,6 +87,15 @@ constexpr RealOf<Scalar> kAtanSeriesMaxRatio2 = RealOf<Scalar>(0.01);
 /// cancellation costs < 3 ulp (measured in tests/dq/test_scalar.cpp).
 template <typename Scalar>
 constexpr RealOf<Scalar> kJrInvSeriesMaxX2 = RealOf<Scalar>(6.0);
+
+/// Below this x^2 oneMinusCosOverX2Derivative uses its series (truncation 2e-22 at the
+/// threshold); the closed form (x sin x + 2 cos x - 2)/(2 x^4) at and above it is within ~4 ulp.
+template <typename Scalar>
+constexpr RealOf<Scalar> kOneMinusCosDerivativeSeriesMaxX2 = RealOf<Scalar>(6.0);
+/// Below this x^2 xMinusSinOverX3Derivative uses its series (truncation 7e-21 at the
+/// threshold); the closed form (3 sin x - x (2 + cos x))/(2 x^5) at and above it is within ~4 ulp.
+template <typename Scalar>
+constexpr RealOf<Scalar> kXMinusSinDerivativeSeriesMaxX2 = RealOf<Scalar>(9.0);
 
 // ---------------------------------------------------------------------------------------
 
@@ -141,6 +158,31 @@ Scalar atan2OverX(const Scalar& s2, const Scalar& w) {
   }
   const Scalar s = sqrt(s2);
   return atan2(s, w) / s;
+}
+
+/// d/dy of (1 - cos x)/x^2 with y = x^2 (the derivatives of the coefficients of the SO3
+/// Jacobian, used by the SE3 Jacobians and by SQUAD's angular acceleration); smooth for Jets at 0.
+template <typename Scalar>
+Scalar oneMinusCosOverX2Derivative(const Scalar& x2) {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  if (x2 < Scalar(kOneMinusCosDerivativeSeriesMaxX2<Scalar>))
+    return detail::horner(x2, kOneMinusCosOverX2DerivativeSeries);
+  const Scalar x = sqrt(x2);
+  return (x * sin(x) + Scalar(2) * cos(x) - Scalar(2)) / (Scalar(2) * x2 * x2);
+}
+
+/// d/dy of (x - sin x)/x^3 with y = x^2; smooth for Jets at 0.
+template <typename Scalar>
+Scalar xMinusSinOverX3Derivative(const Scalar& x2) {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  if (x2 < Scalar(kXMinusSinDerivativeSeriesMaxX2<Scalar>))
+    return detail::horner(x2, kXMinusSinOverX3DerivativeSeries);
+  const Scalar x = sqrt(x2);
+  return (Scalar(3) * sin(x) - x * (Scalar(2) + cos(x))) / (Scalar(2) * x2 * x2 * x);
 }
 
 /// 1/x^2 - (1 + cos x)/(2 x sin x) = 1/x^2 - cot(x/2)/(2x), the [phi]x^2 coefficient of the

@@ -25,7 +25,8 @@
 //   q = A Exp(x):                   w = R_E^T phi_a + Jr(x) x'
 //                                   a = -(Jr(x) x') x (R_E^T phi_a) + Jr(x) x'' + dJr(x)[x'] x'
 // with dJr(x)[v] v = -2 (x.v) c1'(|x|^2) x*v + 2 (x.v) c2'(|x|^2) x*(x*v) + c2(|x|^2) v*(x*v),
-// Jr(x) = I - c1 [x] + c2 [x]^2, c1 = (1 - cos)/theta^2, c2 = (theta - sin)/theta^3, ' = d/d(theta^2).
+// Jr(x) = I - c1 [x] + c2 [x]^2, c1 = (1 - cos)/theta^2, c2 = (theta - sin)/theta^3, ' = d/d(theta^2)
+// (oneMinusCosOverX2Derivative, xMinusSinOverX3Derivative of dq/scalar.h).
 #pragma once
 
 #include <array>
@@ -42,55 +43,6 @@
 
 namespace dq {
 
-// ---------------------------------------------------------------------------------------
-// Derivatives of the Jr coefficients with respect to y = theta^2 (series below the threshold,
-// where the closed forms cancel; 16 terms: < 1e-24 relative at the threshold). In their own
-// namespace: dq/se3_jacobians.h has same-named arrays of another length (an ODR clash if both
-// lived in dq; reported for the lead to merge into dq/scalar.h).
-namespace squad_detail {
-
-/// d/dy (1 - cos x)/x^2 = sum_k (-1)^(k+1) (k+1) y^k / (2k+4)!
-inline constexpr std::array<long double, 16> kOneMinusCosOverX2DerivSeries = [] {
-  std::array<long double, 16> c{};
-  for (int k = 0; k < 16; ++k) c[k] = (k % 2 ? 1.0L : -1.0L) * static_cast<long double>(k + 1) / detail::factorial(2 * k + 4);
-  return c;
-}();
-
-/// d/dy (x - sin x)/x^3 = sum_k (-1)^(k+1) (k+1) y^k / (2k+5)!
-inline constexpr std::array<long double, 16> kXMinusSinOverX3DerivSeries = [] {
-  std::array<long double, 16> c{};
-  for (int k = 0; k < 16; ++k) c[k] = (k % 2 ? 1.0L : -1.0L) * static_cast<long double>(k + 1) / detail::factorial(2 * k + 5);
-  return c;
-}();
-
-/// Below this x^2 the two derivatives above use their series (closed forms cancel < ~3x above).
-template <typename Scalar>
-constexpr RealOf<Scalar> kJrDerivativeSeriesMaxX2 = RealOf<Scalar>(9.0);
-
-/// d/d(x^2) of (1 - cos x)/x^2 = (x sin x - 2 (1 - cos x)) / (2 x^4), from x^2.
-template <typename Scalar>
-Scalar oneMinusCosOverX2Derivative(const Scalar& x2) {
-  using std::sin;
-  using std::sqrt;
-  if (x2 < Scalar(kJrDerivativeSeriesMaxX2<Scalar>)) return detail::horner(x2, kOneMinusCosOverX2DerivSeries);
-  const Scalar x = sqrt(x2);
-  const Scalar sh = sin(Scalar(0.5) * x);
-  return (x * sin(x) - Scalar(4) * sh * sh) / (Scalar(2) * x2 * x2);
-}
-
-/// d/d(x^2) of (x - sin x)/x^3 = (3 sin x - 2x - x cos x) / (2 x^5), from x^2.
-template <typename Scalar>
-Scalar xMinusSinOverX3Derivative(const Scalar& x2) {
-  using std::cos;
-  using std::sin;
-  using std::sqrt;
-  if (x2 < Scalar(kJrDerivativeSeriesMaxX2<Scalar>)) return detail::horner(x2, kXMinusSinOverX3DerivSeries);
-  const Scalar x = sqrt(x2);
-  return (Scalar(3) * sin(x) - Scalar(2) * x - x * cos(x)) / (Scalar(2) * x2 * x2 * x);
-}
-
-}  // namespace squad_detail
-
 /// The directional derivative of the right Jacobian applied to its direction:
 /// (d/ds Jr(x + s v))|_{s=0} v. See the file comment for the formula. Smooth at x = 0.
 template <typename Scalar>
@@ -98,8 +50,8 @@ Vector3<Scalar> rightJacobianDirectionalTerm(const Vector3<Scalar>& x, const Vec
   const Scalar y = x.squaredNorm();
   const Scalar xv2 = Scalar(2) * x.dot(v);
   const Vector3<Scalar> xcv = x.cross(v);
-  return -xv2 * squad_detail::oneMinusCosOverX2Derivative(y) * xcv +
-         xv2 * squad_detail::xMinusSinOverX3Derivative(y) * x.cross(xcv) +
+  return -xv2 * oneMinusCosOverX2Derivative(y) * xcv +
+         xv2 * xMinusSinOverX3Derivative(y) * x.cross(xcv) +
          xMinusSinOverX3(y) * v.cross(xcv);
 }
 

@@ -42,7 +42,7 @@
 #include <string>
 #include <vector>
 
-#include "dq/bspline.h"
+#include "dq/spline/pose_spline.h"
 #include "fusion/pose_log.h"
 
 namespace fusion {

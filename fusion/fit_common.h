@@ -52,8 +52,8 @@
 #include <string>
 #include <vector>
 
-#include "dq/bspline.h"
-#include "dq/bspline_basis.h"
+#include "dq/spline/pose_spline.h"
+#include "dq/spline/basis.h"
 #include "fusion/banded_solver.h"
 #include "fusion/bias_model.h"
 #include "fusion/fit.h"

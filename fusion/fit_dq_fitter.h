@@ -29,10 +29,10 @@
 #include <memory>
 #include <vector>
 
-#include "dq/bspline.h"
-#include "dq/bspline_basis.h"
+#include "dq/spline/pose_spline.h"
+#include "dq/spline/basis.h"
 #include "dq/dual_quaternion.h"
-#include "dq/se3_spline.h"
+#include "dq/spline/segment.h"
 #include "fusion/fit.h"
 #include "fusion/fit_common.h"
 #include "fusion/fit_dq_residual.h"

@@ -53,11 +53,11 @@
 #include <array>
 #include <vector>
 
-#include "dq/bspline_basis.h"
+#include "dq/spline/basis.h"
 #include "dq/dual_quaternion.h"
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
-#include "dq/se3_spline.h"
+#include "dq/spline/segment.h"
 #include "fusion/bias_model.h"
 #include "fusion/gravity.h"
 #include "fusion/imu_residual.h"
@@ -161,7 +161,7 @@ class DqPoseCost final : public ceres::CostFunction {
 
   /// The unwhitened residual: log(q_meas^-1 R(t)) [rad] or p(t) - p_meas [m].
   Eigen::Vector3d rawResidual(double const* const* params) const {
-    const dq::Se3Sample<double> s = dq::se3SegmentEvaluate<K, double>(params, basis_, 0);
+    const dq::Se3Sample<double> s = dq::segmentEvaluate<dq::Se3Group<double>, K>(params, basis_, 0);
     return residualOf(s);
   }
 
@@ -169,7 +169,7 @@ class DqPoseCost final : public ceres::CostFunction {
     const double scale = *inv_sigma_ * gate_;
     dq::Se3Jacobians<K, double> J;
     const bool want_jac = jacobians != nullptr;
-    const dq::Se3Sample<double> s = dq::se3SegmentEvaluate<K, double>(params, basis_, 0, want_jac ? &J : nullptr);
+    const dq::Se3Sample<double> s = dq::segmentEvaluate<dq::Se3Group<double>, K>(params, basis_, 0, want_jac ? &J : nullptr);
     const Eigen::Vector3d r = residualOf(s);
     Eigen::Map<Eigen::Vector3d>{residuals} = scale * r;
     if (!want_jac) return true;
@@ -251,7 +251,7 @@ class DqImuCost final : public ceres::CostFunction {
     const bool want_jac = jacobians != nullptr;
     const int bg0 = K, eg = K + bias_.count, ba0 = eg + 1, gb = ba0 + bias_.count, ea = gb + 1;
     dq::Se3Jacobians<K, double> J;
-    const dq::Se3Sample<double> s = dq::se3SegmentEvaluate<K, double>(params, basis_, 2, want_jac ? &J : nullptr);
+    const dq::Se3Sample<double> s = dq::segmentEvaluate<dq::Se3Group<double>, K>(params, basis_, 2, want_jac ? &J : nullptr);
     Eigen::Matrix<double, 3, 2> Jg;
     const Eigen::Vector3d g = gravity_->gravity(params[gb], want_jac ? &Jg : nullptr);
     const Eigen::Matrix3d R = s.pose.rotationMatrix();
@@ -348,11 +348,11 @@ class DqSmoothnessCost final : public ceres::CostFunction {
 
   /// int |p''|^2 [m^2/s^3] and int |alpha|^2 [rad^2/s^3] over the segment (quadrature).
   void integrals(double const* const* params, double* linear, double* angular) const {
-    const auto ctrl = dq::detail::dualQuaternionsFromCoeffs<K, double>(params);
-    const auto d = dq::se3Increments<K, double>(ctrl);
+    const auto ctrl = dq::controlPointsFromParameters<dq::Se3Group<double>, K>(params);
+    const auto d = dq::segmentIncrements<dq::Se3Group<double>, K>(ctrl);
     *linear = *angular = 0.0;
     for (int q = 0; q < kNodes; ++q) {
-      const dq::Se3Sample<double> s = dq::se3SegmentEvaluateIncrements<K, double>(ctrl[0], d, (*bases_)[q], 2);
+      const dq::Se3Sample<double> s = dq::segmentEvaluate<dq::Se3Group<double>, K>(ctrl[0], d, (*bases_)[q], 2);
       const double c2 = (*scales_)[q] * (*scales_)[q];
       *linear += c2 * s.linearAccelerationBody().squaredNorm();
       *angular += c2 * s.twist_rate.template tail<3>().squaredNorm();
@@ -361,14 +361,14 @@ class DqSmoothnessCost final : public ceres::CostFunction {
 
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
     const double slp = *sqrt_lambda_p_, slr = *sqrt_lambda_r_;
-    const auto ctrl = dq::detail::dualQuaternionsFromCoeffs<K, double>(params);
-    const auto d = dq::se3Increments<K, double>(ctrl);
+    const auto ctrl = dq::controlPointsFromParameters<dq::Se3Group<double>, K>(params);
+    const auto d = dq::segmentIncrements<dq::Se3Group<double>, K>(ctrl);
     const bool want_jac = jacobians != nullptr;
     std::array<Eigen::Matrix<double, 6 * kNodes, 6>, K> Jt;
     for (int q = 0; q < kNodes; ++q) {
       dq::Se3Jacobians<K, double> J;
       const dq::Se3Sample<double> s =
-          dq::se3SegmentEvaluateIncrements<K, double>(ctrl[0], d, (*bases_)[q], 2, want_jac ? &J : nullptr);
+          dq::segmentEvaluate<dq::Se3Group<double>, K>(ctrl[0], d, (*bases_)[q], 2, want_jac ? &J : nullptr);
       const double cp = slp * (*scales_)[q], cr = slr * (*scales_)[q];
       const Eigen::Vector3d v = s.twist.template head<3>(), w = s.twist.template tail<3>();
       const Eigen::Vector3d a = Eigen::Vector3d(s.twist_rate.template head<3>()) + w.cross(v);

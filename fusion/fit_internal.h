@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "dq/bspline.h"
+#include "dq/spline/pose_spline.h"
 #include "fusion/fit.h"
 
 namespace fusion::detail {

@@ -27,8 +27,8 @@
 #include <memory>
 #include <vector>
 
-#include "dq/bspline.h"
-#include "dq/bspline_basis.h"
+#include "dq/spline/pose_spline.h"
+#include "dq/spline/basis.h"
 #include "fusion/fit.h"
 #include "fusion/fit_common.h"
 #include "fusion/fit_internal.h"

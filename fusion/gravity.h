@@ -16,7 +16,7 @@
 
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
-#include "dq/so3_spline.h"
+#include "dq/spline/segment.h"
 
 namespace fusion {
 
@@ -37,7 +37,7 @@ struct GravityModel {
   template <typename T>
   dq::Vector3<T> gravity(const T* d) const {
     const dq::Vector3<T> phi(d[0], d[1], T(0));
-    const dq::Quaternion<T> e = dq::So3Traits<T>::exp(phi);
+    const dq::Quaternion<T> e = dq::So3Group<T>::exp(phi);
     const dq::Vector3<T> v(T(0), T(0), T(-magnitude));
     return dq::quatCast<T>(world_R_ref) * (e * v);
   }
@@ -45,7 +45,7 @@ struct GravityModel {
   /// g_W(d) and, if J != nullptr, d g_W / d d (3 x 2).
   Eigen::Vector3d gravity(const double* d, Eigen::Matrix<double, 3, 2>* J) const {
     const Eigen::Vector3d phi(d[0], d[1], 0.0);
-    const Eigen::Matrix3d R = world_R_ref.toRotationMatrix() * dq::So3Traits<double>::exp(phi).toRotationMatrix();
+    const Eigen::Matrix3d R = world_R_ref.toRotationMatrix() * dq::So3Group<double>::exp(phi).toRotationMatrix();
     const Eigen::Vector3d v(0.0, 0.0, -magnitude);
     if (J != nullptr) {
       const Eigen::Matrix3d full = -R * dq::hat(v) * dq::rightJacobian(phi);
@@ -59,7 +59,7 @@ struct GravityModel {
 
   /// Folds d into world_R_ref and sets d to 0 (same gravity vector).
   void recenter(double* d) {
-    world_R_ref = (world_R_ref * dq::So3Traits<double>::exp(Eigen::Vector3d(d[0], d[1], 0.0))).normalized();
+    world_R_ref = (world_R_ref * dq::So3Group<double>::exp(Eigen::Vector3d(d[0], d[1], 0.0))).normalized();
     d[0] = 0.0;
     d[1] = 0.0;
   }

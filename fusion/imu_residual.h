@@ -34,10 +34,10 @@
 #include <array>
 #include <memory>
 
-#include "dq/bspline_basis.h"
+#include "dq/spline/basis.h"
 #include "dq/quaternion.h"
-#include "dq/r3_spline.h"
-#include "dq/so3_spline.h"
+#include "dq/spline/r3_segment.h"
+#include "dq/spline/segment.h"
 #include "fusion/bias_model.h"
 #include "fusion/gravity.h"
 #include "fusion/quaternion_manifold.h"
@@ -78,7 +78,7 @@ struct GyroFunctor {
 
   template <typename T>
   bool operator()(T const* const* params, T* residual) const {
-    const dq::So3Sample<T> s = dq::so3SegmentEvaluate<K, T>(detail::normalizedQuaternions<K, T>(params), basis, 1);
+    const dq::So3Sample<T> s = dq::segmentEvaluate<dq::So3Group<T>, K>(detail::normalizedQuaternions<K, T>(params), basis, 1);
     const dq::Vector3<T> w_I = extrinsic.R_MI.transpose().cast<T>() * s.angular_velocity;
     const T* E = params[K + bias.count];
     for (int k = 0; k < 3; ++k) {
@@ -103,7 +103,7 @@ struct AccelFunctor {
 
   template <typename T>
   bool operator()(T const* const* params, T* residual) const {
-    const dq::So3Sample<T> s = dq::so3SegmentEvaluate<K, T>(detail::normalizedQuaternions<K, T>(params), basis, 2);
+    const dq::So3Sample<T> s = dq::segmentEvaluate<dq::So3Group<T>, K>(detail::normalizedQuaternions<K, T>(params), basis, 2);
     const dq::R3Sample<T> p = dq::r3SegmentEvaluate<K, T>(params + K, basis, 2);
     const int g_block = 2 * K + bias.count;
     const dq::Vector3<T> g = gravity.gravity<T>(params[g_block]);
@@ -138,7 +138,7 @@ class GyroCost final : public ceres::CostFunction {
 
   /// Unwhitened residual [rad/s].
   Eigen::Vector3d rawResidual(double const* const* params) const {
-    const dq::So3Sample<double> s = dq::so3SegmentEvaluate<K, double>(params, basis_, 1);
+    const dq::So3Sample<double> s = dq::segmentEvaluate<dq::So3Group<double>, K>(params, basis_, 1);
     const Eigen::Vector3d x = R_IM_ * s.angular_velocity;
     return x + intrinsic(params) * x + biasAt(params) - measured_;
   }
@@ -147,7 +147,7 @@ class GyroCost final : public ceres::CostFunction {
     const double scale = *inv_sigma_;
     dq::So3Jacobians<K, double> J;
     const bool want_jac = jacobians != nullptr;
-    const dq::So3Sample<double> s = dq::so3SegmentEvaluate<K, double>(params, basis_, 1, want_jac ? &J : nullptr);
+    const dq::So3Sample<double> s = dq::segmentEvaluate<dq::So3Group<double>, K>(params, basis_, 1, want_jac ? &J : nullptr);
     const Eigen::Vector3d x = R_IM_ * s.angular_velocity;
     const Eigen::Matrix3d E = intrinsic(params);
     Eigen::Map<Eigen::Vector3d>{residuals} = scale * (x + E * x + biasAt(params) - measured_);
@@ -227,7 +227,7 @@ class AccelCost final : public ceres::CostFunction {
   void evaluateImpl(double const* const* params, Eigen::Vector3d* r, double** jacobians, double scale) const {
     const bool want_jac = jacobians != nullptr;
     dq::So3Jacobians<K, double> J;
-    const dq::So3Sample<double> s = dq::so3SegmentEvaluate<K, double>(params, basis_, 2, want_jac ? &J : nullptr);
+    const dq::So3Sample<double> s = dq::segmentEvaluate<dq::So3Group<double>, K>(params, basis_, 2, want_jac ? &J : nullptr);
     Eigen::Vector3d a_W = Eigen::Vector3d::Zero();
     for (int i = 0; i < K; ++i) a_W += acc_weights_[i] * Eigen::Map<const Eigen::Vector3d>(params[K + i]);
     const int b0 = 2 * K;

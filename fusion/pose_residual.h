@@ -25,11 +25,11 @@
 #include <Eigen/Core>
 #include <array>
 
-#include "dq/bspline_basis.h"
+#include "dq/spline/basis.h"
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
-#include "dq/r3_spline.h"
-#include "dq/so3_spline.h"
+#include "dq/spline/r3_segment.h"
+#include "dq/spline/segment.h"
 #include "fusion/quaternion_manifold.h"
 
 namespace fusion {
@@ -47,7 +47,7 @@ struct RotationMeasurementFunctor {
   bool operator()(T const* const* params, T* residual) const {
     std::array<dq::Quaternion<T>, K> ctrl;
     for (int i = 0; i < K; ++i) ctrl[i] = dq::quatFromXyzw(params[i][0], params[i][1], params[i][2], params[i][3]).normalized();
-    const dq::So3Sample<T> s = dq::so3SegmentEvaluate<K, T>(ctrl, basis, 0);
+    const dq::So3Sample<T> s = dq::segmentEvaluate<dq::So3Group<T>, K>(ctrl, basis, 0);
     const dq::Quaternion<T> e = dq::quatCast<T>(measured).conjugate() * s.rotation;
     const dq::Vector3<T> r = dq::quatLog(e);
     for (int k = 0; k < 3; ++k) residual[k] = r[k] * T(inv_sigma);
@@ -86,7 +86,7 @@ class RotationMeasurementCost final : public ceres::CostFunction {
 
   /// The unwhitened residual log(q_meas^-1 R(t)) [rad] at the given control points.
   Eigen::Vector3d rawResidual(double const* const* params) const {
-    const dq::So3Sample<double> s = dq::so3SegmentEvaluate<K, double>(params, basis_, 0);
+    const dq::So3Sample<double> s = dq::segmentEvaluate<dq::So3Group<double>, K>(params, basis_, 0);
     return dq::quatLog(Eigen::Quaterniond(measured_inv_ * s.rotation));
   }
 
@@ -94,7 +94,7 @@ class RotationMeasurementCost final : public ceres::CostFunction {
     const double scale = *inv_sigma_ * gate_;
     dq::So3Jacobians<K, double> J;
     const bool want_jac = jacobians != nullptr;
-    const dq::So3Sample<double> s = dq::so3SegmentEvaluate<K, double>(params, basis_, 0, want_jac ? &J : nullptr);
+    const dq::So3Sample<double> s = dq::segmentEvaluate<dq::So3Group<double>, K>(params, basis_, 0, want_jac ? &J : nullptr);
     const Eigen::Vector3d r = dq::quatLog(Eigen::Quaterniond(measured_inv_ * s.rotation));
     Eigen::Map<Eigen::Vector3d>{residuals} = scale * r;
     if (!want_jac) return true;

@@ -20,7 +20,7 @@
 
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
-#include "dq/so3_spline.h"
+#include "dq/spline/segment.h"
 
 namespace fusion {
 
@@ -32,8 +32,8 @@ class RightQuaternionManifold final : public ceres::Manifold {
 
   bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
     const Eigen::Quaterniond q = dq::quatFromXyzw(x[0], x[1], x[2], x[3]);
-    const Eigen::Quaterniond e = dq::So3Traits<double>::exp(Eigen::Vector3d(delta[0], delta[1], delta[2]));
-    const Eigen::Quaterniond r = dq::So3Traits<double>::multiply(q, e);
+    const Eigen::Quaterniond e = dq::So3Group<double>::exp(Eigen::Vector3d(delta[0], delta[1], delta[2]));
+    const Eigen::Quaterniond r = dq::So3Group<double>::compose(q, e);
     x_plus_delta[0] = r.x();
     x_plus_delta[1] = r.y();
     x_plus_delta[2] = r.z();

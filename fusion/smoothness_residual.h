@@ -27,9 +27,9 @@
 #include <cassert>
 #include <vector>
 
-#include "dq/bspline_basis.h"
+#include "dq/spline/basis.h"
 #include "dq/quaternion.h"
-#include "dq/so3_spline.h"
+#include "dq/spline/segment.h"
 #include "fusion/quaternion_manifold.h"
 
 namespace fusion {
@@ -148,7 +148,7 @@ struct RotationSmoothnessFunctor {
     for (int i = 0; i < K; ++i)
       ctrl[i] = dq::quatFromXyzw(params[i][0], params[i][1], params[i][2], params[i][3]).normalized();
     for (std::size_t q = 0; q < bases.size(); ++q) {
-      const dq::So3Sample<T> s = dq::so3SegmentEvaluate<K, T>(ctrl, bases[q], 2);
+      const dq::So3Sample<T> s = dq::segmentEvaluate<dq::So3Group<T>, K>(ctrl, bases[q], 2);
       for (int a = 0; a < 3; ++a) residual[3 * q + a] = T(sqrt_lambda * scales[q]) * s.angular_acceleration[a];
     }
     return true;
@@ -171,11 +171,11 @@ class RotationSmoothnessCost final : public ceres::CostFunction {
 
   /// integral |alpha|^2 over the segment [rad^2/s^3] (quadrature).
   double integral(double const* const* params) const {
-    const auto ctrl = dq::detail::quaternionsFromXyzw<K, double>(params);
-    const auto d = dq::so3Increments<K, double>(ctrl);
+    const auto ctrl = dq::controlPointsFromParameters<dq::So3Group<double>, K>(params);
+    const auto d = dq::segmentIncrements<dq::So3Group<double>, K>(ctrl);
     double s = 0.0;
     for (std::size_t q = 0; q < bases_->size(); ++q) {
-      const dq::So3Sample<double> smp = dq::so3SegmentEvaluateIncrements<K, double>(ctrl[0], d, (*bases_)[q], 2);
+      const dq::So3Sample<double> smp = dq::segmentEvaluate<dq::So3Group<double>, K>(ctrl[0], d, (*bases_)[q], 2);
       s += (*scales_)[q] * (*scales_)[q] * smp.angular_acceleration.squaredNorm();
     }
     return s;
@@ -183,15 +183,15 @@ class RotationSmoothnessCost final : public ceres::CostFunction {
 
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
     const double sl = *sqrt_lambda_;
-    const auto ctrl = dq::detail::quaternionsFromXyzw<K, double>(params);
-    const auto d = dq::so3Increments<K, double>(ctrl);
+    const auto ctrl = dq::controlPointsFromParameters<dq::So3Group<double>, K>(params);
+    const auto d = dq::segmentIncrements<dq::So3Group<double>, K>(ctrl);
     const int nq = static_cast<int>(bases_->size());
     const bool want_jac = jacobians != nullptr;
     std::array<Eigen::Matrix<double, 3, 3>, 5 * K> Jt;  // [q * K + i]
     for (int q = 0; q < nq; ++q) {
       dq::So3Jacobians<K, double> J;
       const dq::So3Sample<double> s =
-          dq::so3SegmentEvaluateIncrements<K, double>(ctrl[0], d, (*bases_)[q], 2, want_jac ? &J : nullptr);
+          dq::segmentEvaluate<dq::So3Group<double>, K>(ctrl[0], d, (*bases_)[q], 2, want_jac ? &J : nullptr);
       const double c = sl * (*scales_)[q];
       for (int a = 0; a < 3; ++a) residuals[3 * q + a] = c * s.angular_acceleration[a];
       if (want_jac)

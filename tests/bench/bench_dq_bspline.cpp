@@ -11,13 +11,13 @@
 #include <random>
 #include <vector>
 
-#include "dq/bspline.h"
-#include "dq/bspline_basis.h"
-#include "dq/bspline_interpolate.h"
+#include "dq/spline/pose_spline.h"
+#include "dq/spline/basis.h"
+#include "dq/spline/interpolate.h"
 #include "dq/dual_quaternion.h"
-#include "dq/r3_spline.h"
-#include "dq/se3_spline.h"
-#include "dq/so3_spline.h"
+#include "dq/spline/r3_segment.h"
+#include "dq/spline/segment.h"
+#include "dq/spline/segment.h"
 
 namespace {
 
@@ -76,11 +76,11 @@ void BM_So3Segment(benchmark::State& state) {
     const dq::CumulativeBasis<K> b = dq::uniformCumulativeBasis<K>(in.u[i], inv_dt, kDerivatives);
     if constexpr (kJacobians) {
       dq::So3Jacobians<K, double> jac;
-      dq::So3Sample<double> s = dq::so3SegmentEvaluate<K, double>(in.ctrl[i], b, kDerivatives, &jac);
+      dq::So3Sample<double> s = dq::segmentEvaluate<dq::So3Group<double>, K>(in.ctrl[i], b, kDerivatives, &jac);
       benchmark::DoNotOptimize(s);
       benchmark::DoNotOptimize(jac);
     } else {
-      dq::So3Sample<double> s = dq::so3SegmentEvaluate<K, double>(in.ctrl[i], b, kDerivatives);
+      dq::So3Sample<double> s = dq::segmentEvaluate<dq::So3Group<double>, K>(in.ctrl[i], b, kDerivatives);
       benchmark::DoNotOptimize(s);
     }
     i = (i + 1) & (kInputs - 1);
@@ -260,11 +260,11 @@ void BM_Se3Segment(benchmark::State& state) {
     const dq::CumulativeBasis<K> b = dq::uniformCumulativeBasis<K>(in.u[i], inv_dt, kDerivatives);
     if constexpr (kJacobians) {
       dq::Se3Jacobians<K, double> jac;
-      dq::Se3Sample<double> s = dq::se3SegmentEvaluate<K, double>(in.ctrl[i], b, kDerivatives, &jac);
+      dq::Se3Sample<double> s = dq::segmentEvaluate<dq::Se3Group<double>, K>(in.ctrl[i], b, kDerivatives, &jac);
       benchmark::DoNotOptimize(s);
       benchmark::DoNotOptimize(jac);
     } else {
-      dq::Se3Sample<double> s = dq::se3SegmentEvaluate<K, double>(in.ctrl[i], b, kDerivatives);
+      dq::Se3Sample<double> s = dq::segmentEvaluate<dq::Se3Group<double>, K>(in.ctrl[i], b, kDerivatives);
       benchmark::DoNotOptimize(s);
     }
     i = (i + 1) & (kInputs - 1);

@@ -6,7 +6,7 @@
 #include <random>
 #include <vector>
 
-#include "dq/bspline_basis.h"
+#include "dq/spline/basis.h"
 
 namespace {
 

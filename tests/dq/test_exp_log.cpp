@@ -1,7 +1,8 @@
 // Tests of dq/exp_log.h: quatExp / quatLog / quatPow / rotationAngle against long double
 // references over identity, tiny, near-pi (w = +-1e-12, w = 0, w < 0), antipodal and random
-// inputs; the SO3 Jacobians against central differences and each other; float, double and
-// ceres::Jet instantiations (Jet gradients at theta = 0 and near pi against central differences).
+// inputs; float, double and ceres::Jet instantiations (Jet gradients at theta = 0 and near pi
+// against central differences). The SO3 Jacobians are tested through the group interface
+// (tests/dq/test_lie_group.cpp).
 #include <gtest/gtest.h>
 
 #include <ceres/jet.h>
@@ -176,61 +177,7 @@ TEST(RotationAngle, MatchesLongDouble) {
   EXPECT_NEAR(dq::rotationAngle(dq::quatExp(Eigen::Vector3d(1e-12, 0, 0))), 1e-12, 1e-28);
 }
 
-// ---------------------------------------------------------------------------------------
-// Jacobians.
-
 Eigen::VectorXd toX(const Eigen::Vector3d& v) { return Eigen::VectorXd(v); }
-
-TEST(SO3Jacobians, AgainstCentralDifferences) {
-  for (const Eigen::Vector3d& phi : dqtest::sampleRotationVectors(30)) {
-    const Eigen::Quaterniond q = dq::quatExp(phi);
-    // exp(phi + d) = exp(phi) exp(Jr d)  =>  Jr = d/dd log(exp(phi)^-1 exp(phi + d)).
-    const auto right = [&](const Eigen::VectorXd& d) {
-      return Eigen::VectorXd(dq::quatLog(Eigen::Quaterniond(q.conjugate() * dq::quatExp(Eigen::Vector3d(phi + d)))));
-    };
-    const auto left = [&](const Eigen::VectorXd& d) {
-      return Eigen::VectorXd(dq::quatLog(Eigen::Quaterniond(dq::quatExp(Eigen::Vector3d(phi + d)) * q.conjugate())));
-    };
-    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(3);
-    EXPECT_LE(dqtest::relativeError(dq::rightJacobian(phi), dqtest::centralDiff(right, zero)), 2e-9) << phi.transpose();
-    EXPECT_LE(dqtest::relativeError(dq::leftJacobian(phi), dqtest::centralDiff(left, zero)), 2e-9) << phi.transpose();
-    if (phi.norm() < M_PI - 1e-3) {  // log(exp(phi) exp(d)) does not wrap around pi
-      const auto right_inv = [&](const Eigen::VectorXd& d) {
-        return Eigen::VectorXd(dq::quatLog(Eigen::Quaterniond(q * dq::quatExp(Eigen::Vector3d(d)))));
-      };
-      const auto left_inv = [&](const Eigen::VectorXd& d) {
-        return Eigen::VectorXd(dq::quatLog(Eigen::Quaterniond(dq::quatExp(Eigen::Vector3d(d)) * q)));
-      };
-      EXPECT_LE(dqtest::relativeError(dq::rightJacobianInverse(phi), dqtest::centralDiff(right_inv, zero)), 2e-9);
-      EXPECT_LE(dqtest::relativeError(dq::leftJacobianInverse(phi), dqtest::centralDiff(left_inv, zero)), 2e-9);
-    }
-  }
-}
-
-TEST(SO3Jacobians, Identities) {
-  for (const Eigen::Vector3d& phi : dqtest::sampleRotationVectors(30)) {
-    const Eigen::Matrix3d jr = dq::rightJacobian(phi), jl = dq::leftJacobian(phi);
-    const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
-    EXPECT_LE((jr * dq::rightJacobianInverse(phi) - I).cwiseAbs().maxCoeff(), 8 * kEps) << phi.transpose();
-    EXPECT_LE((jl * dq::leftJacobianInverse(phi) - I).cwiseAbs().maxCoeff(), 8 * kEps);
-    EXPECT_LE((jl - jr.transpose()).cwiseAbs().maxCoeff(), 2 * kEps);
-    EXPECT_LE((jl - dq::rightJacobian(Eigen::Vector3d(-phi))).cwiseAbs().maxCoeff(), 2 * kEps);
-    const Eigen::Matrix3d R = dq::quatExp(phi).toRotationMatrix();
-    EXPECT_LE((jl - R * jr).cwiseAbs().maxCoeff(), 8 * kEps);
-    EXPECT_LE((jr * phi - phi).norm(), 4 * kEps * std::max(1.0, phi.norm()));  // Jr phi = phi
-  }
-  EXPECT_EQ(dq::rightJacobian(Eigen::Vector3d::Zero()), Eigen::Matrix3d::Identity());
-  EXPECT_EQ(dq::rightJacobianInverse(Eigen::Vector3d::Zero()), Eigen::Matrix3d::Identity());
-}
-
-TEST(SO3Jacobians, Float) {
-  for (const Eigen::Vector3d& phi : dqtest::sampleRotationVectors(20)) {
-    const Eigen::Vector3f pf = phi.cast<float>();
-    const Eigen::Matrix3f jr = dq::rightJacobian(pf);
-    EXPECT_LE((jr * dq::rightJacobianInverse(pf) - Eigen::Matrix3f::Identity()).cwiseAbs().maxCoeff(), 8 * FLT_EPSILON);
-    EXPECT_LE((jr.cast<double>() - dq::rightJacobian(phi)).cwiseAbs().maxCoeff(), 4 * FLT_EPSILON);
-  }
-}
 
 // ---------------------------------------------------------------------------------------
 // Jets.
@@ -299,30 +246,6 @@ TEST(ExpLogJet, QuatLogGradient) {
     for (int i = 0; i < 4; ++i) qj.coeffs()[i] = Jet4(q.coeffs()[i], i);
     const Eigen::Matrix<Jet4, 3, 1> p = dq::quatLog(qj);
     for (int r = 0; r < 3; ++r) EXPECT_TRUE(p[r].v.allFinite());
-  }
-}
-
-TEST(ExpLogJet, JacobianGradients) {
-  for (const Eigen::Vector3d& phi : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1e-8, 0, 0),
-                                     Eigen::Vector3d(0.3, -0.2, 0.9), Eigen::Vector3d(0, M_PI - 1e-6, 0)}) {
-    const Eigen::Matrix<Jet3, 3, 3> jr = dq::rightJacobian(seeded3(phi));
-    const Eigen::Matrix<Jet3, 3, 3> jri = dq::rightJacobianInverse(seeded3(phi));
-    for (int k = 0; k < 3; ++k) {
-      const auto f = [k](const Eigen::VectorXd& x) {
-        const Eigen::Matrix3d m = dq::rightJacobian(Eigen::Vector3d(x));
-        return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(m.data(), 9));
-      };
-      const auto g = [k](const Eigen::VectorXd& x) {
-        const Eigen::Matrix3d m = dq::rightJacobianInverse(Eigen::Vector3d(x));
-        return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(m.data(), 9));
-      };
-      const Eigen::MatrixXd Jf = dqtest::centralDiff(f, toX(phi), 1e-6);
-      const Eigen::MatrixXd Jg = dqtest::centralDiff(g, toX(phi), 1e-6);
-      for (int e = 0; e < 9; ++e) {
-        EXPECT_NEAR(jr.data()[e].v[k], Jf(e, k), 1e-8) << phi.transpose();
-        EXPECT_NEAR(jri.data()[e].v[k], Jg(e, k), 1e-8) << phi.transpose();
-      }
-    }
   }
 }
 

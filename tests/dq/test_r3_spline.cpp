@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "ceres/jet.h"
-#include "dq/bspline_basis.h"
-#include "dq/r3_spline.h"
+#include "dq/spline/basis.h"
+#include "dq/spline/r3_segment.h"
 #include "support/numdiff.h"
 
 namespace {

@@ -297,4 +297,87 @@ TEST(ScalarJet, DerivativesAcrossThresholds) {
   }
 }
 
+// ---------------------------------------------------------------------------------------
+// The derivatives of the SO3 Jacobian coefficients, d/dy (1 - cos x)/x^2 and d/dy (x - sin x)/x^3
+// (y = x^2; used by the SE3 Jacobians and SQUAD's angular acceleration): coefficients, truncation
+// at the thresholds, one ulp either side in float and double, accuracy over [0, pi^2], and that
+// they are the derivatives of oneMinusCosOverX2 / xMinusSinOverX3.
+
+// Long double references: series with recurrence-built terms for y < 1, closed forms above.
+Ld aPrimeRef(Ld y) {
+  if (y < 1) {
+    Ld term = 1.0L / 24.0L, sum = -term;  // k = 0: -(1)/4!
+    for (int k = 1; k < 40; ++k) {
+      term *= y / (Ld(2 * k + 3) * Ld(2 * k + 4));  // y^k / (2k+4)!
+      sum += ((k % 2) ? 1.0L : -1.0L) * Ld(k + 1) * term;
+    }
+    return sum;
+  }
+  const Ld x = std::sqrt(y);
+  return (x * std::sin(x) - 2 * (1 - std::cos(x))) / (2 * y * y);
+}
+Ld bPrimeRef(Ld y) {
+  if (y < 1) {
+    Ld term = 1.0L / 120.0L, sum = -term;
+    for (int k = 1; k < 40; ++k) {
+      term *= y / (Ld(2 * k + 4) * Ld(2 * k + 5));
+      sum += ((k % 2) ? 1.0L : -1.0L) * Ld(k + 1) * term;
+    }
+    return sum;
+  }
+  const Ld x = std::sqrt(y);
+  return (3 * std::sin(x) - 2 * x - x * std::cos(x)) / (2 * y * y * x);
+}
+
+TEST(ScalarSeries, JacobianCoefficientDerivatives) {
+  for (std::size_t k = 0; k < dq::kOneMinusCosOverX2DerivativeSeries.size(); ++k) {
+    const Ld sign = (k % 2) ? 1.0L : -1.0L;
+    const Ld r1 = sign * Ld(k + 1) / factorialLd(2 * k + 4);
+    const Ld r2 = sign * Ld(k + 1) / factorialLd(2 * k + 5);
+    EXPECT_LE(std::fabs(dq::kOneMinusCosOverX2DerivativeSeries[k] - r1), 16 * kLdEps * std::fabs(r1)) << k;
+    EXPECT_LE(std::fabs(dq::kXMinusSinOverX3DerivativeSeries[k] - r2), 16 * kLdEps * std::fabs(r2)) << k;
+  }
+  EXPECT_EQ(dq::kOneMinusCosOverX2DerivativeSeries[0], -1.0L / 24.0L);
+  EXPECT_EQ(dq::kXMinusSinOverX3DerivativeSeries[0], -1.0L / 120.0L);
+  // Truncation at the thresholds: well below one double ulp.
+  const Ld ta = dq::kOneMinusCosDerivativeSeriesMaxX2<double>;
+  EXPECT_LE(std::fabs(seriesAt(dq::kOneMinusCosOverX2DerivativeSeries, ta) - aPrimeRef(ta)),
+            0.05L * DBL_EPSILON * std::fabs(aPrimeRef(ta)));
+  const Ld tb = dq::kXMinusSinDerivativeSeriesMaxX2<double>;
+  EXPECT_LE(std::fabs(seriesAt(dq::kXMinusSinOverX3DerivativeSeries, tb) - bPrimeRef(tb)),
+            0.05L * DBL_EPSILON * std::fabs(bPrimeRef(tb)));
+  // They are the y-derivatives of (1 - cos x)/x^2 and (x - sin x)/x^3: central differences in y.
+  for (double y : {0.0, 1e-6, 0.3, 2.0, 5.0, 7.0, 9.5, 12.0}) {
+    const double h = y > 0.0 ? std::min(1e-5, 0.5 * y) : 1e-5;  // forward difference at y = 0 only
+    const double yp = y + h, ym = std::max(0.0, y - h);
+    const double na = (dq::oneMinusCosOverX2(yp) - dq::oneMinusCosOverX2(ym)) / (yp - ym);
+    const double nb = (dq::xMinusSinOverX3(yp) - dq::xMinusSinOverX3(ym)) / (yp - ym);
+    const double tol = y == 0.0 ? 1e-6 : 1e-9;
+    EXPECT_NEAR(dq::oneMinusCosOverX2Derivative(y), na, tol) << y;
+    EXPECT_NEAR(dq::xMinusSinOverX3Derivative(y), nb, tol) << y;
+  }
+}
+
+TYPED_TEST(ScalarThreshold, JacobianCoefficientDerivatives) {
+  using T = TypeParam;
+  const T ta = dq::kOneMinusCosDerivativeSeriesMaxX2<T>, tb = dq::kXMinusSinDerivativeSeriesMaxX2<T>;
+  for (const T y : {std::nextafter(ta, T(0)), ta, std::nextafter(ta, T(100))}) {
+    EXPECT_LE(ulpError<T>(dq::oneMinusCosOverX2Derivative(y), aPrimeRef(y)), 5.0) << y;
+  }
+  for (const T y : {std::nextafter(tb, T(0)), tb, std::nextafter(tb, T(100))}) {
+    EXPECT_LE(ulpError<T>(dq::xMinusSinOverX3Derivative(y), bPrimeRef(y)), 5.0) << y;
+  }
+  // Over the range the SE3 Jacobians and SQUAD use (|x| <= pi), both branches.
+  std::mt19937_64 rng(2);
+  std::uniform_real_distribution<double> u(0.0, M_PI * M_PI);
+  double wa = 0, wb = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const T y = static_cast<T>(u(rng));
+    wa = std::max(wa, ulpError<T>(dq::oneMinusCosOverX2Derivative(y), aPrimeRef(y)));
+    wb = std::max(wb, ulpError<T>(dq::xMinusSinOverX3Derivative(y), bPrimeRef(y)));
+  }
+  EXPECT_LE(wa, 5.0);
+  EXPECT_LE(wb, 5.0);
+}
+
 }  // namespace

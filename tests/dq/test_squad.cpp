@@ -1,5 +1,5 @@
-// Tests of dq/squad.h: the Jr-derivative helpers (coefficients, truncation, thresholds one ulp
-// either side, directional term vs central differences), Shoemake's inner points, segment
+// Tests of dq/squad.h: the directional derivative of Jr vs central differences (its coefficient
+// derivatives are tested with dq/scalar.h), Shoemake's inner points, segment
 // endpoints, analytic velocity / acceleration vs central differences, the C1 curve for
 // non-uniform key times, float and Jet instantiations.
 #include <gtest/gtest.h>
@@ -21,73 +21,6 @@ namespace {
 using dqtest::Ld;
 using Qd = Eigen::Quaterniond;
 constexpr double kEps = DBL_EPSILON;
-
-// d/dy (1 - cos x)/x^2 and d/dy (x - sin x)/x^3 in long double: series with recurrence-built
-// terms for y < 1, closed forms above.
-Ld c1DerivRef(Ld y) {
-  if (y < 1) {
-    Ld term = 1.0L / 24.0L, sum = -term;  // k = 0: -(1)/4!
-    for (int k = 1; k < 40; ++k) {
-      term *= y / (Ld(2 * k + 3) * Ld(2 * k + 4));  // y^k / (2k+4)!
-      sum += ((k % 2) ? 1.0L : -1.0L) * Ld(k + 1) * term;
-    }
-    return sum;
-  }
-  const Ld x = std::sqrt(y);
-  return (x * std::sin(x) - 2 * (1 - std::cos(x))) / (2 * y * y);
-}
-Ld c2DerivRef(Ld y) {
-  if (y < 1) {
-    Ld term = 1.0L / 120.0L, sum = -term;
-    for (int k = 1; k < 40; ++k) {
-      term *= y / (Ld(2 * k + 4) * Ld(2 * k + 5));
-      sum += ((k % 2) ? 1.0L : -1.0L) * Ld(k + 1) * term;
-    }
-    return sum;
-  }
-  const Ld x = std::sqrt(y);
-  return (3 * std::sin(x) - 2 * x - x * std::cos(x)) / (2 * y * y * x);
-}
-
-TEST(SquadHelpers, SeriesCoefficients) {
-  for (std::size_t k = 0; k < dq::squad_detail::kOneMinusCosOverX2DerivSeries.size(); ++k) {
-    const Ld sign = (k % 2) ? 1.0L : -1.0L;
-    const Ld r1 = sign * Ld(k + 1) / std::tgamma(Ld(2 * k + 5));
-    const Ld r2 = sign * Ld(k + 1) / std::tgamma(Ld(2 * k + 6));
-    EXPECT_LE(std::fabs(dq::squad_detail::kOneMinusCosOverX2DerivSeries[k] - r1), 16 * LDBL_EPSILON * std::fabs(r1)) << k;
-    EXPECT_LE(std::fabs(dq::squad_detail::kXMinusSinOverX3DerivSeries[k] - r2), 16 * LDBL_EPSILON * std::fabs(r2)) << k;
-  }
-  const Ld thr = dq::squad_detail::kJrDerivativeSeriesMaxX2<double>;
-  EXPECT_LE(std::fabs(dq::detail::horner<long double>(thr, dq::squad_detail::kOneMinusCosOverX2DerivSeries) - c1DerivRef(thr)),
-            0.05L * DBL_EPSILON * std::fabs(c1DerivRef(thr)));
-  EXPECT_LE(std::fabs(dq::detail::horner<long double>(thr, dq::squad_detail::kXMinusSinOverX3DerivSeries) - c2DerivRef(thr)),
-            0.05L * DBL_EPSILON * std::fabs(c2DerivRef(thr)));
-}
-
-template <typename T>
-class SquadThreshold : public ::testing::Test {};
-using RealTypes = ::testing::Types<float, double>;
-TYPED_TEST_SUITE(SquadThreshold, RealTypes);
-
-TYPED_TEST(SquadThreshold, OneUlpEitherSide) {
-  using T = TypeParam;
-  const T thr = dq::squad_detail::kJrDerivativeSeriesMaxX2<T>;
-  for (const T y : {std::nextafter(thr, T(0)), thr, std::nextafter(thr, T(100))}) {
-    EXPECT_LE(dqtest::ulpError<T>(dq::squad_detail::oneMinusCosOverX2Derivative(y), c1DerivRef(y)), 3.0) << y;
-    EXPECT_LE(dqtest::ulpError<T>(dq::squad_detail::xMinusSinOverX3Derivative(y), c2DerivRef(y)), 3.0) << y;
-  }
-  // Over the range used (|x| <= pi for psi, <= pi/2 for h psi), both branches.
-  std::mt19937_64 rng(2);
-  std::uniform_real_distribution<double> u(0.0, M_PI * M_PI);
-  double w1 = 0, w2 = 0;
-  for (int i = 0; i < 20000; ++i) {
-    const T y = static_cast<T>(u(rng));
-    w1 = std::max(w1, dqtest::ulpError<T>(dq::squad_detail::oneMinusCosOverX2Derivative(y), c1DerivRef(y)));
-    w2 = std::max(w2, dqtest::ulpError<T>(dq::squad_detail::xMinusSinOverX3Derivative(y), c2DerivRef(y)));
-  }
-  EXPECT_LE(w1, 3.0);
-  EXPECT_LE(w2, 3.0);
-}
 
 TEST(SquadHelpers, DirectionalTermAgainstCentralDifferences) {
   std::mt19937_64 rng(3);

@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "dq/bspline_basis.h"
+#include "dq/spline/basis.h"
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
 #include "fusion/quaternion_manifold.h"

@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "dq/bspline.h"
+#include "dq/spline/pose_spline.h"
 #include "dq/dual_quaternion.h"
 #include "dq/exp_log.h"
 #include "fusion/fit.h"

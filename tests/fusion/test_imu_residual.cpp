@@ -10,8 +10,8 @@
 #include <random>
 
 #include "dq/exp_log.h"
-#include "dq/r3_spline.h"
-#include "dq/so3_spline.h"
+#include "dq/spline/r3_segment.h"
+#include "dq/spline/segment.h"
 #include "fusion/imu_residual.h"
 #include "fusion/residual_testing.h"
 
@@ -85,7 +85,7 @@ TYPED_TEST(ImuResidual, GyroJacobiansMatchCentralDifferences) {
             cost, p, quat, [&](const Params& y) { return restest::callFunctor(f, y, 3); }, 1e-6, what);
         // Independent model evaluation.
         const auto pp = restest::pointers(p);
-        const dq::So3Sample<double> s = dq::so3SegmentEvaluate<K, double>(pp.data(), b, 1);
+        const dq::So3Sample<double> s = dq::segmentEvaluate<dq::So3Group<double>, K>(pp.data(), b, 1);
         const Eigen::Matrix3d E = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p.back().data());
         Eigen::Vector3d bias = bw.w[0] * Eigen::Map<const Eigen::Vector3d>(p[K].data());
         if (bw.count == 2) bias += bw.w[1] * Eigen::Map<const Eigen::Vector3d>(p[K + 1].data());
@@ -123,7 +123,7 @@ TYPED_TEST(ImuResidual, AccelJacobiansMatchCentralDifferences) {
             cost, p, quat, [&](const Params& y) { return restest::callFunctor(f, y, 3); }, 1e-6, what);
         // Independent model evaluation: f_I from the spline sample.
         const auto pp = restest::pointers(p);
-        const dq::So3Sample<double> s = dq::so3SegmentEvaluate<K, double>(pp.data(), b, 2);
+        const dq::So3Sample<double> s = dq::segmentEvaluate<dq::So3Group<double>, K>(pp.data(), b, 2);
         const dq::R3Sample<double> ps = dq::r3SegmentEvaluate<K, double>(pp.data() + K, b, 2);
         const Eigen::Vector3d g = gm.gravity(p[2 * K + bw.count].data(), nullptr);
         const Eigen::Vector3d& w = s.angular_velocity;

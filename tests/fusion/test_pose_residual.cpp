@@ -9,7 +9,7 @@
 #include <random>
 
 #include "dq/exp_log.h"
-#include "dq/so3_spline.h"
+#include "dq/spline/segment.h"
 #include "fusion/pose_residual.h"
 #include "fusion/residual_testing.h"
 
@@ -30,7 +30,7 @@ TYPED_TEST(PoseResidual, RotationJacobiansMatchCentralDifferences) {
       const Params p = restest::rotationBlocks<K>(sc, rng);
       const dq::CumulativeBasis<K> b = dq::uniformCumulativeBasis<K>(u, restest::kInvDt, 0);
       const auto pp = restest::pointers(p);
-      const Eigen::Quaterniond R = dq::so3SegmentEvaluate<K, double>(pp.data(), b, 0).rotation;
+      const Eigen::Quaterniond R = dq::segmentEvaluate<dq::So3Group<double>, K>(pp.data(), b, 0).rotation;
       // Measurement with error of the scenario's size: residual = log(q_meas^-1 R) = +phi.
       const Eigen::Vector3d phi = sc.residual_angle * dqtest::randomUnit(rng);
       const Eigen::Quaterniond meas = (R * dq::quatExp(Eigen::Vector3d(-phi))).normalized();
@@ -77,7 +77,7 @@ TYPED_TEST(PoseResidual, SignInvariant) {
     const Params p = restest::rotationBlocks<K>(sc, rng);
     const dq::CumulativeBasis<K> b = dq::uniformCumulativeBasis<K>(0.61, restest::kInvDt, 0);
     const auto pp = restest::pointers(p);
-    const Eigen::Quaterniond R = dq::so3SegmentEvaluate<K, double>(pp.data(), b, 0).rotation;
+    const Eigen::Quaterniond R = dq::segmentEvaluate<dq::So3Group<double>, K>(pp.data(), b, 0).rotation;
     const Eigen::Quaterniond meas =
         (R * dq::quatExp(Eigen::Vector3d(sc.residual_angle * dqtest::randomUnit(rng)))).normalized();
     const fusion::RotationMeasurementCost<K> cost(b, meas, &inv_sigma);

@@ -10,8 +10,8 @@
 #include <random>
 
 #include "dq/exp_log.h"
-#include "dq/r3_spline.h"
-#include "dq/so3_spline.h"
+#include "dq/spline/r3_segment.h"
+#include "dq/spline/segment.h"
 #include "fusion/bias_model.h"
 #include "fusion/gravity.h"
 #include "fusion/residual_testing.h"
@@ -166,7 +166,7 @@ TYPED_TEST(SmoothnessResidual, RotationJacobiansAndQuadrature) {
     double quad = 0.0;
     for (std::size_t q = 0; q < bases.size(); ++q)
       quad += gl.weights[q] * dt *
-              dq::so3SegmentEvaluate<K, double>(pp.data(), bases[q], 2).angular_acceleration.squaredNorm();
+              dq::segmentEvaluate<dq::So3Group<double>, K>(pp.data(), bases[q], 2).angular_acceleration.squaredNorm();
     EXPECT_NEAR(cost.integral(pp.data()), quad, 1e-12 * std::max(1.0, quad)) << sc.name;
     EXPECT_NEAR(restest::evaluate(cost, p, false).r.squaredNorm(), 0.25 * quad, 1e-12 * std::max(1.0, quad));
   }

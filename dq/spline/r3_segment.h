@@ -10,7 +10,7 @@
 
 #include <array>
 
-#include "dq/bspline_basis.h"
+#include "dq/spline/basis.h"
 #include "dq/quaternion.h"
 
 namespace dq {

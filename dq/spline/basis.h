@@ -1,4 +1,5 @@
-// B-spline knot vectors, segment lookup and the cumulative basis with its time derivatives.
+// B-spline knot vectors, segment lookup, the cumulative basis with its time derivatives, and
+// the dispatch from a runtime order to the compile-time-order segment code.
 //
 // Order K (degree K - 1), n control points p_0 .. p_{n-1}, knots tau_0 <= ... <= tau_{n+K-1}.
 // The curve is defined on [tau_{K-1}, tau_n]. Segment s (0 <= s <= n - K) is the knot span
@@ -30,6 +31,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -38,6 +40,27 @@ namespace dq {
 /// Smallest and largest spline order the runtime-order classes dispatch to (degree 1 .. 7).
 inline constexpr int kMinSplineOrder = 2;
 inline constexpr int kMaxSplineOrder = 8;
+
+namespace detail {
+
+/// Calls f(std::integral_constant<int, K>{}) with K = order, for order in [2, 8]; throws
+/// std::invalid_argument for any other order.
+template <typename F>
+decltype(auto) dispatchSplineOrder(int order, F&& f) {
+  switch (order) {
+    case 2: return f(std::integral_constant<int, 2>{});
+    case 3: return f(std::integral_constant<int, 3>{});
+    case 4: return f(std::integral_constant<int, 4>{});
+    case 5: return f(std::integral_constant<int, 5>{});
+    case 6: return f(std::integral_constant<int, 6>{});
+    case 7: return f(std::integral_constant<int, 7>{});
+    case 8: return f(std::integral_constant<int, 8>{});
+    default: break;
+  }
+  throw std::invalid_argument("spline order must be in [2, 8]");
+}
+
+}  // namespace detail
 
 /// Cumulative basis of one segment at one time, with its first two time derivatives.
 /// value[j] = lambda_j(t) = sum_{l>=j} B_{s+l}(t) (value[0] == 1 exactly, d1[0] == d2[0] == 0);
