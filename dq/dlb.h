@@ -67,4 +67,32 @@ DualQuaternion<Scalar> dlb(const DualQuaternion<Scalar>& a, const DualQuaternion
   return DualQuaternion<Scalar>::fromCoeffs(c).normalized();
 }
 
+/// Velocities of the two-pose DLB dlb(a, b, u) for a blend lasting dt seconds: the body angular
+/// velocity [rad/s] and the world velocity dp/dt [m/s] of the translation. With
+/// c(u) = (1 - u) a + u b (b aligned), n = |c_r|, r = c_r / n, e = c_d / n, d = e - r (r . e) (the
+/// normalized pose r + eps d):
+///   n' = r . c_r',  r' = (c_r' - r n') / n,  e' = (c_d' - e n') / n,
+///   d' = e' - r' (r . e) - r (r' . e + r . e'),
+///   omega_body = 2 vec(r^* r') / dt,  dp/dt = 2 vec(d' r^* + d r'^*) / dt   (p = 2 vec(d r^*)).
+template <typename Scalar>
+void dlbVelocities(const DualQuaternion<Scalar>& a, const DualQuaternion<Scalar>& b, const Scalar& u, const Scalar& dt,
+                   Vector3<Scalar>* omega_body, Vector3<Scalar>* velocity_world) {
+  using std::sqrt;
+  const Vector4<Scalar> ar = a.real().coeffs(), ad = a.dual().coeffs();
+  const Scalar sign = ar.dot(b.real().coeffs()) < Scalar(0) ? Scalar(-1) : Scalar(1);
+  const Vector4<Scalar> br = sign * b.real().coeffs(), bd = sign * b.dual().coeffs();
+  const Vector4<Scalar> cr = (Scalar(1) - u) * ar + u * br, cd = (Scalar(1) - u) * ad + u * bd;
+  const Vector4<Scalar> dcr = br - ar, dcd = bd - ad;
+  const Scalar inv_n = Scalar(1) / sqrt(cr.squaredNorm());
+  const Vector4<Scalar> r = cr * inv_n, e = cd * inv_n;
+  const Scalar dn = r.dot(dcr);
+  const Vector4<Scalar> dr = (dcr - r * dn) * inv_n;
+  const Vector4<Scalar> de = (dcd - e * dn) * inv_n;
+  const Scalar re = r.dot(e);
+  const Vector4<Scalar> d = e - r * re;
+  const Vector4<Scalar> dd = de - dr * re - r * (dr.dot(e) + r.dot(de));
+  *omega_body = twiceVecConjProduct(r, dr) / dt;
+  *velocity_world = (twiceVecProductConj(dd, r) + twiceVecProductConj(d, dr)) / dt;
+}
+
 }  // namespace dq

@@ -57,4 +57,24 @@ Quaternion<Scalar> nlerp(const Quaternion<Scalar>& q0, const Quaternion<Scalar>&
   return quatFromCoeffs(Vector4<Scalar>(r / sqrt(r.squaredNorm())));
 }
 
+/// NLERP of the sign-aligned unit keys a, b at u in [0, 1] (no path choice: the keys' own
+/// signs) and, if omega_body != nullptr, its body angular velocity [rad/s] for a blend lasting
+/// dt seconds. With c = (1 - u) a + u b, r = c / |c|:
+///   r' = (c' - r (r . c')) / |c|  (c' = b - a per unit u),   omega_body = 2 vec(r^* r') / dt.
+template <typename Scalar>
+Quaternion<Scalar> nlerpAligned(const Quaternion<Scalar>& a, const Quaternion<Scalar>& b, double u, const Scalar& dt,
+                                Vector3<Scalar>* omega_body = nullptr) {
+  using std::sqrt;
+  const Vector4<Scalar> ca = a.coeffs(), cb = b.coeffs();
+  const Vector4<Scalar> c = Scalar(1 - u) * ca + Scalar(u) * cb;
+  const Scalar inv_norm = Scalar(1) / sqrt(c.squaredNorm());
+  const Vector4<Scalar> r = c * inv_norm;
+  if (omega_body != nullptr) {
+    const Vector4<Scalar> dc = cb - ca;
+    const Vector4<Scalar> dr = (dc - r * r.dot(dc)) * inv_norm;
+    *omega_body = twiceVecConjProduct(r, dr) / dt;
+  }
+  return quatFromCoeffs(r);
+}
+
 }  // namespace dq

@@ -11,9 +11,9 @@
 //   kSquad   R = SQUAD with non-uniform C1 inner points, p = cubic Hermite           C1 (squad.h, cubic_r3.h)
 //   kBezier  R = cumulative-Bernstein cubic Bezier through the keys, p = cubic       C1 (bezier.h, cubic_r3.h)
 //   kBSpline cumulative B-spline of order k (2..8) whose control points are solved so the
-//            curve passes through every keyframe; coupling kSplit: R3 x SO3
-//            (bspline_interpolate.h), kDualQuaternion: one cumulative spline of unit dual
-//            quaternions, screw motion between control points (se3_spline.h)              C^(k-2)
+//            curve passes through every keyframe (spline/interpolate.h); coupling kSplit:
+//            R3 x SO3 (spline/pose_spline.h), kDualQuaternion: one cumulative spline of unit
+//            dual quaternions, screw motion between control points (spline/cumulative_spline.h)  C^(k-2)
 // (The cubic translation of squad/bezier uses the non-uniform Catmull-Rom tangents of
 // cubic_r3.h, the same kind of tangents as the rotation.)
 //
@@ -35,9 +35,14 @@
 // O(1) for any spacing.
 //
 // Derivatives (derivatives = 1): body angular velocity [rad/s] (q' = 1/2 q (0, omega_body)) and
-// world linear velocity dp/dt [m/s], analytic for every method (slerp: constant per segment;
-// sclerp: R(t) v / h from the constant body twist [v; omega] per unit u; nlerp / dlb: the
-// derivative of the normalization; squad / bezier / bspline: their curves' own derivatives).
+// world linear velocity dp/dt [m/s], analytic for every method, each from its own file (slerp:
+// constant per segment; sclerp: R(t) v / h from the constant body twist [v; omega] per unit u;
+// nlerp / dlb: the derivative of the normalization, nlerpAligned / dlbVelocities; squad / bezier
+// / bspline: their curves' own derivatives).
+//
+// The interpolator holds the keyframes and one method state, a std::variant over the types
+// below (one per method and coupling): what the method precomputes, and its evaluation on one
+// keyframe segment. The method names of the command line live in tools/cli_options.cpp.
 //
 // Every curve is templated on Scalar (float, double, ceres::Jet); times and the segment
 // parameter are double, as in basalt's splines.
@@ -49,26 +54,27 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
-#include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
-#include <string_view>
+#include <type_traits>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include "dq/bezier.h"
-#include "dq/spline/cumulative_spline.h"
-#include "dq/spline/pose_spline.h"
-#include "dq/spline/interpolate.h"
 #include "dq/cubic_r3.h"
 #include "dq/dlb.h"
 #include "dq/dual_quaternion.h"
+#include "dq/hemisphere.h"
 #include "dq/nlerp.h"
 #include "dq/quaternion.h"
 #include "dq/scalar.h"
 #include "dq/sclerp.h"
 #include "dq/slerp.h"
+#include "dq/spline/cumulative_spline.h"
+#include "dq/spline/interpolate.h"
+#include "dq/spline/pose_spline.h"
 #include "dq/squad.h"
 
 namespace dq {
@@ -85,40 +91,6 @@ inline constexpr std::array<InterpolationMethod, 7> kInterpolationMethods = {
     InterpolationMethod::kNlerp, InterpolationMethod::kSlerp,  InterpolationMethod::kSclerp,
     InterpolationMethod::kDlb,   InterpolationMethod::kSquad,  InterpolationMethod::kBezier,
     InterpolationMethod::kBSpline};
-
-/// The command-line name of a method: "nlerp", "slerp", "sclerp", "dlb", "squad", "bezier", "bspline".
-constexpr const char* interpolationMethodName(InterpolationMethod method) {
-  switch (method) {
-    case InterpolationMethod::kNlerp: return "nlerp";
-    case InterpolationMethod::kSlerp: return "slerp";
-    case InterpolationMethod::kSclerp: return "sclerp";
-    case InterpolationMethod::kDlb: return "dlb";
-    case InterpolationMethod::kSquad: return "squad";
-    case InterpolationMethod::kBezier: return "bezier";
-    case InterpolationMethod::kBSpline: return "bspline";
-  }
-  return "?";
-}
-
-/// The method named `name` (interpolationMethodName), nullopt for anything else.
-inline std::optional<InterpolationMethod> parseInterpolationMethod(std::string_view name) {
-  for (InterpolationMethod m : kInterpolationMethods) {
-    if (name == interpolationMethodName(m)) return m;
-  }
-  return std::nullopt;
-}
-
-/// "split" or "dq".
-constexpr const char* poseCouplingName(PoseCoupling coupling) {
-  return coupling == PoseCoupling::kSplit ? "split" : "dq";
-}
-
-/// "split" -> kSplit, "dq" -> kDualQuaternion, nullopt otherwise.
-inline std::optional<PoseCoupling> parsePoseCoupling(std::string_view name) {
-  if (name == "split") return PoseCoupling::kSplit;
-  if (name == "dq") return PoseCoupling::kDualQuaternion;
-  return std::nullopt;
-}
 
 /// Continuity class of the curves a method makes: C^k in time (0 for the per-segment
 /// methods, 1 for squad and bezier, order - 2 for the B-spline).
@@ -145,6 +117,28 @@ struct InterpolatedPose {
   Vector3<Scalar> position;          ///< world_p_body [m]
   Vector3<Scalar> angular_velocity;  ///< body frame [rad/s]
   Vector3<Scalar> velocity;          ///< world frame dp/dt [m/s]
+};
+
+/// The keyframes as every method state sees them: times, sign-aligned rotations, positions.
+template <typename Scalar>
+struct PoseKeyframes {
+  std::span<const double> times;
+  std::span<const Quaternion<Scalar>> rotations;
+  std::span<const Vector3<Scalar>> positions;
+
+  DualQuaternion<Scalar> pose(std::size_t i) const {
+    return DualQuaternion<Scalar>::fromRotationTranslation(rotations[i], positions[i]);
+  }
+};
+
+/// Where one evaluation is: keyframe segment s = [t_s, t_{s+1}], t (clamped into the span),
+/// u = (t - t_s) / h, h = t_{s+1} - t_s, and whether velocities are wanted.
+struct PoseQuery {
+  std::size_t segment = 0;
+  double t = 0.0;
+  double u = 0.0;
+  double h = 1.0;
+  bool velocities = false;
 };
 
 namespace pose_interpolator_detail {
@@ -176,21 +170,189 @@ std::vector<Quaternion<Scalar>> alignKeys(std::span<const Quaternion<Scalar>> ke
   return out;
 }
 
-/// 2 vec(a^* b) for quaternions given as 4-vectors [x y z w] (any norm).
+/// p = (1 - u) p_s + u p_{s+1} and dp/dt = (p_{s+1} - p_s) / h (nlerp, slerp).
 template <typename Scalar>
-Vector3<Scalar> twiceVecConjProduct(const Vector4<Scalar>& a, const Vector4<Scalar>& b) {
-  const Vector3<Scalar> av = a.template head<3>(), bv = b.template head<3>();
-  return Scalar(2) * (a[3] * bv - b[3] * av - av.cross(bv));
+void linearPosition(const PoseKeyframes<Scalar>& k, const PoseQuery& x, InterpolatedPose<Scalar>& out) {
+  const std::size_t s = x.segment;
+  out.position = Scalar(1 - x.u) * k.positions[s] + Scalar(x.u) * k.positions[s + 1];
+  if (x.velocities) out.velocity = (k.positions[s + 1] - k.positions[s]) / Scalar(x.h);
 }
 
-/// 2 vec(a b^*) for 4-vectors [x y z w].
+/// The cubic translation of squad and bezier.
 template <typename Scalar>
-Vector3<Scalar> twiceVecProductConj(const Vector4<Scalar>& a, const Vector4<Scalar>& b) {
-  const Vector3<Scalar> av = a.template head<3>(), bv = b.template head<3>();
-  return Scalar(2) * (b[3] * av - a[3] * bv - av.cross(bv));
+void cubicPosition(const CubicR3Curve<Scalar>& cubic, const PoseQuery& x, InterpolatedPose<Scalar>& out) {
+  if (x.velocities) {
+    const R3State<Scalar> p = cubic.state(x.segment, Scalar(x.u));
+    out.position = p.position;
+    out.velocity = p.velocity;
+  } else {
+    out.position = cubic.evaluate(x.segment, Scalar(x.u));
+  }
+}
+
+/// The rotation of a spline sample, on the side of key `key` (continuous in sign along the
+/// curve) and renormalized: a product of k - 1 exponentials drifts off unit norm by a few ulp.
+template <typename Scalar>
+Quaternion<Scalar> splineRotation(const Quaternion<Scalar>& rotation, const Quaternion<Scalar>& key) {
+  using std::sqrt;
+  const Vector4<Scalar> c = alignedTo(rotation, key).coeffs();
+  return quatFromCoeffs(Vector4<Scalar>(c / sqrt(c.squaredNorm())));
+}
+
+/// The spline segment containing t (t inside the spline's range): the hint or its successor
+/// (query streams), else near the keyframe segment (interpolation knots put the breakpoints
+/// at the keyframes, or midway between them for odd orders), else a binary search.
+inline int splineSegment(const KnotVector& kv, double t, int hint, std::size_t key_segment) {
+  const int last = kv.numSegments() - 1;
+  auto contains = [&](int s) {
+    return s >= 0 && s <= last && kv.segmentStart(s) <= t && (t < kv.segmentEnd(s) || s == last);
+  };
+  const int g = static_cast<int>(key_segment);
+  for (int s : {hint, hint + 1, g, g + 1, g - 1}) {
+    if (contains(s)) return s;
+  }
+  return kv.segment(t);
 }
 
 }  // namespace pose_interpolator_detail
+
+/// The method states of PoseInterpolator (file comment). Each evaluates the rotation and
+/// position (and with x.velocities the velocities) of keyframe segment x.segment; `out` arrives
+/// with zero velocities. The B-spline states also keep the spline segment of the last query.
+template <typename Scalar>
+struct NlerpMethod {
+  void evaluate(const PoseKeyframes<Scalar>& k, const PoseQuery& x, int&, InterpolatedPose<Scalar>& out) const {
+    const std::size_t s = x.segment;
+    out.rotation = nlerpAligned(k.rotations[s], k.rotations[s + 1], x.u, Scalar(x.h),
+                                x.velocities ? &out.angular_velocity : nullptr);
+    pose_interpolator_detail::linearPosition(k, x, out);
+  }
+};
+
+template <typename Scalar>
+struct SlerpMethod {
+  void evaluate(const PoseKeyframes<Scalar>& k, const PoseQuery& x, int&, InterpolatedPose<Scalar>& out) const {
+    const std::size_t s = x.segment;
+    if (x.velocities) {
+      const RotationState<Scalar> st = slerpState(k.rotations[s], k.rotations[s + 1], Scalar(x.u), Scalar(x.h));
+      out.rotation = st.q;
+      out.angular_velocity = st.omega_body;
+    } else {
+      out.rotation = slerp(k.rotations[s], k.rotations[s + 1], Scalar(x.u));
+    }
+    pose_interpolator_detail::linearPosition(k, x, out);
+  }
+};
+
+template <typename Scalar>
+struct SclerpMethod {
+  std::vector<ScrewInterpolator<Scalar>> screws;  // one per segment
+
+  explicit SclerpMethod(const PoseKeyframes<Scalar>& k) {
+    screws.reserve(k.times.size() - 1);
+    for (std::size_t i = 0; i + 1 < k.times.size(); ++i) screws.emplace_back(k.pose(i), k.pose(i + 1));
+  }
+  void evaluate(const PoseKeyframes<Scalar>&, const PoseQuery& x, int&, InterpolatedPose<Scalar>& out) const {
+    const ScrewInterpolator<Scalar>& screw = screws[x.segment];
+    const DualQuaternion<Scalar> q = screw(Scalar(x.u));
+    out.rotation = q.rotation();
+    out.position = q.translation();
+    if (x.velocities) {
+      const Vector6<Scalar>& xi = screw.bodyTwist();
+      const Scalar h(x.h);
+      out.angular_velocity = Vector3<Scalar>(xi.template tail<3>()) / h;
+      out.velocity = (q.rotation() * Vector3<Scalar>(xi.template head<3>())) / h;
+    }
+  }
+};
+
+template <typename Scalar>
+struct DlbMethod {
+  std::vector<DualQuaternion<Scalar>> poses;  // the keys as dual quaternions
+
+  explicit DlbMethod(const PoseKeyframes<Scalar>& k) {
+    poses.reserve(k.times.size());
+    for (std::size_t i = 0; i < k.times.size(); ++i) poses.push_back(k.pose(i));
+  }
+  void evaluate(const PoseKeyframes<Scalar>&, const PoseQuery& x, int&, InterpolatedPose<Scalar>& out) const {
+    const std::size_t s = x.segment;
+    const DualQuaternion<Scalar> q = dlb(poses[s], poses[s + 1], Scalar(x.u));
+    out.rotation = q.rotation();
+    out.position = q.translation();
+    if (x.velocities) dlbVelocities(poses[s], poses[s + 1], Scalar(x.u), Scalar(x.h), &out.angular_velocity, &out.velocity);
+  }
+};
+
+template <typename Scalar>
+struct SquadMethod {
+  SquadCurve<Scalar> rotation;
+  CubicR3Curve<Scalar> position;
+
+  explicit SquadMethod(const PoseKeyframes<Scalar>& k) : rotation(k.rotations, k.times), position(k.positions, k.times) {}
+  void evaluate(const PoseKeyframes<Scalar>&, const PoseQuery& x, int&, InterpolatedPose<Scalar>& out) const {
+    if (x.velocities) {
+      const RotationState<Scalar> st = rotation.state(x.segment, Scalar(x.u));
+      out.rotation = st.q;
+      out.angular_velocity = st.omega_body;
+    } else {
+      out.rotation = rotation.evaluate(x.segment, Scalar(x.u));
+    }
+    pose_interpolator_detail::cubicPosition(position, x, out);
+  }
+};
+
+template <typename Scalar>
+struct BezierMethod {
+  CubicBezierQuaternionCurve<Scalar> rotation;
+  CubicR3Curve<Scalar> position;
+
+  explicit BezierMethod(const PoseKeyframes<Scalar>& k) : rotation(k.rotations, k.times), position(k.positions, k.times) {}
+  void evaluate(const PoseKeyframes<Scalar>&, const PoseQuery& x, int&, InterpolatedPose<Scalar>& out) const {
+    if (x.velocities) {
+      const RotationState<Scalar> st = rotation.state(x.segment, Scalar(x.u));
+      out.rotation = st.q;
+      out.angular_velocity = st.omega_body;
+    } else {
+      out.rotation = rotation.evaluate(x.segment, Scalar(x.u));
+    }
+    pose_interpolator_detail::cubicPosition(position, x, out);
+  }
+};
+
+/// kBSpline, kSplit: the interpolating R3 x SO3 spline.
+template <typename Scalar>
+struct SplitBSplineMethod {
+  PoseSpline<Scalar> spline;
+
+  void evaluate(const PoseKeyframes<Scalar>& k, const PoseQuery& x, int& spline_segment,
+                InterpolatedPose<Scalar>& out) const {
+    spline_segment = pose_interpolator_detail::splineSegment(spline.knots(), x.t, spline_segment, x.segment);
+    const int derivatives = x.velocities ? 1 : 0;
+    const So3Sample<Scalar> r = spline.rotationSpline().evaluateSegment(spline_segment, x.t, derivatives);
+    const R3Sample<Scalar> p = spline.positionSpline().evaluateSegment(spline_segment, x.t, derivatives);
+    out.rotation = pose_interpolator_detail::splineRotation(r.rotation, k.rotations[x.segment]);
+    out.position = p.position;
+    out.angular_velocity = r.angular_velocity;
+    out.velocity = p.velocity;
+  }
+};
+
+/// kBSpline, kDualQuaternion: the interpolating spline of unit dual quaternions.
+template <typename Scalar>
+struct DqBSplineMethod {
+  DualQuaternionSpline<Scalar> spline;
+
+  void evaluate(const PoseKeyframes<Scalar>& k, const PoseQuery& x, int& spline_segment,
+                InterpolatedPose<Scalar>& out) const {
+    spline_segment = pose_interpolator_detail::splineSegment(spline.knots(), x.t, spline_segment, x.segment);
+    const Se3Sample<Scalar> e = spline.evaluateSegment(spline_segment, x.t, x.velocities ? 1 : 0);
+    const DualQuaternion<Scalar> pose = e.pose.normalized();
+    out.rotation = pose_interpolator_detail::splineRotation(pose.rotation(), k.rotations[x.segment]);
+    out.position = pose.translation();
+    out.angular_velocity = e.twist.template tail<3>();
+    out.velocity = pose.transformVector(Vector3<Scalar>(e.twist.template head<3>()));
+  }
+};
 
 /// Interpolates world_T_body keyframes with one of the methods of the file comment.
 /// Invariants: size() >= 1, keyTime() strictly increasing, keyRotation() sign-aligned.
@@ -203,6 +365,11 @@ class PoseInterpolator {
     std::size_t segment = 0;
     int spline_segment = 0;
   };
+
+  /// The method states (file comment); std::monostate for a single keyframe (a constant pose).
+  using MethodState = std::variant<std::monostate, NlerpMethod<Scalar>, SlerpMethod<Scalar>, SclerpMethod<Scalar>,
+                                   DlbMethod<Scalar>, SquadMethod<Scalar>, BezierMethod<Scalar>,
+                                   SplitBSplineMethod<Scalar>, DqBSplineMethod<Scalar>>;
 
   /// Builds the curve (for kBSpline: solves the control points, O(N k^2)).
   /// Preconditions (std::invalid_argument otherwise): equal sizes >= 1, finite strictly
@@ -237,40 +404,7 @@ class PoseInterpolator {
     const std::size_t n = times_.size();
     if (n >= 2) inv_mean_step_ = static_cast<double>(n - 1) / (times_.back() - times_.front());
     if (n < 2) return;  // constant pose: nothing to build
-    const std::span<const Quaternion<Scalar>> keys(keys_);
-    const std::span<const Vector3<Scalar>> points(positions_);
-    switch (options_.method) {
-      case InterpolationMethod::kNlerp:
-      case InterpolationMethod::kSlerp: break;
-      case InterpolationMethod::kSclerp:
-        screws_.reserve(n - 1);
-        for (std::size_t i = 0; i + 1 < n; ++i) screws_.emplace_back(keyPose(i), keyPose(i + 1));
-        break;
-      case InterpolationMethod::kDlb:
-        poses_.reserve(n);
-        for (std::size_t i = 0; i < n; ++i) poses_.push_back(keyPose(i));
-        break;
-      case InterpolationMethod::kSquad:
-        squad_.emplace(keys, times);
-        cubic_.emplace(points, times);
-        break;
-      case InterpolationMethod::kBezier:
-        bezier_.emplace(keys, times);
-        cubic_.emplace(points, times);
-        break;
-      case InterpolationMethod::kBSpline:
-        if (options_.coupling == PoseCoupling::kDualQuaternion) {
-          std::vector<DualQuaternion<Scalar>> poses;
-          poses.reserve(n);
-          for (std::size_t i = 0; i < n; ++i) poses.push_back(keyPose(i));
-          dq_spline_.emplace(interpolateDualQuaternions<Scalar>(options_.order, times,
-                                                                std::span<const DualQuaternion<Scalar>>(poses),
-                                                                options_.solve, &report_));
-        } else {
-          spline_.emplace(interpolatePoses<Scalar>(options_.order, times, keys, points, options_.solve, &report_));
-        }
-        break;
-    }
+    method_ = makeMethod(keyframes());
   }
 
   const PoseInterpolatorOptions& options() const { return options_; }
@@ -282,17 +416,25 @@ class PoseInterpolator {
   /// Key i after sign alignment (the value returned at keyTime(i)).
   const Quaternion<Scalar>& keyRotation(std::size_t i) const { return keys_[i]; }
   const Vector3<Scalar>& keyPosition(std::size_t i) const { return positions_[i]; }
+  /// The method state (std::monostate for a single keyframe).
+  const MethodState& methodState() const { return method_; }
   /// The B-spline control-point solve (iterations, convergence, max keyframe residuals);
   /// default-constructed for the other methods.
   const InterpolationReport& solveReport() const { return report_; }
   /// The split B-spline (kBSpline, kSplit, size() >= 2), else nullptr.
-  const PoseSpline<Scalar>* bspline() const { return spline_ ? &*spline_ : nullptr; }
+  const PoseSpline<Scalar>* bspline() const {
+    const auto* m = std::get_if<SplitBSplineMethod<Scalar>>(&method_);
+    return m != nullptr ? &m->spline : nullptr;
+  }
   /// The dual-quaternion B-spline (kBSpline, kDualQuaternion, size() >= 2), else nullptr.
-  const DualQuaternionSpline<Scalar>* dqBspline() const { return dq_spline_ ? &*dq_spline_ : nullptr; }
+  const DualQuaternionSpline<Scalar>* dqBspline() const {
+    const auto* m = std::get_if<DqBSplineMethod<Scalar>>(&method_);
+    return m != nullptr ? &m->spline : nullptr;
+  }
   /// The knots of either B-spline (kBSpline, size() >= 2), else nullptr.
   const KnotVector* splineKnots() const {
-    if (spline_) return &spline_->knots();
-    if (dq_spline_) return &dq_spline_->knots();
+    if (const PoseSpline<Scalar>* s = bspline()) return &s->knots();
+    if (const DualQuaternionSpline<Scalar>* s = dqBspline()) return &s->knots();
     return nullptr;
   }
 
@@ -349,7 +491,6 @@ class PoseInterpolator {
   InterpolatedPose<Scalar> evaluate(double t, int derivatives, Cursor& cursor) const {
     assert(!std::isnan(t));
     assert(derivatives == 0 || derivatives == 1);
-    const bool vel = derivatives > 0;
     InterpolatedPose<Scalar> out;
     out.angular_velocity.setZero();
     out.velocity.setZero();
@@ -359,122 +500,29 @@ class PoseInterpolator {
       out.position = positions_[0];
       return out;
     }
-    t = std::clamp(t, times_.front(), times_.back());
-    const std::size_t s = segment(t, cursor.segment);
-    cursor.segment = s;
-    const double t0 = times_[s], t1 = times_[s + 1];
-    const double h = t1 - t0;
-    const double u = (t - t0) / h;
-    const Scalar us(u), hs(h);
-    switch (options_.method) {
-      case InterpolationMethod::kNlerp: {
-        const Vector4<Scalar> a = keys_[s].coeffs(), b = keys_[s + 1].coeffs();
-        const Vector4<Scalar> c = Scalar(1 - u) * a + us * b;
-        using std::sqrt;
-        const Scalar inv_norm = Scalar(1) / sqrt(c.squaredNorm());
-        const Vector4<Scalar> r = c * inv_norm;
-        out.rotation = quatFromCoeffs(r);
-        out.position = Scalar(1 - u) * positions_[s] + us * positions_[s + 1];
-        if (vel) {
-          // r' = (c' - r (r . c')) / |c|, omega_body = 2 vec(r^* r') / h.
-          const Vector4<Scalar> dc = b - a;
-          const Vector4<Scalar> dr = (dc - r * r.dot(dc)) * inv_norm;
-          out.angular_velocity = pose_interpolator_detail::twiceVecConjProduct(r, dr) / hs;
-          out.velocity = (positions_[s + 1] - positions_[s]) / hs;
-        }
-        break;
-      }
-      case InterpolationMethod::kSlerp: {
-        if (vel) {
-          const RotationState<Scalar> st = slerpState(keys_[s], keys_[s + 1], us, hs);
-          out.rotation = st.q;
-          out.angular_velocity = st.omega_body;
-          out.velocity = (positions_[s + 1] - positions_[s]) / hs;
-        } else {
-          out.rotation = slerp(keys_[s], keys_[s + 1], us);
-        }
-        out.position = Scalar(1 - u) * positions_[s] + us * positions_[s + 1];
-        break;
-      }
-      case InterpolationMethod::kSclerp: {
-        const ScrewInterpolator<Scalar>& screw = screws_[s];
-        const DualQuaternion<Scalar> q = screw(us);
-        out.rotation = q.rotation();
-        out.position = q.translation();
-        if (vel) {
-          const Vector6<Scalar>& xi = screw.bodyTwist();
-          out.angular_velocity = Vector3<Scalar>(xi.template tail<3>()) / hs;
-          out.velocity = (q.rotation() * Vector3<Scalar>(xi.template head<3>())) / hs;
-        }
-        break;
-      }
-      case InterpolationMethod::kDlb: {
-        const DualQuaternion<Scalar> q = dlb(poses_[s], poses_[s + 1], us);
-        out.rotation = q.rotation();
-        out.position = q.translation();
-        if (vel) dlbVelocities(s, us, hs, out);
-        break;
-      }
-      case InterpolationMethod::kSquad: {
-        if (vel) {
-          const RotationState<Scalar> st = squad_->state(s, us);
-          const R3State<Scalar> p = cubic_->state(s, us);
-          out.rotation = st.q;
-          out.angular_velocity = st.omega_body;
-          out.position = p.position;
-          out.velocity = p.velocity;
-        } else {
-          out.rotation = squad_->evaluate(s, us);
-          out.position = cubic_->evaluate(s, us);
-        }
-        break;
-      }
-      case InterpolationMethod::kBezier: {
-        if (vel) {
-          const RotationState<Scalar> st = bezier_->state(s, us);
-          const R3State<Scalar> p = cubic_->state(s, us);
-          out.rotation = st.q;
-          out.angular_velocity = st.omega_body;
-          out.position = p.position;
-          out.velocity = p.velocity;
-        } else {
-          out.rotation = bezier_->evaluate(s, us);
-          out.position = cubic_->evaluate(s, us);
-        }
-        break;
-      }
-      case InterpolationMethod::kBSpline: {
-        using std::sqrt;
-        const int ss = splineSegment(t, cursor.spline_segment, s);
-        cursor.spline_segment = ss;
-        Vector4<Scalar> c;
-        if (dq_spline_) {
-          const Se3Sample<Scalar> x = dq_spline_->evaluateSegment(ss, t, derivatives);
-          const DualQuaternion<Scalar> pose = x.pose.normalized();
-          c = alignedTo(pose.rotation(), keys_[s]).coeffs();
-          out.position = pose.translation();
-          out.angular_velocity = x.twist.template tail<3>();
-          out.velocity = pose.transformVector(Vector3<Scalar>(x.twist.template head<3>()));
-        } else {
-          const So3Sample<Scalar> r = spline_->rotationSpline().evaluateSegment(ss, t, derivatives);
-          const R3Sample<Scalar> p = spline_->positionSpline().evaluateSegment(ss, t, derivatives);
-          c = alignedTo(r.rotation, keys_[s]).coeffs();
-          out.position = p.position;
-          out.angular_velocity = r.angular_velocity;
-          out.velocity = p.velocity;
-        }
-        // A product of k - 1 exponentials drifts off unit norm by a few ulp: renormalize.
-        out.rotation = quatFromCoeffs(Vector4<Scalar>(c / sqrt(c.squaredNorm())));
-        break;
-      }
-    }
+    PoseQuery x;
+    x.t = std::clamp(t, times_.front(), times_.back());
+    x.segment = segment(x.t, cursor.segment);
+    cursor.segment = x.segment;
+    const double t0 = times_[x.segment], t1 = times_[x.segment + 1];
+    x.h = t1 - t0;
+    x.u = (x.t - t0) / x.h;
+    x.velocities = derivatives > 0;
+    const PoseKeyframes<Scalar> k = keyframes();
+    std::visit(
+        [&](const auto& m) {
+          if constexpr (!std::is_same_v<std::decay_t<decltype(m)>, std::monostate>) {
+            m.evaluate(k, x, cursor.spline_segment, out);
+          }
+        },
+        method_);
     // The keys themselves, bit for bit (velocities stay those of the curve).
-    if (t == t0) {
-      out.rotation = keys_[s];
-      out.position = positions_[s];
-    } else if (t == t1) {
-      out.rotation = keys_[s + 1];
-      out.position = positions_[s + 1];
+    if (x.t == t0) {
+      out.rotation = keys_[x.segment];
+      out.position = positions_[x.segment];
+    } else if (x.t == t1) {
+      out.rotation = keys_[x.segment + 1];
+      out.position = positions_[x.segment + 1];
     }
     return out;
   }
@@ -488,50 +536,27 @@ class PoseInterpolator {
   }
 
  private:
-  DualQuaternion<Scalar> keyPose(std::size_t i) const {
-    return DualQuaternion<Scalar>::fromRotationTranslation(keys_[i], positions_[i]);
-  }
+  PoseKeyframes<Scalar> keyframes() const { return {times_, keys_, positions_}; }
 
-  /// The spline segment containing t (t inside the spline's range): the hint or its successor
-  /// (query streams), else near the keyframe segment (interpolation knots put the breakpoints
-  /// at the keyframes, or midway between them for odd orders), else a binary search.
-  int splineSegment(double t, int hint, std::size_t key_segment) const {
-    const KnotVector& kv = *splineKnots();
-    const int last = kv.numSegments() - 1;
-    auto contains = [&](int s) {
-      return s >= 0 && s <= last && kv.segmentStart(s) <= t && (t < kv.segmentEnd(s) || s == last);
-    };
-    const int g = static_cast<int>(key_segment);
-    for (int s : {hint, hint + 1, g, g + 1, g - 1}) {
-      if (contains(s)) return s;
+  MethodState makeMethod(const PoseKeyframes<Scalar>& k) {
+    switch (options_.method) {
+      case InterpolationMethod::kNlerp: return NlerpMethod<Scalar>{};
+      case InterpolationMethod::kSlerp: return SlerpMethod<Scalar>{};
+      case InterpolationMethod::kSclerp: return SclerpMethod<Scalar>(k);
+      case InterpolationMethod::kDlb: return DlbMethod<Scalar>(k);
+      case InterpolationMethod::kSquad: return SquadMethod<Scalar>(k);
+      case InterpolationMethod::kBezier: return BezierMethod<Scalar>(k);
+      case InterpolationMethod::kBSpline: break;
     }
-    return kv.segment(t);
-  }
-
-  /// DLB velocities on segment s at u, duration h. With c(u) = (1 - u) a + u b (b aligned),
-  /// n = |c_r|, r = c_r / n, e = c_d / n, d = e - r (r . e) (the normalized pose r + eps d):
-  ///   n' = r . c_r',  r' = (c_r' - r n') / n,  e' = (c_d' - e n') / n,
-  ///   d' = e' - r' (r . e) - r (r' . e + r . e'),
-  ///   omega_body = 2 vec(r^* r') / h,  dp/dt = 2 vec(d' r^* + d r'^*) / h   (p = 2 vec(d r^*)).
-  void dlbVelocities(std::size_t s, const Scalar& u, const Scalar& h, InterpolatedPose<Scalar>& out) const {
-    using pose_interpolator_detail::twiceVecConjProduct;
-    using pose_interpolator_detail::twiceVecProductConj;
-    const Vector4<Scalar> ar = poses_[s].real().coeffs(), ad = poses_[s].dual().coeffs();
-    const Scalar sign = ar.dot(poses_[s + 1].real().coeffs()) < Scalar(0) ? Scalar(-1) : Scalar(1);
-    const Vector4<Scalar> br = sign * poses_[s + 1].real().coeffs(), bd = sign * poses_[s + 1].dual().coeffs();
-    const Vector4<Scalar> cr = (Scalar(1) - u) * ar + u * br, cd = (Scalar(1) - u) * ad + u * bd;
-    const Vector4<Scalar> dcr = br - ar, dcd = bd - ad;
-    using std::sqrt;
-    const Scalar inv_n = Scalar(1) / sqrt(cr.squaredNorm());
-    const Vector4<Scalar> r = cr * inv_n, e = cd * inv_n;
-    const Scalar dn = r.dot(dcr);
-    const Vector4<Scalar> dr = (dcr - r * dn) * inv_n;
-    const Vector4<Scalar> de = (dcd - e * dn) * inv_n;
-    const Scalar re = r.dot(e);
-    const Vector4<Scalar> d = e - r * re;
-    const Vector4<Scalar> dd = de - dr * re - r * (dr.dot(e) + r.dot(de));
-    out.angular_velocity = twiceVecConjProduct(r, dr) / h;
-    out.velocity = (twiceVecProductConj(dd, r) + twiceVecProductConj(d, dr)) / h;
+    if (options_.coupling == PoseCoupling::kDualQuaternion) {
+      std::vector<DualQuaternion<Scalar>> poses;
+      poses.reserve(k.times.size());
+      for (std::size_t i = 0; i < k.times.size(); ++i) poses.push_back(k.pose(i));
+      return DqBSplineMethod<Scalar>{interpolateDualQuaternions<Scalar>(
+          options_.order, k.times, std::span<const DualQuaternion<Scalar>>(poses), options_.solve, &report_)};
+    }
+    return SplitBSplineMethod<Scalar>{
+        interpolatePoses<Scalar>(options_.order, k.times, k.rotations, k.positions, options_.solve, &report_)};
   }
 
   PoseInterpolatorOptions options_;
@@ -539,13 +564,7 @@ class PoseInterpolator {
   std::vector<Quaternion<Scalar>> keys_;
   std::vector<Vector3<Scalar>> positions_;
   double inv_mean_step_ = 0.0;
-  std::vector<ScrewInterpolator<Scalar>> screws_;  // kSclerp: one screw per segment
-  std::vector<DualQuaternion<Scalar>> poses_;      // kDlb: the keys as dual quaternions
-  std::optional<SquadCurve<Scalar>> squad_;
-  std::optional<CubicBezierQuaternionCurve<Scalar>> bezier_;
-  std::optional<CubicR3Curve<Scalar>> cubic_;  // kSquad, kBezier translation
-  std::optional<PoseSpline<Scalar>> spline_;   // kBSpline, kSplit
-  std::optional<DualQuaternionSpline<Scalar>> dq_spline_;  // kBSpline, kDualQuaternion
+  MethodState method_;
   InterpolationReport report_;
 };
 

@@ -72,4 +72,18 @@ Quaternion<Scalar> negated(const Quaternion<Scalar>& q) {
   return quatFromXyzw(Scalar(-q.x()), Scalar(-q.y()), Scalar(-q.z()), Scalar(-q.w()));
 }
 
+/// 2 vec(a^* b) for quaternions given as 4-vectors [x y z w] (any norm).
+template <typename Scalar>
+Vector3<Scalar> twiceVecConjProduct(const Vector4<Scalar>& a, const Vector4<Scalar>& b) {
+  const Vector3<Scalar> av = a.template head<3>(), bv = b.template head<3>();
+  return Scalar(2) * (a[3] * bv - b[3] * av - av.cross(bv));
+}
+
+/// 2 vec(a b^*) for 4-vectors [x y z w].
+template <typename Scalar>
+Vector3<Scalar> twiceVecProductConj(const Vector4<Scalar>& a, const Vector4<Scalar>& b) {
+  const Vector3<Scalar> av = a.template head<3>(), bv = b.template head<3>();
+  return Scalar(2) * (b[3] * av - a[3] * bv - av.cross(bv));
+}
+
 }  // namespace dq

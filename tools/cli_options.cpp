@@ -1,5 +1,8 @@
-// Options that more than one subcommand declares (tools/commands.h).
+// Options that more than one subcommand declares, and the command-line names of the
+// interpolation methods and couplings (tools/commands.h).
+#include <array>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dq/pose_interpolator.h"
@@ -7,11 +10,45 @@
 
 namespace dqpose::tools {
 
-std::vector<std::string> interpolationMethodNames() {
-  std::vector<std::string> names;
-  for (dq::InterpolationMethod m : dq::kInterpolationMethods) names.emplace_back(dq::interpolationMethodName(m));
-  return names;
+namespace {
+
+/// --method names, in the order of dq::kInterpolationMethods (DESIGN.md, "The dqpose command line").
+constexpr std::array<std::pair<dq::InterpolationMethod, const char*>, 7> kMethodNames = {{
+    {dq::InterpolationMethod::kNlerp, "nlerp"},
+    {dq::InterpolationMethod::kSlerp, "slerp"},
+    {dq::InterpolationMethod::kSclerp, "sclerp"},
+    {dq::InterpolationMethod::kDlb, "dlb"},
+    {dq::InterpolationMethod::kSquad, "squad"},
+    {dq::InterpolationMethod::kBezier, "bezier"},
+    {dq::InterpolationMethod::kBSpline, "bspline"},
+}};
+static_assert(kMethodNames.size() == dq::kInterpolationMethods.size());
+
+/// --coupling names.
+constexpr std::array<std::pair<dq::PoseCoupling, const char*>, 2> kCouplingNames = {{
+    {dq::PoseCoupling::kSplit, "split"},
+    {dq::PoseCoupling::kDualQuaternion, "dq"},
+}};
+
+/// The value named `name` in a (value, name) table; the validators have checked the name.
+template <typename T, std::size_t N>
+T valueNamed(const std::array<std::pair<T, const char*>, N>& table, const std::string& name) {
+  for (const auto& [value, n] : table) {
+    if (name == n) return value;
+  }
+  throw CLI::ValidationError("unknown name '" + name + "'");
 }
+
+template <typename T, std::size_t N>
+std::vector<std::string> names(const std::array<std::pair<T, const char*>, N>& table) {
+  std::vector<std::string> out;
+  for (const auto& entry : table) out.emplace_back(entry.second);
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::string> interpolationMethodNames() { return names(kMethodNames); }
 
 void addBsplineOptions(CLI::App& cmd, int* order, std::string* coupling) {
   cmd.add_option("--order", *order, "bspline: spline order K in [2, 8] (C^(K-2))")
@@ -19,7 +56,7 @@ void addBsplineOptions(CLI::App& cmd, int* order, std::string* coupling) {
       ->type_name("K")
       ->capture_default_str();
   cmd.add_option("--coupling", *coupling, "bspline: split (R3 x SO3) or dq (dual-quaternion spline)")
-      ->check(CLI::IsMember({"split", "dq"}))
+      ->check(CLI::IsMember(names(kCouplingNames)))
       ->type_name("MODE")
       ->capture_default_str();
 }
@@ -27,11 +64,11 @@ void addBsplineOptions(CLI::App& cmd, int* order, std::string* coupling) {
 dq::PoseInterpolatorOptions curveOptions(const CLI::App& cmd, const std::string& method, int order,
                                          const std::string& coupling) {
   dq::PoseInterpolatorOptions curve;
-  curve.method = dq::parseInterpolationMethod(method).value();  // checked by IsMember
+  curve.method = valueNamed(kMethodNames, method);  // checked by IsMember
   if (curve.method != dq::InterpolationMethod::kBSpline && (cmd.count("--order") > 0 || cmd.count("--coupling") > 0))
     throw CLI::ValidationError("--order and --coupling apply to --method bspline only");
   curve.order = order;
-  curve.coupling = dq::parsePoseCoupling(coupling).value();  // checked by IsMember
+  curve.coupling = valueNamed(kCouplingNames, coupling);  // checked by IsMember
   return curve;
 }
 

@@ -16,8 +16,9 @@ void addEvalCommand(CLI::App& app);
 void addFuseCommand(CLI::App& app);
 void addRenderCommand(CLI::App& app);
 
-// Options shared by subcommands (tools/cli_options.cpp).
-/// The --method names, dq::kInterpolationMethods in order.
+// Options shared by subcommands, and the names of the curve options (tools/cli_options.cpp).
+/// The --method names ("nlerp", "slerp", "sclerp", "dlb", "squad", "bezier", "bspline"),
+/// dq::kInterpolationMethods in order.
 std::vector<std::string> interpolationMethodNames();
 /// --order K (2..8) and --coupling split|dq of the bspline method (interp, render).
 void addBsplineOptions(CLI::App& cmd, int* order, std::string* coupling);

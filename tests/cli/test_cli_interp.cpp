@@ -14,6 +14,7 @@
 #include "dq/pose_interpolator.h"
 #include "fusion/interp.h"
 #include "fusion/pose_log.h"
+#include "support/interpolation_names.h"
 #include "support/run_binary.h"
 #include "support/test_paths.h"
 
@@ -80,9 +81,9 @@ TEST(CliInterp, EveryMethodEqualsTheLibraryAtAnotherLogsTimestamps) {
   runs.push_back(options(dq::InterpolationMethod::kBSpline, 4));
   runs.back().curve.coupling = dq::PoseCoupling::kDualQuaternion;
   for (const fusion::InterpOptions& o : runs) {
-    const std::string name = dq::interpolationMethodName(o.curve.method);
+    const std::string name = dqtest::methodName(o.curve.method);
     const bool spline = o.curve.method == dq::InterpolationMethod::kBSpline;
-    const std::string coupling = dq::poseCouplingName(o.curve.coupling);
+    const std::string coupling = dqtest::couplingName(o.curve.coupling);
     SCOPED_TRACE(name + " " + coupling);
     const std::string out = fx.dir.file(name + coupling + ".tum");
     std::vector<std::string> args = {"interp", fx.flipped_path, "--at", fx.euroc_path, "--method", name, "-o", out};
@@ -139,6 +140,15 @@ TEST(CliInterp, UsageErrorsExit2) {
   EXPECT_EQ(neither.exit_code, 2) << neither;
   EXPECT_EQ(neither.err, "dqpose: error: give exactly one of --at FILE or --rate HZ\n");
   EXPECT_EQ(neither.out, "");
+  // Method and coupling names are exact (tools/cli_options.cpp): no case folding, no aliases.
+  for (const std::vector<std::string>& bad :
+       {std::vector<std::string>{"--method", "Slerp"}, {"--method", ""}, {"--method", "bspline", "--coupling", "coupled"}}) {
+    std::vector<std::string> args = {"interp", fx.flipped_path, "--rate", "10"};
+    args.insert(args.end(), bad.begin(), bad.end());
+    const dqtest::RunResult r = dqtest::runDqpose(args);
+    EXPECT_EQ(r.exit_code, 2) << r;
+    EXPECT_EQ(r.out, "") << r;
+  }
 }
 
 }  // namespace

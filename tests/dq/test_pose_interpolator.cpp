@@ -21,6 +21,7 @@
 #include "dq/dual_quaternion.h"
 #include "dq/exp_log.h"
 #include "dq/pose_interpolator.h"
+#include "support/interpolation_names.h"
 #include "support/quat_testing.h"
 
 namespace {
@@ -88,9 +89,9 @@ std::vector<PoseInterpolatorOptions> allConfigurations() {
 }
 
 std::string name(const PoseInterpolatorOptions& o) {
-  std::string s = dq::interpolationMethodName(o.method);
+  std::string s = dqtest::methodName(o.method);
   if (o.method == InterpolationMethod::kBSpline) {
-    s += std::string(" ") + dq::poseCouplingName(o.coupling) + " order " + std::to_string(o.order);
+    s += std::string(" ") + dqtest::couplingName(o.coupling) + " order " + std::to_string(o.order);
   }
   return s;
 }
@@ -99,16 +100,7 @@ PoseInterpolator<double> build(const Keys& k, const PoseInterpolatorOptions& o) 
   return PoseInterpolator<double>(k.t, k.q, k.p, o);
 }
 
-TEST(PoseInterpolator, NamesRoundTrip) {
-  for (InterpolationMethod m : dq::kInterpolationMethods) {
-    EXPECT_EQ(dq::parseInterpolationMethod(dq::interpolationMethodName(m)), m);
-  }
-  EXPECT_EQ(dq::parseInterpolationMethod("Slerp"), std::nullopt);
-  EXPECT_EQ(dq::parseInterpolationMethod(""), std::nullopt);
-  EXPECT_EQ(dq::parsePoseCoupling("split"), dq::PoseCoupling::kSplit);
-  EXPECT_EQ(dq::parsePoseCoupling("dq"), dq::PoseCoupling::kDualQuaternion);
-  EXPECT_EQ(dq::parsePoseCoupling("coupled"), std::nullopt);
-  EXPECT_STREQ(dq::poseCouplingName(dq::PoseCoupling::kDualQuaternion), "dq");
+TEST(PoseInterpolator, Continuity) {
   EXPECT_EQ(dq::interpolationContinuity(InterpolationMethod::kSlerp), 0);
   EXPECT_EQ(dq::interpolationContinuity(InterpolationMethod::kBezier), 1);
   EXPECT_EQ(dq::interpolationContinuity(InterpolationMethod::kBSpline, 6), 4);
@@ -262,7 +254,7 @@ TEST(PoseInterpolator, ContinuityOfVelocityAndAcceleration) {
   const Keys k = smoothKeys(25, 5);
   // C1: squad, bezier and every B-spline of order >= 3; the per-segment methods jump.
   for (InterpolationMethod m : {InterpolationMethod::kSquad, InterpolationMethod::kBezier}) {
-    SCOPED_TRACE(dq::interpolationMethodName(m));
+    SCOPED_TRACE(dqtest::methodName(m));
     EXPECT_LE(largestJump(build(k, optionsFor(m)), k, 1), 1e-7);
     EXPECT_GT(largestJump(build(k, optionsFor(m)), k, 2), 1e-2);  // C1 only
   }
@@ -275,7 +267,7 @@ TEST(PoseInterpolator, ContinuityOfVelocityAndAcceleration) {
   }
   for (InterpolationMethod m : {InterpolationMethod::kNlerp, InterpolationMethod::kSlerp, InterpolationMethod::kSclerp,
                                 InterpolationMethod::kDlb}) {
-    SCOPED_TRACE(dq::interpolationMethodName(m));
+    SCOPED_TRACE(dqtest::methodName(m));
     EXPECT_GT(largestJump(build(k, optionsFor(m)), k, 1), 1e-2);
   }
   // C2: B-splines of order >= 4 (at the keyframes; the knots are checked in SplineIsCkMinus2AtEveryKnot).

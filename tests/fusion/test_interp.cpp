@@ -19,6 +19,7 @@
 #include "fusion/interp.h"
 #include "fusion/pose_log.h"
 #include "fusion/time_grid.h"
+#include "support/interpolation_names.h"
 #include "support/quat_testing.h"
 #include "support/run_binary.h"
 #include "fusion/input_error_testing.h"
@@ -73,8 +74,8 @@ std::vector<InterpOptions> configurations() {
 }
 
 std::string name(const InterpOptions& o) {
-  return std::string(dq::interpolationMethodName(o.curve.method)) +
-         (o.curve.method == InterpolationMethod::kBSpline ? std::string(" ") + dq::poseCouplingName(o.curve.coupling)
+  return std::string(dqtest::methodName(o.curve.method)) +
+         (o.curve.method == InterpolationMethod::kBSpline ? std::string(" ") + dqtest::couplingName(o.curve.coupling)
                                                           : std::string());
 }
 
