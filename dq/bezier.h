@@ -143,16 +143,11 @@ class BezierQuaternionSegment {
     std::array<Scalar, N + 1> b, d1, d2;
     std::array<Scalar, 3 * (N + 1)> scratch;
     cumulativeBernstein(N, t, b.data(), d1.data(), d2.data(), scratch.data());
-    RotationState<Scalar> s;
     Vector3<Scalar> w, a;
-    s.q = detail::cumulativeProduct<Scalar>(first_, omega_.data(), N, b.data(), d1.data(), d2.data(), &w, &a);
-    if (detail::isExactly(t, RealOf<Scalar>(1))) s.q = last_;
-    const Scalar inv_dt = Scalar(1) / dt;
-    s.omega_body = w * inv_dt;
-    s.alpha_body = a * (inv_dt * inv_dt);
-    s.omega_world = s.q * s.omega_body;
-    s.alpha_world = s.q * s.alpha_body;
-    return s;
+    Quaternion<Scalar> q =
+        detail::cumulativeProduct<Scalar>(first_, omega_.data(), N, b.data(), d1.data(), d2.data(), &w, &a);
+    if (detail::isExactly(t, RealOf<Scalar>(1))) q = last_;
+    return rotationStateFromUnitRates(q, w, a, dt);
   }
 
   const std::array<Vector3<Scalar>, N>& omegas() const { return omega_; }
@@ -164,44 +159,45 @@ class BezierQuaternionSegment {
   std::array<Vector3<Scalar>, N> omega_;
 };
 
+namespace detail {
+
+/// q_0 prod Exp(betatilde_i(t) omega_i) of a control polygon of any degree n =
+/// control_points.size() - 1 >= 1, the logs omega_i computed here, and (if w != nullptr) its
+/// body velocity / acceleration per unit t.
+template <typename Scalar>
+Quaternion<Scalar> controlPolygonProduct(std::span<const Quaternion<Scalar>> control_points, const Scalar& t,
+                                         Vector3<Scalar>* w, Vector3<Scalar>* a) {
+  const int n = static_cast<int>(control_points.size()) - 1;
+  assert(n >= 1);
+  std::vector<Scalar> buf(6 * (n + 1));
+  std::vector<Vector3<Scalar>> omega(n);
+  for (int i = 1; i <= n; ++i) omega[i - 1] = arcLog(control_points[i - 1], control_points[i]);
+  Scalar* b = buf.data();
+  Scalar* d1 = b + (n + 1);
+  Scalar* d2 = b + 2 * (n + 1);
+  cumulativeBernstein(n, t, b, d1, d2, b + 3 * (n + 1));
+  return cumulativeProduct<Scalar>(control_points[0], omega.data(), n, b, w != nullptr ? d1 : nullptr,
+                                   w != nullptr ? d2 : nullptr, w, a);
+}
+
+}  // namespace detail
+
 /// Bézier quaternion curve of any degree n = control_points.size() - 1 >= 1 at t in [0, 1]
 /// (cumulative form; logs computed on each call). q_0 at t == 0, q_n at t == 1 exactly.
 template <typename Scalar>
 Quaternion<Scalar> bezierQuaternion(std::span<const Quaternion<Scalar>> control_points, const Scalar& t) {
-  const int n = static_cast<int>(control_points.size()) - 1;
-  assert(n >= 1);
-  if (detail::isExactly(t, RealOf<Scalar>(1))) return control_points[n];
-  std::vector<Scalar> buf(6 * (n + 1));
-  std::vector<Vector3<Scalar>> omega(n);
-  for (int i = 1; i <= n; ++i) omega[i - 1] = detail::arcLog(control_points[i - 1], control_points[i]);
-  Scalar* b = buf.data();
-  cumulativeBernstein(n, t, b, b + (n + 1), b + 2 * (n + 1), b + 3 * (n + 1));
-  return detail::cumulativeProduct<Scalar>(control_points[0], omega.data(), n, b, nullptr, nullptr, nullptr, nullptr);
+  if (detail::isExactly(t, RealOf<Scalar>(1))) return control_points.back();
+  return detail::controlPolygonProduct<Scalar>(control_points, t, nullptr, nullptr);
 }
 
 /// The same curve with angular velocity and acceleration, for a curve lasting dt seconds.
 template <typename Scalar>
 RotationState<Scalar> bezierQuaternionState(std::span<const Quaternion<Scalar>> control_points, const Scalar& t,
                                             const Scalar& dt) {
-  const int n = static_cast<int>(control_points.size()) - 1;
-  assert(n >= 1);
-  std::vector<Scalar> buf(6 * (n + 1));
-  std::vector<Vector3<Scalar>> omega(n);
-  for (int i = 1; i <= n; ++i) omega[i - 1] = detail::arcLog(control_points[i - 1], control_points[i]);
-  Scalar* b = buf.data();
-  Scalar* d1 = b + (n + 1);
-  Scalar* d2 = b + 2 * (n + 1);
-  cumulativeBernstein(n, t, b, d1, d2, b + 3 * (n + 1));
-  RotationState<Scalar> s;
   Vector3<Scalar> w, a;
-  s.q = detail::cumulativeProduct<Scalar>(control_points[0], omega.data(), n, b, d1, d2, &w, &a);
-  if (detail::isExactly(t, RealOf<Scalar>(1))) s.q = control_points[n];
-  const Scalar inv_dt = Scalar(1) / dt;
-  s.omega_body = w * inv_dt;
-  s.alpha_body = a * (inv_dt * inv_dt);
-  s.omega_world = s.q * s.omega_body;
-  s.alpha_world = s.q * s.alpha_body;
-  return s;
+  Quaternion<Scalar> q = detail::controlPolygonProduct<Scalar>(control_points, t, &w, &a);
+  if (detail::isExactly(t, RealOf<Scalar>(1))) q = control_points.back();
+  return rotationStateFromUnitRates(q, w, a, dt);
 }
 
 /// Piecewise cubic Bézier quaternion curve through keyframes, C1 in time (construction in the

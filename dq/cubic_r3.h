@@ -9,8 +9,8 @@
 //   cubic Bézier   the same curve with P0 = p_i, P1 = p_i + h m_i / 3, P2 = p_{i+1} - h m_{i+1} / 3, P3 = p_{i+1}
 // velocity = dp/du / h, acceleration = d2p/du2 / h^2. Both forms return the keys exactly at u = 0, 1.
 //
-// Keyframe tangents (keyframeVelocities): the derivative at t_i of the parabola through three
-// neighbouring keys (non-uniform Catmull-Rom, a.k.a. Bessel tangents),
+// Keyframe tangents (keyframeVelocities, detail/keyframe_tangents.h): the derivative at t_i of
+// the parabola through three neighbouring keys (non-uniform Catmull-Rom, a.k.a. Bessel tangents),
 //   m_i = (h_i d_{i-1} + h_{i-1} d_i) / (h_{i-1} + h_i),   d_i = (p_{i+1} - p_i) / h_i,
 // exact for quadratic motion, (p_{i+1} - p_{i-1}) / (2h) for uniform spacing; chord slopes at
 // the two ends (m_0 = d_0, m_{n-1} = d_{n-2}), so constant-velocity motion is reproduced exactly.
@@ -22,6 +22,7 @@
 #include <span>
 #include <vector>
 
+#include "dq/detail/keyframe_tangents.h"
 #include "dq/quaternion.h"
 
 namespace dq {
@@ -33,6 +34,16 @@ struct R3State {
   Vector3<Scalar> velocity;
   Vector3<Scalar> acceleration;
 };
+
+/// Keyframe tangents [units/s] (file comment). Preconditions: points.size() == times.size() >= 2,
+/// times strictly increasing.
+template <typename Scalar>
+std::vector<Vector3<Scalar>> keyframeVelocities(std::span<const Vector3<Scalar>> points,
+                                                std::span<const double> times) {
+  assert(points.size() == times.size());
+  return detail::besselTangents<Scalar>(
+      times, [&](std::size_t i, const Scalar& h) { return Vector3<Scalar>((points[i + 1] - points[i]) / h); });
+}
 
 /// Cubic Hermite segment value at u in [0, 1]; m0, m1 in units per second, dt the duration [s].
 template <typename Scalar>
@@ -82,26 +93,6 @@ R3State<Scalar> bezierCubicState(const Vector3<Scalar>& P0, const Vector3<Scalar
   s.velocity = (Scalar(3) / dt) * ((v * v) * d0 + (Scalar(2) * u * v) * d1 + (u * u) * d2);
   s.acceleration = (Scalar(6) / (dt * dt)) * (v * (d1 - d0) + u * (d2 - d1));
   return s;
-}
-
-/// Keyframe tangents [units/s] (file comment). Preconditions: points.size() == times.size() >= 2,
-/// times strictly increasing.
-template <typename Scalar>
-std::vector<Vector3<Scalar>> keyframeVelocities(std::span<const Vector3<Scalar>> points,
-                                                std::span<const double> times) {
-  assert(points.size() == times.size() && points.size() >= 2);
-  const std::size_t n = points.size();
-  std::vector<Scalar> h(n - 1);
-  std::vector<Vector3<Scalar>> chord(n - 1);
-  for (std::size_t i = 0; i + 1 < n; ++i) {
-    h[i] = Scalar(times[i + 1] - times[i]);
-    chord[i] = (points[i + 1] - points[i]) / h[i];
-  }
-  std::vector<Vector3<Scalar>> m(n);
-  m[0] = chord[0];
-  m[n - 1] = chord[n - 2];
-  for (std::size_t i = 1; i + 1 < n; ++i) m[i] = (h[i] * chord[i - 1] + h[i - 1] * chord[i]) / (h[i - 1] + h[i]);
-  return m;
 }
 
 /// C1 piecewise cubic Hermite curve through keyframes with keyframeVelocities tangents.

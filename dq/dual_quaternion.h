@@ -32,6 +32,12 @@
 
 namespace dq {
 
+/// The 8 coefficients [r.x r.y r.z r.w d.x d.y d.z d.w] and the homogeneous 4x4 matrix.
+template <typename Scalar>
+using Vector8 = VectorN<Scalar, 8>;
+template <typename Scalar>
+using Matrix4 = MatrixN<Scalar, 4>;
+
 namespace detail {
 
 /// The series of dq/scalar.h rounded to Real, for the Estrin evaluations below.

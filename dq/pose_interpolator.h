@@ -178,18 +178,6 @@ void linearPosition(const PoseKeyframes<Scalar>& k, const PoseQuery& x, Interpol
   if (x.velocities) out.velocity = (k.positions[s + 1] - k.positions[s]) / Scalar(x.h);
 }
 
-/// The cubic translation of squad and bezier.
-template <typename Scalar>
-void cubicPosition(const CubicR3Curve<Scalar>& cubic, const PoseQuery& x, InterpolatedPose<Scalar>& out) {
-  if (x.velocities) {
-    const R3State<Scalar> p = cubic.state(x.segment, Scalar(x.u));
-    out.position = p.position;
-    out.velocity = p.velocity;
-  } else {
-    out.position = cubic.evaluate(x.segment, Scalar(x.u));
-  }
-}
-
 /// The rotation of a spline sample, on the side of key `key` (continuous in sign along the
 /// curve) and renormalized: a product of k - 1 exponentials drifts off unit norm by a few ulp.
 template <typename Scalar>
@@ -283,76 +271,73 @@ struct DlbMethod {
   }
 };
 
-template <typename Scalar>
-struct SquadMethod {
-  SquadCurve<Scalar> rotation;
+/// SQUAD or the cubic Bezier rotation curve (RotationCurve: SquadCurve,
+/// CubicBezierQuaternionCurve), each with the C1 cubic translation of cubic_r3.h.
+template <typename Scalar, template <typename> class RotationCurve>
+struct CubicMethod {
+  RotationCurve<Scalar> rotation;
   CubicR3Curve<Scalar> position;
 
-  explicit SquadMethod(const PoseKeyframes<Scalar>& k) : rotation(k.rotations, k.times), position(k.positions, k.times) {}
+  explicit CubicMethod(const PoseKeyframes<Scalar>& k) : rotation(k.rotations, k.times), position(k.positions, k.times) {}
   void evaluate(const PoseKeyframes<Scalar>&, const PoseQuery& x, int&, InterpolatedPose<Scalar>& out) const {
     if (x.velocities) {
       const RotationState<Scalar> st = rotation.state(x.segment, Scalar(x.u));
       out.rotation = st.q;
       out.angular_velocity = st.omega_body;
+      const R3State<Scalar> p = position.state(x.segment, Scalar(x.u));
+      out.position = p.position;
+      out.velocity = p.velocity;
     } else {
       out.rotation = rotation.evaluate(x.segment, Scalar(x.u));
+      out.position = position.evaluate(x.segment, Scalar(x.u));
     }
-    pose_interpolator_detail::cubicPosition(position, x, out);
   }
 };
 
 template <typename Scalar>
-struct BezierMethod {
-  CubicBezierQuaternionCurve<Scalar> rotation;
-  CubicR3Curve<Scalar> position;
-
-  explicit BezierMethod(const PoseKeyframes<Scalar>& k) : rotation(k.rotations, k.times), position(k.positions, k.times) {}
-  void evaluate(const PoseKeyframes<Scalar>&, const PoseQuery& x, int&, InterpolatedPose<Scalar>& out) const {
-    if (x.velocities) {
-      const RotationState<Scalar> st = rotation.state(x.segment, Scalar(x.u));
-      out.rotation = st.q;
-      out.angular_velocity = st.omega_body;
-    } else {
-      out.rotation = rotation.evaluate(x.segment, Scalar(x.u));
-    }
-    pose_interpolator_detail::cubicPosition(position, x, out);
-  }
-};
-
-/// kBSpline, kSplit: the interpolating R3 x SO3 spline.
+using SquadMethod = CubicMethod<Scalar, SquadCurve>;
 template <typename Scalar>
-struct SplitBSplineMethod {
-  PoseSpline<Scalar> spline;
+using BezierMethod = CubicMethod<Scalar, CubicBezierQuaternionCurve>;
+
+namespace pose_interpolator_detail {
+
+/// The pose and velocities of spline segment s at t (derivatives 0 or 1): the split R3 x SO3
+/// spline's rotation and position samples, or the dual-quaternion spline's pose (normalized)
+/// with its body angular velocity and world linear velocity.
+template <typename Scalar>
+InterpolatedPose<Scalar> splinePose(const PoseSpline<Scalar>& spline, int s, double t, int derivatives) {
+  const So3Sample<Scalar> r = spline.rotationSpline().evaluateSegment(s, t, derivatives);
+  const R3Sample<Scalar> p = spline.positionSpline().evaluateSegment(s, t, derivatives);
+  return {r.rotation, p.position, r.angular_velocity, p.velocity};
+}
+template <typename Scalar>
+InterpolatedPose<Scalar> splinePose(const DualQuaternionSpline<Scalar>& spline, int s, double t, int derivatives) {
+  const Se3Sample<Scalar> e = spline.evaluateSegment(s, t, derivatives);
+  const DualQuaternion<Scalar> pose = e.pose.normalized();
+  return {pose.rotation(), pose.translation(), e.twist.template tail<3>(),
+          pose.transformVector(Vector3<Scalar>(e.twist.template head<3>()))};
+}
+
+}  // namespace pose_interpolator_detail
+
+/// kBSpline: the interpolating spline (Spline: PoseSpline for kSplit, DualQuaternionSpline for
+/// kDualQuaternion), its rotation on the side of the segment's first key and renormalized.
+template <typename Scalar, typename Spline>
+struct BSplineMethod {
+  Spline spline;
 
   void evaluate(const PoseKeyframes<Scalar>& k, const PoseQuery& x, int& spline_segment,
                 InterpolatedPose<Scalar>& out) const {
     spline_segment = pose_interpolator_detail::splineSegment(spline.knots(), x.t, spline_segment, x.segment);
-    const int derivatives = x.velocities ? 1 : 0;
-    const So3Sample<Scalar> r = spline.rotationSpline().evaluateSegment(spline_segment, x.t, derivatives);
-    const R3Sample<Scalar> p = spline.positionSpline().evaluateSegment(spline_segment, x.t, derivatives);
-    out.rotation = pose_interpolator_detail::splineRotation(r.rotation, k.rotations[x.segment]);
-    out.position = p.position;
-    out.angular_velocity = r.angular_velocity;
-    out.velocity = p.velocity;
+    out = pose_interpolator_detail::splinePose(spline, spline_segment, x.t, x.velocities ? 1 : 0);
+    out.rotation = pose_interpolator_detail::splineRotation(out.rotation, k.rotations[x.segment]);
   }
 };
 
-/// kBSpline, kDualQuaternion: the interpolating spline of unit dual quaternions.
 template <typename Scalar>
-struct DqBSplineMethod {
-  DualQuaternionSpline<Scalar> spline;
-
-  void evaluate(const PoseKeyframes<Scalar>& k, const PoseQuery& x, int& spline_segment,
-                InterpolatedPose<Scalar>& out) const {
-    spline_segment = pose_interpolator_detail::splineSegment(spline.knots(), x.t, spline_segment, x.segment);
-    const Se3Sample<Scalar> e = spline.evaluateSegment(spline_segment, x.t, x.velocities ? 1 : 0);
-    const DualQuaternion<Scalar> pose = e.pose.normalized();
-    out.rotation = pose_interpolator_detail::splineRotation(pose.rotation(), k.rotations[x.segment]);
-    out.position = pose.translation();
-    out.angular_velocity = e.twist.template tail<3>();
-    out.velocity = pose.transformVector(Vector3<Scalar>(e.twist.template head<3>()));
-  }
-};
+using SplitBSplineMethod = BSplineMethod<Scalar, PoseSpline<Scalar>>;
+template <typename Scalar>
+using DqBSplineMethod = BSplineMethod<Scalar, DualQuaternionSpline<Scalar>>;
 
 /// Interpolates world_T_body keyframes with one of the methods of the file comment.
 /// Invariants: size() >= 1, keyTime() strictly increasing, keyRotation() sign-aligned.
@@ -552,7 +537,7 @@ class PoseInterpolator {
       std::vector<DualQuaternion<Scalar>> poses;
       poses.reserve(k.times.size());
       for (std::size_t i = 0; i < k.times.size(); ++i) poses.push_back(k.pose(i));
-      return DqBSplineMethod<Scalar>{interpolateDualQuaternions<Scalar>(
+      return DqBSplineMethod<Scalar>{interpolateSpline<Se3Group<Scalar>>(
           options_.order, k.times, std::span<const DualQuaternion<Scalar>>(poses), options_.solve, &report_)};
     }
     return SplitBSplineMethod<Scalar>{

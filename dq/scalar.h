@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstddef>
 
 #include "dq/detail/polynomial.h"
 #include "dq/scalar_type.h"
@@ -72,41 +73,33 @@ inline constexpr std::array<long double, 14> kXMinusSinOverX3DerivativeSeries = 
     [](int k) { return -detail::alternatingSign(k) * static_cast<long double>(k + 1) / detail::factorial(2 * k + 5); });
 
 // ---------------------------------------------------------------------------------------
-// Branch thresholds, in terms of y = x^2 (see the function that uses each).
+
+namespace detail {
+
+/// f(x) from x2 = x^2 for a function with a removable singularity at 0: its series in x^2 below
+/// max_x2 (no sqrt of 0, so Jets get the right derivative at 0 and near it), closed(x) with
+/// x = sqrt(x2) at and above it.
+template <typename Scalar, std::size_t N, typename Closed>
+Scalar seriesOrClosedForm(const Scalar& x2, const RealOf<Scalar>& max_x2, const std::array<long double, N>& series,
+                          Closed&& closed) {
+  using std::sqrt;
+  if (x2 < Scalar(max_x2)) return horner(x2, series);
+  return closed(Scalar(sqrt(x2)));
+}
+
+}  // namespace detail
 
 /// Below this x^2, sinc/cos use their series (8-9 terms: < 1 ulp at the threshold).
 template <typename Scalar>
 constexpr RealOf<Scalar> kSincSeriesMaxX2 = RealOf<Scalar>(0.1);
-/// Below this x^2, (x - sin x)/x^3 uses its series; above, cancellation costs < 3 ulp.
-template <typename Scalar>
-constexpr RealOf<Scalar> kXMinusSinSeriesMaxX2 = RealOf<Scalar>(2.0);
-/// Below this (s/w)^2, atan2(s, w)/s uses the atan series (< 1 ulp at the threshold).
-template <typename Scalar>
-constexpr RealOf<Scalar> kAtanSeriesMaxRatio2 = RealOf<Scalar>(0.01);
-/// Below this x^2, the Jr^-1 coefficient uses its series; above, the closed form's
-/// cancellation costs < 3 ulp (measured in tests/dq/test_scalar.cpp).
-template <typename Scalar>
-constexpr RealOf<Scalar> kJrInvSeriesMaxX2 = RealOf<Scalar>(6.0);
-
-/// Below this x^2 oneMinusCosOverX2Derivative uses its series (truncation 2e-22 at the
-/// threshold); the closed form (x sin x + 2 cos x - 2)/(2 x^4) at and above it is within ~4 ulp.
-template <typename Scalar>
-constexpr RealOf<Scalar> kOneMinusCosDerivativeSeriesMaxX2 = RealOf<Scalar>(6.0);
-/// Below this x^2 xMinusSinOverX3Derivative uses its series (truncation 7e-21 at the
-/// threshold); the closed form (3 sin x - x (2 + cos x))/(2 x^5) at and above it is within ~4 ulp.
-template <typename Scalar>
-constexpr RealOf<Scalar> kXMinusSinDerivativeSeriesMaxX2 = RealOf<Scalar>(9.0);
-
-// ---------------------------------------------------------------------------------------
 
 /// sin(x)/x as a function of x^2 (x = sqrt(x2) >= 0); smooth for Jets at x2 = 0.
 template <typename Scalar>
 Scalar sincFromSquared(const Scalar& x2) {
-  using std::sin;
-  using std::sqrt;
-  if (x2 < Scalar(kSincSeriesMaxX2<Scalar>)) return detail::horner(x2, kSincSeries);
-  const Scalar x = sqrt(x2);
-  return sin(x) / x;
+  return detail::seriesOrClosedForm(x2, kSincSeriesMaxX2<Scalar>, kSincSeries, [](const Scalar& x) {
+    using std::sin;
+    return Scalar(sin(x) / x);
+  });
 }
 
 /// sin(x)/x for any x.
@@ -123,10 +116,10 @@ Scalar sinc(const Scalar& x) {
 /// cos(sqrt(x2)); smooth for Jets at x2 = 0.
 template <typename Scalar>
 Scalar cosFromSquared(const Scalar& x2) {
-  using std::cos;
-  using std::sqrt;
-  if (x2 < Scalar(kSincSeriesMaxX2<Scalar>)) return detail::horner(x2, kCosSeries);
-  return cos(sqrt(x2));
+  return detail::seriesOrClosedForm(x2, kSincSeriesMaxX2<Scalar>, kCosSeries, [](const Scalar& x) {
+    using std::cos;
+    return Scalar(cos(x));
+  });
 }
 
 /// (1 - cos x)/x^2 = sinc(x/2)^2 / 2, from x^2; no cancellation anywhere.
@@ -136,15 +129,22 @@ Scalar oneMinusCosOverX2(const Scalar& x2) {
   return Scalar(0.5) * s * s;
 }
 
+/// Below this x^2, (x - sin x)/x^3 uses its series; above, cancellation costs < 3 ulp.
+template <typename Scalar>
+constexpr RealOf<Scalar> kXMinusSinSeriesMaxX2 = RealOf<Scalar>(2.0);
+
 /// (x - sin x)/x^3 from x^2; series below kXMinusSinSeriesMaxX2 where the closed form cancels.
 template <typename Scalar>
 Scalar xMinusSinOverX3(const Scalar& x2) {
-  using std::sin;
-  using std::sqrt;
-  if (x2 < Scalar(kXMinusSinSeriesMaxX2<Scalar>)) return detail::horner(x2, kXMinusSinOverX3Series);
-  const Scalar x = sqrt(x2);
-  return (x - sin(x)) / (x2 * x);
+  return detail::seriesOrClosedForm(x2, kXMinusSinSeriesMaxX2<Scalar>, kXMinusSinOverX3Series, [&](const Scalar& x) {
+    using std::sin;
+    return Scalar((x - sin(x)) / (x2 * x));
+  });
 }
+
+/// Below this (s/w)^2, atan2(s, w)/s uses the atan series (< 1 ulp at the threshold).
+template <typename Scalar>
+constexpr RealOf<Scalar> kAtanSeriesMaxRatio2 = RealOf<Scalar>(0.01);
 
 /// atan2(s, w) / s for s >= 0, any w (w < 0 gives angles in (pi/2, pi]).
 /// Takes s^2 so Jets are smooth at s = 0: for s^2 < kAtanSeriesMaxRatio2 * w^2 and w > 0 it
@@ -160,30 +160,45 @@ Scalar atan2OverX(const Scalar& s2, const Scalar& w) {
   return atan2(s, w) / s;
 }
 
-/// d/dy of (1 - cos x)/x^2 with y = x^2 (the derivatives of the coefficients of the SO3
-/// Jacobian, used by the SE3 Jacobians and by SQUAD's angular acceleration); smooth for Jets at 0.
+/// Below this x^2 the derivative of (1 - cos x)/x^2 uses its series (truncation 2e-22 at the
+/// threshold); the closed form (x sin x + 2 cos x - 2)/(2 x^4) at and above it is within ~4 ulp.
 template <typename Scalar>
-Scalar oneMinusCosOverX2Derivative(const Scalar& x2) {
+constexpr RealOf<Scalar> kOneMinusCosDerivativeSeriesMaxX2 = RealOf<Scalar>(6.0);
+/// Below this x^2 the derivative of (x - sin x)/x^3 uses its series (truncation 7e-21 at the
+/// threshold); the closed form (3 sin x - x (2 + cos x))/(2 x^5) at and above it is within ~4 ulp.
+template <typename Scalar>
+constexpr RealOf<Scalar> kXMinusSinDerivativeSeriesMaxX2 = RealOf<Scalar>(9.0);
+static_assert(kOneMinusCosDerivativeSeriesMaxX2<double> <= kXMinusSinDerivativeSeriesMaxX2<double>);
+
+/// d/dy of the two coefficients of the SO3 Jacobian, A(y) = (1 - cos x)/x^2 and
+/// B(y) = (x - sin x)/x^3, y = x^2 (used by the SE3 Jacobians and SQUAD's angular acceleration).
+template <typename Scalar>
+struct JacobianCoefficientDerivatives {
+  Scalar one_minus_cos;  ///< dA/dy (-1/24 at 0)
+  Scalar x_minus_sin;    ///< dB/dy (-1/120 at 0)
+};
+
+/// dA/dy and dB/dy at y = x^2 (JacobianCoefficientDerivatives): series below their thresholds,
+/// closed forms sharing one sqrt, sin and cos above; smooth for Jets at 0.
+template <typename Scalar>
+JacobianCoefficientDerivatives<Scalar> jacobianCoefficientDerivatives(const Scalar& x2) {
   using std::cos;
   using std::sin;
   using std::sqrt;
-  if (x2 < Scalar(kOneMinusCosDerivativeSeriesMaxX2<Scalar>))
-    return detail::horner(x2, kOneMinusCosOverX2DerivativeSeries);
+  if (x2 < Scalar(kOneMinusCosDerivativeSeriesMaxX2<Scalar>)) {
+    return {detail::horner(x2, kOneMinusCosOverX2DerivativeSeries), detail::horner(x2, kXMinusSinOverX3DerivativeSeries)};
+  }
   const Scalar x = sqrt(x2);
-  return (x * sin(x) + Scalar(2) * cos(x) - Scalar(2)) / (Scalar(2) * x2 * x2);
+  const Scalar sx = sin(x), cx = cos(x);
+  const Scalar da = (x * sx + Scalar(2) * cx - Scalar(2)) / (Scalar(2) * x2 * x2);
+  if (x2 < Scalar(kXMinusSinDerivativeSeriesMaxX2<Scalar>)) return {da, detail::horner(x2, kXMinusSinOverX3DerivativeSeries)};
+  return {da, (Scalar(3) * sx - x * (Scalar(2) + cx)) / (Scalar(2) * x2 * x2 * x)};
 }
 
-/// d/dy of (x - sin x)/x^3 with y = x^2; smooth for Jets at 0.
+/// Below this x^2, the Jr^-1 coefficient uses its series; above, the closed form's
+/// cancellation costs < 3 ulp (measured in tests/dq/test_scalar.cpp).
 template <typename Scalar>
-Scalar xMinusSinOverX3Derivative(const Scalar& x2) {
-  using std::cos;
-  using std::sin;
-  using std::sqrt;
-  if (x2 < Scalar(kXMinusSinDerivativeSeriesMaxX2<Scalar>))
-    return detail::horner(x2, kXMinusSinOverX3DerivativeSeries);
-  const Scalar x = sqrt(x2);
-  return (Scalar(3) * sin(x) - x * (Scalar(2) + cos(x))) / (Scalar(2) * x2 * x2 * x);
-}
+constexpr RealOf<Scalar> kJrInvSeriesMaxX2 = RealOf<Scalar>(6.0);
 
 /// 1/x^2 - (1 + cos x)/(2 x sin x) = 1/x^2 - cot(x/2)/(2x), the [phi]x^2 coefficient of the
 /// inverse right Jacobian of SO3; from x^2, finite for |x| < 2 pi (0 at... never; 1/pi^2 at pi).

@@ -38,6 +38,7 @@
 #include <span>
 #include <vector>
 
+#include "dq/detail/keyframe_tangents.h"
 #include "dq/exp_log.h"
 #include "dq/nlerp.h"
 #include "dq/quaternion.h"
@@ -56,6 +57,21 @@ struct RotationState {
   Vector3<Scalar> alpha_body;
   Vector3<Scalar> alpha_world;
 };
+
+/// The RotationState of a curve at q whose body angular velocity and acceleration per unit of
+/// its parameter u are w and a, for u = t / dt: omega = w / dt, alpha = a / dt^2, and R(q) of each.
+template <typename Scalar>
+RotationState<Scalar> rotationStateFromUnitRates(const Quaternion<Scalar>& q, const Vector3<Scalar>& w,
+                                                 const Vector3<Scalar>& a, const Scalar& dt) {
+  RotationState<Scalar> s;
+  s.q = q;
+  const Scalar inv_dt = Scalar(1) / dt;
+  s.omega_body = w * inv_dt;
+  s.alpha_body = a * (inv_dt * inv_dt);
+  s.omega_world = s.q * s.omega_body;
+  s.alpha_world = s.q * s.alpha_body;
+  return s;
+}
 
 /// Below this |q1 - q0|^2 (a < 0.01 rad, theta < 0.02 rad) slerp uses series for the angle (no
 /// sqrt, no division by |q1 - q0| ~ 0; Jets smooth and exact at q0 == q1). Above it the closed
@@ -399,19 +415,9 @@ RotationState<Scalar> slerpState(const Quaternion<Scalar>& q0, const Quaternion<
 template <typename Scalar>
 std::vector<Vector3<Scalar>> keyframeAngularVelocities(std::span<const Quaternion<Scalar>> keys,
                                                        std::span<const double> times) {
-  assert(keys.size() == times.size() && keys.size() >= 2);
-  const std::size_t n = keys.size();
-  std::vector<Scalar> h(n - 1);
-  std::vector<Vector3<Scalar>> chord(n - 1);  // v_+ of segment i
-  for (std::size_t i = 0; i + 1 < n; ++i) {
-    h[i] = Scalar(times[i + 1] - times[i]);
-    chord[i] = slerpAngularVelocityBody(keys[i], keys[i + 1], h[i]);
-  }
-  std::vector<Vector3<Scalar>> w(n);
-  w[0] = chord[0];
-  w[n - 1] = chord[n - 2];
-  for (std::size_t i = 1; i + 1 < n; ++i) w[i] = (h[i] * chord[i - 1] + h[i - 1] * chord[i]) / (h[i - 1] + h[i]);
-  return w;
+  assert(keys.size() == times.size());
+  return detail::besselTangents<Scalar>(
+      times, [&](std::size_t i, const Scalar& h) { return slerpAngularVelocityBody(keys[i], keys[i + 1], h); });
 }
 
 }  // namespace dq

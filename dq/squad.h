@@ -26,7 +26,7 @@
 //                                   a = -(Jr(x) x') x (R_E^T phi_a) + Jr(x) x'' + dJr(x)[x'] x'
 // with dJr(x)[v] v = -2 (x.v) c1'(|x|^2) x*v + 2 (x.v) c2'(|x|^2) x*(x*v) + c2(|x|^2) v*(x*v),
 // Jr(x) = I - c1 [x] + c2 [x]^2, c1 = (1 - cos)/theta^2, c2 = (theta - sin)/theta^3, ' = d/d(theta^2)
-// (oneMinusCosOverX2Derivative, xMinusSinOverX3Derivative of dq/scalar.h).
+// (jacobianCoefficientDerivatives of dq/scalar.h).
 #pragma once
 
 #include <array>
@@ -50,8 +50,8 @@ Vector3<Scalar> rightJacobianDirectionalTerm(const Vector3<Scalar>& x, const Vec
   const Scalar y = x.squaredNorm();
   const Scalar xv2 = Scalar(2) * x.dot(v);
   const Vector3<Scalar> xcv = x.cross(v);
-  return -xv2 * oneMinusCosOverX2Derivative(y) * xcv +
-         xv2 * xMinusSinOverX3Derivative(y) * x.cross(xcv) +
+  const JacobianCoefficientDerivatives<Scalar> d = jacobianCoefficientDerivatives(y);
+  return -xv2 * d.one_minus_cos * xcv + xv2 * d.x_minus_sin * x.cross(xcv) +
          xMinusSinOverX3(y) * v.cross(xcv);
 }
 
@@ -124,20 +124,16 @@ RotationState<Scalar> squadState(const Quaternion<Scalar>& q0, const Quaternion<
   const Vector3<Scalar> a_E = jr_x * x_dd + rightJacobianDirectionalTerm(x, x_d);
   const Vector3<Scalar> phi_a_in_E = E.conjugate() * phi_a;  // R_E^T phi_a
 
-  RotationState<Scalar> s;
+  Quaternion<Scalar> q;
   if (detail::isExactly(u, RealOf<Scalar>(0))) {
-    s.q = q0;
+    q = q0;
   } else if (detail::isExactly(u, RealOf<Scalar>(1))) {
-    s.q = q1;
+    q = q1;
   } else {
-    s.q = detail::slerpArc(A, B, h);
+    q = detail::slerpArc(A, B, h);
   }
-  const Scalar inv_dt = Scalar(1) / dt;
-  s.omega_body = (phi_a_in_E + w_E) * inv_dt;
-  s.alpha_body = (a_E - w_E.cross(phi_a_in_E)) * (inv_dt * inv_dt);
-  s.omega_world = s.q * s.omega_body;
-  s.alpha_world = s.q * s.alpha_body;
-  return s;
+  return rotationStateFromUnitRates(q, Vector3<Scalar>(phi_a_in_E + w_E), Vector3<Scalar>(a_E - w_E.cross(phi_a_in_E)),
+                                    dt);
 }
 
 /// A C1 SQUAD curve through keyframes at given times (non-uniform generalization of Shoemake's

@@ -59,7 +59,8 @@ struct Se3Coefficients {
 
 template <typename Scalar>
 Se3Coefficients<Scalar> se3Coefficients(const Scalar& y) {
-  return {oneMinusCosOverX2(y), xMinusSinOverX3(y), oneMinusCosOverX2Derivative(y), xMinusSinOverX3Derivative(y)};
+  const JacobianCoefficientDerivatives<Scalar> d = jacobianCoefficientDerivatives(y);
+  return {oneMinusCosOverX2(y), xMinusSinOverX3(y), d.one_minus_cos, d.x_minus_sin};
 }
 
 }  // namespace detail

@@ -165,4 +165,24 @@ class SymmetricBandMatrix {
   std::vector<Scalar> values_;
 };
 
+/// What the in-place factorizations (BandedCholesky, BandedLdlt) share: the matrix on its
+/// profile, filled through matrix(), then overwritten by its factor.
+template <typename Scalar>
+class InPlaceBandFactorization {
+ public:
+  /// A zero matrix on the profile.
+  explicit InPlaceBandFactorization(BandProfile profile) : a_(std::move(profile)) {}
+  /// Takes A (the lower triangle on its profile).
+  explicit InPlaceBandFactorization(SymmetricBandMatrix<Scalar> a) : a_(std::move(a)) {}
+
+  int size() const { return a_.size(); }
+  const BandProfile& profile() const { return a_.profile(); }
+  /// A before factoring, its factor after.
+  SymmetricBandMatrix<Scalar>& matrix() { return a_; }
+  const SymmetricBandMatrix<Scalar>& matrix() const { return a_; }
+
+ protected:
+  SymmetricBandMatrix<Scalar> a_;
+};
+
 }  // namespace dq

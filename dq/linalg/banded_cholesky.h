@@ -20,19 +20,13 @@
 
 namespace dq {
 
+/// A, filled through matrix() (InPlaceBandFactorization), becomes L (lower triangle, diagonal
+/// included) in factor().
 template <typename Scalar>
-class BandedCholesky {
+class BandedCholesky : public InPlaceBandFactorization<Scalar> {
  public:
-  /// A zero matrix on the profile; fill it through matrix(), then factor().
-  explicit BandedCholesky(BandProfile profile) : a_(std::move(profile)) {}
-  /// Takes A (the lower triangle on its profile).
-  explicit BandedCholesky(SymmetricBandMatrix<Scalar> a) : a_(std::move(a)) {}
+  using InPlaceBandFactorization<Scalar>::InPlaceBandFactorization;
 
-  int size() const { return a_.size(); }
-  const BandProfile& profile() const { return a_.profile(); }
-  /// A before factor(), L (lower triangle, diagonal included) after it.
-  SymmetricBandMatrix<Scalar>& matrix() { return a_; }
-  const SymmetricBandMatrix<Scalar>& matrix() const { return a_; }
   /// L_ij after factor() (i >= j inside the profile).
   const Scalar& lower(int i, int j) const { return a_(i, j); }
 
@@ -83,7 +77,7 @@ class BandedCholesky {
   }
 
  private:
-  SymmetricBandMatrix<Scalar> a_;
+  using InPlaceBandFactorization<Scalar>::a_;
 };
 
 }  // namespace dq

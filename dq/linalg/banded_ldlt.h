@@ -23,18 +23,13 @@
 
 namespace dq {
 
+/// A, filled through matrix() (InPlaceBandFactorization), becomes L (strictly lower) with D on
+/// the diagonal in factor() / factorRegularized().
 template <typename Scalar>
-class BandedLdlt {
+class BandedLdlt : public InPlaceBandFactorization<Scalar> {
  public:
-  /// A zero matrix on the profile; fill it through matrix(), then factor.
-  explicit BandedLdlt(BandProfile profile) : a_(std::move(profile)) {}
-  explicit BandedLdlt(SymmetricBandMatrix<Scalar> a) : a_(std::move(a)) {}
+  using InPlaceBandFactorization<Scalar>::InPlaceBandFactorization;
 
-  int size() const { return a_.size(); }
-  const BandProfile& profile() const { return a_.profile(); }
-  /// A before factoring, then L (strictly lower) with D on the diagonal.
-  SymmetricBandMatrix<Scalar>& matrix() { return a_; }
-  const SymmetricBandMatrix<Scalar>& matrix() const { return a_; }
   const Scalar& pivot(int j) const { return a_(j, j); }
   const Scalar& lower(int i, int j) const { return a_(i, j); }
 
@@ -110,7 +105,7 @@ class BandedLdlt {
     return true;
   }
 
-  SymmetricBandMatrix<Scalar> a_;
+  using InPlaceBandFactorization<Scalar>::a_;
 };
 
 }  // namespace dq

@@ -179,14 +179,24 @@ class CumulativeSpline {
   std::vector<Tangent> increments_;
 };
 
+/// The control-point signs of each group's spline: kept as given on SO3, aligned on SE3.
+template <typename Group>
+inline constexpr ControlPointSigns kSplineSigns = ControlPointSigns::kAsGiven;
+template <typename Scalar>
+inline constexpr ControlPointSigns kSplineSigns<Se3Group<Scalar>> = ControlPointSigns::kAligned;
+
+/// The spline class of a group (what interpolateSpline returns).
+template <typename Group>
+using SplineOn = CumulativeSpline<Group, kSplineSigns<Group>>;
+
 /// Cumulative B-spline on SO3 (unit quaternions; control point signs are irrelevant and kept).
 template <typename Scalar>
-using RotationSpline = CumulativeSpline<So3Group<Scalar>>;
+using RotationSpline = SplineOn<So3Group<Scalar>>;
 
 /// Coupled cumulative B-spline on SE3: unit dual quaternions world_T_body (screw motion between
 /// control points), control points sign-aligned (the curve's dual quaternion is continuous
 /// across knots). Preconditions: unit dual quaternions, consecutive rotations less than pi apart.
 template <typename Scalar>
-using DualQuaternionSpline = CumulativeSpline<Se3Group<Scalar>, ControlPointSigns::kAligned>;
+using DualQuaternionSpline = SplineOn<Se3Group<Scalar>>;
 
 }  // namespace dq

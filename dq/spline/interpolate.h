@@ -26,8 +26,8 @@
 // rows B_{s+j}(t_i), m condition rows), bandwidth <= k, solved by banded LU with partial
 // pivoting plus one step of iterative refinement: O(N k^2).
 //
-// Lie groups (one Newton solve for every group of dq/lie/: solveInterpolatingRotations on
-// So3Group, solveInterpolatingDualQuaternions on Se3Group): Newton's method on the n residuals
+// Lie groups (solveInterpolatingSpline<Group>, interpolateSpline<Group>: one Newton solve for
+// every group of dq/lie/): Newton's method on the n residuals
 //   r_i = log(Q_i^-1 X(t_i)),  dr_i / d delta_c = Jr^-1(r_i) J_c(t_i)  (keyframes)
 //   e_j = c_j (d_{j+1} / h'_{j+1} - d_j / h'_j),  d d_j / d delta_j = -Jl^-1(d_j),
 //   d d_j / d delta_{j+1} = Jr^-1(d_j)  (end conditions, d_j = log(X_j^-1 X_{j+1}))
@@ -533,7 +533,7 @@ std::vector<typename Group::Element> solveControlPointsK(const KnotVector& knots
   return ctrl;
 }
 
-/// solveControlPointsK at the knots' order (checked times, as the public front ends pass them).
+/// solveControlPointsK at the knots' order (checked times, as solveInterpolatingSpline passes them).
 template <typename Group>
 std::vector<typename Group::Element> solveControlPoints(const KnotVector& knots, std::span<const double> times,
                                                         std::span<const typename Group::Element> keyframes,
@@ -547,38 +547,42 @@ std::vector<typename Group::Element> solveControlPoints(const KnotVector& knots,
 
 }  // namespace detail
 
-/// Control points of the SO3 spline on `knots` through rotations[i] at times[i] with the end
-/// conditions of the header comment (Newton, banded). Needs knots.numControlPoints() == N + 2m;
-/// report (optional) gets iterations, convergence and the max residual. Never throws for
-/// non-convergence: check report->converged.
-template <typename Scalar>
-std::vector<Quaternion<Scalar>> solveInterpolatingRotations(const KnotVector& knots, std::span<const double> times,
-                                                            std::span<const Quaternion<Scalar>> rotations,
-                                                            const InterpolationOptions& options = {},
-                                                            InterpolationReport* report = nullptr) {
-  detail::checkKeyframeTimes(times, rotations.size(), "solveInterpolatingRotations");
-  return detail::solveControlPoints<So3Group<Scalar>>(knots, times, rotations, options, report);
+/// Control points of the spline of `Group` on `knots` through keyframes[i] (any signs) at
+/// times[i] with the end conditions of the header comment (Newton, banded; on SE3 the dual
+/// split). On SE3 the keyframes are first projected onto the unit dual quaternions (the log
+/// residual and the translation 2 d r^* assume it, and a rotation integrated in floating point
+/// drifts off by many ulp), so slightly non-unit input is fine; SO3's log is norm-free and takes
+/// the keyframes as given. Needs knots.numControlPoints() == N + 2m (interpolationKnots gives
+/// that); report (optional) gets iterations, convergence, the max angular residual and on SE3
+/// the max keyframe position error. Never throws for non-convergence: check report->converged.
+/// The result is not sign-aligned (DualQuaternionSpline aligns it).
+template <typename Group>
+std::vector<typename Group::Element> solveInterpolatingSpline(const KnotVector& knots, std::span<const double> times,
+                                                              std::span<const typename Group::Element> keyframes,
+                                                              const InterpolationOptions& options = {},
+                                                              InterpolationReport* report = nullptr) {
+  detail::checkKeyframeTimes(times, keyframes.size(), "solveInterpolatingSpline");
+  if constexpr (Group::kDof == 6) {
+    std::vector<typename Group::Element> unit(keyframes.begin(), keyframes.end());
+    for (typename Group::Element& x : unit) x.normalize();
+    return detail::solveControlPoints<Group>(knots, times, std::span<const typename Group::Element>(unit), options,
+                                             report);
+  } else {
+    return detail::solveControlPoints<Group>(knots, times, keyframes, options, report);
+  }
 }
 
-/// Control points of the coupled SE3 (dual-quaternion) spline on `knots` through poses[i]
-/// (world_T_body, any signs) at times[i], with the end conditions of the header comment (Newton,
-/// banded, dual split). The keyframes are first projected onto the unit dual quaternions (the
-/// log residual and the translation 2 d r^* assume it, and a rotation integrated in floating
-/// point drifts off by many ulp), so slightly non-unit input is fine. Needs
-/// knots.numControlPoints() == N + 2m; report (optional) gets iterations, convergence, the max
-/// angular residual and the max keyframe position error. Never throws for non-convergence: check
-/// report->converged. The result is not sign-aligned (DualQuaternionSpline aligns it).
-template <typename Scalar>
-std::vector<DualQuaternion<Scalar>> solveInterpolatingDualQuaternions(const KnotVector& knots,
-                                                                      std::span<const double> times,
-                                                                      std::span<const DualQuaternion<Scalar>> poses,
-                                                                      const InterpolationOptions& options = {},
-                                                                      InterpolationReport* report = nullptr) {
-  detail::checkKeyframeTimes(times, poses.size(), "solveInterpolatingDualQuaternions");
-  std::vector<DualQuaternion<Scalar>> unit(poses.begin(), poses.end());
-  for (DualQuaternion<Scalar>& x : unit) x.normalize();
-  return detail::solveControlPoints<Se3Group<Scalar>>(knots, times, std::span<const DualQuaternion<Scalar>>(unit),
-                                                      options, report);
+/// The spline of `Group` (SplineOn: RotationSpline on SO3, DualQuaternionSpline on SE3) of the
+/// given order through keyframes[i] at times[i] (N >= 2, strictly increasing times): the knots
+/// of interpolationKnots, the control points of solveInterpolatingSpline. Throws
+/// std::invalid_argument on bad input; check report->converged.
+template <typename Group>
+SplineOn<Group> interpolateSpline(int order, std::span<const double> times,
+                                  std::span<const typename Group::Element> keyframes,
+                                  const InterpolationOptions& options = {}, InterpolationReport* report = nullptr) {
+  KnotVector knots = interpolationKnots(order, times);
+  std::vector<typename Group::Element> ctrl = solveInterpolatingSpline<Group>(knots, times, keyframes, options, report);
+  return SplineOn<Group>(std::move(knots), std::move(ctrl));
 }
 
 /// Position spline of the given order through positions[i] at times[i] (N >= 2).
@@ -598,17 +602,6 @@ PositionSpline<Scalar> interpolatePositions(int order, std::span<const double> t
   return spline;
 }
 
-/// Rotation spline of the given order through rotations[i] at times[i] (N >= 2).
-template <typename Scalar>
-RotationSpline<Scalar> interpolateRotations(int order, std::span<const double> times,
-                                            std::span<const Quaternion<Scalar>> rotations,
-                                            const InterpolationOptions& options = {},
-                                            InterpolationReport* report = nullptr) {
-  KnotVector knots = interpolationKnots(order, times);
-  std::vector<Quaternion<Scalar>> ctrl = solveInterpolatingRotations<Scalar>(knots, times, rotations, options, report);
-  return RotationSpline<Scalar>(std::move(knots), std::move(ctrl));
-}
-
 /// Split pose spline (R3 x SO3) of the given order through the world_T_body keyframes
 /// (rotations[i], positions[i]) at times[i] (N >= 2).
 template <typename Scalar>
@@ -617,7 +610,8 @@ PoseSpline<Scalar> interpolatePoses(int order, std::span<const double> times,
                                     std::span<const Vector3<Scalar>> positions, const InterpolationOptions& options = {},
                                     InterpolationReport* report = nullptr) {
   const KnotVector knots = interpolationKnots(order, times);
-  std::vector<Quaternion<Scalar>> rot = solveInterpolatingRotations<Scalar>(knots, times, rotations, options, report);
+  std::vector<Quaternion<Scalar>> rot =
+      solveInterpolatingSpline<So3Group<Scalar>>(knots, times, rotations, options, report);
   std::vector<Vector3<Scalar>> pos = solveInterpolatingPositions<Scalar>(knots, times, positions);
   PoseSpline<Scalar> spline(knots, std::move(rot), std::move(pos));
   if (report != nullptr) {
@@ -628,21 +622,6 @@ PoseSpline<Scalar> interpolatePoses(int order, std::span<const double> times,
     report->max_position_error = mx;
   }
   return spline;
-}
-
-/// Coupled pose spline (unit dual quaternions, screw motion) of the given order through the
-/// world_T_body keyframes poses[i] at times[i] (N >= 2, strictly increasing times): the knots of
-/// interpolationKnots, control points by solveInterpolatingDualQuaternions. Throws
-/// std::invalid_argument on bad input; check report->converged.
-template <typename Scalar>
-DualQuaternionSpline<Scalar> interpolateDualQuaternions(int order, std::span<const double> times,
-                                                        std::span<const DualQuaternion<Scalar>> poses,
-                                                        const InterpolationOptions& options = {},
-                                                        InterpolationReport* report = nullptr) {
-  KnotVector knots = interpolationKnots(order, times);
-  std::vector<DualQuaternion<Scalar>> ctrl =
-      solveInterpolatingDualQuaternions<Scalar>(knots, times, poses, options, report);
-  return DualQuaternionSpline<Scalar>(std::move(knots), std::move(ctrl));
 }
 
 }  // namespace dq

@@ -336,7 +336,7 @@ void BM_InterpolateDualQuaternions(benchmark::State& state) {
   }
   dq::InterpolationReport report;
   for (auto _ : state) {
-    dq::DualQuaternionSpline<double> s = dq::interpolateDualQuaternions<double>(order, t, x, {}, &report);
+    dq::DualQuaternionSpline<double> s = dq::interpolateSpline<dq::Se3Group<double>>(order, t, x, {}, &report);
     benchmark::DoNotOptimize(s);
   }
   state.counters["iterations"] = report.iterations;

@@ -40,16 +40,24 @@ Eigen::MatrixXd valuesOf(const Eigen::MatrixBase<Derived>& m) {
   return out;
 }
 
-/// The double group of the family of G (So3Group<S> -> So3Group<double>, likewise SE3).
-template <typename G>
-struct DoubleGroupOf;
-template <typename S>
-struct DoubleGroupOf<dq::So3Group<S>> {
-  using type = dq::So3Group<double>;
+/// The group of G's family over another Scalar (WithScalar<So3Group<float>, double> = So3Group<double>).
+template <typename G, typename S>
+struct WithScalarOf;
+template <typename T, typename S>
+struct WithScalarOf<dq::So3Group<T>, S> {
+  using type = dq::So3Group<S>;
 };
-template <typename S>
-struct DoubleGroupOf<dq::Se3Group<S>> {
-  using type = dq::Se3Group<double>;
+template <typename T, typename S>
+struct WithScalarOf<dq::Se3Group<T>, S> {
+  using type = dq::Se3Group<S>;
+};
+template <typename G, typename S>
+using WithScalar = typename WithScalarOf<G, S>::type;
+
+/// The double group of the family of G.
+template <typename G>
+struct DoubleGroupOf {
+  using type = WithScalar<G, double>;
 };
 
 /// Sampling and comparison for one group family, on double values (GroupTesting<G> for any
@@ -123,6 +131,20 @@ struct GroupTesting<dq::Se3Group<S>> {
   static Element toDouble(const dq::DualQuaternion<Scalar>& x) {
     return Element(GroupTesting<dq::So3Group<double>>::toDouble(x.real()),
                    GroupTesting<dq::So3Group<double>>::toDouble(x.dual()));
+  }
+};
+
+/// Names of typed tests over groups: "SO3_double", "SE3_Jet", ... (the group's scalar only when
+/// it is not double).
+struct GroupNames {
+  template <typename G>
+  static std::string GetName(int) {
+    using S = typename G::Scalar;
+    if constexpr (std::is_same_v<S, double>) {
+      return GroupTesting<G>::kName;
+    } else {
+      return std::string(GroupTesting<G>::kName) + (kIsJet<S> ? "_Jet" : "_float");
+    }
   }
 };
 

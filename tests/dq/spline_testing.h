@@ -8,6 +8,7 @@
 
 #include <array>
 #include <random>
+#include <type_traits>
 #include <vector>
 
 #include "dq/spline/basis.h"
@@ -29,6 +30,15 @@ std::vector<typename GroupTesting<G>::Element> randomWalk(int n, double max_angl
   for (auto& p : x)
     if (u(rng) < 0.3) p = D::antipode(p);
   return x;
+}
+
+/// Calls f(std::integral_constant<int, K>{}) for K = From .. To.
+template <int From, int To, typename F>
+void forOrders(F&& f) {
+  if constexpr (From <= To) {
+    f(std::integral_constant<int, From>{});
+    forOrders<From + 1, To>(f);
+  }
 }
 
 /// Knot vectors: uniform, and non-uniform with steps alternating 1e-3 .. 2e-3 and 0.5 .. 1.

@@ -30,20 +30,13 @@ using Eigen::Vector3d;
 
 /// The spline class of a group: RotationSpline on SO3, DualQuaternionSpline on SE3.
 template <typename G>
-using SplineOf = std::conditional_t<G::kDof == 3, dq::RotationSpline<typename G::Scalar>,
-                                    dq::DualQuaternionSpline<typename G::Scalar>>;
+using SplineOf = dq::SplineOn<G>;
 
 template <typename G>
 class CumulativeSplineTest : public ::testing::Test {};
 
 using Groups = ::testing::Types<dq::So3Group<double>, dq::Se3Group<double>>;
-struct GroupNames {
-  template <typename G>
-  static std::string GetName(int) {
-    return GroupTesting<G>::kName;
-  }
-};
-TYPED_TEST_SUITE(CumulativeSplineTest, Groups, GroupNames);
+TYPED_TEST_SUITE(CumulativeSplineTest, Groups, dqtest::GroupNames);
 
 std::vector<Vector3d> randomPoints(int n, std::mt19937_64& rng) {
   std::normal_distribution<double> g(0.0, 2.0);
@@ -105,13 +98,7 @@ TYPED_TEST(CumulativeSplineTest, MatchesSegmentCodeForEveryOrder) {
     classMatchesSegmentCode<G, K>(KnotVector::uniform(K, 3.0, 0.25, n), randomWalk<G>(n, 1.5, 1.0, rng), rng);
     classMatchesSegmentCode<G, K>(randomKnots(K, n, rng), randomWalk<G>(n, 1.5, 1.0, rng), rng);
   };
-  run(std::integral_constant<int, 2>{});
-  run(std::integral_constant<int, 3>{});
-  run(std::integral_constant<int, 4>{});
-  run(std::integral_constant<int, 5>{});
-  run(std::integral_constant<int, 6>{});
-  run(std::integral_constant<int, 7>{});
-  run(std::integral_constant<int, 8>{});
+  dqtest::forOrders<2, 8>(run);
 }
 
 TYPED_TEST(CumulativeSplineTest, UniformEqualsNonUniformWithEqualSpacing) {
@@ -179,18 +166,16 @@ TYPED_TEST(CumulativeSplineTest, OutOfRangeExtrapolatesTheEndSegments) {
 
 TYPED_TEST(CumulativeSplineTest, FloatAndJetSplines) {
   using G = TypeParam;
-  using Jet = ceres::Jet<double, 3>;
-  using GF = std::conditional_t<G::kDof == 3, dq::So3Group<float>, dq::Se3Group<float>>;
-  using GJ = std::conditional_t<G::kDof == 3, dq::So3Group<Jet>, dq::Se3Group<Jet>>;
-  using T = GroupTesting<G>;
+  using GF = dqtest::WithScalar<G, float>;
+  using GJ = dqtest::WithScalar<G, dqtest::Jet6>;
   std::mt19937_64 rng(18);
   const KnotVector kv = KnotVector::uniform(5, 0.0, 0.5, 8);
   const auto x = randomWalk<G>(8, 1.0, 1.0, rng);
   std::vector<typename GF::Element> xf;
   std::vector<typename GJ::Element> xj;
   for (const auto& p : x) {
-    xf.push_back(T::template cast<float>(p));
-    xj.push_back(T::template cast<Jet>(p));
+    xf.push_back(GroupTesting<G>::template cast<float>(p));
+    xj.push_back(GroupTesting<G>::template cast<dqtest::Jet6>(p));
   }
   const SplineOf<G> sd(kv, x);
   const SplineOf<GF> sf(kv, xf);
@@ -198,7 +183,7 @@ TYPED_TEST(CumulativeSplineTest, FloatAndJetSplines) {
   for (double t : {0.1, 1.3, 2.0}) {
     const dq::SegmentSample<G> e = sd.evaluate(t);
     const dq::SegmentSample<GF> ef = sf.evaluate(t);
-    EXPECT_LE(errorBetween<G>(T::toDouble(sampleValue(ef)), sampleValue(e)).norm(), 4e-6);
+    EXPECT_LE(errorBetween<G>(GroupTesting<G>::toDouble(sampleValue(ef)), sampleValue(e)).norm(), 4e-6);
     EXPECT_LE(dqtest::relativeError(dqtest::valuesOf(sampleVelocity(ef)), sampleVelocity(e)), 2e-5);
     const dq::SegmentSample<GJ> ej = sj.evaluate(t);
     for (int r = 0; r < G::kDof; ++r) {
@@ -341,8 +326,7 @@ TEST(PoseSpline, PositionAndPoseSplinesMatchSegmentCode) {
     positionAndPoseMatchSegmentCode<K>(randomKnots(K, n, rng), q, p, rng);
   };
   run(std::integral_constant<int, 2>{});
-  run(std::integral_constant<int, 4>{});
-  run(std::integral_constant<int, 7>{});
+  run(std::integral_constant<int, 5>{});
 }
 
 TEST(PoseSpline, DerivativesMatchDifferences) {

@@ -28,15 +28,7 @@ class LieGroupTest : public ::testing::Test {};
 using Groups = ::testing::Types<dq::So3Group<float>, dq::So3Group<double>, dq::So3Group<Jet6>, dq::Se3Group<float>,
                                 dq::Se3Group<double>, dq::Se3Group<Jet6>>;
 
-struct GroupNames {
-  template <typename G>
-  static std::string GetName(int) {
-    using S = typename G::Scalar;
-    const std::string scalar = dqtest::kIsJet<S> ? "Jet" : std::is_same_v<S, float> ? "float" : "double";
-    return std::string(GroupTesting<G>::kName) + "_" + scalar;
-  }
-};
-TYPED_TEST_SUITE(LieGroupTest, Groups, GroupNames);
+TYPED_TEST_SUITE(LieGroupTest, Groups, dqtest::GroupNames);
 
 /// The sample tangents as G's Tangent, without those whose rotation part reaches pi once cast
 /// to G's Scalar (float rounds pi - 1e-12 up to beyond pi, where the log folds).
@@ -209,7 +201,7 @@ TYPED_TEST(LieGroupTest, JacobianIdentities) {
 /// Jl(v) = sum_n ad(v)^n / (n+1)!, summed in long double (|v| <= 4).
 TYPED_TEST(LieGroupTest, LeftJacobianIsTheAdjointSeries) {
   using G = TypeParam;
-  using L = std::conditional_t<G::kDof == 3, dq::So3Group<long double>, dq::Se3Group<long double>>;
+  using L = dqtest::WithScalar<G, long double>;
   for (const typename G::Tangent& v : tangents<G>()) {
     const Eigen::VectorXd vd = valuesOf(v);
     if (vd.norm() > 4.0) continue;

@@ -353,8 +353,8 @@ TEST(ScalarSeries, JacobianCoefficientDerivatives) {
     const double na = (dq::oneMinusCosOverX2(yp) - dq::oneMinusCosOverX2(ym)) / (yp - ym);
     const double nb = (dq::xMinusSinOverX3(yp) - dq::xMinusSinOverX3(ym)) / (yp - ym);
     const double tol = y == 0.0 ? 1e-6 : 1e-9;
-    EXPECT_NEAR(dq::oneMinusCosOverX2Derivative(y), na, tol) << y;
-    EXPECT_NEAR(dq::xMinusSinOverX3Derivative(y), nb, tol) << y;
+    EXPECT_NEAR(dq::jacobianCoefficientDerivatives(y).one_minus_cos, na, tol) << y;
+    EXPECT_NEAR(dq::jacobianCoefficientDerivatives(y).x_minus_sin, nb, tol) << y;
   }
 }
 
@@ -362,10 +362,10 @@ TYPED_TEST(ScalarThreshold, JacobianCoefficientDerivatives) {
   using T = TypeParam;
   const T ta = dq::kOneMinusCosDerivativeSeriesMaxX2<T>, tb = dq::kXMinusSinDerivativeSeriesMaxX2<T>;
   for (const T y : {std::nextafter(ta, T(0)), ta, std::nextafter(ta, T(100))}) {
-    EXPECT_LE(ulpError<T>(dq::oneMinusCosOverX2Derivative(y), aPrimeRef(y)), 5.0) << y;
+    EXPECT_LE(ulpError<T>(dq::jacobianCoefficientDerivatives(y).one_minus_cos, aPrimeRef(y)), 5.0) << y;
   }
   for (const T y : {std::nextafter(tb, T(0)), tb, std::nextafter(tb, T(100))}) {
-    EXPECT_LE(ulpError<T>(dq::xMinusSinOverX3Derivative(y), bPrimeRef(y)), 5.0) << y;
+    EXPECT_LE(ulpError<T>(dq::jacobianCoefficientDerivatives(y).x_minus_sin, bPrimeRef(y)), 5.0) << y;
   }
   // Over the range the SE3 Jacobians and SQUAD use (|x| <= pi), both branches.
   std::mt19937_64 rng(2);
@@ -373,8 +373,8 @@ TYPED_TEST(ScalarThreshold, JacobianCoefficientDerivatives) {
   double wa = 0, wb = 0;
   for (int i = 0; i < 20000; ++i) {
     const T y = static_cast<T>(u(rng));
-    wa = std::max(wa, ulpError<T>(dq::oneMinusCosOverX2Derivative(y), aPrimeRef(y)));
-    wb = std::max(wb, ulpError<T>(dq::xMinusSinOverX3Derivative(y), bPrimeRef(y)));
+    wa = std::max(wa, ulpError<T>(dq::jacobianCoefficientDerivatives(y).one_minus_cos, aPrimeRef(y)));
+    wb = std::max(wb, ulpError<T>(dq::jacobianCoefficientDerivatives(y).x_minus_sin, bPrimeRef(y)));
   }
   EXPECT_LE(wa, 5.0);
   EXPECT_LE(wb, 5.0);

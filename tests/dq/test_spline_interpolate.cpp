@@ -38,29 +38,17 @@ template <typename G>
 class SplineInterpolateTest : public ::testing::Test {};
 
 using Groups = ::testing::Types<So3, Se3>;
-struct GroupNames {
-  template <typename G>
-  static std::string GetName(int) {
-    return GroupTesting<G>::kName;
-  }
-};
-TYPED_TEST_SUITE(SplineInterpolateTest, Groups, GroupNames);
+TYPED_TEST_SUITE(SplineInterpolateTest, Groups, dqtest::GroupNames);
 
 template <typename G>
 using Elements = std::vector<typename G::Element>;
 template <typename G>
-using SplineOf = std::conditional_t<G::kDof == 3, dq::RotationSpline<typename G::Scalar>,
-                                    dq::DualQuaternionSpline<typename G::Scalar>>;
+using SplineOf = dq::SplineOn<G>;
 
-/// The interpolating spline of the group: interpolateRotations / interpolateDualQuaternions.
 template <typename G>
 SplineOf<G> interpolate(int k, const std::vector<double>& t, const Elements<G>& x,
                         const dq::InterpolationOptions& options = {}, dq::InterpolationReport* report = nullptr) {
-  if constexpr (G::kDof == 3) {
-    return dq::interpolateRotations<typename G::Scalar>(k, t, x, options, report);
-  } else {
-    return dq::interpolateDualQuaternions<typename G::Scalar>(k, t, x, options, report);
-  }
+  return dq::interpolateSpline<G>(k, t, x, options, report);
 }
 
 /// Smooth body velocity (twist [v; omega] on SE3, omega on SO3), the angular part scaled by `speed`.
@@ -201,7 +189,7 @@ TYPED_TEST(SplineInterpolateTest, ConstantVelocityWithStepsNearPiIsReproducedEve
     const typename G::Element xi_i = G::compose(x0, G::exp(typename G::Tangent(i * xi)));
     x.push_back(i % 2 ? G::antipode(xi_i) : xi_i);
   }
-  using L = std::conditional_t<G::kDof == 3, dq::So3Group<long double>, dq::Se3Group<long double>>;
+  using L = dqtest::WithScalar<G, long double>;
   for (int k = 2; k <= 8; ++k) {
     dq::InterpolationReport report;
     const SplineOf<G> s = interpolate<G>(k, t, x, {}, &report);
@@ -321,7 +309,7 @@ TYPED_TEST(SplineInterpolateTest, TenThousandKeyframes) {
 
 TYPED_TEST(SplineInterpolateTest, FloatSolve) {
   using G = TypeParam;
-  using GF = std::conditional_t<G::kDof == 3, dq::So3Group<float>, dq::Se3Group<float>>;
+  using GF = dqtest::WithScalar<G, float>;
   std::mt19937_64 rng(12);
   const std::vector<double> t = keyframeTimes(40, Spacing::kJitter, rng);
   const Elements<G> x = withSignFlips<G>(integrate<G>(t, 3.0));
@@ -361,11 +349,7 @@ TYPED_TEST(SplineInterpolateTest, OptionsReportAndBadInput) {
   EXPECT_FALSE(capped.converged) << capped.max_rotation_error;
   // The knot vector must fit the keyframes; times must match and increase.
   const KnotVector wrong = KnotVector::uniform(4, 0.0, 0.1, 5);
-  if constexpr (G::kDof == 3) {
-    EXPECT_THROW(dq::solveInterpolatingRotations<double>(wrong, t, x), std::invalid_argument);
-  } else {
-    EXPECT_THROW(dq::solveInterpolatingDualQuaternions<double>(wrong, t, x), std::invalid_argument);
-  }
+  EXPECT_THROW(dq::solveInterpolatingSpline<G>(wrong, t, x), std::invalid_argument);
   EXPECT_THROW(interpolate<G>(4, std::vector<double>{2.0, 1.0}, Elements<G>(2, G::identity())), std::invalid_argument);
   EXPECT_THROW(interpolate<G>(4, t, Elements<G>(3, G::identity())), std::invalid_argument);
   EXPECT_THROW(interpolate<G>(9, t, x), std::invalid_argument);
@@ -528,7 +512,7 @@ TEST(InterpolateDualQuaternions, PureTranslationsEqualTheR3Interpolant) {
     x = withSignFlips<Se3>(x);
     for (int k = 2; k <= 8; ++k) {
       dq::InterpolationReport report;
-      const dq::DualQuaternionSpline<double> s = dq::interpolateDualQuaternions<double>(k, t, x, {}, &report);
+      const dq::DualQuaternionSpline<double> s = dq::interpolateSpline<Se3>(k, t, x, {}, &report);
       const dq::PositionSpline<double> ref = dq::interpolatePositions<double>(k, t, p);
       SCOPED_TRACE(testing::Message() << "k=" << k << " spacing " << static_cast<int>(sp));
       EXPECT_TRUE(report.converged);
@@ -557,8 +541,8 @@ TEST(InterpolateDualQuaternions, PureRotationsEqualTheSo3Interpolant) {
     x.push_back(DualQuaterniond::fromRotation(p.real()));
   }
   for (int k = 2; k <= 8; ++k) {
-    const dq::DualQuaternionSpline<double> s = dq::interpolateDualQuaternions<double>(k, t, withSignFlips<Se3>(x));
-    const dq::RotationSpline<double> ref = dq::interpolateRotations<double>(k, t, q);
+    const dq::DualQuaternionSpline<double> s = dq::interpolateSpline<Se3>(k, t, withSignFlips<Se3>(x));
+    const dq::RotationSpline<double> ref = dq::interpolateSpline<So3>(k, t, q);
     for (int r = 0; r <= 100; ++r) {
       const double tr = t.front() + (t.back() - t.front()) * r / 100.0;
       const dq::Se3Sample<double> e = s.evaluate(tr);
@@ -588,7 +572,7 @@ TEST(InterpolateDualQuaternions, ZeroPitchScrewKeyframesStayOnTheCircle) {
   }
   for (int k = 2; k <= 6; ++k) {
     dq::InterpolationReport report;
-    const dq::DualQuaternionSpline<double> s = dq::interpolateDualQuaternions<double>(k, t, x, {}, &report);
+    const dq::DualQuaternionSpline<double> s = dq::interpolateSpline<Se3>(k, t, x, {}, &report);
     EXPECT_TRUE(report.converged) << k;
     const KeyframeErrors e = keyframeErrors<Se3>(s, t, x);
     EXPECT_LE(e.rotation, 1e-12) << k;
@@ -613,7 +597,7 @@ TEST(InterpolateDualQuaternions, LargeTranslations) {
   for (auto& p : x) p = far * p;
   for (int k : {3, 4, 5}) {
     dq::InterpolationReport report;
-    const dq::DualQuaternionSpline<double> s = dq::interpolateDualQuaternions<double>(k, t, x, {}, &report);
+    const dq::DualQuaternionSpline<double> s = dq::interpolateSpline<Se3>(k, t, x, {}, &report);
     EXPECT_TRUE(report.converged) << k;
     const KeyframeErrors e = keyframeErrors<Se3>(s, t, x);
     EXPECT_LE(e.rotation, 1e-12) << k;
@@ -636,7 +620,7 @@ TEST(InterpolateDualQuaternions, SlightlyNonUnitKeyframesAreNormalized) {
     scaled.emplace_back(r, d);
   }
   dq::InterpolationReport report;
-  const dq::DualQuaternionSpline<double> s = dq::interpolateDualQuaternions<double>(4, t, scaled, {}, &report);
+  const dq::DualQuaternionSpline<double> s = dq::interpolateSpline<Se3>(4, t, scaled, {}, &report);
   EXPECT_TRUE(report.converged);
   const KeyframeErrors e = keyframeErrors<Se3>(s, t, x);
   EXPECT_LE(e.rotation, 1e-12);

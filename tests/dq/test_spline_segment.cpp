@@ -41,13 +41,7 @@ template <typename G>
 class SplineSegmentTest : public ::testing::Test {};
 
 using Groups = ::testing::Types<dq::So3Group<double>, dq::Se3Group<double>>;
-struct GroupNames {
-  template <typename G>
-  static std::string GetName(int) {
-    return GroupTesting<G>::kName;
-  }
-};
-TYPED_TEST_SUITE(SplineSegmentTest, Groups, GroupNames);
+TYPED_TEST_SUITE(SplineSegmentTest, Groups, dqtest::GroupNames);
 
 template <typename G>
 using Ctrl = std::vector<typename GroupTesting<G>::Element>;
@@ -55,11 +49,20 @@ using Ctrl = std::vector<typename GroupTesting<G>::Element>;
 /// Calls f(std::integral_constant<int, K>{}) for K = 2 .. 6.
 template <typename F>
 void forOrders2To6(F&& f) {
-  f(std::integral_constant<int, 2>{});
-  f(std::integral_constant<int, 3>{});
-  f(std::integral_constant<int, 4>{});
-  f(std::integral_constant<int, 5>{});
-  f(std::integral_constant<int, 6>{});
+  dqtest::forOrders<2, 6>(f);
+}
+
+/// check(K, knots, control points) for K = 2 .. 6 on uniform and on non-uniform knots, with 2K + 2
+/// control points of a random walk with rotation steps up to max_angle.
+template <typename G, typename Check>
+void forOrdersAndKnots(unsigned seed, double max_angle, Check&& check) {
+  forOrders2To6([&](auto kc) {
+    constexpr int K = decltype(kc)::value;
+    std::mt19937_64 rng(seed + K);
+    const int n = 2 * K + 2;
+    check(kc, uniformKnots(K, n), randomWalk<G>(n, max_angle, 1.0, rng));
+    check(kc, wildKnots(K, n, rng), randomWalk<G>(n, max_angle, 1.0, rng));
+  });
 }
 
 Eigen::Matrix<double, Eigen::Dynamic, 1> coefficientsOf(const Eigen::Quaterniond& q) { return q.coeffs(); }
@@ -96,12 +99,8 @@ void derivativesAgainstDifferences(const KnotVector& kv, const Ctrl<G>& x, doubl
 
 TYPED_TEST(SplineSegmentTest, VelocityAndAccelerationMatchDifferences) {
   using G = TypeParam;
-  forOrders2To6([](auto kc) {
-    constexpr int K = decltype(kc)::value;
-    std::mt19937_64 rng(20 + K);
-    const int n = 2 * K + 2;
-    derivativesAgainstDifferences<G, K>(uniformKnots(K, n), randomWalk<G>(n, 1.2, 1.0, rng));
-    derivativesAgainstDifferences<G, K>(wildKnots(K, n, rng), randomWalk<G>(n, 1.2, 1.0, rng));
+  forOrdersAndKnots<G>(20, 1.2, [](auto kc, const KnotVector& kv, const Ctrl<G>& x) {
+    derivativesAgainstDifferences<G, decltype(kc)::value>(kv, x);
   });
 }
 
@@ -161,7 +160,7 @@ TYPED_TEST(SplineSegmentTest, JacobiansMatchCentralDifferences) {
 template <typename G, int K>
 void jacobiansAgainstJets() {
   using Jet = dqtest::Jet6;
-  using GJ = std::conditional_t<G::kDof == 3, dq::So3Group<Jet>, dq::Se3Group<Jet>>;
+  using GJ = dqtest::WithScalar<G, Jet>;
   using T = GroupTesting<G>;
   constexpr int n = G::kDof;
   std::mt19937_64 rng(60 + K);
@@ -281,12 +280,8 @@ void continuityForOrder(const KnotVector& kv, const Ctrl<G>& x) {
 
 TYPED_TEST(SplineSegmentTest, ContinuityAcrossKnotsIsCkMinus2) {
   using G = TypeParam;
-  forOrders2To6([](auto kc) {
-    constexpr int K = decltype(kc)::value;
-    std::mt19937_64 rng(100 + K);
-    const int n = 2 * K + 2;
-    continuityForOrder<G, K>(uniformKnots(K, n), randomWalk<G>(n, 1.0, 1.0, rng));
-    continuityForOrder<G, K>(wildKnots(K, n, rng), randomWalk<G>(n, 1.0, 1.0, rng));
+  forOrdersAndKnots<G>(100, 1.0, [](auto kc, const KnotVector& kv, const Ctrl<G>& x) {
+    continuityForOrder<G, decltype(kc)::value>(kv, x);
   });
 }
 
@@ -353,7 +348,7 @@ TYPED_TEST(SplineSegmentTest, ControlPointSignsDoNotMatter) {
 TYPED_TEST(SplineSegmentTest, TinyAndNearPiIncrements) {
   using G = TypeParam;
   using Jet = dqtest::Jet6;
-  using GJ = std::conditional_t<G::kDof == 3, dq::So3Group<Jet>, dq::Se3Group<Jet>>;
+  using GJ = dqtest::WithScalar<G, Jet>;
   std::mt19937_64 rng(8);
   for (double angle : {0.0, 1e-12, 1e-8, std::sqrt(dqtest::kEps), 1e-4, 0.5, M_PI - 1e-3}) {
     for (double trans : {0.0, 1.0}) {
@@ -462,8 +457,8 @@ TYPED_TEST(SplineSegmentTest, RequestedOutputsOnlyAndOverloadsAgree) {
 TYPED_TEST(SplineSegmentTest, FloatAndJetInstantiationsAgreeWithDouble) {
   using G = TypeParam;
   using Jet = ceres::Jet<double, 2>;
-  using GF = std::conditional_t<G::kDof == 3, dq::So3Group<float>, dq::Se3Group<float>>;
-  using GJ = std::conditional_t<G::kDof == 3, dq::So3Group<Jet>, dq::Se3Group<Jet>>;
+  using GF = dqtest::WithScalar<G, float>;
+  using GJ = dqtest::WithScalar<G, Jet>;
   using T = GroupTesting<G>;
   std::mt19937_64 rng(13);
   const auto c = segmentCtrl<4>(randomWalk<G>(4, 1.0, 1.0, rng), 0);
