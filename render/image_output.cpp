@@ -12,11 +12,14 @@
 #include <cstdlib>
 #include <filesystem>
 #include <cstdint>
+#include <exception>
 #include <mutex>
 #include <new>
+#include <string_view>
 #include <system_error>
 #include <utility>
 
+#include "fusion/io/output_file.h"
 #include "render/color.h"
 #include "render/errors.h"
 #include "render/image_writer_plugin.h"
@@ -32,19 +35,6 @@ const SrgbQuantizer& quantizer() {
   return q;
 }
 
-std::string temporaryPath(const std::string& path) {
-  static std::atomic<unsigned> counter{0};
-  const std::filesystem::path p(path);
-  std::string name(1, '.');
-  name += p.filename().string();
-  name += '.';
-  name += std::to_string(::getpid());
-  name += '.';
-  name += std::to_string(counter.fetch_add(1));
-  name += ".tmp";
-  return (p.parent_path() / name).string();
-}
-
 Eigen::Vector3f linearBackground(const OutputOptions& options) {
   if (!options.background_srgb) return Eigen::Vector3f::Zero();
   Eigen::Vector3f out;
@@ -57,26 +47,60 @@ Eigen::Vector3f linearBackground(const OutputOptions& options) {
 /// The loaded writer plugin, or why it could not be loaded.
 struct WriterPlugin {
   DqposeWriteImageFn write = nullptr;
+  DqposeImageLibraryVersionFn library_version = nullptr;  ///< null for an older plugin
+  std::string path;
   std::string error;
 };
 
-std::string executableFolder() {
+// Where the plugin is, relative to a folder that holds dqpose code (CMake passes the install
+// layout's relative paths; the defaults are those of the default layout).
+#ifndef DQPOSE_PLUGIN_FROM_LIBDIR
+#define DQPOSE_PLUGIN_FROM_LIBDIR "dqpose"
+#endif
+#ifndef DQPOSE_PLUGIN_FROM_BINDIR
+#define DQPOSE_PLUGIN_FROM_BINDIR "../lib/dqpose"
+#endif
+constexpr const char* kPluginName = "libdqpose_oiio.so";
+
+/// The folders that hold this code: the object it is in (libdqpose_render.so, or the program it
+/// is linked into; dladdr) and the running executable (/proc/self/exe); no duplicates.
+std::vector<std::filesystem::path> codeFolders() {
+  std::vector<std::filesystem::path> folders;
+  auto add = [&](const std::filesystem::path& file) {
+    std::error_code ec;
+    const std::filesystem::path folder = std::filesystem::weakly_canonical(file, ec).parent_path();
+    if (ec || folder.empty()) return;
+    if (std::find(folders.begin(), folders.end(), folder) == folders.end()) folders.push_back(folder);
+  };
+  Dl_info info{};
+  if (::dladdr(reinterpret_cast<const void*>(&codeFolders), &info) != 0 && info.dli_fname && *info.dli_fname) {
+    add(info.dli_fname);
+  }
   std::error_code ec;
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string() : exe.parent_path().string();
+  if (!ec) add(exe);
+  return folders;
+}
+
+/// Candidate plugin files in search order: $DQPOSE_OIIO_PLUGIN, then in each code folder F:
+/// F/libdqpose_oiio.so (the build tree: next to the executables), F/<libdir-relative>/ (an
+/// installed libdqpose_render.so in <prefix>/lib), F/<bindir-relative>/ (an installed program
+/// in <prefix>/bin). Never a path of the build tree compiled in: an installed copy must not
+/// depend on the build folder still being there.
+std::vector<std::string> pluginCandidates() {
+  std::vector<std::string> candidates;
+  if (const char* env = std::getenv("DQPOSE_OIIO_PLUGIN"); env && *env) candidates.emplace_back(env);
+  for (const std::filesystem::path& folder : codeFolders()) {
+    for (const char* relative : {".", DQPOSE_PLUGIN_FROM_LIBDIR, DQPOSE_PLUGIN_FROM_BINDIR}) {
+      const std::string path = (folder / relative / kPluginName).lexically_normal().string();
+      if (std::find(candidates.begin(), candidates.end(), path) == candidates.end()) candidates.push_back(path);
+    }
+  }
+  return candidates;
 }
 
 WriterPlugin loadPlugin() {
-  std::vector<std::string> candidates;
-  if (const char* env = std::getenv("DQPOSE_OIIO_PLUGIN")) candidates.emplace_back(env);
-  const std::string folder = executableFolder();
-  if (!folder.empty()) {
-    candidates.push_back(folder + "/libdqpose_oiio.so");
-    candidates.push_back(folder + "/../lib/dqpose/libdqpose_oiio.so");
-  }
-#ifdef DQPOSE_OIIO_PLUGIN_PATH
-  candidates.emplace_back(DQPOSE_OIIO_PLUGIN_PATH);  // the build tree
-#endif
+  const std::vector<std::string> candidates = pluginCandidates();
   WriterPlugin plugin;
   for (const std::string& path : candidates) {
     std::error_code ec;
@@ -89,10 +113,20 @@ WriterPlugin loadPlugin() {
       continue;
     }
     plugin.write = reinterpret_cast<DqposeWriteImageFn>(::dlsym(handle, DQPOSE_WRITE_IMAGE_SYMBOL));
-    if (plugin.write) return plugin;
+    if (plugin.write) {
+      plugin.library_version =
+          reinterpret_cast<DqposeImageLibraryVersionFn>(::dlsym(handle, DQPOSE_IMAGE_LIBRARY_VERSION_SYMBOL));
+      plugin.path = path;
+      plugin.error.clear();
+      return plugin;
+    }
     plugin.error = path + ": no " DQPOSE_WRITE_IMAGE_SYMBOL;
   }
-  if (plugin.error.empty()) plugin.error = "libdqpose_oiio.so not found next to the executable (set DQPOSE_OIIO_PLUGIN)";
+  if (plugin.error.empty()) {
+    std::string looked;
+    for (const std::string& path : candidates) looked += (looked.empty() ? "" : ", ") + path;
+    plugin.error = std::string(kPluginName) + " not found (looked for " + looked + "; set DQPOSE_OIIO_PLUGIN to its path)";
+  }
   return plugin;
 }
 
@@ -174,6 +208,15 @@ void PixelBuffer::resize(std::size_t bytes) {
 void preloadImageWriter() { writerPlugin(); }
 
 bool imageWriterReady() { return g_writer_ready.load(std::memory_order_acquire); }
+
+ImageWriterInfo imageWriterInfo() {
+  const WriterPlugin& plugin = writerPlugin();
+  ImageWriterInfo info;
+  info.path = plugin.path;
+  info.error = plugin.error;
+  if (plugin.library_version) info.library_version = plugin.library_version();
+  return info;
+}
 
 ImageFileFormat imageFormatFromPath(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
@@ -270,38 +313,54 @@ void writeEncoded(const std::string& path, const EncodedImage& image, const Outp
   }
   const WriterPlugin& plugin = writerPlugin();
   if (!plugin.write) throw RenderError(path + ": cannot write: no image writer: " + plugin.error);
-  const std::string tmp = temporaryPath(path);
-  auto fail = [&](const std::string& why) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    throw RenderError(path + ": cannot write: " + why);
-  };
-  DqposeWriteJob job{};
-  job.abi = DQPOSE_WRITER_ABI;
-  job.path = tmp.c_str();
-  job.width = image.width;
-  job.height = image.height;
-  job.channels = 4;
-  if (png) {
-    job.format = "png";
-    job.pixels = image.rgba8.data();
-    job.unassociated_alpha = 1;  // we hand over unassociated values: OIIO must not divide
-    job.color_space = "sRGB";
-    job.png_compression = std::clamp(options.png_compression, 0, 9);
-    job.png_filter = 0x08;  // PNG_FILTER_NONE: libpng's adaptive filtering doubles the time
-  } else {
-    job.format = "openexr";
-    job.is_float = 1;
-    job.pixels = image.rgba_float.data();
-    job.color_space = "Linear";
-    job.compression = "zip";
-    job.date_time = kReproducibleDateTime;  // else OpenEXR files differ run to run
+  try {
+    fusion::OutputFile file(path);  // every write, the close and the rename checked
+    struct Sink {
+      fusion::OutputFile* file;
+      std::exception_ptr error;
+      static int write(void* context, const void* bytes, std::size_t size) {
+        auto* sink = static_cast<Sink*>(context);
+        try {
+          sink->file->write(std::string_view(static_cast<const char*>(bytes), size));
+          return 0;
+        } catch (...) {
+          sink->error = std::current_exception();
+          return 1;
+        }
+      }
+    } sink{&file, nullptr};
+    DqposeWriteJob job{};
+    job.abi = DQPOSE_WRITER_ABI;
+    job.path = path.c_str();
+    job.sink = &Sink::write;
+    job.sink_context = &sink;
+    job.width = image.width;
+    job.height = image.height;
+    job.channels = 4;
+    if (png) {
+      job.format = "png";
+      job.pixels = image.rgba8.data();
+      job.unassociated_alpha = 1;  // we hand over unassociated values: OIIO must not divide
+      job.color_space = "sRGB";
+      job.png_compression = std::clamp(options.png_compression, 0, 9);
+      job.png_filter = 0x08;  // PNG_FILTER_NONE: libpng's adaptive filtering doubles the time
+    } else {
+      job.format = "openexr";
+      job.is_float = 1;
+      job.pixels = image.rgba_float.data();
+      job.color_space = "Linear";
+      job.compression = "zip";
+      job.date_time = kReproducibleDateTime;  // else OpenEXR files differ run to run
+    }
+    char error[1024] = {0};
+    if (plugin.write(&job, error, sizeof(error)) != 0) {
+      if (sink.error) std::rethrow_exception(sink.error);
+      throw RenderError(path + ": cannot write: " + error);
+    }
+    file.commit();
+  } catch (const fusion::OutputError& e) {
+    throw RenderError(e.what());
   }
-  char error[1024] = {0};
-  if (plugin.write(&job, error, sizeof(error)) != 0) fail(error);
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) fail(ec.message());
 }
 
 void writeImage(const std::string& path, const Image& image, const OutputOptions& options) {

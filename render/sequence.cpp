@@ -8,6 +8,7 @@
 #include <string>
 #include <system_error>
 
+#include "fusion/io/output_file.h"
 #include "render/errors.h"
 
 namespace render {
@@ -32,6 +33,20 @@ BodyModel loadBody(const BodySource& source) {
   }
   body.radius = source.point_radius > 0 ? source.point_radius : defaultPointRadius(body.cloud);
   return body;
+}
+
+void createOutputFolder(const std::string& path) {
+  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+  if (folder.empty()) return;
+  std::error_code ec;
+  std::filesystem::create_directories(folder, ec);
+  if (ec) throw RenderError(folder.string() + ": cannot create the output folder: " + ec.message());
+}
+
+void writeStill(const std::string& path, const Image& image, const OutputOptions& output) {
+  imageFormatFromPath(path);
+  createOutputFolder(path);
+  writeImage(path, image, output);
 }
 
 SequenceReport renderSequence(const SequenceOptions& options, const PoseSampler& sampler) {
@@ -64,15 +79,18 @@ SequenceReport renderSequence(const SequenceOptions& options, const PoseSampler&
   }
   imageFormatFromPath(pattern.path(report.first_frame));
 
+  // An unwritable -o fails now, before any work (loading the body, rendering); the folder is
+  // made only once the inputs are known to be good.
+  try {
+    fusion::probeOutputMakingFolders(pattern.path(report.first_frame));
+  } catch (const fusion::OutputError& e) {
+    throw RenderError(e.what());
+  }
+
   Renderer renderer(loadBody(options.body), sampler, timeline, options.settings);
 
   // Everything is checked: make the folder, then write.
-  const std::filesystem::path folder = std::filesystem::path(pattern.path(report.first_frame)).parent_path();
-  if (!folder.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(folder, ec);
-    if (ec) throw RenderError(folder.string() + ": cannot create the output folder: " + ec.message());
-  }
+  createOutputFolder(pattern.path(report.first_frame));
 
   // Encoded frames wait for the writer in memory (up to 256 MiB, 2..64 frames): at the start
   // the writer may still be loading OpenImageIO, and rendering should go on meanwhile.
