@@ -5,23 +5,10 @@
 // Quaternion(w, x, y, z) constructor takes w first but stores [x y z w]; call it only here.
 #pragma once
 
-#include <Eigen/Core>
-#include <Eigen/Geometry>
-
+#include "dq/matrix_types.h"
 #include "dq/scalar.h"
 
 namespace dq {
-
-template <typename Scalar>
-using Quaternion = Eigen::Quaternion<Scalar>;
-template <typename Scalar>
-using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
-template <typename Scalar>
-using Vector4 = Eigen::Matrix<Scalar, 4, 1>;
-template <typename Scalar>
-using Vector6 = Eigen::Matrix<Scalar, 6, 1>;
-template <typename Scalar>
-using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
 
 /// Quaternion from x, y, z, w (the file order).
 template <typename Scalar>
@@ -83,6 +70,20 @@ Quaternion<Scalar> positiveW(const Quaternion<Scalar>& q) {
 template <typename Scalar>
 Quaternion<Scalar> negated(const Quaternion<Scalar>& q) {
   return quatFromXyzw(Scalar(-q.x()), Scalar(-q.y()), Scalar(-q.z()), Scalar(-q.w()));
+}
+
+/// 2 vec(a^* b) for quaternions given as 4-vectors [x y z w] (any norm).
+template <typename Scalar>
+Vector3<Scalar> twiceVecConjProduct(const Vector4<Scalar>& a, const Vector4<Scalar>& b) {
+  const Vector3<Scalar> av = a.template head<3>(), bv = b.template head<3>();
+  return Scalar(2) * (a[3] * bv - b[3] * av - av.cross(bv));
+}
+
+/// 2 vec(a b^*) for 4-vectors [x y z w].
+template <typename Scalar>
+Vector3<Scalar> twiceVecProductConj(const Vector4<Scalar>& a, const Vector4<Scalar>& b) {
+  const Vector3<Scalar> av = a.template head<3>(), bv = b.template head<3>();
+  return Scalar(2) * (b[3] * av - a[3] * bv - av.cross(bv));
 }
 
 }  // namespace dq

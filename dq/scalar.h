@@ -1,4 +1,5 @@
-// Scalar traits and numerically safe elementary functions for every dq template.
+// Numerically safe elementary functions for every dq template (the scalar type traits are in
+// dq/scalar_type.h, the polynomial kernels in dq/detail/polynomial.h).
 //
 // All functions here are templated on Scalar (float, double, long double, ceres::Jet<T, N>).
 // Functions with a removable singularity take the SQUARED argument where that lets them
@@ -10,98 +11,31 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
-#include <limits>
-#include <type_traits>
 
-namespace ceres {
-template <typename T, int N>
-struct Jet;
-}  // namespace ceres
+#include "dq/detail/polynomial.h"
+#include "dq/scalar_type.h"
 
 namespace dq {
-
-/// The floating-point type under a Scalar: T for ceres::Jet<T, N>, else Scalar itself.
-template <typename Scalar>
-struct ScalarTraits {
-  using Real = Scalar;
-};
-template <typename T, int N>
-struct ScalarTraits<ceres::Jet<T, N>> {
-  using Real = T;
-};
-template <typename Scalar>
-using RealOf = typename ScalarTraits<Scalar>::Real;
-
-/// The value part of a scalar (x for floating point, x.a for a Jet).
-template <typename Scalar>
-RealOf<Scalar> realValue(const Scalar& x) {
-  if constexpr (std::is_floating_point_v<Scalar>) {
-    return x;
-  } else {
-    return x.a;
-  }
-}
-
-/// Machine epsilon of the real type under Scalar.
-template <typename Scalar>
-constexpr RealOf<Scalar> epsilon() {
-  return std::numeric_limits<RealOf<Scalar>>::epsilon();
-}
-
-/// pi in the real type under Scalar.
-template <typename Scalar>
-constexpr RealOf<Scalar> kPi = RealOf<Scalar>(3.141592653589793238462643383279502884L);
-
-namespace detail {
-
-constexpr long double factorial(int n) {
-  long double f = 1.0L;
-  for (int i = 2; i <= n; ++i) f *= static_cast<long double>(i);
-  return f;
-}
-
-/// Horner evaluation of sum_k c[k] y^k with coefficients stored in long double.
-template <typename Scalar, std::size_t N>
-Scalar horner(const Scalar& y, const std::array<long double, N>& c) {
-  using Real = RealOf<Scalar>;
-  Scalar acc = Scalar(static_cast<Real>(c[N - 1]));
-  for (std::size_t k = N - 1; k-- > 0;) acc = acc * y + Scalar(static_cast<Real>(c[k]));
-  return acc;
-}
-
-}  // namespace detail
 
 // ---------------------------------------------------------------------------------------
 // Series coefficients (in powers of y = x^2), exposed so tests can check each one against
 // a long double evaluation of the closed form.
 
 /// sin(x)/x = sum_k (-1)^k y^k / (2k+1)!
-inline constexpr std::array<long double, 9> kSincSeries = [] {
-  std::array<long double, 9> c{};
-  for (int k = 0; k < 9; ++k) c[k] = (k % 2 ? -1.0L : 1.0L) / detail::factorial(2 * k + 1);
-  return c;
-}();
+inline constexpr std::array<long double, 9> kSincSeries =
+    detail::seriesTable<9>([](int k) { return detail::alternatingSign(k) / detail::factorial(2 * k + 1); });
 
 /// cos(x) = sum_k (-1)^k y^k / (2k)!
-inline constexpr std::array<long double, 9> kCosSeries = [] {
-  std::array<long double, 9> c{};
-  for (int k = 0; k < 9; ++k) c[k] = (k % 2 ? -1.0L : 1.0L) / detail::factorial(2 * k);
-  return c;
-}();
+inline constexpr std::array<long double, 9> kCosSeries =
+    detail::seriesTable<9>([](int k) { return detail::alternatingSign(k) / detail::factorial(2 * k); });
 
 /// (x - sin x)/x^3 = sum_k (-1)^k y^k / (2k+3)!
-inline constexpr std::array<long double, 12> kXMinusSinOverX3Series = [] {
-  std::array<long double, 12> c{};
-  for (int k = 0; k < 12; ++k) c[k] = (k % 2 ? -1.0L : 1.0L) / detail::factorial(2 * k + 3);
-  return c;
-}();
+inline constexpr std::array<long double, 12> kXMinusSinOverX3Series =
+    detail::seriesTable<12>([](int k) { return detail::alternatingSign(k) / detail::factorial(2 * k + 3); });
 
 /// atan(s)/s = sum_k (-1)^k y^k / (2k+1),  y = s^2
-inline constexpr std::array<long double, 12> kAtanOverXSeries = [] {
-  std::array<long double, 12> c{};
-  for (int k = 0; k < 12; ++k) c[k] = (k % 2 ? -1.0L : 1.0L) / static_cast<long double>(2 * k + 1);
-  return c;
-}();
+inline constexpr std::array<long double, 12> kAtanOverXSeries =
+    detail::seriesTable<12>([](int k) { return detail::alternatingSign(k) / static_cast<long double>(2 * k + 1); });
 
 /// 1/x^2 - cot(x/2)/(2x) = 1/12 + x^2/720 + x^4/30240 + x^6/1209600 + ...
 /// The coefficient of x^(2n-2) is -(-1)^n B_2n/(2n)! = 2 zeta(2n)/(2 pi)^(2n) (radius of
@@ -130,33 +64,42 @@ inline constexpr std::array<long double, 22> kJrInvSeries = [] {
   return c;
 }();
 
+/// d/dy (1 - cos x)/x^2 = sum_k (-1)^(k+1) (k+1) y^k / (2k+4)!,  y = x^2   (-1/24 at 0).
+inline constexpr std::array<long double, 14> kOneMinusCosOverX2DerivativeSeries = detail::seriesTable<14>(
+    [](int k) { return -detail::alternatingSign(k) * static_cast<long double>(k + 1) / detail::factorial(2 * k + 4); });
+
+/// d/dy (x - sin x)/x^3 = sum_k (-1)^(k+1) (k+1) y^k / (2k+5)!,  y = x^2   (-1/120 at 0).
+inline constexpr std::array<long double, 14> kXMinusSinOverX3DerivativeSeries = detail::seriesTable<14>(
+    [](int k) { return -detail::alternatingSign(k) * static_cast<long double>(k + 1) / detail::factorial(2 * k + 5); });
+
 // ---------------------------------------------------------------------------------------
-// Branch thresholds, in terms of y = x^2 (see the function that uses each).
+
+namespace detail {
+
+/// f(x) from x2 = x^2 for a function with a removable singularity at 0: its series in x^2 below
+/// max_x2 (no sqrt of 0, so Jets get the right derivative at 0 and near it), closed(x) with
+/// x = sqrt(x2) at and above it.
+template <typename Scalar, std::size_t N, typename Closed>
+Scalar seriesOrClosedForm(const Scalar& x2, const RealOf<Scalar>& max_x2, const std::array<long double, N>& series,
+                          Closed&& closed) {
+  using std::sqrt;
+  if (x2 < Scalar(max_x2)) return horner(x2, series);
+  return closed(Scalar(sqrt(x2)));
+}
+
+}  // namespace detail
 
 /// Below this x^2, sinc/cos use their series (8-9 terms: < 1 ulp at the threshold).
 template <typename Scalar>
 constexpr RealOf<Scalar> kSincSeriesMaxX2 = RealOf<Scalar>(0.1);
-/// Below this x^2, (x - sin x)/x^3 uses its series; above, cancellation costs < 3 ulp.
-template <typename Scalar>
-constexpr RealOf<Scalar> kXMinusSinSeriesMaxX2 = RealOf<Scalar>(2.0);
-/// Below this (s/w)^2, atan2(s, w)/s uses the atan series (< 1 ulp at the threshold).
-template <typename Scalar>
-constexpr RealOf<Scalar> kAtanSeriesMaxRatio2 = RealOf<Scalar>(0.01);
-/// Below this x^2, the Jr^-1 coefficient uses its series; above, the closed form's
-/// cancellation costs < 3 ulp (measured in tests/dq/test_scalar.cpp).
-template <typename Scalar>
-constexpr RealOf<Scalar> kJrInvSeriesMaxX2 = RealOf<Scalar>(6.0);
-
-// ---------------------------------------------------------------------------------------
 
 /// sin(x)/x as a function of x^2 (x = sqrt(x2) >= 0); smooth for Jets at x2 = 0.
 template <typename Scalar>
 Scalar sincFromSquared(const Scalar& x2) {
-  using std::sin;
-  using std::sqrt;
-  if (x2 < Scalar(kSincSeriesMaxX2<Scalar>)) return detail::horner(x2, kSincSeries);
-  const Scalar x = sqrt(x2);
-  return sin(x) / x;
+  return detail::seriesOrClosedForm(x2, kSincSeriesMaxX2<Scalar>, kSincSeries, [](const Scalar& x) {
+    using std::sin;
+    return Scalar(sin(x) / x);
+  });
 }
 
 /// sin(x)/x for any x.
@@ -173,10 +116,10 @@ Scalar sinc(const Scalar& x) {
 /// cos(sqrt(x2)); smooth for Jets at x2 = 0.
 template <typename Scalar>
 Scalar cosFromSquared(const Scalar& x2) {
-  using std::cos;
-  using std::sqrt;
-  if (x2 < Scalar(kSincSeriesMaxX2<Scalar>)) return detail::horner(x2, kCosSeries);
-  return cos(sqrt(x2));
+  return detail::seriesOrClosedForm(x2, kSincSeriesMaxX2<Scalar>, kCosSeries, [](const Scalar& x) {
+    using std::cos;
+    return Scalar(cos(x));
+  });
 }
 
 /// (1 - cos x)/x^2 = sinc(x/2)^2 / 2, from x^2; no cancellation anywhere.
@@ -186,15 +129,22 @@ Scalar oneMinusCosOverX2(const Scalar& x2) {
   return Scalar(0.5) * s * s;
 }
 
+/// Below this x^2, (x - sin x)/x^3 uses its series; above, cancellation costs < 3 ulp.
+template <typename Scalar>
+constexpr RealOf<Scalar> kXMinusSinSeriesMaxX2 = RealOf<Scalar>(2.0);
+
 /// (x - sin x)/x^3 from x^2; series below kXMinusSinSeriesMaxX2 where the closed form cancels.
 template <typename Scalar>
 Scalar xMinusSinOverX3(const Scalar& x2) {
-  using std::sin;
-  using std::sqrt;
-  if (x2 < Scalar(kXMinusSinSeriesMaxX2<Scalar>)) return detail::horner(x2, kXMinusSinOverX3Series);
-  const Scalar x = sqrt(x2);
-  return (x - sin(x)) / (x2 * x);
+  return detail::seriesOrClosedForm(x2, kXMinusSinSeriesMaxX2<Scalar>, kXMinusSinOverX3Series, [&](const Scalar& x) {
+    using std::sin;
+    return Scalar((x - sin(x)) / (x2 * x));
+  });
 }
+
+/// Below this (s/w)^2, atan2(s, w)/s uses the atan series (< 1 ulp at the threshold).
+template <typename Scalar>
+constexpr RealOf<Scalar> kAtanSeriesMaxRatio2 = RealOf<Scalar>(0.01);
 
 /// atan2(s, w) / s for s >= 0, any w (w < 0 gives angles in (pi/2, pi]).
 /// Takes s^2 so Jets are smooth at s = 0: for s^2 < kAtanSeriesMaxRatio2 * w^2 and w > 0 it
@@ -209,6 +159,46 @@ Scalar atan2OverX(const Scalar& s2, const Scalar& w) {
   const Scalar s = sqrt(s2);
   return atan2(s, w) / s;
 }
+
+/// Below this x^2 the derivative of (1 - cos x)/x^2 uses its series (truncation 2e-22 at the
+/// threshold); the closed form (x sin x + 2 cos x - 2)/(2 x^4) at and above it is within ~4 ulp.
+template <typename Scalar>
+constexpr RealOf<Scalar> kOneMinusCosDerivativeSeriesMaxX2 = RealOf<Scalar>(6.0);
+/// Below this x^2 the derivative of (x - sin x)/x^3 uses its series (truncation 7e-21 at the
+/// threshold); the closed form (3 sin x - x (2 + cos x))/(2 x^5) at and above it is within ~4 ulp.
+template <typename Scalar>
+constexpr RealOf<Scalar> kXMinusSinDerivativeSeriesMaxX2 = RealOf<Scalar>(9.0);
+static_assert(kOneMinusCosDerivativeSeriesMaxX2<double> <= kXMinusSinDerivativeSeriesMaxX2<double>);
+
+/// d/dy of the two coefficients of the SO3 Jacobian, A(y) = (1 - cos x)/x^2 and
+/// B(y) = (x - sin x)/x^3, y = x^2 (used by the SE3 Jacobians and SQUAD's angular acceleration).
+template <typename Scalar>
+struct JacobianCoefficientDerivatives {
+  Scalar one_minus_cos;  ///< dA/dy (-1/24 at 0)
+  Scalar x_minus_sin;    ///< dB/dy (-1/120 at 0)
+};
+
+/// dA/dy and dB/dy at y = x^2 (JacobianCoefficientDerivatives): series below their thresholds,
+/// closed forms sharing one sqrt, sin and cos above; smooth for Jets at 0.
+template <typename Scalar>
+JacobianCoefficientDerivatives<Scalar> jacobianCoefficientDerivatives(const Scalar& x2) {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  if (x2 < Scalar(kOneMinusCosDerivativeSeriesMaxX2<Scalar>)) {
+    return {detail::horner(x2, kOneMinusCosOverX2DerivativeSeries), detail::horner(x2, kXMinusSinOverX3DerivativeSeries)};
+  }
+  const Scalar x = sqrt(x2);
+  const Scalar sx = sin(x), cx = cos(x);
+  const Scalar da = (x * sx + Scalar(2) * cx - Scalar(2)) / (Scalar(2) * x2 * x2);
+  if (x2 < Scalar(kXMinusSinDerivativeSeriesMaxX2<Scalar>)) return {da, detail::horner(x2, kXMinusSinOverX3DerivativeSeries)};
+  return {da, (Scalar(3) * sx - x * (Scalar(2) + cx)) / (Scalar(2) * x2 * x2 * x)};
+}
+
+/// Below this x^2, the Jr^-1 coefficient uses its series; above, the closed form's
+/// cancellation costs < 3 ulp (measured in tests/dq/test_scalar.cpp).
+template <typename Scalar>
+constexpr RealOf<Scalar> kJrInvSeriesMaxX2 = RealOf<Scalar>(6.0);
 
 /// 1/x^2 - (1 + cos x)/(2 x sin x) = 1/x^2 - cot(x/2)/(2x), the [phi]x^2 coefficient of the
 /// inverse right Jacobian of SO3; from x^2, finite for |x| < 2 pi (0 at... never; 1/pi^2 at pi).

@@ -231,7 +231,7 @@ std::vector<dq::PoseInterpolatorOptions> methodCurves(const CLI::App& cmd, const
       curves.push_back(curveOptions(cmd, m, args.order, args.coupling));
     } else {
       dq::PoseInterpolatorOptions o;
-      o.method = dq::parseInterpolationMethod(m).value();  // checked by IsMember
+      o.method = interpolationMethodNamed(m);  // checked by IsMember
       curves.push_back(o);
     }
   }
@@ -240,9 +240,9 @@ std::vector<dq::PoseInterpolatorOptions> methodCurves(const CLI::App& cmd, const
 
 /// "slerp", or "bspline k=4 split" (order and coupling).
 std::string methodLabel(const dq::PoseInterpolatorOptions& curve) {
-  std::string label = dq::interpolationMethodName(curve.method);
+  std::string label = interpolationMethodName(curve.method);
   if (curve.method == dq::InterpolationMethod::kBSpline) {
-    label += " k=" + std::to_string(curve.order) + " " + dq::poseCouplingName(curve.coupling);
+    label += " k=" + std::to_string(curve.order) + " " + poseCouplingName(curve.coupling);
   }
   return label;
 }

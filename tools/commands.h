@@ -21,9 +21,14 @@ void addPlotCommand(CLI::App& app);
 /// The text of `dqpose --version` (tools/version.cpp): several lines, ends with '\n'.
 std::string versionText();
 
-// Options shared by subcommands (tools/cli_options.cpp).
-/// The --method names, dq::kInterpolationMethods in order.
+// Options shared by subcommands, and the names of the curve options (tools/cli_options.cpp).
+/// The --method names ("nlerp", "slerp", "sclerp", "dlb", "squad", "bezier", "bspline"),
+/// dq::kInterpolationMethods in order.
 std::vector<std::string> interpolationMethodNames();
+/// The method of a --method name the validators checked, and the --method / --coupling names.
+dq::InterpolationMethod interpolationMethodNamed(const std::string& name);
+const char* interpolationMethodName(dq::InterpolationMethod method);
+const char* poseCouplingName(dq::PoseCoupling coupling);
 /// --order K (2..8) and --coupling split|dq of the bspline method (interp, render).
 void addBsplineOptions(CLI::App& cmd, int* order, std::string* coupling);
 /// The curve of --method / --order / --coupling (values checked by the options' validators);

@@ -6,6 +6,7 @@
 #include "dq/quaternion.h"
 #include "render/sequence.h"
 #include "render_testing.h"
+#include "support/interpolation_names.h"
 
 namespace rtest {
 
@@ -40,15 +41,15 @@ std::vector<GoldenMethod> goldenMethods() {
   std::vector<GoldenMethod> out;
   for (M m : {M::kNlerp, M::kSlerp, M::kSclerp, M::kDlb, M::kSquad, M::kBezier}) {
     GoldenMethod g;
-    g.name = dq::interpolationMethodName(m);
+    g.name = dqtest::methodName(m);
     g.label = g.name;
     g.options.method = m;
     out.push_back(g);
   }
   for (dq::PoseCoupling c : {dq::PoseCoupling::kSplit, dq::PoseCoupling::kDualQuaternion}) {
     GoldenMethod g;
-    g.name = std::string("bspline_") + dq::poseCouplingName(c);
-    g.label = std::string("bspline k=4 ") + dq::poseCouplingName(c);
+    g.name = std::string("bspline_") + dqtest::couplingName(c);
+    g.label = std::string("bspline k=4 ") + dqtest::couplingName(c);
     g.options.method = M::kBSpline;
     g.options.coupling = c;
     out.push_back(g);
