@@ -14,6 +14,9 @@
 //   m_i = (h_i d_{i-1} + h_{i-1} d_i) / (h_{i-1} + h_i),   d_i = (p_{i+1} - p_i) / h_i,
 // exact for quadratic motion, (p_{i+1} - p_{i-1}) / (2h) for uniform spacing; chord slopes at
 // the two ends (m_0 = d_0, m_{n-1} = d_{n-2}), so constant-velocity motion is reproduced exactly.
+// Next to an interval more than 3x shorter a tangent is scaled down until its handles stay
+// within the adjacent chords' length of the key (the reach limit of detail/keyframe_tangents.h:
+// a key 1 ns after another cannot throw the curve hundreds of metres out).
 #pragma once
 
 #include <array>

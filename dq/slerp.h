@@ -409,7 +409,9 @@ RotationState<Scalar> slerpState(const Quaternion<Scalar>& q0, const Quaternion<
 ///   v_- = log(q_{i-1}^-1 q_i) / h_{i-1},  v_+ = log(q_i^-1 q_{i+1}) / h_i,  h_i = t_{i+1} - t_i
 ///   w_i = (h_i v_- + h_{i-1} v_+) / (h_{i-1} + h_i)           (interior keys)
 ///   w_0 = v_+ of the first segment, w_{n-1} = v_- of the last (chord ends).
-/// Exact for constant-rate rotations; reduces to (v_- + v_+)/2 for uniform spacing. Logs are
+/// Exact for constant-rate rotations; reduces to (v_- + v_+)/2 for uniform spacing; reach-limited
+/// next to intervals more than 3x shorter (detail/keyframe_tangents.h: a key 1 ns after another
+/// cannot spin its neighbouring segments round). Logs are
 /// the shortest rotation between neighbours (so the sign of each key does not matter).
 /// Preconditions: keys.size() == times.size() >= 2, times strictly increasing.
 template <typename Scalar>

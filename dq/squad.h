@@ -33,6 +33,8 @@
 #include <cassert>
 #include <cstddef>
 #include <span>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "dq/exp_log.h"
@@ -136,6 +138,11 @@ RotationState<Scalar> squadState(const Quaternion<Scalar>& q0, const Quaternion<
                                     dt);
 }
 
+/// Below this |a_i + b_{i+1}|^2 SquadCurve refuses a segment: its inner points are within
+/// 1e-6 rad of opposite, where slerp's plane is undefined and 1 / sin(angle) amplifies rounding.
+template <typename Scalar>
+constexpr RealOf<Scalar> kSquadMinInnerSum2 = RealOf<Scalar>(1e-12);
+
 /// A C1 SQUAD curve through keyframes at given times (non-uniform generalization of Shoemake's
 /// inner points, file comment). Segment i spans [times[i], times[i+1]] with u in [0, 1].
 /// The keys are sign-aligned on construction (key(i) may be -keys[i]).
@@ -143,6 +150,10 @@ template <typename Scalar>
 class SquadCurve {
  public:
   /// Preconditions: keys.size() == times.size() >= 2, times strictly increasing, unit keys.
+  /// Throws std::invalid_argument where a segment's inner points a_i, b_{i+1} are opposite
+  /// quaternions (|a_i + b_{i+1}|^2 < kSquadMinInnerSum2): keys 180 degrees apart between
+  /// tangents that turn back, e.g. q alternating between identity and a half turn. Their
+  /// slerp has no plane, and near it the closed form returns non-unit quaternions.
   SquadCurve(std::span<const Quaternion<Scalar>> keys, std::span<const double> times)
       : keys_(alignedSequence(keys)), times_(times.begin(), times.end()) {
     assert(keys.size() == times.size() && keys.size() >= 2);
@@ -155,6 +166,14 @@ class SquadCurve {
       const Vector3<Scalar> phi = detail::arcLog(keys_[i], keys_[i + 1]);
       outgoing_[i] = keys_[i] * quatExp(Vector3<Scalar>(Scalar(0.5) * (h * w[i] - phi)));
       incoming_[i] = keys_[i + 1] * quatExp(Vector3<Scalar>(Scalar(0.5) * (phi - h * w[i + 1])));
+      if ((outgoing_[i].coeffs() + incoming_[i].coeffs()).squaredNorm() < Scalar(kSquadMinInnerSum2<Scalar>)) {
+        throw std::invalid_argument("SQUAD is undefined between keyframes " + std::to_string(i) + " and " +
+                                    std::to_string(i + 1) + " (0-based; t = " + std::to_string(times_[i]) + " and " +
+                                    std::to_string(times_[i + 1]) +
+                                    " s): the segment's inner control points are opposite quaternions, so the arc "
+                                    "between them has no direction (keyframes 180 degrees apart, turning back and "
+                                    "forth); slerp and bezier interpolate such keys");
+      }
     }
   }
 
