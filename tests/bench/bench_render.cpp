@@ -13,8 +13,8 @@
 //
 // After the runs a summary table prints the times and the ratios the issue asks for:
 //   render / bare                 (target <= 1.5 at spp 1 without shadows, encoding excluded)
-//   end-to-end fps                (target >= 30 for 60 frames, PNG written)
-//   end-to-end / bare 60 frames   (target <= 3)
+//   end-to-end fps                (issue 11 item 6: >= 150 for 60 frames, PNG written)
+//   end-to-end / bare 60 frames   (issue 11 item 6: <= 1.6)
 #include <benchmark/benchmark.h>
 #include <fcntl.h>
 #include <spawn.h>
@@ -427,16 +427,20 @@ void BM_Sequence60(benchmark::State& state) {
   keepMin(key + "/seq/inproc_cpu", cpu_inproc);
 }
 
-/// Encoding alone: one rendered 640x480 frame to PNG / EXR.
+/// Encoding alone: one rendered 640x480 frame to PNG at a zlib level (-1: EXR), CPU time and
+/// bytes, to choose the level the sequences use (OutputOptions::png_compression).
 void BM_Write(benchmark::State& state) {
-  const bool exr = state.range(0) != 0;
+  const int level = static_cast<int>(state.range(0));
+  const bool exr = level < 0;
   render::RenderSettings s;
   s.camera = benchCamera();
   render::Timeline tl;
   render::Renderer r(mesh(0), poseAt, tl, s);
   const render::Image img = r.renderFrame(0);
   const std::string path = (scratch() / (exr ? "w.exr" : "w.png")).string();
-  for (auto _ : state) render::writeImage(path, img, {});
+  render::OutputOptions options;
+  if (!exr) options.png_compression = level;
+  for (auto _ : state) render::writeImage(path, img, options);
   state.counters["bytes"] = static_cast<double>(std::filesystem::file_size(path));
 }
 
@@ -444,7 +448,7 @@ BENCHMARK(BM_Frame)->ArgNames({"mesh", "shadows"})->Args({0, 0})->Args({0, 1})->
     ->MinTime(1.0)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BareEmbreeInstance)->ArgName("mesh")->Arg(0)->Arg(1)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Sequence60)->ArgName("mesh")->Arg(0)->Arg(1)->Iterations(5)->UseManualTime()->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Write)->ArgName("exr")->Arg(0)->Arg(1)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Write)->ArgName("png_level")->Arg(0)->Arg(1)->Arg(6)->Arg(9)->Arg(-1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
@@ -485,11 +489,11 @@ int main(int argc, char** argv) {
     const double fps = 60e3 / get(m + "/seq/process");
     const double seq_ratio = get(m + "/seq/process") / get(m + "/seq/bare");
     const double seq_ratio_cpu = get(m + "/seq/process_cpu") / get(m + "/seq/bare_cpu");
-    std::printf("  %-5s render/bare <= 1.5: wall %.2f (%s), cpu %.2f (%s) | end to end >= 30 fps: %.1f (%s) | "
-                "process/bare <= 3: wall %.2f (%s), cpu %.2f (%s)\n",
+    std::printf("  %-5s render/bare <= 1.5: wall %.2f (%s), cpu %.2f (%s) | end to end >= 150 fps: %.1f (%s) | "
+                "process/bare <= 1.6: wall %.2f (%s), cpu %.2f (%s)\n",
                 m.c_str(), frame_ratio, verdict(frame_ratio, 1.5, true), frame_ratio_cpu,
-                verdict(frame_ratio_cpu, 1.5, true), fps, verdict(fps, 30, false), seq_ratio,
-                verdict(seq_ratio, 3, true), seq_ratio_cpu, verdict(seq_ratio_cpu, 3, true));
+                verdict(frame_ratio_cpu, 1.5, true), fps, verdict(fps, 150, false), seq_ratio,
+                verdict(seq_ratio, 1.6, true), seq_ratio_cpu, verdict(seq_ratio_cpu, 1.6, true));
   }
   std::error_code ec;
   std::filesystem::remove_all(scratch(), ec);
