@@ -207,13 +207,14 @@ SequenceReport renderSequence(const SequenceOptions& options, const PoseSampler&
   createOutputFolder(pattern.path(report.first_frame));
   if (video) return renderVideo(options, renderer, report, started);
 
-  // Encoded frames wait for the writer in memory (up to 256 MiB, 2..64 frames): at the start
-  // the writer may still be loading OpenImageIO, and rendering should go on meanwhile.
+  // Encoded frames wait for the writer in memory (up to 256 MiB, 2..64 frames): rendering goes
+  // on while an EXR writer is still loading OpenImageIO, or while zlib falls behind (PNG).
   const bool exr = imageFormatFromPath(pattern.path(report.first_frame)) == ImageFileFormat::kExr;
   const double frame_bytes = (exr ? 16.0 : 4.0) * options.settings.camera.width * options.settings.camera.height;
   const int queue_depth = static_cast<int>(std::clamp(256.0 * 1024 * 1024 / frame_bytes, 2.0, 64.0));
-  // One encoding thread while frames render (more would only fight the render threads for the
-  // cores: measured slower on 2 cores); finish() lends this thread to the backlog afterwards.
+  // One encoding thread while frames render (more only fight the render threads for the cores:
+  // measured no faster on 2 cores, docs/benchmarks.md); finish() lends this thread to the
+  // backlog afterwards.
   FrameWriter writer(options.output, std::max(options.writer_threads, 1), queue_depth);
   // EXR: the writer thread loads the image writer (OpenImageIO and its ~260 libraries, ~0.3 s of
   // one core) when the first frame reaches it, while the next frames render: all threads exist
