@@ -15,16 +15,27 @@ struct PngContext {
   std::string error;
 };
 
+// No exception may leave a callback (libpng is C): a failure becomes png_error, i.e. onError.
 void appendBytes(png_structp png, png_bytep data, png_size_t size) {
   auto* context = static_cast<PngContext*>(png_get_io_ptr(png));
-  context->out->insert(context->out->end(), data, data + size);
+  bool grown = true;
+  try {
+    context->out->insert(context->out->end(), data, data + size);
+  } catch (...) {
+    grown = false;
+  }
+  if (!grown) png_error(png, "out of memory");
 }
 
 void flushNothing(png_structp) {}
 
 [[noreturn]] void onError(png_structp png, png_const_charp message) {
   auto* context = static_cast<PngContext*>(png_get_error_ptr(png));
-  context->error = message ? message : "libpng error";
+  try {
+    context->error = message ? message : "libpng error";
+  } catch (...) {
+    context->error.clear();  // out of memory for the message itself
+  }
   png_longjmp(png, 1);
 }
 
