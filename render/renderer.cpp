@@ -138,6 +138,14 @@ struct TileScratch {
   std::vector<Eigen::Vector4f> accum;
 };
 
+/// This thread's scratch. Not inlined on purpose: in a shared library every use of a
+/// thread_local is a __tls_get_addr call, and inlined GCC repeated it per pixel in renderTile
+/// (callgrind: 313k calls a 640x480 frame); through a call the address is taken once a tile.
+[[gnu::noinline]] TileScratch& tileScratch() {
+  thread_local TileScratch scratch;
+  return scratch;
+}
+
 }  // namespace
 
 struct Renderer::Impl {
@@ -549,7 +557,7 @@ int Renderer::Impl::resolveHit(const RTCRayHit& first, SampleHit& h, RTCIntersec
 void Renderer::Impl::renderTile(int tile, int tiles_x, Image& out, std::atomic<std::size_t>& covered,
                                 std::atomic<std::size_t>& secondary) const {
   ScopedFlushDenormals flush_denormals;
-  thread_local TileScratch scratch;
+  TileScratch& scratch = tileScratch();
   const PinholeCamera& cam = settings.camera;
   const int x0 = (tile % tiles_x) * kTileSize;
   const int y0 = (tile / tiles_x) * kTileSize;
