@@ -15,27 +15,16 @@ struct PngContext {
   std::string error;
 };
 
-// No exception may leave a callback (libpng is C): a failure becomes png_error, i.e. onError.
 void appendBytes(png_structp png, png_bytep data, png_size_t size) {
   auto* context = static_cast<PngContext*>(png_get_io_ptr(png));
-  bool grown = true;
-  try {
-    context->out->insert(context->out->end(), data, data + size);
-  } catch (...) {
-    grown = false;
-  }
-  if (!grown) png_error(png, "out of memory");
+  context->out->insert(context->out->end(), data, data + size);
 }
 
 void flushNothing(png_structp) {}
 
 [[noreturn]] void onError(png_structp png, png_const_charp message) {
   auto* context = static_cast<PngContext*>(png_get_error_ptr(png));
-  try {
-    context->error = message ? message : "libpng error";
-  } catch (...) {
-    context->error.clear();  // out of memory for the message itself
-  }
+  context->error = message ? message : "libpng error";
   png_longjmp(png, 1);
 }
 
