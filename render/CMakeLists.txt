@@ -1,5 +1,5 @@
-# render: CPU offline renderer on Embree 3, meshes via assimp, PNG frames via libpng, EXR via
-# OpenImageIO, legend text via FreeType.
+# render: CPU offline renderer on Embree 3, meshes via assimp, images via OpenImageIO, legend
+# text via FreeType.
 #
 # OpenImageIO is reached only through the module libdqpose_oiio.so (render/oiio_plugin),
 # loaded with dlopen on first use: Debian's OpenImageIO drags in ~260 shared libraries that
@@ -10,7 +10,7 @@ file(GLOB DQPOSE_RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.
 add_library(dqpose_render SHARED ${DQPOSE_RENDER_SOURCES})
 add_library(dqpose::render ALIAS dqpose_render)
 target_link_libraries(dqpose_render PUBLIC dqpose::dq dqpose::io embree
-                      PRIVATE assimp::assimp Freetype::Freetype PNG::PNG TBB::tbb ${CMAKE_DL_LIBS} dqpose::warnings dqpose::options)
+                      PRIVATE assimp::assimp Freetype::Freetype TBB::tbb ${CMAKE_DL_LIBS} dqpose::warnings dqpose::options)
 
 add_library(dqpose_render_oiio MODULE ${CMAKE_CURRENT_SOURCE_DIR}/oiio_plugin/oiio_writer.cpp)
 target_include_directories(dqpose_render_oiio PRIVATE ${PROJECT_SOURCE_DIR})

@@ -23,7 +23,6 @@
 #include "render/color.h"
 #include "render/errors.h"
 #include "render/image_writer_plugin.h"
-#include "render/png_encoder.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -141,17 +140,6 @@ const WriterPlugin& writerPlugin() {
     g_writer_ready.store(true, std::memory_order_release);
   });
   return plugin;
-}
-
-/// The whole file through fusion::OutputFile (RenderError "PATH: cannot write: REASON").
-void writeBytes(const std::string& path, const unsigned char* bytes, std::size_t size) {
-  try {
-    fusion::OutputFile file(path);  // every write, the close and the rename checked
-    file.write(std::string_view(reinterpret_cast<const char*>(bytes), size));
-    file.commit();
-  } catch (const fusion::OutputError& e) {
-    throw RenderError(e.what());
-  }
 }
 
 }  // namespace
@@ -327,12 +315,6 @@ void writeEncoded(const std::string& path, const EncodedImage& image, const Outp
   if (image.width < 1 || image.height < 1 || (png ? image.rgba8.size() : image.rgba_float.size()) != values) {
     throw RenderError(path + ": image has no pixels");
   }
-  if (png) {
-    thread_local std::vector<unsigned char> bytes;  // storage reused by this thread's next frame
-    encodePng(path, image.rgba8.data(), image.width, image.height, options.png_compression, bytes);
-    writeBytes(path, bytes.data(), bytes.size());
-    return;
-  }
   const WriterPlugin& plugin = writerPlugin();
   if (!plugin.write) throw RenderError(path + ": cannot write: no image writer: " + plugin.error);
   try {
@@ -359,12 +341,21 @@ void writeEncoded(const std::string& path, const EncodedImage& image, const Outp
     job.width = image.width;
     job.height = image.height;
     job.channels = 4;
-    job.format = "openexr";
-    job.is_float = 1;
-    job.pixels = image.rgba_float.data();
-    job.color_space = "Linear";
-    job.compression = "zip";
-    job.date_time = kReproducibleDateTime;  // else OpenEXR files differ run to run
+    if (png) {
+      job.format = "png";
+      job.pixels = image.rgba8.data();
+      job.unassociated_alpha = 1;  // we hand over unassociated values: OIIO must not divide
+      job.color_space = "sRGB";
+      job.png_compression = std::clamp(options.png_compression, 0, 9);
+      job.png_filter = 0x08;  // PNG_FILTER_NONE: libpng's adaptive filtering doubles the time
+    } else {
+      job.format = "openexr";
+      job.is_float = 1;
+      job.pixels = image.rgba_float.data();
+      job.color_space = "Linear";
+      job.compression = "zip";
+      job.date_time = kReproducibleDateTime;  // else OpenEXR files differ run to run
+    }
     char error[1024] = {0};
     if (plugin.write(&job, error, sizeof(error)) != 0) {
       if (sink.error) std::rethrow_exception(sink.error);

@@ -1,8 +1,8 @@
-// Writing frames: PNG 8-bit RGBA (sRGB, unassociated alpha; libpng, render/png_encoder.h) or
-// OpenEXR float RGBA (linear, premultiplied; OpenImageIO through its plugin), encoded in memory
-// and written through fusion::OutputFile (fusion/io/output_file.h): temp + rename, every write,
-// close and rename checked, so no partial file is ever visible; a FIFO or a symlink's target is
-// written as that file describes. Files are byte-reproducible (the EXR DateTime attribute is fixed).
+// Writing frames through OpenImageIO: PNG 8-bit RGBA (sRGB, unassociated alpha) or OpenEXR
+// float RGBA (linear, premultiplied), encoded in memory by the plugin and written through
+// fusion::OutputFile (fusion/io/output_file.h): temp + rename, every write, close and rename
+// checked, so no partial file is ever visible; a FIFO or a symlink's target is written as that
+// file describes. Files are byte-reproducible (the EXR DateTime attribute is fixed).
 #pragma once
 
 #include <Eigen/Core>

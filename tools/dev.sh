@@ -12,7 +12,7 @@ PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config python3
   libeigen3-dev libceres-dev libembree-dev libopenimageio-dev openimageio-tools libassimp-dev libtbb-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
-  libfreetype-dev libpng-dev fonts-dejavu-core
+  libfreetype-dev fonts-dejavu-core
   assimp-testmodels glmark2-data
   gnuplot-nox ffmpeg
   parallel munge slurmctld slurmd slurm-client

@@ -12,7 +12,6 @@
 #include <unistd.h>
 
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <string>
@@ -21,7 +20,6 @@
 #include "render/color.h"
 #include "render/errors.h"
 #include "render/image_output.h"
-#include "render/png_encoder.h"
 #include "render_testing.h"
 #include "support/fifo_reader.h"
 
@@ -151,57 +149,6 @@ TEST(WriteImage, PngIsEightBitRgbaColourType6AndRoundTrips) {
   EXPECT_EQ(dir.list(), std::vector<std::string>{"a.png"});
 }
 
-/// The 8-bit RGBA pixels of a PNG file as stored (unassociated), through OpenImageIO.
-std::vector<std::uint8_t> storedPixels(const std::string& path, int& width, int& height) {
-  OIIO::ImageSpec raw;
-  raw.attribute("oiio:UnassociatedAlpha", 1);
-  auto in = OIIO::ImageInput::open(path, &raw);
-  if (!in) return {};
-  width = in->spec().width;
-  height = in->spec().height;
-  EXPECT_EQ(in->spec().get_string_attribute("oiio:ColorSpace"), "sRGB");  // the sRGB chunk
-  std::vector<std::uint8_t> pixels(4 * static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
-  if (!in->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, pixels.data())) return {};
-  return pixels;
-}
-
-TEST(EncodePng, EveryLevelDecodesToTheSamePixelsAndIsReproducible) {
-  dqtest::ScratchDir dir;
-  // 37x5 (odd width): two rows of noisy RGBA (alpha 0 included), then transparent black.
-  constexpr int kW = 37, kH = 5;
-  std::vector<std::uint8_t> rgba(4 * kW * kH, 0);
-  std::uint32_t state = 7;
-  for (std::size_t i = 0; i < 4 * 2 * kW; ++i) {
-    state = state * 1664525u + 1013904223u;
-    rgba[i] = static_cast<std::uint8_t>(state >> 24);
-  }
-  std::vector<unsigned char> first, again;
-  std::size_t stored_size = 0, best_size = 0;
-  for (int level : {0, 1, 9}) {
-    SCOPED_TRACE(level);
-    render::encodePng("x.png", rgba.data(), kW, kH, level, first);
-    render::encodePng("x.png", rgba.data(), kW, kH, level, again);  // storage reused
-    EXPECT_EQ(first, again);
-    if (level == 0) stored_size = first.size();
-    if (level == 9) best_size = first.size();
-    const std::string path = dir.file("l" + std::to_string(level) + ".png");
-    std::FILE* f = std::fopen(path.c_str(), "wb");
-    ASSERT_TRUE(f);
-    ASSERT_EQ(std::fwrite(first.data(), 1, first.size(), f), first.size());
-    ASSERT_EQ(std::fclose(f), 0);
-    int w = 0, h = 0;
-    EXPECT_EQ(storedPixels(path, w, h), rgba);
-    EXPECT_EQ(w, kW);
-    EXPECT_EQ(h, kH);
-  }
-  EXPECT_GT(stored_size, rgba.size());  // level 0 stores the rows
-  EXPECT_LT(best_size, stored_size);
-  // An all-transparent frame (most of a render) compresses at level 1 to a small fraction.
-  std::vector<std::uint8_t> empty(4 * 640 * 48, 0);
-  render::encodePng("e.png", empty.data(), 640, 48, 1, first);
-  EXPECT_LT(first.size(), empty.size() / 100);
-}
-
 TEST(WriteImage, ExrIsFloatRgbaAndReproducible) {
   dqtest::ScratchDir dir;
   const render::Image img = fourPixels();
@@ -269,7 +216,7 @@ TEST(WriteImage, WriteErrorsAreReportedAndLeaveNoFile) {
     dqtest::ScratchDir dir;
     const render::Image img = noisyImage();
     const std::string ok = dir.file(std::string("ok") + ext);
-    render::writeImage(ok, img, {});  // any lazy set-up in this process before the fork
+    render::writeImage(ok, img, {});  // loads the plugin in this process before the fork
     const auto bytes = std::filesystem::file_size(ok);
     ASSERT_GT(bytes, 4000u);
     const std::string bad = dir.file(std::string("bad") + ext);
