@@ -208,7 +208,7 @@ SequenceReport renderSequence(const SequenceOptions& options, const PoseSampler&
   if (video) return renderVideo(options, renderer, report, started);
 
   // Encoded frames wait for the writer in memory (up to 256 MiB, 2..64 frames): rendering goes
-  // on while an EXR writer is still loading OpenImageIO, or while zlib falls behind (PNG).
+  // on while the writer is still loading OpenImageIO, or while zlib falls behind.
   const bool exr = imageFormatFromPath(pattern.path(report.first_frame)) == ImageFileFormat::kExr;
   const double frame_bytes = (exr ? 16.0 : 4.0) * options.settings.camera.width * options.settings.camera.height;
   const int queue_depth = static_cast<int>(std::clamp(256.0 * 1024 * 1024 / frame_bytes, 2.0, 64.0));
