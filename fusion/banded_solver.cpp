@@ -1,21 +1,23 @@
-// Banded Levenberg-Marquardt (see banded_solver.h).
+// Envelope Levenberg-Marquardt (see banded_solver.h).
 #include "fusion/banded_solver.h"
 
 #include <ceres/cost_function.h>
 #include <ceres/loss_function.h>
 #include <ceres/manifold.h>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <algorithm>
 #include <chrono>
-#include <functional>
 #include <cmath>
+#include <cstdint>
+#include <functional>
 #include <limits>
 #include <stdexcept>
 #include <string>
 #include <thread>
 #include <unordered_map>
+
+#include "fusion/envelope_cholesky.h"
 
 namespace fusion {
 namespace {
@@ -25,31 +27,39 @@ using Clock = std::chrono::steady_clock;
 
 double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
+enum class Role { kBand, kInterleaved, kBorder };
+
 struct Block {
   double* values = nullptr;
   int ambient = 0, tangent = 0;
   const ceres::Manifold* manifold = nullptr;
   bool constant = false;
-  int column = -1;  // first global column: band 0 .. nb-1, border nb .. nb+nd-1
+  Role role = Role::kInterleaved;
+  bool used = false;     // some residual touches it
+  int column = -1;       // first tangent column (varying blocks)
+  int first_column = 0;  // the profile of its rows: the first column any residual touching it has
+  int shared = -1;       // index into Impl::shared_blocks when accumulated per thread
+  std::uint64_t chunks = 0;  // the chunks (of the current thread plan) whose residuals touch it
 };
 
 struct Residual {
   const ceres::CostFunction* cost = nullptr;
+  const TangentJacobianCost* tangent_cost = nullptr;  // cost as TangentJacobianCost, if it is one
   const ceres::LossFunction* loss = nullptr;
-  std::vector<int> blocks;   // into Impl::blocks
-  std::vector<int> columns;  // global column of each local (tangent) column, non-constant blocks only
+  std::size_t first = 0;  // into Impl::residual_blocks
+  int num_blocks = 0;
   int num_residuals = 0;
+  int num_columns = 0;  // tangent columns of its varying blocks
 };
 
-/// One thread's share: a contiguous run of residual blocks and its own normal equations.
+/// One thread's scratch and the per-thread rows of the shared blocks.
 struct Accumulator {
-  std::size_t first = 0, last = 0;  // residual blocks [first, last)
-  int row_lo = 0, row_hi = -1;      // band rows this run touches
-  std::vector<double> band, coupling, border, gradient;
   double cost = 0.0;
   bool ok = true;
+  std::vector<double> shared_rows, shared_gradient;
   // scratch
-  std::vector<double> r, ja, j, h, g;
+  std::vector<double> r, ja, j, g;
+  Eigen::MatrixXd h;
   std::vector<const double*> params;
   std::vector<double*> jac_ptrs;
 };
@@ -59,50 +69,74 @@ struct Accumulator {
 struct BandedSolver::Impl {
   std::vector<Block> blocks;
   std::vector<Residual> residuals;
-  int nb = 0, nd = 0, w = 0;              // band columns, border columns, bandwidth
-  std::vector<int> varying;               // non-constant blocks
-  std::vector<double> plus_jacobians;     // per varying block with a manifold: ambient x tangent
-  std::vector<int> plus_offset;           // per block, -1: identity
-  std::vector<Accumulator> acc;  // one per thread, set up by the first solve
-  std::vector<int> border_first_row;  // per border column (ascending): first band row it couples to
+  std::vector<int> residual_blocks;  // block indices of every residual, flat
+  std::vector<int> varying;          // non-constant used blocks, in column order
+  int n = 0, nb = 0, ni = 0, nd = 0, w = 0;
+  std::vector<double> plus_jacobians;  // per varying block with a manifold: ambient x tangent
+  std::vector<int> plus_offset;        // per block, -1: identity
 
-  // normal equations (in acc[0] after the reduction) and the factor copies
-  std::vector<double> L, Y, delta, x_saved;
-  std::vector<int> active;
+  EnvelopeMatrix H, F;  // the normal matrix (accumulated) and its damped factor
+  std::vector<double> gradient, delta, x_saved, damping;
 
-  int stride() const { return w + 1; }
+  // Thread plan (set by the first solve with a given thread count).
+  int threads = 0;
+  std::vector<std::size_t> chunk_begin;  // 2 * threads + 1 residual indices
+  std::vector<int> shared_blocks;        // blocks accumulated per thread
+  std::vector<std::size_t> shared_row_offset, shared_gradient_offset;  // per shared block
+  std::vector<Accumulator> acc;
 
   void computePlusJacobians() {
     for (int b : varying) {
-      const Block& bl = blocks[b];
-      if (plus_offset[b] >= 0) bl.manifold->PlusJacobian(bl.values, &plus_jacobians[plus_offset[b]]);
+      const Block& bl = blocks[static_cast<std::size_t>(b)];
+      if (plus_offset[static_cast<std::size_t>(b)] >= 0)
+        bl.manifold->PlusJacobian(bl.values, &plus_jacobians[static_cast<std::size_t>(plus_offset[static_cast<std::size_t>(b)])]);
     }
   }
 
-  /// Cost (and with jacobians, J^T J and J^T r) of residual block k into a.
-  bool evaluateBlock(const Residual& res, Accumulator& a, bool jacobians) const {
+  /// Row i (0 .. tangent-1) of block b as seen by accumulator a: entry (column + i, c) is at
+  /// the returned pointer [c]. Shared blocks go to a's own copy of their rows.
+  double* rowBase(const Block& bl, int i, Accumulator& a) {
+    const int r = bl.column + i;
+    const std::size_t off = H.offset(r);
+    double* base = bl.shared < 0 ? H.data() + off
+                                 : a.shared_rows.data() + shared_row_offset[static_cast<std::size_t>(bl.shared)] +
+                                       (off - H.offset(bl.column));
+    return base - H.firstColumn(r);
+  }
+  double* gradientBase(const Block& bl, Accumulator& a) {
+    return bl.shared < 0 ? gradient.data() + bl.column
+                         : a.shared_gradient.data() + shared_gradient_offset[static_cast<std::size_t>(bl.shared)];
+  }
+
+  /// Cost (and with jacobians, J^T J and J^T r) of one residual block into a.
+  bool evaluateBlock(const Residual& res, Accumulator& a, bool jacobians) {
     const int m = res.num_residuals;
-    const std::size_t nblk = res.blocks.size();
-    a.r.resize(m);
-    a.params.resize(nblk);
-    a.jac_ptrs.assign(nblk, nullptr);
+    const int nblk = res.num_blocks;
+    const int* ids = &residual_blocks[res.first];
+    a.r.resize(static_cast<std::size_t>(m));
+    a.params.resize(static_cast<std::size_t>(nblk));
+    a.jac_ptrs.assign(static_cast<std::size_t>(nblk), nullptr);
+    const bool tangent = res.tangent_cost != nullptr;
     std::size_t ja_size = 0;
-    for (std::size_t k = 0; k < nblk; ++k) {
-      const Block& bl = blocks[res.blocks[k]];
-      a.params[k] = bl.values;
-      if (jacobians && !bl.constant) ja_size += static_cast<std::size_t>(m * bl.ambient);
+    for (int k = 0; k < nblk; ++k) {
+      const Block& bl = blocks[static_cast<std::size_t>(ids[k])];
+      a.params[static_cast<std::size_t>(k)] = bl.values;
+      if (jacobians && !bl.constant) ja_size += static_cast<std::size_t>(m * (tangent ? bl.tangent : bl.ambient));
     }
     if (jacobians) {
       a.ja.resize(ja_size);
       std::size_t off = 0;
-      for (std::size_t k = 0; k < nblk; ++k) {
-        const Block& bl = blocks[res.blocks[k]];
+      for (int k = 0; k < nblk; ++k) {
+        const Block& bl = blocks[static_cast<std::size_t>(ids[k])];
         if (bl.constant) continue;
-        a.jac_ptrs[k] = a.ja.data() + off;
-        off += static_cast<std::size_t>(m * bl.ambient);
+        a.jac_ptrs[static_cast<std::size_t>(k)] = a.ja.data() + off;
+        off += static_cast<std::size_t>(m * (tangent ? bl.tangent : bl.ambient));
       }
     }
-    if (!res.cost->Evaluate(a.params.data(), a.r.data(), jacobians ? a.jac_ptrs.data() : nullptr)) return false;
+    double** jp = jacobians ? a.jac_ptrs.data() : nullptr;
+    const bool ok = tangent ? res.tangent_cost->EvaluateTangent(a.params.data(), a.r.data(), jp)
+                            : res.cost->Evaluate(a.params.data(), a.r.data(), jp);
+    if (!ok) return false;
     Eigen::Map<Eigen::VectorXd> r(a.r.data(), m);
     const double s = r.squaredNorm();
     double rho[3] = {s, 1.0, 0.0};
@@ -111,20 +145,25 @@ struct BandedSolver::Impl {
     a.cost += 0.5 * rho[0];
     if (!jacobians) return true;
 
-    const int nc = static_cast<int>(res.columns.size());
+    const int nc = res.num_columns;
     a.j.resize(static_cast<std::size_t>(m * nc));
     Eigen::Map<RowMatrix> J(a.j.data(), m, nc);
     int col = 0;
-    for (std::size_t k = 0; k < nblk; ++k) {
-      const int b = res.blocks[k];
-      const Block& bl = blocks[b];
+    for (int k = 0; k < nblk; ++k) {
+      const int b = ids[k];
+      const Block& bl = blocks[static_cast<std::size_t>(b)];
       if (bl.constant) continue;
-      Eigen::Map<const RowMatrix> Ja(a.jac_ptrs[k], m, bl.ambient);
-      if (plus_offset[b] < 0) {
-        J.middleCols(col, bl.tangent) = Ja;
+      if (tangent) {
+        J.middleCols(col, bl.tangent) = Eigen::Map<const RowMatrix>(a.jac_ptrs[static_cast<std::size_t>(k)], m, bl.tangent);
       } else {
-        Eigen::Map<const RowMatrix> P(&plus_jacobians[plus_offset[b]], bl.ambient, bl.tangent);
-        J.middleCols(col, bl.tangent).noalias() = Ja * P;
+        Eigen::Map<const RowMatrix> Ja(a.jac_ptrs[static_cast<std::size_t>(k)], m, bl.ambient);
+        if (plus_offset[static_cast<std::size_t>(b)] < 0) {
+          J.middleCols(col, bl.tangent) = Ja;
+        } else {
+          Eigen::Map<const RowMatrix> P(&plus_jacobians[static_cast<std::size_t>(plus_offset[static_cast<std::size_t>(b)])],
+                                        bl.ambient, bl.tangent);
+          J.middleCols(col, bl.tangent).noalias() = Ja * P;
+        }
       }
       col += bl.tangent;
     }
@@ -144,183 +183,172 @@ struct BandedSolver::Impl {
       }
       r *= residual_scaling;
     }
-    a.h.resize(static_cast<std::size_t>(nc * nc));
+    a.h.setZero(nc, nc);
+    a.h.selfadjointView<Eigen::Lower>().rankUpdate(J.transpose());
     a.g.resize(static_cast<std::size_t>(nc));
-    Eigen::Map<RowMatrix> H(a.h.data(), nc, nc);
     Eigen::Map<Eigen::VectorXd> g(a.g.data(), nc);
-    H.noalias() = J.transpose() * J;
     g.noalias() = J.transpose() * r;
 
-    const int W = stride();
-    for (int p = 0; p < nc; ++p) {
-      const int gp = res.columns[p];
-      a.gradient[gp] += g[p];
-      for (int q = 0; q <= p; ++q) {
-        const int gq = res.columns[q];
-        const double v = H(p, q);
-        const int hi = std::max(gp, gq), lo = std::min(gp, gq);
-        if (hi < nb) {
-          a.band[static_cast<std::size_t>(hi) * W + (lo - hi + w)] += v;
-        } else if (lo >= nb) {
-          a.border[static_cast<std::size_t>(hi - nb) * nd + (lo - nb)] += v;
-        } else {
-          a.coupling[static_cast<std::size_t>(lo) * nd + (hi - nb)] += v;
+    // Scatter block pairs: local columns [la, la + ta) of block A and [lb, lb + tb) of B <= A.
+    int la = 0;
+    for (int ka = 0; ka < nblk; ++ka) {
+      const Block& A = blocks[static_cast<std::size_t>(ids[ka])];
+      if (A.constant) continue;
+      double* ga = gradientBase(A, a);
+      for (int i = 0; i < A.tangent; ++i) ga[i] += a.g[static_cast<std::size_t>(la + i)];
+      int lb = 0;
+      for (int kb = 0; kb <= ka; ++kb) {
+        const Block& B = blocks[static_cast<std::size_t>(ids[kb])];
+        if (B.constant) continue;
+        if (kb == ka) {
+          for (int i = 0; i < A.tangent; ++i) {
+            double* row = rowBase(A, i, a) + A.column;
+            for (int j = 0; j <= i; ++j) row[j] += a.h(la + i, la + j);
+          }
+        } else if (A.column > B.column) {  // rows of A, columns of B
+          for (int i = 0; i < A.tangent; ++i) {
+            double* row = rowBase(A, i, a) + B.column;
+            for (int j = 0; j < B.tangent; ++j) row[j] += a.h(la + i, lb + j);
+          }
+        } else {  // rows of B, columns of A
+          for (int j = 0; j < B.tangent; ++j) {
+            double* row = rowBase(B, j, a) + A.column;
+            for (int i = 0; i < A.tangent; ++i) row[i] += a.h(la + i, lb + j);
+          }
         }
+        lb += B.tangent;
       }
+      la += A.tangent;
     }
     return true;
   }
 
-  void clear(Accumulator& a, bool jacobians) const {
-    a.cost = 0.0;
-    a.ok = true;
-    if (!jacobians) return;
-    std::fill(a.gradient.begin(), a.gradient.end(), 0.0);
-    std::fill(a.border.begin(), a.border.end(), 0.0);
-    if (a.row_hi >= a.row_lo) {
-      const int W = stride();
-      std::fill(a.band.begin() + static_cast<std::ptrdiff_t>(a.row_lo) * W,
-                a.band.begin() + static_cast<std::ptrdiff_t>(a.row_hi + 1) * W, 0.0);
-      std::fill(a.coupling.begin() + static_cast<std::ptrdiff_t>(a.row_lo) * nd,
-                a.coupling.begin() + static_cast<std::ptrdiff_t>(a.row_hi + 1) * nd, 0.0);
+  /// The thread plan for t threads: 2t chunks of about equal work, and the blocks that two
+  /// chunks of one colour (parity) touch, which each thread accumulates into its own rows.
+  void planThreads(int t) {
+    threads = t;
+    const int chunks = t == 1 ? 1 : 2 * t;
+    std::size_t total = 0;
+    for (const Residual& res : residuals) total += static_cast<std::size_t>(res.num_residuals) * (res.num_columns + 1);
+    chunk_begin.assign(1, 0);
+    std::size_t k = 0, done = 0;
+    for (int c = 0; c < chunks; ++c) {
+      const std::size_t target = total * static_cast<std::size_t>(c + 1) / static_cast<std::size_t>(chunks);
+      while (k < residuals.size() && (done < target || c == chunks - 1)) {
+        done += static_cast<std::size_t>(residuals[k].num_residuals) * (residuals[k].num_columns + 1);
+        ++k;
+      }
+      chunk_begin.push_back(k);
+    }
+    for (Block& bl : blocks) {
+      bl.chunks = 0;
+      bl.shared = -1;
+    }
+    for (int c = 0; c < chunks; ++c)
+      for (std::size_t i = chunk_begin[static_cast<std::size_t>(c)]; i < chunk_begin[static_cast<std::size_t>(c) + 1]; ++i) {
+        const Residual& res = residuals[i];
+        for (int q = 0; q < res.num_blocks; ++q) blocks[static_cast<std::size_t>(residual_blocks[res.first + static_cast<std::size_t>(q)])].chunks |= std::uint64_t{1} << c;
+      }
+    std::uint64_t even = 0;
+    for (int c = 0; c < chunks; c += 2) even |= std::uint64_t{1} << c;
+    shared_blocks.clear();
+    shared_row_offset.clear();
+    shared_gradient_offset.clear();
+    std::size_t rows = 0, grads = 0;
+    for (int b : varying) {
+      Block& bl = blocks[static_cast<std::size_t>(b)];
+      const auto count = [](std::uint64_t x) { return __builtin_popcountll(x); };
+      if (count(bl.chunks & even) < 2 && count(bl.chunks & ~even) < 2) continue;
+      bl.shared = static_cast<int>(shared_blocks.size());
+      shared_blocks.push_back(b);
+      shared_row_offset.push_back(rows);
+      shared_gradient_offset.push_back(grads);
+      rows += H.offset(bl.column + bl.tangent) - H.offset(bl.column);
+      grads += static_cast<std::size_t>(bl.tangent);
+    }
+    acc.assign(static_cast<std::size_t>(t), Accumulator{});
+    for (Accumulator& a : acc) {
+      a.shared_rows.assign(rows, 0.0);
+      a.shared_gradient.assign(grads, 0.0);
     }
   }
 
-  /// Evaluates every residual block (threads over acc); with jacobians the normal equations end
-  /// up in acc[0]. Returns the cost, or NaN when an evaluation failed.
+  /// Evaluates every residual block; with jacobians the normal equations end up in H and
+  /// gradient. Returns the cost, or NaN when an evaluation failed.
   double evaluate(bool jacobians) {
-    if (jacobians) computePlusJacobians();
-    auto run = [&](Accumulator& a) {
-      clear(a, jacobians);
-      for (std::size_t k = a.first; k < a.last && a.ok; ++k) a.ok = evaluateBlock(residuals[k], a, jacobians);
+    if (jacobians) {
+      computePlusJacobians();
+      H.setZero();
+      std::fill(gradient.begin(), gradient.end(), 0.0);
+    }
+    for (Accumulator& a : acc) {
+      a.cost = 0.0;
+      a.ok = true;
+      if (jacobians) {
+        std::fill(a.shared_rows.begin(), a.shared_rows.end(), 0.0);
+        std::fill(a.shared_gradient.begin(), a.shared_gradient.end(), 0.0);
+      }
+    }
+    auto run = [this, jacobians](Accumulator& a, std::size_t first, std::size_t last) {
+      for (std::size_t k = first; k < last && a.ok; ++k) a.ok = evaluateBlock(residuals[k], a, jacobians);
     };
-    std::vector<std::thread> threads;
-    for (std::size_t t = 1; t < acc.size(); ++t) threads.emplace_back(run, std::ref(acc[t]));
-    run(acc[0]);
-    for (std::thread& th : threads) th.join();
+    const int chunks = static_cast<int>(chunk_begin.size()) - 1;
+    if (threads == 1) {
+      run(acc[0], 0, residuals.size());
+    } else if (!jacobians) {  // cost only: no shared writes, any split
+      std::vector<std::thread> pool;
+      for (int t = 1; t < threads; ++t)
+        pool.emplace_back(run, std::ref(acc[static_cast<std::size_t>(t)]), chunk_begin[static_cast<std::size_t>(2 * t)],
+                          chunk_begin[static_cast<std::size_t>(2 * t + 2)]);
+      run(acc[0], chunk_begin[0], chunk_begin[2]);
+      for (std::thread& th : pool) th.join();
+    } else {
+      for (int phase = 0; phase < 2; ++phase) {
+        std::vector<std::thread> pool;
+        for (int t = 1; t < threads; ++t) {
+          const int c = 2 * t + phase;
+          if (c < chunks)
+            pool.emplace_back(run, std::ref(acc[static_cast<std::size_t>(t)]), chunk_begin[static_cast<std::size_t>(c)],
+                              chunk_begin[static_cast<std::size_t>(c) + 1]);
+        }
+        run(acc[0], chunk_begin[static_cast<std::size_t>(phase)], chunk_begin[static_cast<std::size_t>(phase) + 1]);
+        for (std::thread& th : pool) th.join();
+      }
+    }
     double cost = 0.0;
     for (const Accumulator& a : acc) {
       if (!a.ok) return std::numeric_limits<double>::quiet_NaN();
       cost += a.cost;
     }
     if (jacobians) {
-      Accumulator& a0 = acc[0];
-      const int W = stride();
-      for (std::size_t t = 1; t < acc.size(); ++t) {
-        const Accumulator& a = acc[t];
-        for (std::size_t i = 0; i < a.gradient.size(); ++i) a0.gradient[i] += a.gradient[i];
-        for (std::size_t i = 0; i < a.border.size(); ++i) a0.border[i] += a.border[i];
-        for (std::size_t i = static_cast<std::size_t>(a.row_lo) * W; i < static_cast<std::size_t>(a.row_hi + 1) * W; ++i)
-          a0.band[i] += a.band[i];
-        for (std::size_t i = static_cast<std::size_t>(a.row_lo) * nd; i < static_cast<std::size_t>(a.row_hi + 1) * nd; ++i)
-          a0.coupling[i] += a.coupling[i];
+      for (std::size_t s = 0; s < shared_blocks.size(); ++s) {
+        const Block& bl = blocks[static_cast<std::size_t>(shared_blocks[s])];
+        double* dst = H.data() + H.offset(bl.column);
+        const std::size_t len = H.offset(bl.column + bl.tangent) - H.offset(bl.column);
+        for (const Accumulator& a : acc) {
+          const double* src = a.shared_rows.data() + shared_row_offset[s];
+          for (std::size_t i = 0; i < len; ++i) dst[i] += src[i];
+          const double* gs = a.shared_gradient.data() + shared_gradient_offset[s];
+          for (int i = 0; i < bl.tangent; ++i) gradient[static_cast<std::size_t>(bl.column + i)] += gs[i];
+        }
       }
     }
     return std::isfinite(cost) ? cost : std::numeric_limits<double>::quiet_NaN();
   }
 
-  /// In-place banded Cholesky of the row-wise lower band L (stride w + 1). False if not SPD.
-  bool factorBand() {
-    const int W = stride();
-    for (int i = 0; i < nb; ++i) {
-      double* ri = &L[static_cast<std::size_t>(i) * W];
-      const int j0 = std::max(0, i - w);
-      for (int j = j0; j <= i; ++j) {
-        const double* rj = &L[static_cast<std::size_t>(j) * W];
-        double s = ri[j - i + w];
-        const int k0 = std::max(j0, j - w);
-        const double* a = ri + (k0 - i + w);
-        const double* b = rj + (k0 - j + w);
-        for (int k = 0; k < j - k0; ++k) s -= a[k] * b[k];
-        if (j < i) {
-          ri[j - i + w] = s / rj[w];
-        } else {
-          if (!(s > 0.0) || !std::isfinite(s)) return false;
-          ri[w] = std::sqrt(s);
-        }
-      }
-    }
-    return true;
-  }
-
-  /// x <- L^-1 x for a band vector.
-  void forward(double* x) const {
-    const int W = stride();
-    for (int i = 0; i < nb; ++i) {
-      const double* ri = &L[static_cast<std::size_t>(i) * W];
-      double s = x[i];
-      for (int k = std::max(0, i - w); k < i; ++k) s -= ri[k - i + w] * x[k];
-      x[i] = s / ri[w];
-    }
-  }
-  /// x <- L^-T x.
-  void backward(double* x) const {
-    const int W = stride();
-    for (int i = nb - 1; i >= 0; --i) {
-      double s = x[i];
-      for (int k = i + 1; k <= std::min(nb - 1, i + w); ++k) s -= L[static_cast<std::size_t>(k) * W + (i - k + w)] * x[k];
-      x[i] = s / L[static_cast<std::size_t>(i) * W + w];
-    }
-  }
-
   /// Solves (H + mu diag) delta = -g; false if the damped matrix is not positive definite.
-  bool solveStep(double mu, std::vector<double>* damping) {
-    const Accumulator& a = acc[0];
-    const int W = stride();
-    damping->resize(static_cast<std::size_t>(nb + nd));
-    L = a.band;
-    for (int i = 0; i < nb; ++i) {
-      double& d = L[static_cast<std::size_t>(i) * W + w];
-      (*damping)[i] = mu * std::clamp(d, 1e-6, 1e32);
-      d += (*damping)[i];
+  bool solveStep(double mu) {
+    std::copy(H.data(), H.data() + H.entries(), F.data());
+    damping.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      double& d = F.at(i, i);
+      damping[static_cast<std::size_t>(i)] = mu * std::clamp(d, 1e-6, 1e32);
+      d += damping[static_cast<std::size_t>(i)];
     }
-    if (!factorBand()) return false;
-    delta.assign(static_cast<std::size_t>(nb + nd), 0.0);
-    for (int i = 0; i < nb + nd; ++i) delta[i] = -a.gradient[i];
-    forward(delta.data());  // z = L^-1 f
-    if (nd > 0) {
-      Y = a.coupling;
-      Eigen::Map<RowMatrix> Ym(Y.data(), nb, nd);
-      // Row i of Y is zero beyond its first active[i] columns (the staircase, see the constructor).
-      active.resize(static_cast<std::size_t>(nb));
-      for (int i = 0, c = 0; i < nb; ++i) {
-        while (c < nd && border_first_row[static_cast<std::size_t>(c)] <= i) ++c;
-        active[static_cast<std::size_t>(i)] = c;
-      }
-      for (int i = 0; i < nb; ++i) {  // Y = L^-1 B, row by row
-        const double* ri = &L[static_cast<std::size_t>(i) * W];
-        for (int k = std::max(0, i - w); k < i; ++k) {
-          const int ak = active[static_cast<std::size_t>(k)];
-          if (ak > 0) Ym.row(i).head(ak) -= ri[k - i + w] * Ym.row(k).head(ak);
-        }
-        const int ai = active[static_cast<std::size_t>(i)];
-        if (ai > 0) Ym.row(i).head(ai) /= ri[w];
-      }
-      Eigen::MatrixXd Sm(nd, nd);
-      for (int r = 0; r < nd; ++r)
-        for (int c = 0; c <= r; ++c) Sm(r, c) = Sm(c, r) = a.border[static_cast<std::size_t>(r) * nd + c];
-      for (int r = 0; r < nd; ++r) {
-        (*damping)[nb + r] = mu * std::clamp(Sm(r, r), 1e-6, 1e32);
-        Sm(r, r) += (*damping)[nb + r];
-      }
-      for (int r0 = 0; r0 < nb;) {  // S -= Y^T Y over runs of rows with the same active width
-        const int ac = active[static_cast<std::size_t>(r0)];
-        int r1 = r0 + 1;
-        while (r1 < nb && active[static_cast<std::size_t>(r1)] == ac) ++r1;
-        if (ac > 0)
-          Sm.topLeftCorner(ac, ac).selfadjointView<Eigen::Lower>().rankUpdate(Ym.block(r0, 0, r1 - r0, ac).transpose(), -1.0);
-        r0 = r1;
-      }
-      const Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt(Sm);
-      if (llt.info() != Eigen::Success) return false;
-      Eigen::Map<Eigen::VectorXd> z(delta.data(), nb);
-      Eigen::Map<Eigen::VectorXd> db(delta.data() + nb, nd);
-      db -= Ym.transpose() * z;
-      db = llt.solve(Eigen::VectorXd(db));
-      if (!db.allFinite()) return false;
-      z -= Ym * db;
-    }
-    backward(delta.data());
+    if (!F.factor()) return false;
+    delta.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) delta[static_cast<std::size_t>(i)] = -gradient[static_cast<std::size_t>(i)];
+    F.solve(delta.data());
     for (double v : delta)
       if (!std::isfinite(v)) return false;
     return true;
@@ -329,7 +357,7 @@ struct BandedSolver::Impl {
   void saveState() {
     std::size_t off = 0;
     for (int b : varying) {
-      const Block& bl = blocks[b];
+      const Block& bl = blocks[static_cast<std::size_t>(b)];
       std::copy(bl.values, bl.values + bl.ambient, x_saved.begin() + static_cast<std::ptrdiff_t>(off));
       off += static_cast<std::size_t>(bl.ambient);
     }
@@ -337,9 +365,9 @@ struct BandedSolver::Impl {
   void restoreState() {
     std::size_t off = 0;
     for (int b : varying) {
-      const Block& bl = blocks[b];
+      const Block& bl = blocks[static_cast<std::size_t>(b)];
       std::copy(x_saved.begin() + static_cast<std::ptrdiff_t>(off),
-                x_saved.begin() + static_cast<std::ptrdiff_t>(off + bl.ambient), bl.values);
+                x_saved.begin() + static_cast<std::ptrdiff_t>(off + static_cast<std::size_t>(bl.ambient)), bl.values);
       off += static_cast<std::size_t>(bl.ambient);
     }
   }
@@ -347,7 +375,7 @@ struct BandedSolver::Impl {
   bool applyStep() {
     std::size_t off = 0;
     for (int b : varying) {
-      const Block& bl = blocks[b];
+      const Block& bl = blocks[static_cast<std::size_t>(b)];
       const double* x0 = &x_saved[off];
       const double* d = &delta[static_cast<std::size_t>(bl.column)];
       if (bl.manifold) {
@@ -366,143 +394,173 @@ struct BandedSolver::Impl {
   }
 };
 
-BandedSolver::BandedSolver(const ceres::Problem& problem, const std::vector<double*>& band_blocks) : impl_(new Impl) {
-  Impl& m = *impl_;
-  std::unordered_map<const double*, int> index;
-  auto blockOf = [&](double* values) {
-    auto it = index.find(values);
-    if (it != index.end()) return it->second;
-    Block bl;
-    bl.values = values;
-    bl.ambient = problem.ParameterBlockSize(values);
-    bl.tangent = problem.ParameterBlockTangentSize(values);
-    bl.manifold = problem.GetManifold(values);
-    bl.constant = problem.IsParameterBlockConstant(values);
-    m.blocks.push_back(bl);
-    m.plus_offset.push_back(-1);
-    return index[values] = static_cast<int>(m.blocks.size()) - 1;
-  };
-  for (double* v : band_blocks) {
-    if (!problem.HasParameterBlock(v)) throw std::invalid_argument("BandedSolver: a band block is not in the problem");
-    if (index.count(v)) throw std::invalid_argument("BandedSolver: a band block is listed twice");
-    Block& bl = m.blocks[static_cast<std::size_t>(blockOf(v))];
-    if (bl.constant) continue;
-    bl.column = m.nb;
-    m.nb += bl.tangent;
-  }
-  std::vector<ceres::ResidualBlockId> ids;
-  problem.GetResidualBlocks(&ids);
-  std::vector<int> border_blocks;
-  for (ceres::ResidualBlockId id : ids) {
-    Residual res;
-    res.cost = problem.GetCostFunctionForResidualBlock(id);
-    res.loss = problem.GetLossFunctionForResidualBlock(id);
-    res.num_residuals = res.cost->num_residuals();
+BandedSolver::BandedSolver(const ceres::Problem& problem, const std::vector<double*>& band_blocks,
+                           const std::vector<double*>& border_blocks)
+    : impl_(new Impl) {
+  try {
+    Impl& m = *impl_;
+    std::unordered_map<const double*, int> index;
+    auto blockOf = [&](double* values) {
+      auto it = index.find(values);
+      if (it != index.end()) return it->second;
+      Block bl;
+      bl.values = values;
+      bl.ambient = problem.ParameterBlockSize(values);
+      bl.tangent = problem.ParameterBlockTangentSize(values);
+      bl.manifold = problem.GetManifold(values);
+      bl.constant = problem.IsParameterBlockConstant(values);
+      m.blocks.push_back(bl);
+      return index[values] = static_cast<int>(m.blocks.size()) - 1;
+    };
+    std::vector<int> band, border;
+    for (const auto& [list, role] : {std::pair<const std::vector<double*>&, Role>{band_blocks, Role::kBand},
+                                     std::pair<const std::vector<double*>&, Role>{border_blocks, Role::kBorder}}) {
+      for (double* v : list) {
+        if (!problem.HasParameterBlock(v)) throw std::invalid_argument("BandedSolver: a listed block is not in the problem");
+        if (index.count(v)) throw std::invalid_argument("BandedSolver: a block is listed twice");
+        const int b = blockOf(v);
+        m.blocks[static_cast<std::size_t>(b)].role = role;
+        (role == Role::kBand ? band : border).push_back(b);
+      }
+    }
+    std::vector<int> band_position(m.blocks.size(), -1);
+    for (std::size_t i = 0; i < band.size(); ++i) band_position[static_cast<std::size_t>(band[i])] = static_cast<int>(i);
+
+    std::vector<ceres::ResidualBlockId> ids;
+    problem.GetResidualBlocks(&ids);
+    m.residuals.reserve(ids.size());
     std::vector<double*> pb;
-    problem.GetParameterBlocksForResidualBlock(id, &pb);
-    for (double* v : pb) {
-      const int b = blockOf(v);
-      res.blocks.push_back(b);
+    for (ceres::ResidualBlockId id : ids) {
+      Residual res;
+      res.cost = problem.GetCostFunctionForResidualBlock(id);
+      res.tangent_cost = dynamic_cast<const TangentJacobianCost*>(res.cost);
+      res.loss = problem.GetLossFunctionForResidualBlock(id);
+      res.num_residuals = res.cost->num_residuals();
+      problem.GetParameterBlocksForResidualBlock(id, &pb);
+      res.first = m.residual_blocks.size();
+      res.num_blocks = static_cast<int>(pb.size());
+      for (double* v : pb) m.residual_blocks.push_back(blockOf(v));
+      m.residuals.push_back(res);
+    }
+    band_position.resize(m.blocks.size(), -1);
+
+    // Interleaved blocks: after the last band block they share a residual with.
+    std::vector<int> last_band(m.blocks.size(), -1), first_use(m.blocks.size(), -1);
+    int use = 0;
+    for (Residual& res : m.residuals) {
+      int hi = -1;
+      for (int q = 0; q < res.num_blocks; ++q) {
+        const int b = m.residual_blocks[res.first + static_cast<std::size_t>(q)];
+        Block& bl = m.blocks[static_cast<std::size_t>(b)];
+        if (bl.constant) continue;
+        bl.used = true;
+        res.num_columns += bl.tangent;
+        hi = std::max(hi, band_position[static_cast<std::size_t>(b)]);
+        if (first_use[static_cast<std::size_t>(b)] < 0) first_use[static_cast<std::size_t>(b)] = use++;
+      }
+      for (int q = 0; q < res.num_blocks; ++q) {
+        const int b = m.residual_blocks[res.first + static_cast<std::size_t>(q)];
+        if (m.blocks[static_cast<std::size_t>(b)].role == Role::kInterleaved)
+          last_band[static_cast<std::size_t>(b)] = std::max(last_band[static_cast<std::size_t>(b)], hi);
+      }
+    }
+    std::vector<int> interleaved;
+    for (std::size_t b = 0; b < m.blocks.size(); ++b)
+      if (m.blocks[b].role == Role::kInterleaved && m.blocks[b].used) interleaved.push_back(static_cast<int>(b));
+    auto after = [&](int b) {
+      const int lb = last_band[static_cast<std::size_t>(b)];
+      return lb < 0 ? static_cast<int>(band.size()) : lb;  // no band block: after the band
+    };
+    std::stable_sort(interleaved.begin(), interleaved.end(), [&](int a, int b) {
+      if (after(a) != after(b)) return after(a) < after(b);
+      return first_use[static_cast<std::size_t>(a)] < first_use[static_cast<std::size_t>(b)];
+    });
+    // Columns.
+    auto place = [&](int b) {
       Block& bl = m.blocks[static_cast<std::size_t>(b)];
-      if (!bl.constant && bl.column == -1) {  // border, numbered below
-        border_blocks.push_back(b);
-        bl.column = -2;
+      if (bl.constant || !bl.used) return;
+      bl.column = m.n;
+      m.n += bl.tangent;
+      m.varying.push_back(b);
+    };
+    std::size_t next = 0;
+    for (std::size_t i = 0; i <= band.size(); ++i) {
+      if (i < band.size()) {
+        place(band[i]);
+        if (!m.blocks[static_cast<std::size_t>(band[i])].constant && m.blocks[static_cast<std::size_t>(band[i])].used)
+          m.nb += m.blocks[static_cast<std::size_t>(band[i])].tangent;
+      }
+      while (next < interleaved.size() && after(interleaved[next]) <= static_cast<int>(i)) {
+        place(interleaved[next]);
+        m.ni += m.blocks[static_cast<std::size_t>(interleaved[next])].tangent;
+        ++next;
       }
     }
-    m.residuals.push_back(std::move(res));
-  }
-  // Border blocks in the order of the first band row they couple to: row i of B = L^-1-fill of
-  // the coupling is then zero beyond the first active(i) border columns (a staircase), which
-  // solveStep exploits (bias knots of a long log couple to later and later rows).
-  std::unordered_map<int, int> first_row;
-  for (const Residual& res : m.residuals) {
-    int lo = m.nb;
-    for (int b : res.blocks) {
-      const Block& bl = m.blocks[static_cast<std::size_t>(b)];
-      if (!bl.constant && bl.column >= 0) lo = std::min(lo, bl.column);
+    for (int b : border) {
+      place(b);
+      if (!m.blocks[static_cast<std::size_t>(b)].constant && m.blocks[static_cast<std::size_t>(b)].used)
+        m.nd += m.blocks[static_cast<std::size_t>(b)].tangent;
     }
-    for (int b : res.blocks) {
-      const Block& bl = m.blocks[static_cast<std::size_t>(b)];
-      if (bl.constant || bl.column != -2) continue;
-      auto [it, inserted] = first_row.emplace(b, lo);
-      if (!inserted) it->second = std::min(it->second, lo);
-    }
-  }
-  std::stable_sort(border_blocks.begin(), border_blocks.end(),
-                   [&](int a, int b) { return first_row[a] < first_row[b]; });
-  for (int b : border_blocks) {
-    Block& bl = m.blocks[static_cast<std::size_t>(b)];
-    bl.column = m.nb + m.nd;
-    m.nd += bl.tangent;
-    for (int c = 0; c < bl.tangent; ++c) m.border_first_row.push_back(first_row[b]);
-  }
-  std::size_t plus_size = 0;
-  for (std::size_t b = 0; b < m.blocks.size(); ++b) {
-    const Block& bl = m.blocks[b];
-    if (bl.constant || bl.column < 0) continue;
-    m.varying.push_back(static_cast<int>(b));
-    if (bl.manifold) {
-      m.plus_offset[b] = static_cast<int>(plus_size);
-      plus_size += static_cast<std::size_t>(bl.ambient * bl.tangent);
-    }
-  }
-  m.plus_jacobians.assign(plus_size, 0.0);
-  std::size_t ambient_total = 0;
-  for (int b : m.varying) ambient_total += static_cast<std::size_t>(m.blocks[static_cast<std::size_t>(b)].ambient);
-  m.x_saved.assign(ambient_total, 0.0);
-  for (Residual& res : m.residuals) {
-    int lo = std::numeric_limits<int>::max(), hi = -1;
-    for (int b : res.blocks) {
-      const Block& bl = m.blocks[static_cast<std::size_t>(b)];
-      if (bl.constant) continue;
-      for (int c = 0; c < bl.tangent; ++c) res.columns.push_back(bl.column + c);
-      if (bl.column < m.nb) {
-        lo = std::min(lo, bl.column);
-        hi = std::max(hi, bl.column + bl.tangent - 1);
+    // Profiles: a block's rows start at the first column of any residual touching it.
+    for (int b : m.varying) m.blocks[static_cast<std::size_t>(b)].first_column = m.blocks[static_cast<std::size_t>(b)].column;
+    for (const Residual& res : m.residuals) {
+      int lo = std::numeric_limits<int>::max();
+      for (int q = 0; q < res.num_blocks; ++q) {
+        const Block& bl = m.blocks[static_cast<std::size_t>(m.residual_blocks[res.first + static_cast<std::size_t>(q)])];
+        if (!bl.constant) lo = std::min(lo, bl.column);
+      }
+      for (int q = 0; q < res.num_blocks; ++q) {
+        Block& bl = m.blocks[static_cast<std::size_t>(m.residual_blocks[res.first + static_cast<std::size_t>(q)])];
+        if (!bl.constant) bl.first_column = std::min(bl.first_column, lo);
       }
     }
-    if (hi >= 0) m.w = std::max(m.w, hi - lo);
+    std::vector<int> first(static_cast<std::size_t>(m.n));
+    for (int b : m.varying) {
+      const Block& bl = m.blocks[static_cast<std::size_t>(b)];
+      for (int c = 0; c < bl.tangent; ++c) first[static_cast<std::size_t>(bl.column + c)] = bl.first_column;
+      if (bl.role == Role::kBand) m.w = std::max(m.w, bl.column + bl.tangent - 1 - bl.first_column);
+    }
+    m.plus_offset.assign(m.blocks.size(), -1);
+    std::size_t plus_size = 0, ambient_total = 0;
+    for (int b : m.varying) {
+      const Block& bl = m.blocks[static_cast<std::size_t>(b)];
+      ambient_total += static_cast<std::size_t>(bl.ambient);
+      if (bl.manifold) {
+        m.plus_offset[static_cast<std::size_t>(b)] = static_cast<int>(plus_size);
+        plus_size += static_cast<std::size_t>(bl.ambient * bl.tangent);
+      }
+    }
+    m.plus_jacobians.assign(plus_size, 0.0);
+    m.x_saved.assign(ambient_total, 0.0);
+    m.gradient.assign(static_cast<std::size_t>(m.n), 0.0);
+    std::size_t entries = 0;
+    for (int r = 0; r < m.n; ++r) entries += static_cast<std::size_t>(r - first[static_cast<std::size_t>(r)] + 1);
+    try {
+      m.H = EnvelopeMatrix(first);
+      m.F = EnvelopeMatrix(std::move(first));
+    } catch (const std::bad_alloc&) {
+      throw NormalMatrixTooLarge(2 * entries * sizeof(double));
+    }
+  } catch (...) {
+    delete impl_;
+    throw;
   }
-  if (m.w > kMaxBandwidth)
-    throw std::invalid_argument("BandedSolver: bandwidth " + std::to_string(m.w) + " exceeds " +
-                                std::to_string(kMaxBandwidth) + " (is the band order right?)");
 }
 
 BandedSolver::~BandedSolver() { delete impl_; }
 
+int BandedSolver::columns() const { return impl_->n; }
 int BandedSolver::bandColumns() const { return impl_->nb; }
+int BandedSolver::interleavedColumns() const { return impl_->ni; }
 int BandedSolver::borderColumns() const { return impl_->nd; }
 int BandedSolver::bandwidth() const { return impl_->w; }
+std::size_t BandedSolver::envelopeEntries() const { return impl_->H.entries(); }
 
 BandedSolverSummary BandedSolver::solve(const BandedSolverOptions& options) {
   Impl& m = *impl_;
   BandedSolverSummary sum;
-  // Threads: contiguous runs of residual blocks with about equal rows.
   const int threads = std::max(1, std::min(options.num_threads, 16));
-  if (static_cast<int>(m.acc.size()) != threads) {  // first solve, or another thread count
-    m.acc.assign(static_cast<std::size_t>(threads), Accumulator{});
-    std::size_t total = 0;
-    for (const Residual& r : m.residuals) total += static_cast<std::size_t>(r.num_residuals);
-    std::size_t k = 0, done = 0;
-    for (int t = 0; t < threads; ++t) {
-      Accumulator& a = m.acc[static_cast<std::size_t>(t)];
-      a.first = k;
-      const std::size_t target = total * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(threads);
-      while (k < m.residuals.size() && (done < target || t == threads - 1)) done += static_cast<std::size_t>(m.residuals[k++].num_residuals);
-      a.last = k;
-      a.row_lo = std::numeric_limits<int>::max();
-      a.row_hi = -1;
-      for (std::size_t i = a.first; i < a.last; ++i)
-        for (int c : m.residuals[i].columns)
-          if (c < m.nb) a.row_lo = std::min(a.row_lo, c), a.row_hi = std::max(a.row_hi, c);
-      if (t == 0) a.row_lo = 0, a.row_hi = m.nb - 1;  // acc[0] holds the sum
-      // Zero once; evaluate() clears the rows each run touches (the others stay zero).
-      a.band.assign(static_cast<std::size_t>(m.nb) * m.stride(), 0.0);
-      a.coupling.assign(static_cast<std::size_t>(m.nb) * m.nd, 0.0);
-      a.border.assign(static_cast<std::size_t>(m.nd) * m.nd, 0.0);
-      a.gradient.assign(static_cast<std::size_t>(m.nb + m.nd), 0.0);
-    }
-  }
+  if (m.threads != threads) m.planThreads(threads);
 
   auto t0 = Clock::now();
   double cost = m.evaluate(true);
@@ -514,9 +572,8 @@ BandedSolverSummary BandedSolver::solve(const BandedSolverOptions& options) {
     return sum;
   }
   double radius = options.initial_trust_region_radius, decrease = 2.0;
-  std::vector<double> damping;
   while (sum.iterations < options.max_iterations) {
-    const std::vector<double>& g = m.acc[0].gradient;
+    const std::vector<double>& g = m.gradient;
     double gmax = 0.0;
     for (double v : g) gmax = std::max(gmax, std::fabs(v));
     if (gmax <= options.gradient_tolerance) {
@@ -527,7 +584,7 @@ BandedSolverSummary BandedSolver::solve(const BandedSolverOptions& options) {
     ++sum.iterations;
     t0 = Clock::now();
     const double mu = 1.0 / radius;
-    const bool solved = m.solveStep(mu, &damping);
+    const bool solved = m.solveStep(mu);
     sum.linear_seconds += secondsSince(t0);
     if (!solved) {
       radius /= decrease;
@@ -544,7 +601,7 @@ BandedSolverSummary BandedSolver::solve(const BandedSolverOptions& options) {
     for (std::size_t i = 0; i < m.delta.size(); ++i) {
       dnorm += m.delta[i] * m.delta[i];
       gd += g[i] * m.delta[i];
-      dd += damping[i] * m.delta[i] * m.delta[i];
+      dd += m.damping[i] * m.delta[i] * m.delta[i];
     }
     dnorm = std::sqrt(dnorm);
     const double xnorm = m.stateNorm();

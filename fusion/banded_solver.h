@@ -1,14 +1,27 @@
-// Levenberg-Marquardt for a ceres::Problem whose Jacobian is banded in a given order of
-// parameter blocks plus a few dense "border" columns: the structure of every continuous-time
-// spline fit (each measurement touches the K control points of one segment, and the global
-// blocks: biases, gravity, intrinsics).
+// Levenberg-Marquardt for a ceres::Problem whose normal matrix has an envelope (variable-band)
+// structure in a given order of parameter blocks: the structure of every continuous-time spline
+// fit. Each measurement touches the K control points of one segment (the band), a slowly
+// varying bias knot touches the control points of its support (seconds of them), and a few
+// global blocks (gravity; later time offset, extrinsic) touch everything.
 //
 // Why not ceres::Solve: the fitter solves several rounds (noise re-estimation between them),
 // each a weighted least-squares problem Gauss-Newton finishes in one or two steps. Every
 // ceres::Solve call repeats the preprocessing, the fill-reducing ordering and the symbolic
-// analysis of J^T J, which on the 75 s real recording cost more than the steps themselves
-// (~1 s per round against ~0.3 s per step). Here the structure is analysed once, and a step
-// accumulates J^T J straight into band storage and factors it in O(n w^2).
+// analysis of J^T J. Here the structure is analysed once, and a step accumulates J^T J straight
+// into envelope storage and factors it in O(entries x row overlap) (envelope_cholesky.h).
+//
+// Column order (the "layout"), all of it in tangent coordinates:
+//   - band blocks, in the given (time) order;
+//   - every other non-constant block that is not a border block is INTERLEAVED right after the
+//     last band block it shares a residual with (a bias knot after the last control point of
+//     its support); one that shares none goes after the band, before the border;
+//   - border blocks, in the given order, last.
+// With that order a row's profile (first stored column) is the first column of any residual
+// touching it: control-point rows keep the narrow band (plus the few columns of a bias knot
+// interleaved just before them), a bias row has one long profile back to the start of its
+// support, a border row the full width. Storage and work are linear in the number of control
+// points, whatever the number of bias knots. (The previous solver kept every non-band block in a
+// dense border: the border x band storage L^-1 B grew with the square of the duration.)
 //
 // The objective, the residual and Jacobian evaluation (the problem's own CostFunctions,
 // LossFunctions with Ceres' corrector, Manifolds) and the trust-region rule are Ceres': the
@@ -19,26 +32,49 @@
 // the gradient <= gradient_tolerance, or max_iterations; and, unlike Ceres, without evaluating
 // the candidate when the model's own predicted decrease is <= function_tolerance * cost (one
 // evaluation less per weighted least-squares round that Gauss-Newton has already solved).
+// A cost function that also implements TangentJacobianCost gives its Jacobians in tangent
+// coordinates directly (no ambient Jacobian times PlusJacobian).
 //
-// Linear algebra: band columns (the tangent coordinates of the band blocks, in the given
-// order) with bandwidth w = the widest column span of any residual block; border columns (every
-// other non-constant block, in order of first use). With H = [A B; B^T C]:
-//   A = L L^T (banded Cholesky, row-wise band storage), Y = L^-1 B, S = C - Y^T Y (dense LLT),
-//   then delta_border = S^-1 (h - Y^T L^-1 f), delta_band = L^-T (L^-1 f - Y delta_border).
-// Evaluation runs on num_threads threads over contiguous runs of residual blocks, each with its
-// own accumulator.
+// Threads: the residual blocks are cut into 2 x num_threads contiguous chunks; the even chunks
+// are evaluated in parallel, then the odd ones, each accumulating straight into the shared
+// normal matrix. Rows that two chunks of one colour both touch (the border, a constant bias, a
+// bias knot longer than a chunk) are accumulated per thread and added afterwards. The result
+// does not depend on the thread count beyond the rounding of the summation order.
 //
 // Preconditions: the problem's structure (blocks, residuals, constancy) does not change after
-// construction; every residual block touching band blocks has a column span <= the bandwidth it
-// implies (checked: the solver throws std::invalid_argument if the span exceeds kMaxBandwidth).
+// construction. Memory: the envelope twice (the normal matrix and its factor) plus the problem.
 #pragma once
 
+#include <ceres/cost_function.h>
 #include <ceres/problem.h>
 
+#include <cstddef>
+#include <new>
 #include <string>
 #include <vector>
 
 namespace fusion {
+
+/// A cost function that can also evaluate its Jacobians in the tangent spaces of its parameter
+/// blocks' manifolds: jacobians[k] (when not null) is num_residuals x TangentSize(block k),
+/// row-major; blocks without a manifold have tangent = ambient. The residuals must equal
+/// Evaluate's.
+class TangentJacobianCost : public ceres::CostFunction {
+ public:
+  virtual bool EvaluateTangent(double const* const* parameters, double* residuals, double** jacobians) const = 0;
+};
+
+/// Thrown by the BandedSolver constructor (a std::bad_alloc) when the envelope does not fit in
+/// memory; bytes() is what it asked for.
+class NormalMatrixTooLarge : public std::bad_alloc {
+ public:
+  explicit NormalMatrixTooLarge(std::size_t bytes) : bytes_(bytes) {}
+  const char* what() const noexcept override { return "the normal matrix does not fit in memory"; }
+  std::size_t bytes() const { return bytes_; }
+
+ private:
+  std::size_t bytes_;
+};
 
 struct BandedSolverOptions {
   int max_iterations = 50;
@@ -63,11 +99,13 @@ struct BandedSolverSummary {
 
 class BandedSolver {
  public:
-  static constexpr int kMaxBandwidth = 512;
-
-  /// band_blocks: parameter blocks of problem in band order (constant ones are skipped); every
-  /// other non-constant block that a residual uses is a border block.
-  BandedSolver(const ceres::Problem& problem, const std::vector<double*>& band_blocks);
+  /// band_blocks: parameter blocks in band (time) order; border_blocks: the global blocks (put
+  /// last, dense rows). Constant blocks in either list are skipped; every other non-constant
+  /// block a residual uses is interleaved (see the header comment). Throws std::invalid_argument
+  /// for a block not in the problem or listed twice; NormalMatrixTooLarge when the normal
+  /// matrix does not fit in memory.
+  BandedSolver(const ceres::Problem& problem, const std::vector<double*>& band_blocks,
+               const std::vector<double*>& border_blocks = {});
   ~BandedSolver();
   BandedSolver(const BandedSolver&) = delete;
   BandedSolver& operator=(const BandedSolver&) = delete;
@@ -75,9 +113,14 @@ class BandedSolver {
   /// Minimizes the problem's cost in place (the parameter blocks' memory).
   BandedSolverSummary solve(const BandedSolverOptions& options);
 
-  int bandColumns() const;
-  int borderColumns() const;
+  int columns() const;             ///< all varying tangent columns
+  int bandColumns() const;         ///< of the band blocks
+  int interleavedColumns() const;  ///< of the interleaved blocks
+  int borderColumns() const;       ///< of the border blocks
+  /// Widest profile (row - first stored column) of a band row.
   int bandwidth() const;
+  /// Doubles in one copy of the envelope.
+  std::size_t envelopeEntries() const;
 
  private:
   struct Impl;

@@ -43,6 +43,7 @@
 #include <vector>
 
 #include "dq/bspline.h"
+#include "fusion/fit_span.h"
 #include "fusion/pose_log.h"
 
 namespace fusion {
@@ -167,7 +168,7 @@ struct RoundReport {
 struct FitResult {
   std::shared_ptr<const Trajectory> trajectory;
   std::int64_t origin_ns = 0;               ///< spline t = 0 (first pose of stream 0)
-  std::int64_t span_begin_ns = 0, span_end_ns = 0;  ///< fitted span (pose clock)
+  std::int64_t span_begin_ns = 0, span_end_ns = 0;  ///< fitted span (pose clock, fitSpan)
   Coupling coupling = Coupling::kSplit;
   int order = 4;
   double knot_dt_s = 0;
@@ -208,9 +209,10 @@ double defaultKnotSpacing(const FitInputs& inputs, const FitOptions& options);
 FitResult fitTrajectory(const FitInputs& inputs, const FitOptions& options);
 
 /// world_T_body at the given times (pose clock, int64 ns), as a log (path empty). Output
-/// quaternion signs are continuous from row to row. Throws InputError if a time is outside
-/// the fitted span.
-PoseLog sampleTrajectory(const FitResult& result, const std::vector<std::int64_t>& t_ns);
+/// quaternion signs are continuous from row to row. A time outside the fitted span throws
+/// InputError (checkQueryTimes), or with clamp takes the pose at the nearest end (the row keeps
+/// its own timestamp, as `interp --clamp`).
+PoseLog sampleTrajectory(const FitResult& result, const std::vector<std::int64_t>& t_ns, bool clamp = false);
 
 /// The --report JSON (2-space indented, ends with '\n'); keys documented in fit_report.cpp.
 std::string formatFitReportJson(const FitResult& result);

@@ -10,13 +10,11 @@
 //   void initControlPoints(const std::vector<Eigen::Quaterniond>& q0, const std::vector<Eigen::Vector3d>& p0);
 //       start values (initialControlPoints of stream 0) and their parameter blocks in problem_
 //       (called by buildProblem, after problem_ exists; q0 / p0 also seed gravity)
-//   void addPoseResiduals(const PoseRow<K>& row, const dq::CumulativeBasis<K>& b,
-//                         const Eigen::Quaterniond& q, const Eigen::Vector3d& p);
-//       one rotation and (row.has_pos) one translation cost for pose row pose_rows_.size() - 1
-//   void addImuResiduals(const ImuRow<K>& row, const dq::CumulativeBasis<K>& b,
-//                        const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel);
-//       gyro and accel costs (bias, gravity and intrinsic blocks: gyroBlocks / accelBlocks)
-//   void addSmoothness();                       the smoothness costs (called when lambda > 0 or estimated)
+//   void addCosts();
+//       every measurement and smoothness cost (called once by buildProblem, after pose_rows_,
+//       imu_rows_, the bias / gravity / intrinsic blocks and has_smoothness_ are set): the split
+//       fitter adds one residual block per segment and kind; the coupled fitter per-measurement
+//       costs through addStacked
 //   void poseRaw(std::size_t j, Eigen::Vector3d* rot, Eigen::Vector3d* trans) const;   unwhitened [rad], [m]
 //   Eigen::Vector3d gyroRaw(std::size_t j) const;  Eigen::Vector3d accelRaw(std::size_t j) const;
 //   void setPoseGates(std::size_t j, double rot_gate, double pos_gate);
@@ -24,13 +22,14 @@
 //   SmoothnessTerms smoothnessTerms(const BandedSpd& Nt, const BandedSpd& Nr) const;
 //       tr(N^-1 S) and c^T S c of the translation and rotation priors (Fellner-Schall)
 //   std::shared_ptr<const Trajectory> makeTrajectory() const;  Coupling coupling() const;
-// The measurement and smoothness costs go through addStacked(segment, group, ...): the costs of
+// A fitter may put per-measurement costs through addStacked(segment, group, ...): the costs of
 // one spline segment and group are stacked into one Ceres residual block (fusion/stacked_cost.h:
-// the same objective, robust loss included), ~4x fewer blocks for Ceres' per-block work and its
-// J^T J; FitCore adds the stacks to the problem at the end of buildProblem.
-// Solve: by default the banded Levenberg-Marquardt of fusion/banded_solver.h on the same Ceres
+// the same objective, robust loss included); FitCore adds the stacks to the problem at the end of
+// buildProblem.
+// Solve: by default the envelope Levenberg-Marquardt of fusion/banded_solver.h on the same Ceres
 // problem (structure analysed once for all rounds; Derived::bandBlocks(std::vector<double*>*)
-// lists the control point blocks in time order); FitSolver::kCeres: ceres::Solve with
+// lists the control point blocks in time order, the bias knots are interleaved after them by
+// the solver, gravity and the intrinsics form the border); FitSolver::kCeres: ceres::Solve with
 // SPARSE_NORMAL_CHOLESKY (Eigen's simplicial Cholesky preferred). Both start near Gauss-Newton
 // (radius 1e12). DQPOSE_FIT_DEBUG=1 prints the per-iteration log (Ceres) or a per-round line
 // (banded).
@@ -107,6 +106,7 @@ inline double seconds(std::chrono::steady_clock::time_point a, std::chrono::stea
 template <int K>
 struct PoseRow {
   int stream = 0;
+  int index = 0;  // into the stream's samples
   int segment = 0;
   double t = 0;
   std::array<double, K> basis{};  // B_i(t), the surrogate weights
@@ -142,8 +142,10 @@ class FitCore {
       if (debug) std::fprintf(stderr, "fit: %s %.3f s\n", what, seconds(t, now));
       t = now;
     };
+    setStage("initializing the trajectory (" + std::to_string(setup_.knots.numControlPoints()) + " control points)");
     initialize();
     lap("initialize");
+    setStage("building the problem (cost functions of every measurement)");
     buildProblem();
     lap("build");
     FitResult result;
@@ -174,6 +176,13 @@ class FitCore {
   }
 
  protected:
+  /// What the fit is doing now (the out-of-memory message, fitTrajectory).
+  void setStage(std::string what, std::size_t bytes = 0) {
+    if (setup_.stage == nullptr) return;
+    setup_.stage->what = std::move(what);
+    setup_.stage->bytes = bytes;
+  }
+
   Derived& derived() { return static_cast<Derived&>(*this); }
   const Derived& derived() const { return static_cast<const Derived&>(*this); }
 
@@ -287,18 +296,20 @@ class FitCore {
     const dq::KnotVector& kv = setup_.knots;
     derived().initControlPoints(q0_, p0_);
 
+    std::size_t total_poses = 0;
+    for (const PreparedStream& st : setup_.streams) total_poses += st.t.size();
+    pose_rows_.reserve(total_poses);
     for (std::size_t k = 0; k < setup_.streams.size(); ++k) {
       const PreparedStream& st = setup_.streams[k];
       for (std::size_t j = 0; j < st.t.size(); ++j) {
         PoseRow<K> row;
         row.stream = static_cast<int>(k);
+        row.index = static_cast<int>(j);
         row.t = st.t[j];
         row.segment = kv.segment(st.t[j]);
         row.has_pos = !st.rotation_only;
-        const dq::CumulativeBasis<K> b = kv.template basis<K>(row.segment, st.t[j], 0);
-        row.basis = dq::basisFromCumulative<K>(b.value);
+        row.basis = dq::basisFromCumulative<K>(kv.template basis<K>(row.segment, st.t[j], 0).value);
         pose_rows_.push_back(row);
-        derived().addPoseResiduals(pose_rows_.back(), b, st.q[j], row.has_pos ? st.p[j] : Eigen::Vector3d::Zero());
       }
     }
 
@@ -325,6 +336,7 @@ class FitCore {
         problem_->SetParameterBlockConstant(eg_);
         problem_->SetParameterBlockConstant(ea_);
       }
+      imu_rows_.reserve(imu.t.size());
       for (std::size_t j = 0; j < imu.t.size(); ++j) {
         ImuRow<K> row;
         row.segment = kv.segment(imu.t[j]);
@@ -333,7 +345,6 @@ class FitCore {
         row.b2 = dq::basisFromCumulative<K>(b.d2);
         row.bias = bias_knots_.weights(imu.t[j]);
         imu_rows_.push_back(row);
-        derived().addImuResiduals(imu_rows_.back(), b, imu.gyro[j], imu.accel[j]);
       }
       if (options_.estimate_biases) {
         for (int k = 0; k + 1 < bias_knots_.count(); ++k) {
@@ -346,7 +357,7 @@ class FitCore {
     }
 
     has_smoothness_ = lambda_p_ > 0.0 || lambda_r_ > 0.0 || !lambda_given_;
-    if (has_smoothness_) derived().addSmoothness();
+    derived().addCosts();
     for (const auto& st : stacks_)
       if (st) problem_->AddResidualBlock(st.get(), nullptr, st->parameterBlocks());
     if (options_.robust != RobustLoss::kNone) setFirstRoundGates();
@@ -381,10 +392,17 @@ class FitCore {
       if (!banded_) {
         std::vector<double*> order;
         derived().bandBlocks(&order);
-        banded_ = std::make_unique<BandedSolver>(*problem_, order);
-        linear_solver_name_ = "BANDED_CHOLESKY (" + std::to_string(banded_->bandColumns()) + " band columns, bandwidth " +
-                              std::to_string(banded_->bandwidth()) + ", " + std::to_string(banded_->borderColumns()) +
-                              " border columns)";
+        // The bias knots are interleaved after the control points of their support; the global
+        // blocks form the border (banded_solver.h).
+        std::vector<double*> border;
+        if (setup_.imu) border = {grav_, eg_, ea_};
+        setStage("analysing the problem and allocating the normal matrix");
+        banded_ = std::make_unique<BandedSolver>(*problem_, order, border);
+        setStage("solving (round " + std::to_string(round + 1) + ")");
+        linear_solver_name_ = "ENVELOPE_CHOLESKY (" + std::to_string(banded_->bandColumns()) + " band columns, bandwidth " +
+                              std::to_string(banded_->bandwidth()) + ", " + std::to_string(banded_->interleavedColumns()) +
+                              " interleaved, " + std::to_string(banded_->borderColumns()) + " border columns, " +
+                              std::to_string(banded_->envelopeEntries()) + " entries)";
       }
       BandedSolverOptions bo;
       bo.max_iterations = max_iterations;

@@ -90,6 +90,26 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
     }
   }
 
+  /// Per pose row one rotation and (full poses) one translation cost, per IMU row one cost,
+  /// the smoothness costs; stacked per segment.
+  void addCosts() {
+    const dq::KnotVector& kv = this->setup_.knots;
+    for (const fitcore::PoseRow<K>& row : this->pose_rows_) {
+      const PreparedStream& st = this->setup_.streams[static_cast<std::size_t>(row.stream)];
+      const std::size_t i = static_cast<std::size_t>(row.index);
+      addPoseResiduals(row, kv.template basis<K>(row.segment, row.t, 0), st.q[i],
+                       row.has_pos ? st.p[i] : Eigen::Vector3d::Zero());
+    }
+    if (this->setup_.imu) {
+      const PreparedImu& imu = *this->setup_.imu;
+      for (std::size_t j = 0; j < this->imu_rows_.size(); ++j) {
+        const fitcore::ImuRow<K>& row = this->imu_rows_[j];
+        addImuResiduals(row, kv.template basis<K>(row.segment, imu.t[j], 2), imu.gyro[j], imu.accel[j]);
+      }
+    }
+    if (this->has_smoothness_) addSmoothness();
+  }
+
   void addPoseResiduals(const fitcore::PoseRow<K>& row, const dq::CumulativeBasis<K>& b, const Eigen::Quaterniond& q,
                         const Eigen::Vector3d& p) {
     fitcore::StreamNoise& nz = this->noise_[static_cast<std::size_t>(row.stream)];

@@ -86,12 +86,16 @@ FitSetup prepareFit(const FitInputs& inputs, const FitOptions& options) {
         throw InputError(s.log.path + ": pose noise must be positive");
   }
   setup.origin_ns = first.t_ns.front();
-  setup.span_begin_ns = first.t_ns.front();
-  setup.span_end_ns = first.t_ns.back();
+  // The poses' own span (the IMU must overlap it), then the fitted span: its union with the
+  // IMU's coverage (fit_span.h).
+  std::int64_t pose_begin = first.t_ns.front(), pose_end = first.t_ns.back();
   for (const PoseStream& s : inputs.streams) {
-    setup.span_begin_ns = std::min(setup.span_begin_ns, s.log.t_ns.front());
-    setup.span_end_ns = std::max(setup.span_end_ns, s.log.t_ns.back());
+    pose_begin = std::min(pose_begin, s.log.t_ns.front());
+    pose_end = std::max(pose_end, s.log.t_ns.back());
   }
+  const TimeSpan fitted = fitSpan(inputs, options);
+  setup.span_begin_ns = fitted.begin_ns;
+  setup.span_end_ns = fitted.end_ns;
   setup.t_begin = secondsSince(setup.span_begin_ns, setup.origin_ns);
   setup.t_end = secondsSince(setup.span_end_ns, setup.origin_ns);
 
@@ -121,12 +125,17 @@ FitSetup prepareFit(const FitInputs& inputs, const FitOptions& options) {
                                   "estimate gravity; is this column really the accelerometer?)");
     PreparedImu out;
     out.path = imu.path;
+    out.t.reserve(imu.size());
+    out.gyro.reserve(imu.size());
+    out.accel.reserve(imu.size());
+    std::size_t overlap = 0;
     for (std::size_t k = 0; k < imu.size(); ++k) {
       const std::int64_t t_pose = imu.t_ns[k] - options.time_offset_ns;
-      if (t_pose < setup.span_begin_ns || t_pose > setup.span_end_ns) {
+      if (t_pose < setup.span_begin_ns || t_pose > setup.span_end_ns) {  // (never: the span covers the IMU)
         ++out.outside_dropped;
         continue;
       }
+      if (t_pose >= pose_begin && t_pose <= pose_end) ++overlap;
       // A row identical in all six values to the previous one is a stale repeat of the
       // sensor's output register (the real log has hundreds while static), not a new sample.
       if (k > 0 && imu.gyro[k] == imu.gyro[k - 1] && imu.accel[k] == imu.accel[k - 1]) {
@@ -137,12 +146,13 @@ FitSetup prepareFit(const FitInputs& inputs, const FitOptions& options) {
       out.gyro.push_back(imu.gyro[k]);
       out.accel.push_back(imu.accel[k]);
     }
-    if (out.t.size() < 10) {
+    if (overlap < 10) {
       const double imu_begin = secondsSince(imu.t_ns.front() - options.time_offset_ns, setup.origin_ns);
       const double imu_end = secondsSince(imu.t_ns.back() - options.time_offset_ns, setup.origin_ns);
       throw InputError(imu.path + ": no time overlap between the IMU and the poses: the IMU covers [" +
-                       seconds(imu_begin) + ", " + seconds(imu_end) + "] s and the poses [" + seconds(setup.t_begin) +
-                       ", " + seconds(setup.t_end) + "] s after the first pose (" + first.path +
+                       seconds(imu_begin) + ", " + seconds(imu_end) + "] s and the poses [" +
+                       seconds(secondsSince(pose_begin, setup.origin_ns)) + ", " +
+                       seconds(secondsSince(pose_end, setup.origin_ns)) + "] s after the first pose (" + first.path +
                        "), with t_pose = t_imu - " + seconds(static_cast<double>(options.time_offset_ns) * 1e-9) +
                        " s (--time-offset)");
     }

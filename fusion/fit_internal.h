@@ -35,7 +35,15 @@ struct PreparedImu {
   std::size_t repeats_dropped = 0, outside_dropped = 0;
 };
 
+/// What the fit is doing, for the out-of-memory message (fitTrajectory owns it; the fitter
+/// updates it as it goes).
+struct FitStage {
+  std::string what = "preparing the inputs";
+  std::size_t bytes = 0;  // the size of the allocation being made, when known
+};
+
 struct FitSetup {
+  FitStage* stage = nullptr;  // may be null
   std::int64_t origin_ns = 0, span_begin_ns = 0, span_end_ns = 0;
   double t_begin = 0, t_end = 0;  // spline seconds
   int order = 4;
@@ -48,6 +56,9 @@ struct FitSetup {
 
 /// Validates inputs and options and converts times (throws InputError).
 FitSetup prepareFit(const FitInputs& inputs, const FitOptions& options);
+
+/// The out-of-memory message of a fit: what was being allocated, the data size, what to try.
+std::string outOfMemoryMessage(const FitInputs& inputs, const FitStage& stage);
 
 /// Initial control points: per control point (at its Greville abscissa), the Markley mean /
 /// mean of stream 0's poses within half a knot spacing if there are >= 3, otherwise linear +

@@ -1,8 +1,11 @@
 // fitTrajectory (dispatch on the spline order and coupling) and sampleTrajectory (fit.h).
+#include <algorithm>
+#include <new>
 #include <string>
 #include <vector>
 
 #include "dq/quaternion.h"
+#include "fusion/banded_solver.h"
 #include "fusion/fit.h"
 #include "fusion/fit_internal.h"
 #include "fusion/pose_log.h"
@@ -23,8 +26,8 @@ extern template FitResult fitDq<5>(FitSetup, const FitOptions&);
 extern template FitResult fitDq<6>(FitSetup, const FitOptions&);
 }  // namespace detail
 
-FitResult fitTrajectory(const FitInputs& inputs, const FitOptions& options) {
-  detail::FitSetup setup = detail::prepareFit(inputs, options);
+namespace {
+FitResult fitDispatch(detail::FitSetup setup, const FitOptions& options) {
   if (options.coupling == Coupling::kDualQuaternion) {
     switch (setup.order) {
       case 3: return detail::fitDq<3>(std::move(setup), options);
@@ -43,18 +46,53 @@ FitResult fitTrajectory(const FitInputs& inputs, const FitOptions& options) {
   }
   throw InputError("spline order must be 3 .. 6");
 }
+}  // namespace
 
-PoseLog sampleTrajectory(const FitResult& result, const std::vector<std::int64_t>& t_ns) {
+namespace detail {
+std::string outOfMemoryMessage(const FitInputs& inputs, const FitStage& stage) {
+  std::size_t poses = 0;
+  std::int64_t b = 0, e = 0;
+  for (const PoseStream& s : inputs.streams) {
+    poses += s.log.size();
+    if (!s.log.empty()) {
+      b = poses == s.log.size() ? s.log.t_ns.front() : std::min(b, s.log.t_ns.front());
+      e = std::max(e, s.log.t_ns.back());
+    }
+  }
+  std::string m = "out of memory while " + stage.what;
+  if (stage.bytes > 0) m += " (" + std::to_string((stage.bytes + (1u << 20) - 1) >> 20) + " MB)";
+  m += ", fitting " + std::to_string(poses) + " poses in " + std::to_string(inputs.streams.size()) + " stream(s)";
+  if (inputs.imu) m += " and " + std::to_string(inputs.imu->size()) + " IMU samples";
+  m += " over " + formatTimestamp(e - b) + " s";
+  m += "; try a coarser --knot-dt (fewer control points), fewer or thinner streams, or fusing the recording in "
+       "pieces (the fit needs about 0.5 GB per hour of 100 Hz poses and a 200 Hz IMU at the default knots)";
+  return m;
+}
+}  // namespace detail
+
+FitResult fitTrajectory(const FitInputs& inputs, const FitOptions& options) {
+  detail::FitStage stage;
+  try {
+    detail::FitSetup setup = detail::prepareFit(inputs, options);
+    setup.stage = &stage;
+    return fitDispatch(std::move(setup), options);
+  } catch (const std::bad_alloc& e) {
+    // The fitter's memory is released by now; the message is small.
+    if (const auto* n = dynamic_cast<const NormalMatrixTooLarge*>(&e)) stage.bytes = n->bytes();
+    throw InputError(detail::outOfMemoryMessage(inputs, stage));
+  }
+}
+
+PoseLog sampleTrajectory(const FitResult& result, const std::vector<std::int64_t>& t_ns, bool clamp) {
+  const TimeSpan span{result.span_begin_ns, result.span_end_ns};
+  if (!clamp) checkQueryTimes(t_ns, span, "");
   PoseLog out;
   out.t_ns = t_ns;
   out.rotation.reserve(t_ns.size());
   out.position.reserve(t_ns.size());
   for (std::int64_t t : t_ns) {
-    if (t < result.span_begin_ns || t > result.span_end_ns) {
-      throw InputError("query time " + formatTimestamp(t) + " s is outside the fitted span [" +
-                       formatTimestamp(result.span_begin_ns) + ", " + formatTimestamp(result.span_end_ns) + "] s");
-    }
-    const dq::PoseSample<double> s = result.trajectory->evaluate(secondsSince(t, result.origin_ns), 0);
+    const std::int64_t tc = std::clamp(t, span.begin_ns, span.end_ns);
+    const dq::PoseSample<double> s = result.trajectory->evaluate(secondsSince(tc, result.origin_ns), 0);
     Eigen::Quaterniond q = s.rotation.normalized();
     if (!out.rotation.empty() && q.coeffs().dot(out.rotation.back().coeffs()) < 0.0) q = dq::negated(q);
     out.rotation.push_back(q);

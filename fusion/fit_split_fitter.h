@@ -7,14 +7,19 @@
 //
 // Parameter blocks: n rotation control points [x y z w] (RightQuaternionManifold), n position
 // control points [3], plus FitCore's gyro / accel bias knots, gravity direction and IMU
-// intrinsics. Costs: per pose sample one rotation and (full poses) one translation cost (the
-// robust loss as FitCore's gates); per IMU sample one gyro and one accel cost; per segment one
-// translation-smoothness and one rotation-smoothness cost. FitCore stacks the costs of one
-// segment into three Ceres residual blocks (stacked_cost.h): rotation rows (pose rotation,
-// gyro, rotation smoothness), position rows (pose translation, translation smoothness) and
-// accel rows. Every block touches only K consecutive control points (+ a few global blocks),
-// so the normal matrix is banded (plus a thin border) and the banded solver factors it in
-// O(n); cost and memory are linear in duration.
+// intrinsics. Residual blocks: three per spline segment, each holding every measurement of its
+// kind in that segment (the robust loss as FitCore's gates): rotation rows (pose rotations of
+// every stream, gyro samples, rotation smoothness), position rows (pose translations,
+// translation smoothness) and accel rows. A segment's residual block holds no per-measurement
+// data: it refers to the fitter's row tables (FitCore's pose / IMU rows and the prepared
+// streams) by index range and evaluates the analytic kernels of pose_residual.h,
+// imu_residual.h and smoothness_residual.h, in ambient coordinates for Ceres or in tangent
+// coordinates for the banded solver (TangentJacobianCost). So memory per sample is the input
+// data and one row, and every block touches only K consecutive control points (+ the bias knots
+// of its time and the global blocks): the normal matrix has the envelope structure the banded
+// solver factors in time linear in the duration.
+// Numeric differentiation (FitOptions::differentiation, a benchmark mode): each segment block
+// wrapped in Ceres' central differences of its own residual evaluation.
 // Noise / smoothness re-estimation (FitCore): scalar banded surrogates with B_i, B_i', B_i''
 // as per-control-point weights; the translation prior enters them by its exact Gram block
 // F^T F, the rotation prior by the quadrature of its residual.
@@ -22,17 +27,21 @@
 
 #include <ceres/ceres.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <memory>
+#include <stdexcept>
 #include <vector>
 
 #include "dq/bspline.h"
 #include "dq/bspline_basis.h"
+#include "fusion/banded_solver.h"
 #include "fusion/fit.h"
 #include "fusion/fit_common.h"
 #include "fusion/fit_internal.h"
 #include "fusion/imu_residual.h"
+#include "fusion/jacobian_writer.h"
 #include "fusion/noise_estimation.h"
 #include "fusion/pose_residual.h"
 #include "fusion/quaternion_manifold.h"
@@ -43,20 +52,10 @@ namespace split {
 
 constexpr int kRotationQuadrature = 3;
 
-/// Wraps a templated functor whose residual is multiplied at call time by *scale * gate.
-template <typename F>
-struct ScaledFunctor {
-  F f;
-  int num_residuals;
-  const double* scale;
-  const double* gate;  // may be null
-  template <typename T>
-  bool operator()(T const* const* p, T* r) const {
-    if (!f(p, r)) return false;
-    const double s = *scale * (gate ? *gate : 1.0);
-    for (int k = 0; k < num_residuals; ++k) r[k] *= T(s);
-    return true;
-  }
+/// Central numeric differences of an analytic cost's residuals (Ceres DynamicNumericDiff).
+struct NumericResiduals {
+  const ceres::CostFunction* cost;
+  bool operator()(double const* const* p, double* r) const { return cost->Evaluate(p, r, nullptr); }
 };
 
 template <int K>
@@ -69,8 +68,6 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
   ~SplitFitter() { this->problem_.reset(); }  // before the costs it refers to
 
  private:
-  using Group = typename Base::Group;
-
   // ---------------------------------------------------------------- FitCore hooks
   void initControlPoints(const std::vector<Eigen::Quaterniond>& q0, const std::vector<Eigen::Vector3d>& p0) {
     const int n = this->n_;
@@ -84,74 +81,99 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
     }
   }
 
-  void addPoseResiduals(const fitcore::PoseRow<K>& row, const dq::CumulativeBasis<K>& b, const Eigen::Quaterniond& q,
-                        const Eigen::Vector3d& p) {
-    fitcore::StreamNoise& nz = this->noise_[static_cast<std::size_t>(row.stream)];
-    auto c = std::make_unique<PoseCosts>();
-    c->rot = std::make_unique<RotationMeasurementCost<K>>(b, q, &nz.inv_rot);
-    segmentBlocks(row.segment, true, false);
-    addResidual(row.segment, Base::kRotGroup, c->rot.get(), [&] { return RotationMeasurementFunctor<K>{b, q, 1.0}; }, 3,
-                &nz.inv_rot, &c->rot_gate);
-    if (row.has_pos) {
-      c->pos = std::make_unique<PositionMeasurementCost<K>>(b, p, &nz.inv_trans);
-      segmentBlocks(row.segment, false, true);
-      addResidual(row.segment, Base::kPosGroup, c->pos.get(), [&] { return PositionMeasurementFunctor<K>{b, p, 1.0}; }, 3,
-                  &nz.inv_trans, &c->pos_gate);
-    }
-    pose_costs_.push_back(std::move(c));
-  }
-
-  void addImuResiduals(const fitcore::ImuRow<K>& row, const dq::CumulativeBasis<K>& b, const Eigen::Vector3d& gyro,
-                       const Eigen::Vector3d& accel) {
-    ImuCosts c;
-    c.gyro = std::make_unique<GyroCost<K>>(b, gyro, row.bias, this->extrinsic_.R_MI, &this->inv_gyro_);
-    segmentBlocks(row.segment, true, false);
-    this->gyroBlocks(row, &blocks_);
-    addResidual(row.segment, Base::kRotGroup, c.gyro.get(), [&] { return GyroFunctor<K>{b, gyro, row.bias, this->extrinsic_, 1.0}; },
-                3, &this->inv_gyro_, nullptr);
-    c.accel = std::make_unique<AccelCost<K>>(b, accel, row.bias, this->extrinsic_, &this->gravity_, &this->inv_accel_);
-    segmentBlocks(row.segment, true, true);
-    this->accelBlocks(row, &blocks_);
-    addResidual(row.segment, Base::kAccelGroup, c.accel.get(), [&] { return AccelFunctorRef{this, b, accel, row.bias}; }, 3,
-                &this->inv_accel_, nullptr);
-    imu_costs_.push_back(std::move(c));
-  }
-
-  /// One translation and one rotation smoothness cost per segment.
-  void addSmoothness() {
+  /// The three residual blocks of every segment (see the header comment).
+  void addCosts() {
     const dq::KnotVector& kv = this->setup_.knots;
-    const double dt = kv.uniformSpacing();
-    smooth_factor_ = positionSmoothnessFactor<K>(dt);
-    smooth_gram_ = smooth_factor_.transpose() * smooth_factor_;
-    const GaussLegendre gl = GaussLegendre::onUnitInterval(kRotationQuadrature);
-    for (std::size_t q = 0; q < gl.nodes.size(); ++q) {
-      quad_bases_.push_back(dq::uniformCumulativeBasis<K>(gl.nodes[q], 1.0 / dt, 2));
-      quad_b2_.push_back(dq::basisFromCumulative<K>(quad_bases_.back().d2));
-      quad_scales_.push_back(std::sqrt(gl.weights[q] * dt));
+    const int segments = kv.numSegments();
+    R_IM_ = this->extrinsic_.R_MI.transpose();
+    if (this->has_smoothness_) {
+      const double dt = kv.uniformSpacing();
+      smooth_factor_ = positionSmoothnessFactor<K>(dt);
+      smooth_gram_ = smooth_factor_.transpose() * smooth_factor_;
+      const GaussLegendre gl = GaussLegendre::onUnitInterval(kRotationQuadrature);
+      for (std::size_t q = 0; q < gl.nodes.size(); ++q) {
+        quad_bases_.push_back(dq::uniformCumulativeBasis<K>(gl.nodes[q], 1.0 / dt, 2));
+        quad_b2_.push_back(dq::basisFromCumulative<K>(quad_bases_.back().d2));
+        quad_scales_.push_back(std::sqrt(gl.weights[q] * dt));
+      }
     }
-    for (int s = 0; s < kv.numSegments(); ++s) {
-      auto pc = std::make_unique<PositionSmoothnessCost<K>>(smooth_factor_, &this->sqrt_lambda_p_);
-      segmentBlocks(s, false, true);
-      addResidual(s, Base::kPosGroup, pc.get(), [&] { return PositionSmoothnessRef{&smooth_factor_}; }, 3 * (K - 2),
-                  &this->sqrt_lambda_p_, nullptr);
-      pos_smooth_.push_back(std::move(pc));
-      auto rc = std::make_unique<RotationSmoothnessCost<K>>(&quad_bases_, &quad_scales_, &this->sqrt_lambda_r_);
-      segmentBlocks(s, true, false);
-      addResidual(s, Base::kRotGroup, rc.get(), [&] { return RotationSmoothnessFunctor<K>{quad_bases_, quad_scales_, 1.0}; },
-                  3 * kRotationQuadrature, &this->sqrt_lambda_r_, nullptr);
-      rot_smooth_.push_back(std::move(rc));
+    // Pose rows of one stream are in time order (FitCore::buildProblem), so a segment's rows of
+    // a stream are one index range; IMU rows likewise.
+    std::vector<std::vector<Range>> pose_ranges(static_cast<std::size_t>(segments));
+    const auto& rows = this->pose_rows_;
+    for (std::size_t j = 0; j < rows.size();) {
+      std::size_t e = j + 1;
+      while (e < rows.size() && rows[e].stream == rows[j].stream && rows[e].segment == rows[j].segment) ++e;
+      pose_ranges[static_cast<std::size_t>(rows[j].segment)].push_back({static_cast<int>(j), static_cast<int>(e)});
+      j = e;
+    }
+    std::vector<Range> imu_ranges(static_cast<std::size_t>(segments), Range{0, 0});
+    const auto& imu = this->imu_rows_;
+    for (std::size_t j = 0; j < imu.size();) {
+      std::size_t e = j + 1;
+      while (e < imu.size() && imu[e].segment == imu[j].segment) ++e;
+      imu_ranges[static_cast<std::size_t>(imu[j].segment)] = {static_cast<int>(j), static_cast<int>(e)};
+      j = e;
+    }
+    std::vector<double*> blocks;
+    for (int s = 0; s < segments; ++s) {
+      const std::vector<Range>& pr = pose_ranges[static_cast<std::size_t>(s)];
+      const Range ir = imu_ranges[static_cast<std::size_t>(s)];
+      Segment seg;
+      seg.s = s;
+      seg.pose_first = static_cast<int>(pose_range_pool_.size());
+      pose_range_pool_.insert(pose_range_pool_.end(), pr.begin(), pr.end());
+      seg.pose_count = static_cast<int>(pr.size());
+      seg.imu = ir;
+      if (ir.end > ir.begin) {
+        seg.bias_first = imu[static_cast<std::size_t>(ir.begin)].bias.first;
+        const auto& last = imu[static_cast<std::size_t>(ir.end - 1)].bias;
+        seg.bias_count = last.first + last.count - seg.bias_first;
+        if (seg.bias_count > 3) throw std::logic_error("bias knots closer than the spline knots");
+      }
+      bool any_rot = this->has_smoothness_ || ir.end > ir.begin, any_pos = this->has_smoothness_;
+      for (const Range& r : pr) {
+        any_rot = true;
+        any_pos = any_pos || rows[static_cast<std::size_t>(r.begin)].has_pos;
+      }
+      if (any_rot) {
+        blocks.clear();
+        for (int i = 0; i < K; ++i) blocks.push_back(rotBlock(s + i));
+        if (ir.end > ir.begin) {
+          for (int c = 0; c < seg.bias_count; ++c) blocks.push_back(&this->bg_[3 * static_cast<std::size_t>(seg.bias_first + c)]);
+          blocks.push_back(this->eg_);
+        }
+        addCost(std::make_unique<RotationRows>(this, seg), blocks);
+      }
+      if (any_pos) {
+        blocks.clear();
+        for (int i = 0; i < K; ++i) blocks.push_back(posBlock(s + i));
+        addCost(std::make_unique<PositionRows>(this, seg), blocks);
+      }
+      if (ir.end > ir.begin) {
+        blocks.clear();
+        for (int i = 0; i < K; ++i) blocks.push_back(rotBlock(s + i));
+        for (int i = 0; i < K; ++i) blocks.push_back(posBlock(s + i));
+        for (int c = 0; c < seg.bias_count; ++c) blocks.push_back(&this->ba_[3 * static_cast<std::size_t>(seg.bias_first + c)]);
+        blocks.push_back(this->grav_);
+        blocks.push_back(this->ea_);
+        addCost(std::make_unique<AccelRows>(this, seg), blocks);
+      }
     }
   }
 
   void poseRaw(std::size_t j, Eigen::Vector3d* rot, Eigen::Vector3d* trans) const {
-    const int s = this->pose_rows_[j].segment;
-    const PoseCosts& c = *pose_costs_[j];
+    const fitcore::PoseRow<K>& row = this->pose_rows_[j];
     std::array<const double*, K> p;
-    rotParams(s, p.data());
-    *rot = c.rot->rawResidual(p.data());
-    if (c.pos) {
-      posParams(s, p.data());
-      *trans = c.pos->rawResidual(p.data());
+    rotParams(row.segment, p.data());
+    const PreparedStream& st = this->setup_.streams[static_cast<std::size_t>(row.stream)];
+    const dq::CumulativeBasis<K> b = this->setup_.knots.template basis<K>(row.segment, row.t, 0);
+    RotationMeasurementKernel<K>::evaluate(b, st.q[static_cast<std::size_t>(row.index)].conjugate(), 1.0, p.data(),
+                                           rot->data(), nullptr);
+    if (row.has_pos) {
+      posParams(row.segment, p.data());
+      PositionMeasurementKernel<K>::evaluate(dq::basisFromCumulative<K>(b.value), st.p[static_cast<std::size_t>(row.index)],
+                                             1.0, p.data(), trans->data(), nullptr);
     }
   }
   Eigen::Vector3d gyroRaw(std::size_t j) const {
@@ -159,7 +181,10 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
     std::array<const double*, K + 3> p{};
     rotParams(row.segment, p.data());
     this->gyroParams(row, p.data() + K);
-    return imu_costs_[j].gyro->rawResidual(p.data());
+    Eigen::Vector3d r;
+    GyroKernel<K>::evaluate(this->setup_.knots.template basis<K>(row.segment, this->setup_.imu->t[j], 1),
+                            this->setup_.imu->gyro[j], row.bias, R_IM_, 1.0, p.data(), r.data(), nullptr);
+    return r;
   }
   Eigen::Vector3d accelRaw(std::size_t j) const {
     const fitcore::ImuRow<K>& row = this->imu_rows_[j];
@@ -167,17 +192,13 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
     rotParams(row.segment, p.data());
     posParams(row.segment, p.data() + K);
     this->accelParams(row, p.data() + 2 * K);
-    return imu_costs_[j].accel->rawResidual(p.data());
+    Eigen::Vector3d r;
+    AccelKernel<K>::evaluate(this->setup_.knots.template basis<K>(row.segment, this->setup_.imu->t[j], 2),
+                             this->setup_.imu->accel[j], row.bias, this->extrinsic_, this->gravity_, 1.0, p.data(), r.data(),
+                             nullptr);
+    return r;
   }
-  void setPoseGates(std::size_t j, double rot_gate, double pos_gate) {
-    PoseCosts& c = *pose_costs_[j];
-    c.rot_gate = rot_gate;
-    c.rot->setGate(rot_gate);
-    if (c.pos) {
-      c.pos_gate = pos_gate;
-      c.pos->setGate(pos_gate);
-    }
-  }
+  void setPoseGates(std::size_t, double, double) {}  // the segment blocks read FitCore's rows
 
   /// Translation prior: its exact Gram block F^T F; rotation prior: the quadrature (B_i'').
   void addSmoothnessSurrogate(BandedSpd* Nt, BandedSpd* Nr) const {
@@ -195,9 +216,9 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
       for (std::size_t q = 0; q < quad_b2_.size(); ++q)
         t.trace_r += quad_scales_[q] * quad_scales_[q] * Nr.inverseQuadratic(s, quad_b2_[q].data(), K);
       posParams(s, p.data());
-      t.integral_p += pos_smooth_[static_cast<std::size_t>(s)]->integral(p.data());
+      t.integral_p += PositionSmoothnessKernel<K>::integral(smooth_factor_, p.data());
       rotParams(s, p.data());
-      t.integral_r += rot_smooth_[static_cast<std::size_t>(s)]->integral(p.data());
+      t.integral_r += RotationSmoothnessKernel<K>::integral(quad_bases_, quad_scales_, p.data());
     }
     return t;
   }
@@ -214,55 +235,210 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
   }
   Coupling coupling() const { return Coupling::kSplit; }
 
-  // ---------------------------------------------------------------- costs
-  /// Adds the analytic cost, or (Differentiation::kNumeric) the functor that make_functor()
-  /// returns under central differences, wrapped so it reads the same noise scale and gate, on
-  /// blocks_ to the (segment, group) stack.
-  template <typename MakeFunctor>
-  void addResidual(int segment, Group group, ceres::CostFunction* analytic, MakeFunctor make_functor, int num_residuals,
-                   const double* scale, const double* gate) {
-    ceres::CostFunction* cost = analytic;
-    if constexpr (K != 4) {
-      if (this->options_.differentiation != Differentiation::kAnalytic)
-        throw InputError("numeric differentiation (a benchmark mode) is built for order 4 only");
-    } else if (this->options_.differentiation != Differentiation::kAnalytic) {
-      using Functor = decltype(make_functor());
-      using Wrapped = ScaledFunctor<Functor>;
-      auto* c = new ceres::DynamicNumericDiffCostFunction<Wrapped, ceres::CENTRAL>(
-          new Wrapped{make_functor(), num_residuals, scale, gate});
-      for (int size : analytic->parameter_block_sizes()) c->AddParameterBlock(size);
-      c->SetNumResiduals(num_residuals);
-      cost = c;
-      owned_wrappers_.emplace_back(cost);
-    }
-    this->addStacked(segment, group, cost, blocks_);
-  }
-
-  /// Accel functor reading the (recentred) gravity model at call time.
-  struct AccelFunctorRef {
-    const SplitFitter* self;
-    dq::CumulativeBasis<K> basis;
-    Eigen::Vector3d measured;
-    BiasKnots::Weights bias;
-    template <typename T>
-    bool operator()(T const* const* p, T* r) const {
-      return AccelFunctor<K>{basis, measured, bias, self->extrinsic_, self->gravity_, 1.0}(p, r);
-    }
+  // ---------------------------------------------------------------- segment residual blocks
+  struct Range {
+    int begin = 0, end = 0;
   };
-  /// Position smoothness functor (linear).
-  struct PositionSmoothnessRef {
-    const Eigen::Matrix<double, K - 2, K>* F;
-    template <typename T>
-    bool operator()(T const* const* p, T* r) const {
-      for (int m = 0; m < K - 2; ++m)
-        for (int a = 0; a < 3; ++a) {
-          T v(0);
-          for (int i = 0; i < K; ++i) v += T((*F)(m, i)) * p[i][a];
-          r[m * 3 + a] = v;
+  /// What one segment's residual blocks evaluate: its index, its pose row ranges (one per
+  /// stream, in pose_range_pool_), its IMU rows and the bias knots they use.
+  struct Segment {
+    int s = 0;
+    int pose_first = 0, pose_count = 0;
+    Range imu;
+    int bias_first = 0, bias_count = 0;
+  };
+
+  /// Base of the three segment blocks: zeroes the Jacobians, evaluates in ambient (Ceres) or
+  /// tangent (banded solver) coordinates.
+  class SegmentCost : public TangentJacobianCost {
+   public:
+    SegmentCost(const SplitFitter* fitter, const Segment& seg) : f_(fitter), seg_(seg) {}
+    bool Evaluate(double const* const* p, double* r, double** J) const override { return run(p, r, J, false); }
+    bool EvaluateTangent(double const* const* p, double* r, double** J) const override { return run(p, r, J, true); }
+
+   protected:
+    /// Block k's row length: 4 for a rotation in ambient mode, 3 in tangent mode, else its size.
+    void strides(bool tangent, int* out) const {
+      const std::vector<int>& sizes = parameter_block_sizes();
+      for (std::size_t k = 0; k < sizes.size(); ++k) out[k] = sizes[k] == 4 && tangent ? 3 : sizes[k];
+    }
+    void zero(double** J, const int* stride) const {
+      if (J == nullptr) return;
+      const std::size_t rows = static_cast<std::size_t>(num_residuals());
+      for (std::size_t k = 0; k < parameter_block_sizes().size(); ++k)
+        if (J[k] != nullptr) std::fill(J[k], J[k] + rows * static_cast<std::size_t>(stride[k]), 0.0);
+    }
+    /// The pose rows of this segment, in order.
+    template <typename F>
+    void forPoseRows(F&& f) const {
+      for (int k = 0; k < seg_.pose_count; ++k) {
+        const Range& r = f_->pose_range_pool_[static_cast<std::size_t>(seg_.pose_first + k)];
+        for (int j = r.begin; j < r.end; ++j) f(static_cast<std::size_t>(j), f_->pose_rows_[static_cast<std::size_t>(j)]);
+      }
+    }
+    virtual bool run(double const* const* p, double* r, double** J, bool tangent) const = 0;
+
+    const SplitFitter* f_;
+    Segment seg_;
+  };
+
+  /// Blocks: K rotations, then (with IMU rows) the gyro-bias knots and E_g. Rows: 3 per pose
+  /// rotation, 3 per gyro sample, 3 per rotation-smoothness node.
+  class RotationRows final : public SegmentCost {
+   public:
+    RotationRows(const SplitFitter* f, const Segment& seg) : SegmentCost(f, seg) {
+      int rows = 0;
+      this->forPoseRows([&](std::size_t, const fitcore::PoseRow<K>&) { rows += 3; });
+      rows += 3 * (seg.imu.end - seg.imu.begin);
+      if (f->has_smoothness_) rows += 3 * static_cast<int>(f->quad_bases_.size());
+      this->set_num_residuals(rows);
+      for (int i = 0; i < K; ++i) this->mutable_parameter_block_sizes()->push_back(4);
+      if (seg.imu.end > seg.imu.begin) {
+        for (int c = 0; c < seg.bias_count; ++c) this->mutable_parameter_block_sizes()->push_back(3);
+        this->mutable_parameter_block_sizes()->push_back(9);
+      }
+    }
+
+   private:
+    bool run(double const* const* p, double* r, double** J, bool tangent) const override {
+      const SplitFitter& f = *this->f_;
+      const Segment& seg = this->seg_;
+      std::array<int, K + 4> stride{};
+      this->strides(tangent, stride.data());
+      this->zero(J, stride.data());
+      const dq::KnotVector& kv = f.setup_.knots;
+      int row = 0;
+      this->forPoseRows([&](std::size_t, const fitcore::PoseRow<K>& pr) {
+        const double scale = f.noise_[static_cast<std::size_t>(pr.stream)].inv_rot * pr.rot_gate;
+        if (scale == 0.0) {  // gated out: zero rows
+          std::fill(r + row, r + row + 3, 0.0);
+        } else {
+          const JacobianWriter w(J, stride.data(), row, tangent);
+          const Eigen::Quaterniond& q = f.setup_.streams[static_cast<std::size_t>(pr.stream)].q[static_cast<std::size_t>(pr.index)];
+          RotationMeasurementKernel<K>::evaluate(kv.template basis<K>(seg.s, pr.t, 0), q.conjugate(), scale, p, r + row,
+                                                 J ? &w : nullptr);
         }
+        row += 3;
+      });
+      const PreparedImu* imu = f.setup_.imu ? &*f.setup_.imu : nullptr;
+      std::array<const double*, K + 3> mp{};
+      std::array<double*, K + 3> mj{};
+      std::array<int, K + 3> ms{};
+      for (int j = seg.imu.begin; j < seg.imu.end; ++j) {
+        const fitcore::ImuRow<K>& ir = f.imu_rows_[static_cast<std::size_t>(j)];
+        const int nb = ir.bias.count, b0 = K + ir.bias.first - seg.bias_first, e = K + seg.bias_count;
+        for (int i = 0; i < K; ++i) mp[i] = p[i], mj[i] = J ? J[i] : nullptr, ms[i] = stride[i];
+        for (int c = 0; c < nb; ++c) mp[K + c] = p[b0 + c], mj[K + c] = J ? J[b0 + c] : nullptr, ms[K + c] = 3;
+        mp[K + nb] = p[e], mj[K + nb] = J ? J[e] : nullptr, ms[K + nb] = 9;
+        const JacobianWriter w(mj.data(), ms.data(), row, tangent);
+        GyroKernel<K>::evaluate(kv.template basis<K>(seg.s, imu->t[static_cast<std::size_t>(j)], 1),
+                                imu->gyro[static_cast<std::size_t>(j)], ir.bias, f.R_IM_, f.inv_gyro_, mp.data(), r + row,
+                                J ? &w : nullptr);
+        row += 3;
+      }
+      if (f.has_smoothness_) {
+        const JacobianWriter w(J, stride.data(), row, tangent);
+        RotationSmoothnessKernel<K>::evaluate(f.quad_bases_, f.quad_scales_, f.sqrt_lambda_r_, p, r + row, J ? &w : nullptr);
+      }
       return true;
     }
   };
+
+  /// Blocks: K positions. Rows: 3 per pose translation, 3 (K - 2) of the translation smoothness.
+  class PositionRows final : public SegmentCost {
+   public:
+    PositionRows(const SplitFitter* f, const Segment& seg) : SegmentCost(f, seg) {
+      int rows = 0;
+      this->forPoseRows([&](std::size_t, const fitcore::PoseRow<K>& pr) { rows += pr.has_pos ? 3 : 0; });
+      if (f->has_smoothness_) rows += 3 * (K - 2);
+      this->set_num_residuals(rows);
+      for (int i = 0; i < K; ++i) this->mutable_parameter_block_sizes()->push_back(3);
+    }
+
+   private:
+    bool run(double const* const* p, double* r, double** J, bool tangent) const override {
+      const SplitFitter& f = *this->f_;
+      const Segment& seg = this->seg_;
+      const std::array<int, K> stride = filled<K>(3);
+      this->zero(J, stride.data());
+      const dq::KnotVector& kv = f.setup_.knots;
+      int row = 0;
+      this->forPoseRows([&](std::size_t, const fitcore::PoseRow<K>& pr) {
+        if (!pr.has_pos) return;
+        const JacobianWriter w(J, stride.data(), row, tangent);
+        const Eigen::Vector3d& m = f.setup_.streams[static_cast<std::size_t>(pr.stream)].p[static_cast<std::size_t>(pr.index)];
+        const double scale = f.noise_[static_cast<std::size_t>(pr.stream)].inv_trans * pr.pos_gate;
+        PositionMeasurementKernel<K>::evaluate(dq::basisFromCumulative<K>(kv.template basis<K>(seg.s, pr.t, 0).value), m,
+                                               scale, p, r + row, J ? &w : nullptr);
+        row += 3;
+      });
+      if (f.has_smoothness_) {
+        const JacobianWriter w(J, stride.data(), row, tangent);
+        PositionSmoothnessKernel<K>::evaluate(f.smooth_factor_, f.sqrt_lambda_p_, p, r + row, J ? &w : nullptr);
+      }
+      return true;
+    }
+  };
+
+  /// Blocks: K rotations, K positions, the accel-bias knots, gravity d, E_a. Rows: 3 per sample.
+  class AccelRows final : public SegmentCost {
+   public:
+    AccelRows(const SplitFitter* f, const Segment& seg) : SegmentCost(f, seg) {
+      this->set_num_residuals(3 * (seg.imu.end - seg.imu.begin));
+      for (int i = 0; i < K; ++i) this->mutable_parameter_block_sizes()->push_back(4);
+      for (int i = 0; i < K; ++i) this->mutable_parameter_block_sizes()->push_back(3);
+      for (int c = 0; c < seg.bias_count; ++c) this->mutable_parameter_block_sizes()->push_back(3);
+      this->mutable_parameter_block_sizes()->push_back(2);
+      this->mutable_parameter_block_sizes()->push_back(9);
+    }
+
+   private:
+    bool run(double const* const* p, double* r, double** J, bool tangent) const override {
+      const SplitFitter& f = *this->f_;
+      const Segment& seg = this->seg_;
+      std::array<int, 2 * K + 5> stride{};
+      this->strides(tangent, stride.data());
+      this->zero(J, stride.data());
+      const dq::KnotVector& kv = f.setup_.knots;
+      const PreparedImu& imu = *f.setup_.imu;
+      std::array<const double*, 2 * K + 4> mp{};
+      std::array<double*, 2 * K + 4> mj{};
+      std::array<int, 2 * K + 4> ms{};
+      const int g = 2 * K + seg.bias_count;
+      int row = 0;
+      for (int j = seg.imu.begin; j < seg.imu.end; ++j) {
+        const fitcore::ImuRow<K>& ir = f.imu_rows_[static_cast<std::size_t>(j)];
+        const int nb = ir.bias.count, b0 = 2 * K + ir.bias.first - seg.bias_first;
+        for (int i = 0; i < 2 * K; ++i) mp[i] = p[i], mj[i] = J ? J[i] : nullptr, ms[i] = stride[i];
+        for (int c = 0; c < nb; ++c) mp[2 * K + c] = p[b0 + c], mj[2 * K + c] = J ? J[b0 + c] : nullptr, ms[2 * K + c] = 3;
+        for (int c = 0; c < 2; ++c) {
+          mp[2 * K + nb + c] = p[g + c];
+          mj[2 * K + nb + c] = J ? J[g + c] : nullptr;
+          ms[2 * K + nb + c] = stride[g + c];
+        }
+        const JacobianWriter w(mj.data(), ms.data(), row, tangent);
+        AccelKernel<K>::evaluate(kv.template basis<K>(seg.s, imu.t[static_cast<std::size_t>(j)], 2),
+                                 imu.accel[static_cast<std::size_t>(j)], ir.bias, f.extrinsic_, f.gravity_, f.inv_accel_,
+                                 mp.data(), r + row, J ? &w : nullptr);
+        row += 3;
+      }
+      return true;
+    }
+  };
+
+  /// Adds a segment block on blocks (wrapped in central differences for Differentiation::kNumeric).
+  void addCost(std::unique_ptr<SegmentCost> cost, const std::vector<double*>& blocks) {
+    ceres::CostFunction* c = cost.get();
+    if (this->options_.differentiation != Differentiation::kAnalytic) {
+      auto* nd = new ceres::DynamicNumericDiffCostFunction<NumericResiduals, ceres::CENTRAL>(new NumericResiduals{c});
+      for (int size : c->parameter_block_sizes()) nd->AddParameterBlock(size);
+      nd->SetNumResiduals(c->num_residuals());
+      owned_wrappers_.emplace_back(nd);
+      c = nd;
+    }
+    this->problem_->AddResidualBlock(c, nullptr, blocks);
+    costs_.push_back(std::move(cost));
+  }
 
   // ---------------------------------------------------------------- control points
   void bandBlocks(std::vector<double*>* out) {
@@ -275,14 +451,6 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
   double* posBlock(int i) { return &pos_[3 * static_cast<std::size_t>(i)]; }
   const double* rotBlock(int i) const { return &rot_[4 * static_cast<std::size_t>(i)]; }
   const double* posBlock(int i) const { return &pos_[3 * static_cast<std::size_t>(i)]; }
-  /// blocks_ = the rotation and / or position control points of segment s.
-  void segmentBlocks(int s, bool rot, bool pos) {
-    blocks_.clear();
-    if (rot)
-      for (int i = 0; i < K; ++i) blocks_.push_back(rotBlock(s + i));
-    if (pos)
-      for (int i = 0; i < K; ++i) blocks_.push_back(posBlock(s + i));
-  }
   void rotParams(int s, const double** out) const {
     for (int i = 0; i < K; ++i) out[i] = rotBlock(s + i);
   }
@@ -290,28 +458,16 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
     for (int i = 0; i < K; ++i) out[i] = posBlock(s + i);
   }
 
-  struct PoseCosts {
-    std::unique_ptr<RotationMeasurementCost<K>> rot;
-    std::unique_ptr<PositionMeasurementCost<K>> pos;  // null for rotation-only streams
-    double rot_gate = 1.0, pos_gate = 1.0;            // read by the numeric-diff wrappers
-  };
-  struct ImuCosts {
-    std::unique_ptr<GyroCost<K>> gyro;
-    std::unique_ptr<AccelCost<K>> accel;
-  };
-
   std::vector<double> rot_, pos_;  // n x [x y z w], n x [x y z]
-  std::vector<double*> blocks_;
   Eigen::Matrix<double, K - 2, K> smooth_factor_;
   Eigen::Matrix<double, K, K> smooth_gram_;  // F^T F
   std::vector<dq::CumulativeBasis<K>> quad_bases_;
   std::vector<std::array<double, K>> quad_b2_;
   std::vector<double> quad_scales_;
+  Eigen::Matrix3d R_IM_ = Eigen::Matrix3d::Identity();  // R_MI^T (addCosts)
   RightQuaternionManifold manifold_;
-  std::vector<std::unique_ptr<PoseCosts>> pose_costs_;  // stable addresses (gates)
-  std::vector<ImuCosts> imu_costs_;
-  std::vector<std::unique_ptr<PositionSmoothnessCost<K>>> pos_smooth_;
-  std::vector<std::unique_ptr<RotationSmoothnessCost<K>>> rot_smooth_;
+  std::vector<Range> pose_range_pool_;
+  std::vector<std::unique_ptr<SegmentCost>> costs_;
   std::vector<std::unique_ptr<ceres::CostFunction>> owned_wrappers_;
 };
 

@@ -33,6 +33,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <memory>
+#include <vector>
 
 #include "dq/bspline_basis.h"
 #include "dq/quaternion.h"
@@ -40,6 +41,7 @@
 #include "dq/so3_spline.h"
 #include "fusion/bias_model.h"
 #include "fusion/gravity.h"
+#include "fusion/jacobian_writer.h"
 #include "fusion/quaternion_manifold.h"
 
 namespace fusion {
@@ -123,7 +125,93 @@ struct AccelFunctor {
   }
 };
 
-/// Analytic gyro cost: residual 3; parameters K x [x y z w], bias.count x [3].
+/// The analytic gyro kernel (see the header comment): r = scale ((I + E) R_MI^T w + b(t) -
+/// measured) [3]; blocks: K rotations [x y z w], bias.count knots [3], E [9].
+template <int K>
+struct GyroKernel {
+  static void evaluate(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& measured,
+                       const BiasKnots::Weights& bias, const Eigen::Matrix3d& R_IM, double scale,
+                       double const* const* params, double* residual, const JacobianWriter* out) {
+    dq::So3Jacobians<K, double> J;
+    const dq::So3Sample<double> s = dq::so3SegmentEvaluate<K, double>(params, basis, 1, out ? &J : nullptr);
+    const Eigen::Vector3d x = R_IM * s.angular_velocity;
+    const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> E(params[K + bias.count]);
+    Eigen::Vector3d b = bias.w[0] * Eigen::Map<const Eigen::Vector3d>(params[K]);
+    if (bias.count == 2) b += bias.w[1] * Eigen::Map<const Eigen::Vector3d>(params[K + 1]);
+    Eigen::Map<Eigen::Vector3d>{residual} = scale * (x + E * x + b - measured);
+    if (out == nullptr) return;
+    const Eigen::Matrix3d S = scale * (Eigen::Matrix3d::Identity() + E) * R_IM;
+    for (int i = 0; i < K; ++i)
+      if (out->wants(i)) out->rotation<3>(i, params[i], S * J.angular_velocity[i]);
+    for (int k = 0; k < bias.count; ++k) out->scaledIdentity(K + k, scale * bias.w[k]);
+    if (out->wants(K + bias.count)) {
+      Eigen::Matrix<double, 3, 9, Eigen::RowMajor> JE;
+      intrinsicJacobian(scale * x, JE.data());
+      out->euclidean(K + bias.count, JE);
+    }
+  }
+};
+
+/// The analytic accelerometer kernel (see the header comment): r = scale ((I + E) f_I + b(t) -
+/// measured) [3]; blocks: K rotations [x y z w], K positions [3], bias.count knots [3], gravity
+/// d [2], E [9].
+template <int K>
+struct AccelKernel {
+  static void evaluate(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& measured,
+                       const BiasKnots::Weights& bias, const ImuExtrinsic& extrinsic, const GravityModel& gravity,
+                       double scale, double const* const* params, double* residual, const JacobianWriter* out) {
+    const bool want_jac = out != nullptr;
+    const bool lever = extrinsic.hasLeverArm();
+    const Eigen::Vector3d& l = extrinsic.p_MI;
+    const Eigen::Matrix3d R_IM = extrinsic.R_MI.transpose();
+    const std::array<double, K> acc_weights = dq::basisFromCumulative<K>(basis.d2);  // B_i''(t)
+    dq::So3Jacobians<K, double> J;
+    const dq::So3Sample<double> s = dq::so3SegmentEvaluate<K, double>(params, basis, 2, want_jac ? &J : nullptr);
+    Eigen::Vector3d a_W = Eigen::Vector3d::Zero();
+    for (int i = 0; i < K; ++i) a_W += acc_weights[i] * Eigen::Map<const Eigen::Vector3d>(params[K + i]);
+    const int b0 = 2 * K;
+    const int g_block = b0 + bias.count;
+    Eigen::Matrix<double, 3, 2> Jg;
+    const Eigen::Vector3d g = gravity.gravity(params[g_block], want_jac ? &Jg : nullptr);
+    const Eigen::Matrix3d R = s.rotation.toRotationMatrix();
+    const Eigen::Vector3d body = R.transpose() * (a_W - g);
+    const Eigen::Vector3d& w = s.angular_velocity;
+    Eigen::Vector3d f = body;
+    if (lever) f += s.angular_acceleration.cross(l) + w.cross(w.cross(l));
+    Eigen::Vector3d b = bias.w[0] * Eigen::Map<const Eigen::Vector3d>(params[b0]);
+    if (bias.count == 2) b += bias.w[1] * Eigen::Map<const Eigen::Vector3d>(params[b0 + 1]);
+    const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> E(params[g_block + 1]);
+    const Eigen::Vector3d f_I = R_IM * f;
+    Eigen::Map<Eigen::Vector3d>{residual} = scale * (f_I + E * f_I + b - measured);
+    if (!want_jac) return;
+
+    const Eigen::Matrix3d S = scale * (Eigen::Matrix3d::Identity() + E) * R_IM;
+    const Eigen::Matrix3d A_rot = S * dq::hat(body);
+    Eigen::Matrix3d A_alpha = Eigen::Matrix3d::Zero(), A_omega = Eigen::Matrix3d::Zero();
+    if (lever) {
+      A_alpha = -S * dq::hat(l);
+      A_omega = S * (w.dot(l) * Eigen::Matrix3d::Identity() + w * l.transpose() - 2.0 * l * w.transpose());
+    }
+    for (int i = 0; i < K; ++i) {
+      if (!out->wants(i)) continue;
+      Eigen::Matrix3d Jt = A_rot * J.rotation[i];
+      if (lever) Jt += A_alpha * J.angular_acceleration[i] + A_omega * J.angular_velocity[i];
+      out->rotation<3>(i, params[i], Jt);
+    }
+    const Eigen::Matrix3d SRt = S * R.transpose();
+    for (int i = 0; i < K; ++i)
+      if (out->wants(K + i)) out->euclidean(K + i, acc_weights[i] * SRt);
+    for (int k = 0; k < bias.count; ++k) out->scaledIdentity(b0 + k, scale * bias.w[k]);
+    if (out->wants(g_block)) out->euclidean(g_block, -SRt * Jg);
+    if (out->wants(g_block + 1)) {
+      Eigen::Matrix<double, 3, 9, Eigen::RowMajor> JE;
+      intrinsicJacobian(scale * f_I, JE.data());
+      out->euclidean(g_block + 1, JE);
+    }
+  }
+};
+
+/// Analytic gyro cost: residual 3; parameters K x [x y z w], bias.count x [3], E [9].
 template <int K>
 class GyroCost final : public ceres::CostFunction {
  public:
@@ -138,45 +226,19 @@ class GyroCost final : public ceres::CostFunction {
 
   /// Unwhitened residual [rad/s].
   Eigen::Vector3d rawResidual(double const* const* params) const {
-    const dq::So3Sample<double> s = dq::so3SegmentEvaluate<K, double>(params, basis_, 1);
-    const Eigen::Vector3d x = R_IM_ * s.angular_velocity;
-    return x + intrinsic(params) * x + biasAt(params) - measured_;
+    Eigen::Vector3d r;
+    GyroKernel<K>::evaluate(basis_, measured_, bias_, R_IM_, 1.0, params, r.data(), nullptr);
+    return r;
   }
 
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
-    const double scale = *inv_sigma_;
-    dq::So3Jacobians<K, double> J;
-    const bool want_jac = jacobians != nullptr;
-    const dq::So3Sample<double> s = dq::so3SegmentEvaluate<K, double>(params, basis_, 1, want_jac ? &J : nullptr);
-    const Eigen::Vector3d x = R_IM_ * s.angular_velocity;
-    const Eigen::Matrix3d E = intrinsic(params);
-    Eigen::Map<Eigen::Vector3d>{residuals} = scale * (x + E * x + biasAt(params) - measured_);
-    if (!want_jac) return true;
-    const Eigen::Matrix3d S = scale * (Eigen::Matrix3d::Identity() + E) * R_IM_;
-    for (int i = 0; i < K; ++i) {
-      if (jacobians[i] == nullptr) continue;
-      const Eigen::Matrix3d Jt = S * J.angular_velocity[i];
-      ambientFromTangent<3>(params[i], Jt, jacobians[i]);
-    }
-    for (int b = 0; b < bias_.count; ++b) {
-      if (jacobians[K + b] == nullptr) continue;
-      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> Jb(jacobians[K + b]);
-      Jb = (scale * bias_.w[b]) * Eigen::Matrix3d::Identity();
-    }
-    if (double* JE = jacobians[K + bias_.count]) intrinsicJacobian(scale * x, JE);
+    const std::vector<int>& strides = parameter_block_sizes();
+    const JacobianWriter out(jacobians, strides.data(), 0, false);
+    GyroKernel<K>::evaluate(basis_, measured_, bias_, R_IM_, *inv_sigma_, params, residuals, jacobians ? &out : nullptr);
     return true;
   }
 
  private:
-  Eigen::Matrix3d intrinsic(double const* const* params) const {
-    return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(params[K + bias_.count]);
-  }
-  Eigen::Vector3d biasAt(double const* const* params) const {
-    Eigen::Vector3d b = bias_.w[0] * Eigen::Map<const Eigen::Vector3d>(params[K]);
-    if (bias_.count == 2) b += bias_.w[1] * Eigen::Map<const Eigen::Vector3d>(params[K + 1]);
-    return b;
-  }
-
   dq::CumulativeBasis<K> basis_;
   Eigen::Vector3d measured_;
   BiasKnots::Weights bias_;
@@ -185,22 +247,14 @@ class GyroCost final : public ceres::CostFunction {
 };
 
 /// Analytic accelerometer cost: residual 3; parameters K x [x y z w], K x [3],
-/// bias.count x [3], gravity [2]. The gravity model is read through a pointer (recentred
+/// bias.count x [3], gravity [2], E [9]. The gravity model is read through a pointer (recentred
 /// between rounds).
 template <int K>
 class AccelCost final : public ceres::CostFunction {
  public:
   AccelCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& measured, const BiasKnots::Weights& bias,
             const ImuExtrinsic& extrinsic, const GravityModel* gravity, const double* inv_sigma)
-      : basis_(basis),
-        acc_weights_(dq::basisFromCumulative<K>(basis.d2)),
-        measured_(measured),
-        bias_(bias),
-        R_IM_(extrinsic.R_MI.transpose()),
-        l_(extrinsic.p_MI),
-        lever_(extrinsic.hasLeverArm()),
-        gravity_(gravity),
-        inv_sigma_(inv_sigma) {
+      : basis_(basis), measured_(measured), bias_(bias), extrinsic_(extrinsic), gravity_(gravity), inv_sigma_(inv_sigma) {
     set_num_residuals(3);
     for (int i = 0; i < K; ++i) mutable_parameter_block_sizes()->push_back(4);
     for (int i = 0; i < K; ++i) mutable_parameter_block_sizes()->push_back(3);
@@ -212,78 +266,23 @@ class AccelCost final : public ceres::CostFunction {
   /// Unwhitened residual [m/s^2].
   Eigen::Vector3d rawResidual(double const* const* params) const {
     Eigen::Vector3d r;
-    evaluateImpl(params, &r, nullptr, 1.0);
+    AccelKernel<K>::evaluate(basis_, measured_, bias_, extrinsic_, *gravity_, 1.0, params, r.data(), nullptr);
     return r;
   }
 
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
-    Eigen::Vector3d r;
-    evaluateImpl(params, &r, jacobians, *inv_sigma_);
-    Eigen::Map<Eigen::Vector3d>{residuals} = r;
+    const std::vector<int>& strides = parameter_block_sizes();
+    const JacobianWriter out(jacobians, strides.data(), 0, false);
+    AccelKernel<K>::evaluate(basis_, measured_, bias_, extrinsic_, *gravity_, *inv_sigma_, params, residuals,
+                             jacobians ? &out : nullptr);
     return true;
   }
 
  private:
-  void evaluateImpl(double const* const* params, Eigen::Vector3d* r, double** jacobians, double scale) const {
-    const bool want_jac = jacobians != nullptr;
-    dq::So3Jacobians<K, double> J;
-    const dq::So3Sample<double> s = dq::so3SegmentEvaluate<K, double>(params, basis_, 2, want_jac ? &J : nullptr);
-    Eigen::Vector3d a_W = Eigen::Vector3d::Zero();
-    for (int i = 0; i < K; ++i) a_W += acc_weights_[i] * Eigen::Map<const Eigen::Vector3d>(params[K + i]);
-    const int b0 = 2 * K;
-    const int g_block = b0 + bias_.count;
-    Eigen::Matrix<double, 3, 2> Jg;
-    const Eigen::Vector3d g = gravity_->gravity(params[g_block], want_jac ? &Jg : nullptr);
-    const Eigen::Matrix3d R = s.rotation.toRotationMatrix();
-    const Eigen::Vector3d body = R.transpose() * (a_W - g);
-    const Eigen::Vector3d& w = s.angular_velocity;
-    Eigen::Vector3d f = body;
-    if (lever_) f += s.angular_acceleration.cross(l_) + w.cross(w.cross(l_));
-    Eigen::Vector3d b = bias_.w[0] * Eigen::Map<const Eigen::Vector3d>(params[b0]);
-    if (bias_.count == 2) b += bias_.w[1] * Eigen::Map<const Eigen::Vector3d>(params[b0 + 1]);
-    const Eigen::Matrix3d E = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(params[g_block + 1]);
-    const Eigen::Vector3d f_I = R_IM_ * f;
-    *r = scale * (f_I + E * f_I + b - measured_);
-    if (!want_jac) return;
-
-    const Eigen::Matrix3d S = scale * (Eigen::Matrix3d::Identity() + E) * R_IM_;
-    const Eigen::Matrix3d A_rot = S * dq::hat(body);
-    Eigen::Matrix3d A_alpha = Eigen::Matrix3d::Zero(), A_omega = Eigen::Matrix3d::Zero();
-    if (lever_) {
-      A_alpha = -S * dq::hat(l_);
-      A_omega = S * (w.dot(l_) * Eigen::Matrix3d::Identity() + w * l_.transpose() - 2.0 * l_ * w.transpose());
-    }
-    for (int i = 0; i < K; ++i) {
-      if (jacobians[i] == nullptr) continue;
-      Eigen::Matrix3d Jt = A_rot * J.rotation[i];
-      if (lever_) Jt += A_alpha * J.angular_acceleration[i] + A_omega * J.angular_velocity[i];
-      ambientFromTangent<3>(params[i], Jt, jacobians[i]);
-    }
-    const Eigen::Matrix3d SRt = S * R.transpose();
-    for (int i = 0; i < K; ++i) {
-      if (jacobians[K + i] == nullptr) continue;
-      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> Jp(jacobians[K + i]);
-      Jp = acc_weights_[i] * SRt;
-    }
-    for (int k = 0; k < bias_.count; ++k) {
-      if (jacobians[b0 + k] == nullptr) continue;
-      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> Jb(jacobians[b0 + k]);
-      Jb = (scale * bias_.w[k]) * Eigen::Matrix3d::Identity();
-    }
-    if (jacobians[g_block] != nullptr) {
-      Eigen::Map<Eigen::Matrix<double, 3, 2, Eigen::RowMajor>> Jgd(jacobians[g_block]);
-      Jgd = -SRt * Jg;
-    }
-    if (double* JE = jacobians[g_block + 1]) intrinsicJacobian(scale * f_I, JE);
-  }
-
   dq::CumulativeBasis<K> basis_;
-  std::array<double, K> acc_weights_;  // B_i''(t)
   Eigen::Vector3d measured_;
   BiasKnots::Weights bias_;
-  Eigen::Matrix3d R_IM_;
-  Eigen::Vector3d l_;
-  bool lever_;
+  ImuExtrinsic extrinsic_;
   const GravityModel* gravity_;
   const double* inv_sigma_;
 };

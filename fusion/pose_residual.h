@@ -30,6 +30,7 @@
 #include "dq/quaternion.h"
 #include "dq/r3_spline.h"
 #include "dq/so3_spline.h"
+#include "fusion/jacobian_writer.h"
 #include "fusion/quaternion_manifold.h"
 
 namespace fusion {
@@ -70,6 +71,37 @@ struct PositionMeasurementFunctor {
   }
 };
 
+/// The analytic rotation-measurement kernel: r = scale log(measured_inv R(t)) [3], block i =
+/// control point i ([x y z w]); the Jacobians (see the header comment) into out (null: none).
+template <int K>
+struct RotationMeasurementKernel {
+  static void evaluate(const dq::CumulativeBasis<K>& basis, const Eigen::Quaterniond& measured_inv, double scale,
+                       double const* const* rot, double* residual, const JacobianWriter* out) {
+    dq::So3Jacobians<K, double> J;
+    const dq::So3Sample<double> s = dq::so3SegmentEvaluate<K, double>(rot, basis, 0, out ? &J : nullptr);
+    const Eigen::Vector3d r = dq::quatLog(Eigen::Quaterniond(measured_inv * s.rotation));
+    Eigen::Map<Eigen::Vector3d>{residual} = scale * r;
+    if (out == nullptr) return;
+    const Eigen::Matrix3d Jr_inv = scale * dq::rightJacobianInverse(r);
+    for (int i = 0; i < K; ++i)
+      if (out->wants(i)) out->rotation<3>(i, rot[i], Jr_inv * J.rotation[i]);
+  }
+};
+
+/// The analytic translation-measurement kernel: r = scale (sum_i B_i p_i - measured) [3], block
+/// i = control point i [3], d r / d p_i = scale B_i I.
+template <int K>
+struct PositionMeasurementKernel {
+  static void evaluate(const std::array<double, K>& weights, const Eigen::Vector3d& measured, double scale,
+                       double const* const* pos, double* residual, const JacobianWriter* out) {
+    Eigen::Vector3d p = -measured;
+    for (int i = 0; i < K; ++i) p += weights[i] * Eigen::Map<const Eigen::Vector3d>(pos[i]);
+    Eigen::Map<Eigen::Vector3d>{residual} = scale * p;
+    if (out == nullptr) return;
+    for (int i = 0; i < K; ++i) out->scaledIdentity(i, scale * weights[i]);
+  }
+};
+
 /// Analytic rotation-measurement cost: residual 3, parameters K x [x y z w].
 template <int K>
 class RotationMeasurementCost final : public ceres::CostFunction {
@@ -86,24 +118,16 @@ class RotationMeasurementCost final : public ceres::CostFunction {
 
   /// The unwhitened residual log(q_meas^-1 R(t)) [rad] at the given control points.
   Eigen::Vector3d rawResidual(double const* const* params) const {
-    const dq::So3Sample<double> s = dq::so3SegmentEvaluate<K, double>(params, basis_, 0);
-    return dq::quatLog(Eigen::Quaterniond(measured_inv_ * s.rotation));
+    Eigen::Vector3d r;
+    RotationMeasurementKernel<K>::evaluate(basis_, measured_inv_, 1.0, params, r.data(), nullptr);
+    return r;
   }
 
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
-    const double scale = *inv_sigma_ * gate_;
-    dq::So3Jacobians<K, double> J;
-    const bool want_jac = jacobians != nullptr;
-    const dq::So3Sample<double> s = dq::so3SegmentEvaluate<K, double>(params, basis_, 0, want_jac ? &J : nullptr);
-    const Eigen::Vector3d r = dq::quatLog(Eigen::Quaterniond(measured_inv_ * s.rotation));
-    Eigen::Map<Eigen::Vector3d>{residuals} = scale * r;
-    if (!want_jac) return true;
-    const Eigen::Matrix3d Jr_inv = scale * dq::rightJacobianInverse(r);
-    for (int i = 0; i < K; ++i) {
-      if (jacobians[i] == nullptr) continue;
-      const Eigen::Matrix3d Jt = Jr_inv * J.rotation[i];
-      ambientFromTangent<3>(params[i], Jt, jacobians[i]);
-    }
+    const std::array<int, K> strides = filled<K>(4);
+    const JacobianWriter out(jacobians, strides.data(), 0, false);
+    RotationMeasurementKernel<K>::evaluate(basis_, measured_inv_, *inv_sigma_ * gate_, params, residuals,
+                                           jacobians ? &out : nullptr);
     return true;
   }
 
@@ -130,20 +154,16 @@ class PositionMeasurementCost final : public ceres::CostFunction {
 
   /// p(t) - p_meas [m].
   Eigen::Vector3d rawResidual(double const* const* params) const {
-    Eigen::Vector3d p = -measured_;
-    for (int i = 0; i < K; ++i) p += weights_[i] * Eigen::Map<const Eigen::Vector3d>(params[i]);
-    return p;
+    Eigen::Vector3d r;
+    PositionMeasurementKernel<K>::evaluate(weights_, measured_, 1.0, params, r.data(), nullptr);
+    return r;
   }
 
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
-    const double scale = *inv_sigma_ * gate_;
-    Eigen::Map<Eigen::Vector3d>{residuals} = scale * rawResidual(params);
-    if (jacobians == nullptr) return true;
-    for (int i = 0; i < K; ++i) {
-      if (jacobians[i] == nullptr) continue;
-      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> Ji(jacobians[i]);
-      Ji = (scale * weights_[i]) * Eigen::Matrix3d::Identity();
-    }
+    const std::array<int, K> strides = filled<K>(3);
+    const JacobianWriter out(jacobians, strides.data(), 0, false);
+    PositionMeasurementKernel<K>::evaluate(weights_, measured_, *inv_sigma_ * gate_, params, residuals,
+                                           jacobians ? &out : nullptr);
     return true;
   }
 

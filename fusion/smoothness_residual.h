@@ -30,6 +30,7 @@
 #include "dq/bspline_basis.h"
 #include "dq/quaternion.h"
 #include "dq/so3_spline.h"
+#include "fusion/jacobian_writer.h"
 #include "fusion/quaternion_manifold.h"
 
 namespace fusion {
@@ -90,6 +91,37 @@ Eigen::Matrix<double, K - 2, K> positionSmoothnessFactor(double dt) {
   return F;
 }
 
+/// The translation smoothness kernel: r = sqrt_lambda F c per axis (row m*3 + axis), block i =
+/// control point i [3], d r / d c_i = sqrt_lambda F(:, i) (x) I.
+template <int K>
+struct PositionSmoothnessKernel {
+  static void evaluate(const Eigen::Matrix<double, K - 2, K>& F, double sqrt_lambda, double const* const* params,
+                       double* residual, const JacobianWriter* out) {
+    for (int m = 0; m < K - 2; ++m) {
+      Eigen::Vector3d r = Eigen::Vector3d::Zero();
+      for (int i = 0; i < K; ++i) r += F(m, i) * Eigen::Map<const Eigen::Vector3d>(params[i]);
+      for (int a = 0; a < 3; ++a) residual[m * 3 + a] = sqrt_lambda * r[a];
+    }
+    if (out == nullptr) return;
+    for (int i = 0; i < K; ++i) {
+      if (!out->wants(i)) continue;
+      Eigen::Matrix<double, 3 * (K - 2), 3> J = Eigen::Matrix<double, 3 * (K - 2), 3>::Zero();
+      for (int m = 0; m < K - 2; ++m)
+        for (int a = 0; a < 3; ++a) J(m * 3 + a, a) = sqrt_lambda * F(m, i);
+      out->euclidean(i, J);
+    }
+  }
+
+  /// integral |p''|^2 over the segment [m^2/s^3].
+  static double integral(const Eigen::Matrix<double, K - 2, K>& F, double const* const* params) {
+    double r[3 * (K - 2)];
+    evaluate(F, 1.0, params, r, nullptr);
+    double s = 0.0;
+    for (double v : r) s += v * v;
+    return s;
+  }
+};
+
 /// Translation smoothness of one segment: residual 3 (K-2) (row m*3 + axis), parameters
 /// K x [3]; r = sqrt(lambda_p) F c per axis. lambda_p read through a pointer.
 template <int K>
@@ -102,31 +134,12 @@ class PositionSmoothnessCost final : public ceres::CostFunction {
   }
 
   /// integral |p''|^2 over the segment [m^2/s^3].
-  double integral(double const* const* params) const {
-    double s = 0.0;
-    for (int m = 0; m < K - 2; ++m) {
-      Eigen::Vector3d r = Eigen::Vector3d::Zero();
-      for (int i = 0; i < K; ++i) r += F_(m, i) * Eigen::Map<const Eigen::Vector3d>(params[i]);
-      s += r.squaredNorm();
-    }
-    return s;
-  }
+  double integral(double const* const* params) const { return PositionSmoothnessKernel<K>::integral(F_, params); }
 
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
-    const double sl = *sqrt_lambda_;
-    for (int m = 0; m < K - 2; ++m) {
-      Eigen::Vector3d r = Eigen::Vector3d::Zero();
-      for (int i = 0; i < K; ++i) r += F_(m, i) * Eigen::Map<const Eigen::Vector3d>(params[i]);
-      for (int a = 0; a < 3; ++a) residuals[m * 3 + a] = sl * r[a];
-    }
-    if (jacobians == nullptr) return true;
-    for (int i = 0; i < K; ++i) {
-      if (jacobians[i] == nullptr) continue;
-      Eigen::Map<Eigen::Matrix<double, 3 * (K - 2), 3, Eigen::RowMajor>> J(jacobians[i]);
-      J.setZero();
-      for (int m = 0; m < K - 2; ++m)
-        for (int a = 0; a < 3; ++a) J(m * 3 + a, a) = sl * F_(m, i);
-    }
+    const std::array<int, K> strides = filled<K>(3);
+    const JacobianWriter out(jacobians, strides.data(), 0, false);
+    PositionSmoothnessKernel<K>::evaluate(F_, *sqrt_lambda_, params, residuals, jacobians ? &out : nullptr);
     return true;
   }
 
@@ -155,6 +168,40 @@ struct RotationSmoothnessFunctor {
   }
 };
 
+/// The rotation smoothness kernel: r_q = sqrt_lambda scale_q alpha(t_q) (rows 3q .. 3q+2) at
+/// the quadrature nodes (bases, scales: up to 5), block i = control point i ([x y z w]).
+template <int K>
+struct RotationSmoothnessKernel {
+  static void evaluate(const std::vector<dq::CumulativeBasis<K>>& bases, const std::vector<double>& scales,
+                       double sqrt_lambda, double const* const* params, double* residual, const JacobianWriter* out) {
+    const auto ctrl = dq::detail::quaternionsFromXyzw<K, double>(params);
+    const auto d = dq::so3Increments<K, double>(ctrl);
+    for (std::size_t q = 0; q < bases.size(); ++q) {
+      dq::So3Jacobians<K, double> J;
+      const dq::So3Sample<double> s =
+          dq::so3SegmentEvaluateIncrements<K, double>(ctrl[0], d, bases[q], 2, out ? &J : nullptr);
+      const double c = sqrt_lambda * scales[q];
+      for (int a = 0; a < 3; ++a) residual[3 * q + a] = c * s.angular_acceleration[a];
+      if (out == nullptr) continue;
+      for (int i = 0; i < K; ++i)
+        if (out->wants(i)) out->rotation<3>(i, params[i], Eigen::Matrix3d(c * J.angular_acceleration[i]), 3 * static_cast<int>(q));
+    }
+  }
+
+  /// integral |alpha|^2 over the segment [rad^2/s^3] (quadrature).
+  static double integral(const std::vector<dq::CumulativeBasis<K>>& bases, const std::vector<double>& scales,
+                         double const* const* params) {
+    const auto ctrl = dq::detail::quaternionsFromXyzw<K, double>(params);
+    const auto d = dq::so3Increments<K, double>(ctrl);
+    double s = 0.0;
+    for (std::size_t q = 0; q < bases.size(); ++q) {
+      const dq::So3Sample<double> smp = dq::so3SegmentEvaluateIncrements<K, double>(ctrl[0], d, bases[q], 2);
+      s += scales[q] * scales[q] * smp.angular_acceleration.squaredNorm();
+    }
+    return s;
+  }
+};
+
 /// Rotation smoothness of one segment by n-point Gauss-Legendre quadrature: residual 3n,
 /// parameters K x [x y z w]. The bases / scales are shared by all segments of a uniform knot
 /// vector (owned by the caller, must outlive the cost); sqrt(lambda_R) read through a pointer.
@@ -171,37 +218,13 @@ class RotationSmoothnessCost final : public ceres::CostFunction {
 
   /// integral |alpha|^2 over the segment [rad^2/s^3] (quadrature).
   double integral(double const* const* params) const {
-    const auto ctrl = dq::detail::quaternionsFromXyzw<K, double>(params);
-    const auto d = dq::so3Increments<K, double>(ctrl);
-    double s = 0.0;
-    for (std::size_t q = 0; q < bases_->size(); ++q) {
-      const dq::So3Sample<double> smp = dq::so3SegmentEvaluateIncrements<K, double>(ctrl[0], d, (*bases_)[q], 2);
-      s += (*scales_)[q] * (*scales_)[q] * smp.angular_acceleration.squaredNorm();
-    }
-    return s;
+    return RotationSmoothnessKernel<K>::integral(*bases_, *scales_, params);
   }
 
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
-    const double sl = *sqrt_lambda_;
-    const auto ctrl = dq::detail::quaternionsFromXyzw<K, double>(params);
-    const auto d = dq::so3Increments<K, double>(ctrl);
-    const int nq = static_cast<int>(bases_->size());
-    const bool want_jac = jacobians != nullptr;
-    std::array<Eigen::Matrix<double, 3, 3>, 5 * K> Jt;  // [q * K + i]
-    for (int q = 0; q < nq; ++q) {
-      dq::So3Jacobians<K, double> J;
-      const dq::So3Sample<double> s =
-          dq::so3SegmentEvaluateIncrements<K, double>(ctrl[0], d, (*bases_)[q], 2, want_jac ? &J : nullptr);
-      const double c = sl * (*scales_)[q];
-      for (int a = 0; a < 3; ++a) residuals[3 * q + a] = c * s.angular_acceleration[a];
-      if (want_jac)
-        for (int i = 0; i < K; ++i) Jt[q * K + i] = c * J.angular_acceleration[i];
-    }
-    if (!want_jac) return true;
-    for (int i = 0; i < K; ++i) {
-      if (jacobians[i] == nullptr) continue;
-      for (int q = 0; q < nq; ++q) ambientFromTangent<3>(params[i], Jt[q * K + i], jacobians[i] + 12 * q);
-    }
+    const std::array<int, K> strides = filled<K>(4);
+    const JacobianWriter out(jacobians, strides.data(), 0, false);
+    RotationSmoothnessKernel<K>::evaluate(*bases_, *scales_, *sqrt_lambda_, params, residuals, jacobians ? &out : nullptr);
     return true;
   }
 

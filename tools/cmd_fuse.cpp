@@ -3,7 +3,7 @@
 //             [--orientation-noise ROT_RAD ...] [--imu-noise ACC,ACC_RW,GYR,GYR_RW] [--gravity MAG]
 //             [--knot-dt S] [--order K] [--coupling split|dq] [--robust none|huber|cauchy] [--solver banded|ceres]
 //             [--extrinsic px,py,pz,qx,qy,qz,qw] [--time-offset S] [--estimate LIST]
-//             [--smoothness LAMBDA] [--report FILE.json] [--quiet]
+//             [--smoothness LAMBDA] [--imu-noise-fixed] [--clamp] [--report FILE.json] [--quiet]
 //
 // Fits one continuous trajectory to all inputs (fusion/fit.h) and writes it sampled at the
 // query times, in the first pose stream's clock and frame. This file only parses and delegates.
@@ -37,7 +37,7 @@ struct FuseArgs {
   int order = 4;
   std::string coupling = "split", robust = "cauchy", solver = "banded", estimate = "biases,gravity";
   double smoothness = -1.0;
-  bool quiet = false;
+  bool quiet = false, clamp = false, imu_noise_fixed = false;
 };
 
 /// Comma-separated fields; an empty field is nullopt ("not given").
@@ -96,6 +96,10 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
       if (x) positive(x, "--imu-noise");
     options.imu_noise = {v[0], v[1], v[2], v[3]};
   }
+  if (args.imu_noise_fixed) {
+    if (args.imu_noise.empty()) throw CLI::ValidationError("--imu-noise-fixed needs --imu-noise");
+    options.inflate_imu_noise = false;
+  }
   if (!args.extrinsic.empty()) {
     const auto v = parseList(args.extrinsic, 7, "--extrinsic");
     for (const auto& x : v)
@@ -153,14 +157,15 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
   if (!args.imu.empty()) inputs.imu = fusion::readImuLog(args.imu);
   const bool progress = !args.quiet && ::isatty(STDERR_FILENO) == 1;
   if (progress) options.progress = [](const std::string& line) { std::fprintf(stderr, "fuse: %s\n", line.c_str()); };
-  // Query times are read before the fit so a bad --at file fails fast.
-  std::vector<std::int64_t> at;
-  if (!args.at.empty()) at = fusion::readTimestamps(args.at);
+  // The query times are made and checked against the fitted span before the fit, so a bad
+  // --at file, a time outside the span or a too dense --rate fails fast.
+  const fusion::TimeSpan span = fusion::fitSpan(inputs, options);
+  const std::vector<std::int64_t> times =
+      args.at.empty() ? fusion::timeGrid(span.begin_ns, span.end_ns, args.rate_hz) : fusion::readTimestamps(args.at);
+  if (!args.clamp) fusion::checkQueryTimes(times, span, args.at);
 
   const fusion::FitResult result = fusion::fitTrajectory(inputs, options);
-  const std::vector<std::int64_t> times =
-      args.at.empty() ? fusion::timeGrid(result.span_begin_ns, result.span_end_ns, args.rate_hz) : at;
-  const fusion::PoseLog out = fusion::sampleTrajectory(result, times);
+  const fusion::PoseLog out = fusion::sampleTrajectory(result, times, args.clamp);
   if (!args.report.empty()) {
     const std::string json = fusion::formatFitReportJson(result);
     const std::string tmp = args.report + ".tmp";
@@ -194,7 +199,8 @@ void addFuseCommand(CLI::App& app) {
   CLI::Option* at = cmd->add_option("--at", args->at, "query times: first column of FILE (seconds, or any pose log)")
                         ->type_name("FILE");
   CLI::Option* rate =
-      cmd->add_option("--rate", args->rate_hz, "query times every 1/HZ s over the fitted span")->check(CLI::PositiveNumber)->type_name("HZ");
+      cmd->add_option("--rate", args->rate_hz,
+                  "query times every 1/HZ s over the fitted span (the union of the pose streams and the IMU's coverage)")->check(CLI::PositiveNumber)->type_name("HZ");
   at->excludes(rate);
   cmd->add_option("-o,--output", args->out, "output TUM file (written atomically)")->required()->type_name("OUT");
   cmd->add_option("--pose-noise", args->pose_noise,
@@ -205,9 +211,14 @@ void addFuseCommand(CLI::App& app) {
       ->type_name("ROT_RAD");
   cmd->add_option("--imu-noise", args->imu_noise,
                   "continuous densities (Kalibr): acc [m/s^2/sqrt(Hz)], acc bias walk [m/s^3/sqrt(Hz)], gyro "
-                  "[rad/s/sqrt(Hz)], gyro bias walk [rad/s^2/sqrt(Hz)]; an empty field is not given: white "
-                  "noise estimated, walks default 6e-3 / 4e-5")
+                  "[rad/s/sqrt(Hz)], gyro bias walk [rad/s^2/sqrt(Hz)], the sensor's own (data sheet, Kalibr "
+                  "imu.yaml); an empty field is not given: white noise estimated, walks default 6e-3 / 4e-5")
       ->type_name("ACC,ACC_RW,GYR,GYR_RW");
+  cmd->add_flag("--imu-noise-fixed", args->imu_noise_fixed,
+                "weight the IMU with the given --imu-noise densities as they are (default: they are the white "
+                "noise, and the model-error inflation on top is still chosen from the data)");
+  cmd->add_flag("--clamp", args->clamp,
+                "clamp query times outside the fitted span to it (default: refuse them before fitting)");
   cmd->add_option("--gravity", args->gravity, "gravity magnitude [m/s^2]")->check(CLI::PositiveNumber)->type_name("MAG")->capture_default_str();
   cmd->add_option("--knot-dt", args->knot_dt,
                   "knot spacing [s]; default: with IMU 10 ms (>= 4 IMU periods), without IMU the pose period "

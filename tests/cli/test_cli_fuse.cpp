@@ -236,8 +236,7 @@ TEST(CliFuse, InputErrorsExit1WithoutOutput) {
       {{"--poses", fx.poses, "--imu", late_path, "--rate", "10"}, late_path + ": no time overlap between the IMU and the poses"},
       {{"--poses", fx.poses, "--imu", zero_path, "--rate", "10"}, zero_path + ": the accelerometer reads zero in every sample"},
       {{"--poses", three, "--rate", "10"}, three + ": too few poses (3)"},
-      {{"--poses", fx.poses, "--at", outside}, "query time " + fusion::formatTimestamp(fittest::kOrigin + 4'000'000'001) +
-                                                   " s is outside the fitted span"},
+      {{"--poses", fx.poses, "--at", outside}, outside + ": 1 of 2 query times are outside the fitted span"},
       {{"--poses", fx.poses, "--imu", fx.imu, "--rate", "10", "--estimate", "biases,time-offset"},
        "--estimate time-offset: not supported yet"},
       {{"--poses", fx.dir.file("missing.tum"), "--rate", "10"}, "missing.tum"},

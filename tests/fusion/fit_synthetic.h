@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -38,8 +39,11 @@ struct Truth {
 /// Smooth random motion: control points of a uniform order-K spline on [0, duration] with
 /// spacing knot_dt (duration / knot_dt must be an integer), their increments an AR(1) process
 /// (correlation 0.9) whose stationary std per axis is rot_step [rad] / pos_step [m] per knot.
+/// pull > 0 draws the position back towards its start by that fraction per knot (a bounded
+/// working volume for long recordings: pull 1e-3 at 0.1 s knots keeps it within a few metres
+/// for an hour; 0 is a free random walk).
 inline Truth makeTruth(int order, double knot_dt, double duration, unsigned seed, double rot_step = 0.06,
-                       double pos_step = 0.02) {
+                       double pos_step = 0.02, double pull = 0.0) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   const int segments = static_cast<int>(std::lround(duration / knot_dt));
@@ -55,7 +59,7 @@ inline Truth makeTruth(int order, double knot_dt, double duration, unsigned seed
     dr = rho * dr + innov * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
     dp = rho * dp + innov * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
     q[static_cast<std::size_t>(i)] = (q[static_cast<std::size_t>(i - 1)] * dq::quatExp(Eigen::Vector3d(rot_step * dr))).normalized();
-    p[static_cast<std::size_t>(i)] = p[static_cast<std::size_t>(i - 1)] + pos_step * dp;
+    p[static_cast<std::size_t>(i)] = p[static_cast<std::size_t>(i - 1)] + pos_step * dp - pull * (p[static_cast<std::size_t>(i - 1)] - p[0]);
   }
   Truth t;
   t.spline = dq::PoseSpline<double>(kv, q, p);
@@ -88,6 +92,10 @@ inline fusion::PoseLog samplePoses(const Truth& truth, const std::vector<std::in
   std::normal_distribution<double> n01(0.0, 1.0);
   fusion::PoseLog log;
   log.path = "poses.tum";
+  log.t_ns.reserve(t_ns.size());
+  log.rotation.reserve(t_ns.size());
+  log.position.reserve(t_ns.size());
+  log.line.reserve(t_ns.size());
   for (std::int64_t t : t_ns) {
     const dq::PoseSample<double> s = truth.spline.evaluate(sec(t), 0);
     Eigen::Quaterniond q = s.rotation.normalized();
@@ -116,18 +124,49 @@ inline void imuAt(const Truth& truth, double t, Eigen::Vector3d* gyro, Eigen::Ve
   *accel = R_IM * f_M + truth.accel_bias;
 }
 
-/// IMU samples at the given times (+ optional white noise, discrete std per axis).
+/// A sinusoidal vibration a sin(2 pi f t + phase) per axis, added to a sensor's readings.
+struct Tone {
+  double frequency_hz = 0.0;
+  Eigen::Vector3d amplitude = Eigen::Vector3d::Zero();  ///< per axis [sensor unit]
+  Eigen::Vector3d phase = Eigen::Vector3d::Zero();      ///< per axis [rad]
+};
+
+/// A multirotor-like accelerometer vibration: four tones between 40 and 120 Hz (propeller
+/// harmonics; at a 200 Hz IMU the 120 Hz one aliases to 80 Hz), 0.5-1.2 m/s^2 per axis, about
+/// 1.4 m/s^2 RMS in all.
+inline std::vector<Tone> rotorVibration() {
+  return {{40.0, Eigen::Vector3d(0.6, 0.5, 1.2), Eigen::Vector3d(0.0, 1.1, 2.3)},
+          {63.0, Eigen::Vector3d(0.4, 0.7, 0.5), Eigen::Vector3d(0.7, 2.9, 0.2)},
+          {87.0, Eigen::Vector3d(0.3, 0.3, 0.8), Eigen::Vector3d(1.9, 0.4, 3.1)},
+          {120.0, Eigen::Vector3d(0.5, 0.4, 0.6), Eigen::Vector3d(2.6, 1.5, 0.9)}};
+}
+
+/// The ADIS16448 data-sheet noise densities (what a Kalibr user passes; the issue's
+/// `--imu-noise 2e-3,3e-3,1.7e-4,1.9e-5`): white noise and bias random walk.
+struct SheetDensities {
+  static constexpr double kAccel = 2.0e-3, kAccelWalk = 3.0e-3, kGyro = 1.7e-4, kGyroWalk = 1.9e-5;
+};
+
+/// IMU samples at the given times (+ optional white noise, discrete std per axis, and
+/// vibration tones on the accelerometer).
 inline fusion::ImuLog sampleImu(const Truth& truth, const std::vector<std::int64_t>& t_ns, double gyro_sigma = 0.0,
-                                double accel_sigma = 0.0, unsigned seed = 2) {
+                                double accel_sigma = 0.0, unsigned seed = 2, const std::vector<Tone>& accel_tones = {}) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   fusion::ImuLog log;
   log.path = "imu.csv";
+  log.t_ns.reserve(t_ns.size());
+  log.gyro.reserve(t_ns.size());
+  log.accel.reserve(t_ns.size());
+  log.line.reserve(t_ns.size());
   for (std::int64_t t : t_ns) {
     Eigen::Vector3d g, a;
-    imuAt(truth, sec(t), &g, &a);
+    const double ts = sec(t);
+    imuAt(truth, ts, &g, &a);
     if (gyro_sigma > 0.0) g += gyro_sigma * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
     if (accel_sigma > 0.0) a += accel_sigma * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+    for (const Tone& tone : accel_tones)
+      for (int k = 0; k < 3; ++k) a[k] += tone.amplitude[k] * std::sin(2.0 * M_PI * tone.frequency_hz * ts + tone.phase[k]);
     log.t_ns.push_back(t);
     log.gyro.push_back(g);
     log.accel.push_back(a);
@@ -148,6 +187,54 @@ inline std::string formatImuCsv(const fusion::ImuLog& log) {
     s += buf;
   }
   return s;
+}
+
+/// A whole synthetic recording (benchmarks and long-recording tests): handheld-like smooth
+/// 6-DoF motion in a bounded volume (makeTruth: 0.1 s knots, ~0.4 rad/s, ~0.3 m/s, pull 1e-3),
+/// the IMU 7 cm / 40 deg off the marker (setExtrinsic), poses at pose_hz and the IMU at imu_hz
+/// over [0, duration_s] (the IMU over [imu_begin_s, imu_end_s] if set: e.g. EuRoC's IMU runs
+/// longer than its poses). Times on the rate grids of fusion::timeGrid from kOrigin.
+struct RecordingSpec {
+  double duration_s = 60.0;
+  double pose_hz = 100.0, imu_hz = 200.0;
+  double pose_rot_sigma = 0.3 * M_PI / 180.0, pose_pos_sigma = 1e-3;  ///< per axis
+  double gyro_sigma = 2e-3, accel_sigma = 2e-2;                         ///< discrete, per axis
+  std::vector<Tone> accel_tones;
+  double imu_begin_s = 0.0, imu_end_s = -1.0;  ///< -1: duration_s
+  unsigned seed = 7;
+};
+
+struct Recording {
+  Truth truth;
+  fusion::PoseLog poses;
+  fusion::ImuLog imu;
+};
+
+/// Times begin + round(k 1e9 / hz) ns from kOrigin over [begin_s, end_s] (seconds).
+inline std::vector<std::int64_t> rateGrid(double hz, double begin_s, double end_s) {
+  std::vector<std::int64_t> t;
+  const auto b = static_cast<std::int64_t>(std::llround(begin_s * 1e9));
+  const auto e = static_cast<std::int64_t>(std::llround(end_s * 1e9));
+  t.reserve(static_cast<std::size_t>((end_s - begin_s) * hz) + 2);
+  for (long long k = 0;; ++k) {
+    const auto x = b + static_cast<std::int64_t>(std::llround(static_cast<double>(k) * 1e9 / hz));
+    if (x > e) break;
+    t.push_back(kOrigin + x);
+  }
+  return t;
+}
+
+inline Recording makeRecording(const RecordingSpec& spec) {
+  Recording r;
+  const double imu_end = spec.imu_end_s < 0.0 ? spec.duration_s : spec.imu_end_s;
+  const double span = std::max(spec.duration_s, imu_end) + 1.0;  // whole knots, covering both
+  r.truth = makeTruth(4, 0.1, std::ceil(span), spec.seed, 0.04, 0.03, 1e-3);
+  setExtrinsic(&r.truth);
+  r.poses = samplePoses(r.truth, rateGrid(spec.pose_hz, 0.0, spec.duration_s), spec.pose_rot_sigma, spec.pose_pos_sigma,
+                        spec.seed + 1);
+  r.imu = sampleImu(r.truth, rateGrid(spec.imu_hz, spec.imu_begin_s, imu_end), spec.gyro_sigma, spec.accel_sigma,
+                    spec.seed + 2, spec.accel_tones);
+  return r;
 }
 
 /// Max rotation angle [rad] and position distance [m] between the fit and the truth at the

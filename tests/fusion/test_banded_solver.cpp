@@ -12,6 +12,7 @@
 #include <cmath>
 #include <memory>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "dq/exp_log.h"
@@ -224,13 +225,29 @@ class BandedSolverTest : public ::testing::Test {
 };
 
 TEST_F(BandedSolverTest, SameMinimumAsCeresWithManifoldBorderAndLoss) {
-  for (bool loss : {false, true}) {
-    SCOPED_TRACE(loss ? "Cauchy loss" : "no loss");
+  for (int variant = 0; variant < 4; ++variant) {
+    const bool loss = variant % 2 == 1, border = variant >= 2;
+    SCOPED_TRACE(std::string(loss ? "Cauchy loss" : "no loss") + (border ? ", b and c as border" : ", b and c interleaved"));
     const std::unique_ptr<Twin> t = twin(loss);
-    BandedSolver solver(*t->a, bandOrder(t->qa, t->pa));
+    const std::vector<double*> globals = border ? std::vector<double*>{t->ba, t->ca} : std::vector<double*>{};
+    BandedSolver solver(*t->a, bandOrder(t->qa, t->pa), globals);
     EXPECT_EQ(solver.bandColumns(), 6 * kN);
-    EXPECT_EQ(solver.borderColumns(), 5);
-    EXPECT_EQ(solver.bandwidth(), 11);  // (q_i, p_i, q_i+1, p_i+1): 12 columns
+    // b and c touch every band block: interleaved after the last one, i.e. a border either way.
+    EXPECT_EQ(solver.borderColumns(), border ? 5 : 0);
+    EXPECT_EQ(solver.interleavedColumns(), border ? 0 : 5);
+    EXPECT_EQ(solver.columns(), 6 * kN + 5);
+    if (border) {
+      EXPECT_EQ(solver.bandwidth(), 11);  // (q_i, p_i, q_i+1, p_i+1): 12 columns
+      // Band rows: the band; b's 3 and c's 2 rows: the full width.
+      std::size_t entries = 0;
+      for (int r = 0; r < 6 * kN; ++r) entries += static_cast<std::size_t>(std::min(r, 6 + r % 6) + 1);
+      for (int r = 6 * kN; r < 6 * kN + 5; ++r) entries += static_cast<std::size_t>(r + 1);
+      EXPECT_EQ(solver.envelopeEntries(), entries);
+    } else {
+      // b's last band block is the last q: b goes between it and the last p, whose rows then
+      // reach back over b's 3 columns too.
+      EXPECT_EQ(solver.bandwidth(), 14);
+    }
     const BandedSolverSummary s = solver.solve(tight());
     EXPECT_TRUE(s.converged) << s.message;
     EXPECT_FALSE(s.failed);
@@ -327,7 +344,8 @@ TEST_F(BandedSolverTest, ConstantBlocksStayAndMatchCeres) {
   t->b->SetParameterBlockConstant(t->cb);
   BandedSolver solver(*t->a, bandOrder(t->qa, t->pa));
   EXPECT_EQ(solver.bandColumns(), 6 * kN - 3);
-  EXPECT_EQ(solver.borderColumns(), 3);
+  EXPECT_EQ(solver.interleavedColumns(), 3);
+  EXPECT_EQ(solver.borderColumns(), 0);
   EXPECT_TRUE(solver.solve(tight()).converged);
   ceres::Solver::Summary cs;
   ceres::Solve(ceresTight(), t->b.get(), &cs);

@@ -142,10 +142,19 @@ TEST(FitBadInput, QueriesOutsideTheFittedSpan) {
   EXPECT_EQ(ends.size(), 2u);
   for (std::int64_t bad : {r.span_begin_ns - 1, r.span_end_ns + 1}) {
     const std::string msg = inputErrorMessage([&] { fusion::sampleTrajectory(r, {r.span_begin_ns, bad}); });
-    EXPECT_THAT(msg, HasSubstr("query time " + fusion::formatTimestamp(bad) + " s is outside the fitted span [" +
+    EXPECT_THAT(msg, HasSubstr("1 of 2 query times are outside the fitted span [" +
                                fusion::formatTimestamp(r.span_begin_ns) + ", " + fusion::formatTimestamp(r.span_end_ns) +
-                               "] s"))
+                               "] s (" + (bad < r.span_begin_ns ? "1 before, 0 after" : "0 before, 1 after") +
+                               "; the first is row 2, " + fusion::formatTimestamp(bad) + " s)"))
         << msg;
+    EXPECT_THAT(msg, HasSubstr("use --clamp")) << msg;
+    // With clamp: the pose at the nearest end, under the row's own timestamp.
+    const fusion::PoseLog c = fusion::sampleTrajectory(r, {bad}, true);
+    ASSERT_EQ(c.size(), 1u);
+    EXPECT_EQ(c.t_ns[0], bad);
+    const fusion::PoseLog end = fusion::sampleTrajectory(r, {bad < r.span_begin_ns ? r.span_begin_ns : r.span_end_ns});
+    EXPECT_EQ(c.position[0], end.position[0]);
+    EXPECT_EQ(c.rotation[0].coeffs(), end.rotation[0].coeffs());
   }
 }
 
