@@ -68,6 +68,7 @@ struct Accumulator {
 
 struct BandedSolver::Impl {
   std::vector<Block> blocks;
+  std::vector<int> band;             // the band blocks in the given order
   std::vector<Residual> residuals;
   std::vector<int> residual_blocks;  // block indices of every residual, flat
   std::vector<int> varying;          // non-constant used blocks, in column order
@@ -75,7 +76,9 @@ struct BandedSolver::Impl {
   std::vector<double> plus_jacobians;  // per varying block with a manifold: ambient x tangent
   std::vector<int> plus_offset;        // per block, -1: identity
 
-  EnvelopeMatrix H, F;  // the normal matrix (accumulated) and its damped factor
+  std::vector<int> profile;  // first stored column of each row
+  std::size_t entries = 0;   // of one envelope
+  EnvelopeMatrix H, F;       // the normal matrix (accumulated) and its damped factor (allocated by the first solve)
   std::vector<double> gradient, delta, x_saved, damping;
 
   // Thread plan (set by the first solve with a given thread count).
@@ -110,6 +113,22 @@ struct BandedSolver::Impl {
 
   /// Cost (and with jacobians, J^T J and J^T r) of one residual block into a.
   bool evaluateBlock(const Residual& res, Accumulator& a, bool jacobians) {
+    if (!linearize(res, a, jacobians)) return false;
+    if (!jacobians) return true;
+    const int nc = res.num_columns, m = res.num_residuals;
+    Eigen::Map<RowMatrix> J(a.j.data(), m, nc);
+    a.h.setZero(nc, nc);
+    a.h.selfadjointView<Eigen::Lower>().rankUpdate(J.transpose());
+    a.g.resize(static_cast<std::size_t>(nc));
+    Eigen::Map<Eigen::VectorXd> g(a.g.data(), nc);
+    g.noalias() = J.transpose() * Eigen::Map<const Eigen::VectorXd>(a.r.data(), m);
+    scatter(res, a);
+    return true;
+  }
+
+  /// The residuals (a.r) and, with jacobians, the tangent Jacobian of the varying blocks (a.j,
+  /// m x num_columns, row-major), both with the loss's corrector applied; adds the cost to a.
+  bool linearize(const Residual& res, Accumulator& a, bool jacobians) {
     const int m = res.num_residuals;
     const int nblk = res.num_blocks;
     const int* ids = &residual_blocks[res.first];
@@ -183,13 +202,15 @@ struct BandedSolver::Impl {
       }
       r *= residual_scaling;
     }
-    a.h.setZero(nc, nc);
-    a.h.selfadjointView<Eigen::Lower>().rankUpdate(J.transpose());
-    a.g.resize(static_cast<std::size_t>(nc));
-    Eigen::Map<Eigen::VectorXd> g(a.g.data(), nc);
-    g.noalias() = J.transpose() * r;
+    return true;
+  }
 
-    // Scatter block pairs: local columns [la, la + ta) of block A and [lb, lb + tb) of B <= A.
+  /// Adds a.h (lower triangle of J^T J) and a.g (J^T r) of residual res into H and gradient
+  /// (shared blocks: a's own rows).
+  void scatter(const Residual& res, Accumulator& a) {
+    const int nblk = res.num_blocks;
+    const int* ids = &residual_blocks[res.first];
+    // Block pairs: local columns [la, la + ta) of block A and [lb, lb + tb) of B <= A.
     int la = 0;
     for (int ka = 0; ka < nblk; ++ka) {
       const Block& A = blocks[static_cast<std::size_t>(ids[ka])];
@@ -220,7 +241,6 @@ struct BandedSolver::Impl {
       }
       la += A.tangent;
     }
-    return true;
   }
 
   /// The thread plan for t threads: 2t chunks of about equal work, and the blocks that two
@@ -263,7 +283,7 @@ struct BandedSolver::Impl {
       shared_blocks.push_back(b);
       shared_row_offset.push_back(rows);
       shared_gradient_offset.push_back(grads);
-      rows += H.offset(bl.column + bl.tangent) - H.offset(bl.column);
+      for (int c = bl.column; c < bl.column + bl.tangent; ++c) rows += static_cast<std::size_t>(c - profile[static_cast<std::size_t>(c)] + 1);
       grads += static_cast<std::size_t>(bl.tangent);
     }
     acc.assign(static_cast<std::size_t>(t), Accumulator{});
@@ -425,6 +445,7 @@ BandedSolver::BandedSolver(const ceres::Problem& problem, const std::vector<doub
     }
     std::vector<int> band_position(m.blocks.size(), -1);
     for (std::size_t i = 0; i < band.size(); ++i) band_position[static_cast<std::size_t>(band[i])] = static_cast<int>(i);
+    m.band = band;
 
     std::vector<ceres::ResidualBlockId> ids;
     problem.GetResidualBlocks(&ids);
@@ -533,14 +554,8 @@ BandedSolver::BandedSolver(const ceres::Problem& problem, const std::vector<doub
     m.plus_jacobians.assign(plus_size, 0.0);
     m.x_saved.assign(ambient_total, 0.0);
     m.gradient.assign(static_cast<std::size_t>(m.n), 0.0);
-    std::size_t entries = 0;
-    for (int r = 0; r < m.n; ++r) entries += static_cast<std::size_t>(r - first[static_cast<std::size_t>(r)] + 1);
-    try {
-      m.H = EnvelopeMatrix(first);
-      m.F = EnvelopeMatrix(std::move(first));
-    } catch (const std::bad_alloc&) {
-      throw NormalMatrixTooLarge(2 * entries * sizeof(double));
-    }
+    m.profile = std::move(first);
+    for (int r = 0; r < m.n; ++r) m.entries += static_cast<std::size_t>(r - m.profile[static_cast<std::size_t>(r)] + 1);
   } catch (...) {
     delete impl_;
     throw;
@@ -554,11 +569,209 @@ int BandedSolver::bandColumns() const { return impl_->nb; }
 int BandedSolver::interleavedColumns() const { return impl_->ni; }
 int BandedSolver::borderColumns() const { return impl_->nd; }
 int BandedSolver::bandwidth() const { return impl_->w; }
-std::size_t BandedSolver::envelopeEntries() const { return impl_->H.entries(); }
+std::size_t BandedSolver::envelopeEntries() const { return impl_->entries; }
+
+struct BandedSolverWindow::Data {
+  std::vector<int> blocks;               // window blocks (varying band blocks of the range), column order
+  std::vector<int> column;               // per solver block: its first window column, -1 outside
+  std::vector<std::size_t> residuals;    // touching the window
+  int n = 0;
+  std::vector<EnvelopeMatrix> N;         // per row group
+  std::vector<std::vector<double>> g;    // per row group: J_g^T r_g
+  EnvelopeMatrix A;                      // the weighted system, factored in place
+  std::vector<double> sum, sum_g;        // sum_g w_g N_g and sum_g w_g g_g for the weights `weights`
+  std::vector<double> weights;           // of sum (empty: not formed yet)
+  int updates = 0;                       // incremental updates of sum since it was formed
+  std::vector<double> delta, x0;         // x0: the blocks' ambient values at linearization
+};
+
+BandedSolverWindow::BandedSolverWindow() : d_(std::make_unique<Data>()) {}
+BandedSolverWindow::~BandedSolverWindow() = default;
+BandedSolverWindow::BandedSolverWindow(BandedSolverWindow&&) noexcept = default;
+BandedSolverWindow& BandedSolverWindow::operator=(BandedSolverWindow&&) noexcept = default;
+int BandedSolverWindow::columns() const { return d_->n; }
+int BandedSolverWindow::residualBlocks() const { return static_cast<int>(d_->residuals.size()); }
+
+BandedSolverWindow BandedSolver::linearizeWindow(int first_band, int last_band, int num_groups) {
+  Impl& m = *impl_;
+  if (m.threads == 0) m.planThreads(1);
+  BandedSolverWindow out;
+  BandedSolverWindow::Data& w = *out.d_;
+  first_band = std::max(first_band, 0);
+  last_band = std::min(last_band, static_cast<int>(m.band.size()));
+  w.column.assign(m.blocks.size(), -1);
+  for (int i = first_band; i < last_band; ++i) {
+    const int b = m.band[static_cast<std::size_t>(i)];
+    const Block& bl = m.blocks[static_cast<std::size_t>(b)];
+    if (bl.constant || !bl.used) continue;
+    w.blocks.push_back(b);
+    w.column[static_cast<std::size_t>(b)] = w.n;
+    w.n += bl.tangent;
+  }
+  std::vector<int> first(static_cast<std::size_t>(w.n));
+  for (int b : w.blocks) {
+    const int c = w.column[static_cast<std::size_t>(b)];
+    for (int k = 0; k < m.blocks[static_cast<std::size_t>(b)].tangent; ++k) first[static_cast<std::size_t>(c + k)] = c;
+  }
+  for (std::size_t r = 0; r < m.residuals.size(); ++r) {
+    const Residual& res = m.residuals[r];
+    int lo = std::numeric_limits<int>::max();
+    for (int q = 0; q < res.num_blocks; ++q) {
+      const int c = w.column[static_cast<std::size_t>(m.residual_blocks[res.first + static_cast<std::size_t>(q)])];
+      if (c >= 0) lo = std::min(lo, c);
+    }
+    if (lo == std::numeric_limits<int>::max()) continue;
+    w.residuals.push_back(r);
+    for (int q = 0; q < res.num_blocks; ++q) {
+      const int b = m.residual_blocks[res.first + static_cast<std::size_t>(q)];
+      const int c = w.column[static_cast<std::size_t>(b)];
+      if (c < 0) continue;
+      for (int k = 0; k < m.blocks[static_cast<std::size_t>(b)].tangent; ++k)
+        first[static_cast<std::size_t>(c + k)] = std::min(first[static_cast<std::size_t>(c + k)], lo);
+    }
+  }
+  w.N.assign(static_cast<std::size_t>(std::max(num_groups, 1)), EnvelopeMatrix(first));
+  w.g.assign(w.N.size(), std::vector<double>(static_cast<std::size_t>(w.n), 0.0));
+  w.A = EnvelopeMatrix(std::move(first));
+  for (int b : w.blocks) {
+    const Block& bl = m.blocks[static_cast<std::size_t>(b)];
+    w.x0.insert(w.x0.end(), bl.values, bl.values + bl.ambient);
+  }
+  // Linearize: per residual its Jacobian over the window's columns, split by row group.
+  m.computePlusJacobians();
+  Accumulator& a = m.acc[0];
+  std::vector<int> groups, wcols, wlocal;  // window column / local column of each window column of the residual
+  Eigen::MatrixXd Jw, h;
+  Eigen::VectorXd rw, gw;
+  for (std::size_t r : w.residuals) {
+    const Residual& res = m.residuals[r];
+    a.cost = 0.0;
+    if (!m.linearize(res, a, true)) continue;  // (a failed evaluation contributes nothing)
+    const int mr = res.num_residuals;
+    groups.assign(static_cast<std::size_t>(mr), 0);
+    if (const auto* rg = dynamic_cast<const RowGroupedCost*>(res.cost)) rg->rowGroups(groups.data());
+    wcols.clear();
+    wlocal.clear();
+    int local = 0;
+    for (int q = 0; q < res.num_blocks; ++q) {
+      const int b = m.residual_blocks[res.first + static_cast<std::size_t>(q)];
+      const Block& bl = m.blocks[static_cast<std::size_t>(b)];
+      if (bl.constant) continue;
+      const int c = w.column[static_cast<std::size_t>(b)];
+      for (int k = 0; k < bl.tangent; ++k) {
+        if (c >= 0) {
+          wcols.push_back(c + k);
+          wlocal.push_back(local + k);
+        }
+      }
+      local += bl.tangent;
+    }
+    const int nw = static_cast<int>(wcols.size());
+    Eigen::Map<const RowMatrix> J(a.j.data(), mr, res.num_columns);
+    for (int grp = 0; grp < static_cast<int>(w.N.size()); ++grp) {
+      int rows = 0;
+      for (int i = 0; i < mr; ++i) rows += groups[static_cast<std::size_t>(i)] == grp;
+      if (rows == 0) continue;
+      Jw.resize(rows, nw);
+      rw.resize(rows);
+      for (int i = 0, k = 0; i < mr; ++i) {
+        if (groups[static_cast<std::size_t>(i)] != grp) continue;
+        for (int c = 0; c < nw; ++c) Jw(k, c) = J(i, wlocal[static_cast<std::size_t>(c)]);
+        rw[k++] = a.r[static_cast<std::size_t>(i)];
+      }
+      h.setZero(nw, nw);
+      h.selfadjointView<Eigen::Lower>().rankUpdate(Jw.transpose());
+      gw.noalias() = Jw.transpose() * rw;
+      EnvelopeMatrix& N = w.N[static_cast<std::size_t>(grp)];
+      std::vector<double>& g = w.g[static_cast<std::size_t>(grp)];
+      for (int p = 0; p < nw; ++p) {
+        const int gp = wcols[static_cast<std::size_t>(p)];
+        g[static_cast<std::size_t>(gp)] += gw[p];
+        for (int q = 0; q <= p; ++q) {
+          const int gq = wcols[static_cast<std::size_t>(q)];
+          N.at(std::max(gp, gq), std::min(gp, gq)) += h(p, q);
+        }
+      }
+    }
+  }
+  return out;
+}
+
+bool BandedSolver::stepWindow(BandedSolverWindow& window, const std::vector<double>& weights) {
+  Impl& m = *impl_;
+  BandedSolverWindow::Data& w = *window.d_;
+  restoreWindow(window);
+  // sum_g w_g N_g, updated by the groups whose weight changed since the last step (a fold loop
+  // changes two; a new candidate one or two more), formed afresh every 64 updates.
+  const std::size_t entries = w.A.entries(), groups = w.N.size();
+  auto weightOf = [&](std::size_t grp) { return grp < weights.size() ? weights[grp] : 1.0; };
+  if (w.weights.empty() || w.updates >= 64) {
+    w.sum.assign(entries, 0.0);
+    w.sum_g.assign(static_cast<std::size_t>(w.n), 0.0);
+    w.weights.assign(groups, 0.0);
+    w.updates = 0;
+  }
+  for (std::size_t grp = 0; grp < groups; ++grp) {
+    const double dc = weightOf(grp) - w.weights[grp];
+    if (dc == 0.0) continue;
+    const double* N = w.N[grp].data();
+    for (std::size_t i = 0; i < entries; ++i) w.sum[i] += dc * N[i];
+    for (int i = 0; i < w.n; ++i) w.sum_g[static_cast<std::size_t>(i)] += dc * w.g[grp][static_cast<std::size_t>(i)];
+    w.weights[grp] = weightOf(grp);
+    ++w.updates;
+  }
+  std::copy(w.sum.begin(), w.sum.end(), w.A.data());
+  w.delta.resize(static_cast<std::size_t>(w.n));
+  for (int i = 0; i < w.n; ++i) w.delta[static_cast<std::size_t>(i)] = -w.sum_g[static_cast<std::size_t>(i)];
+  for (int i = 0; i < w.n; ++i) w.A.at(i, i) *= 1.0 + 1e-12;  // a whisper of damping
+  if (!w.A.factor()) return false;
+  w.A.solve(w.delta.data());
+  for (double v : w.delta)
+    if (!std::isfinite(v)) return false;
+  std::size_t off = 0;
+  std::vector<double> tmp;
+  for (int b : w.blocks) {
+    const Block& bl = m.blocks[static_cast<std::size_t>(b)];
+    const double* x0 = &w.x0[off];
+    const double* d = &w.delta[static_cast<std::size_t>(w.column[static_cast<std::size_t>(b)])];
+    if (bl.manifold) {
+      if (!bl.manifold->Plus(x0, d, bl.values)) {
+        restoreWindow(window);
+        return false;
+      }
+    } else {
+      for (int i = 0; i < bl.ambient; ++i) bl.values[i] = x0[i] + d[i];
+    }
+    off += static_cast<std::size_t>(bl.ambient);
+  }
+  return true;
+}
+
+void BandedSolver::restoreWindow(const BandedSolverWindow& window) {
+  const Impl& m = *impl_;
+  const BandedSolverWindow::Data& w = *window.d_;
+  std::size_t off = 0;
+  for (int b : w.blocks) {
+    const Block& bl = m.blocks[static_cast<std::size_t>(b)];
+    std::copy(w.x0.begin() + static_cast<std::ptrdiff_t>(off),
+              w.x0.begin() + static_cast<std::ptrdiff_t>(off + static_cast<std::size_t>(bl.ambient)), bl.values);
+    off += static_cast<std::size_t>(bl.ambient);
+  }
+}
 
 BandedSolverSummary BandedSolver::solve(const BandedSolverOptions& options) {
   Impl& m = *impl_;
   BandedSolverSummary sum;
+  if (m.H.size() != m.n) {
+    try {
+      m.H = EnvelopeMatrix(m.profile);
+      m.F = EnvelopeMatrix(m.profile);
+    } catch (const std::bad_alloc&) {
+      m.H = EnvelopeMatrix();
+      throw NormalMatrixTooLarge(2 * m.entries * sizeof(double));
+    }
+    m.threads = 0;  // the thread plan sizes the shared rows from H
+  }
   const int threads = std::max(1, std::min(options.num_threads, 16));
   if (m.threads != threads) m.planThreads(threads);
 

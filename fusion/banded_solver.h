@@ -49,6 +49,7 @@
 #include <ceres/problem.h>
 
 #include <cstddef>
+#include <memory>
 #include <new>
 #include <string>
 #include <vector>
@@ -64,8 +65,8 @@ class TangentJacobianCost : public ceres::CostFunction {
   virtual bool EvaluateTangent(double const* const* parameters, double* residuals, double** jacobians) const = 0;
 };
 
-/// Thrown by the BandedSolver constructor (a std::bad_alloc) when the envelope does not fit in
-/// memory; bytes() is what it asked for.
+/// Thrown by BandedSolver::solve (a std::bad_alloc) when the normal matrix and its factor do not
+/// fit in memory; bytes() is what they need.
 class NormalMatrixTooLarge : public std::bad_alloc {
  public:
   explicit NormalMatrixTooLarge(std::size_t bytes) : bytes_(bytes) {}
@@ -74,6 +75,31 @@ class NormalMatrixTooLarge : public std::bad_alloc {
 
  private:
   std::size_t bytes_;
+};
+
+/// Optional interface of a cost function whose rows fall into groups (the fitter: pose
+/// cross-validation folds, gyro, accelerometer, smoothness), for BandedSolver::linearizeWindow.
+class RowGroupedCost {
+ public:
+  virtual ~RowGroupedCost() = default;
+  /// group[r] >= 0 for each of the cost's num_residuals rows.
+  virtual void rowGroups(int* group) const = 0;
+};
+
+/// A local linearization of a BandedSolver's problem (BandedSolver::linearizeWindow).
+class BandedSolverWindow {
+ public:
+  BandedSolverWindow();
+  ~BandedSolverWindow();
+  BandedSolverWindow(BandedSolverWindow&&) noexcept;
+  BandedSolverWindow& operator=(BandedSolverWindow&&) noexcept;
+  int columns() const;        ///< tangent columns of the window's blocks
+  int residualBlocks() const;  ///< residual blocks touching them
+
+ private:
+  friend class BandedSolver;
+  struct Data;
+  std::unique_ptr<Data> d_;
 };
 
 struct BandedSolverOptions {
@@ -102,8 +128,8 @@ class BandedSolver {
   /// band_blocks: parameter blocks in band (time) order; border_blocks: the global blocks (put
   /// last, dense rows). Constant blocks in either list are skipped; every other non-constant
   /// block a residual uses is interleaved (see the header comment). Throws std::invalid_argument
-  /// for a block not in the problem or listed twice; NormalMatrixTooLarge when the normal
-  /// matrix does not fit in memory.
+  /// for a block not in the problem or listed twice. The envelope is allocated by the first
+  /// solve (NormalMatrixTooLarge when it does not fit).
   BandedSolver(const ceres::Problem& problem, const std::vector<double*>& band_blocks,
                const std::vector<double*>& border_blocks = {});
   ~BandedSolver();
@@ -112,6 +138,21 @@ class BandedSolver {
 
   /// Minimizes the problem's cost in place (the parameter blocks' memory).
   BandedSolverSummary solve(const BandedSolverOptions& options);
+
+  /// Linearizes, at the current state, the problem restricted to the band blocks [first_band,
+  /// last_band) of the band order, every other block held at its value: the residual blocks
+  /// touching them, one normal matrix and gradient per row group (RowGroupedCost; group 0 for
+  /// other costs), num_groups of them. For cheap local refits with reweighted or deleted rows
+  /// (the fitter's cross-validation, fit_weight_selection.h): costs one evaluation of those
+  /// residual blocks; memory num_groups + 1 envelopes of the window.
+  BandedSolverWindow linearizeWindow(int first_band, int last_band, int num_groups);
+  /// Solves the Gauss-Newton step of the window's system with row group g weighted by
+  /// weights[g], (sum_g w_g N_g) delta = -sum_g w_g J_g^T r_g, and applies it to the window's
+  /// blocks from their state at linearization. False (the blocks left at that state) when the
+  /// weighted system is not positive definite.
+  bool stepWindow(BandedSolverWindow& window, const std::vector<double>& weights);
+  /// Puts the window's blocks back to their state at linearization.
+  void restoreWindow(const BandedSolverWindow& window);
 
   int columns() const;             ///< all varying tangent columns
   int bandColumns() const;         ///< of the band blocks

@@ -44,6 +44,7 @@
 
 #include "dq/bspline.h"
 #include "fusion/fit_span.h"
+#include "fusion/fit_weight_selection.h"
 #include "fusion/pose_log.h"
 
 namespace fusion {
@@ -94,10 +95,15 @@ struct FitOptions {
   Eigen::Quaterniond marker_R_imu = Eigen::Quaterniond::Identity();  ///< M_T_I rotation
   Eigen::Vector3d marker_p_imu = Eigen::Vector3d::Zero();            ///< M_T_I translation [m]
   std::int64_t time_offset_ns = 0;        ///< t_imu = t_pose + offset
-  /// Estimated IMU noise (not given): weight the IMU with the white-noise estimate times an
-  /// inflation for model error, chosen between rounds so the pose residuals are white
-  /// (noise_estimation.h). false: the white-noise estimate alone.
+  /// The IMU is weighted with its white-noise level (the given --imu-noise density, else the
+  /// data-driven estimate) times an inflation for model error (vibration, scale errors, the
+  /// tracker's own correlated errors), chosen after the first round for the best prediction of
+  /// held-out poses (fit_weight_selection.h). false (`--imu-noise-fixed`): inflation 1.
   bool inflate_imu_noise = true;
+  /// Fixed inflations instead of the chosen ones (benchmarks' weight grids); nullopt: chosen.
+  std::optional<double> accel_inflation, gyro_inflation;
+  /// Windows, chunks and folds of the weight selection (fit_weight_selection.h).
+  CvSettings cross_validation;
   bool estimate_biases = true;            ///< false: biases fixed at zero
   bool estimate_gravity = true;           ///< false: g_W = (0, 0, -G) (z-up world)
   /// Estimate IMU scale-misalignment matrices M_g = I + E_g, M_a = I + E_a (9 + 9 parameters,
@@ -147,6 +153,7 @@ struct StreamReport {
   double sigma = 0;                                  ///< gyro [rad/s], accel [m/s^2] (discrete)
   double density = 0;                                ///< gyro / accel continuous density
   bool estimated = false;                            ///< the noise was estimated from the data
+  bool rotation_given = false, translation_given = false;  ///< poses: which levels were given
   double rotation_rms = 0, translation_rms = 0;      ///< unwhitened residual RMS (inliers) [rad], [m]
   double rms = 0;                                    ///< gyro [rad/s], accel [m/s^2]
   /// gyro / accel with estimated noise: sigma = white_sigma * inflation, the inflation chosen
@@ -198,7 +205,19 @@ struct FitResult {
   double wall_seconds = 0, cpu_seconds = 0;
   std::string linear_solver;
   std::vector<std::string> estimated;  ///< what was estimated ("biases", "gravity")
+  /// The weights chosen by cross-validation (fit_weight_selection.h): the accel and gyro
+  /// inflations; empty without an IMU or when they were given or fixed.
+  std::vector<WeightSelection> weight_selection;
+  /// Streams left out as repeats of an earlier one, and given noise levels the residuals
+  /// contradict by more than 3x (fitWarnings); `dqpose fuse` prints them on stderr.
+  std::vector<std::string> warnings;
 };
+
+/// One line per stream whose given noise (--pose-noise, --orientation-noise, --imu-noise) its
+/// residuals contradict by more than a factor 3, either way: the stream, both numbers and what
+/// to do. Pose residuals are compared after the leverage correction (rms / sqrt(1 - leverage)),
+/// IMU residuals against the given white level.
+std::vector<std::string> fitWarnings(const FitResult& result);
 
 /// The default knot spacing [s] for these inputs (documented rule, see fit_init.cpp):
 /// no IMU: the first stream's median sample period, clamped to [2.5 ms, 50 ms];

@@ -60,6 +60,7 @@
 #include "fusion/gravity.h"
 #include "fusion/imu_residual.h"
 #include "fusion/noise_estimation.h"
+#include "fusion/fit_weight_selection.h"
 #include "fusion/stacked_cost.h"
 
 namespace fusion::detail::fitcore {
@@ -72,6 +73,11 @@ constexpr double kGateNorm = 10.0;  // whitened residual norm beyond which a pos
 // iterations. Start near Gauss-Newton; LM still shrinks on a bad step.
 constexpr double kInitialTrustRegionRadius = 1e12;
 constexpr int kRoundsWithImu = 4, kRoundsWithoutImu = 16;  // FitOptions::rounds = 0
+constexpr double kInitialInflation = 10.0;  // IMU model-error inflation of the first round (estimated white level)
+
+/// Row groups of the cross-validation's window linearization (BandedSolver::linearizeWindow,
+/// fit_weight_selection.h): what a residual row is, so its weight can be changed or zeroed.
+enum CvGroup { kFixedRows = 0, kGyroRows = 1, kAccelRows = 2, kRotationPriorRows = 3, kPositionPriorRows = 4, kFirstFold = 5 };
 constexpr double kMaxLeverage = 0.9;  // above it, a stream's noise is not re-estimated
 
 /// Noise of one pose stream (discrete std per axis) and its inverse, read by the costs.
@@ -150,17 +156,22 @@ class FitCore {
     lap("build");
     FitResult result;
     result.rounds.reserve(static_cast<std::size_t>(std::max(1, options_.rounds)));
-    // Rounds = the outer iterations of the noise / smoothness / IRLS-weight estimation. The
-    // first round is solved to the tolerances (the IMU's white-noise level is estimated from it
-    // once); the middle rounds take one solver step each (their weights change afterwards
-    // anyway); the last (options_.rounds reached, or the estimates moved by < 1 % after round 2)
-    // is solved to the tolerances again.
+    // Rounds = the outer iterations of the noise / smoothness / IRLS-weight estimation. The first
+    // round is solved to the tolerances; after it the IMU inflations are chosen by
+    // cross-validation (selectWeights); the middle rounds take one solver
+    // step each (their weights change afterwards anyway); the last (options_.rounds reached, or
+    // the estimates moved by < 1 % after round 2) is solved to the tolerances again.
     const int rounds = options_.rounds > 0 ? options_.rounds : setup_.imu ? kRoundsWithImu : kRoundsWithoutImu;
     for (int round = 0; round < rounds; ++round) {
       bool last = round + 1 == rounds;
       if (round > 0) {
-        const double change = reestimate();
+        double change = reestimate();
         lap("re-estimate");
+        if (round == 1) {
+          setStage("choosing the weights by cross-validation");
+          change = std::max(change, selectWeights());
+          lap("weight selection");
+        }
         last = last || (change < 0.01 && round >= 2);
       }
       result.rounds.push_back(solve(round, last));
@@ -222,11 +233,12 @@ class FitCore {
     accel_given_ = in.accel.has_value();
     sigma_gyro_ = gyro_given_ ? *in.gyro / std::sqrt(dt) : initialImuNoise(imu.gyro);
     sigma_accel_ = accel_given_ ? *in.accel / std::sqrt(dt) : initialImuNoise(imu.accel);
-    // Model-error inflation of estimated IMU noise (noise_estimation.h); off when given.
-    if (!options_.inflate_imu_noise || gyro_given_) gyro_inflation_.disable();
-    if (!options_.inflate_imu_noise || accel_given_) accel_inflation_.disable();
-    inv_gyro_ = 1.0 / (sigma_gyro_ * gyro_inflation_.factor());
-    inv_accel_ = 1.0 / (sigma_accel_ * accel_inflation_.factor());
+    // Model-error inflation on top of the white level (given or estimated), chosen by
+    // cross-validation after the first round (selectWeights); 1 and fixed without inflation.
+    inflate_ = options_.inflate_imu_noise;
+    gyro_f_ = options_.gyro_inflation.value_or(inflate_ ? kInitialInflation : 1.0);
+    accel_f_ = options_.accel_inflation.value_or(inflate_ ? kInitialInflation : 1.0);
+    updateImuWeights();
     walk_given_ = in.gyro_walk.has_value() || in.accel_walk.has_value();
     gyro_walk_ = in.gyro_walk.value_or(options_.default_gyro_walk);
     accel_walk_ = in.accel_walk.value_or(options_.default_accel_walk);
@@ -242,6 +254,11 @@ class FitCore {
     } else {
       gravity_ = GravityModel::fromDirection(Eigen::Vector3d(0, 0, -1), options_.gravity_magnitude);
     }
+  }
+
+  void updateImuWeights() {
+    inv_gyro_ = 1.0 / (sigma_gyro_ * gyro_f_);
+    inv_accel_ = 1.0 / (sigma_accel_ * accel_f_);
   }
 
   void updateSqrtLambda() {
@@ -279,12 +296,14 @@ class FitCore {
   /// points into the same group (split: rotation rows / position rows / accel rows).
   enum Group { kRotGroup = 0, kPosGroup = 1, kAccelGroup = 2, kNumGroups = 3 };
 
-  /// Collects cost (not owned) on blocks into the stack of (segment, group).
-  void addStacked(int segment, Group group, ceres::CostFunction* cost, const std::vector<double*>& blocks) {
+  /// Collects cost (not owned) on blocks into the stack of (segment, group); rows: its rows'
+  /// cross-validation groups (StackedCost::Groups, CvGroup).
+  void addStacked(int segment, Group group, ceres::CostFunction* cost, const std::vector<double*>& blocks,
+                  const StackedCost::Groups& rows = {}) {
     const std::size_t key = static_cast<std::size_t>(segment) * kNumGroups + group;
     if (key >= stacks_.size()) stacks_.resize(key + 1);
-    if (!stacks_[key]) stacks_[key] = std::make_unique<StackedCost>();
-    stacks_[key]->add(cost, blocks);
+    if (!stacks_[key]) stacks_[key] = std::make_unique<StackedCost>(&cv_group_);
+    stacks_[key]->add(cost, blocks, rows);
   }
 
   void buildProblem() {
@@ -389,15 +408,9 @@ class FitCore {
     RoundReport r;
     const auto t0 = std::chrono::steady_clock::now();
     if (options_.solver == FitSolver::kBanded) {
-      if (!banded_) {
-        std::vector<double*> order;
-        derived().bandBlocks(&order);
-        // The bias knots are interleaved after the control points of their support; the global
-        // blocks form the border (banded_solver.h).
-        std::vector<double*> border;
-        if (setup_.imu) border = {grav_, eg_, ea_};
+      if (linear_solver_name_.empty()) {
         setStage("analysing the problem and allocating the normal matrix");
-        banded_ = std::make_unique<BandedSolver>(*problem_, order, border);
+        ensureBanded();
         setStage("solving (round " + std::to_string(round + 1) + ")");
         linear_solver_name_ = "ENVELOPE_CHOLESKY (" + std::to_string(banded_->bandColumns()) + " band columns, bandwidth " +
                               std::to_string(banded_->bandwidth()) + ", " + std::to_string(banded_->interleavedColumns()) +
@@ -560,27 +573,14 @@ class FitCore {
       leverage_accel_ = ha / m;
       // The white-noise level comes from the IMU data alone (initialImuNoise, set once): from
       // the fit's residuals it depended on how much the first round trusted the IMU (2-4x the
-      // truth on exact-model data); only the inflation moves.
-      // Estimated IMU noise is inflated for model error until the pose residuals are white
-      // (noise_estimation.h, WhitenessInflation): rotation -> gyro, translation -> accel.
-      if (gyro_inflation_.enabled() || accel_inflation_.enabled()) {
-        std::vector<char> ok_r(pose_rows_.size(), 0), ok_t(pose_rows_.size(), 0);
-        for (std::size_t j = 0; j + 1 < pose_rows_.size(); ++j) {
-          const PoseRow<K>& a = pose_rows_[j];
-          const PoseRow<K>& b = pose_rows_[j + 1];
-          const double period = setup_.streams[static_cast<std::size_t>(a.stream)].median_period;
-          if (a.stream != b.stream || !(b.t - a.t <= 1.5 * period)) continue;
-          ok_r[j] = a.rot_gate > 0.0 && b.rot_gate > 0.0;
-          ok_t[j] = a.has_pos && b.has_pos && a.pos_gate > 0.0 && b.pos_gate > 0.0;
-        }
-        if (gyro_inflation_.enabled()) change = std::max(change, gyro_inflation_.update(lagOneAutocorrelation(rr, ok_r)));
-        if (accel_inflation_.enabled()) change = std::max(change, accel_inflation_.update(lagOneAutocorrelation(tr, ok_t)));
-      }
-      inv_gyro_ = 1.0 / (sigma_gyro_ * gyro_inflation_.factor());
-      inv_accel_ = 1.0 / (sigma_accel_ * accel_inflation_.factor());
+      // truth on exact-model data). The inflations on top are chosen by cross-validation
+      // (selectWeights, after the first round) and kept.
+      updateImuWeights();
       if (options_.estimate_gravity) gravity_.recenter(grav_);
     }
-    // Smoothness (Fellner-Schall).
+    // Smoothness (Fellner-Schall). Blocked cross-validation of lambda (as for the IMU
+    // inflations) was measured worse on white pose noise: 0.546 vs 0.458 mm (slow motion) and
+    // 0.772 vs 0.643 mm (fast) against the truth, test FitSmoothing.EstimatedLambdaIsNearTheBestFixedOne.
     if (has_smoothness_ && !lambda_given_) {
       const SmoothnessTerms st = derived().smoothnessTerms(Nt, Nr);
       const double rank = 3.0 * (n_ - 2);
@@ -617,13 +617,145 @@ class FitCore {
       char buf[320];
       int len = std::snprintf(buf, sizeof buf, "noise: pose %.3g rad / %.3g m", noise_[0].sigma_rot, noise_[0].sigma_trans);
       if (setup_.imu)
-        len += std::snprintf(buf + len, sizeof buf - len, ", gyro %.3g rad/s x%.3g (rho %.2f), accel %.3g m/s^2 x%.3g (rho %.2f)",
-                             sigma_gyro_, gyro_inflation_.factor(), gyro_inflation_.lastRho(), sigma_accel_,
-                             accel_inflation_.factor(), accel_inflation_.lastRho());
+        len += std::snprintf(buf + len, sizeof buf - len, ", gyro %.3g rad/s x%.3g, accel %.3g m/s^2 x%.3g", sigma_gyro_,
+                             gyro_f_, sigma_accel_, accel_f_);
       std::snprintf(buf + len, sizeof buf - len, ", lambda %.3g s^3/m^2, %.3g s^3/rad^2", lambda_p_, lambda_r_);
       report(buf);
     }
     return change;
+  }
+
+  // ---------------------------------------------------------------- weight selection
+  /// The cross-validation group of pose row j (read by the fitters' RowGroupedCost rows).
+  int cvGroup(std::size_t j) const { return j < cv_group_.size() ? cv_group_[j] : kFixedRows; }
+
+  /// Chooses the IMU inflations by blocked cross-validation of the pose samples on local linearizations (fit_weight_selection.h).
+  /// Returns the largest relative change of a weight.
+  double selectWeights() {
+    const bool imu = setup_.imu.has_value();
+    gyro_free_ = imu && inflate_ && !options_.gyro_inflation;
+    accel_free_ = imu && inflate_ && !options_.accel_inflation;
+    if (!gyro_free_ && !accel_free_) return 0.0;
+    const CvSettings& cv = options_.cross_validation;
+    const std::vector<CvWindow> windows = crossValidationWindows(setup_.t_begin, setup_.t_end, cv);
+    // Held-out rows per window and fold; their groups.
+    cv_group_.assign(pose_rows_.size(), kFixedRows);
+    std::vector<std::vector<std::vector<std::size_t>>> held(windows.size(),
+                                                            std::vector<std::vector<std::size_t>>(static_cast<std::size_t>(cv.folds)));
+    int held_count = 0;
+    for (std::size_t j = 0; j < pose_rows_.size(); ++j) {
+      const PoseRow<K>& row = pose_rows_[j];
+      if (!(row.rot_gate > 0.0) && !(row.has_pos && row.pos_gate > 0.0)) continue;
+      for (std::size_t w = 0; w < windows.size(); ++w) {
+        if (row.t < windows[w].score_begin_s || row.t > windows[w].score_end_s) continue;
+        const int fold = crossValidationFold(row.t, windows[w].begin_s, cv);
+        cv_group_[j] = kFirstFold + fold;
+        held[w][static_cast<std::size_t>(fold)].push_back(j);
+        ++held_count;
+        break;
+      }
+    }
+    BandedSolver& solver = ensureBanded();
+    const int per_cp = derived().bandBlocksPerControlPoint();
+    std::vector<BandedSolverWindow> lin;
+    for (const CvWindow& w : windows) {
+      const int s0 = setup_.knots.segment(w.begin_s), s1 = setup_.knots.segment(w.end_s);
+      lin.push_back(solver.linearizeWindow(per_cp * s0, per_cp * (s1 + K), kFirstFold + cv.folds));
+    }
+    cv_group_.clear();
+    // Held-out sums of squares for group weights c (folds at 1; each fold 0 in its turn).
+    std::vector<double> c(static_cast<std::size_t>(kFirstFold + cv.folds), 1.0);
+    auto heldOut = [&](double* pos_sse, double* rot_sse) {
+      *pos_sse = *rot_sse = 0.0;
+      Eigen::Vector3d rr, tr;
+      for (std::size_t w = 0; w < windows.size(); ++w) {
+        for (int k = 0; k < cv.folds; ++k) {
+          c[static_cast<std::size_t>(kFirstFold + k)] = 0.0;
+          const bool ok = solver.stepWindow(lin[w], c);
+          c[static_cast<std::size_t>(kFirstFold + k)] = 1.0;
+          if (!ok) {
+            *pos_sse = *rot_sse = std::numeric_limits<double>::infinity();
+            solver.restoreWindow(lin[w]);
+            return;
+          }
+          for (std::size_t j : held[w][static_cast<std::size_t>(k)]) {
+            const PoseRow<K>& row = pose_rows_[j];
+            tr.setZero();
+            derived().poseRaw(j, &rr, &tr);
+            if (row.rot_gate > 0.0) *rot_sse += rr.squaredNorm();
+            if (row.has_pos && row.pos_gate > 0.0) *pos_sse += tr.squaredNorm();
+          }
+        }
+        solver.restoreWindow(lin[w]);
+      }
+    };
+    double change = 0.0;
+    auto record = [&](const char* name, double reference, double x, std::vector<CvPoint> curve) {
+      WeightSelection ws;
+      ws.parameter = name;
+      ws.reference = reference;
+      ws.chosen = reference * std::pow(10.0, x);
+      ws.curve = std::move(curve);
+      ws.held_out = held_count;
+      selections_.push_back(std::move(ws));
+      change = std::max(change, std::fabs(std::pow(10.0, x) - 1.0));
+    };
+    constexpr double kStep = 0.5;  // decades (then a parabola through the best three)
+    // x = log10 of the inflation; the window systems were formed with gyro_f_, accel_f_.
+    const double fg0 = gyro_f_, fa0 = accel_f_;
+    double xg = std::log10(fg0), xa = std::log10(fa0);
+    auto set = [&](double x_g, double x_a) {
+      c[kGyroRows] = std::pow(fg0 / std::pow(10.0, x_g), 2);
+      c[kAccelRows] = std::pow(fa0 / std::pow(10.0, x_a), 2);
+    };
+    const double lo_g = gyro_given_ ? 0.0 : -0.5, lo_a = accel_given_ ? 0.0 : -0.5, hi = 3.0;
+    std::vector<CvPoint> curve_a, curve_g;
+    if (accel_free_) {
+      xa = minimizeOnLogGrid([&](double x) {
+        set(xg, x);
+        double p, r;
+        heldOut(&p, &r);
+        return p;
+      }, lo_a, hi, kStep, &curve_a);
+      record("accel_inflation", 1.0, xa, std::move(curve_a));
+    }
+    if (gyro_free_) {
+      xg = minimizeOnLogGrid([&](double x) {
+        set(x, xa);
+        double p, r;
+        heldOut(&p, &r);
+        return r;
+      }, lo_g, hi, kStep, &curve_g);
+      record("gyro_inflation", 1.0, xg, std::move(curve_g));
+    }
+    change = std::max({std::fabs(std::pow(10.0, xa) / fa0 - 1.0), std::fabs(std::pow(10.0, xg) / fg0 - 1.0)});
+    accel_f_ = std::pow(10.0, xa);
+    gyro_f_ = std::pow(10.0, xg);
+    updateImuWeights();
+    if (options_.progress || std::getenv("DQPOSE_FIT_DEBUG") != nullptr) {
+      char buf[256];
+      for (const WeightSelection& ws : selections_) {
+        std::snprintf(buf, sizeof buf, "weights: %s %.4g (%zu candidates, %d held-out poses in %zu windows)",
+                      ws.parameter.c_str(), ws.chosen, ws.curve.size(), ws.held_out, windows.size());
+        report(buf);
+      }
+    }
+    return change;
+  }
+
+  /// The banded solver of the problem (built by the first solve, or here for the
+  /// cross-validation of a ceres::Solve fit).
+  BandedSolver& ensureBanded() {
+    if (!banded_) {
+      std::vector<double*> order;
+      derived().bandBlocks(&order);
+      // The bias knots are interleaved after the control points of their support; the global
+      // blocks form the border (banded_solver.h).
+      std::vector<double*> border;
+      if (setup_.imu) border = {grav_, eg_, ea_};
+      banded_ = std::make_unique<BandedSolver>(*problem_, order, border);
+    }
+    return *banded_;
   }
 
   /// Noise from the robust scale of fitted residuals with mean leverage h: scale / sqrt(1 - h);
@@ -663,6 +795,19 @@ class FitCore {
       }
       if (it.rot_gate == 0.0 || (it.has_pos && it.pos_gate == 0.0)) ++s.rejected;
     }
+    {  // Whiteness of the pose residuals (a diagnostic: model error shows as autocorrelation).
+      std::vector<char> ok_r(pose_rows_.size(), 0), ok_t(pose_rows_.size(), 0);
+      for (std::size_t j = 0; j + 1 < pose_rows_.size(); ++j) {
+        const PoseRow<K>& a = pose_rows_[j];
+        const PoseRow<K>& b = pose_rows_[j + 1];
+        const double period = setup_.streams[static_cast<std::size_t>(a.stream)].median_period;
+        if (a.stream != b.stream || !(b.t - a.t <= 1.5 * period)) continue;
+        ok_r[j] = a.rot_gate > 0.0 && b.rot_gate > 0.0;
+        ok_t[j] = a.has_pos && b.has_pos && a.pos_gate > 0.0 && b.pos_gate > 0.0;
+      }
+      rho_rot_ = lagOneAutocorrelation(rr, ok_r);
+      rho_trans_ = lagOneAutocorrelation(tr, ok_t);
+    }
     if (setup_.imu) {
       gyro_sq_ = accel_sq_ = 0.0;
       for (std::size_t j = 0; j < imu_rows_.size(); ++j) {
@@ -692,6 +837,8 @@ class FitCore {
       s.rotation_sigma = noise_[k].sigma_rot;
       s.translation_sigma = st.rotation_only ? 0.0 : noise_[k].sigma_trans;
       s.estimated = !noise_[k].rot_given || (!st.rotation_only && !noise_[k].trans_given);
+      s.rotation_given = noise_[k].rot_given;
+      s.translation_given = !st.rotation_only && st.translation_noise.has_value();
       s.rotation_rms = stats_[k].rot_n ? std::sqrt(stats_[k].rot_sq / (3.0 * stats_[k].rot_n)) : 0.0;
       s.translation_rms = stats_[k].trans_n ? std::sqrt(stats_[k].trans_sq / (3.0 * stats_[k].trans_n)) : 0.0;
       s.leverage = k < stream_leverage_trans_.size()
@@ -709,24 +856,24 @@ class FitCore {
       const PreparedImu& imu = *setup_.imu;
       const double dt = std::max(imu.median_period, 1e-5);
       const double m = static_cast<double>(std::max<std::size_t>(1, imu_rows_.size()));
-      auto sensor = [&](const char* kind, double white, const WhitenessInflation& infl, bool given, double sq,
+      auto sensor = [&](const char* kind, double white, double inflation, double rho, bool given, double sq,
                         double leverage) {
         StreamReport g;
         g.path = imu.path;
         g.kind = kind;
         g.samples = imu_rows_.size();
-        g.sigma = white * infl.factor();  // the weight used
+        g.sigma = white * inflation;  // the weight used
         g.density = g.sigma * std::sqrt(dt);
         g.white_sigma = white;
-        g.inflation = infl.factor();
-        g.whiteness_rho = infl.lastRho();
+        g.inflation = inflation;
+        g.whiteness_rho = rho;
         g.estimated = !given;
         g.rms = std::sqrt(sq / (3.0 * m));
         g.leverage = leverage;
         return g;
       };
-      r->streams.push_back(sensor("gyro", sigma_gyro_, gyro_inflation_, gyro_given_, gyro_sq_, leverage_gyro_));
-      r->streams.push_back(sensor("accel", sigma_accel_, accel_inflation_, accel_given_, accel_sq_, leverage_accel_));
+      r->streams.push_back(sensor("gyro", sigma_gyro_, gyro_f_, rho_rot_, gyro_given_, gyro_sq_, leverage_gyro_));
+      r->streams.push_back(sensor("accel", sigma_accel_, accel_f_, rho_trans_, accel_given_, accel_sq_, leverage_accel_));
       r->has_imu = true;
       r->imu_samples = imu_rows_.size();
       r->imu_repeats_dropped = imu.repeats_dropped;
@@ -753,6 +900,9 @@ class FitCore {
       r->final_cost = r->rounds.back().final_cost;
     }
     r->linear_solver = linear_solver_name_;
+    r->weight_selection = selections_;
+    r->warnings = setup_.warnings;
+    for (std::string& w : fitWarnings(*r)) r->warnings.push_back(std::move(w));
   }
 
   FitSetup setup_;
@@ -775,7 +925,13 @@ class FitCore {
   double lambda_p_ = 0, lambda_r_ = 0, sqrt_lambda_p_ = 0, sqrt_lambda_r_ = 0;
   bool lambda_given_ = false, has_smoothness_ = false;
   double leverage_gyro_ = 0, leverage_accel_ = 0;
-  WhitenessInflation gyro_inflation_, accel_inflation_;
+  // IMU model-error inflations (the IMU weight is 1 / (white sigma x inflation)); free: chosen by
+  // cross-validation.
+  bool inflate_ = true, gyro_free_ = false, accel_free_ = false;
+  double gyro_f_ = 1, accel_f_ = 1;
+  std::vector<int> cv_group_;          // per pose row: its CvGroup while the windows are linearized
+  std::vector<WeightSelection> selections_;
+  double rho_rot_ = 0, rho_trans_ = 0;  // lag-one autocorrelation of the pose residuals (final)
   std::vector<double> stream_leverage_rot_, stream_leverage_trans_;
   std::vector<StreamStats> stats_;
   double gyro_sq_ = 0, accel_sq_ = 0;

@@ -115,11 +115,13 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
     fitcore::StreamNoise& nz = this->noise_[static_cast<std::size_t>(row.stream)];
     segmentBlocks(row.segment);
     PoseCosts c;
+    StackedCost::Groups rows;
+    rows.pose_row = static_cast<int>(&row - this->pose_rows_.data());
     c.rot = std::make_unique<DqPoseCost<K>>(DqPoseChannel::kRotation, b, q, p, &nz.inv_rot);
-    this->addStacked(row.segment, Base::kRotGroup, c.rot.get(), blocks_);
+    this->addStacked(row.segment, Base::kRotGroup, c.rot.get(), blocks_, rows);
     if (row.has_pos) {
       c.pos = std::make_unique<DqPoseCost<K>>(DqPoseChannel::kTranslation, b, q, p, &nz.inv_trans);
-      this->addStacked(row.segment, Base::kRotGroup, c.pos.get(), blocks_);
+      this->addStacked(row.segment, Base::kRotGroup, c.pos.get(), blocks_, rows);
     }
     pose_costs_.push_back(std::move(c));
   }
@@ -131,7 +133,8 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
     segmentBlocks(row.segment);
     this->gyroBlocks(row, &blocks_);
     this->accelBlocks(row, &blocks_);
-    this->addStacked(row.segment, Base::kAccelGroup, imu_costs_.back().get(), blocks_);
+    this->addStacked(row.segment, Base::kAccelGroup, imu_costs_.back().get(), blocks_,
+                     StackedCost::Groups{-1, 3, fitcore::kGyroRows, fitcore::kAccelRows});  // rows: 3 gyro, 3 accel
   }
 
   void addSmoothness() {
@@ -147,7 +150,9 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
       smooth_.push_back(
           std::make_unique<DqSmoothnessCost<K>>(&quad_bases_, &quad_scales_, &this->sqrt_lambda_p_, &this->sqrt_lambda_r_));
       segmentBlocks(s);
-      this->addStacked(s, Base::kRotGroup, smooth_.back().get(), blocks_);
+      this->addStacked(s, Base::kRotGroup, smooth_.back().get(), blocks_,  // rows: 3 N linear, 3 N angular
+                       StackedCost::Groups{-1, 3 * kDqSmoothnessNodes<K>, fitcore::kPositionPriorRows,
+                                           fitcore::kRotationPriorRows});
     }
   }
 
@@ -212,6 +217,7 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
   void bandBlocks(std::vector<double*>* out) {
     for (int i = 0; i < this->n_; ++i) out->push_back(ctrlBlock(i));
   }
+  static constexpr int bandBlocksPerControlPoint() { return 1; }
   double* ctrlBlock(int i) { return &ctrl_[8 * static_cast<std::size_t>(i)]; }
   const double* ctrlBlock(int i) const { return &ctrl_[8 * static_cast<std::size_t>(i)]; }
   void segmentBlocks(int s) {

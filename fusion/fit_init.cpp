@@ -66,6 +66,19 @@ double defaultKnotSpacing(const FitInputs& inputs, const FitOptions& options) {
 
 namespace detail {
 
+namespace {
+/// The earlier stream s repeats (same times, rotations and, unless s is rotation-only, positions), or null.
+const PreparedStream* repeatedStream(const std::vector<PreparedStream>& earlier, const PreparedStream& s) {
+  for (const PreparedStream& e : earlier) {
+    if (e.t != s.t || (!s.rotation_only && e.p != s.p)) continue;
+    bool same = true;
+    for (std::size_t k = 0; k < s.q.size() && same; ++k) same = e.q[k].coeffs() == s.q[k].coeffs();
+    if (same) return &e;
+  }
+  return nullptr;
+}
+}  // namespace
+
 FitSetup prepareFit(const FitInputs& inputs, const FitOptions& options) {
   if (options.order < 3 || options.order > 6)
     throw InputError("spline order must be 3 .. 6, got " + std::to_string(options.order));
@@ -112,6 +125,16 @@ FitSetup prepareFit(const FitInputs& inputs, const FitOptions& options) {
     dq::alignSequence(p.q);
     if (!s.rotation_only) p.p = s.log.position;
     p.median_period = medianPeriod(s.log.t_ns);
+    // A stream with estimated noise that repeats an earlier one sample for sample (the same file
+    // twice, --orientations of the poses' own file) is left out: it adds no information, and as
+    // its residuals are the original's, the leverage-corrected noise estimate of the pair runs
+    // away to zero against the smoothness estimate (measured: 1 mm -> 3e-12 m in 11 rounds).
+    const PreparedStream* original = repeatedStream(setup.streams, p);
+    if (original != nullptr && !p.rotation_noise && (p.rotation_only || !p.translation_noise)) {
+      setup.warnings.push_back(p.path + ": repeats " + original->path +
+                               " sample for sample (same times and values): left out, a copy adds no information");
+      continue;
+    }
     setup.streams.push_back(std::move(p));
   }
 

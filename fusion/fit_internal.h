@@ -52,6 +52,7 @@ struct FitSetup {
   dq::KnotVector knots;            // uniform, covering [t_begin, t_end] exactly
   std::vector<PreparedStream> streams;
   std::optional<PreparedImu> imu;
+  std::vector<std::string> warnings;  // about the inputs (FitResult::warnings)
 };
 
 /// Validates inputs and options and converts times (throws InputError).

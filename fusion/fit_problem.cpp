@@ -78,7 +78,10 @@ FitResult fitTrajectory(const FitInputs& inputs, const FitOptions& options) {
     return fitDispatch(std::move(setup), options);
   } catch (const std::bad_alloc& e) {
     // The fitter's memory is released by now; the message is small.
-    if (const auto* n = dynamic_cast<const NormalMatrixTooLarge*>(&e)) stage.bytes = n->bytes();
+    if (const auto* n = dynamic_cast<const NormalMatrixTooLarge*>(&e)) {
+      stage.what = "allocating the normal matrix and its factor";
+      stage.bytes = n->bytes();
+    }
     throw InputError(detail::outOfMemoryMessage(inputs, stage));
   }
 }

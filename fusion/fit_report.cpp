@@ -8,7 +8,8 @@
 //   runtime      {wall_s, cpu_s}
 //   streams      [{path, kind: poses|orientations|gyro|accel, samples, rejected,
 //                  noise: {rotation_rad, translation_m} (poses) | {discrete, density, white_discrete,
-//                         inflation, whiteness_rho} (IMU: the weight used = white estimate x inflation), estimated,
+//                         inflation, whiteness_rho} (IMU: the weight used = white level x inflation; rho: lag-one
+//                         autocorrelation of the pose residuals, a diagnostic), estimated,
 //                  residual_rms: {rotation_rad, translation_m} (poses, inliers) | value (IMU), leverage}]
 //   smoothness   {lambda_position_s3_per_m2, lambda_rotation_s3_per_rad2, estimated}
 //   imu          (with --imu) {samples, repeats_dropped, outside_span_dropped,
@@ -16,9 +17,15 @@
 //                 gravity_m_s2: [3], gravity_magnitude, estimated: [..]}
 //   extrinsic    {marker_p_imu_m: [3], marker_q_imu_xyzw: [4]}  (given, not estimated)
 //   time_offset_s  t_imu = t_pose + time_offset_s (given, not estimated)
+//   weight_selection [{parameter: accel_inflation|gyro_inflation, chosen,
+//                      held_out_poses, curve: [{weight, score}]}]  (cross-validation, fit_weight_selection.h)
+//   warnings     [..] given noise levels the residuals contradict by more than 3x (fitWarnings)
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "fusion/fit.h"
 
@@ -96,7 +103,62 @@ std::string formatFitReportJson(const FitResult& r) {
   j["extrinsic"] = {{"marker_p_imu_m", vec(r.marker_p_imu)},
                     {"marker_q_imu_xyzw", json::array({q.x(), q.y(), q.z(), q.w()})}};
   j["time_offset_s"] = static_cast<double>(r.time_offset_ns) * 1e-9;
+  json sel = json::array();
+  for (const WeightSelection& w : r.weight_selection) {
+    json curve = json::array();
+    for (const CvPoint& c : w.curve) curve.push_back({{"weight", w.reference * std::pow(10.0, c.log10_weight)}, {"score", c.score}});
+    sel.push_back({{"parameter", w.parameter}, {"chosen", w.chosen}, {"held_out_poses", w.held_out}, {"curve", curve}});
+  }
+  j["weight_selection"] = sel;
+  j["warnings"] = r.warnings;
   return j.dump(2) + "\n";
+}
+
+std::vector<std::string> fitWarnings(const FitResult& r) {
+  constexpr double kFactor = 3.0;
+  std::vector<std::string> out;
+  char buf[768];
+  // residual (leverage-corrected) against the given level; a line when off by more than 3x.
+  auto check = [&](const std::string& path, const char* what, double residual, double given, const char* unit,
+                   double scale, const char* flag, const char* hint_high, const char* hint_low) {
+    if (!(given > 0.0) || !(residual > 0.0)) return;
+    const double ratio = residual / given;
+    if (ratio <= kFactor && ratio >= 1.0 / kFactor) return;
+    const bool high = ratio > kFactor;
+    std::snprintf(buf, sizeof buf, "%s: the %s residuals (RMS %.3g %s per axis) are %.3gx %s the given noise %.3g %s (%s); %s",
+                  path.c_str(), what, residual * scale, unit, high ? ratio : 1.0 / ratio, high ? "above" : "below",
+                  given * scale, unit, flag, high ? hint_high : hint_low);
+    out.emplace_back(buf);
+  };
+  for (const StreamReport& s : r.streams) {
+    const double h = std::sqrt(std::max(1.0 - s.leverage, 0.1));
+    if (s.kind == "poses" || s.kind == "orientations") {
+      const char* flag = s.kind == "poses" ? "--pose-noise" : "--orientation-noise";
+      if (s.rotation_given)
+        check(s.path, "rotation", s.rotation_rms / h, s.rotation_sigma, "mrad", 1e3, flag,
+              "the stream gets more weight than it deserves (and good samples may be rejected as outliers): give a "
+              "larger noise, or leave it out to have it estimated",
+              "the stream gets less weight than it deserves: give a smaller noise, or leave it out to have it estimated");
+      if (s.translation_given)
+        check(s.path, "translation", s.translation_rms / h, s.translation_sigma, "mm", 1e3, flag,
+              "the stream gets more weight than it deserves (and good samples may be rejected as outliers): give a "
+              "larger noise, or leave it out to have it estimated",
+              "the stream gets less weight than it deserves: give a smaller noise, or leave it out to have it estimated");
+    } else if (!s.estimated) {
+      const bool gyro = s.kind == "gyro";
+      char what[64];
+      std::snprintf(what, sizeof what, "%s", gyro ? "gyroscope" : "accelerometer");
+      char hint[512];
+      std::snprintf(hint, sizeof hint,
+                    "the density is taken as the sensor's white noise and the fit %s (x%.3g, model error: vibration, "
+                    "scale, misalignment, timing); check the units, the rate and the extrinsic, or leave the density "
+                    "out to have it estimated",
+                    s.inflation > 1.0 ? "inflated it" : "used it as given (--imu-noise-fixed)", s.inflation);
+      check(s.path, what, s.rms, s.white_sigma, gyro ? "rad/s" : "m/s^2", 1.0, "--imu-noise, as a discrete std", hint,
+            "the IMU gets less weight than it deserves: give a smaller density, or leave it out to have it estimated");
+    }
+  }
+  return out;
 }
 
 std::string formatFitSummary(const FitResult& r) {
@@ -120,7 +182,7 @@ std::string formatFitSummary(const FitResult& r) {
       std::snprintf(buf, sizeof buf, "  %-12s %zu samples, noise %.3g %s (density %.3g, %s", s.kind.c_str(), s.samples,
                     s.sigma, s.kind == "gyro" ? "rad/s" : "m/s^2", s.density, est);
       out += buf;
-      if (s.estimated && s.inflation != 1.0) {
+      if (s.inflation != 1.0) {
         std::snprintf(buf, sizeof buf, ": white %.3g x %.3g model-error inflation, pose residual lag-1 rho %.2f",
                       s.white_sigma, s.inflation, s.whiteness_rho);
         out += buf;
@@ -139,6 +201,11 @@ std::string formatFitSummary(const FitResult& r) {
   std::snprintf(buf, sizeof buf, "  smoothness   lambda %.3g s^3/m^2, %.3g s^3/rad^2 (%s)\n", r.lambda_position,
                 r.lambda_rotation, r.smoothness_estimated ? "estimated" : "given");
   out += buf;
+  for (const WeightSelection& w : r.weight_selection) {
+    std::snprintf(buf, sizeof buf, "  weights      %s %.4g (cross-validation: %zu candidates, %d held-out poses)\n",
+                  w.parameter.c_str(), w.chosen, w.curve.size(), w.held_out);
+    out += buf;
+  }
   std::snprintf(buf, sizeof buf, "  solver       %zu rounds, %d iterations, cost %.6g -> %.6g, %.3f s wall, %.3f s cpu\n",
                 r.rounds.size(), r.iterations, r.initial_cost, r.final_cost, r.wall_seconds, r.cpu_seconds);
   out += buf;

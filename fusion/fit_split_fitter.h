@@ -58,6 +58,26 @@ struct NumericResiduals {
   bool operator()(double const* const* p, double* r) const { return cost->Evaluate(p, r, nullptr); }
 };
 
+/// An analytic cost's residuals with Ceres' central-difference Jacobians, keeping its row groups.
+class NumericDiffCost final : public ceres::CostFunction, public RowGroupedCost {
+ public:
+  explicit NumericDiffCost(const ceres::CostFunction* analytic)
+      : analytic_(analytic), diff_(new NumericResiduals{analytic}) {
+    for (int size : analytic->parameter_block_sizes()) {
+      diff_.AddParameterBlock(size);
+      mutable_parameter_block_sizes()->push_back(size);
+    }
+    diff_.SetNumResiduals(analytic->num_residuals());
+    set_num_residuals(analytic->num_residuals());
+  }
+  bool Evaluate(double const* const* p, double* r, double** J) const override { return diff_.Evaluate(p, r, J); }
+  void rowGroups(int* group) const override { dynamic_cast<const RowGroupedCost&>(*analytic_).rowGroups(group); }
+
+ private:
+  const ceres::CostFunction* analytic_;
+  ceres::DynamicNumericDiffCostFunction<NumericResiduals, ceres::CENTRAL> diff_;
+};
+
 template <int K>
 class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
   using Base = fitcore::FitCore<K, SplitFitter<K>>;
@@ -250,7 +270,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
 
   /// Base of the three segment blocks: zeroes the Jacobians, evaluates in ambient (Ceres) or
   /// tangent (banded solver) coordinates.
-  class SegmentCost : public TangentJacobianCost {
+  class SegmentCost : public TangentJacobianCost, public RowGroupedCost {
    public:
     SegmentCost(const SplitFitter* fitter, const Segment& seg) : f_(fitter), seg_(seg) {}
     bool Evaluate(double const* const* p, double* r, double** J) const override { return run(p, r, J, false); }
@@ -286,6 +306,16 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
   /// rotation, 3 per gyro sample, 3 per rotation-smoothness node.
   class RotationRows final : public SegmentCost {
    public:
+    void rowGroups(int* group) const override {
+      int row = 0;
+      this->forPoseRows([&](std::size_t j, const fitcore::PoseRow<K>&) {
+        std::fill(group + row, group + row + 3, this->f_->cvGroup(j));
+        row += 3;
+      });
+      const int gyro = 3 * (this->seg_.imu.end - this->seg_.imu.begin);
+      std::fill(group + row, group + row + gyro, static_cast<int>(fitcore::kGyroRows));
+      std::fill(group + row + gyro, group + this->num_residuals(), static_cast<int>(fitcore::kRotationPriorRows));
+    }
     RotationRows(const SplitFitter* f, const Segment& seg) : SegmentCost(f, seg) {
       int rows = 0;
       this->forPoseRows([&](std::size_t, const fitcore::PoseRow<K>&) { rows += 3; });
@@ -347,6 +377,15 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
   /// Blocks: K positions. Rows: 3 per pose translation, 3 (K - 2) of the translation smoothness.
   class PositionRows final : public SegmentCost {
    public:
+    void rowGroups(int* group) const override {
+      int row = 0;
+      this->forPoseRows([&](std::size_t j, const fitcore::PoseRow<K>& pr) {
+        if (!pr.has_pos) return;
+        std::fill(group + row, group + row + 3, this->f_->cvGroup(j));
+        row += 3;
+      });
+      std::fill(group + row, group + this->num_residuals(), static_cast<int>(fitcore::kPositionPriorRows));
+    }
     PositionRows(const SplitFitter* f, const Segment& seg) : SegmentCost(f, seg) {
       int rows = 0;
       this->forPoseRows([&](std::size_t, const fitcore::PoseRow<K>& pr) { rows += pr.has_pos ? 3 : 0; });
@@ -383,6 +422,9 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
   /// Blocks: K rotations, K positions, the accel-bias knots, gravity d, E_a. Rows: 3 per sample.
   class AccelRows final : public SegmentCost {
    public:
+    void rowGroups(int* group) const override {
+      std::fill(group, group + this->num_residuals(), static_cast<int>(fitcore::kAccelRows));
+    }
     AccelRows(const SplitFitter* f, const Segment& seg) : SegmentCost(f, seg) {
       this->set_num_residuals(3 * (seg.imu.end - seg.imu.begin));
       for (int i = 0; i < K; ++i) this->mutable_parameter_block_sizes()->push_back(4);
@@ -430,11 +472,8 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
   void addCost(std::unique_ptr<SegmentCost> cost, const std::vector<double*>& blocks) {
     ceres::CostFunction* c = cost.get();
     if (this->options_.differentiation != Differentiation::kAnalytic) {
-      auto* nd = new ceres::DynamicNumericDiffCostFunction<NumericResiduals, ceres::CENTRAL>(new NumericResiduals{c});
-      for (int size : c->parameter_block_sizes()) nd->AddParameterBlock(size);
-      nd->SetNumResiduals(c->num_residuals());
-      owned_wrappers_.emplace_back(nd);
-      c = nd;
+      owned_wrappers_.push_back(std::make_unique<NumericDiffCost>(c));
+      c = owned_wrappers_.back().get();
     }
     this->problem_->AddResidualBlock(c, nullptr, blocks);
     costs_.push_back(std::move(cost));
@@ -447,6 +486,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
       out->push_back(posBlock(i));
     }
   }
+  static constexpr int bandBlocksPerControlPoint() { return 2; }
   double* rotBlock(int i) { return &rot_[4 * static_cast<std::size_t>(i)]; }
   double* posBlock(int i) { return &pos_[3 * static_cast<std::size_t>(i)]; }
   const double* rotBlock(int i) const { return &rot_[4 * static_cast<std::size_t>(i)]; }

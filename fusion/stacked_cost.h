@@ -25,16 +25,31 @@
 #include <stdexcept>
 #include <vector>
 
+#include "fusion/banded_solver.h"
+
 namespace fusion {
 
-class StackedCost final : public ceres::CostFunction {
+/// The row groups of a StackedCost member (RowGroupedCost): every row the group of pose row
+/// pose_row in the owner's table (StackedCost's pose_groups) when pose_row >= 0; else rows
+/// [0, split) group first, the rest group second.
+struct StackedRowGroups {
+  int pose_row = -1;
+  int split = 0;
+  int first = 0, second = 0;
+};
+
+class StackedCost final : public ceres::CostFunction, public RowGroupedCost {
  public:
   static constexpr int kMaxMemberBlocks = 32;
   static constexpr int kMaxMemberResiduals = 64;
+  using Groups = StackedRowGroups;
+
+  /// pose_groups: the owner's group per pose row (may be empty or shorter: group 0); may be null.
+  explicit StackedCost(const std::vector<int>* pose_groups = nullptr) : pose_groups_(pose_groups) {}
 
   /// Adds a member (cost not owned, may be shared) on the given parameter blocks (in the
   /// member's order, sizes as in its parameter_block_sizes()).
-  void add(ceres::CostFunction* cost, const std::vector<double*>& blocks) {
+  void add(ceres::CostFunction* cost, const std::vector<double*>& blocks, const Groups& groups = {}) {
     const std::vector<int>& sizes = cost->parameter_block_sizes();
     if (sizes.size() != blocks.size() || blocks.size() > static_cast<std::size_t>(kMaxMemberBlocks) ||
         cost->num_residuals() > kMaxMemberResiduals)
@@ -42,6 +57,7 @@ class StackedCost final : public ceres::CostFunction {
     Member m;
     m.cost = cost;
     m.row = num_residuals();
+    m.groups = groups;
     for (std::size_t k = 0; k < blocks.size(); ++k) {
       int u = 0;
       while (u < static_cast<int>(blocks_.size()) && blocks_[u] != blocks[k]) ++u;
@@ -56,6 +72,20 @@ class StackedCost final : public ceres::CostFunction {
       if (std::find(m.map.begin(), m.map.end(), u) == m.map.end()) m.unused.push_back(u);
     members_.push_back(std::move(m));
     set_num_residuals(num_residuals() + cost->num_residuals());
+  }
+
+  void rowGroups(int* group) const override {
+    for (const Member& m : members_) {
+      const int n = m.cost->num_residuals();
+      for (int r = 0; r < n; ++r) {
+        int g = r < m.groups.split ? m.groups.first : m.groups.second;
+        if (m.groups.pose_row >= 0)
+          g = pose_groups_ && static_cast<std::size_t>(m.groups.pose_row) < pose_groups_->size()
+                  ? (*pose_groups_)[static_cast<std::size_t>(m.groups.pose_row)]
+                  : 0;
+        group[m.row + r] = g;
+      }
+    }
   }
 
   /// The stacked parameter blocks (pass to Problem::AddResidualBlock).
@@ -89,8 +119,10 @@ class StackedCost final : public ceres::CostFunction {
     int row = 0;
     std::vector<int> map;     // member block k -> union block
     std::vector<int> unused;  // union blocks this member does not touch (its rows are zero there)
+    Groups groups;
   };
 
+  const std::vector<int>* pose_groups_;
   std::vector<Member> members_;
   std::vector<double*> blocks_;
 };

@@ -181,6 +181,7 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
   }
   fusion::writeTum(args.out, out);
   if (!args.quiet) std::fputs(fusion::formatFitSummary(result).c_str(), stderr);
+  for (const std::string& w : result.warnings) std::fprintf(stderr, "dqpose: warning: %s\n", w.c_str());
 }
 
 }  // namespace

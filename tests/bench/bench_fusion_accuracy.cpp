@@ -27,8 +27,14 @@
 // converted to W_T_I = W_T_M M_T_I in the IMU clock (t_imu = t_mocap + toff_MI); ours fitted on
 // (a) the full clean 300 Hz mocap + IMU (the authors' inputs) and (b) the degraded 30 Hz input.
 //
-// Options: --knot-dt S, --order K, --rounds N, --quiet, --write-inputs DIR (only writes the degraded
-// input, the held-out sets as TUM and the calibration flags, to reproduce a row with the dqpose CLI).
+// Weights (W1, W2; issue 9 item 3): grids of fixed accelerometer / gyro inflations against the
+// automatic choice (cross-validation, fusion/fit_weight_selection.h) and its own held-out curve,
+// on this protocol and on a synthetic MAV-like recording with a vibrating accelerometer; given
+// data-sheet densities against the default.
+//
+// Options: --knot-dt S, --order K, --rounds N, --quiet, --weights 0|1, --main 0|1 (0: only the
+// weight sweeps), --write-inputs DIR (only writes the degraded input, the held-out sets as TUM
+// and the calibration flags, to reproduce a row with the dqpose CLI).
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -38,6 +44,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <optional>
 #include <random>
 #include <string>
@@ -48,16 +55,17 @@
 #include "fusion/eval.h"
 #include "fusion/fit.h"
 #include "fusion/interp.h"
+#include "fusion/fit_synthetic.h"
+#include "fusion/mocap2gt_calibration.h"
 #include "fusion/pose_log.h"
 #include "support/test_paths.h"
 
 namespace {
 
-const std::string kData = dqpose_test::sourceDir() + "/tests/data/mocap2gt/real/";
-// mocap2gt_calib.yaml (verbatim values)
-const Eigen::Vector3d kPMI(-0.007117477, 0.044528666, -0.048920956);
-const Eigen::Quaterniond kQMI = dq::quatFromXyzw(0.579779597, -0.415983546, 0.445214733, -0.540922499).normalized();
-constexpr std::int64_t kToffNs = 1034771506637179;  // toff_MI = 1034771.506637179 s
+const std::string kData = mocap2gt::dataDir();
+using mocap2gt::kPMI;
+using mocap2gt::kQMI;
+using mocap2gt::kToffNs;
 
 struct Gap {
   double begin_s, end_s;
@@ -205,6 +213,8 @@ struct Settings {
   int order = 4;
   int rounds = 0;  // FitOptions' default
   bool quiet = false;
+  bool weights = true;  // the weight sweeps (W1, W2)
+  bool main_table = true;
   std::string write_inputs;
 };
 
@@ -229,20 +239,198 @@ fusion::FitOptions fitOptions(const Settings& s, bool imu, bool authors_noise = 
 }
 
 Row fitRow(const Protocol& p, const std::string& name, const Settings& s, bool imu, fusion::FitResult* keep,
-           bool authors_noise = false) {
+           bool authors_noise = false, const std::function<void(fusion::FitOptions*)>& adjust = {}) {
   fusion::FitInputs in;
   fusion::PoseStream st;
   st.log = p.input;
   in.streams.push_back(st);
   if (imu) in.imu = p.imu;
   const auto t0 = std::chrono::steady_clock::now();
-  fusion::FitResult r = fusion::fitTrajectory(in, fitOptions(s, imu, authors_noise));
+  fusion::FitOptions o = fitOptions(s, imu, authors_noise);
+  if (adjust) adjust(&o);
+  fusion::FitResult r = fusion::fitTrajectory(in, o);
   const double sec = since(t0);
   if (!s.quiet) std::fputs(fusion::formatFitSummary(r).c_str(), stderr);
   Row row = score(name, p, fusion::sampleTrajectory(r, p.heldout.t_ns), fusion::sampleTrajectory(r, p.heldout_gap.t_ns),
                   fusion::sampleTrajectory(r, p.span_all.t_ns), sec);
   if (keep) *keep = std::move(r);
   return row;
+}
+
+/// The inflation the fit chose for parameter ("accel_inflation", ...), 0 if none.
+double chosen(const fusion::FitResult& r, const std::string& parameter) {
+  for (const fusion::WeightSelection& w : r.weight_selection)
+    if (w.parameter == parameter) return w.chosen;
+  return 0.0;
+}
+
+/// Prints the cross-validation curve of parameter (log10 factor -> held-out score).
+void printCurve(const fusion::FitResult& r, const std::string& parameter) {
+  for (const fusion::WeightSelection& w : r.weight_selection) {
+    if (w.parameter != parameter) continue;
+    std::printf("\ncross-validation curve of %s (%d held-out poses; reference %.4g): factor -> held-out sum of squares\n\n",
+                parameter.c_str(), w.held_out, w.reference);
+    std::printf("| factor | score |\n|---|---|\n");
+    for (const fusion::CvPoint& c : w.curve) std::printf("| %.4g | %.6g |\n", w.reference * std::pow(10.0, c.log10_weight), c.score);
+  }
+}
+
+/// The grids of fixed inflations (quarter decades 1 .. 1000) of one sensor, the other chosen
+/// by the fit; against the automatic choice. Scored by what the sensor drives: position for the
+/// accelerometer, rotation for the gyro.
+template <typename FitFn>
+void weightGrid(const char* title, bool accel, const FitFn& fit) {
+  struct Point {
+    double f;
+    Row row;
+  };
+  std::vector<Point> grid;
+  for (int q = 0; q <= 12; ++q) {
+    const double f = std::pow(10.0, 0.25 * q);
+    grid.push_back({f, fit([&](fusion::FitOptions* o) { (accel ? o->accel_inflation : o->gyro_inflation) = f; })});
+  }
+  fusion::FitResult automatic;
+  const Row a = fit({}, &automatic);
+  std::printf("\n%s: fixed %s inflation (x the white level; the %s chosen by the fit) against the automatic choice\n\n",
+              title, accel ? "accelerometer" : "gyro", accel ? "gyro" : "accelerometer");
+  std::printf("| %s inflation | pos RMSE all [mm] | rot RMSE all [deg] | pos RMSE gaps [mm] | rot RMSE gaps [deg] |\n"
+              "|---|---|---|---|---|\n", accel ? "accel" : "gyro");
+  double best = 1e300, best_f = 0;
+  for (const Point& g : grid) {
+    std::printf("| %.3g | %.3f | %.4f | %.3f | %.4f |\n", g.f, g.row.pos_all, g.row.rot_all, g.row.pos_gap, g.row.rot_gap);
+    const double v = accel ? g.row.pos_all : g.row.rot_all;
+    if (v < best) best = v, best_f = g.f;
+  }
+  const double f_auto = chosen(automatic, accel ? "accel_inflation" : "gyro_inflation");
+  const double v = accel ? a.pos_all : a.rot_all;
+  std::printf("| **automatic: %.3g** | %.3f | %.4f | %.3f | %.4f |\n", f_auto, a.pos_all, a.rot_all, a.pos_gap, a.rot_gap);
+  std::printf("\nautomatic %s %.4g vs the best grid point %.4g (at %.3g): %.1f %% worse (target <= 10 %%: %s)\n",
+              accel ? "position" : "rotation", v, best, best_f, 100.0 * (v / best - 1.0), v <= 1.1 * best ? "MET" : "NOT MET");
+  printCurve(automatic, accel ? "accel_inflation" : "gyro_inflation");
+}
+
+/// A synthetic MAV-like recording (fit_synthetic.h): 60 s of smooth motion, the accelerometer
+/// vibrating (rotor tones 40-120 Hz) with white noise 20x the ADIS16448 sheet on both sensors,
+/// 200 Hz; poses at 30 Hz with 1 mm / 0.3 deg noise, 1 % outliers of 5 cm / 5 deg and dropouts
+/// of 0.5, 1 and 2 s. Scored against the truth at 100 Hz (all, and inside the dropouts).
+struct Vibrating {
+  fittest::Recording rec;
+  fusion::PoseLog input;
+  std::vector<double> all, gaps;  // spline seconds
+};
+
+Vibrating makeVibrating() {
+  Vibrating v;
+  fittest::RecordingSpec spec;
+  spec.duration_s = 60.0;
+  spec.pose_hz = 30.0;
+  spec.gyro_sigma = 20.0 * fittest::SheetDensities::kGyro * std::sqrt(200.0);
+  spec.accel_sigma = 20.0 * fittest::SheetDensities::kAccel * std::sqrt(200.0);
+  spec.accel_tones = fittest::rotorVibration();
+  spec.seed = 11;
+  v.rec = fittest::makeRecording(spec);
+  const double gap[3][2] = {{15.0, 15.5}, {30.0, 31.0}, {45.0, 47.0}};
+  auto in_gap = [&](double t) {
+    for (const auto& g : gap)
+      if (t > g[0] && t < g[1]) return true;
+    return false;
+  };
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::normal_distribution<double> n(0.0, 1.0);
+  v.input.path = "vibrating-30Hz";
+  for (std::size_t k = 0; k < v.rec.poses.size(); ++k) {
+    const double t = fittest::sec(v.rec.poses.t_ns[k]);
+    const bool outlier = u(rng) < 0.01;
+    const Eigen::Vector3d od(n(rng), n(rng), n(rng)), oa(n(rng), n(rng), n(rng));
+    if (in_gap(t)) continue;
+    Eigen::Vector3d p = v.rec.poses.position[k];
+    Eigen::Quaterniond q = v.rec.poses.rotation[k];
+    if (outlier) {
+      p += 0.05 * od.normalized();
+      q = (q * dq::quatExp(Eigen::Vector3d(5.0 * M_PI / 180.0 * oa.normalized()))).normalized();
+    }
+    v.input.t_ns.push_back(v.rec.poses.t_ns[k]);
+    v.input.position.push_back(p);
+    v.input.rotation.push_back(q);
+    v.input.line.push_back(0);
+  }
+  for (double t = 0.5; t <= 59.5; t += 0.01) (in_gap(t) ? v.gaps : v.all).push_back(t);
+  return v;
+}
+
+Row vibratingRow(const Vibrating& v, const std::string& name, const std::function<void(fusion::FitOptions*)>& adjust,
+                 fusion::FitResult* keep = nullptr) {
+  fusion::FitInputs in;
+  fusion::PoseStream st;
+  st.log = v.input;
+  in.streams.push_back(st);
+  in.imu = v.rec.imu;
+  fusion::FitOptions o;
+  o.marker_R_imu = v.rec.truth.marker_R_imu;
+  o.marker_p_imu = v.rec.truth.marker_p_imu;
+  if (adjust) adjust(&o);
+  const auto t0 = std::chrono::steady_clock::now();
+  fusion::FitResult r = fusion::fitTrajectory(in, o);
+  Row row;
+  row.name = name;
+  row.seconds = since(t0);
+  auto err = [&](const std::vector<double>& t) {
+    return fittest::compare(v.rec.truth, [&](double x) { return r.trajectory->evaluate(x, 0); }, t);
+  };
+  const fittest::TrajectoryError a = err(v.all), g = err(v.gaps);
+  row.pos_all = a.rms_pos * 1e3;
+  row.rot_all = a.rms_rot * 180.0 / M_PI;
+  row.pos_gap = g.rms_pos * 1e3;
+  row.rot_gap = g.rms_rot * 180.0 / M_PI;
+  if (keep) *keep = std::move(r);
+  return row;
+}
+
+void sheetRows(const char* title, const std::vector<Row>& rows) {
+  std::printf("\n%s\n\n| IMU noise | pos RMSE all [mm] | rot RMSE all [deg] | pos RMSE gaps [mm] | rot RMSE gaps [deg] | time [s] |\n"
+              "|---|---|---|---|---|---|\n", title);
+  for (const Row& r : rows)
+    std::printf("| %s | %.3f | %.4f | %.3f | %.4f | %.2f |\n", r.name.c_str(), r.pos_all, r.rot_all, r.pos_gap, r.rot_gap,
+                r.seconds);
+}
+
+void weightSweeps(const Protocol& p, const Settings& s) {
+  Settings quiet = s;
+  quiet.quiet = true;
+  auto real = [&](const std::function<void(fusion::FitOptions*)>& adjust, fusion::FitResult* keep = nullptr) {
+    return fitRow(p, "", quiet, true, keep, false, adjust);
+  };
+  weightGrid("(W1) real MoCap2GT protocol", true, real);
+  weightGrid("(W1) real MoCap2GT protocol", false, real);
+  std::vector<Row> rows = {real({}), fitRow(p, "", quiet, true, nullptr, true),
+                           fitRow(p, "", quiet, true, nullptr, true, [](fusion::FitOptions* o) { o->inflate_imu_noise = false; })};
+  rows[0].name = "estimated (default)";
+  rows[1].name = "authors' densities given (inflation chosen)";
+  rows[2].name = "authors' densities given, --imu-noise-fixed";
+  sheetRows("(W1) real MoCap2GT protocol: given densities (estimator_config.yaml) against the default", rows);
+
+  const Vibrating v = makeVibrating();
+  auto vib = [&](const std::function<void(fusion::FitOptions*)>& adjust, fusion::FitResult* keep = nullptr) {
+    return vibratingRow(v, "", adjust, keep);
+  };
+  std::printf("\n(W2) synthetic vibrating accelerometer: %zu poses (30 Hz, gaps, 1 %% outliers), %zu IMU samples\n",
+              v.input.size(), v.rec.imu.size());
+  weightGrid("(W2) synthetic vibrating accelerometer", true, vib);
+  weightGrid("(W2) synthetic vibrating accelerometer", false, vib);
+  auto sheet = [](fusion::FitOptions* o) {
+    o->imu_noise.accel = fittest::SheetDensities::kAccel;
+    o->imu_noise.accel_walk = fittest::SheetDensities::kAccelWalk;
+    o->imu_noise.gyro = fittest::SheetDensities::kGyro;
+    o->imu_noise.gyro_walk = fittest::SheetDensities::kGyroWalk;
+  };
+  std::vector<Row> vrows = {vibratingRow(v, "estimated (default)", {}),
+                            vibratingRow(v, "sheet densities given (inflation chosen)", sheet),
+                            vibratingRow(v, "sheet densities given, --imu-noise-fixed", [&](fusion::FitOptions* o) {
+                              sheet(o);
+                              o->inflate_imu_noise = false;
+                            })};
+  sheetRows("(W2) synthetic vibrating accelerometer: the ADIS16448 sheet densities against the default", vrows);
 }
 
 /// Ours as W_T_I in the IMU clock at the peer's timestamps, against the peer.
@@ -291,9 +479,15 @@ int main(int argc, char** argv) {
     else if (a == "--rounds" && i + 1 < argc) s.rounds = std::atoi(argv[++i]);
     else if (a == "--write-inputs" && i + 1 < argc) s.write_inputs = argv[++i];
     else if (a == "--quiet") s.quiet = true;
+    else if (a == "--weights" && i + 1 < argc) s.weights = std::atoi(argv[++i]) != 0;
+    else if (a == "--main" && i + 1 < argc) s.main_table = std::atoi(argv[++i]) != 0;
     // anything else (e.g. --benchmark_min_time=0.2 from dev.sh bench) is ignored
   }
   const Protocol p = makeProtocol();
+  if (!s.main_table) {
+    if (s.weights) weightSweeps(p, s);
+    return 0;
+  }
   if (!s.write_inputs.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(s.write_inputs, ec);
@@ -353,6 +547,7 @@ int main(int argc, char** argv) {
   peerRow("full 300 Hz mocap + IMU", full_fit, peer);
   peerRow("degraded 30 Hz input + IMU", with_imu, peer);
   std::printf("\n(full-data fit: %.3f s)\n", full_s);
+  if (s.weights) weightSweeps(p, s);
   {
     fusion::EvalOptions eo;
     eo.max_dt_ns = 1'000'000;

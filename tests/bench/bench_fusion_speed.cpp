@@ -56,16 +56,16 @@
 #include "dq/quaternion.h"
 #include "fusion/fit.h"
 #include "fusion/fit_synthetic.h"
+#include "fusion/mocap2gt_calibration.h"
 #include "fusion/pose_log.h"
 #include "support/test_paths.h"
 
 namespace {
 
-const std::string kData = dqpose_test::sourceDir() + "/tests/data/mocap2gt/real/";
-// mocap2gt_calib.yaml (verbatim values)
-const Eigen::Vector3d kPMI(-0.007117477, 0.044528666, -0.048920956);
-const Eigen::Quaterniond kQMI = dq::quatFromXyzw(0.579779597, -0.415983546, 0.445214733, -0.540922499).normalized();
-constexpr std::int64_t kToffNs = 1034771506637179;  // toff_MI = 1034771.506637179 s
+const std::string kData = mocap2gt::dataDir();
+using mocap2gt::kPMI;
+using mocap2gt::kQMI;
+using mocap2gt::kToffNs;
 
 double cpuSeconds(const rusage& u) {
   return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +

@@ -191,7 +191,7 @@ inline std::string formatImuCsv(const fusion::ImuLog& log) {
 
 /// A whole synthetic recording (benchmarks and long-recording tests): handheld-like smooth
 /// 6-DoF motion in a bounded volume (makeTruth: 0.1 s knots, ~0.4 rad/s, ~0.3 m/s, pull 1e-3),
-/// the IMU 7 cm / 40 deg off the marker (setExtrinsic), poses at pose_hz and the IMU at imu_hz
+/// the IMU 7 cm / 40 deg off the marker (setExtrinsic; unless imu_offset is false), poses at pose_hz and the IMU at imu_hz
 /// over [0, duration_s] (the IMU over [imu_begin_s, imu_end_s] if set: e.g. EuRoC's IMU runs
 /// longer than its poses). Times on the rate grids of fusion::timeGrid from kOrigin.
 struct RecordingSpec {
@@ -201,6 +201,7 @@ struct RecordingSpec {
   double gyro_sigma = 2e-3, accel_sigma = 2e-2;                         ///< discrete, per axis
   std::vector<Tone> accel_tones;
   double imu_begin_s = 0.0, imu_end_s = -1.0;  ///< -1: duration_s
+  bool imu_offset = true;  ///< the IMU 7 cm / 40 deg off the marker (false: the IMU is the body frame)
   unsigned seed = 7;
 };
 
@@ -229,7 +230,7 @@ inline Recording makeRecording(const RecordingSpec& spec) {
   const double imu_end = spec.imu_end_s < 0.0 ? spec.duration_s : spec.imu_end_s;
   const double span = std::max(spec.duration_s, imu_end) + 1.0;  // whole knots, covering both
   r.truth = makeTruth(4, 0.1, std::ceil(span), spec.seed, 0.04, 0.03, 1e-3);
-  setExtrinsic(&r.truth);
+  if (spec.imu_offset) setExtrinsic(&r.truth);
   r.poses = samplePoses(r.truth, rateGrid(spec.pose_hz, 0.0, spec.duration_s), spec.pose_rot_sigma, spec.pose_pos_sigma,
                         spec.seed + 1);
   r.imu = sampleImu(r.truth, rateGrid(spec.imu_hz, spec.imu_begin_s, imu_end), spec.gyro_sigma, spec.accel_sigma,

@@ -36,6 +36,9 @@ fusion::FitOptions exactOptions(int order) {
   o.imu_noise.gyro = 2e-4;
   o.imu_noise.accel_walk = 1e-3;
   o.imu_noise.gyro_walk = 1e-5;
+  // Exact data: the given densities are the weights (--imu-noise-fixed), no model-error
+  // inflation to choose (the cross-validation would pick one on noise-free poses).
+  o.inflate_imu_noise = false;
   o.num_threads = 1;
   // Ceres' stopping rules at 1e-14 instead of the defaults (1e-7 relative cost decrease,
   // 1e-9 relative step), which may stop a step early: measured 5e-11 m with the solver of
