@@ -45,7 +45,7 @@
 #include "dq/bspline.h"
 #include "fusion/fit_span.h"
 #include "fusion/fit_weight_selection.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 
 namespace fusion {
 

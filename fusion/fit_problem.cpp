@@ -8,7 +8,7 @@
 #include "fusion/banded_solver.h"
 #include "fusion/fit.h"
 #include "fusion/fit_internal.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 
 namespace fusion {
 namespace detail {

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "fusion/fit.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 
 namespace fusion {
 

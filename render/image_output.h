@@ -1,7 +1,8 @@
 // Writing frames through OpenImageIO: PNG 8-bit RGBA (sRGB, unassociated alpha) or OpenEXR
-// float RGBA (linear, premultiplied), each written to a temporary name in the target folder and
-// renamed when complete, so no partial file is ever visible. Files are byte-reproducible (the
-// EXR DateTime attribute is fixed).
+// float RGBA (linear, premultiplied), encoded in memory by the plugin and written through
+// fusion::OutputFile (fusion/io/output_file.h): temp + rename, every write, close and rename
+// checked, so no partial file is ever visible; a FIFO or a symlink's target is written as that
+// file describes. Files are byte-reproducible (the EXR DateTime attribute is fixed).
 #pragma once
 
 #include <Eigen/Core>
@@ -27,8 +28,9 @@ enum class ImageFileFormat { kPng, kExr };
 ImageFileFormat imageFormatFromPath(const std::string& path);
 
 struct OutputOptions {
-  /// Colour behind the geometry, sRGB-encoded in [0, 1]; nullopt: transparent. Alpha stays the
-  /// geometry coverage either way: with a colour, RGB is the image composited over it.
+  /// Colour behind the geometry, sRGB-encoded in [0, 1]; nullopt: transparent. With a colour the
+  /// image is composited over it and every pixel is opaque (alpha 1); transparent: alpha is the
+  /// geometry coverage.
   std::optional<Eigen::Vector3f> background_srgb;
   /// zlib level 0..9. With level 1 and no PNG row filter a 640x480 frame encodes ~3x faster
   /// than libpng's defaults (adaptive filters, level 6) for files ~50 % larger.
@@ -38,13 +40,14 @@ struct OutputOptions {
 /// The fixed EXR DateTime written to every file.
 inline constexpr const char* kReproducibleDateTime = "2000:01:01 00:00:00";
 
-/// 8-bit RGBA as written to PNG: sRGB-encoded, unassociated alpha (colour / coverage, or the
-/// composite over the background when there is one), alpha = round(255 coverage).
+/// 8-bit RGBA as written to PNG: sRGB-encoded, unassociated alpha (colour / coverage, alpha =
+/// round(255 coverage)), or the composite over the background when there is one (alpha 255).
 std::vector<std::uint8_t> encodeRgba8(const Image& image, const OutputOptions& options);
 /// The same into `out` (resized; its storage is reused).
 void encodeRgba8(const Image& image, const OutputOptions& options, std::vector<std::uint8_t>& out);
 
-/// Float RGBA as written to EXR: linear, premultiplied; composited over the background if any.
+/// Float RGBA as written to EXR: linear, premultiplied; composited over the background if any
+/// (then alpha 1).
 std::vector<float> encodeRgbaFloat(const Image& image, const OutputOptions& options);
 
 /// Loads the OpenImageIO writer plugin (libdqpose_oiio.so, see image_writer_plugin.h) now
@@ -55,9 +58,19 @@ void preloadImageWriter();
 /// True once the writer plugin is loaded (or failed to load); never blocks.
 bool imageWriterReady();
 
-/// Writes `image` to `path` (format from the extension) through a temporary file in the same
-/// folder and a rename. Throws InputError on an unknown extension, RenderError on I/O failure
-/// (no file is left behind).
+/// The writer plugin as loaded (loading it now if it is not yet, see preloadImageWriter): the
+/// file it came from and the OpenImageIO version it runs with, or why it could not be loaded
+/// (`error`; then path is empty).
+struct ImageWriterInfo {
+  std::string path;
+  int library_version = 0;  ///< 10000 major + 100 minor + patch (20407: 2.4.7); 0: not known
+  std::string error;
+};
+ImageWriterInfo imageWriterInfo();
+
+/// Writes `image` to `path` (format from the extension) through fusion::OutputFile. Throws
+/// InputError on an unknown extension, RenderError "PATH: cannot write: REASON" on any I/O
+/// failure (no file is left under `path`, no temporary file either).
 void writeImage(const std::string& path, const Image& image, const OutputOptions& options);
 
 /// A printf-style frame pattern with at most one integer conversion: %d, %i, %5d, %05d ...;
@@ -126,7 +139,7 @@ struct EncodedImage {
 /// encodeRgba8 or encodeRgbaFloat into `out` (storage reused), by the format of `path`.
 void encodeImage(const std::string& path, const Image& image, const OutputOptions& options, EncodedImage& out);
 
-/// Writes encoded pixels to `path` through a temporary file and a rename (RenderError).
+/// Writes encoded pixels to `path` through fusion::OutputFile (RenderError, as writeImage).
 void writeEncoded(const std::string& path, const EncodedImage& image, const OutputOptions& options);
 
 /// Writes frames on background threads while the caller renders the next ones. submit()

@@ -18,7 +18,10 @@
 #include <string>
 #include <utility>
 
+#include "render/camera_framing.h"
+#include "render/curve_geometry.h"
 #include "render/errors.h"
+#include "render/ground_plane.h"
 #include "render/motion_blur.h"
 #include "render/sampler.h"
 #include "render/trajectory_overlay.h"
@@ -33,11 +36,17 @@ constexpr int kTileSize = 16;
 constexpr unsigned kMaskBody = 1u;
 constexpr unsigned kMaskPath = 2u;
 constexpr unsigned ghostMask(int j) { return 1u << (2 + j); }
+constexpr unsigned kMaskGround = 1u << 30;  // seen, receives shadows, casts none
 
 // Roles of the world scene's instances, indexed by their geometry id.
 constexpr int kRoleBody = 0;
 constexpr int kRolePath = 1;
 constexpr int kRoleGhost0 = 2;  // ghost j has role kRoleGhost0 + j
+constexpr int kRoleStrobe0 = kRoleGhost0 + kMaxGhosts;  // strobe copy j has role kRoleStrobe0 + j
+constexpr int kRoleGround = kRoleStrobe0 + kMaxStrobes;
+
+/// Roles drawn opaque: the body, the path, the strobe copies and the ground (ghosts are translucent).
+constexpr bool isOpaqueRole(int role) { return role < kRoleGhost0 || role >= kRoleStrobe0; }
 
 enum class HitKind : std::uint8_t { kMiss, kBody, kPath };
 
@@ -141,9 +150,13 @@ struct Renderer::Impl {
   bool reserve_core = false;
   std::unique_ptr<BodyScene> body;
   std::unique_ptr<PathScene> path;
+  std::unique_ptr<GroundScene> ground;
   EmbreeScene world;
   EmbreeGeometry body_instance;
   std::vector<EmbreeGeometry> ghost_instances;
+  std::vector<EmbreeGeometry> strobe_instances;
+  std::vector<Mat3f> strobe_normal;  // per strobe copy, body -> world, for normals
+  std::vector<Vec3f> strobe_color;   // per strobe copy, albedo without vertex colours
   std::vector<int> role_of;  // world geometry id -> role
   bool blur = false;
   // Nothing but the static body in the scene: trace camera rays in the body frame against the
@@ -169,6 +182,10 @@ struct Renderer::Impl {
 
   void validate() const;
   void build(BodyModel model);
+  /// The corners of the body's box at (at most ~500 of) the sampled poses.
+  std::vector<Eigen::Vector3d> placedBodyCorners(const TrajectoryPath& samples) const;
+  void frameCamera(const TrajectoryPath& samples);
+  void buildGround(const TrajectoryPath& samples);
   void prepareFrame(std::int64_t k);
   void renderTile(int tile, int tiles_x, Image& out, std::atomic<std::size_t>& covered,
                   std::atomic<std::size_t>& secondary) const;
@@ -187,7 +204,20 @@ void Renderer::Impl::validate() const {
   }
   if (s.ghosts < 0 || s.ghosts > kMaxGhosts) throw InputError("ghosts must be 0.." + std::to_string(kMaxGhosts));
   if (!std::isfinite(s.ghost_spacing_s) || s.ghost_spacing_s < 0) throw InputError("ghost spacing must be >= 0");
+  if (s.strobe_times_s.size() > static_cast<std::size_t>(kMaxStrobes)) {
+    throw InputError("strobe: at most " + std::to_string(kMaxStrobes) + " poses");
+  }
+  for (double t : s.strobe_times_s) {
+    if (!std::isfinite(t)) throw InputError("strobe: times must be finite");
+  }
+  if (!s.strobe_times_s.empty() && (s.shutter > 0 || s.ghosts > 0)) {
+    throw InputError("strobe: cannot be combined with motion blur or ghosts");
+  }
   if (!std::isfinite(s.path_radius) || s.path_radius < 0) throw InputError("path radius must be >= 0");
+  if (!std::isfinite(s.path_width_px) || s.path_width_px < 0) throw InputError("path width must be >= 0");
+  if (!std::isfinite(s.follow_distance) || s.follow_distance < 0 || s.follow_distance > kMaxCoordinate) {
+    throw InputError("follow distance must be >= 0 and at most 1e12 m");
+  }
   if (s.shading.ao_samples < 0 || s.shading.ao_samples > kMaxAoSamples) {
     throw InputError("ao samples must be 0.." + std::to_string(kMaxAoSamples));
   }
@@ -203,6 +233,18 @@ void Renderer::Impl::build(BodyModel model) {
   scale = static_cast<float>(std::max(body->radius(), 1e-6));
   ao_radius = settings.shading.ao_radius > 0 ? settings.shading.ao_radius : 0.5f * scale;
   ghost_spacing_s = settings.ghost_spacing_s > 0 ? settings.ghost_spacing_s : 4.0 / timeline.fps;
+  // The body origin's path over the frames: for the overlay, the automatic camera, the ground.
+  TrajectoryPath samples;
+  if ((settings.draw_trajectory || settings.auto_camera || settings.ground) && timeline.frameCount() > 0) {
+    const double t1 = timeline.frameTime(timeline.frameCount() - 1);
+    samples = sampleTrajectoryPath(sampler, timeline.start_s, std::max(t1, timeline.end_s), settings.path_knot_times_s);
+  }
+  const bool placed_camera = settings.auto_camera || settings.follow_distance > 0;
+  if (samples.points.empty() && (placed_camera || settings.ground)) {  // one frame: the pose at the start
+    samples.points.push_back(checkedPose(sampler(timeline.start_s), timeline.start_s).position);
+    samples.times_s.push_back(timeline.start_s);
+  }
+  frameCamera(samples);
   key_world = safeNormalize((settings.camera.world_R_camera.cast<float>() * settings.shading.key_direction_camera),
                             Vec3f(0, 0, -1));
 
@@ -223,24 +265,52 @@ void Renderer::Impl::build(BodyModel model) {
   body_instance = makeInstance(body->scene(), kMaskBody, kRoleBody);
 
   if (settings.draw_trajectory && timeline.frameCount() > 0) {
-    const double t1 = timeline.frameTime(timeline.frameCount() - 1);
-    const TrajectoryPath samples =
-        sampleTrajectoryPath(sampler, timeline.start_s, std::max(t1, timeline.end_s), settings.path_knot_times_s);
     if (samples.points.size() >= 2) {
       Eigen::AlignedBox3d box;
       for (const auto& p : samples.points) box.extend(p);
       float radius = settings.path_radius;
+      if (settings.path_width_px > 0) {
+        const PinholeCamera& cam = settings.camera;
+        const double depth = settings.follow_distance > 0
+                                 ? settings.follow_distance
+                                 : (cam.world_R_camera.conjugate() * (box.center() - cam.world_p_camera)).z();
+        radius = static_cast<float>(0.5 * settings.path_width_px * std::abs(depth) / cam.fx);
+      }
       if (radius <= 0) {
         radius = static_cast<float>(std::max(0.02 * body->radius(), 0.002 * box.sizes().norm()));
         if (!(radius > 0)) radius = 1e-3f;
       }
-      path = std::make_unique<PathScene>(*device, samples, radius);
+      std::vector<Eigen::Vector3d> marks;
+      if (settings.mark_path_knots) {
+        for (double t : settings.path_knot_times_s) {
+          if (t >= samples.times_s.front() && t <= samples.times_s.back()) marks.push_back(checkedPose(sampler(t), t).position);
+        }
+        // Knots closer than two mark diameters (median) are a sampled curve, not keyframes: no marks.
+        if (marks.size() >= 3 && medianStep(marks) < 4.0 * PathScene::kKnotMarkRadius * radius) marks.clear();
+      }
+      path = std::make_unique<PathScene>(*device, samples, radius, marks);
       makeInstance(path->scene(), kMaskPath, kRolePath);
     }
   }
   for (int j = 0; j < settings.ghosts; ++j) {
     ghost_instances.push_back(makeInstance(body->scene(), ghostMask(j), kRoleGhost0 + j));
     rtcDisableGeometry(ghost_instances.back().get());
+  }
+  for (std::size_t j = 0; j < settings.strobe_times_s.size(); ++j) {
+    const double t = settings.strobe_times_s[j];
+    const Pose pose = checkedPose(sampler(t), t);
+    const std::array<float, 12> m = columnMajor3x4(pose);
+    strobe_instances.push_back(makeInstance(body->scene(), kMaskBody, kRoleStrobe0 + static_cast<int>(j)));
+    rtcSetGeometryTransform(strobe_instances.back().get(), 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, m.data());
+    rtcCommitGeometry(strobe_instances.back().get());
+    strobe_normal.push_back(normalMatrix(Eigen::Map<const Eigen::Matrix<float, 3, 4>>(m.data()).leftCols<3>()));
+    const float w = settings.strobe_times_s.size() > 1 ? static_cast<float>(j) / (settings.strobe_times_s.size() - 1) : 0.0f;
+    strobe_color.push_back((1.0f - w) * settings.shading.strobe_first_color + w * settings.shading.strobe_last_color);
+  }
+  if (!strobe_instances.empty()) rtcDisableGeometry(body_instance.get());
+  if (settings.ground) {
+    buildGround(samples);
+    makeInstance(ground->scene(), kMaskGround, kRoleGround);
   }
   ghost_normal.assign(static_cast<std::size_t>(settings.ghosts), Mat3f::Identity());
   ghost_alpha.assign(static_cast<std::size_t>(settings.ghosts), 0.0f);
@@ -250,13 +320,56 @@ void Renderer::Impl::build(BodyModel model) {
   }
   rtcCommitScene(world.get());
   device->check("building the scene");
-  body_frame = !blur && !path && settings.ghosts == 0;
+  body_frame = !blur && !path && !ground && settings.ghosts == 0 && strobe_instances.empty();
   trace_scene = body_frame ? body->scene() : world.get();
+}
+
+std::vector<Eigen::Vector3d> Renderer::Impl::placedBodyCorners(const TrajectoryPath& samples) const {
+  const Eigen::AlignedBox3f& b = body->bounds();
+  std::vector<Eigen::Vector3d> corners;
+  const std::size_t stride = std::max<std::size_t>(1, samples.times_s.size() / 500);
+  for (std::size_t i = 0; i < samples.times_s.size(); i += stride) {
+    const Pose pose = checkedPose(sampler(samples.times_s[i]), samples.times_s[i]);
+    for (int c = 0; c < 8; ++c) {
+      corners.push_back(pose.rotation * b.corner(static_cast<Eigen::AlignedBox3f::CornerType>(c)).cast<double>() +
+                        pose.position);
+    }
+  }
+  return corners;
+}
+
+void Renderer::Impl::frameCamera(const TrajectoryPath& samples) {
+  PinholeCamera& cam = settings.camera;
+  if (settings.auto_camera) {
+    cam.world_R_camera = autoViewRotation(samples.points);
+    if (settings.follow_distance <= 0) placeToSeeAll(cam, placedBodyCorners(samples), 0.0);
+  }
+  if (settings.follow_distance > 0) {
+    cam.world_p_camera = followPosition(cam, samples.points.front(), settings.follow_distance);
+  }
+  if (settings.auto_camera || settings.follow_distance > 0) cam.validate();  // a placed camera
+}
+
+void Renderer::Impl::buildGround(const TrajectoryPath& samples) {
+  // Under the lowest corner of the body's box over the sampled poses.
+  Eigen::AlignedBox3d placed;
+  for (const Eigen::Vector3d& p : placedBodyCorners(samples)) placed.extend(p);
+  Eigen::AlignedBox2d xy(placed.min().head<2>(), placed.max().head<2>());
+  const double grow = 0.35 * xy.sizes().maxCoeff() + 2.0 * body->radius();
+  xy.extend(xy.min() - Eigen::Vector2d::Constant(grow));
+  xy.extend(xy.max() + Eigen::Vector2d::Constant(grow));
+  ground = std::make_unique<GroundScene>(*device, xy, placed.min().z());
+  settings.shading.shadows = true;
 }
 
 void Renderer::Impl::prepareFrame(std::int64_t k) {
   frame_seed = static_cast<std::uint32_t>(static_cast<std::uint64_t>(k) & 0xffffffffu);
   frame_time_s = timeline.frameTime(k);
+  PinholeCamera camera = settings.camera;
+  if (settings.follow_distance > 0) {
+    camera.world_p_camera =
+        followPosition(camera, checkedPose(sampler(frame_time_s), frame_time_s).position, settings.follow_distance);
+  }
   RTCGeometry inst = body_instance.get();
   if (blur) {
     const double half = 0.5 * settings.shutter / timeline.fps;
@@ -285,17 +398,17 @@ void Renderer::Impl::prepareFrame(std::int64_t k) {
     motion_keys = 1;
     if (body_frame) {
       // body_T_camera = (world_T_body)^-1 world_T_camera: the same pixels, seen from the body.
-      PinholeCamera in_body = settings.camera;
+      PinholeCamera in_body = camera;
       const Eigen::Quaterniond body_R_world = pose.rotation.conjugate();
-      in_body.world_R_camera = body_R_world * settings.camera.world_R_camera;
-      in_body.world_p_camera = body_R_world * (settings.camera.world_p_camera - pose.position);
+      in_body.world_R_camera = body_R_world * camera.world_R_camera;
+      in_body.world_p_camera = body_R_world * (camera.world_p_camera - pose.position);
       basis = in_body.rayBasis();
       key_trace = (body_R_world.cast<float>() * key_world).normalized();
       body_normal = Mat3f::Identity();
     }
   }
   if (!body_frame) {
-    basis = settings.camera.rayBasis();
+    basis = camera.rayBasis();
     key_trace = key_world;
   }
   rtcCommitGeometry(inst);
@@ -333,9 +446,19 @@ void Renderer::Impl::surface(const RTCRayHit& rh, int role, SampleHit& h) const 
     h.kind = HitKind::kPath;
     ng = ng_local.dot(h.dir) > 0 ? Vec3f(-ng_local) : ng_local;
     h.ns = safeNormalize(ng, -h.dir);
-    const double t_hit = path->timeAt(rh.hit.primID, rh.hit.u);
-    h.albedo = t_hit <= frame_time_s + Timeline::kEndSlack_s ? settings.shading.path_color
-                                                               : settings.shading.path_future_color;
+    if (path->isKnotMark(rh.hit.geomID)) {
+      h.albedo = settings.shading.path_knot_color;
+    } else {
+      const double t_hit = path->timeAt(rh.hit.primID, rh.hit.u);
+      // A strobe shows the whole path as travelled.
+      const bool travelled = t_hit <= frame_time_s + Timeline::kEndSlack_s || !strobe_instances.empty();
+      h.albedo = travelled ? settings.shading.path_color : settings.shading.path_future_color;
+    }
+  } else if (role == kRoleGround) {
+    h.kind = HitKind::kBody;
+    ng = h.dir.z() > 0 ? Vec3f(0, 0, -1) : Vec3f(0, 0, 1);
+    h.ns = ng;
+    h.albedo = ground->albedo(Vec3f(rh.ray.org_x, rh.ray.org_y, rh.ray.org_z) + rh.ray.tfar * h.dir);
   } else {
     h.kind = HitKind::kBody;
     // Normals go to the trace frame with the inverse transpose of the instance's linear part
@@ -349,6 +472,8 @@ void Renderer::Impl::surface(const RTCRayHit& rh, int role, SampleHit& h) const 
       } else if (!body_frame) {
         nmat = &body_normal;
       }
+    } else if (role >= kRoleStrobe0) {
+      nmat = &strobe_normal[static_cast<std::size_t>(role - kRoleStrobe0)];
     } else {
       nmat = &ghost_normal[static_cast<std::size_t>(role - kRoleGhost0)];
     }
@@ -363,7 +488,9 @@ void Renderer::Impl::surface(const RTCRayHit& rh, int role, SampleHit& h) const 
     } else {
       h.ns = safeNormalize(ng, -h.dir);  // points, or a vertex normal that is unusable
     }
-    h.albedo = body->albedo(rh.hit.primID, rh.hit.u, rh.hit.v, settings.shading.body_color);
+    h.albedo = body->albedo(rh.hit.primID, rh.hit.u, rh.hit.v,
+                            role >= kRoleStrobe0 ? strobe_color[static_cast<std::size_t>(role - kRoleStrobe0)]
+                                                 : settings.shading.body_color);
   }
   const float nl = h.ns.dot(key_trace);
   h.key_cos = (nl > 0 && ng.dot(key_trace) > 0) ? nl : 0.0f;
@@ -392,7 +519,7 @@ int Renderer::Impl::resolveHit(const RTCRayHit& first, SampleHit& h, RTCIntersec
     if (current->hit.geomID == RTC_INVALID_GEOMETRY_ID) return extra;
     const unsigned id = current->hit.instID[0];
     const int role = id < role_of.size() && role_of[id] >= 0 ? role_of[id] : kRoleBody;
-    if (role < kRoleGhost0) {
+    if (isOpaqueRole(role)) {
       surface<true>(*current, role, h);
       return extra;
     }

@@ -13,6 +13,9 @@
 //    small meshes);
 //  - ghosts j = 1..G are instances at t_k - j * spacing (only times >= timeline.start_s),
 //    drawn translucent (opacity ghost_opacity * (1 - (j - 1) / G));
+//  - a strobe (strobe_times_s not empty) replaces the body at t_k by opaque instances at each
+//    strobe time, placed once (every frame shows them; the overlay still colours the path
+//    travelled up to t_k);
 //  - primary rays go through the image in 16 x 16 tiles (TBB) as coherent streams
 //    (rtcIntersect1M), shadow and AO rays as streams too (rtcOccluded1M); every tile sets
 //    flush-to-zero / denormals-are-zero on its thread.
@@ -39,17 +42,38 @@ namespace render {
 inline constexpr int kMaxGhosts = 16;
 inline constexpr int kMaxSpp = 4096;
 inline constexpr int kMaxAoSamples = 256;
+inline constexpr int kMaxStrobes = 256;
 
 struct RenderSettings {
+  /// The camera; with auto_camera its pose is replaced, with follow_distance its position.
   PinholeCamera camera;
+  /// View the whole trajectory and body (camera_framing.h: autoViewRotation, placeToSeeAll over
+  /// the body origin's path in [start, end], each point grown by the body radius).
+  bool auto_camera = false;
+  /// > 0: chase camera, this far [m] behind the body origin along the viewing axis in every frame
+  /// (the orientation stays: the camera's, or autoViewRotation's with auto_camera).
+  double follow_distance = 0.0;
+  /// > 0: the overlay tube's diameter in pixels at the distance of the trajectory's centre (the
+  /// follow distance when following); overrides path_radius.
+  float path_width_px = 0.0f;
+  /// A grid plane under the trajectory and body (ground_plane.h, world z up) that receives the
+  /// key light's shadows (shading.shadows is then on).
+  bool ground = false;
   int spp = 1;                 ///< camera samples per pixel, 1..kMaxSpp
   double shutter = 0.0;        ///< motion blur: open time as a fraction of 1 / fps (centred on t_k); 0: off
   int motion_keys = 0;         ///< keys per frame with motion blur; 0: adaptive (motionKeys)
   bool draw_trajectory = false;
   float path_radius = 0.0f;    ///< tube radius of the overlay; 0: auto (2 % of the body radius, at least 0.2 % of the path size)
   std::vector<double> path_knot_times_s;  ///< times the overlay polyline must pass through (keyframes)
+  /// Draw the path_knot_times_s inside the drawn path as dots (not when they are denser than
+  /// two dot diameters apart, median: then they are a sampled curve, not keyframes).
+  bool mark_path_knots = false;
   int ghosts = 0;              ///< 0..kMaxGhosts
   double ghost_spacing_s = 0;  ///< time between ghosts; 0: 4 frame intervals
+  /// Strobe: the body drawn opaque at each of these times (at most kMaxStrobes, finite) instead of
+  /// at the frame time; not with motion blur or ghosts. Empty: off. Models without vertex colours
+  /// get colours from shading.strobe_first_color (first time) to strobe_last_color (last).
+  std::vector<double> strobe_times_s;
   ShadingOptions shading;
   int threads = 0;             ///< render threads; 0: all cores
   std::string device_config = kDefaultDeviceConfig;

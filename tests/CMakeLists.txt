@@ -18,7 +18,12 @@ target_link_libraries(dqpose_test_support INTERFACE dqpose_test_paths dqpose::dq
 
 
 add_subdirectory(dq)
+add_subdirectory(io)
 add_subdirectory(fusion)
 add_subdirectory(render)
 add_subdirectory(cli)
+add_subdirectory(plot)
+add_subdirectory(install)
+add_subdirectory(docs)
+add_subdirectory(cluster)
 add_subdirectory(bench)

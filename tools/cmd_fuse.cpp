@@ -3,6 +3,7 @@
 //             [--orientation-noise ROT_RAD ...] [--imu-noise ACC,ACC_RW,GYR,GYR_RW] [--gravity MAG]
 //             [--knot-dt S] [--order K] [--coupling split|dq] [--robust none|huber|cauchy] [--solver banded|ceres]
 //             [--extrinsic px,py,pz,qx,qy,qz,qw] [--time-offset S] [--estimate LIST]
+//             [--calibration FILE.yaml ...] [--calibration-out FILE.yaml]
 //             [--smoothness LAMBDA] [--imu-noise-fixed] [--clamp] [--report FILE.json] [--quiet]
 //
 // Fits one continuous trajectory to all inputs (fusion/fit.h) and writes it sampled at the
@@ -11,7 +12,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -19,9 +19,12 @@
 #include <string>
 #include <vector>
 
+#include "fusion/calib/fuse_calibration.h"
 #include "fusion/fit.h"
-#include "fusion/pose_log.h"
-#include "fusion/text_scan.h"
+#include "fusion/io/calibration_file.h"
+#include "fusion/io/output_file.h"
+#include "fusion/io/pose_log.h"
+#include "fusion/io/text_scan.h"
 #include "fusion/time_grid.h"
 #include "tools/commands.h"
 
@@ -31,6 +34,8 @@ namespace {
 struct FuseArgs {
   std::vector<std::string> poses, orientations, pose_noise, orientation_noise;
   std::string imu, at, out, imu_noise, extrinsic, time_offset, report;
+  std::vector<std::string> calibration;
+  std::string calibration_out;
   double rate_hz = 0.0;
   double gravity = 9.81;
   double knot_dt = 0.0;
@@ -115,29 +120,32 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
       throw CLI::ValidationError("--time-offset: '" + args.time_offset + "' is not a number of seconds");
     options.time_offset_ns = ns;
   }
-  options.estimate_biases = options.estimate_gravity = false;
-  {
-    std::stringstream ss(args.estimate);
-    std::string item;
-    while (std::getline(ss, item, ',')) {
-      const std::string it(fusion::text::trim(item));
-      if (it == "biases") options.estimate_biases = true;
-      else if (it == "gravity") options.estimate_gravity = true;
-      else if (it == "imu-intrinsics") options.estimate_intrinsics = true;
-      else if (it == "time-offset" || it == "extrinsic")
-        throw fusion::InputError("--estimate " + it + ": not supported yet (estimating the " + it +
-                                 " is the next issue); pass its value with --" + it);
-      else if (it != "none" && !it.empty())
-        throw CLI::ValidationError("--estimate: unknown item '" + it +
-                                   "' (biases, gravity, imu-intrinsics, time-offset, extrinsic)");
-    }
+  fusion::calib::FuseCalibrationRequest calibration_request{
+      {}, args.calibration, !args.time_offset.empty(), !args.extrinsic.empty(), !args.calibration_out.empty()};
+  try {
+    calibration_request.estimate = fusion::calib::parseEstimateList(args.estimate);
+  } catch (const fusion::calib::UnknownEstimateItem& e) {
+    throw CLI::ValidationError(e.what());
   }
+
+  // Outputs are opened before any work: an unwritable -o or --report fails now, not after the
+  // fit. Both are written completely before either appears under its name (no --report after a
+  // failed fuse).
+  fusion::OutputFile output(args.out, /*allow_stdout=*/true);
+  std::optional<fusion::OutputFile> report;
+  if (!args.report.empty()) {
+    if (args.report == "-") throw CLI::ValidationError("--report: give a file name (standard output is for -o -)");
+    report.emplace(args.report);
+  }
+  std::optional<fusion::OutputFile> calibration_out;
+  if (!args.calibration_out.empty()) calibration_out.emplace(args.calibration_out);
 
   fusion::FitInputs inputs;
   const auto pose_noise = perStream(args.pose_noise, args.poses.size(), "--pose-noise");
   for (std::size_t k = 0; k < args.poses.size(); ++k) {
     fusion::PoseStream s;
     s.log = fusion::readPoseLog(args.poses[k]);
+    printWarnings(s.log.warnings, args.quiet);
     if (!pose_noise[k].empty()) {
       const auto v = parseList(pose_noise[k], 2, "--pose-noise");
       s.rotation_noise_rad = positive(v[0], "--pose-noise");
@@ -149,39 +157,46 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
   for (std::size_t k = 0; k < args.orientations.size(); ++k) {
     fusion::PoseStream s;
     s.log = fusion::readPoseLog(args.orientations[k]);
+    printWarnings(s.log.warnings, args.quiet);
     s.rotation_only = true;
     if (!orientation_noise[k].empty())
       s.rotation_noise_rad = positive(parseList(orientation_noise[k], 1, "--orientation-noise")[0], "--orientation-noise");
     inputs.streams.push_back(std::move(s));
   }
-  if (!args.imu.empty()) inputs.imu = fusion::readImuLog(args.imu);
+  if (!args.imu.empty()) {
+    inputs.imu = fusion::readImuLog(args.imu);
+    printWarnings(inputs.imu->warnings, args.quiet);
+  }
   const bool progress = !args.quiet && ::isatty(STDERR_FILENO) == 1;
   if (progress) options.progress = [](const std::string& line) { std::fprintf(stderr, "fuse: %s\n", line.c_str()); };
-  // The query times are made and checked against the fitted span before the fit, so a bad
-  // --at file, a time outside the span or a too dense --rate fails fast.
-  const fusion::TimeSpan span = fusion::fitSpan(inputs, options);
-  const std::vector<std::int64_t> times =
-      args.at.empty() ? fusion::timeGrid(span.begin_ns, span.end_ns, args.rate_hz) : fusion::readTimestamps(args.at);
-  if (!args.clamp) fusion::checkQueryTimes(times, span, args.at);
+  // A bad --at file fails before any work; the query times are made and checked against the
+  // fitted span (which an estimated time offset moves) after the calibration, before the fit.
+  std::vector<std::int64_t> times;
+  if (!args.at.empty()) times = fusion::readTimestamps(args.at);
 
+  const fusion::calib::FuseCalibration calibration =
+      fusion::calib::prepareFuseCalibration(inputs, calibration_request, &options);
+  printWarnings(calibration.warnings, args.quiet);
+  if (!args.quiet) std::fputs(calibration.summary.c_str(), stderr);
+  const fusion::TimeSpan span = fusion::fitSpan(inputs, options);
+  if (args.at.empty()) times = fusion::timeGrid(span.begin_ns, span.end_ns, args.rate_hz);
+  if (!args.clamp) fusion::checkQueryTimes(times, span, args.at);
   const fusion::FitResult result = fusion::fitTrajectory(inputs, options);
   const fusion::PoseLog out = fusion::sampleTrajectory(result, times, args.clamp);
-  if (!args.report.empty()) {
-    const std::string json = fusion::formatFitReportJson(result);
-    const std::string tmp = args.report + ".tmp";
-    {
-      std::ofstream f(tmp, std::ios::binary);
-      f << json;
-      if (!f) throw fusion::InputError(args.report + ": cannot write");
-    }
-    if (std::rename(tmp.c_str(), args.report.c_str()) != 0) {
-      std::remove(tmp.c_str());
-      throw fusion::InputError(args.report + ": cannot write");
-    }
+  fusion::writeTum(output, out);
+  if (report) {
+    report->write(fusion::calib::reportWithCalibration(fusion::formatFitReportJson(result), calibration));
+    report->close();
   }
-  fusion::writeTum(args.out, out);
+  if (calibration_out) {
+    calibration_out->write(fusion::formatCalibrationYaml(calibration.calibration));
+    calibration_out->close();
+  }
+  output.commit();
+  if (report) report->commit();
+  if (calibration_out) calibration_out->commit();
   if (!args.quiet) std::fputs(fusion::formatFitSummary(result).c_str(), stderr);
-  for (const std::string& w : result.warnings) std::fprintf(stderr, "dqpose: warning: %s\n", w.c_str());
+  printWarnings(result.warnings, args.quiet);
 }
 
 }  // namespace
@@ -203,7 +218,7 @@ void addFuseCommand(CLI::App& app) {
       cmd->add_option("--rate", args->rate_hz,
                   "query times every 1/HZ s over the fitted span (the union of the pose streams and the IMU's coverage)")->check(CLI::PositiveNumber)->type_name("HZ");
   at->excludes(rate);
-  cmd->add_option("-o,--output", args->out, "output TUM file (written atomically)")->required()->type_name("OUT");
+  cmd->add_option("-o,--output", args->out, "output TUM file, replaced atomically (a symlink: its target); a FIFO or device is written straight through; '-': standard output")->required()->type_name("OUT");
   cmd->add_option("--pose-noise", args->pose_noise,
                   "discrete noise std per axis of --poses [rad,m]; once for all streams or once per stream; "
                   "default: estimated from the data")
@@ -225,7 +240,7 @@ void addFuseCommand(CLI::App& app) {
                   "knot spacing [s]; default: with IMU 10 ms (>= 4 IMU periods), without IMU the pose period "
                   "clamped to [2.5, 50] ms")
       ->check(CLI::PositiveNumber)
-      ->type_name("S");
+      ->type_name("SECONDS");
   cmd->add_option("--order", args->order, "spline order K (C^(K-2))")->check(CLI::Range(3, 6))->type_name("K")->capture_default_str();
   cmd->add_option("--coupling", args->coupling, "split (R3 x SO3) or dq (coupled dual-quaternion spline)")
       ->check(CLI::IsMember({"split", "dq"}))
@@ -241,11 +256,13 @@ void addFuseCommand(CLI::App& app) {
       ->check(CLI::IsMember({"banded", "ceres"}))
       ->type_name("SOLVER")
       ->capture_default_str();
-  cmd->add_option("--extrinsic", args->extrinsic, "marker_T_imu (IMU frame in the first stream's body frame)")
+  cmd->add_option("--extrinsic", args->extrinsic,
+                  "marker_T_imu: position [m], quaternion x,y,z,w (the IMU frame in the first stream's body frame)")
       ->type_name("px,py,pz,qx,qy,qz,qw");
-  cmd->add_option("--time-offset", args->time_offset, "t_imu = t_pose + S [s] (exact decimal)")->type_name("S");
-  cmd->add_option("--estimate", args->estimate, "what to estimate: any of biases,gravity,imu-intrinsics (scale-misalignment M_g, M_a) or none "
-                  "(time-offset, extrinsic: next issue)")
+  cmd->add_option("--time-offset", args->time_offset, "t_imu = t_pose + S [s] (exact decimal)")->type_name("SECONDS");
+  cmd->add_option("--estimate", args->estimate, "what to estimate: any of biases, gravity, imu-intrinsics (scale-misalignment M_g, M_a), "
+                  "time-offset, extrinsic (these two from nothing by the calibration initializer, then fixed in "
+                  "the fit; what the motion does not excite keeps its prior, with a warning), or none")
       ->type_name("LIST")
       ->capture_default_str();
   cmd->add_option("--smoothness", args->smoothness,
@@ -253,7 +270,15 @@ void addFuseCommand(CLI::App& app) {
                   "estimated (white-noise-acceleration prior, REML-type)")
       ->check(CLI::NonNegativeNumber)
       ->type_name("LAMBDA");
-  cmd->add_option("--report", args->report, "write a JSON report (iterations, costs, noise, biases, gravity, runtime)")
+  cmd->add_option("--calibration", args->calibration,
+                  "calibration YAML (dqpose's, Kalibr camchain T_cam_imu/timeshift_cam_imu or imu.yaml noise, MoCap2GT): "
+                  "the start, and the values of what --estimate does not list; repeatable (later files override); "
+                  "--time-offset, --extrinsic, --imu-noise override it")
+      ->type_name("FILE.yaml");
+  cmd->add_option("--calibration-out", args->calibration_out,
+                  "write the calibration (estimates, observability, standard deviations) as dqpose calibration YAML")
+      ->type_name("FILE.yaml");
+  cmd->add_option("--report", args->report, "write a JSON report (iterations, costs, noise, biases, gravity, calibration, runtime)")
       ->type_name("FILE.json");
   cmd->add_flag("-q,--quiet", args->quiet, "no progress or summary on standard error");
   cmd->callback([cmd, args] { runFuse(*cmd, *args); });

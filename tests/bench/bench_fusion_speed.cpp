@@ -56,8 +56,8 @@
 #include "dq/quaternion.h"
 #include "fusion/fit.h"
 #include "fusion/fit_synthetic.h"
+#include "fusion/io/pose_log.h"
 #include "fusion/mocap2gt_calibration.h"
-#include "fusion/pose_log.h"
 #include "support/test_paths.h"
 
 namespace {

@@ -1,8 +1,9 @@
 // dqpose render: the command-line contract of DESIGN.md (frame count and numbering, PNG RGBA,
-// --frames splits, exit codes and messages, no partial output).
+// --frames splits, exit codes and messages, no partial output), --strobe and --sphere.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -11,12 +12,15 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "support/run_binary.h"
 #include "support/test_paths.h"
 
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 using ::testing::StartsWith;
 
 const std::string kMesh = dqpose_test::testDataDir() + "/meshes/spot.obj";
@@ -68,6 +72,16 @@ std::vector<std::string> plus(std::vector<std::string> a, const std::vector<std:
   return a;
 }
 
+std::vector<std::string> sphereArgs(const std::vector<std::string>& trajectories, const std::string& out);
+
+/// `args` with the value after every `flag` replaced by `value`.
+std::vector<std::string> withValue(std::vector<std::string> args, const std::string& flag, const std::string& value) {
+  for (std::size_t i = 0; i + 1 < args.size(); ++i) {
+    if (args[i] == flag) args[i + 1] = value;
+  }
+  return args;
+}
+
 struct PngHeader {
   unsigned width = 0, height = 0;
   int depth = 0, colour_type = 0;
@@ -94,7 +108,9 @@ TEST(CliRender, HelpListsTheContractOptions) {
   for (const char* opt : {"--trajectory", "--mesh", "--points", "--point-radius", "--size", "--intrinsics", "--camera",
                           "--fps", "--start", "--end", "--frames", "--spp", "--motion-blur", "--draw-trajectory",
                           "--method", "--order", "--coupling", "--look-at", "--fov", "--shadows", "--ao", "--ghosts",
-                          "--quiet"}) {
+                          "--quiet", "--strobe", "--sphere", "--axes", "--tick-interval", "--sphere-style", "--label",
+                          "--no-legend", "--zoom", "--ground", "--up", "--mesh-transform", "--follow", "--path-width",
+                          "--max-frames", "--motion-keys"}) {
     EXPECT_THAT(r.out, HasSubstr(opt));
   }
 }
@@ -236,11 +252,7 @@ TEST(CliRender, UsageErrorsExitTwo) {
     return a;
   };
   auto replaced = [&](const std::string& flag, const std::string& value) {
-    std::vector<std::string> a = baseArgs(traj, out);
-    for (std::size_t i = 0; i + 1 < a.size(); ++i) {
-      if (a[i] == flag) a[i + 1] = value;
-    }
-    return a;
+    return withValue(baseArgs(traj, out), flag, value);
   };
   const std::vector<std::vector<std::string>> cases = {
       without("--size"),
@@ -269,6 +281,179 @@ TEST(CliRender, UsageErrorsExitTwo) {
   EXPECT_EQ(r.exit_code, 1) << r;
   EXPECT_THAT(r.err, HasSubstr("no frame number"));
   EXPECT_FALSE(std::filesystem::exists(dir.file("out")));
+}
+
+TEST(CliRender, ExtremeCamerasAreInputErrorsNotEmbreeAborts) {
+  // Issue 12 defect 4: finite values that made Embree abort on `ray.valid()` (SIGABRT).
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", contractTrajectory());
+  const std::string out = dir.file("out/f_%03d.png");
+  auto replaced = [&](const std::string& flag, const std::string& value) {
+    return withValue(baseArgs(traj, out), flag, value);
+  };
+  std::vector<std::string> look_at = baseArgs(traj, out);
+  look_at.erase(std::find(look_at.begin(), look_at.end(), "--camera"), std::find(look_at.begin(), look_at.end(), "--camera") + 2);
+  look_at.insert(look_at.end(), {"--look-at", "1e100,0,0,0,0,0,0,0,1"});
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {replaced("--camera", "2e18,0,0,0,0,0,1"), "camera: position 2e+18 m"},
+      {replaced("--intrinsics", "1e-100,1e-100,16,12"), "intrinsics: fx,fy,cx,cy give rays more than 89.99 deg"},
+      {replaced("--intrinsics", "30,30,1e100,12"), "intrinsics: fx,fy,cx,cy give rays"},
+      {look_at, "camera: position 1e+100 m"},
+  };
+  for (const auto& [args, message] : cases) {
+    const dqtest::RunResult r = dqtest::runDqpose(args);
+    EXPECT_EQ(r.exit_code, 1) << r;
+    EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
+    EXPECT_THAT(r.err, HasSubstr(message)) << r;
+    EXPECT_FALSE(std::filesystem::exists(dir.file("out"))) << r;
+  }
+  // Just inside the limits still renders: a 179.9 deg wide view, a camera 1e11 m out.
+  EXPECT_EQ(dqtest::runDqpose(plus(replaced("--intrinsics", "0.05,0.05,48,32"), {"--frames", "0"})).exit_code, 0);
+  EXPECT_EQ(dqtest::runDqpose(plus(replaced("--camera", "1e11,0,0,0,0,0,1"), {"--frames", "0"})).exit_code, 0);
+}
+
+TEST(CliRender, MotionKeysHelpAndErrorAgree) {
+  const dqtest::RunResult help = dqtest::runDqpose({"render", "--help"});
+  EXPECT_THAT(help.out, HasSubstr("(0: automatic, else 2..129)"));
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", contractTrajectory());
+  const std::vector<std::string> blur = {"--motion-blur", "0.5", "--frames", "0", "--motion-keys"};
+  for (const char* bad : {"1", "130", "-1", "x"}) {
+    const dqtest::RunResult r = dqtest::runDqpose(plus(plus(baseArgs(traj, dir.file("f_%d.png")), blur), {bad}));
+    EXPECT_EQ(r.exit_code, 2) << r;
+    EXPECT_THAT(r.err, HasSubstr("expected 0 (automatic) or 2..129")) << r;
+  }
+  for (const char* good : {"0", "2", "129"}) {
+    EXPECT_EQ(dqtest::runDqpose(plus(plus(baseArgs(traj, dir.file("f_%d.png")), blur), {good})).exit_code, 0) << good;
+  }
+}
+
+TEST(CliRender, FrameCountLimitOverridableAndCountFramesRefusesToo) {
+  // Issue 12 defect 6: --fps 1e6 on a 1.5 s log is 1.5 million frames.
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", contractTrajectory());
+  const std::string out = dir.file("out/f_%07d.png");
+  // baseArgs with --fps replaced.
+  auto at = [&](const std::string& fps) { return withValue(baseArgs(traj, out), "--fps", fps); };
+  for (const auto& args : {at("1e6"), plus(at("1e6"), {"--count-frames"}), plus(at("10"), {"--end", "1e6"})}) {
+    const dqtest::RunResult r = dqtest::runDqpose(args);
+    EXPECT_EQ(r.exit_code, 1) << r;
+    EXPECT_THAT(r.err, HasSubstr("more than the limit of 100000 (check --fps, --start and --end, or raise --max-frames)")) << r;
+    EXPECT_EQ(r.out, "");
+    EXPECT_FALSE(std::filesystem::exists(dir.file("out"))) << r;
+  }
+  dqtest::RunResult r = dqtest::runDqpose(plus(at("1e6"), {"--count-frames", "--max-frames", "2000000"}));
+  EXPECT_EQ(r.exit_code, 0) << r;
+  EXPECT_EQ(r.out, "1500001\n");
+  r = dqtest::runDqpose(plus(baseArgs(traj, out), {"--max-frames", "6"}));  // the contract's 7 frames
+  EXPECT_EQ(r.exit_code, 1) << r;
+  EXPECT_THAT(r.err, HasSubstr("the timeline has 7 frames, more than the limit of 6"));
+  EXPECT_EQ(dqtest::runDqpose(plus(baseArgs(traj, out), {"--max-frames", "0"})).exit_code, 2);
+}
+
+TEST(CliRender, AWindowMissingTheTrajectoryIsAnErrorAndPlusSIsRelative) {
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", contractTrajectory(1403636580.5));  // spans 1.5 s
+  const std::string out = dir.file("out/f_%03d.png");
+  for (const auto& window : {std::vector<std::string>{"--start", "100", "--end", "200"}, std::vector<std::string>{"--start", "+1.6"},
+                             std::vector<std::string>{"--start", "1403636500", "--end", "1403636580.4"}}) {
+    const dqtest::RunResult r = dqtest::runDqpose(plus(baseArgs(traj, out), window));
+    EXPECT_EQ(r.exit_code, 1) << r;
+    EXPECT_THAT(r.err, HasSubstr("misses the trajectory, which spans [1403636580.500000000, 1403636582.000000000] s")) << r;
+    EXPECT_FALSE(std::filesystem::exists(dir.file("out"))) << r;
+  }
+  // --start 100 alone (meant: +100?) reaches the log from 1970 on: the frame limit refuses it.
+  const dqtest::RunResult early = dqtest::runDqpose(plus(baseArgs(traj, out), {"--start", "100"}));
+  EXPECT_EQ(early.exit_code, 1) << early;
+  EXPECT_THAT(early.err, HasSubstr("or raise --max-frames")) << early;
+  // +S counts from the first pose: the same frames as the absolute times.
+  ASSERT_EQ(dqtest::runDqpose(plus(baseArgs(traj, dir.file("rel/f_%d.png")), {"--start", "+0.25", "--end", "+1"})).exit_code, 0);
+  ASSERT_EQ(dqtest::runDqpose(plus(baseArgs(traj, dir.file("abs/f_%d.png")),
+                                   {"--start", "1403636580.75", "--end", "1403636581.5"}))
+                .exit_code,
+            0);
+  std::vector<std::string> listed;
+  for (const auto& e : std::filesystem::directory_iterator(dir.file("rel"))) listed.push_back(e.path().filename().string());
+  std::sort(listed.begin(), listed.end());
+  EXPECT_EQ(listed, (std::vector<std::string>{"f_0.png", "f_1.png", "f_2.png", "f_3.png"}));
+  for (const std::string& name : listed) EXPECT_EQ(readBytes(dir.file("rel/" + name)), readBytes(dir.file("abs/" + name))) << name;
+  // A window partly outside is fine (the end poses are held).
+  EXPECT_EQ(dqtest::runDqpose(plus(baseArgs(traj, out), {"--start", "+1.25", "--end", "+2", "--frames", "0"})).exit_code, 0);
+}
+
+TEST(CliRender, SphereAndStrobeRefuseAnUnwritableOutputBeforeTheWork) {
+  // The output is probed before the trajectory (sphere) or the model (strobe) is read: a bad
+  // input behind an unwritable -o reports the -o.
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", contractTrajectory());
+  const std::string file = dir.write("plain_file", "x");
+  const std::string out = file + "/s.png";  // a folder under a regular file
+  dqtest::RunResult r = dqtest::runDqpose(sphereArgs({dir.file("missing.tum")}, out));
+  EXPECT_EQ(r.exit_code, 1) << r;
+  EXPECT_THAT(r.err, HasSubstr(file)) << r;
+  EXPECT_THAT(r.err, Not(HasSubstr("missing.tum"))) << r;
+  std::vector<std::string> strobe = plus(baseArgs(traj, out), {"--strobe", "3"});
+  strobe[4] = dir.file("missing.obj");
+  r = dqtest::runDqpose(strobe);
+  EXPECT_EQ(r.exit_code, 1) << r;
+  EXPECT_THAT(r.err, HasSubstr(file)) << r;
+  EXPECT_THAT(r.err, Not(HasSubstr("missing.obj"))) << r;
+}
+
+TEST(CliRender, Mp4PipesTheFramesToFfmpegAndLeavesNothingElse) {
+  if (::access("/usr/bin/ffmpeg", X_OK) != 0) GTEST_SKIP() << "ffmpeg is not installed (Debian package ffmpeg)";
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", contractTrajectory());
+  dqtest::RunResult r = dqtest::runDqpose(plus(baseArgs(traj, dir.file("out/anim.mp4")), {"--background", "1,1,1"}));
+  ASSERT_EQ(r.exit_code, 0) << r;
+  std::vector<std::string> listed;
+  for (const auto& e : std::filesystem::directory_iterator(dir.file("out"))) listed.push_back(e.path().filename().string());
+  EXPECT_EQ(listed, (std::vector<std::string>{"anim.mp4"}));  // no temporary file
+  const std::string mp4 = readBytes(dir.file("out/anim.mp4"));
+  ASSERT_GT(mp4.size(), 1000u);
+  EXPECT_EQ(mp4.substr(4, 4), "ftyp");
+  // ffmpeg missing from PATH: a clear error before any work, no file.
+  r = dqtest::runBinary("/usr/bin/env", plus({"PATH=/nonexistent", dqpose_test::dqposeBinary()},
+                                             baseArgs(traj, dir.file("none/anim.mp4"))));
+  EXPECT_EQ(r.exit_code, 1) << r;
+  EXPECT_THAT(r.err, HasSubstr("-o NAME.mp4 needs ffmpeg (Debian package 'ffmpeg'), which is not on PATH")) << r;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("none")));
+  // One file: no frame number in a video's name.
+  r = dqtest::runDqpose(baseArgs(traj, dir.file("none/anim_%03d.mp4")));
+  EXPECT_EQ(r.exit_code, 1) << r;
+  EXPECT_THAT(r.err, HasSubstr("a video is one file")) << r;
+}
+
+TEST(CliRender, CameraAutoFollowGroundUpAndPathWidthRender) {
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", bentTrajectory());
+  const std::vector<std::string> common = {"render", "--trajectory", traj, "--mesh", kMesh, "--size", "64x48",
+                                           "--frames", "0:1", "--quiet"};
+  auto run = [&](const std::string& name, const std::vector<std::string>& extra) {
+    const dqtest::RunResult r = dqtest::runDqpose(plus(plus(common, extra), {"-o", dir.file(name + "_%d.png")}));
+    EXPECT_EQ(r.exit_code, 0) << name << r;
+    EXPECT_EQ(r.err, "") << name;  // something is visible: no "nothing is visible" warning
+    return readBytes(dir.file(name + "_1.png"));
+  };
+  const std::string autocam = run("auto", {"--camera", "auto"});
+  const std::string up = run("up", {"--camera", "auto", "--up", "y"});
+  const std::string turned = run("turned", {"--camera", "auto", "--mesh-transform", "0,0,0,0.7071067811865476,0,0,0.7071067811865476,1"});
+  const std::string ground = run("ground", {"--camera", "auto", "--ground"});
+  const std::string follow = run("follow", {"--follow", "3"});
+  const std::string wide = run("wide", {"--camera", "auto", "--draw-trajectory", "--path-width", "6"});
+  EXPECT_NE(autocam, up);
+  EXPECT_NE(autocam, ground);
+  EXPECT_NE(autocam, follow);
+  EXPECT_NE(autocam, wide);
+  EXPECT_NE(up, run("up_again", {"--camera", "auto", "--up", "-y"}));
+  EXPECT_NE(autocam, turned);
+  // --path-width and --path-radius exclude each other; --sphere takes none of these.
+  EXPECT_EQ(dqtest::runDqpose(plus(common, {"--camera", "auto", "--draw-trajectory", "--path-width", "3", "--path-radius",
+                                            "0.1", "-o", dir.file("x_%d.png")}))
+                .exit_code,
+            2);
+  EXPECT_EQ(dqtest::runDqpose(plus(sphereArgs({traj}, dir.file("s.png")), {"--ground"})).exit_code, 2);
+  EXPECT_EQ(dqtest::runDqpose(plus(sphereArgs({traj}, dir.file("s.png")), {"--camera", "auto"})).exit_code, 2);
 }
 
 /// The 17 frames (fps 8 over the 2 s of bentTrajectory) rendered with `method_args`, as bytes.
@@ -359,6 +544,154 @@ TEST(CliRender, CameraBehindEverythingWritesEmptyFramesAndWarns) {
   EXPECT_TRUE(std::filesystem::exists(dir.file("f_6.png")));
   // Not a terminal: no progress output beyond that warning.
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r;
+}
+
+/// `args` with the value after "-o" replaced by `out`.
+std::vector<std::string> withOutput(std::vector<std::string> args, const std::string& out) {
+  *(std::find(args.begin(), args.end(), "-o") + 1) = out;
+  return args;
+}
+
+/// Arguments of a small sphere view of `trajectories` to `out`.
+std::vector<std::string> sphereArgs(const std::vector<std::string>& trajectories, const std::string& out) {
+  std::vector<std::string> a = {"render", "--sphere"};
+  for (const std::string& t : trajectories) a.insert(a.end(), {"--trajectory", t});
+  a.insert(a.end(), {"--size", "120x90", "--spp", "2", "--quiet", "-o", out});
+  return a;
+}
+
+TEST(CliRenderSphere, DefaultsGiveOneRgbaPngOfTheDefaultSize) {
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", bentTrajectory());
+  const dqtest::RunResult r = dqtest::runDqpose({"render", "--sphere", "--trajectory", traj, "-o", dir.file("out/s.png")});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_EQ(r.err, "");
+  PngHeader h;
+  ASSERT_TRUE(pngHeader(dir.file("out/s.png"), h));
+  EXPECT_EQ(h.width, 560u);
+  EXPECT_EQ(h.height, 440u);
+  EXPECT_EQ(h.colour_type, 6);
+  EXPECT_EQ(dir.list(), (std::vector<std::string>{"out", "traj.tum"}));
+}
+
+TEST(CliRenderSphere, SignFlipsInTheInputDoNotChangeThePicture) {
+  dqtest::ScratchDir dir;
+  const std::string flipped = dir.write("flipped.tum", contractTrajectory(0.0, true));
+  const std::string plain = dir.write("plain.tum", contractTrajectory(0.0, false));
+  for (const char* method : {"nlerp", "squad", "bspline"}) {
+    std::vector<std::string> a = sphereArgs({flipped}, dir.file("a.png")), b = sphereArgs({plain}, dir.file("b.png"));
+    a.insert(a.end(), {"--method", method});
+    b.insert(b.end(), {"--method", method});
+    ASSERT_EQ(dqtest::runDqpose(a).exit_code, 0) << method;
+    ASSERT_EQ(dqtest::runDqpose(b).exit_code, 0) << method;
+    EXPECT_EQ(readBytes(dir.file("a.png")), readBytes(dir.file("b.png"))) << method;
+  }
+}
+
+TEST(CliRenderSphere, SeveralTrajectoriesAndMethodsInOnePicture) {
+  dqtest::ScratchDir dir;
+  const std::string a = dir.write("a.tum", bentTrajectory());
+  const std::string b = dir.write("b.tum", contractTrajectory(0.25));
+  std::vector<std::string> args = sphereArgs({a, b}, dir.file("two.png"));
+  args.insert(args.end(), {"--method", "slerp,bspline", "--order", "5", "--axes", "x,z", "--tick-interval", "0.25",
+                           "--label", "a slerp", "--label", "a bspline", "--label", "b slerp", "--label", "b bspline"});
+  dqtest::RunResult r = dqtest::runDqpose(args);
+  ASSERT_EQ(r.exit_code, 0) << r;
+  // Labels must match the curves: 2 trajectories x 2 methods.
+  args.resize(args.size() - 2);
+  r = dqtest::runDqpose(args);
+  EXPECT_EQ(r.exit_code, 2) << r;
+  EXPECT_THAT(r.err, HasSubstr("--label given 3 times for 4 curves"));
+  // Different pictures for different choices; the same for the same.
+  std::vector<std::string> one = sphereArgs({a}, dir.file("one.png"));
+  ASSERT_EQ(dqtest::runDqpose(one).exit_code, 0);
+  ASSERT_EQ(dqtest::runDqpose(sphereArgs({a}, dir.file("again.png"))).exit_code, 0);
+  EXPECT_EQ(readBytes(dir.file("one.png")), readBytes(dir.file("again.png")));
+  EXPECT_NE(readBytes(dir.file("one.png")), readBytes(dir.file("two.png")));
+  one = plus(withOutput(one, dir.file("zoom.png")), {"--zoom", "--sphere-style", "wireframe", "--no-legend"});
+  ASSERT_EQ(dqtest::runDqpose(one).exit_code, 0);
+  EXPECT_NE(readBytes(dir.file("one.png")), readBytes(dir.file("zoom.png")));
+}
+
+TEST(CliRenderSphere, ATrajectoryOutsideTheWindowIsSkippedWithAWarning) {
+  dqtest::ScratchDir dir;
+  const std::string a = dir.write("a.tum", contractTrajectory(0.0));
+  const std::string late = dir.write("late.tum", contractTrajectory(100.0));
+  std::vector<std::string> args = sphereArgs({a, late}, dir.file("s.png"));
+  args.erase(std::find(args.begin(), args.end(), "--quiet"));
+  args.insert(args.end(), {"--end", "1.5"});
+  const dqtest::RunResult r = dqtest::runDqpose(args);
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_THAT(r.err, HasSubstr("warning: curve 'late.tum' lies outside the time window")) << r;
+}
+
+TEST(CliRenderSphere, UsageErrorsExitTwoAndWriteNothing) {
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", contractTrajectory());
+  const std::string out = dir.file("out/s.png");
+  const std::vector<std::vector<std::string>> cases = {
+      plus(sphereArgs({traj}, out), {"--mesh", kMesh}),
+      plus(sphereArgs({traj}, out), {"--strobe", "4"}),
+      plus(sphereArgs({traj}, out), {"--ghosts", "2"}),
+      plus(sphereArgs({traj}, out), {"--frames", "0:1"}),
+      plus(sphereArgs({traj}, out), {"--axes", "w"}),
+      plus(sphereArgs({traj}, out), {"--sphere-style", "glass"}),
+      plus(sphereArgs({traj}, out), {"--tick-interval", "-1"}),
+      plus(sphereArgs({traj}, out), {"--method", "slerp,cubic"}),
+      plus(sphereArgs({traj}, out), {"--method", "slerp,squad", "--order", "5"}),
+      {"render", "--trajectory", traj, "--axes", "x", "-o", out},
+      {"render", "--trajectory", traj, "--zoom", "-o", out},
+      plus(baseArgs(traj, out), {"--method", "slerp,nlerp"}),
+      plus(baseArgs(traj, out), {"--trajectory", traj}),
+      plus(baseArgs(traj, out), {"--strobe", "3", "--motion-blur", "0.5"}),
+      plus(baseArgs(traj, out), {"--strobe", "0"}),
+  };
+  for (const auto& args : cases) {
+    const dqtest::RunResult r = dqtest::runDqpose(args);
+    EXPECT_EQ(r.exit_code, 2) << r;
+    EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
+    EXPECT_FALSE(std::filesystem::exists(dir.file("out"))) << r;
+  }
+}
+
+TEST(CliRenderSphere, InputErrorsExitOneWithFileAndLine) {
+  dqtest::ScratchDir dir;
+  const std::string good = dir.write("good.tum", contractTrajectory());
+  const std::string bad = dir.write("bad.tum", "0 0 0 0 0 0 0 1\n0.5 0 0 0 0 0 0 nan\n");
+  const std::string out = dir.file("out/s.png");
+  for (const auto& args : {sphereArgs({good, bad}, out), plus(sphereArgs({good}, out), {"--start", "2", "--end", "1"})}) {
+    const dqtest::RunResult r = dqtest::runDqpose(args);
+    EXPECT_EQ(r.exit_code, 1) << r;
+    EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
+    EXPECT_FALSE(std::filesystem::exists(dir.file("out"))) << r;
+  }
+  EXPECT_THAT(dqtest::runDqpose(sphereArgs({good, bad}, out)).err, HasSubstr(bad + ":2"));
+}
+
+TEST(CliRenderStrobe, OneImageOfTheBodyAtNPoses) {
+  dqtest::ScratchDir dir;
+  const std::string traj = dir.write("traj.tum", bentTrajectory());
+  std::vector<std::string> args = baseArgs(traj, dir.file("out/strobe.png"));
+  for (std::size_t i = 0; i + 1 < args.size(); ++i) {
+    if (args[i] == "--camera") args[i + 1] = "0,0,-5,0,0,0,1";
+  }
+  args.insert(args.end(), {"--strobe", "6", "--draw-trajectory", "--scale", "0.4"});
+  dqtest::RunResult r = dqtest::runDqpose(args);
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_EQ(dir.list(), (std::vector<std::string>{"out", "traj.tum"}));
+  PngHeader h;
+  ASSERT_TRUE(pngHeader(dir.file("out/strobe.png"), h));
+  EXPECT_EQ(h.width, 96u);
+  // With a frame number in the pattern: frame 0 only, the same picture.
+  r = dqtest::runDqpose(withOutput(args, dir.file("numbered/f_%03d.png")));
+  ASSERT_EQ(r.exit_code, 0) << r;
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir.file("numbered"))) names.push_back(e.path().filename().string());
+  EXPECT_EQ(names, (std::vector<std::string>{"f_000.png"}));
+  EXPECT_EQ(readBytes(dir.file("numbered/f_000.png")), readBytes(dir.file("out/strobe.png")));
+  // Another method moves the in-between copies.
+  ASSERT_EQ(dqtest::runDqpose(plus(withOutput(args, dir.file("squad.png")), {"--method", "squad"})).exit_code, 0);
+  EXPECT_NE(readBytes(dir.file("squad.png")), readBytes(dir.file("out/strobe.png")));
 }
 
 }  // namespace

@@ -22,7 +22,7 @@
 #include "fusion/fit_synthetic.h"
 #include "fusion/fit_weight_selection.h"
 #include "fusion/mocap2gt_calibration.h"
-#include "fusion/pose_log.h"
+#include "fusion/io/pose_log.h"
 #include "support/test_paths.h"
 
 namespace {
