@@ -65,7 +65,7 @@ std::string outOfMemoryMessage(const FitInputs& inputs, const FitStage& stage) {
   if (inputs.imu) m += " and " + std::to_string(inputs.imu->size()) + " IMU samples";
   m += " over " + formatTimestamp(e - b) + " s";
   m += "; try a coarser --knot-dt (fewer control points), fewer or thinner streams, or fusing the recording in "
-       "pieces (the fit needs about 0.5 GB per hour of 100 Hz poses and a 200 Hz IMU at the default knots)";
+       "pieces (the fit needs about 1.3 GB per hour of 100 Hz poses and a 200 Hz IMU at the default knots)";
   return m;
 }
 }  // namespace detail
