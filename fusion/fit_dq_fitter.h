@@ -1,5 +1,5 @@
 // The COUPLED fitter of order K (`--coupling dq`): world_T_M(t) as one cumulative B-spline of
-// unit dual quaternions (dq/se3_spline.h; SE3 screw motion between control points), on the
+// unit dual quaternions (dq/spline/segment.h; SE3 screw motion between control points), on the
 // same knots, with the same measurement models, noise estimation rounds, gating, robust loss,
 // bias model and gravity model as the split fitter: all of that is fitcore::FitCore
 // (fit_common.h); this file holds what depends on the representation (internal; instantiated
@@ -90,16 +90,38 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
     }
   }
 
+  /// Per pose row one rotation and (full poses) one translation cost, per IMU row one cost,
+  /// the smoothness costs; stacked per segment.
+  void addCosts() {
+    const dq::KnotVector& kv = this->setup_.knots;
+    for (const fitcore::PoseRow<K>& row : this->pose_rows_) {
+      const PreparedStream& st = this->setup_.streams[static_cast<std::size_t>(row.stream)];
+      const std::size_t i = static_cast<std::size_t>(row.index);
+      addPoseResiduals(row, kv.template basis<K>(row.segment, row.t, 0), st.q[i],
+                       row.has_pos ? st.p[i] : Eigen::Vector3d::Zero());
+    }
+    if (this->setup_.imu) {
+      const PreparedImu& imu = *this->setup_.imu;
+      for (std::size_t j = 0; j < this->imu_rows_.size(); ++j) {
+        const fitcore::ImuRow<K>& row = this->imu_rows_[j];
+        addImuResiduals(row, kv.template basis<K>(row.segment, imu.t[j], 2), imu.gyro[j], imu.accel[j]);
+      }
+    }
+    if (this->has_smoothness_) addSmoothness();
+  }
+
   void addPoseResiduals(const fitcore::PoseRow<K>& row, const dq::CumulativeBasis<K>& b, const Eigen::Quaterniond& q,
                         const Eigen::Vector3d& p) {
     fitcore::StreamNoise& nz = this->noise_[static_cast<std::size_t>(row.stream)];
     segmentBlocks(row.segment);
     PoseCosts c;
+    StackedCost::Groups rows;
+    rows.pose_row = static_cast<int>(&row - this->pose_rows_.data());
     c.rot = std::make_unique<DqPoseCost<K>>(DqPoseChannel::kRotation, b, q, p, &nz.inv_rot);
-    this->addStacked(row.segment, Base::kRotGroup, c.rot.get(), blocks_);
+    this->addStacked(row.segment, Base::kRotGroup, c.rot.get(), blocks_, rows);
     if (row.has_pos) {
       c.pos = std::make_unique<DqPoseCost<K>>(DqPoseChannel::kTranslation, b, q, p, &nz.inv_trans);
-      this->addStacked(row.segment, Base::kRotGroup, c.pos.get(), blocks_);
+      this->addStacked(row.segment, Base::kRotGroup, c.pos.get(), blocks_, rows);
     }
     pose_costs_.push_back(std::move(c));
   }
@@ -111,7 +133,8 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
     segmentBlocks(row.segment);
     this->gyroBlocks(row, &blocks_);
     this->accelBlocks(row, &blocks_);
-    this->addStacked(row.segment, Base::kAccelGroup, imu_costs_.back().get(), blocks_);
+    this->addStacked(row.segment, Base::kAccelGroup, imu_costs_.back().get(), blocks_,
+                     StackedCost::Groups{-1, 3, fitcore::kGyroRows, fitcore::kAccelRows});  // rows: 3 gyro, 3 accel
   }
 
   void addSmoothness() {
@@ -127,7 +150,9 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
       smooth_.push_back(
           std::make_unique<DqSmoothnessCost<K>>(&quad_bases_, &quad_scales_, &this->sqrt_lambda_p_, &this->sqrt_lambda_r_));
       segmentBlocks(s);
-      this->addStacked(s, Base::kRotGroup, smooth_.back().get(), blocks_);
+      this->addStacked(s, Base::kRotGroup, smooth_.back().get(), blocks_,  // rows: 3 N linear, 3 N angular
+                       StackedCost::Groups{-1, 3 * kDqSmoothnessNodes<K>, fitcore::kPositionPriorRows,
+                                           fitcore::kRotationPriorRows});
     }
   }
 
@@ -192,6 +217,7 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
   void bandBlocks(std::vector<double*>* out) {
     for (int i = 0; i < this->n_; ++i) out->push_back(ctrlBlock(i));
   }
+  static constexpr int bandBlocksPerControlPoint() { return 1; }
   double* ctrlBlock(int i) { return &ctrl_[8 * static_cast<std::size_t>(i)]; }
   const double* ctrlBlock(int i) const { return &ctrl_[8 * static_cast<std::size_t>(i)]; }
   void segmentBlocks(int s) {

@@ -1,5 +1,5 @@
 // Manifold and residuals of the COUPLED fitter (`--coupling dq`): the trajectory world_T_M(t)
-// is one cumulative B-spline of unit dual quaternions (dq/se3_spline.h, screw motion between
+// is one cumulative B-spline of unit dual quaternions (dq/spline/segment.h, screw motion between
 // control points), M = the body frame of the first pose stream.
 //
 // Parameter blocks: each control point X_i is 8 doubles [r.x r.y r.z r.w d.x d.y d.z d.w]
@@ -20,7 +20,7 @@
 //
 // Residuals (the split fitter's models, pose_residual.h / imu_residual.h / smoothness_residual.h,
 // on the coupled spline). With X(t) = (R, p), body twist xi = [v; w] and twist rate
-// [v'; alpha] (dq/se3_spline.h), eps the body-frame pose error X <- X exp(eps):
+// [v'; alpha] (dq/spline/segment.h), eps the body-frame pose error X <- X exp(eps):
 //   rotation     r_R = log(q_meas^-1 R) / sigma_R,      d r_R / d delta_i = Jr^-1(r) J^pose_w,i
 //   translation  r_p = (p - p_meas) / sigma_p,          d r_p / d delta_i = R J^pose_v,i
 //     (X exp(eps) has translation p + R V(e_w) e_v ~= p + R e_v)

@@ -3,7 +3,7 @@
 //
 // Control point rotations are Ceres parameter blocks of 4 doubles [x y z w] (the file order;
 // Eigen::Quaternion::coeffs()). The manifold perturbs them on the RIGHT, the side the spline
-// Jacobians of dq/so3_spline.h use:
+// Jacobians of dq/spline/segment.h use:
 //   Plus(q, delta)  = q (x) exp(delta)             delta in R^3 (body frame of q)
 //   Minus(y, q)     = log(q^-1 (x) y)
 //   PlusJacobian(q) = P = 1/2 [ w I + [v]x ; -v^T ]   (4 x 3, q = (v, w), at delta = 0)
