@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "fusion/io/text_scan.h"
 #include "fusion/time_grid.h"
@@ -61,7 +63,15 @@ dq::PoseInterpolator<double> makeInterpolator(const PoseLog& log, const dq::Pose
   }
   std::vector<double> times(log.size());
   for (std::size_t i = 0; i < log.size(); ++i) times[i] = secondsSince(log.t_ns[i], log.t_ns.front());
-  dq::PoseInterpolator<double> curve(times, log.rotation, log.position, options);
+  // What is left for the curve to refuse (sizes and time order were checked above) depends on
+  // the poses themselves, e.g. SQUAD's keys exactly 180 degrees apart: the file's error.
+  std::optional<dq::PoseInterpolator<double>> built;
+  try {
+    built.emplace(times, log.rotation, log.position, options);
+  } catch (const std::invalid_argument& e) {
+    throw InputError((log.path.empty() ? std::string("pose log") : log.path) + ": " + e.what());
+  }
+  dq::PoseInterpolator<double>& curve = *built;
   if (options.method == dq::InterpolationMethod::kBSpline && log.size() >= 2) {
     // The curve must reach every keyframe; a stalled solve is an error, not a silent offset.
     const dq::InterpolationReport& report = curve.solveReport();
@@ -75,7 +85,7 @@ dq::PoseInterpolator<double> makeInterpolator(const PoseLog& log, const dq::Pose
                                std::to_string(report.iterations) + " iterations)");
     }
   }
-  return curve;
+  return std::move(curve);
 }
 
 PoseLog interpolateLog(const PoseLog& log, std::span<const std::int64_t> query_t_ns, const InterpOptions& options,

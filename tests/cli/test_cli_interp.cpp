@@ -6,6 +6,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -128,6 +131,48 @@ TEST(CliInterp, OutsideTheSpanRefusedWithoutOutputOrClamped) {
   clamp.clamp = true;
   const std::vector<std::int64_t> times = {fx.keys.t_ns[3], fx.keys.t_ns.back() + 1000000};
   EXPECT_EQ(slurp(out), fusion::formatTum(fusion::interpolateLog(fx.keys, times, clamp)));
+}
+
+// Issue 12, defect 5: keys exactly 180 degrees apart, and a key 1 ns after the previous one.
+TEST(CliInterp, SquadRefusesKeysHalfATurnApartAndBezierInterpolatesThem) {
+  dqtest::ScratchDir dir;
+  std::string keys = "# t tx ty tz qx qy qz qw\n";
+  for (int i = 0; i <= 20; ++i) keys += fusion::formatTimestamp(100000000LL * i) + (i % 2 ? " 0 0 0 1 0 0 0\n" : " 0 0 0 0 0 0 1\n");
+  const std::string log = dir.write("flip.tum", keys);
+  const std::string out = dir.file("out.tum");
+  const dqtest::RunResult squad = dqtest::runDqpose({"interp", log, "--rate", "1000", "--method", "squad", "-o", out});
+  EXPECT_EQ(squad.exit_code, 1) << squad;
+  EXPECT_THAT(squad.err, StartsWith("dqpose: error: " + log + ": SQUAD is undefined between keyframes 1 and 2")) << squad;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  const dqtest::RunResult bezier = dqtest::runDqpose({"interp", log, "--rate", "1000", "--method", "bezier", "-o", out});
+  ASSERT_EQ(bezier.exit_code, 0) << bezier;
+  const fusion::PoseLog result = fusion::readPoseLog(out);
+  ASSERT_EQ(result.size(), 2001u);
+  for (const Eigen::Quaterniond& q : result.rotation) EXPECT_NEAR(q.norm(), 1.0, 1e-12);
+}
+
+TEST(CliInterp, CubicMethodsStayNearTheDataNextToAKeyOneNanosecondAfterAnother) {
+  // Keys within 1.1 m; the Bessel tangent of the 1 ns interval used to throw squad and bezier
+  // out to 1e7 m. The tangent limit keeps every handle within the adjacent chords.
+  dqtest::ScratchDir dir;
+  std::string keys = "# t tx ty tz qx qy qz qw\n";
+  std::int64_t t = 0;
+  for (int i = 0; i < 12; ++i) {
+    t += i == 6 ? 1 : 100000000;
+    const Eigen::Quaterniond q(Eigen::AngleAxisd(0.2 * i, Eigen::Vector3d::UnitZ()));
+    keys += fusion::formatTimestamp(t) + " " + std::to_string(std::sin(i)) + " " + std::to_string(std::cos(i)) + " " +
+            std::to_string(0.1 * i) + " 0 0 " + std::to_string(q.z()) + " " + std::to_string(q.w()) + "\n";
+  }
+  const std::string log = dir.write("ns.tum", keys);
+  for (const char* method : {"squad", "bezier"}) {
+    SCOPED_TRACE(method);
+    const std::string out = dir.file(std::string(method) + ".tum");
+    const dqtest::RunResult r = dqtest::runDqpose({"interp", log, "--rate", "1000", "--method", method, "-o", out});
+    ASSERT_EQ(r.exit_code, 0) << r;
+    double reach = 0.0;
+    for (const Eigen::Vector3d& p : fusion::readPoseLog(out).position) reach = std::max(reach, p.cwiseAbs().maxCoeff());
+    EXPECT_LT(reach, 2.0);  // the data's largest coordinate is 1.1 m; the base reached 1.0e7 m
+  }
 }
 
 TEST(CliInterp, UsageErrorsExit2) {
