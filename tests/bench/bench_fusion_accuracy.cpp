@@ -321,13 +321,7 @@ struct Vibrating {
 
 Vibrating makeVibrating() {
   Vibrating v;
-  fittest::RecordingSpec spec;
-  spec.duration_s = 60.0;
-  spec.pose_hz = 30.0;
-  spec.gyro_sigma = 20.0 * fittest::SheetDensities::kGyro * std::sqrt(200.0);
-  spec.accel_sigma = 20.0 * fittest::SheetDensities::kAccel * std::sqrt(200.0);
-  spec.accel_tones = fittest::rotorVibration();
-  spec.seed = 11;
+  const fittest::RecordingSpec spec = fittest::vibratingSpec(60.0, 11);
   v.rec = fittest::makeRecording(spec);
   const double gap[3][2] = {{15.0, 15.5}, {30.0, 31.0}, {45.0, 47.0}};
   auto in_gap = [&](double t) {

@@ -20,6 +20,7 @@
 #include "dq/spline/pose_spline.h"
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
+#include "fusion/fit.h"
 #include "fusion/io/pose_log.h"
 
 namespace fittest {
@@ -236,6 +237,35 @@ inline Recording makeRecording(const RecordingSpec& spec) {
   r.imu = sampleImu(r.truth, rateGrid(spec.imu_hz, spec.imu_begin_s, imu_end), spec.gyro_sigma, spec.accel_sigma,
                     spec.seed + 2, spec.accel_tones);
   return r;
+}
+
+/// The vibrating recording of the weight tests and benches: 30 Hz poses, an IMU with 20x the
+/// sheet's white noise and rotor tones on the accelerometer (a MAV's).
+inline RecordingSpec vibratingSpec(double duration_s, unsigned seed) {
+  RecordingSpec spec;
+  spec.duration_s = duration_s;
+  spec.pose_hz = 30.0;
+  spec.gyro_sigma = 20.0 * SheetDensities::kGyro * std::sqrt(200.0);
+  spec.accel_sigma = 20.0 * SheetDensities::kAccel * std::sqrt(200.0);
+  spec.accel_tones = rotorVibration();
+  spec.seed = seed;
+  return spec;
+}
+
+/// The recording's poses as one stream plus its IMU, and fit options with its true extrinsic.
+inline fusion::FitInputs fitInputs(const Recording& rec) {
+  fusion::FitInputs in;
+  fusion::PoseStream ps;
+  ps.log = rec.poses;
+  in.streams.push_back(ps);
+  in.imu = rec.imu;
+  return in;
+}
+inline fusion::FitOptions trueExtrinsicOptions(const Recording& rec) {
+  fusion::FitOptions o;
+  o.marker_R_imu = rec.truth.marker_R_imu;
+  o.marker_p_imu = rec.truth.marker_p_imu;
+  return o;
 }
 
 /// Max rotation angle [rad] and position distance [m] between the fit and the truth at the

@@ -32,15 +32,9 @@ TEST(FitOutOfMemory, AnAddressSpaceLimitGivesTheStageTheDataSizeAndWhatToTry) {
     fittest::RecordingSpec spec;
     spec.duration_s = 120.0;  // the fit needs ~45 MB more than the data (bench_fusion_speed: 0.36 MB/s)
     const fittest::Recording rec = fittest::makeRecording(spec);
-    fusion::FitInputs in;
-    fusion::PoseStream ps;
-    ps.log = rec.poses;
-    in.streams.push_back(ps);
-    in.imu = rec.imu;
-    fusion::FitOptions o;
+    const fusion::FitInputs in = fittest::fitInputs(rec);
+    fusion::FitOptions o = fittest::trueExtrinsicOptions(rec);
     o.num_threads = 1;  // no thread stacks or arenas in the child
-    o.marker_R_imu = rec.truth.marker_R_imu;
-    o.marker_p_imu = rec.truth.marker_p_imu;
     // Blocks of 64 kB and more from fresh mappings, which the limit counts: the heap this process
     // inherited may hold hundreds of MB freed by earlier tests, where the fit would fit.
     if (::mallopt(M_MMAP_THRESHOLD, 1 << 16) != 1) return 3;

@@ -130,13 +130,7 @@ struct Vibrating {
 
 Vibrating vibrating() {
   Vibrating v;
-  fittest::RecordingSpec spec;
-  spec.duration_s = 40.0;
-  spec.pose_hz = 30.0;
-  spec.gyro_sigma = 20.0 * fittest::SheetDensities::kGyro * std::sqrt(200.0);
-  spec.accel_sigma = 20.0 * fittest::SheetDensities::kAccel * std::sqrt(200.0);
-  spec.accel_tones = fittest::rotorVibration();
-  spec.seed = 21;
+  const fittest::RecordingSpec spec = fittest::vibratingSpec(40.0, 21);
   v.rec = fittest::makeRecording(spec);
   fusion::PoseStream ps;
   ps.log.path = "vibrating.tum";
@@ -274,22 +268,10 @@ TEST(FitWeights, WindowsLandWhereTheWholeRecordingDoes) {
   // 130 s of the vibrating kind (longer than two windows): the choice on 3 windows of 20 s and
   // the choice on the whole recording (one window) are within a quarter decade of each other,
   // and give the same accuracy within 5 %.
-  fittest::RecordingSpec spec;
-  spec.duration_s = 130.0;
-  spec.pose_hz = 30.0;
-  spec.gyro_sigma = 20.0 * fittest::SheetDensities::kGyro * std::sqrt(200.0);
-  spec.accel_sigma = 20.0 * fittest::SheetDensities::kAccel * std::sqrt(200.0);
-  spec.accel_tones = fittest::rotorVibration();
-  spec.seed = 31;
+  const fittest::RecordingSpec spec = fittest::vibratingSpec(130.0, 31);
   const fittest::Recording rec = fittest::makeRecording(spec);
-  fusion::FitInputs in;
-  fusion::PoseStream ps;
-  ps.log = rec.poses;
-  in.streams.push_back(ps);
-  in.imu = rec.imu;
-  fusion::FitOptions o;
-  o.marker_R_imu = rec.truth.marker_R_imu;
-  o.marker_p_imu = rec.truth.marker_p_imu;
+  const fusion::FitInputs in = fittest::fitInputs(rec);
+  const fusion::FitOptions o = fittest::trueExtrinsicOptions(rec);
   const fusion::FitResult windows = fusion::fitTrajectory(in, o);
   fusion::FitOptions whole_o = o;
   whole_o.cross_validation.max_windows = 1;
