@@ -75,7 +75,7 @@ DualQuaternion<Scalar> dlb(const DualQuaternion<Scalar>& a, const DualQuaternion
 ///   d' = e' - r' (r . e) - r (r' . e + r . e'),
 ///   omega_body = 2 vec(r^* r') / dt,  dp/dt = 2 vec(d' r^* + d r'^*) / dt   (p = 2 vec(d r^*)).
 template <typename Scalar>
-void dlbVelocities(const DualQuaternion<Scalar>& a, const DualQuaternion<Scalar>& b, const Scalar& u, const Scalar& dt,
+inline void dlbVelocities(const DualQuaternion<Scalar>& a, const DualQuaternion<Scalar>& b, const Scalar& u, const Scalar& dt,
                    Vector3<Scalar>* omega_body, Vector3<Scalar>* velocity_world) {
   using std::sqrt;
   const Vector4<Scalar> ar = a.real().coeffs(), ad = a.dual().coeffs();

@@ -62,7 +62,7 @@ Quaternion<Scalar> nlerp(const Quaternion<Scalar>& q0, const Quaternion<Scalar>&
 /// dt seconds. With c = (1 - u) a + u b, r = c / |c|:
 ///   r' = (c' - r (r . c')) / |c|  (c' = b - a per unit u),   omega_body = 2 vec(r^* r') / dt.
 template <typename Scalar>
-Quaternion<Scalar> nlerpAligned(const Quaternion<Scalar>& a, const Quaternion<Scalar>& b, double u, const Scalar& dt,
+inline Quaternion<Scalar> nlerpAligned(const Quaternion<Scalar>& a, const Quaternion<Scalar>& b, double u, const Scalar& dt,
                                 Vector3<Scalar>* omega_body = nullptr) {
   using std::sqrt;
   const Vector4<Scalar> ca = a.coeffs(), cb = b.coeffs();

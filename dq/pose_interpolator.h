@@ -172,7 +172,7 @@ std::vector<Quaternion<Scalar>> alignKeys(std::span<const Quaternion<Scalar>> ke
 
 /// p = (1 - u) p_s + u p_{s+1} and dp/dt = (p_{s+1} - p_s) / h (nlerp, slerp).
 template <typename Scalar>
-void linearPosition(const PoseKeyframes<Scalar>& k, const PoseQuery& x, InterpolatedPose<Scalar>& out) {
+inline void linearPosition(const PoseKeyframes<Scalar>& k, const PoseQuery& x, InterpolatedPose<Scalar>& out) {
   const std::size_t s = x.segment;
   out.position = Scalar(1 - x.u) * k.positions[s] + Scalar(x.u) * k.positions[s + 1];
   if (x.velocities) out.velocity = (k.positions[s + 1] - k.positions[s]) / Scalar(x.h);
@@ -474,53 +474,59 @@ class PoseInterpolator {
 
   /// Same, finding the segment from `cursor` and updating it (see Cursor).
   InterpolatedPose<Scalar> evaluate(double t, int derivatives, Cursor& cursor) const {
+    InterpolatedPose<Scalar> out;
+    std::visit([&](const auto& m) { out = evaluateWith(m, t, derivatives, cursor); }, method_);
+    return out;
+  }
+
+  /// Evaluates at every time of `t` in the order given (out.size() == t.size()), with one
+  /// Cursor carried along (O(1) per query for increasing times). One dispatch on the method
+  /// for the whole span, the loop inside it.
+  void evaluate(std::span<const double> t, std::span<InterpolatedPose<Scalar>> out, int derivatives = 0) const {
+    assert(out.size() == t.size());
+    std::visit(
+        [&](const auto& m) {
+          Cursor cursor;
+          for (std::size_t i = 0; i < t.size(); ++i) out[i] = evaluateWith(m, t[i], derivatives, cursor);
+        },
+        method_);
+  }
+
+ private:
+  /// evaluate(t, derivatives, cursor) with the method state m (method_'s alternative).
+  template <typename Method>
+  InterpolatedPose<Scalar> evaluateWith(const Method& m, double t, int derivatives, Cursor& cursor) const {
     assert(!std::isnan(t));
     assert(derivatives == 0 || derivatives == 1);
     InterpolatedPose<Scalar> out;
     out.angular_velocity.setZero();
     out.velocity.setZero();
-    const std::size_t n = times_.size();
-    if (n == 1) {
+    if constexpr (std::is_same_v<Method, std::monostate>) {  // a single keyframe
       out.rotation = keys_[0];
       out.position = positions_[0];
       return out;
+    } else {
+      PoseQuery x;
+      x.t = std::clamp(t, times_.front(), times_.back());
+      x.segment = segment(x.t, cursor.segment);
+      cursor.segment = x.segment;
+      const double t0 = times_[x.segment], t1 = times_[x.segment + 1];
+      x.h = t1 - t0;
+      x.u = (x.t - t0) / x.h;
+      x.velocities = derivatives > 0;
+      m.evaluate(keyframes(), x, cursor.spline_segment, out);
+      // The keys themselves, bit for bit (velocities stay those of the curve).
+      if (x.t == t0) {
+        out.rotation = keys_[x.segment];
+        out.position = positions_[x.segment];
+      } else if (x.t == t1) {
+        out.rotation = keys_[x.segment + 1];
+        out.position = positions_[x.segment + 1];
+      }
+      return out;
     }
-    PoseQuery x;
-    x.t = std::clamp(t, times_.front(), times_.back());
-    x.segment = segment(x.t, cursor.segment);
-    cursor.segment = x.segment;
-    const double t0 = times_[x.segment], t1 = times_[x.segment + 1];
-    x.h = t1 - t0;
-    x.u = (x.t - t0) / x.h;
-    x.velocities = derivatives > 0;
-    const PoseKeyframes<Scalar> k = keyframes();
-    std::visit(
-        [&](const auto& m) {
-          if constexpr (!std::is_same_v<std::decay_t<decltype(m)>, std::monostate>) {
-            m.evaluate(k, x, cursor.spline_segment, out);
-          }
-        },
-        method_);
-    // The keys themselves, bit for bit (velocities stay those of the curve).
-    if (x.t == t0) {
-      out.rotation = keys_[x.segment];
-      out.position = positions_[x.segment];
-    } else if (x.t == t1) {
-      out.rotation = keys_[x.segment + 1];
-      out.position = positions_[x.segment + 1];
-    }
-    return out;
   }
 
-  /// Evaluates at every time of `t` in the order given (out.size() == t.size()), with one
-  /// Cursor carried along (O(1) per query for increasing times).
-  void evaluate(std::span<const double> t, std::span<InterpolatedPose<Scalar>> out, int derivatives = 0) const {
-    assert(out.size() == t.size());
-    Cursor cursor;
-    for (std::size_t i = 0; i < t.size(); ++i) out[i] = evaluate(t[i], derivatives, cursor);
-  }
-
- private:
   PoseKeyframes<Scalar> keyframes() const { return {times_, keys_, positions_}; }
 
   MethodState makeMethod(const PoseKeyframes<Scalar>& k) {
