@@ -16,6 +16,17 @@ add_library(dqpose::test_support ALIAS dqpose_test_support)
 target_include_directories(dqpose_test_support INTERFACE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(dqpose_test_support INTERFACE dqpose_test_paths dqpose::dq GTest::gtest GTest::gmock)
 
+# dqpose_add_test_suite(NAME LIBS...): the executable NAME_tests from every .cpp file of the
+# calling folder, linked with the test helpers, gtest_main and LIBS; its tests carry the ctest
+# label NAME (`ctest -L NAME`, tools/dev.sh asan NAME).
+function(dqpose_add_test_suite name)
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+  add_executable(${name}_tests ${_src})
+  target_link_libraries(${name}_tests PRIVATE dqpose::test_support GTest::gtest_main ${ARGN} dqpose::warnings
+                        dqpose::options)
+  gtest_discover_tests(${name}_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${name})
+endfunction()
+
 
 add_subdirectory(dq)
 add_subdirectory(io)

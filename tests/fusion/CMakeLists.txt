@@ -1,7 +1,1 @@
-set(_dir ${CMAKE_CURRENT_SOURCE_DIR})
-file(GLOB _src CONFIGURE_DEPENDS ${_dir}/*.cpp)
-if(_src)
-  add_executable(fusion_tests ${_src})
-  target_link_libraries(fusion_tests PRIVATE dqpose::test_support GTest::gtest_main dqpose::fusion dqpose::warnings dqpose::options)
-  gtest_discover_tests(fusion_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fusion)
-endif()
+dqpose_add_test_suite(fusion dqpose::fusion)
