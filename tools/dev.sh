@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Developer entry point: set-up, build, tests, benchmarks, demo.
 #   tools/dev.sh build | test | bench [FILTER] | demo | asan [SUITE...] | fuzz [SECONDS]
+#   Environment: DQPOSE_BUILD_DIR, DQPOSE_JOBS, DQPOSE_CMAKE_ARGS (more CMake options).
 #   asan: every suite (and the fuzz corpora, replayed) built with AddressSanitizer + UBSan (GCC)
 #         in build-asan, or only the suites named (dq io fusion render cli plot); fuzz: the libFuzzer targets (tests/fuzz) built with clang-16 and
 #         -fsanitize=fuzzer,address,undefined in build-fuzz, each run SECONDS (default 60).
@@ -43,11 +44,13 @@ install_packages() {
 }
 
 configure() {
-  local gen=()
+  local gen=() extra=()
   command -v ninja >/dev/null && gen=(-G Ninja)
-  # Options given (asan, fuzz) are applied to an existing build folder too.
-  if [ ! -f "$BUILD/CMakeCache.txt" ] || [ $# -gt 0 ]; then
-    cmake -S "$ROOT" -B "$BUILD" "${gen[@]}" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+  # DQPOSE_CMAKE_ARGS: more CMake options for every build folder (.ci/run: -DDQPOSE_TEST_PCH=ON).
+  read -ra extra <<<"${DQPOSE_CMAKE_ARGS:-}"
+  # Options given (asan, fuzz, DQPOSE_CMAKE_ARGS) are applied to an existing build folder too.
+  if [ ! -f "$BUILD/CMakeCache.txt" ] || [ $# -gt 0 ] || [ ${#extra[@]} -gt 0 ]; then
+    cmake -S "$ROOT" -B "$BUILD" "${gen[@]}" -DCMAKE_BUILD_TYPE=Release "$@" "${extra[@]}" >/dev/null
   fi
 }
 
