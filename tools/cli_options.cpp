@@ -7,7 +7,6 @@
 #include <vector>
 
 #include "dq/pose_interpolator.h"
-#include "fusion/io/text_scan.h"
 #include "tools/commands.h"
 
 namespace dqpose::tools {
@@ -85,47 +84,6 @@ dq::PoseInterpolatorOptions curveOptions(const CLI::App& cmd, const std::string&
   curve.order = order;
   curve.coupling = valueNamed(kCouplingNames, coupling);  // checked by IsMember
   return curve;
-}
-
-CLI::Validator secondsValidator(SecondsRange range) {
-  return CLI::Validator(
-      [range](std::string& value) -> std::string {
-        std::int64_t t_ns = 0;
-        if (fusion::text::parseSecondsToNs(value, t_ns) != fusion::text::NumberStatus::kOk) {
-          return "'" + value + "' is not a number of seconds";
-        }
-        if (range == SecondsRange::kNonNegative && t_ns < 0) return "must be >= 0 seconds, got " + value;
-        if (range == SecondsRange::kPositive && t_ns <= 0) return "must be > 0 seconds, got " + value;
-        return {};
-      },
-      "");
-}
-
-std::int64_t secondsToNs(const std::string& seconds) {
-  std::int64_t t_ns = 0;
-  fusion::text::parseSecondsToNs(seconds, t_ns);  // checked by secondsValidator
-  return t_ns;
-}
-
-CLI::Option* addNumberOption(CLI::App& cmd, const std::string& names, double* target, const std::string& description,
-                             NumberRule rule) {
-  CLI::Option* option = cmd.add_option_function<std::string>(
-      names,
-      [names, target, rule](const std::string& text) {
-        double v = 0.0;
-        const auto status = fusion::text::parseDouble(fusion::text::trim(text), v);
-        if (status != fusion::text::NumberStatus::kOk) {
-          throw CLI::ValidationError(names + ": " + fusion::text::quoted(text) + " is not a finite number (" +
-                                     fusion::text::describe(status) + ")");
-        }
-        if (rule == NumberRule::kPositive ? !(v > 0.0) : !(v >= 0.0)) {
-          throw CLI::ValidationError(names + ": must be " + (rule == NumberRule::kPositive ? "> 0" : ">= 0") +
-                                     ", got " + fusion::text::quoted(text));
-        }
-        *target = v;
-      },
-      description);
-  return option->type_name(rule == NumberRule::kPositive ? "X>0" : "X>=0");
 }
 
 void printWarnings(const std::vector<std::string>& warnings, bool quiet) {

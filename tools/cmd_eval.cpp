@@ -33,6 +33,7 @@
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
 #include "fusion/pose_errors.h"
+#include "tools/cli_parse.h"
 #include "tools/commands.h"
 
 namespace dqpose::tools {

@@ -14,7 +14,6 @@
 #include <cstdio>
 #include <memory>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -26,6 +25,7 @@
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
 #include "fusion/time_grid.h"
+#include "tools/cli_parse.h"
 #include "tools/commands.h"
 
 namespace dqpose::tools {
@@ -44,29 +44,6 @@ struct FuseArgs {
   double smoothness = -1.0;
   bool quiet = false, clamp = false, imu_noise_fixed = false;
 };
-
-/// Comma-separated fields; an empty field is nullopt ("not given").
-std::vector<std::optional<double>> parseList(const std::string& text, std::size_t count, const char* flag) {
-  std::vector<std::optional<double>> out;
-  std::stringstream ss(text);
-  std::string field;
-  while (std::getline(ss, field, ',')) {
-    const std::string_view f = fusion::text::trim(field);
-    if (f.empty()) {
-      out.emplace_back();
-      continue;
-    }
-    double v = 0.0;
-    if (fusion::text::parseDouble(f, v) != fusion::text::NumberStatus::kOk)
-      throw CLI::ValidationError(std::string(flag) + ": '" + std::string(f) + "' is not a number");
-    out.emplace_back(v);
-  }
-  if (!text.empty() && text.back() == ',') out.emplace_back();
-  if (out.size() != count)
-    throw CLI::ValidationError(std::string(flag) + ": expected " + std::to_string(count) + " comma-separated values, got '" +
-                               text + "'");
-  return out;
-}
 
 double positive(const std::optional<double>& v, const char* flag) {
   if (!v || !(*v > 0.0) || !std::isfinite(*v)) throw CLI::ValidationError(std::string(flag) + ": values must be > 0");
@@ -96,7 +73,7 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
   options.gravity_magnitude = args.gravity;
   if (cmd.count("--smoothness")) options.smoothness = args.smoothness;
   if (!args.imu_noise.empty()) {
-    const auto v = parseList(args.imu_noise, 4, "--imu-noise");
+    const auto v = parseOptionalNumberList(args.imu_noise, 4, "--imu-noise");
     for (const auto& x : v)
       if (x) positive(x, "--imu-noise");
     options.imu_noise = {v[0], v[1], v[2], v[3]};
@@ -106,7 +83,7 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
     options.inflate_imu_noise = false;
   }
   if (!args.extrinsic.empty()) {
-    const auto v = parseList(args.extrinsic, 7, "--extrinsic");
+    const auto v = parseOptionalNumberList(args.extrinsic, 7, "--extrinsic");
     for (const auto& x : v)
       if (!x || !std::isfinite(*x)) throw CLI::ValidationError("--extrinsic: 7 numbers px,py,pz,qx,qy,qz,qw");
     options.marker_p_imu = Eigen::Vector3d(*v[0], *v[1], *v[2]);
@@ -147,7 +124,7 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
     s.log = fusion::readPoseLog(args.poses[k]);
     printWarnings(s.log.warnings, args.quiet);
     if (!pose_noise[k].empty()) {
-      const auto v = parseList(pose_noise[k], 2, "--pose-noise");
+      const auto v = parseOptionalNumberList(pose_noise[k], 2, "--pose-noise");
       s.rotation_noise_rad = positive(v[0], "--pose-noise");
       s.translation_noise_m = positive(v[1], "--pose-noise");
     }
@@ -160,7 +137,7 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
     printWarnings(s.log.warnings, args.quiet);
     s.rotation_only = true;
     if (!orientation_noise[k].empty())
-      s.rotation_noise_rad = positive(parseList(orientation_noise[k], 1, "--orientation-noise")[0], "--orientation-noise");
+      s.rotation_noise_rad = positive(parseOptionalNumberList(orientation_noise[k], 1, "--orientation-noise")[0], "--orientation-noise");
     inputs.streams.push_back(std::move(s));
   }
   if (!args.imu.empty()) {

@@ -18,6 +18,7 @@
 #include "fusion/interp.h"
 #include "fusion/io/output_file.h"
 #include "fusion/io/pose_log.h"
+#include "tools/cli_parse.h"
 #include "tools/commands.h"
 
 namespace dqpose::tools {

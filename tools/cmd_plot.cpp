@@ -20,6 +20,7 @@
 #include "fusion/io/pose_log.h"
 #include "render/plot/figure.h"
 #include "render/plot/plot_data.h"
+#include "tools/cli_parse.h"
 #include "tools/commands.h"
 
 namespace dqpose::tools {

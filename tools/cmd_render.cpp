@@ -44,6 +44,7 @@
 #include "render/sequence.h"
 #include "render/sphere_view.h"
 #include "render/video_output.h"
+#include "tools/cli_parse.h"
 #include "tools/commands.h"
 
 namespace dqpose::tools {
@@ -95,86 +96,13 @@ constexpr const char* kSphereSize = "560x440";
 // --camera auto and --follow without --intrinsics / --fov: this vertical field of view [deg].
 constexpr double kPlacedCameraFov = 45.0;
 
-/// Splits "a,b,c" into exactly `count` finite numbers; nullopt if it is not that.
-std::optional<std::vector<double>> numberList(const std::string& text, std::size_t count) {
-  std::vector<double> out;
-  std::size_t begin = 0;
-  for (;;) {
-    const std::size_t comma = text.find(',', begin);
-    const std::string_view field =
-        fusion::text::trim(std::string_view(text).substr(begin, comma == std::string::npos ? std::string::npos : comma - begin));
-    double v = 0.0;
-    if (fusion::text::parseDouble(field, v) != fusion::text::NumberStatus::kOk) return std::nullopt;
-    out.push_back(v);
-    if (comma == std::string::npos) break;
-    begin = comma + 1;
-  }
-  if (out.size() != count) return std::nullopt;
-  return out;
-}
-
-CLI::Validator numbersValidator(std::size_t count, const std::string& shape) {
-  return CLI::Validator(
-      [count, shape](std::string& value) -> std::string {
-        if (!numberList(value, count)) return "expected " + shape + " (" + std::to_string(count) + " numbers), got '" + value + "'";
-        return {};
-      },
-      "");  // no validator name: the option's type_name already says the shape
-}
-
-bool parseSize(const std::string& text, int& w, int& h) {
-  const std::size_t x = text.find_first_of("xX");
-  if (x == std::string::npos) return false;
-  std::int64_t a = 0, b = 0;
-  if (fusion::text::parseInt64(text.substr(0, x), a) != fusion::text::NumberStatus::kOk ||
-      fusion::text::parseInt64(text.substr(x + 1), b) != fusion::text::NumberStatus::kOk) {
-    return false;
-  }
-  if (a < 1 || b < 1 || a > 16384 || b > 16384) return false;
-  w = static_cast<int>(a);
-  h = static_cast<int>(b);
-  return true;
-}
-
-/// "FIRST:LAST", "FIRST:" or "K" (inclusive frame numbers).
-bool parseFrames(const std::string& text, std::int64_t& first, std::int64_t& last) {
-  const std::size_t colon = text.find(':');
-  auto parse = [](const std::string& s, std::int64_t& v) {
-    return fusion::text::parseInt64(s, v) == fusion::text::NumberStatus::kOk && v >= 0;
-  };
-  if (colon == std::string::npos) {
-    if (!parse(text, first)) return false;
-    last = first;
-    return true;
-  }
-  if (!parse(text.substr(0, colon), first)) return false;
-  const std::string rest = text.substr(colon + 1);
-  if (rest.empty()) {
-    last = -1;
-    return true;
-  }
-  return parse(rest, last) && last >= first;
-}
-
 std::optional<Eigen::Vector3f> parseColor(const std::string& text) {
-  const auto v = numberList(text, 3);
+  const auto v = parseNumberList(text, 3);
   if (!v) return std::nullopt;
   for (double c : *v) {
     if (c < 0.0 || c > 1.0) return std::nullopt;
   }
   return Eigen::Vector3f(static_cast<float>((*v)[0]), static_cast<float>((*v)[1]), static_cast<float>((*v)[2]));
-}
-
-CLI::Validator secondsValidator() {
-  return CLI::Validator(
-      [](std::string& value) -> std::string {
-        std::int64_t t_ns = 0;
-        if (fusion::text::parseSecondsToNs(value, t_ns) != fusion::text::NumberStatus::kOk) {
-          return "'" + value + "' is not a time in seconds";
-        }
-        return {};
-      },
-      "");
 }
 
 /// world_T_body(t_s) of the trajectory, interpolated by the project's dispatcher
@@ -195,11 +123,10 @@ render::PoseSampler trajectorySampler(const fusion::PoseLog& log, const dq::Pose
 /// The camera of --size, --intrinsics / --fov and --camera / --look-at (values checked by the
 /// validators); for what is not given, render::sphereViewCamera's (--sphere's defaults).
 render::PinholeCamera cameraOf(const RenderArgs& args) {
-  int width = 0, height = 0;
-  parseSize(args.size.empty() ? kSphereSize : args.size, width, height);  // checked by the validator
-  render::PinholeCamera camera = render::sphereViewCamera(width, height);
+  const ImageSize size = *parseImageSize(args.size.empty() ? kSphereSize : args.size);  // checked by the validator
+  render::PinholeCamera camera = render::sphereViewCamera(size.width, size.height);
   if (!args.intrinsics.empty()) {
-    const std::vector<double> k = *numberList(args.intrinsics, 4);
+    const std::vector<double> k = *parseNumberList(args.intrinsics, 4);
     camera.fx = k[0];
     camera.fy = k[1];
     camera.cx = k[2];
@@ -208,11 +135,11 @@ render::PinholeCamera cameraOf(const RenderArgs& args) {
     render::setVerticalFieldOfView(camera, args.fov_deg);
   }
   if (!args.camera.empty() && args.camera != "auto") {
-    const std::vector<double> c = *numberList(args.camera, 7);
+    const std::vector<double> c = *parseNumberList(args.camera, 7);
     camera.world_p_camera = Eigen::Vector3d(c[0], c[1], c[2]);
     camera.world_R_camera = dq::quatFromXyzw(c[3], c[4], c[5], c[6]);
   } else if (!args.look_at.empty()) {
-    const std::vector<double> v = *numberList(args.look_at, 9);
+    const std::vector<double> v = *parseNumberList(args.look_at, 9);
     const Eigen::Vector3d eye(v[0], v[1], v[2]);
     camera.world_p_camera = eye;
     camera.world_R_camera = render::lookAtRotation(eye, Eigen::Vector3d(v[3], v[4], v[5]), Eigen::Vector3d(v[6], v[7], v[8]));
@@ -250,8 +177,7 @@ std::string methodLabel(const dq::PoseInterpolatorOptions& curve) {
 /// A --start / --end value in ns on the logs' clock: absolute seconds in the logs' unit (parsed
 /// exactly), or "+S", S seconds after the first pose (origin_ns).
 std::int64_t timeOption(const std::string& text, std::int64_t origin_ns) {
-  std::int64_t t_ns = 0;
-  fusion::text::parseSecondsToNs(text, t_ns);  // checked by secondsValidator
+  const std::int64_t t_ns = secondsToNs(text);  // checked by secondsValidator
   if (text.front() != '+') return t_ns;
   if (t_ns > std::numeric_limits<std::int64_t>::max() - origin_ns) throw render::InputError("time " + text + " is too late");
   return origin_ns + t_ns;
@@ -389,7 +315,7 @@ void runRender(const CLI::App& cmd, const RenderArgs& args) {
   options.body.scale = args.scale;
   options.body.up = args.up;
   if (!args.mesh_transform.empty()) {
-    const std::vector<double> m = *numberList(args.mesh_transform, 8);  // checked by the validator
+    const std::vector<double> m = *parseNumberList(args.mesh_transform, 8);  // checked by the validator
     options.body.offset = Eigen::Vector3d(m[0], m[1], m[2]);
     options.body.rotation = dq::quatFromXyzw(m[3], m[4], m[5], m[6]);
     options.body.scale *= m[7];
@@ -440,7 +366,11 @@ void runRender(const CLI::App& cmd, const RenderArgs& args) {
     return;
   }
 
-  if (!args.frames.empty()) parseFrames(args.frames, options.first_frame, options.last_frame);
+  if (!args.frames.empty()) {
+    const FrameRange range = *parseFrameRange(args.frames);  // checked by the validator
+    options.first_frame = range.first;
+    options.last_frame = range.last;
+  }
   options.output_pattern = args.output;
   options.output.background_srgb = backgroundOf(cmd, args, nullptr);
   options.progress = !args.quiet && ::isatty(STDERR_FILENO) == 1 && args.strobe == 0;
@@ -481,15 +411,16 @@ void addRenderCommand(CLI::App& app) {
       body->add_option("--points", args->points, "point cloud: PLY with vertices only, XYZ text, or any model's vertices")
           ->type_name("FILE");
   body->require_option(0, 1);
-  cmd->add_option("--point-radius", args->point_radius, "sphere radius of each point [m, after --scale] (default: half the point spacing)")
-      ->check(CLI::PositiveNumber)
+  addNumberOption(*cmd, "--point-radius", &args->point_radius,
+                  "sphere radius of each point [m, after --scale] (default: half the point spacing)", NumberRule::kPositive)
       ->needs(points)
       ->type_name("R");
 
-  cmd->add_option("--scale", args->scale, "uniform scale of the model about the body origin: metres per model unit (e.g. 0.001 for mm)")
-      ->check(CLI::PositiveNumber)
+  addNumberOption(*cmd, "--scale", &args->scale,
+                  "uniform scale of the model about the body origin: metres per model unit (e.g. 0.001 for mm)",
+                  NumberRule::kPositive)
       ->type_name("S")
-      ->capture_default_str();
+      ->default_str(fusion::text::messageNumber(args->scale));
   cmd->add_option("--up", args->up,
                   "the model's up axis, turned onto the body's +z (Y-up models such as glTF and most OBJ: y; "
                   "upside down: -z): y turns 90 deg about x, x -90 deg about y, -z 180 deg about x")
@@ -500,26 +431,21 @@ void addRenderCommand(CLI::App& app) {
                   "body_T_model after --up: p_body = p + scale * R(q) p_model; position [m], quaternion x,y,z,w, "
                   "scale (times --scale)")
       ->type_name("px,py,pz,qx,qy,qz,qw,scale")
-      ->check(numbersValidator(8, "px,py,pz,qx,qy,qz,qw,scale") &
+      ->check(numberListValidator(8, "px,py,pz,qx,qy,qz,qw,scale") &
               CLI::Validator(
                   [](std::string& v) -> std::string {
-                    const auto m = numberList(v, 8);
+                    const auto m = parseNumberList(v, 8);
                     return m && (*m)[7] > 0 ? std::string() : "the scale (8th number) must be positive";
                   },
                   ""));
   cmd->add_option("--size", args->size, std::string("image size in pixels (required; --sphere: default ") + kSphereSize + ")")
       ->type_name("WxH")
-      ->check(CLI::Validator(
-          [](std::string& v) -> std::string {
-            int w = 0, h = 0;
-            return parseSize(v, w, h) ? std::string() : "expected WxH with 1..16384 per side, got '" + v + "'";
-          },
-          ""));
+      ->check(imageSizeValidator());
   CLI::Option_group* intr =
       cmd->add_option_group("intrinsics", "pinhole intrinsics (exactly one; --sphere: default --fov 31, the sphere in the right-hand square)");
   intr->add_option("--intrinsics", args->intrinsics, "pinhole fx,fy,cx,cy [px] (OpenCV)")
       ->type_name("fx,fy,cx,cy")
-      ->check(numbersValidator(4, "fx,fy,cx,cy"));
+      ->check(numberListValidator(4, "fx,fy,cx,cy"));
   intr->add_option("--fov", args->fov_deg, "vertical field of view [deg] (fx = fy, principal point at the centre)")
       ->check(CLI::Range(1e-6, 179.999))
       ->type_name("DEG");
@@ -532,13 +458,13 @@ void addRenderCommand(CLI::App& app) {
       ->type_name("px,py,pz,qx,qy,qz,qw|auto")
       ->check(CLI::Validator(
           [](std::string& v) -> std::string {
-            return v == "auto" || numberList(v, 7) ? std::string()
+            return v == "auto" || parseNumberList(v, 7) ? std::string()
                                                    : "expected px,py,pz,qx,qy,qz,qw (7 numbers) or 'auto', got '" + v + "'";
           },
           ""));
   pose->add_option("--look-at", args->look_at, "camera at EYE [m] looking at TARGET [m], UP pointing up in the image")
       ->type_name("ex,ey,ez,tx,ty,tz,ux,uy,uz")
-      ->check(numbersValidator(9, "ex,ey,ez,tx,ty,tz,ux,uy,uz"));
+      ->check(numberListValidator(9, "ex,ey,ez,tx,ty,tz,ux,uy,uz"));
   pose->require_option(0, 1);
 
   cmd->add_option("--fps", args->fps, "frames per second [Hz]: t_k = start + k / fps")
@@ -549,21 +475,15 @@ void addRenderCommand(CLI::App& app) {
                   "time of frame 0 [s] on the trajectory's clock (EuRoC ns timestamps count as t / 1e9 s), or +S: "
                   "S seconds after the first pose (default: first pose)")
       ->type_name("SECONDS")
-      ->check(secondsValidator());
+      ->check(secondsValidator(SecondsRange::kAny));
   cmd->add_option("--end", args->end,
                   "last time shown [s] on the trajectory's clock, or +S: S seconds after the first pose (default: last pose)")
       ->type_name("SECONDS")
-      ->check(secondsValidator());
+      ->check(secondsValidator(SecondsRange::kAny));
   CLI::Option* frames =
       cmd->add_option("--frames", args->frames, "render only frames FIRST..LAST (inclusive; same numbering)")
           ->type_name("FIRST:LAST")
-          ->check(CLI::Validator(
-              [](std::string& v) -> std::string {
-                std::int64_t a = 0, b = 0;
-                return parseFrames(v, a, b) ? std::string()
-                                            : "expected FIRST:LAST, FIRST: or K (frame numbers >= 0), got '" + v + "'";
-              },
-              ""));
+          ->check(frameRangeValidator());
   cmd->add_option("--spp", args->spp, "samples per pixel (1: one ray through the pixel centre; --sphere: default 16)")
       ->check(CLI::Range(1, render::kMaxSpp))
       ->type_name("N")
@@ -586,8 +506,8 @@ void addRenderCommand(CLI::App& app) {
       ->type_name("N");
   cmd->add_flag("--draw-trajectory", args->draw_trajectory, "draw the path of the body origin (travelled part highlighted)");
   CLI::Option* path_radius =
-      cmd->add_option("--path-radius", args->path_radius, "tube radius of the drawn path [m] (default: 2 % of the body size)")
-          ->check(CLI::NonNegativeNumber)
+      addNumberOption(*cmd, "--path-radius", &args->path_radius,
+                      "tube radius of the drawn path [m] (default: 2 % of the body size)", NumberRule::kNonNegative)
           ->type_name("M");
   cmd->add_option("--path-width", args->path_width,
                   "width of the drawn path [px] at the distance of the trajectory's centre (of the body with --follow); "
@@ -605,8 +525,8 @@ void addRenderCommand(CLI::App& app) {
                 "(turns --shadows on)");
   CLI::Option* ghosts =
       cmd->add_option("--ghosts", args->ghosts, "earlier poses drawn faded")->check(CLI::Range(0, render::kMaxGhosts))->type_name("N");
-  cmd->add_option("--ghost-spacing", args->ghost_spacing, "time between ghosts [s] (default: 4 frame intervals)")
-      ->check(CLI::NonNegativeNumber)
+  addNumberOption(*cmd, "--ghost-spacing", &args->ghost_spacing, "time between ghosts [s] (default: 4 frame intervals)",
+                  NumberRule::kNonNegative)
       ->type_name("SECONDS");
   cmd->add_option("--strobe", args->strobe,
                   "one image (-o FILE) of the body drawn at N poses, the midpoints of N equal parts of "
@@ -656,9 +576,9 @@ void addRenderCommand(CLI::App& app) {
       ->type_name("LIST")
       ->needs(sphere)
       ->capture_default_str();
-  cmd->add_option("--tick-interval", args->tick_interval,
-                  "--sphere: seconds between the equal-time dots (0: none; default: a round step giving <= 40 dots)")
-      ->check(CLI::NonNegativeNumber)
+  addNumberOption(*cmd, "--tick-interval", &args->tick_interval,
+                  "--sphere: seconds between the equal-time dots (0: none; default: a round step giving <= 40 dots)",
+                  NumberRule::kNonNegative)
       ->type_name("S")
       ->needs(sphere);
   cmd->add_option("--sphere-style", args->sphere_style,

@@ -6,7 +6,6 @@
 
 #include "dq/pose_interpolator.h"
 
-#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -35,23 +34,6 @@ void addBsplineOptions(CLI::App& cmd, int* order, std::string* coupling);
 /// throws CLI::ValidationError if --order or --coupling is given without --method bspline.
 dq::PoseInterpolatorOptions curveOptions(const CLI::App& cmd, const std::string& method, int order,
                                          const std::string& coupling);
-
-/// Which values a seconds option takes.
-enum class SecondsRange { kAny, kNonNegative, kPositive };
-/// Checks that an option's text is a time or duration in seconds (parsed exactly into ns by
-/// fusion::text::parseSecondsToNs) inside `range`.
-CLI::Validator secondsValidator(SecondsRange range);
-/// The nanoseconds of a text secondsValidator accepted.
-std::int64_t secondsToNs(const std::string& seconds);
-
-enum class NumberRule { kPositive, kNonNegative };
-/// Adds the number option `names` (e.g. "--rate") stored in *target, parsed by
-/// fusion::text::parseDouble (the readers' one number parser: correctly rounded, no locale)
-/// instead of CLI11's own conversion. NaN, Inf, overflow and values breaking `rule` are usage
-/// errors with short messages ("--rate: 'nan' is not a finite number", "--rate: must be > 0,
-/// got '-1'"; never a 300-digit DBL_MAX).
-CLI::Option* addNumberOption(CLI::App& cmd, const std::string& names, double* target, const std::string& description,
-                             NumberRule rule);
 
 /// Prints each reader warning as "dqpose: warning: ..." on stderr, unless quiet.
 void printWarnings(const std::vector<std::string>& warnings, bool quiet);

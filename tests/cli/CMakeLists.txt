@@ -1,5 +1,5 @@
 # Command-line tests run the real dqpose binary (dqpose_test::dqposeBinary()) as a child process.
-dqpose_add_test_suite(cli dqpose::fusion dqpose::plot)
+dqpose_add_test_suite(cli dqpose::fusion dqpose::plot dqpose::cli_parse)
 add_dependencies(cli_tests dqpose)
 
 # The shared contract check (../shared/contract_check.py), when that folder exists.

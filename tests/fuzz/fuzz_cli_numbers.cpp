@@ -1,8 +1,9 @@
 // Fuzzes the number parsers behind every reader and every numeric CLI option: text::parseDouble,
 // parseInt64, parseSecondsToNs, splitCommas / splitBlanks, quoted and messageNumber
-// (fusion/io/text_scan), and the CLI options built on them (tools/cli_options.cpp:
-// addNumberOption, secondsValidator / secondsToNs) parsed by CLI11 as `dqpose` does. Cross
-// checks: seconds -> ns agrees with the double to rounding and prints back exactly; an accepted
+// (fusion/io/text_scan), and the command-line parsers built on them (tools/cli_parse.cpp:
+// number lists, sizes, frame ranges; addNumberOption, secondsValidator / secondsToNs parsed by
+// CLI11 as `dqpose` does). Cross checks: seconds -> ns agrees with the double to rounding and
+// prints back exactly; an accepted list, size or range keeps its shape and bounds; an accepted
 // option value keeps its rule.
 #include <CLI/CLI.hpp>
 
@@ -12,7 +13,7 @@
 
 #include "fusion/io/text_scan.h"
 #include "fuzz_support.h"
-#include "tools/commands.h"
+#include "tools/cli_parse.h"
 
 using dqpose::fuzz::check;
 namespace text = fusion::text;
@@ -59,6 +60,34 @@ void checkSplits(std::string_view s) {
   for (std::size_t k = 0; k < std::min<std::size_t>(m, 16); ++k) check(!fields[k].empty(), "empty blank-split field");
 }
 
+void checkValueParsers(std::string_view s) {
+  for (std::size_t count = 1; count <= 4; ++count) {
+    const auto list = dqpose::tools::parseNumberList(s, count);
+    if (list) {
+      check(list->size() == count, "parseNumberList returned another count");
+      for (double v : *list) check(std::isfinite(v), "parseNumberList accepted a non-finite value");
+    }
+    try {
+      const auto fields = dqpose::tools::parseOptionalNumberList(s, count, "--list");
+      check(fields.size() == count, "parseOptionalNumberList returned another count");
+      if (list) {
+        for (std::size_t k = 0; k < count; ++k) check(fields[k] == (*list)[k], "the two list parsers disagree");
+      }
+    } catch (const CLI::ValidationError&) {
+      check(!list, "parseOptionalNumberList refused a list parseNumberList accepted");
+    }
+  }
+  if (const auto size = dqpose::tools::parseImageSize(s)) {
+    check(size->width >= 1 && size->height >= 1 && size->width <= dqpose::tools::kMaxImageSide &&
+              size->height <= dqpose::tools::kMaxImageSide,
+          "parseImageSize accepted a size out of bounds");
+  }
+  if (const auto range = dqpose::tools::parseFrameRange(s)) {
+    check(range->first >= 0 && (range->last == -1 || range->last >= range->first),
+          "parseFrameRange accepted a bad range");
+  }
+}
+
 void checkOptions(const std::string& value) {
   CLI::App app("fuzz");
   double rate = -1.0, gap = -1.0;
@@ -88,6 +117,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string_view s = dqpose::fuzz::asText(data, size);
   checkScalars(s);
   checkSplits(s);
+  checkValueParsers(s);
   checkOptions(std::string(s));
   return 0;
 }
