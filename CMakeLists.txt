@@ -49,6 +49,8 @@ if(_oiio_inc)
   set_target_properties(OpenImageIO::OpenImageIO PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_oiio_keep}")
 endif()
 
+include(cmake/DqposeSourceList.cmake)
+
 # --- one INTERFACE target carries the warning flags ---
 add_library(dqpose_warnings INTERFACE)
 add_library(dqpose::warnings ALIAS dqpose_warnings)

@@ -15,6 +15,7 @@ set(DQPOSE_TOOL_SOURCES
     cmd_render.cpp
     main.cpp
     version.cpp)
+dqpose_check_source_list(*.cpp cli_parse.cpp ${DQPOSE_TOOL_SOURCES})
 list(TRANSFORM DQPOSE_TOOL_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 add_executable(dqpose ${DQPOSE_TOOL_SOURCES})
 target_include_directories(dqpose PRIVATE ${PROJECT_SOURCE_DIR})

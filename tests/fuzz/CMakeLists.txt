@@ -39,5 +39,8 @@ dqpose_fuzz_target(fuzz_image_output render dqpose::render)
 add_dependencies(fuzz_image_output dqpose_render_oiio)
 
 # `cmake --build . --target dqpose_fuzz` builds every fuzz target (tools/dev.sh fuzz).
-add_custom_target(dqpose_fuzz DEPENDS fuzz_pose_log fuzz_imu_log fuzz_timestamps fuzz_calibration fuzz_cli_numbers
-                  fuzz_mesh fuzz_point_cloud fuzz_image_output)
+set(_fuzz_targets fuzz_pose_log fuzz_imu_log fuzz_timestamps fuzz_calibration fuzz_cli_numbers fuzz_mesh
+                  fuzz_point_cloud fuzz_image_output)
+add_custom_target(dqpose_fuzz DEPENDS ${_fuzz_targets})
+list(TRANSFORM _fuzz_targets APPEND .cpp OUTPUT_VARIABLE _fuzz_sources)
+dqpose_check_source_list(*.cpp fuzz_support.cpp replay_main.cpp ${_fuzz_sources})
