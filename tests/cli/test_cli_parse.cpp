@@ -19,8 +19,6 @@ using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 using ::testing::Not;
 using dqpose::tools::addNumberOption;
-using dqpose::tools::FrameRange;
-using dqpose::tools::ImageSize;
 using dqpose::tools::NumberRule;
 using dqpose::tools::parseFrameRange;
 using dqpose::tools::parseImageSize;
@@ -123,24 +121,17 @@ TEST(CliParse, ImageSizeIsWxHWithinOneTo16384) {
 }
 
 TEST(CliParse, FrameRangeIsFirstLastOrFirstOrOneFrame) {
-  auto r = parseFrameRange("3:7");
-  ASSERT_TRUE(r);
-  EXPECT_EQ(r->first, 3);
-  EXPECT_EQ(r->last, 7);
-  r = parseFrameRange("12:");
-  ASSERT_TRUE(r);
-  EXPECT_EQ(r->first, 12);
-  EXPECT_EQ(r->last, -1);
-  r = parseFrameRange("5");
-  ASSERT_TRUE(r);
-  EXPECT_EQ(r->first, 5);
-  EXPECT_EQ(r->last, 5);
-  r = parseFrameRange("4:4");
-  ASSERT_TRUE(r);
-  EXPECT_EQ(r->last, 4);
-  r = parseFrameRange("0:9223372036854775807");
-  ASSERT_TRUE(r);
-  EXPECT_EQ(r->last, std::numeric_limits<std::int64_t>::max());
+  constexpr std::int64_t kMax = std::numeric_limits<std::int64_t>::max();
+  const struct {
+    const char* text;
+    std::int64_t first, last;
+  } good[] = {{"3:7", 3, 7}, {"12:", 12, -1}, {"5", 5, 5}, {"4:4", 4, 4}, {"0:9223372036854775807", 0, kMax}};
+  for (const auto& g : good) {
+    const auto r = parseFrameRange(g.text);
+    ASSERT_TRUE(r) << g.text;
+    EXPECT_EQ(r->first, g.first) << g.text;
+    EXPECT_EQ(r->last, g.last) << g.text;
+  }
   for (const char* bad : {"4:3", "-1", "-1:3", "2:-1", ":5", "1.5", "a:b", "1:2:3", "9223372036854775808", ""}) {
     EXPECT_FALSE(parseFrameRange(bad)) << bad;
   }
