@@ -8,11 +8,11 @@
 #   include/{dq,fusion,render}/...h          headers, included as <dq/sclerp.h> ...
 #   lib/libdqpose_render.so                  the renderer (shared: it finds its plugin next to itself)
 #   lib/libdqpose_{io,fusion,plot}.a         the other libraries (static)
-#   lib/dqpose/libdqpose_oiio.so             the image writer plugin (render/image_writer_plugin.h)
+#   lib/dqpose/libdqpose_oiio.so             the image writer plugin (render/io/image_writer_plugin.h)
 #   lib/cmake/dqpose/                        dqposeConfig.cmake, ...Version.cmake, ...Targets.cmake
 #   bin/dqpose                               the command line (RUNPATH $ORIGIN/../lib)
 # The plugin is found at run time relative to libdqpose_render.so or the running program
-# (render/image_output.cpp), never through the build tree; DQPOSE_OIIO_PLUGIN overrides.
+# (render/io/writer_plugin.cpp), never through the build tree; DQPOSE_OIIO_PLUGIN overrides.
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
@@ -31,11 +31,11 @@ foreach(_target IN LISTS DQPOSE_EXPORTED_LIBRARIES ITEMS dqpose_warnings dqpose_
 endforeach()
 target_include_directories(dqpose_dq INTERFACE $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 
-# Where the plugin is, relative to the installed library and program (image_output.cpp).
+# Where the plugin is, relative to the installed library and program (io/writer_plugin.cpp).
 set(DQPOSE_PLUGIN_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/dqpose)
 file(RELATIVE_PATH _dqpose_plugin_from_bin /${CMAKE_INSTALL_BINDIR} /${DQPOSE_PLUGIN_INSTALL_DIR})
 file(RELATIVE_PATH _dqpose_plugin_from_lib /${CMAKE_INSTALL_LIBDIR} /${DQPOSE_PLUGIN_INSTALL_DIR})
-set_source_files_properties(${PROJECT_SOURCE_DIR}/render/image_output.cpp TARGET_DIRECTORY dqpose_render
+set_source_files_properties(${PROJECT_SOURCE_DIR}/render/io/writer_plugin.cpp TARGET_DIRECTORY dqpose_render
   PROPERTIES COMPILE_DEFINITIONS "DQPOSE_PLUGIN_FROM_BINDIR=\"${_dqpose_plugin_from_bin}\";DQPOSE_PLUGIN_FROM_LIBDIR=\"${_dqpose_plugin_from_lib}\"")
 file(RELATIVE_PATH _dqpose_lib_from_bin /${CMAKE_INSTALL_BINDIR} /${CMAKE_INSTALL_LIBDIR})
 set_target_properties(dqpose PROPERTIES INSTALL_RPATH "$ORIGIN/${_dqpose_lib_from_bin}")

@@ -1,4 +1,4 @@
-// The OpenImageIO writer plugin (see render/image_writer_plugin.h): the only translation unit
+// The OpenImageIO writer plugin (see render/io/image_writer_plugin.h): the only translation unit
 // of dqpose that calls OpenImageIO. Built as a module and loaded with dlopen.
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "render/image_writer_plugin.h"
+#include "render/io/image_writer_plugin.h"
 
 namespace {
 

@@ -2,7 +2,8 @@
 # errors, gaps) and their figure, drawn by gnuplot run as a subprocess (Debian's gnuplot-nox).
 # Its own target so that plotting needs neither Embree nor OpenImageIO: it depends on fusion
 # (logs, evaluation, interpolation) and dq only.
-file(GLOB DQPOSE_PLOT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+set(DQPOSE_PLOT_SOURCES plot_data.cpp figure.cpp gnuplot.cpp)
+list(TRANSFORM DQPOSE_PLOT_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 add_library(dqpose_plot STATIC ${DQPOSE_PLOT_SOURCES})
 add_library(dqpose::plot ALIAS dqpose_plot)
 target_link_libraries(dqpose_plot PUBLIC dqpose::fusion PRIVATE dqpose::warnings dqpose::options)

@@ -41,6 +41,7 @@
 #include <vector>
 
 #include "render/camera.h"
+#include "render/camera_ray.h"
 #include "render/embree_device.h"
 #include "render/image_output.h"
 #include "render/mesh_loader.h"
@@ -162,21 +163,7 @@ std::size_t bareFrame(RTCScene scene, const render::PinholeCamera& cam) {
         const float u = static_cast<float>(x0 + q % w) + 0.5f, v = static_cast<float>(y0 + q / w) + 0.5f;
         Eigen::Vector3f d = basis.direction(u, v);
         d *= 1.0f / std::sqrt(d.squaredNorm());
-        RTCRayHit& r = rays[q];
-        r.ray.org_x = org.x();
-        r.ray.org_y = org.y();
-        r.ray.org_z = org.z();
-        r.ray.tnear = 0.0f;
-        r.ray.dir_x = d.x();
-        r.ray.dir_y = d.y();
-        r.ray.dir_z = d.z();
-        r.ray.time = 0.0f;
-        r.ray.tfar = std::numeric_limits<float>::infinity();
-        r.ray.mask = 0xffffffffu;
-        r.ray.id = static_cast<unsigned>(q);
-        r.ray.flags = 0;
-        r.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        r.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+        render::setCameraRay(rays[q], org, d, 0.0f, static_cast<unsigned>(q));
       }
       rtcIntersect1M(scene, &ctx, rays, static_cast<unsigned>(n), sizeof(RTCRayHit));
       std::size_t local = 0;

@@ -1,6 +1,6 @@
 // The C interface between the render library and its OpenImageIO writer plugin
 // (render/oiio_plugin, built as the module libdqpose_oiio.so next to the executables in the
-// build tree and installed as <prefix>/lib/dqpose/libdqpose_oiio.so; render/image_output.cpp
+// build tree and installed as <prefix>/lib/dqpose/libdqpose_oiio.so; render/io/writer_plugin.cpp
 // says where it is looked for).
 //
 // Why a plugin: Debian's OpenImageIO pulls in ~260 shared libraries, whose loading costs every
