@@ -217,16 +217,16 @@ SequenceReport renderSequence(const SequenceOptions& options, const PoseSampler&
   // backlog afterwards.
   FrameWriter writer(options.output, std::max(options.writer_threads, 1), queue_depth);
   // The writer thread loads the image writer (OpenImageIO and its ~260 libraries, ~0.3 s of one
-  // core) when the first frame reaches it, while the next frames render: all threads exist by
-  // then (glibc holds its loader lock during a dlopen, and creating a thread, TBB's lazy
-  // dlopen of tbbmalloc or unwinding an exception would wait for it; rendering needs none).
+  // core) as soon as it starts, while the first frames render: all threads exist by then
+  // (glibc holds its loader lock during a dlopen, and creating a thread, TBB's lazy dlopen of
+  // tbbmalloc or unwinding an exception would wait for it; rendering needs none).
   const std::int64_t total = report.last_frame - report.first_frame + 1;
   double render_seconds = 0;
   Image image;  // one float buffer: submit() encodes it before the next frame renders into it
   for (std::int64_t k = report.first_frame; k <= report.last_frame; ++k) {
     FrameStats stats;
     // While it loads, leave that core to it: both finish sooner than three threads on two cores.
-    renderer.reserveCore(k > report.first_frame && !imageWriterReady());
+    renderer.reserveCore(!imageWriterReady());
     const auto t0 = Clock::now();
     renderer.renderFrame(k, image, &stats);
     render_seconds += std::chrono::duration<double>(Clock::now() - t0).count();

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "render/io/image_file.h"
+#include "render/io/writer_plugin.h"
 
 namespace render {
 
@@ -46,6 +47,9 @@ void FrameWriter::writeOne(std::unique_lock<std::mutex>& lock) {
 }
 
 void FrameWriter::run() {
+  // Load the image writer (OpenImageIO's ~260 libraries, ~0.3 s of one core) now, while the
+  // caller renders the first frames, not when the first frame arrives.
+  preloadImageWriter();
   std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
     changed_.wait(lock, [this] { return stop_ || !queue_.empty(); });

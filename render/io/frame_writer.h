@@ -17,7 +17,8 @@
 
 namespace render {
 
-/// Writes frames on background threads while the caller renders the next ones. submit()
+/// Writes frames on background threads while the caller renders the next ones. The threads
+/// load the image writer plugin (preloadImageWriter) as soon as they start. submit()
 /// converts the frame to the file's pixel format on the calling thread (cheap, and the caller
 /// keeps its float image) and queues it; it blocks while `queue_depth` frames are waiting.
 /// The first write error is rethrown by the next submit() or by finish(); after an error,
