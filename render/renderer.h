@@ -22,6 +22,9 @@
 // Sample positions: with spp == 1 the pixel centre (alpha is exactly 0 or 1); otherwise
 // correlated multi-jittered samples seeded by (frame, pixel, sample). Nothing depends on thread
 // count or scheduling, and frame k never depends on the frames rendered before it.
+// The stages (as pbrt-v4 splits them): world_scene.h builds the world once, frame_setup.h places
+// it for frame k, tile_integrator.h renders a tile (surface_hit.h: a hit's surface and its one
+// shade()); renderer.cpp runs them. Writing the frames: image_output.h (render/io/).
 #pragma once
 
 #include <Eigen/Core>

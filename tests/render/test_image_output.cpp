@@ -11,10 +11,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "render/color.h"
@@ -191,6 +193,20 @@ TEST(FrameWriter, WritesEverythingAndReportsTheFirstError) {
         writer.finish();
       },
       ::testing::ThrowsMessage<render::RenderError>(HasSubstr("nowhere/x.png")));
+}
+
+TEST(FrameWriter, LoadsTheImageWriterBeforeTheFirstFrame) {
+  // ctest runs each test in a process of its own; run with others, an earlier test may have
+  // loaded the plugin already.
+  if (render::imageWriterReady()) GTEST_SKIP() << "the image writer was loaded by an earlier test";
+  render::FrameWriter writer({}, 1);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (!render::imageWriterReady() && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  EXPECT_TRUE(render::imageWriterReady()) << "nothing was submitted, yet the writer thread should load the plugin";
+  EXPECT_TRUE(render::imageWriterInfo().error.empty()) << render::imageWriterInfo().error;
+  writer.finish();
 }
 
 /// A 64x64 image of pseudo-random colours: its PNG does not compress to almost nothing.
