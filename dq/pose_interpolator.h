@@ -2,7 +2,7 @@
 // `dqpose interp` (DESIGN.md), used by the command line, the renderer and the fusion baselines.
 //
 // Keyframes (t_i, R_i, p_i), i = 0 .. N-1, world_T_body, t_i strictly increasing (double
-// seconds relative to any origin; fusion/interp.h uses the log's first timestamp). Segment i
+// seconds relative to any origin; fusion/interp/interp.h uses the log's first timestamp). Segment i
 // is [t_i, t_{i+1}], h_i = t_{i+1} - t_i, u = (t - t_i) / h_i in [0, 1]. Methods:
 //   kNlerp   R = nlerp(R_i, R_{i+1}, u),  p = (1 - u) p_i + u p_{i+1}                 C0 (nlerp.h)
 //   kSlerp   R = R_i (R_i^-1 R_{i+1})^u,   p linear                                   C0 (slerp.h)
@@ -28,7 +28,7 @@
 // (the curves pass through the keys to rounding; the B-spline to its solve tolerance,
 // ~1e-14 rad / m, and the exact key is returned at the key times themselves).
 // Outside [tMin, tMax] the pose is clamped to the end keys (the caller decides whether that is
-// an error; fusion/interp.h does). A single keyframe gives a constant pose.
+// an error; fusion/interp/interp.h does). A single keyframe gives a constant pose.
 //
 // Segment lookup: O(1) for keyframes spaced near-uniformly (a guess from the mean spacing,
 // then a galloping search from it), O(log N) worst case; a Cursor makes monotone query streams

@@ -4,7 +4,7 @@
 //
 // Absolute pose error (APE) and relative pose error (RPE, over --delta seconds) of an
 // estimate against a reference, on timestamps matched within --max-dt seconds; definitions
-// (the same as evo's) in fusion/eval.h. This file only parses and delegates.
+// (the same as evo's) in fusion/eval/eval.h. This file only parses and delegates.
 //
 // --json prints one object with these keys (stable; times in seconds, lengths in metres,
 // angles in degrees; statistics of an empty set are null):
@@ -20,7 +20,7 @@
 //   STATS              {count, rmse, mean, median, std, min, max, sse}
 //
 // --errors FILE.csv writes the per-pose errors (one row per matched pose; columns in
-// fusion/pose_errors.h), atomically, before the statistics are printed.
+// fusion/eval/pose_errors.h), atomically, before the statistics are printed.
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -28,11 +28,11 @@
 #include <optional>
 #include <string>
 
-#include "fusion/eval.h"
+#include "fusion/eval/eval.h"
 #include "fusion/io/output_file.h"
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
-#include "fusion/pose_errors.h"
+#include "fusion/eval/pose_errors.h"
 #include "tools/commands.h"
 
 namespace dqpose::tools {

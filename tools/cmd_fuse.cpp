@@ -6,7 +6,7 @@
 //             [--calibration FILE.yaml ...] [--calibration-out FILE.yaml]
 //             [--smoothness LAMBDA] [--imu-noise-fixed] [--clamp] [--report FILE.json] [--quiet]
 //
-// Fits one continuous trajectory to all inputs (fusion/fit.h) and writes it sampled at the
+// Fits one continuous trajectory to all inputs (fusion/fit/fit.h) and writes it sampled at the
 // query times, in the first pose stream's clock and frame. This file only parses and delegates.
 #include <unistd.h>
 
@@ -20,12 +20,12 @@
 #include <vector>
 
 #include "fusion/calib/fuse_calibration.h"
-#include "fusion/fit.h"
+#include "fusion/fit/fit.h"
 #include "fusion/io/calibration_file.h"
 #include "fusion/io/output_file.h"
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
-#include "fusion/time_grid.h"
+#include "fusion/interp/time_grid.h"
 #include "tools/commands.h"
 
 namespace dqpose::tools {

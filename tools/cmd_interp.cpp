@@ -3,7 +3,7 @@
 //
 // Resamples a pose log at query times (DESIGN.md "The dqpose command line"): one TUM row per
 // query time, in the order given, timestamps exactly the query times. The methods and their
-// conventions are in dq/pose_interpolator.h, the time handling in fusion/interp.h. This file
+// conventions are in dq/pose_interpolator.h, the time handling in fusion/interp/interp.h. This file
 // only parses and delegates.
 #include <unistd.h>
 
@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "dq/pose_interpolator.h"
-#include "fusion/interp.h"
+#include "fusion/interp/interp.h"
 #include "fusion/io/output_file.h"
 #include "fusion/io/pose_log.h"
 #include "tools/commands.h"

@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "fusion/eval.h"
-#include "fusion/pose_errors.h"
+#include "fusion/eval/eval.h"
+#include "fusion/eval/pose_errors.h"
 #include "fusion/io/pose_log.h"
 #include "render/plot/figure.h"
 #include "render/plot/plot_data.h"

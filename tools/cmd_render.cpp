@@ -33,7 +33,7 @@
 
 #include "dq/pose_interpolator.h"
 #include "dq/quaternion.h"
-#include "fusion/interp.h"
+#include "fusion/interp/interp.h"
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
 #include "render/camera.h"

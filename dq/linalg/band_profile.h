@@ -8,7 +8,7 @@
 // place, in O(sum_i (i - first(i))^2) time.
 //
 // A band is stored with a fixed row stride w + 1, entry (i, j) at i (w + 1) + (j - i + w) (the
-// layout of fusion/banded_solver's band), an envelope row after row without padding.
+// layout of fusion/fit/solver/banded_solver's band), an envelope row after row without padding.
 #pragma once
 
 #include <algorithm>

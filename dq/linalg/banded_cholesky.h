@@ -6,7 +6,7 @@
 //   L_ij = (A_ij - sum_{k = max(first(i), first(j))}^{j-1} L_ik L_jk) / L_jj,
 //   L_ii = sqrt(A_ii - sum_{k = first(i)}^{i-1} L_ik^2),
 // so the work is O(n w^2) for a band of half-bandwidth w and O(sum of squared row lengths) for an
-// envelope. On a band this is the arithmetic, in the same order, of fusion/banded_solver's band
+// envelope. On a band this is the arithmetic, in the same order, of fusion/fit/solver/banded_solver's band
 // factorization and its forward / backward substitutions (which can move onto this class with
 // identical results); a dense border coupled to the band (B, C of [A B; B^T C]) is eliminated by
 // the caller with solveLower on B's columns and a dense Cholesky of C - Y^T Y.

@@ -24,7 +24,7 @@
 #include <vector>
 
 #include "fusion/calib/initializer.h"
-#include "fusion/fit.h"
+#include "fusion/fit/fit.h"
 #include "fusion/io/calibration.h"
 
 namespace fusion::calib {

@@ -19,7 +19,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "fusion/noise_estimation.h"
+#include "fusion/fit/solver/noise_estimation.h"
 
 namespace fusion::calib {
 

@@ -11,7 +11,7 @@
 #include "fusion/calib/grid_least_squares.h"
 #include "fusion/calib/kernel_smoother.h"
 #include "fusion/calib/rate_samples.h"
-#include "fusion/gravity.h"
+#include "fusion/fit/model/gravity.h"
 
 namespace fusion::calib {
 namespace {

@@ -17,7 +17,7 @@
 // an interpolating spline through the poses would give ~200 m/s^2); the "angular acceleration"
 // enters through S_1 (R_WM [w_M]x), the smoothed derivative of R_WM [w_M]x = R_WM', with w_M
 // from the gyro, ~5x less noisy than differentiating the pose rotations twice.
-// Gravity has 2 DoF (fusion/gravity.h: g_W = R_ref exp([d, 0]) (0, 0, -G)): first the 9-unknown
+// Gravity has 2 DoF (fusion/fit/model/gravity.h: g_W = R_ref exp([d, 0]) (0, 0, -G)): first the 9-unknown
 // linear solve with g_W free (its |g_W| is reported: far from G means a scale problem), then
 // Gauss-Newton on (t, b_a, d) with |g_W| = G. One robust pass: rows with a residual component
 // beyond 5 robust sigmas (1.4826 MAD) are dropped and the problem solved again.

@@ -2,7 +2,7 @@
 
 #include "fusion/calib/kernel_smoother.h"
 #include "fusion/calib/rate_samples.h"
-#include "fusion/fit_internal.h"
+#include "fusion/fit/fit_internal.h"
 
 namespace fusion::calib {
 namespace {

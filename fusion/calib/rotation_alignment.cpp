@@ -8,7 +8,7 @@
 #include "dq/quaternion.h"
 #include "fusion/calib/grid_least_squares.h"
 #include "fusion/calib/kernel_smoother.h"
-#include "fusion/eval.h"
+#include "fusion/eval/eval.h"
 
 namespace fusion::calib {
 namespace {

@@ -9,7 +9,7 @@
 #include "dq/hemisphere.h"
 #include "dq/pose_interpolator.h"
 #include "dq/quaternion.h"
-#include "fusion/interp.h"
+#include "fusion/interp/interp.h"
 
 namespace plot {
 namespace {

@@ -16,7 +16,7 @@
 //                        pose and at evenly spaced times between poses further apart than
 //                        1 / kSplineSampleRateHz;
 //   errors       APE translation [m] / rotation [deg] at each matched reference time, RPE at the
-//                start time of its pair (fusion/pose_errors.h);
+//                start time of its pair (fusion/eval/pose_errors.h);
 //   gaps         steps between consecutive timestamps longer than kGapFactor times the median
 //                step of that series (dropouts of a stream, missing matched poses).
 // The time origin is 0 when every timestamp lies in [0, kAbsoluteTimeLimitS] s (the time axis
@@ -30,8 +30,8 @@
 #include <string>
 #include <vector>
 
-#include "fusion/eval.h"
-#include "fusion/pose_errors.h"
+#include "fusion/eval/eval.h"
+#include "fusion/eval/pose_errors.h"
 #include "fusion/io/pose_log.h"
 
 namespace plot {

@@ -38,7 +38,7 @@
 #include "fusion/calib/sensor_units.h"
 #include "fusion/calib/time_offset_search.h"
 #include "fusion/calib_testing.h"
-#include "fusion/fit.h"
+#include "fusion/fit/fit.h"
 #include "fusion/io/calibration_file.h"
 #include "support/test_paths.h"
 

@@ -28,7 +28,7 @@
 // (a) the full clean 300 Hz mocap + IMU (the authors' inputs) and (b) the degraded 30 Hz input.
 //
 // Weights (W1, W2; issue 9 item 3): grids of fixed accelerometer / gyro inflations against the
-// automatic choice (cross-validation, fusion/fit_weight_selection.h) and its own held-out curve,
+// automatic choice (cross-validation, fusion/fit/fit_weight_selection.h) and its own held-out curve,
 // on this protocol and on a synthetic MAV-like recording with a vibrating accelerometer; given
 // data-sheet densities against the default.
 //
@@ -52,9 +52,9 @@
 
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
-#include "fusion/eval.h"
-#include "fusion/fit.h"
-#include "fusion/interp.h"
+#include "fusion/eval/eval.h"
+#include "fusion/fit/fit.h"
+#include "fusion/interp/interp.h"
 #include "fusion/fit_synthetic.h"
 #include "fusion/io/pose_log.h"
 #include "fusion/mocap2gt_calibration.h"

@@ -54,7 +54,7 @@
 
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
-#include "fusion/fit.h"
+#include "fusion/fit/fit.h"
 #include "fusion/fit_synthetic.h"
 #include "fusion/io/pose_log.h"
 #include "fusion/mocap2gt_calibration.h"

@@ -21,7 +21,7 @@
 #include <vector>
 
 #include "dq/pose_interpolator.h"
-#include "fusion/interp.h"
+#include "fusion/interp/interp.h"
 #include "fusion/io/pose_log.h"
 
 namespace {

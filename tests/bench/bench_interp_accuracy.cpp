@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "dq/pose_interpolator.h"
-#include "fusion/eval.h"
-#include "fusion/interp.h"
+#include "fusion/eval/eval.h"
+#include "fusion/interp/interp.h"
 #include "fusion/io/pose_log.h"
 #include "support/test_paths.h"
 

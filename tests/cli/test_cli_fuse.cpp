@@ -20,10 +20,10 @@
 #include <string>
 #include <vector>
 
-#include "fusion/fit.h"
+#include "fusion/fit/fit.h"
 #include "fusion/fit_synthetic.h"
 #include "fusion/io/pose_log.h"
-#include "fusion/time_grid.h"
+#include "fusion/interp/time_grid.h"
 #include "support/run_binary.h"
 
 namespace {

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "dq/pose_interpolator.h"
-#include "fusion/interp.h"
+#include "fusion/interp/interp.h"
 #include "fusion/io/pose_log.h"
 #include "support/interpolation_names.h"
 #include "support/run_binary.h"

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "fusion/pose_errors.h"
+#include "fusion/eval/pose_errors.h"
 #include "fusion/io/pose_log.h"
 #include "render/plot/gnuplot.h"
 #include "support/run_binary.h"

@@ -1,7 +1,7 @@
 // Synthetic ground truth for the fitter tests (basalt's pattern): a random smooth split
 // R3 x SO3 cumulative B-spline world_T_marker(t), and measurements made EXACTLY from its
 // analytic derivatives: poses (q, p at t), gyro R_MI^T w + b_g and accelerometer
-// R_MI^T [R^T (a_W - g_W) + alpha x l + w x (w x l)] + b_a (fusion/imu_residual.h, the Kalibr /
+// R_MI^T [R^T (a_W - g_W) + alpha x l + w x (w x l)] + b_a (fusion/fit/model/imu_residual.h, the Kalibr /
 // basalt model), with known constant biases, gravity direction and extrinsic M_T_I = (R_MI, l).
 // Optional Gaussian noise with a fixed seed. Shared by tests/fusion and tests/cli.
 #pragma once
@@ -20,7 +20,7 @@
 #include "dq/spline/pose_spline.h"
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
-#include "fusion/fit.h"
+#include "fusion/fit/fit.h"
 #include "fusion/io/pose_log.h"
 
 namespace fittest {

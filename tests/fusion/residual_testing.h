@@ -23,7 +23,7 @@
 #include "dq/spline/basis.h"
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
-#include "fusion/quaternion_manifold.h"
+#include "fusion/fit/model/quaternion_manifold.h"
 #include "support/numdiff.h"
 #include "support/quat_testing.h"
 

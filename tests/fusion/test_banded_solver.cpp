@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "dq/exp_log.h"
-#include "fusion/banded_solver.h"
-#include "fusion/quaternion_manifold.h"
+#include "fusion/fit/solver/banded_solver.h"
+#include "fusion/fit/model/quaternion_manifold.h"
 #include "support/quat_testing.h"
 
 namespace {

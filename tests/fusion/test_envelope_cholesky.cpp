@@ -12,7 +12,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "fusion/envelope_cholesky.h"
+#include "fusion/fit/solver/envelope_cholesky.h"
 
 namespace {
 

@@ -12,7 +12,7 @@
 
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
-#include "fusion/eval.h"
+#include "fusion/eval/eval.h"
 #include "fusion/io/pose_log.h"
 #include "support/quat_testing.h"
 #include "fusion/input_error_testing.h"

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "fusion/fit.h"
+#include "fusion/fit/fit.h"
 #include "fusion/fit_synthetic.h"
 #include "fusion/input_error_testing.h"
 

@@ -1,4 +1,4 @@
-// The rotation control points' manifold (fusion/quaternion_manifold.h): Plus(q, d) = q exp(d),
+// The rotation control points' manifold (fusion/fit/model/quaternion_manifold.h): Plus(q, d) = q exp(d),
 // Minus(y, q) = log(q^-1 y) (sign-invariant), PlusJacobian / MinusJacobian against central
 // differences, MinusJacobian * PlusJacobian = I, Ceres' own manifold invariants, and the
 // ambient-Jacobian helper (J_a P = J_t, J_a q = 0), at identity, tiny, ordinary and near-pi
@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "dq/exp_log.h"
-#include "fusion/quaternion_manifold.h"
+#include "fusion/fit/model/quaternion_manifold.h"
 #include "support/numdiff.h"
 #include "support/quat_testing.h"
 

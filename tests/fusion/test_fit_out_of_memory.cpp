@@ -10,7 +10,7 @@
 #include <sstream>
 #include <string>
 
-#include "fusion/fit.h"
+#include "fusion/fit/fit.h"
 #include "fusion/fit_synthetic.h"
 #include "fusion/io/input_error.h"
 #include "support/run_binary.h"

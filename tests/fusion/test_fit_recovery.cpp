@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "dq/exp_log.h"
-#include "fusion/fit.h"
+#include "fusion/fit/fit.h"
 #include "fusion/fit_synthetic.h"
 #include "support/quat_testing.h"
 

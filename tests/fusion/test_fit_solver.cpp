@@ -1,5 +1,5 @@
 // The fitter's solver paths and its first-round outlier gates:
-//  - FitSolver::kBanded (fusion/banded_solver.h) and FitSolver::kCeres (ceres::Solve) give the
+//  - FitSolver::kBanded (fusion/fit/solver/banded_solver.h) and FitSolver::kCeres (ceres::Solve) give the
 //    same fit (poses + IMU with noise and a dropout, both couplings), solved tightly;
 //  - detail::firstRoundGates gates gross outliers (alone, in pairs, at the ends, beside a gap)
 //    and keeps their neighbours, clean data and clean data of fast motion at a low rate.
@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "dq/exp_log.h"
-#include "fusion/fit.h"
-#include "fusion/fit_internal.h"
+#include "fusion/fit/fit.h"
+#include "fusion/fit/fit_internal.h"
 #include "fusion/fit_synthetic.h"
 #include "support/quat_testing.h"
 

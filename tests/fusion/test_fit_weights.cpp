@@ -1,4 +1,4 @@
-// Weights chosen for prediction (fusion/fit_weight_selection.h, issue 9 item 3) and several
+// Weights chosen for prediction (fusion/fit/fit_weight_selection.h, issue 9 item 3) and several
 // streams on one clock (item 5):
 //  - the windows, folds and log-grid search of the cross-validation;
 //  - on a synthetic recording whose accelerometer vibrates (rotor tones 40-120 Hz, white noise
@@ -18,9 +18,9 @@
 #include <vector>
 
 #include "dq/exp_log.h"
-#include "fusion/fit.h"
+#include "fusion/fit/fit.h"
 #include "fusion/fit_synthetic.h"
-#include "fusion/fit_weight_selection.h"
+#include "fusion/fit/fit_weight_selection.h"
 #include "fusion/mocap2gt_calibration.h"
 #include "fusion/io/pose_log.h"
 #include "support/test_paths.h"

@@ -1,4 +1,4 @@
-// IMU residuals (fusion/imu_residual.h), orders 3 .. 6: gyro ((I + E_g) R_MI^T w + b_g - w_meas)
+// IMU residuals (fusion/fit/model/imu_residual.h), orders 3 .. 6: gyro ((I + E_g) R_MI^T w + b_g - w_meas)
 // and accelerometer ((I + E_a) R_MI^T [R^T (a_W - g_W) + alpha x l + w x (w x l)] + b_a - a_meas)
 // against central differences in every parameter block (rotations in the tangent and ambient
 // spaces, positions, one or two bias knots, gravity d, intrinsics E), with a nonzero lever
@@ -12,7 +12,7 @@
 #include "dq/exp_log.h"
 #include "dq/spline/r3_segment.h"
 #include "dq/spline/segment.h"
-#include "fusion/imu_residual.h"
+#include "fusion/fit/model/imu_residual.h"
 #include "fusion/residual_testing.h"
 
 namespace {

@@ -1,4 +1,4 @@
-// Resampling pose logs (fusion/interp.h): epoch-nanosecond logs exact at their keyframes,
+// Resampling pose logs (fusion/interp/interp.h): epoch-nanosecond logs exact at their keyframes,
 // output timestamps exactly the queries in the order given, sign flips in the log never
 // changing a bit of the output, out-of-span queries refused with FILE:LINE (or clamped), the
 // B-spline's solve checked, and on the real 300 Hz mocap thinned to 30 Hz: zero error at the
@@ -15,10 +15,10 @@
 
 #include "dq/exp_log.h"
 #include "dq/pose_interpolator.h"
-#include "fusion/eval.h"
-#include "fusion/interp.h"
+#include "fusion/eval/eval.h"
+#include "fusion/interp/interp.h"
 #include "fusion/io/pose_log.h"
-#include "fusion/time_grid.h"
+#include "fusion/interp/time_grid.h"
 #include "support/interpolation_names.h"
 #include "support/quat_testing.h"
 #include "support/run_binary.h"

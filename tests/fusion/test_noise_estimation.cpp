@@ -1,4 +1,4 @@
-// fusion/noise_estimation.h: the robust scale, the lag-one autocorrelation, the whiteness
+// fusion/fit/solver/noise_estimation.h: the robust scale, the lag-one autocorrelation, the whiteness
 // inflation's root search and the banded SPD matrix with the band of its inverse (against
 // Eigen's dense inverse).
 #include <gtest/gtest.h>
@@ -8,7 +8,7 @@
 #include <random>
 #include <vector>
 
-#include "fusion/noise_estimation.h"
+#include "fusion/fit/solver/noise_estimation.h"
 
 namespace {
 

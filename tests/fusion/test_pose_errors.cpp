@@ -1,4 +1,4 @@
-// Per-pose error table (fusion/pose_errors.h, `dqpose eval --errors`): values against errors
+// Per-pose error table (fusion/eval/pose_errors.h, `dqpose eval --errors`): values against errors
 // put into a known trajectory, RPE pairs and their absence, the CSV round trip bit for bit
 // (epoch nanoseconds included), and every kind of bad CSV refused with FILE:LINE.
 #include <gmock/gmock.h>
@@ -11,9 +11,9 @@
 #include <vector>
 
 #include "dq/exp_log.h"
-#include "fusion/eval.h"
+#include "fusion/eval/eval.h"
 #include "fusion/input_error_testing.h"
-#include "fusion/pose_errors.h"
+#include "fusion/eval/pose_errors.h"
 #include "fusion/io/pose_log.h"
 #include "support/run_binary.h"
 

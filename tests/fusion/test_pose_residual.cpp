@@ -1,4 +1,4 @@
-// Pose-measurement residuals (fusion/pose_residual.h), orders 3 .. 6: analytic Jacobians
+// Pose-measurement residuals (fusion/fit/model/pose_residual.h), orders 3 .. 6: analytic Jacobians
 // against central differences (tangent space of the right-perturbation manifold, and ambient
 // space against the templated functor), at ordinary, identity, tiny and near-pi rotations, at
 // both segment ends and inside; the residual is log(q_meas^-1 R(t)) / sigma and sign-invariant
@@ -10,7 +10,7 @@
 
 #include "dq/exp_log.h"
 #include "dq/spline/segment.h"
-#include "fusion/pose_residual.h"
+#include "fusion/fit/model/pose_residual.h"
 #include "fusion/residual_testing.h"
 
 namespace {

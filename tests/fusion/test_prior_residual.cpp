@@ -12,10 +12,10 @@
 #include "dq/exp_log.h"
 #include "dq/spline/r3_segment.h"
 #include "dq/spline/segment.h"
-#include "fusion/bias_model.h"
-#include "fusion/gravity.h"
+#include "fusion/fit/model/bias_model.h"
+#include "fusion/fit/model/gravity.h"
 #include "fusion/residual_testing.h"
-#include "fusion/smoothness_residual.h"
+#include "fusion/fit/model/smoothness_residual.h"
 
 namespace {
 

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "fusion/io/pose_log.h"
-#include "fusion/time_grid.h"
+#include "fusion/interp/time_grid.h"
 #include "fusion/input_error_testing.h"
 
 namespace {

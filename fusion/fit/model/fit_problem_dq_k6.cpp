@@ -1,0 +1,7 @@
+// The coupled (dual-quaternion) fitter of order 6 (fit_dq_fitter.h), in its own translation
+// unit so the four orders compile in parallel.
+#include "fusion/fit/model/fit_dq_fitter.h"
+
+namespace fusion::detail {
+template FitResult fitDq<6>(FitSetup, const FitOptions&);
+}  // namespace fusion::detail

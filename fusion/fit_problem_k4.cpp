@@ -1,7 +1,0 @@
-// The split fitter of order 4 (fit_split_fitter.h), in its own translation unit so the four
-// orders compile in parallel.
-#include "fusion/fit_split_fitter.h"
-
-namespace fusion::detail {
-template FitResult fitSplit<4>(FitSetup, const FitOptions&);
-}  // namespace fusion::detail
