@@ -34,7 +34,6 @@ set(DQPOSE_FIT_MODEL_SOURCES
 # fit/solver/: the envelope Levenberg-Marquardt, stacked costs, Jacobian writer, noise estimation.
 set(DQPOSE_FIT_SOLVER_SOURCES
     fit/solver/banded_solver.cpp
-    fit/solver/envelope_cholesky.cpp
     fit/solver/noise_estimation.cpp)
 # calib/: the self-calibration initializer (time offset, extrinsic, gravity from nothing).
 set(DQPOSE_CALIB_SOURCES

@@ -14,112 +14,146 @@
 #include <algorithm>
 #include <cassert>
 #include <cstddef>
+#include <memory>
+#include <mutex>
 #include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
 namespace dq {
 
 /// The row profile (first stored column per row) of a symmetric matrix's lower triangle.
+/// Copies share one immutable description (the matrices, factors and windows of one problem
+/// hold the same profile). Every row's entries first(i) .. i are contiguous in the value array
+/// (rowStart(i) .. rowStart(i) + i - first(i)); an envelope's rows follow each other without
+/// gaps.
 class BandProfile {
  public:
-  BandProfile() = default;
+  BandProfile() : d_(std::make_shared<Data>()) {}
 
   /// n x n with half-bandwidth w: A_ij = 0 for |i - j| > w.
   static BandProfile band(int n, int w) {
     if (n < 0 || w < 0) throw std::invalid_argument("BandProfile::band: n and w must be >= 0");
-    BandProfile p;
-    p.n_ = n;
-    p.w_ = w;
-    p.band_ = true;
-    p.first_.resize(static_cast<std::size_t>(n));
-    p.base_.resize(static_cast<std::size_t>(n));
+    auto d = std::make_shared<Data>();
+    d->n = n;
+    d->w = w;
+    d->band = true;
+    d->first.resize(static_cast<std::size_t>(n));
+    d->base.resize(static_cast<std::size_t>(n));
     for (int i = 0; i < n; ++i) {
-      p.first_[static_cast<std::size_t>(i)] = std::max(0, i - w);
-      p.base_[static_cast<std::size_t>(i)] =
+      d->first[static_cast<std::size_t>(i)] = std::max(0, i - w);
+      d->base[static_cast<std::size_t>(i)] =
           static_cast<std::ptrdiff_t>(i) * (w + 1) + static_cast<std::ptrdiff_t>(w - i);
     }
-    p.storage_ = static_cast<std::size_t>(n) * static_cast<std::size_t>(w + 1);
-    return p;
+    d->storage = static_cast<std::size_t>(n) * static_cast<std::size_t>(w + 1);
+    return BandProfile(std::move(d));
   }
 
-  /// Row i holds columns first[i] .. i (0 <= first[i] <= i; any pattern).
+  /// Row i holds columns first[i] .. i (0 <= first[i] <= i, else std::invalid_argument; any
+  /// pattern).
   static BandProfile envelope(std::vector<int> first) {
-    BandProfile p;
-    p.n_ = static_cast<int>(first.size());
-    p.band_ = false;
-    p.first_ = std::move(first);
-    p.base_.resize(p.first_.size());
+    auto d = std::make_shared<Data>();
+    d->n = static_cast<int>(first.size());
+    d->band = false;
+    d->first = std::move(first);
+    d->base.resize(d->first.size());
     std::ptrdiff_t offset = 0;
-    std::vector<std::size_t> below(p.first_.size() + 1, 0);  // entries below the diagonal per column
-    for (int i = 0; i < p.n_; ++i) {
-      const int f = p.first_[static_cast<std::size_t>(i)];
-      if (f < 0 || f > i) throw std::invalid_argument("BandProfile::envelope: need 0 <= first[i] <= i");
-      p.w_ = std::max(p.w_, i - f);
-      p.base_[static_cast<std::size_t>(i)] = offset - f;
+    for (int i = 0; i < d->n; ++i) {
+      const int f = d->first[static_cast<std::size_t>(i)];
+      if (f < 0 || f > i)
+        throw std::invalid_argument("BandProfile::envelope: row " + std::to_string(i) + " starts at column " +
+                                    std::to_string(f) + " (need 0 <= first[i] <= i)");
+      d->w = std::max(d->w, i - f);
+      d->base[static_cast<std::size_t>(i)] = offset - f;
       offset += i - f + 1;
-      for (int j = f; j < i; ++j) ++below[static_cast<std::size_t>(j) + 1];
     }
-    p.storage_ = static_cast<std::size_t>(offset);
-    // Column index: the rows k > j with first(k) <= j, ascending, for every column j.
-    for (std::size_t j = 1; j < below.size(); ++j) below[j] += below[j - 1];
-    p.column_start_ = below;
-    p.column_rows_.resize(below.back());
-    std::vector<std::size_t> fill(below.begin(), below.end() - 1);
-    for (int i = 0; i < p.n_; ++i)
-      for (int j = p.first_[static_cast<std::size_t>(i)]; j < i; ++j) p.column_rows_[fill[static_cast<std::size_t>(j)]++] = i;
-    return p;
+    d->storage = static_cast<std::size_t>(offset);
+    return BandProfile(std::move(d));
   }
 
-  int size() const { return n_; }
+  int size() const { return d_->n; }
   /// The widest row: max_i (i - first(i)) (the half-bandwidth of a band).
-  int bandwidth() const { return w_; }
-  bool isBand() const { return band_; }
+  int bandwidth() const { return d_->w; }
+  bool isBand() const { return d_->band; }
   /// First stored column of row i.
-  int first(int i) const { return first_[static_cast<std::size_t>(i)]; }
+  int first(int i) const { return d_->first[static_cast<std::size_t>(i)]; }
   /// Number of stored values (padding included).
-  std::size_t storage() const { return storage_; }
+  std::size_t storage() const { return d_->storage; }
   /// True when (i, j), i >= j, lies inside the profile.
   bool contains(int i, int j) const { return j <= i && j >= first(i); }
   /// Index of (i, j), i >= j >= first(i), in the value array.
   std::size_t index(int i, int j) const {
     assert(contains(i, j));
-    return static_cast<std::size_t>(base_[static_cast<std::size_t>(i)] + j);
+    return static_cast<std::size_t>(d_->base[static_cast<std::size_t>(i)] + j);
   }
+  /// Index of row i's first stored entry, (i, first(i)); the row continues contiguously to (i, i).
+  std::size_t rowStart(int i) const { return index(i, first(i)); }
 
-  /// Calls f(k) for every row k > j whose profile reaches column j, in increasing k.
+  /// Calls f(k) for every row k > j whose profile reaches column j, in increasing k. (An
+  /// envelope builds its column index on the first call: one int per stored off-diagonal entry.)
   template <typename F>
   void forEachBelow(int j, F&& f) const {
-    if (band_) {
-      const int last = std::min(n_ - 1, j + w_);
+    if (d_->band) {
+      const int last = std::min(d_->n - 1, j + d_->w);
       for (int k = j + 1; k <= last; ++k) f(k);
       return;
     }
-    const std::size_t end = column_start_[static_cast<std::size_t>(j) + 1];
-    for (std::size_t e = column_start_[static_cast<std::size_t>(j)]; e < end; ++e) f(column_rows_[e]);
+    const Columns& c = columns();
+    const std::size_t end = c.start[static_cast<std::size_t>(j) + 1];
+    for (std::size_t e = c.start[static_cast<std::size_t>(j)]; e < end; ++e) f(c.rows[e]);
   }
   /// Same, in decreasing k.
   template <typename F>
   void forEachBelowReversed(int j, F&& f) const {
-    if (band_) {
-      for (int k = std::min(n_ - 1, j + w_); k > j; --k) f(k);
+    if (d_->band) {
+      for (int k = std::min(d_->n - 1, j + d_->w); k > j; --k) f(k);
       return;
     }
-    const std::size_t begin = column_start_[static_cast<std::size_t>(j)];
-    for (std::size_t e = column_start_[static_cast<std::size_t>(j) + 1]; e-- > begin;) f(column_rows_[e]);
+    const Columns& c = columns();
+    const std::size_t begin = c.start[static_cast<std::size_t>(j)];
+    for (std::size_t e = c.start[static_cast<std::size_t>(j) + 1]; e-- > begin;) f(c.rows[e]);
   }
 
-  bool operator==(const BandProfile& o) const { return n_ == o.n_ && band_ == o.band_ && w_ == o.w_ && first_ == o.first_; }
+  bool operator==(const BandProfile& o) const {
+    return d_ == o.d_ || (d_->n == o.d_->n && d_->band == o.d_->band && d_->w == o.d_->w && d_->first == o.d_->first);
+  }
 
  private:
-  int n_ = 0;
-  int w_ = 0;
-  bool band_ = true;
-  std::vector<int> first_;
-  std::vector<std::ptrdiff_t> base_;  // index(i, j) = base_[i] + j
-  std::size_t storage_ = 0;
-  std::vector<std::size_t> column_start_;  // envelope only: column j's rows are
-  std::vector<int> column_rows_;           // column_rows_[column_start_[j] .. column_start_[j + 1])
+  struct Columns {  // column j's rows are rows[start[j] .. start[j + 1])
+    std::vector<std::size_t> start;
+    std::vector<int> rows;
+  };
+  struct Data {
+    int n = 0;
+    int w = 0;
+    bool band = true;
+    std::vector<int> first;
+    std::vector<std::ptrdiff_t> base;  // index(i, j) = base[i] + j
+    std::size_t storage = 0;
+    mutable std::once_flag columns_once;  // envelope only, built by the first forEachBelow
+    mutable Columns columns;
+  };
+  explicit BandProfile(std::shared_ptr<Data> d) : d_(std::move(d)) {}
+
+  /// The envelope's column index: the rows k > j with first(k) <= j, ascending, for every column j.
+  const Columns& columns() const {
+    std::call_once(d_->columns_once, [d = d_.get()] {
+      std::vector<std::size_t> below(d->first.size() + 1, 0);  // entries below the diagonal per column
+      for (int i = 0; i < d->n; ++i)
+        for (int j = d->first[static_cast<std::size_t>(i)]; j < i; ++j) ++below[static_cast<std::size_t>(j) + 1];
+      for (std::size_t j = 1; j < below.size(); ++j) below[j] += below[j - 1];
+      d->columns.rows.resize(below.back());
+      std::vector<std::size_t> fill(below.begin(), below.end() - 1);
+      for (int i = 0; i < d->n; ++i)
+        for (int j = d->first[static_cast<std::size_t>(i)]; j < i; ++j)
+          d->columns.rows[fill[static_cast<std::size_t>(j)]++] = i;
+      d->columns.start = std::move(below);
+    });
+    return d_->columns;
+  }
+
+  std::shared_ptr<const Data> d_;
 };
 
 /// The lower triangle of a symmetric matrix on a BandProfile, with the accumulation operations
@@ -155,6 +189,10 @@ class SymmetricBandMatrix {
     for (int r = 0; r < len; ++r)
       for (int c = 0; c <= r; ++c) (*this)(first + r, first + c) += s * G[c * len + r];
   }
+
+  /// Row i's stored entries, contiguous: row(i)[j - profile().first(i)] is (i, j), j = first(i) .. i.
+  Scalar* row(int i) { return values_.data() + profile_.rowStart(i); }
+  const Scalar* row(int i) const { return values_.data() + profile_.rowStart(i); }
 
   /// The stored values (profile().index(i, j) addresses them; padding entries of a band are 0).
   std::vector<Scalar>& values() { return values_; }

@@ -1,24 +1,43 @@
 // Cholesky factorization A = L L^T of a symmetric positive definite band or envelope matrix
 // (dq/linalg/band_profile.h), in place, and the triangular solves: the SPD member of dq's
 // banded family (banded_lu.h: general band; banded_ldlt.h: LDL^T with the selected inverse).
+// The continuous-time fitter's envelope Levenberg-Marquardt (fusion/fit/solver/banded_solver)
+// factors its normal matrix with it.
 //
-// Row-oriented (Jennings' envelope scheme): for every row i and column j = first(i) .. i,
+// Row-oriented (Jennings 1966; George & Liu, "Computer Solution of Large Sparse Positive
+// Definite Systems", 1981, ch. 4): for every row i and column j = first(i) .. i,
 //   L_ij = (A_ij - sum_{k = max(first(i), first(j))}^{j-1} L_ik L_jk) / L_jj,
 //   L_ii = sqrt(A_ii - sum_{k = first(i)}^{i-1} L_ik^2),
-// so the work is O(n w^2) for a band of half-bandwidth w and O(sum of squared row lengths) for an
-// envelope. On a band this is the arithmetic, in the same order, of fusion/fit/solver/banded_solver's band
-// factorization and its forward / backward substitutions (which can move onto this class with
-// identical results); a dense border coupled to the band (B, C of [A B; B^T C]) is eliminated by
-// the caller with solveLower on B's columns and a dense Cholesky of C - Y^T Y.
+// each sum a dot product of two contiguous stored row pieces (four partial sums). Fill stays
+// inside each row's profile, so L overwrites A. The work is O(n w^2) for a band of
+// half-bandwidth w and the sum over stored entries (i, j) of the overlap of rows i and j for an
+// envelope: linear in n for the fitter's order (control points in time, each bias knot after
+// the last control point it touches, the few global parameters last as full rows).
 #pragma once
 
 #include <algorithm>
 #include <cmath>
-#include <utility>
 
 #include "dq/linalg/band_profile.h"
 
 namespace dq {
+
+namespace detail {
+/// sum_k a[k] b[k] with four partial sums ((s0 + s1) + (s2 + s3)): the envelope's inner loop.
+template <typename Scalar>
+Scalar bandDot(const Scalar* a, const Scalar* b, int n) {
+  Scalar s0(0), s1(0), s2(0), s3(0);
+  int k = 0;
+  for (; k + 4 <= n; k += 4) {
+    s0 += a[k] * b[k];
+    s1 += a[k + 1] * b[k + 1];
+    s2 += a[k + 2] * b[k + 2];
+    s3 += a[k + 3] * b[k + 3];
+  }
+  for (; k < n; ++k) s0 += a[k] * b[k];
+  return (s0 + s1) + (s2 + s3);
+}
+}  // namespace detail
 
 /// A, filled through matrix() (InPlaceBandFactorization), becomes L (lower triangle, diagonal
 /// included) in factor().
@@ -37,17 +56,18 @@ class BandedCholesky : public InPlaceBandFactorization<Scalar> {
     using std::sqrt;
     const BandProfile& p = a_.profile();
     for (int i = 0; i < p.size(); ++i) {
+      Scalar* ri = a_.row(i);
       const int fi = p.first(i);
-      for (int j = fi; j <= i; ++j) {
-        Scalar s = a_(i, j);
-        for (int k = std::max(fi, p.first(j)); k < j; ++k) s -= a_(i, k) * a_(j, k);
-        if (j < i) {
-          a_(i, j) = s / a_(j, j);
-        } else {
-          if (!(s > Scalar(0)) || !isfinite(s)) return false;
-          a_(i, i) = sqrt(s);
-        }
+      for (int j = fi; j < i; ++j) {
+        const Scalar* rj = a_.row(j);
+        const int fj = p.first(j);
+        const int k0 = std::max(fi, fj);
+        const Scalar s = ri[j - fi] - detail::bandDot(ri + (k0 - fi), rj + (k0 - fj), j - k0);
+        ri[j - fi] = s / rj[j - fj];
       }
+      const Scalar d = ri[i - fi] - detail::bandDot(ri, ri, i - fi);
+      if (!(d > Scalar(0)) || !isfinite(d)) return false;
+      ri[i - fi] = sqrt(d);
     }
     return true;
   }
@@ -56,18 +76,20 @@ class BandedCholesky : public InPlaceBandFactorization<Scalar> {
   void solveLower(Scalar* x) const {
     const BandProfile& p = a_.profile();
     for (int i = 0; i < p.size(); ++i) {
-      Scalar s = x[i];
-      for (int k = p.first(i); k < i; ++k) s -= a_(i, k) * x[k];
-      x[i] = s / a_(i, i);
+      const Scalar* ri = a_.row(i);
+      const int fi = p.first(i);
+      x[i] = (x[i] - detail::bandDot(ri, x + fi, i - fi)) / ri[i - fi];
     }
   }
-  /// x <- L^-T x (backward substitution).
+  /// x <- L^-T x (backward substitution, a column sweep over the rows of L = the columns of L^T).
   void solveUpper(Scalar* x) const {
     const BandProfile& p = a_.profile();
     for (int i = p.size() - 1; i >= 0; --i) {
-      Scalar s = x[i];
-      p.forEachBelow(i, [&](int k) { s -= a_(k, i) * x[k]; });
-      x[i] = s / a_(i, i);
+      const Scalar* ri = a_.row(i);
+      const int fi = p.first(i);
+      const Scalar xi = x[i] / ri[i - fi];
+      x[i] = xi;
+      for (int j = fi; j < i; ++j) x[j] -= ri[j - fi] * xi;
     }
   }
   /// x <- A^-1 x.

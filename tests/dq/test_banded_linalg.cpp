@@ -152,6 +152,50 @@ TEST(BandedCholesky, MatchesDenseCholesky) {
   }
 }
 
+TEST(BandedCholesky, ABandAndTheSameEnvelopeGiveTheSameBits) {
+  // The band's padded fixed-stride storage and the envelope's packed rows hold the same rows,
+  // and the factorization works on contiguous row pieces: identical arithmetic, identical bits.
+  std::mt19937_64 rng(5);
+  for (int w : {0, 2, 5}) {
+    const dq::BandProfile band = dq::BandProfile::band(30, w);
+    std::vector<int> first(30);
+    for (int i = 0; i < 30; ++i) first[static_cast<std::size_t>(i)] = std::max(0, i - w);
+    const dq::BandProfile env = dq::BandProfile::envelope(first);
+    EXPECT_EQ(env.storage() + static_cast<std::size_t>(w * (w + 1) / 2), band.storage());  // the padding
+    auto [a, dense] = randomSpd(band, rng);
+    dq::BandedCholesky<double> cb(a), ce(env);
+    for (int i = 0; i < 30; ++i)
+      for (int j = first[static_cast<std::size_t>(i)]; j <= i; ++j) ce.matrix()(i, j) = a(i, j);
+    ASSERT_TRUE(cb.factor());
+    ASSERT_TRUE(ce.factor());
+    for (int i = 0; i < 30; ++i)
+      for (int j = first[static_cast<std::size_t>(i)]; j <= i; ++j) EXPECT_EQ(cb.lower(i, j), ce.lower(i, j)) << i << " " << j;
+    const VectorXd b = VectorXd::Random(30);
+    VectorXd x = b, y = b;
+    cb.solve(x.data());
+    ce.solve(y.data());
+    EXPECT_EQ(x, y);
+    EXPECT_LE((dense * x - b).cwiseAbs().maxCoeff(), 1e-12);
+  }
+}
+
+TEST(BandProfile, CopiesShareOneDescription) {
+  std::vector<int> first{0, 0, 1, 0, 3};
+  const dq::BandProfile p = dq::BandProfile::envelope(first);
+  const dq::BandProfile q = p;  // e.g. a normal matrix and its factor
+  EXPECT_TRUE(p == q);
+  EXPECT_TRUE(p == dq::BandProfile::envelope(first));  // equal by content too
+  EXPECT_FALSE(p == dq::BandProfile::envelope({0, 0, 0, 0, 0}));
+  std::vector<int> below;
+  q.forEachBelow(0, [&](int k) { below.push_back(k); });  // the column index, built on first use
+  EXPECT_EQ(below, (std::vector<int>{1, 3}));
+  below.clear();
+  p.forEachBelowReversed(3, [&](int k) { below.push_back(k); });
+  EXPECT_EQ(below, (std::vector<int>{4}));
+  EXPECT_EQ(p.rowStart(4), 1u + 2u + 2u + 4u);
+  EXPECT_EQ(dq::BandProfile().size(), 0);
+}
+
 TEST(BandedCholesky, RefusesIndefiniteMatrices) {
   dq::BandedCholesky<double> c(dq::BandProfile::band(3, 1));
   c.matrix()(0, 0) = 1.0;

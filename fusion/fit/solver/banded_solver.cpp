@@ -17,7 +17,8 @@
 #include <thread>
 #include <unordered_map>
 
-#include "fusion/fit/solver/envelope_cholesky.h"
+#include "dq/linalg/band_profile.h"
+#include "dq/linalg/banded_cholesky.h"
 
 namespace fusion {
 namespace {
@@ -78,7 +79,8 @@ struct BandedSolver::Impl {
 
   std::vector<int> profile;  // first stored column of each row
   std::size_t entries = 0;   // of one envelope
-  EnvelopeMatrix H, F;       // the normal matrix (accumulated) and its damped factor (allocated by the first solve)
+  dq::SymmetricBandMatrix<double> H;  // the normal matrix (accumulated; allocated by the first solve)
+  dq::BandedCholesky<double> F{dq::BandProfile()};  // its damped copy, factored in place
   std::vector<double> gradient, delta, x_saved, damping;
 
   // Thread plan (set by the first solve with a given thread count).
@@ -100,11 +102,12 @@ struct BandedSolver::Impl {
   /// the returned pointer [c]. Shared blocks go to a's own copy of their rows.
   double* rowBase(const Block& bl, int i, Accumulator& a) {
     const int r = bl.column + i;
-    const std::size_t off = H.offset(r);
-    double* base = bl.shared < 0 ? H.data() + off
+    const dq::BandProfile& p = H.profile();
+    const std::size_t off = p.rowStart(r);
+    double* base = bl.shared < 0 ? H.values().data() + off
                                  : a.shared_rows.data() + shared_row_offset[static_cast<std::size_t>(bl.shared)] +
-                                       (off - H.offset(bl.column));
-    return base - H.firstColumn(r);
+                                       (off - p.rowStart(bl.column));
+    return base - p.first(r);
   }
   double* gradientBase(const Block& bl, Accumulator& a) {
     return bl.shared < 0 ? gradient.data() + bl.column
@@ -343,8 +346,10 @@ struct BandedSolver::Impl {
     if (jacobians) {
       for (std::size_t s = 0; s < shared_blocks.size(); ++s) {
         const Block& bl = blocks[static_cast<std::size_t>(shared_blocks[s])];
-        double* dst = H.data() + H.offset(bl.column);
-        const std::size_t len = H.offset(bl.column + bl.tangent) - H.offset(bl.column);
+        const dq::BandProfile& p = H.profile();
+        const int last = bl.column + bl.tangent - 1;
+        double* dst = H.values().data() + p.rowStart(bl.column);
+        const std::size_t len = p.index(last, last) + 1 - p.rowStart(bl.column);  // the rows are contiguous
         for (const Accumulator& a : acc) {
           const double* src = a.shared_rows.data() + shared_row_offset[s];
           for (std::size_t i = 0; i < len; ++i) dst[i] += src[i];
@@ -358,10 +363,10 @@ struct BandedSolver::Impl {
 
   /// Solves (H + mu diag) delta = -g; false if the damped matrix is not positive definite.
   bool solveStep(double mu) {
-    std::copy(H.data(), H.data() + H.entries(), F.data());
+    std::copy(H.values().begin(), H.values().end(), F.matrix().values().begin());
     damping.resize(static_cast<std::size_t>(n));
     for (int i = 0; i < n; ++i) {
-      double& d = F.at(i, i);
+      double& d = F.matrix()(i, i);
       damping[static_cast<std::size_t>(i)] = mu * std::clamp(d, 1e-6, 1e32);
       d += damping[static_cast<std::size_t>(i)];
     }
@@ -576,9 +581,9 @@ struct BandedSolverWindow::Data {
   std::vector<int> column;               // per solver block: its first window column, -1 outside
   std::vector<std::size_t> residuals;    // touching the window
   int n = 0;
-  std::vector<EnvelopeMatrix> N;         // per row group
+  std::vector<dq::SymmetricBandMatrix<double>> N;  // per row group
   std::vector<std::vector<double>> g;    // per row group: J_g^T r_g
-  EnvelopeMatrix A;                      // the weighted system, factored in place
+  dq::BandedCholesky<double> A{dq::BandProfile()};  // the weighted system, factored in place
   std::vector<double> sum, sum_g;        // sum_g w_g N_g and sum_g w_g g_g for the weights `weights`
   std::vector<double> weights;           // of sum (empty: not formed yet)
   int updates = 0;                       // incremental updates of sum since it was formed
@@ -630,9 +635,10 @@ BandedSolverWindow BandedSolver::linearizeWindow(int first_band, int last_band, 
         first[static_cast<std::size_t>(c + k)] = std::min(first[static_cast<std::size_t>(c + k)], lo);
     }
   }
-  w.N.assign(static_cast<std::size_t>(std::max(num_groups, 1)), EnvelopeMatrix(first));
+  const dq::BandProfile profile = dq::BandProfile::envelope(std::move(first));
+  w.N.assign(static_cast<std::size_t>(std::max(num_groups, 1)), dq::SymmetricBandMatrix<double>(profile));
   w.g.assign(w.N.size(), std::vector<double>(static_cast<std::size_t>(w.n), 0.0));
-  w.A = EnvelopeMatrix(std::move(first));
+  w.A = dq::BandedCholesky<double>(profile);
   for (int b : w.blocks) {
     const Block& bl = m.blocks[static_cast<std::size_t>(b)];
     w.x0.insert(w.x0.end(), bl.values, bl.values + bl.ambient);
@@ -682,14 +688,14 @@ BandedSolverWindow BandedSolver::linearizeWindow(int first_band, int last_band, 
       h.setZero(nw, nw);
       h.selfadjointView<Eigen::Lower>().rankUpdate(Jw.transpose());
       gw.noalias() = Jw.transpose() * rw;
-      EnvelopeMatrix& N = w.N[static_cast<std::size_t>(grp)];
+      dq::SymmetricBandMatrix<double>& N = w.N[static_cast<std::size_t>(grp)];
       std::vector<double>& g = w.g[static_cast<std::size_t>(grp)];
       for (int p = 0; p < nw; ++p) {
         const int gp = wcols[static_cast<std::size_t>(p)];
         g[static_cast<std::size_t>(gp)] += gw[p];
         for (int q = 0; q <= p; ++q) {
           const int gq = wcols[static_cast<std::size_t>(q)];
-          N.at(std::max(gp, gq), std::min(gp, gq)) += h(p, q);
+          N.add(gp, gq, h(p, q));
         }
       }
     }
@@ -703,7 +709,7 @@ bool BandedSolver::stepWindow(BandedSolverWindow& window, const std::vector<doub
   restoreWindow(window);
   // sum_g w_g N_g, updated by the groups whose weight changed since the last step (a fold loop
   // changes two; a new candidate one or two more), formed afresh every 64 updates.
-  const std::size_t entries = w.A.entries(), groups = w.N.size();
+  const std::size_t entries = w.A.profile().storage(), groups = w.N.size();
   auto weightOf = [&](std::size_t grp) { return grp < weights.size() ? weights[grp] : 1.0; };
   if (w.weights.empty() || w.updates >= 64) {
     w.sum.assign(entries, 0.0);
@@ -714,16 +720,16 @@ bool BandedSolver::stepWindow(BandedSolverWindow& window, const std::vector<doub
   for (std::size_t grp = 0; grp < groups; ++grp) {
     const double dc = weightOf(grp) - w.weights[grp];
     if (dc == 0.0) continue;
-    const double* N = w.N[grp].data();
+    const double* N = w.N[grp].values().data();
     for (std::size_t i = 0; i < entries; ++i) w.sum[i] += dc * N[i];
     for (int i = 0; i < w.n; ++i) w.sum_g[static_cast<std::size_t>(i)] += dc * w.g[grp][static_cast<std::size_t>(i)];
     w.weights[grp] = weightOf(grp);
     ++w.updates;
   }
-  std::copy(w.sum.begin(), w.sum.end(), w.A.data());
+  std::copy(w.sum.begin(), w.sum.end(), w.A.matrix().values().begin());
   w.delta.resize(static_cast<std::size_t>(w.n));
   for (int i = 0; i < w.n; ++i) w.delta[static_cast<std::size_t>(i)] = -w.sum_g[static_cast<std::size_t>(i)];
-  for (int i = 0; i < w.n; ++i) w.A.at(i, i) *= 1.0 + 1e-12;  // a whisper of damping
+  for (int i = 0; i < w.n; ++i) w.A.matrix()(i, i) *= 1.0 + 1e-12;  // a whisper of damping
   if (!w.A.factor()) return false;
   w.A.solve(w.delta.data());
   for (double v : w.delta)
@@ -764,10 +770,12 @@ BandedSolverSummary BandedSolver::solve(const BandedSolverOptions& options) {
   BandedSolverSummary sum;
   if (m.H.size() != m.n) {
     try {
-      m.H = EnvelopeMatrix(m.profile);
-      m.F = EnvelopeMatrix(m.profile);
+      const dq::BandProfile profile = dq::BandProfile::envelope(m.profile);
+      m.H = dq::SymmetricBandMatrix<double>(profile);
+      m.F = dq::BandedCholesky<double>(profile);
     } catch (const std::bad_alloc&) {
-      m.H = EnvelopeMatrix();
+      m.H = dq::SymmetricBandMatrix<double>();
+      m.F = dq::BandedCholesky<double>(dq::BandProfile());
       throw NormalMatrixTooLarge(2 * m.entries * sizeof(double));
     }
     m.threads = 0;  // the thread plan sizes the shared rows from H

@@ -8,7 +8,7 @@
 // each a weighted least-squares problem Gauss-Newton finishes in one or two steps. Every
 // ceres::Solve call repeats the preprocessing, the fill-reducing ordering and the symbolic
 // analysis of J^T J. Here the structure is analysed once, and a step accumulates J^T J straight
-// into envelope storage and factors it in O(entries x row overlap) (envelope_cholesky.h).
+// into envelope storage and factors it in O(entries x row overlap) (dq/linalg/banded_cholesky.h on an envelope profile).
 //
 // Column order (the "layout"), all of it in tangent coordinates:
 //   - band blocks, in the given (time) order;

@@ -85,70 +85,13 @@ double WhitenessInflation::update(double rho) {
   return change;
 }
 
-BandedSpd::BandedSpd(int n, int bandwidth)
-    : n_(n), b_(bandwidth), a_(static_cast<std::size_t>(n) * (bandwidth + 1), 0.0) {
+BandedSpd::BandedSpd(int n, int bandwidth) : ldlt_(dq::BandProfile::band(n, bandwidth)) {
   assert(n > 0 && bandwidth >= 0);
 }
 
-void BandedSpd::add(int i, int j, double v) {
-  if (i < j) std::swap(i, j);
-  assert(i - j <= b_ && j >= 0 && i < n_);
-  lower(i, j) += v;
-}
-
-void BandedSpd::addOuter(int first, const double* a, int len, double w) {
-  assert(len <= b_ + 1 && first >= 0 && first + len <= n_);
-  for (int r = 0; r < len; ++r)
-    for (int c = 0; c <= r; ++c) lower(first + r, first + c) += w * a[r] * a[c];
-}
-
-void BandedSpd::addBlock(int first, const double* G, int len, double s) {
-  assert(len <= b_ + 1 && first >= 0 && first + len <= n_);
-  for (int r = 0; r < len; ++r)
-    for (int c = 0; c <= r; ++c) lower(first + r, first + c) += s * G[c * len + r];
-}
-
 void BandedSpd::factorAndInvert(double ridge) {
-  double max_diag = 0.0;
-  for (int i = 0; i < n_; ++i) max_diag = std::max(max_diag, lowerValue(i, i));
-  const double floor = std::max(ridge * max_diag, 1e-300);
-  // LDL^T in place: lower(j, j) <- D_j, lower(i, j) <- L_ij.
-  for (int j = 0; j < n_; ++j) {
-    const int k0 = std::max(0, j - b_);
-    double d = lowerValue(j, j);
-    for (int k = k0; k < j; ++k) d -= lowerValue(j, k) * lowerValue(j, k) * lowerValue(k, k);
-    if (!(d > floor)) d = floor;
-    lower(j, j) = d;
-    const int i1 = std::min(n_ - 1, j + b_);
-    for (int i = j + 1; i <= i1; ++i) {
-      double v = lowerValue(i, j);
-      for (int k = std::max(k0, i - b_); k < j; ++k) v -= lowerValue(i, k) * lowerValue(j, k) * lowerValue(k, k);
-      lower(i, j) = v / d;
-    }
-  }
-  // Band of Z = A^-1, backwards: Z_ji = delta_ji / D_i - sum_{k > i} Z_jk L_ki for j >= i.
-  z_.assign(a_.size(), 0.0);
-  auto zref = [&](int i, int j) -> double& {
-    if (i < j) std::swap(i, j);
-    return z_[static_cast<std::size_t>(i) * (b_ + 1) + (i - j)];
-  };
-  for (int i = n_ - 1; i >= 0; --i) {
-    const int k1 = std::min(n_ - 1, i + b_);
-    for (int j = k1; j > i; --j) {
-      double v = 0.0;
-      for (int k = i + 1; k <= k1; ++k) v -= zref(j, k) * lowerValue(k, i);
-      zref(j, i) = v;
-    }
-    double v = 1.0 / lowerValue(i, i);
-    for (int k = i + 1; k <= k1; ++k) v -= zref(k, i) * lowerValue(k, i);
-    zref(i, i) = v;
-  }
-}
-
-double BandedSpd::inverse(int i, int j) const {
-  if (i < j) std::swap(i, j);
-  assert(i - j <= b_);
-  return z_[static_cast<std::size_t>(i) * (b_ + 1) + (i - j)];
+  ldlt_.factorRegularized(ridge);
+  z_ = ldlt_.selectedInverse();
 }
 
 double BandedSpd::inverseQuadratic(int first, const double* a, int len) const {

@@ -57,6 +57,8 @@
 #include <cstddef>
 #include <vector>
 
+#include "dq/linalg/banded_ldlt.h"
+
 namespace fusion {
 
 /// 1.4826 * median(|v|); 0 for an empty input. Reorders nothing the caller keeps (by value).
@@ -95,39 +97,37 @@ class WhitenessInflation {
 };
 
 /// Symmetric positive (semi)definite n x n matrix with bandwidth b (A_ij = 0 for |i - j| > b):
-/// accumulate, factor A = L D L^T, then read entries of A^-1 inside the band.
+/// accumulate, factor A = L D L^T, then read entries of A^-1 inside the band. The surrogate's
+/// interface over dq::BandedLdlt (dq/linalg/banded_ldlt.h: the factorization and the selected
+/// inverse).
 class BandedSpd {
  public:
   BandedSpd(int n, int bandwidth);
 
-  int size() const { return n_; }
-  int bandwidth() const { return b_; }
+  int size() const { return ldlt_.size(); }
+  int bandwidth() const { return ldlt_.profile().bandwidth(); }
 
   /// A(i, j) += v and A(j, i) += v for i != j (|i - j| <= b).
-  void add(int i, int j, double v);
+  void add(int i, int j, double v) { ldlt_.matrix().add(i, j, v); }
   /// A[first .. first+len) += w a a^T (len <= b + 1).
-  void addOuter(int first, const double* a, int len, double w);
+  void addOuter(int first, const double* a, int len, double w) { ldlt_.matrix().addOuter(first, a, len, w); }
   /// A[first .. first+len) += s G (G len x len, column-major, symmetric).
-  void addBlock(int first, const double* G, int len, double s);
+  void addBlock(int first, const double* G, int len, double s) { ldlt_.matrix().addBlock(first, G, len, s); }
 
   /// LDL^T; pivots below `ridge * max diagonal` are raised to it (rank-deficient surrogates,
   /// e.g. a control point no measurement touches). Then the band of A^-1.
   void factorAndInvert(double ridge = 1e-10);
 
   /// (A^-1)(i, j) for |i - j| <= b (after factorAndInvert).
-  double inverse(int i, int j) const;
+  double inverse(int i, int j) const { return i >= j ? z_(i, j) : z_(j, i); }
   /// a^T (A^-1)[first .. first+len) a.
   double inverseQuadratic(int first, const double* a, int len) const;
   /// sum_ij G_ij (A^-1)_(first+i, first+j)  (G column-major, len x len).
   double inverseTrace(int first, const double* G, int len) const;
 
  private:
-  double& lower(int i, int j) { return a_[static_cast<std::size_t>(i) * (b_ + 1) + (i - j)]; }  // i >= j
-  double lowerValue(int i, int j) const { return a_[static_cast<std::size_t>(i) * (b_ + 1) + (i - j)]; }
-
-  int n_, b_;
-  std::vector<double> a_;  // lower band of A, then L (unit, strictly lower) with D on the diagonal
-  std::vector<double> z_;  // lower band of A^-1
+  dq::BandedLdlt<double> ldlt_;         // A, then L (unit, strictly lower) with D on the diagonal
+  dq::SymmetricBandMatrix<double> z_;  // the band of A^-1
 };
 
 }  // namespace fusion

@@ -1,6 +1,7 @@
-// fusion::EnvelopeMatrix (envelope / skyline Cholesky) against Eigen's dense LLT: the fitter's
-// profile (a band, long bias rows, full border rows), random profiles, tiny and huge scales,
-// a 1 x 1 matrix, indefinite and NaN inputs, and bad profiles.
+// dq::BandedCholesky on envelope (variable-band, skyline) profiles against Eigen's dense LLT:
+// the continuous-time fitter's profile (a band, long bias rows, full border rows: what
+// fusion/fit/solver/banded_solver factors), random profiles, tiny and huge scales, a 1 x 1
+// matrix, indefinite and NaN inputs, and bad profiles. (Bands: test_banded_linalg.cpp.)
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
@@ -12,11 +13,14 @@
 #include <stdexcept>
 #include <vector>
 
-#include "fusion/fit/solver/envelope_cholesky.h"
+#include "dq/linalg/band_profile.h"
+#include "dq/linalg/banded_cholesky.h"
 
 namespace {
 
-using fusion::EnvelopeMatrix;
+using EnvelopeMatrix = dq::BandedCholesky<double>;
+
+EnvelopeMatrix envelope(const std::vector<int>& first) { return EnvelopeMatrix(dq::BandProfile::envelope(first)); }
 
 /// A random SPD matrix whose lower-triangle nonzeros lie inside the given profile (each row's
 /// entries from first[i] on are random, then the diagonal made dominant), times scale.
@@ -32,9 +36,9 @@ Eigen::MatrixXd randomSpd(const std::vector<int>& first, unsigned seed, double s
 }
 
 EnvelopeMatrix fromDense(const Eigen::MatrixXd& A, const std::vector<int>& first) {
-  EnvelopeMatrix E(first);
+  EnvelopeMatrix E = envelope(first);
   for (int i = 0; i < E.size(); ++i)
-    for (int j = E.firstColumn(i); j <= i; ++j) E.at(i, j) = A(i, j);
+    for (int j = E.profile().first(i); j <= i; ++j) E.matrix()(i, j) = A(i, j);
   return E;
 }
 
@@ -67,10 +71,10 @@ void expectMatchesDense(const std::vector<int>& first, unsigned seed, double sca
   const int n = E.size();
   double max_l = 0.0, max_err = 0.0;
   for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < E.firstColumn(i); ++j) EXPECT_EQ(L(i, j), 0.0) << "fill outside the envelope at " << i << "," << j;
-    for (int j = E.firstColumn(i); j <= i; ++j) {
+    for (int j = 0; j < E.profile().first(i); ++j) EXPECT_EQ(L(i, j), 0.0) << "fill outside the envelope at " << i << "," << j;
+    for (int j = E.profile().first(i); j <= i; ++j) {
       max_l = std::max(max_l, std::fabs(L(i, j)));
-      max_err = std::max(max_err, std::fabs(E.at(i, j) - L(i, j)));
+      max_err = std::max(max_err, std::fabs(E.lower(i, j) - L(i, j)));
     }
   }
   EXPECT_LT(max_err, 1e-13 * max_l);
@@ -91,7 +95,7 @@ void expectMatchesDense(const std::vector<int>& first, unsigned seed, double sca
 
 TEST(EnvelopeCholesky, FitterProfileMatchesDenseLltWithoutFillOutside) {
   const std::vector<int> first = fitterProfile(60, 10);
-  EnvelopeMatrix probe(first);
+  const EnvelopeMatrix probe = envelope(first);
   EXPECT_EQ(probe.size(), 60 * 6 + 6 * 6 + 2);
   for (double scale : {1.0, 1e-8, 1e12}) {
     SCOPED_TRACE(scale);
@@ -114,23 +118,26 @@ TEST(EnvelopeCholesky, RandomProfilesMatchDenseLlt) {
 }
 
 TEST(EnvelopeCholesky, StorageIsTheProfileAndLinearForTheFitterOrder) {
-  EnvelopeMatrix diagonal(std::vector<int>{0, 1, 2, 3});
-  EXPECT_EQ(diagonal.entries(), 4u);
-  EnvelopeMatrix full(std::vector<int>{0, 0, 0});
-  EXPECT_EQ(full.entries(), 6u);
-  EXPECT_EQ(full.offset(2), 3u);
+  const dq::BandProfile diagonal = dq::BandProfile::envelope({0, 1, 2, 3});
+  EXPECT_EQ(diagonal.storage(), 4u);
+  const dq::BandProfile full = dq::BandProfile::envelope({0, 0, 0});
+  EXPECT_EQ(full.storage(), 6u);
+  EXPECT_EQ(full.rowStart(2), 3u);
+  EXPECT_EQ(full.index(2, 2), 5u);
   // Linear: every further 1000 control points (100 bias knots) add the same storage.
-  const EnvelopeMatrix a(fitterProfile(1000, 10)), b(fitterProfile(2000, 10)), c(fitterProfile(3000, 10));
-  EXPECT_EQ(c.entries() - b.entries(), b.entries() - a.entries());
-  EXPECT_LT(b.entries() - a.entries(), 1000u * 6 * 60);  // ~6 x 24 per control point + 6 x 120 per bias knot
+  const std::size_t a = dq::BandProfile::envelope(fitterProfile(1000, 10)).storage(),
+                    b = dq::BandProfile::envelope(fitterProfile(2000, 10)).storage(),
+                    c = dq::BandProfile::envelope(fitterProfile(3000, 10)).storage();
+  EXPECT_EQ(c - b, b - a);
+  EXPECT_LT(b - a, 1000u * 6 * 60);  // ~6 x 24 per control point + 6 x 120 per bias knot
 }
 
 TEST(EnvelopeCholesky, OneByOneTinyAndHuge) {
   for (double v : {4.0, 1e-300, 1e300}) {
-    EnvelopeMatrix E(std::vector<int>{0});
-    E.at(0, 0) = v;
+    EnvelopeMatrix E = envelope({0});
+    E.matrix()(0, 0) = v;
     ASSERT_TRUE(E.factor());
-    EXPECT_DOUBLE_EQ(E.at(0, 0), std::sqrt(v));
+    EXPECT_DOUBLE_EQ(E.lower(0, 0), std::sqrt(v));
     double x = 2.0 * v;
     E.solve(&x);
     EXPECT_DOUBLE_EQ(x, 2.0);
@@ -143,7 +150,7 @@ TEST(EnvelopeCholesky, IndefiniteOrNanIsRefused) {
   A << 1, 2, 0, 2, 1, 0.5, 0, 0.5, 3;  // indefinite (leading 2 x 2 minor -3)
   EnvelopeMatrix E = fromDense(A, first);
   EXPECT_FALSE(E.factor());
-  EnvelopeMatrix Z(first);  // all zero: singular
+  EnvelopeMatrix Z = envelope(first);  // all zero: singular
   EXPECT_FALSE(Z.factor());
   A << 1, 0, 0, 0, 1, 0, 0, 0, std::nan("");
   EnvelopeMatrix N = fromDense(A, first);
@@ -151,9 +158,10 @@ TEST(EnvelopeCholesky, IndefiniteOrNanIsRefused) {
 }
 
 TEST(EnvelopeCholesky, BadProfileThrows) {
-  EXPECT_THROW(EnvelopeMatrix(std::vector<int>{1}), std::invalid_argument);
-  EXPECT_THROW(EnvelopeMatrix(std::vector<int>{0, -1}), std::invalid_argument);
-  EXPECT_NO_THROW(EnvelopeMatrix(std::vector<int>{}));
+  EXPECT_THROW(dq::BandProfile::envelope({1}), std::invalid_argument);
+  EXPECT_THROW(dq::BandProfile::envelope({0, -1}), std::invalid_argument);
+  EXPECT_NO_THROW(dq::BandProfile::envelope({}));
+  EXPECT_EQ(envelope({}).size(), 0);
 }
 
 }  // namespace
