@@ -11,7 +11,7 @@
 // Selected inverse Z = A^-1 (Takahashi, Fagan & Chin 1973), backwards over i: for rows j > i in
 // column i's pattern, Z_ji = -sum_{k > i} Z_jk L_ki, and Z_ii = 1/D_i - sum_{k > i} Z_ki L_ki; every
 // Z_jk it needs lies inside the profile. On a band this is the arithmetic, in the same order, of
-// fusion/fit/solver/noise_estimation's BandedSpd (which can move onto this class with identical results).
+// fusion/fit/solver/noise_estimation's former BandedSpd, which is now an interface over this class.
 #pragma once
 
 #include <algorithm>
