@@ -67,6 +67,7 @@
 #include "dq/dlb.h"
 #include "dq/dual_quaternion.h"
 #include "dq/hemisphere.h"
+#include "dq/pose_coupling.h"
 #include "dq/nlerp.h"
 #include "dq/quaternion.h"
 #include "dq/scalar.h"
@@ -81,10 +82,6 @@ namespace dq {
 
 /// The interpolation methods of `dqpose interp --method` (see the file comment).
 enum class InterpolationMethod { kNlerp, kSlerp, kSclerp, kDlb, kSquad, kBezier, kBSpline };
-
-/// How the B-spline couples rotation and translation: R3 x SO3, or one spline of unit dual
-/// quaternions (screw-coupled).
-enum class PoseCoupling { kSplit, kDualQuaternion };
 
 /// Every method, in the order of the enum (for tests and tables).
 inline constexpr std::array<InterpolationMethod, 7> kInterpolationMethods = {

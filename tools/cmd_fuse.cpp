@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -22,6 +23,7 @@
 #include "fusion/calib/fuse_calibration.h"
 #include "fusion/fit/fit.h"
 #include "fusion/io/calibration_file.h"
+#include "fusion/io/input_error.h"
 #include "fusion/io/output_file.h"
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
@@ -169,6 +171,8 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
   }
   const bool progress = !args.quiet && ::isatty(STDERR_FILENO) == 1;
   if (progress) options.progress = [](const std::string& line) { std::fprintf(stderr, "fuse: %s\n", line.c_str()); };
+  if (std::getenv("DQPOSE_FIT_DEBUG") != nullptr)
+    options.log = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
   // A bad --at file fails before any work; the query times are made and checked against the
   // fitted span (which an estimated time offset moves) after the calibration, before the fit.
   std::vector<std::int64_t> times;
@@ -182,6 +186,7 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
   if (args.at.empty()) times = fusion::timeGrid(span.begin_ns, span.end_ns, args.rate_hz);
   if (!args.clamp) fusion::checkQueryTimes(times, span, args.at);
   const fusion::FitResult result = fusion::fitTrajectory(inputs, options);
+  if (result.status != fusion::FitStatus::kOk) throw fusion::InputError("the solver failed: " + result.status_message);
   const fusion::PoseLog out = fusion::sampleTrajectory(result, times, args.clamp);
   fusion::writeTum(output, out);
   if (report) {

@@ -42,6 +42,7 @@
 #include <string>
 #include <vector>
 
+#include "dq/pose_coupling.h"
 #include "dq/spline/pose_spline.h"
 #include "fusion/fit/fit_span.h"
 #include "fusion/fit/fit_weight_selection.h"
@@ -49,8 +50,9 @@
 
 namespace fusion {
 
-/// Trajectory representation: split R3 x SO3 (default) or coupled SE3 (dual quaternion).
-enum class Coupling { kSplit, kDualQuaternion };
+/// Trajectory representation: split R3 x SO3 (default) or coupled SE3 (dual quaternion); the
+/// same enum as the interpolating B-spline's.
+using Coupling = dq::PoseCoupling;
 /// Robust loss on the pose residual blocks (scale: whitened residual norm 4 for Cauchy, 3 for Huber).
 enum class RobustLoss { kNone, kHuber, kCauchy };
 /// How residual Jacobians are computed: analytic (default, fast) or central numeric
@@ -131,6 +133,10 @@ struct FitOptions {
   FitSolver solver = FitSolver::kBanded;
   /// Progress lines (round, iterations, cost); nullptr: silent.
   std::function<void(const std::string&)> progress;
+  /// Debug lines (stage timings, per-round solver statistics, Ceres' full report, and the
+  /// progress lines when `progress` is not set), complete and without a newline; nullptr: none.
+  /// The library never prints; `dqpose fuse` sets this when DQPOSE_FIT_DEBUG is set.
+  std::function<void(const std::string&)> log;
 };
 
 /// world_T_body(t) of a fit, t in seconds since FitResult::origin_ns.
@@ -172,7 +178,14 @@ struct RoundReport {
   std::string termination;
 };
 
+/// How fitTrajectory ended. kSolverFailed: the solver could not evaluate the residuals at the
+/// start point or could not solve a step (FitResult::status_message says which); the result
+/// then holds no trajectory and nothing else of it is meaningful.
+enum class FitStatus { kOk, kSolverFailed };
+
 struct FitResult {
+  FitStatus status = FitStatus::kOk;
+  std::string status_message;               ///< why, when status != kOk
   std::shared_ptr<const Trajectory> trajectory;
   std::int64_t origin_ns = 0;               ///< spline t = 0 (first pose of stream 0)
   std::int64_t span_begin_ns = 0, span_end_ns = 0;  ///< fitted span (pose clock, fitSpan)
@@ -224,7 +237,8 @@ std::vector<std::string> fitWarnings(const FitResult& result);
 /// with IMU: 10 ms, or coarser for slow motion (see fit_init.cpp).
 double defaultKnotSpacing(const FitInputs& inputs, const FitOptions& options);
 
-/// Fits the trajectory. Throws InputError for bad inputs / unsupported options.
+/// Fits the trajectory. Throws InputError for bad inputs / unsupported options; a solver failure
+/// is a result (FitResult::status), not an exception.
 FitResult fitTrajectory(const FitInputs& inputs, const FitOptions& options);
 
 /// world_T_body at the given times (pose clock, int64 ns), as a log (path empty). Output

@@ -8,6 +8,7 @@
 #include "fusion/fit/solver/banded_solver.h"
 #include "fusion/fit/fit.h"
 #include "fusion/fit/fit_internal.h"
+#include "fusion/fit/solver/solver_failure.h"
 #include "fusion/io/pose_log.h"
 
 namespace fusion {
@@ -76,6 +77,11 @@ FitResult fitTrajectory(const FitInputs& inputs, const FitOptions& options) {
     detail::FitSetup setup = detail::prepareFit(inputs, options);
     setup.stage = &stage;
     return fitDispatch(std::move(setup), options);
+  } catch (const detail::SolverFailure& e) {
+    FitResult failed;
+    failed.status = FitStatus::kSolverFailed;
+    failed.status_message = e.what();
+    return failed;
   } catch (const std::bad_alloc& e) {
     // The fitter's memory is released by now; the message is small.
     if (const auto* n = dynamic_cast<const NormalMatrixTooLarge*>(&e)) {

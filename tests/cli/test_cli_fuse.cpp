@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -254,6 +255,23 @@ TEST(CliFuse, InputErrorsExit1WithoutOutput) {
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r;  // one clear line
     fx.expectOnly(files);
   }
+}
+
+TEST(CliFuse, FitDebugEnvironmentPrintsTheSolverLog) {
+  const Fixture fx;
+  const std::string out = fx.dir.file("fused.tum");
+  const std::vector<std::string> args = {"fuse", "--poses", fx.poses, "--rate", "10", "-o", out, "--quiet"};
+  const dqtest::RunResult quiet = dqtest::runDqpose(args);
+  ASSERT_EQ(quiet.exit_code, 0) << quiet;
+  EXPECT_EQ(quiet.err, "") << quiet;
+  const std::string quiet_out = slurp(out);
+  ::setenv("DQPOSE_FIT_DEBUG", "1", 1);
+  const dqtest::RunResult debug = dqtest::runDqpose(args);
+  ::unsetenv("DQPOSE_FIT_DEBUG");
+  ASSERT_EQ(debug.exit_code, 0) << debug;
+  EXPECT_THAT(debug.err, HasSubstr("\nbanded: ")) << debug;  // per-round solver line (tools/ sets FitOptions::log)
+  EXPECT_THAT(debug.err, HasSubstr("fit: ")) << debug;       // stage timings
+  EXPECT_EQ(slurp(out), quiet_out);                          // the same fit
 }
 
 TEST(CliFuse, UsageErrorsExit2WithoutOutput) {

@@ -268,6 +268,23 @@ inline fusion::FitOptions trueExtrinsicOptions(const Recording& rec) {
   return o;
 }
 
+/// A small cheap poses-only problem: 2 s of noise-free 50 Hz poses of a random order-4 truth,
+/// 50 ms knots, a fixed tiny smoothness weight, one thread; imu() gives a matching 200 Hz IMU.
+struct SmallFit {
+  Truth truth;
+  fusion::FitInputs in;
+  fusion::FitOptions o;
+  explicit SmallFit(unsigned seed = 41) : truth(makeTruth(4, 0.1, 2.0, seed)) {
+    fusion::PoseStream s;
+    s.log = samplePoses(truth, grid(20'000'000, 2'000'000'000));
+    in.streams.push_back(s);
+    o.num_threads = 1;
+    o.knot_dt_s = 0.05;
+    o.smoothness = 1e-6;
+  }
+  fusion::ImuLog imu() const { return sampleImu(truth, grid(5'000'000, 2'000'000'000)); }
+};
+
 /// Max rotation angle [rad] and position distance [m] between the fit and the truth at the
 /// given spline times.
 struct TrajectoryError {

@@ -19,20 +19,7 @@ using ::testing::HasSubstr;
 
 using fusiontest::inputErrorMessage;
 
-struct Small {
-  fittest::Truth truth = fittest::makeTruth(4, 0.1, 2.0, 41);
-  fusion::FitInputs in;
-  fusion::FitOptions o;
-  Small() {
-    fusion::PoseStream s;
-    s.log = fittest::samplePoses(truth, fittest::grid(20'000'000, 2'000'000'000));
-    in.streams.push_back(s);
-    o.num_threads = 1;
-    o.knot_dt_s = 0.05;
-    o.smoothness = 1e-6;
-  }
-  fusion::ImuLog imu() const { return fittest::sampleImu(truth, fittest::grid(5'000'000, 2'000'000'000)); }
-};
+using Small = fittest::SmallFit;
 
 TEST(FitBadInput, ImuAndPosesWithoutTimeOverlap) {
   Small s;

@@ -31,8 +31,9 @@
 // lists the control point blocks in time order, the bias knots are interleaved after them by
 // the solver, gravity and the intrinsics form the border); FitSolver::kCeres: ceres::Solve with
 // SPARSE_NORMAL_CHOLESKY (Eigen's simplicial Cholesky preferred). Both start near Gauss-Newton
-// (radius 1e12). DQPOSE_FIT_DEBUG=1 prints the per-iteration log (Ceres) or a per-round line
-// (banded).
+// (radius 1e12). FitOptions::log (set by `dqpose fuse` under DQPOSE_FIT_DEBUG) gets the stage
+// timings, a per-round line (banded) or Ceres' per-iteration lines and full report. A solver
+// failure throws detail::SolverFailure, which fitTrajectory returns as FitResult::status.
 // The models and the estimation rules are documented in fit.h, noise_estimation.h and the
 // residual headers; this file only sequences them.
 #pragma once
@@ -60,6 +61,8 @@
 #include "fusion/fit/model/gravity.h"
 #include "fusion/fit/model/imu_residual.h"
 #include "fusion/fit/solver/noise_estimation.h"
+#include "fusion/fit/solver/ceres_iteration_log.h"
+#include "fusion/fit/solver/solver_failure.h"
 #include "fusion/fit/fit_weight_selection.h"
 #include "fusion/fit/solver/stacked_cost.h"
 
@@ -142,10 +145,13 @@ class FitCore {
   FitResult run() {
     const auto wall0 = std::chrono::steady_clock::now();
     const std::clock_t cpu0 = std::clock();
-    const bool debug = std::getenv("DQPOSE_FIT_DEBUG") != nullptr;
-    auto lap = [debug, t = wall0](const char* what) mutable {
+    auto lap = [this, t = wall0](const char* what) mutable {
       const auto now = std::chrono::steady_clock::now();
-      if (debug) std::fprintf(stderr, "fit: %s %.3f s\n", what, seconds(t, now));
+      if (options_.log) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, "fit: %s %.3f s", what, seconds(t, now));
+        options_.log(buf);
+      }
       t = now;
     };
     setStage("initializing the trajectory (" + std::to_string(setup_.knots.numControlPoints()) + " control points)");
@@ -404,7 +410,7 @@ class FitCore {
   // ---------------------------------------------------------------- solve
   RoundReport solve(int round, bool last) {
     const int max_iterations = round == 0 ? 2 * options_.max_iterations : last ? options_.max_iterations : 1;
-    const bool debug = std::getenv("DQPOSE_FIT_DEBUG") != nullptr;
+    const bool debug = static_cast<bool>(options_.log);
     RoundReport r;
     const auto t0 = std::chrono::steady_clock::now();
     if (options_.solver == FitSolver::kBanded) {
@@ -425,11 +431,14 @@ class FitCore {
       bo.initial_trust_region_radius = kInitialTrustRegionRadius;
       bo.num_threads = std::max(1, options_.num_threads);
       const BandedSolverSummary s = banded_->solve(bo);
-      if (debug)
-        std::fprintf(stderr, "banded: %d steps (%d taken), cost %.9g -> %.9g, %s; evaluation %.3f s, linear %.3f s\n",
-                     s.iterations, s.successful_steps, s.initial_cost, s.final_cost, s.message.c_str(), s.evaluate_seconds,
-                     s.linear_seconds);
-      if (s.failed) throw InputError("the solver failed: " + s.message);
+      if (debug) {
+        char buf[320];
+        std::snprintf(buf, sizeof buf, "banded: %d steps (%d taken), cost %.9g -> %.9g, %s; evaluation %.3f s, linear %.3f s",
+                      s.iterations, s.successful_steps, s.initial_cost, s.final_cost, s.message.c_str(), s.evaluate_seconds,
+                      s.linear_seconds);
+        options_.log(buf);
+      }
+      if (s.failed) throw SolverFailure(s.message);
       r.iterations = s.iterations;
       r.initial_cost = s.initial_cost;
       r.final_cost = s.final_cost;
@@ -461,26 +470,27 @@ class FitCore {
     so.function_tolerance = options_.function_tolerance;
     so.parameter_tolerance = options_.parameter_tolerance;
     so.gradient_tolerance = options_.gradient_tolerance;
-    so.minimizer_progress_to_stdout = debug;
-    so.logging_type = debug ? ceres::PER_MINIMIZER_ITERATION : ceres::SILENT;
+    so.logging_type = ceres::SILENT;  // per-iteration lines go to FitOptions::log
+    CeresIterationLog iteration_log(options_.log);
+    if (debug) so.callbacks.push_back(&iteration_log);
     linear_solver_name_ = std::string("SPARSE_NORMAL_CHOLESKY/") +
                           ceres::SparseLinearAlgebraLibraryTypeToString(so.sparse_linear_algebra_library_type);
     ceres::Solver::Summary summary;
     ceres::Solve(so, problem_.get(), &summary);
-    if (debug) std::fprintf(stderr, "%s\n", summary.FullReport().c_str());
+    if (debug) options_.log(summary.FullReport());
     r->iterations = static_cast<int>(summary.iterations.size()) - 1;
     r->initial_cost = summary.initial_cost;
     r->final_cost = summary.final_cost;
     r->termination = ceres::TerminationTypeToString(summary.termination_type);
-    if (summary.termination_type == ceres::FAILURE) throw InputError("the solver failed: " + summary.message);
+    if (summary.termination_type == ceres::FAILURE) throw SolverFailure(summary.message);
   }
 
-  /// A progress line: to options_.progress, else (DQPOSE_FIT_DEBUG) to stderr.
+  /// A progress line: to options_.progress, else to options_.log.
   void report(const char* line) const {
     if (options_.progress) {
       options_.progress(line);
-    } else {
-      std::fprintf(stderr, "fit: %s\n", line);
+    } else if (options_.log) {
+      options_.log(std::string("fit: ") + line);
     }
   }
 
@@ -613,7 +623,7 @@ class FitCore {
                            std::fabs(old_p * old_p - it.pos_gate * it.pos_gate)});
       }
     }
-    if (options_.progress || std::getenv("DQPOSE_FIT_DEBUG") != nullptr) {
+    if (options_.progress || options_.log) {
       char buf[320];
       int len = std::snprintf(buf, sizeof buf, "noise: pose %.3g rad / %.3g m", noise_[0].sigma_rot, noise_[0].sigma_trans);
       if (setup_.imu)
@@ -732,7 +742,7 @@ class FitCore {
     accel_f_ = std::pow(10.0, xa);
     gyro_f_ = std::pow(10.0, xg);
     updateImuWeights();
-    if (options_.progress || std::getenv("DQPOSE_FIT_DEBUG") != nullptr) {
+    if (options_.progress || options_.log) {
       char buf[256];
       for (const WeightSelection& ws : selections_) {
         std::snprintf(buf, sizeof buf, "weights: %s %.4g (%zu candidates, %d held-out poses in %zu windows)",
