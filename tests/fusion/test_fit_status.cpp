@@ -44,8 +44,9 @@ TEST(FitStatus, OverflowingResidualsAreASolverFailureResultNotAnException) {
     EXPECT_EQ(r.status, fusion::FitStatus::kSolverFailed);
     EXPECT_FALSE(r.status_message.empty());
     EXPECT_EQ(r.trajectory, nullptr);
-    if (solver == fusion::FitSolver::kBanded)
+    if (solver == fusion::FitSolver::kBanded) {
       EXPECT_THAT(r.status_message, HasSubstr("could not be evaluated at the initial point")) << r.status_message;
+    }
   }
 }
 
