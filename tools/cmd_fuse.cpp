@@ -6,12 +6,13 @@
 //             [--calibration FILE.yaml ...] [--calibration-out FILE.yaml]
 //             [--smoothness LAMBDA] [--imu-noise-fixed] [--clamp] [--report FILE.json] [--quiet]
 //
-// Fits one continuous trajectory to all inputs (fusion/fit.h) and writes it sampled at the
+// Fits one continuous trajectory to all inputs (fusion/fit/fit.h) and writes it sampled at the
 // query times, in the first pose stream's clock and frame. This file only parses and delegates.
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -19,12 +20,13 @@
 #include <vector>
 
 #include "fusion/calib/fuse_calibration.h"
-#include "fusion/fit.h"
+#include "fusion/fit/fit.h"
 #include "fusion/io/calibration_file.h"
+#include "fusion/io/input_error.h"
 #include "fusion/io/output_file.h"
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
-#include "fusion/time_grid.h"
+#include "fusion/interp/time_grid.h"
 #include "tools/cli_parse.h"
 #include "tools/commands.h"
 
@@ -146,6 +148,8 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
   }
   const bool progress = !args.quiet && ::isatty(STDERR_FILENO) == 1;
   if (progress) options.progress = [](const std::string& line) { std::fprintf(stderr, "fuse: %s\n", line.c_str()); };
+  if (std::getenv("DQPOSE_FIT_DEBUG") != nullptr)
+    options.log = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
   // A bad --at file fails before any work; the query times are made and checked against the
   // fitted span (which an estimated time offset moves) after the calibration, before the fit.
   std::vector<std::int64_t> times;
@@ -159,6 +163,7 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
   if (args.at.empty()) times = fusion::timeGrid(span.begin_ns, span.end_ns, args.rate_hz);
   if (!args.clamp) fusion::checkQueryTimes(times, span, args.at);
   const fusion::FitResult result = fusion::fitTrajectory(inputs, options);
+  if (result.status != fusion::FitStatus::kOk) throw fusion::InputError("the solver failed: " + result.status_message);
   const fusion::PoseLog out = fusion::sampleTrajectory(result, times, args.clamp);
   fusion::writeTum(output, out);
   if (report) {

@@ -1,7 +1,7 @@
 // Synthetic ground truth for the fitter tests (basalt's pattern): a random smooth split
 // R3 x SO3 cumulative B-spline world_T_marker(t), and measurements made EXACTLY from its
 // analytic derivatives: poses (q, p at t), gyro R_MI^T w + b_g and accelerometer
-// R_MI^T [R^T (a_W - g_W) + alpha x l + w x (w x l)] + b_a (fusion/imu_residual.h, the Kalibr /
+// R_MI^T [R^T (a_W - g_W) + alpha x l + w x (w x l)] + b_a (fusion/fit/model/imu_residual.h, the Kalibr /
 // basalt model), with known constant biases, gravity direction and extrinsic M_T_I = (R_MI, l).
 // Optional Gaussian noise with a fixed seed. Shared by tests/fusion and tests/cli.
 #pragma once
@@ -20,7 +20,7 @@
 #include "dq/spline/pose_spline.h"
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
-#include "fusion/fit.h"
+#include "fusion/fit/fit.h"
 #include "fusion/io/pose_log.h"
 
 namespace fittest {
@@ -267,6 +267,23 @@ inline fusion::FitOptions trueExtrinsicOptions(const Recording& rec) {
   o.marker_p_imu = rec.truth.marker_p_imu;
   return o;
 }
+
+/// A small cheap poses-only problem: 2 s of noise-free 50 Hz poses of a random order-4 truth,
+/// 50 ms knots, a fixed tiny smoothness weight, one thread; imu() gives a matching 200 Hz IMU.
+struct SmallFit {
+  Truth truth;
+  fusion::FitInputs in;
+  fusion::FitOptions o;
+  explicit SmallFit(unsigned seed = 41) : truth(makeTruth(4, 0.1, 2.0, seed)) {
+    fusion::PoseStream s;
+    s.log = samplePoses(truth, grid(20'000'000, 2'000'000'000));
+    in.streams.push_back(s);
+    o.num_threads = 1;
+    o.knot_dt_s = 0.05;
+    o.smoothness = 1e-6;
+  }
+  fusion::ImuLog imu() const { return sampleImu(truth, grid(5'000'000, 2'000'000'000)); }
+};
 
 /// Max rotation angle [rad] and position distance [m] between the fit and the truth at the
 /// given spline times.
