@@ -18,6 +18,7 @@
 //   void poseRaw(std::size_t j, Eigen::Vector3d* rot, Eigen::Vector3d* trans) const;   unwhitened [rad], [m]
 //   Eigen::Vector3d gyroRaw(std::size_t j) const;  Eigen::Vector3d accelRaw(std::size_t j) const;
 //   void setPoseGates(std::size_t j, double rot_gate, double pos_gate);
+//   void setImuGates(std::size_t j, double gyro_gate, double accel_gate);
 //   void addSmoothnessSurrogate(BandedSpd* Nt, BandedSpd* Nr) const;
 //   SmoothnessTerms smoothnessTerms(const BandedSpd& Nt, const BandedSpd& Nr) const;
 //       tr(N^-1 S) and c^T S c of the translation and rotation priors (Fellner-Schall)
@@ -58,6 +59,7 @@
 #include "fusion/fit.h"
 #include "fusion/fit_internal.h"
 #include "fusion/gravity.h"
+#include "fusion/imu_gate.h"
 #include "fusion/imu_residual.h"
 #include "fusion/noise_estimation.h"
 #include "fusion/fit_weight_selection.h"
@@ -126,6 +128,7 @@ struct ImuRow {
   int segment = 0;
   std::array<double, K> b1{}, b2{};
   BiasKnots::Weights bias;
+  double gyro_gate = 1.0, accel_gate = 1.0;  // 1 in, 0 gated out (imu_gate.h)
 };
 
 /// Smoothness quantities of the Fellner-Schall update (noise_estimation.h).
@@ -379,7 +382,36 @@ class FitCore {
     derived().addCosts();
     for (const auto& st : stacks_)
       if (st) problem_->AddResidualBlock(st.get(), nullptr, st->parameterBlocks());
-    if (options_.robust != RobustLoss::kNone) setFirstRoundGates();
+    if (options_.robust != RobustLoss::kNone) {
+      setFirstRoundGates();
+      if (setup_.imu) setFirstRoundImuGates();
+    }
+  }
+
+  /// IMU gates of the first round, from the data alone (imu_gate.h).
+  void setFirstRoundImuGates() {
+    applyImuGates("first round", firstRoundImuGates(setup_.imu->gyro, sigma_gyro_),
+                  firstRoundImuGates(setup_.imu->accel, sigma_accel_));
+  }
+
+  /// Sets the gates of every IMU row; returns 1 if one changed, else 0. DQPOSE_FIT_DEBUG /
+  /// progress: a line with the counts and limits.
+  double applyImuGates(const char* when, const SensorGates& g, const SensorGates& a) {
+    double change = 0.0;
+    for (std::size_t j = 0; j < imu_rows_.size(); ++j) {
+      ImuRow<K>& it = imu_rows_[j];
+      if (g.gate[j] != it.gyro_gate || a.gate[j] != it.accel_gate) change = 1.0;
+      it.gyro_gate = g.gate[j];
+      it.accel_gate = a.gate[j];
+      derived().setImuGates(j, it.gyro_gate, it.accel_gate);
+    }
+    if (options_.progress || std::getenv("DQPOSE_FIT_DEBUG") != nullptr) {
+      char buf[256];
+      std::snprintf(buf, sizeof buf, "imu gates (%s): gyro %zu, accel %zu of %zu out (largest / limit %.3g / %.3g, %.3g / %.3g)",
+                    when, g.out, a.out, imu_rows_.size(), g.largest, g.limit, a.largest, a.limit);
+      report(buf);
+    }
+    return change;
   }
 
   /// The robust loss is carried by the pose gates: the first round gates out gross outliers by
@@ -514,8 +546,8 @@ class FitCore {
       }
     }
     for (const ImuRow<K>& it : imu_rows_) {
-      Nr.addOuter(it.segment, it.b1.data(), K, inv_gyro_ * inv_gyro_);
-      Nt.addOuter(it.segment, it.b2.data(), K, inv_accel_ * inv_accel_);
+      Nr.addOuter(it.segment, it.b1.data(), K, it.gyro_gate * inv_gyro_ * inv_gyro_);
+      Nt.addOuter(it.segment, it.b2.data(), K, it.accel_gate * inv_accel_ * inv_accel_);
     }
     if (has_smoothness_) derived().addSmoothnessSurrogate(&Nt, &Nr);
     Nt.factorAndInvert();
@@ -565,8 +597,8 @@ class FitCore {
     if (setup_.imu) {
       double hg = 0.0, ha = 0.0;
       for (const ImuRow<K>& it : imu_rows_) {
-        hg += inv_gyro_ * inv_gyro_ * Nr.inverseQuadratic(it.segment, it.b1.data(), K);
-        ha += inv_accel_ * inv_accel_ * Nt.inverseQuadratic(it.segment, it.b2.data(), K);
+        hg += it.gyro_gate * inv_gyro_ * inv_gyro_ * Nr.inverseQuadratic(it.segment, it.b1.data(), K);
+        ha += it.accel_gate * inv_accel_ * inv_accel_ * Nt.inverseQuadratic(it.segment, it.b2.data(), K);
       }
       const double m = static_cast<double>(std::max<std::size_t>(1, imu_rows_.size()));
       leverage_gyro_ = hg / m;
@@ -576,6 +608,7 @@ class FitCore {
       // truth on exact-model data). The inflations on top are chosen by cross-validation
       // (selectWeights, after the first round) and kept.
       updateImuWeights();
+      if (options_.robust != RobustLoss::kNone) change = std::max(change, setImuGates());
       if (options_.estimate_gravity) gravity_.recenter(grav_);
     }
     // Smoothness (Fellner-Schall). Blocked cross-validation of lambda (as for the IMU
@@ -623,6 +656,18 @@ class FitCore {
       report(buf);
     }
     return change;
+  }
+
+  /// Gates the IMU samples for the next round by the current fit's whitened residuals
+  /// (residualImuGates, each sensor on its own); a sample gated out earlier is judged again.
+  /// Returns 1 if a gate changed, else 0.
+  double setImuGates() {
+    std::vector<double> ng(imu_rows_.size()), na(imu_rows_.size());
+    for (std::size_t j = 0; j < imu_rows_.size(); ++j) {
+      ng[j] = derived().gyroRaw(j).norm() * inv_gyro_;
+      na[j] = derived().accelRaw(j).norm() * inv_accel_;
+    }
+    return applyImuGates("by the residuals", residualImuGates(ng), residualImuGates(na));
   }
 
   // ---------------------------------------------------------------- weight selection
@@ -808,11 +853,18 @@ class FitCore {
       rho_rot_ = lagOneAutocorrelation(rr, ok_r);
       rho_trans_ = lagOneAutocorrelation(tr, ok_t);
     }
-    if (setup_.imu) {
+    if (setup_.imu) {  // over the samples kept (kImuGateNorm)
       gyro_sq_ = accel_sq_ = 0.0;
+      gyro_n_ = accel_n_ = 0;
       for (std::size_t j = 0; j < imu_rows_.size(); ++j) {
-        gyro_sq_ += derived().gyroRaw(j).squaredNorm();
-        accel_sq_ += derived().accelRaw(j).squaredNorm();
+        if (imu_rows_[j].gyro_gate > 0.0) {
+          gyro_sq_ += derived().gyroRaw(j).squaredNorm();
+          ++gyro_n_;
+        }
+        if (imu_rows_[j].accel_gate > 0.0) {
+          accel_sq_ += derived().accelRaw(j).squaredNorm();
+          ++accel_n_;
+        }
       }
     }
   }
@@ -855,13 +907,14 @@ class FitCore {
     if (setup_.imu) {
       const PreparedImu& imu = *setup_.imu;
       const double dt = std::max(imu.median_period, 1e-5);
-      const double m = static_cast<double>(std::max<std::size_t>(1, imu_rows_.size()));
       auto sensor = [&](const char* kind, double white, double inflation, double rho, bool given, double sq,
-                        double leverage) {
+                        std::size_t kept, double leverage) {
+        const double m = static_cast<double>(std::max<std::size_t>(1, kept));
         StreamReport g;
         g.path = imu.path;
         g.kind = kind;
         g.samples = imu_rows_.size();
+        g.rejected = imu_rows_.size() - kept;
         g.sigma = white * inflation;  // the weight used
         g.density = g.sigma * std::sqrt(dt);
         g.white_sigma = white;
@@ -872,8 +925,8 @@ class FitCore {
         g.leverage = leverage;
         return g;
       };
-      r->streams.push_back(sensor("gyro", sigma_gyro_, gyro_f_, rho_rot_, gyro_given_, gyro_sq_, leverage_gyro_));
-      r->streams.push_back(sensor("accel", sigma_accel_, accel_f_, rho_trans_, accel_given_, accel_sq_, leverage_accel_));
+      r->streams.push_back(sensor("gyro", sigma_gyro_, gyro_f_, rho_rot_, gyro_given_, gyro_sq_, gyro_n_, leverage_gyro_));
+      r->streams.push_back(sensor("accel", sigma_accel_, accel_f_, rho_trans_, accel_given_, accel_sq_, accel_n_, leverage_accel_));
       r->has_imu = true;
       r->imu_samples = imu_rows_.size();
       r->imu_repeats_dropped = imu.repeats_dropped;
@@ -934,7 +987,8 @@ class FitCore {
   double rho_rot_ = 0, rho_trans_ = 0;  // lag-one autocorrelation of the pose residuals (final)
   std::vector<double> stream_leverage_rot_, stream_leverage_trans_;
   std::vector<StreamStats> stats_;
-  double gyro_sq_ = 0, accel_sq_ = 0;
+  double gyro_sq_ = 0, accel_sq_ = 0;  // over the kept samples (gyro_n_, accel_n_)
+  std::size_t gyro_n_ = 0, accel_n_ = 0;
   std::string linear_solver_name_;
 
   std::vector<std::unique_ptr<BiasWalkCost>> walk_costs_;

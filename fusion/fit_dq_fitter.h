@@ -176,6 +176,7 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
     pose_costs_[j].rot->setGate(rot_gate);
     if (pose_costs_[j].pos) pose_costs_[j].pos->setGate(pos_gate);
   }
+  void setImuGates(std::size_t j, double gyro_gate, double accel_gate) { imu_costs_[j]->setGates(gyro_gate, accel_gate); }
 
   /// Both priors enter the surrogates by the quadrature of the residual (B_i'' at the nodes).
   void addSmoothnessSurrogate(BandedSpd* Nt, BandedSpd* Nr) const {

@@ -225,6 +225,12 @@ class DqImuCost final : public ceres::CostFunction {
     mutable_parameter_block_sizes()->push_back(9);
   }
 
+  /// Factors on the whitened gyro / accel rows (FitCore's IMU gates: 1 in, 0 gated out).
+  void setGates(double gyro_gate, double accel_gate) {
+    gyro_gate_ = gyro_gate;
+    accel_gate_ = accel_gate;
+  }
+
   /// Unwhitened residuals [gyro rad/s; accel m/s^2].
   dq::Vector6<double> rawResidual(double const* const* params) const {
     dq::Vector6<double> r;
@@ -234,7 +240,7 @@ class DqImuCost final : public ceres::CostFunction {
 
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
     dq::Vector6<double> r;
-    evaluateImpl(params, &r, jacobians, *inv_gyro_, *inv_accel_);
+    evaluateImpl(params, &r, jacobians, *inv_gyro_ * gyro_gate_, *inv_accel_ * accel_gate_);
     Eigen::Map<dq::Vector6<double>>{residuals} = r;
     return true;
   }
@@ -323,6 +329,7 @@ class DqImuCost final : public ceres::CostFunction {
   const GravityModel* gravity_;
   const double* inv_gyro_;
   const double* inv_accel_;
+  double gyro_gate_ = 1.0, accel_gate_ = 1.0;
 };
 
 /// Quadrature points per segment of the coupled smoothness prior: exact for the split spline's

@@ -219,6 +219,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
     return r;
   }
   void setPoseGates(std::size_t, double, double) {}  // the segment blocks read FitCore's rows
+  void setImuGates(std::size_t, double, double) {}
 
   /// Translation prior: its exact Gram block F^T F; rotation prior: the quadrature (B_i'').
   void addSmoothnessSurrogate(BandedSpd* Nt, BandedSpd* Nr) const {
@@ -362,7 +363,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
         mp[K + nb] = p[e], mj[K + nb] = J ? J[e] : nullptr, ms[K + nb] = 9;
         const JacobianWriter w(mj.data(), ms.data(), row, tangent);
         GyroKernel<K>::evaluate(kv.template basis<K>(seg.s, imu->t[static_cast<std::size_t>(j)], 1),
-                                imu->gyro[static_cast<std::size_t>(j)], ir.bias, f.R_IM_, f.inv_gyro_, mp.data(), r + row,
+                                imu->gyro[static_cast<std::size_t>(j)], ir.bias, f.R_IM_, f.inv_gyro_ * ir.gyro_gate, mp.data(), r + row,
                                 J ? &w : nullptr);
         row += 3;
       }
@@ -460,7 +461,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
         }
         const JacobianWriter w(mj.data(), ms.data(), row, tangent);
         AccelKernel<K>::evaluate(kv.template basis<K>(seg.s, imu.t[static_cast<std::size_t>(j)], 2),
-                                 imu.accel[static_cast<std::size_t>(j)], ir.bias, f.extrinsic_, f.gravity_, f.inv_accel_,
+                                 imu.accel[static_cast<std::size_t>(j)], ir.bias, f.extrinsic_, f.gravity_, f.inv_accel_ * ir.accel_gate,
                                  mp.data(), r + row, J ? &w : nullptr);
         row += 3;
       }
