@@ -21,6 +21,7 @@
 
 #include "fusion/calib/fuse_calibration.h"
 #include "fusion/fit.h"
+#include "fusion/fit_sanity.h"
 #include "fusion/io/calibration_file.h"
 #include "fusion/io/output_file.h"
 #include "fusion/io/pose_log.h"
@@ -182,6 +183,7 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
   if (args.at.empty()) times = fusion::timeGrid(span.begin_ns, span.end_ns, args.rate_hz);
   if (!args.clamp) fusion::checkQueryTimes(times, span, args.at);
   const fusion::FitResult result = fusion::fitTrajectory(inputs, options);
+  fusion::requireConsistentFit(inputs, result);  // else no -o, --report or --calibration-out
   const fusion::PoseLog out = fusion::sampleTrajectory(result, times, args.clamp);
   fusion::writeTum(output, out);
   if (report) {

@@ -17,6 +17,7 @@
 #include "dq/exp_log.h"
 #include "fit_synthetic.h"
 #include "fusion/fit.h"
+#include "fusion/fit_sanity.h"
 #include "fusion/imu_gate.h"
 #include "fusion/io/pose_log.h"
 #include "fusion/mocap2gt_calibration.h"
@@ -209,7 +210,8 @@ TEST(ImuGate, FirstRoundGatesASpikeAndABurstAndNothingElse) {
 /// The README walk-through's input (tests/data/mocap2gt/real, seconds 10-20 of the mocap every
 /// 10th row, the real IMU over the same seconds, the authors' calibration; the walk-through
 /// itself, with the whole IMU log, runs in docs.readme_walkthrough): no gyro or accelerometer sample of this clean real
-/// recording is gated in any round (the attempt without a scale floor gated 25,385 of 32,925).
+/// recording is gated in any round (the attempt without a scale floor gated 25,385 of 32,925),
+/// and the post-fit sanity check (fit_sanity.h) finds nothing to object to.
 TEST(FitImuRobust, NoCleanRealSampleIsGated) {
   const fusion::PoseLog mocap = fusion::readPoseLog(mocap2gt::dataDir() + "mocap_data.txt");
   fusion::FitInputs in;
@@ -255,4 +257,6 @@ TEST(FitImuRobust, NoCleanRealSampleIsGated) {
   EXPECT_GT(gyro.samples, 4000u);
   EXPECT_EQ(gyro.rejected, 0u);
   EXPECT_EQ(accel.rejected, 0u);
+  const std::vector<std::string> contradictions = fusion::fitContradictions(in, fit);
+  EXPECT_TRUE(contradictions.empty()) << contradictions.front();
 }
