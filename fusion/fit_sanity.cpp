@@ -55,7 +55,7 @@ void checkFinite(const FitResult& r, std::vector<std::string>* out) {
 
 }  // namespace
 
-std::vector<std::string> fitContradictions(const FitInputs& inputs, const FitResult& result) {
+std::vector<std::string> fitContradictions(const FitInputs& inputs, const FitResult& result, bool imu_checks) {
   std::vector<std::string> out;
   checkFinite(result, &out);
 
@@ -119,10 +119,10 @@ std::vector<std::string> fitContradictions(const FitInputs& inputs, const FitRes
                                            "(allowed: %.3g %%): the fused trajectory contradicts this stream",
                                            static_cast<double>(s.rejected), static_cast<double>(s.samples),
                                            100.0 * rejected, 100.0 * kSanityMaxPoseRejected));
-    if (!imu || !inputs.imu) continue;
+    if (!imu || !inputs.imu || !imu_checks) continue;
     const char* unit = s.kind == "gyro" ? "rad/s" : "m/s^2";
     if (rejected > kSanityMaxImuGated)
-      out.push_back(streamName(s) + format(": %.0f of %.0f samples (%.3g %%) disagree with the fit by more than 30 sigma "
+      out.push_back(streamName(s) + format(": %.0f of %.0f samples (%.3g %%) were gated out as glitches "
                                            "(allowed: %.3g %%): the IMU contradicts the poses (units, extrinsic, clock offset?)",
                                            static_cast<double>(s.rejected), static_cast<double>(s.samples),
                                            100.0 * rejected, 100.0 * kSanityMaxImuGated));
@@ -136,8 +136,8 @@ std::vector<std::string> fitContradictions(const FitInputs& inputs, const FitRes
   return out;
 }
 
-void requireConsistentFit(const FitInputs& inputs, const FitResult& result) {
-  const std::vector<std::string> c = fitContradictions(inputs, result);
+void requireConsistentFit(const FitInputs& inputs, const FitResult& result, bool imu_checks) {
+  const std::vector<std::string> c = fitContradictions(inputs, result, imu_checks);
   if (c.empty()) return;
   std::string message = "the fit contradicts its inputs, nothing written: " + c.front();
   for (std::size_t k = 1; k < c.size(); ++k) message += "; " + c[k];

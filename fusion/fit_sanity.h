@@ -17,7 +17,8 @@
 //      kSanityMaxImuResidualRatio x the RMS of the measured signal's deviation from its mean,
 //      where that signal is well above the sensor's white noise (> kSanityMinSignalNoise x
 //      white sigma). An IMU of another recording, or one in the wrong frame, explains nothing
-//      (ratio ~1 and more); the clean real IMU is at 0.04 (gyro), 0.2 (accelerometer).
+//      (measured 0.9-1.3); the clean real MoCap2GT IMU is at 0.016 (gyro) and 0.033
+//      (accelerometer) on the full recording.
 #pragma once
 
 #include <string>
@@ -37,9 +38,12 @@ constexpr double kSanityMinSignalNoise = 10.0;
 
 /// Every contradiction between result and the inputs it was fitted to (empty: none), one
 /// message each, naming the stream or file, what contradicts what, and both numbers.
-std::vector<std::string> fitContradictions(const FitInputs& inputs, const FitResult& result);
+/// imu_checks = false leaves out checks 4 and 5: for a fit whose IMU model is known to be
+/// unsure (a calibration asked for but not observable from the motion, kept at its prior, and
+/// reported so), where the IMU disagreeing with the poses is what that report already says.
+std::vector<std::string> fitContradictions(const FitInputs& inputs, const FitResult& result, bool imu_checks = true);
 
-/// Throws InputError with every fitContradictions(inputs, result) on one line, if there is any.
-void requireConsistentFit(const FitInputs& inputs, const FitResult& result);
+/// Throws InputError with every fitContradictions(inputs, result, imu_checks) on one line, if there is any.
+void requireConsistentFit(const FitInputs& inputs, const FitResult& result, bool imu_checks = true);
 
 }  // namespace fusion
