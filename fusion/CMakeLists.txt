@@ -18,6 +18,7 @@ set(DQPOSE_FIT_SOURCES
     fit/fit_init.cpp
     fit/fit_problem.cpp
     fit/fit_report.cpp
+    fit/fit_sanity.cpp
     fit/fit_span.cpp
     fit/fit_weight_selection.cpp)
 # fit/model/: the split and coupled fitters (one translation unit per spline order), their
@@ -30,7 +31,8 @@ set(DQPOSE_FIT_MODEL_SOURCES
     fit/model/fit_problem_dq_k3.cpp
     fit/model/fit_problem_dq_k4.cpp
     fit/model/fit_problem_dq_k5.cpp
-    fit/model/fit_problem_dq_k6.cpp)
+    fit/model/fit_problem_dq_k6.cpp
+    fit/model/imu_gate.cpp)
 # fit/solver/: the envelope Levenberg-Marquardt, stacked costs, Jacobian writer, noise estimation.
 set(DQPOSE_FIT_SOLVER_SOURCES
     fit/solver/banded_solver.cpp
