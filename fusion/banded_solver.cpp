@@ -564,6 +564,36 @@ BandedSolver::BandedSolver(const ceres::Problem& problem, const std::vector<doub
 
 BandedSolver::~BandedSolver() { delete impl_; }
 
+BandedSolver::BorderCovariance BandedSolver::borderCovariance() {
+  Impl& m = *impl_;
+  BorderCovariance out;
+  if (m.H.size() != m.n || m.nd == 0) return out;
+  out.cost = m.evaluate(true);
+  for (const Residual& r : m.residuals) out.rows += r.num_residuals;
+  if (!std::isfinite(out.cost)) return out;
+  std::copy(m.H.data(), m.H.data() + m.H.entries(), m.F.data());
+  if (!m.F.factor()) return out;
+  const int d = m.nd, first = m.n - d;
+  Eigen::MatrixXd L = Eigen::MatrixXd::Zero(d, d);
+  for (int i = 0; i < d; ++i)
+    for (int j = 0; j <= i; ++j) L(i, j) = m.F.at(first + i, first + j);
+  // S^-1 = L^-T L^-1.
+  const Eigen::MatrixXd Linv = L.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(d, d));
+  const Eigen::MatrixXd cov = Linv.transpose() * Linv;
+  out.covariance.resize(static_cast<std::size_t>(d) * static_cast<std::size_t>(d));
+  Eigen::Map<RowMatrix>(out.covariance.data(), d, d) = cov;
+  out.ok = cov.allFinite();
+  return out;
+}
+
+int BandedSolver::borderColumn(const double* values) const {
+  const Impl& m = *impl_;
+  for (const Block& bl : m.blocks)
+    if (bl.values == values)
+      return bl.role == Role::kBorder && !bl.constant && bl.used && bl.column >= 0 ? bl.column - (m.n - m.nd) : -1;
+  return -1;
+}
+
 int BandedSolver::columns() const { return impl_->n; }
 int BandedSolver::bandColumns() const { return impl_->nb; }
 int BandedSolver::interleavedColumns() const { return impl_->ni; }

@@ -154,6 +154,22 @@ class BandedSolver {
   /// Puts the window's blocks back to their state at linearization.
   void restoreWindow(const BandedSolverWindow& window);
 
+  /// The marginal covariance of the border's tangent columns under J^T J at the current state:
+  /// the inverse of the border's Schur complement, from the bottom-right block L_dd of the
+  /// undamped factor (J^T J = L L^T gives S = L_dd L_dd^T). One evaluation with Jacobians and
+  /// one factorization (after a solve). Not scaled by the residuals: `cost` and `rows` (all
+  /// residuals) are given for that. ok false when J^T J is not positive definite.
+  struct BorderCovariance {
+    bool ok = false;
+    std::vector<double> covariance;  ///< borderColumns()^2, row-major
+    double cost = 0.0;
+    int rows = 0;
+  };
+  BorderCovariance borderCovariance();
+  /// The first column of a border block in borderCovariance (0 .. borderColumns()-1); -1 when
+  /// it is constant, unused or not a border block.
+  int borderColumn(const double* values) const;
+
   int columns() const;             ///< all varying tangent columns
   int bandColumns() const;         ///< of the band blocks
   int interleavedColumns() const;  ///< of the interleaved blocks

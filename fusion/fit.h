@@ -94,7 +94,21 @@ struct FitOptions {
   ImuNoiseOptions imu_noise;
   Eigen::Quaterniond marker_R_imu = Eigen::Quaterniond::Identity();  ///< M_T_I rotation
   Eigen::Vector3d marker_p_imu = Eigen::Vector3d::Zero();            ///< M_T_I translation [m]
-  std::int64_t time_offset_ns = 0;        ///< t_imu = t_pose + offset
+  std::int64_t time_offset_ns = 0;        ///< t_imu = t_pose + offset (+ drift term), start value
+  /// Clock drift [s/s], start value: t_imu = t_pose + offset + time_drift (t_pose - t0), t0 the
+  /// first pose of stream 0 (fusion/imu_calibration.h).
+  double time_drift = 0.0;
+  /// Calibration refined inside the fit (border parameters, fusion/imu_calibration.h); false:
+  /// held at the values above (constant blocks).
+  bool estimate_time_offset = false;
+  bool estimate_time_drift = false;
+  bool estimate_extrinsic_rotation = false;
+  bool estimate_lever_arm = false;
+  /// The start of g_W (estimated) or its fixed value (estimate_gravity false); nullopt: the
+  /// mean-specific-force rule (estimated) or (0, 0, -G) (fixed). Its magnitude is replaced by G.
+  std::optional<Eigen::Vector3d> gravity_world;
+  /// Constant start (estimated) or fixed values (estimate_biases false) of the biases; nullopt: 0.
+  std::optional<Eigen::Vector3d> gyro_bias, accel_bias;
   /// The IMU is weighted with its white-noise level (the given --imu-noise density, else the
   /// data-driven estimate) times an inflation for model error (vibration, scale errors, the
   /// tracker's own correlated errors), chosen after the first round for the best prediction of
@@ -195,6 +209,24 @@ struct FitResult {
   Eigen::Quaterniond marker_R_imu = Eigen::Quaterniond::Identity();
   Eigen::Vector3d marker_p_imu = Eigen::Vector3d::Zero();
   std::int64_t time_offset_ns = 0;
+  double time_drift = 0.0;                  ///< [s/s] (FitOptions::time_drift)
+  /// The largest shift of an IMU sample's time from its segment association (|t(u) - u|, s).
+  double max_time_shift_s = 0.0;
+  /// 1-sigma of the border parameters from the fit's covariance: the inverse of the border's
+  /// Schur complement at the solution, times the whitened residuals' variance factor
+  /// (covariance_scale = 2 cost / (rows - columns)). Zero for a parameter held fixed.
+  struct CalibrationSigma {
+    bool available = false;
+    double time_offset_s = 0, time_drift = 0;
+    Eigen::Vector3d rotation_rad = Eigen::Vector3d::Zero();  ///< right perturbation of R_MI
+    Eigen::Vector3d lever_arm_m = Eigen::Vector3d::Zero();
+    Eigen::Vector3d gravity_m_s2 = Eigen::Vector3d::Zero();  ///< per component of g_W
+    double gravity_direction_rad = 0;                         ///< largest std of the direction
+    double covariance_scale = 1;
+    /// Smallest eigenvalue / largest of the free border block's correlation matrix (near 0:
+    /// a direction the data do not determine).
+    double min_correlation_eigenvalue = 1;
+  } calibration_sigma;
   // smoothness
   double lambda_position = 0, lambda_rotation = 0;
   bool smoothness_estimated = false;

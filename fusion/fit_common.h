@@ -39,6 +39,8 @@
 
 #include <ceres/ceres.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -58,6 +60,7 @@
 #include "fusion/fit.h"
 #include "fusion/fit_internal.h"
 #include "fusion/gravity.h"
+#include "fusion/imu_calibration.h"
 #include "fusion/imu_residual.h"
 #include "fusion/noise_estimation.h"
 #include "fusion/fit_weight_selection.h"
@@ -178,6 +181,8 @@ class FitCore {
       lap("solve");
       if (last) break;
     }
+    calibrationSigma();
+    lap("covariance");
     finalStatistics();
     fillResult(&result);
     lap("statistics");
@@ -222,6 +227,9 @@ class FitCore {
     updateSqrtLambda();
     extrinsic_.R_MI = options_.marker_R_imu.normalized().toRotationMatrix();
     extrinsic_.p_MI = options_.marker_p_imu;
+    cal_model_.marker_R_ref = options_.marker_R_imu.normalized();
+    cal_model_.lever_free = options_.estimate_lever_arm;
+    for (int k = 0; k < 3; ++k) cal_lever_[k] = options_.marker_p_imu[k];
     if (setup_.imu) initializeImu();
   }
 
@@ -247,7 +255,14 @@ class FitCore {
     inv_walk_accel_ = 1.0 / (accel_walk_ * std::sqrt(bias_knots_.spacing()));
     bg_.assign(3 * static_cast<std::size_t>(bias_knots_.count()), 0.0);
     ba_.assign(3 * static_cast<std::size_t>(bias_knots_.count()), 0.0);
-    if (options_.estimate_gravity) {
+    for (int k = 0; k < bias_knots_.count(); ++k)
+      for (int a = 0; a < 3; ++a) {
+        if (options_.gyro_bias) bg_[3 * static_cast<std::size_t>(k) + a] = (*options_.gyro_bias)[a];
+        if (options_.accel_bias) ba_[3 * static_cast<std::size_t>(k) + a] = (*options_.accel_bias)[a];
+      }
+    if (options_.gravity_world) {
+      gravity_ = GravityModel::fromDirection(*options_.gravity_world, options_.gravity_magnitude);
+    } else if (options_.estimate_gravity) {
       // Both representations rotate as the SO3 spline of the initial control rotations.
       const dq::RotationSpline<double> rs(setup_.knots, q0_);
       gravity_ = GravityModel::fromDirection(initialGravityDirection(imu, rs, extrinsic_.R_MI), options_.gravity_magnitude);
@@ -264,6 +279,31 @@ class FitCore {
   void updateSqrtLambda() {
     sqrt_lambda_p_ = std::sqrt(std::max(lambda_p_, 0.0));
     sqrt_lambda_r_ = std::sqrt(std::max(lambda_r_, 0.0));
+  }
+
+  /// The calibration at its blocks' current values (imu_calibration.h).
+  ImuCalibration calibration() const { return ImuCalibration::at(cal_model_, cal_rot_, cal_lever_, cal_offset_, cal_drift_); }
+  /// The calibration at the values of a residual's calibration blocks b (gyro: rotation,
+  /// offset, drift; accelerometer: rotation, lever arm, offset, drift).
+  ImuCalibration calibrationAt(double const* const* b, bool gyro) const {
+    return gyro ? ImuCalibration::at(cal_model_, b[0], cal_lever_, b[1], b[2])
+                : ImuCalibration::at(cal_model_, b[0], b[1], b[2], b[3]);
+  }
+  /// The calibration blocks of a gyro residual (rotation, offset, drift) / of an accelerometer
+  /// residual (rotation, lever arm, offset, drift), in that order.
+  void gyroCalibrationBlocks(std::vector<double*>* blocks) {
+    blocks->insert(blocks->end(), {cal_rot_, cal_offset_, cal_drift_});
+  }
+  void accelCalibrationBlocks(std::vector<double*>* blocks) {
+    blocks->insert(blocks->end(), {cal_rot_, cal_lever_, cal_offset_, cal_drift_});
+  }
+
+  /// accelCalibrationBlocks, const (raw residual evaluation); p must have room for 4.
+  void accelCalibrationParams(const double** p) const {
+    p[0] = cal_rot_;
+    p[1] = cal_lever_;
+    p[2] = cal_offset_;
+    p[3] = cal_drift_;
   }
 
   /// Appends the gyro-bias knots and E_g of IMU row j to blocks.
@@ -354,6 +394,16 @@ class FitCore {
       } else {
         problem_->SetParameterBlockConstant(eg_);
         problem_->SetParameterBlockConstant(ea_);
+      }
+      // The calibration blocks (imu_calibration.h): constant unless estimated.
+      const std::pair<double*, std::pair<int, bool>> cal[] = {
+          {cal_rot_, {3, options_.estimate_extrinsic_rotation}},
+          {cal_lever_, {3, options_.estimate_lever_arm}},
+          {cal_offset_, {1, options_.estimate_time_offset}},
+          {cal_drift_, {1, options_.estimate_time_drift}}};
+      for (const auto& [block, spec] : cal) {
+        problem_->AddParameterBlock(block, spec.first);
+        if (!spec.second) problem_->SetParameterBlockConstant(block);
       }
       imu_rows_.reserve(imu.t.size());
       for (std::size_t j = 0; j < imu.t.size(); ++j) {
@@ -577,6 +627,7 @@ class FitCore {
       // (selectWeights, after the first round) and kept.
       updateImuWeights();
       if (options_.estimate_gravity) gravity_.recenter(grav_);
+      if (options_.estimate_extrinsic_rotation) cal_model_.recenter(cal_rot_);
     }
     // Smoothness (Fellner-Schall). Blocked cross-validation of lambda (as for the IMU
     // inflations) was measured worse on white pose noise: 0.546 vs 0.458 mm (slow motion) and
@@ -752,7 +803,7 @@ class FitCore {
       // The bias knots are interleaved after the control points of their support; the global
       // blocks form the border (banded_solver.h).
       std::vector<double*> border;
-      if (setup_.imu) border = {grav_, eg_, ea_};
+      if (setup_.imu) border = {grav_, eg_, ea_, cal_rot_, cal_lever_, cal_offset_, cal_drift_};
       banded_ = std::make_unique<BandedSolver>(*problem_, order, border);
     }
     return *banded_;
@@ -776,6 +827,43 @@ class FitCore {
     std::size_t samples = 0, rejected = 0, rot_n = 0, trans_n = 0;
     double rot_sq = 0, trans_sq = 0;
   };
+
+  /// 1-sigma of the border parameters (FitResult::CalibrationSigma) from the banded solver's
+  /// border covariance at the solution, scaled by the whitened residuals' variance factor.
+  void calibrationSigma() {
+    const bool wanted = options_.estimate_time_offset || options_.estimate_time_drift ||
+                        options_.estimate_extrinsic_rotation || options_.estimate_lever_arm || options_.estimate_gravity;
+    if (!setup_.imu || !banded_ || options_.solver != FitSolver::kBanded || !wanted) return;
+    const BandedSolver::BorderCovariance bc = banded_->borderCovariance();
+    if (!bc.ok) return;
+    const int d = banded_->borderColumns();
+    const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> C(bc.covariance.data(), d, d);
+    FitResult::CalibrationSigma& s = calibration_sigma_;
+    const int dof = bc.rows - banded_->columns();
+    s.covariance_scale = dof > 0 ? 2.0 * bc.cost / dof : 1.0;
+    auto sigma = [&](const double* block, int axis) {
+      const int c = banded_->borderColumn(block);
+      return c < 0 ? 0.0 : std::sqrt(s.covariance_scale * C(c + axis, c + axis));
+    };
+    s.time_offset_s = sigma(cal_offset_, 0);
+    s.time_drift = sigma(cal_drift_, 0);
+    for (int a = 0; a < 3; ++a) {
+      s.rotation_rad[a] = sigma(cal_rot_, a);
+      s.lever_arm_m[a] = sigma(cal_lever_, a);
+    }
+    if (const int c = banded_->borderColumn(grav_); c >= 0) {
+      const Eigen::Matrix2d Cd = s.covariance_scale * C.block<2, 2>(c, c);
+      Eigen::Matrix<double, 3, 2> Jg;
+      gravity_.gravity(grav_, &Jg);
+      s.gravity_m_s2 = (Jg * Cd * Jg.transpose()).diagonal().cwiseMax(0.0).cwiseSqrt();
+      s.gravity_direction_rad = std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(Cd).eigenvalues()[1]));
+    }
+    const Eigen::VectorXd inv = C.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+    const Eigen::VectorXd ev =
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(inv.asDiagonal() * Eigen::MatrixXd(C) * inv.asDiagonal()).eigenvalues();
+    s.min_correlation_eigenvalue = ev.size() > 0 && ev[ev.size() - 1] > 0.0 ? ev[0] / ev[ev.size() - 1] : 0.0;
+    s.available = true;
+  }
 
   void finalStatistics() {
     std::vector<Eigen::Vector3d> rr, tr;
@@ -849,9 +937,11 @@ class FitCore {
     r->lambda_position = lambda_p_;
     r->lambda_rotation = lambda_r_;
     r->smoothness_estimated = !lambda_given_;
-    r->marker_R_imu = options_.marker_R_imu.normalized();
-    r->marker_p_imu = options_.marker_p_imu;
-    r->time_offset_ns = options_.time_offset_ns;
+    r->marker_R_imu = cal_model_.rotation(cal_rot_);
+    r->marker_p_imu = Eigen::Vector3d(cal_lever_[0], cal_lever_[1], cal_lever_[2]);
+    r->time_offset_ns = options_.time_offset_ns + std::llround((1.0 + options_.time_drift) * cal_offset_[0] * 1e9);
+    r->time_drift = (1.0 + options_.time_drift) * (1.0 + cal_drift_[0]) - 1.0;
+    r->calibration_sigma = calibration_sigma_;
     if (setup_.imu) {
       const PreparedImu& imu = *setup_.imu;
       const double dt = std::max(imu.median_period, 1e-5);
@@ -892,6 +982,12 @@ class FitCore {
       if (options_.estimate_intrinsics) r->estimated.push_back("imu-intrinsics");
       if (options_.estimate_biases) r->estimated.push_back("biases");
       if (options_.estimate_gravity) r->estimated.push_back("gravity");
+      if (options_.estimate_time_offset) r->estimated.push_back("time-offset");
+      if (options_.estimate_time_drift) r->estimated.push_back("time-drift");
+      if (options_.estimate_extrinsic_rotation) r->estimated.push_back("extrinsic-rotation");
+      if (options_.estimate_lever_arm) r->estimated.push_back("lever-arm");
+      const ImuCalibration cal = calibration();
+      for (double u : imu.t) r->max_time_shift_s = std::max(r->max_time_shift_s, std::fabs(cal.time(u) - u));
     }
     r->iterations = 0;
     for (const RoundReport& rr : r->rounds) r->iterations += rr.iterations;
@@ -916,7 +1012,11 @@ class FitCore {
   double grav_[2] = {0.0, 0.0};
   double eg_[9] = {}, ea_[9] = {};  // IMU scale-misalignment E (M = I + E), row-major
   GravityModel gravity_;
-  ImuExtrinsic extrinsic_;
+  ImuExtrinsic extrinsic_;  // the start values (gravity initialization)
+  // Calibration blocks (imu_calibration.h): rotation phi, lever arm, offset change, drift.
+  double cal_rot_[3] = {0.0, 0.0, 0.0}, cal_lever_[3] = {0.0, 0.0, 0.0}, cal_offset_[1] = {0.0}, cal_drift_[1] = {0.0};
+  ImuCalibrationModel cal_model_;
+  FitResult::CalibrationSigma calibration_sigma_;
   BiasKnots bias_knots_;
   std::vector<StreamNoise> noise_;
   double sigma_gyro_ = 1, sigma_accel_ = 1, inv_gyro_ = 1, inv_accel_ = 1;

@@ -104,7 +104,7 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
       const PreparedImu& imu = *this->setup_.imu;
       for (std::size_t j = 0; j < this->imu_rows_.size(); ++j) {
         const fitcore::ImuRow<K>& row = this->imu_rows_[j];
-        addImuResiduals(row, kv.template basis<K>(row.segment, imu.t[j], 2), imu.gyro[j], imu.accel[j]);
+        addImuResiduals(row, kv.template basis<K>(row.segment, imu.t[j], 2), imu.t[j], imu.gyro[j], imu.accel[j]);
       }
     }
     if (this->has_smoothness_) addSmoothness();
@@ -126,13 +126,15 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
     pose_costs_.push_back(std::move(c));
   }
 
-  void addImuResiduals(const fitcore::ImuRow<K>& row, const dq::CumulativeBasis<K>& b, const Eigen::Vector3d& gyro,
-                       const Eigen::Vector3d& accel) {
-    imu_costs_.push_back(std::make_unique<DqImuCost<K>>(b, gyro, accel, row.bias, this->extrinsic_, &this->gravity_,
-                                                        &this->inv_gyro_, &this->inv_accel_));
+  void addImuResiduals(const fitcore::ImuRow<K>& row, const dq::CumulativeBasis<K>& b, double u,
+                       const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel) {
+    const DqImuTiming timing{&this->cal_model_, &this->setup_.knots, row.segment, u};
+    imu_costs_.push_back(std::make_unique<DqImuCost<K>>(b, gyro, accel, row.bias, &this->gravity_, &this->inv_gyro_,
+                                                        &this->inv_accel_, timing));
     segmentBlocks(row.segment);
     this->gyroBlocks(row, &blocks_);
     this->accelBlocks(row, &blocks_);
+    this->accelCalibrationBlocks(&blocks_);  // the union of the gyro's and the accelerometer's
     this->addStacked(row.segment, Base::kAccelGroup, imu_costs_.back().get(), blocks_,
                      StackedCost::Groups{-1, 3, fitcore::kGyroRows, fitcore::kAccelRows});  // rows: 3 gyro, 3 accel
   }
@@ -164,10 +166,11 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
     if (c.pos) *trans = c.pos->rawResidual(p.data());
   }
   dq::Vector6<double> imuRaw(std::size_t j) const {
-    std::array<const double*, K + 7> p{};
+    std::array<const double*, K + 11> p{};
     segmentParams(this->imu_rows_[j].segment, p.data());
-    const int m = this->gyroParams(this->imu_rows_[j], p.data() + K);
-    this->accelParams(this->imu_rows_[j], p.data() + K + m);
+    int m = K + this->gyroParams(this->imu_rows_[j], p.data() + K);
+    m += this->accelParams(this->imu_rows_[j], p.data() + m);
+    this->accelCalibrationParams(p.data() + m);
     return imu_costs_[j]->rawResidual(p.data());
   }
   Eigen::Vector3d gyroRaw(std::size_t j) const { return imuRaw(j).template head<3>(); }

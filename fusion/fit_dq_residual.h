@@ -41,7 +41,9 @@
 //   pose (rotation or translation): K control points [8]
 //   IMU (gyro and accel of one sample in one block, residual 6: one SE3 evaluation for both):
 //          K control points, 1 or 2 gyro-bias knots [3], E_g [9], 1 or 2 accel-bias knots [3],
-//          gravity d [2], E_a [9]
+//          gravity d [2], E_a [9], and in the fit the calibration blocks rotation phi [3], lever
+//          arm [3], offset [1], drift [1] (imu_calibration.h: the same parameters and Jacobian
+//          pieces as the split kernels)
 //   smoothness: K control points
 #pragma once
 
@@ -58,6 +60,7 @@
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
 #include "dq/spline/segment.h"
+#include "fusion/imu_calibration.h"
 #include "fusion/bias_model.h"
 #include "fusion/gravity.h"
 #include "fusion/imu_residual.h"
@@ -207,15 +210,33 @@ class DqPoseCost final : public ceres::CostFunction {
 /// Gyro and accelerometer of one IMU sample on the coupled spline, in ONE block (one SE3
 /// evaluation for both; neither has a robust loss, so this equals two blocks): residual 6
 /// [r_g; r_a]; parameters K x [8], bias.count x [3] gyro bias, E_g [9], bias.count x [3]
-/// accel bias, gravity [2], E_a [9]. 1/sigma and the gravity model read through pointers.
+/// accel bias, gravity [2], E_a [9], and with a DqImuTiming the calibration blocks rotation
+/// [3], lever arm [3], offset [1], drift [1] (imu_calibration.h). 1/sigma, the gravity model
+/// and the calibration model are read through pointers.
+/// Where a calibrated sample sits: the model, the knots, its segment and prepared time u.
+struct DqImuTiming {
+  const ImuCalibrationModel* model = nullptr;
+  const dq::KnotVector* knots = nullptr;
+  int segment = 0;
+  double u = 0.0;
+};
+
 template <int K>
 class DqImuCost final : public ceres::CostFunction {
  public:
+  /// A fixed extrinsic (no calibration blocks).
   DqImuCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel,
             const BiasKnots::Weights& bias, const ImuExtrinsic& extrinsic, const GravityModel* gravity,
             const double* inv_sigma_gyro, const double* inv_sigma_accel)
-      : basis_(basis), gyro_(gyro), accel_(accel), bias_(bias), R_IM_(extrinsic.R_MI.transpose()), l_(extrinsic.p_MI),
-        lever_(extrinsic.hasLeverArm()), gravity_(gravity), inv_gyro_(inv_sigma_gyro), inv_accel_(inv_sigma_accel) {
+      : DqImuCost(basis, gyro, accel, bias, gravity, inv_sigma_gyro, inv_sigma_accel, DqImuTiming{}) {
+    fixed_ = ImuCalibration::fixed(extrinsic.R_MI, extrinsic.p_MI);
+  }
+  /// The calibration blocks appended (timing.model and timing.knots set; basis at timing.u).
+  DqImuCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel,
+            const BiasKnots::Weights& bias, const GravityModel* gravity, const double* inv_sigma_gyro,
+            const double* inv_sigma_accel, const DqImuTiming& timing)
+      : basis_(basis), gyro_(gyro), accel_(accel), bias_(bias), gravity_(gravity), inv_gyro_(inv_sigma_gyro),
+        inv_accel_(inv_sigma_accel), timing_(timing) {
     set_num_residuals(6);
     for (int i = 0; i < K; ++i) mutable_parameter_block_sizes()->push_back(8);
     for (int i = 0; i < bias.count; ++i) mutable_parameter_block_sizes()->push_back(3);
@@ -223,19 +244,40 @@ class DqImuCost final : public ceres::CostFunction {
     for (int i = 0; i < bias.count; ++i) mutable_parameter_block_sizes()->push_back(3);
     mutable_parameter_block_sizes()->push_back(2);
     mutable_parameter_block_sizes()->push_back(9);
+    if (timing_.model != nullptr)
+      for (int size : {3, 3, 1, 1}) mutable_parameter_block_sizes()->push_back(size);
   }
 
   /// Unwhitened residuals [gyro rad/s; accel m/s^2].
   dq::Vector6<double> rawResidual(double const* const* params) const {
     dq::Vector6<double> r;
-    evaluateImpl(params, &r, nullptr, 1.0, 1.0);
+    const ImuCalibration cal = calibration(params);
+    evaluateImpl(basisAt(cal), cal, params, &r, nullptr, 1.0, 1.0);
     return r;
   }
 
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
     dq::Vector6<double> r;
-    evaluateImpl(params, &r, jacobians, *inv_gyro_, *inv_accel_);
+    const ImuCalibration cal = calibration(params);
+    const double sg = *inv_gyro_, sa = *inv_accel_;
+    const dq::CumulativeBasis<K> basis = basisAt(cal);
+    evaluateImpl(basis, cal, params, &r, jacobians, sg, sa);
     Eigen::Map<dq::Vector6<double>>{residuals} = r;
+    if (jacobians != nullptr && timing_.model != nullptr) {
+      const int c0 = calibrationBlock();
+      const ImuCalibrationBlocks idx{c0, c0 + 1, c0 + 2, c0 + 3};
+      const JacobianWriter out(jacobians, parameter_block_sizes().data(), 0, false);
+      if (wantsTime(out, idx)) {
+        const double t = cal.time(timing_.u);
+        const dq::Vector6<double> rate =
+            residualTimeRate<K>(*timing_.knots, timing_.segment, t, 2, [&](const dq::CumulativeBasis<K>& b) {
+              dq::Vector6<double> x;
+              evaluateImpl(b, cal, params, &x, nullptr, sg, sa);
+              return x;
+            });
+        writeTimeJacobians<6>(out, idx, cal, t, rate);
+      }
+    }
     return true;
   }
 
@@ -245,13 +287,27 @@ class DqImuCost final : public ceres::CostFunction {
     if (w.count == 2) b += w.w[1] * Eigen::Map<const Eigen::Vector3d>(params[first + 1]);
     return b;
   }
+  /// The first calibration block (after E_a: K + (b + 1) + (b + 2) blocks before it).
+  int calibrationBlock() const { return K + 2 * bias_.count + 3; }
+  ImuCalibration calibration(double const* const* params) const {
+    if (timing_.model == nullptr) return fixed_;
+    const int c0 = calibrationBlock();
+    return ImuCalibration::at(*timing_.model, params[c0], params[c0 + 1], params[c0 + 2], params[c0 + 3]);
+  }
+  dq::CumulativeBasis<K> basisAt(const ImuCalibration& cal) const {
+    if (timing_.model == nullptr || !cal.timeShifted()) return basis_;
+    return timing_.knots->template basis<K>(timing_.segment, cal.time(timing_.u), 2);
+  }
 
-  void evaluateImpl(double const* const* params, dq::Vector6<double>* r, double** jacobians, double sg,
-                    double sa) const {
+  void evaluateImpl(const dq::CumulativeBasis<K>& basis, const ImuCalibration& cal, double const* const* params,
+                    dq::Vector6<double>* r, double** jacobians, double sg, double sa) const {
     const bool want_jac = jacobians != nullptr;
     const int bg0 = K, eg = K + bias_.count, ba0 = eg + 1, gb = ba0 + bias_.count, ea = gb + 1;
+    const Eigen::Matrix3d& R_IM = cal.R_IM;
+    const Eigen::Vector3d& l = cal.l;
+    const bool lever = cal.lever;
     dq::Se3Jacobians<K, double> J;
-    const dq::Se3Sample<double> s = dq::segmentEvaluate<dq::Se3Group<double>, K>(params, basis_, 2, want_jac ? &J : nullptr);
+    const dq::Se3Sample<double> s = dq::segmentEvaluate<dq::Se3Group<double>, K>(params, basis, 2, want_jac ? &J : nullptr);
     Eigen::Matrix<double, 3, 2> Jg;
     const Eigen::Vector3d g = gravity_->gravity(params[gb], want_jac ? &Jg : nullptr);
     const Eigen::Matrix3d R = s.pose.rotationMatrix();
@@ -259,21 +315,23 @@ class DqImuCost final : public ceres::CostFunction {
     const Eigen::Vector3d alpha = s.twist_rate.template tail<3>();
     const Eigen::Vector3d g_M = R.transpose() * g;
     Eigen::Vector3d f = Eigen::Vector3d(s.twist_rate.template head<3>()) + w.cross(v) - g_M;
-    if (lever_) f += alpha.cross(l_) + w.cross(w.cross(l_));
+    if (lever) f += alpha.cross(l) + w.cross(w.cross(l));
     const Eigen::Matrix3d Eg = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(params[eg]);
     const Eigen::Matrix3d Ea = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(params[ea]);
-    const Eigen::Vector3d w_I = R_IM_ * w, f_I = R_IM_ * f;
+    const Eigen::Vector3d w_I = R_IM * w, f_I = R_IM * f;
     r->template head<3>() = sg * (w_I + Eg * w_I + biasAt(params, bg0, bias_) - gyro_);
     r->template tail<3>() = sa * (f_I + Ea * f_I + biasAt(params, ba0, bias_) - accel_);
     if (!want_jac) return;
 
-    const Eigen::Matrix3d Sg = sg * (Eigen::Matrix3d::Identity() + Eg) * R_IM_;
-    const Eigen::Matrix3d S = sa * (Eigen::Matrix3d::Identity() + Ea) * R_IM_;
+    const Eigen::Matrix3d SEg = sg * (Eigen::Matrix3d::Identity() + Eg);
+    const Eigen::Matrix3d SEa = sa * (Eigen::Matrix3d::Identity() + Ea);
+    const Eigen::Matrix3d Sg = SEg * R_IM;
+    const Eigen::Matrix3d S = SEa * R_IM;
     const Eigen::Matrix3d A_w = S * dq::hat(w), A_rot = -S * dq::hat(g_M);
     Eigen::Matrix3d A_alpha = Eigen::Matrix3d::Zero(), A_omega = -S * dq::hat(v);
-    if (lever_) {
-      A_alpha = -S * dq::hat(l_);
-      A_omega += S * (w.dot(l_) * Eigen::Matrix3d::Identity() + w * l_.transpose() - 2.0 * l_ * w.transpose());
+    if (lever) {
+      A_alpha = -S * dq::hat(l);
+      A_omega += S * (w.dot(l) * Eigen::Matrix3d::Identity() + w * l.transpose() - 2.0 * l * w.transpose());
     }
     for (int i = 0; i < K; ++i) {
       if (jacobians[i] == nullptr) continue;
@@ -282,7 +340,7 @@ class DqImuCost final : public ceres::CostFunction {
       Jt.template bottomRows<3>() = S * J.twist_rate[i].template topRows<3>() + A_w * J.twist[i].template topRows<3>() +
                                     A_omega * J.twist[i].template bottomRows<3>() +
                                     A_rot * J.pose[i].template bottomRows<3>();
-      if (lever_) Jt.template bottomRows<3>() += A_alpha * J.twist_rate[i].template bottomRows<3>();
+      if (lever) Jt.template bottomRows<3>() += A_alpha * J.twist_rate[i].template bottomRows<3>();
       ambientFromTangentDq<6>(params[i], Jt, jacobians[i]);
     }
     for (int k = 0; k < bias_.count; ++k) {
@@ -312,17 +370,25 @@ class DqImuCost final : public ceres::CostFunction {
       M.template topRows<3>().setZero();
       M.template bottomRows<3>() = -S * R.transpose() * Jg;
     }
+    if (timing_.model != nullptr) {  // rotation: gyro and accel rows; lever arm: accel rows only
+      const int c0 = ea + 1;
+      const ImuCalibrationBlocks idx{c0, c0 + 1, -1, -1};
+      const JacobianWriter out(jacobians, parameter_block_sizes().data(), 0, false);
+      writeRotationJacobian(out, idx, cal, SEg, w_I, 0);
+      writeRotationJacobian(out, idx, cal, SEa, f_I, 3);
+      if (out.wants(c0 + 1)) out.euclidean(c0 + 1, Eigen::Matrix3d::Zero(), 0);
+      writeLeverJacobian(out, idx, cal, SEa, w, alpha, 3);
+    }
   }
 
   dq::CumulativeBasis<K> basis_;
   Eigen::Vector3d gyro_, accel_;
   BiasKnots::Weights bias_;
-  Eigen::Matrix3d R_IM_;
-  Eigen::Vector3d l_;
-  bool lever_;
   const GravityModel* gravity_;
   const double* inv_gyro_;
   const double* inv_accel_;
+  DqImuTiming timing_;
+  ImuCalibration fixed_;  // the extrinsic without calibration blocks
 };
 
 /// Quadrature points per segment of the coupled smoothness prior: exact for the split spline's

@@ -153,7 +153,9 @@ FitSetup prepareFit(const FitInputs& inputs, const FitOptions& options) {
     out.accel.reserve(imu.size());
     std::size_t overlap = 0;
     for (std::size_t k = 0; k < imu.size(); ++k) {
-      const std::int64_t t_pose = imu.t_ns[k] - options.time_offset_ns;
+      std::int64_t t_pose = imu.t_ns[k] - options.time_offset_ns;
+      if (options.time_drift != 0.0)  // t_pose - t0 = (t_imu - offset - t0) / (1 + drift) (fit.h)
+        t_pose = setup.origin_ns + std::llround(static_cast<double>(t_pose - setup.origin_ns) / (1.0 + options.time_drift));
       if (t_pose < setup.span_begin_ns || t_pose > setup.span_end_ns) {  // (never: the span covers the IMU)
         ++out.outside_dropped;
         continue;

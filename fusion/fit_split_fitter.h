@@ -105,7 +105,6 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
   void addCosts() {
     const dq::KnotVector& kv = this->setup_.knots;
     const int segments = kv.numSegments();
-    R_IM_ = this->extrinsic_.R_MI.transpose();
     if (this->has_smoothness_) {
       const double dt = kv.uniformSpacing();
       smooth_factor_ = positionSmoothnessFactor<K>(dt);
@@ -162,6 +161,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
         if (ir.end > ir.begin) {
           for (int c = 0; c < seg.bias_count; ++c) blocks.push_back(&this->bg_[3 * static_cast<std::size_t>(seg.bias_first + c)]);
           blocks.push_back(this->eg_);
+          this->gyroCalibrationBlocks(&blocks);
         }
         addCost(std::make_unique<RotationRows>(this, seg), blocks);
       }
@@ -177,6 +177,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
         for (int c = 0; c < seg.bias_count; ++c) blocks.push_back(&this->ba_[3 * static_cast<std::size_t>(seg.bias_first + c)]);
         blocks.push_back(this->grav_);
         blocks.push_back(this->ea_);
+        this->accelCalibrationBlocks(&blocks);
         addCost(std::make_unique<AccelRows>(this, seg), blocks);
       }
     }
@@ -201,9 +202,10 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
     std::array<const double*, K + 3> p{};
     rotParams(row.segment, p.data());
     this->gyroParams(row, p.data() + K);
+    const ImuCalibration cal = this->calibration();
     Eigen::Vector3d r;
-    GyroKernel<K>::evaluate(this->setup_.knots.template basis<K>(row.segment, this->setup_.imu->t[j], 1),
-                            this->setup_.imu->gyro[j], row.bias, R_IM_, 1.0, p.data(), r.data(), nullptr);
+    GyroKernel<K>::evaluate(this->setup_.knots.template basis<K>(row.segment, cal.time(this->setup_.imu->t[j]), 1),
+                            this->setup_.imu->gyro[j], row.bias, cal, 1.0, p.data(), r.data(), nullptr);
     return r;
   }
   Eigen::Vector3d accelRaw(std::size_t j) const {
@@ -212,10 +214,10 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
     rotParams(row.segment, p.data());
     posParams(row.segment, p.data() + K);
     this->accelParams(row, p.data() + 2 * K);
+    const ImuCalibration cal = this->calibration();
     Eigen::Vector3d r;
-    AccelKernel<K>::evaluate(this->setup_.knots.template basis<K>(row.segment, this->setup_.imu->t[j], 2),
-                             this->setup_.imu->accel[j], row.bias, this->extrinsic_, this->gravity_, 1.0, p.data(), r.data(),
-                             nullptr);
+    AccelKernel<K>::evaluate(this->setup_.knots.template basis<K>(row.segment, cal.time(this->setup_.imu->t[j]), 2),
+                             this->setup_.imu->accel[j], row.bias, cal, this->gravity_, 1.0, p.data(), r.data(), nullptr);
     return r;
   }
   void setPoseGates(std::size_t, double, double) {}  // the segment blocks read FitCore's rows
@@ -326,6 +328,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
       if (seg.imu.end > seg.imu.begin) {
         for (int c = 0; c < seg.bias_count; ++c) this->mutable_parameter_block_sizes()->push_back(3);
         this->mutable_parameter_block_sizes()->push_back(9);
+        for (int size : {3, 1, 1}) this->mutable_parameter_block_sizes()->push_back(size);  // gyroCalibrationBlocks
       }
     }
 
@@ -333,7 +336,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
     bool run(double const* const* p, double* r, double** J, bool tangent) const override {
       const SplitFitter& f = *this->f_;
       const Segment& seg = this->seg_;
-      std::array<int, K + 4> stride{};
+      std::array<int, K + 7> stride{};
       this->strides(tangent, stride.data());
       this->zero(J, stride.data());
       const dq::KnotVector& kv = f.setup_.knots;
@@ -351,19 +354,35 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
         row += 3;
       });
       const PreparedImu* imu = f.setup_.imu ? &*f.setup_.imu : nullptr;
-      std::array<const double*, K + 3> mp{};
-      std::array<double*, K + 3> mj{};
-      std::array<int, K + 3> ms{};
+      std::array<const double*, K + 6> mp{};
+      std::array<double*, K + 6> mj{};
+      std::array<int, K + 6> ms{};
+      const int e = K + seg.bias_count;  // E_g, then the calibration blocks
+      const ImuCalibration cal = seg.imu.end > seg.imu.begin ? f.calibrationAt(p + e + 1, true) : ImuCalibration{};
       for (int j = seg.imu.begin; j < seg.imu.end; ++j) {
         const fitcore::ImuRow<K>& ir = f.imu_rows_[static_cast<std::size_t>(j)];
-        const int nb = ir.bias.count, b0 = K + ir.bias.first - seg.bias_first, e = K + seg.bias_count;
+        const int nb = ir.bias.count, b0 = K + ir.bias.first - seg.bias_first;
         for (int i = 0; i < K; ++i) mp[i] = p[i], mj[i] = J ? J[i] : nullptr, ms[i] = stride[i];
         for (int c = 0; c < nb; ++c) mp[K + c] = p[b0 + c], mj[K + c] = J ? J[b0 + c] : nullptr, ms[K + c] = 3;
-        mp[K + nb] = p[e], mj[K + nb] = J ? J[e] : nullptr, ms[K + nb] = 9;
+        for (int c = 0; c < 4; ++c) {  // E_g, rotation, offset, drift
+          mp[K + nb + c] = p[e + c];
+          mj[K + nb + c] = J ? J[e + c] : nullptr;
+          ms[K + nb + c] = stride[e + c];
+        }
+        const ImuCalibrationBlocks idx{K + nb + 1, -1, K + nb + 2, K + nb + 3};
         const JacobianWriter w(mj.data(), ms.data(), row, tangent);
-        GyroKernel<K>::evaluate(kv.template basis<K>(seg.s, imu->t[static_cast<std::size_t>(j)], 1),
-                                imu->gyro[static_cast<std::size_t>(j)], ir.bias, f.R_IM_, f.inv_gyro_, mp.data(), r + row,
-                                J ? &w : nullptr);
+        const std::size_t jj = static_cast<std::size_t>(j);
+        const double t = cal.time(imu->t[jj]);
+        GyroKernel<K>::evaluate(kv.template basis<K>(seg.s, t, 1), imu->gyro[jj], ir.bias, cal, f.inv_gyro_, mp.data(),
+                                r + row, J ? &w : nullptr, idx);
+        if (J && wantsTime(w, idx)) {
+          const Eigen::Vector3d rate = residualTimeRate<K>(kv, seg.s, t, 1, [&](const dq::CumulativeBasis<K>& b) {
+            Eigen::Vector3d x;
+            GyroKernel<K>::evaluate(b, imu->gyro[jj], ir.bias, cal, f.inv_gyro_, mp.data(), x.data(), nullptr);
+            return x;
+          });
+          writeTimeJacobians<3>(w, idx, cal, t, rate);
+        }
         row += 3;
       }
       if (f.has_smoothness_) {
@@ -432,36 +451,49 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
       for (int c = 0; c < seg.bias_count; ++c) this->mutable_parameter_block_sizes()->push_back(3);
       this->mutable_parameter_block_sizes()->push_back(2);
       this->mutable_parameter_block_sizes()->push_back(9);
+      for (int size : {3, 3, 1, 1}) this->mutable_parameter_block_sizes()->push_back(size);  // accelCalibrationBlocks
     }
 
    private:
     bool run(double const* const* p, double* r, double** J, bool tangent) const override {
       const SplitFitter& f = *this->f_;
       const Segment& seg = this->seg_;
-      std::array<int, 2 * K + 5> stride{};
+      std::array<int, 2 * K + 9> stride{};
       this->strides(tangent, stride.data());
       this->zero(J, stride.data());
       const dq::KnotVector& kv = f.setup_.knots;
       const PreparedImu& imu = *f.setup_.imu;
-      std::array<const double*, 2 * K + 4> mp{};
-      std::array<double*, 2 * K + 4> mj{};
-      std::array<int, 2 * K + 4> ms{};
-      const int g = 2 * K + seg.bias_count;
+      std::array<const double*, 2 * K + 8> mp{};
+      std::array<double*, 2 * K + 8> mj{};
+      std::array<int, 2 * K + 8> ms{};
+      const int g = 2 * K + seg.bias_count;  // gravity, E_a, then the calibration blocks
+      const ImuCalibration cal = f.calibrationAt(p + g + 2, false);
       int row = 0;
       for (int j = seg.imu.begin; j < seg.imu.end; ++j) {
         const fitcore::ImuRow<K>& ir = f.imu_rows_[static_cast<std::size_t>(j)];
         const int nb = ir.bias.count, b0 = 2 * K + ir.bias.first - seg.bias_first;
         for (int i = 0; i < 2 * K; ++i) mp[i] = p[i], mj[i] = J ? J[i] : nullptr, ms[i] = stride[i];
         for (int c = 0; c < nb; ++c) mp[2 * K + c] = p[b0 + c], mj[2 * K + c] = J ? J[b0 + c] : nullptr, ms[2 * K + c] = 3;
-        for (int c = 0; c < 2; ++c) {
+        for (int c = 0; c < 6; ++c) {  // gravity, E_a, rotation, lever arm, offset, drift
           mp[2 * K + nb + c] = p[g + c];
           mj[2 * K + nb + c] = J ? J[g + c] : nullptr;
           ms[2 * K + nb + c] = stride[g + c];
         }
+        const int c0 = 2 * K + nb + 2;
+        const ImuCalibrationBlocks idx{c0, c0 + 1, c0 + 2, c0 + 3};
         const JacobianWriter w(mj.data(), ms.data(), row, tangent);
-        AccelKernel<K>::evaluate(kv.template basis<K>(seg.s, imu.t[static_cast<std::size_t>(j)], 2),
-                                 imu.accel[static_cast<std::size_t>(j)], ir.bias, f.extrinsic_, f.gravity_, f.inv_accel_,
-                                 mp.data(), r + row, J ? &w : nullptr);
+        const std::size_t jj = static_cast<std::size_t>(j);
+        const double t = cal.time(imu.t[jj]);
+        AccelKernel<K>::evaluate(kv.template basis<K>(seg.s, t, 2), imu.accel[jj], ir.bias, cal, f.gravity_, f.inv_accel_,
+                                 mp.data(), r + row, J ? &w : nullptr, idx);
+        if (J && wantsTime(w, idx)) {
+          const Eigen::Vector3d rate = residualTimeRate<K>(kv, seg.s, t, 2, [&](const dq::CumulativeBasis<K>& b) {
+            Eigen::Vector3d x;
+            AccelKernel<K>::evaluate(b, imu.accel[jj], ir.bias, cal, f.gravity_, f.inv_accel_, mp.data(), x.data(), nullptr);
+            return x;
+          });
+          writeTimeJacobians<3>(w, idx, cal, t, rate);
+        }
         row += 3;
       }
       return true;
@@ -504,7 +536,6 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
   std::vector<dq::CumulativeBasis<K>> quad_bases_;
   std::vector<std::array<double, K>> quad_b2_;
   std::vector<double> quad_scales_;
-  Eigen::Matrix3d R_IM_ = Eigen::Matrix3d::Identity();  // R_MI^T (addCosts)
   RightQuaternionManifold manifold_;
   std::vector<Range> pose_range_pool_;
   std::vector<std::unique_ptr<SegmentCost>> costs_;

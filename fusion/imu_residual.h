@@ -41,6 +41,7 @@
 #include "dq/spline/segment.h"
 #include "fusion/bias_model.h"
 #include "fusion/gravity.h"
+#include "fusion/imu_calibration.h"
 #include "fusion/jacobian_writer.h"
 #include "fusion/quaternion_manifold.h"
 
@@ -125,22 +126,25 @@ struct AccelFunctor {
   }
 };
 
-/// The analytic gyro kernel (see the header comment): r = scale ((I + E) R_MI^T w + b(t) -
-/// measured) [3]; blocks: K rotations [x y z w], bias.count knots [3], E [9].
+/// The analytic gyro kernel (see the header comment): r = scale ((I + E) R_IM w + b(t) -
+/// measured) [3]; blocks: K rotations [x y z w], bias.count knots [3], E [9], then the
+/// calibration blocks idx names (imu_calibration.h; the time columns are the caller's).
 template <int K>
 struct GyroKernel {
   static void evaluate(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& measured,
-                       const BiasKnots::Weights& bias, const Eigen::Matrix3d& R_IM, double scale,
-                       double const* const* params, double* residual, const JacobianWriter* out) {
+                       const BiasKnots::Weights& bias, const ImuCalibration& cal, double scale,
+                       double const* const* params, double* residual, const JacobianWriter* out,
+                       const ImuCalibrationBlocks& idx = {}) {
     dq::So3Jacobians<K, double> J;
     const dq::So3Sample<double> s = dq::segmentEvaluate<dq::So3Group<double>, K>(params, basis, 1, out ? &J : nullptr);
-    const Eigen::Vector3d x = R_IM * s.angular_velocity;
+    const Eigen::Vector3d x = cal.R_IM * s.angular_velocity;
     const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> E(params[K + bias.count]);
     Eigen::Vector3d b = bias.w[0] * Eigen::Map<const Eigen::Vector3d>(params[K]);
     if (bias.count == 2) b += bias.w[1] * Eigen::Map<const Eigen::Vector3d>(params[K + 1]);
     Eigen::Map<Eigen::Vector3d>{residual} = scale * (x + E * x + b - measured);
     if (out == nullptr) return;
-    const Eigen::Matrix3d S = scale * (Eigen::Matrix3d::Identity() + E) * R_IM;
+    const Eigen::Matrix3d SE = scale * (Eigen::Matrix3d::Identity() + E);
+    const Eigen::Matrix3d S = SE * cal.R_IM;
     for (int i = 0; i < K; ++i)
       if (out->wants(i)) out->rotation<3>(i, params[i], S * J.angular_velocity[i]);
     for (int k = 0; k < bias.count; ++k) out->scaledIdentity(K + k, scale * bias.w[k]);
@@ -149,21 +153,24 @@ struct GyroKernel {
       intrinsicJacobian(scale * x, JE.data());
       out->euclidean(K + bias.count, JE);
     }
+    writeRotationJacobian(*out, idx, cal, SE, x);
   }
 };
 
 /// The analytic accelerometer kernel (see the header comment): r = scale ((I + E) f_I + b(t) -
 /// measured) [3]; blocks: K rotations [x y z w], K positions [3], bias.count knots [3], gravity
-/// d [2], E [9].
+/// d [2], E [9], then the calibration blocks idx names (imu_calibration.h; the time columns are
+/// the caller's).
 template <int K>
 struct AccelKernel {
   static void evaluate(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& measured,
-                       const BiasKnots::Weights& bias, const ImuExtrinsic& extrinsic, const GravityModel& gravity,
-                       double scale, double const* const* params, double* residual, const JacobianWriter* out) {
+                       const BiasKnots::Weights& bias, const ImuCalibration& cal, const GravityModel& gravity,
+                       double scale, double const* const* params, double* residual, const JacobianWriter* out,
+                       const ImuCalibrationBlocks& idx = {}) {
     const bool want_jac = out != nullptr;
-    const bool lever = extrinsic.hasLeverArm();
-    const Eigen::Vector3d& l = extrinsic.p_MI;
-    const Eigen::Matrix3d R_IM = extrinsic.R_MI.transpose();
+    const bool lever = cal.lever;
+    const Eigen::Vector3d& l = cal.l;
+    const Eigen::Matrix3d& R_IM = cal.R_IM;
     const std::array<double, K> acc_weights = dq::basisFromCumulative<K>(basis.d2);  // B_i''(t)
     dq::So3Jacobians<K, double> J;
     const dq::So3Sample<double> s = dq::segmentEvaluate<dq::So3Group<double>, K>(params, basis, 2, want_jac ? &J : nullptr);
@@ -185,7 +192,8 @@ struct AccelKernel {
     Eigen::Map<Eigen::Vector3d>{residual} = scale * (f_I + E * f_I + b - measured);
     if (!want_jac) return;
 
-    const Eigen::Matrix3d S = scale * (Eigen::Matrix3d::Identity() + E) * R_IM;
+    const Eigen::Matrix3d SE = scale * (Eigen::Matrix3d::Identity() + E);
+    const Eigen::Matrix3d S = SE * R_IM;
     const Eigen::Matrix3d A_rot = S * dq::hat(body);
     Eigen::Matrix3d A_alpha = Eigen::Matrix3d::Zero(), A_omega = Eigen::Matrix3d::Zero();
     if (lever) {
@@ -208,6 +216,8 @@ struct AccelKernel {
       intrinsicJacobian(scale * f_I, JE.data());
       out->euclidean(g_block + 1, JE);
     }
+    writeRotationJacobian(*out, idx, cal, SE, f_I);
+    writeLeverJacobian(*out, idx, cal, SE, w, s.angular_acceleration);
   }
 };
 
@@ -217,7 +227,8 @@ class GyroCost final : public ceres::CostFunction {
  public:
   GyroCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& measured, const BiasKnots::Weights& bias,
            const Eigen::Matrix3d& R_MI, const double* inv_sigma)
-      : basis_(basis), measured_(measured), bias_(bias), R_IM_(R_MI.transpose()), inv_sigma_(inv_sigma) {
+      : basis_(basis), measured_(measured), bias_(bias), cal_(ImuCalibration::fixed(R_MI, Eigen::Vector3d::Zero())),
+        inv_sigma_(inv_sigma) {
     set_num_residuals(3);
     for (int i = 0; i < K; ++i) mutable_parameter_block_sizes()->push_back(4);
     for (int i = 0; i < bias.count; ++i) mutable_parameter_block_sizes()->push_back(3);
@@ -227,14 +238,14 @@ class GyroCost final : public ceres::CostFunction {
   /// Unwhitened residual [rad/s].
   Eigen::Vector3d rawResidual(double const* const* params) const {
     Eigen::Vector3d r;
-    GyroKernel<K>::evaluate(basis_, measured_, bias_, R_IM_, 1.0, params, r.data(), nullptr);
+    GyroKernel<K>::evaluate(basis_, measured_, bias_, cal_, 1.0, params, r.data(), nullptr);
     return r;
   }
 
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
     const std::vector<int>& strides = parameter_block_sizes();
     const JacobianWriter out(jacobians, strides.data(), 0, false);
-    GyroKernel<K>::evaluate(basis_, measured_, bias_, R_IM_, *inv_sigma_, params, residuals, jacobians ? &out : nullptr);
+    GyroKernel<K>::evaluate(basis_, measured_, bias_, cal_, *inv_sigma_, params, residuals, jacobians ? &out : nullptr);
     return true;
   }
 
@@ -242,7 +253,7 @@ class GyroCost final : public ceres::CostFunction {
   dq::CumulativeBasis<K> basis_;
   Eigen::Vector3d measured_;
   BiasKnots::Weights bias_;
-  Eigen::Matrix3d R_IM_;
+  ImuCalibration cal_;
   const double* inv_sigma_;
 };
 
@@ -254,7 +265,8 @@ class AccelCost final : public ceres::CostFunction {
  public:
   AccelCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& measured, const BiasKnots::Weights& bias,
             const ImuExtrinsic& extrinsic, const GravityModel* gravity, const double* inv_sigma)
-      : basis_(basis), measured_(measured), bias_(bias), extrinsic_(extrinsic), gravity_(gravity), inv_sigma_(inv_sigma) {
+      : basis_(basis), measured_(measured), bias_(bias), cal_(ImuCalibration::fixed(extrinsic.R_MI, extrinsic.p_MI)),
+        gravity_(gravity), inv_sigma_(inv_sigma) {
     set_num_residuals(3);
     for (int i = 0; i < K; ++i) mutable_parameter_block_sizes()->push_back(4);
     for (int i = 0; i < K; ++i) mutable_parameter_block_sizes()->push_back(3);
@@ -266,14 +278,14 @@ class AccelCost final : public ceres::CostFunction {
   /// Unwhitened residual [m/s^2].
   Eigen::Vector3d rawResidual(double const* const* params) const {
     Eigen::Vector3d r;
-    AccelKernel<K>::evaluate(basis_, measured_, bias_, extrinsic_, *gravity_, 1.0, params, r.data(), nullptr);
+    AccelKernel<K>::evaluate(basis_, measured_, bias_, cal_, *gravity_, 1.0, params, r.data(), nullptr);
     return r;
   }
 
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
     const std::vector<int>& strides = parameter_block_sizes();
     const JacobianWriter out(jacobians, strides.data(), 0, false);
-    AccelKernel<K>::evaluate(basis_, measured_, bias_, extrinsic_, *gravity_, *inv_sigma_, params, residuals,
+    AccelKernel<K>::evaluate(basis_, measured_, bias_, cal_, *gravity_, *inv_sigma_, params, residuals,
                              jacobians ? &out : nullptr);
     return true;
   }
@@ -282,7 +294,7 @@ class AccelCost final : public ceres::CostFunction {
   dq::CumulativeBasis<K> basis_;
   Eigen::Vector3d measured_;
   BiasKnots::Weights bias_;
-  ImuExtrinsic extrinsic_;
+  ImuCalibration cal_;
   const GravityModel* gravity_;
   const double* inv_sigma_;
 };

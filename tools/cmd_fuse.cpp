@@ -174,14 +174,14 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
   std::vector<std::int64_t> times;
   if (!args.at.empty()) times = fusion::readTimestamps(args.at);
 
-  const fusion::calib::FuseCalibration calibration =
+  fusion::calib::FuseCalibration calibration =
       fusion::calib::prepareFuseCalibration(inputs, calibration_request, &options);
   printWarnings(calibration.warnings, args.quiet);
   if (!args.quiet) std::fputs(calibration.summary.c_str(), stderr);
   const fusion::TimeSpan span = fusion::fitSpan(inputs, options);
   if (args.at.empty()) times = fusion::timeGrid(span.begin_ns, span.end_ns, args.rate_hz);
   if (!args.clamp) fusion::checkQueryTimes(times, span, args.at);
-  const fusion::FitResult result = fusion::fitTrajectory(inputs, options);
+  const fusion::FitResult result = fusion::calib::fitWithCalibration(inputs, options, &calibration);
   const fusion::PoseLog out = fusion::sampleTrajectory(result, times, args.clamp);
   fusion::writeTum(output, out);
   if (report) {
@@ -261,8 +261,9 @@ void addFuseCommand(CLI::App& app) {
       ->type_name("px,py,pz,qx,qy,qz,qw");
   cmd->add_option("--time-offset", args->time_offset, "t_imu = t_pose + S [s] (exact decimal)")->type_name("SECONDS");
   cmd->add_option("--estimate", args->estimate, "what to estimate: any of biases, gravity, imu-intrinsics (scale-misalignment M_g, M_a), "
-                  "time-offset, extrinsic (these two from nothing by the calibration initializer, then fixed in "
-                  "the fit; what the motion does not excite keeps its prior, with a warning), or none")
+                  "time-offset, extrinsic (these two from nothing by the calibration initializer, then refined in "
+                  "the fit), time-drift (a linear clock drift, refined in the fit from 0); what the motion does not "
+                  "excite keeps its prior, with a warning; or none")
       ->type_name("LIST")
       ->capture_default_str();
   cmd->add_option("--smoothness", args->smoothness,

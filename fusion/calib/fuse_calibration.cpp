@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <sstream>
 
@@ -14,10 +15,6 @@
 
 namespace fusion::calib {
 namespace {
-
-/// A given gravity this far from (0, 0, -G) is one the fit would not use (it is z-up unless it
-/// estimates gravity).
-constexpr double kGravityTiltWarning = 1e-4;  // rad
 
 /// "name is not observable ..." for every parameter estimated but not determined.
 void warnUnobservable(const Calibration& c, std::vector<std::string>* warnings) {
@@ -65,12 +62,10 @@ EstimateList parseEstimateList(const std::string& list) {
     else if (it == "imu-intrinsics") e.intrinsics = true;
     else if (it == "time-offset") e.time_offset = true;
     else if (it == "extrinsic") e.extrinsic = true;
-    else if (it == "time-drift")
-      throw InputError("--estimate time-drift: not supported yet (one constant time offset is estimated: "
-                       "--estimate time-offset)");
+    else if (it == "time-drift") e.time_drift = true;
     else if (it != "none" && !it.empty())
       throw UnknownEstimateItem("--estimate: unknown item '" + it +
-                                "' (biases, gravity, imu-intrinsics, time-offset, extrinsic, none)");
+                                "' (biases, gravity, imu-intrinsics, time-offset, time-drift, extrinsic, none)");
   }
   return e;
 }
@@ -145,26 +140,125 @@ FuseCalibration prepareFuseCalibration(const FitInputs& inputs, const FuseCalibr
   options->estimate_biases = want.biases;
   options->estimate_gravity = want.gravity && (!cal.estimated.gravity || cal.observable.gravity);
   options->estimate_intrinsics = want.intrinsics;
+  // Refined in the fit: what --estimate lists and the initializer found observable (an
+  // unobservable one stays at its prior, a constant block); the drift starts at 0.
+  options->estimate_time_offset = out.has_imu && want.time_offset && cal.observable.time_offset;
+  options->estimate_extrinsic_rotation = out.has_imu && want.extrinsic && cal.observable.extrinsic_rotation;
+  options->estimate_lever_arm = out.has_imu && want.extrinsic && cal.observable.lever_arm;
+  options->estimate_time_drift = out.has_imu && want.time_drift;
+  // Gravity and biases: the calibration's values as the start (estimated) or fixed.
+  if (out.has_imu) {
+    // Without a known gravity the fit's own start (mean specific force) or z-up.
+    const bool gravity_known = from_files.gravity || (out.initializer && cal.estimated.gravity && cal.observable.gravity);
+    if (gravity_known || !options->estimate_gravity) options->gravity_world = cal.gravity_world;
+    options->gyro_bias = cal.gyro_bias;
+    options->accel_bias = cal.accel_bias;
+  }
   ImuNoiseOptions& n = options->imu_noise;
   const ImuNoiseDensities& f = cal.imu_noise;
   if (!n.accel) n.accel = f.accelerometer_noise_density;
   if (!n.accel_walk) n.accel_walk = f.accelerometer_random_walk;
   if (!n.gyro) n.gyro = f.gyroscope_noise_density;
   if (!n.gyro_walk) n.gyro_walk = f.gyroscope_random_walk;
-  if (out.has_imu && !options->estimate_gravity) {
-    const Eigen::Vector3d down(0.0, 0.0, -1.0);
-    const double tilt = std::acos(std::clamp(cal.gravity_world.normalized().dot(down), -1.0, 1.0));
-    if (tilt > kGravityTiltWarning)
-      out.warnings.push_back("calibration: gravity " +
-                             std::string(cal.estimated.gravity ? "is not observable" : "is given") +
-                             " but the fit cannot hold a gravity direction fixed yet: it uses (0, 0, -G) (z up), " +
-                             std::to_string(tilt * 180.0 / M_PI) + " deg from it; add gravity to --estimate");
-  }
-  if (out.has_imu && !want.biases && (from_files.gyro_bias || from_files.accel_bias) &&
-      (cal.gyro_bias.squaredNorm() > 0.0 || cal.accel_bias.squaredNorm() > 0.0))
-    out.warnings.push_back("calibration: the file's biases are not used: the fit holds biases at zero unless it "
-                           "estimates them (add biases to --estimate)");
   return out;
+}
+
+FitResult fitWithCalibration(const FitInputs& inputs, FitOptions options, FuseCalibration* fc) {
+  FitResult r = fitTrajectory(inputs, options);
+  if (!fc->has_imu) return r;
+  Calibration& cal = fc->calibration;
+  auto restart = [&] {  // the refined time as the start (re-association)
+    options.time_offset_ns = r.time_offset_ns;
+    options.time_drift = r.time_drift;
+  };
+  for (int pass = 0; pass < 2 && r.max_time_shift_s > kMaxShiftKnots * r.knot_dt_s; ++pass) {
+    restart();
+    r = fitTrajectory(inputs, options);
+  }
+  // Fit-level observability (a near-singular border block): held at the prior, reported.
+  const InitializerOptions bounds;
+  constexpr double kMaxDriftStd = 1e-4;
+  const FitResult::CalibrationSigma& s = r.calibration_sigma;
+  struct Check {
+    bool* estimate;
+    double sigma, bound;
+    bool ParameterSet::*field;
+    const char* name;
+  };
+  const Check checks[] = {
+      {&options.estimate_time_offset, s.time_offset_s, bounds.max_time_offset_std_s, &ParameterSet::time_offset,
+       "time offset"},
+      {&options.estimate_extrinsic_rotation, s.rotation_rad.maxCoeff(), bounds.max_rotation_std_rad,
+       &ParameterSet::extrinsic_rotation, "extrinsic rotation"},
+      {&options.estimate_lever_arm, s.lever_arm_m.maxCoeff(), bounds.max_lever_arm_std_m, &ParameterSet::lever_arm,
+       "lever arm"},
+      {&options.estimate_gravity, s.gravity_direction_rad, bounds.max_gravity_std_rad, &ParameterSet::gravity,
+       "gravity direction"},
+  };
+  bool refit = false;
+  char buf[256];
+  std::vector<std::string> warnings;
+  if (s.available) {
+    for (const Check& c : checks) {
+      // Only what the calibration estimates (a plain fuse's own gravity is the fit's business).
+      if (!*c.estimate || !(cal.estimated.*c.field) || !(c.sigma > c.bound)) continue;
+      *c.estimate = false;
+      cal.observable.*c.field = false;
+      refit = true;
+      std::snprintf(buf, sizeof buf, "%s not observable in the fit: 1-sigma %.3g above the bound %.3g; kept at its prior",
+                    c.name, c.sigma, c.bound);
+      cal.notes.push_back(buf);
+      warnings.push_back(std::string("calibration: ") + buf);
+    }
+    if (options.estimate_time_drift && s.time_drift > kMaxDriftStd) {
+      options.estimate_time_drift = false;
+      refit = true;
+      std::snprintf(buf, sizeof buf, "time drift not observable in the fit: 1-sigma %.3g ppm above %.3g ppm; kept at 0",
+                    1e6 * s.time_drift, 1e6 * kMaxDriftStd);
+      cal.notes.push_back(buf);
+      warnings.push_back(std::string("calibration: ") + buf);
+    }
+  }
+  if (refit) {
+    options.time_offset_ns = cal.time_offset_ns;  // the priors (the initializer's values)
+    options.time_drift = 0.0;
+    options.marker_R_imu = cal.marker_R_imu;
+    options.marker_p_imu = cal.marker_p_imu;
+    if (!options.estimate_gravity) options.gravity_world = cal.gravity_world;
+    r = fitTrajectory(inputs, options);
+  }
+  r.warnings.insert(r.warnings.begin(), warnings.begin(), warnings.end());
+  // The refined values and their standard deviations.
+  const FitResult::CalibrationSigma& f = r.calibration_sigma;
+  CalibrationStdDev& sd = cal.std_dev;
+  // What the fit refined, with its 1-sigma.
+  const auto take = [&f](bool refined, auto* value, const auto& fitted, auto* sd_field, const auto& sigma) {
+    if (!refined) return;
+    *value = fitted;
+    if (f.available) *sd_field = sigma;
+  };
+  take(options.estimate_time_offset, &cal.time_offset_ns, r.time_offset_ns, &sd.time_offset_s, f.time_offset_s);
+  take(options.estimate_time_drift, &cal.time_drift, r.time_drift, &sd.time_drift, f.time_drift);
+  take(options.estimate_extrinsic_rotation, &cal.marker_R_imu, r.marker_R_imu, &sd.rotation_rad, f.rotation_rad);
+  take(options.estimate_lever_arm, &cal.marker_p_imu, r.marker_p_imu, &sd.translation_m, f.lever_arm_m);
+  if (options.estimate_gravity && r.has_imu) {
+    cal.gravity_world = r.gravity;
+    if (f.available) {
+      sd.gravity_m_s2 = f.gravity_m_s2;
+      sd.gravity_direction_rad = f.gravity_direction_rad;
+    }
+  }
+  if (options.estimate_biases && !r.gyro_bias.empty()) {  // the bias splines' mean as the constant
+    Eigen::Vector3d bg = Eigen::Vector3d::Zero(), ba = Eigen::Vector3d::Zero();
+    for (std::size_t k = 0; k < r.gyro_bias.size(); ++k) {
+      bg += r.gyro_bias[k];
+      ba += r.accel_bias[k];
+    }
+    cal.gyro_bias = bg / static_cast<double>(r.gyro_bias.size());
+    cal.accel_bias = ba / static_cast<double>(r.accel_bias.size());
+  }
+  if (f.available) cal.std_source = "fit";
+  return r;
 }
 
 std::string reportWithCalibration(const std::string& report_json, const FuseCalibration& calibration) {

@@ -10,12 +10,11 @@
 //     offset or the extrinsic is to be estimated, or a calibration is to be written
 //     (`--calibration-out`; a `--report` alone reports the calibration the fit used).
 //     A parameter the motion does not excite keeps its prior and gets a warning.
-//  4. The fit's options: time offset and extrinsic fixed at the calibration (the fit does not
-//     refine them yet); its own gravity and bias estimates as `--estimate` says, gravity off
-//     when the initializer found it unobservable; the files' IMU noise densities where
-//     `--imu-noise` left a field empty.
-// The fit cannot take a given gravity direction or given biases yet (FitOptions has no field for
-// them): when a file gives them and the fit is not to estimate them, a warning says so.
+//  4. The fit's options: the calibration as the start; refined in the fit what `--estimate`
+//     lists and the initializer found observable (time offset, extrinsic rotation, lever arm,
+//     gravity; `time-drift` from 0), the rest constant at its value (a given gravity direction
+//     and given biases too); the files' IMU noise densities where `--imu-noise` left a field
+//     empty. fitWithCalibration then runs the fit and takes its refined values back.
 #pragma once
 
 #include <optional>
@@ -24,6 +23,7 @@
 #include <vector>
 
 #include "fusion/calib/initializer.h"
+#include "fusion/imu_calibration.h"
 #include "fusion/fit.h"
 #include "fusion/io/calibration.h"
 
@@ -32,7 +32,7 @@ namespace fusion::calib {
 /// `--estimate LIST`: biases, gravity, imu-intrinsics, time-offset, extrinsic (rotation and lever
 /// arm), none.
 struct EstimateList {
-  bool biases = false, gravity = false, intrinsics = false, time_offset = false, extrinsic = false;
+  bool biases = false, gravity = false, intrinsics = false, time_offset = false, extrinsic = false, time_drift = false;
   /// The initializer's parameter set for this list.
   ParameterSet parameters() const;
 };
@@ -43,8 +43,7 @@ class UnknownEstimateItem : public std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
-/// Parses the comma-separated list. Throws UnknownEstimateItem for an unknown item, InputError
-/// for `time-drift` (not supported yet: the initializer estimates one constant offset).
+/// Parses the comma-separated list. Throws UnknownEstimateItem for an unknown item.
 EstimateList parseEstimateList(const std::string& list);
 
 struct FuseCalibrationRequest {
@@ -69,6 +68,17 @@ struct FuseCalibration {
 /// time-offset` or `extrinsic` or `--calibration-out` without an IMU).
 FuseCalibration prepareFuseCalibration(const FitInputs& inputs, const FuseCalibrationRequest& request,
                                        FitOptions* options);
+
+/// The fit with the calibration refined inside it (the options prepareFuseCalibration set):
+/// fitTrajectory, then
+///  - once more from the refined time when it moved an IMU sample by more than
+///    kMaxShiftKnots knot spacings from its segment (the association is fixed within a fit);
+///  - a refined parameter whose 1-sigma from the fit's covariance exceeds the initializer's
+///    observability bound (1 ms, 1 deg, 10 mm, 1 deg; 100 ppm for the drift) is held at its
+///    prior (the initializer's value) and the fit run again; it is reported unobservable;
+/// and the refined values with their standard deviations (std_source "fit") go into
+/// calibration->calibration. Throws what fitTrajectory throws.
+FitResult fitWithCalibration(const FitInputs& inputs, FitOptions options, FuseCalibration* calibration);
 
 /// The fit's --report JSON with "calibration" (calibrationJson) added when there is an IMU.
 std::string reportWithCalibration(const std::string& report_json, const FuseCalibration& calibration);

@@ -43,6 +43,7 @@ struct ParameterSet {
 /// 1-sigma of each estimate (nullopt: not estimated, or no linear sub-problem gave one).
 struct CalibrationStdDev {
   std::optional<double> time_offset_s;
+  std::optional<double> time_drift;                ///< [s/s]
   std::optional<Eigen::Vector3d> rotation_rad;     ///< right perturbation of R_MI, per axis
   std::optional<Eigen::Vector3d> translation_m;    ///< of t_MI
   std::optional<Eigen::Vector3d> gravity_m_s2;     ///< per component of g_W
@@ -65,7 +66,13 @@ struct ImuNoiseDensities {
 };
 
 struct Calibration {
-  std::int64_t time_offset_ns = 0;  ///< t_imu = t_pose + offset
+  std::int64_t time_offset_ns = 0;  ///< t_imu = t_pose + offset (+ drift (t_pose - t_first_pose))
+  /// Clock drift [s/s]: t_imu = t_pose + offset + drift (t_pose - t0), t0 the first pose; nullopt:
+  /// not estimated or given (0). YAML: time_drift_ppm (1e-6 s/s).
+  std::optional<double> time_drift;
+  /// Where std_dev comes from: "fit" (the fit's covariance for time offset, drift, extrinsic and
+  /// gravity; the biases' from the initializer), "initializer" (Newey-West), empty: none.
+  std::string std_source;
   Eigen::Quaterniond marker_R_imu = Eigen::Quaterniond::Identity();
   Eigen::Vector3d marker_p_imu = Eigen::Vector3d::Zero();  ///< [m]
   Eigen::Vector3d gravity_world = Eigen::Vector3d(0.0, 0.0, -9.81);  ///< g_W [m/s^2]

@@ -182,8 +182,9 @@ Node parseYaml(std::string_view text, const std::string& path) {
 
 void readDqpose(const Reader& r, const Node& root, CalibrationFile* f) {
   r.checkMap(root, "the calibration",
-             {"format", "version", "time_offset_s", "marker_T_imu", "gravity_world_m_s2", "gyro_bias_rad_s",
-              "accel_bias_m_s2", "observable", "estimated", "std_dev", "imu_noise", "notes"});
+             {"format", "version", "time_offset_s", "time_drift_ppm", "marker_T_imu", "gravity_world_m_s2",
+              "gyro_bias_rad_s", "accel_bias_m_s2", "observable", "estimated", "std_source", "std_dev", "imu_noise",
+              "notes"});
   Calibration& c = f->calibration;
   calib::ParameterSet& given = f->given;
   if (const Node n = root["format"]; n && r.string(n, "format") != kFormatName)
@@ -198,6 +199,8 @@ void readDqpose(const Reader& r, const Node& root, CalibrationFile* f) {
     c.time_offset_ns = r.secondsNs(n, "time_offset_s");
     given.time_offset = true;
   }
+  if (const Node n = root["time_drift_ppm"]) c.time_drift = 1e-6 * r.number(n, "time_drift_ppm");
+  if (const Node n = root["std_source"]) c.std_source = r.string(n, "std_source");
   if (const Node n = root["marker_T_imu"]) {
     r.checkMap(n, "marker_T_imu", {"translation_m", "rotation_xyzw"});
     if (const Node t = n["translation_m"]) {
@@ -226,10 +229,11 @@ void readDqpose(const Reader& r, const Node& root, CalibrationFile* f) {
   if (const Node n = root["estimated"]) readParameterSet(r, n, "estimated", &c.estimated);
   if (const Node n = root["std_dev"]) {
     r.checkMap(n, "std_dev",
-               {"time_offset_s", "marker_T_imu", "gravity_world_m_s2", "gravity_direction_rad", "gyro_bias_rad_s",
-                "accel_bias_m_s2"});
+               {"time_offset_s", "time_drift_ppm", "marker_T_imu", "gravity_world_m_s2", "gravity_direction_rad",
+                "gyro_bias_rad_s", "accel_bias_m_s2"});
     calib::CalibrationStdDev& s = c.std_dev;
     if (const Node v = n["time_offset_s"]) s.time_offset_s = r.nonNegative(v, "std_dev.time_offset_s");
+    if (const Node v = n["time_drift_ppm"]) s.time_drift = 1e-6 * r.nonNegative(v, "std_dev.time_drift_ppm");
     if (const Node m = n["marker_T_imu"]) {
       r.checkMap(m, "std_dev.marker_T_imu", {"translation_m", "rotation_rad"});
       if (const Node v = m["translation_m"]) s.translation_m = r.stdDev3(v, "std_dev.marker_T_imu.translation_m");
@@ -444,6 +448,7 @@ void mergeCalibration(const CalibrationFile& file, calib::Calibration* into) {
   const Calibration& c = file.calibration;
   const calib::ParameterSet& g = file.given;
   if (g.time_offset) into->time_offset_ns = c.time_offset_ns;
+  if (c.time_drift) into->time_drift = c.time_drift;
   if (g.extrinsic_rotation) into->marker_R_imu = c.marker_R_imu;
   if (g.lever_arm) into->marker_p_imu = c.marker_p_imu;
   if (g.gravity) into->gravity_world = c.gravity_world;
@@ -462,6 +467,7 @@ std::string formatCalibrationYaml(const calib::Calibration& c) {
   };
   if (!finite(c.marker_p_imu) || !finite(c.marker_R_imu.coeffs()) || !finite(c.gravity_world) ||
       !finite(c.gyro_bias) || !finite(c.accel_bias) || !finiteOpt(sd.time_offset_s) || !finiteOpt(sd.rotation_rad) ||
+      !finiteOpt(c.time_drift) || !finiteOpt(sd.time_drift) ||
       !finiteOpt(sd.translation_m) || !finiteOpt(sd.gravity_m_s2) || !finiteOpt(sd.gravity_direction_rad) ||
       !finiteOpt(sd.gyro_bias_rad_s) || !finiteOpt(sd.accel_bias_m_s2))
     throw std::runtime_error("the calibration has a NaN or Inf value; nothing written");
@@ -471,6 +477,7 @@ std::string formatCalibrationYaml(const calib::Calibration& c) {
   y += std::string("format: ") + kFormatName + "\n";
   y += "version: " + std::to_string(kFormatVersion) + "\n";
   y += "time_offset_s: " + formatTimestamp(c.time_offset_ns) + "\n";
+  if (c.time_drift) y += "time_drift_ppm: " + number(1e6 * *c.time_drift) + "  # t_imu = t_pose + offset + drift (t_pose - t_first_pose)\n";
   const Eigen::Quaterniond& q = c.marker_R_imu;
   const double xyzw[4] = {q.x(), q.y(), q.z(), q.w()};
   y += "marker_T_imu:\n";
@@ -483,6 +490,7 @@ std::string formatCalibrationYaml(const calib::Calibration& c) {
   y += "estimated: " + parameterSetText(c.estimated) + "\n";
   std::string block;
   if (sd.time_offset_s) block += "  time_offset_s: " + number(*sd.time_offset_s) + "\n";
+  if (sd.time_drift) block += "  time_drift_ppm: " + number(1e6 * *sd.time_drift) + "\n";
   if (sd.translation_m || sd.rotation_rad) {
     block += "  marker_T_imu:\n";
     if (sd.translation_m) block += "    translation_m: " + list(*sd.translation_m) + "\n";
@@ -492,6 +500,7 @@ std::string formatCalibrationYaml(const calib::Calibration& c) {
   if (sd.gravity_direction_rad) block += "  gravity_direction_rad: " + number(*sd.gravity_direction_rad) + "\n";
   if (sd.gyro_bias_rad_s) block += "  gyro_bias_rad_s: " + list(*sd.gyro_bias_rad_s) + "\n";
   if (sd.accel_bias_m_s2) block += "  accel_bias_m_s2: " + list(*sd.accel_bias_m_s2) + "\n";
+  if (!c.std_source.empty()) y += "std_source: " + c.std_source + "\n";
   if (!block.empty()) y += "std_dev:  # 1-sigma of each estimate\n" + block;
   if (!c.imu_noise.empty()) {
     y += "imu_noise:  # continuous densities, Kalibr imu.yaml names and units\n";

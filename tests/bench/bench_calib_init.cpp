@@ -182,11 +182,14 @@ void realRecording(int repeat) {
   });
   fusion::calib::FuseCalibrationRequest request;
   request.estimate = fusion::calib::parseEstimateList("time-offset,extrinsic,gravity,biases");
+  fusion::calib::Calibration initial, refined;
   const Timing t_fuse = best(1, [&] {
     fusion::FitOptions options;
     options.gravity_magnitude = 9.8;
-    (void)fusion::calib::prepareFuseCalibration(in, request, &options);
-    (void)fusion::fitTrajectory(in, options);
+    fusion::calib::FuseCalibration fc = fusion::calib::prepareFuseCalibration(in, request, &options);
+    initial = fc.calibration;
+    (void)fusion::calib::fitWithCalibration(in, options, &fc);
+    refined = fc.calibration;
   });
 
   std::printf("\n### (a) real MoCap2GT recording, 75 s (%zu poses, %zu IMU samples)\n\n", poses.size(), imu.size());
@@ -201,7 +204,22 @@ void realRecording(int repeat) {
   row("**whole initializer**", whole);
   row("baseline: fitTrajectory with the authors' calibration", t_fit);
   row("unit check of every fuse (checkImuUnits)", t_units);
-  row("**fuse from nothing: prepareFuseCalibration + fitTrajectory**", t_fuse);
+  row("**fuse from nothing: prepareFuseCalibration + fitWithCalibration (refined in the fit)**", t_fuse);
+  std::printf("\n| calibration vs the authors' | time offset [ms] | rotation [deg] | lever arm [mm] | gravity vs the "
+              "authors' q_WG [deg] |\n|---|---|---|---|---|\n");
+  for (const auto& [name, c] : {std::pair<const char*, const fusion::calib::Calibration&>{"initializer only", initial},
+                                {"refined in the fit", refined}}) {
+    std::printf("| %s | %+.4f | %.4f | %.3f | %.4f |\n", name,
+                static_cast<double>(c.time_offset_ns - authors.time_offset_ns) * 1e-6,
+                c.marker_R_imu.angularDistance(authors.marker_R_imu) * 180.0 / M_PI,
+                1e3 * (c.marker_p_imu - authors.marker_p_imu).norm(),
+                std::acos(std::clamp(c.gravity_world.normalized().dot(authors.gravity_world.normalized()), -1.0, 1.0)) *
+                    180.0 / M_PI);
+  }
+  if (refined.std_dev.time_offset_s && refined.std_dev.rotation_rad && refined.std_dev.translation_m)
+    std::printf("\n(refined 1-sigma, %s: offset %.4f ms, rotation %.4f deg, lever arm %.3f mm)\n",
+                refined.std_source.c_str(), *refined.std_dev.time_offset_s * 1e3,
+                refined.std_dev.rotation_rad->norm() * 180.0 / M_PI, refined.std_dev.translation_m->norm() * 1e3);
   std::printf("\n(%d runs, best; search: %zu lags scored, correlation %.4f, peak ratio %.2f; rotation rows %zu, "
               "lever-arm rows %zu)\n",
               repeat, search.lags, search.correlation, search.peak_ratio, ra.rows, res.lever_arm.rows);

@@ -213,6 +213,10 @@ std::vector<double> parseList(const std::string& s) {
 }
 
 // ------------------------------------------------------------------ synthetic recordings
+/// --calibrate 1: the synthetic fits also refine time offset, drift, extrinsic rotation and lever
+/// arm (border parameters, fusion/imu_calibration.h), started at the truth.
+bool g_calibrate = false;
+
 Job syntheticJob(const fittest::RecordingSpec& spec) {
   auto rec = std::make_shared<fittest::Recording>();
   Job job;
@@ -224,6 +228,8 @@ Job syntheticJob(const fittest::RecordingSpec& spec) {
     in->imu = std::move(rec->imu);
     o->marker_R_imu = rec->truth.marker_R_imu;
     o->marker_p_imu = rec->truth.marker_p_imu;
+    o->estimate_time_offset = o->estimate_time_drift = o->estimate_extrinsic_rotation = o->estimate_lever_arm =
+        g_calibrate;
   };
   job.score = [spec, rec](const fusion::FitResult& res, Run* s) {
     const double end = std::min(spec.duration_s, res.trajectory->tMax());
@@ -442,12 +448,13 @@ int main(int argc, char** argv) {
     else if (a == "--max-gb" && i + 1 < argc) limits.max_gb = std::atof(argv[++i]);
     else if (a == "--timeout" && i + 1 < argc) limits.timeout_s = std::atof(argv[++i]);
     else if (a == "--no-fork") limits.fork = false;
+    else if (a == "--calibrate" && i + 1 < argc) g_calibrate = std::atoi(argv[++i]) != 0;
     else if (a.rfind("--benchmark", 0) == 0) continue;  // Google Benchmark flags: ignored
     else if (a == "--quiet") continue;
     else {
       std::fprintf(stderr,
                    "usage: bench_fusion_speed [--minutes 1,5,10,30,60] [--euroc 0|1] [--real 0|1] [--numeric-seconds 5] "
-                   "[--max-gb 6] [--timeout 600] [--no-fork]\n");
+                   "[--max-gb 6] [--timeout 600] [--no-fork] [--calibrate 0|1]\n");
       return 2;
     }
   }

@@ -126,8 +126,8 @@ TEST(CliFuseCalibration, SimulatedMocap2gtFromNothingAndRoundTrip) {
                          "-o", dir.file("fused2.tum"), "--gravity", "9.81", "--knot-dt", "0.05", "--calibration", cal,
                          "--estimate", "none", "--calibration-out", cal2});
   ASSERT_EQ(r2.exit_code, 0) << r2;
-  // The fit cannot hold the file's tilted gravity fixed yet: said, not hidden.
-  EXPECT_THAT(r2.err, HasSubstr("the fit cannot hold a gravity direction fixed yet")) << r2;
+  // The file's tilted gravity and its biases are held fixed by the fit (no warning about them).
+  EXPECT_THAT(r2.err, Not(HasSubstr("warning"))) << r2;
   const Calibration back = readCalibration(cal2);
   calibtest::expectSameValues(back, got);
   EXPECT_FALSE(back.estimated.time_offset || back.estimated.extrinsic_rotation || back.estimated.lever_arm ||

@@ -1,0 +1,98 @@
+// The calibration refined inside the fit (fusion/imu_calibration.h, FitOptions::estimate_time_*,
+// estimate_extrinsic_rotation, estimate_lever_arm): on a synthetic recording with a known clock
+// offset and drift and the IMU 7 cm / 40 deg off the marker, started off the truth by 1 ms,
+// 15 ppm, 0.3 deg and 5 mm, both models recover it within a fraction of those, with standard
+// deviations from the fit's covariance that cover the errors; held fixed, every value stays
+// exactly at its start.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "dq/exp_log.h"
+#include "fusion/fit.h"
+#include "fusion/fit_synthetic.h"
+
+namespace {
+
+using namespace fittest;
+
+constexpr std::int64_t kOffsetNs = 3'000'000;  // t_imu = t_pose + 3 ms + drift (t_pose - t0)
+constexpr double kDrift = 20e-6;
+
+Recording shiftedClock() {
+  RecordingSpec spec;
+  spec.duration_s = 16.0;
+  spec.seed = 31;
+  Recording rec = makeRecording(spec);
+  for (std::int64_t& t : rec.imu.t_ns) t += kOffsetNs + std::llround(kDrift * static_cast<double>(t - kOrigin));
+  return rec;
+}
+
+fusion::FitOptions offTheTruth(const Recording& rec) {
+  fusion::FitOptions o;
+  o.marker_R_imu = rec.truth.marker_R_imu * dq::quatExp(Eigen::Vector3d(0.003, -0.003, 0.002));  // 0.27 deg
+  o.marker_p_imu = rec.truth.marker_p_imu + Eigen::Vector3d(0.003, -0.002, 0.003);                // 4.7 mm
+  o.time_offset_ns = kOffsetNs + 1'000'000;
+  o.time_drift = kDrift - 15e-6;
+  return o;
+}
+
+TEST(FitCalibration, BothModelsRefineOffsetDriftAndExtrinsicWithCoveringSigmas) {
+  const Recording rec = shiftedClock();
+  const fusion::FitInputs in = fitInputs(rec);
+  for (fusion::Coupling coupling : {fusion::Coupling::kSplit, fusion::Coupling::kDualQuaternion}) {
+    SCOPED_TRACE(coupling == fusion::Coupling::kSplit ? "split" : "dq");
+    fusion::FitOptions o = offTheTruth(rec);
+    o.coupling = coupling;
+    o.estimate_time_offset = o.estimate_time_drift = o.estimate_extrinsic_rotation = o.estimate_lever_arm = true;
+    const fusion::FitResult r = fusion::fitTrajectory(in, o);
+    const double e_off = static_cast<double>(r.time_offset_ns - kOffsetNs) * 1e-9;
+    const double e_drift = r.time_drift - kDrift;
+    const double e_rot = r.marker_R_imu.angularDistance(rec.truth.marker_R_imu);
+    const double e_lever = (r.marker_p_imu - rec.truth.marker_p_imu).norm();
+    EXPECT_LT(std::fabs(e_off), 1e-4) << e_off;
+    EXPECT_LT(std::fabs(e_drift), 3e-6) << e_drift;
+    EXPECT_LT(e_rot, 0.02 * M_PI / 180.0) << e_rot;
+    EXPECT_LT(e_lever, 1e-3) << e_lever;
+    const fusion::FitResult::CalibrationSigma& s = r.calibration_sigma;
+    ASSERT_TRUE(s.available);
+    EXPECT_GT(s.time_offset_s, 0.0);
+    EXPECT_GT(s.time_drift, 0.0);
+    EXPECT_LT(std::fabs(e_off), 5.0 * s.time_offset_s) << s.time_offset_s;
+    EXPECT_LT(std::fabs(e_drift), 5.0 * s.time_drift) << s.time_drift;
+    EXPECT_LT(e_rot, 5.0 * s.rotation_rad.norm()) << s.rotation_rad.transpose();
+    EXPECT_LT(e_lever, 5.0 * s.lever_arm_m.norm()) << s.lever_arm_m.transpose();
+    EXPECT_GT(s.gravity_direction_rad, 0.0);  // gravity is estimated (the default)
+    EXPECT_LT(r.max_time_shift_s, 2e-3);
+  }
+}
+
+TEST(FitCalibration, FixedBlocksStayExactlyAtTheirStart) {
+  const Recording rec = shiftedClock();
+  const fusion::FitOptions o = offTheTruth(rec);
+  const fusion::FitResult r = fusion::fitTrajectory(fitInputs(rec), o);
+  EXPECT_EQ(r.time_offset_ns, o.time_offset_ns);
+  EXPECT_EQ(r.time_drift, o.time_drift);
+  EXPECT_EQ(r.marker_p_imu, o.marker_p_imu);
+  EXPECT_LT(r.marker_R_imu.angularDistance(o.marker_R_imu), 1e-15);
+  EXPECT_EQ(r.calibration_sigma.time_offset_s, 0.0);
+  EXPECT_EQ(r.calibration_sigma.lever_arm_m, Eigen::Vector3d::Zero());
+}
+
+TEST(FitCalibration, GivenGravityAndBiasesAreHeldFixed) {
+  const Recording rec = shiftedClock();
+  fusion::FitOptions o = offTheTruth(rec);
+  o.estimate_gravity = o.estimate_biases = false;
+  o.gravity_world = Eigen::Vector3d(0.3, -0.2, -9.7);
+  o.gyro_bias = Eigen::Vector3d(1e-3, -2e-3, 3e-3);
+  o.accel_bias = Eigen::Vector3d(0.01, 0.02, -0.03);
+  const fusion::FitResult r = fusion::fitTrajectory(fitInputs(rec), o);
+  EXPECT_LT((r.gravity.normalized() - o.gravity_world->normalized()).norm(), 1e-12);
+  EXPECT_NEAR(r.gravity.norm(), o.gravity_magnitude, 1e-12);
+  for (std::size_t k = 0; k < r.gyro_bias.size(); ++k) {
+    EXPECT_EQ(r.gyro_bias[k], *o.gyro_bias);
+    EXPECT_EQ(r.accel_bias[k], *o.accel_bias);
+  }
+}
+
+}  // namespace
