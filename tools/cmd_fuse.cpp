@@ -262,7 +262,7 @@ void addFuseCommand(CLI::App& app) {
   cmd->add_option("--time-offset", args->time_offset, "t_imu = t_pose + S [s] (exact decimal)")->type_name("SECONDS");
   cmd->add_option("--estimate", args->estimate, "what to estimate: any of biases, gravity, imu-intrinsics (scale-misalignment M_g, M_a), "
                   "time-offset, extrinsic (these two from nothing by the calibration initializer, then refined in "
-                  "the fit), time-drift (a linear clock drift, refined in the fit from 0); what the motion does not "
+                  "the fit: the extrinsic; the offset stays the initializer's); what the motion does not "
                   "excite keeps its prior, with a warning; or none")
       ->type_name("LIST")
       ->capture_default_str();

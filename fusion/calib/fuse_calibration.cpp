@@ -62,7 +62,10 @@ EstimateList parseEstimateList(const std::string& list) {
     else if (it == "imu-intrinsics") e.intrinsics = true;
     else if (it == "time-offset") e.time_offset = true;
     else if (it == "extrinsic") e.extrinsic = true;
-    else if (it == "time-drift") e.time_drift = true;
+    else if (it == "time-drift")
+      throw InputError("--estimate time-drift: not supported yet (the fit has the drift parameter, but its joint "
+                       "refinement with the offset is not reliable yet; one constant time offset is estimated: "
+                       "--estimate time-offset)");
     else if (it != "none" && !it.empty())
       throw UnknownEstimateItem("--estimate: unknown item '" + it +
                                 "' (biases, gravity, imu-intrinsics, time-offset, time-drift, extrinsic, none)");
@@ -141,8 +144,12 @@ FuseCalibration prepareFuseCalibration(const FitInputs& inputs, const FuseCalibr
   options->estimate_gravity = want.gravity && (!cal.estimated.gravity || cal.observable.gravity);
   options->estimate_intrinsics = want.intrinsics;
   // Refined in the fit: what --estimate lists and the initializer found observable (an
-  // unobservable one stays at its prior, a constant block); the drift starts at 0.
-  options->estimate_time_offset = out.has_imu && want.time_offset && cal.observable.time_offset;
+  // unobservable one stays at its prior, a constant block); the drift starts at 0. The time
+  // offset stays the initializer's (gyro-based): refined jointly with the accelerometer it
+  // moved 1.4 ms away from the authors' on the real MoCap2GT recording, whose accelerometer
+  // runs ~2 ms behind its gyro (one offset for both sensors cannot follow that; the fit can
+  // refine it, FitOptions::estimate_time_offset, test FitCalibration.*).
+  options->estimate_time_offset = false;
   options->estimate_extrinsic_rotation = out.has_imu && want.extrinsic && cal.observable.extrinsic_rotation;
   options->estimate_lever_arm = out.has_imu && want.extrinsic && cal.observable.lever_arm;
   options->estimate_time_drift = out.has_imu && want.time_drift;

@@ -5,7 +5,7 @@
 //    times, close to the truth; --report JSON has every documented key with sane values;
 //    --orientations adds a stream; --quiet silences the stderr summary;
 //  - bad inputs (no IMU/pose overlap, all-zero accelerometer, too few poses, queries outside
-//    the span) exit 1 with a clear message, usage errors (bad
+//    the span, --estimate time-drift) exit 1 with a clear message, usage errors (bad
 //    --extrinsic / --imu-noise / --estimate / --order, neither or both of --rate and --at)
 //    exit 2; never an output file.
 #include <gmock/gmock.h>
@@ -237,6 +237,8 @@ TEST(CliFuse, InputErrorsExit1WithoutOutput) {
       {{"--poses", fx.poses, "--imu", zero_path, "--rate", "10"}, zero_path + ": the accelerometer reads zero in every sample"},
       {{"--poses", three, "--rate", "10"}, three + ": too few poses (3)"},
       {{"--poses", fx.poses, "--at", outside}, outside + ": 1 of 2 query times are outside the fitted span"},
+      {{"--poses", fx.poses, "--imu", fx.imu, "--rate", "10", "--estimate", "biases,time-drift"},
+       "--estimate time-drift: not supported yet"},
       {{"--poses", fx.dir.file("missing.tum"), "--rate", "10"}, "missing.tum"},
   };
   std::vector<std::string> files = {"late.csv", "zero.csv", "three.tum", "outside.txt"};

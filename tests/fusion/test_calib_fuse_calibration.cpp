@@ -136,8 +136,7 @@ TEST(CalibFuseCalibration, EstimateList) {
   const ParameterSet ext = parseEstimateList("extrinsic").parameters();
   EXPECT_TRUE(ext.extrinsic_rotation && ext.lever_arm && !ext.time_offset && !ext.gravity && !ext.gyro_bias);
   EXPECT_THROW(parseEstimateList("biases,wind"), UnknownEstimateItem);
-  const EstimateList drift = parseEstimateList("time-drift,time-offset");
-  EXPECT_TRUE(drift.time_drift && drift.time_offset && !drift.extrinsic);
+  EXPECT_THAT(messageOf([] { parseEstimateList("time-drift"); }), HasSubstr("time-drift: not supported yet"));
   EXPECT_FALSE(all.time_drift);
 }
 
@@ -202,9 +201,10 @@ TEST(CalibFuseCalibration, InitializerResultGoesToTheFit) {
   EXPECT_LT(calibtest::angleBetween(o.marker_R_imu, r.truth.marker_R_imu), 0.2 * M_PI / 180.0);
   EXPECT_LT((o.marker_p_imu - r.truth.marker_p_imu).norm(), 5e-3);
   EXPECT_TRUE(o.estimate_gravity && o.estimate_biases);
-  // Refined in the fit from the initializer's values; no drift unless listed.
-  EXPECT_TRUE(o.estimate_time_offset && o.estimate_extrinsic_rotation && o.estimate_lever_arm);
-  EXPECT_FALSE(o.estimate_time_drift);
+  // Refined in the fit from the initializer's values (the offset held: fuse_calibration.cpp); no
+  // drift unless listed.
+  EXPECT_TRUE(o.estimate_extrinsic_rotation && o.estimate_lever_arm);
+  EXPECT_FALSE(o.estimate_time_offset || o.estimate_time_drift);
   ASSERT_TRUE(o.gravity_world.has_value() && o.gyro_bias.has_value());
   EXPECT_EQ(*o.gravity_world, c.calibration.gravity_world);
   EXPECT_EQ(*o.gyro_bias, c.calibration.gyro_bias);
@@ -222,9 +222,8 @@ TEST(CalibFuseCalibration, InitializerResultGoesToTheFit) {
                                         "observable from this motion"));
   EXPECT_FALSE(yo.estimate_gravity);
   EXPECT_TRUE(yo.estimate_biases);
-  // The unobservable ones stay constant blocks in the fit, the offset is refined.
-  EXPECT_FALSE(yo.estimate_extrinsic_rotation || yo.estimate_lever_arm);
-  EXPECT_TRUE(yo.estimate_time_offset);
+  // The unobservable ones stay constant blocks in the fit.
+  EXPECT_FALSE(yo.estimate_extrinsic_rotation || yo.estimate_lever_arm || yo.estimate_time_offset);
   EXPECT_EQ(yo.marker_R_imu.coeffs(), Eigen::Quaterniond::Identity().coeffs());
 }
 

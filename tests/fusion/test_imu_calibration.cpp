@@ -66,7 +66,8 @@ class SplitAccel final : public ceres::CostFunction {
       : model_(model), g_(g), u_(u) {
     set_num_residuals(3);
     for (int i = 0; i < K; ++i) mutable_parameter_block_sizes()->push_back(4);
-    for (int size : {3, 3, 3, 3, 2, 9, 3, 3, 1, 1}) mutable_parameter_block_sizes()->push_back(size);
+    for (int i = 0; i < K; ++i) mutable_parameter_block_sizes()->push_back(3);
+    for (int size : {3, 2, 9, 3, 3, 1, 1}) mutable_parameter_block_sizes()->push_back(size);
   }
   bool Evaluate(double const* const* p, double* r, double** J) const override {
     const int c0 = 2 * K + 3;
