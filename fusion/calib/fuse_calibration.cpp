@@ -143,15 +143,16 @@ FuseCalibration prepareFuseCalibration(const FitInputs& inputs, const FuseCalibr
   options->estimate_biases = want.biases;
   options->estimate_gravity = want.gravity && (!cal.estimated.gravity || cal.observable.gravity);
   options->estimate_intrinsics = want.intrinsics;
-  // Refined in the fit: what --estimate lists and the initializer found observable (an
-  // unobservable one stays at its prior, a constant block); the drift starts at 0. The time
-  // offset stays the initializer's (gyro-based): refined jointly with the accelerometer it
+  // The fit can refine offset, drift and extrinsic (constant blocks otherwise), but fuse holds
+  // them at the initializer's values for now. The time offset (gyro-based): refined jointly with the accelerometer it
   // moved 1.4 ms away from the authors' on the real MoCap2GT recording, whose accelerometer
   // runs ~2 ms behind its gyro (one offset for both sensors cannot follow that; the fit can
   // refine it, FitOptions::estimate_time_offset, test FitCalibration.*).
+  // Likewise the extrinsic: refined with the offset held it came out 0.108 deg / 0.76 mm from the
+  // authors' (initializer: 0.037 deg / 0.58 mm), beyond the 0.1 deg.
   options->estimate_time_offset = false;
-  options->estimate_extrinsic_rotation = out.has_imu && want.extrinsic && cal.observable.extrinsic_rotation;
-  options->estimate_lever_arm = out.has_imu && want.extrinsic && cal.observable.lever_arm;
+  options->estimate_extrinsic_rotation = false;
+  options->estimate_lever_arm = false;
   options->estimate_time_drift = out.has_imu && want.time_drift;
   // Gravity and biases: the calibration's values as the start (estimated) or fixed.
   if (out.has_imu) {
@@ -264,7 +265,10 @@ FitResult fitWithCalibration(const FitInputs& inputs, FitOptions options, FuseCa
     cal.gyro_bias = bg / static_cast<double>(r.gyro_bias.size());
     cal.accel_bias = ba / static_cast<double>(r.accel_bias.size());
   }
-  if (f.available) cal.std_source = "fit";
+  const bool refined_here = options.estimate_time_offset || options.estimate_time_drift ||
+                            options.estimate_extrinsic_rotation || options.estimate_lever_arm;
+  if (f.available && refined_here) cal.std_source = "fit";
+  else if (fc->initializer) cal.std_source = "initializer";
   return r;
 }
 

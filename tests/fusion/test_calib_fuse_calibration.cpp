@@ -203,8 +203,8 @@ TEST(CalibFuseCalibration, InitializerResultGoesToTheFit) {
   EXPECT_TRUE(o.estimate_gravity && o.estimate_biases);
   // Refined in the fit from the initializer's values (the offset held: fuse_calibration.cpp); no
   // drift unless listed.
-  EXPECT_TRUE(o.estimate_extrinsic_rotation && o.estimate_lever_arm);
-  EXPECT_FALSE(o.estimate_time_offset || o.estimate_time_drift);
+  EXPECT_FALSE(o.estimate_extrinsic_rotation || o.estimate_lever_arm || o.estimate_time_offset ||
+               o.estimate_time_drift);
   ASSERT_TRUE(o.gravity_world.has_value() && o.gyro_bias.has_value());
   EXPECT_EQ(*o.gravity_world, c.calibration.gravity_world);
   EXPECT_EQ(*o.gyro_bias, c.calibration.gyro_bias);
