@@ -77,7 +77,8 @@ TEST(FitCalibration, FixedBlocksStayExactlyAtTheirStart) {
   const fusion::FitOptions o = offTheTruth(rec);
   const fusion::FitResult r = fusion::fitTrajectory(fitInputs(rec), o);
   EXPECT_EQ(r.time_offset_ns, o.time_offset_ns);
-  EXPECT_DOUBLE_EQ(r.time_drift, o.time_drift);  // composed as (1 + c0)(1 + 0) - 1
+  // Composed as (1 + c0)(1 + 0) - 1: the cancellation leaves ~1e-16 s/s (measured 3.3e-17 + 1e-18).
+  EXPECT_NEAR(r.time_drift, o.time_drift, 1e-15);
   EXPECT_EQ(r.marker_p_imu, o.marker_p_imu);
   EXPECT_LT(r.marker_R_imu.angularDistance(o.marker_R_imu), 1e-15);
   EXPECT_EQ(r.calibration_sigma.time_offset_s, 0.0);

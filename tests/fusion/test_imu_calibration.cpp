@@ -176,7 +176,9 @@ TEST(ImuCalibration, SplitKernelsJacobiansMatchCentralDifferencesAndTheReference
                                             extrinsicOf(model, y[c0], y[c0 + 1]), gm, SplitAccel::kInv};
             return restest::callFunctor(f, Params(y.begin(), y.begin() + c0), 3);
           },
-          2e-6, "accel, " + what);
+          // The time columns are a central difference over t (step kTimeStep knots = 5e-5 s here):
+          // measured 9.5e-6 relative at the segment end; the analytic columns pass 2e-6.
+          2e-5, "accel, " + what);
       // Gyro.
       Params pg = rot;
       pg.push_back({0.01, -0.02, 0.005});
