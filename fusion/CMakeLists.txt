@@ -51,6 +51,9 @@ set(DQPOSE_CALIB_SOURCES
     calib/time_offset_search.cpp)
 set(DQPOSE_FUSION_SOURCES ${DQPOSE_EVAL_SOURCES} ${DQPOSE_INTERP_SOURCES} ${DQPOSE_FIT_SOURCES}
     ${DQPOSE_FIT_MODEL_SOURCES} ${DQPOSE_FIT_SOLVER_SOURCES} ${DQPOSE_CALIB_SOURCES})
+foreach(_dir . eval interp fit fit/model fit/solver calib)
+  dqpose_check_source_list(${_dir}/*.cpp ${DQPOSE_FUSION_SOURCES})
+endforeach()
 list(TRANSFORM DQPOSE_FUSION_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 add_library(dqpose_fusion STATIC ${DQPOSE_FUSION_SOURCES})
 add_library(dqpose::fusion ALIAS dqpose_fusion)

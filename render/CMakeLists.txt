@@ -18,6 +18,8 @@ set(DQPOSE_RENDER_SOURCES
     image_annotation.cpp sphere_view.cpp
     io/image_encoding.cpp io/pixel_buffer.cpp io/writer_plugin.cpp io/image_file.cpp io/frame_pattern.cpp
     io/frame_writer.cpp video_output.cpp sequence.cpp library_versions.cpp)
+dqpose_check_source_list(*.cpp ${DQPOSE_RENDER_SOURCES})
+dqpose_check_source_list(io/*.cpp ${DQPOSE_RENDER_SOURCES})
 list(TRANSFORM DQPOSE_RENDER_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 add_library(dqpose_render SHARED ${DQPOSE_RENDER_SOURCES})
 add_library(dqpose::render ALIAS dqpose_render)

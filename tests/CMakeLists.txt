@@ -33,13 +33,15 @@ set(DQPOSE_TEST_OPTIMIZATION "" CACHE STRING
     "Optimization flag of the gtest suites' own files in Release builds, e.g. -O1 (empty: the build type's)")
 option(DQPOSE_TEST_PCH "Precompile gtest, gmock and Eigen once per test suite (clean builds; not with ccache)" OFF)
 
-# dqpose_add_test_suite(NAME LIBS...): the executable NAME_tests from every .cpp file of the
-# calling folder, linked with the test helpers, gtest_main and LIBS; its tests carry the ctest
-# label NAME (`ctest -L NAME`, tools/dev.sh asan NAME).
+# dqpose_add_test_suite(NAME SOURCES FILE... LIBS LIB...): the executable NAME_tests from the
+# listed .cpp files of the calling folder (every .cpp there must be listed: a file left out stops
+# the configure step, cmake/DqposeSourceList.cmake), linked with the test helpers, gtest_main and
+# the LIBS; its tests carry the ctest label NAME (`ctest -L NAME`, tools/dev.sh asan NAME).
 function(dqpose_add_test_suite name)
-  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-  add_executable(${name}_tests ${_src})
-  target_link_libraries(${name}_tests PRIVATE dqpose::test_support GTest::gtest_main ${ARGN} dqpose::warnings
+  cmake_parse_arguments(PARSE_ARGV 1 _suite "" "" "SOURCES;LIBS")
+  dqpose_check_source_list(*.cpp ${_suite_SOURCES})
+  add_executable(${name}_tests ${_suite_SOURCES})
+  target_link_libraries(${name}_tests PRIVATE dqpose::test_support GTest::gtest_main ${_suite_LIBS} dqpose::warnings
                         dqpose::options)
   if(DQPOSE_TEST_OPTIMIZATION)
     target_compile_options(${name}_tests PRIVATE $<$<CONFIG:Release>:${DQPOSE_TEST_OPTIMIZATION}>)

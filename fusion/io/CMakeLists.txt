@@ -11,6 +11,7 @@ set(DQPOSE_IO_SOURCES
     pose_log_write.cpp
     temp_files.cpp
     text_scan.cpp)
+dqpose_check_source_list(*.cpp ${DQPOSE_IO_SOURCES})
 list(TRANSFORM DQPOSE_IO_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 add_library(dqpose_io STATIC ${DQPOSE_IO_SOURCES})
 add_library(dqpose::io ALIAS dqpose_io)

@@ -1,2 +1,29 @@
 # Ceres is used only for ceres::Jet instantiations of the dq templates.
-dqpose_add_test_suite(dq Ceres::ceres)
+dqpose_add_test_suite(dq
+  SOURCES
+    test_average.cpp
+    test_banded_linalg.cpp
+    test_bezier.cpp
+    test_bspline_basis.cpp
+    test_cubic_r3.cpp
+    test_cumulative_spline.cpp
+    test_distance.cpp
+    test_dlb.cpp
+    test_dq_average.cpp
+    test_dq_exp_log.cpp
+    test_dual_quaternion.cpp
+    test_envelope_cholesky.cpp
+    test_exp_log.cpp
+    test_hemisphere.cpp
+    test_keyframe_tangents.cpp
+    test_lie_group.cpp
+    test_nlerp_slerp.cpp
+    test_pose_interpolator.cpp
+    test_r3_spline.cpp
+    test_scalar.cpp
+    test_sclerp.cpp
+    test_screw.cpp
+    test_spline_interpolate.cpp
+    test_spline_segment.cpp
+    test_squad.cpp
+  LIBS Ceres::ceres)

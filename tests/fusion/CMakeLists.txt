@@ -1,1 +1,35 @@
-dqpose_add_test_suite(fusion dqpose::fusion)
+dqpose_add_test_suite(fusion
+  SOURCES
+    test_banded_solver.cpp
+    test_calib_extrinsic.cpp
+    test_calib_file.cpp
+    test_calib_fuse_calibration.cpp
+    test_calib_grid_least_squares.cpp
+    test_calib_initializer.cpp
+    test_calib_inputs.cpp
+    test_calib_kernel_smoother.cpp
+    test_calib_mocap2gt.cpp
+    test_calib_time_offset.cpp
+    test_eval.cpp
+    test_fit_antipodal.cpp
+    test_fit_bad_input.cpp
+    test_fit_calibration.cpp
+    test_fit_dq.cpp
+    test_fit_gaps.cpp
+    test_fit_imu_robust.cpp
+    test_fit_manifold.cpp
+    test_fit_out_of_memory.cpp
+    test_fit_recovery.cpp
+    test_fit_sanity.cpp
+    test_fit_solver.cpp
+    test_fit_status.cpp
+    test_fit_weights.cpp
+    test_imu_calibration.cpp
+    test_imu_residual.cpp
+    test_interp.cpp
+    test_noise_estimation.cpp
+    test_pose_errors.cpp
+    test_pose_residual.cpp
+    test_prior_residual.cpp
+    test_time_grid.cpp
+  LIBS dqpose::fusion)

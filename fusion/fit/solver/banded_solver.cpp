@@ -576,12 +576,12 @@ BandedSolver::BorderCovariance BandedSolver::borderCovariance() {
   out.cost = m.evaluate(true);
   for (const Residual& r : m.residuals) out.rows += r.num_residuals;
   if (!std::isfinite(out.cost)) return out;
-  std::copy(m.H.data(), m.H.data() + m.H.entries(), m.F.data());
+  m.F.matrix().values() = m.H.values();
   if (!m.F.factor()) return out;
   const int d = m.nd, first = m.n - d;
   Eigen::MatrixXd L = Eigen::MatrixXd::Zero(d, d);
   for (int i = 0; i < d; ++i)
-    for (int j = 0; j <= i; ++j) L(i, j) = m.F.at(first + i, first + j);
+    for (int j = 0; j <= i; ++j) L(i, j) = m.F.lower(first + i, first + j);
   // S^-1 = L^-T L^-1.
   const Eigen::MatrixXd Linv = L.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(d, d));
   const Eigen::MatrixXd cov = Linv.transpose() * Linv;
