@@ -268,6 +268,8 @@ FitResult fitWithCalibration(const FitInputs& inputs, FitOptions options, FuseCa
   const bool refined_here = options.estimate_time_offset || options.estimate_time_drift ||
                             options.estimate_extrinsic_rotation || options.estimate_lever_arm;
   if (f.available && refined_here) cal.std_source = "fit";
+  else if (fc->initializer && f.available && options.estimate_gravity && r.has_imu)
+    cal.std_source = "initializer; gravity from the fit";  // the gravity std above is the fit's
   else if (fc->initializer) cal.std_source = "initializer";
   return r;
 }

@@ -71,7 +71,8 @@ struct Calibration {
   /// not estimated or given (0). YAML: time_drift_ppm (1e-6 s/s).
   std::optional<double> time_drift;
   /// Where std_dev comes from: "fit" (the fit's covariance for time offset, drift, extrinsic and
-  /// gravity; the biases' from the initializer), "initializer" (Newey-West), empty: none.
+  /// gravity; the biases' from the initializer), "initializer" (Newey-West), "initializer;
+  /// gravity: fit" (nothing else refined, gravity estimated in the fit), empty: none.
   std::string std_source;
   Eigen::Quaterniond marker_R_imu = Eigen::Quaterniond::Identity();
   Eigen::Vector3d marker_p_imu = Eigen::Vector3d::Zero();  ///< [m]

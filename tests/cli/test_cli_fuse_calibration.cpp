@@ -72,6 +72,9 @@ void expectAllObservable(const Calibration& c) {
               c.observable.gravity);
   EXPECT_TRUE(c.std_dev.time_offset_s && c.std_dev.rotation_rad && c.std_dev.translation_m &&
               c.std_dev.gravity_direction_rad);
+  // fuse holds the initializer's offset and extrinsic and estimates gravity in the fit: the file
+  // says whose standard deviations it holds.
+  EXPECT_EQ(c.std_source, "initializer; gravity from the fit");
 }
 
 const std::vector<std::string> kFromNothing = {"--estimate", "time-offset,extrinsic,gravity,biases"};
