@@ -165,13 +165,8 @@ void runFuse(const CLI::App& cmd, const FuseArgs& args) {
   if (!args.clamp) fusion::checkQueryTimes(times, span, args.at);
   const fusion::FitResult result = fusion::calib::fitWithCalibration(inputs, options, &calibration);
   if (result.status != fusion::FitStatus::kOk) throw fusion::InputError("the solver failed: " + result.status_message);
-  // Else no -o, --report or --calibration-out. An extrinsic or gravity asked for but not
-  // observable (kept at the prior, with a warning above) leaves the IMU checks out.
-  const fusion::calib::Calibration& cal = calibration.calibration;
-  const bool imu_model_observable = !(cal.estimated.extrinsic_rotation && !cal.observable.extrinsic_rotation) &&
-                                    !(cal.estimated.lever_arm && !cal.observable.lever_arm) &&
-                                    !(cal.estimated.gravity && !cal.observable.gravity);
-  fusion::requireConsistentFit(inputs, result, imu_model_observable);
+  // Else no -o, --report or --calibration-out.
+  fusion::requireConsistentFit(inputs, result, fusion::calib::imuModelObservable(calibration.calibration));
   const fusion::PoseLog out = fusion::sampleTrajectory(result, times, args.clamp);
   fusion::writeTum(output, out);
   if (report) {

@@ -274,6 +274,11 @@ FitResult fitWithCalibration(const FitInputs& inputs, FitOptions options, FuseCa
   return r;
 }
 
+bool imuModelObservable(const Calibration& c) {
+  return !(c.estimated.extrinsic_rotation && !c.observable.extrinsic_rotation) &&
+         !(c.estimated.lever_arm && !c.observable.lever_arm) && !(c.estimated.gravity && !c.observable.gravity);
+}
+
 std::string reportWithCalibration(const std::string& report_json, const FuseCalibration& calibration) {
   if (!calibration.has_imu) return report_json;
   nlohmann::json j = nlohmann::json::parse(report_json);

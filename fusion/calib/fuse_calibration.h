@@ -80,6 +80,11 @@ FuseCalibration prepareFuseCalibration(const FitInputs& inputs, const FuseCalibr
 /// calibration->calibration. Throws what fitTrajectory throws.
 FitResult fitWithCalibration(const FitInputs& inputs, FitOptions options, FuseCalibration* calibration);
 
+/// False when an extrinsic rotation, lever arm or gravity was asked for (--estimate) but the
+/// motion does not excite it (kept at its prior, with a warning): the post-fit sanity check
+/// (fusion/fit/fit_sanity.h) then leaves its IMU residual checks out.
+bool imuModelObservable(const Calibration& c);
+
 /// The fit's --report JSON with "calibration" (calibrationJson) added when there is an IMU.
 std::string reportWithCalibration(const std::string& report_json, const FuseCalibration& calibration);
 

@@ -5,6 +5,7 @@ dqpose_add_test_suite(fusion
     test_calib_file.cpp
     test_calib_fuse_calibration.cpp
     test_calib_grid_least_squares.cpp
+    test_calib_imu_model_observable.cpp
     test_calib_initializer.cpp
     test_calib_inputs.cpp
     test_calib_kernel_smoother.cpp
