@@ -2,6 +2,7 @@
 # bench_<area>.cpp -> executable bench_<area>; a new benchmark is added to this list.
 set(DQPOSE_BENCHMARKS
     bench_calib_init
+    bench_calib_refine
     bench_dq_bspline
     bench_dq_rotation
     bench_dq_screw

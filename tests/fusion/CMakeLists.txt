@@ -15,6 +15,7 @@ dqpose_add_test_suite(fusion
     test_fit_antipodal.cpp
     test_fit_bad_input.cpp
     test_fit_calibration.cpp
+    test_fit_calibration_observability.cpp
     test_fit_dq.cpp
     test_fit_gaps.cpp
     test_fit_imu_robust.cpp
