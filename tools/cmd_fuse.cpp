@@ -246,8 +246,8 @@ void addFuseCommand(CLI::App& app) {
       ->type_name("px,py,pz,qx,qy,qz,qw");
   cmd->add_option("--time-offset", args->time_offset, "t_imu = t_pose + S [s] (exact decimal)")->type_name("SECONDS");
   cmd->add_option("--estimate", args->estimate, "what to estimate: any of biases, gravity, imu-intrinsics (scale-misalignment M_g, M_a), "
-                  "time-offset, extrinsic (these two from nothing by the calibration initializer, then refined in "
-                  "the fit: the extrinsic; the offset stays the initializer's); what the motion does not "
+                  "time-offset, extrinsic (these two from nothing by the calibration initializer and held at its "
+                  "values in the fit, which refines only gravity and the biases); what the motion does not "
                   "excite keeps its prior, with a warning; or none")
       ->type_name("LIST")
       ->capture_default_str();

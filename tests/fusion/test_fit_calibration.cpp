@@ -38,10 +38,16 @@ fusion::FitOptions offTheTruth(const Recording& rec) {
 }
 
 // DISABLED: fails today (measured 2026-12-20, both models alike): rotation 0.27 -> 0.034 deg and
-// lever arm 4.7 -> 1.0 mm improve, but offset and drift go wrong together, -4.7 ms and +467 ppm
-// (13 and 12 of the fit's own sigmas 0.35 ms / 37 ppm), max sample shift 3.7 ms (beyond the
+// lever arm 4.7 -> 1.0 mm improve, but offset and drift go wrong together, +4.7 ms and -467 ppm
+// (67 and 62 of the split fit's own sigmas 0.070 ms / 7.5 ppm; an earlier note said 13 and 12,
+// dividing by 5 sigma), max sample shift 3.7 ms (beyond the
 // quarter knot at which fitWithCalibration re-associates; this test calls fitTrajectory).
-// Not understood yet; `fuse` therefore holds the time offset and refuses time-drift.
+// Partly understood (docs/calibration.md, "Drift: not reliable yet"; bench_calib_refine --only
+// synthetic): this recording's order-4 truth on 0.1 s knots is exactly representable by the
+// fit's 20 ms knots only at the start's alignment, so the refined time locks onto it (offset
+// alone: 1 ms off in, 1.01 ms off out); with a smoother truth the time still depends on the
+// knot spacing and the start by more than its sigma. `fuse` therefore holds the time offset
+// and refuses time-drift.
 TEST(FitCalibration, DISABLED_BothModelsRefineOffsetDriftAndExtrinsicWithCoveringSigmas) {
   const Recording rec = shiftedClock();
   const fusion::FitInputs in = fitInputs(rec);
