@@ -58,6 +58,21 @@ const Variant kVariants[] = {
     {"offset+drift+extrinsic", true, true, true, true, true},
 };
 
+/// Which of the times lie in [lo, hi].
+std::vector<char> rowsWithin(const std::vector<std::int64_t>& t, std::int64_t lo, std::int64_t hi) {
+  std::vector<char> keep(t.size());
+  for (std::size_t k = 0; k < t.size(); ++k) keep[k] = t[k] >= lo && t[k] <= hi;
+  return keep;
+}
+/// The entries of v where keep is set, in order.
+template <class T>
+void keepRows(std::vector<T>* v, const std::vector<char>& keep) {
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < v->size(); ++k)
+    if (keep[k]) (*v)[n++] = (*v)[k];
+  v->resize(n);
+}
+
 double angle(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0));
 }
@@ -72,27 +87,17 @@ void run(const char* title, const std::string& dir, const char* reference_file, 
   {  // the first `seconds` of poses; the IMU inside the poses' span less half a second at both ends
     // (pose clock, by the reference offset), so the fitted span and its knots do not move with the offset
     const std::int64_t end = seconds > 0 ? poses.t_ns.front() + static_cast<std::int64_t>(seconds * 1e9) : poses.t_ns.back();
-    fusion::PoseLog p;
-    p.path = poses.path;
-    for (std::size_t k = 0; k < poses.size() && poses.t_ns[k] <= end; ++k) {
-      p.t_ns.push_back(poses.t_ns[k]);
-      p.rotation.push_back(poses.rotation[k]);
-      p.position.push_back(poses.position[k]);
-      p.line.push_back(poses.line[k]);
-    }
-    poses = p;
-    fusion::ImuLog m;
-    m.path = imu.path;
-    const std::int64_t lo = poses.t_ns.front() + ref.time_offset_ns + 500'000'000;
-    const std::int64_t hi = poses.t_ns.back() + ref.time_offset_ns - 500'000'000;
-    for (std::size_t k = 0; k < imu.size(); ++k) {
-      if (imu.t_ns[k] < lo || imu.t_ns[k] > hi) continue;
-      m.t_ns.push_back(imu.t_ns[k]);
-      m.gyro.push_back(imu.gyro[k]);
-      m.accel.push_back(imu.accel[k]);
-      m.line.push_back(imu.line[k]);
-    }
-    imu = m;
+    const std::vector<char> pose_rows = rowsWithin(poses.t_ns, poses.t_ns.front(), end);
+    keepRows(&poses.t_ns, pose_rows);
+    keepRows(&poses.rotation, pose_rows);
+    keepRows(&poses.position, pose_rows);
+    keepRows(&poses.line, pose_rows);
+    const std::vector<char> imu_rows = rowsWithin(imu.t_ns, poses.t_ns.front() + ref.time_offset_ns + 500'000'000,
+                                                  poses.t_ns.back() + ref.time_offset_ns - 500'000'000);
+    keepRows(&imu.t_ns, imu_rows);
+    keepRows(&imu.gyro, imu_rows);
+    keepRows(&imu.accel, imu_rows);
+    keepRows(&imu.line, imu_rows);
   }
   fusion::FitInputs in;
   fusion::PoseStream st;
