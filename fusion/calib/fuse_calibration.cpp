@@ -147,8 +147,9 @@ FuseCalibration prepareFuseCalibration(const FitInputs& inputs, const FuseCalibr
   // them at the initializer's values for now. The time offset (gyro-based): refined jointly with the accelerometer it
   // moved 1.4 ms away from the authors' on the real MoCap2GT recording, whose sensors disagree
   // (bench_calib_refine SENSOR=: from the gyro alone -0.149 ms, from the accelerometer alone
-  // +3.28 ms, each 1-sigma 0.006 ms; one offset for both sensors cannot follow that; the fit can
-  // refine it, FitOptions::estimate_time_offset, test FitCalibration.*).
+  // +3.28 ms, each 1-sigma 0.006 ms; but on the simulated recording, one true offset, the
+  // accelerometer alone is also 1.67 ms off: its time estimate is biased, docs/calibration.md;
+  // the fit can refine the offset, FitOptions::estimate_time_offset, test FitCalibration.*).
   // Likewise the extrinsic: refined with the offset held it came out 0.108 deg / 0.76 mm from the
   // authors' (initializer: 0.037 deg / 0.58 mm), beyond the 0.1 deg.
   options->estimate_time_offset = false;
