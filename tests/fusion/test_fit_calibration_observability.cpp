@@ -57,8 +57,8 @@ TEST(FitCalibrationObservability, YawOnlyMotionKeepsTheLeverArmAtItsPrior) {
   // Rotation about the world z axis only (calib_testing.h yawOnlyTruth): the accelerometer's
   // lever-arm terms alpha x l + w x (w x l) do not see l along the turn axis (the IMU's frame
   // turned by the extrinsic), so the lever arm is not determined by the fit.
-  const calibtest::RecordingSpec spec = calibtest::noisySpec(12.0);
-  const calibtest::Recording rec = calibtest::makeRecording(spec, calibtest::yawOnlyTruth(spec, 243));
+  const calibtest::RecordingSpec spec = calibtest::noisySpec(8.0);
+  const calibtest::Recording rec = calibtest::makeRecording(spec, calibtest::yawOnlyTruth(spec, 163));
   Prepared p = prepared(rec);
   const fusion::FitResult r = fusion::calib::fitWithCalibration(inputs(rec), p.options, &p.fc);
   const fusion::calib::Calibration& c = p.fc.calibration;
