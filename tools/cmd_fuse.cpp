@@ -247,7 +247,7 @@ void addFuseCommand(CLI::App& app) {
   cmd->add_option("--time-offset", args->time_offset, "t_imu = t_pose + S [s] (exact decimal)")->type_name("SECONDS");
   cmd->add_option("--estimate", args->estimate, "what to estimate: any of biases, gravity, imu-intrinsics (scale-misalignment M_g, M_a), "
                   "time-offset, extrinsic (these two from nothing by the calibration initializer and held at its "
-                  "values in the fit, which refines only gravity and the biases); what the motion does not "
+                  "values in the fit, which refines only gravity and the biases, when listed); what the motion does not "
                   "excite keeps its prior, with a warning; or none")
       ->type_name("LIST")
       ->capture_default_str();
