@@ -9,8 +9,10 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "support/thrown_message.h"
 #include "tools/cli_parse.h"
 
 namespace {
@@ -43,12 +45,7 @@ std::string parseError(CLI::App& app, const std::string& flag, const std::string
 /// The message of the CLI::ValidationError f() throws ("" if none).
 template <typename F>
 std::string validationMessage(F&& f) {
-  try {
-    f();
-  } catch (const CLI::ValidationError& e) {
-    return e.what();
-  }
-  return "";
+  return dqtest::thrownMessage<CLI::ValidationError>(std::forward<F>(f));
 }
 
 TEST(CliParse, NumberListTakesExactlyCountFiniteNumbers) {
