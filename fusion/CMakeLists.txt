@@ -21,6 +21,14 @@ set(DQPOSE_FIT_SOURCES
     fit/fit_sanity.cpp
     fit/fit_span.cpp
     fit/fit_weight_selection.cpp)
+# fit/core/: the fit driver over an abstract trajectory model, compiled once (not per order).
+set(DQPOSE_FIT_CORE_SOURCES
+    fit/core/fit_build.cpp
+    fit/core/fit_core.cpp
+    fit/core/fit_reestimate.cpp
+    fit/core/fit_solve.cpp
+    fit/core/fit_statistics.cpp
+    fit/core/fit_weights.cpp)
 # fit/model/: the split and coupled fitters (one translation unit per spline order), their
 # residuals, manifold, gravity and bias model.
 set(DQPOSE_FIT_MODEL_SOURCES
@@ -50,8 +58,8 @@ set(DQPOSE_CALIB_SOURCES
     calib/sensor_units.cpp
     calib/time_offset_search.cpp)
 set(DQPOSE_FUSION_SOURCES ${DQPOSE_EVAL_SOURCES} ${DQPOSE_INTERP_SOURCES} ${DQPOSE_FIT_SOURCES}
-    ${DQPOSE_FIT_MODEL_SOURCES} ${DQPOSE_FIT_SOLVER_SOURCES} ${DQPOSE_CALIB_SOURCES})
-foreach(_dir . eval interp fit fit/model fit/solver calib)
+    ${DQPOSE_FIT_CORE_SOURCES} ${DQPOSE_FIT_MODEL_SOURCES} ${DQPOSE_FIT_SOLVER_SOURCES} ${DQPOSE_CALIB_SOURCES})
+foreach(_dir . eval interp fit fit/core fit/model fit/solver calib)
   dqpose_check_source_list(${_dir}/*.cpp ${DQPOSE_FUSION_SOURCES})
 endforeach()
 list(TRANSFORM DQPOSE_FUSION_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)

@@ -33,8 +33,8 @@
 #include "dq/spline/basis.h"
 #include "dq/dual_quaternion.h"
 #include "dq/spline/segment.h"
+#include "fusion/fit/core/fit_core.h"
 #include "fusion/fit/fit.h"
-#include "fusion/fit/model/fit_common.h"
 #include "fusion/fit/model/fit_dq_residual.h"
 #include "fusion/fit/fit_internal.h"
 #include "fusion/fit/solver/noise_estimation.h"
@@ -68,9 +68,8 @@ class DqTrajectory final : public Trajectory {
 namespace dqfit {
 
 template <int K>
-class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
-  using Base = fitcore::FitCore<K, DqFitter<K>>;
-  friend Base;
+class DqFitter final : public fitcore::FitCore {
+  using Base = fitcore::FitCore;
 
  public:
   DqFitter(FitSetup setup, const FitOptions& options) : Base(std::move(setup), options) {
@@ -81,7 +80,7 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
 
  private:
   // ---------------------------------------------------------------- FitCore hooks
-  void initControlPoints(const std::vector<Eigen::Quaterniond>& q0, const std::vector<Eigen::Vector3d>& p0) {
+  void initControlPoints(const std::vector<Eigen::Quaterniond>& q0, const std::vector<Eigen::Vector3d>& p0) override {
     ctrl_.resize(8 * static_cast<std::size_t>(this->n_));
     for (int i = 0; i < this->n_; ++i) {
       Eigen::Map<dq::Vector8<double>>{ctrlBlock(i)} =
@@ -92,9 +91,9 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
 
   /// Per pose row one rotation and (full poses) one translation cost, per IMU row one cost,
   /// the smoothness costs; stacked per segment.
-  void addCosts() {
+  void addCosts() override {
     const dq::KnotVector& kv = this->setup_.knots;
-    for (const fitcore::PoseRow<K>& row : this->pose_rows_) {
+    for (const fitcore::PoseRow& row : this->pose_rows_) {
       const PreparedStream& st = this->setup_.streams[static_cast<std::size_t>(row.stream)];
       const std::size_t i = static_cast<std::size_t>(row.index);
       addPoseResiduals(row, kv.template basis<K>(row.segment, row.t, 0), st.q[i],
@@ -103,14 +102,14 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
     if (this->setup_.imu) {
       const PreparedImu& imu = *this->setup_.imu;
       for (std::size_t j = 0; j < this->imu_rows_.size(); ++j) {
-        const fitcore::ImuRow<K>& row = this->imu_rows_[j];
+        const fitcore::ImuRow& row = this->imu_rows_[j];
         addImuResiduals(row, kv.template basis<K>(row.segment, imu.t[j], 2), imu.t[j], imu.gyro[j], imu.accel[j]);
       }
     }
     if (this->has_smoothness_) addSmoothness();
   }
 
-  void addPoseResiduals(const fitcore::PoseRow<K>& row, const dq::CumulativeBasis<K>& b, const Eigen::Quaterniond& q,
+  void addPoseResiduals(const fitcore::PoseRow& row, const dq::CumulativeBasis<K>& b, const Eigen::Quaterniond& q,
                         const Eigen::Vector3d& p) {
     fitcore::StreamNoise& nz = this->noise_[static_cast<std::size_t>(row.stream)];
     segmentBlocks(row.segment);
@@ -126,7 +125,7 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
     pose_costs_.push_back(std::move(c));
   }
 
-  void addImuResiduals(const fitcore::ImuRow<K>& row, const dq::CumulativeBasis<K>& b, double u,
+  void addImuResiduals(const fitcore::ImuRow& row, const dq::CumulativeBasis<K>& b, double u,
                        const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel) {
     const DqImuTiming timing{&this->cal_model_, &this->setup_.knots, row.segment, u};
     imu_costs_.push_back(std::make_unique<DqImuCost<K>>(b, gyro, accel, row.bias, &this->gravity_, &this->inv_gyro_,
@@ -158,7 +157,7 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
     }
   }
 
-  void poseRaw(std::size_t j, Eigen::Vector3d* rot, Eigen::Vector3d* trans) const {
+  void poseRaw(std::size_t j, Eigen::Vector3d* rot, Eigen::Vector3d* trans) const override {
     std::array<const double*, K> p;
     segmentParams(this->pose_rows_[j].segment, p.data());
     const PoseCosts& c = pose_costs_[j];
@@ -173,16 +172,16 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
     this->accelCalibrationParams(p.data() + m);
     return imu_costs_[j]->rawResidual(p.data());
   }
-  Eigen::Vector3d gyroRaw(std::size_t j) const { return imuRaw(j).template head<3>(); }
-  Eigen::Vector3d accelRaw(std::size_t j) const { return imuRaw(j).template tail<3>(); }
-  void setPoseGates(std::size_t j, double rot_gate, double pos_gate) {
+  Eigen::Vector3d gyroRaw(std::size_t j) const override { return imuRaw(j).template head<3>(); }
+  Eigen::Vector3d accelRaw(std::size_t j) const override { return imuRaw(j).template tail<3>(); }
+  void setPoseGates(std::size_t j, double rot_gate, double pos_gate) override {
     pose_costs_[j].rot->setGate(rot_gate);
     if (pose_costs_[j].pos) pose_costs_[j].pos->setGate(pos_gate);
   }
-  void setImuGates(std::size_t j, double gyro_gate, double accel_gate) { imu_costs_[j]->setGates(gyro_gate, accel_gate); }
+  void setImuGates(std::size_t j, double gyro_gate, double accel_gate) override { imu_costs_[j]->setGates(gyro_gate, accel_gate); }
 
   /// Both priors enter the surrogates by the quadrature of the residual (B_i'' at the nodes).
-  void addSmoothnessSurrogate(BandedSpd* Nt, BandedSpd* Nr) const {
+  void addSmoothnessSurrogate(BandedSpd* Nt, BandedSpd* Nr) const override {
     for (int s = 0; s < this->setup_.knots.numSegments(); ++s) {
       for (std::size_t q = 0; q < quad_b2_.size(); ++q) {
         const double c2 = quad_scales_[q] * quad_scales_[q];
@@ -191,7 +190,7 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
       }
     }
   }
-  fitcore::SmoothnessTerms smoothnessTerms(const BandedSpd& Nt, const BandedSpd& Nr) const {
+  fitcore::SmoothnessTerms smoothnessTerms(const BandedSpd& Nt, const BandedSpd& Nr) const override {
     fitcore::SmoothnessTerms t;
     std::array<const double*, K> p;
     for (int s = 0; s < this->setup_.knots.numSegments(); ++s) {
@@ -209,19 +208,19 @@ class DqFitter final : public fitcore::FitCore<K, DqFitter<K>> {
     return t;
   }
 
-  std::shared_ptr<const Trajectory> makeTrajectory() const {
+  std::shared_ptr<const Trajectory> makeTrajectory() const override {
     std::vector<dq::DualQuaterniond> x(static_cast<std::size_t>(this->n_));
     for (int i = 0; i < this->n_; ++i)
       x[i] = dq::DualQuaterniond::fromCoeffs(Eigen::Map<const dq::Vector8<double>>(ctrlBlock(i))).normalized();
     return std::make_shared<DqTrajectory>(dq::DualQuaternionSpline<double>(this->setup_.knots, std::move(x)));
   }
-  Coupling coupling() const { return Coupling::kDualQuaternion; }
+  Coupling coupling() const override { return Coupling::kDualQuaternion; }
 
   // ---------------------------------------------------------------- control points
-  void bandBlocks(std::vector<double*>* out) {
+  void bandBlocks(std::vector<double*>* out) override {
     for (int i = 0; i < this->n_; ++i) out->push_back(ctrlBlock(i));
   }
-  static constexpr int bandBlocksPerControlPoint() { return 1; }
+  int bandBlocksPerControlPoint() const override { return 1; }
   double* ctrlBlock(int i) { return &ctrl_[8 * static_cast<std::size_t>(i)]; }
   const double* ctrlBlock(int i) const { return &ctrl_[8 * static_cast<std::size_t>(i)]; }
   void segmentBlocks(int s) {

@@ -1,5 +1,6 @@
-// The coupled (dual-quaternion) fitter of order 5 (fit_dq_fitter.h), in its own translation
-// unit so the four orders compile in parallel.
+// The coupled (dual-quaternion) trajectory model of order 5 (fit_dq_fitter.h: its costs and the
+// FitCore hooks), in its own translation unit so the orders compile in parallel; the fit driver
+// is compiled once (fusion/fit/core/).
 #include "fusion/fit/model/fit_dq_fitter.h"
 
 namespace fusion::detail {

@@ -1,5 +1,6 @@
-// The split fitter of order 4 (fit_split_fitter.h), in its own translation unit so the four
-// orders compile in parallel.
+// The split trajectory model of order 4 (fit_split_fitter.h: its costs and the FitCore hooks),
+// in its own translation unit so the orders compile in parallel; the fit driver is compiled
+// once (fusion/fit/core/).
 #include "fusion/fit/model/fit_split_fitter.h"
 
 namespace fusion::detail {

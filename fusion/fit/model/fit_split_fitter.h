@@ -37,8 +37,8 @@
 #include "dq/spline/pose_spline.h"
 #include "dq/spline/basis.h"
 #include "fusion/fit/solver/banded_solver.h"
+#include "fusion/fit/core/fit_core.h"
 #include "fusion/fit/fit.h"
-#include "fusion/fit/model/fit_common.h"
 #include "fusion/fit/fit_internal.h"
 #include "fusion/fit/model/imu_residual.h"
 #include "fusion/fit/solver/jacobian_writer.h"
@@ -79,9 +79,8 @@ class NumericDiffCost final : public ceres::CostFunction, public RowGroupedCost 
 };
 
 template <int K>
-class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
-  using Base = fitcore::FitCore<K, SplitFitter<K>>;
-  friend Base;
+class SplitFitter final : public fitcore::FitCore {
+  using Base = fitcore::FitCore;
 
  public:
   SplitFitter(FitSetup setup, const FitOptions& options) : Base(std::move(setup), options) {}
@@ -89,7 +88,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
 
  private:
   // ---------------------------------------------------------------- FitCore hooks
-  void initControlPoints(const std::vector<Eigen::Quaterniond>& q0, const std::vector<Eigen::Vector3d>& p0) {
+  void initControlPoints(const std::vector<Eigen::Quaterniond>& q0, const std::vector<Eigen::Vector3d>& p0) override {
     const int n = this->n_;
     rot_.resize(4 * static_cast<std::size_t>(n));
     pos_.resize(3 * static_cast<std::size_t>(n));
@@ -102,7 +101,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
   }
 
   /// The three residual blocks of every segment (see the header comment).
-  void addCosts() {
+  void addCosts() override {
     const dq::KnotVector& kv = this->setup_.knots;
     const int segments = kv.numSegments();
     if (this->has_smoothness_) {
@@ -183,8 +182,8 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
     }
   }
 
-  void poseRaw(std::size_t j, Eigen::Vector3d* rot, Eigen::Vector3d* trans) const {
-    const fitcore::PoseRow<K>& row = this->pose_rows_[j];
+  void poseRaw(std::size_t j, Eigen::Vector3d* rot, Eigen::Vector3d* trans) const override {
+    const fitcore::PoseRow& row = this->pose_rows_[j];
     std::array<const double*, K> p;
     rotParams(row.segment, p.data());
     const PreparedStream& st = this->setup_.streams[static_cast<std::size_t>(row.stream)];
@@ -197,8 +196,8 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
                                              1.0, p.data(), trans->data(), nullptr);
     }
   }
-  Eigen::Vector3d gyroRaw(std::size_t j) const {
-    const fitcore::ImuRow<K>& row = this->imu_rows_[j];
+  Eigen::Vector3d gyroRaw(std::size_t j) const override {
+    const fitcore::ImuRow& row = this->imu_rows_[j];
     std::array<const double*, K + 3> p{};
     rotParams(row.segment, p.data());
     this->gyroParams(row, p.data() + K);
@@ -208,8 +207,8 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
                             this->setup_.imu->gyro[j], row.bias, cal, 1.0, p.data(), r.data(), nullptr);
     return r;
   }
-  Eigen::Vector3d accelRaw(std::size_t j) const {
-    const fitcore::ImuRow<K>& row = this->imu_rows_[j];
+  Eigen::Vector3d accelRaw(std::size_t j) const override {
+    const fitcore::ImuRow& row = this->imu_rows_[j];
     std::array<const double*, 2 * K + 4> p{};
     rotParams(row.segment, p.data());
     posParams(row.segment, p.data() + K);
@@ -220,18 +219,18 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
                              this->setup_.imu->accel[j], row.bias, cal, this->gravity_, 1.0, p.data(), r.data(), nullptr);
     return r;
   }
-  void setPoseGates(std::size_t, double, double) {}  // the segment blocks read FitCore's rows
-  void setImuGates(std::size_t, double, double) {}
+  void setPoseGates(std::size_t, double, double) override {}  // the segment blocks read FitCore's rows
+  void setImuGates(std::size_t, double, double) override {}
 
   /// Translation prior: its exact Gram block F^T F; rotation prior: the quadrature (B_i'').
-  void addSmoothnessSurrogate(BandedSpd* Nt, BandedSpd* Nr) const {
+  void addSmoothnessSurrogate(BandedSpd* Nt, BandedSpd* Nr) const override {
     for (int s = 0; s < this->setup_.knots.numSegments(); ++s) {
       Nt->addBlock(s, smooth_gram_.data(), K, this->lambda_p_);
       for (std::size_t q = 0; q < quad_b2_.size(); ++q)
         Nr->addOuter(s, quad_b2_[q].data(), K, this->lambda_r_ * quad_scales_[q] * quad_scales_[q]);
     }
   }
-  fitcore::SmoothnessTerms smoothnessTerms(const BandedSpd& Nt, const BandedSpd& Nr) const {
+  fitcore::SmoothnessTerms smoothnessTerms(const BandedSpd& Nt, const BandedSpd& Nr) const override {
     fitcore::SmoothnessTerms t;
     std::array<const double*, K> p;
     for (int s = 0; s < this->setup_.knots.numSegments(); ++s) {
@@ -246,7 +245,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
     return t;
   }
 
-  std::shared_ptr<const Trajectory> makeTrajectory() const {
+  std::shared_ptr<const Trajectory> makeTrajectory() const override {
     const int n = this->n_;
     std::vector<Eigen::Quaterniond> q(static_cast<std::size_t>(n));
     std::vector<Eigen::Vector3d> p(static_cast<std::size_t>(n));
@@ -256,7 +255,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
     }
     return std::make_shared<SplitTrajectory>(dq::PoseSpline<double>(this->setup_.knots, q, p));
   }
-  Coupling coupling() const { return Coupling::kSplit; }
+  Coupling coupling() const override { return Coupling::kSplit; }
 
   // ---------------------------------------------------------------- segment residual blocks
   struct Range {
@@ -311,7 +310,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
    public:
     void rowGroups(int* group) const override {
       int row = 0;
-      this->forPoseRows([&](std::size_t j, const fitcore::PoseRow<K>&) {
+      this->forPoseRows([&](std::size_t j, const fitcore::PoseRow&) {
         std::fill(group + row, group + row + 3, this->f_->cvGroup(j));
         row += 3;
       });
@@ -321,7 +320,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
     }
     RotationRows(const SplitFitter* f, const Segment& seg) : SegmentCost(f, seg) {
       int rows = 0;
-      this->forPoseRows([&](std::size_t, const fitcore::PoseRow<K>&) { rows += 3; });
+      this->forPoseRows([&](std::size_t, const fitcore::PoseRow&) { rows += 3; });
       rows += 3 * (seg.imu.end - seg.imu.begin);
       if (f->has_smoothness_) rows += 3 * static_cast<int>(f->quad_bases_.size());
       this->set_num_residuals(rows);
@@ -342,7 +341,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
       this->zero(J, stride.data());
       const dq::KnotVector& kv = f.setup_.knots;
       int row = 0;
-      this->forPoseRows([&](std::size_t, const fitcore::PoseRow<K>& pr) {
+      this->forPoseRows([&](std::size_t, const fitcore::PoseRow& pr) {
         const double scale = f.noise_[static_cast<std::size_t>(pr.stream)].inv_rot * pr.rot_gate;
         if (scale == 0.0) {  // gated out: zero rows
           std::fill(r + row, r + row + 3, 0.0);
@@ -361,7 +360,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
       const int e = K + seg.bias_count;  // E_g, then the calibration blocks
       const ImuCalibration cal = seg.imu.end > seg.imu.begin ? f.calibrationAt(p + e + 1, true) : ImuCalibration{};
       for (int j = seg.imu.begin; j < seg.imu.end; ++j) {
-        const fitcore::ImuRow<K>& ir = f.imu_rows_[static_cast<std::size_t>(j)];
+        const fitcore::ImuRow& ir = f.imu_rows_[static_cast<std::size_t>(j)];
         const int nb = ir.bias.count, b0 = K + ir.bias.first - seg.bias_first;
         for (int i = 0; i < K; ++i) mp[i] = p[i], mj[i] = J ? J[i] : nullptr, ms[i] = stride[i];
         for (int c = 0; c < nb; ++c) mp[K + c] = p[b0 + c], mj[K + c] = J ? J[b0 + c] : nullptr, ms[K + c] = 3;
@@ -399,7 +398,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
    public:
     void rowGroups(int* group) const override {
       int row = 0;
-      this->forPoseRows([&](std::size_t j, const fitcore::PoseRow<K>& pr) {
+      this->forPoseRows([&](std::size_t j, const fitcore::PoseRow& pr) {
         if (!pr.has_pos) return;
         std::fill(group + row, group + row + 3, this->f_->cvGroup(j));
         row += 3;
@@ -408,7 +407,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
     }
     PositionRows(const SplitFitter* f, const Segment& seg) : SegmentCost(f, seg) {
       int rows = 0;
-      this->forPoseRows([&](std::size_t, const fitcore::PoseRow<K>& pr) { rows += pr.has_pos ? 3 : 0; });
+      this->forPoseRows([&](std::size_t, const fitcore::PoseRow& pr) { rows += pr.has_pos ? 3 : 0; });
       if (f->has_smoothness_) rows += 3 * (K - 2);
       this->set_num_residuals(rows);
       for (int i = 0; i < K; ++i) this->mutable_parameter_block_sizes()->push_back(3);
@@ -422,7 +421,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
       this->zero(J, stride.data());
       const dq::KnotVector& kv = f.setup_.knots;
       int row = 0;
-      this->forPoseRows([&](std::size_t, const fitcore::PoseRow<K>& pr) {
+      this->forPoseRows([&](std::size_t, const fitcore::PoseRow& pr) {
         if (!pr.has_pos) return;
         const JacobianWriter w(J, stride.data(), row, tangent);
         const Eigen::Vector3d& m = f.setup_.streams[static_cast<std::size_t>(pr.stream)].p[static_cast<std::size_t>(pr.index)];
@@ -471,7 +470,7 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
       const ImuCalibration cal = f.calibrationAt(p + g + 2, false);
       int row = 0;
       for (int j = seg.imu.begin; j < seg.imu.end; ++j) {
-        const fitcore::ImuRow<K>& ir = f.imu_rows_[static_cast<std::size_t>(j)];
+        const fitcore::ImuRow& ir = f.imu_rows_[static_cast<std::size_t>(j)];
         const int nb = ir.bias.count, b0 = 2 * K + ir.bias.first - seg.bias_first;
         for (int i = 0; i < 2 * K; ++i) mp[i] = p[i], mj[i] = J ? J[i] : nullptr, ms[i] = stride[i];
         for (int c = 0; c < nb; ++c) mp[2 * K + c] = p[b0 + c], mj[2 * K + c] = J ? J[b0 + c] : nullptr, ms[2 * K + c] = 3;
@@ -513,13 +512,13 @@ class SplitFitter final : public fitcore::FitCore<K, SplitFitter<K>> {
   }
 
   // ---------------------------------------------------------------- control points
-  void bandBlocks(std::vector<double*>* out) {
+  void bandBlocks(std::vector<double*>* out) override {
     for (int i = 0; i < this->n_; ++i) {
       out->push_back(rotBlock(i));
       out->push_back(posBlock(i));
     }
   }
-  static constexpr int bandBlocksPerControlPoint() { return 2; }
+  int bandBlocksPerControlPoint() const override { return 2; }
   double* rotBlock(int i) { return &rot_[4 * static_cast<std::size_t>(i)]; }
   double* posBlock(int i) { return &pos_[3 * static_cast<std::size_t>(i)]; }
   const double* rotBlock(int i) const { return &rot_[4 * static_cast<std::size_t>(i)]; }
