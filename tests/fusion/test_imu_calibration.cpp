@@ -7,7 +7,9 @@
 //    the basis at the shifted time (an independent route);
 //  - the coupled DqImuCost with its calibration blocks: the calibration columns against central
 //    differences, its residual against the fixed-extrinsic DqImuCost at the shifted basis;
-//  - at phi = d = c = 0 both residuals equal the fixed-calibration ones exactly;
+//  - at phi = d = c = 0 both residuals equal the fixed-calibration ones exactly, and the coupled
+//    cost of the constant-calibration fast path (no calibration blocks) equals the one with
+//    constant blocks bit for bit, Jacobians included;
 //  - identity, tiny (1e-8), near-pi and random phi / R_ref, antipodal R_ref signs.
 #include <gtest/gtest.h>
 
@@ -274,6 +276,78 @@ TEST(ImuCalibration, DqImuCostCalibrationColumnsMatchCentralDifferences) {
       const Eigen::VectorXd rf = restest::evaluate(fixed, Params(p.begin(), p.begin() + static_cast<std::ptrdiff_t>(c0)), false).r;
       EXPECT_LT((rf - e.r).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, r_scale));
       if (cc.phi.isZero() && cc.d == 0.0 && cc.c == 0.0) EXPECT_EQ(rf, e.r);
+    }
+  }
+}
+
+/// Residual and the Jacobians of blocks [0, wanted) of cost at p (the other blocks' Jacobians not
+/// requested, as Ceres and the banded solver do for constant blocks).
+restest::Evaluation evaluateFirstBlocks(const ceres::CostFunction& cost, const Params& p, std::size_t wanted) {
+  restest::Evaluation e;
+  e.r.resize(cost.num_residuals());
+  std::vector<std::vector<double>> storage(p.size());
+  std::vector<double*> jp(p.size(), nullptr);
+  for (std::size_t b = 0; b < wanted; ++b) {
+    storage[b].assign(static_cast<std::size_t>(cost.num_residuals()) * p[b].size(), std::nan(""));
+    jp[b] = storage[b].data();
+  }
+  const std::vector<const double*> ptr = restest::pointers(p);
+  EXPECT_TRUE(cost.Evaluate(ptr.data(), e.r.data(), jp.data()));
+  for (std::size_t b = 0; b < wanted; ++b)
+    e.J.push_back(Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+        storage[b].data(), cost.num_residuals(), static_cast<Eigen::Index>(p[b].size())));
+  return e;
+}
+
+TEST(ImuCalibration, DqImuCostFixedCalibrationEqualsTheConstantBlocksBitForBit) {
+  // The fitter's constant-calibration fast path (FitCore::calibration_fixed_): the coupled IMU
+  // cost without calibration blocks, at the calibration built once from the blocks' start values
+  // (ImuCalibration::at), against the cost with the blocks appended and held constant: the same
+  // residual and Jacobians exactly, for identity, tiny, near-pi, random and antipodal R_ref, with
+  // and without a free lever arm, at the segment's start, inside and end.
+  std::mt19937_64 rng(31);
+  const double inv_g = 2.0, inv_a = 0.9;
+  fusion::BiasKnots::Weights bias;
+  bias.count = 2;
+  bias.w[0] = 0.4;
+  bias.w[1] = 0.6;
+  const fusion::GravityModel g = fusion::GravityModel::fromDirection(Eigen::Vector3d(-0.1, 0.2, -1.0), 9.81);
+  const Eigen::Vector3d gyro(-0.2, 0.1, 0.4), accel(0.1, 9.9, -0.3);
+  for (const CalCase& cc : cases(rng)) {
+    for (bool lever_free : {false, true}) {
+      for (double frac : {0.0, 0.6, 1.0}) {
+        SCOPED_TRACE(cc.name + (lever_free ? ", lever free" : "") + ", u " + std::to_string(frac));
+        fusion::ImuCalibrationModel model;
+        model.marker_R_ref = cc.R_ref;
+        model.lever_free = lever_free;
+        const double u = segmentTime(frac);
+        Params p;
+        dq::DualQuaterniond x = dq::DualQuaterniond::fromRotationTranslation(dqtest::randomQuat(rng), Eigen::Vector3d(-0.3, 0.1, 1.2));
+        std::normal_distribution<double> n(0.0, 0.2);
+        for (int i = 0; i < K; ++i) {
+          p.emplace_back(x.coeffs().data(), x.coeffs().data() + 8);
+          dq::Vector6<double> xi;
+          for (int a = 0; a < 6; ++a) xi[a] = n(rng);
+          x = (x * dq::DualQuaterniond::exp(xi)).normalized();
+        }
+        std::vector<double> E(9, 0.0);
+        E[1] = 2e-3;
+        E[5] = -1e-3;
+        for (const std::vector<double>& b : Params{{0.01, 0.02, -0.03}, {0.02, -0.01, 0.01}, E, {0.1, 0.0, -0.1}, {0.05, 0.02, 0.0}, {0.01, -0.02}, E})
+          p.push_back(b);
+        const std::size_t c0 = p.size();
+        const std::vector<double> zero3(3, 0.0), l = lever_free ? std::vector<double>(3, 0.0) : std::vector<double>{0.05, -0.03, 0.08};
+        Params pc = p;
+        for (const std::vector<double>& b : Params{zero3, l, {0.0}, {0.0}}) pc.push_back(b);
+        const fusion::DqImuTiming timing{&model, &knots(), kSegment, u};
+        const fusion::DqImuCost<K> blocks(knots().basis<K>(kSegment, u, 2), gyro, accel, bias, &g, &inv_g, &inv_a, timing);
+        const fusion::ImuCalibration cal = fusion::ImuCalibration::at(model, zero3.data(), l.data(), pc[c0 + 2].data(), pc[c0 + 3].data());
+        const fusion::DqImuCost<K> fixed(knots().basis<K>(kSegment, u, 2), gyro, accel, bias, cal, &g, &inv_g, &inv_a);
+        ASSERT_EQ(fixed.parameter_block_sizes().size(), c0);
+        const restest::Evaluation a = evaluateFirstBlocks(blocks, pc, c0), b = evaluateFirstBlocks(fixed, p, c0);
+        EXPECT_EQ(a.r, b.r);
+        for (std::size_t k = 0; k < c0; ++k) EXPECT_EQ(a.J[k], b.J[k]) << "block " << k;
+      }
     }
   }
 }

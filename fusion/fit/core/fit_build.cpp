@@ -113,6 +113,9 @@ void FitCore::buildProblem() {
       problem_->AddParameterBlock(block, spec.first);
       if (!spec.second) problem_->SetParameterBlockConstant(block);
     }
+    fixed_calibration_ = calibration();
+    calibration_fixed_ = !options_.estimate_extrinsic_rotation && !options_.estimate_lever_arm &&
+                         !options_.estimate_time_offset && !options_.estimate_time_drift;
     imu_rows_.reserve(imu.t.size());
     imu_b1_.resize(k_order * imu.t.size());
     imu_b2_.resize(k_order * imu.t.size());

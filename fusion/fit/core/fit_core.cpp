@@ -155,18 +155,23 @@ void FitCore::updateSqrtLambda() {
   sqrt_lambda_r_ = std::sqrt(std::max(lambda_r_, 0.0));
 }
 
-ImuCalibration FitCore::calibration() const { return ImuCalibration::at(cal_model_, cal_rot_, cal_lever_, cal_offset_, cal_drift_); }
+ImuCalibration FitCore::calibration() const {
+  return calibration_fixed_ ? fixed_calibration_ : ImuCalibration::at(cal_model_, cal_rot_, cal_lever_, cal_offset_, cal_drift_);
+}
 
 ImuCalibration FitCore::calibrationAt(double const* const* b, bool gyro) const {
+  if (calibration_fixed_) return fixed_calibration_;
   return gyro ? ImuCalibration::at(cal_model_, b[0], cal_lever_, b[1], b[2])
               : ImuCalibration::at(cal_model_, b[0], b[1], b[2], b[3]);
 }
 
 void FitCore::gyroCalibrationBlocks(std::vector<double*>* blocks) {
+  if (calibration_fixed_) return;
   blocks->insert(blocks->end(), {cal_rot_, cal_offset_, cal_drift_});
 }
 
 void FitCore::accelCalibrationBlocks(std::vector<double*>* blocks) {
+  if (calibration_fixed_) return;
   blocks->insert(blocks->end(), {cal_rot_, cal_lever_, cal_offset_, cal_drift_});
 }
 

@@ -76,10 +76,12 @@ class FitCore : public TrajectoryModel {
   /// The calibration at its blocks' current values (imu_calibration.h).
   ImuCalibration calibration() const;
   /// The calibration at the values of a residual's calibration blocks b (gyro: rotation,
-  /// offset, drift; accelerometer: rotation, lever arm, offset, drift).
+  /// offset, drift; accelerometer: rotation, lever arm, offset, drift); with the calibration
+  /// fixed, fixed_calibration_ (b is not read).
   ImuCalibration calibrationAt(double const* const* b, bool gyro) const;
   /// The calibration blocks of a gyro residual (rotation, offset, drift) / of an accelerometer
-  /// residual (rotation, lever arm, offset, drift), in that order.
+  /// residual (rotation, lever arm, offset, drift), in that order; none with the calibration
+  /// fixed (calibration_fixed_).
   void gyroCalibrationBlocks(std::vector<double*>* blocks);
   void accelCalibrationBlocks(std::vector<double*>* blocks);
   /// accelCalibrationBlocks, const (raw residual evaluation); p must have room for 4.
@@ -177,6 +179,12 @@ class FitCore : public TrajectoryModel {
   // Calibration blocks (imu_calibration.h): rotation phi, lever arm, offset change, drift.
   double cal_rot_[3] = {0.0, 0.0, 0.0}, cal_lever_[3] = {0.0, 0.0, 0.0}, cal_offset_[1] = {0.0}, cal_drift_[1] = {0.0};
   ImuCalibrationModel cal_model_;
+  // The constant-calibration fast path: none of the calibration blocks is estimated, so they
+  // keep their start values; the models leave them out of their residual blocks (no constant
+  // columns, no time Jacobians) and evaluate every IMU residual at fixed_calibration_, built
+  // once by buildProblem (the same ImuCalibration::at values, so the same results bit for bit).
+  bool calibration_fixed_ = false;
+  ImuCalibration fixed_calibration_;
   FitResult::CalibrationSigma calibration_sigma_;
   BiasKnots bias_knots_;
   std::vector<StreamNoise> noise_;

@@ -2,7 +2,7 @@
 // unit dual quaternions (dq/spline/segment.h; SE3 screw motion between control points), on the
 // same knots, with the same measurement models, noise estimation rounds, gating, robust loss,
 // bias model and gravity model as the split fitter: all of that is fitcore::FitCore
-// (fit_common.h); this file holds what depends on the representation (internal; instantiated
+// (fusion/fit/core/fit_core.h, compiled once); this file holds what depends on the representation (internal; instantiated
 // once per order in fit_problem_dq_k<K>.cpp, dispatched by fit_problem.cpp).
 //
 // Parameter blocks: n control points [8] (RightDualQuaternionManifold, 6 DoF, X exp(delta)),
@@ -127,13 +127,18 @@ class DqFitter final : public fitcore::FitCore {
 
   void addImuResiduals(const fitcore::ImuRow& row, const dq::CumulativeBasis<K>& b, double u,
                        const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel) {
-    const DqImuTiming timing{&this->cal_model_, &this->setup_.knots, row.segment, u};
-    imu_costs_.push_back(std::make_unique<DqImuCost<K>>(b, gyro, accel, row.bias, &this->gravity_, &this->inv_gyro_,
-                                                        &this->inv_accel_, timing));
+    if (this->calibration_fixed_) {  // no calibration blocks (FitCore's fast path)
+      imu_costs_.push_back(std::make_unique<DqImuCost<K>>(b, gyro, accel, row.bias, this->fixed_calibration_, &this->gravity_,
+                                                          &this->inv_gyro_, &this->inv_accel_));
+    } else {
+      const DqImuTiming timing{&this->cal_model_, &this->setup_.knots, row.segment, u};
+      imu_costs_.push_back(std::make_unique<DqImuCost<K>>(b, gyro, accel, row.bias, &this->gravity_, &this->inv_gyro_,
+                                                          &this->inv_accel_, timing));
+    }
     segmentBlocks(row.segment);
     this->gyroBlocks(row, &blocks_);
     this->accelBlocks(row, &blocks_);
-    this->accelCalibrationBlocks(&blocks_);  // the union of the gyro's and the accelerometer's
+    this->accelCalibrationBlocks(&blocks_);  // the union of the gyro's and the accelerometer's (none if fixed)
     this->addStacked(row.segment, Base::kAccelGroup, imu_costs_.back().get(), blocks_,
                      StackedCost::Groups{-1, 3, fitcore::kGyroRows, fitcore::kAccelRows});  // rows: 3 gyro, 3 accel
   }

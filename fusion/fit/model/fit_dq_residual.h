@@ -228,8 +228,14 @@ class DqImuCost final : public ceres::CostFunction {
   DqImuCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel,
             const BiasKnots::Weights& bias, const ImuExtrinsic& extrinsic, const GravityModel* gravity,
             const double* inv_sigma_gyro, const double* inv_sigma_accel)
+      : DqImuCost(basis, gyro, accel, bias, ImuCalibration::fixed(extrinsic.R_MI, extrinsic.p_MI), gravity, inv_sigma_gyro,
+                  inv_sigma_accel) {}
+  /// A fixed calibration (no calibration blocks; the fitter's constant-calibration fast path).
+  DqImuCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel,
+            const BiasKnots::Weights& bias, const ImuCalibration& fixed, const GravityModel* gravity,
+            const double* inv_sigma_gyro, const double* inv_sigma_accel)
       : DqImuCost(basis, gyro, accel, bias, gravity, inv_sigma_gyro, inv_sigma_accel, DqImuTiming{}) {
-    fixed_ = ImuCalibration::fixed(extrinsic.R_MI, extrinsic.p_MI);
+    fixed_ = fixed;
   }
   /// The calibration blocks appended (timing.model and timing.knots set; basis at timing.u).
   DqImuCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel,

@@ -3,7 +3,7 @@
 // fit_problem.cpp). Everything representation-independent (noise / IMU / bias / gravity
 // initialization, the IMU, bias-walk and intrinsic blocks, per-segment stacking, the solve,
 // the rounds loop with noise and smoothness re-estimation and gating, the report) is
-// fitcore::FitCore (fit_common.h).
+// fitcore::FitCore (fusion/fit/core/fit_core.h, compiled once).
 //
 // Parameter blocks: n rotation control points [x y z w] (RightQuaternionManifold), n position
 // control points [3], plus FitCore's gyro / accel bias knots, gravity direction and IMU
@@ -328,7 +328,8 @@ class SplitFitter final : public fitcore::FitCore {
       if (seg.imu.end > seg.imu.begin) {
         for (int c = 0; c < seg.bias_count; ++c) this->mutable_parameter_block_sizes()->push_back(3);
         this->mutable_parameter_block_sizes()->push_back(9);
-        for (int size : {3, 1, 1}) this->mutable_parameter_block_sizes()->push_back(size);  // gyroCalibrationBlocks
+        if (!f->calibration_fixed_)
+          for (int size : {3, 1, 1}) this->mutable_parameter_block_sizes()->push_back(size);  // gyroCalibrationBlocks
       }
     }
 
@@ -357,19 +358,21 @@ class SplitFitter final : public fitcore::FitCore {
       std::array<const double*, K + 6> mp{};
       std::array<double*, K + 6> mj{};
       std::array<int, K + 6> ms{};
-      const int e = K + seg.bias_count;  // E_g, then the calibration blocks
+      const int e = K + seg.bias_count;  // E_g, then the calibration blocks (none if fixed)
+      const int trailing = f.calibration_fixed_ ? 1 : 4;
       const ImuCalibration cal = seg.imu.end > seg.imu.begin ? f.calibrationAt(p + e + 1, true) : ImuCalibration{};
       for (int j = seg.imu.begin; j < seg.imu.end; ++j) {
         const fitcore::ImuRow& ir = f.imu_rows_[static_cast<std::size_t>(j)];
         const int nb = ir.bias.count, b0 = K + ir.bias.first - seg.bias_first;
         for (int i = 0; i < K; ++i) mp[i] = p[i], mj[i] = J ? J[i] : nullptr, ms[i] = stride[i];
         for (int c = 0; c < nb; ++c) mp[K + c] = p[b0 + c], mj[K + c] = J ? J[b0 + c] : nullptr, ms[K + c] = 3;
-        for (int c = 0; c < 4; ++c) {  // E_g, rotation, offset, drift
+        for (int c = 0; c < trailing; ++c) {  // E_g, rotation, offset, drift
           mp[K + nb + c] = p[e + c];
           mj[K + nb + c] = J ? J[e + c] : nullptr;
           ms[K + nb + c] = stride[e + c];
         }
-        const ImuCalibrationBlocks idx{K + nb + 1, -1, K + nb + 2, K + nb + 3};
+        const ImuCalibrationBlocks idx =
+            f.calibration_fixed_ ? ImuCalibrationBlocks{} : ImuCalibrationBlocks{K + nb + 1, -1, K + nb + 2, K + nb + 3};
         const JacobianWriter w(mj.data(), ms.data(), row, tangent);
         const std::size_t jj = static_cast<std::size_t>(j);
         const double t = cal.time(imu->t[jj]);
@@ -451,7 +454,8 @@ class SplitFitter final : public fitcore::FitCore {
       for (int c = 0; c < seg.bias_count; ++c) this->mutable_parameter_block_sizes()->push_back(3);
       this->mutable_parameter_block_sizes()->push_back(2);
       this->mutable_parameter_block_sizes()->push_back(9);
-      for (int size : {3, 3, 1, 1}) this->mutable_parameter_block_sizes()->push_back(size);  // accelCalibrationBlocks
+      if (!f->calibration_fixed_)
+        for (int size : {3, 3, 1, 1}) this->mutable_parameter_block_sizes()->push_back(size);  // accelCalibrationBlocks
     }
 
    private:
@@ -466,7 +470,8 @@ class SplitFitter final : public fitcore::FitCore {
       std::array<const double*, 2 * K + 8> mp{};
       std::array<double*, 2 * K + 8> mj{};
       std::array<int, 2 * K + 8> ms{};
-      const int g = 2 * K + seg.bias_count;  // gravity, E_a, then the calibration blocks
+      const int g = 2 * K + seg.bias_count;  // gravity, E_a, then the calibration blocks (none if fixed)
+      const int trailing = f.calibration_fixed_ ? 2 : 6;
       const ImuCalibration cal = f.calibrationAt(p + g + 2, false);
       int row = 0;
       for (int j = seg.imu.begin; j < seg.imu.end; ++j) {
@@ -474,13 +479,14 @@ class SplitFitter final : public fitcore::FitCore {
         const int nb = ir.bias.count, b0 = 2 * K + ir.bias.first - seg.bias_first;
         for (int i = 0; i < 2 * K; ++i) mp[i] = p[i], mj[i] = J ? J[i] : nullptr, ms[i] = stride[i];
         for (int c = 0; c < nb; ++c) mp[2 * K + c] = p[b0 + c], mj[2 * K + c] = J ? J[b0 + c] : nullptr, ms[2 * K + c] = 3;
-        for (int c = 0; c < 6; ++c) {  // gravity, E_a, rotation, lever arm, offset, drift
+        for (int c = 0; c < trailing; ++c) {  // gravity, E_a, rotation, lever arm, offset, drift
           mp[2 * K + nb + c] = p[g + c];
           mj[2 * K + nb + c] = J ? J[g + c] : nullptr;
           ms[2 * K + nb + c] = stride[g + c];
         }
         const int c0 = 2 * K + nb + 2;
-        const ImuCalibrationBlocks idx{c0, c0 + 1, c0 + 2, c0 + 3};
+        const ImuCalibrationBlocks idx =
+            f.calibration_fixed_ ? ImuCalibrationBlocks{} : ImuCalibrationBlocks{c0, c0 + 1, c0 + 2, c0 + 3};
         const JacobianWriter w(mj.data(), ms.data(), row, tangent);
         const std::size_t jj = static_cast<std::size_t>(j);
         const double t = cal.time(imu.t[jj]);
