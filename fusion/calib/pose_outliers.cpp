@@ -7,7 +7,7 @@
 namespace fusion::calib {
 namespace {
 
-constexpr double kGateNorm = 10.0;  ///< as the fitter's first round (fit_common.h)
+constexpr double kGateNorm = 10.0;  ///< as the fitter's first round (fusion/fit/core/fit_rows.h)
 
 }  // namespace
 

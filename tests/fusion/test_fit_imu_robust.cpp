@@ -34,7 +34,7 @@ const fusion::StreamReport& sensorReport(const fusion::FitResult& r, const std::
   return r.streams.front();
 }
 
-/// The "imu gates" progress lines of a fit (fit_common.h, FitCore::applyImuGates), and how many
+/// The "imu gates" progress lines of a fit (fusion/fit/core/fit_build.cpp, FitCore::applyImuGates), and how many
 /// of them gated a gyro or accelerometer sample out: a sample gated in any round changes the fit.
 struct GateLog {
   std::vector<std::string> lines;

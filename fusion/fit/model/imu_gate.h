@@ -1,6 +1,6 @@
 // Gating of the IMU rows: the robust loss of the gyro and accelerometer residuals (issue 12,
 // defect 3). Every IMU sample's gyro rows and accelerometer rows carry a gate, 1 (kept, with
-// its full least-squares weight) or 0 (gated out); FitCore (fit_common.h) sets them, the costs
+// its full least-squares weight) or 0 (gated out); FitCore (fusion/fit/core/fit_core.h) sets them, the costs
 // multiply their whitened rows by them.
 //
 // A hard gate, not a smooth loss: inside it the IMU rows keep weight 1, so a fit of clean data

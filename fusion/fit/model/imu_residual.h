@@ -221,35 +221,34 @@ struct AccelKernel {
   }
 };
 
-/// Analytic gyro cost: residual 3; parameters K x [x y z w], bias.count x [3], E [9].
+/// What the analytic gyro and accelerometer costs share: one IMU sample (its basis, measurement
+/// and bias-knot weights) at a fixed calibration, its weight 1 / sigma read through a pointer, and
+/// the evaluation; the derived cost names its kernel (GyroKernel, AccelKernel) and its blocks.
 template <int K>
-class GyroCost final : public ceres::CostFunction {
+class ImuSampleCost : public ceres::CostFunction {
  public:
-  GyroCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& measured, const BiasKnots::Weights& bias,
-           const Eigen::Matrix3d& R_MI, const double* inv_sigma)
-      : basis_(basis), measured_(measured), bias_(bias), cal_(ImuCalibration::fixed(R_MI, Eigen::Vector3d::Zero())),
-        inv_sigma_(inv_sigma) {
-    set_num_residuals(3);
-    for (int i = 0; i < K; ++i) mutable_parameter_block_sizes()->push_back(4);
-    for (int i = 0; i < bias.count; ++i) mutable_parameter_block_sizes()->push_back(3);
-    mutable_parameter_block_sizes()->push_back(9);
-  }
-
-  /// Unwhitened residual [rad/s].
+  /// Unwhitened residual [rad/s] (gyro) or [m/s^2] (accelerometer).
   Eigen::Vector3d rawResidual(double const* const* params) const {
     Eigen::Vector3d r;
-    GyroKernel<K>::evaluate(basis_, measured_, bias_, cal_, 1.0, params, r.data(), nullptr);
+    kernel(1.0, params, r.data(), nullptr);
     return r;
   }
 
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
-    const std::vector<int>& strides = parameter_block_sizes();
-    const JacobianWriter out(jacobians, strides.data(), 0, false);
-    GyroKernel<K>::evaluate(basis_, measured_, bias_, cal_, *inv_sigma_, params, residuals, jacobians ? &out : nullptr);
+    const JacobianWriter out(jacobians, parameter_block_sizes().data(), 0, false);
+    kernel(*inv_sigma_, params, residuals, jacobians ? &out : nullptr);
     return true;
   }
 
- private:
+ protected:
+  ImuSampleCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& measured, const BiasKnots::Weights& bias,
+                const ImuCalibration& cal, const double* inv_sigma)
+      : basis_(basis), measured_(measured), bias_(bias), cal_(cal), inv_sigma_(inv_sigma) {
+    set_num_residuals(3);
+  }
+  /// The kernel's residual scale * r [3] and Jacobians (out may be null).
+  virtual void kernel(double scale, double const* const* params, double* residual, const JacobianWriter* out) const = 0;
+
   dq::CumulativeBasis<K> basis_;
   Eigen::Vector3d measured_;
   BiasKnots::Weights bias_;
@@ -257,46 +256,47 @@ class GyroCost final : public ceres::CostFunction {
   const double* inv_sigma_;
 };
 
+/// Analytic gyro cost: residual 3; parameters K x [x y z w], bias.count x [3], E [9].
+template <int K>
+class GyroCost final : public ImuSampleCost<K> {
+ public:
+  GyroCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& measured, const BiasKnots::Weights& bias,
+           const Eigen::Matrix3d& R_MI, const double* inv_sigma)
+      : ImuSampleCost<K>(basis, measured, bias, ImuCalibration::fixed(R_MI, Eigen::Vector3d::Zero()), inv_sigma) {
+    for (int i = 0; i < K; ++i) this->mutable_parameter_block_sizes()->push_back(4);
+    for (int i = 0; i < bias.count; ++i) this->mutable_parameter_block_sizes()->push_back(3);
+    this->mutable_parameter_block_sizes()->push_back(9);
+  }
+
+ private:
+  void kernel(double scale, double const* const* params, double* residual, const JacobianWriter* out) const override {
+    GyroKernel<K>::evaluate(this->basis_, this->measured_, this->bias_, this->cal_, scale, params, residual, out);
+  }
+};
+
 /// Analytic accelerometer cost: residual 3; parameters K x [x y z w], K x [3],
 /// bias.count x [3], gravity [2], E [9]. The gravity model is read through a pointer (recentred
 /// between rounds).
 template <int K>
-class AccelCost final : public ceres::CostFunction {
+class AccelCost final : public ImuSampleCost<K> {
  public:
   AccelCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& measured, const BiasKnots::Weights& bias,
             const ImuExtrinsic& extrinsic, const GravityModel* gravity, const double* inv_sigma)
-      : basis_(basis), measured_(measured), bias_(bias), cal_(ImuCalibration::fixed(extrinsic.R_MI, extrinsic.p_MI)),
-        gravity_(gravity), inv_sigma_(inv_sigma) {
-    set_num_residuals(3);
-    for (int i = 0; i < K; ++i) mutable_parameter_block_sizes()->push_back(4);
-    for (int i = 0; i < K; ++i) mutable_parameter_block_sizes()->push_back(3);
-    for (int i = 0; i < bias.count; ++i) mutable_parameter_block_sizes()->push_back(3);
-    mutable_parameter_block_sizes()->push_back(2);
-    mutable_parameter_block_sizes()->push_back(9);
-  }
-
-  /// Unwhitened residual [m/s^2].
-  Eigen::Vector3d rawResidual(double const* const* params) const {
-    Eigen::Vector3d r;
-    AccelKernel<K>::evaluate(basis_, measured_, bias_, cal_, *gravity_, 1.0, params, r.data(), nullptr);
-    return r;
-  }
-
-  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
-    const std::vector<int>& strides = parameter_block_sizes();
-    const JacobianWriter out(jacobians, strides.data(), 0, false);
-    AccelKernel<K>::evaluate(basis_, measured_, bias_, cal_, *gravity_, *inv_sigma_, params, residuals,
-                             jacobians ? &out : nullptr);
-    return true;
+      : ImuSampleCost<K>(basis, measured, bias, ImuCalibration::fixed(extrinsic.R_MI, extrinsic.p_MI), inv_sigma),
+        gravity_(gravity) {
+    for (int i = 0; i < K; ++i) this->mutable_parameter_block_sizes()->push_back(4);
+    for (int i = 0; i < K; ++i) this->mutable_parameter_block_sizes()->push_back(3);
+    for (int i = 0; i < bias.count; ++i) this->mutable_parameter_block_sizes()->push_back(3);
+    this->mutable_parameter_block_sizes()->push_back(2);
+    this->mutable_parameter_block_sizes()->push_back(9);
   }
 
  private:
-  dq::CumulativeBasis<K> basis_;
-  Eigen::Vector3d measured_;
-  BiasKnots::Weights bias_;
-  ImuCalibration cal_;
+  void kernel(double scale, double const* const* params, double* residual, const JacobianWriter* out) const override {
+    AccelKernel<K>::evaluate(this->basis_, this->measured_, this->bias_, this->cal_, *gravity_, scale, params, residual, out);
+  }
+
   const GravityModel* gravity_;
-  const double* inv_sigma_;
 };
 
 /// Zero-mean prior on scale-misalignment intrinsics E (9, row-major): r = E / sigma_E, so an

@@ -14,7 +14,7 @@
 // jacobians[u] + row_m * size_u; rows of blocks that a member does not touch are zeroed.
 //
 // No robust loss here: the fitters carry it as IRLS weights on the members' own scale (FitCore's
-// pose gates, fit_common.h), so a stack is plain least squares.
+// pose gates, fusion/fit/core/fit_rows.h), so a stack is plain least squares.
 #pragma once
 
 #include <ceres/cost_function.h>
