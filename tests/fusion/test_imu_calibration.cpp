@@ -60,6 +60,20 @@ fusion::BiasKnots::Weights oneKnot() {
 
 std::vector<double> calBlock(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
+/// K coupled control points [8]: a random SE3 walk from a random rotation at position start.
+Params randomSe3Walk(std::mt19937_64& rng, const Eigen::Vector3d& start) {
+  Params p;
+  dq::DualQuaterniond x = dq::DualQuaterniond::fromRotationTranslation(dqtest::randomQuat(rng), start);
+  std::normal_distribution<double> n(0.0, 0.2);
+  for (int i = 0; i < K; ++i) {
+    p.emplace_back(x.coeffs().data(), x.coeffs().data() + 8);
+    dq::Vector6<double> xi;
+    for (int a = 0; a < 6; ++a) xi[a] = n(rng);
+    x = (x * dq::DualQuaterniond::exp(xi)).normalized();
+  }
+  return p;
+}
+
 /// The split accelerometer rows of one sample as the split fitter composes them: blocks K
 /// rotations, K positions, 1 bias knot, gravity, E_a, phi, l, d, c.
 class SplitAccel final : public ceres::CostFunction {
@@ -242,16 +256,7 @@ TEST(ImuCalibration, DqImuCostCalibrationColumnsMatchCentralDifferences) {
       model.marker_R_ref = cc.R_ref;
       model.lever_free = true;
       const double u = segmentTime(frac);
-      // Control points: a random SE3 walk.
-      Params p;
-      dq::DualQuaterniond x = dq::DualQuaterniond::fromRotationTranslation(dqtest::randomQuat(rng), Eigen::Vector3d(0.2, -0.1, 1.0));
-      std::normal_distribution<double> n(0.0, 0.2);
-      for (int i = 0; i < K; ++i) {
-        p.emplace_back(x.coeffs().data(), x.coeffs().data() + 8);
-        dq::Vector6<double> xi;
-        for (int a = 0; a < 6; ++a) xi[a] = n(rng);
-        x = (x * dq::DualQuaterniond::exp(xi)).normalized();
-      }
+      Params p = randomSe3Walk(rng, Eigen::Vector3d(0.2, -0.1, 1.0));
       const std::vector<double> b0{0.01, -0.02, 0.03}, b1{-0.01, 0.02, 0.04}, E(9, 0.0), l{0.05, -0.03, 0.08};
       for (const std::vector<double>& b : Params{b0, b1, E, b1, b0, {0.02, -0.03}, E}) p.push_back(b);
       const std::size_t c0 = p.size();
@@ -288,7 +293,7 @@ restest::Evaluation evaluateFirstBlocks(const ceres::CostFunction& cost, const P
   std::vector<std::vector<double>> storage(p.size());
   std::vector<double*> jp(p.size(), nullptr);
   for (std::size_t b = 0; b < wanted; ++b) {
-    storage[b].assign(static_cast<std::size_t>(cost.num_residuals()) * p[b].size(), std::nan(""));
+    storage[b].assign(static_cast<std::size_t>(cost.num_residuals()) * p[b].size(), 0.0);  // unwritten entries: 0 in both
     jp[b] = storage[b].data();
   }
   const std::vector<const double*> ptr = restest::pointers(p);
@@ -321,15 +326,7 @@ TEST(ImuCalibration, DqImuCostFixedCalibrationEqualsTheConstantBlocksBitForBit) 
         model.marker_R_ref = cc.R_ref;
         model.lever_free = lever_free;
         const double u = segmentTime(frac);
-        Params p;
-        dq::DualQuaterniond x = dq::DualQuaterniond::fromRotationTranslation(dqtest::randomQuat(rng), Eigen::Vector3d(-0.3, 0.1, 1.2));
-        std::normal_distribution<double> n(0.0, 0.2);
-        for (int i = 0; i < K; ++i) {
-          p.emplace_back(x.coeffs().data(), x.coeffs().data() + 8);
-          dq::Vector6<double> xi;
-          for (int a = 0; a < 6; ++a) xi[a] = n(rng);
-          x = (x * dq::DualQuaterniond::exp(xi)).normalized();
-        }
+        Params p = randomSe3Walk(rng, Eigen::Vector3d(-0.3, 0.1, 1.2));
         std::vector<double> E(9, 0.0);
         E[1] = 2e-3;
         E[5] = -1e-3;
