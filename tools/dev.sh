@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # Developer entry point: set-up, build, tests, benchmarks, demo.
-#   tools/dev.sh build | test | bench [FILTER] | demo | asan [SUITE...] | fuzz [SECONDS]
+#   tools/dev.sh build | test | bench [FILTER] | demo | asan [SUITE...] | fuzz [SECONDS] | format [--check]
 #   Environment: DQPOSE_BUILD_DIR, DQPOSE_JOBS, DQPOSE_CMAKE_ARGS (more CMake options).
 #   asan: every suite (and the fuzz corpora, replayed) built with AddressSanitizer + UBSan (GCC)
 #         in build-asan, or only the suites named (dq io fusion render cli plot); fuzz: the libFuzzer targets (tests/fuzz) built with clang-16 and
 #         -fsanitize=fuzzer,address,undefined in build-fuzz, each run SECONDS (default 60).
+#   format: clang-format-16 -i (with .clang-format) over the project's own C++ files; --check only
+#         reports the files that are not formatted (exit 1).
 # On a fresh Debian machine, run as root, it installs the Debian packages it needs first.
 set -euo pipefail
 
@@ -24,6 +26,8 @@ PACKAGES=(
 # Only `tools/dev.sh fuzz` needs these (~350 MB installed: LLVM 16, its Clang and compiler-rt with
 # the libFuzzer and sanitizer runtimes); CI does not fuzz, so they stay out of PACKAGES.
 FUZZ_PACKAGES=(clang-16 libclang-rt-16-dev libfuzzer-16-dev)
+# Only `tools/dev.sh format` needs this; CI does not check formatting, so it stays out of PACKAGES.
+FORMAT_PACKAGES=(clang-format-16)
 
 log() { printf '[dev.sh] %s\n' "$*" >&2; }
 
@@ -150,6 +154,22 @@ run_fuzz() {
   [ ${#failed[@]} -eq 0 ] || { log "findings in: ${failed[*]}"; return 1; }
 }
 
+run_format() {
+  install_packages "${FORMAT_PACKAGES[@]}"
+  local files=()
+  # The project's own C++ files: not tests/data, not build folders (ignored by git).
+  mapfile -t files < <(git -C "$ROOT" ls-files -co --exclude-standard -- dq fusion render tools tests |
+                       grep -E '\.(h|hpp|cpp|cc)$' | grep -vE '^tests/data/')
+  cd "$ROOT"
+  if [ "${1:-}" = "--check" ]; then
+    clang-format-16 --style=file --dry-run -Werror "${files[@]}"
+    log "${#files[@]} C++ files, all formatted"
+  else
+    clang-format-16 --style=file -i "${files[@]}"
+    log "${#files[@]} C++ files formatted"
+  fi
+}
+
 case "${1:-}" in
   build) build ;;
   test) run_tests ;;
@@ -157,5 +177,6 @@ case "${1:-}" in
   demo) run_demo ;;
   asan) shift; run_asan "$@" ;;
   fuzz) shift; run_fuzz "${1:-}" ;;
-  *) echo "usage: tools/dev.sh build|test|bench [FILTER]|demo|asan [SUITE...]|fuzz [SECONDS]" >&2; exit 2 ;;
+  format) shift; run_format "${1:-}" ;;
+  *) echo "usage: tools/dev.sh build|test|bench [FILTER]|demo|asan [SUITE...]|fuzz [SECONDS]|format [--check]" >&2; exit 2 ;;
 esac
