@@ -26,7 +26,7 @@
 #include "dq/scalar.h"
 #include "dq/slerp.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// Outcome of an averaging method.
 template <typename Scalar>
@@ -153,4 +153,4 @@ MeanResult<Scalar> karcherMean(const std::vector<Quaternion<Scalar>, Alloc>& qs,
   return karcherMean(std::span<const Quaternion<Scalar>>(qs), std::span<const Scalar>(weights), options);
 }
 
-}  // namespace dq
+}  // namespace dqpose::dq

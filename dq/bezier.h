@@ -37,7 +37,7 @@
 #include "dq/scalar.h"
 #include "dq/slerp.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// Cumulative Bernstein basis of degree n >= 1 at t, and its first two derivatives:
 /// value[i] = betatilde_{i,n}(t) for i = 0..n (value[0] = 1), d1[i], d2[i] its derivatives in t.
@@ -246,4 +246,4 @@ class CubicBezierQuaternionCurve {
   std::vector<BezierQuaternionSegment<Scalar, 3>> segments_;
 };
 
-}  // namespace dq
+}  // namespace dqpose::dq

@@ -28,7 +28,7 @@
 #include "dq/detail/keyframe_tangents.h"
 #include "dq/quaternion.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// Position, velocity and acceleration of an R3 curve at one time.
 template <typename Scalar>
@@ -137,4 +137,4 @@ class CubicR3Curve {
   std::vector<Vector3<Scalar>> tangents_;
 };
 
-}  // namespace dq
+}  // namespace dqpose::dq

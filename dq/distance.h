@@ -14,7 +14,7 @@
 
 #include "dq/quaternion.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// Angle [rad] of the rotation q0^-1 q1, in [0, pi]: 4 atan2(min(d, s), max(d, s)).
 /// Preconditions: q0, q1 unit (an error of k ulp in a norm gives ~k ulp of angle).
@@ -53,4 +53,4 @@ Scalar rotationChordalDistance(const Matrix3<Scalar>& R0, const Matrix3<Scalar>&
   return sqrt((R0 - R1).squaredNorm());
 }
 
-}  // namespace dq
+}  // namespace dqpose::dq

@@ -22,7 +22,7 @@
 
 #include "dq/dual_quaternion.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// Which input the others are sign-aligned to before summation.
 enum class DlbPivot {
@@ -95,4 +95,4 @@ inline void dlbVelocities(const DualQuaternion<Scalar>& a, const DualQuaternion<
   *velocity_world = (twiceVecProductConj(dd, r) + twiceVecProductConj(d, dr)) / dt;
 }
 
-}  // namespace dq
+}  // namespace dqpose::dq

@@ -24,7 +24,7 @@
 #include "dq/dual_quaternion.h"
 #include "dq/scalar.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// Stopping rules of dqAverage.
 template <typename Scalar>
@@ -125,4 +125,4 @@ DqAverageResult<Scalar> dqAverage(const std::vector<DualQuaternion<Scalar>>& pos
   return dqAverage(std::span<const DualQuaternion<Scalar>>(poses), options);
 }
 
-}  // namespace dq
+}  // namespace dqpose::dq

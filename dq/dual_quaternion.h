@@ -30,7 +30,7 @@
 #include "dq/quaternion.h"
 #include "dq/scalar.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// The 8 coefficients [r.x r.y r.z r.w d.x d.y d.z d.w] and the homogeneous 4x4 matrix.
 template <typename Scalar>
@@ -393,4 +393,4 @@ Vector6<Scalar> dqLog(const DualQuaternion<Scalar>& q) {
   return q.log();
 }
 
-}  // namespace dq
+}  // namespace dqpose::dq

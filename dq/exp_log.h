@@ -15,7 +15,7 @@
 #include "dq/quaternion.h"
 #include "dq/scalar.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// Unit quaternion of the rotation vector phi: (cos(theta/2), sin(theta/2)/theta * phi).
 /// sin(theta/2)/theta = sinc(theta/2)/2 and cos(theta/2) with the series of sincFromSquared /
@@ -107,4 +107,4 @@ Matrix3<typename Derived::Scalar> leftJacobianInverse(const Eigen::MatrixBase<De
   return rightJacobianInverse(phi).transpose();
 }
 
-}  // namespace dq
+}  // namespace dqpose::dq

@@ -11,7 +11,7 @@
 
 #include "dq/quaternion.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// q or -q, whichever has q . reference >= 0 (q itself on a tie).
 template <typename Scalar>
@@ -64,4 +64,4 @@ std::vector<Quaternion<Scalar>> alignedSequence(std::span<const Quaternion<Scala
   return out;
 }
 
-}  // namespace dq
+}  // namespace dqpose::dq

@@ -5,7 +5,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-namespace dq {
+namespace dqpose::dq {
 
 template <typename Scalar>
 using Quaternion = Eigen::Quaternion<Scalar>;
@@ -28,4 +28,4 @@ using Matrix3 = MatrixN<Scalar, 3>;
 template <typename Scalar>
 using Matrix6 = MatrixN<Scalar, 6>;
 
-}  // namespace dq
+}  // namespace dqpose::dq

@@ -14,7 +14,7 @@
 #include "dq/quaternion.h"
 #include "dq/scalar.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// Which way round a two-point rotation interpolation goes: the shortest rotation (angle
 /// <= pi, q1 taken with q0 . q1 >= 0) or the long one (angle >= pi, q0 . q1 <= 0).
@@ -77,4 +77,4 @@ inline Quaternion<Scalar> nlerpAligned(const Quaternion<Scalar>& a, const Quater
   return quatFromCoeffs(r);
 }
 
-}  // namespace dq
+}  // namespace dqpose::dq

@@ -3,10 +3,10 @@
 // (fusion/fit/fit.h, `dqpose fuse --coupling`; fusion::Coupling is this type).
 #pragma once
 
-namespace dq {
+namespace dqpose::dq {
 
 /// R3 x SO3 (position and rotation splines apart), or one spline of unit dual quaternions
 /// (screw-coupled SE3).
 enum class PoseCoupling { kSplit, kDualQuaternion };
 
-}  // namespace dq
+}  // namespace dqpose::dq

@@ -78,7 +78,7 @@
 #include "dq/spline/pose_spline.h"
 #include "dq/squad.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// The interpolation methods of `dqpose interp --method` (see the file comment).
 enum class InterpolationMethod { kNlerp, kSlerp, kSclerp, kDlb, kSquad, kBezier, kBSpline };
@@ -138,7 +138,7 @@ struct PoseQuery {
   bool velocities = false;
 };
 
-namespace pose_interpolator_detail {
+namespace detail {
 
 /// True when q is on its canonical sign: the first nonzero of (w, x, y, z) is positive.
 template <typename Scalar>
@@ -199,7 +199,7 @@ inline int splineSegment(const KnotVector& kv, double t, int hint, std::size_t k
   return kv.segment(t);
 }
 
-}  // namespace pose_interpolator_detail
+}  // namespace detail
 
 /// The method states of PoseInterpolator (file comment). Each evaluates the rotation and
 /// position (and with x.velocities the velocities) of keyframe segment x.segment; `out` arrives
@@ -210,7 +210,7 @@ struct NlerpMethod {
     const std::size_t s = x.segment;
     out.rotation = nlerpAligned(k.rotations[s], k.rotations[s + 1], x.u, Scalar(x.h),
                                 x.velocities ? &out.angular_velocity : nullptr);
-    pose_interpolator_detail::linearPosition(k, x, out);
+    detail::linearPosition(k, x, out);
   }
 };
 
@@ -225,7 +225,7 @@ struct SlerpMethod {
     } else {
       out.rotation = slerp(k.rotations[s], k.rotations[s + 1], Scalar(x.u));
     }
-    pose_interpolator_detail::linearPosition(k, x, out);
+    detail::linearPosition(k, x, out);
   }
 };
 
@@ -296,7 +296,7 @@ using SquadMethod = CubicMethod<Scalar, SquadCurve>;
 template <typename Scalar>
 using BezierMethod = CubicMethod<Scalar, CubicBezierQuaternionCurve>;
 
-namespace pose_interpolator_detail {
+namespace detail {
 
 /// The pose and velocities of spline segment s at t (derivatives 0 or 1): the split R3 x SO3
 /// spline's rotation and position samples, or the dual-quaternion spline's pose (normalized)
@@ -315,7 +315,7 @@ InterpolatedPose<Scalar> splinePose(const DualQuaternionSpline<Scalar>& spline, 
           pose.transformVector(Vector3<Scalar>(e.twist.template head<3>()))};
 }
 
-}  // namespace pose_interpolator_detail
+}  // namespace detail
 
 /// kBSpline: the interpolating spline (Spline: PoseSpline for kSplit, DualQuaternionSpline for
 /// kDualQuaternion), its rotation on the side of the segment's first key and renormalized.
@@ -325,9 +325,9 @@ struct BSplineMethod {
 
   void evaluate(const PoseKeyframes<Scalar>& k, const PoseQuery& x, int& spline_segment,
                 InterpolatedPose<Scalar>& out) const {
-    spline_segment = pose_interpolator_detail::splineSegment(spline.knots(), x.t, spline_segment, x.segment);
-    out = pose_interpolator_detail::splinePose(spline, spline_segment, x.t, x.velocities ? 1 : 0);
-    out.rotation = pose_interpolator_detail::splineRotation(out.rotation, k.rotations[x.segment]);
+    spline_segment = detail::splineSegment(spline.knots(), x.t, spline_segment, x.segment);
+    out = detail::splinePose(spline, spline_segment, x.t, x.velocities ? 1 : 0);
+    out.rotation = detail::splineRotation(out.rotation, k.rotations[x.segment]);
   }
 };
 
@@ -382,7 +382,7 @@ class PoseInterpolator {
     if (options.method == InterpolationMethod::kBSpline &&
         (options.order < kMinSplineOrder || options.order > kMaxSplineOrder))
       throw std::invalid_argument("PoseInterpolator: B-spline order must be in [2, 8]");
-    keys_ = pose_interpolator_detail::alignKeys(rotations);
+    keys_ = detail::alignKeys(rotations);
     const std::size_t n = times_.size();
     if (n >= 2) inv_mean_step_ = static_cast<double>(n - 1) / (times_.back() - times_.front());
     if (n < 2) return;  // constant pose: nothing to build
@@ -556,4 +556,4 @@ class PoseInterpolator {
   InterpolationReport report_;
 };
 
-}  // namespace dq
+}  // namespace dqpose::dq

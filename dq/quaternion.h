@@ -8,7 +8,7 @@
 #include "dq/matrix_types.h"
 #include "dq/scalar.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// Quaternion from x, y, z, w (the file order).
 template <typename Scalar>
@@ -86,4 +86,4 @@ Vector3<Scalar> twiceVecProductConj(const Vector4<Scalar>& a, const Vector4<Scal
   return Scalar(2) * (b[3] * av - a[3] * bv - av.cross(bv));
 }
 
-}  // namespace dq
+}  // namespace dqpose::dq

@@ -15,7 +15,7 @@
 #include "dq/detail/polynomial.h"
 #include "dq/scalar_type.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 // ---------------------------------------------------------------------------------------
 // Series coefficients (in powers of y = x^2), exposed so tests can check each one against
@@ -212,4 +212,4 @@ Scalar jrInvCoefficient(const Scalar& x2) {
   return Scalar(1) / x2 - Scalar(1) / (Scalar(2) * x * tan(Scalar(0.5) * x));
 }
 
-}  // namespace dq
+}  // namespace dqpose::dq

@@ -9,7 +9,7 @@ template <typename T, int N>
 struct Jet;
 }  // namespace ceres
 
-namespace dq {
+namespace dqpose::dq {
 
 /// The floating-point type under a Scalar: T for ceres::Jet<T, N>, else Scalar itself.
 template <typename Scalar>
@@ -43,4 +43,4 @@ constexpr RealOf<Scalar> epsilon() {
 template <typename Scalar>
 constexpr RealOf<Scalar> kPi = RealOf<Scalar>(3.141592653589793238462643383279502884L);
 
-}  // namespace dq
+}  // namespace dqpose::dq

@@ -23,7 +23,7 @@
 
 #include "dq/dual_quaternion.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// The screw motion from a to b, precomputed for evaluation at many t in [0, 1] (or beyond).
 template <typename Scalar>
@@ -135,4 +135,4 @@ Vector3<Scalar> sclerpAcceleration(const DualQuaternion<Scalar>& a, const DualQu
   return ScrewInterpolator<Scalar>(a, b).acceleration(t);
 }
 
-}  // namespace dq
+}  // namespace dqpose::dq

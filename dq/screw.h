@@ -18,7 +18,7 @@
 #include "dq/quaternion.h"
 #include "dq/scalar.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// Screw parameters (l, th, d, m) of a rigid motion; see the file comment.
 template <typename Scalar>
@@ -96,4 +96,4 @@ Vector6<Scalar> screwTwist(const Screw<Scalar>& s) {
   return xi;
 }
 
-}  // namespace dq
+}  // namespace dqpose::dq

@@ -44,7 +44,7 @@
 #include "dq/quaternion.h"
 #include "dq/scalar.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// A rotation and its first two time derivatives, as every rotation curve here reports them.
 /// Conventions: q' = 1/2 q (0, omega_body) = 1/2 (0, omega_world) q, omega_world = R(q) omega_body,
@@ -422,4 +422,4 @@ std::vector<Vector3<Scalar>> keyframeAngularVelocities(std::span<const Quaternio
       times, [&](std::size_t i, const Scalar& h) { return slerpAngularVelocityBody(keys[i], keys[i + 1], h); });
 }
 
-}  // namespace dq
+}  // namespace dqpose::dq

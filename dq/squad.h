@@ -43,7 +43,7 @@
 #include "dq/scalar.h"
 #include "dq/slerp.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// The directional derivative of the right Jacobian applied to its direction:
 /// (d/ds Jr(x + s v))|_{s=0} v. See the file comment for the formula. Smooth at x = 0.
@@ -202,4 +202,4 @@ class SquadCurve {
   std::vector<Quaternion<Scalar>> outgoing_, incoming_;
 };
 
-}  // namespace dq
+}  // namespace dqpose::dq

@@ -8,7 +8,7 @@
 #include "render/errors.h"
 #include "render/mesh_loader.h"
 
-namespace render {
+namespace dqpose::render {
 
 std::optional<Eigen::Vector2d> PinholeCamera::project(const Eigen::Vector3d& world_p) const {
   const Eigen::Vector3d p_c = world_R_camera.conjugate() * (world_p - world_p_camera);
@@ -78,4 +78,4 @@ void setVerticalFieldOfView(PinholeCamera& camera, double fov_y_deg) {
   camera.cy = 0.5 * camera.height;
 }
 
-}  // namespace render
+}  // namespace dqpose::render

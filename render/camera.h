@@ -10,7 +10,7 @@
 
 #include <optional>
 
-namespace render {
+namespace dqpose::render {
 
 /// World-frame ray directions for many pixels in float: the direction through image point
 /// (u, v) is du * u + dv * v + d0 (unnormalized), from `origin`.
@@ -69,4 +69,4 @@ Eigen::Quaterniond lookAtRotation(const Eigen::Vector3d& eye, const Eigen::Vecto
 /// field of view in degrees (0 < fov < 180, else InputError).
 void setVerticalFieldOfView(PinholeCamera& camera, double fov_y_deg);
 
-}  // namespace render
+}  // namespace dqpose::render

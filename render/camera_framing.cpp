@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace render {
+namespace dqpose::render {
 
 Eigen::Quaterniond autoViewRotation(const std::vector<Eigen::Vector3d>& points) {
   Eigen::Vector2d mean = Eigen::Vector2d::Zero();
@@ -52,4 +52,4 @@ Eigen::Vector3d followPosition(const PinholeCamera& camera, const Eigen::Vector3
   return target - distance * (camera.world_R_camera * Eigen::Vector3d::UnitZ());
 }
 
-}  // namespace render
+}  // namespace dqpose::render

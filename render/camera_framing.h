@@ -10,7 +10,7 @@
 
 #include "render/camera.h"
 
-namespace render {
+namespace dqpose::render {
 
 /// world_R_camera of the automatic view of `points`: looking 30 deg down (world z up), from the
 /// side of their widest horizontal spread (the horizontal viewing direction is perpendicular to
@@ -25,4 +25,4 @@ void placeToSeeAll(PinholeCamera& camera, const std::vector<Eigen::Vector3d>& po
 /// The chase camera: `camera`'s orientation, at `distance` behind `target` along its viewing axis.
 Eigen::Vector3d followPosition(const PinholeCamera& camera, const Eigen::Vector3d& target, double distance);
 
-}  // namespace render
+}  // namespace dqpose::render

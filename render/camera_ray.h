@@ -8,7 +8,7 @@
 
 #include <limits>
 
-namespace render {
+namespace dqpose::render {
 
 /// `r` set to a ray from `origin` along the unit `dir` at shutter time `time`, unbounded, every
 /// mask bit, no hit yet; `id` is its index in the stream.
@@ -30,4 +30,4 @@ inline void setCameraRay(RTCRayHit& r, const Eigen::Vector3f& origin, const Eige
   r.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
 }
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <cstring>
 
-namespace render {
+namespace dqpose::render {
 
 /// sRGB-encoded value in [0, 1] to linear: c / 12.92 below 0.04045, ((c + 0.055) / 1.055)^2.4 above.
 inline double srgbToLinear(double c) {
@@ -68,4 +68,4 @@ class SrgbQuantizer {
   std::array<std::uint8_t, kBuckets> table_{};
 };
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -5,7 +5,7 @@
 
 #include "render/errors.h"
 
-namespace render {
+namespace dqpose::render {
 
 void CurveBuffers::addPolyline(std::span<const Eigen::Vector3d> points, float radius) {
   if (points.size() < 2) return;
@@ -63,4 +63,4 @@ unsigned attachSpheres(EmbreeDevice& device, RTCScene scene, std::span<const Eig
   return id;
 }
 
-}  // namespace render
+}  // namespace dqpose::render

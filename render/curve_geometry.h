@@ -10,7 +10,7 @@
 
 #include "render/embree_device.h"
 
-namespace render {
+namespace dqpose::render {
 
 /// Vertices and segments of linear curves; segment s joins vertices segments[s] and segments[s] + 1.
 struct CurveBuffers {
@@ -37,4 +37,4 @@ unsigned attachCurves(EmbreeDevice& device, RTCScene scene, RTCGeometryType type
 /// it; returns its geometry id. Throws RenderError on Embree failures; precondition: not empty.
 unsigned attachSpheres(EmbreeDevice& device, RTCScene scene, std::span<const Eigen::Vector4f> spheres);
 
-}  // namespace render
+}  // namespace dqpose::render

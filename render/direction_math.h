@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-namespace render {
+namespace dqpose::render {
 
 /// v / |v|, or `fallback` when |v|^2 is not above 1e-30 or not finite.
 inline Eigen::Vector3f safeNormalize(const Eigen::Vector3f& v, const Eigen::Vector3f& fallback) {
@@ -24,4 +24,4 @@ inline void orthonormalBasis(const Eigen::Vector3f& n, Eigen::Vector3f& b1, Eige
   b2 = Eigen::Vector3f(b, sign + n.y() * n.y() * a, -n.y());
 }
 
-}  // namespace render
+}  // namespace dqpose::render

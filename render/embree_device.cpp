@@ -7,7 +7,7 @@
 
 #include "render/errors.h"
 
-namespace render {
+namespace dqpose::render {
 namespace {
 
 const char* errorName(RTCError code) {
@@ -94,4 +94,4 @@ ScopedFlushDenormals::~ScopedFlushDenormals() {
 #endif
 }
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -13,7 +13,7 @@
 #include <utility>
 #include <vector>
 
-namespace render {
+namespace dqpose::render {
 
 /// Device configuration used by default: at most AVX2, so that AVX2 and AVX-512 machines
 /// produce the same pixels (API-NOTES: SSE vs AVX differ in a few edge pixels).
@@ -105,4 +105,4 @@ class ScopedFlushDenormals {
   unsigned int saved_ = 0;
 };
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -11,7 +11,7 @@
 
 #include "fusion/io/input_error.h"
 
-namespace render {
+namespace dqpose::render {
 
 /// Bad user input (a file or a flag): the one InputError, with path and line.
 using InputError = fusion::InputError;
@@ -22,4 +22,4 @@ class RenderError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -8,7 +8,7 @@
 #include "render/instance_pose.h"
 #include "render/motion_blur.h"
 
-namespace render {
+namespace dqpose::render {
 namespace {
 
 /// The body's instance over the shutter [t - half, t + half]: quaternion keys (motionKeys).
@@ -92,4 +92,4 @@ void setUpFrame(WorldScene& world, std::int64_t k, FrameState& frame) {
   world.device->check("placing the body for frame " + std::to_string(k));
 }
 
-}  // namespace render
+}  // namespace dqpose::render

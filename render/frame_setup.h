@@ -12,7 +12,7 @@
 #include "render/camera.h"
 #include "render/world_scene.h"
 
-namespace render {
+namespace dqpose::render {
 
 /// What the tiles of one frame read, besides the world.
 struct FrameState {
@@ -29,4 +29,4 @@ struct FrameState {
 /// Throws InputError on a non-finite pose, RenderError on Embree failures.
 void setUpFrame(WorldScene& world, std::int64_t k, FrameState& frame);
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -5,7 +5,7 @@
 
 #include "render/errors.h"
 
-namespace render {
+namespace dqpose::render {
 
 double GroundScene::gridStep(double extent) {
   if (!(extent > 0) || !std::isfinite(extent)) return 1.0;
@@ -51,4 +51,4 @@ Eigen::Vector3f GroundScene::albedo(const Eigen::Vector3f& world_p) const {
   return line ? Eigen::Vector3f(0.22f, 0.23f, 0.25f) : Eigen::Vector3f(0.55f, 0.56f, 0.57f);
 }
 
-}  // namespace render
+}  // namespace dqpose::render

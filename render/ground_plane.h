@@ -8,7 +8,7 @@
 
 #include "render/embree_device.h"
 
-namespace render {
+namespace dqpose::render {
 
 class GroundScene {
  public:
@@ -31,4 +31,4 @@ class GroundScene {
   double step_ = 1.0;
 };
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -12,7 +12,7 @@
 
 #include "render/errors.h"
 
-namespace render {
+namespace dqpose::render {
 namespace {
 
 /// "Over" onto one premultiplied pixel.
@@ -170,4 +170,4 @@ void TextPainter::draw(Image& image, int x, int y_baseline, std::string_view utf
   });
 }
 
-}  // namespace render
+}  // namespace dqpose::render

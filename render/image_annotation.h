@@ -14,7 +14,7 @@
 
 #include "render/renderer.h"
 
-namespace render {
+namespace dqpose::render {
 
 /// The font for annotations: $DQPOSE_FONT when set, else the first of DejaVu Sans' usual
 /// locations (Debian's /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf first) that exists;
@@ -54,4 +54,4 @@ class TextPainter {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace render
+}  // namespace dqpose::render

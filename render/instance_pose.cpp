@@ -6,7 +6,7 @@
 #include "render/errors.h"
 #include "render/mesh_loader.h"
 
-namespace render {
+namespace dqpose::render {
 
 Pose checkedPose(const Pose& pose, double t_s) {
   const double norm = pose.rotation.norm();
@@ -39,4 +39,4 @@ Eigen::Matrix3f normalMatrix(const std::array<float, 12>& column_major_3x4) {
   return normalMatrix(Eigen::Map<const Eigen::Matrix<float, 3, 4>>(column_major_3x4.data()).leftCols<3>());
 }
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -8,7 +8,7 @@
 
 #include "render/timeline.h"
 
-namespace render {
+namespace dqpose::render {
 
 /// `pose` with its rotation normalized; InputError "trajectory: the pose at t = T s is not
 /// finite" when it is not finite, its quaternion is (near) zero or it lies beyond kMaxCoordinate.
@@ -24,4 +24,4 @@ Eigen::Matrix3f normalMatrix(const Eigen::Matrix3f& linear);
 /// normalMatrix of the linear part of a columnMajor3x4 matrix.
 Eigen::Matrix3f normalMatrix(const std::array<float, 12>& column_major_3x4);
 
-}  // namespace render
+}  // namespace dqpose::render

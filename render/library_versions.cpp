@@ -5,7 +5,7 @@
 
 #include "render/image_output.h"
 
-namespace render {
+namespace dqpose::render {
 namespace {
 
 /// 31305 -> "3.13.5" (Embree's and OpenImageIO's 10000 major + 100 minor + patch).
@@ -40,4 +40,4 @@ std::vector<LibraryVersion> renderLibraryVersions() {
   return out;
 }
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-namespace render {
+namespace dqpose::render {
 
 struct LibraryVersion {
   std::string name;     ///< "Embree", "assimp", "OpenImageIO"
@@ -18,4 +18,4 @@ struct LibraryVersion {
 /// path, or replaced by why the plugin could not be loaded.
 std::vector<LibraryVersion> renderLibraryVersions();
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -22,7 +22,7 @@
 #include "render/color.h"
 #include "render/errors.h"
 
-namespace render {
+namespace dqpose::render {
 namespace {
 
 /// Throws InputError unless `path` names a readable regular file.
@@ -419,4 +419,4 @@ PointCloud loadModelVertices(const std::string& path) {
   return out;
 }
 
-}  // namespace render
+}  // namespace dqpose::render

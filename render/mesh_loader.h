@@ -13,7 +13,7 @@
 
 #include "render/point_cloud.h"
 
-namespace render {
+namespace dqpose::render {
 
 /// Indexed triangle mesh in the body frame.
 struct TriangleMesh {
@@ -46,4 +46,4 @@ PointCloud loadModelVertices(const std::string& path);
 std::vector<Eigen::Vector3f> computeVertexNormals(const std::vector<Eigen::Vector3f>& positions,
                                                   const std::vector<std::array<std::uint32_t, 3>>& triangles);
 
-}  // namespace render
+}  // namespace dqpose::render

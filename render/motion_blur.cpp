@@ -5,7 +5,7 @@
 
 #include "dq/exp_log.h"
 
-namespace render {
+namespace dqpose::render {
 namespace {
 
 Pose blend(const Pose& a, const Pose& b, double w) {
@@ -67,4 +67,4 @@ std::vector<Pose> motionKeys(const PoseSampler& sampler, double t0_s, double t1_
   return keys;
 }
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -8,7 +8,7 @@
 
 #include "render/timeline.h"
 
-namespace render {
+namespace dqpose::render {
 
 /// Smallest and largest number of keys motionKeys chooses by itself.
 inline constexpr int kMinMotionKeys = 3;
@@ -25,4 +25,4 @@ std::vector<Pose> motionKeys(const PoseSampler& sampler, double t0_s, double t1_
 /// The pose Embree's quaternion motion blur uses at u in [0, 1] between keys (SLERP + linear).
 Pose interpolateKeys(const std::vector<Pose>& keys, double u);
 
-}  // namespace render
+}  // namespace dqpose::render

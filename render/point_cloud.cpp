@@ -16,7 +16,7 @@
 #include "render/errors.h"
 #include "render/mesh_loader.h"
 
-namespace render {
+namespace dqpose::render {
 namespace {
 
 std::string lowerExtension(const std::string& path) {
@@ -287,4 +287,4 @@ float defaultPointRadius(const PointCloud& cloud) {
   return diag > 0 ? static_cast<float>(0.01 * diag) : 0.01f;
 }
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-namespace render {
+namespace dqpose::render {
 
 /// A point cloud in the body frame. `colors` is empty (use the body colour) or one linear RGB
 /// per point (a negative red channel means "no colour for this point").
@@ -36,4 +36,4 @@ double estimatePointSpacing(const PointCloud& cloud, int max_samples = 1024);
 /// spacing (one point, or all coincident) 1 % of the bounding-box diagonal, else 0.01.
 float defaultPointRadius(const PointCloud& cloud);
 
-}  // namespace render
+}  // namespace dqpose::render

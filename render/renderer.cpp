@@ -16,7 +16,7 @@
 #include "render/tile_integrator.h"
 #include "render/world_scene.h"
 
-namespace render {
+namespace dqpose::render {
 
 struct Renderer::Impl {
   WorldScene world;
@@ -93,4 +93,4 @@ Image Renderer::renderFrame(std::int64_t k, FrameStats* stats) {
   return out;
 }
 
-}  // namespace render
+}  // namespace dqpose::render

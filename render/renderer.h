@@ -40,7 +40,7 @@
 #include "render/shading.h"
 #include "render/timeline.h"
 
-namespace render {
+namespace dqpose::render {
 
 inline constexpr int kMaxGhosts = 16;
 inline constexpr int kMaxSpp = 4096;
@@ -132,4 +132,4 @@ class Renderer {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace render
+}  // namespace dqpose::render

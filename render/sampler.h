@@ -13,7 +13,7 @@
 #include <cmath>
 #include <cstdint>
 
-namespace render::sampling {
+namespace dqpose::render::sampling {
 
 /// Dimension tags: each use of randomness in a pixel draws from its own pattern.
 enum Dimension : std::uint32_t { kPixelPosition = 1, kShutterTime = 2, kAmbientOcclusion = 3 };
@@ -118,4 +118,4 @@ inline Eigen::Vector3f cosineHemisphere(const Eigen::Vector2f& u) {
   return {r * std::cos(phi), r * std::sin(phi), std::sqrt(std::max(0.0f, 1.0f - u.x()))};
 }
 
-}  // namespace render::sampling
+}  // namespace dqpose::render::sampling

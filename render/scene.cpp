@@ -7,7 +7,7 @@
 #include "render/curve_geometry.h"
 #include "render/errors.h"
 
-namespace render {
+namespace dqpose::render {
 namespace {
 
 void checkPositions(const std::vector<Eigen::Vector3f>& positions, const std::string& source, const char* what) {
@@ -110,4 +110,4 @@ Eigen::Vector3f BodyScene::colorAt(unsigned prim, float u, float v, const Eigen:
   return c.x() < 0 ? fallback : c;
 }
 
-}  // namespace render
+}  // namespace dqpose::render

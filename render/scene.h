@@ -15,7 +15,7 @@
 #include "render/mesh_loader.h"
 #include "render/point_cloud.h"
 
-namespace render {
+namespace dqpose::render {
 
 /// A point cloud drawn as spheres of one radius.
 struct PointBody {
@@ -68,4 +68,4 @@ class BodyScene {
   std::vector<Eigen::Vector3f> colors_;  ///< per vertex (mesh) or per point; empty: none
 };
 
-}  // namespace render
+}  // namespace dqpose::render

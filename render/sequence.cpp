@@ -13,7 +13,7 @@
 #include "render/errors.h"
 #include "render/video_output.h"
 
-namespace render {
+namespace dqpose::render {
 
 Eigen::Quaterniond upRotation(const std::string& up) {
   constexpr double kHalfPi = 1.57079632679489661923;
@@ -242,4 +242,4 @@ SequenceReport renderSequence(const SequenceOptions& options, const PoseSampler&
   return report;
 }
 
-}  // namespace render
+}  // namespace dqpose::render

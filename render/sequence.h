@@ -14,7 +14,7 @@
 #include "render/scene.h"
 #include "render/timeline.h"
 
-namespace render {
+namespace dqpose::render {
 
 struct BodySource {
   enum class Kind { kMesh, kPoints };
@@ -87,4 +87,4 @@ void writeStill(const std::string& path, const Image& image, const OutputOptions
 /// number for several frames) before writing anything, RenderError on failures while writing.
 SequenceReport renderSequence(const SequenceOptions& options, const PoseSampler& sampler);
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -6,7 +6,7 @@
 
 #include <Eigen/Core>
 
-namespace render {
+namespace dqpose::render {
 
 struct ShadingOptions {
   Eigen::Vector3f body_color{0.69f, 0.60f, 0.45f};     ///< linear albedo when the model has no colours
@@ -27,4 +27,4 @@ struct ShadingOptions {
   float ghost_opacity = 0.5f;  ///< opacity of the most recent ghost; older ones fade linearly
 };
 
-}  // namespace render
+}  // namespace dqpose::render

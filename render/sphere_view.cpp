@@ -21,7 +21,7 @@
 #include "render/sampler.h"
 #include "render/trajectory_overlay.h"
 
-namespace render {
+namespace dqpose::render {
 namespace {
 
 using Vec3f = Eigen::Vector3f;
@@ -674,4 +674,4 @@ Image renderSphereView(const std::vector<SphereCurve>& curves, const SphereViewS
   return image;
 }
 
-}  // namespace render
+}  // namespace dqpose::render

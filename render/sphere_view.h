@@ -39,7 +39,7 @@
 #include "render/shading.h"
 #include "render/timeline.h"
 
-namespace render {
+namespace dqpose::render {
 
 inline constexpr std::size_t kMaxSphereCurves = 16;
 /// Largest number of equal-time dots per trace.
@@ -108,4 +108,4 @@ Eigen::Vector3f sphereCurveColor(std::size_t curve, int axis, std::size_t curve_
 Image renderSphereView(const std::vector<SphereCurve>& curves, const SphereViewSettings& settings,
                        SphereViewReport* report = nullptr);
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -20,7 +20,7 @@
 #include "render/shading.h"
 #include "render/world_scene.h"
 
-namespace render {
+namespace dqpose::render {
 
 enum class HitKind : std::uint8_t { kMiss, kBody, kPath };
 
@@ -167,4 +167,4 @@ inline int resolveHit(const WorldScene& world, const FrameState& frame, const RT
   return extra;
 }
 
-}  // namespace render
+}  // namespace dqpose::render

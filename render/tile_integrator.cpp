@@ -16,7 +16,7 @@
 #include "render/sampler.h"
 #include "render/surface_hit.h"
 
-namespace render {
+namespace dqpose::render {
 namespace {
 
 using Vec3f = Eigen::Vector3f;
@@ -305,4 +305,4 @@ TileCounts renderTile(const WorldScene& world, const FrameState& frame, int tile
   return TileRun(world, frame, tile, tiles_x, out).run();
 }
 
-}  // namespace render
+}  // namespace dqpose::render

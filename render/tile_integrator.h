@@ -16,7 +16,7 @@
 #include "render/renderer.h"
 #include "render/world_scene.h"
 
-namespace render {
+namespace dqpose::render {
 
 inline constexpr int kTileSize = 16;
 
@@ -30,4 +30,4 @@ struct TileCounts {
 /// the camera); flushes denormals on this thread while it runs.
 TileCounts renderTile(const WorldScene& world, const FrameState& frame, int tile, int tiles_x, Image& out);
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <functional>
 
-namespace render {
+namespace dqpose::render {
 
 /// world_T_body: p_world = rotation * p_body + position.
 struct Pose {
@@ -45,4 +45,4 @@ struct Timeline {
   }
 };
 
-}  // namespace render
+}  // namespace dqpose::render

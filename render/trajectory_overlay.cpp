@@ -7,7 +7,7 @@
 #include "render/curve_geometry.h"
 #include "render/errors.h"
 
-namespace render {
+namespace dqpose::render {
 
 std::vector<double> curveSampleTimes(double t0_s, double t1_s, const std::vector<double>& extra_times_s,
                                      double rate_hz, int max_points) {
@@ -64,4 +64,4 @@ double PathScene::timeAt(unsigned segment, float u) const {
   return times_s_[i] + w * (times_s_[i + 1] - times_s_[i]);
 }
 
-}  // namespace render
+}  // namespace dqpose::render

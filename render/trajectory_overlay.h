@@ -10,7 +10,7 @@
 #include "render/embree_device.h"
 #include "render/timeline.h"
 
-namespace render {
+namespace dqpose::render {
 
 /// Polyline of the body origin: points[i] = position(times_s[i]), times strictly increasing.
 struct TrajectoryPath {
@@ -54,4 +54,4 @@ class PathScene {
   unsigned marks_id_ = RTC_INVALID_GEOMETRY_ID;
 };
 
-}  // namespace render
+}  // namespace dqpose::render

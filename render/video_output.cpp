@@ -21,7 +21,7 @@
 
 extern char** environ;
 
-namespace render {
+namespace dqpose::render {
 
 bool isVideoPath(const std::string& path) {
   if (path.size() < 4) return false;
@@ -155,4 +155,4 @@ void VideoEncoder::finish() {
   stop();
 }
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -15,7 +15,7 @@
 #include "render/image_output.h"
 #include "render/renderer.h"
 
-namespace render {
+namespace dqpose::render {
 
 /// True for a name ending in ".mp4" (any case).
 bool isVideoPath(const std::string& path);
@@ -55,4 +55,4 @@ class VideoEncoder {
   std::vector<std::uint8_t> rgba_;
 };
 
-}  // namespace render
+}  // namespace dqpose::render

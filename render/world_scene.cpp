@@ -13,7 +13,7 @@
 #include "render/instance_pose.h"
 #include "render/motion_blur.h"
 
-namespace render {
+namespace dqpose::render {
 
 void WorldScene::validate() const {
   const RenderSettings& s = settings;
@@ -185,4 +185,4 @@ Eigen::Matrix3f WorldScene::bodyNormalMatrixAt(float time) const {
   return normalMatrix(m);
 }
 
-}  // namespace render
+}  // namespace dqpose::render

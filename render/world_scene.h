@@ -17,7 +17,7 @@
 #include "render/timeline.h"
 #include "render/trajectory_overlay.h"
 
-namespace render {
+namespace dqpose::render {
 
 struct WorldScene {
   // Instance masks: camera rays see everything; shadow and AO rays only kMaskBody; a ray that
@@ -86,4 +86,4 @@ struct WorldScene {
   EmbreeGeometry makeInstance(RTCScene child, unsigned mask, int role);
 };
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -56,16 +56,16 @@ void runPlot(const PlotArgs& args) {
   if (args.logs.empty() && args.raw.empty() && args.ref.empty() && args.errors.empty()) {
     throw CLI::ValidationError("nothing to plot: give pose logs (LOG, --raw, --ref) or --errors tables");
   }
-  if (!plot::imageFormatFromPath(args.out)) {
+  if (!render::plot::imageFormatFromPath(args.out)) {
     throw CLI::ValidationError("-o " + args.out + ": the plot is written as .png, .svg or .pdf");
   }
-  plot::requireGnuplot();  // fail before reading anything
+  render::plot::requireGnuplot();  // fail before reading anything
 
   Labels labels;
-  plot::FigureInputs inputs;
+  render::plot::FigureInputs inputs;
   for (const std::string& path : args.logs) inputs.curves.push_back({labels(path), fusion::readPoseLog(path)});
   for (const std::string& path : args.raw) inputs.raw.push_back({labels(path), fusion::readPoseLog(path)});
-  if (!args.ref.empty()) inputs.reference = plot::LabelledLog{labels(args.ref), fusion::readPoseLog(args.ref)};
+  if (!args.ref.empty()) inputs.reference = render::plot::LabelledLog{labels(args.ref), fusion::readPoseLog(args.ref)};
   for (const std::string& path : args.errors) inputs.errors.push_back({labels(path), fusion::readPoseErrorsCsv(path)});
   inputs.eval.alignment = fusion::parseAlignment(args.align).value_or(fusion::Alignment::kNone);
   inputs.eval.max_dt_ns = secondsToNs(args.max_dt);
@@ -73,16 +73,16 @@ void runPlot(const PlotArgs& args) {
   if (!args.start.empty()) inputs.start_ns = secondsToNs(args.start);
   if (!args.end.empty()) inputs.end_ns = secondsToNs(args.end);
 
-  const plot::FigureData figure = plot::prepareFigure(inputs);
+  const render::plot::FigureData figure = render::plot::prepareFigure(inputs);
   if (!args.quiet) {
     for (const std::string& w : figure.warnings) std::fprintf(stderr, "dqpose: warning: %s\n", w.c_str());
   }
-  plot::FigureOptions options;
+  render::plot::FigureOptions options;
   options.width_px = args.width;
   options.height_px = args.height;
   options.title = args.title;
   options.log_errors = args.log_errors;
-  plot::drawFigure(figure, options, args.out);
+  render::plot::drawFigure(figure, options, args.out);
 }
 
 }  // namespace

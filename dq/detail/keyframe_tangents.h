@@ -25,7 +25,7 @@
 
 #include "dq/matrix_types.h"
 
-namespace dq::detail {
+namespace dqpose::dq::detail {
 
 /// The largest reach max(h) |w| of a keyframe tangent, in units of the adjacent chords' length.
 inline constexpr double kMaxTangentReach = 3.0;
@@ -59,4 +59,4 @@ std::vector<Vector3<Scalar>> besselTangents(std::span<const double> times, Chord
   return w;
 }
 
-}  // namespace dq::detail
+}  // namespace dqpose::dq::detail

@@ -8,7 +8,7 @@
 
 #include "dq/scalar_type.h"
 
-namespace dq::detail {
+namespace dqpose::dq::detail {
 
 constexpr long double factorial(int n) {
   long double f = 1.0L;
@@ -84,4 +84,4 @@ Scalar estrin(const Scalar& y, const std::array<RealOf<Scalar>, N>& c) {
   return estrinReduce(estrinCoefficients<Scalar>(c, std::make_index_sequence<N>{}), y);
 }
 
-}  // namespace dq::detail
+}  // namespace dqpose::dq::detail

@@ -6,7 +6,7 @@
 
 #include "dq/matrix_types.h"
 
-namespace dq::detail {
+namespace dqpose::dq::detail {
 
 /// a b for 3x3 matrices, written out and always inlined.
 template <typename Scalar>
@@ -77,4 +77,4 @@ void setDualFormDiagonal(Matrix6<Scalar>& m, const Matrix3<Scalar>& d) {
   }
 }
 
-}  // namespace dq::detail
+}  // namespace dqpose::dq::detail

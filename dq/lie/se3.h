@@ -32,7 +32,7 @@
 #include "dq/quaternion.h"
 #include "dq/scalar.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 namespace detail {
 
@@ -248,4 +248,4 @@ struct Se3Group {
   }
 };
 
-}  // namespace dq
+}  // namespace dqpose::dq

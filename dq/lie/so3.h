@@ -23,7 +23,7 @@
 #include "dq/quaternion.h"
 #include "dq/scalar.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 template <typename ScalarT>
 struct So3Group {
@@ -97,4 +97,4 @@ struct So3Group {
   }
 };
 
-}  // namespace dq
+}  // namespace dqpose::dq

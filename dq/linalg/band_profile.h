@@ -21,7 +21,7 @@
 #include <utility>
 #include <vector>
 
-namespace dq {
+namespace dqpose::dq {
 
 /// The row profile (first stored column per row) of a symmetric matrix's lower triangle.
 /// Copies share one immutable description (the matrices, factors and windows of one problem
@@ -223,4 +223,4 @@ class InPlaceBandFactorization {
   SymmetricBandMatrix<Scalar> a_;
 };
 
-}  // namespace dq
+}  // namespace dqpose::dq

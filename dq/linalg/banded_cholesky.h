@@ -20,7 +20,7 @@
 
 #include "dq/linalg/band_profile.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 namespace detail {
 /// sum_k a[k] b[k] with four partial sums ((s0 + s1) + (s2 + s3)): the envelope's inner loop.
@@ -102,4 +102,4 @@ class BandedCholesky : public InPlaceBandFactorization<Scalar> {
   using InPlaceBandFactorization<Scalar>::a_;
 };
 
-}  // namespace dq
+}  // namespace dqpose::dq

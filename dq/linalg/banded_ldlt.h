@@ -21,7 +21,7 @@
 
 #include "dq/linalg/band_profile.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// A, filled through matrix() (InPlaceBandFactorization), becomes L (strictly lower) with D on
 /// the diagonal in factor() / factorRegularized().
@@ -108,4 +108,4 @@ class BandedLdlt : public InPlaceBandFactorization<Scalar> {
   using InPlaceBandFactorization<Scalar>::a_;
 };
 
-}  // namespace dq
+}  // namespace dqpose::dq

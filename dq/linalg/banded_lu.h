@@ -17,7 +17,7 @@
 #include <utility>
 #include <vector>
 
-namespace dq {
+namespace dqpose::dq {
 
 template <typename Scalar>
 class BandedLu {
@@ -104,4 +104,4 @@ class BandedLu {
   std::vector<int> piv_;
 };
 
-}  // namespace dq
+}  // namespace dqpose::dq

@@ -35,7 +35,7 @@
 #include <utility>
 #include <vector>
 
-namespace dq {
+namespace dqpose::dq {
 
 /// Smallest and largest spline order the runtime-order classes dispatch to (degree 1 .. 7).
 inline constexpr int kMinSplineOrder = 2;
@@ -400,4 +400,4 @@ class KnotVector {
   std::vector<double> knots_;
 };
 
-}  // namespace dq
+}  // namespace dqpose::dq

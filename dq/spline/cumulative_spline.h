@@ -27,7 +27,7 @@
 #include "dq/spline/basis.h"
 #include "dq/spline/segment.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// Whether a spline keeps its control points' signs (X and -X are the same element) as given,
 /// or sign-aligns them: X_i replaced by -X_i when it lies in the other hemisphere than X_{i-1}
@@ -199,4 +199,4 @@ using RotationSpline = SplineOn<So3Group<Scalar>>;
 template <typename Scalar>
 using DualQuaternionSpline = SplineOn<Se3Group<Scalar>>;
 
-}  // namespace dq
+}  // namespace dqpose::dq

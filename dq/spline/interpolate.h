@@ -73,7 +73,7 @@
 #include "dq/spline/position_spline.h"
 #include "dq/spline/segment.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 namespace detail {
 
@@ -624,4 +624,4 @@ PoseSpline<Scalar> interpolatePoses(int order, std::span<const double> times,
   return spline;
 }
 
-}  // namespace dq
+}  // namespace dqpose::dq

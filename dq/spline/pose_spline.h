@@ -13,7 +13,7 @@
 #include "dq/spline/cumulative_spline.h"
 #include "dq/spline/position_spline.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// A pose world_T_body(t) and its derivatives from the split spline R3 x SO3.
 template <typename Scalar>
@@ -63,4 +63,4 @@ class PoseSpline {
   PositionSpline<Scalar> position_;
 };
 
-}  // namespace dq
+}  // namespace dqpose::dq

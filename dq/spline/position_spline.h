@@ -14,7 +14,7 @@
 #include "dq/spline/basis.h"
 #include "dq/spline/r3_segment.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// Control-point weights of a runtime-order position spline at one time (J = weight * I3),
 /// entries 0 .. count-1 for control points first_control_point + i. See R3Jacobians.
@@ -80,4 +80,4 @@ class PositionSpline {
   std::vector<Vector3<Scalar>> ctrl_;
 };
 
-}  // namespace dq
+}  // namespace dqpose::dq

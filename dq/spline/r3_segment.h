@@ -13,7 +13,7 @@
 #include "dq/spline/basis.h"
 #include "dq/quaternion.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// Position [m], velocity [m/s] and acceleration [m/s^2] at one time (the control points' frame).
 template <typename Scalar>
@@ -77,4 +77,4 @@ R3Sample<Scalar> r3SegmentEvaluate(const Scalar* const* ctrl_xyz, const Cumulati
   return r3SegmentEvaluate<K, Scalar>(ctrl, b, derivatives, jac);
 }
 
-}  // namespace dq
+}  // namespace dqpose::dq

@@ -46,7 +46,7 @@
 #include "dq/quaternion.h"
 #include "dq/spline/basis.h"
 
-namespace dq {
+namespace dqpose::dq {
 
 /// Value and body-frame first / second time derivative of one segment, named per group (the
 /// specializations below); always the three members value, velocity, acceleration in that order.
@@ -377,4 +377,4 @@ So3Jacobians<K, Scalar> so3JacobiansToWorld(const So3Sample<Scalar>& sample, con
   return world;
 }
 
-}  // namespace dq
+}  // namespace dqpose::dq

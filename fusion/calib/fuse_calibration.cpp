@@ -13,7 +13,7 @@
 #include "fusion/io/input_error.h"
 #include "fusion/io/text_scan.h"
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 namespace {
 
 /// "name is not observable ..." for every parameter estimated but not determined.
@@ -288,4 +288,4 @@ std::string reportWithCalibration(const std::string& report_json, const FuseCali
   return j.dump(2) + "\n";
 }
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

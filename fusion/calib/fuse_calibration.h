@@ -27,7 +27,7 @@
 #include "fusion/fit/fit.h"
 #include "fusion/io/calibration.h"
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 
 /// `--estimate LIST`: biases, gravity, imu-intrinsics, time-offset, extrinsic (rotation and lever
 /// arm), none.
@@ -88,4 +88,4 @@ bool imuModelObservable(const Calibration& c);
 /// The fit's --report JSON with "calibration" (calibrationJson) added when there is an IMU.
 std::string reportWithCalibration(const std::string& report_json, const FuseCalibration& calibration);
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

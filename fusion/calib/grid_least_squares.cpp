@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 namespace {
 
 constexpr double kNullEigenvalue = 1e-10;  ///< relative to the largest, after unit-diagonal scaling
@@ -117,4 +117,4 @@ Eigen::MatrixXd GridNormalEquations::covariance(const std::vector<bool>& free, i
   return cov;
 }
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

@@ -21,7 +21,7 @@
 
 #include "fusion/fit/solver/noise_estimation.h"
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 
 /// The kernel-smoothed sub-problems (rotation_alignment.h, lever_arm_gravity.h) put a row every
 /// kGridStepSigmas kernel sigmas and use a Newey-West bandwidth of kNeweyWestBandwidth rows =
@@ -81,4 +81,4 @@ class GridNormalEquations {
   int p_ = 0;
 };
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

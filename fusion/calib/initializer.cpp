@@ -15,7 +15,7 @@
 #include "fusion/calib/rate_samples.h"
 #include "fusion/calib/sensor_units.h"
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 namespace {
 
 constexpr std::size_t kMinSamples = 10;
@@ -345,4 +345,4 @@ std::string formatInitializerSummary(const InitializerResult& r) {
   return s;
 }
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

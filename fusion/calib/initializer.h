@@ -33,7 +33,7 @@
 #include "fusion/calib/time_offset_search.h"
 #include "fusion/io/pose_log.h"
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 
 struct InitializerOptions {
   Calibration prior;          ///< start and fixed values (identity, 0, (0, 0, -G) by default)
@@ -78,4 +78,4 @@ InitializerResult initializeCalibration(const PoseLog& poses, const ImuLog& imu,
 /// A few lines for stderr: each estimate with its std, observability, the notes.
 std::string formatInitializerSummary(const InitializerResult& result);
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

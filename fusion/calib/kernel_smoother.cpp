@@ -5,7 +5,7 @@
 #include <numbers>
 #include <stdexcept>
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 
 KernelSmoother::KernelSmoother(std::vector<double> times, double sigma_s, double max_gap_s)
     : t_(std::move(times)), sigma_(sigma_s) {
@@ -77,4 +77,4 @@ double medianStep(const std::vector<double>& times) {
   return *mid;
 }
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

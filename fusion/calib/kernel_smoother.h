@@ -30,7 +30,7 @@
 #include <cstddef>
 #include <vector>
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 
 /// Half width of the truncated kernel in units of its sigma.
 inline constexpr double kKernelHalfWidthSigmas = 8.0;
@@ -88,4 +88,4 @@ Value applyKernel(const KernelWeights& kw, const std::vector<Value>& values) {
 /// Median step between consecutive times (0 for fewer than 2).
 double medianStep(const std::vector<double>& times);
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

@@ -13,7 +13,7 @@
 #include "fusion/calib/rate_samples.h"
 #include "fusion/fit/model/gravity.h"
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 namespace {
 
 constexpr std::size_t kMinRows = 10;
@@ -162,4 +162,4 @@ LeverArmSolution LeverArmProblem::solve(const LeverArmState& start) const {
   return sol;
 }
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

@@ -32,7 +32,7 @@
 
 #include "fusion/io/pose_log.h"
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 
 struct LeverArmOptions {
   double sigma_s = 0.04;  ///< smoothing kernel sigma [s]; grid step sigma / 2
@@ -85,4 +85,4 @@ class LeverArmProblem {
   LeverArmOptions options_;
 };
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

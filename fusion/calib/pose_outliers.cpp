@@ -4,7 +4,7 @@
 #include "fusion/calib/rate_samples.h"
 #include "fusion/fit/fit_internal.h"
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 namespace {
 
 constexpr double kGateNorm = 10.0;  ///< as the fitter's first round (fusion/fit/core/fit_rows.h)
@@ -40,4 +40,4 @@ PoseLog withoutRows(const PoseLog& poses, const std::vector<char>& out) {
   return kept;
 }
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

@@ -9,7 +9,7 @@
 
 #include "fusion/io/pose_log.h"
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 
 /// The rows of a pose log that are gross outliers (rotation or position): 1 out, 0 kept.
 std::vector<char> grossPoseOutliers(const PoseLog& poses);
@@ -17,4 +17,4 @@ std::vector<char> grossPoseOutliers(const PoseLog& poses);
 /// The log without the rows marked 1 (same path).
 PoseLog withoutRows(const PoseLog& poses, const std::vector<char>& out);
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

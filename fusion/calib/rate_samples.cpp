@@ -2,7 +2,7 @@
 
 #include "dq/exp_log.h"
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 
 std::vector<double> secondsSinceFirst(const std::vector<std::int64_t>& t_ns) {
   std::vector<double> t(t_ns.size());
@@ -26,4 +26,4 @@ RateSamples poseBodyRates(const PoseLog& poses) {
 
 RateSamples gyroRates(const ImuLog& imu) { return {secondsSinceFirst(imu.t_ns), imu.gyro}; }
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

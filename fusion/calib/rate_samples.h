@@ -14,7 +14,7 @@
 
 #include "fusion/io/pose_log.h"
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 
 struct RateSamples {
   std::vector<double> t_s;                ///< seconds since the log's first timestamp, increasing
@@ -30,4 +30,4 @@ RateSamples poseBodyRates(const PoseLog& poses);
 /// The gyroscope samples.
 RateSamples gyroRates(const ImuLog& imu);
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

@@ -10,7 +10,7 @@
 #include "fusion/calib/kernel_smoother.h"
 #include "fusion/eval/eval.h"
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 namespace {
 
 constexpr double kOffsetTolerance = 1e-8;    ///< [s]
@@ -162,4 +162,4 @@ RotationAlignment alignRotationRates(const RateSamples& pose, const RateSamples&
   return res;
 }
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

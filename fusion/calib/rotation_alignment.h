@@ -23,7 +23,7 @@
 
 #include "fusion/calib/rate_samples.h"
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 
 struct RotationAlignmentOptions {
   double sigma_s = 0.02;  ///< smoothing kernel sigma [s]; the grid step is sigma / 2
@@ -60,4 +60,4 @@ RotationAlignment alignRotationRates(const RateSamples& pose, const RateSamples&
                                      const Eigen::Quaterniond& marker_R_imu, const Eigen::Vector3d& gyro_bias,
                                      const RotationAlignmentOptions& options = {});
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

@@ -8,7 +8,7 @@
 #include "dq/exp_log.h"
 #include "fusion/io/input_error.h"
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 
 GyroUnit classifyGyroRatio(double rate_ratio) {
   if (std::abs(rate_ratio - 1.0) <= 0.25) return GyroUnit::kRadPerSecond;
@@ -152,4 +152,4 @@ ImuLog scaledImu(const ImuLog& imu, double gyro_scale, double accel_scale) {
   return out;
 }
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

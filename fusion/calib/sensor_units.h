@@ -18,7 +18,7 @@
 
 #include "fusion/io/pose_log.h"
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 
 inline constexpr double kDegPerRad = 57.29577951308232;
 inline constexpr double kStandardGravity = 9.80665;  ///< 1 g [m/s^2]
@@ -65,4 +65,4 @@ ImuUnitCheck checkImuUnits(const PoseLog& poses, const ImuLog& imu, std::optiona
 /// The IMU with its gyro multiplied by gyro_scale and its accelerometer by accel_scale.
 ImuLog scaledImu(const ImuLog& imu, double gyro_scale, double accel_scale);
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

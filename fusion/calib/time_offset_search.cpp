@@ -9,7 +9,7 @@
 
 #include "fusion/calib/kernel_smoother.h"
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 namespace {
 
 /// |S_0 w| on a grid of the log's own clock, with a validity mask.
@@ -209,4 +209,4 @@ OffsetSearchResult searchTimeOffset(const RateSamples& pose, const RateSamples& 
   return res;
 }
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

@@ -28,7 +28,7 @@
 
 #include "fusion/calib/rate_samples.h"
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 
 struct OffsetSearchOptions {
   double sigma_s = 0.01;        ///< smoothing kernel sigma [s]
@@ -63,4 +63,4 @@ struct OffsetSearchResult {
 OffsetSearchResult searchTimeOffset(const RateSamples& pose, const RateSamples& imu,
                                     const OffsetSearchOptions& options = {});
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

@@ -13,7 +13,7 @@
 
 #include "dq/exp_log.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 namespace {
 
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
@@ -429,4 +429,4 @@ std::string formatEvalJson(const EvalResult& r) {
   return j.dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -36,7 +36,7 @@
 
 #include "fusion/io/pose_log.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 enum class Alignment { kNone, kSe3, kSim3 };
 
@@ -139,4 +139,4 @@ std::string formatEvalTable(const EvalResult& result);
 /// Statistics of an empty set are null.
 std::string formatEvalJson(const EvalResult& result);
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -8,7 +8,7 @@
 #include "fusion/io/text_scan.h"
 #include "fusion/io/output_file.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 namespace {
 
 constexpr std::string_view kHeader =
@@ -165,4 +165,4 @@ PoseErrorTable readPoseErrorsCsv(const std::string& path) {
   return table;
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -24,7 +24,7 @@
 #include "fusion/eval/eval.h"
 #include "fusion/io/pose_log.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 class OutputFile;
 
@@ -63,4 +63,4 @@ void writePoseErrorsCsv(OutputFile& file, const PoseErrorTable& table);
 /// rpe_end_s not after t_s, timestamps not strictly increasing; "FILE: ..." for no rows.
 PoseErrorTable readPoseErrorsCsv(const std::string& path);
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

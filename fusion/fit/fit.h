@@ -48,7 +48,7 @@
 #include "fusion/fit/fit_weight_selection.h"
 #include "fusion/io/pose_log.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 /// Trajectory representation: split R3 x SO3 (default) or coupled SE3 (dual quaternion); the
 /// same enum as the interpolating B-spline's.
@@ -284,4 +284,4 @@ std::string formatFitReportJson(const FitResult& result);
 /// The one-screen summary printed on stderr.
 std::string formatFitSummary(const FitResult& result);
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

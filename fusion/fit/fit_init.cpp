@@ -15,7 +15,7 @@
 #include "fusion/fit/fit_internal.h"
 #include "fusion/fit/solver/noise_estimation.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 namespace {
 
@@ -364,4 +364,4 @@ double initialRotationPsd(const PreparedStream& s, double sigma) {
 }
 
 }  // namespace detail
-}  // namespace fusion
+}  // namespace dqpose::fusion

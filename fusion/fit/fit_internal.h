@@ -13,7 +13,7 @@
 #include "dq/spline/pose_spline.h"
 #include "fusion/fit/fit.h"
 
-namespace fusion::detail {
+namespace dqpose::fusion::detail {
 
 /// A pose stream in spline time, quaternions sign-aligned row to row.
 struct PreparedStream {
@@ -111,4 +111,4 @@ class SplitTrajectory final : public Trajectory {
   dq::PoseSpline<double> spline_;
 };
 
-}  // namespace fusion::detail
+}  // namespace dqpose::fusion::detail

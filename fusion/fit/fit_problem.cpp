@@ -11,7 +11,7 @@
 #include "fusion/fit/solver/solver_failure.h"
 #include "fusion/io/pose_log.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 namespace detail {
 template <int K>
 FitResult fitSplit(FitSetup setup, const FitOptions& options);
@@ -111,4 +111,4 @@ PoseLog sampleTrajectory(const FitResult& result, const std::vector<std::int64_t
   return out;
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

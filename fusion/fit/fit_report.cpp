@@ -29,7 +29,7 @@
 
 #include "fusion/fit/fit.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 namespace {
 nlohmann::json vec(const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
@@ -212,4 +212,4 @@ std::string formatFitSummary(const FitResult& r) {
   return out;
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

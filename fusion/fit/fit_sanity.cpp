@@ -10,7 +10,7 @@
 #include "fusion/io/input_error.h"
 #include "fusion/interp/time_grid.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 namespace {
 
 std::string format(const char* fmt, double a, double b = 0.0, double c = 0.0, double d = 0.0) {
@@ -144,4 +144,4 @@ void requireConsistentFit(const FitInputs& inputs, const FitResult& result, bool
   throw InputError(message);
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -26,7 +26,7 @@
 
 #include "fusion/fit/fit.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 constexpr double kSanityGridHz = 20.0;
 constexpr double kSanityBoxMarginM = 1.0;
@@ -46,4 +46,4 @@ std::vector<std::string> fitContradictions(const FitInputs& inputs, const FitRes
 /// Throws InputError with every fitContradictions(inputs, result, imu_checks) on one line, if there is any.
 void requireConsistentFit(const FitInputs& inputs, const FitResult& result, bool imu_checks = true);
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

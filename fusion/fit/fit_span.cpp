@@ -7,7 +7,7 @@
 #include "fusion/fit/fit.h"
 #include "fusion/io/pose_log.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 TimeSpan fitSpan(const FitInputs& inputs, const FitOptions& options) {
   if (inputs.streams.empty()) throw InputError("fuse needs at least one pose stream (--poses)");
@@ -48,4 +48,4 @@ void checkQueryTimes(const std::vector<std::int64_t>& t_ns, const TimeSpan& span
   throw InputError(what);
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

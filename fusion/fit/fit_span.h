@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-namespace fusion {
+namespace dqpose::fusion {
 
 struct FitInputs;
 struct FitOptions;
@@ -32,4 +32,4 @@ TimeSpan fitSpan(const FitInputs& inputs, const FitOptions& options);
 /// the first of them with its row, and suggests --clamp.
 void checkQueryTimes(const std::vector<std::int64_t>& t_ns, const TimeSpan& span, const std::string& source);
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-namespace fusion {
+namespace dqpose::fusion {
 
 std::vector<CvWindow> crossValidationWindows(double t_begin, double t_end, const CvSettings& s) {
   const double span = t_end - t_begin;
@@ -75,4 +75,4 @@ double minimizeOnLogGrid(const std::function<double(double)>& score, double lo, 
   return best;
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

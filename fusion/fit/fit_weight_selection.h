@@ -29,7 +29,7 @@
 #include <string>
 #include <vector>
 
-namespace fusion {
+namespace dqpose::fusion {
 
 /// A cross-validation window in spline seconds: the control points of [begin, end] are refitted,
 /// the poses in [score_begin, score_end] held out and scored.
@@ -76,4 +76,4 @@ struct WeightSelection {
   int held_out = 0;           ///< scored pose samples per candidate (over all folds)
 };
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -12,7 +12,7 @@
 #include "fusion/io/text_scan.h"
 #include "fusion/interp/time_grid.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 namespace {
 
 /// Largest keyframe residual of the B-spline solve accepted as "through the keyframes":
@@ -126,4 +126,4 @@ std::vector<std::int64_t> spanGrid(const PoseLog& log, double rate_hz) {
   return timeGrid(log.t_ns.front(), log.t_ns.back(), rate_hz);
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -21,7 +21,7 @@
 #include "dq/pose_interpolator.h"
 #include "fusion/io/pose_log.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 struct InterpOptions {
   dq::PoseInterpolatorOptions curve;  ///< method, B-spline order and coupling, solve options
@@ -46,4 +46,4 @@ PoseLog interpolateLog(const PoseLog& log, std::span<const std::int64_t> query_t
 /// to the last timestamp). Throws InputError for a bad rate or too many samples.
 std::vector<std::int64_t> spanGrid(const PoseLog& log, double rate_hz);
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -6,7 +6,7 @@
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 std::vector<std::int64_t> timeGrid(std::int64_t start_ns, std::int64_t end_ns, double rate_hz,
                                    std::size_t max_samples) {
@@ -35,4 +35,4 @@ std::vector<std::int64_t> timeGrid(std::int64_t start_ns, std::int64_t end_ns, d
   return out;
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

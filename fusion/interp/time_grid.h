@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace fusion {
+namespace dqpose::fusion {
 
 /// t_k = start_ns + round(k * 1e9 / rate_hz) ns for k = 0, 1, ... while t_k <= end_ns
 /// (round half away from zero, computed in long double so k / rate does not drift).
@@ -15,4 +15,4 @@ namespace fusion {
 std::vector<std::int64_t> timeGrid(std::int64_t start_ns, std::int64_t end_ns, double rate_hz,
                                    std::size_t max_samples = 100'000'000);
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -23,7 +23,7 @@
 #include <string>
 #include <vector>
 
-namespace fusion::calib {
+namespace dqpose::fusion::calib {
 
 /// A set of the calibration's parameters: which to estimate (InitializerOptions::estimate), which
 /// were to be estimated (Calibration::estimated; the others are given values), and which of those
@@ -86,4 +86,4 @@ struct Calibration {
   std::vector<std::string> notes;  ///< human-readable messages (observability, units)
 };
 
-}  // namespace fusion::calib
+}  // namespace dqpose::fusion::calib

@@ -16,7 +16,7 @@
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 namespace {
 
 using YAML::Node;
@@ -524,4 +524,4 @@ void writeCalibrationFile(const std::string& path, const calib::Calibration& cal
   writeOutputFile(path, formatCalibrationYaml(calibration));
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

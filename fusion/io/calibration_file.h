@@ -47,7 +47,7 @@
 
 #include "fusion/io/calibration.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 enum class CalibrationFileKind { kDqpose, kKalibrImu, kKalibrCamchain, kMocap2gt };
 
@@ -89,4 +89,4 @@ nlohmann::json calibrationJson(const calib::Calibration& calibration);
 /// InputError "PATH: cannot write: REASON"; no partial file is left behind.
 void writeCalibrationFile(const std::string& path, const calib::Calibration& calibration);
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -9,7 +9,7 @@
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 namespace {
 
 constexpr const char* kImuColumns[] = {"t[ns]", "wx", "wy", "wz", "ax", "ay", "az"};
@@ -92,4 +92,4 @@ ImuLog readImuLog(const std::string& path) {
   return readImuLogText(buffer.view(), path);
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

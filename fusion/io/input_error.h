@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace fusion {
+namespace dqpose::fusion {
 
 /// Bad user input (file content, flags), with its source location when known.
 class InputError : public std::runtime_error {
@@ -41,4 +41,4 @@ class InputError : public std::runtime_error {
   std::string message_;
 };
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace fusion::detail {
+namespace dqpose::fusion::detail {
 
 void failAt(const std::string& path, int line, const std::string& message) {
   throw InputError(path, line, message);
@@ -83,4 +83,4 @@ std::size_t estimateRows(std::string_view text) {
   return static_cast<std::size_t>(1.05 * per_byte * static_cast<double>(text.size())) + 16;
 }
 
-}  // namespace fusion::detail
+}  // namespace dqpose::fusion::detail

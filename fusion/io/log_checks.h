@@ -16,7 +16,7 @@
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
 
-namespace fusion::detail {
+namespace dqpose::fusion::detail {
 
 [[noreturn]] void failAt(const std::string& path, int line, const std::string& message);
 [[noreturn]] void failFile(const std::string& path, const std::string& message);
@@ -122,4 +122,4 @@ class TimeOrder {
 /// Row count for reserve(): '\n' + 1 for small texts, an estimate (+5 %) from the first 256 KiB for large ones.
 std::size_t estimateRows(std::string_view text);
 
-}  // namespace fusion::detail
+}  // namespace dqpose::fusion::detail

@@ -13,7 +13,7 @@
 
 #include "fusion/io/temp_files.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 namespace {
 
 constexpr int kMaxSymlinks = 40;  // as the kernel's own limit (ELOOP)
@@ -306,4 +306,4 @@ void writeOutputFile(const std::string& path, std::string_view bytes, bool allow
   file.commit();
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -33,7 +33,7 @@
 #include <string>
 #include <string_view>
 
-namespace fusion {
+namespace dqpose::fusion {
 
 /// A file that could not be written (disk full, no permission, ...): "PATH: cannot write: ...".
 class OutputError : public std::runtime_error {
@@ -118,4 +118,4 @@ void probeOutputMakingFolders(const std::string& path);
 /// Writes `bytes` to `path` through OutputFile (write + commit). Throws OutputError.
 void writeOutputFile(const std::string& path, std::string_view bytes, bool allow_stdout = false);
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

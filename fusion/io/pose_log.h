@@ -48,7 +48,7 @@
 
 #include "fusion/io/input_error.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 class OutputFile;  // fusion/io/output_file.h
 
@@ -147,4 +147,4 @@ inline double secondsSince(std::int64_t t_ns, std::int64_t origin_ns) {
   return static_cast<double>(t_ns - origin_ns) * 1e-9;
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

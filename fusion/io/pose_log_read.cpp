@@ -11,7 +11,7 @@
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 namespace {
 
 using detail::checkNumber;
@@ -327,4 +327,4 @@ std::vector<std::int64_t> readTimestamps(const std::string& path) {
   return readTimestampsText(buffer.view(), path);
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

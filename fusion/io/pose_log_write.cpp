@@ -8,7 +8,7 @@
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 namespace {
 
 constexpr const char* kTumHeader = "# timestamp tx ty tz qx qy qz qw\n";
@@ -79,4 +79,4 @@ void writeTum(const std::string& path, const PoseLog& log) {
   file.commit();
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -9,7 +9,7 @@
 #include <cstring>
 #include <mutex>
 
-namespace fusion {
+namespace dqpose::fusion {
 namespace {
 
 constexpr int kSlots = 64;
@@ -74,4 +74,4 @@ void unregisterTempFile(int slot) noexcept {
   if (slot >= 0 && slot < kSlots) g_slots[slot].state.store(kFree, std::memory_order_release);
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -11,7 +11,7 @@
 
 #include <string>
 
-namespace fusion {
+namespace dqpose::fusion {
 
 /// Installs the handlers described above (once; thread-safe). Called by registerTempFile, and
 /// by OutputFile for every output (also standard output and FIFOs, for SIGXFSZ).
@@ -25,4 +25,4 @@ int registerTempFile(const std::string& path) noexcept;
 /// Forgets a registration (the file was renamed or removed). slot -1 is ignored.
 void unregisterTempFile(int slot) noexcept;
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

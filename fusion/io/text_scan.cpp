@@ -14,7 +14,7 @@
 
 #include "fusion/io/input_error.h"
 
-namespace fusion::text {
+namespace dqpose::fusion::text {
 namespace {
 
 // Closes a file descriptor on every path out of readFile.
@@ -147,4 +147,4 @@ std::string quoted(std::string_view token) {
   return out;
 }
 
-}  // namespace fusion::text
+}  // namespace dqpose::fusion::text

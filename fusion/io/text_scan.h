@@ -15,7 +15,7 @@
 #include <string>
 #include <string_view>
 
-namespace fusion::text {
+namespace dqpose::fusion::text {
 
 /// The bytes of a whole file (not NUL-terminated). Large buffers are anonymous mappings
 /// advised for transparent huge pages: on VMs a 4 KiB page fault can cost ~15 us, which
@@ -314,4 +314,4 @@ std::string messageNumber(double value);
 /// ESC ...) are shown as \xNN, so a NUL in a file cannot cut the message short.
 std::string quoted(std::string_view token);
 
-}  // namespace fusion::text
+}  // namespace dqpose::fusion::text

@@ -5,7 +5,7 @@
 
 #include "render/errors.h"
 
-namespace render {
+namespace dqpose::render {
 
 FramePattern::FramePattern(std::string pattern) : pattern_(std::move(pattern)) {
   std::string* part = &prefix_;
@@ -60,4 +60,4 @@ std::string FramePattern::path(std::int64_t frame) const {
   return prefix_ + number + suffix_;
 }
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <string>
 
-namespace render {
+namespace dqpose::render {
 
 /// A printf-style frame pattern with at most one integer conversion: %d, %i, %5d, %05d ...;
 /// "%%" is a literal '%'. Formatted by us (the pattern never reaches printf).
@@ -26,4 +26,4 @@ class FramePattern {
   bool has_number_ = false;
 };
 
-}  // namespace render
+}  // namespace dqpose::render

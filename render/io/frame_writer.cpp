@@ -5,7 +5,7 @@
 #include "render/io/image_file.h"
 #include "render/io/writer_plugin.h"
 
-namespace render {
+namespace dqpose::render {
 
 FrameWriter::FrameWriter(OutputOptions options, int threads, int queue_depth)
     : options_(std::move(options)),
@@ -88,4 +88,4 @@ void FrameWriter::finish() {
   }
 }
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -15,7 +15,7 @@
 #include "render/io/image_encoding.h"
 #include "render/renderer.h"
 
-namespace render {
+namespace dqpose::render {
 
 /// Writes frames on background threads while the caller renders the next ones. The threads
 /// load the image writer plugin (preloadImageWriter) as soon as they start. submit()
@@ -54,4 +54,4 @@ class FrameWriter {
   std::vector<std::thread> threads_;
 };
 
-}  // namespace render
+}  // namespace dqpose::render

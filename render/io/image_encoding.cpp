@@ -11,7 +11,7 @@
 #include "render/color.h"
 #include "render/errors.h"
 
-namespace render {
+namespace dqpose::render {
 namespace {
 
 const SrgbQuantizer& quantizer() {
@@ -121,4 +121,4 @@ void encodeImage(const std::string& path, const Image& image, const OutputOption
   }
 }
 
-}  // namespace render
+}  // namespace dqpose::render

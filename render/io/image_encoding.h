@@ -13,7 +13,7 @@
 #include "render/io/pixel_buffer.h"
 #include "render/renderer.h"
 
-namespace render {
+namespace dqpose::render {
 
 enum class ImageFileFormat { kPng, kExr };
 
@@ -56,4 +56,4 @@ struct EncodedImage {
 /// encodeRgba8 or encodeRgbaFloat into `out` (storage reused), by the format of `path`.
 void encodeImage(const std::string& path, const Image& image, const OutputOptions& options, EncodedImage& out);
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -8,7 +8,7 @@
 #include "render/errors.h"
 #include "render/io/writer_plugin.h"
 
-namespace render {
+namespace dqpose::render {
 
 void writeEncoded(const std::string& path, const EncodedImage& image, const OutputOptions& options) {
   const std::size_t values = 4 * static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
@@ -74,4 +74,4 @@ void writeImage(const std::string& path, const Image& image, const OutputOptions
   writeEncoded(path, encoded, options);
 }
 
-}  // namespace render
+}  // namespace dqpose::render

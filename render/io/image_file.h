@@ -10,7 +10,7 @@
 #include "render/io/image_encoding.h"
 #include "render/renderer.h"
 
-namespace render {
+namespace dqpose::render {
 
 /// The fixed EXR DateTime written to every file.
 inline constexpr const char* kReproducibleDateTime = "2000:01:01 00:00:00";
@@ -23,4 +23,4 @@ void writeImage(const std::string& path, const Image& image, const OutputOptions
 /// Writes encoded pixels to `path` through fusion::OutputFile (RenderError, as writeImage).
 void writeEncoded(const std::string& path, const EncodedImage& image, const OutputOptions& options);
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -5,7 +5,7 @@
 #include <new>
 #include <utility>
 
-namespace render {
+namespace dqpose::render {
 
 PixelBuffer::~PixelBuffer() { release(); }
 
@@ -68,4 +68,4 @@ void PixelBuffer::resize(std::size_t bytes) {
   size_ = bytes;
 }
 
-}  // namespace render
+}  // namespace dqpose::render

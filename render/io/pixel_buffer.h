@@ -5,7 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 
-namespace render {
+namespace dqpose::render {
 
 /// Uninitialised byte storage for frames waiting to be written, reused from frame to frame.
 /// Blocks of 1 MiB and more are mapped directly, with transparent huge pages requested: a
@@ -37,4 +37,4 @@ class PixelBuffer {
   std::size_t mapping_bytes_ = 0;
 };
 
-}  // namespace render
+}  // namespace dqpose::render

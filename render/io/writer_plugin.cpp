@@ -10,7 +10,7 @@
 #include <system_error>
 #include <vector>
 
-namespace render {
+namespace dqpose::render {
 namespace {
 
 // Where the plugin is, relative to a folder that holds dqpose code (CMake passes the install
@@ -118,4 +118,4 @@ ImageWriterInfo imageWriterInfo() {
   return info;
 }
 
-}  // namespace render
+}  // namespace dqpose::render

@@ -7,7 +7,7 @@
 
 #include "render/io/image_writer_plugin.h"
 
-namespace render {
+namespace dqpose::render {
 
 /// Loads the OpenImageIO writer plugin (libdqpose_oiio.so, see image_writer_plugin.h) now
 /// instead of at the first write; thread-safe, loads once (~0.3 s of one core). While it loads,
@@ -38,4 +38,4 @@ struct WriterPlugin {
 /// The plugin, loaded on the first call (thread-safe, once; see preloadImageWriter).
 const WriterPlugin& writerPlugin();
 
-}  // namespace render
+}  // namespace dqpose::render

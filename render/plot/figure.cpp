@@ -19,7 +19,7 @@
 #include "fusion/io/temp_files.h"
 #include "fusion/io/text_scan.h"
 
-namespace plot {
+namespace dqpose::render::plot {
 namespace {
 
 constexpr const char* kPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e",
@@ -480,4 +480,4 @@ void drawFigure(const FigureData& figure, const FigureOptions& options, const st
   output.commit();
 }
 
-}  // namespace plot
+}  // namespace dqpose::render::plot

@@ -18,7 +18,7 @@
 #include "render/plot/gnuplot.h"
 #include "render/plot/plot_data.h"
 
-namespace plot {
+namespace dqpose::render::plot {
 
 enum class ImageFormat { kPng, kSvg, kPdf };
 
@@ -45,4 +45,4 @@ std::string gnuplotScript(const FigureData& figure, const FigureOptions& options
 /// extension, PlotError when gnuplot is missing or fails.
 void drawFigure(const FigureData& figure, const FigureOptions& options, const std::string& path);
 
-}  // namespace plot
+}  // namespace dqpose::render::plot

@@ -16,7 +16,7 @@
 
 extern char** environ;
 
-namespace plot {
+namespace dqpose::render::plot {
 namespace {
 
 bool isExecutableFile(const std::string& path) {
@@ -121,4 +121,4 @@ void runGnuplot(const std::string& program, const std::string& script) {
   throw PlotError(program + " failed (" + how + ")" + (message.empty() ? std::string() : ":\n" + message));
 }
 
-}  // namespace plot
+}  // namespace dqpose::render::plot

@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace plot {
+namespace dqpose::render::plot {
 
 /// gnuplot could not be found, could not be run, or failed.
 class PlotError : public std::runtime_error {
@@ -26,4 +26,4 @@ std::string requireGnuplot();
 /// its standard error when it cannot be started, exits non-zero or is killed by a signal.
 void runGnuplot(const std::string& program, const std::string& script);
 
-}  // namespace plot
+}  // namespace dqpose::render::plot

@@ -11,7 +11,7 @@
 #include "dq/quaternion.h"
 #include "fusion/interp/interp.h"
 
-namespace plot {
+namespace dqpose::render::plot {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -294,4 +294,4 @@ FigureData prepareFigure(const FigureInputs& inputs) {
   return fig;
 }
 
-}  // namespace plot
+}  // namespace dqpose::render::plot

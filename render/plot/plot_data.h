@@ -34,7 +34,7 @@
 #include "fusion/eval/pose_errors.h"
 #include "fusion/io/pose_log.h"
 
-namespace plot {
+namespace dqpose::render::plot {
 
 /// Below this angle [rad] the rotation axis is not drawn.
 inline constexpr double kAxisMinAngleRad = 1e-3;
@@ -161,4 +161,4 @@ std::int64_t chooseTimeOrigin(const FigureInputs& inputs);
 /// row inside the window) or the window is empty (end before start).
 FigureData prepareFigure(const FigureInputs& inputs);
 
-}  // namespace plot
+}  // namespace dqpose::render::plot

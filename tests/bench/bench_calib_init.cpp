@@ -42,6 +42,8 @@
 #include "fusion/io/calibration_file.h"
 #include "support/test_paths.h"
 
+using namespace dqpose;
+
 namespace {
 
 using fusion::calib::InitializerOptions;
@@ -135,7 +137,7 @@ std::vector<double> parseList(const std::string& s) {
 }
 
 void realRecording(int repeat) {
-  const std::string dir = dqpose_test::sourceDir() + "/tests/data/mocap2gt/real/";
+  const std::string dir = test::sourceDir() + "/tests/data/mocap2gt/real/";
   const fusion::PoseLog poses = fusion::readPoseLog(dir + "mocap_data.txt");
   const fusion::ImuLog imu = fusion::readImuLog(dir + "imu_data.txt");
   InitializerOptions o;
@@ -230,16 +232,16 @@ void scaling(const std::vector<double>& sizes) {
   std::printf("| data [s] | poses | IMU samples | wall [s] | CPU [s] | CPU ms per s of data | peak [MB] | MB per min of data |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
   for (double seconds : sizes) {
-    calibtest::RecordingSpec spec;
+    test::calib::RecordingSpec spec;
     spec.duration_s = seconds;
     spec.knot_dt_s = 0.1;
     spec.rot_sigma = 1e-3;
     spec.pos_sigma = 5e-4;
     spec.gyro_sigma = 0.005;
     spec.accel_sigma = 0.05;
-    spec.offset_ns = -fittest::kOrigin + 1'000'000'000'000'000;
+    spec.offset_ns = -test::fit::kOrigin + 1'000'000'000'000'000;
     // The recording is made here and inherited by the child, which measures its own peak above it.
-    const calibtest::Recording rec = calibtest::makeRecording(spec);
+    const test::calib::Recording rec = test::calib::makeRecording(spec);
     const ChildResult r = inChild([&] {
       const auto w0 = std::chrono::steady_clock::now();
       const fusion::calib::InitializerResult res = fusion::calib::initializeCalibration(rec.poses, rec.imu, {});

@@ -34,6 +34,8 @@
 #include "dq/exp_log.h"
 #include "support/test_paths.h"
 
+using namespace dqpose;
+
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
@@ -171,23 +173,23 @@ void run(const char* title, const std::string& dir, const char* reference_file, 
 /// The DISABLED FitCalibration test's recording: 16 s synthetic, t_imu = t_pose + 3 ms + 20 ppm (t_pose - t0),
 /// fitTrajectory started off the truth (1 ms, -15 ppm, 0.27 deg, 4.7 mm).
 void synthetic(double seconds, const std::string& variants, double off_ms, double drift_ppm) {
-  fittest::RecordingSpec spec;
+  test::fit::RecordingSpec spec;
   spec.duration_s = seconds > 0 ? seconds : 16.0;
   spec.seed = 31;
   if (std::getenv("NOISE")) { const double f = std::atof(std::getenv("NOISE")); spec.pose_rot_sigma *= f; spec.pose_pos_sigma *= f; spec.gyro_sigma *= f; spec.accel_sigma *= f; }
-  fittest::Recording rec = fittest::makeRecording(spec);
+  test::fit::Recording rec = test::fit::makeRecording(spec);
   if (const char* order = std::getenv("TORDER")) {  // the truth's spline order (makeRecording's is 4)
-    rec.truth = fittest::makeTruth(std::atoi(order), 0.1, std::ceil(spec.duration_s + 1.0), spec.seed, 0.04, 0.03, 1e-3);
-    fittest::setExtrinsic(&rec.truth);
-    rec.poses = fittest::samplePoses(rec.truth, fittest::rateGrid(spec.pose_hz, 0.0, spec.duration_s), spec.pose_rot_sigma,
+    rec.truth = test::fit::makeTruth(std::atoi(order), 0.1, std::ceil(spec.duration_s + 1.0), spec.seed, 0.04, 0.03, 1e-3);
+    test::fit::setExtrinsic(&rec.truth);
+    rec.poses = test::fit::samplePoses(rec.truth, test::fit::rateGrid(spec.pose_hz, 0.0, spec.duration_s), spec.pose_rot_sigma,
                                      spec.pose_pos_sigma, spec.seed + 1);
-    rec.imu = fittest::sampleImu(rec.truth, fittest::rateGrid(spec.imu_hz, 0.0, spec.duration_s), spec.gyro_sigma,
+    rec.imu = test::fit::sampleImu(rec.truth, test::fit::rateGrid(spec.imu_hz, 0.0, spec.duration_s), spec.gyro_sigma,
                                  spec.accel_sigma, spec.seed + 2);
   }
   const std::int64_t kOff = 3'000'000;
   const double kDrift = 20e-6;
-  for (std::int64_t& t : rec.imu.t_ns) t += kOff + std::llround(kDrift * static_cast<double>(t - fittest::kOrigin));
-  const fusion::FitInputs in = fittest::fitInputs(rec);
+  for (std::int64_t& t : rec.imu.t_ns) t += kOff + std::llround(kDrift * static_cast<double>(t - test::fit::kOrigin));
+  const fusion::FitInputs in = test::fit::fitInputs(rec);
   std::printf("\n### synthetic %.0f s, truth 3 ms / 20 ppm, start %+.2f ms / %+.1f ppm off\n\n", spec.duration_s, off_ms, drift_ppm);
   std::printf("| refined | offset err [ms] (1-sigma) | drift err [ppm] (1-sigma) | rotation err [deg] | lever err [mm] | max shift [ms] | iterations |\n|---|---|---|---|---|---|---|\n");
   for (const Variant& v : kVariants) {
@@ -226,7 +228,7 @@ void synthetic(double seconds, const std::string& variants, double off_ms, doubl
         q.time_offset_ns = kOff + std::llround(k * std::atof(std::getenv("SCAN")) * 1e6);
         const fusion::FitResult rq = fusion::fitTrajectory(in, q);
         std::printf("scan offset err %+.3f ms: cost %.6g imu %zu rep %zu out %zu lambda %.3g %.3g\n", static_cast<double>(q.time_offset_ns - kOff) * 1e-6, rq.final_cost,
-                    rq.imu_samples, rq.imu_repeats_dropped, rq.imu_outside_dropped, rq.lambda_position, rq.lambda_rotation); std::printf("   knot %.5f ncp %d span %lld %lld shift %.3g iters %d\n", rq.knot_dt_s, rq.num_control_points, (long long)(rq.span_begin_ns - fittest::kOrigin), (long long)(rq.span_end_ns - fittest::kOrigin), rq.max_time_shift_s, rq.iterations);
+                    rq.imu_samples, rq.imu_repeats_dropped, rq.imu_outside_dropped, rq.lambda_position, rq.lambda_rotation); std::printf("   knot %.5f ncp %d span %lld %lld shift %.3g iters %d\n", rq.knot_dt_s, rq.num_control_points, (long long)(rq.span_begin_ns - test::fit::kOrigin), (long long)(rq.span_end_ns - test::fit::kOrigin), rq.max_time_shift_s, rq.iterations);
         for (const auto& st : rq.streams)
           std::printf("   %s n %zu rej %zu rms %.4g %.4g %.4g\n", st.kind.c_str(), st.samples, st.rejected, st.rotation_rms, st.translation_rms, st.rms);
       }
@@ -269,7 +271,7 @@ int main(int argc, char** argv) {
     synthetic(seconds, variants, off_ms, drift_ppm);
     return 0;
   }
-  const std::string data = dqpose_test::testDataDir() + "/mocap2gt/";
+  const std::string data = test::testDataDir() + "/mocap2gt/";
   if (only.empty() || only == "sim")
     run("simulated vs truth (simulator_config.yaml)", data + "simulated/", "simulator_config.yaml", 9.81, seconds,
         variants);

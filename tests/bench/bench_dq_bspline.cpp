@@ -19,6 +19,8 @@
 #include "dq/spline/segment.h"
 #include "dq/spline/segment.h"
 
+using namespace dqpose;
+
 namespace {
 
 constexpr int kInputs = 1024;

@@ -22,6 +22,8 @@
 #include "dq/squad.h"
 #include "support/rotation_reference.h"
 
+using namespace dqpose;
+
 namespace {
 
 using Qd = Eigen::Quaterniond;
@@ -53,8 +55,8 @@ const std::vector<Pair>& pairs(double max_angle) {
   std::mt19937_64 rng(17);
   std::uniform_real_distribution<double> u(0, 1);
   for (std::size_t i = 0; i < kCases; ++i) {
-    const Qd a = dqtest::randomUnitQuat(rng);
-    Qd b = max_angle < 0 ? dqtest::randomUnitQuat(rng) : step(a, max_angle * u(rng), rng);
+    const Qd a = test::randomUnitQuat(rng);
+    Qd b = max_angle < 0 ? test::randomUnitQuat(rng) : step(a, max_angle * u(rng), rng);
     if (u(rng) < 0.5) b = dq::negated(b);
     out.push_back({a, b, u(rng)});
   }
@@ -133,7 +135,7 @@ const std::vector<Segment>& segments() {
   std::mt19937_64 rng(23);
   std::uniform_real_distribution<double> u(0, 1);
   for (std::size_t i = 0; i < kCases; ++i) {
-    std::vector<Qd> k = {dqtest::randomUnitQuat(rng)};
+    std::vector<Qd> k = {test::randomUnitQuat(rng)};
     for (int j = 0; j < 3; ++j) k.push_back(step(k.back(), 0.5 * u(rng), rng));
     const std::vector<Qd> s = dq::squadInnerPoints(std::span<const Qd>(k));
     const std::array<Qd, 4> cp = {k[0], k[1], k[2], k[3]};
@@ -197,7 +199,7 @@ const std::vector<Quintic>& quintics() {
   std::uniform_real_distribution<double> u(0, 1);
   for (std::size_t i = 0; i < kCases; ++i) {
     std::array<Qd, 6> cp;
-    cp[0] = dqtest::randomUnitQuat(rng);
+    cp[0] = test::randomUnitQuat(rng);
     for (int j = 1; j < 6; ++j) cp[j] = step(cp[j - 1], 0.5 * u(rng), rng);
     out.push_back({cp, dq::BezierQuaternionSegment<double, 5>(cp), u(rng)});
   }
@@ -231,7 +233,7 @@ const std::vector<std::vector<Qd>>& clusters() {
   std::mt19937_64 rng(31);
   std::uniform_real_distribution<double> u(0, 1);
   for (std::size_t i = 0; i < 256; ++i) {
-    const Qd c = dqtest::randomUnitQuat(rng);
+    const Qd c = test::randomUnitQuat(rng);
     std::vector<Qd> qs;
     for (int j = 0; j < 10; ++j) {
       const Qd q = step(c, 0.8 * u(rng), rng);
@@ -312,8 +314,8 @@ class RatioReporter : public benchmark::ConsoleReporter {
 };
 
 void printAccuracyTable() {
-  const auto ours = dqtest::slerpAccuracyTable([](const Qd& a, const Qd& b, double t) { return dq::slerp(a, b, t); });
-  const auto eigen = dqtest::slerpAccuracyTable([](const Qd& a, const Qd& b, double t) { return a.slerp(t, b); });
+  const auto ours = test::slerpAccuracyTable([](const Qd& a, const Qd& b, double t) { return dq::slerp(a, b, t); });
+  const auto eigen = test::slerpAccuracyTable([](const Qd& a, const Qd& b, double t) { return a.slerp(t, b); });
   std::printf("SLERP accuracy: max rotation-angle error [eps = 2.2e-16] vs a long double reference\n");
   std::printf("(%ld samples per bin, random axes, signs and t)\n", ours[0].samples);
   std::printf("%-24s %10s %10s\n", "theta", "dq::slerp", "Eigen");

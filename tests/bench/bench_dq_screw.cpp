@@ -18,6 +18,8 @@
 #include "dq/dual_quaternion.h"
 #include "dq/sclerp.h"
 
+using namespace dqpose;
+
 namespace {
 
 using dq::DualQuaterniond;

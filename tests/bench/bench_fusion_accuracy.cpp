@@ -60,12 +60,14 @@
 #include "fusion/mocap2gt_calibration.h"
 #include "support/test_paths.h"
 
+using namespace dqpose;
+
 namespace {
 
-const std::string kData = mocap2gt::dataDir();
-using mocap2gt::kPMI;
-using mocap2gt::kQMI;
-using mocap2gt::kToffNs;
+const std::string kData = test::mocap2gt::dataDir();
+using test::mocap2gt::kPMI;
+using test::mocap2gt::kQMI;
+using test::mocap2gt::kToffNs;
 
 struct Gap {
   double begin_s, end_s;
@@ -314,15 +316,15 @@ void weightGrid(const char* title, bool accel, const FitFn& fit) {
 /// 200 Hz; poses at 30 Hz with 1 mm / 0.3 deg noise, 1 % outliers of 5 cm / 5 deg and dropouts
 /// of 0.5, 1 and 2 s. Scored against the truth at 100 Hz (all, and inside the dropouts).
 struct Vibrating {
-  fittest::Recording rec;
+  test::fit::Recording rec;
   fusion::PoseLog input;
   std::vector<double> all, gaps;  // spline seconds
 };
 
 Vibrating makeVibrating() {
   Vibrating v;
-  const fittest::RecordingSpec spec = fittest::vibratingSpec(60.0, 11);
-  v.rec = fittest::makeRecording(spec);
+  const test::fit::RecordingSpec spec = test::fit::vibratingSpec(60.0, 11);
+  v.rec = test::fit::makeRecording(spec);
   const double gap[3][2] = {{15.0, 15.5}, {30.0, 31.0}, {45.0, 47.0}};
   auto in_gap = [&](double t) {
     for (const auto& g : gap)
@@ -334,7 +336,7 @@ Vibrating makeVibrating() {
   std::normal_distribution<double> n(0.0, 1.0);
   v.input.path = "vibrating-30Hz";
   for (std::size_t k = 0; k < v.rec.poses.size(); ++k) {
-    const double t = fittest::sec(v.rec.poses.t_ns[k]);
+    const double t = test::fit::sec(v.rec.poses.t_ns[k]);
     const bool outlier = u(rng) < 0.01;
     const Eigen::Vector3d od(n(rng), n(rng), n(rng)), oa(n(rng), n(rng), n(rng));
     if (in_gap(t)) continue;
@@ -370,9 +372,9 @@ Row vibratingRow(const Vibrating& v, const std::string& name, const std::functio
   row.name = name;
   row.seconds = since(t0);
   auto err = [&](const std::vector<double>& t) {
-    return fittest::compare(v.rec.truth, [&](double x) { return r.trajectory->evaluate(x, 0); }, t);
+    return test::fit::compare(v.rec.truth, [&](double x) { return r.trajectory->evaluate(x, 0); }, t);
   };
-  const fittest::TrajectoryError a = err(v.all), g = err(v.gaps);
+  const test::fit::TrajectoryError a = err(v.all), g = err(v.gaps);
   row.pos_all = a.rms_pos * 1e3;
   row.rot_all = a.rms_rot * 180.0 / M_PI;
   row.pos_gap = g.rms_pos * 1e3;
@@ -413,10 +415,10 @@ void weightSweeps(const Protocol& p, const Settings& s) {
   weightGrid("(W2) synthetic vibrating accelerometer", true, vib);
   weightGrid("(W2) synthetic vibrating accelerometer", false, vib);
   auto sheet = [](fusion::FitOptions* o) {
-    o->imu_noise.accel = fittest::SheetDensities::kAccel;
-    o->imu_noise.accel_walk = fittest::SheetDensities::kAccelWalk;
-    o->imu_noise.gyro = fittest::SheetDensities::kGyro;
-    o->imu_noise.gyro_walk = fittest::SheetDensities::kGyroWalk;
+    o->imu_noise.accel = test::fit::SheetDensities::kAccel;
+    o->imu_noise.accel_walk = test::fit::SheetDensities::kAccelWalk;
+    o->imu_noise.gyro = test::fit::SheetDensities::kGyro;
+    o->imu_noise.gyro_walk = test::fit::SheetDensities::kGyroWalk;
   };
   std::vector<Row> vrows = {vibratingRow(v, "estimated (default)", {}),
                             vibratingRow(v, "sheet densities given (inflation chosen)", sheet),

@@ -60,12 +60,14 @@
 #include "fusion/mocap2gt_calibration.h"
 #include "support/test_paths.h"
 
+using namespace dqpose;
+
 namespace {
 
-const std::string kData = mocap2gt::dataDir();
-using mocap2gt::kPMI;
-using mocap2gt::kQMI;
-using mocap2gt::kToffNs;
+const std::string kData = test::mocap2gt::dataDir();
+using test::mocap2gt::kPMI;
+using test::mocap2gt::kQMI;
+using test::mocap2gt::kToffNs;
 
 double cpuSeconds(const rusage& u) {
   return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
@@ -217,11 +219,11 @@ std::vector<double> parseList(const std::string& s) {
 /// arm (border parameters, fusion/fit/model/imu_calibration.h), started at the truth.
 bool g_calibrate = false;
 
-Job syntheticJob(const fittest::RecordingSpec& spec) {
-  auto rec = std::make_shared<fittest::Recording>();
+Job syntheticJob(const test::fit::RecordingSpec& spec) {
+  auto rec = std::make_shared<test::fit::Recording>();
   Job job;
   job.make = [spec, rec](fusion::FitInputs* in, fusion::FitOptions* o) {
-    *rec = fittest::makeRecording(spec);
+    *rec = test::fit::makeRecording(spec);
     fusion::PoseStream ps;
     ps.log = std::move(rec->poses);
     in->streams.push_back(std::move(ps));
@@ -234,8 +236,8 @@ Job syntheticJob(const fittest::RecordingSpec& spec) {
   job.score = [spec, rec](const fusion::FitResult& res, Run* s) {
     const double end = std::min(spec.duration_s, res.trajectory->tMax());
     const int count = std::max(2, static_cast<int>(end * 10.0));
-    const fittest::TrajectoryError e = fittest::compare(
-        rec->truth, [&](double t) { return res.trajectory->evaluate(t, 0); }, fittest::linspace(0.0, end, count));
+    const test::fit::TrajectoryError e = test::fit::compare(
+        rec->truth, [&](double t) { return res.trajectory->evaluate(t, 0); }, test::fit::linspace(0.0, end, count));
     s->rms_pos_mm = e.rms_pos * 1e3;
     s->rms_rot_deg = e.rms_rot * 180.0 / M_PI;
   };
@@ -267,7 +269,7 @@ void scaling(const std::vector<double>& minutes, const Limits& limits) {
               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::vector<double> xs, walls, cpus, mbs, peaks;
   for (double m : minutes) {
-    fittest::RecordingSpec spec;
+    test::fit::RecordingSpec spec;
     spec.duration_s = 60.0 * m;
     const Run r = runInChild(syntheticJob(spec), limits);
     if (!r.ok) {
@@ -310,7 +312,7 @@ void scaling(const std::vector<double>& minutes, const Limits& limits) {
 }
 
 void euroc(const Limits& limits) {
-  fittest::RecordingSpec spec;
+  test::fit::RecordingSpec spec;
   spec.duration_s = 182.0;
   spec.pose_hz = 30.0;
   spec.imu_end_s = 182.5;

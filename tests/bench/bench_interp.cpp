@@ -24,6 +24,8 @@
 #include "fusion/interp/interp.h"
 #include "fusion/io/pose_log.h"
 
+using namespace dqpose;
+
 namespace {
 
 using dq::InterpolationMethod;

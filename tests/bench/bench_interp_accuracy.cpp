@@ -21,6 +21,8 @@
 #include "fusion/io/pose_log.h"
 #include "support/test_paths.h"
 
+using namespace dqpose;
+
 namespace {
 
 struct Row {
@@ -40,7 +42,7 @@ dq::PoseInterpolatorOptions options(dq::InterpolationMethod m, int order = 4,
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string path = dqpose_test::sourceDir() + "/tests/data/mocap2gt/real/mocap_data.txt";
+  std::string path = test::sourceDir() + "/tests/data/mocap2gt/real/mocap_data.txt";
   int step = 10;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];

@@ -23,6 +23,8 @@
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
 
+using namespace dqpose;
+
 namespace {
 
 constexpr int kRows = 1000000;

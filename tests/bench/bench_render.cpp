@@ -49,6 +49,8 @@
 #include "render/sequence.h"
 #include "support/test_paths.h"
 
+using namespace dqpose;
+
 extern char** environ;
 
 namespace {
@@ -58,7 +60,7 @@ constexpr int kHeight = 480;
 constexpr int kSequenceFrames = 60;
 constexpr double kFps = 30.0;
 
-const std::string kSpot = dqpose_test::sourceDir() + "/tests/data/meshes/spot.obj";
+const std::string kSpot = test::sourceDir() + "/tests/data/meshes/spot.obj";
 const std::string kBunny = "/usr/share/glmark2/models/bunny.obj";
 
 std::string meshPath(int which) { return which == 0 ? kSpot : kBunny; }

@@ -8,6 +8,8 @@
 
 #include "support/run_binary.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
@@ -17,11 +19,11 @@ const std::vector<std::string> kSubcommands = {"interp", "eval", "fuse", "render
 
 /// True while a subcommand is still the lead's placeholder (it accepts any argument).
 bool isPlaceholder(const std::string& sub) {
-  return dqtest::runDqpose({sub, "--help"}).out.find("not implemented yet") != std::string::npos;
+  return test::runDqpose({sub, "--help"}).out.find("not implemented yet") != std::string::npos;
 }
 
 TEST(CliCommon, TopLevelHelpListsEverySubcommand) {
-  const dqtest::RunResult r = dqtest::runDqpose({"--help"});
+  const test::RunResult r = test::runDqpose({"--help"});
   EXPECT_EQ(r.exit_code, 0) << r;
   for (const std::string& sub : kSubcommands) EXPECT_THAT(r.out, HasSubstr(sub)) << r;
 }
@@ -29,7 +31,7 @@ TEST(CliCommon, TopLevelHelpListsEverySubcommand) {
 TEST(CliCommon, EverySubcommandHasHelp) {
   for (const std::string& sub : kSubcommands) {
     SCOPED_TRACE(sub);
-    const dqtest::RunResult r = dqtest::runDqpose({sub, "--help"});
+    const test::RunResult r = test::runDqpose({sub, "--help"});
     EXPECT_EQ(r.exit_code, 0) << r;
     EXPECT_THAT(r.out, HasSubstr("Usage:")) << r;
     EXPECT_THAT(r.out, HasSubstr(sub)) << r;
@@ -40,7 +42,7 @@ TEST(CliCommon, EverySubcommandHasHelp) {
 TEST(CliCommon, MissingOrUnknownSubcommandIsAUsageError) {
   for (const std::vector<std::string>& args :
        {std::vector<std::string>{}, {"frobnicate"}, {"--no-such-flag"}}) {
-    const dqtest::RunResult r = dqtest::runDqpose(args);
+    const test::RunResult r = test::runDqpose(args);
     EXPECT_EQ(r.exit_code, 2) << r;
     EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
     EXPECT_EQ(r.out, "") << r;
@@ -55,7 +57,7 @@ TEST(CliCommon, UnknownOptionOrMissingArgumentsAreUsageErrors) {
     ++checked;
     for (const std::vector<std::string>& args :
          {std::vector<std::string>{sub}, {sub, "--definitely-not-an-option"}}) {
-      const dqtest::RunResult r = dqtest::runDqpose(args);
+      const test::RunResult r = test::runDqpose(args);
       EXPECT_EQ(r.exit_code, 2) << r;
       EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
     }

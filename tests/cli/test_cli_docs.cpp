@@ -10,10 +10,12 @@
 #include "support/run_binary.h"
 #include "support/test_paths.h"
 
+using namespace dqpose;
+
 namespace {
 
 TEST(CliDocs, EveryOptionIsDocumented) {
-  const std::string doc = dqtest::slurp(dqpose_test::sourceDir() + "/docs/cli.md");
+  const std::string doc = test::slurp(test::sourceDir() + "/docs/cli.md");
   ASSERT_NE(doc, "<missing>");
   for (const std::string sub : {"interp", "eval", "fuse", "render", "plot"}) {
     SCOPED_TRACE(sub);
@@ -21,7 +23,7 @@ TEST(CliDocs, EveryOptionIsDocumented) {
     ASSERT_NE(begin, std::string::npos) << "docs/cli.md has no section ## " << sub;
     const std::size_t end = doc.find("\n## ", begin + 4);
     const std::string section = doc.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
-    const dqtest::RunResult r = dqtest::runDqpose({sub, "--help"});
+    const test::RunResult r = test::runDqpose({sub, "--help"});
     ASSERT_EQ(r.exit_code, 0) << r;
     const std::regex option(R"(\n\s+(?:-[a-z],)?(--[a-z][a-z-]*))");
     int options = 0;

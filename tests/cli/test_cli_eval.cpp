@@ -15,12 +15,14 @@
 #include "support/run_binary.h"
 #include "support/test_paths.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
-const std::string kData = dqpose_test::testDataDir();
+const std::string kData = test::testDataDir();
 const std::string kMocap = kData + "/mocap2gt/real/mocap_data.txt";
 constexpr std::size_t kMocapRows = 22562;  // 300 Hz, 75.2 s
 
@@ -28,14 +30,14 @@ nlohmann::json runJson(const std::vector<std::string>& args) {
   std::vector<std::string> all = {"eval"};
   all.insert(all.end(), args.begin(), args.end());
   all.push_back("--json");
-  const dqtest::RunResult r = dqtest::runDqpose(all);
+  const test::RunResult r = test::runDqpose(all);
   EXPECT_EQ(r.exit_code, 0) << r;
   EXPECT_EQ(r.err, "") << r;
   return nlohmann::json::parse(r.out);
 }
 
 /// The mocap log moved by p -> s R p + t, q -> R q, written as TUM into dir.
-std::string movedCopy(const dqtest::ScratchDir& dir, const Eigen::Quaterniond& r, const Eigen::Vector3d& t, double s) {
+std::string movedCopy(const test::ScratchDir& dir, const Eigen::Quaterniond& r, const Eigen::Vector3d& t, double s) {
   fusion::PoseLog log = fusion::readPoseLog(kMocap);
   for (std::size_t i = 0; i < log.size(); ++i) {
     log.rotation[i] = r * log.rotation[i];
@@ -67,7 +69,7 @@ TEST(CliEval, RealMocapAgainstItself) {
 }
 
 TEST(CliEval, HumanTableByDefault) {
-  const dqtest::RunResult r = dqtest::runDqpose({"eval", "--ref", kMocap, "--est", kMocap, "--align", "se3"});
+  const test::RunResult r = test::runDqpose({"eval", "--ref", kMocap, "--est", kMocap, "--align", "se3"});
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_THAT(r.out, HasSubstr("matched    22562 pairs within max-dt 0.001 s"));
   EXPECT_THAT(r.out, HasSubstr("alignment  se3: est -> ref  scale 1,"));
@@ -78,7 +80,7 @@ TEST(CliEval, HumanTableByDefault) {
 }
 
 TEST(CliEval, KnownSe3PerturbationRecovered) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const Eigen::Quaterniond r = dq::quatExp(Eigen::Vector3d(0.2, -0.4, 1.1));
   const Eigen::Vector3d t(0.5, -2.0, 0.75);
   const std::string moved = movedCopy(dir, r, t, 1.0);
@@ -92,7 +94,7 @@ TEST(CliEval, KnownSe3PerturbationRecovered) {
 
   const nlohmann::json j = runJson({"--ref", kMocap, "--est", moved, "--align", "se3"});
   EXPECT_EQ(j["alignment"]["method"], "se3");
-  EXPECT_TRUE(dqtest::sameRotation(jsonQuat(j["alignment"]["rotation_xyzw"]), r.conjugate(), 1e-12));
+  EXPECT_TRUE(test::sameRotation(jsonQuat(j["alignment"]["rotation_xyzw"]), r.conjugate(), 1e-12));
   const Eigen::Vector3d t_back(j["alignment"]["translation_m"][0].get<double>(),
                                j["alignment"]["translation_m"][1].get<double>(),
                                j["alignment"]["translation_m"][2].get<double>());
@@ -104,12 +106,12 @@ TEST(CliEval, KnownSe3PerturbationRecovered) {
 }
 
 TEST(CliEval, KnownSim3PerturbationRecovered) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const Eigen::Quaterniond r = dq::quatExp(Eigen::Vector3d(-1.0, 0.5, 0.25));
   const std::string moved = movedCopy(dir, r, Eigen::Vector3d(3, 1, -1), 0.5);
   const nlohmann::json j = runJson({"--ref", kMocap, "--est", moved, "--align", "sim3"});
   EXPECT_NEAR(j["alignment"]["scale"].get<double>(), 2.0, 1e-12);
-  EXPECT_TRUE(dqtest::sameRotation(jsonQuat(j["alignment"]["rotation_xyzw"]), r.conjugate(), 1e-12));
+  EXPECT_TRUE(test::sameRotation(jsonQuat(j["alignment"]["rotation_xyzw"]), r.conjugate(), 1e-12));
   EXPECT_LT(j["ape"]["translation_m"]["max"].get<double>(), 1e-12);
   const nlohmann::json se3 = runJson({"--ref", kMocap, "--est", moved, "--align", "se3"});
   EXPECT_GT(se3["ape"]["translation_m"]["rmse"].get<double>(), 0.05);  // scale left uncorrected
@@ -117,12 +119,12 @@ TEST(CliEval, KnownSim3PerturbationRecovered) {
 
 TEST(CliEval, TimeShiftAndMaxDt) {
   // 1.5 ms later: the nearest ref time of every est time is 1.5 ms away (the next is 1.83 ms).
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   fusion::PoseLog log = fusion::readPoseLog(kMocap);
   for (std::int64_t& t : log.t_ns) t += 1500000;
   const std::string late = dir.file("late.tum");
   fusion::writeTum(late, log);
-  const dqtest::RunResult r = dqtest::runDqpose({"eval", "--ref", kMocap, "--est", late});
+  const test::RunResult r = test::runDqpose({"eval", "--ref", kMocap, "--est", late});
   EXPECT_EQ(r.exit_code, 1) << r;
   EXPECT_EQ(r.err, "dqpose: error: no timestamps of " + late + " match " + kMocap +
                        " within max-dt 0.001 s (ref spans [0.003333333, 75.206666667] s, est spans [0.004833333, "
@@ -135,7 +137,7 @@ TEST(CliEval, TimeShiftAndMaxDt) {
 }
 
 TEST(CliEval, EurocAndKittiInputs) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   // The mocap log as EuRoC CSV (integer ns, w first): the same poses bit for bit.
   const fusion::PoseLog log = fusion::readPoseLog(kMocap);
   std::string csv = "#timestamp [ns], p_x, p_y, p_z, q_w, q_x, q_y, q_z\n";
@@ -154,7 +156,7 @@ TEST(CliEval, EurocAndKittiInputs) {
   EXPECT_EQ(j["ape"]["translation_m"]["max"], 0.0);
   EXPECT_EQ(j["ape"]["rotation_deg"]["max"], 0.0);
 
-  const dqtest::RunResult forced = dqtest::runDqpose({"eval", "--ref", kMocap, "--est", euroc, "--est-format", "tum"});
+  const test::RunResult forced = test::runDqpose({"eval", "--ref", kMocap, "--est", euroc, "--est-format", "tum"});
   EXPECT_EQ(forced.exit_code, 1) << forced;
   EXPECT_THAT(forced.err, StartsWith("dqpose: error: " + euroc + ":2: expected 8 columns"));
 
@@ -164,25 +166,25 @@ TEST(CliEval, EurocAndKittiInputs) {
       runJson({"--ref", kitti, "--ref-times", times, "--est", kitti, "--est-rate", "9.646"});  // ~ the same times
   EXPECT_EQ(k["matched"], 4);
   EXPECT_EQ(k["ape"]["translation_m"]["max"], 0.0);
-  const dqtest::RunResult untimed = dqtest::runDqpose({"eval", "--ref", kitti, "--est", kitti});
+  const test::RunResult untimed = test::runDqpose({"eval", "--ref", kitti, "--est", kitti});
   EXPECT_EQ(untimed.exit_code, 1) << untimed;
   EXPECT_EQ(untimed.err, "dqpose: error: " + kitti + ": a KITTI pose log has no timestamps: give a times file or a rate\n");
 }
 
 TEST(CliEval, InputErrorsExit1WithFileAndLine) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const std::string missing = dir.file("missing.tum");
-  const dqtest::RunResult r = dqtest::runDqpose({"eval", "--ref", kMocap, "--est", missing});
+  const test::RunResult r = test::runDqpose({"eval", "--ref", kMocap, "--est", missing});
   EXPECT_EQ(r.exit_code, 1) << r;
   EXPECT_EQ(r.err, "dqpose: error: " + missing + ": cannot open: No such file or directory\n");
   EXPECT_EQ(r.out, "");
   const std::string bad = dir.write("bad.tum", "0 0 0 0 0 0 0 1\n1.0 2.0 nan 0 0 0 0 1\n");
-  const dqtest::RunResult b = dqtest::runDqpose({"eval", "--ref", bad, "--est", kMocap, "--json"});
+  const test::RunResult b = test::runDqpose({"eval", "--ref", bad, "--est", kMocap, "--json"});
   EXPECT_EQ(b.exit_code, 1) << b;
   EXPECT_EQ(b.err, "dqpose: error: " + bad + ":2: column 3 (ty): not finite: 'nan'\n");
   EXPECT_EQ(b.out, "");
   const std::string line = dir.write("line.tum", "0 0 0 0 0 0 0 1\n1 1 0 0 0 0 0 1\n2 2 0 0 0 0 0 1\n");
-  const dqtest::RunResult d = dqtest::runDqpose({"eval", "--ref", line, "--est", line, "--align", "sim3"});
+  const test::RunResult d = test::runDqpose({"eval", "--ref", line, "--est", line, "--align", "sim3"});
   EXPECT_EQ(d.exit_code, 1) << d;
   EXPECT_THAT(d.err, StartsWith("dqpose: error: cannot align " + line + " to " + line + " (sim3): "));
 }
@@ -200,7 +202,7 @@ TEST(CliEval, UsageErrorsExit2) {
       {"eval", "--ref", kMocap, "--est", kMocap, "stray"},
   };
   for (const auto& args : cases) {
-    const dqtest::RunResult r = dqtest::runDqpose(args);
+    const test::RunResult r = test::runDqpose(args);
     EXPECT_EQ(r.exit_code, 2) << r;
     EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
     EXPECT_EQ(r.out, "") << r;

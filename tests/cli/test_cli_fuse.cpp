@@ -27,6 +27,8 @@
 #include "fusion/interp/time_grid.h"
 #include "support/run_binary.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
@@ -34,22 +36,22 @@ using ::testing::StartsWith;
 
 constexpr double kDeg = M_PI / 180.0;
 
-using dqtest::slurp;
+using test::slurp;
 
 struct Fixture {
-  dqtest::ScratchDir dir;
-  fittest::Truth truth = fittest::makeTruth(4, 0.05, 4.0, 51);
+  test::ScratchDir dir;
+  test::fit::Truth truth = test::fit::makeTruth(4, 0.05, 4.0, 51);
   std::string poses, imu, orientations;
   std::vector<std::string> inputs;  // file names in dir
 
   Fixture() {
-    fusion::PoseLog p = fittest::samplePoses(truth, fittest::grid(10'000'000, 4'000'000'000), 0.3 * kDeg, 1e-3, 52);
+    fusion::PoseLog p = test::fit::samplePoses(truth, test::fit::grid(10'000'000, 4'000'000'000), 0.3 * kDeg, 1e-3, 52);
     for (std::size_t k = 0; k < p.size(); k += 3) p.rotation[k] = dq::negated(p.rotation[k]);
     poses = dir.file("poses.tum");
     fusion::writeTum(poses, p);
-    imu = dir.write("imu.csv", fittest::formatImuCsv(
-                                   fittest::sampleImu(truth, fittest::grid(5'000'000, 4'000'000'000), 2e-3, 2e-2, 53)));
-    fusion::PoseLog o = fittest::samplePoses(truth, fittest::grid(20'000'000, 4'000'000'000), 0.5 * kDeg, 0.0, 54);
+    imu = dir.write("imu.csv", test::fit::formatImuCsv(
+                                   test::fit::sampleImu(truth, test::fit::grid(5'000'000, 4'000'000'000), 2e-3, 2e-2, 53)));
+    fusion::PoseLog o = test::fit::samplePoses(truth, test::fit::grid(20'000'000, 4'000'000'000), 0.5 * kDeg, 0.0, 54);
     orientations = dir.file("orientations.tum");
     fusion::writeTum(orientations, o);
     inputs = dir.list();
@@ -88,8 +90,8 @@ std::pair<double, double> maxDifference(const fusion::PoseLog& a, const fusion::
 TEST(CliFuse, RateWithImuAndReport) {
   const Fixture fx;
   const std::string out = fx.dir.file("fused.tum"), report = fx.dir.file("report.json");
-  const dqtest::RunResult r =
-      dqtest::runDqpose({"fuse", "--poses", fx.poses, "--imu", fx.imu, "--rate", "50", "-o", out, "--report", report});
+  const test::RunResult r =
+      test::runDqpose({"fuse", "--poses", fx.poses, "--imu", fx.imu, "--rate", "50", "-o", out, "--report", report});
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_EQ(r.out, "");
   // Not --quiet: the one-screen summary on stderr (progress lines only go to terminals).
@@ -108,7 +110,7 @@ TEST(CliFuse, RateWithImuAndReport) {
   EXPECT_LT(dr_lib, 5e-5);
   EXPECT_LT(dp_lib, 1e-5);
   // Close to the truth (1 mm / 0.3 deg pose noise, IMU).
-  const auto [dr, dp] = maxDifference(got, fittest::samplePoses(fx.truth, grid));
+  const auto [dr, dp] = maxDifference(got, test::fit::samplePoses(fx.truth, grid));
   EXPECT_LT(dp, 2e-3);
   EXPECT_LT(dr, 0.3 * kDeg);
   // Signs continuous from row to row.
@@ -122,7 +124,7 @@ TEST(CliFuse, RateWithImuAndReport) {
   EXPECT_EQ(j["trajectory"]["order"], 4);
   EXPECT_EQ(j["trajectory"]["knot_dt_default"], true);
   EXPECT_GT(j["trajectory"]["control_points"].get<int>(), 100);
-  EXPECT_NEAR(j["trajectory"]["span_s"][0].get<double>(), static_cast<double>(fittest::kOrigin) * 1e-9, 1e-6);
+  EXPECT_NEAR(j["trajectory"]["span_s"][0].get<double>(), static_cast<double>(test::fit::kOrigin) * 1e-9, 1e-6);
   EXPECT_NEAR(j["trajectory"]["span_s"][1].get<double>() - j["trajectory"]["span_s"][0].get<double>(), 4.0, 1e-6);
   EXPECT_GT(j["solver"]["iterations"].get<int>(), 0);
   EXPECT_GE(j["solver"]["rounds"].size(), 1u);
@@ -168,14 +170,14 @@ TEST(CliFuse, RateWithImuAndReport) {
 TEST(CliFuse, AtFileOrientationsQuiet) {
   const Fixture fx;
   // Query times in the order given, duplicates allowed, both span ends.
-  const std::vector<std::int64_t> q = {fittest::kOrigin + 2'000'000'000, fittest::kOrigin + 12'345'678,
-                                       fittest::kOrigin, fittest::kOrigin + 4'000'000'000,
-                                       fittest::kOrigin + 2'000'000'000};
+  const std::vector<std::int64_t> q = {test::fit::kOrigin + 2'000'000'000, test::fit::kOrigin + 12'345'678,
+                                       test::fit::kOrigin, test::fit::kOrigin + 4'000'000'000,
+                                       test::fit::kOrigin + 2'000'000'000};
   std::string at_text = "# seconds\n";
   for (std::int64_t t : q) at_text += fusion::formatTimestamp(t) + "\n";
   const std::string at = fx.dir.write("at.txt", at_text);
   const std::string out = fx.dir.file("fused.tum"), report = fx.dir.file("report.json");
-  const dqtest::RunResult r = dqtest::runDqpose({"fuse", "--poses", fx.poses, "--orientations", fx.orientations,
+  const test::RunResult r = test::runDqpose({"fuse", "--poses", fx.poses, "--orientations", fx.orientations,
                                                  "--at", at, "-o", out, "--report", report, "--quiet"});
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_EQ(r.out, "");
@@ -203,7 +205,7 @@ TEST(CliFuse, AtFileOrientationsQuiet) {
     }
   }
   ASSERT_EQ(got.t_ns, q);
-  const auto [dr, dp] = maxDifference(got, fittest::samplePoses(fx.truth, q));
+  const auto [dr, dp] = maxDifference(got, test::fit::samplePoses(fx.truth, q));
   EXPECT_LT(dp, 3e-3);
   EXPECT_LT(dr, 0.5 * kDeg);
   EXPECT_EQ(got.position[0], got.position[4]);  // the same time twice: the same row
@@ -221,14 +223,14 @@ TEST(CliFuse, InputErrorsExit1WithoutOutput) {
   // IMU 100 s after the poses.
   fusion::ImuLog late = fusion::readImuLog(fx.imu);
   for (auto& t : late.t_ns) t += 100'000'000'000;
-  const std::string late_path = fx.dir.write("late.csv", fittest::formatImuCsv(late));
+  const std::string late_path = fx.dir.write("late.csv", test::fit::formatImuCsv(late));
   fusion::ImuLog zero = fusion::readImuLog(fx.imu);
   for (auto& a : zero.accel) a.setZero();
-  const std::string zero_path = fx.dir.write("zero.csv", fittest::formatImuCsv(zero));
+  const std::string zero_path = fx.dir.write("zero.csv", test::fit::formatImuCsv(zero));
   const std::string three = fx.dir.write("three.tum", "0 0 0 0 0 0 0 1\n0.1 0 0 0 0 0 0 1\n0.2 0 0 0 0 0 0 1\n");
   const std::string outside =
-      fx.dir.write("outside.txt", fusion::formatTimestamp(fittest::kOrigin + 1'000'000'000) + "\n" +
-                                      fusion::formatTimestamp(fittest::kOrigin + 4'000'000'001) + "\n");
+      fx.dir.write("outside.txt", fusion::formatTimestamp(test::fit::kOrigin + 1'000'000'000) + "\n" +
+                                      fusion::formatTimestamp(test::fit::kOrigin + 4'000'000'001) + "\n");
   struct Case {
     std::vector<std::string> args;
     std::string message;
@@ -248,7 +250,7 @@ TEST(CliFuse, InputErrorsExit1WithoutOutput) {
     args.insert(args.end(), c.args.begin(), c.args.end());
     args.insert(args.end(), {"-o", out, "--report", report, "--quiet"});
     SCOPED_TRACE(c.message);
-    const dqtest::RunResult r = dqtest::runDqpose(args);
+    const test::RunResult r = test::runDqpose(args);
     EXPECT_EQ(r.exit_code, 1) << r;
     EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
     EXPECT_THAT(r.err, HasSubstr(c.message)) << r;
@@ -261,12 +263,12 @@ TEST(CliFuse, FitDebugEnvironmentPrintsTheSolverLog) {
   const Fixture fx;
   const std::string out = fx.dir.file("fused.tum");
   const std::vector<std::string> args = {"fuse", "--poses", fx.poses, "--rate", "10", "-o", out, "--quiet"};
-  const dqtest::RunResult quiet = dqtest::runDqpose(args);
+  const test::RunResult quiet = test::runDqpose(args);
   ASSERT_EQ(quiet.exit_code, 0) << quiet;
   EXPECT_EQ(quiet.err, "") << quiet;
   const std::string quiet_out = slurp(out);
   ::setenv("DQPOSE_FIT_DEBUG", "1", 1);
-  const dqtest::RunResult debug = dqtest::runDqpose(args);
+  const test::RunResult debug = test::runDqpose(args);
   ::unsetenv("DQPOSE_FIT_DEBUG");
   ASSERT_EQ(debug.exit_code, 0) << debug;
   EXPECT_THAT(debug.err, HasSubstr("\nbanded: ")) << debug;  // per-round solver line (tools/ sets FitOptions::log)
@@ -302,13 +304,13 @@ TEST(CliFuse, UsageErrorsExit2WithoutOutput) {
     args.insert(args.end(), c.args.begin(), c.args.end());
     if (!c.args.empty()) args.insert(args.end(), {"--rate", "10"});
     SCOPED_TRACE(c.message);
-    const dqtest::RunResult r = dqtest::runDqpose(args);
+    const test::RunResult r = test::runDqpose(args);
     EXPECT_EQ(r.exit_code, 2) << r;
     EXPECT_THAT(r.err, HasSubstr(c.message)) << r;
     fx.expectOnly();
   }
   // Both --rate and --at.
-  const dqtest::RunResult r = dqtest::runDqpose({"fuse", "--poses", fx.poses, "--rate", "10", "--at", fx.poses, "-o", out});
+  const test::RunResult r = test::runDqpose({"fuse", "--poses", fx.poses, "--rate", "10", "--at", fx.poses, "-o", out});
   EXPECT_EQ(r.exit_code, 2) << r;
   fx.expectOnly();
 }

@@ -33,18 +33,20 @@
 #include "support/run_binary.h"
 #include "support/test_paths.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
 using ::testing::Not;
 using ::testing::StartsWith;
-using calibtest::angleBetween;
-using calibtest::directionAngle;
+using test::calib::angleBetween;
+using test::calib::directionAngle;
 using fusion::calib::Calibration;
 
 constexpr double kDeg = M_PI / 180.0;
 
-std::string mocapDir(const char* which) { return dqpose_test::testDataDir() + "/mocap2gt/" + which + "/"; }
+std::string mocapDir(const char* which) { return test::testDataDir() + "/mocap2gt/" + which + "/"; }
 
 Calibration readCalibration(const std::string& path, double gravity = 9.81) {
   fusion::CalibrationReadOptions o;
@@ -80,7 +82,7 @@ void expectAllObservable(const Calibration& c) {
 const std::vector<std::string> kFromNothing = {"--estimate", "time-offset,extrinsic,gravity,biases"};
 
 /// `fuse` of a MoCap2GT recording from nothing, the calibration written to `cal`, then `extra`.
-std::vector<std::string> fuseFromNothing(const std::string& data, const dqtest::ScratchDir& dir, const std::string& cal,
+std::vector<std::string> fuseFromNothing(const std::string& data, const test::ScratchDir& dir, const std::string& cal,
                                          const std::vector<std::string>& extra) {
   std::vector<std::string> a = {"fuse", "--poses", data + "mocap_data.txt", "--imu", data + "imu_data.txt", "--rate",
                                 "10", "-o", dir.file("fused.tum"), "--calibration-out", cal};
@@ -91,10 +93,10 @@ std::vector<std::string> fuseFromNothing(const std::string& data, const dqtest::
 
 /// fuseFromNothing of MoCap2GT `which`, the calibration in `dir`/cal.yaml: exit 0, all observable,
 /// its errors against the recording's `reference` file.
-Errors calibrateFromNothing(const char* which, const char* reference, const dqtest::ScratchDir& dir,
-                            const std::vector<std::string>& extra, Calibration* got, dqtest::RunResult* run) {
+Errors calibrateFromNothing(const char* which, const char* reference, const test::ScratchDir& dir,
+                            const std::vector<std::string>& extra, Calibration* got, test::RunResult* run) {
   const std::string data = mocapDir(which);
-  *run = dqtest::runDqpose(fuseFromNothing(data, dir, dir.file("cal.yaml"), extra));
+  *run = test::runDqpose(fuseFromNothing(data, dir, dir.file("cal.yaml"), extra));
   EXPECT_EQ(run->exit_code, 0) << *run;
   *got = readCalibration(dir.file("cal.yaml"));
   expectAllObservable(*got);
@@ -102,11 +104,11 @@ Errors calibrateFromNothing(const char* which, const char* reference, const dqte
 }
 
 TEST(CliFuseCalibration, SimulatedMocap2gtFromNothingAndRoundTrip) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const std::string data = mocapDir("simulated");
   const std::string cal = dir.file("cal.yaml"), report = dir.file("report.json");
   Calibration got;
-  dqtest::RunResult r;
+  test::RunResult r;
   const Errors e =
       calibrateFromNothing("simulated", "simulator_config.yaml", dir, {"--gravity", "9.81", "--report", report}, &got, &r);
   EXPECT_THAT(r.err, HasSubstr("calibration initializer")) << r;
@@ -116,7 +118,7 @@ TEST(CliFuseCalibration, SimulatedMocap2gtFromNothingAndRoundTrip) {
   EXPECT_LT(e.lever_arm_m, 1e-3);
   EXPECT_LT(e.gravity_rad, 0.05 * kDeg);
   // The report's "calibration" is the file's content (plus the exact ns).
-  const nlohmann::json j = nlohmann::json::parse(dqtest::slurp(report));
+  const nlohmann::json j = nlohmann::json::parse(test::slurp(report));
   ASSERT_TRUE(j.contains("calibration")) << j.dump(2);
   EXPECT_EQ(j["calibration"], fusion::calibrationJson(got));
   EXPECT_EQ(j["calibration"]["time_offset_ns"].get<std::int64_t>(), got.time_offset_ns);
@@ -124,23 +126,23 @@ TEST(CliFuseCalibration, SimulatedMocap2gtFromNothingAndRoundTrip) {
 
   // Round trip: read back as the fixed values (nothing estimated), written again: the same values.
   const std::string cal2 = dir.file("cal2.yaml");
-  const dqtest::RunResult r2 =
-      dqtest::runDqpose({"fuse", "--poses", data + "mocap_data.txt", "--imu", data + "imu_data.txt", "--rate", "10",
+  const test::RunResult r2 =
+      test::runDqpose({"fuse", "--poses", data + "mocap_data.txt", "--imu", data + "imu_data.txt", "--rate", "10",
                          "-o", dir.file("fused2.tum"), "--gravity", "9.81", "--knot-dt", "0.05", "--calibration", cal,
                          "--estimate", "none", "--calibration-out", cal2});
   ASSERT_EQ(r2.exit_code, 0) << r2;
   // The file's tilted gravity and its biases are held fixed by the fit (no warning about them).
   EXPECT_THAT(r2.err, Not(HasSubstr("warning"))) << r2;
   const Calibration back = readCalibration(cal2);
-  calibtest::expectSameValues(back, got);
+  test::calib::expectSameValues(back, got);
   EXPECT_FALSE(back.estimated.time_offset || back.estimated.extrinsic_rotation || back.estimated.lever_arm ||
                back.estimated.gravity);
 }
 
 TEST(CliFuseCalibration, RealMocap2gtFromNothingAgreesWithTheAuthors) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   Calibration got;
-  dqtest::RunResult r;
+  test::RunResult r;
   const Errors e = calibrateFromNothing("real", "mocap2gt_calib.yaml", dir, {"--quiet"}, &got, &r);
   EXPECT_EQ(r.err, "");
   EXPECT_LT(std::abs(e.offset_s), 5e-4);
@@ -149,23 +151,23 @@ TEST(CliFuseCalibration, RealMocap2gtFromNothingAgreesWithTheAuthors) {
 }
 
 /// A 20 s recording (100 Hz poses, 200 Hz IMU) of a motion that turns about the vertical only.
-calibtest::Recording yawOnlyRecording() {
-  calibtest::RecordingSpec spec = calibtest::noisySpec(20.0);
+test::calib::Recording yawOnlyRecording() {
+  test::calib::RecordingSpec spec = test::calib::noisySpec(20.0);
   spec.offset_ns = 12'345'678;
-  const fittest::Truth truth = calibtest::yawOnlyTruth(spec, 403);
-  return calibtest::makeRecording(spec, truth);
+  const test::fit::Truth truth = test::calib::yawOnlyTruth(spec, 403);
+  return test::calib::makeRecording(spec, truth);
 }
 
 TEST(CliFuseCalibration, UnexcitedParametersKeepTheirPriorWithAWarning) {
-  const dqtest::ScratchDir dir;
-  const calibtest::Recording rec = yawOnlyRecording();
-  const std::string poses = dir.file("poses.tum"), imu = dir.write("imu.csv", fittest::formatImuCsv(rec.imu));
+  const test::ScratchDir dir;
+  const test::calib::Recording rec = yawOnlyRecording();
+  const std::string poses = dir.file("poses.tum"), imu = dir.write("imu.csv", test::fit::formatImuCsv(rec.imu));
   fusion::writeTum(poses, rec.poses);
   const std::string cal = dir.file("cal.yaml");
   std::vector<std::string> args = {"fuse", "--poses", poses, "--imu", imu, "--rate", "10", "-o", dir.file("fused.tum"),
                                    "--calibration-out", cal, "--knot-dt", "0.05"};
   args.insert(args.end(), kFromNothing.begin(), kFromNothing.end());
-  const dqtest::RunResult r = dqtest::runDqpose(args);
+  const test::RunResult r = test::runDqpose(args);
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_THAT(r.err, HasSubstr("dqpose: warning: calibration: the extrinsic rotation, the lever arm, gravity")) << r;
   EXPECT_THAT(r.err, HasSubstr("not observable from this motion: kept at the prior")) << r;
@@ -183,17 +185,17 @@ TEST(CliFuseCalibration, UnexcitedParametersKeepTheirPriorWithAWarning) {
 
 /// The fuse CLI test's 4 s synthetic rig (100 Hz poses, 200 Hz IMU), files in a scratch folder.
 struct Rig {
-  dqtest::ScratchDir dir;
-  fittest::Truth truth = fittest::makeTruth(4, 0.05, 4.0, 51);
+  test::ScratchDir dir;
+  test::fit::Truth truth = test::fit::makeTruth(4, 0.05, 4.0, 51);
   fusion::ImuLog imu_log;
   std::string poses;
   Rig() {
     poses = dir.file("poses.tum");
-    fusion::writeTum(poses, fittest::samplePoses(truth, fittest::grid(10'000'000, 4'000'000'000), 0.3 * kDeg, 1e-3, 52));
-    imu_log = fittest::sampleImu(truth, fittest::grid(5'000'000, 4'000'000'000), 2e-3, 2e-2, 53);
+    fusion::writeTum(poses, test::fit::samplePoses(truth, test::fit::grid(10'000'000, 4'000'000'000), 0.3 * kDeg, 1e-3, 52));
+    imu_log = test::fit::sampleImu(truth, test::fit::grid(5'000'000, 4'000'000'000), 2e-3, 2e-2, 53);
   }
   std::string writeImu(const std::string& name, const fusion::ImuLog& log) const {
-    return dir.write(name, fittest::formatImuCsv(log));
+    return dir.write(name, test::fit::formatImuCsv(log));
   }
 };
 
@@ -205,11 +207,11 @@ TEST(CliFuseCalibration, KalibrImuYamlNoiseBecomesTheFitsNoise) {
                                          "accelerometer_random_walk: 0.0002\ngyroscope_noise_density: 0.00014\n"
                                          "gyroscope_random_walk: 0.000004\n");
   const std::string report = rig.dir.file("report.json");
-  const dqtest::RunResult r = dqtest::runDqpose({"fuse", "--poses", rig.poses, "--imu", imu, "--rate", "10", "-o",
+  const test::RunResult r = test::runDqpose({"fuse", "--poses", rig.poses, "--imu", imu, "--rate", "10", "-o",
                                                  rig.dir.file("fused.tum"), "--calibration", yaml, "--report", report,
                                                  "--quiet"});
   ASSERT_EQ(r.exit_code, 0) << r;
-  const nlohmann::json j = nlohmann::json::parse(dqtest::slurp(report));
+  const nlohmann::json j = nlohmann::json::parse(test::slurp(report));
   ASSERT_EQ(j["streams"][1]["kind"], "gyro");
   EXPECT_EQ(j["streams"][1]["estimated"], false);
   EXPECT_DOUBLE_EQ(j["streams"][1]["noise"]["density"].get<double>(), 0.00014);
@@ -231,7 +233,7 @@ void expectRefused(const Rig& rig, const std::string& imu, const FaultCase& c) {
   std::vector<std::string> args = {"fuse", "--poses", rig.poses, "--rate", "10", "-o", out, "--report", report};
   if (!imu.empty()) args.insert(args.end(), {"--imu", imu});
   args.insert(args.end(), c.extra.begin(), c.extra.end());
-  const dqtest::RunResult r = dqtest::runDqpose(args);
+  const test::RunResult r = test::runDqpose(args);
   EXPECT_EQ(r.exit_code, 1) << r;
   EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
   EXPECT_THAT(r.err, HasSubstr(c.message)) << r;
@@ -286,18 +288,18 @@ TEST(CliFuseCalibration, CalibrationOptionsFailClearlyAndEarly) {
 }
 
 TEST(CliFuseCalibration, DegenerateOrUnrelatedLogsAreRefusedFromNothing) {
-  const dqtest::ScratchDir dir;
-  calibtest::RecordingSpec spec = calibtest::noisySpec(12.0);
-  const calibtest::Recording a = calibtest::makeRecording(spec);
+  const test::ScratchDir dir;
+  test::calib::RecordingSpec spec = test::calib::noisySpec(12.0);
+  const test::calib::Recording a = test::calib::makeRecording(spec);
   spec.seed = 77;
-  const calibtest::Recording b = calibtest::makeRecording(spec);
+  const test::calib::Recording b = test::calib::makeRecording(spec);
   spec.rot_step = 0.0;
-  const calibtest::Recording still = calibtest::makeRecording(spec);
+  const test::calib::Recording still = test::calib::makeRecording(spec);
   const std::string poses_a = dir.file("a.tum"), poses_still = dir.file("still.tum");
   fusion::writeTum(poses_a, a.poses);
   fusion::writeTum(poses_still, still.poses);
-  const std::string imu_b = dir.write("b.csv", fittest::formatImuCsv(b.imu)),
-                    imu_still = dir.write("still.csv", fittest::formatImuCsv(still.imu));
+  const std::string imu_b = dir.write("b.csv", test::fit::formatImuCsv(b.imu)),
+                    imu_still = dir.write("still.csv", test::fit::formatImuCsv(still.imu));
   struct Case {
     std::string poses, imu, message;
   };
@@ -310,7 +312,7 @@ TEST(CliFuseCalibration, DegenerateOrUnrelatedLogsAreRefusedFromNothing) {
     std::vector<std::string> args = {"fuse", "--poses", c.poses, "--imu", c.imu, "--rate", "10", "-o",
                                      dir.file("fused.tum"), "--calibration-out", dir.file("cal.yaml")};
     args.insert(args.end(), kFromNothing.begin(), kFromNothing.end());
-    const dqtest::RunResult r = dqtest::runDqpose(args);
+    const test::RunResult r = test::runDqpose(args);
     EXPECT_EQ(r.exit_code, 1) << r;
     EXPECT_THAT(r.err, StartsWith("dqpose: error: " + c.poses + " and " + c.imu + ": ")) << r;
     EXPECT_THAT(r.err, HasSubstr(c.message)) << r;

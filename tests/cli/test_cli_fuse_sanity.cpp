@@ -15,6 +15,8 @@
 #include "fusion/io/pose_log.h"
 #include "support/run_binary.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
@@ -22,17 +24,17 @@ using ::testing::StartsWith;
 
 /// 6 s of 50 Hz poses and a 200 Hz IMU 40 deg / 7 cm off the marker, in a scratch folder.
 struct SanityRig {
-  dqtest::ScratchDir dir;
-  fittest::Recording rec;
+  test::ScratchDir dir;
+  test::fit::Recording rec;
   std::string poses, imu;
   SanityRig() {
-    fittest::RecordingSpec spec;
+    test::fit::RecordingSpec spec;
     spec.duration_s = 6.0;
     spec.pose_hz = 50.0;
-    rec = fittest::makeRecording(spec);
+    rec = test::fit::makeRecording(spec);
     poses = dir.file("poses.tum");
     fusion::writeTum(poses, rec.poses);
-    imu = dir.write("imu.csv", fittest::formatImuCsv(rec.imu));
+    imu = dir.write("imu.csv", test::fit::formatImuCsv(rec.imu));
   }
   /// A --calibration file with the recording's extrinsic, its rotation turned by `turn` [rad] about z.
   std::string calibration(const std::string& name, double turn) const {
@@ -43,8 +45,8 @@ struct SanityRig {
     fusion::writeCalibrationFile(path, c);
     return path;
   }
-  dqtest::RunResult fuse(const std::string& imu_file, const std::string& cal) const {
-    return dqtest::runDqpose({"fuse", "--poses", poses, "--imu", imu_file, "--calibration", cal, "--rate", "20", "-o",
+  test::RunResult fuse(const std::string& imu_file, const std::string& cal) const {
+    return test::runDqpose({"fuse", "--poses", poses, "--imu", imu_file, "--calibration", cal, "--rate", "20", "-o",
                               dir.file("fused.tum"), "--report", dir.file("report.json"), "--quiet"});
   }
   void expectNoOutput() const {
@@ -56,23 +58,23 @@ struct SanityRig {
 
 TEST(CliFuseSanity, RightInputsFuseAndContradictingOnesAreRefused) {
   const SanityRig rig;
-  const dqtest::RunResult good = rig.fuse(rig.imu, rig.calibration("right.yaml", 0.0));
+  const test::RunResult good = rig.fuse(rig.imu, rig.calibration("right.yaml", 0.0));
   ASSERT_EQ(good.exit_code, 0) << good;
   std::filesystem::remove(rig.dir.file("fused.tum"));
   std::filesystem::remove(rig.dir.file("report.json"));
 
-  const dqtest::RunResult wrong = rig.fuse(rig.imu, rig.calibration("wrong.yaml", M_PI / 2));
+  const test::RunResult wrong = rig.fuse(rig.imu, rig.calibration("wrong.yaml", M_PI / 2));
   EXPECT_EQ(wrong.exit_code, 1) << wrong;
   EXPECT_THAT(wrong.err, StartsWith("dqpose: error: the fit contradicts its inputs")) << wrong;
   EXPECT_THAT(wrong.err, HasSubstr(rig.imu)) << wrong;
   EXPECT_EQ(std::count(wrong.err.begin(), wrong.err.end(), '\n'), 1) << wrong;
   rig.expectNoOutput();
 
-  fittest::RecordingSpec other;
+  test::fit::RecordingSpec other;
   other.duration_s = 6.0;
   other.seed = 99;
-  const std::string other_imu = rig.dir.write("other.csv", fittest::formatImuCsv(fittest::makeRecording(other).imu));
-  const dqtest::RunResult mixed = rig.fuse(other_imu, rig.calibration("right2.yaml", 0.0));
+  const std::string other_imu = rig.dir.write("other.csv", test::fit::formatImuCsv(test::fit::makeRecording(other).imu));
+  const test::RunResult mixed = rig.fuse(other_imu, rig.calibration("right2.yaml", 0.0));
   EXPECT_EQ(mixed.exit_code, 1) << mixed;
   EXPECT_THAT(mixed.err, HasSubstr("other.csv")) << mixed;
   rig.expectNoOutput();

@@ -9,6 +9,8 @@
 
 #include "support/run_binary.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
@@ -18,7 +20,7 @@ using ::testing::StartsWith;
 const std::vector<std::string> kSubcommands = {"interp", "eval", "fuse", "render", "plot"};
 
 TEST(CliHelp, VersionNamesTheBuildAndEveryLibrary) {
-  const dqtest::RunResult r = dqtest::runDqpose({"--version"});
+  const test::RunResult r = test::runDqpose({"--version"});
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_EQ(r.err, "");
   EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(^dqpose \d+\.\d+\.\d+\n)"))) << r.out;
@@ -34,25 +36,25 @@ TEST(CliHelp, VersionNamesTheBuildAndEveryLibrary) {
 }
 
 TEST(CliHelp, HelpSubcommandPrintsTheSameAsDashDashHelp) {
-  const dqtest::RunResult top = dqtest::runDqpose({"help"});
+  const test::RunResult top = test::runDqpose({"help"});
   EXPECT_EQ(top.exit_code, 0) << top;
-  EXPECT_EQ(top.out, dqtest::runDqpose({"--help"}).out);
+  EXPECT_EQ(top.out, test::runDqpose({"--help"}).out);
   EXPECT_THAT(top.out, HasSubstr("Usage: dqpose ")) << top;
   for (const std::string& sub : kSubcommands) {
     SCOPED_TRACE(sub);
-    const dqtest::RunResult r = dqtest::runDqpose({"help", sub});
+    const test::RunResult r = test::runDqpose({"help", sub});
     EXPECT_EQ(r.exit_code, 0) << r;
-    EXPECT_EQ(r.out, dqtest::runDqpose({sub, "--help"}).out);
+    EXPECT_EQ(r.out, test::runDqpose({sub, "--help"}).out);
     EXPECT_THAT(r.out, HasSubstr("Usage: dqpose " + sub)) << r;
   }
-  const dqtest::RunResult bad = dqtest::runDqpose({"help", "frobnicate"});
+  const test::RunResult bad = test::runDqpose({"help", "frobnicate"});
   EXPECT_EQ(bad.exit_code, 2) << bad;
   EXPECT_THAT(bad.err, StartsWith("dqpose: error: ")) << bad;
   EXPECT_THAT(bad.err, HasSubstr("frobnicate")) << bad;
 }
 
 TEST(CliHelp, NoSubcommandPointsToTheList) {
-  const dqtest::RunResult r = dqtest::runDqpose({});
+  const test::RunResult r = test::runDqpose({});
   EXPECT_EQ(r.exit_code, 2) << r;
   EXPECT_THAT(r.err, HasSubstr("dqpose --help")) << r;
 }
@@ -63,7 +65,7 @@ TEST(CliHelp, UnknownArgumentIsNamedBeforeMissingRequiredOptions) {
        {std::vector<std::string>{"interp", "poses.tum", "--bogus"}, {"eval", "--bogus"}, {"fuse", "--bogus", "1"},
         {"render", "--trajectory", "t.tum", "--bogus"}, {"plot", "--bogus"}, {"--bogus"}}) {
     SCOPED_TRACE(args[0]);
-    const dqtest::RunResult r = dqtest::runDqpose(args);
+    const test::RunResult r = test::runDqpose(args);
     EXPECT_EQ(r.exit_code, 2) << r;
     EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
     EXPECT_THAT(r.err, HasSubstr("--bogus")) << r;
@@ -76,7 +78,7 @@ TEST(CliHelp, HelpTextsHaveNoDoubledTypeNamesOrJargon) {
   const std::regex doubled(R"((^|[\s,])-{1,2}[a-z-]+ ([^\s:]+):\2(\s|$))");
   for (const std::string& sub : kSubcommands) {
     SCOPED_TRACE(sub);
-    const dqtest::RunResult r = dqtest::runDqpose({sub, "--help"});
+    const test::RunResult r = test::runDqpose({sub, "--help"});
     ASSERT_EQ(r.exit_code, 0) << r;
     std::smatch m;
     EXPECT_FALSE(std::regex_search(r.out, m, doubled)) << m.str(0);
@@ -86,7 +88,7 @@ TEST(CliHelp, HelpTextsHaveNoDoubledTypeNamesOrJargon) {
 }
 
 TEST(CliHelp, RenderTimesAreInSeconds) {
-  const dqtest::RunResult r = dqtest::runDqpose({"render", "--help"});
+  const test::RunResult r = test::runDqpose({"render", "--help"});
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(--start SECONDS +time of frame 0 \[s\])"))) << r.out;
   EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(--end SECONDS +last time shown \[s\])"))) << r.out;

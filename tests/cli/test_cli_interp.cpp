@@ -21,17 +21,19 @@
 #include "support/run_binary.h"
 #include "support/test_paths.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
-const std::string kMocap = dqpose_test::testDataDir() + "/mocap2gt/real/mocap_data.txt";
+const std::string kMocap = test::testDataDir() + "/mocap2gt/real/mocap_data.txt";
 
 /// 3 s of the real mocap thinned to 30 Hz (keys), the same with every other sign flipped
 /// (written as TUM), and the 300 Hz rows in between as a EuRoC CSV (the query file).
 struct Fixture {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   fusion::PoseLog keys;
   std::string flipped_path, euroc_path;
   std::vector<std::int64_t> queries;
@@ -65,7 +67,7 @@ struct Fixture {
   }
 };
 
-using dqtest::slurp;
+using test::slurp;
 
 fusion::InterpOptions options(dq::InterpolationMethod m, int order = 4) {
   fusion::InterpOptions o;
@@ -84,14 +86,14 @@ TEST(CliInterp, EveryMethodEqualsTheLibraryAtAnotherLogsTimestamps) {
   runs.push_back(options(dq::InterpolationMethod::kBSpline, 4));
   runs.back().curve.coupling = dq::PoseCoupling::kDualQuaternion;
   for (const fusion::InterpOptions& o : runs) {
-    const std::string name = dqtest::methodName(o.curve.method);
+    const std::string name = test::methodName(o.curve.method);
     const bool spline = o.curve.method == dq::InterpolationMethod::kBSpline;
-    const std::string coupling = dqtest::couplingName(o.curve.coupling);
+    const std::string coupling = test::couplingName(o.curve.coupling);
     SCOPED_TRACE(name + " " + coupling);
     const std::string out = fx.dir.file(name + coupling + ".tum");
     std::vector<std::string> args = {"interp", fx.flipped_path, "--at", fx.euroc_path, "--method", name, "-o", out};
     if (spline) args.insert(args.end(), {"--order", std::to_string(o.curve.order), "--coupling", coupling});
-    const dqtest::RunResult r = dqtest::runDqpose(args);
+    const test::RunResult r = test::runDqpose(args);
     ASSERT_EQ(r.exit_code, 0) << r;
     EXPECT_EQ(r.out, "") << r;
     EXPECT_EQ(r.err, "") << r;  // the summary goes to terminals only
@@ -101,8 +103,8 @@ TEST(CliInterp, EveryMethodEqualsTheLibraryAtAnotherLogsTimestamps) {
 
 TEST(CliInterp, RateToStandardOutput) {
   const Fixture fx;
-  const dqtest::RunResult r =
-      dqtest::runDqpose({"interp", fx.flipped_path, "--rate", "47", "--method", "sclerp", "--quiet"});
+  const test::RunResult r =
+      test::runDqpose({"interp", fx.flipped_path, "--rate", "47", "--method", "sclerp", "--quiet"});
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_EQ(r.err, "");
   const std::vector<std::int64_t> grid = fusion::spanGrid(fx.keys, 47.0);
@@ -116,16 +118,16 @@ TEST(CliInterp, OutsideTheSpanRefusedWithoutOutputOrClamped) {
   const std::string inside = fusion::formatTimestamp(fx.keys.t_ns[3]);
   const std::string at = fx.dir.write("at.txt", "# t\n" + inside + "\n" + late + "\n");
   const std::string out = fx.dir.file("out.tum");
-  const dqtest::RunResult r =
-      dqtest::runDqpose({"interp", fx.flipped_path, "--at", at, "--method", "squad", "-o", out});
+  const test::RunResult r =
+      test::runDqpose({"interp", fx.flipped_path, "--at", at, "--method", "squad", "-o", out});
   EXPECT_EQ(r.exit_code, 1) << r;
   EXPECT_THAT(r.err, StartsWith("dqpose: error: " + at + ":3: time " + late + " s is outside the span [")) << r;
   EXPECT_THAT(r.err, HasSubstr("use --clamp")) << r;
   EXPECT_FALSE(std::filesystem::exists(out));
   EXPECT_EQ(fx.dir.list(), (std::vector<std::string>{"at.txt", "flipped.tum", "query.csv"}));
 
-  const dqtest::RunResult c =
-      dqtest::runDqpose({"interp", fx.flipped_path, "--at", at, "--method", "squad", "--clamp", "-o", out});
+  const test::RunResult c =
+      test::runDqpose({"interp", fx.flipped_path, "--at", at, "--method", "squad", "--clamp", "-o", out});
   ASSERT_EQ(c.exit_code, 0) << c;
   fusion::InterpOptions clamp = options(dq::InterpolationMethod::kSquad);
   clamp.clamp = true;
@@ -135,16 +137,16 @@ TEST(CliInterp, OutsideTheSpanRefusedWithoutOutputOrClamped) {
 
 // Issue 12, defect 5: keys exactly 180 degrees apart, and a key 1 ns after the previous one.
 TEST(CliInterp, SquadRefusesKeysHalfATurnApartAndBezierInterpolatesThem) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   std::string keys = "# t tx ty tz qx qy qz qw\n";
   for (int i = 0; i <= 20; ++i) keys += fusion::formatTimestamp(100000000LL * i) + (i % 2 ? " 0 0 0 1 0 0 0\n" : " 0 0 0 0 0 0 1\n");
   const std::string log = dir.write("flip.tum", keys);
   const std::string out = dir.file("out.tum");
-  const dqtest::RunResult squad = dqtest::runDqpose({"interp", log, "--rate", "1000", "--method", "squad", "-o", out});
+  const test::RunResult squad = test::runDqpose({"interp", log, "--rate", "1000", "--method", "squad", "-o", out});
   EXPECT_EQ(squad.exit_code, 1) << squad;
   EXPECT_THAT(squad.err, StartsWith("dqpose: error: " + log + ": SQUAD is undefined between keyframes 1 and 2")) << squad;
   EXPECT_FALSE(std::filesystem::exists(out));
-  const dqtest::RunResult bezier = dqtest::runDqpose({"interp", log, "--rate", "1000", "--method", "bezier", "-o", out});
+  const test::RunResult bezier = test::runDqpose({"interp", log, "--rate", "1000", "--method", "bezier", "-o", out});
   ASSERT_EQ(bezier.exit_code, 0) << bezier;
   const fusion::PoseLog result = fusion::readPoseLog(out);
   ASSERT_EQ(result.size(), 2001u);
@@ -154,7 +156,7 @@ TEST(CliInterp, SquadRefusesKeysHalfATurnApartAndBezierInterpolatesThem) {
 TEST(CliInterp, CubicMethodsStayNearTheDataNextToAKeyOneNanosecondAfterAnother) {
   // Keys within 1.1 m; the Bessel tangent of the 1 ns interval used to throw squad and bezier
   // out to 1e7 m. The tangent limit keeps every handle within the adjacent chords.
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   std::string keys = "# t tx ty tz qx qy qz qw\n";
   std::int64_t t = 0;
   for (int i = 0; i < 12; ++i) {
@@ -167,7 +169,7 @@ TEST(CliInterp, CubicMethodsStayNearTheDataNextToAKeyOneNanosecondAfterAnother) 
   for (const char* method : {"squad", "bezier"}) {
     SCOPED_TRACE(method);
     const std::string out = dir.file(std::string(method) + ".tum");
-    const dqtest::RunResult r = dqtest::runDqpose({"interp", log, "--rate", "1000", "--method", method, "-o", out});
+    const test::RunResult r = test::runDqpose({"interp", log, "--rate", "1000", "--method", method, "-o", out});
     ASSERT_EQ(r.exit_code, 0) << r;
     double reach = 0.0;
     for (const Eigen::Vector3d& p : fusion::readPoseLog(out).position) reach = std::max(reach, p.cwiseAbs().maxCoeff());
@@ -177,11 +179,11 @@ TEST(CliInterp, CubicMethodsStayNearTheDataNextToAKeyOneNanosecondAfterAnother) 
 
 TEST(CliInterp, UsageErrorsExit2) {
   const Fixture fx;
-  const dqtest::RunResult order =
-      dqtest::runDqpose({"interp", fx.flipped_path, "--rate", "10", "--method", "slerp", "--order", "5"});
+  const test::RunResult order =
+      test::runDqpose({"interp", fx.flipped_path, "--rate", "10", "--method", "slerp", "--order", "5"});
   EXPECT_EQ(order.exit_code, 2) << order;
   EXPECT_EQ(order.err, "dqpose: error: --order and --coupling apply to --method bspline only\n");
-  const dqtest::RunResult neither = dqtest::runDqpose({"interp", fx.flipped_path, "--method", "bspline"});
+  const test::RunResult neither = test::runDqpose({"interp", fx.flipped_path, "--method", "bspline"});
   EXPECT_EQ(neither.exit_code, 2) << neither;
   EXPECT_EQ(neither.err, "dqpose: error: give exactly one of --at FILE or --rate HZ\n");
   EXPECT_EQ(neither.out, "");
@@ -190,7 +192,7 @@ TEST(CliInterp, UsageErrorsExit2) {
        {std::vector<std::string>{"--method", "Slerp"}, {"--method", ""}, {"--method", "bspline", "--coupling", "coupled"}}) {
     std::vector<std::string> args = {"interp", fx.flipped_path, "--rate", "10"};
     args.insert(args.end(), bad.begin(), bad.end());
-    const dqtest::RunResult r = dqtest::runDqpose(args);
+    const test::RunResult r = test::runDqpose(args);
     EXPECT_EQ(r.exit_code, 2) << r;
     EXPECT_EQ(r.out, "") << r;
   }

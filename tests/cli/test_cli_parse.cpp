@@ -15,6 +15,8 @@
 #include "support/thrown_message.h"
 #include "tools/cli_parse.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::ElementsAre;
@@ -45,7 +47,7 @@ std::string parseError(CLI::App& app, const std::string& flag, const std::string
 /// The message of the CLI::ValidationError f() throws ("" if none).
 template <typename F>
 std::string validationMessage(F&& f) {
-  return dqtest::thrownMessage<CLI::ValidationError>(std::forward<F>(f));
+  return test::thrownMessage<CLI::ValidationError>(std::forward<F>(f));
 }
 
 TEST(CliParse, NumberListTakesExactlyCountFiniteNumbers) {

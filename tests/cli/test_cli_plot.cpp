@@ -16,16 +16,18 @@
 #include "support/run_binary.h"
 #include "support/test_paths.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
-const std::string kMocap = dqpose_test::testDataDir() + "/mocap2gt/real/mocap_data.txt";
+const std::string kMocap = test::testDataDir() + "/mocap2gt/real/mocap_data.txt";
 
 /// 4 s of the real mocap as the reference and its 30 Hz keyframes (every 10th row).
 struct Slice {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   std::string ref, keys;
   Slice() {
     const fusion::PoseLog all = fusion::readPoseLog(kMocap);
@@ -46,8 +48,8 @@ struct Slice {
 TEST(CliEvalErrors, CsvRowsAgreeWithTheStatistics) {
   Slice s;
   const std::string est = s.dir.file("slerp.tum"), csv = s.dir.file("errors.csv");
-  ASSERT_EQ(dqtest::runDqpose({"interp", s.keys, "--at", s.ref, "--method", "slerp", "--clamp", "-o", est}).exit_code, 0);
-  const dqtest::RunResult r = dqtest::runDqpose({"eval", "--ref", s.ref, "--est", est, "--json", "--errors", csv});
+  ASSERT_EQ(test::runDqpose({"interp", s.keys, "--at", s.ref, "--method", "slerp", "--clamp", "-o", est}).exit_code, 0);
+  const test::RunResult r = test::runDqpose({"eval", "--ref", s.ref, "--est", est, "--json", "--errors", csv});
   ASSERT_EQ(r.exit_code, 0) << r;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   const fusion::PoseErrorTable table = fusion::readPoseErrorsCsv(csv);
@@ -73,29 +75,29 @@ TEST(CliEvalErrors, CsvRowsAgreeWithTheStatistics) {
 
 TEST(CliEvalErrors, UnwritableCsvIsAnErrorWithNoStatistics) {
   Slice s;
-  const dqtest::RunResult r =
-      dqtest::runDqpose({"eval", "--ref", s.ref, "--est", s.ref, "--errors", s.dir.file("no/such/dir/e.csv")});
+  const test::RunResult r =
+      test::runDqpose({"eval", "--ref", s.ref, "--est", s.ref, "--errors", s.dir.file("no/such/dir/e.csv")});
   EXPECT_EQ(r.exit_code, 1) << r;
   EXPECT_THAT(r.err, HasSubstr("e.csv: cannot write")) << r;
   EXPECT_EQ(r.out, "");
 }
 
 TEST(CliPlot, DrawsLogsAndErrorTables) {
-  if (!plot::findGnuplot()) GTEST_SKIP() << "gnuplot is not installed (Debian: gnuplot-nox): no figure made";
+  if (!render::plot::findGnuplot()) GTEST_SKIP() << "gnuplot is not installed (Debian: gnuplot-nox): no figure made";
   Slice s;
   const std::string est = s.dir.file("bspline.tum"), csv = s.dir.file("errors.csv");
-  ASSERT_EQ(dqtest::runDqpose({"interp", s.keys, "--at", s.ref, "--method", "bspline", "--clamp", "-o", est}).exit_code, 0);
-  ASSERT_EQ(dqtest::runDqpose({"eval", "--ref", s.ref, "--est", est, "--errors", csv}).exit_code, 0);
-  const dqtest::RunResult r =
-      dqtest::runDqpose({"plot", est, "--raw", s.keys, "--ref", s.ref, "-o", s.dir.file("fig.png"), "--width", "900"});
+  ASSERT_EQ(test::runDqpose({"interp", s.keys, "--at", s.ref, "--method", "bspline", "--clamp", "-o", est}).exit_code, 0);
+  ASSERT_EQ(test::runDqpose({"eval", "--ref", s.ref, "--est", est, "--errors", csv}).exit_code, 0);
+  const test::RunResult r =
+      test::runDqpose({"plot", est, "--raw", s.keys, "--ref", s.ref, "-o", s.dir.file("fig.png"), "--width", "900"});
   EXPECT_EQ(r.exit_code, 0) << r;
   // The keyframes sit between the reference's times: named in a warning, not an error.
   EXPECT_THAT(r.err, HasSubstr("dqpose: warning: keys: no errors against the reference")) << r;
-  EXPECT_EQ(dqtest::slurp(s.dir.file("fig.png")).substr(0, 8), "\x89PNG\r\n\x1a\n");
-  const dqtest::RunResult e = dqtest::runDqpose({"plot", "--errors", csv, "-o", s.dir.file("errors.svg"), "-q"});
+  EXPECT_EQ(test::slurp(s.dir.file("fig.png")).substr(0, 8), "\x89PNG\r\n\x1a\n");
+  const test::RunResult e = test::runDqpose({"plot", "--errors", csv, "-o", s.dir.file("errors.svg"), "-q"});
   EXPECT_EQ(e.exit_code, 0) << e;
   EXPECT_EQ(e.err, "");
-  EXPECT_THAT(dqtest::slurp(s.dir.file("errors.svg")), HasSubstr("APE translation"));
+  EXPECT_THAT(test::slurp(s.dir.file("errors.svg")), HasSubstr("APE translation"));
 }
 
 TEST(CliPlot, UsageAndRuntimeErrors) {
@@ -116,13 +118,13 @@ TEST(CliPlot, UsageAndRuntimeErrors) {
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.message);
-    const dqtest::RunResult r = dqtest::runDqpose(c.args);
+    const test::RunResult r = test::runDqpose(c.args);
     EXPECT_EQ(r.exit_code, c.exit_code) << r;
     EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
     EXPECT_THAT(r.err, HasSubstr(c.message)) << r;
   }
   ::setenv("DQPOSE_GNUPLOT", "/nonexistent/gnuplot", 1);
-  const dqtest::RunResult r = dqtest::runDqpose({"plot", s.ref, "-o", s.dir.file("a.png")});
+  const test::RunResult r = test::runDqpose({"plot", s.ref, "-o", s.dir.file("a.png")});
   ::unsetenv("DQPOSE_GNUPLOT");
   EXPECT_EQ(r.exit_code, 1) << r;
   EXPECT_THAT(r.err, HasSubstr("gnuplot not found")) << r;

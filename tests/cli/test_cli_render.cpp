@@ -17,13 +17,15 @@
 #include "support/run_binary.h"
 #include "support/test_paths.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
 using ::testing::Not;
 using ::testing::StartsWith;
 
-const std::string kMesh = dqpose_test::testDataDir() + "/meshes/spot.obj";
+const std::string kMesh = test::testDataDir() + "/meshes/spot.obj";
 
 std::string readBytes(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
@@ -103,7 +105,7 @@ bool pngHeader(const std::string& path, PngHeader& h) {
 }
 
 TEST(CliRender, HelpListsTheContractOptions) {
-  const dqtest::RunResult r = dqtest::runDqpose({"render", "--help"});
+  const test::RunResult r = test::runDqpose({"render", "--help"});
   EXPECT_EQ(r.exit_code, 0) << r;
   for (const char* opt : {"--trajectory", "--mesh", "--points", "--point-radius", "--size", "--intrinsics", "--camera",
                           "--fps", "--start", "--end", "--frames", "--spp", "--motion-blur", "--draw-trajectory",
@@ -116,9 +118,9 @@ TEST(CliRender, HelpListsTheContractOptions) {
 }
 
 TEST(CliRender, ContractSevenFramesOfRgbaPng) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", contractTrajectory());
-  const dqtest::RunResult r = dqtest::runDqpose(baseArgs(traj, dir.file("frames/f_%03d.png")));
+  const test::RunResult r = test::runDqpose(baseArgs(traj, dir.file("frames/f_%03d.png")));
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_EQ(r.out, "");
   EXPECT_EQ(r.err, "");
@@ -140,13 +142,13 @@ TEST(CliRender, ContractSevenFramesOfRgbaPng) {
 }
 
 TEST(CliRender, SplitFrameRangesGiveByteIdenticalFiles) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", contractTrajectory());
   const std::vector<std::string> extra = {"--spp", "4", "--motion-blur", "0.5", "--draw-trajectory", "--ghosts", "2"};
-  ASSERT_EQ(dqtest::runDqpose(plus(baseArgs(traj, dir.file("full/f_%03d.png")), extra)).exit_code, 0);
-  ASSERT_EQ(dqtest::runDqpose(plus(baseArgs(traj, dir.file("split/f_%03d.png")), plus(extra, {"--frames", "0:3"}))).exit_code, 0);
-  ASSERT_EQ(dqtest::runDqpose(plus(baseArgs(traj, dir.file("split/f_%03d.png")), plus(extra, {"--frames", "4:"}))).exit_code, 0);
-  ASSERT_EQ(dqtest::runDqpose(plus(baseArgs(traj, dir.file("one/f_%03d.png")), plus(extra, {"--frames", "5"}))).exit_code, 0);
+  ASSERT_EQ(test::runDqpose(plus(baseArgs(traj, dir.file("full/f_%03d.png")), extra)).exit_code, 0);
+  ASSERT_EQ(test::runDqpose(plus(baseArgs(traj, dir.file("split/f_%03d.png")), plus(extra, {"--frames", "0:3"}))).exit_code, 0);
+  ASSERT_EQ(test::runDqpose(plus(baseArgs(traj, dir.file("split/f_%03d.png")), plus(extra, {"--frames", "4:"}))).exit_code, 0);
+  ASSERT_EQ(test::runDqpose(plus(baseArgs(traj, dir.file("one/f_%03d.png")), plus(extra, {"--frames", "5"}))).exit_code, 0);
   for (int k = 0; k < 7; ++k) {
     char name[16];
     std::snprintf(name, sizeof(name), "f_%03d.png", k);
@@ -159,12 +161,12 @@ TEST(CliRender, SplitFrameRangesGiveByteIdenticalFiles) {
 
 TEST(CliRender, QuaternionSignFlipsDoNotChangeTheImages) {
   // q and -q are the same rotation: the interpolated motion (and every pixel) must not change.
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string flipped = dir.write("flipped.tum", contractTrajectory(0.0, true));
   const std::string plain = dir.write("plain.tum", contractTrajectory(0.0, false));
   ASSERT_NE(readBytes(flipped), readBytes(plain));
-  ASSERT_EQ(dqtest::runDqpose(baseArgs(flipped, dir.file("a/f_%d.png"))).exit_code, 0);
-  ASSERT_EQ(dqtest::runDqpose(baseArgs(plain, dir.file("b/f_%d.png"))).exit_code, 0);
+  ASSERT_EQ(test::runDqpose(baseArgs(flipped, dir.file("a/f_%d.png"))).exit_code, 0);
+  ASSERT_EQ(test::runDqpose(baseArgs(plain, dir.file("b/f_%d.png"))).exit_code, 0);
   for (int k = 0; k < 7; ++k) {
     const std::string name = "f_" + std::to_string(k) + ".png";
     EXPECT_EQ(readBytes(dir.file("a/" + name)), readBytes(dir.file("b/" + name))) << name;
@@ -173,9 +175,9 @@ TEST(CliRender, QuaternionSignFlipsDoNotChangeTheImages) {
 
 TEST(CliRender, StartEndInTheLogsOwnTimeUnit) {
   // Epoch timestamps: --start / --end are absolute seconds as in the file.
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", contractTrajectory(1403636580.5));
-  const dqtest::RunResult r = dqtest::runDqpose(
+  const test::RunResult r = test::runDqpose(
       plus(baseArgs(traj, dir.file("f_%02d.exr")), {"--start", "1403636580.75", "--end", "1403636581.75"}));
   ASSERT_EQ(r.exit_code, 0) << r;
   // t_k = 0.25 + k / 4 <= 1.25 (relative): 5 frames.
@@ -187,12 +189,12 @@ TEST(CliRender, StartEndInTheLogsOwnTimeUnit) {
 }
 
 TEST(CliRender, LookAtFovAndPointClouds) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", contractTrajectory());
   std::string xyz;
   for (int i = 0; i < 200; ++i) xyz += std::to_string(0.3 * std::cos(i * 0.1)) + " " + std::to_string(0.3 * std::sin(i * 0.1)) + " " + std::to_string(i * 0.002) + "\n";
   const std::string cloud = dir.write("c.xyz", xyz);
-  const dqtest::RunResult r = dqtest::runDqpose({"render", "--trajectory", traj, "--points", cloud, "--point-radius", "0.02",
+  const test::RunResult r = test::runDqpose({"render", "--trajectory", traj, "--points", cloud, "--point-radius", "0.02",
                                                  "--size", "64x48", "--fov", "40", "--look-at", "0,1,-3,0,0,0,0,1,0",
                                                  "--frames", "0:1", "--quiet", "-o", dir.file("p_%d.png")});
   ASSERT_EQ(r.exit_code, 0) << r;
@@ -203,7 +205,7 @@ TEST(CliRender, LookAtFovAndPointClouds) {
 }
 
 TEST(CliRender, InputErrorsExitOneWithFileAndLeaveNoOutput) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", contractTrajectory());
   const std::string bad_traj = dir.write("bad.tum", "0 0 0 0 0 0 0 1\n0.5 0 nan 0 0 0 0 1\n");
   const std::string missing = dir.file("missing.obj");
@@ -229,7 +231,7 @@ TEST(CliRender, InputErrorsExitOneWithFileAndLeaveNoOutput) {
       {plus(baseArgs(traj, out), {"--start", "2", "--end", "1"}), "--end"},
   };
   for (const Case& c : cases) {
-    const dqtest::RunResult r = dqtest::runDqpose(c.args);
+    const test::RunResult r = test::runDqpose(c.args);
     EXPECT_EQ(r.exit_code, 1) << r;
     EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
     EXPECT_THAT(r.err, HasSubstr(c.message)) << r;
@@ -238,7 +240,7 @@ TEST(CliRender, InputErrorsExitOneWithFileAndLeaveNoOutput) {
 }
 
 TEST(CliRender, UsageErrorsExitTwo) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", contractTrajectory());
   const std::string out = dir.file("out/f_%03d.png");
   auto without = [&](const std::string& flag) {
@@ -271,13 +273,13 @@ TEST(CliRender, UsageErrorsExitTwo) {
       plus(baseArgs(traj, out), {"--method", "bspline", "--coupling", "screw"}),
   };
   for (const auto& args : cases) {
-    const dqtest::RunResult r = dqtest::runDqpose(args);
+    const test::RunResult r = test::runDqpose(args);
     EXPECT_EQ(r.exit_code, 2) << r;
     EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
     EXPECT_FALSE(std::filesystem::exists(dir.file("out"))) << r;
   }
   // Several frames need a frame number in the pattern (exit 1: it depends on the log).
-  const dqtest::RunResult r = dqtest::runDqpose(replaced("-o", dir.file("out/still.png")));
+  const test::RunResult r = test::runDqpose(replaced("-o", dir.file("out/still.png")));
   EXPECT_EQ(r.exit_code, 1) << r;
   EXPECT_THAT(r.err, HasSubstr("no frame number"));
   EXPECT_FALSE(std::filesystem::exists(dir.file("out")));
@@ -285,7 +287,7 @@ TEST(CliRender, UsageErrorsExitTwo) {
 
 TEST(CliRender, ExtremeCamerasAreInputErrorsNotEmbreeAborts) {
   // Issue 12 defect 4: finite values that made Embree abort on `ray.valid()` (SIGABRT).
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", contractTrajectory());
   const std::string out = dir.file("out/f_%03d.png");
   auto replaced = [&](const std::string& flag, const std::string& value) {
@@ -301,74 +303,74 @@ TEST(CliRender, ExtremeCamerasAreInputErrorsNotEmbreeAborts) {
       {look_at, "camera: position 1e+100 m"},
   };
   for (const auto& [args, message] : cases) {
-    const dqtest::RunResult r = dqtest::runDqpose(args);
+    const test::RunResult r = test::runDqpose(args);
     EXPECT_EQ(r.exit_code, 1) << r;
     EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
     EXPECT_THAT(r.err, HasSubstr(message)) << r;
     EXPECT_FALSE(std::filesystem::exists(dir.file("out"))) << r;
   }
   // Just inside the limits still renders: a 179.9 deg wide view, a camera 1e11 m out.
-  EXPECT_EQ(dqtest::runDqpose(plus(replaced("--intrinsics", "0.05,0.05,48,32"), {"--frames", "0"})).exit_code, 0);
-  EXPECT_EQ(dqtest::runDqpose(plus(replaced("--camera", "1e11,0,0,0,0,0,1"), {"--frames", "0"})).exit_code, 0);
+  EXPECT_EQ(test::runDqpose(plus(replaced("--intrinsics", "0.05,0.05,48,32"), {"--frames", "0"})).exit_code, 0);
+  EXPECT_EQ(test::runDqpose(plus(replaced("--camera", "1e11,0,0,0,0,0,1"), {"--frames", "0"})).exit_code, 0);
 }
 
 TEST(CliRender, MotionKeysHelpAndErrorAgree) {
-  const dqtest::RunResult help = dqtest::runDqpose({"render", "--help"});
+  const test::RunResult help = test::runDqpose({"render", "--help"});
   EXPECT_THAT(help.out, HasSubstr("(0: automatic, else 2..129)"));
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", contractTrajectory());
   const std::vector<std::string> blur = {"--motion-blur", "0.5", "--frames", "0", "--motion-keys"};
   for (const char* bad : {"1", "130", "-1", "x"}) {
-    const dqtest::RunResult r = dqtest::runDqpose(plus(plus(baseArgs(traj, dir.file("f_%d.png")), blur), {bad}));
+    const test::RunResult r = test::runDqpose(plus(plus(baseArgs(traj, dir.file("f_%d.png")), blur), {bad}));
     EXPECT_EQ(r.exit_code, 2) << r;
     EXPECT_THAT(r.err, HasSubstr("expected 0 (automatic) or 2..129")) << r;
   }
   for (const char* good : {"0", "2", "129"}) {
-    EXPECT_EQ(dqtest::runDqpose(plus(plus(baseArgs(traj, dir.file("f_%d.png")), blur), {good})).exit_code, 0) << good;
+    EXPECT_EQ(test::runDqpose(plus(plus(baseArgs(traj, dir.file("f_%d.png")), blur), {good})).exit_code, 0) << good;
   }
 }
 
 TEST(CliRender, FrameCountLimitOverridableAndCountFramesRefusesToo) {
   // Issue 12 defect 6: --fps 1e6 on a 1.5 s log is 1.5 million frames.
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", contractTrajectory());
   const std::string out = dir.file("out/f_%07d.png");
   // baseArgs with --fps replaced.
   auto at = [&](const std::string& fps) { return withValue(baseArgs(traj, out), "--fps", fps); };
   for (const auto& args : {at("1e6"), plus(at("1e6"), {"--count-frames"}), plus(at("10"), {"--end", "1e6"})}) {
-    const dqtest::RunResult r = dqtest::runDqpose(args);
+    const test::RunResult r = test::runDqpose(args);
     EXPECT_EQ(r.exit_code, 1) << r;
     EXPECT_THAT(r.err, HasSubstr("more than the limit of 100000 (check --fps, --start and --end, or raise --max-frames)")) << r;
     EXPECT_EQ(r.out, "");
     EXPECT_FALSE(std::filesystem::exists(dir.file("out"))) << r;
   }
-  dqtest::RunResult r = dqtest::runDqpose(plus(at("1e6"), {"--count-frames", "--max-frames", "2000000"}));
+  test::RunResult r = test::runDqpose(plus(at("1e6"), {"--count-frames", "--max-frames", "2000000"}));
   EXPECT_EQ(r.exit_code, 0) << r;
   EXPECT_EQ(r.out, "1500001\n");
-  r = dqtest::runDqpose(plus(baseArgs(traj, out), {"--max-frames", "6"}));  // the contract's 7 frames
+  r = test::runDqpose(plus(baseArgs(traj, out), {"--max-frames", "6"}));  // the contract's 7 frames
   EXPECT_EQ(r.exit_code, 1) << r;
   EXPECT_THAT(r.err, HasSubstr("the timeline has 7 frames, more than the limit of 6"));
-  EXPECT_EQ(dqtest::runDqpose(plus(baseArgs(traj, out), {"--max-frames", "0"})).exit_code, 2);
+  EXPECT_EQ(test::runDqpose(plus(baseArgs(traj, out), {"--max-frames", "0"})).exit_code, 2);
 }
 
 TEST(CliRender, AWindowMissingTheTrajectoryIsAnErrorAndPlusSIsRelative) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", contractTrajectory(1403636580.5));  // spans 1.5 s
   const std::string out = dir.file("out/f_%03d.png");
   for (const auto& window : {std::vector<std::string>{"--start", "100", "--end", "200"}, std::vector<std::string>{"--start", "+1.6"},
                              std::vector<std::string>{"--start", "1403636500", "--end", "1403636580.4"}}) {
-    const dqtest::RunResult r = dqtest::runDqpose(plus(baseArgs(traj, out), window));
+    const test::RunResult r = test::runDqpose(plus(baseArgs(traj, out), window));
     EXPECT_EQ(r.exit_code, 1) << r;
     EXPECT_THAT(r.err, HasSubstr("misses the trajectory, which spans [1403636580.500000000, 1403636582.000000000] s")) << r;
     EXPECT_FALSE(std::filesystem::exists(dir.file("out"))) << r;
   }
   // --start 100 alone (meant: +100?) reaches the log from 1970 on: the frame limit refuses it.
-  const dqtest::RunResult early = dqtest::runDqpose(plus(baseArgs(traj, out), {"--start", "100"}));
+  const test::RunResult early = test::runDqpose(plus(baseArgs(traj, out), {"--start", "100"}));
   EXPECT_EQ(early.exit_code, 1) << early;
   EXPECT_THAT(early.err, HasSubstr("or raise --max-frames")) << early;
   // +S counts from the first pose: the same frames as the absolute times.
-  ASSERT_EQ(dqtest::runDqpose(plus(baseArgs(traj, dir.file("rel/f_%d.png")), {"--start", "+0.25", "--end", "+1"})).exit_code, 0);
-  ASSERT_EQ(dqtest::runDqpose(plus(baseArgs(traj, dir.file("abs/f_%d.png")),
+  ASSERT_EQ(test::runDqpose(plus(baseArgs(traj, dir.file("rel/f_%d.png")), {"--start", "+0.25", "--end", "+1"})).exit_code, 0);
+  ASSERT_EQ(test::runDqpose(plus(baseArgs(traj, dir.file("abs/f_%d.png")),
                                    {"--start", "1403636580.75", "--end", "1403636581.5"}))
                 .exit_code,
             0);
@@ -378,23 +380,23 @@ TEST(CliRender, AWindowMissingTheTrajectoryIsAnErrorAndPlusSIsRelative) {
   EXPECT_EQ(listed, (std::vector<std::string>{"f_0.png", "f_1.png", "f_2.png", "f_3.png"}));
   for (const std::string& name : listed) EXPECT_EQ(readBytes(dir.file("rel/" + name)), readBytes(dir.file("abs/" + name))) << name;
   // A window partly outside is fine (the end poses are held).
-  EXPECT_EQ(dqtest::runDqpose(plus(baseArgs(traj, out), {"--start", "+1.25", "--end", "+2", "--frames", "0"})).exit_code, 0);
+  EXPECT_EQ(test::runDqpose(plus(baseArgs(traj, out), {"--start", "+1.25", "--end", "+2", "--frames", "0"})).exit_code, 0);
 }
 
 TEST(CliRender, SphereAndStrobeRefuseAnUnwritableOutputBeforeTheWork) {
   // The output is probed before the trajectory (sphere) or the model (strobe) is read: a bad
   // input behind an unwritable -o reports the -o.
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", contractTrajectory());
   const std::string file = dir.write("plain_file", "x");
   const std::string out = file + "/s.png";  // a folder under a regular file
-  dqtest::RunResult r = dqtest::runDqpose(sphereArgs({dir.file("missing.tum")}, out));
+  test::RunResult r = test::runDqpose(sphereArgs({dir.file("missing.tum")}, out));
   EXPECT_EQ(r.exit_code, 1) << r;
   EXPECT_THAT(r.err, HasSubstr(file)) << r;
   EXPECT_THAT(r.err, Not(HasSubstr("missing.tum"))) << r;
   std::vector<std::string> strobe = plus(baseArgs(traj, out), {"--strobe", "3"});
   strobe[4] = dir.file("missing.obj");
-  r = dqtest::runDqpose(strobe);
+  r = test::runDqpose(strobe);
   EXPECT_EQ(r.exit_code, 1) << r;
   EXPECT_THAT(r.err, HasSubstr(file)) << r;
   EXPECT_THAT(r.err, Not(HasSubstr("missing.obj"))) << r;
@@ -402,9 +404,9 @@ TEST(CliRender, SphereAndStrobeRefuseAnUnwritableOutputBeforeTheWork) {
 
 TEST(CliRender, Mp4PipesTheFramesToFfmpegAndLeavesNothingElse) {
   if (::access("/usr/bin/ffmpeg", X_OK) != 0) GTEST_SKIP() << "ffmpeg is not installed (Debian package ffmpeg)";
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", contractTrajectory());
-  dqtest::RunResult r = dqtest::runDqpose(plus(baseArgs(traj, dir.file("out/anim.mp4")), {"--background", "1,1,1"}));
+  test::RunResult r = test::runDqpose(plus(baseArgs(traj, dir.file("out/anim.mp4")), {"--background", "1,1,1"}));
   ASSERT_EQ(r.exit_code, 0) << r;
   std::vector<std::string> listed;
   for (const auto& e : std::filesystem::directory_iterator(dir.file("out"))) listed.push_back(e.path().filename().string());
@@ -413,24 +415,24 @@ TEST(CliRender, Mp4PipesTheFramesToFfmpegAndLeavesNothingElse) {
   ASSERT_GT(mp4.size(), 1000u);
   EXPECT_EQ(mp4.substr(4, 4), "ftyp");
   // ffmpeg missing from PATH: a clear error before any work, no file.
-  r = dqtest::runBinary("/usr/bin/env", plus({"PATH=/nonexistent", dqpose_test::dqposeBinary()},
+  r = test::runBinary("/usr/bin/env", plus({"PATH=/nonexistent", test::dqposeBinary()},
                                              baseArgs(traj, dir.file("none/anim.mp4"))));
   EXPECT_EQ(r.exit_code, 1) << r;
   EXPECT_THAT(r.err, HasSubstr("-o NAME.mp4 needs ffmpeg (Debian package 'ffmpeg'), which is not on PATH")) << r;
   EXPECT_FALSE(std::filesystem::exists(dir.file("none")));
   // One file: no frame number in a video's name.
-  r = dqtest::runDqpose(baseArgs(traj, dir.file("none/anim_%03d.mp4")));
+  r = test::runDqpose(baseArgs(traj, dir.file("none/anim_%03d.mp4")));
   EXPECT_EQ(r.exit_code, 1) << r;
   EXPECT_THAT(r.err, HasSubstr("a video is one file")) << r;
 }
 
 TEST(CliRender, CameraAutoFollowGroundUpAndPathWidthRender) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", bentTrajectory());
   const std::vector<std::string> common = {"render", "--trajectory", traj, "--mesh", kMesh, "--size", "64x48",
                                            "--frames", "0:1", "--quiet"};
   auto run = [&](const std::string& name, const std::vector<std::string>& extra) {
-    const dqtest::RunResult r = dqtest::runDqpose(plus(plus(common, extra), {"-o", dir.file(name + "_%d.png")}));
+    const test::RunResult r = test::runDqpose(plus(plus(common, extra), {"-o", dir.file(name + "_%d.png")}));
     EXPECT_EQ(r.exit_code, 0) << name << r;
     EXPECT_EQ(r.err, "") << name;  // something is visible: no "nothing is visible" warning
     return readBytes(dir.file(name + "_1.png"));
@@ -448,23 +450,23 @@ TEST(CliRender, CameraAutoFollowGroundUpAndPathWidthRender) {
   EXPECT_NE(up, run("up_again", {"--camera", "auto", "--up", "-y"}));
   EXPECT_NE(autocam, turned);
   // --path-width and --path-radius exclude each other; --sphere takes none of these.
-  EXPECT_EQ(dqtest::runDqpose(plus(common, {"--camera", "auto", "--draw-trajectory", "--path-width", "3", "--path-radius",
+  EXPECT_EQ(test::runDqpose(plus(common, {"--camera", "auto", "--draw-trajectory", "--path-width", "3", "--path-radius",
                                             "0.1", "-o", dir.file("x_%d.png")}))
                 .exit_code,
             2);
-  EXPECT_EQ(dqtest::runDqpose(plus(sphereArgs({traj}, dir.file("s.png")), {"--ground"})).exit_code, 2);
-  EXPECT_EQ(dqtest::runDqpose(plus(sphereArgs({traj}, dir.file("s.png")), {"--camera", "auto"})).exit_code, 2);
+  EXPECT_EQ(test::runDqpose(plus(sphereArgs({traj}, dir.file("s.png")), {"--ground"})).exit_code, 2);
+  EXPECT_EQ(test::runDqpose(plus(sphereArgs({traj}, dir.file("s.png")), {"--camera", "auto"})).exit_code, 2);
 }
 
 /// The 17 frames (fps 8 over the 2 s of bentTrajectory) rendered with `method_args`, as bytes.
-std::vector<std::string> renderBent(const dqtest::ScratchDir& dir, const std::string& traj, const std::string& name,
+std::vector<std::string> renderBent(const test::ScratchDir& dir, const std::string& traj, const std::string& name,
                                     const std::vector<std::string>& method_args) {
   std::vector<std::string> args = baseArgs(traj, dir.file(name + "/f_%02d.png"));
   for (std::size_t i = 0; i + 1 < args.size(); ++i) {
     if (args[i] == "--fps") args[i + 1] = "8";
     if (args[i] == "--camera") args[i + 1] = "0,0,-5,0,0,0,1";
   }
-  const dqtest::RunResult r = dqtest::runDqpose(plus(args, method_args));
+  const test::RunResult r = test::runDqpose(plus(args, method_args));
   EXPECT_EQ(r.exit_code, 0) << r;
   std::vector<std::string> frames;
   for (int k = 0; k < 17; ++k) {
@@ -481,7 +483,7 @@ TEST(CliRender, EveryMethodPassesThroughTheKeysAndTheCurvesDifferBetweenThem) {
   // Keys every 0.5 s, frames every 0.125 s: frames 0, 4, 8, 12, 16 are at key times, where every
   // method returns the key itself (dq/pose_interpolator.h), so those files are byte-identical
   // to slerp's; between the keys the curved methods move the body elsewhere.
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string traj = dir.write("bent.tum", bentTrajectory());
   const std::vector<std::string> slerp = renderBent(dir, traj, "slerp", {"--method", "slerp"});
   ASSERT_EQ(slerp, renderBent(dir, traj, "default", {})) << "slerp is the default";
@@ -518,12 +520,12 @@ TEST(CliRender, BsplineFramesShowThePosesOfDqposeInterp) {
   // The renderer evaluates the same curve as `dqpose interp` (one dispatcher): the bspline
   // resampled at the frame times by `dqpose interp`, rendered with slerp (every frame then sits
   // on a key), gives the same files as rendering the bspline directly.
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string traj = dir.write("bent.tum", bentTrajectory());
   const std::string resampled = dir.file("resampled.tum");
   const std::vector<std::string> curve = {"--method", "bspline", "--order", "5", "--coupling", "dq"};
-  const dqtest::RunResult r =
-      dqtest::runDqpose(plus({"interp", traj, "--rate", "8", "--quiet", "-o", resampled}, curve));
+  const test::RunResult r =
+      test::runDqpose(plus({"interp", traj, "--rate", "8", "--quiet", "-o", resampled}, curve));
   ASSERT_EQ(r.exit_code, 0) << r;
   const std::vector<std::string> direct = renderBent(dir, traj, "direct", curve);
   const std::vector<std::string> via_interp = renderBent(dir, resampled, "via_interp", {"--method", "slerp"});
@@ -531,14 +533,14 @@ TEST(CliRender, BsplineFramesShowThePosesOfDqposeInterp) {
 }
 
 TEST(CliRender, CameraBehindEverythingWritesEmptyFramesAndWarns) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", contractTrajectory());
   std::vector<std::string> args = baseArgs(traj, dir.file("f_%d.png"));
   for (std::size_t i = 0; i + 1 < args.size(); ++i) {
     if (args[i] == "--camera") args[i + 1] = "0,0,4,0,0,0,1";  // body at z = 0 is behind it
   }
   args.erase(std::find(args.begin(), args.end(), "--quiet"));
-  const dqtest::RunResult r = dqtest::runDqpose(args);
+  const test::RunResult r = test::runDqpose(args);
   EXPECT_EQ(r.exit_code, 0) << r;
   EXPECT_THAT(r.err, HasSubstr("warning: nothing is visible")) << r;
   EXPECT_TRUE(std::filesystem::exists(dir.file("f_6.png")));
@@ -561,9 +563,9 @@ std::vector<std::string> sphereArgs(const std::vector<std::string>& trajectories
 }
 
 TEST(CliRenderSphere, DefaultsGiveOneRgbaPngOfTheDefaultSize) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", bentTrajectory());
-  const dqtest::RunResult r = dqtest::runDqpose({"render", "--sphere", "--trajectory", traj, "-o", dir.file("out/s.png")});
+  const test::RunResult r = test::runDqpose({"render", "--sphere", "--trajectory", traj, "-o", dir.file("out/s.png")});
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_EQ(r.err, "");
   PngHeader h;
@@ -575,58 +577,58 @@ TEST(CliRenderSphere, DefaultsGiveOneRgbaPngOfTheDefaultSize) {
 }
 
 TEST(CliRenderSphere, SignFlipsInTheInputDoNotChangeThePicture) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string flipped = dir.write("flipped.tum", contractTrajectory(0.0, true));
   const std::string plain = dir.write("plain.tum", contractTrajectory(0.0, false));
   for (const char* method : {"nlerp", "squad", "bspline"}) {
     std::vector<std::string> a = sphereArgs({flipped}, dir.file("a.png")), b = sphereArgs({plain}, dir.file("b.png"));
     a.insert(a.end(), {"--method", method});
     b.insert(b.end(), {"--method", method});
-    ASSERT_EQ(dqtest::runDqpose(a).exit_code, 0) << method;
-    ASSERT_EQ(dqtest::runDqpose(b).exit_code, 0) << method;
+    ASSERT_EQ(test::runDqpose(a).exit_code, 0) << method;
+    ASSERT_EQ(test::runDqpose(b).exit_code, 0) << method;
     EXPECT_EQ(readBytes(dir.file("a.png")), readBytes(dir.file("b.png"))) << method;
   }
 }
 
 TEST(CliRenderSphere, SeveralTrajectoriesAndMethodsInOnePicture) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string a = dir.write("a.tum", bentTrajectory());
   const std::string b = dir.write("b.tum", contractTrajectory(0.25));
   std::vector<std::string> args = sphereArgs({a, b}, dir.file("two.png"));
   args.insert(args.end(), {"--method", "slerp,bspline", "--order", "5", "--axes", "x,z", "--tick-interval", "0.25",
                            "--label", "a slerp", "--label", "a bspline", "--label", "b slerp", "--label", "b bspline"});
-  dqtest::RunResult r = dqtest::runDqpose(args);
+  test::RunResult r = test::runDqpose(args);
   ASSERT_EQ(r.exit_code, 0) << r;
   // Labels must match the curves: 2 trajectories x 2 methods.
   args.resize(args.size() - 2);
-  r = dqtest::runDqpose(args);
+  r = test::runDqpose(args);
   EXPECT_EQ(r.exit_code, 2) << r;
   EXPECT_THAT(r.err, HasSubstr("--label given 3 times for 4 curves"));
   // Different pictures for different choices; the same for the same.
   std::vector<std::string> one = sphereArgs({a}, dir.file("one.png"));
-  ASSERT_EQ(dqtest::runDqpose(one).exit_code, 0);
-  ASSERT_EQ(dqtest::runDqpose(sphereArgs({a}, dir.file("again.png"))).exit_code, 0);
+  ASSERT_EQ(test::runDqpose(one).exit_code, 0);
+  ASSERT_EQ(test::runDqpose(sphereArgs({a}, dir.file("again.png"))).exit_code, 0);
   EXPECT_EQ(readBytes(dir.file("one.png")), readBytes(dir.file("again.png")));
   EXPECT_NE(readBytes(dir.file("one.png")), readBytes(dir.file("two.png")));
   one = plus(withOutput(one, dir.file("zoom.png")), {"--zoom", "--sphere-style", "wireframe", "--no-legend"});
-  ASSERT_EQ(dqtest::runDqpose(one).exit_code, 0);
+  ASSERT_EQ(test::runDqpose(one).exit_code, 0);
   EXPECT_NE(readBytes(dir.file("one.png")), readBytes(dir.file("zoom.png")));
 }
 
 TEST(CliRenderSphere, ATrajectoryOutsideTheWindowIsSkippedWithAWarning) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string a = dir.write("a.tum", contractTrajectory(0.0));
   const std::string late = dir.write("late.tum", contractTrajectory(100.0));
   std::vector<std::string> args = sphereArgs({a, late}, dir.file("s.png"));
   args.erase(std::find(args.begin(), args.end(), "--quiet"));
   args.insert(args.end(), {"--end", "1.5"});
-  const dqtest::RunResult r = dqtest::runDqpose(args);
+  const test::RunResult r = test::runDqpose(args);
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_THAT(r.err, HasSubstr("warning: curve 'late.tum' lies outside the time window")) << r;
 }
 
 TEST(CliRenderSphere, UsageErrorsExitTwoAndWriteNothing) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", contractTrajectory());
   const std::string out = dir.file("out/s.png");
   const std::vector<std::vector<std::string>> cases = {
@@ -647,7 +649,7 @@ TEST(CliRenderSphere, UsageErrorsExitTwoAndWriteNothing) {
       plus(baseArgs(traj, out), {"--strobe", "0"}),
   };
   for (const auto& args : cases) {
-    const dqtest::RunResult r = dqtest::runDqpose(args);
+    const test::RunResult r = test::runDqpose(args);
     EXPECT_EQ(r.exit_code, 2) << r;
     EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
     EXPECT_FALSE(std::filesystem::exists(dir.file("out"))) << r;
@@ -655,42 +657,42 @@ TEST(CliRenderSphere, UsageErrorsExitTwoAndWriteNothing) {
 }
 
 TEST(CliRenderSphere, InputErrorsExitOneWithFileAndLine) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string good = dir.write("good.tum", contractTrajectory());
   const std::string bad = dir.write("bad.tum", "0 0 0 0 0 0 0 1\n0.5 0 0 0 0 0 0 nan\n");
   const std::string out = dir.file("out/s.png");
   for (const auto& args : {sphereArgs({good, bad}, out), plus(sphereArgs({good}, out), {"--start", "2", "--end", "1"})}) {
-    const dqtest::RunResult r = dqtest::runDqpose(args);
+    const test::RunResult r = test::runDqpose(args);
     EXPECT_EQ(r.exit_code, 1) << r;
     EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
     EXPECT_FALSE(std::filesystem::exists(dir.file("out"))) << r;
   }
-  EXPECT_THAT(dqtest::runDqpose(sphereArgs({good, bad}, out)).err, HasSubstr(bad + ":2"));
+  EXPECT_THAT(test::runDqpose(sphereArgs({good, bad}, out)).err, HasSubstr(bad + ":2"));
 }
 
 TEST(CliRenderStrobe, OneImageOfTheBodyAtNPoses) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", bentTrajectory());
   std::vector<std::string> args = baseArgs(traj, dir.file("out/strobe.png"));
   for (std::size_t i = 0; i + 1 < args.size(); ++i) {
     if (args[i] == "--camera") args[i + 1] = "0,0,-5,0,0,0,1";
   }
   args.insert(args.end(), {"--strobe", "6", "--draw-trajectory", "--scale", "0.4"});
-  dqtest::RunResult r = dqtest::runDqpose(args);
+  test::RunResult r = test::runDqpose(args);
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_EQ(dir.list(), (std::vector<std::string>{"out", "traj.tum"}));
   PngHeader h;
   ASSERT_TRUE(pngHeader(dir.file("out/strobe.png"), h));
   EXPECT_EQ(h.width, 96u);
   // With a frame number in the pattern: frame 0 only, the same picture.
-  r = dqtest::runDqpose(withOutput(args, dir.file("numbered/f_%03d.png")));
+  r = test::runDqpose(withOutput(args, dir.file("numbered/f_%03d.png")));
   ASSERT_EQ(r.exit_code, 0) << r;
   std::vector<std::string> names;
   for (const auto& e : std::filesystem::directory_iterator(dir.file("numbered"))) names.push_back(e.path().filename().string());
   EXPECT_EQ(names, (std::vector<std::string>{"f_000.png"}));
   EXPECT_EQ(readBytes(dir.file("numbered/f_000.png")), readBytes(dir.file("out/strobe.png")));
   // Another method moves the in-between copies.
-  ASSERT_EQ(dqtest::runDqpose(plus(withOutput(args, dir.file("squad.png")), {"--method", "squad"})).exit_code, 0);
+  ASSERT_EQ(test::runDqpose(plus(withOutput(args, dir.file("squad.png")), {"--method", "squad"})).exit_code, 0);
   EXPECT_NE(readBytes(dir.file("squad.png")), readBytes(dir.file("out/strobe.png")));
 }
 

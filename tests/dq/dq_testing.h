@@ -14,7 +14,7 @@
 #include "dq/dual_quaternion.h"
 #include "support/quat_testing.h"
 
-namespace dqtest {
+namespace dqpose::test {
 
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 using Matrix3l = Eigen::Matrix<long double, 3, 3>;
@@ -160,4 +160,4 @@ long double poseErrorL(const dq::DualQuaternion<Scalar>& q, const PoseL& ref) {
   return std::max((p.R - ref.R).cwiseAbs().maxCoeff(), (p.t - ref.t).cwiseAbs().maxCoeff() / scale);
 }
 
-}  // namespace dqtest
+}  // namespace dqpose::test

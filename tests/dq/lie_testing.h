@@ -19,7 +19,7 @@
 #include "dq_testing.h"
 #include "support/quat_testing.h"
 
-namespace dqtest {
+namespace dqpose::test {
 
 /// The Jet type of the typed suites: six derivative slots, one per SE3 tangent coordinate.
 using Jet6 = ceres::Jet<double, 6>;
@@ -186,4 +186,4 @@ constexpr double epsOf() {
   return static_cast<double>(std::numeric_limits<dq::RealOf<Scalar>>::epsilon());
 }
 
-}  // namespace dqtest
+}  // namespace dqpose::test

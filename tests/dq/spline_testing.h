@@ -15,7 +15,7 @@
 #include "dq/spline/segment.h"
 #include "lie_testing.h"
 
-namespace dqtest {
+namespace dqpose::test {
 
 /// Control points: a random walk with steps of rotation angle in [0, max_angle] (and, on SE3,
 /// translation steps up to max_trans per axis), 30 % of them antipodal (the same element).
@@ -111,4 +111,4 @@ Eigen::VectorXd errorBetween(const typename GroupTesting<G>::Element& a, const t
   return Eigen::VectorXd(D::log(D::between(a, b)));
 }
 
-}  // namespace dqtest
+}  // namespace dqpose::test

@@ -16,17 +16,19 @@
 #include "support/numdiff.h"
 #include "support/quat_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 using Qd = Eigen::Quaterniond;
 constexpr double kEps = DBL_EPSILON;
 
 std::vector<Qd> cluster(std::mt19937_64& rng, int n, double spread) {
-  const Qd c = dqtest::randomQuat(rng);
+  const Qd c = test::randomQuat(rng);
   std::vector<Qd> qs;
   std::uniform_real_distribution<double> u(0, 1);
   for (int i = 0; i < n; ++i) {
-    Qd q = c * dq::quatExp(Eigen::Vector3d(spread * u(rng) * dqtest::randomUnit(rng)));
+    Qd q = c * dq::quatExp(Eigen::Vector3d(spread * u(rng) * test::randomUnit(rng)));
     q.coeffs() /= q.coeffs().norm();
     qs.push_back(i % 3 == 1 ? dq::negated(q) : q);
   }
@@ -36,8 +38,8 @@ std::vector<Qd> cluster(std::mt19937_64& rng, int n, double spread) {
 TEST(Average, TwoPointsAreTheSlerpMidpoint) {
   std::mt19937_64 rng(3);
   for (double theta : {0.0, 1e-12, 1e-8, std::sqrt(kEps), 1e-4, 0.5, 2.0, M_PI - 1e-3}) {
-    const Qd a = dqtest::randomQuat(rng);
-    Qd b = a * dq::quatExp(Eigen::Vector3d(theta * dqtest::randomUnit(rng)));
+    const Qd a = test::randomQuat(rng);
+    Qd b = a * dq::quatExp(Eigen::Vector3d(theta * test::randomUnit(rng)));
     b.coeffs() /= b.coeffs().norm();
     for (const Qd& bb : {b, dq::negated(b)}) {
       const std::vector<Qd> qs = {a, bb};
@@ -45,9 +47,9 @@ TEST(Average, TwoPointsAreTheSlerpMidpoint) {
       const dq::MeanResult<double> m = dq::markleyMean(qs);
       const dq::MeanResult<double> k = dq::karcherMean(qs);
       // The eigenvector is conditioned by the eigen-gap 2 |a . b| (-> 0 as theta -> pi).
-      EXPECT_TRUE(dqtest::sameRotation(m.mean, mid, 8 * kEps * std::max(1.0, 1.0 / (2 * std::fabs(a.dot(bb))))))
+      EXPECT_TRUE(test::sameRotation(m.mean, mid, 8 * kEps * std::max(1.0, 1.0 / (2 * std::fabs(a.dot(bb))))))
           << theta;
-      EXPECT_TRUE(dqtest::sameRotation(k.mean, mid, 8 * kEps)) << theta;
+      EXPECT_TRUE(test::sameRotation(k.mean, mid, 8 * kEps)) << theta;
       EXPECT_GE(m.mean.dot(a), 0.0);
       EXPECT_GE(k.mean.dot(a), 0.0);
       EXPECT_TRUE(k.converged);
@@ -58,12 +60,12 @@ TEST(Average, TwoPointsAreTheSlerpMidpoint) {
 
 TEST(Average, KarcherTwoPointWeightsAreSlerp) {
   std::mt19937_64 rng(4);
-  const Qd a = dqtest::randomQuat(rng);
-  const Qd b = a * dq::quatExp(Eigen::Vector3d(1.7 * dqtest::randomUnit(rng)));
+  const Qd a = test::randomQuat(rng);
+  const Qd b = a * dq::quatExp(Eigen::Vector3d(1.7 * test::randomUnit(rng)));
   for (double wb : {0.0, 0.1, 0.5, 3.0}) {
     const std::vector<double> w = {1.0, wb};
     const dq::MeanResult<double> k = dq::karcherMean(std::vector<Qd>{a, b}, w);
-    EXPECT_TRUE(dqtest::sameRotation(k.mean, dq::slerp(a, b, wb / (1.0 + wb)), 1e-14)) << wb;
+    EXPECT_TRUE(test::sameRotation(k.mean, dq::slerp(a, b, wb / (1.0 + wb)), 1e-14)) << wb;
     EXPECT_TRUE(k.converged);
   }
 }
@@ -84,26 +86,26 @@ TEST(Average, Weights) {
       return method == 0 ? dq::markleyMean(q, ww).mean : dq::karcherMean(q, ww).mean;
     };
     const Qd m = mean(qs, w);
-    EXPECT_TRUE(dqtest::sameRotation(m, mean(dup, {}), 1e-14));
-    EXPECT_TRUE(dqtest::sameRotation(m, mean(qs, scaled), 1e-14));
-    EXPECT_FALSE(dqtest::sameRotation(m, mean(qs, {}), 1e-6));  // the weights matter
+    EXPECT_TRUE(test::sameRotation(m, mean(dup, {}), 1e-14));
+    EXPECT_TRUE(test::sameRotation(m, mean(qs, scaled), 1e-14));
+    EXPECT_FALSE(test::sameRotation(m, mean(qs, {}), 1e-6));  // the weights matter
   }
 }
 
 TEST(Average, SignAndGroupInvariance) {
   std::mt19937_64 rng(6);
   const std::vector<Qd> qs = cluster(rng, 10, 1.0);
-  const Qd L = dqtest::randomQuat(rng), R = dqtest::randomQuat(rng);
+  const Qd L = test::randomQuat(rng), R = test::randomQuat(rng);
   std::vector<Qd> moved, flipped;
   for (std::size_t i = 0; i < qs.size(); ++i) {
     moved.push_back(L * qs[i] * R);
     flipped.push_back(i % 2 ? dq::negated(qs[i]) : qs[i]);
   }
   const dq::MeanResult<double> m = dq::markleyMean(qs), k = dq::karcherMean(qs);
-  EXPECT_TRUE(dqtest::sameRotation(dq::markleyMean(moved).mean, Qd(L * m.mean * R), 1e-14));
-  EXPECT_TRUE(dqtest::sameRotation(dq::karcherMean(moved).mean, Qd(L * k.mean * R), 1e-14));
-  EXPECT_TRUE(dqtest::sameRotation(dq::markleyMean(flipped).mean, m.mean, 1e-14));
-  EXPECT_TRUE(dqtest::sameRotation(dq::karcherMean(flipped).mean, k.mean, 1e-14));
+  EXPECT_TRUE(test::sameRotation(dq::markleyMean(moved).mean, Qd(L * m.mean * R), 1e-14));
+  EXPECT_TRUE(test::sameRotation(dq::karcherMean(moved).mean, Qd(L * k.mean * R), 1e-14));
+  EXPECT_TRUE(test::sameRotation(dq::markleyMean(flipped).mean, m.mean, 1e-14));
+  EXPECT_TRUE(test::sameRotation(dq::karcherMean(flipped).mean, k.mean, 1e-14));
   // Karcher: a stationary point of sum theta_i^2, and close to (not equal to) Markley.
   Eigen::Vector3d g = Eigen::Vector3d::Zero();
   for (const Qd& q : qs) g += dq::quatLog(Qd(k.mean.conjugate() * q));
@@ -118,14 +120,14 @@ TEST(Average, SignAndGroupInvariance) {
 
 TEST(Average, AntipodalIdenticalAndDegenerate) {
   std::mt19937_64 rng(7);
-  const Qd q = dqtest::randomQuat(rng);
+  const Qd q = test::randomQuat(rng);
   const std::vector<Qd> pm = {q, dq::negated(q), q};
   const dq::MeanResult<double> m = dq::markleyMean(pm), k = dq::karcherMean(pm);
-  EXPECT_TRUE(dqtest::sameRotation(m.mean, q, 4 * kEps));
-  EXPECT_TRUE(dqtest::sameRotation(k.mean, q, 4 * kEps));
+  EXPECT_TRUE(test::sameRotation(m.mean, q, 4 * kEps));
+  EXPECT_TRUE(test::sameRotation(k.mean, q, 4 * kEps));
   EXPECT_LE(m.residual, 4 * kEps);
   EXPECT_TRUE(m.converged);
-  EXPECT_TRUE(dqtest::sameRotation(dq::markleyMean(std::vector<Qd>{q}).mean, q, 2 * kEps));
+  EXPECT_TRUE(test::sameRotation(dq::markleyMean(std::vector<Qd>{q}).mean, q, 2 * kEps));
   // Identity and a half turn: two means are equally good, not unique.
   const std::vector<Qd> half = {Qd::Identity(), dq::quatFromXyzw(1.0, 0.0, 0.0, 0.0)};
   EXPECT_FALSE(dq::markleyMean(half).converged);
@@ -144,7 +146,7 @@ TEST(Average, FloatAndJet) {
   for (const Qd& q : qs) qf.push_back(dq::quatCast<float>(q));
   const dq::MeanResult<float> kf = dq::karcherMean(qf);
   EXPECT_TRUE(kf.converged);
-  EXPECT_TRUE(dqtest::sameRotation(dq::quatCast<double>(kf.mean), dq::karcherMean(qs).mean, 16 * FLT_EPSILON));
+  EXPECT_TRUE(test::sameRotation(dq::quatCast<double>(kf.mean), dq::karcherMean(qs).mean, 16 * FLT_EPSILON));
   // Jet gradients of both means with respect to a rotation vector applied to input 2.
   using J = ceres::Jet<double, 3>;
   for (int method = 0; method < 2; ++method) {
@@ -162,8 +164,8 @@ TEST(Average, FloatAndJet) {
     const Eigen::Quaternion<J> mj = method == 0 ? dq::markleyMean(qj).mean : dq::karcherMean(qj).mean;
     Eigen::Matrix<double, 4, 3> Jm;
     for (int r = 0; r < 4; ++r) Jm.row(r) = mj.coeffs()[r].v.transpose();
-    const Eigen::MatrixXd J_cd = dqtest::centralDiff(mean_d, Eigen::VectorXd::Zero(3), 1e-6);
-    EXPECT_LE(dqtest::relativeError(Jm, J_cd), 1e-8) << "method " << method;
+    const Eigen::MatrixXd J_cd = test::centralDiff(mean_d, Eigen::VectorXd::Zero(3), 1e-6);
+    EXPECT_LE(test::relativeError(Jm, J_cd), 1e-8) << "method " << method;
     EXPECT_GT(J_cd.norm(), 1e-3);
   }
 }

@@ -16,6 +16,8 @@
 #include "dq/linalg/banded_ldlt.h"
 #include "dq/linalg/banded_lu.h"
 
+using namespace dqpose;
+
 namespace {
 
 using Eigen::MatrixXd;

@@ -16,9 +16,11 @@
 #include "support/quat_testing.h"
 #include "support/rotation_reference.h"
 
+using namespace dqpose;
+
 namespace {
 
-using dqtest::Ld;
+using test::Ld;
 using Qd = Eigen::Quaterniond;
 constexpr double kEps = DBL_EPSILON;
 
@@ -55,9 +57,9 @@ TEST(CumulativeBernstein, ValuesDerivativesAndEnds) {
 }
 
 std::vector<Qd> randomWalk(std::mt19937_64& rng, int n, double step) {
-  std::vector<Qd> keys = {dqtest::randomQuat(rng)};
+  std::vector<Qd> keys = {test::randomQuat(rng)};
   for (int i = 1; i < n; ++i) {
-    Qd q = keys.back() * dq::quatExp(Eigen::Vector3d(step * dqtest::randomUnit(rng)));
+    Qd q = keys.back() * dq::quatExp(Eigen::Vector3d(step * test::randomUnit(rng)));
     q.coeffs() /= q.coeffs().norm();
     keys.push_back(q);
   }
@@ -68,7 +70,7 @@ void checkDerivatives(const std::function<Qd(double)>& value,
                       const std::function<dq::RotationState<double>(double)>& state, double t, double tol) {
   const double h = 1e-6;
   const dq::RotationState<double> s = state(t);
-  EXPECT_TRUE(dqtest::sameRotation(s.q, value(t), 4 * kEps));
+  EXPECT_TRUE(test::sameRotation(s.q, value(t), 4 * kEps));
   Qd qd;
   qd.coeffs() = (value(t + h).coeffs() - value(t - h).coeffs()) / (2 * h);
   const double scale = std::max(1.0, s.omega_body.norm());
@@ -93,17 +95,17 @@ TEST(BezierQuaternion, EndpointsAndDegreeOne) {
     std::vector<Eigen::Quaternion<J>> cj;
     for (const Qd& q : cp) cj.push_back(dq::quatCast<J>(q));
     const Eigen::Quaternion<J> end = dq::bezierQuaternion(std::span<const Eigen::Quaternion<J>>(cj), J(1.0, 0));
-    EXPECT_TRUE(dqtest::sameRotation(dq::quatFromXyzw(end.x().a, end.y().a, end.z().a, end.w().a), cp[n], 8 * kEps));
+    EXPECT_TRUE(test::sameRotation(dq::quatFromXyzw(end.x().a, end.y().a, end.z().a, end.w().a), cp[n], 8 * kEps));
   }
   const std::vector<Qd> two = randomWalk(rng, 2, 1.5);
   for (double t : {0.1, 0.5, 0.9}) {
-    EXPECT_TRUE(dqtest::sameRotation(dq::bezierQuaternion(std::span<const Qd>(two), t), dq::slerp(two[0], two[1], t),
+    EXPECT_TRUE(test::sameRotation(dq::bezierQuaternion(std::span<const Qd>(two), t), dq::slerp(two[0], two[1], t),
                                      4 * kEps));
   }
   // All control points equal: constant.
   const std::vector<Qd> same(4, two[0]);
   const dq::RotationState<double> st = dq::bezierQuaternionState(std::span<const Qd>(same), 0.3, 1.0);
-  EXPECT_TRUE(dqtest::sameRotation(st.q, two[0], 2 * kEps));
+  EXPECT_TRUE(test::sameRotation(st.q, two[0], 2 * kEps));
   EXPECT_EQ(st.omega_body.norm() + st.alpha_body.norm(), 0.0);
 }
 
@@ -157,8 +159,8 @@ TEST(CubicBezierCurve, InterpolatesAndIsC1) {
   const auto w = dq::keyframeAngularVelocities(std::span<const Qd>(k), times);
   ASSERT_EQ(curve.segmentCount(), 5u);
   for (std::size_t i = 0; i < curve.segmentCount(); ++i) {
-    EXPECT_TRUE(dqtest::sameRotation(curve.evaluate(i, 0.0), k[i], 0.0));
-    EXPECT_TRUE(dqtest::sameRotation(curve.evaluate(i, 1.0), k[i + 1], 0.0));
+    EXPECT_TRUE(test::sameRotation(curve.evaluate(i, 0.0), k[i], 0.0));
+    EXPECT_TRUE(test::sameRotation(curve.evaluate(i, 1.0), k[i + 1], 0.0));
     const dq::RotationState<double> a = curve.state(i, 0.0), b = curve.state(i, 1.0);
     EXPECT_LE((a.omega_body - w[i]).norm(), 1e-13 * std::max(1.0, w[i].norm()));
     EXPECT_LE((b.omega_body - w[i + 1]).norm(), 1e-12 * std::max(1.0, w[i + 1].norm()));
@@ -167,7 +169,7 @@ TEST(CubicBezierCurve, InterpolatesAndIsC1) {
     const auto state = [&](double t) { return curve.state(i, t / dt); };
     for (double u : {0.1, 0.5, 0.8}) checkDerivatives(value, state, u * dt, 1e-6);
     const auto cp = curve.controlPoints(i);
-    EXPECT_TRUE(dqtest::sameRotation(dq::bezierQuaternion(std::span<const Qd>(cp.data(), 4), 0.37), curve.evaluate(i, 0.37),
+    EXPECT_TRUE(test::sameRotation(dq::bezierQuaternion(std::span<const Qd>(cp.data(), 4), 0.37), curve.evaluate(i, 0.37),
                                      16 * kEps));
   }
 }
@@ -183,7 +185,7 @@ TEST(CubicBezierCurve, ReproducesConstantRate) {
     for (double u : {0.2, 0.6}) {
       const double t = times[i] + u * curve.duration(i);
       const dq::RotationState<double> s = curve.state(i, u);
-      EXPECT_TRUE(dqtest::sameRotation(s.q, Qd(start * dq::quatExp(Eigen::Vector3d(t * rate))), 1e-14));
+      EXPECT_TRUE(test::sameRotation(s.q, Qd(start * dq::quatExp(Eigen::Vector3d(t * rate))), 1e-14));
       EXPECT_LE((s.omega_body - rate).norm(), 1e-13);
       EXPECT_LE(s.alpha_body.norm(), 1e-12);
     }
@@ -210,7 +212,7 @@ TEST(BezierJetAndFloat, Instantiations) {
   const dq::CubicBezierQuaternionCurve<float> cf(std::span<const Eigen::Quaternionf>(kf), times);
   const dq::RotationState<float> a = cf.state(2, 0.3f);
   const dq::RotationState<double> b = cd.state(2, 0.3);
-  EXPECT_TRUE(dqtest::sameRotation(dq::quatCast<double>(a.q), b.q, 8 * FLT_EPSILON));
+  EXPECT_TRUE(test::sameRotation(dq::quatCast<double>(a.q), b.q, 8 * FLT_EPSILON));
   EXPECT_LE((a.alpha_body.cast<double>() - b.alpha_body).norm(), 64 * FLT_EPSILON * std::max(1.0, b.alpha_body.norm()));
 }
 

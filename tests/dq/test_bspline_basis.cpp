@@ -8,6 +8,8 @@
 
 #include "dq/spline/basis.h"
 
+using namespace dqpose;
+
 namespace {
 
 using dq::CumulativeBasis;

@@ -11,6 +11,8 @@
 
 #include "dq/cubic_r3.h"
 
+using namespace dqpose;
+
 namespace {
 
 using V3 = Eigen::Vector3d;

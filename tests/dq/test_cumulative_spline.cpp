@@ -16,15 +16,17 @@
 #include "spline_testing.h"
 #include "support/numdiff.h"
 
+using namespace dqpose;
+
 namespace {
 
 using dq::KnotVector;
-using dqtest::errorBetween;
-using dqtest::GroupTesting;
-using dqtest::randomWalk;
-using dqtest::sampleAcceleration;
-using dqtest::sampleValue;
-using dqtest::sampleVelocity;
+using test::errorBetween;
+using test::GroupTesting;
+using test::randomWalk;
+using test::sampleAcceleration;
+using test::sampleValue;
+using test::sampleVelocity;
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
 
@@ -36,7 +38,7 @@ template <typename G>
 class CumulativeSplineTest : public ::testing::Test {};
 
 using Groups = ::testing::Types<dq::So3Group<double>, dq::Se3Group<double>>;
-TYPED_TEST_SUITE(CumulativeSplineTest, Groups, dqtest::GroupNames);
+TYPED_TEST_SUITE(CumulativeSplineTest, Groups, test::GroupNames);
 
 std::vector<Vector3d> randomPoints(int n, std::mt19937_64& rng) {
   std::normal_distribution<double> g(0.0, 2.0);
@@ -59,30 +61,30 @@ void classMatchesSegmentCode(const KnotVector& kv, const std::vector<typename G:
   const SplineOf<G> spline(kv, x);
   ASSERT_EQ(spline.order(), K);
   ASSERT_EQ(spline.numControlPoints(), static_cast<int>(x.size()));
-  for (int i = 0; i < spline.numControlPoints(); ++i) EXPECT_TRUE(dqtest::sameElement<G>(spline.controlPoint(i), x[i], 0.0));
+  for (int i = 0; i < spline.numControlPoints(); ++i) EXPECT_TRUE(test::sameElement<G>(spline.controlPoint(i), x[i], 0.0));
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (int r = 0; r < 12; ++r) {
     const double t = (r == 0) ? kv.tMin() : (r == 1) ? kv.tMax() : kv.tMin() + u(rng) * (kv.tMax() - kv.tMin());
     const int s = kv.segment(t);
     dq::SegmentJacobians<G, K> J;
-    const auto c = dqtest::segmentCtrl<K>(spline.controlPoints(), s);
-    const dq::SegmentSample<G> ref = dqtest::evalAt<G, K>(kv, c, s, t, 2, &J);
+    const auto c = test::segmentCtrl<K>(spline.controlPoints(), s);
+    const dq::SegmentSample<G> ref = test::evalAt<G, K>(kv, c, s, t, 2, &J);
     dq::SplineJacobians<G> Jc;
     const dq::SegmentSample<G> got = spline.evaluate(t, 2, &Jc);
     SCOPED_TRACE(testing::Message() << "K=" << K << " t=" << t);
-    EXPECT_TRUE(dqtest::sameElement<G>(sampleValue(got), sampleValue(ref), 1e-15));
-    EXPECT_LE(dqtest::relativeError(sampleVelocity(got), sampleVelocity(ref)), 1e-14);
-    EXPECT_LE(dqtest::relativeError(sampleAcceleration(got), sampleAcceleration(ref)), 1e-14);
+    EXPECT_TRUE(test::sameElement<G>(sampleValue(got), sampleValue(ref), 1e-15));
+    EXPECT_LE(test::relativeError(sampleVelocity(got), sampleVelocity(ref)), 1e-14);
+    EXPECT_LE(test::relativeError(sampleAcceleration(got), sampleAcceleration(ref)), 1e-14);
     EXPECT_EQ(Jc.first_control_point, s);
     EXPECT_EQ(Jc.count, K);
     const dq::SegmentJacobians<G, dq::kMaxSplineOrder>& jc = Jc;
     for (int j = 0; j < K; ++j) {
-      EXPECT_LE(dqtest::relativeError(sampleValue(jc)[j], sampleValue(J)[j]), 1e-14);
-      EXPECT_LE(dqtest::relativeError(sampleVelocity(jc)[j], sampleVelocity(J)[j]), 1e-14);
-      EXPECT_LE(dqtest::relativeError(sampleAcceleration(jc)[j], sampleAcceleration(J)[j]), 1e-14);
+      EXPECT_LE(test::relativeError(sampleValue(jc)[j], sampleValue(J)[j]), 1e-14);
+      EXPECT_LE(test::relativeError(sampleVelocity(jc)[j], sampleVelocity(J)[j]), 1e-14);
+      EXPECT_LE(test::relativeError(sampleAcceleration(jc)[j], sampleAcceleration(J)[j]), 1e-14);
     }
-    EXPECT_EQ(dqtest::GroupTesting<G>::coefficients(spline.value(t)),
-              dqtest::GroupTesting<G>::coefficients(sampleValue(got)));
+    EXPECT_EQ(test::GroupTesting<G>::coefficients(spline.value(t)),
+              test::GroupTesting<G>::coefficients(sampleValue(got)));
     const dq::SegmentSample<G> g1 = spline.evaluate(t, 1);
     EXPECT_EQ(sampleVelocity(g1), sampleVelocity(got));
     EXPECT_EQ(sampleAcceleration(g1).norm(), 0.0);
@@ -98,7 +100,7 @@ TYPED_TEST(CumulativeSplineTest, MatchesSegmentCodeForEveryOrder) {
     classMatchesSegmentCode<G, K>(KnotVector::uniform(K, 3.0, 0.25, n), randomWalk<G>(n, 1.5, 1.0, rng), rng);
     classMatchesSegmentCode<G, K>(randomKnots(K, n, rng), randomWalk<G>(n, 1.5, 1.0, rng), rng);
   };
-  dqtest::forOrders<2, 8>(run);
+  test::forOrders<2, 8>(run);
 }
 
 TYPED_TEST(CumulativeSplineTest, UniformEqualsNonUniformWithEqualSpacing) {
@@ -115,8 +117,8 @@ TYPED_TEST(CumulativeSplineTest, UniformEqualsNonUniformWithEqualSpacing) {
       const dq::SegmentSample<G> ea = a.evaluate(t), eb = b.evaluate(t);
       SCOPED_TRACE(testing::Message() << "k=" << k << " t=" << t);
       EXPECT_LE(errorBetween<G>(sampleValue(ea), sampleValue(eb)).norm(), 1e-13);
-      EXPECT_LE(dqtest::relativeError(sampleVelocity(ea), sampleVelocity(eb)), 1e-12);
-      EXPECT_LE(dqtest::relativeError(sampleAcceleration(ea), sampleAcceleration(eb)), 1e-11);
+      EXPECT_LE(test::relativeError(sampleVelocity(ea), sampleVelocity(eb)), 1e-12);
+      EXPECT_LE(test::relativeError(sampleAcceleration(ea), sampleAcceleration(eb)), 1e-11);
     }
   }
 }
@@ -137,7 +139,7 @@ TYPED_TEST(CumulativeSplineTest, SetControlPointRefreshesCachedIncrements) {
       EXPECT_EQ(sampleAcceleration(spline.evaluate(t)), sampleAcceleration(fresh.evaluate(t)));
     }
   }
-  EXPECT_TRUE(dqtest::sameElement<G>(spline.controlPoint(4), x[4], 0.0));
+  EXPECT_TRUE(test::sameElement<G>(spline.controlPoint(4), x[4], 0.0));
   EXPECT_EQ(spline.numControlPoints(), 9);
   for (int j = 0; j < 8; ++j) {
     EXPECT_LE((Eigen::VectorXd(spline.increments()[j]) - errorBetween<G>(x[j], x[j + 1])).norm(), 1e-14) << j;
@@ -166,8 +168,8 @@ TYPED_TEST(CumulativeSplineTest, OutOfRangeExtrapolatesTheEndSegments) {
 
 TYPED_TEST(CumulativeSplineTest, FloatAndJetSplines) {
   using G = TypeParam;
-  using GF = dqtest::WithScalar<G, float>;
-  using GJ = dqtest::WithScalar<G, dqtest::Jet6>;
+  using GF = test::WithScalar<G, float>;
+  using GJ = test::WithScalar<G, test::Jet6>;
   std::mt19937_64 rng(18);
   const KnotVector kv = KnotVector::uniform(5, 0.0, 0.5, 8);
   const auto x = randomWalk<G>(8, 1.0, 1.0, rng);
@@ -175,7 +177,7 @@ TYPED_TEST(CumulativeSplineTest, FloatAndJetSplines) {
   std::vector<typename GJ::Element> xj;
   for (const auto& p : x) {
     xf.push_back(GroupTesting<G>::template cast<float>(p));
-    xj.push_back(GroupTesting<G>::template cast<dqtest::Jet6>(p));
+    xj.push_back(GroupTesting<G>::template cast<test::Jet6>(p));
   }
   const SplineOf<G> sd(kv, x);
   const SplineOf<GF> sf(kv, xf);
@@ -184,7 +186,7 @@ TYPED_TEST(CumulativeSplineTest, FloatAndJetSplines) {
     const dq::SegmentSample<G> e = sd.evaluate(t);
     const dq::SegmentSample<GF> ef = sf.evaluate(t);
     EXPECT_LE(errorBetween<G>(GroupTesting<G>::toDouble(sampleValue(ef)), sampleValue(e)).norm(), 4e-6);
-    EXPECT_LE(dqtest::relativeError(dqtest::valuesOf(sampleVelocity(ef)), sampleVelocity(e)), 2e-5);
+    EXPECT_LE(test::relativeError(test::valuesOf(sampleVelocity(ef)), sampleVelocity(e)), 2e-5);
     const dq::SegmentSample<GJ> ej = sj.evaluate(t);
     for (int r = 0; r < G::kDof; ++r) {
       EXPECT_NEAR(sampleAcceleration(ej)[r].a, sampleAcceleration(e)[r], 1e-13 * std::max(1.0, sampleAcceleration(e).norm()));
@@ -236,17 +238,17 @@ TEST(DualQuaternionSpline, SetControlPointRefreshesIncrementsAndAlignment) {
   // Rotations by a_i = 0.5 i about z with translations: stored as given (already aligned).
   const int n = 9;
   std::mt19937_64 rng(16);
-  const KnotVector kv = dqtest::wildKnots(4, n, rng);
+  const KnotVector kv = test::wildKnots(4, n, rng);
   std::vector<DualQuaterniond> y;
   for (int i = 0; i < n; ++i)
     y.push_back(DualQuaterniond::fromRotationTranslation(dq::quatExp(Vector3d(0, 0, 0.5 * i)), Vector3d(0.1 * i, 1, 0)));
   dq::DualQuaternionSpline<double> spline(kv, y);
   // A new pose given in the other hemisphere of its neighbours: stored negated.
-  y[2] = -(y[2] * DualQuaterniond::exp(dqtest::twist(Vector3d(0.1, 0.2, 0.3), Vector3d(0.1, -0.2, 0.05))));
+  y[2] = -(y[2] * DualQuaterniond::exp(test::twist(Vector3d(0.1, 0.2, 0.3), Vector3d(0.1, -0.2, 0.05))));
   spline.setControlPoint(2, y[2]);
   EXPECT_EQ(spline.controlPoint(2).coeffs(), (-y[2]).coeffs());
   // The first control point is aligned to its successor.
-  y[0] = -(y[0] * DualQuaterniond::exp(dqtest::twist(Vector3d(0.3, 0, 0), Vector3d(0, 0.2, 0))));
+  y[0] = -(y[0] * DualQuaterniond::exp(test::twist(Vector3d(0.3, 0, 0), Vector3d(0, 0.2, 0))));
   spline.setControlPoint(0, y[0]);
   EXPECT_EQ(spline.controlPoint(0).coeffs(), (-y[0]).coeffs());
   // Rotation 0 at index 6 (2.5 rad from X_5, folded 2.78 rad from X_7): aligned to X_5 it lies in
@@ -260,7 +262,7 @@ TEST(DualQuaternionSpline, SetControlPointRefreshesIncrementsAndAlignment) {
   // A spline built from the new poses: the same poses, the same increments bit for bit, the same curve.
   const dq::DualQuaternionSpline<double> fresh(kv, y);
   for (int i = 0; i < n; ++i) {
-    EXPECT_TRUE(dqtest::sameDq(spline.controlPoint(i), fresh.controlPoint(i), 0.0)) << i;
+    EXPECT_TRUE(test::sameDq(spline.controlPoint(i), fresh.controlPoint(i), 0.0)) << i;
     if (i > 0) {
       EXPECT_GE(spline.controlPoint(i - 1).real().coeffs().dot(spline.controlPoint(i).real().coeffs()), 0.0) << i;
     }
@@ -269,7 +271,7 @@ TEST(DualQuaternionSpline, SetControlPointRefreshesIncrementsAndAlignment) {
   for (int i = 0; i + 1 < n; ++i) EXPECT_LE((Eigen::VectorXd(spline.increments()[i]) - errorBetween<Se3>(y[i], y[i + 1])).norm(), 1e-14) << i;
   for (double t : {kv.tMin(), 0.5 * (kv.tMin() + kv.tMax()), kv.tMax()}) {
     const dq::Se3Sample<double> a = spline.evaluate(t), b = fresh.evaluate(t);
-    EXPECT_TRUE(dqtest::sameDq(a.pose, b.pose, 0.0));
+    EXPECT_TRUE(test::sameDq(a.pose, b.pose, 0.0));
     EXPECT_EQ(a.twist_rate, b.twist_rate);
   }
   // Re-setting a control point with the other sign changes nothing.
@@ -291,7 +293,7 @@ void positionAndPoseMatchSegmentCode(const KnotVector& kv, const std::vector<Qua
   for (int r = 0; r < 20; ++r) {
     const double t = (r == 0) ? kv.tMin() : (r == 1) ? kv.tMax() : kv.tMin() + u(rng) * (kv.tMax() - kv.tMin());
     const int s = kv.segment(t);
-    const auto pc = dqtest::segmentCtrl<K>(p, s);
+    const auto pc = test::segmentCtrl<K>(p, s);
     SCOPED_TRACE(testing::Message() << "K=" << K << " t=" << t);
     dq::R3Jacobians<K> Jp;
     const dq::R3Sample<double> pref = dq::r3SegmentEvaluate<K, double>(pc, kv.basis<K>(s, t), 2, &Jp);
@@ -339,10 +341,10 @@ TEST(PoseSpline, DerivativesMatchDifferences) {
     const dq::PoseSample<double> e = pose.evaluate(t);
     const dq::PoseSample<double> a = pose.evaluate(t + h), b = pose.evaluate(t - h);
     const Vector3d w_fd = dq::quatLog(Quaterniond(b.rotation.conjugate() * a.rotation)) / (2 * h);
-    EXPECT_LE(dqtest::relativeError(e.angular_velocity, w_fd), 1e-7);
-    EXPECT_LE(dqtest::relativeError(e.velocity, (a.position - b.position) / (2 * h)), 1e-7);
-    EXPECT_LE(dqtest::relativeError(e.acceleration, (a.velocity - b.velocity) / (2 * h)), 1e-7);
-    EXPECT_LE(dqtest::relativeError(e.angular_acceleration, (a.angular_velocity - b.angular_velocity) / (2 * h)), 1e-7);
+    EXPECT_LE(test::relativeError(e.angular_velocity, w_fd), 1e-7);
+    EXPECT_LE(test::relativeError(e.velocity, (a.position - b.position) / (2 * h)), 1e-7);
+    EXPECT_LE(test::relativeError(e.acceleration, (a.velocity - b.velocity) / (2 * h)), 1e-7);
+    EXPECT_LE(test::relativeError(e.angular_acceleration, (a.angular_velocity - b.angular_velocity) / (2 * h)), 1e-7);
   }
   const dq::PoseSample<double> v0 = pose.evaluate(0.5 * (kv.tMin() + kv.tMax()), 0);
   EXPECT_EQ(v0.velocity.norm(), 0.0);
@@ -392,8 +394,8 @@ TEST(PoseSpline, FloatAndJetSplines) {
     const dq::PoseSample<double> e = ref.evaluate(t);
     const dq::PoseSample<float> ef = sf.evaluate(t);
     const dq::PoseSample<Jet> ej = sj.evaluate(t);
-    EXPECT_LE(dqtest::angleBetween(dq::quatCast<double>(ef.rotation), e.rotation), 2e-6L);
-    EXPECT_LE(dqtest::relativeError(ef.angular_acceleration.cast<double>(), e.angular_acceleration), 1e-4);
+    EXPECT_LE(test::angleBetween(dq::quatCast<double>(ef.rotation), e.rotation), 2e-6L);
+    EXPECT_LE(test::relativeError(ef.angular_acceleration.cast<double>(), e.angular_acceleration), 1e-4);
     EXPECT_NEAR(ej.angular_velocity[2].a, e.angular_velocity[2], 1e-13);
     EXPECT_NEAR(ej.position[1].a, e.position[1], 1e-14);
     dq::R3SplineJacobians J;

@@ -13,10 +13,12 @@
 #include "support/quat_testing.h"
 #include "support/rotation_reference.h"
 
+using namespace dqpose;
+
 namespace {
 
 using Qd = Eigen::Quaterniond;
-using dqtest::Ld;
+using test::Ld;
 constexpr double kEps = DBL_EPSILON;
 
 TEST(GeodesicAngle, MatchesLongDoubleAcrossDecades) {
@@ -24,18 +26,18 @@ TEST(GeodesicAngle, MatchesLongDoubleAcrossDecades) {
   std::uniform_real_distribution<double> u(0, 1);
   for (int i = 0; i < 20000; ++i) {
     const double theta = i % 100 == 0 ? M_PI : std::pow(10.0, -12 + 12.5 * u(rng));
-    const Qd q0 = dqtest::randomQuat(rng);
-    Qd q1 = q0 * dq::quatExp(Eigen::Vector3d(std::min(theta, M_PI) * dqtest::randomUnit(rng)));
+    const Qd q0 = test::randomQuat(rng);
+    Qd q1 = q0 * dq::quatExp(Eigen::Vector3d(std::min(theta, M_PI) * test::randomUnit(rng)));
     q1.coeffs() /= q1.coeffs().norm();
     if (i % 2) q1 = dq::negated(q1);
     const double a = dq::geodesicAngle(q0, q1);
-    const Ld ref = dqtest::angleBetweenLd(dqtest::toLd(q0), dqtest::toLd(q1));
+    const Ld ref = test::angleBetweenLd(test::toLd(q0), test::toLd(q1));
     ASSERT_LE(std::fabs(a - static_cast<double>(ref)), 4 * kEps) << theta;
     EXPECT_EQ(a, dq::geodesicAngle(q0, dq::negated(q1)));
     EXPECT_EQ(a, dq::geodesicAngle(q1, q0));
     EXPECT_LE(a, M_PI);
   }
-  const Qd q = dqtest::randomQuat(rng);
+  const Qd q = test::randomQuat(rng);
   EXPECT_EQ(dq::geodesicAngle(q, q), 0.0);
   EXPECT_EQ(dq::geodesicAngle(q, dq::negated(q)), 0.0);
   EXPECT_NEAR(dq::geodesicAngle(Qd::Identity(), dq::quatFromXyzw(0.0, 0.0, 1.0, 0.0)), M_PI, 2 * kEps);
@@ -44,7 +46,7 @@ TEST(GeodesicAngle, MatchesLongDoubleAcrossDecades) {
 TEST(GeodesicAngle, TriangleInequality) {
   std::mt19937_64 rng(4);
   for (int i = 0; i < 1000; ++i) {
-    const Qd a = dqtest::randomQuat(rng), b = dqtest::randomQuat(rng), c = dqtest::randomQuat(rng);
+    const Qd a = test::randomQuat(rng), b = test::randomQuat(rng), c = test::randomQuat(rng);
     EXPECT_LE(dq::geodesicAngle(a, c), dq::geodesicAngle(a, b) + dq::geodesicAngle(b, c) + 8 * kEps);
   }
 }
@@ -52,7 +54,7 @@ TEST(GeodesicAngle, TriangleInequality) {
 TEST(ChordalDistances, ClosedFormsAndMatrices) {
   std::mt19937_64 rng(5);
   for (int i = 0; i < 2000; ++i) {
-    const Qd q0 = dqtest::randomQuat(rng), q1 = i % 3 ? dqtest::randomQuat(rng) : q0;
+    const Qd q0 = test::randomQuat(rng), q1 = i % 3 ? test::randomQuat(rng) : q0;
     const double theta = dq::geodesicAngle(q0, q1);
     EXPECT_NEAR(dq::chordalDistance(q0, q1), 2 * std::sin(theta / 4), 4 * kEps);
     EXPECT_EQ(dq::chordalDistance(q0, q1), dq::chordalDistance(q0, dq::negated(q1)));

@@ -13,43 +13,45 @@
 #include "dq/sclerp.h"
 #include "dq_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 using dq::DualQuaterniond;
-using dqtest::kEps;
-using dqtest::Vector6d;
+using test::kEps;
+using test::Vector6d;
 
 double scaleOf(const DualQuaterniond& q) { return std::max(1.0, q.dual().coeffs().norm()); }
 
 // Poses spread around a random centre by twists of angle <= max_angle and translation <= max_t.
 std::vector<DualQuaterniond> cluster(std::mt19937_64& rng, int n, double max_angle, double max_t) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  const DualQuaterniond centre = dqtest::randomPose(rng, 10.0);
+  const DualQuaterniond centre = test::randomPose(rng, 10.0);
   std::vector<DualQuaterniond> out;
   for (int i = 0; i < n; ++i) {
-    out.push_back(centre * DualQuaterniond::exp(dqtest::twist(max_t * u(rng) * dqtest::randomUnit(rng),
-                                                              max_angle * u(rng) * dqtest::randomUnit(rng))));
+    out.push_back(centre * DualQuaterniond::exp(test::twist(max_t * u(rng) * test::randomUnit(rng),
+                                                              max_angle * u(rng) * test::randomUnit(rng))));
   }
   return out;
 }
 
 TEST(DqAverage, TwoPosesGiveSclerpMidpoint) {
   std::mt19937_64 rng(1);
-  for (const dqtest::TwistSample& s : dqtest::sampleTwists()) {
+  for (const test::TwistSample& s : test::sampleTwists()) {
     SCOPED_TRACE(s.name);
     if (s.xi.tail<3>().norm() > 2.8) continue;  // rotations within < pi/2 of the mean (precondition)
-    const DualQuaterniond a = dqtest::randomPose(rng, 5.0);
+    const DualQuaterniond a = test::randomPose(rng, 5.0);
     const DualQuaterniond b = a * DualQuaterniond::exp(s.xi);
     const dq::DqAverageResult<double> r = dq::dqAverage(std::vector<DualQuaterniond>{a, b});
     EXPECT_TRUE(r.converged);
-    EXPECT_TRUE(dqtest::sameDq(r.mean, dq::sclerp(a, b, 0.5), 32 * kEps * scaleOf(b)));
+    EXPECT_TRUE(test::sameDq(r.mean, dq::sclerp(a, b, 0.5), 32 * kEps * scaleOf(b)));
   }
   for (int i = 0; i < 20; ++i) {
     const std::vector<DualQuaterniond> p = cluster(rng, 2, 2.5, 20.0);
     const dq::DqAverageResult<double> r = dq::dqAverage(p);
     EXPECT_TRUE(r.converged);
     EXPECT_LE(r.iterations, 10);
-    EXPECT_TRUE(dqtest::sameDq(r.mean, dq::sclerp(p[0], p[1], 0.5), 32 * kEps * scaleOf(p[1])));
+    EXPECT_TRUE(test::sameDq(r.mean, dq::sclerp(p[0], p[1], 0.5), 32 * kEps * scaleOf(p[1])));
   }
 }
 
@@ -61,7 +63,7 @@ TEST(DqAverage, WeightedTwoPosesGiveSclerpAtWeightRatio) {
       const std::vector<double> w = {2 * (1 - t), 2 * t};
       const dq::DqAverageResult<double> r = dq::dqAverage(p, w);
       EXPECT_TRUE(r.converged) << t;
-      EXPECT_TRUE(dqtest::sameDq(r.mean, dq::sclerp(p[0], p[1], t), 32 * kEps * scaleOf(p[1]))) << t;
+      EXPECT_TRUE(test::sameDq(r.mean, dq::sclerp(p[0], p[1], t), 32 * kEps * scaleOf(p[1]))) << t;
     }
   }
 }
@@ -95,8 +97,8 @@ TEST(DqAverage, SignLeftAndRightInvariant) {
     const DualQuaterniond m = dq::dqAverage(p).mean;
     std::vector<DualQuaterniond> flipped = p;
     for (size_t i = 0; i < p.size(); i += 2) flipped[i] = -flipped[i];
-    EXPECT_TRUE(dqtest::sameDq(dq::dqAverage(flipped).mean, m, 32 * kEps * scaleOf(m)));
-    const DualQuaterniond c = dqtest::randomPose(rng, 10.0);
+    EXPECT_TRUE(test::sameDq(dq::dqAverage(flipped).mean, m, 32 * kEps * scaleOf(m)));
+    const DualQuaterniond c = test::randomPose(rng, 10.0);
     std::vector<DualQuaterniond> left, right;
     for (const DualQuaterniond& q : p) {
       left.push_back(c * q);
@@ -104,22 +106,22 @@ TEST(DqAverage, SignLeftAndRightInvariant) {
     }
     const double tol_l = 64 * kEps * scaleOf(DualQuaterniond(c * m));
     const double tol_r = 64 * kEps * scaleOf(DualQuaterniond(m * c));
-    EXPECT_TRUE(dqtest::sameDq(dq::dqAverage(left).mean, DualQuaterniond(c * m), tol_l));
-    EXPECT_TRUE(dqtest::sameDq(dq::dqAverage(right).mean, DualQuaterniond(m * c), tol_r));
+    EXPECT_TRUE(test::sameDq(dq::dqAverage(left).mean, DualQuaterniond(c * m), tol_l));
+    EXPECT_TRUE(test::sameDq(dq::dqAverage(right).mean, DualQuaterniond(m * c), tol_r));
   }
 }
 
 TEST(DqAverage, IdenticalPosesConvergeImmediately) {
   std::mt19937_64 rng(5);
-  const DualQuaterniond q = dqtest::randomPose(rng, 3.0);
+  const DualQuaterniond q = test::randomPose(rng, 3.0);
   const std::vector<DualQuaterniond> p(6, q);
   const dq::DqAverageResult<double> r = dq::dqAverage(p);
   EXPECT_TRUE(r.converged);
   EXPECT_EQ(r.iterations, 1);
   EXPECT_LE(r.final_step_norm, 8 * kEps);
-  EXPECT_TRUE(dqtest::sameDq(r.mean, q, 8 * kEps * scaleOf(q)));
+  EXPECT_TRUE(test::sameDq(r.mean, q, 8 * kEps * scaleOf(q)));
   // A single pose is its own mean.
-  EXPECT_TRUE(dqtest::sameDq(dq::dqAverage(std::vector<DualQuaterniond>{q}).mean, q, 8 * kEps * scaleOf(q)));
+  EXPECT_TRUE(test::sameDq(dq::dqAverage(std::vector<DualQuaterniond>{q}).mean, q, 8 * kEps * scaleOf(q)));
 }
 
 TEST(DqAverage, IterationLimitAndDlbStart) {
@@ -132,7 +134,7 @@ TEST(DqAverage, IterationLimitAndDlbStart) {
   EXPECT_FALSE(r0.converged);
   EXPECT_EQ(r0.final_step_norm, 0.0);
   const std::vector<double> ones(p.size(), 1.0);
-  EXPECT_TRUE(dqtest::sameDq(r0.mean, dq::dlb(p, ones), 4 * kEps * scaleOf(r0.mean)));
+  EXPECT_TRUE(test::sameDq(r0.mean, dq::dlb(p, ones), 4 * kEps * scaleOf(r0.mean)));
   opt.max_iterations = 1;
   const dq::DqAverageResult<double> r1 = dq::dqAverage(p, opt);
   EXPECT_EQ(r1.iterations, 1);
@@ -149,7 +151,7 @@ TEST(DqAverage, PureTranslationsGiveArithmeticMean) {
   std::vector<DualQuaterniond> p;
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (int i = 0; i < 9; ++i) {
-    const Eigen::Vector3d t = 1e3 * dqtest::randomUnit(rng);
+    const Eigen::Vector3d t = 1e3 * test::randomUnit(rng);
     p.push_back(DualQuaterniond::fromTranslation(t));
     mean += t / 9.0;
   }
@@ -166,7 +168,7 @@ TEST(DqAverage, FloatInstantiation) {
   const std::vector<dq::DualQuaternionf> pf = {p[0].cast<float>(), p[1].cast<float>()};
   const dq::DqAverageResult<float> r = dq::dqAverage(pf);
   EXPECT_TRUE(r.converged);
-  EXPECT_TRUE(dqtest::sameDq(r.mean, dq::sclerp(pf[0], pf[1], 0.5f), 32 * feps * scaleOf(p[1])));
+  EXPECT_TRUE(test::sameDq(r.mean, dq::sclerp(pf[0], pf[1], 0.5f), 32 * feps * scaleOf(p[1])));
 }
 
 TEST(DqAverage, JetInstantiation) {

@@ -15,20 +15,22 @@
 #include "dq_testing.h"
 #include "support/numdiff.h"
 
+using namespace dqpose;
+
 namespace {
 
 using dq::DualQuaterniond;
-using dqtest::kEps;
-using dqtest::Vector6d;
+using test::kEps;
+using test::Vector6d;
 
 // ---------------------------------------------------------------------------------------
 // exp
 
 TEST(DqExp, MatchesLongDoubleReference) {
-  for (const dqtest::TwistSample& s : dqtest::sampleTwists()) {
+  for (const test::TwistSample& s : test::sampleTwists()) {
     SCOPED_TRACE(s.name);
     const DualQuaterniond q = DualQuaterniond::exp(s.xi);
-    EXPECT_LE(dqtest::poseErrorL(q, dqtest::expReferenceL(s.xi)), 8 * kEps);
+    EXPECT_LE(test::poseErrorL(q, test::expReferenceL(s.xi)), 8 * kEps);
   }
 }
 
@@ -36,15 +38,15 @@ TEST(DqExp, LargeAnglesNotFolded) {
   // exp takes any |omega|: 4 rad and 2 pi + 0.5 rad are valid rotations of the exponential.
   std::mt19937_64 rng(1);
   for (double a : {4.0, 2 * M_PI - 1e-6, 2 * M_PI + 0.5, 20.0}) {
-    const Vector6d xi = dqtest::twist(Eigen::Vector3d(0.4, -0.1, 2.0), a * dqtest::randomUnit(rng));
+    const Vector6d xi = test::twist(Eigen::Vector3d(0.4, -0.1, 2.0), a * test::randomUnit(rng));
     const DualQuaterniond q = DualQuaterniond::exp(xi);
-    EXPECT_LE(dqtest::poseErrorL(q, dqtest::expReferenceL(xi)), 16 * kEps * a);
+    EXPECT_LE(test::poseErrorL(q, test::expReferenceL(xi)), 16 * kEps * a);
     EXPECT_NEAR(q.real().w(), std::cos(0.5 * a), 4 * kEps * a);
   }
 }
 
 TEST(DqExp, IsUnit) {
-  for (const dqtest::TwistSample& s : dqtest::sampleTwists()) {
+  for (const test::TwistSample& s : test::sampleTwists()) {
     SCOPED_TRACE(s.name);
     const DualQuaterniond q = DualQuaterniond::exp(s.xi);
     EXPECT_NEAR(q.real().coeffs().norm(), 1.0, 2 * kEps);
@@ -57,7 +59,7 @@ TEST(DqExp, IsUnit) {
 TEST(DqExp, ZeroAndPureTranslationExact) {
   EXPECT_EQ(DualQuaterniond::exp(Vector6d::Zero()).coeffs(), DualQuaterniond::identity().coeffs());
   const Eigen::Vector3d v(1e3, -2.5, 0.125);
-  const DualQuaterniond q = DualQuaterniond::exp(dqtest::twist(v, Eigen::Vector3d::Zero()));
+  const DualQuaterniond q = DualQuaterniond::exp(test::twist(v, Eigen::Vector3d::Zero()));
   EXPECT_EQ(q.real().coeffs(), dq::quatIdentity<double>().coeffs());
   EXPECT_EQ(q.translation(), v);
 }
@@ -67,11 +69,11 @@ TEST(DqExp, NearPureTranslation) {
   // is (cos 5e-10, 5e-10 axis). Checked against the long double reference to relative 1e-15.
   std::mt19937_64 rng(2);
   for (int i = 0; i < 20; ++i) {
-    const Vector6d xi = dqtest::twist(1e3 * dqtest::randomUnit(rng), 1e-9 * dqtest::randomUnit(rng));
+    const Vector6d xi = test::twist(1e3 * test::randomUnit(rng), 1e-9 * test::randomUnit(rng));
     const DualQuaterniond q = DualQuaterniond::exp(xi);
-    const dqtest::PoseL ref = dqtest::expReferenceL(xi);
-    EXPECT_LE(static_cast<double>((dqtest::poseL(q).t - ref.t).norm()), 4 * kEps * 1e3);
-    EXPECT_LE(dqtest::poseErrorL(q, ref), 4 * kEps);
+    const test::PoseL ref = test::expReferenceL(xi);
+    EXPECT_LE(static_cast<double>((test::poseL(q).t - ref.t).norm()), 4 * kEps * 1e3);
+    EXPECT_LE(test::poseErrorL(q, ref), 4 * kEps);
     // The translation deviates from v by the first-order term omega x v / 2.
     const Eigen::Vector3d first_order = 0.5 * xi.tail<3>().cross(xi.head<3>());
     EXPECT_LE((q.translation() - xi.head<3>() - first_order).norm(), 1e-13);
@@ -80,13 +82,13 @@ TEST(DqExp, NearPureTranslation) {
 
 TEST(DqExp, ExpScaledAndFreeFunctions) {
   // expScaled(xi, u, |omega|^2/4, omega.v) = exp(u xi); dqExp / dqLog are the members.
-  for (const dqtest::TwistSample& s : dqtest::sampleTwists(4)) {
+  for (const test::TwistSample& s : test::sampleTwists(4)) {
     SCOPED_TRACE(s.name);
     const Vector6d& xi = s.xi;
     const double y0 = 0.25 * xi.tail<3>().squaredNorm(), wv = xi.tail<3>().dot(xi.head<3>());
     for (double u : {0.0, 0.3, -0.7, 1.0, 2.0}) {
       const DualQuaterniond e = DualQuaterniond::expScaled(xi, u, y0, wv);
-      EXPECT_TRUE(dqtest::sameDq(e, DualQuaterniond::exp(Vector6d(u * xi)), 4 * kEps * std::max(1.0, xi.norm())))
+      EXPECT_TRUE(test::sameDq(e, DualQuaterniond::exp(Vector6d(u * xi)), 4 * kEps * std::max(1.0, xi.norm())))
           << u;
     }
     EXPECT_EQ(DualQuaterniond::expScaled(xi, 1.0, y0, wv).coeffs(), DualQuaterniond::exp(xi).coeffs());
@@ -97,12 +99,12 @@ TEST(DqExp, ExpScaledAndFreeFunctions) {
 
 TEST(DqExp, OneParameterSubgroup) {
   // exp(s xi) exp(t xi) = exp((s + t) xi).
-  for (const dqtest::TwistSample& sample : dqtest::sampleTwists(6)) {
+  for (const test::TwistSample& sample : test::sampleTwists(6)) {
     SCOPED_TRACE(sample.name);
     const Vector6d& xi = sample.xi;
     const DualQuaterniond lhs = DualQuaterniond::exp(0.3 * xi) * DualQuaterniond::exp(0.45 * xi);
-    EXPECT_TRUE(dqtest::sameDq(lhs, DualQuaterniond::exp(0.75 * xi), 16 * kEps * std::max(1.0, xi.norm())));
-    EXPECT_TRUE(dqtest::sameDq(DualQuaterniond(DualQuaterniond::exp(xi) * DualQuaterniond::exp(-xi)),
+    EXPECT_TRUE(test::sameDq(lhs, DualQuaterniond::exp(0.75 * xi), 16 * kEps * std::max(1.0, xi.norm())));
+    EXPECT_TRUE(test::sameDq(DualQuaterniond(DualQuaterniond::exp(xi) * DualQuaterniond::exp(-xi)),
                                DualQuaterniond::identity(), 16 * kEps * std::max(1.0, xi.norm())));
   }
 }
@@ -111,7 +113,7 @@ TEST(DqExp, OneParameterSubgroup) {
 // log
 
 TEST(DqLog, InvertsExp) {
-  for (const dqtest::TwistSample& s : dqtest::sampleTwists()) {
+  for (const test::TwistSample& s : test::sampleTwists()) {
     SCOPED_TRACE(s.name);
     const Vector6d back = DualQuaterniond::exp(s.xi).log();
     EXPECT_LE((back - s.xi).cwiseAbs().maxCoeff(), 4 * kEps * std::max(1.0, s.xi.norm()));
@@ -119,8 +121,8 @@ TEST(DqLog, InvertsExp) {
 }
 
 TEST(DqLog, MatchesLongDoubleReference) {
-  for (const DualQuaterniond& q : dqtest::samplePoses()) {
-    const dqtest::Vector6l ref = dqtest::logReferenceL(q);
+  for (const DualQuaterniond& q : test::samplePoses()) {
+    const test::Vector6l ref = test::logReferenceL(q);
     const Vector6d xi = q.log();
     const double scale = std::max(1.0, static_cast<double>(ref.norm()));
     // At w = 0 exactly the sign of the axis is a choice (kept from r.v in both).
@@ -130,13 +132,13 @@ TEST(DqLog, MatchesLongDoubleReference) {
 }
 
 TEST(DqLog, ExpOfLogIsIdentityOnPoses) {
-  for (const DualQuaterniond& q : dqtest::samplePoses()) {
-    EXPECT_TRUE(dqtest::sameDq(DualQuaterniond::exp(q.log()), q, 16 * kEps * std::max(1.0, q.dual().coeffs().norm())));
+  for (const DualQuaterniond& q : test::samplePoses()) {
+    EXPECT_TRUE(test::sameDq(DualQuaterniond::exp(q.log()), q, 16 * kEps * std::max(1.0, q.dual().coeffs().norm())));
   }
 }
 
 TEST(DqLog, FoldedAndSignInvariant) {
-  for (const DualQuaterniond& q : dqtest::samplePoses()) {
+  for (const DualQuaterniond& q : test::samplePoses()) {
     const Vector6d a = q.log();
     EXPECT_LE(a.tail<3>().norm(), M_PI * (1 + 2 * kEps));
     if (q.real().w() != 0.0) {
@@ -161,7 +163,7 @@ TEST(DqLog, PureTranslationExact) {
 TEST(DqLog, NearPureTranslation) {
   std::mt19937_64 rng(3);
   for (int i = 0; i < 20; ++i) {
-    const Vector6d xi = dqtest::twist(1e3 * dqtest::randomUnit(rng), 1e-9 * dqtest::randomUnit(rng));
+    const Vector6d xi = test::twist(1e3 * test::randomUnit(rng), 1e-9 * test::randomUnit(rng));
     const DualQuaterniond q = DualQuaterniond::fromRotationTranslation(dq::quatExp(Eigen::Vector3d(xi.tail<3>())),
                                                                        DualQuaterniond::exp(xi).translation());
     const Vector6d back = q.log();
@@ -173,7 +175,7 @@ TEST(DqLog, NearPureTranslation) {
 TEST(DqLog, NearPi) {
   std::mt19937_64 rng(4);
   for (double w : {1e-12, -1e-12, 0.0, 1e-6, -1e-6}) {
-    const Eigen::Vector3d axis = dqtest::randomUnit(rng);
+    const Eigen::Vector3d axis = test::randomUnit(rng);
     const double s = std::sqrt(1 - w * w);
     const Eigen::Quaterniond r = dq::quatFromXyzw(s * axis.x(), s * axis.y(), s * axis.z(), w);
     const Eigen::Vector3d t(2.0, -1.0, 0.5);
@@ -182,7 +184,7 @@ TEST(DqLog, NearPi) {
     const double expected_angle = 2 * std::atan2(s, std::fabs(w));
     EXPECT_NEAR(xi.tail<3>().norm(), expected_angle, 4 * kEps);
     EXPECT_LE(xi.tail<3>().norm(), M_PI);
-    EXPECT_TRUE(dqtest::sameDq(DualQuaterniond::exp(xi), q, 32 * kEps));
+    EXPECT_TRUE(test::sameDq(DualQuaterniond::exp(xi), q, 32 * kEps));
     EXPECT_LE((DualQuaterniond::exp(xi).translation() - t).norm(), 32 * kEps);
   }
 }
@@ -191,16 +193,16 @@ TEST(DqLog, NearPi) {
 // pow
 
 TEST(DqPow, EndpointsAndHalf) {
-  for (const DualQuaterniond& q : dqtest::samplePoses()) {
+  for (const DualQuaterniond& q : test::samplePoses()) {
     const double scale = std::max(1.0, q.dual().coeffs().norm());
     EXPECT_EQ(q.pow(0.0).coeffs(), DualQuaterniond::identity().coeffs());
-    EXPECT_TRUE(dqtest::sameDq(q.pow(1.0), q, 16 * kEps * scale));
+    EXPECT_TRUE(test::sameDq(q.pow(1.0), q, 16 * kEps * scale));
     if (std::fabs(q.real().w()) > 1e-9) {
       const DualQuaterniond h = q.pow(0.5);
-      EXPECT_TRUE(dqtest::sameDq(DualQuaterniond(h * h), q, 32 * kEps * scale));
-      EXPECT_TRUE(dqtest::sameDq(DualQuaterniond(q.pow(0.25) * q.pow(0.5)), q.pow(0.75), 32 * kEps * scale));
+      EXPECT_TRUE(test::sameDq(DualQuaterniond(h * h), q, 32 * kEps * scale));
+      EXPECT_TRUE(test::sameDq(DualQuaterniond(q.pow(0.25) * q.pow(0.5)), q.pow(0.75), 32 * kEps * scale));
     }
-    EXPECT_TRUE(dqtest::sameDq(q.pow(-1.0), q.inverse(), 32 * kEps * scale));
+    EXPECT_TRUE(test::sameDq(q.pow(-1.0), q.inverse(), 32 * kEps * scale));
   }
 }
 
@@ -306,9 +308,9 @@ TEST(DqExp, ThresholdsOneUlpEitherSide) {
     EXPECT_GE(0.25 * (wz[1] * wz[1]), y);
     DualQuaterniond sides[2];
     for (int i = 0; i < 2; ++i) {
-      const Vector6d xi = dqtest::twist(v, Eigen::Vector3d(0, 0, wz[i]));
+      const Vector6d xi = test::twist(v, Eigen::Vector3d(0, 0, wz[i]));
       sides[i] = DualQuaterniond::exp(xi);
-      EXPECT_LE(dqtest::poseErrorL(sides[i], dqtest::expReferenceL(xi)), 4 * kEps) << "y = " << y;
+      EXPECT_LE(test::poseErrorL(sides[i], test::expReferenceL(xi)), 4 * kEps) << "y = " << y;
       EXPECT_LE((sides[i].log() - xi).cwiseAbs().maxCoeff(), 8 * kEps * xi.norm()) << "y = " << y;
     }
     // One ulp of omega moves the coefficients by ~ eps; the branch switch adds only a few ulp.
@@ -354,7 +356,7 @@ TEST(DqLog, ThresholdsOneUlpEitherSide) {
     for (double s : {lo, s_hi}) {
       const DualQuaterniond q = poseWithRealX(s, t);
       xi[k] = q.log();
-      const dqtest::Vector6l ref = dqtest::logReferenceL(q);
+      const test::Vector6l ref = test::logReferenceL(q);
       EXPECT_LE(static_cast<double>((xi[k].cast<long double>() - ref).cwiseAbs().maxCoeff()), 4 * kEps * ref.norm())
           << "threshold " << which << " s = " << s;
       ++k;
@@ -369,9 +371,9 @@ TEST(DqLog, DenseAroundDualThreshold) {
   std::mt19937_64 rng(5);
   for (int k = -20; k <= 20; ++k) {
     const double theta = theta0 * (1 + k * 4 * kEps);
-    const Vector6d xi = dqtest::twist(Eigen::Vector3d(1.0, 2.0, -0.5), theta * dqtest::randomUnit(rng));
+    const Vector6d xi = test::twist(Eigen::Vector3d(1.0, 2.0, -0.5), theta * test::randomUnit(rng));
     const DualQuaterniond q = DualQuaterniond::exp(xi);
-    const dqtest::Vector6l ref = dqtest::logReferenceL(q);
+    const test::Vector6l ref = test::logReferenceL(q);
     EXPECT_LE(static_cast<double>((q.log().cast<long double>() - ref).cwiseAbs().maxCoeff()), 16 * kEps * xi.norm());
   }
 }
@@ -381,11 +383,11 @@ TEST(DqLog, DenseAroundDualThreshold) {
 
 TEST(DqExpLog, FloatInstantiation) {
   const double feps = std::numeric_limits<float>::epsilon();
-  for (const dqtest::TwistSample& s : dqtest::sampleTwists()) {
+  for (const test::TwistSample& s : test::sampleTwists()) {
     SCOPED_TRACE(s.name);
     const Eigen::Matrix<float, 6, 1> xf = s.xi.cast<float>();
     const dq::DualQuaternionf q = dq::DualQuaternionf::exp(xf);
-    EXPECT_LE(dqtest::poseErrorL(q, dqtest::expReferenceL(xf.cast<double>())), 8 * feps);
+    EXPECT_LE(test::poseErrorL(q, test::expReferenceL(xf.cast<double>())), 8 * feps);
     const double theta = s.xi.tail<3>().norm();
     if (theta < 3.0) {
       EXPECT_LE((q.log() - xf).cast<double>().cwiseAbs().maxCoeff(), 16 * feps * std::max(1.0, s.xi.norm()));
@@ -424,11 +426,11 @@ TEST(DqExpLog, JetExpDerivativeMatchesCentralDifferences) {
   std::mt19937_64 rng(6);
   const Eigen::Vector3d v(0.5, -2.0, 1.0);
   for (double a : {0.0, 1e-8, 1e-4, 0.5, 2.0 * std::sqrt(0.1), 2.0 * std::sqrt(2.0), 3.0, M_PI - 1e-3, M_PI}) {
-    const Vector6d xi = dqtest::twist(v, a * dqtest::randomUnit(rng));
+    const Vector6d xi = test::twist(v, a * test::randomUnit(rng));
     const Eigen::MatrixXd J = expJacobianJet(xi);
     EXPECT_TRUE(J.allFinite()) << "angle " << a;
-    const Eigen::MatrixXd Jn = dqtest::centralDiff(expCoeffs, xi, 1e-5);
-    EXPECT_LE(dqtest::relativeError(J, Jn), 1e-9) << "angle " << a;
+    const Eigen::MatrixXd Jn = test::centralDiff(expCoeffs, xi, 1e-5);
+    EXPECT_LE(test::relativeError(J, Jn), 1e-9) << "angle " << a;
     // Values equal the double evaluation.
     const Eigen::Matrix<Jet6, 6, 1> xj = xi.cast<Jet6>();
     for (int i = 0; i < 8; ++i) {
@@ -442,12 +444,12 @@ TEST(DqExpLog, JetLogDerivativeMatchesCentralDifferences) {
   std::mt19937_64 rng(7);
   const Eigen::Vector3d v(0.5, -2.0, 1.0);
   for (double a : {0.0, 1e-8, 1e-4, 0.5, 2.0 * std::sqrt(2.0), 3.0, M_PI - 1e-3}) {
-    const Vector6d xi = dqtest::twist(v, a * dqtest::randomUnit(rng));
+    const Vector6d xi = test::twist(v, a * test::randomUnit(rng));
     const Eigen::Matrix<double, 8, 1> c = DualQuaterniond::exp(xi).coeffs();
     const Eigen::MatrixXd J = logJacobianJet(c);
     EXPECT_TRUE(J.allFinite()) << "angle " << a;
-    const Eigen::MatrixXd Jn = dqtest::centralDiff(logOfCoeffs, c, 1e-6);
-    EXPECT_LE(dqtest::relativeError(J, Jn), 1e-7) << "angle " << a;
+    const Eigen::MatrixXd Jn = test::centralDiff(logOfCoeffs, c, 1e-6);
+    EXPECT_LE(test::relativeError(J, Jn), 1e-7) << "angle " << a;
   }
   // Pure translation and identity: the derivative of the rotation part is 2 I on r.v.
   for (const Eigen::Vector3d& t : {Eigen::Vector3d::Zero().eval(), Eigen::Vector3d(3.0, -4.0, 1e3)}) {
@@ -455,8 +457,8 @@ TEST(DqExpLog, JetLogDerivativeMatchesCentralDifferences) {
     const Eigen::MatrixXd J = logJacobianJet(c);
     EXPECT_TRUE(J.allFinite());
     EXPECT_LE((J.block<3, 3>(3, 0) - 2.0 * Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 0.0);
-    const Eigen::MatrixXd Jn = dqtest::centralDiff(logOfCoeffs, c, 1e-6);
-    EXPECT_LE(dqtest::relativeError(J, Jn), 1e-7);
+    const Eigen::MatrixXd Jn = test::centralDiff(logOfCoeffs, c, 1e-6);
+    EXPECT_LE(test::relativeError(J, Jn), 1e-7);
   }
 }
 
@@ -464,12 +466,12 @@ TEST(DqExpLog, JetPowDerivativeInT) {
   // d/dt q^t = q^t * (xi as a pure dual quaternion)/2 in body form: check against differences.
   std::mt19937_64 rng(8);
   for (int i = 0; i < 10; ++i) {
-    const DualQuaterniond q = dqtest::randomPose(rng);
+    const DualQuaterniond q = test::randomPose(rng);
     using Jet1 = ceres::Jet<double, 1>;
     const double t = 0.37;
     const Eigen::Matrix<Jet1, 8, 1> c = q.cast<Jet1>().pow(Jet1(t, 0)).coeffs();
     const auto f = [&](double s) { return Eigen::VectorXd(q.pow(s).coeffs()); };
-    const Eigen::VectorXd d = dqtest::centralDiff1(f, t, 1e-6);
+    const Eigen::VectorXd d = test::centralDiff1(f, t, 1e-6);
     for (int k = 0; k < 8; ++k) EXPECT_NEAR(c[k].v[0], d[k], 1e-8 * std::max(1.0, d.norm()));
   }
 }

@@ -9,11 +9,13 @@
 #include "dq/dual_quaternion.h"
 #include "dq_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 using dq::DualQuaterniond;
 using dq::DualQuaternionf;
-using dqtest::kEps;
+using test::kEps;
 using Jet = ceres::Jet<double, 4>;
 
 Eigen::Matrix4d homogeneous(const Eigen::Quaterniond& q, const Eigen::Vector3d& t) {
@@ -48,8 +50,8 @@ TEST(DualQuaternion, DefaultIsIdentity) {
 TEST(DualQuaternion, RotationTranslationRoundTrip) {
   std::mt19937_64 rng(1);
   for (int i = 0; i < 50; ++i) {
-    const Eigen::Quaterniond q = dqtest::randomQuat(rng);
-    const Eigen::Vector3d t = 100.0 * dqtest::randomUnit(rng) * (i + 1) / 50.0;
+    const Eigen::Quaterniond q = test::randomQuat(rng);
+    const Eigen::Vector3d t = 100.0 * test::randomUnit(rng) * (i + 1) / 50.0;
     const DualQuaterniond a = DualQuaterniond::fromRotationTranslation(q, t);
     EXPECT_EQ(a.rotation().coeffs(), q.coeffs());
     EXPECT_LE((a.translation() - t).norm(), 4 * kEps * t.norm());
@@ -62,7 +64,7 @@ TEST(DualQuaternion, RotationTranslationRoundTrip) {
 
 TEST(DualQuaternion, FromRotationAndFromTranslation) {
   std::mt19937_64 rng(2);
-  const Eigen::Quaterniond q = dqtest::randomQuat(rng);
+  const Eigen::Quaterniond q = test::randomQuat(rng);
   const Eigen::Vector3d t(1.0, -2.0, 3.0);
   EXPECT_TRUE(DualQuaterniond::fromRotation(q).isApprox(
       DualQuaterniond::fromRotationTranslation(q, Eigen::Vector3d::Zero()), 0.0));
@@ -74,8 +76,8 @@ TEST(DualQuaternion, FromRotationAndFromTranslation) {
 TEST(DualQuaternion, ProductMatchesMatrixComposition) {
   std::mt19937_64 rng(3);
   for (int i = 0; i < 50; ++i) {
-    const Eigen::Quaterniond qa = dqtest::randomQuat(rng), qb = dqtest::randomQuat(rng);
-    const Eigen::Vector3d ta = 5 * dqtest::randomUnit(rng), tb = 5 * dqtest::randomUnit(rng);
+    const Eigen::Quaterniond qa = test::randomQuat(rng), qb = test::randomQuat(rng);
+    const Eigen::Vector3d ta = 5 * test::randomUnit(rng), tb = 5 * test::randomUnit(rng);
     const DualQuaterniond ab =
         DualQuaterniond::fromRotationTranslation(qa, ta) * DualQuaterniond::fromRotationTranslation(qb, tb);
     const Eigen::Matrix4d m = homogeneous(qa, ta) * homogeneous(qb, tb);
@@ -87,12 +89,12 @@ TEST(DualQuaternion, ProductMatchesMatrixComposition) {
 TEST(DualQuaternion, GroupAxioms) {
   std::mt19937_64 rng(4);
   for (int i = 0; i < 30; ++i) {
-    const DualQuaterniond a = dqtest::randomPose(rng), b = dqtest::randomPose(rng), c = dqtest::randomPose(rng);
-    EXPECT_TRUE(dqtest::sameDq(DualQuaterniond((a * b) * c), DualQuaterniond(a * (b * c)), 16 * kEps));
-    EXPECT_TRUE(dqtest::sameDq(DualQuaterniond(a * DualQuaterniond::identity()), a, 0.0));
-    EXPECT_TRUE(dqtest::sameDq(DualQuaterniond(DualQuaterniond::identity() * a), a, 0.0));
-    EXPECT_TRUE(dqtest::sameDq(DualQuaterniond(a * a.inverse()), DualQuaterniond::identity(), 8 * kEps));
-    EXPECT_TRUE(dqtest::sameDq(DualQuaterniond(a.inverse() * a), DualQuaterniond::identity(), 8 * kEps));
+    const DualQuaterniond a = test::randomPose(rng), b = test::randomPose(rng), c = test::randomPose(rng);
+    EXPECT_TRUE(test::sameDq(DualQuaterniond((a * b) * c), DualQuaterniond(a * (b * c)), 16 * kEps));
+    EXPECT_TRUE(test::sameDq(DualQuaterniond(a * DualQuaterniond::identity()), a, 0.0));
+    EXPECT_TRUE(test::sameDq(DualQuaterniond(DualQuaterniond::identity() * a), a, 0.0));
+    EXPECT_TRUE(test::sameDq(DualQuaterniond(a * a.inverse()), DualQuaterniond::identity(), 8 * kEps));
+    EXPECT_TRUE(test::sameDq(DualQuaterniond(a.inverse() * a), DualQuaterniond::identity(), 8 * kEps));
     DualQuaterniond ab = a;
     ab *= b;
     EXPECT_EQ(ab.coeffs(), (a * b).coeffs());
@@ -102,7 +104,7 @@ TEST(DualQuaternion, GroupAxioms) {
 TEST(DualQuaternion, InverseIsInversePose) {
   std::mt19937_64 rng(5);
   for (int i = 0; i < 30; ++i) {
-    const DualQuaterniond a = dqtest::randomPose(rng, 50.0);
+    const DualQuaterniond a = test::randomPose(rng, 50.0);
     const DualQuaterniond ai = a.inverse();
     EXPECT_LE((ai.rotationMatrix() - a.rotationMatrix().transpose()).cwiseAbs().maxCoeff(), 8 * kEps);
     const Eigen::Vector3d expected = -(a.rotationMatrix().transpose() * a.translation());
@@ -112,7 +114,7 @@ TEST(DualQuaternion, InverseIsInversePose) {
 
 TEST(DualQuaternion, Conjugates) {
   std::mt19937_64 rng(6);
-  const DualQuaterniond a = dqtest::randomPose(rng);
+  const DualQuaterniond a = test::randomPose(rng);
   const Eigen::Matrix<double, 8, 1> c = a.coeffs();
   Eigen::Matrix<double, 8, 1> quat_conj = c, dual_conj = c, combined = c;
   quat_conj.segment<3>(0) *= -1;
@@ -129,8 +131,8 @@ TEST(DualQuaternion, Conjugates) {
   EXPECT_EQ(a.dualConjugate().dualConjugate().coeffs(), c);
   EXPECT_EQ(a.combinedConjugate().combinedConjugate().coeffs(), c);
   // (ab)^* = b^* a^*.
-  const DualQuaterniond b = dqtest::randomPose(rng);
-  EXPECT_TRUE(dqtest::sameDq(DualQuaterniond((a * b).quaternionConjugate()),
+  const DualQuaterniond b = test::randomPose(rng);
+  EXPECT_TRUE(test::sameDq(DualQuaterniond((a * b).quaternionConjugate()),
                              DualQuaterniond(b.quaternionConjugate() * a.quaternionConjugate()), 8 * kEps));
 }
 
@@ -138,8 +140,8 @@ TEST(DualQuaternion, CombinedConjugateSandwichMovesPoints) {
   // q (1 + eps p) q_bar* = 1 + eps (R p + t) (Kavan et al. 2008, Eq. 6).
   std::mt19937_64 rng(7);
   for (int i = 0; i < 30; ++i) {
-    const DualQuaterniond a = dqtest::randomPose(rng, 10.0);
-    const Eigen::Vector3d p = 3 * dqtest::randomUnit(rng);
+    const DualQuaterniond a = test::randomPose(rng, 10.0);
+    const Eigen::Vector3d p = 3 * test::randomUnit(rng);
     const DualQuaterniond point(dq::quatIdentity<double>(), dq::pureQuat(p));
     const DualQuaterniond moved = a * point * a.combinedConjugate();
     EXPECT_LE((moved.dual().vec() - a.transformPoint(p)).norm(), 64 * kEps);
@@ -151,14 +153,14 @@ TEST(DualQuaternion, CombinedConjugateSandwichMovesPoints) {
 TEST(DualQuaternion, TransformPointAndVector) {
   std::mt19937_64 rng(8);
   for (int i = 0; i < 30; ++i) {
-    const Eigen::Quaterniond q = dqtest::randomQuat(rng);
-    const Eigen::Vector3d t = 10 * dqtest::randomUnit(rng);
+    const Eigen::Quaterniond q = test::randomQuat(rng);
+    const Eigen::Vector3d t = 10 * test::randomUnit(rng);
     const DualQuaterniond a = DualQuaterniond::fromRotationTranslation(q, t);
-    const Eigen::Vector3d p = 2 * dqtest::randomUnit(rng);
+    const Eigen::Vector3d p = 2 * test::randomUnit(rng);
     EXPECT_LE((a.transformPoint(p) - (q.toRotationMatrix() * p + t)).norm(), 32 * kEps);
     EXPECT_LE((a.transformVector(p) - q.toRotationMatrix() * p).norm(), 16 * kEps);
     // Composition acts like function composition.
-    const DualQuaterniond b = dqtest::randomPose(rng);
+    const DualQuaterniond b = test::randomPose(rng);
     EXPECT_LE(((a * b).transformPoint(p) - a.transformPoint(b.transformPoint(p))).norm(), 64 * kEps);
   }
 }
@@ -173,7 +175,7 @@ TEST(DualQuaternion, NormalizedRestoresInvariants) {
     const DualQuaterniond q = DualQuaterniond::fromCoeffs(c).normalized();
     expectUnit(q, 2 * kEps);
     // Idempotent up to rounding.
-    EXPECT_TRUE(dqtest::sameDq(q.normalized(), q, 4 * kEps * 20.0));
+    EXPECT_TRUE(test::sameDq(q.normalized(), q, 4 * kEps * 20.0));
   }
 }
 
@@ -182,12 +184,12 @@ TEST(DualQuaternion, NormalizedUndoesDualScalarScaling) {
   std::mt19937_64 rng(10);
   std::uniform_real_distribution<double> u(0.2, 5.0);
   for (int i = 0; i < 50; ++i) {
-    const DualQuaterniond q = dqtest::randomPose(rng, 5.0);
+    const DualQuaterniond q = test::randomPose(rng, 5.0);
     const double alpha = u(rng), beta = u(rng) - 2.5;
     const Eigen::Vector4d r = alpha * q.real().coeffs();
     const Eigen::Vector4d d = alpha * q.dual().coeffs() + beta * q.real().coeffs();
     const DualQuaterniond scaled(dq::quatFromCoeffs(r), dq::quatFromCoeffs(d));
-    EXPECT_TRUE(dqtest::sameDq(scaled.normalized(), q, 16 * kEps * 5.0));
+    EXPECT_TRUE(test::sameDq(scaled.normalized(), q, 16 * kEps * 5.0));
     DualQuaterniond in_place = scaled;
     in_place.normalize();
     EXPECT_EQ(in_place.coeffs(), scaled.normalized().coeffs());
@@ -196,7 +198,7 @@ TEST(DualQuaternion, NormalizedUndoesDualScalarScaling) {
 
 TEST(DualQuaternion, CoeffsRoundTripAndOrder) {
   std::mt19937_64 rng(11);
-  const DualQuaterniond a = dqtest::randomPose(rng);
+  const DualQuaterniond a = test::randomPose(rng);
   const Eigen::Matrix<double, 8, 1> c = a.coeffs();
   EXPECT_EQ(c.head<4>(), a.real().coeffs());
   EXPECT_EQ(c.tail<4>(), a.dual().coeffs());
@@ -207,7 +209,7 @@ TEST(DualQuaternion, CoeffsRoundTripAndOrder) {
 
 TEST(DualQuaternion, NegationIsSamePose) {
   std::mt19937_64 rng(12);
-  const DualQuaterniond a = dqtest::randomPose(rng);
+  const DualQuaterniond a = test::randomPose(rng);
   const DualQuaterniond m = -a;
   EXPECT_EQ(m.coeffs(), -a.coeffs());
   EXPECT_EQ(m.translation(), a.translation());
@@ -216,12 +218,12 @@ TEST(DualQuaternion, NegationIsSamePose) {
 
 TEST(DualQuaternion, IsApproxSignModes) {
   std::mt19937_64 rng(13);
-  const DualQuaterniond a = dqtest::randomPose(rng);
+  const DualQuaterniond a = test::randomPose(rng);
   EXPECT_TRUE(a.isApprox(a, 0.0));
   EXPECT_FALSE(a.isApprox(-a));
   EXPECT_TRUE(a.isApprox(-a, 1e-12, dq::DqSign::kEither));
   const DualQuaterniond b =
-      a * DualQuaterniond::exp(dqtest::twist(Eigen::Vector3d(1e-6, 0, 0), Eigen::Vector3d::Zero()));
+      a * DualQuaterniond::exp(test::twist(Eigen::Vector3d(1e-6, 0, 0), Eigen::Vector3d::Zero()));
   EXPECT_FALSE(a.isApprox(b, 1e-9));
   EXPECT_TRUE(a.isApprox(b, 1e-5));
   EXPECT_FALSE(a.isApprox(-b, 1e-9, dq::DqSign::kEither));
@@ -230,7 +232,7 @@ TEST(DualQuaternion, IsApproxSignModes) {
 
 TEST(DualQuaternion, CastRoundTrip) {
   std::mt19937_64 rng(14);
-  const DualQuaterniond a = dqtest::randomPose(rng);
+  const DualQuaterniond a = test::randomPose(rng);
   const DualQuaternionf f = a.cast<float>();
   EXPECT_LE((f.coeffs().cast<double>() - a.coeffs()).cwiseAbs().maxCoeff(), 2e-7 * 2);
   const dq::DualQuaternion<long double> l = a.cast<long double>();
@@ -244,7 +246,7 @@ TEST(DualQuaternion, CastRoundTrip) {
 
 TEST(DualQuaternion, MatrixIsHomogeneous) {
   std::mt19937_64 rng(15);
-  const Eigen::Quaterniond q = dqtest::randomQuat(rng);
+  const Eigen::Quaterniond q = test::randomQuat(rng);
   const Eigen::Vector3d t(1, 2, 3);
   const Eigen::Matrix4d m = DualQuaterniond::fromRotationTranslation(q, t).matrix();
   EXPECT_LE((m - homogeneous(q, t)).cwiseAbs().maxCoeff(), 8 * kEps);
@@ -255,30 +257,30 @@ TEST(DualQuaternion, AdjointConjugatesTwists) {
   std::mt19937_64 rng(16);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (int i = 0; i < 30; ++i) {
-    const DualQuaterniond q = dqtest::randomPose(rng, 3.0);
-    const dqtest::Vector6d xi =
-        dqtest::twist(Eigen::Vector3d(u(rng), u(rng), u(rng)), Eigen::Vector3d(u(rng), u(rng), u(rng)));
+    const DualQuaterniond q = test::randomPose(rng, 3.0);
+    const test::Vector6d xi =
+        test::twist(Eigen::Vector3d(u(rng), u(rng), u(rng)), Eigen::Vector3d(u(rng), u(rng), u(rng)));
     const DualQuaterniond lhs = q * DualQuaterniond::exp(xi) * q.inverse();
-    const dqtest::Vector6d ad_xi = q.adjoint() * xi;
-    EXPECT_TRUE(dqtest::sameDq(lhs, DualQuaterniond::exp(ad_xi), 64 * kEps));
+    const test::Vector6d ad_xi = q.adjoint() * xi;
+    EXPECT_TRUE(test::sameDq(lhs, DualQuaterniond::exp(ad_xi), 64 * kEps));
     EXPECT_LE((q.adjointTimes(xi) - ad_xi).cwiseAbs().maxCoeff(), 32 * kEps);
     // Ad is a homomorphism.
-    const DualQuaterniond p = dqtest::randomPose(rng, 3.0);
+    const DualQuaterniond p = test::randomPose(rng, 3.0);
     EXPECT_LE(((q * p).adjoint() - q.adjoint() * p.adjoint()).cwiseAbs().maxCoeff(), 128 * kEps);
   }
 }
 
 TEST(DualQuaternion, FloatInstantiation) {
   std::mt19937_64 rng(17);
-  const DualQuaterniond ad = dqtest::randomPose(rng), bd = dqtest::randomPose(rng);
+  const DualQuaterniond ad = test::randomPose(rng), bd = test::randomPose(rng);
   const DualQuaternionf a = ad.cast<float>(), b = bd.cast<float>();
   const DualQuaternionf ab = a * b;
   const double feps = std::numeric_limits<float>::epsilon();
-  EXPECT_TRUE(dqtest::sameDq(ab.cast<double>(), DualQuaterniond(ad * bd), 32 * feps));
+  EXPECT_TRUE(test::sameDq(ab.cast<double>(), DualQuaterniond(ad * bd), 32 * feps));
   expectUnit(ab, 8 * feps);
   const Eigen::Vector3f p(0.5f, -1.0f, 2.0f);
   EXPECT_LE((a.transformPoint(p).cast<double>() - ad.transformPoint(p.cast<double>())).norm(), 64 * feps);
-  EXPECT_TRUE(dqtest::sameDq(DualQuaternionf(a * a.inverse()), DualQuaternionf(), 8 * feps));
+  EXPECT_TRUE(test::sameDq(DualQuaternionf(a * a.inverse()), DualQuaternionf(), 8 * feps));
   expectUnit(DualQuaternionf::fromCoeffs(Eigen::Matrix<float, 8, 1>::Constant(0.7f)).normalized(), 4 * feps);
 }
 
@@ -286,7 +288,7 @@ TEST(DualQuaternion, JetInstantiation) {
   // The product is bilinear: its Jet derivative w.r.t. a's coefficient k is the product with
   // the unit basis element e_k.
   std::mt19937_64 rng(18);
-  const DualQuaterniond a = dqtest::randomPose(rng), b = dqtest::randomPose(rng);
+  const DualQuaterniond a = test::randomPose(rng), b = test::randomPose(rng);
   Eigen::Matrix<Jet, 8, 1> ca = a.coeffs().cast<Jet>();
   for (int k = 0; k < 4; ++k) ca[k].v[k] = 1.0;
   const dq::DualQuaternion<Jet> ja = dq::DualQuaternion<Jet>::fromCoeffs(ca);

@@ -16,6 +16,8 @@
 #include "dq/linalg/band_profile.h"
 #include "dq/linalg/banded_cholesky.h"
 
+using namespace dqpose;
+
 namespace {
 
 using EnvelopeMatrix = dq::BandedCholesky<double>;

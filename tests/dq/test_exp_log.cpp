@@ -17,18 +17,20 @@
 #include "support/quat_testing.h"
 #include "support/rotation_reference.h"
 
+using namespace dqpose;
+
 namespace {
 
-using dqtest::Ld;
-using dqtest::QuatLd;
-using dqtest::Vec3Ld;
+using test::Ld;
+using test::QuatLd;
+using test::Vec3Ld;
 
 constexpr double kEps = DBL_EPSILON;
 
 QuatLd expRef(const Vec3Ld& phi) {
   const Ld theta2 = phi.squaredNorm();
-  const Ld s = 0.5L * dqtest::sincRef(0.25L * theta2);
-  return dq::quatFromXyzw(s * phi[0], s * phi[1], s * phi[2], dqtest::cosRef(0.25L * theta2));
+  const Ld s = 0.5L * test::sincRef(0.25L * theta2);
+  return dq::quatFromXyzw(s * phi[0], s * phi[1], s * phi[2], test::cosRef(0.25L * theta2));
 }
 
 Vec3Ld logRef(const QuatLd& q) {
@@ -40,7 +42,7 @@ Vec3Ld logRef(const QuatLd& q) {
 
 // Unit quaternion with the given w and a random axis (w in [-1, 1]).
 Eigen::Quaterniond quatWithW(double w, std::mt19937_64& rng) {
-  const Eigen::Vector3d axis = dqtest::randomUnit(rng);
+  const Eigen::Vector3d axis = test::randomUnit(rng);
   const double s = std::sqrt((1.0 - w) * (1.0 + w));
   return dq::quatFromXyzw(s * axis.x(), s * axis.y(), s * axis.z(), w);
 }
@@ -49,21 +51,21 @@ Eigen::Quaterniond quatWithW(double w, std::mt19937_64& rng) {
 std::vector<Eigen::Quaterniond> sampleQuaternions() {
   std::mt19937_64 rng(3);
   std::vector<Eigen::Quaterniond> out;
-  for (const Eigen::Vector3d& phi : dqtest::sampleRotationVectors()) out.push_back(dq::quatExp(phi));
+  for (const Eigen::Vector3d& phi : test::sampleRotationVectors()) out.push_back(dq::quatExp(phi));
   for (double w : {1e-12, -1e-12, 0.0, -1e-4, -0.3, -0.999, -1.0}) out.push_back(quatWithW(w, rng));
-  for (int i = 0; i < 20; ++i) out.push_back(dqtest::randomQuat(rng));
+  for (int i = 0; i < 20; ++i) out.push_back(test::randomQuat(rng));
   for (std::size_t i = 0, n = out.size(); i < n; ++i) out.push_back(dq::negated(out[i]));  // antipodal copies
   return out;
 }
 
 double coeffError(const Eigen::Quaterniond& q, const QuatLd& ref) {
-  return static_cast<double>((dqtest::toLd(q).coeffs() - ref.coeffs()).cwiseAbs().maxCoeff());
+  return static_cast<double>((test::toLd(q).coeffs() - ref.coeffs()).cwiseAbs().maxCoeff());
 }
 
 // ---------------------------------------------------------------------------------------
 
 TEST(QuatExp, MatchesLongDoubleReference) {
-  for (const Eigen::Vector3d& phi : dqtest::sampleRotationVectors(40)) {
+  for (const Eigen::Vector3d& phi : test::sampleRotationVectors(40)) {
     const Eigen::Quaterniond q = dq::quatExp(phi);
     EXPECT_LE(coeffError(q, expRef(phi.cast<Ld>())), 1.5 * kEps) << phi.transpose();
     EXPECT_LE(std::fabs(q.norm() - 1.0), 2 * kEps);
@@ -78,18 +80,18 @@ TEST(QuatExp, MatchesLongDoubleReference) {
 }
 
 TEST(QuatExp, Float) {
-  for (const Eigen::Vector3d& phi : dqtest::sampleRotationVectors(40)) {
+  for (const Eigen::Vector3d& phi : test::sampleRotationVectors(40)) {
     const Eigen::Vector3f pf = phi.cast<float>();
     const Eigen::Quaternionf q = dq::quatExp(pf);
     const QuatLd ref = expRef(pf.cast<Ld>());
-    EXPECT_LE(static_cast<double>((dqtest::toLd(q).coeffs() - ref.coeffs()).cwiseAbs().maxCoeff()), 1.5 * FLT_EPSILON);
+    EXPECT_LE(static_cast<double>((test::toLd(q).coeffs() - ref.coeffs()).cwiseAbs().maxCoeff()), 1.5 * FLT_EPSILON);
   }
 }
 
 TEST(QuatLog, MatchesLongDoubleReference) {
   for (const Eigen::Quaterniond& q : sampleQuaternions()) {
     const Eigen::Vector3d phi = dq::quatLog(q);
-    const Vec3Ld ref = logRef(dqtest::toLd(q));
+    const Vec3Ld ref = logRef(test::toLd(q));
     EXPECT_LE(static_cast<double>((phi.cast<Ld>() - ref).norm()), 2 * kEps * std::max(1.0, phi.norm()))
         << q.coeffs().transpose();
     EXPECT_LE(phi.norm(), M_PI + 4 * kEps);
@@ -108,7 +110,7 @@ TEST(QuatLog, SignInvariantAndNormInvariant) {
   const Eigen::Quaterniond h = dq::quatFromXyzw(0.6, 0.0, 0.8, 0.0);
   EXPECT_NEAR((dq::quatLog(h) - M_PI * Eigen::Vector3d(0.6, 0.0, 0.8)).norm(), 0.0, 4 * kEps);
   EXPECT_NEAR((dq::quatLog(dq::negated(h)) + M_PI * Eigen::Vector3d(0.6, 0.0, 0.8)).norm(), 0.0, 4 * kEps);
-  EXPECT_TRUE(dqtest::sameRotation(dq::quatExp(dq::quatLog(h)), dq::quatExp(dq::quatLog(dq::negated(h))), 4 * kEps));
+  EXPECT_TRUE(test::sameRotation(dq::quatExp(dq::quatLog(h)), dq::quatExp(dq::quatLog(dq::negated(h))), 4 * kEps));
 }
 
 TEST(QuatLog, Identity) {
@@ -117,17 +119,17 @@ TEST(QuatLog, Identity) {
 }
 
 TEST(QuatExpLog, RoundTrips) {
-  for (const Eigen::Vector3d& phi : dqtest::sampleRotationVectors(40)) {
+  for (const Eigen::Vector3d& phi : test::sampleRotationVectors(40)) {
     const Eigen::Vector3d back = dq::quatLog(dq::quatExp(phi));
     if (phi.norm() < M_PI - 1e-6) {
       EXPECT_LE((back - phi).norm(), 3 * kEps * std::max(1.0, phi.norm())) << phi.transpose();
     } else {
       // Near pi the exp is good to ~eps in w, so the angle (and axis sign at pi) is up to ~eps/|v|.
-      EXPECT_TRUE(dqtest::sameRotation(dq::quatExp(back), dq::quatExp(phi), 4 * kEps));
+      EXPECT_TRUE(test::sameRotation(dq::quatExp(back), dq::quatExp(phi), 4 * kEps));
     }
   }
   for (const Eigen::Quaterniond& q : sampleQuaternions()) {
-    EXPECT_TRUE(dqtest::sameRotation(dq::quatExp(dq::quatLog(q)), q, 3 * kEps));
+    EXPECT_TRUE(test::sameRotation(dq::quatExp(dq::quatLog(q)), q, 3 * kEps));
   }
 }
 
@@ -135,7 +137,7 @@ TEST(QuatLog, Float) {
   for (const Eigen::Quaterniond& qd : sampleQuaternions()) {
     const Eigen::Quaternionf q = dq::quatCast<float>(qd);
     const Eigen::Vector3f phi = dq::quatLog(q);
-    const Vec3Ld ref = logRef(dqtest::toLd(q));
+    const Vec3Ld ref = logRef(test::toLd(q));
     EXPECT_LE(static_cast<double>((phi.cast<Ld>() - ref).norm()), 2 * FLT_EPSILON * std::max(1.0f, phi.norm()));
   }
 }
@@ -145,31 +147,31 @@ TEST(QuatPow, EndsAndSlerpReference) {
     const Eigen::Quaterniond p0 = dq::quatPow(q, 0.0);
     EXPECT_EQ(p0.w(), 1.0);
     EXPECT_EQ(p0.vec().norm(), 0.0);
-    EXPECT_TRUE(dqtest::sameRotation(dq::quatPow(q, 1.0), q, 3 * kEps));
+    EXPECT_TRUE(test::sameRotation(dq::quatPow(q, 1.0), q, 3 * kEps));
     // q^t = slerp(1, q, t) along the shortest way (long double reference).
     const QuatLd one = dq::quatIdentity<Ld>();
     for (double t : {1e-12, 0.25, 0.5, 0.9, 2.0}) {
       const Eigen::Quaterniond p = dq::quatPow(q, t);
-      const Ld err = dqtest::angleBetweenLd(dqtest::toLd(p), dqtest::slerpRef(one, dqtest::toLd(q), Ld(t)));
+      const Ld err = test::angleBetweenLd(test::toLd(p), test::slerpRef(one, test::toLd(q), Ld(t)));
       EXPECT_LE(static_cast<double>(err), 4 * kEps * std::max(1.0, t)) << "t = " << t << " q = " << q.coeffs().transpose();
     }
     // q and -q have the same powers, except at w == 0 exactly (theta = pi, two shortest ways:
     // the sign of v picks the axis, documented).
     if (q.w() != 0) {
-      EXPECT_TRUE(dqtest::sameRotation(dq::quatPow(q, 0.3), dq::quatPow(dq::negated(q), 0.3), 2 * kEps));
+      EXPECT_TRUE(test::sameRotation(dq::quatPow(q, 0.3), dq::quatPow(dq::negated(q), 0.3), 2 * kEps));
     } else {
-      EXPECT_TRUE(dqtest::sameRotation(dq::quatPow(q, 0.3), dq::quatPow(dq::negated(q), -0.3), 2 * kEps));
+      EXPECT_TRUE(test::sameRotation(dq::quatPow(q, 0.3), dq::quatPow(dq::negated(q), -0.3), 2 * kEps));
     }
     // (q^(1/2))^2 = q.
     const Eigen::Quaterniond h = dq::quatPow(q, 0.5);
-    EXPECT_TRUE(dqtest::sameRotation(Eigen::Quaterniond(h * h), q, 4 * kEps));
+    EXPECT_TRUE(test::sameRotation(Eigen::Quaterniond(h * h), q, 4 * kEps));
   }
 }
 
 TEST(RotationAngle, MatchesLongDouble) {
   for (const Eigen::Quaterniond& q : sampleQuaternions()) {
     const double a = dq::rotationAngle(q);
-    const Ld ref = dqtest::angleBetweenLd(dq::quatIdentity<Ld>(), dqtest::toLd(q));
+    const Ld ref = test::angleBetweenLd(dq::quatIdentity<Ld>(), test::toLd(q));
     EXPECT_LE(std::fabs(static_cast<double>(a - ref)), 2 * kEps * std::max(1.0, a));
     EXPECT_EQ(a, dq::rotationAngle(dq::negated(q)));
   }
@@ -200,15 +202,15 @@ TEST(ExpLogJet, QuatExpGradient) {
       EXPECT_EQ(q.w().v[i], 0.0);
     }
   }
-  for (const Eigen::Vector3d& phi : dqtest::sampleRotationVectors(10)) {
+  for (const Eigen::Vector3d& phi : test::sampleRotationVectors(10)) {
     const Eigen::Quaternion<Jet3> q = dq::quatExp(seeded3(phi));
     const auto f = [](const Eigen::VectorXd& x) {
       return Eigen::VectorXd(dq::quatExp(Eigen::Vector3d(x)).coeffs());
     };
-    const Eigen::MatrixXd J_cd = dqtest::centralDiff(f, toX(phi), 1e-6);
+    const Eigen::MatrixXd J_cd = test::centralDiff(f, toX(phi), 1e-6);
     Eigen::Matrix<double, 4, 3> J;
     for (int r = 0; r < 4; ++r) J.row(r) = q.coeffs()[r].v.transpose();
-    EXPECT_LE(dqtest::relativeError(J, J_cd), 1e-9) << phi.transpose();
+    EXPECT_LE(test::relativeError(J, J_cd), 1e-9) << phi.transpose();
   }
 }
 
@@ -218,7 +220,7 @@ TEST(ExpLogJet, QuatLogGradient) {
                                         dq::quatExp(Eigen::Vector3d(0, 1e-8, 1e-8)),
                                         dq::quatExp(Eigen::Vector3d(0, 0, 1e-4)), quatWithW(1e-4, rng),
                                         quatWithW(-1e-4, rng), quatWithW(-0.5, rng)};
-  for (int i = 0; i < 5; ++i) qs.push_back(dqtest::randomQuat(rng));
+  for (int i = 0; i < 5; ++i) qs.push_back(test::randomQuat(rng));
   for (const Eigen::Quaterniond& q : qs) {
     Eigen::Quaternion<Jet4> qj;
     for (int i = 0; i < 4; ++i) qj.coeffs()[i] = Jet4(q.coeffs()[i], i);
@@ -226,10 +228,10 @@ TEST(ExpLogJet, QuatLogGradient) {
     const auto f = [](const Eigen::VectorXd& x) {
       return Eigen::VectorXd(dq::quatLog(dq::quatFromCoeffs(Eigen::Vector4d(x))));
     };
-    const Eigen::MatrixXd J_cd = dqtest::centralDiff(f, Eigen::VectorXd(q.coeffs()), 1e-7);
+    const Eigen::MatrixXd J_cd = test::centralDiff(f, Eigen::VectorXd(q.coeffs()), 1e-7);
     Eigen::Matrix<double, 3, 4> J;
     for (int r = 0; r < 3; ++r) J.row(r) = phi[r].v.transpose();
-    EXPECT_LE(dqtest::relativeError(J, J_cd), 1e-7) << q.coeffs().transpose();
+    EXPECT_LE(test::relativeError(J, J_cd), 1e-7) << q.coeffs().transpose();
   }
   // Identity: d log / d v = 2 I, d log / d w = 0.
   Eigen::Quaternion<Jet4> one;

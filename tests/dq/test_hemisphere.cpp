@@ -11,6 +11,8 @@
 #include "dq/hemisphere.h"
 #include "support/quat_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 using Qd = Eigen::Quaterniond;
@@ -29,8 +31,8 @@ TEST(Hemisphere, AlignedTo) {
 TEST(Hemisphere, SequenceAndReference) {
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(0, 1);
-  std::vector<Qd> qs = {dqtest::randomQuat(rng)};
-  for (int i = 1; i < 200; ++i) qs.push_back(qs.back() * dq::quatExp(Eigen::Vector3d(0.5 * dqtest::randomUnit(rng))));
+  std::vector<Qd> qs = {test::randomQuat(rng)};
+  for (int i = 1; i < 200; ++i) qs.push_back(qs.back() * dq::quatExp(Eigen::Vector3d(0.5 * test::randomUnit(rng))));
   std::vector<Qd> flipped = qs;
   std::size_t expected_flips = 0;
   for (std::size_t i = 1; i < flipped.size(); ++i) {
@@ -40,7 +42,7 @@ TEST(Hemisphere, SequenceAndReference) {
   const std::size_t flips = dq::alignSequence(aligned);
   for (std::size_t i = 1; i < aligned.size(); ++i) {
     EXPECT_GE(aligned[i].dot(aligned[i - 1]), 0.0);
-    EXPECT_TRUE(dqtest::sameRotation(aligned[i], flipped[i], 0.0));
+    EXPECT_TRUE(test::sameRotation(aligned[i], flipped[i], 0.0));
     if (aligned[i].coeffs() != flipped[i].coeffs()) ++expected_flips;
   }
   EXPECT_EQ(flips, expected_flips);
@@ -50,7 +52,7 @@ TEST(Hemisphere, SequenceAndReference) {
   const std::vector<Qd> copy = dq::alignedSequence(std::span<const Qd>(flipped));
   for (std::size_t i = 0; i < qs.size(); ++i) EXPECT_EQ(copy[i].coeffs(), qs[i].coeffs());
   // Alignment to a reference.
-  const Qd ref = dqtest::randomQuat(rng);
+  const Qd ref = test::randomQuat(rng);
   std::vector<Qd> to_ref = flipped;
   const std::size_t n_ref = dq::alignToReference(to_ref, ref);
   std::size_t count = 0;

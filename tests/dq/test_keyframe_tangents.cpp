@@ -16,6 +16,8 @@
 #include "dq/cubic_r3.h"
 #include "dq/squad.h"
 
+using namespace dqpose;
+
 namespace {
 
 using Qd = Eigen::Quaterniond;

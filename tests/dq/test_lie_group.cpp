@@ -16,11 +16,13 @@
 #include "lie_testing.h"
 #include "support/numdiff.h"
 
+using namespace dqpose;
+
 namespace {
 
-using dqtest::GroupTesting;
-using dqtest::Jet6;
-using dqtest::valuesOf;
+using test::GroupTesting;
+using test::Jet6;
+using test::valuesOf;
 
 template <typename G>
 class LieGroupTest : public ::testing::Test {};
@@ -28,7 +30,7 @@ class LieGroupTest : public ::testing::Test {};
 using Groups = ::testing::Types<dq::So3Group<float>, dq::So3Group<double>, dq::So3Group<Jet6>, dq::Se3Group<float>,
                                 dq::Se3Group<double>, dq::Se3Group<Jet6>>;
 
-TYPED_TEST_SUITE(LieGroupTest, Groups, dqtest::GroupNames);
+TYPED_TEST_SUITE(LieGroupTest, Groups, test::GroupNames);
 
 /// The sample tangents as G's Tangent, without those whose rotation part reaches pi once cast
 /// to G's Scalar (float rounds pi - 1e-12 up to beyond pi, where the log folds).
@@ -36,7 +38,7 @@ template <typename G>
 std::vector<typename G::Tangent> tangents(double max_angle = M_PI) {
   std::vector<typename G::Tangent> out;
   for (const auto& v : GroupTesting<G>::sampleTangents()) {
-    const typename G::Tangent x = dqtest::castTangent<G>(v);
+    const typename G::Tangent x = test::castTangent<G>(v);
     const Eigen::VectorXd xd = valuesOf(x);
     if (xd.tail(3).norm() < max_angle) out.push_back(x);
   }
@@ -60,19 +62,19 @@ typename GroupTesting<G>::Element toDouble(const typename G::Element& x) {
 /// Tolerance k eps of G's real type, relative to max(1, scale).
 template <typename G>
 double tol(double k, double scale = 1.0) {
-  return k * dqtest::epsOf<typename G::Scalar>() * std::max(1.0, scale);
+  return k * test::epsOf<typename G::Scalar>() * std::max(1.0, scale);
 }
 
 TYPED_TEST(LieGroupTest, IdentityIsExact) {
   using G = TypeParam;
   const typename G::Element e = G::identity();
   EXPECT_EQ(valuesOf(G::log(e)).norm(), 0.0);
-  EXPECT_TRUE(dqtest::sameElement<G>(toDouble<G>(G::exp(G::Tangent::Zero())), toDouble<G>(e), 0.0));
-  EXPECT_TRUE(dqtest::sameElement<G>(toDouble<G>(G::inverse(e)), toDouble<G>(e), 0.0));
+  EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::exp(G::Tangent::Zero())), toDouble<G>(e), 0.0));
+  EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::inverse(e)), toDouble<G>(e), 0.0));
   for (const typename G::Element& x : elements<G>()) {
-    EXPECT_TRUE(dqtest::sameElement<G>(toDouble<G>(G::compose(e, x)), toDouble<G>(x), 0.0));
-    EXPECT_TRUE(dqtest::sameElement<G>(toDouble<G>(G::compose(x, e)), toDouble<G>(x), 0.0));
-    EXPECT_TRUE(dqtest::sameElement<G>(toDouble<G>(G::between(x, x)), toDouble<G>(e),
+    EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::compose(e, x)), toDouble<G>(x), 0.0));
+    EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::compose(x, e)), toDouble<G>(x), 0.0));
+    EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::between(x, x)), toDouble<G>(e),
                                        tol<G>(4, GroupTesting<G>::translationScale(toDouble<G>(x)))));
   }
   const typename G::Matrix I = G::Matrix::Identity();
@@ -104,7 +106,7 @@ TYPED_TEST(LieGroupTest, LogIsTheSameForAntipodalSigns) {
     EXPECT_LE((a - b).cwiseAbs().maxCoeff(), tol<G>(2, a.norm())) << a.transpose();
     EXPECT_TRUE(G::oppositeSign(x, G::antipode(x)));
     EXPECT_FALSE(G::oppositeSign(x, x));
-    EXPECT_TRUE(dqtest::sameElement<G>(toDouble<G>(G::antipode(x)), toDouble<G>(x), 0.0));
+    EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::antipode(x)), toDouble<G>(x), 0.0));
   }
 }
 
@@ -118,17 +120,17 @@ TYPED_TEST(LieGroupTest, GroupAxioms) {
     const typename G::Element& c = xs[(i + 7) % xs.size()];
     const double s = GroupTesting<G>::translationScale(toDouble<G>(a)) + GroupTesting<G>::translationScale(toDouble<G>(b)) +
                      GroupTesting<G>::translationScale(toDouble<G>(c));
-    EXPECT_TRUE(dqtest::sameElement<G>(toDouble<G>(G::compose(G::compose(a, b), c)),
+    EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::compose(G::compose(a, b), c)),
                                        toDouble<G>(G::compose(a, G::compose(b, c))), tol<G>(16, s)));
-    EXPECT_TRUE(dqtest::sameElement<G>(toDouble<G>(G::compose(a, G::inverse(a))), toDouble<G>(G::identity()),
+    EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::compose(a, G::inverse(a))), toDouble<G>(G::identity()),
                                        tol<G>(8, s)));
-    EXPECT_TRUE(dqtest::sameElement<G>(toDouble<G>(G::between(a, b)), toDouble<G>(G::compose(G::inverse(a), b)),
+    EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::between(a, b)), toDouble<G>(G::compose(G::inverse(a), b)),
                                        tol<G>(8, s)));
     const typename G::Tangent d =
-        dqtest::castTangent<G>(GroupTesting<G>::randomTangent(rng, 2.0, 1.0));
-    EXPECT_TRUE(dqtest::sameElement<G>(toDouble<G>(G::plus(a, d)), toDouble<G>(G::compose(a, G::exp(d))), tol<G>(8, s)));
+        test::castTangent<G>(GroupTesting<G>::randomTangent(rng, 2.0, 1.0));
+    EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::plus(a, d)), toDouble<G>(G::compose(a, G::exp(d))), tol<G>(8, s)));
     // A one-parameter subgroup: exp(s v) exp(t v) = exp((s + t) v).
-    EXPECT_TRUE(dqtest::sameElement<G>(toDouble<G>(G::compose(G::exp(typename G::Tangent(typename G::Scalar(0.3) * d)),
+    EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::compose(G::exp(typename G::Tangent(typename G::Scalar(0.3) * d)),
                                                               G::exp(typename G::Tangent(typename G::Scalar(0.5) * d)))),
                                        toDouble<G>(G::exp(typename G::Tangent(typename G::Scalar(0.8) * d))), tol<G>(16, s)));
   }
@@ -139,17 +141,17 @@ TYPED_TEST(LieGroupTest, AdjointConjugatesExp) {
   std::mt19937_64 rng(5);
   for (const typename G::Element& a : elements<G>()) {
     const double s = GroupTesting<G>::translationScale(toDouble<G>(a));
-    const typename G::Tangent v = dqtest::castTangent<G>(GroupTesting<G>::randomTangent(rng, 2.5, 1.0));
+    const typename G::Tangent v = test::castTangent<G>(GroupTesting<G>::randomTangent(rng, 2.5, 1.0));
     // a exp(v) a^-1 = exp(Ad(a) v)
     const typename G::Element lhs = G::compose(G::compose(a, G::exp(v)), G::inverse(a));
     const typename G::Element rhs = G::exp(typename G::Tangent(G::adjoint(a) * v));
-    EXPECT_TRUE(dqtest::sameElement<G>(toDouble<G>(lhs), toDouble<G>(rhs), tol<G>(64, s * s)));
+    EXPECT_TRUE(test::sameElement<G>(toDouble<G>(lhs), toDouble<G>(rhs), tol<G>(64, s * s)));
     const Eigen::MatrixXd ad = valuesOf(G::adjoint(a)), adinv = valuesOf(G::adjointInverse(a));
-    EXPECT_LE(dqtest::relativeError(adinv * ad, Eigen::MatrixXd::Identity(G::kDof, G::kDof)), tol<G>(32, s));
+    EXPECT_LE(test::relativeError(adinv * ad, Eigen::MatrixXd::Identity(G::kDof, G::kDof)), tol<G>(32, s));
     // The written-out products equal Eigen's on matrices of the group's form.
     const typename G::Matrix m1 = G::adjointInverse(a), m2 = G::rightJacobian(v);
-    EXPECT_LE(dqtest::relativeError(valuesOf(G::mul(m1, m2)), valuesOf(typename G::Matrix(m1 * m2))), tol<G>(8, s));
-    EXPECT_LE(dqtest::relativeError(valuesOf(G::apply(m1, v)), valuesOf(typename G::Tangent(m1 * v))), tol<G>(8, s));
+    EXPECT_LE(test::relativeError(valuesOf(G::mul(m1, m2)), valuesOf(typename G::Matrix(m1 * m2))), tol<G>(8, s));
+    EXPECT_LE(test::relativeError(valuesOf(G::apply(m1, v)), valuesOf(typename G::Tangent(m1 * v))), tol<G>(8, s));
   }
 }
 
@@ -157,8 +159,8 @@ TYPED_TEST(LieGroupTest, BracketIsAd) {
   using G = TypeParam;
   std::mt19937_64 rng(6);
   for (int trial = 0; trial < 10; ++trial) {
-    const typename G::Tangent v = dqtest::castTangent<G>(GroupTesting<G>::randomTangent(rng, 2.0, 2.0));
-    const typename G::Tangent w = dqtest::castTangent<G>(GroupTesting<G>::randomTangent(rng, 2.0, 2.0));
+    const typename G::Tangent v = test::castTangent<G>(GroupTesting<G>::randomTangent(rng, 2.0, 2.0));
+    const typename G::Tangent w = test::castTangent<G>(GroupTesting<G>::randomTangent(rng, 2.0, 2.0));
     const Eigen::VectorXd b = valuesOf(G::bracket(v, w));
     EXPECT_LE((b - valuesOf(typename G::Tangent(G::ad(v) * w))).cwiseAbs().maxCoeff(), tol<G>(8, 4));
     EXPECT_LE((b + valuesOf(G::bracket(w, v))).cwiseAbs().maxCoeff(), tol<G>(8, 4));
@@ -170,7 +172,7 @@ TYPED_TEST(LieGroupTest, BracketIsAd) {
     const auto f = [&](const Eigen::VectorXd& s) {
       return Eigen::VectorXd(G::adjoint(G::exp(typename G::Tangent(s[0] * a))).reshaped());
     };
-    const Eigen::MatrixXd num = dqtest::centralDiff(f, Eigen::VectorXd::Zero(1), 1e-6).reshaped(G::kDof, G::kDof);
+    const Eigen::MatrixXd num = test::centralDiff(f, Eigen::VectorXd::Zero(1), 1e-6).reshaped(G::kDof, G::kDof);
     EXPECT_LE((G::ad(a) - num).cwiseAbs().maxCoeff(), 1e-9);
   }
 }
@@ -185,23 +187,23 @@ TYPED_TEST(LieGroupTest, JacobianIdentities) {
     SCOPED_TRACE(testing::Message() << "v = " << vd.transpose());
     const M jr = G::rightJacobian(v), jl = G::leftJacobian(v);
     const M jri = G::rightJacobianInverse(v), jli = G::leftJacobianInverse(v);
-    EXPECT_LE(dqtest::relativeError(valuesOf(jl), valuesOf(G::rightJacobian(typename G::Tangent(-v)))), tol<G>(4, s));
-    EXPECT_LE(dqtest::relativeError(valuesOf(jl), valuesOf(M(G::adjoint(G::exp(v)) * jr))), tol<G>(64, s));
-    EXPECT_LE(dqtest::relativeError(valuesOf(jr) * valuesOf(jri), I), tol<G>(64, s));
-    EXPECT_LE(dqtest::relativeError(valuesOf(jl) * valuesOf(jli), I), tol<G>(64, s));
+    EXPECT_LE(test::relativeError(valuesOf(jl), valuesOf(G::rightJacobian(typename G::Tangent(-v)))), tol<G>(4, s));
+    EXPECT_LE(test::relativeError(valuesOf(jl), valuesOf(M(G::adjoint(G::exp(v)) * jr))), tol<G>(64, s));
+    EXPECT_LE(test::relativeError(valuesOf(jr) * valuesOf(jri), I), tol<G>(64, s));
+    EXPECT_LE(test::relativeError(valuesOf(jl) * valuesOf(jli), I), tol<G>(64, s));
     EXPECT_LE((valuesOf(jr) * vd - vd).cwiseAbs().maxCoeff(), tol<G>(16, s));  // Jr(v) v = v
     // The fused pair of the spline chain rule equals the single inverses to a few ulp.
     M pr, pl;
     G::jacobianInverses(v, &pr, &pl);
-    EXPECT_LE(dqtest::relativeError(valuesOf(pr), valuesOf(jri)), tol<G>(16, s));
-    EXPECT_LE(dqtest::relativeError(valuesOf(pl), valuesOf(jli)), tol<G>(16, s));
+    EXPECT_LE(test::relativeError(valuesOf(pr), valuesOf(jri)), tol<G>(16, s));
+    EXPECT_LE(test::relativeError(valuesOf(pl), valuesOf(jli)), tol<G>(16, s));
   }
 }
 
 /// Jl(v) = sum_n ad(v)^n / (n+1)!, summed in long double (|v| <= 4).
 TYPED_TEST(LieGroupTest, LeftJacobianIsTheAdjointSeries) {
   using G = TypeParam;
-  using L = dqtest::WithScalar<G, long double>;
+  using L = test::WithScalar<G, long double>;
   for (const typename G::Tangent& v : tangents<G>()) {
     const Eigen::VectorXd vd = valuesOf(v);
     if (vd.norm() > 4.0) continue;
@@ -211,7 +213,7 @@ TYPED_TEST(LieGroupTest, LeftJacobianIsTheAdjointSeries) {
       term = term * ad / static_cast<long double>(n + 1);
       sum += term;
     }
-    EXPECT_LE(dqtest::relativeError(valuesOf(G::leftJacobian(v)), sum.template cast<double>()),
+    EXPECT_LE(test::relativeError(valuesOf(G::leftJacobian(v)), sum.template cast<double>()),
               tol<G>(8, vd.squaredNorm()))
         << vd.transpose();
   }
@@ -224,7 +226,7 @@ TYPED_TEST(LieGroupTest, LeftJacobianIsTheAdjointSeries) {
 TYPED_TEST(LieGroupTest, JacobiansAreFirstOrderPerturbations) {
   using G = TypeParam;
   using S = typename G::Scalar;
-  using D = typename dqtest::DoubleGroupOf<G>::type;
+  using D = typename test::DoubleGroupOf<G>::type;
   constexpr int n = G::kDof;
   for (const typename G::Tangent& v : tangents<G>(M_PI - 1e-3)) {
     const Eigen::VectorXd vd = valuesOf(v);
@@ -234,16 +236,16 @@ TYPED_TEST(LieGroupTest, JacobiansAreFirstOrderPerturbations) {
     if constexpr (std::is_same_v<S, double>) {
       const typename G::Element x = G::exp(v), x_inv = G::inverse(x);
       const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
-      jr = dqtest::centralDiff([&](const Eigen::VectorXd& d) { return Eigen::VectorXd(G::log(G::compose(x_inv, G::exp(typename G::Tangent(v + d))))); }, zero);
-      jl = dqtest::centralDiff([&](const Eigen::VectorXd& d) { return Eigen::VectorXd(G::log(G::compose(G::exp(typename G::Tangent(v + d)), x_inv))); }, zero);
-      jri = dqtest::centralDiff([&](const Eigen::VectorXd& d) { return Eigen::VectorXd(G::log(G::compose(x, G::exp(typename G::Tangent(d))))); }, zero);
-      jli = dqtest::centralDiff([&](const Eigen::VectorXd& d) { return Eigen::VectorXd(G::log(G::compose(G::exp(typename G::Tangent(d)), x))); }, zero);
+      jr = test::centralDiff([&](const Eigen::VectorXd& d) { return Eigen::VectorXd(G::log(G::compose(x_inv, G::exp(typename G::Tangent(v + d))))); }, zero);
+      jl = test::centralDiff([&](const Eigen::VectorXd& d) { return Eigen::VectorXd(G::log(G::compose(G::exp(typename G::Tangent(v + d)), x_inv))); }, zero);
+      jri = test::centralDiff([&](const Eigen::VectorXd& d) { return Eigen::VectorXd(G::log(G::compose(x, G::exp(typename G::Tangent(d))))); }, zero);
+      jli = test::centralDiff([&](const Eigen::VectorXd& d) { return Eigen::VectorXd(G::log(G::compose(G::exp(typename G::Tangent(d)), x))); }, zero);
       const double tol_cd = 2e-8 * s;
-      EXPECT_LE(dqtest::relativeError(G::rightJacobian(v), jr), tol_cd);
-      EXPECT_LE(dqtest::relativeError(G::leftJacobian(v), jl), tol_cd);
-      EXPECT_LE(dqtest::relativeError(G::rightJacobianInverse(v), jri), tol_cd);
-      EXPECT_LE(dqtest::relativeError(G::leftJacobianInverse(v), jli), tol_cd);
-    } else if constexpr (dqtest::kIsJet<S>) {
+      EXPECT_LE(test::relativeError(G::rightJacobian(v), jr), tol_cd);
+      EXPECT_LE(test::relativeError(G::leftJacobian(v), jl), tol_cd);
+      EXPECT_LE(test::relativeError(G::rightJacobianInverse(v), jri), tol_cd);
+      EXPECT_LE(test::relativeError(G::leftJacobianInverse(v), jli), tol_cd);
+    } else if constexpr (test::kIsJet<S>) {
       // v + d with d = the Jet's derivative directions (v's own derivative parts are zero).
       typename G::Tangent vd_jet = v, d;
       for (int i = 0; i < n; ++i) d[i] = S(0.0, i);
@@ -259,16 +261,16 @@ TYPED_TEST(LieGroupTest, JacobiansAreFirstOrderPerturbations) {
         jri.row(r) = eri[r].v.transpose();
         jli.row(r) = eli[r].v.transpose();
       }
-      EXPECT_LE(dqtest::relativeError(valuesOf(G::rightJacobian(v)), jr), 1e-12 * s);
-      EXPECT_LE(dqtest::relativeError(valuesOf(G::leftJacobian(v)), jl), 1e-12 * s);
-      EXPECT_LE(dqtest::relativeError(valuesOf(G::rightJacobianInverse(v)), jri), 1e-12 * s);
-      EXPECT_LE(dqtest::relativeError(valuesOf(G::leftJacobianInverse(v)), jli), 1e-12 * s);
+      EXPECT_LE(test::relativeError(valuesOf(G::rightJacobian(v)), jr), 1e-12 * s);
+      EXPECT_LE(test::relativeError(valuesOf(G::leftJacobian(v)), jl), 1e-12 * s);
+      EXPECT_LE(test::relativeError(valuesOf(G::rightJacobianInverse(v)), jri), 1e-12 * s);
+      EXPECT_LE(test::relativeError(valuesOf(G::leftJacobianInverse(v)), jli), 1e-12 * s);
     } else {
       const typename D::Tangent v64 = vd;
-      EXPECT_LE(dqtest::relativeError(valuesOf(G::rightJacobian(v)), D::rightJacobian(v64)), tol<G>(16, s));
-      EXPECT_LE(dqtest::relativeError(valuesOf(G::leftJacobian(v)), D::leftJacobian(v64)), tol<G>(16, s));
-      EXPECT_LE(dqtest::relativeError(valuesOf(G::rightJacobianInverse(v)), D::rightJacobianInverse(v64)), tol<G>(64, s));
-      EXPECT_LE(dqtest::relativeError(valuesOf(G::leftJacobianInverse(v)), D::leftJacobianInverse(v64)), tol<G>(64, s));
+      EXPECT_LE(test::relativeError(valuesOf(G::rightJacobian(v)), D::rightJacobian(v64)), tol<G>(16, s));
+      EXPECT_LE(test::relativeError(valuesOf(G::leftJacobian(v)), D::leftJacobian(v64)), tol<G>(16, s));
+      EXPECT_LE(test::relativeError(valuesOf(G::rightJacobianInverse(v)), D::rightJacobianInverse(v64)), tol<G>(64, s));
+      EXPECT_LE(test::relativeError(valuesOf(G::leftJacobianInverse(v)), D::leftJacobianInverse(v64)), tol<G>(64, s));
     }
   }
 }
@@ -278,8 +280,8 @@ TYPED_TEST(LieGroupTest, JacobiansAreFirstOrderPerturbations) {
 TYPED_TEST(LieGroupTest, JacobiansAreSmoothForJets) {
   using G = TypeParam;
   using S = typename G::Scalar;
-  if constexpr (dqtest::kIsJet<S>) {
-    using D = typename dqtest::DoubleGroupOf<G>::type;
+  if constexpr (test::kIsJet<S>) {
+    using D = typename test::DoubleGroupOf<G>::type;
     constexpr int n = G::kDof;
     std::mt19937_64 rng(7);
     const Eigen::VectorXd u = GroupTesting<G>::randomTangent(rng, 1.0, 1.0);
@@ -287,8 +289,8 @@ TYPED_TEST(LieGroupTest, JacobiansAreSmoothForJets) {
       const Eigen::VectorXd vd = valuesOf(v);
       typename G::Tangent x;
       for (int i = 0; i < n; ++i) x[i] = S(vd[i], i);
-      const typename G::Tangent y = G::rightJacobian(x) * dqtest::castTangent<G>(u);
-      const typename G::Tangent yi = G::rightJacobianInverse(x) * dqtest::castTangent<G>(u);
+      const typename G::Tangent y = G::rightJacobian(x) * test::castTangent<G>(u);
+      const typename G::Tangent yi = G::rightJacobianInverse(x) * test::castTangent<G>(u);
       Eigen::MatrixXd J(n, n), Ji(n, n);
       for (int r = 0; r < n; ++r) {
         J.row(r) = y[r].v.transpose();
@@ -299,8 +301,8 @@ TYPED_TEST(LieGroupTest, JacobiansAreSmoothForJets) {
         return Eigen::VectorXd(D::rightJacobianInverse(typename D::Tangent(z)) * u);
       };
       const double s = std::max(1.0, vd.squaredNorm());
-      EXPECT_LE(dqtest::relativeError(J, dqtest::centralDiff(f, vd, 1e-6)), 1e-8 * s) << vd.transpose();
-      EXPECT_LE(dqtest::relativeError(Ji, dqtest::centralDiff(g, vd, 1e-6)), 1e-8 * s) << vd.transpose();
+      EXPECT_LE(test::relativeError(J, test::centralDiff(f, vd, 1e-6)), 1e-8 * s) << vd.transpose();
+      EXPECT_LE(test::relativeError(Ji, test::centralDiff(g, vd, 1e-6)), 1e-8 * s) << vd.transpose();
     }
   }
 }
@@ -342,12 +344,12 @@ TEST(Se3Group, DualFormProducts) {
   };
   for (int trial = 0; trial < 20; ++trial) {
     const G::Matrix a = randomDualForm(), b = randomDualForm();
-    EXPECT_LE(dqtest::relativeError(G::mul(a, b), a * b), 8 * dqtest::kEps);
+    EXPECT_LE(test::relativeError(G::mul(a, b), a * b), 8 * test::kEps);
     EXPECT_TRUE(isDualForm(G::mul(a, b)));
     const G::Tangent v = G::Tangent::Random();
-    EXPECT_LE(dqtest::relativeError(G::apply(a, v), a * v), 8 * dqtest::kEps);
+    EXPECT_LE(test::relativeError(G::apply(a, v), a * v), 8 * test::kEps);
   }
-  for (const dqtest::Vector6d& xi : GroupTesting<G>::sampleTangents()) {
+  for (const test::Vector6d& xi : GroupTesting<G>::sampleTangents()) {
     G::Matrix jr, jl;
     G::jacobianInverses(xi, &jr, &jl);
     EXPECT_TRUE(isDualForm(G::rightJacobian(xi)) && isDualForm(jr) && isDualForm(jl));

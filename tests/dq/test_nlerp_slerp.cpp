@@ -17,11 +17,13 @@
 #include "support/quat_testing.h"
 #include "support/rotation_reference.h"
 
+using namespace dqpose;
+
 namespace {
 
-using dqtest::Ld;
-using dqtest::QuatLd;
-using dqtest::Vec4Ld;
+using test::Ld;
+using test::QuatLd;
+using test::Vec4Ld;
 using Qd = Eigen::Quaterniond;
 
 constexpr double kEps = DBL_EPSILON;
@@ -35,21 +37,21 @@ QuatLd arcRef(const QuatLd& q0, const QuatLd& q1, Ld t) {
   return dq::quatFromCoeffs(Vec4Ld((std::sin((1 - t) * angle) * a + std::sin(t * angle) * b) / std::sin(angle)));
 }
 
-Ld angleTo(const Qd& got, const QuatLd& ref) { return dqtest::angleBetweenLd(dqtest::toLd(got), ref); }
+Ld angleTo(const Qd& got, const QuatLd& ref) { return test::angleBetweenLd(test::toLd(got), ref); }
 
 // Pairs (q0, q1) over the hard cases: identical, tiny angles, moderate, near pi, exactly pi,
 // antipodal (q1 = -q0), random.
 std::vector<std::pair<Qd, Qd>> samplePairs() {
   std::mt19937_64 rng(21);
   std::vector<std::pair<Qd, Qd>> out;
-  for (const Eigen::Vector3d& phi : dqtest::sampleRotationVectors(20, 13)) {
-    const Qd q0 = dqtest::randomQuat(rng);
+  for (const Eigen::Vector3d& phi : test::sampleRotationVectors(20, 13)) {
+    const Qd q0 = test::randomQuat(rng);
     Qd q1 = q0 * dq::quatExp(phi);
     q1.coeffs() /= q1.coeffs().norm();
     out.emplace_back(q0, q1);
     out.emplace_back(q0, dq::negated(q1));
   }
-  const Qd q = dqtest::randomQuat(rng);
+  const Qd q = test::randomQuat(rng);
   out.emplace_back(q, q);
   out.emplace_back(q, dq::negated(q));
   out.emplace_back(Qd::Identity(), Qd::Identity());
@@ -67,39 +69,39 @@ TEST(Nlerp, EndpointsExactAndUnit) {
     for (double t : {1e-9, 0.3, 0.5, 0.77}) {
       const Qd r = dq::nlerp(q0, q1, t);
       EXPECT_NEAR(r.norm(), 1.0, 2 * kEps);
-      EXPECT_TRUE(dqtest::sameRotation(r, dq::nlerp(q0, dq::negated(q1), t), 2 * kEps));
+      EXPECT_TRUE(test::sameRotation(r, dq::nlerp(q0, dq::negated(q1), t), 2 * kEps));
     }
   }
 }
 
 TEST(Nlerp, OnTheSlerpArc) {
   for (const auto& [q0, q1] : samplePairs()) {
-    const Ld theta = dqtest::angleBetweenLd(dqtest::toLd(q0), dqtest::toLd(q1));
+    const Ld theta = test::angleBetweenLd(test::toLd(q0), test::toLd(q1));
     // The midpoint is the slerp midpoint; any nlerp point is the slerp point at its own angle.
-    EXPECT_LE(static_cast<double>(angleTo(dq::nlerp(q0, q1, 0.5), dqtest::slerpRef(dqtest::toLd(q0), dqtest::toLd(q1), 0.5L))),
+    EXPECT_LE(static_cast<double>(angleTo(dq::nlerp(q0, q1, 0.5), test::slerpRef(test::toLd(q0), test::toLd(q1), 0.5L))),
               4 * kEps);
     if (theta < 1e-6L) continue;
     const Qd r = dq::nlerp(q0, q1, 0.3);
-    const Ld a0 = dqtest::angleBetweenLd(dqtest::toLd(q0), dqtest::toLd(r));
-    EXPECT_LE(static_cast<double>(angleTo(r, dqtest::slerpRef(dqtest::toLd(q0), dqtest::toLd(q1), a0 / theta))),
+    const Ld a0 = test::angleBetweenLd(test::toLd(q0), test::toLd(r));
+    EXPECT_LE(static_cast<double>(angleTo(r, test::slerpRef(test::toLd(q0), test::toLd(q1), a0 / theta))),
               8 * kEps);
   }
 }
 
 TEST(Nlerp, LongPath) {
   std::mt19937_64 rng(4);
-  const Qd q0 = dqtest::randomQuat(rng);
+  const Qd q0 = test::randomQuat(rng);
   const Qd q1 = q0 * dq::quatExp(Eigen::Vector3d(0.4, -0.2, 0.1));
   const Qd m = dq::nlerp(q0, q1, 0.5, dq::Path::kLong);
   const Qd ref = dq::slerp(q0, q1, 0.5, dq::Path::kLong);
-  EXPECT_TRUE(dqtest::sameRotation(m, ref, 4 * kEps));
+  EXPECT_TRUE(test::sameRotation(m, ref, 4 * kEps));
   EXPECT_EQ(dq::nlerp(q0, q1, 1.0, dq::Path::kLong).coeffs(), (-q1.coeffs()).eval());
 }
 
 TEST(Nlerp, AntipodalIsConstant) {
   std::mt19937_64 rng(5);
-  const Qd q = dqtest::randomQuat(rng);
-  for (double t : {0.0, 0.25, 0.5, 1.0}) EXPECT_TRUE(dqtest::sameRotation(dq::nlerp(q, dq::negated(q), t), q, kEps));
+  const Qd q = test::randomQuat(rng);
+  for (double t : {0.0, 0.25, 0.5, 1.0}) EXPECT_TRUE(test::sameRotation(dq::nlerp(q, dq::negated(q), t), q, kEps));
 }
 
 TEST(Nlerp, FloatAndJet) {
@@ -119,9 +121,9 @@ TEST(Nlerp, FloatAndJet) {
 // SLERP.
 
 TEST(Slerp, AccuracyWithinFourEps) {
-  const auto bins = dqtest::slerpAccuracyTable(
+  const auto bins = test::slerpAccuracyTable(
       [](const Qd& a, const Qd& b, double t) { return dq::slerp(a, b, t); }, 4000);
-  for (const dqtest::AccuracyBin& bin : bins) {
+  for (const test::AccuracyBin& bin : bins) {
     EXPECT_LE(bin.max_error_eps, 4.0) << "theta in [" << bin.theta_lo << ", " << bin.theta_hi << ")";
     EXPECT_GT(bin.samples, 0);
   }
@@ -141,12 +143,12 @@ TEST(Slerp, EndpointsExact) {
 
 TEST(Slerp, ConstantSpeedAndShortestPath) {
   for (const auto& [q0, q1] : samplePairs()) {
-    const Ld theta = dqtest::angleBetweenLd(dqtest::toLd(q0), dqtest::toLd(q1));
+    const Ld theta = test::angleBetweenLd(test::toLd(q0), test::toLd(q1));
     for (double t : {0.1, 0.5, 0.9}) {
       const Qd r = dq::slerp(q0, q1, t);
-      EXPECT_LE(static_cast<double>(std::fabs(dqtest::angleBetweenLd(dqtest::toLd(q0), dqtest::toLd(r)) - t * theta)),
+      EXPECT_LE(static_cast<double>(std::fabs(test::angleBetweenLd(test::toLd(q0), test::toLd(r)) - t * theta)),
                 4 * kEps);
-      EXPECT_TRUE(dqtest::sameRotation(r, dq::slerp(q0, dq::negated(q1), t), 3 * kEps));
+      EXPECT_TRUE(test::sameRotation(r, dq::slerp(q0, dq::negated(q1), t), 3 * kEps));
       EXPECT_NEAR(r.norm(), 1.0, 4 * kEps);
     }
   }
@@ -154,10 +156,10 @@ TEST(Slerp, ConstantSpeedAndShortestPath) {
 
 TEST(Slerp, AntipodalAndIdentical) {
   std::mt19937_64 rng(8);
-  const Qd q = dqtest::randomQuat(rng);
+  const Qd q = test::randomQuat(rng);
   for (double t : {0.0, 1e-12, 0.3, 0.5, 1.0}) {
-    EXPECT_TRUE(dqtest::sameRotation(dq::slerp(q, dq::negated(q), t), q, kEps));
-    EXPECT_TRUE(dqtest::sameRotation(dq::slerp(q, q, t), q, kEps));
+    EXPECT_TRUE(test::sameRotation(dq::slerp(q, dq::negated(q), t), q, kEps));
+    EXPECT_TRUE(test::sameRotation(dq::slerp(q, q, t), q, kEps));
     EXPECT_EQ(dq::slerpAngularVelocityBody(q, dq::negated(q), 1.0).norm(), 0.0);
   }
 }
@@ -168,7 +170,7 @@ TEST(Slerp, ExactlyPi) {
   const Qd q1 = dq::quatFromXyzw(1.0, 0.0, 0.0, 0.0);
   for (double t : {0.25, 0.5, 0.75}) {
     const Qd r = dq::slerp(q0, q1, t);
-    EXPECT_TRUE(dqtest::sameRotation(r, dq::quatExp(Eigen::Vector3d(t * M_PI, 0, 0)), 2 * kEps));
+    EXPECT_TRUE(test::sameRotation(r, dq::quatExp(Eigen::Vector3d(t * M_PI, 0, 0)), 2 * kEps));
   }
   EXPECT_NEAR((dq::slerpAngularVelocityBody(q0, q1, 2.0) - Eigen::Vector3d(M_PI / 2, 0, 0)).norm(), 0.0, 4 * kEps);
 }
@@ -180,20 +182,20 @@ TEST(Slerp, LongPath) {
     for (double t : {0.2, 0.5, 0.8}) {
       const Qd r = dq::slerp(q0, q1, t, dq::Path::kLong);
       // Ill-conditioned as q1 -> q0 along the long way (the plane is lost): error ~ eps / sin(a).
-      const Ld sin_a = (dqtest::toLd(q0).coeffs() - dqtest::toLd(b).coeffs()).norm() *
-                       (dqtest::toLd(q0).coeffs() + dqtest::toLd(b).coeffs()).norm() / 2;
-      EXPECT_LE(static_cast<double>(angleTo(r, arcRef(dqtest::toLd(q0), dqtest::toLd(b), t))),
+      const Ld sin_a = (test::toLd(q0).coeffs() - test::toLd(b).coeffs()).norm() *
+                       (test::toLd(q0).coeffs() + test::toLd(b).coeffs()).norm() / 2;
+      EXPECT_LE(static_cast<double>(angleTo(r, arcRef(test::toLd(q0), test::toLd(b), t))),
                 8 * kEps / std::min(1.0, static_cast<double>(sin_a)));
     }
-    const Ld theta = dqtest::angleBetweenLd(dqtest::toLd(q0), dqtest::toLd(q1));
+    const Ld theta = test::angleBetweenLd(test::toLd(q0), test::toLd(q1));
     EXPECT_NEAR(dq::slerpAngularVelocityBody(q0, q1, 1.0, dq::Path::kLong).norm(), static_cast<double>(2 * M_PI - theta),
                 1e-9);
   }
   // q1 == q0 the long way: a full turn about body x.
   std::mt19937_64 rng(6);
-  const Qd q = dqtest::randomQuat(rng);
+  const Qd q = test::randomQuat(rng);
   const Qd half = dq::slerp(q, q, 0.5, dq::Path::kLong);
-  EXPECT_TRUE(dqtest::sameRotation(half, Qd(q * dq::quatFromXyzw(1.0, 0.0, 0.0, 0.0)), 2 * kEps));
+  EXPECT_TRUE(test::sameRotation(half, Qd(q * dq::quatFromXyzw(1.0, 0.0, 0.0, 0.0)), 2 * kEps));
   EXPECT_NEAR((dq::slerpAngularVelocityBody(q, q, 1.0, dq::Path::kLong) - Eigen::Vector3d(2 * M_PI, 0, 0)).norm(), 0,
               4 * kEps);
 }
@@ -202,8 +204,8 @@ TEST(Slerp, Extrapolation) {
   const Qd q0 = dq::quatExp(Eigen::Vector3d(0.2, 0.1, -0.3));
   const Qd q1 = dq::quatExp(Eigen::Vector3d(0.1, 0.4, 0.2));
   const Qd rel = q0.conjugate() * q1;
-  EXPECT_TRUE(dqtest::sameRotation(dq::slerp(q0, q1, 2.0), Qd(q0 * rel * rel), 8 * kEps));
-  EXPECT_TRUE(dqtest::sameRotation(dq::slerp(q0, q1, -1.0), Qd(q0 * rel.conjugate()), 8 * kEps));
+  EXPECT_TRUE(test::sameRotation(dq::slerp(q0, q1, 2.0), Qd(q0 * rel * rel), 8 * kEps));
+  EXPECT_TRUE(test::sameRotation(dq::slerp(q0, q1, -1.0), Qd(q0 * rel.conjugate()), 8 * kEps));
 }
 
 TEST(Slerp, SeriesCoefficientsAndTruncation) {
@@ -226,7 +228,7 @@ TEST(Slerp, SeriesCoefficientsAndTruncation) {
                                 DBL_EPSILON),
             0.01);
   const Ld y = 1.1L * Ld(dq::kSlerpSeriesMaxChord2<double>);
-  EXPECT_LE(static_cast<double>(std::fabs(dq::detail::horner<long double>(y, dq::kSlerpSincSeries) - dqtest::sincRef(y)) /
+  EXPECT_LE(static_cast<double>(std::fabs(dq::detail::horner<long double>(y, dq::kSlerpSincSeries) - test::sincRef(y)) /
                                 DBL_EPSILON),
             0.01);
   const Ld m2 = (M_PIl / 4) * (M_PIl / 4) * 1.0001L;
@@ -245,7 +247,7 @@ TEST(Slerp, UnitNorm) {
   std::uniform_real_distribution<double> u(0, 1);
   double worst = 0;
   for (int i = 0; i < 20000; ++i) {
-    const Qd a = dqtest::randomUnitQuat(rng), b = dqtest::randomUnitQuat(rng);
+    const Qd a = test::randomUnitQuat(rng), b = test::randomUnitQuat(rng);
     worst = std::max(worst, std::fabs(dq::slerp(a, b, u(rng)).norm() - 1.0));
     worst = std::max(worst, std::fabs(dq::slerp(a, b, u(rng), dq::Path::kLong).norm() - 1.0) / 4);
   }
@@ -256,8 +258,8 @@ TEST(Slerp, UnitNorm) {
 TEST(Slerp, SeriesThresholdOneUlpEitherSide) {
   std::mt19937_64 rng(12);
   for (int trial = 0; trial < 20; ++trial) {
-    const Qd q0 = dqtest::randomQuat(rng);
-    const Eigen::Vector3d axis = dqtest::randomUnit(rng);
+    const Qd q0 = test::randomQuat(rng);
+    const Eigen::Vector3d axis = test::randomUnit(rng);
     const auto chord2 = [&](double th) {
       const Qd q1 = q0 * dq::quatExp(Eigen::Vector3d(th * axis));
       return std::make_pair((q1.coeffs() - q0.coeffs()).squaredNorm(), q1);
@@ -274,7 +276,7 @@ TEST(Slerp, SeriesThresholdOneUlpEitherSide) {
     if (!(c_lo < thr && c_hi >= thr)) continue;  // rounding made the family non-monotone here
     for (const Qd& q1 : {q_lo, q_hi}) {
       for (double t : {0.1, 0.5, 0.93}) {
-        EXPECT_LE(static_cast<double>(angleTo(dq::slerp(q0, q1, t), dqtest::slerpRef(dqtest::toLd(q0), dqtest::toLd(q1), t))),
+        EXPECT_LE(static_cast<double>(angleTo(dq::slerp(q0, q1, t), test::slerpRef(test::toLd(q0), test::toLd(q1), t))),
                   4 * kEps);
       }
     }
@@ -290,13 +292,13 @@ TEST(Slerp, Float) {
   double worst = 0;
   for (int i = 0; i < 4000; ++i) {
     const double theta = std::pow(10.0, -6 + 6.4 * u(rng));
-    const Qd q0d = dqtest::randomQuat(rng);
+    const Qd q0d = test::randomQuat(rng);
     const Eigen::Quaternionf q0 = dq::quatCast<float>(q0d);
     Eigen::Quaternionf q1 = dq::quatCast<float>(Qd(q0d * dq::quatExp(Eigen::Vector3d(std::min(theta, M_PI - 1e-3) *
-                                                                                      dqtest::randomUnit(rng)))));
+                                                                                      test::randomUnit(rng)))));
     q1.coeffs() /= q1.coeffs().norm();
     const float t = static_cast<float>(u(rng));
-    const Ld err = dqtest::angleBetweenLd(dqtest::toLd(dq::slerp(q0, q1, t)), dqtest::slerpRef(dqtest::toLd(q0), dqtest::toLd(q1), t));
+    const Ld err = test::angleBetweenLd(test::toLd(dq::slerp(q0, q1, t)), test::slerpRef(test::toLd(q0), test::toLd(q1), t));
     worst = std::max(worst, static_cast<double>(err / FLT_EPSILON));
   }
   EXPECT_LE(worst, 4.0);
@@ -320,7 +322,7 @@ TEST(SlerpVelocity, AgainstCentralDifferencesAndLog) {
     const Eigen::Vector3d wb = dq::slerpAngularVelocityBody(q0, q1, dt);
     const Eigen::Vector3d ww = dq::slerpAngularVelocityWorld(q0, q1, dt);
     // Against the long double log of q0^-1 q1.
-    const QuatLd rel = dqtest::toLd(q0).conjugate() * dqtest::toLd(q1);
+    const QuatLd rel = test::toLd(q0).conjugate() * test::toLd(q1);
     const Ld n = rel.vec().norm();
     const Eigen::Matrix<Ld, 3, 1> log_ref =
         n == 0 ? Eigen::Matrix<Ld, 3, 1>::Zero() : Eigen::Matrix<Ld, 3, 1>(2 * std::atan2(n, std::fabs(rel.w())) / n * (rel.w() < 0 ? -1 : 1) * rel.vec());
@@ -358,7 +360,7 @@ TEST(SlerpJet, DerivativeInTAndInQ0) {
       const Eigen::Vector3d w = dq::slerpAngularVelocityBody(q0, q1, 1.0);
       const Qd qd = dq::slerp(q0, q1, t) * dq::pureQuat(Eigen::Vector3d(0.5 * w));  // q' = 1/2 q w
       for (int i = 0; i < 4; ++i) EXPECT_NEAR(r.coeffs()[i].v[0], qd.coeffs()[i], 1e-12 + 4 * kEps * w.norm());
-      EXPECT_TRUE(dqtest::sameRotation(dq::quatFromXyzw(r.x().a, r.y().a, r.z().a, r.w().a),
+      EXPECT_TRUE(test::sameRotation(dq::quatFromXyzw(r.x().a, r.y().a, r.z().a, r.w().a),
                                        t == 1.0 ? s1 : dq::slerp(q0, q1, t), 4 * kEps));
     }
     // d/dq0 (all four coefficients) against central differences, including q0 == q1.
@@ -368,13 +370,13 @@ TEST(SlerpJet, DerivativeInTAndInQ0) {
     const auto f = [&](const Eigen::VectorXd& x) {
       return Eigen::VectorXd(dq::slerp(dq::quatFromCoeffs(Eigen::Vector4d(x)), q1, 0.4).coeffs());
     };
-    const Eigen::MatrixXd J_cd = dqtest::centralDiff(f, Eigen::VectorXd(q0.coeffs()), 1e-7);
+    const Eigen::MatrixXd J_cd = test::centralDiff(f, Eigen::VectorXd(q0.coeffs()), 1e-7);
     Eigen::Matrix4d Jm;
     for (int i = 0; i < 4; ++i) Jm.row(i) = r.coeffs()[i].v.transpose();
     for (int i = 0; i < 4; ++i) EXPECT_TRUE(Jm.row(i).allFinite());
     // Skip pairs whose q0 . q1 changes sign under the perturbation (antipodal-at-pi cases).
     if (std::fabs(q0.dot(q1)) > 1e-5) {
-      EXPECT_LE(dqtest::relativeError(Jm, J_cd), 1e-6) << q0.coeffs().transpose();
+      EXPECT_LE(test::relativeError(Jm, J_cd), 1e-6) << q0.coeffs().transpose();
     }
   }
 }

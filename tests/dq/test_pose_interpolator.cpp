@@ -24,6 +24,8 @@
 #include "support/interpolation_names.h"
 #include "support/quat_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 using dq::InterpolationMethod;
@@ -89,9 +91,9 @@ std::vector<PoseInterpolatorOptions> allConfigurations() {
 }
 
 std::string name(const PoseInterpolatorOptions& o) {
-  std::string s = dqtest::methodName(o.method);
+  std::string s = test::methodName(o.method);
   if (o.method == InterpolationMethod::kBSpline) {
-    s += std::string(" ") + dqtest::couplingName(o.coupling) + " order " + std::to_string(o.order);
+    s += std::string(" ") + test::couplingName(o.coupling) + " order " + std::to_string(o.order);
   }
   return s;
 }
@@ -116,14 +118,14 @@ TEST(PoseInterpolator, ExactAtKeyframesAndWithin1e12OneUlpAway) {
     }
     for (std::size_t i = 0; i < k.t.size(); ++i) {
       const Pose at = f.evaluate(k.t[i]);
-      EXPECT_TRUE(dqtest::sameRotation(at.rotation, k.q[i], 0.0)) << i;  // bit for bit, up to sign
+      EXPECT_TRUE(test::sameRotation(at.rotation, k.q[i], 0.0)) << i;  // bit for bit, up to sign
       EXPECT_EQ(at.position, k.p[i]) << i;
       EXPECT_EQ(at.rotation.coeffs(), f.keyRotation(i).coeffs()) << i;
       // One ulp either side: the curves of both neighbouring segments reach the key.
       for (double dir : {-kInf, kInf}) {
         if ((i == 0 && dir < 0) || (i + 1 == k.t.size() && dir > 0)) continue;
         const Pose near = f.evaluate(std::nextafter(k.t[i], dir));
-        EXPECT_LE(dqtest::angleBetween(near.rotation, k.q[i]), 1e-12L) << i << " " << dir;
+        EXPECT_LE(test::angleBetween(near.rotation, k.q[i]), 1e-12L) << i << " " << dir;
         EXPECT_LE((near.position - k.p[i]).norm(), 1e-12) << i << " " << dir;
       }
     }
@@ -197,9 +199,9 @@ TEST(PoseInterpolator, ScrewMotionExactForSclerpNotForSlerp) {
     const dq::DualQuaterniond want = screw(t);
     const Pose a = sc.evaluate(t, 1), b = sl.evaluate(t, 1);
     sclerp_pos = std::max(sclerp_pos, (a.position - want.translation()).norm());
-    sclerp_rot = std::max(sclerp_rot, static_cast<double>(dqtest::angleBetween(a.rotation, want.rotation())));
+    sclerp_rot = std::max(sclerp_rot, static_cast<double>(test::angleBetween(a.rotation, want.rotation())));
     slerp_pos = std::max(slerp_pos, (b.position - want.translation()).norm());
-    slerp_rot = std::max(slerp_rot, static_cast<double>(dqtest::angleBetween(b.rotation, want.rotation())));
+    slerp_rot = std::max(slerp_rot, static_cast<double>(test::angleBetween(b.rotation, want.rotation())));
     // The body twist is xi everywhere: omega_body = omega, R^T dp/dt = v.
     sclerp_vel_err = sclerp_vel_err.cwiseMax((a.angular_velocity - xi.tail<3>()).cwiseAbs());
     sclerp_vel_err = sclerp_vel_err.cwiseMax((a.rotation.conjugate() * a.velocity - xi.head<3>()).cwiseAbs());
@@ -254,7 +256,7 @@ TEST(PoseInterpolator, ContinuityOfVelocityAndAcceleration) {
   const Keys k = smoothKeys(25, 5);
   // C1: squad, bezier and every B-spline of order >= 3; the per-segment methods jump.
   for (InterpolationMethod m : {InterpolationMethod::kSquad, InterpolationMethod::kBezier}) {
-    SCOPED_TRACE(dqtest::methodName(m));
+    SCOPED_TRACE(test::methodName(m));
     EXPECT_LE(largestJump(build(k, optionsFor(m)), k, 1), 1e-7);
     EXPECT_GT(largestJump(build(k, optionsFor(m)), k, 2), 1e-2);  // C1 only
   }
@@ -267,7 +269,7 @@ TEST(PoseInterpolator, ContinuityOfVelocityAndAcceleration) {
   }
   for (InterpolationMethod m : {InterpolationMethod::kNlerp, InterpolationMethod::kSlerp, InterpolationMethod::kSclerp,
                                 InterpolationMethod::kDlb}) {
-    SCOPED_TRACE(dqtest::methodName(m));
+    SCOPED_TRACE(test::methodName(m));
     EXPECT_GT(largestJump(build(k, optionsFor(m)), k, 1), 1e-2);
   }
   // C2: B-splines of order >= 4 (at the keyframes; the knots are checked in SplineIsCkMinus2AtEveryKnot).
@@ -299,14 +301,14 @@ TEST(PoseInterpolator, SplineIsCkMinus2AtEveryKnot) {
           const dq::So3Sample<double> b = s.rotationSpline().evaluateSegment(seg, t, 2);
           const dq::R3Sample<double> pa = s.positionSpline().evaluateSegment(seg - 1, t, 2);
           const dq::R3Sample<double> pb = s.positionSpline().evaluateSegment(seg, t, 2);
-          d = {static_cast<double>(dqtest::angleBetween(a.rotation, b.rotation)), (pa.position - pb.position).norm(),
+          d = {static_cast<double>(test::angleBetween(a.rotation, b.rotation)), (pa.position - pb.position).norm(),
                (a.angular_velocity - b.angular_velocity).norm(), (pa.velocity - pb.velocity).norm(),
                (a.angular_acceleration - b.angular_acceleration).norm(), (pa.acceleration - pb.acceleration).norm()};
         } else {
           const dq::DualQuaternionSpline<double>& s = *f.dqBspline();
           const dq::Se3Sample<double> a = s.evaluateSegment(seg - 1, t, 2);
           const dq::Se3Sample<double> b = s.evaluateSegment(seg, t, 2);
-          d = {static_cast<double>(dqtest::angleBetween(a.pose.rotation(), b.pose.rotation())),
+          d = {static_cast<double>(test::angleBetween(a.pose.rotation(), b.pose.rotation())),
                (a.pose.translation() - b.pose.translation()).norm(),
                (a.twist.tail<3>() - b.twist.tail<3>()).norm(),
                (a.twist.head<3>() - b.twist.head<3>()).norm(),
@@ -417,13 +419,13 @@ TEST(PoseInterpolator, OneAndTwoKeyframes) {
     const PoseInterpolator<double> c = build(one, o);
     for (double t : {-1.0, 0.0, 2.0}) {
       const Pose p = c.evaluate(t, 1);
-      EXPECT_TRUE(dqtest::sameRotation(p.rotation, one.q[0], 0.0));
+      EXPECT_TRUE(test::sameRotation(p.rotation, one.q[0], 0.0));
       EXPECT_EQ(p.position, one.p[0]);
       EXPECT_EQ(p.angular_velocity, Vector3d::Zero());
       EXPECT_EQ(p.velocity, Vector3d::Zero());
     }
     const PoseInterpolator<double> f = build(k, o);
-    EXPECT_TRUE(dqtest::sameRotation(f.evaluate(k.t[1]).rotation, k.q[1], 0.0));
+    EXPECT_TRUE(test::sameRotation(f.evaluate(k.t[1]).rotation, k.q[1], 0.0));
     EXPECT_EQ(f.evaluate(k.t[1]).position, k.p[1]);
     // Two keys: every method follows the geodesic's rotation (B-spline end conditions repeat
     // the one step) ...
@@ -432,9 +434,9 @@ TEST(PoseInterpolator, OneAndTwoKeyframes) {
     const Pose m = f.evaluate(mid);
     if (o.method == InterpolationMethod::kNlerp || o.method == InterpolationMethod::kDlb ||
         o.method == InterpolationMethod::kSclerp) {
-      EXPECT_LE(dqtest::angleBetween(m.rotation, geodesic), 1e-14L);  // the midpoint of the same arc
+      EXPECT_LE(test::angleBetween(m.rotation, geodesic), 1e-14L);  // the midpoint of the same arc
     } else {
-      EXPECT_LE(dqtest::angleBetween(m.rotation, geodesic), 1e-12L);
+      EXPECT_LE(test::angleBetween(m.rotation, geodesic), 1e-12L);
     }
   }
 }
@@ -461,7 +463,7 @@ TEST(PoseInterpolator, HardKeyPairs) {
           ASSERT_LE(std::abs(p.rotation.norm() - 1.0), 1e-15);
           // Never the long way round: within the keys' angle of key 0 (splines may overshoot
           // a little, by their neighbours' pull).
-          const long double from0 = dqtest::angleBetween(p.rotation, q0);
+          const long double from0 = test::angleBetween(p.rotation, q0);
           ASSERT_LE(from0, static_cast<long double>(angle) * 2.0L + 1e-12L) << t;
           if (angle == 0.0) {
             ASSERT_LE(from0, 1e-15L) << t;
@@ -520,7 +522,7 @@ TEST(PoseInterpolator, FloatInstantiation) {
     for (double t = k.t.front(); t <= k.t.back(); t += 0.031) {
       const Pose a = fd.evaluate(t, 1);
       const dq::InterpolatedPose<float> b = ff.evaluate(t, 1);
-      EXPECT_LE(dqtest::angleBetween(dq::quatCast<double>(b.rotation), a.rotation), 2e-5L) << t;
+      EXPECT_LE(test::angleBetween(dq::quatCast<double>(b.rotation), a.rotation), 2e-5L) << t;
       EXPECT_LE((b.position.cast<double>() - a.position).norm(), 2e-5) << t;
       EXPECT_LE((b.angular_velocity.cast<double>() - a.angular_velocity).norm(), 2e-3 * (1 + a.angular_velocity.norm()))
           << t;

@@ -10,6 +10,8 @@
 #include "dq/spline/r3_segment.h"
 #include "support/numdiff.h"
 
+using namespace dqpose;
+
 namespace {
 
 using dq::CumulativeBasis;
@@ -61,7 +63,7 @@ void derivativesAndWeightsForOrder(const KnotVector& kv, const std::vector<Vecto
       const Vector3d v_fd = d4([&](double x) { return Vector3d(evalAt<K>(kv, p, s, x, 0).position); });
       const Vector3d a_fd = d4([&](double x) { return Vector3d(evalAt<K>(kv, p, s, x, 1).velocity); });
       SCOPED_TRACE(testing::Message() << "K=" << K << " s=" << s << " f=" << f);
-      EXPECT_LE(dqtest::relativeError(e.velocity, v_fd), 1e-9);
+      EXPECT_LE(test::relativeError(e.velocity, v_fd), 1e-9);
       // Scale of the second derivative: |v| / gap (K = 2 has a = 0 and rounding-level differences).
       const double ascale = std::max({1.0, e.acceleration.norm(), e.velocity.norm() / gap});
       EXPECT_LE((e.acceleration - a_fd).norm(), 1e-9 * ascale);
@@ -81,9 +83,9 @@ void derivativesAndWeightsForOrder(const KnotVector& kv, const std::vector<Vecto
                     1e-9 * std::max(1.0, std::abs(J.acceleration[i])));
         EXPECT_EQ(m.position.x(), e.position.x());
       }
-      EXPECT_LE(dqtest::relativeError(pos, e.position), 1e-13);
-      EXPECT_LE(dqtest::relativeError(vel, e.velocity), 1e-12);
-      EXPECT_LE(dqtest::relativeError(acc, e.acceleration), 1e-12);
+      EXPECT_LE(test::relativeError(pos, e.position), 1e-13);
+      EXPECT_LE(test::relativeError(vel, e.velocity), 1e-12);
+      EXPECT_LE(test::relativeError(acc, e.acceleration), 1e-12);
     }
   }
 }
@@ -198,7 +200,7 @@ TEST(R3Spline, RequestedOutputsPointerOverloadAndScalarTypes) {
   std::array<Eigen::Vector3f, 4> cf;
   for (int i = 0; i < 4; ++i) cf[i] = c[i].cast<float>();
   const R3Sample<float> ef = dq::r3SegmentEvaluate<4, float>(cf, b, 2);
-  EXPECT_LE(dqtest::relativeError(ef.acceleration.cast<double>(), e2.acceleration), 1e-5);
+  EXPECT_LE(test::relativeError(ef.acceleration.cast<double>(), e2.acceleration), 1e-5);
   // Jet: derivative w.r.t. control point 2's z is the weight.
   using Jet = ceres::Jet<double, 1>;
   std::array<dq::Vector3<Jet>, 4> cj;

@@ -14,10 +14,12 @@
 #include "dq/scalar.h"
 #include "support/rotation_reference.h"
 
+using namespace dqpose;
+
 namespace {
 
-using dqtest::Ld;
-using dqtest::ulpError;
+using test::Ld;
+using test::ulpError;
 using Jet1 = ceres::Jet<double, 1>;
 
 constexpr Ld kLdEps = LDBL_EPSILON;
@@ -89,18 +91,18 @@ Ld seriesAt(const std::array<long double, N>& c, Ld y) {
 
 TEST(ScalarSeries, TruncationAtThresholds) {
   const Ld ts = dq::kSincSeriesMaxX2<double>;
-  EXPECT_LE(static_cast<double>(std::fabs(seriesAt(dq::kSincSeries, ts) - dqtest::sincRef(ts)) / DBL_EPSILON), 0.05);
-  EXPECT_LE(static_cast<double>(std::fabs(seriesAt(dq::kCosSeries, ts) - dqtest::cosRef(ts)) / DBL_EPSILON), 0.05);
+  EXPECT_LE(static_cast<double>(std::fabs(seriesAt(dq::kSincSeries, ts) - test::sincRef(ts)) / DBL_EPSILON), 0.05);
+  EXPECT_LE(static_cast<double>(std::fabs(seriesAt(dq::kCosSeries, ts) - test::cosRef(ts)) / DBL_EPSILON), 0.05);
   const Ld tx = dq::kXMinusSinSeriesMaxX2<double>;
-  EXPECT_LE(static_cast<double>(std::fabs(seriesAt(dq::kXMinusSinOverX3Series, tx) - dqtest::xMinusSinOverX3Ref(tx)) /
-                                (DBL_EPSILON * dqtest::xMinusSinOverX3Ref(tx))),
+  EXPECT_LE(static_cast<double>(std::fabs(seriesAt(dq::kXMinusSinOverX3Series, tx) - test::xMinusSinOverX3Ref(tx)) /
+                                (DBL_EPSILON * test::xMinusSinOverX3Ref(tx))),
             0.05);
   const Ld ta = dq::kAtanSeriesMaxRatio2<double>;
-  EXPECT_LE(static_cast<double>(std::fabs(seriesAt(dq::kAtanOverXSeries, ta) - dqtest::atan2OverXRef(ta, 1.0L)) /
+  EXPECT_LE(static_cast<double>(std::fabs(seriesAt(dq::kAtanOverXSeries, ta) - test::atan2OverXRef(ta, 1.0L)) /
                                 DBL_EPSILON),
             0.05);
   const Ld tj = dq::kJrInvSeriesMaxX2<double>;
-  const Ld jr_ref = dqtest::jrInvCoefficientRef(tj);
+  const Ld jr_ref = test::jrInvCoefficientRef(tj);
   EXPECT_LE(static_cast<double>(std::fabs(seriesAt(dq::kJrInvSeries, tj) - jr_ref) / (DBL_EPSILON * jr_ref)), 0.5);
 }
 
@@ -135,20 +137,20 @@ void probeThreshold(const std::string& name, T thr, const F& f, const R& ref, do
 TYPED_TEST(ScalarThreshold, Sinc) {
   using T = TypeParam;
   probeThreshold<T>("sincFromSquared", dq::kSincSeriesMaxX2<T>, [](T x2) { return dq::sincFromSquared(x2); },
-                    [](Ld x2) { return dqtest::sincRef(x2); }, 1.0);
+                    [](Ld x2) { return test::sincRef(x2); }, 1.0);
   // sinc(x) squares x itself: probe x around sqrt(threshold).
   const T root = std::sqrt(dq::kSincSeriesMaxX2<T>);
   for (const T x : {std::nextafter(root, T(0)), root, std::nextafter(root, T(1))}) {
     const Ld xl = x;
-    EXPECT_LE(ulpError<T>(dq::sinc(x), dqtest::sincRef(xl * xl)), 1.5) << "sinc at " << static_cast<double>(x);
-    EXPECT_LE(ulpError<T>(dq::sinc(T(-x)), dqtest::sincRef(xl * xl)), 1.5);
+    EXPECT_LE(ulpError<T>(dq::sinc(x), test::sincRef(xl * xl)), 1.5) << "sinc at " << static_cast<double>(x);
+    EXPECT_LE(ulpError<T>(dq::sinc(T(-x)), test::sincRef(xl * xl)), 1.5);
   }
 }
 
 TYPED_TEST(ScalarThreshold, Cos) {
   using T = TypeParam;
   probeThreshold<T>("cosFromSquared", dq::kSincSeriesMaxX2<T>, [](T x2) { return dq::cosFromSquared(x2); },
-                    [](Ld x2) { return dqtest::cosRef(x2); }, 1.0);
+                    [](Ld x2) { return test::cosRef(x2); }, 1.0);
 }
 
 TYPED_TEST(ScalarThreshold, OneMinusCos) {
@@ -156,13 +158,13 @@ TYPED_TEST(ScalarThreshold, OneMinusCos) {
   // The sinc threshold seen through x2/4.
   probeThreshold<T>("oneMinusCosOverX2", T(4) * dq::kSincSeriesMaxX2<T>,
                     [](T x2) { return dq::oneMinusCosOverX2(x2); },
-                    [](Ld x2) { return dqtest::oneMinusCosOverX2Ref(x2); }, 2.0);
+                    [](Ld x2) { return test::oneMinusCosOverX2Ref(x2); }, 2.0);
 }
 
 TYPED_TEST(ScalarThreshold, XMinusSin) {
   using T = TypeParam;
   probeThreshold<T>("xMinusSinOverX3", dq::kXMinusSinSeriesMaxX2<T>, [](T x2) { return dq::xMinusSinOverX3(x2); },
-                    [](Ld x2) { return dqtest::xMinusSinOverX3Ref(x2); }, 2.0);
+                    [](Ld x2) { return test::xMinusSinOverX3Ref(x2); }, 2.0);
 }
 
 TYPED_TEST(ScalarThreshold, AtanOverX) {
@@ -171,7 +173,7 @@ TYPED_TEST(ScalarThreshold, AtanOverX) {
     const T thr = dq::kAtanSeriesMaxRatio2<T> * w * w;
     probeThreshold<T>(
         "atan2OverX(w = " + std::to_string(w) + ")", thr, [w](T s2) { return dq::atan2OverX(s2, w); },
-        [w](Ld s2) { return dqtest::atan2OverXRef(s2, static_cast<Ld>(w)); }, 1.5);
+        [w](Ld s2) { return test::atan2OverXRef(s2, static_cast<Ld>(w)); }, 1.5);
   }
 }
 
@@ -180,7 +182,7 @@ TYPED_TEST(ScalarThreshold, JrInv) {
   // Both sides within a few ulp: the series runs up to x^2 = 6 (22 terms), where the closed
   // form 1/x^2 - cot(x/2)/(2x) has stopped cancelling badly.
   probeThreshold<T>("jrInvCoefficient", dq::kJrInvSeriesMaxX2<T>, [](T x2) { return dq::jrInvCoefficient(x2); },
-                    [](Ld x2) { return dqtest::jrInvCoefficientRef(x2); }, 1.0, 3.0);
+                    [](Ld x2) { return test::jrInvCoefficientRef(x2); }, 1.0, 3.0);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -208,26 +210,26 @@ TYPED_TEST(ScalarThreshold, AccuracyScans) {
   const T pi2 = T(M_PI * M_PI);
   // sinc(x), cos(x) for x <= pi/2 (quatExp uses theta/2).
   EXPECT_LE(worstUlp<T>(T(0), quarter_pi2, 20000, [](T y) { return dq::sincFromSquared(y); },
-                        [](Ld y) { return dqtest::sincRef(y); }),
+                        [](Ld y) { return test::sincRef(y); }),
             1.5);
   EXPECT_LE(worstUlp<T>(T(0), quarter_pi2, 20000, [](T y) { return dq::cosFromSquared(y); },
-                        [](Ld y) { return dqtest::cosRef(y); }, true),
+                        [](Ld y) { return test::cosRef(y); }, true),
             1.0);
   EXPECT_LE(worstUlp<T>(T(0), pi2, 20000, [](T y) { return dq::oneMinusCosOverX2(y); },
-                        [](Ld y) { return dqtest::oneMinusCosOverX2Ref(y); }),
+                        [](Ld y) { return test::oneMinusCosOverX2Ref(y); }),
             2.5);
   EXPECT_LE(worstUlp<T>(T(0), pi2, 20000, [](T y) { return dq::xMinusSinOverX3(y); },
-                        [](Ld y) { return dqtest::xMinusSinOverX3Ref(y); }),
+                        [](Ld y) { return test::xMinusSinOverX3Ref(y); }),
             2.5);
   EXPECT_LE(worstUlp<T>(T(0), T(1), 20000, [](T s2) { return dq::atan2OverX(s2, T(0.5)); },
-                        [](Ld s2) { return dqtest::atan2OverXRef(s2, 0.5L); }),
+                        [](Ld s2) { return test::atan2OverXRef(s2, 0.5L); }),
             2.0);
   // Jr^-1 coefficient: a few ulp on both sides of the threshold.
   EXPECT_LE(worstUlp<T>(T(0), dq::kJrInvSeriesMaxX2<T>, 20000, [](T y) { return dq::jrInvCoefficient(y); },
-                        [](Ld y) { return dqtest::jrInvCoefficientRef(y); }),
+                        [](Ld y) { return test::jrInvCoefficientRef(y); }),
             2.0);
   EXPECT_LE(worstUlp<T>(dq::kJrInvSeriesMaxX2<T>, pi2, 20000, [](T y) { return dq::jrInvCoefficient(y); },
-                        [](Ld y) { return dqtest::jrInvCoefficientRef(y); }),
+                        [](Ld y) { return test::jrInvCoefficientRef(y); }),
             3.0);
 }
 
@@ -277,11 +279,11 @@ TEST(ScalarJet, DerivativesAtZero) {
 }
 
 TEST(ScalarJet, DerivativesAcrossThresholds) {
-  const auto sinc_ref = [](Ld y) { return dqtest::sincRef(y); };
-  const auto cos_ref = [](Ld y) { return dqtest::cosRef(y); };
-  const auto xms_ref = [](Ld y) { return dqtest::xMinusSinOverX3Ref(y); };
-  const auto jr_ref = [](Ld y) { return dqtest::jrInvCoefficientRef(y); };
-  const auto atan_ref = [](Ld s2) { return dqtest::atan2OverXRef(s2, 1.0L); };
+  const auto sinc_ref = [](Ld y) { return test::sincRef(y); };
+  const auto cos_ref = [](Ld y) { return test::cosRef(y); };
+  const auto xms_ref = [](Ld y) { return test::xMinusSinOverX3Ref(y); };
+  const auto jr_ref = [](Ld y) { return test::jrInvCoefficientRef(y); };
+  const auto atan_ref = [](Ld s2) { return test::atan2OverXRef(s2, 1.0L); };
   for (const double y : {1e-8, 0.05, std::nextafter(0.1, 0.0), 0.1, 1.5, 2.0}) {
     checkJetDerivative("sincFromSquared", y, [](Jet1 x) { return dq::sincFromSquared(x); }, sinc_ref, 1e-9);
     checkJetDerivative("cosFromSquared", y, [](Jet1 x) { return dq::cosFromSquared(x); }, cos_ref, 1e-9);

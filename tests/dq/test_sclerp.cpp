@@ -13,22 +13,24 @@
 #include "dq_testing.h"
 #include "support/numdiff.h"
 
+using namespace dqpose;
+
 namespace {
 
 using dq::DualQuaterniond;
-using dqtest::kEps;
-using dqtest::Vector6d;
+using test::kEps;
+using test::Vector6d;
 
 const double kTs[] = {0.0, 1e-12, 0.1, 0.25, 0.5 - 1e-16, 0.5, 0.5 + 1e-16, 0.7, 0.9, 1.0 - 1e-12, 1.0};
 
 std::vector<std::pair<DualQuaterniond, DualQuaterniond>> samplePairs() {
   std::mt19937_64 rng(1);
   std::vector<std::pair<DualQuaterniond, DualQuaterniond>> out;
-  for (const dqtest::TwistSample& s : dqtest::sampleTwists()) {
-    const DualQuaterniond a = dqtest::randomPose(rng);
+  for (const test::TwistSample& s : test::sampleTwists()) {
+    const DualQuaterniond a = test::randomPose(rng);
     out.emplace_back(a, a * DualQuaterniond::exp(s.xi));
   }
-  for (int i = 0; i < 10; ++i) out.emplace_back(dqtest::randomPose(rng), dqtest::randomPose(rng));
+  for (int i = 0; i < 10; ++i) out.emplace_back(test::randomPose(rng), test::randomPose(rng));
   return out;
 }
 
@@ -44,18 +46,18 @@ TEST(Sclerp, ReproducesConstantTwistMotion) {
   // b = a exp(xi) with |omega| < pi: sclerp(a, b, t) = a exp(t xi) for all t, checked against
   // a long double evaluation of a exp(t xi).
   std::mt19937_64 rng(2);
-  for (const dqtest::TwistSample& s : dqtest::sampleTwists()) {
+  for (const test::TwistSample& s : test::sampleTwists()) {
     SCOPED_TRACE(s.name);
     if (s.xi.tail<3>().norm() > M_PI - 1e-6) continue;
-    const DualQuaterniond a = dqtest::randomPose(rng, 5.0);
+    const DualQuaterniond a = test::randomPose(rng, 5.0);
     const DualQuaterniond b = a * DualQuaterniond::exp(s.xi);
     EXPECT_LE((dq::sclerpBodyTwist(a, b) - s.xi).cwiseAbs().maxCoeff(), 64 * kEps * std::max(1.0, s.xi.norm()));
     for (double t : kTs) {
       const dq::DualQuaternion<long double> ref =
           a.cast<long double>() *
           dq::DualQuaternion<long double>::exp(static_cast<long double>(t) * s.xi.cast<long double>());
-      const dqtest::PoseL ref_pose{ref.rotationMatrix(), ref.translation()};
-      EXPECT_LE(dqtest::poseErrorL(dq::sclerp(a, b, t), ref_pose), 64 * kEps * std::max(1.0, s.xi.norm())) << t;
+      const test::PoseL ref_pose{ref.rotationMatrix(), ref.translation()};
+      EXPECT_LE(test::poseErrorL(dq::sclerp(a, b, t), ref_pose), 64 * kEps * std::max(1.0, s.xi.norm())) << t;
     }
   }
 }
@@ -90,7 +92,7 @@ TEST(Sclerp, PureTranslationIsLinear) {
   for (double t : kTs) {
     const DualQuaterniond q = dq::sclerp(a, b, t);
     EXPECT_LE((q.translation() - ((1 - t) * ta + t * tb)).norm(), 16 * kEps * 10.0) << t;
-    EXPECT_TRUE(dqtest::sameRotation(q.real(), r, 4 * kEps));
+    EXPECT_TRUE(test::sameRotation(q.real(), r, 4 * kEps));
   }
 }
 
@@ -98,15 +100,15 @@ TEST(Sclerp, NearPureTranslation) {
   // th = 1e-9, |t| = 1e3: compared with the long double evaluation of the same screw.
   std::mt19937_64 rng(3);
   for (int i = 0; i < 10; ++i) {
-    const Vector6d xi = dqtest::twist(1e3 * dqtest::randomUnit(rng), 1e-9 * dqtest::randomUnit(rng));
-    const DualQuaterniond a = dqtest::randomPose(rng);
+    const Vector6d xi = test::twist(1e3 * test::randomUnit(rng), 1e-9 * test::randomUnit(rng));
+    const DualQuaterniond a = test::randomPose(rng);
     const DualQuaterniond b = a * DualQuaterniond::exp(xi);
     for (double t : kTs) {
       const dq::DualQuaternion<long double> al = a.cast<long double>(), bl = b.cast<long double>();
       const dq::DualQuaternion<long double> ref = al * (al.inverse() * bl).pow(static_cast<long double>(t));
       const DualQuaterniond q = dq::sclerp(a, b, t);
-      EXPECT_LE(static_cast<double>((dqtest::poseL(q).t - ref.translation()).norm()), 32 * kEps * 1e3) << t;
-      EXPECT_LE(static_cast<double>((dqtest::poseL(q).R - ref.rotationMatrix()).cwiseAbs().maxCoeff()), 8 * kEps);
+      EXPECT_LE(static_cast<double>((test::poseL(q).t - ref.translation()).norm()), 32 * kEps * 1e3) << t;
+      EXPECT_LE(static_cast<double>((test::poseL(q).R - ref.rotationMatrix()).cwiseAbs().maxCoeff()), 8 * kEps);
     }
   }
 }
@@ -116,8 +118,8 @@ TEST(Sclerp, RotationsPiApart) {
   // stays unit and finite.
   std::mt19937_64 rng(4);
   for (double angle : {M_PI - 1e-9, M_PI}) {
-    const Eigen::Vector3d axis = dqtest::randomUnit(rng);
-    const DualQuaterniond a = dqtest::randomPose(rng);
+    const Eigen::Vector3d axis = test::randomUnit(rng);
+    const DualQuaterniond a = test::randomPose(rng);
     // At pi exactly, w = 0 (quatExp would give cos(pi/2) = 6e-17).
     const Eigen::Quaterniond r = angle == M_PI ? dq::quatFromXyzw(axis.x(), axis.y(), axis.z(), 0.0)
                                                : dq::quatExp(Eigen::Vector3d(angle * axis));
@@ -126,10 +128,10 @@ TEST(Sclerp, RotationsPiApart) {
     for (double t : kTs) {
       const DualQuaterniond q = dq::sclerp(a, b, t);
       EXPECT_TRUE(q.coeffs().allFinite());
-      EXPECT_NEAR(static_cast<double>(dqtest::angleBetween(a.real(), q.real())), t * angle, 16 * kEps) << t;
+      EXPECT_NEAR(static_cast<double>(test::angleBetween(a.real(), q.real())), t * angle, 16 * kEps) << t;
       EXPECT_NEAR(q.real().coeffs().norm(), 1.0, 4 * kEps);
     }
-    EXPECT_TRUE(dqtest::sameDq(dq::sclerp(a, b, 1.0), b, 0.0));
+    EXPECT_TRUE(test::sameDq(dq::sclerp(a, b, 1.0), b, 0.0));
   }
 }
 
@@ -137,7 +139,7 @@ TEST(Sclerp, AntipodalInputsSameResult) {
   for (const auto& [a, b] : samplePairs()) {
     for (double t : kTs) {
       EXPECT_EQ(dq::sclerp(a, b, t).coeffs(), dq::sclerp(a, DualQuaterniond(-b), t).coeffs()) << t;
-      EXPECT_TRUE(dqtest::sameDq(dq::sclerp(DualQuaterniond(-a), b, t), dq::sclerp(a, b, t), 0.0)) << t;
+      EXPECT_TRUE(test::sameDq(dq::sclerp(DualQuaterniond(-a), b, t), dq::sclerp(a, b, t), 0.0)) << t;
     }
   }
 }
@@ -146,11 +148,11 @@ TEST(Sclerp, ShortestPath) {
   // b's real part on the far hemisphere of a: the path still turns by <= pi.
   std::mt19937_64 rng(5);
   for (int i = 0; i < 20; ++i) {
-    const DualQuaterniond a = dqtest::randomPose(rng), b = dqtest::randomPose(rng);
-    const double full = static_cast<double>(dqtest::angleBetween(a.real(), b.real()));
+    const DualQuaterniond a = test::randomPose(rng), b = test::randomPose(rng);
+    const double full = static_cast<double>(test::angleBetween(a.real(), b.real()));
     EXPECT_LE(full, M_PI);
     EXPECT_LE(dq::sclerpBodyTwist(a, b).tail<3>().norm(), M_PI);
-    EXPECT_NEAR(static_cast<double>(dqtest::angleBetween(a.real(), dq::sclerp(a, b, 0.5).real())), 0.5 * full,
+    EXPECT_NEAR(static_cast<double>(test::angleBetween(a.real(), dq::sclerp(a, b, 0.5).real())), 0.5 * full,
                 16 * kEps);
   }
 }
@@ -158,11 +160,11 @@ TEST(Sclerp, ShortestPath) {
 TEST(Sclerp, LeftInvariant) {
   std::mt19937_64 rng(6);
   for (const auto& [a, b] : samplePairs()) {
-    const DualQuaterniond c = dqtest::randomPose(rng, 10.0);
+    const DualQuaterniond c = test::randomPose(rng, 10.0);
     for (double t : {0.0, 0.3, 0.5, 0.8, 1.0}) {
       const DualQuaterniond lhs = dq::sclerp(DualQuaterniond(c * a), DualQuaterniond(c * b), t);
       const double scale = std::max(1.0, lhs.dual().coeffs().norm());
-      EXPECT_TRUE(dqtest::sameDq(lhs, DualQuaterniond(c * dq::sclerp(a, b, t)), 64 * kEps * scale)) << t;
+      EXPECT_TRUE(test::sameDq(lhs, DualQuaterniond(c * dq::sclerp(a, b, t)), 64 * kEps * scale)) << t;
     }
   }
 }
@@ -173,17 +175,17 @@ TEST(Sclerp, ContinuousAcrossHalf) {
     const double h = std::nextafter(0.5, 1.0);
     const double l = std::nextafter(0.5, 0.0);
     EXPECT_TRUE(
-        dqtest::sameDq(dq::sclerp(a, b, l), dq::sclerp(a, b, h), 64 * kEps * std::max(1.0, b.dual().coeffs().norm())));
+        test::sameDq(dq::sclerp(a, b, l), dq::sclerp(a, b, h), 64 * kEps * std::max(1.0, b.dual().coeffs().norm())));
   }
 }
 
 TEST(Sclerp, Extrapolation) {
   std::mt19937_64 rng(7);
-  const DualQuaterniond a = dqtest::randomPose(rng);
-  const Vector6d xi = dqtest::twist(Eigen::Vector3d(0.5, 0.2, -1.0), Eigen::Vector3d(0.4, -0.3, 0.8));
+  const DualQuaterniond a = test::randomPose(rng);
+  const Vector6d xi = test::twist(Eigen::Vector3d(0.5, 0.2, -1.0), Eigen::Vector3d(0.4, -0.3, 0.8));
   const DualQuaterniond b = a * DualQuaterniond::exp(xi);
   for (double t : {-0.5, 1.5, 2.0}) {
-    EXPECT_TRUE(dqtest::sameDq(dq::sclerp(a, b, t), DualQuaterniond(a * DualQuaterniond::exp(t * xi)), 64 * kEps)) << t;
+    EXPECT_TRUE(test::sameDq(dq::sclerp(a, b, t), DualQuaterniond(a * DualQuaterniond::exp(t * xi)), 64 * kEps)) << t;
   }
 }
 
@@ -199,14 +201,14 @@ TEST(Sclerp, TwistsAndVelocitiesMatchCentralDifferences) {
   for (const auto& [a, b] : samplePairs()) {
     if (dq::sclerpBodyTwist(a, b).tail<3>().norm() > M_PI - 1e-3) continue;
     const dq::ScrewInterpolator<double> path(a, b);
-    const Eigen::Vector3d x = dqtest::randomUnit(rng);
+    const Eigen::Vector3d x = test::randomUnit(rng);
     const double scale = std::max(1.0, path.bodyTwist().squaredNorm()) * std::max(1.0, b.translation().norm());
     for (double t : {0.0, 0.2, 0.5, 0.75, 1.0}) {
       const auto pos = [&](double s) { return translationAt(a, b, s, x); };
       const auto origin = [&](double s) { return translationAt(a, b, s, Eigen::Vector3d::Zero()); };
-      const Eigen::VectorXd v_num = dqtest::centralDiff1(pos, t, 1e-5);
+      const Eigen::VectorXd v_num = test::centralDiff1(pos, t, 1e-5);
       EXPECT_LE((path.velocity(t, x) - v_num).norm(), 1e-8 * scale) << t;
-      EXPECT_LE((dq::sclerpVelocity(a, b, t) - dqtest::centralDiff1(origin, t, 1e-5)).norm(), 1e-8 * scale) << t;
+      EXPECT_LE((dq::sclerpVelocity(a, b, t) - test::centralDiff1(origin, t, 1e-5)).norm(), 1e-8 * scale) << t;
       const double h = 1e-4;
       const Eigen::VectorXd acc_num = (pos(t + h) - 2 * pos(t) + pos(t - h)) / (h * h);
       EXPECT_LE((path.acceleration(t, x) - acc_num).norm(), 1e-5 * scale) << t;
@@ -245,7 +247,7 @@ TEST(Sclerp, FloatInstantiation) {
   const double feps = std::numeric_limits<float>::epsilon();
   std::mt19937_64 rng(9);
   for (int i = 0; i < 20; ++i) {
-    const DualQuaterniond ad = dqtest::randomPose(rng), bd = dqtest::randomPose(rng);
+    const DualQuaterniond ad = test::randomPose(rng), bd = test::randomPose(rng);
     const dq::DualQuaternionf a = ad.cast<float>(), b = bd.cast<float>();
     EXPECT_EQ(dq::sclerp(a, b, 0.0f).coeffs(), a.coeffs());
     EXPECT_EQ(dq::sclerp(a, b, 0.25).coeffs(), dq::sclerp(a, b, 0.25f).coeffs());  // t converts to Scalar
@@ -253,7 +255,7 @@ TEST(Sclerp, FloatInstantiation) {
       const dq::DualQuaternionf q = dq::sclerp(a, b, t);
       const DualQuaterniond qd = dq::sclerp(a.cast<double>(), b.cast<double>(), static_cast<double>(t));
       const double cond = 1.0 / std::max(1e-3, std::cos(0.5 * dq::sclerpBodyTwist(ad, bd).tail<3>().norm()));
-      EXPECT_TRUE(dqtest::sameDq(q.cast<double>(), qd, 64 * feps * cond)) << t;
+      EXPECT_TRUE(test::sameDq(q.cast<double>(), qd, 64 * feps * cond)) << t;
     }
   }
 }
@@ -265,7 +267,7 @@ TEST(Sclerp, JetDerivativeInTimeAndInputs) {
   using Jet6 = ceres::Jet<double, 6>;
   std::mt19937_64 rng(10);
   for (int i = 0; i < 10; ++i) {
-    const DualQuaterniond a = dqtest::randomPose(rng), b = dqtest::randomPose(rng);
+    const DualQuaterniond a = test::randomPose(rng), b = test::randomPose(rng);
     const Vector6d xi = dq::sclerpBodyTwist(a, b);
     const DualQuaterniond half_xi(dq::pureQuat(Eigen::Vector3d(0.5 * xi.tail<3>())),
                                   dq::pureQuat(Eigen::Vector3d(0.5 * xi.head<3>())));
@@ -283,10 +285,10 @@ TEST(Sclerp, JetDerivativeInTimeAndInputs) {
     const auto f = [&](const Eigen::VectorXd& d) {
       return Eigen::VectorXd(dq::sclerp(a, DualQuaterniond(b * DualQuaterniond::exp(Vector6d(d))), t).coeffs());
     };
-    const Eigen::MatrixXd Jn = dqtest::centralDiff(f, Eigen::VectorXd::Zero(6), 1e-6);
+    const Eigen::MatrixXd Jn = test::centralDiff(f, Eigen::VectorXd::Zero(6), 1e-6);
     Eigen::MatrixXd J(8, 6);
     for (int k = 0; k < 8; ++k) J.row(k) = c[k].v.transpose();
-    EXPECT_LE(dqtest::relativeError(J, Jn), 1e-8);
+    EXPECT_LE(test::relativeError(J, Jn), 1e-8);
   }
 }
 

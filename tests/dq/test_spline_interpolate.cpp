@@ -20,14 +20,16 @@
 #include "spline_testing.h"
 #include "support/numdiff.h"
 
+using namespace dqpose;
+
 namespace {
 
 using dq::DualQuaterniond;
 using dq::KnotVector;
-using dqtest::GroupTesting;
-using dqtest::sampleValue;
-using dqtest::sampleVelocity;
-using dqtest::Vector6d;
+using test::GroupTesting;
+using test::sampleValue;
+using test::sampleVelocity;
+using test::Vector6d;
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
 
@@ -38,7 +40,7 @@ template <typename G>
 class SplineInterpolateTest : public ::testing::Test {};
 
 using Groups = ::testing::Types<So3, Se3>;
-TYPED_TEST_SUITE(SplineInterpolateTest, Groups, dqtest::GroupNames);
+TYPED_TEST_SUITE(SplineInterpolateTest, Groups, test::GroupNames);
 
 template <typename G>
 using Elements = std::vector<typename G::Element>;
@@ -59,7 +61,7 @@ typename G::Tangent velocityAt(double t, double speed) {
   if constexpr (G::kDof == 3) {
     return speed * w;
   } else {
-    return dqtest::twist(v, speed * w);
+    return test::twist(v, speed * w);
   }
 }
 
@@ -118,9 +120,9 @@ KeyframeErrors keyframeErrors(const SplineOf<G>& s, const std::vector<double>& t
   for (std::size_t i = 0; i < t.size(); ++i) {
     const typename G::Element p = s.value(t[i]);
     if constexpr (G::kDof == 3) {
-      e.rotation = std::max(e.rotation, static_cast<double>(dqtest::angleBetween(p, x[i])));
+      e.rotation = std::max(e.rotation, static_cast<double>(test::angleBetween(p, x[i])));
     } else {
-      e.rotation = std::max(e.rotation, static_cast<double>(dqtest::angleBetween(p.real(), x[i].real())));
+      e.rotation = std::max(e.rotation, static_cast<double>(test::angleBetween(p.real(), x[i].real())));
       e.position = std::max(e.position, (p.translation() - x[i].translation()).norm());
     }
   }
@@ -189,7 +191,7 @@ TYPED_TEST(SplineInterpolateTest, ConstantVelocityWithStepsNearPiIsReproducedEve
     const typename G::Element xi_i = G::compose(x0, G::exp(typename G::Tangent(i * xi)));
     x.push_back(i % 2 ? G::antipode(xi_i) : xi_i);
   }
-  using L = dqtest::WithScalar<G, long double>;
+  using L = test::WithScalar<G, long double>;
   for (int k = 2; k <= 8; ++k) {
     dq::InterpolationReport report;
     const SplineOf<G> s = interpolate<G>(k, t, x, {}, &report);
@@ -210,9 +212,9 @@ TYPED_TEST(SplineInterpolateTest, ConstantVelocityWithStepsNearPiIsReproducedEve
       }
       const dq::SegmentSample<G> es = s.evaluate(tr);
       if constexpr (G::kDof == 3) {
-        ASSERT_LE(dqtest::angleBetween(dq::quatCast<long double>(sampleValue(es)), ref), 1e-11L) << tr;
+        ASSERT_LE(test::angleBetween(dq::quatCast<long double>(sampleValue(es)), ref), 1e-11L) << tr;
       } else {
-        ASSERT_LE(dqtest::poseErrorL(sampleValue(es), dqtest::PoseL{ref.rotationMatrix(), ref.translation()}), 1e-11) << tr;
+        ASSERT_LE(test::poseErrorL(sampleValue(es), test::PoseL{ref.rotationMatrix(), ref.translation()}), 1e-11) << tr;
       }
       ASSERT_LE((sampleVelocity(es) - xi / dt).norm(), 1e-8) << tr;
     }
@@ -270,7 +272,7 @@ TYPED_TEST(SplineInterpolateTest, TwoKeyframesGiveTheGeodesic) {
         } else {
           ref = dq::sclerp(a, b, f);
         }
-        EXPECT_TRUE(dqtest::sameElement<G>(s.value(1.0 + 0.5 * f), ref, 1e-12)) << k << " " << f;
+        EXPECT_TRUE(test::sameElement<G>(s.value(1.0 + 0.5 * f), ref, 1e-12)) << k << " " << f;
         EXPECT_LE((sampleVelocity(s.evaluate(1.0 + 0.5 * f)) - w).norm(), 1e-10) << k << " " << f;
       }
     }
@@ -309,7 +311,7 @@ TYPED_TEST(SplineInterpolateTest, TenThousandKeyframes) {
 
 TYPED_TEST(SplineInterpolateTest, FloatSolve) {
   using G = TypeParam;
-  using GF = dqtest::WithScalar<G, float>;
+  using GF = test::WithScalar<G, float>;
   std::mt19937_64 rng(12);
   const std::vector<double> t = keyframeTimes(40, Spacing::kJitter, rng);
   const Elements<G> x = withSignFlips<G>(integrate<G>(t, 3.0));
@@ -322,9 +324,9 @@ TYPED_TEST(SplineInterpolateTest, FloatSolve) {
   for (std::size_t i = 0; i < t.size(); ++i) {
     const typename GF::Element p = s.value(t[i]);
     if constexpr (G::kDof == 3) {
-      EXPECT_LE(dqtest::angleBetween(p, xf[i]), 2e-5L);
+      EXPECT_LE(test::angleBetween(p, xf[i]), 2e-5L);
     } else {
-      EXPECT_LE(dqtest::angleBetween(p.real(), xf[i].real()), 2e-5L);
+      EXPECT_LE(test::angleBetween(p.real(), xf[i].real()), 2e-5L);
       EXPECT_LE((p.translation() - xf[i].translation()).norm(), 2e-5f);
     }
   }
@@ -484,13 +486,13 @@ TEST(InterpolatePoses, SplitPoseSplineAndTwoKeyframes) {
   }
   // Two keyframes: every order gives the geodesic / straight line between them.
   const std::vector<double> t2{1.0, 1.5};
-  const std::vector<Quaterniond> q2{dqtest::randomQuat(rng), dqtest::randomQuat(rng)};
+  const std::vector<Quaterniond> q2{test::randomQuat(rng), test::randomQuat(rng)};
   const std::vector<Vector3d> p2{Vector3d(1, 2, 3), Vector3d(-1, 0, 4)};
   for (int k = 2; k <= 8; ++k) {
     const dq::PoseSpline<double> s = dq::interpolatePoses<double>(k, t2, q2, p2);
     for (double f : {0.0, 0.3, 0.5, 1.0}) {
       const dq::PoseSample<double> e = s.evaluate(1.0 + 0.5 * f);
-      EXPECT_LE(dqtest::angleBetween(e.rotation, q2[0].slerp(f, q2[1])), 1e-12L) << k << " " << f;
+      EXPECT_LE(test::angleBetween(e.rotation, q2[0].slerp(f, q2[1])), 1e-12L) << k << " " << f;
       EXPECT_LE((e.position - (p2[0] + f * (p2[1] - p2[0]))).norm(), 1e-12) << k << " " << f;
     }
   }
@@ -503,7 +505,7 @@ TEST(InterpolatePoses, SplitPoseSplineAndTwoKeyframes) {
 /// Keyframes with one fixed rotation: the coupled interpolant is (R0, the R3 interpolant).
 TEST(InterpolateDualQuaternions, PureTranslationsEqualTheR3Interpolant) {
   std::mt19937_64 rng(8);
-  const Quaterniond r0 = dqtest::randomQuat(rng);
+  const Quaterniond r0 = test::randomQuat(rng);
   for (Spacing sp : {Spacing::kUniform, Spacing::kJitter}) {
     const std::vector<double> t = keyframeTimes(40, sp, rng);
     const std::vector<Vector3d> p = smoothPositions(t);
@@ -521,7 +523,7 @@ TEST(InterpolateDualQuaternions, PureTranslationsEqualTheR3Interpolant) {
         const dq::Se3Sample<double> e = s.evaluate(tr);
         const dq::R3Sample<double> pr = ref.evaluate(tr);
         ASSERT_LE((e.pose.translation() - pr.position).norm(), 1e-12) << tr;
-        ASSERT_TRUE(dqtest::sameRotation(e.pose.real(), r0, 1e-14)) << tr;
+        ASSERT_TRUE(test::sameRotation(e.pose.real(), r0, 1e-14)) << tr;
         ASSERT_LE((e.linearVelocityWorld() - pr.velocity).norm(), 1e-9 * std::max(1.0, pr.velocity.norm())) << tr;
         ASSERT_LE(e.twist.tail<3>().norm(), 1e-13) << tr;
       }
@@ -547,7 +549,7 @@ TEST(InterpolateDualQuaternions, PureRotationsEqualTheSo3Interpolant) {
       const double tr = t.front() + (t.back() - t.front()) * r / 100.0;
       const dq::Se3Sample<double> e = s.evaluate(tr);
       const dq::So3Sample<double> er = ref.evaluate(tr);
-      ASSERT_LE(dqtest::angleBetween(e.pose.real(), er.rotation), 1e-12L) << k << " " << tr;
+      ASSERT_LE(test::angleBetween(e.pose.real(), er.rotation), 1e-12L) << k << " " << tr;
       ASSERT_EQ(e.pose.translation().norm(), 0.0) << k << " " << tr;
       ASSERT_LE((e.twist.tail<3>() - er.angular_velocity).norm(), 1e-9 * std::max(1.0, er.angular_velocity.norm()));
     }
@@ -601,7 +603,7 @@ TEST(InterpolateDualQuaternions, LargeTranslations) {
     EXPECT_TRUE(report.converged) << k;
     const KeyframeErrors e = keyframeErrors<Se3>(s, t, x);
     EXPECT_LE(e.rotation, 1e-12) << k;
-    EXPECT_LE(e.position, 100 * dqtest::kEps * 1.2e4) << k;
+    EXPECT_LE(e.position, 100 * test::kEps * 1.2e4) << k;
   }
 }
 

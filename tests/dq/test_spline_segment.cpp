@@ -19,29 +19,31 @@
 #include "spline_testing.h"
 #include "support/numdiff.h"
 
+using namespace dqpose;
+
 namespace {
 
 using dq::CumulativeBasis;
 using dq::KnotVector;
-using dqtest::diff4;
-using dqtest::errorBetween;
-using dqtest::evalAt;
-using dqtest::GroupTesting;
-using dqtest::minGap;
-using dqtest::randomWalk;
-using dqtest::sampleAcceleration;
-using dqtest::sampleValue;
-using dqtest::sampleVelocity;
-using dqtest::segmentCtrl;
-using dqtest::uniformKnots;
-using dqtest::wildKnots;
+using test::diff4;
+using test::errorBetween;
+using test::evalAt;
+using test::GroupTesting;
+using test::minGap;
+using test::randomWalk;
+using test::sampleAcceleration;
+using test::sampleValue;
+using test::sampleVelocity;
+using test::segmentCtrl;
+using test::uniformKnots;
+using test::wildKnots;
 using Eigen::Vector3d;
 
 template <typename G>
 class SplineSegmentTest : public ::testing::Test {};
 
 using Groups = ::testing::Types<dq::So3Group<double>, dq::Se3Group<double>>;
-TYPED_TEST_SUITE(SplineSegmentTest, Groups, dqtest::GroupNames);
+TYPED_TEST_SUITE(SplineSegmentTest, Groups, test::GroupNames);
 
 template <typename G>
 using Ctrl = std::vector<typename GroupTesting<G>::Element>;
@@ -49,7 +51,7 @@ using Ctrl = std::vector<typename GroupTesting<G>::Element>;
 /// Calls f(std::integral_constant<int, K>{}) for K = 2 .. 6.
 template <typename F>
 void forOrders2To6(F&& f) {
-  dqtest::forOrders<2, 6>(f);
+  test::forOrders<2, 6>(f);
 }
 
 /// check(K, knots, control points) for K = 2 .. 6 on uniform and on non-uniform knots, with 2K + 2
@@ -81,13 +83,13 @@ void derivativesAgainstDifferences(const KnotVector& kv, const Ctrl<G>& x, doubl
       const dq::SegmentSample<G> e = evalAt<G, K>(kv, c, s, t);
       const Eigen::VectorXd rate =
           diff4([&](double y) { return coefficientsOf(sampleValue(evalAt<G, K>(kv, c, s, y, 0))); }, t, h);
-      const Eigen::VectorXd w_fd = dqtest::bodyVelocityFromCoefficientRate<G>(sampleValue(e), rate);
+      const Eigen::VectorXd w_fd = test::bodyVelocityFromCoefficientRate<G>(sampleValue(e), rate);
       const Eigen::VectorXd a_fd =
           diff4([&](double y) { return Eigen::VectorXd(sampleVelocity(evalAt<G, K>(kv, c, s, y, 1))); }, t, h);
       SCOPED_TRACE(testing::Message() << "K=" << K << " s=" << s << " f=" << f << " uniform=" << kv.isUniform());
-      EXPECT_LE(dqtest::relativeError(sampleVelocity(e), w_fd), tol);
+      EXPECT_LE(test::relativeError(sampleVelocity(e), w_fd), tol);
       if (K >= 3) {
-        EXPECT_LE(dqtest::relativeError(sampleAcceleration(e), a_fd), tol);
+        EXPECT_LE(test::relativeError(sampleAcceleration(e), a_fd), tol);
       } else {
         EXPECT_LE(sampleAcceleration(e).norm(), 1e-12 * std::max(1.0, sampleVelocity(e).squaredNorm()));
       }
@@ -128,9 +130,9 @@ void jacobiansAgainstDifferences(const CumulativeBasis<K>& b, const std::array<t
       };
       const Eigen::VectorXd d = diff4(at, 0.0, h);
       SCOPED_TRACE(testing::Message() << what << " K=" << K << " control " << i << " axis " << a);
-      EXPECT_LE(dqtest::relativeError(jv[i].col(a), d.segment(0, n)), tol);
-      EXPECT_LE(dqtest::relativeError(jw[i].col(a), d.segment(n, n)), tol);
-      EXPECT_LE(dqtest::relativeError(ja[i].col(a), d.segment(2 * n, n)), tol);
+      EXPECT_LE(test::relativeError(jv[i].col(a), d.segment(0, n)), tol);
+      EXPECT_LE(test::relativeError(jw[i].col(a), d.segment(n, n)), tol);
+      EXPECT_LE(test::relativeError(ja[i].col(a), d.segment(2 * n, n)), tol);
     }
   }
 }
@@ -159,8 +161,8 @@ TYPED_TEST(SplineSegmentTest, JacobiansMatchCentralDifferences) {
 /// derivative slots, for both groups).
 template <typename G, int K>
 void jacobiansAgainstJets() {
-  using Jet = dqtest::Jet6;
-  using GJ = dqtest::WithScalar<G, Jet>;
+  using Jet = test::Jet6;
+  using GJ = test::WithScalar<G, Jet>;
   using T = GroupTesting<G>;
   constexpr int n = G::kDof;
   std::mt19937_64 rng(60 + K);
@@ -188,9 +190,9 @@ void jacobiansAgainstJets() {
         da.row(r) = sampleAcceleration(ej)[r].v.head(n).transpose();
       }
       SCOPED_TRACE(testing::Message() << "K=" << K << " s=" << s << " control " << i);
-      EXPECT_LE(dqtest::relativeError(jv[i], dv), 1e-12);
-      EXPECT_LE(dqtest::relativeError(jw[i], dw), 1e-12);
-      EXPECT_LE(dqtest::relativeError(ja[i], da), 1e-12);
+      EXPECT_LE(test::relativeError(jv[i], dv), 1e-12);
+      EXPECT_LE(test::relativeError(jw[i], dw), 1e-12);
+      EXPECT_LE(test::relativeError(ja[i], da), 1e-12);
       EXPECT_NEAR(sampleVelocity(ej)[0].a, sampleVelocity(e0)[0], 1e-12 * std::max(1.0, sampleVelocity(e0).norm()));
     }
   }
@@ -223,16 +225,16 @@ TYPED_TEST(SplineSegmentTest, InvariancesOfValueDerivativesAndJacobians) {
       sa += ja[i];
     }
     EXPECT_LE((sv - G::Matrix::Identity()).cwiseAbs().maxCoeff(), 1e-12) << "K=" << K;
-    EXPECT_LE(dqtest::relativeError(sw, G::ad(sampleVelocity(e))), 1e-11) << "K=" << K;
-    EXPECT_LE(dqtest::relativeError(sa, G::ad(sampleAcceleration(e))), 1e-11) << "K=" << K;
+    EXPECT_LE(test::relativeError(sw, G::ad(sampleVelocity(e))), 1e-11) << "K=" << K;
+    EXPECT_LE(test::relativeError(sa, G::ad(sampleAcceleration(e))), 1e-11) << "K=" << K;
 
     const typename G::Element L = GroupTesting<G>::randomElement(rng);
     std::array<typename G::Element, K> cl;
     for (int i = 0; i < K; ++i) cl[i] = G::compose(L, c[i]);
     const dq::SegmentSample<G> el = evalAt<G, K>(kv, cl, 0, t);
     EXPECT_LE(errorBetween<G>(G::compose(L, sampleValue(e)), sampleValue(el)).norm(), 1e-13);
-    EXPECT_LE(dqtest::relativeError(sampleVelocity(el), sampleVelocity(e)), 1e-12);
-    EXPECT_LE(dqtest::relativeError(sampleAcceleration(el), sampleAcceleration(e)), 1e-12);
+    EXPECT_LE(test::relativeError(sampleVelocity(el), sampleVelocity(e)), 1e-12);
+    EXPECT_LE(test::relativeError(sampleAcceleration(el), sampleAcceleration(e)), 1e-12);
   });
 }
 
@@ -298,10 +300,10 @@ TYPED_TEST(SplineSegmentTest, ConstantControlPointsGiveAConstantValue) {
       const dq::SegmentSample<G> e = dq::segmentEvaluate<G, 4>(c, b, 2, &J);
       const auto& [jv, jw, ja] = J;
       const double scale = GroupTesting<G>::translationScale(Q);
-      EXPECT_TRUE(dqtest::sameElement<G>(sampleValue(e), Q, 1e-15 * scale));
+      EXPECT_TRUE(test::sameElement<G>(sampleValue(e), Q, 1e-15 * scale));
       // Exactly zero on SO3 (vec(q^* q) cancels exactly); on SE3 the increments log(Q^-1 Q) carry
       // the rounding of the dual part Q's r . d = 0 (a few eps |t|).
-      const double zero_tol = G::kDof == 3 ? 0.0 : 8 * dqtest::kEps * scale;
+      const double zero_tol = G::kDof == 3 ? 0.0 : 8 * test::kEps * scale;
       EXPECT_LE(sampleVelocity(e).norm(), zero_tol);
       EXPECT_LE(sampleAcceleration(e).norm(), zero_tol);
       // With all increments zero, J_value_i is the plain basis weight B_i and the velocity
@@ -327,7 +329,7 @@ TYPED_TEST(SplineSegmentTest, ControlPointSignsDoNotMatter) {
   dq::SegmentJacobians<G, 5> J, Jf;
   const dq::SegmentSample<G> e = dq::segmentEvaluate<G, 5>(c, b, 2, &J);
   const dq::SegmentSample<G> f = dq::segmentEvaluate<G, 5>(flipped, b, 2, &Jf);
-  EXPECT_TRUE(dqtest::sameElement<G>(sampleValue(e), sampleValue(f), 1e-14));
+  EXPECT_TRUE(test::sameElement<G>(sampleValue(e), sampleValue(f), 1e-14));
   EXPECT_LE((sampleVelocity(e) - sampleVelocity(f)).norm(), 1e-13);
   EXPECT_LE((sampleAcceleration(e) - sampleAcceleration(f)).norm(), 1e-12);
   const auto& [jv, jw, ja] = J;
@@ -347,10 +349,10 @@ TYPED_TEST(SplineSegmentTest, ControlPointSignsDoNotMatter) {
 /// on SE3 each with zero and O(1) translation.
 TYPED_TEST(SplineSegmentTest, TinyAndNearPiIncrements) {
   using G = TypeParam;
-  using Jet = dqtest::Jet6;
-  using GJ = dqtest::WithScalar<G, Jet>;
+  using Jet = test::Jet6;
+  using GJ = test::WithScalar<G, Jet>;
   std::mt19937_64 rng(8);
-  for (double angle : {0.0, 1e-12, 1e-8, std::sqrt(dqtest::kEps), 1e-4, 0.5, M_PI - 1e-3}) {
+  for (double angle : {0.0, 1e-12, 1e-8, std::sqrt(test::kEps), 1e-4, 0.5, M_PI - 1e-3}) {
     for (double trans : {0.0, 1.0}) {
       if (G::kDof == 3 && trans > 0.0) continue;
       std::array<typename G::Element, 4> c;
@@ -358,8 +360,8 @@ TYPED_TEST(SplineSegmentTest, TinyAndNearPiIncrements) {
       for (int i = 1; i < 4; ++i) {
         const Eigen::VectorXd step = GroupTesting<G>::randomTangent(rng, 1.0, 1.0);
         typename G::Tangent v = step;
-        v.template tail<3>() = angle * dqtest::randomUnit(rng);
-        if (G::kDof == 6) v.head(G::kDof - 3) = trans * dqtest::randomUnit(rng);
+        v.template tail<3>() = angle * test::randomUnit(rng);
+        if (G::kDof == 6) v.head(G::kDof - 3) = trans * test::randomUnit(rng);
         c[i] = G::compose(c[i - 1], G::exp(v));
       }
       const KnotVector kv = KnotVector::uniform(4, 0.0, 0.1, 4);
@@ -403,7 +405,7 @@ TYPED_TEST(SplineSegmentTest, OrderTwoIsTheGeodesic) {
       } else {
         ref = dq::sclerp(a, b, u);
       }
-      EXPECT_TRUE(dqtest::sameElement<G>(sampleValue(e), ref, 1e-14)) << u;
+      EXPECT_TRUE(test::sameElement<G>(sampleValue(e), ref, 1e-14)) << u;
       EXPECT_LE((sampleVelocity(e) - w).norm(), 1e-14 / dt) << u;
       EXPECT_EQ(sampleAcceleration(e).norm(), 0.0);
     }
@@ -457,8 +459,8 @@ TYPED_TEST(SplineSegmentTest, RequestedOutputsOnlyAndOverloadsAgree) {
 TYPED_TEST(SplineSegmentTest, FloatAndJetInstantiationsAgreeWithDouble) {
   using G = TypeParam;
   using Jet = ceres::Jet<double, 2>;
-  using GF = dqtest::WithScalar<G, float>;
-  using GJ = dqtest::WithScalar<G, Jet>;
+  using GF = test::WithScalar<G, float>;
+  using GJ = test::WithScalar<G, Jet>;
   using T = GroupTesting<G>;
   std::mt19937_64 rng(13);
   const auto c = segmentCtrl<4>(randomWalk<G>(4, 1.0, 1.0, rng), 0);
@@ -474,10 +476,10 @@ TYPED_TEST(SplineSegmentTest, FloatAndJetInstantiationsAgreeWithDouble) {
   dq::SegmentJacobians<GF, 4> Jf;
   const dq::SegmentSample<GF> ef = dq::segmentEvaluate<GF, 4>(cf, b, 2, &Jf);
   EXPECT_LE(errorBetween<G>(T::toDouble(sampleValue(ef)), sampleValue(e)).norm(), 2e-6);
-  EXPECT_LE(dqtest::relativeError(dqtest::valuesOf(sampleVelocity(ef)), sampleVelocity(e)), 2e-5);
-  EXPECT_LE(dqtest::relativeError(dqtest::valuesOf(sampleAcceleration(ef)), sampleAcceleration(e)), 2e-5);
+  EXPECT_LE(test::relativeError(test::valuesOf(sampleVelocity(ef)), sampleVelocity(e)), 2e-5);
+  EXPECT_LE(test::relativeError(test::valuesOf(sampleAcceleration(ef)), sampleAcceleration(e)), 2e-5);
   for (int i = 0; i < 4; ++i)
-    EXPECT_LE(dqtest::relativeError(dqtest::valuesOf(sampleAcceleration(Jf)[i]), sampleAcceleration(J)[i]), 2e-5);
+    EXPECT_LE(test::relativeError(test::valuesOf(sampleAcceleration(Jf)[i]), sampleAcceleration(J)[i]), 2e-5);
   dq::SegmentJacobians<GJ, 4> Jj;
   const dq::SegmentSample<GJ> ej = dq::segmentEvaluate<GJ, 4>(cj, b, 2, &Jj);
   const double scale = std::max(1.0, sampleAcceleration(e).norm());
@@ -494,7 +496,7 @@ TYPED_TEST(SplineSegmentTest, FloatAndJetInstantiationsAgreeWithDouble) {
 using So3 = dq::So3Group<double>;
 using Se3 = dq::Se3Group<double>;
 using dq::DualQuaterniond;
-using dqtest::Vector6d;
+using test::Vector6d;
 using Eigen::Quaterniond;
 
 TEST(So3Segment, WorldFrameOutputsAndJacobians) {
@@ -515,10 +517,10 @@ TEST(So3Segment, WorldFrameOutputsAndJacobians) {
           x.angularAccelerationWorld();
       return out;
     };
-    const Eigen::MatrixXd D = dqtest::centralDiff(at, Eigen::VectorXd::Zero(3), 1e-6);
-    EXPECT_LE(dqtest::relativeError(W.rotation[i], D.topRows(3)), 1e-8) << i;
-    EXPECT_LE(dqtest::relativeError(W.angular_velocity[i], D.middleRows(3, 3)), 1e-8) << i;
-    EXPECT_LE(dqtest::relativeError(W.angular_acceleration[i], D.bottomRows(3)), 1e-8) << i;
+    const Eigen::MatrixXd D = test::centralDiff(at, Eigen::VectorXd::Zero(3), 1e-6);
+    EXPECT_LE(test::relativeError(W.rotation[i], D.topRows(3)), 1e-8) << i;
+    EXPECT_LE(test::relativeError(W.angular_velocity[i], D.middleRows(3, 3)), 1e-8) << i;
+    EXPECT_LE(test::relativeError(W.angular_acceleration[i], D.bottomRows(3)), 1e-8) << i;
   }
 }
 
@@ -563,8 +565,8 @@ void equalsSo3SplineOverDualNumbers(const KnotVector& kv, const std::vector<Dual
         rate[a] = ed.angular_acceleration[a].v[0];
         rate[3 + a] = ed.angular_acceleration[a].a;
       }
-      EXPECT_LE(dqtest::relativeError(e.twist, tw), 1e-13);
-      EXPECT_LE(dqtest::relativeError(e.twist_rate, rate), 1e-13);
+      EXPECT_LE(test::relativeError(e.twist, tw), 1e-13);
+      EXPECT_LE(test::relativeError(e.twist_rate, rate), 1e-13);
       for (int i = 0; i < K; ++i) {
         auto toSix = [](const dq::Matrix3<Dual>& m) {
           Matrix6d out = Matrix6d::Zero();
@@ -575,9 +577,9 @@ void equalsSo3SplineOverDualNumbers(const KnotVector& kv, const std::vector<Dual
             }
           return out;
         };
-        EXPECT_LE(dqtest::relativeError(J.pose[i], toSix(Jd.rotation[i])), 1e-13) << i;
-        EXPECT_LE(dqtest::relativeError(J.twist[i], toSix(Jd.angular_velocity[i])), 1e-13) << i;
-        EXPECT_LE(dqtest::relativeError(J.twist_rate[i], toSix(Jd.angular_acceleration[i])), 1e-12) << i;
+        EXPECT_LE(test::relativeError(J.pose[i], toSix(Jd.rotation[i])), 1e-13) << i;
+        EXPECT_LE(test::relativeError(J.twist[i], toSix(Jd.angular_velocity[i])), 1e-13) << i;
+        EXPECT_LE(test::relativeError(J.twist_rate[i], toSix(Jd.angular_acceleration[i])), 1e-12) << i;
       }
     }
   }
@@ -600,18 +602,18 @@ TEST(Se3Segment, WorldFrameHelpersMatchDifferences) {
     auto position = [&](double y) { return Eigen::VectorXd(evalAt<Se3, 4>(kv, c, 0, y, 0).pose.translation()); };
     auto velocity = [&](double y) { return Eigen::VectorXd(evalAt<Se3, 4>(kv, c, 0, y, 1).linearVelocityWorld()); };
     auto omega_w = [&](double y) { return Eigen::VectorXd(evalAt<Se3, 4>(kv, c, 0, y, 1).angularVelocityWorld()); };
-    EXPECT_LE(dqtest::relativeError(e.linearVelocityWorld(), diff4(position, t, h)), 1e-9);
-    EXPECT_LE(dqtest::relativeError(e.linearAccelerationWorld(), diff4(velocity, t, h)), 1e-9);
-    EXPECT_LE(dqtest::relativeError(e.angularAccelerationWorld(), diff4(omega_w, t, h)), 1e-9);
-    EXPECT_LE(dqtest::relativeError(e.angularVelocityWorld(), e.pose.rotationMatrix() * e.twist.tail<3>()),
-              4 * dqtest::kEps);
-    EXPECT_LE(dqtest::relativeError(e.linearAccelerationBody(),
+    EXPECT_LE(test::relativeError(e.linearVelocityWorld(), diff4(position, t, h)), 1e-9);
+    EXPECT_LE(test::relativeError(e.linearAccelerationWorld(), diff4(velocity, t, h)), 1e-9);
+    EXPECT_LE(test::relativeError(e.angularAccelerationWorld(), diff4(omega_w, t, h)), 1e-9);
+    EXPECT_LE(test::relativeError(e.angularVelocityWorld(), e.pose.rotationMatrix() * e.twist.tail<3>()),
+              4 * test::kEps);
+    EXPECT_LE(test::relativeError(e.linearAccelerationBody(),
                                     e.pose.rotationMatrix().transpose() * e.linearAccelerationWorld()),
-              16 * dqtest::kEps);
+              16 * test::kEps);
     // Spatial twist: (dX/dt X^-1)^vee = [dp/dt - omega_w x p; omega_w].
     const Vector3d p = e.pose.translation(), ww = e.angularVelocityWorld();
-    const Vector6d spatial = dqtest::twist(e.linearVelocityWorld() - ww.cross(p), ww);
-    EXPECT_LE(dqtest::relativeError(e.spatialTwist(), spatial), 16 * dqtest::kEps);
+    const Vector6d spatial = test::twist(e.linearVelocityWorld() - ww.cross(p), ww);
+    EXPECT_LE(test::relativeError(e.spatialTwist(), spatial), 16 * test::kEps);
   }
 }
 
@@ -622,7 +624,7 @@ TEST(Se3Segment, WorldFrameHelpersMatchDifferences) {
 template <int K>
 void screwForOrder(const Vector6d& xi, std::mt19937_64& rng) {
   const int n = K + 3;
-  const DualQuaterniond x0 = dqtest::randomPose(rng, 3.0);
+  const DualQuaterniond x0 = test::randomPose(rng, 3.0);
   std::vector<DualQuaterniond> x;
   for (int i = 0; i < n; ++i) {
     const DualQuaterniond xi_i = x0 * DualQuaterniond::exp(Vector6d(i * xi));
@@ -642,7 +644,7 @@ void screwForOrder(const Vector6d& xi, std::mt19937_64& rng) {
     const dq::DualQuaternion<long double> ref =
         x0.cast<long double>() *
         dq::DualQuaternion<long double>::exp(static_cast<long double>((t - greville0) / dt) * xi.cast<long double>());
-    EXPECT_LE(dqtest::poseErrorL(e.pose, dqtest::PoseL{ref.rotationMatrix(), ref.translation()}), 1e-13);
+    EXPECT_LE(test::poseErrorL(e.pose, test::PoseL{ref.rotationMatrix(), ref.translation()}), 1e-13);
     EXPECT_LE((e.twist - xi / dt).norm(), 1e-13 * scale);
     EXPECT_LE(e.twist_rate.norm(), 1e-12 * scale);
   }
@@ -657,7 +659,7 @@ void screwForOrder(const Vector6d& xi, std::mt19937_64& rng) {
     for (int j = 1; j < K; ++j) g += kw.basis<K>(s, t, 0).value[j];
     const dq::DualQuaternion<long double> ref =
         x0.cast<long double>() * dq::DualQuaternion<long double>::exp(static_cast<long double>(g) * xi.cast<long double>());
-    EXPECT_LE(dqtest::poseErrorL(e.pose, dqtest::PoseL{ref.rotationMatrix(), ref.translation()}), 1e-13);
+    EXPECT_LE(test::poseErrorL(e.pose, test::PoseL{ref.rotationMatrix(), ref.translation()}), 1e-13);
     EXPECT_LE((e.twist - e.twist.dot(dir) * dir).norm(), 1e-12 * std::max(1.0, e.twist.norm()));
     EXPECT_LE((e.twist_rate - e.twist_rate.dot(dir) * dir).norm(), 1e-11 * std::max(1.0, e.twist_rate.norm()));
   }
@@ -665,10 +667,10 @@ void screwForOrder(const Vector6d& xi, std::mt19937_64& rng) {
 
 TEST(Se3Segment, ScrewControlPolygonGivesConstantTwistMotion) {
   std::mt19937_64 rng(3);
-  for (const Vector6d& xi : {dqtest::twist(Vector3d(0.4, -0.3, 1.1), Vector3d(0.2, 0.5, -0.3)),
-                             dqtest::twist(Vector3d(2.0, 0.0, -1.0), (M_PI - 0.02) * Vector3d(0.6, 0.0, 0.8)),
-                             dqtest::twist(Vector3d(1.0, 2.0, 3.0), Vector3d::Zero()),
-                             dqtest::twist(Vector3d(-0.5, 0.2, 0.1), 1e-9 * Vector3d(1, 0, 0))}) {
+  for (const Vector6d& xi : {test::twist(Vector3d(0.4, -0.3, 1.1), Vector3d(0.2, 0.5, -0.3)),
+                             test::twist(Vector3d(2.0, 0.0, -1.0), (M_PI - 0.02) * Vector3d(0.6, 0.0, 0.8)),
+                             test::twist(Vector3d(1.0, 2.0, 3.0), Vector3d::Zero()),
+                             test::twist(Vector3d(-0.5, 0.2, 0.1), 1e-9 * Vector3d(1, 0, 0))}) {
     forOrders2To6([&](auto kc) { screwForOrder<decltype(kc)::value>(xi, rng); });
   }
 }
@@ -679,7 +681,7 @@ TEST(Se3Segment, PureTranslationsFollowTheR3Spline) {
   std::mt19937_64 rng(4);
   std::normal_distribution<double> g(0.0, 2.0);
   for (int kind = 0; kind < 2; ++kind) {
-    const Quaterniond r0 = kind == 0 ? dq::quatIdentity<double>() : dqtest::randomQuat(rng);
+    const Quaterniond r0 = kind == 0 ? dq::quatIdentity<double>() : test::randomQuat(rng);
     std::array<DualQuaterniond, 5> c;
     std::array<Vector3d, 5> p;
     for (int i = 0; i < 5; ++i) {
@@ -694,9 +696,9 @@ TEST(Se3Segment, PureTranslationsFollowTheR3Spline) {
       const dq::Se3Sample<double> e = dq::segmentEvaluate<Se3, 5>(c, b);
       const dq::R3Sample<double> ref = dq::r3SegmentEvaluate<5, double>(p, b);
       EXPECT_LE((e.pose.translation() - ref.position).norm(), 1e-14 * 10);
-      EXPECT_TRUE(dqtest::sameRotation(e.pose.real(), r0, 1e-15));
-      EXPECT_LE(dqtest::relativeError(e.linearVelocityWorld(), ref.velocity), 1e-14);
-      EXPECT_LE(dqtest::relativeError(e.linearAccelerationWorld(), ref.acceleration), 1e-13);
+      EXPECT_TRUE(test::sameRotation(e.pose.real(), r0, 1e-15));
+      EXPECT_LE(test::relativeError(e.linearVelocityWorld(), ref.velocity), 1e-14);
+      EXPECT_LE(test::relativeError(e.linearAccelerationWorld(), ref.acceleration), 1e-13);
       EXPECT_EQ(e.twist.tail<3>().norm(), 0.0) << "no rotation at all";
       EXPECT_EQ(e.twist_rate.tail<3>().norm(), 0.0);
     }
@@ -720,9 +722,9 @@ TEST(Se3Segment, ZeroPitchScrewAboutOffsetAxisFollowsTheCircle) {
     const int s = kv.segment(t);
     const dq::Se3Sample<double> e = evalAt<Se3, 4>(kv, segmentCtrl<4>(x, s), s, t);
     const Vector3d p = e.pose.translation();
-    EXPECT_NEAR((p - centre).norm(), centre.norm(), 64 * dqtest::kEps) << t;
-    EXPECT_NEAR(p.dot(l), 0.0, 64 * dqtest::kEps) << t;
-    EXPECT_LE((e.pose.transformPoint(cpt) - cpt).norm(), 64 * dqtest::kEps) << t;
+    EXPECT_NEAR((p - centre).norm(), centre.norm(), 64 * test::kEps) << t;
+    EXPECT_NEAR(p.dot(l), 0.0, 64 * test::kEps) << t;
+    EXPECT_LE((e.pose.transformPoint(cpt) - cpt).norm(), 64 * test::kEps) << t;
     // The spatial twist of a pure rotation about the line is [c x omega_w; omega_w], omega_w || l.
     const Vector6d sp = e.spatialTwist();
     EXPECT_LE((sp.tail<3>() - sp.tail<3>().dot(l) * l).norm(), 1e-12);

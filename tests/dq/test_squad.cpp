@@ -16,16 +16,18 @@
 #include "support/quat_testing.h"
 #include "support/rotation_reference.h"
 
+using namespace dqpose;
+
 namespace {
 
-using dqtest::Ld;
+using test::Ld;
 using Qd = Eigen::Quaterniond;
 constexpr double kEps = DBL_EPSILON;
 
 TEST(SquadHelpers, DirectionalTermAgainstCentralDifferences) {
   std::mt19937_64 rng(3);
-  for (const Eigen::Vector3d& x : dqtest::sampleRotationVectors(10)) {
-    const Eigen::Vector3d v = 0.7 * dqtest::randomUnit(rng) + 0.3 * x;
+  for (const Eigen::Vector3d& x : test::sampleRotationVectors(10)) {
+    const Eigen::Vector3d v = 0.7 * test::randomUnit(rng) + 0.3 * x;
     const double h = 1e-6;
     const Eigen::Vector3d fd =
         (dq::rightJacobian(Eigen::Vector3d(x + h * v)) - dq::rightJacobian(Eigen::Vector3d(x - h * v))) / (2 * h) * v;
@@ -39,9 +41,9 @@ TEST(SquadHelpers, DirectionalTermAgainstCentralDifferences) {
 // ---------------------------------------------------------------------------------------
 
 std::vector<Qd> randomWalk(std::mt19937_64& rng, int n, double step) {
-  std::vector<Qd> keys = {dqtest::randomQuat(rng)};
+  std::vector<Qd> keys = {test::randomQuat(rng)};
   for (int i = 1; i < n; ++i) {
-    Qd q = keys.back() * dq::quatExp(Eigen::Vector3d(step * dqtest::randomUnit(rng)));
+    Qd q = keys.back() * dq::quatExp(Eigen::Vector3d(step * test::randomUnit(rng)));
     q.coeffs() /= q.coeffs().norm();
     keys.push_back(q);
   }
@@ -54,9 +56,9 @@ TEST(Squad, InnerPointFormula) {
   const Qd s = dq::squadInnerPoint(k[0], k[1], k[2]);
   const Eigen::Vector3d a = dq::quatLog(Qd(k[1].conjugate() * k[2]));
   const Eigen::Vector3d b = dq::quatLog(Qd(k[1].conjugate() * k[0]));
-  EXPECT_TRUE(dqtest::sameRotation(s, Qd(k[1] * dq::quatExp(Eigen::Vector3d(-(a + b) / 4))), 4 * kEps));
+  EXPECT_TRUE(test::sameRotation(s, Qd(k[1] * dq::quatExp(Eigen::Vector3d(-(a + b) / 4))), 4 * kEps));
   // Neighbour signs do not matter.
-  EXPECT_TRUE(dqtest::sameRotation(s, dq::squadInnerPoint(dq::negated(k[0]), k[1], dq::negated(k[2])), 4 * kEps));
+  EXPECT_TRUE(test::sameRotation(s, dq::squadInnerPoint(dq::negated(k[0]), k[1], dq::negated(k[2])), 4 * kEps));
   EXPECT_GT(s.dot(k[1]), 0.7);
   const std::vector<Qd> all = dq::squadInnerPoints(std::span<const Qd>(k));
   EXPECT_EQ(all[0].coeffs(), k[0].coeffs());
@@ -74,12 +76,12 @@ TEST(Squad, EndpointsAndDegenerateCases) {
   EXPECT_EQ(dq::squadState(k[1], k[2], s[1], s[2], 1.0, 0.5).q.coeffs(), k[2].coeffs());
   // Inner points on the keys: plain slerp.
   for (double u : {0.2, 0.5, 0.7}) {
-    EXPECT_TRUE(dqtest::sameRotation(dq::squad(k[0], k[1], k[0], k[1], u), dq::slerp(k[0], k[1], u), 4 * kEps));
+    EXPECT_TRUE(test::sameRotation(dq::squad(k[0], k[1], k[0], k[1], u), dq::slerp(k[0], k[1], u), 4 * kEps));
   }
   // All keys equal: constant, zero velocity and acceleration.
   const Qd q = k[0];
   const dq::RotationState<double> st = dq::squadState(q, q, q, q, 0.4, 1.0);
-  EXPECT_TRUE(dqtest::sameRotation(st.q, q, 2 * kEps));
+  EXPECT_TRUE(test::sameRotation(st.q, q, 2 * kEps));
   EXPECT_LE(st.omega_body.norm() + st.alpha_body.norm(), 1e-15);
 }
 
@@ -89,7 +91,7 @@ void checkDerivatives(const std::function<Qd(double)>& value,
                       const std::function<dq::RotationState<double>(double)>& state, double t, double tol) {
   const double h = 1e-6;
   const dq::RotationState<double> s = state(t);
-  EXPECT_TRUE(dqtest::sameRotation(s.q, value(t), 4 * kEps));
+  EXPECT_TRUE(test::sameRotation(s.q, value(t), 4 * kEps));
   Qd qd;
   qd.coeffs() = (value(t + h).coeffs() - value(t - h).coeffs()) / (2 * h);
   const Eigen::Vector3d wb = 2 * Qd(s.q.conjugate() * qd).vec();
@@ -130,7 +132,7 @@ TEST(SquadCurve, UniformTimesGiveShoemakePoints) {
     EXPECT_LE((curve.incoming(i).coeffs() - s[i + 1].coeffs()).norm(), 8 * kEps) << i;
     EXPECT_EQ(curve.evaluate(i, 0.0).coeffs(), aligned[i].coeffs());
     EXPECT_EQ(curve.evaluate(i, 1.0).coeffs(), aligned[i + 1].coeffs());
-    EXPECT_TRUE(dqtest::sameRotation(curve.evaluate(i, 0.0), k[i], 0.0));
+    EXPECT_TRUE(test::sameRotation(curve.evaluate(i, 0.0), k[i], 0.0));
   }
 }
 

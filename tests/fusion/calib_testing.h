@@ -20,10 +20,10 @@
 #include "fusion/io/pose_log.h"
 #include "fusion/fit_synthetic.h"
 
-namespace calibtest {
+namespace dqpose::test::calib {
 
 struct Recording {
-  fittest::Truth truth;
+  test::fit::Truth truth;
   std::int64_t offset_ns = 0;  ///< t_imu = t_pose + offset
   fusion::PoseLog poses;
   fusion::ImuLog imu;
@@ -38,7 +38,7 @@ struct RecordingSpec {
   std::int64_t imu_period_ns = 5'000'000;    ///< 200 Hz
   std::int64_t offset_ns = 0;
   /// IMU samples cover [imu_begin_s, imu_end_s] of the true motion (pose-clock seconds since
-  /// fittest::kOrigin); poses [pose_begin_s, pose_end_s]. Negative end: the whole duration.
+  /// test::fit::kOrigin); poses [pose_begin_s, pose_end_s]. Negative end: the whole duration.
   double pose_begin_s = 0.0, pose_end_s = -1.0, imu_begin_s = 0.0, imu_end_s = -1.0;
   double rot_sigma = 0.0, pos_sigma = 0.0, gyro_sigma = 0.0, accel_sigma = 0.0;
   unsigned seed = 7;
@@ -49,28 +49,28 @@ inline std::vector<std::int64_t> times(double begin_s, double end_s, std::int64_
   std::vector<std::int64_t> t;
   const auto b = static_cast<std::int64_t>(std::llround(begin_s * 1e9));
   const auto e = static_cast<std::int64_t>(std::llround(end_s * 1e9));
-  for (std::int64_t x = b; x <= e; x += period_ns) t.push_back(fittest::kOrigin + x);
+  for (std::int64_t x = b; x <= e; x += period_ns) t.push_back(test::fit::kOrigin + x);
   return t;
 }
 
-/// A recording of the truth (its extrinsic set by fittest::setExtrinsic unless changed after).
-inline Recording makeRecording(const RecordingSpec& s, const fittest::Truth& truth) {
+/// A recording of the truth (its extrinsic set by test::fit::setExtrinsic unless changed after).
+inline Recording makeRecording(const RecordingSpec& s, const test::fit::Truth& truth) {
   Recording r;
   r.truth = truth;
   r.offset_ns = s.offset_ns;
   const double pose_end = s.pose_end_s < 0.0 ? s.duration_s : s.pose_end_s;
   const double imu_end = s.imu_end_s < 0.0 ? s.duration_s : s.imu_end_s;
-  r.poses = fittest::samplePoses(truth, times(s.pose_begin_s, pose_end, s.pose_period_ns), s.rot_sigma, s.pos_sigma,
+  r.poses = test::fit::samplePoses(truth, times(s.pose_begin_s, pose_end, s.pose_period_ns), s.rot_sigma, s.pos_sigma,
                                  s.seed);
-  r.imu = fittest::sampleImu(truth, times(s.imu_begin_s, imu_end, s.imu_period_ns), s.gyro_sigma, s.accel_sigma,
+  r.imu = test::fit::sampleImu(truth, times(s.imu_begin_s, imu_end, s.imu_period_ns), s.gyro_sigma, s.accel_sigma,
                              s.seed + 1);
   for (std::int64_t& t : r.imu.t_ns) t += s.offset_ns;
   return r;
 }
 
-inline fittest::Truth defaultTruth(const RecordingSpec& s) {
-  fittest::Truth t = fittest::makeTruth(4, s.knot_dt_s, s.duration_s, s.seed, s.rot_step, s.pos_step);
-  fittest::setExtrinsic(&t);
+inline test::fit::Truth defaultTruth(const RecordingSpec& s) {
+  test::fit::Truth t = test::fit::makeTruth(4, s.knot_dt_s, s.duration_s, s.seed, s.rot_step, s.pos_step);
+  test::fit::setExtrinsic(&t);
   return t;
 }
 
@@ -92,7 +92,7 @@ inline RecordingSpec noisySpec(double duration_s) {
 /// random AR(1) turn rate (a sum of sinusoids nearly repeats: ambiguous in time) and a small
 /// smooth translation. Rotation about one axis: the extrinsic rotation, the lever arm and
 /// gravity are not observable.
-inline fittest::Truth yawOnlyTruth(const RecordingSpec& s, int knots) {
+inline test::fit::Truth yawOnlyTruth(const RecordingSpec& s, int knots) {
   std::vector<Eigen::Quaterniond> q;
   std::vector<Eigen::Vector3d> p;
   std::mt19937 rng(5);
@@ -104,7 +104,7 @@ inline fittest::Truth yawOnlyTruth(const RecordingSpec& s, int knots) {
     q.push_back(dq::quatExp(Eigen::Vector3d(0.0, 0.0, yaw)));
     p.push_back(Eigen::Vector3d(0.1 * std::sin(0.1 * i), 0.05 * std::cos(0.13 * i), 0.02 * std::sin(0.07 * i)));
   }
-  fittest::Truth truth = defaultTruth(s);
+  test::fit::Truth truth = defaultTruth(s);
   truth.spline = dq::PoseSpline<double>(dq::KnotVector::uniform(4, 0.0, 0.05, knots), q, p);
   return truth;
 }
@@ -129,4 +129,4 @@ inline double directionAngle(const Eigen::Vector3d& a, const Eigen::Vector3d& b)
   return std::atan2(a.cross(b).norm(), a.dot(b));
 }
 
-}  // namespace calibtest
+}  // namespace dqpose::test::calib

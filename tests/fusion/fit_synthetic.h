@@ -23,7 +23,7 @@
 #include "fusion/fit/fit.h"
 #include "fusion/io/pose_log.h"
 
-namespace fittest {
+namespace dqpose::test::fit {
 
 /// Epoch-like origin (ns): no precision may be lost in time conversions.
 inline constexpr std::int64_t kOrigin = 1403636580838555648;
@@ -317,4 +317,4 @@ inline std::vector<double> linspace(double a, double b, int count) {
   return t;
 }
 
-}  // namespace fittest
+}  // namespace dqpose::test::fit

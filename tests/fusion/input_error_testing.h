@@ -11,13 +11,13 @@
 #include "fusion/io/pose_log.h"
 #include "support/thrown_message.h"
 
-namespace fusiontest {
+namespace dqpose::test {
 
 template <typename F>
 std::string inputErrorMessage(F&& f) {
-  std::string message = dqtest::thrownMessage<fusion::InputError>(std::forward<F>(f));
+  std::string message = test::thrownMessage<fusion::InputError>(std::forward<F>(f));
   if (message.empty()) ADD_FAILURE() << "no fusion::InputError was thrown";
   return message;
 }
 
-}  // namespace fusiontest
+}  // namespace dqpose::test

@@ -1,5 +1,5 @@
 // Helpers for the residual tests of the fitter: evaluate a ceres::CostFunction on plain
-// vectors, and check its analytic Jacobians against central differences (dqtest::centralDiff)
+// vectors, and check its analytic Jacobians against central differences (test::centralDiff)
 //  - quaternion blocks [x y z w] in the TANGENT space of RightQuaternionManifold: J_a P(q)
 //    against d r(q exp(delta)) / d delta at 0 (what Ceres uses), and in the AMBIENT space against
 //    a reference functor that normalizes its input (J_a must also annihilate the radial
@@ -27,7 +27,7 @@
 #include "support/numdiff.h"
 #include "support/quat_testing.h"
 
-namespace restest {
+namespace dqpose::test {
 
 using Params = std::vector<std::vector<double>>;
 
@@ -69,7 +69,7 @@ inline Eigen::Quaterniond quatOf(const std::vector<double>& b) { return dq::quat
 inline std::vector<double> block(const Eigen::Quaterniond& q) { return {q.x(), q.y(), q.z(), q.w()}; }
 inline std::vector<double> block(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
-/// dqtest::relativeError after removing the central-difference roundoff floor, ~10 eps |r| / h
+/// test::relativeError after removing the central-difference roundoff floor, ~10 eps |r| / h
 /// (h = 1e-6): residuals of 1e4 (fast near-pi rotations through a lever arm, whitened) leave
 /// ~1e-6 of noise in a numeric derivative whose true value is 0.
 inline double jacobianError(const Eigen::MatrixXd& analytic, const Eigen::MatrixXd& numeric, double residual_scale) {
@@ -103,7 +103,7 @@ inline void checkJacobians(const ceres::CostFunction& cost, const Params& p, con
         x[b] = block(Eigen::Quaterniond(q * dq::quatExp(Eigen::Vector3d(d))));
         return residual(x);
       };
-      const Eigen::MatrixXd num = dqtest::centralDiff(f, Eigen::VectorXd::Zero(3));
+      const Eigen::MatrixXd num = test::centralDiff(f, Eigen::VectorXd::Zero(3));
       const Eigen::Matrix<double, 4, 3> P = fusion::RightQuaternionManifold::plusJacobian(p[b].data());
       const Eigen::MatrixXd tangent = e.J[b] * P;
       EXPECT_LT(jacobianError(tangent, num, r_scale), tol) << "tangent\nanalytic\n" << tangent << "\nnumeric\n" << num;
@@ -116,7 +116,7 @@ inline void checkJacobians(const ceres::CostFunction& cost, const Params& p, con
         return residual(x);
       };
       const Eigen::VectorXd x0 = Eigen::Map<const Eigen::VectorXd>(p[b].data(), static_cast<Eigen::Index>(p[b].size()));
-      const Eigen::MatrixXd num = dqtest::centralDiff(f, x0);
+      const Eigen::MatrixXd num = test::centralDiff(f, x0);
       EXPECT_LT(jacobianError(e.J[b], num, r_scale), tol) << "analytic\n" << e.J[b] << "\nnumeric\n" << num;
     }
     if (functor) {
@@ -126,7 +126,7 @@ inline void checkJacobians(const ceres::CostFunction& cost, const Params& p, con
         x[b].assign(v.data(), v.data() + v.size());
         return functor(x);
       };
-      const Eigen::MatrixXd num = dqtest::centralDiff(g, x0);
+      const Eigen::MatrixXd num = test::centralDiff(g, x0);
       EXPECT_LT(jacobianError(e.J[b], num, r_scale), tol) << "ambient vs functor\nanalytic\n" << e.J[b] << "\nnumeric\n"
                                                           << num;
     }
@@ -166,10 +166,10 @@ inline std::vector<Scenario> scenarios() {
 template <int K>
 Params rotationBlocks(const Scenario& s, std::mt19937_64& rng) {
   Params out;
-  Eigen::Quaterniond q = dq::quatExp(Eigen::Vector3d(s.base_angle * dqtest::randomUnit(rng)));
+  Eigen::Quaterniond q = dq::quatExp(Eigen::Vector3d(s.base_angle * test::randomUnit(rng)));
   for (int i = 0; i < K; ++i) {
     out.push_back(block(q));
-    q = (q * dq::quatExp(Eigen::Vector3d(s.increment_angle * dqtest::randomUnit(rng)))).normalized();
+    q = (q * dq::quatExp(Eigen::Vector3d(s.increment_angle * test::randomUnit(rng)))).normalized();
   }
   return out;
 }
@@ -196,4 +196,4 @@ inline Params concat(Params a, const Params& b) {
   return a;
 }
 
-}  // namespace restest
+}  // namespace dqpose::test

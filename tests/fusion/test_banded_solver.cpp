@@ -20,6 +20,8 @@
 #include "fusion/fit/model/quaternion_manifold.h"
 #include "support/quat_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 using fusion::BandedSolver;
@@ -129,7 +131,7 @@ class BandedSolverTest : public ::testing::Test {
     for (int i = 0; i < kN; ++i) {
       if (nonlinear) {
         for (int k = 0; k < 2; ++k) {
-          const Eigen::Vector3d v = dqtest::randomUnit(rng);
+          const Eigen::Vector3d v = test::randomUnit(rng);
           Eigen::Vector3d u = q_true_[i] * v + b_true + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
           if (i == 7 && k == 0) u += Eigen::Vector3d(0.5, 0.5, 0.0);  // an outlier for the loss
           problem->AddResidualBlock(new ceres::AutoDiffCostFunction<RotatedVector, 3, 4, 3>(new RotatedVector{v, u}),
@@ -193,7 +195,7 @@ class BandedSolverTest : public ::testing::Test {
     for (int i = 0; i < kN; ++i) {
       const Eigen::Quaterniond a = dq::quatFromCoeffs(Eigen::Vector4d(Eigen::Map<const Eigen::Vector4d>(&qa[4 * i])));
       const Eigen::Quaterniond b = dq::quatFromCoeffs(Eigen::Vector4d(Eigen::Map<const Eigen::Vector4d>(&qb[4 * i])));
-      d = std::max(d, static_cast<double>(dqtest::angleBetween(a, b)));
+      d = std::max(d, static_cast<double>(test::angleBetween(a, b)));
       d = std::max(d, (Eigen::Map<const Eigen::Vector3d>(&pa[3 * i]) - Eigen::Map<const Eigen::Vector3d>(&pb[3 * i])).norm());
     }
     return d;

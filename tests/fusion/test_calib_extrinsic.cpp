@@ -13,13 +13,15 @@
 #include "fusion/calib/rotation_alignment.h"
 #include "fusion/calib_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
-using calibtest::angleBetween;
-using calibtest::directionAngle;
-using calibtest::makeRecording;
-using calibtest::Recording;
-using calibtest::RecordingSpec;
+using test::calib::angleBetween;
+using test::calib::directionAngle;
+using test::calib::makeRecording;
+using test::calib::Recording;
+using test::calib::RecordingSpec;
 using fusion::calib::alignRotationRates;
 using fusion::calib::gyroRates;
 using fusion::calib::LeverArmProblem;
@@ -39,7 +41,7 @@ RotationAlignment align(const Recording& r, double offset_error_s = 0.0) {
 }
 
 Recording withExtrinsic(const Eigen::Quaterniond& R_MI, RecordingSpec spec = {}) {
-  fittest::Truth truth = calibtest::defaultTruth(spec);
+  test::fit::Truth truth = test::calib::defaultTruth(spec);
   truth.marker_R_imu = R_MI;
   return makeRecording(spec, truth);
 }
@@ -111,7 +113,7 @@ TEST(CalibRotation, OneAxisMotionLeavesTheRotationAboutItUndetermined) {
     q.push_back(dq::quatExp(Eigen::Vector3d(0.0, 0.0, 1.5 * std::sin(0.21 * i) + 0.7 * std::sin(0.05 * i))));
     p.push_back(Eigen::Vector3d(0.1 * std::sin(0.1 * i), 0.05 * std::cos(0.13 * i), 0.0));
   }
-  fittest::Truth truth = calibtest::defaultTruth(spec);
+  test::fit::Truth truth = test::calib::defaultTruth(spec);
   truth.spline = dq::PoseSpline<double>(dq::KnotVector::uniform(4, 0.0, 0.1, n), q, p);
   const Recording r = makeRecording(spec, truth);
   const RotationAlignment a = align(r);

@@ -18,13 +18,15 @@
 #include "support/run_binary.h"
 #include "support/test_paths.h"
 
+using namespace dqpose;
+
 namespace {
 
 using fusion::CalibrationFile;
 using fusion::CalibrationFileKind;
 using fusion::readCalibrationFile;
 using fusion::calib::Calibration;
-using fusiontest::inputErrorMessage;
+using test::inputErrorMessage;
 
 bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
@@ -53,7 +55,7 @@ Calibration fullCalibration() {
 }
 
 void expectSame(const Calibration& a, const Calibration& b) {
-  calibtest::expectSameValues(a, b);
+  test::calib::expectSameValues(a, b);
   EXPECT_EQ(a.observable, b.observable);
   EXPECT_EQ(a.estimated, b.estimated);
   EXPECT_EQ(a.std_dev.time_offset_s, b.std_dev.time_offset_s);
@@ -72,7 +74,7 @@ void expectSame(const Calibration& a, const Calibration& b) {
 }
 
 TEST(CalibFile, RoundTripIsExact) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const std::string path = dir.file("calib.yaml");
   for (const Eigen::Vector3d& phi : {Eigen::Vector3d::Zero().eval(), Eigen::Vector3d(1e-8, -1e-8, 2e-8),
                                      Eigen::Vector3d(0.0, 0.0, M_PI - 1e-9), Eigen::Vector3d(0.3, -2.1, 0.9)}) {
@@ -136,7 +138,7 @@ TEST(CalibFile, JsonHasTheSameKeysAndValues) {
 }
 
 TEST(CalibFile, PartialFileGivesOnlyWhatItHas) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const CalibrationFile f =
       readCalibrationFile(dir.write("c.yaml", "time_offset_s: -0.0000000015\nmarker_T_imu:\n  translation_m: [1, 2, 3]\n"));
   EXPECT_EQ(f.calibration.time_offset_ns, -2);  // halves round away from zero
@@ -154,7 +156,7 @@ TEST(CalibFile, PartialFileGivesOnlyWhatItHas) {
 }
 
 TEST(CalibFile, KalibrImuYaml) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   // Kalibr's imu.yaml as its wiki shows it, and the imu0 block of an imu-camchain result.
   const std::string flat =
       "#Accelerometers\naccelerometer_noise_density: 1.86e-03   #Noise density (continuous-time)\n"
@@ -182,7 +184,7 @@ TEST(CalibFile, KalibrImuYaml) {
 }
 
 TEST(CalibFile, KalibrCamchainMapsTCamImuAndTheTimeshift) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   // EuRoC's camchain-imucam (cam0 of the V1 sequences, Kalibr's own example values).
   const std::string text =
       "cam0:\n  T_cam_imu:\n"
@@ -220,7 +222,7 @@ TEST(CalibFile, KalibrCamchainMapsTCamImuAndTheTimeshift) {
 }
 
 TEST(CalibFile, Mocap2gtCalibrationAndSimulatorConfig) {
-  const std::string real = dqpose_test::testDataDir() + "/mocap2gt/real/mocap2gt_calib.yaml";
+  const std::string real = test::testDataDir() + "/mocap2gt/real/mocap2gt_calib.yaml";
   const CalibrationFile f = readCalibrationFile(real);
   EXPECT_EQ(f.kind, CalibrationFileKind::kMocap2gt);
   EXPECT_EQ(f.calibration.time_offset_ns, 1'034'771'506'637'179);
@@ -234,7 +236,7 @@ TEST(CalibFile, Mocap2gtCalibrationAndSimulatorConfig) {
   o.gravity_magnitude = 9.8;
   EXPECT_NEAR(readCalibrationFile(real, o).calibration.gravity_world.norm(), 9.8, 1e-12);
   const CalibrationFile sim =
-      readCalibrationFile(dqpose_test::testDataDir() + "/mocap2gt/simulated/simulator_config.yaml");
+      readCalibrationFile(test::testDataDir() + "/mocap2gt/simulated/simulator_config.yaml");
   EXPECT_EQ(sim.kind, CalibrationFileKind::kMocap2gt);
   EXPECT_EQ(sim.calibration.time_offset_ns, 3'000'000);
   EXPECT_EQ(sim.calibration.marker_p_imu, Eigen::Vector3d(0.1, 0.05, 0.15));
@@ -247,7 +249,7 @@ struct BadCase {
 };
 
 TEST(CalibFile, BadFilesAreRefusedWithFileAndLine) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const BadCase cases[] = {
       {"empty", "", " the calibration file is empty"},
       {"comments", "# nothing here\n", " the calibration file is empty"},
@@ -290,7 +292,7 @@ TEST(CalibFile, BadFilesAreRefusedWithFileAndLine) {
 }
 
 TEST(CalibFile, UnwritableTargetLeavesNothing) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const std::string target = dir.file("no/such/folder/calib.yaml");
   std::string m;
   try {

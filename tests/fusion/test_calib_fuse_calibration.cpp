@@ -26,24 +26,26 @@
 #include "fusion/io/input_error.h"
 #include "support/run_binary.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
 using namespace fusion::calib;
 
-/// calibtest::noisySpec, offset 7 ms.
-calibtest::RecordingSpec noisySpec(double duration_s) {
-  calibtest::RecordingSpec s = calibtest::noisySpec(duration_s);
+/// test::calib::noisySpec, offset 7 ms.
+test::calib::RecordingSpec noisySpec(double duration_s) {
+  test::calib::RecordingSpec s = test::calib::noisySpec(duration_s);
   s.offset_ns = 7'000'000;
   return s;
 }
 
 /// A 12 s recording with the default truth's extrinsic.
-calibtest::Recording recording() { return calibtest::makeRecording(noisySpec(12.0)); }
+test::calib::Recording recording() { return test::calib::makeRecording(noisySpec(12.0)); }
 
 template <typename F>
 std::string messageOf(F&& f) {
-  return fusiontest::inputErrorMessage(std::forward<F>(f));
+  return test::inputErrorMessage(std::forward<F>(f));
 }
 
 TEST(CalibUnitCheck, WindowRateRmsOfAConstantRate) {
@@ -90,7 +92,7 @@ TEST(CalibUnitCheck, WindowRateRmsOfAConstantRate) {
 }
 
 TEST(CalibUnitCheck, CleanRecordingPasses) {
-  const calibtest::Recording r = recording();
+  const test::calib::Recording r = recording();
   const ImuUnitCheck aligned = checkImuUnits(r.poses, r.imu, r.offset_ns, 9.81);
   EXPECT_TRUE(aligned.aligned);
   EXPECT_NEAR(aligned.rate_ratio, 1.0, 0.05);
@@ -102,7 +104,7 @@ TEST(CalibUnitCheck, CleanRecordingPasses) {
 }
 
 TEST(CalibUnitCheck, UnitMistakesAreRefusedOrWarned) {
-  const calibtest::Recording r = recording();
+  const test::calib::Recording r = recording();
   fusion::ImuLog deg = scaledImu(r.imu, 180.0 / M_PI, 1.0), in_g = scaledImu(r.imu, 1.0, 1.0 / 9.80665),
                  triple = scaledImu(r.imu, 3.0, 1.0), swapped = r.imu;
   for (std::size_t k = 0; k < swapped.size(); ++k) std::swap(swapped.gyro[k], swapped.accel[k]);
@@ -118,7 +120,7 @@ TEST(CalibUnitCheck, UnitMistakesAreRefusedOrWarned) {
   ASSERT_EQ(t.warnings.size(), 1u);
   EXPECT_THAT(t.warnings[0], HasSubstr("the gyro does not match the poses' rotation"));
   // No rotation: the ratio cannot tell, nothing is said.
-  calibtest::Recording still = r;
+  test::calib::Recording still = r;
   for (auto& q : still.poses.rotation) q = Eigen::Quaterniond::Identity();
   for (auto& w : still.imu.gyro) w *= 1e-3;
   const ImuUnitCheck s = checkImuUnits(still.poses, still.imu, r.offset_ns, 9.81);
@@ -141,8 +143,8 @@ TEST(CalibFuseCalibration, EstimateList) {
 }
 
 TEST(CalibFuseCalibration, FilesAndCommandLineMakeTheStart) {
-  const dqtest::ScratchDir dir;
-  const calibtest::Recording r = recording();
+  const test::ScratchDir dir;
+  const test::calib::Recording r = recording();
   Calibration file;
   file.time_offset_ns = 5'000'000;
   file.marker_p_imu = Eigen::Vector3d(0.01, 0.02, 0.03);
@@ -185,7 +187,7 @@ TEST(CalibFuseCalibration, FilesAndCommandLineMakeTheStart) {
 }
 
 TEST(CalibFuseCalibration, InitializerResultGoesToTheFit) {
-  const calibtest::Recording r = recording();
+  const test::calib::Recording r = recording();
   fusion::FitInputs in;
   in.streams.push_back({r.poses});
   in.imu = r.imu;
@@ -198,7 +200,7 @@ TEST(CalibFuseCalibration, InitializerResultGoesToTheFit) {
   EXPECT_THAT(c.summary, HasSubstr("calibration initializer"));
   EXPECT_EQ(o.time_offset_ns, c.calibration.time_offset_ns);
   EXPECT_NEAR(static_cast<double>(o.time_offset_ns - r.offset_ns) * 1e-9, 0.0, 2e-4);
-  EXPECT_LT(calibtest::angleBetween(o.marker_R_imu, r.truth.marker_R_imu), 0.2 * M_PI / 180.0);
+  EXPECT_LT(test::calib::angleBetween(o.marker_R_imu, r.truth.marker_R_imu), 0.2 * M_PI / 180.0);
   EXPECT_LT((o.marker_p_imu - r.truth.marker_p_imu).norm(), 5e-3);
   EXPECT_TRUE(o.estimate_gravity && o.estimate_biases);
   // Refined in the fit from the initializer's values (the offset held: fuse_calibration.cpp); no
@@ -210,8 +212,8 @@ TEST(CalibFuseCalibration, InitializerResultGoesToTheFit) {
   EXPECT_EQ(*o.gyro_bias, c.calibration.gyro_bias);
 
   // Yaw only: rotation, lever arm and gravity unobservable, the fit does not estimate gravity.
-  const calibtest::RecordingSpec spec = noisySpec(20.0);
-  const calibtest::Recording yaw = calibtest::makeRecording(spec, calibtest::yawOnlyTruth(spec, 403));
+  const test::calib::RecordingSpec spec = noisySpec(20.0);
+  const test::calib::Recording yaw = test::calib::makeRecording(spec, test::calib::yawOnlyTruth(spec, 403));
   fusion::FitInputs yin;
   yin.streams.push_back({yaw.poses});
   yin.imu = yaw.imu;

@@ -12,6 +12,8 @@
 
 #include "fusion/calib/grid_least_squares.h"
 
+using namespace dqpose;
+
 namespace {
 
 using fusion::calib::GridNormalEquations;

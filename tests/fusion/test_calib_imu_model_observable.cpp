@@ -4,6 +4,8 @@
 
 #include "fusion/calib/fuse_calibration.h"
 
+using namespace dqpose;
+
 namespace {
 
 using fusion::calib::Calibration;

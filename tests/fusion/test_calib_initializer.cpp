@@ -13,18 +13,20 @@
 #include "fusion/input_error_testing.h"
 #include "fusion/io/calibration_file.h"
 
+using namespace dqpose;
+
 namespace {
 
-using calibtest::angleBetween;
-using calibtest::directionAngle;
-using calibtest::makeRecording;
-using calibtest::Recording;
-using calibtest::RecordingSpec;
+using test::calib::angleBetween;
+using test::calib::directionAngle;
+using test::calib::makeRecording;
+using test::calib::Recording;
+using test::calib::RecordingSpec;
 using fusion::calib::Calibration;
 using fusion::calib::initializeCalibration;
 using fusion::calib::InitializerOptions;
 using fusion::calib::InitializerResult;
-using fusiontest::inputErrorMessage;
+using test::inputErrorMessage;
 
 bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
@@ -45,7 +47,7 @@ RecordingSpec realisticSpec() {
   s.pos_sigma = 5e-4;
   s.gyro_sigma = 0.005;
   s.accel_sigma = 0.05;
-  s.offset_ns = -fittest::kOrigin + 987'654'321'987;
+  s.offset_ns = -test::fit::kOrigin + 987'654'321'987;
   return s;
 }
 
@@ -180,7 +182,7 @@ TEST(CalibInitializer, NoRotationWithAGivenExtrinsicStillFindsGravity) {
   // rotation, so the bias keeps its prior (0) and gravity is what the accelerometer says.
   RecordingSpec spec = realisticSpec();
   spec.rot_step = 0.0;
-  fittest::Truth truth = calibtest::defaultTruth(spec);
+  test::fit::Truth truth = test::calib::defaultTruth(spec);
   truth.accel_bias.setZero();
   const Recording r = makeRecording(spec, truth);
   InitializerOptions o;
@@ -203,7 +205,7 @@ TEST(CalibInitializer, NoRotationWithAGivenExtrinsicStillFindsGravity) {
 
 TEST(CalibInitializer, OneAxisRotationLeavesTheExtrinsicAtItsPrior) {
   const RecordingSpec spec = realisticSpec();
-  const fittest::Truth truth = calibtest::yawOnlyTruth(spec, 803);
+  const test::fit::Truth truth = test::calib::yawOnlyTruth(spec, 803);
   const Recording r = makeRecording(spec, truth);
   const Calibration c = initializeCalibration(r.poses, r.imu, InitializerOptions{}).calibration;
   EXPECT_TRUE(c.observable.time_offset) << notes(c);

@@ -13,6 +13,8 @@
 #include "fusion/calib/sensor_units.h"
 #include "fusion/calib_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 using namespace fusion::calib;
@@ -23,7 +25,7 @@ fusion::PoseLog constantRate(const Eigen::Vector3d& w_body, std::size_t n, std::
   const Eigen::Quaterniond q0 = dq::quatExp(Eigen::Vector3d(0.4, -1.0, 2.5));
   for (std::size_t k = 0; k < n; ++k) {
     const double t = static_cast<double>(k) * static_cast<double>(dt_ns) * 1e-9;
-    log.t_ns.push_back(fittest::kOrigin + static_cast<std::int64_t>(k) * dt_ns);
+    log.t_ns.push_back(test::fit::kOrigin + static_cast<std::int64_t>(k) * dt_ns);
     log.rotation.push_back(q0 * dq::quatExp(Eigen::Vector3d(w_body * t)));
     log.position.push_back(Eigen::Vector3d(0.1 * t, 0.0, 1.0));
     log.line.push_back(0);
@@ -92,10 +94,10 @@ TEST(CalibSensorUnits, AccelerometerMedianAndClasses) {
 }
 
 TEST(CalibPoseOutliers, GrossOutliersGoAndNothingElse) {
-  calibtest::RecordingSpec spec;
+  test::calib::RecordingSpec spec;
   spec.rot_sigma = 1e-3;
   spec.pos_sigma = 1e-3;
-  calibtest::Recording r = calibtest::makeRecording(spec);
+  test::calib::Recording r = test::calib::makeRecording(spec);
   for (std::size_t k = 0; k < r.poses.size(); k += 2) r.poses.rotation[k].coeffs() *= -1.0;  // antipodal rows
   const std::vector<char> none = grossPoseOutliers(r.poses);
   EXPECT_EQ(std::count(none.begin(), none.end(), 1), 0);

@@ -10,6 +10,8 @@
 
 #include "fusion/calib/kernel_smoother.h"
 
+using namespace dqpose;
+
 namespace {
 
 using fusion::calib::applyKernel;

@@ -22,10 +22,12 @@
 #include "fusion/io/calibration_file.h"
 #include "support/test_paths.h"
 
+using namespace dqpose;
+
 namespace {
 
-using calibtest::angleBetween;
-using calibtest::directionAngle;
+using test::calib::angleBetween;
+using test::calib::directionAngle;
 using fusion::calib::Calibration;
 using fusion::calib::initializeCalibration;
 using fusion::calib::InitializerOptions;
@@ -33,7 +35,7 @@ using fusion::calib::InitializerResult;
 
 constexpr double kDeg = M_PI / 180.0;
 
-std::string dataDir(const char* which) { return dqpose_test::testDataDir() + "/mocap2gt/" + which + "/"; }
+std::string dataDir(const char* which) { return test::testDataDir() + "/mocap2gt/" + which + "/"; }
 
 /// The initializer's errors against a reference calibration (the truth, or the authors').
 struct Errors {

@@ -10,11 +10,13 @@
 #include "fusion/calib/time_offset_search.h"
 #include "fusion/calib_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
-using calibtest::makeRecording;
-using calibtest::Recording;
-using calibtest::RecordingSpec;
+using test::calib::makeRecording;
+using test::calib::Recording;
+using test::calib::RecordingSpec;
 using fusion::calib::gyroRates;
 using fusion::calib::OffsetSearchResult;
 using fusion::calib::OffsetSearchStatus;
@@ -49,7 +51,7 @@ TEST(CalibTimeOffset, SameClock) {
 TEST(CalibTimeOffset, AnyOffsetAndEpoch) {
   // A device clock near 0 against epoch nanoseconds, a sub-step offset, and +-7 s.
   for (const std::int64_t offset :
-       {std::int64_t{-fittest::kOrigin + 12'345'678'901}, std::int64_t{2'347'913}, std::int64_t{-7'300'000'000},
+       {std::int64_t{-test::fit::kOrigin + 12'345'678'901}, std::int64_t{2'347'913}, std::int64_t{-7'300'000'000},
         std::int64_t{7'300'000'001}, std::int64_t{1'034'771'506'637'179}}) {
     RecordingSpec spec;
     spec.offset_ns = offset;
@@ -156,10 +158,10 @@ TEST(CalibTimeOffset, PeriodicMotionIsAmbiguous) {
     q.push_back(dq::quatExp(Eigen::Vector3d(0.6 * std::sin(a), 0.4 * std::sin(2 * a + 1.0), 0.5 * std::cos(a))));
     p.push_back(Eigen::Vector3d(0.2 * std::cos(a), 0.1 * std::sin(a), 0.05 * std::sin(2 * a)));
   }
-  fittest::Truth truth;
+  test::fit::Truth truth;
   truth.spline = dq::PoseSpline<double>(dq::KnotVector::uniform(4, 0.0, knot_dt, static_cast<int>(q.size())), q, p);
   truth.duration = per * cycles * knot_dt;
-  fittest::setExtrinsic(&truth);
+  test::fit::setExtrinsic(&truth);
   RecordingSpec spec;
   spec.duration_s = truth.duration;
   spec.offset_ns = 400'000'000;

@@ -17,6 +17,8 @@
 #include "support/quat_testing.h"
 #include "fusion/input_error_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 using fusion::Alignment;
@@ -29,7 +31,7 @@ using ::testing::HasSubstr;
 constexpr double kDeg = 180.0 / M_PI;
 constexpr std::int64_t kEpoch = 1403636580000000000;  // epoch ns: no precision may be lost
 
-using fusiontest::inputErrorMessage;
+using test::inputErrorMessage;
 
 Eigen::Vector3d pathPosition(double t) { return {std::cos(t), std::sin(2 * t), 0.3 * t}; }
 Eigen::Quaterniond pathRotation(double t) {
@@ -135,7 +137,7 @@ TEST(Umeyama, RecoversAKnownSim3) {
   std::mt19937_64 rng(4);
   std::normal_distribution<double> n(0.0, 2.0);
   for (int trial = 0; trial < 20; ++trial) {
-    const Eigen::Quaterniond r = dqtest::randomQuat(rng);
+    const Eigen::Quaterniond r = test::randomQuat(rng);
     const Eigen::Vector3d t(n(rng), n(rng), n(rng));
     const double s = std::exp(0.5 * n(rng));
     std::vector<Eigen::Vector3d> x, y;
@@ -144,12 +146,12 @@ TEST(Umeyama, RecoversAKnownSim3) {
       y.push_back(s * (r * x.back()) + t);
     }
     const fusion::Sim3 sim3 = fusion::umeyamaAlignment(x, y, true);
-    EXPECT_TRUE(dqtest::sameRotation(sim3.rotation, r, 1e-12));
+    EXPECT_TRUE(test::sameRotation(sim3.rotation, r, 1e-12));
     EXPECT_LT((sim3.translation - t).norm(), 1e-12 * (1 + t.norm()));
     EXPECT_NEAR(sim3.scale, s, 1e-12 * s);
     const fusion::Sim3 se3 = fusion::umeyamaAlignment(x, y, false);
     EXPECT_EQ(se3.scale, 1.0);
-    EXPECT_TRUE(dqtest::sameRotation(se3.rotation, r, 1e-12));  // rotation does not depend on the scale
+    EXPECT_TRUE(test::sameRotation(se3.rotation, r, 1e-12));  // rotation does not depend on the scale
   }
 }
 
@@ -160,7 +162,7 @@ TEST(Umeyama, PlanarPointsAndDegenerateSets) {
   std::vector<Eigen::Vector3d> x = {{0, 0, 0}, {1, 0, 0}, {0, 2, 0}, {1, 1, 0}, {-1, 3, 0}}, y;
   for (const auto& p : x) y.push_back(r * p + t);
   const fusion::Sim3 a = fusion::umeyamaAlignment(x, y, false);
-  EXPECT_TRUE(dqtest::sameRotation(a.rotation, r, 1e-12));
+  EXPECT_TRUE(test::sameRotation(a.rotation, r, 1e-12));
   EXPECT_LT((a.translation - t).norm(), 1e-12);
 
   const std::vector<Eigen::Vector3d> line = {{0, 0, 0}, {1, 1, 1}, {2, 2, 2}, {3, 3, 3}};
@@ -216,7 +218,7 @@ TEST(Evaluate, KnownConstantOffset) {
   se3.alignment = Alignment::kSe3;
   const EvalResult a = fusion::evaluate(ref, est, se3);
   EXPECT_LT((a.alignment.translation + offset).norm(), 1e-14);
-  EXPECT_TRUE(dqtest::sameRotation(a.alignment.rotation, Eigen::Quaterniond::Identity(), 1e-15));
+  EXPECT_TRUE(test::sameRotation(a.alignment.rotation, Eigen::Quaterniond::Identity(), 1e-15));
   EXPECT_LT(a.ape_translation.max, 1e-14);
 }
 
@@ -238,7 +240,7 @@ TEST(Evaluate, KnownSe3AlignmentRecovered) {
   EvalOptions options;
   options.alignment = Alignment::kSe3;
   const EvalResult res = fusion::evaluate(ref, est, options);
-  EXPECT_TRUE(dqtest::sameRotation(res.alignment.rotation, r.conjugate(), 1e-12));
+  EXPECT_TRUE(test::sameRotation(res.alignment.rotation, r.conjugate(), 1e-12));
   EXPECT_LT((res.alignment.translation - (-(r.conjugate() * t))).norm(), 1e-12);
   EXPECT_EQ(res.alignment.scale, 1.0);
   EXPECT_LT(res.ape_translation.max, 1e-12);
@@ -256,7 +258,7 @@ TEST(Evaluate, KnownSim3AlignmentRecovered) {
   options.alignment = Alignment::kSim3;
   const EvalResult res = fusion::evaluate(ref, est, options);
   EXPECT_NEAR(res.alignment.scale, 1.0 / s, 1e-12);
-  EXPECT_TRUE(dqtest::sameRotation(res.alignment.rotation, r.conjugate(), 1e-12));
+  EXPECT_TRUE(test::sameRotation(res.alignment.rotation, r.conjugate(), 1e-12));
   EXPECT_LT((res.alignment.translation - (-(r.conjugate() * t) / s)).norm(), 1e-12);
   EXPECT_LT(res.ape_translation.max, 1e-12);
   EXPECT_LT(res.ape_rotation.max, 1e-12);
@@ -271,7 +273,7 @@ TEST(Evaluate, RotationErrorOfAKnownRotation) {
   std::mt19937_64 rng(8);
   for (double theta : {1e-8, 1e-4, 0.5, 3.0, M_PI - 1e-6}) {
     SCOPED_TRACE(theta);
-    const Eigen::Vector3d axis = dqtest::randomUnit(rng);
+    const Eigen::Vector3d axis = test::randomUnit(rng);
     PoseLog est = ref;
     for (std::size_t i = 0; i < est.size(); ++i) {
       est.rotation[i] = ref.rotation[i] * dq::quatExp(Eigen::Vector3d(theta * axis));  // body-frame error

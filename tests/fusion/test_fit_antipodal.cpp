@@ -16,9 +16,11 @@
 #include "fusion/fit_synthetic.h"
 #include "support/quat_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
-using fittest::Truth;
+using test::fit::Truth;
 
 /// R(t) ~ exp(3 rad/s * t * axis) with a wobble, through w = 0 several times; smooth position.
 Truth spinTruth() {
@@ -81,9 +83,9 @@ double maxAngularRate(const Truth& truth, const std::vector<double>& times) {
 
 void checkShortPath(bool with_imu) {
   const Truth truth = spinTruth();
-  const std::vector<std::int64_t> pose_t = fittest::grid(33'333'333, 6'000'000'000);  // 30 Hz
-  const fusion::PoseLog clean = fittest::samplePoses(truth, pose_t, 1e-3, 1e-3, 11);
-  const std::vector<double> times = fittest::linspace(0.0, fittest::sec(pose_t.back()), 3001);
+  const std::vector<std::int64_t> pose_t = test::fit::grid(33'333'333, 6'000'000'000);  // 30 Hz
+  const fusion::PoseLog clean = test::fit::samplePoses(truth, pose_t, 1e-3, 1e-3, 11);
+  const std::vector<double> times = test::fit::linspace(0.0, test::fit::sec(pose_t.back()), 3001);
   const double truth_rate = maxAngularRate(truth, times);
   // Consecutive rows are ~0.1 rad apart: w crosses zero several times in 3 turns.
   ASSERT_GT(truth_rate, 2.9);
@@ -91,7 +93,7 @@ void checkShortPath(bool with_imu) {
   o.num_threads = 1;
   if (with_imu) o.knot_dt_s = 0.02;
   fusion::FitInputs base;
-  if (with_imu) base.imu = fittest::sampleImu(truth, fittest::grid(5'000'000, 6'000'000'000), 2e-3, 2e-2, 12);
+  if (with_imu) base.imu = test::fit::sampleImu(truth, test::fit::grid(5'000'000, 6'000'000'000), 2e-3, 2e-2, 12);
   std::vector<std::string> reference;
   for (Signs s : {Signs::kContinuous, Signs::kPositiveW, Signs::kAlternating, Signs::kRandom}) {
     SCOPED_TRACE(static_cast<int>(s));
@@ -106,7 +108,7 @@ void checkShortPath(bool with_imu) {
     if (s == Signs::kAlternating) {
       // The study's second rotation stream ("IMU poses"), flipped the other way round.
       fusion::PoseStream os;
-      os.log = withSigns(fittest::samplePoses(truth, fittest::grid(20'000'000, 6'000'000'000), 2e-3, 0.0, 14),
+      os.log = withSigns(test::fit::samplePoses(truth, test::fit::grid(20'000'000, 6'000'000'000), 2e-3, 0.0, 14),
                          Signs::kAlternating, 0);
       os.log.rotation[0] = dq::negated(os.log.rotation[0]);
       os.rotation_only = true;
@@ -114,8 +116,8 @@ void checkShortPath(bool with_imu) {
     }
     const fusion::FitResult r = fusion::fitTrajectory(in, o);
     const double rate = maxAngularRate(*r.trajectory, times);
-    const fittest::TrajectoryError e =
-        fittest::compare(truth, [&](double t) { return r.trajectory->evaluate(t, 0); }, times);
+    const test::fit::TrajectoryError e =
+        test::fit::compare(truth, [&](double t) { return r.trajectory->evaluate(t, 0); }, times);
     std::printf("[%s signs %d] max rate %.4g (truth %.4g) rad/s, rot err max %.3g rms %.3g rad, pos max %.3g m\n",
                 with_imu ? "imu" : "no imu", static_cast<int>(s), rate, truth_rate, e.max_rot, e.rms_rot, e.max_pos);
     // No spin: a 2 pi detour between two 33 ms rows would need ~190 rad/s.

@@ -13,13 +13,15 @@
 #include "fusion/fit_synthetic.h"
 #include "fusion/input_error_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
 
-using fusiontest::inputErrorMessage;
+using test::inputErrorMessage;
 
-using Small = fittest::SmallFit;
+using Small = test::fit::SmallFit;
 
 TEST(FitBadInput, ImuAndPosesWithoutTimeOverlap) {
   Small s;
@@ -73,7 +75,7 @@ TEST(FitBadInput, TooFewPoses) {
   // A too-short orientation stream too.
   Small t;
   fusion::PoseStream o;
-  o.log = fittest::samplePoses(t.truth, {fittest::kOrigin + 1'000'000});
+  o.log = test::fit::samplePoses(t.truth, {test::fit::kOrigin + 1'000'000});
   o.log.path = "one.tum";
   o.rotation_only = true;
   t.in.streams.push_back(o);
@@ -122,8 +124,8 @@ TEST(FitBadInput, BadOptions) {
 TEST(FitBadInput, QueriesOutsideTheFittedSpan) {
   Small s;
   const fusion::FitResult r = fusion::fitTrajectory(s.in, s.o);
-  EXPECT_EQ(r.span_begin_ns, fittest::kOrigin);
-  EXPECT_EQ(r.span_end_ns, fittest::kOrigin + 2'000'000'000);
+  EXPECT_EQ(r.span_begin_ns, test::fit::kOrigin);
+  EXPECT_EQ(r.span_end_ns, test::fit::kOrigin + 2'000'000'000);
   // Both ends exactly are inside.
   const fusion::PoseLog ends = fusion::sampleTrajectory(r, {r.span_begin_ns, r.span_end_ns});
   EXPECT_EQ(ends.size(), 2u);

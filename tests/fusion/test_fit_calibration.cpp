@@ -12,9 +12,11 @@
 #include "fusion/fit/fit.h"
 #include "fusion/fit_synthetic.h"
 
+using namespace dqpose;
+
 namespace {
 
-using namespace fittest;
+using namespace test::fit;
 
 constexpr std::int64_t kOffsetNs = 3'000'000;  // t_imu = t_pose + 3 ms + drift (t_pose - t0)
 constexpr double kDrift = 20e-6;

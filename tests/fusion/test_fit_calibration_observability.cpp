@@ -14,6 +14,8 @@
 #include "fusion/calib/fuse_calibration.h"
 #include "fusion/calib_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
@@ -26,7 +28,7 @@ struct Prepared {
   fusion::FitOptions options;
 };
 
-Prepared prepared(const calibtest::Recording& rec) {
+Prepared prepared(const test::calib::Recording& rec) {
   Prepared p;
   fusion::calib::Calibration& c = p.fc.calibration;
   p.fc.has_imu = true;
@@ -46,7 +48,7 @@ Prepared prepared(const calibtest::Recording& rec) {
   return p;
 }
 
-fusion::FitInputs inputs(const calibtest::Recording& rec) {
+fusion::FitInputs inputs(const test::calib::Recording& rec) {
   fusion::FitInputs in;
   in.streams.push_back({rec.poses});
   in.imu = rec.imu;
@@ -57,8 +59,8 @@ TEST(FitCalibrationObservability, YawOnlyMotionKeepsTheLeverArmAtItsPrior) {
   // Rotation about the world z axis only (calib_testing.h yawOnlyTruth): the accelerometer's
   // lever-arm terms alpha x l + w x (w x l) do not see l along the turn axis (the IMU's frame
   // turned by the extrinsic), so the lever arm is not determined by the fit.
-  const calibtest::RecordingSpec spec = calibtest::noisySpec(8.0);
-  const calibtest::Recording rec = calibtest::makeRecording(spec, calibtest::yawOnlyTruth(spec, 163));
+  const test::calib::RecordingSpec spec = test::calib::noisySpec(8.0);
+  const test::calib::Recording rec = test::calib::makeRecording(spec, test::calib::yawOnlyTruth(spec, 163));
   Prepared p = prepared(rec);
   const fusion::FitResult r = fusion::calib::fitWithCalibration(inputs(rec), p.options, &p.fc);
   const fusion::calib::Calibration& c = p.fc.calibration;
@@ -74,7 +76,7 @@ TEST(FitCalibrationObservability, YawOnlyMotionKeepsTheLeverArmAtItsPrior) {
 
 TEST(FitCalibrationObservability, RichMotionKeepsEverythingObservable) {
   // The control: the same check on the default random 3-D motion flags nothing.
-  const calibtest::Recording rec = calibtest::makeRecording(calibtest::noisySpec(12.0));
+  const test::calib::Recording rec = test::calib::makeRecording(test::calib::noisySpec(12.0));
   Prepared p = prepared(rec);
   const fusion::FitResult r = fusion::calib::fitWithCalibration(inputs(rec), p.options, &p.fc);
   const fusion::calib::Calibration& c = p.fc.calibration;

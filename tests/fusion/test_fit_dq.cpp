@@ -27,6 +27,8 @@
 #include "support/run_binary.h"
 #include "support/test_paths.h"
 
+using namespace dqpose;
+
 namespace {
 
 using dq::DualQuaterniond;
@@ -35,7 +37,7 @@ using Vec8 = dq::Vector8<double>;
 
 DualQuaterniond randomPose(std::mt19937_64& rng, double scale = 1.0) {
   std::normal_distribution<double> n(0.0, 1.0);
-  return DualQuaterniond::fromRotationTranslation(dqtest::randomQuat(rng),
+  return DualQuaterniond::fromRotationTranslation(test::randomQuat(rng),
                                                   scale * Eigen::Vector3d(n(rng), n(rng), n(rng)));
 }
 
@@ -86,14 +88,14 @@ TEST(DqManifold, PlusJacobianMatchesCentralDifferencesAndMinusJacobianInvertsIt)
     const Vec8 x = randomPose(rng, trial < 10 ? 1e-3 : 2.0).coeffs();
     Eigen::Matrix<double, 8, 6, Eigen::RowMajor> P;
     ASSERT_TRUE(m.PlusJacobian(x.data(), P.data()));
-    const Eigen::MatrixXd num = dqtest::centralDiff(
+    const Eigen::MatrixXd num = test::centralDiff(
         [&](const Eigen::VectorXd& d) { return Eigen::VectorXd(plus(x, Vec6(d))); }, Eigen::VectorXd::Zero(6), 1e-6);
-    EXPECT_LT(dqtest::relativeError(P, num), 1e-9);
+    EXPECT_LT(test::relativeError(P, num), 1e-9);
     Eigen::Matrix<double, 6, 8, Eigen::RowMajor> L;
     ASSERT_TRUE(m.MinusJacobian(x.data(), L.data()));
     EXPECT_LT((L * P - Eigen::Matrix<double, 6, 6>::Identity()).cwiseAbs().maxCoeff(), 1e-14);
     // L is the derivative of Minus(y, x) along the manifold: Minus(Plus(x, d), x) = d.
-    const Eigen::MatrixXd num_minus = dqtest::centralDiff(
+    const Eigen::MatrixXd num_minus = test::centralDiff(
         [&](const Eigen::VectorXd& d) {
           const Vec8 y = plus(x, Vec6(d));
           Vec6 out;
@@ -101,7 +103,7 @@ TEST(DqManifold, PlusJacobianMatchesCentralDifferencesAndMinusJacobianInvertsIt)
           return Eigen::VectorXd(out);
         },
         Eigen::VectorXd::Zero(6), 1e-6);
-    EXPECT_LT(dqtest::relativeError(L * P, num_minus), 1e-9);
+    EXPECT_LT(test::relativeError(L * P, num_minus), 1e-9);
   }
 }
 
@@ -168,8 +170,8 @@ double jacobianError(const ceres::CostFunction& cost, std::vector<std::vector<do
       params[b] = base;
       return r;
     };
-    const Eigen::MatrixXd num = dqtest::centralDiff(f, Eigen::VectorXd::Zero(dim), 1e-6);
-    worst = std::max(worst, dqtest::relativeError(analytic, num));
+    const Eigen::MatrixXd num = test::centralDiff(f, Eigen::VectorXd::Zero(dim), 1e-6);
+    worst = std::max(worst, test::relativeError(analytic, num));
   }
   return worst;
 }
@@ -186,7 +188,7 @@ TEST(DqResiduals, PoseJacobiansMatchCentralDifferences) {
   for (double u : {0.0, 0.37, 1.0}) {
     for (int trial = 0; trial < 5; ++trial) {
       const Segment s = makeSegment(rng, u);
-      const Eigen::Quaterniond q_meas = dqtest::randomQuat(rng);
+      const Eigen::Quaterniond q_meas = test::randomQuat(rng);
       const Eigen::Vector3d p_meas(0.1, -0.2, 0.3);
       for (auto channel : {fusion::DqPoseChannel::kRotation, fusion::DqPoseChannel::kTranslation}) {
         // Measurement near the curve (small residual) and far from it.
@@ -209,7 +211,7 @@ TEST(DqResiduals, ImuAndSmoothnessJacobiansMatchCentralDifferences) {
   bias.w[0] = 0.3;
   bias.w[1] = 0.7;
   fusion::ImuExtrinsic ext;
-  ext.R_MI = dqtest::randomQuat(rng).toRotationMatrix();
+  ext.R_MI = test::randomQuat(rng).toRotationMatrix();
   ext.p_MI = Eigen::Vector3d(0.05, -0.03, 0.08);
   const fusion::GravityModel g = fusion::GravityModel::fromDirection(Eigen::Vector3d(0.1, -0.2, -1.0), 9.81);
   const fusion::GaussLegendre gl = fusion::GaussLegendre::onUnitInterval(fusion::kDqSmoothnessNodes<kK>);
@@ -255,7 +257,7 @@ TEST(DqResiduals, ImuModelsMatchFiniteDifferencesOfTheSpline) {
   std::mt19937_64 rng(23);
   fusion::BiasKnots::Weights bias;  // one knot, weight 1
   fusion::ImuExtrinsic ext;
-  ext.R_MI = dqtest::randomQuat(rng).toRotationMatrix();
+  ext.R_MI = test::randomQuat(rng).toRotationMatrix();
   ext.p_MI = Eigen::Vector3d(0.05, -0.03, 0.08);
   const fusion::GravityModel gm = fusion::GravityModel::fromDirection(Eigen::Vector3d(0.1, -0.2, -1.0), 9.81);
   const std::vector<double> zero3{0, 0, 0}, zero2{0, 0}, zero9(9, 0.0);
@@ -373,7 +375,7 @@ std::pair<double, double> maxError(const fusion::FitResult& r, const dq::DualQua
     const dq::PoseSample<double> s = r.trajectory->evaluate(t, 0);
     const DualQuaterniond X = truth.pose(t);
     pos = std::max(pos, (s.position - X.translation()).norm());
-    rot = std::max(rot, static_cast<double>(dqtest::angleBetween(s.rotation, X.rotation())));
+    rot = std::max(rot, static_cast<double>(test::angleBetween(s.rotation, X.rotation())));
   }
   return {pos, rot};
 }
@@ -420,7 +422,7 @@ TEST(DqFit, RecoversSyntheticScrewMotionBiasesAndGravityFromExactPosesAndImu) {
 
 // ------------------------------------------------------------------------- real data
 
-const std::string kReal = dqpose_test::testDataDir() + "/mocap2gt/real/";
+const std::string kReal = test::testDataDir() + "/mocap2gt/real/";
 
 /// Rows of the 300 Hz mocap in [t0, t1] s: every 10th (30 Hz) as input, the rest held out.
 struct RealSlice {
@@ -453,7 +455,7 @@ Rms rmsDifference(const fusion::PoseLog& a, const fusion::PoseLog& b) {
   Rms r;
   for (std::size_t k = 0; k < a.size(); ++k) {
     r.pos += (a.position[k] - b.position[k]).squaredNorm();
-    const double ang = static_cast<double>(dqtest::angleBetween(a.rotation[k], b.rotation[k]));
+    const double ang = static_cast<double>(test::angleBetween(a.rotation[k], b.rotation[k]));
     r.rot += ang * ang;
   }
   r.pos = std::sqrt(r.pos / static_cast<double>(a.size()));
@@ -488,7 +490,7 @@ TEST(DqFit, AgreesWithTheSplitFitOnRealMocapPoses) {
 
 /// `dqpose eval --json` of est against ref: APE translation [m] and rotation [deg] RMSE.
 std::pair<double, double> cliEval(const std::string& ref, const std::string& est) {
-  const dqtest::RunResult e = dqtest::runDqpose({"eval", "--ref", ref, "--est", est, "--json"});
+  const test::RunResult e = test::runDqpose({"eval", "--ref", ref, "--est", est, "--json"});
   EXPECT_EQ(e.exit_code, 0) << e.err;
   const nlohmann::json j = nlohmann::json::parse(e.out);
   return {j["ape"]["translation_m"]["rmse"].get<double>(), j["ape"]["rotation_deg"]["rmse"].get<double>()};
@@ -496,7 +498,7 @@ std::pair<double, double> cliEval(const std::string& ref, const std::string& est
 
 /// Runs `dqpose fuse ARGS --coupling C --at held -o out` for C = split and dq, evaluates both
 /// against held with `dqpose eval` and checks that dq is as accurate as split (within 10 %).
-void fuseBothAndCompare(const dqtest::ScratchDir& dir, std::vector<std::string> args, const std::string& held,
+void fuseBothAndCompare(const test::ScratchDir& dir, std::vector<std::string> args, const std::string& held,
                         const char* what) {
   std::pair<double, double> e[2];
   const char* names[2] = {"split", "dq"};
@@ -506,7 +508,7 @@ void fuseBothAndCompare(const dqtest::ScratchDir& dir, std::vector<std::string> 
     for (const std::string& x : {std::string("--coupling"), std::string(names[c]), std::string("--at"), held,
                                  std::string("--report"), dir.file("r.json"), std::string("-o"), out})
       a.push_back(x);
-    const dqtest::RunResult r = dqtest::runDqpose(a);
+    const test::RunResult r = test::runDqpose(a);
     ASSERT_EQ(r.exit_code, 0) << r.err;
     std::ifstream rep(dir.file("r.json"));
     const nlohmann::json j = nlohmann::json::parse(rep);
@@ -520,7 +522,7 @@ void fuseBothAndCompare(const dqtest::ScratchDir& dir, std::vector<std::string> 
 }
 
 TEST(DqFitCli, FuseCouplingDqOnRealSliceWithAndWithoutImu) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   // Poses only: a 10 s slice.
   const RealSlice s = realSlice(10.0, 20.0);
   fusion::writeTum(dir.file("in.tum"), s.input);

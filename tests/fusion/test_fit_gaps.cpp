@@ -15,9 +15,11 @@
 #include "fusion/fit_synthetic.h"
 #include "support/quat_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
-using fittest::Truth;
+using test::fit::Truth;
 
 constexpr double kDeg = M_PI / 180.0;
 
@@ -25,7 +27,7 @@ fusion::PoseLog dropRows(const fusion::PoseLog& log, double t0, double t1) {
   fusion::PoseLog out;
   out.path = log.path;
   for (std::size_t k = 0; k < log.size(); ++k) {
-    const double t = fittest::sec(log.t_ns[k]);
+    const double t = test::fit::sec(log.t_ns[k]);
     if (t > t0 && t < t1) continue;
     out.t_ns.push_back(log.t_ns[k]);
     out.rotation.push_back(log.rotation[k]);
@@ -37,16 +39,16 @@ fusion::PoseLog dropRows(const fusion::PoseLog& log, double t0, double t1) {
 
 TEST(FitDropout, TwoSecondGapBridgedByImuFarBetterThanBySmoothness) {
   // ~0.4 rad/s, ~0.3 m/s random smooth motion.
-  Truth truth = fittest::makeTruth(4, 0.1, 8.0, 21, 0.04, 0.03);
-  fittest::setExtrinsic(&truth);
-  const fusion::PoseLog all = fittest::samplePoses(truth, fittest::grid(10'000'000, 8'000'000'000), 0.3 * kDeg, 1e-3, 22);
+  Truth truth = test::fit::makeTruth(4, 0.1, 8.0, 21, 0.04, 0.03);
+  test::fit::setExtrinsic(&truth);
+  const fusion::PoseLog all = test::fit::samplePoses(truth, test::fit::grid(10'000'000, 8'000'000'000), 0.3 * kDeg, 1e-3, 22);
   const double g0 = 3.0, g1 = 5.0;
   fusion::PoseStream ps;
   ps.log = dropRows(all, g0, g1);
   ASSERT_EQ(ps.log.size(), all.size() - 199);
-  const std::vector<double> gap = fittest::linspace(g0 + 0.01, g1 - 0.01, 199);
+  const std::vector<double> gap = test::fit::linspace(g0 + 0.01, g1 - 0.01, 199);
   std::vector<double> outside;
-  for (double t : fittest::linspace(0.0, 8.0, 801))
+  for (double t : test::fit::linspace(0.0, 8.0, 801))
     if (t < g0 - 0.05 || t > g1 + 0.05) outside.push_back(t);
 
   fusion::FitOptions o;
@@ -57,7 +59,7 @@ TEST(FitDropout, TwoSecondGapBridgedByImuFarBetterThanBySmoothness) {
 
   fusion::FitInputs with_imu = no_imu;
   // 200 Hz, white noise 2e-3 rad/s and 2e-2 m/s^2 (discrete), constant biases.
-  with_imu.imu = fittest::sampleImu(truth, fittest::grid(5'000'000, 8'000'000'000), 2e-3, 2e-2, 23);
+  with_imu.imu = test::fit::sampleImu(truth, test::fit::grid(5'000'000, 8'000'000'000), 2e-3, 2e-2, 23);
   fusion::FitOptions oi = o;
   oi.marker_R_imu = truth.marker_R_imu;
   oi.marker_p_imu = truth.marker_p_imu;
@@ -65,10 +67,10 @@ TEST(FitDropout, TwoSecondGapBridgedByImuFarBetterThanBySmoothness) {
   const fusion::FitResult b = fusion::fitTrajectory(with_imu, oi);
 
   auto eval = [&](const fusion::FitResult& r, const std::vector<double>& t) {
-    return fittest::compare(truth, [&](double x) { return r.trajectory->evaluate(x, 0); }, t);
+    return test::fit::compare(truth, [&](double x) { return r.trajectory->evaluate(x, 0); }, t);
   };
-  const fittest::TrajectoryError ea = eval(a, gap), eb = eval(b, gap);
-  const fittest::TrajectoryError oa = eval(a, outside), ob = eval(b, outside);
+  const test::fit::TrajectoryError ea = eval(a, gap), eb = eval(b, gap);
+  const test::fit::TrajectoryError oa = eval(a, outside), ob = eval(b, outside);
   std::printf("[gap, no imu] pos rms %.3g max %.3g m, rot rms %.3g max %.3g deg; outside pos rms %.3g m, rot %.3g deg\n",
               ea.rms_pos, ea.max_pos, ea.rms_rot / kDeg, ea.max_rot / kDeg, oa.rms_pos, oa.rms_rot / kDeg);
   std::printf("[gap, imu]    pos rms %.3g max %.3g m, rot rms %.3g max %.3g deg; outside pos rms %.3g m, rot %.3g deg\n",
@@ -109,24 +111,24 @@ TEST(FitSmoothing, EstimatedLambdaIsNearTheBestFixedOne) {
   };
   for (const Case c : {Case{"slow", 0.004, 0.003}, Case{"fast", 0.04, 0.03}}) {
     SCOPED_TRACE(c.name);
-    const Truth truth = fittest::makeTruth(4, 0.1, 6.0, 21, c.rot_step, c.pos_step);
+    const Truth truth = test::fit::makeTruth(4, 0.1, 6.0, 21, c.rot_step, c.pos_step);
     fusion::FitInputs in;
     fusion::PoseStream ps;
-    ps.log = fittest::samplePoses(truth, fittest::grid(10'000'000, 6'000'000'000), 0.3 * kDeg, 1e-3, 22);
+    ps.log = test::fit::samplePoses(truth, test::fit::grid(10'000'000, 6'000'000'000), 0.3 * kDeg, 1e-3, 22);
     in.streams.push_back(ps);
     fusion::FitOptions o;
     o.num_threads = 1;
-    const std::vector<double> times = fittest::linspace(0.5, 5.5, 501);
+    const std::vector<double> times = test::fit::linspace(0.5, 5.5, 501);
     auto error = [&](const fusion::FitOptions& opt) {
       const fusion::FitResult r = fusion::fitTrajectory(in, opt);
-      return fittest::compare(truth, [&](double x) { return r.trajectory->evaluate(x, 0); }, times);
+      return test::fit::compare(truth, [&](double x) { return r.trajectory->evaluate(x, 0); }, times);
     };
-    const fittest::TrajectoryError est = error(o);
+    const test::fit::TrajectoryError est = error(o);
     double best_pos = 1e9, best_rot = 1e9;
     for (double lambda = 1e-3; lambda < 2e5; lambda *= std::sqrt(10.0)) {
       fusion::FitOptions f = o;
       f.smoothness = lambda;
-      const fittest::TrajectoryError e = error(f);
+      const test::fit::TrajectoryError e = error(f);
       best_pos = std::min(best_pos, e.rms_pos);
       best_rot = std::min(best_rot, e.rms_rot);
     }
@@ -146,12 +148,12 @@ TEST(FitNoise, ImuWhiteNoiseEstimate) {
   // Data that fit the model exactly (4 s, 100 Hz poses 1 mm / 0.3 deg, 200 Hz IMU with white
   // noise 2e-3 rad/s and 2e-2 m/s^2 discrete): the white-noise estimates recover the truth, and
   // the model-error inflation (noise_estimation.h) stays small, as the pose residuals are white.
-  const Truth truth = fittest::makeTruth(4, 0.05, 4.0, 51);
+  const Truth truth = test::fit::makeTruth(4, 0.05, 4.0, 51);
   fusion::FitInputs in;
   fusion::PoseStream ps;
-  ps.log = fittest::samplePoses(truth, fittest::grid(10'000'000, 4'000'000'000), 0.3 * kDeg, 1e-3, 52);
+  ps.log = test::fit::samplePoses(truth, test::fit::grid(10'000'000, 4'000'000'000), 0.3 * kDeg, 1e-3, 52);
   in.streams.push_back(ps);
-  in.imu = fittest::sampleImu(truth, fittest::grid(5'000'000, 4'000'000'000), 2e-3, 2e-2, 53);
+  in.imu = test::fit::sampleImu(truth, test::fit::grid(5'000'000, 4'000'000'000), 2e-3, 2e-2, 53);
   const fusion::FitResult r = fusion::fitTrajectory(in, fusion::FitOptions{});
   ASSERT_EQ(r.streams.size(), 3u);
   std::printf("[imu noise] gyro white %.3g rad/s x%.3g, accel white %.3g m/s^2 x%.3g\n", r.streams[1].white_sigma,
@@ -170,16 +172,16 @@ struct OutlierData {
 
 OutlierData outlierData() {
   OutlierData d;
-  d.truth = fittest::makeTruth(4, 0.1, 6.0, 31, 0.06, 0.02);
-  const std::vector<std::int64_t> t = fittest::grid(10'000'000, 6'000'000'000);
-  d.clean = fittest::samplePoses(d.truth, t, 0.3 * kDeg, 1e-3, 32);
+  d.truth = test::fit::makeTruth(4, 0.1, 6.0, 31, 0.06, 0.02);
+  const std::vector<std::int64_t> t = test::fit::grid(10'000'000, 6'000'000'000);
+  d.clean = test::fit::samplePoses(d.truth, t, 0.3 * kDeg, 1e-3, 32);
   d.dirty = d.clean;
   std::mt19937_64 rng(33);
   // 1 %: 6 of 601 rows, away from the ends, 5 cm and 5 deg in random directions.
   for (std::size_t k = 50; k < d.clean.size() - 50; k += 100) {
     d.rows.push_back(k);
-    d.dirty.position[k] += 0.05 * dqtest::randomUnit(rng);
-    d.dirty.rotation[k] = (d.dirty.rotation[k] * dq::quatExp(Eigen::Vector3d(5 * kDeg * dqtest::randomUnit(rng)))).normalized();
+    d.dirty.position[k] += 0.05 * test::randomUnit(rng);
+    d.dirty.rotation[k] = (d.dirty.rotation[k] * dq::quatExp(Eigen::Vector3d(5 * kDeg * test::randomUnit(rng)))).normalized();
   }
   return d;
 }
@@ -191,7 +193,7 @@ struct Shift {
 /// Max distance between two fits over the span.
 Shift maxShift(const fusion::FitResult& a, const fusion::FitResult& b) {
   Shift s;
-  for (double t : fittest::linspace(0.0, 6.0, 6001)) {
+  for (double t : test::fit::linspace(0.0, 6.0, 6001)) {
     const dq::PoseSample<double> x = a.trajectory->evaluate(t, 0), y = b.trajectory->evaluate(t, 0);
     s.pos = std::max(s.pos, (x.position - y.position).norm());
     s.rot = std::max(s.rot, dq::rotationAngle(Eigen::Quaterniond(x.rotation.conjugate() * y.rotation)));

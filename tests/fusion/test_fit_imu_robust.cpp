@@ -22,6 +22,8 @@
 #include "fusion/io/pose_log.h"
 #include "fusion/mocap2gt_calibration.h"
 
+using namespace dqpose;
+
 namespace {
 
 using fusion::detail::firstRoundImuGates;
@@ -58,19 +60,19 @@ struct Difference {
   double rot_deg = 0, pos_mm = 0;
 };
 
-const fittest::Recording& recording() {
-  static const fittest::Recording r = [] {
-    fittest::RecordingSpec spec;
+const test::fit::Recording& recording() {
+  static const test::fit::Recording r = [] {
+    test::fit::RecordingSpec spec;
     spec.duration_s = 12.0;
     spec.pose_hz = 30.0;
-    return fittest::makeRecording(spec);
+    return test::fit::makeRecording(spec);
   }();
   return r;
 }
 
 fusion::FitResult fitWith(const fusion::ImuLog& imu, const std::function<void(fusion::FitOptions*)>& adjust,
                           GateLog* gates = nullptr) {
-  const fittest::Recording& r = recording();
+  const test::fit::Recording& r = recording();
   fusion::FitInputs in;
   fusion::PoseStream s;
   s.log = r.poses;
@@ -88,7 +90,7 @@ Difference differenceOf(const fusion::FitResult& a, const fusion::FitResult& b) 
   Difference d;
   const double t0 = std::max(a.trajectory->tMin(), b.trajectory->tMin());
   const double t1 = std::min(a.trajectory->tMax(), b.trajectory->tMax());
-  for (double t : fittest::linspace(t0, t1, 2000)) {
+  for (double t : test::fit::linspace(t0, t1, 2000)) {
     const dq::PoseSample<double> x = a.trajectory->evaluate(t, 0), y = b.trajectory->evaluate(t, 0);
     d.rot_deg = std::max(d.rot_deg, dq::rotationAngle(Eigen::Quaterniond(x.rotation.conjugate() * y.rotation)) * 180.0 / M_PI);
     d.pos_mm = std::max(d.pos_mm, 1e3 * (x.position - y.position).norm());
@@ -113,7 +115,7 @@ std::vector<Glitch> glitches() {
 }
 
 void expectGlitchesHarmless(const std::string& what, const std::function<void(fusion::FitOptions*)>& adjust) {
-  const fittest::Recording& r = recording();
+  const test::fit::Recording& r = recording();
   GateLog clean_gates;
   const fusion::FitResult clean = fitWith(r.imu, adjust, &clean_gates);
   EXPECT_EQ(sensorReport(clean, "gyro").rejected, 0u) << what << ": clean synthetic gyro";
@@ -213,7 +215,7 @@ TEST(ImuGate, FirstRoundGatesASpikeAndABurstAndNothingElse) {
 /// recording is gated in any round (the attempt without a scale floor gated 25,385 of 32,925),
 /// and the post-fit sanity check (fit_sanity.h) finds nothing to object to.
 TEST(FitImuRobust, NoCleanRealSampleIsGated) {
-  const fusion::PoseLog mocap = fusion::readPoseLog(mocap2gt::dataDir() + "mocap_data.txt");
+  const fusion::PoseLog mocap = fusion::readPoseLog(test::mocap2gt::dataDir() + "mocap_data.txt");
   fusion::FitInputs in;
   fusion::PoseStream ps;
   ps.log.path = "keys_30hz";
@@ -229,11 +231,11 @@ TEST(FitImuRobust, NoCleanRealSampleIsGated) {
   }
   in.streams.push_back(ps);
   // The IMU over the same seconds (the whole log would extend the fitted span to 65 s).
-  const fusion::ImuLog imu = fusion::readImuLog(mocap2gt::dataDir() + "imu_data.txt");
+  const fusion::ImuLog imu = fusion::readImuLog(test::mocap2gt::dataDir() + "imu_data.txt");
   fusion::ImuLog slice;
   slice.path = imu.path;
   for (std::size_t k = 0; k < imu.size(); ++k) {
-    const double s = 1e-9 * static_cast<double>(imu.t_ns[k] - mocap2gt::kToffNs);
+    const double s = 1e-9 * static_cast<double>(imu.t_ns[k] - test::mocap2gt::kToffNs);
     if (s < 10.0 || s > 20.0) continue;
     slice.t_ns.push_back(imu.t_ns[k]);
     slice.gyro.push_back(imu.gyro[k]);
@@ -242,9 +244,9 @@ TEST(FitImuRobust, NoCleanRealSampleIsGated) {
   }
   in.imu = slice;
   fusion::FitOptions o;
-  o.marker_R_imu = mocap2gt::kQMI;
-  o.marker_p_imu = mocap2gt::kPMI;
-  o.time_offset_ns = mocap2gt::kToffNs;
+  o.marker_R_imu = test::mocap2gt::kQMI;
+  o.marker_p_imu = test::mocap2gt::kPMI;
+  o.time_offset_ns = test::mocap2gt::kToffNs;
   GateLog gates;
   gates.attach(&o);
   const fusion::FitResult fit = fusion::fitTrajectory(in, o);

@@ -17,6 +17,8 @@
 #include "support/numdiff.h"
 #include "support/quat_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 using fusion::RightQuaternionManifold;
@@ -26,20 +28,20 @@ std::vector<Eigen::Quaterniond> basePoints() {
   std::mt19937_64 rng(3);
   std::vector<Eigen::Quaterniond> out;
   out.push_back(Eigen::Quaterniond::Identity());
-  out.push_back(dq::quatExp(Eigen::Vector3d(1e-8 * dqtest::randomUnit(rng))));
-  out.push_back(dq::quatExp(Eigen::Vector3d(0.9 * dqtest::randomUnit(rng))));
-  const Eigen::Vector3d a = dqtest::randomUnit(rng);
+  out.push_back(dq::quatExp(Eigen::Vector3d(1e-8 * test::randomUnit(rng))));
+  out.push_back(dq::quatExp(Eigen::Vector3d(0.9 * test::randomUnit(rng))));
+  const Eigen::Vector3d a = test::randomUnit(rng);
   out.push_back(dq::quatFromXyzw(a.x() * std::sqrt(1 - 1e-24), a.y() * std::sqrt(1 - 1e-24), a.z() * std::sqrt(1 - 1e-24), 1e-12));
   out.push_back(dq::quatFromXyzw(a.x(), a.y(), a.z(), 0.0));
-  out.push_back(dq::negated(dq::quatExp(Eigen::Vector3d(2.0 * dqtest::randomUnit(rng)))));  // w < 0
-  for (int i = 0; i < 3; ++i) out.push_back(dqtest::randomQuat(rng));
+  out.push_back(dq::negated(dq::quatExp(Eigen::Vector3d(2.0 * test::randomUnit(rng)))));  // w < 0
+  for (int i = 0; i < 3; ++i) out.push_back(test::randomQuat(rng));
   return out;
 }
 
 std::vector<Eigen::Vector3d> deltas() {
   std::mt19937_64 rng(4);
   std::vector<Eigen::Vector3d> out;
-  for (double a : {0.0, 1e-12, 1e-8, 1e-4, 0.5, 2.0, M_PI - 1e-6}) out.push_back(a * dqtest::randomUnit(rng));
+  for (double a : {0.0, 1e-12, 1e-8, 1e-4, 0.5, 2.0, M_PI - 1e-6}) out.push_back(a * test::randomUnit(rng));
   return out;
 }
 
@@ -78,24 +80,24 @@ TEST(FitManifold, JacobiansMatchCentralDifferences) {
     const Eigen::Map<const Eigen::Matrix<double, 3, 4, Eigen::RowMajor>> M(Mj);
     const Eigen::Matrix<double, 4, 3> P_static = RightQuaternionManifold::plusJacobian(q.coeffs().data());
     EXPECT_EQ(P, P_static);
-    const Eigen::MatrixXd num_plus = dqtest::centralDiff(
+    const Eigen::MatrixXd num_plus = test::centralDiff(
         [&](const Eigen::VectorXd& d) {
           Eigen::Vector4d out;
           m.Plus(q.coeffs().data(), d.data(), out.data());
           return Eigen::VectorXd(out);
         },
         Eigen::VectorXd::Zero(3));
-    EXPECT_LT(dqtest::relativeError(P, num_plus), 1e-9) << P << "\n" << num_plus;
+    EXPECT_LT(test::relativeError(P, num_plus), 1e-9) << P << "\n" << num_plus;
     // Minus(y, q) in the ambient coordinates of y at y = q (Minus is scale-invariant in y, so
     // the radial direction is annihilated, as 4 P^T does).
-    const Eigen::MatrixXd num_minus = dqtest::centralDiff(
+    const Eigen::MatrixXd num_minus = test::centralDiff(
         [&](const Eigen::VectorXd& y) {
           Eigen::Vector3d out;
           m.Minus(y.data(), q.coeffs().data(), out.data());
           return Eigen::VectorXd(out);
         },
         Eigen::VectorXd(q.coeffs()));
-    EXPECT_LT(dqtest::relativeError(M, num_minus), 1e-8) << M << "\n" << num_minus;
+    EXPECT_LT(test::relativeError(M, num_minus), 1e-8) << M << "\n" << num_minus;
     EXPECT_LT((M * P - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-15);
     EXPECT_LT((P.transpose() * q.coeffs()).norm(), 1e-15);  // tangent vectors are orthogonal to q
   }
@@ -108,9 +110,9 @@ TEST(FitManifold, CeresInvariantsHold) {
   for (const Eigen::Quaterniond& q : basePoints()) {
     SCOPED_TRACE(::testing::Message() << q.coeffs().transpose());
     const Vector x = q.coeffs();
-    const Vector delta = Eigen::Vector3d(0.7 * dqtest::randomUnit(rng));
+    const Vector delta = Eigen::Vector3d(0.7 * test::randomUnit(rng));
     // y in x's hemisphere: Plus(x, Minus(y, x)) returns the representative x exp(log(x^-1 y)).
-    const Eigen::Quaterniond yq = q * dq::quatExp(Eigen::Vector3d(1.1 * dqtest::randomUnit(rng)));
+    const Eigen::Quaterniond yq = q * dq::quatExp(Eigen::Vector3d(1.1 * test::randomUnit(rng)));
     const Vector y = yq.coeffs();
     EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(manifold, x, delta, y, 1e-9);
   }

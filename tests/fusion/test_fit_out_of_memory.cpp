@@ -22,6 +22,8 @@
 #include "fusion/fit_synthetic.h"
 #include "fusion/io/input_error.h"
 
+using namespace dqpose;
+
 namespace {
 
 /// The process's virtual size [bytes] (/proc/self/statm, first field in pages).
@@ -38,11 +40,11 @@ long virtualBytes() {
 [[noreturn]] void fitUnderAddressSpaceLimit() {
   int code = 4;
   try {
-    fittest::RecordingSpec spec;
+    test::fit::RecordingSpec spec;
     spec.duration_s = 120.0;  // the fit needs ~45 MB more than the data (bench_fusion_speed: 0.36 MB/s)
-    const fittest::Recording rec = fittest::makeRecording(spec);
-    const fusion::FitInputs in = fittest::fitInputs(rec);
-    fusion::FitOptions o = fittest::trueExtrinsicOptions(rec);
+    const test::fit::Recording rec = test::fit::makeRecording(spec);
+    const fusion::FitInputs in = test::fit::fitInputs(rec);
+    fusion::FitOptions o = test::fit::trueExtrinsicOptions(rec);
     o.num_threads = 1;  // no thread stacks or arenas
     // Blocks of 64 kB and more from fresh mappings, which the limit counts.
     if (::mallopt(M_MMAP_THRESHOLD, 1 << 16) != 1) std::_Exit(3);

@@ -20,9 +20,11 @@
 #include "fusion/fit_synthetic.h"
 #include "support/quat_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
-using fittest::Truth;
+using test::fit::Truth;
 
 constexpr double kKnotDt = 0.05;
 constexpr double kDuration = 6.0;
@@ -52,11 +54,11 @@ fusion::FitOptions exactOptions(int order) {
 fusion::FitInputs exactInputs(const Truth& truth, bool imu) {
   fusion::FitInputs in;
   fusion::PoseStream s;
-  s.log = fittest::samplePoses(truth, fittest::grid(10'000'000, 6'000'000'000));
+  s.log = test::fit::samplePoses(truth, test::fit::grid(10'000'000, 6'000'000'000));
   s.rotation_noise_rad = 1e-3;
   s.translation_noise_m = 1e-3;
   in.streams.push_back(s);
-  if (imu) in.imu = fittest::sampleImu(truth, fittest::grid(2'500'000, 6'000'000'000));
+  if (imu) in.imu = test::fit::sampleImu(truth, test::fit::grid(2'500'000, 6'000'000'000));
   return in;
 }
 
@@ -64,14 +66,14 @@ fusion::FitInputs exactInputs(const Truth& truth, bool imu) {
 double angleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
 
 struct Recovery {
-  fittest::TrajectoryError pose;
+  test::fit::TrajectoryError pose;
   double omega = 0, alpha = 0, vel = 0, acc = 0;  // max derivative errors
 };
 
 Recovery measure(const Truth& truth, const fusion::FitResult& r) {
   Recovery out;
-  const std::vector<double> times = fittest::linspace(0.0, kDuration, 1201);
-  out.pose = fittest::compare(truth, [&](double t) { return r.trajectory->evaluate(t, 0); }, times);
+  const std::vector<double> times = test::fit::linspace(0.0, kDuration, 1201);
+  out.pose = test::fit::compare(truth, [&](double t) { return r.trajectory->evaluate(t, 0); }, times);
   for (double t : times) {
     const dq::PoseSample<double> a = truth.spline.evaluate(t, 2), b = r.trajectory->evaluate(t, 2);
     out.omega = std::max(out.omega, (a.angular_velocity - b.angular_velocity).norm());
@@ -86,8 +88,8 @@ class FitRecovery : public ::testing::TestWithParam<int> {};
 
 TEST_P(FitRecovery, ExactPosesAndImuWithExtrinsicGiveTheTruth) {
   const int order = GetParam();
-  Truth truth = fittest::makeTruth(order, kKnotDt, kDuration, 100u + static_cast<unsigned>(order));
-  fittest::setExtrinsic(&truth);
+  Truth truth = test::fit::makeTruth(order, kKnotDt, kDuration, 100u + static_cast<unsigned>(order));
+  test::fit::setExtrinsic(&truth);
   fusion::FitOptions o = exactOptions(order);
   o.marker_R_imu = truth.marker_R_imu;
   o.marker_p_imu = truth.marker_p_imu;
@@ -136,8 +138,8 @@ INSTANTIATE_TEST_SUITE_P(Orders, FitRecovery, ::testing::Values(3, 4, 5, 6),
 
 TEST(FitRecoveryDefaultTolerances, StopWithin1e10OfTheTruth) {
   // The shipped stopping rules (FitOptions defaults) on the same problem (order 4).
-  Truth truth = fittest::makeTruth(4, kKnotDt, kDuration, 104);
-  fittest::setExtrinsic(&truth);
+  Truth truth = test::fit::makeTruth(4, kKnotDt, kDuration, 104);
+  test::fit::setExtrinsic(&truth);
   fusion::FitOptions o = exactOptions(4);
   const fusion::FitOptions defaults;
   o.function_tolerance = defaults.function_tolerance;
@@ -156,7 +158,7 @@ TEST(FitRecoveryDefaultTolerances, StopWithin1e10OfTheTruth) {
 }
 
 TEST(FitRecoveryNoImu, ExactPosesGiveTheTruth) {
-  const Truth truth = fittest::makeTruth(4, kKnotDt, kDuration, 7);
+  const Truth truth = test::fit::makeTruth(4, kKnotDt, kDuration, 7);
   const fusion::FitResult r = fusion::fitTrajectory(exactInputs(truth, false), exactOptions(4));
   EXPECT_FALSE(r.has_imu);
   const Recovery e = measure(truth, r);
@@ -169,14 +171,14 @@ TEST(FitRecoveryNoImu, ExactPosesGiveTheTruth) {
 }
 
 TEST(FitRecoveryNoImu, ExactPosesAndAnOrientationStream) {
-  const Truth truth = fittest::makeTruth(4, kKnotDt, kDuration, 8);
+  const Truth truth = test::fit::makeTruth(4, kKnotDt, kDuration, 8);
   fusion::FitInputs in = exactInputs(truth, false);
   // A rotation-only stream at 150 Hz offset by 1 ms, in every other row sign-flipped; its
   // positions are garbage (it constrains rotation only).
   fusion::PoseStream o;
   std::vector<std::int64_t> t;
-  for (std::int64_t x = 1'000'000; x < 6'000'000'000; x += 6'666'667) t.push_back(fittest::kOrigin + x);
-  o.log = fittest::samplePoses(truth, t);
+  for (std::int64_t x = 1'000'000; x < 6'000'000'000; x += 6'666'667) t.push_back(test::fit::kOrigin + x);
+  o.log = test::fit::samplePoses(truth, t);
   o.log.path = "orientations.tum";
   for (std::size_t k = 0; k < o.log.size(); ++k) {
     if (k % 2 == 1) o.log.rotation[k] = dq::negated(o.log.rotation[k]);

@@ -17,18 +17,20 @@
 #include "fusion/fit/fit_sanity.h"
 #include "fusion/io/input_error.h"
 
+using namespace dqpose;
+
 namespace {
 
 /// 12 s of 30 Hz poses and a 200 Hz IMU (made once per seed; std::map keeps the references valid).
-const fittest::Recording& recording(unsigned seed) {
-  static std::map<unsigned, fittest::Recording> cache;
+const test::fit::Recording& recording(unsigned seed) {
+  static std::map<unsigned, test::fit::Recording> cache;
   auto it = cache.find(seed);
   if (it == cache.end()) {
-    fittest::RecordingSpec spec;
+    test::fit::RecordingSpec spec;
     spec.duration_s = 12.0;
     spec.pose_hz = 30.0;
     spec.seed = seed;
-    it = cache.emplace(seed, fittest::makeRecording(spec)).first;
+    it = cache.emplace(seed, test::fit::makeRecording(spec)).first;
   }
   return it->second;
 }
@@ -56,48 +58,48 @@ bool mentions(const std::vector<std::string>& c, const std::string& word) {
 }  // namespace
 
 TEST(FitSanity, CleanSyntheticFitsContradictNothing) {
-  const fittest::Recording& r = recording(7);
-  EXPECT_TRUE(contradictionsOf(fittest::fitInputs(r), fittest::trueExtrinsicOptions(r), "clean").empty());
-  const fittest::Recording v = fittest::makeRecording(fittest::vibratingSpec(12.0, 3));
-  EXPECT_TRUE(contradictionsOf(fittest::fitInputs(v), fittest::trueExtrinsicOptions(v), "vibrating").empty());
-  fusion::FitInputs poses_only = fittest::fitInputs(r);
+  const test::fit::Recording& r = recording(7);
+  EXPECT_TRUE(contradictionsOf(test::fit::fitInputs(r), test::fit::trueExtrinsicOptions(r), "clean").empty());
+  const test::fit::Recording v = test::fit::makeRecording(test::fit::vibratingSpec(12.0, 3));
+  EXPECT_TRUE(contradictionsOf(test::fit::fitInputs(v), test::fit::trueExtrinsicOptions(v), "vibrating").empty());
+  fusion::FitInputs poses_only = test::fit::fitInputs(r);
   poses_only.imu.reset();
   EXPECT_TRUE(contradictionsOf(poses_only, fusion::FitOptions{}, "poses only").empty());
 }
 
 TEST(FitSanity, ImuOfAnotherRecordingIsNamed) {
-  const fittest::Recording& a = recording(7);
-  const fittest::Recording& b = recording(11);
-  fusion::FitInputs in = fittest::fitInputs(a);
+  const test::fit::Recording& a = recording(7);
+  const test::fit::Recording& b = recording(11);
+  fusion::FitInputs in = test::fit::fitInputs(a);
   in.imu = b.imu;
   in.imu->path = "other.csv";
-  const std::vector<std::string> c = contradictionsOf(in, fittest::trueExtrinsicOptions(a), "other recording's IMU");
+  const std::vector<std::string> c = contradictionsOf(in, test::fit::trueExtrinsicOptions(a), "other recording's IMU");
   ASSERT_FALSE(c.empty());
   EXPECT_TRUE(mentions(c, "'other.csv'")) << joined(c);
 }
 
 TEST(FitSanity, WrongExtrinsicRotationIsNamed) {
-  const fittest::Recording& r = recording(7);
-  fusion::FitOptions o = fittest::trueExtrinsicOptions(r);
+  const test::fit::Recording& r = recording(7);
+  fusion::FitOptions o = test::fit::trueExtrinsicOptions(r);
   o.marker_R_imu = o.marker_R_imu * dq::quatExp(Eigen::Vector3d(0.0, 0.0, M_PI / 2));  // 90 deg off
-  const std::vector<std::string> c = contradictionsOf(fittest::fitInputs(r), o, "extrinsic 90 deg off");
+  const std::vector<std::string> c = contradictionsOf(test::fit::fitInputs(r), o, "extrinsic 90 deg off");
   ASSERT_FALSE(c.empty());
   EXPECT_TRUE(mentions(c, "gyro") || mentions(c, "accel")) << joined(c);
 }
 
 TEST(FitSanity, GyroInDegreesPerSecondIsNamed) {
-  const fittest::Recording& r = recording(7);
-  fusion::FitInputs in = fittest::fitInputs(r);
+  const test::fit::Recording& r = recording(7);
+  fusion::FitInputs in = test::fit::fitInputs(r);
   for (Eigen::Vector3d& w : in.imu->gyro) w *= 180.0 / M_PI;
-  const std::vector<std::string> c = contradictionsOf(in, fittest::trueExtrinsicOptions(r), "gyro in deg/s");
+  const std::vector<std::string> c = contradictionsOf(in, test::fit::trueExtrinsicOptions(r), "gyro in deg/s");
   ASSERT_FALSE(c.empty());
   EXPECT_TRUE(mentions(c, "gyro")) << joined(c);
 }
 
 TEST(FitSanity, NonFiniteResultAndTrajectoryFarFromThePosesAreNamed) {
-  const fittest::Recording& r = recording(7);
-  const fusion::FitInputs in = fittest::fitInputs(r);
-  fusion::FitResult fit = fusion::fitTrajectory(in, fittest::trueExtrinsicOptions(r));
+  const test::fit::Recording& r = recording(7);
+  const fusion::FitInputs in = test::fit::fitInputs(r);
+  fusion::FitResult fit = fusion::fitTrajectory(in, test::fit::trueExtrinsicOptions(r));
   ASSERT_TRUE(fusion::fitContradictions(in, fit).empty());
   // The same result judged against poses 100 m away: it lies outside their bounding box.
   fusion::FitInputs moved = in;

@@ -15,19 +15,21 @@
 #include "fusion/fit_synthetic.h"
 #include "support/quat_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
-using fittest::Truth;
+using test::fit::Truth;
 
 constexpr double kDeg = M_PI / 180.0;
 
 TEST(FitSolver, BandedAndCeresGiveTheSameFit) {
-  Truth truth = fittest::makeTruth(4, 0.1, 4.0, 31, 0.04, 0.03);
-  fittest::setExtrinsic(&truth);
+  Truth truth = test::fit::makeTruth(4, 0.1, 4.0, 31, 0.04, 0.03);
+  test::fit::setExtrinsic(&truth);
   fusion::PoseStream ps;
-  const fusion::PoseLog all = fittest::samplePoses(truth, fittest::grid(20'000'000, 4'000'000'000), 0.3 * kDeg, 1e-3, 32);
+  const fusion::PoseLog all = test::fit::samplePoses(truth, test::fit::grid(20'000'000, 4'000'000'000), 0.3 * kDeg, 1e-3, 32);
   for (std::size_t k = 0; k < all.size(); ++k) {  // a 0.5 s dropout
-    const double t = fittest::sec(all.t_ns[k]);
+    const double t = test::fit::sec(all.t_ns[k]);
     if (t > 1.5 && t < 2.0) continue;
     ps.log.t_ns.push_back(all.t_ns[k]);
     ps.log.rotation.push_back(all.rotation[k]);
@@ -36,7 +38,7 @@ TEST(FitSolver, BandedAndCeresGiveTheSameFit) {
   }
   fusion::FitInputs in;
   in.streams.push_back(ps);
-  in.imu = fittest::sampleImu(truth, fittest::grid(5'000'000, 4'000'000'000), 2e-3, 2e-2, 33);
+  in.imu = test::fit::sampleImu(truth, test::fit::grid(5'000'000, 4'000'000'000), 2e-3, 2e-2, 33);
   for (fusion::Coupling coupling : {fusion::Coupling::kSplit, fusion::Coupling::kDualQuaternion}) {
     SCOPED_TRACE(coupling == fusion::Coupling::kSplit ? "split" : "dq");
     fusion::FitOptions o;
@@ -55,10 +57,10 @@ TEST(FitSolver, BandedAndCeresGiveTheSameFit) {
     ASSERT_EQ(banded.rounds.size(), ceres.rounds.size());
     EXPECT_NEAR(banded.final_cost, ceres.final_cost, 1e-8 * ceres.final_cost);
     double dp = 0.0, dr = 0.0;
-    for (double t : fittest::linspace(banded.trajectory->tMin(), banded.trajectory->tMax(), 400)) {
+    for (double t : test::fit::linspace(banded.trajectory->tMin(), banded.trajectory->tMax(), 400)) {
       const dq::PoseSample<double> a = banded.trajectory->evaluate(t, 0), b = ceres.trajectory->evaluate(t, 0);
       dp = std::max(dp, (a.position - b.position).norm());
-      dr = std::max(dr, static_cast<double>(dqtest::angleBetween(a.rotation, b.rotation)));
+      dr = std::max(dr, static_cast<double>(test::angleBetween(a.rotation, b.rotation)));
     }
     EXPECT_LT(dp, 1e-7);
     EXPECT_LT(dr, 1e-7);
@@ -108,8 +110,8 @@ TEST(FitSolver, FirstRoundGatesCatchGrossOutliersOnly) {
   const std::vector<std::size_t> bad = {0, 40, 100, 101, before_gap, s.t.size() - 1};
   std::mt19937_64 rng(42);
   for (std::size_t k : bad) {
-    s.p[k] += 0.05 * dqtest::randomUnit(rng);
-    s.q[k] = s.q[k] * dq::quatExp(Eigen::Vector3d(10.0 * kDeg * dqtest::randomUnit(rng)));
+    s.p[k] += 0.05 * test::randomUnit(rng);
+    s.q[k] = s.q[k] * dq::quatExp(Eigen::Vector3d(10.0 * kDeg * test::randomUnit(rng)));
   }
   for (bool rotation : {true, false}) {
     SCOPED_TRACE(rotation ? "rotation" : "position");

@@ -17,6 +17,8 @@
 #include "fusion/fit/fit.h"
 #include "fusion/fit_synthetic.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
@@ -24,7 +26,7 @@ using ::testing::StartsWith;
 
 static_assert(std::is_same_v<fusion::Coupling, dq::PoseCoupling>, "one coupling enum");
 
-using Small = fittest::SmallFit;
+using Small = test::fit::SmallFit;
 
 bool anyStartsWith(const std::vector<std::string>& lines, const std::string& prefix) {
   return std::any_of(lines.begin(), lines.end(), [&](const std::string& l) { return l.rfind(prefix, 0) == 0; });

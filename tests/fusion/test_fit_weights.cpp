@@ -25,6 +25,8 @@
 #include "fusion/io/pose_log.h"
 #include "support/test_paths.h"
 
+using namespace dqpose;
+
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
@@ -88,9 +90,9 @@ TEST(CrossValidation, LogGridSearchRefinesTheMinimumAndRecordsTheCurve) {
 struct Errors {
   double pos_mm = 0, rot_deg = 0;
 };
-Errors errorsOf(const fittest::Truth& truth, const fusion::FitResult& r, const std::vector<double>& times) {
-  const fittest::TrajectoryError e =
-      fittest::compare(truth, [&](double t) { return r.trajectory->evaluate(t, 0); }, times);
+Errors errorsOf(const test::fit::Truth& truth, const fusion::FitResult& r, const std::vector<double>& times) {
+  const test::fit::TrajectoryError e =
+      test::fit::compare(truth, [&](double t) { return r.trajectory->evaluate(t, 0); }, times);
   return {e.rms_pos * 1e3, e.rms_rot / kDeg};
 }
 
@@ -123,22 +125,22 @@ void expectNearTheBestGridInflation(const std::function<Errors(const std::functi
 /// 5 cm / 5 deg, dropouts of 0.5 and 1.5 s), 200 Hz IMU with white noise 20x the sheet on both
 /// sensors and rotor tones on the accelerometer.
 struct Vibrating {
-  fittest::Recording rec;
+  test::fit::Recording rec;
   fusion::FitInputs in;
   std::vector<double> times;
 };
 
 Vibrating vibrating() {
   Vibrating v;
-  const fittest::RecordingSpec spec = fittest::vibratingSpec(40.0, 21);
-  v.rec = fittest::makeRecording(spec);
+  const test::fit::RecordingSpec spec = test::fit::vibratingSpec(40.0, 21);
+  v.rec = test::fit::makeRecording(spec);
   fusion::PoseStream ps;
   ps.log.path = "vibrating.tum";
   std::mt19937_64 rng(22);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::normal_distribution<double> n(0.0, 1.0);
   for (std::size_t k = 0; k < v.rec.poses.size(); ++k) {
-    const double t = fittest::sec(v.rec.poses.t_ns[k]);
+    const double t = test::fit::sec(v.rec.poses.t_ns[k]);
     const bool outlier = u(rng) < 0.01;
     const Eigen::Vector3d od(n(rng), n(rng), n(rng)), oa(n(rng), n(rng), n(rng));
     if ((t > 12.0 && t < 12.5) || (t > 26.0 && t < 27.5)) continue;
@@ -155,15 +157,15 @@ Vibrating vibrating() {
   }
   v.in.streams.push_back(ps);
   v.in.imu = v.rec.imu;
-  v.times = fittest::linspace(0.5, 39.5, 1951);
+  v.times = test::fit::linspace(0.5, 39.5, 1951);
   return v;
 }
 
 void setSheet(fusion::FitOptions* o) {
-  o->imu_noise.accel = fittest::SheetDensities::kAccel;
-  o->imu_noise.accel_walk = fittest::SheetDensities::kAccelWalk;
-  o->imu_noise.gyro = fittest::SheetDensities::kGyro;
-  o->imu_noise.gyro_walk = fittest::SheetDensities::kGyroWalk;
+  o->imu_noise.accel = test::fit::SheetDensities::kAccel;
+  o->imu_noise.accel_walk = test::fit::SheetDensities::kAccelWalk;
+  o->imu_noise.gyro = test::fit::SheetDensities::kGyro;
+  o->imu_noise.gyro_walk = test::fit::SheetDensities::kGyroWalk;
 }
 
 TEST(FitWeights, VibratingAccelerometerLandsNearTheBestGridInflationAndTheSheetDoesNoWorse) {
@@ -200,8 +202,8 @@ struct RealSlice {
 
 RealSlice realSlice() {
   RealSlice r;
-  const fusion::PoseLog mocap = fusion::readPoseLog(mocap2gt::dataDir() + "mocap_data.txt");
-  const fusion::ImuLog imu = fusion::readImuLog(mocap2gt::dataDir() + "imu_data.txt");
+  const fusion::PoseLog mocap = fusion::readPoseLog(test::mocap2gt::dataDir() + "mocap_data.txt");
+  const fusion::ImuLog imu = fusion::readImuLog(test::mocap2gt::dataDir() + "imu_data.txt");
   const std::int64_t t0 = mocap.t_ns.front();
   auto at = [&](double s) { return t0 + static_cast<std::int64_t>(std::llround(s * 1e9)); };
   std::mt19937_64 rng(4);
@@ -231,7 +233,7 @@ RealSlice realSlice() {
   fusion::ImuLog im;
   im.path = imu.path;
   for (std::size_t k = 0; k < imu.size(); ++k) {
-    const std::int64_t t = imu.t_ns[k] - mocap2gt::kToffNs;
+    const std::int64_t t = imu.t_ns[k] - test::mocap2gt::kToffNs;
     if (t < at(15.0) || t > at(45.0)) continue;
     im.t_ns.push_back(imu.t_ns[k]);
     im.gyro.push_back(imu.gyro[k]);
@@ -246,9 +248,9 @@ TEST(FitWeights, RealMocap2gtSliceLandsNearTheBestGridInflation) {
   const RealSlice r = realSlice();
   auto fit = [&](const std::function<void(fusion::FitOptions*)>& adjust) {
     fusion::FitOptions o;
-    o.marker_R_imu = mocap2gt::kQMI;
-    o.marker_p_imu = mocap2gt::kPMI;
-    o.time_offset_ns = mocap2gt::kToffNs;
+    o.marker_R_imu = test::mocap2gt::kQMI;
+    o.marker_p_imu = test::mocap2gt::kPMI;
+    o.time_offset_ns = test::mocap2gt::kToffNs;
     if (adjust) adjust(&o);
     const fusion::FitResult res = fusion::fitTrajectory(r.in, o);
     const fusion::PoseLog est = fusion::sampleTrajectory(res, r.heldout.t_ns);
@@ -268,15 +270,15 @@ TEST(FitWeights, WindowsLandWhereTheWholeRecordingDoes) {
   // 130 s of the vibrating kind (longer than two windows): the choice on 3 windows of 20 s and
   // the choice on the whole recording (one window) are within a quarter decade of each other,
   // and give the same accuracy within 5 %.
-  const fittest::RecordingSpec spec = fittest::vibratingSpec(130.0, 31);
-  const fittest::Recording rec = fittest::makeRecording(spec);
-  const fusion::FitInputs in = fittest::fitInputs(rec);
-  const fusion::FitOptions o = fittest::trueExtrinsicOptions(rec);
+  const test::fit::RecordingSpec spec = test::fit::vibratingSpec(130.0, 31);
+  const test::fit::Recording rec = test::fit::makeRecording(spec);
+  const fusion::FitInputs in = test::fit::fitInputs(rec);
+  const fusion::FitOptions o = test::fit::trueExtrinsicOptions(rec);
   const fusion::FitResult windows = fusion::fitTrajectory(in, o);
   fusion::FitOptions whole_o = o;
   whole_o.cross_validation.max_windows = 1;
   const fusion::FitResult whole = fusion::fitTrajectory(in, whole_o);
-  const std::vector<double> times = fittest::linspace(1.0, 129.0, 1281);
+  const std::vector<double> times = test::fit::linspace(1.0, 129.0, 1281);
   const Errors ew = errorsOf(rec.truth, windows, times), eh = errorsOf(rec.truth, whole, times);
   for (const char* parameter : {"accel_inflation", "gyro_inflation"}) {
     const double a = chosen(windows, parameter), b = chosen(whole, parameter);
@@ -294,15 +296,15 @@ TEST(FitWeights, WindowsLandWhereTheWholeRecordingDoes) {
 
 /// 20 s at 30 Hz (where the default estimation used to fail with duplicated streams).
 struct TwoStreams {
-  fittest::Recording rec;
-  std::vector<double> times = fittest::linspace(0.5, 19.5, 951);
+  test::fit::Recording rec;
+  std::vector<double> times = test::fit::linspace(0.5, 19.5, 951);
   TwoStreams() {
-    fittest::RecordingSpec spec;
+    test::fit::RecordingSpec spec;
     spec.duration_s = 20.0;
     spec.pose_hz = 30.0;
     spec.imu_offset = false;
     spec.seed = 41;
-    rec = fittest::makeRecording(spec);
+    rec = test::fit::makeRecording(spec);
   }
 };
 

@@ -23,10 +23,12 @@
 #include "fusion/residual_testing.h"
 #include "support/quat_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 constexpr int K = 4;
-using restest::Params;
+using test::Params;
 
 const dq::KnotVector& knots() {
   static const dq::KnotVector kv = dq::KnotVector::uniform(K, 0.0, 0.05, 12);
@@ -43,7 +45,7 @@ struct CalCase {
 };
 
 std::vector<CalCase> cases(std::mt19937_64& rng) {
-  const Eigen::Quaterniond r = dqtest::randomQuat(rng);
+  const Eigen::Quaterniond r = test::randomQuat(rng);
   const Eigen::Quaterniond near_pi = dq::quatExp(Eigen::Vector3d(0.0, 0.0, M_PI - 1e-6).normalized() * (M_PI - 1e-6));
   return {{"identity", Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero(), 0.0, 0.0},
           {"tiny", r, Eigen::Vector3d(1e-8, -2e-8, 1e-8), 1e-8, 1e-9},
@@ -63,7 +65,7 @@ std::vector<double> calBlock(const Eigen::Vector3d& v) { return {v.x(), v.y(), v
 /// K coupled control points [8]: a random SE3 walk from a random rotation at position start.
 Params randomSe3Walk(std::mt19937_64& rng, const Eigen::Vector3d& start) {
   Params p;
-  dq::DualQuaterniond x = dq::DualQuaterniond::fromRotationTranslation(dqtest::randomQuat(rng), start);
+  dq::DualQuaterniond x = dq::DualQuaterniond::fromRotationTranslation(test::randomQuat(rng), start);
   std::normal_distribution<double> n(0.0, 0.2);
   for (int i = 0; i < K; ++i) {
     p.emplace_back(x.coeffs().data(), x.coeffs().data() + 8);
@@ -167,12 +169,12 @@ TEST(ImuCalibration, SplitKernelsJacobiansMatchCentralDifferencesAndTheReference
       model.marker_R_ref = cc.R_ref;
       model.lever_free = true;
       const double u = segmentTime(frac);
-      const Params rot = restest::rotationBlocks<K>(restest::scenarios()[0], rng);
-      const Params pos = restest::positionBlocks<K>(rng, 0.01);
+      const Params rot = test::rotationBlocks<K>(test::scenarios()[0], rng);
+      const Params pos = test::positionBlocks<K>(rng, 0.01);
       const std::vector<double> l{0.08, -0.05, 0.12}, E(9, 0.0), phi = calBlock(cc.phi);
       std::vector<bool> quat;
       // Accelerometer.
-      Params pa = restest::concat(rot, pos);
+      Params pa = test::concat(rot, pos);
       pa.push_back({0.05, -0.03, 0.02});
       pa.push_back({0.03, -0.05});
       pa.push_back(E);
@@ -183,14 +185,14 @@ TEST(ImuCalibration, SplitKernelsJacobiansMatchCentralDifferencesAndTheReference
       const SplitAccel accel(&model, &gm, u);
       quat.assign(pa.size(), false);
       for (int i = 0; i < K; ++i) quat[static_cast<std::size_t>(i)] = true;
-      restest::checkJacobians(
+      test::checkJacobians(
           accel, pa, quat,
           [&](const Params& y) {
             const int c0 = 2 * K + 3;
             const double t = shifted(u, y[c0 + 2][0], y[c0 + 3][0]);
             const fusion::AccelFunctor<K> f{knots().basis<K>(kSegment, t, 2), accel.meas_, oneKnot(),
                                             extrinsicOf(model, y[c0], y[c0 + 1]), gm, SplitAccel::kInv};
-            return restest::callFunctor(f, Params(y.begin(), y.begin() + c0), 3);
+            return test::callFunctor(f, Params(y.begin(), y.begin() + c0), 3);
           },
           // The time columns are a central difference over t (step kTimeStep knots = 5e-5 s here):
           // measured 9.5e-6 relative at the segment end; the analytic columns pass 2e-6.
@@ -205,14 +207,14 @@ TEST(ImuCalibration, SplitKernelsJacobiansMatchCentralDifferencesAndTheReference
       const SplitGyro gyro(&model, u);
       quat.assign(pg.size(), false);
       for (int i = 0; i < K; ++i) quat[static_cast<std::size_t>(i)] = true;
-      restest::checkJacobians(
+      test::checkJacobians(
           gyro, pg, quat,
           [&](const Params& y) {
             const int c0 = K + 2;
             const double t = shifted(u, y[c0 + 1][0], y[c0 + 2][0]);
             const fusion::GyroFunctor<K> f{knots().basis<K>(kSegment, t, 1), gyro.meas_, oneKnot(),
                                            extrinsicOf(model, y[c0], {0.0, 0.0, 0.0}), SplitGyro::kInv};
-            return restest::callFunctor(f, Params(y.begin(), y.begin() + c0), 3);
+            return test::callFunctor(f, Params(y.begin(), y.begin() + c0), 3);
           },
           2e-6, "gyro, " + what);
     }
@@ -223,11 +225,11 @@ TEST(ImuCalibration, AtTheStartValuesTheResidualsAreTheFixedCalibrationOnes) {
   std::mt19937_64 rng(7);
   const fusion::GravityModel gm = fusion::GravityModel::fromDirection(Eigen::Vector3d(0.1, 0.2, -1.0), 9.81);
   fusion::ImuCalibrationModel model;
-  model.marker_R_ref = dqtest::randomQuat(rng);
+  model.marker_R_ref = test::randomQuat(rng);
   const std::vector<double> l{0.08, -0.05, 0.12};
   const double u = segmentTime(0.3);
-  const Params rot = restest::rotationBlocks<K>(restest::scenarios()[0], rng);
-  Params pa = restest::concat(rot, restest::positionBlocks<K>(rng, 0.01));
+  const Params rot = test::rotationBlocks<K>(test::scenarios()[0], rng);
+  Params pa = test::concat(rot, test::positionBlocks<K>(rng, 0.01));
   pa.push_back({0.05, -0.03, 0.02});
   pa.push_back({0.03, -0.05});
   pa.push_back(std::vector<double>(9, 0.0));
@@ -237,7 +239,7 @@ TEST(ImuCalibration, AtTheStartValuesTheResidualsAreTheFixedCalibrationOnes) {
   Params pc = pa;
   for (const std::vector<double>& b : Params{{0.0, 0.0, 0.0}, l, {0.0}, {0.0}}) pc.push_back(b);
   const SplitAccel accel(&model, &gm, u);
-  EXPECT_EQ(restest::evaluate(accel, pc, false).r, restest::evaluate(fixed, pa, false).r);
+  EXPECT_EQ(test::evaluate(accel, pc, false).r, test::evaluate(fixed, pa, false).r);
 }
 
 TEST(ImuCalibration, DqImuCostCalibrationColumnsMatchCentralDifferences) {
@@ -263,22 +265,22 @@ TEST(ImuCalibration, DqImuCostCalibrationColumnsMatchCentralDifferences) {
       for (const std::vector<double>& b : Params{calBlock(cc.phi), l, {cc.d}, {cc.c}}) p.push_back(b);
       const fusion::DqImuTiming timing{&model, &knots(), kSegment, u};
       const fusion::DqImuCost<K> cost(knots().basis<K>(kSegment, u, 2), gyro, accel, bias, &g, &inv_g, &inv_a, timing);
-      const restest::Evaluation e = restest::evaluate(cost, p);
+      const test::Evaluation e = test::evaluate(cost, p);
       const double r_scale = e.r.cwiseAbs().maxCoeff();
       for (std::size_t b = c0; b < p.size(); ++b) {
         auto f = [&](const Eigen::VectorXd& v) {
           Params y = p;
           y[b].assign(v.data(), v.data() + v.size());
-          return restest::evaluate(cost, y, false).r;
+          return test::evaluate(cost, y, false).r;
         };
         const Eigen::VectorXd x0 = Eigen::Map<const Eigen::VectorXd>(p[b].data(), static_cast<Eigen::Index>(p[b].size()));
-        const Eigen::MatrixXd num = dqtest::centralDiff(f, x0);
-        EXPECT_LT(restest::jacobianError(e.J[b], num, r_scale), 2e-6) << "block " << b << "\n" << e.J[b] << "\nvs\n" << num;
+        const Eigen::MatrixXd num = test::centralDiff(f, x0);
+        EXPECT_LT(test::jacobianError(e.J[b], num, r_scale), 2e-6) << "block " << b << "\n" << e.J[b] << "\nvs\n" << num;
       }
       // The residual: the fixed-extrinsic cost at R_ref exp(phi), l and the shifted basis.
       const fusion::DqImuCost<K> fixed(knots().basis<K>(kSegment, shifted(u, cc.d, cc.c), 2), gyro, accel, bias,
                                        extrinsicOf(model, p[c0], l), &g, &inv_g, &inv_a);
-      const Eigen::VectorXd rf = restest::evaluate(fixed, Params(p.begin(), p.begin() + static_cast<std::ptrdiff_t>(c0)), false).r;
+      const Eigen::VectorXd rf = test::evaluate(fixed, Params(p.begin(), p.begin() + static_cast<std::ptrdiff_t>(c0)), false).r;
       EXPECT_LT((rf - e.r).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, r_scale));
       if (cc.phi.isZero() && cc.d == 0.0 && cc.c == 0.0) EXPECT_EQ(rf, e.r);
     }
@@ -287,8 +289,8 @@ TEST(ImuCalibration, DqImuCostCalibrationColumnsMatchCentralDifferences) {
 
 /// Residual and the Jacobians of blocks [0, wanted) of cost at p (the other blocks' Jacobians not
 /// requested, as Ceres and the banded solver do for constant blocks).
-restest::Evaluation evaluateFirstBlocks(const ceres::CostFunction& cost, const Params& p, std::size_t wanted) {
-  restest::Evaluation e;
+test::Evaluation evaluateFirstBlocks(const ceres::CostFunction& cost, const Params& p, std::size_t wanted) {
+  test::Evaluation e;
   e.r.resize(cost.num_residuals());
   std::vector<std::vector<double>> storage(p.size());
   std::vector<double*> jp(p.size(), nullptr);
@@ -296,7 +298,7 @@ restest::Evaluation evaluateFirstBlocks(const ceres::CostFunction& cost, const P
     storage[b].assign(static_cast<std::size_t>(cost.num_residuals()) * p[b].size(), 0.0);  // unwritten entries: 0 in both
     jp[b] = storage[b].data();
   }
-  const std::vector<const double*> ptr = restest::pointers(p);
+  const std::vector<const double*> ptr = test::pointers(p);
   EXPECT_TRUE(cost.Evaluate(ptr.data(), e.r.data(), jp.data()));
   for (std::size_t b = 0; b < wanted; ++b)
     e.J.push_back(Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
@@ -341,7 +343,7 @@ TEST(ImuCalibration, DqImuCostFixedCalibrationEqualsTheConstantBlocksBitForBit) 
         const fusion::ImuCalibration cal = fusion::ImuCalibration::at(model, zero3.data(), l.data(), pc[c0 + 2].data(), pc[c0 + 3].data());
         const fusion::DqImuCost<K> fixed(knots().basis<K>(kSegment, u, 2), gyro, accel, bias, cal, &g, &inv_g, &inv_a);
         ASSERT_EQ(fixed.parameter_block_sizes().size(), c0);
-        const restest::Evaluation a = evaluateFirstBlocks(blocks, pc, c0), b = evaluateFirstBlocks(fixed, p, c0);
+        const test::Evaluation a = evaluateFirstBlocks(blocks, pc, c0), b = evaluateFirstBlocks(fixed, p, c0);
         EXPECT_EQ(a.r, b.r);
         for (std::size_t k = 0; k < c0; ++k) EXPECT_EQ(a.J[k], b.J[k]) << "block " << k;
       }

@@ -25,6 +25,8 @@
 #include "fusion/input_error_testing.h"
 #include "support/test_paths.h"
 
+using namespace dqpose;
+
 namespace {
 
 using dq::InterpolationMethod;
@@ -33,9 +35,9 @@ using fusion::PoseLog;
 using ::testing::HasSubstr;
 
 constexpr std::int64_t kEpoch = 1403636580838555648;  // epoch ns: no precision may be lost
-const std::string kMocap = dqpose_test::testDataDir() + "/mocap2gt/real/mocap_data.txt";
+const std::string kMocap = test::testDataDir() + "/mocap2gt/real/mocap_data.txt";
 
-using fusiontest::inputErrorMessage;
+using test::inputErrorMessage;
 
 /// n poses every ~33 ms (jittered by odd nanoseconds) from kEpoch, smooth motion, random signs.
 PoseLog epochLog(int n, unsigned seed) {
@@ -74,8 +76,8 @@ std::vector<InterpOptions> configurations() {
 }
 
 std::string name(const InterpOptions& o) {
-  return std::string(dqtest::methodName(o.curve.method)) +
-         (o.curve.method == InterpolationMethod::kBSpline ? std::string(" ") + dqtest::couplingName(o.curve.coupling)
+  return std::string(test::methodName(o.curve.method)) +
+         (o.curve.method == InterpolationMethod::kBSpline ? std::string(" ") + test::couplingName(o.curve.coupling)
                                                           : std::string());
 }
 
@@ -101,7 +103,7 @@ TEST(Interp, EpochNanosecondLogExactAtKeysQueriesKeptAsGiven) {
       const auto key = std::find(log.t_ns.begin(), log.t_ns.end(), queries[k]);
       if (key != log.t_ns.end()) {
         const std::size_t i = static_cast<std::size_t>(key - log.t_ns.begin());
-        EXPECT_TRUE(dqtest::sameRotation(out.rotation[k], log.rotation[i], 0.0)) << k;
+        EXPECT_TRUE(test::sameRotation(out.rotation[k], log.rotation[i], 0.0)) << k;
         EXPECT_EQ(out.position[k], log.position[i]) << k;
       }
       // Every row is the dispatcher at the query's seconds since the first keyframe.
@@ -113,8 +115,8 @@ TEST(Interp, EpochNanosecondLogExactAtKeysQueriesKeptAsGiven) {
     // 1 ns after a key: within a nanosecond's motion of the key (the time offset is not lost).
     for (std::size_t i = 0; i + 1 < log.size(); i += 3) {
       const PoseLog one = fusion::interpolateLog(log, std::vector<std::int64_t>{log.t_ns[i] + 1}, o);
-      EXPECT_LE(dqtest::angleBetween(one.rotation[0], log.rotation[i]), 1e-8L) << i;
-      EXPECT_GT(dqtest::angleBetween(one.rotation[0], log.rotation[i]), 0.0L) << i;
+      EXPECT_LE(test::angleBetween(one.rotation[0], log.rotation[i]), 1e-8L) << i;
+      EXPECT_GT(test::angleBetween(one.rotation[0], log.rotation[i]), 0.0L) << i;
       EXPECT_LE((one.position[0] - log.position[i]).norm(), 1e-8) << i;
     }
   }
@@ -134,7 +136,7 @@ TEST(Interp, SignFlipsInTheLogNeverChangeTheOutput) {
 
 TEST(Interp, OutsideTheSpanNamesTheFirstOffendingTime) {
   const PoseLog log = epochLog(10, 4);
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   // Data rows 0..3 on lines 3, 4, 6, 7 (a comment and a blank line in between).
   const std::string inside = fusion::formatTimestamp(log.t_ns[2]);
   const std::string late = fusion::formatTimestamp(log.t_ns.back() + 1);
@@ -162,9 +164,9 @@ TEST(Interp, OutsideTheSpanNamesTheFirstOffendingTime) {
   clamp.clamp = true;
   const PoseLog out = fusion::interpolateLog(log, queries, clamp, path);
   ASSERT_EQ(out.t_ns, queries);
-  EXPECT_TRUE(dqtest::sameRotation(out.rotation[2], log.rotation.back(), 0.0));
+  EXPECT_TRUE(test::sameRotation(out.rotation[2], log.rotation.back(), 0.0));
   EXPECT_EQ(out.position[2], log.position.back());
-  EXPECT_TRUE(dqtest::sameRotation(out.rotation[3], log.rotation.front(), 0.0));
+  EXPECT_TRUE(test::sameRotation(out.rotation[3], log.rotation.front(), 0.0));
   EXPECT_EQ(out.position[3], log.position.front());
 }
 
@@ -173,7 +175,7 @@ TEST(Interp, SinglePoseLog) {
   const std::vector<std::int64_t> at = {log.t_ns[0], log.t_ns[0]};
   for (const InterpOptions& o : configurations()) {
     const PoseLog out = fusion::interpolateLog(log, at, o);
-    EXPECT_TRUE(dqtest::sameRotation(out.rotation[1], log.rotation[0], 0.0));
+    EXPECT_TRUE(test::sameRotation(out.rotation[1], log.rotation[0], 0.0));
     EXPECT_EQ(out.position[1], log.position[0]);
   }
   const std::vector<std::int64_t> later = {log.t_ns[0] + 1};

@@ -10,6 +10,8 @@
 
 #include "fusion/fit/solver/noise_estimation.h"
 
+using namespace dqpose;
+
 namespace {
 
 TEST(RobustScale, GaussianScaleIgnoringOutliersAndSign) {

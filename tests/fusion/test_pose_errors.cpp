@@ -17,12 +17,14 @@
 #include "fusion/io/pose_log.h"
 #include "support/run_binary.h"
 
+using namespace dqpose;
+
 namespace {
 
 using fusion::PoseErrorRow;
 using fusion::PoseErrorTable;
 using fusion::PoseLog;
-using fusiontest::inputErrorMessage;
+using test::inputErrorMessage;
 using ::testing::HasSubstr;
 
 constexpr double kDeg = 180.0 / M_PI;
@@ -133,10 +135,10 @@ TEST(PoseErrorsCsv, RoundTripIsExact) {
             "t_s,ape_translation_m,ape_rotation_deg,rpe_end_s,rpe_translation_m,rpe_rotation_deg\n"
             "1403636580.000000001,0.30000000000000004,1e-300,1403636581.000000001,3e-07,179.99999999999997\n"
             "1403636582.000000000,0,1.0000000000000002,,,\n");
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string path = dir.file("errors.csv");
   fusion::writePoseErrorsCsv(path, table);
-  EXPECT_EQ(dqtest::slurp(path), csv);
+  EXPECT_EQ(test::slurp(path), csv);
   const PoseErrorTable back = fusion::readPoseErrorsCsv(path);
   EXPECT_EQ(back.path, path);
   ASSERT_EQ(back.rows.size(), 2u);
@@ -163,7 +165,7 @@ TEST(PoseErrorsCsv, WriteRefusesNaNAndLeavesNothing) {
   PoseErrorRow r;
   r.ape_translation_m = std::numeric_limits<double>::quiet_NaN();
   table.rows = {r};
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   EXPECT_THROW(fusion::writePoseErrorsCsv(dir.file("e.csv"), table), std::runtime_error);
   EXPECT_TRUE(dir.list().empty());
 }
@@ -186,7 +188,7 @@ TEST(PoseErrorsCsv, BadTablesNameFileAndLine) {
       {header + "1,0.1,0.2,1,0.1,0.1\n", "bad.csv:2: rpe_end_s is not after t_s"},
       {header + "1,0.1,0.2,,,\n# comment\n\n1,0.1,0.2,,,\n", "bad.csv:5: t_s 1.000000000 is not after the previous row's"},
   };
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   for (const Case& c : cases) {
     SCOPED_TRACE(c.content);
     const std::string path = dir.write("bad.csv", c.content);

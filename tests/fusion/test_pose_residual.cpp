@@ -13,36 +13,38 @@
 #include "fusion/fit/model/pose_residual.h"
 #include "fusion/residual_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
-using restest::Params;
+using test::Params;
 
 template <typename KType>
 class PoseResidual : public ::testing::Test {};
-TYPED_TEST_SUITE(PoseResidual, restest::Orders);
+TYPED_TEST_SUITE(PoseResidual, test::Orders);
 
 TYPED_TEST(PoseResidual, RotationJacobiansMatchCentralDifferences) {
   constexpr int K = TypeParam::value;
   std::mt19937_64 rng(10 + K);
   const double inv_sigma = 1.0 / 3e-3;
-  for (const restest::Scenario& sc : restest::scenarios()) {
-    for (double u : restest::segmentTimes()) {
-      const Params p = restest::rotationBlocks<K>(sc, rng);
-      const dq::CumulativeBasis<K> b = dq::uniformCumulativeBasis<K>(u, restest::kInvDt, 0);
-      const auto pp = restest::pointers(p);
+  for (const test::Scenario& sc : test::scenarios()) {
+    for (double u : test::segmentTimes()) {
+      const Params p = test::rotationBlocks<K>(sc, rng);
+      const dq::CumulativeBasis<K> b = dq::uniformCumulativeBasis<K>(u, test::kInvDt, 0);
+      const auto pp = test::pointers(p);
       const Eigen::Quaterniond R = dq::segmentEvaluate<dq::So3Group<double>, K>(pp.data(), b, 0).rotation;
       // Measurement with error of the scenario's size: residual = log(q_meas^-1 R) = +phi.
-      const Eigen::Vector3d phi = sc.residual_angle * dqtest::randomUnit(rng);
+      const Eigen::Vector3d phi = sc.residual_angle * test::randomUnit(rng);
       const Eigen::Quaterniond meas = (R * dq::quatExp(Eigen::Vector3d(-phi))).normalized();
       const fusion::RotationMeasurementCost<K> cost(b, meas, &inv_sigma);
       const fusion::RotationMeasurementFunctor<K> f{b, meas, inv_sigma};
       const std::string what = sc.name + " u=" + std::to_string(u);
       // The residual is the whitened error vector itself (cross-checks the log convention).
-      const restest::Evaluation e = restest::evaluate(cost, p, false);
+      const test::Evaluation e = test::evaluate(cost, p, false);
       EXPECT_LT((e.r - inv_sigma * phi).norm(), 1e-8 * inv_sigma) << what;
       EXPECT_LT((cost.rawResidual(pp.data()) - phi).norm(), 1e-8) << what;
-      restest::checkJacobians(
-          cost, p, std::vector<bool>(K, true), [&](const Params& x) { return restest::callFunctor(f, x, 3); }, 1e-6,
+      test::checkJacobians(
+          cost, p, std::vector<bool>(K, true), [&](const Params& x) { return test::callFunctor(f, x, 3); }, 1e-6,
           what);
     }
   }
@@ -52,17 +54,17 @@ TYPED_TEST(PoseResidual, PositionJacobiansMatchCentralDifferences) {
   constexpr int K = TypeParam::value;
   std::mt19937_64 rng(20 + K);
   const double inv_sigma = 1.0 / 2e-3;
-  for (double u : restest::segmentTimes()) {
-    const Params p = restest::positionBlocks<K>(rng);
-    const dq::CumulativeBasis<K> b = dq::uniformCumulativeBasis<K>(u, restest::kInvDt, 0);
+  for (double u : test::segmentTimes()) {
+    const Params p = test::positionBlocks<K>(rng);
+    const dq::CumulativeBasis<K> b = dq::uniformCumulativeBasis<K>(u, test::kInvDt, 0);
     const Eigen::Vector3d meas(0.1, -0.2, 0.05);
     const fusion::PositionMeasurementCost<K> cost(b, meas, &inv_sigma);
     const fusion::PositionMeasurementFunctor<K> f{b, meas, inv_sigma};
-    restest::checkJacobians(
-        cost, p, std::vector<bool>(K, false), [&](const Params& x) { return restest::callFunctor(f, x, 3); }, 1e-7,
+    test::checkJacobians(
+        cost, p, std::vector<bool>(K, false), [&](const Params& x) { return test::callFunctor(f, x, 3); }, 1e-7,
         "u=" + std::to_string(u));
     // p(t) - p_meas with the spline position.
-    const auto pp = restest::pointers(p);
+    const auto pp = test::pointers(p);
     const Eigen::Vector3d pos = dq::r3SegmentEvaluate<K, double>(pp.data(), b, 0).position;
     EXPECT_LT((cost.rawResidual(pp.data()) - (pos - meas)).norm(), 1e-14);
   }
@@ -72,18 +74,18 @@ TYPED_TEST(PoseResidual, SignInvariant) {
   constexpr int K = TypeParam::value;
   std::mt19937_64 rng(30 + K);
   const double inv_sigma = 100.0;
-  for (const restest::Scenario& sc : restest::scenarios()) {
+  for (const test::Scenario& sc : test::scenarios()) {
     SCOPED_TRACE(sc.name);
-    const Params p = restest::rotationBlocks<K>(sc, rng);
-    const dq::CumulativeBasis<K> b = dq::uniformCumulativeBasis<K>(0.61, restest::kInvDt, 0);
-    const auto pp = restest::pointers(p);
+    const Params p = test::rotationBlocks<K>(sc, rng);
+    const dq::CumulativeBasis<K> b = dq::uniformCumulativeBasis<K>(0.61, test::kInvDt, 0);
+    const auto pp = test::pointers(p);
     const Eigen::Quaterniond R = dq::segmentEvaluate<dq::So3Group<double>, K>(pp.data(), b, 0).rotation;
     const Eigen::Quaterniond meas =
-        (R * dq::quatExp(Eigen::Vector3d(sc.residual_angle * dqtest::randomUnit(rng)))).normalized();
+        (R * dq::quatExp(Eigen::Vector3d(sc.residual_angle * test::randomUnit(rng)))).normalized();
     const fusion::RotationMeasurementCost<K> cost(b, meas, &inv_sigma);
     const fusion::RotationMeasurementCost<K> flipped_meas(b, dq::negated(meas), &inv_sigma);
-    const restest::Evaluation e = restest::evaluate(cost, p);
-    const restest::Evaluation em = restest::evaluate(flipped_meas, p);
+    const test::Evaluation e = test::evaluate(cost, p);
+    const test::Evaluation em = test::evaluate(flipped_meas, p);
     const double tol = 1e-12 * inv_sigma;
     EXPECT_LT((e.r - em.r).cwiseAbs().maxCoeff(), tol);
     for (int i = 0; i < K; ++i) EXPECT_LT((e.J[i] - em.J[i]).cwiseAbs().maxCoeff(), 1e-9 * inv_sigma) << i;
@@ -91,7 +93,7 @@ TYPED_TEST(PoseResidual, SignInvariant) {
     for (int i = 0; i < K; ++i) {
       Params x = p;
       for (double& c : x[i]) c = -c;
-      const restest::Evaluation ex = restest::evaluate(cost, x);
+      const test::Evaluation ex = test::evaluate(cost, x);
       EXPECT_LT((e.r - ex.r).cwiseAbs().maxCoeff(), tol) << i;
       for (int j = 0; j < K; ++j) {
         const Eigen::MatrixXd t0 = e.J[j] * fusion::RightQuaternionManifold::plusJacobian(p[j].data());
@@ -104,31 +106,31 @@ TYPED_TEST(PoseResidual, SignInvariant) {
 
 TEST(PoseResidualScaleAndGate, NoiseReadThroughThePointerGateSilences) {
   std::mt19937_64 rng(40);
-  const Params p = restest::rotationBlocks<4>(restest::scenarios()[0], rng);
-  const dq::CumulativeBasis<4> b = dq::uniformCumulativeBasis<4>(0.5, restest::kInvDt, 0);
+  const Params p = test::rotationBlocks<4>(test::scenarios()[0], rng);
+  const dq::CumulativeBasis<4> b = dq::uniformCumulativeBasis<4>(0.5, test::kInvDt, 0);
   double inv_sigma = 10.0;
   const Eigen::Quaterniond meas = dq::quatExp(Eigen::Vector3d(0.2, 0.1, -0.3));
   fusion::RotationMeasurementCost<4> cost(b, meas, &inv_sigma);
-  const restest::Evaluation e10 = restest::evaluate(cost, p);
+  const test::Evaluation e10 = test::evaluate(cost, p);
   inv_sigma = 30.0;  // the fitter re-estimates noise between rounds without rebuilding
-  const restest::Evaluation e30 = restest::evaluate(cost, p);
+  const test::Evaluation e30 = test::evaluate(cost, p);
   EXPECT_LT((e30.r - 3.0 * e10.r).norm(), 1e-12 * e30.r.norm());
   EXPECT_LT((e30.J[2] - 3.0 * e10.J[2]).norm(), 1e-12 * e30.J[2].norm());
   EXPECT_GT(e30.r.norm(), 0.0);
   cost.setGate(0.0);
   EXPECT_EQ(cost.gate(), 0.0);
-  const restest::Evaluation g = restest::evaluate(cost, p);
+  const test::Evaluation g = test::evaluate(cost, p);
   EXPECT_EQ(g.r.norm(), 0.0);
   for (const auto& J : g.J) EXPECT_EQ(J.norm(), 0.0);
   // rawResidual ignores the gate and the noise.
-  const auto pp = restest::pointers(p);
+  const auto pp = test::pointers(p);
   EXPECT_GT(cost.rawResidual(pp.data()).norm(), 0.1);
 
-  const Params pos = restest::positionBlocks<4>(rng);
+  const Params pos = test::positionBlocks<4>(rng);
   fusion::PositionMeasurementCost<4> pc(b, Eigen::Vector3d(1, 2, 3), &inv_sigma);
-  EXPECT_GT(restest::evaluate(pc, pos).r.norm(), 0.0);
+  EXPECT_GT(test::evaluate(pc, pos).r.norm(), 0.0);
   pc.setGate(0.0);
-  const restest::Evaluation pg = restest::evaluate(pc, pos);
+  const test::Evaluation pg = test::evaluate(pc, pos);
   EXPECT_EQ(pg.r.norm(), 0.0);
   for (const auto& J : pg.J) EXPECT_EQ(J.norm(), 0.0);
 }

@@ -17,19 +17,21 @@
 #include "fusion/residual_testing.h"
 #include "fusion/fit/model/smoothness_residual.h"
 
+using namespace dqpose;
+
 namespace {
 
-using restest::Params;
+using test::Params;
 
 TEST(BiasWalk, ResidualAndJacobians) {
   double inv_sigma = 1.0 / (1e-3 * std::sqrt(10.0));
   const fusion::BiasWalkCost cost(&inv_sigma);
   const Params p = {{0.1, -0.2, 0.3}, {0.12, -0.25, 0.31}};
-  restest::checkJacobians(cost, p, {false, false}, nullptr, 1e-8, "walk");
-  const restest::Evaluation e = restest::evaluate(cost, p, false);
+  test::checkJacobians(cost, p, {false, false}, nullptr, 1e-8, "walk");
+  const test::Evaluation e = test::evaluate(cost, p, false);
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(e.r[k], inv_sigma * (p[1][k] - p[0][k]), 1e-12);
   inv_sigma *= 2.0;  // read through the pointer
-  EXPECT_NEAR(restest::evaluate(cost, p, false).r[1], 2.0 * e.r[1], 1e-12);
+  EXPECT_NEAR(test::evaluate(cost, p, false).r[1], 2.0 * e.r[1], 1e-12);
 }
 
 TEST(BiasKnots, ConstantForShortSpansLinearOtherwise) {
@@ -70,7 +72,7 @@ TEST(Gravity, TwoDofJacobianAndTemplatedAgree) {
   std::mt19937_64 rng(80);
   for (const Eigen::Vector3d& dir :
        {Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(0.3, -0.2, -1), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(1, 0, 0),
-        Eigen::Vector3d(dqtest::randomUnit(rng))}) {
+        Eigen::Vector3d(test::randomUnit(rng))}) {
     const fusion::GravityModel gm = fusion::GravityModel::fromDirection(dir, 9.81);
     for (const Eigen::Vector2d& d : {Eigen::Vector2d(0, 0), Eigen::Vector2d(1e-8, -1e-8), Eigen::Vector2d(0.2, -0.1),
                                      Eigen::Vector2d(1.5, 2.0), Eigen::Vector2d(M_PI - 1e-3, 0)}) {
@@ -79,9 +81,9 @@ TEST(Gravity, TwoDofJacobianAndTemplatedAgree) {
       const Eigen::Vector3d g = gm.gravity(d.data(), &J);
       EXPECT_NEAR(g.norm(), 9.81, 1e-12);
       EXPECT_LT((gm.gravity<double>(d.data()) - g).norm(), 1e-13);
-      const Eigen::MatrixXd num = dqtest::centralDiff(
+      const Eigen::MatrixXd num = test::centralDiff(
           [&](const Eigen::VectorXd& x) { return Eigen::VectorXd(gm.gravity(x.data(), nullptr)); }, Eigen::VectorXd(d));
-      EXPECT_LT(dqtest::relativeError(J, num), 1e-8) << J << "\n" << num;
+      EXPECT_LT(test::relativeError(J, num), 1e-8) << J << "\n" << num;
       // The two columns are independent directions (2 DoF), tangent to the sphere.
       EXPECT_GT(J.col(0).cross(J.col(1)).norm(), 1e-3);
       EXPECT_LT(std::fabs(J.col(0).dot(g)), 1e-9);
@@ -108,7 +110,7 @@ TEST(Gravity, RecenterKeepsTheVectorAndZeroesD) {
 
 template <typename KType>
 class SmoothnessResidual : public ::testing::Test {};
-TYPED_TEST_SUITE(SmoothnessResidual, restest::Orders);
+TYPED_TEST_SUITE(SmoothnessResidual, test::Orders);
 
 TYPED_TEST(SmoothnessResidual, PositionIsExactlyTheAccelerationIntegral) {
   constexpr int K = TypeParam::value;
@@ -117,11 +119,11 @@ TYPED_TEST(SmoothnessResidual, PositionIsExactlyTheAccelerationIntegral) {
   const Eigen::Matrix<double, K - 2, K> F = fusion::positionSmoothnessFactor<K>(dt);
   double sqrt_lambda = std::sqrt(3.0);
   const fusion::PositionSmoothnessCost<K> cost(F, &sqrt_lambda);
-  const Params p = restest::positionBlocks<K>(rng);
-  restest::checkJacobians(cost, p, std::vector<bool>(K, false), nullptr, 1e-8, "position smoothness");
+  const Params p = test::positionBlocks<K>(rng);
+  test::checkJacobians(cost, p, std::vector<bool>(K, false), nullptr, 1e-8, "position smoothness");
   // Reference: composite Simpson on the segment of integral |p''|^2 (p'' of degree K-3:
   // Simpson is exact for K <= 5, and to 1e-12 with 2000 panels for K = 6).
-  const auto pp = restest::pointers(p);
+  const auto pp = test::pointers(p);
   const int n = 2000;
   double ref = 0.0;
   for (int i = 0; i <= n; ++i) {
@@ -134,13 +136,13 @@ TYPED_TEST(SmoothnessResidual, PositionIsExactlyTheAccelerationIntegral) {
   ref *= dt / (3.0 * n);
   ASSERT_GT(ref, 0.0);
   EXPECT_NEAR(cost.integral(pp.data()), ref, 1e-10 * ref);
-  const restest::Evaluation e = restest::evaluate(cost, p, false);
+  const test::Evaluation e = test::evaluate(cost, p, false);
   EXPECT_NEAR(e.r.squaredNorm(), 3.0 * ref, 1e-10 * ref);
   // Linear motion (control points on a line, uniform): zero acceleration, zero prior.
   Params line;
   for (int i = 0; i < K; ++i) line.push_back({0.1 * i, -0.2 * i, 1.0});
   // (to roundoff: |F| |c| eps, F ~ dt^-1.5 = 90)
-  EXPECT_LT(restest::evaluate(cost, line, false).r.norm(), 1e-14 * F.cwiseAbs().sum() * K);
+  EXPECT_LT(test::evaluate(cost, line, false).r.norm(), 1e-14 * F.cwiseAbs().sum() * K);
 }
 
 TYPED_TEST(SmoothnessResidual, RotationJacobiansAndQuadrature) {
@@ -157,18 +159,18 @@ TYPED_TEST(SmoothnessResidual, RotationJacobiansAndQuadrature) {
   double sqrt_lambda = 0.5;
   const fusion::RotationSmoothnessCost<K> cost(&bases, &scales, &sqrt_lambda);
   const fusion::RotationSmoothnessFunctor<K> f{bases, scales, sqrt_lambda};
-  for (const restest::Scenario& sc : restest::scenarios()) {
-    const Params p = restest::rotationBlocks<K>(sc, rng);
-    restest::checkJacobians(
-        cost, p, std::vector<bool>(K, true), [&](const Params& x) { return restest::callFunctor(f, x, 9); }, 1e-6,
+  for (const test::Scenario& sc : test::scenarios()) {
+    const Params p = test::rotationBlocks<K>(sc, rng);
+    test::checkJacobians(
+        cost, p, std::vector<bool>(K, true), [&](const Params& x) { return test::callFunctor(f, x, 9); }, 1e-6,
         sc.name);
-    const auto pp = restest::pointers(p);
+    const auto pp = test::pointers(p);
     double quad = 0.0;
     for (std::size_t q = 0; q < bases.size(); ++q)
       quad += gl.weights[q] * dt *
               dq::segmentEvaluate<dq::So3Group<double>, K>(pp.data(), bases[q], 2).angular_acceleration.squaredNorm();
     EXPECT_NEAR(cost.integral(pp.data()), quad, 1e-12 * std::max(1.0, quad)) << sc.name;
-    EXPECT_NEAR(restest::evaluate(cost, p, false).r.squaredNorm(), 0.25 * quad, 1e-12 * std::max(1.0, quad));
+    EXPECT_NEAR(test::evaluate(cost, p, false).r.squaredNorm(), 0.25 * quad, 1e-12 * std::max(1.0, quad));
   }
 }
 

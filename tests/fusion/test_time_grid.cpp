@@ -10,11 +10,13 @@
 #include "fusion/interp/time_grid.h"
 #include "fusion/input_error_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 constexpr std::int64_t kEpoch = 1403636580838555648;
 
-using fusiontest::inputErrorMessage;
+using test::inputErrorMessage;
 
 TEST(TimeGrid, WholeNanosecondSteps) {
   std::vector<std::int64_t> want;

@@ -15,6 +15,8 @@
 #include "fuzz_support.h"
 #include "tools/cli_parse.h"
 
+using namespace dqpose;
+
 using dqpose::fuzz::check;
 namespace text = fusion::text;
 

@@ -12,6 +12,8 @@
 #include "render/image_output.h"
 #include "render/renderer.h"
 
+using namespace dqpose;
+
 using dqpose::fuzz::check;
 
 namespace {

@@ -9,6 +9,8 @@
 #include "render/errors.h"
 #include "render/mesh_loader.h"
 
+using namespace dqpose;
+
 using dqpose::fuzz::check;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

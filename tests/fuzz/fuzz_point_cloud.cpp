@@ -9,6 +9,8 @@
 #include "render/mesh_loader.h"
 #include "render/point_cloud.h"
 
+using namespace dqpose;
+
 using dqpose::fuzz::check;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

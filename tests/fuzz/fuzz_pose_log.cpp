@@ -7,6 +7,8 @@
 #include "fusion/io/pose_log.h"
 #include "fuzz_support.h"
 
+using namespace dqpose;
+
 using dqpose::fuzz::check;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -9,14 +9,16 @@
 #include "fusion/input_error_testing.h"
 #include "support/test_paths.h"
 
+using namespace dqpose;
+
 namespace {
 
 using fusion::ImuLog;
 using fusion::InputError;
 
-const std::string kData = dqpose_test::testDataDir();
+const std::string kData = test::testDataDir();
 
-using fusiontest::inputErrorMessage;
+using test::inputErrorMessage;
 
 TEST(ReadImu, RealMocap2gtFile) {
   // `t_ns, wx, wy, wz, ax, ay, az` with ", " separators and no header.
@@ -48,7 +50,7 @@ TEST(ReadImu, EurocHeaderAndCrlf) {
 }
 
 TEST(ReadImu, BlanksAroundCommasAndComments) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const std::string path = dir.write("imu.csv",
                                      "# made by hand\n"
                                      "\n"
@@ -91,7 +93,7 @@ TEST(ReadImu, RefusesBadInputWithFileLineAndReason) {
       {"empty", "", ": no data rows (empty file, or only comments)"},
       {"header only", "#timestamp [ns],w_RS_S_x [rad s^-1]\n", ": no data rows (empty file, or only comments)"},
   };
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   for (const auto& c : cases) {
     SCOPED_TRACE(c.what);
     const std::string path = dir.write("bad.csv", c.content);

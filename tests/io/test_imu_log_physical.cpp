@@ -10,13 +10,15 @@
 #include "fusion/io/pose_log.h"
 #include "support/run_binary.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::StartsWith;
-using fusiontest::inputErrorMessage;
+using test::inputErrorMessage;
 
 TEST(ReadImuPhysical, TheBoundsPassAndBeyondThemIsRefusedAtItsLine) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const std::string ok = dir.write("ok.csv", "1,500,-500,0,2000,-2000,9.81\n2,-349,0,1e-300,0,0,-2000\n");
   const fusion::ImuLog log = fusion::readImuLog(ok);
   ASSERT_EQ(log.size(), 2u);

@@ -28,6 +28,8 @@
 #include "support/fifo_reader.h"
 #include "support/run_binary.h"
 
+using namespace dqpose;
+
 namespace {
 
 using fusion::OutputError;
@@ -41,10 +43,10 @@ struct stat statOf(const std::string& path) {
   return st;
 }
 
-using dqtest::FifoReader;
+using test::FifoReader;
 
 TEST(OutputMode, FollowsWhatTheNameIs) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   EXPECT_EQ(fusion::outputMode(nullptr, "new"), OutputMode::kReplace);
 
   const std::string file = dir.write("file", "x");
@@ -81,7 +83,7 @@ TEST(OutputMode, FollowsWhatTheNameIs) {
 }
 
 TEST(OutputFile, NewNameAppearsOnlyOnCommit) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string path = dir.file("out.txt");
   {
     OutputFile out(path);
@@ -93,34 +95,34 @@ TEST(OutputFile, NewNameAppearsOnlyOnCommit) {
     EXPECT_EQ(dir.list()[0].front(), '.');
     out.commit();
   }
-  EXPECT_EQ(dqtest::slurp(path), "hello world\n");
+  EXPECT_EQ(test::slurp(path), "hello world\n");
   EXPECT_EQ(dir.list(), std::vector<std::string>{"out.txt"});
 }
 
 TEST(OutputFile, AbandonedOrFailedWritesLeaveTheOldFile) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string path = dir.write("out.txt", "old");
   {
     OutputFile out(path);
     out.write("new content");
   }  // destroyed without commit
-  EXPECT_EQ(dqtest::slurp(path), "old");
+  EXPECT_EQ(test::slurp(path), "old");
   EXPECT_EQ(dir.list(), std::vector<std::string>{"out.txt"});
 }
 
 TEST(OutputFile, ReplacingKeepsPermissionBits) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string path = dir.write("out.txt", "old");
   ASSERT_EQ(::chmod(path.c_str(), 0640), 0);
   const ino_t before = statOf(path).st_ino;
   fusion::writeOutputFile(path, "new");
-  EXPECT_EQ(dqtest::slurp(path), "new");
+  EXPECT_EQ(test::slurp(path), "new");
   EXPECT_EQ(statOf(path).st_mode & 07777, 0640u);
   EXPECT_NE(statOf(path).st_ino, before);  // a new file renamed over the old one
 }
 
 TEST(OutputFile, FifoIsWrittenThroughAndStaysAFifo) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string fifo = dir.file("pipe");
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
   FifoReader reader(fifo);
@@ -137,7 +139,7 @@ TEST(OutputFile, FifoIsWrittenThroughAndStaysAFifo) {
 }
 
 TEST(OutputFile, SymlinkChainsWriteTheirFinalTargetInItsFolder) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   std::filesystem::create_directories(dir.path() / "data");
   std::filesystem::create_directories(dir.path() / "links");
   const std::string target = dir.write("data/real.txt", "old");
@@ -159,19 +161,19 @@ TEST(OutputFile, SymlinkChainsWriteTheirFinalTargetInItsFolder) {
   }
   EXPECT_TRUE(std::filesystem::is_symlink(dir.path() / "links" / "a"));
   EXPECT_TRUE(std::filesystem::is_symlink(dir.path() / "links" / "b"));
-  EXPECT_EQ(dqtest::slurp(target), "new");
-  EXPECT_EQ(dqtest::slurp(link), "new");
+  EXPECT_EQ(test::slurp(target), "new");
+  EXPECT_EQ(test::slurp(link), "new");
   std::vector<std::string> data_files;
   for (const auto& e : std::filesystem::directory_iterator(dir.path() / "data")) data_files.push_back(e.path().filename());
   EXPECT_EQ(data_files, std::vector<std::string>{"real.txt"});
 }
 
 TEST(OutputFile, DanglingSymlinkCreatesItsTargetAndLoopsAreRefused) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   std::filesystem::create_symlink("made.txt", dir.path() / "link");
   fusion::writeOutputFile(dir.file("link"), "content");
   EXPECT_TRUE(std::filesystem::is_symlink(dir.path() / "link"));
-  EXPECT_EQ(dqtest::slurp(dir.file("made.txt")), "content");
+  EXPECT_EQ(test::slurp(dir.file("made.txt")), "content");
 
   std::filesystem::create_symlink("loop2", dir.path() / "loop1");
   std::filesystem::create_symlink("loop1", dir.path() / "loop2");
@@ -180,7 +182,7 @@ TEST(OutputFile, DanglingSymlinkCreatesItsTargetAndLoopsAreRefused) {
 }
 
 TEST(OutputFile, HardLinkedFileIsRewrittenInPlaceSoEveryLinkSeesIt) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string a = dir.write("a.txt", "old content that is longer");
   const std::string b = dir.file("b.txt");
   ASSERT_EQ(::link(a.c_str(), b.c_str()), 0);
@@ -189,18 +191,18 @@ TEST(OutputFile, HardLinkedFileIsRewrittenInPlaceSoEveryLinkSeesIt) {
     OutputFile out(a);
     EXPECT_EQ(out.mode(), OutputMode::kInPlace);
     out.write("new");
-    EXPECT_EQ(dqtest::slurp(b), "old content that is longer");  // nothing changes before commit
+    EXPECT_EQ(test::slurp(b), "old content that is longer");  // nothing changes before commit
     out.commit();
   }
-  EXPECT_EQ(dqtest::slurp(a), "new");
-  EXPECT_EQ(dqtest::slurp(b), "new");
+  EXPECT_EQ(test::slurp(a), "new");
+  EXPECT_EQ(test::slurp(b), "new");
   EXPECT_EQ(statOf(a).st_ino, inode);
   EXPECT_EQ(statOf(a).st_nlink, 2u);
   EXPECT_EQ(dir.list(), (std::vector<std::string>{"a.txt", "b.txt"}));
 }
 
 TEST(OutputFile, UnwritableNamesFailWhenOpened) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   EXPECT_THAT([&] { OutputFile out(dir.file("missing/out.txt")); },
               ::testing::ThrowsMessage<OutputError>(HasSubstr("missing/out.txt: cannot write: No such file or directory")));
   EXPECT_THAT([&] { OutputFile out(dir.path().string()); }, ::testing::ThrowsMessage<OutputError>(HasSubstr("is a directory")));
@@ -211,7 +213,7 @@ TEST(OutputFile, UnwritableNamesFailWhenOpened) {
 }
 
 TEST(OutputFile, ProbeMakingFoldersChecksTheNearestExistingFolder) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   fusion::probeOutputMakingFolders(dir.file("a/b/c/frame.png"));  // folders to be made later
   fusion::probeOutputMakingFolders(dir.file("frame.png"));
   EXPECT_TRUE(dir.list().empty());  // nothing made, nothing left
@@ -224,7 +226,7 @@ TEST(OutputFile, ProbeMakingFoldersChecksTheNearestExistingFolder) {
 }
 
 TEST(OutputFile, ProbeLeavesNoTraceAndDoesNotOpenFifos) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   fusion::probeOutput(dir.file("new.txt"));
   const std::string fifo = dir.file("pipe");
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
@@ -233,9 +235,9 @@ TEST(OutputFile, ProbeLeavesNoTraceAndDoesNotOpenFifos) {
 }
 
 TEST(OutputFile, DashIsStandardOutputOnlyWhereAllowed) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string captured = dir.file("stdout.txt");
-  const int code = dqtest::runInChild([&] {
+  const int code = test::runInChild([&] {
     const int fd = ::open(captured.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd < 0 || ::dup2(fd, 1) < 0) return 2;
     OutputFile out("-", /*allow_stdout=*/true);
@@ -245,17 +247,17 @@ TEST(OutputFile, DashIsStandardOutputOnlyWhereAllowed) {
     return 0;
   });
   EXPECT_EQ(code, 0);
-  EXPECT_EQ(dqtest::slurp(captured), "to stdout\n");
+  EXPECT_EQ(test::slurp(captured), "to stdout\n");
 
   const std::filesystem::path cwd = std::filesystem::current_path();
   std::filesystem::current_path(dir.path());
   fusion::writeOutputFile("-", "a file named -");  // not allowed: an ordinary name
   std::filesystem::current_path(cwd);
-  EXPECT_EQ(dqtest::slurp(dir.file("-")), "a file named -");
+  EXPECT_EQ(test::slurp(dir.file("-")), "a file named -");
 }
 
 TEST(OutputFile, ClosedStandardOutputFailsWhenOpened) {
-  const int code = dqtest::runInChild([] {
+  const int code = test::runInChild([] {
     ::close(1);
     try {
       OutputFile out("-", true);
@@ -270,7 +272,7 @@ TEST(OutputFile, ClosedStandardOutputFailsWhenOpened) {
 /// In a child with RLIMIT_FSIZE = limit: writes `bytes` bytes to `path`; returns 0 if the
 /// OutputError names the path and says "File too large" (EFBIG), 1 if nothing failed.
 int writeOverLimit(const std::string& path, std::size_t bytes, long limit) {
-  return dqtest::runInChild([&] {
+  return test::runInChild([&] {
     const rlimit r{static_cast<rlim_t>(limit), static_cast<rlim_t>(limit)};
     if (::setrlimit(RLIMIT_FSIZE, &r) != 0) return 3;
     try {
@@ -288,26 +290,26 @@ int writeOverLimit(const std::string& path, std::size_t bytes, long limit) {
 TEST(OutputFile, FullDiskLeavesNothingUnderTheName) {
   // A full disk without root-only mounts: a file-size limit makes write() fail with EFBIG
   // exactly as ENOSPC would, part way through the file.
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   EXPECT_EQ(writeOverLimit(dir.file("new.txt"), 100000, 4096), 0);
   EXPECT_TRUE(dir.list().empty());
 
   const std::string old = dir.write("old.txt", "old");
   EXPECT_EQ(writeOverLimit(old, 100000, 4096), 0);
-  EXPECT_EQ(dqtest::slurp(old), "old");
+  EXPECT_EQ(test::slurp(old), "old");
   EXPECT_EQ(dir.list(), std::vector<std::string>{"old.txt"});
 
   // Hard-linked, in place: the staged copy fails first; the file and its links are unchanged.
   ASSERT_EQ(::link(old.c_str(), dir.file("link.txt").c_str()), 0);
   EXPECT_EQ(writeOverLimit(old, 100000, 4096), 0);
-  EXPECT_EQ(dqtest::slurp(dir.file("link.txt")), "old");
+  EXPECT_EQ(test::slurp(dir.file("link.txt")), "old");
   EXPECT_EQ(dir.list(), (std::vector<std::string>{"link.txt", "old.txt"}));
 }
 
 TEST(OutputFile, FullStandardOutputIsAnError) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string captured = dir.file("stdout.txt");
-  const int code = dqtest::runInChild([&] {
+  const int code = test::runInChild([&] {
     const int fd = ::open(captured.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd < 0 || ::dup2(fd, 1) < 0) return 4;
     return writeOverLimit("-", 100000, 4096);
@@ -328,15 +330,15 @@ TEST(OutputFile, TemporaryNamesFitNameMax) {
   EXPECT_LE(cut.size(), static_cast<std::size_t>(NAME_MAX));
   EXPECT_EQ((cut.find(".tmp-") - 1) % 2, 0u) << cut;
 
-  dqtest::ScratchDir dir;  // and a legal 250-byte name is written (its temporary name is legal too)
+  test::ScratchDir dir;  // and a legal 250-byte name is written (its temporary name is legal too)
   fusion::writeOutputFile(dir.file(long_name), "x");
   EXPECT_EQ(dir.list(), std::vector<std::string>{long_name});
 }
 
 TEST(OutputFile, TemporaryFilesAreRemovedOnSigint) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string path = dir.file("out.txt");
-  const int code = dqtest::runInChild([&] {
+  const int code = test::runInChild([&] {
     OutputFile out(path);
     out.write("partial");
     if (dir.list().size() != 1) return 2;  // the temporary file exists
@@ -354,12 +356,12 @@ TEST(WriteTum, WritesThroughSymlinksAndFifos) {
   log.position = {Eigen::Vector3d::Zero(), Eigen::Vector3d(1, 2, 3)};
   const std::string expected = fusion::formatTum(log);
 
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string target = dir.write("target.tum", "old");
   std::filesystem::create_symlink("target.tum", dir.path() / "link.tum");
   fusion::writeTum(dir.file("link.tum"), log);
   EXPECT_TRUE(std::filesystem::is_symlink(dir.path() / "link.tum"));
-  EXPECT_EQ(dqtest::slurp(target), expected);
+  EXPECT_EQ(test::slurp(target), expected);
 
   const std::string fifo = dir.file("pipe");
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);

@@ -27,6 +27,8 @@
 #include "fusion/input_error_testing.h"
 #include "support/test_paths.h"
 
+using namespace dqpose;
+
 namespace {
 
 using fusion::InputError;
@@ -36,12 +38,12 @@ using fusion::text::NumberStatus;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
-const std::string kData = dqpose_test::testDataDir();
+const std::string kData = test::testDataDir();
 const std::string kMocap = kData + "/mocap2gt/real/mocap_data.txt";
 constexpr std::int64_t kMax = std::numeric_limits<std::int64_t>::max();
 constexpr std::int64_t kMin = std::numeric_limits<std::int64_t>::min();
 
-using fusiontest::inputErrorMessage;
+using test::inputErrorMessage;
 
 ::testing::AssertionResult sameBits(double a, double b) {
   if (std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b)) return ::testing::AssertionSuccess();
@@ -58,7 +60,7 @@ void expectSameLog(const PoseLog& a, const PoseLog& b) {
   }
 }
 
-using dqtest::slurp;
+using test::slurp;
 
 // ---------------------------------------------------------------- text scanner
 
@@ -274,7 +276,7 @@ TEST(ReadTum, LargeFileAfterALongHeader) {
     text += " 1.5 -2.25 3 0 0 0.6 0.8\n";
   }
   ASSERT_GT(text.size(), std::size_t{4} << 20);
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const PoseLog log = fusion::readPoseLog(dir.write("big.tum", text));
   ASSERT_EQ(log.size(), static_cast<std::size_t>(rows));
   const int first_line = static_cast<int>(300000 / comment.size()) + (300000 % comment.size() ? 1 : 0) + 1;
@@ -286,7 +288,7 @@ TEST(ReadTum, LargeFileAfterALongHeader) {
 }
 
 TEST(ReadTum, CommentsBlankLinesTabsCrlf) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const std::string path = dir.write("a.tum",
                                      "# timestamp tx ty tz qx qy qz qw\r\n"
                                      "\r\n"
@@ -326,7 +328,7 @@ TEST(ReadTum, RealMocapData) {
 }
 
 TEST(ReadTum, SignFlipsKeptAsRead) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const std::string path = dir.write("flip.tum",
                                      "0 0 0 0 0.6 0 0 0.8\n"
                                      "1 0 0 0 -0.6 0 0 -0.8\n"
@@ -340,7 +342,7 @@ TEST(ReadTum, SignFlipsKeptAsRead) {
 }
 
 TEST(ReadTum, QuaternionNormalization) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const std::string path = dir.write("n.tum",
                                      "0 0 0 0 0 0 0 1.05\n"
                                      "1 0 0 0 0 0 0 0.9\n"
@@ -362,11 +364,11 @@ TEST(ReadTum, NormalizationIsIdempotentForRandomQuaternions) {
   // A quaternion normalized once is "unit to rounding": reading it again keeps its bits.
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> scale(0.92, 1.08);
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   std::string text;
   std::vector<Eigen::Quaterniond> normalized;
   for (int i = 0; i < 2000; ++i) {
-    const Eigen::Quaterniond q = dqtest::randomQuat(rng);
+    const Eigen::Quaterniond q = test::randomQuat(rng);
     const double s = scale(rng);
     const Eigen::Vector4d c = q.coeffs() * s;
     fusion::text::appendSeconds(text, i);
@@ -403,7 +405,7 @@ TEST(ReadEuroc, GroundTruthFixture) {
 }
 
 TEST(ReadEuroc, EightColumnsWithBlanks) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const std::string path = dir.write("g.csv",
                                      "\xEF\xBB\xBF#timestamp [ns], p, q (a UTF-8 byte-order mark first)\n"
                                      "1034777188403999, 1, 2, 3, 0.8, 0.6, 0, 0\n"
@@ -428,7 +430,7 @@ TEST(ReadKitti, TimesFile) {
   for (std::size_t k = 0; k < 4; ++k) {
     const double kd = static_cast<double>(k);
     EXPECT_EQ(log.position[k], Eigen::Vector3d(0.5 * kd, -0.02 * kd, 1.25 * kd));
-    EXPECT_LT(static_cast<double>(dqtest::angleBetween(log.rotation[k], rotZ(0.1 * kd))), 1e-6);  // 7 digits
+    EXPECT_LT(static_cast<double>(test::angleBetween(log.rotation[k], rotZ(0.1 * kd))), 1e-6);  // 7 digits
     EXPECT_NEAR(log.rotation[k].norm(), 1.0, 1e-15);
   }
 }
@@ -458,11 +460,11 @@ std::string kittiRow(const Eigen::Matrix3d& m, const Eigen::Vector3d& t) {
 TEST(ReadKitti, ProjectsOntoTheNearestRotation) {
   std::mt19937_64 rng(9);
   std::normal_distribution<double> noise(0.0, 1.0);
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   std::string text;
   std::vector<Eigen::Quaterniond> truth;
   for (int i = 0; i < 50; ++i) {
-    const Eigen::Quaterniond q = dqtest::randomQuat(rng);
+    const Eigen::Quaterniond q = test::randomQuat(rng);
     const Eigen::Matrix3d r = q.toRotationMatrix();
     Eigen::Matrix3d m = r;
     if (i % 3 == 1) m = 1.02 * r;  // uniformly scaled
@@ -479,13 +481,13 @@ TEST(ReadKitti, ProjectsOntoTheNearestRotation) {
   const PoseLog log = fusion::readPoseLog(dir.write("k.txt", text), options);
   ASSERT_EQ(log.size(), truth.size());
   for (std::size_t i = 0; i < truth.size(); ++i) {
-    EXPECT_TRUE(dqtest::sameRotation(log.rotation[i], truth[i], 1e-14)) << i;
+    EXPECT_TRUE(test::sameRotation(log.rotation[i], truth[i], 1e-14)) << i;
     EXPECT_NEAR(log.rotation[i].norm(), 1.0, 1e-15);
   }
 }
 
 TEST(ReadKitti, Refusals) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const std::string poses = kData + "/io/kitti_poses.txt";
   fusion::PoseReadOptions none;
   EXPECT_EQ(inputErrorMessage([&] { fusion::readPoseLog(poses, none); }),
@@ -527,7 +529,7 @@ TEST(ReadKitti, Refusals) {
 // ---------------------------------------------------------------- detection and bad input
 
 TEST(ReadPoseLog, DetectsTheFormat) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const std::string tum = dir.write("t", "# x\n1 0 0 0 0 0 0 1\n");
   const std::string euroc = dir.write("e", "#h\n1000,0,0,0,1,0,0,0\n");
   EXPECT_EQ(fusion::readPoseLog(tum).t_ns[0], 1000000000);
@@ -609,7 +611,7 @@ TEST(ReadPoseLog, RefusesBadInputWithFileLineAndReason) {
       {"euroc decreasing", "6,0,0,0,1,0,0,0\n5,0,0,0,1,0,0,0\n",
        ":2: timestamp 5 ns is before line 1's 6 ns (timestamps must increase)"},
   };
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   for (const BadCase& c : cases) {
     SCOPED_TRACE(c.what);
     const std::string path = dir.write("bad.txt", c.content);
@@ -618,7 +620,7 @@ TEST(ReadPoseLog, RefusesBadInputWithFileLineAndReason) {
 }
 
 TEST(ReadPoseLog, ValuesUpToTheBoundAreKept) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const PoseLog log = fusion::readPoseLog(dir.write("edge.tum", "0 1e12 -1e12 0 0 0 0 1\n"));
   EXPECT_EQ(log.position[0], Eigen::Vector3d(1e12, -1e12, 0));
   fusion::PoseReadOptions kitti;
@@ -628,7 +630,7 @@ TEST(ReadPoseLog, ValuesUpToTheBoundAreKept) {
 }
 
 TEST(ReadPoseLog, NulBytesDoNotCutTheMessage) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const std::string path = dir.write("nul.tum", std::string("0 1\0x 2 3 0 0 0 1\n", 18));
   const std::string message = inputErrorMessage([&] { fusion::readPoseLog(path); });
   EXPECT_EQ(message, path + ":1: column 2 (tx): not a number: '1\\x00x'");
@@ -636,7 +638,7 @@ TEST(ReadPoseLog, NulBytesDoNotCutTheMessage) {
 }
 
 TEST(ReadPoseLog, InMemoryTextReadsLikeTheFile) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const std::string text = "# t\n0 1 2 3 0 0 0 1\n0.5 1 2 3 0 0 1 0\n";
   const PoseLog from_file = fusion::readPoseLog(dir.write("a.tum", text));
   const PoseLog from_text = fusion::readPoseLogText(text, "buffer");
@@ -655,7 +657,7 @@ TEST(ReadPoseLog, InMemoryTextReadsLikeTheFile) {
 }
 
 TEST(ReadEuroc, IntegerSecondsAreWarnedAbout) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const std::string seconds = dir.write("s.csv", "#t,px,py,pz,qw,qx,qy,qz\n1403636579,0,0,0,1,0,0,0\n1403636580,1,0,0,1,0,0,0\n");
   const PoseLog log = fusion::readPoseLog(seconds);
   ASSERT_EQ(log.warnings.size(), 1u);
@@ -677,14 +679,14 @@ TEST(ReadPoseLog, OutOfMemoryNamesTheFile) {
   // std::bad_alloc, so the reader's handler cannot be reached (measured: the child hangs).
   GTEST_SKIP() << "RLIMIT_AS out-of-memory test is meaningless under AddressSanitizer";
 #endif
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   std::string text;
   for (int i = 0; i < 200000; ++i) text += std::to_string(i) + ".5 1.25 2.5 3.75 0 0 0 1\n";  // ~6 MB
   const std::string path = dir.write("big.tum", text);
   // 12 MB: the file buffer fits, the rows' vectors (~13 MB) do not; 2 MB: not even the buffer.
   for (const char* headroom : {"12582912", "2097152"}) {
     SCOPED_TRACE(headroom);
-    const dqtest::RunResult r = dqtest::runBinary(
+    const test::RunResult r = test::runBinary(
         "/proc/self/exe", {"--gtest_also_run_disabled_tests", "--gtest_filter=ReadPoseLog.DISABLED_ReadWithLittleMemory",
                            std::string("--oom_path=") + path, std::string("--oom_headroom=") + headroom});
     EXPECT_EQ(r.exit_code, 0) << r;
@@ -719,7 +721,7 @@ TEST(ReadPoseLog, DISABLED_ReadWithLittleMemory) {
 }
 
 TEST(ReadPoseLog, MissingFileAndDirectory) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const std::string missing = dir.file("nope.tum");
   EXPECT_EQ(inputErrorMessage([&] { fusion::readPoseLog(missing); }),
             missing + ": cannot open: No such file or directory");
@@ -732,7 +734,7 @@ TEST(ReadPoseLog, MissingFileAndDirectory) {
 // ---------------------------------------------------------------- readTimestamps
 
 TEST(ReadTimestamps, PlainListsAndPoseLogs) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   // A plain list keeps its order and duplicates (query times, "in the order given").
   EXPECT_EQ(fusion::readTimestamps(dir.write("a.txt", "# times\n0.5\n\n0.25\n0.25\n1e-3\n")),
             (std::vector<std::int64_t>{500000000, 250000000, 250000000, 1000000}));
@@ -746,7 +748,7 @@ TEST(ReadTimestamps, PlainListsAndPoseLogs) {
 }
 
 TEST(ReadTimestamps, Refusals) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const std::string kitti = kData + "/io/kitti_poses.txt";
   EXPECT_EQ(inputErrorMessage([&] { fusion::readTimestamps(kitti); }),
             kitti + ":1: a KITTI pose log (12 columns) has no timestamps");
@@ -777,7 +779,7 @@ PoseLog smallLog() {
 }
 
 TEST(WriteTum, ExactText) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const std::string path = dir.file("out.tum");
   fusion::writeTum(path, smallLog());
   const std::string expected =
@@ -792,7 +794,7 @@ TEST(WriteTum, ExactText) {
 }
 
 TEST(WriteTum, RoundTripEveryFormat) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   fusion::PoseReadOptions kitti;
   kitti.kitti_times_path = kData + "/io/kitti_times.txt";
   const std::vector<std::pair<std::string, fusion::PoseReadOptions>> inputs = {
@@ -827,18 +829,18 @@ TEST(WriteTum, RoundTripRandomPosesBitwise) {
   for (int i = 0; i < 5000; ++i) {
     t += 1 + static_cast<std::int64_t>(rng() % 10000000);
     log.t_ns.push_back(t);
-    log.rotation.push_back(dqtest::randomQuat(rng));
+    log.rotation.push_back(test::randomQuat(rng));
     const double mag = std::pow(10.0, 12.0 * u(rng));
     log.position.emplace_back(mag * u(rng), mag * u(rng), mag * u(rng));
     log.line.push_back(0);
   }
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   fusion::writeTum(dir.file("r.tum"), log);
   expectSameLog(log, fusion::readPoseLog(dir.file("r.tum")));
 }
 
 TEST(WriteTum, ReplacesAnExistingFileAtomically) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   const std::string path = dir.write("out.tum", "old content\n");
   fusion::writeTum(path, smallLog());
   EXPECT_EQ(slurp(path), fusion::formatTum(smallLog()));
@@ -848,7 +850,7 @@ TEST(WriteTum, ReplacesAnExistingFileAtomically) {
 }
 
 TEST(WriteTum, NoFileLeftBehindOnError) {
-  const dqtest::ScratchDir dir;
+  const test::ScratchDir dir;
   // Folder does not exist.
   const std::string missing = dir.file("no/such/dir/out.tum");
   EXPECT_THAT([&] { fusion::writeTum(missing, smallLog()); },

@@ -16,10 +16,12 @@
 #include "render/plot/plot_data.h"
 #include "support/quat_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
-using fusiontest::inputErrorMessage;
+using test::inputErrorMessage;
 
 constexpr double kDeg = 180.0 / M_PI;
 constexpr std::int64_t kEpoch = 1403636580000000000;
@@ -45,12 +47,12 @@ TEST(PlotRotation, IdentityTinyNearPiAndThroughPiAboutOneAxis) {
   const std::vector<double> angles = {0.0, 1e-8, 0.5, M_PI - 1e-6, M_PI, M_PI + 0.5, 2 * M_PI - 0.2};
   std::vector<Eigen::Quaterniond> q;
   for (double a : angles) q.push_back(dq::quatExp(Eigen::Vector3d(a * axis)));  // exp folds a > pi to -q
-  const plot::RotationTable t = plot::rotationAngleAxis(q);
+  const render::plot::RotationTable t = render::plot::rotationAngleAxis(q);
   ASSERT_EQ(t.angle_deg.size(), angles.size());
   for (std::size_t k = 0; k < angles.size(); ++k) {
     SCOPED_TRACE(angles[k]);
     EXPECT_NEAR(t.angle_deg[k], angles[k] * kDeg, 1e-9);  // continuous through 180 deg
-    if (angles[k] < plot::kAxisMinAngleRad) {
+    if (angles[k] < render::plot::kAxisMinAngleRad) {
       EXPECT_TRUE(std::isnan(t.axis[k].x()));  // no axis to speak of
     } else {
       EXPECT_LT((t.axis[k] - axis).norm(), 1e-9);  // never flips
@@ -61,14 +63,14 @@ TEST(PlotRotation, IdentityTinyNearPiAndThroughPiAboutOneAxis) {
 TEST(PlotRotation, AntipodalInputSignsGiveTheSameTable) {
   std::mt19937_64 rng(7);
   std::vector<Eigen::Quaterniond> q, flipped;
-  Eigen::Quaterniond r = dqtest::randomQuat(rng);
+  Eigen::Quaterniond r = test::randomQuat(rng);
   std::normal_distribution<double> step(0.0, 0.05);
   for (int k = 0; k < 200; ++k) {
     r = r * dq::quatExp(Eigen::Vector3d(step(rng), step(rng), step(rng)));
     q.push_back(r);
     flipped.push_back(k % 3 == 0 ? dq::negated(r) : r);
   }
-  const plot::RotationTable a = plot::rotationAngleAxis(q), b = plot::rotationAngleAxis(flipped);
+  const render::plot::RotationTable a = render::plot::rotationAngleAxis(q), b = render::plot::rotationAngleAxis(flipped);
   for (std::size_t k = 0; k < q.size(); ++k) {
     EXPECT_NEAR(a.angle_deg[k], b.angle_deg[k], 1e-12);
     EXPECT_LT((a.axis[k] - b.axis[k]).norm(), 1e-12);
@@ -86,17 +88,17 @@ TEST(PlotAngularVelocity, FiniteDifferencesOfAConstantRateAreExactAtMidSteps) {
   for (const Eigen::Vector3d& omega : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1e-8, 0, 0),
                                        Eigen::Vector3d(0.3, -1.2, 2.5), Eigen::Vector3d(0, 0, 0.99 * M_PI * 30)}) {
     SCOPED_TRACE(omega.transpose());
-    fusion::PoseLog log = constantRateLog(60, 30.0, kEpoch, dqtest::randomQuat(rng), omega);
+    fusion::PoseLog log = constantRateLog(60, 30.0, kEpoch, test::randomQuat(rng), omega);
     for (std::size_t k = 0; k < log.size(); k += 2) log.rotation[k] = dq::negated(log.rotation[k]);  // antipodal
-    const plot::AngularVelocityTable w = plot::finiteDifferenceAngularVelocity(log, kEpoch);
-    EXPECT_EQ(w.source, plot::AngularVelocitySource::kFiniteDifference);
+    const render::plot::AngularVelocityTable w = render::plot::finiteDifferenceAngularVelocity(log, kEpoch);
+    EXPECT_EQ(w.source, render::plot::AngularVelocitySource::kFiniteDifference);
     ASSERT_EQ(w.t_s.size(), log.size() - 1);
     for (std::size_t k = 0; k < w.t_s.size(); ++k) {
       EXPECT_NEAR(w.t_s[k], (k + 0.5) / 30.0, 1e-9);
       EXPECT_LT((w.omega_body_rad_s[k] - omega).norm(), 1e-9 * std::max(1.0, omega.norm()));
     }
   }
-  EXPECT_TRUE(plot::finiteDifferenceAngularVelocity(constantRateLog(1, 30, 0, Eigen::Quaterniond::Identity(), Eigen::Vector3d::Ones()), 0)
+  EXPECT_TRUE(render::plot::finiteDifferenceAngularVelocity(constantRateLog(1, 30, 0, Eigen::Quaterniond::Identity(), Eigen::Vector3d::Ones()), 0)
                   .t_s.empty());
 }
 
@@ -111,8 +113,8 @@ TEST(PlotAngularVelocity, SplineRateMatchesTheTrueRateAndIsSampledDensely) {
     log.rotation.push_back(dq::quatExp(Eigen::Vector3d(a * std::sin(t), 0, 0)) * dq::quatExp(Eigen::Vector3d(0, 0, b * t)));
     log.position.push_back(Eigen::Vector3d(std::cos(t), std::sin(t), t));
   }
-  const plot::AngularVelocityTable w = plot::splineAngularVelocity(log, 0);
-  EXPECT_EQ(w.source, plot::AngularVelocitySource::kSpline);
+  const render::plot::AngularVelocityTable w = render::plot::splineAngularVelocity(log, 0);
+  EXPECT_EQ(w.source, render::plot::AngularVelocitySource::kSpline);
   ASSERT_EQ(w.t_s.size(), 2u * 300u + 1u);  // 100 Hz keys -> 2 samples per step for >= 200 Hz
   double worst = 0.0;
   for (std::size_t k = 0; k < w.t_s.size(); ++k) {
@@ -124,7 +126,7 @@ TEST(PlotAngularVelocity, SplineRateMatchesTheTrueRateAndIsSampledDensely) {
   EXPECT_LT(worst, 2e-5);  // cubic interpolation at 100 Hz of a ~1.5 rad/s motion
   EXPECT_GT(worst, 0.0);
   // The finite differences of the same log are only second-order accurate at mid-steps.
-  const plot::AngularVelocityTable fd = plot::finiteDifferenceAngularVelocity(log, 0);
+  const render::plot::AngularVelocityTable fd = render::plot::finiteDifferenceAngularVelocity(log, 0);
   EXPECT_EQ(fd.t_s.size(), 300u);
 }
 
@@ -132,13 +134,13 @@ TEST(PlotGaps, DropoutsOfAStreamAreFoundExactly) {
   std::vector<std::int64_t> t;
   for (int k = 0; k < 100; ++k) t.push_back(kEpoch + 10'000'000LL * k);           // 100 Hz for 1 s
   for (int k = 0; k < 50; ++k) t.push_back(kEpoch + 1'500'000'000LL + 10'000'000LL * k);  // 0.51 s later
-  const std::vector<plot::Interval> gaps = plot::findGaps(t, kEpoch);
+  const std::vector<render::plot::Interval> gaps = render::plot::findGaps(t, kEpoch);
   ASSERT_EQ(gaps.size(), 1u);
   EXPECT_DOUBLE_EQ(gaps[0].begin_s, 0.99);
   EXPECT_DOUBLE_EQ(gaps[0].end_s, 1.5);
-  EXPECT_EQ(plot::gapSteps({0.0, 0.01, 0.02, 0.035, 0.04}), std::vector<std::size_t>{});  // 1.5x: jitter
-  EXPECT_EQ(plot::gapSteps({0.0, 0.01, 0.02, 0.061, 0.071}), std::vector<std::size_t>{2});  // > 4x
-  EXPECT_TRUE(plot::gapSteps({0.0, 1.0}).empty());
+  EXPECT_EQ(render::plot::gapSteps({0.0, 0.01, 0.02, 0.035, 0.04}), std::vector<std::size_t>{});  // 1.5x: jitter
+  EXPECT_EQ(render::plot::gapSteps({0.0, 0.01, 0.02, 0.061, 0.071}), std::vector<std::size_t>{2});  // > 4x
+  EXPECT_TRUE(render::plot::gapSteps({0.0, 1.0}).empty());
 }
 
 TEST(PlotFigure, TimeOriginWindowErrorsAndWarnings) {
@@ -151,21 +153,21 @@ TEST(PlotFigure, TimeOriginWindowErrorsAndWarnings) {
     raw.rotation.push_back(ref.rotation[k]);
     raw.position.push_back(ref.position[k]);
   }
-  plot::FigureInputs in;
+  render::plot::FigureInputs in;
   in.curves.push_back({"est", est});
   in.raw.push_back({"raw", raw});
-  in.reference = plot::LabelledLog{"ref", ref};
+  in.reference = render::plot::LabelledLog{"ref", ref};
   in.start_ns = kEpoch + 1'000'000'000;
   in.end_ns = kEpoch + 2'000'000'000;
-  EXPECT_EQ(plot::chooseTimeOrigin(in), kEpoch);  // an epoch clock: times since its first stamp
-  const plot::FigureData fig = plot::prepareFigure(in);
+  EXPECT_EQ(render::plot::chooseTimeOrigin(in), kEpoch);  // an epoch clock: times since its first stamp
+  const render::plot::FigureData fig = render::plot::prepareFigure(in);
   EXPECT_EQ(fig.origin_ns, kEpoch);
   ASSERT_EQ(fig.poses.size(), 3u);
-  EXPECT_EQ(fig.poses[0].role, plot::SeriesRole::kCurve);
-  EXPECT_EQ(fig.poses[0].angular_velocity.source, plot::AngularVelocitySource::kSpline);
-  EXPECT_EQ(fig.poses[1].role, plot::SeriesRole::kRaw);
-  EXPECT_EQ(fig.poses[1].angular_velocity.source, plot::AngularVelocitySource::kFiniteDifference);
-  EXPECT_EQ(fig.poses[2].role, plot::SeriesRole::kReference);
+  EXPECT_EQ(fig.poses[0].role, render::plot::SeriesRole::kCurve);
+  EXPECT_EQ(fig.poses[0].angular_velocity.source, render::plot::AngularVelocitySource::kSpline);
+  EXPECT_EQ(fig.poses[1].role, render::plot::SeriesRole::kRaw);
+  EXPECT_EQ(fig.poses[1].angular_velocity.source, render::plot::AngularVelocitySource::kFiniteDifference);
+  EXPECT_EQ(fig.poses[2].role, render::plot::SeriesRole::kReference);
   EXPECT_EQ(fig.poses[0].t_s.size(), 101u);  // [1, 2] s of 100 Hz
   EXPECT_DOUBLE_EQ(fig.poses[0].t_s.front(), 1.0);
   EXPECT_DOUBLE_EQ(fig.poses[0].t_s.back(), 2.0);
@@ -181,9 +183,9 @@ TEST(PlotFigure, TimeOriginWindowErrorsAndWarnings) {
   EXPECT_TRUE(fig.gaps.empty());
 
   // Small clocks are shown as they are.
-  plot::FigureInputs small;
+  render::plot::FigureInputs small;
   small.curves.push_back({"c", constantRateLog(10, 10.0, 5'000'000'000, Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero())});
-  EXPECT_EQ(plot::chooseTimeOrigin(small), 0);
+  EXPECT_EQ(render::plot::chooseTimeOrigin(small), 0);
 }
 
 TEST(PlotFigure, GapsOfRawStreamsAndErrorTablesAreMergedAndClipped) {
@@ -199,11 +201,11 @@ TEST(PlotFigure, GapsOfRawStreamsAndErrorTablesAreMergedAndClipped) {
     r.ape_translation_m = 1e-3;
     table.rows.push_back(r);
   }
-  plot::FigureInputs in;
+  render::plot::FigureInputs in;
   in.raw.push_back({"raw", raw});
   in.errors.push_back({"table", table});
   in.end_ns = 1'100'000'000;
-  const plot::FigureData fig = plot::prepareFigure(in);
+  const render::plot::FigureData fig = render::plot::prepareFigure(in);
   ASSERT_EQ(fig.gaps.size(), 1u);
   EXPECT_DOUBLE_EQ(fig.gaps[0].begin_s, 0.49);
   EXPECT_DOUBLE_EQ(fig.gaps[0].end_s, 1.1);  // merged with the table's, clipped to the window
@@ -212,13 +214,13 @@ TEST(PlotFigure, GapsOfRawStreamsAndErrorTablesAreMergedAndClipped) {
 }
 
 TEST(PlotFigure, NothingToDrawIsAnError) {
-  EXPECT_THAT(inputErrorMessage([] { plot::prepareFigure({}); }), HasSubstr("nothing to plot"));
-  plot::FigureInputs in;
+  EXPECT_THAT(inputErrorMessage([] { render::plot::prepareFigure({}); }), HasSubstr("nothing to plot"));
+  render::plot::FigureInputs in;
   in.curves.push_back({"c", constantRateLog(10, 10.0, 0, Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero())});
   in.start_ns = 5'000'000'000;
-  EXPECT_THAT(inputErrorMessage([&] { plot::prepareFigure(in); }), HasSubstr("no pose or error lies inside the time window"));
+  EXPECT_THAT(inputErrorMessage([&] { render::plot::prepareFigure(in); }), HasSubstr("no pose or error lies inside the time window"));
   in.end_ns = 4'000'000'000;
-  EXPECT_THAT(inputErrorMessage([&] { plot::prepareFigure(in); }), HasSubstr("ends (4.000000000 s) before it starts"));
+  EXPECT_THAT(inputErrorMessage([&] { render::plot::prepareFigure(in); }), HasSubstr("ends (4.000000000 s) before it starts"));
 }
 
 }  // namespace
@@ -236,7 +238,7 @@ TEST(PlotErrors, RunningRmsMatchesABruteForceWindow) {
   }
   for (double window : {0.0, 0.013, 0.1, 100.0}) {
     SCOPED_TRACE(window);
-    const std::vector<double> rms = plot::runningRms(t, v, window);
+    const std::vector<double> rms = render::plot::runningRms(t, v, window);
     ASSERT_EQ(rms.size(), v.size());
     for (std::size_t k = 0; k < t.size(); ++k) {
       double sse = 0;
@@ -247,8 +249,8 @@ TEST(PlotErrors, RunningRmsMatchesABruteForceWindow) {
       EXPECT_NEAR(rms[k], std::sqrt(sse / n), 1e-12 * std::max(1.0, rms[k]));
     }
   }
-  EXPECT_EQ(plot::runningRms({1.0, 2.0}, {-3.0, 4.0}, 0.0), (std::vector<double>{3.0, 4.0}));
-  EXPECT_TRUE(plot::runningRms({}, {}, 1.0).empty());
+  EXPECT_EQ(render::plot::runningRms({1.0, 2.0}, {-3.0, 4.0}, 0.0), (std::vector<double>{3.0, 4.0}));
+  EXPECT_TRUE(render::plot::runningRms({}, {}, 1.0).empty());
 }
 
 }  // namespace

@@ -15,13 +15,15 @@
 #include "render/plot/plot_data.h"
 #include "support/run_binary.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
 using ::testing::Not;
 
 /// 2 s at 50 Hz with a dropout in (0.5, 1.0) s, as a raw stream and as a curve, and a reference.
-plot::FigureData sampleFigure() {
+render::plot::FigureData sampleFigure() {
   fusion::PoseLog log;
   for (int k = 0; k <= 100; ++k) {
     if (k > 25 && k < 50) continue;
@@ -30,11 +32,11 @@ plot::FigureData sampleFigure() {
     log.rotation.push_back(dq::quatExp(Eigen::Vector3d(0.2 * t, 0.5 * std::sin(t), t)));
     log.position.push_back(Eigen::Vector3d(std::cos(t), std::sin(t), 0.1 * t));
   }
-  plot::FigureInputs in;
+  render::plot::FigureInputs in;
   in.curves.push_back({"fused", log});
   in.raw.push_back({"mocap", log});
-  in.reference = plot::LabelledLog{"truth", log};
-  return plot::prepareFigure(in);
+  in.reference = render::plot::LabelledLog{"truth", log};
+  return render::plot::prepareFigure(in);
 }
 
 std::size_t count(const std::string& text, const std::string& what) {
@@ -44,9 +46,9 @@ std::size_t count(const std::string& text, const std::string& what) {
 }
 
 TEST(PlotScript, HoldsTheDataTheLegendAndTheGaps) {
-  const plot::FigureData fig = sampleFigure();
+  const render::plot::FigureData fig = sampleFigure();
   ASSERT_EQ(fig.gaps.size(), 1u);
-  const std::string s = plot::gnuplotScript(fig, {}, "out.png", plot::ImageFormat::kPng);
+  const std::string s = render::plot::gnuplotScript(fig, {}, "out.png", render::plot::ImageFormat::kPng);
   EXPECT_THAT(s, HasSubstr("set terminal pngcairo size 1800,"));
   EXPECT_THAT(s, HasSubstr("set output 'out.png'"));
   // $P0: 77 poses and one NaN row at the dropout; the datablock ends before the next one.
@@ -60,17 +62,17 @@ TEST(PlotScript, HoldsTheDataTheLegendAndTheGaps) {
   EXPECT_THAT(s, HasSubstr("'truth (reference); ω: finite differences'"));
   EXPECT_THAT(s, HasSubstr("'gap in the data'"));
   EXPECT_THAT(s, HasSubstr("set object 1 rect from first 0.5, graph 0 to first 1, graph 1 behind"));
-  EXPECT_EQ(plot::panelRows(fig), 6);  // position, axis, omega, angle/|omega|/top, APE, RPE
+  EXPECT_EQ(render::plot::panelRows(fig), 6);  // position, axis, omega, angle/|omega|/top, APE, RPE
   for (const char* panel : {"position x (world)", "rotation axis z (world)", "angular velocity y (body)", "rotation angle",
                             "top view (world)", "APE translation", "RPE rotation"}) {
     EXPECT_THAT(s, HasSubstr(std::string("set title '") + panel)) << panel;
   }
-  EXPECT_THAT(plot::gnuplotScript(fig, {}, "o.svg", plot::ImageFormat::kSvg), HasSubstr("set terminal svg size"));
-  EXPECT_THAT(plot::gnuplotScript(fig, {}, "o.pdf", plot::ImageFormat::kPdf), HasSubstr("set terminal pdfcairo size 25.000in,"));
+  EXPECT_THAT(render::plot::gnuplotScript(fig, {}, "o.svg", render::plot::ImageFormat::kSvg), HasSubstr("set terminal svg size"));
+  EXPECT_THAT(render::plot::gnuplotScript(fig, {}, "o.pdf", render::plot::ImageFormat::kPdf), HasSubstr("set terminal pdfcairo size 25.000in,"));
   // A quote in a label cannot end the gnuplot string.
-  plot::FigureData quoted = fig;
+  render::plot::FigureData quoted = fig;
   quoted.poses[0].label = "it's";
-  EXPECT_THAT(plot::gnuplotScript(quoted, {}, "o.png", plot::ImageFormat::kPng), HasSubstr("'it''s; ω"));
+  EXPECT_THAT(render::plot::gnuplotScript(quoted, {}, "o.png", render::plot::ImageFormat::kPng), HasSubstr("'it''s; ω"));
 }
 
 TEST(PlotScript, ErrorTablesAloneMakeOnlyErrorPanels) {
@@ -82,35 +84,35 @@ TEST(PlotScript, ErrorTablesAloneMakeOnlyErrorPanels) {
     r.ape_rotation_deg = 0.01 * k;
     table.rows.push_back(r);
   }
-  plot::FigureInputs in;
+  render::plot::FigureInputs in;
   in.errors.push_back({"errors", table});
-  const plot::FigureData fig = plot::prepareFigure(in);
-  EXPECT_EQ(plot::panelRows(fig), 1);  // APE only: no RPE pairs in the table
-  const std::string s = plot::gnuplotScript(fig, {}, "o.png", plot::ImageFormat::kPng);
+  const render::plot::FigureData fig = render::plot::prepareFigure(in);
+  EXPECT_EQ(render::plot::panelRows(fig), 1);  // APE only: no RPE pairs in the table
+  const std::string s = render::plot::gnuplotScript(fig, {}, "o.png", render::plot::ImageFormat::kPng);
   EXPECT_THAT(s, HasSubstr("'errors (per-pose errors)'"));
   EXPECT_THAT(s, Not(HasSubstr("position x")));
   EXPECT_THAT(s, Not(HasSubstr("gap in the data")));
 }
 
 TEST(PlotImageFormat, FromTheExtension) {
-  EXPECT_EQ(plot::imageFormatFromPath("a/b.png"), plot::ImageFormat::kPng);
-  EXPECT_EQ(plot::imageFormatFromPath("b.SVG"), plot::ImageFormat::kSvg);
-  EXPECT_EQ(plot::imageFormatFromPath("b.pdf"), plot::ImageFormat::kPdf);
-  EXPECT_FALSE(plot::imageFormatFromPath("b.jpg"));
-  EXPECT_FALSE(plot::imageFormatFromPath("png"));
+  EXPECT_EQ(render::plot::imageFormatFromPath("a/b.png"), render::plot::ImageFormat::kPng);
+  EXPECT_EQ(render::plot::imageFormatFromPath("b.SVG"), render::plot::ImageFormat::kSvg);
+  EXPECT_EQ(render::plot::imageFormatFromPath("b.pdf"), render::plot::ImageFormat::kPdf);
+  EXPECT_FALSE(render::plot::imageFormatFromPath("b.jpg"));
+  EXPECT_FALSE(render::plot::imageFormatFromPath("png"));
 }
 
 TEST(PlotDraw, GnuplotMakesEveryFormat) {
-  if (!plot::findGnuplot()) GTEST_SKIP() << "gnuplot is not installed (Debian: gnuplot-nox): no image made";
-  const plot::FigureData fig = sampleFigure();
-  dqtest::ScratchDir dir;
+  if (!render::plot::findGnuplot()) GTEST_SKIP() << "gnuplot is not installed (Debian: gnuplot-nox): no image made";
+  const render::plot::FigureData fig = sampleFigure();
+  test::ScratchDir dir;
   for (const char* name : {"f.png", "f.svg", "f.pdf"}) {
     SCOPED_TRACE(name);
-    plot::FigureOptions options;
+    render::plot::FigureOptions options;
     options.width_px = 900;
     options.title = "test";
-    plot::drawFigure(fig, options, dir.file(name));
-    const std::string bytes = dqtest::slurp(dir.file(name));
+    render::plot::drawFigure(fig, options, dir.file(name));
+    const std::string bytes = test::slurp(dir.file(name));
     const std::string name_s(name);
     const std::string magic = name_s.ends_with(".png") ? "\x89PNG\r\n\x1a\n" : name_s.ends_with(".pdf") ? "%PDF-" : "<?xml";
     EXPECT_EQ(bytes.substr(0, magic.size()), magic);
@@ -137,15 +139,15 @@ class ScopedEnv {
 };
 
 TEST(PlotDraw, MissingOrFailingGnuplotIsAClearErrorAndLeavesNothing) {
-  const plot::FigureData fig = sampleFigure();
-  dqtest::ScratchDir dir;
+  const render::plot::FigureData fig = sampleFigure();
+  test::ScratchDir dir;
   {
     const ScopedEnv env("DQPOSE_GNUPLOT", "/nonexistent/gnuplot");
-    EXPECT_FALSE(plot::findGnuplot());
+    EXPECT_FALSE(render::plot::findGnuplot());
     try {
-      plot::drawFigure(fig, {}, dir.file("f.png"));
+      render::plot::drawFigure(fig, {}, dir.file("f.png"));
       ADD_FAILURE() << "no error";
-    } catch (const plot::PlotError& e) {
+    } catch (const render::plot::PlotError& e) {
       EXPECT_THAT(e.what(), HasSubstr("gnuplot not found"));
     }
   }
@@ -153,15 +155,15 @@ TEST(PlotDraw, MissingOrFailingGnuplotIsAClearErrorAndLeavesNothing) {
     const ScopedEnv env("PATH", "/nonexistent");
     const ScopedEnv none("DQPOSE_GNUPLOT", "");
     try {
-      plot::requireGnuplot();
+      render::plot::requireGnuplot();
       ADD_FAILURE() << "no error";
-    } catch (const plot::PlotError& e) {
+    } catch (const render::plot::PlotError& e) {
       EXPECT_THAT(e.what(), HasSubstr("install Debian's gnuplot-nox"));
     }
   }
   {
     const ScopedEnv env("DQPOSE_GNUPLOT", "/bin/false");  // runs, fails
-    EXPECT_THROW(plot::drawFigure(fig, {}, dir.file("f.png")), plot::PlotError);
+    EXPECT_THROW(render::plot::drawFigure(fig, {}, dir.file("f.png")), render::plot::PlotError);
   }
   EXPECT_TRUE(dir.list().empty());
 }

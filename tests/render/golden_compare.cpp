@@ -9,7 +9,7 @@
 
 #include "render_testing.h"
 
-namespace rtest {
+namespace dqpose::test {
 
 bool updatingGolden() {
   const char* v = std::getenv("DQPOSE_UPDATE_GOLDEN");
@@ -91,4 +91,4 @@ void expectFileMatchesGolden(const std::string& name, const std::string& actual)
                     << kept << " and " << diff << " (DQPOSE_UPDATE_GOLDEN=1 regenerates the references)";
 }
 
-}  // namespace rtest
+}  // namespace dqpose::test

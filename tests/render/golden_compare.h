@@ -13,7 +13,7 @@
 #include "render/image_output.h"
 #include "render/renderer.h"
 
-namespace rtest {
+namespace dqpose::test {
 
 inline constexpr float kFailThreshold = 0.016f;
 inline constexpr double kFailFraction = 0.001;
@@ -46,4 +46,4 @@ void expectMatchesGolden(const std::string& name, const render::Image& image, co
 /// output folder.
 void expectFileMatchesGolden(const std::string& name, const std::string& actual);
 
-}  // namespace rtest
+}  // namespace dqpose::test

@@ -8,7 +8,7 @@
 #include "render_testing.h"
 #include "support/interpolation_names.h"
 
-namespace rtest {
+namespace dqpose::test {
 
 Keyframes goldenKeyframes() {
   constexpr double kDeg = M_PI / 180.0;
@@ -41,15 +41,15 @@ std::vector<GoldenMethod> goldenMethods() {
   std::vector<GoldenMethod> out;
   for (M m : {M::kNlerp, M::kSlerp, M::kSclerp, M::kDlb, M::kSquad, M::kBezier}) {
     GoldenMethod g;
-    g.name = dqtest::methodName(m);
+    g.name = test::methodName(m);
     g.label = g.name;
     g.options.method = m;
     out.push_back(g);
   }
   for (dq::PoseCoupling c : {dq::PoseCoupling::kSplit, dq::PoseCoupling::kDualQuaternion}) {
     GoldenMethod g;
-    g.name = std::string("bspline_") + dqtest::couplingName(c);
-    g.label = std::string("bspline k=4 ") + dqtest::couplingName(c);
+    g.name = std::string("bspline_") + test::couplingName(c);
+    g.label = std::string("bspline k=4 ") + test::couplingName(c);
     g.options.method = M::kBSpline;
     g.options.coupling = c;
     out.push_back(g);
@@ -110,4 +110,4 @@ render::OutputOptions goldenOutput() {
   return out;
 }
 
-}  // namespace rtest
+}  // namespace dqpose::test

@@ -17,7 +17,7 @@
 #include "render/sphere_view.h"
 #include "render/timeline.h"
 
-namespace rtest {
+namespace dqpose::test {
 
 /// Keyframes world_T_body at t = 0, 1, ..., 5 s, as a user's file would hold them.
 struct Keyframes {
@@ -57,4 +57,4 @@ render::Image strobeImage(const Keyframes& keys, const render::PoseSampler& samp
 /// How the goldens are written: over an opaque white background, zlib level 9.
 render::OutputOptions goldenOutput();
 
-}  // namespace rtest
+}  // namespace dqpose::test

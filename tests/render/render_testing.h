@@ -19,9 +19,9 @@
 #include "support/run_binary.h"
 #include "support/test_paths.h"
 
-namespace rtest {
+namespace dqpose::test {
 
-inline std::string dataDir() { return dqpose_test::testDataDir(); }
+inline std::string dataDir() { return test::testDataDir(); }
 inline std::string spotPath() { return dataDir() + "/meshes/spot.obj"; }
 
 /// Axis-aligned box [-h, h] (12 triangles, outward winding), body frame.
@@ -98,4 +98,4 @@ inline std::string readBytes(const std::string& path) {
   return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
 }
 
-}  // namespace rtest
+}  // namespace dqpose::test

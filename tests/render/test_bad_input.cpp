@@ -14,6 +14,8 @@
 #include "render/sequence.h"
 #include "render_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
@@ -23,7 +25,7 @@ const char* kInvalidModels = "/usr/share/assimp/models/invalid";
 
 render::RenderSettings validSettings() {
   render::RenderSettings s;
-  s.camera = rtest::camera(16, 16, 20);
+  s.camera = test::camera(16, 16, 20);
   return s;
 }
 
@@ -58,7 +60,7 @@ TEST(BadInput, EveryAssimpInvalidModelIsRefusedOrLoadsCleanly) {
 }
 
 TEST(BadInput, MissingFileDirectoryAndEmptyFile) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string missing = dir.file("nope.obj");
   EXPECT_THAT([&] { render::loadMesh(missing); },
               ::testing::ThrowsMessage<render::InputError>(HasSubstr(missing + ": no such file")));
@@ -73,7 +75,7 @@ TEST(BadInput, MissingFileDirectoryAndEmptyFile) {
 }
 
 TEST(BadInput, CorruptFilesAreRefused) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   // Binary PLY cut in the middle of its data.
   std::string ply =
       "ply\nformat binary_little_endian 1.0\nelement vertex 100\nproperty float x\nproperty float y\n"
@@ -128,7 +130,7 @@ TEST(BadInput, CorruptFilesAreRefused) {
 
 TEST(BadInput, OffBodiesThatDoNotMatchTheirHeaderAreRefused) {
   // assimp 5.2's OFF reader crashes (SIGSEGV) on a body like this one (found by fuzz_mesh).
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string prefix = "OFF\n4 4 6\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n";
   const struct {
     const char* body;
@@ -159,7 +161,7 @@ TEST(BadInput, OffBodiesThatDoNotMatchTheirHeaderAreRefused) {
 
 TEST(BadInput, HeadersDeclaringHugeCountsAreRefusedBeforeAllocating) {
   // assimp would allocate and zero every declared element (OutOfMemory.off: 16 GB).
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string ply = dir.write("huge.ply",
                                     "ply\nformat ascii 1.0\nelement vertex 900000000\nproperty float x\n"
                                     "property float y\nproperty float z\nend_header\n0 0 0\n");
@@ -180,7 +182,7 @@ TEST(BadInput, HeadersDeclaringHugeCountsAreRefusedBeforeAllocating) {
 }
 
 TEST(BadInput, NonFiniteAndHugeVerticesAreRefusedBeforeAnyMerging) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   // assimp's JoinIdenticalVertices would silently merge a NaN vertex with another one.
   for (const char* v : {"nan 1 0", "1e39 1 0", "1 -inf 0", "1e20 0 0"}) {
     SCOPED_TRACE(v);
@@ -190,34 +192,34 @@ TEST(BadInput, NonFiniteAndHugeVerticesAreRefusedBeforeAnyMerging) {
     EXPECT_THROW(render::loadPointCloud(path), render::InputError);
   }
   // In-memory bodies are checked by the scene too.
-  render::TriangleMesh m = rtest::boxMesh({1, 1, 1});
+  render::TriangleMesh m = test::boxMesh({1, 1, 1});
   m.positions[3].y() = NAN;
-  EXPECT_THROW(render::Renderer(m, rtest::constantPose({}), rtest::timeline(0, 0, 30), validSettings()), render::InputError);
+  EXPECT_THROW(render::Renderer(m, test::constantPose({}), test::timeline(0, 0, 30), validSettings()), render::InputError);
 }
 
 TEST(BadInput, EmptyPointCloudsAreRefused) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string ply0 = dir.write(
       "zero.ply", "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\nproperty float z\nend_header\n");
   EXPECT_THROW(render::loadPointCloud(ply0), render::InputError);
   EXPECT_THROW(render::loadPointCloud(dir.write("empty.xyz", "\n\n# nothing\n")), render::InputError);
   render::PointBody none;
   none.radius = 0.1f;
-  EXPECT_THROW(render::Renderer(none, rtest::constantPose({}), rtest::timeline(0, 0, 30), validSettings()), render::InputError);
-  render::PointBody zero_radius = rtest::sphereBody(0.0f);
-  EXPECT_THROW(render::Renderer(zero_radius, rtest::constantPose({}), rtest::timeline(0, 0, 30), validSettings()),
+  EXPECT_THROW(render::Renderer(none, test::constantPose({}), test::timeline(0, 0, 30), validSettings()), render::InputError);
+  render::PointBody zero_radius = test::sphereBody(0.0f);
+  EXPECT_THROW(render::Renderer(zero_radius, test::constantPose({}), test::timeline(0, 0, 30), validSettings()),
                render::InputError);
 }
 
 TEST(BadInput, CameraBehindEverythingGivesAnEmptyFrame) {
   render::RenderSettings s;
-  s.camera = rtest::camera(48, 32, 40);
+  s.camera = test::camera(48, 32, 40);
   s.spp = 2;
   s.shading.shadows = true;
   s.draw_trajectory = true;
   // Body 3 m behind the camera (z < 0), moving; path behind too.
-  render::Renderer r(rtest::boxMesh({0.5f, 0.5f, 0.5f}), rtest::circlePath(0.5, -3.0, 1.0, 2.0),
-                     rtest::timeline(0, 1, 10), s);
+  render::Renderer r(test::boxMesh({0.5f, 0.5f, 0.5f}), test::circlePath(0.5, -3.0, 1.0, 2.0),
+                     test::timeline(0, 1, 10), s);
   render::FrameStats stats;
   const render::Image img = r.renderFrame(4, &stats);
   EXPECT_EQ(stats.covered_pixels, 0u);
@@ -227,8 +229,8 @@ TEST(BadInput, CameraBehindEverythingGivesAnEmptyFrame) {
 TEST(BadInput, CameraInsideTheBodySeesItsInside) {
   // A camera inside a closed box sees the walls everywhere (no crash, full coverage).
   render::RenderSettings s;
-  s.camera = rtest::camera(32, 32, 30);
-  render::Renderer r(rtest::boxMesh({2, 2, 2}), rtest::constantPose({}), rtest::timeline(0, 0, 30), s);
+  s.camera = test::camera(32, 32, 30);
+  render::Renderer r(test::boxMesh({2, 2, 2}), test::constantPose({}), test::timeline(0, 0, 30), s);
   render::FrameStats stats;
   r.renderFrame(0, &stats);
   EXPECT_EQ(stats.covered_pixels, 32u * 32u);
@@ -236,13 +238,13 @@ TEST(BadInput, CameraInsideTheBodySeesItsInside) {
 
 TEST(BadInput, NonFinitePoseFromTheTrajectoryIsAnInputError) {
   render::RenderSettings s;
-  s.camera = rtest::camera(16, 16, 20);
+  s.camera = test::camera(16, 16, 20);
   const render::PoseSampler bad = [](double t) {
     render::Pose p;
     p.position = Eigen::Vector3d(0, 0, t > 0.5 ? NAN : 3.0);
     return p;
   };
-  render::Renderer r(rtest::boxMesh({0.5f, 0.5f, 0.5f}), bad, rtest::timeline(0, 1, 4), s);
+  render::Renderer r(test::boxMesh({0.5f, 0.5f, 0.5f}), bad, test::timeline(0, 1, 4), s);
   EXPECT_NO_THROW(r.renderFrame(0));
   EXPECT_THAT([&] { r.renderFrame(3); }, ::testing::ThrowsMessage<render::InputError>(HasSubstr("not finite")));
 }
@@ -250,10 +252,10 @@ TEST(BadInput, NonFinitePoseFromTheTrajectoryIsAnInputError) {
 TEST(BadInput, SettingsOutOfRange) {
   auto expectBad = [](auto mutate) {
     render::RenderSettings s;
-    s.camera = rtest::camera(16, 16, 20);
-    render::Timeline t = rtest::timeline(0, 1, 10);
+    s.camera = test::camera(16, 16, 20);
+    render::Timeline t = test::timeline(0, 1, 10);
     mutate(s, t);
-    EXPECT_THROW(render::Renderer(rtest::sphereBody(0.5f), rtest::constantPose({}), t, s), render::InputError);
+    EXPECT_THROW(render::Renderer(test::sphereBody(0.5f), test::constantPose({}), t, s), render::InputError);
   };
   expectBad([](render::RenderSettings& s, render::Timeline&) { s.spp = 0; });
   expectBad([](render::RenderSettings& s, render::Timeline&) { s.spp = render::kMaxSpp + 1; });
@@ -267,14 +269,14 @@ TEST(BadInput, SettingsOutOfRange) {
 }
 
 TEST(BadInput, SequenceChecksEverythingBeforeWriting) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   render::SequenceOptions o;
-  o.body.path = rtest::spotPath();
-  o.settings.camera = rtest::camera(16, 16, 20);
-  o.timeline = rtest::timeline(0, 1, 4);  // 5 frames
+  o.body.path = test::spotPath();
+  o.settings.camera = test::camera(16, 16, 20);
+  o.timeline = test::timeline(0, 1, 4);  // 5 frames
   const std::string out_dir = dir.file("out");
   auto expectRefused = [&](render::SequenceOptions bad, const std::string& what) {
-    EXPECT_THAT([&] { render::renderSequence(bad, rtest::constantPose({})); },
+    EXPECT_THAT([&] { render::renderSequence(bad, test::constantPose({})); },
                 ::testing::ThrowsMessage<render::InputError>(HasSubstr(what)));
     EXPECT_FALSE(std::filesystem::exists(out_dir)) << what;
   };
@@ -290,7 +292,7 @@ TEST(BadInput, SequenceChecksEverythingBeforeWriting) {
   auto one = o;
   one.first_frame = one.last_frame = 2;
   one.output_pattern = out_dir + "/only.png";
-  const render::SequenceReport rep = render::renderSequence(one, rtest::constantPose({}));
+  const render::SequenceReport rep = render::renderSequence(one, test::constantPose({}));
   EXPECT_EQ(rep.frames_written, 1);
   EXPECT_TRUE(std::filesystem::exists(out_dir + "/only.png"));
 }

@@ -7,6 +7,8 @@
 #include "render/errors.h"
 #include "render/timeline.h"
 
+using namespace dqpose;
+
 namespace {
 
 render::PinholeCamera testCamera() {

@@ -14,6 +14,8 @@
 #include "render/sequence.h"
 #include "render_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 using Eigen::Vector3d;
@@ -41,7 +43,7 @@ TEST(Framing, PlaceToSeeAllKeepsEveryPointInsideAndFillsTheImage) {
   for (const double fov : {20.0, 45.0, 90.0}) {
     std::vector<Vector3d> points;
     for (int i = 0; i < 50; ++i) points.emplace_back(3.0 * std::cos(i), 1.5 * std::sin(2.0 * i), 0.4 * std::sin(0.7 * i) + 10);
-    render::PinholeCamera cam = rtest::camera(320, 240, 100);
+    render::PinholeCamera cam = test::camera(320, 240, 100);
     render::setVerticalFieldOfView(cam, fov);
     cam.world_R_camera = render::autoViewRotation(points);
     const double margin = 0.2;
@@ -62,7 +64,7 @@ TEST(Framing, PlaceToSeeAllKeepsEveryPointInsideAndFillsTheImage) {
 
 TEST(Framing, FollowKeepsTheBodyAtTheImageCentre) {
   render::RenderSettings s;
-  s.camera = rtest::camera(64, 48, 60);
+  s.camera = test::camera(64, 48, 60);
   s.follow_distance = 4.0;
   // A sphere moving far along x: without following it would leave the view.
   const render::PoseSampler moving = [](double t) {
@@ -70,7 +72,7 @@ TEST(Framing, FollowKeepsTheBodyAtTheImageCentre) {
     p.position = Vector3d(20.0 * t, 1.0, 3.0);
     return p;
   };
-  render::Renderer r(rtest::sphereBody(0.3f), moving, rtest::timeline(0, 1, 2), s);
+  render::Renderer r(test::sphereBody(0.3f), moving, test::timeline(0, 1, 2), s);
   for (std::int64_t k : {0, 1, 2}) {
     const render::Image img = r.renderFrame(k);
     double sx = 0, sy = 0, n = 0;
@@ -109,16 +111,16 @@ TEST(Ground, APlaneUnderTheBodyThatReceivesItsShadow) {
   // Camera looking straight down (world z up) at a box 1 m above the origin; the key light comes
   // from behind the viewer, so the box's shadow falls on the ground around the box's image.
   render::RenderSettings s;
-  s.camera = rtest::camera(96, 96, 80);
+  s.camera = test::camera(96, 96, 80);
   s.camera.world_p_camera = Vector3d(0, 0, 6);
   s.camera.world_R_camera = render::lookAtRotation(Vector3d(0, 0, 6), Vector3d::Zero(), Vector3d::UnitY());
   s.shading.key_direction_camera = Eigen::Vector3f(1.0f, 0.0f, -1.0f).normalized();  // 45 deg from the right
-  const render::PoseSampler above = rtest::constantPose(rtest::makePose(Eigen::Quaterniond::Identity(), Vector3d(0, 0, 1)));
-  render::Renderer plain(rtest::boxMesh({0.5f, 0.5f, 0.5f}), above, rtest::timeline(0, 0, 1), s);
+  const render::PoseSampler above = test::constantPose(test::makePose(Eigen::Quaterniond::Identity(), Vector3d(0, 0, 1)));
+  render::Renderer plain(test::boxMesh({0.5f, 0.5f, 0.5f}), above, test::timeline(0, 0, 1), s);
   render::FrameStats without;
   plain.renderFrame(0, &without);
   s.ground = true;
-  render::Renderer with_ground(rtest::boxMesh({0.5f, 0.5f, 0.5f}), above, rtest::timeline(0, 0, 1), s);
+  render::Renderer with_ground(test::boxMesh({0.5f, 0.5f, 0.5f}), above, test::timeline(0, 0, 1), s);
   render::FrameStats with;
   const render::Image img = with_ground.renderFrame(0, &with);
   EXPECT_GT(with.covered_pixels, without.covered_pixels + 2000);  // the plane fills the view around the box
@@ -134,7 +136,7 @@ TEST(PathWidth, GivenInPixelsAtTheTrajectoryDistance) {
   // `px` pixels tall.
   for (const float px : {4.0f, 10.0f}) {
     render::RenderSettings s;
-    s.camera = rtest::camera(128, 64, 100);
+    s.camera = test::camera(128, 64, 100);
     s.draw_trajectory = true;
     s.path_width_px = px;
     const render::PoseSampler line = [](double t) {
@@ -142,7 +144,7 @@ TEST(PathWidth, GivenInPixelsAtTheTrajectoryDistance) {
       p.position = Vector3d(-4.0 + 8.0 * t, 0.0, 5.0);
       return p;
     };
-    render::Renderer r(rtest::sphereBody(0.01f), line, rtest::timeline(0, 1, 1), s);
+    render::Renderer r(test::sphereBody(0.01f), line, test::timeline(0, 1, 1), s);
     const render::Image img = r.renderFrame(1);
     int rows = 0;
     for (int j = 0; j < 64; ++j) rows += img.alpha(20, j) > 0 ? 1 : 0;
@@ -164,7 +166,7 @@ TEST(BodyPlacement, UpAxisAndModelTransform) {
   }
 
   render::BodySource plain;
-  plain.path = rtest::spotPath();
+  plain.path = test::spotPath();
   const auto base = std::get<render::TriangleMesh>(render::loadBody(plain));
   render::BodySource placed = plain;
   placed.up = "y";

@@ -15,6 +15,8 @@
 #include "render/sequence.h"
 #include "render_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 using Eigen::Vector2d;
@@ -72,10 +74,10 @@ struct MaskCheck {
 TEST(Geometric, BoxMaskEqualsItsAnalyticProjection) {
   const Eigen::Vector3f half(0.6f, 0.4f, 0.5f);
   const render::Pose pose =
-      rtest::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Vector3d(1, 1, 0.3).normalized())), Vector3d(0.2, 0.1, 1.0));
+      test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Vector3d(1, 1, 0.3).normalized())), Vector3d(0.2, 0.1, 1.0));
   render::RenderSettings s;
   s.camera = offsetCamera();
-  render::Renderer r(rtest::boxMesh(half), rtest::constantPose(pose), rtest::timeline(0, 0, 30), s);
+  render::Renderer r(test::boxMesh(half), test::constantPose(pose), test::timeline(0, 0, 30), s);
   const render::Image img = r.renderFrame(0);
 
   std::vector<Vector2d> corners;
@@ -113,10 +115,10 @@ TEST(Geometric, SphereMaskEqualsRaySphereTest) {
   const float radius = 0.45f;
   const Eigen::Vector3f offset(0.3f, -0.2f, 0.1f);
   const render::Pose pose =
-      rtest::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(1.1, Vector3d(0.2, 1, 0).normalized())), Vector3d(0.1, 0.2, 0.8));
+      test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(1.1, Vector3d(0.2, 1, 0).normalized())), Vector3d(0.1, 0.2, 0.8));
   render::RenderSettings s;
   s.camera = offsetCamera();
-  render::Renderer r(rtest::sphereBody(radius, offset), rtest::constantPose(pose), rtest::timeline(0, 0, 30), s);
+  render::Renderer r(test::sphereBody(radius, offset), test::constantPose(pose), test::timeline(0, 0, 30), s);
   const render::Image img = r.renderFrame(0);
   const Vector3d centre = pose.rotation * offset.cast<double>() + pose.position;
   MaskCheck c;
@@ -149,11 +151,11 @@ Vector2d ellipseCentre(const render::PinholeCamera& cam, const Vector3d& c_cam, 
 TEST(Geometric, MaskCentroidFollowsTheProjectedTrajectory) {
   const double radius = 0.3;
   render::RenderSettings s;
-  s.camera = rtest::camera(128, 96, 120);
+  s.camera = test::camera(128, 96, 120);
   s.spp = 16;
-  const render::PoseSampler path = rtest::circlePath(0.9, 5.0, 2.0, 3.0);
-  const render::Timeline tl = rtest::timeline(0.0, 1.5, 6.0);  // 10 frames
-  render::Renderer r(rtest::sphereBody(static_cast<float>(radius)), path, tl, s);
+  const render::PoseSampler path = test::circlePath(0.9, 5.0, 2.0, 3.0);
+  const render::Timeline tl = test::timeline(0.0, 1.5, 6.0);  // 10 frames
+  render::Renderer r(test::sphereBody(static_cast<float>(radius)), path, tl, s);
   ASSERT_EQ(r.frameCount(), 10);
   Vector2d previous(-1, -1);
   for (std::int64_t k = 0; k < r.frameCount(); ++k) {
@@ -187,10 +189,10 @@ TEST(Geometric, MotionBlurFollowsTheCurvedPathNotTheChord) {
   // the chord (through the image centre). Two keys would give the chord: shown as a control.
   const double omega = M_PI / 0.1;  // rad/s: 180 degrees in one 0.1 s frame interval
   render::RenderSettings s;
-  s.camera = rtest::camera(96, 96, 100);
+  s.camera = test::camera(96, 96, 100);
   s.spp = 64;
   s.shutter = 1.0;
-  const render::Timeline tl = rtest::timeline(0.0, 1.0, 10.0);
+  const render::Timeline tl = test::timeline(0.0, 1.0, 10.0);
   auto windowAlpha = [](const render::Image& img, int ci, int cj) {
     double sum = 0;
     for (int j = cj - 2; j <= cj + 2; ++j) {
@@ -200,7 +202,7 @@ TEST(Geometric, MotionBlurFollowsTheCurvedPathNotTheChord) {
   };
   const int arc_i = 48 + 20, arc_j = 48, chord_i = 48, chord_j = 48;
   {
-    render::Renderer r(rtest::sphereBody(0.15f), rtest::circlePath(1.0, 5.0, omega, 0.0), tl, s);
+    render::Renderer r(test::sphereBody(0.15f), test::circlePath(1.0, 5.0, omega, 0.0), tl, s);
     render::FrameStats stats;
     const render::Image img = r.renderFrame(0, &stats);
     EXPECT_GE(stats.motion_keys, 5);
@@ -216,7 +218,7 @@ TEST(Geometric, MotionBlurFollowsTheCurvedPathNotTheChord) {
   }
   {
     s.motion_keys = 2;  // control: linear interpolation between the shutter ends
-    render::Renderer r(rtest::sphereBody(0.15f), rtest::circlePath(1.0, 5.0, omega, 0.0), tl, s);
+    render::Renderer r(test::sphereBody(0.15f), test::circlePath(1.0, 5.0, omega, 0.0), tl, s);
     const render::Image img = r.renderFrame(0);
     EXPECT_GT(windowAlpha(img, chord_i, chord_j), 1.0);
     EXPECT_EQ(windowAlpha(img, arc_i, arc_j), 0.0);
@@ -227,12 +229,12 @@ TEST(Geometric, SpinningBodyBlursAroundItsAxis) {
   // A sphere 1 m off the body origin, the body spinning 180 degrees about the optical axis
   // during the shutter: the blur is a half ring (quaternion keys), never the straight segment.
   render::RenderSettings s;
-  s.camera = rtest::camera(96, 96, 100);
+  s.camera = test::camera(96, 96, 100);
   s.spp = 64;
   s.shutter = 1.0;
   const double spin = M_PI / 0.1;
-  render::Renderer r(rtest::sphereBody(0.15f, Eigen::Vector3f(1, 0, 0)), rtest::circlePath(0.0, 5.0, 0.0, spin),
-                     rtest::timeline(0.0, 1.0, 10.0), s);
+  render::Renderer r(test::sphereBody(0.15f, Eigen::Vector3f(1, 0, 0)), test::circlePath(0.0, 5.0, 0.0, spin),
+                     test::timeline(0.0, 1.0, 10.0), s);
   const render::Image img = r.renderFrame(0);
   double centre = 0, ring = 0;
   for (int j = 46; j <= 50; ++j) {
@@ -254,7 +256,7 @@ TEST(Geometric, MotionKeysRefineUntilTheyFollowTheTrajectory) {
   };
   EXPECT_EQ(render::motionKeys(line, 0.0, 1.0, 1.0, 1e-3).size(), static_cast<std::size_t>(render::kMinMotionKeys));
   // A curve needs more keys, and the interpolated keys then stay within tolerance.
-  const render::PoseSampler curve = rtest::circlePath(1.0, 5.0, 3.0, 5.0);
+  const render::PoseSampler curve = test::circlePath(1.0, 5.0, 3.0, 5.0);
   const std::vector<render::Pose> keys = render::motionKeys(curve, 0.0, 1.0, 0.5, 1e-3);
   EXPECT_GT(keys.size(), 9u);
   EXPECT_LE(keys.size(), static_cast<std::size_t>(render::kMaxMotionKeys));
@@ -274,14 +276,14 @@ TEST(Geometric, MotionKeysRefineUntilTheyFollowTheTrajectory) {
 
 TEST(Geometric, StationaryBodyWithMotionBlurEqualsNoBlur) {
   const render::Pose pose =
-      rtest::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(0.9, Vector3d(0.3, 1, 0.2).normalized())), Vector3d(0, 0, 3.2));
+      test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(0.9, Vector3d(0.3, 1, 0.2).normalized())), Vector3d(0, 0, 3.2));
   render::RenderSettings s;
-  s.camera = rtest::camera(96, 72, 90);
+  s.camera = test::camera(96, 72, 90);
   s.spp = 8;
   s.shading.shadows = true;
-  render::Renderer still(render::loadMesh(rtest::spotPath()), rtest::constantPose(pose), rtest::timeline(0, 1, 10), s);
+  render::Renderer still(render::loadMesh(test::spotPath()), test::constantPose(pose), test::timeline(0, 1, 10), s);
   s.shutter = 1.0;
-  render::Renderer blurred(render::loadMesh(rtest::spotPath()), rtest::constantPose(pose), rtest::timeline(0, 1, 10), s);
+  render::Renderer blurred(render::loadMesh(test::spotPath()), test::constantPose(pose), test::timeline(0, 1, 10), s);
   render::FrameStats stats;
   const render::Image a = still.renderFrame(3);
   const render::Image b = blurred.renderFrame(3, &stats);
@@ -300,12 +302,12 @@ TEST(Geometric, StationaryBodyWithMotionBlurEqualsNoBlur) {
 
 TEST(Geometric, ThreadCountDoesNotChangeAPixel) {
   render::RenderSettings s;
-  s.camera = rtest::camera(100, 76, 95);  // partial tiles at the right and bottom
+  s.camera = test::camera(100, 76, 95);  // partial tiles at the right and bottom
   s.camera.world_p_camera = Vector3d(0, 0, -1.5);
   s.spp = 4;
   s.shading.shadows = true;
   s.shading.ao_samples = 2;
-  const render::PoseSampler path = rtest::circlePath(0.6, 3.0, 1.5, 2.0);
+  const render::PoseSampler path = test::circlePath(0.6, 3.0, 1.5, 2.0);
   // Both ways of tracing: the body alone (body frame), and the world of instances (blur,
   // ghosts, overlay).
   for (int world = 0; world < 2; ++world) {
@@ -319,7 +321,7 @@ TEST(Geometric, ThreadCountDoesNotChangeAPixel) {
     std::vector<render::Image> images;
     for (int threads : {1, 2, 3}) {
       s.threads = threads;
-      render::Renderer r(render::loadMesh(rtest::spotPath()), path, rtest::timeline(0, 2, 5), s);
+      render::Renderer r(render::loadMesh(test::spotPath()), path, test::timeline(0, 2, 5), s);
       images.push_back(r.renderFrame(6));
     }
     ASSERT_EQ(images[0].rgba.size(), images[1].rgba.size());
@@ -334,17 +336,17 @@ TEST(Geometric, ThreadCountDoesNotChangeAPixel) {
 TEST(Geometric, FrameRenderedAloneEqualsTheSameFrameInASequence) {
   // Renderer level: frame 4 alone, after other frames, and after a later frame are identical.
   render::RenderSettings s;
-  s.camera = rtest::camera(64, 48, 60);
+  s.camera = test::camera(64, 48, 60);
   s.spp = 4;
   s.shutter = 0.8;
   s.ghosts = 3;
   s.draw_trajectory = true;
   s.shading.ao_samples = 1;
-  const render::PoseSampler path = rtest::circlePath(0.5, 3.0, 2.0, 4.0);
-  const render::Timeline tl = rtest::timeline(0, 1, 8);
-  render::Renderer fresh(render::loadMesh(rtest::spotPath()), path, tl, s);
+  const render::PoseSampler path = test::circlePath(0.5, 3.0, 2.0, 4.0);
+  const render::Timeline tl = test::timeline(0, 1, 8);
+  render::Renderer fresh(render::loadMesh(test::spotPath()), path, tl, s);
   const render::Image alone = fresh.renderFrame(4);
-  render::Renderer busy(render::loadMesh(rtest::spotPath()), path, tl, s);
+  render::Renderer busy(render::loadMesh(test::spotPath()), path, tl, s);
   for (std::int64_t k : {0, 7, 2, 3}) busy.renderFrame(k);
   EXPECT_TRUE(busy.renderFrame(4).rgba == alone.rgba);
   busy.renderFrame(8);
@@ -352,19 +354,19 @@ TEST(Geometric, FrameRenderedAloneEqualsTheSameFrameInASequence) {
 }
 
 TEST(Geometric, SplitRunsWriteByteIdenticalFiles) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   render::SequenceOptions o;
-  o.body.path = rtest::spotPath();
-  o.settings.camera = rtest::camera(64, 48, 60);
+  o.body.path = test::spotPath();
+  o.settings.camera = test::camera(64, 48, 60);
   o.settings.camera.world_p_camera = Vector3d(0, 0, -0.5);
   o.settings.spp = 4;
   o.settings.shutter = 0.5;
   o.settings.ghosts = 2;
   o.settings.draw_trajectory = true;
   o.settings.shading.shadows = true;
-  o.timeline = rtest::timeline(0, 1, 5);  // frames 0..5
+  o.timeline = test::timeline(0, 1, 5);  // frames 0..5
   o.output.background_srgb = Eigen::Vector3f(0.2f, 0.3f, 0.4f);
-  const render::PoseSampler path = rtest::circlePath(0.5, 3.0, 2.0, 4.0);
+  const render::PoseSampler path = test::circlePath(0.5, 3.0, 2.0, 4.0);
   for (const std::string ext : {"png", "exr"}) {
     SCOPED_TRACE(ext);
     const std::string full = dir.file("full_" + ext), part = dir.file("part_" + ext), one = dir.file("one_" + ext);
@@ -389,15 +391,15 @@ TEST(Geometric, SplitRunsWriteByteIdenticalFiles) {
       char name[32];
       std::snprintf(name, sizeof(name), "f_%03d.%s", k, ext.c_str());
       names.push_back(name);
-      EXPECT_EQ(rtest::readBytes(full + "/" + name), rtest::readBytes(part + "/" + name)) << name;
+      EXPECT_EQ(test::readBytes(full + "/" + name), test::readBytes(part + "/" + name)) << name;
     }
-    EXPECT_EQ(rtest::readBytes(full + "/" + names[4]), rtest::readBytes(one + "/" + names[4]));
+    EXPECT_EQ(test::readBytes(full + "/" + names[4]), test::readBytes(one + "/" + names[4]));
     // Exactly the frames, no temporary files left behind.
     std::vector<std::string> listed;
     for (const auto& e : std::filesystem::directory_iterator(part)) listed.push_back(e.path().filename().string());
     std::sort(listed.begin(), listed.end());
     EXPECT_EQ(listed, names);
-    EXPECT_NE(rtest::readBytes(full + "/" + names[1]), rtest::readBytes(full + "/" + names[2]));
+    EXPECT_NE(test::readBytes(full + "/" + names[1]), test::readBytes(full + "/" + names[2]));
   }
 }
 

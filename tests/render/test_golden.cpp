@@ -19,11 +19,13 @@
 #include "golden_compare.h"
 #include "render_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
-using rtest::compareWithReference;
-using rtest::Comparison;
-using rtest::expectMatchesGolden;
+using test::compareWithReference;
+using test::Comparison;
+using test::expectMatchesGolden;
 
 /// A 64x48 8-bit RGBA test card: a gradient with a square, opaque but for the transparent
 /// columns x >= 48.
@@ -40,7 +42,7 @@ OIIO::ImageBuf testCard() {
 }
 
 /// testCard with `count` pixels (x0 + k, k), k < count, changed by `delta_255` / 255 in green.
-std::string writeCard(const dqtest::ScratchDir& dir, const std::string& name, int count, int delta_255, int x0 = 0) {
+std::string writeCard(const test::ScratchDir& dir, const std::string& name, int count, int delta_255, int x0 = 0) {
   OIIO::ImageBuf buf = testCard();
   for (int k = 0; k < count; ++k) {
     float px[4];
@@ -56,7 +58,7 @@ std::string writeCard(const dqtest::ScratchDir& dir, const std::string& name, in
 
 TEST(GoldenHarness, ToleranceIsPerChannelAndPerImage) {
   // 64 x 48 = 3072 pixels: 0.1 % allows 3 failing pixels; a channel fails above 0.016 (4.08 / 255).
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string reference = writeCard(dir, "reference", 0, 0);
   const std::string diff = dir.file("diff.png");
   EXPECT_TRUE(compareWithReference(writeCard(dir, "same", 0, 0), reference, diff).ok);
@@ -78,7 +80,7 @@ TEST(GoldenHarness, ToleranceIsPerChannelAndPerImage) {
 }
 
 TEST(GoldenHarness, FailureWritesAnAmplifiedDiffImage) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string reference = writeCard(dir, "reference", 0, 0);
   const std::string diff = dir.file("diff.png");
   const Comparison c = compareWithReference(writeCard(dir, "bad", 10, 8), reference, diff);
@@ -141,7 +143,7 @@ TEST(Golden, SpotMeshShadowsAndAmbientOcclusion) {
   s.spp = 4;
   s.shading.shadows = true;
   s.shading.ao_samples = 4;
-  render::Renderer r(render::loadMesh(rtest::spotPath()), spotPath(), rtest::timeline(0, 2, 10), s);
+  render::Renderer r(render::loadMesh(test::spotPath()), spotPath(), test::timeline(0, 2, 10), s);
   const render::Image img = r.renderFrame(3);
   EXPECT_GT(coverage(img), 0.05);
   render::OutputOptions out;
@@ -152,7 +154,7 @@ TEST(Golden, SpotMeshShadowsAndAmbientOcclusion) {
 TEST(Golden, PointCloudFromXyzText) {
   // A trefoil-knot tube sampled on a regular (u, v) grid, written as XYZ text and read back
   // through the loader; the default radius comes from the point spacing.
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   std::string text = "# trefoil tube\n";
   for (int i = 0; i < 360; ++i) {
     for (int j = 0; j < 12; ++j) {
@@ -177,9 +179,9 @@ TEST(Golden, PointCloudFromXyzText) {
   render::RenderSettings s;
   s.camera = goldenCamera(160, 120);
   s.spp = 2;
-  render::Renderer r(body, rtest::constantPose(rtest::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX())),
+  render::Renderer r(body, test::constantPose(test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX())),
                                                                Eigen::Vector3d(0, 0.1, 0))),
-                     rtest::timeline(0, 0, 30), s);
+                     test::timeline(0, 0, 30), s);
   const render::Image img = r.renderFrame(0);
   EXPECT_GT(coverage(img), 0.05);
   expectMatchesGolden("point_cloud", img, {});
@@ -191,7 +193,7 @@ TEST(Golden, MotionBlur) {
   s.spp = 16;
   s.shutter = 1.0;
   const render::PoseSampler fast = [](double t) { return spotPath()(3.0 * t); };
-  render::Renderer r(render::loadMesh(rtest::spotPath()), fast, rtest::timeline(0, 1, 10), s);
+  render::Renderer r(render::loadMesh(test::spotPath()), fast, test::timeline(0, 1, 10), s);
   render::FrameStats stats;
   const render::Image img = r.renderFrame(4, &stats);
   EXPECT_GE(stats.motion_keys, 3);
@@ -210,7 +212,7 @@ TEST(Golden, TrajectoryOverlayAndGhosts) {
   s.ghosts = 3;
   s.ghost_spacing_s = 0.35;
   s.shading.shadows = true;
-  render::Renderer r(render::loadMesh(rtest::spotPath()), spotPath(), rtest::timeline(0, 4, 5), s);
+  render::Renderer r(render::loadMesh(test::spotPath()), spotPath(), test::timeline(0, 4, 5), s);
   const render::Image img = r.renderFrame(12);
   EXPECT_GT(coverage(img), 0.05);
   render::OutputOptions out;
@@ -221,15 +223,15 @@ TEST(Golden, TrajectoryOverlayAndGhosts) {
 TEST(GoldenDocs, ReadmePicturesAreCopiesOfTheReferences) {
   // README.md shows docs/images/*.png (plots are in docs/images/plots/): each must be the reference of the same name, byte for
   // byte (after regenerating, copy them as the README's "Pictures" section says).
-  if (rtest::updatingGolden()) GTEST_SKIP() << "references are being rewritten";
-  const std::filesystem::path docs = dqpose_test::sourceDir() + "/docs/images";
+  if (test::updatingGolden()) GTEST_SKIP() << "references are being rewritten";
+  const std::filesystem::path docs = test::sourceDir() + "/docs/images";
   int pictures = 0;
   for (const auto& entry : std::filesystem::directory_iterator(docs)) {
     if (entry.path().extension() != ".png") continue;
     ++pictures;
     const std::string name = entry.path().stem().string();
-    EXPECT_EQ(rtest::readBytes(entry.path().string()), rtest::readBytes(rtest::goldenPath(name)))
-        << entry.path() << " differs from " << rtest::goldenPath(name) << ": copy the new reference";
+    EXPECT_EQ(test::readBytes(entry.path().string()), test::readBytes(test::goldenPath(name)))
+        << entry.path() << " differs from " << test::goldenPath(name) << ": copy the new reference";
   }
   EXPECT_GE(pictures, 6);
 }

@@ -23,6 +23,8 @@
 #include "render_testing.h"
 #include "support/run_binary.h"
 
+using namespace dqpose;
+
 namespace {
 
 // The authors' calibration (tests/data/mocap2gt/real/mocap2gt_calib.yaml), as tools/demo.sh passes it.
@@ -48,31 +50,31 @@ std::string sliceLines(const std::string& path, double t0, double t1, double sca
 }
 
 TEST(GoldenFused, RawVersusFusedSphereViewAndStrobe) {
-  const std::string data = rtest::dataDir() + "/mocap2gt/real";
-  const dqtest::ScratchDir dir;
+  const std::string data = test::dataDir() + "/mocap2gt/real";
+  const test::ScratchDir dir;
   const std::string raw = dir.write("mocap_30hz.tum", sliceLines(data + "/mocap_data.txt", 28, 34, 1.0, 10));
   const std::string at = dir.write("times_300hz.tum", sliceLines(data + "/mocap_data.txt", 29, 33, 1.0, 1));
   const std::string imu =
       dir.write("imu.csv", sliceLines(data + "/imu_data.txt", 28 + kTimeOffsetS, 34 + kTimeOffsetS, 1e-9, 1));
   const std::string fused = dir.file("fused.tum");
-  dqtest::RunResult r = dqtest::runDqpose({"fuse", "--poses", raw, "--imu", imu, kExtrinsic, "--time-offset", kTimeOffset,
+  test::RunResult r = test::runDqpose({"fuse", "--poses", raw, "--imu", imu, kExtrinsic, "--time-offset", kTimeOffset,
                                            "--at", at, "--quiet", "-o", fused});
   ASSERT_EQ(r.exit_code, 0) << r;
 
   const std::string sphere = dir.file("fused_sphere.png");
-  r = dqtest::runDqpose({"render", "--sphere", "--trajectory", raw, "--trajectory", fused, "--label",
+  r = test::runDqpose({"render", "--sphere", "--trajectory", raw, "--trajectory", fused, "--label",
                          "motion capture, 30 Hz", "--label", "fused with the IMU", "--start", "29", "--end", "33",
                          "--zoom", "--size", "720x240", "--spp", "8", "--quiet", "-o", sphere});
   ASSERT_EQ(r.exit_code, 0) << r;
-  rtest::expectFileMatchesGolden("fused_sphere", sphere);
+  test::expectFileMatchesGolden("fused_sphere", sphere);
 
   const std::string strobe = dir.file("fused_strobe.png");
-  r = dqtest::runDqpose({"render", "--trajectory", fused, "--mesh", rtest::spotPath(), "--scale", "0.12", "--strobe", "12",
+  r = test::runDqpose({"render", "--trajectory", fused, "--mesh", test::spotPath(), "--scale", "0.12", "--strobe", "12",
                          "--draw-trajectory", "--path-radius", "0.005", "--start", "29", "--end", "33", "--size",
                          "400x240", "--fov", "32", "--look-at=1.4,0.5,2.3,-0.48,0.35,1.37,0,0,1", "--spp", "4",
                          "--background", "1,1,1", "--quiet", "-o", strobe});
   ASSERT_EQ(r.exit_code, 0) << r;
-  rtest::expectFileMatchesGolden("fused_strobe", strobe);
+  test::expectFileMatchesGolden("fused_strobe", strobe);
 }
 
 }  // namespace

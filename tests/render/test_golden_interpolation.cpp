@@ -25,12 +25,14 @@
 #include "interpolation_scenes.h"
 #include "render_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
-using rtest::Comparison;
+using test::Comparison;
 
 TEST(GoldenInterpolationKeys, HaveLargeRotationsANearPiStepAndAntipodalSignFlips) {
-  const rtest::Keyframes keys = rtest::goldenKeyframes();
+  const test::Keyframes keys = test::goldenKeyframes();
   ASSERT_EQ(keys.t_s.size(), 6u);
   std::vector<double> step_deg;
   int flips = 0;
@@ -44,32 +46,32 @@ TEST(GoldenInterpolationKeys, HaveLargeRotationsANearPiStepAndAntipodalSignFlips
   for (double d : step_deg) EXPECT_GE(d, 100.0) << "every step is a large rotation";
 }
 
-class GoldenInterpolation : public ::testing::TestWithParam<rtest::GoldenMethod> {};
+class GoldenInterpolation : public ::testing::TestWithParam<test::GoldenMethod> {};
 
 TEST_P(GoldenInterpolation, SphereViewAndStrobe) {
-  const rtest::GoldenMethod& m = GetParam();
-  const rtest::Keyframes keys = rtest::goldenKeyframes();
-  const render::PoseSampler sampler = rtest::interpolatedSampler(keys, m.options);
-  rtest::expectMatchesGolden("interp_" + m.name + "_sphere", rtest::sphereImage(keys, sampler, m.label),
-                             rtest::goldenOutput());
-  rtest::expectMatchesGolden("interp_" + m.name + "_strobe", rtest::strobeImage(keys, sampler), rtest::goldenOutput());
+  const test::GoldenMethod& m = GetParam();
+  const test::Keyframes keys = test::goldenKeyframes();
+  const render::PoseSampler sampler = test::interpolatedSampler(keys, m.options);
+  test::expectMatchesGolden("interp_" + m.name + "_sphere", test::sphereImage(keys, sampler, m.label),
+                             test::goldenOutput());
+  test::expectMatchesGolden("interp_" + m.name + "_strobe", test::strobeImage(keys, sampler), test::goldenOutput());
 }
 
-INSTANTIATE_TEST_SUITE_P(GoldenInterpolationMethods, GoldenInterpolation, ::testing::ValuesIn(rtest::goldenMethods()),
-                         [](const ::testing::TestParamInfo<rtest::GoldenMethod>& p) { return p.param.name; });
+INSTANTIATE_TEST_SUITE_P(GoldenInterpolationMethods, GoldenInterpolation, ::testing::ValuesIn(test::goldenMethods()),
+                         [](const ::testing::TestParamInfo<test::GoldenMethod>& p) { return p.param.name; });
 
 TEST(GoldenInterpolationSet, EveryPairOfMethodsDiffersInAtLeastOneImage) {
   // On the references themselves: the golden set must tell every two methods apart.
-  if (rtest::updatingGolden()) GTEST_SKIP() << "references are being rewritten: run again without DQPOSE_UPDATE_GOLDEN";
-  const std::vector<rtest::GoldenMethod> methods = rtest::goldenMethods();
+  if (test::updatingGolden()) GTEST_SKIP() << "references are being rewritten: run again without DQPOSE_UPDATE_GOLDEN";
+  const std::vector<test::GoldenMethod> methods = test::goldenMethods();
   for (std::size_t i = 0; i < methods.size(); ++i) {
     for (std::size_t j = i + 1; j < methods.size(); ++j) {
       std::string seen;
       bool differ = false;
       for (const char* kind : {"sphere", "strobe"}) {
         const Comparison c =
-            rtest::compareWithReference(rtest::goldenPath("interp_" + methods[i].name + "_" + kind),
-                                        rtest::goldenPath("interp_" + methods[j].name + "_" + kind), "");
+            test::compareWithReference(test::goldenPath("interp_" + methods[i].name + "_" + kind),
+                                        test::goldenPath("interp_" + methods[j].name + "_" + kind), "");
         ASSERT_EQ(c.error, "") << methods[i].name << " / " << methods[j].name << " " << kind;
         seen += std::string(" ") + kind + ": " + std::to_string(c.nfail) + " failing pixels;";
         differ = differ || !c.ok;
@@ -84,22 +86,22 @@ TEST(GoldenInterpolationSet, EveryPairOfMethodsDiffersInAtLeastOneImage) {
 /// Renders both pictures of `wrong` and compares them with the references of `method`: each must
 /// fail, by far more pixels than the tolerance allows (writes them to the output folder).
 void expectRejected(const std::string& tag, const render::PoseSampler& wrong, const std::string& method) {
-  if (rtest::updatingGolden()) GTEST_SKIP() << "references are being rewritten: run again without DQPOSE_UPDATE_GOLDEN";
-  const rtest::Keyframes keys = rtest::goldenKeyframes();
+  if (test::updatingGolden()) GTEST_SKIP() << "references are being rewritten: run again without DQPOSE_UPDATE_GOLDEN";
+  const test::Keyframes keys = test::goldenKeyframes();
   const std::filesystem::path out = DQPOSE_RENDER_TEST_OUTPUT_DIR;
   std::filesystem::create_directories(out);
   const struct {
     const char* kind;
     render::Image image;
-  } pictures[] = {{"sphere", rtest::sphereImage(keys, wrong, method)}, {"strobe", rtest::strobeImage(keys, wrong)}};
+  } pictures[] = {{"sphere", test::sphereImage(keys, wrong, method)}, {"strobe", test::strobeImage(keys, wrong)}};
   for (const auto& p : pictures) {
     const std::string actual = (out / (tag + "_" + p.kind + ".png")).string();
-    render::writeImage(actual, p.image, rtest::goldenOutput());
-    const Comparison c = rtest::compareWithReference(actual, rtest::goldenPath("interp_" + method + "_" + p.kind),
+    render::writeImage(actual, p.image, test::goldenOutput());
+    const Comparison c = test::compareWithReference(actual, test::goldenPath("interp_" + method + "_" + p.kind),
                                                      (out / (tag + "_" + p.kind + "_diff.png")).string());
     ASSERT_EQ(c.error, "") << tag << " " << p.kind;
     EXPECT_FALSE(c.ok) << tag << " " << p.kind << ": a wrong curve passed the comparison";
-    EXPECT_GT(static_cast<double>(c.nfail), 5 * rtest::kFailFraction * c.pixels)
+    EXPECT_GT(static_cast<double>(c.nfail), 5 * test::kFailFraction * c.pixels)
         << tag << " " << p.kind << ": " << c.nfail << " failing pixels, not far beyond the tolerance";
   }
 }
@@ -107,7 +109,7 @@ void expectRejected(const std::string& tag, const render::PoseSampler& wrong, co
 TEST(GoldenInterpolationRejects, SlerpTheLongWayOnTheNearPiStep) {
   // The bug of a wrong branch near pi: segment 2 -> 3 (172 degrees) taken the other way round
   // (188 degrees), every other segment as slerp takes it.
-  const rtest::Keyframes keys = rtest::goldenKeyframes();
+  const test::Keyframes keys = test::goldenKeyframes();
   dq::PoseInterpolatorOptions slerp;
   slerp.method = dq::InterpolationMethod::kSlerp;
   const dq::PoseInterpolator<double> right(keys.t_s, keys.rotation, keys.position, slerp);
@@ -115,7 +117,7 @@ TEST(GoldenInterpolationRejects, SlerpTheLongWayOnTheNearPiStep) {
     const std::size_t s = right.segment(t);
     const double u = std::clamp((t - right.keyTime(s)) / (right.keyTime(s + 1) - right.keyTime(s)), 0.0, 1.0);
     const dq::Path path = s == 2 ? dq::Path::kLong : dq::Path::kShortest;
-    return rtest::makePose(dq::slerp(right.keyRotation(s), right.keyRotation(s + 1), u, path),
+    return test::makePose(dq::slerp(right.keyRotation(s), right.keyRotation(s + 1), u, path),
                            (1 - u) * right.keyPosition(s) + u * right.keyPosition(s + 1));
   };
   // The bug is real: halfway along segment 2 the two curves are far apart.
@@ -126,13 +128,13 @@ TEST(GoldenInterpolationRejects, SlerpTheLongWayOnTheNearPiStep) {
 TEST(GoldenInterpolationRejects, NlerpWithoutSignAlignment) {
   // The bug of dropping the sign alignment: NLERP blends the input quaternions as given, so the
   // segments into and out of the flipped key 3 pass near the zero quaternion (and the long way).
-  const rtest::Keyframes keys = rtest::goldenKeyframes();
+  const test::Keyframes keys = test::goldenKeyframes();
   const render::PoseSampler wrong = [keys](double t) {
     t = std::clamp(t, keys.t_s.front(), keys.t_s.back());
     const std::size_t s = std::min<std::size_t>(static_cast<std::size_t>(t), keys.t_s.size() - 2);
     const double u = t - keys.t_s[s];
     const Eigen::Vector4d c = (1 - u) * keys.rotation[s].coeffs() + u * keys.rotation[s + 1].coeffs();
-    return rtest::makePose(dq::quatFromCoeffs(Eigen::Vector4d(c.normalized())),
+    return test::makePose(dq::quatFromCoeffs(Eigen::Vector4d(c.normalized())),
                            (1 - u) * keys.position[s] + u * keys.position[s + 1]);
   };
   expectRejected("wrong_nlerp_no_sign_alignment", wrong, "nlerp");

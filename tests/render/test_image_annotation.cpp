@@ -11,6 +11,8 @@
 #include "render/errors.h"
 #include "render/image_annotation.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;

@@ -25,6 +25,8 @@
 #include "render_testing.h"
 #include "support/fifo_reader.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
@@ -130,11 +132,11 @@ TEST(Encode, FloatIsPremultipliedAndComposited) {
 }
 
 TEST(WriteImage, PngIsEightBitRgbaColourType6AndRoundTrips) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string path = dir.file("a.png");
   const render::Image img = fourPixels();
   render::writeImage(path, img, {});
-  const std::string bytes = rtest::readBytes(path);
+  const std::string bytes = test::readBytes(path);
   ASSERT_GT(bytes.size(), 33u);
   EXPECT_EQ(bytes.substr(1, 3), "PNG");
   EXPECT_EQ(static_cast<int>(bytes[24]), 8);  // bit depth
@@ -152,11 +154,11 @@ TEST(WriteImage, PngIsEightBitRgbaColourType6AndRoundTrips) {
 }
 
 TEST(WriteImage, ExrIsFloatRgbaAndReproducible) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const render::Image img = fourPixels();
   render::writeImage(dir.file("a.exr"), img, {});
   render::writeImage(dir.file("b.exr"), img, {});
-  EXPECT_EQ(rtest::readBytes(dir.file("a.exr")), rtest::readBytes(dir.file("b.exr")));
+  EXPECT_EQ(test::readBytes(dir.file("a.exr")), test::readBytes(dir.file("b.exr")));
   auto in = OIIO::ImageInput::open(dir.file("a.exr"));
   ASSERT_TRUE(in);
   EXPECT_EQ(in->spec().nchannels, 4);
@@ -168,7 +170,7 @@ TEST(WriteImage, ExrIsFloatRgbaAndReproducible) {
 }
 
 TEST(WriteImage, FailuresLeaveNothingBehind) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const render::Image img = fourPixels();
   EXPECT_THROW(render::writeImage(dir.file("missing/a.png"), img, {}), render::RenderError);
   EXPECT_THROW(render::writeImage(dir.file("a.tif"), img, {}), render::InputError);
@@ -178,7 +180,7 @@ TEST(WriteImage, FailuresLeaveNothingBehind) {
 }
 
 TEST(FrameWriter, WritesEverythingAndReportsTheFirstError) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   {
     render::FrameWriter writer({}, 2);
     for (int k = 0; k < 6; ++k) writer.submit(dir.file("f" + std::to_string(k) + ".png"), fourPixels());
@@ -229,14 +231,14 @@ render::Image noisyImage() {
 TEST(WriteImage, WriteErrorsAreReportedAndLeaveNoFile) {
   for (const char* ext : {".png"}) {
     SCOPED_TRACE(ext);
-    dqtest::ScratchDir dir;
+    test::ScratchDir dir;
     const render::Image img = noisyImage();
     const std::string ok = dir.file(std::string("ok") + ext);
     render::writeImage(ok, img, {});  // loads the plugin in this process before the fork
     const auto bytes = std::filesystem::file_size(ok);
     ASSERT_GT(bytes, 4000u);
     const std::string bad = dir.file(std::string("bad") + ext);
-    const int code = dqtest::runInChild([&] {
+    const int code = test::runInChild([&] {
       const rlimit r{static_cast<rlim_t>(bytes / 2), static_cast<rlim_t>(bytes / 2)};
       if (::setrlimit(RLIMIT_FSIZE, &r) != 0) return 3;
       try {
@@ -253,21 +255,21 @@ TEST(WriteImage, WriteErrorsAreReportedAndLeaveNoFile) {
 }
 
 TEST(WriteImage, FifosAndSymlinkTargetsAreWrittenThrough) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const render::Image img = noisyImage();
   const std::string ok = dir.file("ok.png");
   render::writeImage(ok, img, {});
-  const std::string expected = dqtest::slurp(ok);
+  const std::string expected = test::slurp(ok);
 
   std::filesystem::create_directories(dir.path() / "real");
   std::filesystem::create_symlink("real/target.png", dir.path() / "link.png");
   render::writeImage(dir.file("link.png"), img, {});
   EXPECT_TRUE(std::filesystem::is_symlink(dir.path() / "link.png"));
-  EXPECT_EQ(dqtest::slurp(dir.file("real/target.png")), expected);
+  EXPECT_EQ(test::slurp(dir.file("real/target.png")), expected);
 
   const std::string fifo = dir.file("pipe.png");
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
-  dqtest::FifoReader reader(fifo);
+  test::FifoReader reader(fifo);
   render::writeImage(fifo, img, {});
   EXPECT_EQ(reader.finish(), expected);
   struct stat st {};

@@ -12,6 +12,8 @@
 #include "render/point_cloud.h"
 #include "render_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
@@ -34,7 +36,7 @@ std::string base64(const std::string& bytes) {
 }
 
 TEST(MeshLoader, SpotHasItsTrianglesAndUnitNormals) {
-  const render::TriangleMesh m = render::loadMesh(rtest::spotPath());
+  const render::TriangleMesh m = render::loadMesh(test::spotPath());
   EXPECT_EQ(m.triangleCount(), 5856u);
   EXPECT_GE(m.vertexCount(), 2930u);  // UV seams may split vertices
   ASSERT_EQ(m.normals.size(), m.vertexCount());
@@ -49,7 +51,7 @@ TEST(MeshLoader, SpotHasItsTrianglesAndUnitNormals) {
 }
 
 TEST(MeshLoader, ObjWithoutNormalsGetsSmoothNormalsAndQuadsAreTriangulated) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   // A unit square (one quad) in z = 0 and a pyramid tip: smooth normals must point "up".
   const std::string path = dir.write("quad.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n");
   const render::TriangleMesh m = render::loadMesh(path);
@@ -77,7 +79,7 @@ TEST(MeshLoader, GltfNodeTransformsAreApplied) {
       R"({"buffer":0,"byteOffset":8,"byteLength":36,"target":34962}],)"
       R"("accessors":[{"bufferView":0,"componentType":5123,"count":3,"type":"SCALAR","max":[2],"min":[0]},)"
       R"({"bufferView":1,"componentType":5126,"count":3,"type":"VEC3","max":[1,1,0],"min":[0,0,0]}]})";
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const render::TriangleMesh m = render::loadMesh(dir.write("tri.gltf", gltf));
   ASSERT_EQ(m.triangleCount(), 1u);
   ASSERT_EQ(m.vertexCount(), 3u);
@@ -101,7 +103,7 @@ TEST(MeshLoader, StanfordBunnyIfInstalled) {
 }
 
 TEST(PointCloud, VertexOnlyPlyAndObjAreCloudsNotMeshes) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   std::string ply = "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
   for (int i = 0; i < 5; ++i) ply += std::to_string(0.5 * i) + " 1 2\n";
   const std::string obj = dir.write("v.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
@@ -158,7 +160,7 @@ TEST(PointCloud, PlyVertexColoursAreReadAndLinearized) {
 }
 
 TEST(PointCloud, TruncatedPlyIsRefused) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string header = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
                              "property float z\nend_header\n";
   const std::string whole = dir.write("whole.ply", header + "0 0 0\n1 0 0\n0 1 0\n0 0 1\n");
@@ -182,7 +184,7 @@ TEST(PointCloud, TruncatedPlyIsRefused) {
 }
 
 TEST(PointCloud, XyzTextWithCommentsSeparatorsAndCount) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   const std::string path = dir.write("c.pts",
                                      "3\n"
                                      "# a comment\n"
@@ -198,7 +200,7 @@ TEST(PointCloud, XyzTextWithCommentsSeparatorsAndCount) {
 }
 
 TEST(PointCloud, XyzErrorsNameFileAndLine) {
-  dqtest::ScratchDir dir;
+  test::ScratchDir dir;
   auto expectError = [&](const std::string& name, const std::string& text, const std::string& where,
                          const std::string& what) {
     const std::string path = dir.write(name, text);

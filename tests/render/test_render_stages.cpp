@@ -15,6 +15,8 @@
 #include "render/instance_pose.h"
 #include "render/surface_hit.h"
 
+using namespace dqpose;
+
 namespace {
 
 using Eigen::Matrix3f;

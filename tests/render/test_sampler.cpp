@@ -6,6 +6,8 @@
 
 #include "render/sampler.h"
 
+using namespace dqpose;
+
 namespace {
 
 using render::sampling::cmj;

@@ -12,6 +12,8 @@
 #include "render/sphere_view.h"
 #include "render_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
@@ -19,7 +21,7 @@ using ::testing::HasSubstr;
 /// Rotation about world z at `rate` rad/s (body x sweeps the equator), from identity at t = 0.
 render::PoseSampler spinZ(double rate) {
   return [rate](double t) {
-    return rtest::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(rate * t, Eigen::Vector3d::UnitZ())),
+    return test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(rate * t, Eigen::Vector3d::UnitZ())),
                            Eigen::Vector3d::Zero());
   };
 }
@@ -29,7 +31,7 @@ render::PoseSampler spinZ(double rate) {
 render::PoseSampler swingX() {
   return [](double t) {
     const double a = (-40.0 + 80.0 * t) * M_PI / 180;
-    return rtest::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX())), Eigen::Vector3d::Zero());
+    return test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX())), Eigen::Vector3d::Zero());
   };
 }
 
@@ -109,7 +111,7 @@ TEST(SphereView, DotsShowSpeedTheArcAloneDoesNot) {
   // Same arc, different timing (uniform vs eased): the traces cover the same pixels, the dots do not.
   const render::PoseSampler eased = [](double t) {
     const double u = t * t * (3 - 2 * t);  // smoothstep: slow at the ends, fast in the middle
-    return rtest::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2 * u, Eigen::Vector3d::UnitZ())),
+    return test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2 * u, Eigen::Vector3d::UnitZ())),
                            Eigen::Vector3d::Zero());
   };
   render::SphereViewSettings s = topView(0, 1);
@@ -180,7 +182,7 @@ TEST(SphereView, PixelsDoNotDependOnTheThreadCount) {
 TEST(SphereView, ZoomFillsTheImageAndRefinesTheGrid) {
   // A 20-degree wobble of body z about the pole: small on the whole sphere, large zoomed.
   const render::PoseSampler wobble = [](double t) {
-    return rtest::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(0.35 * std::sin(3 * t), Eigen::Vector3d::UnitX())),
+    return test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(0.35 * std::sin(3 * t), Eigen::Vector3d::UnitX())),
                            Eigen::Vector3d::Zero());
   };
   render::SphereViewSettings s;
@@ -214,7 +216,7 @@ TEST(SphereView, ZoomWithSeveralAxesGivesOnePanelPerAxis) {
   s.tick_interval_s = 0.5;
   render::SphereViewReport report;
   const render::PoseSampler small = [](double t) {
-    return rtest::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * t, Eigen::Vector3d(1, 1, 1).normalized())),
+    return test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * t, Eigen::Vector3d(1, 1, 1).normalized())),
                            Eigen::Vector3d::Zero());
   };
   const render::Image img = render::renderSphereView({curve(small, 0, 1)}, s, &report);

@@ -12,13 +12,15 @@
 #include "render/renderer.h"
 #include "render_testing.h"
 
+using namespace dqpose;
+
 namespace {
 
 using ::testing::HasSubstr;
 
 /// A sphere of radius 0.15 sliding along x at 1 m/s, 5 m in front of the camera.
 render::PoseSampler slide() {
-  return [](double t) { return rtest::makePose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(t - 1.0, 0, 5)); };
+  return [](double t) { return test::makePose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(t - 1.0, 0, 5)); };
 }
 
 Eigen::Vector4f at(const render::Image& img, const render::PinholeCamera& cam, const Eigen::Vector3d& p) {
@@ -29,9 +31,9 @@ Eigen::Vector4f at(const render::Image& img, const render::PinholeCamera& cam, c
 
 TEST(Strobe, CopiesAtTheStrobeTimesNotAtTheFrameTime) {
   render::RenderSettings s;
-  s.camera = rtest::camera(200, 80, 160);
+  s.camera = test::camera(200, 80, 160);
   s.strobe_times_s = {0.25, 1.0, 1.75};
-  render::Renderer r(rtest::sphereBody(0.15f), slide(), rtest::timeline(0, 2, 10), s);
+  render::Renderer r(test::sphereBody(0.15f), slide(), test::timeline(0, 2, 10), s);
   const render::Image img = r.renderFrame(5);  // frame time 0.5 s: no copy there
   for (double t : s.strobe_times_s) EXPECT_FLOAT_EQ(at(img, s.camera, Eigen::Vector3d(t - 1, 0, 5)).w(), 1.0f) << t;
   EXPECT_FLOAT_EQ(at(img, s.camera, Eigen::Vector3d(-0.5, 0, 5)).w(), 0.0f) << "nothing at the frame time";
@@ -46,13 +48,13 @@ TEST(Strobe, CopiesAtTheStrobeTimesNotAtTheFrameTime) {
 
 TEST(Strobe, PathIsAllTravelledAndKeyframesAreMarked) {
   render::RenderSettings s;
-  s.camera = rtest::camera(200, 80, 160);
+  s.camera = test::camera(200, 80, 160);
   s.strobe_times_s = {1.0};
   s.draw_trajectory = true;
   s.path_radius = 0.02f;
   s.path_knot_times_s = {0.0, 0.5, 1.5, 2.0};
   s.mark_path_knots = true;
-  render::Renderer r(rtest::sphereBody(0.15f), slide(), rtest::timeline(0, 2, 10), s);
+  render::Renderer r(test::sphereBody(0.15f), slide(), test::timeline(0, 2, 10), s);
   const render::Image img = r.renderFrame(0);
   // A keyframe mark (dark) at t = 1.5 s, the travelled colour between marks, also after t_0.
   const Eigen::Vector4f mark = at(img, s.camera, Eigen::Vector3d(0.5, 0, 5));
@@ -64,16 +66,16 @@ TEST(Strobe, PathIsAllTravelledAndKeyframesAreMarked) {
   // Dense knots (a sampled log) get no marks.
   s.path_knot_times_s.clear();
   for (int i = 0; i <= 200; ++i) s.path_knot_times_s.push_back(i / 100.0);
-  render::Renderer dense(rtest::sphereBody(0.15f), slide(), rtest::timeline(0, 2, 10), s);
+  render::Renderer dense(test::sphereBody(0.15f), slide(), test::timeline(0, 2, 10), s);
   const Eigen::Vector4f unmarked = at(dense.renderFrame(0), s.camera, Eigen::Vector3d(0.5, 0, 5));
   EXPECT_GT(unmarked.x(), unmarked.z());
 }
 
 TEST(Strobe, BadSettingsAreInputErrors) {
   auto message = [](render::RenderSettings s) -> std::string {
-    s.camera = rtest::camera(32, 32, 30);
+    s.camera = test::camera(32, 32, 30);
     try {
-      render::Renderer r(rtest::sphereBody(0.15f), slide(), rtest::timeline(0, 2, 10), s);
+      render::Renderer r(test::sphereBody(0.15f), slide(), test::timeline(0, 2, 10), s);
     } catch (const render::InputError& e) {
       return e.what();
     }

@@ -1,7 +1,7 @@
 // FifoReader: reads a FIFO to its end on a thread, so that a writer's open() (which waits for a
 // reader) and its writes can run in the test's own thread or in a child process.
 //
-//   dqtest::FifoReader reader(fifo_path);
+//   test::FifoReader reader(fifo_path);
 //   ... write to fifo_path ...
 //   EXPECT_EQ(reader.finish(), expected_bytes);
 #pragma once
@@ -12,7 +12,7 @@
 #include <string>
 #include <thread>
 
-namespace dqtest {
+namespace dqpose::test {
 
 class FifoReader {
  public:
@@ -42,4 +42,4 @@ class FifoReader {
   std::thread thread_;  // last: starts once text_ exists
 };
 
-}  // namespace dqtest
+}  // namespace dqpose::test

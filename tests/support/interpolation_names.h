@@ -5,7 +5,7 @@
 
 #include "dq/pose_interpolator.h"
 
-namespace dqtest {
+namespace dqpose::test {
 
 inline const char* methodName(dq::InterpolationMethod method) {
   switch (method) {
@@ -24,4 +24,4 @@ inline const char* couplingName(dq::PoseCoupling coupling) {
   return coupling == dq::PoseCoupling::kSplit ? "split" : "dq";
 }
 
-}  // namespace dqtest
+}  // namespace dqpose::test

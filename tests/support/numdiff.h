@@ -5,7 +5,7 @@
 
 #include <functional>
 
-namespace dqtest {
+namespace dqpose::test {
 
 /// J = d f / d x at x by central differences with step h (O(h^2) error); f: R^n -> R^m.
 template <typename F>
@@ -33,4 +33,4 @@ inline double relativeError(const Eigen::MatrixXd& got, const Eigen::MatrixXd& r
   return (got - ref).cwiseAbs().maxCoeff() / scale;
 }
 
-}  // namespace dqtest
+}  // namespace dqpose::test

@@ -11,7 +11,7 @@
 
 #include "dq/quaternion.h"
 
-namespace dqtest {
+namespace dqpose::test {
 
 /// Angle [rad] of the rotation a^-1 b, computed in long double: 2 atan2(|v|, |w|).
 template <typename Scalar>
@@ -63,4 +63,4 @@ inline std::vector<Eigen::Vector3d> sampleRotationVectors(int n_random = 20, uns
   return out;
 }
 
-}  // namespace dqtest
+}  // namespace dqpose::test

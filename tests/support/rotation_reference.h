@@ -14,7 +14,7 @@
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
 
-namespace dqtest {
+namespace dqpose::test {
 
 using Ld = long double;
 using QuatLd = Eigen::Quaternion<Ld>;
@@ -187,4 +187,4 @@ std::vector<AccuracyBin> slerpAccuracyTable(const F& fn, int samples_per_bin = 2
   return bins;
 }
 
-}  // namespace dqtest
+}  // namespace dqpose::test

@@ -1,7 +1,7 @@
-// Runs a program (by default the dqpose binary under test, dqpose_test::dqposeBinary()) as a child
+// Runs a program (by default the dqpose binary under test, test::dqposeBinary()) as a child
 // process and captures its exit code, stdout and stderr. Used by every command-line test.
 //
-//   const dqtest::RunResult r = dqtest::runDqpose({"eval", "--ref", a, "--est", b, "--json"});
+//   const test::RunResult r = test::runDqpose({"eval", "--ref", a, "--est", b, "--json"});
 //   EXPECT_EQ(r.exit_code, 0) << r.err;
 //
 // stdin is /dev/null; both pipes are drained together with poll(), so a child writing a lot
@@ -38,7 +38,7 @@
 
 extern char** environ;
 
-namespace dqtest {
+namespace dqpose::test {
 
 struct RunResult {
   int exit_code = -1;   ///< the child's exit status, or -1 if it did not exit normally
@@ -217,10 +217,10 @@ inline RunResult runBinaryWith(const std::string& program, const std::vector<std
   return detail::collect(pid, -1, err_pipe[0], timeout);
 }
 
-/// Runs the dqpose binary under test (dqpose_test::dqposeBinary()).
+/// Runs the dqpose binary under test (test::dqposeBinary()).
 inline RunResult runDqpose(const std::vector<std::string>& args,
                            std::chrono::milliseconds timeout = std::chrono::seconds(120)) {
-  return runBinary(dqpose_test::dqposeBinary(), args, timeout);
+  return runBinary(test::dqposeBinary(), args, timeout);
 }
 
 /// A fresh temporary folder, removed recursively on destruction.
@@ -269,4 +269,4 @@ inline std::string slurp(const std::string& path) {
   return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
 }
 
-}  // namespace dqtest
+}  // namespace dqpose::test

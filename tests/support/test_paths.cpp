@@ -1,6 +1,6 @@
 #include "support/test_paths.h"
 
-namespace dqpose_test {
+namespace dqpose::test {
 
 const std::string& sourceDir() {
   static const std::string s = DQPOSE_SOURCE_DIR;
@@ -19,4 +19,4 @@ const std::string& dqposeBinary() {
   return s;
 }
 
-}  // namespace dqpose_test
+}  // namespace dqpose::test

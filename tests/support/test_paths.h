@@ -5,11 +5,11 @@
 
 #include <string>
 
-namespace dqpose_test {
+namespace dqpose::test {
 
 const std::string& sourceDir();    ///< the project's root
 const std::string& testDataDir();  ///< tests/data
 const std::string& sharedDir();    ///< ../shared next to the project (may not exist)
 const std::string& dqposeBinary(); ///< build/bin/dqpose
 
-}  // namespace dqpose_test
+}  // namespace dqpose::test

@@ -1,12 +1,12 @@
 // The message of the exception of type E that f() throws, "" when f() throws nothing; an
 // exception of another type propagates (and fails the test that called this). The one catcher
-// behind the suites' message checks (fusiontest::inputErrorMessage, the CLI parser tests).
+// behind the suites' message checks (test::inputErrorMessage, the CLI parser tests).
 #pragma once
 
 #include <string>
 #include <utility>
 
-namespace dqtest {
+namespace dqpose::test {
 
 template <typename E, typename F>
 std::string thrownMessage(F&& f) {
@@ -18,4 +18,4 @@ std::string thrownMessage(F&& f) {
   return "";
 }
 
-}  // namespace dqtest
+}  // namespace dqpose::test

@@ -13,7 +13,7 @@
 #include "fusion/fit/core/fit_core.h"
 #include "fusion/fit/fit_internal.h"
 
-namespace fusion::detail::fitcore {
+namespace dqpose::fusion::detail::fitcore {
 namespace {
 
 template <int K>
@@ -186,4 +186,4 @@ void FitCore::setFirstRoundGates() {
   }
 }
 
-}  // namespace fusion::detail::fitcore
+}  // namespace dqpose::fusion::detail::fitcore

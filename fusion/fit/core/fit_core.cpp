@@ -13,7 +13,7 @@
 #include "fusion/fit/core/fit_core.h"
 #include "fusion/fit/fit_internal.h"
 
-namespace fusion::detail::fitcore {
+namespace dqpose::fusion::detail::fitcore {
 
 FitCore::FitCore(FitSetup setup, const FitOptions& options) : setup_(std::move(setup)), options_(options) {}
 
@@ -208,4 +208,4 @@ int FitCore::accelParams(const ImuRow& row, const double** p) const {
   return m;
 }
 
-}  // namespace fusion::detail::fitcore
+}  // namespace dqpose::fusion::detail::fitcore

@@ -51,7 +51,7 @@
 #include "fusion/fit/solver/banded_solver.h"
 #include "fusion/fit/solver/stacked_cost.h"
 
-namespace fusion::detail::fitcore {
+namespace dqpose::fusion::detail::fitcore {
 
 class FitCore : public TrajectoryModel {
  public:
@@ -214,4 +214,4 @@ class FitCore : public TrajectoryModel {
   std::unique_ptr<BandedSolver> banded_;     // FitSolver::kBanded, built by the first solve
 };
 
-}  // namespace fusion::detail::fitcore
+}  // namespace dqpose::fusion::detail::fitcore

@@ -9,7 +9,7 @@
 #include "fusion/fit/core/fit_core.h"
 #include "fusion/fit/solver/noise_estimation.h"
 
-namespace fusion::detail::fitcore {
+namespace dqpose::fusion::detail::fitcore {
 
 void FitCore::allPoseRaw(std::vector<Eigen::Vector3d>* rot, std::vector<Eigen::Vector3d>* trans) const {
   rot->resize(pose_rows_.size());
@@ -170,4 +170,4 @@ double FitCore::irlsGate(double s) const {
   return std::sqrt(s) > kGateNorm ? 0.0 : std::sqrt(robustWeight(options_.robust, s));
 }
 
-}  // namespace fusion::detail::fitcore
+}  // namespace dqpose::fusion::detail::fitcore

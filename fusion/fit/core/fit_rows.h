@@ -10,7 +10,7 @@
 #include "fusion/fit/fit.h"
 #include "fusion/fit/model/bias_model.h"
 
-namespace fusion::detail::fitcore {
+namespace dqpose::fusion::detail::fitcore {
 
 constexpr double kCauchyScale = 4.0;  // whitened residual norm where the Cauchy loss halves the weight
 constexpr double kHuberScale = 3.0;
@@ -80,4 +80,4 @@ struct SmoothnessTerms {
   double integral_p = 0, integral_r = 0;  // c^T S c = int |p''|^2, int |alpha|^2
 };
 
-}  // namespace fusion::detail::fitcore
+}  // namespace dqpose::fusion::detail::fitcore

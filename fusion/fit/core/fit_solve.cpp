@@ -10,7 +10,7 @@
 #include "fusion/fit/solver/ceres_iteration_log.h"
 #include "fusion/fit/solver/solver_failure.h"
 
-namespace fusion::detail::fitcore {
+namespace dqpose::fusion::detail::fitcore {
 
 RoundReport FitCore::solve(int round, bool last) {
   const int max_iterations = round == 0 ? 2 * options_.max_iterations : last ? options_.max_iterations : 1;
@@ -110,4 +110,4 @@ void FitCore::report(const char* line) const {
   }
 }
 
-}  // namespace fusion::detail::fitcore
+}  // namespace dqpose::fusion::detail::fitcore

@@ -9,7 +9,7 @@
 #include "fusion/fit/core/fit_core.h"
 #include "fusion/fit/solver/noise_estimation.h"
 
-namespace fusion::detail::fitcore {
+namespace dqpose::fusion::detail::fitcore {
 
 void FitCore::calibrationSigma() {
   const bool wanted = options_.estimate_time_offset || options_.estimate_time_drift ||
@@ -190,4 +190,4 @@ void FitCore::fillResult(FitResult* r) const {
   for (std::string& w : fitWarnings(*r)) r->warnings.push_back(std::move(w));
 }
 
-}  // namespace fusion::detail::fitcore
+}  // namespace dqpose::fusion::detail::fitcore

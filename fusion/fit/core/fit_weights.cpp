@@ -9,7 +9,7 @@
 #include "fusion/fit/core/fit_core.h"
 #include "fusion/fit/fit_weight_selection.h"
 
-namespace fusion::detail::fitcore {
+namespace dqpose::fusion::detail::fitcore {
 
 double FitCore::selectWeights() {
   const bool imu = setup_.imu.has_value();
@@ -122,4 +122,4 @@ double FitCore::selectWeights() {
   return change;
 }
 
-}  // namespace fusion::detail::fitcore
+}  // namespace dqpose::fusion::detail::fitcore

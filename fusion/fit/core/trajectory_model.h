@@ -17,11 +17,11 @@
 #include "fusion/fit/fit.h"
 #include "fusion/fit/core/fit_rows.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 class BandedSpd;
 }
 
-namespace fusion::detail::fitcore {
+namespace dqpose::fusion::detail::fitcore {
 
 class TrajectoryModel {
  public:
@@ -54,4 +54,4 @@ class TrajectoryModel {
   virtual int bandBlocksPerControlPoint() const = 0;
 };
 
-}  // namespace fusion::detail::fitcore
+}  // namespace dqpose::fusion::detail::fitcore

@@ -19,7 +19,7 @@
 #include <cmath>
 #include <vector>
 
-namespace fusion {
+namespace dqpose::fusion {
 
 /// Knot layout of a bias spline over [t_begin, t_end] (spline seconds).
 class BiasKnots {
@@ -94,4 +94,4 @@ class BiasWalkCost final : public ceres::SizedCostFunction<3, 3, 3> {
   const double* inv_sigma_;
 };
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -40,7 +40,7 @@
 #include "fusion/fit/solver/noise_estimation.h"
 #include "fusion/fit/model/smoothness_residual.h"
 
-namespace fusion::detail {
+namespace dqpose::fusion::detail {
 
 /// The coupled (dual-quaternion) trajectory of a fit.
 class DqTrajectory final : public Trajectory {
@@ -259,4 +259,4 @@ FitResult fitDq(FitSetup setup, const FitOptions& options) {
   return dqfit::DqFitter<K>(std::move(setup), options).run();
 }
 
-}  // namespace fusion::detail
+}  // namespace dqpose::fusion::detail

@@ -67,7 +67,7 @@
 #include "fusion/fit/model/quaternion_manifold.h"
 #include "fusion/fit/model/smoothness_residual.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 /// Unit dual quaternion [r.x r.y r.z r.w d.x d.y d.z d.w] with right perturbation
 /// X exp(delta), delta = [v; w] (see the header comment).
@@ -477,4 +477,4 @@ class DqSmoothnessCost final : public ceres::CostFunction {
   const double* sqrt_lambda_r_;
 };
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -3,6 +3,6 @@
 // is compiled once (fusion/fit/core/).
 #include "fusion/fit/model/fit_dq_fitter.h"
 
-namespace fusion::detail {
+namespace dqpose::fusion::detail {
 template FitResult fitDq<5>(FitSetup, const FitOptions&);
-}  // namespace fusion::detail
+}  // namespace dqpose::fusion::detail

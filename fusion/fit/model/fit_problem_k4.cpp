@@ -3,6 +3,6 @@
 // once (fusion/fit/core/).
 #include "fusion/fit/model/fit_split_fitter.h"
 
-namespace fusion::detail {
+namespace dqpose::fusion::detail {
 template FitResult fitSplit<4>(FitSetup, const FitOptions&);
-}  // namespace fusion::detail
+}  // namespace dqpose::fusion::detail

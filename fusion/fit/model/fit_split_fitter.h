@@ -47,7 +47,7 @@
 #include "fusion/fit/model/quaternion_manifold.h"
 #include "fusion/fit/model/smoothness_residual.h"
 
-namespace fusion::detail {
+namespace dqpose::fusion::detail {
 namespace split {
 
 constexpr int kRotationQuadrature = 3;
@@ -556,4 +556,4 @@ FitResult fitSplit(FitSetup setup, const FitOptions& options) {
   return split::SplitFitter<K>(std::move(setup), options).run();
 }
 
-}  // namespace fusion::detail
+}  // namespace dqpose::fusion::detail

@@ -18,7 +18,7 @@
 #include "dq/quaternion.h"
 #include "dq/spline/segment.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 /// The 2-DoF gravity model (see the header comment).
 struct GravityModel {
@@ -65,4 +65,4 @@ struct GravityModel {
   }
 };
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -37,7 +37,7 @@
 #include "dq/spline/segment.h"
 #include "fusion/fit/solver/jacobian_writer.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 /// Shift (in knot spacings) beyond which the fixed segment association is redone (fit_problem.cpp).
 constexpr double kMaxShiftKnots = 0.25;
@@ -144,4 +144,4 @@ auto residualTimeRate(const dq::KnotVector& knots, int s, double t, int derivati
   return ((plus - minus) / (2.0 * h)).eval();
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

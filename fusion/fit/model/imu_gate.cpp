@@ -6,7 +6,7 @@
 
 #include "fusion/fit/solver/noise_estimation.h"
 
-namespace fusion::detail {
+namespace dqpose::fusion::detail {
 namespace {
 
 constexpr double kMedianGaussianNorm3 = 1.5382;  // median of the chi distribution with 3 degrees of freedom
@@ -77,4 +77,4 @@ SensorGates residualImuGates(const std::vector<double>& whitened_norms) {
   return g;
 }
 
-}  // namespace fusion::detail
+}  // namespace dqpose::fusion::detail

@@ -31,7 +31,7 @@
 #include <cstddef>
 #include <vector>
 
-namespace fusion::detail {
+namespace dqpose::fusion::detail {
 
 /// Later rounds: gate in robust whitened scales. The real MoCap2GT IMU reaches ~60 robust scales
 /// after the first round of the full recording (fast hand-held motion the 8 ms knots cannot
@@ -63,4 +63,4 @@ SensorGates firstRoundImuGates(const std::vector<Eigen::Vector3d>& v, double whi
 /// norm is out.
 SensorGates residualImuGates(const std::vector<double>& whitened_norms);
 
-}  // namespace fusion::detail
+}  // namespace dqpose::fusion::detail

@@ -45,7 +45,7 @@
 #include "fusion/fit/solver/jacobian_writer.h"
 #include "fusion/fit/model/quaternion_manifold.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 /// The IMU-to-body extrinsic used by the IMU residuals: M_T_I.
 struct ImuExtrinsic {
@@ -317,4 +317,4 @@ class IntrinsicPriorCost final : public ceres::SizedCostFunction<9, 9> {
   double inv_sigma_;
 };
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -33,7 +33,7 @@
 #include "fusion/fit/solver/jacobian_writer.h"
 #include "fusion/fit/model/quaternion_manifold.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 /// Templated rotation-measurement residual (the reference for the analytic cost, and the
 /// functor of the automatic / numeric differentiation variants). Parameters: K blocks of 4
@@ -174,4 +174,4 @@ class PositionMeasurementCost final : public ceres::CostFunction {
   double gate_ = 1.0;
 };
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

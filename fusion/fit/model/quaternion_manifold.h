@@ -22,7 +22,7 @@
 #include "dq/quaternion.h"
 #include "dq/spline/segment.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 /// Unit quaternion [x y z w] with right perturbation q exp(delta) (see the header comment).
 class RightQuaternionManifold final : public ceres::Manifold {
@@ -89,4 +89,4 @@ inline void ambientFromTangent(const double* q, const Eigen::Matrix<double, Rows
   out.noalias() = 2.0 * (J_t * F);
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

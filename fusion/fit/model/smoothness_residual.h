@@ -33,7 +33,7 @@
 #include "fusion/fit/solver/jacobian_writer.h"
 #include "fusion/fit/model/quaternion_manifold.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 /// Gauss-Legendre nodes on [0, 1] and weights summing to 1, n = 1 .. 5.
 struct GaussLegendre {
@@ -234,4 +234,4 @@ class RotationSmoothnessCost final : public ceres::CostFunction {
   const double* sqrt_lambda_;
 };
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

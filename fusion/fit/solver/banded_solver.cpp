@@ -20,7 +20,7 @@
 #include "dq/linalg/band_profile.h"
 #include "dq/linalg/banded_cholesky.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 namespace {
 
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -911,4 +911,4 @@ BandedSolverSummary BandedSolver::solve(const BandedSolverOptions& options) {
   return sum;
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -54,7 +54,7 @@
 #include <string>
 #include <vector>
 
-namespace fusion {
+namespace dqpose::fusion {
 
 /// A cost function that can also evaluate its Jacobians in the tangent spaces of its parameter
 /// blocks' manifolds: jacobians[k] (when not null) is num_residuals x TangentSize(block k),
@@ -184,4 +184,4 @@ class BandedSolver {
   Impl* impl_;
 };
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -9,7 +9,7 @@
 #include <string>
 #include <utility>
 
-namespace fusion::detail {
+namespace dqpose::fusion::detail {
 
 class CeresIterationLog : public ceres::IterationCallback {
  public:
@@ -30,4 +30,4 @@ class CeresIterationLog : public ceres::IterationCallback {
   std::function<void(const std::string&)> log_;
 };
 
-}  // namespace fusion::detail
+}  // namespace dqpose::fusion::detail

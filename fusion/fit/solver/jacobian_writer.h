@@ -16,7 +16,7 @@
 
 #include "fusion/fit/model/quaternion_manifold.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 /// N copies of v (strides of N equal blocks).
 template <int N>
@@ -82,4 +82,4 @@ class JacobianWriter {
   bool tangent_;
 };
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -5,7 +5,7 @@
 #include <cassert>
 #include <cmath>
 
-namespace fusion {
+namespace dqpose::fusion {
 
 double robustScale(std::vector<double> values) {
   if (values.empty()) return 0.0;
@@ -110,4 +110,4 @@ double BandedSpd::inverseTrace(int first, const double* G, int len) const {
   return s;
 }
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -59,7 +59,7 @@
 
 #include "dq/linalg/banded_ldlt.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 /// 1.4826 * median(|v|); 0 for an empty input. Reorders nothing the caller keeps (by value).
 double robustScale(std::vector<double> values);
@@ -130,4 +130,4 @@ class BandedSpd {
   dq::SymmetricBandMatrix<double> z_;  // the band of A^-1
 };
 
-}  // namespace fusion
+}  // namespace dqpose::fusion

@@ -6,11 +6,11 @@
 #include <stdexcept>
 #include <string>
 
-namespace fusion::detail {
+namespace dqpose::fusion::detail {
 
 class SolverFailure : public std::runtime_error {
  public:
   explicit SolverFailure(const std::string& message) : std::runtime_error(message) {}
 };
 
-}  // namespace fusion::detail
+}  // namespace dqpose::fusion::detail

@@ -27,7 +27,7 @@
 
 #include "fusion/fit/solver/banded_solver.h"
 
-namespace fusion {
+namespace dqpose::fusion {
 
 /// The row groups of a StackedCost member (RowGroupedCost): every row the group of pose row
 /// pose_row in the owner's table (StackedCost's pose_groups) when pose_row >= 0; else rows
@@ -127,4 +127,4 @@ class StackedCost final : public ceres::CostFunction, public RowGroupedCost {
   std::vector<double*> blocks_;
 };
 
-}  // namespace fusion
+}  // namespace dqpose::fusion
