@@ -54,7 +54,8 @@ struct KarcherOptions {
 /// Weighted chordal (Markley) mean. weights: empty for equal weights, else one w_i >= 0 per
 /// input with sum > 0. Preconditions: at least one input, unit inputs.
 template <typename Scalar>
-MeanResult<Scalar> markleyMean(std::span<const Quaternion<Scalar>> qs, std::span<const Scalar> weights = {}) {
+MeanResult<Scalar> markleyMean(std::span<const Quaternion<Scalar>> qs,
+                               std::span<const Scalar> weights = {}) {
   assert(!qs.empty());
   assert(weights.empty() || weights.size() == qs.size());
   Eigen::Matrix<Scalar, 4, 4> M = Eigen::Matrix<Scalar, 4, 4>::Zero();
@@ -80,7 +81,8 @@ MeanResult<Scalar> markleyMean(std::span<const Quaternion<Scalar>> qs, std::span
   const Vector4<Real> v0 = solver.eigenvectors().col(3);
   const Real lambda0 = solver.eigenvalues()[3];
   const Real gap = lambda0 - solver.eigenvalues()[2];
-  r.converged = solver.info() == Eigen::Success && gap > Real(8) * epsilon<Scalar>() * realValue(total);
+  r.converged =
+      solver.info() == Eigen::Success && gap > Real(8) * epsilon<Scalar>() * realValue(total);
   Vector4<Scalar> v;
   if constexpr (std::is_same_v<Scalar, Real>) {
     v = v0;
@@ -91,12 +93,14 @@ MeanResult<Scalar> markleyMean(std::span<const Quaternion<Scalar>> qs, std::span
       Vector4<Scalar> dv = Vector4<Scalar>::Zero();
       for (int j = 0; j < 3; ++j) {
         const Vector4<Real> vj = solver.eigenvectors().col(j);
-        dv += vj.template cast<Scalar>() * (vj.template cast<Scalar>().dot(F) / Scalar(lambda0 - solver.eigenvalues()[j]));
+        dv += vj.template cast<Scalar>() *
+              (vj.template cast<Scalar>().dot(F) / Scalar(lambda0 - solver.eigenvalues()[j]));
       }
       v += dv;
     }
   }
-  r.mean = quatFromCoeffs(Vector4<Scalar>(v.dot(qs[0].coeffs()) < Scalar(0) ? Vector4<Scalar>(-v) : v));
+  r.mean =
+      quatFromCoeffs(Vector4<Scalar>(v.dot(qs[0].coeffs()) < Scalar(0) ? Vector4<Scalar>(-v) : v));
   const Real lambda_max = lambda0;
   r.step_norm = 0;
   r.residual = Real(1) - lambda_max / realValue(total);
@@ -105,7 +109,8 @@ MeanResult<Scalar> markleyMean(std::span<const Quaternion<Scalar>> qs, std::span
 
 /// Weighted geodesic (Karcher) mean, iterated from the Markley mean. weights as in markleyMean.
 template <typename Scalar>
-MeanResult<Scalar> karcherMean(std::span<const Quaternion<Scalar>> qs, std::span<const Scalar> weights = {},
+MeanResult<Scalar> karcherMean(std::span<const Quaternion<Scalar>> qs,
+                               std::span<const Scalar> weights = {},
                                const KarcherOptions& options = {}) {
   using Real = RealOf<Scalar>;
   using std::sqrt;
@@ -149,8 +154,10 @@ MeanResult<Scalar> markleyMean(const std::vector<Quaternion<Scalar>, Alloc>& qs,
 }
 template <typename Scalar, typename Alloc>
 MeanResult<Scalar> karcherMean(const std::vector<Quaternion<Scalar>, Alloc>& qs,
-                               const std::vector<Scalar>& weights = {}, const KarcherOptions& options = {}) {
-  return karcherMean(std::span<const Quaternion<Scalar>>(qs), std::span<const Scalar>(weights), options);
+                               const std::vector<Scalar>& weights = {},
+                               const KarcherOptions& options = {}) {
+  return karcherMean(std::span<const Quaternion<Scalar>>(qs), std::span<const Scalar>(weights),
+                     options);
 }
 
 }  // namespace dqpose::dq

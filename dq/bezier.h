@@ -14,8 +14,9 @@
 // velocity is betatilde' omega_i and its acceleration betatilde'' omega_i, and for products
 // Y_i = Y_{i-1} E_i (body frame):
 //   w_{Y_i} = R_{E_i}^T w_{Y_{i-1}} + betatilde_i' omega_i
-//   a_{Y_i} = R_{E_i}^T a_{Y_{i-1}} - (betatilde_i' omega_i) x (R_{E_i}^T w_{Y_{i-1}}) + betatilde_i'' omega_i
-//   betatilde_{i,n}' = n B_{i-1,n-1},  betatilde_{i,n}'' = n (n-1) (B_{i-2,n-2} - B_{i-1,n-2}).
+//   a_{Y_i} = R_{E_i}^T a_{Y_{i-1}} - (betatilde_i' omega_i) x (R_{E_i}^T w_{Y_{i-1}}) +
+//   betatilde_i'' omega_i betatilde_{i,n}' = n B_{i-1,n-1},  betatilde_{i,n}'' = n (n-1)
+//   (B_{i-2,n-2} - B_{i-1,n-2}).
 //
 // The piecewise cubic curve through keyframes (CubicBezierQuaternionCurve): segment i from q_i to
 // q_{i+1} (duration h_i) has control points
@@ -41,10 +42,11 @@ namespace dqpose::dq {
 
 /// Cumulative Bernstein basis of degree n >= 1 at t, and its first two derivatives:
 /// value[i] = betatilde_{i,n}(t) for i = 0..n (value[0] = 1), d1[i], d2[i] its derivatives in t.
-/// All three arrays hold n + 1 entries; scratch holds 3 (n + 1). betatilde_{i,n}(0) = 0 (i >= 1) and
-/// betatilde_{i,n}(1) = 1 exactly.
+/// All three arrays hold n + 1 entries; scratch holds 3 (n + 1). betatilde_{i,n}(0) = 0 (i >= 1)
+/// and betatilde_{i,n}(1) = 1 exactly.
 template <typename Scalar>
-void cumulativeBernstein(int n, const Scalar& t, Scalar* value, Scalar* d1, Scalar* d2, Scalar* scratch) {
+void cumulativeBernstein(int n, const Scalar& t, Scalar* value, Scalar* d1, Scalar* d2,
+                         Scalar* scratch) {
   assert(n >= 1);
   // Bernstein rows of degree n, n-1 and n-2 by de Casteljau's triangle; entries past a row's
   // degree stay 0.
@@ -88,9 +90,9 @@ namespace detail {
 
 /// q_0 prod Exp(b_i omega_i) and (if wanted) its body velocity / acceleration per unit t.
 template <typename Scalar>
-Quaternion<Scalar> cumulativeProduct(const Quaternion<Scalar>& q0, const Vector3<Scalar>* omega, int n,
-                                     const Scalar* b, const Scalar* b_d1, const Scalar* b_d2, Vector3<Scalar>* w,
-                                     Vector3<Scalar>* a) {
+Quaternion<Scalar> cumulativeProduct(const Quaternion<Scalar>& q0, const Vector3<Scalar>* omega,
+                                     int n, const Scalar* b, const Scalar* b_d1, const Scalar* b_d2,
+                                     Vector3<Scalar>* w, Vector3<Scalar>* a) {
   Quaternion<Scalar> y = q0;
   Vector3<Scalar> wy = Vector3<Scalar>::Zero();
   Vector3<Scalar> ay = Vector3<Scalar>::Zero();
@@ -122,10 +124,12 @@ class BezierQuaternionSegment {
   /// From N + 1 unit control points (omega_i = log(q_{i-1}^-1 q_i) along the arc as given).
   explicit BezierQuaternionSegment(const std::array<Quaternion<Scalar>, N + 1>& control_points)
       : first_(control_points[0]), last_(control_points[N]) {
-    for (int i = 1; i <= N; ++i) omega_[i - 1] = detail::arcLog(control_points[i - 1], control_points[i]);
+    for (int i = 1; i <= N; ++i)
+      omega_[i - 1] = detail::arcLog(control_points[i - 1], control_points[i]);
   }
   /// From the first control point, the N logs and the last control point (q_0 prod Exp(omega_i)).
-  BezierQuaternionSegment(const Quaternion<Scalar>& first, const std::array<Vector3<Scalar>, N>& omega,
+  BezierQuaternionSegment(const Quaternion<Scalar>& first,
+                          const std::array<Vector3<Scalar>, N>& omega,
                           const Quaternion<Scalar>& last)
       : first_(first), last_(last), omega_(omega) {}
 
@@ -135,7 +139,8 @@ class BezierQuaternionSegment {
     std::array<Scalar, N + 1> b, d1, d2;
     std::array<Scalar, 3 * (N + 1)> scratch;
     cumulativeBernstein(N, t, b.data(), d1.data(), d2.data(), scratch.data());
-    return detail::cumulativeProduct<Scalar>(first_, omega_.data(), N, b.data(), nullptr, nullptr, nullptr, nullptr);
+    return detail::cumulativeProduct<Scalar>(first_, omega_.data(), N, b.data(), nullptr, nullptr,
+                                             nullptr, nullptr);
   }
 
   /// q(t) with angular velocity [rad/s] and acceleration [rad/s^2] for a curve lasting dt seconds.
@@ -144,8 +149,8 @@ class BezierQuaternionSegment {
     std::array<Scalar, 3 * (N + 1)> scratch;
     cumulativeBernstein(N, t, b.data(), d1.data(), d2.data(), scratch.data());
     Vector3<Scalar> w, a;
-    Quaternion<Scalar> q =
-        detail::cumulativeProduct<Scalar>(first_, omega_.data(), N, b.data(), d1.data(), d2.data(), &w, &a);
+    Quaternion<Scalar> q = detail::cumulativeProduct<Scalar>(first_, omega_.data(), N, b.data(),
+                                                             d1.data(), d2.data(), &w, &a);
     if (detail::isExactly(t, RealOf<Scalar>(1))) q = last_;
     return rotationStateFromUnitRates(q, w, a, dt);
   }
@@ -165,8 +170,8 @@ namespace detail {
 /// control_points.size() - 1 >= 1, the logs omega_i computed here, and (if w != nullptr) its
 /// body velocity / acceleration per unit t.
 template <typename Scalar>
-Quaternion<Scalar> controlPolygonProduct(std::span<const Quaternion<Scalar>> control_points, const Scalar& t,
-                                         Vector3<Scalar>* w, Vector3<Scalar>* a) {
+Quaternion<Scalar> controlPolygonProduct(std::span<const Quaternion<Scalar>> control_points,
+                                         const Scalar& t, Vector3<Scalar>* w, Vector3<Scalar>* a) {
   const int n = static_cast<int>(control_points.size()) - 1;
   assert(n >= 1);
   std::vector<Scalar> buf(6 * (n + 1));
@@ -176,8 +181,8 @@ Quaternion<Scalar> controlPolygonProduct(std::span<const Quaternion<Scalar>> con
   Scalar* d1 = b + (n + 1);
   Scalar* d2 = b + 2 * (n + 1);
   cumulativeBernstein(n, t, b, d1, d2, b + 3 * (n + 1));
-  return cumulativeProduct<Scalar>(control_points[0], omega.data(), n, b, w != nullptr ? d1 : nullptr,
-                                   w != nullptr ? d2 : nullptr, w, a);
+  return cumulativeProduct<Scalar>(control_points[0], omega.data(), n, b,
+                                   w != nullptr ? d1 : nullptr, w != nullptr ? d2 : nullptr, w, a);
 }
 
 }  // namespace detail
@@ -185,15 +190,16 @@ Quaternion<Scalar> controlPolygonProduct(std::span<const Quaternion<Scalar>> con
 /// Bézier quaternion curve of any degree n = control_points.size() - 1 >= 1 at t in [0, 1]
 /// (cumulative form; logs computed on each call). q_0 at t == 0, q_n at t == 1 exactly.
 template <typename Scalar>
-Quaternion<Scalar> bezierQuaternion(std::span<const Quaternion<Scalar>> control_points, const Scalar& t) {
+Quaternion<Scalar> bezierQuaternion(std::span<const Quaternion<Scalar>> control_points,
+                                    const Scalar& t) {
   if (detail::isExactly(t, RealOf<Scalar>(1))) return control_points.back();
   return detail::controlPolygonProduct<Scalar>(control_points, t, nullptr, nullptr);
 }
 
 /// The same curve with angular velocity and acceleration, for a curve lasting dt seconds.
 template <typename Scalar>
-RotationState<Scalar> bezierQuaternionState(std::span<const Quaternion<Scalar>> control_points, const Scalar& t,
-                                            const Scalar& dt) {
+RotationState<Scalar> bezierQuaternionState(std::span<const Quaternion<Scalar>> control_points,
+                                            const Scalar& t, const Scalar& dt) {
   Vector3<Scalar> w, a;
   Quaternion<Scalar> q = detail::controlPolygonProduct<Scalar>(control_points, t, &w, &a);
   if (detail::isExactly(t, RealOf<Scalar>(1))) q = control_points.back();
@@ -206,7 +212,8 @@ template <typename Scalar>
 class CubicBezierQuaternionCurve {
  public:
   /// Preconditions: keys.size() == times.size() >= 2, times strictly increasing, unit keys.
-  CubicBezierQuaternionCurve(std::span<const Quaternion<Scalar>> keys, std::span<const double> times)
+  CubicBezierQuaternionCurve(std::span<const Quaternion<Scalar>> keys,
+                             std::span<const double> times)
       : times_(times.begin(), times.end()) {
     assert(keys.size() == times.size() && keys.size() >= 2);
     const std::vector<Quaternion<Scalar>> aligned = alignedSequence(keys);
@@ -219,7 +226,8 @@ class CubicBezierQuaternionCurve {
       const Vector3<Scalar> omega3 = h3 * w[i + 1];
       const Quaternion<Scalar> b1 = aligned[i] * quatExp(omega1);
       const Quaternion<Scalar> b2 = aligned[i + 1] * quatExp(Vector3<Scalar>(-omega3));
-      segments_.emplace_back(aligned[i], std::array<Vector3<Scalar>, 3>{omega1, detail::arcLog(b1, b2), omega3},
+      segments_.emplace_back(aligned[i],
+                             std::array<Vector3<Scalar>, 3>{omega1, detail::arcLog(b1, b2), omega3},
                              aligned[i + 1]);
     }
   }
@@ -235,7 +243,9 @@ class CubicBezierQuaternionCurve {
   }
 
   /// Rotation on segment i at u in [0, 1] (exactly the keys at u == 0 and 1).
-  Quaternion<Scalar> evaluate(std::size_t segment, const Scalar& u) const { return segments_[segment].evaluate(u); }
+  Quaternion<Scalar> evaluate(std::size_t segment, const Scalar& u) const {
+    return segments_[segment].evaluate(u);
+  }
   /// Rotation with angular velocity [rad/s] and acceleration [rad/s^2] on segment i at u.
   RotationState<Scalar> state(std::size_t segment, const Scalar& u) const {
     return segments_[segment].state(u, Scalar(duration(segment)));

@@ -4,7 +4,8 @@
 // the aligned pair, d^2 + s^2 = 4), theta the angle of the rotation q0^-1 q1:
 //   geodesicAngle            theta = 4 atan2(min(d, s), max(d, s))           in [0, pi]
 //   chordalDistance          min(d, s) = 2 sin(theta/4)                       in [0, sqrt 2]
-//   rotationChordalDistance  ||R0 - R1||_F = 2 sqrt(2) sin(theta/2) = sqrt(2) d s   in [0, 2 sqrt 2]
+//   rotationChordalDistance  ||R0 - R1||_F = 2 sqrt(2) sin(theta/2) = sqrt(2) d s   in [0, 2 sqrt
+//   2]
 // Differences of nearly equal quaternions are exact in floating point, so these are accurate
 // to a few ulp at every angle (no acos, no 1 - cos cancellation); see Hartley et al.,
 // "Rotation Averaging", IJCV 2013, for the metrics.

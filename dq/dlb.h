@@ -32,8 +32,8 @@ enum class DlbPivot {
 
 /// Weighted DLB of poses (same size as weights); see the file comment.
 template <typename Scalar>
-DualQuaternion<Scalar> dlb(std::span<const DualQuaternion<Scalar>> poses, std::span<const Scalar> weights,
-                           DlbPivot pivot = DlbPivot::kFirst) {
+DualQuaternion<Scalar> dlb(std::span<const DualQuaternion<Scalar>> poses,
+                           std::span<const Scalar> weights, DlbPivot pivot = DlbPivot::kFirst) {
   assert(!poses.empty() && poses.size() == weights.size());
   std::size_t p = 0;
   if (pivot == DlbPivot::kHeaviest) {
@@ -44,7 +44,8 @@ DualQuaternion<Scalar> dlb(std::span<const DualQuaternion<Scalar>> poses, std::s
   const Vector4<Scalar> pivot_r = poses[p].real().coeffs();
   Vector8<Scalar> c = Vector8<Scalar>::Zero();
   for (std::size_t i = 0; i < poses.size(); ++i) {
-    const Scalar w = pivot_r.dot(poses[i].real().coeffs()) < Scalar(0) ? Scalar(-weights[i]) : weights[i];
+    const Scalar w =
+        pivot_r.dot(poses[i].real().coeffs()) < Scalar(0) ? Scalar(-weights[i]) : weights[i];
     c += w * poses[i].coeffs();
   }
   return DualQuaternion<Scalar>::fromCoeffs(c).normalized();
@@ -52,9 +53,10 @@ DualQuaternion<Scalar> dlb(std::span<const DualQuaternion<Scalar>> poses, std::s
 
 /// Weighted DLB, std::vector convenience overload.
 template <typename Scalar>
-DualQuaternion<Scalar> dlb(const std::vector<DualQuaternion<Scalar>>& poses, const std::vector<Scalar>& weights,
-                           DlbPivot pivot = DlbPivot::kFirst) {
-  return dlb(std::span<const DualQuaternion<Scalar>>(poses), std::span<const Scalar>(weights), pivot);
+DualQuaternion<Scalar> dlb(const std::vector<DualQuaternion<Scalar>>& poses,
+                           const std::vector<Scalar>& weights, DlbPivot pivot = DlbPivot::kFirst) {
+  return dlb(std::span<const DualQuaternion<Scalar>>(poses), std::span<const Scalar>(weights),
+             pivot);
 }
 
 /// Two-pose DLB: normalize((1 - t) a + t s b), s = sign(a.r . b.r). Returns a at t = 0 and
@@ -75,8 +77,9 @@ DualQuaternion<Scalar> dlb(const DualQuaternion<Scalar>& a, const DualQuaternion
 ///   d' = e' - r' (r . e) - r (r' . e + r . e'),
 ///   omega_body = 2 vec(r^* r') / dt,  dp/dt = 2 vec(d' r^* + d r'^*) / dt   (p = 2 vec(d r^*)).
 template <typename Scalar>
-inline void dlbVelocities(const DualQuaternion<Scalar>& a, const DualQuaternion<Scalar>& b, const Scalar& u, const Scalar& dt,
-                   Vector3<Scalar>* omega_body, Vector3<Scalar>* velocity_world) {
+inline void dlbVelocities(const DualQuaternion<Scalar>& a, const DualQuaternion<Scalar>& b,
+                          const Scalar& u, const Scalar& dt, Vector3<Scalar>* omega_body,
+                          Vector3<Scalar>* velocity_world) {
   using std::sqrt;
   const Vector4<Scalar> ar = a.real().coeffs(), ad = a.dual().coeffs();
   const Scalar sign = ar.dot(b.real().coeffs()) < Scalar(0) ? Scalar(-1) : Scalar(1);

@@ -49,7 +49,8 @@ namespace detail {
 
 /// dqAverage with weight(i) giving w_i; dlb_start is the DLB of the inputs.
 template <typename Scalar, typename WeightAt>
-DqAverageResult<Scalar> dqAverageFrom(std::span<const DualQuaternion<Scalar>> poses, const WeightAt& weight,
+DqAverageResult<Scalar> dqAverageFrom(std::span<const DualQuaternion<Scalar>> poses,
+                                      const WeightAt& weight,
                                       const DualQuaternion<Scalar>& dlb_start,
                                       const DqAverageOptions<Scalar>& options) {
   using std::sqrt;
@@ -89,12 +90,13 @@ DqAverageResult<Scalar> dqAverageFrom(std::span<const DualQuaternion<Scalar>> po
 
 /// Weighted exponential-barycentre mean of poses (see the file comment).
 template <typename Scalar>
-DqAverageResult<Scalar> dqAverage(std::span<const DualQuaternion<Scalar>> poses, std::span<const Scalar> weights,
+DqAverageResult<Scalar> dqAverage(std::span<const DualQuaternion<Scalar>> poses,
+                                  std::span<const Scalar> weights,
                                   const DqAverageOptions<Scalar>& options = {}) {
   assert(poses.size() == weights.size());
   return detail::dqAverageFrom(
-      poses, [&](std::size_t i) -> const Scalar& { return weights[i]; }, dlb(poses, weights, DlbPivot::kHeaviest),
-      options);
+      poses, [&](std::size_t i) -> const Scalar& { return weights[i]; },
+      dlb(poses, weights, DlbPivot::kHeaviest), options);
 }
 
 /// Equal-weight mean of poses (no allocation).
@@ -114,9 +116,11 @@ DqAverageResult<Scalar> dqAverage(std::span<const DualQuaternion<Scalar>> poses,
 
 /// std::vector convenience overloads.
 template <typename Scalar>
-DqAverageResult<Scalar> dqAverage(const std::vector<DualQuaternion<Scalar>>& poses, const std::vector<Scalar>& weights,
+DqAverageResult<Scalar> dqAverage(const std::vector<DualQuaternion<Scalar>>& poses,
+                                  const std::vector<Scalar>& weights,
                                   const DqAverageOptions<Scalar>& options = {}) {
-  return dqAverage(std::span<const DualQuaternion<Scalar>>(poses), std::span<const Scalar>(weights), options);
+  return dqAverage(std::span<const DualQuaternion<Scalar>>(poses), std::span<const Scalar>(weights),
+                   options);
 }
 
 template <typename Scalar>

@@ -42,11 +42,13 @@ namespace detail {
 
 /// The series of dq/scalar.h rounded to Real, for the Estrin evaluations below.
 template <typename Real>
-inline constexpr std::array<Real, kSincSeries.size()> kSincSeriesAs = roundedSeries<Real>(kSincSeries);
+inline constexpr std::array<Real, kSincSeries.size()> kSincSeriesAs =
+    roundedSeries<Real>(kSincSeries);
 template <typename Real>
 inline constexpr std::array<Real, kCosSeries.size()> kCosSeriesAs = roundedSeries<Real>(kCosSeries);
 template <typename Real>
-inline constexpr std::array<Real, kAtanOverXSeries.size()> kAtanOverXSeriesAs = roundedSeries<Real>(kAtanOverXSeries);
+inline constexpr std::array<Real, kAtanOverXSeries.size()> kAtanOverXSeriesAs =
+    roundedSeries<Real>(kAtanOverXSeries);
 
 }  // namespace detail
 
@@ -55,8 +57,11 @@ inline constexpr std::array<Real, kAtanOverXSeries.size()> kAtanOverXSeriesAs = 
 
 /// (sin(x)/x - cos(x)) / x^2 = sum_j (-1)^j 2(j+1) y^j / (2j+3)!,  y = x^2.
 /// 12 terms: relative truncation error 4e-23 at the threshold y = 2.
-inline constexpr std::array<long double, 12> kSincMinusCosOverX2Series = detail::seriesTable<12>(
-    [](int j) { return detail::alternatingSign(j) * 2.0L * static_cast<long double>(j + 1) / detail::factorial(2 * j + 3); });
+inline constexpr std::array<long double, 12> kSincMinusCosOverX2Series =
+    detail::seriesTable<12>([](int j) {
+      return detail::alternatingSign(j) * 2.0L * static_cast<long double>(j + 1) /
+             detail::factorial(2 * j + 3);
+    });
 
 /// kSincMinusCosOverX2Series rounded to Real.
 template <typename Real>
@@ -140,21 +145,26 @@ class DualQuaternion {
   DualQuaternion() : real_(quatIdentity<Scalar>()), dual_(zeroQuat()) {}
 
   /// Raw constructor: stores r and d as given (no normalization, no check).
-  DualQuaternion(const QuaternionType& real, const QuaternionType& dual) : real_(real), dual_(dual) {}
+  DualQuaternion(const QuaternionType& real, const QuaternionType& dual)
+      : real_(real), dual_(dual) {}
 
   /// The identity pose 1 + eps 0.
   static DualQuaternion identity() { return DualQuaternion(); }
 
   /// Pose with rotation q (unit, precondition) and translation t: q + eps 1/2 (0, t) q.
-  static DualQuaternion fromRotationTranslation(const QuaternionType& rotation, const Vector3<Scalar>& translation) {
+  static DualQuaternion fromRotationTranslation(const QuaternionType& rotation,
+                                                const Vector3<Scalar>& translation) {
     // (0, t) * q = (-t . q.v, q.w t + t x q.v)
-    const Vector3<Scalar> dv = Scalar(0.5) * (rotation.w() * translation + translation.cross(rotation.vec()));
+    const Vector3<Scalar> dv =
+        Scalar(0.5) * (rotation.w() * translation + translation.cross(rotation.vec()));
     const Scalar dw = Scalar(-0.5) * translation.dot(rotation.vec());
     return DualQuaternion(rotation, quatFromXyzw(dv[0], dv[1], dv[2], dw));
   }
 
   /// Pure rotation q (unit, precondition).
-  static DualQuaternion fromRotation(const QuaternionType& rotation) { return DualQuaternion(rotation, zeroQuat()); }
+  static DualQuaternion fromRotation(const QuaternionType& rotation) {
+    return DualQuaternion(rotation, zeroQuat());
+  }
 
   /// Pure translation t: 1 + eps (0, t/2).
   static DualQuaternion fromTranslation(const Vector3<Scalar>& translation) {
@@ -182,7 +192,8 @@ class DualQuaternion {
 
   /// exp(u xi) given y0 = |omega|^2 / 4 and wv = omega . v of xi (so that repeated evaluations
   /// along one screw, as in ScLERP, skip recomputing them); exp(xi) is expScaled(xi, 1, ...).
-  static DualQuaternion expScaled(const Vector6<Scalar>& xi, const Scalar& u, const Scalar& y0, const Scalar& wv) {
+  static DualQuaternion expScaled(const Vector6<Scalar>& xi, const Scalar& u, const Scalar& y0,
+                                  const Scalar& wv) {
     // Scalar code on purpose: Vector3 head/tail views of a Vector6 straddle Eigen's 2-double
     // packets and cost store-forwarding stalls in this hot path.
     const Scalar u2 = u * u;
@@ -193,9 +204,10 @@ class DualQuaternion {
     const Scalar hs = Scalar(0.5) * s;
     const Scalar hsu = hs * u;
     const Scalar k = Scalar(-0.125) * uwv * dd * u;
-    return DualQuaternion(quatFromXyzw(Scalar(hsu * xi[3]), Scalar(hsu * xi[4]), Scalar(hsu * xi[5]), c),
-                          quatFromXyzw(Scalar(hsu * xi[0] + k * xi[3]), Scalar(hsu * xi[1] + k * xi[4]),
-                                       Scalar(hsu * xi[2] + k * xi[5]), Scalar(Scalar(-0.5) * hs * uwv)));
+    return DualQuaternion(
+        quatFromXyzw(Scalar(hsu * xi[3]), Scalar(hsu * xi[4]), Scalar(hsu * xi[5]), c),
+        quatFromXyzw(Scalar(hsu * xi[0] + k * xi[3]), Scalar(hsu * xi[1] + k * xi[4]),
+                     Scalar(hsu * xi[2] + k * xi[5]), Scalar(Scalar(-0.5) * hs * uwv)));
   }
 
   const QuaternionType& real() const { return real_; }
@@ -206,7 +218,8 @@ class DualQuaternion {
 
   /// The translation t = 2 (d * r^*).vec = 2 (r.w d.v - d.w r.v + r.v x d.v).
   Vector3<Scalar> translation() const {
-    return Scalar(2) * (real_.w() * dual_.vec() - dual_.w() * real_.vec() + real_.vec().cross(dual_.vec()));
+    return Scalar(2) *
+           (real_.w() * dual_.vec() - dual_.w() * real_.vec() + real_.vec().cross(dual_.vec()));
   }
 
   /// 3x3 rotation matrix of r.
@@ -240,19 +253,25 @@ class DualQuaternion {
   DualQuaternion operator-() const { return DualQuaternion(negated(real_), negated(dual_)); }
 
   /// Quaternion conjugate q^* = r^* + eps d^*; the inverse of a unit dual quaternion.
-  DualQuaternion quaternionConjugate() const { return DualQuaternion(real_.conjugate(), dual_.conjugate()); }
+  DualQuaternion quaternionConjugate() const {
+    return DualQuaternion(real_.conjugate(), dual_.conjugate());
+  }
 
   /// Dual conjugate r - eps d.
   DualQuaternion dualConjugate() const { return DualQuaternion(real_, negated(dual_)); }
 
   /// Combined (quaternion and dual) conjugate r^* - eps d^*; q (1 + eps p) q_bar* moves point p.
-  DualQuaternion combinedConjugate() const { return DualQuaternion(real_.conjugate(), negated(dual_.conjugate())); }
+  DualQuaternion combinedConjugate() const {
+    return DualQuaternion(real_.conjugate(), negated(dual_.conjugate()));
+  }
 
   /// Inverse pose b_T_a of a unit dual quaternion (precondition: the class invariants): q^*.
   DualQuaternion inverse() const { return quaternionConjugate(); }
 
   /// Point transform p_a = R p_b + t.
-  Vector3<Scalar> transformPoint(const Vector3<Scalar>& p) const { return real_ * p + translation(); }
+  Vector3<Scalar> transformPoint(const Vector3<Scalar>& p) const {
+    return real_ * p + translation();
+  }
 
   /// Direction transform R v (no translation).
   Vector3<Scalar> transformVector(const Vector3<Scalar>& v) const { return real_ * v; }
@@ -301,7 +320,8 @@ class DualQuaternion {
 
   /// Logarithm: the twist xi = [v; omega] with exp(xi) = q, |omega| <= pi, the same for q and -q
   /// (folded to r.w >= 0; at r.w == 0 exactly, th = pi, the sign of r.v is kept, as quatLog).
-  ///   omega = 2k r.v,  v = 2k d.v - 2 k^3 d.w D r.v,   k = (th/2)/sin(th/2) = atan2OverX(|r.v|^2, r.w)
+  ///   omega = 2k r.v,  v = 2k d.v - 2 k^3 d.w D r.v,   k = (th/2)/sin(th/2) = atan2OverX(|r.v|^2,
+  ///   r.w)
   /// with D = D(k^2 |r.v|^2) as in exp (S = 1/k, C = r.w on the unit sphere). No acos, no
   /// 1/sin(th) without a series.
   /// Precondition: the class invariants (unit dual quaternion).
@@ -342,7 +362,8 @@ class DualQuaternion {
     const Scalar two_k = Scalar(2) * k;
     const Scalar m = two_k * k * k * dw * dd;
     Vector6<Scalar> xi;
-    xi << two_k * dx - m * rx, two_k * dy - m * ry, two_k * dz - m * rz, two_k * rx, two_k * ry, two_k * rz;
+    xi << two_k * dx - m * rx, two_k * dy - m * ry, two_k * dz - m * rz, two_k * rx, two_k * ry,
+        two_k * rz;
     return xi;
   }
 
@@ -365,13 +386,16 @@ class DualQuaternion {
   Vector6<Scalar> adjointTimes(const Vector6<Scalar>& xi) const {
     const Vector3<Scalar> w = real_ * Vector3<Scalar>(xi.template tail<3>());
     Vector6<Scalar> out;
-    out.template head<3>() = real_ * Vector3<Scalar>(xi.template head<3>()) + translation().cross(w);
+    out.template head<3>() =
+        real_ * Vector3<Scalar>(xi.template head<3>()) + translation().cross(w);
     out.template tail<3>() = w;
     return out;
   }
 
  private:
-  static QuaternionType zeroQuat() { return quatFromXyzw(Scalar(0), Scalar(0), Scalar(0), Scalar(0)); }
+  static QuaternionType zeroQuat() {
+    return quatFromXyzw(Scalar(0), Scalar(0), Scalar(0), Scalar(0));
+  }
 
   QuaternionType real_;
   QuaternionType dual_;

@@ -82,7 +82,8 @@ Matrix3<typename Derived::Scalar> rightJacobian(const Eigen::MatrixBase<Derived>
   return detail::so3Matrix(Scalar(-oneMinusCosOverX2(theta2)), xMinusSinOverX3(theta2), v, theta2);
 }
 
-/// Left Jacobian of SO3 exp: Jl(phi) = Jr(-phi) = I + (1 - cos)/theta^2 [phi]x + (theta - sin)/theta^3 [phi]x^2.
+/// Left Jacobian of SO3 exp: Jl(phi) = Jr(-phi) = I + (1 - cos)/theta^2 [phi]x + (theta -
+/// sin)/theta^3 [phi]x^2.
 template <typename Derived>
 Matrix3<typename Derived::Scalar> leftJacobian(const Eigen::MatrixBase<Derived>& phi) {
   using Scalar = typename Derived::Scalar;
@@ -91,8 +92,8 @@ Matrix3<typename Derived::Scalar> leftJacobian(const Eigen::MatrixBase<Derived>&
   return detail::so3Matrix(oneMinusCosOverX2(theta2), xMinusSinOverX3(theta2), v, theta2);
 }
 
-/// Inverse right Jacobian: Jr^-1(phi) = I + 1/2 [phi]x + (1/theta^2 - cot(theta/2)/(2 theta)) [phi]x^2,
-/// valid for theta < 2 pi (quatLog returns theta <= pi).
+/// Inverse right Jacobian: Jr^-1(phi) = I + 1/2 [phi]x + (1/theta^2 - cot(theta/2)/(2 theta))
+/// [phi]x^2, valid for theta < 2 pi (quatLog returns theta <= pi).
 template <typename Derived>
 Matrix3<typename Derived::Scalar> rightJacobianInverse(const Eigen::MatrixBase<Derived>& phi) {
   using Scalar = typename Derived::Scalar;

@@ -21,7 +21,8 @@ Quaternion<Scalar> alignedTo(const Quaternion<Scalar>& q, const Quaternion<Scala
 
 /// Flips every quaternion of qs with q . reference < 0. Returns how many were flipped.
 template <typename Scalar>
-std::size_t alignToReference(std::span<Quaternion<Scalar>> qs, const Quaternion<Scalar>& reference) {
+std::size_t alignToReference(std::span<Quaternion<Scalar>> qs,
+                             const Quaternion<Scalar>& reference) {
   std::size_t flips = 0;
   for (Quaternion<Scalar>& q : qs) {
     if (q.coeffs().dot(reference.coeffs()) < Scalar(0)) {
@@ -48,7 +49,8 @@ std::size_t alignSequence(std::span<Quaternion<Scalar>> qs) {
 
 /// std::vector overloads (a vector does not deduce to std::span<Quaternion<Scalar>>).
 template <typename Scalar, typename Alloc>
-std::size_t alignToReference(std::vector<Quaternion<Scalar>, Alloc>& qs, const Quaternion<Scalar>& reference) {
+std::size_t alignToReference(std::vector<Quaternion<Scalar>, Alloc>& qs,
+                             const Quaternion<Scalar>& reference) {
   return alignToReference(std::span<Quaternion<Scalar>>(qs), reference);
 }
 template <typename Scalar, typename Alloc>

@@ -47,8 +47,8 @@ Scalar pathSign(const Quaternion<Scalar>& q0, const Quaternion<Scalar>& q1, Path
 /// Preconditions: q0, q1 unit; for Path::kLong q1 != +-q0 (the blend passes through 0).
 /// At t == 0 and t == 1 (plain values) it returns q0 and s q1 exactly.
 template <typename Scalar>
-Quaternion<Scalar> nlerp(const Quaternion<Scalar>& q0, const Quaternion<Scalar>& q1, const Scalar& t,
-                         Path path = Path::kShortest) {
+Quaternion<Scalar> nlerp(const Quaternion<Scalar>& q0, const Quaternion<Scalar>& q1,
+                         const Scalar& t, Path path = Path::kShortest) {
   using std::sqrt;
   const Vector4<Scalar> b = detail::pathSign(q0, q1, path) * q1.coeffs();
   if (detail::isExactly(t, RealOf<Scalar>(0))) return q0;
@@ -62,8 +62,9 @@ Quaternion<Scalar> nlerp(const Quaternion<Scalar>& q0, const Quaternion<Scalar>&
 /// dt seconds. With c = (1 - u) a + u b, r = c / |c|:
 ///   r' = (c' - r (r . c')) / |c|  (c' = b - a per unit u),   omega_body = 2 vec(r^* r') / dt.
 template <typename Scalar>
-inline Quaternion<Scalar> nlerpAligned(const Quaternion<Scalar>& a, const Quaternion<Scalar>& b, double u, const Scalar& dt,
-                                Vector3<Scalar>* omega_body = nullptr) {
+inline Quaternion<Scalar> nlerpAligned(const Quaternion<Scalar>& a, const Quaternion<Scalar>& b,
+                                       double u, const Scalar& dt,
+                                       Vector3<Scalar>* omega_body = nullptr) {
   using std::sqrt;
   const Vector4<Scalar> ca = a.coeffs(), cb = b.coeffs();
   const Vector4<Scalar> c = Scalar(1 - u) * ca + Scalar(u) * cb;

@@ -8,12 +8,14 @@
 //   kSlerp   R = R_i (R_i^-1 R_{i+1})^u,   p linear                                   C0 (slerp.h)
 //   kSclerp  T = T_i (T_i^-1 T_{i+1})^u  (dual-quaternion screw, coupled)            C0 (sclerp.h)
 //   kDlb     T = (1 - u) T_i + u T_{i+1}, dual-number normalized (coupled)           C0 (dlb.h)
-//   kSquad   R = SQUAD with non-uniform C1 inner points, p = cubic Hermite           C1 (squad.h, cubic_r3.h)
-//   kBezier  R = cumulative-Bernstein cubic Bezier through the keys, p = cubic       C1 (bezier.h, cubic_r3.h)
-//   kBSpline cumulative B-spline of order k (2..8) whose control points are solved so the
+//   kSquad   R = SQUAD with non-uniform C1 inner points, p = cubic Hermite           C1 (squad.h,
+//   cubic_r3.h) kBezier  R = cumulative-Bernstein cubic Bezier through the keys, p = cubic       C1
+//   (bezier.h, cubic_r3.h) kBSpline cumulative B-spline of order k (2..8) whose control points are
+//   solved so the
 //            curve passes through every keyframe (spline/interpolate.h); coupling kSplit:
 //            R3 x SO3 (spline/pose_spline.h), kDualQuaternion: one cumulative spline of unit
-//            dual quaternions, screw motion between control points (spline/cumulative_spline.h)  C^(k-2)
+//            dual quaternions, screw motion between control points (spline/cumulative_spline.h)
+//            C^(k-2)
 // (The cubic translation of squad/bezier uses the non-uniform Catmull-Rom tangents of
 // cubic_r3.h, the same kind of tangents as the rotation.)
 //
@@ -67,8 +69,8 @@
 #include "dq/dlb.h"
 #include "dq/dual_quaternion.h"
 #include "dq/hemisphere.h"
-#include "dq/pose_coupling.h"
 #include "dq/nlerp.h"
+#include "dq/pose_coupling.h"
 #include "dq/quaternion.h"
 #include "dq/scalar.h"
 #include "dq/sclerp.h"
@@ -85,8 +87,8 @@ enum class InterpolationMethod { kNlerp, kSlerp, kSclerp, kDlb, kSquad, kBezier,
 
 /// Every method, in the order of the enum (for tests and tables).
 inline constexpr std::array<InterpolationMethod, 7> kInterpolationMethods = {
-    InterpolationMethod::kNlerp, InterpolationMethod::kSlerp,  InterpolationMethod::kSclerp,
-    InterpolationMethod::kDlb,   InterpolationMethod::kSquad,  InterpolationMethod::kBezier,
+    InterpolationMethod::kNlerp,  InterpolationMethod::kSlerp, InterpolationMethod::kSclerp,
+    InterpolationMethod::kDlb,    InterpolationMethod::kSquad, InterpolationMethod::kBezier,
     InterpolationMethod::kBSpline};
 
 /// Continuity class of the curves a method makes: C^k in time (0 for the per-segment
@@ -94,9 +96,12 @@ inline constexpr std::array<InterpolationMethod, 7> kInterpolationMethods = {
 constexpr int interpolationContinuity(InterpolationMethod method, int order = 4) {
   switch (method) {
     case InterpolationMethod::kSquad:
-    case InterpolationMethod::kBezier: return 1;
-    case InterpolationMethod::kBSpline: return order - 2;
-    default: return 0;
+    case InterpolationMethod::kBezier:
+      return 1;
+    case InterpolationMethod::kBSpline:
+      return order - 2;
+    default:
+      return 0;
   }
 }
 
@@ -169,7 +174,8 @@ std::vector<Quaternion<Scalar>> alignKeys(std::span<const Quaternion<Scalar>> ke
 
 /// p = (1 - u) p_s + u p_{s+1} and dp/dt = (p_{s+1} - p_s) / h (nlerp, slerp).
 template <typename Scalar>
-inline void linearPosition(const PoseKeyframes<Scalar>& k, const PoseQuery& x, InterpolatedPose<Scalar>& out) {
+inline void linearPosition(const PoseKeyframes<Scalar>& k, const PoseQuery& x,
+                           InterpolatedPose<Scalar>& out) {
   const std::size_t s = x.segment;
   out.position = Scalar(1 - x.u) * k.positions[s] + Scalar(x.u) * k.positions[s + 1];
   if (x.velocities) out.velocity = (k.positions[s + 1] - k.positions[s]) / Scalar(x.h);
@@ -178,7 +184,8 @@ inline void linearPosition(const PoseKeyframes<Scalar>& k, const PoseQuery& x, I
 /// The rotation of a spline sample, on the side of key `key` (continuous in sign along the
 /// curve) and renormalized: a product of k - 1 exponentials drifts off unit norm by a few ulp.
 template <typename Scalar>
-Quaternion<Scalar> splineRotation(const Quaternion<Scalar>& rotation, const Quaternion<Scalar>& key) {
+Quaternion<Scalar> splineRotation(const Quaternion<Scalar>& rotation,
+                                  const Quaternion<Scalar>& key) {
   using std::sqrt;
   const Vector4<Scalar> c = alignedTo(rotation, key).coeffs();
   return quatFromCoeffs(Vector4<Scalar>(c / sqrt(c.squaredNorm())));
@@ -206,7 +213,8 @@ inline int splineSegment(const KnotVector& kv, double t, int hint, std::size_t k
 /// with zero velocities. The B-spline states also keep the spline segment of the last query.
 template <typename Scalar>
 struct NlerpMethod {
-  void evaluate(const PoseKeyframes<Scalar>& k, const PoseQuery& x, int&, InterpolatedPose<Scalar>& out) const {
+  void evaluate(const PoseKeyframes<Scalar>& k, const PoseQuery& x, int&,
+                InterpolatedPose<Scalar>& out) const {
     const std::size_t s = x.segment;
     out.rotation = nlerpAligned(k.rotations[s], k.rotations[s + 1], x.u, Scalar(x.h),
                                 x.velocities ? &out.angular_velocity : nullptr);
@@ -216,10 +224,12 @@ struct NlerpMethod {
 
 template <typename Scalar>
 struct SlerpMethod {
-  void evaluate(const PoseKeyframes<Scalar>& k, const PoseQuery& x, int&, InterpolatedPose<Scalar>& out) const {
+  void evaluate(const PoseKeyframes<Scalar>& k, const PoseQuery& x, int&,
+                InterpolatedPose<Scalar>& out) const {
     const std::size_t s = x.segment;
     if (x.velocities) {
-      const RotationState<Scalar> st = slerpState(k.rotations[s], k.rotations[s + 1], Scalar(x.u), Scalar(x.h));
+      const RotationState<Scalar> st =
+          slerpState(k.rotations[s], k.rotations[s + 1], Scalar(x.u), Scalar(x.h));
       out.rotation = st.q;
       out.angular_velocity = st.omega_body;
     } else {
@@ -235,9 +245,11 @@ struct SclerpMethod {
 
   explicit SclerpMethod(const PoseKeyframes<Scalar>& k) {
     screws.reserve(k.times.size() - 1);
-    for (std::size_t i = 0; i + 1 < k.times.size(); ++i) screws.emplace_back(k.pose(i), k.pose(i + 1));
+    for (std::size_t i = 0; i + 1 < k.times.size(); ++i)
+      screws.emplace_back(k.pose(i), k.pose(i + 1));
   }
-  void evaluate(const PoseKeyframes<Scalar>&, const PoseQuery& x, int&, InterpolatedPose<Scalar>& out) const {
+  void evaluate(const PoseKeyframes<Scalar>&, const PoseQuery& x, int&,
+                InterpolatedPose<Scalar>& out) const {
     const ScrewInterpolator<Scalar>& screw = screws[x.segment];
     const DualQuaternion<Scalar> q = screw(Scalar(x.u));
     out.rotation = q.rotation();
@@ -259,12 +271,15 @@ struct DlbMethod {
     poses.reserve(k.times.size());
     for (std::size_t i = 0; i < k.times.size(); ++i) poses.push_back(k.pose(i));
   }
-  void evaluate(const PoseKeyframes<Scalar>&, const PoseQuery& x, int&, InterpolatedPose<Scalar>& out) const {
+  void evaluate(const PoseKeyframes<Scalar>&, const PoseQuery& x, int&,
+                InterpolatedPose<Scalar>& out) const {
     const std::size_t s = x.segment;
     const DualQuaternion<Scalar> q = dlb(poses[s], poses[s + 1], Scalar(x.u));
     out.rotation = q.rotation();
     out.position = q.translation();
-    if (x.velocities) dlbVelocities(poses[s], poses[s + 1], Scalar(x.u), Scalar(x.h), &out.angular_velocity, &out.velocity);
+    if (x.velocities)
+      dlbVelocities(poses[s], poses[s + 1], Scalar(x.u), Scalar(x.h), &out.angular_velocity,
+                    &out.velocity);
   }
 };
 
@@ -275,8 +290,10 @@ struct CubicMethod {
   RotationCurve<Scalar> rotation;
   CubicR3Curve<Scalar> position;
 
-  explicit CubicMethod(const PoseKeyframes<Scalar>& k) : rotation(k.rotations, k.times), position(k.positions, k.times) {}
-  void evaluate(const PoseKeyframes<Scalar>&, const PoseQuery& x, int&, InterpolatedPose<Scalar>& out) const {
+  explicit CubicMethod(const PoseKeyframes<Scalar>& k)
+      : rotation(k.rotations, k.times), position(k.positions, k.times) {}
+  void evaluate(const PoseKeyframes<Scalar>&, const PoseQuery& x, int&,
+                InterpolatedPose<Scalar>& out) const {
     if (x.velocities) {
       const RotationState<Scalar> st = rotation.state(x.segment, Scalar(x.u));
       out.rotation = st.q;
@@ -302,13 +319,15 @@ namespace detail {
 /// spline's rotation and position samples, or the dual-quaternion spline's pose (normalized)
 /// with its body angular velocity and world linear velocity.
 template <typename Scalar>
-InterpolatedPose<Scalar> splinePose(const PoseSpline<Scalar>& spline, int s, double t, int derivatives) {
+InterpolatedPose<Scalar> splinePose(const PoseSpline<Scalar>& spline, int s, double t,
+                                    int derivatives) {
   const So3Sample<Scalar> r = spline.rotationSpline().evaluateSegment(s, t, derivatives);
   const R3Sample<Scalar> p = spline.positionSpline().evaluateSegment(s, t, derivatives);
   return {r.rotation, p.position, r.angular_velocity, p.velocity};
 }
 template <typename Scalar>
-InterpolatedPose<Scalar> splinePose(const DualQuaternionSpline<Scalar>& spline, int s, double t, int derivatives) {
+InterpolatedPose<Scalar> splinePose(const DualQuaternionSpline<Scalar>& spline, int s, double t,
+                                    int derivatives) {
   const Se3Sample<Scalar> e = spline.evaluateSegment(s, t, derivatives);
   const DualQuaternion<Scalar> pose = e.pose.normalized();
   return {pose.rotation(), pose.translation(), e.twist.template tail<3>(),
@@ -349,9 +368,10 @@ class PoseInterpolator {
   };
 
   /// The method states (file comment); std::monostate for a single keyframe (a constant pose).
-  using MethodState = std::variant<std::monostate, NlerpMethod<Scalar>, SlerpMethod<Scalar>, SclerpMethod<Scalar>,
-                                   DlbMethod<Scalar>, SquadMethod<Scalar>, BezierMethod<Scalar>,
-                                   SplitBSplineMethod<Scalar>, DqBSplineMethod<Scalar>>;
+  using MethodState =
+      std::variant<std::monostate, NlerpMethod<Scalar>, SlerpMethod<Scalar>, SclerpMethod<Scalar>,
+                   DlbMethod<Scalar>, SquadMethod<Scalar>, BezierMethod<Scalar>,
+                   SplitBSplineMethod<Scalar>, DqBSplineMethod<Scalar>>;
 
   /// Builds the curve (for kBSpline: solves the control points, O(N k^2)).
   /// Preconditions (std::invalid_argument otherwise): equal sizes >= 1, finite strictly
@@ -359,25 +379,34 @@ class PoseInterpolator {
   /// [2, 8] for kBSpline.
   /// kBSpline does not throw when its control-point solve stalls: see solveReport().
   PoseInterpolator(std::span<const double> times, std::span<const Quaternion<Scalar>> rotations,
-                   std::span<const Vector3<Scalar>> positions, const PoseInterpolatorOptions& options = {})
-      : options_(options), times_(times.begin(), times.end()), positions_(positions.begin(), positions.end()) {
+                   std::span<const Vector3<Scalar>> positions,
+                   const PoseInterpolatorOptions& options = {})
+      : options_(options),
+        times_(times.begin(), times.end()),
+        positions_(positions.begin(), positions.end()) {
     if (times.size() != rotations.size() || times.size() != positions.size())
-      throw std::invalid_argument("PoseInterpolator: times, rotations and positions differ in size");
+      throw std::invalid_argument(
+          "PoseInterpolator: times, rotations and positions differ in size");
     if (times.empty()) throw std::invalid_argument("PoseInterpolator: no keyframes");
     for (std::size_t i = 0; i < times.size(); ++i) {
-      if (!std::isfinite(times[i])) throw std::invalid_argument("PoseInterpolator: non-finite keyframe time");
+      if (!std::isfinite(times[i]))
+        throw std::invalid_argument("PoseInterpolator: non-finite keyframe time");
       if (i > 0 && !(times[i] > times[i - 1]))
-        throw std::invalid_argument("PoseInterpolator: keyframe times must increase strictly (index " +
-                                    std::to_string(i) + ")");
+        throw std::invalid_argument(
+            "PoseInterpolator: keyframe times must increase strictly (index " + std::to_string(i) +
+            ")");
     }
     using std::abs;
     const RealOf<Scalar> unit_tolerance = RealOf<Scalar>(1000) * epsilon<Scalar>();
     for (std::size_t i = 0; i < times.size(); ++i) {
       const RealOf<Scalar> n2 = realValue(rotations[i].coeffs().squaredNorm());
       if (!(abs(n2 - RealOf<Scalar>(1)) <= unit_tolerance))
-        throw std::invalid_argument("PoseInterpolator: keyframe rotation " + std::to_string(i) + " is not unit");
-      if (!(realValue(positions[i].squaredNorm()) < std::numeric_limits<RealOf<Scalar>>::infinity()))
-        throw std::invalid_argument("PoseInterpolator: keyframe position " + std::to_string(i) + " is not finite");
+        throw std::invalid_argument("PoseInterpolator: keyframe rotation " + std::to_string(i) +
+                                    " is not unit");
+      if (!(realValue(positions[i].squaredNorm()) <
+            std::numeric_limits<RealOf<Scalar>>::infinity()))
+        throw std::invalid_argument("PoseInterpolator: keyframe position " + std::to_string(i) +
+                                    " is not finite");
     }
     if (options.method == InterpolationMethod::kBSpline &&
         (options.order < kMinSplineOrder || options.order > kMaxSplineOrder))
@@ -479,12 +508,14 @@ class PoseInterpolator {
   /// Evaluates at every time of `t` in the order given (out.size() == t.size()), with one
   /// Cursor carried along (O(1) per query for increasing times). One dispatch on the method
   /// for the whole span, the loop inside it.
-  void evaluate(std::span<const double> t, std::span<InterpolatedPose<Scalar>> out, int derivatives = 0) const {
+  void evaluate(std::span<const double> t, std::span<InterpolatedPose<Scalar>> out,
+                int derivatives = 0) const {
     assert(out.size() == t.size());
     std::visit(
         [&](const auto& m) {
           Cursor cursor;
-          for (std::size_t i = 0; i < t.size(); ++i) out[i] = evaluateWith(m, t[i], derivatives, cursor);
+          for (std::size_t i = 0; i < t.size(); ++i)
+            out[i] = evaluateWith(m, t[i], derivatives, cursor);
         },
         method_);
   }
@@ -492,7 +523,8 @@ class PoseInterpolator {
  private:
   /// evaluate(t, derivatives, cursor) with the method state m (method_'s alternative).
   template <typename Method>
-  InterpolatedPose<Scalar> evaluateWith(const Method& m, double t, int derivatives, Cursor& cursor) const {
+  InterpolatedPose<Scalar> evaluateWith(const Method& m, double t, int derivatives,
+                                        Cursor& cursor) const {
     assert(!std::isnan(t));
     assert(derivatives == 0 || derivatives == 1);
     InterpolatedPose<Scalar> out;
@@ -528,23 +560,31 @@ class PoseInterpolator {
 
   MethodState makeMethod(const PoseKeyframes<Scalar>& k) {
     switch (options_.method) {
-      case InterpolationMethod::kNlerp: return NlerpMethod<Scalar>{};
-      case InterpolationMethod::kSlerp: return SlerpMethod<Scalar>{};
-      case InterpolationMethod::kSclerp: return SclerpMethod<Scalar>(k);
-      case InterpolationMethod::kDlb: return DlbMethod<Scalar>(k);
-      case InterpolationMethod::kSquad: return SquadMethod<Scalar>(k);
-      case InterpolationMethod::kBezier: return BezierMethod<Scalar>(k);
-      case InterpolationMethod::kBSpline: break;
+      case InterpolationMethod::kNlerp:
+        return NlerpMethod<Scalar>{};
+      case InterpolationMethod::kSlerp:
+        return SlerpMethod<Scalar>{};
+      case InterpolationMethod::kSclerp:
+        return SclerpMethod<Scalar>(k);
+      case InterpolationMethod::kDlb:
+        return DlbMethod<Scalar>(k);
+      case InterpolationMethod::kSquad:
+        return SquadMethod<Scalar>(k);
+      case InterpolationMethod::kBezier:
+        return BezierMethod<Scalar>(k);
+      case InterpolationMethod::kBSpline:
+        break;
     }
     if (options_.coupling == PoseCoupling::kDualQuaternion) {
       std::vector<DualQuaternion<Scalar>> poses;
       poses.reserve(k.times.size());
       for (std::size_t i = 0; i < k.times.size(); ++i) poses.push_back(k.pose(i));
       return DqBSplineMethod<Scalar>{interpolateSpline<Se3Group<Scalar>>(
-          options_.order, k.times, std::span<const DualQuaternion<Scalar>>(poses), options_.solve, &report_)};
+          options_.order, k.times, std::span<const DualQuaternion<Scalar>>(poses), options_.solve,
+          &report_)};
     }
-    return SplitBSplineMethod<Scalar>{
-        interpolatePoses<Scalar>(options_.order, k.times, k.rotations, k.positions, options_.solve, &report_)};
+    return SplitBSplineMethod<Scalar>{interpolatePoses<Scalar>(
+        options_.order, k.times, k.rotations, k.positions, options_.solve, &report_)};
   }
 
   PoseInterpolatorOptions options_;

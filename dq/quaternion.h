@@ -12,13 +12,15 @@ namespace dqpose::dq {
 
 /// Quaternion from x, y, z, w (the file order).
 template <typename Scalar>
-Quaternion<Scalar> quatFromXyzw(const Scalar& x, const Scalar& y, const Scalar& z, const Scalar& w) {
+Quaternion<Scalar> quatFromXyzw(const Scalar& x, const Scalar& y, const Scalar& z,
+                                const Scalar& w) {
   return Quaternion<Scalar>(w, x, y, z);
 }
 
 /// Quaternion from w, x, y, z (EuRoC order).
 template <typename Scalar>
-Quaternion<Scalar> quatFromWxyz(const Scalar& w, const Scalar& x, const Scalar& y, const Scalar& z) {
+Quaternion<Scalar> quatFromWxyz(const Scalar& w, const Scalar& x, const Scalar& y,
+                                const Scalar& z) {
   return Quaternion<Scalar>(w, x, y, z);
 }
 
@@ -62,7 +64,8 @@ Matrix3<typename Derived::Scalar> hat(const Eigen::MatrixBase<Derived>& v) {
 /// q with w >= 0 (same rotation). At w == 0 exactly the sign is kept.
 template <typename Scalar>
 Quaternion<Scalar> positiveW(const Quaternion<Scalar>& q) {
-  if (q.w() < Scalar(0)) return quatFromXyzw(Scalar(-q.x()), Scalar(-q.y()), Scalar(-q.z()), Scalar(-q.w()));
+  if (q.w() < Scalar(0))
+    return quatFromXyzw(Scalar(-q.x()), Scalar(-q.y()), Scalar(-q.z()), Scalar(-q.w()));
   return q;
 }
 

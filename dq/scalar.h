@@ -22,31 +22,32 @@ namespace dqpose::dq {
 // a long double evaluation of the closed form.
 
 /// sin(x)/x = sum_k (-1)^k y^k / (2k+1)!
-inline constexpr std::array<long double, 9> kSincSeries =
-    detail::seriesTable<9>([](int k) { return detail::alternatingSign(k) / detail::factorial(2 * k + 1); });
+inline constexpr std::array<long double, 9> kSincSeries = detail::seriesTable<9>(
+    [](int k) { return detail::alternatingSign(k) / detail::factorial(2 * k + 1); });
 
 /// cos(x) = sum_k (-1)^k y^k / (2k)!
-inline constexpr std::array<long double, 9> kCosSeries =
-    detail::seriesTable<9>([](int k) { return detail::alternatingSign(k) / detail::factorial(2 * k); });
+inline constexpr std::array<long double, 9> kCosSeries = detail::seriesTable<9>(
+    [](int k) { return detail::alternatingSign(k) / detail::factorial(2 * k); });
 
 /// (x - sin x)/x^3 = sum_k (-1)^k y^k / (2k+3)!
-inline constexpr std::array<long double, 12> kXMinusSinOverX3Series =
-    detail::seriesTable<12>([](int k) { return detail::alternatingSign(k) / detail::factorial(2 * k + 3); });
+inline constexpr std::array<long double, 12> kXMinusSinOverX3Series = detail::seriesTable<12>(
+    [](int k) { return detail::alternatingSign(k) / detail::factorial(2 * k + 3); });
 
 /// atan(s)/s = sum_k (-1)^k y^k / (2k+1),  y = s^2
-inline constexpr std::array<long double, 12> kAtanOverXSeries =
-    detail::seriesTable<12>([](int k) { return detail::alternatingSign(k) / static_cast<long double>(2 * k + 1); });
+inline constexpr std::array<long double, 12> kAtanOverXSeries = detail::seriesTable<12>(
+    [](int k) { return detail::alternatingSign(k) / static_cast<long double>(2 * k + 1); });
 
 /// 1/x^2 - cot(x/2)/(2x) = 1/12 + x^2/720 + x^4/30240 + x^6/1209600 + ...
 /// The coefficient of x^(2n-2) is -(-1)^n B_2n/(2n)! = 2 zeta(2n)/(2 pi)^(2n) (radius of
 /// convergence 2 pi). 22 terms keep the truncation below 0.1 ulp up to kJrInvSeriesMaxX2.
 inline constexpr std::array<long double, 22> kJrInvSeries = [] {
   // n = 1..10 from the Bernoulli numbers B_2 .. B_20 (exact rationals) ...
-  constexpr long double B[10] = {1.0L / 6,       -1.0L / 30,     1.0L / 42,       -1.0L / 30,
-                                 5.0L / 66,      -691.0L / 2730, 7.0L / 6,        -3617.0L / 510,
+  constexpr long double B[10] = {1.0L / 6,       -1.0L / 30,      1.0L / 42, -1.0L / 30,
+                                 5.0L / 66,      -691.0L / 2730,  7.0L / 6,  -3617.0L / 510,
                                  43867.0L / 798, -174611.0L / 330};
   std::array<long double, 22> c{};
-  for (int n = 1; n <= 10; ++n) c[n - 1] = -(n % 2 ? -1.0L : 1.0L) * B[n - 1] / detail::factorial(2 * n);
+  for (int n = 1; n <= 10; ++n)
+    c[n - 1] = -(n % 2 ? -1.0L : 1.0L) * B[n - 1] / detail::factorial(2 * n);
   // ... n = 11..22 from zeta(2n) = sum_k k^-2n, which converges at once there (2^-22 ~ 2e-7,
   // 16^-22 ~ 3e-27), times 2/(2 pi)^(2n).
   constexpr long double kTwoPi = 6.283185307179586476925286766559005768L;
@@ -65,12 +66,18 @@ inline constexpr std::array<long double, 22> kJrInvSeries = [] {
 }();
 
 /// d/dy (1 - cos x)/x^2 = sum_k (-1)^(k+1) (k+1) y^k / (2k+4)!,  y = x^2   (-1/24 at 0).
-inline constexpr std::array<long double, 14> kOneMinusCosOverX2DerivativeSeries = detail::seriesTable<14>(
-    [](int k) { return -detail::alternatingSign(k) * static_cast<long double>(k + 1) / detail::factorial(2 * k + 4); });
+inline constexpr std::array<long double, 14> kOneMinusCosOverX2DerivativeSeries =
+    detail::seriesTable<14>([](int k) {
+      return -detail::alternatingSign(k) * static_cast<long double>(k + 1) /
+             detail::factorial(2 * k + 4);
+    });
 
 /// d/dy (x - sin x)/x^3 = sum_k (-1)^(k+1) (k+1) y^k / (2k+5)!,  y = x^2   (-1/120 at 0).
-inline constexpr std::array<long double, 14> kXMinusSinOverX3DerivativeSeries = detail::seriesTable<14>(
-    [](int k) { return -detail::alternatingSign(k) * static_cast<long double>(k + 1) / detail::factorial(2 * k + 5); });
+inline constexpr std::array<long double, 14> kXMinusSinOverX3DerivativeSeries =
+    detail::seriesTable<14>([](int k) {
+      return -detail::alternatingSign(k) * static_cast<long double>(k + 1) /
+             detail::factorial(2 * k + 5);
+    });
 
 // ---------------------------------------------------------------------------------------
 
@@ -80,8 +87,8 @@ namespace detail {
 /// max_x2 (no sqrt of 0, so Jets get the right derivative at 0 and near it), closed(x) with
 /// x = sqrt(x2) at and above it.
 template <typename Scalar, std::size_t N, typename Closed>
-Scalar seriesOrClosedForm(const Scalar& x2, const RealOf<Scalar>& max_x2, const std::array<long double, N>& series,
-                          Closed&& closed) {
+Scalar seriesOrClosedForm(const Scalar& x2, const RealOf<Scalar>& max_x2,
+                          const std::array<long double, N>& series, Closed&& closed) {
   using std::sqrt;
   if (x2 < Scalar(max_x2)) return horner(x2, series);
   return closed(Scalar(sqrt(x2)));
@@ -136,10 +143,11 @@ constexpr RealOf<Scalar> kXMinusSinSeriesMaxX2 = RealOf<Scalar>(2.0);
 /// (x - sin x)/x^3 from x^2; series below kXMinusSinSeriesMaxX2 where the closed form cancels.
 template <typename Scalar>
 Scalar xMinusSinOverX3(const Scalar& x2) {
-  return detail::seriesOrClosedForm(x2, kXMinusSinSeriesMaxX2<Scalar>, kXMinusSinOverX3Series, [&](const Scalar& x) {
-    using std::sin;
-    return Scalar((x - sin(x)) / (x2 * x));
-  });
+  return detail::seriesOrClosedForm(x2, kXMinusSinSeriesMaxX2<Scalar>, kXMinusSinOverX3Series,
+                                    [&](const Scalar& x) {
+                                      using std::sin;
+                                      return Scalar((x - sin(x)) / (x2 * x));
+                                    });
 }
 
 /// Below this (s/w)^2, atan2(s, w)/s uses the atan series (< 1 ulp at the threshold).
@@ -186,12 +194,14 @@ JacobianCoefficientDerivatives<Scalar> jacobianCoefficientDerivatives(const Scal
   using std::sin;
   using std::sqrt;
   if (x2 < Scalar(kOneMinusCosDerivativeSeriesMaxX2<Scalar>)) {
-    return {detail::horner(x2, kOneMinusCosOverX2DerivativeSeries), detail::horner(x2, kXMinusSinOverX3DerivativeSeries)};
+    return {detail::horner(x2, kOneMinusCosOverX2DerivativeSeries),
+            detail::horner(x2, kXMinusSinOverX3DerivativeSeries)};
   }
   const Scalar x = sqrt(x2);
   const Scalar sx = sin(x), cx = cos(x);
   const Scalar da = (x * sx + Scalar(2) * cx - Scalar(2)) / (Scalar(2) * x2 * x2);
-  if (x2 < Scalar(kXMinusSinDerivativeSeriesMaxX2<Scalar>)) return {da, detail::horner(x2, kXMinusSinOverX3DerivativeSeries)};
+  if (x2 < Scalar(kXMinusSinDerivativeSeriesMaxX2<Scalar>))
+    return {da, detail::horner(x2, kXMinusSinOverX3DerivativeSeries)};
   return {da, (Scalar(3) * sx - x * (Scalar(2) + cx)) / (Scalar(2) * x2 * x2 * x)};
 }
 

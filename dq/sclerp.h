@@ -70,12 +70,14 @@ class ScrewInterpolator {
   }
 
   /// World velocity of the body point x_body at t: R(t) (omega x x_body + v).
-  Vector3<Scalar> velocity(const Scalar& t, const Vector3<Scalar>& x_body = Vector3<Scalar>::Zero()) const {
+  Vector3<Scalar> velocity(const Scalar& t,
+                           const Vector3<Scalar>& x_body = Vector3<Scalar>::Zero()) const {
     return (*this)(t).transformVector(bodyPointVelocity(x_body));
   }
 
   /// World acceleration of the body point x_body at t: R(t) omega x (omega x x_body + v).
-  Vector3<Scalar> acceleration(const Scalar& t, const Vector3<Scalar>& x_body = Vector3<Scalar>::Zero()) const {
+  Vector3<Scalar> acceleration(const Scalar& t,
+                               const Vector3<Scalar>& x_body = Vector3<Scalar>::Zero()) const {
     const Vector3<Scalar> w = xi_.template tail<3>();
     return (*this)(t).transformVector(Vector3<Scalar>(w.cross(bodyPointVelocity(x_body))));
   }

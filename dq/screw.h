@@ -67,7 +67,8 @@ Screw<Scalar> toScrew(const DualQuaternion<Scalar>& q) {
   s.axis = rv / sin_half;
   s.angle = Scalar(2) * atan2(sin_half, cos_half);
   s.pitch = t.dot(s.axis);
-  const Vector3<Scalar> p = Scalar(0.5) * (t - s.pitch * s.axis + (cos_half / sin_half) * s.axis.cross(t));
+  const Vector3<Scalar> p =
+      Scalar(0.5) * (t - s.pitch * s.axis + (cos_half / sin_half) * s.axis.cross(t));
   s.moment = p.cross(s.axis);
   return s;
 }

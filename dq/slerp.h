@@ -61,8 +61,9 @@ struct RotationState {
 /// The RotationState of a curve at q whose body angular velocity and acceleration per unit of
 /// its parameter u are w and a, for u = t / dt: omega = w / dt, alpha = a / dt^2, and R(q) of each.
 template <typename Scalar>
-RotationState<Scalar> rotationStateFromUnitRates(const Quaternion<Scalar>& q, const Vector3<Scalar>& w,
-                                                 const Vector3<Scalar>& a, const Scalar& dt) {
+RotationState<Scalar> rotationStateFromUnitRates(const Quaternion<Scalar>& q,
+                                                 const Vector3<Scalar>& w, const Vector3<Scalar>& a,
+                                                 const Scalar& dt) {
   RotationState<Scalar> s;
   s.q = q;
   const Scalar inv_dt = Scalar(1) / dt;
@@ -85,7 +86,8 @@ inline constexpr std::array<long double, 12> kAsinOverXSeries = [] {
   std::array<long double, 12> c{};
   long double binom_over_4k = 1.0L;  // binom(2k, k) / 4^k
   for (int k = 0; k < 12; ++k) {
-    if (k > 0) binom_over_4k *= static_cast<long double>(2 * k - 1) / static_cast<long double>(2 * k);
+    if (k > 0)
+      binom_over_4k *= static_cast<long double>(2 * k - 1) / static_cast<long double>(2 * k);
     c[k] = binom_over_4k / static_cast<long double>(2 * k + 1);
   }
   return c;
@@ -93,21 +95,21 @@ inline constexpr std::array<long double, 12> kAsinOverXSeries = [] {
 
 /// The first 5 terms of asin(x)/x and of sin(x)/x: truncation < 1e-20 relative for
 /// x^2 <= kSlerpSeriesMaxChord2 / 4 and x^2 <= 1.1 kSlerpSeriesMaxChord2 (the slerp series branch).
-inline constexpr std::array<long double, 5> kSlerpAsinOverXSeries = {kAsinOverXSeries[0], kAsinOverXSeries[1],
-                                                                     kAsinOverXSeries[2], kAsinOverXSeries[3],
-                                                                     kAsinOverXSeries[4]};
-inline constexpr std::array<long double, 5> kSlerpSincSeries = {kSincSeries[0], kSincSeries[1], kSincSeries[2],
-                                                                kSincSeries[3], kSincSeries[4]};
+inline constexpr std::array<long double, 5> kSlerpAsinOverXSeries = {
+    kAsinOverXSeries[0], kAsinOverXSeries[1], kAsinOverXSeries[2], kAsinOverXSeries[3],
+    kAsinOverXSeries[4]};
+inline constexpr std::array<long double, 5> kSlerpSincSeries = {
+    kSincSeries[0], kSincSeries[1], kSincSeries[2], kSincSeries[3], kSincSeries[4]};
 
 /// The slerp kernel for |m| <= pi/4: (sin(m)/m - 1)/m^2 and (cos(m) - 1)/m^2 as series in m^2
 /// (the tails of kSincSeries / kCosSeries; truncation < 3e-18 relative at m = pi/4). Evaluated
 /// as 1 + m^2 tail(m^2) so only the small correction carries the polynomial's rounding.
-inline constexpr std::array<long double, 8> kSlerpSincTailSeries = {kSincSeries[1], kSincSeries[2], kSincSeries[3],
-                                                                    kSincSeries[4], kSincSeries[5], kSincSeries[6],
-                                                                    kSincSeries[7], kSincSeries[8]};
-inline constexpr std::array<long double, 8> kSlerpCosTailSeries = {kCosSeries[1], kCosSeries[2], kCosSeries[3],
-                                                                   kCosSeries[4], kCosSeries[5], kCosSeries[6],
-                                                                   kCosSeries[7], kCosSeries[8]};
+inline constexpr std::array<long double, 8> kSlerpSincTailSeries = {
+    kSincSeries[1], kSincSeries[2], kSincSeries[3], kSincSeries[4],
+    kSincSeries[5], kSincSeries[6], kSincSeries[7], kSincSeries[8]};
+inline constexpr std::array<long double, 8> kSlerpCosTailSeries = {
+    kCosSeries[1], kCosSeries[2], kCosSeries[3], kCosSeries[4],
+    kCosSeries[5], kCosSeries[6], kCosSeries[7], kCosSeries[8]};
 
 namespace detail {
 
@@ -175,8 +177,10 @@ Vector4<Scalar> arcPoint(const Arc<Scalar>& arc, const Scalar& t) {
     // |t| <= 1: (t angle)^2 <= angle2; extrapolation far past the ends uses sincFromSquared.
     const Scalar x0 = t1 * t1 * arc.angle2, x1 = t * t * arc.angle2;
     const Scalar lim(RealOf<Scalar>(1.1) * kSlerpSeriesMaxChord2<Scalar>);
-    const Scalar w0 = t1 * (x0 < lim ? horner(x0, kSlerpSincSeries) : sincFromSquared(x0)) * arc.inv_sinc;
-    const Scalar w1 = t * (x1 < lim ? horner(x1, kSlerpSincSeries) : sincFromSquared(x1)) * arc.inv_sinc;
+    const Scalar w0 =
+        t1 * (x0 < lim ? horner(x0, kSlerpSincSeries) : sincFromSquared(x0)) * arc.inv_sinc;
+    const Scalar w1 =
+        t * (x1 < lim ? horner(x1, kSlerpSincSeries) : sincFromSquared(x1)) * arc.inv_sinc;
     return w0 * arc.a + w1 * arc.b;
   }
   if (arc.antipodal) {
@@ -205,8 +209,10 @@ Vector3<Scalar> arcRotationVector(const Arc<Scalar>& arc, bool world) {
   }
   const Vector3<Scalar> av = arc.a.template head<3>();
   const Vector3<Scalar> cv = arc.chord.template head<3>();
-  // body: vec(a^* c) = a_w c_v - c_w a_v - a_v x c_v;  world: vec(c a^*) = a_w c_v - c_w a_v + a_v x c_v
-  const Vector3<Scalar> v = arc.a[3] * cv - arc.chord[3] * av + (world ? av.cross(cv) : cv.cross(av));
+  // body: vec(a^* c) = a_w c_v - c_w a_v - a_v x c_v;  world: vec(c a^*) = a_w c_v - c_w a_v + a_v
+  // x c_v
+  const Vector3<Scalar> v =
+      arc.a[3] * cv - arc.chord[3] * av + (world ? av.cross(cv) : cv.cross(av));
   if (arc.series) return Scalar(Scalar(2) * arc.inv_sinc) * v;
   return (Scalar(2) * arc.angle / sqrt(v.squaredNorm())) * v;
 }
@@ -222,7 +228,8 @@ Vector3<Scalar> arcRotationVectorWorld(const Arc<Scalar>& arc) {
 
 /// arcPoint through a full Arc, out of line: the series branch and b == -a.
 template <typename Scalar>
-[[gnu::noinline]] Vector4<Scalar> arcPointSlow(const Vector4<Scalar>& a, const Vector4<Scalar>& b, const Scalar& t) {
+[[gnu::noinline]] Vector4<Scalar> arcPointSlow(const Vector4<Scalar>& a, const Vector4<Scalar>& b,
+                                               const Scalar& t) {
   return arcPoint(makeArc(a, b), t);
 }
 
@@ -239,8 +246,9 @@ template <typename Scalar>
 /// (Jets are smooth at a == b). Returns false (and computes nothing) for longer arcs and
 /// extrapolated t: those go through arcPoint / makeArc.
 template <typename Scalar>
-[[gnu::always_inline]] inline bool arcPointFast(const Vector4<Scalar>& a, const Vector4<Scalar>& b, const Scalar& t,
-                                                Vector4<Scalar>* point, Vector3<Scalar>* rotvec_body,
+[[gnu::always_inline]] inline bool arcPointFast(const Vector4<Scalar>& a, const Vector4<Scalar>& b,
+                                                const Scalar& t, Vector4<Scalar>* point,
+                                                Vector3<Scalar>* rotvec_body,
                                                 Vector3<Scalar>* rotvec_world) {
   using std::asin;
   using std::sqrt;
@@ -255,11 +263,13 @@ template <typename Scalar>
   Scalar m2, g;  // m^2 and m / |d|
   Scalar k(0);   // 2 angle / sin(angle) = 4 beta / sin(2 beta), for the rotation vectors
   if (d2 < Scalar(kSlerpSeriesMaxChord2<Scalar>)) {
-    const Scalar beta_over_nd = Scalar(0.5) * c * horner(Scalar(Scalar(0.25) * d2 * c * c), kSlerpAsinOverXSeries);
+    const Scalar beta_over_nd =
+        Scalar(0.5) * c * horner(Scalar(Scalar(0.25) * d2 * c * c), kSlerpAsinOverXSeries);
     g = u * beta_over_nd;
     m2 = g * g * d2;
     if (rotvec_body != nullptr || rotvec_world != nullptr) {
-      k = Scalar(2) / horner(Scalar(Scalar(4) * beta_over_nd * beta_over_nd * d2), kSlerpSincSeries);
+      k = Scalar(2) /
+          horner(Scalar(Scalar(4) * beta_over_nd * beta_over_nd * d2), kSlerpSincSeries);
     }
   } else {
     const Scalar nd = sqrt(d2);
@@ -289,7 +299,8 @@ template <typename Scalar>
 /// The point at parameter t on the arc from a to b as given: arcPointFast where it applies,
 /// else arcPoint (out of line).
 template <typename Scalar>
-[[gnu::always_inline]] inline Vector4<Scalar> arcPointDirect(const Vector4<Scalar>& a, const Vector4<Scalar>& b,
+[[gnu::always_inline]] inline Vector4<Scalar> arcPointDirect(const Vector4<Scalar>& a,
+                                                             const Vector4<Scalar>& b,
                                                              const Scalar& t) {
   Vector4<Scalar> p;
   if (arcPointFast<Scalar>(a, b, t, &p, nullptr, nullptr)) return p;
@@ -308,7 +319,8 @@ void arcRotationVectors(const Vector4<Scalar>& a, const Vector4<Scalar>& b, Vect
 
 /// Slerp along the great arc from a to b as given (no sign choice), t in R.
 template <typename Scalar>
-Quaternion<Scalar> slerpArc(const Quaternion<Scalar>& a, const Quaternion<Scalar>& b, const Scalar& t) {
+Quaternion<Scalar> slerpArc(const Quaternion<Scalar>& a, const Quaternion<Scalar>& b,
+                            const Scalar& t) {
   if (isExactly(t, RealOf<Scalar>(0))) return a;
   if (isExactly(t, RealOf<Scalar>(1))) return b;
   return quatFromCoeffs(arcPointDirect(a.coeffs(), b.coeffs(), t));
@@ -332,8 +344,8 @@ Vector3<Scalar> arcLog(const Quaternion<Scalar>& a, const Quaternion<Scalar>& b)
 /// chose. Path::kLong with q1 == +-q0 (a full turn, axis undefined) turns about body x.
 /// Preconditions: q0, q1 unit.
 template <typename Scalar>
-Quaternion<Scalar> slerp(const Quaternion<Scalar>& q0, const Quaternion<Scalar>& q1, const Scalar& t,
-                         Path path = Path::kShortest) {
+Quaternion<Scalar> slerp(const Quaternion<Scalar>& q0, const Quaternion<Scalar>& q1,
+                         const Scalar& t, Path path = Path::kShortest) {
   const Vector4<Scalar> b = detail::pathSign(q0, q1, path) * q1.coeffs();
   if (detail::isExactly(t, RealOf<Scalar>(0))) return q0;
   if (detail::isExactly(t, RealOf<Scalar>(1))) return quatFromCoeffs(b);
@@ -353,8 +365,9 @@ Vector3<Scalar> slerpAngularVelocityBody(const Quaternion<Scalar>& q0, const Qua
 
 /// World angular velocity of the slerp [rad/s], constant: R(q0) omega_body = log(s q1 q0^-1) / dt.
 template <typename Scalar>
-Vector3<Scalar> slerpAngularVelocityWorld(const Quaternion<Scalar>& q0, const Quaternion<Scalar>& q1,
-                                          const Scalar& dt, Path path = Path::kShortest) {
+Vector3<Scalar> slerpAngularVelocityWorld(const Quaternion<Scalar>& q0,
+                                          const Quaternion<Scalar>& q1, const Scalar& dt,
+                                          Path path = Path::kShortest) {
   const Vector4<Scalar> b = detail::pathSign(q0, q1, path) * q1.coeffs();
   Vector3<Scalar> v;
   detail::arcRotationVectors<Scalar>(q0.coeffs(), b, nullptr, &v);
@@ -363,23 +376,23 @@ Vector3<Scalar> slerpAngularVelocityWorld(const Quaternion<Scalar>& q0, const Qu
 
 /// Body angular acceleration of a slerp: zero (constant angular velocity).
 template <typename Scalar>
-Vector3<Scalar> slerpAngularAccelerationBody(const Quaternion<Scalar>&, const Quaternion<Scalar>&, const Scalar&,
-                                             Path = Path::kShortest) {
+Vector3<Scalar> slerpAngularAccelerationBody(const Quaternion<Scalar>&, const Quaternion<Scalar>&,
+                                             const Scalar&, Path = Path::kShortest) {
   return Vector3<Scalar>::Zero();
 }
 
 /// World angular acceleration of a slerp: zero.
 template <typename Scalar>
-Vector3<Scalar> slerpAngularAccelerationWorld(const Quaternion<Scalar>&, const Quaternion<Scalar>&, const Scalar&,
-                                              Path = Path::kShortest) {
+Vector3<Scalar> slerpAngularAccelerationWorld(const Quaternion<Scalar>&, const Quaternion<Scalar>&,
+                                              const Scalar&, Path = Path::kShortest) {
   return Vector3<Scalar>::Zero();
 }
 
 /// Value and derivatives of the slerp segment at normalized parameter u in [0, 1], for a
 /// segment lasting dt seconds: q = slerp(q0, q1, u), omega constant, alpha = 0.
 template <typename Scalar>
-RotationState<Scalar> slerpState(const Quaternion<Scalar>& q0, const Quaternion<Scalar>& q1, const Scalar& u,
-                                 const Scalar& dt, Path path = Path::kShortest) {
+RotationState<Scalar> slerpState(const Quaternion<Scalar>& q0, const Quaternion<Scalar>& q1,
+                                 const Scalar& u, const Scalar& dt, Path path = Path::kShortest) {
   const Vector4<Scalar> b = detail::pathSign(q0, q1, path) * q1.coeffs();
   RotationState<Scalar> s;
   Vector4<Scalar> p;
@@ -418,8 +431,9 @@ template <typename Scalar>
 std::vector<Vector3<Scalar>> keyframeAngularVelocities(std::span<const Quaternion<Scalar>> keys,
                                                        std::span<const double> times) {
   assert(keys.size() == times.size());
-  return detail::besselTangents<Scalar>(
-      times, [&](std::size_t i, const Scalar& h) { return slerpAngularVelocityBody(keys[i], keys[i + 1], h); });
+  return detail::besselTangents<Scalar>(times, [&](std::size_t i, const Scalar& h) {
+    return slerpAngularVelocityBody(keys[i], keys[i + 1], h);
+  });
 }
 
 }  // namespace dqpose::dq

@@ -1,12 +1,15 @@
 // SQUAD (Shoemake 1987, "Animating rotation with quaternion curves", SIGGRAPH course notes):
 // spherical quadrangle interpolation, the spherical analogue of a cubic Bézier segment.
 //
-//   squad(q_i, q_{i+1}, s_i, s_{i+1}; u) = slerp(slerp(q_i, q_{i+1}, u), slerp(s_i, s_{i+1}, u), 2u(1-u))
-//   s_i = q_i exp(-(log(q_i^-1 q_{i+1}) + log(q_i^-1 q_{i-1})) / 4)     (Shoemake's inner points;
-//         in rotation vectors: s_i = q_i quatExp(-(phi_+ + phi_-)/4), phi_+- = quatLog(q_i^-1 q_{i+-1}))
+//   squad(q_i, q_{i+1}, s_i, s_{i+1}; u) = slerp(slerp(q_i, q_{i+1}, u), slerp(s_i, s_{i+1}, u),
+//   2u(1-u)) s_i = q_i exp(-(log(q_i^-1 q_{i+1}) + log(q_i^-1 q_{i-1})) / 4)     (Shoemake's inner
+//   points;
+//         in rotation vectors: s_i = q_i quatExp(-(phi_+ + phi_-)/4), phi_+- = quatLog(q_i^-1
+//         q_{i+-1}))
 // Every slerp here runs along the great arc between its arguments as given (no sign flips):
 // the keys must be sign-aligned (hemisphere.h); SquadCurve aligns its copy. End keys use
-// s_0 = q_0 and s_{n-1} = q_{n-1} (the reflected phantom key q_{-1} = q_0 q_1^-1 q_0 gives the same).
+// s_0 = q_0 and s_{n-1} = q_{n-1} (the reflected phantom key q_{-1} = q_0 q_1^-1 q_0 gives the
+// same).
 //
 // Shoemake's points make the curve C1 in u for evenly spaced keys. SquadCurve generalizes them
 // to any key times: segment i uses its own outgoing point a_i and incoming point b_{i+1},
@@ -25,8 +28,8 @@
 //   q = A Exp(x):                   w = R_E^T phi_a + Jr(x) x'
 //                                   a = -(Jr(x) x') x (R_E^T phi_a) + Jr(x) x'' + dJr(x)[x'] x'
 // with dJr(x)[v] v = -2 (x.v) c1'(|x|^2) x*v + 2 (x.v) c2'(|x|^2) x*(x*v) + c2(|x|^2) v*(x*v),
-// Jr(x) = I - c1 [x] + c2 [x]^2, c1 = (1 - cos)/theta^2, c2 = (theta - sin)/theta^3, ' = d/d(theta^2)
-// (jacobianCoefficientDerivatives of dq/scalar.h).
+// Jr(x) = I - c1 [x] + c2 [x]^2, c1 = (1 - cos)/theta^2, c2 = (theta - sin)/theta^3, ' =
+// d/d(theta^2) (jacobianCoefficientDerivatives of dq/scalar.h).
 #pragma once
 
 #include <array>
@@ -76,7 +79,8 @@ Quaternion<Scalar> squadInnerPoint(const Quaternion<Scalar>& q_prev, const Quate
 template <typename Scalar>
 std::vector<Quaternion<Scalar>> squadInnerPoints(std::span<const Quaternion<Scalar>> keys) {
   std::vector<Quaternion<Scalar>> s(keys.begin(), keys.end());
-  for (std::size_t i = 1; i + 1 < keys.size(); ++i) s[i] = squadInnerPoint(keys[i - 1], keys[i], keys[i + 1]);
+  for (std::size_t i = 1; i + 1 < keys.size(); ++i)
+    s[i] = squadInnerPoint(keys[i - 1], keys[i], keys[i + 1]);
   return s;
 }
 
@@ -84,8 +88,9 @@ std::vector<Quaternion<Scalar>> squadInnerPoints(std::span<const Quaternion<Scal
 /// slerp along its great arc as given. Returns q0 at u == 0 and q1 at u == 1 exactly (plain u).
 /// Preconditions: unit inputs, q0 . q1 >= 0 (aligned keys), s0 / s1 their inner points.
 template <typename Scalar>
-Quaternion<Scalar> squad(const Quaternion<Scalar>& q0, const Quaternion<Scalar>& q1, const Quaternion<Scalar>& s0,
-                         const Quaternion<Scalar>& s1, const Scalar& u) {
+Quaternion<Scalar> squad(const Quaternion<Scalar>& q0, const Quaternion<Scalar>& q1,
+                         const Quaternion<Scalar>& s0, const Quaternion<Scalar>& s1,
+                         const Scalar& u) {
   if (detail::isExactly(u, RealOf<Scalar>(0))) return q0;
   if (detail::isExactly(u, RealOf<Scalar>(1))) return q1;
   const Quaternion<Scalar> a = detail::slerpArc(q0, q1, u);
@@ -97,8 +102,8 @@ Quaternion<Scalar> squad(const Quaternion<Scalar>& q0, const Quaternion<Scalar>&
 /// segment lasting dt seconds; analytic (file comment). Same preconditions as squad().
 template <typename Scalar>
 RotationState<Scalar> squadState(const Quaternion<Scalar>& q0, const Quaternion<Scalar>& q1,
-                                 const Quaternion<Scalar>& s0, const Quaternion<Scalar>& s1, const Scalar& u,
-                                 const Scalar& dt) {
+                                 const Quaternion<Scalar>& s0, const Quaternion<Scalar>& s1,
+                                 const Scalar& u, const Scalar& dt) {
   const Vector3<Scalar> phi_a = detail::arcLog(q0, q1);
   const Vector3<Scalar> phi_b = detail::arcLog(s0, s1);
   const Quaternion<Scalar> A = detail::slerpArc(q0, q1, u);
@@ -134,8 +139,8 @@ RotationState<Scalar> squadState(const Quaternion<Scalar>& q0, const Quaternion<
   } else {
     q = detail::slerpArc(A, B, h);
   }
-  return rotationStateFromUnitRates(q, Vector3<Scalar>(phi_a_in_E + w_E), Vector3<Scalar>(a_E - w_E.cross(phi_a_in_E)),
-                                    dt);
+  return rotationStateFromUnitRates(q, Vector3<Scalar>(phi_a_in_E + w_E),
+                                    Vector3<Scalar>(a_E - w_E.cross(phi_a_in_E)), dt);
 }
 
 /// Below this |a_i + b_{i+1}|^2 SquadCurve refuses a segment: its inner points are within
@@ -157,7 +162,8 @@ class SquadCurve {
   SquadCurve(std::span<const Quaternion<Scalar>> keys, std::span<const double> times)
       : keys_(alignedSequence(keys)), times_(times.begin(), times.end()) {
     assert(keys.size() == times.size() && keys.size() >= 2);
-    const std::vector<Vector3<Scalar>> w = keyframeAngularVelocities(std::span<const Quaternion<Scalar>>(keys_), times);
+    const std::vector<Vector3<Scalar>> w =
+        keyframeAngularVelocities(std::span<const Quaternion<Scalar>>(keys_), times);
     const std::size_t n = keys_.size();
     outgoing_.resize(n - 1);
     incoming_.resize(n - 1);
@@ -166,13 +172,15 @@ class SquadCurve {
       const Vector3<Scalar> phi = detail::arcLog(keys_[i], keys_[i + 1]);
       outgoing_[i] = keys_[i] * quatExp(Vector3<Scalar>(Scalar(0.5) * (h * w[i] - phi)));
       incoming_[i] = keys_[i + 1] * quatExp(Vector3<Scalar>(Scalar(0.5) * (phi - h * w[i + 1])));
-      if ((outgoing_[i].coeffs() + incoming_[i].coeffs()).squaredNorm() < Scalar(kSquadMinInnerSum2<Scalar>)) {
-        throw std::invalid_argument("SQUAD is undefined between keyframes " + std::to_string(i) + " and " +
-                                    std::to_string(i + 1) + " (0-based; t = " + std::to_string(times_[i]) + " and " +
-                                    std::to_string(times_[i + 1]) +
-                                    " s): the segment's inner control points are opposite quaternions, so the arc "
-                                    "between them has no direction (keyframes 180 degrees apart, turning back and "
-                                    "forth); slerp and bezier interpolate such keys");
+      if ((outgoing_[i].coeffs() + incoming_[i].coeffs()).squaredNorm() <
+          Scalar(kSquadMinInnerSum2<Scalar>)) {
+        throw std::invalid_argument(
+            "SQUAD is undefined between keyframes " + std::to_string(i) + " and " +
+            std::to_string(i + 1) + " (0-based; t = " + std::to_string(times_[i]) + " and " +
+            std::to_string(times_[i + 1]) +
+            " s): the segment's inner control points are opposite quaternions, so the arc "
+            "between them has no direction (keyframes 180 degrees apart, turning back and "
+            "forth); slerp and bezier interpolate such keys");
       }
     }
   }

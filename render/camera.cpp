@@ -25,21 +25,24 @@ void PinholeCamera::validate() {
   if (!(std::isfinite(fx) && std::isfinite(fy) && fx > 0 && fy > 0)) {
     throw InputError("intrinsics: fx and fy must be positive and finite");
   }
-  if (!(std::isfinite(cx) && std::isfinite(cy))) throw InputError("intrinsics: cx and cy must be finite");
+  if (!(std::isfinite(cx) && std::isfinite(cy)))
+    throw InputError("intrinsics: cx and cy must be finite");
   if (!world_p_camera.allFinite()) throw InputError("camera: position is not finite");
   // Embree takes ray origins and directions below ~1.8e19 in float: keep the camera where the
   // scene may be (kMaxCoordinate) and every pixel's direction inside a ~90 deg half-angle cone
   // (|x/z|, |y/z| <= kMaxRaySlope) so that no float overflows.
   if (world_p_camera.cwiseAbs().maxCoeff() > kMaxCoordinate) {
-    throw InputError("camera: position " + fusion::text::messageNumber(world_p_camera.cwiseAbs().maxCoeff()) +
+    throw InputError("camera: position " +
+                     fusion::text::messageNumber(world_p_camera.cwiseAbs().maxCoeff()) +
                      " m from the origin along an axis, more than 1e12 m");
   }
   const double slope_x = std::max(std::abs(0 - cx), std::abs(width - cx)) / fx;
   const double slope_y = std::max(std::abs(0 - cy), std::abs(height - cy)) / fy;
   if (!(slope_x <= kMaxRaySlope && slope_y <= kMaxRaySlope)) {
-    throw InputError("intrinsics: fx,fy,cx,cy give rays more than 89.99 deg off the optical axis "
-                     "(|u - cx| / fx and |v - cy| / fy must stay <= " + std::to_string(static_cast<int>(kMaxRaySlope)) +
-                     " over the image)");
+    throw InputError(
+        "intrinsics: fx,fy,cx,cy give rays more than 89.99 deg off the optical axis "
+        "(|u - cx| / fx and |v - cy| / fy must stay <= " +
+        std::to_string(static_cast<int>(kMaxRaySlope)) + " over the image)");
   }
   const double norm = world_R_camera.norm();
   if (!std::isfinite(norm) || norm < 0.9 || norm > 1.1) {
@@ -50,7 +53,8 @@ void PinholeCamera::validate() {
 
 Eigen::Quaterniond lookAtRotation(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
                                   const Eigen::Vector3d& up) {
-  if (!eye.allFinite() || !target.allFinite() || !up.allFinite()) throw InputError("look-at: values must be finite");
+  if (!eye.allFinite() || !target.allFinite() || !up.allFinite())
+    throw InputError("look-at: values must be finite");
   const Eigen::Vector3d forward = target - eye;
   if (!(forward.norm() > 0)) throw InputError("look-at: eye and target are the same point");
   const Eigen::Vector3d z = forward.normalized();

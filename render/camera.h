@@ -7,7 +7,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <optional>
 
 namespace dqpose::render {
@@ -24,14 +23,17 @@ struct CameraRayBasis {
 inline constexpr double kMaxRaySlope = 1e4;
 
 struct PinholeCamera {
-  int width = 0;   ///< pixels
-  int height = 0;  ///< pixels
+  int width = 0;                          ///< pixels
+  int height = 0;                         ///< pixels
   double fx = 0, fy = 0, cx = 0, cy = 0;  ///< pixels
   Eigen::Quaterniond world_R_camera = Eigen::Quaterniond::Identity();
   Eigen::Vector3d world_p_camera = Eigen::Vector3d::Zero();
 
-  /// Unnormalized camera-frame direction through image point (u, v) (pixels): ((u-cx)/fx, (v-cy)/fy, 1).
-  Eigen::Vector3d directionCamera(double u, double v) const { return {(u - cx) / fx, (v - cy) / fy, 1.0}; }
+  /// Unnormalized camera-frame direction through image point (u, v) (pixels): ((u-cx)/fx,
+  /// (v-cy)/fy, 1).
+  Eigen::Vector3d directionCamera(double u, double v) const {
+    return {(u - cx) / fx, (v - cy) / fy, 1.0};
+  }
 
   /// Unit world-frame direction through image point (u, v).
   Eigen::Vector3d directionWorld(double u, double v) const {

@@ -1,7 +1,6 @@
 #include "render/camera_framing.h"
 
 #include <Eigen/Eigenvalues>
-
 #include <algorithm>
 #include <cmath>
 
@@ -24,11 +23,13 @@ Eigen::Quaterniond autoViewRotation(const std::vector<Eigen::Vector3d>& points) 
   Eigen::Vector2d side(-axis.y(), axis.x());
   if (side.y() < 0 || (side.y() == 0 && side.x() < 0)) side = -side;
   constexpr double kElevation = 30.0 * 3.14159265358979323846 / 180.0;
-  const Eigen::Vector3d forward(std::cos(kElevation) * side.x(), std::cos(kElevation) * side.y(), -std::sin(kElevation));
+  const Eigen::Vector3d forward(std::cos(kElevation) * side.x(), std::cos(kElevation) * side.y(),
+                                -std::sin(kElevation));
   return lookAtRotation(Eigen::Vector3d::Zero(), forward, Eigen::Vector3d::UnitZ());
 }
 
-void placeToSeeAll(PinholeCamera& camera, const std::vector<Eigen::Vector3d>& points, double margin) {
+void placeToSeeAll(PinholeCamera& camera, const std::vector<Eigen::Vector3d>& points,
+                   double margin) {
   Eigen::AlignedBox3d box;
   for (const auto& p : points) box.extend(p);
   if (box.isEmpty()) box.extend(Eigen::Vector3d::Zero());
@@ -48,7 +49,8 @@ void placeToSeeAll(PinholeCamera& camera, const std::vector<Eigen::Vector3d>& po
   camera.world_p_camera = centre - d * r.col(2);
 }
 
-Eigen::Vector3d followPosition(const PinholeCamera& camera, const Eigen::Vector3d& target, double distance) {
+Eigen::Vector3d followPosition(const PinholeCamera& camera, const Eigen::Vector3d& target,
+                               double distance) {
   return target - distance * (camera.world_R_camera * Eigen::Vector3d::UnitZ());
 }
 

@@ -5,7 +5,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <vector>
 
 #include "render/camera.h"
@@ -20,9 +19,11 @@ Eigen::Quaterniond autoViewRotation(const std::vector<Eigen::Vector3d>& points);
 /// Moves the camera (keeping its orientation and intrinsics) along its viewing axis, aimed at the
 /// centre of the points' bounding box, until every point grown by `margin` (a sphere of that
 /// radius) is inside the image with 8 % of the half-size to spare.
-void placeToSeeAll(PinholeCamera& camera, const std::vector<Eigen::Vector3d>& points, double margin);
+void placeToSeeAll(PinholeCamera& camera, const std::vector<Eigen::Vector3d>& points,
+                   double margin);
 
 /// The chase camera: `camera`'s orientation, at `distance` behind `target` along its viewing axis.
-Eigen::Vector3d followPosition(const PinholeCamera& camera, const Eigen::Vector3d& target, double distance);
+Eigen::Vector3d followPosition(const PinholeCamera& camera, const Eigen::Vector3d& target,
+                               double distance);
 
 }  // namespace dqpose::render

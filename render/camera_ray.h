@@ -5,15 +5,14 @@
 #include <embree3/rtcore.h>
 
 #include <Eigen/Core>
-
 #include <limits>
 
 namespace dqpose::render {
 
 /// `r` set to a ray from `origin` along the unit `dir` at shutter time `time`, unbounded, every
 /// mask bit, no hit yet; `id` is its index in the stream.
-inline void setCameraRay(RTCRayHit& r, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float time,
-                         unsigned id) {
+inline void setCameraRay(RTCRayHit& r, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir,
+                         float time, unsigned id) {
   r.ray.org_x = origin.x();
   r.ray.org_y = origin.y();
   r.ray.org_z = origin.z();

@@ -8,7 +8,8 @@
 
 namespace dqpose::render {
 
-/// sRGB-encoded value in [0, 1] to linear: c / 12.92 below 0.04045, ((c + 0.055) / 1.055)^2.4 above.
+/// sRGB-encoded value in [0, 1] to linear: c / 12.92 below 0.04045, ((c + 0.055) / 1.055)^2.4
+/// above.
 inline double srgbToLinear(double c) {
   return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
 }
@@ -29,7 +30,8 @@ class SrgbQuantizer {
   SrgbQuantizer() {
     for (int c = 0; c < 255; ++c) {
       // Code c+1 starts where the encoded value reaches (c + 0.5) / 255.
-      thresholds_[static_cast<std::size_t>(c)] = static_cast<float>(srgbToLinear((c + 0.5) / 255.0));
+      thresholds_[static_cast<std::size_t>(c)] =
+          static_cast<float>(srgbToLinear((c + 0.5) / 255.0));
     }
     thresholds_[255] = 2.0f;  // sentinel
     for (std::uint32_t b = 0; b < kBuckets; ++b) {
@@ -59,9 +61,9 @@ class SrgbQuantizer {
   }
 
  private:
-  static constexpr float kMin = 0x1p-13f;           // below: code 0 (code 1 starts at 1.5e-4)
+  static constexpr float kMin = 0x1p-13f;                 // below: code 0 (code 1 starts at 1.5e-4)
   static constexpr std::uint32_t kMinBits = 0x39000000u;  // bit pattern of 2^-13
-  static constexpr std::uint32_t kShift = 12;       // keep 11 of the 23 mantissa bits
+  static constexpr std::uint32_t kShift = 12;             // keep 11 of the 23 mantissa bits
   static constexpr std::uint32_t kBuckets = 13u << (23 - kShift);  // exponents 2^-13 .. 2^-1
 
   std::array<float, 256> thresholds_{};

@@ -4,7 +4,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <span>
 #include <vector>
 
@@ -12,7 +11,8 @@
 
 namespace dqpose::render {
 
-/// Vertices and segments of linear curves; segment s joins vertices segments[s] and segments[s] + 1.
+/// Vertices and segments of linear curves; segment s joins vertices segments[s] and segments[s]
+/// + 1.
 struct CurveBuffers {
   std::vector<Eigen::Vector4f> vertices;  ///< x, y, z, radius
   std::vector<unsigned> segments;
@@ -31,10 +31,12 @@ double medianStep(std::span<const Eigen::Vector3d> points);
 /// Attaches `curves` to `scene` as one geometry of `type` (a linear curve type, e.g.
 /// RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE) and commits the geometry (not the scene). Returns its
 /// geometry id. Throws RenderError on Embree failures; precondition: !curves.empty().
-unsigned attachCurves(EmbreeDevice& device, RTCScene scene, RTCGeometryType type, const CurveBuffers& curves);
+unsigned attachCurves(EmbreeDevice& device, RTCScene scene, RTCGeometryType type,
+                      const CurveBuffers& curves);
 
 /// Attaches spheres (x, y, z, radius) as one RTC_GEOMETRY_TYPE_SPHERE_POINT geometry and commits
 /// it; returns its geometry id. Throws RenderError on Embree failures; precondition: not empty.
-unsigned attachSpheres(EmbreeDevice& device, RTCScene scene, std::span<const Eigen::Vector4f> spheres);
+unsigned attachSpheres(EmbreeDevice& device, RTCScene scene,
+                       std::span<const Eigen::Vector4f> spheres);
 
 }  // namespace dqpose::render

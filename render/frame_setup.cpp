@@ -14,8 +14,9 @@ namespace {
 /// The body's instance over the shutter [t - half, t + half]: quaternion keys (motionKeys).
 int placeBlurredBody(WorldScene& world, double time_s, RTCGeometry inst) {
   const double half = 0.5 * world.settings.shutter / world.timeline.fps;
-  std::vector<Pose> keys = motionKeys(world.sampler, time_s - half, time_s + half, world.body->radius(),
-                                      1e-3 * world.body->radius(), world.settings.motion_keys);
+  std::vector<Pose> keys =
+      motionKeys(world.sampler, time_s - half, time_s + half, world.body->radius(),
+                 1e-3 * world.body->radius(), world.settings.motion_keys);
   for (std::size_t i = 0; i < keys.size(); ++i) keys[i] = checkedPose(keys[i], time_s);
   // checkedPose renormalizes; keep the sign alignment motionKeys made.
   rtcSetGeometryTimeStepCount(inst, static_cast<unsigned>(keys.size()));
@@ -23,8 +24,9 @@ int placeBlurredBody(WorldScene& world, double time_s, RTCGeometry inst) {
     RTCQuaternionDecomposition qd;
     rtcInitQuaternionDecomposition(&qd);
     const Eigen::Quaterniond& q = keys[i].rotation;
-    rtcQuaternionDecompositionSetQuaternion(&qd, static_cast<float>(q.w()), static_cast<float>(q.x()),
-                                            static_cast<float>(q.y()), static_cast<float>(q.z()));
+    rtcQuaternionDecompositionSetQuaternion(&qd, static_cast<float>(q.w()),
+                                            static_cast<float>(q.x()), static_cast<float>(q.y()),
+                                            static_cast<float>(q.z()));
     rtcQuaternionDecompositionSetTranslation(&qd, static_cast<float>(keys[i].position.x()),
                                              static_cast<float>(keys[i].position.y()),
                                              static_cast<float>(keys[i].position.z()));
@@ -35,7 +37,8 @@ int placeBlurredBody(WorldScene& world, double time_s, RTCGeometry inst) {
 
 /// Ghost j at t_k - (j + 1) spacing, disabled before the timeline's start.
 void placeGhosts(WorldScene& world, FrameState& frame) {
-  frame.ghost_normal.resize(static_cast<std::size_t>(world.settings.ghosts), Eigen::Matrix3f::Identity());
+  frame.ghost_normal.resize(static_cast<std::size_t>(world.settings.ghosts),
+                            Eigen::Matrix3f::Identity());
   for (int j = 0; j < world.settings.ghosts; ++j) {
     RTCGeometry ghost = world.ghost_instances[static_cast<std::size_t>(j)].get();
     const double t = frame.time_s - (j + 1) * world.ghost_spacing_s;
@@ -59,8 +62,9 @@ void setUpFrame(WorldScene& world, std::int64_t k, FrameState& frame) {
   frame.time_s = world.timeline.frameTime(k);
   PinholeCamera camera = settings.camera;
   if (settings.follow_distance > 0) {
-    camera.world_p_camera = followPosition(camera, checkedPose(world.sampler(frame.time_s), frame.time_s).position,
-                                           settings.follow_distance);
+    camera.world_p_camera =
+        followPosition(camera, checkedPose(world.sampler(frame.time_s), frame.time_s).position,
+                       settings.follow_distance);
   }
   RTCGeometry inst = world.body_instance.get();
   if (world.blur) {

@@ -5,7 +5,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <cstdint>
 #include <vector>
 
@@ -21,8 +20,8 @@ struct FrameState {
   int motion_keys = 1;
   Eigen::Matrix3f body_normal = Eigen::Matrix3f::Identity();  ///< body -> trace frame, for normals
   CameraRayBasis basis;                                       ///< camera rays in the trace frame
-  Eigen::Vector3f key_trace;                                  ///< direction to the key light, trace frame
-  std::vector<Eigen::Matrix3f> ghost_normal;                  ///< per ghost, body -> world
+  Eigen::Vector3f key_trace;                  ///< direction to the key light, trace frame
+  std::vector<Eigen::Matrix3f> ghost_normal;  ///< per ghost, body -> world
 };
 
 /// Places the instances of `world` for frame k and commits the world scene; fills `frame`.

@@ -20,15 +20,14 @@ double GroundScene::gridStep(double extent) {
 GroundScene::GroundScene(EmbreeDevice& device, const Eigen::AlignedBox2d& xy, double z)
     : scene_(newScene(device)), z_(z), step_(gridStep(xy.sizes().maxCoeff())) {
   EmbreeGeometry geometry = newGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* v = static_cast<float*>(
-      rtcSetNewGeometryBuffer(geometry.get(), RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 4));
-  auto* idx = static_cast<unsigned*>(
-      rtcSetNewGeometryBuffer(geometry.get(), RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), 2));
+  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geometry.get(), RTC_BUFFER_TYPE_VERTEX, 0,
+                                                        RTC_FORMAT_FLOAT3, 3 * sizeof(float), 4));
+  auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+      geometry.get(), RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), 2));
   if (!v || !idx) throw RenderError("embree: cannot allocate the ground buffers");
-  const std::array<Eigen::Vector2d, 4> corners = {xy.corner(Eigen::AlignedBox2d::BottomLeft),
-                                                  xy.corner(Eigen::AlignedBox2d::BottomRight),
-                                                  xy.corner(Eigen::AlignedBox2d::TopRight),
-                                                  xy.corner(Eigen::AlignedBox2d::TopLeft)};
+  const std::array<Eigen::Vector2d, 4> corners = {
+      xy.corner(Eigen::AlignedBox2d::BottomLeft), xy.corner(Eigen::AlignedBox2d::BottomRight),
+      xy.corner(Eigen::AlignedBox2d::TopRight), xy.corner(Eigen::AlignedBox2d::TopLeft)};
   for (std::size_t i = 0; i < 4; ++i) {
     v[3 * i] = static_cast<float>(corners[i].x());
     v[3 * i + 1] = static_cast<float>(corners[i].y());

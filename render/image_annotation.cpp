@@ -27,7 +27,8 @@ inline void blend(float* px, const Eigen::Vector3f& rgb, float a) {
 }
 
 inline float* pixelAt(Image& image, int i, int j) {
-  return &image.rgba[4 * (static_cast<std::size_t>(j) * static_cast<std::size_t>(image.width) + static_cast<std::size_t>(i))];
+  return &image.rgba[4 * (static_cast<std::size_t>(j) * static_cast<std::size_t>(image.width) +
+                          static_cast<std::size_t>(i))];
 }
 
 /// Next code point of a UTF-8 string (advances `i`); U+FFFD for a malformed sequence.
@@ -60,15 +61,18 @@ char32_t nextCodePoint(std::string_view s, std::size_t& i) {
 
 std::optional<std::string> defaultFontPath() {
   if (const char* env = std::getenv("DQPOSE_FONT"); env && *env) return std::string(env);
-  for (const char* candidate : {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/TTF/DejaVuSans.ttf",
-                                "/usr/share/fonts/dejavu/DejaVuSans.ttf", "/usr/share/fonts/dejavu-sans-fonts/DejaVuSans.ttf"}) {
+  for (const char* candidate :
+       {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/TTF/DejaVuSans.ttf",
+        "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+        "/usr/share/fonts/dejavu-sans-fonts/DejaVuSans.ttf"}) {
     std::error_code ec;
     if (std::filesystem::is_regular_file(candidate, ec)) return std::string(candidate);
   }
   return std::nullopt;
 }
 
-void fillRect(Image& image, int x0, int y0, int x1, int y1, const Eigen::Vector3f& linear_rgb, float opacity) {
+void fillRect(Image& image, int x0, int y0, int x1, int y1, const Eigen::Vector3f& linear_rgb,
+              float opacity) {
   x0 = std::max(x0, 0);
   y0 = std::max(y0, 0);
   x1 = std::min(x1, image.width);
@@ -78,7 +82,8 @@ void fillRect(Image& image, int x0, int y0, int x1, int y1, const Eigen::Vector3
   }
 }
 
-void fillDisc(Image& image, double cx, double cy, double r, const Eigen::Vector3f& linear_rgb, float opacity) {
+void fillDisc(Image& image, double cx, double cy, double r, const Eigen::Vector3f& linear_rgb,
+              float opacity) {
   if (!(r > 0) || !std::isfinite(cx) || !std::isfinite(cy)) return;
   const int i0 = std::max(0, static_cast<int>(std::floor(cx - r - 1)));
   const int i1 = std::min(image.width, static_cast<int>(std::ceil(cx + r + 1)));
@@ -89,7 +94,8 @@ void fillDisc(Image& image, double cx, double cy, double r, const Eigen::Vector3
       // Coverage from the distance of the pixel centre to the edge (a one-pixel ramp).
       const double d = std::hypot(i + 0.5 - cx, j + 0.5 - cy);
       const double coverage = std::clamp(r - d + 0.5, 0.0, 1.0);
-      if (coverage > 0) blend(pixelAt(image, i, j), linear_rgb, opacity * static_cast<float>(coverage));
+      if (coverage > 0)
+        blend(pixelAt(image, i, j), linear_rgb, opacity * static_cast<float>(coverage));
     }
   }
 }
@@ -115,7 +121,8 @@ struct TextPainter::Impl {
       const FT_UInt index = FT_Get_Char_Index(face, static_cast<FT_ULong>(cp));
       if (previous && index && FT_HAS_KERNING(face)) {
         FT_Vector delta{};
-        if (FT_Get_Kerning(face, previous, index, FT_KERNING_DEFAULT, &delta) == 0) pen += static_cast<int>(delta.x >> 6);
+        if (FT_Get_Kerning(face, previous, index, FT_KERNING_DEFAULT, &delta) == 0)
+          pen += static_cast<int>(delta.x >> 6);
       }
       if (FT_Load_Glyph(face, index, render ? FT_LOAD_RENDER : FT_LOAD_DEFAULT) != 0) continue;
       f(face->glyph, pen);
@@ -126,31 +133,41 @@ struct TextPainter::Impl {
   }
 };
 
-TextPainter::TextPainter(const std::string& font_path, int pixel_size) : impl_(std::make_unique<Impl>()) {
+TextPainter::TextPainter(const std::string& font_path, int pixel_size)
+    : impl_(std::make_unique<Impl>()) {
   impl_->path = font_path;
-  if (pixel_size < 6 || pixel_size > 512) throw InputError(font_path + ": font size must be 6..512 pixels");
-  if (FT_Init_FreeType(&impl_->library) != 0) throw RenderError("freetype: cannot initialise the library");
+  if (pixel_size < 6 || pixel_size > 512)
+    throw InputError(font_path + ": font size must be 6..512 pixels");
+  if (FT_Init_FreeType(&impl_->library) != 0)
+    throw RenderError("freetype: cannot initialise the library");
   if (FT_New_Face(impl_->library, font_path.c_str(), 0, &impl_->face) != 0) {
     impl_->face = nullptr;
     throw InputError(font_path + ": cannot read this file as a font");
   }
   if (FT_Set_Pixel_Sizes(impl_->face, 0, static_cast<FT_UInt>(pixel_size)) != 0) {
-    throw InputError(font_path + ": the font has no size of " + std::to_string(pixel_size) + " pixels");
+    throw InputError(font_path + ": the font has no size of " + std::to_string(pixel_size) +
+                     " pixels");
   }
 }
 
 TextPainter::~TextPainter() = default;
 
-int TextPainter::ascent() const { return static_cast<int>((impl_->face->size->metrics.ascender + 63) >> 6); }
-int TextPainter::descent() const { return static_cast<int>((-impl_->face->size->metrics.descender + 63) >> 6); }
-int TextPainter::lineHeight() const { return static_cast<int>((impl_->face->size->metrics.height + 63) >> 6); }
+int TextPainter::ascent() const {
+  return static_cast<int>((impl_->face->size->metrics.ascender + 63) >> 6);
+}
+int TextPainter::descent() const {
+  return static_cast<int>((-impl_->face->size->metrics.descender + 63) >> 6);
+}
+int TextPainter::lineHeight() const {
+  return static_cast<int>((impl_->face->size->metrics.height + 63) >> 6);
+}
 
 int TextPainter::width(std::string_view utf8) const {
   return impl_->layout(utf8, false, [](FT_GlyphSlot, int) {});
 }
 
-void TextPainter::draw(Image& image, int x, int y_baseline, std::string_view utf8, const Eigen::Vector3f& linear_rgb,
-                       float opacity) const {
+void TextPainter::draw(Image& image, int x, int y_baseline, std::string_view utf8,
+                       const Eigen::Vector3f& linear_rgb, float opacity) const {
   impl_->layout(utf8, true, [&](FT_GlyphSlot glyph, int pen) {
     const FT_Bitmap& bitmap = glyph->bitmap;
     if (bitmap.pixel_mode != FT_PIXEL_MODE_GRAY || bitmap.num_grays < 2) return;

@@ -6,7 +6,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <memory>
 #include <optional>
 #include <string>
@@ -21,11 +20,15 @@ namespace dqpose::render {
 /// nullopt when there is none.
 std::optional<std::string> defaultFontPath();
 
-/// Composites `linear_rgb` at `opacity` over the pixels of [x0, x1) x [y0, y1), clipped to the image.
-void fillRect(Image& image, int x0, int y0, int x1, int y1, const Eigen::Vector3f& linear_rgb, float opacity = 1.0f);
+/// Composites `linear_rgb` at `opacity` over the pixels of [x0, x1) x [y0, y1), clipped to the
+/// image.
+void fillRect(Image& image, int x0, int y0, int x1, int y1, const Eigen::Vector3f& linear_rgb,
+              float opacity = 1.0f);
 
-/// Composites a disc of radius r (pixels) centred at (cx, cy), its edge anti-aliased over one pixel.
-void fillDisc(Image& image, double cx, double cy, double r, const Eigen::Vector3f& linear_rgb, float opacity = 1.0f);
+/// Composites a disc of radius r (pixels) centred at (cx, cy), its edge anti-aliased over one
+/// pixel.
+void fillDisc(Image& image, double cx, double cy, double r, const Eigen::Vector3f& linear_rgb,
+              float opacity = 1.0f);
 
 /// Text of one font at one pixel size (FreeType). Not thread-safe; cheap to keep.
 class TextPainter {
@@ -46,8 +49,8 @@ class TextPainter {
   int width(std::string_view utf8) const;
 
   /// Draws a UTF-8 string with its baseline starting at pixel position (x, y_baseline).
-  void draw(Image& image, int x, int y_baseline, std::string_view utf8, const Eigen::Vector3f& linear_rgb,
-            float opacity = 1.0f) const;
+  void draw(Image& image, int x, int y_baseline, std::string_view utf8,
+            const Eigen::Vector3f& linear_rgb, float opacity = 1.0f) const;
 
  private:
   struct Impl;

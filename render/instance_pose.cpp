@@ -23,9 +23,11 @@ std::array<float, 12> columnMajor3x4(const Pose& pose) {
   const Eigen::Matrix3d r = pose.rotation.toRotationMatrix();
   std::array<float, 12> m{};
   for (int c = 0; c < 3; ++c) {
-    for (int row = 0; row < 3; ++row) m[static_cast<std::size_t>(3 * c + row)] = static_cast<float>(r(row, c));
+    for (int row = 0; row < 3; ++row)
+      m[static_cast<std::size_t>(3 * c + row)] = static_cast<float>(r(row, c));
   }
-  for (int row = 0; row < 3; ++row) m[static_cast<std::size_t>(9 + row)] = static_cast<float>(pose.position[row]);
+  for (int row = 0; row < 3; ++row)
+    m[static_cast<std::size_t>(9 + row)] = static_cast<float>(pose.position[row]);
   return m;
 }
 
@@ -36,7 +38,8 @@ Eigen::Matrix3f normalMatrix(const Eigen::Matrix3f& linear) {
 }
 
 Eigen::Matrix3f normalMatrix(const std::array<float, 12>& column_major_3x4) {
-  return normalMatrix(Eigen::Map<const Eigen::Matrix<float, 3, 4>>(column_major_3x4.data()).leftCols<3>());
+  return normalMatrix(
+      Eigen::Map<const Eigen::Matrix<float, 3, 4>>(column_major_3x4.data()).leftCols<3>());
 }
 
 }  // namespace dqpose::render

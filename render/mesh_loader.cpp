@@ -30,7 +30,8 @@ void requireRegularFile(const std::string& path) {
   std::error_code ec;
   const auto status = std::filesystem::status(path, ec);
   if (ec || !std::filesystem::exists(status)) throw InputError(path + ": no such file");
-  if (std::filesystem::is_directory(status)) throw InputError(path + ": is a directory, not a file");
+  if (std::filesystem::is_directory(status))
+    throw InputError(path + ": is a directory, not a file");
   if (!std::filesystem::is_regular_file(status)) throw InputError(path + ": not a regular file");
   if (std::filesystem::file_size(path, ec) == 0 && !ec) throw InputError(path + ": file is empty");
 }
@@ -55,7 +56,8 @@ void checkOffBody(const std::string& path) {
     while (lines.next(line)) {
       data = text::dataPart(line);
       if (!data.empty()) return true;
-      if (in_body && !text::trim(line).empty()) fail("a '#' comment inside the vertex or face list");
+      if (in_body && !text::trim(line).empty())
+        fail("a '#' comment inside the vertex or face list");
     }
     return false;
   };
@@ -74,35 +76,46 @@ void checkOffBody(const std::string& path) {
   std::int64_t counts[2] = {0, 0};
   if (n < first + 2) fail("expected the counts \"vertices faces [edges]\"");
   for (int k = 0; k < 2; ++k) {
-    if (text::parseInt64(fields[first + k], counts[k]) != text::NumberStatus::kOk || counts[k] < 0) {
-      fail("the " + std::string(k == 0 ? "vertex" : "face") + " count '" + std::string(fields[first + k]) +
-           "' is not a non-negative integer");
+    if (text::parseInt64(fields[first + k], counts[k]) != text::NumberStatus::kOk ||
+        counts[k] < 0) {
+      fail("the " + std::string(k == 0 ? "vertex" : "face") + " count '" +
+           std::string(fields[first + k]) + "' is not a non-negative integer");
     }
   }
   in_body = true;
   for (std::int64_t v = 0; v < counts[0]; ++v) {
-    if (!nextData(data)) fail("the file ends after " + std::to_string(v) + " of " + std::to_string(counts[0]) + " vertices");
+    if (!nextData(data))
+      fail("the file ends after " + std::to_string(v) + " of " + std::to_string(counts[0]) +
+           " vertices");
     n = text::splitBlanks(data, fields, kMaxFields);
     double x = 0.0;
     if (n < 3) fail("a vertex line needs three coordinates");
     for (int c = 0; c < 3; ++c) {
       const text::NumberStatus status = text::parseDouble(fields[c], x);
-      if (status != text::NumberStatus::kOk) fail("vertex coordinate '" + std::string(fields[c]) + "' is " + text::describe(status));
+      if (status != text::NumberStatus::kOk)
+        fail("vertex coordinate '" + std::string(fields[c]) + "' is " + text::describe(status));
     }
   }
   for (std::int64_t f = 0; f < counts[1]; ++f) {
-    if (!nextData(data)) fail("the file ends after " + std::to_string(f) + " of " + std::to_string(counts[1]) + " faces");
+    if (!nextData(data))
+      fail("the file ends after " + std::to_string(f) + " of " + std::to_string(counts[1]) +
+           " faces");
     n = text::splitBlanks(data, fields, kMaxFields);
     std::int64_t corners = 0;
     if (text::parseInt64(fields[0], corners) != text::NumberStatus::kOk || corners < 3) {
-      fail("a face line must start with its number of corners (3 or more), not '" + std::string(fields[0]) + "'");
+      fail("a face line must start with its number of corners (3 or more), not '" +
+           std::string(fields[0]) + "'");
     }
-    if (static_cast<std::int64_t>(n) < corners + 1) fail("the face lists fewer corners than it declares");
-    if (corners + 1 > static_cast<std::int64_t>(kMaxFields)) fail("a face with more than 63 corners");
+    if (static_cast<std::int64_t>(n) < corners + 1)
+      fail("the face lists fewer corners than it declares");
+    if (corners + 1 > static_cast<std::int64_t>(kMaxFields))
+      fail("a face with more than 63 corners");
     for (std::int64_t c = 1; c <= corners; ++c) {
       std::int64_t index = -1;
-      if (text::parseInt64(fields[c], index) != text::NumberStatus::kOk || index < 0 || index >= counts[0]) {
-        fail("vertex index '" + std::string(fields[c]) + "' is not in [0, " + std::to_string(counts[0]) + ")");
+      if (text::parseInt64(fields[c], index) != text::NumberStatus::kOk || index < 0 ||
+          index >= counts[0]) {
+        fail("vertex index '" + std::string(fields[c]) + "' is not in [0, " +
+             std::to_string(counts[0]) + ")");
       }
     }
   }
@@ -123,13 +136,14 @@ void checkDeclaredCounts(const std::string& path) {
   std::istringstream text(head);
   std::string word;
   auto refuse = [&](const std::string& what, const std::string& count) {
-    throw InputError(path + ": the header declares " + count + " " + what + ", more than a " + std::to_string(size) +
-                     "-byte file can hold (corrupt file?)");
+    throw InputError(path + ": the header declares " + count + " " + what + ", more than a " +
+                     std::to_string(size) + "-byte file can hold (corrupt file?)");
   };
   auto checkCount = [&](const std::string& what, const std::string& token) {
     std::uint64_t n = 0;
     const auto r = std::from_chars(token.data(), token.data() + token.size(), n);
-    if (r.ec == std::errc::result_out_of_range || (r.ec == std::errc() && n > size)) refuse(what, token);
+    if (r.ec == std::errc::result_out_of_range || (r.ec == std::errc() && n > size))
+      refuse(what, token);
   };
   // assimp 5.2 takes any file starting with the three letters ply (any case) for a PLY file.
   const bool ply = head.size() >= 3 && std::tolower(static_cast<unsigned char>(head[0])) == 'p' &&
@@ -143,15 +157,19 @@ void checkDeclaredCounts(const std::string& path) {
     std::getline(text, line);
     bool ended = false;
     while (std::getline(text, line)) {
-      if (line.rfind("end_header", 0) == 0 && (line.size() == 10 || fusion::text::isBlank(line[10]))) {
+      if (line.rfind("end_header", 0) == 0 &&
+          (line.size() == 10 || fusion::text::isBlank(line[10]))) {
         ended = true;
         break;
       }
       std::istringstream fields(line);
       std::string keyword, name, count;
-      if (fields >> keyword >> name >> count && keyword == "element") checkCount(name + " elements", count);
+      if (fields >> keyword >> name >> count && keyword == "element")
+        checkCount(name + " elements", count);
     }
-    if (!ended) throw InputError(path + ": the PLY header has no end_header line (truncated or corrupt file)");
+    if (!ended)
+      throw InputError(path +
+                       ": the PLY header has no end_header line (truncated or corrupt file)");
   } else if (word.size() >= 3 && word.compare(word.size() - 3, 3, "OFF") == 0) {
     // OFF: the first numbers after the keyword (comments aside) are "vertices faces edges".
     std::string token;
@@ -188,8 +206,9 @@ const aiScene* readRaw(Assimp::Importer& importer, const std::string& path) {
 }
 
 bool finiteAndBounded(const aiVector3D& v) {
-  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z) && std::abs(v.x) <= kMaxCoordinate &&
-         std::abs(v.y) <= kMaxCoordinate && std::abs(v.z) <= kMaxCoordinate;
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z) &&
+         std::abs(v.x) <= kMaxCoordinate && std::abs(v.y) <= kMaxCoordinate &&
+         std::abs(v.z) <= kMaxCoordinate;
 }
 
 /// Refuses vertex counts the file cannot hold (a corrupt header makes some readers allocate
@@ -222,9 +241,12 @@ void checkVertices(const aiScene* scene, const std::string& path) {
     for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
       const aiVector3D& p = mesh->mVertices[v];
       if (!finiteAndBounded(p)) {
-        throw InputError(path + ": mesh " + std::to_string(m) + " vertex " + std::to_string(v) + " is " +
-                         (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) ? "too large" : "not finite") +
-                         " (" + std::to_string(p.x) + " " + std::to_string(p.y) + " " + std::to_string(p.z) + ")");
+        throw InputError(
+            path + ": mesh " + std::to_string(m) + " vertex " + std::to_string(v) + " is " +
+            (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) ? "too large"
+                                                                            : "not finite") +
+            " (" + std::to_string(p.x) + " " + std::to_string(p.y) + " " + std::to_string(p.z) +
+            ")");
       }
     }
   }
@@ -238,7 +260,8 @@ struct MeshPlacement {
 
 Eigen::Matrix4d toEigen(const aiMatrix4x4& m) {
   Eigen::Matrix4d out;
-  out << m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2, m.d3, m.d4;
+  out << m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2, m.d3,
+      m.d4;
   return out;
 }
 
@@ -283,19 +306,22 @@ Eigen::Vector3f linearColor(const aiColor4D& c) {
 }
 
 /// Appends the transformed vertices (and colours) of one placed mesh; returns the first index.
-std::uint32_t appendVertices(const aiMesh* mesh, const Eigen::Matrix4d& root_T_mesh, bool with_normals,
-                             const std::string& path, std::vector<Eigen::Vector3f>& positions,
-                             std::vector<Eigen::Vector3f>* normals, std::vector<Eigen::Vector3f>& colors,
-                             bool& any_color) {
-  if (positions.size() + mesh->mNumVertices > 0xFFFFFFF0u) throw InputError(path + ": too many vertices");
+std::uint32_t appendVertices(const aiMesh* mesh, const Eigen::Matrix4d& root_T_mesh,
+                             bool with_normals, const std::string& path,
+                             std::vector<Eigen::Vector3f>& positions,
+                             std::vector<Eigen::Vector3f>* normals,
+                             std::vector<Eigen::Vector3f>& colors, bool& any_color) {
+  if (positions.size() + mesh->mNumVertices > 0xFFFFFFF0u)
+    throw InputError(path + ": too many vertices");
   const auto first = static_cast<std::uint32_t>(positions.size());
   const Eigen::Matrix3d linear = root_T_mesh.topLeftCorner<3, 3>();
   const Eigen::Vector3d offset = root_T_mesh.topRightCorner<3, 1>();
   Eigen::Matrix3d normal_matrix = Eigen::Matrix3d::Identity();
   if (with_normals) {
     const double det = linear.determinant();
-    normal_matrix = std::abs(det) > 0 && std::isfinite(det) ? Eigen::Matrix3d(linear.inverse().transpose())
-                                                             : Eigen::Matrix3d::Zero();
+    normal_matrix = std::abs(det) > 0 && std::isfinite(det)
+                        ? Eigen::Matrix3d(linear.inverse().transpose())
+                        : Eigen::Matrix3d::Zero();
   }
   const bool has_color = mesh->HasVertexColors(0);
   for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
@@ -315,7 +341,8 @@ std::uint32_t appendVertices(const aiMesh* mesh, const Eigen::Matrix4d& root_T_m
       }
       normals->push_back(n);
     }
-    colors.push_back(has_color ? linearColor(mesh->mColors[0][v]) : Eigen::Vector3f(-1.0f, -1.0f, -1.0f));
+    colors.push_back(has_color ? linearColor(mesh->mColors[0][v])
+                               : Eigen::Vector3f(-1.0f, -1.0f, -1.0f));
   }
   any_color = any_color || has_color;
   return first;
@@ -323,8 +350,9 @@ std::uint32_t appendVertices(const aiMesh* mesh, const Eigen::Matrix4d& root_T_m
 
 }  // namespace
 
-std::vector<Eigen::Vector3f> computeVertexNormals(const std::vector<Eigen::Vector3f>& positions,
-                                                  const std::vector<std::array<std::uint32_t, 3>>& triangles) {
+std::vector<Eigen::Vector3f> computeVertexNormals(
+    const std::vector<Eigen::Vector3f>& positions,
+    const std::vector<std::array<std::uint32_t, 3>>& triangles) {
   std::vector<Eigen::Vector3d> sum(positions.size(), Eigen::Vector3d::Zero());
   for (const auto& t : triangles) {
     const Eigen::Vector3d a = positions[t[0]].cast<double>();
@@ -350,13 +378,16 @@ TriangleMesh loadMesh(const std::string& path) {
   for (unsigned m = 0; m < raw->mNumMeshes; ++m) {
     const aiMesh* mesh = raw->mMeshes[m];
     if (!mesh->mFaces) continue;
-    for (unsigned f = 0; f < mesh->mNumFaces; ++f) faces += mesh->mFaces[f].mNumIndices >= 3 ? 1 : 0;
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f)
+      faces += mesh->mFaces[f].mNumIndices >= 3 ? 1 : 0;
   }
   if (faces == 0) {
-    throw InputError(path + ": the model has no triangles or polygons (a point cloud? render it with --points)");
+    throw InputError(
+        path + ": the model has no triangles or polygons (a point cloud? render it with --points)");
   }
-  const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals |
-                         aiProcess_SortByPType | aiProcess_ValidateDataStructure;
+  const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                         aiProcess_GenSmoothNormals | aiProcess_SortByPType |
+                         aiProcess_ValidateDataStructure;
   const aiScene* scene = nullptr;
   try {
     scene = importer.ApplyPostProcessing(flags);
@@ -371,17 +402,20 @@ TriangleMesh loadMesh(const std::string& path) {
   bool missing_normals = false;
   for (const MeshPlacement& placement : placements(scene, path)) {
     const aiMesh* mesh = scene->mMeshes[placement.mesh];
-    if (!(mesh->mPrimitiveTypes & aiPrimitiveType_TRIANGLE) || mesh->mNumFaces == 0 || !mesh->mFaces) continue;
+    if (!(mesh->mPrimitiveTypes & aiPrimitiveType_TRIANGLE) || mesh->mNumFaces == 0 ||
+        !mesh->mFaces)
+      continue;
     missing_normals = missing_normals || !mesh->mNormals;
-    const std::uint32_t first = appendVertices(mesh, placement.root_T_mesh, true, path, out.positions, &out.normals,
-                                               out.colors, any_color);
+    const std::uint32_t first = appendVertices(mesh, placement.root_T_mesh, true, path,
+                                               out.positions, &out.normals, out.colors, any_color);
     for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
       const aiFace& face = mesh->mFaces[f];
       if (face.mNumIndices != 3 || !face.mIndices) continue;
       std::array<std::uint32_t, 3> tri{};
       for (int k = 0; k < 3; ++k) {
         if (face.mIndices[k] >= mesh->mNumVertices) {
-          throw InputError(path + ": face " + std::to_string(f) + " has a vertex index out of range");
+          throw InputError(path + ": face " + std::to_string(f) +
+                           " has a vertex index out of range");
         }
         tri[static_cast<std::size_t>(k)] = first + face.mIndices[k];
       }
@@ -411,8 +445,8 @@ PointCloud loadModelVertices(const std::string& path) {
   out.source = path;
   bool any_color = false;
   for (const MeshPlacement& placement : placements(scene, path)) {
-    appendVertices(scene->mMeshes[placement.mesh], placement.root_T_mesh, false, path, out.positions, nullptr,
-                   out.colors, any_color);
+    appendVertices(scene->mMeshes[placement.mesh], placement.root_T_mesh, false, path,
+                   out.positions, nullptr, out.colors, any_color);
   }
   if (!any_color) out.colors.clear();
   if (out.positions.empty()) throw InputError(path + ": the file has no points");

@@ -5,7 +5,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <array>
 #include <cstdint>
 #include <string>
@@ -43,7 +42,8 @@ PointCloud loadModelVertices(const std::string& path);
 
 /// Smooth per-vertex normals: area-weighted sums of the face normals, normalized (zero for
 /// vertices of degenerate faces only).
-std::vector<Eigen::Vector3f> computeVertexNormals(const std::vector<Eigen::Vector3f>& positions,
-                                                  const std::vector<std::array<std::uint32_t, 3>>& triangles);
+std::vector<Eigen::Vector3f> computeVertexNormals(
+    const std::vector<Eigen::Vector3f>& positions,
+    const std::vector<std::array<std::uint32_t, 3>>& triangles);
 
 }  // namespace dqpose::render

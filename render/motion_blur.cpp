@@ -11,7 +11,9 @@ namespace {
 Pose blend(const Pose& a, const Pose& b, double w) {
   Pose out;
   // a * (a^-1 b)^w: SLERP along the shortest way (quatLog treats q and -q alike).
-  out.rotation = (a.rotation * dq::quatPow(Eigen::Quaterniond(a.rotation.conjugate() * b.rotation), w)).normalized();
+  out.rotation =
+      (a.rotation * dq::quatPow(Eigen::Quaterniond(a.rotation.conjugate() * b.rotation), w))
+          .normalized();
   out.position = (1.0 - w) * a.position + w * b.position;
   return out;
 }
@@ -45,8 +47,8 @@ Pose interpolateKeys(const std::vector<Pose>& keys, double u) {
   return blend(keys[i], keys[i + 1], x - static_cast<double>(i));
 }
 
-std::vector<Pose> motionKeys(const PoseSampler& sampler, double t0_s, double t1_s, double body_radius,
-                             double tolerance, int fixed_count) {
+std::vector<Pose> motionKeys(const PoseSampler& sampler, double t0_s, double t1_s,
+                             double body_radius, double tolerance, int fixed_count) {
   if (fixed_count >= 2) return sampleKeys(sampler, t0_s, t1_s, fixed_count);
   std::vector<Pose> keys;
   for (int count = kMinMotionKeys;; count = 2 * count - 1) {
@@ -58,8 +60,10 @@ std::vector<Pose> motionKeys(const PoseSampler& sampler, double t0_s, double t1_
       for (double f : {0.25, 0.5, 0.75}) {
         Pose truth = sampler(t0_s + (i + f) * dt);
         truth.rotation.normalize();
-        worst = std::max(worst, poseError(truth, blend(keys[static_cast<std::size_t>(i)],
-                                                       keys[static_cast<std::size_t>(i) + 1], f), body_radius));
+        worst = std::max(worst, poseError(truth,
+                                          blend(keys[static_cast<std::size_t>(i)],
+                                                keys[static_cast<std::size_t>(i) + 1], f),
+                                          body_radius));
       }
     }
     if (!(worst > tolerance)) break;  // NaN poses are caught by the caller's validation

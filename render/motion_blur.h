@@ -19,8 +19,8 @@ inline constexpr int kMaxMotionKeys = 129;
 /// smallest N in {3, 5, 9, ..., 129} for which key interpolation (SLERP + linear) stays within
 /// `tolerance` of the sampler at the quarter points of every interval, where the error of a
 /// pose is |dp| + body_radius * angle(dq) (a bound on the displacement of body points).
-std::vector<Pose> motionKeys(const PoseSampler& sampler, double t0_s, double t1_s, double body_radius,
-                             double tolerance, int fixed_count = 0);
+std::vector<Pose> motionKeys(const PoseSampler& sampler, double t0_s, double t1_s,
+                             double body_radius, double tolerance, int fixed_count = 0);
 
 /// The pose Embree's quaternion motion blur uses at u in [0, 1] between keys (SLERP + linear).
 Pose interpolateKeys(const std::vector<Pose>& keys, double u);

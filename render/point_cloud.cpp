@@ -21,7 +21,8 @@ namespace {
 
 std::string lowerExtension(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return ext;
 }
 
@@ -51,13 +52,15 @@ std::vector<std::string_view> tokens(std::string_view line) {
 }
 
 bool isInteger(std::string_view token) {
-  return !token.empty() && std::all_of(token.begin(), token.end(), [](char c) { return c >= '0' && c <= '9'; });
+  return !token.empty() &&
+         std::all_of(token.begin(), token.end(), [](char c) { return c >= '0' && c <= '9'; });
 }
 
 PointCloud readTextCloud(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw InputError(path + ": no such file");
-  if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a directory, not a file");
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(path + ": is a directory, not a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open");
   PointCloud cloud;
@@ -75,23 +78,28 @@ PointCloud readTextCloud(const std::string& path) {
       continue;
     }
     first_data_line = false;
-    if (t.size() < 3) throw InputError(where + "expected at least 3 numbers (x y z), got " + std::to_string(t.size()));
+    if (t.size() < 3)
+      throw InputError(where + "expected at least 3 numbers (x y z), got " +
+                       std::to_string(t.size()));
     double xyz[3];
     for (int k = 0; k < 3; ++k) {
       const std::string_view token = t[static_cast<std::size_t>(k)];
       switch (fusion::text::parseDouble(token, xyz[k])) {  // the readers' one number parser
-        case fusion::text::NumberStatus::kOk: break;
+        case fusion::text::NumberStatus::kOk:
+          break;
         case fusion::text::NumberStatus::kNotFinite:
           throw InputError(where + "coordinate is not finite: " + fusion::text::quoted(token));
         case fusion::text::NumberStatus::kOutOfRange:
           throw InputError(where + "coordinate too large: " + fusion::text::quoted(token));
-        default: throw InputError(where + "not a number: " + fusion::text::quoted(token));
+        default:
+          throw InputError(where + "not a number: " + fusion::text::quoted(token));
       }
       if (std::abs(xyz[k]) > kMaxCoordinate) {
         throw InputError(where + "coordinate too large: " + fusion::text::quoted(token));
       }
     }
-    cloud.positions.emplace_back(static_cast<float>(xyz[0]), static_cast<float>(xyz[1]), static_cast<float>(xyz[2]));
+    cloud.positions.emplace_back(static_cast<float>(xyz[0]), static_cast<float>(xyz[1]),
+                                 static_cast<float>(xyz[2]));
   }
   if (in.bad()) throw InputError(path + ": read error");
   if (cloud.positions.empty()) throw InputError(path + ": the file has no points");
@@ -102,7 +110,8 @@ PointCloud readTextCloud(const std::string& path) {
 std::size_t plyTypeSize(std::string_view type) {
   if (type == "char" || type == "uchar" || type == "int8" || type == "uint8") return 1;
   if (type == "short" || type == "ushort" || type == "int16" || type == "uint16") return 2;
-  if (type == "int" || type == "uint" || type == "float" || type == "int32" || type == "uint32" || type == "float32") {
+  if (type == "int" || type == "uint" || type == "float" || type == "int32" || type == "uint32" ||
+      type == "float32") {
     return 4;
   }
   if (type == "double" || type == "float64") return 8;
@@ -139,9 +148,11 @@ void checkPlyComplete(const std::string& path) {
     if (f[0] == "format" && n >= 2) format = std::string(f[1]);
     if (f[0] == "element" && n >= 3) {
       std::int64_t count = 0;
-      const bool counted = fusion::text::parseInt64(f[2], count) == fusion::text::NumberStatus::kOk && count >= 0;
+      const bool counted =
+          fusion::text::parseInt64(f[2], count) == fusion::text::NumberStatus::kOk && count >= 0;
       if (!counted) return;  // assimp refuses the header itself
-      elements.push_back({std::string(f[1]), static_cast<std::uint64_t>(count), 0, 0, true, lines.number()});
+      elements.push_back(
+          {std::string(f[1]), static_cast<std::uint64_t>(count), 0, 0, true, lines.number()});
     }
     if (f[0] == "property" && n >= 3 && !elements.empty()) {
       if (f[1] == "list") {
@@ -160,21 +171,23 @@ void checkPlyComplete(const std::string& path) {
   }
   auto truncated = [&](const Element& e, std::uint64_t found, int at_line) {
     throw InputError(path, at_line,
-                     "truncated PLY file: the header (line " + std::to_string(e.line) + ") declares " +
-                         std::to_string(e.count) + " " + e.name + " rows, the file holds " + std::to_string(found));
+                     "truncated PLY file: the header (line " + std::to_string(e.line) +
+                         ") declares " + std::to_string(e.count) + " " + e.name +
+                         " rows, the file holds " + std::to_string(found));
   };
   if (format == "ascii") {
     for (const Element& e : elements) {
       std::uint64_t found = 0;
       while (found < e.count) {
-        if (!lines.next(line)) truncated(e, found, lines.number() + 1);  // where the next row was due
+        if (!lines.next(line))
+          truncated(e, found, lines.number() + 1);  // where the next row was due
         const std::size_t n = fusion::text::splitBlanks(line, f, 6);
         if (n == 0) continue;  // blank lines carry no row
         if (e.fixed && n < std::min<std::size_t>(e.scalars, 6)) {
           throw InputError(path, lines.number(),
-                           e.name + " row " + std::to_string(found + 1) + " has " + std::to_string(n) +
-                               " numbers, the header declares " + std::to_string(e.scalars) +
-                               " properties (truncated row?)");
+                           e.name + " row " + std::to_string(found + 1) + " has " +
+                               std::to_string(n) + " numbers, the header declares " +
+                               std::to_string(e.scalars) + " properties (truncated row?)");
         }
         ++found;
       }
@@ -255,11 +268,13 @@ double estimatePointSpacing(const PointCloud& cloud, int max_samples) {
       for (int dx = -ring; dx <= ring; ++dx) {
         for (int dy = -ring; dy <= ring; ++dy) {
           for (int dz = -ring; dz <= ring; ++dz) {
-            if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) != ring) continue;  // shell only
+            if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) != ring)
+              continue;  // shell only
             const Eigen::Vector3i cc = c + Eigen::Vector3i(dx, dy, dz);
             if ((cc.array() < 0).any()) continue;
             const std::uint64_t k = key(cc);
-            auto it = std::lower_bound(grid.begin(), grid.end(), std::make_pair(k, std::uint32_t{0}));
+            auto it =
+                std::lower_bound(grid.begin(), grid.end(), std::make_pair(k, std::uint32_t{0}));
             for (; it != grid.end() && it->first == k; ++it) {
               if (it->second == i) continue;
               const double d2 = (cloud.positions[it->second].cast<double>() - p).squaredNorm();
@@ -274,7 +289,9 @@ double estimatePointSpacing(const PointCloud& cloud, int max_samples) {
     if (std::isfinite(best2)) nearest.push_back(std::sqrt(best2));
   }
   if (nearest.empty()) return 0.0;
-  std::nth_element(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(nearest.size() / 2), nearest.end());
+  std::nth_element(nearest.begin(),
+                   nearest.begin() + static_cast<std::ptrdiff_t>(nearest.size() / 2),
+                   nearest.end());
   return nearest[nearest.size() / 2];
 }
 

@@ -39,7 +39,8 @@ Renderer::Renderer(BodyModel body, PoseSampler sampler, Timeline timeline, Rende
   w.device = std::make_unique<EmbreeDevice>(w.settings.device_config);
   // More threads than cores only oversubscribes (and makes TBB warn); pixels never depend on it.
   const int threads = std::min(w.settings.threads, tbb::info::default_concurrency());
-  d.arena = threads > 0 ? std::make_unique<tbb::task_arena>(threads) : std::make_unique<tbb::task_arena>();
+  d.arena = threads > 0 ? std::make_unique<tbb::task_arena>(threads)
+                        : std::make_unique<tbb::task_arena>();
   const int concurrency = threads > 0 ? threads : tbb::info::default_concurrency();
   if (concurrency > 1) d.arena_minus_one = std::make_unique<tbb::task_arena>(concurrency - 1);
   d.arena->execute([&] { w.build(std::move(body)); });
@@ -65,13 +66,15 @@ void Renderer::renderFrame(std::int64_t k, Image& out, FrameStats* stats) {
   tbb::task_arena& arena = d.reserve_core && d.arena_minus_one ? *d.arena_minus_one : *d.arena;
   arena.execute([&] {
     setUpFrame(d.world, k, d.frame);
-    tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y, 1), [&](const tbb::blocked_range<int>& range) {
-      for (int tile = range.begin(); tile != range.end(); ++tile) {
-        const TileCounts counts = renderTile(d.world, d.frame, tile, tiles_x, out);
-        covered.fetch_add(counts.covered, std::memory_order_relaxed);
-        secondary.fetch_add(counts.secondary, std::memory_order_relaxed);
-      }
-    });
+    tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y, 1),
+                      [&](const tbb::blocked_range<int>& range) {
+                        for (int tile = range.begin(); tile != range.end(); ++tile) {
+                          const TileCounts counts =
+                              renderTile(d.world, d.frame, tile, tiles_x, out);
+                          covered.fetch_add(counts.covered, std::memory_order_relaxed);
+                          secondary.fetch_add(counts.secondary, std::memory_order_relaxed);
+                        }
+                      });
   });
   d.world.device->check("rendering frame " + std::to_string(k));
   if (stats) {
@@ -79,7 +82,8 @@ void Renderer::renderFrame(std::int64_t k, Image& out, FrameStats* stats) {
     stats->time_s = d.frame.time_s;
     stats->motion_keys = d.frame.motion_keys;
     stats->covered_pixels = covered.load();
-    stats->primary_rays = static_cast<std::size_t>(cam.width) * static_cast<std::size_t>(cam.height) *
+    stats->primary_rays = static_cast<std::size_t>(cam.width) *
+                          static_cast<std::size_t>(cam.height) *
                           static_cast<std::size_t>(d.world.settings.spp);
     stats->secondary_rays = secondary.load();
   }

@@ -28,7 +28,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -62,12 +61,15 @@ struct RenderSettings {
   /// A grid plane under the trajectory and body (ground_plane.h, world z up) that receives the
   /// key light's shadows (shading.shadows is then on).
   bool ground = false;
-  int spp = 1;                 ///< camera samples per pixel, 1..kMaxSpp
-  double shutter = 0.0;        ///< motion blur: open time as a fraction of 1 / fps (centred on t_k); 0: off
-  int motion_keys = 0;         ///< keys per frame with motion blur; 0: adaptive (motionKeys)
+  int spp = 1;  ///< camera samples per pixel, 1..kMaxSpp
+  double shutter =
+      0.0;  ///< motion blur: open time as a fraction of 1 / fps (centred on t_k); 0: off
+  int motion_keys = 0;  ///< keys per frame with motion blur; 0: adaptive (motionKeys)
   bool draw_trajectory = false;
-  float path_radius = 0.0f;    ///< tube radius of the overlay; 0: auto (2 % of the body radius, at least 0.2 % of the path size)
-  std::vector<double> path_knot_times_s;  ///< times the overlay polyline must pass through (keyframes)
+  float path_radius = 0.0f;  ///< tube radius of the overlay; 0: auto (2 % of the body radius, at
+                             ///< least 0.2 % of the path size)
+  std::vector<double>
+      path_knot_times_s;  ///< times the overlay polyline must pass through (keyframes)
   /// Draw the path_knot_times_s inside the drawn path as dots (not when they are denser than
   /// two dot diameters apart, median: then they are a sampled curve, not keyframes).
   bool mark_path_knots = false;
@@ -78,7 +80,7 @@ struct RenderSettings {
   /// get colours from shading.strobe_first_color (first time) to strobe_last_color (last).
   std::vector<double> strobe_times_s;
   ShadingOptions shading;
-  int threads = 0;             ///< render threads; 0: all cores
+  int threads = 0;  ///< render threads; 0: all cores
   std::string device_config = kDefaultDeviceConfig;
 };
 
@@ -89,7 +91,9 @@ struct Image {
   int height = 0;
   std::vector<float> rgba;
 
-  float alpha(int i, int j) const { return rgba[4 * (static_cast<std::size_t>(j) * width + i) + 3]; }
+  float alpha(int i, int j) const {
+    return rgba[4 * (static_cast<std::size_t>(j) * width + i) + 3];
+  }
   Eigen::Vector4f pixel(int i, int j) const {
     return Eigen::Vector4f::Map(&rgba[4 * (static_cast<std::size_t>(j) * width + i)]);
   }

@@ -8,7 +8,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -96,7 +95,8 @@ inline Eigen::Vector2f cmj(std::uint32_t s, std::uint32_t N, std::uint32_t p) {
   const std::uint32_t sy = permute(s / m, n, p * 0x02e5be93U);
   const float jx = randFloat(s, p * 0x967a889bU);
   const float jy = randFloat(s, p * 0x368cc8b7U);
-  const float x = (static_cast<float>(sx) + (static_cast<float>(sy) + jx) / static_cast<float>(n)) / static_cast<float>(m);
+  const float x = (static_cast<float>(sx) + (static_cast<float>(sy) + jx) / static_cast<float>(n)) /
+                  static_cast<float>(m);
   const float y = (static_cast<float>(s) + jy) / static_cast<float>(N);
   // Float rounding can reach 1.0 in the last strip: keep the half-open interval.
   return {x < 1.0f ? x : 0x1.fffffep-1f, y < 1.0f ? y : 0x1.fffffep-1f};
@@ -105,8 +105,9 @@ inline Eigen::Vector2f cmj(std::uint32_t s, std::uint32_t N, std::uint32_t p) {
 /// Sample s (0 <= s < N) of a stratified 1D pattern p in [0, 1): one sample per strip
 /// [k/N, (k+1)/N), strips assigned by a permutation.
 inline float stratified1D(std::uint32_t s, std::uint32_t N, std::uint32_t p) {
-  const float x = (static_cast<float>(permute(s, N, p * 0x8b3a4f17U)) + randFloat(s, p * 0x3c6ef372U)) /
-                  static_cast<float>(N);
+  const float x =
+      (static_cast<float>(permute(s, N, p * 0x8b3a4f17U)) + randFloat(s, p * 0x3c6ef372U)) /
+      static_cast<float>(N);
   return x < 1.0f ? x : 0x1.fffffep-1f;
 }
 

@@ -54,10 +54,12 @@ void placeModel(std::vector<Eigen::Vector3f>& positions, std::vector<Eigen::Vect
 }  // namespace
 
 BodyModel loadBody(const BodySource& source) {
-  if (!(std::isfinite(source.scale) && source.scale > 0)) throw InputError("scale must be positive and finite");
+  if (!(std::isfinite(source.scale) && source.scale > 0))
+    throw InputError("scale must be positive and finite");
   const double norm = source.rotation.norm();
   if (!(std::isfinite(norm) && norm > 0.9 && norm < 1.1)) {
-    throw InputError("mesh transform: quaternion norm " + fusion::text::messageNumber(norm) + " is not close to 1");
+    throw InputError("mesh transform: quaternion norm " + fusion::text::messageNumber(norm) +
+                     " is not close to 1");
   }
   if (!source.offset.allFinite() || source.offset.cwiseAbs().maxCoeff() > kMaxCoordinate) {
     throw InputError("mesh transform: offset must be finite and within 1e12 m");
@@ -100,11 +102,15 @@ std::string clockText(double seconds) {
 namespace {
 
 /// "frame k (done of total), M:SS elapsed, ETA M:SS" over the previous progress line.
-void printProgress(std::int64_t k, std::int64_t done, std::int64_t total, std::chrono::steady_clock::time_point started) {
-  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  std::fprintf(stderr, "\rdqpose render: frame %lld (%lld of %lld), %s elapsed, ETA %s   ", static_cast<long long>(k),
-               static_cast<long long>(done), static_cast<long long>(total), clockText(elapsed).c_str(),
-               clockText(elapsed / static_cast<double>(done) * static_cast<double>(total - done)).c_str());
+void printProgress(std::int64_t k, std::int64_t done, std::int64_t total,
+                   std::chrono::steady_clock::time_point started) {
+  const double elapsed =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  std::fprintf(
+      stderr, "\rdqpose render: frame %lld (%lld of %lld), %s elapsed, ETA %s   ",
+      static_cast<long long>(k), static_cast<long long>(done), static_cast<long long>(total),
+      clockText(elapsed).c_str(),
+      clockText(elapsed / static_cast<double>(done) * static_cast<double>(total - done)).c_str());
   std::fflush(stderr);
 }
 
@@ -120,15 +126,18 @@ void probeOutputPath(const std::string& path) {
 
 std::int64_t checkedFrameCount(const Timeline& timeline, std::int64_t max_frames) {
   if (!(std::isfinite(timeline.fps) && timeline.fps > 0)) throw InputError("fps must be positive");
-  if (!std::isfinite(timeline.start_s) || !std::isfinite(timeline.end_s)) throw InputError("start and end must be finite");
+  if (!std::isfinite(timeline.start_s) || !std::isfinite(timeline.end_s))
+    throw InputError("start and end must be finite");
   if (max_frames < 1 || max_frames > kMaxFrames) {
     throw InputError("the frame limit must be 1.." + std::to_string(kMaxFrames));
   }
   const std::int64_t count = timeline.frameCount();
   if (count <= 0) throw InputError("no frames to render: the end time is before the start time");
   if (count > max_frames) {
-    const std::string n = count >= kMaxFrames ? "more than " + std::to_string(kMaxFrames) : std::to_string(count);
-    throw InputError("the timeline has " + n + " frames, more than the limit of " + std::to_string(max_frames) +
+    const std::string n =
+        count >= kMaxFrames ? "more than " + std::to_string(kMaxFrames) : std::to_string(count);
+    throw InputError("the timeline has " + n + " frames, more than the limit of " +
+                     std::to_string(max_frames) +
                      " (check --fps, --start and --end, or raise --max-frames)");
   }
   return count;
@@ -143,11 +152,12 @@ void writeStill(const std::string& path, const Image& image, const OutputOptions
 namespace {
 
 /// The frames of `report`'s range piped to ffmpeg (video_output.h) into one file.
-SequenceReport renderVideo(const SequenceOptions& options, Renderer& renderer, SequenceReport report,
-                           std::chrono::steady_clock::time_point started) {
+SequenceReport renderVideo(const SequenceOptions& options, Renderer& renderer,
+                           SequenceReport report, std::chrono::steady_clock::time_point started) {
   using Clock = std::chrono::steady_clock;
   const PinholeCamera& cam = options.settings.camera;
-  VideoEncoder encoder(options.output_pattern, cam.width, cam.height, options.timeline.fps, options.output);
+  VideoEncoder encoder(options.output_pattern, cam.width, cam.height, options.timeline.fps,
+                       options.output);
   Image image;
   const std::int64_t total = report.last_frame - report.first_frame + 1;
   for (std::int64_t k = report.first_frame; k <= report.last_frame; ++k) {
@@ -178,22 +188,25 @@ SequenceReport renderSequence(const SequenceOptions& options, const PoseSampler&
   const std::int64_t last_index = report.frame_count - 1;
   if (options.first_frame < 0) throw InputError("--frames: frame numbers start at 0");
   if (options.first_frame > last_index) {
-    throw InputError("--frames: first frame " + std::to_string(options.first_frame) + " is after the last frame (" +
-                     std::to_string(last_index) + ")");
+    throw InputError("--frames: first frame " + std::to_string(options.first_frame) +
+                     " is after the last frame (" + std::to_string(last_index) + ")");
   }
   report.first_frame = options.first_frame;
-  report.last_frame = options.last_frame < 0 ? last_index : std::min(options.last_frame, last_index);
+  report.last_frame =
+      options.last_frame < 0 ? last_index : std::min(options.last_frame, last_index);
   if (report.last_frame < report.first_frame) throw InputError("--frames: LAST is before FIRST");
 
   const FramePattern pattern(options.output_pattern);
   const bool video = isVideoPath(options.output_pattern);  // one file of every frame
   if (video && pattern.hasFrameNumber()) {
-    throw InputError("output '" + options.output_pattern + "': a video is one file, without a frame number");
+    throw InputError("output '" + options.output_pattern +
+                     "': a video is one file, without a frame number");
   }
   if (video) requireFfmpeg();
   if (!video && !pattern.hasFrameNumber() && report.last_frame > report.first_frame) {
-    throw InputError("output pattern '" + options.output_pattern + "' has no frame number (%d) but " +
-                     std::to_string(report.last_frame - report.first_frame + 1) + " frames are rendered");
+    throw InputError(
+        "output pattern '" + options.output_pattern + "' has no frame number (%d) but " +
+        std::to_string(report.last_frame - report.first_frame + 1) + " frames are rendered");
   }
   if (!video) imageFormatFromPath(pattern.path(report.first_frame));
 
@@ -210,8 +223,10 @@ SequenceReport renderSequence(const SequenceOptions& options, const PoseSampler&
   // Encoded frames wait for the writer in memory (up to 256 MiB, 2..64 frames): rendering goes
   // on while the writer is still loading OpenImageIO, or while zlib falls behind.
   const bool exr = imageFormatFromPath(pattern.path(report.first_frame)) == ImageFileFormat::kExr;
-  const double frame_bytes = (exr ? 16.0 : 4.0) * options.settings.camera.width * options.settings.camera.height;
-  const int queue_depth = static_cast<int>(std::clamp(256.0 * 1024 * 1024 / frame_bytes, 2.0, 64.0));
+  const double frame_bytes =
+      (exr ? 16.0 : 4.0) * options.settings.camera.width * options.settings.camera.height;
+  const int queue_depth =
+      static_cast<int>(std::clamp(256.0 * 1024 * 1024 / frame_bytes, 2.0, 64.0));
   // One encoding thread while frames render (more only fight the render threads for the cores:
   // measured no faster on 2 cores, docs/benchmarks.md); finish() lends this thread to the
   // backlog afterwards.

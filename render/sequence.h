@@ -5,7 +5,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <cstdint>
 #include <string>
 
@@ -22,8 +21,9 @@ struct BodySource {
   std::string path;
   float point_radius = 0.0f;  ///< points only; 0: defaultPointRadius of the (scaled) cloud
   double scale = 1.0;         ///< uniform scale of the model about the body origin (> 0)
-  std::string up = "z";       ///< the model's up axis (x, y, z, -x, -y, -z): turned onto the body's +z
-  /// body_T_model after the up-axis turn: p_body = offset + scale * rotation * upRotation(up) * p_file.
+  std::string up = "z";  ///< the model's up axis (x, y, z, -x, -y, -z): turned onto the body's +z
+  /// body_T_model after the up-axis turn: p_body = offset + scale * rotation * upRotation(up) *
+  /// p_file.
   Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
 };
@@ -51,12 +51,15 @@ struct SequenceOptions {
   RenderSettings settings;
   Timeline timeline;
   std::int64_t first_frame = 0;
-  std::int64_t last_frame = -1;  ///< inclusive; -1: the timeline's last frame (larger values are clamped)
-  std::string output_pattern;    ///< printf-style, see FramePattern
+  std::int64_t last_frame =
+      -1;  ///< inclusive; -1: the timeline's last frame (larger values are clamped)
+  std::string output_pattern;  ///< printf-style, see FramePattern
   OutputOptions output;
-  bool progress = false;         ///< "frame k (i of n), M:SS elapsed, ETA M:SS" on stderr
-  int writer_threads = 1;        ///< PNG/EXR encoding threads while rendering (the caller helps at the end)
-  std::int64_t max_frames = kDefaultMaxFrames;  ///< refuse timelines with more frames (1..kMaxFrames)
+  bool progress = false;  ///< "frame k (i of n), M:SS elapsed, ETA M:SS" on stderr
+  int writer_threads =
+      1;  ///< PNG/EXR encoding threads while rendering (the caller helps at the end)
+  std::int64_t max_frames =
+      kDefaultMaxFrames;  ///< refuse timelines with more frames (1..kMaxFrames)
 };
 
 struct SequenceReport {

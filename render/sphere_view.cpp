@@ -42,7 +42,9 @@ Vec3f srgb(double r, double g, double b) {
   return Vec3f(static_cast<float>(srgbToLinear(r)), static_cast<float>(srgbToLinear(g)),
                static_cast<float>(srgbToLinear(b)));
 }
-Vec3f hex(unsigned rgb) { return srgb(((rgb >> 16) & 255) / 255.0, ((rgb >> 8) & 255) / 255.0, (rgb & 255) / 255.0); }
+Vec3f hex(unsigned rgb) {
+  return srgb(((rgb >> 16) & 255) / 255.0, ((rgb >> 8) & 255) / 255.0, (rgb & 255) / 255.0);
+}
 
 const Vec3f kKeyColor = hex(0x262626);
 const Vec3f kDotColor = hex(0xffffff);
@@ -84,8 +86,8 @@ struct Trace {
 };
 
 /// Samples every chosen axis of every curve over the window (InputError on a non-finite rotation).
-std::vector<Trace> sampleTraces(const std::vector<SphereCurve>& curves, const SphereViewSettings& s, double interval,
-                                SphereViewReport& report) {
+std::vector<Trace> sampleTraces(const std::vector<SphereCurve>& curves, const SphereViewSettings& s,
+                                double interval, SphereViewReport& report) {
   std::vector<Trace> traces;
   const double window = s.end_s - s.start_s;
   const double rate_hz = std::max(240.0, window > 0 ? 2000.0 / window : 240.0);
@@ -94,7 +96,8 @@ std::vector<Trace> sampleTraces(const std::vector<SphereCurve>& curves, const Sp
     const double a = std::max(s.start_s, curve.start_s);
     const double b = std::min(s.end_s, curve.end_s);
     if (!(b >= a)) {
-      report.warnings.push_back("curve '" + curve.label + "' lies outside the time window: not drawn");
+      report.warnings.push_back("curve '" + curve.label +
+                                "' lies outside the time window: not drawn");
       continue;
     }
     ++report.curves_drawn;
@@ -105,7 +108,8 @@ std::vector<Trace> sampleTraces(const std::vector<SphereCurve>& curves, const Sp
         const Eigen::Quaterniond q = curve.sampler(t).rotation;
         const double n = q.norm();
         if (!std::isfinite(n) || n < 1e-6) {
-          throw InputError("curve '" + curve.label + "': the rotation at t = " + std::to_string(t) + " s is not finite");
+          throw InputError("curve '" + curve.label + "': the rotation at t = " + std::to_string(t) +
+                           " s is not finite");
         }
         out.push_back(Eigen::Quaterniond(q.coeffs() / n).toRotationMatrix());
       }
@@ -116,7 +120,8 @@ std::vector<Trace> sampleTraces(const std::vector<SphereCurve>& curves, const Sp
     std::vector<double> dot_times;
     if (interval > 0) {
       const double last = std::floor((b - s.start_s) / interval + 1e-9);
-      for (double j = std::max(std::ceil((a - s.start_s) / interval - 1e-9), 0.0); j <= last; j += 1.0) {
+      for (double j = std::max(std::ceil((a - s.start_s) / interval - 1e-9), 0.0); j <= last;
+           j += 1.0) {
         dot_times.push_back(s.start_s + j * interval);
       }
     }
@@ -124,7 +129,8 @@ std::vector<Trace> sampleTraces(const std::vector<SphereCurve>& curves, const Sp
     for (double t : curve.key_times_s) {
       if (t >= a && t <= b) key_times.push_back(t);
     }
-    const std::vector<Eigen::Matrix3d> line = rotations(times), dots = rotations(dot_times), keys = rotations(key_times);
+    const std::vector<Eigen::Matrix3d> line = rotations(times), dots = rotations(dot_times),
+                                       keys = rotations(key_times);
     for (int axis = 0; axis < 3; ++axis) {
       if (!s.axes[static_cast<std::size_t>(axis)]) continue;
       Trace trace;
@@ -170,9 +176,12 @@ std::optional<double> zoomOnTraces(const std::vector<Trace>& traces, PinholeCame
   if (!(sum.norm() > 1e-6)) return std::nullopt;
   const Eigen::Vector3d m = sum.normalized();
   const double cap = std::max(capRadius(traces, m), 0.5 * kPi / 180);
-  if (cap > 0.5 * kPi) return std::nullopt;  // more than a hemisphere: the whole-sphere view is better
-  const double distance = std::max(1.05, std::cos(cap) + std::sin(cap) / std::tan(0.85 * halfFieldOfView(camera)));
-  const Eigen::Vector3d up = std::abs(m.z()) < 0.99 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitY();
+  if (cap > 0.5 * kPi)
+    return std::nullopt;  // more than a hemisphere: the whole-sphere view is better
+  const double distance =
+      std::max(1.05, std::cos(cap) + std::sin(cap) / std::tan(0.85 * halfFieldOfView(camera)));
+  const Eigen::Vector3d up =
+      std::abs(m.z()) < 0.99 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitY();
   camera.world_p_camera = distance * m;
   camera.world_R_camera = lookAtRotation(camera.world_p_camera, Eigen::Vector3d::Zero(), up);
   return cap;
@@ -189,7 +198,8 @@ double gridSpacingDeg(std::optional<double> cap) {
 }
 
 /// The point of a polyline at arc length `distance` before its end; nullopt if it is shorter.
-std::optional<Eigen::Vector3d> pointBeforeEnd(const std::vector<Eigen::Vector3d>& points, double distance) {
+std::optional<Eigen::Vector3d> pointBeforeEnd(const std::vector<Eigen::Vector3d>& points,
+                                              double distance) {
   double walked = 0.0;
   for (std::size_t i = points.size(); i-- > 1;) {
     const double step = (points[i] - points[i - 1]).norm();
@@ -235,7 +245,8 @@ class SphereScene {
   SphereScene(const std::vector<Trace>& traces, std::size_t curve_count, float r, double grid_deg,
               const Eigen::Vector3d& grid_centre, double grid_cap, const SphereViewSettings& s)
       : settings_(s), device_(s.device_config), scene_(newScene(device_)) {
-    key_world_ = (s.camera.world_R_camera.cast<float>() * s.shading.key_direction_camera).normalized();
+    key_world_ =
+        (s.camera.world_R_camera.cast<float>() * s.shading.key_direction_camera).normalized();
     for (const Trace& t : traces) addTrace(t, curve_count, r);
     addGrid(grid_deg, grid_centre, grid_cap, kGridRadius * r);
     rtcCommitScene(scene_.get());
@@ -277,7 +288,8 @@ void SphereScene::addTrace(const Trace& trace, std::size_t curve_count, float r)
   material(attachCurves(device_, scene_.get(), RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE, tube), color);
   // Arrowhead: a cone ending just clear of the last keyframe point, kArrowLength r long.
   const std::optional<Eigen::Vector3d> tip = pointBeforeEnd(points, (kKeyRadius + 0.6) * r);
-  const std::optional<Eigen::Vector3d> base = pointBeforeEnd(points, (kKeyRadius + 0.6 + kArrowLength) * r);
+  const std::optional<Eigen::Vector3d> base =
+      pointBeforeEnd(points, (kKeyRadius + 0.6 + kArrowLength) * r);
   if (tip && base) {
     CurveBuffers cone;
     cone.addSegment(*base, kArrowRadius * shape.radius, *tip, 0.0f);
@@ -292,15 +304,20 @@ void SphereScene::addTrace(const Trace& trace, std::size_t curve_count, float r)
     return out;
   };
   if (!trace.dots.empty()) {
-    material(attachSpheres(device_, scene_.get(), spheres(trace.dots, shape.toward, kDotRadius * shape.radius)), kDotColor);
+    material(attachSpheres(device_, scene_.get(),
+                           spheres(trace.dots, shape.toward, kDotRadius * shape.radius)),
+             kDotColor);
   }
-  if (const std::optional<float> key_radius = keyRadius(trace.keys, r); key_radius && !trace.keys.empty()) {
-    material(attachSpheres(device_, scene_.get(), spheres(trace.keys, 0.0, *key_radius)), kKeyColor);
+  if (const std::optional<float> key_radius = keyRadius(trace.keys, r);
+      key_radius && !trace.keys.empty()) {
+    material(attachSpheres(device_, scene_.get(), spheres(trace.keys, 0.0, *key_radius)),
+             kKeyColor);
     keys_drawn_ += trace.keys.size();
   }
 }
 
-void SphereScene::addGrid(double spacing_deg, const Eigen::Vector3d& centre, double cap, float radius) {
+void SphereScene::addGrid(double spacing_deg, const Eigen::Vector3d& centre, double cap,
+                          float radius) {
   CurveBuffers grid;
   const double spacing = spacing_deg * kPi / 180;
   const double step = std::min(2.0 * kPi / 180, spacing / 5);
@@ -323,29 +340,36 @@ void SphereScene::addGrid(double spacing_deg, const Eigen::Vector3d& centre, dou
   };
   // Meridians (great circles through the poles). Finer than 30 degrees they would crowd the
   // poles: meridian m stops at the latitude where the meridians that go on (those whose index has
-  // more factors 2) are still 0.6 x spacing apart: cos(lat) >= 0.6 / 2^v, v the 2-adic valuation of m.
+  // more factors 2) are still 0.6 x spacing apart: cos(lat) >= 0.6 / 2^v, v the 2-adic valuation of
+  // m.
   const int meridians = static_cast<int>(std::lround(kPi / spacing));
   for (int m = 0; m < meridians; ++m) {
     const double phi = m * spacing;
     int v = 0;
     while (m > 0 && ((m >> v) & 1) == 0) ++v;
-    const double max_lat = m == 0 || spacing_deg >= 30 ? kPi : std::acos(std::min(1.0, 0.6 / std::ldexp(1.0, v)));
+    const double max_lat =
+        m == 0 || spacing_deg >= 30 ? kPi : std::acos(std::min(1.0, 0.6 / std::ldexp(1.0, v)));
     addCircle([&](double th) -> std::optional<Eigen::Vector3d> {
       if (std::abs(std::asin(std::sin(th))) > max_lat + 1e-9) return std::nullopt;
-      return Eigen::Vector3d(std::cos(th) * std::cos(phi), std::cos(th) * std::sin(phi), std::sin(th));
+      return Eigen::Vector3d(std::cos(th) * std::cos(phi), std::cos(th) * std::sin(phi),
+                             std::sin(th));
     });
   }
   const int parallels = static_cast<int>(std::lround(0.5 * kPi / spacing));
   for (int p = 1 - parallels; p < parallels; ++p) {
     const double lat = p * spacing;
     addCircle([&](double ph) -> std::optional<Eigen::Vector3d> {
-      return Eigen::Vector3d(std::cos(lat) * std::cos(ph), std::cos(lat) * std::sin(ph), std::sin(lat));
+      return Eigen::Vector3d(std::cos(lat) * std::cos(ph), std::cos(lat) * std::sin(ph),
+                             std::sin(lat));
     });
   }
-  if (!grid.empty()) material(attachCurves(device_, scene_.get(), RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE, grid), kGridColor);
+  if (!grid.empty())
+    material(attachCurves(device_, scene_.get(), RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE, grid),
+             kGridColor);
 }
 
-Vec4f SphereScene::shadeSample(const Vec3f& origin, const Vec3f& dir, RTCIntersectContext& ctx) const {
+Vec4f SphereScene::shadeSample(const Vec3f& origin, const Vec3f& dir,
+                               RTCIntersectContext& ctx) const {
   const ShadingOptions& sh = settings_.shading;
   RTCRayHit rh;
   rh.ray.org_x = origin.x();
@@ -381,7 +405,8 @@ Vec4f SphereScene::shadeSample(const Vec3f& origin, const Vec3f& dir, RTCInterse
     if (n.dot(dir) > 0) n = -n;
     const Vec3f rgb = lambert(n, dir, key_world_, sh) * albedo_[rh.hit.geomID];
     out = Vec4f(rgb.x(), rgb.y(), rgb.z(), 1.0f);
-    if (settings_.style == SphereStyle::kWireframe && crosses && t_hit > 0.5f * (t0 + t1)) out *= kBackDim;
+    if (settings_.style == SphereStyle::kWireframe && crosses && t_hit > 0.5f * (t0 + t1))
+      out *= kBackDim;
   }
   if (settings_.style == SphereStyle::kTranslucent && crosses) {
     for (const float t : {t1, t0}) {  // back layer first, then the front one over it
@@ -404,7 +429,8 @@ Image SphereScene::trace() const {
   Image image;
   image.width = cam.width;
   image.height = cam.height;
-  image.rgba.assign(4 * static_cast<std::size_t>(cam.width) * static_cast<std::size_t>(cam.height), 0.0f);
+  image.rgba.assign(4 * static_cast<std::size_t>(cam.width) * static_cast<std::size_t>(cam.height),
+                    0.0f);
   const CameraRayBasis basis = cam.rayBasis();
   const int spp = settings_.spp;
   auto rows = [&](const tbb::blocked_range<int>& range) {
@@ -421,17 +447,20 @@ Image SphereScene::trace() const {
             o = sampling::cmj(static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(spp),
                               sampling::patternSeed(0, pixel, sampling::kPixelPosition));
           }
-          const Vec3f dir = basis.direction(static_cast<float>(i) + o.x(), static_cast<float>(j) + o.y()).normalized();
+          const Vec3f dir =
+              basis.direction(static_cast<float>(i) + o.x(), static_cast<float>(j) + o.y())
+                  .normalized();
           sum += shadeSample(basis.origin, dir, ctx);
         }
-        Vec4f::Map(&image.rgba[4 * static_cast<std::size_t>(pixel)]) = sum / static_cast<float>(spp);
+        Vec4f::Map(&image.rgba[4 * static_cast<std::size_t>(pixel)]) =
+            sum / static_cast<float>(spp);
       }
     }
   };
   // More threads than cores only oversubscribes; pixels never depend on the count.
   const int threads = std::min(settings_.threads, tbb::info::default_concurrency());
-  std::unique_ptr<tbb::task_arena> arena =
-      threads > 0 ? std::make_unique<tbb::task_arena>(threads) : std::make_unique<tbb::task_arena>();
+  std::unique_ptr<tbb::task_arena> arena = threads > 0 ? std::make_unique<tbb::task_arena>(threads)
+                                                       : std::make_unique<tbb::task_arena>();
   arena->execute([&] { tbb::parallel_for(tbb::blocked_range<int>(0, cam.height, 4), rows); });
   device_.check("rendering the sphere view");
   return image;
@@ -482,15 +511,19 @@ void drawLegend(Image& image, const TextPainter& font, const std::vector<LegendE
 
 /// The legend, the axis names beside the arrowheads and a panel title (bottom right; the grid
 /// spacing goes there instead of into the legend).
-void annotate(Image& image, const std::vector<Trace>& traces, const std::vector<SphereCurve>& curves,
-              const SphereViewSettings& s, const SphereViewReport& report, const std::string& title,
+void annotate(Image& image, const std::vector<Trace>& traces,
+              const std::vector<SphereCurve>& curves, const SphereViewSettings& s,
+              const SphereViewReport& report, const std::string& title,
               std::vector<std::string>& warnings) {
-  const std::optional<std::string> font_path = s.font_path.empty() ? defaultFontPath() : std::optional(s.font_path);
+  const std::optional<std::string> font_path =
+      s.font_path.empty() ? defaultFontPath() : std::optional(s.font_path);
   if (!font_path) {
-    warnings.push_back("no font found (install fonts-dejavu-core or set DQPOSE_FONT): the legend has no text");
+    warnings.push_back(
+        "no font found (install fonts-dejavu-core or set DQPOSE_FONT): the legend has no text");
     return;
   }
-  const int size = std::clamp(static_cast<int>(std::lround(9.0 + std::min(s.camera.width, s.camera.height) / 80.0)), 9, 64);
+  const int size = std::clamp(
+      static_cast<int>(std::lround(9.0 + std::min(s.camera.width, s.camera.height) / 80.0)), 9, 64);
   const TextPainter font(*font_path, size);
   // Axis names at the arrowheads, pushed outwards from the sphere's centre in the image.
   const std::optional<Eigen::Vector2d> centre = s.camera.project(Eigen::Vector3d::Zero());
@@ -509,52 +542,60 @@ void annotate(Image& image, const std::vector<Trace>& traces, const std::vector<
     const float opacity = to_eye.dot(t.points.back()) >= 0 ? 1.0f : 0.5f;
     const Vec3f color = curves.size() == 1 ? sphereCurveColor(0, t.axis, 1) : kTextColor;
     font.draw(image, static_cast<int>(std::lround(at.x() - 0.5 * font.width(name))),
-              static_cast<int>(std::lround(at.y() + 0.5 * (font.ascent() - font.descent()))), name, color, opacity);
+              static_cast<int>(std::lround(at.y() + 0.5 * (font.ascent() - font.descent()))), name,
+              color, opacity);
   }
   char grid[48];
   std::snprintf(grid, sizeof(grid), "grid %g\u00b0", report.grid_deg);
   if (!title.empty()) {
     const std::string text = title + ", " + grid;
     const int pad = std::max(4, font.lineHeight() / 3);
-    font.draw(image, image.width - 2 * pad - font.width(text), image.height - pad - font.descent(), text, kTextColor);
+    font.draw(image, image.width - 2 * pad - font.width(text), image.height - pad - font.descent(),
+              text, kTextColor);
   }
   if (!s.legend) return;
   std::vector<LegendEntry> entries;
   if (curves.size() == 1) {
-    if (!curves[0].label.empty()) entries.push_back({LegendEntry::Mark::kTitle, Vec3f::Zero(), curves[0].label});
+    if (!curves[0].label.empty())
+      entries.push_back({LegendEntry::Mark::kTitle, Vec3f::Zero(), curves[0].label});
     for (int a = 0; a < 3; ++a) {
       if (s.axes[static_cast<std::size_t>(a)]) {
-        entries.push_back({LegendEntry::Mark::kLine, sphereCurveColor(0, a, 1), std::string("body ") + kAxisNames[a]});
+        entries.push_back({LegendEntry::Mark::kLine, sphereCurveColor(0, a, 1),
+                           std::string("body ") + kAxisNames[a]});
       }
     }
   } else {
     for (std::size_t c = 0; c < curves.size(); ++c) {
-      entries.push_back({LegendEntry::Mark::kLine, sphereCurveColor(c, 0, curves.size()), curves[c].label});
+      entries.push_back(
+          {LegendEntry::Mark::kLine, sphereCurveColor(c, 0, curves.size()), curves[c].label});
     }
   }
   if (report.keyframes > 0) entries.push_back({LegendEntry::Mark::kDisc, kKeyColor, "keyframes"});
-  if (report.dots > 0) entries.push_back({LegendEntry::Mark::kDisc, kDotColor, "every " + formatSeconds(report.tick_interval_s)});
+  if (report.dots > 0)
+    entries.push_back(
+        {LegendEntry::Mark::kDisc, kDotColor, "every " + formatSeconds(report.tick_interval_s)});
   if (title.empty()) entries.push_back({LegendEntry::Mark::kGrid, kGridColor, grid});
   drawLegend(image, font, entries);
 }
 
 /// One view of the traces of s.axes (zoomed when s.zoom); report.tick_interval_s is set, the
 /// counts add up over panels.
-Image renderPanel(const std::vector<SphereCurve>& curves, SphereViewSettings s, SphereViewReport& report,
-                  const std::string& title) {
+Image renderPanel(const std::vector<SphereCurve>& curves, SphereViewSettings s,
+                  SphereViewReport& report, const std::string& title) {
   SphereViewReport part;
   part.tick_interval_s = report.tick_interval_s;
   const std::vector<Trace> traces = sampleTraces(curves, s, part.tick_interval_s, part);
   std::optional<double> cap;
   if (s.zoom) {
     cap = zoomOnTraces(traces, s.camera);
-    if (!cap) part.warnings.push_back("the traces cover more than a hemisphere: showing the whole sphere");
+    if (!cap)
+      part.warnings.push_back("the traces cover more than a hemisphere: showing the whole sphere");
   }
   part.grid_deg = gridSpacingDeg(cap);
   // The grid near the traces only (a zoomed view may need a fine one); the whole one otherwise.
   const Eigen::Vector3d look = s.camera.world_p_camera.normalized();
-  const SphereScene scene(traces, curves.size(), worldRadius(s.camera, s.line_radius_px), part.grid_deg, look,
-                          cap ? std::min(kPi, 2.5 * *cap + 0.1) : kPi, s);
+  const SphereScene scene(traces, curves.size(), worldRadius(s.camera, s.line_radius_px),
+                          part.grid_deg, look, cap ? std::min(kPi, 2.5 * *cap + 0.1) : kPi, s);
   part.keyframes = scene.keysDrawn();
   Image image = scene.trace();
   annotate(image, traces, curves, s, part, title, part.warnings);
@@ -563,7 +604,8 @@ Image renderPanel(const std::vector<SphereCurve>& curves, SphereViewSettings s, 
   report.keyframes += part.keyframes;
   report.grid_deg = part.grid_deg;
   for (const std::string& w : part.warnings) {
-    if (std::find(report.warnings.begin(), report.warnings.end(), w) == report.warnings.end()) report.warnings.push_back(w);
+    if (std::find(report.warnings.begin(), report.warnings.end(), w) == report.warnings.end())
+      report.warnings.push_back(w);
   }
   return image;
 }
@@ -615,9 +657,11 @@ Image renderSphereView(const std::vector<SphereCurve>& curves, const SphereViewS
   if (!s.axes[0] && !s.axes[1] && !s.axes[2]) throw InputError("sphere view: no body axis chosen");
   if (s.spp < 1 || s.spp > kMaxSpp) throw InputError("spp must be 1.." + std::to_string(kMaxSpp));
   if (s.threads < 0) throw InputError("threads must be >= 0");
-  if (!std::isfinite(s.start_s) || !std::isfinite(s.end_s)) throw InputError("sphere view: start and end must be finite");
+  if (!std::isfinite(s.start_s) || !std::isfinite(s.end_s))
+    throw InputError("sphere view: start and end must be finite");
   if (s.end_s < s.start_s) throw InputError("sphere view: the end time is before the start time");
-  if (!(std::isfinite(s.line_radius_px) && s.line_radius_px >= 0.25f && s.line_radius_px <= 100.0f)) {
+  if (!(std::isfinite(s.line_radius_px) && s.line_radius_px >= 0.25f &&
+        s.line_radius_px <= 100.0f)) {
     throw InputError("sphere view: line radius must be 0.25..100 pixels");
   }
   for (const SphereCurve& c : curves) {
@@ -631,8 +675,8 @@ Image renderSphereView(const std::vector<SphereCurve>& curves, const SphereViewS
     const double dt = *s.tick_interval_s;
     if (!std::isfinite(dt) || dt < 0) throw InputError("tick interval must be >= 0 and finite");
     if (dt > 0 && (s.end_s - s.start_s) / dt >= static_cast<double>(kMaxSphereTicks)) {
-      throw InputError("tick interval " + formatSeconds(dt) + " gives more than " + std::to_string(kMaxSphereTicks) +
-                       " dots over the window");
+      throw InputError("tick interval " + formatSeconds(dt) + " gives more than " +
+                       std::to_string(kMaxSphereTicks) + " dots over the window");
     }
     report.tick_interval_s = dt;
   } else {
@@ -649,11 +693,13 @@ Image renderSphereView(const std::vector<SphereCurve>& curves, const SphereViewS
     // One zoomed panel per axis, side by side, each with the camera of sphereViewCamera for its
     // width and the given vertical field of view; the legend in the first.
     const int n = static_cast<int>(axes.size());
-    if (s.camera.width < 16 * n) throw InputError("sphere view: the image is too narrow for one panel per axis");
+    if (s.camera.width < 16 * n)
+      throw InputError("sphere view: the image is too narrow for one panel per axis");
     const double fov_deg = 2.0 * std::atan(0.5 * s.camera.height / s.camera.fy) * 180.0 / kPi;
     image.width = s.camera.width;
     image.height = s.camera.height;
-    image.rgba.assign(4 * static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height), 0.0f);
+    image.rgba.assign(
+        4 * static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height), 0.0f);
     for (int k = 0; k < n; ++k) {
       const int x0 = s.camera.width * k / n, x1 = s.camera.width * (k + 1) / n;
       SphereViewSettings panel = s;
@@ -661,11 +707,15 @@ Image renderSphereView(const std::vector<SphereCurve>& curves, const SphereViewS
       panel.axes[static_cast<std::size_t>(axes[static_cast<std::size_t>(k)])] = true;
       panel.camera = sphereViewCamera(x1 - x0, s.camera.height, fov_deg);
       panel.legend = s.legend && k == 0;
-      const Image part = renderPanel(curves, panel, report, std::string("body ") + kAxisNames[axes[static_cast<std::size_t>(k)]]);
+      const Image part =
+          renderPanel(curves, panel, report,
+                      std::string("body ") + kAxisNames[axes[static_cast<std::size_t>(k)]]);
       for (int j = 0; j < image.height; ++j) {
-        std::copy_n(&part.rgba[4 * static_cast<std::size_t>(j) * static_cast<std::size_t>(part.width)],
-                    4 * static_cast<std::size_t>(part.width),
-                    &image.rgba[4 * (static_cast<std::size_t>(j) * static_cast<std::size_t>(image.width) + static_cast<std::size_t>(x0))]);
+        std::copy_n(
+            &part.rgba[4 * static_cast<std::size_t>(j) * static_cast<std::size_t>(part.width)],
+            4 * static_cast<std::size_t>(part.width),
+            &image.rgba[4 * (static_cast<std::size_t>(j) * static_cast<std::size_t>(image.width) +
+                             static_cast<std::size_t>(x0))]);
       }
       if (k > 0) fillRect(image, x0, 0, x0 + 1, image.height, kBorderColor);
     }

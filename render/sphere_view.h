@@ -26,7 +26,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <array>
 #include <cstddef>
 #include <optional>
@@ -58,8 +57,8 @@ struct SphereCurve {
 
 struct SphereViewSettings {
   PinholeCamera camera;
-  int spp = 16;                                ///< samples per pixel, 1..kMaxSpp
-  double start_s = 0.0;                        ///< the time window shown
+  int spp = 16;          ///< samples per pixel, 1..kMaxSpp
+  double start_s = 0.0;  ///< the time window shown
   double end_s = 0.0;
   std::array<bool, 3> axes{true, true, true};  ///< body x, y, z traced (at least one)
   std::optional<double> tick_interval_s;       ///< nullopt: autoTickInterval(window); 0: no dots
@@ -72,8 +71,8 @@ struct SphereViewSettings {
   bool zoom = false;
   /// Tube radius of the first curve in pixels, where the sphere is nearest the camera (0.25..100).
   float line_radius_px = 2.4f;
-  ShadingOptions shading;      ///< headlight, key light and ambient (the body colours are not used)
-  int threads = 0;             ///< 0: all cores; never changes a pixel
+  ShadingOptions shading;  ///< headlight, key light and ambient (the body colours are not used)
+  int threads = 0;         ///< 0: all cores; never changes a pixel
   std::string device_config = kDefaultDeviceConfig;
   std::string font_path;  ///< legend font; empty: defaultFontPath() (no font: no text, a warning)
 };
@@ -81,7 +80,7 @@ struct SphereViewSettings {
 struct SphereViewReport {
   std::size_t curves_drawn = 0;  ///< curves that meet the window
   std::size_t dots = 0;          ///< equal-time dots, over all traces
-  std::size_t keyframes = 0;     ///< keyframe points drawn, over all traces (dense keys are not drawn)
+  std::size_t keyframes = 0;  ///< keyframe points drawn, over all traces (dense keys are not drawn)
   double tick_interval_s = 0.0;  ///< the interval used (0: none)
   double grid_deg = 30.0;        ///< grid spacing (finer when zoomed; of the last panel)
   std::vector<std::string> warnings;

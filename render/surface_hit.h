@@ -9,7 +9,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -28,17 +27,17 @@ enum class HitKind : std::uint8_t { kMiss, kBody, kPath };
 struct SampleHit {
   Eigen::Vector3f dir;
   Eigen::Vector3f position;
-  Eigen::Vector3f ng;         // geometric normal, facing the viewer
-  Eigen::Vector3f ns;         // shading normal, same side as ng
+  Eigen::Vector3f ng;  // geometric normal, facing the viewer
+  Eigen::Vector3f ns;  // shading normal, same side as ng
   Eigen::Vector3f albedo;
   Eigen::Vector3f ghost_rgb;  // premultiplied colour of the ghosts in front
   float time;
-  float transmit = 1.0f;      // product of (1 - opacity) of the ghosts in front
-  float key_cos;              // max(0, ns . l), 0 when the geometric normal faces away from the light
-  float visible = 1.0f;       // key light not shadowed
-  float ao_open = 1.0f;       // fraction of AO rays that escaped
-  float eps;                  // ray offset for secondary rays
-  int ray;                    // index of the camera ray in the tile
+  float transmit = 1.0f;  // product of (1 - opacity) of the ghosts in front
+  float key_cos;          // max(0, ns . l), 0 when the geometric normal faces away from the light
+  float visible = 1.0f;   // key light not shadowed
+  float ao_open = 1.0f;   // fraction of AO rays that escaped
+  float eps;              // ray offset for secondary rays
+  int ray;                // index of the camera ray in the tile
   HitKind kind;
 };
 
@@ -46,15 +45,15 @@ struct SampleHit {
 /// + ambient * ao_open (shading.h); weight 1 for an unoccluded surface or a ghost, the
 /// transmittance of the ghosts in front otherwise.
 inline Eigen::Vector3f shade(const ShadingOptions& s, const SampleHit& h, float weight) {
-  const float light = s.headlight * std::max(0.0f, -h.ns.dot(h.dir)) + s.key * h.key_cos * h.visible +
-                      s.ambient * h.ao_open;
+  const float light = s.headlight * std::max(0.0f, -h.ns.dot(h.dir)) +
+                      s.key * h.key_cos * h.visible + s.ambient * h.ao_open;
   return (weight * light) * h.albedo;
 }
 
 /// Fills h's surface from the hit `rh` of an instance with `role` (h.dir and h.time set).
 template <bool kFull>
-inline void surfaceAt(const WorldScene& world, const FrameState& frame, const RTCRayHit& rh, int role,
-                      SampleHit& h) {
+inline void surfaceAt(const WorldScene& world, const FrameState& frame, const RTCRayHit& rh,
+                      int role, SampleHit& h) {
   using Mat3f = Eigen::Matrix3f;
   using Vec3f = Eigen::Vector3f;
   const ShadingOptions& shading = world.settings.shading;
@@ -69,14 +68,16 @@ inline void surfaceAt(const WorldScene& world, const FrameState& frame, const RT
     } else {
       const double t_hit = world.path->timeAt(rh.hit.primID, rh.hit.u);
       // A strobe shows the whole path as travelled.
-      const bool travelled = t_hit <= frame.time_s + Timeline::kEndSlack_s || !world.strobe_instances.empty();
+      const bool travelled =
+          t_hit <= frame.time_s + Timeline::kEndSlack_s || !world.strobe_instances.empty();
       h.albedo = travelled ? shading.path_color : shading.path_future_color;
     }
   } else if (role == WorldScene::kRoleGround) {
     h.kind = HitKind::kBody;
     ng = h.dir.z() > 0 ? Vec3f(0, 0, -1) : Vec3f(0, 0, 1);
     h.ns = ng;
-    h.albedo = world.ground->albedo(Vec3f(rh.ray.org_x, rh.ray.org_y, rh.ray.org_z) + rh.ray.tfar * h.dir);
+    h.albedo =
+        world.ground->albedo(Vec3f(rh.ray.org_x, rh.ray.org_y, rh.ray.org_z) + rh.ray.tfar * h.dir);
   } else {
     h.kind = HitKind::kBody;
     // Normals go to the trace frame with the inverse transpose of the instance's linear part
@@ -108,8 +109,9 @@ inline void surfaceAt(const WorldScene& world, const FrameState& frame, const RT
     }
     h.albedo = world.body->albedo(
         rh.hit.primID, rh.hit.u, rh.hit.v,
-        role >= WorldScene::kRoleStrobe0 ? world.strobe_color[static_cast<std::size_t>(role - WorldScene::kRoleStrobe0)]
-                                         : shading.body_color);
+        role >= WorldScene::kRoleStrobe0
+            ? world.strobe_color[static_cast<std::size_t>(role - WorldScene::kRoleStrobe0)]
+            : shading.body_color);
   }
   const float nl = h.ns.dot(frame.key_trace);
   h.key_cos = (nl > 0 && ng.dot(frame.key_trace) > 0) ? nl : 0.0f;
@@ -126,8 +128,8 @@ inline void surfaceAt(const WorldScene& world, const FrameState& frame, const RT
 /// surface (h.kind kMiss when there is none): fills h with its surface (surfaceAt<true>) and
 /// the ghosts' colour and transmittance in front of it. Returns the number of extra rays
 /// traced through ghosts.
-inline int resolveHit(const WorldScene& world, const FrameState& frame, const RTCRayHit& first, SampleHit& h,
-                      RTCIntersectContext& ctx) {
+inline int resolveHit(const WorldScene& world, const FrameState& frame, const RTCRayHit& first,
+                      SampleHit& h, RTCIntersectContext& ctx) {
   h.transmit = 1.0f;
   h.ghost_rgb.setZero();
   h.kind = HitKind::kMiss;

@@ -34,7 +34,9 @@ inline void storePixel(float* dst, float r, float g, float b, float a) {
 #endif
 }
 
-inline void storePixel(float* dst, const Eigen::Vector4f& v) { storePixel(dst, v.x(), v.y(), v.z(), v.w()); }
+inline void storePixel(float* dst, const Eigen::Vector4f& v) {
+  storePixel(dst, v.x(), v.y(), v.z(), v.w());
+}
 
 /// Per-thread scratch memory, reused from tile to tile.
 struct TileScratch {
@@ -98,7 +100,8 @@ class TileRun {
   }
 
   TileCounts run() {
-    const bool staged = shading_.shadows || shading_.ao_samples > 0 || !world_.ghost_instances.empty();
+    const bool staged =
+        shading_.shadows || shading_.ao_samples > 0 || !world_.ghost_instances.empty();
     for (int s = 0; s < spp_; ++s) {
       const auto sample = static_cast<std::uint32_t>(s);
       traceCameraRays(sample);
@@ -117,8 +120,9 @@ class TileRun {
 
  private:
   float* row(int jj) const {
-    return &out_.rgba[4 * (static_cast<std::size_t>(y0_ + jj) * static_cast<std::size_t>(image_width_) +
-                           static_cast<std::size_t>(x0_))];
+    return &out_.rgba[4 *
+                      (static_cast<std::size_t>(y0_ + jj) * static_cast<std::size_t>(image_width_) +
+                       static_cast<std::size_t>(x0_))];
   }
 
   /// A sample's value into the image (spp 1) or the tile's accumulator.
@@ -142,21 +146,24 @@ class TileRun {
         float ox = 0.5f;
         float oy = 0.5f;
         if (spp_ > 1) {
-          const Eigen::Vector2f o =
-              sampling::cmj(sample, spp, sampling::patternSeed(frame_.seed, pixel, sampling::kPixelPosition));
+          const Eigen::Vector2f o = sampling::cmj(
+              sample, spp, sampling::patternSeed(frame_.seed, pixel, sampling::kPixelPosition));
           ox = o.x();
           oy = o.y();
         }
         const float time =
-            world_.blur
-                ? sampling::stratified1D(sample, spp, sampling::patternSeed(frame_.seed, pixel, sampling::kShutterTime))
-                : 0.0f;
+            world_.blur ? sampling::stratified1D(
+                              sample, spp,
+                              sampling::patternSeed(frame_.seed, pixel, sampling::kShutterTime))
+                        : 0.0f;
         Vec3f dir = frame_.basis.direction(static_cast<float>(i) + ox, static_cast<float>(j) + oy);
         dir *= 1.0f / std::sqrt(dir.squaredNorm());
-        setCameraRay(scratch_.rays[static_cast<std::size_t>(q)], frame_.basis.origin, dir, time, static_cast<unsigned>(q));
+        setCameraRay(scratch_.rays[static_cast<std::size_t>(q)], frame_.basis.origin, dir, time,
+                     static_cast<unsigned>(q));
       }
     }
-    rtcIntersect1M(world_.trace_scene, &coherent_, scratch_.rays.data(), static_cast<unsigned>(n_), sizeof(RTCRayHit));
+    rtcIntersect1M(world_.trace_scene, &coherent_, scratch_.rays.data(), static_cast<unsigned>(n_),
+                   sizeof(RTCRayHit));
   }
 
   /// 2'. Without secondary rays or ghosts: each hit shaded at once, straight into the output.
@@ -207,13 +214,17 @@ class TileRun {
     for (int k = 0; k < hit_count; ++k) {
       const SampleHit& h = scratch_.hits[static_cast<std::size_t>(k)];
       if (h.kind == HitKind::kMiss || h.key_cos <= 0) continue;
-      occlusionRay(scratch_.occlusion[count], h, frame_.key_trace, std::numeric_limits<float>::infinity());
+      occlusionRay(scratch_.occlusion[count], h, frame_.key_trace,
+                   std::numeric_limits<float>::infinity());
       scratch_.owner[count++] = k;
     }
-    if (count > 0) rtcOccluded1M(world_.trace_scene, &incoherent_, scratch_.occlusion.data(), count, sizeof(RTCRay));
+    if (count > 0)
+      rtcOccluded1M(world_.trace_scene, &incoherent_, scratch_.occlusion.data(), count,
+                    sizeof(RTCRay));
     counts_.secondary += count;
     for (unsigned c = 0; c < count; ++c) {
-      if (scratch_.occlusion[c].tfar < 0) scratch_.hits[static_cast<std::size_t>(scratch_.owner[c])].visible = 0.0f;
+      if (scratch_.occlusion[c].tfar < 0)
+        scratch_.hits[static_cast<std::size_t>(scratch_.owner[c])].visible = 0.0f;
     }
   }
 
@@ -227,19 +238,23 @@ class TileRun {
     for (int k = 0; k < hit_count; ++k) {
       const SampleHit& h = scratch_.hits[static_cast<std::size_t>(k)];
       if (h.kind == HitKind::kMiss) continue;
-      const auto pixel = static_cast<std::uint32_t>((y0_ + h.ray / w_) * image_width_ + x0_ + h.ray % w_);
-      const std::uint32_t seed =
-          sampling::hashCombine(sampling::patternSeed(frame_.seed, pixel, sampling::kAmbientOcclusion), sample);
+      const auto pixel =
+          static_cast<std::uint32_t>((y0_ + h.ray / w_) * image_width_ + x0_ + h.ray % w_);
+      const std::uint32_t seed = sampling::hashCombine(
+          sampling::patternSeed(frame_.seed, pixel, sampling::kAmbientOcclusion), sample);
       Vec3f b1, b2;
       orthonormalBasis(h.ng, b1, b2);
       for (int a = 0; a < ao_n; ++a) {
         const Vec3f d = sampling::cosineHemisphere(
             sampling::cmj(static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(ao_n), seed));
-        occlusionRay(scratch_.occlusion[count++], h, d.x() * b1 + d.y() * b2 + d.z() * h.ng, world_.ao_radius);
+        occlusionRay(scratch_.occlusion[count++], h, d.x() * b1 + d.y() * b2 + d.z() * h.ng,
+                     world_.ao_radius);
       }
       scratch_.owner[static_cast<std::size_t>(hits++)] = k;
     }
-    if (count > 0) rtcOccluded1M(world_.trace_scene, &incoherent_, scratch_.occlusion.data(), count, sizeof(RTCRay));
+    if (count > 0)
+      rtcOccluded1M(world_.trace_scene, &incoherent_, scratch_.occlusion.data(), count,
+                    sizeof(RTCRay));
     counts_.secondary += count;
     for (int k = 0; k < hits; ++k) {
       int open = 0;
@@ -300,7 +315,8 @@ class TileRun {
 
 }  // namespace
 
-TileCounts renderTile(const WorldScene& world, const FrameState& frame, int tile, int tiles_x, Image& out) {
+TileCounts renderTile(const WorldScene& world, const FrameState& frame, int tile, int tiles_x,
+                      Image& out) {
   ScopedFlushDenormals flush_denormals;
   return TileRun(world, frame, tile, tiles_x, out).run();
 }

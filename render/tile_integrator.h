@@ -28,6 +28,7 @@ struct TileCounts {
 
 /// Renders tile `tile` (row-major over tiles_x tiles a row) of the frame into `out` (sized for
 /// the camera); flushes denormals on this thread while it runs.
-TileCounts renderTile(const WorldScene& world, const FrameState& frame, int tile, int tiles_x, Image& out);
+TileCounts renderTile(const WorldScene& world, const FrameState& frame, int tile, int tiles_x,
+                      Image& out);
 
 }  // namespace dqpose::render

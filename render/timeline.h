@@ -6,7 +6,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <cstdint>
 #include <functional>
 
@@ -37,7 +36,8 @@ struct Timeline {
   /// Number of frames with t_k <= end (+ slack); 0 when end < start. Precondition: fps > 0.
   std::int64_t frameCount() const {
     if (!(end_s + kEndSlack_s >= start_s)) return 0;
-    if (!((end_s - start_s) * fps < 1e15)) return std::int64_t{1} << 50;  // absurd: callers refuse it
+    if (!((end_s - start_s) * fps < 1e15))
+      return std::int64_t{1} << 50;  // absurd: callers refuse it
     auto k = static_cast<std::int64_t>((end_s - start_s) * fps);
     while (k > 0 && frameTime(k) > end_s + kEndSlack_s) --k;
     while (frameTime(k + 1) <= end_s + kEndSlack_s) ++k;

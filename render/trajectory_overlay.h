@@ -4,7 +4,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <vector>
 
 #include "render/embree_device.h"
@@ -22,13 +21,14 @@ struct TrajectoryPath {
 /// `max_points`) merged with the `extra_times_s` inside (t0, t1) (e.g. keyframe times, so a
 /// polyline through them passes through the keyframes); sorted, without duplicates. Empty
 /// unless t0 < t1, both finite.
-std::vector<double> curveSampleTimes(double t0_s, double t1_s, const std::vector<double>& extra_times_s,
+std::vector<double> curveSampleTimes(double t0_s, double t1_s,
+                                     const std::vector<double>& extra_times_s,
                                      double rate_hz = 240.0, int max_points = 20000);
 
 /// Samples the body origin at curveSampleTimes(...). Throws InputError on a non-finite position.
 TrajectoryPath sampleTrajectoryPath(const PoseSampler& sampler, double t0_s, double t1_s,
-                                    const std::vector<double>& extra_times_s, double rate_hz = 240.0,
-                                    int max_points = 20000);
+                                    const std::vector<double>& extra_times_s,
+                                    double rate_hz = 240.0, int max_points = 20000);
 
 /// A committed Embree scene holding the path as one RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE
 /// geometry (FLOAT4 x y z radius, one UINT start index per segment), and optionally marks at

@@ -26,7 +26,8 @@ namespace dqpose::render {
 bool isVideoPath(const std::string& path) {
   if (path.size() < 4) return false;
   std::string ext = path.substr(path.size() - 4);
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return ext == ".mp4";
 }
 
@@ -37,15 +38,19 @@ std::string requireFfmpeg() {
   while (std::getline(dirs, dir, ':')) {
     const std::string candidate = (dir.empty() ? std::string(".") : dir) + "/ffmpeg";
     struct stat st {};
-    if (::stat(candidate.c_str(), &st) == 0 && S_ISREG(st.st_mode) && ::access(candidate.c_str(), X_OK) == 0) {
+    if (::stat(candidate.c_str(), &st) == 0 && S_ISREG(st.st_mode) &&
+        ::access(candidate.c_str(), X_OK) == 0) {
       return candidate;
     }
   }
-  throw InputError("-o NAME.mp4 needs ffmpeg (Debian package 'ffmpeg'), which is not on PATH; install it, or write "
-                   "frames (-o out/frame_%05d.png) and encode them yourself");
+  throw InputError(
+      "-o NAME.mp4 needs ffmpeg (Debian package 'ffmpeg'), which is not on PATH; install it, or "
+      "write "
+      "frames (-o out/frame_%05d.png) and encode them yourself");
 }
 
-VideoEncoder::VideoEncoder(const std::string& path, int width, int height, double fps, OutputOptions options)
+VideoEncoder::VideoEncoder(const std::string& path, int width, int height, double fps,
+                           OutputOptions options)
     : path_(path), width_(width), height_(height), options_(std::move(options)) {
   if (!options_.background_srgb) options_.background_srgb = Eigen::Vector3f::Zero();
   const std::string ffmpeg = requireFfmpeg();
@@ -54,10 +59,13 @@ VideoEncoder::VideoEncoder(const std::string& path, int width, int height, doubl
   } catch (const fusion::OutputError& e) {
     throw RenderError(e.what());
   }
-  std::string templ = (std::string(std::getenv("TMPDIR") && *std::getenv("TMPDIR") ? std::getenv("TMPDIR") : "/tmp")) +
-                      "/dqpose-video-XXXXXX.mp4";
+  std::string templ =
+      (std::string(std::getenv("TMPDIR") && *std::getenv("TMPDIR") ? std::getenv("TMPDIR")
+                                                                   : "/tmp")) +
+      "/dqpose-video-XXXXXX.mp4";
   const int fd = ::mkstemps(templ.data(), 4);
-  if (fd < 0) throw RenderError(path + ": cannot create ffmpeg's temporary file: " + std::strerror(errno));
+  if (fd < 0)
+    throw RenderError(path + ": cannot create ffmpeg's temporary file: " + std::strerror(errno));
   ::close(fd);
   temp_ = templ;
   temp_slot_ = fusion::registerTempFile(temp_);
@@ -68,11 +76,37 @@ VideoEncoder::VideoEncoder(const std::string& path, int width, int height, doubl
   std::snprintf(size, sizeof(size), "%dx%d", width, height);
   std::snprintf(rate, sizeof(rate), "%.17g", fps);
   // Even sizes for yuv420p (H.264), padded by one black row / column when odd.
-  const std::vector<std::string> args = {"ffmpeg", "-nostdin", "-hide_banner", "-loglevel", "error", "-f", "rawvideo",
-                                         "-pix_fmt", "rgba", "-s", size, "-framerate", rate, "-i", "pipe:0",
-                                         "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264", "-preset", "veryfast",
-                                         "-crf", "18", "-pix_fmt", "yuv420p", "-movflags", "+faststart", "-f", "mp4",
-                                         "-y", temp_};
+  const std::vector<std::string> args = {"ffmpeg",
+                                         "-nostdin",
+                                         "-hide_banner",
+                                         "-loglevel",
+                                         "error",
+                                         "-f",
+                                         "rawvideo",
+                                         "-pix_fmt",
+                                         "rgba",
+                                         "-s",
+                                         size,
+                                         "-framerate",
+                                         rate,
+                                         "-i",
+                                         "pipe:0",
+                                         "-vf",
+                                         "pad=ceil(iw/2)*2:ceil(ih/2)*2",
+                                         "-c:v",
+                                         "libx264",
+                                         "-preset",
+                                         "veryfast",
+                                         "-crf",
+                                         "18",
+                                         "-pix_fmt",
+                                         "yuv420p",
+                                         "-movflags",
+                                         "+faststart",
+                                         "-f",
+                                         "mp4",
+                                         "-y",
+                                         temp_};
   std::vector<char*> argv;
   for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
@@ -110,7 +144,8 @@ void VideoEncoder::stop() noexcept {
 }
 
 void VideoEncoder::add(const Image& image) {
-  if (image.width != width_ || image.height != height_) throw RenderError(path_ + ": frame size changed");
+  if (image.width != width_ || image.height != height_)
+    throw RenderError(path_ + ": frame size changed");
   encodeRgba8(image, options_, rgba_);
   const std::uint8_t* p = rgba_.data();
   std::size_t left = rgba_.size();
@@ -120,7 +155,8 @@ void VideoEncoder::add(const Image& image) {
     if (n <= 0) {
       const int e = errno;
       stop();
-      throw RenderError(path_ + ": cannot write: ffmpeg stopped taking frames (" + std::strerror(e) + ")");
+      throw RenderError(path_ + ": cannot write: ffmpeg stopped taking frames (" +
+                        std::strerror(e) + ")");
     }
     p += n;
     left -= static_cast<std::size_t>(n);
@@ -136,8 +172,9 @@ void VideoEncoder::finish() {
   pid_ = -1;
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     stop();
-    throw RenderError(path_ + ": cannot write: ffmpeg failed (exit status " +
-                      std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status)) + ")");
+    throw RenderError(
+        path_ + ": cannot write: ffmpeg failed (exit status " +
+        std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status)) + ")");
   }
   std::ifstream in(temp_, std::ios::binary);
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

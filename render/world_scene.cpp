@@ -18,12 +18,15 @@ namespace dqpose::render {
 void WorldScene::validate() const {
   const RenderSettings& s = settings;
   if (s.spp < 1 || s.spp > kMaxSpp) throw InputError("spp must be 1.." + std::to_string(kMaxSpp));
-  if (!std::isfinite(s.shutter) || s.shutter < 0) throw InputError("motion blur shutter must be >= 0 and finite");
+  if (!std::isfinite(s.shutter) || s.shutter < 0)
+    throw InputError("motion blur shutter must be >= 0 and finite");
   if (s.motion_keys != 0 && (s.motion_keys < 2 || s.motion_keys > kMaxMotionKeys)) {
     throw InputError("motion keys must be 0 (automatic) or 2.." + std::to_string(kMaxMotionKeys));
   }
-  if (s.ghosts < 0 || s.ghosts > kMaxGhosts) throw InputError("ghosts must be 0.." + std::to_string(kMaxGhosts));
-  if (!std::isfinite(s.ghost_spacing_s) || s.ghost_spacing_s < 0) throw InputError("ghost spacing must be >= 0");
+  if (s.ghosts < 0 || s.ghosts > kMaxGhosts)
+    throw InputError("ghosts must be 0.." + std::to_string(kMaxGhosts));
+  if (!std::isfinite(s.ghost_spacing_s) || s.ghost_spacing_s < 0)
+    throw InputError("ghost spacing must be >= 0");
   if (s.strobe_times_s.size() > static_cast<std::size_t>(kMaxStrobes)) {
     throw InputError("strobe: at most " + std::to_string(kMaxStrobes) + " poses");
   }
@@ -33,18 +36,23 @@ void WorldScene::validate() const {
   if (!s.strobe_times_s.empty() && (s.shutter > 0 || s.ghosts > 0)) {
     throw InputError("strobe: cannot be combined with motion blur or ghosts");
   }
-  if (!std::isfinite(s.path_radius) || s.path_radius < 0) throw InputError("path radius must be >= 0");
-  if (!std::isfinite(s.path_width_px) || s.path_width_px < 0) throw InputError("path width must be >= 0");
-  if (!std::isfinite(s.follow_distance) || s.follow_distance < 0 || s.follow_distance > kMaxCoordinate) {
+  if (!std::isfinite(s.path_radius) || s.path_radius < 0)
+    throw InputError("path radius must be >= 0");
+  if (!std::isfinite(s.path_width_px) || s.path_width_px < 0)
+    throw InputError("path width must be >= 0");
+  if (!std::isfinite(s.follow_distance) || s.follow_distance < 0 ||
+      s.follow_distance > kMaxCoordinate) {
     throw InputError("follow distance must be >= 0 and at most 1e12 m");
   }
   if (s.shading.ao_samples < 0 || s.shading.ao_samples > kMaxAoSamples) {
     throw InputError("ao samples must be 0.." + std::to_string(kMaxAoSamples));
   }
-  if (!std::isfinite(s.shading.ao_radius) || s.shading.ao_radius < 0) throw InputError("ao radius must be >= 0");
+  if (!std::isfinite(s.shading.ao_radius) || s.shading.ao_radius < 0)
+    throw InputError("ao radius must be >= 0");
   if (s.threads < 0) throw InputError("threads must be >= 0");
   if (!(std::isfinite(timeline.fps) && timeline.fps > 0)) throw InputError("fps must be positive");
-  if (!std::isfinite(timeline.start_s) || !std::isfinite(timeline.end_s)) throw InputError("start and end must be finite");
+  if (!std::isfinite(timeline.start_s) || !std::isfinite(timeline.end_s))
+    throw InputError("start and end must be finite");
   if (!sampler) throw InputError("no trajectory sampler");
 }
 
@@ -68,22 +76,27 @@ void WorldScene::build(BodyModel model) {
   ghost_spacing_s = settings.ghost_spacing_s > 0 ? settings.ghost_spacing_s : 4.0 / timeline.fps;
   // The body origin's path over the frames: for the overlay, the automatic camera, the ground.
   TrajectoryPath samples;
-  if ((settings.draw_trajectory || settings.auto_camera || settings.ground) && timeline.frameCount() > 0) {
+  if ((settings.draw_trajectory || settings.auto_camera || settings.ground) &&
+      timeline.frameCount() > 0) {
     const double t1 = timeline.frameTime(timeline.frameCount() - 1);
-    samples = sampleTrajectoryPath(sampler, timeline.start_s, std::max(t1, timeline.end_s), settings.path_knot_times_s);
+    samples = sampleTrajectoryPath(sampler, timeline.start_s, std::max(t1, timeline.end_s),
+                                   settings.path_knot_times_s);
   }
   const bool placed_camera = settings.auto_camera || settings.follow_distance > 0;
-  if (samples.points.empty() && (placed_camera || settings.ground)) {  // one frame: the pose at the start
+  if (samples.points.empty() &&
+      (placed_camera || settings.ground)) {  // one frame: the pose at the start
     samples.points.push_back(checkedPose(sampler(timeline.start_s), timeline.start_s).position);
     samples.times_s.push_back(timeline.start_s);
   }
   frameCamera(samples);
-  key_world = safeNormalize((settings.camera.world_R_camera.cast<float>() * settings.shading.key_direction_camera),
-                            Eigen::Vector3f(0, 0, -1));
+  key_world = safeNormalize(
+      (settings.camera.world_R_camera.cast<float>() * settings.shading.key_direction_camera),
+      Eigen::Vector3f(0, 0, -1));
 
   world = newScene(*device);
   body_instance = makeInstance(body->scene(), kMaskBody, kRoleBody);
-  if (settings.draw_trajectory && timeline.frameCount() > 0 && samples.points.size() >= 2) buildPath(samples);
+  if (settings.draw_trajectory && timeline.frameCount() > 0 && samples.points.size() >= 2)
+    buildPath(samples);
   for (int j = 0; j < settings.ghosts; ++j) {
     ghost_instances.push_back(makeInstance(body->scene(), ghostMask(j), kRoleGhost0 + j));
     rtcDisableGeometry(ghost_instances.back().get());
@@ -91,12 +104,17 @@ void WorldScene::build(BodyModel model) {
   for (std::size_t j = 0; j < settings.strobe_times_s.size(); ++j) {
     const double t = settings.strobe_times_s[j];
     const std::array<float, 12> m = columnMajor3x4(checkedPose(sampler(t), t));
-    strobe_instances.push_back(makeInstance(body->scene(), kMaskBody, kRoleStrobe0 + static_cast<int>(j)));
-    rtcSetGeometryTransform(strobe_instances.back().get(), 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, m.data());
+    strobe_instances.push_back(
+        makeInstance(body->scene(), kMaskBody, kRoleStrobe0 + static_cast<int>(j)));
+    rtcSetGeometryTransform(strobe_instances.back().get(), 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR,
+                            m.data());
     rtcCommitGeometry(strobe_instances.back().get());
     strobe_normal.push_back(normalMatrix(m));
-    const float w = settings.strobe_times_s.size() > 1 ? static_cast<float>(j) / (settings.strobe_times_s.size() - 1) : 0.0f;
-    strobe_color.push_back((1.0f - w) * settings.shading.strobe_first_color + w * settings.shading.strobe_last_color);
+    const float w = settings.strobe_times_s.size() > 1
+                        ? static_cast<float>(j) / (settings.strobe_times_s.size() - 1)
+                        : 0.0f;
+    strobe_color.push_back((1.0f - w) * settings.shading.strobe_first_color +
+                           w * settings.shading.strobe_last_color);
   }
   if (!strobe_instances.empty()) rtcDisableGeometry(body_instance.get());
   if (settings.ground) {
@@ -106,7 +124,8 @@ void WorldScene::build(BodyModel model) {
   ghost_alpha.assign(static_cast<std::size_t>(settings.ghosts), 0.0f);
   for (int j = 0; j < settings.ghosts; ++j) {
     ghost_alpha[static_cast<std::size_t>(j)] =
-        settings.shading.ghost_opacity * (1.0f - static_cast<float>(j) / static_cast<float>(settings.ghosts));
+        settings.shading.ghost_opacity *
+        (1.0f - static_cast<float>(j) / static_cast<float>(settings.ghosts));
   }
   rtcCommitScene(world.get());
   device->check("building the scene");
@@ -120,9 +139,10 @@ void WorldScene::buildPath(const TrajectoryPath& samples) {
   float radius = settings.path_radius;
   if (settings.path_width_px > 0) {
     const PinholeCamera& cam = settings.camera;
-    const double depth = settings.follow_distance > 0
-                             ? settings.follow_distance
-                             : (cam.world_R_camera.conjugate() * (box.center() - cam.world_p_camera)).z();
+    const double depth =
+        settings.follow_distance > 0
+            ? settings.follow_distance
+            : (cam.world_R_camera.conjugate() * (box.center() - cam.world_p_camera)).z();
     radius = static_cast<float>(0.5 * settings.path_width_px * std::abs(depth) / cam.fx);
   }
   if (radius <= 0) {
@@ -132,10 +152,12 @@ void WorldScene::buildPath(const TrajectoryPath& samples) {
   std::vector<Eigen::Vector3d> marks;
   if (settings.mark_path_knots) {
     for (double t : settings.path_knot_times_s) {
-      if (t >= samples.times_s.front() && t <= samples.times_s.back()) marks.push_back(checkedPose(sampler(t), t).position);
+      if (t >= samples.times_s.front() && t <= samples.times_s.back())
+        marks.push_back(checkedPose(sampler(t), t).position);
     }
     // Knots closer than two mark diameters (median) are a sampled curve, not keyframes: no marks.
-    if (marks.size() >= 3 && medianStep(marks) < 4.0 * PathScene::kKnotMarkRadius * radius) marks.clear();
+    if (marks.size() >= 3 && medianStep(marks) < 4.0 * PathScene::kKnotMarkRadius * radius)
+      marks.clear();
   }
   path = std::make_unique<PathScene>(*device, samples, radius, marks);
   makeInstance(path->scene(), kMaskPath, kRolePath);
@@ -148,8 +170,9 @@ std::vector<Eigen::Vector3d> WorldScene::placedBodyCorners(const TrajectoryPath&
   for (std::size_t i = 0; i < samples.times_s.size(); i += stride) {
     const Pose pose = checkedPose(sampler(samples.times_s[i]), samples.times_s[i]);
     for (int c = 0; c < 8; ++c) {
-      corners.push_back(pose.rotation * b.corner(static_cast<Eigen::AlignedBox3f::CornerType>(c)).cast<double>() +
-                        pose.position);
+      corners.push_back(
+          pose.rotation * b.corner(static_cast<Eigen::AlignedBox3f::CornerType>(c)).cast<double>() +
+          pose.position);
     }
   }
   return corners;

@@ -6,7 +6,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <memory>
 #include <vector>
 
@@ -30,17 +29,21 @@ struct WorldScene {
   // Roles of the world scene's instances, indexed by their geometry id (role_of).
   static constexpr int kRoleBody = 0;
   static constexpr int kRolePath = 1;
-  static constexpr int kRoleGhost0 = 2;                           // ghost j: kRoleGhost0 + j
-  static constexpr int kRoleStrobe0 = kRoleGhost0 + kMaxGhosts;   // strobe copy j: kRoleStrobe0 + j
+  static constexpr int kRoleGhost0 = 2;                          // ghost j: kRoleGhost0 + j
+  static constexpr int kRoleStrobe0 = kRoleGhost0 + kMaxGhosts;  // strobe copy j: kRoleStrobe0 + j
   static constexpr int kRoleGround = kRoleStrobe0 + kMaxStrobes;
 
-  /// Roles drawn opaque: the body, the path, the strobe copies and the ground (ghosts are translucent).
-  static constexpr bool isOpaqueRole(int role) { return role < kRoleGhost0 || role >= kRoleStrobe0; }
+  /// Roles drawn opaque: the body, the path, the strobe copies and the ground (ghosts are
+  /// translucent).
+  static constexpr bool isOpaqueRole(int role) {
+    return role < kRoleGhost0 || role >= kRoleStrobe0;
+  }
 
   /// The role of the instance a ray hit (hit.instID[0]); the body for anything unknown (the
   /// body's own scene, traced in the body frame, has no instances).
   int roleOf(unsigned instance_id) const {
-    return instance_id < role_of.size() && role_of[instance_id] >= 0 ? role_of[instance_id] : kRoleBody;
+    return instance_id < role_of.size() && role_of[instance_id] >= 0 ? role_of[instance_id]
+                                                                     : kRoleBody;
   }
 
   /// Throws InputError on settings out of range (spp, shutter, ghosts, strobe, AO, fps ...).

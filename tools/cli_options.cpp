@@ -13,7 +13,8 @@ namespace dqpose::tools {
 
 namespace {
 
-/// --method names, in the order of dq::kInterpolationMethods (DESIGN.md, "The dqpose command line").
+/// --method names, in the order of dq::kInterpolationMethods (DESIGN.md, "The dqpose command
+/// line").
 constexpr std::array<std::pair<dq::InterpolationMethod, const char*>, 7> kMethodNames = {{
     {dq::InterpolationMethod::kNlerp, "nlerp"},
     {dq::InterpolationMethod::kSlerp, "slerp"},
@@ -60,8 +61,12 @@ const char* nameOf(const std::array<std::pair<T, const char*>, N>& table, T valu
 
 std::vector<std::string> interpolationMethodNames() { return names(kMethodNames); }
 
-dq::InterpolationMethod interpolationMethodNamed(const std::string& name) { return valueNamed(kMethodNames, name); }
-const char* interpolationMethodName(dq::InterpolationMethod method) { return nameOf(kMethodNames, method); }
+dq::InterpolationMethod interpolationMethodNamed(const std::string& name) {
+  return valueNamed(kMethodNames, name);
+}
+const char* interpolationMethodName(dq::InterpolationMethod method) {
+  return nameOf(kMethodNames, method);
+}
 const char* poseCouplingName(dq::PoseCoupling coupling) { return nameOf(kCouplingNames, coupling); }
 
 void addBsplineOptions(CLI::App& cmd, int* order, std::string* coupling) {
@@ -69,7 +74,8 @@ void addBsplineOptions(CLI::App& cmd, int* order, std::string* coupling) {
       ->check(CLI::Range(2, 8))
       ->type_name("K")
       ->capture_default_str();
-  cmd.add_option("--coupling", *coupling, "bspline: split (R3 x SO3) or dq (dual-quaternion spline)")
+  cmd.add_option("--coupling", *coupling,
+                 "bspline: split (R3 x SO3) or dq (dual-quaternion spline)")
       ->check(CLI::IsMember(names(kCouplingNames)))
       ->type_name("MODE")
       ->capture_default_str();
@@ -79,7 +85,8 @@ dq::PoseInterpolatorOptions curveOptions(const CLI::App& cmd, const std::string&
                                          const std::string& coupling) {
   dq::PoseInterpolatorOptions curve;
   curve.method = valueNamed(kMethodNames, method);  // checked by IsMember
-  if (curve.method != dq::InterpolationMethod::kBSpline && (cmd.count("--order") > 0 || cmd.count("--coupling") > 0))
+  if (curve.method != dq::InterpolationMethod::kBSpline &&
+      (cmd.count("--order") > 0 || cmd.count("--coupling") > 0))
     throw CLI::ValidationError("--order and --coupling apply to --method bspline only");
   curve.order = order;
   curve.coupling = valueNamed(kCouplingNames, coupling);  // checked by IsMember

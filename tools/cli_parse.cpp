@@ -62,8 +62,8 @@ std::vector<std::optional<double>> parseOptionalNumberList(std::string_view s, s
     out.emplace_back(v);
   }
   if (out.size() != count)
-    throw CLI::ValidationError(flag + ": expected " + std::to_string(count) + " comma-separated values, got '" +
-                               std::string(s) + "'");
+    throw CLI::ValidationError(flag + ": expected " + std::to_string(count) +
+                               " comma-separated values, got '" + std::string(s) + "'");
   return out;
 }
 
@@ -111,8 +111,10 @@ CLI::Validator secondsValidator(SecondsRange range) {
         if (text::parseSecondsToNs(value, t_ns) != text::NumberStatus::kOk) {
           return "'" + value + "' is not a number of seconds";
         }
-        if (range == SecondsRange::kNonNegative && t_ns < 0) return "must be >= 0 seconds, got " + value;
-        if (range == SecondsRange::kPositive && t_ns <= 0) return "must be > 0 seconds, got " + value;
+        if (range == SecondsRange::kNonNegative && t_ns < 0)
+          return "must be >= 0 seconds, got " + value;
+        if (range == SecondsRange::kPositive && t_ns <= 0)
+          return "must be > 0 seconds, got " + value;
         return {};
       },
       "");
@@ -124,20 +126,21 @@ std::int64_t secondsToNs(std::string_view seconds) {
   return t_ns;
 }
 
-CLI::Option* addNumberOption(CLI::App& cmd, const std::string& names, double* target, const std::string& description,
-                             NumberRule rule) {
+CLI::Option* addNumberOption(CLI::App& cmd, const std::string& names, double* target,
+                             const std::string& description, NumberRule rule) {
   CLI::Option* option = cmd.add_option_function<std::string>(
       names,
       [names, target, rule](const std::string& value) {
         double v = 0.0;
         const auto status = text::parseDouble(text::trim(value), v);
         if (status != text::NumberStatus::kOk) {
-          throw CLI::ValidationError(names + ": " + text::quoted(value) + " is not a finite number (" +
-                                     text::describe(status) + ")");
+          throw CLI::ValidationError(names + ": " + text::quoted(value) +
+                                     " is not a finite number (" + text::describe(status) + ")");
         }
         if (rule == NumberRule::kPositive ? !(v > 0.0) : !(v >= 0.0)) {
-          throw CLI::ValidationError(names + ": must be " + (rule == NumberRule::kPositive ? "> 0" : ">= 0") +
-                                     ", got " + text::quoted(value));
+          throw CLI::ValidationError(names + ": must be " +
+                                     (rule == NumberRule::kPositive ? "> 0" : ">= 0") + ", got " +
+                                     text::quoted(value));
         }
         *target = v;
       },

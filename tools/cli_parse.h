@@ -7,7 +7,6 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
-
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -68,7 +67,7 @@ enum class NumberRule { kPositive, kNonNegative };
 /// breaking `rule` are usage errors with short messages ("--rate: 'nan' is not a finite number
 /// (not finite)", "--rate: must be > 0, got '-1'"; never CLI::PositiveNumber's "not in range
 /// 2.22507e-308 to 1.79769e+308").
-CLI::Option* addNumberOption(CLI::App& cmd, const std::string& names, double* target, const std::string& description,
-                             NumberRule rule);
+CLI::Option* addNumberOption(CLI::App& cmd, const std::string& names, double* target,
+                             const std::string& description, NumberRule rule);
 
 }  // namespace dqpose::tools

@@ -23,16 +23,16 @@
 // fusion/eval/pose_errors.h), atomically, before the statistics are printed.
 #include <cmath>
 #include <cstdio>
-#include <stdexcept>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "fusion/eval/eval.h"
+#include "fusion/eval/pose_errors.h"
 #include "fusion/io/output_file.h"
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
-#include "fusion/eval/pose_errors.h"
 #include "tools/cli_parse.h"
 #include "tools/commands.h"
 
@@ -51,7 +51,8 @@ struct EvalArgs {
   double ref_rate = 0.0, est_rate = 0.0;
 };
 
-fusion::PoseReadOptions readOptions(const std::string& format, const std::string& times, double rate) {
+fusion::PoseReadOptions readOptions(const std::string& format, const std::string& times,
+                                    double rate) {
   fusion::PoseReadOptions options;
   options.format = fusion::parsePoseFormat(format).value_or(fusion::PoseFormat::kAuto);
   if (!times.empty()) options.kitti_times_path = times;
@@ -65,18 +66,23 @@ void checkFinite(const fusion::ErrorStats& stats, const char* what) {
   for (double v : {stats.rmse, stats.mean, stats.max, stats.sse}) {
     if (!std::isfinite(v)) {
       throw std::runtime_error(std::string("eval: the ") + what + " errors are not finite (RMSE " +
-                               fusion::text::messageNumber(stats.rmse) + "): the logs are too far apart to compare");
+                               fusion::text::messageNumber(stats.rmse) +
+                               "): the logs are too far apart to compare");
     }
   }
 }
 
 void runEval(const EvalArgs& args) {
-  fusion::OutputFile output("-", /*allow_stdout=*/true);  // a closed standard output fails before the work
-  std::optional<fusion::OutputFile> errors;  // --errors: opened now, so an unwritable name fails before the work
+  fusion::OutputFile output(
+      "-", /*allow_stdout=*/true);  // a closed standard output fails before the work
+  std::optional<fusion::OutputFile>
+      errors;  // --errors: opened now, so an unwritable name fails before the work
   if (!args.errors.empty()) errors.emplace(args.errors);
-  const fusion::PoseLog ref = fusion::readPoseLog(args.ref, readOptions(args.ref_format, args.ref_times, args.ref_rate));
+  const fusion::PoseLog ref =
+      fusion::readPoseLog(args.ref, readOptions(args.ref_format, args.ref_times, args.ref_rate));
   printWarnings(ref.warnings, false);
-  const fusion::PoseLog est = fusion::readPoseLog(args.est, readOptions(args.est_format, args.est_times, args.est_rate));
+  const fusion::PoseLog est =
+      fusion::readPoseLog(args.est, readOptions(args.est_format, args.est_times, args.est_rate));
   printWarnings(est.warnings, false);
   fusion::EvalOptions options;
   options.alignment = fusion::parseAlignment(args.align).value_or(fusion::Alignment::kNone);
@@ -98,13 +104,19 @@ void runEval(const EvalArgs& args) {
 }  // namespace
 
 void addEvalCommand(CLI::App& app) {
-  CLI::App* cmd = app.add_subcommand(
-      "eval", "absolute (APE) and relative (RPE) pose error of an estimate against a reference (evo definitions)");
+  CLI::App* cmd = app.add_subcommand("eval",
+                                     "absolute (APE) and relative (RPE) pose error of an estimate "
+                                     "against a reference (evo definitions)");
   auto args = std::make_shared<EvalArgs>();
   const auto formats = CLI::IsMember({"auto", "tum", "euroc", "kitti"});
-  cmd->add_option("--ref", args->ref, "reference pose log (TUM, EuRoC CSV or KITTI)")->required()->type_name("FILE");
-  cmd->add_option("--est", args->est, "estimated pose log (TUM, EuRoC CSV or KITTI)")->required()->type_name("FILE");
-  cmd->add_option("--align", args->align, "map est onto ref before measuring (Umeyama): none, se3 or sim3")
+  cmd->add_option("--ref", args->ref, "reference pose log (TUM, EuRoC CSV or KITTI)")
+      ->required()
+      ->type_name("FILE");
+  cmd->add_option("--est", args->est, "estimated pose log (TUM, EuRoC CSV or KITTI)")
+      ->required()
+      ->type_name("FILE");
+  cmd->add_option("--align", args->align,
+                  "map est onto ref before measuring (Umeyama): none, se3 or sim3")
       ->check(CLI::IsMember({"none", "se3", "sim3"}))
       ->type_name("METHOD")
       ->capture_default_str();
@@ -112,15 +124,18 @@ void addEvalCommand(CLI::App& app) {
       ->check(secondsValidator(SecondsRange::kNonNegative))
       ->type_name("SECONDS")
       ->capture_default_str();
-  cmd->add_option("--delta", args->delta,
-                  "RPE interval [s] (evo counts frames: at a constant rate r, evo's --delta is this * r)")
+  cmd->add_option(
+         "--delta", args->delta,
+         "RPE interval [s] (evo counts frames: at a constant rate r, evo's --delta is this * r)")
       ->check(secondsValidator(SecondsRange::kPositive))
       ->type_name("SECONDS")
       ->capture_default_str();
   cmd->add_flag("--json", args->json, "print one JSON object instead of the table");
   cmd->add_option("--errors", args->errors,
-                  "also write the per-pose errors as CSV: t_s, APE translation [m] and rotation [deg], the RPE "
-                  "pair's end time [s] and its translation [m] and rotation [deg] (dqpose plot --errors draws it)")
+                  "also write the per-pose errors as CSV: t_s, APE translation [m] and rotation "
+                  "[deg], the RPE "
+                  "pair's end time [s] and its translation [m] and rotation [deg] (dqpose plot "
+                  "--errors draws it)")
       ->type_name("FILE.csv");
   cmd->add_option("--ref-format", args->ref_format, "format of --ref: auto, tum, euroc, kitti")
       ->check(formats)
@@ -130,13 +145,17 @@ void addEvalCommand(CLI::App& app) {
       ->check(formats)
       ->type_name("FORMAT")
       ->capture_default_str();
-  cmd->add_option("--ref-times", args->ref_times, "KITTI --ref: file of timestamps [s], one per pose")->type_name("FILE");
-  cmd->add_option("--est-times", args->est_times, "KITTI --est: file of timestamps [s], one per pose")->type_name("FILE");
-  addNumberOption(*cmd, "--ref-rate", &args->ref_rate, "KITTI --ref: pose rate [Hz] (t_k = k / rate)",
-                  NumberRule::kPositive)
+  cmd->add_option("--ref-times", args->ref_times,
+                  "KITTI --ref: file of timestamps [s], one per pose")
+      ->type_name("FILE");
+  cmd->add_option("--est-times", args->est_times,
+                  "KITTI --est: file of timestamps [s], one per pose")
+      ->type_name("FILE");
+  addNumberOption(*cmd, "--ref-rate", &args->ref_rate,
+                  "KITTI --ref: pose rate [Hz] (t_k = k / rate)", NumberRule::kPositive)
       ->type_name("HZ");
-  addNumberOption(*cmd, "--est-rate", &args->est_rate, "KITTI --est: pose rate [Hz] (t_k = k / rate)",
-                  NumberRule::kPositive)
+  addNumberOption(*cmd, "--est-rate", &args->est_rate,
+                  "KITTI --est: pose rate [Hz] (t_k = k / rate)", NumberRule::kPositive)
       ->type_name("HZ");
   cmd->callback([args] { runEval(*args); });
 }

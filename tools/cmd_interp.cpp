@@ -43,7 +43,8 @@ void runInterp(const CLI::App& cmd, const InterpArgs& args) {
   if (cmd.count("--at") + cmd.count("--rate") != 1) {
     throw CLI::ValidationError("give exactly one of --at FILE or --rate HZ");
   }
-  const dq::PoseInterpolatorOptions curve = curveOptions(cmd, args.method, args.order, args.coupling);
+  const dq::PoseInterpolatorOptions curve =
+      curveOptions(cmd, args.method, args.order, args.coupling);
 
   const auto start = std::chrono::steady_clock::now();
   // Opened first: an unwritable -o fails before any work ("-" and no -o: standard output).
@@ -65,49 +66,58 @@ void runInterp(const CLI::App& cmd, const InterpArgs& args) {
   fusion::writeTum(output, result);
   output.commit();
   if (!args.quiet && ::isatty(STDERR_FILENO) == 1) {
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::fprintf(stderr, "interp: %zu poses from %zu keyframes (%s) in %.3f s\n", result.size(), log.size(),
-                 args.method.c_str(), seconds);
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::fprintf(stderr, "interp: %zu poses from %zu keyframes (%s) in %.3f s\n", result.size(),
+                 log.size(), args.method.c_str(), seconds);
   }
 }
 
 }  // namespace
 
 void addInterpCommand(CLI::App& app) {
-  CLI::App* cmd = app.add_subcommand("interp", "resample a pose log at given times (--at) or a rate (--rate)");
+  CLI::App* cmd =
+      app.add_subcommand("interp", "resample a pose log at given times (--at) or a rate (--rate)");
   auto args = std::make_shared<InterpArgs>();
   cmd->add_option("POSES", args->poses, "pose log to resample (TUM, EuRoC CSV or KITTI)")
       ->required()
       ->type_name("FILE");
-  CLI::Option* at = cmd->add_option("--at", args->at,
-                                    "query times: the first column of FILE (a list of seconds, or any pose log "
-                                    "in its own time unit), in the order given")
-                        ->type_name("FILE");
-  CLI::Option* rate = addNumberOption(*cmd, "--rate", &args->rate_hz, "query times every 1/HZ s over the log's span",
-                                      NumberRule::kPositive)
-                          ->type_name("HZ");
+  CLI::Option* at =
+      cmd->add_option("--at", args->at,
+                      "query times: the first column of FILE (a list of seconds, or any pose log "
+                      "in its own time unit), in the order given")
+          ->type_name("FILE");
+  CLI::Option* rate =
+      addNumberOption(*cmd, "--rate", &args->rate_hz,
+                      "query times every 1/HZ s over the log's span", NumberRule::kPositive)
+          ->type_name("HZ");
   at->excludes(rate);
   const std::vector<std::string> methods = interpolationMethodNames();
-  cmd->add_option("--method", args->method,
-                  "nlerp, slerp, sclerp, dlb, squad, bezier or bspline (see dq/pose_interpolator.h)")
+  cmd->add_option(
+         "--method", args->method,
+         "nlerp, slerp, sclerp, dlb, squad, bezier or bspline (see dq/pose_interpolator.h)")
       ->required()
       ->check(CLI::IsMember(methods))
       ->type_name("METHOD");
   cmd->add_option("-o,--output", args->out,
-                  "output TUM file, replaced atomically (a symlink: its target); a FIFO or device is written "
+                  "output TUM file, replaced atomically (a symlink: its target); a FIFO or device "
+                  "is written "
                   "straight through; '-': standard output (the default)")
       ->type_name("OUT");
   addBsplineOptions(*cmd, &args->order, &args->coupling);
-  cmd->add_flag("--clamp", args->clamp, "clamp query times outside the log's span to it (default: refuse them)");
+  cmd->add_flag("--clamp", args->clamp,
+                "clamp query times outside the log's span to it (default: refuse them)");
   cmd->add_option("--format", args->format, "format of POSES: auto, tum, euroc, kitti")
       ->check(CLI::IsMember({"auto", "tum", "euroc", "kitti"}))
       ->type_name("FORMAT")
       ->capture_default_str();
   CLI::Option* times =
-      cmd->add_option("--times", args->times, "KITTI POSES: file of timestamps [s], one per pose")->type_name("FILE");
-  CLI::Option* poses_rate = addNumberOption(*cmd, "--poses-rate", &args->poses_rate_hz,
-                                            "KITTI POSES: pose rate [Hz] (t_k = k / rate)", NumberRule::kPositive)
-                                ->type_name("HZ");
+      cmd->add_option("--times", args->times, "KITTI POSES: file of timestamps [s], one per pose")
+          ->type_name("FILE");
+  CLI::Option* poses_rate =
+      addNumberOption(*cmd, "--poses-rate", &args->poses_rate_hz,
+                      "KITTI POSES: pose rate [Hz] (t_k = k / rate)", NumberRule::kPositive)
+          ->type_name("HZ");
   times->excludes(poses_rate);
   cmd->add_flag("-q,--quiet", args->quiet, "no summary on standard error");
   cmd->callback([cmd, args] { runInterp(*cmd, *args); });

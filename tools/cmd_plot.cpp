@@ -54,7 +54,8 @@ class Labels {
 
 void runPlot(const PlotArgs& args) {
   if (args.logs.empty() && args.raw.empty() && args.ref.empty() && args.errors.empty()) {
-    throw CLI::ValidationError("nothing to plot: give pose logs (LOG, --raw, --ref) or --errors tables");
+    throw CLI::ValidationError(
+        "nothing to plot: give pose logs (LOG, --raw, --ref) or --errors tables");
   }
   if (!render::plot::imageFormatFromPath(args.out)) {
     throw CLI::ValidationError("-o " + args.out + ": the plot is written as .png, .svg or .pdf");
@@ -63,10 +64,14 @@ void runPlot(const PlotArgs& args) {
 
   Labels labels;
   render::plot::FigureInputs inputs;
-  for (const std::string& path : args.logs) inputs.curves.push_back({labels(path), fusion::readPoseLog(path)});
-  for (const std::string& path : args.raw) inputs.raw.push_back({labels(path), fusion::readPoseLog(path)});
-  if (!args.ref.empty()) inputs.reference = render::plot::LabelledLog{labels(args.ref), fusion::readPoseLog(args.ref)};
-  for (const std::string& path : args.errors) inputs.errors.push_back({labels(path), fusion::readPoseErrorsCsv(path)});
+  for (const std::string& path : args.logs)
+    inputs.curves.push_back({labels(path), fusion::readPoseLog(path)});
+  for (const std::string& path : args.raw)
+    inputs.raw.push_back({labels(path), fusion::readPoseLog(path)});
+  if (!args.ref.empty())
+    inputs.reference = render::plot::LabelledLog{labels(args.ref), fusion::readPoseLog(args.ref)};
+  for (const std::string& path : args.errors)
+    inputs.errors.push_back({labels(path), fusion::readPoseErrorsCsv(path)});
   inputs.eval.alignment = fusion::parseAlignment(args.align).value_or(fusion::Alignment::kNone);
   inputs.eval.max_dt_ns = secondsToNs(args.max_dt);
   inputs.eval.rpe_delta_ns = secondsToNs(args.delta);
@@ -75,7 +80,8 @@ void runPlot(const PlotArgs& args) {
 
   const render::plot::FigureData figure = render::plot::prepareFigure(inputs);
   if (!args.quiet) {
-    for (const std::string& w : figure.warnings) std::fprintf(stderr, "dqpose: warning: %s\n", w.c_str());
+    for (const std::string& w : figure.warnings)
+      std::fprintf(stderr, "dqpose: warning: %s\n", w.c_str());
   }
   render::plot::FigureOptions options;
   options.width_px = args.width;
@@ -88,30 +94,37 @@ void runPlot(const PlotArgs& args) {
 }  // namespace
 
 void addPlotCommand(CLI::App& app) {
-  CLI::App* cmd = app.add_subcommand(
-      "plot", "draw pose logs (position, rotation angle and axis, angular velocity, top view) and their errors over time "
-              "(gnuplot)");
+  CLI::App* cmd = app.add_subcommand("plot",
+                                     "draw pose logs (position, rotation angle and axis, angular "
+                                     "velocity, top view) and their errors over time "
+                                     "(gnuplot)");
   auto args = std::make_shared<PlotArgs>();
   cmd->add_option("LOG", args->logs,
-                  "trajectories (TUM, EuRoC CSV): interpolated or fused; drawn as lines, angular velocity analytic "
+                  "trajectories (TUM, EuRoC CSV): interpolated or fused; drawn as lines, angular "
+                  "velocity analytic "
                   "from the interpolating cubic B-spline through their poses")
       ->type_name("FILE");
   cmd->add_option("--raw", args->raw,
-                  "measured pose stream (repeatable): drawn as points, angular velocity by finite differences")
+                  "measured pose stream (repeatable): drawn as points, angular velocity by finite "
+                  "differences")
       ->type_name("FILE");
   cmd->add_option("--ref", args->ref,
-                  "reference poses: drawn as a grey line; every LOG and --raw stream is scored against it (APE, RPE "
+                  "reference poses: drawn as a grey line; every LOG and --raw stream is scored "
+                  "against it (APE, RPE "
                   "as dqpose eval)")
       ->type_name("FILE");
-  cmd->add_option("--errors", args->errors, "per-pose errors written by dqpose eval --errors (repeatable)")
+  cmd->add_option("--errors", args->errors,
+                  "per-pose errors written by dqpose eval --errors (repeatable)")
       ->type_name("FILE.csv");
   cmd->add_option("-o,--output", args->out, "the figure: .png, .svg or .pdf (written atomically)")
       ->required()
       ->type_name("OUT");
-  cmd->add_option("--start", args->start, "first time shown [s] on the logs' clock (default: everything)")
+  cmd->add_option("--start", args->start,
+                  "first time shown [s] on the logs' clock (default: everything)")
       ->type_name("SECONDS")
       ->check(secondsValidator(SecondsRange::kAny));
-  cmd->add_option("--end", args->end, "last time shown [s] on the logs' clock (default: everything)")
+  cmd->add_option("--end", args->end,
+                  "last time shown [s] on the logs' clock (default: everything)")
       ->type_name("SECONDS")
       ->check(secondsValidator(SecondsRange::kAny));
   cmd->add_option("--max-dt", args->max_dt, "errors: largest |t_est - t_ref| of a matched pair [s]")
@@ -122,7 +135,8 @@ void addPlotCommand(CLI::App& app) {
       ->type_name("SECONDS")
       ->check(secondsValidator(SecondsRange::kPositive))
       ->capture_default_str();
-  cmd->add_option("--align", args->align, "errors: map each log onto --ref first (Umeyama): none, se3 or sim3")
+  cmd->add_option("--align", args->align,
+                  "errors: map each log onto --ref first (Umeyama): none, se3 or sim3")
       ->check(CLI::IsMember({"none", "se3", "sim3"}))
       ->type_name("METHOD")
       ->capture_default_str();
@@ -131,7 +145,8 @@ void addPlotCommand(CLI::App& app) {
       ->check(CLI::Range(400, 20000))
       ->type_name("PX")
       ->capture_default_str();
-  cmd->add_option("--height", args->height, "figure height [px] (PDF: points; default: 340 per row of panels)")
+  cmd->add_option("--height", args->height,
+                  "figure height [px] (PDF: points; default: 340 per row of panels)")
       ->check(CLI::Range(200, 20000))
       ->type_name("PX");
   cmd->add_flag("--log-errors", args->log_errors, "logarithmic error axes");

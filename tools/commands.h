@@ -3,11 +3,10 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
-
-#include "dq/pose_interpolator.h"
-
 #include <string>
 #include <vector>
+
+#include "dq/pose_interpolator.h"
 
 namespace dqpose::tools {
 

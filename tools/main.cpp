@@ -1,5 +1,6 @@
 // dqpose: the command line. Parses (CLI11) and delegates; errors become
 // "dqpose: error: ..." on stderr with exit 1 (runtime / input) or 2 (usage).
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>
 #include <exception>
@@ -7,8 +8,6 @@
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "tools/commands.h"
 
@@ -18,7 +17,8 @@ namespace {
 /// is registered for the listing, and its arguments are rewritten before parsing (CLI11's own
 /// help of a subcommand is that of the subcommand being parsed, here `help` itself).
 void addHelpCommand(CLI::App& app) {
-  app.add_subcommand("help", "print this help, or a subcommand's: dqpose help SUBCOMMAND")->allow_extras();
+  app.add_subcommand("help", "print this help, or a subcommand's: dqpose help SUBCOMMAND")
+      ->allow_extras();
 }
 
 /// argv with `help [SUBCOMMAND]` in first place rewritten as above; an unknown SUBCOMMAND is
@@ -36,7 +36,8 @@ std::vector<std::string> rewriteHelp(const CLI::App& app, int argc, char** argv)
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"dqpose: 6D pose logs to smooth, accurate trajectories and pictures of them", "dqpose"};
+  CLI::App app{"dqpose: 6D pose logs to smooth, accurate trajectories and pictures of them",
+               "dqpose"};
   app.require_subcommand(1);
   app.set_version_flag(
       "--version",

@@ -49,8 +49,9 @@ std::vector<Vector3<Scalar>> besselTangents(std::span<const double> times, Chord
     w[i] = (h[i] * c[i - 1] + h[i - 1] * c[i]) / (h[i - 1] + h[i]);
     const Scalar h_max = h[i - 1] < h[i] ? h[i] : h[i - 1];
     const Scalar reach2 = h_max * h_max * w[i].squaredNorm();
-    const Scalar limit2 = Scalar(kMaxTangentReach * kMaxTangentReach) *
-                          ((h[i - 1] * h[i - 1]) * c[i - 1].squaredNorm() + (h[i] * h[i]) * c[i].squaredNorm());
+    const Scalar limit2 =
+        Scalar(kMaxTangentReach * kMaxTangentReach) *
+        ((h[i - 1] * h[i - 1]) * c[i - 1].squaredNorm() + (h[i] * h[i]) * c[i].squaredNorm());
     if (reach2 > limit2) {
       using std::sqrt;
       w[i] *= sqrt(limit2 / reach2);

@@ -20,13 +20,15 @@ EIGEN_ALWAYS_INLINE Matrix3<Scalar> mul3(const Matrix3<Scalar>& a, const Matrix3
 /// m v for a 3x3 matrix, written out.
 template <typename Scalar>
 EIGEN_ALWAYS_INLINE Vector3<Scalar> apply3(const Matrix3<Scalar>& m, const Vector3<Scalar>& v) {
-  return Vector3<Scalar>(m(0, 0) * v[0] + m(0, 1) * v[1] + m(0, 2) * v[2], m(1, 0) * v[0] + m(1, 1) * v[1] + m(1, 2) * v[2],
-                      m(2, 0) * v[0] + m(2, 1) * v[1] + m(2, 2) * v[2]);
+  return Vector3<Scalar>(m(0, 0) * v[0] + m(0, 1) * v[1] + m(0, 2) * v[2],
+                         m(1, 0) * v[0] + m(1, 1) * v[1] + m(1, 2) * v[2],
+                         m(2, 0) * v[0] + m(2, 1) * v[1] + m(2, 2) * v[2]);
 }
 
 /// I + a [v]x + b [v]x^2 for |v|^2 = t2, entry-wise with [v]x^2 = v v^T - t2 I.
 template <typename Scalar>
-Matrix3<Scalar> so3Matrix(const Scalar& a, const Scalar& b, const Vector3<Scalar>& v, const Scalar& t2) {
+Matrix3<Scalar> so3Matrix(const Scalar& a, const Scalar& b, const Vector3<Scalar>& v,
+                          const Scalar& t2) {
   const Scalar diag = Scalar(1) - b * t2;
   const Scalar bxy = b * v[0] * v[1], bxz = b * v[0] * v[2], byz = b * v[1] * v[2];
   const Scalar ax = a * v[0], ay = a * v[1], az = a * v[2];
@@ -40,7 +42,8 @@ Matrix3<Scalar> so3Matrix(const Scalar& a, const Scalar& b, const Vector3<Scalar
 /// a b for dual-form matrices: [A1 A2, A1 B2 + B1 A2; 0, A1 A2], written out (reads the top
 /// blocks only, returns the dual form).
 template <typename Scalar>
-EIGEN_ALWAYS_INLINE Matrix6<Scalar> mulDualForm(const Matrix6<Scalar>& a, const Matrix6<Scalar>& b) {
+EIGEN_ALWAYS_INLINE Matrix6<Scalar> mulDualForm(const Matrix6<Scalar>& a,
+                                                const Matrix6<Scalar>& b) {
   Matrix6<Scalar> c;
   for (int j = 0; j < 3; ++j) {
     for (int i = 0; i < 3; ++i) {
@@ -48,8 +51,8 @@ EIGEN_ALWAYS_INLINE Matrix6<Scalar> mulDualForm(const Matrix6<Scalar>& a, const 
       c(i, j) = aa;
       c(i + 3, j + 3) = aa;
       c(i + 3, j) = Scalar(0);
-      c(i, j + 3) = a(i, 0) * b(0, j + 3) + a(i, 1) * b(1, j + 3) + a(i, 2) * b(2, j + 3) + a(i, 3) * b(0, j) +
-                    a(i, 4) * b(1, j) + a(i, 5) * b(2, j);
+      c(i, j + 3) = a(i, 0) * b(0, j + 3) + a(i, 1) * b(1, j + 3) + a(i, 2) * b(2, j + 3) +
+                    a(i, 3) * b(0, j) + a(i, 4) * b(1, j) + a(i, 5) * b(2, j);
     }
   }
   return c;
@@ -57,10 +60,12 @@ EIGEN_ALWAYS_INLINE Matrix6<Scalar> mulDualForm(const Matrix6<Scalar>& a, const 
 
 /// m x for a dual-form m = [A B; 0 A]: [A x_v + B x_w; A x_w], written out.
 template <typename Scalar>
-EIGEN_ALWAYS_INLINE Vector6<Scalar> applyDualForm(const Matrix6<Scalar>& m, const Vector6<Scalar>& x) {
+EIGEN_ALWAYS_INLINE Vector6<Scalar> applyDualForm(const Matrix6<Scalar>& m,
+                                                  const Vector6<Scalar>& x) {
   Vector6<Scalar> out;
   for (int i = 0; i < 3; ++i) {
-    out[i] = m(i, 0) * x[0] + m(i, 1) * x[1] + m(i, 2) * x[2] + m(i, 3) * x[3] + m(i, 4) * x[4] + m(i, 5) * x[5];
+    out[i] = m(i, 0) * x[0] + m(i, 1) * x[1] + m(i, 2) * x[2] + m(i, 3) * x[3] + m(i, 4) * x[4] +
+             m(i, 5) * x[5];
     out[i + 3] = m(i, 0) * x[3] + m(i, 1) * x[4] + m(i, 2) * x[5];
   }
   return out;

@@ -14,7 +14,8 @@
 // where J is the SO3 left Jacobian. Jl(xi) = sum_n ad(xi)^n / (n+1)!, and ad(xi) = ad(phi) +
 // eps ad(rho) is a dual-number matrix, so Q is the directional derivative of J along rho:
 //   J(phi) = I + A(y) [phi]x + B(y) [phi]x^2,   y = |phi|^2,
-//   Q      = A [rho]x + B ([rho]x [phi]x + [phi]x [rho]x) + 2 (phi . rho) (A'(y) [phi]x + B'(y) [phi]x^2)
+//   Q      = A [rho]x + B ([rho]x [phi]x + [phi]x [rho]x) + 2 (phi . rho) (A'(y) [phi]x + B'(y)
+//   [phi]x^2)
 //          = [A rho + y1 A' phi]x + B (rho phi^T + phi rho^T - y1 I) + y1 B' (phi phi^T - y I),
 // y1 = 2 phi.rho, A = (1 - cos th)/th^2, B = (th - sin th)/th^3 and their y-derivatives A', B'
 // (dq/scalar.h). This equals Barfoot's Q (his phi^ rho^ phi^ terms collapse by
@@ -86,8 +87,8 @@ struct Se3Group {
     const Quaternion<Scalar> r = Q::compose(a.real(), b.real());
     const Quaternion<Scalar> d1 = Q::compose(a.real(), b.dual());
     const Quaternion<Scalar> d2 = Q::compose(a.dual(), b.real());
-    return Element(r, quatFromXyzw(Scalar(d1.x() + d2.x()), Scalar(d1.y() + d2.y()), Scalar(d1.z() + d2.z()),
-                                   Scalar(d1.w() + d2.w())));
+    return Element(r, quatFromXyzw(Scalar(d1.x() + d2.x()), Scalar(d1.y() + d2.y()),
+                                   Scalar(d1.z() + d2.z()), Scalar(d1.w() + d2.w())));
   }
   /// a^-1 = a^* (a unit).
   static Element inverse(const Element& a) { return a.quaternionConjugate(); }
@@ -162,8 +163,12 @@ struct Se3Group {
   }
 
   /// a b and m v for dual-form matrices (file comment; detail/small_matrix.h).
-  EIGEN_ALWAYS_INLINE static Matrix mul(const Matrix& a, const Matrix& b) { return detail::mulDualForm(a, b); }
-  EIGEN_ALWAYS_INLINE static Tangent apply(const Matrix& m, const Tangent& x) { return detail::applyDualForm(m, x); }
+  EIGEN_ALWAYS_INLINE static Matrix mul(const Matrix& a, const Matrix& b) {
+    return detail::mulDualForm(a, b);
+  }
+  EIGEN_ALWAYS_INLINE static Tangent apply(const Matrix& m, const Tangent& x) {
+    return detail::applyDualForm(m, x);
+  }
 
   /// Jr([rho; phi]) = [J, Q^T; 0, J] with J = I - A [phi]x + B [phi]x^2 the SO3 right Jacobian
   /// and Q = Q(rho, phi) (file comment), entry-wise.
@@ -212,17 +217,19 @@ struct Se3Group {
   }
 
   /// Barfoot's Q(rho, phi) (file comment) given y = |phi|^2 and its coefficients, entry-wise.
-  static Matrix3<Scalar> qMatrix(const Vector3<Scalar>& rho, const Vector3<Scalar>& phi, const Scalar& y,
-                                 const detail::Se3Coefficients<Scalar>& k) {
+  static Matrix3<Scalar> qMatrix(const Vector3<Scalar>& rho, const Vector3<Scalar>& phi,
+                                 const Scalar& y, const detail::Se3Coefficients<Scalar>& k) {
     const Scalar a = k.a, b = k.b;
     const Scalar y1 = Scalar(2) * phi.dot(rho);
     const Scalar c = y1 * k.db;
     const Scalar e = y1 * k.da;
     const Scalar diag = -(b * y1 + c * y);
-    const Scalar s0 = a * rho[0] + e * phi[0], s1 = a * rho[1] + e * phi[1], s2 = a * rho[2] + e * phi[2];
+    const Scalar s0 = a * rho[0] + e * phi[0], s1 = a * rho[1] + e * phi[1],
+                 s2 = a * rho[2] + e * phi[2];
     Matrix3<Scalar> q;
     for (int j = 0; j < 3; ++j)
-      for (int i = 0; i < 3; ++i) q(i, j) = b * (rho[i] * phi[j] + phi[i] * rho[j]) + c * phi[i] * phi[j];
+      for (int i = 0; i < 3; ++i)
+        q(i, j) = b * (rho[i] * phi[j] + phi[i] * rho[j]) + c * phi[i] * phi[j];
     q(0, 0) += diag;
     q(1, 1) += diag;
     q(2, 2) += diag;

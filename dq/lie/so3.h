@@ -55,7 +55,9 @@ struct So3Group {
   /// -a: the same rotation, the other sign.
   static Element antipode(const Element& a) { return negated(a); }
   /// True when b lies in the other hemisphere than a (a . b < 0).
-  static bool oppositeSign(const Element& a, const Element& b) { return a.coeffs().dot(b.coeffs()) < Scalar(0); }
+  static bool oppositeSign(const Element& a, const Element& b) {
+    return a.coeffs().dot(b.coeffs()) < Scalar(0);
+  }
 
   /// The element stored at p as [x y z w] (Ceres parameter blocks, Eigen's coeffs()).
   static Element fromParameters(const Scalar* p) { return quatFromXyzw(p[0], p[1], p[2], p[3]); }
@@ -68,7 +70,7 @@ struct So3Group {
     const Scalar wx = q.w() * x2, wy = q.w() * y2, wz = q.w() * z2;
     const Scalar xx = q.x() * x2, xy = q.x() * y2, xz = q.x() * z2;
     const Scalar yy = q.y() * y2, yz = q.y() * z2, zz = q.z() * z2;
-    Matrix rt;  // transpose of the rotation matrix of q
+    Matrix rt;                                      // transpose of the rotation matrix of q
     rt << Scalar(1) - (yy + zz), xy + wz, xz - wy,  //
         xy - wz, Scalar(1) - (xx + zz), yz + wx,    //
         xz + wy, yz - wx, Scalar(1) - (xx + yy);
@@ -80,8 +82,12 @@ struct So3Group {
   static Tangent bracket(const Tangent& v, const Tangent& w) { return v.cross(w); }
 
   /// a b and m v for the group's matrices, written out (detail/small_matrix.h).
-  EIGEN_ALWAYS_INLINE static Matrix mul(const Matrix& a, const Matrix& b) { return detail::mul3(a, b); }
-  EIGEN_ALWAYS_INLINE static Tangent apply(const Matrix& m, const Tangent& v) { return detail::apply3(m, v); }
+  EIGEN_ALWAYS_INLINE static Matrix mul(const Matrix& a, const Matrix& b) {
+    return detail::mul3(a, b);
+  }
+  EIGEN_ALWAYS_INLINE static Tangent apply(const Matrix& m, const Tangent& v) {
+    return detail::apply3(m, v);
+  }
 
   /// Jr(v), Jl(v) (dq/exp_log.h, entry-wise).
   static Matrix rightJacobian(const Tangent& v) { return dq::rightJacobian(v); }

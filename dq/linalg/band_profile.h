@@ -62,8 +62,9 @@ class BandProfile {
     for (int i = 0; i < d->n; ++i) {
       const int f = d->first[static_cast<std::size_t>(i)];
       if (f < 0 || f > i)
-        throw std::invalid_argument("BandProfile::envelope: row " + std::to_string(i) + " starts at column " +
-                                    std::to_string(f) + " (need 0 <= first[i] <= i)");
+        throw std::invalid_argument("BandProfile::envelope: row " + std::to_string(i) +
+                                    " starts at column " + std::to_string(f) +
+                                    " (need 0 <= first[i] <= i)");
       d->w = std::max(d->w, i - f);
       d->base[static_cast<std::size_t>(i)] = offset - f;
       offset += i - f + 1;
@@ -116,7 +117,8 @@ class BandProfile {
   }
 
   bool operator==(const BandProfile& o) const {
-    return d_ == o.d_ || (d_->n == o.d_->n && d_->band == o.d_->band && d_->w == o.d_->w && d_->first == o.d_->first);
+    return d_ == o.d_ || (d_->n == o.d_->n && d_->band == o.d_->band && d_->w == o.d_->w &&
+                          d_->first == o.d_->first);
   }
 
  private:
@@ -139,9 +141,11 @@ class BandProfile {
   /// The envelope's column index: the rows k > j with first(k) <= j, ascending, for every column j.
   const Columns& columns() const {
     std::call_once(d_->columns_once, [d = d_.get()] {
-      std::vector<std::size_t> below(d->first.size() + 1, 0);  // entries below the diagonal per column
+      std::vector<std::size_t> below(d->first.size() + 1,
+                                     0);  // entries below the diagonal per column
       for (int i = 0; i < d->n; ++i)
-        for (int j = d->first[static_cast<std::size_t>(i)]; j < i; ++j) ++below[static_cast<std::size_t>(j) + 1];
+        for (int j = d->first[static_cast<std::size_t>(i)]; j < i; ++j)
+          ++below[static_cast<std::size_t>(j) + 1];
       for (std::size_t j = 1; j < below.size(); ++j) below[j] += below[j - 1];
       d->columns.rows.resize(below.back());
       std::vector<std::size_t> fill(below.begin(), below.end() - 1);
@@ -184,13 +188,15 @@ class SymmetricBandMatrix {
     for (int r = 0; r < len; ++r)
       for (int c = 0; c <= r; ++c) (*this)(first + r, first + c) += w * a[r] * a[c];
   }
-  /// A[first .. first+len) += s G (G len x len, column-major, symmetric; the block inside the profile).
+  /// A[first .. first+len) += s G (G len x len, column-major, symmetric; the block inside the
+  /// profile).
   void addBlock(int first, const Scalar* G, int len, const Scalar& s) {
     for (int r = 0; r < len; ++r)
       for (int c = 0; c <= r; ++c) (*this)(first + r, first + c) += s * G[c * len + r];
   }
 
-  /// Row i's stored entries, contiguous: row(i)[j - profile().first(i)] is (i, j), j = first(i) .. i.
+  /// Row i's stored entries, contiguous: row(i)[j - profile().first(i)] is (i, j), j = first(i) ..
+  /// i.
   Scalar* row(int i) { return values_.data() + profile_.rowStart(i); }
   const Scalar* row(int i) const { return values_.data() + profile_.rowStart(i); }
 

@@ -7,11 +7,13 @@
 // Factor, column by column (L unit lower triangular, stored in place of A's strict lower
 // triangle, D on the diagonal):
 //   D_j  = A_jj - sum_{k < j} L_jk^2 D_k,
-//   L_ij = (A_ij - sum_{k = max(first(i), first(j))}^{j-1} L_ik L_jk D_k) / D_j   (rows i > j in the profile).
+//   L_ij = (A_ij - sum_{k = max(first(i), first(j))}^{j-1} L_ik L_jk D_k) / D_j   (rows i > j in
+//   the profile).
 // Selected inverse Z = A^-1 (Takahashi, Fagan & Chin 1973), backwards over i: for rows j > i in
-// column i's pattern, Z_ji = -sum_{k > i} Z_jk L_ki, and Z_ii = 1/D_i - sum_{k > i} Z_ki L_ki; every
-// Z_jk it needs lies inside the profile. On a band this is the arithmetic, in the same order, of
-// fusion/fit/solver/noise_estimation's former BandedSpd, which is now an interface over this class.
+// column i's pattern, Z_ji = -sum_{k > i} Z_jk L_ki, and Z_ii = 1/D_i - sum_{k > i} Z_ki L_ki;
+// every Z_jk it needs lies inside the profile. On a band this is the arithmetic, in the same order,
+// of fusion/fit/solver/noise_estimation's former BandedSpd, which is now an interface over this
+// class.
 #pragma once
 
 #include <algorithm>

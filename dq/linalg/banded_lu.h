@@ -24,7 +24,11 @@ class BandedLu {
  public:
   /// An n x n matrix with kl sub- and ku super-diagonals, all zero.
   BandedLu(int n, int kl, int ku)
-      : n_(n), kl_(kl), ku_(ku), w_(2 * kl + ku + 1), a_(new Scalar[static_cast<std::size_t>(n) * w_]),
+      : n_(n),
+        kl_(kl),
+        ku_(ku),
+        w_(2 * kl + ku + 1),
+        a_(new Scalar[static_cast<std::size_t>(n) * w_]),
         piv_(static_cast<std::size_t>(n), 0) {
     setZero();
   }

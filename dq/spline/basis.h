@@ -48,14 +48,22 @@ namespace detail {
 template <typename F>
 decltype(auto) dispatchSplineOrder(int order, F&& f) {
   switch (order) {
-    case 2: return f(std::integral_constant<int, 2>{});
-    case 3: return f(std::integral_constant<int, 3>{});
-    case 4: return f(std::integral_constant<int, 4>{});
-    case 5: return f(std::integral_constant<int, 5>{});
-    case 6: return f(std::integral_constant<int, 6>{});
-    case 7: return f(std::integral_constant<int, 7>{});
-    case 8: return f(std::integral_constant<int, 8>{});
-    default: break;
+    case 2:
+      return f(std::integral_constant<int, 2>{});
+    case 3:
+      return f(std::integral_constant<int, 3>{});
+    case 4:
+      return f(std::integral_constant<int, 4>{});
+    case 5:
+      return f(std::integral_constant<int, 5>{});
+    case 6:
+      return f(std::integral_constant<int, 6>{});
+    case 7:
+      return f(std::integral_constant<int, 7>{});
+    case 8:
+      return f(std::integral_constant<int, 8>{});
+    default:
+      break;
   }
   throw std::invalid_argument("spline order must be in [2, 8]");
 }
@@ -126,7 +134,8 @@ constexpr std::array<std::array<std::int64_t, K>, K> uniformBlendingNumerators(b
 }
 
 template <int K>
-constexpr std::array<std::array<double, K>, K> toDoubleMatrix(const std::array<std::array<std::int64_t, K>, K>& m) {
+constexpr std::array<std::array<double, K>, K> toDoubleMatrix(
+    const std::array<std::array<std::int64_t, K>, K>& m) {
   std::array<std::array<double, K>, K> out{};
   const double f = static_cast<double>(factorialInt(K - 1));
   for (int j = 0; j < K; ++j)
@@ -193,7 +202,8 @@ CumulativeBasis<K> uniformCumulativeBasis(double u, double inv_dt, int derivativ
 /// divisions are by knot differences that contain it, so repeated knots elsewhere are fine).
 /// t outside the span extrapolates the span's polynomial.
 template <int K>
-CumulativeBasis<K> nonUniformCumulativeBasis(const double* local_knots, double t, int derivatives = 2) {
+CumulativeBasis<K> nonUniformCumulativeBasis(const double* local_knots, double t,
+                                             int derivatives = 2) {
   constexpr int p = K - 1;
   // Book indexing: span i with U[i] <= t < U[i+1] uses knots U[i+1-p] .. U[i+p]; with
   // i = p - 1 these are local_knots[0 .. 2p-1].
@@ -298,11 +308,14 @@ class KnotVector {
   static KnotVector nonUniform(int order, std::vector<double> knots) {
     checkOrder(order);
     const int m = static_cast<int>(knots.size());
-    if (m < 2 * order) throw std::invalid_argument("KnotVector::nonUniform: need at least 2*order knots");
+    if (m < 2 * order)
+      throw std::invalid_argument("KnotVector::nonUniform: need at least 2*order knots");
     for (int i = 0; i < m; ++i) {
-      if (!std::isfinite(knots[i])) throw std::invalid_argument("KnotVector::nonUniform: non-finite knot");
+      if (!std::isfinite(knots[i]))
+        throw std::invalid_argument("KnotVector::nonUniform: non-finite knot");
       if (i > 0 && knots[i] < knots[i - 1])
-        throw std::invalid_argument("KnotVector::nonUniform: knots decrease at index " + std::to_string(i));
+        throw std::invalid_argument("KnotVector::nonUniform: knots decrease at index " +
+                                    std::to_string(i));
       if (i >= order && knots[i] == knots[i - order])
         throw std::invalid_argument("KnotVector::nonUniform: knot multiplicity > order at index " +
                                     std::to_string(i));
@@ -312,9 +325,11 @@ class KnotVector {
     kv.n_ = m - order;
     kv.uniform_ = false;
     kv.knots_ = std::move(knots);
-    if (!(kv.tMax() > kv.tMin())) throw std::invalid_argument("KnotVector::nonUniform: empty time range");
+    if (!(kv.tMax() > kv.tMin()))
+      throw std::invalid_argument("KnotVector::nonUniform: empty time range");
     kv.first_segment_ = 0;
-    while (kv.segmentEnd(kv.first_segment_) == kv.segmentStart(kv.first_segment_)) ++kv.first_segment_;
+    while (kv.segmentEnd(kv.first_segment_) == kv.segmentStart(kv.first_segment_))
+      ++kv.first_segment_;
     kv.last_segment_ = kv.numSegments() - 1;
     while (kv.segmentEnd(kv.last_segment_) == kv.segmentStart(kv.last_segment_)) --kv.last_segment_;
     return kv;
@@ -385,8 +400,9 @@ class KnotVector {
  private:
   static void checkOrder(int order) {
     if (order < kMinSplineOrder || order > kMaxSplineOrder)
-      throw std::invalid_argument("spline order must be in [" + std::to_string(kMinSplineOrder) + ", " +
-                                  std::to_string(kMaxSplineOrder) + "], got " + std::to_string(order));
+      throw std::invalid_argument("spline order must be in [" + std::to_string(kMinSplineOrder) +
+                                  ", " + std::to_string(kMaxSplineOrder) + "], got " +
+                                  std::to_string(order));
   }
 
   int order_ = 0;

@@ -66,7 +66,8 @@ class CumulativeSpline {
   CumulativeSpline(KnotVector knots, std::vector<Element> control_points)
       : knots_(std::move(knots)), ctrl_(std::move(control_points)) {
     if (static_cast<int>(ctrl_.size()) != knots_.numControlPoints())
-      throw std::invalid_argument("CumulativeSpline: control point count does not match the knot vector");
+      throw std::invalid_argument(
+          "CumulativeSpline: control point count does not match the knot vector");
     if constexpr (kSigns == ControlPointSigns::kAligned) {
       for (std::size_t i = 1; i < ctrl_.size(); ++i) alignTo(i, i - 1);
     }
@@ -106,7 +107,9 @@ class CumulativeSpline {
 
   /// Value, body velocity and acceleration at t (derivatives in {0, 1, 2}; the unrequested ones
   /// are zero).
-  Sample evaluate(double t, int derivatives = 2) const { return evaluateSegment(knots_.segment(t), t, derivatives); }
+  Sample evaluate(double t, int derivatives = 2) const {
+    return evaluateSegment(knots_.segment(t), t, derivatives);
+  }
   /// Same, and if jac != nullptr the control-point Jacobians (SplineJacobians).
   Sample evaluate(double t, int derivatives, SplineJacobians<Group>* jac) const {
     return evaluateSegment(knots_.segment(t), t, derivatives, jac);
@@ -142,12 +145,14 @@ class CumulativeSpline {
     return detail::dispatchSplineOrder(order(), [&](auto k) {
       constexpr int K = decltype(k)::value;
       SegmentJacobians<Group, K> jk;
-      const Sample r = segmentEvaluate<Group, K>(ctrl_[static_cast<std::size_t>(s)], segmentIncrements<K>(s),
-                                                 knots_.template basis<K>(s, t, derivatives), derivatives, &jk);
+      const Sample r =
+          segmentEvaluate<Group, K>(ctrl_[static_cast<std::size_t>(s)], segmentIncrements<K>(s),
+                                    knots_.template basis<K>(s, t, derivatives), derivatives, &jk);
       jac->first_control_point = s;
       jac->count = K;
       const auto& [value, velocity, acceleration] = jk;
-      auto& [to_value, to_velocity, to_acceleration] = static_cast<SegmentJacobians<Group, kMaxSplineOrder>&>(*jac);
+      auto& [to_value, to_velocity, to_acceleration] =
+          static_cast<SegmentJacobians<Group, kMaxSplineOrder>&>(*jac);
       for (int i = 0; i < K; ++i) {
         to_value[i] = value[i];
         to_velocity[i] = velocity[i];
@@ -164,7 +169,8 @@ class CumulativeSpline {
     for (int j = 0; j < K - 1; ++j) d[j] = increments_[static_cast<std::size_t>(s + j)];
     return d;
   }
-  /// Negates control point i if it lies in the other hemisphere than control point ref; true if it did.
+  /// Negates control point i if it lies in the other hemisphere than control point ref; true if it
+  /// did.
   bool alignTo(std::size_t i, std::size_t ref) {
     if (Group::oppositeSign(ctrl_[ref], ctrl_[i])) {
       ctrl_[i] = Group::antipode(ctrl_[i]);
@@ -172,7 +178,9 @@ class CumulativeSpline {
     }
     return false;
   }
-  void updateIncrement(std::size_t i) { increments_[i] = Group::log(Group::between(ctrl_[i], ctrl_[i + 1])); }
+  void updateIncrement(std::size_t i) {
+    increments_[i] = Group::log(Group::between(ctrl_[i], ctrl_[i + 1]));
+  }
 
   KnotVector knots_;
   std::vector<Element> ctrl_;

@@ -77,41 +77,48 @@ namespace dqpose::dq {
 
 namespace detail {
 
-inline void checkKeyframeTimes(std::span<const double> times, std::size_t expected, const char* what) {
+inline void checkKeyframeTimes(std::span<const double> times, std::size_t expected,
+                               const char* what) {
   if (times.size() != expected)
     throw std::invalid_argument(std::string(what) + ": times and keyframes differ in count");
-  if (times.size() < 2) throw std::invalid_argument(std::string(what) + ": need at least 2 keyframes");
+  if (times.size() < 2)
+    throw std::invalid_argument(std::string(what) + ": need at least 2 keyframes");
   for (std::size_t i = 0; i < times.size(); ++i) {
-    if (!std::isfinite(times[i])) throw std::invalid_argument(std::string(what) + ": non-finite time");
+    if (!std::isfinite(times[i]))
+      throw std::invalid_argument(std::string(what) + ": non-finite time");
     if (i > 0 && !(times[i] > times[i - 1]))
-      throw std::invalid_argument(std::string(what) + ": times must increase strictly (index " + std::to_string(i) +
-                                  ")");
+      throw std::invalid_argument(std::string(what) + ": times must increase strictly (index " +
+                                  std::to_string(i) + ")");
   }
 }
 
 /// Row layout and bandwidth of the square interpolation system (scalar rows in R^3, 3x3 block
 /// rows on SO3): end-condition coefficients and each keyframe's segment.
 struct InterpolationLayout {
-  int n = 0;             // control points = rows
-  int m = 0;             // end conditions per end
-  std::vector<int> segment;    // per keyframe
-  std::vector<double> a;       // end condition j: e_j = b_j D_{j+1} - a_j D_j (see the header comment)
+  int n = 0;                 // control points = rows
+  int m = 0;                 // end conditions per end
+  std::vector<int> segment;  // per keyframe
+  std::vector<double> a;  // end condition j: e_j = b_j D_{j+1} - a_j D_j (see the header comment)
   std::vector<double> b;
   int kl = 0;
   int ku = 0;
   /// Rows: [0, m) start conditions j = row; [m, m+N) keyframe row - m; [m+N, n) end conditions
   /// j = n - m - 2 + (row - m - N).
-  int conditionIndex(int row, int num_keyframes) const { return row < m ? row : n - m - 2 + (row - m - num_keyframes); }
+  int conditionIndex(int row, int num_keyframes) const {
+    return row < m ? row : n - m - 2 + (row - m - num_keyframes);
+  }
 };
 
-inline InterpolationLayout interpolationLayout(const KnotVector& knots, std::span<const double> times) {
+inline InterpolationLayout interpolationLayout(const KnotVector& knots,
+                                               std::span<const double> times) {
   InterpolationLayout L;
   const int k = knots.order();
   const int num = static_cast<int>(times.size());
   L.n = knots.numControlPoints();
   L.m = (k - 1) / 2;
   if (L.n != num + 2 * L.m)
-    throw std::invalid_argument("interpolation: the knot vector needs N + 2 * ((order - 1) / 2) control points");
+    throw std::invalid_argument(
+        "interpolation: the knot vector needs N + 2 * ((order - 1) / 2) control points");
   std::vector<double> xi(static_cast<std::size_t>(L.n));
   for (int c = 0; c < L.n; ++c) {
     double sum = 0.0;
@@ -153,7 +160,8 @@ inline int interpolationEndConditions(int order) { return (order - 1) / 2; }
 /// header comment): breakpoints at the keyframes (even order) or between them (odd order),
 /// extended beyond the ends; uniform when the times are equally spaced (relative spread of the
 /// steps <= 1e-6). Needs >= 2 strictly increasing finite times and order in [2, 8]; throws
-/// std::invalid_argument otherwise. numControlPoints() == N + 2 * interpolationEndConditions(order).
+/// std::invalid_argument otherwise. numControlPoints() == N + 2 *
+/// interpolationEndConditions(order).
 inline KnotVector interpolationKnots(int order, std::span<const double> times) {
   detail::checkKeyframeTimes(times, times.size(), "interpolationKnots");
   if (order < kMinSplineOrder || order > kMaxSplineOrder)
@@ -163,7 +171,8 @@ inline KnotVector interpolationKnots(int order, std::span<const double> times) {
   const bool odd = order % 2 == 1;
   const double mean_step = (times.back() - times.front()) / static_cast<double>(num - 1);
   double spread = 0.0;
-  for (int i = 0; i + 1 < num; ++i) spread = std::max(spread, std::abs(times[i + 1] - times[i] - mean_step));
+  for (int i = 0; i + 1 < num; ++i)
+    spread = std::max(spread, std::abs(times[i + 1] - times[i] - mean_step));
   if (spread <= 1e-6 * mean_step) {
     const double t_min = odd ? times.front() - 0.5 * mean_step : times.front();
     return KnotVector::uniform(order, t_min, mean_step, n);
@@ -180,10 +189,13 @@ inline KnotVector interpolationKnots(int order, std::span<const double> times) {
   std::vector<double> knots(static_cast<std::size_t>(n + order));
   const double h_first = b[1] - b[0];
   const double h_last = b[segments] - b[segments - 1];
-  for (int i = 0; i < order - 1; ++i) knots[static_cast<std::size_t>(i)] = b[0] - (order - 1 - i) * h_first;
-  for (int i = 0; i <= segments; ++i) knots[static_cast<std::size_t>(order - 1 + i)] = b[static_cast<std::size_t>(i)];
+  for (int i = 0; i < order - 1; ++i)
+    knots[static_cast<std::size_t>(i)] = b[0] - (order - 1 - i) * h_first;
+  for (int i = 0; i <= segments; ++i)
+    knots[static_cast<std::size_t>(order - 1 + i)] = b[static_cast<std::size_t>(i)];
   for (int i = 1; i <= order - 1; ++i)
-    knots[static_cast<std::size_t>(order - 1 + segments + i)] = b[static_cast<std::size_t>(segments)] + i * h_last;
+    knots[static_cast<std::size_t>(order - 1 + segments + i)] =
+        b[static_cast<std::size_t>(segments)] + i * h_last;
   return KnotVector::nonUniform(order, std::move(knots));
 }
 
@@ -192,8 +204,9 @@ inline KnotVector interpolationKnots(int order, std::span<const double> times) {
 /// (interpolationKnots gives that); throws std::invalid_argument, or std::runtime_error for a
 /// singular system.
 template <typename Scalar>
-std::vector<Vector3<Scalar>> solveInterpolatingPositions(const KnotVector& knots, std::span<const double> times,
-                                                         std::span<const Vector3<Scalar>> positions) {
+std::vector<Vector3<Scalar>> solveInterpolatingPositions(
+    const KnotVector& knots, std::span<const double> times,
+    std::span<const Vector3<Scalar>> positions) {
   detail::checkKeyframeTimes(times, positions.size(), "solveInterpolatingPositions");
   const detail::InterpolationLayout L = detail::interpolationLayout(knots, times);
   const int num = static_cast<int>(times.size());
@@ -216,7 +229,8 @@ std::vector<Vector3<Scalar>> solveInterpolatingPositions(const KnotVector& knots
     constexpr int K = decltype(kc)::value;
     for (int i = 0; i < num; ++i) {
       const int s = L.segment[static_cast<std::size_t>(i)];
-      const std::array<double, K> w = basisFromCumulative<K>(knots.template basis<K>(s, times[i], 0).value);
+      const std::array<double, K> w =
+          basisFromCumulative<K>(knots.template basis<K>(s, times[i], 0).value);
       first[static_cast<std::size_t>(L.m + i)] = s;
       for (int j = 0; j < K; ++j) coeff[static_cast<std::size_t>((L.m + i) * K + j)] = w[j];
     }
@@ -230,7 +244,9 @@ std::vector<Vector3<Scalar>> solveInterpolatingPositions(const KnotVector& knots
     }
   if (!lu.factor()) throw std::runtime_error("solveInterpolatingPositions: singular system");
   auto rhs = [&](int row, int a) {
-    return (row >= L.m && row < L.m + num) ? Scalar(positions[static_cast<std::size_t>(row - L.m)][a]) : Scalar(0);
+    return (row >= L.m && row < L.m + num)
+               ? Scalar(positions[static_cast<std::size_t>(row - L.m)][a])
+               : Scalar(0);
   };
   std::vector<Scalar> x(static_cast<std::size_t>(3 * n));
   for (int row = 0; row < n; ++row)
@@ -253,7 +269,8 @@ std::vector<Vector3<Scalar>> solveInterpolatingPositions(const KnotVector& knots
   std::vector<Vector3<Scalar>> ctrl(static_cast<std::size_t>(n));
   for (int c = 0; c < n; ++c)
     for (int a = 0; a < 3; ++a)
-      ctrl[static_cast<std::size_t>(c)][a] = x[static_cast<std::size_t>(3 * c + a)] + r[static_cast<std::size_t>(3 * c + a)];
+      ctrl[static_cast<std::size_t>(c)][a] =
+          x[static_cast<std::size_t>(3 * c + a)] + r[static_cast<std::size_t>(3 * c + a)];
   return ctrl;
 }
 
@@ -269,10 +286,12 @@ struct InterpolationOptions {
 
 /// Outcome of an interpolation solve.
 struct InterpolationReport {
-  int iterations = 0;               // Newton iterations (SO3, SE3)
-  bool converged = false;           // every rotation (SE3: and translation) residual <= tolerance
-  double max_rotation_error = 0.0;  // max_i |log(Q_i^-1 R(t_i))| [rad] (and end conditions; SE3: omega parts)
-  double max_position_error = 0.0;  // max_i |p(t_i) - p_i| [m] (pose / position / dual-quaternion interpolation)
+  int iterations = 0;      // Newton iterations (SO3, SE3)
+  bool converged = false;  // every rotation (SE3: and translation) residual <= tolerance
+  double max_rotation_error =
+      0.0;  // max_i |log(Q_i^-1 R(t_i))| [rad] (and end conditions; SE3: omega parts)
+  double max_position_error =
+      0.0;  // max_i |p(t_i) - p_i| [m] (pose / position / dual-quaternion interpolation)
 };
 
 namespace detail {
@@ -282,7 +301,8 @@ namespace detail {
 /// written-out Group::mul rounds differently in the last bit on SO3, and the interpolation's
 /// outputs are regression-tested bit for bit.)
 template <typename Group>
-typename Group::Matrix residualJacobianProduct(const typename Group::Matrix& jr_inv, const typename Group::Matrix& j) {
+typename Group::Matrix residualJacobianProduct(const typename Group::Matrix& jr_inv,
+                                               const typename Group::Matrix& j) {
   if constexpr (Group::kDof == 3) {
     return typename Group::Matrix(jr_inv * j);
   } else {
@@ -293,9 +313,11 @@ typename Group::Matrix residualJacobianProduct(const typename Group::Matrix& jr_
 /// The Newton solve of the header comment on a group of dq/lie/ (So3Group, Se3Group), order K.
 /// The keyframes q are used as given (the SE3 front end normalizes them first).
 template <typename Group, int K>
-std::vector<typename Group::Element> solveControlPointsK(const KnotVector& knots, std::span<const double> times,
+std::vector<typename Group::Element> solveControlPointsK(const KnotVector& knots,
+                                                         std::span<const double> times,
                                                          std::span<const typename Group::Element> q,
-                                                         const InterpolationOptions& opt, InterpolationReport* report) {
+                                                         const InterpolationOptions& opt,
+                                                         InterpolationReport* report) {
   using Scalar = typename Group::Scalar;
   using Element = typename Group::Element;
   using Tangent = typename Group::Tangent;
@@ -306,7 +328,8 @@ std::vector<typename Group::Element> solveControlPointsK(const KnotVector& knots
   const InterpolationLayout L = interpolationLayout(knots, times);
   const int num = static_cast<int>(times.size());
   const int n = L.n;
-  std::vector<std::array<double, K>> lambda(static_cast<std::size_t>(num));  // cumulative basis values
+  std::vector<std::array<double, K>> lambda(
+      static_cast<std::size_t>(num));  // cumulative basis values
   for (int i = 0; i < num; ++i)
     lambda[static_cast<std::size_t>(i)] = knots.template basis<K>(L.segment[i], times[i], 0).value;
   auto basisAt = [&](int i) {
@@ -323,7 +346,8 @@ std::vector<typename Group::Element> solveControlPointsK(const KnotVector& knots
       t_scale = std::max(t_scale, static_cast<double>(realValue(q_t[i].norm())));
     }
   }
-  const double tol = opt.tolerance > 0.0 ? opt.tolerance : 100.0 * static_cast<double>(epsilon<Scalar>());
+  const double tol =
+      opt.tolerance > 0.0 ? opt.tolerance : 100.0 * static_cast<double>(epsilon<Scalar>());
   const double tol_v = tol * t_scale;
   const double inv_scale2 = 1.0 / (t_scale * t_scale);
 
@@ -339,7 +363,8 @@ std::vector<typename Group::Element> solveControlPointsK(const KnotVector& knots
       while (seg + 2 < num && times[static_cast<std::size_t>(seg + 1)] <= xi) ++seg;
       const double f = (xi - times[seg]) / (times[seg + 1] - times[seg]);
       const Tangent step = Group::log(Group::between(q[seg], q[seg + 1]));
-      ctrl[static_cast<std::size_t>(c)] = Group::plus(q[seg], Tangent(Scalar(f) * step)).normalized();
+      ctrl[static_cast<std::size_t>(c)] =
+          Group::plus(q[seg], Tangent(Scalar(f) * step)).normalized();
     }
   }
 
@@ -370,7 +395,8 @@ std::vector<typename Group::Element> solveControlPointsK(const KnotVector& knots
             segmentEvaluate<Group, K>(c[s], segmentIncrements(s), basisAt(i), 0);
         res[row] = Group::log(Group::between(q[i], value));
         if constexpr (kLinear) {
-          mp = std::max(mp, static_cast<double>(realValue((value.translation() - q_t[i]).squaredNorm())));
+          mp = std::max(
+              mp, static_cast<double>(realValue((value.translation() - q_t[i]).squaredNorm())));
         }
       } else {
         const int j = L.conditionIndex(row, num);
@@ -409,7 +435,9 @@ std::vector<typename Group::Element> solveControlPointsK(const KnotVector& knots
   auto putBlock = [&](int row, int col, const Matrix& block) {
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) lu.at(3 * row + a, 3 * col + b) = block(a, b);
-    if constexpr (kLinear) bblk[static_cast<std::size_t>(row) * K + (col - first[row])] = block.template topRightCorner<3, 3>();
+    if constexpr (kLinear)
+      bblk[static_cast<std::size_t>(row) * K + (col - first[row])] =
+          block.template topRightCorner<3, 3>();
   };
   // Jr^-1(d_j), Jl^-1(d_j) of the current increments, each used by up to K keyframe rows; rows
   // visit increments in nearly increasing order, so a window of K + 2 slots (slot j mod (K + 2))
@@ -458,7 +486,8 @@ std::vector<typename Group::Element> solveControlPointsK(const KnotVector& knots
           jp[j] -= Group::mul(jd.value[j], e.jl);
         }
         const Matrix jr_inv = Group::rightJacobianInverse(res[row]);
-        for (int j = 0; j < K; ++j) putBlock(row, s + j, residualJacobianProduct<Group>(jr_inv, jp[j]));
+        for (int j = 0; j < K; ++j)
+          putBlock(row, s + j, residualJacobianProduct<Group>(jr_inv, jp[j]));
       } else {
         const int j = L.conditionIndex(row, num);
         if constexpr (kLinear) {
@@ -467,8 +496,10 @@ std::vector<typename Group::Element> solveControlPointsK(const KnotVector& knots
         }
         // e_j = b_j d_{j+1} - a_j d_j with d_j = log(X_j^-1 X_{j+1}).
         const Scalar aj(L.a[j]), bj(L.b[j]);
-        const Matrix jr0 = Group::rightJacobianInverse(d[j]), jl0 = Group::leftJacobianInverse(d[j]);
-        const Matrix jr1 = Group::rightJacobianInverse(d[j + 1]), jl1 = Group::leftJacobianInverse(d[j + 1]);
+        const Matrix jr0 = Group::rightJacobianInverse(d[j]),
+                     jl0 = Group::leftJacobianInverse(d[j]);
+        const Matrix jr1 = Group::rightJacobianInverse(d[j + 1]),
+                     jl1 = Group::leftJacobianInverse(d[j + 1]);
         putBlock(row, j, aj * jl0);
         putBlock(row, j + 1, Matrix(-bj * jl1 - aj * jr0));
         putBlock(row, j + 2, bj * jr1);
@@ -490,9 +521,10 @@ std::vector<typename Group::Element> solveControlPointsK(const KnotVector& knots
           const int col = first[row] + j;
           const Matrix3<Scalar>& B = bblk[static_cast<std::size_t>(row) * K + j];
           for (int a = 0; a < 3; ++a)
-            step_v[static_cast<std::size_t>(3 * row + a)] -= B(a, 0) * step_w[static_cast<std::size_t>(3 * col)] +
-                                                             B(a, 1) * step_w[static_cast<std::size_t>(3 * col + 1)] +
-                                                             B(a, 2) * step_w[static_cast<std::size_t>(3 * col + 2)];
+            step_v[static_cast<std::size_t>(3 * row + a)] -=
+                B(a, 0) * step_w[static_cast<std::size_t>(3 * col)] +
+                B(a, 1) * step_w[static_cast<std::size_t>(3 * col + 1)] +
+                B(a, 2) * step_w[static_cast<std::size_t>(3 * col + 2)];
         }
       }
       lu.solve(step_v.data(), 1);
@@ -533,12 +565,13 @@ std::vector<typename Group::Element> solveControlPointsK(const KnotVector& knots
   return ctrl;
 }
 
-/// solveControlPointsK at the knots' order (checked times, as solveInterpolatingSpline passes them).
+/// solveControlPointsK at the knots' order (checked times, as solveInterpolatingSpline passes
+/// them).
 template <typename Group>
-std::vector<typename Group::Element> solveControlPoints(const KnotVector& knots, std::span<const double> times,
-                                                        std::span<const typename Group::Element> keyframes,
-                                                        const InterpolationOptions& options,
-                                                        InterpolationReport* report) {
+std::vector<typename Group::Element> solveControlPoints(
+    const KnotVector& knots, std::span<const double> times,
+    std::span<const typename Group::Element> keyframes, const InterpolationOptions& options,
+    InterpolationReport* report) {
   return dispatchSplineOrder(knots.order(), [&](auto kc) {
     constexpr int K = decltype(kc)::value;
     return solveControlPointsK<Group, K>(knots, times, keyframes, options, report);
@@ -557,16 +590,16 @@ std::vector<typename Group::Element> solveControlPoints(const KnotVector& knots,
 /// the max keyframe position error. Never throws for non-convergence: check report->converged.
 /// The result is not sign-aligned (DualQuaternionSpline aligns it).
 template <typename Group>
-std::vector<typename Group::Element> solveInterpolatingSpline(const KnotVector& knots, std::span<const double> times,
-                                                              std::span<const typename Group::Element> keyframes,
-                                                              const InterpolationOptions& options = {},
-                                                              InterpolationReport* report = nullptr) {
+std::vector<typename Group::Element> solveInterpolatingSpline(
+    const KnotVector& knots, std::span<const double> times,
+    std::span<const typename Group::Element> keyframes, const InterpolationOptions& options = {},
+    InterpolationReport* report = nullptr) {
   detail::checkKeyframeTimes(times, keyframes.size(), "solveInterpolatingSpline");
   if constexpr (Group::kDof == 6) {
     std::vector<typename Group::Element> unit(keyframes.begin(), keyframes.end());
     for (typename Group::Element& x : unit) x.normalize();
-    return detail::solveControlPoints<Group>(knots, times, std::span<const typename Group::Element>(unit), options,
-                                             report);
+    return detail::solveControlPoints<Group>(
+        knots, times, std::span<const typename Group::Element>(unit), options, report);
   } else {
     return detail::solveControlPoints<Group>(knots, times, keyframes, options, report);
   }
@@ -579,9 +612,11 @@ std::vector<typename Group::Element> solveInterpolatingSpline(const KnotVector& 
 template <typename Group>
 SplineOn<Group> interpolateSpline(int order, std::span<const double> times,
                                   std::span<const typename Group::Element> keyframes,
-                                  const InterpolationOptions& options = {}, InterpolationReport* report = nullptr) {
+                                  const InterpolationOptions& options = {},
+                                  InterpolationReport* report = nullptr) {
   KnotVector knots = interpolationKnots(order, times);
-  std::vector<typename Group::Element> ctrl = solveInterpolatingSpline<Group>(knots, times, keyframes, options, report);
+  std::vector<typename Group::Element> ctrl =
+      solveInterpolatingSpline<Group>(knots, times, keyframes, options, report);
   return SplineOn<Group>(std::move(knots), std::move(ctrl));
 }
 
@@ -596,7 +631,8 @@ PositionSpline<Scalar> interpolatePositions(int order, std::span<const double> t
   if (report != nullptr) {
     double mx = 0.0;
     for (std::size_t i = 0; i < times.size(); ++i)
-      mx = std::max(mx, static_cast<double>(realValue((spline.position(times[i]) - positions[i]).norm())));
+      mx = std::max(
+          mx, static_cast<double>(realValue((spline.position(times[i]) - positions[i]).norm())));
     report->max_position_error = mx;
   }
   return spline;
@@ -607,7 +643,8 @@ PositionSpline<Scalar> interpolatePositions(int order, std::span<const double> t
 template <typename Scalar>
 PoseSpline<Scalar> interpolatePoses(int order, std::span<const double> times,
                                     std::span<const Quaternion<Scalar>> rotations,
-                                    std::span<const Vector3<Scalar>> positions, const InterpolationOptions& options = {},
+                                    std::span<const Vector3<Scalar>> positions,
+                                    const InterpolationOptions& options = {},
                                     InterpolationReport* report = nullptr) {
   const KnotVector knots = interpolationKnots(order, times);
   std::vector<Quaternion<Scalar>> rot =
@@ -617,8 +654,8 @@ PoseSpline<Scalar> interpolatePoses(int order, std::span<const double> times,
   if (report != nullptr) {
     double mx = 0.0;
     for (std::size_t i = 0; i < times.size(); ++i)
-      mx = std::max(mx, static_cast<double>(
-                            realValue((spline.positionSpline().position(times[i]) - positions[i]).norm())));
+      mx = std::max(mx, static_cast<double>(realValue(
+                            (spline.positionSpline().position(times[i]) - positions[i]).norm())));
     report->max_position_error = mx;
   }
   return spline;

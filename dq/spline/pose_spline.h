@@ -32,7 +32,8 @@ template <typename Scalar>
 class PoseSpline {
  public:
   PoseSpline() = default;
-  PoseSpline(const KnotVector& knots, std::vector<Quaternion<Scalar>> rotations, std::vector<Vector3<Scalar>> positions)
+  PoseSpline(const KnotVector& knots, std::vector<Quaternion<Scalar>> rotations,
+             std::vector<Vector3<Scalar>> positions)
       : rotation_(knots, std::move(rotations)), position_(knots, std::move(positions)) {}
   /// Throws std::invalid_argument unless both splines have equal knot vectors.
   PoseSpline(RotationSpline<Scalar> rotation, PositionSpline<Scalar> position)
@@ -55,7 +56,8 @@ class PoseSpline {
     const int s = knots().segment(t);
     const So3Sample<Scalar> r = rotation_.evaluateSegment(s, t, derivatives);
     const R3Sample<Scalar> p = position_.evaluateSegment(s, t, derivatives);
-    return {r.rotation, p.position, r.angular_velocity, r.angular_acceleration, p.velocity, p.acceleration};
+    return {r.rotation, p.position,    r.angular_velocity, r.angular_acceleration,
+            p.velocity, p.acceleration};
   }
 
  private:

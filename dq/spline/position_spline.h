@@ -35,7 +35,8 @@ class PositionSpline {
   PositionSpline(KnotVector knots, std::vector<Vector3<Scalar>> control_points)
       : knots_(std::move(knots)), ctrl_(std::move(control_points)) {
     if (static_cast<int>(ctrl_.size()) != knots_.numControlPoints())
-      throw std::invalid_argument("PositionSpline: control point count does not match the knot vector");
+      throw std::invalid_argument(
+          "PositionSpline: control point count does not match the knot vector");
   }
 
   const KnotVector& knots() const { return knots_; }
@@ -54,7 +55,8 @@ class PositionSpline {
   Vector3<Scalar> position(double t) const { return evaluate(t, 0).position; }
 
   /// The polynomial piece of segment s at t.
-  R3Sample<Scalar> evaluateSegment(int s, double t, int derivatives = 2, R3SplineJacobians* jac = nullptr) const {
+  R3Sample<Scalar> evaluateSegment(int s, double t, int derivatives = 2,
+                                   R3SplineJacobians* jac = nullptr) const {
     return detail::dispatchSplineOrder(order(), [&](auto k) {
       constexpr int K = decltype(k)::value;
       const CumulativeBasis<K> b = knots_.template basis<K>(s, t, derivatives);

@@ -10,8 +10,8 @@
 
 #include <array>
 
-#include "dq/spline/basis.h"
 #include "dq/quaternion.h"
+#include "dq/spline/basis.h"
 
 namespace dqpose::dq {
 
@@ -35,20 +35,24 @@ struct R3Jacobians {
   /// The 3x3 block d position / d p_i = position[i] I.
   Eigen::Matrix3d positionMatrix(int i) const { return position[i] * Eigen::Matrix3d::Identity(); }
   Eigen::Matrix3d velocityMatrix(int i) const { return velocity[i] * Eigen::Matrix3d::Identity(); }
-  Eigen::Matrix3d accelerationMatrix(int i) const { return acceleration[i] * Eigen::Matrix3d::Identity(); }
+  Eigen::Matrix3d accelerationMatrix(int i) const {
+    return acceleration[i] * Eigen::Matrix3d::Identity();
+  }
 };
 
 /// Control-point weights of one segment (the Jacobians): B = basisFromCumulative(lambda) etc.
 template <int K>
 R3Jacobians<K> r3SegmentJacobians(const CumulativeBasis<K>& b) {
-  return {basisFromCumulative<K>(b.value), basisFromCumulative<K>(b.d1), basisFromCumulative<K>(b.d2)};
+  return {basisFromCumulative<K>(b.value), basisFromCumulative<K>(b.d1),
+          basisFromCumulative<K>(b.d2)};
 }
 
 /// One R3 segment from its K control points: p, and for derivatives >= 1 v, >= 2 a (others
 /// zero); jac (optional) gets the weights of the requested outputs. O(K).
 template <int K, typename Scalar>
-R3Sample<Scalar> r3SegmentEvaluate(const std::array<Vector3<Scalar>, K>& ctrl, const CumulativeBasis<K>& b,
-                                   int derivatives = 2, R3Jacobians<K>* jac = nullptr) {
+R3Sample<Scalar> r3SegmentEvaluate(const std::array<Vector3<Scalar>, K>& ctrl,
+                                   const CumulativeBasis<K>& b, int derivatives = 2,
+                                   R3Jacobians<K>* jac = nullptr) {
   R3Sample<Scalar> out;
   out.position = ctrl[0];
   out.velocity.setZero();
@@ -70,10 +74,11 @@ R3Sample<Scalar> r3SegmentEvaluate(const std::array<Vector3<Scalar>, K>& ctrl, c
 
 /// Same, with the control points as K pointers to [x y z] (Ceres parameter blocks).
 template <int K, typename Scalar>
-R3Sample<Scalar> r3SegmentEvaluate(const Scalar* const* ctrl_xyz, const CumulativeBasis<K>& b, int derivatives = 2,
-                                   R3Jacobians<K>* jac = nullptr) {
+R3Sample<Scalar> r3SegmentEvaluate(const Scalar* const* ctrl_xyz, const CumulativeBasis<K>& b,
+                                   int derivatives = 2, R3Jacobians<K>* jac = nullptr) {
   std::array<Vector3<Scalar>, K> ctrl;
-  for (int i = 0; i < K; ++i) ctrl[i] = Vector3<Scalar>(ctrl_xyz[i][0], ctrl_xyz[i][1], ctrl_xyz[i][2]);
+  for (int i = 0; i < K; ++i)
+    ctrl[i] = Vector3<Scalar>(ctrl_xyz[i][0], ctrl_xyz[i][1], ctrl_xyz[i][2]);
   return r3SegmentEvaluate<K, Scalar>(ctrl, b, derivatives, jac);
 }
 

@@ -15,13 +15,13 @@
 //   w^(j+1) = Ad(A_j^-1) w^(j) + lambda'_j d_j
 //   a^(j+1) = Ad(A_j^-1) a^(j) + lambda''_j d_j + lambda'_j [w^(j+1), d_j]
 //   w = w^(K),  a = a^(K).
-// SO3: Ad(A^-1) = R(A)^T, [x, y] = x cross y; w is the body angular velocity (dq/dt = 1/2 q (0, w)),
-// world angular velocity is R w and world angular acceleration is R a.
-// SE3: w = [v_body; omega_body] = (X^-1 dX/dt)^vee (dX/dt = 1/2 X (omega + eps v)); world-frame
-// quantities of the body origin p = t(X): dp/dt = R v_body, d2p/dt2 = R (dv_body/dt +
-// omega_body x v_body), omega_world = R omega_body, d omega_world / dt = R d omega_body / dt.
-// Every factor of the SE3 product is a screw motion, so translation and rotation are coupled (a
-// control polygon on one screw gives motion along that screw), unlike the split R3 x SO3 spline.
+// SO3: Ad(A^-1) = R(A)^T, [x, y] = x cross y; w is the body angular velocity (dq/dt = 1/2 q (0,
+// w)), world angular velocity is R w and world angular acceleration is R a. SE3: w = [v_body;
+// omega_body] = (X^-1 dX/dt)^vee (dX/dt = 1/2 X (omega + eps v)); world-frame quantities of the
+// body origin p = t(X): dp/dt = R v_body, d2p/dt2 = R (dv_body/dt + omega_body x v_body),
+// omega_world = R omega_body, d omega_world / dt = R d omega_body / dt. Every factor of the SE3
+// product is a screw motion, so translation and rotation are coupled (a control polygon on one
+// screw gives motion along that screw), unlike the split R3 x SO3 spline.
 //
 // Jacobians (all O(K), one backward sweep). Perturbations:
 //   control points on the RIGHT:  X_i <- X_i exp(delta_i), delta_i in R^dof;
@@ -31,11 +31,13 @@
 // u_j = Ad(A_j^-1) w^(j), v_j = Ad(A_j^-1) a^(j). Then, w.r.t. the increment d_j:
 //   d eps / d d_j = Q_j Jr_j
 //   d w   / d d_j = Q_j Gw_j,             Gw_j = ad(u_j) Jr_j + lambda'_j I
-//   d a   / d d_j = X_j Gw_j + Q_j Ga_j,  Ga_j = ad(v_j) Jr_j + lambda''_j I + lambda'_j ad(w^(j+1))
+//   d a   / d d_j = X_j Gw_j + Q_j Ga_j,  Ga_j = ad(v_j) Jr_j + lambda''_j I + lambda'_j
+//   ad(w^(j+1))
 //                                                 - lambda'_j ad(d_j) Gw_j
-// with X_{K-1} = 0, X_{j-1} = (X_j - lambda'_j Q_j ad(d_j)) Ad(A_j^-1), and d eps / d delta_0 (direct) = Q_0.
-// Chain to control points: d d_i / d delta_i = Jr^-1(d_i), d d_{i+1} / d delta_i = -Jl^-1(d_{i+1}).
-// Time and basis are double; control points are Scalar (float, double, ceres::Jet).
+// with X_{K-1} = 0, X_{j-1} = (X_j - lambda'_j Q_j ad(d_j)) Ad(A_j^-1), and d eps / d delta_0
+// (direct) = Q_0. Chain to control points: d d_i / d delta_i = Jr^-1(d_i), d d_{i+1} / d delta_i =
+// -Jl^-1(d_{i+1}). Time and basis are double; control points are Scalar (float, double,
+// ceres::Jet).
 #pragma once
 
 #include <array>
@@ -76,21 +78,27 @@ struct SegmentSample<Se3Group<Scalar>> {
   Vector6<Scalar> twist_rate;   // body frame, d/dt of twist
 
   /// World-frame angular velocity R omega_body.
-  Vector3<Scalar> angularVelocityWorld() const { return pose.transformVector(Vector3<Scalar>(twist.template tail<3>())); }
+  Vector3<Scalar> angularVelocityWorld() const {
+    return pose.transformVector(Vector3<Scalar>(twist.template tail<3>()));
+  }
   /// World-frame angular acceleration R d omega_body/dt (= d/dt (R omega_body)).
   Vector3<Scalar> angularAccelerationWorld() const {
     return pose.transformVector(Vector3<Scalar>(twist_rate.template tail<3>()));
   }
   /// World-frame velocity of the body origin dp/dt = R v_body.
-  Vector3<Scalar> linearVelocityWorld() const { return pose.transformVector(Vector3<Scalar>(twist.template head<3>())); }
-  /// Acceleration of the body origin in body coordinates R^T d2p/dt2 = dv_body/dt + omega_body x v_body
-  /// (what an accelerometer at the body origin reads, plus R^T g).
+  Vector3<Scalar> linearVelocityWorld() const {
+    return pose.transformVector(Vector3<Scalar>(twist.template head<3>()));
+  }
+  /// Acceleration of the body origin in body coordinates R^T d2p/dt2 = dv_body/dt + omega_body x
+  /// v_body (what an accelerometer at the body origin reads, plus R^T g).
   Vector3<Scalar> linearAccelerationBody() const {
     const Vector3<Scalar> v = twist.template head<3>(), w = twist.template tail<3>();
     return Vector3<Scalar>(twist_rate.template head<3>()) + w.cross(v);
   }
   /// World-frame acceleration of the body origin d2p/dt2 = R (dv_body/dt + omega_body x v_body).
-  Vector3<Scalar> linearAccelerationWorld() const { return pose.transformVector(linearAccelerationBody()); }
+  Vector3<Scalar> linearAccelerationWorld() const {
+    return pose.transformVector(linearAccelerationBody());
+  }
   /// Spatial twist Ad(X) twist = [dp/dt - omega_w x p; omega_w] ((dX/dt) X^-1)^vee.
   Vector6<Scalar> spatialTwist() const { return pose.adjointTimes(twist); }
 };
@@ -156,8 +164,9 @@ struct SegmentIntermediates {
 /// Forward sweep: value, w, a; with kKeep the intermediates of the backward sweep too.
 template <typename Group, int K, bool kKeep>
 SegmentSample<Group> segmentForward(const typename Group::Element& x0,
-                                    const std::array<typename Group::Tangent, K - 1>& d, const CumulativeBasis<K>& b,
-                                    int derivatives, SegmentIntermediates<Group, K>* keep) {
+                                    const std::array<typename Group::Tangent, K - 1>& d,
+                                    const CumulativeBasis<K>& b, int derivatives,
+                                    SegmentIntermediates<Group, K>* keep) {
   using Scalar = typename Group::Scalar;
   using Tangent = typename Group::Tangent;
   using Matrix = typename Group::Matrix;
@@ -206,8 +215,9 @@ SegmentSample<Group> segmentForward(const typename Group::Element& x0,
 
 /// Backward sweep: the increment Jacobians of the requested outputs (file comment).
 template <typename Group, int K>
-void segmentBackward(const std::array<typename Group::Tangent, K - 1>& d, const CumulativeBasis<K>& b,
-                     int derivatives, const SegmentIntermediates<Group, K>& im, IncrementJacobians<Group, K>* jac) {
+void segmentBackward(const std::array<typename Group::Tangent, K - 1>& d,
+                     const CumulativeBasis<K>& b, int derivatives,
+                     const SegmentIntermediates<Group, K>& im, IncrementJacobians<Group, K>* jac) {
   using Scalar = typename Group::Scalar;
   using Matrix = typename Group::Matrix;
   Matrix Q = Matrix::Identity();
@@ -246,7 +256,8 @@ void segmentBackward(const std::array<typename Group::Tangent, K - 1>& d, const 
 /// Increments d_j = log(X_{j-1}^-1 X_j), j = 1 .. K-1 (d[j-1]); principal logs (|rotation| <= pi),
 /// so X and -X alike.
 template <typename Group, int K>
-std::array<typename Group::Tangent, K - 1> segmentIncrements(const std::array<typename Group::Element, K>& ctrl) {
+std::array<typename Group::Tangent, K - 1> segmentIncrements(
+    const std::array<typename Group::Element, K>& ctrl) {
   std::array<typename Group::Tangent, K - 1> d;
   for (int j = 0; j < K - 1; ++j) d[j] = Group::log(Group::between(ctrl[j], ctrl[j + 1]));
   return d;
@@ -255,7 +266,8 @@ std::array<typename Group::Tangent, K - 1> segmentIncrements(const std::array<ty
 /// The K control points stored at K parameter blocks (Group::fromParameters: [x y z w] for SO3,
 /// DualQuaternion::coeffs() order for SE3; Ceres parameter blocks).
 template <typename Group, int K>
-std::array<typename Group::Element, K> controlPointsFromParameters(const typename Group::Scalar* const* params) {
+std::array<typename Group::Element, K> controlPointsFromParameters(
+    const typename Group::Scalar* const* params) {
   std::array<typename Group::Element, K> ctrl;
   for (int i = 0; i < K; ++i) ctrl[i] = Group::fromParameters(params[i]);
   return ctrl;
@@ -270,7 +282,8 @@ SegmentSample<Group> segmentIncrementJacobians(const typename Group::Element& fi
                                                const CumulativeBasis<K>& b, int derivatives,
                                                IncrementJacobians<Group, K>* jac) {
   detail::SegmentIntermediates<Group, K> im;
-  const SegmentSample<Group> out = detail::segmentForward<Group, K, true>(first, d, b, derivatives, &im);
+  const SegmentSample<Group> out =
+      detail::segmentForward<Group, K, true>(first, d, b, derivatives, &im);
   detail::segmentBackward<Group, K>(d, b, derivatives, im, jac);
   return out;
 }
@@ -279,8 +292,9 @@ SegmentSample<Group> segmentIncrementJacobians(const typename Group::Element& fi
 /// point): J_i = D_i Jr^-1(d_i) - D_{i+1} Jl^-1(d_{i+1}) (+ the direct term for i = 0), where
 /// D_j is the Jacobian w.r.t. d_j and terms with j outside 1 .. K-1 are absent.
 template <typename Group, int K>
-void chainToControlPoints(const std::array<typename Group::Tangent, K - 1>& d, const IncrementJacobians<Group, K>& jd,
-                          int derivatives, SegmentJacobians<Group, K>* jac) {
+void chainToControlPoints(const std::array<typename Group::Tangent, K - 1>& d,
+                          const IncrementJacobians<Group, K>& jd, int derivatives,
+                          SegmentJacobians<Group, K>* jac) {
   using Matrix = typename Group::Matrix;
   auto& [value, velocity, acceleration] = *jac;
   for (int i = 0; i < K; ++i) {
@@ -312,8 +326,8 @@ void chainToControlPoints(const std::array<typename Group::Tangent, K - 1>& d, c
 /// outputs are zero. O(K) (Sommer et al. 2020). This overload never instantiates the Jacobian code.
 template <typename Group, int K>
 SegmentSample<Group> segmentEvaluate(const typename Group::Element& first,
-                                     const std::array<typename Group::Tangent, K - 1>& d, const CumulativeBasis<K>& b,
-                                     int derivatives = 2) {
+                                     const std::array<typename Group::Tangent, K - 1>& d,
+                                     const CumulativeBasis<K>& b, int derivatives = 2) {
   return detail::segmentForward<Group, K, false>(first, d, b, derivatives, nullptr);
 }
 
@@ -321,11 +335,13 @@ SegmentSample<Group> segmentEvaluate(const typename Group::Element& first,
 /// (unrequested ones zero); see SegmentJacobians for the conventions.
 template <typename Group, int K>
 SegmentSample<Group> segmentEvaluate(const typename Group::Element& first,
-                                     const std::array<typename Group::Tangent, K - 1>& d, const CumulativeBasis<K>& b,
-                                     int derivatives, SegmentJacobians<Group, K>* jac) {
+                                     const std::array<typename Group::Tangent, K - 1>& d,
+                                     const CumulativeBasis<K>& b, int derivatives,
+                                     SegmentJacobians<Group, K>* jac) {
   if (jac == nullptr) return segmentEvaluate<Group, K>(first, d, b, derivatives);
   IncrementJacobians<Group, K> jd;
-  const SegmentSample<Group> out = segmentIncrementJacobians<Group, K>(first, d, b, derivatives, &jd);
+  const SegmentSample<Group> out =
+      segmentIncrementJacobians<Group, K>(first, d, b, derivatives, &jd);
   chainToControlPoints<Group, K>(d, jd, derivatives, jac);
   return out;
 }
@@ -334,37 +350,41 @@ SegmentSample<Group> segmentEvaluate(const typename Group::Element& first,
 /// less than pi apart in rotation (at exactly pi the increment's sign is arbitrary). The result
 /// carries X_0's sign.
 template <typename Group, int K>
-SegmentSample<Group> segmentEvaluate(const std::array<typename Group::Element, K>& ctrl, const CumulativeBasis<K>& b,
-                                     int derivatives = 2) {
+SegmentSample<Group> segmentEvaluate(const std::array<typename Group::Element, K>& ctrl,
+                                     const CumulativeBasis<K>& b, int derivatives = 2) {
   return segmentEvaluate<Group, K>(ctrl[0], segmentIncrements<Group, K>(ctrl), b, derivatives);
 }
 
 /// Same, with control-point Jacobians if jac != nullptr.
 template <typename Group, int K>
-SegmentSample<Group> segmentEvaluate(const std::array<typename Group::Element, K>& ctrl, const CumulativeBasis<K>& b,
-                                     int derivatives, SegmentJacobians<Group, K>* jac) {
+SegmentSample<Group> segmentEvaluate(const std::array<typename Group::Element, K>& ctrl,
+                                     const CumulativeBasis<K>& b, int derivatives,
+                                     SegmentJacobians<Group, K>* jac) {
   return segmentEvaluate<Group, K>(ctrl[0], segmentIncrements<Group, K>(ctrl), b, derivatives, jac);
 }
 
 /// Same, with the control points as K parameter blocks (controlPointsFromParameters).
 template <typename Group, int K>
-SegmentSample<Group> segmentEvaluate(const typename Group::Scalar* const* params, const CumulativeBasis<K>& b,
-                                     int derivatives = 2) {
+SegmentSample<Group> segmentEvaluate(const typename Group::Scalar* const* params,
+                                     const CumulativeBasis<K>& b, int derivatives = 2) {
   return segmentEvaluate<Group, K>(controlPointsFromParameters<Group, K>(params), b, derivatives);
 }
 template <typename Group, int K>
-SegmentSample<Group> segmentEvaluate(const typename Group::Scalar* const* params, const CumulativeBasis<K>& b,
-                                     int derivatives, SegmentJacobians<Group, K>* jac) {
-  return segmentEvaluate<Group, K>(controlPointsFromParameters<Group, K>(params), b, derivatives, jac);
+SegmentSample<Group> segmentEvaluate(const typename Group::Scalar* const* params,
+                                     const CumulativeBasis<K>& b, int derivatives,
+                                     SegmentJacobians<Group, K>* jac) {
+  return segmentEvaluate<Group, K>(controlPointsFromParameters<Group, K>(params), b, derivatives,
+                                   jac);
 }
 
 /// Converts an SO3 segment's body-frame Jacobians to world frame: with R = sample.rotation,
-///   rotation[i]             <- R J_rot_i                      (value perturbed on the LEFT: R <- exp(e) R)
-///   angular_velocity[i]     <- R (J_w_i - [w]x J_rot_i)       (d (R w) / d delta_i)
+///   rotation[i]             <- R J_rot_i                      (value perturbed on the LEFT: R <-
+///   exp(e) R) angular_velocity[i]     <- R (J_w_i - [w]x J_rot_i)       (d (R w) / d delta_i)
 ///   angular_acceleration[i] <- R (J_a_i - [a]x J_rot_i)       (d (R a) / d delta_i)
 /// Control points stay perturbed on the right.
 template <int K, typename Scalar>
-So3Jacobians<K, Scalar> so3JacobiansToWorld(const So3Sample<Scalar>& sample, const So3Jacobians<K, Scalar>& body) {
+So3Jacobians<K, Scalar> so3JacobiansToWorld(const So3Sample<Scalar>& sample,
+                                            const So3Jacobians<K, Scalar>& body) {
   const Matrix3<Scalar> R = sample.rotation.toRotationMatrix();
   const Matrix3<Scalar> W = hat(sample.angular_velocity);
   const Matrix3<Scalar> A = hat(sample.angular_acceleration);

@@ -23,8 +23,8 @@
 #include <vector>
 
 #include "fusion/calib/initializer.h"
-#include "fusion/fit/model/imu_calibration.h"
 #include "fusion/fit/fit.h"
+#include "fusion/fit/model/imu_calibration.h"
 #include "fusion/io/calibration.h"
 
 namespace dqpose::fusion::calib {
@@ -32,7 +32,8 @@ namespace dqpose::fusion::calib {
 /// `--estimate LIST`: biases, gravity, imu-intrinsics, time-offset, extrinsic (rotation and lever
 /// arm), none.
 struct EstimateList {
-  bool biases = false, gravity = false, intrinsics = false, time_offset = false, extrinsic = false, time_drift = false;
+  bool biases = false, gravity = false, intrinsics = false, time_offset = false, extrinsic = false,
+       time_drift = false;
   /// The initializer's parameter set for this list.
   ParameterSet parameters() const;
 };
@@ -50,24 +51,25 @@ struct FuseCalibrationRequest {
   EstimateList estimate;
   std::vector<std::string> calibration_files;  ///< `--calibration`, in order
   bool time_offset_given = false;  ///< `--time-offset`: FitOptions::time_offset_ns holds it
-  bool extrinsic_given = false;    ///< `--extrinsic`: FitOptions::marker_R_imu, marker_p_imu hold it
-  bool calibration_out = false;    ///< `--calibration-out`: run the initializer for what --estimate lists
+  bool extrinsic_given = false;  ///< `--extrinsic`: FitOptions::marker_R_imu, marker_p_imu hold it
+  bool calibration_out =
+      false;  ///< `--calibration-out`: run the initializer for what --estimate lists
 };
 
 struct FuseCalibration {
   bool has_imu = false;
   Calibration calibration;  ///< what the fit uses, with the initializer's estimates and stds
   std::optional<InitializerResult> initializer;  ///< when it ran
-  std::vector<std::string> warnings;             ///< for stderr (unobservable parameters, unused values)
-  std::string summary;                           ///< the initializer's summary (empty if it did not run)
-  double unit_check_seconds = 0.0;               ///< wall time of checkImuUnits
+  std::vector<std::string> warnings;  ///< for stderr (unobservable parameters, unused values)
+  std::string summary;                ///< the initializer's summary (empty if it did not run)
+  double unit_check_seconds = 0.0;    ///< wall time of checkImuUnits
 };
 
 /// Steps 1-4 of the header comment; `options` holds the CLI's values and is updated for the fit.
 /// Throws InputError (a bad file, a unit mistake, the initializer's failures; `--estimate
 /// time-offset` or `extrinsic` or `--calibration-out` without an IMU).
-FuseCalibration prepareFuseCalibration(const FitInputs& inputs, const FuseCalibrationRequest& request,
-                                       FitOptions* options);
+FuseCalibration prepareFuseCalibration(const FitInputs& inputs,
+                                       const FuseCalibrationRequest& request, FitOptions* options);
 
 /// The fit with the calibration refined inside it (the options prepareFuseCalibration set):
 /// fitTrajectory, then
@@ -78,7 +80,8 @@ FuseCalibration prepareFuseCalibration(const FitInputs& inputs, const FuseCalibr
 ///    prior (the initializer's value) and the fit run again; it is reported unobservable;
 /// and the refined values with their standard deviations (std_source "fit") go into
 /// calibration->calibration. Throws what fitTrajectory throws.
-FitResult fitWithCalibration(const FitInputs& inputs, FitOptions options, FuseCalibration* calibration);
+FitResult fitWithCalibration(const FitInputs& inputs, FitOptions options,
+                             FuseCalibration* calibration);
 
 /// False when an extrinsic rotation, lever arm or gravity was asked for (--estimate) but the
 /// motion does not excite it (kept at its prior, with a warning): the post-fit sanity check
@@ -86,6 +89,7 @@ FitResult fitWithCalibration(const FitInputs& inputs, FitOptions options, FuseCa
 bool imuModelObservable(const Calibration& c);
 
 /// The fit's --report JSON with "calibration" (calibrationJson) added when there is an IMU.
-std::string reportWithCalibration(const std::string& report_json, const FuseCalibration& calibration);
+std::string reportWithCalibration(const std::string& report_json,
+                                  const FuseCalibration& calibration);
 
 }  // namespace dqpose::fusion::calib

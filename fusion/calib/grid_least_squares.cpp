@@ -1,7 +1,6 @@
 #include "fusion/calib/grid_least_squares.h"
 
 #include <Eigen/Eigenvalues>
-
 #include <cmath>
 #include <limits>
 
@@ -19,7 +18,8 @@ struct PseudoInverse {
 /// Pseudo-inverse of a symmetric PSD matrix, scaled to unit diagonal first (see the header).
 PseudoInverse pseudoInverse(const Eigen::MatrixXd& H) {
   const Eigen::Index n = H.rows();
-  PseudoInverse out{Eigen::MatrixXd::Zero(n, n), std::vector<bool>(static_cast<std::size_t>(n), false)};
+  PseudoInverse out{Eigen::MatrixXd::Zero(n, n),
+                    std::vector<bool>(static_cast<std::size_t>(n), false)};
   if (n == 0) return out;
   Eigen::VectorXd d(n);
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -70,7 +70,9 @@ void GridNormalEquations::add(std::size_t j, const Eigen::Vector3d& r,
   ++rows_;
 }
 
-double GridNormalEquations::rms() const { return rows_ == 0 ? 0.0 : std::sqrt(sse_ / (3.0 * static_cast<double>(rows_))); }
+double GridNormalEquations::rms() const {
+  return rows_ == 0 ? 0.0 : std::sqrt(sse_ / (3.0 * static_cast<double>(rows_)));
+}
 
 Eigen::VectorXd GridNormalEquations::step(const std::vector<bool>& free) const {
   const std::vector<Eigen::Index> idx = freeIndices(free);
@@ -79,7 +81,8 @@ Eigen::VectorXd GridNormalEquations::step(const std::vector<bool>& free) const {
   Eigen::VectorXd gf(nf);
   for (Eigen::Index a = 0; a < nf; ++a) {
     gf[a] = g_[idx[static_cast<std::size_t>(a)]];
-    for (Eigen::Index b = 0; b < nf; ++b) Hf(a, b) = H_(idx[static_cast<std::size_t>(a)], idx[static_cast<std::size_t>(b)]);
+    for (Eigen::Index b = 0; b < nf; ++b)
+      Hf(a, b) = H_(idx[static_cast<std::size_t>(a)], idx[static_cast<std::size_t>(b)]);
   }
   const Eigen::VectorXd df = -pseudoInverse(Hf).inverse * gf;
   Eigen::VectorXd dx = Eigen::VectorXd::Zero(p_);
@@ -87,19 +90,22 @@ Eigen::VectorXd GridNormalEquations::step(const std::vector<bool>& free) const {
   return dx;
 }
 
-Eigen::MatrixXd GridNormalEquations::covariance(const std::vector<bool>& free, int bandwidth) const {
+Eigen::MatrixXd GridNormalEquations::covariance(const std::vector<bool>& free,
+                                                int bandwidth) const {
   const std::vector<Eigen::Index> idx = freeIndices(free);
   const auto nf = static_cast<Eigen::Index>(idx.size());
   Eigen::MatrixXd Hf(nf, nf);
   for (Eigen::Index a = 0; a < nf; ++a)
-    for (Eigen::Index b = 0; b < nf; ++b) Hf(a, b) = H_(idx[static_cast<std::size_t>(a)], idx[static_cast<std::size_t>(b)]);
+    for (Eigen::Index b = 0; b < nf; ++b)
+      Hf(a, b) = H_(idx[static_cast<std::size_t>(a)], idx[static_cast<std::size_t>(b)]);
   const PseudoInverse pinv = pseudoInverse(Hf);
   // Scores as columns (zero where a row is missing), so each lag's sum is one matrix product.
   const auto n = static_cast<Eigen::Index>(present_.size());
   Eigen::MatrixXd M = Eigen::MatrixXd::Zero(nf, n);
   for (Eigen::Index j = 0; j < n; ++j) {
     if (!present_[static_cast<std::size_t>(j)]) continue;
-    for (Eigen::Index a = 0; a < nf; ++a) M(a, j) = score_[static_cast<std::size_t>(j)][idx[static_cast<std::size_t>(a)]];
+    for (Eigen::Index a = 0; a < nf; ++a)
+      M(a, j) = score_[static_cast<std::size_t>(j)][idx[static_cast<std::size_t>(a)]];
   }
   Eigen::MatrixXd S = M * M.transpose();
   for (int l = 1; l <= bandwidth && l < n; ++l) {
@@ -110,9 +116,11 @@ Eigen::MatrixXd GridNormalEquations::covariance(const std::vector<bool>& free, i
   const Eigen::MatrixXd cf = pinv.inverse * S * pinv.inverse;
   Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(p_, p_);
   for (Eigen::Index a = 0; a < nf; ++a) {
-    for (Eigen::Index b = 0; b < nf; ++b) cov(idx[static_cast<std::size_t>(a)], idx[static_cast<std::size_t>(b)]) = cf(a, b);
+    for (Eigen::Index b = 0; b < nf; ++b)
+      cov(idx[static_cast<std::size_t>(a)], idx[static_cast<std::size_t>(b)]) = cf(a, b);
     if (pinv.undetermined[static_cast<std::size_t>(a)])
-      cov(idx[static_cast<std::size_t>(a)], idx[static_cast<std::size_t>(a)]) = std::numeric_limits<double>::infinity();
+      cov(idx[static_cast<std::size_t>(a)], idx[static_cast<std::size_t>(a)]) =
+          std::numeric_limits<double>::infinity();
   }
   return cov;
 }

@@ -5,8 +5,8 @@
 // Rows j (some missing): residual r_j in R^3, Jacobian J_j = d r_j / d x (3 x P). Step:
 //   H = sum_j J_j^T J_j,  g = sum_j J_j^T r_j,  dx = -H_ff^-1 g_f  over the free parameters f.
 // Covariance (Newey & West 1987, Bartlett weights, bandwidth L grid steps):
-//   S = sum_{|l| <= L} (1 - |l| / (L + 1)) sum_j s_j s_{j+l}^T,   s_j = J_j^T r_j (pairs of present rows),
-//   Cov = H_ff^-1 S_ff H_ff^-1.
+//   S = sum_{|l| <= L} (1 - |l| / (L + 1)) sum_j s_j s_{j+l}^T,   s_j = J_j^T r_j (pairs of present
+//   rows), Cov = H_ff^-1 S_ff H_ff^-1.
 // With white residuals of variance v this is v H^-1 (L = 0); with residuals smoothed by a
 // kernel of sigma s on a grid of step s / 2 the plain v H^-1 would be ~5x too small in variance.
 // Null directions: H_ff is scaled to unit diagonal; eigenvalues below 1e-10 of the largest are
@@ -15,7 +15,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <cstddef>
 #include <vector>
 
@@ -34,7 +33,8 @@ inline constexpr int kNeweyWestBandwidth = 20;
 /// sigmas x the robust scale (1.4826 MAD) of all present rows' components get (*keep)[j] = 0.
 /// Returns how many. residual(j) -> Eigen::Vector3d.
 template <typename Present, typename Residual>
-std::size_t dropOutlierRows(std::size_t n, double sigmas, Present present, Residual residual, std::vector<char>* keep) {
+std::size_t dropOutlierRows(std::size_t n, double sigmas, Present present, Residual residual,
+                            std::vector<char>* keep) {
   std::vector<double> components;
   for (std::size_t j = 0; j < n; ++j) {
     if (!present(j)) continue;
@@ -56,7 +56,8 @@ class GridNormalEquations {
   GridNormalEquations(std::size_t grid_size, int num_params);
 
   /// Adds row j (each j at most once).
-  void add(std::size_t j, const Eigen::Vector3d& r, const Eigen::Matrix<double, 3, Eigen::Dynamic>& J);
+  void add(std::size_t j, const Eigen::Vector3d& r,
+           const Eigen::Matrix<double, 3, Eigen::Dynamic>& J);
 
   std::size_t rows() const { return rows_; }
   /// sqrt(mean |r_j|^2 / 3) over the present rows.

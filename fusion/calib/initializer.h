@@ -27,30 +27,31 @@
 
 #include <string>
 
-#include "fusion/io/calibration.h"
 #include "fusion/calib/lever_arm_gravity.h"
 #include "fusion/calib/rotation_alignment.h"
 #include "fusion/calib/time_offset_search.h"
+#include "fusion/io/calibration.h"
 #include "fusion/io/pose_log.h"
 
 namespace dqpose::fusion::calib {
 
 struct InitializerOptions {
-  Calibration prior;          ///< start and fixed values (identity, 0, (0, 0, -G) by default)
+  Calibration prior;  ///< start and fixed values (identity, 0, (0, 0, -G) by default)
   ParameterSet estimate = ParameterSet::all();
   double gravity_magnitude = 9.81;  ///< |g_W| [m/s^2]
   /// Convert a gyro in deg/s or an accelerometer in g (with a note) instead of refusing it.
   bool convert_units = false;
   OffsetSearchOptions search;
   /// Smoothing kernel sigmas of steps 1 (search.sigma_s), 2 and 3; each is raised to at least
-  /// kMinSigmaSteps x the larger median sample step of the two logs (a 30 Hz pose stream gets 50 ms).
+  /// kMinSigmaSteps x the larger median sample step of the two logs (a 30 Hz pose stream gets 50
+  /// ms).
   double rate_sigma_s = 0.02;
   double accel_sigma_s = 0.04;
   // Observability bounds: 1-sigma along the weakest direction.
   double max_time_offset_std_s = 1e-3;
   double max_rotation_std_rad = 0.0174532925199;  ///< 1 deg
   double max_lever_arm_std_m = 0.01;
-  double max_gravity_std_rad = 0.0174532925199;   ///< 1 deg
+  double max_gravity_std_rad = 0.0174532925199;  ///< 1 deg
   double max_accel_bias_std_m_s2 = 0.2;
 };
 
@@ -66,14 +67,15 @@ struct InitializerResult {
   LeverArmSolution lever_arm;
   double search_sigma_s = 0.0, rate_sigma_s = 0.0, accel_sigma_s = 0.0;  ///< the sigmas used
   std::size_t pose_outliers_removed = 0;  ///< gross pose outliers taken out first (pose_outliers.h)
-  double accel_median_norm = 0.0;  ///< in the log's unit
-  double gyro_scale = 1.0;         ///< applied to the gyro (pi/180 when converted from deg/s)
-  double accel_scale = 1.0;        ///< applied to the accelerometer (9.80665 when converted from g)
+  double accel_median_norm = 0.0;         ///< in the log's unit
+  double gyro_scale = 1.0;   ///< applied to the gyro (pi/180 when converted from deg/s)
+  double accel_scale = 1.0;  ///< applied to the accelerometer (9.80665 when converted from g)
   double wall_seconds = 0.0, cpu_seconds = 0.0;
 };
 
 /// Runs steps 0-4 (see the header comment). Throws InputError on the failures listed there.
-InitializerResult initializeCalibration(const PoseLog& poses, const ImuLog& imu, const InitializerOptions& options);
+InitializerResult initializeCalibration(const PoseLog& poses, const ImuLog& imu,
+                                        const InitializerOptions& options);
 
 /// A few lines for stderr: each estimate with its std, observability, the notes.
 std::string formatInitializerSummary(const InitializerResult& result);

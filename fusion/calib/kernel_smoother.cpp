@@ -28,19 +28,24 @@ bool KernelSmoother::covers(double tau) const {
   const double h = halfWidth();
   if (!(tau - h >= t_.front() && tau + h <= t_.back())) return false;
   // Samples inside the window: [lo, hi); the steps that touch it are lo-1 -> lo ... hi-1 -> hi.
-  const auto lo = static_cast<std::size_t>(std::lower_bound(t_.begin(), t_.end(), tau - h) - t_.begin());
-  const auto hi = static_cast<std::size_t>(std::upper_bound(t_.begin(), t_.end(), tau + h) - t_.begin());
+  const auto lo =
+      static_cast<std::size_t>(std::lower_bound(t_.begin(), t_.end(), tau - h) - t_.begin());
+  const auto hi =
+      static_cast<std::size_t>(std::upper_bound(t_.begin(), t_.end(), tau + h) - t_.begin());
   const std::size_t a = lo == 0 ? 0 : lo - 1;
   const std::size_t b = std::min(hi, t_.size() - 1);
   return gaps_before_[b] - gaps_before_[a] == 0;
 }
 
 bool KernelSmoother::weights(double tau, int derivative, KernelWeights* out) const {
-  if (derivative < 0 || derivative > 2) throw std::invalid_argument("KernelSmoother: derivative must be 0, 1 or 2");
+  if (derivative < 0 || derivative > 2)
+    throw std::invalid_argument("KernelSmoother: derivative must be 0, 1 or 2");
   if (!covers(tau)) return false;
   const double h = halfWidth();
-  const auto lo = static_cast<std::size_t>(std::lower_bound(t_.begin(), t_.end(), tau - h) - t_.begin());
-  const auto hi = static_cast<std::size_t>(std::upper_bound(t_.begin(), t_.end(), tau + h) - t_.begin());
+  const auto lo =
+      static_cast<std::size_t>(std::lower_bound(t_.begin(), t_.end(), tau - h) - t_.begin());
+  const auto hi =
+      static_cast<std::size_t>(std::upper_bound(t_.begin(), t_.end(), tau + h) - t_.begin());
   const double inv_s2 = 1.0 / (sigma_ * sigma_);
   const double norm = 1.0 / (sigma_ * std::sqrt(2.0 * std::numbers::pi));
   out->first = lo;

@@ -1,7 +1,8 @@
 // Gaussian kernel smoothing of an irregularly sampled signal and of its first two derivatives:
 //
 //   S_d f (tau) = integral K^(d)(tau - t) f(t) dt = integral K(tau - t) f^(d)(t) dt,
-//   K(u) = exp(-u^2 / (2 s^2)) / (s sqrt(2 pi)),  K'(u) = -u / s^2 K(u),  K''(u) = (u^2 / s^4 - 1 / s^2) K(u).
+//   K(u) = exp(-u^2 / (2 s^2)) / (s sqrt(2 pi)),  K'(u) = -u / s^2 K(u),  K''(u) = (u^2 / s^4 - 1 /
+//   s^2) K(u).
 //
 // The identity on the right (integration by parts) is why the calibration initializer uses it:
 // the smoothed second derivative of a position log (S_2 p) and the smoothed accelerometer
@@ -14,8 +15,8 @@
 // dt_k = (t_{k+1} - t_{k-1}) / 2 (half steps at the ends), the kernel truncated at |u| <= 8 s
 // (K(8 s) / K(0) = 1.3e-14: the cut is below rounding; at 6 s the jump of K'' at the cut left
 // relative errors of ~1e-6 in S_2 of a quadratic, measured by the tests):
-//   d = 0:  S_0 f (tau) = sum_k w_k f_k / sum_k w_k,        w_k = K(tau - t_k) dt_k   (exact for constants)
-//   d >= 1: S_d f (tau) = sum_k w_k (f_k - f_ref),          w_k = K^(d)(tau - t_k) dt_k
+//   d = 0:  S_0 f (tau) = sum_k w_k f_k / sum_k w_k,        w_k = K(tau - t_k) dt_k   (exact for
+//   constants) d >= 1: S_d f (tau) = sum_k w_k (f_k - f_ref),          w_k = K^(d)(tau - t_k) dt_k
 // with f_ref = the sample nearest tau: the truncated derivative kernels do not sum to exactly 0,
 // and subtracting a constant removes that weight's effect on a signal with a large mean (a
 // position 2 m from the origin). On a uniform grid with several samples per s the trapezoid sums
@@ -26,7 +27,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <cstddef>
 #include <vector>
 

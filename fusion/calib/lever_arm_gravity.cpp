@@ -1,7 +1,6 @@
 #include "fusion/calib/lever_arm_gravity.h"
 
 #include <Eigen/Eigenvalues>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -31,8 +30,8 @@ Eigen::Matrix3d rotationAt(const PoseLog& poses, const std::vector<double>& tp, 
 }  // namespace
 
 LeverArmProblem::LeverArmProblem(const PoseLog& poses, const ImuLog& imu, double offset_s,
-                                 const Eigen::Quaterniond& marker_R_imu, const Eigen::Vector3d& gyro_bias,
-                                 const LeverArmOptions& o)
+                                 const Eigen::Quaterniond& marker_R_imu,
+                                 const Eigen::Vector3d& gyro_bias, const LeverArmOptions& o)
     : options_(o) {
   const std::vector<double> tp = secondsSinceFirst(poses.t_ns);
   std::vector<double> u = secondsSinceFirst(imu.t_ns);
@@ -44,7 +43,8 @@ LeverArmProblem::LeverArmProblem(const PoseLog& poses, const ImuLog& imu, double
   std::vector<Eigen::Matrix3d> R(m), W(m);
   std::vector<Eigen::Vector3d> fW(m);
   for (std::size_t k = 0; k < m; ++k) {
-    if (u[k] < tp.front() || u[k] > tp.back()) {  // outside the poses: in no usable window (they need both)
+    if (u[k] < tp.front() ||
+        u[k] > tp.back()) {  // outside the poses: in no usable window (they need both)
       R[k].setIdentity();
       W[k].setZero();
       fW[k].setZero();
@@ -57,7 +57,8 @@ LeverArmProblem::LeverArmProblem(const PoseLog& poses, const ImuLog& imu, double
   const double h = kGridStepSigmas * o.sigma_s;
   const double start = std::max(ps.firstCovered(), is.firstCovered());
   const double end = std::min(ps.lastCovered(), is.lastCovered());
-  const std::size_t n = end > start ? static_cast<std::size_t>(std::floor((end - start) / h)) + 1 : 0;
+  const std::size_t n =
+      end > start ? static_cast<std::size_t>(std::floor((end - start) / h)) + 1 : 0;
   A_.assign(n, Eigen::Matrix3d::Zero());
   B_.assign(n, Eigen::Matrix3d::Zero());
   c_.assign(n, Eigen::Vector3d::Zero());
@@ -65,7 +66,8 @@ LeverArmProblem::LeverArmProblem(const PoseLog& poses, const ImuLog& imu, double
   KernelWeights w_p2, w_i0, w_i1;
   for (std::size_t j = 0; j < n; ++j) {
     const double tau = start + static_cast<double>(j) * h;
-    if (!ps.weights(tau, 2, &w_p2) || !is.weights(tau, 0, &w_i0) || !is.weights(tau, 1, &w_i1)) continue;
+    if (!ps.weights(tau, 2, &w_p2) || !is.weights(tau, 0, &w_i0) || !is.weights(tau, 1, &w_i1))
+      continue;
     A_[j] = applyKernel(w_i1, W);
     B_[j] = applyKernel(w_i0, R) * R_MI;
     const Eigen::Vector3d p2 = applyKernel(w_p2, poses.position);
@@ -76,8 +78,9 @@ LeverArmProblem::LeverArmProblem(const PoseLog& poses, const ImuLog& imu, double
   }
   motion_rms_ = rows_ > 0 ? std::sqrt(motion_rms_ / (3.0 * static_cast<double>(rows_))) : 0.0;
   if (rows_ < kMinRows)
-    throw InputError("the pose and IMU logs overlap by only " + std::to_string(rows_) +
-                     " smoothed accelerometer samples at the time offset found: too little for the lever arm");
+    throw InputError(
+        "the pose and IMU logs overlap by only " + std::to_string(rows_) +
+        " smoothed accelerometer samples at the time offset found: too little for the lever arm");
 }
 
 LeverArmSolution LeverArmProblem::solve(const LeverArmState& start) const {
@@ -119,8 +122,9 @@ LeverArmSolution LeverArmProblem::solve(const LeverArmState& start) const {
   // 3. Gauss-Newton with |g_W| = G (2-DoF direction d), on the kept rows.
   GravityModel gm = GravityModel::fromDirection(s.gravity, s.gravity_free ? G : s.gravity.norm());
   double d[2] = {0.0, 0.0};
-  const std::vector<bool> free = {s.lever_arm_free,  s.lever_arm_free,  s.lever_arm_free, s.accel_bias_free,
-                                  s.accel_bias_free, s.accel_bias_free, s.gravity_free,   s.gravity_free};
+  const std::vector<bool> free = {s.lever_arm_free,  s.lever_arm_free,  s.lever_arm_free,
+                                  s.accel_bias_free, s.accel_bias_free, s.accel_bias_free,
+                                  s.gravity_free,    s.gravity_free};
   auto assemble = [&](Eigen::Matrix<double, 3, 2>* Jg) {
     GridNormalEquations ne(n, 8);
     Eigen::Vector3d g = gm.gravity(d, Jg);
@@ -156,7 +160,8 @@ LeverArmSolution LeverArmProblem::solve(const LeverArmState& start) const {
     } else {
       const Eigen::Matrix3d cg = Jg * cdd * Jg.transpose();
       sol.gravity_std = cg.diagonal().cwiseMax(0.0).cwiseSqrt();
-      sol.gravity_direction_std = std::sqrt(std::max(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cdd).eigenvalues()[1], 0.0));
+      sol.gravity_direction_std = std::sqrt(
+          std::max(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cdd).eigenvalues()[1], 0.0));
     }
   }
   return sol;

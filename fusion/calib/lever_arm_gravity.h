@@ -17,9 +17,9 @@
 // an interpolating spline through the poses would give ~200 m/s^2); the "angular acceleration"
 // enters through S_1 (R_WM [w_M]x), the smoothed derivative of R_WM [w_M]x = R_WM', with w_M
 // from the gyro, ~5x less noisy than differentiating the pose rotations twice.
-// Gravity has 2 DoF (fusion/fit/model/gravity.h: g_W = R_ref exp([d, 0]) (0, 0, -G)): first the 9-unknown
-// linear solve with g_W free (its |g_W| is reported: far from G means a scale problem), then
-// Gauss-Newton on (t, b_a, d) with |g_W| = G. One robust pass: rows with a residual component
+// Gravity has 2 DoF (fusion/fit/model/gravity.h: g_W = R_ref exp([d, 0]) (0, 0, -G)): first the
+// 9-unknown linear solve with g_W free (its |g_W| is reported: far from G means a scale problem),
+// then Gauss-Newton on (t, b_a, d) with |g_W| = G. One robust pass: rows with a residual component
 // beyond 5 robust sigmas (1.4826 MAD) are dropped and the problem solved again.
 // Observability: the Newey-West covariance (grid_least_squares.h); fixed blocks stay at their
 // given values (the initializer fixes unobservable ones and solves again).
@@ -27,7 +27,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <vector>
 
 #include "fusion/io/pose_log.h"
@@ -43,8 +42,8 @@ struct LeverArmOptions {
 
 /// Parameters and which of them are free.
 struct LeverArmState {
-  Eigen::Vector3d lever_arm = Eigen::Vector3d::Zero();   ///< t_MI [m]
-  Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();  ///< [m/s^2]
+  Eigen::Vector3d lever_arm = Eigen::Vector3d::Zero();         ///< t_MI [m]
+  Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();        ///< [m/s^2]
   Eigen::Vector3d gravity = Eigen::Vector3d(0.0, 0.0, -9.81);  ///< g_W
   bool lever_arm_free = true, accel_bias_free = true, gravity_free = true;
 };
@@ -56,8 +55,8 @@ struct LeverArmSolution {
   Eigen::Matrix<double, 8, 8> covariance = Eigen::Matrix<double, 8, 8>::Zero();
   Eigen::Vector3d gravity_std = Eigen::Vector3d::Zero();  ///< per component of g_W [m/s^2]
   double gravity_direction_std = 0.0;                     ///< largest std of d [rad]
-  double free_gravity_magnitude = 0.0;                    ///< |g_W| of the 9-unknown solve (0 if g fixed)
-  double residual_rms = 0.0;                              ///< [m/s^2] per axis, after trimming
+  double free_gravity_magnitude = 0.0;  ///< |g_W| of the 9-unknown solve (0 if g fixed)
+  double residual_rms = 0.0;            ///< [m/s^2] per axis, after trimming
   std::size_t rows = 0, rows_dropped = 0;
 };
 
@@ -65,8 +64,9 @@ struct LeverArmSolution {
 class LeverArmProblem {
  public:
   /// offset_s: IMU-local minus pose-local seconds. Throws InputError if fewer than 10 rows.
-  LeverArmProblem(const PoseLog& poses, const ImuLog& imu, double offset_s, const Eigen::Quaterniond& marker_R_imu,
-                  const Eigen::Vector3d& gyro_bias, const LeverArmOptions& options = {});
+  LeverArmProblem(const PoseLog& poses, const ImuLog& imu, double offset_s,
+                  const Eigen::Quaterniond& marker_R_imu, const Eigen::Vector3d& gyro_bias,
+                  const LeverArmOptions& options = {});
 
   /// Solves for the free blocks of `start` (fixed ones keep its values).
   LeverArmSolution solve(const LeverArmState& start) const;

@@ -20,8 +20,10 @@ std::vector<char> grossPoseOutliers(const PoseLog& poses) {
   for (std::size_t k = 1; k < s.q.size(); ++k)
     if (s.q[k].coeffs().dot(s.q[k - 1].coeffs()) < 0.0) s.q[k].coeffs() *= -1.0;
   s.median_period = medianStep(s.t);
-  const std::vector<double> gr = detail::firstRoundGates(s, true, detail::initialRotationNoise(s), kGateNorm);
-  const std::vector<double> gp = detail::firstRoundGates(s, false, detail::initialTranslationNoise(s), kGateNorm);
+  const std::vector<double> gr =
+      detail::firstRoundGates(s, true, detail::initialRotationNoise(s), kGateNorm);
+  const std::vector<double> gp =
+      detail::firstRoundGates(s, false, detail::initialTranslationNoise(s), kGateNorm);
   std::vector<char> out(poses.size(), 0);
   for (std::size_t k = 0; k < poses.size(); ++k) out[k] = gr[k] == 0.0 || gp[k] == 0.0 ? 1 : 0;
   return out;

@@ -8,7 +8,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <cstdint>
 #include <vector>
 
@@ -17,8 +16,8 @@
 namespace dqpose::fusion::calib {
 
 struct RateSamples {
-  std::vector<double> t_s;                ///< seconds since the log's first timestamp, increasing
-  std::vector<Eigen::Vector3d> omega;     ///< [rad/s] (or the IMU's own unit), sensor frame
+  std::vector<double> t_s;             ///< seconds since the log's first timestamp, increasing
+  std::vector<Eigen::Vector3d> omega;  ///< [rad/s] (or the IMU's own unit), sensor frame
 };
 
 /// Seconds since t_ns[0] of every timestamp (exact for spans below ~100 days).

@@ -1,7 +1,6 @@
 #include "fusion/calib/rotation_alignment.h"
 
 #include <Eigen/Eigenvalues>
-
 #include <cmath>
 
 #include "dq/exp_log.h"
@@ -16,19 +15,22 @@ namespace {
 constexpr double kOffsetTolerance = 1e-8;    ///< [s]
 constexpr double kRotationTolerance = 1e-9;  ///< [rad]
 constexpr std::size_t kMinRows = 10;
-constexpr double kRepairOffset = 1e-5;       ///< [s] re-pair the gyro when the offset moved further
+constexpr double kRepairOffset = 1e-5;  ///< [s] re-pair the gyro when the offset moved further
 
 }  // namespace
 
-RotationAlignment alignRotationRates(const RateSamples& pose, const RateSamples& gyro, double offset_s,
-                                     const Eigen::Quaterniond& marker_R_imu, const Eigen::Vector3d& gyro_bias,
+RotationAlignment alignRotationRates(const RateSamples& pose, const RateSamples& gyro,
+                                     double offset_s, const Eigen::Quaterniond& marker_R_imu,
+                                     const Eigen::Vector3d& gyro_bias,
                                      const RotationAlignmentOptions& o) {
   const KernelSmoother ps(pose.t_s, o.sigma_s, o.gap_factor * medianStep(pose.t_s));
   const KernelSmoother gs(gyro.t_s, o.sigma_s, o.gap_factor * medianStep(gyro.t_s));
   const double h = kGridStepSigmas * o.sigma_s;
   const double start = ps.firstCovered();
   const std::size_t n =
-      ps.lastCovered() > start ? static_cast<std::size_t>(std::floor((ps.lastCovered() - start) / h)) + 1 : 0;
+      ps.lastCovered() > start
+          ? static_cast<std::size_t>(std::floor((ps.lastCovered() - start) / h)) + 1
+          : 0;
   std::vector<Eigen::Vector3d> y(n, Eigen::Vector3d::Zero());
   std::vector<char> y_ok(n, 0);
   KernelWeights kw;
@@ -58,8 +60,9 @@ RotationAlignment alignRotationRates(const RateSamples& pose, const RateSamples&
       ++count;
     }
     if (count < kMinRows)
-      throw InputError("the pose and IMU logs overlap by only " + std::to_string(count) +
-                       " smoothed rate samples at the time offset found: too little to align the rotation");
+      throw InputError(
+          "the pose and IMU logs overlap by only " + std::to_string(count) +
+          " smoothed rate samples at the time offset found: too little to align the rotation");
     return count;
   };
   pairUp();
@@ -105,8 +108,9 @@ RotationAlignment alignRotationRates(const RateSamples& pose, const RateSamples&
     }
   }
 
-  const std::vector<bool> free = {o.estimate_rotation, o.estimate_rotation, o.estimate_rotation, o.estimate_bias,
-                                  o.estimate_bias,     o.estimate_bias,     o.estimate_offset};
+  const std::vector<bool> free = {o.estimate_rotation, o.estimate_rotation, o.estimate_rotation,
+                                  o.estimate_bias,     o.estimate_bias,     o.estimate_bias,
+                                  o.estimate_offset};
   std::vector<char> inlier(n, 1);
   // x_j at the current offset: paired at paired_offset, moved to first order in between (the
   // neglected x'' d^2 / 2 is < 1e-8 rad/s for d below kRepairOffset).

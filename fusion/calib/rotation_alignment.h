@@ -29,7 +29,8 @@ struct RotationAlignmentOptions {
   double sigma_s = 0.02;  ///< smoothing kernel sigma [s]; the grid step is sigma / 2
   double gap_factor = 4.0;
   int max_iterations = 10;
-  double outlier_sigmas = 5.0;  ///< one robust pass: rows beyond this many robust sigmas are dropped
+  double outlier_sigmas =
+      5.0;  ///< one robust pass: rows beyond this many robust sigmas are dropped
   bool estimate_rotation = true;  ///< false: R_MI stays at the start value
   bool estimate_bias = true;
   bool estimate_offset = true;
@@ -43,21 +44,24 @@ struct RotationAlignment {
   /// rows / columns of fixed parameters are 0, undetermined ones +inf on the diagonal.
   Eigen::Matrix<double, 7, 7> covariance = Eigen::Matrix<double, 7, 7>::Zero();
   Eigen::Vector3d rate_eigenvalues = Eigen::Vector3d::Zero();  ///< of C, descending [rad^2/s^2]
-  Eigen::Matrix3d rate_axes = Eigen::Matrix3d::Identity();     ///< C's eigenvectors (columns, marker frame)
+  Eigen::Matrix3d rate_axes =
+      Eigen::Matrix3d::Identity();  ///< C's eigenvectors (columns, marker frame)
   /// RMS of the gyro's centred smoothed rates over the marker's (at the start offset): ~1 when
   /// the gyro is in rad/s, ~57.3 in deg/s (sensor_units.h).
   double rate_ratio = 0.0;
   double residual_rms = 0.0;  ///< [rad/s] per axis
   std::size_t rows = 0, rows_dropped = 0;
   int iterations = 0;
-  bool closed_form_used = false;  ///< false: the rotation was fixed or its closed form was undetermined
+  bool closed_form_used =
+      false;  ///< false: the rotation was fixed or its closed form was undetermined
 };
 
 /// Aligns the rates starting from the given rotation, bias and offset (IMU-local minus
 /// pose-local seconds; within a few smoothing sigmas of the truth). Throws InputError if
 /// fewer than 10 grid points pair up.
-RotationAlignment alignRotationRates(const RateSamples& pose, const RateSamples& gyro, double offset_s,
-                                     const Eigen::Quaterniond& marker_R_imu, const Eigen::Vector3d& gyro_bias,
+RotationAlignment alignRotationRates(const RateSamples& pose, const RateSamples& gyro,
+                                     double offset_s, const Eigen::Quaterniond& marker_R_imu,
+                                     const Eigen::Vector3d& gyro_bias,
                                      const RotationAlignmentOptions& options = {});
 
 }  // namespace dqpose::fusion::calib

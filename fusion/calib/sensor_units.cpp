@@ -30,8 +30,8 @@ double medianNorm(const std::vector<Eigen::Vector3d>& v) {
 /// RMS over consecutive windows [a, b) of rows within [begin_ns, end_ns]: rate(a, b) for each
 /// window at least window_s long and at most 2 window_s (longer: a dropout, skipped).
 template <typename Rate>
-double windowRms(const std::vector<std::int64_t>& t_ns, std::int64_t begin_ns, std::int64_t end_ns, double window_s,
-                 Rate&& rate) {
+double windowRms(const std::vector<std::int64_t>& t_ns, std::int64_t begin_ns, std::int64_t end_ns,
+                 double window_s, Rate&& rate) {
   const auto first = std::lower_bound(t_ns.begin(), t_ns.end(), begin_ns);
   const auto last = std::upper_bound(t_ns.begin(), t_ns.end(), end_ns);
   std::size_t a = static_cast<std::size_t>(first - t_ns.begin());
@@ -68,13 +68,18 @@ constexpr double kMinAlignedOverlapS = 5.0;
 double medianAccelNorm(const ImuLog& imu) { return medianNorm(imu.accel); }
 double medianGyroNorm(const ImuLog& imu) { return medianNorm(imu.gyro); }
 
-double windowRateRms(const PoseLog& poses, std::int64_t begin_ns, std::int64_t end_ns, double window_s) {
-  return windowRms(poses.t_ns, begin_ns, end_ns, window_s, [&](std::size_t a, std::size_t b, double dt) {
-    return dq::quatLog(Eigen::Quaterniond(poses.rotation[a].conjugate() * poses.rotation[b])).norm() / dt;
-  });
+double windowRateRms(const PoseLog& poses, std::int64_t begin_ns, std::int64_t end_ns,
+                     double window_s) {
+  return windowRms(
+      poses.t_ns, begin_ns, end_ns, window_s, [&](std::size_t a, std::size_t b, double dt) {
+        return dq::quatLog(Eigen::Quaterniond(poses.rotation[a].conjugate() * poses.rotation[b]))
+                   .norm() /
+               dt;
+      });
 }
 
-double windowRateRms(const ImuLog& imu, std::int64_t begin_ns, std::int64_t end_ns, double window_s) {
+double windowRateRms(const ImuLog& imu, std::int64_t begin_ns, std::int64_t end_ns,
+                     double window_s) {
   return windowRms(imu.t_ns, begin_ns, end_ns, window_s, [&](std::size_t a, std::size_t b, double) {
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     for (std::size_t k = a; k < b; ++k) sum += imu.gyro[k];
@@ -82,27 +87,34 @@ double windowRateRms(const ImuLog& imu, std::int64_t begin_ns, std::int64_t end_
   });
 }
 
-ImuUnitCheck checkImuUnits(const PoseLog& poses, const ImuLog& imu, std::optional<std::int64_t> time_offset_ns,
-                           double g) {
+ImuUnitCheck checkImuUnits(const PoseLog& poses, const ImuLog& imu,
+                           std::optional<std::int64_t> time_offset_ns, double g) {
   ImuUnitCheck c;
   if (poses.empty() || imu.empty()) return c;
   c.gyro_median = medianGyroNorm(imu);
   c.accel_median = medianAccelNorm(imu);
   const std::string& who = imu.path;
   const AccelUnit accel_unit = classifyAccelNorm(c.accel_median, g);
-  if (classifyAccelNorm(c.gyro_median, g) == AccelUnit::kMetresPerSecond2 && accel_unit != AccelUnit::kMetresPerSecond2)
-    throw InputError(who + fmt(": the gyro and accelerometer columns look swapped: the gyro's median |w| is %.3g (like "
-                               "gravity, %.2f m/s^2) and the accelerometer's median |a| is %.3g; the columns are t[ns], "
+  if (classifyAccelNorm(c.gyro_median, g) == AccelUnit::kMetresPerSecond2 &&
+      accel_unit != AccelUnit::kMetresPerSecond2)
+    throw InputError(who + fmt(": the gyro and accelerometer columns look swapped: the gyro's "
+                               "median |w| is %.3g (like "
+                               "gravity, %.2f m/s^2) and the accelerometer's median |a| is %.3g; "
+                               "the columns are t[ns], "
                                "wx, wy, wz [rad/s], ax, ay, az [m/s^2]",
                                c.gyro_median, g, c.accel_median));
   if (accel_unit == AccelUnit::kG)
-    throw InputError(who + fmt(": the accelerometer looks like it is in g, not m/s^2: its median |a| is %.3f (an "
-                               "accelerometer in m/s^2 reads about %.2f); multiply it by 9.80665",
-                               c.accel_median, g));
+    throw InputError(
+        who +
+        fmt(": the accelerometer looks like it is in g, not m/s^2: its median |a| is %.3f (an "
+            "accelerometer in m/s^2 reads about %.2f); multiply it by 9.80665",
+            c.accel_median, g));
   if (accel_unit == AccelUnit::kUnknown && c.accel_median > 0.0)
-    throw InputError(who + fmt(": the accelerometer's median |a| is %.4g, neither about %.2f (m/s^2) nor about 1 (g): "
-                               "is this column the accelerometer, in m/s^2?",
-                               c.accel_median, g));
+    throw InputError(
+        who +
+        fmt(": the accelerometer's median |a| is %.4g, neither about %.2f (m/s^2) nor about 1 (g): "
+            "is this column the accelerometer, in m/s^2?",
+            c.accel_median, g));
   // The gyro against the poses: over their overlap at the given offset, else over the whole logs.
   std::int64_t pose_begin = poses.t_ns.front(), pose_end = poses.t_ns.back();
   std::int64_t imu_begin = imu.t_ns.front(), imu_end = imu.t_ns.back();
@@ -121,18 +133,21 @@ ImuUnitCheck checkImuUnits(const PoseLog& poses, const ImuLog& imu, std::optiona
   c.gyro_rate_rms = windowRateRms(imu, imu_begin, imu_end, kRateWindowS);
   if (!(c.pose_rate_rms >= kMinRateRms) || !(c.gyro_rate_rms > 0.0)) return c;
   c.rate_ratio = c.gyro_rate_rms / c.pose_rate_rms;
-  const std::string rates = fmt("its rotation rate RMS is %.3g, %.3g times the pose stream's %.3g rad/s", c.gyro_rate_rms,
-                                c.rate_ratio, c.pose_rate_rms) +
-                            std::string(c.aligned ? " over their overlap" : " (whole logs)");
+  const std::string rates =
+      fmt("its rotation rate RMS is %.3g, %.3g times the pose stream's %.3g rad/s", c.gyro_rate_rms,
+          c.rate_ratio, c.pose_rate_rms) +
+      std::string(c.aligned ? " over their overlap" : " (whole logs)");
   switch (classifyGyroRatio(c.rate_ratio)) {
-    case GyroUnit::kRadPerSecond: break;
+    case GyroUnit::kRadPerSecond:
+      break;
     case GyroUnit::kDegPerSecond:
       throw InputError(who + ": the gyro looks like it is in deg/s, not rad/s: " + rates +
                        " (180/pi = 57.30); multiply it by pi/180");
     case GyroUnit::kUnknown:
       if (c.rate_ratio < 0.5 || c.rate_ratio > 2.0)
         c.warnings.push_back(who + ": the gyro does not match the poses' rotation: " + rates +
-                             " (expected about 1): wrong unit, wrong column, another rigid body or another recording?");
+                             " (expected about 1): wrong unit, wrong column, another rigid body or "
+                             "another recording?");
       break;
   }
   return c;

@@ -43,14 +43,16 @@ double medianGyroNorm(const ImuLog& imu);
 /// stream's |log(q_a^-1 q_b)| / (t_b - t_a), the gyro's |mean w| over the window (its unit), each
 /// over [begin_ns, end_ns] of its own clock; windows over a dropout (> 2 windows long) are
 /// skipped. 0 when no window fits.
-double windowRateRms(const PoseLog& poses, std::int64_t begin_ns, std::int64_t end_ns, double window_s);
-double windowRateRms(const ImuLog& imu, std::int64_t begin_ns, std::int64_t end_ns, double window_s);
+double windowRateRms(const PoseLog& poses, std::int64_t begin_ns, std::int64_t end_ns,
+                     double window_s);
+double windowRateRms(const ImuLog& imu, std::int64_t begin_ns, std::int64_t end_ns,
+                     double window_s);
 
 struct ImuUnitCheck {
-  double gyro_median = 0.0, accel_median = 0.0;  ///< median norms [the log's units]
+  double gyro_median = 0.0, accel_median = 0.0;     ///< median norms [the log's units]
   double pose_rate_rms = 0.0, gyro_rate_rms = 0.0;  ///< windowRateRms (100 ms windows)
-  double rate_ratio = 0.0;      ///< gyro / pose (0: the motion is too slow to tell, < 0.05 rad/s)
-  bool aligned = false;         ///< over the overlap at the given time offset (else the whole logs)
+  double rate_ratio = 0.0;  ///< gyro / pose (0: the motion is too slow to tell, < 0.05 rad/s)
+  bool aligned = false;     ///< over the overlap at the given time offset (else the whole logs)
   std::vector<std::string> warnings;
 };
 
@@ -59,8 +61,8 @@ struct ImuUnitCheck {
 /// accelerometer whose median |a| is neither ~G nor ~1 (an all-zero one is left to the fit's
 /// own message). A rate ratio outside [0.5, 2] that is not deg/s is a warning. time_offset_ns:
 /// t_imu = t_pose + offset when known (nullopt: to be estimated; the whole logs are compared).
-ImuUnitCheck checkImuUnits(const PoseLog& poses, const ImuLog& imu, std::optional<std::int64_t> time_offset_ns,
-                           double gravity_magnitude);
+ImuUnitCheck checkImuUnits(const PoseLog& poses, const ImuLog& imu,
+                           std::optional<std::int64_t> time_offset_ns, double gravity_magnitude);
 
 /// The IMU with its gyro multiplied by gyro_scale and its accelerometer by accel_scale.
 ImuLog scaledImu(const ImuLog& imu, double gyro_scale, double accel_scale);

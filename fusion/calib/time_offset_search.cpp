@@ -1,11 +1,10 @@
 #include "fusion/calib/time_offset_search.h"
 
-#include <unsupported/Eigen/FFT>
-
 #include <algorithm>
 #include <cmath>
 #include <complex>
 #include <cstdio>
+#include <unsupported/Eigen/FFT>
 
 #include "fusion/calib/kernel_smoother.h"
 
@@ -70,7 +69,8 @@ class CrossCorrelator {
     fft_.fwd(s, padded);
     return s;
   }
-  std::vector<double> correlate(const std::vector<std::complex<double>>& A, const std::vector<std::complex<double>>& B) {
+  std::vector<double> correlate(const std::vector<std::complex<double>>& A,
+                                const std::vector<std::complex<double>>& B) {
     std::vector<std::complex<double>> p(A.size());
     for (std::size_t k = 0; k < A.size(); ++k) p[k] = std::conj(A[k]) * B[k];
     std::vector<double> c;
@@ -96,15 +96,18 @@ std::string fmt(const char* format, double a, double b = 0.0, double c = 0.0, do
 
 }  // namespace
 
-OffsetSearchResult searchTimeOffset(const RateSamples& pose, const RateSamples& imu, const OffsetSearchOptions& o) {
+OffsetSearchResult searchTimeOffset(const RateSamples& pose, const RateSamples& imu,
+                                    const OffsetSearchOptions& o) {
   OffsetSearchResult res;
   const double pose_span = pose.t_s.empty() ? 0.0 : pose.t_s.back() - pose.t_s.front();
   const double imu_span = imu.t_s.empty() ? 0.0 : imu.t_s.back() - imu.t_s.front();
-  if (pose.t_s.size() < 2 || imu.t_s.size() < 2 || std::min(pose_span, imu_span) < o.min_overlap_s) {
+  if (pose.t_s.size() < 2 || imu.t_s.size() < 2 ||
+      std::min(pose_span, imu_span) < o.min_overlap_s) {
     res.status = OffsetSearchStatus::kTooShort;
-    res.message = fmt("the pose log covers %.3f s and the IMU log %.3f s: the time offset search needs at least "
-                      "%.3f s of overlap, so each log must be at least that long",
-                      pose_span, imu_span, o.min_overlap_s);
+    res.message = fmt(
+        "the pose log covers %.3f s and the IMU log %.3f s: the time offset search needs at least "
+        "%.3f s of overlap, so each log must be at least that long",
+        pose_span, imu_span, o.min_overlap_s);
     return res;
   }
   const double longest = std::max(pose_span, imu_span);
@@ -116,9 +119,10 @@ OffsetSearchResult searchTimeOffset(const RateSamples& pose, const RateSamples& 
   centre(&y, &res.imu_rate_std);
   if (res.pose_rate_std < o.min_rate_std || res.imu_rate_std < o.min_rate_std) {
     res.status = OffsetSearchStatus::kNoRotation;
-    res.message = fmt("no rotation (degenerate motion): the angular rate magnitude varies by %.4f rad/s (std) in "
-                      "the poses and %.4f in the IMU, below the %.3f needed to find the time offset",
-                      res.pose_rate_std, res.imu_rate_std, o.min_rate_std);
+    res.message = fmt(
+        "no rotation (degenerate motion): the angular rate magnitude varies by %.4f rad/s (std) in "
+        "the poses and %.4f in the IMU, below the %.3f needed to find the time offset",
+        res.pose_rate_std, res.imu_rate_std, o.min_rate_std);
     return res;
   }
   const std::size_t na = x.value.size(), nb = y.value.size();
@@ -128,8 +132,9 @@ OffsetSearchResult searchTimeOffset(const RateSamples& pose, const RateSamples& 
   CrossCorrelator cc(na, nb);
   const auto Ma = cc.spectrum(x.mask), Xa = cc.spectrum(x.value), X2a = cc.spectrum(x2);
   const auto Mb = cc.spectrum(y.mask), Yb = cc.spectrum(y.value), Y2b = cc.spectrum(y2);
-  const std::vector<double> n = cc.correlate(Ma, Mb), sx = cc.correlate(Xa, Mb), sy = cc.correlate(Ma, Yb),
-                            sxx = cc.correlate(X2a, Mb), syy = cc.correlate(Ma, Y2b), sxy = cc.correlate(Xa, Yb);
+  const std::vector<double> n = cc.correlate(Ma, Mb), sx = cc.correlate(Xa, Mb),
+                            sy = cc.correlate(Ma, Yb), sxx = cc.correlate(X2a, Mb),
+                            syy = cc.correlate(Ma, Y2b), sxy = cc.correlate(Xa, Yb);
   const std::size_t lags = n.size();
   std::vector<double> rho(lags, -2.0);  // -2: lag not scored
   const double min_n = o.min_overlap_s / h;
@@ -145,17 +150,21 @@ OffsetSearchResult searchTimeOffset(const RateSamples& pose, const RateSamples& 
   if (res.lags == 0 || *best_it < o.min_correlation) {
     res.status = OffsetSearchStatus::kNoMatch;
     res.correlation = res.lags == 0 ? 0.0 : *best_it;
-    res.message = res.lags == 0
-                      ? fmt("no time offset gives the two logs %.3f s of overlap with rotation data in both",
-                            o.min_overlap_s)
-                      : fmt("no time offset with at least %.3f s of overlap makes the angular rates of the poses "
-                            "and the IMU agree (best correlation %.3f, needs %.2f): the logs do not overlap in "
-                            "time at any offset, or come from different recordings",
-                            o.min_overlap_s, *best_it, o.min_correlation);
+    res.message =
+        res.lags == 0
+            ? fmt("no time offset gives the two logs %.3f s of overlap with rotation data in both",
+                  o.min_overlap_s)
+            : fmt("no time offset with at least %.3f s of overlap makes the angular rates of the "
+                  "poses "
+                  "and the IMU agree (best correlation %.3f, needs %.2f): the logs do not overlap "
+                  "in "
+                  "time at any offset, or come from different recordings",
+                  o.min_overlap_s, *best_it, o.min_correlation);
     return res;
   }
   const std::size_t b = static_cast<std::size_t>(best_it - rho.begin());
-  const double lag_origin = y.start - x.start - static_cast<double>(na - 1) * h;  // offset of index 0
+  const double lag_origin =
+      y.start - x.start - static_cast<double>(na - 1) * h;  // offset of index 0
   double frac = 0.0;
   if (b > 0 && b + 1 < lags && rho[b - 1] > -2.0 && rho[b + 1] > -2.0) {
     const double den = rho[b - 1] - 2.0 * rho[b] + rho[b + 1];
@@ -168,7 +177,8 @@ OffsetSearchResult searchTimeOffset(const RateSamples& pose, const RateSamples& 
   std::size_t lo = b, hi = b;
   while (lo > 0 && rho[lo - 1] > 0.5 * rho[b]) --lo;
   while (hi + 1 < lags && rho[hi + 1] > 0.5 * rho[b]) ++hi;
-  const double half_width = std::max({static_cast<double>(b - lo), static_cast<double>(hi - b), 1.0});
+  const double half_width =
+      std::max({static_cast<double>(b - lo), static_cast<double>(hi - b), 1.0});
   const auto excl = static_cast<std::size_t>(std::ceil(std::max(2.0 * half_width, 0.25 / h)));
   double second = -1.0;
   std::size_t second_i = b;
@@ -199,12 +209,13 @@ OffsetSearchResult searchTimeOffset(const RateSamples& pose, const RateSamples& 
   }
   if (res.peak_ratio < o.min_peak_ratio) {
     res.status = OffsetSearchStatus::kAmbiguous;
-    res.message = fmt("the time offset is ambiguous: correlation %.3f at %.4f s and %.3f at %.4f s "
-                      "(IMU-local minus pose-local time)",
-                      res.correlation, res.offset_s, res.second_correlation, res.second_offset_s) +
-                  fmt(", peak ratio %.3f below %.2f: the motion repeats itself; record less periodic motion "
-                      "or give the time offset",
-                      res.peak_ratio, o.min_peak_ratio);
+    res.message =
+        fmt("the time offset is ambiguous: correlation %.3f at %.4f s and %.3f at %.4f s "
+            "(IMU-local minus pose-local time)",
+            res.correlation, res.offset_s, res.second_correlation, res.second_offset_s) +
+        fmt(", peak ratio %.3f below %.2f: the motion repeats itself; record less periodic motion "
+            "or give the time offset",
+            res.peak_ratio, o.min_peak_ratio);
   }
   return res;
 }

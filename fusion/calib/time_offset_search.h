@@ -31,32 +31,33 @@
 namespace dqpose::fusion::calib {
 
 struct OffsetSearchOptions {
-  double sigma_s = 0.01;        ///< smoothing kernel sigma [s]
-  double step_s = 0.005;        ///< grid step [s] (raised for very long logs: at most max_grid points)
+  double sigma_s = 0.01;  ///< smoothing kernel sigma [s]
+  double step_s = 0.005;  ///< grid step [s] (raised for very long logs: at most max_grid points)
   std::size_t max_grid = 400000;
-  double min_overlap_s = 5.0;   ///< shortest overlap a lag may have
-  double min_rate_std = 0.05;   ///< [rad/s] of the rate magnitude, each sensor (IMU in its own unit)
-  double min_correlation = 0.8;  ///< true matches: 0.997 real, 0.999 simulated; other recordings ~0.6
+  double min_overlap_s = 5.0;  ///< shortest overlap a lag may have
+  double min_rate_std = 0.05;  ///< [rad/s] of the rate magnitude, each sensor (IMU in its own unit)
+  double min_correlation =
+      0.8;  ///< true matches: 0.997 real, 0.999 simulated; other recordings ~0.6
   double min_peak_ratio = 1.15;
-  double gap_factor = 4.0;      ///< a step > gap_factor x the median step is a dropout
+  double gap_factor = 4.0;  ///< a step > gap_factor x the median step is a dropout
 };
 
 enum class OffsetSearchStatus { kOk, kNoRotation, kTooShort, kNoMatch, kAmbiguous };
 
 struct OffsetSearchResult {
   OffsetSearchStatus status = OffsetSearchStatus::kOk;
-  std::string message;            ///< why it failed (empty when kOk)
-  double offset_s = 0.0;          ///< IMU-local minus pose-local seconds at the refined peak
-  double correlation = 0.0;       ///< Pearson correlation at the best lag
-  double second_offset_s = 0.0;   ///< the best lag outside the peak's lobe
+  std::string message;           ///< why it failed (empty when kOk)
+  double offset_s = 0.0;         ///< IMU-local minus pose-local seconds at the refined peak
+  double correlation = 0.0;      ///< Pearson correlation at the best lag
+  double second_offset_s = 0.0;  ///< the best lag outside the peak's lobe
   double second_correlation = 0.0;
   double peak_ratio = 0.0;
-  double overlap_s = 0.0;         ///< of the best lag
-  double rate_ratio = 0.0;        ///< std |w_imu| / std |w_pose| over that overlap
-  double pose_rate_std = 0.0;     ///< std of |w_pose| over the pose log [rad/s]
-  double imu_rate_std = 0.0;      ///< std of |w_imu| over the IMU log (its unit)
-  double step_s = 0.0;            ///< grid step used
-  std::size_t lags = 0;           ///< lags scored
+  double overlap_s = 0.0;      ///< of the best lag
+  double rate_ratio = 0.0;     ///< std |w_imu| / std |w_pose| over that overlap
+  double pose_rate_std = 0.0;  ///< std of |w_pose| over the pose log [rad/s]
+  double imu_rate_std = 0.0;   ///< std of |w_imu| over the IMU log (its unit)
+  double step_s = 0.0;         ///< grid step used
+  std::size_t lags = 0;        ///< lags scored
 };
 
 /// The coarse offset search (see the header comment). pose: marker rates [rad/s]; imu: gyro.

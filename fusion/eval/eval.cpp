@@ -2,11 +2,10 @@
 #include "fusion/eval/eval.h"
 
 #include <Eigen/SVD>
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <numeric>
 #include <queue>
 #include <stdexcept>
@@ -24,7 +23,8 @@ void checkIncreasing(const std::vector<std::int64_t>& t, const char* which) {
   for (std::size_t i = 1; i < t.size(); ++i) {
     if (t[i] <= t[i - 1]) {
       throw std::invalid_argument(std::string("associateTimestamps: ") + which +
-                                  " timestamps are not strictly increasing at row " + std::to_string(i));
+                                  " timestamps are not strictly increasing at row " +
+                                  std::to_string(i));
     }
   }
 }
@@ -38,7 +38,9 @@ std::uint64_t absDiff(std::int64_t a, std::int64_t b) {
 /// Union-find "next unused index" over est rows, in one direction.
 class NextFree {
  public:
-  explicit NextFree(std::size_t n) : parent_(n + 1) { std::iota(parent_.begin(), parent_.end(), std::size_t{0}); }
+  explicit NextFree(std::size_t n) : parent_(n + 1) {
+    std::iota(parent_.begin(), parent_.end(), std::size_t{0});
+  }
   std::size_t find(std::size_t k) {
     while (parent_[k] != k) {
       parent_[k] = parent_[parent_[k]];
@@ -82,15 +84,19 @@ std::optional<Alignment> parseAlignment(std::string_view name) {
 
 const char* alignmentName(Alignment alignment) {
   switch (alignment) {
-    case Alignment::kNone: return "none";
-    case Alignment::kSe3: return "se3";
-    case Alignment::kSim3: return "sim3";
+    case Alignment::kNone:
+      return "none";
+    case Alignment::kSe3:
+      return "se3";
+    case Alignment::kSim3:
+      return "sim3";
   }
   return "none";
 }
 
 std::vector<MatchedPair> associateTimestamps(const std::vector<std::int64_t>& ref_t_ns,
-                                             const std::vector<std::int64_t>& est_t_ns, std::int64_t max_dt_ns) {
+                                             const std::vector<std::int64_t>& est_t_ns,
+                                             std::int64_t max_dt_ns) {
   if (max_dt_ns < 0) throw std::invalid_argument("associateTimestamps: max_dt_ns < 0");
   checkIncreasing(ref_t_ns, "ref");
   checkIncreasing(est_t_ns, "est");
@@ -102,8 +108,8 @@ std::vector<MatchedPair> associateTimestamps(const std::vector<std::int64_t>& re
   NextFree right(n_est), left(n_est);
   std::vector<std::size_t> split(ref_t_ns.size());  // first est row with t_est >= t_ref
   for (std::size_t i = 0; i < ref_t_ns.size(); ++i) {
-    split[i] = static_cast<std::size_t>(std::lower_bound(est_t_ns.begin(), est_t_ns.end(), ref_t_ns[i]) -
-                                        est_t_ns.begin());
+    split[i] = static_cast<std::size_t>(
+        std::lower_bound(est_t_ns.begin(), est_t_ns.end(), ref_t_ns[i]) - est_t_ns.begin());
   }
 
   struct Candidate {
@@ -151,18 +157,20 @@ std::vector<MatchedPair> associateTimestamps(const std::vector<std::int64_t>& re
     left.link(top.est + 1, top.est);
     out.push_back({top.ref, top.est});
   }
-  std::sort(out.begin(), out.end(), [](const MatchedPair& a, const MatchedPair& b) { return a.ref < b.ref; });
+  std::sort(out.begin(), out.end(),
+            [](const MatchedPair& a, const MatchedPair& b) { return a.ref < b.ref; });
   return out;
 }
 
-Sim3 umeyamaAlignment(const std::vector<Eigen::Vector3d>& source, const std::vector<Eigen::Vector3d>& target,
-                      bool with_scale) {
+Sim3 umeyamaAlignment(const std::vector<Eigen::Vector3d>& source,
+                      const std::vector<Eigen::Vector3d>& target, bool with_scale) {
   if (source.size() != target.size()) {
-    throw InputError("alignment: " + std::to_string(source.size()) + " source but " + std::to_string(target.size()) +
-                     " target positions");
+    throw InputError("alignment: " + std::to_string(source.size()) + " source but " +
+                     std::to_string(target.size()) + " target positions");
   }
   const std::size_t n = source.size();
-  if (n < 3) throw InputError("alignment needs at least 3 matched positions, got " + std::to_string(n));
+  if (n < 3)
+    throw InputError("alignment needs at least 3 matched positions, got " + std::to_string(n));
   const double inv_n = 1.0 / static_cast<double>(n);
   Eigen::Vector3d mu_x = Eigen::Vector3d::Zero(), mu_y = Eigen::Vector3d::Zero();
   for (std::size_t k = 0; k < n; ++k) {
@@ -222,7 +230,8 @@ ErrorStats errorStats(std::vector<double> values) {
   std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid), values.end());
   s.median = values[mid];
   if (values.size() % 2 == 0) {
-    const double below = *std::max_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid));
+    const double below =
+        *std::max_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid));
     s.median = 0.5 * (below + s.median);
   }
   return s;
@@ -243,12 +252,13 @@ EvalResult evaluate(const PoseLog& ref, const PoseLog& est, const EvalOptions& o
   res.matches = associateTimestamps(ref.t_ns, est.t_ns, options.max_dt_ns);
   if (res.matches.empty()) {
     auto span = [](const PoseLog& log) {
-      return log.empty() ? std::string("no poses")
-                         : "[" + seconds(log.t_ns.front()) + ", " + seconds(log.t_ns.back()) + "] s";
+      return log.empty()
+                 ? std::string("no poses")
+                 : "[" + seconds(log.t_ns.front()) + ", " + seconds(log.t_ns.back()) + "] s";
     };
     throw InputError("no timestamps of " + est.path + " match " + ref.path + " within max-dt " +
-                     durationText(options.max_dt_ns) + " s (ref spans " + span(ref) + ", est spans " + span(est) +
-                     ")");
+                     durationText(options.max_dt_ns) + " s (ref spans " + span(ref) +
+                     ", est spans " + span(est) + ")");
   }
   const std::size_t m = res.matches.size();
   for (const MatchedPair& p : res.matches) {
@@ -265,8 +275,8 @@ EvalResult evaluate(const PoseLog& ref, const PoseLog& est, const EvalOptions& o
     try {
       res.alignment = umeyamaAlignment(source, target, options.alignment == Alignment::kSim3);
     } catch (const InputError& e) {
-      throw InputError("cannot align " + est.path + " to " + ref.path + " (" + alignmentName(options.alignment) +
-                       "): " + e.what());
+      throw InputError("cannot align " + est.path + " to " + ref.path + " (" +
+                       alignmentName(options.alignment) + "): " + e.what());
     }
   }
 
@@ -367,7 +377,9 @@ std::string vec(const double* v, int n) {
 }
 
 nlohmann::ordered_json statsJson(const ErrorStats& s) {
-  auto num = [](double v) { return std::isnan(v) ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(v); };
+  auto num = [](double v) {
+    return std::isnan(v) ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(v);
+  };
   nlohmann::ordered_json j;
   j["count"] = s.count;
   j["rmse"] = num(s.rmse);
@@ -390,7 +402,8 @@ std::string formatEvalTable(const EvalResult& r) {
   out += "ref        " + r.ref_path + " (" + std::to_string(r.ref_poses) + " poses)\n";
   out += "est        " + r.est_path + " (" + std::to_string(r.est_poses) + " poses)\n";
   out += "matched    " + std::to_string(r.matches.size()) + " pairs within max-dt " +
-         durationText(r.options.max_dt_ns) + " s (largest |dt| " + durationText(r.max_abs_dt_ns) + " s)\n";
+         durationText(r.options.max_dt_ns) + " s (largest |dt| " + durationText(r.max_abs_dt_ns) +
+         " s)\n";
   out += std::string("alignment  ") + alignmentName(r.options.alignment);
   if (r.options.alignment != Alignment::kNone) {
     out += ": est -> ref  scale " + fmt("%.12g", a.scale) + ", rotation (x y z w) " + vec(q, 4) +
@@ -399,7 +412,9 @@ std::string formatEvalTable(const EvalResult& r) {
   out += "\n";
   out += "RPE pairs  delta " + durationText(r.options.rpe_delta_ns) + " s, " +
          (r.options.rpe_all_pairs ? "all pairs" : "non-overlapping pairs") + "\n\n";
-  out += "                   count        rmse        mean      median         std         min         max\n";
+  out +=
+      "                   count        rmse        mean      median         std         min        "
+      " max\n";
   out += statsRow("APE trans [m]", r.ape_translation);
   out += statsRow("APE rot [deg]", r.ape_rotation);
   out += statsRow("RPE trans [m]", r.rpe_translation);
@@ -416,11 +431,13 @@ std::string formatEvalJson(const EvalResult& r) {
   j["max_dt_s"] = static_cast<double>(r.options.max_dt_ns) * 1e-9;
   j["matched"] = r.matches.size();
   j["max_abs_dt_s"] = static_cast<double>(r.max_abs_dt_ns) * 1e-9;
-  j["alignment"] = {{"method", alignmentName(r.options.alignment)},
-                    {"rotation_xyzw", {a.rotation.x(), a.rotation.y(), a.rotation.z(), a.rotation.w()}},
-                    {"translation_m", {a.translation.x(), a.translation.y(), a.translation.z()}},
-                    {"scale", a.scale}};
-  j["ape"] = {{"translation_m", statsJson(r.ape_translation)}, {"rotation_deg", statsJson(r.ape_rotation)}};
+  j["alignment"] = {
+      {"method", alignmentName(r.options.alignment)},
+      {"rotation_xyzw", {a.rotation.x(), a.rotation.y(), a.rotation.z(), a.rotation.w()}},
+      {"translation_m", {a.translation.x(), a.translation.y(), a.translation.z()}},
+      {"scale", a.scale}};
+  j["ape"] = {{"translation_m", statsJson(r.ape_translation)},
+              {"rotation_deg", statsJson(r.ape_rotation)}};
   j["rpe"] = {{"delta_s", static_cast<double>(r.options.rpe_delta_ns) * 1e-9},
               {"all_pairs", r.options.rpe_all_pairs},
               {"pairs", r.rpe_pairs.size()},

@@ -6,7 +6,8 @@
 //   APE translation   e_i = | t(Q_i) - t(P_i) |                      [m]    = evo_ape -r trans_part
 //   APE rotation      e_i = angle( R(Q_i)^-1 R(P_i) )                [deg]  = evo_ape -r angle_deg
 //   RPE               E_ij = (Q_i^-1 Q_j)^-1 (P_i^-1 P_j)
-//                     translation |t(E_ij)| [m], rotation angle(R(E_ij)) [deg] = evo_rpe -r trans_part / angle_deg
+//                     translation |t(E_ij)| [m], rotation angle(R(E_ij)) [deg] = evo_rpe -r
+//                     trans_part / angle_deg
 // angle(q) = 2 atan2(|vec q|, |w|) in [0, 180] deg (q and -q give the same angle).
 //
 // RPE pairs: over the matched poses (sorted by ref time t_k), for every i the partner j > i
@@ -26,7 +27,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -57,7 +57,8 @@ struct MatchedPair {
 /// each ref and each est row used at most once. Sorted by ref row.
 /// Throws std::invalid_argument if a sequence is not strictly increasing or max_dt_ns < 0.
 std::vector<MatchedPair> associateTimestamps(const std::vector<std::int64_t>& ref_t_ns,
-                                             const std::vector<std::int64_t>& est_t_ns, std::int64_t max_dt_ns);
+                                             const std::vector<std::int64_t>& est_t_ns,
+                                             std::int64_t max_dt_ns);
 
 /// A similarity p -> scale * rotation * p + translation (here it maps est onto ref).
 struct Sim3 {
@@ -65,7 +66,9 @@ struct Sim3 {
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();
   double scale = 1.0;
 
-  Eigen::Vector3d apply(const Eigen::Vector3d& p) const { return scale * (rotation * p) + translation; }
+  Eigen::Vector3d apply(const Eigen::Vector3d& p) const {
+    return scale * (rotation * p) + translation;
+  }
 };
 
 /// Umeyama (1991) least-squares similarity with target_k ~= s R source_k + t:
@@ -75,8 +78,8 @@ struct Sim3 {
 ///   t = mu_y - s R mu_x.
 /// Throws InputError if the sizes differ or the rotation is not determined (fewer than 3
 /// points, or all on one line: second singular value of Sigma <= 1e-12 of the first).
-Sim3 umeyamaAlignment(const std::vector<Eigen::Vector3d>& source, const std::vector<Eigen::Vector3d>& target,
-                      bool with_scale);
+Sim3 umeyamaAlignment(const std::vector<Eigen::Vector3d>& source,
+                      const std::vector<Eigen::Vector3d>& target, bool with_scale);
 
 struct ErrorStats {
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -116,13 +119,13 @@ struct EvalResult {
 
   Sim3 alignment;  ///< est -> ref; identity for Alignment::kNone
 
-  std::vector<double> ape_translation_m;    ///< per match
-  std::vector<double> ape_rotation_deg;     ///< per match
+  std::vector<double> ape_translation_m;     ///< per match
+  std::vector<double> ape_rotation_deg;      ///< per match
   ErrorStats ape_translation, ape_rotation;  ///< [m], [deg]
 
   std::vector<RpePair> rpe_pairs;
-  std::vector<double> rpe_translation_m;    ///< per RPE pair
-  std::vector<double> rpe_rotation_deg;     ///< per RPE pair
+  std::vector<double> rpe_translation_m;     ///< per RPE pair
+  std::vector<double> rpe_rotation_deg;      ///< per RPE pair
   ErrorStats rpe_translation, rpe_rotation;  ///< [m], [deg]
 };
 

@@ -5,8 +5,8 @@
 #include <stdexcept>
 #include <string_view>
 
-#include "fusion/io/text_scan.h"
 #include "fusion/io/output_file.h"
+#include "fusion/io/text_scan.h"
 
 namespace dqpose::fusion {
 namespace {
@@ -19,11 +19,13 @@ constexpr std::size_t kColumns = 6;
   throw InputError(path + ":" + std::to_string(line) + ": " + what);
 }
 
-std::int64_t parseTime(std::string_view field, const char* column, const std::string& path, int line) {
+std::int64_t parseTime(std::string_view field, const char* column, const std::string& path,
+                       int line) {
   std::int64_t t_ns = 0;
   const text::NumberStatus s = text::parseSecondsToNs(field, t_ns);
   if (s != text::NumberStatus::kOk) {
-    failLine(path, line, std::string(column) + " " + text::quoted(field) + " is " + text::describe(s));
+    failLine(path, line,
+             std::string(column) + " " + text::quoted(field) + " is " + text::describe(s));
   }
   return t_ns;
 }
@@ -32,9 +34,11 @@ double parseError(std::string_view field, const char* column, const std::string&
   double v = 0.0;
   const text::NumberStatus s = text::parseDouble(field, v);
   if (s != text::NumberStatus::kOk) {
-    failLine(path, line, std::string(column) + " " + text::quoted(field) + " is " + text::describe(s));
+    failLine(path, line,
+             std::string(column) + " " + text::quoted(field) + " is " + text::describe(s));
   }
-  if (v < 0.0) failLine(path, line, std::string(column) + " " + text::quoted(field) + " is negative");
+  if (v < 0.0)
+    failLine(path, line, std::string(column) + " " + text::quoted(field) + " is negative");
   return v;
 }
 
@@ -43,7 +47,8 @@ double parseError(std::string_view field, const char* column, const std::string&
 PoseErrorTable poseErrors(const EvalResult& result, const PoseLog& ref) {
   if (ref.size() != result.ref_poses) {
     throw std::invalid_argument("poseErrors: the reference has " + std::to_string(ref.size()) +
-                                " poses, the evaluation was made with " + std::to_string(result.ref_poses));
+                                " poses, the evaluation was made with " +
+                                std::to_string(result.ref_poses));
   }
   const std::size_t m = result.matches.size();
   if (result.ape_translation_m.size() != m || result.ape_rotation_deg.size() != m ||
@@ -56,7 +61,8 @@ PoseErrorTable poseErrors(const EvalResult& result, const PoseLog& ref) {
   table.rows.resize(m);
   for (std::size_t k = 0; k < m; ++k) {
     const std::size_t row = result.matches[k].ref;
-    if (row >= ref.size()) throw std::invalid_argument("poseErrors: a matched reference row is out of range");
+    if (row >= ref.size())
+      throw std::invalid_argument("poseErrors: a matched reference row is out of range");
     table.rows[k].t_ns = ref.t_ns[row];
     table.rows[k].ape_translation_m = result.ape_translation_m[k];
     table.rows[k].ape_rotation_deg = result.ape_rotation_deg[k];
@@ -102,7 +108,8 @@ std::string formatPoseErrorsCsv(const PoseErrorTable& table) {
 void writePoseErrorsCsv(OutputFile& file, const PoseErrorTable& table) {
   for (const PoseErrorRow& r : table.rows) {
     if (!std::isfinite(r.ape_translation_m) || !std::isfinite(r.ape_rotation_deg) ||
-        (r.rpe_end_ns && (!std::isfinite(r.rpe_translation_m) || !std::isfinite(r.rpe_rotation_deg)))) {
+        (r.rpe_end_ns &&
+         (!std::isfinite(r.rpe_translation_m) || !std::isfinite(r.rpe_rotation_deg)))) {
       throw std::runtime_error(file.path() + ": the error at t = " + formatTimestamp(r.t_ns) +
                                " s is NaN or Inf; nothing written");
     }
@@ -130,15 +137,17 @@ PoseErrorTable readPoseErrorsCsv(const std::string& path) {
     if (!header) {
       if (data != kHeader) {
         failLine(path, lines.number(),
-                 "not a per-pose error table (dqpose eval --errors): the header must be '" + std::string(kHeader) + "'");
+                 "not a per-pose error table (dqpose eval --errors): the header must be '" +
+                     std::string(kHeader) + "'");
       }
       header = true;
       continue;
     }
     const std::size_t n = text::splitCommas(data, fields, kColumns);
     if (n != kColumns) {
-      failLine(path, lines.number(), "expected " + std::to_string(kColumns) + " comma-separated columns, got " +
-                                         std::to_string(n));
+      failLine(path, lines.number(),
+               "expected " + std::to_string(kColumns) + " comma-separated columns, got " +
+                   std::to_string(n));
     }
     PoseErrorRow r;
     r.t_ns = parseTime(fields[0], "t_s", path, lines.number());
@@ -151,16 +160,19 @@ PoseErrorTable readPoseErrorsCsv(const std::string& path) {
       r.rpe_translation_m = parseError(fields[4], "rpe_translation_m", path, lines.number());
       r.rpe_rotation_deg = parseError(fields[5], "rpe_rotation_deg", path, lines.number());
     } else if (given != 0) {
-      failLine(path, lines.number(), "rpe_end_s, rpe_translation_m and rpe_rotation_deg must be all given or all empty");
+      failLine(path, lines.number(),
+               "rpe_end_s, rpe_translation_m and rpe_rotation_deg must be all given or all empty");
     }
     if (!table.rows.empty() && r.t_ns <= table.rows.back().t_ns) {
-      failLine(path, lines.number(), "t_s " + formatTimestamp(r.t_ns) + " is not after the previous row's " +
-                                         formatTimestamp(table.rows.back().t_ns));
+      failLine(path, lines.number(),
+               "t_s " + formatTimestamp(r.t_ns) + " is not after the previous row's " +
+                   formatTimestamp(table.rows.back().t_ns));
     }
     table.rows.push_back(r);
   }
   if (table.rows.empty()) {
-    throw InputError(path + (header ? ": no data rows after the header" : ": no data rows (empty file, or only comments)"));
+    throw InputError(path + (header ? ": no data rows after the header"
+                                    : ": no data rows (empty file, or only comments)"));
   }
   return table;
 }

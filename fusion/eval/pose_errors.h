@@ -38,12 +38,13 @@ struct PoseErrorRow {
 };
 
 struct PoseErrorTable {
-  std::string path;  ///< where it was read from or is written to (for messages)
+  std::string path;                ///< where it was read from or is written to (for messages)
   std::vector<PoseErrorRow> rows;  ///< strictly increasing t_ns
 };
 
 /// The per-pose errors of `result`, which evaluate() computed with `ref` as the reference.
-/// Throws std::invalid_argument if `ref` is not that log (size differs, a matched row is out of range).
+/// Throws std::invalid_argument if `ref` is not that log (size differs, a matched row is out of
+/// range).
 PoseErrorTable poseErrors(const EvalResult& result, const PoseLog& ref);
 
 /// The CSV text of the table (see the file comment); ends with '\n'.

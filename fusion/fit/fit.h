@@ -1,12 +1,14 @@
 // Continuous-time fusion of pose streams and a raw IMU: `dqpose fuse`.
 //
 // The trajectory is world_T_body(t) as a cumulative B-spline (order K = 3..6, uniform knots),
-// split R3 x SO3 (dq/spline/pose_spline.h); body = the frame of the FIRST pose stream (e.g. the mocap
-// marker M), time = seconds since its first timestamp. The fitter minimizes (Kalibr / basalt /
-// MoCap2GT style, sparse nonlinear least squares on a Ceres problem: Ceres cost functions and
+// split R3 x SO3 (dq/spline/pose_spline.h); body = the frame of the FIRST pose stream (e.g. the
+// mocap marker M), time = seconds since its first timestamp. The fitter minimizes (Kalibr / basalt
+// / MoCap2GT style, sparse nonlinear least squares on a Ceres problem: Ceres cost functions and
 // manifolds, solved by the banded Levenberg-Marquardt of banded_solver.h or by ceres::Solve)
-//   sum_streams sum_i rho( |log(q_i^-1 R(t_i))|^2 / sigma_R^2 ) + rho( |p(t_i) - p_i|^2 / sigma_p^2 )
-// + sum_imu |R_MI^T w(t) + b_g(t) - w_meas|^2 / sigma_g^2 + |f_I(t) + b_a(t) - a_meas|^2 / sigma_a^2
+//   sum_streams sum_i rho( |log(q_i^-1 R(t_i))|^2 / sigma_R^2 ) + rho( |p(t_i) - p_i|^2 / sigma_p^2
+//   )
+// + sum_imu |R_MI^T w(t) + b_g(t) - w_meas|^2 / sigma_g^2 + |f_I(t) + b_a(t) - a_meas|^2 /
+// sigma_a^2
 // + bias random walk + lambda_p integral |p''|^2 dt + lambda_R integral |alpha|^2 dt
 // (residuals: pose_residual.h, imu_residual.h, bias_model.h, gravity.h, smoothness_residual.h).
 // Without an IMU it is the smoothing fit of the original study with a translation term.
@@ -34,7 +36,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -53,7 +54,8 @@ namespace dqpose::fusion {
 /// Trajectory representation: split R3 x SO3 (default) or coupled SE3 (dual quaternion); the
 /// same enum as the interpolating B-spline's.
 using Coupling = dq::PoseCoupling;
-/// Robust loss on the pose residual blocks (scale: whitened residual norm 4 for Cauchy, 3 for Huber).
+/// Robust loss on the pose residual blocks (scale: whitened residual norm 4 for Cauchy, 3 for
+/// Huber).
 enum class RobustLoss { kNone, kHuber, kCauchy };
 /// How residual Jacobians are computed: analytic (default, fast) or central numeric
 /// differences of the templated functors (the original study's approach; for benchmarks).
@@ -65,18 +67,18 @@ enum class Differentiation { kAnalytic, kNumeric };
 /// One stream of world_T_body measurements (same world, body and clock as the first stream).
 struct PoseStream {
   PoseLog log;
-  bool rotation_only = false;                ///< `--orientations`: constrains rotation only
-  std::optional<double> rotation_noise_rad;  ///< discrete std per axis; nullopt: estimated
-  std::optional<double> translation_noise_m; ///< discrete std per axis; nullopt: estimated
+  bool rotation_only = false;                 ///< `--orientations`: constrains rotation only
+  std::optional<double> rotation_noise_rad;   ///< discrete std per axis; nullopt: estimated
+  std::optional<double> translation_noise_m;  ///< discrete std per axis; nullopt: estimated
 };
 
 /// IMU noise as continuous densities (Kalibr convention); nullopt: estimated (white noise) or
 /// the documented default (random walks, see FitOptions).
 struct ImuNoiseOptions {
-  std::optional<double> accel;        ///< m/s^2/sqrt(Hz)
-  std::optional<double> accel_walk;   ///< m/s^3/sqrt(Hz)
-  std::optional<double> gyro;         ///< rad/s/sqrt(Hz)
-  std::optional<double> gyro_walk;    ///< rad/s^2/sqrt(Hz)
+  std::optional<double> accel;       ///< m/s^2/sqrt(Hz)
+  std::optional<double> accel_walk;  ///< m/s^3/sqrt(Hz)
+  std::optional<double> gyro;        ///< rad/s/sqrt(Hz)
+  std::optional<double> gyro_walk;   ///< rad/s^2/sqrt(Hz)
 };
 
 struct FitInputs {
@@ -85,23 +87,23 @@ struct FitInputs {
 };
 
 struct FitOptions {
-  int order = 4;                          ///< spline order K, 3 .. 6
-  std::optional<double> knot_dt_s;        ///< nullopt: defaultKnotSpacing()
+  int order = 4;                    ///< spline order K, 3 .. 6
+  std::optional<double> knot_dt_s;  ///< nullopt: defaultKnotSpacing()
   Coupling coupling = Coupling::kSplit;
   RobustLoss robust = RobustLoss::kCauchy;
-  double gravity_magnitude = 9.81;        ///< m/s^2
+  double gravity_magnitude = 9.81;  ///< m/s^2
   /// lambda of the smoothness prior, used for both lambda_p [s^3/m^2] and lambda_R [s^3/rad^2];
   /// 0 disables it; nullopt: estimated (white-noise-acceleration PSD q, lambda = 1/q).
   std::optional<double> smoothness;
   ImuNoiseOptions imu_noise;
   Eigen::Quaterniond marker_R_imu = Eigen::Quaterniond::Identity();  ///< M_T_I rotation
   Eigen::Vector3d marker_p_imu = Eigen::Vector3d::Zero();            ///< M_T_I translation [m]
-  std::int64_t time_offset_ns = 0;        ///< t_imu = t_pose + offset (+ drift term), start value
+  std::int64_t time_offset_ns = 0;  ///< t_imu = t_pose + offset (+ drift term), start value
   /// Clock drift [s/s], start value: t_imu = t_pose + offset + time_drift (t_pose - t0), t0 the
   /// first pose of stream 0 (fusion/fit/model/imu_calibration.h).
   double time_drift = 0.0;
-  /// Calibration refined inside the fit (border parameters, fusion/fit/model/imu_calibration.h); false:
-  /// held at the values above (constant blocks).
+  /// Calibration refined inside the fit (border parameters, fusion/fit/model/imu_calibration.h);
+  /// false: held at the values above (constant blocks).
   bool estimate_time_offset = false;
   bool estimate_time_drift = false;
   bool estimate_extrinsic_rotation = false;
@@ -120,29 +122,30 @@ struct FitOptions {
   std::optional<double> accel_inflation, gyro_inflation;
   /// Windows, chunks and folds of the weight selection (fit_weight_selection.h).
   CvSettings cross_validation;
-  bool estimate_biases = true;            ///< false: biases fixed at zero
-  bool estimate_gravity = true;           ///< false: g_W = (0, 0, -G) (z-up world)
+  bool estimate_biases = true;   ///< false: biases fixed at zero
+  bool estimate_gravity = true;  ///< false: g_W = (0, 0, -G) (z-up world)
   /// Estimate IMU scale-misalignment matrices M_g = I + E_g, M_a = I + E_a (9 + 9 parameters,
   /// Kalibr's scale-misalignment model) with a zero-mean prior of std intrinsics_prior.
   bool estimate_intrinsics = false;
   double intrinsics_prior = 0.02;
-  double bias_knot_spacing_s = 10.0;      ///< bias spline knot spacing; constant if the IMU span < 2x
-  double default_accel_walk = 6.0e-3;     ///< assumed when not given [m/s^3/sqrt(Hz)]
-  double default_gyro_walk = 4.0e-5;      ///< assumed when not given [rad/s^2/sqrt(Hz)]
+  double bias_knot_spacing_s = 10.0;   ///< bias spline knot spacing; constant if the IMU span < 2x
+  double default_accel_walk = 6.0e-3;  ///< assumed when not given [m/s^3/sqrt(Hz)]
+  double default_gyro_walk = 4.0e-5;   ///< assumed when not given [rad/s^2/sqrt(Hz)]
   /// Solver rounds at most (noise, smoothness and robust weights re-estimated between them;
   /// the middle ones take one step; they end early once the estimates move by < 1 %). 0: 4 with
   /// an IMU, 16 without (there the smoothness weights are the only estimate, Fellner-Schall
   /// converges linearly -- about 4x per round from the data-driven start -- and a round costs
   /// milliseconds).
   int rounds = 0;
-  int max_iterations = 30;                ///< of the first round (twice this) and the last
-  double function_tolerance = 1e-5;       ///< Ceres relative cost decrease tolerance (1e-5: tighter moved the real-data fit by < 0.1 %, SPEED)
+  int max_iterations = 30;           ///< of the first round (twice this) and the last
+  double function_tolerance = 1e-5;  ///< Ceres relative cost decrease tolerance (1e-5: tighter
+                                     ///< moved the real-data fit by < 0.1 %, SPEED)
   double parameter_tolerance = 1e-9;
   double gradient_tolerance = 1e-12;
   int num_threads = 2;
   Differentiation differentiation = Differentiation::kAnalytic;
-  /// kBanded: banded Levenberg-Marquardt on the Ceres problem (fusion/fit/solver/banded_solver.h, the
-  /// structure analysed once for all rounds); kCeres: ceres::Solve, SPARSE_NORMAL_CHOLESKY.
+  /// kBanded: banded Levenberg-Marquardt on the Ceres problem (fusion/fit/solver/banded_solver.h,
+  /// the structure analysed once for all rounds); kCeres: ceres::Solve, SPARSE_NORMAL_CHOLESKY.
   /// Same objective, same trust-region rule.
   FitSolver solver = FitSolver::kBanded;
   /// Progress lines (round, iterations, cost); nullptr: silent.
@@ -166,23 +169,23 @@ class Trajectory {
 /// Noise of one stream as used in the last round (discrete std per axis) and its residuals.
 struct StreamReport {
   std::string path;
-  std::string kind;  ///< "poses", "orientations", "gyro", "accel"
-  std::size_t samples = 0;   ///< measurements used by the fit
-  std::size_t rejected = 0;  ///< gated out as gross outliers (pose streams)
+  std::string kind;                                  ///< "poses", "orientations", "gyro", "accel"
+  std::size_t samples = 0;                           ///< measurements used by the fit
+  std::size_t rejected = 0;                          ///< gated out as gross outliers (pose streams)
   double rotation_sigma = 0, translation_sigma = 0;  ///< poses [rad], [m]
   double sigma = 0;                                  ///< gyro [rad/s], accel [m/s^2] (discrete)
   double density = 0;                                ///< gyro / accel continuous density
   bool estimated = false;                            ///< the noise was estimated from the data
   bool rotation_given = false, translation_given = false;  ///< poses: which levels were given
-  double rotation_rms = 0, translation_rms = 0;      ///< unwhitened residual RMS (inliers) [rad], [m]
-  double rms = 0;                                    ///< gyro [rad/s], accel [m/s^2]
+  double rotation_rms = 0, translation_rms = 0;  ///< unwhitened residual RMS (inliers) [rad], [m]
+  double rms = 0;                                ///< gyro [rad/s], accel [m/s^2]
   /// gyro / accel with estimated noise: sigma = white_sigma * inflation, the inflation chosen
   /// so the pose residuals are white (noise_estimation.h); whiteness_rho = their lag-one
   /// autocorrelation at the last update (translation for accel, rotation for gyro).
   double white_sigma = 0;
   double inflation = 1;
   double whiteness_rho = 0;
-  double leverage = 0;                               ///< mean leverage used in the estimate
+  double leverage = 0;  ///< mean leverage used in the estimate
 };
 
 struct RoundReport {
@@ -199,30 +202,31 @@ enum class FitStatus { kOk, kSolverFailed };
 
 struct FitResult {
   FitStatus status = FitStatus::kOk;
-  std::string status_message;               ///< why, when status != kOk
+  std::string status_message;  ///< why, when status != kOk
   std::shared_ptr<const Trajectory> trajectory;
-  std::int64_t origin_ns = 0;               ///< spline t = 0 (first pose of stream 0)
+  std::int64_t origin_ns = 0;                       ///< spline t = 0 (first pose of stream 0)
   std::int64_t span_begin_ns = 0, span_end_ns = 0;  ///< fitted span (pose clock, fitSpan)
   Coupling coupling = Coupling::kSplit;
   int order = 4;
   double knot_dt_s = 0;
   bool knot_dt_default = true;
   int num_control_points = 0;
-  std::vector<StreamReport> streams;        ///< pose streams, then gyro, accel
+  std::vector<StreamReport> streams;  ///< pose streams, then gyro, accel
   // IMU
   bool has_imu = false;
   std::size_t imu_samples = 0, imu_repeats_dropped = 0, imu_outside_dropped = 0;
-  double accel_walk = 0, gyro_walk = 0;     ///< densities used
+  double accel_walk = 0, gyro_walk = 0;  ///< densities used
   bool walk_given = false;
-  std::vector<double> bias_knot_times_s;    ///< spline seconds
+  std::vector<double> bias_knot_times_s;               ///< spline seconds
   std::vector<Eigen::Vector3d> gyro_bias, accel_bias;  ///< per bias knot
-  Eigen::Vector3d gravity = Eigen::Vector3d::Zero();  ///< g_W [m/s^2]
-  Eigen::Matrix3d gyro_intrinsics = Eigen::Matrix3d::Identity();   ///< M_g (identity unless estimated)
+  Eigen::Vector3d gravity = Eigen::Vector3d::Zero();   ///< g_W [m/s^2]
+  Eigen::Matrix3d gyro_intrinsics =
+      Eigen::Matrix3d::Identity();  ///< M_g (identity unless estimated)
   Eigen::Matrix3d accel_intrinsics = Eigen::Matrix3d::Identity();  ///< M_a
   Eigen::Quaterniond marker_R_imu = Eigen::Quaterniond::Identity();
   Eigen::Vector3d marker_p_imu = Eigen::Vector3d::Zero();
   std::int64_t time_offset_ns = 0;
-  double time_drift = 0.0;                  ///< [s/s] (FitOptions::time_drift)
+  double time_drift = 0.0;  ///< [s/s] (FitOptions::time_drift)
   /// The largest shift of an IMU sample's time from its segment association (|t(u) - u|, s).
   double max_time_shift_s = 0.0;
   /// 1-sigma of the border parameters from the fit's covariance: the inverse of the border's
@@ -234,7 +238,7 @@ struct FitResult {
     Eigen::Vector3d rotation_rad = Eigen::Vector3d::Zero();  ///< right perturbation of R_MI
     Eigen::Vector3d lever_arm_m = Eigen::Vector3d::Zero();
     Eigen::Vector3d gravity_m_s2 = Eigen::Vector3d::Zero();  ///< per component of g_W
-    double gravity_direction_rad = 0;                         ///< largest std of the direction
+    double gravity_direction_rad = 0;                        ///< largest std of the direction
     double covariance_scale = 1;
     /// Smallest eigenvalue / largest of the free border block's correlation matrix (near 0:
     /// a direction the data do not determine).
@@ -277,7 +281,8 @@ FitResult fitTrajectory(const FitInputs& inputs, const FitOptions& options);
 /// quaternion signs are continuous from row to row. A time outside the fitted span throws
 /// InputError (checkQueryTimes), or with clamp takes the pose at the nearest end (the row keeps
 /// its own timestamp, as `interp --clamp`).
-PoseLog sampleTrajectory(const FitResult& result, const std::vector<std::int64_t>& t_ns, bool clamp = false);
+PoseLog sampleTrajectory(const FitResult& result, const std::vector<std::int64_t>& t_ns,
+                         bool clamp = false);
 
 /// The --report JSON (2-space indented, ends with '\n'); keys documented in fit_report.cpp.
 std::string formatFitReportJson(const FitResult& result);

@@ -57,7 +57,8 @@ double posePeriod(const FitInputs& inputs) {
 double defaultKnotSpacing(const FitInputs& inputs, const FitOptions& options) {
   (void)options;
   const double pose_dt = posePeriod(inputs);
-  if (!inputs.imu || inputs.imu->size() < 2) return std::clamp(pose_dt > 0 ? pose_dt : 0.01, 0.0025, 0.05);
+  if (!inputs.imu || inputs.imu->size() < 2)
+    return std::clamp(pose_dt > 0 ? pose_dt : 0.01, 0.0025, 0.05);
   const double imu_dt = medianPeriod(inputs.imu->t_ns);
   double dt = std::max(0.01, 4.0 * imu_dt);
   if (pose_dt > 0.0) dt = std::min(dt, std::max(pose_dt, 4.0 * imu_dt));
@@ -67,8 +68,10 @@ double defaultKnotSpacing(const FitInputs& inputs, const FitOptions& options) {
 namespace detail {
 
 namespace {
-/// The earlier stream s repeats (same times, rotations and, unless s is rotation-only, positions), or null.
-const PreparedStream* repeatedStream(const std::vector<PreparedStream>& earlier, const PreparedStream& s) {
+/// The earlier stream s repeats (same times, rotations and, unless s is rotation-only, positions),
+/// or null.
+const PreparedStream* repeatedStream(const std::vector<PreparedStream>& earlier,
+                                     const PreparedStream& s) {
   for (const PreparedStream& e : earlier) {
     if (e.t != s.t || (!s.rotation_only && e.p != s.p)) continue;
     bool same = true;
@@ -92,8 +95,8 @@ FitSetup prepareFit(const FitInputs& inputs, const FitOptions& options) {
   const PoseLog& first = inputs.streams[0].log;
   for (const PoseStream& s : inputs.streams) {
     if (s.log.size() < kMinPoses)
-      throw InputError(s.log.path + ": too few poses (" + std::to_string(s.log.size()) + "); the fit needs at least " +
-                       std::to_string(kMinPoses));
+      throw InputError(s.log.path + ": too few poses (" + std::to_string(s.log.size()) +
+                       "); the fit needs at least " + std::to_string(kMinPoses));
     for (const auto& noise : {s.rotation_noise_rad, s.translation_noise_m})
       if (noise && !(*noise > 0.0 && std::isfinite(*noise)))
         throw InputError(s.log.path + ": pose noise must be positive");
@@ -131,8 +134,9 @@ FitSetup prepareFit(const FitInputs& inputs, const FitOptions& options) {
     // away to zero against the smoothness estimate (measured: 1 mm -> 3e-12 m in 11 rounds).
     const PreparedStream* original = repeatedStream(setup.streams, p);
     if (original != nullptr && !p.rotation_noise && (p.rotation_only || !p.translation_noise)) {
-      setup.warnings.push_back(p.path + ": repeats " + original->path +
-                               " sample for sample (same times and values): left out, a copy adds no information");
+      setup.warnings.push_back(
+          p.path + ": repeats " + original->path +
+          " sample for sample (same times and values): left out, a copy adds no information");
       continue;
     }
     setup.streams.push_back(std::move(p));
@@ -144,8 +148,9 @@ FitSetup prepareFit(const FitInputs& inputs, const FitOptions& options) {
     bool any_accel = false;
     for (const auto& a : imu.accel) any_accel = any_accel || a.cwiseAbs().maxCoeff() > 0.0;
     if (!any_accel)
-      throw InputError(imu.path + ": the accelerometer reads zero in every sample (no specific force: cannot "
-                                  "estimate gravity; is this column really the accelerometer?)");
+      throw InputError(imu.path +
+                       ": the accelerometer reads zero in every sample (no specific force: cannot "
+                       "estimate gravity; is this column really the accelerometer?)");
     PreparedImu out;
     out.path = imu.path;
     out.t.reserve(imu.size());
@@ -155,8 +160,10 @@ FitSetup prepareFit(const FitInputs& inputs, const FitOptions& options) {
     for (std::size_t k = 0; k < imu.size(); ++k) {
       std::int64_t t_pose = imu.t_ns[k] - options.time_offset_ns;
       if (options.time_drift != 0.0)  // t_pose - t0 = (t_imu - offset - t0) / (1 + drift) (fit.h)
-        t_pose = setup.origin_ns + std::llround(static_cast<double>(t_pose - setup.origin_ns) / (1.0 + options.time_drift));
-      if (t_pose < setup.span_begin_ns || t_pose > setup.span_end_ns) {  // (never: the span covers the IMU)
+        t_pose = setup.origin_ns + std::llround(static_cast<double>(t_pose - setup.origin_ns) /
+                                                (1.0 + options.time_drift));
+      if (t_pose < setup.span_begin_ns ||
+          t_pose > setup.span_end_ns) {  // (never: the span covers the IMU)
         ++out.outside_dropped;
         continue;
       }
@@ -172,14 +179,17 @@ FitSetup prepareFit(const FitInputs& inputs, const FitOptions& options) {
       out.accel.push_back(imu.accel[k]);
     }
     if (overlap < 10) {
-      const double imu_begin = secondsSince(imu.t_ns.front() - options.time_offset_ns, setup.origin_ns);
-      const double imu_end = secondsSince(imu.t_ns.back() - options.time_offset_ns, setup.origin_ns);
-      throw InputError(imu.path + ": no time overlap between the IMU and the poses: the IMU covers [" +
-                       seconds(imu_begin) + ", " + seconds(imu_end) + "] s and the poses [" +
-                       seconds(secondsSince(pose_begin, setup.origin_ns)) + ", " +
-                       seconds(secondsSince(pose_end, setup.origin_ns)) + "] s after the first pose (" + first.path +
-                       "), with t_pose = t_imu - " + seconds(static_cast<double>(options.time_offset_ns) * 1e-9) +
-                       " s (--time-offset)");
+      const double imu_begin =
+          secondsSince(imu.t_ns.front() - options.time_offset_ns, setup.origin_ns);
+      const double imu_end =
+          secondsSince(imu.t_ns.back() - options.time_offset_ns, setup.origin_ns);
+      throw InputError(
+          imu.path + ": no time overlap between the IMU and the poses: the IMU covers [" +
+          seconds(imu_begin) + ", " + seconds(imu_end) + "] s and the poses [" +
+          seconds(secondsSince(pose_begin, setup.origin_ns)) + ", " +
+          seconds(secondsSince(pose_end, setup.origin_ns)) + "] s after the first pose (" +
+          first.path + "), with t_pose = t_imu - " +
+          seconds(static_cast<double>(options.time_offset_ns) * 1e-9) + " s (--time-offset)");
     }
     std::vector<std::int64_t> kept_ns;
     kept_ns.reserve(out.t.size());
@@ -199,9 +209,11 @@ FitSetup prepareFit(const FitInputs& inputs, const FitOptions& options) {
     setup.knot_dt = defaultKnotSpacing(inputs, options);
   }
   const double segments_real = std::ceil(span / setup.knot_dt - 1e-9);
-  if (segments_real > 2e7) throw InputError("knot spacing too small for a " + seconds(span) + " s log");
+  if (segments_real > 2e7)
+    throw InputError("knot spacing too small for a " + seconds(span) + " s log");
   const int segments = std::max(1, static_cast<int>(segments_real));
-  setup.knots = dq::KnotVector::uniform(setup.order, setup.t_begin, span / segments, segments + setup.order - 1);
+  setup.knots = dq::KnotVector::uniform(setup.order, setup.t_begin, span / segments,
+                                        segments + setup.order - 1);
   return setup;
 }
 
@@ -227,7 +239,8 @@ void initialControlPoints(const FitSetup& setup, std::vector<Eigen::Quaterniond>
     Eigen::Quaterniond q;
     Eigen::Vector3d p;
     if (b >= a + 3) {
-      window_q.assign(s.q.begin() + static_cast<std::ptrdiff_t>(a), s.q.begin() + static_cast<std::ptrdiff_t>(b));
+      window_q.assign(s.q.begin() + static_cast<std::ptrdiff_t>(a),
+                      s.q.begin() + static_cast<std::ptrdiff_t>(b));
       q = dq::markleyMean<double>(std::span<const Eigen::Quaterniond>(window_q)).mean;
       p.setZero();
       for (std::size_t k = a; k < b; ++k) p += s.p[k];
@@ -246,12 +259,15 @@ void initialControlPoints(const FitSetup& setup, std::vector<Eigen::Quaterniond>
   dq::alignSequence(*rotations);
 }
 
-Eigen::Vector3d initialGravityDirection(const PreparedImu& imu, const dq::RotationSpline<double>& rotation,
+Eigen::Vector3d initialGravityDirection(const PreparedImu& imu,
+                                        const dq::RotationSpline<double>& rotation,
                                         const Eigen::Matrix3d& R_MI) {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  for (std::size_t k = 0; k < imu.t.size(); ++k) sum += rotation.rotation(imu.t[k]) * (R_MI * imu.accel[k]);
+  for (std::size_t k = 0; k < imu.t.size(); ++k)
+    sum += rotation.rotation(imu.t[k]) * (R_MI * imu.accel[k]);
   if (!(sum.norm() > 1e-9 * static_cast<double>(imu.t.size())))
-    throw InputError(imu.path + ": the mean specific force is zero: cannot initialize the gravity direction");
+    throw InputError(imu.path +
+                     ": the mean specific force is zero: cannot initialize the gravity direction");
   return -sum.normalized();
 }
 
@@ -272,10 +288,10 @@ std::vector<double> differenceComponents(const std::vector<Eigen::Vector3d>& v, 
 
 std::vector<Eigen::Vector3d> bodyIncrements(const PreparedStream& s) {
   std::vector<Eigen::Vector3d> d;
-  for (std::size_t i = 0; i + 1 < s.q.size(); ++i) d.push_back(dq::quatLog(Eigen::Quaterniond(s.q[i].conjugate() * s.q[i + 1])));
+  for (std::size_t i = 0; i + 1 < s.q.size(); ++i)
+    d.push_back(dq::quatLog(Eigen::Quaterniond(s.q[i].conjugate() * s.q[i + 1])));
   return d;
 }
-
 
 double psdFromSecondDifferences(const std::vector<double>& c, double sigma, double dt) {
   // Robust (MAD) variance: differences across a dropout or an outlier would dominate the mean
@@ -287,7 +303,8 @@ double psdFromSecondDifferences(const std::vector<double>& c, double sigma, doub
 }
 }  // namespace
 
-std::vector<double> firstRoundGates(const PreparedStream& s, bool rotation, double sigma, double gate_norm) {
+std::vector<double> firstRoundGates(const PreparedStream& s, bool rotation, double sigma,
+                                    double gate_norm) {
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(s.t.size());
   std::vector<double> gates(static_cast<std::size_t>(n), 1.0);
   const double reach = 3.0 * std::max(s.median_period, 1e-9);
@@ -298,13 +315,19 @@ std::vector<double> firstRoundGates(const PreparedStream& s, bool rotation, doub
     double best = std::numeric_limits<double>::infinity();
     for (const auto& pr : pairs) {
       const std::ptrdiff_t a = j + pr[0], b = j + pr[1];
-      if (a < 0 || b >= n || gates[static_cast<std::size_t>(a)] == 0.0 || gates[static_cast<std::size_t>(b)] == 0.0) continue;
-      const std::size_t ia = static_cast<std::size_t>(a), ib = static_cast<std::size_t>(b), ij = static_cast<std::size_t>(j);
-      if (std::fabs(s.t[ia] - s.t[ij]) > reach || std::fabs(s.t[ib] - s.t[ij]) > reach || !(s.t[ib] > s.t[ia])) continue;
+      if (a < 0 || b >= n || gates[static_cast<std::size_t>(a)] == 0.0 ||
+          gates[static_cast<std::size_t>(b)] == 0.0)
+        continue;
+      const std::size_t ia = static_cast<std::size_t>(a), ib = static_cast<std::size_t>(b),
+                        ij = static_cast<std::size_t>(j);
+      if (std::fabs(s.t[ia] - s.t[ij]) > reach || std::fabs(s.t[ib] - s.t[ij]) > reach ||
+          !(s.t[ib] > s.t[ia]))
+        continue;
       const double u = (s.t[ij] - s.t[ia]) / (s.t[ib] - s.t[ia]);
       double d;
       if (rotation) {
-        const Eigen::Quaterniond pred = s.q[ia] * dq::quatPow(Eigen::Quaterniond(s.q[ia].conjugate() * s.q[ib]), u);
+        const Eigen::Quaterniond pred =
+            s.q[ia] * dq::quatPow(Eigen::Quaterniond(s.q[ia].conjugate() * s.q[ib]), u);
         d = dq::quatLog(Eigen::Quaterniond(pred.conjugate() * s.q[ij])).norm();
       } else {
         d = (s.p[ij] - ((1.0 - u) * s.p[ia] + u * s.p[ib])).norm();
@@ -328,11 +351,16 @@ std::vector<double> firstRoundGates(const PreparedStream& s, bool rotation, doub
       const double dj = d[static_cast<std::size_t>(j)];
       if (gates[static_cast<std::size_t>(j)] == 0.0 || !std::isfinite(dj) || dj <= limit) continue;
       local.clear();
-      for (std::ptrdiff_t k = std::max<std::ptrdiff_t>(0, j - kWindow); k <= std::min(n - 1, j + kWindow); ++k)
-        if (k != j && std::isfinite(d[static_cast<std::size_t>(k)])) local.push_back(d[static_cast<std::size_t>(k)]);
-      double motion = 0.0;  // per-axis scale of the neighbours' disagreements (median |3D| = 1.54 sigma)
+      for (std::ptrdiff_t k = std::max<std::ptrdiff_t>(0, j - kWindow);
+           k <= std::min(n - 1, j + kWindow); ++k)
+        if (k != j && std::isfinite(d[static_cast<std::size_t>(k)]))
+          local.push_back(d[static_cast<std::size_t>(k)]);
+      double motion =
+          0.0;  // per-axis scale of the neighbours' disagreements (median |3D| = 1.54 sigma)
       if (!local.empty()) {
-        std::nth_element(local.begin(), local.begin() + static_cast<std::ptrdiff_t>(local.size() / 2), local.end());
+        std::nth_element(local.begin(),
+                         local.begin() + static_cast<std::ptrdiff_t>(local.size() / 2),
+                         local.end());
         motion = local[local.size() / 2] / 1.54;
       }
       if (dj > gate_norm * motion) next[static_cast<std::size_t>(j)] = 0.0;
@@ -355,12 +383,14 @@ double initialImuNoise(const std::vector<Eigen::Vector3d>& v) {
 }
 
 double initialTranslationPsd(const PreparedStream& s, double sigma) {
-  return psdFromSecondDifferences(differenceComponents(s.p, 2), sigma, std::max(s.median_period, 1e-4));
+  return psdFromSecondDifferences(differenceComponents(s.p, 2), sigma,
+                                  std::max(s.median_period, 1e-4));
 }
 
 double initialRotationPsd(const PreparedStream& s, double sigma) {
   // Second differences of the rotation ~ first differences of the body increments.
-  return psdFromSecondDifferences(differenceComponents(bodyIncrements(s), 1), sigma, std::max(s.median_period, 1e-4));
+  return psdFromSecondDifferences(differenceComponents(bodyIncrements(s), 1), sigma,
+                                  std::max(s.median_period, 1e-4));
 }
 
 }  // namespace detail

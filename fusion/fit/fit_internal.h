@@ -4,7 +4,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -20,7 +19,7 @@ struct PreparedStream {
   std::string path;
   bool rotation_only = false;
   std::optional<double> rotation_noise, translation_noise;  // given (discrete std)
-  std::vector<double> t;  // spline seconds
+  std::vector<double> t;                                    // spline seconds
   std::vector<Eigen::Quaterniond> q;
   std::vector<Eigen::Vector3d> p;
   double median_period = 0;
@@ -47,9 +46,9 @@ struct FitSetup {
   std::int64_t origin_ns = 0, span_begin_ns = 0, span_end_ns = 0;
   double t_begin = 0, t_end = 0;  // spline seconds
   int order = 4;
-  double knot_dt = 0;              // requested (or default) spacing
+  double knot_dt = 0;  // requested (or default) spacing
   bool knot_dt_default = true;
-  dq::KnotVector knots;            // uniform, covering [t_begin, t_end] exactly
+  dq::KnotVector knots;  // uniform, covering [t_begin, t_end] exactly
   std::vector<PreparedStream> streams;
   std::optional<PreparedImu> imu;
   std::vector<std::string> warnings;  // about the inputs (FitResult::warnings)
@@ -69,7 +68,8 @@ void initialControlPoints(const FitSetup& setup, std::vector<Eigen::Quaterniond>
 
 /// -normalize(sum_k R_WM(t_k) R_MI a_k) with the given rotation spline (gravity.h).
 /// Throws InputError if the sum vanishes.
-Eigen::Vector3d initialGravityDirection(const PreparedImu& imu, const dq::RotationSpline<double>& rotation,
+Eigen::Vector3d initialGravityDirection(const PreparedImu& imu,
+                                        const dq::RotationSpline<double>& rotation,
                                         const Eigen::Matrix3d& R_MI);
 
 /// Data-driven starting noise (discrete std), upper-bound-like: pose translation
@@ -85,7 +85,8 @@ Eigen::Vector3d initialGravityDirection(const PreparedImu& imu, const dq::Rotati
 /// best prediction keeps an outlier's neighbours in. A second pass re-judges the kept samples
 /// with predictions from kept neighbours only (catches adjacent outliers). No prediction
 /// (isolated sample): kept. Rotation (q, disagreement |log(pred^-1 q_j)|) or position (p).
-std::vector<double> firstRoundGates(const PreparedStream& s, bool rotation, double sigma, double gate_norm);
+std::vector<double> firstRoundGates(const PreparedStream& s, bool rotation, double sigma,
+                                    double gate_norm);
 double initialTranslationNoise(const PreparedStream& s);
 double initialRotationNoise(const PreparedStream& s);
 double initialImuNoise(const std::vector<Eigen::Vector3d>& v);

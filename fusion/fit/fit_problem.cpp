@@ -5,9 +5,9 @@
 #include <vector>
 
 #include "dq/quaternion.h"
-#include "fusion/fit/solver/banded_solver.h"
 #include "fusion/fit/fit.h"
 #include "fusion/fit/fit_internal.h"
+#include "fusion/fit/solver/banded_solver.h"
 #include "fusion/fit/solver/solver_failure.h"
 #include "fusion/io/pose_log.h"
 
@@ -31,19 +31,29 @@ namespace {
 FitResult fitDispatch(detail::FitSetup setup, const FitOptions& options) {
   if (options.coupling == Coupling::kDualQuaternion) {
     switch (setup.order) {
-      case 3: return detail::fitDq<3>(std::move(setup), options);
-      case 4: return detail::fitDq<4>(std::move(setup), options);
-      case 5: return detail::fitDq<5>(std::move(setup), options);
-      case 6: return detail::fitDq<6>(std::move(setup), options);
-      default: throw InputError("spline order must be 3 .. 6");
+      case 3:
+        return detail::fitDq<3>(std::move(setup), options);
+      case 4:
+        return detail::fitDq<4>(std::move(setup), options);
+      case 5:
+        return detail::fitDq<5>(std::move(setup), options);
+      case 6:
+        return detail::fitDq<6>(std::move(setup), options);
+      default:
+        throw InputError("spline order must be 3 .. 6");
     }
   }
   switch (setup.order) {
-    case 3: return detail::fitSplit<3>(std::move(setup), options);
-    case 4: return detail::fitSplit<4>(std::move(setup), options);
-    case 5: return detail::fitSplit<5>(std::move(setup), options);
-    case 6: return detail::fitSplit<6>(std::move(setup), options);
-    default: break;
+    case 3:
+      return detail::fitSplit<3>(std::move(setup), options);
+    case 4:
+      return detail::fitSplit<4>(std::move(setup), options);
+    case 5:
+      return detail::fitSplit<5>(std::move(setup), options);
+    case 6:
+      return detail::fitSplit<6>(std::move(setup), options);
+    default:
+      break;
   }
   throw InputError("spline order must be 3 .. 6");
 }
@@ -62,11 +72,14 @@ std::string outOfMemoryMessage(const FitInputs& inputs, const FitStage& stage) {
   }
   std::string m = "out of memory while " + stage.what;
   if (stage.bytes > 0) m += " (" + std::to_string((stage.bytes + (1u << 20) - 1) >> 20) + " MB)";
-  m += ", fitting " + std::to_string(poses) + " poses in " + std::to_string(inputs.streams.size()) + " stream(s)";
+  m += ", fitting " + std::to_string(poses) + " poses in " + std::to_string(inputs.streams.size()) +
+       " stream(s)";
   if (inputs.imu) m += " and " + std::to_string(inputs.imu->size()) + " IMU samples";
   m += " over " + formatTimestamp(e - b) + " s";
-  m += "; try a coarser --knot-dt (fewer control points), fewer or thinner streams, or fusing the recording in "
-       "pieces (the fit needs about 1.3 GB per hour of 100 Hz poses and a 200 Hz IMU at the default knots)";
+  m += "; try a coarser --knot-dt (fewer control points), fewer or thinner streams, or fusing the "
+       "recording in "
+       "pieces (the fit needs about 1.3 GB per hour of 100 Hz poses and a 200 Hz IMU at the "
+       "default knots)";
   return m;
 }
 }  // namespace detail
@@ -92,7 +105,8 @@ FitResult fitTrajectory(const FitInputs& inputs, const FitOptions& options) {
   }
 }
 
-PoseLog sampleTrajectory(const FitResult& result, const std::vector<std::int64_t>& t_ns, bool clamp) {
+PoseLog sampleTrajectory(const FitResult& result, const std::vector<std::int64_t>& t_ns,
+                         bool clamp) {
   const TimeSpan span{result.span_begin_ns, result.span_end_ns};
   if (!clamp) checkQueryTimes(t_ns, span, "");
   PoseLog out;
@@ -101,9 +115,11 @@ PoseLog sampleTrajectory(const FitResult& result, const std::vector<std::int64_t
   out.position.reserve(t_ns.size());
   for (std::int64_t t : t_ns) {
     const std::int64_t tc = std::clamp(t, span.begin_ns, span.end_ns);
-    const dq::PoseSample<double> s = result.trajectory->evaluate(secondsSince(tc, result.origin_ns), 0);
+    const dq::PoseSample<double> s =
+        result.trajectory->evaluate(secondsSince(tc, result.origin_ns), 0);
     Eigen::Quaterniond q = s.rotation.normalized();
-    if (!out.rotation.empty() && q.coeffs().dot(out.rotation.back().coeffs()) < 0.0) q = dq::negated(q);
+    if (!out.rotation.empty() && q.coeffs().dot(out.rotation.back().coeffs()) < 0.0)
+      q = dq::negated(q);
     out.rotation.push_back(q);
     out.position.push_back(s.position);
   }

@@ -1,14 +1,13 @@
 #include "fusion/fit/fit_sanity.h"
 
 #include <Eigen/Geometry>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 
-#include "fusion/io/input_error.h"
 #include "fusion/interp/time_grid.h"
+#include "fusion/io/input_error.h"
 
 namespace dqpose::fusion {
 namespace {
@@ -47,15 +46,19 @@ void checkFinite(const FitResult& r, std::vector<std::string>* out) {
   for (const Eigen::Vector3d& b : r.gyro_bias) ok = ok && finite(b);
   for (const Eigen::Vector3d& b : r.accel_bias) ok = ok && finite(b);
   for (const StreamReport& s : r.streams)
-    ok = ok && std::isfinite(s.rotation_sigma) && std::isfinite(s.translation_sigma) && std::isfinite(s.sigma) &&
-         std::isfinite(s.rotation_rms) && std::isfinite(s.translation_rms) && std::isfinite(s.rms);
+    ok = ok && std::isfinite(s.rotation_sigma) && std::isfinite(s.translation_sigma) &&
+         std::isfinite(s.sigma) && std::isfinite(s.rotation_rms) &&
+         std::isfinite(s.translation_rms) && std::isfinite(s.rms);
   ok = ok && std::isfinite(r.final_cost);
-  if (!ok) out->push_back("the fit diverged: its noise levels, residuals, biases or gravity are not finite");
+  if (!ok)
+    out->push_back(
+        "the fit diverged: its noise levels, residuals, biases or gravity are not finite");
 }
 
 }  // namespace
 
-std::vector<std::string> fitContradictions(const FitInputs& inputs, const FitResult& result, bool imu_checks) {
+std::vector<std::string> fitContradictions(const FitInputs& inputs, const FitResult& result,
+                                           bool imu_checks) {
   std::vector<std::string> out;
   checkFinite(result, &out);
 
@@ -81,7 +84,8 @@ std::vector<std::string> fitContradictions(const FitInputs& inputs, const FitRes
     std::sort(times.begin(), times.end());
     times.erase(std::unique(times.begin(), times.end()), times.end());
     const PoseLog fused = sampleTrajectory(result, times, /*clamp=*/true);
-    const double margin = box.isEmpty() ? 0.0 : std::max(kSanityBoxMarginM, kSanityBoxGrowth * box.diagonal().norm());
+    const double margin =
+        box.isEmpty() ? 0.0 : std::max(kSanityBoxMarginM, kSanityBoxGrowth * box.diagonal().norm());
     double worst = 0.0;
     std::size_t worst_k = 0;
     bool finite = true;
@@ -96,9 +100,10 @@ std::vector<std::string> fitContradictions(const FitInputs& inputs, const FitRes
     }
     if (!finite) out.push_back("the fit diverged: the fused trajectory is not finite");
     if (worst > margin)
-      out.push_back(format("the fused position at %.3f s lies %.3g m outside the bounding box of the pose streams "
-                           "(allowed: %.3g m): the trajectory contradicts the poses",
-                           1e-9 * static_cast<double>(fused.t_ns[worst_k] - result.origin_ns), worst, margin));
+      out.push_back(format(
+          "the fused position at %.3f s lies %.3g m outside the bounding box of the pose streams "
+          "(allowed: %.3g m): the trajectory contradicts the poses",
+          1e-9 * static_cast<double>(fused.t_ns[worst_k] - result.origin_ns), worst, margin));
   }
 
   // 3, 4, 5: per stream.
@@ -115,23 +120,32 @@ std::vector<std::string> fitContradictions(const FitInputs& inputs, const FitRes
     const double rejected = static_cast<double>(s.rejected) / n;
     const bool imu = s.kind == "gyro" || s.kind == "accel";
     if (!imu && rejected > kSanityMaxPoseRejected)
-      out.push_back(streamName(s) + format(": %.0f of %.0f poses (%.3g %%) disagree with the fit by more than 10 sigma "
-                                           "(allowed: %.3g %%): the fused trajectory contradicts this stream",
-                                           static_cast<double>(s.rejected), static_cast<double>(s.samples),
-                                           100.0 * rejected, 100.0 * kSanityMaxPoseRejected));
+      out.push_back(
+          streamName(s) +
+          format(": %.0f of %.0f poses (%.3g %%) disagree with the fit by more than 10 sigma "
+                 "(allowed: %.3g %%): the fused trajectory contradicts this stream",
+                 static_cast<double>(s.rejected), static_cast<double>(s.samples), 100.0 * rejected,
+                 100.0 * kSanityMaxPoseRejected));
     if (!imu || !inputs.imu || !imu_checks) continue;
     const char* unit = s.kind == "gyro" ? "rad/s" : "m/s^2";
     if (rejected > kSanityMaxImuGated)
-      out.push_back(streamName(s) + format(": %.0f of %.0f samples (%.3g %%) were gated out as glitches "
-                                           "(allowed: %.3g %%): the IMU contradicts the poses (units, extrinsic, clock offset?)",
-                                           static_cast<double>(s.rejected), static_cast<double>(s.samples),
-                                           100.0 * rejected, 100.0 * kSanityMaxImuGated));
-    const double signal = signalRms(s.kind == "gyro" ? inputs.imu->gyro : inputs.imu->accel, in_span);
-    if (signal > kSanityMinSignalNoise * s.white_sigma && s.rms > kSanityMaxImuResidualRatio * signal)
-      out.push_back(streamName(s) + ": the fit leaves a residual RMS of " + num(s.rms) + " " + unit + ", " +
-                    num(s.rms / signal) + " of the measured signal's own variation (" + num(signal) + " " + unit +
+      out.push_back(
+          streamName(s) +
+          format(
+              ": %.0f of %.0f samples (%.3g %%) were gated out as glitches "
+              "(allowed: %.3g %%): the IMU contradicts the poses (units, extrinsic, clock offset?)",
+              static_cast<double>(s.rejected), static_cast<double>(s.samples), 100.0 * rejected,
+              100.0 * kSanityMaxImuGated));
+    const double signal =
+        signalRms(s.kind == "gyro" ? inputs.imu->gyro : inputs.imu->accel, in_span);
+    if (signal > kSanityMinSignalNoise * s.white_sigma &&
+        s.rms > kSanityMaxImuResidualRatio * signal)
+      out.push_back(streamName(s) + ": the fit leaves a residual RMS of " + num(s.rms) + " " +
+                    unit + ", " + num(s.rms / signal) +
+                    " of the measured signal's own variation (" + num(signal) + " " + unit +
                     "; allowed: " + num(kSanityMaxImuResidualRatio) +
-                    "): the IMU does not match the poses (wrong extrinsic, units or clock offset, or another recording?)");
+                    "): the IMU does not match the poses (wrong extrinsic, units or clock offset, "
+                    "or another recording?)");
   }
   return out;
 }

@@ -41,9 +41,11 @@ constexpr double kSanityMinSignalNoise = 10.0;
 /// imu_checks = false leaves out checks 4 and 5: for a fit whose IMU model is known to be
 /// unsure (a calibration asked for but not observable from the motion, kept at its prior, and
 /// reported so), where the IMU disagreeing with the poses is what that report already says.
-std::vector<std::string> fitContradictions(const FitInputs& inputs, const FitResult& result, bool imu_checks = true);
+std::vector<std::string> fitContradictions(const FitInputs& inputs, const FitResult& result,
+                                           bool imu_checks = true);
 
-/// Throws InputError with every fitContradictions(inputs, result, imu_checks) on one line, if there is any.
+/// Throws InputError with every fitContradictions(inputs, result, imu_checks) on one line, if there
+/// is any.
 void requireConsistentFit(const FitInputs& inputs, const FitResult& result, bool imu_checks = true);
 
 }  // namespace dqpose::fusion

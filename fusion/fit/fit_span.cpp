@@ -19,18 +19,22 @@ TimeSpan fitSpan(const FitInputs& inputs, const FitOptions& options) {
     first = false;
   };
   for (const PoseStream& s : inputs.streams) {
-    if (s.log.empty()) throw InputError((s.log.path.empty() ? std::string("pose stream") : s.log.path) + ": no poses");
+    if (s.log.empty())
+      throw InputError((s.log.path.empty() ? std::string("pose stream") : s.log.path) +
+                       ": no poses");
     extend(s.log.t_ns.front(), s.log.t_ns.back());
   }
   if (inputs.imu) {
     const ImuLog& imu = *inputs.imu;
-    if (imu.empty()) throw InputError((imu.path.empty() ? std::string("IMU log") : imu.path) + ": no IMU samples");
+    if (imu.empty())
+      throw InputError((imu.path.empty() ? std::string("IMU log") : imu.path) + ": no IMU samples");
     extend(imu.t_ns.front() - options.time_offset_ns, imu.t_ns.back() - options.time_offset_ns);
   }
   return span;
 }
 
-void checkQueryTimes(const std::vector<std::int64_t>& t_ns, const TimeSpan& span, const std::string& source) {
+void checkQueryTimes(const std::vector<std::int64_t>& t_ns, const TimeSpan& span,
+                     const std::string& source) {
   std::size_t before = 0, after = 0, first_bad = t_ns.size();
   for (std::size_t k = 0; k < t_ns.size(); ++k) {
     if (span.contains(t_ns[k])) continue;
@@ -42,9 +46,11 @@ void checkQueryTimes(const std::vector<std::int64_t>& t_ns, const TimeSpan& span
   std::string what = source.empty() ? std::string("query times") : source;
   what += ": " + std::to_string(outside) + " of " + std::to_string(t_ns.size()) +
           " query times are outside the fitted span [" + formatTimestamp(span.begin_ns) + ", " +
-          formatTimestamp(span.end_ns) + "] s (" + std::to_string(before) + " before, " + std::to_string(after) +
-          " after; the first is row " + std::to_string(first_bad + 1) + ", " + formatTimestamp(t_ns[first_bad]) +
-          " s); the span is the union of the pose streams and the IMU's coverage; use --clamp to clamp query times to it";
+          formatTimestamp(span.end_ns) + "] s (" + std::to_string(before) + " before, " +
+          std::to_string(after) + " after; the first is row " + std::to_string(first_bad + 1) +
+          ", " + formatTimestamp(t_ns[first_bad]) +
+          " s); the span is the union of the pose streams and the IMU's coverage; use --clamp to "
+          "clamp query times to it";
   throw InputError(what);
 }
 

@@ -30,6 +30,7 @@ TimeSpan fitSpan(const FitInputs& inputs, const FitOptions& options);
 /// Throws InputError unless every time of t_ns is inside span. The message names source (the
 /// query file; empty: "query times"), the span, how many times fall outside (before / after),
 /// the first of them with its row, and suggests --clamp.
-void checkQueryTimes(const std::vector<std::int64_t>& t_ns, const TimeSpan& span, const std::string& source);
+void checkQueryTimes(const std::vector<std::int64_t>& t_ns, const TimeSpan& span,
+                     const std::string& source);
 
 }  // namespace dqpose::fusion

@@ -11,7 +11,8 @@ std::vector<CvWindow> crossValidationWindows(double t_begin, double t_end, const
   const double span = t_end - t_begin;
   if (!(span > 0.0)) return {};
   if (span < 2.0 * s.window_s || s.max_windows <= 1) return {{t_begin, t_end, t_begin, t_end}};
-  const int count = std::max(1, std::min(s.max_windows, static_cast<int>(span / (2.0 * s.window_s))));
+  const int count =
+      std::max(1, std::min(s.max_windows, static_cast<int>(span / (2.0 * s.window_s))));
   std::vector<CvWindow> out;
   for (int k = 0; k < count; ++k) {
     const double centre = t_begin + span * (k + 0.5) / count;
@@ -31,8 +32,8 @@ int crossValidationFold(double t, double window_begin, const CvSettings& s) {
   return static_cast<int>(chunk % std::max(1, s.folds));
 }
 
-double minimizeOnLogGrid(const std::function<double(double)>& score, double lo, double hi, double step,
-                         std::vector<CvPoint>* curve) {
+double minimizeOnLogGrid(const std::function<double(double)>& score, double lo, double hi,
+                         double step, std::vector<CvPoint>* curve) {
   std::vector<CvPoint> seen;
   auto eval = [&](double x) {
     x = std::clamp(x, lo, hi);
@@ -69,7 +70,8 @@ double minimizeOnLogGrid(const std::function<double(double)>& score, double lo, 
     }
   }
   if (curve) {
-    std::sort(seen.begin(), seen.end(), [](const CvPoint& p, const CvPoint& q) { return p.log10_weight < q.log10_weight; });
+    std::sort(seen.begin(), seen.end(),
+              [](const CvPoint& p, const CvPoint& q) { return p.log10_weight < q.log10_weight; });
     curve->insert(curve->end(), seen.begin(), seen.end());
   }
   return best;

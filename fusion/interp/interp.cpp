@@ -9,8 +9,8 @@
 #include <string_view>
 #include <utility>
 
-#include "fusion/io/text_scan.h"
 #include "fusion/interp/time_grid.h"
+#include "fusion/io/text_scan.h"
 
 namespace dqpose::fusion {
 namespace {
@@ -52,17 +52,21 @@ std::string spanText(const PoseLog& log) {
 
 }  // namespace
 
-dq::PoseInterpolator<double> makeInterpolator(const PoseLog& log, const dq::PoseInterpolatorOptions& options) {
-  if (log.empty()) throw InputError((log.path.empty() ? std::string("pose log") : log.path) + ": no poses");
+dq::PoseInterpolator<double> makeInterpolator(const PoseLog& log,
+                                              const dq::PoseInterpolatorOptions& options) {
+  if (log.empty())
+    throw InputError((log.path.empty() ? std::string("pose log") : log.path) + ": no poses");
   if (log.rotation.size() != log.size() || log.position.size() != log.size())
-    throw std::invalid_argument("makeInterpolator: " + log.path + ": t_ns, rotation and position differ in size");
+    throw std::invalid_argument("makeInterpolator: " + log.path +
+                                ": t_ns, rotation and position differ in size");
   for (std::size_t i = 1; i < log.size(); ++i) {
     if (!(log.t_ns[i] > log.t_ns[i - 1]))
-      throw std::invalid_argument("makeInterpolator: " + log.path + ": time not strictly increasing at row " +
-                                  std::to_string(i));
+      throw std::invalid_argument("makeInterpolator: " + log.path +
+                                  ": time not strictly increasing at row " + std::to_string(i));
   }
   std::vector<double> times(log.size());
-  for (std::size_t i = 0; i < log.size(); ++i) times[i] = secondsSince(log.t_ns[i], log.t_ns.front());
+  for (std::size_t i = 0; i < log.size(); ++i)
+    times[i] = secondsSince(log.t_ns[i], log.t_ns.front());
   // What is left for the curve to refuse (sizes and time order were checked above) depends on
   // the poses themselves, e.g. SQUAD's keys exactly 180 degrees apart: the file's error.
   std::optional<dq::PoseInterpolator<double>> built;
@@ -79,27 +83,32 @@ dq::PoseInterpolator<double> makeInterpolator(const PoseLog& log, const dq::Pose
     for (const Eigen::Vector3d& p : log.position) scale = std::max(scale, p.norm());
     if (!(report.max_rotation_error <= kMaxSplineResidual) ||
         !(report.max_position_error <= kMaxSplineResidual * scale)) {
-      throw std::runtime_error(log.path + ": the bspline control-point solve did not reach the keyframes (largest "
-                               "residual " + text::messageNumber(report.max_rotation_error) + " rad, " +
-                               text::messageNumber(report.max_position_error) + " m after " +
-                               std::to_string(report.iterations) + " iterations)");
+      throw std::runtime_error(
+          log.path +
+          ": the bspline control-point solve did not reach the keyframes (largest "
+          "residual " +
+          text::messageNumber(report.max_rotation_error) + " rad, " +
+          text::messageNumber(report.max_position_error) + " m after " +
+          std::to_string(report.iterations) + " iterations)");
     }
   }
   return std::move(curve);
 }
 
-PoseLog interpolateLog(const PoseLog& log, std::span<const std::int64_t> query_t_ns, const InterpOptions& options,
-                       const std::string& query_path) {
-  if (log.empty()) throw InputError((log.path.empty() ? std::string("pose log") : log.path) + ": no poses");
+PoseLog interpolateLog(const PoseLog& log, std::span<const std::int64_t> query_t_ns,
+                       const InterpOptions& options, const std::string& query_path) {
+  if (log.empty())
+    throw InputError((log.path.empty() ? std::string("pose log") : log.path) + ": no poses");
   const std::int64_t first = log.t_ns.front(), last = log.t_ns.back();
   if (!options.clamp) {
     const auto bad = std::find_if(query_t_ns.begin(), query_t_ns.end(),
                                   [&](std::int64_t t) { return t < first || t > last; });
     if (bad != query_t_ns.end()) {
       const std::size_t row = static_cast<std::size_t>(bad - query_t_ns.begin());
-      const std::string what = "time " + formatTimestamp(*bad) + " s is outside the span " + spanText(log) +
-                               "; use --clamp to clamp query times to the span";
-      if (query_path.empty()) throw InputError("query time " + std::to_string(row + 1) + ": " + what);
+      const std::string what = "time " + formatTimestamp(*bad) + " s is outside the span " +
+                               spanText(log) + "; use --clamp to clamp query times to the span";
+      if (query_path.empty())
+        throw InputError("query time " + std::to_string(row + 1) + ": " + what);
       const int line = dataRowLine(query_path, row);
       if (line > 0) throw InputError(query_path + ":" + std::to_string(line) + ": " + what);
       throw InputError(query_path + ": row " + std::to_string(row + 1) + ": " + what);
@@ -122,7 +131,8 @@ PoseLog interpolateLog(const PoseLog& log, std::span<const std::int64_t> query_t
 }
 
 std::vector<std::int64_t> spanGrid(const PoseLog& log, double rate_hz) {
-  if (log.empty()) throw InputError((log.path.empty() ? std::string("pose log") : log.path) + ": no poses");
+  if (log.empty())
+    throw InputError((log.path.empty() ? std::string("pose log") : log.path) + ": no poses");
   return timeGrid(log.t_ns.front(), log.t_ns.back(), rate_hz);
 }
 

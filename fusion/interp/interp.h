@@ -25,7 +25,7 @@ namespace dqpose::fusion {
 
 struct InterpOptions {
   dq::PoseInterpolatorOptions curve;  ///< method, B-spline order and coupling, solve options
-  bool clamp = false;                 ///< clamp query times to the log's span instead of refusing them
+  bool clamp = false;  ///< clamp query times to the log's span instead of refusing them
 };
 
 /// The interpolator of `log` (times relative to log.t_ns.front(), see the file comment).
@@ -33,14 +33,15 @@ struct InterpOptions {
 /// control-point solve does not reach the keyframes (largest residual > 1e-9 rad, or > 1e-9 m
 /// times max(1, largest |position| [m])); std::invalid_argument for a malformed in-memory log
 /// (sizes differ, time not strictly increasing) or a bad option (order outside [2, 8]).
-dq::PoseInterpolator<double> makeInterpolator(const PoseLog& log, const dq::PoseInterpolatorOptions& options);
+dq::PoseInterpolator<double> makeInterpolator(const PoseLog& log,
+                                              const dq::PoseInterpolatorOptions& options);
 
 /// log resampled at query_t_ns (see the file comment). query_path names where the times came
 /// from for messages (the --at file; empty for made times such as --rate): with a path the
 /// error gives the file and line of the offending time, otherwise its index.
 /// Throws InputError (a time outside the span without clamp, or what makeInterpolator throws).
-PoseLog interpolateLog(const PoseLog& log, std::span<const std::int64_t> query_t_ns, const InterpOptions& options,
-                       const std::string& query_path = {});
+PoseLog interpolateLog(const PoseLog& log, std::span<const std::int64_t> query_t_ns,
+                       const InterpOptions& options, const std::string& query_path = {});
 
 /// Evenly spaced query times over the log's span at rate_hz (fusion::timeGrid from the first
 /// to the last timestamp). Throws InputError for a bad rate or too many samples.

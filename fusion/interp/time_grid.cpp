@@ -22,8 +22,9 @@ std::vector<std::int64_t> timeGrid(std::int64_t start_ns, std::int64_t end_ns, d
   const long double span_ns = static_cast<long double>(end_ns) - static_cast<long double>(start_ns);
   const long double expected = std::floor(span_ns / step_ns) + 1.0L;
   if (expected > static_cast<long double>(max_samples)) {
-    throw InputError("rate " + number(rate_hz) + " Hz over " + formatTimestamp(end_ns - start_ns) + " s gives " +
-                     number(static_cast<double>(expected)) + " samples (limit " + std::to_string(max_samples) + ")");
+    throw InputError("rate " + number(rate_hz) + " Hz over " + formatTimestamp(end_ns - start_ns) +
+                     " s gives " + number(static_cast<double>(expected)) + " samples (limit " +
+                     std::to_string(max_samples) + ")");
   }
   std::vector<std::int64_t> out;
   out.reserve(static_cast<std::size_t>(expected) + 1);

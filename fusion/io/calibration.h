@@ -2,8 +2,8 @@
 // `--calibration-out` writes, what the initializer (initializer.h) and later the fit estimate.
 //
 // Conventions (DESIGN.md, the MoCap2GT data README):
-//   time        t_imu = t_pose + time_offset   (an IMU sample at t_imu is at pose time t_imu - offset)
-//   extrinsic   marker_T_imu = M_T_I:  p_marker = R_MI p_imu + t_MI   (W_T_I = W_T_M M_T_I)
+//   time        t_imu = t_pose + time_offset   (an IMU sample at t_imu is at pose time t_imu -
+//   offset) extrinsic   marker_T_imu = M_T_I:  p_marker = R_MI p_imu + t_MI   (W_T_I = W_T_M M_T_I)
 //   gravity     g_W, the gravity vector in the pose stream's world frame [m/s^2] (points down,
 //               |g_W| = the gravity magnitude); the accelerometer reads f = R_WI^T (a_W - g_W)
 //   biases      gyro  w_meas = R_MI^T w_M + b_g,   accelerometer  f_meas = f + b_a  (IMU frame)
@@ -17,7 +17,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -43,11 +42,11 @@ struct ParameterSet {
 /// 1-sigma of each estimate (nullopt: not estimated, or no linear sub-problem gave one).
 struct CalibrationStdDev {
   std::optional<double> time_offset_s;
-  std::optional<double> time_drift;                ///< [s/s]
-  std::optional<Eigen::Vector3d> rotation_rad;     ///< right perturbation of R_MI, per axis
-  std::optional<Eigen::Vector3d> translation_m;    ///< of t_MI
-  std::optional<Eigen::Vector3d> gravity_m_s2;     ///< per component of g_W
-  std::optional<double> gravity_direction_rad;     ///< largest std of the 2-DoF direction
+  std::optional<double> time_drift;              ///< [s/s]
+  std::optional<Eigen::Vector3d> rotation_rad;   ///< right perturbation of R_MI, per axis
+  std::optional<Eigen::Vector3d> translation_m;  ///< of t_MI
+  std::optional<Eigen::Vector3d> gravity_m_s2;   ///< per component of g_W
+  std::optional<double> gravity_direction_rad;   ///< largest std of the 2-DoF direction
   std::optional<Eigen::Vector3d> gyro_bias_rad_s;
   std::optional<Eigen::Vector3d> accel_bias_m_s2;
 };
@@ -58,7 +57,7 @@ struct ImuNoiseDensities {
   std::optional<double> accelerometer_random_walk;    ///< m/s^3/sqrt(Hz)
   std::optional<double> gyroscope_noise_density;      ///< rad/s/sqrt(Hz)
   std::optional<double> gyroscope_random_walk;        ///< rad/s^2/sqrt(Hz)
-  std::optional<double> update_rate_hz;               ///< the rate the densities were discretized at
+  std::optional<double> update_rate_hz;  ///< the rate the densities were discretized at
   bool empty() const {
     return !accelerometer_noise_density && !accelerometer_random_walk && !gyroscope_noise_density &&
            !gyroscope_random_walk && !update_rate_hz;
@@ -75,7 +74,7 @@ struct Calibration {
   /// gravity: fit" (nothing else refined, gravity estimated in the fit), empty: none.
   std::string std_source;
   Eigen::Quaterniond marker_R_imu = Eigen::Quaterniond::Identity();
-  Eigen::Vector3d marker_p_imu = Eigen::Vector3d::Zero();  ///< [m]
+  Eigen::Vector3d marker_p_imu = Eigen::Vector3d::Zero();            ///< [m]
   Eigen::Vector3d gravity_world = Eigen::Vector3d(0.0, 0.0, -9.81);  ///< g_W [m/s^2]
   Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();               ///< [rad/s]
   Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();              ///< [m/s^2]

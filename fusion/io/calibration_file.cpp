@@ -1,15 +1,15 @@
 #include "fusion/io/calibration_file.h"
 
-#include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
-#include <type_traits>
 #include <sstream>
+#include <type_traits>
 
 #include "fusion/io/log_checks.h"
 #include "fusion/io/output_file.h"
@@ -19,8 +19,8 @@
 namespace dqpose::fusion {
 namespace {
 
-using YAML::Node;
 using calib::Calibration;
+using YAML::Node;
 
 constexpr const char* kFormatName = "dqpose-calibration";
 constexpr int kFormatVersion = 1;
@@ -33,9 +33,12 @@ struct ParameterKey {
   bool calib::ParameterSet::*field;
 };
 constexpr ParameterKey kParameterKeys[] = {
-    {"time_offset", &calib::ParameterSet::time_offset}, {"extrinsic_rotation", &calib::ParameterSet::extrinsic_rotation},
-    {"lever_arm", &calib::ParameterSet::lever_arm},     {"gravity", &calib::ParameterSet::gravity},
-    {"gyro_bias", &calib::ParameterSet::gyro_bias},     {"accel_bias", &calib::ParameterSet::accel_bias},
+    {"time_offset", &calib::ParameterSet::time_offset},
+    {"extrinsic_rotation", &calib::ParameterSet::extrinsic_rotation},
+    {"lever_arm", &calib::ParameterSet::lever_arm},
+    {"gravity", &calib::ParameterSet::gravity},
+    {"gyro_bias", &calib::ParameterSet::gyro_bias},
+    {"accel_bias", &calib::ParameterSet::accel_bias},
 };
 
 /// Kalibr's IMU noise keys (imu.yaml; also our imu_noise block) and their fields.
@@ -73,7 +76,8 @@ class Reader {
     if (!n.IsScalar()) fail(n, what + ": expected a number");
     double v = 0.0;
     const text::NumberStatus st = text::parseDouble(text::trim(n.Scalar()), v);
-    if (st != text::NumberStatus::kOk) fail(n, what + ": " + text::describe(st) + ": " + text::quoted(n.Scalar()));
+    if (st != text::NumberStatus::kOk)
+      fail(n, what + ": " + text::describe(st) + ": " + text::quoted(n.Scalar()));
     return v;
   }
 
@@ -85,7 +89,8 @@ class Reader {
 
   double nonNegative(const Node& n, const std::string& what) const {
     const double v = number(n, what);
-    if (!(v >= 0.0)) fail(n, what + ": a standard deviation cannot be negative, got " + detail::numberText(v));
+    if (!(v >= 0.0))
+      fail(n, what + ": a standard deviation cannot be negative, got " + detail::numberText(v));
     return v;
   }
 
@@ -94,7 +99,8 @@ class Reader {
     if (!n.IsScalar()) fail(n, what + ": expected a number of seconds");
     std::int64_t t = 0;
     const text::NumberStatus st = text::parseSecondsToNs(text::trim(n.Scalar()), t);
-    if (st != text::NumberStatus::kOk) fail(n, what + ": " + text::describe(st) + ": " + text::quoted(n.Scalar()));
+    if (st != text::NumberStatus::kOk)
+      fail(n, what + ": " + text::describe(st) + ": " + text::quoted(n.Scalar()));
     return t;
   }
 
@@ -103,7 +109,8 @@ class Reader {
       fail(n, what + ": expected a list of " + std::to_string(count) + " numbers" +
                   (n.IsSequence() ? ", got " + std::to_string(n.size()) : std::string()));
     std::vector<double> v;
-    for (std::size_t i = 0; i < count; ++i) v.push_back(number(n[i], what + "[" + std::to_string(i) + "]"));
+    for (std::size_t i = 0; i < count; ++i)
+      v.push_back(number(n[i], what + "[" + std::to_string(i) + "]"));
     return v;
   }
 
@@ -115,7 +122,9 @@ class Reader {
   Eigen::Vector3d stdDev3(const Node& n, const std::string& what) const {
     const Eigen::Vector3d v = vector3(n, what);
     for (int i = 0; i < 3; ++i)
-      if (v[i] < 0.0) fail(n[i], what + ": a standard deviation cannot be negative, got " + detail::numberText(v[i]));
+      if (v[i] < 0.0)
+        fail(n[i],
+             what + ": a standard deviation cannot be negative, got " + detail::numberText(v[i]));
     return v;
   }
 
@@ -126,7 +135,8 @@ class Reader {
 
   bool boolean(const Node& n, const std::string& what) const {
     bool b = false;
-    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, b)) fail(n, what + ": expected true or false");
+    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, b))
+      fail(n, what + ": expected true or false");
     return b;
   }
 
@@ -136,7 +146,8 @@ class Reader {
   }
 
   /// A map whose keys are all in `allowed`, none twice.
-  void checkMap(const Node& n, const std::string& what, const std::vector<const char*>& allowed) const {
+  void checkMap(const Node& n, const std::string& what,
+                const std::vector<const char*>& allowed) const {
     if (!n.IsMap()) fail(n, what + ": expected a map of keys");
     std::set<std::string> seen;
     for (auto it = n.begin(); it != n.end(); ++it) {
@@ -157,7 +168,8 @@ class Reader {
 };
 
 /// A parameter-set map: only known keys, each a boolean.
-void readParameterSet(const Reader& r, const Node& n, const std::string& what, calib::ParameterSet* out) {
+void readParameterSet(const Reader& r, const Node& n, const std::string& what,
+                      calib::ParameterSet* out) {
   r.checkMap(n, what, keyNames(kParameterKeys));
   for (const ParameterKey& k : kParameterKeys)
     if (const Node b = n[k.name]) out->*k.field = r.boolean(b, what + "." + k.name);
@@ -182,13 +194,14 @@ Node parseYaml(std::string_view text, const std::string& path) {
 
 void readDqpose(const Reader& r, const Node& root, CalibrationFile* f) {
   r.checkMap(root, "the calibration",
-             {"format", "version", "time_offset_s", "time_drift_ppm", "marker_T_imu", "gravity_world_m_s2",
-              "gyro_bias_rad_s", "accel_bias_m_s2", "observable", "estimated", "std_source", "std_dev", "imu_noise",
-              "notes"});
+             {"format", "version", "time_offset_s", "time_drift_ppm", "marker_T_imu",
+              "gravity_world_m_s2", "gyro_bias_rad_s", "accel_bias_m_s2", "observable", "estimated",
+              "std_source", "std_dev", "imu_noise", "notes"});
   Calibration& c = f->calibration;
   calib::ParameterSet& given = f->given;
   if (const Node n = root["format"]; n && r.string(n, "format") != kFormatName)
-    r.fail(n, "format: expected '" + std::string(kFormatName) + "', got " + text::quoted(n.Scalar()));
+    r.fail(n,
+           "format: expected '" + std::string(kFormatName) + "', got " + text::quoted(n.Scalar()));
   if (const Node n = root["version"]) {
     const double v = r.number(n, "version");
     if (v != kFormatVersion)
@@ -214,7 +227,8 @@ void readDqpose(const Reader& r, const Node& root, CalibrationFile* f) {
   }
   if (const Node n = root["gravity_world_m_s2"]) {
     c.gravity_world = r.vector3(n, "gravity_world_m_s2");
-    if (!(c.gravity_world.norm() > 0.0)) r.fail(n, "gravity_world_m_s2: the gravity vector cannot be zero");
+    if (!(c.gravity_world.norm() > 0.0))
+      r.fail(n, "gravity_world_m_s2: the gravity vector cannot be zero");
     given.gravity = true;
   }
   if (const Node n = root["gyro_bias_rad_s"]) {
@@ -229,26 +243,34 @@ void readDqpose(const Reader& r, const Node& root, CalibrationFile* f) {
   if (const Node n = root["estimated"]) readParameterSet(r, n, "estimated", &c.estimated);
   if (const Node n = root["std_dev"]) {
     r.checkMap(n, "std_dev",
-               {"time_offset_s", "time_drift_ppm", "marker_T_imu", "gravity_world_m_s2", "gravity_direction_rad",
-                "gyro_bias_rad_s", "accel_bias_m_s2"});
+               {"time_offset_s", "time_drift_ppm", "marker_T_imu", "gravity_world_m_s2",
+                "gravity_direction_rad", "gyro_bias_rad_s", "accel_bias_m_s2"});
     calib::CalibrationStdDev& s = c.std_dev;
-    if (const Node v = n["time_offset_s"]) s.time_offset_s = r.nonNegative(v, "std_dev.time_offset_s");
-    if (const Node v = n["time_drift_ppm"]) s.time_drift = 1e-6 * r.nonNegative(v, "std_dev.time_drift_ppm");
+    if (const Node v = n["time_offset_s"])
+      s.time_offset_s = r.nonNegative(v, "std_dev.time_offset_s");
+    if (const Node v = n["time_drift_ppm"])
+      s.time_drift = 1e-6 * r.nonNegative(v, "std_dev.time_drift_ppm");
     if (const Node m = n["marker_T_imu"]) {
       r.checkMap(m, "std_dev.marker_T_imu", {"translation_m", "rotation_rad"});
-      if (const Node v = m["translation_m"]) s.translation_m = r.stdDev3(v, "std_dev.marker_T_imu.translation_m");
-      if (const Node v = m["rotation_rad"]) s.rotation_rad = r.stdDev3(v, "std_dev.marker_T_imu.rotation_rad");
+      if (const Node v = m["translation_m"])
+        s.translation_m = r.stdDev3(v, "std_dev.marker_T_imu.translation_m");
+      if (const Node v = m["rotation_rad"])
+        s.rotation_rad = r.stdDev3(v, "std_dev.marker_T_imu.rotation_rad");
     }
-    if (const Node v = n["gravity_world_m_s2"]) s.gravity_m_s2 = r.stdDev3(v, "std_dev.gravity_world_m_s2");
+    if (const Node v = n["gravity_world_m_s2"])
+      s.gravity_m_s2 = r.stdDev3(v, "std_dev.gravity_world_m_s2");
     if (const Node v = n["gravity_direction_rad"])
       s.gravity_direction_rad = r.nonNegative(v, "std_dev.gravity_direction_rad");
-    if (const Node v = n["gyro_bias_rad_s"]) s.gyro_bias_rad_s = r.stdDev3(v, "std_dev.gyro_bias_rad_s");
-    if (const Node v = n["accel_bias_m_s2"]) s.accel_bias_m_s2 = r.stdDev3(v, "std_dev.accel_bias_m_s2");
+    if (const Node v = n["gyro_bias_rad_s"])
+      s.gyro_bias_rad_s = r.stdDev3(v, "std_dev.gyro_bias_rad_s");
+    if (const Node v = n["accel_bias_m_s2"])
+      s.accel_bias_m_s2 = r.stdDev3(v, "std_dev.accel_bias_m_s2");
   }
   if (const Node n = root["imu_noise"]) r.checkMap(n, "imu_noise", keyNames(kNoiseKeys));
   if (const Node n = root["notes"]) {
     if (!n.IsSequence()) r.fail(n, "notes: expected a list of strings");
-    for (std::size_t i = 0; i < n.size(); ++i) c.notes.push_back(r.string(n[i], "notes[" + std::to_string(i) + "]"));
+    for (std::size_t i = 0; i < n.size(); ++i)
+      c.notes.push_back(r.string(n[i], "notes[" + std::to_string(i) + "]"));
   }
 }
 
@@ -264,26 +286,32 @@ bool readImuNoise(const Reader& r, const Node& n, calib::ImuNoiseDensities* nois
   return any;
 }
 
-void readKalibrCamchain(const Reader& r, const Node& root, const CalibrationReadOptions& o, CalibrationFile* f) {
+void readKalibrCamchain(const Reader& r, const Node& root, const CalibrationReadOptions& o,
+                        CalibrationFile* f) {
   const Node cam = root[o.camera];
   if (!cam) {
     std::string list;
     for (auto it = root.begin(); it != root.end(); ++it) {
       const Node value = it->second;
-      if (value.IsMap() && value["T_cam_imu"]) list += (list.empty() ? "" : ", ") + it->first.Scalar();
+      if (value.IsMap() && value["T_cam_imu"])
+        list += (list.empty() ? "" : ", ") + it->first.Scalar();
     }
-    r.fail(root, "camchain has no camera '" + o.camera + "' (cameras with T_cam_imu: " + list + ")");
+    r.fail(root,
+           "camchain has no camera '" + o.camera + "' (cameras with T_cam_imu: " + list + ")");
   }
   if (!cam.IsMap()) r.fail(cam, o.camera + ": expected a map of keys");
   const Node T = cam["T_cam_imu"];
   if (!T)
-    r.fail(cam, o.camera + " has no T_cam_imu: a camera-only camchain (kalibr_calibrate_cameras); the IMU extrinsic "
-                           "is in the camchain-imucam.yaml of kalibr_calibrate_imu_camera");
-  if (!T.IsSequence() || T.size() != 4) r.fail(T, o.camera + ".T_cam_imu: expected 4 rows of 4 numbers");
+    r.fail(cam, o.camera +
+                    " has no T_cam_imu: a camera-only camchain (kalibr_calibrate_cameras); the IMU "
+                    "extrinsic "
+                    "is in the camchain-imucam.yaml of kalibr_calibrate_imu_camera");
+  if (!T.IsSequence() || T.size() != 4)
+    r.fail(T, o.camera + ".T_cam_imu: expected 4 rows of 4 numbers");
   Eigen::Matrix4d m;
   for (int i = 0; i < 4; ++i) {
-    const std::vector<double> row =
-        r.numbers(T[static_cast<std::size_t>(i)], 4, o.camera + ".T_cam_imu[" + std::to_string(i) + "]");
+    const std::vector<double> row = r.numbers(T[static_cast<std::size_t>(i)], 4,
+                                              o.camera + ".T_cam_imu[" + std::to_string(i) + "]");
     for (int j = 0; j < 4; ++j) m(i, j) = row[static_cast<std::size_t>(j)];
   }
   if ((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > kOrthonormalTolerance)
@@ -292,8 +320,10 @@ void readKalibrCamchain(const Reader& r, const Node& root, const CalibrationRead
   const double off = (R.transpose() * R - Eigen::Matrix3d::Identity()).norm();
   if (!(off <= kOrthonormalTolerance))
     r.fail(T, o.camera + ".T_cam_imu: the rotation block is not orthonormal: ||R^T R - I|| = " +
-                  detail::numberText(off) + " (accepted up to " + detail::numberText(kOrthonormalTolerance) + ")");
-  if (R.determinant() <= 0.0) r.fail(T, o.camera + ".T_cam_imu: the rotation block is a reflection (det < 0)");
+                  detail::numberText(off) + " (accepted up to " +
+                  detail::numberText(kOrthonormalTolerance) + ")");
+  if (R.determinant() <= 0.0)
+    r.fail(T, o.camera + ".T_cam_imu: the rotation block is a reflection (det < 0)");
   const Eigen::Quaterniond q(R);
   f->calibration.marker_R_imu = q.normalized();
   f->calibration.marker_p_imu = m.topRightCorner<3, 1>();
@@ -304,7 +334,8 @@ void readKalibrCamchain(const Reader& r, const Node& root, const CalibrationRead
   }
 }
 
-void readMocap2gt(const Reader& r, const Node& root, const CalibrationReadOptions& o, CalibrationFile* f) {
+void readMocap2gt(const Reader& r, const Node& root, const CalibrationReadOptions& o,
+                  CalibrationFile* f) {
   Calibration& c = f->calibration;
   if (const Node n = root["p_MI"]) {
     c.marker_p_imu = r.vector3(n, "p_MI");
@@ -330,7 +361,8 @@ bool isKalibrCamchain(const Node& root) {
   for (auto it = root.begin(); it != root.end(); ++it) {
     const std::string key = it->first.Scalar();
     const Node value = it->second;
-    if (key.size() > 3 && key.compare(0, 3, "cam") == 0 && value.IsMap() && (value["T_cam_imu"] || value["camera_model"]))
+    if (key.size() > 3 && key.compare(0, 3, "cam") == 0 && value.IsMap() &&
+        (value["T_cam_imu"] || value["camera_model"]))
       return true;
   }
   return false;
@@ -407,11 +439,13 @@ nlohmann::json toJson(const Node& n) {
 
 }  // namespace
 
-CalibrationFile readCalibrationFile(const std::string& path, const CalibrationReadOptions& options) {
+CalibrationFile readCalibrationFile(const std::string& path,
+                                    const CalibrationReadOptions& options) {
   return readCalibrationText(loadText(path), path, options);
 }
 
-CalibrationFile readCalibrationText(std::string_view text, const std::string& path, const CalibrationReadOptions& options) {
+CalibrationFile readCalibrationText(std::string_view text, const std::string& path,
+                                    const CalibrationReadOptions& options) {
   const Node root = parseYaml(text, path);
   const Reader r(path);
   if (!root || root.IsNull()) detail::failFile(path, "the calibration file is empty");
@@ -421,9 +455,9 @@ CalibrationFile readCalibrationText(std::string_view text, const std::string& pa
   f.calibration.gravity_world = Eigen::Vector3d(0.0, 0.0, -options.gravity_magnitude);
   const Node imu0 = root["imu0"];
   // MoCap2GT's configs have an imu_noise LIST: only our imu_noise MAP counts as ours.
-  if (root["format"] || root["time_offset_s"] || root["marker_T_imu"] || root["gravity_world_m_s2"] ||
-      root["gyro_bias_rad_s"] || root["accel_bias_m_s2"] || root["std_dev"] ||
-      (root["imu_noise"] && root["imu_noise"].IsMap())) {
+  if (root["format"] || root["time_offset_s"] || root["marker_T_imu"] ||
+      root["gravity_world_m_s2"] || root["gyro_bias_rad_s"] || root["accel_bias_m_s2"] ||
+      root["std_dev"] || (root["imu_noise"] && root["imu_noise"].IsMap())) {
     f.kind = CalibrationFileKind::kDqpose;
     readDqpose(r, root, &f);
     if (const Node n = root["imu_noise"]) readImuNoise(r, n, &f.calibration.imu_noise);
@@ -437,9 +471,12 @@ CalibrationFile readCalibrationText(std::string_view text, const std::string& pa
              (imu0 && imu0.IsMap() && readImuNoise(r, imu0, &f.calibration.imu_noise))) {
     f.kind = CalibrationFileKind::kKalibrImu;
   } else {
-    r.fail(root, "not a calibration file: expected dqpose keys (time_offset_s, marker_T_imu, ...), a Kalibr "
-                 "imu.yaml (accelerometer_noise_density, ...), a Kalibr camchain (cam0: T_cam_imu) or MoCap2GT keys "
-                 "(p_MI, q_MI, q_WG, toff_MI)");
+    r.fail(
+        root,
+        "not a calibration file: expected dqpose keys (time_offset_s, marker_T_imu, ...), a Kalibr "
+        "imu.yaml (accelerometer_noise_density, ...), a Kalibr camchain (cam0: T_cam_imu) or "
+        "MoCap2GT keys "
+        "(p_MI, q_MI, q_WG, toff_MI)");
   }
   return f;
 }
@@ -462,22 +499,29 @@ std::string formatCalibrationYaml(const calib::Calibration& c) {
   const calib::CalibrationStdDev& sd = c.std_dev;
   const auto finite = [](const Eigen::VectorXd& v) { return v.allFinite(); };
   const auto finiteOpt = [](const auto& v) {
-    if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::optional<double>>) return !v || std::isfinite(*v);
-    else return !v || v->allFinite();
+    if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::optional<double>>)
+      return !v || std::isfinite(*v);
+    else
+      return !v || v->allFinite();
   };
   if (!finite(c.marker_p_imu) || !finite(c.marker_R_imu.coeffs()) || !finite(c.gravity_world) ||
-      !finite(c.gyro_bias) || !finite(c.accel_bias) || !finiteOpt(sd.time_offset_s) || !finiteOpt(sd.rotation_rad) ||
-      !finiteOpt(c.time_drift) || !finiteOpt(sd.time_drift) ||
-      !finiteOpt(sd.translation_m) || !finiteOpt(sd.gravity_m_s2) || !finiteOpt(sd.gravity_direction_rad) ||
-      !finiteOpt(sd.gyro_bias_rad_s) || !finiteOpt(sd.accel_bias_m_s2))
+      !finite(c.gyro_bias) || !finite(c.accel_bias) || !finiteOpt(sd.time_offset_s) ||
+      !finiteOpt(sd.rotation_rad) || !finiteOpt(c.time_drift) || !finiteOpt(sd.time_drift) ||
+      !finiteOpt(sd.translation_m) || !finiteOpt(sd.gravity_m_s2) ||
+      !finiteOpt(sd.gravity_direction_rad) || !finiteOpt(sd.gyro_bias_rad_s) ||
+      !finiteOpt(sd.accel_bias_m_s2))
     throw std::runtime_error("the calibration has a NaN or Inf value; nothing written");
   std::string y;
-  y += "# dqpose calibration: t_imu = t_pose + time_offset_s; p_marker = R p_imu + t (W_T_I = W_T_M marker_T_imu);\n";
-  y += "# gravity_world_m_s2 is g in the pose world frame; biases: w_meas = R^T w_marker + b_g, f_meas = f + b_a.\n";
+  y += "# dqpose calibration: t_imu = t_pose + time_offset_s; p_marker = R p_imu + t (W_T_I = "
+       "W_T_M marker_T_imu);\n";
+  y += "# gravity_world_m_s2 is g in the pose world frame; biases: w_meas = R^T w_marker + b_g, "
+       "f_meas = f + b_a.\n";
   y += std::string("format: ") + kFormatName + "\n";
   y += "version: " + std::to_string(kFormatVersion) + "\n";
   y += "time_offset_s: " + formatTimestamp(c.time_offset_ns) + "\n";
-  if (c.time_drift) y += "time_drift_ppm: " + number(1e6 * *c.time_drift) + "  # t_imu = t_pose + offset + drift (t_pose - t_first_pose)\n";
+  if (c.time_drift)
+    y += "time_drift_ppm: " + number(1e6 * *c.time_drift) +
+         "  # t_imu = t_pose + offset + drift (t_pose - t_first_pose)\n";
   const Eigen::Quaterniond& q = c.marker_R_imu;
   const double xyzw[4] = {q.x(), q.y(), q.z(), q.w()};
   y += "marker_T_imu:\n";
@@ -497,7 +541,8 @@ std::string formatCalibrationYaml(const calib::Calibration& c) {
     if (sd.rotation_rad) block += "    rotation_rad: " + list(*sd.rotation_rad) + "\n";
   }
   if (sd.gravity_m_s2) block += "  gravity_world_m_s2: " + list(*sd.gravity_m_s2) + "\n";
-  if (sd.gravity_direction_rad) block += "  gravity_direction_rad: " + number(*sd.gravity_direction_rad) + "\n";
+  if (sd.gravity_direction_rad)
+    block += "  gravity_direction_rad: " + number(*sd.gravity_direction_rad) + "\n";
   if (sd.gyro_bias_rad_s) block += "  gyro_bias_rad_s: " + list(*sd.gyro_bias_rad_s) + "\n";
   if (sd.accel_bias_m_s2) block += "  accel_bias_m_s2: " + list(*sd.accel_bias_m_s2) + "\n";
   if (!c.std_source.empty()) y += "std_source: " + c.std_source + "\n";
@@ -505,7 +550,8 @@ std::string formatCalibrationYaml(const calib::Calibration& c) {
   if (!c.imu_noise.empty()) {
     y += "imu_noise:  # continuous densities, Kalibr imu.yaml names and units\n";
     for (const NoiseKey& k : kNoiseKeys)
-      if (const std::optional<double>& v = c.imu_noise.*k.field) y += std::string("  ") + k.name + ": " + number(*v) + "\n";
+      if (const std::optional<double>& v = c.imu_noise.*k.field)
+        y += std::string("  ") + k.name + ": " + number(*v) + "\n";
   }
   if (!c.notes.empty()) {
     y += "notes:\n";

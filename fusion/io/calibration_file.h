@@ -41,7 +41,6 @@
 #pragma once
 
 #include <nlohmann/json_fwd.hpp>
-
 #include <string>
 #include <string_view>
 
@@ -67,7 +66,8 @@ struct CalibrationFile {
 };
 
 /// Reads any of the formats above (detected from its keys). Throws InputError.
-CalibrationFile readCalibrationFile(const std::string& path, const CalibrationReadOptions& options = {});
+CalibrationFile readCalibrationFile(const std::string& path,
+                                    const CalibrationReadOptions& options = {});
 
 /// readCalibrationFile on text in memory, `name` standing for the file (for tests and fuzzers).
 CalibrationFile readCalibrationText(std::string_view text, const std::string& name,

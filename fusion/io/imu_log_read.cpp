@@ -32,13 +32,17 @@ void checkPhysical(const double (&v)[6], const std::string& path, int line) {
     const std::string where = "column " + std::to_string(k + 2) + " (" + kImuColumns[k + 1] + "): ";
     if (gyro)
       detail::failAt(path, line,
-                     where + detail::numberText(v[k]) + " rad/s is beyond what any gyro measures (at most " +
+                     where + detail::numberText(v[k]) +
+                         " rad/s is beyond what any gyro measures (at most " +
                          detail::numberText(kMaxGyroRadS) +
-                         " rad/s per axis; the widest MEMS gyros measure +-20000 deg/s = 349 rad/s): a faulty sample, "
+                         " rad/s per axis; the widest MEMS gyros measure +-20000 deg/s = 349 "
+                         "rad/s): a faulty sample, "
                          "or a gyro in deg/s (multiply by pi/180)");
     detail::failAt(path, line,
-                   where + detail::numberText(v[k]) + " m/s^2 is beyond what any IMU accelerometer measures (at most " +
-                       detail::numberText(kMaxAccelMS2) + " m/s^2 = 204 g per axis): a faulty sample, or not in m/s^2");
+                   where + detail::numberText(v[k]) +
+                       " m/s^2 is beyond what any IMU accelerometer measures (at most " +
+                       detail::numberText(kMaxAccelMS2) +
+                       " m/s^2 = 204 g per axis): a faulty sample, or not in m/s^2");
   }
 }
 
@@ -63,12 +67,14 @@ ImuLog readImu(std::string_view text, const std::string& path) {
     const std::size_t n = text::splitCommas(data, f, 7);
     if (n != 7) {
       detail::failAt(path, ln,
-                     "expected 7 comma-separated columns (t[ns], wx, wy, wz, ax, ay, az), found " + std::to_string(n));
+                     "expected 7 comma-separated columns (t[ns], wx, wy, wz, ax, ay, az), found " +
+                         std::to_string(n));
     }
     std::int64_t t_ns;
     detail::checkNumber(text::parseInt64(f[0], t_ns), path, ln, 1, kImuColumns[0], f[0],
                         " (IMU timestamps are integer nanoseconds)");
-    for (int k = 0; k < 6; ++k) v[k] = detail::readValue(f[k + 1], path, ln, k + 2, kImuColumns[k + 1]);
+    for (int k = 0; k < 6; ++k)
+      v[k] = detail::readValue(f[k + 1], path, ln, k + 2, kImuColumns[k + 1]);
     checkPhysical(v, path, ln);
     order.check(t_ns, ln, f[0]);
     log.t_ns.push_back(t_ns);
@@ -77,7 +83,8 @@ ImuLog readImu(std::string_view text, const std::string& path) {
     log.line.push_back(ln);
   }
   if (log.empty()) detail::failFile(path, "no data rows (empty file, or only comments)");
-  if (auto warning = detail::nanosecondUnitWarning(path, log.line.front(), log.t_ns)) log.warnings.push_back(*warning);
+  if (auto warning = detail::nanosecondUnitWarning(path, log.line.front(), log.t_ns))
+    log.warnings.push_back(*warning);
   return log;
 }
 

@@ -17,13 +17,15 @@ namespace dqpose::fusion {
 class InputError : public std::runtime_error {
  public:
   /// A message that names its source itself; path() is empty and line() 0.
-  explicit InputError(const std::string& message) : std::runtime_error(message), message_(message) {}
+  explicit InputError(const std::string& message)
+      : std::runtime_error(message), message_(message) {}
   /// "PATH: message".
   InputError(const std::string& path, const std::string& message)
       : std::runtime_error(path + ": " + message), path_(path), message_(message) {}
   /// "PATH:LINE: message" (line >= 1; a line of 0 or less gives "PATH: message").
   InputError(const std::string& path, int line, const std::string& message)
-      : std::runtime_error(line > 0 ? path + ":" + std::to_string(line) + ": " + message : path + ": " + message),
+      : std::runtime_error(line > 0 ? path + ":" + std::to_string(line) + ": " + message
+                                    : path + ": " + message),
         path_(path),
         line_(line > 0 ? line : 0),
         message_(message) {}

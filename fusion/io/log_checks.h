@@ -3,7 +3,6 @@
 #pragma once
 
 #include <Eigen/Geometry>
-
 #include <cmath>
 #include <cstdint>
 #include <new>
@@ -26,10 +25,11 @@ std::string numberText(double value);
 
 /// Throws "FILE:LINE: column K (NAME): not a number: 'tok'" unless status is kOk.
 [[noreturn]] void failNumber(const std::string& path, int line, int column, const char* name,
-                             std::string_view token, text::NumberStatus status, const char* hint = "");
+                             std::string_view token, text::NumberStatus status,
+                             const char* hint = "");
 
-inline void checkNumber(text::NumberStatus status, const std::string& path, int line, int column, const char* name,
-                        std::string_view token, const char* hint = "") {
+inline void checkNumber(text::NumberStatus status, const std::string& path, int line, int column,
+                        const char* name, std::string_view token, const char* hint = "") {
   if (status != text::NumberStatus::kOk) failNumber(path, line, column, name, token, status, hint);
 }
 
@@ -44,7 +44,8 @@ inline constexpr double kMaxAbsValue = 1e12;
 
 /// The double in `token` (text::parseDouble), finite and within kMaxAbsValue; else throws
 /// "FILE:LINE: column K (NAME): ..." (failNumber / failMagnitude).
-inline double readValue(std::string_view token, const std::string& path, int line, int column, const char* name) {
+inline double readValue(std::string_view token, const std::string& path, int line, int column,
+                        const char* name) {
   double v = 0.0;
   checkNumber(text::parseDouble(token, v), path, line, column, name, token);
   if (!(std::abs(v) <= kMaxAbsValue)) failMagnitude(path, line, column, name, token);
@@ -56,7 +57,8 @@ inline double readValue(std::string_view token, const std::string& path, int lin
 /// Runs read() and turns an allocation failure into InputError "PATH: out of memory ..." (a
 /// bare std::bad_alloc names no file).
 template <typename Read>
-auto namingFileOnBadAlloc(const std::string& path, std::size_t bytes, Read&& read) -> decltype(read()) {
+auto namingFileOnBadAlloc(const std::string& path, std::size_t bytes, Read&& read)
+    -> decltype(read()) {
   try {
     return read();
   } catch (const std::bad_alloc&) {
@@ -76,14 +78,16 @@ inline constexpr double kUnitNormSquaredTolerance = 1e-14;
 inline constexpr double kMinQuaternionNorm = 0.9;
 inline constexpr double kMaxQuaternionNorm = 1.1;
 
-[[noreturn]] void failQuaternion(const std::string& path, int line, double x, double y, double z, double w, double n2);
+[[noreturn]] void failQuaternion(const std::string& path, int line, double x, double y, double z,
+                                 double w, double n2);
 
 /// The unit quaternion of file values (x, y, z, w): refused if zero or |q| outside
 /// [0.9, 1.1]; divided by |q| unless already unit to rounding (then kept bit for bit).
-inline Eigen::Quaterniond checkedQuaternion(double x, double y, double z, double w, const std::string& path,
-                                            int line) {
+inline Eigen::Quaterniond checkedQuaternion(double x, double y, double z, double w,
+                                            const std::string& path, int line) {
   const double n2 = x * x + y * y + z * z + w * w;
-  if (!(n2 >= kMinQuaternionNorm * kMinQuaternionNorm && n2 <= kMaxQuaternionNorm * kMaxQuaternionNorm)) {
+  if (!(n2 >= kMinQuaternionNorm * kMinQuaternionNorm &&
+        n2 <= kMaxQuaternionNorm * kMaxQuaternionNorm)) {
     failQuaternion(path, line, x, y, z, w, n2);
   }
   if (std::abs(n2 - 1.0) > kUnitNormSquaredTolerance) {
@@ -119,7 +123,8 @@ class TimeOrder {
   std::string_view prev_token_;
 };
 
-/// Row count for reserve(): '\n' + 1 for small texts, an estimate (+5 %) from the first 256 KiB for large ones.
+/// Row count for reserve(): '\n' + 1 for small texts, an estimate (+5 %) from the first 256 KiB for
+/// large ones.
 std::size_t estimateRows(std::string_view text);
 
 }  // namespace dqpose::fusion::detail

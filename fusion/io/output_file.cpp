@@ -29,7 +29,9 @@ std::string baseOf(const std::string& path) {
   return slash == std::string::npos ? path : path.substr(slash + 1);
 }
 
-std::string shownName(const std::string& path) { return path.empty() ? std::string("(empty path)") : path; }
+std::string shownName(const std::string& path) {
+  return path.empty() ? std::string("(empty path)") : path;
+}
 
 [[noreturn]] void failWith(const std::string& path, const char* what, int err) {
   throw OutputError(shownName(path) + ": " + what + ": " + std::strerror(err));
@@ -77,7 +79,7 @@ OutputMode outputMode(const struct stat* st, const std::string& shown) {
   const mode_t type = st->st_mode & S_IFMT;
   if (type == S_IFREG) return st->st_nlink > 1 ? OutputMode::kInPlace : OutputMode::kReplace;
   if (type == S_IFIFO || type == S_IFCHR) return OutputMode::kStreamThrough;
-  const char* what = type == S_IFDIR   ? "is a directory"
+  const char* what = type == S_IFDIR    ? "is a directory"
                      : type == S_IFSOCK ? "is a socket"
                      : type == S_IFBLK  ? "is a block device (not written to)"
                                         : "is not a regular file, FIFO or character device";
@@ -105,7 +107,8 @@ std::string temporaryName(const std::string& target, unsigned serial) {
   const std::size_t room = NAME_MAX - 1 - suffix.size();  // 1: the leading '.'
   if (base.size() > room) {
     std::size_t cut = room;
-    while (cut > 0 && (static_cast<unsigned char>(base[cut]) & 0xC0) == 0x80) --cut;  // not inside a UTF-8 character
+    while (cut > 0 && (static_cast<unsigned char>(base[cut]) & 0xC0) == 0x80)
+      --cut;  // not inside a UTF-8 character
     base.resize(cut);
   }
   return "." + base + suffix;
@@ -280,14 +283,16 @@ void probeOutput(const std::string& path, bool allow_stdout) {
   if (fd < 0) failWith(path, "cannot write", err);
   ::close(fd);
   ::unlink(temp.c_str());
-  if (mode == OutputMode::kInPlace && ::access(target.c_str(), W_OK) != 0) failWith(path, "cannot write", errno);
+  if (mode == OutputMode::kInPlace && ::access(target.c_str(), W_OK) != 0)
+    failWith(path, "cannot write", errno);
 }
 
 void probeOutputMakingFolders(const std::string& path) {
   // The nearest existing folder: the file's own, or the first one above it that exists.
   std::string folder = folderOf(path);  // "" (the working directory) or ending in '/'
   while (!folder.empty()) {
-    const std::string name = folder.size() > 1 ? folder.substr(0, folder.size() - 1) : folder;  // "/" stays
+    const std::string name =
+        folder.size() > 1 ? folder.substr(0, folder.size() - 1) : folder;  // "/" stays
     struct stat st {};
     if (::stat(name.c_str(), &st) == 0) {
       if (!S_ISDIR(st.st_mode)) failWith(path, "cannot write", ENOTDIR);

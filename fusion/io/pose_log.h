@@ -38,7 +38,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <cstdint>
 #include <optional>
 #include <stdexcept>
@@ -60,12 +59,12 @@ std::optional<PoseFormat> parsePoseFormat(std::string_view name);
 const char* poseFormatName(PoseFormat format);
 
 struct PoseLog {
-  std::string path;                        ///< where it was read from (for messages)
-  std::vector<std::int64_t> t_ns;          ///< strictly increasing
+  std::string path;                          ///< where it was read from (for messages)
+  std::vector<std::int64_t> t_ns;            ///< strictly increasing
   std::vector<Eigen::Quaterniond> rotation;  ///< world_R_body, unit norm, signs as in the file
-  std::vector<Eigen::Vector3d> position;   ///< world_p_body [m]
-  std::vector<int> line;                   ///< 1-based source line of each row (0 if made in memory)
-  std::vector<std::string> warnings;       ///< "FILE:LINE: ..." the reader noticed (not errors)
+  std::vector<Eigen::Vector3d> position;     ///< world_p_body [m]
+  std::vector<int> line;              ///< 1-based source line of each row (0 if made in memory)
+  std::vector<std::string> warnings;  ///< "FILE:LINE: ..." the reader noticed (not errors)
 
   std::size_t size() const { return t_ns.size(); }
   bool empty() const { return t_ns.empty(); }
@@ -77,7 +76,7 @@ struct ImuLog {
   std::vector<Eigen::Vector3d> gyro;   ///< [rad/s], IMU frame
   std::vector<Eigen::Vector3d> accel;  ///< specific force [m/s^2], IMU frame (+g up at rest)
   std::vector<int> line;
-  std::vector<std::string> warnings;   ///< "FILE:LINE: ..." the reader noticed (not errors)
+  std::vector<std::string> warnings;  ///< "FILE:LINE: ..." the reader noticed (not errors)
 
   std::size_t size() const { return t_ns.size(); }
   bool empty() const { return t_ns.empty(); }
@@ -100,7 +99,8 @@ PoseLog readPoseLog(const std::string& path, const PoseReadOptions& options = {}
 
 /// readPoseLog on text already in memory; `name` stands for the file in messages (and in
 /// PoseLog::path). The entry point for fuzzing. A KITTI times file is still read from its path.
-PoseLog readPoseLogText(std::string_view text, const std::string& name, const PoseReadOptions& options = {});
+PoseLog readPoseLogText(std::string_view text, const std::string& name,
+                        const PoseReadOptions& options = {});
 
 /// Reads an IMU log: `t[ns], wx, wy, wz, ax, ay, az` (exactly 7 comma-separated columns,
 /// blanks around commas allowed) with or without a `#` header line (EuRoC imu0/data.csv,

@@ -1,7 +1,6 @@
 // Pose log readers: TUM, EuRoC ground-truth CSV, KITTI; plain timestamp lists.
 // Conventions and validation rules: see fusion/pose_log.h.
 #include <Eigen/SVD>
-
 #include <cmath>
 #include <string>
 #include <string_view>
@@ -21,14 +20,16 @@ using text::NumberStatus;
 
 constexpr const char* kTumColumns[] = {"t", "tx", "ty", "tz", "qx", "qy", "qz", "qw"};
 constexpr const char* kEurocColumns[] = {"t[ns]", "px", "py", "pz", "qw", "qx", "qy", "qz"};
-constexpr const char* kKittiColumns[] = {"r00", "r01", "r02", "tx", "r10", "r11", "r12", "ty",
-                                         "r20", "r21", "r22", "tz"};
+constexpr const char* kKittiColumns[] = {"r00", "r01", "r02", "tx",  "r10", "r11",
+                                         "r12", "ty",  "r20", "r21", "r22", "tz"};
 constexpr const char* kEurocTimeHint = " (EuRoC CSV timestamps are integer nanoseconds)";
 
 /// Largest accepted ||R^T R - I||_F of a KITTI rotation block before projection.
 constexpr double kKittiOrthonormalTolerance = 0.1;
 
-[[noreturn]] void noDataRows(const std::string& path) { failFile(path, "no data rows (empty file, or only comments)"); }
+[[noreturn]] void noDataRows(const std::string& path) {
+  failFile(path, "no data rows (empty file, or only comments)");
+}
 
 void reserveRows(PoseLog& log, std::string_view text) {
   const std::size_t n = detail::estimateRows(text);
@@ -38,7 +39,8 @@ void reserveRows(PoseLog& log, std::string_view text) {
   text::reserveRows(log.line, n);
 }
 
-void pushRow(PoseLog& log, std::int64_t t_ns, const Eigen::Quaterniond& q, const Eigen::Vector3d& p, int line) {
+void pushRow(PoseLog& log, std::int64_t t_ns, const Eigen::Quaterniond& q, const Eigen::Vector3d& p,
+             int line) {
   log.t_ns.push_back(t_ns);
   log.rotation.push_back(q);
   log.position.push_back(p);
@@ -47,7 +49,9 @@ void pushRow(PoseLog& log, std::int64_t t_ns, const Eigen::Quaterniond& q, const
 
 /// Out-of-range seconds are usually nanoseconds in a blank-separated file.
 const char* secondsHint(NumberStatus status) {
-  return status == NumberStatus::kOutOfRange ? " (timestamps here are seconds: nanoseconds need a CSV file)" : "";
+  return status == NumberStatus::kOutOfRange
+             ? " (timestamps here are seconds: nanoseconds need a CSV file)"
+             : "";
 }
 
 std::string columnsHint(std::string_view data) {
@@ -88,12 +92,14 @@ PoseLog readTum(const std::string& path, std::string_view text) {
     const std::size_t n = text::splitBlanks(data, f, 9);
     if (n != 8) {
       failAt(path, ln,
-             "expected 8 columns (t tx ty tz qx qy qz qw), found " + std::to_string(n) + columnsHint(data));
+             "expected 8 columns (t tx ty tz qx qy qz qw), found " + std::to_string(n) +
+                 columnsHint(data));
     }
     std::int64_t t_ns;
     const NumberStatus t_status = text::parseSecondsToNs(f[0], t_ns);
     checkNumber(t_status, path, ln, 1, kTumColumns[0], f[0], secondsHint(t_status));
-    for (int k = 0; k < 7; ++k) v[k] = detail::readValue(f[k + 1], path, ln, k + 2, kTumColumns[k + 1]);
+    for (int k = 0; k < 7; ++k)
+      v[k] = detail::readValue(f[k + 1], path, ln, k + 2, kTumColumns[k + 1]);
     const Eigen::Quaterniond q = detail::checkedQuaternion(v[3], v[4], v[5], v[6], path, ln);
     order.check(t_ns, ln, f[0]);
     pushRow(log, t_ns, q, Eigen::Vector3d(v[0], v[1], v[2]), ln);
@@ -118,19 +124,22 @@ PoseLog readEuroc(const std::string& path, std::string_view text) {
     const std::size_t n = text::splitCommas(data, f, 8);
     if (n < 8) {
       failAt(path, ln,
-             "expected at least 8 comma-separated columns (t[ns], px, py, pz, qw, qx, qy, qz), found " +
+             "expected at least 8 comma-separated columns (t[ns], px, py, pz, qw, qx, qy, qz), "
+             "found " +
                  std::to_string(n));
     }
     std::int64_t t_ns;
     checkNumber(text::parseInt64(f[0], t_ns), path, ln, 1, kEurocColumns[0], f[0], kEurocTimeHint);
-    for (int k = 0; k < 7; ++k) v[k] = detail::readValue(f[k + 1], path, ln, k + 2, kEurocColumns[k + 1]);
+    for (int k = 0; k < 7; ++k)
+      v[k] = detail::readValue(f[k + 1], path, ln, k + 2, kEurocColumns[k + 1]);
     // File order: px py pz qw qx qy qz (w first).
     const Eigen::Quaterniond q = detail::checkedQuaternion(v[4], v[5], v[6], v[3], path, ln);
     order.check(t_ns, ln, f[0]);
     pushRow(log, t_ns, q, Eigen::Vector3d(v[0], v[1], v[2]), ln);
   }
   if (log.empty()) noDataRows(path);
-  if (auto warning = detail::nanosecondUnitWarning(path, log.line.front(), log.t_ns)) log.warnings.push_back(*warning);
+  if (auto warning = detail::nanosecondUnitWarning(path, log.line.front(), log.t_ns))
+    log.warnings.push_back(*warning);
   return log;
 }
 
@@ -139,11 +148,13 @@ Eigen::Quaterniond kittiRotation(const Eigen::Matrix3d& m, const std::string& pa
   const double off = (m.transpose() * m - Eigen::Matrix3d::Identity()).norm();
   if (!(off <= kKittiOrthonormalTolerance)) {
     failAt(path, line,
-           "rotation block is not orthonormal: ||R^T R - I|| = " + detail::numberText(off) + " (accepted up to " +
-               detail::numberText(kKittiOrthonormalTolerance) + ")");
+           "rotation block is not orthonormal: ||R^T R - I|| = " + detail::numberText(off) +
+               " (accepted up to " + detail::numberText(kKittiOrthonormalTolerance) + ")");
   }
   if (m.determinant() <= 0.0) {
-    failAt(path, line, "rotation block has determinant " + detail::numberText(m.determinant()) + " (a reflection)");
+    failAt(path, line,
+           "rotation block has determinant " + detail::numberText(m.determinant()) +
+               " (a reflection)");
   }
   // Polar decomposition: the orthonormal factor U V^T of M = U S V^T is the nearest rotation
   // in the Frobenius norm (det(U V^T) = +1 because det(M) > 0).
@@ -188,7 +199,8 @@ PoseLog readKitti(const std::string& path, std::string_view text, const PoseRead
     failFile(path, "a KITTI pose log has no timestamps: give a times file or a rate");
   }
   if (have_rate && !(std::isfinite(*options.kitti_rate_hz) && *options.kitti_rate_hz > 0.0)) {
-    failFile(path, "KITTI rate must be a positive number of Hz, got " + detail::numberText(*options.kitti_rate_hz));
+    failFile(path, "KITTI rate must be a positive number of Hz, got " +
+                       detail::numberText(*options.kitti_rate_hz));
   }
 
   PoseLog log;
@@ -204,8 +216,9 @@ PoseLog readKitti(const std::string& path, std::string_view text, const PoseRead
     const int ln = lines.number();
     const std::size_t n = text::splitBlanks(data, f, 13);
     if (n != 12) {
-      failAt(path, ln, "expected 12 columns (KITTI 3x4 [R|t], row-major), found " + std::to_string(n) +
-                           columnsHint(data));
+      failAt(path, ln,
+             "expected 12 columns (KITTI 3x4 [R|t], row-major), found " + std::to_string(n) +
+                 columnsHint(data));
     }
     for (int k = 0; k < 12; ++k) v[k] = detail::readValue(f[k], path, ln, k + 1, kKittiColumns[k]);
     Eigen::Matrix3d m;
@@ -218,8 +231,9 @@ PoseLog readKitti(const std::string& path, std::string_view text, const PoseRead
   if (have_times) {
     const std::vector<std::int64_t> times = readSecondsList(*options.kitti_times_path);
     if (times.size() != log.size()) {
-      failFile(path, std::to_string(log.size()) + " KITTI poses but " + std::to_string(times.size()) +
-                         " timestamps in " + *options.kitti_times_path);
+      failFile(path, std::to_string(log.size()) + " KITTI poses but " +
+                         std::to_string(times.size()) + " timestamps in " +
+                         *options.kitti_times_path);
     }
     log.t_ns = times;
   } else {
@@ -227,8 +241,9 @@ PoseLog readKitti(const std::string& path, std::string_view text, const PoseRead
     const long double last_ns = static_cast<long double>(log.size() - 1) * step_ns;
     if (!(last_ns < 0x1p63L)) {
       const double last_s = static_cast<double>(log.size() - 1) / *options.kitti_rate_hz;
-      failFile(path, "KITTI rate " + detail::numberText(*options.kitti_rate_hz) + " Hz is too low: pose " +
-                         std::to_string(log.size()) + " would be at " + detail::numberText(last_s) +
+      failFile(path, "KITTI rate " + detail::numberText(*options.kitti_rate_hz) +
+                         " Hz is too low: pose " + std::to_string(log.size()) + " would be at " +
+                         detail::numberText(last_s) +
                          " s, beyond the int64 nanosecond range (~292 years)");
     }
     for (std::size_t k = 0; k < log.size(); ++k) {
@@ -254,22 +269,32 @@ std::optional<PoseFormat> parsePoseFormat(std::string_view name) {
 
 const char* poseFormatName(PoseFormat format) {
   switch (format) {
-    case PoseFormat::kAuto: return "auto";
-    case PoseFormat::kTum: return "tum";
-    case PoseFormat::kEuroc: return "euroc";
-    case PoseFormat::kKitti: return "kitti";
+    case PoseFormat::kAuto:
+      return "auto";
+    case PoseFormat::kTum:
+      return "tum";
+    case PoseFormat::kEuroc:
+      return "euroc";
+    case PoseFormat::kKitti:
+      return "kitti";
   }
   return "auto";
 }
 
-PoseLog readPoseLogText(std::string_view text, const std::string& name, const PoseReadOptions& options) {
+PoseLog readPoseLogText(std::string_view text, const std::string& name,
+                        const PoseReadOptions& options) {
   return detail::namingFileOnBadAlloc(name, text.size(), [&] {
-    const PoseFormat format = options.format == PoseFormat::kAuto ? detectFormat(name, text) : options.format;
+    const PoseFormat format =
+        options.format == PoseFormat::kAuto ? detectFormat(name, text) : options.format;
     switch (format) {
-      case PoseFormat::kTum: return readTum(name, text);
-      case PoseFormat::kEuroc: return readEuroc(name, text);
-      case PoseFormat::kKitti: return readKitti(name, text, options);
-      case PoseFormat::kAuto: break;
+      case PoseFormat::kTum:
+        return readTum(name, text);
+      case PoseFormat::kEuroc:
+        return readEuroc(name, text);
+      case PoseFormat::kKitti:
+        return readKitti(name, text, options);
+      case PoseFormat::kAuto:
+        break;
     }
     failFile(name, "unknown pose log format");
   });
@@ -304,8 +329,8 @@ std::vector<std::int64_t> readTimestampsText(std::string_view text, const std::s
         if (!csv && n == 12) failAt(path, ln, "a KITTI pose log (12 columns) has no timestamps");
       } else if (n != columns) {
         failAt(path, ln,
-               "expected " + std::to_string(columns) + " columns like line " + std::to_string(first_line) +
-                   ", found " + std::to_string(n));
+               "expected " + std::to_string(columns) + " columns like line " +
+                   std::to_string(first_line) + ", found " + std::to_string(n));
       }
       std::int64_t t_ns;
       if (csv) {

@@ -16,19 +16,22 @@ constexpr std::size_t kFlushBytes = std::size_t{1} << 20;
 
 void checkWritable(const PoseLog& log) {
   if (log.rotation.size() != log.t_ns.size() || log.position.size() != log.t_ns.size()) {
-    throw std::invalid_argument("writeTum: " + log.path + ": t_ns, rotation and position have different sizes (" +
-                                std::to_string(log.t_ns.size()) + ", " + std::to_string(log.rotation.size()) +
-                                ", " + std::to_string(log.position.size()) + ")");
+    throw std::invalid_argument(
+        "writeTum: " + log.path + ": t_ns, rotation and position have different sizes (" +
+        std::to_string(log.t_ns.size()) + ", " + std::to_string(log.rotation.size()) + ", " +
+        std::to_string(log.position.size()) + ")");
   }
   for (std::size_t i = 0; i < log.size(); ++i) {
     if (!log.rotation[i].coeffs().allFinite() || !log.position[i].allFinite()) {
-      throw std::runtime_error("pose " + std::to_string(i) + " (t = " + formatTimestamp(log.t_ns[i]) +
+      throw std::runtime_error("pose " + std::to_string(i) +
+                               " (t = " + formatTimestamp(log.t_ns[i]) +
                                " s) has a NaN or Inf value; nothing written");
     }
   }
 }
 
-void appendRow(std::string& out, std::int64_t t_ns, const Eigen::Quaterniond& q, const Eigen::Vector3d& p) {
+void appendRow(std::string& out, std::int64_t t_ns, const Eigen::Quaterniond& q,
+               const Eigen::Vector3d& p) {
   text::appendSeconds(out, t_ns);
   for (int k = 0; k < 3; ++k) {
     out.push_back(' ');
@@ -54,7 +57,8 @@ std::string formatTum(const PoseLog& log) {
   checkWritable(log);
   std::string out = kTumHeader;
   out.reserve(out.size() + log.size() * 128);
-  for (std::size_t i = 0; i < log.size(); ++i) appendRow(out, log.t_ns[i], log.rotation[i], log.position[i]);
+  for (std::size_t i = 0; i < log.size(); ++i)
+    appendRow(out, log.t_ns[i], log.rotation[i], log.position[i]);
   return out;
 }
 

@@ -37,7 +37,9 @@ extern "C" void removeTempFilesAndReraise(int sig) {
 void installHandlers() {
   for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
     struct sigaction old {};
-    if (::sigaction(sig, nullptr, &old) != 0 || old.sa_handler != SIG_DFL || (old.sa_flags & SA_SIGINFO) != 0) continue;
+    if (::sigaction(sig, nullptr, &old) != 0 || old.sa_handler != SIG_DFL ||
+        (old.sa_flags & SA_SIGINFO) != 0)
+      continue;
     struct sigaction action {};
     action.sa_handler = removeTempFilesAndReraise;
     sigemptyset(&action.sa_mask);
@@ -45,7 +47,8 @@ void installHandlers() {
     ::sigaction(sig, &action, nullptr);
   }
   struct sigaction old {};
-  if (::sigaction(SIGXFSZ, nullptr, &old) == 0 && old.sa_handler == SIG_DFL && (old.sa_flags & SA_SIGINFO) == 0) {
+  if (::sigaction(SIGXFSZ, nullptr, &old) == 0 && old.sa_handler == SIG_DFL &&
+      (old.sa_flags & SA_SIGINFO) == 0) {
     ::signal(SIGXFSZ, SIG_IGN);
   }
 }
@@ -62,7 +65,8 @@ int registerTempFile(const std::string& path) noexcept {
   if (path.size() >= PATH_MAX) return -1;
   for (int k = 0; k < kSlots; ++k) {
     int expected = kFree;
-    if (!g_slots[k].state.compare_exchange_strong(expected, kFilling, std::memory_order_acq_rel)) continue;
+    if (!g_slots[k].state.compare_exchange_strong(expected, kFilling, std::memory_order_acq_rel))
+      continue;
     std::memcpy(g_slots[k].path, path.c_str(), path.size() + 1);
     g_slots[k].state.store(kActive, std::memory_order_release);
     return k;

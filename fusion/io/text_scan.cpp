@@ -79,7 +79,8 @@ FileBuffer readWholeFile(const std::string& path) {
 
   // Regular files: one allocation of the stat size (+1 to see EOF without regrowing);
   // pipes and devices report 0 and grow geometrically.
-  FileBuffer buffer(S_ISREG(st.st_mode) ? static_cast<std::size_t>(st.st_size) + 1 : std::size_t{1} << 16);
+  FileBuffer buffer(S_ISREG(st.st_mode) ? static_cast<std::size_t>(st.st_size) + 1
+                                        : std::size_t{1} << 16);
   while (true) {
     if (buffer.size() == buffer.capacity()) {
       FileBuffer bigger(buffer.capacity() * 2);
@@ -87,7 +88,8 @@ FileBuffer readWholeFile(const std::string& path) {
       bigger.setSize(buffer.size());
       buffer = std::move(bigger);
     }
-    const ssize_t got = ::read(fd, buffer.data() + buffer.size(), buffer.capacity() - buffer.size());
+    const ssize_t got =
+        ::read(fd, buffer.data() + buffer.size(), buffer.capacity() - buffer.size());
     if (got < 0) {
       if (errno == EINTR) continue;
       fail(shown, "cannot read", errno);
@@ -104,17 +106,23 @@ FileBuffer readFile(const std::string& path) {
   try {
     return readWholeFile(path);
   } catch (const std::bad_alloc&) {
-    throw InputError(path.empty() ? std::string("(empty path)") : path, "out of memory while reading it");
+    throw InputError(path.empty() ? std::string("(empty path)") : path,
+                     "out of memory while reading it");
   }
 }
 
 const char* describe(NumberStatus status) {
   switch (status) {
-    case NumberStatus::kOk: return "ok";
-    case NumberStatus::kNotNumber: return "not a number";
-    case NumberStatus::kNotFinite: return "not finite";
-    case NumberStatus::kOutOfRange: return "out of range";
-    case NumberStatus::kNotInteger: return "not an integer";
+    case NumberStatus::kOk:
+      return "ok";
+    case NumberStatus::kNotNumber:
+      return "not a number";
+    case NumberStatus::kNotFinite:
+      return "not finite";
+    case NumberStatus::kOutOfRange:
+      return "out of range";
+    case NumberStatus::kNotInteger:
+      return "not an integer";
   }
   return "invalid";
 }
@@ -123,8 +131,9 @@ std::string messageNumber(double value) {
   char buf[64];
   const double a = std::fabs(value);
   const bool plain = a == 0.0 || (a >= 1e-4 && a < 1e15);
-  const std::to_chars_result r = plain ? std::to_chars(buf, buf + sizeof(buf), value, std::chars_format::fixed)
-                                       : std::to_chars(buf, buf + sizeof(buf), value);
+  const std::to_chars_result r =
+      plain ? std::to_chars(buf, buf + sizeof(buf), value, std::chars_format::fixed)
+            : std::to_chars(buf, buf + sizeof(buf), value);
   return std::string(buf, r.ptr);
 }
 
@@ -134,7 +143,8 @@ std::string quoted(std::string_view token) {
   std::string out = "'";
   for (std::size_t i = 0; i < token.size() && i < kMax; ++i) {
     const auto c = static_cast<unsigned char>(token[i]);
-    if (c < 0x20 || c == 0x7f) {  // NUL would end the C string of the message; others garble a terminal
+    if (c < 0x20 ||
+        c == 0x7f) {  // NUL would end the C string of the message; others garble a terminal
       out += "\\x";
       out.push_back(kHex[c >> 4]);
       out.push_back(kHex[c & 15]);

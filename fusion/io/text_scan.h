@@ -11,9 +11,9 @@
 #include <cstring>
 #include <limits>
 #include <memory>
-#include <utility>
 #include <string>
 #include <string_view>
+#include <utility>
 
 namespace dqpose::fusion::text {
 
@@ -112,7 +112,8 @@ class LineReader {
 
 /// ' ', '\t', '\r', '\v', '\f' (one compare and a bit test).
 inline bool isBlank(char c) {
-  constexpr std::uint64_t kBlanks = (1ull << ' ') | (1ull << '\t') | (1ull << '\r') | (1ull << '\v') | (1ull << '\f');
+  constexpr std::uint64_t kBlanks =
+      (1ull << ' ') | (1ull << '\t') | (1ull << '\r') | (1ull << '\v') | (1ull << '\f');
   const auto u = static_cast<unsigned char>(c);
   return u <= ' ' && ((kBlanks >> u) & 1u) != 0;
 }
@@ -134,7 +135,8 @@ inline std::string_view dataPart(std::string_view line) {
 }
 
 /// Splits s at runs of blanks. Stores at most max_fields fields; returns how many there are.
-inline std::size_t splitBlanks(std::string_view s, std::string_view* fields, std::size_t max_fields) {
+inline std::size_t splitBlanks(std::string_view s, std::string_view* fields,
+                               std::size_t max_fields) {
   std::size_t n = 0;
   const char* p = s.data();
   const char* const end = p + s.size();
@@ -150,7 +152,8 @@ inline std::size_t splitBlanks(std::string_view s, std::string_view* fields, std
 
 /// Splits s at commas, each field trimmed of blanks ("1, 2" -> "1", "2"; "1,,2" has an
 /// empty middle field). Stores at most max_fields fields; returns how many there are.
-inline std::size_t splitCommas(std::string_view s, std::string_view* fields, std::size_t max_fields) {
+inline std::size_t splitCommas(std::string_view s, std::string_view* fields,
+                               std::size_t max_fields) {
   std::size_t n = 0;
   const char* p = s.data();
   const char* const end = p + s.size();
@@ -237,7 +240,8 @@ inline NumberStatus parseSecondsToNs(std::string_view s, std::int64_t& t_ns) {
   }
   const long n_int = int_end - int_begin;
   const long n_frac = frac_end - frac_begin;
-  if (n_int + n_frac == 0) return isNonFiniteWord(s) ? NumberStatus::kNotFinite : NumberStatus::kNotNumber;
+  if (n_int + n_frac == 0)
+    return isNonFiniteWord(s) ? NumberStatus::kNotFinite : NumberStatus::kNotNumber;
   long exponent = 0;
   if (p < end && (*p == 'e' || *p == 'E')) {
     ++p;
@@ -276,15 +280,16 @@ inline NumberStatus parseSecondsToNs(std::string_view s, std::int64_t& t_ns) {
     if (acc == limit) return NumberStatus::kOutOfRange;
     ++acc;
   }
-  t_ns = negative ? static_cast<std::int64_t>(std::uint64_t{0} - acc) : static_cast<std::int64_t>(acc);
+  t_ns =
+      negative ? static_cast<std::int64_t>(std::uint64_t{0} - acc) : static_cast<std::int64_t>(acc);
   return NumberStatus::kOk;
 }
 
 /// Appends t_ns as seconds with exactly 9 decimals ("-0.000000001", "1403636580.838555648").
 inline void appendSeconds(std::string& out, std::int64_t t_ns) {
   const bool negative = t_ns < 0;
-  const std::uint64_t magnitude =
-      negative ? std::uint64_t{0} - static_cast<std::uint64_t>(t_ns) : static_cast<std::uint64_t>(t_ns);
+  const std::uint64_t magnitude = negative ? std::uint64_t{0} - static_cast<std::uint64_t>(t_ns)
+                                           : static_cast<std::uint64_t>(t_ns);
   char buf[32];
   char* p = buf;
   if (negative) *p++ = '-';

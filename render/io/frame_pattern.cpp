@@ -33,9 +33,11 @@ FramePattern::FramePattern(std::string pattern) : pattern_(std::move(pattern)) {
       ++j;
     }
     if (j >= pattern_.size() || (pattern_[j] != 'd' && pattern_[j] != 'i')) {
-      throw InputError("output pattern '" + pattern_ + "': only %d-style conversions (%d, %04d ...) and %% are allowed");
+      throw InputError("output pattern '" + pattern_ +
+                       "': only %d-style conversions (%d, %04d ...) and %% are allowed");
     }
-    if (has_number_) throw InputError("output pattern '" + pattern_ + "': more than one frame number");
+    if (has_number_)
+      throw InputError("output pattern '" + pattern_ + "': more than one frame number");
     has_number_ = true;
     zero_pad_ = zero;
     width_ = width;

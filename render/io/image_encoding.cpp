@@ -23,7 +23,8 @@ Eigen::Vector3f linearBackground(const OutputOptions& options) {
   if (!options.background_srgb) return Eigen::Vector3f::Zero();
   Eigen::Vector3f out;
   for (int c = 0; c < 3; ++c) {
-    out[c] = static_cast<float>(srgbToLinear(std::clamp(static_cast<double>((*options.background_srgb)[c]), 0.0, 1.0)));
+    out[c] = static_cast<float>(
+        srgbToLinear(std::clamp(static_cast<double>((*options.background_srgb)[c]), 0.0, 1.0)));
   }
   return out;
 }
@@ -32,7 +33,8 @@ Eigen::Vector3f linearBackground(const OutputOptions& options) {
 
 ImageFileFormat imageFormatFromPath(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   if (ext == ".png") return ImageFileFormat::kPng;
   if (ext == ".exr") return ImageFileFormat::kExr;
   throw InputError(path + ": unsupported image format '" + ext + "' (use .png or .exr)");
@@ -50,13 +52,16 @@ void encodeRgba8(const Image& image, const OutputOptions& options, std::vector<s
 }
 
 void encodeRgba8(const Image& image, const OutputOptions& options, std::uint8_t* out_pixels) {
-  const std::size_t n = static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
+  const std::size_t n =
+      static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
   const SrgbQuantizer& q = quantizer();
   const bool has_background = options.background_srgb.has_value();
   const Eigen::Vector3f bg = linearBackground(options);
   // Over a background colour every pixel is opaque; on the transparent default alpha is coverage.
-  const std::uint8_t empty[4] = {has_background ? q(bg.x()) : std::uint8_t{0}, has_background ? q(bg.y()) : std::uint8_t{0},
-                                 has_background ? q(bg.z()) : std::uint8_t{0}, has_background ? std::uint8_t{255} : std::uint8_t{0}};
+  const std::uint8_t empty[4] = {has_background ? q(bg.x()) : std::uint8_t{0},
+                                 has_background ? q(bg.y()) : std::uint8_t{0},
+                                 has_background ? q(bg.z()) : std::uint8_t{0},
+                                 has_background ? std::uint8_t{255} : std::uint8_t{0}};
   auto pixels = [&](std::size_t begin, std::size_t end) {
     const float* src = image.rgba.data() + 4 * begin;
     std::uint8_t* dst = out_pixels + 4 * begin;
@@ -87,8 +92,9 @@ void encodeRgba8(const Image& image, const OutputOptions& options, std::uint8_t*
   if (n <= kChunk) {
     pixels(0, n);
   } else {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kChunk),
-                      [&](const tbb::blocked_range<std::size_t>& r) { pixels(r.begin(), r.end()); });
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, n, kChunk),
+        [&](const tbb::blocked_range<std::size_t>& r) { pixels(r.begin(), r.end()); });
   }
 }
 
@@ -105,16 +111,19 @@ std::vector<float> encodeRgbaFloat(const Image& image, const OutputOptions& opti
   return out;
 }
 
-void encodeImage(const std::string& path, const Image& image, const OutputOptions& options, EncodedImage& out) {
+void encodeImage(const std::string& path, const Image& image, const OutputOptions& options,
+                 EncodedImage& out) {
   out.format = imageFormatFromPath(path);
   if (image.width < 1 || image.height < 1 ||
-      image.rgba.size() != 4 * static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height)) {
+      image.rgba.size() !=
+          4 * static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height)) {
     throw RenderError(path + ": image has no pixels");
   }
   out.width = image.width;
   out.height = image.height;
   if (out.format == ImageFileFormat::kPng) {
-    out.rgba8.resize(4 * static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height));
+    out.rgba8.resize(4 * static_cast<std::size_t>(image.width) *
+                     static_cast<std::size_t>(image.height));
     encodeRgba8(image, options, out.rgba8.data());
   } else {
     out.rgba_float = encodeRgbaFloat(image, options);

@@ -4,7 +4,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -54,6 +53,7 @@ struct EncodedImage {
 };
 
 /// encodeRgba8 or encodeRgbaFloat into `out` (storage reused), by the format of `path`.
-void encodeImage(const std::string& path, const Image& image, const OutputOptions& options, EncodedImage& out);
+void encodeImage(const std::string& path, const Image& image, const OutputOptions& options,
+                 EncodedImage& out);
 
 }  // namespace dqpose::render

@@ -10,10 +10,13 @@
 
 namespace dqpose::render {
 
-void writeEncoded(const std::string& path, const EncodedImage& image, const OutputOptions& options) {
-  const std::size_t values = 4 * static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
+void writeEncoded(const std::string& path, const EncodedImage& image,
+                  const OutputOptions& options) {
+  const std::size_t values =
+      4 * static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
   const bool png = image.format == ImageFileFormat::kPng;
-  if (image.width < 1 || image.height < 1 || (png ? image.rgba8.size() : image.rgba_float.size()) != values) {
+  if (image.width < 1 || image.height < 1 ||
+      (png ? image.rgba8.size() : image.rgba_float.size()) != values) {
     throw RenderError(path + ": image has no pixels");
   }
   const WriterPlugin& plugin = writerPlugin();

@@ -25,20 +25,20 @@ typedef int (*DqposeWriteSinkFn)(void* context, const void* bytes, size_t size);
 /// it encodes in memory (OpenImageIO's IOProxy) and hands the bytes to `sink`, so the file
 /// itself is written, checked and renamed by the caller (fusion::OutputFile).
 typedef struct DqposeWriteJob {
-  int abi;                   /* DQPOSE_WRITER_ABI */
-  const char* format;        /* OIIO format name: "png" or "openexr" */
-  const char* path;          /* the file's name, for OpenImageIO's messages only */
-  DqposeWriteSinkFn sink;    /* called once with the whole encoded file */
+  int abi;                /* DQPOSE_WRITER_ABI */
+  const char* format;     /* OIIO format name: "png" or "openexr" */
+  const char* path;       /* the file's name, for OpenImageIO's messages only */
+  DqposeWriteSinkFn sink; /* called once with the whole encoded file */
   void* sink_context;
   int width, height, channels;
-  int is_float;              /* 0: uint8 samples, 1: float samples */
+  int is_float; /* 0: uint8 samples, 1: float samples */
   const void* pixels;
-  int unassociated_alpha;    /* the colour samples are not premultiplied by alpha */
-  const char* color_space;   /* oiio:ColorSpace */
-  int png_compression;       /* zlib level, PNG only */
-  int png_filter;            /* libpng filter flags (e.g. 0x08 = none), PNG only; 0: libpng's choice */
-  const char* compression;   /* "compression" attribute, or NULL */
-  const char* date_time;     /* "DateTime" attribute, or NULL */
+  int unassociated_alpha;  /* the colour samples are not premultiplied by alpha */
+  const char* color_space; /* oiio:ColorSpace */
+  int png_compression;     /* zlib level, PNG only */
+  int png_filter; /* libpng filter flags (e.g. 0x08 = none), PNG only; 0: libpng's choice */
+  const char* compression; /* "compression" attribute, or NULL */
+  const char* date_time;   /* "DateTime" attribute, or NULL */
 } DqposeWriteJob;
 
 /// Encodes one image and passes it to job->sink; returns 0 on success, else copies a message to

@@ -55,7 +55,8 @@ void PixelBuffer::resize(std::size_t bytes) {
     const auto base = reinterpret_cast<std::uintptr_t>(map);
     const std::uintptr_t aligned = (base + kHugePage - 1) / kHugePage * kHugePage;
 #ifdef MADV_HUGEPAGE
-    ::madvise(reinterpret_cast<void*>(aligned), capacity, MADV_HUGEPAGE);  // a hint: fine if refused
+    ::madvise(reinterpret_cast<void*>(aligned), capacity,
+              MADV_HUGEPAGE);  // a hint: fine if refused
 #endif
     mapping_ = map;
     mapping_bytes_ = length;

@@ -31,10 +31,12 @@ std::vector<std::filesystem::path> codeFolders() {
     std::error_code ec;
     const std::filesystem::path folder = std::filesystem::weakly_canonical(file, ec).parent_path();
     if (ec || folder.empty()) return;
-    if (std::find(folders.begin(), folders.end(), folder) == folders.end()) folders.push_back(folder);
+    if (std::find(folders.begin(), folders.end(), folder) == folders.end())
+      folders.push_back(folder);
   };
   Dl_info info{};
-  if (::dladdr(reinterpret_cast<const void*>(&codeFolders), &info) != 0 && info.dli_fname && *info.dli_fname) {
+  if (::dladdr(reinterpret_cast<const void*>(&codeFolders), &info) != 0 && info.dli_fname &&
+      *info.dli_fname) {
     add(info.dli_fname);
   }
   std::error_code ec;
@@ -50,11 +52,13 @@ std::vector<std::filesystem::path> codeFolders() {
 /// depend on the build folder still being there.
 std::vector<std::string> pluginCandidates() {
   std::vector<std::string> candidates;
-  if (const char* env = std::getenv("DQPOSE_OIIO_PLUGIN"); env && *env) candidates.emplace_back(env);
+  if (const char* env = std::getenv("DQPOSE_OIIO_PLUGIN"); env && *env)
+    candidates.emplace_back(env);
   for (const std::filesystem::path& folder : codeFolders()) {
     for (const char* relative : {".", DQPOSE_PLUGIN_FROM_LIBDIR, DQPOSE_PLUGIN_FROM_BINDIR}) {
       const std::string path = (folder / relative / kPluginName).lexically_normal().string();
-      if (std::find(candidates.begin(), candidates.end(), path) == candidates.end()) candidates.push_back(path);
+      if (std::find(candidates.begin(), candidates.end(), path) == candidates.end())
+        candidates.push_back(path);
     }
   }
   return candidates;
@@ -75,8 +79,8 @@ WriterPlugin loadPlugin() {
     }
     plugin.write = reinterpret_cast<DqposeWriteImageFn>(::dlsym(handle, DQPOSE_WRITE_IMAGE_SYMBOL));
     if (plugin.write) {
-      plugin.library_version =
-          reinterpret_cast<DqposeImageLibraryVersionFn>(::dlsym(handle, DQPOSE_IMAGE_LIBRARY_VERSION_SYMBOL));
+      plugin.library_version = reinterpret_cast<DqposeImageLibraryVersionFn>(
+          ::dlsym(handle, DQPOSE_IMAGE_LIBRARY_VERSION_SYMBOL));
       plugin.path = path;
       plugin.error.clear();
       return plugin;
@@ -86,7 +90,8 @@ WriterPlugin loadPlugin() {
   if (plugin.error.empty()) {
     std::string looked;
     for (const std::string& path : candidates) looked += (looked.empty() ? "" : ", ") + path;
-    plugin.error = std::string(kPluginName) + " not found (looked for " + looked + "; set DQPOSE_OIIO_PLUGIN to its path)";
+    plugin.error = std::string(kPluginName) + " not found (looked for " + looked +
+                   "; set DQPOSE_OIIO_PLUGIN to its path)";
   }
   return plugin;
 }

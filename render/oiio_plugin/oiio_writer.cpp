@@ -20,10 +20,11 @@ int fail(char* error, size_t size, const std::string& message) {
 
 }  // namespace
 
-extern "C" __attribute__((visibility("default"))) int dqpose_write_image_v1(const DqposeWriteJob* job, char* error,
-                                                                            size_t error_size) {
+extern "C" __attribute__((visibility("default"))) int dqpose_write_image_v1(
+    const DqposeWriteJob* job, char* error, size_t error_size) {
   try {
-    if (!job || job->abi != DQPOSE_WRITER_ABI || !job->sink) return fail(error, error_size, "image writer ABI mismatch");
+    if (!job || job->abi != DQPOSE_WRITER_ABI || !job->sink)
+      return fail(error, error_size, "image writer ABI mismatch");
     std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create(job->format);
     if (!out) return fail(error, error_size, OIIO::geterror());
     const OIIO::TypeDesc type = job->is_float ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::UINT8;
@@ -46,7 +47,8 @@ extern "C" __attribute__((visibility("default"))) int dqpose_write_image_v1(cons
     if (!out->open(job->path, spec) || !out->write_image(type, job->pixels) || !out->close()) {
       return fail(error, error_size, out->geterror());
     }
-    if (job->sink(job->sink_context, encoded.data(), encoded.size()) != 0) return fail(error, error_size, "");
+    if (job->sink(job->sink_context, encoded.data(), encoded.size()) != 0)
+      return fail(error, error_size, "");
     return 0;
   } catch (const std::exception& e) {
     return fail(error, error_size, e.what());

@@ -6,10 +6,10 @@
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
-#include <cstdlib>
-#include <cstring>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <vector>
@@ -37,8 +37,10 @@ constexpr int kTitlePx = 34;
 std::string quote(const std::string& s) {
   std::string out = "'";
   for (char c : s) {
-    if (c == '\'') out += "''";
-    else if (c != '\n') out += c;
+    if (c == '\'')
+      out += "''";
+    else if (c != '\n')
+      out += c;
   }
   return out + "'";
 }
@@ -54,7 +56,8 @@ void appendNumber(std::string& out, double v, const char* format = "%.10g") {
 }
 
 /// A datablock: rows of `columns(k)` for k in [0, n), a NaN row after every gap step of t_s.
-void appendBlock(std::string& out, const std::string& name, const std::vector<double>& t_s, std::size_t width,
+void appendBlock(std::string& out, const std::string& name, const std::vector<double>& t_s,
+                 std::size_t width,
                  const std::function<void(std::size_t, std::vector<double>&)>& columns) {
   const std::vector<std::size_t> gaps = gapSteps(t_s);
   std::size_t next_gap = 0;
@@ -86,9 +89,12 @@ struct SeriesStyle {
 /// "with ... lc rgb ..." for a series.
 std::string withStyle(const SeriesStyle& s) {
   switch (s.role) {
-    case SeriesRole::kRaw: return "with points pt 7 ps 0.7 lc rgb '" + s.color + "'";
-    case SeriesRole::kReference: return "with lines lw 2.5 lc rgb '" + s.color + "'";
-    case SeriesRole::kCurve: break;
+    case SeriesRole::kRaw:
+      return "with points pt 7 ps 0.7 lc rgb '" + s.color + "'";
+    case SeriesRole::kReference:
+      return "with lines lw 2.5 lc rgb '" + s.color + "'";
+    case SeriesRole::kCurve:
+      break;
   }
   return "with lines lw 1.5 lc rgb '" + s.color + "'";
 }
@@ -106,16 +112,20 @@ struct Panel {
 
 class ScriptWriter {
  public:
-  ScriptWriter(const FigureData& figure, const FigureOptions& options) : fig_(figure), options_(options) {
+  ScriptWriter(const FigureData& figure, const FigureOptions& options)
+      : fig_(figure), options_(options) {
     // Colours: every log but the reference in order, then error tables that score no drawn log.
     std::size_t next = 0;
     for (const PoseSeries& s : fig_.poses) {
-      pose_styles_.push_back({s.role == SeriesRole::kReference ? kReferenceColor : kPalette[next++ % kPaletteSize], s.role});
+      pose_styles_.push_back(
+          {s.role == SeriesRole::kReference ? kReferenceColor : kPalette[next++ % kPaletteSize],
+           s.role});
     }
     for (const ErrorSeries& e : fig_.errors) {
       std::string color;
       for (std::size_t i = 0; i < fig_.poses.size(); ++i) {
-        if (fig_.poses[i].role != SeriesRole::kReference && fig_.poses[i].label == e.label) color = pose_styles_[i].color;
+        if (fig_.poses[i].role != SeriesRole::kReference && fig_.poses[i].label == e.label)
+          color = pose_styles_[i].color;
       }
       const bool own = color.empty();
       if (own) color = kPalette[next++ % kPaletteSize];
@@ -131,26 +141,31 @@ class ScriptWriter {
   void data(std::string& out) const {
     for (std::size_t i = 0; i < fig_.poses.size(); ++i) {
       const PoseSeries& s = fig_.poses[i];
-      appendBlock(out, "$P" + std::to_string(i), s.t_s, 8, [&](std::size_t k, std::vector<double>& row) {
-        row = {s.position_m[k].x(), s.position_m[k].y(), s.position_m[k].z(), s.rotation.angle_deg[k],
-               s.rotation.axis[k].x(), s.rotation.axis[k].y(), s.rotation.axis[k].z()};
-      });
+      appendBlock(out, "$P" + std::to_string(i), s.t_s, 8,
+                  [&](std::size_t k, std::vector<double>& row) {
+                    row = {s.position_m[k].x(),     s.position_m[k].y(),    s.position_m[k].z(),
+                           s.rotation.angle_deg[k], s.rotation.axis[k].x(), s.rotation.axis[k].y(),
+                           s.rotation.axis[k].z()};
+                  });
       const AngularVelocityTable& w = s.angular_velocity;
-      appendBlock(out, "$W" + std::to_string(i), w.t_s, 5, [&](std::size_t k, std::vector<double>& row) {
-        const Eigen::Vector3d& o = w.omega_body_rad_s[k];
-        row = {o.x(), o.y(), o.z(), o.norm()};
-      });
+      appendBlock(out, "$W" + std::to_string(i), w.t_s, 5,
+                  [&](std::size_t k, std::vector<double>& row) {
+                    const Eigen::Vector3d& o = w.omega_body_rad_s[k];
+                    row = {o.x(), o.y(), o.z(), o.norm()};
+                  });
     }
     for (std::size_t i = 0; i < fig_.errors.size(); ++i) {
       const ErrorSeries& e = fig_.errors[i];
-      appendBlock(out, "$E" + std::to_string(i), e.t_s, 5, [&](std::size_t k, std::vector<double>& row) {
-        row = {1e3 * e.ape_translation_m[k], e.ape_rotation_deg[k], 1e3 * e.ape_translation_rms_m[k],
-               e.ape_rotation_rms_deg[k]};
-      });
-      appendBlock(out, "$R" + std::to_string(i), e.rpe_t_s, 5, [&](std::size_t k, std::vector<double>& row) {
-        row = {1e3 * e.rpe_translation_m[k], e.rpe_rotation_deg[k], 1e3 * e.rpe_translation_rms_m[k],
-               e.rpe_rotation_rms_deg[k]};
-      });
+      appendBlock(out, "$E" + std::to_string(i), e.t_s, 5,
+                  [&](std::size_t k, std::vector<double>& row) {
+                    row = {1e3 * e.ape_translation_m[k], e.ape_rotation_deg[k],
+                           1e3 * e.ape_translation_rms_m[k], e.ape_rotation_rms_deg[k]};
+                  });
+      appendBlock(out, "$R" + std::to_string(i), e.rpe_t_s, 5,
+                  [&](std::size_t k, std::vector<double>& row) {
+                    row = {1e3 * e.rpe_translation_m[k], e.rpe_rotation_deg[k],
+                           1e3 * e.rpe_translation_rms_m[k], e.rpe_rotation_rms_deg[k]};
+                  });
     }
   }
 
@@ -166,10 +181,12 @@ class ScriptWriter {
     for (int c = 0; c < 3; ++c) {
       const std::string a(1, axes[c]);
       position.push_back(posePanel("position " + a + " (world)", a + " [m]", 2 + c, false));
-      Panel p = posePanel("rotation axis " + a + " (world)", "axis " + a + " (unit vector)", 6 + c, false);
+      Panel p = posePanel("rotation axis " + a + " (world)", "axis " + a + " (unit vector)", 6 + c,
+                          false);
       p.yrange = "[-1.05:1.05]";
       axis.push_back(p);
-      omega.push_back(posePanel("angular velocity " + a + " (body)", "ω " + a + " [rad/s]", 2 + c, true));
+      omega.push_back(
+          posePanel("angular velocity " + a + " (body)", "ω " + a + " [rad/s]", 2 + c, true));
     }
     add(position);
     add(axis);
@@ -179,8 +196,10 @@ class ScriptWriter {
     top.equal_axes = true;
     top.xlabel = "x [m]";
     topViewRanges(top);
-    add({posePanel("rotation angle", "angle [deg]", 5, false), posePanel("|ω| (body)", "|ω| [rad/s]", 5, true), top});
-    add({errorPanel("APE translation", "error [mm]", "$E", 2), errorPanel("APE rotation", "error [deg]", "$E", 3)});
+    add({posePanel("rotation angle", "angle [deg]", 5, false),
+         posePanel("|ω| (body)", "|ω| [rad/s]", 5, true), top});
+    add({errorPanel("APE translation", "error [mm]", "$E", 2),
+         errorPanel("APE rotation", "error [deg]", "$E", 3)});
     add({errorPanel("RPE translation, at each pair's first pose", "error [mm]", "$R", 2),
          errorPanel("RPE rotation, at each pair's first pose", "error [deg]", "$R", 3)});
     return rows;
@@ -193,7 +212,9 @@ class ScriptWriter {
     for (std::size_t i : order) {
       const PoseSeries& s = fig_.poses[i];
       std::string label = s.label;
-      const char* role = s.role == SeriesRole::kRaw ? "raw" : s.role == SeriesRole::kReference ? "reference" : nullptr;
+      const char* role = s.role == SeriesRole::kRaw         ? "raw"
+                         : s.role == SeriesRole::kReference ? "reference"
+                                                            : nullptr;
       if (role && label != role) label += std::string(" (") + role + ")";
       label += "; ω: ";
       label += angularVelocitySourceName(s.angular_velocity.source);
@@ -201,17 +222,20 @@ class ScriptWriter {
     }
     for (std::size_t i = 0; i < fig_.errors.size(); ++i) {
       if (!error_has_own_entry_[i]) continue;
-      entries.push_back("2 " + withStyle(error_styles_[i]) + " title " + quote(fig_.errors[i].label + " (per-pose errors)"));
+      entries.push_back("2 " + withStyle(error_styles_[i]) + " title " +
+                        quote(fig_.errors[i].label + " (per-pose errors)"));
     }
     if (!fig_.gaps.empty()) {
-      entries.push_back("2 with boxes fs solid 1.0 noborder fc rgb '" + std::string(kGapColor) + "' title 'gap in the data'");
+      entries.push_back("2 with boxes fs solid 1.0 noborder fc rgb '" + std::string(kGapColor) +
+                        "' title 'gap in the data'");
     }
     return entries;
   }
 
   std::string title() const {
     std::string t = options_.title;
-    if (fig_.origin_ns != 0) t += (t.empty() ? "" : "    ") + ("t0 = " + fusion::formatTimestamp(fig_.origin_ns) + " s");
+    if (fig_.origin_ns != 0)
+      t += (t.empty() ? "" : "    ") + ("t0 = " + fusion::formatTimestamp(fig_.origin_ns) + " s");
     return t;
   }
 
@@ -252,7 +276,8 @@ class ScriptWriter {
   /// Column `column` of $P (omega = false) or $W (omega = true) over time; column 0: the top
   /// view (x, y). A series without a finite value there is left out (gnuplot refuses a plot
   /// whose every point is undefined).
-  Panel posePanel(const std::string& title, const std::string& ylabel, int column, bool omega) const {
+  Panel posePanel(const std::string& title, const std::string& ylabel, int column,
+                  bool omega) const {
     Panel p;
     p.title = title;
     p.ylabel = ylabel;
@@ -301,28 +326,32 @@ class ScriptWriter {
     p.yrange = range(cy, half);
   }
 
-  Panel errorPanel(const std::string& title, const std::string& ylabel, const std::string& block, int column) const {
+  Panel errorPanel(const std::string& title, const std::string& ylabel, const std::string& block,
+                   int column) const {
     Panel p;
     p.title = title;
     p.ylabel = ylabel;
     p.xlabel = time_label();
     p.log_y = options_.log_errors;
     char window[96];
-    std::snprintf(window, sizeof(window), " (thin: each pose; thick: RMS over %.3g s)", fig_.error_window_s);
+    std::snprintf(window, sizeof(window), " (thin: each pose; thick: RMS over %.3g s)",
+                  fig_.error_window_s);
     p.title += window;
     std::vector<std::string> rms;
     for (std::size_t i = 0; i < fig_.errors.size(); ++i) {
       const ErrorSeries& e = fig_.errors[i];
-      const std::vector<double>& values = block == "$E" ? (column == 2 ? e.ape_translation_m : e.ape_rotation_deg)
-                                                        : (column == 2 ? e.rpe_translation_m : e.rpe_rotation_deg);
-      const bool any = std::any_of(values.begin(), values.end(), [&](double v) { return p.log_y ? v > 0.0 : std::isfinite(v); });
+      const std::vector<double>& values =
+          block == "$E" ? (column == 2 ? e.ape_translation_m : e.ape_rotation_deg)
+                        : (column == 2 ? e.rpe_translation_m : e.rpe_rotation_deg);
+      const bool any = std::any_of(values.begin(), values.end(),
+                                   [&](double v) { return p.log_y ? v > 0.0 : std::isfinite(v); });
       if (!any) continue;
       // Each error thin and faint (alpha 0xA0 of 0xFF transparent), its running RMS on top.
       const std::string color = error_styles_[i].color.substr(1);
-      p.plots.push_back(block + std::to_string(i) + " using 1:" + std::to_string(column) + " with lines lw 0.8 lc rgb '#A0" +
-                        color + "' notitle");
-      rms.push_back(block + std::to_string(i) + " using 1:" + std::to_string(column + 2) + " with lines lw 2.2 lc rgb '#" +
-                    color + "' notitle");
+      p.plots.push_back(block + std::to_string(i) + " using 1:" + std::to_string(column) +
+                        " with lines lw 0.8 lc rgb '#A0" + color + "' notitle");
+      rms.push_back(block + std::to_string(i) + " using 1:" + std::to_string(column + 2) +
+                    " with lines lw 2.2 lc rgb '#" + color + "' notitle");
     }
     p.plots.insert(p.plots.end(), rms.begin(), rms.end());
     return p;
@@ -338,15 +367,17 @@ std::string terminal(ImageFormat format, int width, int height) {
   const std::string font = " noenhanced font 'DejaVu Sans,11'";
   switch (format) {
     case ImageFormat::kPng:
-      return "set terminal pngcairo size " + std::to_string(width) + "," + std::to_string(height) + font +
-             " background rgb 'white'\n";
+      return "set terminal pngcairo size " + std::to_string(width) + "," + std::to_string(height) +
+             font + " background rgb 'white'\n";
     case ImageFormat::kSvg:
-      return "set terminal svg size " + std::to_string(width) + "," + std::to_string(height) + font +
-             " background rgb 'white'\n";
-    case ImageFormat::kPdf: break;
+      return "set terminal svg size " + std::to_string(width) + "," + std::to_string(height) +
+             font + " background rgb 'white'\n";
+    case ImageFormat::kPdf:
+      break;
   }
   char size[64];
-  std::snprintf(size, sizeof(size), "%.3fin,%.3fin", width / 72.0, height / 72.0);  // one point per pixel
+  std::snprintf(size, sizeof(size), "%.3fin,%.3fin", width / 72.0,
+                height / 72.0);  // one point per pixel
   return std::string("set terminal pdfcairo size ") + size + font + "\n";
 }
 
@@ -362,9 +393,11 @@ std::string screen(double v) {
 class ScratchImage {
  public:
   explicit ScratchImage(const std::string& extension) {
-    std::string pattern = (std::filesystem::temp_directory_path() / "dqpose-plot-XXXXXX").string() + extension;
+    std::string pattern =
+        (std::filesystem::temp_directory_path() / "dqpose-plot-XXXXXX").string() + extension;
     const int fd = ::mkstemps(pattern.data(), static_cast<int>(extension.size()));
-    if (fd < 0) throw PlotError(pattern + ": cannot make a temporary file: " + std::strerror(errno));
+    if (fd < 0)
+      throw PlotError(pattern + ": cannot make a temporary file: " + std::strerror(errno));
     ::close(fd);
     path_ = pattern;
     slot_ = fusion::registerTempFile(path_);
@@ -391,7 +424,8 @@ int legendHeight(std::size_t entries) {
 
 std::optional<ImageFormat> imageFormatFromPath(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   if (ext == ".png") return ImageFormat::kPng;
   if (ext == ".svg") return ImageFormat::kSvg;
   if (ext == ".pdf") return ImageFormat::kPdf;
@@ -403,14 +437,15 @@ int panelRows(const FigureData& figure) {
   return static_cast<int>(ScriptWriter(figure, options).rows().size());
 }
 
-std::string gnuplotScript(const FigureData& figure, const FigureOptions& options, const std::string& output_path,
-                          ImageFormat format) {
+std::string gnuplotScript(const FigureData& figure, const FigureOptions& options,
+                          const std::string& output_path, ImageFormat format) {
   const ScriptWriter writer(figure, options);
   const std::vector<std::vector<Panel>> rows = writer.rows();
   const std::vector<std::string> legend = writer.legend();
   const int legend_px = legendHeight(legend.size()) + (writer.title().empty() ? 0 : kTitlePx);
   const int row_count = std::max<int>(1, static_cast<int>(rows.size()));
-  const int height = options.height_px > 0 ? options.height_px : legend_px + row_count * kRowHeightPx;
+  const int height =
+      options.height_px > 0 ? options.height_px : legend_px + row_count * kRowHeightPx;
   const int width = std::max(options.width_px, 200);
   const double legend_h = std::min(0.5, static_cast<double>(legend_px) / height);
   const double row_h = (1.0 - legend_h) / row_count;
@@ -423,16 +458,21 @@ std::string gnuplotScript(const FigureData& figure, const FigureOptions& options
 
   // The legend row.
   out += "set origin 0," + screen(1.0 - legend_h) + "\nset size 1," + screen(legend_h) + "\n";
-  out += "unset border\nunset tics\nunset xlabel\nunset ylabel\nset xrange [0:1]\nset yrange [10:11]\n";
-  out += "set lmargin 2\nset rmargin 2\nset tmargin " + std::string(writer.title().empty() ? "0.5" : "2.5") + "\nset bmargin 0\n";
+  out +=
+      "unset border\nunset tics\nunset xlabel\nunset ylabel\nset xrange [0:1]\nset yrange "
+      "[10:11]\n";
+  out += "set lmargin 2\nset rmargin 2\nset tmargin " +
+         std::string(writer.title().empty() ? "0.5" : "2.5") + "\nset bmargin 0\n";
   if (!writer.title().empty()) out += "set title " + quote(writer.title()) + " font ',13'\n";
-  out += "set key center center horizontal maxcols " + std::to_string(kLegendColumns) + " samplen 3 spacing 1.3 font ',12'\n";
+  out += "set key center center horizontal maxcols " + std::to_string(kLegendColumns) +
+         " samplen 3 spacing 1.3 font ',12'\n";
   out += "plot ";
   for (std::size_t k = 0; k < legend.size(); ++k) out += (k ? ", " : "") + legend[k];
   out += legend.empty() ? "2 notitle\n" : "\n";
 
   // The panels.
-  out += "unset title\nunset key\nset border\nset tics\nset grid lc rgb '#d0d0d0'\nset autoscale y\n";
+  out +=
+      "unset title\nunset key\nset border\nset tics\nset grid lc rgb '#d0d0d0'\nset autoscale y\n";
   out += "set lmargin 10\nset rmargin 3\nset tmargin 2.6\nset bmargin 3.4\n";
   const std::string gaps = writer.gapObjects();
   for (std::size_t r = 0; r < rows.size(); ++r) {
@@ -442,7 +482,8 @@ std::string gnuplotScript(const FigureData& figure, const FigureOptions& options
     for (std::size_t c = 0; c < row.size(); ++c) {
       const Panel& p = row[c];
       out += "set origin " + screen(static_cast<double>(c) * w) + "," + screen(y) + "\n";
-      out += std::string(p.equal_axes ? "set size ratio -1 " : "set size noratio ") + screen(w) + "," + screen(row_h) + "\n";
+      out += std::string(p.equal_axes ? "set size ratio -1 " : "set size noratio ") + screen(w) +
+             "," + screen(row_h) + "\n";
       out += "set title " + quote(p.title) + " font ',12'\n";
       out += "set xlabel " + quote(p.xlabel) + "\nset ylabel " + quote(p.ylabel) + "\n";
       out += p.yrange.empty() ? "set autoscale y\n" : "set yrange " + p.yrange + "\n";
@@ -464,7 +505,8 @@ std::string gnuplotScript(const FigureData& figure, const FigureOptions& options
 
 void drawFigure(const FigureData& figure, const FigureOptions& options, const std::string& path) {
   const std::optional<ImageFormat> format = imageFormatFromPath(path);
-  if (!format) throw fusion::InputError(path + ": unsupported plot format (use .png, .svg or .pdf)");
+  if (!format)
+    throw fusion::InputError(path + ": unsupported plot format (use .png, .svg or .pdf)");
   const std::string program = requireGnuplot();
   fusion::OutputFile output(path);  // an unwritable name fails before gnuplot runs
   const ScratchImage scratch(std::filesystem::path(path).extension().string());

@@ -26,9 +26,9 @@ enum class ImageFormat { kPng, kSvg, kPdf };
 std::optional<ImageFormat> imageFormatFromPath(const std::string& path);
 
 struct FigureOptions {
-  int width_px = 1800;  ///< the whole figure (PDF: one point per pixel)
-  int height_px = 0;    ///< 0: from the number of panel rows
-  std::string title;    ///< above the legend; empty: none
+  int width_px = 1800;      ///< the whole figure (PDF: one point per pixel)
+  int height_px = 0;        ///< 0: from the number of panel rows
+  std::string title;        ///< above the legend; empty: none
   bool log_errors = false;  ///< logarithmic error axes
 };
 
@@ -36,8 +36,8 @@ struct FigureOptions {
 int panelRows(const FigureData& figure);
 
 /// The gnuplot script (data inline, as datablocks) that draws `figure` into output_path.
-std::string gnuplotScript(const FigureData& figure, const FigureOptions& options, const std::string& output_path,
-                          ImageFormat format);
+std::string gnuplotScript(const FigureData& figure, const FigureOptions& options,
+                          const std::string& output_path, ImageFormat format);
 
 /// Draws the figure into `path` (format from its extension) with gnuplot (render/plot/gnuplot.h):
 /// gnuplot writes a temporary file in the same folder, renamed onto `path` only when gnuplot

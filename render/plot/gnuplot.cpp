@@ -26,7 +26,8 @@ bool isExecutableFile(const std::string& path) {
 
 /// `name` itself if it holds a '/', else the first executable PATH entry of that name.
 std::optional<std::string> lookUp(const std::string& name) {
-  if (name.find('/') != std::string::npos) return isExecutableFile(name) ? std::optional<std::string>(name) : std::nullopt;
+  if (name.find('/') != std::string::npos)
+    return isExecutableFile(name) ? std::optional<std::string>(name) : std::nullopt;
   const char* path = std::getenv("PATH");
   std::string_view rest = path ? path : "/usr/local/bin:/usr/bin:/bin";
   while (true) {
@@ -45,7 +46,8 @@ std::optional<std::string> lookUp(const std::string& name) {
 class MemoryFile {
  public:
   explicit MemoryFile(const char* name) : fd_(::memfd_create(name, MFD_CLOEXEC)) {
-    if (fd_ < 0) throw PlotError(std::string("cannot run gnuplot: memfd_create: ") + std::strerror(errno));
+    if (fd_ < 0)
+      throw PlotError(std::string("cannot run gnuplot: memfd_create: ") + std::strerror(errno));
   }
   MemoryFile(const MemoryFile&) = delete;
   MemoryFile& operator=(const MemoryFile&) = delete;
@@ -56,7 +58,9 @@ class MemoryFile {
     while (!bytes.empty()) {
       const ssize_t n = ::write(fd_, bytes.data(), bytes.size());
       if (n < 0 && errno == EINTR) continue;
-      if (n < 0) throw PlotError(std::string("cannot run gnuplot: writing its script: ") + std::strerror(errno));
+      if (n < 0)
+        throw PlotError(std::string("cannot run gnuplot: writing its script: ") +
+                        std::strerror(errno));
       bytes.remove_prefix(static_cast<std::size_t>(n));
     }
     ::lseek(fd_, 0, SEEK_SET);
@@ -88,9 +92,12 @@ std::optional<std::string> findGnuplot() {
 std::string requireGnuplot() {
   if (std::optional<std::string> program = findGnuplot()) return *program;
   const char* env = std::getenv("DQPOSE_GNUPLOT");
-  if (env && *env) throw PlotError(std::string("gnuplot not found: DQPOSE_GNUPLOT=") + env + " is not an executable program");
+  if (env && *env)
+    throw PlotError(std::string("gnuplot not found: DQPOSE_GNUPLOT=") + env +
+                    " is not an executable program");
   throw PlotError(
-      "gnuplot not found on PATH: install Debian's gnuplot-nox (apt-get install gnuplot-nox), or set DQPOSE_GNUPLOT "
+      "gnuplot not found on PATH: install Debian's gnuplot-nox (apt-get install gnuplot-nox), or "
+      "set DQPOSE_GNUPLOT "
       "to the program");
 }
 
@@ -106,9 +113,11 @@ void runGnuplot(const std::string& program, const std::string& script) {
   std::vector<std::string> storage = {program, "-"};
   std::vector<char*> argv = {storage[0].data(), storage[1].data(), nullptr};
   pid_t pid = -1;
-  const int spawn_error = ::posix_spawn(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
+  const int spawn_error =
+      ::posix_spawn(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
-  if (spawn_error != 0) throw PlotError("cannot run " + program + ": " + std::strerror(spawn_error));
+  if (spawn_error != 0)
+    throw PlotError("cannot run " + program + ": " + std::strerror(spawn_error));
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0) {
     if (errno != EINTR) throw PlotError("cannot wait for " + program + ": " + std::strerror(errno));
@@ -116,9 +125,11 @@ void runGnuplot(const std::string& program, const std::string& script) {
   if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
   std::string message = errors.read();
   while (!message.empty() && (message.back() == '\n' || message.back() == ' ')) message.pop_back();
-  const std::string how = WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status))
-                                            : "signal " + std::to_string(WIFSIGNALED(status) ? WTERMSIG(status) : 0);
-  throw PlotError(program + " failed (" + how + ")" + (message.empty() ? std::string() : ":\n" + message));
+  const std::string how =
+      WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status))
+                        : "signal " + std::to_string(WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+  throw PlotError(program + " failed (" + how + ")" +
+                  (message.empty() ? std::string() : ":\n" + message));
 }
 
 }  // namespace dqpose::render::plot

@@ -23,8 +23,8 @@ bool inWindow(double t, const std::optional<double>& start, const std::optional<
 
 /// Keeps the rows k of every vector in `columns...` whose t_s[k] is inside the window.
 template <typename... Columns>
-void keepWindow(std::vector<double>& t_s, const std::optional<double>& start, const std::optional<double>& end,
-                Columns&... columns) {
+void keepWindow(std::vector<double>& t_s, const std::optional<double>& start,
+                const std::optional<double>& end, Columns&... columns) {
   std::size_t out = 0;
   for (std::size_t k = 0; k < t_s.size(); ++k) {
     if (!inWindow(t_s[k], start, end)) continue;
@@ -43,12 +43,14 @@ PoseSeries poseSeries(const LabelledLog& in, SeriesRole role, std::int64_t origi
   s.t_s = secondsSinceOrigin(in.log.t_ns, origin_ns);
   s.position_m = in.log.position;
   s.rotation = rotationAngleAxis(in.log.rotation);
-  s.angular_velocity = role == SeriesRole::kCurve ? splineAngularVelocity(in.log, origin_ns)
-                                                  : finiteDifferenceAngularVelocity(in.log, origin_ns);
+  s.angular_velocity = role == SeriesRole::kCurve
+                           ? splineAngularVelocity(in.log, origin_ns)
+                           : finiteDifferenceAngularVelocity(in.log, origin_ns);
   return s;
 }
 
-ErrorSeries errorSeries(const std::string& label, const fusion::PoseErrorTable& table, std::int64_t origin_ns) {
+ErrorSeries errorSeries(const std::string& label, const fusion::PoseErrorTable& table,
+                        std::int64_t origin_ns) {
   ErrorSeries e;
   e.label = label;
   for (const fusion::PoseErrorRow& r : table.rows) {
@@ -74,7 +76,8 @@ std::vector<std::int64_t> errorTimes(const fusion::PoseErrorTable& table) {
 
 /// Sorted, overlapping intervals merged.
 std::vector<Interval> mergeIntervals(std::vector<Interval> in) {
-  std::sort(in.begin(), in.end(), [](const Interval& a, const Interval& b) { return a.begin_s < b.begin_s; });
+  std::sort(in.begin(), in.end(),
+            [](const Interval& a, const Interval& b) { return a.begin_s < b.begin_s; });
   std::vector<Interval> out;
   for (const Interval& i : in) {
     if (!out.empty() && i.begin_s <= out.back().end_s) {
@@ -92,7 +95,8 @@ const char* angularVelocitySourceName(AngularVelocitySource source) {
   return source == AngularVelocitySource::kSpline ? "B-spline, analytic" : "finite differences";
 }
 
-std::vector<double> secondsSinceOrigin(const std::vector<std::int64_t>& t_ns, std::int64_t origin_ns) {
+std::vector<double> secondsSinceOrigin(const std::vector<std::int64_t>& t_ns,
+                                       std::int64_t origin_ns) {
   std::vector<double> out;
   out.reserve(t_ns.size());
   for (std::int64_t t : t_ns) out.push_back(fusion::secondsSince(t, origin_ns));
@@ -117,7 +121,8 @@ RotationTable rotationAngleAxis(const std::vector<Eigen::Quaterniond>& world_R_b
   return out;
 }
 
-AngularVelocityTable finiteDifferenceAngularVelocity(const fusion::PoseLog& log, std::int64_t origin_ns) {
+AngularVelocityTable finiteDifferenceAngularVelocity(const fusion::PoseLog& log,
+                                                     std::int64_t origin_ns) {
   AngularVelocityTable out;
   out.source = AngularVelocitySource::kFiniteDifference;
   for (std::size_t i = 0; i + 1 < log.size(); ++i) {
@@ -146,7 +151,8 @@ AngularVelocityTable splineAngularVelocity(const fusion::PoseLog& log, std::int6
   };
   for (std::size_t i = 0; i + 1 < curve.size(); ++i) {
     const double t0 = curve.keyTime(i), t1 = curve.keyTime(i + 1);
-    const int steps = std::max(1, static_cast<int>(std::ceil((t1 - t0) * kSplineSampleRateHz - 1e-9)));
+    const int steps =
+        std::max(1, static_cast<int>(std::ceil((t1 - t0) * kSplineSampleRateHz - 1e-9)));
     for (int j = 0; j < steps; ++j) sample(t0 + (t1 - t0) * j / steps);
   }
   sample(curve.keyTime(curve.size() - 1));
@@ -175,7 +181,8 @@ std::vector<Interval> findGaps(const std::vector<std::int64_t>& t_ns, std::int64
   return out;
 }
 
-std::vector<double> runningRms(const std::vector<double>& t_s, const std::vector<double>& values, double window_s) {
+std::vector<double> runningRms(const std::vector<double>& t_s, const std::vector<double>& values,
+                               double window_s) {
   std::vector<double> out(values.size());
   const double half = 0.5 * window_s;
   std::size_t lo = 0, hi = 0;  // the window is [lo, hi)
@@ -212,11 +219,13 @@ std::int64_t chooseTimeOrigin(const FigureInputs& inputs) {
 
 FigureData prepareFigure(const FigureInputs& inputs) {
   if (inputs.curves.empty() && inputs.raw.empty() && !inputs.reference && inputs.errors.empty()) {
-    throw fusion::InputError("nothing to plot: give a pose log, or a table of per-pose errors (eval --errors)");
+    throw fusion::InputError(
+        "nothing to plot: give a pose log, or a table of per-pose errors (eval --errors)");
   }
   if (inputs.start_ns && inputs.end_ns && *inputs.end_ns < *inputs.start_ns) {
-    throw fusion::InputError("the time window ends (" + fusion::formatTimestamp(*inputs.end_ns) + " s) before it starts (" +
-                             fusion::formatTimestamp(*inputs.start_ns) + " s)");
+    throw fusion::InputError("the time window ends (" + fusion::formatTimestamp(*inputs.end_ns) +
+                             " s) before it starts (" + fusion::formatTimestamp(*inputs.start_ns) +
+                             " s)");
   }
   FigureData fig;
   fig.origin_ns = chooseTimeOrigin(inputs);
@@ -239,8 +248,10 @@ FigureData prepareFigure(const FigureInputs& inputs) {
     for (const std::vector<LabelledLog>* group : {&inputs.curves, &inputs.raw}) {
       for (const LabelledLog& l : *group) {
         try {
-          const fusion::EvalResult result = fusion::evaluate(inputs.reference->log, l.log, inputs.eval);
-          fig.errors.push_back(errorSeries(l.label, fusion::poseErrors(result, inputs.reference->log), fig.origin_ns));
+          const fusion::EvalResult result =
+              fusion::evaluate(inputs.reference->log, l.log, inputs.eval);
+          fig.errors.push_back(errorSeries(
+              l.label, fusion::poseErrors(result, inputs.reference->log), fig.origin_ns));
         } catch (const fusion::InputError& e) {
           fig.warnings.push_back(l.label + ": no errors against the reference: " + e.what());
         }
@@ -269,12 +280,14 @@ FigureData prepareFigure(const FigureInputs& inputs) {
     if (e.t_s.size() < 2) continue;
     std::vector<double> steps(e.t_s.size() - 1);
     for (std::size_t k = 0; k + 1 < e.t_s.size(); ++k) steps[k] = e.t_s[k + 1] - e.t_s[k];
-    std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
+    std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2),
+                     steps.end());
     densest = std::min(densest, steps[steps.size() / 2]);
     lo = std::min(lo, e.t_s.front());
     hi = std::max(hi, e.t_s.back());
   }
-  if (std::isfinite(densest)) fig.error_window_s = std::max(kErrorWindowPoints * densest, (hi - lo) / kErrorWindowsPerSpan);
+  if (std::isfinite(densest))
+    fig.error_window_s = std::max(kErrorWindowPoints * densest, (hi - lo) / kErrorWindowsPerSpan);
   for (ErrorSeries& e : fig.errors) {
     e.ape_translation_rms_m = runningRms(e.t_s, e.ape_translation_m, fig.error_window_s);
     e.ape_rotation_rms_deg = runningRms(e.t_s, e.ape_rotation_deg, fig.error_window_s);
@@ -282,9 +295,11 @@ FigureData prepareFigure(const FigureInputs& inputs) {
     e.rpe_rotation_rms_deg = runningRms(e.rpe_t_s, e.rpe_rotation_deg, fig.error_window_s);
   }
   if (rows == 0) {
-    throw fusion::InputError("no pose or error lies inside the time window [" +
-                             (inputs.start_ns ? fusion::formatTimestamp(*inputs.start_ns) : std::string("first")) + ", " +
-                             (inputs.end_ns ? fusion::formatTimestamp(*inputs.end_ns) : std::string("last")) + "] s");
+    throw fusion::InputError(
+        "no pose or error lies inside the time window [" +
+        (inputs.start_ns ? fusion::formatTimestamp(*inputs.start_ns) : std::string("first")) +
+        ", " + (inputs.end_ns ? fusion::formatTimestamp(*inputs.end_ns) : std::string("last")) +
+        "] s");
   }
   for (const Interval& g : mergeIntervals(gaps)) {
     const double begin = fig.start_s ? std::max(g.begin_s, *fig.start_s) : g.begin_s;

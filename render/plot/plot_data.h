@@ -12,9 +12,9 @@
 //     kFiniteDifference  omega_{i+1/2} = log(q_i^-1 q_{i+1}) / (t_{i+1} - t_i), at the middle
 //                        of each step: what a raw stream itself says;
 //     kSpline            analytic, from the interpolating cubic B-spline through the log's poses
-//                        (dq::PoseInterpolator, kBSpline, order 4, split; derivatives = 1), at every
-//                        pose and at evenly spaced times between poses further apart than
-//                        1 / kSplineSampleRateHz;
+//                        (dq::PoseInterpolator, kBSpline, order 4, split; derivatives = 1), at
+//                        every pose and at evenly spaced times between poses further apart than 1 /
+//                        kSplineSampleRateHz;
 //   errors       APE translation [m] / rotation [deg] at each matched reference time, RPE at the
 //                start time of its pair (fusion/eval/pose_errors.h);
 //   gaps         steps between consecutive timestamps longer than kGapFactor times the median
@@ -24,7 +24,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -58,7 +57,8 @@ enum class SeriesRole {
 };
 
 /// Seconds since origin_ns of each timestamp.
-std::vector<double> secondsSinceOrigin(const std::vector<std::int64_t>& t_ns, std::int64_t origin_ns);
+std::vector<double> secondsSinceOrigin(const std::vector<std::int64_t>& t_ns,
+                                       std::int64_t origin_ns);
 
 /// Angle [deg] and axis of each rotation, sign-continuous (see the file comment).
 struct RotationTable {
@@ -74,7 +74,8 @@ struct AngularVelocityTable {
   std::vector<Eigen::Vector3d> omega_body_rad_s;
 };
 /// Finite differences of consecutive poses (n - 1 rows; none for fewer than 2 poses).
-AngularVelocityTable finiteDifferenceAngularVelocity(const fusion::PoseLog& log, std::int64_t origin_ns);
+AngularVelocityTable finiteDifferenceAngularVelocity(const fusion::PoseLog& log,
+                                                     std::int64_t origin_ns);
 /// From the interpolating cubic B-spline through the log (one row for a single pose: zero).
 /// Throws what fusion::makeInterpolator throws.
 AngularVelocityTable splineAngularVelocity(const fusion::PoseLog& log, std::int64_t origin_ns);
@@ -114,7 +115,8 @@ struct ErrorSeries {
 
 /// The RMS of the values whose time lies in [t_k - window_s / 2, t_k + window_s / 2], for each
 /// k (t_s increasing; O(n)). window_s = 0 gives |values|.
-std::vector<double> runningRms(const std::vector<double>& t_s, const std::vector<double>& values, double window_s);
+std::vector<double> runningRms(const std::vector<double>& t_s, const std::vector<double>& values,
+                               double window_s);
 
 /// The running-RMS window of the error panels: kErrorWindowPoints times the median step of
 /// the densest error series, and at least the span shown divided by kErrorWindowsPerSpan (so a
@@ -137,16 +139,17 @@ struct FigureInputs {
   std::vector<LabelledLog> raw;
   std::optional<LabelledLog> reference;
   std::vector<LabelledErrors> errors;  ///< tables read from `eval --errors` files
-  fusion::EvalOptions eval;            ///< how curves and raw streams are scored against the reference
+  fusion::EvalOptions eval;  ///< how curves and raw streams are scored against the reference
   std::optional<std::int64_t> start_ns, end_ns;  ///< the time window shown (default: everything)
 };
 
 struct FigureData {
   std::int64_t origin_ns = 0;
-  std::vector<PoseSeries> poses;    ///< curves, raw streams, then the reference
-  std::vector<ErrorSeries> errors;  ///< per curve / raw stream against the reference, then the tables
-  std::vector<Interval> gaps;       ///< of every series, merged, inside the window
-  double error_window_s = 0.0;      ///< of the errors' running RMS (see kErrorWindowPoints)
+  std::vector<PoseSeries> poses;  ///< curves, raw streams, then the reference
+  std::vector<ErrorSeries>
+      errors;                   ///< per curve / raw stream against the reference, then the tables
+  std::vector<Interval> gaps;   ///< of every series, merged, inside the window
+  double error_window_s = 0.0;  ///< of the errors' running RMS (see kErrorWindowPoints)
   std::optional<double> start_s, end_s;
   std::vector<std::string> warnings;  ///< e.g. a log that matches no reference time
 };

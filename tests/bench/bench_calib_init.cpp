@@ -10,7 +10,8 @@
 //     1e6 s away) of 36 s, 6 min and 1 h, made in this process, the initializer in a forked child:
 //     wall (steady clock), CPU (wait4 of the child), peak memory above the inherited data (the
 //     child's VmHWM after a reset, minus its VmRSS at the start).
-// Timings on a shared machine are noisy: compare the ratios of one run; write `uptime` next to them.
+// Timings on a shared machine are noisy: compare the ratios of one run; write `uptime` next to
+// them.
 //
 // Options: --sizes a,b,c (seconds of synthetic data), --repeat N (runs of (a), best taken).
 #include <malloc.h>
@@ -69,7 +70,8 @@ Timing best(int repeat, const std::function<void()>& f) {
     const double c0 = cpuNow();
     const auto w0 = std::chrono::steady_clock::now();
     f();
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
     const double cpu = cpuNow() - c0;
     if (wall < t.wall) t = {wall, cpu};
   }
@@ -143,7 +145,8 @@ void realRecording(int repeat) {
   InitializerOptions o;
   o.gravity_magnitude = 9.8;
   fusion::calib::InitializerResult res;
-  const Timing whole = best(repeat, [&] { res = fusion::calib::initializeCalibration(poses, imu, o); });
+  const Timing whole =
+      best(repeat, [&] { res = fusion::calib::initializeCalibration(poses, imu, o); });
   // The steps, as the initializer runs them.
   const fusion::calib::RateSamples pr = fusion::calib::poseBodyRates(poses);
   const fusion::calib::RateSamples gr = fusion::calib::gyroRates(imu);
@@ -152,7 +155,8 @@ void realRecording(int repeat) {
     (void)fusion::calib::poseBodyRates(poses);
     (void)fusion::calib::gyroRates(imu);
   });
-  const Timing t_search = best(repeat, [&] { search = fusion::calib::searchTimeOffset(pr, gr, o.search); });
+  const Timing t_search =
+      best(repeat, [&] { search = fusion::calib::searchTimeOffset(pr, gr, o.search); });
   fusion::calib::RotationAlignment ra;
   const Timing t_rot = best(repeat, [&] {
     ra = fusion::calib::alignRotationRates(pr, gr, search.offset_s, Eigen::Quaterniond::Identity(),
@@ -161,11 +165,13 @@ void realRecording(int repeat) {
   fusion::calib::LeverArmOptions lo;
   lo.gravity_magnitude = 9.8;
   const Timing t_lever = best(repeat, [&] {
-    const fusion::calib::LeverArmProblem p(poses, imu, ra.offset_s, ra.marker_R_imu, ra.gyro_bias, lo);
+    const fusion::calib::LeverArmProblem p(poses, imu, ra.offset_s, ra.marker_R_imu, ra.gyro_bias,
+                                           lo);
     (void)p.solve({});
   });
   // Baseline: the fit of the same recording with the authors' calibration.
-  const fusion::calib::Calibration authors = fusion::readCalibrationFile(dir + "mocap2gt_calib.yaml").calibration;
+  const fusion::calib::Calibration authors =
+      fusion::readCalibrationFile(dir + "mocap2gt_calib.yaml").calibration;
   fusion::FitInputs in;
   fusion::PoseStream st;
   st.log = poses;
@@ -179,25 +185,27 @@ void realRecording(int repeat) {
   const Timing t_fit = best(1, [&] { (void)fusion::fitTrajectory(in, fo); });
   // What `fuse` adds: the unit check on every fuse with an IMU (the authors' offset given), and
   // `fuse --estimate time-offset,extrinsic,gravity,biases` from nothing: calibration + fit.
-  const Timing t_units = best(repeat, [&] {
-    (void)fusion::calib::checkImuUnits(poses, imu, authors.time_offset_ns, 9.8);
-  });
+  const Timing t_units = best(
+      repeat, [&] { (void)fusion::calib::checkImuUnits(poses, imu, authors.time_offset_ns, 9.8); });
   fusion::calib::FuseCalibrationRequest request;
   request.estimate = fusion::calib::parseEstimateList("time-offset,extrinsic,gravity,biases");
   fusion::calib::Calibration initial, refined;
   const Timing t_fuse = best(1, [&] {
     fusion::FitOptions options;
     options.gravity_magnitude = 9.8;
-    fusion::calib::FuseCalibration fc = fusion::calib::prepareFuseCalibration(in, request, &options);
+    fusion::calib::FuseCalibration fc =
+        fusion::calib::prepareFuseCalibration(in, request, &options);
     initial = fc.calibration;
     (void)fusion::calib::fitWithCalibration(in, options, &fc);
     refined = fc.calibration;
   });
 
-  std::printf("\n### (a) real MoCap2GT recording, 75 s (%zu poses, %zu IMU samples)\n\n", poses.size(), imu.size());
+  std::printf("\n### (a) real MoCap2GT recording, 75 s (%zu poses, %zu IMU samples)\n\n",
+              poses.size(), imu.size());
   std::printf("| step | wall [ms] | CPU [ms] | CPU / fit CPU |\n|---|---|---|---|\n");
   auto row = [&](const char* name, const Timing& t) {
-    std::printf("| %s | %.1f | %.1f | %.4f |\n", name, t.wall * 1e3, t.cpu * 1e3, t.cpu / t_fit.cpu);
+    std::printf("| %s | %.1f | %.1f | %.4f |\n", name, t.wall * 1e3, t.cpu * 1e3,
+                t.cpu / t_fit.cpu);
   };
   row("rate samples (pose interval rates, gyro)", t_rates);
   row("1. coarse offset search (FFT over every lag)", t_search);
@@ -206,30 +214,42 @@ void realRecording(int repeat) {
   row("**whole initializer**", whole);
   row("baseline: fitTrajectory with the authors' calibration", t_fit);
   row("unit check of every fuse (checkImuUnits)", t_units);
-  row("**fuse from nothing: prepareFuseCalibration + fitWithCalibration (refined in the fit)**", t_fuse);
-  std::printf("\n| calibration vs the authors' | time offset [ms] | rotation [deg] | lever arm [mm] | gravity vs the "
-              "authors' q_WG [deg] |\n|---|---|---|---|---|\n");
-  for (const auto& [name, c] : {std::pair<const char*, const fusion::calib::Calibration&>{"initializer only", initial},
-                                {"refined in the fit", refined}}) {
-    std::printf("| %s | %+.4f | %.4f | %.3f | %.4f |\n", name,
-                static_cast<double>(c.time_offset_ns - authors.time_offset_ns) * 1e-6,
-                c.marker_R_imu.angularDistance(authors.marker_R_imu) * 180.0 / M_PI,
-                1e3 * (c.marker_p_imu - authors.marker_p_imu).norm(),
-                std::acos(std::clamp(c.gravity_world.normalized().dot(authors.gravity_world.normalized()), -1.0, 1.0)) *
-                    180.0 / M_PI);
+  row("**fuse from nothing: prepareFuseCalibration + fitWithCalibration (refined in the fit)**",
+      t_fuse);
+  std::printf(
+      "\n| calibration vs the authors' | time offset [ms] | rotation [deg] | lever arm [mm] | "
+      "gravity vs the "
+      "authors' q_WG [deg] |\n|---|---|---|---|---|\n");
+  for (const auto& [name, c] :
+       {std::pair<const char*, const fusion::calib::Calibration&>{"initializer only", initial},
+        {"refined in the fit", refined}}) {
+    std::printf(
+        "| %s | %+.4f | %.4f | %.3f | %.4f |\n", name,
+        static_cast<double>(c.time_offset_ns - authors.time_offset_ns) * 1e-6,
+        c.marker_R_imu.angularDistance(authors.marker_R_imu) * 180.0 / M_PI,
+        1e3 * (c.marker_p_imu - authors.marker_p_imu).norm(),
+        std::acos(std::clamp(c.gravity_world.normalized().dot(authors.gravity_world.normalized()),
+                             -1.0, 1.0)) *
+            180.0 / M_PI);
   }
-  if (refined.std_dev.time_offset_s && refined.std_dev.rotation_rad && refined.std_dev.translation_m)
+  if (refined.std_dev.time_offset_s && refined.std_dev.rotation_rad &&
+      refined.std_dev.translation_m)
     std::printf("\n(refined 1-sigma, %s: offset %.4f ms, rotation %.4f deg, lever arm %.3f mm)\n",
                 refined.std_source.c_str(), *refined.std_dev.time_offset_s * 1e3,
-                refined.std_dev.rotation_rad->norm() * 180.0 / M_PI, refined.std_dev.translation_m->norm() * 1e3);
-  std::printf("\n(%d runs, best; search: %zu lags scored, correlation %.4f, peak ratio %.2f; rotation rows %zu, "
-              "lever-arm rows %zu)\n",
-              repeat, search.lags, search.correlation, search.peak_ratio, ra.rows, res.lever_arm.rows);
+                refined.std_dev.rotation_rad->norm() * 180.0 / M_PI,
+                refined.std_dev.translation_m->norm() * 1e3);
+  std::printf(
+      "\n(%d runs, best; search: %zu lags scored, correlation %.4f, peak ratio %.2f; rotation rows "
+      "%zu, "
+      "lever-arm rows %zu)\n",
+      repeat, search.lags, search.correlation, search.peak_ratio, ra.rows, res.lever_arm.rows);
 }
 
 void scaling(const std::vector<double>& sizes) {
   std::printf("\n### (b) synthetic recordings: 100 Hz poses, 200 Hz IMU, forked children\n\n");
-  std::printf("| data [s] | poses | IMU samples | wall [s] | CPU [s] | CPU ms per s of data | peak [MB] | MB per min of data |\n");
+  std::printf(
+      "| data [s] | poses | IMU samples | wall [s] | CPU [s] | CPU ms per s of data | peak [MB] | "
+      "MB per min of data |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
   for (double seconds : sizes) {
     test::calib::RecordingSpec spec;
@@ -244,17 +264,22 @@ void scaling(const std::vector<double>& sizes) {
     const test::calib::Recording rec = test::calib::makeRecording(spec);
     const ChildResult r = inChild([&] {
       const auto w0 = std::chrono::steady_clock::now();
-      const fusion::calib::InitializerResult res = fusion::calib::initializeCalibration(rec.poses, rec.imu, {});
-      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+      const fusion::calib::InitializerResult res =
+          fusion::calib::initializeCalibration(rec.poses, rec.imu, {});
+      const double wall =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
       if (!res.calibration.observable.lever_arm) _exit(3);
       return wall;
     });
     const double mb = r.peak_mb;
-    std::printf("| %.0f | %zu | %zu | %.3f | %.3f | %.2f | %.0f | %.1f |%s\n", seconds, rec.poses.size(), rec.imu.size(),
-                r.wall, r.cpu, 1e3 * r.cpu / seconds, mb, 60.0 * mb / seconds, r.ok ? "" : " FAILED");
+    std::printf("| %.0f | %zu | %zu | %.3f | %.3f | %.2f | %.0f | %.1f |%s\n", seconds,
+                rec.poses.size(), rec.imu.size(), r.wall, r.cpu, 1e3 * r.cpu / seconds, mb,
+                60.0 * mb / seconds, r.ok ? "" : " FAILED");
   }
-  std::printf("\n(CPU of the child, which only runs the initializer; peak: its high-water mark above its resident "
-              "memory at the start, see inChild.)\n");
+  std::printf(
+      "\n(CPU of the child, which only runs the initializer; peak: its high-water mark above its "
+      "resident "
+      "memory at the start, see inChild.)\n");
 }
 
 }  // namespace
@@ -264,7 +289,8 @@ int main(int argc, char** argv) {
   int repeat = 3;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--sizes") == 0 && i + 1 < argc) sizes = parseList(argv[++i]);
-    if (std::strcmp(argv[i], "--repeat") == 0 && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
+    if (std::strcmp(argv[i], "--repeat") == 0 && i + 1 < argc)
+      repeat = std::max(1, std::atoi(argv[++i]));
   }
   std::printf("## calibration initializer speed\n");
   realRecording(repeat);

@@ -11,12 +11,11 @@
 #include <random>
 #include <vector>
 
-#include "dq/spline/pose_spline.h"
+#include "dq/dual_quaternion.h"
 #include "dq/spline/basis.h"
 #include "dq/spline/interpolate.h"
-#include "dq/dual_quaternion.h"
+#include "dq/spline/pose_spline.h"
 #include "dq/spline/r3_segment.h"
-#include "dq/spline/segment.h"
 #include "dq/spline/segment.h"
 
 using namespace dqpose;
@@ -78,11 +77,13 @@ void BM_So3Segment(benchmark::State& state) {
     const dq::CumulativeBasis<K> b = dq::uniformCumulativeBasis<K>(in.u[i], inv_dt, kDerivatives);
     if constexpr (kJacobians) {
       dq::So3Jacobians<K, double> jac;
-      dq::So3Sample<double> s = dq::segmentEvaluate<dq::So3Group<double>, K>(in.ctrl[i], b, kDerivatives, &jac);
+      dq::So3Sample<double> s =
+          dq::segmentEvaluate<dq::So3Group<double>, K>(in.ctrl[i], b, kDerivatives, &jac);
       benchmark::DoNotOptimize(s);
       benchmark::DoNotOptimize(jac);
     } else {
-      dq::So3Sample<double> s = dq::segmentEvaluate<dq::So3Group<double>, K>(in.ctrl[i], b, kDerivatives);
+      dq::So3Sample<double> s =
+          dq::segmentEvaluate<dq::So3Group<double>, K>(in.ctrl[i], b, kDerivatives);
       benchmark::DoNotOptimize(s);
     }
     i = (i + 1) & (kInputs - 1);
@@ -119,7 +120,8 @@ void BM_RotationSpline(benchmark::State& state) {
   }
   const dq::RotationSpline<double> spline(knots, ctrl);
   std::vector<double> t;
-  for (int i = 0; i < kInputs; ++i) t.push_back(spline.tMin() + (spline.tMax() - spline.tMin()) * ud(rng));
+  for (int i = 0; i < kInputs; ++i)
+    t.push_back(spline.tMin() + (spline.tMax() - spline.tMin()) * ud(rng));
   int i = 0;
   for (auto _ : state) {
     dq::So3Sample<double> s = spline.evaluate(t[i], derivatives);
@@ -217,7 +219,10 @@ void BM_InterpolatePoses(benchmark::State& state) {
   state.counters["max_rot_err"] = report.max_rotation_error;
   state.counters["max_pos_err"] = report.max_position_error;
 }
-BENCHMARK(BM_InterpolatePoses)->ArgNames({"keyframes", "order"})->Args({100000, 4})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_InterpolatePoses)
+    ->ArgNames({"keyframes", "order"})
+    ->Args({100000, 4})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
@@ -244,7 +249,8 @@ struct Se3Inputs {
     std::uniform_real_distribution<double> ud(0.0, 1.0);
     for (int i = 0; i < kInputs; ++i) {
       std::array<dq::DualQuaterniond, K> c;
-      c[0] = dq::DualQuaterniond::fromRotationTranslation(dq::quatExp(randomVector(rng, 3.1)), randomVector(rng, 10.0));
+      c[0] = dq::DualQuaterniond::fromRotationTranslation(dq::quatExp(randomVector(rng, 3.1)),
+                                                          randomVector(rng, 10.0));
       for (int j = 1; j < K; ++j) c[j] = c[j - 1] * randomStep(rng);
       ctrl.push_back(c);
       u.push_back(ud(rng));
@@ -262,11 +268,13 @@ void BM_Se3Segment(benchmark::State& state) {
     const dq::CumulativeBasis<K> b = dq::uniformCumulativeBasis<K>(in.u[i], inv_dt, kDerivatives);
     if constexpr (kJacobians) {
       dq::Se3Jacobians<K, double> jac;
-      dq::Se3Sample<double> s = dq::segmentEvaluate<dq::Se3Group<double>, K>(in.ctrl[i], b, kDerivatives, &jac);
+      dq::Se3Sample<double> s =
+          dq::segmentEvaluate<dq::Se3Group<double>, K>(in.ctrl[i], b, kDerivatives, &jac);
       benchmark::DoNotOptimize(s);
       benchmark::DoNotOptimize(jac);
     } else {
-      dq::Se3Sample<double> s = dq::segmentEvaluate<dq::Se3Group<double>, K>(in.ctrl[i], b, kDerivatives);
+      dq::Se3Sample<double> s =
+          dq::segmentEvaluate<dq::Se3Group<double>, K>(in.ctrl[i], b, kDerivatives);
       benchmark::DoNotOptimize(s);
     }
     i = (i + 1) & (kInputs - 1);
@@ -290,7 +298,8 @@ void BM_DualQuaternionSpline(benchmark::State& state) {
   std::mt19937_64 rng(8);
   std::uniform_real_distribution<double> ud(0.0, 1.0);
   const int n = 2000;
-  std::vector<dq::DualQuaterniond> ctrl{dq::DualQuaterniond::exp(Eigen::Matrix<double, 6, 1>::Zero())};
+  std::vector<dq::DualQuaterniond> ctrl{
+      dq::DualQuaterniond::exp(Eigen::Matrix<double, 6, 1>::Zero())};
   for (int i = 1; i < n; ++i) ctrl.push_back(ctrl.back() * randomStep(rng));
   dq::KnotVector knots = dq::KnotVector::uniform(order, 0.0, 0.1, n);
   if (!uniform) {
@@ -300,7 +309,8 @@ void BM_DualQuaternionSpline(benchmark::State& state) {
   }
   const dq::DualQuaternionSpline<double> spline(knots, ctrl);
   std::vector<double> t;
-  for (int i = 0; i < kInputs; ++i) t.push_back(spline.tMin() + (spline.tMax() - spline.tMin()) * ud(rng));
+  for (int i = 0; i < kInputs; ++i)
+    t.push_back(spline.tMin() + (spline.tMax() - spline.tMin()) * ud(rng));
   int i = 0;
   dq::Se3SplineJacobians<double> jac;
   for (auto _ : state) {
@@ -332,13 +342,15 @@ void BM_InterpolateDualQuaternions(benchmark::State& state) {
     t[i] = 0.01 * i + 1e-4 * nd(rng);
     x[i] = dq::DualQuaterniond::fromRotationTranslation((i % 7 == 3) ? dq::negated(r) : r, p);
     w = 0.999 * w + 0.02 * Eigen::Vector3d(nd(rng), nd(rng), nd(rng));
-    r = (r * dq::quatExp(Eigen::Vector3d(0.01 * w))).normalized();  // unit, so positions compare to ulp
+    r = (r * dq::quatExp(Eigen::Vector3d(0.01 * w)))
+            .normalized();  // unit, so positions compare to ulp
     v = 0.999 * v + 0.01 * Eigen::Vector3d(nd(rng), nd(rng), nd(rng));
     p += 0.01 * v;
   }
   dq::InterpolationReport report;
   for (auto _ : state) {
-    dq::DualQuaternionSpline<double> s = dq::interpolateSpline<dq::Se3Group<double>>(order, t, x, {}, &report);
+    dq::DualQuaternionSpline<double> s =
+        dq::interpolateSpline<dq::Se3Group<double>>(order, t, x, {}, &report);
     benchmark::DoNotOptimize(s);
   }
   state.counters["iterations"] = report.iterations;

@@ -65,7 +65,9 @@ const std::vector<Pair>& pairs(double max_angle) {
 
 double maxAngle(const benchmark::State& state) { return state.range(0) == 0 ? -1.0 : 0.3; }
 
-void setLabel(benchmark::State& state) { state.SetLabel(state.range(0) == 0 ? "uniform" : "small"); }
+void setLabel(benchmark::State& state) {
+  state.SetLabel(state.range(0) == 0 ? "uniform" : "small");
+}
 
 void BM_EigenSlerp(benchmark::State& state) {
   const std::vector<Pair>& p = pairs(maxAngle(state));
@@ -262,7 +264,8 @@ void BM_KarcherMean10(benchmark::State& state) {
     iterations += r.iterations;
     benchmark::DoNotOptimize(r);
   }
-  state.counters["iters"] = benchmark::Counter(static_cast<double>(iterations), benchmark::Counter::kAvgIterations);
+  state.counters["iters"] =
+      benchmark::Counter(static_cast<double>(iterations), benchmark::Counter::kAvgIterations);
 }
 
 BENCHMARK(BM_EigenSlerp)->Arg(0)->Arg(1);
@@ -296,7 +299,8 @@ class RatioReporter : public benchmark::ConsoleReporter {
     }
   }
   void printRatios() const {
-    std::printf("\nCPU time per evaluation, ratio to Eigen's Quaternion::slerp on the same inputs\n");
+    std::printf(
+        "\nCPU time per evaluation, ratio to Eigen's Quaternion::slerp on the same inputs\n");
     std::printf("%-46s %10s %10s\n", "benchmark", "ns", "ratio");
     for (const auto& [name, ns] : times_) {
       const std::string set = name.size() > 2 && name.substr(name.size() - 2) == "/1" ? "/1" : "/0";
@@ -304,8 +308,9 @@ class RatioReporter : public benchmark::ConsoleReporter {
       const double ratio = base == times_.end() ? 0.0 : ns / base->second;
       std::printf("%-46s %10.1f %10.2f\n", name.c_str(), ns, ratio);
     }
-    std::printf("(/0: uniform random rotations, /1: theta <= 0.3 rad; benchmarks without a set are\n"
-                " compared with the uniform Eigen slerp)\n");
+    std::printf(
+        "(/0: uniform random rotations, /1: theta <= 0.3 rad; benchmarks without a set are\n"
+        " compared with the uniform Eigen slerp)\n");
   }
 
  private:
@@ -314,15 +319,18 @@ class RatioReporter : public benchmark::ConsoleReporter {
 };
 
 void printAccuracyTable() {
-  const auto ours = test::slerpAccuracyTable([](const Qd& a, const Qd& b, double t) { return dq::slerp(a, b, t); });
-  const auto eigen = test::slerpAccuracyTable([](const Qd& a, const Qd& b, double t) { return a.slerp(t, b); });
-  std::printf("SLERP accuracy: max rotation-angle error [eps = 2.2e-16] vs a long double reference\n");
+  const auto ours = test::slerpAccuracyTable(
+      [](const Qd& a, const Qd& b, double t) { return dq::slerp(a, b, t); });
+  const auto eigen =
+      test::slerpAccuracyTable([](const Qd& a, const Qd& b, double t) { return a.slerp(t, b); });
+  std::printf(
+      "SLERP accuracy: max rotation-angle error [eps = 2.2e-16] vs a long double reference\n");
   std::printf("(%ld samples per bin, random axes, signs and t)\n", ours[0].samples);
   std::printf("%-24s %10s %10s\n", "theta", "dq::slerp", "Eigen");
   double worst_ours = 0, worst_eigen = 0;
   for (std::size_t i = 0; i < ours.size(); ++i) {
-    std::printf("[%8.1e, %8.2e) %10.2f %10.2f\n", ours[i].theta_lo, ours[i].theta_hi, ours[i].max_error_eps,
-                eigen[i].max_error_eps);
+    std::printf("[%8.1e, %8.2e) %10.2f %10.2f\n", ours[i].theta_lo, ours[i].theta_hi,
+                ours[i].max_error_eps, eigen[i].max_error_eps);
     worst_ours = std::max(worst_ours, ours[i].max_error_eps);
     worst_eigen = std::max(worst_eigen, eigen[i].max_error_eps);
   }

@@ -52,8 +52,10 @@ struct Inputs {
     for (std::size_t i = 0; i < kN; ++i) {
       qa.push_back(randomQuat(rng));
       qb.push_back(randomQuat(rng));
-      a.push_back(DualQuaterniond::fromRotationTranslation(qa.back(), 5.0 * Eigen::Vector3d(u(rng), u(rng), u(rng))));
-      b.push_back(DualQuaterniond::fromRotationTranslation(qb.back(), 5.0 * Eigen::Vector3d(u(rng), u(rng), u(rng))));
+      a.push_back(DualQuaterniond::fromRotationTranslation(
+          qa.back(), 5.0 * Eigen::Vector3d(u(rng), u(rng), u(rng))));
+      b.push_back(DualQuaterniond::fromRotationTranslation(
+          qb.back(), 5.0 * Eigen::Vector3d(u(rng), u(rng), u(rng))));
       Vector6d x;
       x << 3.0 * u(rng), 3.0 * u(rng), 3.0 * u(rng), 1.8 * u(rng), 1.8 * u(rng), 1.8 * u(rng);
       xi.push_back(x);
@@ -97,13 +99,15 @@ DualQuaterniond naiveSclerp(const DualQuaterniond& a, const DualQuaterniond& b, 
   const double cos_th = std::clamp(0.5 * (R.trace() - 1.0), -1.0, 1.0);
   const double th = std::acos(cos_th);
   const double sin_th = std::sin(th);
-  const Eigen::Vector3d w = th < 1e-8 ? Eigen::Vector3d(0.5 * vee(R - R.transpose()))
-                                      : Eigen::Vector3d(th / (2.0 * sin_th) * vee(R - R.transpose()));
+  const Eigen::Vector3d w = th < 1e-8
+                                ? Eigen::Vector3d(0.5 * vee(R - R.transpose()))
+                                : Eigen::Vector3d(th / (2.0 * sin_th) * vee(R - R.transpose()));
   const Eigen::Matrix3d W = dq::hat(w);
   const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
   const Eigen::Matrix3d V_inv =
       th < 1e-8 ? Eigen::Matrix3d(I - 0.5 * W + W * W / 12.0)
-                : Eigen::Matrix3d(I - 0.5 * W + (1.0 - th * sin_th / (2.0 * (1.0 - cos_th))) / (th * th) * W * W);
+                : Eigen::Matrix3d(I - 0.5 * W +
+                                  (1.0 - th * sin_th / (2.0 * (1.0 - cos_th))) / (th * th) * W * W);
   const Eigen::Vector3d v = V_inv * p;
   const Eigen::Vector3d wt = t * w, vt = t * v;
   const double tht = t * th;
@@ -247,7 +251,8 @@ void BM_DqAverage10(benchmark::State& state) {
     ++calls;
     i = (i + 1) & (kGroups - 1);
   }
-  state.counters["refine_iters"] = calls ? static_cast<double>(iterations) / static_cast<double>(calls) : 0.0;
+  state.counters["refine_iters"] =
+      calls ? static_cast<double>(iterations) / static_cast<double>(calls) : 0.0;
 }
 BENCHMARK(BM_DqAverage10);
 
@@ -287,8 +292,9 @@ class RatioReporter : public benchmark::ConsoleReporter {
 
  private:
   static constexpr const char* kOrder[] = {
-      "BM_EigenSlerp",   "BM_EigenSlerpNearby",      "BM_DqProduct",   "BM_DqExp",      "BM_DqLog",      "BM_Sclerp",
-      "BM_SclerpNearby", "BM_SclerpPrecomputedEval", "BM_NaiveSclerp", "BM_DlbTwoPose", "BM_DqAverage10"};
+      "BM_EigenSlerp",  "BM_EigenSlerpNearby", "BM_DqProduct",    "BM_DqExp",
+      "BM_DqLog",       "BM_Sclerp",           "BM_SclerpNearby", "BM_SclerpPrecomputedEval",
+      "BM_NaiveSclerp", "BM_DlbTwoPose",       "BM_DqAverage10"};
   std::map<std::string, std::vector<double>> iterations_;
   std::map<std::string, double> medians_;
 };
@@ -304,7 +310,8 @@ int main(int argc, char** argv) {
     const DualQuaterniond naive = naiveSclerp(in.a[i], in.b[i], in.t[i]);
     naive_diff = std::max(naive_diff, (ours.matrix() - naive.matrix()).cwiseAbs().maxCoeff());
   }
-  std::printf("max |sclerp - naive sclerp| over the inputs (4x4 matrix entries): %.3g\n", naive_diff);
+  std::printf("max |sclerp - naive sclerp| over the inputs (4x4 matrix entries): %.3g\n",
+              naive_diff);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   RatioReporter reporter;

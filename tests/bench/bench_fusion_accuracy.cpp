@@ -14,8 +14,8 @@
 // Roughness: RMS angular jerk of the curve sampled at every reference time in the span
 // (body rate by finite differences of the rotations, then its second difference), divided by the
 // same quantity of the reference.
-// Methods: linear + SLERP (`dqpose interp --method slerp`), the interpolating cumulative B-spline of
-// order 4 (`--method bspline`), SQUAD, our fit without IMU, our fit with the real IMU and the
+// Methods: linear + SLERP (`dqpose interp --method slerp`), the interpolating cumulative B-spline
+// of order 4 (`--method bspline`), SQUAD, our fit without IMU, our fit with the real IMU and the
 // authors' calibration (mocap2gt_calib.yaml: p_MI, q_MI, toff_MI) with the IMU noise estimated
 // (the default: white noise x the whiteness inflation, noise_estimation.h) -- the row the targets
 // are judged on -- and, for comparison, with the authors' IMU noise densities given
@@ -28,16 +28,15 @@
 // (a) the full clean 300 Hz mocap + IMU (the authors' inputs) and (b) the degraded 30 Hz input.
 //
 // Weights (W1, W2; issue 9 item 3): grids of fixed accelerometer / gyro inflations against the
-// automatic choice (cross-validation, fusion/fit/fit_weight_selection.h) and its own held-out curve,
-// on this protocol and on a synthetic MAV-like recording with a vibrating accelerometer; given
-// data-sheet densities against the default.
+// automatic choice (cross-validation, fusion/fit/fit_weight_selection.h) and its own held-out
+// curve, on this protocol and on a synthetic MAV-like recording with a vibrating accelerometer;
+// given data-sheet densities against the default.
 //
 // Options: --knot-dt S, --order K, --rounds N, --quiet, --weights 0|1, --main 0|1 (0: only the
 // weight sweeps), --write-inputs DIR (only writes the degraded input, the held-out sets as TUM
 // and the calibration flags, to reproduce a row with the dqpose CLI).
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -54,8 +53,8 @@
 #include "dq/quaternion.h"
 #include "fusion/eval/eval.h"
 #include "fusion/fit/fit.h"
-#include "fusion/interp/interp.h"
 #include "fusion/fit_synthetic.h"
+#include "fusion/interp/interp.h"
 #include "fusion/io/pose_log.h"
 #include "fusion/mocap2gt_calibration.h"
 #include "support/test_paths.h"
@@ -100,7 +99,8 @@ double rmsAngularJerk(const fusion::PoseLog& log) {
   std::vector<double> tm;
   for (std::size_t k = 0; k + 1 < log.size(); ++k) {
     const double dt = static_cast<double>(log.t_ns[k + 1] - log.t_ns[k]) * 1e-9;
-    w.push_back(dq::quatLog(Eigen::Quaterniond(log.rotation[k].conjugate() * log.rotation[k + 1])) / dt);
+    w.push_back(dq::quatLog(Eigen::Quaterniond(log.rotation[k].conjugate() * log.rotation[k + 1])) /
+                dt);
     tm.push_back(0.5 * static_cast<double>(log.t_ns[k] + log.t_ns[k + 1]) * 1e-9);
   }
   double sum = 0.0;
@@ -146,7 +146,8 @@ Protocol makeProtocol() {
   Protocol p;
   p.reference = fusion::readPoseLog(kData + "mocap_data.txt");
   p.imu = fusion::readImuLog(kData + "imu_data.txt");
-  const std::int64_t imu_begin = p.imu.t_ns.front() - kToffNs, imu_end = p.imu.t_ns.back() - kToffNs;
+  const std::int64_t imu_begin = p.imu.t_ns.front() - kToffNs,
+                     imu_end = p.imu.t_ns.back() - kToffNs;
   std::mt19937_64 rng(4);
   std::normal_distribution<double> normal(0.0, 1.0);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
@@ -190,8 +191,11 @@ Protocol makeProtocol() {
   p.heldout_gap = subset(p.reference, held_gap);
   p.span_all = subset(p.reference, all);
   p.ref_jerk = rmsAngularJerk(p.span_all);
-  std::printf("input: %zu keyframes at 30 Hz (%zu outliers), held-out %zu rows (%zu in gaps), span [%.3f, %.3f] s\n",
-              p.input.size(), outliers, p.heldout.size(), p.heldout_gap.size(), imu_begin * 1e-9, imu_end * 1e-9);
+  std::printf(
+      "input: %zu keyframes at 30 Hz (%zu outliers), held-out %zu rows (%zu in gaps), span [%.3f, "
+      "%.3f] s\n",
+      p.input.size(), outliers, p.heldout.size(), p.heldout_gap.size(), imu_begin * 1e-9,
+      imu_end * 1e-9);
   return p;
 }
 
@@ -236,12 +240,14 @@ fusion::FitOptions fitOptions(const Settings& s, bool imu, bool authors_noise = 
     o.marker_p_imu = kPMI;
     o.time_offset_ns = kToffNs;
   }
-  if (!s.quiet) o.progress = [](const std::string& line) { std::fprintf(stderr, "  %s\n", line.c_str()); };
+  if (!s.quiet)
+    o.progress = [](const std::string& line) { std::fprintf(stderr, "  %s\n", line.c_str()); };
   return o;
 }
 
-Row fitRow(const Protocol& p, const std::string& name, const Settings& s, bool imu, fusion::FitResult* keep,
-           bool authors_noise = false, const std::function<void(fusion::FitOptions*)>& adjust = {}) {
+Row fitRow(const Protocol& p, const std::string& name, const Settings& s, bool imu,
+           fusion::FitResult* keep, bool authors_noise = false,
+           const std::function<void(fusion::FitOptions*)>& adjust = {}) {
   fusion::FitInputs in;
   fusion::PoseStream st;
   st.log = p.input;
@@ -253,7 +259,8 @@ Row fitRow(const Protocol& p, const std::string& name, const Settings& s, bool i
   fusion::FitResult r = fusion::fitTrajectory(in, o);
   const double sec = since(t0);
   if (!s.quiet) std::fputs(fusion::formatFitSummary(r).c_str(), stderr);
-  Row row = score(name, p, fusion::sampleTrajectory(r, p.heldout.t_ns), fusion::sampleTrajectory(r, p.heldout_gap.t_ns),
+  Row row = score(name, p, fusion::sampleTrajectory(r, p.heldout.t_ns),
+                  fusion::sampleTrajectory(r, p.heldout_gap.t_ns),
                   fusion::sampleTrajectory(r, p.span_all.t_ns), sec);
   if (keep) *keep = std::move(r);
   return row;
@@ -270,10 +277,13 @@ double chosen(const fusion::FitResult& r, const std::string& parameter) {
 void printCurve(const fusion::FitResult& r, const std::string& parameter) {
   for (const fusion::WeightSelection& w : r.weight_selection) {
     if (w.parameter != parameter) continue;
-    std::printf("\ncross-validation curve of %s (%d held-out poses; reference %.4g): factor -> held-out sum of squares\n\n",
-                parameter.c_str(), w.held_out, w.reference);
+    std::printf(
+        "\ncross-validation curve of %s (%d held-out poses; reference %.4g): factor -> held-out "
+        "sum of squares\n\n",
+        parameter.c_str(), w.held_out, w.reference);
     std::printf("| factor | score |\n|---|---|\n");
-    for (const fusion::CvPoint& c : w.curve) std::printf("| %.4g | %.6g |\n", w.reference * std::pow(10.0, c.log10_weight), c.score);
+    for (const fusion::CvPoint& c : w.curve)
+      std::printf("| %.4g | %.6g |\n", w.reference * std::pow(10.0, c.log10_weight), c.score);
   }
 }
 
@@ -289,25 +299,37 @@ void weightGrid(const char* title, bool accel, const FitFn& fit) {
   std::vector<Point> grid;
   for (int q = 0; q <= 12; ++q) {
     const double f = std::pow(10.0, 0.25 * q);
-    grid.push_back({f, fit([&](fusion::FitOptions* o) { (accel ? o->accel_inflation : o->gyro_inflation) = f; })});
+    grid.push_back({f, fit([&](fusion::FitOptions* o) {
+                      (accel ? o->accel_inflation : o->gyro_inflation) = f;
+                    })});
   }
   fusion::FitResult automatic;
   const Row a = fit({}, &automatic);
-  std::printf("\n%s: fixed %s inflation (x the white level; the %s chosen by the fit) against the automatic choice\n\n",
-              title, accel ? "accelerometer" : "gyro", accel ? "gyro" : "accelerometer");
-  std::printf("| %s inflation | pos RMSE all [mm] | rot RMSE all [deg] | pos RMSE gaps [mm] | rot RMSE gaps [deg] |\n"
-              "|---|---|---|---|---|\n", accel ? "accel" : "gyro");
+  std::printf(
+      "\n%s: fixed %s inflation (x the white level; the %s chosen by the fit) against the "
+      "automatic choice\n\n",
+      title, accel ? "accelerometer" : "gyro", accel ? "gyro" : "accelerometer");
+  std::printf(
+      "| %s inflation | pos RMSE all [mm] | rot RMSE all [deg] | pos RMSE gaps [mm] | rot RMSE "
+      "gaps [deg] |\n"
+      "|---|---|---|---|---|\n",
+      accel ? "accel" : "gyro");
   double best = 1e300, best_f = 0;
   for (const Point& g : grid) {
-    std::printf("| %.3g | %.3f | %.4f | %.3f | %.4f |\n", g.f, g.row.pos_all, g.row.rot_all, g.row.pos_gap, g.row.rot_gap);
+    std::printf("| %.3g | %.3f | %.4f | %.3f | %.4f |\n", g.f, g.row.pos_all, g.row.rot_all,
+                g.row.pos_gap, g.row.rot_gap);
     const double v = accel ? g.row.pos_all : g.row.rot_all;
     if (v < best) best = v, best_f = g.f;
   }
   const double f_auto = chosen(automatic, accel ? "accel_inflation" : "gyro_inflation");
   const double v = accel ? a.pos_all : a.rot_all;
-  std::printf("| **automatic: %.3g** | %.3f | %.4f | %.3f | %.4f |\n", f_auto, a.pos_all, a.rot_all, a.pos_gap, a.rot_gap);
-  std::printf("\nautomatic %s %.4g vs the best grid point %.4g (at %.3g): %.1f %% worse (target <= 10 %%: %s)\n",
-              accel ? "position" : "rotation", v, best, best_f, 100.0 * (v / best - 1.0), v <= 1.1 * best ? "MET" : "NOT MET");
+  std::printf("| **automatic: %.3g** | %.3f | %.4f | %.3f | %.4f |\n", f_auto, a.pos_all, a.rot_all,
+              a.pos_gap, a.rot_gap);
+  std::printf(
+      "\nautomatic %s %.4g vs the best grid point %.4g (at %.3g): %.1f %% worse (target <= 10 %%: "
+      "%s)\n",
+      accel ? "position" : "rotation", v, best, best_f, 100.0 * (v / best - 1.0),
+      v <= 1.1 * best ? "MET" : "NOT MET");
   printCurve(automatic, accel ? "accel_inflation" : "gyro_inflation");
 }
 
@@ -355,7 +377,8 @@ Vibrating makeVibrating() {
   return v;
 }
 
-Row vibratingRow(const Vibrating& v, const std::string& name, const std::function<void(fusion::FitOptions*)>& adjust,
+Row vibratingRow(const Vibrating& v, const std::string& name,
+                 const std::function<void(fusion::FitOptions*)>& adjust,
                  fusion::FitResult* keep = nullptr) {
   fusion::FitInputs in;
   fusion::PoseStream st;
@@ -372,7 +395,8 @@ Row vibratingRow(const Vibrating& v, const std::string& name, const std::functio
   row.name = name;
   row.seconds = since(t0);
   auto err = [&](const std::vector<double>& t) {
-    return test::fit::compare(v.rec.truth, [&](double x) { return r.trajectory->evaluate(x, 0); }, t);
+    return test::fit::compare(
+        v.rec.truth, [&](double x) { return r.trajectory->evaluate(x, 0); }, t);
   };
   const test::fit::TrajectoryError a = err(v.all), g = err(v.gaps);
   row.pos_all = a.rms_pos * 1e3;
@@ -384,34 +408,42 @@ Row vibratingRow(const Vibrating& v, const std::string& name, const std::functio
 }
 
 void sheetRows(const char* title, const std::vector<Row>& rows) {
-  std::printf("\n%s\n\n| IMU noise | pos RMSE all [mm] | rot RMSE all [deg] | pos RMSE gaps [mm] | rot RMSE gaps [deg] | time [s] |\n"
-              "|---|---|---|---|---|---|\n", title);
+  std::printf(
+      "\n%s\n\n| IMU noise | pos RMSE all [mm] | rot RMSE all [deg] | pos RMSE gaps [mm] | rot "
+      "RMSE gaps [deg] | time [s] |\n"
+      "|---|---|---|---|---|---|\n",
+      title);
   for (const Row& r : rows)
-    std::printf("| %s | %.3f | %.4f | %.3f | %.4f | %.2f |\n", r.name.c_str(), r.pos_all, r.rot_all, r.pos_gap, r.rot_gap,
-                r.seconds);
+    std::printf("| %s | %.3f | %.4f | %.3f | %.4f | %.2f |\n", r.name.c_str(), r.pos_all, r.rot_all,
+                r.pos_gap, r.rot_gap, r.seconds);
 }
 
 void weightSweeps(const Protocol& p, const Settings& s) {
   Settings quiet = s;
   quiet.quiet = true;
-  auto real = [&](const std::function<void(fusion::FitOptions*)>& adjust, fusion::FitResult* keep = nullptr) {
+  auto real = [&](const std::function<void(fusion::FitOptions*)>& adjust,
+                  fusion::FitResult* keep = nullptr) {
     return fitRow(p, "", quiet, true, keep, false, adjust);
   };
   weightGrid("(W1) real MoCap2GT protocol", true, real);
   weightGrid("(W1) real MoCap2GT protocol", false, real);
   std::vector<Row> rows = {real({}), fitRow(p, "", quiet, true, nullptr, true),
-                           fitRow(p, "", quiet, true, nullptr, true, [](fusion::FitOptions* o) { o->inflate_imu_noise = false; })};
+                           fitRow(p, "", quiet, true, nullptr, true,
+                                  [](fusion::FitOptions* o) { o->inflate_imu_noise = false; })};
   rows[0].name = "estimated (default)";
   rows[1].name = "authors' densities given (inflation chosen)";
   rows[2].name = "authors' densities given, --imu-noise-fixed";
-  sheetRows("(W1) real MoCap2GT protocol: given densities (estimator_config.yaml) against the default", rows);
+  sheetRows(
+      "(W1) real MoCap2GT protocol: given densities (estimator_config.yaml) against the default",
+      rows);
 
   const Vibrating v = makeVibrating();
-  auto vib = [&](const std::function<void(fusion::FitOptions*)>& adjust, fusion::FitResult* keep = nullptr) {
-    return vibratingRow(v, "", adjust, keep);
-  };
-  std::printf("\n(W2) synthetic vibrating accelerometer: %zu poses (30 Hz, gaps, 1 %% outliers), %zu IMU samples\n",
-              v.input.size(), v.rec.imu.size());
+  auto vib = [&](const std::function<void(fusion::FitOptions*)>& adjust,
+                 fusion::FitResult* keep = nullptr) { return vibratingRow(v, "", adjust, keep); };
+  std::printf(
+      "\n(W2) synthetic vibrating accelerometer: %zu poses (30 Hz, gaps, 1 %% outliers), %zu IMU "
+      "samples\n",
+      v.input.size(), v.rec.imu.size());
   weightGrid("(W2) synthetic vibrating accelerometer", true, vib);
   weightGrid("(W2) synthetic vibrating accelerometer", false, vib);
   auto sheet = [](fusion::FitOptions* o) {
@@ -420,13 +452,16 @@ void weightSweeps(const Protocol& p, const Settings& s) {
     o->imu_noise.gyro = test::fit::SheetDensities::kGyro;
     o->imu_noise.gyro_walk = test::fit::SheetDensities::kGyroWalk;
   };
-  std::vector<Row> vrows = {vibratingRow(v, "estimated (default)", {}),
-                            vibratingRow(v, "sheet densities given (inflation chosen)", sheet),
-                            vibratingRow(v, "sheet densities given, --imu-noise-fixed", [&](fusion::FitOptions* o) {
-                              sheet(o);
-                              o->inflate_imu_noise = false;
-                            })};
-  sheetRows("(W2) synthetic vibrating accelerometer: the ADIS16448 sheet densities against the default", vrows);
+  std::vector<Row> vrows = {
+      vibratingRow(v, "estimated (default)", {}),
+      vibratingRow(v, "sheet densities given (inflation chosen)", sheet),
+      vibratingRow(v, "sheet densities given, --imu-noise-fixed", [&](fusion::FitOptions* o) {
+        sheet(o);
+        o->inflate_imu_noise = false;
+      })};
+  sheetRows(
+      "(W2) synthetic vibrating accelerometer: the ADIS16448 sheet densities against the default",
+      vrows);
 }
 
 /// Ours as W_T_I in the IMU clock at the peer's timestamps, against the peer.
@@ -451,8 +486,8 @@ void peerRow(const char* name, const fusion::FitResult& fit, const fusion::PoseL
   eo.alignment = fusion::Alignment::kSe3;
   const fusion::EvalResult ea = fusion::evaluate(ref, ours, eo);
   std::printf("| %s | %zu | %.3f | %.4f | %.3f | %.4f | %.3f | %.4f |\n", name, e.matches.size(),
-              e.ape_translation.rmse * 1e3, e.ape_rotation.rmse, e.ape_translation.max * 1e3, e.ape_rotation.max,
-              ea.ape_translation.rmse * 1e3, ea.ape_rotation.rmse);
+              e.ape_translation.rmse * 1e3, e.ape_rotation.rmse, e.ape_translation.max * 1e3,
+              e.ape_rotation.max, ea.ape_translation.rmse * 1e3, ea.ape_rotation.rmse);
 }
 
 void writeInputs(const Protocol& p, const std::string& dir) {
@@ -460,8 +495,9 @@ void writeInputs(const Protocol& p, const std::string& dir) {
   fusion::writeTum(dir + "/heldout.tum", p.heldout);
   fusion::writeTum(dir + "/heldout_gaps.tum", p.heldout_gap);
   std::ofstream f(dir + "/fuse_flags.txt");
-  f << "--imu " << kData << "imu_data.txt --extrinsic " << kPMI.x() << "," << kPMI.y() << "," << kPMI.z() << ","
-    << kQMI.x() << "," << kQMI.y() << "," << kQMI.z() << "," << kQMI.w() << " --time-offset 1034771.506637179\n";
+  f << "--imu " << kData << "imu_data.txt --extrinsic " << kPMI.x() << "," << kPMI.y() << ","
+    << kPMI.z() << "," << kQMI.x() << "," << kQMI.y() << "," << kQMI.z() << "," << kQMI.w()
+    << " --time-offset 1034771.506637179\n";
 }
 
 }  // namespace
@@ -470,13 +506,20 @@ int main(int argc, char** argv) {
   Settings s;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--knot-dt" && i + 1 < argc) s.knot_dt = std::atof(argv[++i]);
-    else if (a == "--order" && i + 1 < argc) s.order = std::atoi(argv[++i]);
-    else if (a == "--rounds" && i + 1 < argc) s.rounds = std::atoi(argv[++i]);
-    else if (a == "--write-inputs" && i + 1 < argc) s.write_inputs = argv[++i];
-    else if (a == "--quiet") s.quiet = true;
-    else if (a == "--weights" && i + 1 < argc) s.weights = std::atoi(argv[++i]) != 0;
-    else if (a == "--main" && i + 1 < argc) s.main_table = std::atoi(argv[++i]) != 0;
+    if (a == "--knot-dt" && i + 1 < argc)
+      s.knot_dt = std::atof(argv[++i]);
+    else if (a == "--order" && i + 1 < argc)
+      s.order = std::atoi(argv[++i]);
+    else if (a == "--rounds" && i + 1 < argc)
+      s.rounds = std::atoi(argv[++i]);
+    else if (a == "--write-inputs" && i + 1 < argc)
+      s.write_inputs = argv[++i];
+    else if (a == "--quiet")
+      s.quiet = true;
+    else if (a == "--weights" && i + 1 < argc)
+      s.weights = std::atoi(argv[++i]) != 0;
+    else if (a == "--main" && i + 1 < argc)
+      s.main_table = std::atoi(argv[++i]) != 0;
     // anything else (e.g. --benchmark_min_time=0.2 from dev.sh bench) is ignored
   }
   const Protocol p = makeProtocol();
@@ -493,38 +536,46 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "bench_fusion_accuracy: %s\n", e.what());
       return 1;
     }
-    std::printf("wrote the degraded input, the held-out sets and the fuse flags to %s\n", s.write_inputs.c_str());
+    std::printf("wrote the degraded input, the held-out sets and the fuse flags to %s\n",
+                s.write_inputs.c_str());
     return 0;
   }
   std::vector<Row> rows;
   rows.push_back(interpRow(p, "linear + SLERP (interp slerp)", dq::InterpolationMethod::kSlerp));
   rows.push_back(interpRow(p, "SQUAD + cubic (interp squad)", dq::InterpolationMethod::kSquad));
-  rows.push_back(interpRow(p, "interpolating B-spline k=4 (interp bspline)", dq::InterpolationMethod::kBSpline));
+  rows.push_back(interpRow(p, "interpolating B-spline k=4 (interp bspline)",
+                           dq::InterpolationMethod::kBSpline));
   fusion::FitResult with_imu;
   rows.push_back(fitRow(p, "fuse, poses only (smoothness prior)", s, false, nullptr));
   rows.push_back(fitRow(p, "fuse, poses + IMU", s, true, &with_imu));
   const std::size_t fused_row = rows.size() - 1, no_imu_rows = rows.size() - 1;
   rows.push_back(fitRow(p, "fuse, poses + IMU, authors' IMU noise given", s, true, nullptr, true));
 
-  std::printf("\n| method | pos RMSE all [mm] | rot RMSE all [deg] | pos RMSE gaps [mm] | rot RMSE gaps [deg] | "
-              "RMS ang. jerk / ref | time [s] |\n|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "\n| method | pos RMSE all [mm] | rot RMSE all [deg] | pos RMSE gaps [mm] | rot RMSE gaps "
+      "[deg] | "
+      "RMS ang. jerk / ref | time [s] |\n|---|---|---|---|---|---|---|\n");
   for (const Row& r : rows)
-    std::printf("| %s | %.3f | %.4f | %.3f | %.4f | %.3g | %.3f |\n", r.name.c_str(), r.pos_all, r.rot_all, r.pos_gap,
-                r.rot_gap, r.jerk_ratio, r.seconds);
+    std::printf("| %s | %.3f | %.4f | %.3f | %.4f | %.3g | %.3f |\n", r.name.c_str(), r.pos_all,
+                r.rot_all, r.pos_gap, r.rot_gap, r.jerk_ratio, r.seconds);
   double best_pos = 1e300, best_rot = 1e300;
   for (std::size_t k = 0; k < no_imu_rows; ++k) {
     best_pos = std::min(best_pos, rows[k].pos_all);
     best_rot = std::min(best_rot, rows[k].rot_all);
   }
   const Row& f = rows[fused_row];
-  std::printf("\nTargets (fuse with IMU): pos all %.3f <= 0.5 mm: %s; gaps %.3f <= 3 mm: %s; rot all %.4f <= 0.05 deg: %s; "
-              "gaps %.4f <= 0.1 deg: %s;\n  >= 5x better than the best no-IMU row (pos %.3f mm -> %.1fx, rot %.4f deg -> "
-              "%.1fx): %s; jerk ratio %.3g <= 1: %s\n",
-              f.pos_all, f.pos_all <= 0.5 ? "MET" : "not met", f.pos_gap, f.pos_gap <= 3.0 ? "MET" : "not met", f.rot_all,
-              f.rot_all <= 0.05 ? "MET" : "not met", f.rot_gap, f.rot_gap <= 0.1 ? "MET" : "not met", best_pos,
-              best_pos / f.pos_all, best_rot, best_rot / f.rot_all,
-              (best_pos / f.pos_all >= 5 && best_rot / f.rot_all >= 5) ? "MET" : "not met", f.jerk_ratio,
-              f.jerk_ratio <= 1 ? "MET" : "not met");
+  std::printf(
+      "\nTargets (fuse with IMU): pos all %.3f <= 0.5 mm: %s; gaps %.3f <= 3 mm: %s; rot all %.4f "
+      "<= 0.05 deg: %s; "
+      "gaps %.4f <= 0.1 deg: %s;\n  >= 5x better than the best no-IMU row (pos %.3f mm -> %.1fx, "
+      "rot %.4f deg -> "
+      "%.1fx): %s; jerk ratio %.3g <= 1: %s\n",
+      f.pos_all, f.pos_all <= 0.5 ? "MET" : "not met", f.pos_gap,
+      f.pos_gap <= 3.0 ? "MET" : "not met", f.rot_all, f.rot_all <= 0.05 ? "MET" : "not met",
+      f.rot_gap, f.rot_gap <= 0.1 ? "MET" : "not met", best_pos, best_pos / f.pos_all, best_rot,
+      best_rot / f.rot_all,
+      (best_pos / f.pos_all >= 5 && best_rot / f.rot_all >= 5) ? "MET" : "not met", f.jerk_ratio,
+      f.jerk_ratio <= 1 ? "MET" : "not met");
 
   // Peer comparison.
   const fusion::PoseLog peer = fusion::readPoseLog(kData + "mocap2gt_traj.txt");
@@ -537,9 +588,11 @@ int main(int argc, char** argv) {
   const fusion::FitResult full_fit = fusion::fitTrajectory(full, fitOptions(s, true));
   const double full_s = since(t0);
   if (!s.quiet) std::fputs(fusion::formatFitSummary(full_fit).c_str(), stderr);
-  std::printf("\nPeer comparison against MoCap2GT's fused W_T_I (IMU frame, IMU clock, 100 Hz):\n\n"
-              "| ours | matched | pos RMS [mm] | rot RMS [deg] | pos max [mm] | rot max [deg] | pos RMS se3-aligned [mm] | "
-              "rot RMS se3-aligned [deg] |\n|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "\nPeer comparison against MoCap2GT's fused W_T_I (IMU frame, IMU clock, 100 Hz):\n\n"
+      "| ours | matched | pos RMS [mm] | rot RMS [deg] | pos max [mm] | rot max [deg] | pos RMS "
+      "se3-aligned [mm] | "
+      "rot RMS se3-aligned [deg] |\n|---|---|---|---|---|---|---|---|\n");
   peerRow("full 300 Hz mocap + IMU", full_fit, peer);
   peerRow("degraded 30 Hz input + IMU", with_imu, peer);
   std::printf("\n(full-data fit: %.3f s)\n", full_s);
@@ -547,11 +600,17 @@ int main(int argc, char** argv) {
   {
     fusion::EvalOptions eo;
     eo.max_dt_ns = 1'000'000;
-    const fusion::EvalResult a = fusion::evaluate(p.heldout, fusion::sampleTrajectory(full_fit, p.heldout.t_ns), eo);
-    const fusion::EvalResult g = fusion::evaluate(p.heldout_gap, fusion::sampleTrajectory(full_fit, p.heldout_gap.t_ns), eo);
-    std::printf("\nReference floor: the fit on the full 300 Hz mocap + IMU against the reference on the same held-out rows "
-                "(rows it has seen): pos %.3f mm, rot %.4f deg overall; pos %.3f mm, rot %.4f deg in the gaps\n",
-                a.ape_translation.rmse * 1e3, a.ape_rotation.rmse, g.ape_translation.rmse * 1e3, g.ape_rotation.rmse);
+    const fusion::EvalResult a =
+        fusion::evaluate(p.heldout, fusion::sampleTrajectory(full_fit, p.heldout.t_ns), eo);
+    const fusion::EvalResult g =
+        fusion::evaluate(p.heldout_gap, fusion::sampleTrajectory(full_fit, p.heldout_gap.t_ns), eo);
+    std::printf(
+        "\nReference floor: the fit on the full 300 Hz mocap + IMU against the reference on the "
+        "same held-out rows "
+        "(rows it has seen): pos %.3f mm, rot %.4f deg overall; pos %.3f mm, rot %.4f deg in the "
+        "gaps\n",
+        a.ape_translation.rmse * 1e3, a.ape_rotation.rmse, g.ape_translation.rmse * 1e3,
+        g.ape_rotation.rmse);
   }
   return 0;
 }

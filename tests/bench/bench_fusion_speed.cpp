@@ -30,6 +30,7 @@
 //
 // Options: --minutes a,b,c (0 skips (a)), --euroc 0|1, --real 0|1, --numeric-seconds S (0 skips
 // (d)), --max-gb G, --timeout S, --no-fork (everything in this process, for profilers), --quiet.
+#include <poll.h>
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/time.h>
@@ -38,7 +39,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -47,7 +47,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <functional>
-#include <poll.h>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -96,7 +95,8 @@ struct Run {
 struct Limits {
   double max_gb = 6.0;
   double timeout_s = 600.0;
-  bool fork = true;  // false (--no-fork): in this process, for profilers (heaptrack, perf, callgrind)
+  bool fork =
+      true;  // false (--no-fork): in this process, for profilers (heaptrack, perf, callgrind)
 };
 
 /// What a child does: builds its inputs and options, and optionally scores the fit.
@@ -116,13 +116,15 @@ std::string runJob(const Job& job) {
     const double c0 = cpuNow();
     const auto w0 = std::chrono::steady_clock::now();
     const fusion::FitResult res = fusion::fitTrajectory(in, o);
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
     const double cpu = cpuNow() - c0;
     Run s;
     if (job.score) job.score(res, &s);
     char buf[512];
-    std::snprintf(buf, sizeof buf, "ok %.6f %.6f %.3f %d %zu %d %.17g %zu %zu %.6g %.6g", wall, cpu, data_mb,
-                  res.iterations, res.rounds.size(), res.num_control_points, res.final_cost, in.streams[0].log.size(),
+    std::snprintf(buf, sizeof buf, "ok %.6f %.6f %.3f %d %zu %d %.17g %zu %zu %.6g %.6g", wall, cpu,
+                  data_mb, res.iterations, res.rounds.size(), res.num_control_points,
+                  res.final_cost, in.streams[0].log.size(),
                   in.imu ? in.imu->size() : std::size_t{0}, s.rms_pos_mm, s.rms_rot_deg);
     msg = buf;
   } catch (const std::exception& e) {
@@ -138,8 +140,8 @@ void parseReport(const std::string& msg, bool timed_out, double timeout_s, int s
   is >> tag;
   if (tag == "ok") {
     std::size_t rounds = 0;
-    is >> r->wall >> r->cpu >> r->data_mb >> r->iterations >> rounds >> r->control_points >> r->final_cost >> r->poses >>
-        r->imu >> r->rms_pos_mm >> r->rms_rot_deg;
+    is >> r->wall >> r->cpu >> r->data_mb >> r->iterations >> rounds >> r->control_points >>
+        r->final_cost >> r->poses >> r->imu >> r->rms_pos_mm >> r->rms_rot_deg;
     r->rounds = static_cast<int>(rounds);
     r->ok = true;
   } else if (timed_out) {
@@ -182,10 +184,12 @@ Run runInChild(const Job& job, const Limits& limits) {
   close(fd[1]);
   std::string msg;
   char buf[512];
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(limits.timeout_s);
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(limits.timeout_s);
   bool timed_out = false;
   for (;;) {
-    const double left = std::chrono::duration<double>(deadline - std::chrono::steady_clock::now()).count();
+    const double left =
+        std::chrono::duration<double>(deadline - std::chrono::steady_clock::now()).count();
     if (left <= 0) {
       timed_out = true;
       kill(pid, SIGKILL);
@@ -230,14 +234,15 @@ Job syntheticJob(const test::fit::RecordingSpec& spec) {
     in->imu = std::move(rec->imu);
     o->marker_R_imu = rec->truth.marker_R_imu;
     o->marker_p_imu = rec->truth.marker_p_imu;
-    o->estimate_time_offset = o->estimate_time_drift = o->estimate_extrinsic_rotation = o->estimate_lever_arm =
-        g_calibrate;
+    o->estimate_time_offset = o->estimate_time_drift = o->estimate_extrinsic_rotation =
+        o->estimate_lever_arm = g_calibrate;
   };
   job.score = [spec, rec](const fusion::FitResult& res, Run* s) {
     const double end = std::min(spec.duration_s, res.trajectory->tMax());
     const int count = std::max(2, static_cast<int>(end * 10.0));
     const test::fit::TrajectoryError e = test::fit::compare(
-        rec->truth, [&](double t) { return res.trajectory->evaluate(t, 0); }, test::fit::linspace(0.0, end, count));
+        rec->truth, [&](double t) { return res.trajectory->evaluate(t, 0); },
+        test::fit::linspace(0.0, end, count));
     s->rms_pos_mm = e.rms_pos * 1e3;
     s->rms_rot_deg = e.rms_rot * 180.0 / M_PI;
   };
@@ -261,25 +266,33 @@ std::pair<double, double> fitLine(const std::vector<double>& x, const std::vecto
 }
 
 void scaling(const std::vector<double>& minutes, const Limits& limits) {
-  std::printf("\n(a) synthetic recordings: 100 Hz poses (1 mm / 0.3 deg), 200 Hz IMU (2e-3 rad/s, 2e-2 m/s^2 white), "
-              "default options; a forked child per size (limits %.1f GB address space, %.0f s)\n\n",
-              limits.max_gb, limits.timeout_s);
-  std::printf("| data [min] | poses | IMU samples | control points | rounds | iterations | wall [s] | CPU [s] | data [MB] | "
-              "peak [MB] | fit [MB] | wall / s of data [ms] | fit MB / s of data | pos RMS [mm] | rot RMS [deg] |\n"
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "\n(a) synthetic recordings: 100 Hz poses (1 mm / 0.3 deg), 200 Hz IMU (2e-3 rad/s, 2e-2 "
+      "m/s^2 white), "
+      "default options; a forked child per size (limits %.1f GB address space, %.0f s)\n\n",
+      limits.max_gb, limits.timeout_s);
+  std::printf(
+      "| data [min] | poses | IMU samples | control points | rounds | iterations | wall [s] | CPU "
+      "[s] | data [MB] | "
+      "peak [MB] | fit [MB] | wall / s of data [ms] | fit MB / s of data | pos RMS [mm] | rot RMS "
+      "[deg] |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::vector<double> xs, walls, cpus, mbs, peaks;
   for (double m : minutes) {
     test::fit::RecordingSpec spec;
     spec.duration_s = 60.0 * m;
     const Run r = runInChild(syntheticJob(spec), limits);
     if (!r.ok) {
-      std::printf("| %g | | | | | | failed: %s | | | %.0f | | | | | |\n", m, r.error.c_str(), r.peak_mb);
+      std::printf("| %g | | | | | | failed: %s | | | %.0f | | | | | |\n", m, r.error.c_str(),
+                  r.peak_mb);
       continue;
     }
     const double s = spec.duration_s, fit_mb = r.peak_mb - r.data_mb;
-    std::printf("| %g | %zu | %zu | %d | %d | %d | %.3f | %.3f | %.1f | %.1f | %.1f | %.2f | %.3f | %.3f | %.4f |\n", m,
-                r.poses, r.imu, r.control_points, r.rounds, r.iterations, r.wall, r.cpu, r.data_mb, r.peak_mb, fit_mb,
-                1e3 * r.wall / s, fit_mb / s, r.rms_pos_mm, r.rms_rot_deg);
+    std::printf(
+        "| %g | %zu | %zu | %d | %d | %d | %.3f | %.3f | %.1f | %.1f | %.1f | %.2f | %.3f | %.3f | "
+        "%.4f |\n",
+        m, r.poses, r.imu, r.control_points, r.rounds, r.iterations, r.wall, r.cpu, r.data_mb,
+        r.peak_mb, fit_mb, 1e3 * r.wall / s, fit_mb / s, r.rms_pos_mm, r.rms_rot_deg);
     xs.push_back(s);
     walls.push_back(r.wall);
     cpus.push_back(r.cpu);
@@ -290,24 +303,31 @@ void scaling(const std::vector<double>& minutes, const Limits& limits) {
     const auto [ws, wi] = fitLine(xs, walls);
     const auto [cs, ci] = fitLine(xs, cpus);
     const auto [ms, mi] = fitLine(xs, mbs);
-    std::printf("\nleast-squares lines over the sizes above: wall %.2f ms per s of data (+ %.2f s), CPU %.2f ms/s "
-                "(+ %.2f s), fit memory %.3f MB/s (+ %.1f MB)\n",
-                1e3 * ws, wi, 1e3 * cs, ci, ms, mi);
-    std::printf("largest / smallest per-second value: wall %.2f, fit MB %.2f (1.00 = exactly linear)\n",
-                [&] {
-                  double lo = 1e300, hi = 0;
-                  for (std::size_t i = 0; i < xs.size(); ++i) lo = std::min(lo, walls[i] / xs[i]), hi = std::max(hi, walls[i] / xs[i]);
-                  return hi / lo;
-                }(),
-                [&] {
-                  double lo = 1e300, hi = 0;
-                  for (std::size_t i = 0; i < xs.size(); ++i) lo = std::min(lo, mbs[i] / xs[i]), hi = std::max(hi, mbs[i] / xs[i]);
-                  return hi / lo;
-                }());
+    std::printf(
+        "\nleast-squares lines over the sizes above: wall %.2f ms per s of data (+ %.2f s), CPU "
+        "%.2f ms/s "
+        "(+ %.2f s), fit memory %.3f MB/s (+ %.1f MB)\n",
+        1e3 * ws, wi, 1e3 * cs, ci, ms, mi);
+    std::printf(
+        "largest / smallest per-second value: wall %.2f, fit MB %.2f (1.00 = exactly linear)\n",
+        [&] {
+          double lo = 1e300, hi = 0;
+          for (std::size_t i = 0; i < xs.size(); ++i)
+            lo = std::min(lo, walls[i] / xs[i]), hi = std::max(hi, walls[i] / xs[i]);
+          return hi / lo;
+        }(),
+        [&] {
+          double lo = 1e300, hi = 0;
+          for (std::size_t i = 0; i < xs.size(); ++i)
+            lo = std::min(lo, mbs[i] / xs[i]), hi = std::max(hi, mbs[i] / xs[i]);
+          return hi / lo;
+        }());
     const std::size_t last = xs.size() - 1;
     if (xs[last] >= 3600.0)
-      std::printf("60 min: %.1f s wall (target <= 60 s: %s), peak %.0f MB (target <= 2048 MB: %s)\n", walls[last],
-                  walls[last] <= 60.0 ? "MET" : "NOT MET", peaks[last], peaks[last] <= 2048.0 ? "MET" : "NOT MET");
+      std::printf(
+          "60 min: %.1f s wall (target <= 60 s: %s), peak %.0f MB (target <= 2048 MB: %s)\n",
+          walls[last], walls[last] <= 60.0 ? "MET" : "NOT MET", peaks[last],
+          peaks[last] <= 2048.0 ? "MET" : "NOT MET");
   }
 }
 
@@ -322,15 +342,20 @@ void euroc(const Limits& limits) {
     std::printf("failed: %s\n", r.error.c_str());
     return;
   }
-  std::printf("| poses | IMU samples | control points | iterations | wall [s] | CPU [s] | peak [MB] | pos RMS [mm] | rot RMS [deg] |\n"
-              "|---|---|---|---|---|---|---|---|---|\n| %zu | %zu | %d | %d | %.3f | %.3f | %.1f | %.3f | %.4f |\n",
-              r.poses, r.imu, r.control_points, r.iterations, r.wall, r.cpu, r.peak_mb, r.rms_pos_mm, r.rms_rot_deg);
+  std::printf(
+      "| poses | IMU samples | control points | iterations | wall [s] | CPU [s] | peak [MB] | pos "
+      "RMS [mm] | rot RMS [deg] |\n"
+      "|---|---|---|---|---|---|---|---|---|\n| %zu | %zu | %d | %d | %.3f | %.3f | %.1f | %.3f | "
+      "%.4f |\n",
+      r.poses, r.imu, r.control_points, r.iterations, r.wall, r.cpu, r.peak_mb, r.rms_pos_mm,
+      r.rms_rot_deg);
   std::printf("\ntarget <= 2.5 s wall: %s\n", r.wall <= 2.5 ? "MET" : "NOT MET");
 }
 
 // ------------------------------------------------------------------ the real recording
 /// Mocap rows with t in [t0, t0 + seconds] (mocap clock), IMU rows inside the same window.
-fusion::FitInputs slice(const fusion::PoseLog& mocap, const fusion::ImuLog& imu, double t0_s, double seconds) {
+fusion::FitInputs slice(const fusion::PoseLog& mocap, const fusion::ImuLog& imu, double t0_s,
+                        double seconds) {
   const std::int64_t b = mocap.t_ns.front() + static_cast<std::int64_t>(std::llround(t0_s * 1e9));
   const std::int64_t e = b + static_cast<std::int64_t>(std::llround(seconds * 1e9));
   fusion::PoseStream st;
@@ -358,7 +383,8 @@ fusion::FitInputs slice(const fusion::PoseLog& mocap, const fusion::ImuLog& imu,
   return in;
 }
 
-fusion::FitOptions realOptions(fusion::Differentiation d, fusion::FitSolver solver = fusion::FitSolver::kBanded) {
+fusion::FitOptions realOptions(fusion::Differentiation d,
+                               fusion::FitSolver solver = fusion::FitSolver::kBanded) {
   fusion::FitOptions o;
   o.solver = solver;
   o.marker_R_imu = kQMI;
@@ -381,19 +407,23 @@ void realRecording(const Limits& limits) {
   };
   const Run b = runInChild(job(fusion::FitSolver::kBanded), limits);
   const Run c = runInChild(job(fusion::FitSolver::kCeres), limits);
-  std::printf("\n(c) the real MoCap2GT recording (75 s, 300 Hz mocap, real IMU, authors' calibration)\n\n"
-              "| solver | poses | IMU samples | rounds | iterations | wall [s] | CPU [s] | peak [MB] | final cost |\n"
-              "|---|---|---|---|---|---|---|---|---|\n");
-  for (const auto& [name, r] : {std::pair<const char*, const Run&>{"banded (default)", b},
-                                std::pair<const char*, const Run&>{"ceres::Solve, SPARSE_NORMAL_CHOLESKY", c}}) {
+  std::printf(
+      "\n(c) the real MoCap2GT recording (75 s, 300 Hz mocap, real IMU, authors' calibration)\n\n"
+      "| solver | poses | IMU samples | rounds | iterations | wall [s] | CPU [s] | peak [MB] | "
+      "final cost |\n"
+      "|---|---|---|---|---|---|---|---|---|\n");
+  for (const auto& [name, r] :
+       {std::pair<const char*, const Run&>{"banded (default)", b},
+        std::pair<const char*, const Run&>{"ceres::Solve, SPARSE_NORMAL_CHOLESKY", c}}) {
     if (!r.ok) {
       std::printf("| %s | failed: %s |\n", name, r.error.c_str());
       continue;
     }
-    std::printf("| %s | %zu | %zu | %d | %d | %.3f | %.3f | %.1f | %.9g |\n", name, r.poses, r.imu, r.rounds, r.iterations,
-                r.wall, r.cpu, r.peak_mb, r.final_cost);
+    std::printf("| %s | %zu | %zu | %d | %d | %.3f | %.3f | %.1f | %.9g |\n", name, r.poses, r.imu,
+                r.rounds, r.iterations, r.wall, r.cpu, r.peak_mb, r.final_cost);
   }
-  if (b.ok && c.ok) std::printf("\nceres::Solve / banded: wall %.2fx, CPU %.2fx\n", c.wall / b.wall, c.cpu / b.cpu);
+  if (b.ok && c.ok)
+    std::printf("\nceres::Solve / banded: wall %.2fx, CPU %.2fx\n", c.wall / b.wall, c.cpu / b.cpu);
 }
 
 void numericComparison(double seconds) {
@@ -401,7 +431,8 @@ void numericComparison(double seconds) {
   const fusion::ImuLog imu = fusion::readImuLog(kData + "imu_data.txt");
   // A window inside the IMU's span (mocap clock 5.68 .. 70.78 s).
   const fusion::FitInputs in = slice(mocap, imu, 10.0, seconds);
-  const auto timed = [&](fusion::Differentiation d, fusion::FitResult* out, double* wall, double* cpu) {
+  const auto timed = [&](fusion::Differentiation d, fusion::FitResult* out, double* wall,
+                         double* cpu) {
     const double c0 = cpuNow();
     const auto w0 = std::chrono::steady_clock::now();
     *out = fusion::fitTrajectory(in, realOptions(d));
@@ -417,21 +448,30 @@ void numericComparison(double seconds) {
   const fusion::PoseLog& log = in.streams[0].log;
   std::vector<std::int64_t> t;
   for (std::int64_t x : log.t_ns)
-    if (x >= ra.span_begin_ns && x <= ra.span_end_ns && x >= rn.span_begin_ns && x <= rn.span_end_ns) t.push_back(x);
+    if (x >= ra.span_begin_ns && x <= ra.span_end_ns && x >= rn.span_begin_ns &&
+        x <= rn.span_end_ns)
+      t.push_back(x);
   const fusion::PoseLog a = fusion::sampleTrajectory(ra, t), n = fusion::sampleTrajectory(rn, t);
   for (std::size_t k = 0; k < t.size(); ++k) {
     dp = std::max(dp, (a.position[k] - n.position[k]).norm());
-    dr = std::max(dr, dq::rotationAngle(Eigen::Quaterniond(a.rotation[k].conjugate() * n.rotation[k])));
+    dr = std::max(dr,
+                  dq::rotationAngle(Eigen::Quaterniond(a.rotation[k].conjugate() * n.rotation[k])));
   }
-  std::printf("\n(d) analytic vs numeric (central) differentiation, %.0f s slice [10, %.0f] s: %zu poses, %zu IMU samples\n\n",
-              seconds, 10.0 + seconds, log.size(), in.imu->size());
-  std::printf("| Jacobians | wall [s] | CPU [s] | iterations | final cost |\n|---|---|---|---|---|\n");
+  std::printf(
+      "\n(d) analytic vs numeric (central) differentiation, %.0f s slice [10, %.0f] s: %zu poses, "
+      "%zu IMU samples\n\n",
+      seconds, 10.0 + seconds, log.size(), in.imu->size());
+  std::printf(
+      "| Jacobians | wall [s] | CPU [s] | iterations | final cost |\n|---|---|---|---|---|\n");
   std::printf("| analytic | %.3f | %.3f | %d | %.9g |\n", wa, ca, ra.iterations, ra.final_cost);
-  std::printf("| numeric (Ceres DynamicNumericDiffCostFunction, CENTRAL) | %.3f | %.3f | %d | %.9g |\n", wn, cn,
-              rn.iterations, rn.final_cost);
-  std::printf("\nnumeric / analytic: wall %.1fx, CPU %.1fx; per iteration: CPU %.1fx; trajectories differ by at most %.3g mm, %.3g deg\n",
-              wn / wa, cn / ca, (cn / std::max(rn.iterations, 1)) / (ca / std::max(ra.iterations, 1)), dp * 1e3,
-              dr * 180.0 / M_PI);
+  std::printf(
+      "| numeric (Ceres DynamicNumericDiffCostFunction, CENTRAL) | %.3f | %.3f | %d | %.9g |\n", wn,
+      cn, rn.iterations, rn.final_cost);
+  std::printf(
+      "\nnumeric / analytic: wall %.1fx, CPU %.1fx; per iteration: CPU %.1fx; trajectories differ "
+      "by at most %.3g mm, %.3g deg\n",
+      wn / wa, cn / ca, (cn / std::max(rn.iterations, 1)) / (ca / std::max(ra.iterations, 1)),
+      dp * 1e3, dr * 180.0 / M_PI);
 }
 
 }  // namespace
@@ -443,25 +483,37 @@ int main(int argc, char** argv) {
   Limits limits;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--minutes" && i + 1 < argc) minutes = parseList(argv[++i]);
-    else if (a == "--numeric-seconds" && i + 1 < argc) numeric_seconds = std::atof(argv[++i]);
-    else if (a == "--euroc" && i + 1 < argc) do_euroc = std::atoi(argv[++i]) != 0;
-    else if (a == "--real" && i + 1 < argc) do_real = std::atoi(argv[++i]) != 0;
-    else if (a == "--max-gb" && i + 1 < argc) limits.max_gb = std::atof(argv[++i]);
-    else if (a == "--timeout" && i + 1 < argc) limits.timeout_s = std::atof(argv[++i]);
-    else if (a == "--no-fork") limits.fork = false;
-    else if (a == "--calibrate" && i + 1 < argc) g_calibrate = std::atoi(argv[++i]) != 0;
-    else if (a.rfind("--benchmark", 0) == 0) continue;  // Google Benchmark flags: ignored
-    else if (a == "--quiet") continue;
+    if (a == "--minutes" && i + 1 < argc)
+      minutes = parseList(argv[++i]);
+    else if (a == "--numeric-seconds" && i + 1 < argc)
+      numeric_seconds = std::atof(argv[++i]);
+    else if (a == "--euroc" && i + 1 < argc)
+      do_euroc = std::atoi(argv[++i]) != 0;
+    else if (a == "--real" && i + 1 < argc)
+      do_real = std::atoi(argv[++i]) != 0;
+    else if (a == "--max-gb" && i + 1 < argc)
+      limits.max_gb = std::atof(argv[++i]);
+    else if (a == "--timeout" && i + 1 < argc)
+      limits.timeout_s = std::atof(argv[++i]);
+    else if (a == "--no-fork")
+      limits.fork = false;
+    else if (a == "--calibrate" && i + 1 < argc)
+      g_calibrate = std::atoi(argv[++i]) != 0;
+    else if (a.rfind("--benchmark", 0) == 0)
+      continue;  // Google Benchmark flags: ignored
+    else if (a == "--quiet")
+      continue;
     else {
       std::fprintf(stderr,
-                   "usage: bench_fusion_speed [--minutes 1,5,10,30,60] [--euroc 0|1] [--real 0|1] [--numeric-seconds 5] "
+                   "usage: bench_fusion_speed [--minutes 1,5,10,30,60] [--euroc 0|1] [--real 0|1] "
+                   "[--numeric-seconds 5] "
                    "[--max-gb 6] [--timeout 600] [--no-fork] [--calibrate 0|1]\n");
       return 2;
     }
   }
   std::printf("%ld online CPUs\n", sysconf(_SC_NPROCESSORS_ONLN));
-  minutes.erase(std::remove_if(minutes.begin(), minutes.end(), [](double m) { return !(m > 0); }), minutes.end());
+  minutes.erase(std::remove_if(minutes.begin(), minutes.end(), [](double m) { return !(m > 0); }),
+                minutes.end());
   if (!minutes.empty()) scaling(minutes, limits);
   if (do_euroc) euroc(limits);
   if (do_real) realRecording(limits);

@@ -50,19 +50,22 @@ struct Data {
     const std::int64_t origin = 1403636580838555648;
     for (int i = 0; i < kKeys; ++i) {
       const double ti = 0.01 * (i + jitter(rng));
-      const Eigen::Vector3d phi(std::sin(1.1 * ti) + 0.3 * ti, 0.8 * std::cos(0.7 * ti), 0.5 * std::sin(1.9 * ti));
+      const Eigen::Vector3d phi(std::sin(1.1 * ti) + 0.3 * ti, 0.8 * std::cos(0.7 * ti),
+                                0.5 * std::sin(1.9 * ti));
       Eigen::Quaterniond qi = dq::quatExp(phi);
       if (i % 2 == 1) qi = dq::negated(qi);
       t.push_back(ti);
       q.push_back(qi);
-      p.emplace_back(std::sin(0.9 * ti), std::cos(1.3 * ti) - 1.0, 0.4 * std::sin(0.1 * ti) + 0.2 * std::sin(2.3 * ti));
+      p.emplace_back(std::sin(0.9 * ti), std::cos(1.3 * ti) - 1.0,
+                     0.4 * std::sin(0.1 * ti) + 0.2 * std::sin(2.3 * ti));
       log.t_ns.push_back(origin + static_cast<std::int64_t>(std::llround(ti * 1e9)));
       log.rotation.push_back(qi);
       log.position.push_back(p.back());
     }
     for (int k = 0; k < kQueries; ++k) {
       queries.push_back(t.front() + (t.back() - t.front()) * (k + 0.5) / kQueries);
-      query_ns.push_back(log.t_ns.front() + (log.t_ns.back() - log.t_ns.front()) * (k + 1) / (kQueries + 1));
+      query_ns.push_back(log.t_ns.front() +
+                         (log.t_ns.back() - log.t_ns.front()) * (k + 1) / (kQueries + 1));
     }
     shuffled = queries;
     std::shuffle(shuffled.begin(), shuffled.end(), rng);
@@ -74,7 +77,8 @@ const Data& data() {
   return d;
 }
 
-dq::PoseInterpolatorOptions options(InterpolationMethod m, int order = 4, PoseCoupling c = PoseCoupling::kSplit) {
+dq::PoseInterpolatorOptions options(InterpolationMethod m, int order = 4,
+                                    PoseCoupling c = PoseCoupling::kSplit) {
   dq::PoseInterpolatorOptions o;
   o.method = m;
   o.order = order;
@@ -82,7 +86,8 @@ dq::PoseInterpolatorOptions options(InterpolationMethod m, int order = 4, PoseCo
   return o;
 }
 
-void BM_Evaluate(benchmark::State& state, dq::PoseInterpolatorOptions o, int derivatives, bool shuffled) {
+void BM_Evaluate(benchmark::State& state, dq::PoseInterpolatorOptions o, int derivatives,
+                 bool shuffled) {
   const Data& d = data();
   const dq::PoseInterpolator<double> f(d.t, d.q, d.p, o);
   const std::vector<double>& queries = shuffled ? d.shuffled : d.queries;
@@ -96,7 +101,8 @@ void BM_Evaluate(benchmark::State& state, dq::PoseInterpolatorOptions o, int der
     benchmark::DoNotOptimize(out.data());
     benchmark::ClobberMemory();
   }
-  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(queries.size()));
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) *
+                          static_cast<std::int64_t>(queries.size()));
 }
 
 void BM_BaselineEigenSlerp(benchmark::State& state) {
@@ -107,7 +113,8 @@ void BM_BaselineEigenSlerp(benchmark::State& state) {
     for (std::size_t k = 0; k < d.queries.size(); ++k) {
       const double x = d.queries[k];
       const std::size_t i = std::min<std::size_t>(
-          static_cast<std::size_t>(std::upper_bound(d.t.begin(), d.t.end(), x) - d.t.begin()) - 1, d.t.size() - 2);
+          static_cast<std::size_t>(std::upper_bound(d.t.begin(), d.t.end(), x) - d.t.begin()) - 1,
+          d.t.size() - 2);
       const double u = (x - d.t[i]) / (d.t[i + 1] - d.t[i]);
       rot[k] = d.q[i].slerp(u, d.q[i + 1]);
       pos[k] = (1 - u) * d.p[i] + u * d.p[i + 1];
@@ -116,7 +123,8 @@ void BM_BaselineEigenSlerp(benchmark::State& state) {
     benchmark::DoNotOptimize(pos.data());
     benchmark::ClobberMemory();
   }
-  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(d.queries.size()));
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) *
+                          static_cast<std::int64_t>(d.queries.size()));
 }
 
 void BM_BaselineCopy(benchmark::State& state) {
@@ -132,7 +140,8 @@ void BM_BaselineCopy(benchmark::State& state) {
     benchmark::DoNotOptimize(out.data());
     benchmark::ClobberMemory();
   }
-  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(d.queries.size()));
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) *
+                          static_cast<std::int64_t>(d.queries.size()));
 }
 
 void BM_Build(benchmark::State& state, dq::PoseInterpolatorOptions o) {
@@ -158,7 +167,8 @@ void BM_InterpolateLog(benchmark::State& state, dq::PoseInterpolatorOptions o) {
     fusion::PoseLog out = fusion::interpolateLog(d.log, d.query_ns, io);
     benchmark::DoNotOptimize(out.position.data());
   }
-  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(d.query_ns.size()));
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) *
+                          static_cast<std::int64_t>(d.query_ns.size()));
 }
 
 void registerAll() {
@@ -177,20 +187,25 @@ void registerAll() {
       {"bspline/split/K6", options(InterpolationMethod::kBSpline, 6)},
       {"bspline/dq/K4", options(InterpolationMethod::kBSpline, 4, PoseCoupling::kDualQuaternion)},
   };
-  benchmark::RegisterBenchmark("Baseline/EigenSlerp+upper_bound", BM_BaselineEigenSlerp)->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("Baseline/copy-nearest-key", BM_BaselineCopy)->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("Baseline/EigenSlerp+upper_bound", BM_BaselineEigenSlerp)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("Baseline/copy-nearest-key", BM_BaselineCopy)
+      ->Unit(benchmark::kMillisecond);
   for (const Config& c : configs) {
-    benchmark::RegisterBenchmark((std::string("Evaluate/") + c.name).c_str(), BM_Evaluate, c.o, 0, false)
+    benchmark::RegisterBenchmark((std::string("Evaluate/") + c.name).c_str(), BM_Evaluate, c.o, 0,
+                                 false)
         ->Unit(benchmark::kMillisecond);
   }
   for (const Config& c : configs) {
-    benchmark::RegisterBenchmark((std::string("Evaluate+velocities/") + c.name).c_str(), BM_Evaluate, c.o, 1, false)
+    benchmark::RegisterBenchmark((std::string("Evaluate+velocities/") + c.name).c_str(),
+                                 BM_Evaluate, c.o, 1, false)
         ->Unit(benchmark::kMillisecond);
   }
   for (const char* n : {"slerp", "bspline/split/K4"}) {
     for (const Config& c : configs) {
       if (std::string(c.name) != n) continue;
-      benchmark::RegisterBenchmark((std::string("Evaluate/random-order/") + c.name).c_str(), BM_Evaluate, c.o, 0, true)
+      benchmark::RegisterBenchmark((std::string("Evaluate/random-order/") + c.name).c_str(),
+                                   BM_Evaluate, c.o, 0, true)
           ->Unit(benchmark::kMillisecond);
     }
   }
@@ -200,7 +215,8 @@ void registerAll() {
   }
   for (const Config& c : configs) {
     if (std::string(c.name) != "slerp" && std::string(c.name) != "bspline/split/K4") continue;
-    benchmark::RegisterBenchmark((std::string("InterpolateLog/") + c.name).c_str(), BM_InterpolateLog, c.o)
+    benchmark::RegisterBenchmark((std::string("InterpolateLog/") + c.name).c_str(),
+                                 BM_InterpolateLog, c.o)
         ->Unit(benchmark::kMillisecond);
   }
 }

@@ -62,7 +62,8 @@ int main(int argc, char** argv) {
     fusion::PoseLog keys, held_out;
     keys.path = "keys";
     held_out.path = "held-out";
-    const std::size_t last_key = (all.size() - 1) / static_cast<std::size_t>(step) * static_cast<std::size_t>(step);
+    const std::size_t last_key =
+        (all.size() - 1) / static_cast<std::size_t>(step) * static_cast<std::size_t>(step);
     for (std::size_t i = 0; i <= last_key; ++i) {
       fusion::PoseLog& dst = i % static_cast<std::size_t>(step) == 0 ? keys : held_out;
       dst.t_ns.push_back(all.t_ns[i]);
@@ -70,8 +71,10 @@ int main(int argc, char** argv) {
       dst.position.push_back(all.position[i]);
     }
     const double span = fusion::secondsSince(keys.t_ns.back(), keys.t_ns.front());
-    std::printf("%s\n%zu poses; keyframes every %d rows: %zu (%.1f Hz), held out: %zu, span %.2f s\n\n", path.c_str(),
-                all.size(), step, keys.size(), (keys.size() - 1) / span, held_out.size(), span);
+    std::printf(
+        "%s\n%zu poses; keyframes every %d rows: %zu (%.1f Hz), held out: %zu, span %.2f s\n\n",
+        path.c_str(), all.size(), step, keys.size(), (keys.size() - 1) / span, held_out.size(),
+        span);
 
     std::vector<Row> rows = {
         {"nlerp", options(InterpolationMethod::kNlerp)},
@@ -82,29 +85,34 @@ int main(int argc, char** argv) {
         {"bezier", options(InterpolationMethod::kBezier)},
     };
     for (int k = 2; k <= 8; ++k) {
-      rows.push_back({"bspline K" + std::to_string(k) + " split", options(InterpolationMethod::kBSpline, k)});
+      rows.push_back(
+          {"bspline K" + std::to_string(k) + " split", options(InterpolationMethod::kBSpline, k)});
     }
     for (int k : {3, 4, 5, 6}) {
-      rows.push_back({"bspline K" + std::to_string(k) + " dq",
-                      options(InterpolationMethod::kBSpline, k, dq::PoseCoupling::kDualQuaternion)});
+      rows.push_back(
+          {"bspline K" + std::to_string(k) + " dq",
+           options(InterpolationMethod::kBSpline, k, dq::PoseCoupling::kDualQuaternion)});
     }
 
-    std::printf("%-20s %12s %12s %12s %12s %10s\n", "method", "pos RMSE mm", "pos max mm", "rot RMSE deg",
-                "rot max deg", "time ms");
+    std::printf("%-20s %12s %12s %12s %12s %10s\n", "method", "pos RMSE mm", "pos max mm",
+                "rot RMSE deg", "rot max deg", "time ms");
     for (const Row& r : rows) {
       fusion::InterpOptions io;
       io.curve = r.options;
       const auto start = std::chrono::steady_clock::now();
       const fusion::PoseLog est = fusion::interpolateLog(keys, held_out.t_ns, io);
-      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      const double ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+              .count();
       const fusion::EvalResult e = fusion::evaluate(held_out, est);
       if (e.matches.size() != held_out.size()) {
-        std::fprintf(stderr, "%s: only %zu of %zu samples matched\n", r.name.c_str(), e.matches.size(),
-                     held_out.size());
+        std::fprintf(stderr, "%s: only %zu of %zu samples matched\n", r.name.c_str(),
+                     e.matches.size(), held_out.size());
         return 1;
       }
-      std::printf("%-20s %12.4f %12.4f %12.5f %12.5f %10.1f\n", r.name.c_str(), 1e3 * e.ape_translation.rmse,
-                  1e3 * e.ape_translation.max, e.ape_rotation.rmse, e.ape_rotation.max, ms);
+      std::printf("%-20s %12.4f %12.4f %12.5f %12.5f %10.1f\n", r.name.c_str(),
+                  1e3 * e.ape_translation.rmse, 1e3 * e.ape_translation.max, e.ape_rotation.rmse,
+                  e.ape_rotation.max, ms);
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

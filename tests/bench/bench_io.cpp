@@ -33,7 +33,8 @@ constexpr std::int64_t kStart = 1403636580838555648;
 /// The folder for the generated files (created on first use, removed in main).
 const std::filesystem::path& benchDir() {
   static const std::filesystem::path dir = [] {
-    std::string templ = (std::filesystem::temp_directory_path() / "dqpose-bench-io-XXXXXX").string();
+    std::string templ =
+        (std::filesystem::temp_directory_path() / "dqpose-bench-io-XXXXXX").string();
     if (::mkdtemp(templ.data()) == nullptr) std::abort();
     return std::filesystem::path(templ);
   }();
@@ -77,8 +78,8 @@ const std::string& tumFile() {
     for (int k = 0; k < kRows; ++k) {
       const Sample s = sampleAt(k);
       fusion::text::appendSeconds(text, stamp(k));
-      std::snprintf(buf, sizeof(buf), " %.6f %.6f %.6f %.6f %.6f %.6f %.6f\n", s.p[0], s.p[1], s.p[2], s.q[0], s.q[1],
-                    s.q[2], s.q[3]);
+      std::snprintf(buf, sizeof(buf), " %.6f %.6f %.6f %.6f %.6f %.6f %.6f\n", s.p[0], s.p[1],
+                    s.p[2], s.q[0], s.q[1], s.q[2], s.q[3]);
       text += buf;
     }
     const std::string p = (benchDir() / "poses.tum").string();
@@ -91,17 +92,20 @@ const std::string& tumFile() {
 const std::string& eurocFile() {
   static const std::string path = [] {
     std::string text =
-        "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z [], v_RS_R_x "
-        "[m s^-1], v_RS_R_y [m s^-1], v_RS_R_z [m s^-1], b_w_RS_S_x [rad s^-1], b_w_RS_S_y [rad s^-1], b_w_RS_S_z "
+        "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], "
+        "q_RS_z [], v_RS_R_x "
+        "[m s^-1], v_RS_R_y [m s^-1], v_RS_R_z [m s^-1], b_w_RS_S_x [rad s^-1], b_w_RS_S_y [rad "
+        "s^-1], b_w_RS_S_z "
         "[rad s^-1], b_a_RS_S_x [m s^-2], b_a_RS_S_y [m s^-2], b_a_RS_S_z [m s^-2]\n";
     text.reserve(static_cast<std::size_t>(kRows) * 190);
     char buf[512];
     for (int k = 0; k < kRows; ++k) {
       const Sample s = sampleAt(k);
-      std::snprintf(buf, sizeof(buf),
-                    "%lld,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n",
-                    static_cast<long long>(stamp(k)), s.p[0], s.p[1], s.p[2], s.q[3], s.q[0], s.q[1], s.q[2], s.v[0],
-                    s.v[1], s.v[2], -0.003172, 0.021267, 0.078502, -0.025266, 0.136696, 0.075593);
+      std::snprintf(
+          buf, sizeof(buf),
+          "%lld,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n",
+          static_cast<long long>(stamp(k)), s.p[0], s.p[1], s.p[2], s.q[3], s.q[0], s.q[1], s.q[2],
+          s.v[0], s.v[1], s.v[2], -0.003172, 0.021267, 0.078502, -0.025266, 0.136696, 0.075593);
       text += buf;
     }
     const std::string p = (benchDir() / "groundtruth.csv").string();
@@ -113,14 +117,17 @@ const std::string& eurocFile() {
 
 const std::string& imuFile() {
   static const std::string path = [] {
-    std::string text = "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],"
-                       "a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
+    std::string text =
+        "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m "
+        "s^-2],"
+        "a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
     text.reserve(static_cast<std::size_t>(kRows) * 100);
     char buf[256];
     for (int k = 0; k < kRows; ++k) {
       const Sample s = sampleAt(k);
-      std::snprintf(buf, sizeof(buf), "%lld,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", static_cast<long long>(stamp(k)),
-                    s.w[0], s.w[1], s.w[2], s.a[0], s.a[1], s.a[2]);
+      std::snprintf(buf, sizeof(buf), "%lld,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n",
+                    static_cast<long long>(stamp(k)), s.w[0], s.w[1], s.w[2], s.a[0], s.a[1],
+                    s.a[2]);
       text += buf;
     }
     const std::string p = (benchDir() / "imu.csv").string();
@@ -130,7 +137,9 @@ const std::string& imuFile() {
   return path;
 }
 
-std::int64_t fileSize(const std::string& path) { return static_cast<std::int64_t>(std::filesystem::file_size(path)); }
+std::int64_t fileSize(const std::string& path) {
+  return static_cast<std::int64_t>(std::filesystem::file_size(path));
+}
 
 template <typename Read>
 void runRead(benchmark::State& state, const std::string& path, Read read) {

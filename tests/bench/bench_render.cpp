@@ -73,14 +73,16 @@ render::PinholeCamera benchCamera() {
   c.height = kHeight;
   render::setVerticalFieldOfView(c, 40.0);
   c.world_p_camera = Eigen::Vector3d(0.0, 0.4, 3.4);
-  c.world_R_camera = render::lookAtRotation(c.world_p_camera, Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitY());
+  c.world_R_camera =
+      render::lookAtRotation(c.world_p_camera, Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitY());
   return c;
 }
 
 /// world_T_body(t): a slow circle in the x-z plane while turning about y.
 render::Pose poseAt(double t) {
   render::Pose p;
-  p.position = Eigen::Vector3d(0.25 * std::sin(t), 0.05 * std::sin(2 * t), 0.25 * std::cos(t) - 0.25);
+  p.position =
+      Eigen::Vector3d(0.25 * std::sin(t), 0.05 * std::sin(2 * t), 0.25 * std::cos(t) - 0.25);
   p.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.8 * t, Eigen::Vector3d::UnitY()));
   return p;
 }
@@ -104,20 +106,24 @@ bool available(int which, benchmark::State& state) {
 struct BareScene {
   render::EmbreeDevice device;
   render::EmbreeScene mesh_scene;
-  render::EmbreeScene world;        // one instance of mesh_scene (for moving frames)
+  render::EmbreeScene world;  // one instance of mesh_scene (for moving frames)
   render::EmbreeGeometry instance;
 
-  explicit BareScene(const render::TriangleMesh& m) : mesh_scene(render::newScene(device)), world(render::newScene(device)) {
+  explicit BareScene(const render::TriangleMesh& m)
+      : mesh_scene(render::newScene(device)), world(render::newScene(device)) {
     render::EmbreeGeometry g = render::newGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g.get(), RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                          3 * sizeof(float), m.positions.size()));
-    auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g.get(), RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                               3 * sizeof(unsigned), m.triangles.size()));
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g.get(), RTC_BUFFER_TYPE_VERTEX, 0,
+                                                          RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                          m.positions.size()));
+    auto* idx = static_cast<unsigned*>(
+        rtcSetNewGeometryBuffer(g.get(), RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                3 * sizeof(unsigned), m.triangles.size()));
     for (std::size_t i = 0; i < m.positions.size(); ++i) {
       for (int k = 0; k < 3; ++k) v[3 * i + static_cast<std::size_t>(k)] = m.positions[i][k];
     }
     for (std::size_t i = 0; i < m.triangles.size(); ++i) {
-      for (int k = 0; k < 3; ++k) idx[3 * i + static_cast<std::size_t>(k)] = m.triangles[i][static_cast<std::size_t>(k)];
+      for (int k = 0; k < 3; ++k)
+        idx[3 * i + static_cast<std::size_t>(k)] = m.triangles[i][static_cast<std::size_t>(k)];
     }
     rtcCommitGeometry(g.get());
     rtcAttachGeometry(mesh_scene.get(), g.get());
@@ -151,28 +157,31 @@ std::size_t bareFrame(RTCScene scene, const render::PinholeCamera& cam) {
   const render::CameraRayBasis basis = cam.rayBasis();
   const Eigen::Vector3f org = basis.origin;
   std::atomic<std::size_t> hits{0};
-  tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y, 1), [&](const tbb::blocked_range<int>& range) {
-    render::ScopedFlushDenormals ftz;
-    RTCRayHit rays[kTile * kTile];
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-    for (int tile = range.begin(); tile != range.end(); ++tile) {
-      const int x0 = (tile % tiles_x) * kTile, y0 = (tile / tiles_x) * kTile;
-      const int w = std::min(kTile, cam.width - x0), h = std::min(kTile, cam.height - y0);
-      const int n = w * h;
-      for (int q = 0; q < n; ++q) {
-        const float u = static_cast<float>(x0 + q % w) + 0.5f, v = static_cast<float>(y0 + q / w) + 0.5f;
-        Eigen::Vector3f d = basis.direction(u, v);
-        d *= 1.0f / std::sqrt(d.squaredNorm());
-        render::setCameraRay(rays[q], org, d, 0.0f, static_cast<unsigned>(q));
-      }
-      rtcIntersect1M(scene, &ctx, rays, static_cast<unsigned>(n), sizeof(RTCRayHit));
-      std::size_t local = 0;
-      for (int q = 0; q < n; ++q) local += rays[q].hit.geomID != RTC_INVALID_GEOMETRY_ID ? 1 : 0;
-      hits.fetch_add(local, std::memory_order_relaxed);
-    }
-  });
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, tiles_x * tiles_y, 1), [&](const tbb::blocked_range<int>& range) {
+        render::ScopedFlushDenormals ftz;
+        RTCRayHit rays[kTile * kTile];
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+        for (int tile = range.begin(); tile != range.end(); ++tile) {
+          const int x0 = (tile % tiles_x) * kTile, y0 = (tile / tiles_x) * kTile;
+          const int w = std::min(kTile, cam.width - x0), h = std::min(kTile, cam.height - y0);
+          const int n = w * h;
+          for (int q = 0; q < n; ++q) {
+            const float u = static_cast<float>(x0 + q % w) + 0.5f,
+                        v = static_cast<float>(y0 + q / w) + 0.5f;
+            Eigen::Vector3f d = basis.direction(u, v);
+            d *= 1.0f / std::sqrt(d.squaredNorm());
+            render::setCameraRay(rays[q], org, d, 0.0f, static_cast<unsigned>(q));
+          }
+          rtcIntersect1M(scene, &ctx, rays, static_cast<unsigned>(n), sizeof(RTCRayHit));
+          std::size_t local = 0;
+          for (int q = 0; q < n; ++q)
+            local += rays[q].hit.geomID != RTC_INVALID_GEOMETRY_ID ? 1 : 0;
+          hits.fetch_add(local, std::memory_order_relaxed);
+        }
+      });
   return hits.load();
 }
 
@@ -250,7 +259,8 @@ void BM_Frame(benchmark::State& state) {
     state.SetIterationTime(render_ms * 1e-3);
     benchmark::DoNotOptimize(img.rgba.data());
   }
-  if (hits != stats.covered_pixels) state.SkipWithError("renderer and bare loop disagree on the covered pixels");
+  if (hits != stats.covered_pixels)
+    state.SkipWithError("renderer and bare loop disagree on the covered pixels");
   const double primary = static_cast<double>(kWidth) * kHeight;
   const double rays = static_cast<double>(stats.primary_rays + stats.secondary_rays);
   state.counters["bare_ms"] = best_bare;
@@ -280,14 +290,15 @@ void BM_BareEmbreeInstance(benchmark::State& state) {
     hits = bareFrame(bare.world.get(), cam);
     benchmark::DoNotOptimize(hits);
   }
-  state.counters["Mrays_s"] =
-      benchmark::Counter(static_cast<double>(kWidth) * kHeight * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["Mrays_s"] = benchmark::Counter(static_cast<double>(kWidth) * kHeight * 1e-6,
+                                                 benchmark::Counter::kIsIterationInvariantRate);
 }
 
 /// A scratch folder for the sequences (removed at exit).
 const std::filesystem::path& scratch() {
   static const std::filesystem::path dir = [] {
-    std::string templ = (std::filesystem::temp_directory_path() / "dqpose-bench-render-XXXXXX").string();
+    std::string templ =
+        (std::filesystem::temp_directory_path() / "dqpose-bench-render-XXXXXX").string();
     if (::mkdtemp(templ.data()) == nullptr) std::abort();
     return std::filesystem::path(templ);
   }();
@@ -303,8 +314,9 @@ std::string trajectoryFile() {
     for (int i = 0; i <= 300; ++i) {
       const double t = i * 0.01;
       const render::Pose p = poseAt(t);
-      std::snprintf(line, sizeof(line), "%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", t, p.position.x(), p.position.y(),
-                    p.position.z(), p.rotation.x(), p.rotation.y(), p.rotation.z(), p.rotation.w());
+      std::snprintf(line, sizeof(line), "%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", t,
+                    p.position.x(), p.position.y(), p.position.z(), p.rotation.x(), p.rotation.y(),
+                    p.rotation.z(), p.rotation.w());
       f << line;
     }
   }
@@ -333,7 +345,9 @@ int runProcess(const std::vector<std::string>& args, double& cpu_ms) {
   rusage usage{};
   while (wait4(pid, &status, 0, &usage) < 0) {
   }
-  auto ms = [](const timeval& tv) { return static_cast<double>(tv.tv_sec) * 1e3 + static_cast<double>(tv.tv_usec) * 1e-3; };
+  auto ms = [](const timeval& tv) {
+    return static_cast<double>(tv.tv_sec) * 1e3 + static_cast<double>(tv.tv_usec) * 1e-3;
+  };
   cpu_ms = ms(usage.ru_utime) + ms(usage.ru_stime);
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
@@ -356,21 +370,40 @@ void BM_Sequence60(benchmark::State& state) {
   BareScene bare(mesh(which));
   const render::PinholeCamera cam = benchCamera();
   char intrinsics[128], camera[256];
-  std::snprintf(intrinsics, sizeof(intrinsics), "%.9f,%.9f,%.9f,%.9f", cam.fx, cam.fy, cam.cx, cam.cy);
+  std::snprintf(intrinsics, sizeof(intrinsics), "%.9f,%.9f,%.9f,%.9f", cam.fx, cam.fy, cam.cx,
+                cam.cy);
   const Eigen::Quaterniond& q = cam.world_R_camera;
-  std::snprintf(camera, sizeof(camera), "%.9f,%.9f,%.9f,%.12f,%.12f,%.12f,%.12f", cam.world_p_camera.x(),
-                cam.world_p_camera.y(), cam.world_p_camera.z(), q.x(), q.y(), q.z(), q.w());
+  std::snprintf(camera, sizeof(camera), "%.9f,%.9f,%.9f,%.12f,%.12f,%.12f,%.12f",
+                cam.world_p_camera.x(), cam.world_p_camera.y(), cam.world_p_camera.z(), q.x(),
+                q.y(), q.z(), q.w());
   const std::string out = (scratch() / (std::string("seq_") + meshName(which))).string();
-  const std::vector<std::string> args = {bin, "render", "--trajectory", trajectoryFile(), "--mesh", meshPath(which),
-                                         "--size", "640x480", "--intrinsics", intrinsics, "--camera", camera,
-                                         "--fps", "30", "--frames", "0:59", "--quiet", "-o", out + "/f_%03d.png"};
+  const std::vector<std::string> args = {bin,
+                                         "render",
+                                         "--trajectory",
+                                         trajectoryFile(),
+                                         "--mesh",
+                                         meshPath(which),
+                                         "--size",
+                                         "640x480",
+                                         "--intrinsics",
+                                         intrinsics,
+                                         "--camera",
+                                         camera,
+                                         "--fps",
+                                         "30",
+                                         "--frames",
+                                         "0:59",
+                                         "--quiet",
+                                         "-o",
+                                         out + "/f_%03d.png"};
   render::SequenceOptions o;
   o.body.path = meshPath(which);
   o.settings.camera = cam;
   o.timeline.end_s = 3.0;
   o.timeline.fps = kFps;
   o.last_frame = kSequenceFrames - 1;
-  o.output_pattern = (scratch() / (std::string("inproc_") + meshName(which)) / "f_%03d.png").string();
+  o.output_pattern =
+      (scratch() / (std::string("inproc_") + meshName(which)) / "f_%03d.png").string();
   double best_bare = 1e30, best_process = 1e30, best_inproc = 1e30;
   double cpu_bare = 1e30, cpu_process = 1e30, cpu_inproc = 1e30;
   for (auto _ : state) {
@@ -397,7 +430,8 @@ void BM_Sequence60(benchmark::State& state) {
     keepBest(best_inproc, cpu_inproc, inproc_timer.wallMs(), inproc_timer.cpuMs());
   }
   int files = 0;
-  for (const auto& e : std::filesystem::directory_iterator(out)) files += e.path().extension() == ".png" ? 1 : 0;
+  for (const auto& e : std::filesystem::directory_iterator(out))
+    files += e.path().extension() == ".png" ? 1 : 0;
   if (files != kSequenceFrames) state.SkipWithError("the process did not write 60 frames");
   state.counters["bare_ms"] = best_bare;
   state.counters["process_ms"] = best_process;
@@ -433,11 +467,36 @@ void BM_Write(benchmark::State& state) {
   state.counters["bytes"] = static_cast<double>(std::filesystem::file_size(path));
 }
 
-BENCHMARK(BM_Frame)->ArgNames({"mesh", "shadows"})->Args({0, 0})->Args({0, 1})->Args({1, 0})->Args({1, 1})
-    ->MinTime(1.0)->UseManualTime()->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_BareEmbreeInstance)->ArgName("mesh")->Arg(0)->Arg(1)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Sequence60)->ArgName("mesh")->Arg(0)->Arg(1)->Iterations(5)->UseManualTime()->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Write)->ArgName("png_level")->Arg(0)->Arg(1)->Arg(6)->Arg(9)->Arg(-1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Frame)
+    ->ArgNames({"mesh", "shadows"})
+    ->Args({0, 0})
+    ->Args({0, 1})
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->MinTime(1.0)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BareEmbreeInstance)
+    ->ArgName("mesh")
+    ->Arg(0)
+    ->Arg(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Sequence60)
+    ->ArgName("mesh")
+    ->Arg(0)
+    ->Arg(1)
+    ->Iterations(5)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Write)
+    ->ArgName("png_level")
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(6)
+    ->Arg(9)
+    ->Arg(-1)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
@@ -449,26 +508,40 @@ int main(int argc, char** argv) {
     auto it = results().find(k);
     return it == results().end() ? std::nan("") : it->second;
   };
-  std::printf("\nSummary (%d threads, %dx%d, spp 1; best of interleaved runs; wall ms, CPU ms of all threads in []):\n",
-              tbb::info::default_concurrency(), kWidth, kHeight);
+  std::printf(
+      "\nSummary (%d threads, %dx%d, spp 1; best of interleaved runs; wall ms, CPU ms of all "
+      "threads in []):\n",
+      tbb::info::default_concurrency(), kWidth, kHeight);
   const double primary = static_cast<double>(kWidth) * kHeight;
   auto verdict = [](double value, double limit, bool at_most) {
-    return std::isnan(value) ? "n/a" : ((at_most ? value <= limit : value >= limit) ? "met" : "NOT met");
+    return std::isnan(value) ? "n/a"
+                             : ((at_most ? value <= limit : value >= limit) ? "met" : "NOT met");
   };
-  std::printf("| mesh  | bare Embree frame     | render frame          | render/bare wall [cpu] | shadows frame         | 60 frames bare        | dqpose process (60 PNG) | fps   | process/bare wall [cpu] | in-process            |\n");
-  std::printf("|-------|-----------------------|-----------------------|------------------------|-----------------------|-----------------------|-------------------------|-------|-------------------------|-----------------------|\n");
+  std::printf(
+      "| mesh  | bare Embree frame     | render frame          | render/bare wall [cpu] | shadows "
+      "frame         | 60 frames bare        | dqpose process (60 PNG) | fps   | process/bare wall "
+      "[cpu] | in-process            |\n");
+  std::printf(
+      "|-------|-----------------------|-----------------------|------------------------|----------"
+      "-------------|-----------------------|-------------------------|-------|--------------------"
+      "-----|-----------------------|\n");
   for (int which = 0; which < 2; ++which) {
     const std::string m = meshName(which);
     const double bare = get(m + "/plain/bare"), plain = get(m + "/plain/render");
     const double bare_cpu = get(m + "/plain/bare_cpu"), plain_cpu = get(m + "/plain/render_cpu");
     const double shadow = get(m + "/shadows/render"), shadow_cpu = get(m + "/shadows/render_cpu");
-    const double bare60 = get(m + "/seq/bare"), process = get(m + "/seq/process"), inproc = get(m + "/seq/inproc");
+    const double bare60 = get(m + "/seq/bare"), process = get(m + "/seq/process"),
+                 inproc = get(m + "/seq/inproc");
     const double bare60_cpu = get(m + "/seq/bare_cpu"), process_cpu = get(m + "/seq/process_cpu");
     const double inproc_cpu = get(m + "/seq/inproc_cpu");
-    std::printf("| %-5s | %6.2f [%6.2f] %4.0fMr/s | %6.2f [%6.2f] %4.0fMr/s | %5.2f [%5.2f]          | %6.2f [%6.2f] %4.0fMr/s | %6.0f [%6.0f]       | %6.0f [%6.0f]         | %5.1f | %5.2f [%5.2f]           | %6.0f [%6.0f]       |\n",
-                m.c_str(), bare, bare_cpu, primary * 1e-3 / bare, plain, plain_cpu, primary * 1e-3 / plain, plain / bare,
-                plain_cpu / bare_cpu, shadow, shadow_cpu, get(m + "/shadows/rays") * 1e-3 / shadow, bare60, bare60_cpu,
-                process, process_cpu, 60e3 / process, process / bare60, process_cpu / bare60_cpu, inproc, inproc_cpu);
+    std::printf(
+        "| %-5s | %6.2f [%6.2f] %4.0fMr/s | %6.2f [%6.2f] %4.0fMr/s | %5.2f [%5.2f]          | "
+        "%6.2f [%6.2f] %4.0fMr/s | %6.0f [%6.0f]       | %6.0f [%6.0f]         | %5.1f | %5.2f "
+        "[%5.2f]           | %6.0f [%6.0f]       |\n",
+        m.c_str(), bare, bare_cpu, primary * 1e-3 / bare, plain, plain_cpu, primary * 1e-3 / plain,
+        plain / bare, plain_cpu / bare_cpu, shadow, shadow_cpu,
+        get(m + "/shadows/rays") * 1e-3 / shadow, bare60, bare60_cpu, process, process_cpu,
+        60e3 / process, process / bare60, process_cpu / bare60_cpu, inproc, inproc_cpu);
   }
   std::printf("Targets (spp 1, no shadows):\n");
   for (int which = 0; which < 2; ++which) {
@@ -478,11 +551,13 @@ int main(int argc, char** argv) {
     const double fps = 60e3 / get(m + "/seq/process");
     const double seq_ratio = get(m + "/seq/process") / get(m + "/seq/bare");
     const double seq_ratio_cpu = get(m + "/seq/process_cpu") / get(m + "/seq/bare_cpu");
-    std::printf("  %-5s render/bare <= 1.5: wall %.2f (%s), cpu %.2f (%s) | end to end >= 150 fps: %.1f (%s) | "
-                "process/bare <= 1.6: wall %.2f (%s), cpu %.2f (%s)\n",
-                m.c_str(), frame_ratio, verdict(frame_ratio, 1.5, true), frame_ratio_cpu,
-                verdict(frame_ratio_cpu, 1.5, true), fps, verdict(fps, 150, false), seq_ratio,
-                verdict(seq_ratio, 1.6, true), seq_ratio_cpu, verdict(seq_ratio_cpu, 1.6, true));
+    std::printf(
+        "  %-5s render/bare <= 1.5: wall %.2f (%s), cpu %.2f (%s) | end to end >= 150 fps: %.1f "
+        "(%s) | "
+        "process/bare <= 1.6: wall %.2f (%s), cpu %.2f (%s)\n",
+        m.c_str(), frame_ratio, verdict(frame_ratio, 1.5, true), frame_ratio_cpu,
+        verdict(frame_ratio_cpu, 1.5, true), fps, verdict(fps, 150, false), seq_ratio,
+        verdict(seq_ratio, 1.6, true), seq_ratio_cpu, verdict(seq_ratio_cpu, 1.6, true));
   }
   std::error_code ec;
   std::filesystem::remove_all(scratch(), ec);

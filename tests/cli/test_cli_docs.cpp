@@ -22,7 +22,8 @@ TEST(CliDocs, EveryOptionIsDocumented) {
     const std::size_t begin = doc.find("\n## " + sub + "\n");
     ASSERT_NE(begin, std::string::npos) << "docs/cli.md has no section ## " << sub;
     const std::size_t end = doc.find("\n## ", begin + 4);
-    const std::string section = doc.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
+    const std::string section =
+        doc.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
     const test::RunResult r = test::runDqpose({sub, "--help"});
     ASSERT_EQ(r.exit_code, 0) << r;
     const std::regex option(R"(\n\s+(?:-[a-z],)?(--[a-z][a-z-]*))");
@@ -31,7 +32,8 @@ TEST(CliDocs, EveryOptionIsDocumented) {
       const std::string name = (*it)[1];
       if (name == "--help") continue;
       ++options;
-      EXPECT_NE(section.find("`" + name), std::string::npos) << name << " is not documented in docs/cli.md ## " << sub;
+      EXPECT_NE(section.find("`" + name), std::string::npos)
+          << name << " is not documented in docs/cli.md ## " << sub;
     }
     EXPECT_GE(options, 3);
   }

@@ -2,9 +2,9 @@
 // moved by a known SE3 / Sim3, shifted in time, in another format; usage and input errors.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -37,7 +37,8 @@ nlohmann::json runJson(const std::vector<std::string>& args) {
 }
 
 /// The mocap log moved by p -> s R p + t, q -> R q, written as TUM into dir.
-std::string movedCopy(const test::ScratchDir& dir, const Eigen::Quaterniond& r, const Eigen::Vector3d& t, double s) {
+std::string movedCopy(const test::ScratchDir& dir, const Eigen::Quaterniond& r,
+                      const Eigen::Vector3d& t, double s) {
   fusion::PoseLog log = fusion::readPoseLog(kMocap);
   for (std::size_t i = 0; i < log.size(); ++i) {
     log.rotation[i] = r * log.rotation[i];
@@ -65,11 +66,13 @@ TEST(CliEval, RealMocapAgainstItself) {
     }
   }
   EXPECT_EQ(j["rpe"]["pairs"], kMocapRows - 300);  // delta 1 s at 300 Hz
-  EXPECT_EQ(runJson({"--ref", kMocap, "--est", kMocap, "--delta", "0.5"})["rpe"]["pairs"], kMocapRows - 150);
+  EXPECT_EQ(runJson({"--ref", kMocap, "--est", kMocap, "--delta", "0.5"})["rpe"]["pairs"],
+            kMocapRows - 150);
 }
 
 TEST(CliEval, HumanTableByDefault) {
-  const test::RunResult r = test::runDqpose({"eval", "--ref", kMocap, "--est", kMocap, "--align", "se3"});
+  const test::RunResult r =
+      test::runDqpose({"eval", "--ref", kMocap, "--est", kMocap, "--align", "se3"});
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_THAT(r.out, HasSubstr("matched    22562 pairs within max-dt 0.001 s"));
   EXPECT_THAT(r.out, HasSubstr("alignment  se3: est -> ref  scale 1,"));
@@ -127,7 +130,8 @@ TEST(CliEval, TimeShiftAndMaxDt) {
   const test::RunResult r = test::runDqpose({"eval", "--ref", kMocap, "--est", late});
   EXPECT_EQ(r.exit_code, 1) << r;
   EXPECT_EQ(r.err, "dqpose: error: no timestamps of " + late + " match " + kMocap +
-                       " within max-dt 0.001 s (ref spans [0.003333333, 75.206666667] s, est spans [0.004833333, "
+                       " within max-dt 0.001 s (ref spans [0.003333333, 75.206666667] s, est spans "
+                       "[0.004833333, "
                        "75.208166667] s)\n");
   EXPECT_EQ(r.out, "");
   const nlohmann::json j = runJson({"--ref", kMocap, "--est", late, "--max-dt", "0.0016"});
@@ -144,7 +148,8 @@ TEST(CliEval, EurocAndKittiInputs) {
   for (std::size_t i = 0; i < log.size(); ++i) {
     csv += std::to_string(log.t_ns[i]);
     const Eigen::Quaterniond& q = log.rotation[i];
-    for (double v : {log.position[i].x(), log.position[i].y(), log.position[i].z(), q.w(), q.x(), q.y(), q.z()}) {
+    for (double v : {log.position[i].x(), log.position[i].y(), log.position[i].z(), q.w(), q.x(),
+                     q.y(), q.z()}) {
       csv += ",";
       fusion::text::appendShortest(csv, v);
     }
@@ -156,19 +161,21 @@ TEST(CliEval, EurocAndKittiInputs) {
   EXPECT_EQ(j["ape"]["translation_m"]["max"], 0.0);
   EXPECT_EQ(j["ape"]["rotation_deg"]["max"], 0.0);
 
-  const test::RunResult forced = test::runDqpose({"eval", "--ref", kMocap, "--est", euroc, "--est-format", "tum"});
+  const test::RunResult forced =
+      test::runDqpose({"eval", "--ref", kMocap, "--est", euroc, "--est-format", "tum"});
   EXPECT_EQ(forced.exit_code, 1) << forced;
   EXPECT_THAT(forced.err, StartsWith("dqpose: error: " + euroc + ":2: expected 8 columns"));
 
   const std::string kitti = kData + "/io/kitti_poses.txt";
   const std::string times = kData + "/io/kitti_times.txt";
-  const nlohmann::json k =
-      runJson({"--ref", kitti, "--ref-times", times, "--est", kitti, "--est-rate", "9.646"});  // ~ the same times
+  const nlohmann::json k = runJson({"--ref", kitti, "--ref-times", times, "--est", kitti,
+                                    "--est-rate", "9.646"});  // ~ the same times
   EXPECT_EQ(k["matched"], 4);
   EXPECT_EQ(k["ape"]["translation_m"]["max"], 0.0);
   const test::RunResult untimed = test::runDqpose({"eval", "--ref", kitti, "--est", kitti});
   EXPECT_EQ(untimed.exit_code, 1) << untimed;
-  EXPECT_EQ(untimed.err, "dqpose: error: " + kitti + ": a KITTI pose log has no timestamps: give a times file or a rate\n");
+  EXPECT_EQ(untimed.err, "dqpose: error: " + kitti +
+                             ": a KITTI pose log has no timestamps: give a times file or a rate\n");
 }
 
 TEST(CliEval, InputErrorsExit1WithFileAndLine) {
@@ -183,10 +190,13 @@ TEST(CliEval, InputErrorsExit1WithFileAndLine) {
   EXPECT_EQ(b.exit_code, 1) << b;
   EXPECT_EQ(b.err, "dqpose: error: " + bad + ":2: column 3 (ty): not finite: 'nan'\n");
   EXPECT_EQ(b.out, "");
-  const std::string line = dir.write("line.tum", "0 0 0 0 0 0 0 1\n1 1 0 0 0 0 0 1\n2 2 0 0 0 0 0 1\n");
-  const test::RunResult d = test::runDqpose({"eval", "--ref", line, "--est", line, "--align", "sim3"});
+  const std::string line =
+      dir.write("line.tum", "0 0 0 0 0 0 0 1\n1 1 0 0 0 0 0 1\n2 2 0 0 0 0 0 1\n");
+  const test::RunResult d =
+      test::runDqpose({"eval", "--ref", line, "--est", line, "--align", "sim3"});
   EXPECT_EQ(d.exit_code, 1) << d;
-  EXPECT_THAT(d.err, StartsWith("dqpose: error: cannot align " + line + " to " + line + " (sim3): "));
+  EXPECT_THAT(d.err,
+              StartsWith("dqpose: error: cannot align " + line + " to " + line + " (sim3): "));
 }
 
 TEST(CliEval, UsageErrorsExit2) {

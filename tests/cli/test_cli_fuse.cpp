@@ -23,8 +23,8 @@
 
 #include "fusion/fit/fit.h"
 #include "fusion/fit_synthetic.h"
-#include "fusion/io/pose_log.h"
 #include "fusion/interp/time_grid.h"
+#include "fusion/io/pose_log.h"
 #include "support/run_binary.h"
 
 using namespace dqpose;
@@ -45,13 +45,16 @@ struct Fixture {
   std::vector<std::string> inputs;  // file names in dir
 
   Fixture() {
-    fusion::PoseLog p = test::fit::samplePoses(truth, test::fit::grid(10'000'000, 4'000'000'000), 0.3 * kDeg, 1e-3, 52);
+    fusion::PoseLog p = test::fit::samplePoses(truth, test::fit::grid(10'000'000, 4'000'000'000),
+                                               0.3 * kDeg, 1e-3, 52);
     for (std::size_t k = 0; k < p.size(); k += 3) p.rotation[k] = dq::negated(p.rotation[k]);
     poses = dir.file("poses.tum");
     fusion::writeTum(poses, p);
-    imu = dir.write("imu.csv", test::fit::formatImuCsv(
-                                   test::fit::sampleImu(truth, test::fit::grid(5'000'000, 4'000'000'000), 2e-3, 2e-2, 53)));
-    fusion::PoseLog o = test::fit::samplePoses(truth, test::fit::grid(20'000'000, 4'000'000'000), 0.5 * kDeg, 0.0, 54);
+    imu = dir.write("imu.csv",
+                    test::fit::formatImuCsv(test::fit::sampleImu(
+                        truth, test::fit::grid(5'000'000, 4'000'000'000), 2e-3, 2e-2, 53)));
+    fusion::PoseLog o = test::fit::samplePoses(truth, test::fit::grid(20'000'000, 4'000'000'000),
+                                               0.5 * kDeg, 0.0, 54);
     orientations = dir.file("orientations.tum");
     fusion::writeTum(orientations, o);
     inputs = dir.list();
@@ -81,7 +84,8 @@ std::pair<double, double> maxDifference(const fusion::PoseLog& a, const fusion::
   EXPECT_EQ(a.t_ns, b.t_ns);
   double r = 0, p = 0;
   for (std::size_t k = 0; k < std::min(a.size(), b.size()); ++k) {
-    r = std::max(r, dq::rotationAngle(Eigen::Quaterniond(a.rotation[k].conjugate() * b.rotation[k])));
+    r = std::max(r,
+                 dq::rotationAngle(Eigen::Quaterniond(a.rotation[k].conjugate() * b.rotation[k])));
     p = std::max(p, (a.position[k] - b.position[k]).norm());
   }
   return {r, p};
@@ -90,8 +94,8 @@ std::pair<double, double> maxDifference(const fusion::PoseLog& a, const fusion::
 TEST(CliFuse, RateWithImuAndReport) {
   const Fixture fx;
   const std::string out = fx.dir.file("fused.tum"), report = fx.dir.file("report.json");
-  const test::RunResult r =
-      test::runDqpose({"fuse", "--poses", fx.poses, "--imu", fx.imu, "--rate", "50", "-o", out, "--report", report});
+  const test::RunResult r = test::runDqpose({"fuse", "--poses", fx.poses, "--imu", fx.imu, "--rate",
+                                             "50", "-o", out, "--report", report});
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_EQ(r.out, "");
   // Not --quiet: the one-screen summary on stderr (progress lines only go to terminals).
@@ -114,18 +118,23 @@ TEST(CliFuse, RateWithImuAndReport) {
   EXPECT_LT(dp, 2e-3);
   EXPECT_LT(dr, 0.3 * kDeg);
   // Signs continuous from row to row.
-  for (std::size_t k = 1; k < got.size(); ++k) EXPECT_GE(got.rotation[k].coeffs().dot(got.rotation[k - 1].coeffs()), 0.0) << k;
+  for (std::size_t k = 1; k < got.size(); ++k)
+    EXPECT_GE(got.rotation[k].coeffs().dot(got.rotation[k - 1].coeffs()), 0.0) << k;
 
   // The report.
   const nlohmann::json j = nlohmann::json::parse(slurp(report));
-  for (const char* key : {"trajectory", "solver", "runtime", "streams", "smoothness", "imu", "extrinsic", "time_offset_s"})
+  for (const char* key : {"trajectory", "solver", "runtime", "streams", "smoothness", "imu",
+                          "extrinsic", "time_offset_s"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["trajectory"]["coupling"], "split");
   EXPECT_EQ(j["trajectory"]["order"], 4);
   EXPECT_EQ(j["trajectory"]["knot_dt_default"], true);
   EXPECT_GT(j["trajectory"]["control_points"].get<int>(), 100);
-  EXPECT_NEAR(j["trajectory"]["span_s"][0].get<double>(), static_cast<double>(test::fit::kOrigin) * 1e-9, 1e-6);
-  EXPECT_NEAR(j["trajectory"]["span_s"][1].get<double>() - j["trajectory"]["span_s"][0].get<double>(), 4.0, 1e-6);
+  EXPECT_NEAR(j["trajectory"]["span_s"][0].get<double>(),
+              static_cast<double>(test::fit::kOrigin) * 1e-9, 1e-6);
+  EXPECT_NEAR(
+      j["trajectory"]["span_s"][1].get<double>() - j["trajectory"]["span_s"][0].get<double>(), 4.0,
+      1e-6);
   EXPECT_GT(j["solver"]["iterations"].get<int>(), 0);
   EXPECT_GE(j["solver"]["rounds"].size(), 1u);
   for (const auto& round : j["solver"]["rounds"]) {
@@ -170,15 +179,16 @@ TEST(CliFuse, RateWithImuAndReport) {
 TEST(CliFuse, AtFileOrientationsQuiet) {
   const Fixture fx;
   // Query times in the order given, duplicates allowed, both span ends.
-  const std::vector<std::int64_t> q = {test::fit::kOrigin + 2'000'000'000, test::fit::kOrigin + 12'345'678,
-                                       test::fit::kOrigin, test::fit::kOrigin + 4'000'000'000,
-                                       test::fit::kOrigin + 2'000'000'000};
+  const std::vector<std::int64_t> q = {
+      test::fit::kOrigin + 2'000'000'000, test::fit::kOrigin + 12'345'678, test::fit::kOrigin,
+      test::fit::kOrigin + 4'000'000'000, test::fit::kOrigin + 2'000'000'000};
   std::string at_text = "# seconds\n";
   for (std::int64_t t : q) at_text += fusion::formatTimestamp(t) + "\n";
   const std::string at = fx.dir.write("at.txt", at_text);
   const std::string out = fx.dir.file("fused.tum"), report = fx.dir.file("report.json");
-  const test::RunResult r = test::runDqpose({"fuse", "--poses", fx.poses, "--orientations", fx.orientations,
-                                                 "--at", at, "-o", out, "--report", report, "--quiet"});
+  const test::RunResult r =
+      test::runDqpose({"fuse", "--poses", fx.poses, "--orientations", fx.orientations, "--at", at,
+                       "-o", out, "--report", report, "--quiet"});
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_EQ(r.out, "");
   EXPECT_EQ(r.err, "");  // --quiet
@@ -227,19 +237,23 @@ TEST(CliFuse, InputErrorsExit1WithoutOutput) {
   fusion::ImuLog zero = fusion::readImuLog(fx.imu);
   for (auto& a : zero.accel) a.setZero();
   const std::string zero_path = fx.dir.write("zero.csv", test::fit::formatImuCsv(zero));
-  const std::string three = fx.dir.write("three.tum", "0 0 0 0 0 0 0 1\n0.1 0 0 0 0 0 0 1\n0.2 0 0 0 0 0 0 1\n");
-  const std::string outside =
-      fx.dir.write("outside.txt", fusion::formatTimestamp(test::fit::kOrigin + 1'000'000'000) + "\n" +
-                                      fusion::formatTimestamp(test::fit::kOrigin + 4'000'000'001) + "\n");
+  const std::string three =
+      fx.dir.write("three.tum", "0 0 0 0 0 0 0 1\n0.1 0 0 0 0 0 0 1\n0.2 0 0 0 0 0 0 1\n");
+  const std::string outside = fx.dir.write(
+      "outside.txt", fusion::formatTimestamp(test::fit::kOrigin + 1'000'000'000) + "\n" +
+                         fusion::formatTimestamp(test::fit::kOrigin + 4'000'000'001) + "\n");
   struct Case {
     std::vector<std::string> args;
     std::string message;
   };
   const std::vector<Case> cases = {
-      {{"--poses", fx.poses, "--imu", late_path, "--rate", "10"}, late_path + ": no time overlap between the IMU and the poses"},
-      {{"--poses", fx.poses, "--imu", zero_path, "--rate", "10"}, zero_path + ": the accelerometer reads zero in every sample"},
+      {{"--poses", fx.poses, "--imu", late_path, "--rate", "10"},
+       late_path + ": no time overlap between the IMU and the poses"},
+      {{"--poses", fx.poses, "--imu", zero_path, "--rate", "10"},
+       zero_path + ": the accelerometer reads zero in every sample"},
       {{"--poses", three, "--rate", "10"}, three + ": too few poses (3)"},
-      {{"--poses", fx.poses, "--at", outside}, outside + ": 1 of 2 query times are outside the fitted span"},
+      {{"--poses", fx.poses, "--at", outside},
+       outside + ": 1 of 2 query times are outside the fitted span"},
       {{"--poses", fx.poses, "--imu", fx.imu, "--rate", "10", "--estimate", "biases,time-drift"},
        "--estimate time-drift: not supported yet"},
       {{"--poses", fx.dir.file("missing.tum"), "--rate", "10"}, "missing.tum"},
@@ -262,7 +276,8 @@ TEST(CliFuse, InputErrorsExit1WithoutOutput) {
 TEST(CliFuse, FitDebugEnvironmentPrintsTheSolverLog) {
   const Fixture fx;
   const std::string out = fx.dir.file("fused.tum");
-  const std::vector<std::string> args = {"fuse", "--poses", fx.poses, "--rate", "10", "-o", out, "--quiet"};
+  const std::vector<std::string> args = {"fuse", "--poses", fx.poses, "--rate",
+                                         "10",   "-o",      out,      "--quiet"};
   const test::RunResult quiet = test::runDqpose(args);
   ASSERT_EQ(quiet.exit_code, 0) << quiet;
   EXPECT_EQ(quiet.err, "") << quiet;
@@ -271,9 +286,10 @@ TEST(CliFuse, FitDebugEnvironmentPrintsTheSolverLog) {
   const test::RunResult debug = test::runDqpose(args);
   ::unsetenv("DQPOSE_FIT_DEBUG");
   ASSERT_EQ(debug.exit_code, 0) << debug;
-  EXPECT_THAT(debug.err, HasSubstr("\nbanded: ")) << debug;  // per-round solver line (tools/ sets FitOptions::log)
-  EXPECT_THAT(debug.err, HasSubstr("fit: ")) << debug;       // stage timings
-  EXPECT_EQ(slurp(out), quiet_out);                          // the same fit
+  EXPECT_THAT(debug.err, HasSubstr("\nbanded: "))
+      << debug;  // per-round solver line (tools/ sets FitOptions::log)
+  EXPECT_THAT(debug.err, HasSubstr("fit: ")) << debug;  // stage timings
+  EXPECT_EQ(slurp(out), quiet_out);                     // the same fit
 }
 
 TEST(CliFuse, UsageErrorsExit2WithoutOutput) {
@@ -310,7 +326,8 @@ TEST(CliFuse, UsageErrorsExit2WithoutOutput) {
     fx.expectOnly();
   }
   // Both --rate and --at.
-  const test::RunResult r = test::runDqpose({"fuse", "--poses", fx.poses, "--rate", "10", "--at", fx.poses, "-o", out});
+  const test::RunResult r =
+      test::runDqpose({"fuse", "--poses", fx.poses, "--rate", "10", "--at", fx.poses, "-o", out});
   EXPECT_EQ(r.exit_code, 2) << r;
   fx.expectOnly();
 }

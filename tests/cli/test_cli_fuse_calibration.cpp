@@ -10,7 +10,8 @@
 //  - a Kalibr imu.yaml's noise densities become the fit's IMU noise;
 //  - faults, each exit 1 with one clear line and no output file: a gyro in deg/s, an
 //    accelerometer in g, gyro and accelerometer columns swapped (all without any calibration
-//    asked), a 1000 rad/s and a 1e100 gyro sample and a 3000 m/s^2 accelerometer sample (FILE:LINE),
+//    asked), a 1000 rad/s and a 1e100 gyro sample and a 3000 m/s^2 accelerometer sample
+//    (FILE:LINE),
 //    --estimate time-drift, --estimate time-offset without an IMU, an unwritable --calibration-out
 //    (before the work), and issue 10's failure modes from nothing: logs too short for the offset
 //    search, no rotation (degenerate), logs of two different recordings (no offset matches).
@@ -37,12 +38,12 @@ using namespace dqpose;
 
 namespace {
 
+using fusion::calib::Calibration;
+using test::calib::angleBetween;
+using test::calib::directionAngle;
 using ::testing::HasSubstr;
 using ::testing::Not;
 using ::testing::StartsWith;
-using test::calib::angleBetween;
-using test::calib::directionAngle;
-using fusion::calib::Calibration;
 
 constexpr double kDeg = M_PI / 180.0;
 
@@ -60,18 +61,20 @@ struct Errors {
 
 Errors errorsAgainst(const Calibration& ref, const Calibration& c, const char* what) {
   const Errors e{static_cast<double>(c.time_offset_ns - ref.time_offset_ns) * 1e-9,
-                 angleBetween(c.marker_R_imu, ref.marker_R_imu), (c.marker_p_imu - ref.marker_p_imu).norm(),
+                 angleBetween(c.marker_R_imu, ref.marker_R_imu),
+                 (c.marker_p_imu - ref.marker_p_imu).norm(),
                  directionAngle(c.gravity_world, ref.gravity_world)};
-  std::printf("[%s] offset %+.4f ms, rotation %.4f deg, lever arm %.3f mm, gravity %.4f deg\n", what, e.offset_s * 1e3,
-              e.rotation_rad / kDeg, e.lever_arm_m * 1e3, e.gravity_rad / kDeg);
+  std::printf("[%s] offset %+.4f ms, rotation %.4f deg, lever arm %.3f mm, gravity %.4f deg\n",
+              what, e.offset_s * 1e3, e.rotation_rad / kDeg, e.lever_arm_m * 1e3,
+              e.gravity_rad / kDeg);
   return e;
 }
 
 void expectAllObservable(const Calibration& c) {
   EXPECT_TRUE(c.estimated.time_offset && c.estimated.extrinsic_rotation && c.estimated.lever_arm &&
               c.estimated.gravity && c.estimated.gyro_bias && c.estimated.accel_bias);
-  EXPECT_TRUE(c.observable.time_offset && c.observable.extrinsic_rotation && c.observable.lever_arm &&
-              c.observable.gravity);
+  EXPECT_TRUE(c.observable.time_offset && c.observable.extrinsic_rotation &&
+              c.observable.lever_arm && c.observable.gravity);
   EXPECT_TRUE(c.std_dev.time_offset_s && c.std_dev.rotation_rad && c.std_dev.translation_m &&
               c.std_dev.gravity_direction_rad);
   // fuse holds the initializer's offset and extrinsic and estimates gravity in the fit: the file
@@ -79,13 +82,24 @@ void expectAllObservable(const Calibration& c) {
   EXPECT_EQ(c.std_source, "initializer; gravity from the fit");
 }
 
-const std::vector<std::string> kFromNothing = {"--estimate", "time-offset,extrinsic,gravity,biases"};
+const std::vector<std::string> kFromNothing = {"--estimate",
+                                               "time-offset,extrinsic,gravity,biases"};
 
 /// `fuse` of a MoCap2GT recording from nothing, the calibration written to `cal`, then `extra`.
-std::vector<std::string> fuseFromNothing(const std::string& data, const test::ScratchDir& dir, const std::string& cal,
+std::vector<std::string> fuseFromNothing(const std::string& data, const test::ScratchDir& dir,
+                                         const std::string& cal,
                                          const std::vector<std::string>& extra) {
-  std::vector<std::string> a = {"fuse", "--poses", data + "mocap_data.txt", "--imu", data + "imu_data.txt", "--rate",
-                                "10", "-o", dir.file("fused.tum"), "--calibration-out", cal};
+  std::vector<std::string> a = {"fuse",
+                                "--poses",
+                                data + "mocap_data.txt",
+                                "--imu",
+                                data + "imu_data.txt",
+                                "--rate",
+                                "10",
+                                "-o",
+                                dir.file("fused.tum"),
+                                "--calibration-out",
+                                cal};
   a.insert(a.end(), kFromNothing.begin(), kFromNothing.end());
   a.insert(a.end(), extra.begin(), extra.end());
   return a;
@@ -94,7 +108,8 @@ std::vector<std::string> fuseFromNothing(const std::string& data, const test::Sc
 /// fuseFromNothing of MoCap2GT `which`, the calibration in `dir`/cal.yaml: exit 0, all observable,
 /// its errors against the recording's `reference` file.
 Errors calibrateFromNothing(const char* which, const char* reference, const test::ScratchDir& dir,
-                            const std::vector<std::string>& extra, Calibration* got, test::RunResult* run) {
+                            const std::vector<std::string>& extra, Calibration* got,
+                            test::RunResult* run) {
   const std::string data = mocapDir(which);
   *run = test::runDqpose(fuseFromNothing(data, dir, dir.file("cal.yaml"), extra));
   EXPECT_EQ(run->exit_code, 0) << *run;
@@ -109,8 +124,8 @@ TEST(CliFuseCalibration, SimulatedMocap2gtFromNothingAndRoundTrip) {
   const std::string cal = dir.file("cal.yaml"), report = dir.file("report.json");
   Calibration got;
   test::RunResult r;
-  const Errors e =
-      calibrateFromNothing("simulated", "simulator_config.yaml", dir, {"--gravity", "9.81", "--report", report}, &got, &r);
+  const Errors e = calibrateFromNothing("simulated", "simulator_config.yaml", dir,
+                                        {"--gravity", "9.81", "--report", report}, &got, &r);
   EXPECT_THAT(r.err, HasSubstr("calibration initializer")) << r;
   EXPECT_THAT(r.err, Not(HasSubstr("warning"))) << r;
   EXPECT_LT(std::abs(e.offset_s), 1e-4);
@@ -126,17 +141,17 @@ TEST(CliFuseCalibration, SimulatedMocap2gtFromNothingAndRoundTrip) {
 
   // Round trip: read back as the fixed values (nothing estimated), written again: the same values.
   const std::string cal2 = dir.file("cal2.yaml");
-  const test::RunResult r2 =
-      test::runDqpose({"fuse", "--poses", data + "mocap_data.txt", "--imu", data + "imu_data.txt", "--rate", "10",
-                         "-o", dir.file("fused2.tum"), "--gravity", "9.81", "--knot-dt", "0.05", "--calibration", cal,
-                         "--estimate", "none", "--calibration-out", cal2});
+  const test::RunResult r2 = test::runDqpose(
+      {"fuse", "--poses", data + "mocap_data.txt", "--imu", data + "imu_data.txt", "--rate", "10",
+       "-o", dir.file("fused2.tum"), "--gravity", "9.81", "--knot-dt", "0.05", "--calibration", cal,
+       "--estimate", "none", "--calibration-out", cal2});
   ASSERT_EQ(r2.exit_code, 0) << r2;
   // The file's tilted gravity and its biases are held fixed by the fit (no warning about them).
   EXPECT_THAT(r2.err, Not(HasSubstr("warning"))) << r2;
   const Calibration back = readCalibration(cal2);
   test::calib::expectSameValues(back, got);
-  EXPECT_FALSE(back.estimated.time_offset || back.estimated.extrinsic_rotation || back.estimated.lever_arm ||
-               back.estimated.gravity);
+  EXPECT_FALSE(back.estimated.time_offset || back.estimated.extrinsic_rotation ||
+               back.estimated.lever_arm || back.estimated.gravity);
 }
 
 TEST(CliFuseCalibration, RealMocap2gtFromNothingAgreesWithTheAuthors) {
@@ -161,15 +176,30 @@ test::calib::Recording yawOnlyRecording() {
 TEST(CliFuseCalibration, UnexcitedParametersKeepTheirPriorWithAWarning) {
   const test::ScratchDir dir;
   const test::calib::Recording rec = yawOnlyRecording();
-  const std::string poses = dir.file("poses.tum"), imu = dir.write("imu.csv", test::fit::formatImuCsv(rec.imu));
+  const std::string poses = dir.file("poses.tum"),
+                    imu = dir.write("imu.csv", test::fit::formatImuCsv(rec.imu));
   fusion::writeTum(poses, rec.poses);
   const std::string cal = dir.file("cal.yaml");
-  std::vector<std::string> args = {"fuse", "--poses", poses, "--imu", imu, "--rate", "10", "-o", dir.file("fused.tum"),
-                                   "--calibration-out", cal, "--knot-dt", "0.05"};
+  std::vector<std::string> args = {"fuse",
+                                   "--poses",
+                                   poses,
+                                   "--imu",
+                                   imu,
+                                   "--rate",
+                                   "10",
+                                   "-o",
+                                   dir.file("fused.tum"),
+                                   "--calibration-out",
+                                   cal,
+                                   "--knot-dt",
+                                   "0.05"};
   args.insert(args.end(), kFromNothing.begin(), kFromNothing.end());
   const test::RunResult r = test::runDqpose(args);
   ASSERT_EQ(r.exit_code, 0) << r;
-  EXPECT_THAT(r.err, HasSubstr("dqpose: warning: calibration: the extrinsic rotation, the lever arm, gravity")) << r;
+  EXPECT_THAT(
+      r.err,
+      HasSubstr("dqpose: warning: calibration: the extrinsic rotation, the lever arm, gravity"))
+      << r;
   EXPECT_THAT(r.err, HasSubstr("not observable from this motion: kept at the prior")) << r;
   EXPECT_THAT(r.err, HasSubstr("turn about at least two axes")) << r;
   const Calibration c = readCalibration(cal);
@@ -191,8 +221,11 @@ struct Rig {
   std::string poses;
   Rig() {
     poses = dir.file("poses.tum");
-    fusion::writeTum(poses, test::fit::samplePoses(truth, test::fit::grid(10'000'000, 4'000'000'000), 0.3 * kDeg, 1e-3, 52));
-    imu_log = test::fit::sampleImu(truth, test::fit::grid(5'000'000, 4'000'000'000), 2e-3, 2e-2, 53);
+    fusion::writeTum(
+        poses, test::fit::samplePoses(truth, test::fit::grid(10'000'000, 4'000'000'000), 0.3 * kDeg,
+                                      1e-3, 52));
+    imu_log =
+        test::fit::sampleImu(truth, test::fit::grid(5'000'000, 4'000'000'000), 2e-3, 2e-2, 53);
   }
   std::string writeImu(const std::string& name, const fusion::ImuLog& log) const {
     return dir.write(name, test::fit::formatImuCsv(log));
@@ -202,14 +235,15 @@ struct Rig {
 TEST(CliFuseCalibration, KalibrImuYamlNoiseBecomesTheFitsNoise) {
   const Rig rig;
   const std::string imu = rig.writeImu("imu.csv", rig.imu_log);
-  const std::string yaml = rig.dir.write("imu.yaml",
-                                         "rostopic: /imu0\nupdate_rate: 200.0\naccelerometer_noise_density: 0.0015\n"
-                                         "accelerometer_random_walk: 0.0002\ngyroscope_noise_density: 0.00014\n"
-                                         "gyroscope_random_walk: 0.000004\n");
+  const std::string yaml =
+      rig.dir.write("imu.yaml",
+                    "rostopic: /imu0\nupdate_rate: 200.0\naccelerometer_noise_density: 0.0015\n"
+                    "accelerometer_random_walk: 0.0002\ngyroscope_noise_density: 0.00014\n"
+                    "gyroscope_random_walk: 0.000004\n");
   const std::string report = rig.dir.file("report.json");
-  const test::RunResult r = test::runDqpose({"fuse", "--poses", rig.poses, "--imu", imu, "--rate", "10", "-o",
-                                                 rig.dir.file("fused.tum"), "--calibration", yaml, "--report", report,
-                                                 "--quiet"});
+  const test::RunResult r = test::runDqpose({"fuse", "--poses", rig.poses, "--imu", imu, "--rate",
+                                             "10", "-o", rig.dir.file("fused.tum"), "--calibration",
+                                             yaml, "--report", report, "--quiet"});
   ASSERT_EQ(r.exit_code, 0) << r;
   const nlohmann::json j = nlohmann::json::parse(test::slurp(report));
   ASSERT_EQ(j["streams"][1]["kind"], "gyro");
@@ -230,7 +264,8 @@ void expectRefused(const Rig& rig, const std::string& imu, const FaultCase& c) {
   SCOPED_TRACE(c.name);
   const std::string out = rig.dir.file("fused.tum"), report = rig.dir.file("report.json"),
                     cal = rig.dir.file("cal.yaml");
-  std::vector<std::string> args = {"fuse", "--poses", rig.poses, "--rate", "10", "-o", out, "--report", report};
+  std::vector<std::string> args = {"fuse", "--poses", rig.poses,  "--rate", "10",
+                                   "-o",   out,       "--report", report};
   if (!imu.empty()) args.insert(args.end(), {"--imu", imu});
   args.insert(args.end(), c.extra.begin(), c.extra.end());
   const test::RunResult r = test::runDqpose(args);
@@ -251,11 +286,15 @@ TEST(CliFuseCalibration, ImuUnitMistakesAreRefusedOnEveryFuse) {
   }
   const std::string deg_path = rig.writeImu("deg.csv", deg), g_path = rig.writeImu("g.csv", in_g),
                     swapped_path = rig.writeImu("swapped.csv", swapped);
-  expectRefused(rig, deg_path, {"deg/s", {}, deg_path + ": the gyro looks like it is in deg/s, not rad/s"});
-  expectRefused(rig, deg_path, {"deg/s, calibrating", kFromNothing, "the gyro looks like it is in deg/s"});
-  expectRefused(rig, g_path, {"g", {}, g_path + ": the accelerometer looks like it is in g, not m/s^2"});
-  expectRefused(rig, swapped_path,
-                {"swapped", {}, swapped_path + ": the gyro and accelerometer columns look swapped"});
+  expectRefused(rig, deg_path,
+                {"deg/s", {}, deg_path + ": the gyro looks like it is in deg/s, not rad/s"});
+  expectRefused(rig, deg_path,
+                {"deg/s, calibrating", kFromNothing, "the gyro looks like it is in deg/s"});
+  expectRefused(rig, g_path,
+                {"g", {}, g_path + ": the accelerometer looks like it is in g, not m/s^2"});
+  expectRefused(
+      rig, swapped_path,
+      {"swapped", {}, swapped_path + ": the gyro and accelerometer columns look swapped"});
 }
 
 TEST(CliFuseCalibration, ImpossibleImuSamplesAreRefusedAtTheirLine) {
@@ -264,27 +303,37 @@ TEST(CliFuseCalibration, ImpossibleImuSamplesAreRefusedAtTheirLine) {
   fast.gyro[100].y() = 1000.0;  // file line 102 (a header line first)
   huge.gyro[200].x() = 1e100;
   shock.accel[300].z() = -3000.0;
-  const std::string fast_path = rig.writeImu("fast.csv", fast), huge_path = rig.writeImu("huge.csv", huge),
+  const std::string fast_path = rig.writeImu("fast.csv", fast),
+                    huge_path = rig.writeImu("huge.csv", huge),
                     shock_path = rig.writeImu("shock.csv", shock);
-  expectRefused(rig, fast_path, {"1000 rad/s", {}, fast_path + ":102: column 3 (wy): 1000 rad/s is beyond"});
+  expectRefused(rig, fast_path,
+                {"1000 rad/s", {}, fast_path + ":102: column 3 (wy): 1000 rad/s is beyond"});
   expectRefused(rig, huge_path, {"1e100", {}, huge_path + ":202: column 2 (wx)"});
-  expectRefused(rig, shock_path, {"3000 m/s^2", {}, shock_path + ":302: column 7 (az): -3000 m/s^2 is beyond"});
+  expectRefused(rig, shock_path,
+                {"3000 m/s^2", {}, shock_path + ":302: column 7 (az): -3000 m/s^2 is beyond"});
 }
 
 TEST(CliFuseCalibration, CalibrationOptionsFailClearlyAndEarly) {
   const Rig rig;
   const std::string imu = rig.writeImu("imu.csv", rig.imu_log);
-  expectRefused(rig, imu, {"time-drift", {"--estimate", "time-offset,time-drift"},
-                           "--estimate time-drift: not supported yet"});
-  expectRefused(rig, "", {"no IMU", {"--estimate", "time-offset"}, "--estimate time-offset needs an IMU"});
-  expectRefused(rig, "", {"no IMU, out", {"--calibration-out", rig.dir.file("cal.yaml")},
-                          "--calibration-out needs an IMU"});
-  expectRefused(rig, imu, {"missing file", {"--calibration", rig.dir.file("missing.yaml")}, "missing.yaml"});
+  expectRefused(rig, imu,
+                {"time-drift",
+                 {"--estimate", "time-offset,time-drift"},
+                 "--estimate time-drift: not supported yet"});
+  expectRefused(rig, "",
+                {"no IMU", {"--estimate", "time-offset"}, "--estimate time-offset needs an IMU"});
+  expectRefused(rig, "",
+                {"no IMU, out",
+                 {"--calibration-out", rig.dir.file("cal.yaml")},
+                 "--calibration-out needs an IMU"});
+  expectRefused(rig, imu,
+                {"missing file", {"--calibration", rig.dir.file("missing.yaml")}, "missing.yaml"});
   // 4 s of data: too short to search a time offset (needs 5 s of overlap).
   expectRefused(rig, imu, {"too short", kFromNothing, "needs at least 5.000 s of overlap"});
   // An unwritable --calibration-out fails before the work (no fit summary, nothing written).
   const std::string nowhere = rig.dir.file("no/such/folder/cal.yaml");
-  expectRefused(rig, imu, {"unwritable", {"--calibration-out", nowhere}, "no/such/folder/cal.yaml"});
+  expectRefused(rig, imu,
+                {"unwritable", {"--calibration-out", nowhere}, "no/such/folder/cal.yaml"});
 }
 
 TEST(CliFuseCalibration, DegenerateOrUnrelatedLogsAreRefusedFromNothing) {
@@ -305,12 +354,22 @@ TEST(CliFuseCalibration, DegenerateOrUnrelatedLogsAreRefusedFromNothing) {
   };
   const Case cases[] = {
       {poses_still, imu_still, "no rotation (degenerate motion)"},
-      {poses_a, imu_b, "the logs do not overlap in time at any offset, or come from different recordings"},
+      {poses_a, imu_b,
+       "the logs do not overlap in time at any offset, or come from different recordings"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.message);
-    std::vector<std::string> args = {"fuse", "--poses", c.poses, "--imu", c.imu, "--rate", "10", "-o",
-                                     dir.file("fused.tum"), "--calibration-out", dir.file("cal.yaml")};
+    std::vector<std::string> args = {"fuse",
+                                     "--poses",
+                                     c.poses,
+                                     "--imu",
+                                     c.imu,
+                                     "--rate",
+                                     "10",
+                                     "-o",
+                                     dir.file("fused.tum"),
+                                     "--calibration-out",
+                                     dir.file("cal.yaml")};
     args.insert(args.end(), kFromNothing.begin(), kFromNothing.end());
     const test::RunResult r = test::runDqpose(args);
     EXPECT_EQ(r.exit_code, 1) << r;

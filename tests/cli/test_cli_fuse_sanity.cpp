@@ -36,7 +36,8 @@ struct SanityRig {
     fusion::writeTum(poses, rec.poses);
     imu = dir.write("imu.csv", test::fit::formatImuCsv(rec.imu));
   }
-  /// A --calibration file with the recording's extrinsic, its rotation turned by `turn` [rad] about z.
+  /// A --calibration file with the recording's extrinsic, its rotation turned by `turn` [rad] about
+  /// z.
   std::string calibration(const std::string& name, double turn) const {
     fusion::calib::Calibration c;
     c.marker_R_imu = rec.truth.marker_R_imu * dq::quatExp(Eigen::Vector3d(0.0, 0.0, turn));
@@ -46,11 +47,13 @@ struct SanityRig {
     return path;
   }
   test::RunResult fuse(const std::string& imu_file, const std::string& cal) const {
-    return test::runDqpose({"fuse", "--poses", poses, "--imu", imu_file, "--calibration", cal, "--rate", "20", "-o",
-                              dir.file("fused.tum"), "--report", dir.file("report.json"), "--quiet"});
+    return test::runDqpose({"fuse", "--poses", poses, "--imu", imu_file, "--calibration", cal,
+                            "--rate", "20", "-o", dir.file("fused.tum"), "--report",
+                            dir.file("report.json"), "--quiet"});
   }
   void expectNoOutput() const {
-    for (const char* f : {"fused.tum", "report.json"}) EXPECT_FALSE(std::filesystem::exists(dir.file(f))) << f;
+    for (const char* f : {"fused.tum", "report.json"})
+      EXPECT_FALSE(std::filesystem::exists(dir.file(f))) << f;
   }
 };
 
@@ -73,7 +76,8 @@ TEST(CliFuseSanity, RightInputsFuseAndContradictingOnesAreRefused) {
   test::fit::RecordingSpec other;
   other.duration_s = 6.0;
   other.seed = 99;
-  const std::string other_imu = rig.dir.write("other.csv", test::fit::formatImuCsv(test::fit::makeRecording(other).imu));
+  const std::string other_imu =
+      rig.dir.write("other.csv", test::fit::formatImuCsv(test::fit::makeRecording(other).imu));
   const test::RunResult mixed = rig.fuse(other_imu, rig.calibration("right2.yaml", 0.0));
   EXPECT_EQ(mixed.exit_code, 1) << mixed;
   EXPECT_THAT(mixed.err, HasSubstr("other.csv")) << mixed;

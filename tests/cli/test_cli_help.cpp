@@ -25,11 +25,14 @@ TEST(CliHelp, VersionNamesTheBuildAndEveryLibrary) {
   EXPECT_EQ(r.err, "");
   EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(^dqpose \d+\.\d+\.\d+\n)"))) << r.out;
   // A hash from git (12 hex digits, maybe "-dirty") or the tarball fallback.
-  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(\n  git +([0-9a-f]{12}(-dirty)?|unknown \(no git checkout\)) )")))
+  EXPECT_TRUE(std::regex_search(
+      r.out, std::regex(R"(\n  git +([0-9a-f]{12}(-dirty)?|unknown \(no git checkout\)) )")))
       << r.out;
   for (const char* library : {"Eigen", "Ceres", "Embree", "assimp", "OpenImageIO"}) {
-    EXPECT_TRUE(std::regex_search(r.out, std::regex(std::string("\n  ") + library + R"( +\d+\.\d+\.\d+)")))
-        << library << " in\n" << r.out;
+    EXPECT_TRUE(
+        std::regex_search(r.out, std::regex(std::string("\n  ") + library + R"( +\d+\.\d+\.\d+)")))
+        << library << " in\n"
+        << r.out;
   }
   // OpenImageIO's version comes from the plugin the program would write images with.
   EXPECT_THAT(r.out, HasSubstr("libdqpose_oiio.so)")) << r.out;
@@ -62,8 +65,12 @@ TEST(CliHelp, NoSubcommandPointsToTheList) {
 TEST(CliHelp, UnknownArgumentIsNamedBeforeMissingRequiredOptions) {
   // interp FILE --bogus: --method and --at/--rate are missing too, but --bogus is the mistake.
   for (const std::vector<std::string>& args :
-       {std::vector<std::string>{"interp", "poses.tum", "--bogus"}, {"eval", "--bogus"}, {"fuse", "--bogus", "1"},
-        {"render", "--trajectory", "t.tum", "--bogus"}, {"plot", "--bogus"}, {"--bogus"}}) {
+       {std::vector<std::string>{"interp", "poses.tum", "--bogus"},
+        {"eval", "--bogus"},
+        {"fuse", "--bogus", "1"},
+        {"render", "--trajectory", "t.tum", "--bogus"},
+        {"plot", "--bogus"},
+        {"--bogus"}}) {
     SCOPED_TRACE(args[0]);
     const test::RunResult r = test::runDqpose(args);
     EXPECT_EQ(r.exit_code, 2) << r;
@@ -90,8 +97,10 @@ TEST(CliHelp, HelpTextsHaveNoDoubledTypeNamesOrJargon) {
 TEST(CliHelp, RenderTimesAreInSeconds) {
   const test::RunResult r = test::runDqpose({"render", "--help"});
   ASSERT_EQ(r.exit_code, 0) << r;
-  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(--start SECONDS +time of frame 0 \[s\])"))) << r.out;
-  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(--end SECONDS +last time shown \[s\])"))) << r.out;
+  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(--start SECONDS +time of frame 0 \[s\])")))
+      << r.out;
+  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(--end SECONDS +last time shown \[s\])")))
+      << r.out;
   EXPECT_THAT(r.out, Not(HasSubstr("time unit")));
 }
 

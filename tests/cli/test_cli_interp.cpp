@@ -91,8 +91,10 @@ TEST(CliInterp, EveryMethodEqualsTheLibraryAtAnotherLogsTimestamps) {
     const std::string coupling = test::couplingName(o.curve.coupling);
     SCOPED_TRACE(name + " " + coupling);
     const std::string out = fx.dir.file(name + coupling + ".tum");
-    std::vector<std::string> args = {"interp", fx.flipped_path, "--at", fx.euroc_path, "--method", name, "-o", out};
-    if (spline) args.insert(args.end(), {"--order", std::to_string(o.curve.order), "--coupling", coupling});
+    std::vector<std::string> args = {
+        "interp", fx.flipped_path, "--at", fx.euroc_path, "--method", name, "-o", out};
+    if (spline)
+      args.insert(args.end(), {"--order", std::to_string(o.curve.order), "--coupling", coupling});
     const test::RunResult r = test::runDqpose(args);
     ASSERT_EQ(r.exit_code, 0) << r;
     EXPECT_EQ(r.out, "") << r;
@@ -108,7 +110,8 @@ TEST(CliInterp, RateToStandardOutput) {
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_EQ(r.err, "");
   const std::vector<std::int64_t> grid = fusion::spanGrid(fx.keys, 47.0);
-  EXPECT_EQ(r.out, fusion::formatTum(fusion::interpolateLog(fx.keys, grid, options(dq::InterpolationMethod::kSclerp))));
+  EXPECT_EQ(r.out, fusion::formatTum(fusion::interpolateLog(
+                       fx.keys, grid, options(dq::InterpolationMethod::kSclerp))));
   EXPECT_THAT(r.out, StartsWith("# timestamp tx ty tz qx qy qz qw\n"));
 }
 
@@ -121,13 +124,15 @@ TEST(CliInterp, OutsideTheSpanRefusedWithoutOutputOrClamped) {
   const test::RunResult r =
       test::runDqpose({"interp", fx.flipped_path, "--at", at, "--method", "squad", "-o", out});
   EXPECT_EQ(r.exit_code, 1) << r;
-  EXPECT_THAT(r.err, StartsWith("dqpose: error: " + at + ":3: time " + late + " s is outside the span [")) << r;
+  EXPECT_THAT(r.err,
+              StartsWith("dqpose: error: " + at + ":3: time " + late + " s is outside the span ["))
+      << r;
   EXPECT_THAT(r.err, HasSubstr("use --clamp")) << r;
   EXPECT_FALSE(std::filesystem::exists(out));
   EXPECT_EQ(fx.dir.list(), (std::vector<std::string>{"at.txt", "flipped.tum", "query.csv"}));
 
-  const test::RunResult c =
-      test::runDqpose({"interp", fx.flipped_path, "--at", at, "--method", "squad", "--clamp", "-o", out});
+  const test::RunResult c = test::runDqpose(
+      {"interp", fx.flipped_path, "--at", at, "--method", "squad", "--clamp", "-o", out});
   ASSERT_EQ(c.exit_code, 0) << c;
   fusion::InterpOptions clamp = options(dq::InterpolationMethod::kSquad);
   clamp.clamp = true;
@@ -139,14 +144,20 @@ TEST(CliInterp, OutsideTheSpanRefusedWithoutOutputOrClamped) {
 TEST(CliInterp, SquadRefusesKeysHalfATurnApartAndBezierInterpolatesThem) {
   test::ScratchDir dir;
   std::string keys = "# t tx ty tz qx qy qz qw\n";
-  for (int i = 0; i <= 20; ++i) keys += fusion::formatTimestamp(100000000LL * i) + (i % 2 ? " 0 0 0 1 0 0 0\n" : " 0 0 0 0 0 0 1\n");
+  for (int i = 0; i <= 20; ++i)
+    keys += fusion::formatTimestamp(100000000LL * i) +
+            (i % 2 ? " 0 0 0 1 0 0 0\n" : " 0 0 0 0 0 0 1\n");
   const std::string log = dir.write("flip.tum", keys);
   const std::string out = dir.file("out.tum");
-  const test::RunResult squad = test::runDqpose({"interp", log, "--rate", "1000", "--method", "squad", "-o", out});
+  const test::RunResult squad =
+      test::runDqpose({"interp", log, "--rate", "1000", "--method", "squad", "-o", out});
   EXPECT_EQ(squad.exit_code, 1) << squad;
-  EXPECT_THAT(squad.err, StartsWith("dqpose: error: " + log + ": SQUAD is undefined between keyframes 1 and 2")) << squad;
+  EXPECT_THAT(squad.err, StartsWith("dqpose: error: " + log +
+                                    ": SQUAD is undefined between keyframes 1 and 2"))
+      << squad;
   EXPECT_FALSE(std::filesystem::exists(out));
-  const test::RunResult bezier = test::runDqpose({"interp", log, "--rate", "1000", "--method", "bezier", "-o", out});
+  const test::RunResult bezier =
+      test::runDqpose({"interp", log, "--rate", "1000", "--method", "bezier", "-o", out});
   ASSERT_EQ(bezier.exit_code, 0) << bezier;
   const fusion::PoseLog result = fusion::readPoseLog(out);
   ASSERT_EQ(result.size(), 2001u);
@@ -162,34 +173,39 @@ TEST(CliInterp, CubicMethodsStayNearTheDataNextToAKeyOneNanosecondAfterAnother) 
   for (int i = 0; i < 12; ++i) {
     t += i == 6 ? 1 : 100000000;
     const Eigen::Quaterniond q(Eigen::AngleAxisd(0.2 * i, Eigen::Vector3d::UnitZ()));
-    keys += fusion::formatTimestamp(t) + " " + std::to_string(std::sin(i)) + " " + std::to_string(std::cos(i)) + " " +
-            std::to_string(0.1 * i) + " 0 0 " + std::to_string(q.z()) + " " + std::to_string(q.w()) + "\n";
+    keys += fusion::formatTimestamp(t) + " " + std::to_string(std::sin(i)) + " " +
+            std::to_string(std::cos(i)) + " " + std::to_string(0.1 * i) + " 0 0 " +
+            std::to_string(q.z()) + " " + std::to_string(q.w()) + "\n";
   }
   const std::string log = dir.write("ns.tum", keys);
   for (const char* method : {"squad", "bezier"}) {
     SCOPED_TRACE(method);
     const std::string out = dir.file(std::string(method) + ".tum");
-    const test::RunResult r = test::runDqpose({"interp", log, "--rate", "1000", "--method", method, "-o", out});
+    const test::RunResult r =
+        test::runDqpose({"interp", log, "--rate", "1000", "--method", method, "-o", out});
     ASSERT_EQ(r.exit_code, 0) << r;
     double reach = 0.0;
-    for (const Eigen::Vector3d& p : fusion::readPoseLog(out).position) reach = std::max(reach, p.cwiseAbs().maxCoeff());
+    for (const Eigen::Vector3d& p : fusion::readPoseLog(out).position)
+      reach = std::max(reach, p.cwiseAbs().maxCoeff());
     EXPECT_LT(reach, 2.0);  // the data's largest coordinate is 1.1 m; the base reached 1.0e7 m
   }
 }
 
 TEST(CliInterp, UsageErrorsExit2) {
   const Fixture fx;
-  const test::RunResult order =
-      test::runDqpose({"interp", fx.flipped_path, "--rate", "10", "--method", "slerp", "--order", "5"});
+  const test::RunResult order = test::runDqpose(
+      {"interp", fx.flipped_path, "--rate", "10", "--method", "slerp", "--order", "5"});
   EXPECT_EQ(order.exit_code, 2) << order;
   EXPECT_EQ(order.err, "dqpose: error: --order and --coupling apply to --method bspline only\n");
-  const test::RunResult neither = test::runDqpose({"interp", fx.flipped_path, "--method", "bspline"});
+  const test::RunResult neither =
+      test::runDqpose({"interp", fx.flipped_path, "--method", "bspline"});
   EXPECT_EQ(neither.exit_code, 2) << neither;
   EXPECT_EQ(neither.err, "dqpose: error: give exactly one of --at FILE or --rate HZ\n");
   EXPECT_EQ(neither.out, "");
   // Method and coupling names are exact (tools/cli_options.cpp): no case folding, no aliases.
-  for (const std::vector<std::string>& bad :
-       {std::vector<std::string>{"--method", "Slerp"}, {"--method", ""}, {"--method", "bspline", "--coupling", "coupled"}}) {
+  for (const std::vector<std::string>& bad : {std::vector<std::string>{"--method", "Slerp"},
+                                              {"--method", ""},
+                                              {"--method", "bspline", "--coupling", "coupled"}}) {
     std::vector<std::string> args = {"interp", fx.flipped_path, "--rate", "10"};
     args.insert(args.end(), bad.begin(), bad.end());
     const test::RunResult r = test::runDqpose(args);

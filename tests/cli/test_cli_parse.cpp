@@ -19,9 +19,6 @@ using namespace dqpose;
 
 namespace {
 
-using ::testing::ElementsAre;
-using ::testing::HasSubstr;
-using ::testing::Not;
 using dqpose::tools::addNumberOption;
 using dqpose::tools::NumberRule;
 using dqpose::tools::parseFrameRange;
@@ -31,6 +28,9 @@ using dqpose::tools::parseOptionalNumberList;
 using dqpose::tools::SecondsRange;
 using dqpose::tools::secondsToNs;
 using dqpose::tools::secondsValidator;
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+using ::testing::Not;
 
 /// What CLI11 says when `value` is given to the option `flag` of `app`: "" if it is accepted.
 std::string parseError(CLI::App& app, const std::string& flag, const std::string& value) {
@@ -68,11 +68,14 @@ TEST(CliParse, NumberListTakesExactlyCountFiniteNumbers) {
 TEST(CliParse, NumberListValidatorSaysTheShapeAndTheValue) {
   CLI::App app;
   std::string value;
-  app.add_option("--intrinsics", value)->check(dqpose::tools::numberListValidator(4, "fx,fy,cx,cy"));
+  app.add_option("--intrinsics", value)
+      ->check(dqpose::tools::numberListValidator(4, "fx,fy,cx,cy"));
   EXPECT_EQ(parseError(app, "--intrinsics", "500,500,320,240"), "");
   EXPECT_EQ(value, "500,500,320,240");
-  EXPECT_THAT(parseError(app, "--intrinsics", "500,500"), HasSubstr("expected fx,fy,cx,cy (4 numbers), got '500,500'"));
-  EXPECT_THAT(parseError(app, "--intrinsics", "500,500,nan,240"), HasSubstr("(4 numbers), got '500,500,nan,240'"));
+  EXPECT_THAT(parseError(app, "--intrinsics", "500,500"),
+              HasSubstr("expected fx,fy,cx,cy (4 numbers), got '500,500'"));
+  EXPECT_THAT(parseError(app, "--intrinsics", "500,500,nan,240"),
+              HasSubstr("(4 numbers), got '500,500,nan,240'"));
 }
 
 TEST(CliParse, OptionalNumberListKeepsEmptyFieldsAsNotGiven) {
@@ -82,7 +85,8 @@ TEST(CliParse, OptionalNumberListKeepsEmptyFieldsAsNotGiven) {
   EXPECT_FALSE(v[1]);
   EXPECT_EQ(v[2], 2.0);
   EXPECT_FALSE(v[3]);
-  EXPECT_THAT(parseOptionalNumberList(",,,", 4, "--imu-noise"), ElementsAre(std::nullopt, std::nullopt, std::nullopt, std::nullopt));
+  EXPECT_THAT(parseOptionalNumberList(",,,", 4, "--imu-noise"),
+              ElementsAre(std::nullopt, std::nullopt, std::nullopt, std::nullopt));
   EXPECT_THAT(parseOptionalNumberList("0.5", 1, "--orientation-noise"), ElementsAre(0.5));
 }
 
@@ -97,7 +101,8 @@ TEST(CliParse, OptionalNumberListNamesTheFlagAndTheFirstBadField) {
   EXPECT_EQ(validationMessage([] { parseOptionalNumberList("1,2,", 2, "--pose-noise"); }),
             "--pose-noise: expected 2 comma-separated values, got '1,2,'");
   // A control byte in the value is shown escaped, never raw.
-  EXPECT_EQ(validationMessage([] { parseOptionalNumberList(std::string("1\x1b", 2), 1, "--pose-noise"); }),
+  EXPECT_EQ(validationMessage(
+                [] { parseOptionalNumberList(std::string("1\x1b", 2), 1, "--pose-noise"); }),
             "--pose-noise: '1\\x1b' is not a number");
 }
 
@@ -108,15 +113,16 @@ TEST(CliParse, ImageSizeIsWxHWithinOneTo16384) {
   EXPECT_EQ(s->height, 480);
   EXPECT_EQ(parseImageSize("1X1")->width, 1);
   EXPECT_EQ(parseImageSize("16384x16384")->height, 16384);
-  for (const char* bad : {"0x10", "10x0", "16385x10", "10x16385", "-1x10", "10", "10x", "x10", "1.5x10", "10x10x10",
-                          "10 x 10", ""}) {
+  for (const char* bad : {"0x10", "10x0", "16385x10", "10x16385", "-1x10", "10", "10x", "x10",
+                          "1.5x10", "10x10x10", "10 x 10", ""}) {
     EXPECT_FALSE(parseImageSize(bad)) << bad;
   }
   CLI::App app;
   std::string value;
   app.add_option("--size", value)->check(dqpose::tools::imageSizeValidator());
   EXPECT_EQ(parseError(app, "--size", "320x240"), "");
-  EXPECT_THAT(parseError(app, "--size", "0x240"), HasSubstr("expected WxH with 1..16384 per side, got '0x240'"));
+  EXPECT_THAT(parseError(app, "--size", "0x240"),
+              HasSubstr("expected WxH with 1..16384 per side, got '0x240'"));
 }
 
 TEST(CliParse, FrameRangeIsFirstLastOrFirstOrOneFrame) {
@@ -124,14 +130,19 @@ TEST(CliParse, FrameRangeIsFirstLastOrFirstOrOneFrame) {
   const struct {
     const char* text;
     std::int64_t first, last;
-  } good[] = {{"3:7", 3, 7}, {"12:", 12, -1}, {"5", 5, 5}, {"4:4", 4, 4}, {"0:9223372036854775807", 0, kMax}};
+  } good[] = {{"3:7", 3, 7},
+              {"12:", 12, -1},
+              {"5", 5, 5},
+              {"4:4", 4, 4},
+              {"0:9223372036854775807", 0, kMax}};
   for (const auto& g : good) {
     const auto r = parseFrameRange(g.text);
     ASSERT_TRUE(r) << g.text;
     EXPECT_EQ(r->first, g.first) << g.text;
     EXPECT_EQ(r->last, g.last) << g.text;
   }
-  for (const char* bad : {"4:3", "-1", "-1:3", "2:-1", ":5", "1.5", "a:b", "1:2:3", "9223372036854775808", ""}) {
+  for (const char* bad :
+       {"4:3", "-1", "-1:3", "2:-1", ":5", "1.5", "a:b", "1:2:3", "9223372036854775808", ""}) {
     EXPECT_FALSE(parseFrameRange(bad)) << bad;
   }
   CLI::App app;
@@ -182,9 +193,12 @@ TEST(CliParse, NumberOptionStoresCheckedValuesAndSaysWhyOthersAreRefused) {
   EXPECT_THAT(parseError(app, "--rate", "0"), HasSubstr("--rate: must be > 0, got '0'"));
   EXPECT_THAT(parseError(app, "--rate", "-1"), HasSubstr("--rate: must be > 0, got '-1'"));
   EXPECT_THAT(parseError(app, "--gap", "-0.5"), HasSubstr("--gap: must be >= 0, got '-0.5'"));
-  EXPECT_THAT(parseError(app, "--rate", "nan"), HasSubstr("--rate: 'nan' is not a finite number (not finite)"));
-  EXPECT_THAT(parseError(app, "--rate", "1e999"), HasSubstr("--rate: '1e999' is not a finite number (out of range)"));
-  EXPECT_THAT(parseError(app, "--rate", "fast"), HasSubstr("--rate: 'fast' is not a finite number (not a number)"));
+  EXPECT_THAT(parseError(app, "--rate", "nan"),
+              HasSubstr("--rate: 'nan' is not a finite number (not finite)"));
+  EXPECT_THAT(parseError(app, "--rate", "1e999"),
+              HasSubstr("--rate: '1e999' is not a finite number (out of range)"));
+  EXPECT_THAT(parseError(app, "--rate", "fast"),
+              HasSubstr("--rate: 'fast' is not a finite number (not a number)"));
   EXPECT_EQ(rate, -7.0);  // a refused value is never stored
   // Never CLI::PositiveNumber's range with a 300-digit DBL_MAX.
   EXPECT_THAT(parseError(app, "--rate", "-1"), Not(HasSubstr("e+308")));

@@ -3,10 +3,10 @@
 // gnuplot), and bad output names, no input and a missing gnuplot are clear errors with no file.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <cstdlib>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -48,8 +48,12 @@ struct Slice {
 TEST(CliEvalErrors, CsvRowsAgreeWithTheStatistics) {
   Slice s;
   const std::string est = s.dir.file("slerp.tum"), csv = s.dir.file("errors.csv");
-  ASSERT_EQ(test::runDqpose({"interp", s.keys, "--at", s.ref, "--method", "slerp", "--clamp", "-o", est}).exit_code, 0);
-  const test::RunResult r = test::runDqpose({"eval", "--ref", s.ref, "--est", est, "--json", "--errors", csv});
+  ASSERT_EQ(
+      test::runDqpose({"interp", s.keys, "--at", s.ref, "--method", "slerp", "--clamp", "-o", est})
+          .exit_code,
+      0);
+  const test::RunResult r =
+      test::runDqpose({"eval", "--ref", s.ref, "--est", est, "--json", "--errors", csv});
   ASSERT_EQ(r.exit_code, 0) << r;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   const fusion::PoseErrorTable table = fusion::readPoseErrorsCsv(csv);
@@ -62,7 +66,8 @@ TEST(CliEvalErrors, CsvRowsAgreeWithTheStatistics) {
     if (row.rpe_end_ns) {
       ++pairs;
       rpe_sse += row.rpe_translation_m * row.rpe_translation_m;
-      EXPECT_NEAR(static_cast<double>(*row.rpe_end_ns - row.t_ns) * 1e-9, 1.0, 0.001);  // --delta 1 s, max-dt 1 ms
+      EXPECT_NEAR(static_cast<double>(*row.rpe_end_ns - row.t_ns) * 1e-9, 1.0,
+                  0.001);  // --delta 1 s, max-dt 1 ms
     }
   }
   const double n = static_cast<double>(table.rows.size());
@@ -75,26 +80,31 @@ TEST(CliEvalErrors, CsvRowsAgreeWithTheStatistics) {
 
 TEST(CliEvalErrors, UnwritableCsvIsAnErrorWithNoStatistics) {
   Slice s;
-  const test::RunResult r =
-      test::runDqpose({"eval", "--ref", s.ref, "--est", s.ref, "--errors", s.dir.file("no/such/dir/e.csv")});
+  const test::RunResult r = test::runDqpose(
+      {"eval", "--ref", s.ref, "--est", s.ref, "--errors", s.dir.file("no/such/dir/e.csv")});
   EXPECT_EQ(r.exit_code, 1) << r;
   EXPECT_THAT(r.err, HasSubstr("e.csv: cannot write")) << r;
   EXPECT_EQ(r.out, "");
 }
 
 TEST(CliPlot, DrawsLogsAndErrorTables) {
-  if (!render::plot::findGnuplot()) GTEST_SKIP() << "gnuplot is not installed (Debian: gnuplot-nox): no figure made";
+  if (!render::plot::findGnuplot())
+    GTEST_SKIP() << "gnuplot is not installed (Debian: gnuplot-nox): no figure made";
   Slice s;
   const std::string est = s.dir.file("bspline.tum"), csv = s.dir.file("errors.csv");
-  ASSERT_EQ(test::runDqpose({"interp", s.keys, "--at", s.ref, "--method", "bspline", "--clamp", "-o", est}).exit_code, 0);
+  ASSERT_EQ(test::runDqpose(
+                {"interp", s.keys, "--at", s.ref, "--method", "bspline", "--clamp", "-o", est})
+                .exit_code,
+            0);
   ASSERT_EQ(test::runDqpose({"eval", "--ref", s.ref, "--est", est, "--errors", csv}).exit_code, 0);
-  const test::RunResult r =
-      test::runDqpose({"plot", est, "--raw", s.keys, "--ref", s.ref, "-o", s.dir.file("fig.png"), "--width", "900"});
+  const test::RunResult r = test::runDqpose({"plot", est, "--raw", s.keys, "--ref", s.ref, "-o",
+                                             s.dir.file("fig.png"), "--width", "900"});
   EXPECT_EQ(r.exit_code, 0) << r;
   // The keyframes sit between the reference's times: named in a warning, not an error.
   EXPECT_THAT(r.err, HasSubstr("dqpose: warning: keys: no errors against the reference")) << r;
   EXPECT_EQ(test::slurp(s.dir.file("fig.png")).substr(0, 8), "\x89PNG\r\n\x1a\n");
-  const test::RunResult e = test::runDqpose({"plot", "--errors", csv, "-o", s.dir.file("errors.svg"), "-q"});
+  const test::RunResult e =
+      test::runDqpose({"plot", "--errors", csv, "-o", s.dir.file("errors.svg"), "-q"});
   EXPECT_EQ(e.exit_code, 0) << e;
   EXPECT_EQ(e.err, "");
   EXPECT_THAT(test::slurp(s.dir.file("errors.svg")), HasSubstr("APE translation"));
@@ -112,7 +122,9 @@ TEST(CliPlot, UsageAndRuntimeErrors) {
       {{"plot", "-o", s.dir.file("a.png")}, 2, "nothing to plot"},
       {{"plot", s.ref, "-o", s.dir.file("a.jpg")}, 2, ".png, .svg or .pdf"},
       {{"plot", s.ref}, 2, "--output is required"},
-      {{"plot", s.ref, "--start", "x", "-o", s.dir.file("a.png")}, 2, "'x' is not a number of seconds"},
+      {{"plot", s.ref, "--start", "x", "-o", s.dir.file("a.png")},
+       2,
+       "'x' is not a number of seconds"},
       {{"plot", s.dir.file("missing.tum"), "-o", s.dir.file("a.png")}, 1, "missing.tum"},
       {{"plot", "--errors", s.ref, "-o", s.dir.file("a.png")}, 1, "not a per-pose error table"},
   };

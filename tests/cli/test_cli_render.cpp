@@ -2,6 +2,7 @@
 // --frames splits, exit codes and messages, no partial output), --strobe and --sphere.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -11,8 +12,6 @@
 #include <iterator>
 #include <string>
 #include <vector>
-
-#include <unistd.h>
 
 #include "support/run_binary.h"
 #include "support/test_paths.h"
@@ -39,8 +38,8 @@ std::string contractTrajectory(double t0 = 0.0, bool flips = true) {
   for (int k = 0; k < 4; ++k) {
     const double a = 0.3 * k, s = flips && k % 2 ? -1.0 : 1.0;
     char line[160];
-    std::snprintf(line, sizeof(line), "%.6f %.3f 0 0 0 %.9f 0 %.9f\n", t0 + k * 0.5, 0.1 * k, s * std::sin(a / 2),
-                  s * std::cos(a / 2));
+    std::snprintf(line, sizeof(line), "%.6f %.3f 0 0 0 %.9f 0 %.9f\n", t0 + k * 0.5, 0.1 * k,
+                  s * std::sin(a / 2), s * std::cos(a / 2));
     out += line;
   }
   return out;
@@ -57,16 +56,18 @@ std::string bentTrajectory() {
     // Axis tilting from y towards x as k grows.
     const double c = std::cos(0.3 * k), s = std::sin(0.3 * k), h = angles[k] / 2;
     char line[200];
-    std::snprintf(line, sizeof(line), "%.6f %.6f %.6f 0 %.12f %.12f 0 %.12f\n", k * 0.5, xs[k], ys[k], s * std::sin(h),
-                  c * std::sin(h), std::cos(h));
+    std::snprintf(line, sizeof(line), "%.6f %.6f %.6f 0 %.12f %.12f 0 %.12f\n", k * 0.5, xs[k],
+                  ys[k], s * std::sin(h), c * std::sin(h), std::cos(h));
     out += line;
   }
   return out;
 }
 
 std::vector<std::string> baseArgs(const std::string& traj, const std::string& pattern) {
-  return {"render", "--trajectory", traj, "--mesh", kMesh, "--size", "96x64", "--intrinsics", "80,80,48,32",
-          "--camera", "0,0,-4,0,0,0,1", "--fps", "4", "--quiet", "-o", pattern};
+  return {
+      "render",       "--trajectory", traj,       "--mesh",         kMesh,   "--size", "96x64",
+      "--intrinsics", "80,80,48,32",  "--camera", "0,0,-4,0,0,0,1", "--fps", "4",      "--quiet",
+      "-o",           pattern};
 }
 
 std::vector<std::string> plus(std::vector<std::string> a, const std::vector<std::string>& b) {
@@ -74,10 +75,12 @@ std::vector<std::string> plus(std::vector<std::string> a, const std::vector<std:
   return a;
 }
 
-std::vector<std::string> sphereArgs(const std::vector<std::string>& trajectories, const std::string& out);
+std::vector<std::string> sphereArgs(const std::vector<std::string>& trajectories,
+                                    const std::string& out);
 
 /// `args` with the value after every `flag` replaced by `value`.
-std::vector<std::string> withValue(std::vector<std::string> args, const std::string& flag, const std::string& value) {
+std::vector<std::string> withValue(std::vector<std::string> args, const std::string& flag,
+                                   const std::string& value) {
   for (std::size_t i = 0; i + 1 < args.size(); ++i) {
     if (args[i] == flag) args[i + 1] = value;
   }
@@ -95,7 +98,8 @@ bool pngHeader(const std::string& path, PngHeader& h) {
   auto be32 = [&](std::size_t i) {
     return (static_cast<unsigned>(static_cast<unsigned char>(b[i])) << 24) |
            (static_cast<unsigned>(static_cast<unsigned char>(b[i + 1])) << 16) |
-           (static_cast<unsigned>(static_cast<unsigned char>(b[i + 2])) << 8) | static_cast<unsigned char>(b[i + 3]);
+           (static_cast<unsigned>(static_cast<unsigned char>(b[i + 2])) << 8) |
+           static_cast<unsigned char>(b[i + 3]);
   };
   h.width = be32(16);
   h.height = be32(20);
@@ -107,12 +111,44 @@ bool pngHeader(const std::string& path, PngHeader& h) {
 TEST(CliRender, HelpListsTheContractOptions) {
   const test::RunResult r = test::runDqpose({"render", "--help"});
   EXPECT_EQ(r.exit_code, 0) << r;
-  for (const char* opt : {"--trajectory", "--mesh", "--points", "--point-radius", "--size", "--intrinsics", "--camera",
-                          "--fps", "--start", "--end", "--frames", "--spp", "--motion-blur", "--draw-trajectory",
-                          "--method", "--order", "--coupling", "--look-at", "--fov", "--shadows", "--ao", "--ghosts",
-                          "--quiet", "--strobe", "--sphere", "--axes", "--tick-interval", "--sphere-style", "--label",
-                          "--no-legend", "--zoom", "--ground", "--up", "--mesh-transform", "--follow", "--path-width",
-                          "--max-frames", "--motion-keys"}) {
+  for (const char* opt : {"--trajectory",
+                          "--mesh",
+                          "--points",
+                          "--point-radius",
+                          "--size",
+                          "--intrinsics",
+                          "--camera",
+                          "--fps",
+                          "--start",
+                          "--end",
+                          "--frames",
+                          "--spp",
+                          "--motion-blur",
+                          "--draw-trajectory",
+                          "--method",
+                          "--order",
+                          "--coupling",
+                          "--look-at",
+                          "--fov",
+                          "--shadows",
+                          "--ao",
+                          "--ghosts",
+                          "--quiet",
+                          "--strobe",
+                          "--sphere",
+                          "--axes",
+                          "--tick-interval",
+                          "--sphere-style",
+                          "--label",
+                          "--no-legend",
+                          "--zoom",
+                          "--ground",
+                          "--up",
+                          "--mesh-transform",
+                          "--follow",
+                          "--path-width",
+                          "--max-frames",
+                          "--motion-keys"}) {
     EXPECT_THAT(r.out, HasSubstr(opt));
   }
 }
@@ -125,10 +161,11 @@ TEST(CliRender, ContractSevenFramesOfRgbaPng) {
   EXPECT_EQ(r.out, "");
   EXPECT_EQ(r.err, "");
   std::vector<std::string> names;
-  for (const auto& e : std::filesystem::directory_iterator(dir.file("frames"))) names.push_back(e.path().filename().string());
+  for (const auto& e : std::filesystem::directory_iterator(dir.file("frames")))
+    names.push_back(e.path().filename().string());
   std::sort(names.begin(), names.end());
-  ASSERT_EQ(names, (std::vector<std::string>{"f_000.png", "f_001.png", "f_002.png", "f_003.png", "f_004.png",
-                                             "f_005.png", "f_006.png"}));
+  ASSERT_EQ(names, (std::vector<std::string>{"f_000.png", "f_001.png", "f_002.png", "f_003.png",
+                                             "f_004.png", "f_005.png", "f_006.png"}));
   for (const std::string& n : names) {
     PngHeader h;
     ASSERT_TRUE(pngHeader(dir.file("frames/" + n), h)) << n;
@@ -144,15 +181,27 @@ TEST(CliRender, ContractSevenFramesOfRgbaPng) {
 TEST(CliRender, SplitFrameRangesGiveByteIdenticalFiles) {
   test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", contractTrajectory());
-  const std::vector<std::string> extra = {"--spp", "4", "--motion-blur", "0.5", "--draw-trajectory", "--ghosts", "2"};
+  const std::vector<std::string> extra = {
+      "--spp", "4", "--motion-blur", "0.5", "--draw-trajectory", "--ghosts", "2"};
   ASSERT_EQ(test::runDqpose(plus(baseArgs(traj, dir.file("full/f_%03d.png")), extra)).exit_code, 0);
-  ASSERT_EQ(test::runDqpose(plus(baseArgs(traj, dir.file("split/f_%03d.png")), plus(extra, {"--frames", "0:3"}))).exit_code, 0);
-  ASSERT_EQ(test::runDqpose(plus(baseArgs(traj, dir.file("split/f_%03d.png")), plus(extra, {"--frames", "4:"}))).exit_code, 0);
-  ASSERT_EQ(test::runDqpose(plus(baseArgs(traj, dir.file("one/f_%03d.png")), plus(extra, {"--frames", "5"}))).exit_code, 0);
+  ASSERT_EQ(test::runDqpose(plus(baseArgs(traj, dir.file("split/f_%03d.png")),
+                                 plus(extra, {"--frames", "0:3"})))
+                .exit_code,
+            0);
+  ASSERT_EQ(test::runDqpose(
+                plus(baseArgs(traj, dir.file("split/f_%03d.png")), plus(extra, {"--frames", "4:"})))
+                .exit_code,
+            0);
+  ASSERT_EQ(test::runDqpose(
+                plus(baseArgs(traj, dir.file("one/f_%03d.png")), plus(extra, {"--frames", "5"})))
+                .exit_code,
+            0);
   for (int k = 0; k < 7; ++k) {
     char name[16];
     std::snprintf(name, sizeof(name), "f_%03d.png", k);
-    EXPECT_EQ(readBytes(dir.file(std::string("full/") + name)), readBytes(dir.file(std::string("split/") + name))) << name;
+    EXPECT_EQ(readBytes(dir.file(std::string("full/") + name)),
+              readBytes(dir.file(std::string("split/") + name)))
+        << name;
   }
   EXPECT_EQ(readBytes(dir.file("full/f_005.png")), readBytes(dir.file("one/f_005.png")));
   EXPECT_FALSE(std::filesystem::exists(dir.file("one/f_004.png")));
@@ -177,12 +226,14 @@ TEST(CliRender, StartEndInTheLogsOwnTimeUnit) {
   // Epoch timestamps: --start / --end are absolute seconds as in the file.
   test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", contractTrajectory(1403636580.5));
-  const test::RunResult r = test::runDqpose(
-      plus(baseArgs(traj, dir.file("f_%02d.exr")), {"--start", "1403636580.75", "--end", "1403636581.75"}));
+  const test::RunResult r =
+      test::runDqpose(plus(baseArgs(traj, dir.file("f_%02d.exr")),
+                           {"--start", "1403636580.75", "--end", "1403636581.75"}));
   ASSERT_EQ(r.exit_code, 0) << r;
   // t_k = 0.25 + k / 4 <= 1.25 (relative): 5 frames.
   const std::vector<std::string> listed = dir.list();
-  EXPECT_EQ(listed, (std::vector<std::string>{"f_00.exr", "f_01.exr", "f_02.exr", "f_03.exr", "f_04.exr", "traj.tum"}));
+  EXPECT_EQ(listed, (std::vector<std::string>{"f_00.exr", "f_01.exr", "f_02.exr", "f_03.exr",
+                                              "f_04.exr", "traj.tum"}));
   const std::string exr = readBytes(dir.file("f_00.exr"));
   ASSERT_GT(exr.size(), 4u);
   EXPECT_EQ(exr.substr(0, 4), std::string("\x76\x2f\x31\x01", 4));
@@ -192,11 +243,14 @@ TEST(CliRender, LookAtFovAndPointClouds) {
   test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", contractTrajectory());
   std::string xyz;
-  for (int i = 0; i < 200; ++i) xyz += std::to_string(0.3 * std::cos(i * 0.1)) + " " + std::to_string(0.3 * std::sin(i * 0.1)) + " " + std::to_string(i * 0.002) + "\n";
+  for (int i = 0; i < 200; ++i)
+    xyz += std::to_string(0.3 * std::cos(i * 0.1)) + " " + std::to_string(0.3 * std::sin(i * 0.1)) +
+           " " + std::to_string(i * 0.002) + "\n";
   const std::string cloud = dir.write("c.xyz", xyz);
-  const test::RunResult r = test::runDqpose({"render", "--trajectory", traj, "--points", cloud, "--point-radius", "0.02",
-                                                 "--size", "64x48", "--fov", "40", "--look-at", "0,1,-3,0,0,0,0,1,0",
-                                                 "--frames", "0:1", "--quiet", "-o", dir.file("p_%d.png")});
+  const test::RunResult r =
+      test::runDqpose({"render", "--trajectory", traj, "--points", cloud, "--point-radius", "0.02",
+                       "--size", "64x48", "--fov", "40", "--look-at", "0,1,-3,0,0,0,0,1,0",
+                       "--frames", "0:1", "--quiet", "-o", dir.file("p_%d.png")});
   ASSERT_EQ(r.exit_code, 0) << r;
   PngHeader h;
   ASSERT_TRUE(pngHeader(dir.file("p_1.png"), h));
@@ -209,7 +263,8 @@ TEST(CliRender, InputErrorsExitOneWithFileAndLeaveNoOutput) {
   const std::string traj = dir.write("traj.tum", contractTrajectory());
   const std::string bad_traj = dir.write("bad.tum", "0 0 0 0 0 0 0 1\n0.5 0 nan 0 0 0 0 1\n");
   const std::string missing = dir.file("missing.obj");
-  const std::string corrupt = dir.write("corrupt.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 5\n");
+  const std::string corrupt =
+      dir.write("corrupt.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 5\n");
   const std::string nan_mesh = dir.write("nan.obj", "v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n");
   struct Case {
     std::vector<std::string> args;
@@ -247,7 +302,8 @@ TEST(CliRender, UsageErrorsExitTwo) {
     std::vector<std::string> a = baseArgs(traj, out);
     for (std::size_t i = 0; i < a.size(); ++i) {
       if (a[i] == flag) {
-        a.erase(a.begin() + static_cast<std::ptrdiff_t>(i), a.begin() + static_cast<std::ptrdiff_t>(i) + 2);
+        a.erase(a.begin() + static_cast<std::ptrdiff_t>(i),
+                a.begin() + static_cast<std::ptrdiff_t>(i) + 2);
         break;
       }
     }
@@ -267,7 +323,7 @@ TEST(CliRender, UsageErrorsExitTwo) {
       plus(baseArgs(traj, out), {"--spp", "0"}),
       plus(baseArgs(traj, out), {"--frames", "3:1"}),
       plus(baseArgs(traj, out), {"--method", "cubic"}),
-      plus(baseArgs(traj, out), {"--order", "5"}),                          // bspline only
+      plus(baseArgs(traj, out), {"--order", "5"}),                           // bspline only
       plus(baseArgs(traj, out), {"--method", "squad", "--coupling", "dq"}),  // bspline only
       plus(baseArgs(traj, out), {"--method", "bspline", "--order", "9"}),
       plus(baseArgs(traj, out), {"--method", "bspline", "--coupling", "screw"}),
@@ -294,11 +350,13 @@ TEST(CliRender, ExtremeCamerasAreInputErrorsNotEmbreeAborts) {
     return withValue(baseArgs(traj, out), flag, value);
   };
   std::vector<std::string> look_at = baseArgs(traj, out);
-  look_at.erase(std::find(look_at.begin(), look_at.end(), "--camera"), std::find(look_at.begin(), look_at.end(), "--camera") + 2);
+  look_at.erase(std::find(look_at.begin(), look_at.end(), "--camera"),
+                std::find(look_at.begin(), look_at.end(), "--camera") + 2);
   look_at.insert(look_at.end(), {"--look-at", "1e100,0,0,0,0,0,0,0,1"});
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
       {replaced("--camera", "2e18,0,0,0,0,0,1"), "camera: position 2e+18 m"},
-      {replaced("--intrinsics", "1e-100,1e-100,16,12"), "intrinsics: fx,fy,cx,cy give rays more than 89.99 deg"},
+      {replaced("--intrinsics", "1e-100,1e-100,16,12"),
+       "intrinsics: fx,fy,cx,cy give rays more than 89.99 deg"},
       {replaced("--intrinsics", "30,30,1e100,12"), "intrinsics: fx,fy,cx,cy give rays"},
       {look_at, "camera: position 1e+100 m"},
   };
@@ -310,8 +368,12 @@ TEST(CliRender, ExtremeCamerasAreInputErrorsNotEmbreeAborts) {
     EXPECT_FALSE(std::filesystem::exists(dir.file("out"))) << r;
   }
   // Just inside the limits still renders: a 179.9 deg wide view, a camera 1e11 m out.
-  EXPECT_EQ(test::runDqpose(plus(replaced("--intrinsics", "0.05,0.05,48,32"), {"--frames", "0"})).exit_code, 0);
-  EXPECT_EQ(test::runDqpose(plus(replaced("--camera", "1e11,0,0,0,0,0,1"), {"--frames", "0"})).exit_code, 0);
+  EXPECT_EQ(test::runDqpose(plus(replaced("--intrinsics", "0.05,0.05,48,32"), {"--frames", "0"}))
+                .exit_code,
+            0);
+  EXPECT_EQ(
+      test::runDqpose(plus(replaced("--camera", "1e11,0,0,0,0,0,1"), {"--frames", "0"})).exit_code,
+      0);
 }
 
 TEST(CliRender, MotionKeysHelpAndErrorAgree) {
@@ -321,12 +383,16 @@ TEST(CliRender, MotionKeysHelpAndErrorAgree) {
   const std::string traj = dir.write("traj.tum", contractTrajectory());
   const std::vector<std::string> blur = {"--motion-blur", "0.5", "--frames", "0", "--motion-keys"};
   for (const char* bad : {"1", "130", "-1", "x"}) {
-    const test::RunResult r = test::runDqpose(plus(plus(baseArgs(traj, dir.file("f_%d.png")), blur), {bad}));
+    const test::RunResult r =
+        test::runDqpose(plus(plus(baseArgs(traj, dir.file("f_%d.png")), blur), {bad}));
     EXPECT_EQ(r.exit_code, 2) << r;
     EXPECT_THAT(r.err, HasSubstr("expected 0 (automatic) or 2..129")) << r;
   }
   for (const char* good : {"0", "2", "129"}) {
-    EXPECT_EQ(test::runDqpose(plus(plus(baseArgs(traj, dir.file("f_%d.png")), blur), {good})).exit_code, 0) << good;
+    EXPECT_EQ(
+        test::runDqpose(plus(plus(baseArgs(traj, dir.file("f_%d.png")), blur), {good})).exit_code,
+        0)
+        << good;
   }
 }
 
@@ -337,14 +403,18 @@ TEST(CliRender, FrameCountLimitOverridableAndCountFramesRefusesToo) {
   const std::string out = dir.file("out/f_%07d.png");
   // baseArgs with --fps replaced.
   auto at = [&](const std::string& fps) { return withValue(baseArgs(traj, out), "--fps", fps); };
-  for (const auto& args : {at("1e6"), plus(at("1e6"), {"--count-frames"}), plus(at("10"), {"--end", "1e6"})}) {
+  for (const auto& args :
+       {at("1e6"), plus(at("1e6"), {"--count-frames"}), plus(at("10"), {"--end", "1e6"})}) {
     const test::RunResult r = test::runDqpose(args);
     EXPECT_EQ(r.exit_code, 1) << r;
-    EXPECT_THAT(r.err, HasSubstr("more than the limit of 100000 (check --fps, --start and --end, or raise --max-frames)")) << r;
+    EXPECT_THAT(r.err, HasSubstr("more than the limit of 100000 (check --fps, --start and --end, "
+                                 "or raise --max-frames)"))
+        << r;
     EXPECT_EQ(r.out, "");
     EXPECT_FALSE(std::filesystem::exists(dir.file("out"))) << r;
   }
-  test::RunResult r = test::runDqpose(plus(at("1e6"), {"--count-frames", "--max-frames", "2000000"}));
+  test::RunResult r =
+      test::runDqpose(plus(at("1e6"), {"--count-frames", "--max-frames", "2000000"}));
   EXPECT_EQ(r.exit_code, 0) << r;
   EXPECT_EQ(r.out, "1500001\n");
   r = test::runDqpose(plus(baseArgs(traj, out), {"--max-frames", "6"}));  // the contract's 7 frames
@@ -357,11 +427,17 @@ TEST(CliRender, AWindowMissingTheTrajectoryIsAnErrorAndPlusSIsRelative) {
   test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", contractTrajectory(1403636580.5));  // spans 1.5 s
   const std::string out = dir.file("out/f_%03d.png");
-  for (const auto& window : {std::vector<std::string>{"--start", "100", "--end", "200"}, std::vector<std::string>{"--start", "+1.6"},
-                             std::vector<std::string>{"--start", "1403636500", "--end", "1403636580.4"}}) {
+  for (const auto& window :
+       {std::vector<std::string>{"--start", "100", "--end", "200"},
+        std::vector<std::string>{"--start", "+1.6"},
+        std::vector<std::string>{"--start", "1403636500", "--end", "1403636580.4"}}) {
     const test::RunResult r = test::runDqpose(plus(baseArgs(traj, out), window));
     EXPECT_EQ(r.exit_code, 1) << r;
-    EXPECT_THAT(r.err, HasSubstr("misses the trajectory, which spans [1403636580.500000000, 1403636582.000000000] s")) << r;
+    EXPECT_THAT(
+        r.err,
+        HasSubstr(
+            "misses the trajectory, which spans [1403636580.500000000, 1403636582.000000000] s"))
+        << r;
     EXPECT_FALSE(std::filesystem::exists(dir.file("out"))) << r;
   }
   // --start 100 alone (meant: +100?) reaches the log from 1970 on: the frame limit refuses it.
@@ -369,18 +445,26 @@ TEST(CliRender, AWindowMissingTheTrajectoryIsAnErrorAndPlusSIsRelative) {
   EXPECT_EQ(early.exit_code, 1) << early;
   EXPECT_THAT(early.err, HasSubstr("or raise --max-frames")) << early;
   // +S counts from the first pose: the same frames as the absolute times.
-  ASSERT_EQ(test::runDqpose(plus(baseArgs(traj, dir.file("rel/f_%d.png")), {"--start", "+0.25", "--end", "+1"})).exit_code, 0);
+  ASSERT_EQ(test::runDqpose(
+                plus(baseArgs(traj, dir.file("rel/f_%d.png")), {"--start", "+0.25", "--end", "+1"}))
+                .exit_code,
+            0);
   ASSERT_EQ(test::runDqpose(plus(baseArgs(traj, dir.file("abs/f_%d.png")),
-                                   {"--start", "1403636580.75", "--end", "1403636581.5"}))
+                                 {"--start", "1403636580.75", "--end", "1403636581.5"}))
                 .exit_code,
             0);
   std::vector<std::string> listed;
-  for (const auto& e : std::filesystem::directory_iterator(dir.file("rel"))) listed.push_back(e.path().filename().string());
+  for (const auto& e : std::filesystem::directory_iterator(dir.file("rel")))
+    listed.push_back(e.path().filename().string());
   std::sort(listed.begin(), listed.end());
   EXPECT_EQ(listed, (std::vector<std::string>{"f_0.png", "f_1.png", "f_2.png", "f_3.png"}));
-  for (const std::string& name : listed) EXPECT_EQ(readBytes(dir.file("rel/" + name)), readBytes(dir.file("abs/" + name))) << name;
+  for (const std::string& name : listed)
+    EXPECT_EQ(readBytes(dir.file("rel/" + name)), readBytes(dir.file("abs/" + name))) << name;
   // A window partly outside is fine (the end poses are held).
-  EXPECT_EQ(test::runDqpose(plus(baseArgs(traj, out), {"--start", "+1.25", "--end", "+2", "--frames", "0"})).exit_code, 0);
+  EXPECT_EQ(test::runDqpose(
+                plus(baseArgs(traj, out), {"--start", "+1.25", "--end", "+2", "--frames", "0"}))
+                .exit_code,
+            0);
 }
 
 TEST(CliRender, SphereAndStrobeRefuseAnUnwritableOutputBeforeTheWork) {
@@ -403,22 +487,27 @@ TEST(CliRender, SphereAndStrobeRefuseAnUnwritableOutputBeforeTheWork) {
 }
 
 TEST(CliRender, Mp4PipesTheFramesToFfmpegAndLeavesNothingElse) {
-  if (::access("/usr/bin/ffmpeg", X_OK) != 0) GTEST_SKIP() << "ffmpeg is not installed (Debian package ffmpeg)";
+  if (::access("/usr/bin/ffmpeg", X_OK) != 0)
+    GTEST_SKIP() << "ffmpeg is not installed (Debian package ffmpeg)";
   test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", contractTrajectory());
-  test::RunResult r = test::runDqpose(plus(baseArgs(traj, dir.file("out/anim.mp4")), {"--background", "1,1,1"}));
+  test::RunResult r =
+      test::runDqpose(plus(baseArgs(traj, dir.file("out/anim.mp4")), {"--background", "1,1,1"}));
   ASSERT_EQ(r.exit_code, 0) << r;
   std::vector<std::string> listed;
-  for (const auto& e : std::filesystem::directory_iterator(dir.file("out"))) listed.push_back(e.path().filename().string());
+  for (const auto& e : std::filesystem::directory_iterator(dir.file("out")))
+    listed.push_back(e.path().filename().string());
   EXPECT_EQ(listed, (std::vector<std::string>{"anim.mp4"}));  // no temporary file
   const std::string mp4 = readBytes(dir.file("out/anim.mp4"));
   ASSERT_GT(mp4.size(), 1000u);
   EXPECT_EQ(mp4.substr(4, 4), "ftyp");
   // ffmpeg missing from PATH: a clear error before any work, no file.
   r = test::runBinary("/usr/bin/env", plus({"PATH=/nonexistent", test::dqposeBinary()},
-                                             baseArgs(traj, dir.file("none/anim.mp4"))));
+                                           baseArgs(traj, dir.file("none/anim.mp4"))));
   EXPECT_EQ(r.exit_code, 1) << r;
-  EXPECT_THAT(r.err, HasSubstr("-o NAME.mp4 needs ffmpeg (Debian package 'ffmpeg'), which is not on PATH")) << r;
+  EXPECT_THAT(r.err,
+              HasSubstr("-o NAME.mp4 needs ffmpeg (Debian package 'ffmpeg'), which is not on PATH"))
+      << r;
   EXPECT_FALSE(std::filesystem::exists(dir.file("none")));
   // One file: no frame number in a video's name.
   r = test::runDqpose(baseArgs(traj, dir.file("none/anim_%03d.mp4")));
@@ -429,20 +518,24 @@ TEST(CliRender, Mp4PipesTheFramesToFfmpegAndLeavesNothingElse) {
 TEST(CliRender, CameraAutoFollowGroundUpAndPathWidthRender) {
   test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", bentTrajectory());
-  const std::vector<std::string> common = {"render", "--trajectory", traj, "--mesh", kMesh, "--size", "64x48",
-                                           "--frames", "0:1", "--quiet"};
+  const std::vector<std::string> common = {"render", "--trajectory", traj,    "--mesh",
+                                           kMesh,    "--size",       "64x48", "--frames",
+                                           "0:1",    "--quiet"};
   auto run = [&](const std::string& name, const std::vector<std::string>& extra) {
-    const test::RunResult r = test::runDqpose(plus(plus(common, extra), {"-o", dir.file(name + "_%d.png")}));
+    const test::RunResult r =
+        test::runDqpose(plus(plus(common, extra), {"-o", dir.file(name + "_%d.png")}));
     EXPECT_EQ(r.exit_code, 0) << name << r;
     EXPECT_EQ(r.err, "") << name;  // something is visible: no "nothing is visible" warning
     return readBytes(dir.file(name + "_1.png"));
   };
   const std::string autocam = run("auto", {"--camera", "auto"});
   const std::string up = run("up", {"--camera", "auto", "--up", "y"});
-  const std::string turned = run("turned", {"--camera", "auto", "--mesh-transform", "0,0,0,0.7071067811865476,0,0,0.7071067811865476,1"});
+  const std::string turned = run("turned", {"--camera", "auto", "--mesh-transform",
+                                            "0,0,0,0.7071067811865476,0,0,0.7071067811865476,1"});
   const std::string ground = run("ground", {"--camera", "auto", "--ground"});
   const std::string follow = run("follow", {"--follow", "3"});
-  const std::string wide = run("wide", {"--camera", "auto", "--draw-trajectory", "--path-width", "6"});
+  const std::string wide =
+      run("wide", {"--camera", "auto", "--draw-trajectory", "--path-width", "6"});
   EXPECT_NE(autocam, up);
   EXPECT_NE(autocam, ground);
   EXPECT_NE(autocam, follow);
@@ -450,16 +543,20 @@ TEST(CliRender, CameraAutoFollowGroundUpAndPathWidthRender) {
   EXPECT_NE(up, run("up_again", {"--camera", "auto", "--up", "-y"}));
   EXPECT_NE(autocam, turned);
   // --path-width and --path-radius exclude each other; --sphere takes none of these.
-  EXPECT_EQ(test::runDqpose(plus(common, {"--camera", "auto", "--draw-trajectory", "--path-width", "3", "--path-radius",
-                                            "0.1", "-o", dir.file("x_%d.png")}))
+  EXPECT_EQ(test::runDqpose(plus(common, {"--camera", "auto", "--draw-trajectory", "--path-width",
+                                          "3", "--path-radius", "0.1", "-o", dir.file("x_%d.png")}))
                 .exit_code,
             2);
-  EXPECT_EQ(test::runDqpose(plus(sphereArgs({traj}, dir.file("s.png")), {"--ground"})).exit_code, 2);
-  EXPECT_EQ(test::runDqpose(plus(sphereArgs({traj}, dir.file("s.png")), {"--camera", "auto"})).exit_code, 2);
+  EXPECT_EQ(test::runDqpose(plus(sphereArgs({traj}, dir.file("s.png")), {"--ground"})).exit_code,
+            2);
+  EXPECT_EQ(
+      test::runDqpose(plus(sphereArgs({traj}, dir.file("s.png")), {"--camera", "auto"})).exit_code,
+      2);
 }
 
 /// The 17 frames (fps 8 over the 2 s of bentTrajectory) rendered with `method_args`, as bytes.
-std::vector<std::string> renderBent(const test::ScratchDir& dir, const std::string& traj, const std::string& name,
+std::vector<std::string> renderBent(const test::ScratchDir& dir, const std::string& traj,
+                                    const std::string& name,
                                     const std::vector<std::string>& method_args) {
   std::vector<std::string> args = baseArgs(traj, dir.file(name + "/f_%02d.png"));
   for (std::size_t i = 0; i + 1 < args.size(); ++i) {
@@ -504,7 +601,8 @@ TEST(CliRender, EveryMethodPassesThroughTheKeysAndTheCurvesDifferBetweenThem) {
   for (std::size_t c = 0; c < cases.size(); ++c) {
     std::string label;
     for (const std::string& a : cases[c].args) label += a + " ";
-    const std::vector<std::string> frames = renderBent(dir, traj, "m" + std::to_string(c), cases[c].args);
+    const std::vector<std::string> frames =
+        renderBent(dir, traj, "m" + std::to_string(c), cases[c].args);
     ASSERT_EQ(frames.size(), slerp.size());
     for (std::size_t k = 0; k < frames.size(); ++k) {
       if (k % 4 == 0) {
@@ -523,13 +621,16 @@ TEST(CliRender, BsplineFramesShowThePosesOfDqposeInterp) {
   test::ScratchDir dir;
   const std::string traj = dir.write("bent.tum", bentTrajectory());
   const std::string resampled = dir.file("resampled.tum");
-  const std::vector<std::string> curve = {"--method", "bspline", "--order", "5", "--coupling", "dq"};
+  const std::vector<std::string> curve = {"--method", "bspline",    "--order",
+                                          "5",        "--coupling", "dq"};
   const test::RunResult r =
       test::runDqpose(plus({"interp", traj, "--rate", "8", "--quiet", "-o", resampled}, curve));
   ASSERT_EQ(r.exit_code, 0) << r;
   const std::vector<std::string> direct = renderBent(dir, traj, "direct", curve);
-  const std::vector<std::string> via_interp = renderBent(dir, resampled, "via_interp", {"--method", "slerp"});
-  for (std::size_t k = 0; k < direct.size(); ++k) EXPECT_EQ(direct[k], via_interp[k]) << "frame " << k;
+  const std::vector<std::string> via_interp =
+      renderBent(dir, resampled, "via_interp", {"--method", "slerp"});
+  for (std::size_t k = 0; k < direct.size(); ++k)
+    EXPECT_EQ(direct[k], via_interp[k]) << "frame " << k;
 }
 
 TEST(CliRender, CameraBehindEverythingWritesEmptyFramesAndWarns) {
@@ -555,7 +656,8 @@ std::vector<std::string> withOutput(std::vector<std::string> args, const std::st
 }
 
 /// Arguments of a small sphere view of `trajectories` to `out`.
-std::vector<std::string> sphereArgs(const std::vector<std::string>& trajectories, const std::string& out) {
+std::vector<std::string> sphereArgs(const std::vector<std::string>& trajectories,
+                                    const std::string& out) {
   std::vector<std::string> a = {"render", "--sphere"};
   for (const std::string& t : trajectories) a.insert(a.end(), {"--trajectory", t});
   a.insert(a.end(), {"--size", "120x90", "--spp", "2", "--quiet", "-o", out});
@@ -565,7 +667,8 @@ std::vector<std::string> sphereArgs(const std::vector<std::string>& trajectories
 TEST(CliRenderSphere, DefaultsGiveOneRgbaPngOfTheDefaultSize) {
   test::ScratchDir dir;
   const std::string traj = dir.write("traj.tum", bentTrajectory());
-  const test::RunResult r = test::runDqpose({"render", "--sphere", "--trajectory", traj, "-o", dir.file("out/s.png")});
+  const test::RunResult r =
+      test::runDqpose({"render", "--sphere", "--trajectory", traj, "-o", dir.file("out/s.png")});
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_EQ(r.err, "");
   PngHeader h;
@@ -581,7 +684,8 @@ TEST(CliRenderSphere, SignFlipsInTheInputDoNotChangeThePicture) {
   const std::string flipped = dir.write("flipped.tum", contractTrajectory(0.0, true));
   const std::string plain = dir.write("plain.tum", contractTrajectory(0.0, false));
   for (const char* method : {"nlerp", "squad", "bspline"}) {
-    std::vector<std::string> a = sphereArgs({flipped}, dir.file("a.png")), b = sphereArgs({plain}, dir.file("b.png"));
+    std::vector<std::string> a = sphereArgs({flipped}, dir.file("a.png")),
+                             b = sphereArgs({plain}, dir.file("b.png"));
     a.insert(a.end(), {"--method", method});
     b.insert(b.end(), {"--method", method});
     ASSERT_EQ(test::runDqpose(a).exit_code, 0) << method;
@@ -595,8 +699,9 @@ TEST(CliRenderSphere, SeveralTrajectoriesAndMethodsInOnePicture) {
   const std::string a = dir.write("a.tum", bentTrajectory());
   const std::string b = dir.write("b.tum", contractTrajectory(0.25));
   std::vector<std::string> args = sphereArgs({a, b}, dir.file("two.png"));
-  args.insert(args.end(), {"--method", "slerp,bspline", "--order", "5", "--axes", "x,z", "--tick-interval", "0.25",
-                           "--label", "a slerp", "--label", "a bspline", "--label", "b slerp", "--label", "b bspline"});
+  args.insert(args.end(), {"--method", "slerp,bspline", "--order", "5", "--axes", "x,z",
+                           "--tick-interval", "0.25", "--label", "a slerp", "--label", "a bspline",
+                           "--label", "b slerp", "--label", "b bspline"});
   test::RunResult r = test::runDqpose(args);
   ASSERT_EQ(r.exit_code, 0) << r;
   // Labels must match the curves: 2 trajectories x 2 methods.
@@ -610,7 +715,8 @@ TEST(CliRenderSphere, SeveralTrajectoriesAndMethodsInOnePicture) {
   ASSERT_EQ(test::runDqpose(sphereArgs({a}, dir.file("again.png"))).exit_code, 0);
   EXPECT_EQ(readBytes(dir.file("one.png")), readBytes(dir.file("again.png")));
   EXPECT_NE(readBytes(dir.file("one.png")), readBytes(dir.file("two.png")));
-  one = plus(withOutput(one, dir.file("zoom.png")), {"--zoom", "--sphere-style", "wireframe", "--no-legend"});
+  one = plus(withOutput(one, dir.file("zoom.png")),
+             {"--zoom", "--sphere-style", "wireframe", "--no-legend"});
   ASSERT_EQ(test::runDqpose(one).exit_code, 0);
   EXPECT_NE(readBytes(dir.file("one.png")), readBytes(dir.file("zoom.png")));
 }
@@ -661,7 +767,8 @@ TEST(CliRenderSphere, InputErrorsExitOneWithFileAndLine) {
   const std::string good = dir.write("good.tum", contractTrajectory());
   const std::string bad = dir.write("bad.tum", "0 0 0 0 0 0 0 1\n0.5 0 0 0 0 0 0 nan\n");
   const std::string out = dir.file("out/s.png");
-  for (const auto& args : {sphereArgs({good, bad}, out), plus(sphereArgs({good}, out), {"--start", "2", "--end", "1"})}) {
+  for (const auto& args : {sphereArgs({good, bad}, out),
+                           plus(sphereArgs({good}, out), {"--start", "2", "--end", "1"})}) {
     const test::RunResult r = test::runDqpose(args);
     EXPECT_EQ(r.exit_code, 1) << r;
     EXPECT_THAT(r.err, StartsWith("dqpose: error: ")) << r;
@@ -688,11 +795,14 @@ TEST(CliRenderStrobe, OneImageOfTheBodyAtNPoses) {
   r = test::runDqpose(withOutput(args, dir.file("numbered/f_%03d.png")));
   ASSERT_EQ(r.exit_code, 0) << r;
   std::vector<std::string> names;
-  for (const auto& e : std::filesystem::directory_iterator(dir.file("numbered"))) names.push_back(e.path().filename().string());
+  for (const auto& e : std::filesystem::directory_iterator(dir.file("numbered")))
+    names.push_back(e.path().filename().string());
   EXPECT_EQ(names, (std::vector<std::string>{"f_000.png"}));
   EXPECT_EQ(readBytes(dir.file("numbered/f_000.png")), readBytes(dir.file("out/strobe.png")));
   // Another method moves the in-between copies.
-  ASSERT_EQ(test::runDqpose(plus(withOutput(args, dir.file("squad.png")), {"--method", "squad"})).exit_code, 0);
+  ASSERT_EQ(test::runDqpose(plus(withOutput(args, dir.file("squad.png")), {"--method", "squad"}))
+                .exit_code,
+            0);
   EXPECT_NE(readBytes(dir.file("squad.png")), readBytes(dir.file("out/strobe.png")));
 }
 

@@ -43,19 +43,24 @@ inline std::vector<TwistSample> sampleTwists(int n_random = 16, unsigned seed = 
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::vector<TwistSample> out;
   out.push_back({"zero", Vector6d::Zero()});
-  out.push_back({"pure_translation", twist(Eigen::Vector3d(0.3, -1.2, 2.0), Eigen::Vector3d::Zero())});
+  out.push_back(
+      {"pure_translation", twist(Eigen::Vector3d(0.3, -1.2, 2.0), Eigen::Vector3d::Zero())});
   for (double a : {1e-12, 1e-8, std::sqrt(kEps), 1e-4}) {
-    out.push_back({"tiny_" + std::to_string(a), twist(Eigen::Vector3d(u(rng), u(rng), u(rng)), a * randomUnit(rng))});
+    out.push_back({"tiny_" + std::to_string(a),
+                   twist(Eigen::Vector3d(u(rng), u(rng), u(rng)), a * randomUnit(rng))});
   }
   out.push_back({"near_pure_translation", twist(1e3 * randomUnit(rng), 1e-9 * randomUnit(rng))});
-  out.push_back({"near_pure_translation_along_axis", twist(Eigen::Vector3d(0, 0, 1e3), Eigen::Vector3d(0, 0, 1e-9))});
+  out.push_back({"near_pure_translation_along_axis",
+                 twist(Eigen::Vector3d(0, 0, 1e3), Eigen::Vector3d(0, 0, 1e-9))});
   for (double a : {0.5, 1.0, 2.0, 2.8, 3.0, M_PI - 1e-3, M_PI - 1e-6, M_PI - 1e-12}) {
-    out.push_back({"angle_" + std::to_string(a), twist(Eigen::Vector3d(u(rng), u(rng), u(rng)), a * randomUnit(rng))});
+    out.push_back({"angle_" + std::to_string(a),
+                   twist(Eigen::Vector3d(u(rng), u(rng), u(rng)), a * randomUnit(rng))});
   }
   std::uniform_real_distribution<double> ang(0.0, M_PI - 1e-3);
   for (int i = 0; i < n_random; ++i) {
-    out.push_back({"random_" + std::to_string(i),
-                   twist(3.0 * Eigen::Vector3d(u(rng), u(rng), u(rng)), ang(rng) * randomUnit(rng))});
+    out.push_back(
+        {"random_" + std::to_string(i),
+         twist(3.0 * Eigen::Vector3d(u(rng), u(rng), u(rng)), ang(rng) * randomUnit(rng))});
   }
   return out;
 }
@@ -63,7 +68,8 @@ inline std::vector<TwistSample> sampleTwists(int n_random = 16, unsigned seed = 
 /// Random unit dual quaternion with translation components in [-scale, scale].
 inline dq::DualQuaterniond randomPose(std::mt19937_64& rng, double scale = 2.0) {
   std::uniform_real_distribution<double> u(-scale, scale);
-  return dq::DualQuaterniond::fromRotationTranslation(randomQuat(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)));
+  return dq::DualQuaterniond::fromRotationTranslation(randomQuat(rng),
+                                                      Eigen::Vector3d(u(rng), u(rng), u(rng)));
 }
 
 /// Poses over the hard cases: identity, pure translation, tiny rotations, near-pure
@@ -76,8 +82,8 @@ inline std::vector<dq::DualQuaterniond> samplePoses(int n_random = 16, unsigned 
   for (double w : {1e-12, -1e-12, 0.0, -0.3}) {
     const Eigen::Vector3d axis = randomUnit(rng);
     const double s = std::sqrt(1.0 - w * w);
-    out.push_back(
-        dq::DualQuaterniond::fromRotationTranslation(dq::quatFromXyzw(s * axis.x(), s * axis.y(), s * axis.z(), w), t));
+    out.push_back(dq::DualQuaterniond::fromRotationTranslation(
+        dq::quatFromXyzw(s * axis.x(), s * axis.y(), s * axis.z(), w), t));
   }
   for (int i = 0; i < n_random; ++i) out.push_back(randomPose(rng));
   return out;
@@ -85,15 +91,16 @@ inline std::vector<dq::DualQuaterniond> samplePoses(int n_random = 16, unsigned 
 
 /// Sign-invariant comparison of dual quaternion coefficients (max abs difference <= tol).
 template <typename Scalar>
-::testing::AssertionResult sameDq(const dq::DualQuaternion<Scalar>& a, const dq::DualQuaternion<Scalar>& b,
-                                  double tol) {
+::testing::AssertionResult sameDq(const dq::DualQuaternion<Scalar>& a,
+                                  const dq::DualQuaternion<Scalar>& b, double tol) {
   const Eigen::Matrix<double, 8, 1> ca = a.coeffs().template cast<double>();
   const Eigen::Matrix<double, 8, 1> cb = b.coeffs().template cast<double>();
   const double dm = (ca - cb).cwiseAbs().maxCoeff();
   const double dp = (ca + cb).cwiseAbs().maxCoeff();
   if (std::min(dm, dp) <= tol) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "dual quaternions differ: [" << ca.transpose() << "] vs [" << cb.transpose()
-                                       << "], min(|a-b|,|a+b|) = " << std::min(dm, dp) << " > " << tol;
+  return ::testing::AssertionFailure()
+         << "dual quaternions differ: [" << ca.transpose() << "] vs [" << cb.transpose()
+         << "], min(|a-b|,|a+b|) = " << std::min(dm, dp) << " > " << tol;
 }
 
 /// Long double rotation matrix of a rotation vector (Rodrigues, with series near 0).
@@ -101,7 +108,8 @@ inline Matrix3l rodriguesL(const Vector3l& w) {
   const long double th2 = w.squaredNorm();
   const long double th = std::sqrt(th2);
   const long double a = th2 < 1e-8L ? 1.0L - th2 / 6.0L + th2 * th2 / 120.0L : std::sin(th) / th;
-  const long double b = th2 < 1e-8L ? 0.5L - th2 / 24.0L + th2 * th2 / 720.0L : (1.0L - std::cos(th)) / th2;
+  const long double b =
+      th2 < 1e-8L ? 0.5L - th2 / 24.0L + th2 * th2 / 720.0L : (1.0L - std::cos(th)) / th2;
   const Matrix3l K = dq::hat(w);
   return Matrix3l::Identity() + a * K + b * K * K;
 }
@@ -110,10 +118,12 @@ inline Matrix3l rodriguesL(const Vector3l& w) {
 inline Matrix3l vMatrixL(const Vector3l& w) {
   const long double th2 = w.squaredNorm();
   const long double th = std::sqrt(th2);
-  const long double b =
-      th2 < 1e-6L ? 0.5L - th2 / 24.0L + th2 * th2 / 720.0L - th2 * th2 * th2 / 40320.0L : (1.0L - std::cos(th)) / th2;
-  const long double c = th2 < 1e-6L ? 1.0L / 6.0L - th2 / 120.0L + th2 * th2 / 5040.0L - th2 * th2 * th2 / 362880.0L
-                                    : (th - std::sin(th)) / (th2 * th);
+  const long double b = th2 < 1e-6L
+                            ? 0.5L - th2 / 24.0L + th2 * th2 / 720.0L - th2 * th2 * th2 / 40320.0L
+                            : (1.0L - std::cos(th)) / th2;
+  const long double c =
+      th2 < 1e-6L ? 1.0L / 6.0L - th2 / 120.0L + th2 * th2 / 5040.0L - th2 * th2 * th2 / 362880.0L
+                  : (th - std::sin(th)) / (th2 * th);
   const Matrix3l K = dq::hat(w);
   return Matrix3l::Identity() + b * K + c * K * K;
 }

@@ -40,7 +40,8 @@ Eigen::MatrixXd valuesOf(const Eigen::MatrixBase<Derived>& m) {
   return out;
 }
 
-/// The group of G's family over another Scalar (WithScalar<So3Group<float>, double> = So3Group<double>).
+/// The group of G's family over another Scalar (WithScalar<So3Group<float>, double> =
+/// So3Group<double>).
 template <typename G, typename S>
 struct WithScalarOf;
 template <typename T, typename S>
@@ -71,20 +72,24 @@ struct GroupTesting<dq::So3Group<S>> {
   using Tangent = Eigen::Vector3d;
   static constexpr const char* kName = "SO3";
 
-  /// Hard tangents: zero, tiny (1e-12 .. 1e-4), moderate, near pi (pi - 1e-3 .. pi - 1e-12), random.
+  /// Hard tangents: zero, tiny (1e-12 .. 1e-4), moderate, near pi (pi - 1e-3 .. pi - 1e-12),
+  /// random.
   static std::vector<Tangent> sampleTangents(int n_random = 12) {
     std::vector<Tangent> out = sampleRotationVectors(n_random);
     out.pop_back();  // keep |v| < pi: the log of exp(v) folds at pi
     return out;
   }
   static Element randomElement(std::mt19937_64& rng) { return randomQuat(rng); }
-  static Tangent randomTangent(std::mt19937_64& rng, double max_angle, double /*max_translation*/ = 1.0) {
+  static Tangent randomTangent(std::mt19937_64& rng, double max_angle,
+                               double /*max_translation*/ = 1.0) {
     std::uniform_real_distribution<double> u(0.0, 1.0);
     return max_angle * u(rng) * randomUnit(rng);
   }
   static Eigen::VectorXd coefficients(const Element& x) { return x.coeffs(); }
   /// The angle of a^-1 b (long double).
-  static double distance(const Element& a, const Element& b) { return static_cast<double>(angleBetween(a, b)); }
+  static double distance(const Element& a, const Element& b) {
+    return static_cast<double>(angleBetween(a, b));
+  }
   static double translationScale(const Element&) { return 1.0; }
 
   template <typename Scalar>
@@ -111,9 +116,11 @@ struct GroupTesting<dq::Se3Group<S>> {
     return out;
   }
   static Element randomElement(std::mt19937_64& rng) { return randomPose(rng); }
-  static Tangent randomTangent(std::mt19937_64& rng, double max_angle, double max_translation = 1.0) {
+  static Tangent randomTangent(std::mt19937_64& rng, double max_angle,
+                               double max_translation = 1.0) {
     std::uniform_real_distribution<double> u(0.0, 1.0), s(-1.0, 1.0);
-    return twist(max_translation * Eigen::Vector3d(s(rng), s(rng), s(rng)), max_angle * u(rng) * randomUnit(rng));
+    return twist(max_translation * Eigen::Vector3d(s(rng), s(rng), s(rng)),
+                 max_angle * u(rng) * randomUnit(rng));
   }
   static Eigen::VectorXd coefficients(const Element& x) { return x.coeffs(); }
   /// |log(a^-1 b)| with the translation part relative to max(1, |t_a|).
@@ -169,9 +176,9 @@ template <typename G>
   const double dm = (ca - cb).cwiseProduct(w).cwiseAbs().maxCoeff();
   const double dp = (ca + cb).cwiseProduct(w).cwiseAbs().maxCoeff();
   if (std::min(dm, dp) <= tol) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << T::kName << " elements differ: [" << ca.transpose() << "] vs ["
-                                       << cb.transpose() << "], min(|a-b|,|a+b|) = " << std::min(dm, dp) << " > "
-                                       << tol;
+  return ::testing::AssertionFailure()
+         << T::kName << " elements differ: [" << ca.transpose() << "] vs [" << cb.transpose()
+         << "], min(|a-b|,|a+b|) = " << std::min(dm, dp) << " > " << tol;
 }
 
 /// Fourth-order central difference of f: R -> R^m.

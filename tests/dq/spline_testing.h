@@ -26,7 +26,8 @@ std::vector<typename GroupTesting<G>::Element> randomWalk(int n, double max_angl
   using D = typename DoubleGroupOf<G>::type;
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<typename T::Element> x{T::randomElement(rng)};
-  for (int i = 1; i < n; ++i) x.push_back(D::compose(x.back(), D::exp(T::randomTangent(rng, max_angle, max_trans))));
+  for (int i = 1; i < n; ++i)
+    x.push_back(D::compose(x.back(), D::exp(T::randomTangent(rng, max_angle, max_trans))));
   for (auto& p : x)
     if (u(rng) < 0.3) p = D::antipode(p);
   return x;
@@ -46,7 +47,8 @@ inline dq::KnotVector uniformKnots(int k, int n) { return dq::KnotVector::unifor
 inline dq::KnotVector wildKnots(int k, int n, std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<double> t{0.0};
-  for (int i = 1; i < n + k; ++i) t.push_back(t.back() + (i % 2 ? 1e-3 * (1 + u(rng)) : 0.5 + 0.5 * u(rng)));
+  for (int i = 1; i < n + k; ++i)
+    t.push_back(t.back() + (i % 2 ? 1e-3 * (1 + u(rng)) : 0.5 + 0.5 * u(rng)));
   return dq::KnotVector::nonUniform(k, t);
 }
 inline double minGap(const dq::KnotVector& kv) {
@@ -64,12 +66,14 @@ std::array<E, K> segmentCtrl(const std::vector<E>& x, int s) {
 }
 
 template <typename G, int K>
-dq::SegmentSample<G> evalAt(const dq::KnotVector& kv, const std::array<typename G::Element, K>& c, int s, double t,
-                            int derivs = 2, dq::SegmentJacobians<G, K>* jac = nullptr) {
+dq::SegmentSample<G> evalAt(const dq::KnotVector& kv, const std::array<typename G::Element, K>& c,
+                            int s, double t, int derivs = 2,
+                            dq::SegmentJacobians<G, K>* jac = nullptr) {
   return dq::segmentEvaluate<G, K>(c, kv.basis<K>(s, t, derivs), derivs, jac);
 }
 
-/// The members of a SegmentSample / SegmentJacobians in their order (value, velocity, acceleration).
+/// The members of a SegmentSample / SegmentJacobians in their order (value, velocity,
+/// acceleration).
 template <typename Sample>
 const auto& sampleValue(const Sample& s) {
   const auto& [v, w, a] = s;
@@ -99,14 +103,16 @@ Eigen::VectorXd bodyVelocityFromCoefficientRate(const typename GroupTesting<G>::
     const Eigen::Quaterniond rd = dq::quatFromCoeffs(Eigen::Vector4d(rate.head<4>()));
     const Eigen::Quaterniond dd = dq::quatFromCoeffs(Eigen::Vector4d(rate.tail<4>()));
     const Eigen::Quaterniond a = x.real().conjugate() * rd;
-    const Eigen::Vector4d b = (x.real().conjugate() * dd).coeffs() + (x.dual().conjugate() * rd).coeffs();
+    const Eigen::Vector4d b =
+        (x.real().conjugate() * dd).coeffs() + (x.dual().conjugate() * rd).coeffs();
     return Eigen::VectorXd(twist(2.0 * b.head<3>(), 2.0 * a.vec()));
   }
 }
 
 /// The tangent error log(a^-1 b) (body frame of a) in double.
 template <typename G>
-Eigen::VectorXd errorBetween(const typename GroupTesting<G>::Element& a, const typename GroupTesting<G>::Element& b) {
+Eigen::VectorXd errorBetween(const typename GroupTesting<G>::Element& a,
+                             const typename GroupTesting<G>::Element& b) {
   using D = typename DoubleGroupOf<G>::type;
   return Eigen::VectorXd(D::log(D::between(a, b)));
 }

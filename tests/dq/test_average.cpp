@@ -2,9 +2,8 @@
 // weights (zero, duplicates, scaling), antipodal inputs, q_i -> -q_i and left/right
 // invariance, result diagnostics, the non-unique case, float and Jet gradients vs central
 // differences.
-#include <gtest/gtest.h>
-
 #include <ceres/jet.h>
+#include <gtest/gtest.h>
 
 #include <cfloat>
 #include <random>
@@ -47,7 +46,8 @@ TEST(Average, TwoPointsAreTheSlerpMidpoint) {
       const dq::MeanResult<double> m = dq::markleyMean(qs);
       const dq::MeanResult<double> k = dq::karcherMean(qs);
       // The eigenvector is conditioned by the eigen-gap 2 |a . b| (-> 0 as theta -> pi).
-      EXPECT_TRUE(test::sameRotation(m.mean, mid, 8 * kEps * std::max(1.0, 1.0 / (2 * std::fabs(a.dot(bb))))))
+      EXPECT_TRUE(test::sameRotation(m.mean, mid,
+                                     8 * kEps * std::max(1.0, 1.0 / (2 * std::fabs(a.dot(bb))))))
           << theta;
       EXPECT_TRUE(test::sameRotation(k.mean, mid, 8 * kEps)) << theta;
       EXPECT_GE(m.mean.dot(a), 0.0);
@@ -146,7 +146,8 @@ TEST(Average, FloatAndJet) {
   for (const Qd& q : qs) qf.push_back(dq::quatCast<float>(q));
   const dq::MeanResult<float> kf = dq::karcherMean(qf);
   EXPECT_TRUE(kf.converged);
-  EXPECT_TRUE(test::sameRotation(dq::quatCast<double>(kf.mean), dq::karcherMean(qs).mean, 16 * FLT_EPSILON));
+  EXPECT_TRUE(test::sameRotation(dq::quatCast<double>(kf.mean), dq::karcherMean(qs).mean,
+                                 16 * FLT_EPSILON));
   // Jet gradients of both means with respect to a rotation vector applied to input 2.
   using J = ceres::Jet<double, 3>;
   for (int method = 0; method < 2; ++method) {
@@ -161,7 +162,8 @@ TEST(Average, FloatAndJet) {
     Eigen::Matrix<J, 3, 1> d;
     for (int i = 0; i < 3; ++i) d[i] = J(0.0, i);
     qj[2] = qj[2] * dq::quatExp(d);
-    const Eigen::Quaternion<J> mj = method == 0 ? dq::markleyMean(qj).mean : dq::karcherMean(qj).mean;
+    const Eigen::Quaternion<J> mj =
+        method == 0 ? dq::markleyMean(qj).mean : dq::karcherMean(qj).mean;
     Eigen::Matrix<double, 4, 3> Jm;
     for (int r = 0; r < 4; ++r) Jm.row(r) = mj.coeffs()[r].v.transpose();
     const Eigen::MatrixXd J_cd = test::centralDiff(mean_d, Eigen::VectorXd::Zero(3), 1e-6);

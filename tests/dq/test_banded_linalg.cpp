@@ -46,7 +46,8 @@ TEST(BandedLu, MatchesDenseSolve) {
     lu.solve(x.data(), 2);
     const MatrixXd ref = A.fullPivLu().solve(B);
     for (int i = 0; i < n; ++i)
-      for (int m = 0; m < 2; ++m) EXPECT_NEAR(x[2 * i + m], ref(i, m), 1e-9 * std::max(1.0, ref.cwiseAbs().maxCoeff()));
+      for (int m = 0; m < 2; ++m)
+        EXPECT_NEAR(x[2 * i + m], ref(i, m), 1e-9 * std::max(1.0, ref.cwiseAbs().maxCoeff()));
   }
   dq::BandedLu<double> singular(3, 1, 1);
   singular.at(0, 0) = 1.0;
@@ -72,7 +73,8 @@ std::vector<dq::BandProfile> profiles() {
 
 /// A random symmetric positive definite matrix on the profile (diagonally dominant), as a
 /// SymmetricBandMatrix and densely.
-std::pair<dq::SymmetricBandMatrix<double>, MatrixXd> randomSpd(const dq::BandProfile& p, std::mt19937_64& rng) {
+std::pair<dq::SymmetricBandMatrix<double>, MatrixXd> randomSpd(const dq::BandProfile& p,
+                                                               std::mt19937_64& rng) {
   std::normal_distribution<double> g(0.0, 1.0);
   dq::SymmetricBandMatrix<double> a(p);
   MatrixXd d = MatrixXd::Zero(p.size(), p.size());
@@ -127,7 +129,8 @@ TEST(BandedCholesky, MatchesDenseCholesky) {
     if (p.size() >= 4 && p.bandwidth() >= 1) {
       const double v[2] = {0.5, -0.25};
       a.addOuter(2, v, 2, 3.0);
-      dense.block(2, 2, 2, 2) += 3.0 * Eigen::Vector2d(v[0], v[1]) * Eigen::Vector2d(v[0], v[1]).transpose();
+      dense.block(2, 2, 2, 2) +=
+          3.0 * Eigen::Vector2d(v[0], v[1]) * Eigen::Vector2d(v[0], v[1]).transpose();
       const double G[4] = {2.0, 0.1, 0.1, 1.0};
       a.addBlock(0, G, 2, 0.5);
       dense.block(0, 0, 2, 2) += 0.5 * Eigen::Map<const Eigen::Matrix2d>(G);
@@ -140,7 +143,8 @@ TEST(BandedCholesky, MatchesDenseCholesky) {
     const Eigen::LLT<MatrixXd> ref(dense);
     const MatrixXd L = ref.matrixL();
     for (int i = 0; i < p.size(); ++i)
-      for (int j = p.first(i); j <= i; ++j) EXPECT_NEAR(chol.lower(i, j), L(i, j), 1e-12) << i << " " << j;
+      for (int j = p.first(i); j <= i; ++j)
+        EXPECT_NEAR(chol.lower(i, j), L(i, j), 1e-12) << i << " " << j;
     const VectorXd b = VectorXd::Random(p.size());
     VectorXd x = b;
     chol.solve(x.data());
@@ -150,7 +154,8 @@ TEST(BandedCholesky, MatchesDenseCholesky) {
     EXPECT_LE((y - L.triangularView<Eigen::Lower>().solve(b)).cwiseAbs().maxCoeff(), 1e-12);
     y = b;
     chol.solveUpper(y.data());
-    EXPECT_LE((y - L.transpose().triangularView<Eigen::Upper>().solve(b)).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_LE((y - L.transpose().triangularView<Eigen::Upper>().solve(b)).cwiseAbs().maxCoeff(),
+              1e-12);
   }
 }
 
@@ -163,7 +168,8 @@ TEST(BandedCholesky, ABandAndTheSameEnvelopeGiveTheSameBits) {
     std::vector<int> first(30);
     for (int i = 0; i < 30; ++i) first[static_cast<std::size_t>(i)] = std::max(0, i - w);
     const dq::BandProfile env = dq::BandProfile::envelope(first);
-    EXPECT_EQ(env.storage() + static_cast<std::size_t>(w * (w + 1) / 2), band.storage());  // the padding
+    EXPECT_EQ(env.storage() + static_cast<std::size_t>(w * (w + 1) / 2),
+              band.storage());  // the padding
     auto [a, dense] = randomSpd(band, rng);
     dq::BandedCholesky<double> cb(a), ce(env);
     for (int i = 0; i < 30; ++i)
@@ -171,7 +177,8 @@ TEST(BandedCholesky, ABandAndTheSameEnvelopeGiveTheSameBits) {
     ASSERT_TRUE(cb.factor());
     ASSERT_TRUE(ce.factor());
     for (int i = 0; i < 30; ++i)
-      for (int j = first[static_cast<std::size_t>(i)]; j <= i; ++j) EXPECT_EQ(cb.lower(i, j), ce.lower(i, j)) << i << " " << j;
+      for (int j = first[static_cast<std::size_t>(i)]; j <= i; ++j)
+        EXPECT_EQ(cb.lower(i, j), ce.lower(i, j)) << i << " " << j;
     const VectorXd b = VectorXd::Random(30);
     VectorXd x = b, y = b;
     cb.solve(x.data());

@@ -2,9 +2,8 @@
 // (endpoints, degree 1 = slerp, endpoint velocities n omega_1 / n omega_n, derivatives vs
 // central differences), the piecewise cubic curve through keyframes (interpolation, C1 in time
 // for non-uniform times, constant-rate reproduction), float and Jet instantiations.
-#include <gtest/gtest.h>
-
 #include <ceres/jet.h>
+#include <gtest/gtest.h>
 
 #include <cfloat>
 #include <cmath>
@@ -24,7 +23,9 @@ using test::Ld;
 using Qd = Eigen::Quaterniond;
 constexpr double kEps = DBL_EPSILON;
 
-Ld binom(int n, int k) { return std::tgamma(Ld(n + 1)) / (std::tgamma(Ld(k + 1)) * std::tgamma(Ld(n - k + 1))); }
+Ld binom(int n, int k) {
+  return std::tgamma(Ld(n + 1)) / (std::tgamma(Ld(k + 1)) * std::tgamma(Ld(n - k + 1)));
+}
 
 Ld cumulativeRef(int n, int i, Ld t) {
   Ld s = 0;
@@ -39,10 +40,13 @@ TEST(CumulativeBernstein, ValuesDerivativesAndEnds) {
       dq::cumulativeBernstein(n, t, b.data(), d1.data(), d2.data(), scratch.data());
       EXPECT_EQ(b[0], 1.0);
       for (int i = 1; i <= n; ++i) {
-        EXPECT_NEAR(b[i], static_cast<double>(cumulativeRef(n, i, t)), 4 * kEps) << n << " " << i << " " << t;
+        EXPECT_NEAR(b[i], static_cast<double>(cumulativeRef(n, i, t)), 4 * kEps)
+            << n << " " << i << " " << t;
         const double h = 1e-5;
         const Ld fd1 = (cumulativeRef(n, i, t + h) - cumulativeRef(n, i, t - h)) / (2 * h);
-        const Ld fd2 = (cumulativeRef(n, i, t + h) - 2 * cumulativeRef(n, i, t) + cumulativeRef(n, i, t - h)) / (h * h);
+        const Ld fd2 =
+            (cumulativeRef(n, i, t + h) - 2 * cumulativeRef(n, i, t) + cumulativeRef(n, i, t - h)) /
+            (h * h);
         EXPECT_NEAR(d1[i], static_cast<double>(fd1), 1e-8 * n * n);
         EXPECT_NEAR(d2[i], static_cast<double>(fd2), 1e-5 * n * n * n);
         if (t == 0.0) {
@@ -67,7 +71,8 @@ std::vector<Qd> randomWalk(std::mt19937_64& rng, int n, double step) {
 }
 
 void checkDerivatives(const std::function<Qd(double)>& value,
-                      const std::function<dq::RotationState<double>(double)>& state, double t, double tol) {
+                      const std::function<dq::RotationState<double>(double)>& state, double t,
+                      double tol) {
   const double h = 1e-6;
   const dq::RotationState<double> s = state(t);
   EXPECT_TRUE(test::sameRotation(s.q, value(t), 4 * kEps));
@@ -75,10 +80,14 @@ void checkDerivatives(const std::function<Qd(double)>& value,
   qd.coeffs() = (value(t + h).coeffs() - value(t - h).coeffs()) / (2 * h);
   const double scale = std::max(1.0, s.omega_body.norm());
   EXPECT_LE((2 * Qd(s.q.conjugate() * qd).vec() - s.omega_body).norm(), tol * scale) << "t = " << t;
-  EXPECT_LE((2 * Qd(qd * s.q.conjugate()).vec() - s.omega_world).norm(), tol * scale) << "t = " << t;
+  EXPECT_LE((2 * Qd(qd * s.q.conjugate()).vec() - s.omega_world).norm(), tol * scale)
+      << "t = " << t;
   const double ascale = std::max(1.0, s.alpha_body.norm());
-  EXPECT_LE(((state(t + h).omega_body - state(t - h).omega_body) / (2 * h) - s.alpha_body).norm(), tol * ascale);
-  EXPECT_LE(((state(t + h).omega_world - state(t - h).omega_world) / (2 * h) - s.alpha_world).norm(), tol * ascale);
+  EXPECT_LE(((state(t + h).omega_body - state(t - h).omega_body) / (2 * h) - s.alpha_body).norm(),
+            tol * ascale);
+  EXPECT_LE(
+      ((state(t + h).omega_world - state(t - h).omega_world) / (2 * h) - s.alpha_world).norm(),
+      tol * ascale);
 }
 
 TEST(BezierQuaternion, EndpointsAndDegreeOne) {
@@ -94,17 +103,20 @@ TEST(BezierQuaternion, EndpointsAndDegreeOne) {
     using J = ceres::Jet<double, 1>;
     std::vector<Eigen::Quaternion<J>> cj;
     for (const Qd& q : cp) cj.push_back(dq::quatCast<J>(q));
-    const Eigen::Quaternion<J> end = dq::bezierQuaternion(std::span<const Eigen::Quaternion<J>>(cj), J(1.0, 0));
-    EXPECT_TRUE(test::sameRotation(dq::quatFromXyzw(end.x().a, end.y().a, end.z().a, end.w().a), cp[n], 8 * kEps));
+    const Eigen::Quaternion<J> end =
+        dq::bezierQuaternion(std::span<const Eigen::Quaternion<J>>(cj), J(1.0, 0));
+    EXPECT_TRUE(test::sameRotation(dq::quatFromXyzw(end.x().a, end.y().a, end.z().a, end.w().a),
+                                   cp[n], 8 * kEps));
   }
   const std::vector<Qd> two = randomWalk(rng, 2, 1.5);
   for (double t : {0.1, 0.5, 0.9}) {
-    EXPECT_TRUE(test::sameRotation(dq::bezierQuaternion(std::span<const Qd>(two), t), dq::slerp(two[0], two[1], t),
-                                     4 * kEps));
+    EXPECT_TRUE(test::sameRotation(dq::bezierQuaternion(std::span<const Qd>(two), t),
+                                   dq::slerp(two[0], two[1], t), 4 * kEps));
   }
   // All control points equal: constant.
   const std::vector<Qd> same(4, two[0]);
-  const dq::RotationState<double> st = dq::bezierQuaternionState(std::span<const Qd>(same), 0.3, 1.0);
+  const dq::RotationState<double> st =
+      dq::bezierQuaternionState(std::span<const Qd>(same), 0.3, 1.0);
   EXPECT_TRUE(test::sameRotation(st.q, two[0], 2 * kEps));
   EXPECT_EQ(st.omega_body.norm() + st.alpha_body.norm(), 0.0);
 }
@@ -117,7 +129,8 @@ TEST(BezierQuaternion, FixedAndRuntimeDegreeAgree) {
   const dq::BezierQuaternionSegment<double, 5> seg(arr);
   for (double t : {0.0, 0.3, 0.6, 1.0}) {
     EXPECT_EQ(seg.evaluate(t).coeffs(), dq::bezierQuaternion(std::span<const Qd>(cp), t).coeffs());
-    const dq::RotationState<double> a = seg.state(t, 0.5), b = dq::bezierQuaternionState(std::span<const Qd>(cp), t, 0.5);
+    const dq::RotationState<double> a = seg.state(t, 0.5),
+                                    b = dq::bezierQuaternionState(std::span<const Qd>(cp), t, 0.5);
     EXPECT_EQ(a.omega_body, b.omega_body);
     EXPECT_EQ(a.alpha_world, b.alpha_world);
   }
@@ -143,8 +156,12 @@ TEST(BezierQuaternion, DerivativesAgainstCentralDifferences) {
     for (double step : {1e-8, 0.4, 1.5}) {
       const std::vector<Qd> cp = randomWalk(rng, n + 1, step);
       const double dt = 1.3;
-      const auto value = [&](double t) { return dq::bezierQuaternion(std::span<const Qd>(cp), t / dt); };
-      const auto state = [&](double t) { return dq::bezierQuaternionState(std::span<const Qd>(cp), t / dt, dt); };
+      const auto value = [&](double t) {
+        return dq::bezierQuaternion(std::span<const Qd>(cp), t / dt);
+      };
+      const auto state = [&](double t) {
+        return dq::bezierQuaternionState(std::span<const Qd>(cp), t / dt, dt);
+      };
       for (double u : {0.0, 0.25, 0.5, 0.9}) checkDerivatives(value, state, u * dt, 1e-7);
     }
   }
@@ -169,8 +186,8 @@ TEST(CubicBezierCurve, InterpolatesAndIsC1) {
     const auto state = [&](double t) { return curve.state(i, t / dt); };
     for (double u : {0.1, 0.5, 0.8}) checkDerivatives(value, state, u * dt, 1e-6);
     const auto cp = curve.controlPoints(i);
-    EXPECT_TRUE(test::sameRotation(dq::bezierQuaternion(std::span<const Qd>(cp.data(), 4), 0.37), curve.evaluate(i, 0.37),
-                                     16 * kEps));
+    EXPECT_TRUE(test::sameRotation(dq::bezierQuaternion(std::span<const Qd>(cp.data(), 4), 0.37),
+                                   curve.evaluate(i, 0.37), 16 * kEps));
   }
 }
 
@@ -185,7 +202,8 @@ TEST(CubicBezierCurve, ReproducesConstantRate) {
     for (double u : {0.2, 0.6}) {
       const double t = times[i] + u * curve.duration(i);
       const dq::RotationState<double> s = curve.state(i, u);
-      EXPECT_TRUE(test::sameRotation(s.q, Qd(start * dq::quatExp(Eigen::Vector3d(t * rate))), 1e-14));
+      EXPECT_TRUE(
+          test::sameRotation(s.q, Qd(start * dq::quatExp(Eigen::Vector3d(t * rate))), 1e-14));
       EXPECT_LE((s.omega_body - rate).norm(), 1e-13);
       EXPECT_LE(s.alpha_body.norm(), 1e-12);
     }
@@ -213,7 +231,8 @@ TEST(BezierJetAndFloat, Instantiations) {
   const dq::RotationState<float> a = cf.state(2, 0.3f);
   const dq::RotationState<double> b = cd.state(2, 0.3);
   EXPECT_TRUE(test::sameRotation(dq::quatCast<double>(a.q), b.q, 8 * FLT_EPSILON));
-  EXPECT_LE((a.alpha_body.cast<double>() - b.alpha_body).norm(), 64 * FLT_EPSILON * std::max(1.0, b.alpha_body.norm()));
+  EXPECT_LE((a.alpha_body.cast<double>() - b.alpha_body).norm(),
+            64 * FLT_EPSILON * std::max(1.0, b.alpha_body.norm()));
 }
 
 }  // namespace

@@ -19,7 +19,8 @@ using dq::KnotVector;
 std::vector<double> wildKnots(int count, std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<double> k{-0.3};
-  for (int i = 1; i < count; ++i) k.push_back(k.back() + (u(rng) < 0.5 ? 0.001 + 0.002 * u(rng) : 0.5 + 0.5 * u(rng)));
+  for (int i = 1; i < count; ++i)
+    k.push_back(k.back() + (u(rng) < 0.5 ? 0.001 + 0.002 * u(rng) : 0.5 + 0.5 * u(rng)));
   return k;
 }
 
@@ -65,7 +66,8 @@ void propertiesForOrder() {
     for (int s = 0; s < kv->numSegments(); ++s) {
       for (double f : {0.0, 1e-12, 0.3, 0.5, 1.0 - 1e-12, 1.0}) {
         const double t = kv->segmentStart(s) + f * (kv->segmentEnd(s) - kv->segmentStart(s));
-        SCOPED_TRACE(testing::Message() << "K=" << K << " s=" << s << " f=" << f << " uniform=" << kv->isUniform());
+        SCOPED_TRACE(testing::Message()
+                     << "K=" << K << " s=" << s << " f=" << f << " uniform=" << kv->isUniform());
         checkCumulativeProperties<K>(basisAt<K>(*kv, s, t));
       }
     }
@@ -175,7 +177,9 @@ void derivativesForOrder(const KnotVector& kv) {
       const CumulativeBasis<K> b = kv.basis<K>(s, t);
       const CumulativeBasis<K> bp = kv.basis<K>(s, t + h), bpp = kv.basis<K>(s, t + 2 * h);
       const CumulativeBasis<K> bm = kv.basis<K>(s, t - h), bmm = kv.basis<K>(s, t - 2 * h);
-      auto diff = [&](const auto& get) { return (-get(bpp) + 8 * get(bp) - 8 * get(bm) + get(bmm)) / (12 * h); };
+      auto diff = [&](const auto& get) {
+        return (-get(bpp) + 8 * get(bp) - 8 * get(bm) + get(bmm)) / (12 * h);
+      };
       double s1 = 1.0, s2 = 1.0;
       for (int j = 0; j < K; ++j) {
         s1 = std::max(s1, std::abs(b.d1[j]));
@@ -183,7 +187,8 @@ void derivativesForOrder(const KnotVector& kv) {
       }
       for (int j = 0; j < K; ++j) {
         SCOPED_TRACE(testing::Message() << "K=" << K << " s=" << s << " f=" << f << " j=" << j);
-        EXPECT_NEAR(b.d1[j], diff([&](const CumulativeBasis<K>& x) { return x.value[j]; }), 1e-8 * s1);
+        EXPECT_NEAR(b.d1[j], diff([&](const CumulativeBasis<K>& x) { return x.value[j]; }),
+                    1e-8 * s1);
         EXPECT_NEAR(b.d2[j], diff([&](const CumulativeBasis<K>& x) { return x.d1[j]; }), 1e-8 * s2);
       }
     }
@@ -235,7 +240,8 @@ void continuityForOrder(const KnotVector& kv) {
     const double tau = kv.segmentStart(s);
     const CumulativeBasis<K> left = kv.basis<K>(s - 1, tau);
     const CumulativeBasis<K> right = kv.basis<K>(s, tau);
-    const auto lv = dq::basisFromCumulative<K>(left.value), rv = dq::basisFromCumulative<K>(right.value);
+    const auto lv = dq::basisFromCumulative<K>(left.value),
+               rv = dq::basisFromCumulative<K>(right.value);
     const auto l1 = dq::basisFromCumulative<K>(left.d1), r1 = dq::basisFromCumulative<K>(right.d1);
     const auto l2 = dq::basisFromCumulative<K>(left.d2), r2 = dq::basisFromCumulative<K>(right.d2);
     double jump1 = 0.0, jump2 = 0.0, scale1 = 1.0, scale2 = 1.0;
@@ -352,12 +358,14 @@ TEST(BsplineBasis, InvalidKnotVectorsThrow) {
   EXPECT_THROW(KnotVector::uniform(9, 0.0, 1.0, 20), std::invalid_argument);
   EXPECT_THROW(KnotVector::uniform(4, 0.0, 0.0, 5), std::invalid_argument);
   EXPECT_THROW(KnotVector::uniform(4, 0.0, -1.0, 5), std::invalid_argument);
-  EXPECT_THROW(KnotVector::uniform(4, 0.0, std::numeric_limits<double>::infinity(), 5), std::invalid_argument);
+  EXPECT_THROW(KnotVector::uniform(4, 0.0, std::numeric_limits<double>::infinity(), 5),
+               std::invalid_argument);
   EXPECT_THROW(KnotVector::uniform(4, 0.0, 1.0, 3), std::invalid_argument);
   EXPECT_NO_THROW(KnotVector::uniform(4, 0.0, 1.0, 4));
   EXPECT_THROW(KnotVector::nonUniform(3, {0, 1, 2, 1.5, 3, 4}), std::invalid_argument);
-  EXPECT_THROW(KnotVector::nonUniform(2, {0, 1, 1, 1, 2}), std::invalid_argument);  // multiplicity 3 > 2
-  EXPECT_THROW(KnotVector::nonUniform(3, {0, 1, 2, 3, 4}), std::invalid_argument);   // < 2K knots
+  EXPECT_THROW(KnotVector::nonUniform(2, {0, 1, 1, 1, 2}),
+               std::invalid_argument);  // multiplicity 3 > 2
+  EXPECT_THROW(KnotVector::nonUniform(3, {0, 1, 2, 3, 4}), std::invalid_argument);  // < 2K knots
   EXPECT_THROW(KnotVector::nonUniform(3, {0, 1, 2, std::nan(""), 4, 5}), std::invalid_argument);
   EXPECT_THROW(KnotVector::nonUniform(2, {0, 1, 1, 2}), std::invalid_argument);  // tMin == tMax
 }

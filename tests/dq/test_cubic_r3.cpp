@@ -1,9 +1,8 @@
 // Tests of dq/cubic_r3.h: Hermite and Bézier cubic segments (endpoints exact, equivalence,
 // derivatives vs central differences), Catmull-Rom / Bessel tangents for non-uniform times
 // (exact for quadratic motion), the C1 curve, float and Jet instantiations.
-#include <gtest/gtest.h>
-
 #include <ceres/jet.h>
+#include <gtest/gtest.h>
 
 #include <cfloat>
 #include <random>
@@ -54,7 +53,8 @@ TEST(KeyframeVelocities, QuadraticMotionIsExactInside) {
   std::vector<V3> pts;
   for (double t : times) pts.push_back(c0 + c1 * t + c2 * t * t);
   const auto m = dq::keyframeVelocities(std::span<const V3>(pts), times);
-  for (std::size_t i = 1; i + 1 < pts.size(); ++i) EXPECT_LE((m[i] - (c1 + 2 * times[i] * c2)).norm(), 1e-13) << i;
+  for (std::size_t i = 1; i + 1 < pts.size(); ++i)
+    EXPECT_LE((m[i] - (c1 + 2 * times[i] * c2)).norm(), 1e-13) << i;
   // Ends: the chord slopes.
   EXPECT_LE((m[0] - (pts[1] - pts[0]) / 0.1).norm(), 1e-13);
   EXPECT_LE((m.back() - (pts[5] - pts[4]) / 0.7).norm(), 1e-13);
@@ -70,10 +70,13 @@ TEST(CubicR3Curve, InterpolatesIsC1AndReproducesLines) {
   for (std::size_t i = 0; i < curve.segmentCount(); ++i) {
     EXPECT_EQ(curve.evaluate(i, 0.0), pts[i]);
     EXPECT_EQ(curve.evaluate(i, 1.0), pts[i + 1]);
-    EXPECT_LE((curve.state(i, 0.0).velocity - curve.tangent(i)).norm(), 1e-12 * std::max(1.0, curve.tangent(i).norm()));
-    EXPECT_LE((curve.state(i, 1.0).velocity - curve.tangent(i + 1)).norm(), 1e-12 * std::max(1.0, curve.tangent(i + 1).norm()));
+    EXPECT_LE((curve.state(i, 0.0).velocity - curve.tangent(i)).norm(),
+              1e-12 * std::max(1.0, curve.tangent(i).norm()));
+    EXPECT_LE((curve.state(i, 1.0).velocity - curve.tangent(i + 1)).norm(),
+              1e-12 * std::max(1.0, curve.tangent(i + 1).norm()));
     const auto cp = curve.bezierControlPoints(i);
-    EXPECT_LE((dq::bezierCubic(cp[0], cp[1], cp[2], cp[3], 0.4) - curve.evaluate(i, 0.4)).norm(), 1e-14);
+    EXPECT_LE((dq::bezierCubic(cp[0], cp[1], cp[2], cp[3], 0.4) - curve.evaluate(i, 0.4)).norm(),
+              1e-14);
   }
   // Constant velocity is reproduced exactly.
   const V3 p0(1, 2, 3), v(0.5, -2, 1);
@@ -95,14 +98,17 @@ TEST(CubicR3, TwoPointsAndFloatAndJet) {
   EXPECT_LE((c.evaluate(0, 0.25) - V3(0.25, 0.5, 0.75)).norm(), 4 * kEps);
   std::vector<Eigen::Vector3f> pf = {Eigen::Vector3f(0, 0, 0), Eigen::Vector3f(1, 2, 3)};
   const dq::CubicR3Curve<float> cf(std::span<const Eigen::Vector3f>(pf), times);
-  EXPECT_LE((cf.state(0, 0.5f).velocity - Eigen::Vector3f(0.5f, 1.0f, 1.5f)).norm(), 4 * FLT_EPSILON);
+  EXPECT_LE((cf.state(0, 0.5f).velocity - Eigen::Vector3f(0.5f, 1.0f, 1.5f)).norm(),
+            4 * FLT_EPSILON);
   using J = ceres::Jet<double, 1>;
   const Eigen::Matrix<J, 3, 1> p0 = V3(1, 0, 0).cast<J>(), p1 = V3(0, 1, 2).cast<J>();
   const Eigen::Matrix<J, 3, 1> m0 = V3(0, 1, 0).cast<J>(), m1 = V3(1, 1, 1).cast<J>();
   for (double u : {0.0, 0.3, 1.0}) {
     const Eigen::Matrix<J, 3, 1> p = dq::hermiteCubic(p0, m0, p1, m1, J(u, 0), J(2.0));
-    const dq::R3State<double> s = dq::hermiteCubicState(V3(1, 0, 0), V3(0, 1, 0), V3(0, 1, 2), V3(1, 1, 1), u, 2.0);
-    for (int i = 0; i < 3; ++i) EXPECT_NEAR(p[i].v[0], 2.0 * s.velocity[i], 1e-14);  // dp/du = dt * velocity
+    const dq::R3State<double> s =
+        dq::hermiteCubicState(V3(1, 0, 0), V3(0, 1, 0), V3(0, 1, 2), V3(1, 1, 1), u, 2.0);
+    for (int i = 0; i < 3; ++i)
+      EXPECT_NEAR(p[i].v[0], 2.0 * s.velocity[i], 1e-14);  // dp/du = dt * velocity
   }
 }
 

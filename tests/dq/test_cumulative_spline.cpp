@@ -21,14 +21,14 @@ using namespace dqpose;
 namespace {
 
 using dq::KnotVector;
+using Eigen::Quaterniond;
+using Eigen::Vector3d;
 using test::errorBetween;
 using test::GroupTesting;
 using test::randomWalk;
 using test::sampleAcceleration;
 using test::sampleValue;
 using test::sampleVelocity;
-using Eigen::Quaterniond;
-using Eigen::Vector3d;
 
 /// The spline class of a group: RotationSpline on SO3, DualQuaternionSpline on SE3.
 template <typename G>
@@ -57,14 +57,18 @@ KnotVector randomKnots(int k, int n, std::mt19937_64& rng) {
 /// The class equals the compile-time segment code on the same knots (the aligned control points
 /// on SE3; the same elements as given), values and Jacobians.
 template <typename G, int K>
-void classMatchesSegmentCode(const KnotVector& kv, const std::vector<typename G::Element>& x, std::mt19937_64& rng) {
+void classMatchesSegmentCode(const KnotVector& kv, const std::vector<typename G::Element>& x,
+                             std::mt19937_64& rng) {
   const SplineOf<G> spline(kv, x);
   ASSERT_EQ(spline.order(), K);
   ASSERT_EQ(spline.numControlPoints(), static_cast<int>(x.size()));
-  for (int i = 0; i < spline.numControlPoints(); ++i) EXPECT_TRUE(test::sameElement<G>(spline.controlPoint(i), x[i], 0.0));
+  for (int i = 0; i < spline.numControlPoints(); ++i)
+    EXPECT_TRUE(test::sameElement<G>(spline.controlPoint(i), x[i], 0.0));
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (int r = 0; r < 12; ++r) {
-    const double t = (r == 0) ? kv.tMin() : (r == 1) ? kv.tMax() : kv.tMin() + u(rng) * (kv.tMax() - kv.tMin());
+    const double t = (r == 0)   ? kv.tMin()
+                     : (r == 1) ? kv.tMax()
+                                : kv.tMin() + u(rng) * (kv.tMax() - kv.tMin());
     const int s = kv.segment(t);
     dq::SegmentJacobians<G, K> J;
     const auto c = test::segmentCtrl<K>(spline.controlPoints(), s);
@@ -97,7 +101,8 @@ TYPED_TEST(CumulativeSplineTest, MatchesSegmentCodeForEveryOrder) {
     constexpr int K = decltype(kc)::value;
     std::mt19937_64 rng(120 + K);
     const int n = K + 6;
-    classMatchesSegmentCode<G, K>(KnotVector::uniform(K, 3.0, 0.25, n), randomWalk<G>(n, 1.5, 1.0, rng), rng);
+    classMatchesSegmentCode<G, K>(KnotVector::uniform(K, 3.0, 0.25, n),
+                                  randomWalk<G>(n, 1.5, 1.0, rng), rng);
     classMatchesSegmentCode<G, K>(randomKnots(K, n, rng), randomWalk<G>(n, 1.5, 1.0, rng), rng);
   };
   test::forOrders<2, 8>(run);
@@ -134,7 +139,8 @@ TYPED_TEST(CumulativeSplineTest, SetControlPointRefreshesCachedIncrements) {
     spline.setControlPoint(i, x[i]);
     const SplineOf<G> fresh(kv, x);
     ASSERT_EQ(spline.increments().size(), 8u);
-    for (std::size_t j = 0; j < 8; ++j) EXPECT_EQ(spline.increments()[j], fresh.increments()[j]) << i << " " << j;
+    for (std::size_t j = 0; j < 8; ++j)
+      EXPECT_EQ(spline.increments()[j], fresh.increments()[j]) << i << " " << j;
     for (double t : {kv.tMin(), 0.5 * (kv.tMin() + kv.tMax()), kv.tMax()}) {
       EXPECT_EQ(sampleAcceleration(spline.evaluate(t)), sampleAcceleration(fresh.evaluate(t)));
     }
@@ -142,7 +148,9 @@ TYPED_TEST(CumulativeSplineTest, SetControlPointRefreshesCachedIncrements) {
   EXPECT_TRUE(test::sameElement<G>(spline.controlPoint(4), x[4], 0.0));
   EXPECT_EQ(spline.numControlPoints(), 9);
   for (int j = 0; j < 8; ++j) {
-    EXPECT_LE((Eigen::VectorXd(spline.increments()[j]) - errorBetween<G>(x[j], x[j + 1])).norm(), 1e-14) << j;
+    EXPECT_LE((Eigen::VectorXd(spline.increments()[j]) - errorBetween<G>(x[j], x[j + 1])).norm(),
+              1e-14)
+        << j;
   }
 }
 
@@ -160,7 +168,8 @@ TYPED_TEST(CumulativeSplineTest, OutOfRangeExtrapolatesTheEndSegments) {
               GroupTesting<G>::coefficients(sampleValue(spline.evaluateSegment(0, t))));
   }
   // Continuous through tMax: a hair beyond equals the value at tMax to rounding.
-  EXPECT_LE(errorBetween<G>(spline.value(kv.tMax()), spline.value(kv.tMax() + 1e-12)).norm(), 1e-11);
+  EXPECT_LE(errorBetween<G>(spline.value(kv.tMax()), spline.value(kv.tMax() + 1e-12)).norm(),
+            1e-11);
   EXPECT_THROW(SplineOf<G>(kv, randomWalk<G>(7, 0.5, 0.5, rng)), std::invalid_argument);
   const SplineOf<G> empty;
   EXPECT_EQ(empty.numControlPoints(), 0);
@@ -185,15 +194,19 @@ TYPED_TEST(CumulativeSplineTest, FloatAndJetSplines) {
   for (double t : {0.1, 1.3, 2.0}) {
     const dq::SegmentSample<G> e = sd.evaluate(t);
     const dq::SegmentSample<GF> ef = sf.evaluate(t);
-    EXPECT_LE(errorBetween<G>(GroupTesting<G>::toDouble(sampleValue(ef)), sampleValue(e)).norm(), 4e-6);
+    EXPECT_LE(errorBetween<G>(GroupTesting<G>::toDouble(sampleValue(ef)), sampleValue(e)).norm(),
+              4e-6);
     EXPECT_LE(test::relativeError(test::valuesOf(sampleVelocity(ef)), sampleVelocity(e)), 2e-5);
     const dq::SegmentSample<GJ> ej = sj.evaluate(t);
     for (int r = 0; r < G::kDof; ++r) {
-      EXPECT_NEAR(sampleAcceleration(ej)[r].a, sampleAcceleration(e)[r], 1e-13 * std::max(1.0, sampleAcceleration(e).norm()));
+      EXPECT_NEAR(sampleAcceleration(ej)[r].a, sampleAcceleration(e)[r],
+                  1e-13 * std::max(1.0, sampleAcceleration(e).norm()));
     }
     dq::SplineJacobians<GF> jf;
     sf.evaluate(t, 2, &jf);
-    EXPECT_TRUE(sampleAcceleration(static_cast<const dq::SegmentJacobians<GF, dq::kMaxSplineOrder>&>(jf))[2].allFinite());
+    EXPECT_TRUE(
+        sampleAcceleration(static_cast<const dq::SegmentJacobians<GF, dq::kMaxSplineOrder>&>(jf))[2]
+            .allFinite());
   }
 }
 
@@ -224,7 +237,9 @@ TEST(DualQuaternionSpline, CoefficientsAreContinuousAcrossKnots) {
     if (i % 2) x[i] = -x[i];  // raw input alternates hemispheres
   const dq::DualQuaternionSpline<double> spline(KnotVector::uniform(4, 0.0, 1.0, n), x);
   for (int i = 1; i < n; ++i) {
-    EXPECT_GE(spline.controlPoint(i - 1).real().coeffs().dot(spline.controlPoint(i).real().coeffs()), 0.0) << i;
+    EXPECT_GE(
+        spline.controlPoint(i - 1).real().coeffs().dot(spline.controlPoint(i).real().coeffs()), 0.0)
+        << i;
   }
   for (int s = 1; s < spline.knots().numSegments(); ++s) {
     const double tau = spline.knots().segmentStart(s);
@@ -241,10 +256,12 @@ TEST(DualQuaternionSpline, SetControlPointRefreshesIncrementsAndAlignment) {
   const KnotVector kv = test::wildKnots(4, n, rng);
   std::vector<DualQuaterniond> y;
   for (int i = 0; i < n; ++i)
-    y.push_back(DualQuaterniond::fromRotationTranslation(dq::quatExp(Vector3d(0, 0, 0.5 * i)), Vector3d(0.1 * i, 1, 0)));
+    y.push_back(DualQuaterniond::fromRotationTranslation(dq::quatExp(Vector3d(0, 0, 0.5 * i)),
+                                                         Vector3d(0.1 * i, 1, 0)));
   dq::DualQuaternionSpline<double> spline(kv, y);
   // A new pose given in the other hemisphere of its neighbours: stored negated.
-  y[2] = -(y[2] * DualQuaterniond::exp(test::twist(Vector3d(0.1, 0.2, 0.3), Vector3d(0.1, -0.2, 0.05))));
+  y[2] = -(y[2] *
+           DualQuaterniond::exp(test::twist(Vector3d(0.1, 0.2, 0.3), Vector3d(0.1, -0.2, 0.05))));
   spline.setControlPoint(2, y[2]);
   EXPECT_EQ(spline.controlPoint(2).coeffs(), (-y[2]).coeffs());
   // The first control point is aligned to its successor.
@@ -254,21 +271,29 @@ TEST(DualQuaternionSpline, SetControlPointRefreshesIncrementsAndAlignment) {
   // Rotation 0 at index 6 (2.5 rad from X_5, folded 2.78 rad from X_7): aligned to X_5 it lies in
   // the other hemisphere of X_7, so X_7 and then X_8 must be negated.
   y[6] = DualQuaterniond::fromTranslation(Vector3d(0.6, 1, 0));
-  const Eigen::Matrix<double, 8, 1> old7 = spline.controlPoint(7).coeffs(), old8 = spline.controlPoint(8).coeffs();
+  const Eigen::Matrix<double, 8, 1> old7 = spline.controlPoint(7).coeffs(),
+                                    old8 = spline.controlPoint(8).coeffs();
   spline.setControlPoint(6, y[6]);
   EXPECT_EQ(spline.controlPoint(6).coeffs(), y[6].coeffs());
   EXPECT_EQ(spline.controlPoint(7).coeffs(), -old7);
   EXPECT_EQ(spline.controlPoint(8).coeffs(), -old8);
-  // A spline built from the new poses: the same poses, the same increments bit for bit, the same curve.
+  // A spline built from the new poses: the same poses, the same increments bit for bit, the same
+  // curve.
   const dq::DualQuaternionSpline<double> fresh(kv, y);
   for (int i = 0; i < n; ++i) {
     EXPECT_TRUE(test::sameDq(spline.controlPoint(i), fresh.controlPoint(i), 0.0)) << i;
     if (i > 0) {
-      EXPECT_GE(spline.controlPoint(i - 1).real().coeffs().dot(spline.controlPoint(i).real().coeffs()), 0.0) << i;
+      EXPECT_GE(
+          spline.controlPoint(i - 1).real().coeffs().dot(spline.controlPoint(i).real().coeffs()),
+          0.0)
+          << i;
     }
   }
   for (int i = 0; i + 1 < n; ++i) EXPECT_EQ(spline.increments()[i], fresh.increments()[i]) << i;
-  for (int i = 0; i + 1 < n; ++i) EXPECT_LE((Eigen::VectorXd(spline.increments()[i]) - errorBetween<Se3>(y[i], y[i + 1])).norm(), 1e-14) << i;
+  for (int i = 0; i + 1 < n; ++i)
+    EXPECT_LE((Eigen::VectorXd(spline.increments()[i]) - errorBetween<Se3>(y[i], y[i + 1])).norm(),
+              1e-14)
+        << i;
   for (double t : {kv.tMin(), 0.5 * (kv.tMin() + kv.tMax()), kv.tMax()}) {
     const dq::Se3Sample<double> a = spline.evaluate(t), b = fresh.evaluate(t);
     EXPECT_TRUE(test::sameDq(a.pose, b.pose, 0.0));
@@ -291,12 +316,15 @@ void positionAndPoseMatchSegmentCode(const KnotVector& kv, const std::vector<Qua
   const dq::PoseSpline<double> pose(kv, q, p);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (int r = 0; r < 20; ++r) {
-    const double t = (r == 0) ? kv.tMin() : (r == 1) ? kv.tMax() : kv.tMin() + u(rng) * (kv.tMax() - kv.tMin());
+    const double t = (r == 0)   ? kv.tMin()
+                     : (r == 1) ? kv.tMax()
+                                : kv.tMin() + u(rng) * (kv.tMax() - kv.tMin());
     const int s = kv.segment(t);
     const auto pc = test::segmentCtrl<K>(p, s);
     SCOPED_TRACE(testing::Message() << "K=" << K << " t=" << t);
     dq::R3Jacobians<K> Jp;
-    const dq::R3Sample<double> pref = dq::r3SegmentEvaluate<K, double>(pc, kv.basis<K>(s, t), 2, &Jp);
+    const dq::R3Sample<double> pref =
+        dq::r3SegmentEvaluate<K, double>(pc, kv.basis<K>(s, t), 2, &Jp);
     dq::R3SplineJacobians Jpc;
     const dq::R3Sample<double> pgot = pos.evaluate(t, 2, &Jpc);
     EXPECT_EQ(pgot.position, pref.position);
@@ -344,7 +372,9 @@ TEST(PoseSpline, DerivativesMatchDifferences) {
     EXPECT_LE(test::relativeError(e.angular_velocity, w_fd), 1e-7);
     EXPECT_LE(test::relativeError(e.velocity, (a.position - b.position) / (2 * h)), 1e-7);
     EXPECT_LE(test::relativeError(e.acceleration, (a.velocity - b.velocity) / (2 * h)), 1e-7);
-    EXPECT_LE(test::relativeError(e.angular_acceleration, (a.angular_velocity - b.angular_velocity) / (2 * h)), 1e-7);
+    EXPECT_LE(test::relativeError(e.angular_acceleration,
+                                  (a.angular_velocity - b.angular_velocity) / (2 * h)),
+              1e-7);
   }
   const dq::PoseSample<double> v0 = pose.evaluate(0.5 * (kv.tMin() + kv.tMax()), 0);
   EXPECT_EQ(v0.velocity.norm(), 0.0);
@@ -366,7 +396,8 @@ TEST(PoseSpline, ConstructorsCheckTheirInputs) {
   dq::PositionSpline<double> pos(kv, randomPoints(6, rng));
   pos.setControlPoint(3, Vector3d(1, 2, 3));
   EXPECT_EQ(pos.controlPoint(3), Vector3d(1, 2, 3));
-  EXPECT_EQ(pos.evaluate(kv.tMax() + 0.1).position, pos.evaluateSegment(kv.numSegments() - 1, kv.tMax() + 0.1).position);
+  EXPECT_EQ(pos.evaluate(kv.tMax() + 0.1).position,
+            pos.evaluateSegment(kv.numSegments() - 1, kv.tMax() + 0.1).position);
 }
 
 TEST(PoseSpline, FloatAndJetSplines) {
@@ -395,7 +426,8 @@ TEST(PoseSpline, FloatAndJetSplines) {
     const dq::PoseSample<float> ef = sf.evaluate(t);
     const dq::PoseSample<Jet> ej = sj.evaluate(t);
     EXPECT_LE(test::angleBetween(dq::quatCast<double>(ef.rotation), e.rotation), 2e-6L);
-    EXPECT_LE(test::relativeError(ef.angular_acceleration.cast<double>(), e.angular_acceleration), 1e-4);
+    EXPECT_LE(test::relativeError(ef.angular_acceleration.cast<double>(), e.angular_acceleration),
+              1e-4);
     EXPECT_NEAR(ej.angular_velocity[2].a, e.angular_velocity[2], 1e-13);
     EXPECT_NEAR(ej.position[1].a, e.position[1], 1e-14);
     dq::R3SplineJacobians J;

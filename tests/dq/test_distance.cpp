@@ -1,9 +1,8 @@
 // Tests of dq/distance.h: geodesic angle against a long double reference over decades and
 // near pi, q/-q invariance, symmetry and the triangle inequality, chordal distances against
 // their closed forms and the rotation matrices, float and Jet instantiations.
-#include <gtest/gtest.h>
-
 #include <ceres/jet.h>
+#include <gtest/gtest.h>
 
 #include <cfloat>
 #include <random>
@@ -40,14 +39,16 @@ TEST(GeodesicAngle, MatchesLongDoubleAcrossDecades) {
   const Qd q = test::randomQuat(rng);
   EXPECT_EQ(dq::geodesicAngle(q, q), 0.0);
   EXPECT_EQ(dq::geodesicAngle(q, dq::negated(q)), 0.0);
-  EXPECT_NEAR(dq::geodesicAngle(Qd::Identity(), dq::quatFromXyzw(0.0, 0.0, 1.0, 0.0)), M_PI, 2 * kEps);
+  EXPECT_NEAR(dq::geodesicAngle(Qd::Identity(), dq::quatFromXyzw(0.0, 0.0, 1.0, 0.0)), M_PI,
+              2 * kEps);
 }
 
 TEST(GeodesicAngle, TriangleInequality) {
   std::mt19937_64 rng(4);
   for (int i = 0; i < 1000; ++i) {
     const Qd a = test::randomQuat(rng), b = test::randomQuat(rng), c = test::randomQuat(rng);
-    EXPECT_LE(dq::geodesicAngle(a, c), dq::geodesicAngle(a, b) + dq::geodesicAngle(b, c) + 8 * kEps);
+    EXPECT_LE(dq::geodesicAngle(a, c),
+              dq::geodesicAngle(a, b) + dq::geodesicAngle(b, c) + 8 * kEps);
   }
 }
 
@@ -60,7 +61,9 @@ TEST(ChordalDistances, ClosedFormsAndMatrices) {
     EXPECT_EQ(dq::chordalDistance(q0, q1), dq::chordalDistance(q0, dq::negated(q1)));
     const double fro = dq::rotationChordalDistance(q0, q1);
     EXPECT_NEAR(fro, 2 * std::sqrt(2.0) * std::sin(theta / 2), 8 * kEps);
-    EXPECT_NEAR(fro, dq::rotationChordalDistance(Eigen::Matrix3d(q0.toRotationMatrix()), Eigen::Matrix3d(q1.toRotationMatrix())),
+    EXPECT_NEAR(fro,
+                dq::rotationChordalDistance(Eigen::Matrix3d(q0.toRotationMatrix()),
+                                            Eigen::Matrix3d(q1.toRotationMatrix())),
                 16 * kEps);
     EXPECT_EQ(fro, dq::rotationChordalDistance(dq::negated(q0), q1));
   }
@@ -84,7 +87,8 @@ TEST(Distance, FloatAndJet) {
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(a.v[i], phi[i] / phi.norm(), 1e-14);
   const J c = dq::rotationChordalDistance(dq::quatIdentity<J>(), q);
   const double th = phi.norm();
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(c.v[i], std::sqrt(2.0) * std::cos(th / 2) * phi[i] / th, 1e-14);
+  for (int i = 0; i < 3; ++i)
+    EXPECT_NEAR(c.v[i], std::sqrt(2.0) * std::cos(th / 2) * phi[i] / th, 1e-14);
 }
 
 }  // namespace

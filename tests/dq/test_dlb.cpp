@@ -40,13 +40,15 @@ TEST(Dlb, Endpoints) {
   for (const auto& [a, b] : samplePairs()) {
     EXPECT_TRUE(test::sameDq(dq::dlb(a, b, 0.0), a, 4 * kEps * scaleOf(a)));
     const DualQuaterniond b_aligned = a.real().coeffs().dot(b.real().coeffs()) < 0 ? -b : b;
-    EXPECT_LE((dq::dlb(a, b, 1.0).coeffs() - b_aligned.coeffs()).cwiseAbs().maxCoeff(), 4 * kEps * scaleOf(b));
+    EXPECT_LE((dq::dlb(a, b, 1.0).coeffs() - b_aligned.coeffs()).cwiseAbs().maxCoeff(),
+              4 * kEps * scaleOf(b));
   }
 }
 
 TEST(Dlb, MidpointEqualsSclerpMidpoint) {
   for (const auto& [a, b] : samplePairs()) {
-    if (std::fabs(a.real().coeffs().dot(b.real().coeffs())) < 1e-6) continue;  // pi apart: no unique path
+    if (std::fabs(a.real().coeffs().dot(b.real().coeffs())) < 1e-6)
+      continue;  // pi apart: no unique path
     EXPECT_TRUE(test::sameDq(dq::dlb(a, b, 0.5), dq::sclerp(a, b, 0.5), 64 * kEps * scaleOf(b)));
   }
 }
@@ -62,7 +64,8 @@ TEST(Dlb, MovesOnTheSclerpScrewAxis) {
       const dq::Screw<double> part = dq::toScrew(DualQuaterniond(a.inverse() * dq::dlb(a, b, t)));
       EXPECT_LE((part.axis - full.axis).norm(), 1e-12) << t;
       EXPECT_LE((part.moment - full.moment).norm(), 1e-11 * std::max(1.0, full.moment.norm())) << t;
-      // Not ScLERP's parametrization away from 1/2 unless pitch and angle are tied: the angle is NLERP's.
+      // Not ScLERP's parametrization away from 1/2 unless pitch and angle are tied: the angle is
+      // NLERP's.
       const double nlerp_angle =
           2 * std::atan2(t * std::sin(0.5 * full.angle), (1 - t) + t * std::cos(0.5 * full.angle));
       EXPECT_NEAR(part.angle, nlerp_angle, 1e-13) << t;
@@ -79,7 +82,8 @@ TEST(Dlb, AntipodalInputs) {
   std::mt19937_64 rng(3);
   std::vector<DualQuaterniond> poses;
   for (int i = 0; i < 5; ++i) {
-    poses.push_back(DualQuaterniond::exp(test::twist(0.5 * test::randomUnit(rng), 0.6 * test::randomUnit(rng))));
+    poses.push_back(DualQuaterniond::exp(
+        test::twist(0.5 * test::randomUnit(rng), 0.6 * test::randomUnit(rng))));
   }
   const std::vector<double> w = {0.1, 0.3, 0.2, 0.25, 0.15};
   const DualQuaterniond ref = dq::dlb(poses, w);
@@ -110,8 +114,8 @@ TEST(Dlb, PivotChoice) {
   std::vector<DualQuaterniond> poses;
   const DualQuaterniond base = test::randomPose(rng);
   for (int i = 0; i < 6; ++i) {
-    DualQuaterniond q =
-        base * DualQuaterniond::exp(test::twist(test::randomUnit(rng), 0.5 * test::randomUnit(rng)));
+    DualQuaterniond q = base * DualQuaterniond::exp(
+                                   test::twist(test::randomUnit(rng), 0.5 * test::randomUnit(rng)));
     if (i % 2) q = -q;
     poses.push_back(q);
   }
@@ -162,11 +166,12 @@ TEST(Dlb, LeftAndRightInvariant) {
     const DualQuaterniond c = test::randomPose(rng, 5.0);
     for (double t : {0.3, 0.6}) {
       const DualQuaterniond ref = dq::dlb(a, b, t);
-      const double scale = 64 * kEps * std::max(1.0, DualQuaterniond(c * ref).dual().coeffs().norm());
-      EXPECT_TRUE(
-          test::sameDq(dq::dlb(DualQuaterniond(c * a), DualQuaterniond(c * b), t), DualQuaterniond(c * ref), scale));
-      EXPECT_TRUE(
-          test::sameDq(dq::dlb(DualQuaterniond(a * c), DualQuaterniond(b * c), t), DualQuaterniond(ref * c), scale));
+      const double scale =
+          64 * kEps * std::max(1.0, DualQuaterniond(c * ref).dual().coeffs().norm());
+      EXPECT_TRUE(test::sameDq(dq::dlb(DualQuaterniond(c * a), DualQuaterniond(c * b), t),
+                               DualQuaterniond(c * ref), scale));
+      EXPECT_TRUE(test::sameDq(dq::dlb(DualQuaterniond(a * c), DualQuaterniond(b * c), t),
+                               DualQuaterniond(ref * c), scale));
     }
   }
 }
@@ -177,7 +182,8 @@ TEST(Dlb, ResultIsUnit) {
       const DualQuaterniond q = dq::dlb(a, b, t);
       const auto ql = q.cast<long double>();
       EXPECT_NEAR(q.real().coeffs().norm(), 1.0, 2 * kEps);
-      EXPECT_LE(std::fabs(static_cast<double>(ql.real().coeffs().dot(ql.dual().coeffs()))), 2 * kEps * scaleOf(q));
+      EXPECT_LE(std::fabs(static_cast<double>(ql.real().coeffs().dot(ql.dual().coeffs()))),
+                2 * kEps * scaleOf(q));
     }
   }
 }
@@ -190,8 +196,8 @@ TEST(Dlb, FloatInstantiation) {
     const dq::DualQuaternionf a = ad.cast<float>(), b = bd.cast<float>();
     const std::vector<dq::DualQuaternionf> poses = {a, b};
     const std::vector<float> w = {0.4f, 0.6f};
-    EXPECT_TRUE(test::sameDq(dq::dlb(a, b, 0.6f).cast<double>(), dq::dlb(a.cast<double>(), b.cast<double>(), 0.6),
-                               16 * feps * 4));
+    EXPECT_TRUE(test::sameDq(dq::dlb(a, b, 0.6f).cast<double>(),
+                             dq::dlb(a.cast<double>(), b.cast<double>(), 0.6), 16 * feps * 4));
     EXPECT_TRUE(test::sameDq(dq::dlb(poses, w), dq::dlb(a, b, 0.6f), 8 * feps * 4));
   }
 }

@@ -29,8 +29,9 @@ std::vector<DualQuaterniond> cluster(std::mt19937_64& rng, int n, double max_ang
   const DualQuaterniond centre = test::randomPose(rng, 10.0);
   std::vector<DualQuaterniond> out;
   for (int i = 0; i < n; ++i) {
-    out.push_back(centre * DualQuaterniond::exp(test::twist(max_t * u(rng) * test::randomUnit(rng),
-                                                              max_angle * u(rng) * test::randomUnit(rng))));
+    out.push_back(centre *
+                  DualQuaterniond::exp(test::twist(max_t * u(rng) * test::randomUnit(rng),
+                                                   max_angle * u(rng) * test::randomUnit(rng))));
   }
   return out;
 }
@@ -39,7 +40,8 @@ TEST(DqAverage, TwoPosesGiveSclerpMidpoint) {
   std::mt19937_64 rng(1);
   for (const test::TwistSample& s : test::sampleTwists()) {
     SCOPED_TRACE(s.name);
-    if (s.xi.tail<3>().norm() > 2.8) continue;  // rotations within < pi/2 of the mean (precondition)
+    if (s.xi.tail<3>().norm() > 2.8)
+      continue;  // rotations within < pi/2 of the mean (precondition)
     const DualQuaterniond a = test::randomPose(rng, 5.0);
     const DualQuaterniond b = a * DualQuaterniond::exp(s.xi);
     const dq::DqAverageResult<double> r = dq::dqAverage(std::vector<DualQuaterniond>{a, b});
@@ -121,7 +123,8 @@ TEST(DqAverage, IdenticalPosesConvergeImmediately) {
   EXPECT_LE(r.final_step_norm, 8 * kEps);
   EXPECT_TRUE(test::sameDq(r.mean, q, 8 * kEps * scaleOf(q)));
   // A single pose is its own mean.
-  EXPECT_TRUE(test::sameDq(dq::dqAverage(std::vector<DualQuaterniond>{q}).mean, q, 8 * kEps * scaleOf(q)));
+  EXPECT_TRUE(
+      test::sameDq(dq::dqAverage(std::vector<DualQuaterniond>{q}).mean, q, 8 * kEps * scaleOf(q)));
 }
 
 TEST(DqAverage, IterationLimitAndDlbStart) {

@@ -88,10 +88,12 @@ TEST(DqExp, ExpScaledAndFreeFunctions) {
     const double y0 = 0.25 * xi.tail<3>().squaredNorm(), wv = xi.tail<3>().dot(xi.head<3>());
     for (double u : {0.0, 0.3, -0.7, 1.0, 2.0}) {
       const DualQuaterniond e = DualQuaterniond::expScaled(xi, u, y0, wv);
-      EXPECT_TRUE(test::sameDq(e, DualQuaterniond::exp(Vector6d(u * xi)), 4 * kEps * std::max(1.0, xi.norm())))
+      EXPECT_TRUE(test::sameDq(e, DualQuaterniond::exp(Vector6d(u * xi)),
+                               4 * kEps * std::max(1.0, xi.norm())))
           << u;
     }
-    EXPECT_EQ(DualQuaterniond::expScaled(xi, 1.0, y0, wv).coeffs(), DualQuaterniond::exp(xi).coeffs());
+    EXPECT_EQ(DualQuaterniond::expScaled(xi, 1.0, y0, wv).coeffs(),
+              DualQuaterniond::exp(xi).coeffs());
     EXPECT_EQ(dq::dqExp(xi).coeffs(), DualQuaterniond::exp(xi).coeffs());
     EXPECT_EQ(dq::dqLog(dq::dqExp(xi)), DualQuaterniond::exp(xi).log());
   }
@@ -103,9 +105,10 @@ TEST(DqExp, OneParameterSubgroup) {
     SCOPED_TRACE(sample.name);
     const Vector6d& xi = sample.xi;
     const DualQuaterniond lhs = DualQuaterniond::exp(0.3 * xi) * DualQuaterniond::exp(0.45 * xi);
-    EXPECT_TRUE(test::sameDq(lhs, DualQuaterniond::exp(0.75 * xi), 16 * kEps * std::max(1.0, xi.norm())));
+    EXPECT_TRUE(
+        test::sameDq(lhs, DualQuaterniond::exp(0.75 * xi), 16 * kEps * std::max(1.0, xi.norm())));
     EXPECT_TRUE(test::sameDq(DualQuaterniond(DualQuaterniond::exp(xi) * DualQuaterniond::exp(-xi)),
-                               DualQuaterniond::identity(), 16 * kEps * std::max(1.0, xi.norm())));
+                             DualQuaterniond::identity(), 16 * kEps * std::max(1.0, xi.norm())));
   }
 }
 
@@ -126,14 +129,16 @@ TEST(DqLog, MatchesLongDoubleReference) {
     const Vector6d xi = q.log();
     const double scale = std::max(1.0, static_cast<double>(ref.norm()));
     // At w = 0 exactly the sign of the axis is a choice (kept from r.v in both).
-    EXPECT_LE(static_cast<double>((xi.cast<long double>() - ref).cwiseAbs().maxCoeff()), 4 * kEps * scale)
+    EXPECT_LE(static_cast<double>((xi.cast<long double>() - ref).cwiseAbs().maxCoeff()),
+              4 * kEps * scale)
         << "q = " << q.coeffs().transpose();
   }
 }
 
 TEST(DqLog, ExpOfLogIsIdentityOnPoses) {
   for (const DualQuaterniond& q : test::samplePoses()) {
-    EXPECT_TRUE(test::sameDq(DualQuaterniond::exp(q.log()), q, 16 * kEps * std::max(1.0, q.dual().coeffs().norm())));
+    EXPECT_TRUE(test::sameDq(DualQuaterniond::exp(q.log()), q,
+                             16 * kEps * std::max(1.0, q.dual().coeffs().norm())));
   }
 }
 
@@ -164,8 +169,8 @@ TEST(DqLog, NearPureTranslation) {
   std::mt19937_64 rng(3);
   for (int i = 0; i < 20; ++i) {
     const Vector6d xi = test::twist(1e3 * test::randomUnit(rng), 1e-9 * test::randomUnit(rng));
-    const DualQuaterniond q = DualQuaterniond::fromRotationTranslation(dq::quatExp(Eigen::Vector3d(xi.tail<3>())),
-                                                                       DualQuaterniond::exp(xi).translation());
+    const DualQuaterniond q = DualQuaterniond::fromRotationTranslation(
+        dq::quatExp(Eigen::Vector3d(xi.tail<3>())), DualQuaterniond::exp(xi).translation());
     const Vector6d back = q.log();
     EXPECT_LE((back.head<3>() - xi.head<3>()).norm(), 8 * kEps * 1e3);
     EXPECT_LE((back.tail<3>() - xi.tail<3>()).norm(), 4 * kEps * 1e-9);
@@ -200,7 +205,8 @@ TEST(DqPow, EndpointsAndHalf) {
     if (std::fabs(q.real().w()) > 1e-9) {
       const DualQuaterniond h = q.pow(0.5);
       EXPECT_TRUE(test::sameDq(DualQuaterniond(h * h), q, 32 * kEps * scale));
-      EXPECT_TRUE(test::sameDq(DualQuaterniond(q.pow(0.25) * q.pow(0.5)), q.pow(0.75), 32 * kEps * scale));
+      EXPECT_TRUE(
+          test::sameDq(DualQuaterniond(q.pow(0.25) * q.pow(0.5)), q.pow(0.75), 32 * kEps * scale));
     }
     EXPECT_TRUE(test::sameDq(q.pow(-1.0), q.inverse(), 32 * kEps * scale));
   }
@@ -228,7 +234,8 @@ TEST(DqSeries, SincMinusCosCoefficients) {
   EXPECT_EQ(dq::kSincMinusCosOverX2Series[1], -4.0L / 120.0L);
   for (long double y : {0.5L, 1.0L, 1.5L, 1.99L}) {
     const long double series = dq::detail::horner(y, dq::kSincMinusCosOverX2Series);
-    EXPECT_LE(std::fabs(series - sincMinusCosL(y)) / sincMinusCosL(y), 1e-17L) << static_cast<double>(y);
+    EXPECT_LE(std::fabs(series - sincMinusCosL(y)) / sincMinusCosL(y), 1e-17L)
+        << static_cast<double>(y);
   }
 }
 
@@ -239,12 +246,16 @@ TEST(DqSeries, EstrinMatchesHorner) {
   for (int i = 0; i < 1000; ++i) {
     const double y = u(rng);
     const double e = dq::detail::estrin(y, dq::kSincMinusCosOverX2SeriesAs<double>);
-    const long double h = dq::detail::horner(static_cast<long double>(y), dq::kSincMinusCosOverX2Series);
+    const long double h =
+        dq::detail::horner(static_cast<long double>(y), dq::kSincMinusCosOverX2Series);
     EXPECT_LE(std::fabs(static_cast<long double>(e) - h), 2.0L * kEps * h) << y;
-    const float ef = dq::detail::estrin(static_cast<float>(y), dq::kSincMinusCosOverX2SeriesAs<float>);
-    const long double hf =
-        dq::detail::horner(static_cast<long double>(static_cast<float>(y)), dq::kSincMinusCosOverX2Series);
-    EXPECT_LE(std::fabs(static_cast<long double>(ef) - hf), 2.0L * std::numeric_limits<float>::epsilon() * hf) << y;
+    const float ef =
+        dq::detail::estrin(static_cast<float>(y), dq::kSincMinusCosOverX2SeriesAs<float>);
+    const long double hf = dq::detail::horner(static_cast<long double>(static_cast<float>(y)),
+                                              dq::kSincMinusCosOverX2Series);
+    EXPECT_LE(std::fabs(static_cast<long double>(ef) - hf),
+              2.0L * std::numeric_limits<float>::epsilon() * hf)
+        << y;
   }
 }
 
@@ -264,10 +275,14 @@ void expectFastHelpersMatchScalarH() {
     Real s, c, d;
     dq::detail::expCoefficients(y, s, c, d);
     EXPECT_NEAR(s, dq::sincFromSquared(y), 2 * eps * std::fabs(dq::sincFromSquared(y))) << y;
-    EXPECT_NEAR(c, dq::cosFromSquared(y), 2 * eps * std::max(Real(1e-3), std::fabs(dq::cosFromSquared(y)))) << y;
-    // Reference: the long double series below y = 1 (the closed form cancels there), else the closed form.
+    EXPECT_NEAR(c, dq::cosFromSquared(y),
+                2 * eps * std::max(Real(1e-3), std::fabs(dq::cosFromSquared(y))))
+        << y;
+    // Reference: the long double series below y = 1 (the closed form cancels there), else the
+    // closed form.
     const long double yl = static_cast<long double>(y);
-    const long double d_ref = yl < 1 ? dq::detail::horner(yl, dq::kSincMinusCosOverX2Series) : sincMinusCosL(yl);
+    const long double d_ref =
+        yl < 1 ? dq::detail::horner(yl, dq::kSincMinusCosOverX2Series) : sincMinusCosL(yl);
     EXPECT_LE(std::fabs(static_cast<long double>(d) - d_ref), 4 * eps * std::fabs(d_ref)) << y;
   }
 }
@@ -283,7 +298,8 @@ void expectThresholdAgreement() {
     const Real got = dq::sincMinusCosOverX2(y);
     const long double ref = sincMinusCosL(static_cast<long double>(y));
     const long double ulp = std::numeric_limits<Real>::epsilon() * ref;
-    EXPECT_LE(std::fabs(static_cast<long double>(got) - ref), 3 * ulp) << "y = " << static_cast<double>(y);
+    EXPECT_LE(std::fabs(static_cast<long double>(got) - ref), 3 * ulp)
+        << "y = " << static_cast<double>(y);
   }
 }
 
@@ -294,7 +310,8 @@ TEST(DqSeries, SincMinusCosOneUlpEitherSideFloat) { expectThresholdAgreement<flo
 std::array<double, 2> straddle(double y) {
   double wz = 2.0 * std::sqrt(y);
   while (0.25 * (wz * wz) >= y) wz = std::nextafter(wz, 0.0);
-  while (0.25 * (std::nextafter(wz, 10.0) * std::nextafter(wz, 10.0)) < y) wz = std::nextafter(wz, 10.0);
+  while (0.25 * (std::nextafter(wz, 10.0) * std::nextafter(wz, 10.0)) < y)
+    wz = std::nextafter(wz, 10.0);
   return {wz, std::nextafter(wz, 10.0)};
 }
 
@@ -314,13 +331,15 @@ TEST(DqExp, ThresholdsOneUlpEitherSide) {
       EXPECT_LE((sides[i].log() - xi).cwiseAbs().maxCoeff(), 8 * kEps * xi.norm()) << "y = " << y;
     }
     // One ulp of omega moves the coefficients by ~ eps; the branch switch adds only a few ulp.
-    EXPECT_LE((sides[1].coeffs() - sides[0].coeffs()).cwiseAbs().maxCoeff(), 6 * kEps) << "y = " << y;
+    EXPECT_LE((sides[1].coeffs() - sides[0].coeffs()).cwiseAbs().maxCoeff(), 6 * kEps)
+        << "y = " << y;
   }
 }
 
 // Unit real part (s, 0, 0, sqrt(1 - s^2)) with dual part from the translation t.
 DualQuaterniond poseWithRealX(double s, const Eigen::Vector3d& t) {
-  return DualQuaterniond::fromRotationTranslation(dq::quatFromXyzw(s, 0.0, 0.0, std::sqrt(1.0 - s * s)), t);
+  return DualQuaterniond::fromRotationTranslation(
+      dq::quatFromXyzw(s, 0.0, 0.0, std::sqrt(1.0 - s * s)), t);
 }
 
 TEST(DqLog, ThresholdsOneUlpEitherSide) {
@@ -339,7 +358,8 @@ TEST(DqLog, ThresholdsOneUlpEitherSide) {
     return a * a < dq::kSincMinusCosSeriesMaxX2<double>;
   };
   for (int which = 0; which < 2; ++which) {
-    const auto in_series = which == 0 ? std::function<bool(double)>(in_atan_series) : std::function<bool(double)>(in_d_series);
+    const auto in_series = which == 0 ? std::function<bool(double)>(in_atan_series)
+                                      : std::function<bool(double)>(in_d_series);
     // Bisection for the last s inside the series branch, then step ulp by ulp.
     double lo = 1e-3, hi = 0.9999;
     for (int i = 0; i < 200; ++i) {
@@ -357,11 +377,13 @@ TEST(DqLog, ThresholdsOneUlpEitherSide) {
       const DualQuaterniond q = poseWithRealX(s, t);
       xi[k] = q.log();
       const test::Vector6l ref = test::logReferenceL(q);
-      EXPECT_LE(static_cast<double>((xi[k].cast<long double>() - ref).cwiseAbs().maxCoeff()), 4 * kEps * ref.norm())
+      EXPECT_LE(static_cast<double>((xi[k].cast<long double>() - ref).cwiseAbs().maxCoeff()),
+                4 * kEps * ref.norm())
           << "threshold " << which << " s = " << s;
       ++k;
     }
-    EXPECT_LE((xi[1] - xi[0]).cwiseAbs().maxCoeff(), 8 * kEps * xi[0].norm()) << "threshold " << which;
+    EXPECT_LE((xi[1] - xi[0]).cwiseAbs().maxCoeff(), 8 * kEps * xi[0].norm())
+        << "threshold " << which;
   }
 }
 
@@ -374,7 +396,8 @@ TEST(DqLog, DenseAroundDualThreshold) {
     const Vector6d xi = test::twist(Eigen::Vector3d(1.0, 2.0, -0.5), theta * test::randomUnit(rng));
     const DualQuaterniond q = DualQuaterniond::exp(xi);
     const test::Vector6l ref = test::logReferenceL(q);
-    EXPECT_LE(static_cast<double>((q.log().cast<long double>() - ref).cwiseAbs().maxCoeff()), 16 * kEps * xi.norm());
+    EXPECT_LE(static_cast<double>((q.log().cast<long double>() - ref).cwiseAbs().maxCoeff()),
+              16 * kEps * xi.norm());
   }
 }
 
@@ -390,7 +413,8 @@ TEST(DqExpLog, FloatInstantiation) {
     EXPECT_LE(test::poseErrorL(q, test::expReferenceL(xf.cast<double>())), 8 * feps);
     const double theta = s.xi.tail<3>().norm();
     if (theta < 3.0) {
-      EXPECT_LE((q.log() - xf).cast<double>().cwiseAbs().maxCoeff(), 16 * feps * std::max(1.0, s.xi.norm()));
+      EXPECT_LE((q.log() - xf).cast<double>().cwiseAbs().maxCoeff(),
+                16 * feps * std::max(1.0, s.xi.norm()));
     }
   }
 }
@@ -398,7 +422,9 @@ TEST(DqExpLog, FloatInstantiation) {
 using Jet6 = ceres::Jet<double, 6>;
 using Jet8 = ceres::Jet<double, 8>;
 
-Eigen::VectorXd expCoeffs(const Eigen::VectorXd& x) { return DualQuaterniond::exp(Vector6d(x)).coeffs(); }
+Eigen::VectorXd expCoeffs(const Eigen::VectorXd& x) {
+  return DualQuaterniond::exp(Vector6d(x)).coeffs();
+}
 
 Eigen::VectorXd logOfCoeffs(const Eigen::VectorXd& c) {
   return DualQuaterniond::fromCoeffs(Eigen::Matrix<double, 8, 1>(c)).log();
@@ -425,7 +451,8 @@ Eigen::MatrixXd logJacobianJet(const Eigen::Matrix<double, 8, 1>& c) {
 TEST(DqExpLog, JetExpDerivativeMatchesCentralDifferences) {
   std::mt19937_64 rng(6);
   const Eigen::Vector3d v(0.5, -2.0, 1.0);
-  for (double a : {0.0, 1e-8, 1e-4, 0.5, 2.0 * std::sqrt(0.1), 2.0 * std::sqrt(2.0), 3.0, M_PI - 1e-3, M_PI}) {
+  for (double a :
+       {0.0, 1e-8, 1e-4, 0.5, 2.0 * std::sqrt(0.1), 2.0 * std::sqrt(2.0), 3.0, M_PI - 1e-3, M_PI}) {
     const Vector6d xi = test::twist(v, a * test::randomUnit(rng));
     const Eigen::MatrixXd J = expJacobianJet(xi);
     EXPECT_TRUE(J.allFinite()) << "angle " << a;
@@ -434,8 +461,8 @@ TEST(DqExpLog, JetExpDerivativeMatchesCentralDifferences) {
     // Values equal the double evaluation.
     const Eigen::Matrix<Jet6, 6, 1> xj = xi.cast<Jet6>();
     for (int i = 0; i < 8; ++i) {
-      EXPECT_NEAR(dq::DualQuaternion<Jet6>::exp(xj).coeffs()[i].a, DualQuaterniond::exp(xi).coeffs()[i],
-                  2 * kEps * std::max(1.0, xi.norm()));
+      EXPECT_NEAR(dq::DualQuaternion<Jet6>::exp(xj).coeffs()[i].a,
+                  DualQuaterniond::exp(xi).coeffs()[i], 2 * kEps * std::max(1.0, xi.norm()));
     }
   }
 }
@@ -452,7 +479,8 @@ TEST(DqExpLog, JetLogDerivativeMatchesCentralDifferences) {
     EXPECT_LE(test::relativeError(J, Jn), 1e-7) << "angle " << a;
   }
   // Pure translation and identity: the derivative of the rotation part is 2 I on r.v.
-  for (const Eigen::Vector3d& t : {Eigen::Vector3d::Zero().eval(), Eigen::Vector3d(3.0, -4.0, 1e3)}) {
+  for (const Eigen::Vector3d& t :
+       {Eigen::Vector3d::Zero().eval(), Eigen::Vector3d(3.0, -4.0, 1e3)}) {
     const Eigen::Matrix<double, 8, 1> c = DualQuaterniond::fromTranslation(t).coeffs();
     const Eigen::MatrixXd J = logJacobianJet(c);
     EXPECT_TRUE(J.allFinite());

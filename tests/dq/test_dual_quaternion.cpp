@@ -78,8 +78,8 @@ TEST(DualQuaternion, ProductMatchesMatrixComposition) {
   for (int i = 0; i < 50; ++i) {
     const Eigen::Quaterniond qa = test::randomQuat(rng), qb = test::randomQuat(rng);
     const Eigen::Vector3d ta = 5 * test::randomUnit(rng), tb = 5 * test::randomUnit(rng);
-    const DualQuaterniond ab =
-        DualQuaterniond::fromRotationTranslation(qa, ta) * DualQuaterniond::fromRotationTranslation(qb, tb);
+    const DualQuaterniond ab = DualQuaterniond::fromRotationTranslation(qa, ta) *
+                               DualQuaterniond::fromRotationTranslation(qb, tb);
     const Eigen::Matrix4d m = homogeneous(qa, ta) * homogeneous(qb, tb);
     EXPECT_LE((ab.matrix() - m).cwiseAbs().maxCoeff(), 32 * kEps);
     expectUnit(ab, 8 * kEps);
@@ -89,12 +89,16 @@ TEST(DualQuaternion, ProductMatchesMatrixComposition) {
 TEST(DualQuaternion, GroupAxioms) {
   std::mt19937_64 rng(4);
   for (int i = 0; i < 30; ++i) {
-    const DualQuaterniond a = test::randomPose(rng), b = test::randomPose(rng), c = test::randomPose(rng);
-    EXPECT_TRUE(test::sameDq(DualQuaterniond((a * b) * c), DualQuaterniond(a * (b * c)), 16 * kEps));
+    const DualQuaterniond a = test::randomPose(rng), b = test::randomPose(rng),
+                          c = test::randomPose(rng);
+    EXPECT_TRUE(
+        test::sameDq(DualQuaterniond((a * b) * c), DualQuaterniond(a * (b * c)), 16 * kEps));
     EXPECT_TRUE(test::sameDq(DualQuaterniond(a * DualQuaterniond::identity()), a, 0.0));
     EXPECT_TRUE(test::sameDq(DualQuaterniond(DualQuaterniond::identity() * a), a, 0.0));
-    EXPECT_TRUE(test::sameDq(DualQuaterniond(a * a.inverse()), DualQuaterniond::identity(), 8 * kEps));
-    EXPECT_TRUE(test::sameDq(DualQuaterniond(a.inverse() * a), DualQuaterniond::identity(), 8 * kEps));
+    EXPECT_TRUE(
+        test::sameDq(DualQuaterniond(a * a.inverse()), DualQuaterniond::identity(), 8 * kEps));
+    EXPECT_TRUE(
+        test::sameDq(DualQuaterniond(a.inverse() * a), DualQuaterniond::identity(), 8 * kEps));
     DualQuaterniond ab = a;
     ab *= b;
     EXPECT_EQ(ab.coeffs(), (a * b).coeffs());
@@ -106,7 +110,8 @@ TEST(DualQuaternion, InverseIsInversePose) {
   for (int i = 0; i < 30; ++i) {
     const DualQuaterniond a = test::randomPose(rng, 50.0);
     const DualQuaterniond ai = a.inverse();
-    EXPECT_LE((ai.rotationMatrix() - a.rotationMatrix().transpose()).cwiseAbs().maxCoeff(), 8 * kEps);
+    EXPECT_LE((ai.rotationMatrix() - a.rotationMatrix().transpose()).cwiseAbs().maxCoeff(),
+              8 * kEps);
     const Eigen::Vector3d expected = -(a.rotationMatrix().transpose() * a.translation());
     EXPECT_LE((ai.translation() - expected).norm(), 16 * kEps * 50.0);
   }
@@ -133,7 +138,8 @@ TEST(DualQuaternion, Conjugates) {
   // (ab)^* = b^* a^*.
   const DualQuaterniond b = test::randomPose(rng);
   EXPECT_TRUE(test::sameDq(DualQuaterniond((a * b).quaternionConjugate()),
-                             DualQuaterniond(b.quaternionConjugate() * a.quaternionConjugate()), 8 * kEps));
+                           DualQuaterniond(b.quaternionConjugate() * a.quaternionConjugate()),
+                           8 * kEps));
 }
 
 TEST(DualQuaternion, CombinedConjugateSandwichMovesPoints) {
@@ -161,7 +167,8 @@ TEST(DualQuaternion, TransformPointAndVector) {
     EXPECT_LE((a.transformVector(p) - q.toRotationMatrix() * p).norm(), 16 * kEps);
     // Composition acts like function composition.
     const DualQuaterniond b = test::randomPose(rng);
-    EXPECT_LE(((a * b).transformPoint(p) - a.transformPoint(b.transformPoint(p))).norm(), 64 * kEps);
+    EXPECT_LE(((a * b).transformPoint(p) - a.transformPoint(b.transformPoint(p))).norm(),
+              64 * kEps);
   }
 }
 
@@ -258,8 +265,8 @@ TEST(DualQuaternion, AdjointConjugatesTwists) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (int i = 0; i < 30; ++i) {
     const DualQuaterniond q = test::randomPose(rng, 3.0);
-    const test::Vector6d xi =
-        test::twist(Eigen::Vector3d(u(rng), u(rng), u(rng)), Eigen::Vector3d(u(rng), u(rng), u(rng)));
+    const test::Vector6d xi = test::twist(Eigen::Vector3d(u(rng), u(rng), u(rng)),
+                                          Eigen::Vector3d(u(rng), u(rng), u(rng)));
     const DualQuaterniond lhs = q * DualQuaterniond::exp(xi) * q.inverse();
     const test::Vector6d ad_xi = q.adjoint() * xi;
     EXPECT_TRUE(test::sameDq(lhs, DualQuaterniond::exp(ad_xi), 64 * kEps));
@@ -279,9 +286,11 @@ TEST(DualQuaternion, FloatInstantiation) {
   EXPECT_TRUE(test::sameDq(ab.cast<double>(), DualQuaterniond(ad * bd), 32 * feps));
   expectUnit(ab, 8 * feps);
   const Eigen::Vector3f p(0.5f, -1.0f, 2.0f);
-  EXPECT_LE((a.transformPoint(p).cast<double>() - ad.transformPoint(p.cast<double>())).norm(), 64 * feps);
+  EXPECT_LE((a.transformPoint(p).cast<double>() - ad.transformPoint(p.cast<double>())).norm(),
+            64 * feps);
   EXPECT_TRUE(test::sameDq(DualQuaternionf(a * a.inverse()), DualQuaternionf(), 8 * feps));
-  expectUnit(DualQuaternionf::fromCoeffs(Eigen::Matrix<float, 8, 1>::Constant(0.7f)).normalized(), 4 * feps);
+  expectUnit(DualQuaternionf::fromCoeffs(Eigen::Matrix<float, 8, 1>::Constant(0.7f)).normalized(),
+             4 * feps);
 }
 
 TEST(DualQuaternion, JetInstantiation) {

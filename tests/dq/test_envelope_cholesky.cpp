@@ -6,7 +6,6 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
-
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -22,7 +21,9 @@ namespace {
 
 using EnvelopeMatrix = dq::BandedCholesky<double>;
 
-EnvelopeMatrix envelope(const std::vector<int>& first) { return EnvelopeMatrix(dq::BandProfile::envelope(first)); }
+EnvelopeMatrix envelope(const std::vector<int>& first) {
+  return EnvelopeMatrix(dq::BandProfile::envelope(first));
+}
 
 /// A random SPD matrix whose lower-triangle nonzeros lie inside the given profile (each row's
 /// entries from first[i] on are random, then the diagonal made dominant), times scale.
@@ -73,7 +74,8 @@ void expectMatchesDense(const std::vector<int>& first, unsigned seed, double sca
   const int n = E.size();
   double max_l = 0.0, max_err = 0.0;
   for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < E.profile().first(i); ++j) EXPECT_EQ(L(i, j), 0.0) << "fill outside the envelope at " << i << "," << j;
+    for (int j = 0; j < E.profile().first(i); ++j)
+      EXPECT_EQ(L(i, j), 0.0) << "fill outside the envelope at " << i << "," << j;
     for (int j = E.profile().first(i); j <= i; ++j) {
       max_l = std::max(max_l, std::fabs(L(i, j)));
       max_err = std::max(max_err, std::fabs(E.lower(i, j) - L(i, j)));
@@ -113,7 +115,8 @@ TEST(EnvelopeCholesky, RandomProfilesMatchDenseLlt) {
     std::vector<int> first(static_cast<std::size_t>(n));
     for (int i = 0; i < n; ++i) {
       const int reach = static_cast<int>(rng() % 12);
-      first[static_cast<std::size_t>(i)] = rng() % 7 == 0 ? 0 : std::max(0, i - reach);  // some full rows
+      first[static_cast<std::size_t>(i)] =
+          rng() % 7 == 0 ? 0 : std::max(0, i - reach);  // some full rows
     }
     expectMatchesDense(first, static_cast<unsigned>(trial), 1.0);
   }

@@ -3,9 +3,8 @@
 // inputs; float, double and ceres::Jet instantiations (Jet gradients at theta = 0 and near pi
 // against central differences). The SO3 Jacobians are tested through the group interface
 // (tests/dq/test_lie_group.cpp).
-#include <gtest/gtest.h>
-
 #include <ceres/jet.h>
+#include <gtest/gtest.h>
 
 #include <cfloat>
 #include <cmath>
@@ -54,7 +53,8 @@ std::vector<Eigen::Quaterniond> sampleQuaternions() {
   for (const Eigen::Vector3d& phi : test::sampleRotationVectors()) out.push_back(dq::quatExp(phi));
   for (double w : {1e-12, -1e-12, 0.0, -1e-4, -0.3, -0.999, -1.0}) out.push_back(quatWithW(w, rng));
   for (int i = 0; i < 20; ++i) out.push_back(test::randomQuat(rng));
-  for (std::size_t i = 0, n = out.size(); i < n; ++i) out.push_back(dq::negated(out[i]));  // antipodal copies
+  for (std::size_t i = 0, n = out.size(); i < n; ++i)
+    out.push_back(dq::negated(out[i]));  // antipodal copies
   return out;
 }
 
@@ -84,7 +84,8 @@ TEST(QuatExp, Float) {
     const Eigen::Vector3f pf = phi.cast<float>();
     const Eigen::Quaternionf q = dq::quatExp(pf);
     const QuatLd ref = expRef(pf.cast<Ld>());
-    EXPECT_LE(static_cast<double>((test::toLd(q).coeffs() - ref.coeffs()).cwiseAbs().maxCoeff()), 1.5 * FLT_EPSILON);
+    EXPECT_LE(static_cast<double>((test::toLd(q).coeffs() - ref.coeffs()).cwiseAbs().maxCoeff()),
+              1.5 * FLT_EPSILON);
   }
 }
 
@@ -92,7 +93,8 @@ TEST(QuatLog, MatchesLongDoubleReference) {
   for (const Eigen::Quaterniond& q : sampleQuaternions()) {
     const Eigen::Vector3d phi = dq::quatLog(q);
     const Vec3Ld ref = logRef(test::toLd(q));
-    EXPECT_LE(static_cast<double>((phi.cast<Ld>() - ref).norm()), 2 * kEps * std::max(1.0, phi.norm()))
+    EXPECT_LE(static_cast<double>((phi.cast<Ld>() - ref).norm()),
+              2 * kEps * std::max(1.0, phi.norm()))
         << q.coeffs().transpose();
     EXPECT_LE(phi.norm(), M_PI + 4 * kEps);
   }
@@ -104,13 +106,16 @@ TEST(QuatLog, SignInvariantAndNormInvariant) {
     EXPECT_EQ(dq::quatLog(q), dq::quatLog(dq::negated(q))) << q.coeffs().transpose();
     Eigen::Quaterniond scaled = q;
     scaled.coeffs() *= 3.0;
-    EXPECT_LE((dq::quatLog(scaled) - dq::quatLog(q)).norm(), 4 * kEps * std::max(1.0, dq::quatLog(q).norm()));
+    EXPECT_LE((dq::quatLog(scaled) - dq::quatLog(q)).norm(),
+              4 * kEps * std::max(1.0, dq::quatLog(q).norm()));
   }
   // w == 0 exactly: theta = pi, the sign of v is kept; both are the same rotation.
   const Eigen::Quaterniond h = dq::quatFromXyzw(0.6, 0.0, 0.8, 0.0);
   EXPECT_NEAR((dq::quatLog(h) - M_PI * Eigen::Vector3d(0.6, 0.0, 0.8)).norm(), 0.0, 4 * kEps);
-  EXPECT_NEAR((dq::quatLog(dq::negated(h)) + M_PI * Eigen::Vector3d(0.6, 0.0, 0.8)).norm(), 0.0, 4 * kEps);
-  EXPECT_TRUE(test::sameRotation(dq::quatExp(dq::quatLog(h)), dq::quatExp(dq::quatLog(dq::negated(h))), 4 * kEps));
+  EXPECT_NEAR((dq::quatLog(dq::negated(h)) + M_PI * Eigen::Vector3d(0.6, 0.0, 0.8)).norm(), 0.0,
+              4 * kEps);
+  EXPECT_TRUE(test::sameRotation(dq::quatExp(dq::quatLog(h)),
+                                 dq::quatExp(dq::quatLog(dq::negated(h))), 4 * kEps));
 }
 
 TEST(QuatLog, Identity) {
@@ -138,7 +143,8 @@ TEST(QuatLog, Float) {
     const Eigen::Quaternionf q = dq::quatCast<float>(qd);
     const Eigen::Vector3f phi = dq::quatLog(q);
     const Vec3Ld ref = logRef(test::toLd(q));
-    EXPECT_LE(static_cast<double>((phi.cast<Ld>() - ref).norm()), 2 * FLT_EPSILON * std::max(1.0f, phi.norm()));
+    EXPECT_LE(static_cast<double>((phi.cast<Ld>() - ref).norm()),
+              2 * FLT_EPSILON * std::max(1.0f, phi.norm()));
   }
 }
 
@@ -153,14 +159,17 @@ TEST(QuatPow, EndsAndSlerpReference) {
     for (double t : {1e-12, 0.25, 0.5, 0.9, 2.0}) {
       const Eigen::Quaterniond p = dq::quatPow(q, t);
       const Ld err = test::angleBetweenLd(test::toLd(p), test::slerpRef(one, test::toLd(q), Ld(t)));
-      EXPECT_LE(static_cast<double>(err), 4 * kEps * std::max(1.0, t)) << "t = " << t << " q = " << q.coeffs().transpose();
+      EXPECT_LE(static_cast<double>(err), 4 * kEps * std::max(1.0, t))
+          << "t = " << t << " q = " << q.coeffs().transpose();
     }
     // q and -q have the same powers, except at w == 0 exactly (theta = pi, two shortest ways:
     // the sign of v picks the axis, documented).
     if (q.w() != 0) {
-      EXPECT_TRUE(test::sameRotation(dq::quatPow(q, 0.3), dq::quatPow(dq::negated(q), 0.3), 2 * kEps));
+      EXPECT_TRUE(
+          test::sameRotation(dq::quatPow(q, 0.3), dq::quatPow(dq::negated(q), 0.3), 2 * kEps));
     } else {
-      EXPECT_TRUE(test::sameRotation(dq::quatPow(q, 0.3), dq::quatPow(dq::negated(q), -0.3), 2 * kEps));
+      EXPECT_TRUE(
+          test::sameRotation(dq::quatPow(q, 0.3), dq::quatPow(dq::negated(q), -0.3), 2 * kEps));
     }
     // (q^(1/2))^2 = q.
     const Eigen::Quaterniond h = dq::quatPow(q, 0.5);
@@ -216,10 +225,13 @@ TEST(ExpLogJet, QuatExpGradient) {
 
 TEST(ExpLogJet, QuatLogGradient) {
   std::mt19937_64 rng(9);
-  std::vector<Eigen::Quaterniond> qs = {Eigen::Quaterniond::Identity(), dq::quatExp(Eigen::Vector3d(1e-12, 0, 0)),
+  std::vector<Eigen::Quaterniond> qs = {Eigen::Quaterniond::Identity(),
+                                        dq::quatExp(Eigen::Vector3d(1e-12, 0, 0)),
                                         dq::quatExp(Eigen::Vector3d(0, 1e-8, 1e-8)),
-                                        dq::quatExp(Eigen::Vector3d(0, 0, 1e-4)), quatWithW(1e-4, rng),
-                                        quatWithW(-1e-4, rng), quatWithW(-0.5, rng)};
+                                        dq::quatExp(Eigen::Vector3d(0, 0, 1e-4)),
+                                        quatWithW(1e-4, rng),
+                                        quatWithW(-1e-4, rng),
+                                        quatWithW(-0.5, rng)};
   for (int i = 0; i < 5; ++i) qs.push_back(test::randomQuat(rng));
   for (const Eigen::Quaterniond& q : qs) {
     Eigen::Quaternion<Jet4> qj;

@@ -1,8 +1,7 @@
 // Tests of dq/hemisphere.h: alignment to a reference and of sequences (every consecutive dot
 // >= 0, rotations unchanged, flip counts, ties at dot = 0), float and Jet instantiations.
-#include <gtest/gtest.h>
-
 #include <ceres/jet.h>
+#include <gtest/gtest.h>
 
 #include <random>
 #include <vector>
@@ -32,7 +31,8 @@ TEST(Hemisphere, SequenceAndReference) {
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(0, 1);
   std::vector<Qd> qs = {test::randomQuat(rng)};
-  for (int i = 1; i < 200; ++i) qs.push_back(qs.back() * dq::quatExp(Eigen::Vector3d(0.5 * test::randomUnit(rng))));
+  for (int i = 1; i < 200; ++i)
+    qs.push_back(qs.back() * dq::quatExp(Eigen::Vector3d(0.5 * test::randomUnit(rng))));
   std::vector<Qd> flipped = qs;
   std::size_t expected_flips = 0;
   for (std::size_t i = 1; i < flipped.size(); ++i) {
@@ -69,7 +69,8 @@ TEST(Hemisphere, SequenceAndReference) {
 }
 
 TEST(Hemisphere, FloatAndJet) {
-  std::vector<Eigen::Quaternionf> f = {Eigen::Quaternionf::Identity(), dq::negated(Eigen::Quaternionf::Identity())};
+  std::vector<Eigen::Quaternionf> f = {Eigen::Quaternionf::Identity(),
+                                       dq::negated(Eigen::Quaternionf::Identity())};
   EXPECT_EQ(dq::alignSequence(f), 1u);
   EXPECT_EQ(f[1].w(), 1.0f);
   using J = ceres::Jet<double, 2>;

@@ -2,9 +2,8 @@
 // (issue 12, defect 5): a key 1 ns after the previous one must not throw the C1 curves (cubic
 // R3, SQUAD, cubic Bezier) far out, and keys 180 degrees apart must not give SQUAD's
 // non-unit quaternions.
-#include <gtest/gtest.h>
-
 #include <ceres/jet.h>
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
@@ -55,7 +54,8 @@ NanosecondKeys nanosecondKeys(int n, int moved) {
 }
 
 TEST(KeyframeTangents, BesselWhereNeighbouringIntervalsDifferAtMost3x) {
-  // Random steps with every neighbour ratio <= 3: the tangents are the plain Bessel ones, bit for bit.
+  // Random steps with every neighbour ratio <= 3: the tangents are the plain Bessel ones, bit for
+  // bit.
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> step(0.05, 0.15), coord(-2.0, 2.0);
   std::vector<double> t{0.0};
@@ -125,7 +125,8 @@ TEST(KeyframeTangents, JetDerivativesThroughTheLimit) {
   std::vector<V3> pp = k.p, pm = k.p;
   pp[4].x() += h;
   pm[4].x() -= h;
-  const std::vector<V3> mp = dq::keyframeVelocities<double>(pp, k.t), mm = dq::keyframeVelocities<double>(pm, k.t);
+  const std::vector<V3> mp = dq::keyframeVelocities<double>(pp, k.t),
+                        mm = dq::keyframeVelocities<double>(pm, k.t);
   for (int i : {3, 4, 5}) {
     const V3 fd = (mp[i] - mm[i]) / (2 * h);
     for (int r = 0; r < 3; ++r) {
@@ -147,14 +148,16 @@ TEST(SquadCurve, RefusesKeysHalfATurnApartTurningBackAndForth) {
   // Bezier takes them: unit everywhere, the keys exactly.
   const dq::CubicBezierQuaternionCurve<double> bezier(std::span<const Qd>(q), t);
   for (std::size_t s = 0; s + 1 < q.size(); ++s) {
-    for (int j = 0; j <= 20; ++j) EXPECT_NEAR(bezier.evaluate(s, j / 20.0).norm(), 1.0, 1e-12) << s << " " << j;
+    for (int j = 0; j <= 20; ++j)
+      EXPECT_NEAR(bezier.evaluate(s, j / 20.0).norm(), 1.0, 1e-12) << s << " " << j;
     EXPECT_NEAR(std::abs(bezier.evaluate(s, 0.0).dot(q[s])), 1.0, 1e-15);
   }
   // 179 degrees apart is well defined: unit quaternions, no refusal.
   for (int i = 1; i < 11; i += 2) q[i] = Qd(Eigen::AngleAxisd(179.0 * M_PI / 180.0, V3::UnitX()));
   const dq::SquadCurve<double> squad(std::span<const Qd>(q), t);
   for (std::size_t s = 0; s < squad.segmentCount(); ++s) {
-    for (int j = 0; j <= 20; ++j) EXPECT_NEAR(squad.evaluate(s, j / 20.0).norm(), 1.0, 1e-12) << s << " " << j;
+    for (int j = 0; j <= 20; ++j)
+      EXPECT_NEAR(squad.evaluate(s, j / 20.0).norm(), 1.0, 1e-12) << s << " " << j;
   }
 }
 

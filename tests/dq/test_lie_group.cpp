@@ -27,8 +27,8 @@ using test::valuesOf;
 template <typename G>
 class LieGroupTest : public ::testing::Test {};
 
-using Groups = ::testing::Types<dq::So3Group<float>, dq::So3Group<double>, dq::So3Group<Jet6>, dq::Se3Group<float>,
-                                dq::Se3Group<double>, dq::Se3Group<Jet6>>;
+using Groups = ::testing::Types<dq::So3Group<float>, dq::So3Group<double>, dq::So3Group<Jet6>,
+                                dq::Se3Group<float>, dq::Se3Group<double>, dq::Se3Group<Jet6>>;
 
 TYPED_TEST_SUITE(LieGroupTest, Groups, test::GroupNames);
 
@@ -50,7 +50,9 @@ std::vector<typename G::Element> elements(int n = 8) {
   std::mt19937_64 rng(3);
   std::vector<typename G::Element> out;
   for (const auto& v : tangents<G>()) out.push_back(G::exp(v));
-  for (int i = 0; i < n; ++i) out.push_back(GroupTesting<G>::template cast<typename G::Scalar>(GroupTesting<G>::randomElement(rng)));
+  for (int i = 0; i < n; ++i)
+    out.push_back(
+        GroupTesting<G>::template cast<typename G::Scalar>(GroupTesting<G>::randomElement(rng)));
   return out;
 }
 
@@ -75,7 +77,7 @@ TYPED_TEST(LieGroupTest, IdentityIsExact) {
     EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::compose(e, x)), toDouble<G>(x), 0.0));
     EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::compose(x, e)), toDouble<G>(x), 0.0));
     EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::between(x, x)), toDouble<G>(e),
-                                       tol<G>(4, GroupTesting<G>::translationScale(toDouble<G>(x)))));
+                                     tol<G>(4, GroupTesting<G>::translationScale(toDouble<G>(x)))));
   }
   const typename G::Matrix I = G::Matrix::Identity();
   EXPECT_EQ(valuesOf(G::rightJacobian(G::Tangent::Zero())), valuesOf(I));
@@ -118,21 +120,24 @@ TYPED_TEST(LieGroupTest, GroupAxioms) {
     const typename G::Element& a = xs[i];
     const typename G::Element& b = xs[(i + 3) % xs.size()];
     const typename G::Element& c = xs[(i + 7) % xs.size()];
-    const double s = GroupTesting<G>::translationScale(toDouble<G>(a)) + GroupTesting<G>::translationScale(toDouble<G>(b)) +
+    const double s = GroupTesting<G>::translationScale(toDouble<G>(a)) +
+                     GroupTesting<G>::translationScale(toDouble<G>(b)) +
                      GroupTesting<G>::translationScale(toDouble<G>(c));
     EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::compose(G::compose(a, b), c)),
-                                       toDouble<G>(G::compose(a, G::compose(b, c))), tol<G>(16, s)));
-    EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::compose(a, G::inverse(a))), toDouble<G>(G::identity()),
-                                       tol<G>(8, s)));
-    EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::between(a, b)), toDouble<G>(G::compose(G::inverse(a), b)),
-                                       tol<G>(8, s)));
+                                     toDouble<G>(G::compose(a, G::compose(b, c))), tol<G>(16, s)));
+    EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::compose(a, G::inverse(a))),
+                                     toDouble<G>(G::identity()), tol<G>(8, s)));
+    EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::between(a, b)),
+                                     toDouble<G>(G::compose(G::inverse(a), b)), tol<G>(8, s)));
     const typename G::Tangent d =
         test::castTangent<G>(GroupTesting<G>::randomTangent(rng, 2.0, 1.0));
-    EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::plus(a, d)), toDouble<G>(G::compose(a, G::exp(d))), tol<G>(8, s)));
+    EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::plus(a, d)),
+                                     toDouble<G>(G::compose(a, G::exp(d))), tol<G>(8, s)));
     // A one-parameter subgroup: exp(s v) exp(t v) = exp((s + t) v).
-    EXPECT_TRUE(test::sameElement<G>(toDouble<G>(G::compose(G::exp(typename G::Tangent(typename G::Scalar(0.3) * d)),
-                                                              G::exp(typename G::Tangent(typename G::Scalar(0.5) * d)))),
-                                       toDouble<G>(G::exp(typename G::Tangent(typename G::Scalar(0.8) * d))), tol<G>(16, s)));
+    EXPECT_TRUE(test::sameElement<G>(
+        toDouble<G>(G::compose(G::exp(typename G::Tangent(typename G::Scalar(0.3) * d)),
+                               G::exp(typename G::Tangent(typename G::Scalar(0.5) * d)))),
+        toDouble<G>(G::exp(typename G::Tangent(typename G::Scalar(0.8) * d))), tol<G>(16, s)));
   }
 }
 
@@ -141,17 +146,21 @@ TYPED_TEST(LieGroupTest, AdjointConjugatesExp) {
   std::mt19937_64 rng(5);
   for (const typename G::Element& a : elements<G>()) {
     const double s = GroupTesting<G>::translationScale(toDouble<G>(a));
-    const typename G::Tangent v = test::castTangent<G>(GroupTesting<G>::randomTangent(rng, 2.5, 1.0));
+    const typename G::Tangent v =
+        test::castTangent<G>(GroupTesting<G>::randomTangent(rng, 2.5, 1.0));
     // a exp(v) a^-1 = exp(Ad(a) v)
     const typename G::Element lhs = G::compose(G::compose(a, G::exp(v)), G::inverse(a));
     const typename G::Element rhs = G::exp(typename G::Tangent(G::adjoint(a) * v));
     EXPECT_TRUE(test::sameElement<G>(toDouble<G>(lhs), toDouble<G>(rhs), tol<G>(64, s * s)));
     const Eigen::MatrixXd ad = valuesOf(G::adjoint(a)), adinv = valuesOf(G::adjointInverse(a));
-    EXPECT_LE(test::relativeError(adinv * ad, Eigen::MatrixXd::Identity(G::kDof, G::kDof)), tol<G>(32, s));
+    EXPECT_LE(test::relativeError(adinv * ad, Eigen::MatrixXd::Identity(G::kDof, G::kDof)),
+              tol<G>(32, s));
     // The written-out products equal Eigen's on matrices of the group's form.
     const typename G::Matrix m1 = G::adjointInverse(a), m2 = G::rightJacobian(v);
-    EXPECT_LE(test::relativeError(valuesOf(G::mul(m1, m2)), valuesOf(typename G::Matrix(m1 * m2))), tol<G>(8, s));
-    EXPECT_LE(test::relativeError(valuesOf(G::apply(m1, v)), valuesOf(typename G::Tangent(m1 * v))), tol<G>(8, s));
+    EXPECT_LE(test::relativeError(valuesOf(G::mul(m1, m2)), valuesOf(typename G::Matrix(m1 * m2))),
+              tol<G>(8, s));
+    EXPECT_LE(test::relativeError(valuesOf(G::apply(m1, v)), valuesOf(typename G::Tangent(m1 * v))),
+              tol<G>(8, s));
   }
 }
 
@@ -159,10 +168,13 @@ TYPED_TEST(LieGroupTest, BracketIsAd) {
   using G = TypeParam;
   std::mt19937_64 rng(6);
   for (int trial = 0; trial < 10; ++trial) {
-    const typename G::Tangent v = test::castTangent<G>(GroupTesting<G>::randomTangent(rng, 2.0, 2.0));
-    const typename G::Tangent w = test::castTangent<G>(GroupTesting<G>::randomTangent(rng, 2.0, 2.0));
+    const typename G::Tangent v =
+        test::castTangent<G>(GroupTesting<G>::randomTangent(rng, 2.0, 2.0));
+    const typename G::Tangent w =
+        test::castTangent<G>(GroupTesting<G>::randomTangent(rng, 2.0, 2.0));
     const Eigen::VectorXd b = valuesOf(G::bracket(v, w));
-    EXPECT_LE((b - valuesOf(typename G::Tangent(G::ad(v) * w))).cwiseAbs().maxCoeff(), tol<G>(8, 4));
+    EXPECT_LE((b - valuesOf(typename G::Tangent(G::ad(v) * w))).cwiseAbs().maxCoeff(),
+              tol<G>(8, 4));
     EXPECT_LE((b + valuesOf(G::bracket(w, v))).cwiseAbs().maxCoeff(), tol<G>(8, 4));
     EXPECT_LE(valuesOf(G::bracket(v, v)).cwiseAbs().maxCoeff(), tol<G>(8, 4));
   }
@@ -172,7 +184,8 @@ TYPED_TEST(LieGroupTest, BracketIsAd) {
     const auto f = [&](const Eigen::VectorXd& s) {
       return Eigen::VectorXd(G::adjoint(G::exp(typename G::Tangent(s[0] * a))).reshaped());
     };
-    const Eigen::MatrixXd num = test::centralDiff(f, Eigen::VectorXd::Zero(1), 1e-6).reshaped(G::kDof, G::kDof);
+    const Eigen::MatrixXd num =
+        test::centralDiff(f, Eigen::VectorXd::Zero(1), 1e-6).reshaped(G::kDof, G::kDof);
     EXPECT_LE((G::ad(a) - num).cwiseAbs().maxCoeff(), 1e-9);
   }
 }
@@ -187,8 +200,11 @@ TYPED_TEST(LieGroupTest, JacobianIdentities) {
     SCOPED_TRACE(testing::Message() << "v = " << vd.transpose());
     const M jr = G::rightJacobian(v), jl = G::leftJacobian(v);
     const M jri = G::rightJacobianInverse(v), jli = G::leftJacobianInverse(v);
-    EXPECT_LE(test::relativeError(valuesOf(jl), valuesOf(G::rightJacobian(typename G::Tangent(-v)))), tol<G>(4, s));
-    EXPECT_LE(test::relativeError(valuesOf(jl), valuesOf(M(G::adjoint(G::exp(v)) * jr))), tol<G>(64, s));
+    EXPECT_LE(
+        test::relativeError(valuesOf(jl), valuesOf(G::rightJacobian(typename G::Tangent(-v)))),
+        tol<G>(4, s));
+    EXPECT_LE(test::relativeError(valuesOf(jl), valuesOf(M(G::adjoint(G::exp(v)) * jr))),
+              tol<G>(64, s));
     EXPECT_LE(test::relativeError(valuesOf(jr) * valuesOf(jri), I), tol<G>(64, s));
     EXPECT_LE(test::relativeError(valuesOf(jl) * valuesOf(jli), I), tol<G>(64, s));
     EXPECT_LE((valuesOf(jr) * vd - vd).cwiseAbs().maxCoeff(), tol<G>(16, s));  // Jr(v) v = v
@@ -236,10 +252,26 @@ TYPED_TEST(LieGroupTest, JacobiansAreFirstOrderPerturbations) {
     if constexpr (std::is_same_v<S, double>) {
       const typename G::Element x = G::exp(v), x_inv = G::inverse(x);
       const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
-      jr = test::centralDiff([&](const Eigen::VectorXd& d) { return Eigen::VectorXd(G::log(G::compose(x_inv, G::exp(typename G::Tangent(v + d))))); }, zero);
-      jl = test::centralDiff([&](const Eigen::VectorXd& d) { return Eigen::VectorXd(G::log(G::compose(G::exp(typename G::Tangent(v + d)), x_inv))); }, zero);
-      jri = test::centralDiff([&](const Eigen::VectorXd& d) { return Eigen::VectorXd(G::log(G::compose(x, G::exp(typename G::Tangent(d))))); }, zero);
-      jli = test::centralDiff([&](const Eigen::VectorXd& d) { return Eigen::VectorXd(G::log(G::compose(G::exp(typename G::Tangent(d)), x))); }, zero);
+      jr = test::centralDiff(
+          [&](const Eigen::VectorXd& d) {
+            return Eigen::VectorXd(G::log(G::compose(x_inv, G::exp(typename G::Tangent(v + d)))));
+          },
+          zero);
+      jl = test::centralDiff(
+          [&](const Eigen::VectorXd& d) {
+            return Eigen::VectorXd(G::log(G::compose(G::exp(typename G::Tangent(v + d)), x_inv)));
+          },
+          zero);
+      jri = test::centralDiff(
+          [&](const Eigen::VectorXd& d) {
+            return Eigen::VectorXd(G::log(G::compose(x, G::exp(typename G::Tangent(d)))));
+          },
+          zero);
+      jli = test::centralDiff(
+          [&](const Eigen::VectorXd& d) {
+            return Eigen::VectorXd(G::log(G::compose(G::exp(typename G::Tangent(d)), x)));
+          },
+          zero);
       const double tol_cd = 2e-8 * s;
       EXPECT_LE(test::relativeError(G::rightJacobian(v), jr), tol_cd);
       EXPECT_LE(test::relativeError(G::leftJacobian(v), jl), tol_cd);
@@ -267,10 +299,16 @@ TYPED_TEST(LieGroupTest, JacobiansAreFirstOrderPerturbations) {
       EXPECT_LE(test::relativeError(valuesOf(G::leftJacobianInverse(v)), jli), 1e-12 * s);
     } else {
       const typename D::Tangent v64 = vd;
-      EXPECT_LE(test::relativeError(valuesOf(G::rightJacobian(v)), D::rightJacobian(v64)), tol<G>(16, s));
-      EXPECT_LE(test::relativeError(valuesOf(G::leftJacobian(v)), D::leftJacobian(v64)), tol<G>(16, s));
-      EXPECT_LE(test::relativeError(valuesOf(G::rightJacobianInverse(v)), D::rightJacobianInverse(v64)), tol<G>(64, s));
-      EXPECT_LE(test::relativeError(valuesOf(G::leftJacobianInverse(v)), D::leftJacobianInverse(v64)), tol<G>(64, s));
+      EXPECT_LE(test::relativeError(valuesOf(G::rightJacobian(v)), D::rightJacobian(v64)),
+                tol<G>(16, s));
+      EXPECT_LE(test::relativeError(valuesOf(G::leftJacobian(v)), D::leftJacobian(v64)),
+                tol<G>(16, s));
+      EXPECT_LE(
+          test::relativeError(valuesOf(G::rightJacobianInverse(v)), D::rightJacobianInverse(v64)),
+          tol<G>(64, s));
+      EXPECT_LE(
+          test::relativeError(valuesOf(G::leftJacobianInverse(v)), D::leftJacobianInverse(v64)),
+          tol<G>(64, s));
     }
   }
 }
@@ -296,13 +334,16 @@ TYPED_TEST(LieGroupTest, JacobiansAreSmoothForJets) {
         J.row(r) = y[r].v.transpose();
         Ji.row(r) = yi[r].v.transpose();
       }
-      const auto f = [&](const Eigen::VectorXd& z) { return Eigen::VectorXd(D::rightJacobian(typename D::Tangent(z)) * u); };
+      const auto f = [&](const Eigen::VectorXd& z) {
+        return Eigen::VectorXd(D::rightJacobian(typename D::Tangent(z)) * u);
+      };
       const auto g = [&](const Eigen::VectorXd& z) {
         return Eigen::VectorXd(D::rightJacobianInverse(typename D::Tangent(z)) * u);
       };
       const double s = std::max(1.0, vd.squaredNorm());
       EXPECT_LE(test::relativeError(J, test::centralDiff(f, vd, 1e-6)), 1e-8 * s) << vd.transpose();
-      EXPECT_LE(test::relativeError(Ji, test::centralDiff(g, vd, 1e-6)), 1e-8 * s) << vd.transpose();
+      EXPECT_LE(test::relativeError(Ji, test::centralDiff(g, vd, 1e-6)), 1e-8 * s)
+          << vd.transpose();
     }
   }
 }
@@ -312,12 +353,15 @@ TYPED_TEST(LieGroupTest, JacobiansAreSmoothForJets) {
 template <typename Real>
 void expectJrInvEstrinAgrees() {
   const Real thr = dq::kJrInvSeriesMaxX2<Real>;
-  std::vector<Real> ys{Real(0), Real(1e-12), Real(1e-6), std::nextafter(thr, Real(0)), thr,
-                       std::nextafter(thr, Real(10)), Real(9.8696)};
+  std::vector<Real> ys{Real(0),     Real(1e-12),
+                       Real(1e-6),  std::nextafter(thr, Real(0)),
+                       thr,         std::nextafter(thr, Real(10)),
+                       Real(9.8696)};
   for (int i = 0; i <= 100; ++i) ys.push_back(Real(9.8) * Real(i) / Real(100));
   for (Real y : ys) {
     const Real ref = dq::jrInvCoefficient(y), got = dq::detail::jrInvCoefficientEstrin(y);
-    EXPECT_LE(std::abs(got - ref), 4 * std::numeric_limits<Real>::epsilon() * std::abs(ref)) << "y=" << y;
+    EXPECT_LE(std::abs(got - ref), 4 * std::numeric_limits<Real>::epsilon() * std::abs(ref))
+        << "y=" << y;
   }
 }
 
@@ -340,7 +384,8 @@ TEST(Se3Group, DualFormProducts) {
     return m;
   };
   auto isDualForm = [](const G::Matrix& m) {
-    return m.bottomLeftCorner<3, 3>().isZero(0.0) && m.topLeftCorner<3, 3>() == m.bottomRightCorner<3, 3>();
+    return m.bottomLeftCorner<3, 3>().isZero(0.0) &&
+           m.topLeftCorner<3, 3>() == m.bottomRightCorner<3, 3>();
   };
   for (int trial = 0; trial < 20; ++trial) {
     const G::Matrix a = randomDualForm(), b = randomDualForm();

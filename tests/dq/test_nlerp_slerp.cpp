@@ -2,9 +2,8 @@
 // the SLERP accuracy requirement (<= 4 eps rotation-angle error for theta in [1e-12, pi - 1e-6]),
 // the series threshold one ulp either side, angular velocity against central differences,
 // keyframe tangents, float and Jet instantiations.
-#include <gtest/gtest.h>
-
 #include <ceres/jet.h>
+#include <gtest/gtest.h>
 
 #include <cfloat>
 #include <cmath>
@@ -34,7 +33,8 @@ QuatLd arcRef(const QuatLd& q0, const QuatLd& q1, Ld t) {
   const Vec4Ld b = q1.coeffs() / q1.coeffs().norm();
   const Ld angle = 2.0L * std::atan2((a - b).norm(), (a + b).norm());
   if (angle == 0) return dq::quatFromCoeffs(a);
-  return dq::quatFromCoeffs(Vec4Ld((std::sin((1 - t) * angle) * a + std::sin(t * angle) * b) / std::sin(angle)));
+  return dq::quatFromCoeffs(
+      Vec4Ld((std::sin((1 - t) * angle) * a + std::sin(t * angle) * b) / std::sin(angle)));
 }
 
 Ld angleTo(const Qd& got, const QuatLd& ref) { return test::angleBetweenLd(test::toLd(got), ref); }
@@ -78,13 +78,15 @@ TEST(Nlerp, OnTheSlerpArc) {
   for (const auto& [q0, q1] : samplePairs()) {
     const Ld theta = test::angleBetweenLd(test::toLd(q0), test::toLd(q1));
     // The midpoint is the slerp midpoint; any nlerp point is the slerp point at its own angle.
-    EXPECT_LE(static_cast<double>(angleTo(dq::nlerp(q0, q1, 0.5), test::slerpRef(test::toLd(q0), test::toLd(q1), 0.5L))),
+    EXPECT_LE(static_cast<double>(angleTo(dq::nlerp(q0, q1, 0.5),
+                                          test::slerpRef(test::toLd(q0), test::toLd(q1), 0.5L))),
               4 * kEps);
     if (theta < 1e-6L) continue;
     const Qd r = dq::nlerp(q0, q1, 0.3);
     const Ld a0 = test::angleBetweenLd(test::toLd(q0), test::toLd(r));
-    EXPECT_LE(static_cast<double>(angleTo(r, test::slerpRef(test::toLd(q0), test::toLd(q1), a0 / theta))),
-              8 * kEps);
+    EXPECT_LE(
+        static_cast<double>(angleTo(r, test::slerpRef(test::toLd(q0), test::toLd(q1), a0 / theta))),
+        8 * kEps);
   }
 }
 
@@ -101,7 +103,8 @@ TEST(Nlerp, LongPath) {
 TEST(Nlerp, AntipodalIsConstant) {
   std::mt19937_64 rng(5);
   const Qd q = test::randomQuat(rng);
-  for (double t : {0.0, 0.25, 0.5, 1.0}) EXPECT_TRUE(test::sameRotation(dq::nlerp(q, dq::negated(q), t), q, kEps));
+  for (double t : {0.0, 0.25, 0.5, 1.0})
+    EXPECT_TRUE(test::sameRotation(dq::nlerp(q, dq::negated(q), t), q, kEps));
 }
 
 TEST(Nlerp, FloatAndJet) {
@@ -109,10 +112,12 @@ TEST(Nlerp, FloatAndJet) {
   const Eigen::Quaternionf f1 = dq::quatExp(Eigen::Vector3f(0.5f, 0.1f, -0.2f));
   EXPECT_NEAR(dq::nlerp(f0, f1, 0.4f).norm(), 1.0f, 2 * FLT_EPSILON);
   using J = ceres::Jet<double, 1>;
-  const Qd q0 = dq::quatExp(Eigen::Vector3d(0.1, 0.2, 0.3)), q1 = dq::quatExp(Eigen::Vector3d(-0.5, 0.4, 1.0));
+  const Qd q0 = dq::quatExp(Eigen::Vector3d(0.1, 0.2, 0.3)),
+           q1 = dq::quatExp(Eigen::Vector3d(-0.5, 0.4, 1.0));
   for (double t : {0.0, 0.35, 1.0}) {
     const Eigen::Quaternion<J> r = dq::nlerp(dq::quatCast<J>(q0), dq::quatCast<J>(q1), J(t, 0));
-    const Eigen::Vector4d fd = (dq::nlerp(q0, q1, t + 1e-6).coeffs() - dq::nlerp(q0, q1, t - 1e-6).coeffs()) / 2e-6;
+    const Eigen::Vector4d fd =
+        (dq::nlerp(q0, q1, t + 1e-6).coeffs() - dq::nlerp(q0, q1, t - 1e-6).coeffs()) / 2e-6;
     for (int i = 0; i < 4; ++i) EXPECT_NEAR(r.coeffs()[i].v[0], fd[i], 1e-8);
   }
 }
@@ -124,7 +129,8 @@ TEST(Slerp, AccuracyWithinFourEps) {
   const auto bins = test::slerpAccuracyTable(
       [](const Qd& a, const Qd& b, double t) { return dq::slerp(a, b, t); }, 4000);
   for (const test::AccuracyBin& bin : bins) {
-    EXPECT_LE(bin.max_error_eps, 4.0) << "theta in [" << bin.theta_lo << ", " << bin.theta_hi << ")";
+    EXPECT_LE(bin.max_error_eps, 4.0)
+        << "theta in [" << bin.theta_lo << ", " << bin.theta_hi << ")";
     EXPECT_GT(bin.samples, 0);
   }
 }
@@ -146,7 +152,8 @@ TEST(Slerp, ConstantSpeedAndShortestPath) {
     const Ld theta = test::angleBetweenLd(test::toLd(q0), test::toLd(q1));
     for (double t : {0.1, 0.5, 0.9}) {
       const Qd r = dq::slerp(q0, q1, t);
-      EXPECT_LE(static_cast<double>(std::fabs(test::angleBetweenLd(test::toLd(q0), test::toLd(r)) - t * theta)),
+      EXPECT_LE(static_cast<double>(
+                    std::fabs(test::angleBetweenLd(test::toLd(q0), test::toLd(r)) - t * theta)),
                 4 * kEps);
       EXPECT_TRUE(test::sameRotation(r, dq::slerp(q0, dq::negated(q1), t), 3 * kEps));
       EXPECT_NEAR(r.norm(), 1.0, 4 * kEps);
@@ -172,7 +179,8 @@ TEST(Slerp, ExactlyPi) {
     const Qd r = dq::slerp(q0, q1, t);
     EXPECT_TRUE(test::sameRotation(r, dq::quatExp(Eigen::Vector3d(t * M_PI, 0, 0)), 2 * kEps));
   }
-  EXPECT_NEAR((dq::slerpAngularVelocityBody(q0, q1, 2.0) - Eigen::Vector3d(M_PI / 2, 0, 0)).norm(), 0.0, 4 * kEps);
+  EXPECT_NEAR((dq::slerpAngularVelocityBody(q0, q1, 2.0) - Eigen::Vector3d(M_PI / 2, 0, 0)).norm(),
+              0.0, 4 * kEps);
 }
 
 TEST(Slerp, LongPath) {
@@ -188,16 +196,18 @@ TEST(Slerp, LongPath) {
                 8 * kEps / std::min(1.0, static_cast<double>(sin_a)));
     }
     const Ld theta = test::angleBetweenLd(test::toLd(q0), test::toLd(q1));
-    EXPECT_NEAR(dq::slerpAngularVelocityBody(q0, q1, 1.0, dq::Path::kLong).norm(), static_cast<double>(2 * M_PI - theta),
-                1e-9);
+    EXPECT_NEAR(dq::slerpAngularVelocityBody(q0, q1, 1.0, dq::Path::kLong).norm(),
+                static_cast<double>(2 * M_PI - theta), 1e-9);
   }
   // q1 == q0 the long way: a full turn about body x.
   std::mt19937_64 rng(6);
   const Qd q = test::randomQuat(rng);
   const Qd half = dq::slerp(q, q, 0.5, dq::Path::kLong);
   EXPECT_TRUE(test::sameRotation(half, Qd(q * dq::quatFromXyzw(1.0, 0.0, 0.0, 0.0)), 2 * kEps));
-  EXPECT_NEAR((dq::slerpAngularVelocityBody(q, q, 1.0, dq::Path::kLong) - Eigen::Vector3d(2 * M_PI, 0, 0)).norm(), 0,
-              4 * kEps);
+  EXPECT_NEAR(
+      (dq::slerpAngularVelocityBody(q, q, 1.0, dq::Path::kLong) - Eigen::Vector3d(2 * M_PI, 0, 0))
+          .norm(),
+      0, 4 * kEps);
 }
 
 TEST(Slerp, Extrapolation) {
@@ -210,7 +220,8 @@ TEST(Slerp, Extrapolation) {
 
 TEST(Slerp, SeriesCoefficientsAndTruncation) {
   for (std::size_t k = 0; k < dq::kAsinOverXSeries.size(); ++k) {
-    const Ld ref = std::tgamma(Ld(2 * k + 1)) / (std::pow(4.0L, Ld(k)) * std::pow(std::tgamma(Ld(k + 1)), 2) * Ld(2 * k + 1));
+    const Ld ref = std::tgamma(Ld(2 * k + 1)) /
+                   (std::pow(4.0L, Ld(k)) * std::pow(std::tgamma(Ld(k + 1)), 2) * Ld(2 * k + 1));
     EXPECT_LE(std::fabs(dq::kAsinOverXSeries[k] - ref), 16 * LDBL_EPSILON * ref) << "k = " << k;
   }
   for (std::size_t k = 0; k < 5; ++k) {
@@ -224,21 +235,27 @@ TEST(Slerp, SeriesCoefficientsAndTruncation) {
   // Truncation where each series is used, in units of double eps.
   const Ld x2 = 1.01L * Ld(dq::kSlerpSeriesMaxChord2<double>) / 4;  // c^2 <= 1.01
   const Ld x = std::sqrt(x2);
-  EXPECT_LE(static_cast<double>(std::fabs(dq::detail::horner<long double>(x2, dq::kSlerpAsinOverXSeries) - std::asin(x) / x) /
-                                DBL_EPSILON),
-            0.01);
+  EXPECT_LE(
+      static_cast<double>(std::fabs(dq::detail::horner<long double>(x2, dq::kSlerpAsinOverXSeries) -
+                                    std::asin(x) / x) /
+                          DBL_EPSILON),
+      0.01);
   const Ld y = 1.1L * Ld(dq::kSlerpSeriesMaxChord2<double>);
-  EXPECT_LE(static_cast<double>(std::fabs(dq::detail::horner<long double>(y, dq::kSlerpSincSeries) - test::sincRef(y)) /
+  EXPECT_LE(static_cast<double>(std::fabs(dq::detail::horner<long double>(y, dq::kSlerpSincSeries) -
+                                          test::sincRef(y)) /
                                 DBL_EPSILON),
             0.01);
   const Ld m2 = (M_PIl / 4) * (M_PIl / 4) * 1.0001L;
   const Ld m = std::sqrt(m2);
-  EXPECT_LE(static_cast<double>(std::fabs(1 + m2 * dq::detail::horner<long double>(m2, dq::kSlerpSincTailSeries) -
-                                          std::sin(m) / m) /
-                                DBL_EPSILON),
+  EXPECT_LE(static_cast<double>(
+                std::fabs(1 + m2 * dq::detail::horner<long double>(m2, dq::kSlerpSincTailSeries) -
+                          std::sin(m) / m) /
+                DBL_EPSILON),
             0.05);
-  EXPECT_LE(static_cast<double>(std::fabs(1 + m2 * dq::detail::horner<long double>(m2, dq::kSlerpCosTailSeries) - std::cos(m)) /
-                                DBL_EPSILON),
+  EXPECT_LE(static_cast<double>(
+                std::fabs(1 + m2 * dq::detail::horner<long double>(m2, dq::kSlerpCosTailSeries) -
+                          std::cos(m)) /
+                DBL_EPSILON),
             0.05);
 }
 
@@ -276,7 +293,8 @@ TEST(Slerp, SeriesThresholdOneUlpEitherSide) {
     if (!(c_lo < thr && c_hi >= thr)) continue;  // rounding made the family non-monotone here
     for (const Qd& q1 : {q_lo, q_hi}) {
       for (double t : {0.1, 0.5, 0.93}) {
-        EXPECT_LE(static_cast<double>(angleTo(dq::slerp(q0, q1, t), test::slerpRef(test::toLd(q0), test::toLd(q1), t))),
+        EXPECT_LE(static_cast<double>(angleTo(dq::slerp(q0, q1, t),
+                                              test::slerpRef(test::toLd(q0), test::toLd(q1), t))),
                   4 * kEps);
       }
     }
@@ -294,11 +312,12 @@ TEST(Slerp, Float) {
     const double theta = std::pow(10.0, -6 + 6.4 * u(rng));
     const Qd q0d = test::randomQuat(rng);
     const Eigen::Quaternionf q0 = dq::quatCast<float>(q0d);
-    Eigen::Quaternionf q1 = dq::quatCast<float>(Qd(q0d * dq::quatExp(Eigen::Vector3d(std::min(theta, M_PI - 1e-3) *
-                                                                                      test::randomUnit(rng)))));
+    Eigen::Quaternionf q1 = dq::quatCast<float>(Qd(
+        q0d * dq::quatExp(Eigen::Vector3d(std::min(theta, M_PI - 1e-3) * test::randomUnit(rng)))));
     q1.coeffs() /= q1.coeffs().norm();
     const float t = static_cast<float>(u(rng));
-    const Ld err = test::angleBetweenLd(test::toLd(dq::slerp(q0, q1, t)), test::slerpRef(test::toLd(q0), test::toLd(q1), t));
+    const Ld err = test::angleBetweenLd(test::toLd(dq::slerp(q0, q1, t)),
+                                        test::slerpRef(test::toLd(q0), test::toLd(q1), t));
     worst = std::max(worst, static_cast<double>(err / FLT_EPSILON));
   }
   EXPECT_LE(worst, 4.0);
@@ -309,7 +328,8 @@ TEST(Slerp, Float) {
 
 // omega_body = 2 vec(q^* q'), omega_world = 2 vec(q' q^*), q' by central differences.
 template <typename F>
-std::pair<Eigen::Vector3d, Eigen::Vector3d> numericOmega(const F& curve, double t, double h = 1e-6) {
+std::pair<Eigen::Vector3d, Eigen::Vector3d> numericOmega(const F& curve, double t,
+                                                         double h = 1e-6) {
   const Qd q = curve(t);
   Qd qd;
   qd.coeffs() = (curve(t + h).coeffs() - curve(t - h).coeffs()) / (2 * h);
@@ -325,8 +345,11 @@ TEST(SlerpVelocity, AgainstCentralDifferencesAndLog) {
     const QuatLd rel = test::toLd(q0).conjugate() * test::toLd(q1);
     const Ld n = rel.vec().norm();
     const Eigen::Matrix<Ld, 3, 1> log_ref =
-        n == 0 ? Eigen::Matrix<Ld, 3, 1>::Zero() : Eigen::Matrix<Ld, 3, 1>(2 * std::atan2(n, std::fabs(rel.w())) / n * (rel.w() < 0 ? -1 : 1) * rel.vec());
-    EXPECT_LE(static_cast<double>((wb.cast<Ld>() * dt - log_ref).norm()), 8 * kEps * std::max(1.0, wb.norm() * dt))
+        n == 0 ? Eigen::Matrix<Ld, 3, 1>::Zero()
+               : Eigen::Matrix<Ld, 3, 1>(2 * std::atan2(n, std::fabs(rel.w())) / n *
+                                         (rel.w() < 0 ? -1 : 1) * rel.vec());
+    EXPECT_LE(static_cast<double>((wb.cast<Ld>() * dt - log_ref).norm()),
+              8 * kEps * std::max(1.0, wb.norm() * dt))
         << q0.coeffs().transpose() << " | " << q1.coeffs().transpose();
     EXPECT_LE((ww - q0 * wb).norm(), 8 * kEps * std::max(1.0, wb.norm()));
     const auto curve = [&](double t) { return dq::slerp(q0, q1, t / dt); };
@@ -355,13 +378,15 @@ TEST(SlerpJet, DerivativeInTAndInQ0) {
   for (const auto& [q0, q1] : samplePairs()) {
     // d/dt at interior t, and at t = 0 and 1 (a Jet t with a derivative part is never shortcut).
     for (double t : {0.0, 0.3, 1.0}) {
-      const Eigen::Quaternion<J1> r = dq::slerp(dq::quatCast<J1>(q0), dq::quatCast<J1>(q1), J1(t, 0));
+      const Eigen::Quaternion<J1> r =
+          dq::slerp(dq::quatCast<J1>(q0), dq::quatCast<J1>(q1), J1(t, 0));
       const Qd s1 = q0.dot(q1) < 0 ? dq::negated(q1) : q1;
       const Eigen::Vector3d w = dq::slerpAngularVelocityBody(q0, q1, 1.0);
       const Qd qd = dq::slerp(q0, q1, t) * dq::pureQuat(Eigen::Vector3d(0.5 * w));  // q' = 1/2 q w
-      for (int i = 0; i < 4; ++i) EXPECT_NEAR(r.coeffs()[i].v[0], qd.coeffs()[i], 1e-12 + 4 * kEps * w.norm());
+      for (int i = 0; i < 4; ++i)
+        EXPECT_NEAR(r.coeffs()[i].v[0], qd.coeffs()[i], 1e-12 + 4 * kEps * w.norm());
       EXPECT_TRUE(test::sameRotation(dq::quatFromXyzw(r.x().a, r.y().a, r.z().a, r.w().a),
-                                       t == 1.0 ? s1 : dq::slerp(q0, q1, t), 4 * kEps));
+                                     t == 1.0 ? s1 : dq::slerp(q0, q1, t), 4 * kEps));
     }
     // d/dq0 (all four coefficients) against central differences, including q0 == q1.
     Eigen::Quaternion<J4> a;
@@ -398,13 +423,19 @@ TEST(KeyframeAngularVelocities, ConstantRateIsExact) {
 
 TEST(KeyframeAngularVelocities, UniformIsMeanOfChords) {
   const std::vector<Qd> keys = {Qd::Identity(), dq::quatExp(Eigen::Vector3d(0.2, 0, 0)),
-                                dq::quatExp(Eigen::Vector3d(0.2, 0.3, 0)), dq::quatExp(Eigen::Vector3d(0.1, 0.3, 0.4))};
+                                dq::quatExp(Eigen::Vector3d(0.2, 0.3, 0)),
+                                dq::quatExp(Eigen::Vector3d(0.1, 0.3, 0.4))};
   const std::vector<double> times = {1.0, 1.5, 2.0, 2.5};
   const auto w = dq::keyframeAngularVelocities(std::span<const Qd>(keys), times);
   for (std::size_t i = 0; i < keys.size(); ++i) {
-    const Eigen::Vector3d vm = i > 0 ? dq::slerpAngularVelocityBody(keys[i - 1], keys[i], 0.5) : Eigen::Vector3d::Zero().eval();
-    const Eigen::Vector3d vp = i + 1 < keys.size() ? dq::slerpAngularVelocityBody(keys[i], keys[i + 1], 0.5) : Eigen::Vector3d::Zero().eval();
-    const Eigen::Vector3d expect = i == 0 ? vp : i + 1 == keys.size() ? vm : Eigen::Vector3d(0.5 * (vm + vp));
+    const Eigen::Vector3d vm = i > 0 ? dq::slerpAngularVelocityBody(keys[i - 1], keys[i], 0.5)
+                                     : Eigen::Vector3d::Zero().eval();
+    const Eigen::Vector3d vp = i + 1 < keys.size()
+                                   ? dq::slerpAngularVelocityBody(keys[i], keys[i + 1], 0.5)
+                                   : Eigen::Vector3d::Zero().eval();
+    const Eigen::Vector3d expect = i == 0                 ? vp
+                                   : i + 1 == keys.size() ? vm
+                                                          : Eigen::Vector3d(0.5 * (vm + vp));
     EXPECT_LE((w[i] - expect).norm(), 4 * kEps);
   }
 }

@@ -5,9 +5,8 @@
 // analytic velocities vs central differences, the segment search against std::upper_bound,
 // edge cases (one or two keyframes, keys q / -q, keys near pi apart, tiny motions, clamping),
 // option names and refusals, float and ceres::Jet instantiations.
-#include <gtest/gtest.h>
-
 #include <ceres/jet.h>
+#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <array>
@@ -52,7 +51,8 @@ Keys smoothKeys(int n, unsigned seed) {
   Keys k;
   double t = 0.0;
   for (int i = 0; i < n; ++i) {
-    const Vector3d phi(std::sin(1.1 * t) + 0.3 * t, 0.8 * std::cos(0.7 * t), 0.5 * std::sin(1.9 * t + 0.4));
+    const Vector3d phi(std::sin(1.1 * t) + 0.3 * t, 0.8 * std::cos(0.7 * t),
+                       0.5 * std::sin(1.9 * t + 0.4));
     Quaterniond q = dq::quatExp(phi);
     if (flip(rng)) q = dq::negated(q);
     k.t.push_back(t);
@@ -76,7 +76,8 @@ PoseInterpolatorOptions splineOptions(int order, dq::PoseCoupling coupling) {
   return optionsFor(InterpolationMethod::kBSpline, order, coupling);
 }
 
-constexpr std::array<dq::PoseCoupling, 2> kCouplings = {dq::PoseCoupling::kSplit, dq::PoseCoupling::kDualQuaternion};
+constexpr std::array<dq::PoseCoupling, 2> kCouplings = {dq::PoseCoupling::kSplit,
+                                                        dq::PoseCoupling::kDualQuaternion};
 
 /// Every method; the B-spline in orders 2..8, split and dual-quaternion coupled.
 std::vector<PoseInterpolatorOptions> allConfigurations() {
@@ -141,7 +142,8 @@ TEST(PoseInterpolator, SignFlipsNeverChangeTheOutput) {
     if (flip(rng)) q = dq::negated(q);
   }
   b.q[0] = dq::negated(a.q[0]);  // the first key too
-  // A key exactly a half-turn from its predecessor (q . q_prev = 0): the tie goes to the canonical sign.
+  // A key exactly a half-turn from its predecessor (q . q_prev = 0): the tie goes to the canonical
+  // sign.
   a.q[9] = dq::quatFromXyzw(0.6, 0.0, 0.0, 0.8);
   a.q[10] = dq::quatFromXyzw(0.0, 0.6, 0.8, 0.0);
   b.q[9] = a.q[9];
@@ -172,7 +174,8 @@ TEST(PoseInterpolator, OutputIsUnitAndContinuousInSign) {
     for (double t = k.t.front(); t <= k.t.back(); t += 1e-3) {
       const Quaterniond q = f.evaluate(t).rotation;
       ASSERT_LE(std::abs(q.norm() - 1.0), 2 * DBL_EPSILON) << t;
-      ASSERT_GT(q.coeffs().dot(prev.coeffs()), 0.99) << t;  // no sign jump between neighbouring samples
+      ASSERT_GT(q.coeffs().dot(prev.coeffs()), 0.99)
+          << t;  // no sign jump between neighbouring samples
       prev = q;
     }
   }
@@ -184,7 +187,9 @@ TEST(PoseInterpolator, ScrewMotionExactForSclerpNotForSlerp) {
   xi << 0.4, -0.2, 0.9, 0.7, -1.1, 0.5;  // [v; omega]
   const dq::DualQuaterniond T0 = dq::DualQuaterniond::fromRotationTranslation(
       dq::quatFromXyzw(0.2, -0.1, 0.3, 0.9).normalized(), Vector3d(1.0, -2.0, 0.5));
-  auto screw = [&](double t) { return T0 * dq::DualQuaterniond::exp(Eigen::Matrix<double, 6, 1>(t * xi)); };
+  auto screw = [&](double t) {
+    return T0 * dq::DualQuaterniond::exp(Eigen::Matrix<double, 6, 1>(t * xi));
+  };
   Keys k;
   for (double t : {0.0, 0.3, 0.45, 1.0, 1.2, 1.9, 2.5}) {
     k.t.push_back(t);
@@ -199,27 +204,32 @@ TEST(PoseInterpolator, ScrewMotionExactForSclerpNotForSlerp) {
     const dq::DualQuaterniond want = screw(t);
     const Pose a = sc.evaluate(t, 1), b = sl.evaluate(t, 1);
     sclerp_pos = std::max(sclerp_pos, (a.position - want.translation()).norm());
-    sclerp_rot = std::max(sclerp_rot, static_cast<double>(test::angleBetween(a.rotation, want.rotation())));
+    sclerp_rot =
+        std::max(sclerp_rot, static_cast<double>(test::angleBetween(a.rotation, want.rotation())));
     slerp_pos = std::max(slerp_pos, (b.position - want.translation()).norm());
-    slerp_rot = std::max(slerp_rot, static_cast<double>(test::angleBetween(b.rotation, want.rotation())));
+    slerp_rot =
+        std::max(slerp_rot, static_cast<double>(test::angleBetween(b.rotation, want.rotation())));
     // The body twist is xi everywhere: omega_body = omega, R^T dp/dt = v.
     sclerp_vel_err = sclerp_vel_err.cwiseMax((a.angular_velocity - xi.tail<3>()).cwiseAbs());
-    sclerp_vel_err = sclerp_vel_err.cwiseMax((a.rotation.conjugate() * a.velocity - xi.head<3>()).cwiseAbs());
+    sclerp_vel_err =
+        sclerp_vel_err.cwiseMax((a.rotation.conjugate() * a.velocity - xi.head<3>()).cwiseAbs());
   }
   EXPECT_LE(sclerp_pos, 1e-13);
   EXPECT_LE(sclerp_rot, 1e-13);
   EXPECT_LE(sclerp_vel_err.maxCoeff(), 1e-13);
-  EXPECT_LE(slerp_rot, 1e-13);   // the rotation alone is a constant-rate turn: slerp gets it
-  EXPECT_GT(slerp_pos, 1e-3);    // but the helix is cut by chords
+  EXPECT_LE(slerp_rot, 1e-13);  // the rotation alone is a constant-rate turn: slerp gets it
+  EXPECT_GT(slerp_pos, 1e-3);   // but the helix is cut by chords
   // The dual-quaternion B-spline keeps screw motion (its end conditions repeat the twist); the
   // split one turns right but moves its position on a cubic, not on the helix.
   for (int order : {3, 4, 5}) {
     SCOPED_TRACE(order);
-    const PoseInterpolator<double> coupled = build(k, splineOptions(order, dq::PoseCoupling::kDualQuaternion));
+    const PoseInterpolator<double> coupled =
+        build(k, splineOptions(order, dq::PoseCoupling::kDualQuaternion));
     const PoseInterpolator<double> split = build(k, splineOptions(order, dq::PoseCoupling::kSplit));
     double coupled_pos = 0, split_pos = 0;
     for (double t = 0.0; t <= 2.5; t += 0.01) {
-      coupled_pos = std::max(coupled_pos, (coupled.evaluate(t).position - screw(t).translation()).norm());
+      coupled_pos =
+          std::max(coupled_pos, (coupled.evaluate(t).position - screw(t).translation()).norm());
       split_pos = std::max(split_pos, (split.evaluate(t).position - screw(t).translation()).norm());
     }
     EXPECT_LE(coupled_pos, 1e-12);
@@ -243,8 +253,10 @@ double largestJump(const PoseInterpolator<double>& f, const Keys& k, int order) 
     if (order == 1) {
       jump = both(f.evaluate(t + d, 1)) - both(f.evaluate(t - d, 1));
     } else {
-      const Eigen::Matrix<double, 6, 1> left = (both(f.evaluate(t - d, 1)) - both(f.evaluate(t - 3 * d, 1))) / (2 * d);
-      const Eigen::Matrix<double, 6, 1> right = (both(f.evaluate(t + 3 * d, 1)) - both(f.evaluate(t + d, 1))) / (2 * d);
+      const Eigen::Matrix<double, 6, 1> left =
+          (both(f.evaluate(t - d, 1)) - both(f.evaluate(t - 3 * d, 1))) / (2 * d);
+      const Eigen::Matrix<double, 6, 1> right =
+          (both(f.evaluate(t + 3 * d, 1)) - both(f.evaluate(t + d, 1))) / (2 * d);
       jump = right - left;
     }
     worst = std::max(worst, jump.cwiseAbs().maxCoeff());
@@ -267,12 +279,13 @@ TEST(PoseInterpolator, ContinuityOfVelocityAndAcceleration) {
     }
     EXPECT_GT(largestJump(build(k, splineOptions(2, c)), k, 1), 1e-2);
   }
-  for (InterpolationMethod m : {InterpolationMethod::kNlerp, InterpolationMethod::kSlerp, InterpolationMethod::kSclerp,
-                                InterpolationMethod::kDlb}) {
+  for (InterpolationMethod m : {InterpolationMethod::kNlerp, InterpolationMethod::kSlerp,
+                                InterpolationMethod::kSclerp, InterpolationMethod::kDlb}) {
     SCOPED_TRACE(test::methodName(m));
     EXPECT_GT(largestJump(build(k, optionsFor(m)), k, 1), 1e-2);
   }
-  // C2: B-splines of order >= 4 (at the keyframes; the knots are checked in SplineIsCkMinus2AtEveryKnot).
+  // C2: B-splines of order >= 4 (at the keyframes; the knots are checked in
+  // SplineIsCkMinus2AtEveryKnot).
   for (dq::PoseCoupling c : kCouplings) {
     for (int order = 4; order <= 8; ++order) {
       SCOPED_TRACE(name(splineOptions(order, c)));
@@ -293,7 +306,8 @@ TEST(PoseInterpolator, SplineIsCkMinus2AtEveryKnot) {
       const dq::KnotVector& kv = *f.splineKnots();
       for (int seg = 1; seg < kv.numSegments(); ++seg) {
         const double t = kv.segmentStart(seg);
-        // [rotation angle, position, angular velocity, velocity, angular acceleration, acceleration]
+        // [rotation angle, position, angular velocity, velocity, angular acceleration,
+        // acceleration]
         std::array<double, 6> d;
         if (f.bspline() != nullptr) {
           const dq::PoseSpline<double>& s = *f.bspline();
@@ -301,9 +315,12 @@ TEST(PoseInterpolator, SplineIsCkMinus2AtEveryKnot) {
           const dq::So3Sample<double> b = s.rotationSpline().evaluateSegment(seg, t, 2);
           const dq::R3Sample<double> pa = s.positionSpline().evaluateSegment(seg - 1, t, 2);
           const dq::R3Sample<double> pb = s.positionSpline().evaluateSegment(seg, t, 2);
-          d = {static_cast<double>(test::angleBetween(a.rotation, b.rotation)), (pa.position - pb.position).norm(),
-               (a.angular_velocity - b.angular_velocity).norm(), (pa.velocity - pb.velocity).norm(),
-               (a.angular_acceleration - b.angular_acceleration).norm(), (pa.acceleration - pb.acceleration).norm()};
+          d = {static_cast<double>(test::angleBetween(a.rotation, b.rotation)),
+               (pa.position - pb.position).norm(),
+               (a.angular_velocity - b.angular_velocity).norm(),
+               (pa.velocity - pb.velocity).norm(),
+               (a.angular_acceleration - b.angular_acceleration).norm(),
+               (pa.acceleration - pb.acceleration).norm()};
         } else {
           const dq::DualQuaternionSpline<double>& s = *f.dqBspline();
           const dq::Se3Sample<double> a = s.evaluateSegment(seg - 1, t, 2);
@@ -352,7 +369,8 @@ TEST(PoseInterpolator, VelocitiesMatchCentralDifferences) {
       }
       const double h = 1e-6;
       const Pose p = f.evaluate(t, 1), lo = f.evaluate(t - h), hi = f.evaluate(t + h);
-      const Vector3d omega = dq::quatLog(Quaterniond(lo.rotation.conjugate() * hi.rotation)) / (2 * h);
+      const Vector3d omega =
+          dq::quatLog(Quaterniond(lo.rotation.conjugate() * hi.rotation)) / (2 * h);
       const Vector3d vel = (hi.position - lo.position) / (2 * h);
       EXPECT_LE((p.angular_velocity - omega).norm(), 1e-8 * (1 + omega.norm())) << t;
       EXPECT_LE((p.velocity - vel).norm(), 1e-8 * (1 + vel.norm())) << t;
@@ -376,14 +394,16 @@ TEST(PoseInterpolator, SegmentSearchAgreesWithUpperBound) {
     const PoseInterpolator<double> f(t, q, p);
     auto reference = [&](double x) -> std::size_t {
       if (x <= t.front()) return 0;
-      const std::size_t i = static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), x) - t.begin()) - 1;
+      const std::size_t i =
+          static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), x) - t.begin()) - 1;
       return std::min(i, t.size() - 2);
     };
     std::vector<double> queries(t.begin(), t.end());
-    for (int j = 0; j < 3000; ++j) queries.push_back(t.front() - 1 + (t.back() - t.front() + 2) * unit(rng));
+    for (int j = 0; j < 3000; ++j)
+      queries.push_back(t.front() - 1 + (t.back() - t.front() + 2) * unit(rng));
     for (double x : queries) {
-      for (std::size_t hint : {std::size_t{0}, reference(x), reference(x) + 1, t.size() - 2, t.size() + 5,
-                               static_cast<std::size_t>(unit(rng) * t.size())}) {
+      for (std::size_t hint : {std::size_t{0}, reference(x), reference(x) + 1, t.size() - 2,
+                               t.size() + 5, static_cast<std::size_t>(unit(rng) * t.size())}) {
         ASSERT_EQ(f.segment(x, hint), reference(x)) << layout << " " << x << " " << hint;
       }
     }
@@ -403,7 +423,8 @@ TEST(PoseInterpolator, ClampsOutsideTheSpan) {
     const PoseInterpolator<double> f = build(k, o);
     EXPECT_EQ(f.evaluate(k.t.front() - 3.0).rotation.coeffs(), f.keyRotation(0).coeffs());
     EXPECT_EQ(f.evaluate(k.t.front() - 3.0).position, k.p.front());
-    EXPECT_EQ(f.evaluate(k.t.back() + 1e9).rotation.coeffs(), f.keyRotation(k.t.size() - 1).coeffs());
+    EXPECT_EQ(f.evaluate(k.t.back() + 1e9).rotation.coeffs(),
+              f.keyRotation(k.t.size() - 1).coeffs());
     EXPECT_EQ(f.evaluate(k.t.back() + 1e9).position, k.p.back());
   }
 }
@@ -458,8 +479,8 @@ TEST(PoseInterpolator, HardKeyPairs) {
         const PoseInterpolator<double> f = build(k, o);
         for (double t = 0.0; t <= 1.0; t += 0.125) {
           const Pose p = f.evaluate(t, 1);
-          ASSERT_TRUE(p.rotation.coeffs().allFinite() && p.position.allFinite() && p.angular_velocity.allFinite() &&
-                      p.velocity.allFinite());
+          ASSERT_TRUE(p.rotation.coeffs().allFinite() && p.position.allFinite() &&
+                      p.angular_velocity.allFinite() && p.velocity.allFinite());
           ASSERT_LE(std::abs(p.rotation.norm() - 1.0), 1e-15);
           // Never the long way round: within the keys' angle of key 0 (splines may overshoot
           // a little, by their neighbours' pull).
@@ -501,7 +522,8 @@ TEST(PoseInterpolator, Refusals) {
   bad(k.t, k.q, k.p, optionsFor(InterpolationMethod::kBSpline, 1));
   bad(k.t, k.q, k.p, optionsFor(InterpolationMethod::kBSpline, 9));
   // The order is only checked where it is used.
-  EXPECT_NO_THROW((PoseInterpolator<double>(k.t, k.q, k.p, optionsFor(InterpolationMethod::kSquad, 1))));
+  EXPECT_NO_THROW(
+      (PoseInterpolator<double>(k.t, k.q, k.p, optionsFor(InterpolationMethod::kSquad, 1))));
 }
 
 // ---------------------------------------------------------------------------------------
@@ -524,9 +546,11 @@ TEST(PoseInterpolator, FloatInstantiation) {
       const dq::InterpolatedPose<float> b = ff.evaluate(t, 1);
       EXPECT_LE(test::angleBetween(dq::quatCast<double>(b.rotation), a.rotation), 2e-5L) << t;
       EXPECT_LE((b.position.cast<double>() - a.position).norm(), 2e-5) << t;
-      EXPECT_LE((b.angular_velocity.cast<double>() - a.angular_velocity).norm(), 2e-3 * (1 + a.angular_velocity.norm()))
+      EXPECT_LE((b.angular_velocity.cast<double>() - a.angular_velocity).norm(),
+                2e-3 * (1 + a.angular_velocity.norm()))
           << t;
-      EXPECT_LE((b.velocity.cast<double>() - a.velocity).norm(), 2e-3 * (1 + a.velocity.norm())) << t;
+      EXPECT_LE((b.velocity.cast<double>() - a.velocity).norm(), 2e-3 * (1 + a.velocity.norm()))
+          << t;
     }
   }
 }
@@ -590,9 +614,11 @@ TEST(PoseInterpolator, JetDerivativesWithRespectToAKeyframe) {
         const Vector3d qv = q.head<3>(), dv = dqv.head<3>();
         const Vector3d jet_rot = 2 * (q[3] * dv - dqv[3] * qv - qv.cross(dv));
         const double h = 1e-6;
-        const Pose hi = build(moveKey(param, h), o).evaluate(t), lo = build(moveKey(param, -h), o).evaluate(t);
+        const Pose hi = build(moveKey(param, h), o).evaluate(t),
+                   lo = build(moveKey(param, -h), o).evaluate(t);
         const Vector3d dpos = (hi.position - lo.position) / (2 * h);
-        const Vector3d drot = dq::quatLog(Quaterniond(lo.rotation.conjugate() * hi.rotation)) / (2 * h);
+        const Vector3d drot =
+            dq::quatLog(Quaterniond(lo.rotation.conjugate() * hi.rotation)) / (2 * h);
         EXPECT_LE((jet_pos - dpos).norm(), 1e-7 * (1 + dpos.norm())) << t << " param " << param;
         EXPECT_LE((jet_rot - drot).norm(), 1e-7 * (1 + drot.norm())) << t << " param " << param;
       }

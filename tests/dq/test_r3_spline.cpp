@@ -23,7 +23,8 @@ using Eigen::Vector3d;
 KnotVector wildKnots(int k, int n, std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<double> t{0.0};
-  for (int i = 1; i < n + k; ++i) t.push_back(t.back() + (i % 2 ? 1e-3 * (1 + u(rng)) : 0.5 + 0.5 * u(rng)));
+  for (int i = 1; i < n + k; ++i)
+    t.push_back(t.back() + (i % 2 ? 1e-3 * (1 + u(rng)) : 0.5 + 0.5 * u(rng)));
   return KnotVector::nonUniform(k, t);
 }
 
@@ -42,9 +43,10 @@ std::array<Vector3d, K> segmentCtrl(const std::vector<Vector3d>& p, int s) {
 }
 
 template <int K>
-R3Sample<double> evalAt(const KnotVector& kv, const std::vector<Vector3d>& p, int s, double t, int derivs = 2,
-                        R3Jacobians<K>* jac = nullptr) {
-  return dq::r3SegmentEvaluate<K, double>(segmentCtrl<K>(p, s), kv.basis<K>(s, t, derivs), derivs, jac);
+R3Sample<double> evalAt(const KnotVector& kv, const std::vector<Vector3d>& p, int s, double t,
+                        int derivs = 2, R3Jacobians<K>* jac = nullptr) {
+  return dq::r3SegmentEvaluate<K, double>(segmentCtrl<K>(p, s), kv.basis<K>(s, t, derivs), derivs,
+                                          jac);
 }
 
 template <int K>
@@ -58,10 +60,13 @@ void derivativesAndWeightsForOrder(const KnotVector& kv, const std::vector<Vecto
       R3Jacobians<K> J;
       const R3Sample<double> e = evalAt<K>(kv, p, s, t, 2, &J);
       auto d4 = [&](auto get) {
-        return Vector3d((-get(t + 2 * h) + 8 * get(t + h) - 8 * get(t - h) + get(t - 2 * h)) / (12 * h));
+        return Vector3d((-get(t + 2 * h) + 8 * get(t + h) - 8 * get(t - h) + get(t - 2 * h)) /
+                        (12 * h));
       };
-      const Vector3d v_fd = d4([&](double x) { return Vector3d(evalAt<K>(kv, p, s, x, 0).position); });
-      const Vector3d a_fd = d4([&](double x) { return Vector3d(evalAt<K>(kv, p, s, x, 1).velocity); });
+      const Vector3d v_fd =
+          d4([&](double x) { return Vector3d(evalAt<K>(kv, p, s, x, 0).position); });
+      const Vector3d a_fd =
+          d4([&](double x) { return Vector3d(evalAt<K>(kv, p, s, x, 1).velocity); });
       SCOPED_TRACE(testing::Message() << "K=" << K << " s=" << s << " f=" << f);
       EXPECT_LE(test::relativeError(e.velocity, v_fd), 1e-9);
       // Scale of the second derivative: |v| / gap (K = 2 has a = 0 and rounding-level differences).
@@ -78,7 +83,8 @@ void derivativesAndWeightsForOrder(const KnotVector& kv, const std::vector<Vecto
         moved[s + i] += Vector3d(0.0, 1.0, 0.0);
         const R3Sample<double> m = evalAt<K>(kv, moved, s, t);
         EXPECT_NEAR(m.position.y() - e.position.y(), J.position[i], 1e-12);
-        EXPECT_NEAR(m.velocity.y() - e.velocity.y(), J.velocity[i], 1e-9 * std::max(1.0, std::abs(J.velocity[i])));
+        EXPECT_NEAR(m.velocity.y() - e.velocity.y(), J.velocity[i],
+                    1e-9 * std::max(1.0, std::abs(J.velocity[i])));
         EXPECT_NEAR(m.acceleration.y() - e.acceleration.y(), J.acceleration[i],
                     1e-9 * std::max(1.0, std::abs(J.acceleration[i])));
         EXPECT_EQ(m.position.x(), e.position.x());
@@ -148,7 +154,8 @@ void continuityForOrder() {
       const double tau = kv.segmentStart(s);
       const double len = std::max(kv.segmentEnd(s) - tau, tau - kv.segmentStart(s - 1));
       auto diff = [&](double h) {
-        return Vector3d(evalAt<K>(kv, p, s - 1, tau + h, 0).position - evalAt<K>(kv, p, s, tau + h, 0).position);
+        return Vector3d(evalAt<K>(kv, p, s - 1, tau + h, 0).position -
+                        evalAt<K>(kv, p, s, tau + h, 0).position);
       };
       const Vector3d c1 = diff(0.5 * len) / std::pow(0.5 * len, K - 1);
       const Vector3d c2 = diff(-0.3 * len) / std::pow(-0.3 * len, K - 1);
@@ -174,7 +181,8 @@ TEST(R3Spline, ConstantControlPointsGiveAConstantPosition) {
   const Vector3d c(1.5, -2.0, 3.25);
   const std::array<Vector3d, 5> ctrl{c, c, c, c, c};
   for (double u : {0.0, 0.3, 1.0}) {
-    const R3Sample<double> e = dq::r3SegmentEvaluate<5, double>(ctrl, dq::uniformCumulativeBasis<5>(u, 7.0));
+    const R3Sample<double> e =
+        dq::r3SegmentEvaluate<5, double>(ctrl, dq::uniformCumulativeBasis<5>(u, 7.0));
     EXPECT_EQ(e.position, c);
     EXPECT_EQ(e.velocity.norm(), 0.0);
     EXPECT_EQ(e.acceleration.norm(), 0.0);

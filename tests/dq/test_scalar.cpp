@@ -1,9 +1,8 @@
 // Tests of dq/scalar.h: every series coefficient against an independent long double
 // evaluation, the truncation error of every series at its threshold, every branch threshold
 // probed one ulp either side (float and double), accuracy scans, and Jet derivatives.
-#include <gtest/gtest.h>
-
 #include <ceres/jet.h>
+#include <gtest/gtest.h>
 
 #include <cfloat>
 #include <cmath>
@@ -46,7 +45,8 @@ TEST(ScalarSeries, CosCoefficients) {
 TEST(ScalarSeries, XMinusSinOverX3Coefficients) {
   for (std::size_t k = 0; k < dq::kXMinusSinOverX3Series.size(); ++k) {
     const Ld ref = ((k % 2) ? -1.0L : 1.0L) / factorialLd(2 * k + 3);
-    EXPECT_LE(std::fabs(dq::kXMinusSinOverX3Series[k] - ref), 8 * kLdEps * std::fabs(ref)) << "k = " << k;
+    EXPECT_LE(std::fabs(dq::kXMinusSinOverX3Series[k] - ref), 8 * kLdEps * std::fabs(ref))
+        << "k = " << k;
   }
 }
 
@@ -91,19 +91,27 @@ Ld seriesAt(const std::array<long double, N>& c, Ld y) {
 
 TEST(ScalarSeries, TruncationAtThresholds) {
   const Ld ts = dq::kSincSeriesMaxX2<double>;
-  EXPECT_LE(static_cast<double>(std::fabs(seriesAt(dq::kSincSeries, ts) - test::sincRef(ts)) / DBL_EPSILON), 0.05);
-  EXPECT_LE(static_cast<double>(std::fabs(seriesAt(dq::kCosSeries, ts) - test::cosRef(ts)) / DBL_EPSILON), 0.05);
+  EXPECT_LE(static_cast<double>(std::fabs(seriesAt(dq::kSincSeries, ts) - test::sincRef(ts)) /
+                                DBL_EPSILON),
+            0.05);
+  EXPECT_LE(
+      static_cast<double>(std::fabs(seriesAt(dq::kCosSeries, ts) - test::cosRef(ts)) / DBL_EPSILON),
+      0.05);
   const Ld tx = dq::kXMinusSinSeriesMaxX2<double>;
-  EXPECT_LE(static_cast<double>(std::fabs(seriesAt(dq::kXMinusSinOverX3Series, tx) - test::xMinusSinOverX3Ref(tx)) /
-                                (DBL_EPSILON * test::xMinusSinOverX3Ref(tx))),
+  EXPECT_LE(static_cast<double>(
+                std::fabs(seriesAt(dq::kXMinusSinOverX3Series, tx) - test::xMinusSinOverX3Ref(tx)) /
+                (DBL_EPSILON * test::xMinusSinOverX3Ref(tx))),
             0.05);
   const Ld ta = dq::kAtanSeriesMaxRatio2<double>;
-  EXPECT_LE(static_cast<double>(std::fabs(seriesAt(dq::kAtanOverXSeries, ta) - test::atan2OverXRef(ta, 1.0L)) /
-                                DBL_EPSILON),
+  EXPECT_LE(static_cast<double>(
+                std::fabs(seriesAt(dq::kAtanOverXSeries, ta) - test::atan2OverXRef(ta, 1.0L)) /
+                DBL_EPSILON),
             0.05);
   const Ld tj = dq::kJrInvSeriesMaxX2<double>;
   const Ld jr_ref = test::jrInvCoefficientRef(tj);
-  EXPECT_LE(static_cast<double>(std::fabs(seriesAt(dq::kJrInvSeries, tj) - jr_ref) / (DBL_EPSILON * jr_ref)), 0.5);
+  EXPECT_LE(static_cast<double>(std::fabs(seriesAt(dq::kJrInvSeries, tj) - jr_ref) /
+                                (DBL_EPSILON * jr_ref)),
+            0.5);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -123,48 +131,56 @@ void probeThreshold(const std::string& name, T thr, const F& f, const R& ref, do
   if (tol_closed < 0) tol_closed = tol_series;
   const T below = std::nextafter(thr, T(0));
   const T above = std::nextafter(thr, T(INFINITY));
-  EXPECT_LE(ulpError<T>(f(below), ref(below)), tol_series) << name << " at x2 = " << static_cast<double>(below);
+  EXPECT_LE(ulpError<T>(f(below), ref(below)), tol_series)
+      << name << " at x2 = " << static_cast<double>(below);
   for (const T x : {thr, above}) {
-    EXPECT_LE(ulpError<T>(f(x), ref(x)), tol_closed) << name << " at x2 = " << static_cast<double>(x);
+    EXPECT_LE(ulpError<T>(f(x), ref(x)), tol_closed)
+        << name << " at x2 = " << static_cast<double>(x);
   }
   const Ld jump = static_cast<Ld>(f(thr)) - static_cast<Ld>(f(below));
   const Ld ref_jump = ref(static_cast<Ld>(thr)) - ref(static_cast<Ld>(below));
-  EXPECT_LE(static_cast<double>(std::fabs(jump - ref_jump) / (std::numeric_limits<T>::epsilon() * std::fabs(ref(thr)))),
+  EXPECT_LE(static_cast<double>(std::fabs(jump - ref_jump) /
+                                (std::numeric_limits<T>::epsilon() * std::fabs(ref(thr)))),
             tol_series + tol_closed)
       << name << " jump across the threshold";
 }
 
 TYPED_TEST(ScalarThreshold, Sinc) {
   using T = TypeParam;
-  probeThreshold<T>("sincFromSquared", dq::kSincSeriesMaxX2<T>, [](T x2) { return dq::sincFromSquared(x2); },
-                    [](Ld x2) { return test::sincRef(x2); }, 1.0);
+  probeThreshold<T>(
+      "sincFromSquared", dq::kSincSeriesMaxX2<T>, [](T x2) { return dq::sincFromSquared(x2); },
+      [](Ld x2) { return test::sincRef(x2); }, 1.0);
   // sinc(x) squares x itself: probe x around sqrt(threshold).
   const T root = std::sqrt(dq::kSincSeriesMaxX2<T>);
   for (const T x : {std::nextafter(root, T(0)), root, std::nextafter(root, T(1))}) {
     const Ld xl = x;
-    EXPECT_LE(ulpError<T>(dq::sinc(x), test::sincRef(xl * xl)), 1.5) << "sinc at " << static_cast<double>(x);
+    EXPECT_LE(ulpError<T>(dq::sinc(x), test::sincRef(xl * xl)), 1.5)
+        << "sinc at " << static_cast<double>(x);
     EXPECT_LE(ulpError<T>(dq::sinc(T(-x)), test::sincRef(xl * xl)), 1.5);
   }
 }
 
 TYPED_TEST(ScalarThreshold, Cos) {
   using T = TypeParam;
-  probeThreshold<T>("cosFromSquared", dq::kSincSeriesMaxX2<T>, [](T x2) { return dq::cosFromSquared(x2); },
-                    [](Ld x2) { return test::cosRef(x2); }, 1.0);
+  probeThreshold<T>(
+      "cosFromSquared", dq::kSincSeriesMaxX2<T>, [](T x2) { return dq::cosFromSquared(x2); },
+      [](Ld x2) { return test::cosRef(x2); }, 1.0);
 }
 
 TYPED_TEST(ScalarThreshold, OneMinusCos) {
   using T = TypeParam;
   // The sinc threshold seen through x2/4.
-  probeThreshold<T>("oneMinusCosOverX2", T(4) * dq::kSincSeriesMaxX2<T>,
-                    [](T x2) { return dq::oneMinusCosOverX2(x2); },
-                    [](Ld x2) { return test::oneMinusCosOverX2Ref(x2); }, 2.0);
+  probeThreshold<T>(
+      "oneMinusCosOverX2", T(4) * dq::kSincSeriesMaxX2<T>,
+      [](T x2) { return dq::oneMinusCosOverX2(x2); },
+      [](Ld x2) { return test::oneMinusCosOverX2Ref(x2); }, 2.0);
 }
 
 TYPED_TEST(ScalarThreshold, XMinusSin) {
   using T = TypeParam;
-  probeThreshold<T>("xMinusSinOverX3", dq::kXMinusSinSeriesMaxX2<T>, [](T x2) { return dq::xMinusSinOverX3(x2); },
-                    [](Ld x2) { return test::xMinusSinOverX3Ref(x2); }, 2.0);
+  probeThreshold<T>(
+      "xMinusSinOverX3", dq::kXMinusSinSeriesMaxX2<T>, [](T x2) { return dq::xMinusSinOverX3(x2); },
+      [](Ld x2) { return test::xMinusSinOverX3Ref(x2); }, 2.0);
 }
 
 TYPED_TEST(ScalarThreshold, AtanOverX) {
@@ -172,7 +188,8 @@ TYPED_TEST(ScalarThreshold, AtanOverX) {
   for (const T w : {T(1), T(0.7), T(1e-3), T(25)}) {
     const T thr = dq::kAtanSeriesMaxRatio2<T> * w * w;
     probeThreshold<T>(
-        "atan2OverX(w = " + std::to_string(w) + ")", thr, [w](T s2) { return dq::atan2OverX(s2, w); },
+        "atan2OverX(w = " + std::to_string(w) + ")", thr,
+        [w](T s2) { return dq::atan2OverX(s2, w); },
         [w](Ld s2) { return test::atan2OverXRef(s2, static_cast<Ld>(w)); }, 1.5);
   }
 }
@@ -181,8 +198,9 @@ TYPED_TEST(ScalarThreshold, JrInv) {
   using T = TypeParam;
   // Both sides within a few ulp: the series runs up to x^2 = 6 (22 terms), where the closed
   // form 1/x^2 - cot(x/2)/(2x) has stopped cancelling badly.
-  probeThreshold<T>("jrInvCoefficient", dq::kJrInvSeriesMaxX2<T>, [](T x2) { return dq::jrInvCoefficient(x2); },
-                    [](Ld x2) { return test::jrInvCoefficientRef(x2); }, 1.0, 3.0);
+  probeThreshold<T>(
+      "jrInvCoefficient", dq::kJrInvSeriesMaxX2<T>, [](T x2) { return dq::jrInvCoefficient(x2); },
+      [](Ld x2) { return test::jrInvCoefficientRef(x2); }, 1.0, 3.0);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -196,9 +214,10 @@ double worstUlp(T lo, T hi, int n, const F& f, const R& ref, bool absolute = fal
   for (int i = 0; i < n; ++i) {
     const T x = static_cast<T>(lo + (hi - lo) * u(rng));
     const Ld r = ref(static_cast<Ld>(x));
-    const double e = absolute ? static_cast<double>(std::fabs(static_cast<Ld>(f(x)) - r) /
-                                                    static_cast<Ld>(std::numeric_limits<T>::epsilon()))
-                              : ulpError<T>(f(x), r);
+    const double e = absolute
+                         ? static_cast<double>(std::fabs(static_cast<Ld>(f(x)) - r) /
+                                               static_cast<Ld>(std::numeric_limits<T>::epsilon()))
+                         : ulpError<T>(f(x), r);
     worst = std::max(worst, e);
   }
   return worst;
@@ -209,27 +228,34 @@ TYPED_TEST(ScalarThreshold, AccuracyScans) {
   const T quarter_pi2 = T(M_PI * M_PI / 4);
   const T pi2 = T(M_PI * M_PI);
   // sinc(x), cos(x) for x <= pi/2 (quatExp uses theta/2).
-  EXPECT_LE(worstUlp<T>(T(0), quarter_pi2, 20000, [](T y) { return dq::sincFromSquared(y); },
-                        [](Ld y) { return test::sincRef(y); }),
+  EXPECT_LE(worstUlp<T>(
+                T(0), quarter_pi2, 20000, [](T y) { return dq::sincFromSquared(y); },
+                [](Ld y) { return test::sincRef(y); }),
             1.5);
-  EXPECT_LE(worstUlp<T>(T(0), quarter_pi2, 20000, [](T y) { return dq::cosFromSquared(y); },
-                        [](Ld y) { return test::cosRef(y); }, true),
+  EXPECT_LE(worstUlp<T>(
+                T(0), quarter_pi2, 20000, [](T y) { return dq::cosFromSquared(y); },
+                [](Ld y) { return test::cosRef(y); }, true),
             1.0);
-  EXPECT_LE(worstUlp<T>(T(0), pi2, 20000, [](T y) { return dq::oneMinusCosOverX2(y); },
-                        [](Ld y) { return test::oneMinusCosOverX2Ref(y); }),
+  EXPECT_LE(worstUlp<T>(
+                T(0), pi2, 20000, [](T y) { return dq::oneMinusCosOverX2(y); },
+                [](Ld y) { return test::oneMinusCosOverX2Ref(y); }),
             2.5);
-  EXPECT_LE(worstUlp<T>(T(0), pi2, 20000, [](T y) { return dq::xMinusSinOverX3(y); },
-                        [](Ld y) { return test::xMinusSinOverX3Ref(y); }),
+  EXPECT_LE(worstUlp<T>(
+                T(0), pi2, 20000, [](T y) { return dq::xMinusSinOverX3(y); },
+                [](Ld y) { return test::xMinusSinOverX3Ref(y); }),
             2.5);
-  EXPECT_LE(worstUlp<T>(T(0), T(1), 20000, [](T s2) { return dq::atan2OverX(s2, T(0.5)); },
-                        [](Ld s2) { return test::atan2OverXRef(s2, 0.5L); }),
+  EXPECT_LE(worstUlp<T>(
+                T(0), T(1), 20000, [](T s2) { return dq::atan2OverX(s2, T(0.5)); },
+                [](Ld s2) { return test::atan2OverXRef(s2, 0.5L); }),
             2.0);
   // Jr^-1 coefficient: a few ulp on both sides of the threshold.
-  EXPECT_LE(worstUlp<T>(T(0), dq::kJrInvSeriesMaxX2<T>, 20000, [](T y) { return dq::jrInvCoefficient(y); },
-                        [](Ld y) { return test::jrInvCoefficientRef(y); }),
+  EXPECT_LE(worstUlp<T>(
+                T(0), dq::kJrInvSeriesMaxX2<T>, 20000, [](T y) { return dq::jrInvCoefficient(y); },
+                [](Ld y) { return test::jrInvCoefficientRef(y); }),
             2.0);
-  EXPECT_LE(worstUlp<T>(dq::kJrInvSeriesMaxX2<T>, pi2, 20000, [](T y) { return dq::jrInvCoefficient(y); },
-                        [](Ld y) { return test::jrInvCoefficientRef(y); }),
+  EXPECT_LE(worstUlp<T>(
+                dq::kJrInvSeriesMaxX2<T>, pi2, 20000, [](T y) { return dq::jrInvCoefficient(y); },
+                [](Ld y) { return test::jrInvCoefficientRef(y); }),
             3.0);
 }
 
@@ -261,9 +287,11 @@ template <typename F, typename R>
 void checkJetDerivative(const std::string& name, double x, const F& f, const R& ref, double tol) {
   const Jet1 y = f(Jet1(x, 0));
   EXPECT_LE(ulpError<double>(y.a, ref(x)), 4.0) << name;
-  const Ld h = std::min(1e-5L * std::max(1.0L, std::fabs(static_cast<Ld>(x))), 0.5L * std::fabs(static_cast<Ld>(x)));
+  const Ld h = std::min(1e-5L * std::max(1.0L, std::fabs(static_cast<Ld>(x))),
+                        0.5L * std::fabs(static_cast<Ld>(x)));
   const Ld fd = (ref(x + h) - ref(x - h)) / (2 * h);
-  EXPECT_NEAR(y.v[0], static_cast<double>(fd), tol * std::max(1.0L, std::fabs(fd))) << name << " at " << x;
+  EXPECT_NEAR(y.v[0], static_cast<double>(fd), tol * std::max(1.0L, std::fabs(fd)))
+      << name << " at " << x;
 }
 
 TEST(ScalarJet, DerivativesAtZero) {
@@ -285,17 +313,22 @@ TEST(ScalarJet, DerivativesAcrossThresholds) {
   const auto jr_ref = [](Ld y) { return test::jrInvCoefficientRef(y); };
   const auto atan_ref = [](Ld s2) { return test::atan2OverXRef(s2, 1.0L); };
   for (const double y : {1e-8, 0.05, std::nextafter(0.1, 0.0), 0.1, 1.5, 2.0}) {
-    checkJetDerivative("sincFromSquared", y, [](Jet1 x) { return dq::sincFromSquared(x); }, sinc_ref, 1e-9);
-    checkJetDerivative("cosFromSquared", y, [](Jet1 x) { return dq::cosFromSquared(x); }, cos_ref, 1e-9);
+    checkJetDerivative(
+        "sincFromSquared", y, [](Jet1 x) { return dq::sincFromSquared(x); }, sinc_ref, 1e-9);
+    checkJetDerivative(
+        "cosFromSquared", y, [](Jet1 x) { return dq::cosFromSquared(x); }, cos_ref, 1e-9);
   }
   for (const double y : {1e-8, 1.0, std::nextafter(2.0, 0.0), 2.0, 5.0}) {
-    checkJetDerivative("xMinusSinOverX3", y, [](Jet1 x) { return dq::xMinusSinOverX3(x); }, xms_ref, 1e-9);
+    checkJetDerivative(
+        "xMinusSinOverX3", y, [](Jet1 x) { return dq::xMinusSinOverX3(x); }, xms_ref, 1e-9);
   }
   for (const double y : {1e-8, 0.5, std::nextafter(1.0, 0.0), 1.0, 4.0, 9.0}) {
-    checkJetDerivative("jrInvCoefficient", y, [](Jet1 x) { return dq::jrInvCoefficient(x); }, jr_ref, 1e-9);
+    checkJetDerivative(
+        "jrInvCoefficient", y, [](Jet1 x) { return dq::jrInvCoefficient(x); }, jr_ref, 1e-9);
   }
   for (const double s2 : {1e-8, std::nextafter(0.01, 0.0), 0.01, 0.5, 3.0}) {
-    checkJetDerivative("atan2OverX", s2, [](Jet1 x) { return dq::atan2OverX(x, Jet1(1.0)); }, atan_ref, 1e-9);
+    checkJetDerivative(
+        "atan2OverX", s2, [](Jet1 x) { return dq::atan2OverX(x, Jet1(1.0)); }, atan_ref, 1e-9);
   }
 }
 
@@ -336,8 +369,11 @@ TEST(ScalarSeries, JacobianCoefficientDerivatives) {
     const Ld sign = (k % 2) ? 1.0L : -1.0L;
     const Ld r1 = sign * Ld(k + 1) / factorialLd(2 * k + 4);
     const Ld r2 = sign * Ld(k + 1) / factorialLd(2 * k + 5);
-    EXPECT_LE(std::fabs(dq::kOneMinusCosOverX2DerivativeSeries[k] - r1), 16 * kLdEps * std::fabs(r1)) << k;
-    EXPECT_LE(std::fabs(dq::kXMinusSinOverX3DerivativeSeries[k] - r2), 16 * kLdEps * std::fabs(r2)) << k;
+    EXPECT_LE(std::fabs(dq::kOneMinusCosOverX2DerivativeSeries[k] - r1),
+              16 * kLdEps * std::fabs(r1))
+        << k;
+    EXPECT_LE(std::fabs(dq::kXMinusSinOverX3DerivativeSeries[k] - r2), 16 * kLdEps * std::fabs(r2))
+        << k;
   }
   EXPECT_EQ(dq::kOneMinusCosOverX2DerivativeSeries[0], -1.0L / 24.0L);
   EXPECT_EQ(dq::kXMinusSinOverX3DerivativeSeries[0], -1.0L / 120.0L);
@@ -362,12 +398,15 @@ TEST(ScalarSeries, JacobianCoefficientDerivatives) {
 
 TYPED_TEST(ScalarThreshold, JacobianCoefficientDerivatives) {
   using T = TypeParam;
-  const T ta = dq::kOneMinusCosDerivativeSeriesMaxX2<T>, tb = dq::kXMinusSinDerivativeSeriesMaxX2<T>;
+  const T ta = dq::kOneMinusCosDerivativeSeriesMaxX2<T>,
+          tb = dq::kXMinusSinDerivativeSeriesMaxX2<T>;
   for (const T y : {std::nextafter(ta, T(0)), ta, std::nextafter(ta, T(100))}) {
-    EXPECT_LE(ulpError<T>(dq::jacobianCoefficientDerivatives(y).one_minus_cos, aPrimeRef(y)), 5.0) << y;
+    EXPECT_LE(ulpError<T>(dq::jacobianCoefficientDerivatives(y).one_minus_cos, aPrimeRef(y)), 5.0)
+        << y;
   }
   for (const T y : {std::nextafter(tb, T(0)), tb, std::nextafter(tb, T(100))}) {
-    EXPECT_LE(ulpError<T>(dq::jacobianCoefficientDerivatives(y).x_minus_sin, bPrimeRef(y)), 5.0) << y;
+    EXPECT_LE(ulpError<T>(dq::jacobianCoefficientDerivatives(y).x_minus_sin, bPrimeRef(y)), 5.0)
+        << y;
   }
   // Over the range the SE3 Jacobians and SQUAD use (|x| <= pi), both branches.
   std::mt19937_64 rng(2);
@@ -375,7 +414,8 @@ TYPED_TEST(ScalarThreshold, JacobianCoefficientDerivatives) {
   double wa = 0, wb = 0;
   for (int i = 0; i < 20000; ++i) {
     const T y = static_cast<T>(u(rng));
-    wa = std::max(wa, ulpError<T>(dq::jacobianCoefficientDerivatives(y).one_minus_cos, aPrimeRef(y)));
+    wa = std::max(wa,
+                  ulpError<T>(dq::jacobianCoefficientDerivatives(y).one_minus_cos, aPrimeRef(y)));
     wb = std::max(wb, ulpError<T>(dq::jacobianCoefficientDerivatives(y).x_minus_sin, bPrimeRef(y)));
   }
   EXPECT_LE(wa, 5.0);

@@ -21,7 +21,8 @@ using dq::DualQuaterniond;
 using test::kEps;
 using test::Vector6d;
 
-const double kTs[] = {0.0, 1e-12, 0.1, 0.25, 0.5 - 1e-16, 0.5, 0.5 + 1e-16, 0.7, 0.9, 1.0 - 1e-12, 1.0};
+const double kTs[] = {0.0,         1e-12, 0.1, 0.25,        0.5 - 1e-16, 0.5,
+                      0.5 + 1e-16, 0.7,   0.9, 1.0 - 1e-12, 1.0};
 
 std::vector<std::pair<DualQuaterniond, DualQuaterniond>> samplePairs() {
   std::mt19937_64 rng(1);
@@ -51,13 +52,16 @@ TEST(Sclerp, ReproducesConstantTwistMotion) {
     if (s.xi.tail<3>().norm() > M_PI - 1e-6) continue;
     const DualQuaterniond a = test::randomPose(rng, 5.0);
     const DualQuaterniond b = a * DualQuaterniond::exp(s.xi);
-    EXPECT_LE((dq::sclerpBodyTwist(a, b) - s.xi).cwiseAbs().maxCoeff(), 64 * kEps * std::max(1.0, s.xi.norm()));
+    EXPECT_LE((dq::sclerpBodyTwist(a, b) - s.xi).cwiseAbs().maxCoeff(),
+              64 * kEps * std::max(1.0, s.xi.norm()));
     for (double t : kTs) {
       const dq::DualQuaternion<long double> ref =
-          a.cast<long double>() *
-          dq::DualQuaternion<long double>::exp(static_cast<long double>(t) * s.xi.cast<long double>());
+          a.cast<long double>() * dq::DualQuaternion<long double>::exp(static_cast<long double>(t) *
+                                                                       s.xi.cast<long double>());
       const test::PoseL ref_pose{ref.rotationMatrix(), ref.translation()};
-      EXPECT_LE(test::poseErrorL(dq::sclerp(a, b, t), ref_pose), 64 * kEps * std::max(1.0, s.xi.norm())) << t;
+      EXPECT_LE(test::poseErrorL(dq::sclerp(a, b, t), ref_pose),
+                64 * kEps * std::max(1.0, s.xi.norm()))
+          << t;
     }
   }
 }
@@ -69,7 +73,8 @@ TEST(Sclerp, ZeroPitchOffsetAxisFollowsCircle) {
   const Eigen::Vector3d c(1.5, 0.5, -2.0);
   const double th = 2.5;
   const DualQuaterniond to_c = DualQuaterniond::fromTranslation(c);
-  const DualQuaterniond b = to_c * DualQuaterniond::fromRotation(dq::quatExp(Eigen::Vector3d(th * l))) * to_c.inverse();
+  const DualQuaterniond b =
+      to_c * DualQuaterniond::fromRotation(dq::quatExp(Eigen::Vector3d(th * l))) * to_c.inverse();
   const DualQuaterniond a = DualQuaterniond::identity();
   const Eigen::Vector3d centre = c - c.dot(l) * l;
   for (int k = 0; k <= 20; ++k) {
@@ -105,10 +110,14 @@ TEST(Sclerp, NearPureTranslation) {
     const DualQuaterniond b = a * DualQuaterniond::exp(xi);
     for (double t : kTs) {
       const dq::DualQuaternion<long double> al = a.cast<long double>(), bl = b.cast<long double>();
-      const dq::DualQuaternion<long double> ref = al * (al.inverse() * bl).pow(static_cast<long double>(t));
+      const dq::DualQuaternion<long double> ref =
+          al * (al.inverse() * bl).pow(static_cast<long double>(t));
       const DualQuaterniond q = dq::sclerp(a, b, t);
-      EXPECT_LE(static_cast<double>((test::poseL(q).t - ref.translation()).norm()), 32 * kEps * 1e3) << t;
-      EXPECT_LE(static_cast<double>((test::poseL(q).R - ref.rotationMatrix()).cwiseAbs().maxCoeff()), 8 * kEps);
+      EXPECT_LE(static_cast<double>((test::poseL(q).t - ref.translation()).norm()), 32 * kEps * 1e3)
+          << t;
+      EXPECT_LE(
+          static_cast<double>((test::poseL(q).R - ref.rotationMatrix()).cwiseAbs().maxCoeff()),
+          8 * kEps);
     }
   }
 }
@@ -123,12 +132,14 @@ TEST(Sclerp, RotationsPiApart) {
     // At pi exactly, w = 0 (quatExp would give cos(pi/2) = 6e-17).
     const Eigen::Quaterniond r = angle == M_PI ? dq::quatFromXyzw(axis.x(), axis.y(), axis.z(), 0.0)
                                                : dq::quatExp(Eigen::Vector3d(angle * axis));
-    const DualQuaterniond rel = DualQuaterniond::fromRotationTranslation(r, Eigen::Vector3d(0.5, -1.0, 2.0));
+    const DualQuaterniond rel =
+        DualQuaterniond::fromRotationTranslation(r, Eigen::Vector3d(0.5, -1.0, 2.0));
     const DualQuaterniond b = a * rel;
     for (double t : kTs) {
       const DualQuaterniond q = dq::sclerp(a, b, t);
       EXPECT_TRUE(q.coeffs().allFinite());
-      EXPECT_NEAR(static_cast<double>(test::angleBetween(a.real(), q.real())), t * angle, 16 * kEps) << t;
+      EXPECT_NEAR(static_cast<double>(test::angleBetween(a.real(), q.real())), t * angle, 16 * kEps)
+          << t;
       EXPECT_NEAR(q.real().coeffs().norm(), 1.0, 4 * kEps);
     }
     EXPECT_TRUE(test::sameDq(dq::sclerp(a, b, 1.0), b, 0.0));
@@ -139,7 +150,8 @@ TEST(Sclerp, AntipodalInputsSameResult) {
   for (const auto& [a, b] : samplePairs()) {
     for (double t : kTs) {
       EXPECT_EQ(dq::sclerp(a, b, t).coeffs(), dq::sclerp(a, DualQuaterniond(-b), t).coeffs()) << t;
-      EXPECT_TRUE(test::sameDq(dq::sclerp(DualQuaterniond(-a), b, t), dq::sclerp(a, b, t), 0.0)) << t;
+      EXPECT_TRUE(test::sameDq(dq::sclerp(DualQuaterniond(-a), b, t), dq::sclerp(a, b, t), 0.0))
+          << t;
     }
   }
 }
@@ -152,8 +164,8 @@ TEST(Sclerp, ShortestPath) {
     const double full = static_cast<double>(test::angleBetween(a.real(), b.real()));
     EXPECT_LE(full, M_PI);
     EXPECT_LE(dq::sclerpBodyTwist(a, b).tail<3>().norm(), M_PI);
-    EXPECT_NEAR(static_cast<double>(test::angleBetween(a.real(), dq::sclerp(a, b, 0.5).real())), 0.5 * full,
-                16 * kEps);
+    EXPECT_NEAR(static_cast<double>(test::angleBetween(a.real(), dq::sclerp(a, b, 0.5).real())),
+                0.5 * full, 16 * kEps);
   }
 }
 
@@ -164,7 +176,8 @@ TEST(Sclerp, LeftInvariant) {
     for (double t : {0.0, 0.3, 0.5, 0.8, 1.0}) {
       const DualQuaterniond lhs = dq::sclerp(DualQuaterniond(c * a), DualQuaterniond(c * b), t);
       const double scale = std::max(1.0, lhs.dual().coeffs().norm());
-      EXPECT_TRUE(test::sameDq(lhs, DualQuaterniond(c * dq::sclerp(a, b, t)), 64 * kEps * scale)) << t;
+      EXPECT_TRUE(test::sameDq(lhs, DualQuaterniond(c * dq::sclerp(a, b, t)), 64 * kEps * scale))
+          << t;
     }
   }
 }
@@ -174,8 +187,8 @@ TEST(Sclerp, ContinuousAcrossHalf) {
   for (const auto& [a, b] : samplePairs()) {
     const double h = std::nextafter(0.5, 1.0);
     const double l = std::nextafter(0.5, 0.0);
-    EXPECT_TRUE(
-        test::sameDq(dq::sclerp(a, b, l), dq::sclerp(a, b, h), 64 * kEps * std::max(1.0, b.dual().coeffs().norm())));
+    EXPECT_TRUE(test::sameDq(dq::sclerp(a, b, l), dq::sclerp(a, b, h),
+                             64 * kEps * std::max(1.0, b.dual().coeffs().norm())));
   }
 }
 
@@ -185,14 +198,17 @@ TEST(Sclerp, Extrapolation) {
   const Vector6d xi = test::twist(Eigen::Vector3d(0.5, 0.2, -1.0), Eigen::Vector3d(0.4, -0.3, 0.8));
   const DualQuaterniond b = a * DualQuaterniond::exp(xi);
   for (double t : {-0.5, 1.5, 2.0}) {
-    EXPECT_TRUE(test::sameDq(dq::sclerp(a, b, t), DualQuaterniond(a * DualQuaterniond::exp(t * xi)), 64 * kEps)) << t;
+    EXPECT_TRUE(test::sameDq(dq::sclerp(a, b, t), DualQuaterniond(a * DualQuaterniond::exp(t * xi)),
+                             64 * kEps))
+        << t;
   }
 }
 
 // ---------------------------------------------------------------------------------------
 // twists and derivatives
 
-Eigen::VectorXd translationAt(const DualQuaterniond& a, const DualQuaterniond& b, double t, const Eigen::Vector3d& x) {
+Eigen::VectorXd translationAt(const DualQuaterniond& a, const DualQuaterniond& b, double t,
+                              const Eigen::Vector3d& x) {
   return dq::sclerp(a, b, t).transformPoint(x);
 }
 
@@ -202,13 +218,16 @@ TEST(Sclerp, TwistsAndVelocitiesMatchCentralDifferences) {
     if (dq::sclerpBodyTwist(a, b).tail<3>().norm() > M_PI - 1e-3) continue;
     const dq::ScrewInterpolator<double> path(a, b);
     const Eigen::Vector3d x = test::randomUnit(rng);
-    const double scale = std::max(1.0, path.bodyTwist().squaredNorm()) * std::max(1.0, b.translation().norm());
+    const double scale =
+        std::max(1.0, path.bodyTwist().squaredNorm()) * std::max(1.0, b.translation().norm());
     for (double t : {0.0, 0.2, 0.5, 0.75, 1.0}) {
       const auto pos = [&](double s) { return translationAt(a, b, s, x); };
       const auto origin = [&](double s) { return translationAt(a, b, s, Eigen::Vector3d::Zero()); };
       const Eigen::VectorXd v_num = test::centralDiff1(pos, t, 1e-5);
       EXPECT_LE((path.velocity(t, x) - v_num).norm(), 1e-8 * scale) << t;
-      EXPECT_LE((dq::sclerpVelocity(a, b, t) - test::centralDiff1(origin, t, 1e-5)).norm(), 1e-8 * scale) << t;
+      EXPECT_LE((dq::sclerpVelocity(a, b, t) - test::centralDiff1(origin, t, 1e-5)).norm(),
+                1e-8 * scale)
+          << t;
       const double h = 1e-4;
       const Eigen::VectorXd acc_num = (pos(t + h) - 2 * pos(t) + pos(t - h)) / (h * h);
       EXPECT_LE((path.acceleration(t, x) - acc_num).norm(), 1e-5 * scale) << t;
@@ -218,14 +237,17 @@ TEST(Sclerp, TwistsAndVelocitiesMatchCentralDifferences) {
       const Vector6d world = dq::sclerpWorldTwist(a, b, t);
       EXPECT_LE((world.head<3>() - path.velocity(t)).norm(), 16 * kEps * scale);
       const double k = 1e-6;
-      const Eigen::Quaterniond rp = dq::sclerp(a, b, t + k).real(), rm = dq::sclerp(a, b, t - k).real();
+      const Eigen::Quaterniond rp = dq::sclerp(a, b, t + k).real(),
+                               rm = dq::sclerp(a, b, t - k).real();
       const Eigen::Vector3d w_num = dq::quatLog(Eigen::Quaterniond(rp * rm.conjugate())) / (2 * k);
       EXPECT_LE((world.tail<3>() - w_num).norm(), 1e-8 * scale) << t;
-      // Spatial twist: q'(t) q(t)^-1 = (omega_w + eps v_s)/2 with v_s = dp/dt - omega_w x p; constant.
+      // Spatial twist: q'(t) q(t)^-1 = (omega_w + eps v_s)/2 with v_s = dp/dt - omega_w x p;
+      // constant.
       const Vector6d spatial = path.spatialTwist();
       const Eigen::Vector3d p = path(t).translation();
       EXPECT_LE((spatial.tail<3>() - world.tail<3>()).norm(), 64 * kEps * scale);
-      EXPECT_LE((spatial.head<3>() - (world.head<3>() - world.tail<3>().cross(p))).norm(), 64 * kEps * scale);
+      EXPECT_LE((spatial.head<3>() - (world.head<3>() - world.tail<3>().cross(p))).norm(),
+                64 * kEps * scale);
     }
   }
 }
@@ -250,11 +272,14 @@ TEST(Sclerp, FloatInstantiation) {
     const DualQuaterniond ad = test::randomPose(rng), bd = test::randomPose(rng);
     const dq::DualQuaternionf a = ad.cast<float>(), b = bd.cast<float>();
     EXPECT_EQ(dq::sclerp(a, b, 0.0f).coeffs(), a.coeffs());
-    EXPECT_EQ(dq::sclerp(a, b, 0.25).coeffs(), dq::sclerp(a, b, 0.25f).coeffs());  // t converts to Scalar
+    EXPECT_EQ(dq::sclerp(a, b, 0.25).coeffs(),
+              dq::sclerp(a, b, 0.25f).coeffs());  // t converts to Scalar
     for (float t : {0.0f, 0.3f, 0.5f, 0.8f, 1.0f}) {
       const dq::DualQuaternionf q = dq::sclerp(a, b, t);
-      const DualQuaterniond qd = dq::sclerp(a.cast<double>(), b.cast<double>(), static_cast<double>(t));
-      const double cond = 1.0 / std::max(1e-3, std::cos(0.5 * dq::sclerpBodyTwist(ad, bd).tail<3>().norm()));
+      const DualQuaterniond qd =
+          dq::sclerp(a.cast<double>(), b.cast<double>(), static_cast<double>(t));
+      const double cond =
+          1.0 / std::max(1e-3, std::cos(0.5 * dq::sclerpBodyTwist(ad, bd).tail<3>().norm()));
       EXPECT_TRUE(test::sameDq(q.cast<double>(), qd, 64 * feps * cond)) << t;
     }
   }
@@ -272,9 +297,11 @@ TEST(Sclerp, JetDerivativeInTimeAndInputs) {
     const DualQuaterniond half_xi(dq::pureQuat(Eigen::Vector3d(0.5 * xi.tail<3>())),
                                   dq::pureQuat(Eigen::Vector3d(0.5 * xi.head<3>())));
     for (double t : {0.0, 0.3, 0.5, 0.7, 1.0}) {
-      const Eigen::Matrix<Jet1, 8, 1> c = dq::sclerp(a.cast<Jet1>(), b.cast<Jet1>(), Jet1(t, 0)).coeffs();
+      const Eigen::Matrix<Jet1, 8, 1> c =
+          dq::sclerp(a.cast<Jet1>(), b.cast<Jet1>(), Jet1(t, 0)).coeffs();
       const Eigen::Matrix<double, 8, 1> expected = (dq::sclerp(a, b, t) * half_xi).coeffs();
-      for (int k = 0; k < 8; ++k) EXPECT_NEAR(c[k].v[0], expected[k], 1e-13 * std::max(1.0, expected.norm())) << t;
+      for (int k = 0; k < 8; ++k)
+        EXPECT_NEAR(c[k].v[0], expected[k], 1e-13 * std::max(1.0, expected.norm())) << t;
     }
     // Derivative w.r.t. a right perturbation of b: b exp(delta).
     const double t = 0.35;
@@ -283,7 +310,8 @@ TEST(Sclerp, JetDerivativeInTimeAndInputs) {
     const dq::DualQuaternion<Jet6> bj = b.cast<Jet6>() * dq::DualQuaternion<Jet6>::exp(delta);
     const Eigen::Matrix<Jet6, 8, 1> c = dq::sclerp(a.cast<Jet6>(), bj, Jet6(t)).coeffs();
     const auto f = [&](const Eigen::VectorXd& d) {
-      return Eigen::VectorXd(dq::sclerp(a, DualQuaterniond(b * DualQuaterniond::exp(Vector6d(d))), t).coeffs());
+      return Eigen::VectorXd(
+          dq::sclerp(a, DualQuaterniond(b * DualQuaterniond::exp(Vector6d(d))), t).coeffs());
     };
     const Eigen::MatrixXd Jn = test::centralDiff(f, Eigen::VectorXd::Zero(6), 1e-6);
     Eigen::MatrixXd J(8, 6);

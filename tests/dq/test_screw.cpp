@@ -20,14 +20,16 @@ using test::kEps;
 using test::Vector6d;
 
 // Rotation th about the line through c with direction l, then slide d along l.
-DualQuaterniond screwMotion(const Eigen::Vector3d& l, const Eigen::Vector3d& c, double th, double d) {
+DualQuaterniond screwMotion(const Eigen::Vector3d& l, const Eigen::Vector3d& c, double th,
+                            double d) {
   const DualQuaterniond to_c = DualQuaterniond::fromTranslation(c);
   const DualQuaterniond rot = DualQuaterniond::fromRotation(dq::quatExp(Eigen::Vector3d(th * l)));
   return DualQuaterniond::fromTranslation(d * l) * to_c * rot * to_c.inverse();
 }
 
 void expectScrewWellFormed(const dq::Screw<double>& s) {
-  EXPECT_TRUE(s.axis.allFinite() && s.moment.allFinite() && std::isfinite(s.angle) && std::isfinite(s.pitch));
+  EXPECT_TRUE(s.axis.allFinite() && s.moment.allFinite() && std::isfinite(s.angle) &&
+              std::isfinite(s.pitch));
   EXPECT_NEAR(s.axis.norm(), 1.0, 2 * kEps);
   EXPECT_LE(std::fabs(s.axis.dot(s.moment)), 8 * kEps * std::max(1.0, s.moment.norm()));
   EXPECT_GE(s.angle, 0.0);
@@ -71,7 +73,7 @@ TEST(Screw, TwistEqualsLog) {
     EXPECT_LE((dq::screwTwist(s) - xi).cwiseAbs().maxCoeff(), 32 * kEps * std::max(1.0, xi.norm()))
         << q.coeffs().transpose();
     EXPECT_TRUE(test::sameDq(DualQuaterniond::exp(dq::screwTwist(s)), dq::fromScrew(s),
-                               32 * kEps * std::max(1.0, xi.norm())));
+                             32 * kEps * std::max(1.0, xi.norm())));
   }
 }
 
@@ -117,7 +119,9 @@ TEST(Screw, ZeroPitchOffsetAxisFollowsCircle) {
     EXPECT_NEAR(t.dot(l), 0.0, 16 * kEps);
     // The origin has turned by the screw angle about l, seen from the centre.
     const Eigen::Vector3d a = -centre, b = t - centre;
-    EXPECT_NEAR(std::atan2(l.dot(a.cross(b)), a.dot(b)), std::remainder(s.angle, 2 * M_PI), 32 * kEps) << k;
+    EXPECT_NEAR(std::atan2(l.dot(a.cross(b)), a.dot(b)), std::remainder(s.angle, 2 * M_PI),
+                32 * kEps)
+        << k;
     // And the points of the axis stay fixed.
     EXPECT_LE((q.transformPoint(Eigen::Vector3d(c + 5.0 * l)) - (c + 5.0 * l)).norm(), 32 * kEps);
   }
@@ -145,7 +149,8 @@ TEST(Screw, NearPiAndPastFold) {
     const Eigen::Vector3d axis = test::randomUnit(rng);
     const double sn = std::sqrt(1 - w * w);
     const DualQuaterniond q = DualQuaterniond::fromRotationTranslation(
-        dq::quatFromXyzw(sn * axis.x(), sn * axis.y(), sn * axis.z(), w), Eigen::Vector3d(1.0, 2.0, -3.0));
+        dq::quatFromXyzw(sn * axis.x(), sn * axis.y(), sn * axis.z(), w),
+        Eigen::Vector3d(1.0, 2.0, -3.0));
     const dq::Screw<double> s = dq::toScrew(q);
     expectScrewWellFormed(s);
     EXPECT_NEAR(s.angle, 2 * std::atan2(sn, std::fabs(w)), 4 * kEps);
@@ -178,7 +183,8 @@ TEST(Screw, JetDerivativesMatchCentralDifferences) {
   using Jet = ceres::Jet<double, 6>;
   std::mt19937_64 rng(5);
   for (int i = 0; i < 10; ++i) {
-    const Vector6d xi = test::twist(2.0 * test::randomUnit(rng), (0.2 + 0.25 * i) * test::randomUnit(rng));
+    const Vector6d xi =
+        test::twist(2.0 * test::randomUnit(rng), (0.2 + 0.25 * i) * test::randomUnit(rng));
     Eigen::Matrix<Jet, 6, 1> x;
     for (int k = 0; k < 6; ++k) x[k] = Jet(xi[k], k);
     const dq::Screw<Jet> s = dq::toScrew(dq::DualQuaternion<Jet>::exp(x));

@@ -26,12 +26,12 @@ namespace {
 
 using dq::DualQuaterniond;
 using dq::KnotVector;
+using Eigen::Quaterniond;
+using Eigen::Vector3d;
 using test::GroupTesting;
 using test::sampleValue;
 using test::sampleVelocity;
 using test::Vector6d;
-using Eigen::Quaterniond;
-using Eigen::Vector3d;
 
 using So3 = dq::So3Group<double>;
 using Se3 = dq::Se3Group<double>;
@@ -49,11 +49,13 @@ using SplineOf = dq::SplineOn<G>;
 
 template <typename G>
 SplineOf<G> interpolate(int k, const std::vector<double>& t, const Elements<G>& x,
-                        const dq::InterpolationOptions& options = {}, dq::InterpolationReport* report = nullptr) {
+                        const dq::InterpolationOptions& options = {},
+                        dq::InterpolationReport* report = nullptr) {
   return dq::interpolateSpline<G>(k, t, x, options, report);
 }
 
-/// Smooth body velocity (twist [v; omega] on SE3, omega on SO3), the angular part scaled by `speed`.
+/// Smooth body velocity (twist [v; omega] on SE3, omega on SO3), the angular part scaled by
+/// `speed`.
 template <typename G>
 typename G::Tangent velocityAt(double t, double speed) {
   const Vector3d w(std::sin(1.3 * t), 0.7 * std::cos(0.9 * t + 1.0), 0.5 + 0.4 * std::sin(2.1 * t));
@@ -80,7 +82,8 @@ Elements<G> integrate(const std::vector<double>& times, double speed) {
   for (double target : times) {
     while (t < target) {
       const double h = std::min(2e-4, target - t);
-      x = G::compose(x, G::exp(typename G::Tangent(h * velocityAt<G>(t + 0.5 * h, speed)))).normalized();
+      x = G::compose(x, G::exp(typename G::Tangent(h * velocityAt<G>(t + 0.5 * h, speed))))
+              .normalized();
       t += h;
     }
     out.push_back(x);
@@ -115,14 +118,16 @@ struct KeyframeErrors {
 };
 
 template <typename G>
-KeyframeErrors keyframeErrors(const SplineOf<G>& s, const std::vector<double>& t, const Elements<G>& x) {
+KeyframeErrors keyframeErrors(const SplineOf<G>& s, const std::vector<double>& t,
+                              const Elements<G>& x) {
   KeyframeErrors e;
   for (std::size_t i = 0; i < t.size(); ++i) {
     const typename G::Element p = s.value(t[i]);
     if constexpr (G::kDof == 3) {
       e.rotation = std::max(e.rotation, static_cast<double>(test::angleBetween(p, x[i])));
     } else {
-      e.rotation = std::max(e.rotation, static_cast<double>(test::angleBetween(p.real(), x[i].real())));
+      e.rotation =
+          std::max(e.rotation, static_cast<double>(test::angleBetween(p.real(), x[i].real())));
       e.position = std::max(e.position, (p.translation() - x[i].translation()).norm());
     }
   }
@@ -142,7 +147,8 @@ TYPED_TEST(SplineInterpolateTest, PassesThroughKeyframesWithSignFlips) {
       for (int k = 2; k <= 8; ++k) {
         dq::InterpolationReport report;
         const SplineOf<G> s = interpolate<G>(k, t, x, {}, &report);
-        SCOPED_TRACE(testing::Message() << "k=" << k << " spacing " << static_cast<int>(sp) << " speed " << speed);
+        SCOPED_TRACE(testing::Message()
+                     << "k=" << k << " spacing " << static_cast<int>(sp) << " speed " << speed);
         EXPECT_EQ(s.order(), k);
         EXPECT_TRUE(s.knots() == dq::interpolationKnots(k, t));
         EXPECT_TRUE(report.converged);
@@ -160,7 +166,8 @@ TYPED_TEST(SplineInterpolateTest, PassesThroughKeyframesWithSignFlips) {
           // ulp of the largest keyframe position.
           double scale = 1.0;
           for (const DualQuaterniond& xi : x) scale = std::max(scale, xi.translation().norm());
-          EXPECT_NEAR(report.max_position_error, e.position, 8 * std::numeric_limits<double>::epsilon() * scale);
+          EXPECT_NEAR(report.max_position_error, e.position,
+                      8 * std::numeric_limits<double>::epsilon() * scale);
         }
       }
     }
@@ -205,16 +212,22 @@ TYPED_TEST(SplineInterpolateTest, ConstantVelocityWithStepsNearPiIsReproducedEve
       typename L::Element ref;
       if constexpr (G::kDof == 3) {
         ref = L::compose(dq::quatCast<long double>(x0),
-                         L::exp(typename L::Tangent(static_cast<long double>(tr / dt) * xi.template cast<long double>())));
+                         L::exp(typename L::Tangent(static_cast<long double>(tr / dt) *
+                                                    xi.template cast<long double>())));
       } else {
         ref = x0.template cast<long double>() *
-              L::exp(typename L::Tangent(static_cast<long double>(tr / dt) * xi.template cast<long double>()));
+              L::exp(typename L::Tangent(static_cast<long double>(tr / dt) *
+                                         xi.template cast<long double>()));
       }
       const dq::SegmentSample<G> es = s.evaluate(tr);
       if constexpr (G::kDof == 3) {
-        ASSERT_LE(test::angleBetween(dq::quatCast<long double>(sampleValue(es)), ref), 1e-11L) << tr;
+        ASSERT_LE(test::angleBetween(dq::quatCast<long double>(sampleValue(es)), ref), 1e-11L)
+            << tr;
       } else {
-        ASSERT_LE(test::poseErrorL(sampleValue(es), test::PoseL{ref.rotationMatrix(), ref.translation()}), 1e-11) << tr;
+        ASSERT_LE(
+            test::poseErrorL(sampleValue(es), test::PoseL{ref.rotationMatrix(), ref.translation()}),
+            1e-11)
+            << tr;
       }
       ASSERT_LE((sampleVelocity(es) - xi / dt).norm(), 1e-8) << tr;
     }
@@ -232,8 +245,10 @@ TYPED_TEST(SplineInterpolateTest, KeyframesNearlyPiApartVaryingMotion) {
     x.push_back(i % 3 == 2 ? G::antipode(p) : p);
     const double angle = M_PI - 0.02 - 0.15 * (0.5 + 0.5 * std::sin(0.3 * i));
     typename G::Tangent step;
-    step.template tail<3>() = angle * Vector3d(std::cos(0.05 * i), std::sin(0.05 * i), 0.3).normalized();
-    if constexpr (G::kDof == 6) step.template head<3>() = Vector3d(0.3 * std::cos(0.2 * i), 0.1, 0.2 * std::sin(0.1 * i));
+    step.template tail<3>() =
+        angle * Vector3d(std::cos(0.05 * i), std::sin(0.05 * i), 0.3).normalized();
+    if constexpr (G::kDof == 6)
+      step.template head<3>() = Vector3d(0.3 * std::cos(0.2 * i), 0.1, 0.2 * std::sin(0.1 * i));
     p = G::compose(p, G::exp(step));
   }
   for (int k = 2; k <= 6; ++k) {
@@ -260,7 +275,8 @@ TYPED_TEST(SplineInterpolateTest, TwoKeyframesGiveTheGeodesic) {
   const std::vector<double> t{1.0, 1.5};
   for (int trial = 0; trial < 3; ++trial) {
     const typename G::Element a = GroupTesting<G>::randomElement(rng);
-    const typename G::Element b = G::compose(a, G::exp(GroupTesting<G>::randomTangent(rng, 2.5, 1.0)));
+    const typename G::Element b =
+        G::compose(a, G::exp(GroupTesting<G>::randomTangent(rng, 2.5, 1.0)));
     const Elements<G> x{a, trial == 1 ? G::antipode(b) : b};
     const typename G::Tangent w = G::log(G::between(a, b)) / 0.5;
     for (int k = 2; k <= 8; ++k) {
@@ -352,7 +368,8 @@ TYPED_TEST(SplineInterpolateTest, OptionsReportAndBadInput) {
   // The knot vector must fit the keyframes; times must match and increase.
   const KnotVector wrong = KnotVector::uniform(4, 0.0, 0.1, 5);
   EXPECT_THROW(dq::solveInterpolatingSpline<G>(wrong, t, x), std::invalid_argument);
-  EXPECT_THROW(interpolate<G>(4, std::vector<double>{2.0, 1.0}, Elements<G>(2, G::identity())), std::invalid_argument);
+  EXPECT_THROW(interpolate<G>(4, std::vector<double>{2.0, 1.0}, Elements<G>(2, G::identity())),
+               std::invalid_argument);
   EXPECT_THROW(interpolate<G>(4, t, Elements<G>(3, G::identity())), std::invalid_argument);
   EXPECT_THROW(interpolate<G>(9, t, x), std::invalid_argument);
 }
@@ -362,7 +379,8 @@ TYPED_TEST(SplineInterpolateTest, OptionsReportAndBadInput) {
 
 std::vector<Vector3d> smoothPositions(const std::vector<double>& times) {
   std::vector<Vector3d> p;
-  for (double t : times) p.emplace_back(3 * std::sin(0.7 * t), 2 * std::cos(1.1 * t) - 1, 0.5 * t - 1.0);
+  for (double t : times)
+    p.emplace_back(3 * std::sin(0.7 * t), 2 * std::cos(1.1 * t) - 1, 0.5 * t - 1.0);
   return p;
 }
 
@@ -400,8 +418,10 @@ TEST(InterpolationKnots, Placement) {
   for (int i = 1; i < 10; ++i) EXPECT_DOUBLE_EQ(j5.knot(4 + i), 0.5 * (tj[i - 1] + tj[i]));
   // Invalid input.
   EXPECT_THROW(dq::interpolationKnots(4, std::vector<double>{1.0}), std::invalid_argument);
-  EXPECT_THROW(dq::interpolationKnots(4, std::vector<double>{1.0, 2.0, 2.0}), std::invalid_argument);
-  EXPECT_THROW(dq::interpolationKnots(4, std::vector<double>{1.0, std::nan(""), 3.0}), std::invalid_argument);
+  EXPECT_THROW(dq::interpolationKnots(4, std::vector<double>{1.0, 2.0, 2.0}),
+               std::invalid_argument);
+  EXPECT_THROW(dq::interpolationKnots(4, std::vector<double>{1.0, std::nan(""), 3.0}),
+               std::invalid_argument);
   EXPECT_THROW(dq::interpolationKnots(9, t), std::invalid_argument);
   EXPECT_THROW(dq::interpolationKnots(1, t), std::invalid_argument);
 }
@@ -464,9 +484,11 @@ TEST(InterpolatePositions, EndConditions) {
     const auto& c = s.controlPoints();
     const int m = dq::interpolationEndConditions(k), n = static_cast<int>(c.size());
     for (int j = 0; j < m; ++j) {
-      EXPECT_LE(((c[j + 2] - c[j + 1]) - (c[j + 1] - c[j])).norm(), 1e-12) << "k=" << k << " start " << j;
+      EXPECT_LE(((c[j + 2] - c[j + 1]) - (c[j + 1] - c[j])).norm(), 1e-12)
+          << "k=" << k << " start " << j;
       const int e = n - 3 - j;
-      EXPECT_LE(((c[e + 2] - c[e + 1]) - (c[e + 1] - c[e])).norm(), 1e-12) << "k=" << k << " end " << j;
+      EXPECT_LE(((c[e + 2] - c[e + 1]) - (c[e + 1] - c[e])).norm(), 1e-12)
+          << "k=" << k << " end " << j;
     }
   }
 }
@@ -496,7 +518,8 @@ TEST(InterpolatePoses, SplitPoseSplineAndTwoKeyframes) {
       EXPECT_LE((e.position - (p2[0] + f * (p2[1] - p2[0]))).norm(), 1e-12) << k << " " << f;
     }
   }
-  EXPECT_THROW(dq::interpolatePoses<double>(4, t2, q2, std::vector<Vector3d>{p2[0]}), std::invalid_argument);
+  EXPECT_THROW(dq::interpolatePoses<double>(4, t2, q2, std::vector<Vector3d>{p2[0]}),
+               std::invalid_argument);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -524,7 +547,9 @@ TEST(InterpolateDualQuaternions, PureTranslationsEqualTheR3Interpolant) {
         const dq::R3Sample<double> pr = ref.evaluate(tr);
         ASSERT_LE((e.pose.translation() - pr.position).norm(), 1e-12) << tr;
         ASSERT_TRUE(test::sameRotation(e.pose.real(), r0, 1e-14)) << tr;
-        ASSERT_LE((e.linearVelocityWorld() - pr.velocity).norm(), 1e-9 * std::max(1.0, pr.velocity.norm())) << tr;
+        ASSERT_LE((e.linearVelocityWorld() - pr.velocity).norm(),
+                  1e-9 * std::max(1.0, pr.velocity.norm()))
+            << tr;
         ASSERT_LE(e.twist.tail<3>().norm(), 1e-13) << tr;
       }
     }
@@ -543,7 +568,8 @@ TEST(InterpolateDualQuaternions, PureRotationsEqualTheSo3Interpolant) {
     x.push_back(DualQuaterniond::fromRotation(p.real()));
   }
   for (int k = 2; k <= 8; ++k) {
-    const dq::DualQuaternionSpline<double> s = dq::interpolateSpline<Se3>(k, t, withSignFlips<Se3>(x));
+    const dq::DualQuaternionSpline<double> s =
+        dq::interpolateSpline<Se3>(k, t, withSignFlips<Se3>(x));
     const dq::RotationSpline<double> ref = dq::interpolateSpline<So3>(k, t, q);
     for (int r = 0; r <= 100; ++r) {
       const double tr = t.front() + (t.back() - t.front()) * r / 100.0;
@@ -551,7 +577,8 @@ TEST(InterpolateDualQuaternions, PureRotationsEqualTheSo3Interpolant) {
       const dq::So3Sample<double> er = ref.evaluate(tr);
       ASSERT_LE(test::angleBetween(e.pose.real(), er.rotation), 1e-12L) << k << " " << tr;
       ASSERT_EQ(e.pose.translation().norm(), 0.0) << k << " " << tr;
-      ASSERT_LE((e.twist.tail<3>() - er.angular_velocity).norm(), 1e-9 * std::max(1.0, er.angular_velocity.norm()));
+      ASSERT_LE((e.twist.tail<3>() - er.angular_velocity).norm(),
+                1e-9 * std::max(1.0, er.angular_velocity.norm()));
     }
   }
 }
@@ -570,7 +597,8 @@ TEST(InterpolateDualQuaternions, ZeroPitchScrewKeyframesStayOnTheCircle) {
     // Steps of 0.35 .. 0.65 rad: the order-6 interpolant's control steps stay below pi (2.5
     // rad; larger keyframe steps with this jitter push them past pi, the solvers' precondition).
     const double angle = 0.5 * i + 0.15 * std::sin(0.7 * i);
-    x.push_back(to_c * DualQuaterniond::fromRotation(dq::quatExp(Vector3d(angle * l))) * to_c.inverse());
+    x.push_back(to_c * DualQuaterniond::fromRotation(dq::quatExp(Vector3d(angle * l))) *
+                to_c.inverse());
   }
   for (int k = 2; k <= 6; ++k) {
     dq::InterpolationReport report;

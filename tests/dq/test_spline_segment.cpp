@@ -25,6 +25,7 @@ namespace {
 
 using dq::CumulativeBasis;
 using dq::KnotVector;
+using Eigen::Vector3d;
 using test::diff4;
 using test::errorBetween;
 using test::evalAt;
@@ -37,7 +38,6 @@ using test::sampleVelocity;
 using test::segmentCtrl;
 using test::uniformKnots;
 using test::wildKnots;
-using Eigen::Vector3d;
 
 template <typename G>
 class SplineSegmentTest : public ::testing::Test {};
@@ -67,8 +67,12 @@ void forOrdersAndKnots(unsigned seed, double max_angle, Check&& check) {
   });
 }
 
-Eigen::Matrix<double, Eigen::Dynamic, 1> coefficientsOf(const Eigen::Quaterniond& q) { return q.coeffs(); }
-Eigen::Matrix<double, Eigen::Dynamic, 1> coefficientsOf(const dq::DualQuaterniond& x) { return x.coeffs(); }
+Eigen::Matrix<double, Eigen::Dynamic, 1> coefficientsOf(const Eigen::Quaterniond& q) {
+  return q.coeffs();
+}
+Eigen::Matrix<double, Eigen::Dynamic, 1> coefficientsOf(const dq::DualQuaterniond& x) {
+  return x.coeffs();
+}
 
 // ---------------------------------------------------------------------------------------
 // Time derivatives.
@@ -82,16 +86,20 @@ void derivativesAgainstDifferences(const KnotVector& kv, const Ctrl<G>& x, doubl
       const double t = kv.segmentStart(s) + f * (kv.segmentEnd(s) - kv.segmentStart(s));
       const dq::SegmentSample<G> e = evalAt<G, K>(kv, c, s, t);
       const Eigen::VectorXd rate =
-          diff4([&](double y) { return coefficientsOf(sampleValue(evalAt<G, K>(kv, c, s, y, 0))); }, t, h);
+          diff4([&](double y) { return coefficientsOf(sampleValue(evalAt<G, K>(kv, c, s, y, 0))); },
+                t, h);
       const Eigen::VectorXd w_fd = test::bodyVelocityFromCoefficientRate<G>(sampleValue(e), rate);
-      const Eigen::VectorXd a_fd =
-          diff4([&](double y) { return Eigen::VectorXd(sampleVelocity(evalAt<G, K>(kv, c, s, y, 1))); }, t, h);
-      SCOPED_TRACE(testing::Message() << "K=" << K << " s=" << s << " f=" << f << " uniform=" << kv.isUniform());
+      const Eigen::VectorXd a_fd = diff4(
+          [&](double y) { return Eigen::VectorXd(sampleVelocity(evalAt<G, K>(kv, c, s, y, 1))); },
+          t, h);
+      SCOPED_TRACE(testing::Message()
+                   << "K=" << K << " s=" << s << " f=" << f << " uniform=" << kv.isUniform());
       EXPECT_LE(test::relativeError(sampleVelocity(e), w_fd), tol);
       if (K >= 3) {
         EXPECT_LE(test::relativeError(sampleAcceleration(e), a_fd), tol);
       } else {
-        EXPECT_LE(sampleAcceleration(e).norm(), 1e-12 * std::max(1.0, sampleVelocity(e).squaredNorm()));
+        EXPECT_LE(sampleAcceleration(e).norm(),
+                  1e-12 * std::max(1.0, sampleVelocity(e).squaredNorm()));
       }
       const Eigen::VectorXd cv = coefficientsOf(sampleValue(e));
       EXPECT_NEAR(cv.head(4).norm(), 1.0, 1e-14);
@@ -111,7 +119,8 @@ TYPED_TEST(SplineSegmentTest, VelocityAndAccelerationMatchDifferences) {
 
 /// J_i: perturb control i on the right by exp(y e_a), 4th-order differences in y.
 template <typename G, int K>
-void jacobiansAgainstDifferences(const CumulativeBasis<K>& b, const std::array<typename G::Element, K>& c,
+void jacobiansAgainstDifferences(const CumulativeBasis<K>& b,
+                                 const std::array<typename G::Element, K>& c,
                                  const std::string& what, double tol = 1e-9) {
   constexpr int n = G::kDof;
   dq::SegmentJacobians<G, K> J;
@@ -125,7 +134,8 @@ void jacobiansAgainstDifferences(const CumulativeBasis<K>& b, const std::array<t
         cp[i] = G::compose(c[i], G::exp(typename G::Tangent(y * G::Tangent::Unit(a))));
         const dq::SegmentSample<G> e = dq::segmentEvaluate<G, K>(cp, b, 2);
         Eigen::VectorXd out(3 * n);
-        out << errorBetween<G>(sampleValue(e0), sampleValue(e)), sampleVelocity(e), sampleAcceleration(e);
+        out << errorBetween<G>(sampleValue(e0), sampleValue(e)), sampleVelocity(e),
+            sampleAcceleration(e);
         return out;
       };
       const Eigen::VectorXd d = diff4(at, 0.0, h);
@@ -149,7 +159,8 @@ TYPED_TEST(SplineSegmentTest, JacobiansMatchCentralDifferences) {
       for (int s = 0; s < kv.numSegments(); ++s) {
         for (double f : {0.0, 0.6, 1.0}) {
           const double t = kv.segmentStart(s) + f * (kv.segmentEnd(s) - kv.segmentStart(s));
-          jacobiansAgainstDifferences<G, K>(kv.basis<K>(s, t), segmentCtrl<K>(x, s), kind == 0 ? "uniform" : "non-uniform");
+          jacobiansAgainstDifferences<G, K>(kv.basis<K>(s, t), segmentCtrl<K>(x, s),
+                                            kind == 0 ? "uniform" : "non-uniform");
         }
       }
     }
@@ -182,7 +193,8 @@ void jacobiansAgainstJets() {
       for (int a = 0; a < n; ++a) delta[a] = Jet(0.0, a);
       cj[i] = GJ::compose(cj[i], GJ::exp(delta));
       const dq::SegmentSample<GJ> ej = dq::segmentEvaluate<GJ, K>(cj, b, 2);
-      const typename GJ::Tangent eps = GJ::log(GJ::between(T::template cast<Jet>(sampleValue(e0)), sampleValue(ej)));
+      const typename GJ::Tangent eps =
+          GJ::log(GJ::between(T::template cast<Jet>(sampleValue(e0)), sampleValue(ej)));
       Eigen::MatrixXd dv(n, n), dw(n, n), da(n, n);
       for (int r = 0; r < n; ++r) {
         dv.row(r) = eps[r].v.head(n).transpose();
@@ -193,7 +205,8 @@ void jacobiansAgainstJets() {
       EXPECT_LE(test::relativeError(jv[i], dv), 1e-12);
       EXPECT_LE(test::relativeError(jw[i], dw), 1e-12);
       EXPECT_LE(test::relativeError(ja[i], da), 1e-12);
-      EXPECT_NEAR(sampleVelocity(ej)[0].a, sampleVelocity(e0)[0], 1e-12 * std::max(1.0, sampleVelocity(e0).norm()));
+      EXPECT_NEAR(sampleVelocity(ej)[0].a, sampleVelocity(e0)[0],
+                  1e-12 * std::max(1.0, sampleVelocity(e0).norm()));
     }
   }
 }
@@ -248,7 +261,8 @@ void continuityForOrder(const KnotVector& kv, const Ctrl<G>& x) {
   for (int s = 1; s < kv.numSegments(); ++s) {
     const double tau = kv.segmentStart(s);
     const auto cl = segmentCtrl<K>(x, s - 1), cr = segmentCtrl<K>(x, s);
-    const dq::SegmentSample<G> l = evalAt<G, K>(kv, cl, s - 1, tau), r = evalAt<G, K>(kv, cr, s, tau);
+    const dq::SegmentSample<G> l = evalAt<G, K>(kv, cl, s - 1, tau),
+                               r = evalAt<G, K>(kv, cr, s, tau);
     SCOPED_TRACE(testing::Message() << "K=" << K << " knot " << s << " uniform=" << kv.isUniform());
     EXPECT_LE(errorBetween<G>(sampleValue(l), sampleValue(r)).norm(), 1e-13);
     const double wscale = std::max(1.0, sampleVelocity(l).norm());
@@ -276,7 +290,8 @@ void continuityForOrder(const KnotVector& kv, const Ctrl<G>& x) {
     while (gap(h) < 1e-9 && h < 10.0) h *= 2;
     const double g1 = gap(h), g2 = gap(2 * h);
     EXPECT_GT(g1, 1e-9) << "the (K-1)-th derivative must jump";
-    EXPECT_NEAR(g2 / g1, std::pow(2.0, K - 1), 0.15 * std::pow(2.0, K - 1)) << "g1=" << g1 << " g2=" << g2;
+    EXPECT_NEAR(g2 / g1, std::pow(2.0, K - 1), 0.15 * std::pow(2.0, K - 1))
+        << "g1=" << g1 << " g2=" << g2;
   }
 }
 
@@ -342,7 +357,8 @@ TYPED_TEST(SplineSegmentTest, ControlPointSignsDoNotMatter) {
   flipped = c;
   flipped[0] = G::antipode(flipped[0]);
   const dq::SegmentSample<G> g = dq::segmentEvaluate<G, 5>(flipped, b, 2);
-  EXPECT_LE((coefficientsOf(sampleValue(g)) + coefficientsOf(sampleValue(e))).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_LE((coefficientsOf(sampleValue(g)) + coefficientsOf(sampleValue(e))).cwiseAbs().maxCoeff(),
+            1e-15);
 }
 
 /// Hard increments: zero, tiny (1e-12, 1e-8, sqrt(eps), 1e-4), moderate, near pi (pi - 1e-3),
@@ -367,7 +383,8 @@ TYPED_TEST(SplineSegmentTest, TinyAndNearPiIncrements) {
       const KnotVector kv = KnotVector::uniform(4, 0.0, 0.1, 4);
       SCOPED_TRACE(testing::Message() << "angle " << angle << " translation " << trans);
       derivativesAgainstDifferences<G, 4>(kv, Ctrl<G>(c.begin(), c.end()));
-      for (double u : {0.0, 0.5, 1.0}) jacobiansAgainstDifferences<G, 4>(dq::uniformCumulativeBasis<4>(u, 10.0), c, "hard");
+      for (double u : {0.0, 0.5, 1.0})
+        jacobiansAgainstDifferences<G, 4>(dq::uniformCumulativeBasis<4>(u, 10.0), c, "hard");
       // Jets stay finite through every series branch.
       std::array<typename GJ::Element, 4> cj;
       for (int i = 0; i < 4; ++i) cj[i] = GroupTesting<G>::template cast<Jet>(c[i]);
@@ -375,7 +392,8 @@ TYPED_TEST(SplineSegmentTest, TinyAndNearPiIncrements) {
       for (int a = 0; a < G::kDof; ++a) delta[a] = Jet(0.0, a);
       cj[2] = GJ::compose(cj[2], GJ::exp(delta));
       dq::SegmentJacobians<GJ, 4> Jj;
-      const dq::SegmentSample<GJ> ej = dq::segmentEvaluate<GJ, 4>(cj, dq::uniformCumulativeBasis<4>(0.5, 10.0), 2, &Jj);
+      const dq::SegmentSample<GJ> ej =
+          dq::segmentEvaluate<GJ, 4>(cj, dq::uniformCumulativeBasis<4>(0.5, 10.0), 2, &Jj);
       const auto& [jv, jw, ja] = Jj;
       for (int r = 0; r < G::kDof; ++r) {
         EXPECT_TRUE(std::isfinite(sampleAcceleration(ej)[r].a));
@@ -393,12 +411,14 @@ TYPED_TEST(SplineSegmentTest, OrderTwoIsTheGeodesic) {
   std::mt19937_64 rng(9);
   for (int trial = 0; trial < 10; ++trial) {
     const typename G::Element a = GroupTesting<G>::randomElement(rng);
-    const typename G::Element b_raw = G::compose(a, G::exp(GroupTesting<G>::randomTangent(rng, 3.0, 1.0)));
+    const typename G::Element b_raw =
+        G::compose(a, G::exp(GroupTesting<G>::randomTangent(rng, 3.0, 1.0)));
     const typename G::Element b = trial % 2 ? G::antipode(b_raw) : b_raw;  // either sign
     const double dt = 0.5;
     const typename G::Tangent w = G::log(G::between(a, b)) / dt;
     for (double u : {0.0, 0.25, 0.5, 0.9, 1.0}) {
-      const dq::SegmentSample<G> e = dq::segmentEvaluate<G, 2>({a, b}, dq::uniformCumulativeBasis<2>(u, 1 / dt));
+      const dq::SegmentSample<G> e =
+          dq::segmentEvaluate<G, 2>({a, b}, dq::uniformCumulativeBasis<2>(u, 1 / dt));
       typename G::Element ref;
       if constexpr (G::kDof == 3) {
         ref = dq::slerp(a, b, u);
@@ -452,7 +472,8 @@ TYPED_TEST(SplineSegmentTest, RequestedOutputsOnlyAndOverloadsAgree) {
   EXPECT_EQ(sampleVelocity(dq::segmentEvaluate<G, 4>(ptrs, b, 1)), sampleVelocity(e1));
   // From precomputed increments.
   const auto d = dq::segmentIncrements<G, 4>(c);
-  for (int j = 0; j < 3; ++j) EXPECT_LE((Eigen::VectorXd(d[j]) - errorBetween<G>(c[j], c[j + 1])).norm(), 4e-15);
+  for (int j = 0; j < 3; ++j)
+    EXPECT_LE((Eigen::VectorXd(d[j]) - errorBetween<G>(c[j], c[j + 1])).norm(), 4e-15);
   EXPECT_EQ(sampleAcceleration(dq::segmentEvaluate<G, 4>(c[0], d, b, 2)), sampleAcceleration(e2));
 }
 
@@ -477,9 +498,12 @@ TYPED_TEST(SplineSegmentTest, FloatAndJetInstantiationsAgreeWithDouble) {
   const dq::SegmentSample<GF> ef = dq::segmentEvaluate<GF, 4>(cf, b, 2, &Jf);
   EXPECT_LE(errorBetween<G>(T::toDouble(sampleValue(ef)), sampleValue(e)).norm(), 2e-6);
   EXPECT_LE(test::relativeError(test::valuesOf(sampleVelocity(ef)), sampleVelocity(e)), 2e-5);
-  EXPECT_LE(test::relativeError(test::valuesOf(sampleAcceleration(ef)), sampleAcceleration(e)), 2e-5);
+  EXPECT_LE(test::relativeError(test::valuesOf(sampleAcceleration(ef)), sampleAcceleration(e)),
+            2e-5);
   for (int i = 0; i < 4; ++i)
-    EXPECT_LE(test::relativeError(test::valuesOf(sampleAcceleration(Jf)[i]), sampleAcceleration(J)[i]), 2e-5);
+    EXPECT_LE(
+        test::relativeError(test::valuesOf(sampleAcceleration(Jf)[i]), sampleAcceleration(J)[i]),
+        2e-5);
   dq::SegmentJacobians<GJ, 4> Jj;
   const dq::SegmentSample<GJ> ej = dq::segmentEvaluate<GJ, 4>(cj, b, 2, &Jj);
   const double scale = std::max(1.0, sampleAcceleration(e).norm());
@@ -487,7 +511,8 @@ TYPED_TEST(SplineSegmentTest, FloatAndJetInstantiationsAgreeWithDouble) {
     EXPECT_NEAR(sampleAcceleration(ej)[r].a, sampleAcceleration(e)[r], 1e-13 * scale);
     EXPECT_EQ(sampleAcceleration(ej)[r].v.norm(), 0.0);
   }
-  EXPECT_NEAR(sampleVelocity(Jj)[1](0, 2).a, sampleVelocity(J)[1](0, 2), 1e-13 * std::max(1.0, sampleVelocity(J)[1].norm()));
+  EXPECT_NEAR(sampleVelocity(Jj)[1](0, 2).a, sampleVelocity(J)[1](0, 2),
+              1e-13 * std::max(1.0, sampleVelocity(J)[1].norm()));
 }
 
 // ---------------------------------------------------------------------------------------
@@ -496,8 +521,8 @@ TYPED_TEST(SplineSegmentTest, FloatAndJetInstantiationsAgreeWithDouble) {
 using So3 = dq::So3Group<double>;
 using Se3 = dq::Se3Group<double>;
 using dq::DualQuaterniond;
-using test::Vector6d;
 using Eigen::Quaterniond;
+using test::Vector6d;
 
 TEST(So3Segment, WorldFrameOutputsAndJacobians) {
   std::mt19937_64 rng(12);
@@ -505,7 +530,8 @@ TEST(So3Segment, WorldFrameOutputsAndJacobians) {
   const CumulativeBasis<4> b = dq::uniformCumulativeBasis<4>(0.6, 2.0);
   dq::So3Jacobians<4, double> J;
   const dq::So3Sample<double> e = dq::segmentEvaluate<So3, 4>(c, b, 2, &J);
-  EXPECT_LE((e.angularVelocityWorld() - e.rotation.toRotationMatrix() * e.angular_velocity).norm(), 1e-14);
+  EXPECT_LE((e.angularVelocityWorld() - e.rotation.toRotationMatrix() * e.angular_velocity).norm(),
+            1e-14);
   const dq::So3Jacobians<4, double> W = dq::so3JacobiansToWorld<4, double>(e, J);
   for (int i = 0; i < 4; ++i) {
     auto at = [&](const Eigen::VectorXd& d) {
@@ -513,8 +539,8 @@ TEST(So3Segment, WorldFrameOutputsAndJacobians) {
       cp[i] = c[i] * dq::quatExp(Vector3d(d));
       const dq::So3Sample<double> x = dq::segmentEvaluate<So3, 4>(cp, b, 2);
       Eigen::VectorXd out(9);
-      out << dq::quatLog(Quaterniond(x.rotation * e.rotation.conjugate())), x.angularVelocityWorld(),
-          x.angularAccelerationWorld();
+      out << dq::quatLog(Quaterniond(x.rotation * e.rotation.conjugate())),
+          x.angularVelocityWorld(), x.angularAccelerationWorld();
       return out;
     };
     const Eigen::MatrixXd D = test::centralDiff(at, Eigen::VectorXd::Zero(3), 1e-6);
@@ -539,8 +565,8 @@ void equalsSo3SplineOverDualNumbers(const KnotVector& kv, const std::vector<Dual
     const auto c = segmentCtrl<K>(x, s);
     std::array<dq::Quaternion<Dual>, K> cd;
     for (int i = 0; i < K; ++i) {
-      cd[i] = dq::quatFromXyzw(Dual(c[i].real().x(), 0), Dual(c[i].real().y(), 0), Dual(c[i].real().z(), 0),
-                               Dual(c[i].real().w(), 0));
+      cd[i] = dq::quatFromXyzw(Dual(c[i].real().x(), 0), Dual(c[i].real().y(), 0),
+                               Dual(c[i].real().z(), 0), Dual(c[i].real().w(), 0));
       for (int a = 0; a < 4; ++a) cd[i].coeffs()[a].v[0] = c[i].dual().coeffs()[a];
     }
     for (double f : {0.0, 0.4, 1.0}) {
@@ -579,7 +605,8 @@ void equalsSo3SplineOverDualNumbers(const KnotVector& kv, const std::vector<Dual
         };
         EXPECT_LE(test::relativeError(J.pose[i], toSix(Jd.rotation[i])), 1e-13) << i;
         EXPECT_LE(test::relativeError(J.twist[i], toSix(Jd.angular_velocity[i])), 1e-13) << i;
-        EXPECT_LE(test::relativeError(J.twist_rate[i], toSix(Jd.angular_acceleration[i])), 1e-12) << i;
+        EXPECT_LE(test::relativeError(J.twist_rate[i], toSix(Jd.angular_acceleration[i])), 1e-12)
+            << i;
       }
     }
   }
@@ -599,16 +626,23 @@ TEST(Se3Segment, WorldFrameHelpersMatchDifferences) {
   const double h = 1e-3;
   for (double t : {0.0, 0.17, 0.5}) {
     const dq::Se3Sample<double> e = evalAt<Se3, 4>(kv, c, 0, t);
-    auto position = [&](double y) { return Eigen::VectorXd(evalAt<Se3, 4>(kv, c, 0, y, 0).pose.translation()); };
-    auto velocity = [&](double y) { return Eigen::VectorXd(evalAt<Se3, 4>(kv, c, 0, y, 1).linearVelocityWorld()); };
-    auto omega_w = [&](double y) { return Eigen::VectorXd(evalAt<Se3, 4>(kv, c, 0, y, 1).angularVelocityWorld()); };
+    auto position = [&](double y) {
+      return Eigen::VectorXd(evalAt<Se3, 4>(kv, c, 0, y, 0).pose.translation());
+    };
+    auto velocity = [&](double y) {
+      return Eigen::VectorXd(evalAt<Se3, 4>(kv, c, 0, y, 1).linearVelocityWorld());
+    };
+    auto omega_w = [&](double y) {
+      return Eigen::VectorXd(evalAt<Se3, 4>(kv, c, 0, y, 1).angularVelocityWorld());
+    };
     EXPECT_LE(test::relativeError(e.linearVelocityWorld(), diff4(position, t, h)), 1e-9);
     EXPECT_LE(test::relativeError(e.linearAccelerationWorld(), diff4(velocity, t, h)), 1e-9);
     EXPECT_LE(test::relativeError(e.angularAccelerationWorld(), diff4(omega_w, t, h)), 1e-9);
-    EXPECT_LE(test::relativeError(e.angularVelocityWorld(), e.pose.rotationMatrix() * e.twist.tail<3>()),
-              4 * test::kEps);
-    EXPECT_LE(test::relativeError(e.linearAccelerationBody(),
-                                    e.pose.rotationMatrix().transpose() * e.linearAccelerationWorld()),
+    EXPECT_LE(
+        test::relativeError(e.angularVelocityWorld(), e.pose.rotationMatrix() * e.twist.tail<3>()),
+        4 * test::kEps);
+    EXPECT_LE(test::relativeError(e.linearAccelerationBody(), e.pose.rotationMatrix().transpose() *
+                                                                  e.linearAccelerationWorld()),
               16 * test::kEps);
     // Spatial twist: (dX/dt X^-1)^vee = [dp/dt - omega_w x p; omega_w].
     const Vector3d p = e.pose.translation(), ww = e.angularVelocityWorld();
@@ -640,11 +674,14 @@ void screwForOrder(const Vector6d& xi, std::mt19937_64& rng) {
     const double t = kv.tMin() + (kv.tMax() - kv.tMin()) * r / 40.0;
     const int s = kv.segment(t);
     const dq::Se3Sample<double> e = evalAt<Se3, K>(kv, segmentCtrl<K>(x, s), s, t);
-    SCOPED_TRACE(testing::Message() << "K=" << K << " t=" << t << " |omega|=" << xi.tail<3>().norm());
+    SCOPED_TRACE(testing::Message()
+                 << "K=" << K << " t=" << t << " |omega|=" << xi.tail<3>().norm());
     const dq::DualQuaternion<long double> ref =
         x0.cast<long double>() *
-        dq::DualQuaternion<long double>::exp(static_cast<long double>((t - greville0) / dt) * xi.cast<long double>());
-    EXPECT_LE(test::poseErrorL(e.pose, test::PoseL{ref.rotationMatrix(), ref.translation()}), 1e-13);
+        dq::DualQuaternion<long double>::exp(static_cast<long double>((t - greville0) / dt) *
+                                             xi.cast<long double>());
+    EXPECT_LE(test::poseErrorL(e.pose, test::PoseL{ref.rotationMatrix(), ref.translation()}),
+              1e-13);
     EXPECT_LE((e.twist - xi / dt).norm(), 1e-13 * scale);
     EXPECT_LE(e.twist_rate.norm(), 1e-12 * scale);
   }
@@ -658,19 +695,23 @@ void screwForOrder(const Vector6d& xi, std::mt19937_64& rng) {
     double g = s;
     for (int j = 1; j < K; ++j) g += kw.basis<K>(s, t, 0).value[j];
     const dq::DualQuaternion<long double> ref =
-        x0.cast<long double>() * dq::DualQuaternion<long double>::exp(static_cast<long double>(g) * xi.cast<long double>());
-    EXPECT_LE(test::poseErrorL(e.pose, test::PoseL{ref.rotationMatrix(), ref.translation()}), 1e-13);
+        x0.cast<long double>() *
+        dq::DualQuaternion<long double>::exp(static_cast<long double>(g) * xi.cast<long double>());
+    EXPECT_LE(test::poseErrorL(e.pose, test::PoseL{ref.rotationMatrix(), ref.translation()}),
+              1e-13);
     EXPECT_LE((e.twist - e.twist.dot(dir) * dir).norm(), 1e-12 * std::max(1.0, e.twist.norm()));
-    EXPECT_LE((e.twist_rate - e.twist_rate.dot(dir) * dir).norm(), 1e-11 * std::max(1.0, e.twist_rate.norm()));
+    EXPECT_LE((e.twist_rate - e.twist_rate.dot(dir) * dir).norm(),
+              1e-11 * std::max(1.0, e.twist_rate.norm()));
   }
 }
 
 TEST(Se3Segment, ScrewControlPolygonGivesConstantTwistMotion) {
   std::mt19937_64 rng(3);
-  for (const Vector6d& xi : {test::twist(Vector3d(0.4, -0.3, 1.1), Vector3d(0.2, 0.5, -0.3)),
-                             test::twist(Vector3d(2.0, 0.0, -1.0), (M_PI - 0.02) * Vector3d(0.6, 0.0, 0.8)),
-                             test::twist(Vector3d(1.0, 2.0, 3.0), Vector3d::Zero()),
-                             test::twist(Vector3d(-0.5, 0.2, 0.1), 1e-9 * Vector3d(1, 0, 0))}) {
+  for (const Vector6d& xi :
+       {test::twist(Vector3d(0.4, -0.3, 1.1), Vector3d(0.2, 0.5, -0.3)),
+        test::twist(Vector3d(2.0, 0.0, -1.0), (M_PI - 0.02) * Vector3d(0.6, 0.0, 0.8)),
+        test::twist(Vector3d(1.0, 2.0, 3.0), Vector3d::Zero()),
+        test::twist(Vector3d(-0.5, 0.2, 0.1), 1e-9 * Vector3d(1, 0, 0))}) {
     forOrders2To6([&](auto kc) { screwForOrder<decltype(kc)::value>(xi, rng); });
   }
 }
@@ -714,7 +755,9 @@ TEST(Se3Segment, ZeroPitchScrewAboutOffsetAxisFollowsTheCircle) {
   const Vector3d centre = cpt - cpt.dot(l) * l;  // circle centre of the origin's path
   const std::vector<double> angles{0.0, 0.4, 1.7, 2.1, 4.0, 4.3, 6.5, 7.0};
   std::vector<DualQuaterniond> x;
-  for (double a : angles) x.push_back(to_c * DualQuaterniond::fromRotation(dq::quatExp(Vector3d(a * l))) * to_c.inverse());
+  for (double a : angles)
+    x.push_back(to_c * DualQuaterniond::fromRotation(dq::quatExp(Vector3d(a * l))) *
+                to_c.inverse());
   const KnotVector kv = KnotVector::uniform(4, 0.0, 0.3, static_cast<int>(x.size()));
   double prev_angle = -1.0;
   for (int r = 0; r <= 100; ++r) {

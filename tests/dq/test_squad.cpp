@@ -2,9 +2,8 @@
 // derivatives are tested with dq/scalar.h), Shoemake's inner points, segment
 // endpoints, analytic velocity / acceleration vs central differences, the C1 curve for
 // non-uniform key times, float and Jet instantiations.
-#include <gtest/gtest.h>
-
 #include <ceres/jet.h>
+#include <gtest/gtest.h>
 
 #include <cfloat>
 #include <cmath>
@@ -29,8 +28,9 @@ TEST(SquadHelpers, DirectionalTermAgainstCentralDifferences) {
   for (const Eigen::Vector3d& x : test::sampleRotationVectors(10)) {
     const Eigen::Vector3d v = 0.7 * test::randomUnit(rng) + 0.3 * x;
     const double h = 1e-6;
-    const Eigen::Vector3d fd =
-        (dq::rightJacobian(Eigen::Vector3d(x + h * v)) - dq::rightJacobian(Eigen::Vector3d(x - h * v))) / (2 * h) * v;
+    const Eigen::Vector3d fd = (dq::rightJacobian(Eigen::Vector3d(x + h * v)) -
+                                dq::rightJacobian(Eigen::Vector3d(x - h * v))) /
+                               (2 * h) * v;
     EXPECT_LE((dq::rightJacobianDirectionalTerm(x, v) - fd).norm(), 1e-9) << x.transpose();
   }
   // Parallel direction: the term vanishes (Jr(x) x = x for all scalings).
@@ -56,9 +56,11 @@ TEST(Squad, InnerPointFormula) {
   const Qd s = dq::squadInnerPoint(k[0], k[1], k[2]);
   const Eigen::Vector3d a = dq::quatLog(Qd(k[1].conjugate() * k[2]));
   const Eigen::Vector3d b = dq::quatLog(Qd(k[1].conjugate() * k[0]));
-  EXPECT_TRUE(test::sameRotation(s, Qd(k[1] * dq::quatExp(Eigen::Vector3d(-(a + b) / 4))), 4 * kEps));
+  EXPECT_TRUE(
+      test::sameRotation(s, Qd(k[1] * dq::quatExp(Eigen::Vector3d(-(a + b) / 4))), 4 * kEps));
   // Neighbour signs do not matter.
-  EXPECT_TRUE(test::sameRotation(s, dq::squadInnerPoint(dq::negated(k[0]), k[1], dq::negated(k[2])), 4 * kEps));
+  EXPECT_TRUE(test::sameRotation(s, dq::squadInnerPoint(dq::negated(k[0]), k[1], dq::negated(k[2])),
+                                 4 * kEps));
   EXPECT_GT(s.dot(k[1]), 0.7);
   const std::vector<Qd> all = dq::squadInnerPoints(std::span<const Qd>(k));
   EXPECT_EQ(all[0].coeffs(), k[0].coeffs());
@@ -76,7 +78,8 @@ TEST(Squad, EndpointsAndDegenerateCases) {
   EXPECT_EQ(dq::squadState(k[1], k[2], s[1], s[2], 1.0, 0.5).q.coeffs(), k[2].coeffs());
   // Inner points on the keys: plain slerp.
   for (double u : {0.2, 0.5, 0.7}) {
-    EXPECT_TRUE(test::sameRotation(dq::squad(k[0], k[1], k[0], k[1], u), dq::slerp(k[0], k[1], u), 4 * kEps));
+    EXPECT_TRUE(test::sameRotation(dq::squad(k[0], k[1], k[0], k[1], u), dq::slerp(k[0], k[1], u),
+                                   4 * kEps));
   }
   // All keys equal: constant, zero velocity and acceleration.
   const Qd q = k[0];
@@ -88,7 +91,8 @@ TEST(Squad, EndpointsAndDegenerateCases) {
 // Angular velocity and acceleration against central differences of the value (omega) and of
 // omega (alpha), body and world frame.
 void checkDerivatives(const std::function<Qd(double)>& value,
-                      const std::function<dq::RotationState<double>(double)>& state, double t, double tol) {
+                      const std::function<dq::RotationState<double>(double)>& state, double t,
+                      double tol) {
   const double h = 1e-6;
   const dq::RotationState<double> s = state(t);
   EXPECT_TRUE(test::sameRotation(s.q, value(t), 4 * kEps));
@@ -159,8 +163,8 @@ TEST(SquadJet, DerivativeInUAndFloat) {
   const std::vector<Qd> k = randomWalk(rng, 4, 0.5);
   const std::vector<Qd> s = dq::squadInnerPoints(std::span<const Qd>(k));
   for (double u : {0.0, 0.4, 1.0}) {
-    const Eigen::Quaternion<J> q = dq::squad(dq::quatCast<J>(k[1]), dq::quatCast<J>(k[2]), dq::quatCast<J>(s[1]),
-                                             dq::quatCast<J>(s[2]), J(u, 0));
+    const Eigen::Quaternion<J> q = dq::squad(dq::quatCast<J>(k[1]), dq::quatCast<J>(k[2]),
+                                             dq::quatCast<J>(s[1]), dq::quatCast<J>(s[2]), J(u, 0));
     const dq::RotationState<double> st = dq::squadState(k[1], k[2], s[1], s[2], u, 1.0);
     const Qd qd = st.q * dq::pureQuat(Eigen::Vector3d(0.5 * st.omega_body));
     for (int i = 0; i < 4; ++i) EXPECT_NEAR(q.coeffs()[i].v[0], qd.coeffs()[i], 1e-13);
@@ -168,7 +172,8 @@ TEST(SquadJet, DerivativeInUAndFloat) {
   // Identical keys with Jets: finite derivatives (series branches everywhere).
   const Eigen::Quaternion<J> one = dq::quatCast<J>(k[0]);
   const dq::RotationState<J> sj = dq::squadState(one, one, one, one, J(0.3, 0), J(1.0));
-  for (int i = 0; i < 3; ++i) EXPECT_TRUE(std::isfinite(sj.alpha_body[i].v[0]) && std::isfinite(sj.omega_body[i].a));
+  for (int i = 0; i < 3; ++i)
+    EXPECT_TRUE(std::isfinite(sj.alpha_body[i].v[0]) && std::isfinite(sj.omega_body[i].a));
   // float.
   std::vector<Eigen::Quaternionf> kf;
   for (const Qd& q : k) kf.push_back(dq::quatCast<float>(q));

@@ -8,7 +8,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -16,9 +15,9 @@
 #include <vector>
 
 #include "dq/exp_log.h"
+#include "fusion/fit_synthetic.h"
 #include "fusion/io/calibration.h"
 #include "fusion/io/pose_log.h"
-#include "fusion/fit_synthetic.h"
 
 namespace dqpose::test::calib {
 
@@ -31,9 +30,9 @@ struct Recording {
 
 struct RecordingSpec {
   double duration_s = 30.0;
-  double knot_dt_s = 0.1;       ///< of the true motion (smaller: faster motion)
-  double rot_step = 0.06;       ///< rad per knot (fit_synthetic.h)
-  double pos_step = 0.02;       ///< m per knot
+  double knot_dt_s = 0.1;                    ///< of the true motion (smaller: faster motion)
+  double rot_step = 0.06;                    ///< rad per knot (fit_synthetic.h)
+  double pos_step = 0.02;                    ///< m per knot
   std::int64_t pose_period_ns = 10'000'000;  ///< 100 Hz
   std::int64_t imu_period_ns = 5'000'000;    ///< 200 Hz
   std::int64_t offset_ns = 0;
@@ -60,16 +59,17 @@ inline Recording makeRecording(const RecordingSpec& s, const test::fit::Truth& t
   r.offset_ns = s.offset_ns;
   const double pose_end = s.pose_end_s < 0.0 ? s.duration_s : s.pose_end_s;
   const double imu_end = s.imu_end_s < 0.0 ? s.duration_s : s.imu_end_s;
-  r.poses = test::fit::samplePoses(truth, times(s.pose_begin_s, pose_end, s.pose_period_ns), s.rot_sigma, s.pos_sigma,
-                                 s.seed);
-  r.imu = test::fit::sampleImu(truth, times(s.imu_begin_s, imu_end, s.imu_period_ns), s.gyro_sigma, s.accel_sigma,
-                             s.seed + 1);
+  r.poses = test::fit::samplePoses(truth, times(s.pose_begin_s, pose_end, s.pose_period_ns),
+                                   s.rot_sigma, s.pos_sigma, s.seed);
+  r.imu = test::fit::sampleImu(truth, times(s.imu_begin_s, imu_end, s.imu_period_ns), s.gyro_sigma,
+                               s.accel_sigma, s.seed + 1);
   for (std::int64_t& t : r.imu.t_ns) t += s.offset_ns;
   return r;
 }
 
 inline test::fit::Truth defaultTruth(const RecordingSpec& s) {
-  test::fit::Truth t = test::fit::makeTruth(4, s.knot_dt_s, s.duration_s, s.seed, s.rot_step, s.pos_step);
+  test::fit::Truth t =
+      test::fit::makeTruth(4, s.knot_dt_s, s.duration_s, s.seed, s.rot_step, s.pos_step);
   test::fit::setExtrinsic(&t);
   return t;
 }
@@ -102,7 +102,8 @@ inline test::fit::Truth yawOnlyTruth(const RecordingSpec& s, int knots) {
     rate = 0.9 * rate + 0.44 * n01(rng);
     yaw += 0.08 * rate;
     q.push_back(dq::quatExp(Eigen::Vector3d(0.0, 0.0, yaw)));
-    p.push_back(Eigen::Vector3d(0.1 * std::sin(0.1 * i), 0.05 * std::cos(0.13 * i), 0.02 * std::sin(0.07 * i)));
+    p.push_back(Eigen::Vector3d(0.1 * std::sin(0.1 * i), 0.05 * std::cos(0.13 * i),
+                                0.02 * std::sin(0.07 * i)));
   }
   test::fit::Truth truth = defaultTruth(s);
   truth.spline = dq::PoseSpline<double>(dq::KnotVector::uniform(4, 0.0, 0.05, knots), q, p);
@@ -110,7 +111,8 @@ inline test::fit::Truth yawOnlyTruth(const RecordingSpec& s, int knots) {
 }
 
 /// The values of two calibrations are the same, bit for bit (not their stds, flags or notes).
-inline void expectSameValues(const fusion::calib::Calibration& a, const fusion::calib::Calibration& b) {
+inline void expectSameValues(const fusion::calib::Calibration& a,
+                             const fusion::calib::Calibration& b) {
   EXPECT_EQ(a.time_offset_ns, b.time_offset_ns);
   EXPECT_EQ(a.marker_R_imu.coeffs(), b.marker_R_imu.coeffs());
   EXPECT_EQ(a.marker_p_imu, b.marker_p_imu);

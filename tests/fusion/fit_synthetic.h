@@ -1,14 +1,13 @@
 // Synthetic ground truth for the fitter tests (basalt's pattern): a random smooth split
 // R3 x SO3 cumulative B-spline world_T_marker(t), and measurements made EXACTLY from its
 // analytic derivatives: poses (q, p at t), gyro R_MI^T w + b_g and accelerometer
-// R_MI^T [R^T (a_W - g_W) + alpha x l + w x (w x l)] + b_a (fusion/fit/model/imu_residual.h, the Kalibr /
-// basalt model), with known constant biases, gravity direction and extrinsic M_T_I = (R_MI, l).
-// Optional Gaussian noise with a fixed seed. Shared by tests/fusion and tests/cli.
+// R_MI^T [R^T (a_W - g_W) + alpha x l + w x (w x l)] + b_a (fusion/fit/model/imu_residual.h, the
+// Kalibr / basalt model), with known constant biases, gravity direction and extrinsic M_T_I =
+// (R_MI, l). Optional Gaussian noise with a fixed seed. Shared by tests/fusion and tests/cli.
 #pragma once
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -17,9 +16,9 @@
 #include <string>
 #include <vector>
 
-#include "dq/spline/pose_spline.h"
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
+#include "dq/spline/pose_spline.h"
 #include "fusion/fit/fit.h"
 #include "fusion/io/pose_log.h"
 
@@ -43,8 +42,8 @@ struct Truth {
 /// pull > 0 draws the position back towards its start by that fraction per knot (a bounded
 /// working volume for long recordings: pull 1e-3 at 0.1 s knots keeps it within a few metres
 /// for an hour; 0 is a free random walk).
-inline Truth makeTruth(int order, double knot_dt, double duration, unsigned seed, double rot_step = 0.06,
-                       double pos_step = 0.02, double pull = 0.0) {
+inline Truth makeTruth(int order, double knot_dt, double duration, unsigned seed,
+                       double rot_step = 0.06, double pos_step = 0.02, double pull = 0.0) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   const int segments = static_cast<int>(std::lround(duration / knot_dt));
@@ -59,8 +58,11 @@ inline Truth makeTruth(int order, double knot_dt, double duration, unsigned seed
   for (int i = 1; i < n; ++i) {
     dr = rho * dr + innov * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
     dp = rho * dp + innov * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
-    q[static_cast<std::size_t>(i)] = (q[static_cast<std::size_t>(i - 1)] * dq::quatExp(Eigen::Vector3d(rot_step * dr))).normalized();
-    p[static_cast<std::size_t>(i)] = p[static_cast<std::size_t>(i - 1)] + pos_step * dp - pull * (p[static_cast<std::size_t>(i - 1)] - p[0]);
+    q[static_cast<std::size_t>(i)] =
+        (q[static_cast<std::size_t>(i - 1)] * dq::quatExp(Eigen::Vector3d(rot_step * dr)))
+            .normalized();
+    p[static_cast<std::size_t>(i)] = p[static_cast<std::size_t>(i - 1)] + pos_step * dp -
+                                     pull * (p[static_cast<std::size_t>(i - 1)] - p[0]);
   }
   Truth t;
   t.spline = dq::PoseSpline<double>(kv, q, p);
@@ -87,8 +89,9 @@ inline std::vector<std::int64_t> grid(std::int64_t period_ns, std::int64_t end_n
 inline double sec(std::int64_t t_ns) { return fusion::secondsSince(t_ns, kOrigin); }
 
 /// Exact poses at the given times (+ optional noise: rot_sigma per axis [rad], pos_sigma [m]).
-inline fusion::PoseLog samplePoses(const Truth& truth, const std::vector<std::int64_t>& t_ns, double rot_sigma = 0.0,
-                                   double pos_sigma = 0.0, unsigned seed = 1) {
+inline fusion::PoseLog samplePoses(const Truth& truth, const std::vector<std::int64_t>& t_ns,
+                                   double rot_sigma = 0.0, double pos_sigma = 0.0,
+                                   unsigned seed = 1) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   fusion::PoseLog log;
@@ -102,7 +105,9 @@ inline fusion::PoseLog samplePoses(const Truth& truth, const std::vector<std::in
     Eigen::Quaterniond q = s.rotation.normalized();
     Eigen::Vector3d p = s.position;
     if (rot_sigma > 0.0)
-      q = (q * dq::quatExp(Eigen::Vector3d(rot_sigma * Eigen::Vector3d(n01(rng), n01(rng), n01(rng))))).normalized();
+      q = (q *
+           dq::quatExp(Eigen::Vector3d(rot_sigma * Eigen::Vector3d(n01(rng), n01(rng), n01(rng)))))
+              .normalized();
     if (pos_sigma > 0.0) p += pos_sigma * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
     log.t_ns.push_back(t);
     log.rotation.push_back(q);
@@ -119,8 +124,8 @@ inline void imuAt(const Truth& truth, double t, Eigen::Vector3d* gyro, Eigen::Ve
   const Eigen::Matrix3d R_IM = truth.marker_R_imu.toRotationMatrix().transpose();
   const Eigen::Vector3d& w = s.angular_velocity;
   const Eigen::Vector3d& l = truth.marker_p_imu;
-  const Eigen::Vector3d f_M =
-      R.transpose() * (s.acceleration - truth.gravity) + s.angular_acceleration.cross(l) + w.cross(w.cross(l));
+  const Eigen::Vector3d f_M = R.transpose() * (s.acceleration - truth.gravity) +
+                              s.angular_acceleration.cross(l) + w.cross(w.cross(l));
   *gyro = R_IM * w + truth.gyro_bias;
   *accel = R_IM * f_M + truth.accel_bias;
 }
@@ -150,8 +155,9 @@ struct SheetDensities {
 
 /// IMU samples at the given times (+ optional white noise, discrete std per axis, and
 /// vibration tones on the accelerometer).
-inline fusion::ImuLog sampleImu(const Truth& truth, const std::vector<std::int64_t>& t_ns, double gyro_sigma = 0.0,
-                                double accel_sigma = 0.0, unsigned seed = 2, const std::vector<Tone>& accel_tones = {}) {
+inline fusion::ImuLog sampleImu(const Truth& truth, const std::vector<std::int64_t>& t_ns,
+                                double gyro_sigma = 0.0, double accel_sigma = 0.0,
+                                unsigned seed = 2, const std::vector<Tone>& accel_tones = {}) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   fusion::ImuLog log;
@@ -167,7 +173,8 @@ inline fusion::ImuLog sampleImu(const Truth& truth, const std::vector<std::int64
     if (gyro_sigma > 0.0) g += gyro_sigma * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
     if (accel_sigma > 0.0) a += accel_sigma * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
     for (const Tone& tone : accel_tones)
-      for (int k = 0; k < 3; ++k) a[k] += tone.amplitude[k] * std::sin(2.0 * M_PI * tone.frequency_hz * ts + tone.phase[k]);
+      for (int k = 0; k < 3; ++k)
+        a[k] += tone.amplitude[k] * std::sin(2.0 * M_PI * tone.frequency_hz * ts + tone.phase[k]);
     log.t_ns.push_back(t);
     log.gyro.push_back(g);
     log.accel.push_back(a);
@@ -178,13 +185,15 @@ inline fusion::ImuLog sampleImu(const Truth& truth, const std::vector<std::int64
 
 /// The IMU log as EuRoC imu0/data.csv text (round-trip digits).
 inline std::string formatImuCsv(const fusion::ImuLog& log) {
-  std::string s = "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],"
-                  "a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
+  std::string s =
+      "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m "
+      "s^-2],"
+      "a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
   char buf[512];
   for (std::size_t k = 0; k < log.size(); ++k) {
-    std::snprintf(buf, sizeof buf, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", static_cast<long long>(log.t_ns[k]),
-                  log.gyro[k].x(), log.gyro[k].y(), log.gyro[k].z(), log.accel[k].x(), log.accel[k].y(),
-                  log.accel[k].z());
+    std::snprintf(buf, sizeof buf, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+                  static_cast<long long>(log.t_ns[k]), log.gyro[k].x(), log.gyro[k].y(),
+                  log.gyro[k].z(), log.accel[k].x(), log.accel[k].y(), log.accel[k].z());
     s += buf;
   }
   return s;
@@ -192,17 +201,19 @@ inline std::string formatImuCsv(const fusion::ImuLog& log) {
 
 /// A whole synthetic recording (benchmarks and long-recording tests): handheld-like smooth
 /// 6-DoF motion in a bounded volume (makeTruth: 0.1 s knots, ~0.4 rad/s, ~0.3 m/s, pull 1e-3),
-/// the IMU 7 cm / 40 deg off the marker (setExtrinsic; unless imu_offset is false), poses at pose_hz and the IMU at imu_hz
-/// over [0, duration_s] (the IMU over [imu_begin_s, imu_end_s] if set: e.g. EuRoC's IMU runs
-/// longer than its poses). Times on the rate grids of fusion::timeGrid from kOrigin.
+/// the IMU 7 cm / 40 deg off the marker (setExtrinsic; unless imu_offset is false), poses at
+/// pose_hz and the IMU at imu_hz over [0, duration_s] (the IMU over [imu_begin_s, imu_end_s] if
+/// set: e.g. EuRoC's IMU runs longer than its poses). Times on the rate grids of fusion::timeGrid
+/// from kOrigin.
 struct RecordingSpec {
   double duration_s = 60.0;
   double pose_hz = 100.0, imu_hz = 200.0;
   double pose_rot_sigma = 0.3 * M_PI / 180.0, pose_pos_sigma = 1e-3;  ///< per axis
-  double gyro_sigma = 2e-3, accel_sigma = 2e-2;                         ///< discrete, per axis
+  double gyro_sigma = 2e-3, accel_sigma = 2e-2;                       ///< discrete, per axis
   std::vector<Tone> accel_tones;
   double imu_begin_s = 0.0, imu_end_s = -1.0;  ///< -1: duration_s
-  bool imu_offset = true;  ///< the IMU 7 cm / 40 deg off the marker (false: the IMU is the body frame)
+  bool imu_offset =
+      true;  ///< the IMU 7 cm / 40 deg off the marker (false: the IMU is the body frame)
   unsigned seed = 7;
 };
 
@@ -232,10 +243,10 @@ inline Recording makeRecording(const RecordingSpec& spec) {
   const double span = std::max(spec.duration_s, imu_end) + 1.0;  // whole knots, covering both
   r.truth = makeTruth(4, 0.1, std::ceil(span), spec.seed, 0.04, 0.03, 1e-3);
   if (spec.imu_offset) setExtrinsic(&r.truth);
-  r.poses = samplePoses(r.truth, rateGrid(spec.pose_hz, 0.0, spec.duration_s), spec.pose_rot_sigma, spec.pose_pos_sigma,
-                        spec.seed + 1);
-  r.imu = sampleImu(r.truth, rateGrid(spec.imu_hz, spec.imu_begin_s, imu_end), spec.gyro_sigma, spec.accel_sigma,
-                    spec.seed + 2, spec.accel_tones);
+  r.poses = samplePoses(r.truth, rateGrid(spec.pose_hz, 0.0, spec.duration_s), spec.pose_rot_sigma,
+                        spec.pose_pos_sigma, spec.seed + 1);
+  r.imu = sampleImu(r.truth, rateGrid(spec.imu_hz, spec.imu_begin_s, imu_end), spec.gyro_sigma,
+                    spec.accel_sigma, spec.seed + 2, spec.accel_tones);
   return r;
 }
 

@@ -5,7 +5,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <cstdint>
 #include <string>
 
@@ -15,7 +14,8 @@
 namespace dqpose::test::mocap2gt {
 
 inline const Eigen::Vector3d kPMI(-0.007117477, 0.044528666, -0.048920956);
-inline const Eigen::Quaterniond kQMI = dq::quatFromXyzw(0.579779597, -0.415983546, 0.445214733, -0.540922499).normalized();
+inline const Eigen::Quaterniond kQMI =
+    dq::quatFromXyzw(0.579779597, -0.415983546, 0.445214733, -0.540922499).normalized();
 inline constexpr std::int64_t kToffNs = 1034771506637179;  // toff_MI = 1034771.506637179 s
 
 /// The folder of the recording (with a trailing slash).

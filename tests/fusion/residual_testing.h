@@ -8,9 +8,8 @@
 // Control-point scenarios: ordinary, identity, tiny (1e-8) and near-pi rotations.
 #pragma once
 
-#include <gtest/gtest.h>
-
 #include <ceres/cost_function.h>
+#include <gtest/gtest.h>
 
 #include <Eigen/Core>
 #include <array>
@@ -20,9 +19,9 @@
 #include <string>
 #include <vector>
 
-#include "dq/spline/basis.h"
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
+#include "dq/spline/basis.h"
 #include "fusion/fit/model/quaternion_manifold.h"
 #include "support/numdiff.h"
 #include "support/quat_testing.h"
@@ -57,22 +56,28 @@ inline Evaluation evaluate(const ceres::CostFunction& c, const Params& p, bool j
   if (jacobians) {
     for (std::size_t b = 0; b < p.size(); ++b) {
       const int n = static_cast<int>(p[b].size());
-      e.J.push_back(Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-          storage[b].data(), m, n));
+      e.J.push_back(
+          Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+              storage[b].data(), m, n));
     }
   }
   return e;
 }
 
 inline Eigen::Vector4d xyzw(const Eigen::Quaterniond& q) { return q.coeffs(); }
-inline Eigen::Quaterniond quatOf(const std::vector<double>& b) { return dq::quatFromXyzw(b[0], b[1], b[2], b[3]); }
-inline std::vector<double> block(const Eigen::Quaterniond& q) { return {q.x(), q.y(), q.z(), q.w()}; }
+inline Eigen::Quaterniond quatOf(const std::vector<double>& b) {
+  return dq::quatFromXyzw(b[0], b[1], b[2], b[3]);
+}
+inline std::vector<double> block(const Eigen::Quaterniond& q) {
+  return {q.x(), q.y(), q.z(), q.w()};
+}
 inline std::vector<double> block(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
 /// test::relativeError after removing the central-difference roundoff floor, ~10 eps |r| / h
 /// (h = 1e-6): residuals of 1e4 (fast near-pi rotations through a lever arm, whitened) leave
 /// ~1e-6 of noise in a numeric derivative whose true value is 0.
-inline double jacobianError(const Eigen::MatrixXd& analytic, const Eigen::MatrixXd& numeric, double residual_scale) {
+inline double jacobianError(const Eigen::MatrixXd& analytic, const Eigen::MatrixXd& numeric,
+                            double residual_scale) {
   const double roundoff = 10.0 * 2.2e-16 * std::max(1.0, residual_scale) / 1e-6;
   const double diff = (analytic - numeric).cwiseAbs().maxCoeff();
   return std::max(0.0, diff - roundoff) / std::max(1.0, numeric.cwiseAbs().maxCoeff());
@@ -81,12 +86,14 @@ inline double jacobianError(const Eigen::MatrixXd& analytic, const Eigen::Matrix
 /// Checks every block's Jacobian of `cost` at p (is_quat[b]: a quaternion block), and, if
 /// `functor` is given (r = functor(p)), the residual against it and the ambient Jacobians.
 /// tol: bound on jacobianError (relative error above the roundoff floor).
-inline void checkJacobians(const ceres::CostFunction& cost, const Params& p, const std::vector<bool>& is_quat,
+inline void checkJacobians(const ceres::CostFunction& cost, const Params& p,
+                           const std::vector<bool>& is_quat,
                            const std::function<Eigen::VectorXd(const Params&)>& functor, double tol,
                            const std::string& what) {
   SCOPED_TRACE(what);
   ASSERT_EQ(cost.parameter_block_sizes().size(), p.size());
-  for (std::size_t b = 0; b < p.size(); ++b) ASSERT_EQ(cost.parameter_block_sizes()[b], static_cast<int>(p[b].size()));
+  for (std::size_t b = 0; b < p.size(); ++b)
+    ASSERT_EQ(cost.parameter_block_sizes()[b], static_cast<int>(p[b].size()));
   const Evaluation e = evaluate(cost, p);
   ASSERT_TRUE(e.r.allFinite()) << e.r.transpose();
   // Residual only (jacobians == nullptr) gives the same residual.
@@ -104,37 +111,47 @@ inline void checkJacobians(const ceres::CostFunction& cost, const Params& p, con
         return residual(x);
       };
       const Eigen::MatrixXd num = test::centralDiff(f, Eigen::VectorXd::Zero(3));
-      const Eigen::Matrix<double, 4, 3> P = fusion::RightQuaternionManifold::plusJacobian(p[b].data());
+      const Eigen::Matrix<double, 4, 3> P =
+          fusion::RightQuaternionManifold::plusJacobian(p[b].data());
       const Eigen::MatrixXd tangent = e.J[b] * P;
-      EXPECT_LT(jacobianError(tangent, num, r_scale), tol) << "tangent\nanalytic\n" << tangent << "\nnumeric\n" << num;
+      EXPECT_LT(jacobianError(tangent, num, r_scale), tol) << "tangent\nanalytic\n"
+                                                           << tangent << "\nnumeric\n"
+                                                           << num;
       // The radial direction changes nothing.
-      EXPECT_LT((e.J[b] * xyzw(q)).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, e.J[b].cwiseAbs().maxCoeff()));
+      EXPECT_LT((e.J[b] * xyzw(q)).cwiseAbs().maxCoeff(),
+                1e-12 * std::max(1.0, e.J[b].cwiseAbs().maxCoeff()));
     } else {
       auto f = [&](const Eigen::VectorXd& v) {
         Params x = p;
         x[b].assign(v.data(), v.data() + v.size());
         return residual(x);
       };
-      const Eigen::VectorXd x0 = Eigen::Map<const Eigen::VectorXd>(p[b].data(), static_cast<Eigen::Index>(p[b].size()));
+      const Eigen::VectorXd x0 =
+          Eigen::Map<const Eigen::VectorXd>(p[b].data(), static_cast<Eigen::Index>(p[b].size()));
       const Eigen::MatrixXd num = test::centralDiff(f, x0);
-      EXPECT_LT(jacobianError(e.J[b], num, r_scale), tol) << "analytic\n" << e.J[b] << "\nnumeric\n" << num;
+      EXPECT_LT(jacobianError(e.J[b], num, r_scale), tol) << "analytic\n"
+                                                          << e.J[b] << "\nnumeric\n"
+                                                          << num;
     }
     if (functor) {
-      const Eigen::VectorXd x0 = Eigen::Map<const Eigen::VectorXd>(p[b].data(), static_cast<Eigen::Index>(p[b].size()));
+      const Eigen::VectorXd x0 =
+          Eigen::Map<const Eigen::VectorXd>(p[b].data(), static_cast<Eigen::Index>(p[b].size()));
       auto g = [&](const Eigen::VectorXd& v) {
         Params x = p;
         x[b].assign(v.data(), v.data() + v.size());
         return functor(x);
       };
       const Eigen::MatrixXd num = test::centralDiff(g, x0);
-      EXPECT_LT(jacobianError(e.J[b], num, r_scale), tol) << "ambient vs functor\nanalytic\n" << e.J[b] << "\nnumeric\n"
+      EXPECT_LT(jacobianError(e.J[b], num, r_scale), tol) << "ambient vs functor\nanalytic\n"
+                                                          << e.J[b] << "\nnumeric\n"
                                                           << num;
     }
   }
   if (functor) {
     const Eigen::VectorXd rf = functor(p);
     EXPECT_LT((rf - e.r).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, e.r.cwiseAbs().maxCoeff()))
-        << rf.transpose() << "\nvs\n" << e.r.transpose();
+        << rf.transpose() << "\nvs\n"
+        << e.r.transpose();
   }
 }
 

@@ -2,10 +2,9 @@
 // against the dense normal equations: a nonlinear chain of rotation (manifold) and position
 // blocks with border blocks, Ceres-level Cauchy loss (the corrector path), a linear problem
 // (one step is exact), thread counts, band order, constant and unused blocks, failures.
-#include <gtest/gtest.h>
-
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/ceres.h>
+#include <gtest/gtest.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -16,8 +15,8 @@
 #include <vector>
 
 #include "dq/exp_log.h"
-#include "fusion/fit/solver/banded_solver.h"
 #include "fusion/fit/model/quaternion_manifold.h"
+#include "fusion/fit/solver/banded_solver.h"
 #include "support/quat_testing.h"
 
 using namespace dqpose;
@@ -110,16 +109,18 @@ class BandedSolverTest : public ::testing::Test {
     q0_.assign(4 * kN, 0.0);
     p0_.assign(3 * kN, 0.0);
     for (int i = 0; i < kN; ++i) {
-      Eigen::Quaterniond q = q_true_[i] * dq::quatExp(Eigen::Vector3d(0.2 * noise(rng) / 0.01, noise(rng), noise(rng)));
+      Eigen::Quaterniond q = q_true_[i] * dq::quatExp(Eigen::Vector3d(0.2 * noise(rng) / 0.01,
+                                                                      noise(rng), noise(rng)));
       if (i % 3 == 1) q = dq::negated(q);
       Eigen::Map<Eigen::Vector4d>{&q0_[4 * i]} = q.coeffs();
-      Eigen::Map<Eigen::Vector3d>{&p0_[3 * i]} = p_true_[i] + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)) * 5.0;
+      Eigen::Map<Eigen::Vector3d>{&p0_[3 * i]} =
+          p_true_[i] + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)) * 5.0;
     }
   }
 
   /// Builds the problem on the given parameter memory; loss: Cauchy on the rotated-vector terms.
-  void build(ceres::Problem* problem, std::vector<double>& q, std::vector<double>& p, double* b, double* c, bool loss,
-             bool nonlinear = true) {
+  void build(ceres::Problem* problem, std::vector<double>& q, std::vector<double>& p, double* b,
+             double* c, bool loss, bool nonlinear = true) {
     std::mt19937_64 rng(5);
     std::normal_distribution<double> noise(0.0, 0.01);
     for (int i = 0; i < kN; ++i) {
@@ -132,28 +133,38 @@ class BandedSolverTest : public ::testing::Test {
       if (nonlinear) {
         for (int k = 0; k < 2; ++k) {
           const Eigen::Vector3d v = test::randomUnit(rng);
-          Eigen::Vector3d u = q_true_[i] * v + b_true + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+          Eigen::Vector3d u =
+              q_true_[i] * v + b_true + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
           if (i == 7 && k == 0) u += Eigen::Vector3d(0.5, 0.5, 0.0);  // an outlier for the loss
-          problem->AddResidualBlock(new ceres::AutoDiffCostFunction<RotatedVector, 3, 4, 3>(new RotatedVector{v, u}),
-                                    loss ? new ceres::CauchyLoss(0.05) : nullptr, &q[4 * i], b);
+          problem->AddResidualBlock(
+              new ceres::AutoDiffCostFunction<RotatedVector, 3, 4, 3>(new RotatedVector{v, u}),
+              loss ? new ceres::CauchyLoss(0.05) : nullptr, &q[4 * i], b);
         }
       }
-      problem->AddResidualBlock(new ceres::AutoDiffCostFunction<Absolute, 3, 3>(
-                                    new Absolute{p_true_[i] + Eigen::Vector3d(noise(rng), noise(rng), noise(rng))}),
-                                nullptr, &p[3 * i]);
+      problem->AddResidualBlock(
+          new ceres::AutoDiffCostFunction<Absolute, 3, 3>(
+              new Absolute{p_true_[i] + Eigen::Vector3d(noise(rng), noise(rng), noise(rng))}),
+          nullptr, &p[3 * i]);
       if (i + 1 < kN) {
         if (nonlinear) {
-          const Eigen::Quaterniond d = q_true_[i].conjugate() * q_true_[i + 1] * dq::quatExp(Eigen::Vector3d(noise(rng), 0, 0));
-          problem->AddResidualBlock(new ceres::AutoDiffCostFunction<RelativeRotation, 3, 4, 4>(new RelativeRotation{d, 3.0}),
+          const Eigen::Quaterniond d = q_true_[i].conjugate() * q_true_[i + 1] *
+                                       dq::quatExp(Eigen::Vector3d(noise(rng), 0, 0));
+          problem->AddResidualBlock(new ceres::AutoDiffCostFunction<RelativeRotation, 3, 4, 4>(
+                                        new RelativeRotation{d, 3.0}),
                                     nullptr, &q[4 * i], &q[4 * (i + 1)]);
-          const Eigen::Vector3d s = q_true_[i].conjugate() * (p_true_[i + 1] - p_true_[i] - Eigen::Vector3d(c_true.x(), c_true.y(), 0));
-          problem->AddResidualBlock(new ceres::AutoDiffCostFunction<Odometry, 3, 4, 3, 3, 2>(new Odometry{s}), nullptr,
-                                    &q[4 * i], &p[3 * i], &p[3 * (i + 1)], c);
+          const Eigen::Vector3d s =
+              q_true_[i].conjugate() *
+              (p_true_[i + 1] - p_true_[i] - Eigen::Vector3d(c_true.x(), c_true.y(), 0));
+          problem->AddResidualBlock(
+              new ceres::AutoDiffCostFunction<Odometry, 3, 4, 3, 3, 2>(new Odometry{s}), nullptr,
+              &q[4 * i], &p[3 * i], &p[3 * (i + 1)], c);
         } else {
-          const Eigen::Vector3d s = p_true_[i + 1] - p_true_[i] - Eigen::Vector3d(c_true.x(), c_true.y(), 0) +
+          const Eigen::Vector3d s = p_true_[i + 1] - p_true_[i] -
+                                    Eigen::Vector3d(c_true.x(), c_true.y(), 0) +
                                     Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
-          problem->AddResidualBlock(new ceres::AutoDiffCostFunction<LinearOdometry, 3, 3, 3, 2>(new LinearOdometry{s}), nullptr, &p[3 * i],
-                                    &p[3 * (i + 1)], c);
+          problem->AddResidualBlock(
+              new ceres::AutoDiffCostFunction<LinearOdometry, 3, 3, 3, 2>(new LinearOdometry{s}),
+              nullptr, &p[3 * i], &p[3 * (i + 1)], c);
         }
       }
     }
@@ -189,14 +200,18 @@ class BandedSolverTest : public ::testing::Test {
   }
 
   /// Largest difference of two solutions (rotations up to sign, as angles).
-  static double maxDifference(const std::vector<double>& qa, const std::vector<double>& pa, const std::vector<double>& qb,
-                              const std::vector<double>& pb) {
+  static double maxDifference(const std::vector<double>& qa, const std::vector<double>& pa,
+                              const std::vector<double>& qb, const std::vector<double>& pb) {
     double d = 0.0;
     for (int i = 0; i < kN; ++i) {
-      const Eigen::Quaterniond a = dq::quatFromCoeffs(Eigen::Vector4d(Eigen::Map<const Eigen::Vector4d>(&qa[4 * i])));
-      const Eigen::Quaterniond b = dq::quatFromCoeffs(Eigen::Vector4d(Eigen::Map<const Eigen::Vector4d>(&qb[4 * i])));
+      const Eigen::Quaterniond a =
+          dq::quatFromCoeffs(Eigen::Vector4d(Eigen::Map<const Eigen::Vector4d>(&qa[4 * i])));
+      const Eigen::Quaterniond b =
+          dq::quatFromCoeffs(Eigen::Vector4d(Eigen::Map<const Eigen::Vector4d>(&qb[4 * i])));
       d = std::max(d, static_cast<double>(test::angleBetween(a, b)));
-      d = std::max(d, (Eigen::Map<const Eigen::Vector3d>(&pa[3 * i]) - Eigen::Map<const Eigen::Vector3d>(&pb[3 * i])).norm());
+      d = std::max(d, (Eigen::Map<const Eigen::Vector3d>(&pa[3 * i]) -
+                       Eigen::Map<const Eigen::Vector3d>(&pb[3 * i]))
+                          .norm());
     }
     return d;
   }
@@ -229,9 +244,11 @@ class BandedSolverTest : public ::testing::Test {
 TEST_F(BandedSolverTest, SameMinimumAsCeresWithManifoldBorderAndLoss) {
   for (int variant = 0; variant < 4; ++variant) {
     const bool loss = variant % 2 == 1, border = variant >= 2;
-    SCOPED_TRACE(std::string(loss ? "Cauchy loss" : "no loss") + (border ? ", b and c as border" : ", b and c interleaved"));
+    SCOPED_TRACE(std::string(loss ? "Cauchy loss" : "no loss") +
+                 (border ? ", b and c as border" : ", b and c interleaved"));
     const std::unique_ptr<Twin> t = twin(loss);
-    const std::vector<double*> globals = border ? std::vector<double*>{t->ba, t->ca} : std::vector<double*>{};
+    const std::vector<double*> globals =
+        border ? std::vector<double*>{t->ba, t->ca} : std::vector<double*>{};
     BandedSolver solver(*t->a, bandOrder(t->qa, t->pa), globals);
     EXPECT_EQ(solver.bandColumns(), 6 * kN);
     // b and c touch every band block: interleaved after the last one, i.e. a border either way.
@@ -242,7 +259,8 @@ TEST_F(BandedSolverTest, SameMinimumAsCeresWithManifoldBorderAndLoss) {
       EXPECT_EQ(solver.bandwidth(), 11);  // (q_i, p_i, q_i+1, p_i+1): 12 columns
       // Band rows: the band; b's 3 and c's 2 rows: the full width.
       std::size_t entries = 0;
-      for (int r = 0; r < 6 * kN; ++r) entries += static_cast<std::size_t>(std::min(r, 6 + r % 6) + 1);
+      for (int r = 0; r < 6 * kN; ++r)
+        entries += static_cast<std::size_t>(std::min(r, 6 + r % 6) + 1);
       for (int r = 6 * kN; r < 6 * kN + 5; ++r) entries += static_cast<std::size_t>(r + 1);
       EXPECT_EQ(solver.envelopeEntries(), entries);
     } else {
@@ -263,7 +281,8 @@ TEST_F(BandedSolverTest, SameMinimumAsCeresWithManifoldBorderAndLoss) {
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(t->ba[k], t->bb[k], 1e-7);
     for (int k = 0; k < 2; ++k) EXPECT_NEAR(t->ca[k], t->cb[k], 1e-7);
     // the quaternions stay unit
-    for (int i = 0; i < kN; ++i) EXPECT_NEAR(Eigen::Map<Eigen::Vector4d>(&t->qa[4 * i]).norm(), 1.0, 1e-14);
+    for (int i = 0; i < kN; ++i)
+      EXPECT_NEAR(Eigen::Map<Eigen::Vector4d>(&t->qa[4 * i]).norm(), 1.0, 1e-14);
   }
 }
 
@@ -287,7 +306,8 @@ TEST_F(BandedSolverTest, LinearProblemIsSolvedExactlyByTheFirstStep) {
   Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
   for (int row = 0; row < crs.num_rows; ++row)
     for (int k = crs.rows[row]; k < crs.rows[row + 1]; ++k) J(row, crs.cols[k]) = crs.values[k];
-  const Eigen::VectorXd rv = Eigen::Map<Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size()));
+  const Eigen::VectorXd rv =
+      Eigen::Map<Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size()));
   const Eigen::VectorXd dx = -(J.transpose() * J).ldlt().solve(J.transpose() * rv);
   std::vector<double> expect_p(p);
   for (int i = 0; i < 3 * kN; ++i) expect_p[i] += dx[i];
@@ -375,7 +395,7 @@ TEST_F(BandedSolverTest, FailingEvaluationAndBadBandOrder) {
   EXPECT_EQ(p, p0_);
 
   double other[3] = {0, 0, 0};
-  EXPECT_THROW(BandedSolver(problem, {other}), std::invalid_argument);        // not in the problem
+  EXPECT_THROW(BandedSolver(problem, {other}), std::invalid_argument);         // not in the problem
   EXPECT_THROW(BandedSolver(problem, {&p[0], &p[0]}), std::invalid_argument);  // twice
 }
 

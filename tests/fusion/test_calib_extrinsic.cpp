@@ -17,11 +17,6 @@ using namespace dqpose;
 
 namespace {
 
-using test::calib::angleBetween;
-using test::calib::directionAngle;
-using test::calib::makeRecording;
-using test::calib::Recording;
-using test::calib::RecordingSpec;
 using fusion::calib::alignRotationRates;
 using fusion::calib::gyroRates;
 using fusion::calib::LeverArmProblem;
@@ -29,6 +24,11 @@ using fusion::calib::LeverArmSolution;
 using fusion::calib::LeverArmState;
 using fusion::calib::poseBodyRates;
 using fusion::calib::RotationAlignment;
+using test::calib::angleBetween;
+using test::calib::directionAngle;
+using test::calib::makeRecording;
+using test::calib::Recording;
+using test::calib::RecordingSpec;
 
 /// IMU-local minus pose-local seconds of the truth.
 double localOffset(const Recording& r) {
@@ -36,8 +36,9 @@ double localOffset(const Recording& r) {
 }
 
 RotationAlignment align(const Recording& r, double offset_error_s = 0.0) {
-  return alignRotationRates(poseBodyRates(r.poses), gyroRates(r.imu), localOffset(r) + offset_error_s,
-                            Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero());
+  return alignRotationRates(poseBodyRates(r.poses), gyroRates(r.imu),
+                            localOffset(r) + offset_error_s, Eigen::Quaterniond::Identity(),
+                            Eigen::Vector3d::Zero());
 }
 
 Recording withExtrinsic(const Eigen::Quaterniond& R_MI, RecordingSpec spec = {}) {
@@ -55,7 +56,8 @@ TEST(CalibRotation, RecoversIdentityTinyNearPiAndRandomRotations) {
       dq::quatExp(Eigen::Vector3d(0.0, M_PI - 1e-6, 0.0)),
       dq::quatExp(Eigen::Vector3d(M_PI - 1e-6, 0.0, 0.0)),
   };
-  for (int i = 0; i < 3; ++i) cases.push_back(dq::quatExp(Eigen::Vector3d(n01(rng), n01(rng), n01(rng))));
+  for (int i = 0; i < 3; ++i)
+    cases.push_back(dq::quatExp(Eigen::Vector3d(n01(rng), n01(rng), n01(rng))));
   // 300 Hz poses: the interval rates' O(dt^2) midpoint error (4e-6 rad at 100 Hz, 5e-7 at 300 Hz
   // on this motion) is the noise-free floor.
   RecordingSpec spec;
@@ -91,7 +93,8 @@ TEST(CalibRotation, NoisyDataGiveAnHonestStandardDeviation) {
   spec.duration_s = 40.0;
   const Recording r = makeRecording(spec);
   const RotationAlignment a = align(r, -0.01);
-  const Eigen::Vector3d err = dq::quatLog(Eigen::Quaterniond(r.truth.marker_R_imu.conjugate() * a.marker_R_imu));
+  const Eigen::Vector3d err =
+      dq::quatLog(Eigen::Quaterniond(r.truth.marker_R_imu.conjugate() * a.marker_R_imu));
   const Eigen::Vector3d sd = a.covariance.topLeftCorner<3, 3>().diagonal().cwiseSqrt();
   for (int i = 0; i < 3; ++i) {
     EXPECT_LT(std::abs(err[i]), 4.0 * sd[i]) << i;
@@ -110,7 +113,8 @@ TEST(CalibRotation, OneAxisMotionLeavesTheRotationAboutItUndetermined) {
   std::vector<Eigen::Quaterniond> q;
   std::vector<Eigen::Vector3d> p;
   for (int i = 0; i < n; ++i) {
-    q.push_back(dq::quatExp(Eigen::Vector3d(0.0, 0.0, 1.5 * std::sin(0.21 * i) + 0.7 * std::sin(0.05 * i))));
+    q.push_back(dq::quatExp(
+        Eigen::Vector3d(0.0, 0.0, 1.5 * std::sin(0.21 * i) + 0.7 * std::sin(0.05 * i))));
     p.push_back(Eigen::Vector3d(0.1 * std::sin(0.1 * i), 0.05 * std::cos(0.13 * i), 0.0));
   }
   test::fit::Truth truth = test::calib::defaultTruth(spec);
@@ -122,9 +126,10 @@ TEST(CalibRotation, OneAxisMotionLeavesTheRotationAboutItUndetermined) {
   const bool undetermined = !c.allFinite() || c.trace() > 1.0;
   EXPECT_TRUE(undetermined) << c;
   // The rates themselves are still matched: the gyro's z axis maps onto the marker's.
-  EXPECT_LT(directionAngle(a.marker_R_imu * (r.truth.marker_R_imu.conjugate() * Eigen::Vector3d::UnitZ()),
-                           Eigen::Vector3d::UnitZ()),
-            1e-4);
+  EXPECT_LT(
+      directionAngle(a.marker_R_imu * (r.truth.marker_R_imu.conjugate() * Eigen::Vector3d::UnitZ()),
+                     Eigen::Vector3d::UnitZ()),
+      1e-4);
 }
 
 TEST(CalibRotation, FixedRotationAndBiasStayWhereTheyAre) {
@@ -133,8 +138,9 @@ TEST(CalibRotation, FixedRotationAndBiasStayWhereTheyAre) {
   o.estimate_rotation = false;
   o.estimate_bias = false;
   const Eigen::Quaterniond given = dq::quatExp(Eigen::Vector3d(0.21, 0.1, -0.4));
-  const RotationAlignment a = alignRotationRates(poseBodyRates(r.poses), gyroRates(r.imu), localOffset(r) + 0.003,
-                                                 given, Eigen::Vector3d(0.01, 0.0, 0.0), o);
+  const RotationAlignment a =
+      alignRotationRates(poseBodyRates(r.poses), gyroRates(r.imu), localOffset(r) + 0.003, given,
+                         Eigen::Vector3d(0.01, 0.0, 0.0), o);
   EXPECT_EQ(a.marker_R_imu.coeffs(), given.normalized().coeffs());
   EXPECT_EQ(a.gyro_bias, Eigen::Vector3d(0.01, 0.0, 0.0));
   EXPECT_EQ((a.covariance.topLeftCorner<6, 6>().norm()), 0.0);
@@ -152,7 +158,8 @@ TEST(CalibRotation, TooLittleOverlapIsAnInputError) {
 }
 
 LeverArmSolution solveLever(const Recording& r, LeverArmState start = {}) {
-  const LeverArmProblem problem(r.poses, r.imu, localOffset(r), r.truth.marker_R_imu, r.truth.gyro_bias);
+  const LeverArmProblem problem(r.poses, r.imu, localOffset(r), r.truth.marker_R_imu,
+                                r.truth.gyro_bias);
   return problem.solve(start);
 }
 
@@ -185,7 +192,8 @@ TEST(CalibLeverArm, NoisyDataGiveAnHonestStandardDeviation) {
   const Eigen::Vector3d sd = s.covariance.topLeftCorner<3, 3>().diagonal().cwiseSqrt();
   const Eigen::Vector3d err = s.state.lever_arm - r.truth.marker_p_imu;
   for (int i = 0; i < 3; ++i) {
-    EXPECT_LT(std::abs(err[i]), 4.0 * sd[i]) << i << ": " << err.transpose() << " sd " << sd.transpose();
+    EXPECT_LT(std::abs(err[i]), 4.0 * sd[i])
+        << i << ": " << err.transpose() << " sd " << sd.transpose();
     EXPECT_LT(sd[i], 2e-3);
   }
   EXPECT_LT(directionAngle(s.state.gravity, r.truth.gravity), 4.0 * s.gravity_direction_std);
@@ -214,8 +222,10 @@ TEST(CalibLeverArm, WithoutRotationNothingButGravityWithAGivenBiasIsDetermined) 
   const Recording r = makeRecording(spec);
   const LeverArmSolution s = solveLever(r);
   const Eigen::Matrix<double, 8, 8>& c = s.covariance;
-  EXPECT_FALSE(std::isfinite(c(0, 0)) && std::isfinite(c(1, 1)) && std::isfinite(c(2, 2)));  // lever arm: no rotation
-  EXPECT_FALSE(std::isfinite(c(3, 3)) && std::isfinite(c(4, 4)) && std::isfinite(c(5, 5)));  // bias ~ gravity
+  EXPECT_FALSE(std::isfinite(c(0, 0)) && std::isfinite(c(1, 1)) &&
+               std::isfinite(c(2, 2)));  // lever arm: no rotation
+  EXPECT_FALSE(std::isfinite(c(3, 3)) && std::isfinite(c(4, 4)) &&
+               std::isfinite(c(5, 5)));  // bias ~ gravity
   LeverArmState start;
   start.lever_arm_free = false;
   start.accel_bias = r.truth.accel_bias;

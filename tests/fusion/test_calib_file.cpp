@@ -1,13 +1,12 @@
 // Calibration files (fusion/io/calibration_file.h): our YAML round trip (bit-exact), Kalibr
 // imu.yaml and camchain, MoCap2GT, merging, and bad files refused with FILE:LINE.
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
-
 #include <sys/stat.h>
 
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "dq/exp_log.h"
@@ -28,7 +27,9 @@ using fusion::readCalibrationFile;
 using fusion::calib::Calibration;
 using test::inputErrorMessage;
 
-bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+bool has(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
 
 Calibration fullCalibration() {
   Calibration c;
@@ -50,7 +51,8 @@ Calibration fullCalibration() {
   c.imu_noise.accelerometer_noise_density = 2.0688e-2;
   c.imu_noise.gyroscope_random_walk = 1.1771e-5;
   c.imu_noise.update_rate_hz = 200.0;
-  c.notes = {"lever arm not observable: its std would be 12 mm (bound 10 mm)", "quotes \" and \\ and: # colons"};
+  c.notes = {"lever arm not observable: its std would be 12 mm (bound 10 mm)",
+             "quotes \" and \\ and: # colons"};
   return c;
 }
 
@@ -76,8 +78,9 @@ void expectSame(const Calibration& a, const Calibration& b) {
 TEST(CalibFile, RoundTripIsExact) {
   const test::ScratchDir dir;
   const std::string path = dir.file("calib.yaml");
-  for (const Eigen::Vector3d& phi : {Eigen::Vector3d::Zero().eval(), Eigen::Vector3d(1e-8, -1e-8, 2e-8),
-                                     Eigen::Vector3d(0.0, 0.0, M_PI - 1e-9), Eigen::Vector3d(0.3, -2.1, 0.9)}) {
+  for (const Eigen::Vector3d& phi :
+       {Eigen::Vector3d::Zero().eval(), Eigen::Vector3d(1e-8, -1e-8, 2e-8),
+        Eigen::Vector3d(0.0, 0.0, M_PI - 1e-9), Eigen::Vector3d(0.3, -2.1, 0.9)}) {
     Calibration c = fullCalibration();
     c.marker_R_imu = dq::quatExp(phi);
     fusion::writeCalibrationFile(path, c);
@@ -96,17 +99,21 @@ TEST(CalibFile, RoundTripIsExact) {
 
 TEST(CalibFile, WrittenTextHasTheContractKeys) {
   const std::string y = fusion::formatCalibrationYaml(fullCalibration());
-  for (const char* key : {"time_offset_s: 1034771.506637179\n", "marker_T_imu:\n  translation_m: [",
-                          "  rotation_xyzw: [", "gravity_world_m_s2: [", "gyro_bias_rad_s: [", "accel_bias_m_s2: [",
-                          "observable: {time_offset: true, extrinsic_rotation: true, lever_arm: false, gravity: true, gyro_bias: true, "
-                          "accel_bias: false}",
-                          "std_dev:", "  time_offset_s: 8.2e-05", "imu_noise:", "accelerometer_noise_density: 0.020688"})
+  for (const char* key :
+       {"time_offset_s: 1034771.506637179\n", "marker_T_imu:\n  translation_m: [",
+        "  rotation_xyzw: [", "gravity_world_m_s2: [", "gyro_bias_rad_s: [", "accel_bias_m_s2: [",
+        "observable: {time_offset: true, extrinsic_rotation: true, lever_arm: false, gravity: "
+        "true, gyro_bias: true, "
+        "accel_bias: false}",
+        "std_dev:", "  time_offset_s: 8.2e-05",
+        "imu_noise:", "accelerometer_noise_density: 0.020688"})
     EXPECT_TRUE(has(y, key)) << key << "\n" << y;
   Calibration bad = fullCalibration();
   bad.marker_p_imu.x() = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(fusion::formatCalibrationYaml(bad), std::runtime_error);
   bad = fullCalibration();
-  bad.std_dev.gyro_bias_rad_s->y() = std::numeric_limits<double>::infinity();  // an undetermined std
+  bad.std_dev.gyro_bias_rad_s->y() =
+      std::numeric_limits<double>::infinity();  // an undetermined std
   EXPECT_THROW(fusion::formatCalibrationYaml(bad), std::runtime_error);
   bad = fullCalibration();
   bad.std_dev.time_offset_s = std::numeric_limits<double>::infinity();
@@ -139,8 +146,8 @@ TEST(CalibFile, JsonHasTheSameKeysAndValues) {
 
 TEST(CalibFile, PartialFileGivesOnlyWhatItHas) {
   const test::ScratchDir dir;
-  const CalibrationFile f =
-      readCalibrationFile(dir.write("c.yaml", "time_offset_s: -0.0000000015\nmarker_T_imu:\n  translation_m: [1, 2, 3]\n"));
+  const CalibrationFile f = readCalibrationFile(dir.write(
+      "c.yaml", "time_offset_s: -0.0000000015\nmarker_T_imu:\n  translation_m: [1, 2, 3]\n"));
   EXPECT_EQ(f.calibration.time_offset_ns, -2);  // halves round away from zero
   EXPECT_EQ(f.calibration.marker_p_imu, Eigen::Vector3d(1, 2, 3));
   fusion::calib::ParameterSet want;
@@ -166,9 +173,12 @@ TEST(CalibFile, KalibrImuYaml) {
       "rostopic:                    /imu0      #the IMU ROS topic\n"
       "update_rate:                 200.0      #Hz (for discretization of the values above)\n";
   const std::string nested =
-      "imu0:\n  T_i_b:\n  - [1.0, 0.0, 0.0, 0.0]\n  - [0.0, 1.0, 0.0, 0.0]\n  - [0.0, 0.0, 1.0, 0.0]\n"
-      "  - [0.0, 0.0, 0.0, 1.0]\n  accelerometer_noise_density: 0.00186\n  accelerometer_random_walk: 0.000433\n"
-      "  gyroscope_noise_density: 0.000187\n  gyroscope_random_walk: 2.66e-05\n  model: calibrated\n"
+      "imu0:\n  T_i_b:\n  - [1.0, 0.0, 0.0, 0.0]\n  - [0.0, 1.0, 0.0, 0.0]\n  - [0.0, 0.0, 1.0, "
+      "0.0]\n"
+      "  - [0.0, 0.0, 0.0, 1.0]\n  accelerometer_noise_density: 0.00186\n  "
+      "accelerometer_random_walk: 0.000433\n"
+      "  gyroscope_noise_density: 0.000187\n  gyroscope_random_walk: 2.66e-05\n  model: "
+      "calibrated\n"
       "  rostopic: /imu0\n  time_offset: 0.0\n  update_rate: 200.0\n";
   for (const std::string& text : {flat, nested}) {
     const CalibrationFile f = readCalibrationFile(dir.write("imu.yaml", text));
@@ -191,18 +201,21 @@ TEST(CalibFile, KalibrCamchainMapsTCamImuAndTheTimeshift) {
       "  - [0.0148655429818, 0.999557249008, -0.0257744366974, 0.0652229095355]\n"
       "  - [-0.999880929698, 0.0149672133247, 0.00375618835797, -0.0207063854198]\n"
       "  - [0.00414029679422, 0.025715529948, 0.999660727178, -0.0080547204005]\n"
-      "  - [0.0, 0.0, 0.0, 1.0]\n  camera_model: pinhole\n  intrinsics: [458.654, 457.296, 367.215, 248.375]\n"
+      "  - [0.0, 0.0, 0.0, 1.0]\n  camera_model: pinhole\n  intrinsics: [458.654, 457.296, "
+      "367.215, 248.375]\n"
       "  timeshift_cam_imu: -8.121e-05\n  rostopic: /cam0/image_raw\n"
-      "cam1:\n  T_cam_imu:\n  - [1, 0, 0, 0.1]\n  - [0, 1, 0, 0]\n  - [0, 0, 1, 0]\n  - [0, 0, 0, 1]\n"
+      "cam1:\n  T_cam_imu:\n  - [1, 0, 0, 0.1]\n  - [0, 1, 0, 0]\n  - [0, 0, 1, 0]\n  - [0, 0, 0, "
+      "1]\n"
       "  timeshift_cam_imu: 0.25\n";
   const std::string path = dir.write("camchain-imucam.yaml", text);
   const CalibrationFile f = readCalibrationFile(path);
   EXPECT_EQ(f.kind, CalibrationFileKind::kKalibrCamchain);
   EXPECT_EQ(f.calibration.time_offset_ns, -81'210);
-  EXPECT_EQ(f.calibration.marker_p_imu, Eigen::Vector3d(0.0652229095355, -0.0207063854198, -0.0080547204005));
+  EXPECT_EQ(f.calibration.marker_p_imu,
+            Eigen::Vector3d(0.0652229095355, -0.0207063854198, -0.0080547204005));
   Eigen::Matrix3d R;
-  R << 0.0148655429818, 0.999557249008, -0.0257744366974, -0.999880929698, 0.0149672133247, 0.00375618835797,
-      0.00414029679422, 0.025715529948, 0.999660727178;
+  R << 0.0148655429818, 0.999557249008, -0.0257744366974, -0.999880929698, 0.0149672133247,
+      0.00375618835797, 0.00414029679422, 0.025715529948, 0.999660727178;
   EXPECT_LT((f.calibration.marker_R_imu.toRotationMatrix() - R).norm(), 1e-9);
   // p_cam = T_cam_imu p_imu: the IMU origin lands on the translation column.
   EXPECT_LT((f.calibration.marker_R_imu * Eigen::Vector3d::Zero() + f.calibration.marker_p_imu -
@@ -218,7 +231,9 @@ TEST(CalibFile, KalibrCamchainMapsTCamImuAndTheTimeshift) {
   EXPECT_EQ(g.calibration.marker_p_imu, Eigen::Vector3d(0.1, 0, 0));
   o.camera = "cam7";
   const std::string m = inputErrorMessage([&] { readCalibrationFile(path, o); });
-  EXPECT_TRUE(has(m, path + ":1: camchain has no camera 'cam7' (cameras with T_cam_imu: cam0, cam1)")) << m;
+  EXPECT_TRUE(
+      has(m, path + ":1: camchain has no camera 'cam7' (cameras with T_cam_imu: cam0, cam1)"))
+      << m;
 }
 
 TEST(CalibFile, Mocap2gtCalibrationAndSimulatorConfig) {
@@ -255,30 +270,47 @@ TEST(CalibFile, BadFilesAreRefusedWithFileAndLine) {
       {"comments", "# nothing here\n", " the calibration file is empty"},
       {"not yaml", "time_offset_s: [1, 2\n", "2: not valid YAML: "},
       {"list root", "- 1\n- 2\n", "1: expected a map of calibration keys at the top level"},
-      {"unknown key", "time_offset_s: 1\ntime_ofset_s: 2\n", "2: unknown key 'time_ofset_s' in the calibration"},
-      {"duplicate", "time_offset_s: 1\n\ntime_offset_s: 2\n", "3: the calibration: key 'time_offset_s' appears twice"},
-      {"nan", "time_offset_s: 1\ngyro_bias_rad_s: [0, .nan, 0]\n", "2: gyro_bias_rad_s[1]: not a number: '.nan'"},
+      {"unknown key", "time_offset_s: 1\ntime_ofset_s: 2\n",
+       "2: unknown key 'time_ofset_s' in the calibration"},
+      {"duplicate", "time_offset_s: 1\n\ntime_offset_s: 2\n",
+       "3: the calibration: key 'time_offset_s' appears twice"},
+      {"nan", "time_offset_s: 1\ngyro_bias_rad_s: [0, .nan, 0]\n",
+       "2: gyro_bias_rad_s[1]: not a number: '.nan'"},
       {"text", "time_offset_s: soon\n", "1: time_offset_s: not a number: 'soon'"},
       {"short list", "marker_T_imu:\n  translation_m: [1, 2]\n",
        "2: marker_T_imu.translation_m: expected a list of 3 numbers, got 2"},
-      {"zero quaternion", "marker_T_imu:\n  rotation_xyzw: [0, 0, 0, 0]\n", "2: quaternion is zero"},
-      {"far quaternion", "marker_T_imu:\n  rotation_xyzw: [0, 0, 0, 1.5]\n", "2: quaternion norm 1.5 is outside [0.9, 1.1]"},
-      {"bool", "time_offset_s: 0\nobservable: {time_offset: maybe}\n", "2: observable.time_offset: expected true or false"},
+      {"zero quaternion", "marker_T_imu:\n  rotation_xyzw: [0, 0, 0, 0]\n",
+       "2: quaternion is zero"},
+      {"far quaternion", "marker_T_imu:\n  rotation_xyzw: [0, 0, 0, 1.5]\n",
+       "2: quaternion norm 1.5 is outside [0.9, 1.1]"},
+      {"bool", "time_offset_s: 0\nobservable: {time_offset: maybe}\n",
+       "2: observable.time_offset: expected true or false"},
       {"negative std", "time_offset_s: 0\nstd_dev:\n  time_offset_s: -1e-3\n",
        "3: std_dev.time_offset_s: a standard deviation cannot be negative"},
-      {"zero gravity", "gravity_world_m_s2: [0, 0, 0]\n", "1: gravity_world_m_s2: the gravity vector cannot be zero"},
+      {"zero gravity", "gravity_world_m_s2: [0, 0, 0]\n",
+       "1: gravity_world_m_s2: the gravity vector cannot be zero"},
       {"format", "format: kalibr\ntime_offset_s: 0\n", "1: format: expected 'dqpose-calibration'"},
-      {"version", "format: dqpose-calibration\nversion: 2\n", "2: version: this dqpose reads version 1, not 2"},
-      {"noise", "imu_noise:\n  gyroscope_noise_density: -1\n", "2: gyroscope_noise_density: must be positive"},
-      {"kalibr noise", "accelerometer_noise_density: 0\n", "1: accelerometer_noise_density: must be positive"},
+      {"version", "format: dqpose-calibration\nversion: 2\n",
+       "2: version: this dqpose reads version 1, not 2"},
+      {"noise", "imu_noise:\n  gyroscope_noise_density: -1\n",
+       "2: gyroscope_noise_density: must be positive"},
+      {"kalibr noise", "accelerometer_noise_density: 0\n",
+       "1: accelerometer_noise_density: must be positive"},
       {"nothing known", "rostopic: /imu0\n", "1: not a calibration file: expected dqpose keys"},
       {"no T_cam_imu", "cam0:\n  camera_model: pinhole\n", "2: cam0 has no T_cam_imu"},
-      {"T rows", "cam0:\n  T_cam_imu:\n  - [1, 0, 0, 0]\n", "3: cam0.T_cam_imu: expected 4 rows of 4 numbers"},
-      {"T skew", "cam0:\n  T_cam_imu:\n  - [1, 0.1, 0, 0]\n  - [0, 1, 0, 0]\n  - [0, 0, 1, 0]\n  - [0, 0, 0, 1]\n",
+      {"T rows", "cam0:\n  T_cam_imu:\n  - [1, 0, 0, 0]\n",
+       "3: cam0.T_cam_imu: expected 4 rows of 4 numbers"},
+      {"T skew",
+       "cam0:\n  T_cam_imu:\n  - [1, 0.1, 0, 0]\n  - [0, 1, 0, 0]\n  - [0, 0, 1, 0]\n  - [0, 0, 0, "
+       "1]\n",
        "3: cam0.T_cam_imu: the rotation block is not orthonormal"},
-      {"T mirror", "cam0:\n  T_cam_imu:\n  - [-1, 0, 0, 0]\n  - [0, 1, 0, 0]\n  - [0, 0, 1, 0]\n  - [0, 0, 0, 1]\n",
+      {"T mirror",
+       "cam0:\n  T_cam_imu:\n  - [-1, 0, 0, 0]\n  - [0, 1, 0, 0]\n  - [0, 0, 1, 0]\n  - [0, 0, 0, "
+       "1]\n",
        "3: cam0.T_cam_imu: the rotation block is a reflection"},
-      {"T last row", "cam0:\n  T_cam_imu:\n  - [1, 0, 0, 0]\n  - [0, 1, 0, 0]\n  - [0, 0, 1, 0]\n  - [0, 0, 1, 1]\n",
+      {"T last row",
+       "cam0:\n  T_cam_imu:\n  - [1, 0, 0, 0]\n  - [0, 1, 0, 0]\n  - [0, 0, 1, 0]\n  - [0, 0, 1, "
+       "1]\n",
        "6: cam0.T_cam_imu: the last row must be [0, 0, 0, 1]"},
       {"mocap2gt", "p_MI: [1, 2, x]\n", "1: p_MI[2]: not a number: 'x'"},
   };
@@ -288,7 +320,8 @@ TEST(CalibFile, BadFilesAreRefusedWithFileAndLine) {
     EXPECT_TRUE(has(m, path + ":" + c.expected)) << c.name << ": " << m;
   }
   const std::string missing = dir.file("missing.yaml");
-  EXPECT_TRUE(has(inputErrorMessage([&] { readCalibrationFile(missing); }), missing + ": cannot open"));
+  EXPECT_TRUE(
+      has(inputErrorMessage([&] { readCalibrationFile(missing); }), missing + ": cannot open"));
 }
 
 TEST(CalibFile, UnwritableTargetLeavesNothing) {

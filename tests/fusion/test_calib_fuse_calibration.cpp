@@ -11,9 +11,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <nlohmann/json.hpp>
-
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
 
@@ -21,8 +20,8 @@
 #include "fusion/calib/fuse_calibration.h"
 #include "fusion/calib/sensor_units.h"
 #include "fusion/calib_testing.h"
-#include "fusion/io/calibration_file.h"
 #include "fusion/input_error_testing.h"
+#include "fusion/io/calibration_file.h"
 #include "fusion/io/input_error.h"
 #include "support/run_binary.h"
 
@@ -68,7 +67,8 @@ TEST(CalibUnitCheck, WindowRateRmsOfAConstantRate) {
   // Tiny and near-pi rates: 1e-8 rad/s, and 30 rad/s (3 rad per 0.1 s window, just under pi).
   for (const double scale : {1e-8 / w.norm(), 30.0 / w.norm()}) {
     fusion::PoseLog p = poses;
-    for (int k = 0; k <= 1000; ++k) p.rotation[k] = dq::quatExp(Eigen::Vector3d(scale * w * (k * 0.01)));
+    for (int k = 0; k <= 1000; ++k)
+      p.rotation[k] = dq::quatExp(Eigen::Vector3d(scale * w * (k * 0.01)));
     EXPECT_NEAR(windowRateRms(p, b, e, 0.1) / (scale * w.norm()), 1.0, 1e-9) << scale;
   }
   // Signs: q and -q rows give the same rates.
@@ -84,8 +84,9 @@ TEST(CalibUnitCheck, WindowRateRmsOfAConstantRate) {
   for (std::size_t k = 0; k < poses.size(); ++k) {
     if (k >= 500 && k < 700) continue;
     gap.t_ns.push_back(poses.t_ns[k]);
-    gap.rotation.push_back(k >= 700 ? Eigen::Quaterniond(dq::quatExp(Eigen::Vector3d(0, 0, 2.0)) * poses.rotation[k])
-                                    : poses.rotation[k]);
+    gap.rotation.push_back(
+        k >= 700 ? Eigen::Quaterniond(dq::quatExp(Eigen::Vector3d(0, 0, 2.0)) * poses.rotation[k])
+                 : poses.rotation[k]);
     gap.position.push_back(Eigen::Vector3d::Zero());
   }
   EXPECT_NEAR(windowRateRms(gap, b, e, 0.1), w.norm(), 1e-9);
@@ -105,12 +106,14 @@ TEST(CalibUnitCheck, CleanRecordingPasses) {
 
 TEST(CalibUnitCheck, UnitMistakesAreRefusedOrWarned) {
   const test::calib::Recording r = recording();
-  fusion::ImuLog deg = scaledImu(r.imu, 180.0 / M_PI, 1.0), in_g = scaledImu(r.imu, 1.0, 1.0 / 9.80665),
-                 triple = scaledImu(r.imu, 3.0, 1.0), swapped = r.imu;
+  fusion::ImuLog deg = scaledImu(r.imu, 180.0 / M_PI, 1.0),
+                 in_g = scaledImu(r.imu, 1.0, 1.0 / 9.80665), triple = scaledImu(r.imu, 3.0, 1.0),
+                 swapped = r.imu;
   for (std::size_t k = 0; k < swapped.size(); ++k) std::swap(swapped.gyro[k], swapped.accel[k]);
   EXPECT_THAT(messageOf([&] { checkImuUnits(r.poses, deg, r.offset_ns, 9.81); }),
               HasSubstr("the gyro looks like it is in deg/s, not rad/s: its rotation rate RMS is"));
-  EXPECT_THAT(messageOf([&] { checkImuUnits(r.poses, deg, std::nullopt, 9.81); }), HasSubstr("(whole logs)"));
+  EXPECT_THAT(messageOf([&] { checkImuUnits(r.poses, deg, std::nullopt, 9.81); }),
+              HasSubstr("(whole logs)"));
   EXPECT_THAT(messageOf([&] { checkImuUnits(r.poses, in_g, r.offset_ns, 9.81); }),
               HasSubstr("the accelerometer looks like it is in g, not m/s^2"));
   EXPECT_THAT(messageOf([&] { checkImuUnits(r.poses, swapped, r.offset_ns, 9.81); }),
@@ -129,16 +132,20 @@ TEST(CalibUnitCheck, UnitMistakesAreRefusedOrWarned) {
 }
 
 TEST(CalibFuseCalibration, EstimateList) {
-  const EstimateList all = parseEstimateList(" biases, gravity ,time-offset,extrinsic,imu-intrinsics");
+  const EstimateList all =
+      parseEstimateList(" biases, gravity ,time-offset,extrinsic,imu-intrinsics");
   EXPECT_TRUE(all.biases && all.gravity && all.time_offset && all.extrinsic && all.intrinsics);
   EXPECT_EQ(all.parameters(), ParameterSet::all());
   const EstimateList none = parseEstimateList("none");
-  EXPECT_FALSE(none.biases || none.gravity || none.time_offset || none.extrinsic || none.intrinsics);
+  EXPECT_FALSE(none.biases || none.gravity || none.time_offset || none.extrinsic ||
+               none.intrinsics);
   EXPECT_EQ(parseEstimateList("").parameters(), ParameterSet{});
   const ParameterSet ext = parseEstimateList("extrinsic").parameters();
-  EXPECT_TRUE(ext.extrinsic_rotation && ext.lever_arm && !ext.time_offset && !ext.gravity && !ext.gyro_bias);
+  EXPECT_TRUE(ext.extrinsic_rotation && ext.lever_arm && !ext.time_offset && !ext.gravity &&
+              !ext.gyro_bias);
   EXPECT_THROW(parseEstimateList("biases,wind"), UnknownEstimateItem);
-  EXPECT_THAT(messageOf([] { parseEstimateList("time-drift"); }), HasSubstr("time-drift: not supported yet"));
+  EXPECT_THAT(messageOf([] { parseEstimateList("time-drift"); }),
+              HasSubstr("time-drift: not supported yet"));
   EXPECT_FALSE(all.time_drift);
 }
 
@@ -178,8 +185,10 @@ TEST(CalibFuseCalibration, FilesAndCommandLineMakeTheStart) {
   no_imu.streams.push_back({r.poses});
   fusion::FitOptions o2;
   FuseCalibrationRequest plain;
-  EXPECT_EQ(reportWithCalibration("{\"a\": 1}", prepareFuseCalibration(no_imu, plain, &o2)), "{\"a\": 1}");
-  EXPECT_THAT(messageOf([&] { prepareFuseCalibration(no_imu, req, &o2); }), HasSubstr("--calibration needs an IMU"));
+  EXPECT_EQ(reportWithCalibration("{\"a\": 1}", prepareFuseCalibration(no_imu, plain, &o2)),
+            "{\"a\": 1}");
+  EXPECT_THAT(messageOf([&] { prepareFuseCalibration(no_imu, req, &o2); }),
+              HasSubstr("--calibration needs an IMU"));
   FuseCalibrationRequest offset;
   offset.estimate = parseEstimateList("time-offset");
   EXPECT_THAT(messageOf([&] { prepareFuseCalibration(no_imu, offset, &o2); }),
@@ -213,15 +222,18 @@ TEST(CalibFuseCalibration, InitializerResultGoesToTheFit) {
 
   // Yaw only: rotation, lever arm and gravity unobservable, the fit does not estimate gravity.
   const test::calib::RecordingSpec spec = noisySpec(20.0);
-  const test::calib::Recording yaw = test::calib::makeRecording(spec, test::calib::yawOnlyTruth(spec, 403));
+  const test::calib::Recording yaw =
+      test::calib::makeRecording(spec, test::calib::yawOnlyTruth(spec, 403));
   fusion::FitInputs yin;
   yin.streams.push_back({yaw.poses});
   yin.imu = yaw.imu;
   fusion::FitOptions yo;
   const FuseCalibration yc = prepareFuseCalibration(yin, req, &yo);
   ASSERT_EQ(yc.warnings.size(), 1u);
-  EXPECT_THAT(yc.warnings[0], HasSubstr("the extrinsic rotation, the lever arm, gravity, the accelerometer bias not "
-                                        "observable from this motion"));
+  EXPECT_THAT(
+      yc.warnings[0],
+      HasSubstr("the extrinsic rotation, the lever arm, gravity, the accelerometer bias not "
+                "observable from this motion"));
   EXPECT_FALSE(yo.estimate_gravity);
   EXPECT_TRUE(yo.estimate_biases);
   // The unobservable ones stay constant blocks in the fit.

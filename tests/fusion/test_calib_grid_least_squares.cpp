@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -25,8 +24,8 @@ struct Linear {
 };
 
 /// Rows r_j = A_j x - b_j with b_j = A_j x_true + e_j.
-Linear makeLinear(std::size_t n, const Eigen::VectorXd& x_true, const std::vector<Eigen::Vector3d>& noise,
-                  unsigned seed) {
+Linear makeLinear(std::size_t n, const Eigen::VectorXd& x_true,
+                  const std::vector<Eigen::Vector3d>& noise, unsigned seed) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> n01;
   Linear L;
@@ -39,7 +38,8 @@ Linear makeLinear(std::size_t n, const Eigen::VectorXd& x_true, const std::vecto
   return L;
 }
 
-GridNormalEquations assemble(const Linear& L, const Eigen::VectorXd& x, std::size_t skip_every = 0) {
+GridNormalEquations assemble(const Linear& L, const Eigen::VectorXd& x,
+                             std::size_t skip_every = 0) {
   GridNormalEquations ne(L.A.size(), static_cast<int>(x.size()));
   for (std::size_t j = 0; j < L.A.size(); ++j) {
     if (skip_every > 0 && j % skip_every == 0) continue;
@@ -50,7 +50,8 @@ GridNormalEquations assemble(const Linear& L, const Eigen::VectorXd& x, std::siz
 
 TEST(CalibGridLeastSquares, StepSolvesALinearProblemAndKeepsFixedParameters) {
   const Eigen::VectorXd x_true = (Eigen::VectorXd(4) << 1.0, -2.0, 3e-8, 40.0).finished();
-  const Linear L = makeLinear(200, x_true, std::vector<Eigen::Vector3d>(200, Eigen::Vector3d::Zero()), 1);
+  const Linear L =
+      makeLinear(200, x_true, std::vector<Eigen::Vector3d>(200, Eigen::Vector3d::Zero()), 1);
   const Eigen::VectorXd x0 = Eigen::VectorXd::Zero(4);
   const GridNormalEquations ne = assemble(L, x0, 7);
   EXPECT_EQ(ne.rows(), 200u - 29u);
@@ -106,7 +107,7 @@ TEST(CalibGridLeastSquares, WhiteResidualsGiveThePlainCovariance) {
   const Eigen::MatrixXd nw0 = ne.covariance({true, true, true}, 0);
   const Eigen::MatrixXd nw20 = ne.covariance({true, true, true}, 20);
   for (int i = 0; i < 3; ++i) {
-    EXPECT_NEAR(nw0(i, i) / plain(i, i), 1.0, 0.1) << i;   // heteroscedasticity-robust = plain here
+    EXPECT_NEAR(nw0(i, i) / plain(i, i), 1.0, 0.1) << i;  // heteroscedasticity-robust = plain here
     EXPECT_NEAR(nw20(i, i) / plain(i, i), 1.0, 0.25) << i;  // a bandwidth costs only some noise
   }
 }
@@ -136,15 +137,16 @@ TEST(CalibGridLeastSquares, CorrelatedResidualsWidenTheCovarianceToTheTrueSpread
       L.A.push_back(A);
       L.b.push_back(A * 0.7 + e[j]);
     }
-    const Eigen::VectorXd x = (Eigen::VectorXd(1) << 0.0).finished() + assemble(L, Eigen::VectorXd::Zero(1)).step({true});
+    const Eigen::VectorXd x =
+        (Eigen::VectorXd(1) << 0.0).finished() + assemble(L, Eigen::VectorXd::Zero(1)).step({true});
     const GridNormalEquations ne = assemble(L, x);
     sum_sq_err += (x[0] - 0.7) * (x[0] - 0.7);
     sum_nw += ne.covariance({true}, 2 * width)(0, 0);
     sum_plain += ne.rms() * ne.rms() / ne.hessian()(0, 0);
   }
   const double true_var = sum_sq_err / trials, nw = sum_nw / trials, plain = sum_plain / trials;
-  EXPECT_GT(true_var / plain, 5.0);          // the plain formula is badly optimistic
-  EXPECT_NEAR(nw / true_var, 1.0, 0.3);      // Newey-West is not
+  EXPECT_GT(true_var / plain, 5.0);      // the plain formula is badly optimistic
+  EXPECT_NEAR(nw / true_var, 1.0, 0.3);  // Newey-West is not
 }
 
 TEST(CalibGridLeastSquares, OutlierRowsAreDroppedAndOnlyThey) {
@@ -152,12 +154,13 @@ TEST(CalibGridLeastSquares, OutlierRowsAreDroppedAndOnlyThey) {
   std::normal_distribution<double> n01;
   std::vector<Eigen::Vector3d> r(500);
   for (auto& v : r) v = 0.1 * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
-  r[17].y() = 2.0;   // 20 sigma
+  r[17].y() = 2.0;  // 20 sigma
   r[300].z() = -1.0;
   r[301].x() = 5.0;  // not present: must stay untouched
   std::vector<char> keep(r.size(), 1);
   const std::size_t dropped = fusion::calib::dropOutlierRows(
-      r.size(), 5.0, [](std::size_t j) { return j != 301; }, [&](std::size_t j) { return r[j]; }, &keep);
+      r.size(), 5.0, [](std::size_t j) { return j != 301; }, [&](std::size_t j) { return r[j]; },
+      &keep);
   EXPECT_EQ(dropped, 2u);
   EXPECT_EQ(keep[17], 0);
   EXPECT_EQ(keep[300], 0);

@@ -17,18 +17,20 @@ using namespace dqpose;
 
 namespace {
 
-using test::calib::angleBetween;
-using test::calib::directionAngle;
-using test::calib::makeRecording;
-using test::calib::Recording;
-using test::calib::RecordingSpec;
 using fusion::calib::Calibration;
 using fusion::calib::initializeCalibration;
 using fusion::calib::InitializerOptions;
 using fusion::calib::InitializerResult;
 using test::inputErrorMessage;
+using test::calib::angleBetween;
+using test::calib::directionAngle;
+using test::calib::makeRecording;
+using test::calib::Recording;
+using test::calib::RecordingSpec;
 
-bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+bool has(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
 
 std::string notes(const Calibration& c) {
   std::string s;
@@ -55,8 +57,9 @@ TEST(CalibInitializer, FromNothingToTheTruth) {
   const Recording r = makeRecording(realisticSpec());
   const InitializerResult res = initializeCalibration(r.poses, r.imu, InitializerOptions{});
   const Calibration& c = res.calibration;
-  EXPECT_TRUE(c.observable.time_offset && c.observable.extrinsic_rotation && c.observable.lever_arm &&
-              c.observable.gravity && c.observable.gyro_bias && c.observable.accel_bias)
+  EXPECT_TRUE(c.observable.time_offset && c.observable.extrinsic_rotation &&
+              c.observable.lever_arm && c.observable.gravity && c.observable.gyro_bias &&
+              c.observable.accel_bias)
       << notes(c);
   EXPECT_EQ(c.estimated, fusion::calib::ParameterSet::all());
   EXPECT_NEAR(static_cast<double>(c.time_offset_ns - r.offset_ns) * 1e-9, 0.0, 5e-5);
@@ -66,8 +69,10 @@ TEST(CalibInitializer, FromNothingToTheTruth) {
   EXPECT_LT((c.gyro_bias - r.truth.gyro_bias).norm(), 1e-3);
   EXPECT_LT((c.accel_bias - r.truth.accel_bias).norm(), 0.02);
   ASSERT_TRUE(c.std_dev.time_offset_s && c.std_dev.rotation_rad && c.std_dev.translation_m &&
-              c.std_dev.gravity_direction_rad && c.std_dev.gyro_bias_rad_s && c.std_dev.accel_bias_m_s2);
-  EXPECT_LT(std::abs(static_cast<double>(c.time_offset_ns - r.offset_ns) * 1e-9), 5.0 * *c.std_dev.time_offset_s);
+              c.std_dev.gravity_direction_rad && c.std_dev.gyro_bias_rad_s &&
+              c.std_dev.accel_bias_m_s2);
+  EXPECT_LT(std::abs(static_cast<double>(c.time_offset_ns - r.offset_ns) * 1e-9),
+            5.0 * *c.std_dev.time_offset_s);
   EXPECT_TRUE(c.notes.empty()) << notes(c);
   EXPECT_TRUE(res.searched);
   EXPECT_LT(res.cpu_seconds, 2.0);
@@ -92,7 +97,8 @@ TEST(CalibInitializer, GivenParametersAreKeptExactly) {
   EXPECT_FALSE(c.estimated.time_offset || c.estimated.extrinsic_rotation || c.estimated.gravity);
   EXPECT_FALSE(c.observable.time_offset || c.observable.extrinsic_rotation || c.observable.gravity);
   EXPECT_TRUE(c.estimated.lever_arm && c.observable.lever_arm) << notes(c);
-  EXPECT_FALSE(c.std_dev.time_offset_s || c.std_dev.rotation_rad || c.std_dev.gravity_direction_rad);
+  EXPECT_FALSE(c.std_dev.time_offset_s || c.std_dev.rotation_rad ||
+               c.std_dev.gravity_direction_rad);
   // The lever arm absorbs some of the given errors but stays close.
   EXPECT_LT((c.marker_p_imu - r.truth.marker_p_imu).norm(), 0.01);
 }
@@ -100,7 +106,8 @@ TEST(CalibInitializer, GivenParametersAreKeptExactly) {
 TEST(CalibInitializer, GyroInDegreesPerSecond) {
   Recording r = makeRecording(realisticSpec());
   for (Eigen::Vector3d& w : r.imu.gyro) w *= 180.0 / M_PI;
-  const std::string m = inputErrorMessage([&] { initializeCalibration(r.poses, r.imu, InitializerOptions{}); });
+  const std::string m =
+      inputErrorMessage([&] { initializeCalibration(r.poses, r.imu, InitializerOptions{}); });
   EXPECT_TRUE(has(m, "imu.csv: the gyro looks like it is in deg/s, not rad/s")) << m;
   EXPECT_TRUE(has(m, "57.")) << m;
   EXPECT_TRUE(has(m, "multiply it by pi/180")) << m;
@@ -116,7 +123,8 @@ TEST(CalibInitializer, GyroInDegreesPerSecond) {
 TEST(CalibInitializer, AccelerometerInG) {
   Recording r = makeRecording(realisticSpec());
   for (Eigen::Vector3d& a : r.imu.accel) a /= 9.80665;
-  const std::string m = inputErrorMessage([&] { initializeCalibration(r.poses, r.imu, InitializerOptions{}); });
+  const std::string m =
+      inputErrorMessage([&] { initializeCalibration(r.poses, r.imu, InitializerOptions{}); });
   EXPECT_TRUE(has(m, "imu.csv: the accelerometer looks like it is in g, not m/s^2")) << m;
   EXPECT_TRUE(has(m, "multiply it by 9.80665")) << m;
   InitializerOptions o;
@@ -129,22 +137,27 @@ TEST(CalibInitializer, AccelerometerInG) {
 TEST(CalibInitializer, AccelerometerNeitherGNorMetresPerSecondSquared) {
   Recording r = makeRecording(realisticSpec());
   for (Eigen::Vector3d& a : r.imu.accel) a *= 100.0;
-  const std::string m = inputErrorMessage([&] { initializeCalibration(r.poses, r.imu, InitializerOptions{}); });
+  const std::string m =
+      inputErrorMessage([&] { initializeCalibration(r.poses, r.imu, InitializerOptions{}); });
   EXPECT_TRUE(has(m, "neither about 9.81 (m/s^2) nor about 1 (g)")) << m;
 }
 
 TEST(CalibInitializer, PositionsInMillimetres) {
   Recording r = makeRecording(realisticSpec());
   for (Eigen::Vector3d& p : r.poses.position) p *= 1000.0;
-  const std::string m = inputErrorMessage([&] { initializeCalibration(r.poses, r.imu, InitializerOptions{}); });
-  EXPECT_TRUE(has(m, "poses.tum and imu.csv: the accelerometer does not match the poses' acceleration")) << m;
+  const std::string m =
+      inputErrorMessage([&] { initializeCalibration(r.poses, r.imu, InitializerOptions{}); });
+  EXPECT_TRUE(
+      has(m, "poses.tum and imu.csv: the accelerometer does not match the poses' acceleration"))
+      << m;
   EXPECT_TRUE(has(m, "are the positions in metres (not mm or cm)")) << m;
 }
 
 TEST(CalibInitializer, GyroOfTheWrongScale) {
   Recording r = makeRecording(realisticSpec());
   for (Eigen::Vector3d& w : r.imu.gyro) w *= 3.0;
-  const std::string m = inputErrorMessage([&] { initializeCalibration(r.poses, r.imu, InitializerOptions{}); });
+  const std::string m =
+      inputErrorMessage([&] { initializeCalibration(r.poses, r.imu, InitializerOptions{}); });
   EXPECT_TRUE(has(m, "the gyro's rates are 3")) << m;
   EXPECT_TRUE(has(m, "expected 1 for rad/s")) << m;
 }
@@ -153,7 +166,8 @@ TEST(CalibInitializer, NoRotationIsRefusedWhenTheOffsetIsWanted) {
   RecordingSpec spec = realisticSpec();
   spec.rot_step = 0.0;
   const Recording r = makeRecording(spec);
-  const std::string m = inputErrorMessage([&] { initializeCalibration(r.poses, r.imu, InitializerOptions{}); });
+  const std::string m =
+      inputErrorMessage([&] { initializeCalibration(r.poses, r.imu, InitializerOptions{}); });
   EXPECT_TRUE(has(m, "poses.tum and imu.csv: no rotation (degenerate motion)")) << m;
   EXPECT_TRUE(has(m, "rotate the rig about at least two axes, or give them")) << m;
 }
@@ -222,7 +236,8 @@ TEST(CalibInitializer, DifferentRecordingsAndTooShortLogsAreRefused) {
   const Recording a = makeRecording(spec);
   spec.seed = 77;
   const Recording b = makeRecording(spec);
-  std::string m = inputErrorMessage([&] { initializeCalibration(a.poses, b.imu, InitializerOptions{}); });
+  std::string m =
+      inputErrorMessage([&] { initializeCalibration(a.poses, b.imu, InitializerOptions{}); });
   EXPECT_TRUE(has(m, "do not overlap in time at any offset")) << m;
   EXPECT_TRUE(has(m, "give the time offset if it is known")) << m;
   spec.duration_s = 3.0;

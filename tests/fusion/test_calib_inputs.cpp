@@ -34,10 +34,12 @@ fusion::PoseLog constantRate(const Eigen::Vector3d& w_body, std::size_t n, std::
 }
 
 TEST(CalibRateSamples, ConstantBodyRateIsExactAtEveryMidpoint) {
-  for (const Eigen::Vector3d& w : {Eigen::Vector3d::Zero().eval(), Eigen::Vector3d(1e-8, 0.0, -1e-8),
-                                   Eigen::Vector3d(0.3, -2.0, 5.0), Eigen::Vector3d(0.0, 0.0, 0.99 * M_PI / 0.01)}) {
+  for (const Eigen::Vector3d& w :
+       {Eigen::Vector3d::Zero().eval(), Eigen::Vector3d(1e-8, 0.0, -1e-8),
+        Eigen::Vector3d(0.3, -2.0, 5.0), Eigen::Vector3d(0.0, 0.0, 0.99 * M_PI / 0.01)}) {
     fusion::PoseLog log = constantRate(w, 50, 10'000'000);
-    for (std::size_t k = 1; k < log.size(); k += 3) log.rotation[k].coeffs() *= -1.0;  // antipodal rows
+    for (std::size_t k = 1; k < log.size(); k += 3)
+      log.rotation[k].coeffs() *= -1.0;  // antipodal rows
     const RateSamples r = poseBodyRates(log);
     ASSERT_EQ(r.t_s.size(), 49u);
     for (std::size_t k = 0; k < r.t_s.size(); ++k) {
@@ -98,7 +100,8 @@ TEST(CalibPoseOutliers, GrossOutliersGoAndNothingElse) {
   spec.rot_sigma = 1e-3;
   spec.pos_sigma = 1e-3;
   test::calib::Recording r = test::calib::makeRecording(spec);
-  for (std::size_t k = 0; k < r.poses.size(); k += 2) r.poses.rotation[k].coeffs() *= -1.0;  // antipodal rows
+  for (std::size_t k = 0; k < r.poses.size(); k += 2)
+    r.poses.rotation[k].coeffs() *= -1.0;  // antipodal rows
   const std::vector<char> none = grossPoseOutliers(r.poses);
   EXPECT_EQ(std::count(none.begin(), none.end(), 1), 0);
   EXPECT_EQ(withoutRows(r.poses, none).t_ns, r.poses.t_ns);

@@ -65,7 +65,8 @@ TEST(CalibKernelSmoother, QuadraticMomentsOnAUniformGrid) {
 }
 
 TEST(CalibKernelSmoother, SinusoidClosedFormsAndLargeMean) {
-  // S_d sin(w t) = exp(-w^2 s^2 / 2) d^d/dtau^d sin(w tau); a 1e3 offset must not leak into S_1, S_2.
+  // S_d sin(w t) = exp(-w^2 s^2 / 2) d^d/dtau^d sin(w tau); a 1e3 offset must not leak into S_1,
+  // S_2.
   const double sigma = 0.03, w = 7.0, mean = 1e3;
   const double g = std::exp(-0.5 * w * w * sigma * sigma);
   const std::vector<double> t = uniformTimes(0.0, 4.0, 0.002);
@@ -83,7 +84,8 @@ TEST(CalibKernelSmoother, DerivativesMatchCentralDifferencesOfTheSmoothedSignal)
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const std::vector<double> t = uniformTimes(0.0, 3.0, 0.0025);
   std::vector<double> amp(5), freq(5), phase(5);
-  for (int i = 0; i < 5; ++i) amp[i] = u(rng), freq[i] = 2.0 + 6.0 * std::abs(u(rng)), phase[i] = 3.0 * u(rng);
+  for (int i = 0; i < 5; ++i)
+    amp[i] = u(rng), freq[i] = 2.0 + 6.0 * std::abs(u(rng)), phase[i] = 3.0 * u(rng);
   const auto f = [&](double x) {
     double y = 0.0;
     for (int i = 0; i < 5; ++i) y += amp[i] * std::sin(freq[i] * x + phase[i]);

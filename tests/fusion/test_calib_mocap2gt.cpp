@@ -26,12 +26,12 @@ using namespace dqpose;
 
 namespace {
 
-using test::calib::angleBetween;
-using test::calib::directionAngle;
 using fusion::calib::Calibration;
 using fusion::calib::initializeCalibration;
 using fusion::calib::InitializerOptions;
 using fusion::calib::InitializerResult;
+using test::calib::angleBetween;
+using test::calib::directionAngle;
 
 constexpr double kDeg = M_PI / 180.0;
 
@@ -44,15 +44,18 @@ struct Errors {
 
 Errors errorsAgainst(const Calibration& ref, const InitializerResult& r, const char* what) {
   const Calibration& c = r.calibration;
-  EXPECT_TRUE(c.observable.time_offset && c.observable.extrinsic_rotation && c.observable.lever_arm &&
-              c.observable.gravity)
+  EXPECT_TRUE(c.observable.time_offset && c.observable.extrinsic_rotation &&
+              c.observable.lever_arm && c.observable.gravity)
       << what;
   const Errors e{static_cast<double>(c.time_offset_ns - ref.time_offset_ns) * 1e-9,
-                 angleBetween(c.marker_R_imu, ref.marker_R_imu), (c.marker_p_imu - ref.marker_p_imu).norm(),
+                 angleBetween(c.marker_R_imu, ref.marker_R_imu),
+                 (c.marker_p_imu - ref.marker_p_imu).norm(),
                  directionAngle(c.gravity_world, ref.gravity_world)};
-  std::printf("[%s] offset %+.4f ms, rotation %.4f deg, lever arm %.3f mm, gravity %.4f deg; cpu %.3f s, wall %.3f s\n",
-              what, e.offset_s * 1e3, e.rotation_rad / kDeg, e.lever_arm_m * 1e3, e.gravity_rad / kDeg, r.cpu_seconds,
-              r.wall_seconds);
+  std::printf(
+      "[%s] offset %+.4f ms, rotation %.4f deg, lever arm %.3f mm, gravity %.4f deg; cpu %.3f s, "
+      "wall %.3f s\n",
+      what, e.offset_s * 1e3, e.rotation_rad / kDeg, e.lever_arm_m * 1e3, e.gravity_rad / kDeg,
+      r.cpu_seconds, r.wall_seconds);
   std::fputs(fusion::calib::formatInitializerSummary(r).c_str(), stdout);
   return e;
 }
@@ -72,7 +75,8 @@ TEST(CalibMocap2gt, SimulatedFromNothing) {
   const fusion::ImuLog imu = fusion::readImuLog(dir + "imu_data.txt");
   fusion::CalibrationReadOptions ro;
   ro.gravity_magnitude = 9.81;  // the simulator's (estimator_config.yaml)
-  const Calibration truth = fusion::readCalibrationFile(dir + "simulator_config.yaml", ro).calibration;
+  const Calibration truth =
+      fusion::readCalibrationFile(dir + "simulator_config.yaml", ro).calibration;
   InitializerOptions o;
   o.gravity_magnitude = 9.81;
   const InitializerResult r = initializeCalibration(poses, imu, o);
@@ -85,7 +89,8 @@ TEST(CalibMocap2gt, RealWithARotatedImuOnAShiftedClock) {
   fusion::ImuLog imu = fusion::readImuLog(dir + "imu_data.txt");
   fusion::CalibrationReadOptions ro;
   ro.gravity_magnitude = 9.8;  // the authors' (estimator_config.yaml)
-  const Calibration authors = fusion::readCalibrationFile(dir + "mocap2gt_calib.yaml", ro).calibration;
+  const Calibration authors =
+      fusion::readCalibrationFile(dir + "mocap2gt_calib.yaml", ro).calibration;
   // The IMU frame I' = I turned by Q (gyro_I = Q gyro_I'), its clock 123456.789012345 s later.
   const Eigen::Quaterniond Q = dq::quatExp(Eigen::Vector3d(1.9, -0.7, 2.4));
   const std::int64_t shift_ns = 123'456'789'012'345;
@@ -114,26 +119,33 @@ TEST(CalibMocap2gt, RealThinnedTo30HzWithNoiseOutliersAndDropouts) {
   const fusion::ImuLog imu = fusion::readImuLog(dir + "imu_data.txt");
   fusion::CalibrationReadOptions ro;
   ro.gravity_magnitude = 9.8;
-  const Calibration authors = fusion::readCalibrationFile(dir + "mocap2gt_calib.yaml", ro).calibration;
+  const Calibration authors =
+      fusion::readCalibrationFile(dir + "mocap2gt_calib.yaml", ro).calibration;
   std::mt19937_64 rng(4);
   std::normal_distribution<double> normal;
   std::uniform_real_distribution<double> uniform;
-  auto unit = [&] { return Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized().eval(); };
+  auto unit = [&] {
+    return Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized().eval();
+  };
   const double gaps[3][2] = {{20.0, 20.5}, {35.0, 36.0}, {50.0, 52.0}};
   fusion::PoseLog in;
   in.path = "degraded-30Hz";
   std::size_t outliers = 0;
   for (std::size_t k = 0; k < ref.size(); k += 10) {
-    Eigen::Vector3d p = ref.position[k] + 1e-3 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+    Eigen::Vector3d p =
+        ref.position[k] + 1e-3 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
     Eigen::Quaterniond q =
-        ref.rotation[k] * dq::quatExp(Eigen::Vector3d(0.3 * kDeg * Eigen::Vector3d(normal(rng), normal(rng), normal(rng))));
+        ref.rotation[k] * dq::quatExp(Eigen::Vector3d(
+                              0.3 * kDeg * Eigen::Vector3d(normal(rng), normal(rng), normal(rng))));
     const bool outlier = uniform(rng) < 0.01;
     if (outlier) {
       p += 0.05 * unit();
       q = q * dq::quatExp(Eigen::Vector3d(5.0 * kDeg * unit()));
     }
     const double t = static_cast<double>(ref.t_ns[k]) * 1e-9;
-    if (std::any_of(std::begin(gaps), std::end(gaps), [&](const double* g) { return t > g[0] && t < g[1]; })) continue;
+    if (std::any_of(std::begin(gaps), std::end(gaps),
+                    [&](const double* g) { return t > g[0] && t < g[1]; }))
+      continue;
     outliers += outlier ? 1 : 0;
     in.t_ns.push_back(ref.t_ns[k]);
     in.rotation.push_back(q.normalized());
@@ -146,7 +158,7 @@ TEST(CalibMocap2gt, RealThinnedTo30HzWithNoiseOutliersAndDropouts) {
   const InitializerResult r = initializeCalibration(in, imu, o);
   const Calibration& c = r.calibration;
   const Errors e = errorsAgainst(authors, r, "real, 30 Hz degraded, vs authors");
-  EXPECT_NEAR(r.rate_sigma_s, 0.05, 1e-6);  // 1.5 x the 33 ms pose step
+  EXPECT_NEAR(r.rate_sigma_s, 0.05, 1e-6);                // 1.5 x the 33 ms pose step
   EXPECT_GE(r.pose_outliers_removed, outliers * 8 / 10);  // the gross outliers go first ...
   EXPECT_LE(r.pose_outliers_removed, outliers + 3);       // ... and hardly anything else
   // Noisy 30 Hz input is not where the targets apply (they are for the refined fit on

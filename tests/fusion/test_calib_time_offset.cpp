@@ -14,16 +14,18 @@ using namespace dqpose;
 
 namespace {
 
-using test::calib::makeRecording;
-using test::calib::Recording;
-using test::calib::RecordingSpec;
 using fusion::calib::gyroRates;
 using fusion::calib::OffsetSearchResult;
 using fusion::calib::OffsetSearchStatus;
 using fusion::calib::poseBodyRates;
 using fusion::calib::searchTimeOffset;
+using test::calib::makeRecording;
+using test::calib::Recording;
+using test::calib::RecordingSpec;
 
-OffsetSearchResult search(const Recording& r) { return searchTimeOffset(poseBodyRates(r.poses), gyroRates(r.imu)); }
+OffsetSearchResult search(const Recording& r) {
+  return searchTimeOffset(poseBodyRates(r.poses), gyroRates(r.imu));
+}
 
 /// The search's answer as t_imu - t_pose [s] (it works in seconds since each log's start).
 double offsetFound(const Recording& r, const OffsetSearchResult& s) {
@@ -51,8 +53,9 @@ TEST(CalibTimeOffset, SameClock) {
 TEST(CalibTimeOffset, AnyOffsetAndEpoch) {
   // A device clock near 0 against epoch nanoseconds, a sub-step offset, and +-7 s.
   for (const std::int64_t offset :
-       {std::int64_t{-test::fit::kOrigin + 12'345'678'901}, std::int64_t{2'347'913}, std::int64_t{-7'300'000'000},
-        std::int64_t{7'300'000'001}, std::int64_t{1'034'771'506'637'179}}) {
+       {std::int64_t{-test::fit::kOrigin + 12'345'678'901}, std::int64_t{2'347'913},
+        std::int64_t{-7'300'000'000}, std::int64_t{7'300'000'001},
+        std::int64_t{1'034'771'506'637'179}}) {
     RecordingSpec spec;
     spec.offset_ns = offset;
     spec.imu_begin_s = 3.0;  // the IMU starts later and ends earlier: unaligned starts
@@ -88,7 +91,8 @@ TEST(CalibTimeOffset, OverlapBelowTheMinimumIsNotGuessed) {
   spec.imu_begin_s = 17.0;
   const Recording r = makeRecording(spec);
   const OffsetSearchResult s = search(r);
-  EXPECT_NE(s.status, OffsetSearchStatus::kOk) << "offset " << offsetFound(r, s) << " correlation " << s.correlation;
+  EXPECT_NE(s.status, OffsetSearchStatus::kOk)
+      << "offset " << offsetFound(r, s) << " correlation " << s.correlation;
   EXPECT_NE(s.message.find("5.000 s of overlap"), std::string::npos) << s.message;
 }
 
@@ -112,7 +116,8 @@ TEST(CalibTimeOffset, DegreesPerSecondShowInTheRateRatio) {
   Recording r = makeRecording(spec);
   for (Eigen::Vector3d& w : r.imu.gyro) w *= 180.0 / M_PI;
   const OffsetSearchResult s = search(r);
-  ASSERT_EQ(s.status, OffsetSearchStatus::kOk) << s.message;  // the correlation does not care about scale
+  ASSERT_EQ(s.status, OffsetSearchStatus::kOk)
+      << s.message;  // the correlation does not care about scale
   EXPECT_NEAR(s.rate_ratio, 57.2958, 0.6);
   EXPECT_NEAR(offsetFound(r, s), 0.0, 3e-4);
 }
@@ -143,7 +148,8 @@ TEST(CalibTimeOffset, DifferentRecordingsDoNotMatch) {
   spec.seed = 99;
   const Recording b = makeRecording(spec);
   const OffsetSearchResult s = searchTimeOffset(poseBodyRates(a.poses), gyroRates(b.imu));
-  EXPECT_EQ(s.status, OffsetSearchStatus::kNoMatch) << "correlation " << s.correlation << " ratio " << s.peak_ratio;
+  EXPECT_EQ(s.status, OffsetSearchStatus::kNoMatch)
+      << "correlation " << s.correlation << " ratio " << s.peak_ratio;
   EXPECT_NE(s.message.find("do not overlap in time at any offset"), std::string::npos) << s.message;
 }
 
@@ -155,11 +161,13 @@ TEST(CalibTimeOffset, PeriodicMotionIsAmbiguous) {
   std::vector<Eigen::Vector3d> p;
   for (int i = 0; i < per * cycles + 3; ++i) {
     const double a = 2.0 * M_PI * (i % per) / per;
-    q.push_back(dq::quatExp(Eigen::Vector3d(0.6 * std::sin(a), 0.4 * std::sin(2 * a + 1.0), 0.5 * std::cos(a))));
+    q.push_back(dq::quatExp(
+        Eigen::Vector3d(0.6 * std::sin(a), 0.4 * std::sin(2 * a + 1.0), 0.5 * std::cos(a))));
     p.push_back(Eigen::Vector3d(0.2 * std::cos(a), 0.1 * std::sin(a), 0.05 * std::sin(2 * a)));
   }
   test::fit::Truth truth;
-  truth.spline = dq::PoseSpline<double>(dq::KnotVector::uniform(4, 0.0, knot_dt, static_cast<int>(q.size())), q, p);
+  truth.spline = dq::PoseSpline<double>(
+      dq::KnotVector::uniform(4, 0.0, knot_dt, static_cast<int>(q.size())), q, p);
   truth.duration = per * cycles * knot_dt;
   test::fit::setExtrinsic(&truth);
   RecordingSpec spec;

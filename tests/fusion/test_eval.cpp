@@ -2,10 +2,10 @@
 // values, statistics, JSON / table output.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <string>
 #include <vector>
@@ -13,9 +13,9 @@
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
 #include "fusion/eval/eval.h"
+#include "fusion/input_error_testing.h"
 #include "fusion/io/pose_log.h"
 #include "support/quat_testing.h"
-#include "fusion/input_error_testing.h"
 
 using namespace dqpose;
 
@@ -54,8 +54,8 @@ PoseLog makeLog(int n, double rate_hz, const std::string& name = "ref") {
 }
 
 /// Applies p -> s R p + t, q -> R q to every pose (a left-multiplied similarity).
-PoseLog transformed(const PoseLog& in, const Eigen::Quaterniond& r, const Eigen::Vector3d& t, double s,
-                    const std::string& name = "est") {
+PoseLog transformed(const PoseLog& in, const Eigen::Quaterniond& r, const Eigen::Vector3d& t,
+                    double s, const std::string& name = "est") {
   PoseLog out = in;
   out.path = name;
   for (std::size_t i = 0; i < out.size(); ++i) {
@@ -90,14 +90,16 @@ TEST(ErrorStats, HandComputed) {
 
 TEST(Associate, EachEstUsedOnceNearestFirst) {
   // ref 3 takes est 2 (dt 1) first; ref 0 then falls back to est 10 if allowed.
-  EXPECT_EQ(fusion::associateTimestamps({0, 3}, {2, 10}, 10), (std::vector<MatchedPair>{{0, 1}, {1, 0}}));
+  EXPECT_EQ(fusion::associateTimestamps({0, 3}, {2, 10}, 10),
+            (std::vector<MatchedPair>{{0, 1}, {1, 0}}));
   EXPECT_EQ(fusion::associateTimestamps({0, 3}, {2, 10}, 5), (std::vector<MatchedPair>{{1, 0}}));
   // Ties: the earlier est row for one ref; the earlier ref row for one est.
   EXPECT_EQ(fusion::associateTimestamps({0}, {-5, 5}, 5), (std::vector<MatchedPair>{{0, 0}}));
   EXPECT_EQ(fusion::associateTimestamps({0, 10}, {5}, 5), (std::vector<MatchedPair>{{0, 0}}));
   EXPECT_EQ(fusion::associateTimestamps({0, 10}, {5}, 4), std::vector<MatchedPair>{});
   EXPECT_EQ(fusion::associateTimestamps({}, {1, 2}, 4), std::vector<MatchedPair>{});
-  EXPECT_EQ(fusion::associateTimestamps({1, 2}, {1, 2}, 0), (std::vector<MatchedPair>{{0, 0}, {1, 1}}));
+  EXPECT_EQ(fusion::associateTimestamps({1, 2}, {1, 2}, 0),
+            (std::vector<MatchedPair>{{0, 0}, {1, 1}}));
   EXPECT_THROW(fusion::associateTimestamps({1, 1}, {1}, 4), std::invalid_argument);
   EXPECT_THROW(fusion::associateTimestamps({1}, {2, 1}, 4), std::invalid_argument);
   EXPECT_THROW(fusion::associateTimestamps({1}, {1}, -1), std::invalid_argument);
@@ -151,7 +153,8 @@ TEST(Umeyama, RecoversAKnownSim3) {
     EXPECT_NEAR(sim3.scale, s, 1e-12 * s);
     const fusion::Sim3 se3 = fusion::umeyamaAlignment(x, y, false);
     EXPECT_EQ(se3.scale, 1.0);
-    EXPECT_TRUE(test::sameRotation(se3.rotation, r, 1e-12));  // rotation does not depend on the scale
+    EXPECT_TRUE(
+        test::sameRotation(se3.rotation, r, 1e-12));  // rotation does not depend on the scale
   }
 }
 
@@ -167,7 +170,8 @@ TEST(Umeyama, PlanarPointsAndDegenerateSets) {
 
   const std::vector<Eigen::Vector3d> line = {{0, 0, 0}, {1, 1, 1}, {2, 2, 2}, {3, 3, 3}};
   EXPECT_EQ(inputErrorMessage([&] { fusion::umeyamaAlignment(line, line, false); }),
-            "alignment is degenerate: the 4 matched positions do not span a plane (all on one line or one point)");
+            "alignment is degenerate: the 4 matched positions do not span a plane (all on one line "
+            "or one point)");
   const std::vector<Eigen::Vector3d> two = {{0, 0, 0}, {1, 0, 0}};
   EXPECT_EQ(inputErrorMessage([&] { fusion::umeyamaAlignment(two, two, true); }),
             "alignment needs at least 3 matched positions, got 2");
@@ -178,7 +182,8 @@ TEST(Umeyama, PlanarPointsAndDegenerateSets) {
 TEST(Evaluate, IdenticalLogsGiveZeroErrors) {
   const PoseLog ref = makeLog(1000, 100.0);
   PoseLog est = ref;
-  for (std::size_t i = 0; i < est.size(); i += 2) est.rotation[i] = dq::negated(est.rotation[i]);  // q ~ -q
+  for (std::size_t i = 0; i < est.size(); i += 2)
+    est.rotation[i] = dq::negated(est.rotation[i]);  // q ~ -q
   const EvalResult r = fusion::evaluate(ref, est);
   EXPECT_EQ(r.matches.size(), 1000u);
   EXPECT_EQ(r.max_abs_dt_ns, 0);
@@ -205,8 +210,8 @@ TEST(Evaluate, KnownConstantOffset) {
   const double e = std::sqrt(0.14);
   // (p + offset) - p rounds at the ulp of |p| <= 4 m: a few 1e-16 per component.
   const double tol = 16 * std::numeric_limits<double>::epsilon() * 4.0;
-  for (double v : {r.ape_translation.rmse, r.ape_translation.mean, r.ape_translation.median, r.ape_translation.min,
-                   r.ape_translation.max}) {
+  for (double v : {r.ape_translation.rmse, r.ape_translation.mean, r.ape_translation.median,
+                   r.ape_translation.min, r.ape_translation.max}) {
     EXPECT_NEAR(v, e, tol);
   }
   EXPECT_LT(r.ape_translation.stddev, tol);
@@ -276,11 +281,13 @@ TEST(Evaluate, RotationErrorOfAKnownRotation) {
     const Eigen::Vector3d axis = test::randomUnit(rng);
     PoseLog est = ref;
     for (std::size_t i = 0; i < est.size(); ++i) {
-      est.rotation[i] = ref.rotation[i] * dq::quatExp(Eigen::Vector3d(theta * axis));  // body-frame error
+      est.rotation[i] =
+          ref.rotation[i] * dq::quatExp(Eigen::Vector3d(theta * axis));  // body-frame error
       if (i % 3 == 0) est.rotation[i] = dq::negated(est.rotation[i]);
     }
     const EvalResult r = fusion::evaluate(ref, est);
-    for (double v : r.ape_rotation_deg) ASSERT_NEAR(v, theta * kDeg, 1e-13 * kDeg + 1e-9 * theta * kDeg);
+    for (double v : r.ape_rotation_deg)
+      ASSERT_NEAR(v, theta * kDeg, 1e-13 * kDeg + 1e-9 * theta * kDeg);
     EXPECT_EQ(r.ape_translation.max, 0.0);
   }
 }
@@ -290,7 +297,8 @@ TEST(Evaluate, RpeOfAKnownDrift) {
   const PoseLog ref = makeLog(1000, 100.0);
   const Eigen::Vector3d v(0.01, -0.02, 0.005);
   PoseLog est = ref;
-  for (std::size_t i = 0; i < est.size(); ++i) est.position[i] += v * fusion::secondsSince(est.t_ns[i], kEpoch);
+  for (std::size_t i = 0; i < est.size(); ++i)
+    est.position[i] += v * fusion::secondsSince(est.t_ns[i], kEpoch);
   EvalOptions options;
   options.rpe_delta_ns = 500000000;  // 0.5 s
   const EvalResult r = fusion::evaluate(ref, est, options);
@@ -372,9 +380,10 @@ TEST(Evaluate, RefusesWhatCannotBeEvaluated) {
   PoseLog late = ref;
   late.path = "late";
   for (std::int64_t& t : late.t_ns) t += 2000000;  // 2 ms later than every ref time
-  EXPECT_EQ(inputErrorMessage([&] { fusion::evaluate(ref, late); }),
-            "no timestamps of late match ref within max-dt 0.001 s (ref spans [1403636580.000000000, "
-            "1403636580.990000000] s, est spans [1403636580.002000000, 1403636580.992000000] s)");
+  EXPECT_EQ(
+      inputErrorMessage([&] { fusion::evaluate(ref, late); }),
+      "no timestamps of late match ref within max-dt 0.001 s (ref spans [1403636580.000000000, "
+      "1403636580.990000000] s, est spans [1403636580.002000000, 1403636580.992000000] s)");
   EvalOptions wide;
   wide.max_dt_ns = 3000000;
   EXPECT_EQ(fusion::evaluate(ref, late, wide).matches.size(), 100u);
@@ -384,7 +393,8 @@ TEST(Evaluate, RefusesWhatCannotBeEvaluated) {
   EvalOptions se3;
   se3.alignment = Alignment::kSe3;
   EXPECT_EQ(inputErrorMessage([&] { fusion::evaluate(line, line, se3); }),
-            "cannot align ref to ref (se3): alignment is degenerate: the 100 matched positions do not span a plane "
+            "cannot align ref to ref (se3): alignment is degenerate: the 100 matched positions do "
+            "not span a plane "
             "(all on one line or one point)");
 
   EvalOptions bad;
@@ -402,12 +412,14 @@ TEST(Evaluate, RefusesWhatCannotBeEvaluated) {
 
 TEST(EvalOutput, JsonKeysAndValues) {
   const PoseLog ref = makeLog(50, 100.0);  // 0.49 s: no RPE pair at the default delta of 1 s
-  const PoseLog est = transformed(ref, Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 0.25), 1.0);
-  const nlohmann::json j = nlohmann::json::parse(fusion::formatEvalJson(fusion::evaluate(ref, est)));
+  const PoseLog est =
+      transformed(ref, Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 0.25), 1.0);
+  const nlohmann::json j =
+      nlohmann::json::parse(fusion::formatEvalJson(fusion::evaluate(ref, est)));
   std::vector<std::string> keys;
   for (const auto& [k, v] : j.items()) keys.push_back(k);
-  EXPECT_THAT(keys, ::testing::UnorderedElementsAre("ref", "est", "max_dt_s", "matched", "max_abs_dt_s", "alignment",
-                                                    "ape", "rpe"));
+  EXPECT_THAT(keys, ::testing::UnorderedElementsAre("ref", "est", "max_dt_s", "matched",
+                                                    "max_abs_dt_s", "alignment", "ape", "rpe"));
   EXPECT_EQ(j["ref"]["path"], "ref");
   EXPECT_EQ(j["est"]["poses"], 50);
   EXPECT_EQ(j["matched"], 50);
@@ -416,7 +428,8 @@ TEST(EvalOutput, JsonKeysAndValues) {
   EXPECT_EQ(j["alignment"]["rotation_xyzw"], nlohmann::json({0.0, 0.0, 0.0, 1.0}));
   EXPECT_EQ(j["alignment"]["scale"], 1.0);
   const nlohmann::json& ape = j["ape"]["translation_m"];
-  for (const char* k : {"count", "rmse", "mean", "median", "std", "min", "max", "sse"}) EXPECT_TRUE(ape.contains(k)) << k;
+  for (const char* k : {"count", "rmse", "mean", "median", "std", "min", "max", "sse"})
+    EXPECT_TRUE(ape.contains(k)) << k;
   EXPECT_DOUBLE_EQ(ape["rmse"].get<double>(), 0.25);
   EXPECT_DOUBLE_EQ(ape["max"].get<double>(), 0.25);
   EXPECT_EQ(j["ape"]["rotation_deg"]["max"], 0.0);

@@ -32,9 +32,10 @@ Truth spinTruth() {
   const Eigen::Vector3d axis = Eigen::Vector3d(0.2, 0.3, 1.0).normalized();
   for (int i = 0; i < n; ++i) {
     const double t = (i - 1.0) * dt;
-    q.push_back((dq::quatExp(Eigen::Vector3d(3.0 * t * axis)) *
-                 dq::quatExp(Eigen::Vector3d(0.3 * std::sin(1.7 * t), 0.2 * std::cos(2.3 * t), 0.0)))
-                    .normalized());
+    q.push_back(
+        (dq::quatExp(Eigen::Vector3d(3.0 * t * axis)) *
+         dq::quatExp(Eigen::Vector3d(0.3 * std::sin(1.7 * t), 0.2 * std::cos(2.3 * t), 0.0)))
+            .normalized());
     p.emplace_back(0.5 * std::sin(0.8 * t), 0.3 * std::cos(1.1 * t), 1.0 + 0.1 * t);
   }
   Truth truth;
@@ -50,14 +51,22 @@ fusion::PoseLog withSigns(fusion::PoseLog log, Signs s, unsigned seed) {
   std::bernoulli_distribution coin(0.5);
   // Continuous signs first (as the truth gives them), then the requested pattern.
   for (std::size_t k = 1; k < log.size(); ++k)
-    if (log.rotation[k].coeffs().dot(log.rotation[k - 1].coeffs()) < 0) log.rotation[k] = dq::negated(log.rotation[k]);
+    if (log.rotation[k].coeffs().dot(log.rotation[k - 1].coeffs()) < 0)
+      log.rotation[k] = dq::negated(log.rotation[k]);
   for (std::size_t k = 0; k < log.size(); ++k) {
     Eigen::Quaterniond& q = log.rotation[k];
     switch (s) {
-      case Signs::kContinuous: break;
-      case Signs::kPositiveW: q = dq::positiveW(q); break;
-      case Signs::kAlternating: if (k % 2 == 1) q = dq::negated(q); break;
-      case Signs::kRandom: if (coin(rng)) q = dq::negated(q); break;
+      case Signs::kContinuous:
+        break;
+      case Signs::kPositiveW:
+        q = dq::positiveW(q);
+        break;
+      case Signs::kAlternating:
+        if (k % 2 == 1) q = dq::negated(q);
+        break;
+      case Signs::kRandom:
+        if (coin(rng)) q = dq::negated(q);
+        break;
     }
   }
   return log;
@@ -65,7 +74,8 @@ fusion::PoseLog withSigns(fusion::PoseLog log, Signs s, unsigned seed) {
 
 int signFlips(const fusion::PoseLog& log) {
   int n = 0;
-  for (std::size_t k = 1; k < log.size(); ++k) n += log.rotation[k].coeffs().dot(log.rotation[k - 1].coeffs()) < 0;
+  for (std::size_t k = 1; k < log.size(); ++k)
+    n += log.rotation[k].coeffs().dot(log.rotation[k - 1].coeffs()) < 0;
   return n;
 }
 
@@ -93,7 +103,9 @@ void checkShortPath(bool with_imu) {
   o.num_threads = 1;
   if (with_imu) o.knot_dt_s = 0.02;
   fusion::FitInputs base;
-  if (with_imu) base.imu = test::fit::sampleImu(truth, test::fit::grid(5'000'000, 6'000'000'000), 2e-3, 2e-2, 12);
+  if (with_imu)
+    base.imu =
+        test::fit::sampleImu(truth, test::fit::grid(5'000'000, 6'000'000'000), 2e-3, 2e-2, 12);
   std::vector<std::string> reference;
   for (Signs s : {Signs::kContinuous, Signs::kPositiveW, Signs::kAlternating, Signs::kRandom}) {
     SCOPED_TRACE(static_cast<int>(s));
@@ -108,18 +120,22 @@ void checkShortPath(bool with_imu) {
     if (s == Signs::kAlternating) {
       // The study's second rotation stream ("IMU poses"), flipped the other way round.
       fusion::PoseStream os;
-      os.log = withSigns(test::fit::samplePoses(truth, test::fit::grid(20'000'000, 6'000'000'000), 2e-3, 0.0, 14),
-                         Signs::kAlternating, 0);
+      os.log = withSigns(
+          test::fit::samplePoses(truth, test::fit::grid(20'000'000, 6'000'000'000), 2e-3, 0.0, 14),
+          Signs::kAlternating, 0);
       os.log.rotation[0] = dq::negated(os.log.rotation[0]);
       os.rotation_only = true;
       in.streams.push_back(os);
     }
     const fusion::FitResult r = fusion::fitTrajectory(in, o);
     const double rate = maxAngularRate(*r.trajectory, times);
-    const test::fit::TrajectoryError e =
-        test::fit::compare(truth, [&](double t) { return r.trajectory->evaluate(t, 0); }, times);
-    std::printf("[%s signs %d] max rate %.4g (truth %.4g) rad/s, rot err max %.3g rms %.3g rad, pos max %.3g m\n",
-                with_imu ? "imu" : "no imu", static_cast<int>(s), rate, truth_rate, e.max_rot, e.rms_rot, e.max_pos);
+    const test::fit::TrajectoryError e = test::fit::compare(
+        truth, [&](double t) { return r.trajectory->evaluate(t, 0); }, times);
+    std::printf(
+        "[%s signs %d] max rate %.4g (truth %.4g) rad/s, rot err max %.3g rms %.3g rad, pos max "
+        "%.3g m\n",
+        with_imu ? "imu" : "no imu", static_cast<int>(s), rate, truth_rate, e.max_rot, e.rms_rot,
+        e.max_pos);
     // No spin: a 2 pi detour between two 33 ms rows would need ~190 rad/s.
     EXPECT_LT(rate, 1.1 * truth_rate);
     EXPECT_LT(e.max_rot, 0.01);  // 10 x the 1 mrad noise

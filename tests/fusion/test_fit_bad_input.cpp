@@ -52,14 +52,16 @@ TEST(FitBadInput, AllZeroAccelerometer) {
   EXPECT_THAT(msg, HasSubstr("zero_acc.csv: the accelerometer reads zero in every sample")) << msg;
   // Also with gravity not estimated: the check is on the data.
   s.o.estimate_gravity = false;
-  EXPECT_THAT(inputErrorMessage([&] { fusion::fitTrajectory(s.in, s.o); }), HasSubstr("accelerometer reads zero"));
+  EXPECT_THAT(inputErrorMessage([&] { fusion::fitTrajectory(s.in, s.o); }),
+              HasSubstr("accelerometer reads zero"));
 }
 
 TEST(FitBadInput, EmptyImu) {
   Small s;
   s.in.imu = fusion::ImuLog{};
   s.in.imu->path = "empty.csv";
-  EXPECT_THAT(inputErrorMessage([&] { fusion::fitTrajectory(s.in, s.o); }), HasSubstr("empty.csv: no IMU samples"));
+  EXPECT_THAT(inputErrorMessage([&] { fusion::fitTrajectory(s.in, s.o); }),
+              HasSubstr("empty.csv: no IMU samples"));
 }
 
 TEST(FitBadInput, TooFewPoses) {
@@ -79,10 +81,12 @@ TEST(FitBadInput, TooFewPoses) {
   o.log.path = "one.tum";
   o.rotation_only = true;
   t.in.streams.push_back(o);
-  EXPECT_THAT(inputErrorMessage([&] { fusion::fitTrajectory(t.in, t.o); }), HasSubstr("one.tum: too few poses (1)"));
+  EXPECT_THAT(inputErrorMessage([&] { fusion::fitTrajectory(t.in, t.o); }),
+              HasSubstr("one.tum: too few poses (1)"));
   // No stream at all.
   fusion::FitInputs none;
-  EXPECT_THAT(inputErrorMessage([&] { fusion::fitTrajectory(none, t.o); }), HasSubstr("at least one pose stream"));
+  EXPECT_THAT(inputErrorMessage([&] { fusion::fitTrajectory(none, t.o); }),
+              HasSubstr("at least one pose stream"));
 }
 
 TEST(FitBadInput, FirstStreamRotationOnly) {
@@ -97,27 +101,32 @@ TEST(FitBadInput, BadOptions) {
   for (int order : {2, 7, 0}) {
     fusion::FitOptions o = s.o;
     o.order = order;
-    EXPECT_THAT(inputErrorMessage([&] { fusion::fitTrajectory(s.in, o); }), HasSubstr("spline order must be 3 .. 6"));
+    EXPECT_THAT(inputErrorMessage([&] { fusion::fitTrajectory(s.in, o); }),
+                HasSubstr("spline order must be 3 .. 6"));
   }
   for (double dt : {0.0, -0.01, std::nan("")}) {
     fusion::FitOptions o = s.o;
     o.knot_dt_s = dt;
-    EXPECT_THAT(inputErrorMessage([&] { fusion::fitTrajectory(s.in, o); }), HasSubstr("knot spacing"));
+    EXPECT_THAT(inputErrorMessage([&] { fusion::fitTrajectory(s.in, o); }),
+                HasSubstr("knot spacing"));
   }
   {
     fusion::FitOptions o = s.o;
     o.knot_dt_s = 1e-9;  // 2e9 segments for 2 s
-    EXPECT_THAT(inputErrorMessage([&] { fusion::fitTrajectory(s.in, o); }), HasSubstr("knot spacing too small"));
+    EXPECT_THAT(inputErrorMessage([&] { fusion::fitTrajectory(s.in, o); }),
+                HasSubstr("knot spacing too small"));
   }
   for (double g : {0.0, -9.81, std::nan("")}) {
     fusion::FitOptions o = s.o;
     o.gravity_magnitude = g;
-    EXPECT_THAT(inputErrorMessage([&] { fusion::fitTrajectory(s.in, o); }), HasSubstr("gravity magnitude"));
+    EXPECT_THAT(inputErrorMessage([&] { fusion::fitTrajectory(s.in, o); }),
+                HasSubstr("gravity magnitude"));
   }
   for (double n : {0.0, -1e-3}) {
     Small t;
     t.in.streams[0].translation_noise_m = n;
-    EXPECT_THAT(inputErrorMessage([&] { fusion::fitTrajectory(t.in, t.o); }), HasSubstr("pose noise must be positive"));
+    EXPECT_THAT(inputErrorMessage([&] { fusion::fitTrajectory(t.in, t.o); }),
+                HasSubstr("pose noise must be positive"));
   }
 }
 
@@ -130,10 +139,13 @@ TEST(FitBadInput, QueriesOutsideTheFittedSpan) {
   const fusion::PoseLog ends = fusion::sampleTrajectory(r, {r.span_begin_ns, r.span_end_ns});
   EXPECT_EQ(ends.size(), 2u);
   for (std::int64_t bad : {r.span_begin_ns - 1, r.span_end_ns + 1}) {
-    const std::string msg = inputErrorMessage([&] { fusion::sampleTrajectory(r, {r.span_begin_ns, bad}); });
+    const std::string msg = inputErrorMessage([&] {
+      fusion::sampleTrajectory(r, {r.span_begin_ns, bad});
+    });
     EXPECT_THAT(msg, HasSubstr("1 of 2 query times are outside the fitted span [" +
-                               fusion::formatTimestamp(r.span_begin_ns) + ", " + fusion::formatTimestamp(r.span_end_ns) +
-                               "] s (" + (bad < r.span_begin_ns ? "1 before, 0 after" : "0 before, 1 after") +
+                               fusion::formatTimestamp(r.span_begin_ns) + ", " +
+                               fusion::formatTimestamp(r.span_end_ns) + "] s (" +
+                               (bad < r.span_begin_ns ? "1 before, 0 after" : "0 before, 1 after") +
                                "; the first is row 2, " + fusion::formatTimestamp(bad) + " s)"))
         << msg;
     EXPECT_THAT(msg, HasSubstr("use --clamp")) << msg;
@@ -141,7 +153,8 @@ TEST(FitBadInput, QueriesOutsideTheFittedSpan) {
     const fusion::PoseLog c = fusion::sampleTrajectory(r, {bad}, true);
     ASSERT_EQ(c.size(), 1u);
     EXPECT_EQ(c.t_ns[0], bad);
-    const fusion::PoseLog end = fusion::sampleTrajectory(r, {bad < r.span_begin_ns ? r.span_begin_ns : r.span_end_ns});
+    const fusion::PoseLog end =
+        fusion::sampleTrajectory(r, {bad < r.span_begin_ns ? r.span_begin_ns : r.span_end_ns});
     EXPECT_EQ(c.position[0], end.position[0]);
     EXPECT_EQ(c.rotation[0].coeffs(), end.rotation[0].coeffs());
   }

@@ -1,9 +1,9 @@
-// The calibration refined inside the fit (fusion/fit/model/imu_calibration.h, FitOptions::estimate_time_*,
-// estimate_extrinsic_rotation, estimate_lever_arm): on a synthetic recording with a known clock
-// offset and drift and the IMU 7 cm / 40 deg off the marker, started off the truth by 1 ms,
-// 15 ppm, 0.3 deg and 5 mm, both models recover it within a fraction of those, with standard
-// deviations from the fit's covariance that cover the errors; held fixed, every value stays
-// exactly at its start.
+// The calibration refined inside the fit (fusion/fit/model/imu_calibration.h,
+// FitOptions::estimate_time_*, estimate_extrinsic_rotation, estimate_lever_arm): on a synthetic
+// recording with a known clock offset and drift and the IMU 7 cm / 40 deg off the marker, started
+// off the truth by 1 ms, 15 ppm, 0.3 deg and 5 mm, both models recover it within a fraction of
+// those, with standard deviations from the fit's covariance that cover the errors; held fixed,
+// every value stays exactly at its start.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -26,14 +26,16 @@ Recording shiftedClock() {
   spec.duration_s = 16.0;
   spec.seed = 31;
   Recording rec = makeRecording(spec);
-  for (std::int64_t& t : rec.imu.t_ns) t += kOffsetNs + std::llround(kDrift * static_cast<double>(t - kOrigin));
+  for (std::int64_t& t : rec.imu.t_ns)
+    t += kOffsetNs + std::llround(kDrift * static_cast<double>(t - kOrigin));
   return rec;
 }
 
 fusion::FitOptions offTheTruth(const Recording& rec) {
   fusion::FitOptions o;
-  o.marker_R_imu = rec.truth.marker_R_imu * dq::quatExp(Eigen::Vector3d(0.003, -0.003, 0.002));  // 0.27 deg
-  o.marker_p_imu = rec.truth.marker_p_imu + Eigen::Vector3d(0.003, -0.002, 0.003);                // 4.7 mm
+  o.marker_R_imu =
+      rec.truth.marker_R_imu * dq::quatExp(Eigen::Vector3d(0.003, -0.003, 0.002));  // 0.27 deg
+  o.marker_p_imu = rec.truth.marker_p_imu + Eigen::Vector3d(0.003, -0.002, 0.003);  // 4.7 mm
   o.time_offset_ns = kOffsetNs + 1'000'000;
   o.time_drift = kDrift - 15e-6;
   return o;
@@ -57,7 +59,8 @@ TEST(FitCalibration, DISABLED_BothModelsRefineOffsetDriftAndExtrinsicWithCoverin
     SCOPED_TRACE(coupling == fusion::Coupling::kSplit ? "split" : "dq");
     fusion::FitOptions o = offTheTruth(rec);
     o.coupling = coupling;
-    o.estimate_time_offset = o.estimate_time_drift = o.estimate_extrinsic_rotation = o.estimate_lever_arm = true;
+    o.estimate_time_offset = o.estimate_time_drift = o.estimate_extrinsic_rotation =
+        o.estimate_lever_arm = true;
     const fusion::FitResult r = fusion::fitTrajectory(in, o);
     const double e_off = static_cast<double>(r.time_offset_ns - kOffsetNs) * 1e-9;
     const double e_drift = r.time_drift - kDrift;

@@ -18,8 +18,8 @@ using namespace dqpose;
 
 namespace {
 
-using ::testing::HasSubstr;
 using fusion::calib::FuseCalibration;
+using ::testing::HasSubstr;
 
 /// A FuseCalibration as prepareFuseCalibration leaves it after an initializer that found the
 /// time offset, extrinsic and gravity observable, its values the truth off by a small amount.
@@ -36,7 +36,8 @@ Prepared prepared(const test::calib::Recording& rec) {
   c.marker_R_imu = rec.truth.marker_R_imu * dq::quatExp(Eigen::Vector3d(0.002, -0.001, 0.002));
   c.marker_p_imu = rec.truth.marker_p_imu + Eigen::Vector3d(0.002, -0.001, 0.003);
   c.gravity_world = rec.truth.gravity;
-  c.estimated.time_offset = c.estimated.extrinsic_rotation = c.estimated.lever_arm = c.estimated.gravity = true;
+  c.estimated.time_offset = c.estimated.extrinsic_rotation = c.estimated.lever_arm =
+      c.estimated.gravity = true;
   c.observable = c.estimated;
   fusion::FitOptions& o = p.options;
   o.time_offset_ns = c.time_offset_ns;
@@ -60,7 +61,8 @@ TEST(FitCalibrationObservability, YawOnlyMotionKeepsTheLeverArmAtItsPrior) {
   // lever-arm terms alpha x l + w x (w x l) do not see l along the turn axis (the IMU's frame
   // turned by the extrinsic), so the lever arm is not determined by the fit.
   const test::calib::RecordingSpec spec = test::calib::noisySpec(8.0);
-  const test::calib::Recording rec = test::calib::makeRecording(spec, test::calib::yawOnlyTruth(spec, 163));
+  const test::calib::Recording rec =
+      test::calib::makeRecording(spec, test::calib::yawOnlyTruth(spec, 163));
   Prepared p = prepared(rec);
   const fusion::FitResult r = fusion::calib::fitWithCalibration(inputs(rec), p.options, &p.fc);
   const fusion::calib::Calibration& c = p.fc.calibration;
@@ -69,7 +71,8 @@ TEST(FitCalibrationObservability, YawOnlyMotionKeepsTheLeverArmAtItsPrior) {
   EXPECT_EQ(c.marker_p_imu, p.options.marker_p_imu);  // the prior, bit for bit
   EXPECT_FALSE(c.std_dev.translation_m.has_value());
   bool warned = false;
-  for (const std::string& w : r.warnings) warned = warned || w.find("lever arm not observable in the fit") != std::string::npos;
+  for (const std::string& w : r.warnings)
+    warned = warned || w.find("lever arm not observable in the fit") != std::string::npos;
   EXPECT_TRUE(warned) << ::testing::PrintToString(r.warnings);
   EXPECT_FALSE(fusion::calib::imuModelObservable(c));
 }
@@ -81,9 +84,11 @@ TEST(FitCalibrationObservability, RichMotionKeepsEverythingObservable) {
   const fusion::FitResult r = fusion::calib::fitWithCalibration(inputs(rec), p.options, &p.fc);
   const fusion::calib::Calibration& c = p.fc.calibration;
   EXPECT_TRUE(c.observable.lever_arm && c.observable.extrinsic_rotation && c.observable.gravity);
-  for (const std::string& w : r.warnings) EXPECT_THAT(w, ::testing::Not(HasSubstr("not observable")));
+  for (const std::string& w : r.warnings)
+    EXPECT_THAT(w, ::testing::Not(HasSubstr("not observable")));
   ASSERT_TRUE(c.std_dev.translation_m.has_value());
-  EXPECT_LT((c.marker_p_imu - rec.truth.marker_p_imu).norm(), 4.0 * c.std_dev.translation_m->norm() + 1e-4);
+  EXPECT_LT((c.marker_p_imu - rec.truth.marker_p_imu).norm(),
+            4.0 * c.std_dev.translation_m->norm() + 1e-4);
 }
 
 }  // namespace

@@ -5,20 +5,20 @@
 // split fitter on real mocap data, and `dqpose fuse --coupling dq` + `dqpose eval` on a slice
 // of the real recording (tests/data/mocap2gt/real).
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#include "dq/spline/pose_spline.h"
 #include "dq/dual_quaternion.h"
 #include "dq/exp_log.h"
+#include "dq/spline/pose_spline.h"
 #include "fusion/fit/fit.h"
 #include "fusion/fit/model/fit_dq_residual.h"
 #include "fusion/io/pose_log.h"
@@ -76,7 +76,8 @@ TEST(DqManifold, PlusMinusRoundTripAndUnitResult) {
       m.Minus(y_neg.data(), x.data(), back_neg.data());
       EXPECT_LT((back_neg - d).norm(), 1e-13 * std::max(1.0, d.norm()));
       // Plus(x, Minus(y, x)) == y.
-      EXPECT_TRUE(DualQuaterniond::fromCoeffs(plus(x, back)).isApprox(Y, 1e-13, dq::DqSign::kEither));
+      EXPECT_TRUE(
+          DualQuaterniond::fromCoeffs(plus(x, back)).isApprox(Y, 1e-13, dq::DqSign::kEither));
     }
   }
 }
@@ -89,7 +90,8 @@ TEST(DqManifold, PlusJacobianMatchesCentralDifferencesAndMinusJacobianInvertsIt)
     Eigen::Matrix<double, 8, 6, Eigen::RowMajor> P;
     ASSERT_TRUE(m.PlusJacobian(x.data(), P.data()));
     const Eigen::MatrixXd num = test::centralDiff(
-        [&](const Eigen::VectorXd& d) { return Eigen::VectorXd(plus(x, Vec6(d))); }, Eigen::VectorXd::Zero(6), 1e-6);
+        [&](const Eigen::VectorXd& d) { return Eigen::VectorXd(plus(x, Vec6(d))); },
+        Eigen::VectorXd::Zero(6), 1e-6);
     EXPECT_LT(test::relativeError(P, num), 1e-9);
     Eigen::Matrix<double, 6, 8, Eigen::RowMajor> L;
     ASSERT_TRUE(m.MinusJacobian(x.data(), L.data()));
@@ -134,7 +136,8 @@ Segment makeSegment(std::mt19937_64& rng, double u) {
 
 /// Analytic Jacobian of cost (tangent for the first n_dq blocks, ambient for the rest) against
 /// central differences through Plus / plain addition; returns the largest relative error.
-double jacobianError(const ceres::CostFunction& cost, std::vector<std::vector<double>> params, int n_dq) {
+double jacobianError(const ceres::CostFunction& cost, std::vector<std::vector<double>> params,
+                     int n_dq) {
   const int m = cost.num_residuals();
   const auto& sizes = cost.parameter_block_sizes();
   std::vector<const double*> ptr;
@@ -150,8 +153,8 @@ double jacobianError(const ceres::CostFunction& cost, std::vector<std::vector<do
   double worst = 0.0;
   for (std::size_t b = 0; b < params.size(); ++b) {
     const bool is_dq = static_cast<int>(b) < n_dq;
-    const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> Ja(jac[b].data(), m,
-                                                                                                      sizes[b]);
+    const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>
+        Ja(jac[b].data(), m, sizes[b]);
     Eigen::MatrixXd analytic = Ja;
     if (is_dq) analytic = Ja * fusion::RightDualQuaternionManifold::plusJacobian(params[b].data());
     const int dim = is_dq ? 6 : sizes[b];
@@ -161,7 +164,8 @@ double jacobianError(const ceres::CostFunction& cost, std::vector<std::vector<do
         const Vec8 y = plus(Eigen::Map<const Vec8>(base.data()), Vec6(d));
         params[b].assign(y.data(), y.data() + 8);
       } else {
-        for (int k = 0; k < dim; ++k) params[b][static_cast<std::size_t>(k)] = base[static_cast<std::size_t>(k)] + d[k];
+        for (int k = 0; k < dim; ++k)
+          params[b][static_cast<std::size_t>(k)] = base[static_cast<std::size_t>(k)] + d[k];
       }
       std::vector<const double*> p2;
       for (const auto& p : params) p2.push_back(p.data());
@@ -192,7 +196,8 @@ TEST(DqResiduals, PoseJacobiansMatchCentralDifferences) {
       const Eigen::Vector3d p_meas(0.1, -0.2, 0.3);
       for (auto channel : {fusion::DqPoseChannel::kRotation, fusion::DqPoseChannel::kTranslation}) {
         // Measurement near the curve (small residual) and far from it.
-        const Eigen::Quaterniond q_near = s.spline.evaluate(s.t, 0).pose.rotation() * dq::quatExp(Eigen::Vector3d(0.01, -0.02, 0.03));
+        const Eigen::Quaterniond q_near = s.spline.evaluate(s.t, 0).pose.rotation() *
+                                          dq::quatExp(Eigen::Vector3d(0.01, -0.02, 0.03));
         for (const Eigen::Quaterniond& q : {q_meas, q_near}) {
           fusion::DqPoseCost<kK> cost(channel, s.basis, q, p_meas, &inv_sigma);
           EXPECT_LT(jacobianError(cost, ctrlParams(s), kK), 1e-7) << "u " << u;
@@ -213,8 +218,10 @@ TEST(DqResiduals, ImuAndSmoothnessJacobiansMatchCentralDifferences) {
   fusion::ImuExtrinsic ext;
   ext.R_MI = test::randomQuat(rng).toRotationMatrix();
   ext.p_MI = Eigen::Vector3d(0.05, -0.03, 0.08);
-  const fusion::GravityModel g = fusion::GravityModel::fromDirection(Eigen::Vector3d(0.1, -0.2, -1.0), 9.81);
-  const fusion::GaussLegendre gl = fusion::GaussLegendre::onUnitInterval(fusion::kDqSmoothnessNodes<kK>);
+  const fusion::GravityModel g =
+      fusion::GravityModel::fromDirection(Eigen::Vector3d(0.1, -0.2, -1.0), 9.81);
+  const fusion::GaussLegendre gl =
+      fusion::GaussLegendre::onUnitInterval(fusion::kDqSmoothnessNodes<kK>);
   std::vector<dq::CumulativeBasis<kK>> bases;
   std::vector<double> scales;
   for (std::size_t q = 0; q < gl.nodes.size(); ++q) {
@@ -228,8 +235,9 @@ TEST(DqResiduals, ImuAndSmoothnessJacobiansMatchCentralDifferences) {
       const std::vector<double> b0{0.01, -0.02, 0.03}, b1{-0.01, 0.02, 0.04};
       std::vector<double> E(9);
       for (double& e : E) e = 0.01 * std::normal_distribution<double>(0.0, 1.0)(rng);
-      fusion::DqImuCost<kK> imu(s.basis, Eigen::Vector3d(0.3, -0.1, 0.2), Eigen::Vector3d(0.3, 9.7, 0.2), bias, ext, &g,
-                                &inv_sigma, &inv_sigma_a);
+      fusion::DqImuCost<kK> imu(s.basis, Eigen::Vector3d(0.3, -0.1, 0.2),
+                                Eigen::Vector3d(0.3, 9.7, 0.2), bias, ext, &g, &inv_sigma,
+                                &inv_sigma_a);
       auto pi = p;
       pi.push_back(b0);
       pi.push_back(b1);
@@ -241,8 +249,9 @@ TEST(DqResiduals, ImuAndSmoothnessJacobiansMatchCentralDifferences) {
       EXPECT_LT(jacobianError(imu, pi, kK), 1e-7);
       fusion::ImuExtrinsic no_lever = ext;
       no_lever.p_MI.setZero();
-      fusion::DqImuCost<kK> imu0(s.basis, Eigen::Vector3d(0.3, -0.1, 0.2), Eigen::Vector3d(0.3, 9.7, 0.2), bias,
-                                 no_lever, &g, &inv_sigma, &inv_sigma_a);
+      fusion::DqImuCost<kK> imu0(s.basis, Eigen::Vector3d(0.3, -0.1, 0.2),
+                                 Eigen::Vector3d(0.3, 9.7, 0.2), bias, no_lever, &g, &inv_sigma,
+                                 &inv_sigma_a);
       EXPECT_LT(jacobianError(imu0, pi, kK), 1e-7);
       fusion::DqSmoothnessCost<kK> smooth(&bases, &scales, &sl_p, &sl_r);
       EXPECT_LT(jacobianError(smooth, p, kK), 1e-7);
@@ -259,7 +268,8 @@ TEST(DqResiduals, ImuModelsMatchFiniteDifferencesOfTheSpline) {
   fusion::ImuExtrinsic ext;
   ext.R_MI = test::randomQuat(rng).toRotationMatrix();
   ext.p_MI = Eigen::Vector3d(0.05, -0.03, 0.08);
-  const fusion::GravityModel gm = fusion::GravityModel::fromDirection(Eigen::Vector3d(0.1, -0.2, -1.0), 9.81);
+  const fusion::GravityModel gm =
+      fusion::GravityModel::fromDirection(Eigen::Vector3d(0.1, -0.2, -1.0), 9.81);
   const std::vector<double> zero3{0, 0, 0}, zero2{0, 0}, zero9(9, 0.0);
   const double one = 1.0;
   for (int trial = 0; trial < 5; ++trial) {
@@ -268,7 +278,10 @@ TEST(DqResiduals, ImuModelsMatchFiniteDifferencesOfTheSpline) {
     auto pose = [&](double t) { return s.spline.evaluate(t, 0).pose; };
     const Eigen::Quaterniond r0 = pose(s.t - h).rotation(), r1 = pose(s.t + h).rotation();
     const Eigen::Vector3d w_fd = dq::quatLog(Eigen::Quaterniond(r0.conjugate() * r1)) / (2 * h);
-    auto pI = [&](double t) { const DualQuaterniond X = pose(t); return Eigen::Vector3d(X.transformPoint(ext.p_MI)); };
+    auto pI = [&](double t) {
+      const DualQuaterniond X = pose(t);
+      return Eigen::Vector3d(X.transformPoint(ext.p_MI));
+    };
     const Eigen::Vector3d a_fd = (pI(s.t + h) - 2.0 * pI(s.t) + pI(s.t - h)) / (h * h);
     const Eigen::Matrix3d R = pose(s.t).rotationMatrix();
     const Eigen::Vector3d g = gm.gravity(zero2.data(), nullptr);
@@ -280,11 +293,13 @@ TEST(DqResiduals, ImuModelsMatchFiniteDifferencesOfTheSpline) {
     p.push_back(zero3.data());  // accel bias
     p.push_back(zero2.data());  // gravity
     p.push_back(zero9.data());  // E_a
-    const fusion::DqImuCost<kK> imu(s.basis, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), bias, ext, &gm, &one, &one);
+    const fusion::DqImuCost<kK> imu(s.basis, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), bias,
+                                    ext, &gm, &one, &one);
     const dq::Vector6<double> raw = imu.rawResidual(p.data());
     const Eigen::Vector3d w_I = raw.head<3>(), f_I = raw.tail<3>();
     EXPECT_LT((w_I - ext.R_MI.transpose() * w_fd).norm(), 1e-6 * std::max(1.0, w_fd.norm()));
-    EXPECT_LT((f_I - f_fd).norm(), 1e-4 * std::max(1.0, f_fd.norm()));  // second difference: O(h^2) + eps/h^2
+    EXPECT_LT((f_I - f_fd).norm(),
+              1e-4 * std::max(1.0, f_fd.norm()));  // second difference: O(h^2) + eps/h^2
   }
 }
 
@@ -304,7 +319,8 @@ constexpr std::int64_t kOriginNs = 1'000'000'000;
 Synthetic makeSynthetic(int order, bool imu, const fusion::ImuExtrinsic& ext) {
   Synthetic s;
   const int segments = 40;
-  const dq::KnotVector kv = dq::KnotVector::uniform(order, 0.0, 2.0 / segments, segments + order - 1);
+  const dq::KnotVector kv =
+      dq::KnotVector::uniform(order, 0.0, 2.0 / segments, segments + order - 1);
   Vec6 screw;
   screw << 0.4, -0.2, 0.3, 0.5, 0.8, -0.6;  // [v; w] per second: a helix
   std::vector<DualQuaterniond> x;
@@ -313,8 +329,8 @@ Synthetic makeSynthetic(int order, bool imu, const fusion::ImuExtrinsic& ext) {
   for (int i = 0; i < kv.numControlPoints(); ++i) {
     const double ti = 0.05 * (i - 1);
     Vec6 wiggle;
-    wiggle << 0.02 * std::sin(3.0 * ti), 0.03 * std::cos(2.0 * ti), 0.01 * std::sin(5.0 * ti), 0.05 * std::sin(4.0 * ti),
-        0.04 * std::cos(3.0 * ti), 0.03 * std::sin(2.0 * ti);
+    wiggle << 0.02 * std::sin(3.0 * ti), 0.03 * std::cos(2.0 * ti), 0.01 * std::sin(5.0 * ti),
+        0.05 * std::sin(4.0 * ti), 0.04 * std::cos(3.0 * ti), 0.03 * std::sin(2.0 * ti);
     x.push_back(start * DualQuaterniond::exp(Vec6(screw * ti)) * DualQuaterniond::exp(wiggle));
   }
   s.truth = dq::DualQuaternionSpline<double>(kv, x);
@@ -340,7 +356,8 @@ Synthetic makeSynthetic(int order, bool imu, const fusion::ImuExtrinsic& ext) {
       const double t = 0.0025 * i;
       const dq::Se3Sample<double> smp = s.truth.evaluate(t, 2);
       const Eigen::Vector3d w = smp.twist.tail<3>(), alpha = smp.twist_rate.tail<3>();
-      const Eigen::Vector3d f_M = smp.linearAccelerationBody() - smp.pose.rotation().conjugate() * s.gravity +
+      const Eigen::Vector3d f_M = smp.linearAccelerationBody() -
+                                  smp.pose.rotation().conjugate() * s.gravity +
                                   alpha.cross(ext.p_MI) + w.cross(w.cross(ext.p_MI));
       log.t_ns.push_back(kOriginNs + 2'500'000LL * i);
       log.gyro.push_back(ext.R_MI.transpose() * w + s.bg);
@@ -368,7 +385,8 @@ fusion::FitOptions exactOptions(int order) {
 }
 
 /// Largest position [m] and rotation [rad] error of the fit against the truth on a 1 ms grid.
-std::pair<double, double> maxError(const fusion::FitResult& r, const dq::DualQuaternionSpline<double>& truth) {
+std::pair<double, double> maxError(const fusion::FitResult& r,
+                                   const dq::DualQuaternionSpline<double>& truth) {
   double pos = 0.0, rot = 0.0;
   for (int i = 0; i <= 2000; ++i) {
     const double t = 0.001 * i;
@@ -475,11 +493,14 @@ TEST(DqFit, AgreesWithTheSplitFitOnRealMocapPoses) {
   const fusion::FitResult dqf = fusion::fitTrajectory(in, o);
   const fusion::PoseLog ps = fusion::sampleTrajectory(split, s.heldout.t_ns);
   const fusion::PoseLog pd = fusion::sampleTrajectory(dqf, s.heldout.t_ns);
-  const Rms diff = rmsDifference(ps, pd), err_split = rmsDifference(ps, s.heldout), err_dq = rmsDifference(pd, s.heldout);
-  std::printf("[ dq vs split ] 10 s real slice, 30 Hz poses only: RMS difference %.4f mm / %.5f deg; vs held-out "
-              "300 Hz: split %.4f mm / %.5f deg, dq %.4f mm / %.5f deg\n",
-              diff.pos * 1e3, diff.rot * 180 / M_PI, err_split.pos * 1e3, err_split.rot * 180 / M_PI, err_dq.pos * 1e3,
-              err_dq.rot * 180 / M_PI);
+  const Rms diff = rmsDifference(ps, pd), err_split = rmsDifference(ps, s.heldout),
+            err_dq = rmsDifference(pd, s.heldout);
+  std::printf(
+      "[ dq vs split ] 10 s real slice, 30 Hz poses only: RMS difference %.4f mm / %.5f deg; vs "
+      "held-out "
+      "300 Hz: split %.4f mm / %.5f deg, dq %.4f mm / %.5f deg\n",
+      diff.pos * 1e3, diff.rot * 180 / M_PI, err_split.pos * 1e3, err_split.rot * 180 / M_PI,
+      err_dq.pos * 1e3, err_dq.rot * 180 / M_PI);
   // The representation is a second-order effect: the two fits differ by less than half the
   // split fit's own error against the held-out reference, and the dq fit is as accurate.
   EXPECT_LT(diff.pos, 0.5 * err_split.pos);
@@ -493,20 +514,22 @@ std::pair<double, double> cliEval(const std::string& ref, const std::string& est
   const test::RunResult e = test::runDqpose({"eval", "--ref", ref, "--est", est, "--json"});
   EXPECT_EQ(e.exit_code, 0) << e.err;
   const nlohmann::json j = nlohmann::json::parse(e.out);
-  return {j["ape"]["translation_m"]["rmse"].get<double>(), j["ape"]["rotation_deg"]["rmse"].get<double>()};
+  return {j["ape"]["translation_m"]["rmse"].get<double>(),
+          j["ape"]["rotation_deg"]["rmse"].get<double>()};
 }
 
 /// Runs `dqpose fuse ARGS --coupling C --at held -o out` for C = split and dq, evaluates both
 /// against held with `dqpose eval` and checks that dq is as accurate as split (within 10 %).
-void fuseBothAndCompare(const test::ScratchDir& dir, std::vector<std::string> args, const std::string& held,
-                        const char* what) {
+void fuseBothAndCompare(const test::ScratchDir& dir, std::vector<std::string> args,
+                        const std::string& held, const char* what) {
   std::pair<double, double> e[2];
   const char* names[2] = {"split", "dq"};
   for (int c = 0; c < 2; ++c) {
     const std::string out = dir.file(std::string("out_") + names[c] + ".tum");
     std::vector<std::string> a = args;
-    for (const std::string& x : {std::string("--coupling"), std::string(names[c]), std::string("--at"), held,
-                                 std::string("--report"), dir.file("r.json"), std::string("-o"), out})
+    for (const std::string& x :
+         {std::string("--coupling"), std::string(names[c]), std::string("--at"), held,
+          std::string("--report"), dir.file("r.json"), std::string("-o"), out})
       a.push_back(x);
     const test::RunResult r = test::runDqpose(a);
     ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -515,8 +538,10 @@ void fuseBothAndCompare(const test::ScratchDir& dir, std::vector<std::string> ar
     EXPECT_EQ(j["trajectory"]["coupling"], names[c]);
     e[c] = cliEval(held, out);
   }
-  std::printf("[ dqpose fuse ] %s: APE vs held-out 300 Hz: dq %.4f mm / %.4f deg, split %.4f mm / %.4f deg\n", what,
-              e[1].first * 1e3, e[1].second, e[0].first * 1e3, e[0].second);
+  std::printf(
+      "[ dqpose fuse ] %s: APE vs held-out 300 Hz: dq %.4f mm / %.4f deg, split %.4f mm / %.4f "
+      "deg\n",
+      what, e[1].first * 1e3, e[1].second, e[0].first * 1e3, e[0].second);
   EXPECT_LT(e[1].first, 1.1 * e[0].first);
   EXPECT_LT(e[1].second, 1.1 * e[0].second);
 }
@@ -527,7 +552,8 @@ TEST(DqFitCli, FuseCouplingDqOnRealSliceWithAndWithoutImu) {
   const RealSlice s = realSlice(10.0, 20.0);
   fusion::writeTum(dir.file("in.tum"), s.input);
   fusion::writeTum(dir.file("held.tum"), s.heldout);
-  fuseBothAndCompare(dir, {"fuse", "--poses", dir.file("in.tum")}, dir.file("held.tum"), "10 s, 30 Hz poses only");
+  fuseBothAndCompare(dir, {"fuse", "--poses", dir.file("in.tum")}, dir.file("held.tum"),
+                     "10 s, 30 Hz poses only");
   // With the real IMU and the authors' calibration (mocap2gt_calib.yaml): a 2 s slice (the
   // 10 s one takes several seconds per fit; its numbers are in the report).
   const RealSlice s2 = realSlice(30.0, 32.0);
@@ -542,11 +568,12 @@ TEST(DqFitCli, FuseCouplingDqOnRealSliceWithAndWithoutImu) {
     if (t >= 29.9 && t <= 32.1) dst << line << '\n';
   }
   dst.close();
-  fuseBothAndCompare(dir,
-                     {"fuse", "--poses", dir.file("in2.tum"), "--imu", dir.file("imu.txt"), "--extrinsic",
-                      "-0.007117477,0.044528666,-0.048920956,0.579779597,-0.415983546,0.445214733,-0.540922499",
-                      "--time-offset", "1034771.506637179"},
-                     dir.file("held2.tum"), "2 s, 30 Hz poses + IMU");
+  fuseBothAndCompare(
+      dir,
+      {"fuse", "--poses", dir.file("in2.tum"), "--imu", dir.file("imu.txt"), "--extrinsic",
+       "-0.007117477,0.044528666,-0.048920956,0.579779597,-0.415983546,0.445214733,-0.540922499",
+       "--time-offset", "1034771.506637179"},
+      dir.file("held2.tum"), "2 s, 30 Hz poses + IMU");
 }
 
 }  // namespace

@@ -41,7 +41,8 @@ TEST(FitDropout, TwoSecondGapBridgedByImuFarBetterThanBySmoothness) {
   // ~0.4 rad/s, ~0.3 m/s random smooth motion.
   Truth truth = test::fit::makeTruth(4, 0.1, 8.0, 21, 0.04, 0.03);
   test::fit::setExtrinsic(&truth);
-  const fusion::PoseLog all = test::fit::samplePoses(truth, test::fit::grid(10'000'000, 8'000'000'000), 0.3 * kDeg, 1e-3, 22);
+  const fusion::PoseLog all = test::fit::samplePoses(
+      truth, test::fit::grid(10'000'000, 8'000'000'000), 0.3 * kDeg, 1e-3, 22);
   const double g0 = 3.0, g1 = 5.0;
   fusion::PoseStream ps;
   ps.log = dropRows(all, g0, g1);
@@ -59,7 +60,8 @@ TEST(FitDropout, TwoSecondGapBridgedByImuFarBetterThanBySmoothness) {
 
   fusion::FitInputs with_imu = no_imu;
   // 200 Hz, white noise 2e-3 rad/s and 2e-2 m/s^2 (discrete), constant biases.
-  with_imu.imu = test::fit::sampleImu(truth, test::fit::grid(5'000'000, 8'000'000'000), 2e-3, 2e-2, 23);
+  with_imu.imu =
+      test::fit::sampleImu(truth, test::fit::grid(5'000'000, 8'000'000'000), 2e-3, 2e-2, 23);
   fusion::FitOptions oi = o;
   oi.marker_R_imu = truth.marker_R_imu;
   oi.marker_p_imu = truth.marker_p_imu;
@@ -67,14 +69,19 @@ TEST(FitDropout, TwoSecondGapBridgedByImuFarBetterThanBySmoothness) {
   const fusion::FitResult b = fusion::fitTrajectory(with_imu, oi);
 
   auto eval = [&](const fusion::FitResult& r, const std::vector<double>& t) {
-    return test::fit::compare(truth, [&](double x) { return r.trajectory->evaluate(x, 0); }, t);
+    return test::fit::compare(
+        truth, [&](double x) { return r.trajectory->evaluate(x, 0); }, t);
   };
   const test::fit::TrajectoryError ea = eval(a, gap), eb = eval(b, gap);
   const test::fit::TrajectoryError oa = eval(a, outside), ob = eval(b, outside);
-  std::printf("[gap, no imu] pos rms %.3g max %.3g m, rot rms %.3g max %.3g deg; outside pos rms %.3g m, rot %.3g deg\n",
-              ea.rms_pos, ea.max_pos, ea.rms_rot / kDeg, ea.max_rot / kDeg, oa.rms_pos, oa.rms_rot / kDeg);
-  std::printf("[gap, imu]    pos rms %.3g max %.3g m, rot rms %.3g max %.3g deg; outside pos rms %.3g m, rot %.3g deg\n",
-              eb.rms_pos, eb.max_pos, eb.rms_rot / kDeg, eb.max_rot / kDeg, ob.rms_pos, ob.rms_rot / kDeg);
+  std::printf(
+      "[gap, no imu] pos rms %.3g max %.3g m, rot rms %.3g max %.3g deg; outside pos rms %.3g m, "
+      "rot %.3g deg\n",
+      ea.rms_pos, ea.max_pos, ea.rms_rot / kDeg, ea.max_rot / kDeg, oa.rms_pos, oa.rms_rot / kDeg);
+  std::printf(
+      "[gap, imu]    pos rms %.3g max %.3g m, rot rms %.3g max %.3g deg; outside pos rms %.3g m, "
+      "rot %.3g deg\n",
+      eb.rms_pos, eb.max_pos, eb.rms_rot / kDeg, eb.max_rot / kDeg, ob.rms_pos, ob.rms_rot / kDeg);
   // Both finite and bounded: the smoothing fit does not fly off in the gap (the truth moves
   // ~0.6 m and ~0.8 rad in it).
   ASSERT_TRUE(std::isfinite(ea.max_pos) && std::isfinite(ea.max_rot));
@@ -97,7 +104,8 @@ TEST(FitDropout, TwoSecondGapBridgedByImuFarBetterThanBySmoothness) {
   ASSERT_EQ(b.gyro_bias.size(), 1u);
   EXPECT_LT((b.gyro_bias[0] - truth.gyro_bias).norm(), 2e-3);
   EXPECT_LT((b.accel_bias[0] - truth.accel_bias).norm(), 3e-2);
-  EXPECT_LT(std::atan2(b.gravity.cross(truth.gravity).norm(), b.gravity.dot(truth.gravity)), 0.2 * kDeg);
+  EXPECT_LT(std::atan2(b.gravity.cross(truth.gravity).norm(), b.gravity.dot(truth.gravity)),
+            0.2 * kDeg);
 }
 
 TEST(FitSmoothing, EstimatedLambdaIsNearTheBestFixedOne) {
@@ -114,14 +122,16 @@ TEST(FitSmoothing, EstimatedLambdaIsNearTheBestFixedOne) {
     const Truth truth = test::fit::makeTruth(4, 0.1, 6.0, 21, c.rot_step, c.pos_step);
     fusion::FitInputs in;
     fusion::PoseStream ps;
-    ps.log = test::fit::samplePoses(truth, test::fit::grid(10'000'000, 6'000'000'000), 0.3 * kDeg, 1e-3, 22);
+    ps.log = test::fit::samplePoses(truth, test::fit::grid(10'000'000, 6'000'000'000), 0.3 * kDeg,
+                                    1e-3, 22);
     in.streams.push_back(ps);
     fusion::FitOptions o;
     o.num_threads = 1;
     const std::vector<double> times = test::fit::linspace(0.5, 5.5, 501);
     auto error = [&](const fusion::FitOptions& opt) {
       const fusion::FitResult r = fusion::fitTrajectory(in, opt);
-      return test::fit::compare(truth, [&](double x) { return r.trajectory->evaluate(x, 0); }, times);
+      return test::fit::compare(
+          truth, [&](double x) { return r.trajectory->evaluate(x, 0); }, times);
     };
     const test::fit::TrajectoryError est = error(o);
     double best_pos = 1e9, best_rot = 1e9;
@@ -132,32 +142,37 @@ TEST(FitSmoothing, EstimatedLambdaIsNearTheBestFixedOne) {
       best_pos = std::min(best_pos, e.rms_pos);
       best_rot = std::min(best_rot, e.rms_rot);
     }
-    std::printf("[smoothing %s] estimated lambda: %.3g mm %.3g deg; best fixed: %.3g mm %.3g deg; raw noise %.3g mm %.3g deg\n",
-                c.name, est.rms_pos * 1e3, est.rms_rot / kDeg, best_pos * 1e3, best_rot / kDeg, std::sqrt(3.0),
-                std::sqrt(3.0) * 0.3);
+    std::printf(
+        "[smoothing %s] estimated lambda: %.3g mm %.3g deg; best fixed: %.3g mm %.3g deg; raw "
+        "noise %.3g mm %.3g deg\n",
+        c.name, est.rms_pos * 1e3, est.rms_rot / kDeg, best_pos * 1e3, best_rot / kDeg,
+        std::sqrt(3.0), std::sqrt(3.0) * 0.3);
     EXPECT_LT(est.rms_pos, 1.25 * best_pos);
     EXPECT_LT(est.rms_rot, 1.25 * best_rot);
   }
 }
 
 TEST(FitNoise, ImuWhiteNoiseEstimate) {
-  GTEST_SKIP() << "KNOWN DEFECT (issue 4 note): on data that fit the model exactly, the white-noise "
-                  "levels from the IMU's second differences are 1.7x (gyro 3.45e-3 rad/s: the motion leaks "
-                  "in) and 1.16x (accel 2.32e-2 m/s^2) the truth, and the whiteness inflation ends at ~5x "
-                  "(gyro 5.7, accel 4.6) instead of ~1";
+  GTEST_SKIP()
+      << "KNOWN DEFECT (issue 4 note): on data that fit the model exactly, the white-noise "
+         "levels from the IMU's second differences are 1.7x (gyro 3.45e-3 rad/s: the motion leaks "
+         "in) and 1.16x (accel 2.32e-2 m/s^2) the truth, and the whiteness inflation ends at ~5x "
+         "(gyro 5.7, accel 4.6) instead of ~1";
   // Data that fit the model exactly (4 s, 100 Hz poses 1 mm / 0.3 deg, 200 Hz IMU with white
   // noise 2e-3 rad/s and 2e-2 m/s^2 discrete): the white-noise estimates recover the truth, and
   // the model-error inflation (noise_estimation.h) stays small, as the pose residuals are white.
   const Truth truth = test::fit::makeTruth(4, 0.05, 4.0, 51);
   fusion::FitInputs in;
   fusion::PoseStream ps;
-  ps.log = test::fit::samplePoses(truth, test::fit::grid(10'000'000, 4'000'000'000), 0.3 * kDeg, 1e-3, 52);
+  ps.log = test::fit::samplePoses(truth, test::fit::grid(10'000'000, 4'000'000'000), 0.3 * kDeg,
+                                  1e-3, 52);
   in.streams.push_back(ps);
   in.imu = test::fit::sampleImu(truth, test::fit::grid(5'000'000, 4'000'000'000), 2e-3, 2e-2, 53);
   const fusion::FitResult r = fusion::fitTrajectory(in, fusion::FitOptions{});
   ASSERT_EQ(r.streams.size(), 3u);
-  std::printf("[imu noise] gyro white %.3g rad/s x%.3g, accel white %.3g m/s^2 x%.3g\n", r.streams[1].white_sigma,
-              r.streams[1].inflation, r.streams[2].white_sigma, r.streams[2].inflation);
+  std::printf("[imu noise] gyro white %.3g rad/s x%.3g, accel white %.3g m/s^2 x%.3g\n",
+              r.streams[1].white_sigma, r.streams[1].inflation, r.streams[2].white_sigma,
+              r.streams[2].inflation);
   EXPECT_NEAR(r.streams[1].white_sigma, 2e-3, 0.3 * 2e-3);
   EXPECT_NEAR(r.streams[2].white_sigma, 2e-2, 0.3 * 2e-2);
   EXPECT_LT(r.streams[1].inflation, 3.0);
@@ -181,7 +196,9 @@ OutlierData outlierData() {
   for (std::size_t k = 50; k < d.clean.size() - 50; k += 100) {
     d.rows.push_back(k);
     d.dirty.position[k] += 0.05 * test::randomUnit(rng);
-    d.dirty.rotation[k] = (d.dirty.rotation[k] * dq::quatExp(Eigen::Vector3d(5 * kDeg * test::randomUnit(rng)))).normalized();
+    d.dirty.rotation[k] =
+        (d.dirty.rotation[k] * dq::quatExp(Eigen::Vector3d(5 * kDeg * test::randomUnit(rng))))
+            .normalized();
   }
   return d;
 }
@@ -196,7 +213,8 @@ Shift maxShift(const fusion::FitResult& a, const fusion::FitResult& b) {
   for (double t : test::fit::linspace(0.0, 6.0, 6001)) {
     const dq::PoseSample<double> x = a.trajectory->evaluate(t, 0), y = b.trajectory->evaluate(t, 0);
     s.pos = std::max(s.pos, (x.position - y.position).norm());
-    s.rot = std::max(s.rot, dq::rotationAngle(Eigen::Quaterniond(x.rotation.conjugate() * y.rotation)));
+    s.rot =
+        std::max(s.rot, dq::rotationAngle(Eigen::Quaterniond(x.rotation.conjugate() * y.rotation)));
   }
   return s;
 }
@@ -218,10 +236,13 @@ TEST(FitOutliers, OnePercentOfFiveCmFiveDegMoveTheRobustFitByFarLess) {
   const fusion::FitResult huber = fit(d.dirty, fusion::RobustLoss::kHuber);
   const fusion::FitResult clean_none = fit(d.clean, fusion::RobustLoss::kNone);
   const fusion::FitResult none = fit(d.dirty, fusion::RobustLoss::kNone);
-  const Shift sr = maxShift(robust, clean), sh = maxShift(huber, clean), sn = maxShift(none, clean_none);
-  std::printf("[outliers] shift cauchy %.3g m %.3g deg, huber %.3g m %.3g deg, none %.3g m %.3g deg; rejected %zu/%zu\n",
-              sr.pos, sr.rot / kDeg, sh.pos, sh.rot / kDeg, sn.pos, sn.rot / kDeg, robust.streams[0].rejected,
-              d.rows.size());
+  const Shift sr = maxShift(robust, clean), sh = maxShift(huber, clean),
+              sn = maxShift(none, clean_none);
+  std::printf(
+      "[outliers] shift cauchy %.3g m %.3g deg, huber %.3g m %.3g deg, none %.3g m %.3g deg; "
+      "rejected %zu/%zu\n",
+      sr.pos, sr.rot / kDeg, sh.pos, sh.rot / kDeg, sn.pos, sn.rot / kDeg,
+      robust.streams[0].rejected, d.rows.size());
   // Far less than their size (5 cm, 5 deg): below 10 % of it. (What is left, ~1.6 mm / 0.2
   // deg, is the noise of the rejected rows themselves: the no-IMU fit follows single poses.)
   EXPECT_LT(sr.pos, 5e-3);

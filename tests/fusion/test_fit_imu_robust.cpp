@@ -1,9 +1,10 @@
-// The IMU gates (fusion/fit/model/imu_gate.h). IMU glitches below the reader's physical bounds (a single
-// gyro sample of 300 rad/s, a burst of 10 gyro samples of 50 rad/s, one accelerometer sample of
-// 500 m/s^2) must not damage the fit: measured as the largest rotation / position difference to
+// The IMU gates (fusion/fit/model/imu_gate.h). IMU glitches below the reader's physical bounds (a
+// single gyro sample of 300 rad/s, a burst of 10 gyro samples of 50 rad/s, one accelerometer sample
+// of 500 m/s^2) must not damage the fit: measured as the largest rotation / position difference to
 // the fit of the clean IMU over the whole span, with both trajectory representations (the Ceres
-// solver has the same objective and gave the same numbers to 4 digits; left out for time). And no clean sample may be gated: synthetic, and the real MoCap2GT IMU
-// (quantized gyro readings, on which a gate without a scale floor rejected most samples).
+// solver has the same objective and gave the same numbers to 4 digits; left out for time). And no
+// clean sample may be gated: synthetic, and the real MoCap2GT IMU (quantized gyro readings, on
+// which a gate without a scale floor rejected most samples).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -36,8 +37,9 @@ const fusion::StreamReport& sensorReport(const fusion::FitResult& r, const std::
   return r.streams.front();
 }
 
-/// The "imu gates" progress lines of a fit (fusion/fit/core/fit_build.cpp, FitCore::applyImuGates), and how many
-/// of them gated a gyro or accelerometer sample out: a sample gated in any round changes the fit.
+/// The "imu gates" progress lines of a fit (fusion/fit/core/fit_build.cpp, FitCore::applyImuGates),
+/// and how many of them gated a gyro or accelerometer sample out: a sample gated in any round
+/// changes the fit.
 struct GateLog {
   std::vector<std::string> lines;
   int rounds_with_gated = 0;
@@ -47,7 +49,8 @@ struct GateLog {
       lines.push_back(line);
       std::size_t g = 1, a = 1;
       const std::size_t at = line.find("): gyro ");
-      if (at == std::string::npos || std::sscanf(line.c_str() + at, "): gyro %zu, accel %zu", &g, &a) != 2) {
+      if (at == std::string::npos ||
+          std::sscanf(line.c_str() + at, "): gyro %zu, accel %zu", &g, &a) != 2) {
         ADD_FAILURE() << "unexpected gate line: " << line;
         return;
       }
@@ -70,7 +73,8 @@ const test::fit::Recording& recording() {
   return r;
 }
 
-fusion::FitResult fitWith(const fusion::ImuLog& imu, const std::function<void(fusion::FitOptions*)>& adjust,
+fusion::FitResult fitWith(const fusion::ImuLog& imu,
+                          const std::function<void(fusion::FitOptions*)>& adjust,
                           GateLog* gates = nullptr) {
   const test::fit::Recording& r = recording();
   fusion::FitInputs in;
@@ -92,7 +96,9 @@ Difference differenceOf(const fusion::FitResult& a, const fusion::FitResult& b) 
   const double t1 = std::min(a.trajectory->tMax(), b.trajectory->tMax());
   for (double t : test::fit::linspace(t0, t1, 2000)) {
     const dq::PoseSample<double> x = a.trajectory->evaluate(t, 0), y = b.trajectory->evaluate(t, 0);
-    d.rot_deg = std::max(d.rot_deg, dq::rotationAngle(Eigen::Quaterniond(x.rotation.conjugate() * y.rotation)) * 180.0 / M_PI);
+    d.rot_deg = std::max(
+        d.rot_deg,
+        dq::rotationAngle(Eigen::Quaterniond(x.rotation.conjugate() * y.rotation)) * 180.0 / M_PI);
     d.pos_mm = std::max(d.pos_mm, 1e3 * (x.position - y.position).norm());
   }
   return d;
@@ -114,7 +120,8 @@ std::vector<Glitch> glitches() {
   };
 }
 
-void expectGlitchesHarmless(const std::string& what, const std::function<void(fusion::FitOptions*)>& adjust) {
+void expectGlitchesHarmless(const std::string& what,
+                            const std::function<void(fusion::FitOptions*)>& adjust) {
   const test::fit::Recording& r = recording();
   GateLog clean_gates;
   const fusion::FitResult clean = fitWith(r.imu, adjust, &clean_gates);
@@ -127,9 +134,11 @@ void expectGlitchesHarmless(const std::string& what, const std::function<void(fu
     g.apply(&imu);
     const fusion::FitResult fit = fitWith(imu, adjust);
     const Difference d = differenceOf(clean, fit);
-    std::printf("[%s] %s: max difference to the clean fit %.4g deg, %.4g mm; gated out: %zu gyro, %zu accel\n",
-                what.c_str(), g.name, d.rot_deg, d.pos_mm, sensorReport(fit, "gyro").rejected,
-                sensorReport(fit, "accel").rejected);
+    std::printf(
+        "[%s] %s: max difference to the clean fit %.4g deg, %.4g mm; gated out: %zu gyro, %zu "
+        "accel\n",
+        what.c_str(), g.name, d.rot_deg, d.pos_mm, sensorReport(fit, "gyro").rejected,
+        sensorReport(fit, "accel").rejected);
     EXPECT_LT(d.rot_deg, 0.05) << what << ": " << g.name;
     EXPECT_LT(d.pos_mm, 0.5) << what << ": " << g.name;
   }
@@ -137,10 +146,13 @@ void expectGlitchesHarmless(const std::string& what, const std::function<void(fu
 
 }  // namespace
 
-TEST(FitImuRobust, GlitchesBarelyMoveTheBandedSplitFit) { expectGlitchesHarmless("banded split", {}); }
+TEST(FitImuRobust, GlitchesBarelyMoveTheBandedSplitFit) {
+  expectGlitchesHarmless("banded split", {});
+}
 
 TEST(FitImuRobust, GlitchesBarelyMoveTheDualQuaternionFit) {
-  expectGlitchesHarmless("banded dq", [](fusion::FitOptions* o) { o->coupling = fusion::Coupling::kDualQuaternion; });
+  expectGlitchesHarmless(
+      "banded dq", [](fusion::FitOptions* o) { o->coupling = fusion::Coupling::kDualQuaternion; });
 }
 
 TEST(ImuGate, ResidualGatesBeyondTheLimitInRobustScalesAndEverythingNotFinite) {
@@ -172,7 +184,8 @@ TEST(ImuGate, SensorResolutionIsTheSmallestNonZeroStep) {
   EXPECT_EQ(sensorResolution({}), 0.0);
   EXPECT_EQ(sensorResolution({Eigen::Vector3d(1, 2, 3), Eigen::Vector3d(1, 2, 3)}), 0.0);
   std::vector<Eigen::Vector3d> v;
-  for (int j = 0; j < 100; ++j) v.push_back(0.004 * Eigen::Vector3d(j / 7, -(j / 3), 5));  // steps of 0.004
+  for (int j = 0; j < 100; ++j)
+    v.push_back(0.004 * Eigen::Vector3d(j / 7, -(j / 3), 5));  // steps of 0.004
   EXPECT_NEAR(sensorResolution(v), 0.004, 1e-15);
 }
 
@@ -183,8 +196,11 @@ std::vector<Eigen::Vector3d> quantizedSignal() {
   const double step = 1e-3;
   for (int j = 0; j < 4000; ++j) {
     const double t = j / 500.0;
-    Eigen::Vector3d x(0.002 * std::sin(0.5 * t), 0.001 * std::cos(0.3 * t), -0.004);  // slow: mostly equal readings
-    if (t > 4.0 && t < 5.0) x += Eigen::Vector3d(5.0, -3.0, 2.0) * std::sin(M_PI * (t - 4.0)) * std::sin(20.0 * t);  // fast swing
+    Eigen::Vector3d x(0.002 * std::sin(0.5 * t), 0.001 * std::cos(0.3 * t),
+                      -0.004);  // slow: mostly equal readings
+    if (t > 4.0 && t < 5.0)
+      x += Eigen::Vector3d(5.0, -3.0, 2.0) * std::sin(M_PI * (t - 4.0)) *
+           std::sin(20.0 * t);  // fast swing
     for (int a = 0; a < 3; ++a) x[a] = step * std::round(x[a] / step);
     v.push_back(x);
   }
@@ -211,9 +227,10 @@ TEST(ImuGate, FirstRoundGatesASpikeAndABurstAndNothingElse) {
 
 /// The README walk-through's input (tests/data/mocap2gt/real, seconds 10-20 of the mocap every
 /// 10th row, the real IMU over the same seconds, the authors' calibration; the walk-through
-/// itself, with the whole IMU log, runs in docs.readme_walkthrough): no gyro or accelerometer sample of this clean real
-/// recording is gated in any round (the attempt without a scale floor gated 25,385 of 32,925),
-/// and the post-fit sanity check (fit_sanity.h) finds nothing to object to.
+/// itself, with the whole IMU log, runs in docs.readme_walkthrough): no gyro or accelerometer
+/// sample of this clean real recording is gated in any round (the attempt without a scale floor
+/// gated 25,385 of 32,925), and the post-fit sanity check (fit_sanity.h) finds nothing to object
+/// to.
 TEST(FitImuRobust, NoCleanRealSampleIsGated) {
   const fusion::PoseLog mocap = fusion::readPoseLog(test::mocap2gt::dataDir() + "mocap_data.txt");
   fusion::FitInputs in;
@@ -255,7 +272,8 @@ TEST(FitImuRobust, NoCleanRealSampleIsGated) {
   EXPECT_EQ(gates.rounds_with_gated, 0) << "a clean real sample was gated in some round";
   const fusion::StreamReport& gyro = sensorReport(fit, "gyro");
   const fusion::StreamReport& accel = sensorReport(fit, "accel");
-  std::printf("real walk-through: %zu gyro / %zu accel of %zu samples gated\n", gyro.rejected, accel.rejected, gyro.samples);
+  std::printf("real walk-through: %zu gyro / %zu accel of %zu samples gated\n", gyro.rejected,
+              accel.rejected, gyro.samples);
   EXPECT_GT(gyro.samples, 4000u);
   EXPECT_EQ(gyro.rejected, 0u);
   EXPECT_EQ(accel.rejected, 0u);

@@ -1,12 +1,11 @@
-// The rotation control points' manifold (fusion/fit/model/quaternion_manifold.h): Plus(q, d) = q exp(d),
-// Minus(y, q) = log(q^-1 y) (sign-invariant), PlusJacobian / MinusJacobian against central
+// The rotation control points' manifold (fusion/fit/model/quaternion_manifold.h): Plus(q, d) = q
+// exp(d), Minus(y, q) = log(q^-1 y) (sign-invariant), PlusJacobian / MinusJacobian against central
 // differences, MinusJacobian * PlusJacobian = I, Ceres' own manifold invariants, and the
 // ambient-Jacobian helper (J_a P = J_t, J_a q = 0), at identity, tiny, ordinary and near-pi
 // rotations (w = 1e-12, w = 0, w < 0).
+#include <ceres/manifold_test_utils.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-
-#include <ceres/manifold_test_utils.h>
 
 #include <cmath>
 #include <random>
@@ -31,7 +30,8 @@ std::vector<Eigen::Quaterniond> basePoints() {
   out.push_back(dq::quatExp(Eigen::Vector3d(1e-8 * test::randomUnit(rng))));
   out.push_back(dq::quatExp(Eigen::Vector3d(0.9 * test::randomUnit(rng))));
   const Eigen::Vector3d a = test::randomUnit(rng);
-  out.push_back(dq::quatFromXyzw(a.x() * std::sqrt(1 - 1e-24), a.y() * std::sqrt(1 - 1e-24), a.z() * std::sqrt(1 - 1e-24), 1e-12));
+  out.push_back(dq::quatFromXyzw(a.x() * std::sqrt(1 - 1e-24), a.y() * std::sqrt(1 - 1e-24),
+                                 a.z() * std::sqrt(1 - 1e-24), 1e-12));
   out.push_back(dq::quatFromXyzw(a.x(), a.y(), a.z(), 0.0));
   out.push_back(dq::negated(dq::quatExp(Eigen::Vector3d(2.0 * test::randomUnit(rng)))));  // w < 0
   for (int i = 0; i < 3; ++i) out.push_back(test::randomQuat(rng));
@@ -41,7 +41,8 @@ std::vector<Eigen::Quaterniond> basePoints() {
 std::vector<Eigen::Vector3d> deltas() {
   std::mt19937_64 rng(4);
   std::vector<Eigen::Vector3d> out;
-  for (double a : {0.0, 1e-12, 1e-8, 1e-4, 0.5, 2.0, M_PI - 1e-6}) out.push_back(a * test::randomUnit(rng));
+  for (double a : {0.0, 1e-12, 1e-8, 1e-4, 0.5, 2.0, M_PI - 1e-6})
+    out.push_back(a * test::randomUnit(rng));
   return out;
 }
 
@@ -55,7 +56,8 @@ TEST(FitManifold, PlusIsRightMultiplicationByExp) {
       ASSERT_TRUE(m.Plus(q.coeffs().data(), d.data(), out));
       const Eigen::Quaterniond got = dq::quatFromXyzw(out[0], out[1], out[2], out[3]);
       const Eigen::Quaterniond want = q * dq::quatExp(d);
-      EXPECT_LT((got.coeffs() - want.coeffs()).cwiseAbs().maxCoeff(), 1e-15) << q.coeffs().transpose() << " " << d.transpose();
+      EXPECT_LT((got.coeffs() - want.coeffs()).cwiseAbs().maxCoeff(), 1e-15)
+          << q.coeffs().transpose() << " " << d.transpose();
       EXPECT_NEAR(got.norm(), 1.0, 1e-15);
       // Minus undoes Plus (|d| < pi), for y and -y alike, and is the principal log.
       double back[3];
@@ -64,7 +66,8 @@ TEST(FitManifold, PlusIsRightMultiplicationByExp) {
       const Eigen::Vector4d neg = -Eigen::Map<Eigen::Vector4d>(out);
       double back_neg[3];
       ASSERT_TRUE(m.Minus(neg.data(), q.coeffs().data(), back_neg));
-      EXPECT_EQ(Eigen::Vector3d(back_neg[0], back_neg[1], back_neg[2]), Eigen::Vector3d(back[0], back[1], back[2]));
+      EXPECT_EQ(Eigen::Vector3d(back_neg[0], back_neg[1], back_neg[2]),
+                Eigen::Vector3d(back[0], back[1], back[2]));
     }
   }
 }
@@ -78,7 +81,8 @@ TEST(FitManifold, JacobiansMatchCentralDifferences) {
     ASSERT_TRUE(m.MinusJacobian(q.coeffs().data(), Mj));
     const Eigen::Map<const Eigen::Matrix<double, 4, 3, Eigen::RowMajor>> P(Pj);
     const Eigen::Map<const Eigen::Matrix<double, 3, 4, Eigen::RowMajor>> M(Mj);
-    const Eigen::Matrix<double, 4, 3> P_static = RightQuaternionManifold::plusJacobian(q.coeffs().data());
+    const Eigen::Matrix<double, 4, 3> P_static =
+        RightQuaternionManifold::plusJacobian(q.coeffs().data());
     EXPECT_EQ(P, P_static);
     const Eigen::MatrixXd num_plus = test::centralDiff(
         [&](const Eigen::VectorXd& d) {
@@ -131,7 +135,8 @@ void checkAmbient(std::mt19937_64& rng) {
     EXPECT_LT((Ja * P - Jt).cwiseAbs().maxCoeff(), 1e-14 * Jt.cwiseAbs().maxCoeff());
     EXPECT_LT((Ja * q.coeffs()).cwiseAbs().maxCoeff(), 1e-14 * Jt.cwiseAbs().maxCoeff());
     // Equal to J_t 4 P^T (the documented formula).
-    EXPECT_LT((Ja - 4.0 * Jt * P.transpose()).cwiseAbs().maxCoeff(), 1e-14 * Jt.cwiseAbs().maxCoeff());
+    EXPECT_LT((Ja - 4.0 * Jt * P.transpose()).cwiseAbs().maxCoeff(),
+              1e-14 * Jt.cwiseAbs().maxCoeff());
   }
 }
 

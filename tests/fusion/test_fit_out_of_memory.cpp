@@ -41,7 +41,8 @@ long virtualBytes() {
   int code = 4;
   try {
     test::fit::RecordingSpec spec;
-    spec.duration_s = 120.0;  // the fit needs ~45 MB more than the data (bench_fusion_speed: 0.36 MB/s)
+    spec.duration_s =
+        120.0;  // the fit needs ~45 MB more than the data (bench_fusion_speed: 0.36 MB/s)
     const test::fit::Recording rec = test::fit::makeRecording(spec);
     const fusion::FitInputs in = test::fit::fitInputs(rec);
     fusion::FitOptions o = test::fit::trueExtrinsicOptions(rec);
@@ -69,7 +70,8 @@ long virtualBytes() {
 
 TEST(FitOutOfMemoryDeathTest, AnAddressSpaceLimitGivesTheStageTheDataSizeAndWhatToTry) {
 #if defined(__SANITIZE_ADDRESS__)
-  GTEST_SKIP() << "RLIMIT_AS out-of-memory test is meaningless under AddressSanitizer (its shadow memory)";
+  GTEST_SKIP()
+      << "RLIMIT_AS out-of-memory test is meaningless under AddressSanitizer (its shadow memory)";
 #endif
   GTEST_FLAG_SET(death_test_style, "threadsafe");
   using ::testing::AllOf;
@@ -79,5 +81,6 @@ TEST(FitOutOfMemoryDeathTest, AnAddressSpaceLimitGivesTheStageTheDataSizeAndWhat
               AllOf(StartsWith("out of memory while "),
                     HasSubstr("fitting 12001 poses in 1 stream(s) and 24001 IMU samples over 120"),
                     HasSubstr("try a coarser --knot-dt")))
-      << "exit 2: the fit did not run out of memory; 3: mallopt or setrlimit failed; 4: another exception";
+      << "exit 2: the fit did not run out of memory; 3: mallopt or setrlimit failed; 4: another "
+         "exception";
 }

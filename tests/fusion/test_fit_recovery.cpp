@@ -34,7 +34,7 @@ fusion::FitOptions exactOptions(int order) {
   o.order = order;
   o.knot_dt_s = kKnotDt;
   o.smoothness = 0.0;
-  o.imu_noise.accel = 2e-3;      // densities; discrete = density / sqrt(2.5 ms)
+  o.imu_noise.accel = 2e-3;  // densities; discrete = density / sqrt(2.5 ms)
   o.imu_noise.gyro = 2e-4;
   o.imu_noise.accel_walk = 1e-3;
   o.imu_noise.gyro_walk = 1e-5;
@@ -63,7 +63,9 @@ fusion::FitInputs exactInputs(const Truth& truth, bool imu) {
 }
 
 /// Angle between two vectors, accurate near 0 (atan2 of |a x b| and a . b, not acos).
-double angleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
+double angleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b));
+}
 
 struct Recovery {
   test::fit::TrajectoryError pose;
@@ -73,7 +75,8 @@ struct Recovery {
 Recovery measure(const Truth& truth, const fusion::FitResult& r) {
   Recovery out;
   const std::vector<double> times = test::fit::linspace(0.0, kDuration, 1201);
-  out.pose = test::fit::compare(truth, [&](double t) { return r.trajectory->evaluate(t, 0); }, times);
+  out.pose = test::fit::compare(
+      truth, [&](double t) { return r.trajectory->evaluate(t, 0); }, times);
   for (double t : times) {
     const dq::PoseSample<double> a = truth.spline.evaluate(t, 2), b = r.trajectory->evaluate(t, 2);
     out.omega = std::max(out.omega, (a.angular_velocity - b.angular_velocity).norm());
@@ -88,7 +91,8 @@ class FitRecovery : public ::testing::TestWithParam<int> {};
 
 TEST_P(FitRecovery, ExactPosesAndImuWithExtrinsicGiveTheTruth) {
   const int order = GetParam();
-  Truth truth = test::fit::makeTruth(order, kKnotDt, kDuration, 100u + static_cast<unsigned>(order));
+  Truth truth =
+      test::fit::makeTruth(order, kKnotDt, kDuration, 100u + static_cast<unsigned>(order));
   test::fit::setExtrinsic(&truth);
   fusion::FitOptions o = exactOptions(order);
   o.marker_R_imu = truth.marker_R_imu;
@@ -107,10 +111,11 @@ TEST_P(FitRecovery, ExactPosesAndImuWithExtrinsicGiveTheTruth) {
   const double g_angle = angleBetween(r.gravity, truth.gravity);
   const double bg = (r.gyro_bias[0] - truth.gyro_bias).norm();
   const double ba = (r.accel_bias[0] - truth.accel_bias).norm();
-  std::printf("[order %d] rot %.3g rad, pos %.3g m, omega %.3g rad/s, alpha %.3g, vel %.3g m/s, acc %.3g, "
-              "gravity %.3g rad, |g| err %.3g, b_g %.3g rad/s, b_a %.3g m/s^2, cost %.3g, %d iterations\n",
-              order, e.pose.max_rot, e.pose.max_pos, e.omega, e.alpha, e.vel, e.acc, g_angle,
-              std::fabs(r.gravity.norm() - 9.81), bg, ba, r.final_cost, r.iterations);
+  std::printf(
+      "[order %d] rot %.3g rad, pos %.3g m, omega %.3g rad/s, alpha %.3g, vel %.3g m/s, acc %.3g, "
+      "gravity %.3g rad, |g| err %.3g, b_g %.3g rad/s, b_a %.3g m/s^2, cost %.3g, %d iterations\n",
+      order, e.pose.max_rot, e.pose.max_pos, e.omega, e.alpha, e.vel, e.acc, g_angle,
+      std::fabs(r.gravity.norm() - 9.81), bg, ba, r.final_cost, r.iterations);
   // Near machine precision (eps = 2.2e-16; measured max over the orders: 1e-15 rad, 2.5e-15
   // m, 1e-14 rad/s, 3.6e-13 m/s^2): values O(1) to ~50 eps, first derivatives (x 1/dt = 20)
   // and second derivatives (x 1/dt^2 = 400) with the same margin.
@@ -125,7 +130,7 @@ TEST_P(FitRecovery, ExactPosesAndImuWithExtrinsicGiveTheTruth) {
   EXPECT_LT(bg, 1e-14);
   EXPECT_LT(ba, 1e-13);
   EXPECT_LT(r.final_cost, 1e-18);
-  EXPECT_LE(r.iterations, 20);  // Gauss-Newton-like convergence, not a crawl
+  EXPECT_LE(r.iterations, 20);     // Gauss-Newton-like convergence, not a crawl
   EXPECT_GT(r.initial_cost, 1.0);  // the start was not the answer
 }
 
@@ -148,8 +153,9 @@ TEST(FitRecoveryDefaultTolerances, StopWithin1e10OfTheTruth) {
   o.marker_p_imu = truth.marker_p_imu;
   const fusion::FitResult r = fusion::fitTrajectory(exactInputs(truth, true), o);
   const Recovery e = measure(truth, r);
-  std::printf("[default tolerances] rot %.3g rad, pos %.3g m, gravity %.3g rad, b_a %.3g\n", e.pose.max_rot,
-              e.pose.max_pos, angleBetween(r.gravity, truth.gravity), (r.accel_bias[0] - truth.accel_bias).norm());
+  std::printf("[default tolerances] rot %.3g rad, pos %.3g m, gravity %.3g rad, b_a %.3g\n",
+              e.pose.max_rot, e.pose.max_pos, angleBetween(r.gravity, truth.gravity),
+              (r.accel_bias[0] - truth.accel_bias).norm());
   EXPECT_LT(e.pose.max_rot, 1e-10);
   EXPECT_LT(e.pose.max_pos, 1e-10);
   EXPECT_LT(angleBetween(r.gravity, truth.gravity), 1e-10);
@@ -162,8 +168,8 @@ TEST(FitRecoveryNoImu, ExactPosesGiveTheTruth) {
   const fusion::FitResult r = fusion::fitTrajectory(exactInputs(truth, false), exactOptions(4));
   EXPECT_FALSE(r.has_imu);
   const Recovery e = measure(truth, r);
-  std::printf("[no imu] rot %.3g rad, pos %.3g m, omega %.3g, acc %.3g\n", e.pose.max_rot, e.pose.max_pos, e.omega,
-              e.acc);
+  std::printf("[no imu] rot %.3g rad, pos %.3g m, omega %.3g, acc %.3g\n", e.pose.max_rot,
+              e.pose.max_pos, e.omega, e.acc);
   EXPECT_LT(e.pose.max_rot, 1e-14);
   EXPECT_LT(e.pose.max_pos, 1e-14);
   EXPECT_LT(e.omega, 1e-13);
@@ -177,7 +183,8 @@ TEST(FitRecoveryNoImu, ExactPosesAndAnOrientationStream) {
   // positions are garbage (it constrains rotation only).
   fusion::PoseStream o;
   std::vector<std::int64_t> t;
-  for (std::int64_t x = 1'000'000; x < 6'000'000'000; x += 6'666'667) t.push_back(test::fit::kOrigin + x);
+  for (std::int64_t x = 1'000'000; x < 6'000'000'000; x += 6'666'667)
+    t.push_back(test::fit::kOrigin + x);
   o.log = test::fit::samplePoses(truth, t);
   o.log.path = "orientations.tum";
   for (std::size_t k = 0; k < o.log.size(); ++k) {

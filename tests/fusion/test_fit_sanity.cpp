@@ -42,7 +42,8 @@ std::string joined(const std::vector<std::string>& v) {
 }
 
 /// Fits in, prints and returns its contradictions.
-std::vector<std::string> contradictionsOf(const fusion::FitInputs& in, const fusion::FitOptions& o, const char* what) {
+std::vector<std::string> contradictionsOf(const fusion::FitInputs& in, const fusion::FitOptions& o,
+                                          const char* what) {
   const fusion::FitResult fit = fusion::fitTrajectory(in, o);
   const std::vector<std::string> c = fusion::fitContradictions(in, fit);
   std::printf("[%s] %zu contradictions\n%s", what, c.size(), joined(c).c_str());
@@ -59,9 +60,12 @@ bool mentions(const std::vector<std::string>& c, const std::string& word) {
 
 TEST(FitSanity, CleanSyntheticFitsContradictNothing) {
   const test::fit::Recording& r = recording(7);
-  EXPECT_TRUE(contradictionsOf(test::fit::fitInputs(r), test::fit::trueExtrinsicOptions(r), "clean").empty());
+  EXPECT_TRUE(contradictionsOf(test::fit::fitInputs(r), test::fit::trueExtrinsicOptions(r), "clean")
+                  .empty());
   const test::fit::Recording v = test::fit::makeRecording(test::fit::vibratingSpec(12.0, 3));
-  EXPECT_TRUE(contradictionsOf(test::fit::fitInputs(v), test::fit::trueExtrinsicOptions(v), "vibrating").empty());
+  EXPECT_TRUE(
+      contradictionsOf(test::fit::fitInputs(v), test::fit::trueExtrinsicOptions(v), "vibrating")
+          .empty());
   fusion::FitInputs poses_only = test::fit::fitInputs(r);
   poses_only.imu.reset();
   EXPECT_TRUE(contradictionsOf(poses_only, fusion::FitOptions{}, "poses only").empty());
@@ -73,7 +77,8 @@ TEST(FitSanity, ImuOfAnotherRecordingIsNamed) {
   fusion::FitInputs in = test::fit::fitInputs(a);
   in.imu = b.imu;
   in.imu->path = "other.csv";
-  const std::vector<std::string> c = contradictionsOf(in, test::fit::trueExtrinsicOptions(a), "other recording's IMU");
+  const std::vector<std::string> c =
+      contradictionsOf(in, test::fit::trueExtrinsicOptions(a), "other recording's IMU");
   ASSERT_FALSE(c.empty());
   EXPECT_TRUE(mentions(c, "'other.csv'")) << joined(c);
 }
@@ -82,7 +87,8 @@ TEST(FitSanity, WrongExtrinsicRotationIsNamed) {
   const test::fit::Recording& r = recording(7);
   fusion::FitOptions o = test::fit::trueExtrinsicOptions(r);
   o.marker_R_imu = o.marker_R_imu * dq::quatExp(Eigen::Vector3d(0.0, 0.0, M_PI / 2));  // 90 deg off
-  const std::vector<std::string> c = contradictionsOf(test::fit::fitInputs(r), o, "extrinsic 90 deg off");
+  const std::vector<std::string> c =
+      contradictionsOf(test::fit::fitInputs(r), o, "extrinsic 90 deg off");
   ASSERT_FALSE(c.empty());
   EXPECT_TRUE(mentions(c, "gyro") || mentions(c, "accel")) << joined(c);
 }
@@ -91,7 +97,8 @@ TEST(FitSanity, GyroInDegreesPerSecondIsNamed) {
   const test::fit::Recording& r = recording(7);
   fusion::FitInputs in = test::fit::fitInputs(r);
   for (Eigen::Vector3d& w : in.imu->gyro) w *= 180.0 / M_PI;
-  const std::vector<std::string> c = contradictionsOf(in, test::fit::trueExtrinsicOptions(r), "gyro in deg/s");
+  const std::vector<std::string> c =
+      contradictionsOf(in, test::fit::trueExtrinsicOptions(r), "gyro in deg/s");
   ASSERT_FALSE(c.empty());
   EXPECT_TRUE(mentions(c, "gyro")) << joined(c);
 }

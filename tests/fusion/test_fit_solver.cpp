@@ -1,5 +1,6 @@
 // The fitter's solver paths and its first-round outlier gates:
-//  - FitSolver::kBanded (fusion/fit/solver/banded_solver.h) and FitSolver::kCeres (ceres::Solve) give the
+//  - FitSolver::kBanded (fusion/fit/solver/banded_solver.h) and FitSolver::kCeres (ceres::Solve)
+//  give the
 //    same fit (poses + IMU with noise and a dropout, both couplings), solved tightly;
 //  - detail::firstRoundGates gates gross outliers (alone, in pairs, at the ends, beside a gap)
 //    and keeps their neighbours, clean data and clean data of fast motion at a low rate.
@@ -27,7 +28,8 @@ TEST(FitSolver, BandedAndCeresGiveTheSameFit) {
   Truth truth = test::fit::makeTruth(4, 0.1, 4.0, 31, 0.04, 0.03);
   test::fit::setExtrinsic(&truth);
   fusion::PoseStream ps;
-  const fusion::PoseLog all = test::fit::samplePoses(truth, test::fit::grid(20'000'000, 4'000'000'000), 0.3 * kDeg, 1e-3, 32);
+  const fusion::PoseLog all = test::fit::samplePoses(
+      truth, test::fit::grid(20'000'000, 4'000'000'000), 0.3 * kDeg, 1e-3, 32);
   for (std::size_t k = 0; k < all.size(); ++k) {  // a 0.5 s dropout
     const double t = test::fit::sec(all.t_ns[k]);
     if (t > 1.5 && t < 2.0) continue;
@@ -57,8 +59,10 @@ TEST(FitSolver, BandedAndCeresGiveTheSameFit) {
     ASSERT_EQ(banded.rounds.size(), ceres.rounds.size());
     EXPECT_NEAR(banded.final_cost, ceres.final_cost, 1e-8 * ceres.final_cost);
     double dp = 0.0, dr = 0.0;
-    for (double t : test::fit::linspace(banded.trajectory->tMin(), banded.trajectory->tMax(), 400)) {
-      const dq::PoseSample<double> a = banded.trajectory->evaluate(t, 0), b = ceres.trajectory->evaluate(t, 0);
+    for (double t :
+         test::fit::linspace(banded.trajectory->tMin(), banded.trajectory->tMax(), 400)) {
+      const dq::PoseSample<double> a = banded.trajectory->evaluate(t, 0),
+                                   b = ceres.trajectory->evaluate(t, 0);
       dp = std::max(dp, (a.position - b.position).norm());
       dr = std::max(dr, static_cast<double>(test::angleBetween(a.rotation, b.rotation)));
     }
@@ -82,7 +86,9 @@ fusion::detail::PreparedStream smoothStream(unsigned seed, double speed = 1.0, i
     s.t.push_back(t);
     const double x = speed * t;
     const Eigen::Vector3d phi(std::sin(x), 0.5 * std::cos(1.3 * x), 0.2 * x);
-    s.q.push_back(dq::quatExp(phi) * dq::quatExp(Eigen::Vector3d(0.3 * kDeg * Eigen::Vector3d(noise(rng), noise(rng), noise(rng)))));
+    s.q.push_back(dq::quatExp(phi) *
+                  dq::quatExp(Eigen::Vector3d(
+                      0.3 * kDeg * Eigen::Vector3d(noise(rng), noise(rng), noise(rng)))));
     s.p.push_back(Eigen::Vector3d(0.5 * std::sin(2 * x), 0.3 * x, std::cos(x)) +
                   1e-3 * Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
   }
@@ -96,9 +102,11 @@ TEST(FitSolver, FirstRoundGatesCatchGrossOutliersOnly) {
   for (double speed : {1.0, 8.0}) {
     const fusion::detail::PreparedStream fast = smoothStream(43, speed);
     for (bool rotation : {true, false}) {
-      const std::vector<double> g = fusion::detail::firstRoundGates(fast, rotation, rotation ? sr : sp, 10.0);
+      const std::vector<double> g =
+          fusion::detail::firstRoundGates(fast, rotation, rotation ? sr : sp, 10.0);
       ASSERT_EQ(g.size(), fast.t.size());
-      for (double v : g) EXPECT_EQ(v, 1.0) << "speed " << speed << (rotation ? " rotation" : " position");
+      for (double v : g)
+        EXPECT_EQ(v, 1.0) << "speed " << speed << (rotation ? " rotation" : " position");
     }
   }
   fusion::detail::PreparedStream s = smoothStream(41);
@@ -115,7 +123,8 @@ TEST(FitSolver, FirstRoundGatesCatchGrossOutliersOnly) {
   }
   for (bool rotation : {true, false}) {
     SCOPED_TRACE(rotation ? "rotation" : "position");
-    const std::vector<double> g = fusion::detail::firstRoundGates(s, rotation, rotation ? sr : sp, 10.0);
+    const std::vector<double> g =
+        fusion::detail::firstRoundGates(s, rotation, rotation ? sr : sp, 10.0);
     for (std::size_t k = 0; k < g.size(); ++k) {
       const bool is_bad = std::find(bad.begin(), bad.end(), k) != bad.end();
       EXPECT_EQ(g[k], is_bad ? 0.0 : 1.0) << "sample " << k << " at " << s.t[k] << " s";

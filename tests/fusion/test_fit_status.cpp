@@ -29,7 +29,8 @@ static_assert(std::is_same_v<fusion::Coupling, dq::PoseCoupling>, "one coupling 
 using Small = test::fit::SmallFit;
 
 bool anyStartsWith(const std::vector<std::string>& lines, const std::string& prefix) {
-  return std::any_of(lines.begin(), lines.end(), [&](const std::string& l) { return l.rfind(prefix, 0) == 0; });
+  return std::any_of(lines.begin(), lines.end(),
+                     [&](const std::string& l) { return l.rfind(prefix, 0) == 0; });
 }
 
 TEST(FitStatus, OverflowingResidualsAreASolverFailureResultNotAnException) {
@@ -47,7 +48,8 @@ TEST(FitStatus, OverflowingResidualsAreASolverFailureResultNotAnException) {
     EXPECT_FALSE(r.status_message.empty());
     EXPECT_EQ(r.trajectory, nullptr);
     if (solver == fusion::FitSolver::kBanded) {
-      EXPECT_THAT(r.status_message, HasSubstr("could not be evaluated at the initial point")) << r.status_message;
+      EXPECT_THAT(r.status_message, HasSubstr("could not be evaluated at the initial point"))
+          << r.status_message;
     }
   }
 }
@@ -74,7 +76,7 @@ TEST(FitLog, BandedSolverLinesGoToTheCallback) {
   const fusion::FitResult r = fusion::fitTrajectory(s.in, s.o);
   EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
   EXPECT_EQ(r.status, fusion::FitStatus::kOk);
-  EXPECT_TRUE(anyStartsWith(lines, "fit: ")) << ::testing::PrintToString(lines);     // stage timings
+  EXPECT_TRUE(anyStartsWith(lines, "fit: ")) << ::testing::PrintToString(lines);  // stage timings
   EXPECT_TRUE(anyStartsWith(lines, "banded: ")) << ::testing::PrintToString(lines);  // per round
   EXPECT_TRUE(anyStartsWith(lines, "fit: round 1: ")) << ::testing::PrintToString(lines);
   for (const std::string& l : lines) EXPECT_EQ(l.find('\n'), std::string::npos) << l;
@@ -100,8 +102,9 @@ TEST(FitLog, CeresIterationsAndReportGoToTheCallback) {
   EXPECT_EQ(testing::internal::GetCapturedStdout(), "");
   EXPECT_EQ(r.status, fusion::FitStatus::kOk);
   EXPECT_TRUE(anyStartsWith(lines, "ceres: iter   0 ")) << ::testing::PrintToString(lines);
-  EXPECT_TRUE(std::any_of(lines.begin(), lines.end(),
-                          [](const std::string& l) { return l.find("Solver Summary") != std::string::npos; }));
+  EXPECT_TRUE(std::any_of(lines.begin(), lines.end(), [](const std::string& l) {
+    return l.find("Solver Summary") != std::string::npos;
+  }));
 }
 
 }  // namespace

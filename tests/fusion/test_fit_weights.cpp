@@ -19,10 +19,10 @@
 
 #include "dq/exp_log.h"
 #include "fusion/fit/fit.h"
-#include "fusion/fit_synthetic.h"
 #include "fusion/fit/fit_weight_selection.h"
-#include "fusion/mocap2gt_calibration.h"
+#include "fusion/fit_synthetic.h"
 #include "fusion/io/pose_log.h"
+#include "fusion/mocap2gt_calibration.h"
 #include "support/test_paths.h"
 
 using namespace dqpose;
@@ -67,22 +67,28 @@ TEST(CrossValidation, WindowsCoverShortSpansWholeAndSpreadOverLongOnes) {
 TEST(CrossValidation, LogGridSearchRefinesTheMinimumAndRecordsTheCurve) {
   std::vector<fusion::CvPoint> curve;
   int calls = 0;
-  const double x = fusion::minimizeOnLogGrid([&](double v) {
-    ++calls;
-    return (v - 1.3) * (v - 1.3) + 2.0;
-  }, 0.0, 3.0, 0.5, &curve);
+  const double x = fusion::minimizeOnLogGrid(
+      [&](double v) {
+        ++calls;
+        return (v - 1.3) * (v - 1.3) + 2.0;
+      },
+      0.0, 3.0, 0.5, &curve);
   EXPECT_NEAR(x, 1.3, 1e-9);  // a parabola is found exactly
-  EXPECT_EQ(calls, 7 + 4 + 1);  // 7 grid points, 2 x 2 refinements (the parabola's ends among them), the vertex
+  EXPECT_EQ(
+      calls,
+      7 + 4 + 1);  // 7 grid points, 2 x 2 refinements (the parabola's ends among them), the vertex
   ASSERT_EQ(curve.size(), 12u);
   EXPECT_EQ(curve.front().log10_weight, 0.0);
   EXPECT_EQ(curve.back().log10_weight, 3.0);
-  for (std::size_t k = 1; k < curve.size(); ++k) EXPECT_LT(curve[k - 1].log10_weight, curve[k].log10_weight);
+  for (std::size_t k = 1; k < curve.size(); ++k)
+    EXPECT_LT(curve[k - 1].log10_weight, curve[k].log10_weight);
   // The minimum at an end of the range: that end.
   curve.clear();
   EXPECT_EQ(fusion::minimizeOnLogGrid([](double v) { return v; }, -1.0, 1.0, 0.5, &curve), -1.0);
   EXPECT_EQ(curve.front().log10_weight, -1.0);
   // A non-quadratic valley: found to within the finest step (the vertex only if it scores better).
-  const double y = fusion::minimizeOnLogGrid([](double v) { return std::fabs(v - 0.6); }, 0.0, 2.0, 0.5, nullptr);
+  const double y = fusion::minimizeOnLogGrid([](double v) { return std::fabs(v - 0.6); }, 0.0, 2.0,
+                                             0.5, nullptr);
   EXPECT_NEAR(y, 0.6, 0.126);
 }
 
@@ -90,9 +96,10 @@ TEST(CrossValidation, LogGridSearchRefinesTheMinimumAndRecordsTheCurve) {
 struct Errors {
   double pos_mm = 0, rot_deg = 0;
 };
-Errors errorsOf(const test::fit::Truth& truth, const fusion::FitResult& r, const std::vector<double>& times) {
-  const test::fit::TrajectoryError e =
-      test::fit::compare(truth, [&](double t) { return r.trajectory->evaluate(t, 0); }, times);
+Errors errorsOf(const test::fit::Truth& truth, const fusion::FitResult& r,
+                const std::vector<double>& times) {
+  const test::fit::TrajectoryError e = test::fit::compare(
+      truth, [&](double t) { return r.trajectory->evaluate(t, 0); }, times);
   return {e.rms_pos * 1e3, e.rms_rot / kDeg};
 }
 
@@ -104,19 +111,21 @@ double chosen(const fusion::FitResult& r, const std::string& parameter) {
 
 /// The grid check: fits with each fixed inflation of one sensor (the other chosen), the best of
 /// them by the sensor's error; the automatic fit within 10 % of it.
-void expectNearTheBestGridInflation(const std::function<Errors(const std::function<void(fusion::FitOptions*)>&)>& fit,
-                                    const char* what) {
+void expectNearTheBestGridInflation(
+    const std::function<Errors(const std::function<void(fusion::FitOptions*)>&)>& fit,
+    const char* what) {
   const Errors automatic = fit({});
   for (bool accel : {true, false}) {
     double best = 1e300, best_f = 0.0;
     for (double f : {0.316, 1.0, 3.16, 10.0, 31.6, 100.0, 316.0}) {
-      const Errors e = fit([&](fusion::FitOptions* o) { (accel ? o->accel_inflation : o->gyro_inflation) = f; });
+      const Errors e =
+          fit([&](fusion::FitOptions* o) { (accel ? o->accel_inflation : o->gyro_inflation) = f; });
       const double v = accel ? e.pos_mm : e.rot_deg;
       if (v < best) best = v, best_f = f;
     }
     const double v = accel ? automatic.pos_mm : automatic.rot_deg;
-    std::printf("[%s] %s: automatic %.4g %s, best grid %.4g at %.3g\n", what, accel ? "accel" : "gyro", v,
-                accel ? "mm" : "deg", best, best_f);
+    std::printf("[%s] %s: automatic %.4g %s, best grid %.4g at %.3g\n", what,
+                accel ? "accel" : "gyro", v, accel ? "mm" : "deg", best, best_f);
     EXPECT_LT(v, 1.1 * best) << (accel ? "accelerometer" : "gyro");
   }
 }
@@ -182,11 +191,13 @@ TEST(FitWeights, VibratingAccelerometerLandsNearTheBestGridInflationAndTheSheetD
   // white level; the inflation on top is still chosen, so the fit does no worse than with the
   // default (estimated) level. Taken as they are (--imu-noise-fixed), they are far worse.
   const Errors def = fit({}), sheet = fit(setSheet), fixed = fit([](fusion::FitOptions* o) {
-    setSheet(o);
-    o->inflate_imu_noise = false;
-  });
-  std::printf("[vibrating] default %.3g mm %.3g deg, sheet %.3g mm %.3g deg, sheet fixed %.3g mm %.3g deg\n", def.pos_mm,
-              def.rot_deg, sheet.pos_mm, sheet.rot_deg, fixed.pos_mm, fixed.rot_deg);
+                                                       setSheet(o);
+                                                       o->inflate_imu_noise = false;
+                                                     });
+  std::printf(
+      "[vibrating] default %.3g mm %.3g deg, sheet %.3g mm %.3g deg, sheet fixed %.3g mm %.3g "
+      "deg\n",
+      def.pos_mm, def.rot_deg, sheet.pos_mm, sheet.rot_deg, fixed.pos_mm, fixed.rot_deg);
   EXPECT_LT(sheet.pos_mm, 1.05 * def.pos_mm);
   EXPECT_LT(sheet.rot_deg, 1.05 * def.rot_deg);
   EXPECT_GT(fixed.pos_mm, 2.0 * def.pos_mm);
@@ -226,7 +237,8 @@ RealSlice realSlice() {
     if (t > at(30.0) && t < at(31.0)) continue;
     ps.log.t_ns.push_back(t);
     ps.log.position.push_back(mocap.position[k] + 1e-3 * dp);
-    ps.log.rotation.push_back((mocap.rotation[k] * dq::quatExp(Eigen::Vector3d(0.3 * kDeg * dr))).normalized());
+    ps.log.rotation.push_back(
+        (mocap.rotation[k] * dq::quatExp(Eigen::Vector3d(0.3 * kDeg * dr))).normalized());
     ps.log.line.push_back(0);
   }
   r.in.streams.push_back(ps);
@@ -257,7 +269,8 @@ TEST(FitWeights, RealMocap2gtSliceLandsNearTheBestGridInflation) {
     double p2 = 0, r2 = 0;
     for (std::size_t k = 0; k < est.size(); ++k) {
       p2 += (est.position[k] - r.heldout.position[k]).squaredNorm();
-      const double a = dq::rotationAngle(Eigen::Quaterniond(est.rotation[k].conjugate() * r.heldout.rotation[k]));
+      const double a = dq::rotationAngle(
+          Eigen::Quaterniond(est.rotation[k].conjugate() * r.heldout.rotation[k]));
       r2 += a * a;
     }
     const double m = static_cast<double>(est.size());
@@ -287,7 +300,8 @@ TEST(FitWeights, WindowsLandWhereTheWholeRecordingDoes) {
     ASSERT_GT(b, 0.0);
     EXPECT_LT(std::fabs(std::log10(a / b)), 0.25) << parameter;
   }
-  std::printf("[windows vs whole] %.4g mm %.4g deg vs %.4g mm %.4g deg\n", ew.pos_mm, ew.rot_deg, eh.pos_mm, eh.rot_deg);
+  std::printf("[windows vs whole] %.4g mm %.4g deg vs %.4g mm %.4g deg\n", ew.pos_mm, ew.rot_deg,
+              eh.pos_mm, eh.rot_deg);
   EXPECT_LT(ew.pos_mm, 1.05 * eh.pos_mm);
   EXPECT_LT(ew.rot_deg, 1.05 * eh.rot_deg);
   // The windows held out fewer poses (60 s of 130).
@@ -331,17 +345,19 @@ TEST(FitStreams, SeveralStreamsOnOneClockFitWithDefaults) {
       const char* name;
       std::vector<std::pair<fusion::PoseLog, bool>> streams;
     };
-    const std::vector<Case> cases = {{"the same file twice", {{d.rec.poses, false}, {d.rec.poses, false}}},
-                                     {"a copy with 0.1 mm noise", {{d.rec.poses, false}, {noisy, false}}},
-                                     {"--orientations on the pose timestamps", {{d.rec.poses, false}, {d.rec.poses, true}}}};
+    const std::vector<Case> cases = {
+        {"the same file twice", {{d.rec.poses, false}, {d.rec.poses, false}}},
+        {"a copy with 0.1 mm noise", {{d.rec.poses, false}, {noisy, false}}},
+        {"--orientations on the pose timestamps", {{d.rec.poses, false}, {d.rec.poses, true}}}};
     for (const Case& c : cases) {
       SCOPED_TRACE(std::string(c.name) + (imu ? ", with IMU" : ", poses only"));
       fusion::FitResult r;
       ASSERT_NO_THROW(r = fit(c.streams));
       const Errors e = errorsOf(d.rec.truth, r, d.times);
-      std::printf("[streams] %s%s: %.3g mm %.3g deg (single %.3g mm %.3g deg); noise %.3g mm %.3g mrad\n", c.name,
-                  imu ? " + IMU" : "", e.pos_mm, e.rot_deg, single.pos_mm, single.rot_deg,
-                  r.streams[0].translation_sigma * 1e3, r.streams[0].rotation_sigma * 1e3);
+      std::printf(
+          "[streams] %s%s: %.3g mm %.3g deg (single %.3g mm %.3g deg); noise %.3g mm %.3g mrad\n",
+          c.name, imu ? " + IMU" : "", e.pos_mm, e.rot_deg, single.pos_mm, single.rot_deg,
+          r.streams[0].translation_sigma * 1e3, r.streams[0].rotation_sigma * 1e3);
       if (!imu && c.streams[1].first.position == noisy.position) {
         // KNOWN DEFECT (issue 9 item 5): without an IMU, a copy whose errors are the original's
         // plus 0.1 mm lets the leverage-corrected noise estimate of both streams run down with
@@ -389,16 +405,21 @@ TEST(FitWarnings, GivenNoiseTheResidualsContradictIsNamed) {
   bad.imu_noise.accel = 1e-3 / std::sqrt(200.0);
   const fusion::FitResult r = fusion::fitTrajectory(in, bad);
   ASSERT_EQ(r.warnings.size(), 2u) << ::testing::PrintToString(r.warnings);
-  EXPECT_NE(r.warnings[0].find("mocap.tum: the translation residuals"), std::string::npos) << r.warnings[0];
-  EXPECT_NE(r.warnings[0].find("above the given noise 0.1 mm (--pose-noise)"), std::string::npos) << r.warnings[0];
-  EXPECT_NE(r.warnings[0].find("leave it out to have it estimated"), std::string::npos) << r.warnings[0];
-  EXPECT_NE(r.warnings[1].find("imu.csv: the accelerometer residuals"), std::string::npos) << r.warnings[1];
+  EXPECT_NE(r.warnings[0].find("mocap.tum: the translation residuals"), std::string::npos)
+      << r.warnings[0];
+  EXPECT_NE(r.warnings[0].find("above the given noise 0.1 mm (--pose-noise)"), std::string::npos)
+      << r.warnings[0];
+  EXPECT_NE(r.warnings[0].find("leave it out to have it estimated"), std::string::npos)
+      << r.warnings[0];
+  EXPECT_NE(r.warnings[1].find("imu.csv: the accelerometer residuals"), std::string::npos)
+      << r.warnings[1];
   EXPECT_NE(r.warnings[1].find("check the units"), std::string::npos) << r.warnings[1];
   // Noise given 10x too large: the other direction.
   in.streams[0].translation_noise_m = 1e-2;
   const fusion::FitResult big = fusion::fitTrajectory(in, ok);
   ASSERT_EQ(big.warnings.size(), 1u) << ::testing::PrintToString(big.warnings);
-  EXPECT_NE(big.warnings[0].find("below the given noise 10 mm"), std::string::npos) << big.warnings[0];
+  EXPECT_NE(big.warnings[0].find("below the given noise 10 mm"), std::string::npos)
+      << big.warnings[0];
 }
 
 }  // namespace

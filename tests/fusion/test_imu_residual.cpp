@@ -1,7 +1,7 @@
-// IMU residuals (fusion/fit/model/imu_residual.h), orders 3 .. 6: gyro ((I + E_g) R_MI^T w + b_g - w_meas)
-// and accelerometer ((I + E_a) R_MI^T [R^T (a_W - g_W) + alpha x l + w x (w x l)] + b_a - a_meas)
-// against central differences in every parameter block (rotations in the tangent and ambient
-// spaces, positions, one or two bias knots, gravity d, intrinsics E), with a nonzero lever
+// IMU residuals (fusion/fit/model/imu_residual.h), orders 3 .. 6: gyro ((I + E_g) R_MI^T w + b_g -
+// w_meas) and accelerometer ((I + E_a) R_MI^T [R^T (a_W - g_W) + alpha x l + w x (w x l)] + b_a -
+// a_meas) against central differences in every parameter block (rotations in the tangent and
+// ambient spaces, positions, one or two bias knots, gravity d, intrinsics E), with a nonzero lever
 // arm and extrinsic rotation (and without: the no-lever-arm branch), zero and nonzero E, at
 // ordinary, identity, tiny and near-pi rotations; the residual values against an independent
 // evaluation of the measurement model from the spline sample.
@@ -87,12 +87,17 @@ TYPED_TEST(ImuResidual, GyroJacobiansMatchCentralDifferences) {
             cost, p, quat, [&](const Params& y) { return test::callFunctor(f, y, 3); }, 1e-6, what);
         // Independent model evaluation.
         const auto pp = test::pointers(p);
-        const dq::So3Sample<double> s = dq::segmentEvaluate<dq::So3Group<double>, K>(pp.data(), b, 1);
-        const Eigen::Matrix3d E = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p.back().data());
+        const dq::So3Sample<double> s =
+            dq::segmentEvaluate<dq::So3Group<double>, K>(pp.data(), b, 1);
+        const Eigen::Matrix3d E =
+            Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p.back().data());
         Eigen::Vector3d bias = bw.w[0] * Eigen::Map<const Eigen::Vector3d>(p[K].data());
         if (bw.count == 2) bias += bw.w[1] * Eigen::Map<const Eigen::Vector3d>(p[K + 1].data());
-        const Eigen::Vector3d want = (Eigen::Matrix3d::Identity() + E) * x.R_MI.transpose() * s.angular_velocity + bias - meas;
-        EXPECT_LT((cost.rawResidual(pp.data()) - want).norm(), 1e-12 * std::max(1.0, want.norm())) << what;
+        const Eigen::Vector3d want =
+            (Eigen::Matrix3d::Identity() + E) * x.R_MI.transpose() * s.angular_velocity + bias -
+            meas;
+        EXPECT_LT((cost.rawResidual(pp.data()) - want).norm(), 1e-12 * std::max(1.0, want.norm()))
+            << what;
       }
     }
   }
@@ -102,7 +107,8 @@ TYPED_TEST(ImuResidual, AccelJacobiansMatchCentralDifferences) {
   constexpr int K = TypeParam::value;
   std::mt19937_64 rng(60 + K);
   const double inv_sigma = 1.0 / 2e-2;
-  const fusion::GravityModel gm = fusion::GravityModel::fromDirection(Eigen::Vector3d(0.1, 0.2, -1.0), 9.81);
+  const fusion::GravityModel gm =
+      fusion::GravityModel::fromDirection(Eigen::Vector3d(0.1, 0.2, -1.0), 9.81);
   for (const ImuCase& ic : imuCases()) {
     for (const test::Scenario& sc : test::scenarios()) {
       for (double u : test::segmentTimes()) {
@@ -111,7 +117,8 @@ TYPED_TEST(ImuResidual, AccelJacobiansMatchCentralDifferences) {
         const fusion::BiasKnots::Weights bw = biasWeights(ic.bias_count);
         // Smaller increments for the near-pi case would hide nothing: keep the scenario's,
         // but scale positions so p'' is O(10 m/s^2) (dt = 50 ms).
-        Params p = test::concat(test::rotationBlocks<K>(sc, rng), test::positionBlocks<K>(rng, 0.01));
+        Params p =
+            test::concat(test::rotationBlocks<K>(sc, rng), test::positionBlocks<K>(rng, 0.01));
         for (int c = 0; c < bw.count; ++c) p.push_back({0.05 * (c + 1), -0.03, 0.02 * c});
         p.push_back({0.03, -0.05});  // gravity d
         p.push_back(intrinsicBlock(ic.intrinsics, rng));
@@ -125,18 +132,22 @@ TYPED_TEST(ImuResidual, AccelJacobiansMatchCentralDifferences) {
             cost, p, quat, [&](const Params& y) { return test::callFunctor(f, y, 3); }, 1e-6, what);
         // Independent model evaluation: f_I from the spline sample.
         const auto pp = test::pointers(p);
-        const dq::So3Sample<double> s = dq::segmentEvaluate<dq::So3Group<double>, K>(pp.data(), b, 2);
+        const dq::So3Sample<double> s =
+            dq::segmentEvaluate<dq::So3Group<double>, K>(pp.data(), b, 2);
         const dq::R3Sample<double> ps = dq::r3SegmentEvaluate<K, double>(pp.data() + K, b, 2);
         const Eigen::Vector3d g = gm.gravity(p[2 * K + bw.count].data(), nullptr);
         const Eigen::Vector3d& w = s.angular_velocity;
         const Eigen::Vector3d& l = x.p_MI;
-        const Eigen::Vector3d f_M = s.rotation.conjugate() * (ps.acceleration - g) + s.angular_acceleration.cross(l) +
-                                    w.cross(w.cross(l));
-        const Eigen::Matrix3d E = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p.back().data());
+        const Eigen::Vector3d f_M = s.rotation.conjugate() * (ps.acceleration - g) +
+                                    s.angular_acceleration.cross(l) + w.cross(w.cross(l));
+        const Eigen::Matrix3d E =
+            Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p.back().data());
         Eigen::Vector3d bias = bw.w[0] * Eigen::Map<const Eigen::Vector3d>(p[2 * K].data());
         if (bw.count == 2) bias += bw.w[1] * Eigen::Map<const Eigen::Vector3d>(p[2 * K + 1].data());
-        const Eigen::Vector3d want = (Eigen::Matrix3d::Identity() + E) * x.R_MI.transpose() * f_M + bias - meas;
-        EXPECT_LT((cost.rawResidual(pp.data()) - want).norm(), 1e-12 * std::max(1.0, want.norm())) << what;
+        const Eigen::Vector3d want =
+            (Eigen::Matrix3d::Identity() + E) * x.R_MI.transpose() * f_M + bias - meas;
+        EXPECT_LT((cost.rawResidual(pp.data()) - want).norm(), 1e-12 * std::max(1.0, want.norm()))
+            << what;
       }
     }
   }
@@ -151,14 +162,15 @@ TEST(ImuResidualModel, AccelAtRestReadsMinusGravityInTheImuFrame) {
   p.push_back({0.1, 0.2, 0.3});
   p.push_back({0.0, 0.0});
   p.push_back(std::vector<double>(9, 0.0));
-  const fusion::GravityModel gm = fusion::GravityModel::fromDirection(Eigen::Vector3d(0, 0, -1), 9.81);
+  const fusion::GravityModel gm =
+      fusion::GravityModel::fromDirection(Eigen::Vector3d(0, 0, -1), 9.81);
   const fusion::ImuExtrinsic x = extrinsic(true);
   const double inv_sigma = 1.0;
-  const fusion::AccelCost<4> cost(dq::uniformCumulativeBasis<4>(0.3, test::kInvDt, 2), Eigen::Vector3d::Zero(),
-                                  biasWeights(1), x, &gm, &inv_sigma);
+  const fusion::AccelCost<4> cost(dq::uniformCumulativeBasis<4>(0.3, test::kInvDt, 2),
+                                  Eigen::Vector3d::Zero(), biasWeights(1), x, &gm, &inv_sigma);
   const auto pp = test::pointers(p);
-  const Eigen::Vector3d want =
-      x.R_MI.transpose() * (q.conjugate() * Eigen::Vector3d(0, 0, 9.81)) + Eigen::Vector3d(0.1, 0.2, 0.3);
+  const Eigen::Vector3d want = x.R_MI.transpose() * (q.conjugate() * Eigen::Vector3d(0, 0, 9.81)) +
+                               Eigen::Vector3d(0.1, 0.2, 0.3);
   EXPECT_LT((cost.rawResidual(pp.data()) - want).norm(), 1e-12);
   // The accelerometer at rest reads +g "up": 9.81 along the body's view of world +z.
   EXPECT_NEAR((cost.rawResidual(pp.data()) - Eigen::Vector3d(0.1, 0.2, 0.3)).norm(), 9.81, 1e-12);

@@ -16,13 +16,13 @@
 #include "dq/exp_log.h"
 #include "dq/pose_interpolator.h"
 #include "fusion/eval/eval.h"
+#include "fusion/input_error_testing.h"
 #include "fusion/interp/interp.h"
-#include "fusion/io/pose_log.h"
 #include "fusion/interp/time_grid.h"
+#include "fusion/io/pose_log.h"
 #include "support/interpolation_names.h"
 #include "support/quat_testing.h"
 #include "support/run_binary.h"
-#include "fusion/input_error_testing.h"
 #include "support/test_paths.h"
 
 using namespace dqpose;
@@ -49,7 +49,8 @@ PoseLog epochLog(int n, unsigned seed) {
   for (int i = 0; i < n; ++i) {
     const std::int64_t t_ns = kEpoch + 33'333'333LL * i + jitter(rng);
     const double t = 0.0333 * i;
-    Eigen::Quaterniond q = dq::quatExp(Eigen::Vector3d(std::sin(t), 0.5 * std::cos(1.3 * t), 0.7 * t));
+    Eigen::Quaterniond q =
+        dq::quatExp(Eigen::Vector3d(std::sin(t), 0.5 * std::cos(1.3 * t), 0.7 * t));
     if (flip(rng)) q = dq::negated(q);
     log.t_ns.push_back(t_ns);
     log.rotation.push_back(q);
@@ -59,7 +60,8 @@ PoseLog epochLog(int n, unsigned seed) {
   return log;
 }
 
-InterpOptions optionsFor(InterpolationMethod m, int order = 4, dq::PoseCoupling coupling = dq::PoseCoupling::kSplit) {
+InterpOptions optionsFor(InterpolationMethod m, int order = 4,
+                         dq::PoseCoupling coupling = dq::PoseCoupling::kSplit) {
   InterpOptions o;
   o.curve.method = m;
   o.curve.order = order;
@@ -77,8 +79,9 @@ std::vector<InterpOptions> configurations() {
 
 std::string name(const InterpOptions& o) {
   return std::string(test::methodName(o.curve.method)) +
-         (o.curve.method == InterpolationMethod::kBSpline ? std::string(" ") + test::couplingName(o.curve.coupling)
-                                                          : std::string());
+         (o.curve.method == InterpolationMethod::kBSpline
+              ? std::string(" ") + test::couplingName(o.curve.coupling)
+              : std::string());
 }
 
 TEST(Interp, EpochNanosecondLogExactAtKeysQueriesKeptAsGiven) {
@@ -89,7 +92,8 @@ TEST(Interp, EpochNanosecondLogExactAtKeysQueriesKeptAsGiven) {
   std::shuffle(queries.begin(), queries.end(), rng);
   queries.push_back(log.t_ns[7]);
   queries.push_back(log.t_ns[7]);
-  for (std::size_t i = 0; i + 1 < log.size(); i += 3) queries.push_back(log.t_ns[i] + 1);  // 1 ns after a key
+  for (std::size_t i = 0; i + 1 < log.size(); i += 3)
+    queries.push_back(log.t_ns[i] + 1);  // 1 ns after a key
   std::uniform_int_distribution<std::int64_t> any(log.t_ns.front(), log.t_ns.back());
   for (int j = 0; j < 50; ++j) queries.push_back(any(rng));
   for (const InterpOptions& o : configurations()) {
@@ -107,14 +111,16 @@ TEST(Interp, EpochNanosecondLogExactAtKeysQueriesKeptAsGiven) {
         EXPECT_EQ(out.position[k], log.position[i]) << k;
       }
       // Every row is the dispatcher at the query's seconds since the first keyframe.
-      const dq::InterpolatedPose<double> want = curve.evaluate(fusion::secondsSince(queries[k], log.t_ns.front()));
+      const dq::InterpolatedPose<double> want =
+          curve.evaluate(fusion::secondsSince(queries[k], log.t_ns.front()));
       EXPECT_EQ(out.rotation[k].coeffs(), want.rotation.coeffs()) << k;
       EXPECT_EQ(out.position[k], want.position) << k;
       EXPECT_LE(std::abs(out.rotation[k].norm() - 1.0), 1e-15) << k;
     }
     // 1 ns after a key: within a nanosecond's motion of the key (the time offset is not lost).
     for (std::size_t i = 0; i + 1 < log.size(); i += 3) {
-      const PoseLog one = fusion::interpolateLog(log, std::vector<std::int64_t>{log.t_ns[i] + 1}, o);
+      const PoseLog one =
+          fusion::interpolateLog(log, std::vector<std::int64_t>{log.t_ns[i] + 1}, o);
       EXPECT_LE(test::angleBetween(one.rotation[0], log.rotation[i]), 1e-8L) << i;
       EXPECT_GT(test::angleBetween(one.rotation[0], log.rotation[i]), 0.0L) << i;
       EXPECT_LE((one.position[0] - log.position[i]).norm(), 1e-8) << i;
@@ -125,8 +131,10 @@ TEST(Interp, EpochNanosecondLogExactAtKeysQueriesKeptAsGiven) {
 TEST(Interp, SignFlipsInTheLogNeverChangeTheOutput) {
   const PoseLog log = epochLog(40, 3);
   PoseLog flipped = log;
-  for (std::size_t i = 0; i < flipped.size(); i += 2) flipped.rotation[i] = dq::negated(flipped.rotation[i]);
-  const std::vector<std::int64_t> queries = fusion::timeGrid(log.t_ns.front(), log.t_ns.back(), 97.0);
+  for (std::size_t i = 0; i < flipped.size(); i += 2)
+    flipped.rotation[i] = dq::negated(flipped.rotation[i]);
+  const std::vector<std::int64_t> queries =
+      fusion::timeGrid(log.t_ns.front(), log.t_ns.back(), 97.0);
   for (const InterpOptions& o : configurations()) {
     SCOPED_TRACE(name(o));
     EXPECT_EQ(fusion::formatTum(fusion::interpolateLog(log, queries, o)),
@@ -141,8 +149,8 @@ TEST(Interp, OutsideTheSpanNamesTheFirstOffendingTime) {
   const std::string inside = fusion::formatTimestamp(log.t_ns[2]);
   const std::string late = fusion::formatTimestamp(log.t_ns.back() + 1);
   const std::string early = fusion::formatTimestamp(log.t_ns.front() - 5);
-  const std::string path = dir.write("at.txt", "# query times\n" + inside + "\n" + inside + "\n\n" + late + "\n" +
-                                                   early + "\n");
+  const std::string path = dir.write(
+      "at.txt", "# query times\n" + inside + "\n" + inside + "\n\n" + late + "\n" + early + "\n");
   const std::vector<std::int64_t> queries = fusion::readTimestamps(path);
   const std::string span = "[" + fusion::formatTimestamp(log.t_ns.front()) + ", " +
                            fusion::formatTimestamp(log.t_ns.back()) + "] s of keys.tum (10 poses)";
@@ -157,7 +165,8 @@ TEST(Interp, OutsideTheSpanNamesTheFirstOffendingTime) {
   const std::vector<std::int64_t> before = {log.t_ns.front() - 1};
   const InterpOptions spline = optionsFor(InterpolationMethod::kBSpline);
   EXPECT_THAT(inputErrorMessage([&] { fusion::interpolateLog(log, before, spline); }),
-              HasSubstr("time " + fusion::formatTimestamp(log.t_ns.front() - 1) + " s is outside the span"));
+              HasSubstr("time " + fusion::formatTimestamp(log.t_ns.front() - 1) +
+                        " s is outside the span"));
 
   // --clamp: the end poses, bit for bit, on rows that keep their own timestamps.
   InterpOptions clamp = optionsFor(InterpolationMethod::kBezier);
@@ -179,7 +188,9 @@ TEST(Interp, SinglePoseLog) {
     EXPECT_EQ(out.position[1], log.position[0]);
   }
   const std::vector<std::int64_t> later = {log.t_ns[0] + 1};
-  EXPECT_THAT(inputErrorMessage([&] { fusion::interpolateLog(log, later, optionsFor(InterpolationMethod::kSlerp)); }),
+  EXPECT_THAT(inputErrorMessage([&] {
+                fusion::interpolateLog(log, later, optionsFor(InterpolationMethod::kSlerp));
+              }),
               HasSubstr("(1 pose)"));
   InterpOptions clamp = optionsFor(InterpolationMethod::kSquad);
   clamp.clamp = true;
@@ -190,8 +201,11 @@ TEST(Interp, SinglePoseLog) {
 TEST(Interp, SpanGridAndRefusals) {
   const PoseLog log = epochLog(10, 6);
   EXPECT_EQ(fusion::spanGrid(log, 12.5), fusion::timeGrid(log.t_ns.front(), log.t_ns.back(), 12.5));
-  EXPECT_EQ(inputErrorMessage([&] { fusion::spanGrid(log, -1.0); }), "rate must be a positive number of Hz, got -1");
-  EXPECT_EQ(inputErrorMessage([&] { fusion::interpolateLog(PoseLog{}, {}, optionsFor(InterpolationMethod::kSlerp)); }),
+  EXPECT_EQ(inputErrorMessage([&] { fusion::spanGrid(log, -1.0); }),
+            "rate must be a positive number of Hz, got -1");
+  EXPECT_EQ(inputErrorMessage([&] {
+              fusion::interpolateLog(PoseLog{}, {}, optionsFor(InterpolationMethod::kSlerp));
+            }),
             "pose log: no poses");
   PoseLog bad = log;
   bad.t_ns[4] = bad.t_ns[3];
@@ -199,7 +213,8 @@ TEST(Interp, SpanGridAndRefusals) {
   bad = log;
   bad.position.pop_back();
   EXPECT_THROW(fusion::makeInterpolator(bad, {}), std::invalid_argument);
-  // A B-spline whose solve is not allowed to run does not reach the keyframes: refused, not written.
+  // A B-spline whose solve is not allowed to run does not reach the keyframes: refused, not
+  // written.
   for (dq::PoseCoupling c : {dq::PoseCoupling::kSplit, dq::PoseCoupling::kDualQuaternion}) {
     InterpOptions stalled = optionsFor(InterpolationMethod::kBSpline, 4, c);
     stalled.curve.solve.max_iterations = 0;
@@ -207,7 +222,9 @@ TEST(Interp, SpanGridAndRefusals) {
       fusion::interpolateLog(log, log.t_ns, stalled);
       ADD_FAILURE() << "no error";
     } catch (const std::runtime_error& e) {
-      EXPECT_THAT(e.what(), HasSubstr("keys.tum: the bspline control-point solve did not reach the keyframes"));
+      EXPECT_THAT(
+          e.what(),
+          HasSubstr("keys.tum: the bspline control-point solve did not reach the keyframes"));
     }
   }
 }
@@ -238,9 +255,10 @@ TEST(Interp, RealMocapThinnedTo30HzSmoothMethodsBeatPerSegment) {
   }
   const auto slerp = rmse(optionsFor(InterpolationMethod::kSlerp), truth);
   const auto nlerp = rmse(optionsFor(InterpolationMethod::kNlerp), truth);
-  for (const InterpOptions& o : {optionsFor(InterpolationMethod::kSquad), optionsFor(InterpolationMethod::kBezier),
-                                 optionsFor(InterpolationMethod::kBSpline),
-                                 optionsFor(InterpolationMethod::kBSpline, 4, dq::PoseCoupling::kDualQuaternion)}) {
+  for (const InterpOptions& o :
+       {optionsFor(InterpolationMethod::kSquad), optionsFor(InterpolationMethod::kBezier),
+        optionsFor(InterpolationMethod::kBSpline),
+        optionsFor(InterpolationMethod::kBSpline, 4, dq::PoseCoupling::kDualQuaternion)}) {
     SCOPED_TRACE(name(o));
     const auto smooth = rmse(o, truth);
     EXPECT_LT(smooth.first, 0.9 * slerp.first);

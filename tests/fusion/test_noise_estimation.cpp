@@ -1,5 +1,5 @@
-// fusion/fit/solver/noise_estimation.h: the robust scale, the lag-one autocorrelation, the whiteness
-// inflation's root search and the banded SPD matrix with the band of its inverse (against
+// fusion/fit/solver/noise_estimation.h: the robust scale, the lag-one autocorrelation, the
+// whiteness inflation's root search and the banded SPD matrix with the band of its inverse (against
 // Eigen's dense inverse).
 #include <gtest/gtest.h>
 
@@ -37,7 +37,8 @@ TEST(LagOneAutocorrelation, WhiteAr1AndMaskedPairs) {
   std::vector<Eigen::Vector3d> white(m), ar(m);
   for (std::size_t k = 0; k < m; ++k) {
     white[k] = Eigen::Vector3d(n(rng), n(rng), n(rng));
-    ar[k] = k == 0 ? white[k] : Eigen::Vector3d(0.8 * ar[k - 1] + 0.6 * white[k]);  // stationary var 1
+    ar[k] =
+        k == 0 ? white[k] : Eigen::Vector3d(0.8 * ar[k - 1] + 0.6 * white[k]);  // stationary var 1
   }
   const std::vector<char> all(m, 1);
   EXPECT_NEAR(fusion::lagOneAutocorrelation(white, all), 0.0, 0.02);
@@ -49,7 +50,8 @@ TEST(LagOneAutocorrelation, WhiteAr1AndMaskedPairs) {
   EXPECT_EQ(fusion::lagOneAutocorrelation(ar, few), 0.0);
   // Alternating sign: rho = -1.
   std::vector<Eigen::Vector3d> alt(100);
-  for (std::size_t k = 0; k < alt.size(); ++k) alt[k] = Eigen::Vector3d::Constant(k % 2 ? 1.0 : -1.0);
+  for (std::size_t k = 0; k < alt.size(); ++k)
+    alt[k] = Eigen::Vector3d::Constant(k % 2 ? 1.0 : -1.0);
   EXPECT_NEAR(fusion::lagOneAutocorrelation(alt, std::vector<char>(alt.size(), 1)), -1.0, 0.02);
 }
 
@@ -133,15 +135,17 @@ TEST(BandedSpd, InverseBandMatchesTheDenseInverse) {
     a.factorAndInvert();
     const Eigen::MatrixXd inv = dense.inverse();
     for (int i = 0; i < n; ++i)
-      for (int j = std::max(0, i - b); j <= i; ++j) EXPECT_NEAR(a.inverse(i, j), inv(i, j), 1e-10 * inv.norm()) << i << "," << j;
+      for (int j = std::max(0, i - b); j <= i; ++j)
+        EXPECT_NEAR(a.inverse(i, j), inv(i, j), 1e-10 * inv.norm()) << i << "," << j;
     std::vector<double> q(static_cast<std::size_t>(b + 1));
     for (double& x : q) x = u(rng);
     Eigen::Map<Eigen::VectorXd> qm(q.data(), b + 1);
-    EXPECT_NEAR(a.inverseQuadratic(7, q.data(), b + 1), qm.dot(inv.block(7, 7, b + 1, b + 1) * qm), 1e-10 * inv.norm());
+    EXPECT_NEAR(a.inverseQuadratic(7, q.data(), b + 1), qm.dot(inv.block(7, 7, b + 1, b + 1) * qm),
+                1e-10 * inv.norm());
     Eigen::MatrixXd g = Eigen::MatrixXd::Random(b + 1, b + 1);
     g = (g + g.transpose()).eval();
-    EXPECT_NEAR(a.inverseTrace(3, g.data(), b + 1), (g.array() * inv.block(3, 3, b + 1, b + 1).array()).sum(),
-                1e-10 * inv.norm());
+    EXPECT_NEAR(a.inverseTrace(3, g.data(), b + 1),
+                (g.array() * inv.block(3, 3, b + 1, b + 1).array()).sum(), 1e-10 * inv.norm());
   }
 }
 

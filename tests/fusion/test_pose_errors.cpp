@@ -12,8 +12,8 @@
 
 #include "dq/exp_log.h"
 #include "fusion/eval/eval.h"
-#include "fusion/input_error_testing.h"
 #include "fusion/eval/pose_errors.h"
+#include "fusion/input_error_testing.h"
 #include "fusion/io/pose_log.h"
 #include "support/run_binary.h"
 
@@ -37,7 +37,8 @@ PoseLog makeRef(int n) {
   for (int k = 0; k < n; ++k) {
     const double t = 0.1 * k;
     log.t_ns.push_back(kEpoch + 100'000'000LL * k);
-    log.rotation.push_back(dq::quatExp(Eigen::Vector3d(0.3 * std::sin(t), 0.2 * t, 0.5 * std::cos(t))));
+    log.rotation.push_back(
+        dq::quatExp(Eigen::Vector3d(0.3 * std::sin(t), 0.2 * t, 0.5 * std::cos(t))));
     log.position.push_back(Eigen::Vector3d(std::cos(t), std::sin(t), 0.1 * t));
     log.line.push_back(k + 1);
   }
@@ -53,7 +54,9 @@ TEST(PoseErrors, RowsCarryTheErrorsPutIntoTheEstimate) {
   // Pose k is off by k mm along x and rotated by (k / 100) rad about z (in the body frame).
   for (std::size_t k = 0; k < est.size(); ++k) {
     est.position[k].x() += 1e-3 * static_cast<double>(k);
-    est.rotation[k] = est.rotation[k] * Eigen::Quaterniond(Eigen::AngleAxisd(0.01 * static_cast<double>(k), Eigen::Vector3d::UnitZ()));
+    est.rotation[k] =
+        est.rotation[k] * Eigen::Quaterniond(Eigen::AngleAxisd(0.01 * static_cast<double>(k),
+                                                               Eigen::Vector3d::UnitZ()));
   }
   fusion::EvalOptions options;
   options.rpe_delta_ns = 1'000'000'000;  // 1 s = 10 poses
@@ -77,8 +80,8 @@ TEST(PoseErrors, RowsCarryTheErrorsPutIntoTheEstimate) {
         x.translation() = log.position[i];
         return x;
       };
-      const Eigen::Isometry3d e =
-          (pose(ref, k).inverse() * pose(ref, k + 10)).inverse() * (pose(est, k).inverse() * pose(est, k + 10));
+      const Eigen::Isometry3d e = (pose(ref, k).inverse() * pose(ref, k + 10)).inverse() *
+                                  (pose(est, k).inverse() * pose(est, k + 10));
       EXPECT_NEAR(r.rpe_translation_m, e.translation().norm(), 1e-12);
       EXPECT_NEAR(r.rpe_rotation_deg, Eigen::AngleAxisd(e.linear()).angle() * kDeg, 1e-9);
       EXPECT_GT(r.rpe_rotation_deg, 1.0);
@@ -119,7 +122,7 @@ TEST(PoseErrorsCsv, RoundTripIsExact) {
   PoseErrorTable table;
   table.path = "t.csv";
   PoseErrorRow a;
-  a.t_ns = kEpoch + 1;  // 1403636580.000000001 s: needs all 19 digits
+  a.t_ns = kEpoch + 1;              // 1403636580.000000001 s: needs all 19 digits
   a.ape_translation_m = 0.1 + 0.2;  // 0.30000000000000004
   a.ape_rotation_deg = 1e-300;
   a.rpe_end_ns = kEpoch + 1'000'000'001;
@@ -133,7 +136,8 @@ TEST(PoseErrorsCsv, RoundTripIsExact) {
   const std::string csv = fusion::formatPoseErrorsCsv(table);
   EXPECT_EQ(csv,
             "t_s,ape_translation_m,ape_rotation_deg,rpe_end_s,rpe_translation_m,rpe_rotation_deg\n"
-            "1403636580.000000001,0.30000000000000004,1e-300,1403636581.000000001,3e-07,179.99999999999997\n"
+            "1403636580.000000001,0.30000000000000004,1e-300,1403636581.000000001,3e-07,179."
+            "99999999999997\n"
             "1403636582.000000000,0,1.0000000000000002,,,\n");
   test::ScratchDir dir;
   const std::string path = dir.file("errors.csv");
@@ -171,7 +175,8 @@ TEST(PoseErrorsCsv, WriteRefusesNaNAndLeavesNothing) {
 }
 
 TEST(PoseErrorsCsv, BadTablesNameFileAndLine) {
-  const std::string header = "t_s,ape_translation_m,ape_rotation_deg,rpe_end_s,rpe_translation_m,rpe_rotation_deg\n";
+  const std::string header =
+      "t_s,ape_translation_m,ape_rotation_deg,rpe_end_s,rpe_translation_m,rpe_rotation_deg\n";
   struct Case {
     std::string content, expected;
   };
@@ -184,9 +189,11 @@ TEST(PoseErrorsCsv, BadTablesNameFileAndLine) {
       {header + "1,0.1,nan,,,\n", "bad.csv:2: ape_rotation_deg 'nan' is not finite"},
       {header + "1,-0.1,0.2,,,\n", "bad.csv:2: ape_translation_m '-0.1' is negative"},
       {header + "x,0.1,0.2,,,\n", "bad.csv:2: t_s 'x' is not a number"},
-      {header + "1,0.1,0.2,2,,\n", "bad.csv:2: rpe_end_s, rpe_translation_m and rpe_rotation_deg must be all given"},
+      {header + "1,0.1,0.2,2,,\n",
+       "bad.csv:2: rpe_end_s, rpe_translation_m and rpe_rotation_deg must be all given"},
       {header + "1,0.1,0.2,1,0.1,0.1\n", "bad.csv:2: rpe_end_s is not after t_s"},
-      {header + "1,0.1,0.2,,,\n# comment\n\n1,0.1,0.2,,,\n", "bad.csv:5: t_s 1.000000000 is not after the previous row's"},
+      {header + "1,0.1,0.2,,,\n# comment\n\n1,0.1,0.2,,,\n",
+       "bad.csv:5: t_s 1.000000000 is not after the previous row's"},
   };
   test::ScratchDir dir;
   for (const Case& c : cases) {
@@ -196,7 +203,8 @@ TEST(PoseErrorsCsv, BadTablesNameFileAndLine) {
     EXPECT_THAT(message, HasSubstr(c.expected));
     EXPECT_EQ(message.rfind(path, 0), 0u) << message;  // starts with the file's path
   }
-  EXPECT_THAT(inputErrorMessage([&] { fusion::readPoseErrorsCsv(dir.file("missing.csv")); }), HasSubstr("missing.csv"));
+  EXPECT_THAT(inputErrorMessage([&] { fusion::readPoseErrorsCsv(dir.file("missing.csv")); }),
+              HasSubstr("missing.csv"));
 }
 
 }  // namespace

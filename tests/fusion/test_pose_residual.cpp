@@ -32,7 +32,8 @@ TYPED_TEST(PoseResidual, RotationJacobiansMatchCentralDifferences) {
       const Params p = test::rotationBlocks<K>(sc, rng);
       const dq::CumulativeBasis<K> b = dq::uniformCumulativeBasis<K>(u, test::kInvDt, 0);
       const auto pp = test::pointers(p);
-      const Eigen::Quaterniond R = dq::segmentEvaluate<dq::So3Group<double>, K>(pp.data(), b, 0).rotation;
+      const Eigen::Quaterniond R =
+          dq::segmentEvaluate<dq::So3Group<double>, K>(pp.data(), b, 0).rotation;
       // Measurement with error of the scenario's size: residual = log(q_meas^-1 R) = +phi.
       const Eigen::Vector3d phi = sc.residual_angle * test::randomUnit(rng);
       const Eigen::Quaterniond meas = (R * dq::quatExp(Eigen::Vector3d(-phi))).normalized();
@@ -44,8 +45,8 @@ TYPED_TEST(PoseResidual, RotationJacobiansMatchCentralDifferences) {
       EXPECT_LT((e.r - inv_sigma * phi).norm(), 1e-8 * inv_sigma) << what;
       EXPECT_LT((cost.rawResidual(pp.data()) - phi).norm(), 1e-8) << what;
       test::checkJacobians(
-          cost, p, std::vector<bool>(K, true), [&](const Params& x) { return test::callFunctor(f, x, 3); }, 1e-6,
-          what);
+          cost, p, std::vector<bool>(K, true),
+          [&](const Params& x) { return test::callFunctor(f, x, 3); }, 1e-6, what);
     }
   }
 }
@@ -61,7 +62,8 @@ TYPED_TEST(PoseResidual, PositionJacobiansMatchCentralDifferences) {
     const fusion::PositionMeasurementCost<K> cost(b, meas, &inv_sigma);
     const fusion::PositionMeasurementFunctor<K> f{b, meas, inv_sigma};
     test::checkJacobians(
-        cost, p, std::vector<bool>(K, false), [&](const Params& x) { return test::callFunctor(f, x, 3); }, 1e-7,
+        cost, p, std::vector<bool>(K, false),
+        [&](const Params& x) { return test::callFunctor(f, x, 3); }, 1e-7,
         "u=" + std::to_string(u));
     // p(t) - p_meas with the spline position.
     const auto pp = test::pointers(p);
@@ -79,7 +81,8 @@ TYPED_TEST(PoseResidual, SignInvariant) {
     const Params p = test::rotationBlocks<K>(sc, rng);
     const dq::CumulativeBasis<K> b = dq::uniformCumulativeBasis<K>(0.61, test::kInvDt, 0);
     const auto pp = test::pointers(p);
-    const Eigen::Quaterniond R = dq::segmentEvaluate<dq::So3Group<double>, K>(pp.data(), b, 0).rotation;
+    const Eigen::Quaterniond R =
+        dq::segmentEvaluate<dq::So3Group<double>, K>(pp.data(), b, 0).rotation;
     const Eigen::Quaterniond meas =
         (R * dq::quatExp(Eigen::Vector3d(sc.residual_angle * test::randomUnit(rng)))).normalized();
     const fusion::RotationMeasurementCost<K> cost(b, meas, &inv_sigma);
@@ -88,7 +91,8 @@ TYPED_TEST(PoseResidual, SignInvariant) {
     const test::Evaluation em = test::evaluate(flipped_meas, p);
     const double tol = 1e-12 * inv_sigma;
     EXPECT_LT((e.r - em.r).cwiseAbs().maxCoeff(), tol);
-    for (int i = 0; i < K; ++i) EXPECT_LT((e.J[i] - em.J[i]).cwiseAbs().maxCoeff(), 1e-9 * inv_sigma) << i;
+    for (int i = 0; i < K; ++i)
+      EXPECT_LT((e.J[i] - em.J[i]).cwiseAbs().maxCoeff(), 1e-9 * inv_sigma) << i;
     // Any control point negated: same residual, same tangent Jacobian (J_a(-q) P(-q) = J_a P).
     for (int i = 0; i < K; ++i) {
       Params x = p;
@@ -96,8 +100,10 @@ TYPED_TEST(PoseResidual, SignInvariant) {
       const test::Evaluation ex = test::evaluate(cost, x);
       EXPECT_LT((e.r - ex.r).cwiseAbs().maxCoeff(), tol) << i;
       for (int j = 0; j < K; ++j) {
-        const Eigen::MatrixXd t0 = e.J[j] * fusion::RightQuaternionManifold::plusJacobian(p[j].data());
-        const Eigen::MatrixXd t1 = ex.J[j] * fusion::RightQuaternionManifold::plusJacobian(x[j].data());
+        const Eigen::MatrixXd t0 =
+            e.J[j] * fusion::RightQuaternionManifold::plusJacobian(p[j].data());
+        const Eigen::MatrixXd t1 =
+            ex.J[j] * fusion::RightQuaternionManifold::plusJacobian(x[j].data());
         EXPECT_LT((t0 - t1).cwiseAbs().maxCoeff(), 1e-9 * inv_sigma) << i << " " << j;
       }
     }

@@ -14,8 +14,8 @@
 #include "dq/spline/segment.h"
 #include "fusion/fit/model/bias_model.h"
 #include "fusion/fit/model/gravity.h"
-#include "fusion/residual_testing.h"
 #include "fusion/fit/model/smoothness_residual.h"
+#include "fusion/residual_testing.h"
 
 using namespace dqpose;
 
@@ -44,7 +44,7 @@ TEST(BiasKnots, ConstantForShortSpansLinearOtherwise) {
 
   const fusion::BiasKnots b = fusion::BiasKnots::make(2.0, 62.5, 10.0);
   EXPECT_FALSE(b.constant());
-  EXPECT_EQ(b.count(), 7);                           // round(60.5 / 10) = 6 intervals
+  EXPECT_EQ(b.count(), 7);                              // round(60.5 / 10) = 6 intervals
   EXPECT_NEAR(b.knotTime(b.count() - 1), 62.5, 1e-12);  // shrunk to end exactly
   EXPECT_NEAR(b.knotTime(0), 2.0, 0.0);
   // Linear interpolation: weights sum to 1, exact at knots, continuous across them, clamped
@@ -55,7 +55,8 @@ TEST(BiasKnots, ConstantForShortSpansLinearOtherwise) {
     EXPECT_NEAR(w.w[0] + w.w[1], 1.0, 1e-15);
     EXPECT_GE(w.w[0], -1e-12);
     EXPECT_GE(w.w[1], -1e-12);
-    EXPECT_NEAR(b.knotTime(w.first) * w.w[0] + b.knotTime(w.first + 1) * w.w[1], t, 1e-9);  // reproduces t
+    EXPECT_NEAR(b.knotTime(w.first) * w.w[0] + b.knotTime(w.first + 1) * w.w[1], t,
+                1e-9);  // reproduces t
   }
   for (int k = 1; k + 1 < b.count(); ++k) {
     const double t = b.knotTime(k);
@@ -71,18 +72,20 @@ TEST(BiasKnots, ConstantForShortSpansLinearOtherwise) {
 TEST(Gravity, TwoDofJacobianAndTemplatedAgree) {
   std::mt19937_64 rng(80);
   for (const Eigen::Vector3d& dir :
-       {Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(0.3, -0.2, -1), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(1, 0, 0),
-        Eigen::Vector3d(test::randomUnit(rng))}) {
+       {Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(0.3, -0.2, -1), Eigen::Vector3d(0, 0, 1),
+        Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(test::randomUnit(rng))}) {
     const fusion::GravityModel gm = fusion::GravityModel::fromDirection(dir, 9.81);
-    for (const Eigen::Vector2d& d : {Eigen::Vector2d(0, 0), Eigen::Vector2d(1e-8, -1e-8), Eigen::Vector2d(0.2, -0.1),
-                                     Eigen::Vector2d(1.5, 2.0), Eigen::Vector2d(M_PI - 1e-3, 0)}) {
+    for (const Eigen::Vector2d& d :
+         {Eigen::Vector2d(0, 0), Eigen::Vector2d(1e-8, -1e-8), Eigen::Vector2d(0.2, -0.1),
+          Eigen::Vector2d(1.5, 2.0), Eigen::Vector2d(M_PI - 1e-3, 0)}) {
       SCOPED_TRACE(::testing::Message() << "dir " << dir.transpose() << " d " << d.transpose());
       Eigen::Matrix<double, 3, 2> J;
       const Eigen::Vector3d g = gm.gravity(d.data(), &J);
       EXPECT_NEAR(g.norm(), 9.81, 1e-12);
       EXPECT_LT((gm.gravity<double>(d.data()) - g).norm(), 1e-13);
       const Eigen::MatrixXd num = test::centralDiff(
-          [&](const Eigen::VectorXd& x) { return Eigen::VectorXd(gm.gravity(x.data(), nullptr)); }, Eigen::VectorXd(d));
+          [&](const Eigen::VectorXd& x) { return Eigen::VectorXd(gm.gravity(x.data(), nullptr)); },
+          Eigen::VectorXd(d));
       EXPECT_LT(test::relativeError(J, num), 1e-8) << J << "\n" << num;
       // The two columns are independent directions (2 DoF), tangent to the sphere.
       EXPECT_GT(J.col(0).cross(J.col(1)).norm(), 1e-3);
@@ -95,7 +98,8 @@ TEST(Gravity, TwoDofJacobianAndTemplatedAgree) {
 }
 
 TEST(Gravity, RecenterKeepsTheVectorAndZeroesD) {
-  fusion::GravityModel gm = fusion::GravityModel::fromDirection(Eigen::Vector3d(0.1, 0.4, -1), 9.81);
+  fusion::GravityModel gm =
+      fusion::GravityModel::fromDirection(Eigen::Vector3d(0.1, 0.4, -1), 9.81);
   double d[2] = {0.7, -1.2};
   const Eigen::Vector3d g = gm.gravity(d, nullptr);
   gm.recenter(d);
@@ -129,8 +133,8 @@ TYPED_TEST(SmoothnessResidual, PositionIsExactlyTheAccelerationIntegral) {
   for (int i = 0; i <= n; ++i) {
     const double u = static_cast<double>(i) / n;
     const double w = (i == 0 || i == n) ? 1.0 : (i % 2 == 1 ? 4.0 : 2.0);
-    const dq::R3Sample<double> s =
-        dq::r3SegmentEvaluate<K, double>(pp.data(), dq::uniformCumulativeBasis<K>(u, 1.0 / dt, 2), 2);
+    const dq::R3Sample<double> s = dq::r3SegmentEvaluate<K, double>(
+        pp.data(), dq::uniformCumulativeBasis<K>(u, 1.0 / dt, 2), 2);
     ref += w * s.acceleration.squaredNorm();
   }
   ref *= dt / (3.0 * n);
@@ -162,15 +166,17 @@ TYPED_TEST(SmoothnessResidual, RotationJacobiansAndQuadrature) {
   for (const test::Scenario& sc : test::scenarios()) {
     const Params p = test::rotationBlocks<K>(sc, rng);
     test::checkJacobians(
-        cost, p, std::vector<bool>(K, true), [&](const Params& x) { return test::callFunctor(f, x, 9); }, 1e-6,
-        sc.name);
+        cost, p, std::vector<bool>(K, true),
+        [&](const Params& x) { return test::callFunctor(f, x, 9); }, 1e-6, sc.name);
     const auto pp = test::pointers(p);
     double quad = 0.0;
     for (std::size_t q = 0; q < bases.size(); ++q)
       quad += gl.weights[q] * dt *
-              dq::segmentEvaluate<dq::So3Group<double>, K>(pp.data(), bases[q], 2).angular_acceleration.squaredNorm();
+              dq::segmentEvaluate<dq::So3Group<double>, K>(pp.data(), bases[q], 2)
+                  .angular_acceleration.squaredNorm();
     EXPECT_NEAR(cost.integral(pp.data()), quad, 1e-12 * std::max(1.0, quad)) << sc.name;
-    EXPECT_NEAR(test::evaluate(cost, p, false).r.squaredNorm(), 0.25 * quad, 1e-12 * std::max(1.0, quad));
+    EXPECT_NEAR(test::evaluate(cost, p, false).r.squaredNorm(), 0.25 * quad,
+                1e-12 * std::max(1.0, quad));
   }
 }
 

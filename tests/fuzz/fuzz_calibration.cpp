@@ -19,7 +19,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.gravity_magnitude = data[0] & 2 ? 9.80665 : 9.81;
   fusion::CalibrationFile file;
   try {
-    file = fusion::readCalibrationText(dqpose::fuzz::asText(data + 1, size - 1), "fuzz.yaml", options);
+    file =
+        fusion::readCalibrationText(dqpose::fuzz::asText(data + 1, size - 1), "fuzz.yaml", options);
   } catch (const fusion::InputError&) {
     return 0;
   }
@@ -31,7 +32,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     std::fprintf(stderr, "%s\n%s\n", e.what(), yaml.c_str());
     check(false, "our own calibration YAML is refused");
   }
-  check(fusion::formatCalibrationYaml(back.calibration) == yaml, "calibration YAML round trip changed it");
+  check(fusion::formatCalibrationYaml(back.calibration) == yaml,
+        "calibration YAML round trip changed it");
   (void)fusion::calibrationJson(file.calibration);
   return 0;
 }

@@ -6,7 +6,6 @@
 // prints back exactly; an accepted list, size or range keeps its shape and bounds; an accepted
 // option value keeps its rule.
 #include <CLI/CLI.hpp>
-
 #include <cmath>
 #include <string>
 #include <vector>
@@ -31,14 +30,16 @@ void checkScalars(std::string_view s) {
   }
   std::int64_t i = 0;
   if (text::parseInt64(s, i) == text::NumberStatus::kOk) {
-    check(sd == text::NumberStatus::kOk && d == static_cast<double>(i), "parseInt64 and parseDouble disagree");
+    check(sd == text::NumberStatus::kOk && d == static_cast<double>(i),
+          "parseInt64 and parseDouble disagree");
   }
   std::int64_t t = 0;
   if (text::parseSecondsToNs(s, t) == text::NumberStatus::kOk) {
     std::string back;
     text::appendSeconds(back, t);
     std::int64_t t2 = 0;
-    check(text::parseSecondsToNs(back, t2) == text::NumberStatus::kOk && t2 == t, "appendSeconds does not read back");
+    check(text::parseSecondsToNs(back, t2) == text::NumberStatus::kOk && t2 == t,
+          "appendSeconds does not read back");
     if (sd == text::NumberStatus::kOk) {
       // The exact ns, as a double, is d * 1e9 up to the rounding of both (and the 0.5 ns rounding).
       const double ns = d * 1e9;
@@ -47,7 +48,9 @@ void checkScalars(std::string_view s) {
     }
   }
   const std::string q = text::quoted(s);
-  for (char c : q) check(static_cast<unsigned char>(c) >= 0x20 && c != 0x7f, "quoted() let a control byte through");
+  for (char c : q)
+    check(static_cast<unsigned char>(c) >= 0x20 && c != 0x7f,
+          "quoted() let a control byte through");
   check(q.size() <= 2 + 40 * 4 + 3, "quoted() is longer than 40 shown bytes");
 }
 
@@ -59,7 +62,8 @@ void checkSplits(std::string_view s) {
   check(n == commas + 1, "splitCommas field count");
   for (std::size_t k = 0; k < std::min<std::size_t>(n, 16); ++k) checkScalars(fields[k]);
   const std::size_t m = text::splitBlanks(s, fields, 16);
-  for (std::size_t k = 0; k < std::min<std::size_t>(m, 16); ++k) check(!fields[k].empty(), "empty blank-split field");
+  for (std::size_t k = 0; k < std::min<std::size_t>(m, 16); ++k)
+    check(!fields[k].empty(), "empty blank-split field");
 }
 
 void checkValueParsers(std::string_view s) {
@@ -73,7 +77,8 @@ void checkValueParsers(std::string_view s) {
       const auto fields = dqpose::tools::parseOptionalNumberList(s, count, "--list");
       check(fields.size() == count, "parseOptionalNumberList returned another count");
       if (list) {
-        for (std::size_t k = 0; k < count; ++k) check(fields[k] == (*list)[k], "the two list parsers disagree");
+        for (std::size_t k = 0; k < count; ++k)
+          check(fields[k] == (*list)[k], "the two list parsers disagree");
       }
     } catch (const CLI::ValidationError&) {
       check(!list, "parseOptionalNumberList refused a list parseNumberList accepted");
@@ -94,9 +99,12 @@ void checkOptions(const std::string& value) {
   CLI::App app("fuzz");
   double rate = -1.0, gap = -1.0;
   std::string start;
-  dqpose::tools::addNumberOption(app, "--rate", &rate, "rate", dqpose::tools::NumberRule::kPositive);
-  dqpose::tools::addNumberOption(app, "--gap", &gap, "gap", dqpose::tools::NumberRule::kNonNegative);
-  app.add_option("--start", start, "start")->check(dqpose::tools::secondsValidator(dqpose::tools::SecondsRange::kPositive));
+  dqpose::tools::addNumberOption(app, "--rate", &rate, "rate",
+                                 dqpose::tools::NumberRule::kPositive);
+  dqpose::tools::addNumberOption(app, "--gap", &gap, "gap",
+                                 dqpose::tools::NumberRule::kNonNegative);
+  app.add_option("--start", start, "start")
+      ->check(dqpose::tools::secondsValidator(dqpose::tools::SecondsRange::kPositive));
   for (const char* flag : {"--rate", "--gap", "--start"}) {
     std::vector<std::string> args{value, flag};  // CLI11 parses a reversed argv
     try {
@@ -105,9 +113,12 @@ void checkOptions(const std::string& value) {
       app.clear();
       continue;
     }
-    if (std::string(flag) == "--rate") check(std::isfinite(rate) && rate > 0.0, "--rate accepted a value <= 0");
-    if (std::string(flag) == "--gap") check(std::isfinite(gap) && gap >= 0.0, "--gap accepted a value < 0");
-    if (std::string(flag) == "--start") check(dqpose::tools::secondsToNs(start) > 0, "--start accepted a time <= 0");
+    if (std::string(flag) == "--rate")
+      check(std::isfinite(rate) && rate > 0.0, "--rate accepted a value <= 0");
+    if (std::string(flag) == "--gap")
+      check(std::isfinite(gap) && gap >= 0.0, "--gap accepted a value < 0");
+    if (std::string(flag) == "--start")
+      check(dqpose::tools::secondsToNs(start) > 0, "--start accepted a time <= 0");
     app.clear();
   }
 }

@@ -67,7 +67,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;
   }
   check(consistent || (width > 0 && height > 0 &&
-                       image.rgba.size() == 4 * static_cast<std::size_t>(width) * static_cast<std::size_t>(height)),
+                       image.rgba.size() ==
+                           4 * static_cast<std::size_t>(width) * static_cast<std::size_t>(height)),
         "an image whose size disagrees with its pixels was written");
   check(std::filesystem::file_size(path) > 0 && entriesIn(dqpose::fuzz::scratchDir()) == 1,
         "a written image is empty or left other files");

@@ -15,7 +15,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;
   }
   check(!log.empty(), "an IMU log without rows was accepted");
-  check(log.gyro.size() == log.size() && log.accel.size() == log.size() && log.line.size() == log.size(),
+  check(log.gyro.size() == log.size() && log.accel.size() == log.size() &&
+            log.line.size() == log.size(),
         "column sizes differ");
   for (std::size_t i = 0; i < log.size(); ++i) {
     if (i > 0) check(log.t_ns[i] > log.t_ns[i - 1], "timestamps not strictly increasing");

@@ -15,9 +15,11 @@ using dqpose::fuzz::check;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;
-  static const char* const kExtensions[] = {".obj", ".ply", ".stl", ".off", ".gltf", ".glb", ".dae"};
+  static const char* const kExtensions[] = {".obj",  ".ply", ".stl", ".off",
+                                            ".gltf", ".glb", ".dae"};
   const std::string name = std::string("mesh") + kExtensions[data[0] % 7];
-  const std::string path = dqpose::fuzz::writeScratch(name, dqpose::fuzz::asText(data + 1, size - 1));
+  const std::string path =
+      dqpose::fuzz::writeScratch(name, dqpose::fuzz::asText(data + 1, size - 1));
   render::TriangleMesh mesh;
   try {
     mesh = render::loadMesh(path);
@@ -26,11 +28,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   check(mesh.triangleCount() > 0, "a mesh without triangles was accepted");
   check(mesh.normals.size() == mesh.vertexCount(), "not one normal per vertex");
-  check(mesh.colors.empty() || mesh.colors.size() == mesh.vertexCount(), "not one colour per vertex");
+  check(mesh.colors.empty() || mesh.colors.size() == mesh.vertexCount(),
+        "not one colour per vertex");
   for (const auto& t : mesh.triangles)
     for (std::uint32_t v : t) check(v < mesh.vertexCount(), "triangle index out of range");
   for (std::size_t i = 0; i < mesh.vertexCount(); ++i) {
-    check(mesh.positions[i].allFinite() && mesh.positions[i].cwiseAbs().maxCoeff() <= render::kMaxCoordinate,
+    check(mesh.positions[i].allFinite() &&
+              mesh.positions[i].cwiseAbs().maxCoeff() <= render::kMaxCoordinate,
           "vertex not finite or huge");
     const float n = mesh.normals[i].norm();
     check(n == 0.0f || std::abs(n - 1.0f) < 1e-4f, "normal neither unit nor zero");

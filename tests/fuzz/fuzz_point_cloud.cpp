@@ -17,7 +17,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size == 0) return 0;
   static const char* const kExtensions[] = {".xyz", ".pts", ".csv", ".ply", ".obj"};
   const std::string name = std::string("cloud") + kExtensions[data[0] % 5];
-  const std::string path = dqpose::fuzz::writeScratch(name, dqpose::fuzz::asText(data + 1, size - 1));
+  const std::string path =
+      dqpose::fuzz::writeScratch(name, dqpose::fuzz::asText(data + 1, size - 1));
   render::PointCloud cloud;
   try {
     cloud = render::loadPointCloud(path);
@@ -27,7 +28,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   check(cloud.size() > 0, "an empty cloud was accepted");
   check(cloud.colors.empty() || cloud.colors.size() == cloud.size(), "not one colour per point");
   for (const auto& p : cloud.positions)
-    check(p.allFinite() && p.cwiseAbs().maxCoeff() <= render::kMaxCoordinate, "point not finite or huge");
+    check(p.allFinite() && p.cwiseAbs().maxCoeff() <= render::kMaxCoordinate,
+          "point not finite or huge");
   const double spacing = render::estimatePointSpacing(cloud, 64);
   check(std::isfinite(spacing) && spacing >= 0.0, "spacing not finite");
   const float radius = render::defaultPointRadius(cloud);

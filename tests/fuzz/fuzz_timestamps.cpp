@@ -19,7 +19,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   check(!times.empty(), "an empty timestamp list was accepted");
   for (std::int64_t t : times) {
     std::int64_t back = 0;
-    check(fusion::text::parseSecondsToNs(fusion::formatTimestamp(t), back) == fusion::text::NumberStatus::kOk &&
+    check(fusion::text::parseSecondsToNs(fusion::formatTimestamp(t), back) ==
+                  fusion::text::NumberStatus::kOk &&
               back == t,
           "formatTimestamp does not read back");
   }

@@ -4,9 +4,9 @@
 #include <string>
 #include <vector>
 
+#include "fusion/input_error_testing.h"
 #include "fusion/io/pose_log.h"
 #include "support/run_binary.h"
-#include "fusion/input_error_testing.h"
 #include "support/test_paths.h"
 
 using namespace dqpose;
@@ -41,8 +41,8 @@ TEST(ReadImu, RealMocap2gtFile) {
 TEST(ReadImu, EurocHeaderAndCrlf) {
   const ImuLog log = fusion::readImuLog(kData + "/io/euroc_imu.csv");
   ASSERT_EQ(log.size(), 4u);
-  EXPECT_EQ(log.t_ns, (std::vector<std::int64_t>{1403636579758555392, 1403636579763555584, 1403636579768555520,
-                                                  1403636579773555456}));
+  EXPECT_EQ(log.t_ns, (std::vector<std::int64_t>{1403636579758555392, 1403636579763555584,
+                                                 1403636579768555520, 1403636579773555456}));
   EXPECT_EQ(log.line, (std::vector<int>{2, 3, 4, 5}));
   EXPECT_EQ(log.gyro[0], Eigen::Vector3d(-0.0991347, 0.1473058, 0.0272271));
   EXPECT_EQ(log.accel[0], Eigen::Vector3d(8.1476917, -0.3759216, -2.4026292));
@@ -85,13 +85,17 @@ TEST(ReadImu, RefusesBadInputWithFileLineAndReason) {
       {"empty field", "1,0,0,0,0,,0\n", ":1: column 6 (ay): empty"},
       {"seconds timestamp", "1.5,0,0,0,0,0,0\n",
        ":1: column 1 (t[ns]): not an integer: '1.5' (IMU timestamps are integer nanoseconds)"},
-      {"duplicate", "7,0,0,0,0,0,0\n7,1,1,1,1,1,1\n", ":2: duplicate timestamp 7 ns (same as line 1)"},
+      {"duplicate", "7,0,0,0,0,0,0\n7,1,1,1,1,1,1\n",
+       ":2: duplicate timestamp 7 ns (same as line 1)"},
       {"decreasing", "8,0,0,0,0,0,0\n\n7,0,0,0,0,0,0\n",
        ":3: timestamp 7 ns is before line 1's 8 ns (timestamps must increase)"},
-      {"huge gyro", "1,0,1e200,0,0,0,0\n", ":1: column 3 (wy): '1e200' is too large (|value| above 1000000000000 is refused)"},
-      {"huge accel", "1,0,0,0,0,0,-1e155\n", ":1: column 7 (az): '-1e155' is too large (|value| above 1000000000000 is refused)"},
+      {"huge gyro", "1,0,1e200,0,0,0,0\n",
+       ":1: column 3 (wy): '1e200' is too large (|value| above 1000000000000 is refused)"},
+      {"huge accel", "1,0,0,0,0,0,-1e155\n",
+       ":1: column 7 (az): '-1e155' is too large (|value| above 1000000000000 is refused)"},
       {"empty", "", ": no data rows (empty file, or only comments)"},
-      {"header only", "#timestamp [ns],w_RS_S_x [rad s^-1]\n", ": no data rows (empty file, or only comments)"},
+      {"header only", "#timestamp [ns],w_RS_S_x [rad s^-1]\n",
+       ": no data rows (empty file, or only comments)"},
   };
   const test::ScratchDir dir;
   for (const auto& c : cases) {
@@ -110,9 +114,12 @@ TEST(ReadImu, InMemoryTextAndIntegerSecondsWarning) {
   EXPECT_EQ(log.path, "imu-buffer");
   EXPECT_EQ(log.t_ns, (std::vector<std::int64_t>{10, 11, 12}));
   ASSERT_EQ(log.warnings.size(), 1u);
-  EXPECT_EQ(log.warnings[0], "imu-buffer:2: timestamps are 1 ns apart on average (1000 MHz): this format's timestamps "
-                             "are integer nanoseconds; are they seconds? (read as nanoseconds)");
-  EXPECT_TRUE(fusion::readImuLog(kData + "/mocap2gt/real/imu_data.txt").warnings.empty());  // 500 Hz: no warning
+  EXPECT_EQ(
+      log.warnings[0],
+      "imu-buffer:2: timestamps are 1 ns apart on average (1000 MHz): this format's timestamps "
+      "are integer nanoseconds; are they seconds? (read as nanoseconds)");
+  EXPECT_TRUE(fusion::readImuLog(kData + "/mocap2gt/real/imu_data.txt")
+                  .warnings.empty());  // 500 Hz: no warning
   EXPECT_EQ(inputErrorMessage([] { fusion::readImuLogText("1,2\n", "mem"); }),
             "mem:1: expected 7 comma-separated columns (t[ns], wx, wy, wz, ax, ay, az), found 2");
 }

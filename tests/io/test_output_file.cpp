@@ -5,10 +5,9 @@
 //
 // Every file is made in the test's own ScratchDir. The only look at /dev is a stat() of
 // /dev/null for the character-device decision: nothing under /dev is opened or written.
+#include <fcntl.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-
-#include <fcntl.h>
 #include <limits.h>
 #include <signal.h>
 #include <sys/socket.h>
@@ -67,7 +66,8 @@ TEST(OutputMode, FollowsWhatTheNameIs) {
   EXPECT_EQ(fusion::outputMode(&st, "/dev/null"), OutputMode::kStreamThrough);
 
   st = statOf(dir.path().string());
-  EXPECT_THAT([&] { fusion::outputMode(&st, "d"); }, ::testing::ThrowsMessage<OutputError>(HasSubstr("d: cannot write: is a directory")));
+  EXPECT_THAT([&] { fusion::outputMode(&st, "d"); },
+              ::testing::ThrowsMessage<OutputError>(HasSubstr("d: cannot write: is a directory")));
 
   const std::string socket_path = dir.file("sock");
   const int s = ::socket(AF_UNIX, SOCK_STREAM, 0);
@@ -78,7 +78,8 @@ TEST(OutputMode, FollowsWhatTheNameIs) {
   std::strcpy(address.sun_path, socket_path.c_str());
   ASSERT_EQ(::bind(s, reinterpret_cast<sockaddr*>(&address), sizeof(address)), 0);
   st = statOf(socket_path);
-  EXPECT_THAT([&] { fusion::outputMode(&st, "sock"); }, ::testing::ThrowsMessage<OutputError>(HasSubstr("is a socket")));
+  EXPECT_THAT([&] { fusion::outputMode(&st, "sock"); },
+              ::testing::ThrowsMessage<OutputError>(HasSubstr("is a socket")));
   ::close(s);
 }
 
@@ -164,7 +165,8 @@ TEST(OutputFile, SymlinkChainsWriteTheirFinalTargetInItsFolder) {
   EXPECT_EQ(test::slurp(target), "new");
   EXPECT_EQ(test::slurp(link), "new");
   std::vector<std::string> data_files;
-  for (const auto& e : std::filesystem::directory_iterator(dir.path() / "data")) data_files.push_back(e.path().filename());
+  for (const auto& e : std::filesystem::directory_iterator(dir.path() / "data"))
+    data_files.push_back(e.path().filename());
   EXPECT_EQ(data_files, std::vector<std::string>{"real.txt"});
 }
 
@@ -178,7 +180,8 @@ TEST(OutputFile, DanglingSymlinkCreatesItsTargetAndLoopsAreRefused) {
   std::filesystem::create_symlink("loop2", dir.path() / "loop1");
   std::filesystem::create_symlink("loop1", dir.path() / "loop2");
   EXPECT_THAT([&] { OutputFile out(dir.file("loop1")); },
-              ::testing::ThrowsMessage<OutputError>(HasSubstr("loop1: cannot write: Too many levels of symbolic links")));
+              ::testing::ThrowsMessage<OutputError>(
+                  HasSubstr("loop1: cannot write: Too many levels of symbolic links")));
 }
 
 TEST(OutputFile, HardLinkedFileIsRewrittenInPlaceSoEveryLinkSeesIt) {
@@ -204,9 +207,12 @@ TEST(OutputFile, HardLinkedFileIsRewrittenInPlaceSoEveryLinkSeesIt) {
 TEST(OutputFile, UnwritableNamesFailWhenOpened) {
   test::ScratchDir dir;
   EXPECT_THAT([&] { OutputFile out(dir.file("missing/out.txt")); },
-              ::testing::ThrowsMessage<OutputError>(HasSubstr("missing/out.txt: cannot write: No such file or directory")));
-  EXPECT_THAT([&] { OutputFile out(dir.path().string()); }, ::testing::ThrowsMessage<OutputError>(HasSubstr("is a directory")));
-  EXPECT_THAT([&] { OutputFile out(dir.file("sub/")); }, ::testing::ThrowsMessage<OutputError>(HasSubstr("Is a directory")));
+              ::testing::ThrowsMessage<OutputError>(
+                  HasSubstr("missing/out.txt: cannot write: No such file or directory")));
+  EXPECT_THAT([&] { OutputFile out(dir.path().string()); },
+              ::testing::ThrowsMessage<OutputError>(HasSubstr("is a directory")));
+  EXPECT_THAT([&] { OutputFile out(dir.file("sub/")); },
+              ::testing::ThrowsMessage<OutputError>(HasSubstr("Is a directory")));
   EXPECT_THAT([&] { fusion::probeOutput(dir.file("missing/out.txt")); },
               ::testing::ThrowsMessage<OutputError>(HasSubstr("missing/out.txt: cannot write")));
   EXPECT_TRUE(dir.list().empty());
@@ -219,10 +225,12 @@ TEST(OutputFile, ProbeMakingFoldersChecksTheNearestExistingFolder) {
   EXPECT_TRUE(dir.list().empty());  // nothing made, nothing left
   dir.write("file", "x");
   EXPECT_THAT([&] { fusion::probeOutputMakingFolders(dir.file("file/sub/frame.png")); },
-              ::testing::ThrowsMessage<OutputError>(HasSubstr("file/sub/frame.png: cannot write: Not a directory")));
+              ::testing::ThrowsMessage<OutputError>(
+                  HasSubstr("file/sub/frame.png: cannot write: Not a directory")));
   std::filesystem::create_directories(dir.path() / "d" / "frame.png");
   EXPECT_THAT([&] { fusion::probeOutputMakingFolders(dir.file("d/frame.png")); },
-              ::testing::ThrowsMessage<OutputError>(HasSubstr("d/frame.png: cannot write: is a directory")));
+              ::testing::ThrowsMessage<OutputError>(
+                  HasSubstr("d/frame.png: cannot write: is a directory")));
 }
 
 TEST(OutputFile, ProbeLeavesNoTraceAndDoesNotOpenFifos) {
@@ -262,7 +270,9 @@ TEST(OutputFile, ClosedStandardOutputFailsWhenOpened) {
     try {
       OutputFile out("-", true);
     } catch (const OutputError& e) {
-      return std::string(e.what()).find("standard output: cannot write: Bad file descriptor") == 0 ? 0 : 2;
+      return std::string(e.what()).find("standard output: cannot write: Bad file descriptor") == 0
+                 ? 0
+                 : 2;
     }
     return 1;
   });
@@ -281,7 +291,10 @@ int writeOverLimit(const std::string& path, std::size_t bytes, long limit) {
       out.commit();
     } catch (const OutputError& e) {
       const std::string m = e.what();
-      return m.find(path == "-" ? "standard output" : path) == 0 && m.find("File too large") != std::string::npos ? 0 : 2;
+      return m.find(path == "-" ? "standard output" : path) == 0 &&
+                     m.find("File too large") != std::string::npos
+                 ? 0
+                 : 2;
     }
     return 1;
   });
@@ -342,7 +355,7 @@ TEST(OutputFile, TemporaryFilesAreRemovedOnSigint) {
     OutputFile out(path);
     out.write("partial");
     if (dir.list().size() != 1) return 2;  // the temporary file exists
-    ::raise(SIGINT);                        // the handler removes it, then SIGINT ends the child
+    ::raise(SIGINT);                       // the handler removes it, then SIGINT ends the child
     return 3;
   });
   EXPECT_EQ(code, -SIGINT);

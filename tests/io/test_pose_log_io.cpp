@@ -3,14 +3,13 @@
 // and its no-file-left-behind guarantee.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-
 #include <sys/resource.h>
 #include <unistd.h>
 
 #include <bit>
-#include <cstdio>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <random>
@@ -19,12 +18,12 @@
 
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
+#include "fusion/input_error_testing.h"
 #include "fusion/io/output_file.h"
 #include "fusion/io/pose_log.h"
 #include "fusion/io/text_scan.h"
 #include "support/quat_testing.h"
 #include "support/run_binary.h"
-#include "fusion/input_error_testing.h"
 #include "support/test_paths.h"
 
 using namespace dqpose;
@@ -46,8 +45,10 @@ constexpr std::int64_t kMin = std::numeric_limits<std::int64_t>::min();
 using test::inputErrorMessage;
 
 ::testing::AssertionResult sameBits(double a, double b) {
-  if (std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b)) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << std::hexfloat << a << " and " << b << " differ in their bits";
+  if (std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b))
+    return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure()
+         << std::hexfloat << a << " and " << b << " differ in their bits";
 }
 
 void expectSameLog(const PoseLog& a, const PoseLog& b) {
@@ -55,7 +56,8 @@ void expectSameLog(const PoseLog& a, const PoseLog& b) {
   for (std::size_t i = 0; i < a.size(); ++i) {
     SCOPED_TRACE("row " + std::to_string(i));
     ASSERT_EQ(a.t_ns[i], b.t_ns[i]);
-    for (int k = 0; k < 4; ++k) ASSERT_TRUE(sameBits(a.rotation[i].coeffs()[k], b.rotation[i].coeffs()[k]));
+    for (int k = 0; k < 4; ++k)
+      ASSERT_TRUE(sameBits(a.rotation[i].coeffs()[k], b.rotation[i].coeffs()[k]));
     for (int k = 0; k < 3; ++k) ASSERT_TRUE(sameBits(a.position[i][k], b.position[i][k]));
   }
 }
@@ -113,15 +115,24 @@ TEST(TextScan, SecondsToNsRefusals) {
     const char* text;
     NumberStatus status;
   } cases[] = {
-      {"", NumberStatus::kNotNumber},          {"-", NumberStatus::kNotNumber},
-      {".", NumberStatus::kNotNumber},         {"abc", NumberStatus::kNotNumber},
-      {"1.2.3", NumberStatus::kNotNumber},     {"1e", NumberStatus::kNotNumber},
-      {"1e+", NumberStatus::kNotNumber},       {"0x10", NumberStatus::kNotNumber},
-      {"1,5", NumberStatus::kNotNumber},       {"1 ", NumberStatus::kNotNumber},
-      {"--1", NumberStatus::kNotNumber},       {"nan", NumberStatus::kNotFinite},
-      {"NaN", NumberStatus::kNotFinite},       {"inf", NumberStatus::kNotFinite},
-      {"-Infinity", NumberStatus::kNotFinite}, {"9223372036.854775808", NumberStatus::kOutOfRange},
-      {"1e10", NumberStatus::kOutOfRange},     {"9223372036.8547758075", NumberStatus::kOutOfRange},
+      {"", NumberStatus::kNotNumber},
+      {"-", NumberStatus::kNotNumber},
+      {".", NumberStatus::kNotNumber},
+      {"abc", NumberStatus::kNotNumber},
+      {"1.2.3", NumberStatus::kNotNumber},
+      {"1e", NumberStatus::kNotNumber},
+      {"1e+", NumberStatus::kNotNumber},
+      {"0x10", NumberStatus::kNotNumber},
+      {"1,5", NumberStatus::kNotNumber},
+      {"1 ", NumberStatus::kNotNumber},
+      {"--1", NumberStatus::kNotNumber},
+      {"nan", NumberStatus::kNotFinite},
+      {"NaN", NumberStatus::kNotFinite},
+      {"inf", NumberStatus::kNotFinite},
+      {"-Infinity", NumberStatus::kNotFinite},
+      {"9223372036.854775808", NumberStatus::kOutOfRange},
+      {"1e10", NumberStatus::kOutOfRange},
+      {"9223372036.8547758075", NumberStatus::kOutOfRange},
       {"-9223372036.8547758085", NumberStatus::kOutOfRange},
   };
   for (const auto& c : cases) {
@@ -132,9 +143,11 @@ TEST(TextScan, SecondsToNsRefusals) {
 
 TEST(TextScan, SecondsRoundTripRandomNs) {
   std::mt19937_64 rng(11);
-  std::vector<std::int64_t> values = {0, 1, -1, 999999999, -999999999, 1000000000, kMax, kMin, 1403636580838555648};
+  std::vector<std::int64_t> values = {0,          1,    -1,   999999999,          -999999999,
+                                      1000000000, kMax, kMin, 1403636580838555648};
   for (int i = 0; i < 2000; ++i) values.push_back(static_cast<std::int64_t>(rng()));
-  for (int i = 0; i < 2000; ++i) values.push_back(static_cast<std::int64_t>(rng() % 4000000000000000000ull));
+  for (int i = 0; i < 2000; ++i)
+    values.push_back(static_cast<std::int64_t>(rng() % 4000000000000000000ull));
   for (std::int64_t v : values) {
     std::string s;
     fusion::text::appendSeconds(s, v);
@@ -243,7 +256,9 @@ TEST(TextScan, Lines) {
   while (lines.next(line)) got.emplace_back(lines.number(), std::string(line));
   const std::vector<std::pair<int, std::string>> want = {{1, "a"}, {2, ""}, {3, "b"}, {4, "c"}};
   EXPECT_EQ(got, want);
-  fusion::text::LineReader bom("\xEF\xBB\xBF" "1 2\n");
+  fusion::text::LineReader bom(
+      "\xEF\xBB\xBF"
+      "1 2\n");
   ASSERT_TRUE(bom.next(line));
   EXPECT_EQ(line, "1 2");
   fusion::text::LineReader empty("");
@@ -279,7 +294,8 @@ TEST(ReadTum, LargeFileAfterALongHeader) {
   const test::ScratchDir dir;
   const PoseLog log = fusion::readPoseLog(dir.write("big.tum", text));
   ASSERT_EQ(log.size(), static_cast<std::size_t>(rows));
-  const int first_line = static_cast<int>(300000 / comment.size()) + (300000 % comment.size() ? 1 : 0) + 1;
+  const int first_line =
+      static_cast<int>(300000 / comment.size()) + (300000 % comment.size() ? 1 : 0) + 1;
   EXPECT_EQ(log.line.front(), first_line);
   EXPECT_EQ(log.line.back(), first_line + rows - 1);
   EXPECT_EQ(log.t_ns.back(), 1403636580000000000 + 3333333LL * (rows - 1));
@@ -354,7 +370,8 @@ TEST(ReadTum, QuaternionNormalization) {
   EXPECT_EQ(log.rotation[0].coeffs(), Eigen::Vector4d(0, 0, 0, 1));
   EXPECT_EQ(log.rotation[1].coeffs(), Eigen::Vector4d(0, 0, 0, 1));  // norm exactly 0.9: accepted
   EXPECT_EQ(log.rotation[2].coeffs(), Eigen::Vector4d(0, 0, 0, 1));
-  EXPECT_EQ(log.rotation[3].coeffs(), Eigen::Vector4d(0.5, 0.5, 0.5, 0.5));  // unit: kept bit for bit
+  EXPECT_EQ(log.rotation[3].coeffs(),
+            Eigen::Vector4d(0.5, 0.5, 0.5, 0.5));  // unit: kept bit for bit
   const double n = std::sqrt(0.0316 * 0.0316 + 0.9995 * 0.9995);
   EXPECT_EQ(log.rotation[4].x(), 0.0316 / n);
   EXPECT_EQ(log.rotation[4].w(), 0.9995 / n);
@@ -400,16 +417,18 @@ TEST(ReadEuroc, GroundTruthFixture) {
   EXPECT_LT((log.rotation[0].coeffs() - xyzw / xyzw.norm()).norm(), 1e-15);
   // The rows were made as a rotation of 0.2 + 0.01 k rad (6 decimals in the file).
   for (std::size_t k = 0; k < log.size(); ++k) {
-    EXPECT_NEAR(static_cast<double>(dq::rotationAngle(log.rotation[k])), 0.2 + 0.01 * static_cast<double>(k), 3e-6);
+    EXPECT_NEAR(static_cast<double>(dq::rotationAngle(log.rotation[k])),
+                0.2 + 0.01 * static_cast<double>(k), 3e-6);
   }
 }
 
 TEST(ReadEuroc, EightColumnsWithBlanks) {
   const test::ScratchDir dir;
-  const std::string path = dir.write("g.csv",
-                                     "\xEF\xBB\xBF#timestamp [ns], p, q (a UTF-8 byte-order mark first)\n"
-                                     "1034777188403999, 1, 2, 3, 0.8, 0.6, 0, 0\n"
-                                     "1034777190379999 ,\t4 , 5, 6, 1, 0, 0, 0\n");
+  const std::string path =
+      dir.write("g.csv",
+                "\xEF\xBB\xBF#timestamp [ns], p, q (a UTF-8 byte-order mark first)\n"
+                "1034777188403999, 1, 2, 3, 0.8, 0.6, 0, 0\n"
+                "1034777190379999 ,\t4 , 5, 6, 1, 0, 0, 0\n");
   const PoseLog log = fusion::readPoseLog(path);
   ASSERT_EQ(log.size(), 2u);
   EXPECT_EQ(log.t_ns[1], 1034777190379999);
@@ -430,7 +449,8 @@ TEST(ReadKitti, TimesFile) {
   for (std::size_t k = 0; k < 4; ++k) {
     const double kd = static_cast<double>(k);
     EXPECT_EQ(log.position[k], Eigen::Vector3d(0.5 * kd, -0.02 * kd, 1.25 * kd));
-    EXPECT_LT(static_cast<double>(test::angleBetween(log.rotation[k], rotZ(0.1 * kd))), 1e-6);  // 7 digits
+    EXPECT_LT(static_cast<double>(test::angleBetween(log.rotation[k], rotZ(0.1 * kd))),
+              1e-6);  // 7 digits
     EXPECT_NEAR(log.rotation[k].norm(), 1.0, 1e-15);
   }
 }
@@ -509,17 +529,20 @@ TEST(ReadKitti, Refusals) {
   bad_times.kitti_times_path = dir.write("t2.txt", "0\n0.2\n0.1\n0.3\n");
   EXPECT_EQ(inputErrorMessage([&] { fusion::readPoseLog(poses, bad_times); }),
             *bad_times.kitti_times_path +
-                ":3: timestamp 0.100000000 s is before line 2's 0.200000000 s (timestamps must increase)");
+                ":3: timestamp 0.100000000 s is before line 2's 0.200000000 s (timestamps must "
+                "increase)");
 
   fusion::PoseReadOptions rate;
   rate.kitti_rate_hz = 10;
   const std::string reflection = dir.write("r.txt", "1 0 0 0 0 1 0 0 0 0 -1 0\n");
   EXPECT_EQ(inputErrorMessage([&] { fusion::readPoseLog(reflection, rate); }),
             reflection + ":1: rotation block has determinant -1 (a reflection)");
-  const std::string skewed = dir.write("s.txt", "1 0 0 0 0 1 0 0 0 0 1 0\n1.1 0 0 0 0 1.1 0 0 0 0 1.1 0\n");
+  const std::string skewed =
+      dir.write("s.txt", "1 0 0 0 0 1 0 0 0 0 1 0\n1.1 0 0 0 0 1.1 0 0 0 0 1.1 0\n");
   EXPECT_THAT(inputErrorMessage([&] { fusion::readPoseLog(skewed, rate); }),
               HasSubstr(skewed + ":2: rotation block is not orthonormal: ||R^T R - I|| = 0.36373"));
-  const std::string short_row = dir.write("c.txt", "1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 0 0 1 0 0 0 0 1\n");
+  const std::string short_row =
+      dir.write("c.txt", "1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 0 0 1 0 0 0 0 1\n");
   fusion::PoseReadOptions forced = rate;
   forced.format = PoseFormat::kKitti;
   EXPECT_EQ(inputErrorMessage([&] { fusion::readPoseLog(short_row, forced); }),
@@ -537,14 +560,19 @@ TEST(ReadPoseLog, DetectsTheFormat) {
   fusion::PoseReadOptions as_tum;
   as_tum.format = PoseFormat::kTum;
   EXPECT_EQ(inputErrorMessage([&] { fusion::readPoseLog(euroc, as_tum); }),
-            euroc + ":2: expected 8 columns (t tx ty tz qx qy qz qw), found 1 (the row has commas: EuRoC CSV?)");
+            euroc +
+                ":2: expected 8 columns (t tx ty tz qx qy qz qw), found 1 (the row has commas: "
+                "EuRoC CSV?)");
   fusion::PoseReadOptions as_euroc;
   as_euroc.format = PoseFormat::kEuroc;
   EXPECT_EQ(inputErrorMessage([&] { fusion::readPoseLog(tum, as_euroc); }),
-            tum + ":2: expected at least 8 comma-separated columns (t[ns], px, py, pz, qw, qx, qy, qz), found 1");
+            tum +
+                ":2: expected at least 8 comma-separated columns (t[ns], px, py, pz, qw, qx, qy, "
+                "qz), found 1");
   EXPECT_EQ(fusion::parsePoseFormat("euroc"), PoseFormat::kEuroc);
   EXPECT_EQ(fusion::parsePoseFormat("EUROC"), std::nullopt);
-  for (PoseFormat f : {PoseFormat::kAuto, PoseFormat::kTum, PoseFormat::kEuroc, PoseFormat::kKitti}) {
+  for (PoseFormat f :
+       {PoseFormat::kAuto, PoseFormat::kTum, PoseFormat::kEuroc, PoseFormat::kKitti}) {
     EXPECT_EQ(fusion::parsePoseFormat(fusion::poseFormatName(f)), f);
   }
 }
@@ -560,7 +588,8 @@ TEST(ReadPoseLog, RefusesBadInputWithFileLineAndReason) {
       {"tum too few columns", "1 0 0 0 0 0 0 1\n2 0 0 0 0 0 1\n",
        ":2: expected 8 columns (t tx ty tz qx qy qz qw), found 7"},
       {"first row unreadable", "1 0 0 0 0 0 1\n",
-       ":1: cannot tell the pose log format from 7 columns (TUM has 8 blank-separated columns, KITTI 12; EuRoC CSV "
+       ":1: cannot tell the pose log format from 7 columns (TUM has 8 blank-separated columns, "
+       "KITTI 12; EuRoC CSV "
        "uses commas)"},
       {"tum too many columns", "# h\n1 0 0 0 0 0 0 1\n2 0 0 0 0 0 0 1 9\n",
        ":3: expected 8 columns (t tx ty tz qx qy qz qw), found 9"},
@@ -571,43 +600,58 @@ TEST(ReadPoseLog, RefusesBadInputWithFileLineAndReason) {
       {"nan time", "nan 1 2 3 0 0 0 1\n", ":1: column 1 (t): not finite: 'nan'"},
       {"overflow", "0 1e999 2 3 0 0 0 1\n", ":1: column 2 (tx): out of range: '1e999'"},
       // Finite but huge: squares overflow to inf far from this line (eval printed inf, exit 0).
-      {"1e155", "0 1e155 2 3 0 0 0 1\n", ":1: column 2 (tx): '1e155' is too large (|value| above 1000000000000 is refused)"},
-      {"1e308", "0 1 2 -1.7e308 0 0 0 1\n", ":1: column 4 (tz): '-1.7e308' is too large (|value| above 1000000000000 is refused)"},
+      {"1e155", "0 1e155 2 3 0 0 0 1\n",
+       ":1: column 2 (tx): '1e155' is too large (|value| above 1000000000000 is refused)"},
+      {"1e308", "0 1 2 -1.7e308 0 0 0 1\n",
+       ":1: column 4 (tz): '-1.7e308' is too large (|value| above 1000000000000 is refused)"},
       {"just above the bound", "0 1.0000000001e12 2 3 0 0 0 1\n",
-       ":1: column 2 (tx): '1.0000000001e12' is too large (|value| above 1000000000000 is refused)"},
+       ":1: column 2 (tx): '1.0000000001e12' is too large (|value| above 1000000000000 is "
+       "refused)"},
       {"huge quaternion component", "0 1 2 3 0 0 1e200 1\n",
        ":1: column 7 (qz): '1e200' is too large (|value| above 1000000000000 is refused)"},
-      {"euroc huge", "1,0,0,1e300,1,0,0,0\n", ":1: column 4 (pz): '1e300' is too large (|value| above 1000000000000 is refused)"},
-      {"control bytes shown", "0 1\x1b[2J 2 3 0 0 0 1\n", ":1: column 2 (tx): not a number: '1\\x1b[2J'"},
+      {"euroc huge", "1,0,0,1e300,1,0,0,0\n",
+       ":1: column 4 (pz): '1e300' is too large (|value| above 1000000000000 is refused)"},
+      {"control bytes shown", "0 1\x1b[2J 2 3 0 0 0 1\n",
+       ":1: column 2 (tx): not a number: '1\\x1b[2J'"},
       {"nanoseconds in TUM", "1403636580838555648 1 2 3 0 0 0 1\n",
-       ":1: column 1 (t): out of range: '1403636580838555648' (timestamps here are seconds: nanoseconds need a CSV "
+       ":1: column 1 (t): out of range: '1403636580838555648' (timestamps here are seconds: "
+       "nanoseconds need a CSV "
        "file)"},
       {"zero quaternion", "0 1 2 3 0 0 0 0\n", ":1: quaternion is zero (x y z w) = (0 0 0 0)"},
-      {"short quaternion", "0 1 2 3 0 0 0 0.5\n", ":1: quaternion norm 0.5 is outside [0.9, 1.1] (x y z w) = (0 0 0 0.5)"},
-      {"long quaternion", "0 1 2 3 0 0 1.2 0\n", ":1: quaternion norm 1.2 is outside [0.9, 1.1] (x y z w) = (0 0 1.2 0)"},
+      {"short quaternion", "0 1 2 3 0 0 0 0.5\n",
+       ":1: quaternion norm 0.5 is outside [0.9, 1.1] (x y z w) = (0 0 0 0.5)"},
+      {"long quaternion", "0 1 2 3 0 0 1.2 0\n",
+       ":1: quaternion norm 1.2 is outside [0.9, 1.1] (x y z w) = (0 0 1.2 0)"},
       {"duplicate time", "1.0 0 0 0 0 0 0 1\n1.0 0 0 0 0 0 0 1\n",
        ":2: duplicate timestamp 1.000000000 s (same as line 1)"},
       {"duplicate after rounding", "1.0000000001 0 0 0 0 0 0 1\n\n1.0000000002 0 0 0 0 0 0 1\n",
-       ":3: duplicate timestamp 1.000000000 s (same as line 1: '1.0000000001' and '1.0000000002' are equal to the "
+       ":3: duplicate timestamp 1.000000000 s (same as line 1: '1.0000000001' and '1.0000000002' "
+       "are equal to the "
        "nanosecond)"},
       {"decreasing time", "2 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n",
        ":2: timestamp 1.000000000 s is before line 1's 2.000000000 s (timestamps must increase)"},
       {"empty file", "", ": no data rows (empty file, or only comments)"},
       {"only comments", "# a\n\n   # b\r\n", ": no data rows (empty file, or only comments)"},
       {"unknown layout", "# h\n1 2 3 4 5\n",
-       ":2: cannot tell the pose log format from 5 columns (TUM has 8 blank-separated columns, KITTI 12; EuRoC CSV "
+       ":2: cannot tell the pose log format from 5 columns (TUM has 8 blank-separated columns, "
+       "KITTI 12; EuRoC CSV "
        "uses commas)"},
       {"euroc columns", "1,2,3,4,5\n",
-       ":1: expected at least 8 comma-separated columns (t[ns], px, py, pz, qw, qx, qy, qz), found 5"},
+       ":1: expected at least 8 comma-separated columns (t[ns], px, py, pz, qw, qx, qy, qz), found "
+       "5"},
       {"euroc seconds", "1.5,0,0,0,1,0,0,0\n",
-       ":1: column 1 (t[ns]): not an integer: '1.5' (EuRoC CSV timestamps are integer nanoseconds)"},
+       ":1: column 1 (t[ns]): not an integer: '1.5' (EuRoC CSV timestamps are integer "
+       "nanoseconds)"},
       {"euroc time overflow", "99999999999999999999,0,0,0,1,0,0,0\n",
-       ":1: column 1 (t[ns]): out of range: '99999999999999999999' (EuRoC CSV timestamps are integer nanoseconds)"},
+       ":1: column 1 (t[ns]): out of range: '99999999999999999999' (EuRoC CSV timestamps are "
+       "integer nanoseconds)"},
       {"euroc empty field", "1,0,,0,1,0,0,0\n", ":1: column 3 (py): empty"},
-      {"euroc zero quaternion (w first)", "1,0,0,0,0,0,0,0\n", ":1: quaternion is zero (x y z w) = (0 0 0 0)"},
+      {"euroc zero quaternion (w first)", "1,0,0,0,0,0,0,0\n",
+       ":1: quaternion is zero (x y z w) = (0 0 0 0)"},
       {"euroc short quaternion (w first)", "1,0,0,0,0.5,0,0,0\n",
        ":1: quaternion norm 0.5 is outside [0.9, 1.1] (x y z w) = (0 0 0 0.5)"},
-      {"euroc duplicate", "#t\n5,0,0,0,1,0,0,0\n5,0,0,0,1,0,0,0\n", ":3: duplicate timestamp 5 ns (same as line 2)"},
+      {"euroc duplicate", "#t\n5,0,0,0,1,0,0,0\n5,0,0,0,1,0,0,0\n",
+       ":3: duplicate timestamp 5 ns (same as line 2)"},
       {"euroc decreasing", "6,0,0,0,1,0,0,0\n5,0,0,0,1,0,0,0\n",
        ":2: timestamp 5 ns is before line 1's 6 ns (timestamps must increase)"},
   };
@@ -625,7 +669,8 @@ TEST(ReadPoseLog, ValuesUpToTheBoundAreKept) {
   EXPECT_EQ(log.position[0], Eigen::Vector3d(1e12, -1e12, 0));
   fusion::PoseReadOptions kitti;
   kitti.kitti_rate_hz = 10.0;
-  EXPECT_EQ(inputErrorMessage([&] { fusion::readPoseLogText("1 0 0 5e200 0 1 0 0 0 0 1 0\n", "k", kitti); }),
+  EXPECT_EQ(inputErrorMessage(
+                [&] { fusion::readPoseLogText("1 0 0 5e200 0 1 0 0 0 0 1 0\n", "k", kitti); }),
             "k:1: column 4 (tx): '5e200' is too large (|value| above 1000000000000 is refused)");
 }
 
@@ -650,22 +695,29 @@ TEST(ReadPoseLog, InMemoryTextReadsLikeTheFile) {
     EXPECT_EQ(from_text.position[i], from_file.position[i]);
   }
   EXPECT_EQ(inputErrorMessage([] { fusion::readPoseLogText("0 1 2\n", "mem"); }),
-            "mem:1: cannot tell the pose log format from 3 columns (TUM has 8 blank-separated columns, KITTI 12; EuRoC "
+            "mem:1: cannot tell the pose log format from 3 columns (TUM has 8 blank-separated "
+            "columns, KITTI 12; EuRoC "
             "CSV uses commas)");
-  EXPECT_EQ(fusion::readTimestampsText("1.5\n2\n", "times"), (std::vector<std::int64_t>{1500000000, 2000000000}));
-  EXPECT_EQ(inputErrorMessage([] { fusion::readTimestampsText("", "times"); }), "times: no data rows (empty file, or only comments)");
+  EXPECT_EQ(fusion::readTimestampsText("1.5\n2\n", "times"),
+            (std::vector<std::int64_t>{1500000000, 2000000000}));
+  EXPECT_EQ(inputErrorMessage([] { fusion::readTimestampsText("", "times"); }),
+            "times: no data rows (empty file, or only comments)");
 }
 
 TEST(ReadEuroc, IntegerSecondsAreWarnedAbout) {
   const test::ScratchDir dir;
-  const std::string seconds = dir.write("s.csv", "#t,px,py,pz,qw,qx,qy,qz\n1403636579,0,0,0,1,0,0,0\n1403636580,1,0,0,1,0,0,0\n");
+  const std::string seconds = dir.write(
+      "s.csv", "#t,px,py,pz,qw,qx,qy,qz\n1403636579,0,0,0,1,0,0,0\n1403636580,1,0,0,1,0,0,0\n");
   const PoseLog log = fusion::readPoseLog(seconds);
   ASSERT_EQ(log.warnings.size(), 1u);
-  EXPECT_EQ(log.warnings[0], seconds + ":2: timestamps are 1 ns apart on average (1000 MHz): this format's timestamps "
-                                       "are integer nanoseconds; are they seconds? (read as nanoseconds)");
+  EXPECT_EQ(log.warnings[0],
+            seconds +
+                ":2: timestamps are 1 ns apart on average (1000 MHz): this format's timestamps "
+                "are integer nanoseconds; are they seconds? (read as nanoseconds)");
   // Real nanoseconds (a 200 Hz EuRoC ground truth) and TUM seconds: no warning.
   EXPECT_TRUE(fusion::readPoseLog(kData + "/io/euroc_groundtruth.csv").warnings.empty());
-  EXPECT_TRUE(fusion::readPoseLog(dir.write("t.tum", "0 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n")).warnings.empty());
+  EXPECT_TRUE(fusion::readPoseLog(dir.write("t.tum", "0 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n"))
+                  .warnings.empty());
 }
 
 // Out of memory: the read runs in a fresh process (this test binary again, running only the
@@ -681,14 +733,17 @@ TEST(ReadPoseLog, OutOfMemoryNamesTheFile) {
 #endif
   const test::ScratchDir dir;
   std::string text;
-  for (int i = 0; i < 200000; ++i) text += std::to_string(i) + ".5 1.25 2.5 3.75 0 0 0 1\n";  // ~6 MB
+  for (int i = 0; i < 200000; ++i)
+    text += std::to_string(i) + ".5 1.25 2.5 3.75 0 0 0 1\n";  // ~6 MB
   const std::string path = dir.write("big.tum", text);
   // 12 MB: the file buffer fits, the rows' vectors (~13 MB) do not; 2 MB: not even the buffer.
   for (const char* headroom : {"12582912", "2097152"}) {
     SCOPED_TRACE(headroom);
     const test::RunResult r = test::runBinary(
-        "/proc/self/exe", {"--gtest_also_run_disabled_tests", "--gtest_filter=ReadPoseLog.DISABLED_ReadWithLittleMemory",
-                           std::string("--oom_path=") + path, std::string("--oom_headroom=") + headroom});
+        "/proc/self/exe",
+        {"--gtest_also_run_disabled_tests",
+         "--gtest_filter=ReadPoseLog.DISABLED_ReadWithLittleMemory",
+         std::string("--oom_path=") + path, std::string("--oom_headroom=") + headroom});
     EXPECT_EQ(r.exit_code, 0) << r;
     EXPECT_THAT(r.out, HasSubstr("[  PASSED  ] 1 test")) << r;
   }
@@ -717,7 +772,8 @@ TEST(ReadPoseLog, DISABLED_ReadWithLittleMemory) {
   } catch (const InputError& e) {
     message = e.what();
   }
-  EXPECT_THAT(message, StartsWith(path + ": out of memory while reading it")) << "(a bare std::bad_alloc would end the test)";
+  EXPECT_THAT(message, StartsWith(path + ": out of memory while reading it"))
+      << "(a bare std::bad_alloc would end the test)";
 }
 
 TEST(ReadPoseLog, MissingFileAndDirectory) {
@@ -744,7 +800,8 @@ TEST(ReadTimestamps, PlainListsAndPoseLogs) {
   EXPECT_EQ(mocap, fusion::readPoseLog(kMocap).t_ns);
   EXPECT_EQ(fusion::readTimestamps(kData + "/io/euroc_groundtruth.csv"),
             fusion::readPoseLog(kData + "/io/euroc_groundtruth.csv").t_ns);
-  EXPECT_EQ(fusion::readTimestamps(kData + "/mocap2gt/real/imu_data.txt").front(), 1034777188403999);
+  EXPECT_EQ(fusion::readTimestamps(kData + "/mocap2gt/real/imu_data.txt").front(),
+            1034777188403999);
 }
 
 TEST(ReadTimestamps, Refusals) {
@@ -753,12 +810,16 @@ TEST(ReadTimestamps, Refusals) {
   EXPECT_EQ(inputErrorMessage([&] { fusion::readTimestamps(kitti); }),
             kitti + ":1: a KITTI pose log (12 columns) has no timestamps");
   const std::string ragged = dir.write("r.txt", "1 2\n3 4\n5\n");
-  EXPECT_EQ(inputErrorMessage([&] { fusion::readTimestamps(ragged); }), ragged + ":3: expected 2 columns like line 1, found 1");
+  EXPECT_EQ(inputErrorMessage([&] { fusion::readTimestamps(ragged); }),
+            ragged + ":3: expected 2 columns like line 1, found 1");
   const std::string words = dir.write("w.txt", "1\nfoo\n");
-  EXPECT_EQ(inputErrorMessage([&] { fusion::readTimestamps(words); }), words + ":2: column 1 (t): not a number: 'foo'");
+  EXPECT_EQ(inputErrorMessage([&] { fusion::readTimestamps(words); }),
+            words + ":2: column 1 (t): not a number: 'foo'");
   const std::string csv = dir.write("c.csv", "1.5, 2\n");
   EXPECT_EQ(inputErrorMessage([&] { fusion::readTimestamps(csv); }),
-            csv + ":1: column 1 (t[ns]): not an integer: '1.5' (comma-separated files carry integer nanoseconds)");
+            csv +
+                ":1: column 1 (t[ns]): not an integer: '1.5' (comma-separated files carry integer "
+                "nanoseconds)");
   const std::string empty = dir.write("e.txt", "\n# nothing\n");
   EXPECT_EQ(inputErrorMessage([&] { fusion::readTimestamps(empty); }),
             empty + ": no data rows (empty file, or only comments)");
@@ -773,7 +834,8 @@ PoseLog smallLog() {
   log.rotation = {dq::quatFromXyzw(0.0, 0.0, 0.0, 1.0), dq::quatFromXyzw(0.6, 0.0, 0.0, -0.8),
                   dq::quatFromXyzw(0.5, -0.5, 0.5, 0.5), dq::quatFromXyzw(1.0, 0.0, 0.0, 0.0)};
   log.position = {Eigen::Vector3d(0.1, -0.0, 1e-300), Eigen::Vector3d(1.0 / 3.0, 2, -3.5),
-                  Eigen::Vector3d(123456.789, 0, 0), Eigen::Vector3d(1e20, -2.5e-7, 0.5149595339999999)};
+                  Eigen::Vector3d(123456.789, 0, 0),
+                  Eigen::Vector3d(1e20, -2.5e-7, 0.5149595339999999)};
   log.line = {0, 0, 0, 0};
   return log;
 }
@@ -818,7 +880,8 @@ TEST(WriteTum, RoundTripEveryFormat) {
     EXPECT_EQ(fusion::formatTum(second), slurp(dir.file("rt.tum")));
   }
   const PoseLog epoch = fusion::readPoseLog(dir.file("epoch.tum"));
-  EXPECT_EQ(epoch.t_ns, (std::vector<std::int64_t>{-5500000000, 1403636580838555648, 1403636580838555649}));
+  EXPECT_EQ(epoch.t_ns,
+            (std::vector<std::int64_t>{-5500000000, 1403636580838555648, 1403636580838555649}));
 }
 
 TEST(WriteTum, RoundTripRandomPosesBitwise) {
@@ -854,11 +917,13 @@ TEST(WriteTum, NoFileLeftBehindOnError) {
   // Folder does not exist.
   const std::string missing = dir.file("no/such/dir/out.tum");
   EXPECT_THAT([&] { fusion::writeTum(missing, smallLog()); },
-              ::testing::ThrowsMessage<fusion::OutputError>(missing + ": cannot write: No such file or directory"));
+              ::testing::ThrowsMessage<fusion::OutputError>(
+                  missing + ": cannot write: No such file or directory"));
   // The target is a folder: refused before anything is written.
   std::filesystem::create_directory(dir.file("sub"));
   EXPECT_THAT([&] { fusion::writeTum(dir.file("sub"), smallLog()); },
-              ::testing::ThrowsMessage<fusion::OutputError>(dir.file("sub") + ": cannot write: is a directory"));
+              ::testing::ThrowsMessage<fusion::OutputError>(dir.file("sub") +
+                                                            ": cannot write: is a directory"));
   EXPECT_EQ(dir.list(), std::vector<std::string>{"sub"});
   EXPECT_TRUE(std::filesystem::is_empty(dir.file("sub")));
   // A NaN pose: refused before anything is created; an existing file keeps its content.

@@ -20,16 +20,16 @@ using namespace dqpose;
 
 namespace {
 
-using ::testing::HasSubstr;
 using test::inputErrorMessage;
+using ::testing::HasSubstr;
 
 constexpr double kDeg = 180.0 / M_PI;
 constexpr std::int64_t kEpoch = 1403636580000000000;
 
 /// A log of n poses at rate_hz from t0_ns: rotation q(t) = q0 exp(t * omega / 2) about a fixed
 /// body axis (constant body rate omega), position (t, 2t, 0).
-fusion::PoseLog constantRateLog(int n, double rate_hz, std::int64_t t0_ns, const Eigen::Quaterniond& q0,
-                                const Eigen::Vector3d& omega) {
+fusion::PoseLog constantRateLog(int n, double rate_hz, std::int64_t t0_ns,
+                                const Eigen::Quaterniond& q0, const Eigen::Vector3d& omega) {
   fusion::PoseLog log;
   log.path = "constant";
   for (int k = 0; k < n; ++k) {
@@ -44,9 +44,11 @@ fusion::PoseLog constantRateLog(int n, double rate_hz, std::int64_t t0_ns, const
 
 TEST(PlotRotation, IdentityTinyNearPiAndThroughPiAboutOneAxis) {
   const Eigen::Vector3d axis = Eigen::Vector3d(1, -2, 0.5).normalized();
-  const std::vector<double> angles = {0.0, 1e-8, 0.5, M_PI - 1e-6, M_PI, M_PI + 0.5, 2 * M_PI - 0.2};
+  const std::vector<double> angles = {0.0,  1e-8,       0.5,           M_PI - 1e-6,
+                                      M_PI, M_PI + 0.5, 2 * M_PI - 0.2};
   std::vector<Eigen::Quaterniond> q;
-  for (double a : angles) q.push_back(dq::quatExp(Eigen::Vector3d(a * axis)));  // exp folds a > pi to -q
+  for (double a : angles)
+    q.push_back(dq::quatExp(Eigen::Vector3d(a * axis)));  // exp folds a > pi to -q
   const render::plot::RotationTable t = render::plot::rotationAngleAxis(q);
   ASSERT_EQ(t.angle_deg.size(), angles.size());
   for (std::size_t k = 0; k < angles.size(); ++k) {
@@ -70,7 +72,8 @@ TEST(PlotRotation, AntipodalInputSignsGiveTheSameTable) {
     q.push_back(r);
     flipped.push_back(k % 3 == 0 ? dq::negated(r) : r);
   }
-  const render::plot::RotationTable a = render::plot::rotationAngleAxis(q), b = render::plot::rotationAngleAxis(flipped);
+  const render::plot::RotationTable a = render::plot::rotationAngleAxis(q),
+                                    b = render::plot::rotationAngleAxis(flipped);
   for (std::size_t k = 0; k < q.size(); ++k) {
     EXPECT_NEAR(a.angle_deg[k], b.angle_deg[k], 1e-12);
     EXPECT_LT((a.axis[k] - b.axis[k]).norm(), 1e-12);
@@ -85,12 +88,15 @@ TEST(PlotRotation, AntipodalInputSignsGiveTheSameTable) {
 
 TEST(PlotAngularVelocity, FiniteDifferencesOfAConstantRateAreExactAtMidSteps) {
   std::mt19937_64 rng(3);
-  for (const Eigen::Vector3d& omega : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1e-8, 0, 0),
-                                       Eigen::Vector3d(0.3, -1.2, 2.5), Eigen::Vector3d(0, 0, 0.99 * M_PI * 30)}) {
+  for (const Eigen::Vector3d& omega :
+       {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1e-8, 0, 0), Eigen::Vector3d(0.3, -1.2, 2.5),
+        Eigen::Vector3d(0, 0, 0.99 * M_PI * 30)}) {
     SCOPED_TRACE(omega.transpose());
     fusion::PoseLog log = constantRateLog(60, 30.0, kEpoch, test::randomQuat(rng), omega);
-    for (std::size_t k = 0; k < log.size(); k += 2) log.rotation[k] = dq::negated(log.rotation[k]);  // antipodal
-    const render::plot::AngularVelocityTable w = render::plot::finiteDifferenceAngularVelocity(log, kEpoch);
+    for (std::size_t k = 0; k < log.size(); k += 2)
+      log.rotation[k] = dq::negated(log.rotation[k]);  // antipodal
+    const render::plot::AngularVelocityTable w =
+        render::plot::finiteDifferenceAngularVelocity(log, kEpoch);
     EXPECT_EQ(w.source, render::plot::AngularVelocitySource::kFiniteDifference);
     ASSERT_EQ(w.t_s.size(), log.size() - 1);
     for (std::size_t k = 0; k < w.t_s.size(); ++k) {
@@ -98,8 +104,10 @@ TEST(PlotAngularVelocity, FiniteDifferencesOfAConstantRateAreExactAtMidSteps) {
       EXPECT_LT((w.omega_body_rad_s[k] - omega).norm(), 1e-9 * std::max(1.0, omega.norm()));
     }
   }
-  EXPECT_TRUE(render::plot::finiteDifferenceAngularVelocity(constantRateLog(1, 30, 0, Eigen::Quaterniond::Identity(), Eigen::Vector3d::Ones()), 0)
-                  .t_s.empty());
+  EXPECT_TRUE(
+      render::plot::finiteDifferenceAngularVelocity(
+          constantRateLog(1, 30, 0, Eigen::Quaterniond::Identity(), Eigen::Vector3d::Ones()), 0)
+          .t_s.empty());
 }
 
 TEST(PlotAngularVelocity, SplineRateMatchesTheTrueRateAndIsSampledDensely) {
@@ -110,7 +118,8 @@ TEST(PlotAngularVelocity, SplineRateMatchesTheTrueRateAndIsSampledDensely) {
   for (int k = 0; k <= 300; ++k) {  // 100 Hz, 3 s
     const double t = k / 100.0;
     log.t_ns.push_back(std::llround(t * 1e9));
-    log.rotation.push_back(dq::quatExp(Eigen::Vector3d(a * std::sin(t), 0, 0)) * dq::quatExp(Eigen::Vector3d(0, 0, b * t)));
+    log.rotation.push_back(dq::quatExp(Eigen::Vector3d(a * std::sin(t), 0, 0)) *
+                           dq::quatExp(Eigen::Vector3d(0, 0, b * t)));
     log.position.push_back(Eigen::Vector3d(std::cos(t), std::sin(t), t));
   }
   const render::plot::AngularVelocityTable w = render::plot::splineAngularVelocity(log, 0);
@@ -119,32 +128,39 @@ TEST(PlotAngularVelocity, SplineRateMatchesTheTrueRateAndIsSampledDensely) {
   double worst = 0.0;
   for (std::size_t k = 0; k < w.t_s.size(); ++k) {
     const double t = w.t_s[k];
-    const Eigen::Vector3d truth = dq::quatExp(Eigen::Vector3d(0, 0, -b * t)) * Eigen::Vector3d(a * std::cos(t), 0, 0) +
-                                  Eigen::Vector3d(0, 0, b);
-    if (t > 0.1 && t < 2.9) worst = std::max(worst, (w.omega_body_rad_s[k] - truth).norm());  // away from the ends
+    const Eigen::Vector3d truth =
+        dq::quatExp(Eigen::Vector3d(0, 0, -b * t)) * Eigen::Vector3d(a * std::cos(t), 0, 0) +
+        Eigen::Vector3d(0, 0, b);
+    if (t > 0.1 && t < 2.9)
+      worst = std::max(worst, (w.omega_body_rad_s[k] - truth).norm());  // away from the ends
   }
   EXPECT_LT(worst, 2e-5);  // cubic interpolation at 100 Hz of a ~1.5 rad/s motion
   EXPECT_GT(worst, 0.0);
   // The finite differences of the same log are only second-order accurate at mid-steps.
-  const render::plot::AngularVelocityTable fd = render::plot::finiteDifferenceAngularVelocity(log, 0);
+  const render::plot::AngularVelocityTable fd =
+      render::plot::finiteDifferenceAngularVelocity(log, 0);
   EXPECT_EQ(fd.t_s.size(), 300u);
 }
 
 TEST(PlotGaps, DropoutsOfAStreamAreFoundExactly) {
   std::vector<std::int64_t> t;
-  for (int k = 0; k < 100; ++k) t.push_back(kEpoch + 10'000'000LL * k);           // 100 Hz for 1 s
-  for (int k = 0; k < 50; ++k) t.push_back(kEpoch + 1'500'000'000LL + 10'000'000LL * k);  // 0.51 s later
+  for (int k = 0; k < 100; ++k) t.push_back(kEpoch + 10'000'000LL * k);  // 100 Hz for 1 s
+  for (int k = 0; k < 50; ++k)
+    t.push_back(kEpoch + 1'500'000'000LL + 10'000'000LL * k);  // 0.51 s later
   const std::vector<render::plot::Interval> gaps = render::plot::findGaps(t, kEpoch);
   ASSERT_EQ(gaps.size(), 1u);
   EXPECT_DOUBLE_EQ(gaps[0].begin_s, 0.99);
   EXPECT_DOUBLE_EQ(gaps[0].end_s, 1.5);
-  EXPECT_EQ(render::plot::gapSteps({0.0, 0.01, 0.02, 0.035, 0.04}), std::vector<std::size_t>{});  // 1.5x: jitter
-  EXPECT_EQ(render::plot::gapSteps({0.0, 0.01, 0.02, 0.061, 0.071}), std::vector<std::size_t>{2});  // > 4x
+  EXPECT_EQ(render::plot::gapSteps({0.0, 0.01, 0.02, 0.035, 0.04}),
+            std::vector<std::size_t>{});  // 1.5x: jitter
+  EXPECT_EQ(render::plot::gapSteps({0.0, 0.01, 0.02, 0.061, 0.071}),
+            std::vector<std::size_t>{2});  // > 4x
   EXPECT_TRUE(render::plot::gapSteps({0.0, 1.0}).empty());
 }
 
 TEST(PlotFigure, TimeOriginWindowErrorsAndWarnings) {
-  const fusion::PoseLog ref = constantRateLog(301, 100.0, kEpoch, Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 1));
+  const fusion::PoseLog ref =
+      constantRateLog(301, 100.0, kEpoch, Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 1));
   fusion::PoseLog est = ref;
   for (Eigen::Vector3d& p : est.position) p.x() += 0.002;  // 2 mm off
   fusion::PoseLog raw;  // 10 Hz, between the reference's times: nothing matches within 1 ms
@@ -159,14 +175,16 @@ TEST(PlotFigure, TimeOriginWindowErrorsAndWarnings) {
   in.reference = render::plot::LabelledLog{"ref", ref};
   in.start_ns = kEpoch + 1'000'000'000;
   in.end_ns = kEpoch + 2'000'000'000;
-  EXPECT_EQ(render::plot::chooseTimeOrigin(in), kEpoch);  // an epoch clock: times since its first stamp
+  EXPECT_EQ(render::plot::chooseTimeOrigin(in),
+            kEpoch);  // an epoch clock: times since its first stamp
   const render::plot::FigureData fig = render::plot::prepareFigure(in);
   EXPECT_EQ(fig.origin_ns, kEpoch);
   ASSERT_EQ(fig.poses.size(), 3u);
   EXPECT_EQ(fig.poses[0].role, render::plot::SeriesRole::kCurve);
   EXPECT_EQ(fig.poses[0].angular_velocity.source, render::plot::AngularVelocitySource::kSpline);
   EXPECT_EQ(fig.poses[1].role, render::plot::SeriesRole::kRaw);
-  EXPECT_EQ(fig.poses[1].angular_velocity.source, render::plot::AngularVelocitySource::kFiniteDifference);
+  EXPECT_EQ(fig.poses[1].angular_velocity.source,
+            render::plot::AngularVelocitySource::kFiniteDifference);
   EXPECT_EQ(fig.poses[2].role, render::plot::SeriesRole::kReference);
   EXPECT_EQ(fig.poses[0].t_s.size(), 101u);  // [1, 2] s of 100 Hz
   EXPECT_DOUBLE_EQ(fig.poses[0].t_s.front(), 1.0);
@@ -184,12 +202,15 @@ TEST(PlotFigure, TimeOriginWindowErrorsAndWarnings) {
 
   // Small clocks are shown as they are.
   render::plot::FigureInputs small;
-  small.curves.push_back({"c", constantRateLog(10, 10.0, 5'000'000'000, Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero())});
+  small.curves.push_back(
+      {"c", constantRateLog(10, 10.0, 5'000'000'000, Eigen::Quaterniond::Identity(),
+                            Eigen::Vector3d::Zero())});
   EXPECT_EQ(render::plot::chooseTimeOrigin(small), 0);
 }
 
 TEST(PlotFigure, GapsOfRawStreamsAndErrorTablesAreMergedAndClipped) {
-  fusion::PoseLog raw = constantRateLog(200, 100.0, 0, Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 1));
+  fusion::PoseLog raw =
+      constantRateLog(200, 100.0, 0, Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 1));
   raw.t_ns.erase(raw.t_ns.begin() + 50, raw.t_ns.begin() + 100);  // no data in (0.49, 1.0) s
   raw.rotation.erase(raw.rotation.begin() + 50, raw.rotation.begin() + 100);
   raw.position.erase(raw.position.begin() + 50, raw.position.begin() + 100);
@@ -214,13 +235,17 @@ TEST(PlotFigure, GapsOfRawStreamsAndErrorTablesAreMergedAndClipped) {
 }
 
 TEST(PlotFigure, NothingToDrawIsAnError) {
-  EXPECT_THAT(inputErrorMessage([] { render::plot::prepareFigure({}); }), HasSubstr("nothing to plot"));
+  EXPECT_THAT(inputErrorMessage([] { render::plot::prepareFigure({}); }),
+              HasSubstr("nothing to plot"));
   render::plot::FigureInputs in;
-  in.curves.push_back({"c", constantRateLog(10, 10.0, 0, Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero())});
+  in.curves.push_back(
+      {"c", constantRateLog(10, 10.0, 0, Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero())});
   in.start_ns = 5'000'000'000;
-  EXPECT_THAT(inputErrorMessage([&] { render::plot::prepareFigure(in); }), HasSubstr("no pose or error lies inside the time window"));
+  EXPECT_THAT(inputErrorMessage([&] { render::plot::prepareFigure(in); }),
+              HasSubstr("no pose or error lies inside the time window"));
   in.end_ns = 4'000'000'000;
-  EXPECT_THAT(inputErrorMessage([&] { render::plot::prepareFigure(in); }), HasSubstr("ends (4.000000000 s) before it starts"));
+  EXPECT_THAT(inputErrorMessage([&] { render::plot::prepareFigure(in); }),
+              HasSubstr("ends (4.000000000 s) before it starts"));
 }
 
 }  // namespace
@@ -249,7 +274,8 @@ TEST(PlotErrors, RunningRmsMatchesABruteForceWindow) {
       EXPECT_NEAR(rms[k], std::sqrt(sse / n), 1e-12 * std::max(1.0, rms[k]));
     }
   }
-  EXPECT_EQ(render::plot::runningRms({1.0, 2.0}, {-3.0, 4.0}, 0.0), (std::vector<double>{3.0, 4.0}));
+  EXPECT_EQ(render::plot::runningRms({1.0, 2.0}, {-3.0, 4.0}, 0.0),
+            (std::vector<double>{3.0, 4.0}));
   EXPECT_TRUE(render::plot::runningRms({}, {}, 1.0).empty());
 }
 

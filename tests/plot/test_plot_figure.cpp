@@ -48,7 +48,8 @@ std::size_t count(const std::string& text, const std::string& what) {
 TEST(PlotScript, HoldsTheDataTheLegendAndTheGaps) {
   const render::plot::FigureData fig = sampleFigure();
   ASSERT_EQ(fig.gaps.size(), 1u);
-  const std::string s = render::plot::gnuplotScript(fig, {}, "out.png", render::plot::ImageFormat::kPng);
+  const std::string s =
+      render::plot::gnuplotScript(fig, {}, "out.png", render::plot::ImageFormat::kPng);
   EXPECT_THAT(s, HasSubstr("set terminal pngcairo size 1800,"));
   EXPECT_THAT(s, HasSubstr("set output 'out.png'"));
   // $P0: 77 poses and one NaN row at the dropout; the datablock ends before the next one.
@@ -63,16 +64,20 @@ TEST(PlotScript, HoldsTheDataTheLegendAndTheGaps) {
   EXPECT_THAT(s, HasSubstr("'gap in the data'"));
   EXPECT_THAT(s, HasSubstr("set object 1 rect from first 0.5, graph 0 to first 1, graph 1 behind"));
   EXPECT_EQ(render::plot::panelRows(fig), 6);  // position, axis, omega, angle/|omega|/top, APE, RPE
-  for (const char* panel : {"position x (world)", "rotation axis z (world)", "angular velocity y (body)", "rotation angle",
-                            "top view (world)", "APE translation", "RPE rotation"}) {
+  for (const char* panel :
+       {"position x (world)", "rotation axis z (world)", "angular velocity y (body)",
+        "rotation angle", "top view (world)", "APE translation", "RPE rotation"}) {
     EXPECT_THAT(s, HasSubstr(std::string("set title '") + panel)) << panel;
   }
-  EXPECT_THAT(render::plot::gnuplotScript(fig, {}, "o.svg", render::plot::ImageFormat::kSvg), HasSubstr("set terminal svg size"));
-  EXPECT_THAT(render::plot::gnuplotScript(fig, {}, "o.pdf", render::plot::ImageFormat::kPdf), HasSubstr("set terminal pdfcairo size 25.000in,"));
+  EXPECT_THAT(render::plot::gnuplotScript(fig, {}, "o.svg", render::plot::ImageFormat::kSvg),
+              HasSubstr("set terminal svg size"));
+  EXPECT_THAT(render::plot::gnuplotScript(fig, {}, "o.pdf", render::plot::ImageFormat::kPdf),
+              HasSubstr("set terminal pdfcairo size 25.000in,"));
   // A quote in a label cannot end the gnuplot string.
   render::plot::FigureData quoted = fig;
   quoted.poses[0].label = "it's";
-  EXPECT_THAT(render::plot::gnuplotScript(quoted, {}, "o.png", render::plot::ImageFormat::kPng), HasSubstr("'it''s; ω"));
+  EXPECT_THAT(render::plot::gnuplotScript(quoted, {}, "o.png", render::plot::ImageFormat::kPng),
+              HasSubstr("'it''s; ω"));
 }
 
 TEST(PlotScript, ErrorTablesAloneMakeOnlyErrorPanels) {
@@ -88,7 +93,8 @@ TEST(PlotScript, ErrorTablesAloneMakeOnlyErrorPanels) {
   in.errors.push_back({"errors", table});
   const render::plot::FigureData fig = render::plot::prepareFigure(in);
   EXPECT_EQ(render::plot::panelRows(fig), 1);  // APE only: no RPE pairs in the table
-  const std::string s = render::plot::gnuplotScript(fig, {}, "o.png", render::plot::ImageFormat::kPng);
+  const std::string s =
+      render::plot::gnuplotScript(fig, {}, "o.png", render::plot::ImageFormat::kPng);
   EXPECT_THAT(s, HasSubstr("'errors (per-pose errors)'"));
   EXPECT_THAT(s, Not(HasSubstr("position x")));
   EXPECT_THAT(s, Not(HasSubstr("gap in the data")));
@@ -103,7 +109,8 @@ TEST(PlotImageFormat, FromTheExtension) {
 }
 
 TEST(PlotDraw, GnuplotMakesEveryFormat) {
-  if (!render::plot::findGnuplot()) GTEST_SKIP() << "gnuplot is not installed (Debian: gnuplot-nox): no image made";
+  if (!render::plot::findGnuplot())
+    GTEST_SKIP() << "gnuplot is not installed (Debian: gnuplot-nox): no image made";
   const render::plot::FigureData fig = sampleFigure();
   test::ScratchDir dir;
   for (const char* name : {"f.png", "f.svg", "f.pdf"}) {
@@ -114,11 +121,14 @@ TEST(PlotDraw, GnuplotMakesEveryFormat) {
     render::plot::drawFigure(fig, options, dir.file(name));
     const std::string bytes = test::slurp(dir.file(name));
     const std::string name_s(name);
-    const std::string magic = name_s.ends_with(".png") ? "\x89PNG\r\n\x1a\n" : name_s.ends_with(".pdf") ? "%PDF-" : "<?xml";
+    const std::string magic = name_s.ends_with(".png")   ? "\x89PNG\r\n\x1a\n"
+                              : name_s.ends_with(".pdf") ? "%PDF-"
+                                                         : "<?xml";
     EXPECT_EQ(bytes.substr(0, magic.size()), magic);
     EXPECT_GT(bytes.size(), 5000u);
   }
-  EXPECT_EQ(dir.list(), (std::vector<std::string>{"f.pdf", "f.png", "f.svg"}));  // no temporary left
+  EXPECT_EQ(dir.list(),
+            (std::vector<std::string>{"f.pdf", "f.png", "f.svg"}));  // no temporary left
 }
 
 /// Sets an environment variable for the scope.
@@ -129,8 +139,10 @@ class ScopedEnv {
     ::setenv(name, value, 1);
   }
   ~ScopedEnv() {
-    if (old_) ::setenv(name_, old_->c_str(), 1);
-    else ::unsetenv(name_);
+    if (old_)
+      ::setenv(name_, old_->c_str(), 1);
+    else
+      ::unsetenv(name_);
   }
 
  private:

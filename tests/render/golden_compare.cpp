@@ -23,7 +23,8 @@ std::string goldenDir() {
 
 std::string goldenPath(const std::string& name) { return goldenDir() + "/" + name + ".png"; }
 
-Comparison compareWithReference(const std::string& actual, const std::string& reference, const std::string& diff_path) {
+Comparison compareWithReference(const std::string& actual, const std::string& reference,
+                                const std::string& diff_path) {
   Comparison c;
   OIIO::ImageBuf a(actual), b(reference);
   if (!a.read()) return c.error = actual + ": " + a.geterror(), c;
@@ -32,7 +33,8 @@ Comparison compareWithReference(const std::string& actual, const std::string& re
       a.spec().nchannels != b.spec().nchannels) {
     return c.error = "sizes or channel counts differ", c;
   }
-  const OIIO::ImageBufAlgo::CompareResults cmp = OIIO::ImageBufAlgo::compare(a, b, kFailThreshold, 0.004f);
+  const OIIO::ImageBufAlgo::CompareResults cmp =
+      OIIO::ImageBufAlgo::compare(a, b, kFailThreshold, 0.004f);
   // OIIO 2.4 also raises `error` when some pixel fails; a real failure leaves nothing counted.
   if (cmp.error && cmp.nfail == 0) return c.error = "compare: " + OIIO::geterror(), c;
   c.nfail = static_cast<std::size_t>(cmp.nfail);
@@ -62,7 +64,8 @@ std::filesystem::path outputDir() {
 
 }  // namespace
 
-void expectMatchesGolden(const std::string& name, const render::Image& image, const render::OutputOptions& out) {
+void expectMatchesGolden(const std::string& name, const render::Image& image,
+                         const render::OutputOptions& out) {
   const std::string actual = (outputDir() / (name + ".png")).string();
   render::writeImage(actual, image, out);
   expectFileMatchesGolden(name, actual);
@@ -79,16 +82,18 @@ void expectFileMatchesGolden(const std::string& name, const std::string& actual)
     std::filesystem::copy_file(actual, golden, std::filesystem::copy_options::overwrite_existing);
     GTEST_SKIP() << "updated " << golden;
   }
-  ASSERT_TRUE(std::filesystem::exists(golden)) << golden << " is missing: run with DQPOSE_UPDATE_GOLDEN=1";
+  ASSERT_TRUE(std::filesystem::exists(golden))
+      << golden << " is missing: run with DQPOSE_UPDATE_GOLDEN=1";
   // Keep a copy of what was compared next to the diff (actual may live in a scratch folder).
   const std::string kept = (out_dir / (name + ".png")).string();
   if (std::filesystem::path(actual) != std::filesystem::path(kept)) {
     std::filesystem::copy_file(actual, kept, std::filesystem::copy_options::overwrite_existing, ec);
   }
   const Comparison c = compareWithReference(actual, golden, diff);
-  EXPECT_TRUE(c.ok) << name << ": " << c.error << c.nfail << " of " << c.pixels << " pixels differ by more than "
-                    << kFailThreshold << " (max " << c.maxerror << " at " << c.maxx << "," << c.maxy << "); see "
-                    << kept << " and " << diff << " (DQPOSE_UPDATE_GOLDEN=1 regenerates the references)";
+  EXPECT_TRUE(c.ok) << name << ": " << c.error << c.nfail << " of " << c.pixels
+                    << " pixels differ by more than " << kFailThreshold << " (max " << c.maxerror
+                    << " at " << c.maxx << "," << c.maxy << "); see " << kept << " and " << diff
+                    << " (DQPOSE_UPDATE_GOLDEN=1 regenerates the references)";
 }
 
 }  // namespace dqpose::test

@@ -36,10 +36,12 @@ struct Comparison {
 
 /// Compares two image files by the rule of the file comment. On a failure (not on a read error)
 /// writes diff_path (unless empty): |actual - reference| x 16 in RGB, opaque.
-Comparison compareWithReference(const std::string& actual, const std::string& reference, const std::string& diff_path);
+Comparison compareWithReference(const std::string& actual, const std::string& reference,
+                                const std::string& diff_path);
 
 /// Writes `image` like `dqpose render` would to the output folder, then expectFileMatchesGolden.
-void expectMatchesGolden(const std::string& name, const render::Image& image, const render::OutputOptions& out);
+void expectMatchesGolden(const std::string& name, const render::Image& image,
+                         const render::OutputOptions& out);
 
 /// Compares the image file `actual` with the reference `name` (or, with DQPOSE_UPDATE_GOLDEN=1,
 /// makes it the reference and skips the test); a failure leaves the file and a diff in the

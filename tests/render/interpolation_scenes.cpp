@@ -16,17 +16,21 @@ Keyframes goldenKeyframes() {
     Eigen::Vector3d axis;
     double deg;
   };
-  const Step steps[5] = {{{-0.88, 0.35, 0.93}, 110}, {{0.34, 0.14, 1.03}, 150}, {{0.27, 0.16, 0.97}, 172},
-                         {{0.33, 0.14, 0.96}, 140}, {{-0.41, 0.54, 0.56}, 110}};
-  const Eigen::Vector3d positions[6] = {{-4, 0, 0}, {-2.4, 1.3, 0.3}, {-0.8, -0.7, 0.6},
-                                        {0.8, 1.1, 0.2}, {2.4, -0.2, 0}, {4, 1, 0.1}};
+  const Step steps[5] = {{{-0.88, 0.35, 0.93}, 110},
+                         {{0.34, 0.14, 1.03}, 150},
+                         {{0.27, 0.16, 0.97}, 172},
+                         {{0.33, 0.14, 0.96}, 140},
+                         {{-0.41, 0.54, 0.56}, 110}};
+  const Eigen::Vector3d positions[6] = {{-4, 0, 0},      {-2.4, 1.3, 0.3}, {-0.8, -0.7, 0.6},
+                                        {0.8, 1.1, 0.2}, {2.4, -0.2, 0},   {4, 1, 0.1}};
   Keyframes keys;
   Eigen::Quaterniond q(Eigen::AngleAxisd(90 * kDeg, Eigen::Vector3d::UnitX()));
   for (int i = 0; i < 6; ++i) {
     if (i > 0) {
       const Step& s = steps[i - 1];
       q = Eigen::Quaterniond(Eigen::AngleAxisd(s.deg * kDeg, s.axis.normalized())) * q;
-      if (q.coeffs().dot(keys.rotation.back().coeffs()) < 0) q = dq::negated(q);  // on the side of the last
+      if (q.coeffs().dot(keys.rotation.back().coeffs()) < 0)
+        q = dq::negated(q);  // on the side of the last
     }
     keys.t_s.push_back(i);
     keys.rotation.push_back(q);
@@ -57,15 +61,18 @@ std::vector<GoldenMethod> goldenMethods() {
   return out;
 }
 
-render::PoseSampler interpolatedSampler(const Keyframes& keys, const dq::PoseInterpolatorOptions& options) {
-  auto curve = std::make_shared<const dq::PoseInterpolator<double>>(keys.t_s, keys.rotation, keys.position, options);
+render::PoseSampler interpolatedSampler(const Keyframes& keys,
+                                        const dq::PoseInterpolatorOptions& options) {
+  auto curve = std::make_shared<const dq::PoseInterpolator<double>>(keys.t_s, keys.rotation,
+                                                                    keys.position, options);
   return [curve](double t) {
     const dq::InterpolatedPose<double> p = curve->evaluate(t);
     return makePose(p.rotation, p.position);
   };
 }
 
-render::Image sphereImage(const Keyframes& keys, const render::PoseSampler& sampler, const std::string& label) {
+render::Image sphereImage(const Keyframes& keys, const render::PoseSampler& sampler,
+                          const std::string& label) {
   render::SphereCurve curve;
   curve.sampler = sampler;
   curve.start_s = keys.t_s.front();
@@ -90,8 +97,8 @@ render::Image strobeImage(const Keyframes& keys, const render::PoseSampler& samp
   s.camera.height = 240;
   render::setVerticalFieldOfView(s.camera, 36.0);
   s.camera.world_p_camera = Eigen::Vector3d(0.3, -5.2, 7.6);
-  s.camera.world_R_camera =
-      render::lookAtRotation(s.camera.world_p_camera, Eigen::Vector3d(0, 1.25, 0.5), Eigen::Vector3d::UnitZ());
+  s.camera.world_R_camera = render::lookAtRotation(
+      s.camera.world_p_camera, Eigen::Vector3d(0, 1.25, 0.5), Eigen::Vector3d::UnitZ());
   s.spp = 4;
   s.draw_trajectory = true;
   s.path_radius = 0.03f;

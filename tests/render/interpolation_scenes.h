@@ -6,7 +6,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <ostream>
 #include <string>
 #include <vector>
@@ -22,7 +21,8 @@ namespace dqpose::test {
 /// Keyframes world_T_body at t = 0, 1, ..., 5 s, as a user's file would hold them.
 struct Keyframes {
   std::vector<double> t_s;
-  std::vector<Eigen::Quaterniond> rotation;  ///< input signs: two antipodal flips (see goldenKeyframes)
+  std::vector<Eigen::Quaterniond>
+      rotation;  ///< input signs: two antipodal flips (see goldenKeyframes)
   std::vector<Eigen::Vector3d> position;
 };
 
@@ -44,11 +44,13 @@ std::vector<GoldenMethod> goldenMethods();
 inline void PrintTo(const GoldenMethod& m, std::ostream* os) { *os << m.name; }
 
 /// world_T_body(t) of the keys interpolated with `options` (dq::PoseInterpolator, clamped ends).
-render::PoseSampler interpolatedSampler(const Keyframes& keys, const dq::PoseInterpolatorOptions& options);
+render::PoseSampler interpolatedSampler(const Keyframes& keys,
+                                        const dq::PoseInterpolatorOptions& options);
 
 /// (a) The sphere view of `sampler` over the keys' span, titled `label`: 400x300, the default
 /// camera, dots every 0.1 s.
-render::Image sphereImage(const Keyframes& keys, const render::PoseSampler& sampler, const std::string& label);
+render::Image sphereImage(const Keyframes& keys, const render::PoseSampler& sampler,
+                          const std::string& label);
 
 /// (b) spot (scaled to 0.36) at the midpoints of 12 equal parts of the span, the path drawn with
 /// the keyframes marked, seen from above: 400x240. Spot's Y-up body frame stands upright at key 0.

@@ -4,7 +4,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -32,7 +31,8 @@ inline render::TriangleMesh boxMesh(const Eigen::Vector3f& half) {
     m.positions.emplace_back((i & 1) ? half.x() : -half.x(), (i & 2) ? half.y() : -half.y(),
                              (i & 4) ? half.z() : -half.z());
   }
-  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                           {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
   for (const auto& q : quads) {
     m.triangles.push_back({static_cast<std::uint32_t>(q[0]), static_cast<std::uint32_t>(q[1]),
                            static_cast<std::uint32_t>(q[2])});
@@ -44,7 +44,8 @@ inline render::TriangleMesh boxMesh(const Eigen::Vector3f& half) {
 }
 
 /// One sphere of radius r at `centre` (body frame).
-inline render::PointBody sphereBody(float r, const Eigen::Vector3f& centre = Eigen::Vector3f::Zero()) {
+inline render::PointBody sphereBody(float r,
+                                    const Eigen::Vector3f& centre = Eigen::Vector3f::Zero()) {
   render::PointBody b;
   b.cloud.source = "sphere";
   b.cloud.positions.push_back(centre);

@@ -71,20 +71,23 @@ TEST(BadInput, MissingFileDirectoryAndEmptyFile) {
   EXPECT_THAT([&] { render::loadMesh(dir.path().string()); },
               ::testing::ThrowsMessage<render::InputError>(HasSubstr("is a directory")));
   const std::string empty = dir.write("empty.stl", "");
-  EXPECT_THAT([&] { render::loadMesh(empty); }, ::testing::ThrowsMessage<render::InputError>(HasSubstr("empty")));
+  EXPECT_THAT([&] { render::loadMesh(empty); },
+              ::testing::ThrowsMessage<render::InputError>(HasSubstr("empty")));
 }
 
 TEST(BadInput, CorruptFilesAreRefused) {
   test::ScratchDir dir;
   // Binary PLY cut in the middle of its data.
   std::string ply =
-      "ply\nformat binary_little_endian 1.0\nelement vertex 100\nproperty float x\nproperty float y\n"
+      "ply\nformat binary_little_endian 1.0\nelement vertex 100\nproperty float x\nproperty float "
+      "y\n"
       "property float z\nelement face 50\nproperty list uchar int vertex_indices\nend_header\n";
   ply += std::string(37, '\x01');
   const std::string truncated = dir.write("cut.ply", ply);
   EXPECT_THROW(render::loadMesh(truncated), render::InputError);
   // A PLY header that never ends (assimp 5.2 would loop forever).
-  const std::string open_header = dir.write("open.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 5\n");
+  const std::string open_header =
+      dir.write("open.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 5\n");
   EXPECT_THAT([&] { render::loadMesh(open_header); },
               ::testing::ThrowsMessage<render::InputError>(HasSubstr("end_header")));
   EXPECT_THROW(render::loadPointCloud(open_header), render::InputError);
@@ -92,27 +95,33 @@ TEST(BadInput, CorruptFilesAreRefused) {
   // found `ply\nformat ascii\nend_header\xf6`).
   for (const char* glued : {"end_header\xf6\n0 0 0\n", "end_headerx\n0 0 0\n"}) {
     const std::string path = dir.write(
-        "glued.ply", std::string("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
-                                 "property float z\n") + glued);
+        "glued.ply",
+        std::string("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                    "property float z\n") +
+            glued);
     EXPECT_THAT([&] { render::loadPointCloud(path); },
                 ::testing::ThrowsMessage<render::InputError>(HasSubstr("end_header")));
     EXPECT_THROW(render::loadMesh(path), render::InputError);
   }
-  // "ply" glued to the next byte, or in capitals, is still PLY to assimp (and loops without end_header).
-  for (const char* magic : {"ply\xff\tformat ascii 1.0\nelement vertex 3\n", "PLY\nformat ascii 1.0\nelement vertex 3\n"}) {
+  // "ply" glued to the next byte, or in capitals, is still PLY to assimp (and loops without
+  // end_header).
+  for (const char* magic : {"ply\xff\tformat ascii 1.0\nelement vertex 3\n",
+                            "PLY\nformat ascii 1.0\nelement vertex 3\n"}) {
     const std::string path = dir.write("magic.ply", magic);
     EXPECT_THAT([&] { render::loadPointCloud(path); },
                 ::testing::ThrowsMessage<render::InputError>(HasSubstr("end_header")));
   }
   // An ASCII STL with a bad vertex (assimp leaks the half-built mesh: tools/sanitizers/lsan.supp).
   const std::string bad_vertex = dir.write(
-      "bad.stl", "solid t\nfacet normal 0 0 1\nouter loop\nvertex / 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\n"
-                 "endfacet\nendsolid t\n");
+      "bad.stl",
+      "solid t\nfacet normal 0 0 1\nouter loop\nvertex / 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\n"
+      "endfacet\nendsolid t\n");
   EXPECT_THROW(render::loadMesh(bad_vertex), render::InputError);
   // Random bytes with model extensions.
   std::string noise;
   for (int i = 0; i < 4096; ++i) noise.push_back(static_cast<char>((i * 7919 + 13) % 251));
-  for (const char* name : {"noise.stl", "noise.obj", "noise.ply", "noise.glb", "noise.fbx", "noise.dae"}) {
+  for (const char* name :
+       {"noise.stl", "noise.obj", "noise.ply", "noise.glb", "noise.fbx", "noise.dae"}) {
     SCOPED_TRACE(name);
     const std::string path = dir.write(name, noise);
     try {
@@ -139,9 +148,11 @@ TEST(BadInput, OffBodiesThatDoNotMatchTheirHeaderAreRefused) {
       {":\n0\n0\n \n:", "7: a face line must start with its number of corners"},
       {"3 0 1 2\n", "7: the file ends after 1 of 4 faces"},
       {"3 0 1 2\n3 0 1 4\n3 0 2 3\n3 1 2 3\n", "8: vertex index '4' is not in [0, 4)"},
-      {"3 0 1 2\n2 0 1\n3 0 2 3\n3 1 2 3\n", "8: a face line must start with its number of corners (3 or more), not '2'"},
+      {"3 0 1 2\n2 0 1\n3 0 2 3\n3 1 2 3\n",
+       "8: a face line must start with its number of corners (3 or more), not '2'"},
       {"3 0 1 2\n3 0 1\n3 0 2 3\n3 1 2 3\n", "8: the face lists fewer corners than it declares"},
-      {"3 0 1 2\n# a comment\n3 0 2 3\n3 1 2 3\n", "8: a '#' comment inside the vertex or face list"},
+      {"3 0 1 2\n# a comment\n3 0 2 3\n3 1 2 3\n",
+       "8: a '#' comment inside the vertex or face list"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.body);
@@ -151,20 +162,23 @@ TEST(BadInput, OffBodiesThatDoNotMatchTheirHeaderAreRefused) {
   }
   const std::string short_vertices = dir.write("short.off", "OFF 4 1 0\n0 0 0\n1 0\n");
   EXPECT_THAT([&] { render::loadMesh(short_vertices); },
-              ::testing::ThrowsMessage<render::InputError>(HasSubstr(":3: a vertex line needs three coordinates")));
+              ::testing::ThrowsMessage<render::InputError>(
+                  HasSubstr(":3: a vertex line needs three coordinates")));
   // The same file with a well-formed body loads (a comment before the counts, blank lines and a
   // colour after the indices are allowed).
-  const std::string good = dir.write(
-      "good.off", "OFF\n# tetrahedron\n4 4 6\n0 0 0\n1 0 0\n\n0 1 0\n0 0 1\n3 0 2 1\n\n3 0 1 3\n3 0 3 2 255 0 0\n3 1 2 3\n");
+  const std::string good = dir.write("good.off",
+                                     "OFF\n# tetrahedron\n4 4 6\n0 0 0\n1 0 0\n\n0 1 0\n0 0 1\n3 0 "
+                                     "2 1\n\n3 0 1 3\n3 0 3 2 255 0 0\n3 1 2 3\n");
   EXPECT_EQ(render::loadMesh(good).triangleCount(), 4u);
 }
 
 TEST(BadInput, HeadersDeclaringHugeCountsAreRefusedBeforeAllocating) {
   // assimp would allocate and zero every declared element (OutOfMemory.off: 16 GB).
   test::ScratchDir dir;
-  const std::string ply = dir.write("huge.ply",
-                                    "ply\nformat ascii 1.0\nelement vertex 900000000\nproperty float x\n"
-                                    "property float y\nproperty float z\nend_header\n0 0 0\n");
+  const std::string ply =
+      dir.write("huge.ply",
+                "ply\nformat ascii 1.0\nelement vertex 900000000\nproperty float x\n"
+                "property float y\nproperty float z\nend_header\n0 0 0\n");
   const std::string off = dir.write("huge.off", "OFF\n# a comment\n353535235358 6 0\n0 0 0\n");
   const std::string off2 = dir.write("huge2.off", "OFF 8 4000000000 0\n0 0 0\n");
   for (const std::string& path : {ply, off, off2}) {
@@ -186,7 +200,8 @@ TEST(BadInput, NonFiniteAndHugeVerticesAreRefusedBeforeAnyMerging) {
   // assimp's JoinIdenticalVertices would silently merge a NaN vertex with another one.
   for (const char* v : {"nan 1 0", "1e39 1 0", "1 -inf 0", "1e20 0 0"}) {
     SCOPED_TRACE(v);
-    const std::string path = dir.write("bad.obj", std::string("v 0 0 0\nv 1 0 0\nv ") + v + "\nf 1 2 3\n");
+    const std::string path =
+        dir.write("bad.obj", std::string("v 0 0 0\nv 1 0 0\nv ") + v + "\nf 1 2 3\n");
     EXPECT_THAT([&] { render::loadMesh(path); },
                 ::testing::ThrowsMessage<render::InputError>(HasSubstr("vertex 2")));
     EXPECT_THROW(render::loadPointCloud(path), render::InputError);
@@ -194,20 +209,27 @@ TEST(BadInput, NonFiniteAndHugeVerticesAreRefusedBeforeAnyMerging) {
   // In-memory bodies are checked by the scene too.
   render::TriangleMesh m = test::boxMesh({1, 1, 1});
   m.positions[3].y() = NAN;
-  EXPECT_THROW(render::Renderer(m, test::constantPose({}), test::timeline(0, 0, 30), validSettings()), render::InputError);
+  EXPECT_THROW(
+      render::Renderer(m, test::constantPose({}), test::timeline(0, 0, 30), validSettings()),
+      render::InputError);
 }
 
 TEST(BadInput, EmptyPointCloudsAreRefused) {
   test::ScratchDir dir;
-  const std::string ply0 = dir.write(
-      "zero.ply", "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\nproperty float z\nend_header\n");
+  const std::string ply0 = dir.write("zero.ply",
+                                     "ply\nformat ascii 1.0\nelement vertex 0\nproperty float "
+                                     "x\nproperty float y\nproperty float z\nend_header\n");
   EXPECT_THROW(render::loadPointCloud(ply0), render::InputError);
-  EXPECT_THROW(render::loadPointCloud(dir.write("empty.xyz", "\n\n# nothing\n")), render::InputError);
+  EXPECT_THROW(render::loadPointCloud(dir.write("empty.xyz", "\n\n# nothing\n")),
+               render::InputError);
   render::PointBody none;
   none.radius = 0.1f;
-  EXPECT_THROW(render::Renderer(none, test::constantPose({}), test::timeline(0, 0, 30), validSettings()), render::InputError);
+  EXPECT_THROW(
+      render::Renderer(none, test::constantPose({}), test::timeline(0, 0, 30), validSettings()),
+      render::InputError);
   render::PointBody zero_radius = test::sphereBody(0.0f);
-  EXPECT_THROW(render::Renderer(zero_radius, test::constantPose({}), test::timeline(0, 0, 30), validSettings()),
+  EXPECT_THROW(render::Renderer(zero_radius, test::constantPose({}), test::timeline(0, 0, 30),
+                                validSettings()),
                render::InputError);
 }
 
@@ -246,7 +268,8 @@ TEST(BadInput, NonFinitePoseFromTheTrajectoryIsAnInputError) {
   };
   render::Renderer r(test::boxMesh({0.5f, 0.5f, 0.5f}), bad, test::timeline(0, 1, 4), s);
   EXPECT_NO_THROW(r.renderFrame(0));
-  EXPECT_THAT([&] { r.renderFrame(3); }, ::testing::ThrowsMessage<render::InputError>(HasSubstr("not finite")));
+  EXPECT_THAT([&] { r.renderFrame(3); },
+              ::testing::ThrowsMessage<render::InputError>(HasSubstr("not finite")));
 }
 
 TEST(BadInput, SettingsOutOfRange) {
@@ -255,11 +278,13 @@ TEST(BadInput, SettingsOutOfRange) {
     s.camera = test::camera(16, 16, 20);
     render::Timeline t = test::timeline(0, 1, 10);
     mutate(s, t);
-    EXPECT_THROW(render::Renderer(test::sphereBody(0.5f), test::constantPose({}), t, s), render::InputError);
+    EXPECT_THROW(render::Renderer(test::sphereBody(0.5f), test::constantPose({}), t, s),
+                 render::InputError);
   };
   expectBad([](render::RenderSettings& s, render::Timeline&) { s.spp = 0; });
   expectBad([](render::RenderSettings& s, render::Timeline&) { s.spp = render::kMaxSpp + 1; });
-  expectBad([](render::RenderSettings& s, render::Timeline&) { s.ghosts = render::kMaxGhosts + 1; });
+  expectBad(
+      [](render::RenderSettings& s, render::Timeline&) { s.ghosts = render::kMaxGhosts + 1; });
   expectBad([](render::RenderSettings& s, render::Timeline&) { s.shutter = -0.5; });
   expectBad([](render::RenderSettings& s, render::Timeline&) { s.motion_keys = 1; });
   expectBad([](render::RenderSettings& s, render::Timeline&) { s.shading.ao_samples = -1; });
@@ -281,13 +306,41 @@ TEST(BadInput, SequenceChecksEverythingBeforeWriting) {
     EXPECT_FALSE(std::filesystem::exists(out_dir)) << what;
   };
   o.output_pattern = out_dir + "/f_%03d.png";
-  { auto b = o; b.first_frame = 5; expectRefused(b, "after the last frame"); }
-  { auto b = o; b.output_pattern = out_dir + "/f.png"; expectRefused(b, "no frame number"); }
-  { auto b = o; b.output_pattern = out_dir + "/f_%03d.jpg"; expectRefused(b, "unsupported image format"); }
-  { auto b = o; b.output_pattern = out_dir + "/f_%s.png"; expectRefused(b, "only %d-style"); }
-  { auto b = o; b.body.path = dir.file("missing.obj"); expectRefused(b, "no such file"); }
-  { auto b = o; b.timeline.end_s = -1; expectRefused(b, "no frames"); }
-  { auto b = o; b.settings.spp = 0; expectRefused(b, "spp"); }
+  {
+    auto b = o;
+    b.first_frame = 5;
+    expectRefused(b, "after the last frame");
+  }
+  {
+    auto b = o;
+    b.output_pattern = out_dir + "/f.png";
+    expectRefused(b, "no frame number");
+  }
+  {
+    auto b = o;
+    b.output_pattern = out_dir + "/f_%03d.jpg";
+    expectRefused(b, "unsupported image format");
+  }
+  {
+    auto b = o;
+    b.output_pattern = out_dir + "/f_%s.png";
+    expectRefused(b, "only %d-style");
+  }
+  {
+    auto b = o;
+    b.body.path = dir.file("missing.obj");
+    expectRefused(b, "no such file");
+  }
+  {
+    auto b = o;
+    b.timeline.end_s = -1;
+    expectRefused(b, "no frames");
+  }
+  {
+    auto b = o;
+    b.settings.spp = 0;
+    expectRefused(b, "spp");
+  }
   // A single frame may use a pattern without a number.
   auto one = o;
   one.first_frame = one.last_frame = 2;

@@ -19,7 +19,8 @@ render::PinholeCamera testCamera() {
   c.fy = 70;
   c.cx = 31.5;
   c.cy = 24.25;
-  c.world_R_camera = Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized()));
+  c.world_R_camera =
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized()));
   c.world_p_camera = Eigen::Vector3d(0.3, -1.0, 2.0);
   return c;
 }
@@ -30,7 +31,8 @@ TEST(Camera, ProjectInvertsDirectionThroughPixelCentres) {
     for (int i = 0; i < c.width; i += 5) {
       const double u = i + 0.5, v = j + 0.5;
       for (double depth : {0.1, 1.0, 50.0}) {
-        const Eigen::Vector3d p = c.world_p_camera + depth * (c.world_R_camera * c.directionCamera(u, v));
+        const Eigen::Vector3d p =
+            c.world_p_camera + depth * (c.world_R_camera * c.directionCamera(u, v));
         const auto uv = c.project(p);
         ASSERT_TRUE(uv.has_value());
         EXPECT_NEAR(uv->x(), u, 1e-9);
@@ -59,7 +61,7 @@ TEST(Camera, LookAtPointsZAtTargetAndYDown) {
   const Eigen::Quaterniond q = render::lookAtRotation(eye, target, up);
   const Eigen::Matrix3d r = q.toRotationMatrix();
   EXPECT_NEAR((r.col(2) - (target - eye).normalized()).norm(), 0, 1e-12);
-  EXPECT_LT(r.col(1).dot(up), 0);   // image y is down, so world up has a negative y component
+  EXPECT_LT(r.col(1).dot(up), 0);  // image y is down, so world up has a negative y component
   EXPECT_NEAR(r.col(0).dot(up), 0, 1e-12);  // no roll: x stays horizontal
   EXPECT_NEAR(r.determinant(), 1, 1e-12);
   EXPECT_NEAR((r.transpose() * r - Eigen::Matrix3d::Identity()).norm(), 0, 1e-12);
@@ -133,7 +135,8 @@ TEST(Timeline, FrameCountFollowsTheContract) {
   t.end_s = 2.0;
   t.fps = 30;
   EXPECT_EQ(t.frameCount(), 61);
-  for (std::int64_t k = 0; k < t.frameCount(); ++k) EXPECT_LE(t.frameTime(k), t.end_s + render::Timeline::kEndSlack_s);
+  for (std::int64_t k = 0; k < t.frameCount(); ++k)
+    EXPECT_LE(t.frameTime(k), t.end_s + render::Timeline::kEndSlack_s);
   EXPECT_GT(t.frameTime(t.frameCount()), t.end_s + render::Timeline::kEndSlack_s);
 }
 

@@ -42,7 +42,8 @@ TEST(Framing, AutoViewLooksThirtyDegreesDownAcrossTheWidestSpread) {
 TEST(Framing, PlaceToSeeAllKeepsEveryPointInsideAndFillsTheImage) {
   for (const double fov : {20.0, 45.0, 90.0}) {
     std::vector<Vector3d> points;
-    for (int i = 0; i < 50; ++i) points.emplace_back(3.0 * std::cos(i), 1.5 * std::sin(2.0 * i), 0.4 * std::sin(0.7 * i) + 10);
+    for (int i = 0; i < 50; ++i)
+      points.emplace_back(3.0 * std::cos(i), 1.5 * std::sin(2.0 * i), 0.4 * std::sin(0.7 * i) + 10);
     render::PinholeCamera cam = test::camera(320, 240, 100);
     render::setVerticalFieldOfView(cam, fov);
     cam.world_R_camera = render::autoViewRotation(points);
@@ -56,7 +57,8 @@ TEST(Framing, PlaceToSeeAllKeepsEveryPointInsideAndFillsTheImage) {
       EXPECT_LE(uv->x(), 320.0);
       EXPECT_GE(uv->y(), 0.0);
       EXPECT_LE(uv->y(), 240.0);
-      widest = std::max({widest, std::abs(uv->x() - 160.0) / 160.0, std::abs(uv->y() - 120.0) / 120.0});
+      widest =
+          std::max({widest, std::abs(uv->x() - 160.0) / 160.0, std::abs(uv->y() - 120.0) / 120.0});
     }
     EXPECT_GT(widest, 0.6) << fov << ": the points should fill most of the image";
   }
@@ -113,18 +115,23 @@ TEST(Ground, APlaneUnderTheBodyThatReceivesItsShadow) {
   render::RenderSettings s;
   s.camera = test::camera(96, 96, 80);
   s.camera.world_p_camera = Vector3d(0, 0, 6);
-  s.camera.world_R_camera = render::lookAtRotation(Vector3d(0, 0, 6), Vector3d::Zero(), Vector3d::UnitY());
-  s.shading.key_direction_camera = Eigen::Vector3f(1.0f, 0.0f, -1.0f).normalized();  // 45 deg from the right
-  const render::PoseSampler above = test::constantPose(test::makePose(Eigen::Quaterniond::Identity(), Vector3d(0, 0, 1)));
+  s.camera.world_R_camera =
+      render::lookAtRotation(Vector3d(0, 0, 6), Vector3d::Zero(), Vector3d::UnitY());
+  s.shading.key_direction_camera =
+      Eigen::Vector3f(1.0f, 0.0f, -1.0f).normalized();  // 45 deg from the right
+  const render::PoseSampler above =
+      test::constantPose(test::makePose(Eigen::Quaterniond::Identity(), Vector3d(0, 0, 1)));
   render::Renderer plain(test::boxMesh({0.5f, 0.5f, 0.5f}), above, test::timeline(0, 0, 1), s);
   render::FrameStats without;
   plain.renderFrame(0, &without);
   s.ground = true;
-  render::Renderer with_ground(test::boxMesh({0.5f, 0.5f, 0.5f}), above, test::timeline(0, 0, 1), s);
+  render::Renderer with_ground(test::boxMesh({0.5f, 0.5f, 0.5f}), above, test::timeline(0, 0, 1),
+                               s);
   render::FrameStats with;
   const render::Image img = with_ground.renderFrame(0, &with);
-  EXPECT_GT(with.covered_pixels, without.covered_pixels + 2000);  // the plane fills the view around the box
-  EXPECT_GT(with.secondary_rays, 0u);                             // shadow rays (--ground turns them on)
+  EXPECT_GT(with.covered_pixels,
+            without.covered_pixels + 2000);  // the plane fills the view around the box
+  EXPECT_GT(with.secondary_rays, 0u);        // shadow rays (--ground turns them on)
   // The shadow lies on the side away from the light (image x < box), the lit ground on the other.
   // Box image: i in ~39..57; its shadow (1 m high, 45 deg) reaches i ~27 on the left.
   const double shadowed = meanRed(img, 29, 35, 44, 52), lit = meanRed(img, 62, 68, 44, 52);
@@ -179,8 +186,10 @@ TEST(BodyPlacement, UpAxisAndModelTransform) {
   for (std::size_t i = 0; i < base.positions.size(); i += 97) {
     const Vector3d want = placed.offset + 2.0 * r * base.positions[i].cast<double>();
     EXPECT_LT((moved.positions[i].cast<double>() - want).norm(), 1e-5) << i;
-    if (base.normals.size() == base.positions.size() && moved.normals.size() == moved.positions.size()) {
-      EXPECT_LT((moved.normals[i].cast<double>() - r * base.normals[i].cast<double>()).norm(), 1e-5) << i;
+    if (base.normals.size() == base.positions.size() &&
+        moved.normals.size() == moved.positions.size()) {
+      EXPECT_LT((moved.normals[i].cast<double>() - r * base.normals[i].cast<double>()).norm(), 1e-5)
+          << i;
     }
   }
   placed.rotation = Eigen::Quaterniond(0.0, 0.0, 0.0, 0.0);

@@ -63,7 +63,8 @@ render::PinholeCamera offsetCamera() {
   c.cx = 77.25;  // off-centre principal point
   c.cy = 63.5;
   c.world_p_camera = Vector3d(0.5, -0.3, -4.0);
-  c.world_R_camera = render::lookAtRotation(c.world_p_camera, Vector3d(0.25, 0.05, 1.0), Vector3d(0.2, -1.0, 0.1));
+  c.world_R_camera =
+      render::lookAtRotation(c.world_p_camera, Vector3d(0.25, 0.05, 1.0), Vector3d(0.2, -1.0, 0.1));
   return c;
 }
 
@@ -74,7 +75,8 @@ struct MaskCheck {
 TEST(Geometric, BoxMaskEqualsItsAnalyticProjection) {
   const Eigen::Vector3f half(0.6f, 0.4f, 0.5f);
   const render::Pose pose =
-      test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Vector3d(1, 1, 0.3).normalized())), Vector3d(0.2, 0.1, 1.0));
+      test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Vector3d(1, 1, 0.3).normalized())),
+                     Vector3d(0.2, 0.1, 1.0));
   render::RenderSettings s;
   s.camera = offsetCamera();
   render::Renderer r(test::boxMesh(half), test::constantPose(pose), test::timeline(0, 0, 30), s);
@@ -82,7 +84,8 @@ TEST(Geometric, BoxMaskEqualsItsAnalyticProjection) {
 
   std::vector<Vector2d> corners;
   for (int i = 0; i < 8; ++i) {
-    const Vector3d b((i & 1) ? half.x() : -half.x(), (i & 2) ? half.y() : -half.y(), (i & 4) ? half.z() : -half.z());
+    const Vector3d b((i & 1) ? half.x() : -half.x(), (i & 2) ? half.y() : -half.y(),
+                     (i & 4) ? half.z() : -half.z());
     const auto uv = s.camera.project(pose.rotation * b + pose.position);
     ASSERT_TRUE(uv.has_value());
     corners.push_back(*uv);
@@ -115,10 +118,12 @@ TEST(Geometric, SphereMaskEqualsRaySphereTest) {
   const float radius = 0.45f;
   const Eigen::Vector3f offset(0.3f, -0.2f, 0.1f);
   const render::Pose pose =
-      test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(1.1, Vector3d(0.2, 1, 0).normalized())), Vector3d(0.1, 0.2, 0.8));
+      test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(1.1, Vector3d(0.2, 1, 0).normalized())),
+                     Vector3d(0.1, 0.2, 0.8));
   render::RenderSettings s;
   s.camera = offsetCamera();
-  render::Renderer r(test::sphereBody(radius, offset), test::constantPose(pose), test::timeline(0, 0, 30), s);
+  render::Renderer r(test::sphereBody(radius, offset), test::constantPose(pose),
+                     test::timeline(0, 0, 30), s);
   const render::Image img = r.renderFrame(0);
   const Vector3d centre = pose.rotation * offset.cast<double>() + pose.position;
   MaskCheck c;
@@ -143,7 +148,8 @@ TEST(Geometric, SphereMaskEqualsRaySphereTest) {
 /// Centre of the image ellipse of a sphere (camera-frame centre C, radius r): the conic
 /// x^T (C C^T - (|C|^2 - r^2) I) x = 0 on the plane z = 1, centre -A^-1 b, then to pixels.
 Vector2d ellipseCentre(const render::PinholeCamera& cam, const Vector3d& c_cam, double r) {
-  const Eigen::Matrix3d m = c_cam * c_cam.transpose() - (c_cam.squaredNorm() - r * r) * Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d m =
+      c_cam * c_cam.transpose() - (c_cam.squaredNorm() - r * r) * Eigen::Matrix3d::Identity();
   const Vector2d p = -m.topLeftCorner<2, 2>().inverse() * m.topRightCorner<2, 1>();
   return {cam.fx * p.x() + cam.cx, cam.fy * p.y() + cam.cy};
 }
@@ -212,7 +218,8 @@ TEST(Geometric, MotionBlurFollowsTheCurvedPathNotTheChord) {
     for (int deg = -80; deg <= 80; deg += 20) {
       const double a = deg * M_PI / 180.0;
       EXPECT_GT(windowAlpha(img, 48 + static_cast<int>(std::lround(20 * std::cos(a))),
-                            48 + static_cast<int>(std::lround(20 * std::sin(a)))), 0.5)
+                            48 + static_cast<int>(std::lround(20 * std::sin(a)))),
+                0.5)
           << deg << " deg";
     }
   }
@@ -233,8 +240,8 @@ TEST(Geometric, SpinningBodyBlursAroundItsAxis) {
   s.spp = 64;
   s.shutter = 1.0;
   const double spin = M_PI / 0.1;
-  render::Renderer r(test::sphereBody(0.15f, Eigen::Vector3f(1, 0, 0)), test::circlePath(0.0, 5.0, 0.0, spin),
-                     test::timeline(0.0, 1.0, 10.0), s);
+  render::Renderer r(test::sphereBody(0.15f, Eigen::Vector3f(1, 0, 0)),
+                     test::circlePath(0.0, 5.0, 0.0, spin), test::timeline(0.0, 1.0, 10.0), s);
   const render::Image img = r.renderFrame(0);
   double centre = 0, ring = 0;
   for (int j = 46; j <= 50; ++j) {
@@ -254,7 +261,8 @@ TEST(Geometric, MotionKeysRefineUntilTheyFollowTheTrajectory) {
     p.position = Vector3d(2 * t, -t, 0.5);
     return p;
   };
-  EXPECT_EQ(render::motionKeys(line, 0.0, 1.0, 1.0, 1e-3).size(), static_cast<std::size_t>(render::kMinMotionKeys));
+  EXPECT_EQ(render::motionKeys(line, 0.0, 1.0, 1.0, 1e-3).size(),
+            static_cast<std::size_t>(render::kMinMotionKeys));
   // A curve needs more keys, and the interpolated keys then stay within tolerance.
   const render::PoseSampler curve = test::circlePath(1.0, 5.0, 3.0, 5.0);
   const std::vector<render::Pose> keys = render::motionKeys(curve, 0.0, 1.0, 0.5, 1e-3);
@@ -265,25 +273,30 @@ TEST(Geometric, MotionKeysRefineUntilTheyFollowTheTrajectory) {
     const double u = i / 1000.0;
     const render::Pose a = render::interpolateKeys(keys, u);
     const render::Pose b = curve(u);
-    worst = std::max(worst, (a.position - b.position).norm() + 0.5 * a.rotation.angularDistance(b.rotation));
+    worst = std::max(
+        worst, (a.position - b.position).norm() + 0.5 * a.rotation.angularDistance(b.rotation));
   }
   EXPECT_LT(worst, 2e-3);
   // Key signs are aligned for Embree's interpolation.
-  for (std::size_t i = 1; i < keys.size(); ++i) EXPECT_GE(keys[i - 1].rotation.coeffs().dot(keys[i].rotation.coeffs()), 0);
+  for (std::size_t i = 1; i < keys.size(); ++i)
+    EXPECT_GE(keys[i - 1].rotation.coeffs().dot(keys[i].rotation.coeffs()), 0);
   // A fixed count is honoured exactly.
   EXPECT_EQ(render::motionKeys(curve, 0.0, 1.0, 0.5, 1e-3, 7).size(), 7u);
 }
 
 TEST(Geometric, StationaryBodyWithMotionBlurEqualsNoBlur) {
   const render::Pose pose =
-      test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(0.9, Vector3d(0.3, 1, 0.2).normalized())), Vector3d(0, 0, 3.2));
+      test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(0.9, Vector3d(0.3, 1, 0.2).normalized())),
+                     Vector3d(0, 0, 3.2));
   render::RenderSettings s;
   s.camera = test::camera(96, 72, 90);
   s.spp = 8;
   s.shading.shadows = true;
-  render::Renderer still(render::loadMesh(test::spotPath()), test::constantPose(pose), test::timeline(0, 1, 10), s);
+  render::Renderer still(render::loadMesh(test::spotPath()), test::constantPose(pose),
+                         test::timeline(0, 1, 10), s);
   s.shutter = 1.0;
-  render::Renderer blurred(render::loadMesh(test::spotPath()), test::constantPose(pose), test::timeline(0, 1, 10), s);
+  render::Renderer blurred(render::loadMesh(test::spotPath()), test::constantPose(pose),
+                           test::timeline(0, 1, 10), s);
   render::FrameStats stats;
   const render::Image a = still.renderFrame(3);
   const render::Image b = blurred.renderFrame(3, &stats);
@@ -292,7 +305,9 @@ TEST(Geometric, StationaryBodyWithMotionBlurEqualsNoBlur) {
   for (std::size_t p = 0; p < a.rgba.size(); p += 4) {
     covered += a.rgba[p + 3] > 0 ? 1 : 0;
     float diff = 0;
-    for (int c = 0; c < 4; ++c) diff = std::max(diff, std::abs(a.rgba[p + static_cast<std::size_t>(c)] - b.rgba[p + static_cast<std::size_t>(c)]));
+    for (int c = 0; c < 4; ++c)
+      diff = std::max(diff, std::abs(a.rgba[p + static_cast<std::size_t>(c)] -
+                                     b.rgba[p + static_cast<std::size_t>(c)]));
     different += diff > 1e-4f ? 1 : 0;
   }
   EXPECT_GT(covered, 1000u);
@@ -369,7 +384,8 @@ TEST(Geometric, SplitRunsWriteByteIdenticalFiles) {
   const render::PoseSampler path = test::circlePath(0.5, 3.0, 2.0, 4.0);
   for (const std::string ext : {"png", "exr"}) {
     SCOPED_TRACE(ext);
-    const std::string full = dir.file("full_" + ext), part = dir.file("part_" + ext), one = dir.file("one_" + ext);
+    const std::string full = dir.file("full_" + ext), part = dir.file("part_" + ext),
+                      one = dir.file("one_" + ext);
     o.first_frame = 0;
     o.last_frame = -1;
     o.output_pattern = full + "/f_%03d." + ext;
@@ -396,7 +412,8 @@ TEST(Geometric, SplitRunsWriteByteIdenticalFiles) {
     EXPECT_EQ(test::readBytes(full + "/" + names[4]), test::readBytes(one + "/" + names[4]));
     // Exactly the frames, no temporary files left behind.
     std::vector<std::string> listed;
-    for (const auto& e : std::filesystem::directory_iterator(part)) listed.push_back(e.path().filename().string());
+    for (const auto& e : std::filesystem::directory_iterator(part))
+      listed.push_back(e.path().filename().string());
     std::sort(listed.begin(), listed.end());
     EXPECT_EQ(listed, names);
     EXPECT_NE(test::readBytes(full + "/" + names[1]), test::readBytes(full + "/" + names[2]));

@@ -13,10 +13,10 @@
 #include <fstream>
 #include <string>
 
+#include "golden_compare.h"
 #include "render/image_output.h"
 #include "render/point_cloud.h"
 #include "render/renderer.h"
-#include "golden_compare.h"
 #include "render_testing.h"
 
 using namespace dqpose;
@@ -42,7 +42,8 @@ OIIO::ImageBuf testCard() {
 }
 
 /// testCard with `count` pixels (x0 + k, k), k < count, changed by `delta_255` / 255 in green.
-std::string writeCard(const test::ScratchDir& dir, const std::string& name, int count, int delta_255, int x0 = 0) {
+std::string writeCard(const test::ScratchDir& dir, const std::string& name, int count,
+                      int delta_255, int x0 = 0) {
   OIIO::ImageBuf buf = testCard();
   for (int k = 0; k < count; ++k) {
     float px[4];
@@ -62,10 +63,12 @@ TEST(GoldenHarness, ToleranceIsPerChannelAndPerImage) {
   const std::string reference = writeCard(dir, "reference", 0, 0);
   const std::string diff = dir.file("diff.png");
   EXPECT_TRUE(compareWithReference(writeCard(dir, "same", 0, 0), reference, diff).ok);
-  const Comparison small = compareWithReference(writeCard(dir, "small", 40, 4), reference, diff);  // 4 / 255 < 0.016
+  const Comparison small =
+      compareWithReference(writeCard(dir, "small", 40, 4), reference, diff);  // 4 / 255 < 0.016
   EXPECT_TRUE(small.ok) << small.error;
   EXPECT_EQ(small.nfail, 0u);
-  const Comparison three = compareWithReference(writeCard(dir, "three", 3, 5), reference, diff);  // 5 / 255 > 0.016
+  const Comparison three =
+      compareWithReference(writeCard(dir, "three", 3, 5), reference, diff);  // 5 / 255 > 0.016
   EXPECT_TRUE(three.ok) << three.error;
   EXPECT_EQ(three.nfail, 3u);
   EXPECT_FALSE(std::filesystem::exists(diff)) << "no diff image when the comparison passes";
@@ -74,7 +77,8 @@ TEST(GoldenHarness, ToleranceIsPerChannelAndPerImage) {
   EXPECT_EQ(four.error, "");
   EXPECT_EQ(four.nfail, 4u);
   // Colour where alpha is 0 is invisible: OpenImageIO reads PNG premultiplied, so it never counts.
-  const Comparison hidden = compareWithReference(writeCard(dir, "hidden", 10, 60, 50), reference, diff);
+  const Comparison hidden =
+      compareWithReference(writeCard(dir, "hidden", 10, 60, 50), reference, diff);
   EXPECT_TRUE(hidden.ok) << hidden.error;
   EXPECT_EQ(hidden.nfail, 0u);
 }
@@ -105,7 +109,8 @@ TEST(GoldenHarness, FailureWritesAnAmplifiedDiffImage) {
   // A size mismatch is an error, not a diff.
   OIIO::ImageBuf small(OIIO::ImageSpec(8, 8, 4, OIIO::TypeDesc::UINT8));
   ASSERT_TRUE(small.write(dir.file("small.png")));
-  const Comparison shape = compareWithReference(dir.file("small.png"), reference, dir.file("shape_diff.png"));
+  const Comparison shape =
+      compareWithReference(dir.file("small.png"), reference, dir.file("shape_diff.png"));
   EXPECT_FALSE(shape.ok);
   EXPECT_NE(shape.error, "");
 }
@@ -114,9 +119,11 @@ TEST(GoldenHarness, FailureWritesAnAmplifiedDiffImage) {
 render::PoseSampler spotPath() {
   return [](double t) {
     render::Pose p;
-    p.position = Eigen::Vector3d(1.2 * std::sin(1.3 * t), 0.25 * std::sin(2.6 * t), 0.6 * std::cos(1.3 * t));
-    p.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(1.4 * t, Eigen::Vector3d::UnitY())) *
-                 Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * std::sin(3 * t), Eigen::Vector3d::UnitX()));
+    p.position =
+        Eigen::Vector3d(1.2 * std::sin(1.3 * t), 0.25 * std::sin(2.6 * t), 0.6 * std::cos(1.3 * t));
+    p.rotation =
+        Eigen::Quaterniond(Eigen::AngleAxisd(1.4 * t, Eigen::Vector3d::UnitY())) *
+        Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * std::sin(3 * t), Eigen::Vector3d::UnitX()));
     return p;
   };
 }
@@ -127,7 +134,8 @@ render::PinholeCamera goldenCamera(int w, int h) {
   c.height = h;
   render::setVerticalFieldOfView(c, 40.0);
   c.world_p_camera = Eigen::Vector3d(0.4, 1.6, 4.6);
-  c.world_R_camera = render::lookAtRotation(c.world_p_camera, Eigen::Vector3d(0, 0.1, 0), Eigen::Vector3d(0, 1, 0));
+  c.world_R_camera = render::lookAtRotation(c.world_p_camera, Eigen::Vector3d(0, 0.1, 0),
+                                            Eigen::Vector3d(0, 1, 0));
   return c;
 }
 
@@ -159,8 +167,10 @@ TEST(Golden, PointCloudFromXyzText) {
   for (int i = 0; i < 360; ++i) {
     for (int j = 0; j < 12; ++j) {
       const double u = 2 * M_PI * i / 360.0, v = 2 * M_PI * j / 12.0;
-      const Eigen::Vector3d c(std::sin(u) + 2 * std::sin(2 * u), std::cos(u) - 2 * std::cos(2 * u), -std::sin(3 * u));
-      const Eigen::Vector3d dc(std::cos(u) + 4 * std::cos(2 * u), -std::sin(u) + 4 * std::sin(2 * u), -3 * std::cos(3 * u));
+      const Eigen::Vector3d c(std::sin(u) + 2 * std::sin(2 * u), std::cos(u) - 2 * std::cos(2 * u),
+                              -std::sin(3 * u));
+      const Eigen::Vector3d dc(std::cos(u) + 4 * std::cos(2 * u),
+                               -std::sin(u) + 4 * std::sin(2 * u), -3 * std::cos(3 * u));
       const Eigen::Vector3d t = dc.normalized();
       const Eigen::Vector3d n = t.cross(Eigen::Vector3d(0, 0, 1)).normalized();
       const Eigen::Vector3d b = t.cross(n);
@@ -179,8 +189,10 @@ TEST(Golden, PointCloudFromXyzText) {
   render::RenderSettings s;
   s.camera = goldenCamera(160, 120);
   s.spp = 2;
-  render::Renderer r(body, test::constantPose(test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX())),
-                                                               Eigen::Vector3d(0, 0.1, 0))),
+  render::Renderer r(body,
+                     test::constantPose(test::makePose(
+                         Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX())),
+                         Eigen::Vector3d(0, 0.1, 0))),
                      test::timeline(0, 0, 30), s);
   const render::Image img = r.renderFrame(0);
   EXPECT_GT(coverage(img), 0.05);
@@ -199,7 +211,8 @@ TEST(Golden, MotionBlur) {
   EXPECT_GE(stats.motion_keys, 3);
   // Blur makes partial coverage.
   int partial = 0;
-  for (std::size_t i = 3; i < img.rgba.size(); i += 4) partial += (img.rgba[i] > 0.05f && img.rgba[i] < 0.95f) ? 1 : 0;
+  for (std::size_t i = 3; i < img.rgba.size(); i += 4)
+    partial += (img.rgba[i] > 0.05f && img.rgba[i] < 0.95f) ? 1 : 0;
   EXPECT_GT(partial, 300);
   expectMatchesGolden("motion_blur", img, {});
 }
@@ -221,8 +234,9 @@ TEST(Golden, TrajectoryOverlayAndGhosts) {
 }
 
 TEST(GoldenDocs, ReadmePicturesAreCopiesOfTheReferences) {
-  // README.md shows docs/images/*.png (plots are in docs/images/plots/): each must be the reference of the same name, byte for
-  // byte (after regenerating, copy them as the README's "Pictures" section says).
+  // README.md shows docs/images/*.png (plots are in docs/images/plots/): each must be the reference
+  // of the same name, byte for byte (after regenerating, copy them as the README's "Pictures"
+  // section says).
   if (test::updatingGolden()) GTEST_SKIP() << "references are being rewritten";
   const std::filesystem::path docs = test::sourceDir() + "/docs/images";
   int pictures = 0;

@@ -27,8 +27,11 @@ using namespace dqpose;
 
 namespace {
 
-// The authors' calibration (tests/data/mocap2gt/real/mocap2gt_calib.yaml), as tools/demo.sh passes it.
-const char* const kExtrinsic = "--extrinsic=-0.007117477,0.044528666,-0.048920956,0.579779597,-0.415983546,0.445214733,-0.540922499";
+// The authors' calibration (tests/data/mocap2gt/real/mocap2gt_calib.yaml), as tools/demo.sh passes
+// it.
+const char* const kExtrinsic =
+    "--extrinsic=-0.007117477,0.044528666,-0.048920956,0.579779597,-0.415983546,0.445214733,-0."
+    "540922499";
 const char* const kTimeOffset = "1034771.506637179";
 constexpr double kTimeOffsetS = 1034771.506637179;
 
@@ -52,27 +55,73 @@ std::string sliceLines(const std::string& path, double t0, double t1, double sca
 TEST(GoldenFused, RawVersusFusedSphereViewAndStrobe) {
   const std::string data = test::dataDir() + "/mocap2gt/real";
   const test::ScratchDir dir;
-  const std::string raw = dir.write("mocap_30hz.tum", sliceLines(data + "/mocap_data.txt", 28, 34, 1.0, 10));
-  const std::string at = dir.write("times_300hz.tum", sliceLines(data + "/mocap_data.txt", 29, 33, 1.0, 1));
-  const std::string imu =
-      dir.write("imu.csv", sliceLines(data + "/imu_data.txt", 28 + kTimeOffsetS, 34 + kTimeOffsetS, 1e-9, 1));
+  const std::string raw =
+      dir.write("mocap_30hz.tum", sliceLines(data + "/mocap_data.txt", 28, 34, 1.0, 10));
+  const std::string at =
+      dir.write("times_300hz.tum", sliceLines(data + "/mocap_data.txt", 29, 33, 1.0, 1));
+  const std::string imu = dir.write(
+      "imu.csv", sliceLines(data + "/imu_data.txt", 28 + kTimeOffsetS, 34 + kTimeOffsetS, 1e-9, 1));
   const std::string fused = dir.file("fused.tum");
-  test::RunResult r = test::runDqpose({"fuse", "--poses", raw, "--imu", imu, kExtrinsic, "--time-offset", kTimeOffset,
-                                           "--at", at, "--quiet", "-o", fused});
+  test::RunResult r =
+      test::runDqpose({"fuse", "--poses", raw, "--imu", imu, kExtrinsic, "--time-offset",
+                       kTimeOffset, "--at", at, "--quiet", "-o", fused});
   ASSERT_EQ(r.exit_code, 0) << r;
 
   const std::string sphere = dir.file("fused_sphere.png");
-  r = test::runDqpose({"render", "--sphere", "--trajectory", raw, "--trajectory", fused, "--label",
-                         "motion capture, 30 Hz", "--label", "fused with the IMU", "--start", "29", "--end", "33",
-                         "--zoom", "--size", "720x240", "--spp", "8", "--quiet", "-o", sphere});
+  r = test::runDqpose({"render",
+                       "--sphere",
+                       "--trajectory",
+                       raw,
+                       "--trajectory",
+                       fused,
+                       "--label",
+                       "motion capture, 30 Hz",
+                       "--label",
+                       "fused with the IMU",
+                       "--start",
+                       "29",
+                       "--end",
+                       "33",
+                       "--zoom",
+                       "--size",
+                       "720x240",
+                       "--spp",
+                       "8",
+                       "--quiet",
+                       "-o",
+                       sphere});
   ASSERT_EQ(r.exit_code, 0) << r;
   test::expectFileMatchesGolden("fused_sphere", sphere);
 
   const std::string strobe = dir.file("fused_strobe.png");
-  r = test::runDqpose({"render", "--trajectory", fused, "--mesh", test::spotPath(), "--scale", "0.12", "--strobe", "12",
-                         "--draw-trajectory", "--path-radius", "0.005", "--start", "29", "--end", "33", "--size",
-                         "400x240", "--fov", "32", "--look-at=1.4,0.5,2.3,-0.48,0.35,1.37,0,0,1", "--spp", "4",
-                         "--background", "1,1,1", "--quiet", "-o", strobe});
+  r = test::runDqpose({"render",
+                       "--trajectory",
+                       fused,
+                       "--mesh",
+                       test::spotPath(),
+                       "--scale",
+                       "0.12",
+                       "--strobe",
+                       "12",
+                       "--draw-trajectory",
+                       "--path-radius",
+                       "0.005",
+                       "--start",
+                       "29",
+                       "--end",
+                       "33",
+                       "--size",
+                       "400x240",
+                       "--fov",
+                       "32",
+                       "--look-at=1.4,0.5,2.3,-0.48,0.35,1.37,0,0,1",
+                       "--spp",
+                       "4",
+                       "--background",
+                       "1,1,1",
+                       "--quiet",
+                       "-o",
+                       strobe});
   ASSERT_EQ(r.exit_code, 0) << r;
   test::expectFileMatchesGolden("fused_strobe", strobe);
 }

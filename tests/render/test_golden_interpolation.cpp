@@ -9,8 +9,9 @@
 //    apart);
 //  - curves with deliberate bugs (the long way round on the near-pi step; no sign alignment of
 //    the input keys) render images the comparison rejects.
-// Regenerate: DQPOSE_UPDATE_GOLDEN=1 build/bin/render_tests --gtest_filter='GoldenInterpolation*', then
-// run the same without DQPOSE_UPDATE_GOLDEN (the set checks are skipped while references are written).
+// Regenerate: DQPOSE_UPDATE_GOLDEN=1 build/bin/render_tests --gtest_filter='GoldenInterpolation*',
+// then run the same without DQPOSE_UPDATE_GOLDEN (the set checks are skipped while references are
+// written).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -52,57 +53,68 @@ TEST_P(GoldenInterpolation, SphereViewAndStrobe) {
   const test::GoldenMethod& m = GetParam();
   const test::Keyframes keys = test::goldenKeyframes();
   const render::PoseSampler sampler = test::interpolatedSampler(keys, m.options);
-  test::expectMatchesGolden("interp_" + m.name + "_sphere", test::sphereImage(keys, sampler, m.label),
-                             test::goldenOutput());
-  test::expectMatchesGolden("interp_" + m.name + "_strobe", test::strobeImage(keys, sampler), test::goldenOutput());
+  test::expectMatchesGolden("interp_" + m.name + "_sphere",
+                            test::sphereImage(keys, sampler, m.label), test::goldenOutput());
+  test::expectMatchesGolden("interp_" + m.name + "_strobe", test::strobeImage(keys, sampler),
+                            test::goldenOutput());
 }
 
-INSTANTIATE_TEST_SUITE_P(GoldenInterpolationMethods, GoldenInterpolation, ::testing::ValuesIn(test::goldenMethods()),
-                         [](const ::testing::TestParamInfo<test::GoldenMethod>& p) { return p.param.name; });
+INSTANTIATE_TEST_SUITE_P(GoldenInterpolationMethods, GoldenInterpolation,
+                         ::testing::ValuesIn(test::goldenMethods()),
+                         [](const ::testing::TestParamInfo<test::GoldenMethod>& p) {
+                           return p.param.name;
+                         });
 
 TEST(GoldenInterpolationSet, EveryPairOfMethodsDiffersInAtLeastOneImage) {
   // On the references themselves: the golden set must tell every two methods apart.
-  if (test::updatingGolden()) GTEST_SKIP() << "references are being rewritten: run again without DQPOSE_UPDATE_GOLDEN";
+  if (test::updatingGolden())
+    GTEST_SKIP() << "references are being rewritten: run again without DQPOSE_UPDATE_GOLDEN";
   const std::vector<test::GoldenMethod> methods = test::goldenMethods();
   for (std::size_t i = 0; i < methods.size(); ++i) {
     for (std::size_t j = i + 1; j < methods.size(); ++j) {
       std::string seen;
       bool differ = false;
       for (const char* kind : {"sphere", "strobe"}) {
-        const Comparison c =
-            test::compareWithReference(test::goldenPath("interp_" + methods[i].name + "_" + kind),
-                                        test::goldenPath("interp_" + methods[j].name + "_" + kind), "");
+        const Comparison c = test::compareWithReference(
+            test::goldenPath("interp_" + methods[i].name + "_" + kind),
+            test::goldenPath("interp_" + methods[j].name + "_" + kind), "");
         ASSERT_EQ(c.error, "") << methods[i].name << " / " << methods[j].name << " " << kind;
         seen += std::string(" ") + kind + ": " + std::to_string(c.nfail) + " failing pixels;";
         differ = differ || !c.ok;
       }
       EXPECT_TRUE(differ) << methods[i].name << " and " << methods[j].name
                           << " look the same within the tolerance:" << seen;
-      std::printf("%-14s %-14s%s\n", methods[i].name.c_str(), methods[j].name.c_str(), seen.c_str());
+      std::printf("%-14s %-14s%s\n", methods[i].name.c_str(), methods[j].name.c_str(),
+                  seen.c_str());
     }
   }
 }
 
 /// Renders both pictures of `wrong` and compares them with the references of `method`: each must
 /// fail, by far more pixels than the tolerance allows (writes them to the output folder).
-void expectRejected(const std::string& tag, const render::PoseSampler& wrong, const std::string& method) {
-  if (test::updatingGolden()) GTEST_SKIP() << "references are being rewritten: run again without DQPOSE_UPDATE_GOLDEN";
+void expectRejected(const std::string& tag, const render::PoseSampler& wrong,
+                    const std::string& method) {
+  if (test::updatingGolden())
+    GTEST_SKIP() << "references are being rewritten: run again without DQPOSE_UPDATE_GOLDEN";
   const test::Keyframes keys = test::goldenKeyframes();
   const std::filesystem::path out = DQPOSE_RENDER_TEST_OUTPUT_DIR;
   std::filesystem::create_directories(out);
   const struct {
     const char* kind;
     render::Image image;
-  } pictures[] = {{"sphere", test::sphereImage(keys, wrong, method)}, {"strobe", test::strobeImage(keys, wrong)}};
+  } pictures[] = {{"sphere", test::sphereImage(keys, wrong, method)},
+                  {"strobe", test::strobeImage(keys, wrong)}};
   for (const auto& p : pictures) {
     const std::string actual = (out / (tag + "_" + p.kind + ".png")).string();
     render::writeImage(actual, p.image, test::goldenOutput());
-    const Comparison c = test::compareWithReference(actual, test::goldenPath("interp_" + method + "_" + p.kind),
-                                                     (out / (tag + "_" + p.kind + "_diff.png")).string());
+    const Comparison c =
+        test::compareWithReference(actual, test::goldenPath("interp_" + method + "_" + p.kind),
+                                   (out / (tag + "_" + p.kind + "_diff.png")).string());
     ASSERT_EQ(c.error, "") << tag << " " << p.kind;
     EXPECT_FALSE(c.ok) << tag << " " << p.kind << ": a wrong curve passed the comparison";
     EXPECT_GT(static_cast<double>(c.nfail), 5 * test::kFailFraction * c.pixels)
-        << tag << " " << p.kind << ": " << c.nfail << " failing pixels, not far beyond the tolerance";
+        << tag << " " << p.kind << ": " << c.nfail
+        << " failing pixels, not far beyond the tolerance";
   }
 }
 
@@ -115,10 +127,11 @@ TEST(GoldenInterpolationRejects, SlerpTheLongWayOnTheNearPiStep) {
   const dq::PoseInterpolator<double> right(keys.t_s, keys.rotation, keys.position, slerp);
   const render::PoseSampler wrong = [&right](double t) {
     const std::size_t s = right.segment(t);
-    const double u = std::clamp((t - right.keyTime(s)) / (right.keyTime(s + 1) - right.keyTime(s)), 0.0, 1.0);
+    const double u =
+        std::clamp((t - right.keyTime(s)) / (right.keyTime(s + 1) - right.keyTime(s)), 0.0, 1.0);
     const dq::Path path = s == 2 ? dq::Path::kLong : dq::Path::kShortest;
     return test::makePose(dq::slerp(right.keyRotation(s), right.keyRotation(s + 1), u, path),
-                           (1 - u) * right.keyPosition(s) + u * right.keyPosition(s + 1));
+                          (1 - u) * right.keyPosition(s) + u * right.keyPosition(s + 1));
   };
   // The bug is real: halfway along segment 2 the two curves are far apart.
   EXPECT_GT(wrong(2.5).rotation.angularDistance(right.evaluate(2.5).rotation), 1.0);
@@ -133,9 +146,10 @@ TEST(GoldenInterpolationRejects, NlerpWithoutSignAlignment) {
     t = std::clamp(t, keys.t_s.front(), keys.t_s.back());
     const std::size_t s = std::min<std::size_t>(static_cast<std::size_t>(t), keys.t_s.size() - 2);
     const double u = t - keys.t_s[s];
-    const Eigen::Vector4d c = (1 - u) * keys.rotation[s].coeffs() + u * keys.rotation[s + 1].coeffs();
+    const Eigen::Vector4d c =
+        (1 - u) * keys.rotation[s].coeffs() + u * keys.rotation[s + 1].coeffs();
     return test::makePose(dq::quatFromCoeffs(Eigen::Vector4d(c.normalized())),
-                           (1 - u) * keys.position[s] + u * keys.position[s + 1]);
+                          (1 - u) * keys.position[s] + u * keys.position[s + 1]);
   };
   expectRejected("wrong_nlerp_no_sign_alignment", wrong, "nlerp");
 }

@@ -81,8 +81,8 @@ TEST_F(Text, DrawsInsideItsBoxOnly) {
   for (int j = 0; j < img.height; ++j) {
     for (int i = 0; i < img.width; ++i) {
       if (!(img.alpha(i, j) > 0)) continue;
-      const bool in_box = i >= x - 1 && i <= x + p.width(text) + 1 && j >= baseline - p.ascent() - 1 &&
-                          j <= baseline + p.descent() + 1;
+      const bool in_box = i >= x - 1 && i <= x + p.width(text) + 1 &&
+                          j >= baseline - p.ascent() - 1 && j <= baseline + p.descent() + 1;
       ++(in_box ? inside : outside);
     }
   }
@@ -109,7 +109,8 @@ TEST(ImageAnnotation, BadFontsAreInputErrorsNamingTheFile) {
     }
     return "no error";
   };
-  EXPECT_THAT(message("/nonexistent/DejaVuSans.ttf", 12), HasSubstr("/nonexistent/DejaVuSans.ttf: cannot read"));
+  EXPECT_THAT(message("/nonexistent/DejaVuSans.ttf", 12),
+              HasSubstr("/nonexistent/DejaVuSans.ttf: cannot read"));
   EXPECT_THAT(message(__FILE__, 12), HasSubstr("cannot read this file as a font"));
   if (const auto f = render::defaultFontPath()) {
     EXPECT_THAT(message(*f, 3), HasSubstr("6..512"));

@@ -3,10 +3,9 @@
 // write errors reported (file-size limit), FIFOs and symlinks written through, the asynchronous
 // writer's error handling.
 #include <OpenImageIO/imageio.h>
+#include <fcntl.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-
-#include <fcntl.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -41,7 +40,8 @@ TEST(FramePattern, FormatsLikePrintf) {
   const render::FramePattern fixed("still.png");
   EXPECT_FALSE(fixed.hasFrameNumber());
   EXPECT_EQ(fixed.path(9), "still.png");
-  for (const char* bad : {"f_%s.png", "f_%d_%d.png", "f_%5", "f_%-5d.png", "f_%40d.png", "f_%x.png", ""}) {
+  for (const char* bad :
+       {"f_%s.png", "f_%d_%d.png", "f_%5", "f_%-5d.png", "f_%40d.png", "f_%x.png", ""}) {
     EXPECT_THROW(render::FramePattern{bad}, render::InputError) << bad;
   }
 }
@@ -69,12 +69,14 @@ TEST(SrgbQuantizer, MatchesTheExactFormula) {
   // ... and at every threshold and one float either side of it.
   for (int c = 0; c < 255; ++c) {
     const float t = static_cast<float>(render::srgbToLinear((c + 0.5) / 255.0));
-    for (float v : {std::nextafter(t, 0.0f), t, std::nextafter(t, 2.0f)}) EXPECT_EQ(q(v), q.search(v)) << c;
+    for (float v : {std::nextafter(t, 0.0f), t, std::nextafter(t, 2.0f)})
+      EXPECT_EQ(q(v), q.search(v)) << c;
     EXPECT_EQ(q(t), c + 1);
     EXPECT_EQ(q(std::nextafter(t, 0.0f)), c);
   }
   // Every code is reachable, and out-of-range input is clamped.
-  for (int c = 0; c < 256; ++c) EXPECT_EQ(q(static_cast<float>(render::srgbToLinear(c / 255.0))), c);
+  for (int c = 0; c < 256; ++c)
+    EXPECT_EQ(q(static_cast<float>(render::srgbToLinear(c / 255.0))), c);
   EXPECT_EQ(q(-1.0f), 0);
   EXPECT_EQ(q(NAN), 0);
   EXPECT_EQ(q(1.5f), 255);
@@ -85,9 +87,9 @@ render::Image fourPixels() {
   render::Image img;
   img.width = 2;
   img.height = 2;
-  img.rgba = {0, 0, 0, 0,             // empty
-              0.5f, 0.5f, 0.5f, 1,    // opaque linear 0.5
-              0.25f, 0.1f, 0, 0.5f,   // half covered, premultiplied
+  img.rgba = {0,     0,     0,     0,     // empty
+              0.5f,  0.5f,  0.5f,  1,     // opaque linear 0.5
+              0.25f, 0.1f,  0,     0.5f,  // half covered, premultiplied
               0.04f, 0.02f, 0.01f, 0.05f};
   return img;
 }
@@ -96,7 +98,8 @@ TEST(Encode, Png8IsSrgbWithUnassociatedAlpha) {
   const render::SrgbQuantizer q;
   const std::vector<std::uint8_t> t = render::encodeRgba8(fourPixels(), {});
   ASSERT_EQ(t.size(), 16u);
-  EXPECT_EQ(std::vector<std::uint8_t>(t.begin(), t.begin() + 4), (std::vector<std::uint8_t>{0, 0, 0, 0}));
+  EXPECT_EQ(std::vector<std::uint8_t>(t.begin(), t.begin() + 4),
+            (std::vector<std::uint8_t>{0, 0, 0, 0}));
   EXPECT_EQ(t[4], 188);  // round(255 * srgb(0.5))
   EXPECT_EQ(t[7], 255);
   EXPECT_EQ(t[8], q(0.5f));  // 0.25 / 0.5
@@ -183,7 +186,8 @@ TEST(FrameWriter, WritesEverythingAndReportsTheFirstError) {
   test::ScratchDir dir;
   {
     render::FrameWriter writer({}, 2);
-    for (int k = 0; k < 6; ++k) writer.submit(dir.file("f" + std::to_string(k) + ".png"), fourPixels());
+    for (int k = 0; k < 6; ++k)
+      writer.submit(dir.file("f" + std::to_string(k) + ".png"), fourPixels());
     writer.finish();
   }
   EXPECT_EQ(dir.list().size(), 6u);
@@ -191,7 +195,8 @@ TEST(FrameWriter, WritesEverythingAndReportsTheFirstError) {
   writer.submit(dir.file("nowhere/x.png"), fourPixels());
   EXPECT_THAT(
       [&] {
-        for (int k = 0; k < 5; ++k) writer.submit(dir.file("g" + std::to_string(k) + ".png"), fourPixels());
+        for (int k = 0; k < 5; ++k)
+          writer.submit(dir.file("g" + std::to_string(k) + ".png"), fourPixels());
         writer.finish();
       },
       ::testing::ThrowsMessage<render::RenderError>(HasSubstr("nowhere/x.png")));
@@ -206,7 +211,8 @@ TEST(FrameWriter, LoadsTheImageWriterBeforeTheFirstFrame) {
   while (!render::imageWriterReady() && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
-  EXPECT_TRUE(render::imageWriterReady()) << "nothing was submitted, yet the writer thread should load the plugin";
+  EXPECT_TRUE(render::imageWriterReady())
+      << "nothing was submitted, yet the writer thread should load the plugin";
   EXPECT_TRUE(render::imageWriterInfo().error.empty()) << render::imageWriterInfo().error;
   writer.finish();
 }
@@ -250,7 +256,8 @@ TEST(WriteImage, WriteErrorsAreReportedAndLeaveNoFile) {
       return 1;
     });
     EXPECT_EQ(code, 0);
-    EXPECT_EQ(dir.list(), std::vector<std::string>{std::string("ok") + ext});  // no bad file, no temporary
+    EXPECT_EQ(dir.list(),
+              std::vector<std::string>{std::string("ok") + ext});  // no bad file, no temporary
   }
 }
 

@@ -104,14 +104,17 @@ TEST(MeshLoader, StanfordBunnyIfInstalled) {
 
 TEST(PointCloud, VertexOnlyPlyAndObjAreCloudsNotMeshes) {
   test::ScratchDir dir;
-  std::string ply = "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\nproperty float "
+      "z\nend_header\n";
   for (int i = 0; i < 5; ++i) ply += std::to_string(0.5 * i) + " 1 2\n";
   const std::string obj = dir.write("v.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
   for (const std::string& path : {dir.write("v.ply", ply), obj}) {
     SCOPED_TRACE(path);
     const render::PointCloud cloud = render::loadPointCloud(path);
     EXPECT_EQ(cloud.size(), path == obj ? 3u : 5u);
-    EXPECT_EQ(cloud.positions.back(), path == obj ? Eigen::Vector3f(0, 1, 0) : Eigen::Vector3f(2, 1, 2));
+    EXPECT_EQ(cloud.positions.back(),
+              path == obj ? Eigen::Vector3f(0, 1, 0) : Eigen::Vector3f(2, 1, 2));
     try {
       render::loadMesh(path);
       ADD_FAILURE() << "a vertex-only file loaded as a mesh";
@@ -140,8 +143,9 @@ TEST(PointCloud, PondPlyHasGarbageVerticesAndIsRefusedClearly) {
         EXPECT_THAT(e.what(), StartsWith(pond + ": mesh 0 vertex "));
         EXPECT_THAT(e.what(), HasSubstr("too large"));
       } else {  // the file is also 69 bytes short of its 70051 rows of 31 bytes
-        EXPECT_EQ(std::string(e.what()),
-                  pond + ": truncated PLY file: the header declares 2171581 bytes of rows, the file holds 2171512");
+        EXPECT_EQ(std::string(e.what()), pond +
+                                             ": truncated PLY file: the header declares 2171581 "
+                                             "bytes of rows, the file holds 2171512");
       }
     }
   }
@@ -161,26 +165,34 @@ TEST(PointCloud, PlyVertexColoursAreReadAndLinearized) {
 
 TEST(PointCloud, TruncatedPlyIsRefused) {
   test::ScratchDir dir;
-  const std::string header = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
-                             "property float z\nend_header\n";
+  const std::string header =
+      "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n";
   const std::string whole = dir.write("whole.ply", header + "0 0 0\n1 0 0\n0 1 0\n0 0 1\n");
   EXPECT_EQ(render::loadPointCloud(whole).size(), 4u);
   const std::string cut = dir.write("cut.ply", header + "0 0 0\n1 0 0\n");
-  EXPECT_THAT([&] { render::loadPointCloud(cut); },
-              ::testing::ThrowsMessage<render::InputError>(
-                  cut + ":10: truncated PLY file: the header (line 3) declares 4 vertex rows, the file holds 2"));
+  EXPECT_THAT(
+      [&] { render::loadPointCloud(cut); },
+      ::testing::ThrowsMessage<render::InputError>(
+          cut +
+          ":10: truncated PLY file: the header (line 3) declares 4 vertex rows, the file holds 2"));
   const std::string short_row = dir.write("row.ply", header + "0 0 0\n1 0 0\n0 1\n0 0 1\n");
-  EXPECT_THAT([&] { render::loadPointCloud(short_row); },
-              ::testing::ThrowsMessage<render::InputError>(
-                  short_row + ":10: vertex row 3 has 2 numbers, the header declares 3 properties (truncated row?)"));
+  EXPECT_THAT(
+      [&] { render::loadPointCloud(short_row); },
+      ::testing::ThrowsMessage<render::InputError>(
+          short_row +
+          ":10: vertex row 3 has 2 numbers, the header declares 3 properties (truncated row?)"));
   // Binary: 4 rows of 3 floats need 48 bytes after the header.
-  const std::string bin_header = "ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\n"
-                                 "property float y\nproperty float z\nend_header\n";
+  const std::string bin_header =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\n"
+      "property float y\nproperty float z\nend_header\n";
   const std::string cut_bin = dir.write("cut_bin.ply", bin_header + std::string(30, '\0'));
   EXPECT_THAT([&] { render::loadPointCloud(cut_bin); },
               ::testing::ThrowsMessage<render::InputError>(
-                  cut_bin + ": truncated PLY file: the header declares 48 bytes of rows, the file holds 30"));
-  EXPECT_EQ(render::loadPointCloud(dir.write("bin.ply", bin_header + std::string(48, '\0'))).size(), 4u);
+                  cut_bin +
+                  ": truncated PLY file: the header declares 48 bytes of rows, the file holds 30"));
+  EXPECT_EQ(render::loadPointCloud(dir.write("bin.ply", bin_header + std::string(48, '\0'))).size(),
+            4u);
 }
 
 TEST(PointCloud, XyzTextWithCommentsSeparatorsAndCount) {

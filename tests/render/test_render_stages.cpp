@@ -32,16 +32,21 @@ render::Pose pose(const Quaterniond& q, const Vector3d& p) {
 }
 
 /// The rotation part of a columnMajor3x4 matrix and its translation.
-Matrix3f linearPart(const std::array<float, 12>& m) { return Eigen::Map<const Eigen::Matrix<float, 3, 4>>(m.data()).leftCols<3>(); }
-Vector3f translationPart(const std::array<float, 12>& m) { return Eigen::Map<const Eigen::Matrix<float, 3, 4>>(m.data()).col(3); }
+Matrix3f linearPart(const std::array<float, 12>& m) {
+  return Eigen::Map<const Eigen::Matrix<float, 3, 4>>(m.data()).leftCols<3>();
+}
+Vector3f translationPart(const std::array<float, 12>& m) {
+  return Eigen::Map<const Eigen::Matrix<float, 3, 4>>(m.data()).col(3);
+}
 
 std::vector<Quaterniond> testRotations() {
-  std::vector<Quaterniond> qs = {Quaterniond::Identity(),
-                                 Quaterniond(Eigen::AngleAxisd(1e-8, Vector3d(1, 2, 3).normalized())),
-                                 Quaterniond(Eigen::AngleAxisd(M_PI - 1e-7, Vector3d(-1, 0.5, 2).normalized()))};
+  std::vector<Quaterniond> qs = {
+      Quaterniond::Identity(), Quaterniond(Eigen::AngleAxisd(1e-8, Vector3d(1, 2, 3).normalized())),
+      Quaterniond(Eigen::AngleAxisd(M_PI - 1e-7, Vector3d(-1, 0.5, 2).normalized()))};
   std::mt19937 rng(7);
   std::normal_distribution<double> g;
-  for (int i = 0; i < 20; ++i) qs.push_back(Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized());
+  for (int i = 0; i < 20; ++i)
+    qs.push_back(Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized());
   return qs;
 }
 
@@ -49,7 +54,8 @@ TEST(InstancePose, ColumnMajorMatrixIsTheRotationAndTranslation) {
   for (const Quaterniond& q : testRotations()) {
     const Vector3d p(0.5, -2.0, 3.25);
     const std::array<float, 12> m = render::columnMajor3x4(pose(q, p));
-    EXPECT_TRUE(linearPart(m).isApprox(q.toRotationMatrix().cast<float>(), 1e-6f)) << q.coeffs().transpose();
+    EXPECT_TRUE(linearPart(m).isApprox(q.toRotationMatrix().cast<float>(), 1e-6f))
+        << q.coeffs().transpose();
     EXPECT_TRUE(translationPart(m).isApprox(p.cast<float>(), 1e-7f));
     // q and -q are the same rotation: the same matrix, bit for bit.
     const Quaterniond minus_q(-q.w(), -q.x(), -q.y(), -q.z());
@@ -85,10 +91,14 @@ TEST(InstancePose, CheckedPoseNormalizesAndRefusesBadPoses) {
   EXPECT_DOUBLE_EQ(p.rotation.norm(), 1.0);
   EXPECT_EQ(p.position, Vector3d(1, 2, 3));
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_THROW(render::checkedPose(pose(Quaterniond(nan, 0, 0, 0), Vector3d::Zero()), 0), render::InputError);
-  EXPECT_THROW(render::checkedPose(pose(Quaterniond(1e-8, 0, 0, 0), Vector3d::Zero()), 0), render::InputError);
-  EXPECT_THROW(render::checkedPose(pose(Quaterniond::Identity(), Vector3d(0, nan, 0)), 0), render::InputError);
-  EXPECT_THROW(render::checkedPose(pose(Quaterniond::Identity(), Vector3d(0, 0, 2e12)), 0), render::InputError);
+  EXPECT_THROW(render::checkedPose(pose(Quaterniond(nan, 0, 0, 0), Vector3d::Zero()), 0),
+               render::InputError);
+  EXPECT_THROW(render::checkedPose(pose(Quaterniond(1e-8, 0, 0, 0), Vector3d::Zero()), 0),
+               render::InputError);
+  EXPECT_THROW(render::checkedPose(pose(Quaterniond::Identity(), Vector3d(0, nan, 0)), 0),
+               render::InputError);
+  EXPECT_THROW(render::checkedPose(pose(Quaterniond::Identity(), Vector3d(0, 0, 2e12)), 0),
+               render::InputError);
   try {
     render::checkedPose(pose(Quaterniond::Identity(), Vector3d(0, nan, 0)), 2.5);
   } catch (const render::InputError& e) {
@@ -99,15 +109,19 @@ TEST(InstancePose, CheckedPoseNormalizesAndRefusesBadPoses) {
 TEST(DirectionMath, SafeNormalizeTinyAndDegenerate) {
   const Vector3f fallback(0, 0, -1);
   EXPECT_TRUE(render::safeNormalize(Vector3f(3, 0, 4), fallback).isApprox(Vector3f(0.6f, 0, 0.8f)));
-  EXPECT_TRUE(render::safeNormalize(Vector3f(1e-8f, 0, 0), fallback).isApprox(Vector3f(1, 0, 0)));  // |v|^2 = 1e-16
-  EXPECT_EQ(render::safeNormalize(Vector3f(1e-16f, 0, 0), fallback), fallback);                      // |v|^2 below 1e-30
+  EXPECT_TRUE(render::safeNormalize(Vector3f(1e-8f, 0, 0), fallback)
+                  .isApprox(Vector3f(1, 0, 0)));  // |v|^2 = 1e-16
+  EXPECT_EQ(render::safeNormalize(Vector3f(1e-16f, 0, 0), fallback),
+            fallback);  // |v|^2 below 1e-30
   EXPECT_EQ(render::safeNormalize(Vector3f::Zero(), fallback), fallback);
-  EXPECT_EQ(render::safeNormalize(Vector3f(std::numeric_limits<float>::infinity(), 0, 0), fallback), fallback);
+  EXPECT_EQ(render::safeNormalize(Vector3f(std::numeric_limits<float>::infinity(), 0, 0), fallback),
+            fallback);
 }
 
 TEST(DirectionMath, OrthonormalBasisForAnyUnitNormal) {
   std::vector<Vector3f> normals = {Vector3f(0, 0, 1), Vector3f(0, 0, -1), Vector3f(1, 0, 0),
-                                   Vector3f(0, -1e-8f, -1).normalized(), Vector3f(1e-8f, 0, 1).normalized()};
+                                   Vector3f(0, -1e-8f, -1).normalized(),
+                                   Vector3f(1e-8f, 0, 1).normalized()};
   std::mt19937 rng(3);
   std::normal_distribution<float> g;
   for (int i = 0; i < 50; ++i) normals.push_back(Vector3f(g(rng), g(rng), g(rng)).normalized());
@@ -135,14 +149,16 @@ TEST(Shade, LambertSumOfShadingOptions) {
   // Shadowed, half occluded, behind a ghost that lets 40 % through.
   h.visible = 0.0f;
   h.ao_open = 0.5f;
-  EXPECT_TRUE(render::shade(s, h, 0.4f).isApprox((0.4f * (s.headlight * 0.8f + 0.5f * s.ambient)) * h.albedo));
+  EXPECT_TRUE(render::shade(s, h, 0.4f)
+                  .isApprox((0.4f * (s.headlight * 0.8f + 0.5f * s.ambient)) * h.albedo));
   // Seen from behind the shading normal: no headlight term.
   h.ns = -h.ns;
   h.visible = 1.0f;
   h.ao_open = 1.0f;
   EXPECT_TRUE(render::shade(s, h, 1.0f).isApprox((s.key * 0.5f + s.ambient) * h.albedo));
   // visible = ao_open = weight = 1 give exactly the unshadowed sum (the unstaged path's pixels).
-  const float light = s.headlight * std::max(0.0f, -h.ns.dot(h.dir)) + s.key * h.key_cos + s.ambient;
+  const float light =
+      s.headlight * std::max(0.0f, -h.ns.dot(h.dir)) + s.key * h.key_cos + s.ambient;
   const Vector3f exact = light * h.albedo;
   EXPECT_EQ(render::shade(s, h, 1.0f), exact);
 }

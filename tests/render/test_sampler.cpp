@@ -80,7 +80,8 @@ TEST(Sampler, DeterministicAndSeedDependent) {
   EXPECT_NE(a, patternSeed(5, 100, 2));
   EXPECT_EQ(cmj(3, 16, a), cmj(3, 16, a));
   int differ = 0;
-  for (std::uint32_t s = 0; s < 16; ++s) differ += cmj(s, 16, a) != cmj(s, 16, patternSeed(6, 100, 1)) ? 1 : 0;
+  for (std::uint32_t s = 0; s < 16; ++s)
+    differ += cmj(s, 16, a) != cmj(s, 16, patternSeed(6, 100, 1)) ? 1 : 0;
   EXPECT_GE(differ, 12);
 }
 

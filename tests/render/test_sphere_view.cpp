@@ -22,7 +22,7 @@ using ::testing::HasSubstr;
 render::PoseSampler spinZ(double rate) {
   return [rate](double t) {
     return test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(rate * t, Eigen::Vector3d::UnitZ())),
-                           Eigen::Vector3d::Zero());
+                          Eigen::Vector3d::Zero());
   };
 }
 
@@ -31,7 +31,8 @@ render::PoseSampler spinZ(double rate) {
 render::PoseSampler swingX() {
   return [](double t) {
     const double a = (-40.0 + 80.0 * t) * M_PI / 180;
-    return test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX())), Eigen::Vector3d::Zero());
+    return test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX())),
+                          Eigen::Vector3d::Zero());
   };
 }
 
@@ -41,7 +42,8 @@ Eigen::Vector3d swingPoint(double deg) {
   return Eigen::Vector3d(0, -std::sin(a), std::cos(a));
 }
 
-render::SphereCurve curve(const render::PoseSampler& sampler, double t0, double t1, std::vector<double> keys = {}) {
+render::SphereCurve curve(const render::PoseSampler& sampler, double t0, double t1,
+                          std::vector<double> keys = {}) {
   render::SphereCurve c;
   c.sampler = sampler;
   c.start_s = t0;
@@ -59,7 +61,8 @@ render::SphereViewSettings topView(double t0, double t1) {
   s.camera.height = 160;
   render::setVerticalFieldOfView(s.camera, 36.0);
   s.camera.world_p_camera = Eigen::Vector3d(0, 0, 4);
-  s.camera.world_R_camera = render::lookAtRotation(s.camera.world_p_camera, Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitY());
+  s.camera.world_R_camera = render::lookAtRotation(s.camera.world_p_camera, Eigen::Vector3d::Zero(),
+                                                   Eigen::Vector3d::UnitY());
   s.spp = 1;
   s.start_s = t0;
   s.end_s = t1;
@@ -69,14 +72,17 @@ render::SphereViewSettings topView(double t0, double t1) {
   return s;
 }
 
-Eigen::Vector4f pixelAt(const render::Image& img, const render::PinholeCamera& cam, const Eigen::Vector3d& p) {
+Eigen::Vector4f pixelAt(const render::Image& img, const render::PinholeCamera& cam,
+                        const Eigen::Vector3d& p) {
   const std::optional<Eigen::Vector2d> uv = cam.project(p);
   EXPECT_TRUE(uv.has_value());
   return img.pixel(static_cast<int>(uv->x()), static_cast<int>(uv->y()));
 }
 
 /// Opaque and clearly the body z colour (blue).
-bool bluish(const Eigen::Vector4f& px) { return px.w() > 0.99f && px.z() > 2 * px.x() && px.z() > 1.5f * px.y(); }
+bool bluish(const Eigen::Vector4f& px) {
+  return px.w() > 0.99f && px.z() > 2 * px.x() && px.z() > 1.5f * px.y();
+}
 
 TEST(SphereView, TheTraceOfBodyZIsTheMeridianArcItSweeps) {
   const render::SphereViewSettings s = topView(0, 1);
@@ -85,15 +91,18 @@ TEST(SphereView, TheTraceOfBodyZIsTheMeridianArcItSweeps) {
   ASSERT_EQ(img.width, 160);
   EXPECT_EQ(report.curves_drawn, 1u);
   EXPECT_EQ(report.dots, 0u);
-  for (double deg : {-30.0, -15.0, 5.0, 15.0, 30.0}) EXPECT_TRUE(bluish(pixelAt(img, s.camera, swingPoint(deg)))) << deg;
+  for (double deg : {-30.0, -15.0, 5.0, 15.0, 30.0})
+    EXPECT_TRUE(bluish(pixelAt(img, s.camera, swingPoint(deg)))) << deg;
   // Beyond the swing, and beside it, there is no trace (only the grid and the translucent sphere).
-  for (double deg : {-60.0, 60.0}) EXPECT_FALSE(bluish(pixelAt(img, s.camera, swingPoint(deg)))) << deg;
+  for (double deg : {-60.0, 60.0})
+    EXPECT_FALSE(bluish(pixelAt(img, s.camera, swingPoint(deg)))) << deg;
   const Eigen::Vector3d beside = Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitY()) * swingPoint(15);
   EXPECT_FALSE(bluish(pixelAt(img, s.camera, beside)));
 }
 
 TEST(SphereView, EqualTimeDotsSitWhereTheCurveIsAtThoseTimes) {
-  // Dots every 0.25 s: at -40, -20, 0, 20 and 40 degrees, white (the one at 20 is under the arrowhead).
+  // Dots every 0.25 s: at -40, -20, 0, 20 and 40 degrees, white (the one at 20 is under the
+  // arrowhead).
   render::SphereViewSettings s = topView(0, 1);
   s.tick_interval_s = 0.25;
   render::SphereViewReport report;
@@ -101,18 +110,21 @@ TEST(SphereView, EqualTimeDotsSitWhereTheCurveIsAtThoseTimes) {
   EXPECT_EQ(report.dots, 5u);
   EXPECT_DOUBLE_EQ(report.tick_interval_s, 0.25);
   for (double deg : {-20.0, 0.0}) {
-    EXPECT_GT(pixelAt(img, s.camera, swingPoint(deg)).head<3>().minCoeff(), 0.5f) << deg << " deg: a white dot";
+    EXPECT_GT(pixelAt(img, s.camera, swingPoint(deg)).head<3>().minCoeff(), 0.5f)
+        << deg << " deg: a white dot";
   }
   // Halfway between two dots the tube is blue.
   EXPECT_TRUE(bluish(pixelAt(img, s.camera, swingPoint(-10))));
 }
 
 TEST(SphereView, DotsShowSpeedTheArcAloneDoesNot) {
-  // Same arc, different timing (uniform vs eased): the traces cover the same pixels, the dots do not.
+  // Same arc, different timing (uniform vs eased): the traces cover the same pixels, the dots do
+  // not.
   const render::PoseSampler eased = [](double t) {
     const double u = t * t * (3 - 2 * t);  // smoothstep: slow at the ends, fast in the middle
-    return test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2 * u, Eigen::Vector3d::UnitZ())),
-                           Eigen::Vector3d::Zero());
+    return test::makePose(
+        Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2 * u, Eigen::Vector3d::UnitZ())),
+        Eigen::Vector3d::Zero());
   };
   render::SphereViewSettings s = topView(0, 1);
   s.axes = {true, false, false};
@@ -124,7 +136,11 @@ TEST(SphereView, DotsShowSpeedTheArcAloneDoesNot) {
   auto differing = [](const render::Image& a, const render::Image& b) {
     int n = 0;
     for (std::size_t i = 0; i < a.rgba.size(); i += 4) {
-      n += (Eigen::Vector4f::Map(&a.rgba[i]) - Eigen::Vector4f::Map(&b.rgba[i])).cwiseAbs().maxCoeff() > 0.05f ? 1 : 0;
+      n += (Eigen::Vector4f::Map(&a.rgba[i]) - Eigen::Vector4f::Map(&b.rgba[i]))
+                       .cwiseAbs()
+                       .maxCoeff() > 0.05f
+               ? 1
+               : 0;
     }
     return n;
   };
@@ -135,9 +151,11 @@ TEST(SphereView, DotsShowSpeedTheArcAloneDoesNot) {
 TEST(SphereView, KeyframesAreDarkPointsUnlessTheyAreDense) {
   render::SphereViewSettings s = topView(0, 1);
   render::SphereViewReport sparse;
-  const render::Image img = render::renderSphereView({curve(swingX(), 0, 1, {0.0, 0.75, 1.0})}, s, &sparse);
+  const render::Image img =
+      render::renderSphereView({curve(swingX(), 0, 1, {0.0, 0.75, 1.0})}, s, &sparse);
   EXPECT_EQ(sparse.keyframes, 3u);
-  EXPECT_LT(pixelAt(img, s.camera, swingPoint(20)).head<3>().maxCoeff(), 0.12f) << "the key at 20 degrees is dark";
+  EXPECT_LT(pixelAt(img, s.camera, swingPoint(20)).head<3>().maxCoeff(), 0.12f)
+      << "the key at 20 degrees is dark";
   std::vector<double> dense;
   for (int i = 0; i <= 1000; ++i) dense.push_back(i / 1000.0);
   render::SphereViewReport many;
@@ -156,7 +174,8 @@ TEST(SphereView, AutoTickIntervalIsARoundStepOfAtMostFortyDots) {
 }
 
 TEST(SphereView, CurveColoursByAxisForOneCurveByCurveForSeveral) {
-  const Eigen::Vector3f x = render::sphereCurveColor(0, 0, 1), y = render::sphereCurveColor(0, 1, 1),
+  const Eigen::Vector3f x = render::sphereCurveColor(0, 0, 1),
+                        y = render::sphereCurveColor(0, 1, 1),
                         z = render::sphereCurveColor(0, 2, 1);
   EXPECT_GT(x.x(), x.y());
   EXPECT_GT(y.y(), y.x());
@@ -182,8 +201,9 @@ TEST(SphereView, PixelsDoNotDependOnTheThreadCount) {
 TEST(SphereView, ZoomFillsTheImageAndRefinesTheGrid) {
   // A 20-degree wobble of body z about the pole: small on the whole sphere, large zoomed.
   const render::PoseSampler wobble = [](double t) {
-    return test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(0.35 * std::sin(3 * t), Eigen::Vector3d::UnitX())),
-                           Eigen::Vector3d::Zero());
+    return test::makePose(
+        Eigen::Quaterniond(Eigen::AngleAxisd(0.35 * std::sin(3 * t), Eigen::Vector3d::UnitX())),
+        Eigen::Vector3d::Zero());
   };
   render::SphereViewSettings s;
   s.camera = render::sphereViewCamera(160, 120);
@@ -194,7 +214,8 @@ TEST(SphereView, ZoomFillsTheImageAndRefinesTheGrid) {
   s.legend = false;
   auto blue = [](const render::Image& img) {
     int n = 0;
-    for (std::size_t i = 0; i < img.rgba.size(); i += 4) n += img.rgba[i + 2] > 2 * img.rgba[i] + 0.05f ? 1 : 0;
+    for (std::size_t i = 0; i < img.rgba.size(); i += 4)
+      n += img.rgba[i + 2] > 2 * img.rgba[i] + 0.05f ? 1 : 0;
     return n;
   };
   render::SphereViewReport whole, zoomed;
@@ -216,8 +237,9 @@ TEST(SphereView, ZoomWithSeveralAxesGivesOnePanelPerAxis) {
   s.tick_interval_s = 0.5;
   render::SphereViewReport report;
   const render::PoseSampler small = [](double t) {
-    return test::makePose(Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * t, Eigen::Vector3d(1, 1, 1).normalized())),
-                           Eigen::Vector3d::Zero());
+    return test::makePose(
+        Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * t, Eigen::Vector3d(1, 1, 1).normalized())),
+        Eigen::Vector3d::Zero());
   };
   const render::Image img = render::renderSphereView({curve(small, 0, 1)}, s, &report);
   EXPECT_EQ(img.width, 240);
@@ -232,7 +254,8 @@ TEST(SphereView, ZoomWithSeveralAxesGivesOnePanelPerAxis) {
         const Eigen::Vector4f px = img.pixel(i, j);
         int channel;
         want.maxCoeff(&channel);
-        found = px.w() > 0.99f && px[channel] > 1.8f * (px.head<3>().sum() - px[channel]) / 2 + 0.05f;
+        found =
+            px.w() > 0.99f && px[channel] > 1.8f * (px.head<3>().sum() - px[channel]) / 2 + 0.05f;
       }
     }
     EXPECT_TRUE(found) << "panel " << k;
@@ -250,7 +273,8 @@ TEST(SphereView, CurvesOutsideTheWindowAreSkippedWithAWarning) {
 
 TEST(SphereView, BadSettingsAreInputErrors) {
   const render::SphereCurve good = curve(spinZ(1), 0, 1);
-  auto message = [](const std::vector<render::SphereCurve>& curves, const render::SphereViewSettings& s) -> std::string {
+  auto message = [](const std::vector<render::SphereCurve>& curves,
+                    const render::SphereViewSettings& s) -> std::string {
     try {
       render::renderSphereView(curves, s);
     } catch (const render::InputError& e) {
@@ -260,7 +284,8 @@ TEST(SphereView, BadSettingsAreInputErrors) {
   };
   const render::SphereViewSettings s = topView(0, 1);
   EXPECT_THAT(message({}, s), HasSubstr("no rotation curve"));
-  EXPECT_THAT(message(std::vector<render::SphereCurve>(render::kMaxSphereCurves + 1, good), s), HasSubstr("at most"));
+  EXPECT_THAT(message(std::vector<render::SphereCurve>(render::kMaxSphereCurves + 1, good), s),
+              HasSubstr("at most"));
   render::SphereViewSettings bad = s;
   bad.axes = {false, false, false};
   EXPECT_THAT(message({good}, bad), HasSubstr("no body axis"));

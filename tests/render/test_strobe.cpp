@@ -20,10 +20,13 @@ using ::testing::HasSubstr;
 
 /// A sphere of radius 0.15 sliding along x at 1 m/s, 5 m in front of the camera.
 render::PoseSampler slide() {
-  return [](double t) { return test::makePose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(t - 1.0, 0, 5)); };
+  return [](double t) {
+    return test::makePose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(t - 1.0, 0, 5));
+  };
 }
 
-Eigen::Vector4f at(const render::Image& img, const render::PinholeCamera& cam, const Eigen::Vector3d& p) {
+Eigen::Vector4f at(const render::Image& img, const render::PinholeCamera& cam,
+                   const Eigen::Vector3d& p) {
   const std::optional<Eigen::Vector2d> uv = cam.project(p);
   EXPECT_TRUE(uv.has_value());
   return img.pixel(static_cast<int>(uv->x()), static_cast<int>(uv->y()));
@@ -35,8 +38,10 @@ TEST(Strobe, CopiesAtTheStrobeTimesNotAtTheFrameTime) {
   s.strobe_times_s = {0.25, 1.0, 1.75};
   render::Renderer r(test::sphereBody(0.15f), slide(), test::timeline(0, 2, 10), s);
   const render::Image img = r.renderFrame(5);  // frame time 0.5 s: no copy there
-  for (double t : s.strobe_times_s) EXPECT_FLOAT_EQ(at(img, s.camera, Eigen::Vector3d(t - 1, 0, 5)).w(), 1.0f) << t;
-  EXPECT_FLOAT_EQ(at(img, s.camera, Eigen::Vector3d(-0.5, 0, 5)).w(), 0.0f) << "nothing at the frame time";
+  for (double t : s.strobe_times_s)
+    EXPECT_FLOAT_EQ(at(img, s.camera, Eigen::Vector3d(t - 1, 0, 5)).w(), 1.0f) << t;
+  EXPECT_FLOAT_EQ(at(img, s.camera, Eigen::Vector3d(-0.5, 0, 5)).w(), 0.0f)
+      << "nothing at the frame time";
   // Colours run from strobe_first_color to strobe_last_color (the copies face the headlight).
   const Eigen::Vector4f first = at(img, s.camera, Eigen::Vector3d(-0.75, 0, 5));
   const Eigen::Vector4f last = at(img, s.camera, Eigen::Vector3d(0.75, 0, 5));

@@ -22,7 +22,8 @@ class FifoReader {
           if (fd < 0) return;
           char buf[4096];
           ssize_t n;
-          while ((n = ::read(fd, buf, sizeof(buf))) > 0) text_.append(buf, static_cast<std::size_t>(n));
+          while ((n = ::read(fd, buf, sizeof(buf))) > 0)
+            text_.append(buf, static_cast<std::size_t>(n));
           ::close(fd);
         }) {}
   FifoReader(const FifoReader&) = delete;

@@ -9,13 +9,20 @@ namespace dqpose::test {
 
 inline const char* methodName(dq::InterpolationMethod method) {
   switch (method) {
-    case dq::InterpolationMethod::kNlerp: return "nlerp";
-    case dq::InterpolationMethod::kSlerp: return "slerp";
-    case dq::InterpolationMethod::kSclerp: return "sclerp";
-    case dq::InterpolationMethod::kDlb: return "dlb";
-    case dq::InterpolationMethod::kSquad: return "squad";
-    case dq::InterpolationMethod::kBezier: return "bezier";
-    case dq::InterpolationMethod::kBSpline: return "bspline";
+    case dq::InterpolationMethod::kNlerp:
+      return "nlerp";
+    case dq::InterpolationMethod::kSlerp:
+      return "slerp";
+    case dq::InterpolationMethod::kSclerp:
+      return "sclerp";
+    case dq::InterpolationMethod::kDlb:
+      return "dlb";
+    case dq::InterpolationMethod::kSquad:
+      return "squad";
+    case dq::InterpolationMethod::kBezier:
+      return "bezier";
+    case dq::InterpolationMethod::kBSpline:
+      return "bspline";
   }
   return "?";
 }

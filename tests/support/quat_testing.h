@@ -24,14 +24,14 @@ long double angleBetween(const Eigen::Quaternion<Scalar>& a, const Eigen::Quater
 
 /// Sign-invariant quaternion comparison: passes if a == b or a == -b within tol (per coefficient).
 template <typename Scalar>
-::testing::AssertionResult sameRotation(const Eigen::Quaternion<Scalar>& a, const Eigen::Quaternion<Scalar>& b,
-                                        double tol) {
+::testing::AssertionResult sameRotation(const Eigen::Quaternion<Scalar>& a,
+                                        const Eigen::Quaternion<Scalar>& b, double tol) {
   const double dp = (a.coeffs() - b.coeffs()).template cast<double>().cwiseAbs().maxCoeff();
   const double dm = (a.coeffs() + b.coeffs()).template cast<double>().cwiseAbs().maxCoeff();
   if (std::min(dp, dm) <= tol) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "quaternions differ: [" << a.coeffs().transpose() << "] vs ["
-                                       << b.coeffs().transpose() << "], min(|a-b|,|a+b|) = " << std::min(dp, dm)
-                                       << " > " << tol;
+  return ::testing::AssertionFailure()
+         << "quaternions differ: [" << a.coeffs().transpose() << "] vs [" << b.coeffs().transpose()
+         << "], min(|a-b|,|a+b|) = " << std::min(dp, dm) << " > " << tol;
 }
 
 /// Random unit quaternion, uniform on SO3 (Shoemake).
@@ -55,7 +55,8 @@ inline std::vector<Eigen::Vector3d> sampleRotationVectors(int n_random = 20, uns
   std::mt19937_64 rng(seed);
   std::vector<Eigen::Vector3d> out;
   out.push_back(Eigen::Vector3d::Zero());
-  for (double a : {1e-12, 1e-8, std::sqrt(2.2e-16), 1e-4, 0.1, 1.0, 2.0, M_PI - 1e-6, M_PI - 1e-12, M_PI}) {
+  for (double a :
+       {1e-12, 1e-8, std::sqrt(2.2e-16), 1e-4, 0.1, 1.0, 2.0, M_PI - 1e-6, M_PI - 1e-12, M_PI}) {
     out.push_back(a * randomUnit(rng));
   }
   std::uniform_real_distribution<double> ang(0.0, M_PI);

@@ -156,7 +156,8 @@ struct AccuracyBin {
 /// q1 = q0 exp(theta axis) normalized, a random sign of q1, t uniform in [0, 1] with t = 0,
 /// 1/2 and 1 mixed in. fn(q0, q1, t) -> Eigen::Quaterniond.
 template <typename F>
-std::vector<AccuracyBin> slerpAccuracyTable(const F& fn, int samples_per_bin = 20000, unsigned seed = 11) {
+std::vector<AccuracyBin> slerpAccuracyTable(const F& fn, int samples_per_bin = 20000,
+                                            unsigned seed = 11) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<AccuracyBin> bins;
@@ -165,7 +166,8 @@ std::vector<AccuracyBin> slerpAccuracyTable(const F& fn, int samples_per_bin = 2
     bin.theta_lo = std::pow(10.0, dec);
     bin.theta_hi = dec < 0 ? std::pow(10.0, dec + 1) : M_PI - 1e-6;
     for (int i = 0; i < samples_per_bin; ++i) {
-      const double theta = dec < 0 ? std::pow(10.0, dec + u(rng)) : 1.0 + u(rng) * (bin.theta_hi - 1.0);
+      const double theta =
+          dec < 0 ? std::pow(10.0, dec + u(rng)) : 1.0 + u(rng) * (bin.theta_hi - 1.0);
       const Eigen::Quaterniond q0 = randomUnitQuat(rng);
       std::normal_distribution<double> n(0.0, 1.0);
       Eigen::Vector3d axis(n(rng), n(rng), n(rng));
@@ -179,7 +181,8 @@ std::vector<AccuracyBin> slerpAccuracyTable(const F& fn, int samples_per_bin = 2
       if (i % 64 == 2) t = 0.5;
       const Eigen::Quaterniond r = fn(q0, q1, t);
       const Ld err = angleBetweenLd(toLd(r), slerpRef(toLd(q0), toLd(q1), Ld(t)));
-      bin.max_error_eps = std::max(bin.max_error_eps, static_cast<double>(err / Ld(std::numeric_limits<double>::epsilon())));
+      bin.max_error_eps = std::max(
+          bin.max_error_eps, static_cast<double>(err / Ld(std::numeric_limits<double>::epsilon())));
       ++bin.samples;
     }
     bins.push_back(bin);

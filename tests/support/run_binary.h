@@ -22,8 +22,8 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cstdio>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -34,6 +34,7 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
 #include "support/test_paths.h"
 
 extern char** environ;
@@ -41,11 +42,11 @@ extern char** environ;
 namespace dqpose::test {
 
 struct RunResult {
-  int exit_code = -1;   ///< the child's exit status, or -1 if it did not exit normally
-  int signal = 0;       ///< the signal that ended it (0 if it exited)
+  int exit_code = -1;  ///< the child's exit status, or -1 if it did not exit normally
+  int signal = 0;      ///< the signal that ended it (0 if it exited)
   bool timed_out = false;
-  std::string out;      ///< everything written to stdout
-  std::string err;      ///< everything written to stderr
+  std::string out;  ///< everything written to stdout
+  std::string err;  ///< everything written to stderr
 };
 
 /// gtest prints a RunResult on failure as its exit code and both streams.
@@ -67,8 +68,9 @@ inline RunResult collect(pid_t pid, int out_fd, int err_fd, std::chrono::millise
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   char buf[65536];
   while (open_count > 0) {
-    const auto left =
-        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()).count();
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                          deadline - std::chrono::steady_clock::now())
+                          .count();
     if (left <= 0) {
       result.timed_out = true;
       ::kill(pid, SIGKILL);
@@ -121,7 +123,8 @@ struct Argv {
 inline RunResult runBinary(const std::string& program, const std::vector<std::string>& args,
                            std::chrono::milliseconds timeout = std::chrono::seconds(120)) {
   int out_pipe[2], err_pipe[2];
-  if (::pipe2(out_pipe, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+  if (::pipe2(out_pipe, O_CLOEXEC) != 0)
+    throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
   if (::pipe2(err_pipe, O_CLOEXEC) != 0) {
     ::close(out_pipe[0]);
     ::close(out_pipe[1]);
@@ -135,7 +138,8 @@ inline RunResult runBinary(const std::string& program, const std::vector<std::st
 
   detail::Argv argv(program, args);
   pid_t pid = -1;
-  const int spawn_error = ::posix_spawn(&pid, program.c_str(), &actions, nullptr, argv.pointers.data(), environ);
+  const int spawn_error =
+      ::posix_spawn(&pid, program.c_str(), &actions, nullptr, argv.pointers.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
   ::close(out_pipe[1]);
   ::close(err_pipe[1]);
@@ -150,9 +154,9 @@ inline RunResult runBinary(const std::string& program, const std::vector<std::st
 
 /// How runBinaryWith() starts the child.
 struct RunOptions {
-  bool close_stdout = false;     ///< the child starts with file descriptor 1 closed
-  std::string stdout_path;       ///< else, if not empty: stdout goes to this file (created / truncated)
-  long file_size_limit = -1;     ///< RLIMIT_FSIZE in bytes (-1: unchanged); SIGXFSZ keeps its default
+  bool close_stdout = false;  ///< the child starts with file descriptor 1 closed
+  std::string stdout_path;  ///< else, if not empty: stdout goes to this file (created / truncated)
+  long file_size_limit = -1;  ///< RLIMIT_FSIZE in bytes (-1: unchanged); SIGXFSZ keeps its default
 };
 
 /// The status of a child from waitpid: the exit code (>= 0) or -SIGNAL.
@@ -188,9 +192,11 @@ inline int runInChild(const std::function<int()>& body) {
 /// runBinary with RunOptions: stdout closed or redirected to a file (then RunResult::out is
 /// empty), a file-size limit. stderr is captured as in runBinary.
 inline RunResult runBinaryWith(const std::string& program, const std::vector<std::string>& args,
-                               const RunOptions& options, std::chrono::milliseconds timeout = std::chrono::seconds(120)) {
+                               const RunOptions& options,
+                               std::chrono::milliseconds timeout = std::chrono::seconds(120)) {
   int err_pipe[2];
-  if (::pipe2(err_pipe, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+  if (::pipe2(err_pipe, O_CLOEXEC) != 0)
+    throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
   detail::Argv argv(program, args);
   std::fflush(nullptr);
   const pid_t pid = ::fork();
@@ -207,7 +213,8 @@ inline RunResult runBinaryWith(const std::string& program, const std::vector<std
       ::dup2(out, 1);
     }
     if (options.file_size_limit >= 0) {
-      const rlimit limit{static_cast<rlim_t>(options.file_size_limit), static_cast<rlim_t>(options.file_size_limit)};
+      const rlimit limit{static_cast<rlim_t>(options.file_size_limit),
+                         static_cast<rlim_t>(options.file_size_limit)};
       ::setrlimit(RLIMIT_FSIZE, &limit);
     }
     ::execv(program.c_str(), argv.pointers.data());
@@ -228,7 +235,8 @@ class ScratchDir {
  public:
   ScratchDir() {
     std::string templ = (std::filesystem::temp_directory_path() / "dqpose-test-XXXXXX").string();
-    if (::mkdtemp(templ.data()) == nullptr) throw std::runtime_error(std::string("mkdtemp: ") + std::strerror(errno));
+    if (::mkdtemp(templ.data()) == nullptr)
+      throw std::runtime_error(std::string("mkdtemp: ") + std::strerror(errno));
     path_ = templ;
   }
   ScratchDir(const ScratchDir&) = delete;
@@ -252,7 +260,8 @@ class ScratchDir {
   /// The names of the entries in path() (sorted).
   std::vector<std::string> list() const {
     std::vector<std::string> names;
-    for (const auto& e : std::filesystem::directory_iterator(path_)) names.push_back(e.path().filename().string());
+    for (const auto& e : std::filesystem::directory_iterator(path_))
+      names.push_back(e.path().filename().string());
     std::sort(names.begin(), names.end());
     return names;
   }

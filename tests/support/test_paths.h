@@ -7,9 +7,9 @@
 
 namespace dqpose::test {
 
-const std::string& sourceDir();    ///< the project's root
-const std::string& testDataDir();  ///< tests/data
-const std::string& sharedDir();    ///< ../shared next to the project (may not exist)
-const std::string& dqposeBinary(); ///< build/bin/dqpose
+const std::string& sourceDir();     ///< the project's root
+const std::string& testDataDir();   ///< tests/data
+const std::string& sharedDir();     ///< ../shared next to the project (may not exist)
+const std::string& dqposeBinary();  ///< build/bin/dqpose
 
 }  // namespace dqpose::test

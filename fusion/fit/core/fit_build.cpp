@@ -17,8 +17,8 @@ namespace dqpose::fusion::detail::fitcore {
 namespace {
 
 template <int K>
-void rowBasisOfOrder(const dq::KnotVector& kv, int segment, double t, int derivatives, double* value, double* d1,
-                     double* d2) {
+void rowBasisOfOrder(const dq::KnotVector& kv, int segment, double t, int derivatives,
+                     double* value, double* d1, double* d2) {
   const dq::CumulativeBasis<K> b = kv.template basis<K>(segment, t, derivatives);
   auto put = [](const std::array<double, K>& lambda, double* out) {
     if (out == nullptr) return;
@@ -32,20 +32,26 @@ void rowBasisOfOrder(const dq::KnotVector& kv, int segment, double t, int deriva
 
 /// The basis weights B_i(t), B_i'(t), B_i''(t) of segment `segment` (order kv.order(); a null
 /// output is not written): the rows' surrogate weights.
-void rowBasis(const dq::KnotVector& kv, int segment, double t, int derivatives, double* value, double* d1, double* d2) {
+void rowBasis(const dq::KnotVector& kv, int segment, double t, int derivatives, double* value,
+              double* d1, double* d2) {
   switch (kv.order()) {
-    case 3: return rowBasisOfOrder<3>(kv, segment, t, derivatives, value, d1, d2);
-    case 4: return rowBasisOfOrder<4>(kv, segment, t, derivatives, value, d1, d2);
-    case 5: return rowBasisOfOrder<5>(kv, segment, t, derivatives, value, d1, d2);
-    case 6: return rowBasisOfOrder<6>(kv, segment, t, derivatives, value, d1, d2);
-    default: throw std::logic_error("spline order must be 3 .. 6");
+    case 3:
+      return rowBasisOfOrder<3>(kv, segment, t, derivatives, value, d1, d2);
+    case 4:
+      return rowBasisOfOrder<4>(kv, segment, t, derivatives, value, d1, d2);
+    case 5:
+      return rowBasisOfOrder<5>(kv, segment, t, derivatives, value, d1, d2);
+    case 6:
+      return rowBasisOfOrder<6>(kv, segment, t, derivatives, value, d1, d2);
+    default:
+      throw std::logic_error("spline order must be 3 .. 6");
   }
 }
 
 }  // namespace
 
-void FitCore::addStacked(int segment, Group group, ceres::CostFunction* cost, const std::vector<double*>& blocks,
-                const StackedCost::Groups& rows) {
+void FitCore::addStacked(int segment, Group group, ceres::CostFunction* cost,
+                         const std::vector<double*>& blocks, const StackedCost::Groups& rows) {
   const std::size_t key = static_cast<std::size_t>(segment) * kNumGroups + group;
   if (key >= stacks_.size()) stacks_.resize(key + 1);
   if (!stacks_[key]) stacks_[key] = std::make_unique<StackedCost>(&cv_group_);
@@ -75,7 +81,8 @@ void FitCore::buildProblem() {
       row.t = st.t[j];
       row.segment = kv.segment(st.t[j]);
       row.has_pos = !st.rotation_only;
-      rowBasis(kv, row.segment, st.t[j], 0, &pose_basis_[k_order * pose_rows_.size()], nullptr, nullptr);
+      rowBasis(kv, row.segment, st.t[j], 0, &pose_basis_[k_order * pose_rows_.size()], nullptr,
+               nullptr);
       pose_rows_.push_back(row);
     }
   }
@@ -129,9 +136,11 @@ void FitCore::buildProblem() {
     if (options_.estimate_biases) {
       for (int k = 0; k + 1 < bias_knots_.count(); ++k) {
         walk_costs_.push_back(std::make_unique<BiasWalkCost>(&inv_walk_gyro_));
-        problem_->AddResidualBlock(walk_costs_.back().get(), nullptr, &bg_[3 * k], &bg_[3 * (k + 1)]);
+        problem_->AddResidualBlock(walk_costs_.back().get(), nullptr, &bg_[3 * k],
+                                   &bg_[3 * (k + 1)]);
         walk_costs_.push_back(std::make_unique<BiasWalkCost>(&inv_walk_accel_));
-        problem_->AddResidualBlock(walk_costs_.back().get(), nullptr, &ba_[3 * k], &ba_[3 * (k + 1)]);
+        problem_->AddResidualBlock(walk_costs_.back().get(), nullptr, &ba_[3 * k],
+                                   &ba_[3 * (k + 1)]);
       }
     }
   }
@@ -162,8 +171,10 @@ double FitCore::applyImuGates(const char* when, const SensorGates& g, const Sens
   }
   if (options_.progress || std::getenv("DQPOSE_FIT_DEBUG") != nullptr) {
     char buf[256];
-    std::snprintf(buf, sizeof buf, "imu gates (%s): gyro %zu, accel %zu of %zu out (largest / limit %.3g / %.3g, %.3g / %.3g)",
-                  when, g.out, a.out, imu_rows_.size(), g.largest, g.limit, a.largest, a.limit);
+    std::snprintf(
+        buf, sizeof buf,
+        "imu gates (%s): gyro %zu, accel %zu of %zu out (largest / limit %.3g / %.3g, %.3g / %.3g)",
+        when, g.out, a.out, imu_rows_.size(), g.largest, g.limit, a.largest, a.limit);
     report(buf);
   }
   return change;
@@ -173,8 +184,9 @@ void FitCore::setFirstRoundGates() {
   for (std::size_t k = 0; k < setup_.streams.size(); ++k) {
     const PreparedStream& st = setup_.streams[k];
     const std::vector<double> gr = firstRoundGates(st, true, noise_[k].sigma_rot, kGateNorm);
-    const std::vector<double> gp = st.rotation_only ? std::vector<double>(st.t.size(), 1.0)
-                                                    : firstRoundGates(st, false, noise_[k].sigma_trans, kGateNorm);
+    const std::vector<double> gp =
+        st.rotation_only ? std::vector<double>(st.t.size(), 1.0)
+                         : firstRoundGates(st, false, noise_[k].sigma_trans, kGateNorm);
     std::size_t j0 = 0;
     while (pose_rows_[j0].stream != static_cast<int>(k)) ++j0;
     for (std::size_t i = 0; i < st.t.size(); ++i) {

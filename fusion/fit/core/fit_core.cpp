@@ -1,5 +1,7 @@
 // FitCore (fit_core.h): the rounds loop and the set-up of the noise, smoothness, IMU, bias,
 // gravity and calibration parameters, and the parameter-block lists the models' costs use.
+#include "fusion/fit/core/fit_core.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -10,12 +12,12 @@
 #include <vector>
 
 #include "dq/spline/pose_spline.h"
-#include "fusion/fit/core/fit_core.h"
 #include "fusion/fit/fit_internal.h"
 
 namespace dqpose::fusion::detail::fitcore {
 
-FitCore::FitCore(FitSetup setup, const FitOptions& options) : setup_(std::move(setup)), options_(options) {}
+FitCore::FitCore(FitSetup setup, const FitOptions& options)
+    : setup_(std::move(setup)), options_(options) {}
 
 FitCore::~FitCore() = default;
 
@@ -31,7 +33,8 @@ FitResult FitCore::run() {
     }
     t = now;
   };
-  setStage("initializing the trajectory (" + std::to_string(setup_.knots.numControlPoints()) + " control points)");
+  setStage("initializing the trajectory (" + std::to_string(setup_.knots.numControlPoints()) +
+           " control points)");
   initialize();
   lap("initialize");
   setStage("building the problem (cost functions of every measurement)");
@@ -44,7 +47,9 @@ FitResult FitCore::run() {
   // cross-validation (selectWeights); the middle rounds take one solver
   // step each (their weights change afterwards anyway); the last (options_.rounds reached, or
   // the estimates moved by < 1 % after round 2) is solved to the tolerances again.
-  const int rounds = options_.rounds > 0 ? options_.rounds : setup_.imu ? kRoundsWithImu : kRoundsWithoutImu;
+  const int rounds = options_.rounds > 0 ? options_.rounds
+                     : setup_.imu        ? kRoundsWithImu
+                                         : kRoundsWithoutImu;
   for (int round = 0; round < rounds; ++round) {
     bool last = round + 1 == rounds;
     if (round > 0) {
@@ -87,7 +92,8 @@ void FitCore::initialize() {
     nz.rot_given = s.rotation_noise.has_value();
     nz.trans_given = s.translation_noise.has_value() || s.rotation_only;
     const double r = s.rotation_noise ? *s.rotation_noise : initialRotationNoise(s);
-    const double p = s.translation_noise ? *s.translation_noise : (s.rotation_only ? 1.0 : initialTranslationNoise(s));
+    const double p = s.translation_noise ? *s.translation_noise
+                                         : (s.rotation_only ? 1.0 : initialTranslationNoise(s));
     nz.set(r, p);
   }
   const PreparedStream& s0 = setup_.streams[0];
@@ -139,7 +145,8 @@ void FitCore::initializeImu() {
   } else if (options_.estimate_gravity) {
     // Both representations rotate as the SO3 spline of the initial control rotations.
     const dq::RotationSpline<double> rs(setup_.knots, q0_);
-    gravity_ = GravityModel::fromDirection(initialGravityDirection(imu, rs, extrinsic_.R_MI), options_.gravity_magnitude);
+    gravity_ = GravityModel::fromDirection(initialGravityDirection(imu, rs, extrinsic_.R_MI),
+                                           options_.gravity_magnitude);
   } else {
     gravity_ = GravityModel::fromDirection(Eigen::Vector3d(0, 0, -1), options_.gravity_magnitude);
   }
@@ -156,7 +163,9 @@ void FitCore::updateSqrtLambda() {
 }
 
 ImuCalibration FitCore::calibration() const {
-  return calibration_fixed_ ? fixed_calibration_ : ImuCalibration::at(cal_model_, cal_rot_, cal_lever_, cal_offset_, cal_drift_);
+  return calibration_fixed_
+             ? fixed_calibration_
+             : ImuCalibration::at(cal_model_, cal_rot_, cal_lever_, cal_offset_, cal_drift_);
 }
 
 ImuCalibration FitCore::calibrationAt(double const* const* b, bool gyro) const {
@@ -183,26 +192,30 @@ void FitCore::accelCalibrationParams(const double** p) const {
 }
 
 void FitCore::gyroBlocks(const ImuRow& row, std::vector<double*>* blocks) {
-  for (int c = 0; c < row.bias.count; ++c) blocks->push_back(&bg_[3 * static_cast<std::size_t>(row.bias.first + c)]);
+  for (int c = 0; c < row.bias.count; ++c)
+    blocks->push_back(&bg_[3 * static_cast<std::size_t>(row.bias.first + c)]);
   blocks->push_back(eg_);
 }
 
 void FitCore::accelBlocks(const ImuRow& row, std::vector<double*>* blocks) {
-  for (int c = 0; c < row.bias.count; ++c) blocks->push_back(&ba_[3 * static_cast<std::size_t>(row.bias.first + c)]);
+  for (int c = 0; c < row.bias.count; ++c)
+    blocks->push_back(&ba_[3 * static_cast<std::size_t>(row.bias.first + c)]);
   blocks->push_back(grav_);
   blocks->push_back(ea_);
 }
 
 int FitCore::gyroParams(const ImuRow& row, const double** p) const {
   int m = 0;
-  for (int c = 0; c < row.bias.count; ++c) p[m++] = &bg_[3 * static_cast<std::size_t>(row.bias.first + c)];
+  for (int c = 0; c < row.bias.count; ++c)
+    p[m++] = &bg_[3 * static_cast<std::size_t>(row.bias.first + c)];
   p[m++] = eg_;
   return m;
 }
 
 int FitCore::accelParams(const ImuRow& row, const double** p) const {
   int m = 0;
-  for (int c = 0; c < row.bias.count; ++c) p[m++] = &ba_[3 * static_cast<std::size_t>(row.bias.first + c)];
+  for (int c = 0; c < row.bias.count; ++c)
+    p[m++] = &ba_[3 * static_cast<std::size_t>(row.bias.first + c)];
   p[m++] = grav_;
   p[m++] = ea_;
   return m;

@@ -33,7 +33,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <cstddef>
 #include <memory>
 #include <string>
@@ -95,9 +94,15 @@ class FitCore : public TrajectoryModel {
   int accelParams(const ImuRow& row, const double** p) const;
 
   /// Basis weights of pose row j (K: B_i(t)) and of IMU row j (K: B_i'(t), B_i''(t)).
-  const double* poseBasis(std::size_t j) const { return &pose_basis_[static_cast<std::size_t>(order()) * j]; }
-  const double* imuBasisD1(std::size_t j) const { return &imu_b1_[static_cast<std::size_t>(order()) * j]; }
-  const double* imuBasisD2(std::size_t j) const { return &imu_b2_[static_cast<std::size_t>(order()) * j]; }
+  const double* poseBasis(std::size_t j) const {
+    return &pose_basis_[static_cast<std::size_t>(order()) * j];
+  }
+  const double* imuBasisD1(std::size_t j) const {
+    return &imu_b1_[static_cast<std::size_t>(order()) * j];
+  }
+  const double* imuBasisD2(std::size_t j) const {
+    return &imu_b2_[static_cast<std::size_t>(order()) * j];
+  }
 
   // ---------------------------------------------------------------- problem (fit_build.cpp)
   /// Stacking groups of one segment (stacked_cost.h); a model puts costs on the same control
@@ -105,8 +110,8 @@ class FitCore : public TrajectoryModel {
   enum Group { kRotGroup = 0, kPosGroup = 1, kAccelGroup = 2, kNumGroups = 3 };
   /// Collects cost (not owned) on blocks into the stack of (segment, group); rows: its rows'
   /// cross-validation groups (StackedCost::Groups, CvGroup).
-  void addStacked(int segment, Group group, ceres::CostFunction* cost, const std::vector<double*>& blocks,
-                  const StackedCost::Groups& rows = {});
+  void addStacked(int segment, Group group, ceres::CostFunction* cost,
+                  const std::vector<double*>& blocks, const StackedCost::Groups& rows = {});
   void buildProblem();
   /// IMU gates of the first round, from the data alone (imu_gate.h).
   void setFirstRoundImuGates();
@@ -126,7 +131,8 @@ class FitCore : public TrajectoryModel {
   /// A progress line: to options_.progress, else to options_.log.
   void report(const char* line) const;
 
-  // ---------------------------------------------------------------- estimation (fit_reestimate.cpp)
+  // ---------------------------------------------------------------- estimation
+  // (fit_reestimate.cpp)
   void allPoseRaw(std::vector<Eigen::Vector3d>* rot, std::vector<Eigen::Vector3d>* trans) const;
   /// Re-estimates noise (leverage-corrected robust scale, whiteness inflation of the IMU) and
   /// smoothness (Fellner-Schall), gates gross outliers, recentres gravity. Returns the largest
@@ -145,14 +151,16 @@ class FitCore : public TrajectoryModel {
   /// the loss's IRLS weight at squared whitened norm s.
   double irlsGate(double s) const;
 
-  // ---------------------------------------------------------------- weight selection (fit_weights.cpp)
+  // ---------------------------------------------------------------- weight selection
+  // (fit_weights.cpp)
   /// The cross-validation group of pose row j (read by the models' RowGroupedCost rows).
   int cvGroup(std::size_t j) const { return j < cv_group_.size() ? cv_group_[j] : kFixedRows; }
   /// Chooses the IMU inflations by blocked cross-validation of the pose samples on local
   /// linearizations (fit_weight_selection.h). Returns the largest relative change of a weight.
   double selectWeights();
 
-  // ---------------------------------------------------------------- statistics (fit_statistics.cpp)
+  // ---------------------------------------------------------------- statistics
+  // (fit_statistics.cpp)
   struct StreamStats {
     std::size_t samples = 0, rejected = 0, rot_n = 0, trans_n = 0;
     double rot_sq = 0, trans_sq = 0;
@@ -170,14 +178,16 @@ class FitCore : public TrajectoryModel {
   std::vector<Eigen::Vector3d> p0_;
   std::vector<PoseRow> pose_rows_;
   std::vector<ImuRow> imu_rows_;
-  std::vector<double> pose_basis_, imu_b1_, imu_b2_;  // K per row (poseBasis, imuBasisD1, imuBasisD2)
+  std::vector<double> pose_basis_, imu_b1_,
+      imu_b2_;  // K per row (poseBasis, imuBasisD1, imuBasisD2)
   std::vector<double> bg_, ba_;
   double grav_[2] = {0.0, 0.0};
   double eg_[9] = {}, ea_[9] = {};  // IMU scale-misalignment E (M = I + E), row-major
   GravityModel gravity_;
   ImuExtrinsic extrinsic_;  // the start values (gravity initialization)
   // Calibration blocks (imu_calibration.h): rotation phi, lever arm, offset change, drift.
-  double cal_rot_[3] = {0.0, 0.0, 0.0}, cal_lever_[3] = {0.0, 0.0, 0.0}, cal_offset_[1] = {0.0}, cal_drift_[1] = {0.0};
+  double cal_rot_[3] = {0.0, 0.0, 0.0}, cal_lever_[3] = {0.0, 0.0, 0.0}, cal_offset_[1] = {0.0},
+         cal_drift_[1] = {0.0};
   ImuCalibrationModel cal_model_;
   // The constant-calibration fast path: none of the calibration blocks is estimated, so they
   // keep their start values; the models leave them out of their residual blocks (no constant
@@ -198,7 +208,7 @@ class FitCore : public TrajectoryModel {
   // cross-validation.
   bool inflate_ = true, gyro_free_ = false, accel_free_ = false;
   double gyro_f_ = 1, accel_f_ = 1;
-  std::vector<int> cv_group_;          // per pose row: its CvGroup while the windows are linearized
+  std::vector<int> cv_group_;  // per pose row: its CvGroup while the windows are linearized
   std::vector<WeightSelection> selections_;
   double rho_rot_ = 0, rho_trans_ = 0;  // lag-one autocorrelation of the pose residuals (final)
   std::vector<double> stream_leverage_rot_, stream_leverage_trans_;

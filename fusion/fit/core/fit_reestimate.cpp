@@ -11,7 +11,8 @@
 
 namespace dqpose::fusion::detail::fitcore {
 
-void FitCore::allPoseRaw(std::vector<Eigen::Vector3d>* rot, std::vector<Eigen::Vector3d>* trans) const {
+void FitCore::allPoseRaw(std::vector<Eigen::Vector3d>* rot,
+                         std::vector<Eigen::Vector3d>* trans) const {
   rot->resize(pose_rows_.size());
   trans->resize(pose_rows_.size());
   for (std::size_t j = 0; j < pose_rows_.size(); ++j) {
@@ -91,8 +92,10 @@ double FitCore::reestimate() {
     double hg = 0.0, ha = 0.0;
     for (std::size_t j = 0; j < imu_rows_.size(); ++j) {
       const ImuRow& it = imu_rows_[j];
-      hg += it.gyro_gate * inv_gyro_ * inv_gyro_ * Nr.inverseQuadratic(it.segment, imuBasisD1(j), k_order);
-      ha += it.accel_gate * inv_accel_ * inv_accel_ * Nt.inverseQuadratic(it.segment, imuBasisD2(j), k_order);
+      hg += it.gyro_gate * inv_gyro_ * inv_gyro_ *
+            Nr.inverseQuadratic(it.segment, imuBasisD1(j), k_order);
+      ha += it.accel_gate * inv_accel_ * inv_accel_ *
+            Nt.inverseQuadratic(it.segment, imuBasisD2(j), k_order);
     }
     const double m = static_cast<double>(std::max<std::size_t>(1, imu_rows_.size()));
     leverage_gyro_ = hg / m;
@@ -108,7 +111,8 @@ double FitCore::reestimate() {
   }
   // Smoothness (Fellner-Schall). Blocked cross-validation of lambda (as for the IMU
   // inflations) was measured worse on white pose noise: 0.546 vs 0.458 mm (slow motion) and
-  // 0.772 vs 0.643 mm (fast) against the truth, test FitSmoothing.EstimatedLambdaIsNearTheBestFixedOne.
+  // 0.772 vs 0.643 mm (fast) against the truth, test
+  // FitSmoothing.EstimatedLambdaIsNearTheBestFixedOne.
   if (has_smoothness_ && !lambda_given_) {
     const SmoothnessTerms st = smoothnessTerms(Nt, Nr);
     const double rank = 3.0 * (n_ - 2);
@@ -136,18 +140,22 @@ double FitCore::reestimate() {
       it.rot_gate = irlsGate(rr[j].squaredNorm() * nz.inv_rot * nz.inv_rot);
       if (it.has_pos) it.pos_gate = irlsGate(tr[j].squaredNorm() * nz.inv_trans * nz.inv_trans);
       setPoseGates(j, it.rot_gate, it.pos_gate);
-      if ((old_r > 0.0) != (it.rot_gate > 0.0) || (old_p > 0.0) != (it.pos_gate > 0.0)) change = std::max(change, 1.0);
+      if ((old_r > 0.0) != (it.rot_gate > 0.0) || (old_p > 0.0) != (it.pos_gate > 0.0))
+        change = std::max(change, 1.0);
       change = std::max({change, std::fabs(old_r * old_r - it.rot_gate * it.rot_gate),
                          std::fabs(old_p * old_p - it.pos_gate * it.pos_gate)});
     }
   }
   if (options_.progress || options_.log) {
     char buf[320];
-    int len = std::snprintf(buf, sizeof buf, "noise: pose %.3g rad / %.3g m", noise_[0].sigma_rot, noise_[0].sigma_trans);
+    int len = std::snprintf(buf, sizeof buf, "noise: pose %.3g rad / %.3g m", noise_[0].sigma_rot,
+                            noise_[0].sigma_trans);
     if (setup_.imu)
-      len += std::snprintf(buf + len, sizeof buf - len, ", gyro %.3g rad/s x%.3g, accel %.3g m/s^2 x%.3g", sigma_gyro_,
-                           gyro_f_, sigma_accel_, accel_f_);
-    std::snprintf(buf + len, sizeof buf - len, ", lambda %.3g s^3/m^2, %.3g s^3/rad^2", lambda_p_, lambda_r_);
+      len += std::snprintf(buf + len, sizeof buf - len,
+                           ", gyro %.3g rad/s x%.3g, accel %.3g m/s^2 x%.3g", sigma_gyro_, gyro_f_,
+                           sigma_accel_, accel_f_);
+    std::snprintf(buf + len, sizeof buf - len, ", lambda %.3g s^3/m^2, %.3g s^3/rad^2", lambda_p_,
+                  lambda_r_);
     report(buf);
   }
   return change;

@@ -12,7 +12,8 @@
 
 namespace dqpose::fusion::detail::fitcore {
 
-constexpr double kCauchyScale = 4.0;  // whitened residual norm where the Cauchy loss halves the weight
+constexpr double kCauchyScale =
+    4.0;  // whitened residual norm where the Cauchy loss halves the weight
 constexpr double kHuberScale = 3.0;
 constexpr double kGateNorm = 10.0;  // whitened residual norm beyond which a pose block is gated out
 // The problem is close to linear least squares with very smooth (low-eigenvalue) modes; a small
@@ -20,11 +21,19 @@ constexpr double kGateNorm = 10.0;  // whitened residual norm beyond which a pos
 // iterations. Start near Gauss-Newton; LM still shrinks on a bad step.
 constexpr double kInitialTrustRegionRadius = 1e12;
 constexpr int kRoundsWithImu = 4, kRoundsWithoutImu = 16;  // FitOptions::rounds = 0
-constexpr double kInitialInflation = 10.0;  // IMU model-error inflation of the first round (estimated white level)
+constexpr double kInitialInflation =
+    10.0;  // IMU model-error inflation of the first round (estimated white level)
 
 /// Row groups of the cross-validation's window linearization (BandedSolver::linearizeWindow,
 /// fit_weight_selection.h): what a residual row is, so its weight can be changed or zeroed.
-enum CvGroup { kFixedRows = 0, kGyroRows = 1, kAccelRows = 2, kRotationPriorRows = 3, kPositionPriorRows = 4, kFirstFold = 5 };
+enum CvGroup {
+  kFixedRows = 0,
+  kGyroRows = 1,
+  kAccelRows = 2,
+  kRotationPriorRows = 3,
+  kPositionPriorRows = 4,
+  kFirstFold = 5
+};
 constexpr double kMaxLeverage = 0.9;  // above it, a stream's noise is not re-estimated
 
 /// Noise of one pose stream (discrete std per axis) and its inverse, read by the costs.
@@ -43,14 +52,18 @@ struct StreamNoise {
 /// The IRLS weight of a squared whitened norm s under the fitter's robust loss.
 inline double robustWeight(RobustLoss loss, double s) {
   switch (loss) {
-    case RobustLoss::kCauchy: return 1.0 / (1.0 + s / (kCauchyScale * kCauchyScale));
-    case RobustLoss::kHuber: return s <= kHuberScale * kHuberScale ? 1.0 : kHuberScale / std::sqrt(s);
-    case RobustLoss::kNone: break;
+    case RobustLoss::kCauchy:
+      return 1.0 / (1.0 + s / (kCauchyScale * kCauchyScale));
+    case RobustLoss::kHuber:
+      return s <= kHuberScale * kHuberScale ? 1.0 : kHuberScale / std::sqrt(s);
+    case RobustLoss::kNone:
+      break;
   }
   return 1.0;
 }
 
-inline double seconds(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+inline double seconds(std::chrono::steady_clock::time_point a,
+                      std::chrono::steady_clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
 

@@ -13,7 +13,9 @@
 namespace dqpose::fusion::detail::fitcore {
 
 RoundReport FitCore::solve(int round, bool last) {
-  const int max_iterations = round == 0 ? 2 * options_.max_iterations : last ? options_.max_iterations : 1;
+  const int max_iterations = round == 0 ? 2 * options_.max_iterations
+                             : last     ? options_.max_iterations
+                                        : 1;
   const bool debug = static_cast<bool>(options_.log);
   RoundReport r;
   const auto t0 = std::chrono::steady_clock::now();
@@ -22,10 +24,12 @@ RoundReport FitCore::solve(int round, bool last) {
       setStage("analysing the problem and allocating the normal matrix");
       ensureBanded();
       setStage("solving (round " + std::to_string(round + 1) + ")");
-      linear_solver_name_ = "ENVELOPE_CHOLESKY (" + std::to_string(banded_->bandColumns()) + " band columns, bandwidth " +
-                            std::to_string(banded_->bandwidth()) + ", " + std::to_string(banded_->interleavedColumns()) +
-                            " interleaved, " + std::to_string(banded_->borderColumns()) + " border columns, " +
-                            std::to_string(banded_->envelopeEntries()) + " entries)";
+      linear_solver_name_ = "ENVELOPE_CHOLESKY (" + std::to_string(banded_->bandColumns()) +
+                            " band columns, bandwidth " + std::to_string(banded_->bandwidth()) +
+                            ", " + std::to_string(banded_->interleavedColumns()) +
+                            " interleaved, " + std::to_string(banded_->borderColumns()) +
+                            " border columns, " + std::to_string(banded_->envelopeEntries()) +
+                            " entries)";
     }
     BandedSolverOptions bo;
     bo.max_iterations = max_iterations;
@@ -37,9 +41,11 @@ RoundReport FitCore::solve(int round, bool last) {
     const BandedSolverSummary s = banded_->solve(bo);
     if (debug) {
       char buf[320];
-      std::snprintf(buf, sizeof buf, "banded: %d steps (%d taken), cost %.9g -> %.9g, %s; evaluation %.3f s, linear %.3f s",
-                    s.iterations, s.successful_steps, s.initial_cost, s.final_cost, s.message.c_str(), s.evaluate_seconds,
-                    s.linear_seconds);
+      std::snprintf(
+          buf, sizeof buf,
+          "banded: %d steps (%d taken), cost %.9g -> %.9g, %s; evaluation %.3f s, linear %.3f s",
+          s.iterations, s.successful_steps, s.initial_cost, s.final_cost, s.message.c_str(),
+          s.evaluate_seconds, s.linear_seconds);
       options_.log(buf);
     }
     if (s.failed) throw SolverFailure(s.message);
@@ -53,8 +59,9 @@ RoundReport FitCore::solve(int round, bool last) {
   r.seconds = seconds(t0, std::chrono::steady_clock::now());
   if (options_.progress || debug) {
     char buf[256];
-    std::snprintf(buf, sizeof buf, "round %d: %d iterations, cost %.6g -> %.6g, %.2f s (%s)", round + 1, r.iterations,
-                  r.initial_cost, r.final_cost, r.seconds, r.termination.c_str());
+    std::snprintf(buf, sizeof buf, "round %d: %d iterations, cost %.6g -> %.6g, %.2f s (%s)",
+                  round + 1, r.iterations, r.initial_cost, r.final_cost, r.seconds,
+                  r.termination.c_str());
     report(buf);
   }
   return r;
@@ -65,9 +72,9 @@ void FitCore::solveCeres(int max_iterations, bool debug, RoundReport* r) {
   so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
   // Eigen's simplicial Cholesky (AMD ordering): on this banded normal matrix it needs less CPU
   // than CHOLMOD's supernodal factorization (whose BLAS / OpenMP threads also spin).
-  so.sparse_linear_algebra_library_type = ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)
-                                              ? ceres::EIGEN_SPARSE
-                                              : ceres::SUITE_SPARSE;
+  so.sparse_linear_algebra_library_type =
+      ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE) ? ceres::EIGEN_SPARSE
+                                                                            : ceres::SUITE_SPARSE;
   so.initial_trust_region_radius = kInitialTrustRegionRadius;
   so.num_threads = std::max(1, options_.num_threads);
   so.max_num_iterations = max_iterations;
@@ -77,8 +84,9 @@ void FitCore::solveCeres(int max_iterations, bool debug, RoundReport* r) {
   so.logging_type = ceres::SILENT;  // per-iteration lines go to FitOptions::log
   CeresIterationLog iteration_log(options_.log);
   if (debug) so.callbacks.push_back(&iteration_log);
-  linear_solver_name_ = std::string("SPARSE_NORMAL_CHOLESKY/") +
-                        ceres::SparseLinearAlgebraLibraryTypeToString(so.sparse_linear_algebra_library_type);
+  linear_solver_name_ =
+      std::string("SPARSE_NORMAL_CHOLESKY/") +
+      ceres::SparseLinearAlgebraLibraryTypeToString(so.sparse_linear_algebra_library_type);
   ceres::Solver::Summary summary;
   ceres::Solve(so, problem_.get(), &summary);
   if (debug) options_.log(summary.FullReport());

@@ -1,6 +1,5 @@
 // FitCore (fit_core.h): the calibration sigmas, the final residual statistics and the FitResult.
 #include <Eigen/Eigenvalues>
-
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -13,12 +12,14 @@ namespace dqpose::fusion::detail::fitcore {
 
 void FitCore::calibrationSigma() {
   const bool wanted = options_.estimate_time_offset || options_.estimate_time_drift ||
-                      options_.estimate_extrinsic_rotation || options_.estimate_lever_arm || options_.estimate_gravity;
+                      options_.estimate_extrinsic_rotation || options_.estimate_lever_arm ||
+                      options_.estimate_gravity;
   if (!setup_.imu || !banded_ || options_.solver != FitSolver::kBanded || !wanted) return;
   const BandedSolver::BorderCovariance bc = banded_->borderCovariance();
   if (!bc.ok) return;
   const int d = banded_->borderColumns();
-  const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> C(bc.covariance.data(), d, d);
+  const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> C(
+      bc.covariance.data(), d, d);
   FitResult::CalibrationSigma& s = calibration_sigma_;
   const int dof = bc.rows - banded_->columns();
   s.covariance_scale = dof > 0 ? 2.0 * bc.cost / dof : 1.0;
@@ -37,12 +38,15 @@ void FitCore::calibrationSigma() {
     Eigen::Matrix<double, 3, 2> Jg;
     gravity_.gravity(grav_, &Jg);
     s.gravity_m_s2 = (Jg * Cd * Jg.transpose()).diagonal().cwiseMax(0.0).cwiseSqrt();
-    s.gravity_direction_rad = std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(Cd).eigenvalues()[1]));
+    s.gravity_direction_rad = std::sqrt(
+        std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(Cd).eigenvalues()[1]));
   }
   const Eigen::VectorXd inv = C.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
-  const Eigen::VectorXd ev =
-      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(inv.asDiagonal() * Eigen::MatrixXd(C) * inv.asDiagonal()).eigenvalues();
-  s.min_correlation_eigenvalue = ev.size() > 0 && ev[ev.size() - 1] > 0.0 ? ev[0] / ev[ev.size() - 1] : 0.0;
+  const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(
+                                 inv.asDiagonal() * Eigen::MatrixXd(C) * inv.asDiagonal())
+                                 .eigenvalues();
+  s.min_correlation_eigenvalue =
+      ev.size() > 0 && ev[ev.size() - 1] > 0.0 ? ev[0] / ev[ev.size() - 1] : 0.0;
   s.available = true;
 }
 
@@ -116,7 +120,8 @@ void FitCore::fillResult(FitResult* r) const {
     s.rotation_given = noise_[k].rot_given;
     s.translation_given = !st.rotation_only && st.translation_noise.has_value();
     s.rotation_rms = stats_[k].rot_n ? std::sqrt(stats_[k].rot_sq / (3.0 * stats_[k].rot_n)) : 0.0;
-    s.translation_rms = stats_[k].trans_n ? std::sqrt(stats_[k].trans_sq / (3.0 * stats_[k].trans_n)) : 0.0;
+    s.translation_rms =
+        stats_[k].trans_n ? std::sqrt(stats_[k].trans_sq / (3.0 * stats_[k].trans_n)) : 0.0;
     s.leverage = k < stream_leverage_trans_.size()
                      ? (st.rotation_only ? stream_leverage_rot_[k] : stream_leverage_trans_[k])
                      : 0.0;
@@ -127,14 +132,15 @@ void FitCore::fillResult(FitResult* r) const {
   r->smoothness_estimated = !lambda_given_;
   r->marker_R_imu = cal_model_.rotation(cal_rot_);
   r->marker_p_imu = Eigen::Vector3d(cal_lever_[0], cal_lever_[1], cal_lever_[2]);
-  r->time_offset_ns = options_.time_offset_ns + std::llround((1.0 + options_.time_drift) * cal_offset_[0] * 1e9);
+  r->time_offset_ns =
+      options_.time_offset_ns + std::llround((1.0 + options_.time_drift) * cal_offset_[0] * 1e9);
   r->time_drift = (1.0 + options_.time_drift) * (1.0 + cal_drift_[0]) - 1.0;
   r->calibration_sigma = calibration_sigma_;
   if (setup_.imu) {
     const PreparedImu& imu = *setup_.imu;
     const double dt = std::max(imu.median_period, 1e-5);
-    auto sensor = [&](const char* kind, double white, double inflation, double rho, bool given, double sq,
-                      std::size_t kept, double leverage) {
+    auto sensor = [&](const char* kind, double white, double inflation, double rho, bool given,
+                      double sq, std::size_t kept, double leverage) {
       const double m = static_cast<double>(std::max<std::size_t>(1, kept));
       StreamReport g;
       g.path = imu.path;
@@ -151,8 +157,10 @@ void FitCore::fillResult(FitResult* r) const {
       g.leverage = leverage;
       return g;
     };
-    r->streams.push_back(sensor("gyro", sigma_gyro_, gyro_f_, rho_rot_, gyro_given_, gyro_sq_, gyro_n_, leverage_gyro_));
-    r->streams.push_back(sensor("accel", sigma_accel_, accel_f_, rho_trans_, accel_given_, accel_sq_, accel_n_, leverage_accel_));
+    r->streams.push_back(sensor("gyro", sigma_gyro_, gyro_f_, rho_rot_, gyro_given_, gyro_sq_,
+                                gyro_n_, leverage_gyro_));
+    r->streams.push_back(sensor("accel", sigma_accel_, accel_f_, rho_trans_, accel_given_,
+                                accel_sq_, accel_n_, leverage_accel_));
     r->has_imu = true;
     r->imu_samples = imu_rows_.size();
     r->imu_repeats_dropped = imu.repeats_dropped;
@@ -166,8 +174,10 @@ void FitCore::fillResult(FitResult* r) const {
       r->accel_bias.emplace_back(ba_[3 * k], ba_[3 * k + 1], ba_[3 * k + 2]);
     }
     r->gravity = gravity_.gravity(grav_, nullptr);
-    r->gyro_intrinsics = Eigen::Matrix3d::Identity() + Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(eg_);
-    r->accel_intrinsics = Eigen::Matrix3d::Identity() + Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(ea_);
+    r->gyro_intrinsics = Eigen::Matrix3d::Identity() +
+                         Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(eg_);
+    r->accel_intrinsics = Eigen::Matrix3d::Identity() +
+                          Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(ea_);
     if (options_.estimate_intrinsics) r->estimated.push_back("imu-intrinsics");
     if (options_.estimate_biases) r->estimated.push_back("biases");
     if (options_.estimate_gravity) r->estimated.push_back("gravity");
@@ -176,7 +186,8 @@ void FitCore::fillResult(FitResult* r) const {
     if (options_.estimate_extrinsic_rotation) r->estimated.push_back("extrinsic-rotation");
     if (options_.estimate_lever_arm) r->estimated.push_back("lever-arm");
     const ImuCalibration cal = calibration();
-    for (double u : imu.t) r->max_time_shift_s = std::max(r->max_time_shift_s, std::fabs(cal.time(u) - u));
+    for (double u : imu.t)
+      r->max_time_shift_s = std::max(r->max_time_shift_s, std::fabs(cal.time(u) - u));
   }
   r->iterations = 0;
   for (const RoundReport& rr : r->rounds) r->iterations += rr.iterations;

@@ -20,8 +20,8 @@ double FitCore::selectWeights() {
   const std::vector<CvWindow> windows = crossValidationWindows(setup_.t_begin, setup_.t_end, cv);
   // Held-out rows per window and fold; their groups.
   cv_group_.assign(pose_rows_.size(), kFixedRows);
-  std::vector<std::vector<std::vector<std::size_t>>> held(windows.size(),
-                                                          std::vector<std::vector<std::size_t>>(static_cast<std::size_t>(cv.folds)));
+  std::vector<std::vector<std::vector<std::size_t>>> held(
+      windows.size(), std::vector<std::vector<std::size_t>>(static_cast<std::size_t>(cv.folds)));
   int held_count = 0;
   for (std::size_t j = 0; j < pose_rows_.size(); ++j) {
     const PoseRow& row = pose_rows_[j];
@@ -40,7 +40,8 @@ double FitCore::selectWeights() {
   std::vector<BandedSolverWindow> lin;
   for (const CvWindow& w : windows) {
     const int s0 = setup_.knots.segment(w.begin_s), s1 = setup_.knots.segment(w.end_s);
-    lin.push_back(solver.linearizeWindow(per_cp * s0, per_cp * (s1 + order()), kFirstFold + cv.folds));
+    lin.push_back(
+        solver.linearizeWindow(per_cp * s0, per_cp * (s1 + order()), kFirstFold + cv.folds));
   }
   cv_group_.clear();
   // Held-out sums of squares for group weights c (folds at 1; each fold 0 in its turn).
@@ -93,28 +94,32 @@ double FitCore::selectWeights() {
   // held-out positions first, then the gyro's by the held-out rotations.
   auto choose = [&](const char* name, bool gyro, double lo, double* x_chosen) {
     std::vector<CvPoint> curve;
-    *x_chosen = minimizeOnLogGrid([&](double x) {
-      if (gyro) {
-        set(x, xa);
-      } else {
-        set(xg, x);
-      }
-      double p, r;
-      heldOut(&p, &r);
-      return gyro ? r : p;
-    }, lo, hi, kStep, &curve);
+    *x_chosen = minimizeOnLogGrid(
+        [&](double x) {
+          if (gyro) {
+            set(x, xa);
+          } else {
+            set(xg, x);
+          }
+          double p, r;
+          heldOut(&p, &r);
+          return gyro ? r : p;
+        },
+        lo, hi, kStep, &curve);
     record(name, 1.0, *x_chosen, std::move(curve));
   };
   if (accel_free_) choose("accel_inflation", false, lo_a, &xa);
   if (gyro_free_) choose("gyro_inflation", true, lo_g, &xg);
-  change = std::max({std::fabs(std::pow(10.0, xa) / fa0 - 1.0), std::fabs(std::pow(10.0, xg) / fg0 - 1.0)});
+  change = std::max(
+      {std::fabs(std::pow(10.0, xa) / fa0 - 1.0), std::fabs(std::pow(10.0, xg) / fg0 - 1.0)});
   accel_f_ = std::pow(10.0, xa);
   gyro_f_ = std::pow(10.0, xg);
   updateImuWeights();
   if (options_.progress || options_.log) {
     char buf[256];
     for (const WeightSelection& ws : selections_) {
-      std::snprintf(buf, sizeof buf, "weights: %s %.4g (%zu candidates, %d held-out poses in %zu windows)",
+      std::snprintf(buf, sizeof buf,
+                    "weights: %s %.4g (%zu candidates, %d held-out poses in %zu windows)",
                     ws.parameter.c_str(), ws.chosen, ws.curve.size(), ws.held_out, windows.size());
       report(buf);
     }

@@ -9,13 +9,12 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <cstddef>
 #include <memory>
 #include <vector>
 
-#include "fusion/fit/fit.h"
 #include "fusion/fit/core/fit_rows.h"
+#include "fusion/fit/fit.h"
 
 namespace dqpose::fusion {
 class BandedSpd;
@@ -30,7 +29,8 @@ class TrajectoryModel {
  protected:
   /// Start values (initialControlPoints of stream 0) and their parameter blocks in the driver's
   /// problem (called by buildProblem, after the problem exists).
-  virtual void initControlPoints(const std::vector<Eigen::Quaterniond>& q0, const std::vector<Eigen::Vector3d>& p0) = 0;
+  virtual void initControlPoints(const std::vector<Eigen::Quaterniond>& q0,
+                                 const std::vector<Eigen::Vector3d>& p0) = 0;
   /// Every measurement and smoothness cost (called once by buildProblem, after the pose and IMU
   /// rows, the bias / gravity / intrinsic / calibration blocks and has_smoothness are set).
   virtual void addCosts() = 0;
@@ -39,7 +39,8 @@ class TrajectoryModel {
   /// The unwhitened residuals of IMU row j [rad/s], [m/s^2].
   virtual Eigen::Vector3d gyroRaw(std::size_t j) const = 0;
   virtual Eigen::Vector3d accelRaw(std::size_t j) const = 0;
-  /// Row j's gates changed (the driver's rows hold them; a model whose costs copy them updates them).
+  /// Row j's gates changed (the driver's rows hold them; a model whose costs copy them updates
+  /// them).
   virtual void setPoseGates(std::size_t j, double rot_gate, double pos_gate) = 0;
   virtual void setImuGates(std::size_t j, double gyro_gate, double accel_gate) = 0;
   /// The smoothness priors' contribution to the banded surrogates (noise_estimation.h).

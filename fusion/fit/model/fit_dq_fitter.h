@@ -2,14 +2,15 @@
 // unit dual quaternions (dq/spline/segment.h; SE3 screw motion between control points), on the
 // same knots, with the same measurement models, noise estimation rounds, gating, robust loss,
 // bias model and gravity model as the split fitter: all of that is fitcore::FitCore
-// (fusion/fit/core/fit_core.h, compiled once); this file holds what depends on the representation (internal; instantiated
-// once per order in fit_problem_dq_k<K>.cpp, dispatched by fit_problem.cpp).
+// (fusion/fit/core/fit_core.h, compiled once); this file holds what depends on the representation
+// (internal; instantiated once per order in fit_problem_dq_k<K>.cpp, dispatched by
+// fit_problem.cpp).
 //
 // Parameter blocks: n control points [8] (RightDualQuaternionManifold, 6 DoF, X exp(delta)),
 // plus FitCore's bias knots, gravity direction and IMU intrinsics. Residual blocks
 // (fit_dq_residual.h, analytic Jacobians): per pose sample one rotation and (full poses) one
-// translation cost (the robust loss as FitCore's gates); per IMU sample one cost (gyro + accel); per segment
-// ONE smoothness cost (linear acceleration of the body origin and angular acceleration,
+// translation cost (the robust loss as FitCore's gates); per IMU sample one cost (gyro + accel);
+// per segment ONE smoothness cost (linear acceleration of the body origin and angular acceleration,
 // Gauss-Legendre quadrature). Every cost touches K consecutive control points (+ globals):
 // banded normal matrix (plus a thin border), cost linear in duration. FitCore stacks them
 // per segment (stacked_cost.h): the pose and smoothness costs of a segment (all on the same K
@@ -29,16 +30,16 @@
 #include <memory>
 #include <vector>
 
-#include "dq/spline/pose_spline.h"
-#include "dq/spline/basis.h"
 #include "dq/dual_quaternion.h"
+#include "dq/spline/basis.h"
+#include "dq/spline/pose_spline.h"
 #include "dq/spline/segment.h"
 #include "fusion/fit/core/fit_core.h"
 #include "fusion/fit/fit.h"
-#include "fusion/fit/model/fit_dq_residual.h"
 #include "fusion/fit/fit_internal.h"
-#include "fusion/fit/solver/noise_estimation.h"
+#include "fusion/fit/model/fit_dq_residual.h"
 #include "fusion/fit/model/smoothness_residual.h"
+#include "fusion/fit/solver/noise_estimation.h"
 
 namespace dqpose::fusion::detail {
 
@@ -74,13 +75,15 @@ class DqFitter final : public fitcore::FitCore {
  public:
   DqFitter(FitSetup setup, const FitOptions& options) : Base(std::move(setup), options) {
     if (options.differentiation != Differentiation::kAnalytic)
-      throw InputError("numeric differentiation (a benchmark mode) is available with --coupling split only");
+      throw InputError(
+          "numeric differentiation (a benchmark mode) is available with --coupling split only");
   }
   ~DqFitter() { this->problem_.reset(); }  // before the costs it refers to
 
  private:
   // ---------------------------------------------------------------- FitCore hooks
-  void initControlPoints(const std::vector<Eigen::Quaterniond>& q0, const std::vector<Eigen::Vector3d>& p0) override {
+  void initControlPoints(const std::vector<Eigen::Quaterniond>& q0,
+                         const std::vector<Eigen::Vector3d>& p0) override {
     ctrl_.resize(8 * static_cast<std::size_t>(this->n_));
     for (int i = 0; i < this->n_; ++i) {
       Eigen::Map<dq::Vector8<double>>{ctrlBlock(i)} =
@@ -103,14 +106,15 @@ class DqFitter final : public fitcore::FitCore {
       const PreparedImu& imu = *this->setup_.imu;
       for (std::size_t j = 0; j < this->imu_rows_.size(); ++j) {
         const fitcore::ImuRow& row = this->imu_rows_[j];
-        addImuResiduals(row, kv.template basis<K>(row.segment, imu.t[j], 2), imu.t[j], imu.gyro[j], imu.accel[j]);
+        addImuResiduals(row, kv.template basis<K>(row.segment, imu.t[j], 2), imu.t[j], imu.gyro[j],
+                        imu.accel[j]);
       }
     }
     if (this->has_smoothness_) addSmoothness();
   }
 
-  void addPoseResiduals(const fitcore::PoseRow& row, const dq::CumulativeBasis<K>& b, const Eigen::Quaterniond& q,
-                        const Eigen::Vector3d& p) {
+  void addPoseResiduals(const fitcore::PoseRow& row, const dq::CumulativeBasis<K>& b,
+                        const Eigen::Quaterniond& q, const Eigen::Vector3d& p) {
     fitcore::StreamNoise& nz = this->noise_[static_cast<std::size_t>(row.stream)];
     segmentBlocks(row.segment);
     PoseCosts c;
@@ -128,19 +132,22 @@ class DqFitter final : public fitcore::FitCore {
   void addImuResiduals(const fitcore::ImuRow& row, const dq::CumulativeBasis<K>& b, double u,
                        const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel) {
     if (this->calibration_fixed_) {  // no calibration blocks (FitCore's fast path)
-      imu_costs_.push_back(std::make_unique<DqImuCost<K>>(b, gyro, accel, row.bias, this->fixed_calibration_, &this->gravity_,
+      imu_costs_.push_back(std::make_unique<DqImuCost<K>>(b, gyro, accel, row.bias,
+                                                          this->fixed_calibration_, &this->gravity_,
                                                           &this->inv_gyro_, &this->inv_accel_));
     } else {
       const DqImuTiming timing{&this->cal_model_, &this->setup_.knots, row.segment, u};
-      imu_costs_.push_back(std::make_unique<DqImuCost<K>>(b, gyro, accel, row.bias, &this->gravity_, &this->inv_gyro_,
-                                                          &this->inv_accel_, timing));
+      imu_costs_.push_back(std::make_unique<DqImuCost<K>>(
+          b, gyro, accel, row.bias, &this->gravity_, &this->inv_gyro_, &this->inv_accel_, timing));
     }
     segmentBlocks(row.segment);
     this->gyroBlocks(row, &blocks_);
     this->accelBlocks(row, &blocks_);
-    this->accelCalibrationBlocks(&blocks_);  // the union of the gyro's and the accelerometer's (none if fixed)
+    this->accelCalibrationBlocks(
+        &blocks_);  // the union of the gyro's and the accelerometer's (none if fixed)
     this->addStacked(row.segment, Base::kAccelGroup, imu_costs_.back().get(), blocks_,
-                     StackedCost::Groups{-1, 3, fitcore::kGyroRows, fitcore::kAccelRows});  // rows: 3 gyro, 3 accel
+                     StackedCost::Groups{-1, 3, fitcore::kGyroRows,
+                                         fitcore::kAccelRows});  // rows: 3 gyro, 3 accel
   }
 
   void addSmoothness() {
@@ -153,12 +160,13 @@ class DqFitter final : public fitcore::FitCore {
       quad_scales_.push_back(std::sqrt(gl.weights[q] * dt));
     }
     for (int s = 0; s < kv.numSegments(); ++s) {
-      smooth_.push_back(
-          std::make_unique<DqSmoothnessCost<K>>(&quad_bases_, &quad_scales_, &this->sqrt_lambda_p_, &this->sqrt_lambda_r_));
+      smooth_.push_back(std::make_unique<DqSmoothnessCost<K>>(
+          &quad_bases_, &quad_scales_, &this->sqrt_lambda_p_, &this->sqrt_lambda_r_));
       segmentBlocks(s);
-      this->addStacked(s, Base::kRotGroup, smooth_.back().get(), blocks_,  // rows: 3 N linear, 3 N angular
-                       StackedCost::Groups{-1, 3 * kDqSmoothnessNodes<K>, fitcore::kPositionPriorRows,
-                                           fitcore::kRotationPriorRows});
+      this->addStacked(
+          s, Base::kRotGroup, smooth_.back().get(), blocks_,  // rows: 3 N linear, 3 N angular
+          StackedCost::Groups{-1, 3 * kDqSmoothnessNodes<K>, fitcore::kPositionPriorRows,
+                              fitcore::kRotationPriorRows});
     }
   }
 
@@ -183,7 +191,9 @@ class DqFitter final : public fitcore::FitCore {
     pose_costs_[j].rot->setGate(rot_gate);
     if (pose_costs_[j].pos) pose_costs_[j].pos->setGate(pos_gate);
   }
-  void setImuGates(std::size_t j, double gyro_gate, double accel_gate) override { imu_costs_[j]->setGates(gyro_gate, accel_gate); }
+  void setImuGates(std::size_t j, double gyro_gate, double accel_gate) override {
+    imu_costs_[j]->setGates(gyro_gate, accel_gate);
+  }
 
   /// Both priors enter the surrogates by the quadrature of the residual (B_i'' at the nodes).
   void addSmoothnessSurrogate(BandedSpd* Nt, BandedSpd* Nr) const override {
@@ -195,7 +205,8 @@ class DqFitter final : public fitcore::FitCore {
       }
     }
   }
-  fitcore::SmoothnessTerms smoothnessTerms(const BandedSpd& Nt, const BandedSpd& Nr) const override {
+  fitcore::SmoothnessTerms smoothnessTerms(const BandedSpd& Nt,
+                                           const BandedSpd& Nr) const override {
     fitcore::SmoothnessTerms t;
     std::array<const double*, K> p;
     for (int s = 0; s < this->setup_.knots.numSegments(); ++s) {
@@ -216,8 +227,10 @@ class DqFitter final : public fitcore::FitCore {
   std::shared_ptr<const Trajectory> makeTrajectory() const override {
     std::vector<dq::DualQuaterniond> x(static_cast<std::size_t>(this->n_));
     for (int i = 0; i < this->n_; ++i)
-      x[i] = dq::DualQuaterniond::fromCoeffs(Eigen::Map<const dq::Vector8<double>>(ctrlBlock(i))).normalized();
-    return std::make_shared<DqTrajectory>(dq::DualQuaternionSpline<double>(this->setup_.knots, std::move(x)));
+      x[i] = dq::DualQuaterniond::fromCoeffs(Eigen::Map<const dq::Vector8<double>>(ctrlBlock(i)))
+                 .normalized();
+    return std::make_shared<DqTrajectory>(
+        dq::DualQuaternionSpline<double>(this->setup_.knots, std::move(x)));
   }
   Coupling coupling() const override { return Coupling::kDualQuaternion; }
 

@@ -11,7 +11,8 @@
 //                                                     [ P(r)  P(d) ]   cols [v; w] (3 + 3)
 //     (X (1/2)(w + eps v) = 1/2 r w + eps 1/2 (r v + d w); P(q) = d(q (0, x/2))/dx, 4 x 3,
 //     RightQuaternionManifold::plusJacobian, linear in q)
-//   MinusJacobian L = [ 4 P(d)^T  4 P(r)^T ]   (6 x 8: v = 2 vec(r^* dd + d^* dr), w = 2 vec(r^* dr))
+//   MinusJacobian L = [ 4 P(d)^T  4 P(r)^T ]   (6 x 8: v = 2 vec(r^* dd + d^* dr), w = 2 vec(r^*
+//   dr))
 //                     [ 4 P(r)^T  0        ]
 // For a unit X (|r| = 1, r.d = 0) L P = I exactly: P(r)^T P(r) = I/4 and P(r)^T P(d) is
 // skew-symmetric (r^* d is a pure quaternion), so the off-diagonal block cancels. A residual
@@ -31,7 +32,8 @@
 //     d f_M = J^rate_v + [w]x J^twist_v - [v]x J^twist_w - [R^T g]x J^pose_w - [l]x J^rate_w
 //             + ((w.l) I + w l^T - 2 l w^T) J^twist_w,       d f_M / d d_g = -R^T dg/dd
 //   smoothness   per segment, n-point Gauss-Legendre: r = [sqrt(lambda_p w_q dt) (v' + w x v)_q;
-//                sqrt(lambda_R w_q dt) alpha_q], so |r|^2 ~= lambda_p int |p''|^2 + lambda_R int |alpha|^2
+//                sqrt(lambda_R w_q dt) alpha_q], so |r|^2 ~= lambda_p int |p''|^2 + lambda_R int
+//                |alpha|^2
 //                (|p''| = |v' + w x v|: the world acceleration of the body origin, as in the split
 //                fitter; but nonlinear here, so by quadrature instead of the exact Gram matrix).
 // (J^x_v, J^x_w: the top / bottom 3 rows of the 6 x 6 Se3Jacobians for control point i.)
@@ -55,14 +57,14 @@
 #include <array>
 #include <vector>
 
-#include "dq/spline/basis.h"
 #include "dq/dual_quaternion.h"
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
+#include "dq/spline/basis.h"
 #include "dq/spline/segment.h"
-#include "fusion/fit/model/imu_calibration.h"
 #include "fusion/fit/model/bias_model.h"
 #include "fusion/fit/model/gravity.h"
+#include "fusion/fit/model/imu_calibration.h"
 #include "fusion/fit/model/imu_residual.h"
 #include "fusion/fit/model/quaternion_manifold.h"
 #include "fusion/fit/model/smoothness_residual.h"
@@ -77,9 +79,11 @@ class RightDualQuaternionManifold final : public ceres::Manifold {
   int TangentSize() const override { return 6; }
 
   bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
-    const dq::DualQuaterniond X = dq::DualQuaterniond::fromCoeffs(Eigen::Map<const dq::Vector8<double>>(x));
+    const dq::DualQuaterniond X =
+        dq::DualQuaterniond::fromCoeffs(Eigen::Map<const dq::Vector8<double>>(x));
     const dq::Vector6<double> d = Eigen::Map<const dq::Vector6<double>>(delta);
-    Eigen::Map<dq::Vector8<double>>{x_plus_delta} = (X * dq::DualQuaterniond::exp(d)).normalized().coeffs();
+    Eigen::Map<dq::Vector8<double>>{x_plus_delta} =
+        (X * dq::DualQuaterniond::exp(d)).normalized().coeffs();
     return true;
   }
 
@@ -89,8 +93,10 @@ class RightDualQuaternionManifold final : public ceres::Manifold {
   }
 
   bool Minus(const double* y, const double* x, double* y_minus_x) const override {
-    const dq::DualQuaterniond X = dq::DualQuaterniond::fromCoeffs(Eigen::Map<const dq::Vector8<double>>(x));
-    const dq::DualQuaterniond Y = dq::DualQuaterniond::fromCoeffs(Eigen::Map<const dq::Vector8<double>>(y));
+    const dq::DualQuaterniond X =
+        dq::DualQuaterniond::fromCoeffs(Eigen::Map<const dq::Vector8<double>>(x));
+    const dq::DualQuaterniond Y =
+        dq::DualQuaterniond::fromCoeffs(Eigen::Map<const dq::Vector8<double>>(y));
     Eigen::Map<dq::Vector6<double>>{y_minus_x} = (X.quaternionConjugate() * Y).log();
     return true;
   }
@@ -136,10 +142,13 @@ inline Eigen::Matrix<double, 3, 4> halfMinusBlock(const double* q) {
 /// Writes J_a = J_t L (Rows x 8, row-major, Ceres layout) for the tangent Jacobian J_t (Rows x 6,
 /// columns [dv; dw]) of the dual-quaternion block x (see the header comment).
 template <int Rows>
-inline void ambientFromTangentDq(const double* x, const Eigen::Matrix<double, Rows, 6>& J_t, double* J_a) {
-  const Eigen::Matrix<double, 3, 4> Fr = detail::halfMinusBlock(x), Fd = detail::halfMinusBlock(x + 4);
+inline void ambientFromTangentDq(const double* x, const Eigen::Matrix<double, Rows, 6>& J_t,
+                                 double* J_a) {
+  const Eigen::Matrix<double, 3, 4> Fr = detail::halfMinusBlock(x),
+                                    Fd = detail::halfMinusBlock(x + 4);
   Eigen::Map<Eigen::Matrix<double, Rows, 8, Eigen::RowMajor>> out(J_a);
-  out.template leftCols<4>().noalias() = 2.0 * (J_t.template leftCols<3>() * Fd + J_t.template rightCols<3>() * Fr);
+  out.template leftCols<4>().noalias() =
+      2.0 * (J_t.template leftCols<3>() * Fd + J_t.template rightCols<3>() * Fr);
   out.template rightCols<4>().noalias() = 2.0 * (J_t.template leftCols<3>() * Fr);
 }
 
@@ -150,9 +159,13 @@ enum class DqPoseChannel { kRotation, kTranslation };
 template <int K>
 class DqPoseCost final : public ceres::CostFunction {
  public:
-  DqPoseCost(DqPoseChannel channel, const dq::CumulativeBasis<K>& basis, const Eigen::Quaterniond& measured_q,
-             const Eigen::Vector3d& measured_p, const double* inv_sigma)
-      : channel_(channel), basis_(basis), measured_inv_(measured_q.conjugate()), measured_p_(measured_p),
+  DqPoseCost(DqPoseChannel channel, const dq::CumulativeBasis<K>& basis,
+             const Eigen::Quaterniond& measured_q, const Eigen::Vector3d& measured_p,
+             const double* inv_sigma)
+      : channel_(channel),
+        basis_(basis),
+        measured_inv_(measured_q.conjugate()),
+        measured_p_(measured_p),
         inv_sigma_(inv_sigma) {
     set_num_residuals(3);
     for (int i = 0; i < K; ++i) mutable_parameter_block_sizes()->push_back(8);
@@ -172,7 +185,8 @@ class DqPoseCost final : public ceres::CostFunction {
     const double scale = *inv_sigma_ * gate_;
     dq::Se3Jacobians<K, double> J;
     const bool want_jac = jacobians != nullptr;
-    const dq::Se3Sample<double> s = dq::segmentEvaluate<dq::Se3Group<double>, K>(params, basis_, 0, want_jac ? &J : nullptr);
+    const dq::Se3Sample<double> s =
+        dq::segmentEvaluate<dq::Se3Group<double>, K>(params, basis_, 0, want_jac ? &J : nullptr);
     const Eigen::Vector3d r = residualOf(s);
     Eigen::Map<Eigen::Vector3d>{residuals} = scale * r;
     if (!want_jac) return true;
@@ -225,24 +239,34 @@ template <int K>
 class DqImuCost final : public ceres::CostFunction {
  public:
   /// A fixed extrinsic (no calibration blocks).
-  DqImuCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel,
-            const BiasKnots::Weights& bias, const ImuExtrinsic& extrinsic, const GravityModel* gravity,
+  DqImuCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& gyro,
+            const Eigen::Vector3d& accel, const BiasKnots::Weights& bias,
+            const ImuExtrinsic& extrinsic, const GravityModel* gravity,
             const double* inv_sigma_gyro, const double* inv_sigma_accel)
-      : DqImuCost(basis, gyro, accel, bias, ImuCalibration::fixed(extrinsic.R_MI, extrinsic.p_MI), gravity, inv_sigma_gyro,
-                  inv_sigma_accel) {}
+      : DqImuCost(basis, gyro, accel, bias, ImuCalibration::fixed(extrinsic.R_MI, extrinsic.p_MI),
+                  gravity, inv_sigma_gyro, inv_sigma_accel) {}
   /// A fixed calibration (no calibration blocks; the fitter's constant-calibration fast path).
-  DqImuCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel,
-            const BiasKnots::Weights& bias, const ImuCalibration& fixed, const GravityModel* gravity,
-            const double* inv_sigma_gyro, const double* inv_sigma_accel)
-      : DqImuCost(basis, gyro, accel, bias, gravity, inv_sigma_gyro, inv_sigma_accel, DqImuTiming{}) {
+  DqImuCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& gyro,
+            const Eigen::Vector3d& accel, const BiasKnots::Weights& bias,
+            const ImuCalibration& fixed, const GravityModel* gravity, const double* inv_sigma_gyro,
+            const double* inv_sigma_accel)
+      : DqImuCost(basis, gyro, accel, bias, gravity, inv_sigma_gyro, inv_sigma_accel,
+                  DqImuTiming{}) {
     fixed_ = fixed;
   }
   /// The calibration blocks appended (timing.model and timing.knots set; basis at timing.u).
-  DqImuCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel,
-            const BiasKnots::Weights& bias, const GravityModel* gravity, const double* inv_sigma_gyro,
+  DqImuCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& gyro,
+            const Eigen::Vector3d& accel, const BiasKnots::Weights& bias,
+            const GravityModel* gravity, const double* inv_sigma_gyro,
             const double* inv_sigma_accel, const DqImuTiming& timing)
-      : basis_(basis), gyro_(gyro), accel_(accel), bias_(bias), gravity_(gravity), inv_gyro_(inv_sigma_gyro),
-        inv_accel_(inv_sigma_accel), timing_(timing) {
+      : basis_(basis),
+        gyro_(gyro),
+        accel_(accel),
+        bias_(bias),
+        gravity_(gravity),
+        inv_gyro_(inv_sigma_gyro),
+        inv_accel_(inv_sigma_accel),
+        timing_(timing) {
     set_num_residuals(6);
     for (int i = 0; i < K; ++i) mutable_parameter_block_sizes()->push_back(8);
     for (int i = 0; i < bias.count; ++i) mutable_parameter_block_sizes()->push_back(3);
@@ -281,8 +305,8 @@ class DqImuCost final : public ceres::CostFunction {
       const JacobianWriter out(jacobians, parameter_block_sizes().data(), 0, false);
       if (wantsTime(out, idx)) {
         const double t = cal.time(timing_.u);
-        const dq::Vector6<double> rate =
-            residualTimeRate<K>(*timing_.knots, timing_.segment, t, 2, [&](const dq::CumulativeBasis<K>& b) {
+        const dq::Vector6<double> rate = residualTimeRate<K>(
+            *timing_.knots, timing_.segment, t, 2, [&](const dq::CumulativeBasis<K>& b) {
               dq::Vector6<double> x;
               evaluateImpl(b, cal, params, &x, nullptr, sg, sa);
               return x;
@@ -294,7 +318,8 @@ class DqImuCost final : public ceres::CostFunction {
   }
 
  private:
-  static Eigen::Vector3d biasAt(double const* const* params, int first, const BiasKnots::Weights& w) {
+  static Eigen::Vector3d biasAt(double const* const* params, int first,
+                                const BiasKnots::Weights& w) {
     Eigen::Vector3d b = w.w[0] * Eigen::Map<const Eigen::Vector3d>(params[first]);
     if (w.count == 2) b += w.w[1] * Eigen::Map<const Eigen::Vector3d>(params[first + 1]);
     return b;
@@ -304,22 +329,25 @@ class DqImuCost final : public ceres::CostFunction {
   ImuCalibration calibration(double const* const* params) const {
     if (timing_.model == nullptr) return fixed_;
     const int c0 = calibrationBlock();
-    return ImuCalibration::at(*timing_.model, params[c0], params[c0 + 1], params[c0 + 2], params[c0 + 3]);
+    return ImuCalibration::at(*timing_.model, params[c0], params[c0 + 1], params[c0 + 2],
+                              params[c0 + 3]);
   }
   dq::CumulativeBasis<K> basisAt(const ImuCalibration& cal) const {
     if (timing_.model == nullptr || !cal.timeShifted()) return basis_;
     return timing_.knots->template basis<K>(timing_.segment, cal.time(timing_.u), 2);
   }
 
-  void evaluateImpl(const dq::CumulativeBasis<K>& basis, const ImuCalibration& cal, double const* const* params,
-                    dq::Vector6<double>* r, double** jacobians, double sg, double sa) const {
+  void evaluateImpl(const dq::CumulativeBasis<K>& basis, const ImuCalibration& cal,
+                    double const* const* params, dq::Vector6<double>* r, double** jacobians,
+                    double sg, double sa) const {
     const bool want_jac = jacobians != nullptr;
     const int bg0 = K, eg = K + bias_.count, ba0 = eg + 1, gb = ba0 + bias_.count, ea = gb + 1;
     const Eigen::Matrix3d& R_IM = cal.R_IM;
     const Eigen::Vector3d& l = cal.l;
     const bool lever = cal.lever;
     dq::Se3Jacobians<K, double> J;
-    const dq::Se3Sample<double> s = dq::segmentEvaluate<dq::Se3Group<double>, K>(params, basis, 2, want_jac ? &J : nullptr);
+    const dq::Se3Sample<double> s =
+        dq::segmentEvaluate<dq::Se3Group<double>, K>(params, basis, 2, want_jac ? &J : nullptr);
     Eigen::Matrix<double, 3, 2> Jg;
     const Eigen::Vector3d g = gravity_->gravity(params[gb], want_jac ? &Jg : nullptr);
     const Eigen::Matrix3d R = s.pose.rotationMatrix();
@@ -328,8 +356,10 @@ class DqImuCost final : public ceres::CostFunction {
     const Eigen::Vector3d g_M = R.transpose() * g;
     Eigen::Vector3d f = Eigen::Vector3d(s.twist_rate.template head<3>()) + w.cross(v) - g_M;
     if (lever) f += alpha.cross(l) + w.cross(w.cross(l));
-    const Eigen::Matrix3d Eg = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(params[eg]);
-    const Eigen::Matrix3d Ea = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(params[ea]);
+    const Eigen::Matrix3d Eg =
+        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(params[eg]);
+    const Eigen::Matrix3d Ea =
+        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(params[ea]);
     const Eigen::Vector3d w_I = R_IM * w, f_I = R_IM * f;
     r->template head<3>() = sg * (w_I + Eg * w_I + biasAt(params, bg0, bias_) - gyro_);
     r->template tail<3>() = sa * (f_I + Ea * f_I + biasAt(params, ba0, bias_) - accel_);
@@ -343,13 +373,15 @@ class DqImuCost final : public ceres::CostFunction {
     Eigen::Matrix3d A_alpha = Eigen::Matrix3d::Zero(), A_omega = -S * dq::hat(v);
     if (lever) {
       A_alpha = -S * dq::hat(l);
-      A_omega += S * (w.dot(l) * Eigen::Matrix3d::Identity() + w * l.transpose() - 2.0 * l * w.transpose());
+      A_omega += S * (w.dot(l) * Eigen::Matrix3d::Identity() + w * l.transpose() -
+                      2.0 * l * w.transpose());
     }
     for (int i = 0; i < K; ++i) {
       if (jacobians[i] == nullptr) continue;
       Eigen::Matrix<double, 6, 6> Jt;
       Jt.template topRows<3>() = Sg * J.twist[i].template bottomRows<3>();
-      Jt.template bottomRows<3>() = S * J.twist_rate[i].template topRows<3>() + A_w * J.twist[i].template topRows<3>() +
+      Jt.template bottomRows<3>() = S * J.twist_rate[i].template topRows<3>() +
+                                    A_w * J.twist[i].template topRows<3>() +
                                     A_omega * J.twist[i].template bottomRows<3>() +
                                     A_rot * J.pose[i].template bottomRows<3>();
       if (lever) Jt.template bottomRows<3>() += A_alpha * J.twist_rate[i].template bottomRows<3>();
@@ -418,9 +450,13 @@ class DqSmoothnessCost final : public ceres::CostFunction {
  public:
   static constexpr int kNodes = kDqSmoothnessNodes<K>;
 
-  DqSmoothnessCost(const std::vector<dq::CumulativeBasis<K>>* bases, const std::vector<double>* scales,
-                   const double* sqrt_lambda_p, const double* sqrt_lambda_r)
-      : bases_(bases), scales_(scales), sqrt_lambda_p_(sqrt_lambda_p), sqrt_lambda_r_(sqrt_lambda_r) {
+  DqSmoothnessCost(const std::vector<dq::CumulativeBasis<K>>* bases,
+                   const std::vector<double>* scales, const double* sqrt_lambda_p,
+                   const double* sqrt_lambda_r)
+      : bases_(bases),
+        scales_(scales),
+        sqrt_lambda_p_(sqrt_lambda_p),
+        sqrt_lambda_r_(sqrt_lambda_r) {
     set_num_residuals(6 * kNodes);
     for (int i = 0; i < K; ++i) mutable_parameter_block_sizes()->push_back(8);
   }
@@ -431,7 +467,8 @@ class DqSmoothnessCost final : public ceres::CostFunction {
     const auto d = dq::segmentIncrements<dq::Se3Group<double>, K>(ctrl);
     *linear = *angular = 0.0;
     for (int q = 0; q < kNodes; ++q) {
-      const dq::Se3Sample<double> s = dq::segmentEvaluate<dq::Se3Group<double>, K>(ctrl[0], d, (*bases_)[q], 2);
+      const dq::Se3Sample<double> s =
+          dq::segmentEvaluate<dq::Se3Group<double>, K>(ctrl[0], d, (*bases_)[q], 2);
       const double c2 = (*scales_)[q] * (*scales_)[q];
       *linear += c2 * s.linearAccelerationBody().squaredNorm();
       *angular += c2 * s.twist_rate.template tail<3>().squaredNorm();
@@ -446,8 +483,8 @@ class DqSmoothnessCost final : public ceres::CostFunction {
     std::array<Eigen::Matrix<double, 6 * kNodes, 6>, K> Jt;
     for (int q = 0; q < kNodes; ++q) {
       dq::Se3Jacobians<K, double> J;
-      const dq::Se3Sample<double> s =
-          dq::segmentEvaluate<dq::Se3Group<double>, K>(ctrl[0], d, (*bases_)[q], 2, want_jac ? &J : nullptr);
+      const dq::Se3Sample<double> s = dq::segmentEvaluate<dq::Se3Group<double>, K>(
+          ctrl[0], d, (*bases_)[q], 2, want_jac ? &J : nullptr);
       const double cp = slp * (*scales_)[q], cr = slr * (*scales_)[q];
       const Eigen::Vector3d v = s.twist.template head<3>(), w = s.twist.template tail<3>();
       const Eigen::Vector3d a = Eigen::Vector3d(s.twist_rate.template head<3>()) + w.cross(v);
@@ -461,7 +498,8 @@ class DqSmoothnessCost final : public ceres::CostFunction {
         Jt[i].template middleRows<3>(3 * q) =
             cp * (J.twist_rate[i].template topRows<3>() + Wx * J.twist[i].template topRows<3>() -
                   Vx * J.twist[i].template bottomRows<3>());
-        Jt[i].template middleRows<3>(3 * kNodes + 3 * q) = cr * J.twist_rate[i].template bottomRows<3>();
+        Jt[i].template middleRows<3>(3 * kNodes + 3 * q) =
+            cr * J.twist_rate[i].template bottomRows<3>();
       }
     }
     if (!want_jac) return true;

@@ -34,18 +34,18 @@
 #include <stdexcept>
 #include <vector>
 
-#include "dq/spline/pose_spline.h"
 #include "dq/spline/basis.h"
-#include "fusion/fit/solver/banded_solver.h"
+#include "dq/spline/pose_spline.h"
 #include "fusion/fit/core/fit_core.h"
 #include "fusion/fit/fit.h"
 #include "fusion/fit/fit_internal.h"
 #include "fusion/fit/model/imu_residual.h"
-#include "fusion/fit/solver/jacobian_writer.h"
-#include "fusion/fit/solver/noise_estimation.h"
 #include "fusion/fit/model/pose_residual.h"
 #include "fusion/fit/model/quaternion_manifold.h"
 #include "fusion/fit/model/smoothness_residual.h"
+#include "fusion/fit/solver/banded_solver.h"
+#include "fusion/fit/solver/jacobian_writer.h"
+#include "fusion/fit/solver/noise_estimation.h"
 
 namespace dqpose::fusion::detail {
 namespace split {
@@ -70,8 +70,12 @@ class NumericDiffCost final : public ceres::CostFunction, public RowGroupedCost 
     diff_.SetNumResiduals(analytic->num_residuals());
     set_num_residuals(analytic->num_residuals());
   }
-  bool Evaluate(double const* const* p, double* r, double** J) const override { return diff_.Evaluate(p, r, J); }
-  void rowGroups(int* group) const override { dynamic_cast<const RowGroupedCost&>(*analytic_).rowGroups(group); }
+  bool Evaluate(double const* const* p, double* r, double** J) const override {
+    return diff_.Evaluate(p, r, J);
+  }
+  void rowGroups(int* group) const override {
+    dynamic_cast<const RowGroupedCost&>(*analytic_).rowGroups(group);
+  }
 
  private:
   const ceres::CostFunction* analytic_;
@@ -88,7 +92,8 @@ class SplitFitter final : public fitcore::FitCore {
 
  private:
   // ---------------------------------------------------------------- FitCore hooks
-  void initControlPoints(const std::vector<Eigen::Quaterniond>& q0, const std::vector<Eigen::Vector3d>& p0) override {
+  void initControlPoints(const std::vector<Eigen::Quaterniond>& q0,
+                         const std::vector<Eigen::Vector3d>& p0) override {
     const int n = this->n_;
     rot_.resize(4 * static_cast<std::size_t>(n));
     pos_.resize(3 * static_cast<std::size_t>(n));
@@ -121,8 +126,11 @@ class SplitFitter final : public fitcore::FitCore {
     const auto& rows = this->pose_rows_;
     for (std::size_t j = 0; j < rows.size();) {
       std::size_t e = j + 1;
-      while (e < rows.size() && rows[e].stream == rows[j].stream && rows[e].segment == rows[j].segment) ++e;
-      pose_ranges[static_cast<std::size_t>(rows[j].segment)].push_back({static_cast<int>(j), static_cast<int>(e)});
+      while (e < rows.size() && rows[e].stream == rows[j].stream &&
+             rows[e].segment == rows[j].segment)
+        ++e;
+      pose_ranges[static_cast<std::size_t>(rows[j].segment)].push_back(
+          {static_cast<int>(j), static_cast<int>(e)});
       j = e;
     }
     std::vector<Range> imu_ranges(static_cast<std::size_t>(segments), Range{0, 0});
@@ -130,7 +138,8 @@ class SplitFitter final : public fitcore::FitCore {
     for (std::size_t j = 0; j < imu.size();) {
       std::size_t e = j + 1;
       while (e < imu.size() && imu[e].segment == imu[j].segment) ++e;
-      imu_ranges[static_cast<std::size_t>(imu[j].segment)] = {static_cast<int>(j), static_cast<int>(e)};
+      imu_ranges[static_cast<std::size_t>(imu[j].segment)] = {static_cast<int>(j),
+                                                              static_cast<int>(e)};
       j = e;
     }
     std::vector<double*> blocks;
@@ -158,7 +167,8 @@ class SplitFitter final : public fitcore::FitCore {
         blocks.clear();
         for (int i = 0; i < K; ++i) blocks.push_back(rotBlock(s + i));
         if (ir.end > ir.begin) {
-          for (int c = 0; c < seg.bias_count; ++c) blocks.push_back(&this->bg_[3 * static_cast<std::size_t>(seg.bias_first + c)]);
+          for (int c = 0; c < seg.bias_count; ++c)
+            blocks.push_back(&this->bg_[3 * static_cast<std::size_t>(seg.bias_first + c)]);
           blocks.push_back(this->eg_);
           this->gyroCalibrationBlocks(&blocks);
         }
@@ -173,7 +183,8 @@ class SplitFitter final : public fitcore::FitCore {
         blocks.clear();
         for (int i = 0; i < K; ++i) blocks.push_back(rotBlock(s + i));
         for (int i = 0; i < K; ++i) blocks.push_back(posBlock(s + i));
-        for (int c = 0; c < seg.bias_count; ++c) blocks.push_back(&this->ba_[3 * static_cast<std::size_t>(seg.bias_first + c)]);
+        for (int c = 0; c < seg.bias_count; ++c)
+          blocks.push_back(&this->ba_[3 * static_cast<std::size_t>(seg.bias_first + c)]);
         blocks.push_back(this->grav_);
         blocks.push_back(this->ea_);
         this->accelCalibrationBlocks(&blocks);
@@ -188,12 +199,13 @@ class SplitFitter final : public fitcore::FitCore {
     rotParams(row.segment, p.data());
     const PreparedStream& st = this->setup_.streams[static_cast<std::size_t>(row.stream)];
     const dq::CumulativeBasis<K> b = this->setup_.knots.template basis<K>(row.segment, row.t, 0);
-    RotationMeasurementKernel<K>::evaluate(b, st.q[static_cast<std::size_t>(row.index)].conjugate(), 1.0, p.data(),
-                                           rot->data(), nullptr);
+    RotationMeasurementKernel<K>::evaluate(b, st.q[static_cast<std::size_t>(row.index)].conjugate(),
+                                           1.0, p.data(), rot->data(), nullptr);
     if (row.has_pos) {
       posParams(row.segment, p.data());
-      PositionMeasurementKernel<K>::evaluate(dq::basisFromCumulative<K>(b.value), st.p[static_cast<std::size_t>(row.index)],
-                                             1.0, p.data(), trans->data(), nullptr);
+      PositionMeasurementKernel<K>::evaluate(dq::basisFromCumulative<K>(b.value),
+                                             st.p[static_cast<std::size_t>(row.index)], 1.0,
+                                             p.data(), trans->data(), nullptr);
     }
   }
   Eigen::Vector3d gyroRaw(std::size_t j) const override {
@@ -203,8 +215,9 @@ class SplitFitter final : public fitcore::FitCore {
     this->gyroParams(row, p.data() + K);
     const ImuCalibration cal = this->calibration();
     Eigen::Vector3d r;
-    GyroKernel<K>::evaluate(this->setup_.knots.template basis<K>(row.segment, cal.time(this->setup_.imu->t[j]), 1),
-                            this->setup_.imu->gyro[j], row.bias, cal, 1.0, p.data(), r.data(), nullptr);
+    GyroKernel<K>::evaluate(
+        this->setup_.knots.template basis<K>(row.segment, cal.time(this->setup_.imu->t[j]), 1),
+        this->setup_.imu->gyro[j], row.bias, cal, 1.0, p.data(), r.data(), nullptr);
     return r;
   }
   Eigen::Vector3d accelRaw(std::size_t j) const override {
@@ -215,11 +228,14 @@ class SplitFitter final : public fitcore::FitCore {
     this->accelParams(row, p.data() + 2 * K);
     const ImuCalibration cal = this->calibration();
     Eigen::Vector3d r;
-    AccelKernel<K>::evaluate(this->setup_.knots.template basis<K>(row.segment, cal.time(this->setup_.imu->t[j]), 2),
-                             this->setup_.imu->accel[j], row.bias, cal, this->gravity_, 1.0, p.data(), r.data(), nullptr);
+    AccelKernel<K>::evaluate(
+        this->setup_.knots.template basis<K>(row.segment, cal.time(this->setup_.imu->t[j]), 2),
+        this->setup_.imu->accel[j], row.bias, cal, this->gravity_, 1.0, p.data(), r.data(),
+        nullptr);
     return r;
   }
-  void setPoseGates(std::size_t, double, double) override {}  // the segment blocks read FitCore's rows
+  void setPoseGates(std::size_t, double, double) override {
+  }  // the segment blocks read FitCore's rows
   void setImuGates(std::size_t, double, double) override {}
 
   /// Translation prior: its exact Gram block F^T F; rotation prior: the quadrature (B_i'').
@@ -230,13 +246,15 @@ class SplitFitter final : public fitcore::FitCore {
         Nr->addOuter(s, quad_b2_[q].data(), K, this->lambda_r_ * quad_scales_[q] * quad_scales_[q]);
     }
   }
-  fitcore::SmoothnessTerms smoothnessTerms(const BandedSpd& Nt, const BandedSpd& Nr) const override {
+  fitcore::SmoothnessTerms smoothnessTerms(const BandedSpd& Nt,
+                                           const BandedSpd& Nr) const override {
     fitcore::SmoothnessTerms t;
     std::array<const double*, K> p;
     for (int s = 0; s < this->setup_.knots.numSegments(); ++s) {
       t.trace_p += Nt.inverseTrace(s, smooth_gram_.data(), K);
       for (std::size_t q = 0; q < quad_b2_.size(); ++q)
-        t.trace_r += quad_scales_[q] * quad_scales_[q] * Nr.inverseQuadratic(s, quad_b2_[q].data(), K);
+        t.trace_r +=
+            quad_scales_[q] * quad_scales_[q] * Nr.inverseQuadratic(s, quad_b2_[q].data(), K);
       posParams(s, p.data());
       t.integral_p += PositionSmoothnessKernel<K>::integral(smooth_factor_, p.data());
       rotParams(s, p.data());
@@ -250,7 +268,8 @@ class SplitFitter final : public fitcore::FitCore {
     std::vector<Eigen::Quaterniond> q(static_cast<std::size_t>(n));
     std::vector<Eigen::Vector3d> p(static_cast<std::size_t>(n));
     for (int i = 0; i < n; ++i) {
-      q[i] = dq::quatFromCoeffs(Eigen::Vector4d(Eigen::Map<const Eigen::Vector4d>(rotBlock(i)))).normalized();
+      q[i] = dq::quatFromCoeffs(Eigen::Vector4d(Eigen::Map<const Eigen::Vector4d>(rotBlock(i))))
+                 .normalized();
       p[i] = Eigen::Map<const Eigen::Vector3d>(posBlock(i));
     }
     return std::make_shared<SplitTrajectory>(dq::PoseSpline<double>(this->setup_.knots, q, p));
@@ -275,27 +294,34 @@ class SplitFitter final : public fitcore::FitCore {
   class SegmentCost : public TangentJacobianCost, public RowGroupedCost {
    public:
     SegmentCost(const SplitFitter* fitter, const Segment& seg) : f_(fitter), seg_(seg) {}
-    bool Evaluate(double const* const* p, double* r, double** J) const override { return run(p, r, J, false); }
-    bool EvaluateTangent(double const* const* p, double* r, double** J) const override { return run(p, r, J, true); }
+    bool Evaluate(double const* const* p, double* r, double** J) const override {
+      return run(p, r, J, false);
+    }
+    bool EvaluateTangent(double const* const* p, double* r, double** J) const override {
+      return run(p, r, J, true);
+    }
 
    protected:
     /// Block k's row length: 4 for a rotation in ambient mode, 3 in tangent mode, else its size.
     void strides(bool tangent, int* out) const {
       const std::vector<int>& sizes = parameter_block_sizes();
-      for (std::size_t k = 0; k < sizes.size(); ++k) out[k] = sizes[k] == 4 && tangent ? 3 : sizes[k];
+      for (std::size_t k = 0; k < sizes.size(); ++k)
+        out[k] = sizes[k] == 4 && tangent ? 3 : sizes[k];
     }
     void zero(double** J, const int* stride) const {
       if (J == nullptr) return;
       const std::size_t rows = static_cast<std::size_t>(num_residuals());
       for (std::size_t k = 0; k < parameter_block_sizes().size(); ++k)
-        if (J[k] != nullptr) std::fill(J[k], J[k] + rows * static_cast<std::size_t>(stride[k]), 0.0);
+        if (J[k] != nullptr)
+          std::fill(J[k], J[k] + rows * static_cast<std::size_t>(stride[k]), 0.0);
     }
     /// The pose rows of this segment, in order.
     template <typename F>
     void forPoseRows(F&& f) const {
       for (int k = 0; k < seg_.pose_count; ++k) {
         const Range& r = f_->pose_range_pool_[static_cast<std::size_t>(seg_.pose_first + k)];
-        for (int j = r.begin; j < r.end; ++j) f(static_cast<std::size_t>(j), f_->pose_rows_[static_cast<std::size_t>(j)]);
+        for (int j = r.begin; j < r.end; ++j)
+          f(static_cast<std::size_t>(j), f_->pose_rows_[static_cast<std::size_t>(j)]);
       }
     }
     virtual bool run(double const* const* p, double* r, double** J, bool tangent) const = 0;
@@ -316,7 +342,8 @@ class SplitFitter final : public fitcore::FitCore {
       });
       const int gyro = 3 * (this->seg_.imu.end - this->seg_.imu.begin);
       std::fill(group + row, group + row + gyro, static_cast<int>(fitcore::kGyroRows));
-      std::fill(group + row + gyro, group + this->num_residuals(), static_cast<int>(fitcore::kRotationPriorRows));
+      std::fill(group + row + gyro, group + this->num_residuals(),
+                static_cast<int>(fitcore::kRotationPriorRows));
     }
     RotationRows(const SplitFitter* f, const Segment& seg) : SegmentCost(f, seg) {
       int rows = 0;
@@ -326,10 +353,12 @@ class SplitFitter final : public fitcore::FitCore {
       this->set_num_residuals(rows);
       for (int i = 0; i < K; ++i) this->mutable_parameter_block_sizes()->push_back(4);
       if (seg.imu.end > seg.imu.begin) {
-        for (int c = 0; c < seg.bias_count; ++c) this->mutable_parameter_block_sizes()->push_back(3);
+        for (int c = 0; c < seg.bias_count; ++c)
+          this->mutable_parameter_block_sizes()->push_back(3);
         this->mutable_parameter_block_sizes()->push_back(9);
         if (!f->calibration_fixed_)
-          for (int size : {3, 1, 1}) this->mutable_parameter_block_sizes()->push_back(size);  // gyroCalibrationBlocks
+          for (int size : {3, 1, 1})
+            this->mutable_parameter_block_sizes()->push_back(size);  // gyroCalibrationBlocks
       }
     }
 
@@ -348,8 +377,10 @@ class SplitFitter final : public fitcore::FitCore {
           std::fill(r + row, r + row + 3, 0.0);
         } else {
           const JacobianWriter w(J, stride.data(), row, tangent);
-          const Eigen::Quaterniond& q = f.setup_.streams[static_cast<std::size_t>(pr.stream)].q[static_cast<std::size_t>(pr.index)];
-          RotationMeasurementKernel<K>::evaluate(kv.template basis<K>(seg.s, pr.t, 0), q.conjugate(), scale, p, r + row,
+          const Eigen::Quaterniond& q = f.setup_.streams[static_cast<std::size_t>(pr.stream)]
+                                            .q[static_cast<std::size_t>(pr.index)];
+          RotationMeasurementKernel<K>::evaluate(kv.template basis<K>(seg.s, pr.t, 0),
+                                                 q.conjugate(), scale, p, r + row,
                                                  J ? &w : nullptr);
         }
         row += 3;
@@ -360,37 +391,44 @@ class SplitFitter final : public fitcore::FitCore {
       std::array<int, K + 6> ms{};
       const int e = K + seg.bias_count;  // E_g, then the calibration blocks (none if fixed)
       const int trailing = f.calibration_fixed_ ? 1 : 4;
-      const ImuCalibration cal = seg.imu.end > seg.imu.begin ? f.calibrationAt(p + e + 1, true) : ImuCalibration{};
+      const ImuCalibration cal =
+          seg.imu.end > seg.imu.begin ? f.calibrationAt(p + e + 1, true) : ImuCalibration{};
       for (int j = seg.imu.begin; j < seg.imu.end; ++j) {
         const fitcore::ImuRow& ir = f.imu_rows_[static_cast<std::size_t>(j)];
         const int nb = ir.bias.count, b0 = K + ir.bias.first - seg.bias_first;
         for (int i = 0; i < K; ++i) mp[i] = p[i], mj[i] = J ? J[i] : nullptr, ms[i] = stride[i];
-        for (int c = 0; c < nb; ++c) mp[K + c] = p[b0 + c], mj[K + c] = J ? J[b0 + c] : nullptr, ms[K + c] = 3;
+        for (int c = 0; c < nb; ++c)
+          mp[K + c] = p[b0 + c], mj[K + c] = J ? J[b0 + c] : nullptr, ms[K + c] = 3;
         for (int c = 0; c < trailing; ++c) {  // E_g, rotation, offset, drift
           mp[K + nb + c] = p[e + c];
           mj[K + nb + c] = J ? J[e + c] : nullptr;
           ms[K + nb + c] = stride[e + c];
         }
         const ImuCalibrationBlocks idx =
-            f.calibration_fixed_ ? ImuCalibrationBlocks{} : ImuCalibrationBlocks{K + nb + 1, -1, K + nb + 2, K + nb + 3};
+            f.calibration_fixed_ ? ImuCalibrationBlocks{}
+                                 : ImuCalibrationBlocks{K + nb + 1, -1, K + nb + 2, K + nb + 3};
         const JacobianWriter w(mj.data(), ms.data(), row, tangent);
         const std::size_t jj = static_cast<std::size_t>(j);
         const double t = cal.time(imu->t[jj]);
-        GyroKernel<K>::evaluate(kv.template basis<K>(seg.s, t, 1), imu->gyro[jj], ir.bias, cal, f.inv_gyro_ * ir.gyro_gate, mp.data(),
-                                r + row, J ? &w : nullptr, idx);
+        GyroKernel<K>::evaluate(kv.template basis<K>(seg.s, t, 1), imu->gyro[jj], ir.bias, cal,
+                                f.inv_gyro_ * ir.gyro_gate, mp.data(), r + row, J ? &w : nullptr,
+                                idx);
         if (J && wantsTime(w, idx)) {
-          const Eigen::Vector3d rate = residualTimeRate<K>(kv, seg.s, t, 1, [&](const dq::CumulativeBasis<K>& b) {
-            Eigen::Vector3d x;
-            GyroKernel<K>::evaluate(b, imu->gyro[jj], ir.bias, cal, f.inv_gyro_ * ir.gyro_gate, mp.data(), x.data(), nullptr);
-            return x;
-          });
+          const Eigen::Vector3d rate =
+              residualTimeRate<K>(kv, seg.s, t, 1, [&](const dq::CumulativeBasis<K>& b) {
+                Eigen::Vector3d x;
+                GyroKernel<K>::evaluate(b, imu->gyro[jj], ir.bias, cal, f.inv_gyro_ * ir.gyro_gate,
+                                        mp.data(), x.data(), nullptr);
+                return x;
+              });
           writeTimeJacobians<3>(w, idx, cal, t, rate);
         }
         row += 3;
       }
       if (f.has_smoothness_) {
         const JacobianWriter w(J, stride.data(), row, tangent);
-        RotationSmoothnessKernel<K>::evaluate(f.quad_bases_, f.quad_scales_, f.sqrt_lambda_r_, p, r + row, J ? &w : nullptr);
+        RotationSmoothnessKernel<K>::evaluate(f.quad_bases_, f.quad_scales_, f.sqrt_lambda_r_, p,
+                                              r + row, J ? &w : nullptr);
       }
       return true;
     }
@@ -406,11 +444,13 @@ class SplitFitter final : public fitcore::FitCore {
         std::fill(group + row, group + row + 3, this->f_->cvGroup(j));
         row += 3;
       });
-      std::fill(group + row, group + this->num_residuals(), static_cast<int>(fitcore::kPositionPriorRows));
+      std::fill(group + row, group + this->num_residuals(),
+                static_cast<int>(fitcore::kPositionPriorRows));
     }
     PositionRows(const SplitFitter* f, const Segment& seg) : SegmentCost(f, seg) {
       int rows = 0;
-      this->forPoseRows([&](std::size_t, const fitcore::PoseRow& pr) { rows += pr.has_pos ? 3 : 0; });
+      this->forPoseRows(
+          [&](std::size_t, const fitcore::PoseRow& pr) { rows += pr.has_pos ? 3 : 0; });
       if (f->has_smoothness_) rows += 3 * (K - 2);
       this->set_num_residuals(rows);
       for (int i = 0; i < K; ++i) this->mutable_parameter_block_sizes()->push_back(3);
@@ -427,15 +467,18 @@ class SplitFitter final : public fitcore::FitCore {
       this->forPoseRows([&](std::size_t, const fitcore::PoseRow& pr) {
         if (!pr.has_pos) return;
         const JacobianWriter w(J, stride.data(), row, tangent);
-        const Eigen::Vector3d& m = f.setup_.streams[static_cast<std::size_t>(pr.stream)].p[static_cast<std::size_t>(pr.index)];
+        const Eigen::Vector3d& m = f.setup_.streams[static_cast<std::size_t>(pr.stream)]
+                                       .p[static_cast<std::size_t>(pr.index)];
         const double scale = f.noise_[static_cast<std::size_t>(pr.stream)].inv_trans * pr.pos_gate;
-        PositionMeasurementKernel<K>::evaluate(dq::basisFromCumulative<K>(kv.template basis<K>(seg.s, pr.t, 0).value), m,
-                                               scale, p, r + row, J ? &w : nullptr);
+        PositionMeasurementKernel<K>::evaluate(
+            dq::basisFromCumulative<K>(kv.template basis<K>(seg.s, pr.t, 0).value), m, scale, p,
+            r + row, J ? &w : nullptr);
         row += 3;
       });
       if (f.has_smoothness_) {
         const JacobianWriter w(J, stride.data(), row, tangent);
-        PositionSmoothnessKernel<K>::evaluate(f.smooth_factor_, f.sqrt_lambda_p_, p, r + row, J ? &w : nullptr);
+        PositionSmoothnessKernel<K>::evaluate(f.smooth_factor_, f.sqrt_lambda_p_, p, r + row,
+                                              J ? &w : nullptr);
       }
       return true;
     }
@@ -455,7 +498,8 @@ class SplitFitter final : public fitcore::FitCore {
       this->mutable_parameter_block_sizes()->push_back(2);
       this->mutable_parameter_block_sizes()->push_back(9);
       if (!f->calibration_fixed_)
-        for (int size : {3, 3, 1, 1}) this->mutable_parameter_block_sizes()->push_back(size);  // accelCalibrationBlocks
+        for (int size : {3, 3, 1, 1})
+          this->mutable_parameter_block_sizes()->push_back(size);  // accelCalibrationBlocks
     }
 
    private:
@@ -470,7 +514,8 @@ class SplitFitter final : public fitcore::FitCore {
       std::array<const double*, 2 * K + 8> mp{};
       std::array<double*, 2 * K + 8> mj{};
       std::array<int, 2 * K + 8> ms{};
-      const int g = 2 * K + seg.bias_count;  // gravity, E_a, then the calibration blocks (none if fixed)
+      const int g =
+          2 * K + seg.bias_count;  // gravity, E_a, then the calibration blocks (none if fixed)
       const int trailing = f.calibration_fixed_ ? 2 : 6;
       const ImuCalibration cal = f.calibrationAt(p + g + 2, false);
       int row = 0;
@@ -478,26 +523,32 @@ class SplitFitter final : public fitcore::FitCore {
         const fitcore::ImuRow& ir = f.imu_rows_[static_cast<std::size_t>(j)];
         const int nb = ir.bias.count, b0 = 2 * K + ir.bias.first - seg.bias_first;
         for (int i = 0; i < 2 * K; ++i) mp[i] = p[i], mj[i] = J ? J[i] : nullptr, ms[i] = stride[i];
-        for (int c = 0; c < nb; ++c) mp[2 * K + c] = p[b0 + c], mj[2 * K + c] = J ? J[b0 + c] : nullptr, ms[2 * K + c] = 3;
+        for (int c = 0; c < nb; ++c)
+          mp[2 * K + c] = p[b0 + c], mj[2 * K + c] = J ? J[b0 + c] : nullptr, ms[2 * K + c] = 3;
         for (int c = 0; c < trailing; ++c) {  // gravity, E_a, rotation, lever arm, offset, drift
           mp[2 * K + nb + c] = p[g + c];
           mj[2 * K + nb + c] = J ? J[g + c] : nullptr;
           ms[2 * K + nb + c] = stride[g + c];
         }
         const int c0 = 2 * K + nb + 2;
-        const ImuCalibrationBlocks idx =
-            f.calibration_fixed_ ? ImuCalibrationBlocks{} : ImuCalibrationBlocks{c0, c0 + 1, c0 + 2, c0 + 3};
+        const ImuCalibrationBlocks idx = f.calibration_fixed_
+                                             ? ImuCalibrationBlocks{}
+                                             : ImuCalibrationBlocks{c0, c0 + 1, c0 + 2, c0 + 3};
         const JacobianWriter w(mj.data(), ms.data(), row, tangent);
         const std::size_t jj = static_cast<std::size_t>(j);
         const double t = cal.time(imu.t[jj]);
-        AccelKernel<K>::evaluate(kv.template basis<K>(seg.s, t, 2), imu.accel[jj], ir.bias, cal, f.gravity_, f.inv_accel_ * ir.accel_gate,
-                                 mp.data(), r + row, J ? &w : nullptr, idx);
+        AccelKernel<K>::evaluate(kv.template basis<K>(seg.s, t, 2), imu.accel[jj], ir.bias, cal,
+                                 f.gravity_, f.inv_accel_ * ir.accel_gate, mp.data(), r + row,
+                                 J ? &w : nullptr, idx);
         if (J && wantsTime(w, idx)) {
-          const Eigen::Vector3d rate = residualTimeRate<K>(kv, seg.s, t, 2, [&](const dq::CumulativeBasis<K>& b) {
-            Eigen::Vector3d x;
-            AccelKernel<K>::evaluate(b, imu.accel[jj], ir.bias, cal, f.gravity_, f.inv_accel_ * ir.accel_gate, mp.data(), x.data(), nullptr);
-            return x;
-          });
+          const Eigen::Vector3d rate =
+              residualTimeRate<K>(kv, seg.s, t, 2, [&](const dq::CumulativeBasis<K>& b) {
+                Eigen::Vector3d x;
+                AccelKernel<K>::evaluate(b, imu.accel[jj], ir.bias, cal, f.gravity_,
+                                         f.inv_accel_ * ir.accel_gate, mp.data(), x.data(),
+                                         nullptr);
+                return x;
+              });
           writeTimeJacobians<3>(w, idx, cal, t, rate);
         }
         row += 3;

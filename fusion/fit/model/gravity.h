@@ -28,7 +28,8 @@ struct GravityModel {
   /// A model whose d = 0 points along `direction` (any non-zero vector).
   static GravityModel fromDirection(const Eigen::Vector3d& direction, double magnitude) {
     GravityModel m;
-    m.world_R_ref = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(0, 0, -1), direction.normalized());
+    m.world_R_ref =
+        Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(0, 0, -1), direction.normalized());
     m.magnitude = magnitude;
     return m;
   }
@@ -45,7 +46,8 @@ struct GravityModel {
   /// g_W(d) and, if J != nullptr, d g_W / d d (3 x 2).
   Eigen::Vector3d gravity(const double* d, Eigen::Matrix<double, 3, 2>* J) const {
     const Eigen::Vector3d phi(d[0], d[1], 0.0);
-    const Eigen::Matrix3d R = world_R_ref.toRotationMatrix() * dq::So3Group<double>::exp(phi).toRotationMatrix();
+    const Eigen::Matrix3d R =
+        world_R_ref.toRotationMatrix() * dq::So3Group<double>::exp(phi).toRotationMatrix();
     const Eigen::Vector3d v(0.0, 0.0, -magnitude);
     if (J != nullptr) {
       const Eigen::Matrix3d full = -R * dq::hat(v) * dq::rightJacobian(phi);
@@ -59,7 +61,8 @@ struct GravityModel {
 
   /// Folds d into world_R_ref and sets d to 0 (same gravity vector).
   void recenter(double* d) {
-    world_R_ref = (world_R_ref * dq::So3Group<double>::exp(Eigen::Vector3d(d[0], d[1], 0.0))).normalized();
+    world_R_ref =
+        (world_R_ref * dq::So3Group<double>::exp(Eigen::Vector3d(d[0], d[1], 0.0))).normalized();
     d[0] = 0.0;
     d[1] = 0.0;
   }

@@ -21,8 +21,8 @@
 // Jacobians of an IMU residual r = S x + b - m, x = R_IM y the IMU-frame quantity (y the body-frame
 // one, S = scale (I + E)), all analytic but the time column:
 //   dr/dphi = S [x]x Jr(phi)                       ((R exp(phi + e))^T y ~= R_IM y + [x]x Jr e)
-//   dr/dl   = S R_IM ([alpha]x + [w]x [w]x)        (accelerometer: f_M = ... + alpha x l + w x (w x l))
-//   dr/dd   = -(dr/dt) / (1 + c),  dr/dc = -t (dr/dt) / (1 + c)
+//   dr/dl   = S R_IM ([alpha]x + [w]x [w]x)        (accelerometer: f_M = ... + alpha x l + w x (w x
+//   l)) dr/dd   = -(dr/dt) / (1 + c),  dr/dc = -t (dr/dt) / (1 + c)
 // with dr/dt the central difference of the residual over the spline time, step kTimeStep knot
 // spacings (the residual is a smooth function of t within the fixed segment; the error of the
 // difference is ~1e-10 relative, test ImuCalibration.*).
@@ -51,12 +51,15 @@ struct ImuCalibrationModel {
 
   /// Folds phi into marker_R_ref and sets phi to 0 (same R_MI).
   void recenter(double* phi) {
-    marker_R_ref = (marker_R_ref * dq::So3Group<double>::exp(Eigen::Vector3d(phi[0], phi[1], phi[2]))).normalized();
+    marker_R_ref =
+        (marker_R_ref * dq::So3Group<double>::exp(Eigen::Vector3d(phi[0], phi[1], phi[2])))
+            .normalized();
     phi[0] = phi[1] = phi[2] = 0.0;
   }
   /// R_MI at phi.
   Eigen::Quaterniond rotation(const double* phi) const {
-    return (marker_R_ref * dq::So3Group<double>::exp(Eigen::Vector3d(phi[0], phi[1], phi[2]))).normalized();
+    return (marker_R_ref * dq::So3Group<double>::exp(Eigen::Vector3d(phi[0], phi[1], phi[2])))
+        .normalized();
   }
 };
 
@@ -77,8 +80,8 @@ struct ImuCalibration {
     return c;
   }
   /// From the blocks phi [3], l [3], d [1], c [1].
-  static ImuCalibration at(const ImuCalibrationModel& model, const double* phi, const double* l, const double* d,
-                           const double* c) {
+  static ImuCalibration at(const ImuCalibrationModel& model, const double* phi, const double* l,
+                           const double* d, const double* c) {
     ImuCalibration k;
     const Eigen::Vector3d v(phi[0], phi[1], phi[2]);
     // At phi = 0 exactly R_ref (bit for bit the fixed-calibration residuals).
@@ -106,14 +109,17 @@ struct ImuCalibrationBlocks {
 };
 
 /// dr/dphi = S [x]x Jr into block `rotation`, `row` rows below the writer's first row.
-inline void writeRotationJacobian(const JacobianWriter& out, const ImuCalibrationBlocks& idx, const ImuCalibration& c,
-                                  const Eigen::Matrix3d& S, const Eigen::Vector3d& x, int row = 0) {
-  if (idx.rotation >= 0 && out.wants(idx.rotation)) out.euclidean(idx.rotation, S * dq::hat(x) * c.Jr, row);
+inline void writeRotationJacobian(const JacobianWriter& out, const ImuCalibrationBlocks& idx,
+                                  const ImuCalibration& c, const Eigen::Matrix3d& S,
+                                  const Eigen::Vector3d& x, int row = 0) {
+  if (idx.rotation >= 0 && out.wants(idx.rotation))
+    out.euclidean(idx.rotation, S * dq::hat(x) * c.Jr, row);
 }
 
 /// dr/dl = S R_IM ([alpha]x + [w]x [w]x) into block `lever`.
-inline void writeLeverJacobian(const JacobianWriter& out, const ImuCalibrationBlocks& idx, const ImuCalibration& c,
-                               const Eigen::Matrix3d& S, const Eigen::Vector3d& w, const Eigen::Vector3d& alpha,
+inline void writeLeverJacobian(const JacobianWriter& out, const ImuCalibrationBlocks& idx,
+                               const ImuCalibration& c, const Eigen::Matrix3d& S,
+                               const Eigen::Vector3d& w, const Eigen::Vector3d& alpha,
                                int row = 0) {
   if (idx.lever < 0 || !out.wants(idx.lever)) return;
   const Eigen::Matrix3d W = dq::hat(w);
@@ -127,8 +133,9 @@ inline bool wantsTime(const JacobianWriter& out, const ImuCalibrationBlocks& idx
 
 /// dr/dd and dr/dc from rate = dr/dt at spline time t (R rows).
 template <int R>
-void writeTimeJacobians(const JacobianWriter& out, const ImuCalibrationBlocks& idx, const ImuCalibration& c, double t,
-                        const Eigen::Matrix<double, R, 1>& rate, int row = 0) {
+void writeTimeJacobians(const JacobianWriter& out, const ImuCalibrationBlocks& idx,
+                        const ImuCalibration& c, double t, const Eigen::Matrix<double, R, 1>& rate,
+                        int row = 0) {
   const double inv = 1.0 / (1.0 + c.drift);
   if (idx.offset >= 0 && out.wants(idx.offset)) out.euclidean(idx.offset, -inv * rate, row);
   if (idx.drift >= 0 && out.wants(idx.drift)) out.euclidean(idx.drift, (-t * inv) * rate, row);

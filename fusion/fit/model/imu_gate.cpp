@@ -9,9 +9,12 @@
 namespace dqpose::fusion::detail {
 namespace {
 
-constexpr double kMedianGaussianNorm3 = 1.5382;  // median of the chi distribution with 3 degrees of freedom
+constexpr double kMedianGaussianNorm3 =
+    1.5382;  // median of the chi distribution with 3 degrees of freedom
 
-void count(SensorGates* g) { g->out = static_cast<std::size_t>(std::count(g->gate.begin(), g->gate.end(), 0.0)); }
+void count(SensorGates* g) {
+  g->out = static_cast<std::size_t>(std::count(g->gate.begin(), g->gate.end(), 0.0));
+}
 
 }  // namespace
 

@@ -1,7 +1,7 @@
 // Gating of the IMU rows: the robust loss of the gyro and accelerometer residuals (issue 12,
 // defect 3). Every IMU sample's gyro rows and accelerometer rows carry a gate, 1 (kept, with
-// its full least-squares weight) or 0 (gated out); FitCore (fusion/fit/core/fit_core.h) sets them, the costs
-// multiply their whitened rows by them.
+// its full least-squares weight) or 0 (gated out); FitCore (fusion/fit/core/fit_core.h) sets them,
+// the costs multiply their whitened rows by them.
 //
 // A hard gate, not a smooth loss: inside it the IMU rows keep weight 1, so a fit of clean data
 // is exactly the least-squares fit without gating (a Cauchy weight would move every sample a
@@ -27,7 +27,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <cstddef>
 #include <vector>
 
@@ -47,7 +46,8 @@ struct SensorGates {
   std::vector<double> gate;  ///< per sample: 1 keep, 0 out
   std::size_t out = 0;       ///< how many are 0
   /// Diagnostics: the largest statistic and its limit (residualImuGates: the whitened norm and
-  /// kImuGateNorm * s; first round: deviation / scale among the samples beyond the floor, and kImuFirstGate).
+  /// kImuGateNorm * s; first round: deviation / scale among the samples beyond the floor, and
+  /// kImuFirstGate).
   double largest = 0, limit = 0;
 };
 

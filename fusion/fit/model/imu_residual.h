@@ -35,15 +35,15 @@
 #include <memory>
 #include <vector>
 
-#include "dq/spline/basis.h"
 #include "dq/quaternion.h"
+#include "dq/spline/basis.h"
 #include "dq/spline/r3_segment.h"
 #include "dq/spline/segment.h"
 #include "fusion/fit/model/bias_model.h"
 #include "fusion/fit/model/gravity.h"
 #include "fusion/fit/model/imu_calibration.h"
-#include "fusion/fit/solver/jacobian_writer.h"
 #include "fusion/fit/model/quaternion_manifold.h"
+#include "fusion/fit/solver/jacobian_writer.h"
 
 namespace dqpose::fusion {
 
@@ -65,7 +65,8 @@ namespace detail {
 template <int K, typename T>
 std::array<dq::Quaternion<T>, K> normalizedQuaternions(T const* const* params) {
   std::array<dq::Quaternion<T>, K> ctrl;
-  for (int i = 0; i < K; ++i) ctrl[i] = dq::quatFromXyzw(params[i][0], params[i][1], params[i][2], params[i][3]).normalized();
+  for (int i = 0; i < K; ++i)
+    ctrl[i] = dq::quatFromXyzw(params[i][0], params[i][1], params[i][2], params[i][3]).normalized();
   return ctrl;
 }
 }  // namespace detail
@@ -81,7 +82,8 @@ struct GyroFunctor {
 
   template <typename T>
   bool operator()(T const* const* params, T* residual) const {
-    const dq::So3Sample<T> s = dq::segmentEvaluate<dq::So3Group<T>, K>(detail::normalizedQuaternions<K, T>(params), basis, 1);
+    const dq::So3Sample<T> s = dq::segmentEvaluate<dq::So3Group<T>, K>(
+        detail::normalizedQuaternions<K, T>(params), basis, 1);
     const dq::Vector3<T> w_I = extrinsic.R_MI.transpose().cast<T>() * s.angular_velocity;
     const T* E = params[K + bias.count];
     for (int k = 0; k < 3; ++k) {
@@ -106,7 +108,8 @@ struct AccelFunctor {
 
   template <typename T>
   bool operator()(T const* const* params, T* residual) const {
-    const dq::So3Sample<T> s = dq::segmentEvaluate<dq::So3Group<T>, K>(detail::normalizedQuaternions<K, T>(params), basis, 2);
+    const dq::So3Sample<T> s = dq::segmentEvaluate<dq::So3Group<T>, K>(
+        detail::normalizedQuaternions<K, T>(params), basis, 2);
     const dq::R3Sample<T> p = dq::r3SegmentEvaluate<K, T>(params + K, basis, 2);
     const int g_block = 2 * K + bias.count;
     const dq::Vector3<T> g = gravity.gravity<T>(params[g_block]);
@@ -136,7 +139,8 @@ struct GyroKernel {
                        double const* const* params, double* residual, const JacobianWriter* out,
                        const ImuCalibrationBlocks& idx = {}) {
     dq::So3Jacobians<K, double> J;
-    const dq::So3Sample<double> s = dq::segmentEvaluate<dq::So3Group<double>, K>(params, basis, 1, out ? &J : nullptr);
+    const dq::So3Sample<double> s =
+        dq::segmentEvaluate<dq::So3Group<double>, K>(params, basis, 1, out ? &J : nullptr);
     const Eigen::Vector3d x = cal.R_IM * s.angular_velocity;
     const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> E(params[K + bias.count]);
     Eigen::Vector3d b = bias.w[0] * Eigen::Map<const Eigen::Vector3d>(params[K]);
@@ -164,8 +168,9 @@ struct GyroKernel {
 template <int K>
 struct AccelKernel {
   static void evaluate(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& measured,
-                       const BiasKnots::Weights& bias, const ImuCalibration& cal, const GravityModel& gravity,
-                       double scale, double const* const* params, double* residual, const JacobianWriter* out,
+                       const BiasKnots::Weights& bias, const ImuCalibration& cal,
+                       const GravityModel& gravity, double scale, double const* const* params,
+                       double* residual, const JacobianWriter* out,
                        const ImuCalibrationBlocks& idx = {}) {
     const bool want_jac = out != nullptr;
     const bool lever = cal.lever;
@@ -173,9 +178,11 @@ struct AccelKernel {
     const Eigen::Matrix3d& R_IM = cal.R_IM;
     const std::array<double, K> acc_weights = dq::basisFromCumulative<K>(basis.d2);  // B_i''(t)
     dq::So3Jacobians<K, double> J;
-    const dq::So3Sample<double> s = dq::segmentEvaluate<dq::So3Group<double>, K>(params, basis, 2, want_jac ? &J : nullptr);
+    const dq::So3Sample<double> s =
+        dq::segmentEvaluate<dq::So3Group<double>, K>(params, basis, 2, want_jac ? &J : nullptr);
     Eigen::Vector3d a_W = Eigen::Vector3d::Zero();
-    for (int i = 0; i < K; ++i) a_W += acc_weights[i] * Eigen::Map<const Eigen::Vector3d>(params[K + i]);
+    for (int i = 0; i < K; ++i)
+      a_W += acc_weights[i] * Eigen::Map<const Eigen::Vector3d>(params[K + i]);
     const int b0 = 2 * K;
     const int g_block = b0 + bias.count;
     Eigen::Matrix<double, 3, 2> Jg;
@@ -198,7 +205,8 @@ struct AccelKernel {
     Eigen::Matrix3d A_alpha = Eigen::Matrix3d::Zero(), A_omega = Eigen::Matrix3d::Zero();
     if (lever) {
       A_alpha = -S * dq::hat(l);
-      A_omega = S * (w.dot(l) * Eigen::Matrix3d::Identity() + w * l.transpose() - 2.0 * l * w.transpose());
+      A_omega = S * (w.dot(l) * Eigen::Matrix3d::Identity() + w * l.transpose() -
+                     2.0 * l * w.transpose());
     }
     for (int i = 0; i < K; ++i) {
       if (!out->wants(i)) continue;
@@ -241,13 +249,14 @@ class ImuSampleCost : public ceres::CostFunction {
   }
 
  protected:
-  ImuSampleCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& measured, const BiasKnots::Weights& bias,
-                const ImuCalibration& cal, const double* inv_sigma)
+  ImuSampleCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& measured,
+                const BiasKnots::Weights& bias, const ImuCalibration& cal, const double* inv_sigma)
       : basis_(basis), measured_(measured), bias_(bias), cal_(cal), inv_sigma_(inv_sigma) {
     set_num_residuals(3);
   }
   /// The kernel's residual scale * r [3] and Jacobians (out may be null).
-  virtual void kernel(double scale, double const* const* params, double* residual, const JacobianWriter* out) const = 0;
+  virtual void kernel(double scale, double const* const* params, double* residual,
+                      const JacobianWriter* out) const = 0;
 
   dq::CumulativeBasis<K> basis_;
   Eigen::Vector3d measured_;
@@ -260,17 +269,20 @@ class ImuSampleCost : public ceres::CostFunction {
 template <int K>
 class GyroCost final : public ImuSampleCost<K> {
  public:
-  GyroCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& measured, const BiasKnots::Weights& bias,
-           const Eigen::Matrix3d& R_MI, const double* inv_sigma)
-      : ImuSampleCost<K>(basis, measured, bias, ImuCalibration::fixed(R_MI, Eigen::Vector3d::Zero()), inv_sigma) {
+  GyroCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& measured,
+           const BiasKnots::Weights& bias, const Eigen::Matrix3d& R_MI, const double* inv_sigma)
+      : ImuSampleCost<K>(basis, measured, bias,
+                         ImuCalibration::fixed(R_MI, Eigen::Vector3d::Zero()), inv_sigma) {
     for (int i = 0; i < K; ++i) this->mutable_parameter_block_sizes()->push_back(4);
     for (int i = 0; i < bias.count; ++i) this->mutable_parameter_block_sizes()->push_back(3);
     this->mutable_parameter_block_sizes()->push_back(9);
   }
 
  private:
-  void kernel(double scale, double const* const* params, double* residual, const JacobianWriter* out) const override {
-    GyroKernel<K>::evaluate(this->basis_, this->measured_, this->bias_, this->cal_, scale, params, residual, out);
+  void kernel(double scale, double const* const* params, double* residual,
+              const JacobianWriter* out) const override {
+    GyroKernel<K>::evaluate(this->basis_, this->measured_, this->bias_, this->cal_, scale, params,
+                            residual, out);
   }
 };
 
@@ -280,9 +292,11 @@ class GyroCost final : public ImuSampleCost<K> {
 template <int K>
 class AccelCost final : public ImuSampleCost<K> {
  public:
-  AccelCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& measured, const BiasKnots::Weights& bias,
-            const ImuExtrinsic& extrinsic, const GravityModel* gravity, const double* inv_sigma)
-      : ImuSampleCost<K>(basis, measured, bias, ImuCalibration::fixed(extrinsic.R_MI, extrinsic.p_MI), inv_sigma),
+  AccelCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& measured,
+            const BiasKnots::Weights& bias, const ImuExtrinsic& extrinsic,
+            const GravityModel* gravity, const double* inv_sigma)
+      : ImuSampleCost<K>(basis, measured, bias,
+                         ImuCalibration::fixed(extrinsic.R_MI, extrinsic.p_MI), inv_sigma),
         gravity_(gravity) {
     for (int i = 0; i < K; ++i) this->mutable_parameter_block_sizes()->push_back(4);
     for (int i = 0; i < K; ++i) this->mutable_parameter_block_sizes()->push_back(3);
@@ -292,8 +306,10 @@ class AccelCost final : public ImuSampleCost<K> {
   }
 
  private:
-  void kernel(double scale, double const* const* params, double* residual, const JacobianWriter* out) const override {
-    AccelKernel<K>::evaluate(this->basis_, this->measured_, this->bias_, this->cal_, *gravity_, scale, params, residual, out);
+  void kernel(double scale, double const* const* params, double* residual,
+              const JacobianWriter* out) const override {
+    AccelKernel<K>::evaluate(this->basis_, this->measured_, this->bias_, this->cal_, *gravity_,
+                             scale, params, residual, out);
   }
 
   const GravityModel* gravity_;

@@ -11,8 +11,8 @@
 // dq/exp_log.h, which gives the same vector for q and -q: the residual is sign-invariant, so
 // measured quaternions that flip sign between rows never pull the curve through a full turn.
 // Jacobians (analytic): with the spline's right-perturbation Jacobians J_i = d eps / d delta_i
-// (dq/spline/segment.h) and r = log(E), E = q_meas^-1 R(t):  d r / d delta_i = Jr^-1(r) J_i / sigma_R;
-// d r_p / d p_i = B_i(t) I / sigma_p. Rotation Jacobians are returned in ambient [x y z w]
+// (dq/spline/segment.h) and r = log(E), E = q_meas^-1 R(t):  d r / d delta_i = Jr^-1(r) J_i /
+// sigma_R; d r_p / d p_i = B_i(t) I / sigma_p. Rotation Jacobians are returned in ambient [x y z w]
 // coordinates for RightQuaternionManifold (quaternion_manifold.h).
 //
 // Each cost reads its stream's 1/sigma through a pointer (the fitter re-estimates noise between
@@ -25,13 +25,13 @@
 #include <Eigen/Core>
 #include <array>
 
-#include "dq/spline/basis.h"
 #include "dq/exp_log.h"
 #include "dq/quaternion.h"
+#include "dq/spline/basis.h"
 #include "dq/spline/r3_segment.h"
 #include "dq/spline/segment.h"
-#include "fusion/fit/solver/jacobian_writer.h"
 #include "fusion/fit/model/quaternion_manifold.h"
+#include "fusion/fit/solver/jacobian_writer.h"
 
 namespace dqpose::fusion {
 
@@ -47,7 +47,9 @@ struct RotationMeasurementFunctor {
   template <typename T>
   bool operator()(T const* const* params, T* residual) const {
     std::array<dq::Quaternion<T>, K> ctrl;
-    for (int i = 0; i < K; ++i) ctrl[i] = dq::quatFromXyzw(params[i][0], params[i][1], params[i][2], params[i][3]).normalized();
+    for (int i = 0; i < K; ++i)
+      ctrl[i] =
+          dq::quatFromXyzw(params[i][0], params[i][1], params[i][2], params[i][3]).normalized();
     const dq::So3Sample<T> s = dq::segmentEvaluate<dq::So3Group<T>, K>(ctrl, basis, 0);
     const dq::Quaternion<T> e = dq::quatCast<T>(measured).conjugate() * s.rotation;
     const dq::Vector3<T> r = dq::quatLog(e);
@@ -75,10 +77,12 @@ struct PositionMeasurementFunctor {
 /// control point i ([x y z w]); the Jacobians (see the header comment) into out (null: none).
 template <int K>
 struct RotationMeasurementKernel {
-  static void evaluate(const dq::CumulativeBasis<K>& basis, const Eigen::Quaterniond& measured_inv, double scale,
-                       double const* const* rot, double* residual, const JacobianWriter* out) {
+  static void evaluate(const dq::CumulativeBasis<K>& basis, const Eigen::Quaterniond& measured_inv,
+                       double scale, double const* const* rot, double* residual,
+                       const JacobianWriter* out) {
     dq::So3Jacobians<K, double> J;
-    const dq::So3Sample<double> s = dq::segmentEvaluate<dq::So3Group<double>, K>(rot, basis, 0, out ? &J : nullptr);
+    const dq::So3Sample<double> s =
+        dq::segmentEvaluate<dq::So3Group<double>, K>(rot, basis, 0, out ? &J : nullptr);
     const Eigen::Vector3d r = dq::quatLog(Eigen::Quaterniond(measured_inv * s.rotation));
     Eigen::Map<Eigen::Vector3d>{residual} = scale * r;
     if (out == nullptr) return;
@@ -92,8 +96,9 @@ struct RotationMeasurementKernel {
 /// i = control point i [3], d r / d p_i = scale B_i I.
 template <int K>
 struct PositionMeasurementKernel {
-  static void evaluate(const std::array<double, K>& weights, const Eigen::Vector3d& measured, double scale,
-                       double const* const* pos, double* residual, const JacobianWriter* out) {
+  static void evaluate(const std::array<double, K>& weights, const Eigen::Vector3d& measured,
+                       double scale, double const* const* pos, double* residual,
+                       const JacobianWriter* out) {
     Eigen::Vector3d p = -measured;
     for (int i = 0; i < K; ++i) p += weights[i] * Eigen::Map<const Eigen::Vector3d>(pos[i]);
     Eigen::Map<Eigen::Vector3d>{residual} = scale * p;
@@ -126,8 +131,8 @@ class RotationMeasurementCost final : public ceres::CostFunction {
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
     const std::array<int, K> strides = filled<K>(4);
     const JacobianWriter out(jacobians, strides.data(), 0, false);
-    RotationMeasurementKernel<K>::evaluate(basis_, measured_inv_, *inv_sigma_ * gate_, params, residuals,
-                                           jacobians ? &out : nullptr);
+    RotationMeasurementKernel<K>::evaluate(basis_, measured_inv_, *inv_sigma_ * gate_, params,
+                                           residuals, jacobians ? &out : nullptr);
     return true;
   }
 
@@ -144,7 +149,9 @@ class PositionMeasurementCost final : public ceres::CostFunction {
  public:
   PositionMeasurementCost(const dq::CumulativeBasis<K>& basis, const Eigen::Vector3d& measured,
                           const double* inv_sigma)
-      : weights_(dq::basisFromCumulative<K>(basis.value)), measured_(measured), inv_sigma_(inv_sigma) {
+      : weights_(dq::basisFromCumulative<K>(basis.value)),
+        measured_(measured),
+        inv_sigma_(inv_sigma) {
     set_num_residuals(3);
     for (int i = 0; i < K; ++i) mutable_parameter_block_sizes()->push_back(3);
   }
@@ -162,8 +169,8 @@ class PositionMeasurementCost final : public ceres::CostFunction {
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
     const std::array<int, K> strides = filled<K>(3);
     const JacobianWriter out(jacobians, strides.data(), 0, false);
-    PositionMeasurementKernel<K>::evaluate(weights_, measured_, *inv_sigma_ * gate_, params, residuals,
-                                           jacobians ? &out : nullptr);
+    PositionMeasurementKernel<K>::evaluate(weights_, measured_, *inv_sigma_ * gate_, params,
+                                           residuals, jacobians ? &out : nullptr);
     return true;
   }
 

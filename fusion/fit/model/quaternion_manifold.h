@@ -32,7 +32,8 @@ class RightQuaternionManifold final : public ceres::Manifold {
 
   bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
     const Eigen::Quaterniond q = dq::quatFromXyzw(x[0], x[1], x[2], x[3]);
-    const Eigen::Quaterniond e = dq::So3Group<double>::exp(Eigen::Vector3d(delta[0], delta[1], delta[2]));
+    const Eigen::Quaterniond e =
+        dq::So3Group<double>::exp(Eigen::Vector3d(delta[0], delta[1], delta[2]));
     const Eigen::Quaterniond r = dq::So3Group<double>::compose(q, e);
     x_plus_delta[0] = r.x();
     x_plus_delta[1] = r.y();
@@ -78,7 +79,8 @@ class RightQuaternionManifold final : public ceres::Manifold {
 /// Writes J_a = J_t 4 P^T (rows x 4, row-major, Ceres layout) for the tangent Jacobian J_t
 /// (rows x 3) of the quaternion block q = [x y z w] (see the header comment).
 template <int Rows>
-inline void ambientFromTangent(const double* q, const Eigen::Matrix<double, Rows, 3>& J_t, double* J_a) {
+inline void ambientFromTangent(const double* q, const Eigen::Matrix<double, Rows, 3>& J_t,
+                               double* J_a) {
   const double x = q[0], y = q[1], z = q[2], w = q[3];
   // 4 P^T = 2 [ w I - [v]x , -v ]  (3 x 4)
   Eigen::Matrix<double, 3, 4> F;

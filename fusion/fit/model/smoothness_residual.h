@@ -15,7 +15,8 @@
 //   r = sqrt(lambda_p) sqrt(D) V^T c  for the K-2 non-zero eigenvalues, per coordinate,
 // so |r|^2 is exactly the integral (no quadrature error) and the Jacobian is constant.
 // Rotation (nonlinear): Gauss-Legendre quadrature with n points per segment,
-//   integral_seg |alpha|^2 dt ~= dt sum_q w_q |alpha(t_q)|^2,   r_q = sqrt(lambda_R w_q dt) alpha(t_q),
+//   integral_seg |alpha|^2 dt ~= dt sum_q w_q |alpha(t_q)|^2,   r_q = sqrt(lambda_R w_q dt)
+//   alpha(t_q),
 // with the increments d_j computed once per segment; d alpha / d delta_i from the spline.
 #pragma once
 
@@ -27,11 +28,11 @@
 #include <cassert>
 #include <vector>
 
-#include "dq/spline/basis.h"
 #include "dq/quaternion.h"
+#include "dq/spline/basis.h"
 #include "dq/spline/segment.h"
-#include "fusion/fit/solver/jacobian_writer.h"
 #include "fusion/fit/model/quaternion_manifold.h"
+#include "fusion/fit/solver/jacobian_writer.h"
 
 namespace dqpose::fusion {
 
@@ -45,20 +46,29 @@ inline GaussLegendre GaussLegendre::onUnitInterval(int n) {
   // Nodes / weights on [-1, 1] (Abramowitz & Stegun 25.4.29).
   std::vector<double> x, w;
   switch (n) {
-    case 1: x = {0.0}; w = {2.0}; break;
-    case 2: x = {-0.5773502691896257645, 0.5773502691896257645}; w = {1.0, 1.0}; break;
+    case 1:
+      x = {0.0};
+      w = {2.0};
+      break;
+    case 2:
+      x = {-0.5773502691896257645, 0.5773502691896257645};
+      w = {1.0, 1.0};
+      break;
     case 3:
       x = {-0.7745966692414833770, 0.0, 0.7745966692414833770};
       w = {0.5555555555555555556, 0.8888888888888888889, 0.5555555555555555556};
       break;
     case 4:
-      x = {-0.8611363115940525752, -0.3399810435848562648, 0.3399810435848562648, 0.8611363115940525752};
-      w = {0.3478548451374538574, 0.6521451548625461426, 0.6521451548625461426, 0.3478548451374538574};
+      x = {-0.8611363115940525752, -0.3399810435848562648, 0.3399810435848562648,
+           0.8611363115940525752};
+      w = {0.3478548451374538574, 0.6521451548625461426, 0.6521451548625461426,
+           0.3478548451374538574};
       break;
     default:
-      x = {-0.9061798459386639928, -0.5384693101056830910, 0.0, 0.5384693101056830910, 0.9061798459386639928};
-      w = {0.2369268850561890875, 0.4786286704993664680, 0.5688888888888888889, 0.4786286704993664680,
-           0.2369268850561890875};
+      x = {-0.9061798459386639928, -0.5384693101056830910, 0.0, 0.5384693101056830910,
+           0.9061798459386639928};
+      w = {0.2369268850561890875, 0.4786286704993664680, 0.5688888888888888889,
+           0.4786286704993664680, 0.2369268850561890875};
       break;
   }
   GaussLegendre g;
@@ -86,7 +96,8 @@ Eigen::Matrix<double, K - 2, K> positionSmoothnessFactor(double dt) {
   Eigen::Matrix<double, K - 2, K> F;
   for (int m = 0; m < K - 2; ++m) {  // the K-2 largest eigenvalues (ascending order)
     const int idx = K - 1 - m;
-    F.row(m) = std::sqrt(std::max(0.0, es.eigenvalues()[idx])) * es.eigenvectors().col(idx).transpose();
+    F.row(m) =
+        std::sqrt(std::max(0.0, es.eigenvalues()[idx])) * es.eigenvectors().col(idx).transpose();
   }
   return F;
 }
@@ -95,8 +106,8 @@ Eigen::Matrix<double, K - 2, K> positionSmoothnessFactor(double dt) {
 /// control point i [3], d r / d c_i = sqrt_lambda F(:, i) (x) I.
 template <int K>
 struct PositionSmoothnessKernel {
-  static void evaluate(const Eigen::Matrix<double, K - 2, K>& F, double sqrt_lambda, double const* const* params,
-                       double* residual, const JacobianWriter* out) {
+  static void evaluate(const Eigen::Matrix<double, K - 2, K>& F, double sqrt_lambda,
+                       double const* const* params, double* residual, const JacobianWriter* out) {
     for (int m = 0; m < K - 2; ++m) {
       Eigen::Vector3d r = Eigen::Vector3d::Zero();
       for (int i = 0; i < K; ++i) r += F(m, i) * Eigen::Map<const Eigen::Vector3d>(params[i]);
@@ -134,12 +145,15 @@ class PositionSmoothnessCost final : public ceres::CostFunction {
   }
 
   /// integral |p''|^2 over the segment [m^2/s^3].
-  double integral(double const* const* params) const { return PositionSmoothnessKernel<K>::integral(F_, params); }
+  double integral(double const* const* params) const {
+    return PositionSmoothnessKernel<K>::integral(F_, params);
+  }
 
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
     const std::array<int, K> strides = filled<K>(3);
     const JacobianWriter out(jacobians, strides.data(), 0, false);
-    PositionSmoothnessKernel<K>::evaluate(F_, *sqrt_lambda_, params, residuals, jacobians ? &out : nullptr);
+    PositionSmoothnessKernel<K>::evaluate(F_, *sqrt_lambda_, params, residuals,
+                                          jacobians ? &out : nullptr);
     return true;
   }
 
@@ -159,10 +173,12 @@ struct RotationSmoothnessFunctor {
   bool operator()(T const* const* params, T* residual) const {
     std::array<dq::Quaternion<T>, K> ctrl;
     for (int i = 0; i < K; ++i)
-      ctrl[i] = dq::quatFromXyzw(params[i][0], params[i][1], params[i][2], params[i][3]).normalized();
+      ctrl[i] =
+          dq::quatFromXyzw(params[i][0], params[i][1], params[i][2], params[i][3]).normalized();
     for (std::size_t q = 0; q < bases.size(); ++q) {
       const dq::So3Sample<T> s = dq::segmentEvaluate<dq::So3Group<T>, K>(ctrl, bases[q], 2);
-      for (int a = 0; a < 3; ++a) residual[3 * q + a] = T(sqrt_lambda * scales[q]) * s.angular_acceleration[a];
+      for (int a = 0; a < 3; ++a)
+        residual[3 * q + a] = T(sqrt_lambda * scales[q]) * s.angular_acceleration[a];
     }
     return true;
   }
@@ -172,8 +188,9 @@ struct RotationSmoothnessFunctor {
 /// the quadrature nodes (bases, scales: up to 5), block i = control point i ([x y z w]).
 template <int K>
 struct RotationSmoothnessKernel {
-  static void evaluate(const std::vector<dq::CumulativeBasis<K>>& bases, const std::vector<double>& scales,
-                       double sqrt_lambda, double const* const* params, double* residual, const JacobianWriter* out) {
+  static void evaluate(const std::vector<dq::CumulativeBasis<K>>& bases,
+                       const std::vector<double>& scales, double sqrt_lambda,
+                       double const* const* params, double* residual, const JacobianWriter* out) {
     const auto ctrl = dq::controlPointsFromParameters<dq::So3Group<double>, K>(params);
     const auto d = dq::segmentIncrements<dq::So3Group<double>, K>(ctrl);
     for (std::size_t q = 0; q < bases.size(); ++q) {
@@ -184,18 +201,21 @@ struct RotationSmoothnessKernel {
       for (int a = 0; a < 3; ++a) residual[3 * q + a] = c * s.angular_acceleration[a];
       if (out == nullptr) continue;
       for (int i = 0; i < K; ++i)
-        if (out->wants(i)) out->rotation<3>(i, params[i], Eigen::Matrix3d(c * J.angular_acceleration[i]), 3 * static_cast<int>(q));
+        if (out->wants(i))
+          out->rotation<3>(i, params[i], Eigen::Matrix3d(c * J.angular_acceleration[i]),
+                           3 * static_cast<int>(q));
     }
   }
 
   /// integral |alpha|^2 over the segment [rad^2/s^3] (quadrature).
-  static double integral(const std::vector<dq::CumulativeBasis<K>>& bases, const std::vector<double>& scales,
-                         double const* const* params) {
+  static double integral(const std::vector<dq::CumulativeBasis<K>>& bases,
+                         const std::vector<double>& scales, double const* const* params) {
     const auto ctrl = dq::controlPointsFromParameters<dq::So3Group<double>, K>(params);
     const auto d = dq::segmentIncrements<dq::So3Group<double>, K>(ctrl);
     double s = 0.0;
     for (std::size_t q = 0; q < bases.size(); ++q) {
-      const dq::So3Sample<double> smp = dq::segmentEvaluate<dq::So3Group<double>, K>(ctrl[0], d, bases[q], 2);
+      const dq::So3Sample<double> smp =
+          dq::segmentEvaluate<dq::So3Group<double>, K>(ctrl[0], d, bases[q], 2);
       s += scales[q] * scales[q] * smp.angular_acceleration.squaredNorm();
     }
     return s;
@@ -208,8 +228,8 @@ struct RotationSmoothnessKernel {
 template <int K>
 class RotationSmoothnessCost final : public ceres::CostFunction {
  public:
-  RotationSmoothnessCost(const std::vector<dq::CumulativeBasis<K>>* bases, const std::vector<double>* scales,
-                         const double* sqrt_lambda)
+  RotationSmoothnessCost(const std::vector<dq::CumulativeBasis<K>>* bases,
+                         const std::vector<double>* scales, const double* sqrt_lambda)
       : bases_(bases), scales_(scales), sqrt_lambda_(sqrt_lambda) {
     assert(bases->size() == scales->size() && bases->size() <= 5);
     set_num_residuals(3 * static_cast<int>(bases->size()));
@@ -224,7 +244,8 @@ class RotationSmoothnessCost final : public ceres::CostFunction {
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
     const std::array<int, K> strides = filled<K>(4);
     const JacobianWriter out(jacobians, strides.data(), 0, false);
-    RotationSmoothnessKernel<K>::evaluate(*bases_, *scales_, *sqrt_lambda_, params, residuals, jacobians ? &out : nullptr);
+    RotationSmoothnessKernel<K>::evaluate(*bases_, *scales_, *sqrt_lambda_, params, residuals,
+                                          jacobians ? &out : nullptr);
     return true;
   }
 

@@ -26,7 +26,9 @@ namespace {
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using Clock = std::chrono::steady_clock;
 
-double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double secondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 enum class Role { kBand, kInterleaved, kBorder };
 
@@ -69,7 +71,7 @@ struct Accumulator {
 
 struct BandedSolver::Impl {
   std::vector<Block> blocks;
-  std::vector<int> band;             // the band blocks in the given order
+  std::vector<int> band;  // the band blocks in the given order
   std::vector<Residual> residuals;
   std::vector<int> residual_blocks;  // block indices of every residual, flat
   std::vector<int> varying;          // non-constant used blocks, in column order
@@ -79,7 +81,8 @@ struct BandedSolver::Impl {
 
   std::vector<int> profile;  // first stored column of each row
   std::size_t entries = 0;   // of one envelope
-  dq::SymmetricBandMatrix<double> H;  // the normal matrix (accumulated; allocated by the first solve)
+  dq::SymmetricBandMatrix<double>
+      H;  // the normal matrix (accumulated; allocated by the first solve)
   dq::BandedCholesky<double> F{dq::BandProfile()};  // its damped copy, factored in place
   std::vector<double> gradient, delta, x_saved, damping;
 
@@ -94,7 +97,9 @@ struct BandedSolver::Impl {
     for (int b : varying) {
       const Block& bl = blocks[static_cast<std::size_t>(b)];
       if (plus_offset[static_cast<std::size_t>(b)] >= 0)
-        bl.manifold->PlusJacobian(bl.values, &plus_jacobians[static_cast<std::size_t>(plus_offset[static_cast<std::size_t>(b)])]);
+        bl.manifold->PlusJacobian(
+            bl.values,
+            &plus_jacobians[static_cast<std::size_t>(plus_offset[static_cast<std::size_t>(b)])]);
     }
   }
 
@@ -105,13 +110,15 @@ struct BandedSolver::Impl {
     const dq::BandProfile& p = H.profile();
     const std::size_t off = p.rowStart(r);
     double* base = bl.shared < 0 ? H.values().data() + off
-                                 : a.shared_rows.data() + shared_row_offset[static_cast<std::size_t>(bl.shared)] +
+                                 : a.shared_rows.data() +
+                                       shared_row_offset[static_cast<std::size_t>(bl.shared)] +
                                        (off - p.rowStart(bl.column));
     return base - p.first(r);
   }
   double* gradientBase(const Block& bl, Accumulator& a) {
     return bl.shared < 0 ? gradient.data() + bl.column
-                         : a.shared_gradient.data() + shared_gradient_offset[static_cast<std::size_t>(bl.shared)];
+                         : a.shared_gradient.data() +
+                               shared_gradient_offset[static_cast<std::size_t>(bl.shared)];
   }
 
   /// Cost (and with jacobians, J^T J and J^T r) of one residual block into a.
@@ -143,7 +150,8 @@ struct BandedSolver::Impl {
     for (int k = 0; k < nblk; ++k) {
       const Block& bl = blocks[static_cast<std::size_t>(ids[k])];
       a.params[static_cast<std::size_t>(k)] = bl.values;
-      if (jacobians && !bl.constant) ja_size += static_cast<std::size_t>(m * (tangent ? bl.tangent : bl.ambient));
+      if (jacobians && !bl.constant)
+        ja_size += static_cast<std::size_t>(m * (tangent ? bl.tangent : bl.ambient));
     }
     if (jacobians) {
       a.ja.resize(ja_size);
@@ -176,14 +184,16 @@ struct BandedSolver::Impl {
       const Block& bl = blocks[static_cast<std::size_t>(b)];
       if (bl.constant) continue;
       if (tangent) {
-        J.middleCols(col, bl.tangent) = Eigen::Map<const RowMatrix>(a.jac_ptrs[static_cast<std::size_t>(k)], m, bl.tangent);
+        J.middleCols(col, bl.tangent) =
+            Eigen::Map<const RowMatrix>(a.jac_ptrs[static_cast<std::size_t>(k)], m, bl.tangent);
       } else {
         Eigen::Map<const RowMatrix> Ja(a.jac_ptrs[static_cast<std::size_t>(k)], m, bl.ambient);
         if (plus_offset[static_cast<std::size_t>(b)] < 0) {
           J.middleCols(col, bl.tangent) = Ja;
         } else {
-          Eigen::Map<const RowMatrix> P(&plus_jacobians[static_cast<std::size_t>(plus_offset[static_cast<std::size_t>(b)])],
-                                        bl.ambient, bl.tangent);
+          Eigen::Map<const RowMatrix> P(
+              &plus_jacobians[static_cast<std::size_t>(plus_offset[static_cast<std::size_t>(b)])],
+              bl.ambient, bl.tangent);
           J.middleCols(col, bl.tangent).noalias() = Ja * P;
         }
       }
@@ -252,13 +262,16 @@ struct BandedSolver::Impl {
     threads = t;
     const int chunks = t == 1 ? 1 : 2 * t;
     std::size_t total = 0;
-    for (const Residual& res : residuals) total += static_cast<std::size_t>(res.num_residuals) * (res.num_columns + 1);
+    for (const Residual& res : residuals)
+      total += static_cast<std::size_t>(res.num_residuals) * (res.num_columns + 1);
     chunk_begin.assign(1, 0);
     std::size_t k = 0, done = 0;
     for (int c = 0; c < chunks; ++c) {
-      const std::size_t target = total * static_cast<std::size_t>(c + 1) / static_cast<std::size_t>(chunks);
+      const std::size_t target =
+          total * static_cast<std::size_t>(c + 1) / static_cast<std::size_t>(chunks);
       while (k < residuals.size() && (done < target || c == chunks - 1)) {
-        done += static_cast<std::size_t>(residuals[k].num_residuals) * (residuals[k].num_columns + 1);
+        done +=
+            static_cast<std::size_t>(residuals[k].num_residuals) * (residuals[k].num_columns + 1);
         ++k;
       }
       chunk_begin.push_back(k);
@@ -268,9 +281,12 @@ struct BandedSolver::Impl {
       bl.shared = -1;
     }
     for (int c = 0; c < chunks; ++c)
-      for (std::size_t i = chunk_begin[static_cast<std::size_t>(c)]; i < chunk_begin[static_cast<std::size_t>(c) + 1]; ++i) {
+      for (std::size_t i = chunk_begin[static_cast<std::size_t>(c)];
+           i < chunk_begin[static_cast<std::size_t>(c) + 1]; ++i) {
         const Residual& res = residuals[i];
-        for (int q = 0; q < res.num_blocks; ++q) blocks[static_cast<std::size_t>(residual_blocks[res.first + static_cast<std::size_t>(q)])].chunks |= std::uint64_t{1} << c;
+        for (int q = 0; q < res.num_blocks; ++q)
+          blocks[static_cast<std::size_t>(residual_blocks[res.first + static_cast<std::size_t>(q)])]
+              .chunks |= std::uint64_t{1} << c;
       }
     std::uint64_t even = 0;
     for (int c = 0; c < chunks; c += 2) even |= std::uint64_t{1} << c;
@@ -286,7 +302,8 @@ struct BandedSolver::Impl {
       shared_blocks.push_back(b);
       shared_row_offset.push_back(rows);
       shared_gradient_offset.push_back(grads);
-      for (int c = bl.column; c < bl.column + bl.tangent; ++c) rows += static_cast<std::size_t>(c - profile[static_cast<std::size_t>(c)] + 1);
+      for (int c = bl.column; c < bl.column + bl.tangent; ++c)
+        rows += static_cast<std::size_t>(c - profile[static_cast<std::size_t>(c)] + 1);
       grads += static_cast<std::size_t>(bl.tangent);
     }
     acc.assign(static_cast<std::size_t>(t), Accumulator{});
@@ -313,7 +330,8 @@ struct BandedSolver::Impl {
       }
     }
     auto run = [this, jacobians](Accumulator& a, std::size_t first, std::size_t last) {
-      for (std::size_t k = first; k < last && a.ok; ++k) a.ok = evaluateBlock(residuals[k], a, jacobians);
+      for (std::size_t k = first; k < last && a.ok; ++k)
+        a.ok = evaluateBlock(residuals[k], a, jacobians);
     };
     const int chunks = static_cast<int>(chunk_begin.size()) - 1;
     if (threads == 1) {
@@ -321,7 +339,8 @@ struct BandedSolver::Impl {
     } else if (!jacobians) {  // cost only: no shared writes, any split
       std::vector<std::thread> pool;
       for (int t = 1; t < threads; ++t)
-        pool.emplace_back(run, std::ref(acc[static_cast<std::size_t>(t)]), chunk_begin[static_cast<std::size_t>(2 * t)],
+        pool.emplace_back(run, std::ref(acc[static_cast<std::size_t>(t)]),
+                          chunk_begin[static_cast<std::size_t>(2 * t)],
                           chunk_begin[static_cast<std::size_t>(2 * t + 2)]);
       run(acc[0], chunk_begin[0], chunk_begin[2]);
       for (std::thread& th : pool) th.join();
@@ -331,10 +350,12 @@ struct BandedSolver::Impl {
         for (int t = 1; t < threads; ++t) {
           const int c = 2 * t + phase;
           if (c < chunks)
-            pool.emplace_back(run, std::ref(acc[static_cast<std::size_t>(t)]), chunk_begin[static_cast<std::size_t>(c)],
+            pool.emplace_back(run, std::ref(acc[static_cast<std::size_t>(t)]),
+                              chunk_begin[static_cast<std::size_t>(c)],
                               chunk_begin[static_cast<std::size_t>(c) + 1]);
         }
-        run(acc[0], chunk_begin[static_cast<std::size_t>(phase)], chunk_begin[static_cast<std::size_t>(phase) + 1]);
+        run(acc[0], chunk_begin[static_cast<std::size_t>(phase)],
+            chunk_begin[static_cast<std::size_t>(phase) + 1]);
         for (std::thread& th : pool) th.join();
       }
     }
@@ -349,12 +370,14 @@ struct BandedSolver::Impl {
         const dq::BandProfile& p = H.profile();
         const int last = bl.column + bl.tangent - 1;
         double* dst = H.values().data() + p.rowStart(bl.column);
-        const std::size_t len = p.index(last, last) + 1 - p.rowStart(bl.column);  // the rows are contiguous
+        const std::size_t len =
+            p.index(last, last) + 1 - p.rowStart(bl.column);  // the rows are contiguous
         for (const Accumulator& a : acc) {
           const double* src = a.shared_rows.data() + shared_row_offset[s];
           for (std::size_t i = 0; i < len; ++i) dst[i] += src[i];
           const double* gs = a.shared_gradient.data() + shared_gradient_offset[s];
-          for (int i = 0; i < bl.tangent; ++i) gradient[static_cast<std::size_t>(bl.column + i)] += gs[i];
+          for (int i = 0; i < bl.tangent; ++i)
+            gradient[static_cast<std::size_t>(bl.column + i)] += gs[i];
         }
       }
     }
@@ -372,7 +395,8 @@ struct BandedSolver::Impl {
     }
     if (!F.factor()) return false;
     delta.resize(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) delta[static_cast<std::size_t>(i)] = -gradient[static_cast<std::size_t>(i)];
+    for (int i = 0; i < n; ++i)
+      delta[static_cast<std::size_t>(i)] = -gradient[static_cast<std::size_t>(i)];
     F.solve(delta.data());
     for (double v : delta)
       if (!std::isfinite(v)) return false;
@@ -383,7 +407,8 @@ struct BandedSolver::Impl {
     std::size_t off = 0;
     for (int b : varying) {
       const Block& bl = blocks[static_cast<std::size_t>(b)];
-      std::copy(bl.values, bl.values + bl.ambient, x_saved.begin() + static_cast<std::ptrdiff_t>(off));
+      std::copy(bl.values, bl.values + bl.ambient,
+                x_saved.begin() + static_cast<std::ptrdiff_t>(off));
       off += static_cast<std::size_t>(bl.ambient);
     }
   }
@@ -391,8 +416,10 @@ struct BandedSolver::Impl {
     std::size_t off = 0;
     for (int b : varying) {
       const Block& bl = blocks[static_cast<std::size_t>(b)];
-      std::copy(x_saved.begin() + static_cast<std::ptrdiff_t>(off),
-                x_saved.begin() + static_cast<std::ptrdiff_t>(off + static_cast<std::size_t>(bl.ambient)), bl.values);
+      std::copy(
+          x_saved.begin() + static_cast<std::ptrdiff_t>(off),
+          x_saved.begin() + static_cast<std::ptrdiff_t>(off + static_cast<std::size_t>(bl.ambient)),
+          bl.values);
       off += static_cast<std::size_t>(bl.ambient);
     }
   }
@@ -438,10 +465,12 @@ BandedSolver::BandedSolver(const ceres::Problem& problem, const std::vector<doub
       return index[values] = static_cast<int>(m.blocks.size()) - 1;
     };
     std::vector<int> band, border;
-    for (const auto& [list, role] : {std::pair<const std::vector<double*>&, Role>{band_blocks, Role::kBand},
-                                     std::pair<const std::vector<double*>&, Role>{border_blocks, Role::kBorder}}) {
+    for (const auto& [list, role] :
+         {std::pair<const std::vector<double*>&, Role>{band_blocks, Role::kBand},
+          std::pair<const std::vector<double*>&, Role>{border_blocks, Role::kBorder}}) {
       for (double* v : list) {
-        if (!problem.HasParameterBlock(v)) throw std::invalid_argument("BandedSolver: a listed block is not in the problem");
+        if (!problem.HasParameterBlock(v))
+          throw std::invalid_argument("BandedSolver: a listed block is not in the problem");
         if (index.count(v)) throw std::invalid_argument("BandedSolver: a block is listed twice");
         const int b = blockOf(v);
         m.blocks[static_cast<std::size_t>(b)].role = role;
@@ -449,7 +478,8 @@ BandedSolver::BandedSolver(const ceres::Problem& problem, const std::vector<doub
       }
     }
     std::vector<int> band_position(m.blocks.size(), -1);
-    for (std::size_t i = 0; i < band.size(); ++i) band_position[static_cast<std::size_t>(band[i])] = static_cast<int>(i);
+    for (std::size_t i = 0; i < band.size(); ++i)
+      band_position[static_cast<std::size_t>(band[i])] = static_cast<int>(i);
     m.band = band;
 
     std::vector<ceres::ResidualBlockId> ids;
@@ -482,17 +512,20 @@ BandedSolver::BandedSolver(const ceres::Problem& problem, const std::vector<doub
         bl.used = true;
         res.num_columns += bl.tangent;
         hi = std::max(hi, band_position[static_cast<std::size_t>(b)]);
-        if (first_use[static_cast<std::size_t>(b)] < 0) first_use[static_cast<std::size_t>(b)] = use++;
+        if (first_use[static_cast<std::size_t>(b)] < 0)
+          first_use[static_cast<std::size_t>(b)] = use++;
       }
       for (int q = 0; q < res.num_blocks; ++q) {
         const int b = m.residual_blocks[res.first + static_cast<std::size_t>(q)];
         if (m.blocks[static_cast<std::size_t>(b)].role == Role::kInterleaved)
-          last_band[static_cast<std::size_t>(b)] = std::max(last_band[static_cast<std::size_t>(b)], hi);
+          last_band[static_cast<std::size_t>(b)] =
+              std::max(last_band[static_cast<std::size_t>(b)], hi);
       }
     }
     std::vector<int> interleaved;
     for (std::size_t b = 0; b < m.blocks.size(); ++b)
-      if (m.blocks[b].role == Role::kInterleaved && m.blocks[b].used) interleaved.push_back(static_cast<int>(b));
+      if (m.blocks[b].role == Role::kInterleaved && m.blocks[b].used)
+        interleaved.push_back(static_cast<int>(b));
     auto after = [&](int b) {
       const int lb = last_band[static_cast<std::size_t>(b)];
       return lb < 0 ? static_cast<int>(band.size()) : lb;  // no band block: after the band
@@ -513,7 +546,8 @@ BandedSolver::BandedSolver(const ceres::Problem& problem, const std::vector<doub
     for (std::size_t i = 0; i <= band.size(); ++i) {
       if (i < band.size()) {
         place(band[i]);
-        if (!m.blocks[static_cast<std::size_t>(band[i])].constant && m.blocks[static_cast<std::size_t>(band[i])].used)
+        if (!m.blocks[static_cast<std::size_t>(band[i])].constant &&
+            m.blocks[static_cast<std::size_t>(band[i])].used)
           m.nb += m.blocks[static_cast<std::size_t>(band[i])].tangent;
       }
       while (next < interleaved.size() && after(interleaved[next]) <= static_cast<int>(i)) {
@@ -524,26 +558,32 @@ BandedSolver::BandedSolver(const ceres::Problem& problem, const std::vector<doub
     }
     for (int b : border) {
       place(b);
-      if (!m.blocks[static_cast<std::size_t>(b)].constant && m.blocks[static_cast<std::size_t>(b)].used)
+      if (!m.blocks[static_cast<std::size_t>(b)].constant &&
+          m.blocks[static_cast<std::size_t>(b)].used)
         m.nd += m.blocks[static_cast<std::size_t>(b)].tangent;
     }
     // Profiles: a block's rows start at the first column of any residual touching it.
-    for (int b : m.varying) m.blocks[static_cast<std::size_t>(b)].first_column = m.blocks[static_cast<std::size_t>(b)].column;
+    for (int b : m.varying)
+      m.blocks[static_cast<std::size_t>(b)].first_column =
+          m.blocks[static_cast<std::size_t>(b)].column;
     for (const Residual& res : m.residuals) {
       int lo = std::numeric_limits<int>::max();
       for (int q = 0; q < res.num_blocks; ++q) {
-        const Block& bl = m.blocks[static_cast<std::size_t>(m.residual_blocks[res.first + static_cast<std::size_t>(q)])];
+        const Block& bl = m.blocks[static_cast<std::size_t>(
+            m.residual_blocks[res.first + static_cast<std::size_t>(q)])];
         if (!bl.constant) lo = std::min(lo, bl.column);
       }
       for (int q = 0; q < res.num_blocks; ++q) {
-        Block& bl = m.blocks[static_cast<std::size_t>(m.residual_blocks[res.first + static_cast<std::size_t>(q)])];
+        Block& bl = m.blocks[static_cast<std::size_t>(
+            m.residual_blocks[res.first + static_cast<std::size_t>(q)])];
         if (!bl.constant) bl.first_column = std::min(bl.first_column, lo);
       }
     }
     std::vector<int> first(static_cast<std::size_t>(m.n));
     for (int b : m.varying) {
       const Block& bl = m.blocks[static_cast<std::size_t>(b)];
-      for (int c = 0; c < bl.tangent; ++c) first[static_cast<std::size_t>(bl.column + c)] = bl.first_column;
+      for (int c = 0; c < bl.tangent; ++c)
+        first[static_cast<std::size_t>(bl.column + c)] = bl.first_column;
       if (bl.role == Role::kBand) m.w = std::max(m.w, bl.column + bl.tangent - 1 - bl.first_column);
     }
     m.plus_offset.assign(m.blocks.size(), -1);
@@ -560,7 +600,8 @@ BandedSolver::BandedSolver(const ceres::Problem& problem, const std::vector<doub
     m.x_saved.assign(ambient_total, 0.0);
     m.gradient.assign(static_cast<std::size_t>(m.n), 0.0);
     m.profile = std::move(first);
-    for (int r = 0; r < m.n; ++r) m.entries += static_cast<std::size_t>(r - m.profile[static_cast<std::size_t>(r)] + 1);
+    for (int r = 0; r < m.n; ++r)
+      m.entries += static_cast<std::size_t>(r - m.profile[static_cast<std::size_t>(r)] + 1);
   } catch (...) {
     delete impl_;
     throw;
@@ -583,7 +624,8 @@ BandedSolver::BorderCovariance BandedSolver::borderCovariance() {
   for (int i = 0; i < d; ++i)
     for (int j = 0; j <= i; ++j) L(i, j) = m.F.lower(first + i, first + j);
   // S^-1 = L^-T L^-1.
-  const Eigen::MatrixXd Linv = L.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(d, d));
+  const Eigen::MatrixXd Linv =
+      L.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(d, d));
   const Eigen::MatrixXd cov = Linv.transpose() * Linv;
   out.covariance.resize(static_cast<std::size_t>(d) * static_cast<std::size_t>(d));
   Eigen::Map<RowMatrix>(out.covariance.data(), d, d) = cov;
@@ -595,7 +637,9 @@ int BandedSolver::borderColumn(const double* values) const {
   const Impl& m = *impl_;
   for (const Block& bl : m.blocks)
     if (bl.values == values)
-      return bl.role == Role::kBorder && !bl.constant && bl.used && bl.column >= 0 ? bl.column - (m.n - m.nd) : -1;
+      return bl.role == Role::kBorder && !bl.constant && bl.used && bl.column >= 0
+                 ? bl.column - (m.n - m.nd)
+                 : -1;
   return -1;
 }
 
@@ -607,17 +651,17 @@ int BandedSolver::bandwidth() const { return impl_->w; }
 std::size_t BandedSolver::envelopeEntries() const { return impl_->entries; }
 
 struct BandedSolverWindow::Data {
-  std::vector<int> blocks;               // window blocks (varying band blocks of the range), column order
-  std::vector<int> column;               // per solver block: its first window column, -1 outside
-  std::vector<std::size_t> residuals;    // touching the window
+  std::vector<int> blocks;  // window blocks (varying band blocks of the range), column order
+  std::vector<int> column;  // per solver block: its first window column, -1 outside
+  std::vector<std::size_t> residuals;  // touching the window
   int n = 0;
-  std::vector<dq::SymmetricBandMatrix<double>> N;  // per row group
-  std::vector<std::vector<double>> g;    // per row group: J_g^T r_g
+  std::vector<dq::SymmetricBandMatrix<double>> N;   // per row group
+  std::vector<std::vector<double>> g;               // per row group: J_g^T r_g
   dq::BandedCholesky<double> A{dq::BandProfile()};  // the weighted system, factored in place
-  std::vector<double> sum, sum_g;        // sum_g w_g N_g and sum_g w_g g_g for the weights `weights`
-  std::vector<double> weights;           // of sum (empty: not formed yet)
-  int updates = 0;                       // incremental updates of sum since it was formed
-  std::vector<double> delta, x0;         // x0: the blocks' ambient values at linearization
+  std::vector<double> sum, sum_g;  // sum_g w_g N_g and sum_g w_g g_g for the weights `weights`
+  std::vector<double> weights;     // of sum (empty: not formed yet)
+  int updates = 0;                 // incremental updates of sum since it was formed
+  std::vector<double> delta, x0;   // x0: the blocks' ambient values at linearization
 };
 
 BandedSolverWindow::BandedSolverWindow() : d_(std::make_unique<Data>()) {}
@@ -646,13 +690,15 @@ BandedSolverWindow BandedSolver::linearizeWindow(int first_band, int last_band, 
   std::vector<int> first(static_cast<std::size_t>(w.n));
   for (int b : w.blocks) {
     const int c = w.column[static_cast<std::size_t>(b)];
-    for (int k = 0; k < m.blocks[static_cast<std::size_t>(b)].tangent; ++k) first[static_cast<std::size_t>(c + k)] = c;
+    for (int k = 0; k < m.blocks[static_cast<std::size_t>(b)].tangent; ++k)
+      first[static_cast<std::size_t>(c + k)] = c;
   }
   for (std::size_t r = 0; r < m.residuals.size(); ++r) {
     const Residual& res = m.residuals[r];
     int lo = std::numeric_limits<int>::max();
     for (int q = 0; q < res.num_blocks; ++q) {
-      const int c = w.column[static_cast<std::size_t>(m.residual_blocks[res.first + static_cast<std::size_t>(q)])];
+      const int c = w.column[static_cast<std::size_t>(
+          m.residual_blocks[res.first + static_cast<std::size_t>(q)])];
       if (c >= 0) lo = std::min(lo, c);
     }
     if (lo == std::numeric_limits<int>::max()) continue;
@@ -662,11 +708,13 @@ BandedSolverWindow BandedSolver::linearizeWindow(int first_band, int last_band, 
       const int c = w.column[static_cast<std::size_t>(b)];
       if (c < 0) continue;
       for (int k = 0; k < m.blocks[static_cast<std::size_t>(b)].tangent; ++k)
-        first[static_cast<std::size_t>(c + k)] = std::min(first[static_cast<std::size_t>(c + k)], lo);
+        first[static_cast<std::size_t>(c + k)] =
+            std::min(first[static_cast<std::size_t>(c + k)], lo);
     }
   }
   const dq::BandProfile profile = dq::BandProfile::envelope(std::move(first));
-  w.N.assign(static_cast<std::size_t>(std::max(num_groups, 1)), dq::SymmetricBandMatrix<double>(profile));
+  w.N.assign(static_cast<std::size_t>(std::max(num_groups, 1)),
+             dq::SymmetricBandMatrix<double>(profile));
   w.g.assign(w.N.size(), std::vector<double>(static_cast<std::size_t>(w.n), 0.0));
   w.A = dq::BandedCholesky<double>(profile);
   for (int b : w.blocks) {
@@ -676,7 +724,8 @@ BandedSolverWindow BandedSolver::linearizeWindow(int first_band, int last_band, 
   // Linearize: per residual its Jacobian over the window's columns, split by row group.
   m.computePlusJacobians();
   Accumulator& a = m.acc[0];
-  std::vector<int> groups, wcols, wlocal;  // window column / local column of each window column of the residual
+  std::vector<int> groups, wcols,
+      wlocal;  // window column / local column of each window column of the residual
   Eigen::MatrixXd Jw, h;
   Eigen::VectorXd rw, gw;
   for (std::size_t r : w.residuals) {
@@ -685,7 +734,8 @@ BandedSolverWindow BandedSolver::linearizeWindow(int first_band, int last_band, 
     if (!m.linearize(res, a, true)) continue;  // (a failed evaluation contributes nothing)
     const int mr = res.num_residuals;
     groups.assign(static_cast<std::size_t>(mr), 0);
-    if (const auto* rg = dynamic_cast<const RowGroupedCost*>(res.cost)) rg->rowGroups(groups.data());
+    if (const auto* rg = dynamic_cast<const RowGroupedCost*>(res.cost))
+      rg->rowGroups(groups.data());
     wcols.clear();
     wlocal.clear();
     int local = 0;
@@ -752,13 +802,15 @@ bool BandedSolver::stepWindow(BandedSolverWindow& window, const std::vector<doub
     if (dc == 0.0) continue;
     const double* N = w.N[grp].values().data();
     for (std::size_t i = 0; i < entries; ++i) w.sum[i] += dc * N[i];
-    for (int i = 0; i < w.n; ++i) w.sum_g[static_cast<std::size_t>(i)] += dc * w.g[grp][static_cast<std::size_t>(i)];
+    for (int i = 0; i < w.n; ++i)
+      w.sum_g[static_cast<std::size_t>(i)] += dc * w.g[grp][static_cast<std::size_t>(i)];
     w.weights[grp] = weightOf(grp);
     ++w.updates;
   }
   std::copy(w.sum.begin(), w.sum.end(), w.A.matrix().values().begin());
   w.delta.resize(static_cast<std::size_t>(w.n));
-  for (int i = 0; i < w.n; ++i) w.delta[static_cast<std::size_t>(i)] = -w.sum_g[static_cast<std::size_t>(i)];
+  for (int i = 0; i < w.n; ++i)
+    w.delta[static_cast<std::size_t>(i)] = -w.sum_g[static_cast<std::size_t>(i)];
   for (int i = 0; i < w.n; ++i) w.A.matrix()(i, i) *= 1.0 + 1e-12;  // a whisper of damping
   if (!w.A.factor()) return false;
   w.A.solve(w.delta.data());
@@ -789,8 +841,10 @@ void BandedSolver::restoreWindow(const BandedSolverWindow& window) {
   std::size_t off = 0;
   for (int b : w.blocks) {
     const Block& bl = m.blocks[static_cast<std::size_t>(b)];
-    std::copy(w.x0.begin() + static_cast<std::ptrdiff_t>(off),
-              w.x0.begin() + static_cast<std::ptrdiff_t>(off + static_cast<std::size_t>(bl.ambient)), bl.values);
+    std::copy(
+        w.x0.begin() + static_cast<std::ptrdiff_t>(off),
+        w.x0.begin() + static_cast<std::ptrdiff_t>(off + static_cast<std::size_t>(bl.ambient)),
+        bl.values);
     off += static_cast<std::size_t>(bl.ambient);
   }
 }
@@ -897,7 +951,8 @@ BandedSolverSummary BandedSolver::solve(const BandedSolverOptions& options) {
       }
     } else {
       m.restoreState();
-      if (std::isfinite(new_cost) && std::fabs(cost - new_cost) <= options.function_tolerance * cost && model >= 0.0) {
+      if (std::isfinite(new_cost) &&
+          std::fabs(cost - new_cost) <= options.function_tolerance * cost && model >= 0.0) {
         sum.converged = true;
         sum.message = "function tolerance reached";
         break;
@@ -906,7 +961,8 @@ BandedSolverSummary BandedSolver::solve(const BandedSolverOptions& options) {
       decrease *= 2.0;
     }
   }
-  if (!sum.converged && !sum.failed && sum.message.empty()) sum.message = "maximum number of iterations reached";
+  if (!sum.converged && !sum.failed && sum.message.empty())
+    sum.message = "maximum number of iterations reached";
   sum.final_cost = cost;
   return sum;
 }

@@ -8,7 +8,8 @@
 // each a weighted least-squares problem Gauss-Newton finishes in one or two steps. Every
 // ceres::Solve call repeats the preprocessing, the fill-reducing ordering and the symbolic
 // analysis of J^T J. Here the structure is analysed once, and a step accumulates J^T J straight
-// into envelope storage and factors it in O(entries x row overlap) (dq/linalg/banded_cholesky.h on an envelope profile).
+// into envelope storage and factors it in O(entries x row overlap) (dq/linalg/banded_cholesky.h on
+// an envelope profile).
 //
 // Column order (the "layout"), all of it in tangent coordinates:
 //   - band blocks, in the given (time) order;
@@ -62,7 +63,8 @@ namespace dqpose::fusion {
 /// Evaluate's.
 class TangentJacobianCost : public ceres::CostFunction {
  public:
-  virtual bool EvaluateTangent(double const* const* parameters, double* residuals, double** jacobians) const = 0;
+  virtual bool EvaluateTangent(double const* const* parameters, double* residuals,
+                               double** jacobians) const = 0;
 };
 
 /// Thrown by BandedSolver::solve (a std::bad_alloc) when the normal matrix and its factor do not
@@ -93,7 +95,7 @@ class BandedSolverWindow {
   ~BandedSolverWindow();
   BandedSolverWindow(BandedSolverWindow&&) noexcept;
   BandedSolverWindow& operator=(BandedSolverWindow&&) noexcept;
-  int columns() const;        ///< tangent columns of the window's blocks
+  int columns() const;         ///< tangent columns of the window's blocks
   int residualBlocks() const;  ///< residual blocks touching them
 
  private:
@@ -112,12 +114,12 @@ struct BandedSolverOptions {
 };
 
 struct BandedSolverSummary {
-  int iterations = 0;            // steps tried (accepted or not), Ceres' count
+  int iterations = 0;  // steps tried (accepted or not), Ceres' count
   int successful_steps = 0;
-  double initial_cost = 0.0;     // 1/2 sum rho(|r|^2), as Ceres reports it
+  double initial_cost = 0.0;  // 1/2 sum rho(|r|^2), as Ceres reports it
   double final_cost = 0.0;
-  bool converged = false;        // a tolerance was met (not max_iterations or a failure)
-  bool failed = false;           // evaluation failed at the start point, or no step could be solved
+  bool converged = false;  // a tolerance was met (not max_iterations or a failure)
+  bool failed = false;     // evaluation failed at the start point, or no step could be solved
   std::string message;
   double evaluate_seconds = 0.0;  // residuals, Jacobians and J^T J accumulation
   double linear_seconds = 0.0;    // factorization and solves

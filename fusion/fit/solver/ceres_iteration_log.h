@@ -18,10 +18,12 @@ class CeresIterationLog : public ceres::IterationCallback {
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
     char buf[256];
     std::snprintf(buf, sizeof buf,
-                  "ceres: iter %3d cost %.9e cost_change %.3e |gradient| %.3e |step| %.3e tr_ratio %.3e tr_radius %.3e "
+                  "ceres: iter %3d cost %.9e cost_change %.3e |gradient| %.3e |step| %.3e tr_ratio "
+                  "%.3e tr_radius %.3e "
                   "ls_iter %d %s",
-                  s.iteration, s.cost, s.cost_change, s.gradient_max_norm, s.step_norm, s.relative_decrease,
-                  s.trust_region_radius, s.linear_solver_iterations, s.step_is_successful ? "" : "(rejected)");
+                  s.iteration, s.cost, s.cost_change, s.gradient_max_norm, s.step_norm,
+                  s.relative_decrease, s.trust_region_radius, s.linear_solver_iterations,
+                  s.step_is_successful ? "" : "(rejected)");
     if (log_) log_(buf);
     return ceres::SOLVER_CONTINUE;
   }

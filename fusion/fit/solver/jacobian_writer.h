@@ -4,10 +4,11 @@
 // (residual rows) x (block size). A kernel computes the rows of ONE measurement (e.g. the 3 rows
 // of a gyro sample) and writes, per parameter block it uses, a rows x n block at its row offset
 // of the whole residual block (several measurements of one spline segment share one residual
-// block, fusion/fit/model/fit_split_fitter.h). Rotation control points ([x y z w], RightQuaternionManifold)
-// are written either in AMBIENT coordinates (Ceres' Evaluate: J_a = J_t 4 P^T, so that Ceres'
-// J_a PlusJacobian = J_t, quaternion_manifold.h) or in TANGENT coordinates (the banded solver's
-// TangentJacobianCost::EvaluateTangent: J_t itself); the kernels always compute J_t.
+// block, fusion/fit/model/fit_split_fitter.h). Rotation control points ([x y z w],
+// RightQuaternionManifold) are written either in AMBIENT coordinates (Ceres' Evaluate: J_a = J_t 4
+// P^T, so that Ceres' J_a PlusJacobian = J_t, quaternion_manifold.h) or in TANGENT coordinates (the
+// banded solver's TangentJacobianCost::EvaluateTangent: J_t itself); the kernels always compute
+// J_t.
 #pragma once
 
 #include <Eigen/Core>
@@ -45,14 +46,15 @@ class JacobianWriter {
     if (out == nullptr) return;
     out += static_cast<std::ptrdiff_t>(row_ + row) * strides_[k];
     if (tangent_) {
-      Eigen::Map<Eigen::Matrix<double, R, 3, Eigen::RowMajor>, 0, Eigen::OuterStride<>> m(out, R, 3,
-                                                                                          Eigen::OuterStride<>(strides_[k]));
+      Eigen::Map<Eigen::Matrix<double, R, 3, Eigen::RowMajor>, 0, Eigen::OuterStride<>> m(
+          out, R, 3, Eigen::OuterStride<>(strides_[k]));
       m = J_t;
     } else {
       double tmp[R * 4];
       ambientFromTangent<R>(q, J_t, tmp);
       for (int r = 0; r < R; ++r)
-        for (int c = 0; c < 4; ++c) out[static_cast<std::ptrdiff_t>(r) * strides_[k] + c] = tmp[r * 4 + c];
+        for (int c = 0; c < 4; ++c)
+          out[static_cast<std::ptrdiff_t>(r) * strides_[k] + c] = tmp[r * 4 + c];
     }
   }
 
@@ -63,7 +65,8 @@ class JacobianWriter {
     if (out == nullptr) return;
     out += static_cast<std::ptrdiff_t>(row_ + row) * strides_[k];
     for (int r = 0; r < J.rows(); ++r)
-      for (int c = 0; c < J.cols(); ++c) out[static_cast<std::ptrdiff_t>(r) * strides_[k] + c] = J(r, c);
+      for (int c = 0; c < J.cols(); ++c)
+        out[static_cast<std::ptrdiff_t>(r) * strides_[k] + c] = J(r, c);
   }
 
   /// Euclidean 3-vector block k: s I (3 x 3).
@@ -72,7 +75,8 @@ class JacobianWriter {
     if (out == nullptr) return;
     out += static_cast<std::ptrdiff_t>(row_) * strides_[k];
     for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) out[static_cast<std::ptrdiff_t>(r) * strides_[k] + c] = r == c ? s : 0.0;
+      for (int c = 0; c < 3; ++c)
+        out[static_cast<std::ptrdiff_t>(r) * strides_[k] + c] = r == c ? s : 0.0;
   }
 
  private:

@@ -14,13 +14,15 @@ double robustScale(std::vector<double> values) {
   std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid), values.end());
   double median = values[mid];
   if (values.size() % 2 == 0) {
-    const double lower = *std::max_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid));
+    const double lower =
+        *std::max_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid));
     median = 0.5 * (median + lower);
   }
   return 1.482602218505602 * median;
 }
 
-double lagOneAutocorrelation(const std::vector<Eigen::Vector3d>& r, const std::vector<char>& pair_ok) {
+double lagOneAutocorrelation(const std::vector<Eigen::Vector3d>& r,
+                             const std::vector<char>& pair_ok) {
   double num = 0.0, den = 0.0;
   std::size_t pairs = 0;
   for (std::size_t k = 0; k + 1 < r.size() && k < pair_ok.size(); ++k) {
@@ -47,10 +49,10 @@ void WhitenessInflation::disable() {
 double WhitenessInflation::factor() const { return std::pow(10.0, log10_f_); }
 
 double WhitenessInflation::update(double rho) {
-  constexpr double kFirstSlope = 0.5;   // d rho / d log10 f assumed for the first step
-  constexpr double kMinSlope = 0.1;     // floor on the secant slope
-  constexpr double kMaxStep = 1.0;      // decades per round
-  constexpr double kMaxLog10 = 2.5;     // f <= 316 (see the header)
+  constexpr double kFirstSlope = 0.5;  // d rho / d log10 f assumed for the first step
+  constexpr double kMinSlope = 0.1;    // floor on the secant slope
+  constexpr double kMaxStep = 1.0;     // decades per round
+  constexpr double kMaxLog10 = 2.5;    // f <= 316 (see the header)
   if (!enabled_ || !std::isfinite(rho)) return 0.0;
   double slope = kFirstSlope;
   if (has_previous_ && std::fabs(log10_f_ - prev_log10_f_) > 1e-6) {
@@ -71,7 +73,8 @@ double WhitenessInflation::update(double rho) {
   }
   double next;
   if (below_.valid && above_.valid) {  // regula falsi inside the bracket
-    next = below_.log10_f + below_.rho / (below_.rho - above_.rho) * (above_.log10_f - below_.log10_f);
+    next =
+        below_.log10_f + below_.rho / (below_.rho - above_.rho) * (above_.log10_f - below_.log10_f);
   } else {
     next = log10_f_ + std::clamp(rho / slope, -kMaxStep, kMaxStep);
   }

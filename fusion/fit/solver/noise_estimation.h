@@ -35,15 +35,16 @@
 // systematic error into 1 mm-noise poses (lag-one autocorrelation 0.87). The weight actually
 // given to the IMU is therefore sigma_white * f with an inflation f >= 1 chosen so that the
 // pose residuals are white: rho(f) = 0 for the lag-one autocorrelation
-//   rho = sum_k r_k . r_(k+1) / sum_k |r_k|^2     (consecutive inliers of a stream, no gap between),
+//   rho = sum_k r_k . r_(k+1) / sum_k |r_k|^2     (consecutive inliers of a stream, no gap
+//   between),
 // translation residuals -> accelerometer, rotation residuals -> gyroscope. Over-trusting the
 // IMU makes rho > 0 (systematic error), under-trusting makes rho < 0 (the fit follows the pose
 // noise and smooths it), so rho decreases monotonically in log f and the root is found between
 // solver rounds by a secant step in log10 f, starting from f = 10 (the usual "inflate the
-// datasheet noise ten times" of Kalibr users). First step rho / 0.5 decades; steps clamped to 1 decade; a secant
-// slope below 0.1 / decade (flat or wrong-signed: rho also moves with the other estimates
-// between rounds) is replaced by the first-step slope, so f never jumps; once factors with
-// rho > 0 and rho < 0 are both known, the step is regula falsi inside that bracket (the newest
+// datasheet noise ten times" of Kalibr users). First step rho / 0.5 decades; steps clamped to 1
+// decade; a secant slope below 0.1 / decade (flat or wrong-signed: rho also moves with the other
+// estimates between rounds) is replaced by the first-step slope, so f never jumps; once factors
+// with rho > 0 and rho < 0 are both known, the step is regula falsi inside that bracket (the newest
 // factor on each side; a non-monotone pair keeps only the newest): without it, one flat secant
 // between rounds sent f a decade past the root. f in [1, 316]: the real recording wants up to
 // ~100x of the former residual-based white level there (the 300 Hz mocap has time-correlated
@@ -53,7 +54,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <cstddef>
 #include <vector>
 
@@ -67,7 +67,8 @@ double robustScale(std::vector<double> values);
 /// Lag-one autocorrelation sum_k r_k . r_(k+1) / sum_k |r_k|^2 over the pairs k with
 /// pair_ok[k] (k, k+1 both inliers, consecutive samples of one stream); 0 with fewer than 10 pairs.
 /// pair_ok.size() must be r.size() (the last entry is ignored).
-double lagOneAutocorrelation(const std::vector<Eigen::Vector3d>& r, const std::vector<char>& pair_ok);
+double lagOneAutocorrelation(const std::vector<Eigen::Vector3d>& r,
+                             const std::vector<char>& pair_ok);
 
 /// The whiteness-driven IMU noise inflation f of one sensor (see the header comment).
 class WhitenessInflation {
@@ -110,9 +111,13 @@ class BandedSpd {
   /// A(i, j) += v and A(j, i) += v for i != j (|i - j| <= b).
   void add(int i, int j, double v) { ldlt_.matrix().add(i, j, v); }
   /// A[first .. first+len) += w a a^T (len <= b + 1).
-  void addOuter(int first, const double* a, int len, double w) { ldlt_.matrix().addOuter(first, a, len, w); }
+  void addOuter(int first, const double* a, int len, double w) {
+    ldlt_.matrix().addOuter(first, a, len, w);
+  }
   /// A[first .. first+len) += s G (G len x len, column-major, symmetric).
-  void addBlock(int first, const double* G, int len, double s) { ldlt_.matrix().addBlock(first, G, len, s); }
+  void addBlock(int first, const double* G, int len, double s) {
+    ldlt_.matrix().addBlock(first, G, len, s);
+  }
 
   /// LDL^T; pivots below `ridge * max diagonal` are raised to it (rank-deficient surrogates,
   /// e.g. a control point no measurement touches). Then the band of A^-1.
@@ -126,7 +131,7 @@ class BandedSpd {
   double inverseTrace(int first, const double* G, int len) const;
 
  private:
-  dq::BandedLdlt<double> ldlt_;         // A, then L (unit, strictly lower) with D on the diagonal
+  dq::BandedLdlt<double> ldlt_;        // A, then L (unit, strictly lower) with D on the diagonal
   dq::SymmetricBandMatrix<double> z_;  // the band of A^-1
 };
 

@@ -49,9 +49,11 @@ class StackedCost final : public ceres::CostFunction, public RowGroupedCost {
 
   /// Adds a member (cost not owned, may be shared) on the given parameter blocks (in the
   /// member's order, sizes as in its parameter_block_sizes()).
-  void add(ceres::CostFunction* cost, const std::vector<double*>& blocks, const Groups& groups = {}) {
+  void add(ceres::CostFunction* cost, const std::vector<double*>& blocks,
+           const Groups& groups = {}) {
     const std::vector<int>& sizes = cost->parameter_block_sizes();
-    if (sizes.size() != blocks.size() || blocks.size() > static_cast<std::size_t>(kMaxMemberBlocks) ||
+    if (sizes.size() != blocks.size() ||
+        blocks.size() > static_cast<std::size_t>(kMaxMemberBlocks) ||
         cost->num_residuals() > kMaxMemberResiduals)
       throw std::logic_error("StackedCost::add: bad member");
     Member m;
@@ -101,13 +103,15 @@ class StackedCost final : public ceres::CostFunction, public RowGroupedCost {
       const int nr = m.cost->num_residuals();
       for (int k = 0; k < nb; ++k) {
         mp[k] = params[m.map[k]];
-        if (jacobians) mj[k] = jacobians[m.map[k]] ? jacobians[m.map[k]] + m.row * usizes[m.map[k]] : nullptr;
+        if (jacobians)
+          mj[k] = jacobians[m.map[k]] ? jacobians[m.map[k]] + m.row * usizes[m.map[k]] : nullptr;
       }
       double* r = residuals + m.row;
       if (!m.cost->Evaluate(mp.data(), r, jacobians ? mj.data() : nullptr)) return false;
       if (jacobians) {  // zero this member's rows of the blocks it does not touch
         for (int u : m.unused)
-          if (jacobians[u] != nullptr) std::memset(jacobians[u] + m.row * usizes[u], 0, sizeof(double) * nr * usizes[u]);
+          if (jacobians[u] != nullptr)
+            std::memset(jacobians[u] + m.row * usizes[u], 0, sizeof(double) * nr * usizes[u]);
       }
     }
     return true;
