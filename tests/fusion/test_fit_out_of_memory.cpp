@@ -21,6 +21,7 @@
 #include "fusion/fit/fit.h"
 #include "fusion/fit_synthetic.h"
 #include "fusion/io/input_error.h"
+#include "support/sanitizer.h"
 
 using namespace dqpose;
 
@@ -69,7 +70,7 @@ long virtualBytes() {
 }  // namespace
 
 TEST(FitOutOfMemoryDeathTest, AnAddressSpaceLimitGivesTheStageTheDataSizeAndWhatToTry) {
-#if defined(__SANITIZE_ADDRESS__)
+#if DQPOSE_TEST_ASAN
   GTEST_SKIP()
       << "RLIMIT_AS out-of-memory test is meaningless under AddressSanitizer (its shadow memory)";
 #endif

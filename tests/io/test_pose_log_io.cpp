@@ -24,6 +24,7 @@
 #include "fusion/io/text_scan.h"
 #include "support/quat_testing.h"
 #include "support/run_binary.h"
+#include "support/sanitizer.h"
 #include "support/test_paths.h"
 
 using namespace dqpose;
@@ -725,7 +726,7 @@ TEST(ReadEuroc, IntegerSecondsAreWarnedAbout) {
 // after threads have run in this one glibc retries a failed allocation in another arena's
 // already reserved space, and the limit would not bite.
 TEST(ReadPoseLog, OutOfMemoryNamesTheFile) {
-#if defined(__SANITIZE_ADDRESS__)
+#if DQPOSE_TEST_ASAN
   // An address-space limit a few MB above the current size leaves AddressSanitizer's allocator
   // no room for its own mappings: it reports a fatal error (or deadlocks) instead of throwing
   // std::bad_alloc, so the reader's handler cannot be reached (measured: the child hangs).
