@@ -111,6 +111,13 @@ void run(const char* title, const std::string& dir, const char* reference_file, 
   st.log = poses;
   in.streams.push_back(st);
   in.imu = imu;
+  // fuse's calibration from nothing (the initializer's start) and the fit options it sets
+  auto startFromNothing = [&](fusion::FitOptions* options) {
+    fusion::calib::FuseCalibrationRequest request;
+    request.estimate = fusion::calib::parseEstimateList("time-offset,extrinsic,gravity,biases");
+    options->gravity_magnitude = g;
+    return fusion::calib::prepareFuseCalibration(in, request, options);
+  };
   std::printf("\n### %s (%zu poses, %.1f s)\n\n", title, poses.size(),
               static_cast<double>(poses.t_ns.back() - poses.t_ns.front()) * 1e-9);
   std::printf(
@@ -120,12 +127,8 @@ void run(const char* title, const std::string& dir, const char* reference_file, 
       "|\n|---|---|---|---|---|---|---|---|\n");
   if (std::getenv(
           "SENSORSCAN")) {  // offset held at the initializer's + k * step: per-sensor residual RMS
-    fusion::calib::FuseCalibrationRequest request;
-    request.estimate = fusion::calib::parseEstimateList("time-offset,extrinsic,gravity,biases");
     fusion::FitOptions options;
-    options.gravity_magnitude = g;
-    fusion::calib::FuseCalibration fc =
-        fusion::calib::prepareFuseCalibration(in, request, &options);
+    fusion::calib::FuseCalibration fc = startFromNothing(&options);
     const double step = std::atof(std::getenv("SENSORSCAN"));
     std::printf(
         "| offset - authors' [ms] | gyro RMS [rad/s] | accel RMS [m/s^2] | pose rot RMS [deg] | "
@@ -159,12 +162,8 @@ void run(const char* title, const std::string& dir, const char* reference_file, 
         ("," + variants + ",").find("," + std::string(v.name) + ",") == std::string::npos)
       continue;
     const double c0 = cpuNow();
-    fusion::calib::FuseCalibrationRequest request;
-    request.estimate = fusion::calib::parseEstimateList("time-offset,extrinsic,gravity,biases");
     fusion::FitOptions options;
-    options.gravity_magnitude = g;
-    fusion::calib::FuseCalibration fc =
-        fusion::calib::prepareFuseCalibration(in, request, &options);
+    fusion::calib::FuseCalibration fc = startFromNothing(&options);
     options.estimate_time_offset = v.offset;
     options.estimate_extrinsic_rotation = v.rotation;
     options.estimate_lever_arm = v.lever;
